@@ -1,0 +1,25 @@
+"""Jacobian pieces of the equations of motion, with no inversion of the mass matrix.
+
+With ``E(θ, θ̇, θ̈, u) = f(θ, θ̇, u) − M(θ) θ̈``, the linearization about ``(θ_op, θ̇ = 0)``
+with ``θ̈_op = M⁻¹ f(θ_op, 0, 0)`` is
+
+    M δθ̈ = (∂E/∂θ) δθ + (∂f/∂θ̇) δθ̇ + (∂f/∂u) δu.
+
+``∂E/∂θ`` holds ``∂f/∂θ − (∂M/∂θ) θ̈_op``: the products of the constant loads with the
+derivatives of the mass matrix that the paper's eqs 40–44 keep. The runtime solves with M
+numerically; nothing here inverts it.
+"""
+
+from __future__ import annotations
+
+from .model import BoomModel
+
+
+def jacobians(model: BoomModel) -> dict[str, list]:
+    """``jacobian_q`` (n x n), ``jacobian_qd`` (n x n) and ``jacobian_u`` (n) of ``model``."""
+    g = model.graph
+    return {
+        "jacobian_q": [[g.diff(e, v) for v in model.q] for e in model.residual],
+        "jacobian_qd": [[g.diff(f, v) for v in model.qd] for f in model.forcing],
+        "jacobian_u": [g.diff(f, model.u) for f in model.forcing],
+    }

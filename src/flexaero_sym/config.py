@@ -1,0 +1,963 @@
+"""Configuration: schema, loading, validation, defaults and packing.
+
+A configuration describes one spacecraft (hub + N hinged booms), its atmosphere and the
+gas-surface interaction model, in the TOML layout of ``MODEL.md`` section 7 (SI units,
+angles in degrees).  :func:`load_config` reads a TOML file, the name of a shipped
+configuration, or a nested mapping with the same structure, validates it and returns
+a frozen :class:`Config`.  :meth:`Config.parameter_array` packs it into the flat parameter
+vector of ``docs/CONTRACT.md`` in the order a generated model's manifest asks for.
+
+Values given through a mapping (or :meth:`Config.with_values`) may be NumPy arrays of any
+mutually broadcastable shapes; the configuration then describes a whole batch of
+spacecraft and :attr:`Config.batch_shape` is their broadcast shape.
+
+Examples
+--------
+>>> cfg = load_config("paper_2boom")
+>>> cfg.n_booms, cfg.batch_shape
+(2, ())
+>>> cfg.value("booms[1].neutral_angle")
+-135.0
+>>> import numpy as np
+>>> cfg.with_values({"body.area": np.array([1.0, 3.0, 5.0])}).batch_shape
+(3,)
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+import tomllib
+import types
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "Config",
+    "ConfigError",
+    "ConfigFileNotFoundError",
+    "default_config",
+    "load_config",
+    "shipped_configs",
+]
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+DEFAULT_CONFIG_NAME = "paper_2boom"
+
+
+# --------------------------------------------------------------------------- errors
+
+
+class ConfigError(ValueError):
+    """An invalid configuration (or configuration path).
+
+    Parameters
+    ----------
+    message : str
+        Human-readable description; starts with the offending key (and, for boom keys,
+        the 1-based boom number), e.g. ``"booms[1].stiffness (boom 2): must be >= 0,
+        got -1.0"``.
+    key : str or None, optional
+        The offending dotted key, e.g. ``"booms[1].stiffness"``, ``"atmosphere.density"``,
+        ``"body.aero_center"``, ``"gas_surface.model"``.  ``None`` for problems with the
+        file as a whole (missing file, TOML syntax error).
+
+    Attributes
+    ----------
+    key : str or None
+        See above.
+
+    Examples
+    --------
+    >>> try:
+    ...     default_config().with_values({"booms[1].stiffness": -1.0})
+    ... except ConfigError as err:
+    ...     print(err.key)
+    ...     print(err)
+    booms[1].stiffness
+    booms[1].stiffness (boom 2): must be >= 0, got -1.0
+    """
+
+    def __init__(self, message: str, key: str | None = None):
+        super().__init__(message)
+        self.key = key
+
+    def __reduce__(self):  # keep ``key`` through pickling (process-pool sweeps)
+        return (type(self), (str(self), self.key))
+
+
+class ConfigFileNotFoundError(ConfigError, FileNotFoundError):
+    """A configuration file that neither exists nor names a shipped configuration.
+
+    Both a :class:`ConfigError` and a :class:`FileNotFoundError`; its message lists the
+    shipped configuration names.
+
+    Examples
+    --------
+    >>> try:
+    ...     load_config("no_such_config.toml")
+    ... except FileNotFoundError as err:
+    ...     print(isinstance(err, ConfigError), "paper_2boom" in str(err))
+    True True
+    """
+
+
+# --------------------------------------------------------------------------- schema
+
+
+@dataclass(frozen=True)
+class _Field:
+    name: str
+    kind: str = "scalar"  # "scalar" | "vector" (exactly 2 entries)
+    rule: str | None = None  # None (finite only) | "positive" | "nonnegative" | "unit"
+
+
+_RULES = {
+    "positive": ("must be > 0", lambda a: a > 0),
+    "nonnegative": ("must be >= 0", lambda a: a >= 0),
+    "unit": ("must be in [0, 1]", lambda a: (a >= 0) & (a <= 1)),
+}
+
+ATMOSPHERE_FIELDS = (
+    _Field("density", rule="nonnegative"),  # 0 = free space
+    _Field("speed", rule="positive"),
+    _Field("thermal_speed", rule="nonnegative"),
+)
+BODY_FIELDS = (
+    _Field("mass", rule="positive"),
+    _Field("inertia", rule="positive"),
+    _Field("area", rule="positive"),
+    _Field("cd0"),
+    _Field("cl0"),
+    _Field("cd_alpha"),
+    _Field("cl_alpha"),
+    _Field("aero_center", kind="vector"),
+)
+BOOM_DEFAULT_FIELDS = (
+    _Field("mass", rule="positive"),
+    _Field("inertia", rule="positive"),
+    _Field("length", rule="positive"),
+    _Field("area", rule="positive"),
+    _Field("stiffness", rule="nonnegative"),
+    _Field("damping", rule="nonnegative"),
+    _Field("hinge", kind="vector"),
+    _Field("rebound", rule="unit"),
+    _Field("specular_fraction", rule="unit"),
+)
+NEUTRAL_ANGLE_FIELD = _Field("neutral_angle")
+BOOM_FIELDS = BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
+
+GAS_SURFACE_MODELS: dict[str, tuple[_Field, ...]] = {
+    "paper": (),
+    "sentman": (
+        _Field("energy_accommodation", rule="unit"),
+        _Field("wall_temperature_ratio", rule="positive"),
+    ),
+    "schaaf_chambre": (
+        _Field("normal_accommodation", rule="unit"),
+        _Field("tangential_accommodation", rule="unit"),
+        _Field("wall_temperature_ratio", rule="positive"),
+    ),
+}
+
+TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface")
+
+_VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]"}
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _label(key: str, boom: int | None) -> str:
+    return key if boom is None else f"{key} (boom {boom + 1})"
+
+
+def _fmt(value: Any) -> str:
+    """Short text for a value in an error message."""
+    if isinstance(value, np.ndarray):
+        return f"array of shape {value.shape} and dtype {value.dtype}"
+    if isinstance(value, (bool, np.bool_)):
+        return repr(bool(value))
+    if isinstance(value, float):
+        return repr(float(value))
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _typed(value: Any) -> str:
+    """Value plus its type, for type errors."""
+    if isinstance(value, np.ndarray):
+        return _fmt(value)
+    return f"{_fmt(value)} ({type(value).__name__})"
+
+
+def _fail(key: str, boom: int | None, what: str, value: Any = None, *, got: bool = True,
+          typed: bool = False):
+    text = f"{_label(key, boom)}: {what}"
+    if got:
+        text += f", got {_typed(value) if typed else _fmt(value)}"
+    raise ConfigError(text, key)
+
+
+def _is_table(value: Any) -> bool:
+    return isinstance(value, Mapping)
+
+
+def _is_list(value: Any) -> bool:
+    return isinstance(value, Sequence) and not isinstance(value, (str, bytes, bytearray))
+
+
+def _first_offender(arr: np.ndarray, good: np.ndarray, key: str, boom: int | None,
+                    what: str) -> None:
+    """Raise for the first (C order) element of ``arr`` where ``good`` is false."""
+    if good.all():
+        return
+    idx = tuple(int(i) for i in np.unravel_index(int(np.flatnonzero(~good)[0]), arr.shape))
+    raise ConfigError(
+        f"{_label(key, boom)}: {what}, got {_fmt(float(arr[idx]))} at index {idx}", key)
+
+
+def _number(value: Any, key: str, boom: int | None, rule: str | None,
+            hint: str = "a number") -> float | np.ndarray:
+    """Validate one scalar-valued entry (Python/NumPy number or numeric NumPy array)."""
+    if isinstance(value, (bool, np.bool_)):
+        _fail(key, boom, f"must be {hint} (not a boolean)", value, typed=True)
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind == "b":
+            _fail(key, boom, f"must be {hint}, not a boolean array", value)
+        if value.dtype.kind not in "iuf":
+            _fail(key, boom, f"must be {hint} (a real numeric array)", value)
+        arr = np.array(value, dtype=np.float64)  # copy: the Config owns its data
+        if arr.ndim == 0:
+            return _number(float(arr), key, boom, rule, hint)
+        _first_offender(arr, np.isfinite(arr), key, boom, "must be finite")
+        if rule is not None:
+            what, ok = _RULES[rule]
+            _first_offender(arr, ok(arr), key, boom, what)
+        arr.setflags(write=False)
+        return arr
+    if isinstance(value, numbers.Real):
+        try:
+            x = float(value)
+        except OverflowError:
+            _fail(key, boom, "must be finite", value)
+        if not math.isfinite(x):
+            _fail(key, boom, "must be finite", x)
+        if rule is not None:
+            what, ok = _RULES[rule]
+            if not ok(x):
+                _fail(key, boom, what, x)
+        return x
+    if _is_list(value):
+        _fail(key, boom, f"must be {hint} (a scalar, not a list)", value, typed=True)
+    _fail(key, boom, f"must be {hint}", value, typed=True)
+
+
+def _check_field(spec: _Field, value: Any, key: str, boom: int | None):
+    """Validate and normalize the value of one schema field."""
+    if spec.kind == "scalar":
+        return _number(value, key, boom, spec.rule)
+    # vector: a sequence (or array along its first axis) of exactly two entries
+    if isinstance(value, np.ndarray) and value.ndim >= 1:
+        entries = list(value)
+    elif _is_list(value):
+        entries = list(value)
+    else:
+        _fail(key, boom, f"must be a list of exactly 2 numbers {_VECTOR_NAMES[spec.name]}",
+              value, typed=True)
+    if len(entries) != 2:
+        raise ConfigError(
+            f"{_label(key, boom)}: must be a list of exactly 2 numbers "
+            f"{_VECTOR_NAMES[spec.name]}, got {_fmt(value)} ({len(entries)} "
+            f"{'entry' if len(entries) == 1 else 'entries'})", key)
+    return tuple(_number(v, f"{key}[{k}]", boom, spec.rule) for k, v in enumerate(entries))
+
+
+def _check_keys(table: Mapping, allowed: Sequence[str], prefix: str, boom: int | None,
+                extra_hint: str = ""):
+    for name in table:
+        if not isinstance(name, str) or name not in allowed:
+            key = f"{prefix}.{name}"
+            hint = f"; expected one of: {', '.join(allowed)}" if allowed else ""
+            raise ConfigError(f"{_label(key, boom)}: unknown key{hint}{extra_hint}", key)
+
+
+def _table(raw: Mapping, name: str, required: bool = True) -> Mapping | None:
+    if name not in raw:
+        if required:
+            raise ConfigError(f"{name}: missing table [{name}]", name)
+        return None
+    table = raw[name]
+    if not _is_table(table):
+        _fail(name, None, f"must be a table [{name}]", table, typed=True)
+    return table
+
+
+def _simple_table(raw: Mapping, name: str, fields: Sequence[_Field]) -> dict:
+    table = _table(raw, name)
+    _check_keys(table, [f.name for f in fields], name, None)
+    out = {}
+    for spec in fields:
+        key = f"{name}.{spec.name}"
+        if spec.name not in table:
+            raise ConfigError(f"{key}: missing", key)
+        out[spec.name] = _check_field(spec, table[spec.name], key, None)
+    return out
+
+
+def _booms(raw: Mapping) -> list[dict]:
+    defaults_raw = _table(raw, "boom_defaults", required=False) or {}
+    default_names = [f.name for f in BOOM_DEFAULT_FIELDS]
+    for name in defaults_raw:
+        if name == NEUTRAL_ANGLE_FIELD.name:
+            raise ConfigError(
+                "boom_defaults.neutral_angle: not allowed in [boom_defaults]; every "
+                "[[booms]] table gives its own neutral_angle", "boom_defaults.neutral_angle")
+    _check_keys(defaults_raw, default_names, "boom_defaults", None)
+    defaults = {}
+    for spec in BOOM_DEFAULT_FIELDS:
+        if spec.name in defaults_raw:
+            key = f"boom_defaults.{spec.name}"
+            defaults[spec.name] = _check_field(spec, defaults_raw[spec.name], key, None)
+
+    if "booms" not in raw:
+        raise ConfigError("booms: missing; at least one [[booms]] table is required", "booms")
+    booms_raw = raw["booms"]
+    if not _is_list(booms_raw) or any(not _is_table(b) for b in booms_raw):
+        if _is_list(booms_raw):
+            i = next(i for i, b in enumerate(booms_raw) if not _is_table(b))
+            _fail(f"booms[{i}]", i, "must be a table [[booms]]", booms_raw[i], typed=True)
+        _fail("booms", None, "must be an array of tables [[booms]]", booms_raw, typed=True)
+    if len(booms_raw) == 0:
+        raise ConfigError("booms: at least one [[booms]] table is required, got 0", "booms")
+
+    names = [f.name for f in BOOM_FIELDS]
+    out = []
+    for i, boom_raw in enumerate(booms_raw):
+        prefix = f"booms[{i}]"
+        _check_keys(boom_raw, names, prefix, i)
+        boom = {}
+        for spec in BOOM_FIELDS:
+            key = f"{prefix}.{spec.name}"
+            if spec.name in boom_raw:
+                boom[spec.name] = _check_field(spec, boom_raw[spec.name], key, i)
+            elif spec.name in defaults:
+                boom[spec.name] = defaults[spec.name]
+            elif spec is NEUTRAL_ANGLE_FIELD:
+                raise ConfigError(
+                    f"{_label(key, i)}: missing; every [[booms]] table needs its own "
+                    "neutral_angle (degrees)", key)
+            else:
+                raise ConfigError(
+                    f"{_label(key, i)}: missing; set {spec.name} in [boom_defaults] or in "
+                    "this boom's [[booms]] table", key)
+        out.append(boom)
+    return out
+
+
+def _gas_surface(raw: Mapping) -> dict:
+    table = _table(raw, "gas_surface", required=False)
+    if table is None:
+        return {"model": "paper"}
+    models = ", ".join(repr(m) for m in GAS_SURFACE_MODELS)
+    if "model" not in table:
+        raise ConfigError(f"gas_surface.model: missing; one of {models}", "gas_surface.model")
+    model = table["model"]
+    if not isinstance(model, str) or model not in GAS_SURFACE_MODELS:
+        _fail("gas_surface.model", None, f"must be one of {models}", model,
+              typed=not isinstance(model, str))
+    fields = GAS_SURFACE_MODELS[model]
+    allowed = ["model"] + [f.name for f in fields]
+    for name in table:
+        if name not in allowed:
+            key = f"gas_surface.{name}"
+            takes = ", ".join(f.name for f in fields) or "no parameters"
+            raise ConfigError(
+                f"{key}: not used by gas-surface model {model!r} (it takes {takes}), "
+                f"got {_fmt(table[name])}", key)
+    out: dict[str, Any] = {"model": model}
+    for spec in fields:
+        key = f"gas_surface.{spec.name}"
+        if spec.name not in table:
+            raise ConfigError(f"{key}: missing; required by gas-surface model {model!r}", key)
+        out[spec.name] = _check_field(spec, table[spec.name], key, None)
+    return out
+
+
+def _iter_values(atmosphere, body, booms, gas_surface):
+    """Yield ``(path, boom, value)`` for every numeric value, in a fixed order."""
+    for table, name in ((atmosphere, "atmosphere"), (body, "body"),
+                        *((b, f"booms[{i}]") for i, b in enumerate(booms)),
+                        (gas_surface, "gas_surface")):
+        boom = int(name[6:-1]) if name.startswith("booms[") else None
+        for key, value in table.items():
+            if isinstance(value, tuple):
+                for k, v in enumerate(value):
+                    yield f"{name}.{key}[{k}]", boom, v
+            elif not isinstance(value, str):
+                yield f"{name}.{key}", boom, value
+
+
+def _batch_shape(atmosphere, body, booms, gas_surface) -> tuple[int, ...]:
+    shape: tuple[int, ...] = ()
+    for path, boom, value in _iter_values(atmosphere, body, booms, gas_surface):
+        vshape = np.shape(value)
+        try:
+            shape = np.broadcast_shapes(shape, vshape)
+        except ValueError:
+            raise ConfigError(
+                f"{_label(path, boom)}: shape {vshape} does not broadcast with the shape "
+                f"{shape} of the other values, got {_fmt(value)}", path) from None
+    return shape
+
+
+def _normalize(raw: Any) -> dict:
+    """Validate a raw nested configuration; return the resolved, normalized parts."""
+    if not _is_table(raw):
+        raise ConfigError(
+            f"configuration must be a table (mapping), got {_typed(raw)}", None)
+    for name in raw:
+        if not isinstance(name, str) or name not in TOP_LEVEL_TABLES:
+            raise ConfigError(
+                f"{name}: unknown top-level table; expected: {', '.join(TOP_LEVEL_TABLES)}",
+                str(name))
+    atmosphere = _simple_table(raw, "atmosphere", ATMOSPHERE_FIELDS)
+    body = _simple_table(raw, "body", BODY_FIELDS)
+    booms = _booms(raw)
+    gas_surface = _gas_surface(raw)
+    _batch_shape(atmosphere, body, booms, gas_surface)
+    proxy = types.MappingProxyType
+    return {
+        "atmosphere": proxy(atmosphere),
+        "body": proxy(body),
+        "booms": tuple(proxy(b) for b in booms),
+        "gas_surface": proxy(gas_surface),
+    }
+
+
+def _plain(value: Any) -> Any:
+    """Copy a stored value into the plain to_dict() form."""
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    return value
+
+
+_PATH_RE = re.compile(
+    r"^(?P<table>atmosphere|body|gas_surface|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
+    r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
+
+_PATH_HELP = ("expected 'atmosphere.<key>', 'body.<key>', 'body.aero_center[k]', "
+              "'booms[i].<key>', 'booms[i].hinge[k]', 'gas_surface.<key>'")
+
+
+def _parse_path(path: Any) -> tuple[str, int | None, str, int | None]:
+    if not isinstance(path, str):
+        raise ConfigError(f"{path!r}: a configuration path must be a string", str(path))
+    m = _PATH_RE.match(path.strip())
+    if m is None:
+        raise ConfigError(f"{path}: unrecognized configuration path; {_PATH_HELP}", path)
+    table = m["table"]
+    boom = None
+    if m["boom"] is not None:
+        table, boom = "booms", int(m["boom"])
+    index = None if m["index"] is None else int(m["index"])
+    return table, boom, m["key"], index
+
+
+def _fields_of(table: str) -> dict[str, _Field]:
+    return {f.name: f for f in {
+        "atmosphere": ATMOSPHERE_FIELDS, "body": BODY_FIELDS, "booms": BOOM_FIELDS,
+        "boom_defaults": BOOM_DEFAULT_FIELDS}.get(table, ())}
+
+
+# --------------------------------------------------------------------------- Config
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class Config:
+    """A validated, fully resolved, immutable configuration.
+
+    Build one with :func:`load_config`, :func:`default_config` or
+    :meth:`Config.with_values`; constructing it directly validates the (already
+    resolved, i.e. without ``boom_defaults``) parts the same way.
+
+    Parameters
+    ----------
+    atmosphere : Mapping
+        ``density`` (kg/m^3), ``speed`` (m/s), ``thermal_speed`` (m/s).
+    body : Mapping
+        ``mass``, ``inertia``, ``area``, ``cd0``, ``cl0``, ``cd_alpha``, ``cl_alpha``,
+        ``aero_center`` (2 entries, m).
+    booms : tuple of Mapping
+        One fully resolved table per boom: ``mass``, ``inertia``, ``length``, ``area``,
+        ``stiffness``, ``damping``, ``hinge`` (2 entries, m), ``rebound``,
+        ``specular_fraction``, ``neutral_angle`` (degrees).
+    gas_surface : Mapping, optional
+        ``model`` (``"paper"``, ``"sentman"`` or ``"schaaf_chambre"``) and that model's
+        parameters.  Default ``{"model": "paper"}``.
+    source : str or None, optional
+        Where the configuration came from (file path), ``None`` for a mapping.
+
+    Attributes
+    ----------
+    n_booms : int
+    batch_shape : tuple of int
+
+    Notes
+    -----
+    Scalar values are stored as ``float``, array values as read-only ``float64`` arrays,
+    vectors as 2-tuples of those, tables as read-only mappings.  Configurations compare
+    equal when all their values (and the gas-surface model) are equal; they are not
+    hashable.
+
+    Examples
+    --------
+    >>> cfg = default_config()
+    >>> cfg.n_booms
+    2
+    >>> cfg.booms[0]["stiffness"], cfg.body["aero_center"]
+    (4.0, (0.0, 0.0))
+    >>> cfg.gas_surface["model"]
+    'paper'
+    """
+
+    atmosphere: Mapping
+    body: Mapping
+    booms: tuple
+    gas_surface: Mapping = field(default_factory=lambda: {"model": "paper"})
+    source: str | None = None
+
+    def __post_init__(self):
+        parts = _normalize({
+            "atmosphere": self.atmosphere,
+            "body": self.body,
+            "booms": list(self.booms) if _is_list(self.booms) else self.booms,
+            "gas_surface": self.gas_surface,
+        })
+        for name, value in parts.items():
+            object.__setattr__(self, name, value)
+        if self.source is not None:
+            object.__setattr__(self, "source", str(self.source))
+
+    # ----------------------------------------------------------------- properties
+
+    @property
+    def n_booms(self) -> int:
+        """Number of booms N.
+
+        Examples
+        --------
+        >>> load_config("paper_4boom").n_booms
+        4
+        """
+        return len(self.booms)
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """Broadcast shape of all values; ``()`` when every value is a scalar.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> cfg = default_config().with_values({
+        ...     "body.area": np.linspace(1, 5, 3)[:, None],
+        ...     "pair.neutral_angle": np.array([45.0, 90.0, 135.0, 180.0])})
+        >>> cfg.batch_shape
+        (3, 4)
+        """
+        return _batch_shape(self.atmosphere, self.body, self.booms, self.gas_surface)
+
+    # ----------------------------------------------------------------- access
+
+    def value(self, path: str):
+        """The value at a configuration path, in configuration units (degrees for angles).
+
+        Parameters
+        ----------
+        path : str
+            ``"atmosphere.<key>"``, ``"body.<key>"``, ``"body.aero_center[k]"``,
+            ``"booms[i].<key>"``, ``"booms[i].hinge[k]"`` or ``"gas_surface.<key>"``
+            (``i`` 0-based).  A vector key without index returns the 2-tuple.
+
+        Returns
+        -------
+        float, numpy.ndarray, tuple or str
+
+        Raises
+        ------
+        ConfigError
+            If the path does not name a value of this configuration (``.key`` = path).
+
+        Examples
+        --------
+        >>> cfg = default_config()
+        >>> cfg.value("atmosphere.density")
+        6.7e-09
+        >>> cfg.value("booms[1].hinge[0]"), cfg.value("booms[0].neutral_angle")
+        (-2.5, 135.0)
+        """
+        table, boom, key, index = _parse_path(path)
+        if table in ("boom_defaults", "pair"):
+            raise ConfigError(
+                f"{path}: a resolved configuration has no {table} values; ask for "
+                "'booms[i].<key>' instead", path)
+        if table == "booms":
+            if boom >= self.n_booms:
+                raise ConfigError(
+                    f"{_label(path, boom)}: boom index {boom} out of range (this configuration has "
+                    f"{self.n_booms} booms, indices 0..{self.n_booms - 1})", path)
+            container = self.booms[boom]
+        else:
+            container = getattr(self, table)
+        if key not in container:
+            raise ConfigError(
+                f"{path}: no such key in {table if boom is None else f'booms[{boom}]'}; "
+                f"available: {', '.join(container)}", path)
+        value = container[key]
+        if index is None:
+            return value
+        if not isinstance(value, tuple):
+            raise ConfigError(f"{path}: {key} is a scalar, it takes no index", path)
+        if index >= len(value):
+            raise ConfigError(f"{path}: index {index} out of range, {key} has 2 entries",
+                              path)
+        return value[index]
+
+    def parameter_array(self, parameters: Sequence[Mapping]) -> np.ndarray:
+        """Pack the configuration into a parameter array in manifest order.
+
+        Parameters
+        ----------
+        parameters : sequence of Mapping
+            The manifest's ``"parameters"`` list: each entry has ``path`` and ``unit``
+            and optionally ``config_unit`` (default: same as ``unit``).  Where
+            ``config_unit == "deg"`` and ``unit == "rad"`` the value is converted to
+            radians; any other unit mismatch is an error.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``float64``, shape ``batch_shape + (len(parameters),)``; every value is
+            broadcast to ``batch_shape``.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown path or an unsupported unit conversion.
+
+        Examples
+        --------
+        >>> params = [
+        ...     {"path": "atmosphere.density", "unit": "kg/m^3", "config_unit": "kg/m^3"},
+        ...     {"path": "booms[0].neutral_angle", "unit": "rad", "config_unit": "deg"},
+        ... ]
+        >>> p = default_config().parameter_array(params)
+        >>> p.shape, bool(np.isclose(p[1], 0.75 * np.pi))
+        ((2,), True)
+        """
+        shape = self.batch_shape
+        entries = list(parameters)
+        out = np.empty(shape + (len(entries),), dtype=np.float64)
+        for j, entry in enumerate(entries):
+            if not _is_table(entry) or "path" not in entry:
+                raise ConfigError(
+                    f"parameters[{j}]: must be a mapping with 'path' and 'unit', got "
+                    f"{_typed(entry)}", None)
+            path = entry["path"]
+            value = self.value(path)
+            if isinstance(value, (tuple, str)):
+                raise ConfigError(
+                    f"{path}: not a single numeric value (give a vector entry such as "
+                    f"'{path}[0]')", path)
+            unit = entry.get("unit")
+            config_unit = entry.get("config_unit", unit)
+            if config_unit != unit:
+                if config_unit == "deg" and unit == "rad":
+                    value = np.deg2rad(value)
+                else:
+                    raise ConfigError(
+                        f"{path}: cannot convert from config_unit {config_unit!r} to unit "
+                        f"{unit!r} (only 'deg' -> 'rad' is supported)", path)
+            out[..., j] = value
+        return out
+
+    # ----------------------------------------------------------------- derive
+
+    def with_values(self, values: Mapping[str, Any]) -> Config:
+        """A new, validated configuration with some values replaced.
+
+        Parameters
+        ----------
+        values : Mapping
+            Path -> new value (scalar, NumPy array, or a 2-sequence for a whole vector).
+            Paths are those of :meth:`value`, plus
+
+            - ``"boom_defaults.<key>"`` / ``"boom_defaults.hinge[k]"``: set the key on
+              every boom;
+            - ``"pair.neutral_angle"``: booms ``2k`` get ``+theta`` and booms ``2k+1``
+              get ``-theta`` (degrees); an error when N is odd.
+
+            ``boom_defaults`` and ``pair`` entries are applied first, so a
+            ``booms[i].<key>`` in the same mapping overrides them (as in the TOML file).
+            Setting ``gas_surface.model`` switches the model; give its parameters in the
+            same mapping.
+
+        Returns
+        -------
+        Config
+            ``self`` is unchanged; the new configuration keeps ``self.source``.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown path or an invalid value (``.key`` names it).
+
+        Examples
+        --------
+        >>> cfg = default_config().with_values({"pair.neutral_angle": 60.0,
+        ...                                     "boom_defaults.hinge[0]": -1.0})
+        >>> [b["neutral_angle"] for b in cfg.booms], [b["hinge"] for b in cfg.booms]
+        ([60.0, -60.0], [(-1.0, 0.0), (-1.0, 0.0)])
+        """
+        if not _is_table(values):
+            raise ConfigError(f"with_values needs a mapping path -> value, got "
+                              f"{_typed(values)}", None)
+        data = self.to_dict()
+        n = self.n_booms
+        parsed = [(path, _parse_path(path), value) for path, value in values.items()]
+        broad = [item for item in parsed if item[1][0] in ("boom_defaults", "pair")]
+        specific = [item for item in parsed if item[1][0] not in ("boom_defaults", "pair")]
+
+        def assign(target: dict, key: str, index: int | None, value: Any, path: str,
+                   table: str):
+            if index is None:
+                target[key] = value
+                return
+            spec = _fields_of(table).get(key)
+            if spec is None or spec.kind != "vector":
+                raise ConfigError(f"{path}: {key} is not a vector, it takes no index", path)
+            if index >= 2:
+                raise ConfigError(f"{path}: index {index} out of range, {key} has 2 entries",
+                                  path)
+            target[key] = list(target[key])
+            target[key][index] = value
+
+        for path, (table, _, key, index), value in broad:
+            if table == "pair":
+                if key != "neutral_angle" or index is not None:
+                    raise ConfigError(f"{path}: unknown pair path; only 'pair.neutral_angle' "
+                                      "exists", path)
+                if n % 2:
+                    raise ConfigError(
+                        f"{path}: needs an even number of booms (pairs 2k, 2k+1), this "
+                        f"configuration has {n}", path)
+                theta = _number(value, path, None, None)
+                for i in range(n):
+                    data["booms"][i]["neutral_angle"] = theta if i % 2 == 0 else -theta
+                continue
+            # boom_defaults
+            if key == NEUTRAL_ANGLE_FIELD.name:
+                raise ConfigError(
+                    f"{path}: neutral_angle is per boom; use 'booms[i].neutral_angle' or "
+                    "'pair.neutral_angle'", path)
+            spec = _fields_of("boom_defaults").get(key)
+            if spec is None:
+                raise ConfigError(
+                    f"{path}: unknown key; expected one of: "
+                    f"{', '.join(f.name for f in BOOM_DEFAULT_FIELDS)}", path)
+            if index is None:
+                _check_field(spec, value, path, None)
+            else:
+                _number(value, path, None, spec.rule)
+            for i in range(n):
+                assign(data["booms"][i], key, index, value, path, "booms")
+
+        for path, (table, boom, key, index), value in specific:
+            if table == "booms":
+                if boom >= n:
+                    raise ConfigError(
+                        f"{_label(path, boom)}: boom index {boom} out of range (this "
+                        f"configuration has {n} booms, indices 0..{n - 1})", path)
+                target = data["booms"][boom]
+            else:
+                target = data[table]
+            if index is not None and key not in target:
+                raise ConfigError(f"{path}: no such vector in {table}", path)
+            assign(target, key, index, value, path, table)
+
+        parts = _normalize(data)
+        return Config(**parts, source=self.source)
+
+    def to_dict(self) -> dict:
+        """The resolved configuration as a plain nested dict in the TOML layout.
+
+        ``booms`` is the list of fully resolved boom tables (no ``boom_defaults``),
+        vectors are 2-element lists, arrays are kept as (copied) NumPy arrays, and
+        ``gas_surface`` is always present.  ``load_config(cfg.to_dict())`` gives an
+        equal configuration.
+
+        Returns
+        -------
+        dict
+
+        Examples
+        --------
+        >>> d = default_config().to_dict()
+        >>> sorted(d)
+        ['atmosphere', 'body', 'booms', 'gas_surface']
+        >>> d["booms"][1]["neutral_angle"], d["body"]["aero_center"]
+        (-135.0, [0.0, 0.0])
+        >>> load_config(d) == default_config()
+        True
+        """
+        return {
+            "atmosphere": {k: _plain(v) for k, v in self.atmosphere.items()},
+            "body": {k: _plain(v) for k, v in self.body.items()},
+            "booms": [{k: _plain(v) for k, v in b.items()} for b in self.booms],
+            "gas_surface": {k: _plain(v) for k, v in self.gas_surface.items()},
+        }
+
+    # ----------------------------------------------------------------- dunder
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Config):
+            return NotImplemented
+        if self.n_booms != other.n_booms or dict(self.gas_surface).keys() != \
+                dict(other.gas_surface).keys():
+            return False
+        if self.gas_surface["model"] != other.gas_surface["model"]:
+            return False
+        mine = list(_iter_values(self.atmosphere, self.body, self.booms, self.gas_surface))
+        theirs = list(_iter_values(other.atmosphere, other.body, other.booms,
+                                   other.gas_surface))
+        return len(mine) == len(theirs) and all(
+            a[0] == b[0] and np.shape(a[2]) == np.shape(b[2]) and np.array_equal(a[2], b[2])
+            for a, b in zip(mine, theirs))
+
+    __hash__ = None  # holds arrays
+
+    def __repr__(self) -> str:
+        return (f"Config(source={self.source!r}, n_booms={self.n_booms}, "
+                f"batch_shape={self.batch_shape}, gas_surface={self.gas_surface['model']!r})")
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def shipped_configs() -> dict[str, Path]:
+    """The configurations shipped with the package.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        Name (file stem, e.g. ``"paper_2boom"``) -> path of the TOML file, sorted by name.
+
+    Examples
+    --------
+    >>> sorted(shipped_configs())[:2]
+    ['paper_2boom', 'paper_4boom']
+    >>> shipped_configs()["paper_2boom"].name
+    'paper_2boom.toml'
+    """
+    if not CONFIG_DIR.is_dir():
+        return {}
+    return {p.stem: p for p in sorted(CONFIG_DIR.glob("*.toml"))}
+
+
+def _resolve_file(source: str | Path) -> Path:
+    path = Path(source).expanduser()
+    if path.is_file():
+        return path
+    shipped = shipped_configs()
+    bare = Path(source)
+    if bare.parent == Path(".") and str(bare) not in ("", "."):
+        stem = bare.name[:-5] if bare.name.endswith(".toml") else bare.name
+        if stem in shipped:
+            return shipped[stem]
+    names = ", ".join(f"{n} ({n}.toml)" for n in shipped) or "none"
+    raise ConfigFileNotFoundError(
+        f"{source}: configuration file not found, and not the name of a shipped "
+        f"configuration; shipped configurations: {names}", None)
+
+
+def load_config(source: str | Path | Mapping) -> Config:
+    """Load and validate a configuration.
+
+    Parameters
+    ----------
+    source : str, pathlib.Path or Mapping
+        A path to a TOML file; or, when no such file exists, the name of a shipped
+        configuration with or without ``.toml`` (see :func:`shipped_configs`); or a
+        nested mapping with the TOML structure (``atmosphere``, ``body``,
+        optional ``boom_defaults``, ``booms`` = list of tables, optional
+        ``gas_surface``), whose values may be NumPy arrays.
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigFileNotFoundError
+        When the file does not exist and is not a shipped name (lists the shipped
+        names); also a ``FileNotFoundError``.
+    ConfigError
+        For a TOML syntax error (message has the file name and tomllib's message,
+        ``.key`` is ``None``) or any invalid content (``.key`` names the key).
+
+    Examples
+    --------
+    >>> load_config("paper_4boom.toml").n_booms
+    4
+    >>> cfg = load_config({
+    ...     "atmosphere": {"density": 0.0, "speed": 8300.0, "thermal_speed": 640.0},
+    ...     "body": {"mass": 500.0, "inertia": 11080.0, "area": 3.0, "cd0": 2.0,
+    ...              "cl0": 0.0, "cd_alpha": 0.0, "cl_alpha": 0.0,
+    ...              "aero_center": [0.0, 0.0]},
+    ...     "boom_defaults": {"mass": 1.0, "inertia": 8.333333333333334, "length": 10.0,
+    ...                       "area": 0.2, "stiffness": 4.0, "damping": 1.0,
+    ...                       "hinge": [-2.5, 0.0], "rebound": 0.5,
+    ...                       "specular_fraction": 0.2},
+    ...     "booms": [{"neutral_angle": 135.0}, {"neutral_angle": -135.0, "area": 0.3}],
+    ... })
+    >>> cfg.booms[1]["area"], cfg.source is None
+    (0.3, True)
+    """
+    if isinstance(source, Mapping):
+        return Config(**_normalize(source), source=None)
+    if not isinstance(source, (str, Path)):
+        raise ConfigError(
+            f"load_config needs a path, a shipped configuration name or a mapping, got "
+            f"{_typed(source)}", None)
+    path = _resolve_file(source)
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: invalid TOML: {err}", None) from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{path}: invalid TOML: not UTF-8 text ({err})", None) from err
+    return Config(**_normalize(raw), source=str(path))
+
+
+def default_config() -> Config:
+    """The nominal two-boom configuration of the paper (``paper_2boom``).
+
+    Returns
+    -------
+    Config
+
+    Examples
+    --------
+    >>> cfg = default_config()
+    >>> cfg.n_booms, cfg.value("body.area")
+    (2, 3.0)
+    """
+    return load_config(DEFAULT_CONFIG_NAME)

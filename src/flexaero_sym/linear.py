@@ -1,0 +1,203 @@
+"""Linear models about an operating point: A, B, F0, eigenvalues, static deflection.
+
+The generated kernels give the pieces M, f, ∂(f − M θ̈)/∂θ, ∂f/∂θ̇, ∂f/∂u; this module
+solves with M numerically (one batched LU for all right-hand sides) and assembles
+
+    A = [[0, I], [M⁻¹ ∂E/∂θ, M⁻¹ ∂f/∂θ̇]],  B = [0; M⁻¹ ∂f/∂u],  F0 = [0; θ̈_op].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
+# coefficients contain |sin α|, whose derivative jumps there.
+EDGE_ON_TOLERANCE = 1e-9
+# A is called singular (no static deflection) when its reciprocal condition number is below this.
+SINGULAR_RCOND = 1e-13
+
+
+class EdgeOnError(ValueError):
+    """A boom is edge-on to the flow, where the aerodynamics is not differentiable."""
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """``ẋ = A (x − x_op) + B u + F0`` stacked over a batch of configurations.
+
+    Attributes
+    ----------
+    A : ndarray, shape (..., 2N+2, 2N+2)
+    B : ndarray, shape (..., 2N+2, 1)
+    F0 : ndarray, shape (..., 2N+2)
+        Constant term: the accelerations at the operating point (zero at a trim point).
+    x_op : ndarray, shape (..., 2N+2)
+        The operating point.
+    state_names : tuple of str
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    F0: np.ndarray
+    x_op: np.ndarray
+    state_names: tuple
+    info: dict = field(default_factory=dict)
+
+    @property
+    def batch_shape(self) -> tuple:
+        return self.A.shape[:-2]
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[-1]
+
+    def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of A sorted by real part, then imaginary part.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> lin = fx.load_model(2).linearize(fx.default_config())
+        >>> bool(lin.eigenvalues().real.max() < 0)
+        True
+        """
+        return np.sort(np.linalg.eigvals(self.A), axis=-1)
+
+    def max_real_eigenvalue(self) -> np.ndarray:
+        """Largest real part of the eigenvalues of A (stable when < 0)."""
+        return np.linalg.eigvals(self.A).real.max(axis=-1)
+
+    def static_deflection(self, degrees: bool = False) -> np.ndarray:
+        """Angles of the linear steady state ``x_ss = x_op − A⁻¹ F0`` (θ_b, θ_1..θ_N).
+
+        NaN where A is singular (for example the free hub in free space, ρ = 0).
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> lin = fx.load_model(2).linearize(fx.default_config())
+        >>> lin.static_deflection(degrees=True).round(4).tolist()
+        [-0.0, 4.2352, -4.2352]
+        """
+        n_q = self.n_states // 2
+        singular = _reciprocal_condition(self.A) < SINGULAR_RCOND
+        safe_A = np.where(singular[..., None, None], np.eye(self.n_states), self.A)
+        steady = self.x_op - np.linalg.solve(safe_A, self.F0[..., None])[..., 0]
+        angles = np.where(singular[..., None], np.nan, steady[..., :n_q])
+        return np.degrees(angles) if degrees else angles
+
+    def to_control(self):
+        """A python-control ``StateSpace`` (outputs: the full state) of one configuration.
+
+        Raises
+        ------
+        ImportError
+            When python-control is not installed (``pip install flexaero-sym[control]``).
+        ValueError
+            For a batched model: index it first with :meth:`select`.
+        """
+        try:
+            import control
+        except ImportError as exc:
+            raise ImportError("to_control() needs python-control: pip install 'flexaero-sym[control]'") from exc
+        if self.batch_shape:
+            raise ValueError(f"to_control() needs one configuration; this model is batched {self.batch_shape}: "
+                             "use .select(index) first")
+        n = self.n_states
+        return control.ss(self.A, self.B, np.eye(n), np.zeros((n, 1)),
+                          states=list(self.state_names), inputs=["u"], outputs=list(self.state_names))
+
+    def select(self, index) -> "LinearModel":
+        """The linear model of one point (or a sub-batch) of a batched model."""
+        return LinearModel(self.A[index], self.B[index], self.F0[index], self.x_op[index],
+                           self.state_names, self.info)
+
+
+def _reciprocal_condition(A: np.ndarray) -> np.ndarray:
+    s = np.linalg.svd(A, compute_uv=False)
+    return s[..., -1] / s[..., 0]
+
+
+def check_not_edge_on(model, q, qd, p, density) -> None:
+    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0."""
+    alpha = model.boom_flow_angle(q, qd, p)
+    edge_on = (np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE) & (np.asarray(density)[..., None] > 0)
+    if np.any(edge_on):
+        boom = int(np.argwhere(edge_on)[0][-1])
+        raise EdgeOnError(
+            f"booms[{boom}].neutral_angle (boom {boom + 1}): the boom is edge-on to the flow "
+            f"(flow angle {np.degrees(alpha[edge_on][0]):.6g} deg); the flat-plate aerodynamics "
+            "has a kink there (|sin alpha|) and cannot be linearized. Move the boom off 0/180 deg, "
+            "or set atmosphere.density = 0 for free space.")
+
+
+def assemble(model, q, p, qdd=None) -> LinearModel:
+    """Linear model about angles ``q`` (rates zero) for parameter array ``p``."""
+    batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
+    q = np.broadcast_to(q, batch + q.shape[-1:])
+    qd = np.zeros_like(q)
+    u = np.zeros(batch)
+    mass = model.mass_matrix(q, p)
+    f = model.forcing(q, qd, u, p)
+    if qdd is None:
+        qdd = np.linalg.solve(mass, f[..., None])[..., 0]
+    stiffness = model.jacobian_q(q, qd, qdd, u, p)
+    damping = model.jacobian_qd(q, qd, p)
+    control_column = model.jacobian_u(q, p)
+    n = q.shape[-1]
+    # One factorization for every right-hand side.
+    rhs = np.concatenate([stiffness, damping, control_column[..., None]], axis=-1)
+    solved = np.linalg.solve(mass, rhs)
+    A = np.zeros(batch + (2 * n, 2 * n))
+    A[..., :n, n:] = np.eye(n)
+    A[..., n:, :n] = solved[..., :, :n]
+    A[..., n:, n:] = solved[..., :, n:2 * n]
+    B = np.zeros(batch + (2 * n, 1))
+    B[..., n:, 0] = solved[..., :, 2 * n]
+    F0 = np.zeros(batch + (2 * n,))
+    F0[..., n:] = qdd
+    x_op = np.concatenate([q, qd], axis=-1)
+    return LinearModel(A, B, F0, x_op, model.state_names)
+
+
+def linearize(model, cfg, point: str = "neutral") -> LinearModel:
+    """Linearize ``model`` for configuration ``cfg`` (arrays in ``cfg`` give a batch).
+
+    Parameters
+    ----------
+    model : flexaero_sym.models.Model
+    cfg : flexaero_sym.config.Config
+    point : {"neutral"}
+        ``"neutral"``: θ = 0, θ̇ = 0 as in the paper (F0 holds the constant accelerations
+        there). ``"trim"`` is not available yet.
+
+    Returns
+    -------
+    LinearModel
+
+    Raises
+    ------
+    EdgeOnError
+        If a boom is edge-on to the flow in an atmosphere (ρ > 0).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> lin = fx.load_model(cfg.n_booms).linearize(cfg)
+    >>> lin.A.shape, lin.B.shape
+    ((6, 6), (6, 1))
+    """
+    p = model.parameter_array(cfg)
+    q = np.zeros(p.shape[:-1] + (model.n_q,))
+    density = p[..., model.parameter_names.index("rho")]
+    if point == "neutral":
+        check_not_edge_on(model, q, np.zeros_like(q), p, density)
+        return assemble(model, q, p)
+    if point == "trim":
+        raise NotImplementedError(
+            "point='trim' (the nonlinear static equilibrium) is not available yet: it arrives with "
+            "nonlinear simulation; use point='neutral' (the paper's operating point)")
+    raise ValueError(f"point must be 'neutral' or 'trim', got {point!r}")
