@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 19f72f8daaef0cacbd2d2cc4d2379a3bc2fa6f762a70161c452be85855571fe2
+// Input hash (sha256 of derive/ sources and N): 2d3069190df2beb1b7931ab9ca37e0679308fd5be81d8dd021eeb0d512332169
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   321

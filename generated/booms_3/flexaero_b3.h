@@ -2,7 +2,7 @@
 // Model: hub + 3 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): b55777358459c11f513246bf7d267f9db4a71214b2f2611b57ec4eaa65d14c7e
+// Input hash (sha256 of derive/ sources and N): c959cd5a46abc054ae4f154c412ff64c10e9232ee6bc86e5fc7992379ff6a2f7
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               197
 //   forcing                   463

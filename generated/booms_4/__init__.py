@@ -2,7 +2,7 @@
 # Model: hub + 4 hinged boom(s), gas-surface model "paper" (MODEL.md).
 # Generator version: 0.1.0
 # SymPy version: 1.14.0
-# Input hash (sha256 of derive/ sources and N): f94e76f166c9f25be11d1adcfbe9225a23f88e45bfa6151a8fc154a8c1a4857b
+# Input hash (sha256 of derive/ sources and N): 2c6ad19031c082a706b0465f600d91f5bd210c2f2ee51694e6e0e5fe848598d4
 # Operation counts after CSE (sympy count_ops):
 #   mass_matrix               271
 #   forcing                   605
