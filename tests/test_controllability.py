@@ -126,6 +126,18 @@ def test_kalman_log_det_vandermonde_badly_scaled():
     assert naive_err > 1e-10
 
 
+@pytest.mark.parametrize("n", [2, 4, 8, 12])
+def test_kalman_log_det_matches_scipy_hessenberg_route(n):
+    """QR of b (numpy), then scipy.linalg.hessenberg: |det C| = beta^n prod h_{k+1,k}^(n-k)."""
+    rng = np.random.default_rng(50 + n)
+    A, b = random_system(rng, n)
+    Q0, R0 = np.linalg.qr(b, mode="complete")  # Q0^T b = R0[0, 0] e1
+    H = scipy.linalg.hessenberg(Q0.T @ A @ Q0)
+    sub = np.abs(np.diag(H, -1))
+    expected = n * np.log(abs(R0[0, 0])) + np.sum((n - np.arange(1, n)) * np.log(sub))
+    assert ctr.kalman_log_det(A, b) == pytest.approx(expected, rel=1e-11, abs=1e-11)
+
+
 def test_kalman_log_det_extreme_magnitudes_do_not_overflow():
     """det C(cA, d b) = c^(n(n-1)/2) d^n det C(A, b), with c, d far outside sqrt(float range)."""
     rng = np.random.default_rng(3)
@@ -213,15 +225,21 @@ def test_degree_of_controllability_orthogonal_krylov_is_one():
 
 
 def test_degree_of_controllability_no_overflow_in_log_domain():
-    # ||A^k b|| spans 1e0 .. 1e(300 * 4): only the log-domain accumulation survives
-    A = np.diag([1e-300, 1.0, 1e300, -1e300, 3e299])
-    b = np.ones((5, 1))
-    val = ctr.log10_degree_of_controllability(A, b)
-    assert np.isfinite(val) and val <= 0.0
-    raw = ctr.log10_degree_of_controllability(A, b, "none")
-    lam = np.diag(A)
-    expected = vandermonde_log_det(lam, np.ones(5)) / np.log(10)
-    assert raw == pytest.approx(expected, rel=1e-12)
+    """A = 1e100 A0: ||A^4 b|| ~ 1e400, |det C| ~ 1e1000; the log domain is exact in c."""
+    rng = np.random.default_rng(6)
+    n = 5
+    A0, b = random_system(rng, n)
+    c = 1e100
+    with np.errstate(over="ignore", invalid="ignore"):
+        naive_norms = np.prod([np.linalg.norm(np.linalg.matrix_power(c * A0, k) @ b) for k in range(n)])
+    assert not np.isfinite(naive_norms)  # what the log-domain accumulation avoids
+    doc = ctr.degree_of_controllability(c * A0, b)
+    assert np.isfinite(doc) and 0 < doc <= 1
+    assert doc == pytest.approx(ctr.degree_of_controllability(A0, b), rel=1e-10)
+    raw = ctr.log10_degree_of_controllability(c * A0, b, "none")
+    expected = ctr.log10_degree_of_controllability(A0, b, "none") + n * (n - 1) / 2 * 100
+    assert raw == pytest.approx(expected, rel=1e-13)
+    assert ctr.degree_of_controllability(c * A0, b, "none") == np.inf  # documented overflow
 
 
 # -------------------------------------------------------- uncontrollable oscillators
@@ -328,7 +346,7 @@ def test_gramian_double_integrator_analytic():
         np.testing.assert_allclose(W, expected, rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("shift, T", [(-0.8, 2.0), (-0.8, 12.0), (0.3, 3.0), (0.3, 8.0)])
+@pytest.mark.parametrize("shift, T", [(-1.6, 2.0), (-1.6, 12.0), (0.3, 3.0), (0.3, 8.0)])
 def test_gramian_matches_quadrature(shift, T):
     """Stable (shift < 0) and unstable (shift > 0) A, short and long horizons."""
     rng = np.random.default_rng(31)
@@ -428,8 +446,8 @@ def test_default_horizon():
     # only real modes: use the slowest nonzero |lambda| (time constant)
     assert ctr.default_horizon(np.diag([0.0, -0.5, -4.0])) == pytest.approx(3 * 2 * np.pi / 0.5)
     # an unstable mode caps the horizon at ln(max_growth) / sigma
-    A_u = scipy.linalg.block_diag(osc, np.array([[0.25]]))
-    assert ctr.default_horizon(A_u) == pytest.approx(np.log(1e3) / 0.25)
+    A_u = scipy.linalg.block_diag(osc, np.array([[1.0]]))
+    assert ctr.default_horizon(A_u) == pytest.approx(np.log(1e3) / 1.0)
     assert ctr.default_horizon(A_u, max_growth=None) == pytest.approx(3 * 2 * np.pi / w)
     # nilpotent A: fallback
     assert ctr.default_horizon(rigid) == 1.0

@@ -102,19 +102,26 @@ def _scale_pow2(X, e):
     return np.ldexp(X, e)
 
 
+def _norm(x):
+    """2-norm over the last axis without overflow/underflow of the squares."""
+    big = np.max(np.abs(x), axis=-1)
+    safe = np.where(big > 0, big, 1.0)
+    return big * np.linalg.norm(x / safe[..., None], axis=-1)
+
+
 def _householder(x):
     """Stacked Householder vectors.
 
     For ``x`` of shape ``(..., r)`` return a unit vector ``v`` (zero where ``x = 0``)
     and ``alpha = ||x||`` such that ``(I - 2 v v^H) x = -phase(x_0) alpha e_1``.
     """
-    alpha = np.linalg.norm(x, axis=-1)
+    alpha = _norm(x)
     x0 = x[..., 0]
     ax0 = np.abs(x0)
     phase = np.where(ax0 > 0, x0 / np.where(ax0 > 0, ax0, 1.0), 1.0)
     v = x.copy()
     v[..., 0] = x0 + phase * alpha
-    vnorm = np.linalg.norm(v, axis=-1)[..., None]
+    vnorm = _norm(v)[..., None]
     v = np.divide(v, vnorm, out=np.zeros_like(v), where=vnorm > 0)
     return v, alpha
 
@@ -154,16 +161,15 @@ def _log_krylov_norms(A, b):
     n = A.shape[-1]
     out = np.empty(A.shape[:-2] + (n,))
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.linalg.norm(b, axis=-1)
+        s = _norm(b)
         out[..., 0] = np.log(s)
         v = np.divide(b, s[..., None], out=np.zeros_like(b), where=s[..., None] > 0)
         for k in range(1, n):
             v = (A @ v[..., :, None])[..., 0]
-            s = np.linalg.norm(v, axis=-1)
+            s = _norm(v)
             out[..., k] = out[..., k - 1] + np.log(s)
             v = np.divide(v, s[..., None], out=np.zeros_like(v), where=s[..., None] > 0)
-    # once a Krylov vector vanishes all later ones do
-    return out
+    return out  # once a Krylov vector vanishes, all later entries are -inf
 
 
 # ------------------------------------------------------------------- Kalman matrix
@@ -247,9 +253,20 @@ def kalman_log_det(A, B):
     The orthogonal reduction is backward stable, so the result is the exact log-det
     of a system within ``O(eps)`` (normwise) of the given one.  Forming ``C`` and
     calling ``det`` is not: its columns ``A^k b`` differ by many orders of magnitude
-    and become nearly parallel.  Before the reduction, ``A`` and ``b`` are scaled by
-    exact powers of two (``det C(2^a A, 2^c b) = 2^(a n(n-1)/2 + c n) det C(A, b)``),
-    so neither overflow nor underflow occurs for extreme magnitudes.
+    and become nearly parallel.  Two exact (powers-of-two, rounding-free)
+    transformations precede the reduction and are undone in the log:
+
+    * diagonal balancing ``A = D A_bal D^-1`` (``scipy.linalg.matrix_balance``), so
+      ``C(A, b) = D C(A_bal, D^-1 b)``; this makes the normwise backward error small
+      relative to every entry for badly scaled state units (e.g. angles next to
+      large rates);
+    * scaling to unit magnitude, ``det C(2^a A, 2^c b) = 2^(a n(n-1)/2 + c n) det C(A, b)``,
+      so neither overflow nor underflow occurs for extreme magnitudes.
+
+    The accuracy is normwise: the result is exact for ``A + dA`` with ``||dA|| ~ eps
+    ||A_bal||``, so it is limited where ``det C`` is sensitive to such perturbations,
+    e.g. eigenvalues separated by less than ``~ eps ||A||`` (graded spectra spanning
+    more than ~1e13).
 
     Under a similarity ``A' = T A T^-1``, ``b' = T b`` one has ``C' = T C``, hence
     ``log|det C'| = log|det C| + log|det T|``: the raw value depends on the state
@@ -274,16 +291,25 @@ def kalman_log_det(A, B):
     A, B = _as_system(A, B)
     b = _single_input(B, "kalman_log_det")
     n = A.shape[-1]
-    # exact power-of-two scaling (no rounding) to keep norms in range
-    ea = _pow2_exponent(A, (-2, -1))
-    eb = _pow2_exponent(b, -1)
-    As = _scale_pow2(A, -ea[..., None, None])
-    bs = _scale_pow2(b, -eb[..., None])
+    batch = A.shape[:-2]
+    if 0 in batch:
+        return np.empty(batch)
+    # 1. diagonal balancing A = D A_bal D^-1 (D = diag of powers of two, exact), so
+    #    C(A, b) = D C(A_bal, D^-1 b) and log|det C| gains sum(log d_i)
+    A_bal, D = scipy.linalg.matrix_balance(A, permute=False, separate=False)
+    d = np.real(np.diagonal(np.asarray(D), axis1=-2, axis2=-1))
+    b_bal = b / d
+    log_d = np.sum(np.log(d), axis=-1)
+    # 2. exact power-of-two scaling of A_bal and b_bal to unit magnitude
+    ea = _pow2_exponent(A_bal, (-2, -1))
+    eb = _pow2_exponent(b_bal, -1)
+    As = _scale_pow2(np.asarray(A_bal, dtype=A.dtype), -ea[..., None, None])
+    bs = _scale_pow2(b_bal, -eb[..., None])
     beta, sub = _krylov_subdiagonals(As, bs)
     weights = np.arange(n - 1, 0, -1, dtype=float)  # n - k for k = 1..n-1
     with np.errstate(divide="ignore", invalid="ignore"):
         logdet = n * np.log(beta) + np.sum(weights * np.log(sub), axis=-1)
-    logdet = logdet + _LN2 * (ea * (n * (n - 1) / 2.0) + eb * n)
+    logdet = logdet + _LN2 * (ea * (n * (n - 1) / 2.0) + eb * n) + log_d
     return logdet
 
 
@@ -365,7 +391,8 @@ def degree_of_controllability(A, B, normalize="hadamard"):
     ...                 degree_of_controllability(A2, b)))
     True
     """
-    return np.exp(_log_doc(A, B, normalize))
+    with np.errstate(over="ignore"):  # "none" may overflow to inf, as documented
+        return np.exp(_log_doc(A, B, normalize))
 
 
 def log10_degree_of_controllability(A, B, normalize="hadamard"):
@@ -582,8 +609,9 @@ def finite_horizon_gramian(A, B, horizon):
 
     Q = B @ _ct(B)
     AH = _ct(A)
-    growth = np.max(np.linalg.norm(A, ord=1, axis=(-2, -1)) * T)
-    s = int(np.ceil(np.log2(growth))) if growth > 1.0 else 0
+    growth = np.linalg.norm(A, ord=1, axis=(-2, -1)) * T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(growth > 1.0, np.ceil(np.log2(growth)), 0.0).astype(int)
     tau = np.ldexp(T, -s)[..., None, None]
 
     M = np.zeros(batch + (2 * n, 2 * n), dtype=A.dtype)
@@ -595,9 +623,11 @@ def finite_horizon_gramian(A, B, horizon):
     F22 = F[..., n:, n:]  # e^{A^H tau}
     W = _ct(F22) @ F12
     Phi = _ct(F22)  # e^{A tau}
-    for _ in range(s):
-        W = W + Phi @ W @ _ct(Phi)
-        Phi = Phi @ Phi
+    s = s[..., None, None]
+    for j in range(int(np.max(s, initial=0))):
+        todo = j < s  # each point doubles exactly s_i times
+        W = np.where(todo, W + Phi @ W @ _ct(Phi), W)
+        Phi = np.where(todo, Phi @ Phi, Phi)
     return 0.5 * (W + _ct(W))
 
 
@@ -749,9 +779,10 @@ def default_horizon(A, periods=3.0, rtol=1e-6, max_growth=1e3, fallback=1.0):
     hinge on ``k = 4 N m/rad``, hub pitch a rigid-body mode) the slowest mode is the
     boom mode at ``~0.35 rad/s`` and this gives ``T ~ 54 s``.  In the aeroassist the
     boom drag adds a weak weathervane stiffness to the whole craft, whose pitch mode
-    can be far slower (order ``0.01 rad/s``, estimated, not computed here); the
-    default then follows it and is correspondingly longer.  For comparisons across
-    a sweep use one horizon for all points.
+    is far slower (about ``0.011 rad/s`` for the nominal two-boom case, period
+    ~9 min); the default follows it, ``T ~ 1.7e3 s``, so the Gramian also sees the
+    rigid-body-like pitch response that the wheel mainly excites.  For comparisons
+    across a sweep use one horizon for all points.
 
     Examples
     --------
