@@ -96,9 +96,14 @@ class Graph:
         return [s for s in self.definitions if s in needed]
 
     def expand(self, expr):
-        """``expr`` with every intermediate substituted (for LaTeX and for tests only)."""
+        """``expr`` with every intermediate substituted (for LaTeX, baselines and tests only).
+
+        Substitutes bottom-up with memoization, so shared sub-trees stay shared objects;
+        the printed or counted result is the full, un-CSE'd tree.
+        """
         expr = sp.sympify(expr)
-        order = self.closure([expr])
-        for s in reversed(order):
-            expr = expr.xreplace({s: self.definitions[s]})
-        return expr
+        expanded: dict = {}
+        for s in self.closure([expr]):
+            definition = self.definitions[s]
+            expanded[s] = definition.xreplace({t: expanded[t] for t in definition.free_symbols if t in expanded})
+        return expr.xreplace({t: expanded[t] for t in expr.free_symbols if t in expanded})

@@ -2,7 +2,7 @@
 # Model: hub + 2 hinged boom(s), gas-surface model "paper" (MODEL.md).
 # Generator version: 0.1.0
 # SymPy version: 1.14.0
-# Input hash (sha256 of derive/ sources and N): 2d3069190df2beb1b7931ab9ca37e0679308fd5be81d8dd021eeb0d512332169
+# Input hash (sha256 of derive/ sources and N): c5877ff65930ec13e7e1bfdfab6672a69ec1748cf0a2fe5cf4ae4b03e2c003d1
 # Operation counts after CSE (sympy count_ops):
 #   mass_matrix               127
 #   forcing                   321

@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2c6ad19031c082a706b0465f600d91f5bd210c2f2ee51694e6e0e5fe848598d4
+// Input hash (sha256 of derive/ sources and N): ae3a019c0abc01d0d68963e962a576e744154548b1f79aa53c0e275c4ebbf434
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   605

@@ -73,6 +73,94 @@ def cmd_linearize(args) -> int:
     return 0
 
 
+def _parse_x0(text, state_names) -> np.ndarray:
+    """``--x0`` (comma-separated, degrees and deg/s, state order) to a state in rad, rad/s."""
+    n = len(state_names)
+    expected = f"{n} comma-separated numbers ({', '.join(state_names)}; deg and deg/s)"
+    if text is None:
+        return np.zeros(n)
+    parts = [part.strip() for part in text.split(",")]
+    if len(parts) != n:
+        raise CommandError(f"--x0: expected {expected}, got {len(parts)} value(s): {text!r}")
+    values = []
+    for part in parts:
+        try:
+            value = float(part)
+        except ValueError:
+            raise CommandError(f"--x0: {part!r} is not a number (expected {expected})") from None
+        if not np.isfinite(value):
+            raise CommandError(f"--x0: {part!r} is not finite (expected {expected})")
+        values.append(value)
+    return np.radians(values)
+
+
+def cmd_simulate(args) -> int:
+    from .simulate import simulate
+
+    cfg = config_module.load_config(args.config)
+    if cfg.batch_shape:
+        raise CommandError("simulate takes one configuration (no array values)")
+    if not (np.isfinite(args.t_end) and args.t_end > 0):
+        raise CommandError(f"--t-end must be a finite number > 0, got {args.t_end!r}")
+    if args.samples < 2:
+        raise CommandError(f"--samples must be >= 2, got {args.samples}")
+    state_names = load_model(cfg.n_booms, backend="numpy").state_names
+    x0 = _parse_x0(args.x0, state_names)
+    result = simulate(cfg, args.t_end, x0=x0, backend=args.backend,
+                      t_eval=np.linspace(0.0, args.t_end, args.samples))
+    if args.csv:
+        result.write_csv(args.csv)
+    if args.plot:
+        result.plot(args.plot)
+    if args.json:
+        print(json.dumps(result.to_json()))
+        return 0
+    n_q = len(state_names) // 2
+    print(f"{cfg.n_booms}-boom configuration {cfg.source or ''}: simulated 0..{args.t_end:g} s "
+          f"({result.nfev} right-hand sides, backend {result.backend})")
+    print("final angles (deg):", ", ".join(
+        f"{name}={v:.6f}" for name, v in zip(state_names[:n_q], np.degrees(result.theta[-1]))))
+    print(f"energy {result.energy[0]:.9e} -> {result.energy[-1]:.9e} J, angular momentum "
+          f"{result.angular_momentum[0]:.9e} -> {result.angular_momentum[-1]:.9e} kg m^2/s")
+    for label, path in (("csv", args.csv), ("plot", args.plot)):
+        if path:
+            print(f"{label}: {path}")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    import time
+
+    from .sweep import SAVE_FORMATS, parse_grid_spec, save_dataset, sweep
+
+    if Path(args.out).suffix.lower() not in SAVE_FORMATS:
+        raise CommandError(f"--out {args.out}: unsupported file type; use {' or '.join(SAVE_FORMATS)}")
+    grid = {}
+    for item in args.grid:
+        path, sep, spec = item.partition("=")
+        try:
+            if not sep or not path.strip():
+                raise ValueError("expected PATH=SPEC, e.g. body.area=geomspace:0.1:300:60")
+            if path.strip() in grid:
+                raise ValueError(f"{path.strip()} is given twice")
+            grid[path.strip()] = parse_grid_spec(spec)
+        except ValueError as exc:
+            raise CommandError(f"--grid {item!r}: {exc}") from None
+    cfg = config_module.load_config(args.config)
+    start = time.perf_counter()
+    ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size,
+               progress=False if args.no_progress else None, horizon=args.horizon)
+    seconds = time.perf_counter() - start
+    save_dataset(ds, args.out)
+    n, edge_on = ds.attrs["n_points"], ds.attrs["n_edge_on"]
+    shape = " x ".join(f"{p} ({ds.sizes[p]})" for p in grid)
+    stable = float((ds["max_real_eigenvalue"] < 0).sum()) / max(n - edge_on, 1)
+    print(f"sweep of {n} points [{shape}] in {seconds:.2f} s ({n / max(seconds, 1e-9):.0f} points/s); "
+          f"stable (max Re(lambda) < 0): {100 * stable:.1f} % of {n - edge_on} evaluated"
+          + (f", {edge_on} edge-on points NaN" if edge_on else "") + f" -> {args.out}")
+    return 0
+
+
 def cmd_latex(args) -> int:
     source = find_model_dir(args.booms) / "equations.tex"
     if not args.pdf:
@@ -121,6 +209,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
     p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
     p.set_defaults(func=cmd_linearize)
+
+    p = sub.add_parser("simulate", help="integrate the nonlinear equations (with the linear response)")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration (paper_2boom, paper_4boom)")
+    p.add_argument("--t-end", type=float, required=True, metavar="T", help="final time, s")
+    p.add_argument("--x0", default=None, metavar="X0",
+                   help="initial state, comma-separated in state order (theta_b, theta_1..theta_N in deg, "
+                        "then their rates in deg/s; default zeros); write --x0=-5,... for a leading minus")
+    p.add_argument("--samples", type=int, default=1001, metavar="K",
+                   help="number of evenly spaced output times (default 1001)")
+    p.add_argument("--csv", default=None, metavar="FILE", help="write one row per time sample")
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="save a figure (nonlinear vs linear)")
+    p.add_argument("--json", action="store_true",
+                   help="print {t, theta_deg, theta_dot_deg_s, energy, angular_momentum}")
+    p.add_argument("--backend", choices=("numpy", "c"), default="c")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("sweep", help="stability, deflection and controllability over a parameter grid")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration")
+    p.add_argument("--grid", action="append", required=True, metavar="PATH=SPEC",
+                   help="a swept configuration path and its values: linspace:a:b:n, geomspace:a:b:n, "
+                        "arange:a:b:step or values:v1,v2,... (repeat for more dimensions)")
+    p.add_argument("--out", required=True, help="result file: .nc (NetCDF) or .csv (one row per point)")
+    p.add_argument("--backend", choices=("numpy", "c"), default="c")
+    p.add_argument("--chunk-size", type=int, default=None, help="points evaluated together (default: from N)")
+    p.add_argument("--horizon", type=float, default=None, help="Gramian horizon, s (default: from the base)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("latex", help="the derived equations as LaTeX (or a PDF with --pdf)")
     p.add_argument("booms", type=int, metavar="N")

@@ -169,9 +169,11 @@ def linearize(model, cfg, point: str = "neutral") -> LinearModel:
     ----------
     model : flexaero_sym.models.Model
     cfg : flexaero_sym.config.Config
-    point : {"neutral"}
+    point : {"neutral", "trim"}
         ``"neutral"``: θ = 0, θ̇ = 0 as in the paper (F0 holds the constant accelerations
-        there). ``"trim"`` is not available yet.
+        there). ``"trim"``: the static equilibrium θ* of the nonlinear model found by
+        :func:`flexaero_sym.trim.trim` (F0 = 0; ``info`` holds ``trim_iterations``,
+        ``trim_residual`` (rad/s²) and ``trim_pinned_hub``).
 
     Returns
     -------
@@ -180,7 +182,9 @@ def linearize(model, cfg, point: str = "neutral") -> LinearModel:
     Raises
     ------
     EdgeOnError
-        If a boom is edge-on to the flow in an atmosphere (ρ > 0).
+        If a boom is edge-on to the flow in an atmosphere (ρ > 0) at the operating point.
+    flexaero_sym.trim.TrimError
+        For ``point="trim"`` when the Newton iteration does not converge.
 
     Examples
     --------
@@ -197,7 +201,12 @@ def linearize(model, cfg, point: str = "neutral") -> LinearModel:
         check_not_edge_on(model, q, np.zeros_like(q), p, density)
         return assemble(model, q, p)
     if point == "trim":
-        raise NotImplementedError(
-            "point='trim' (the nonlinear static equilibrium) is not available yet: it arrives with "
-            "nonlinear simulation; use point='neutral' (the paper's operating point)")
+        from .trim import trim
+
+        result = trim(model, cfg)
+        check_not_edge_on(model, result.theta, np.zeros_like(result.theta), p, density)
+        lin = assemble(model, result.theta, p, qdd=np.zeros_like(result.theta))
+        lin.info.update(point="trim", trim_iterations=result.iterations,
+                        trim_residual=result.residual, trim_pinned_hub=result.pinned_hub)
+        return lin
     raise ValueError(f"point must be 'neutral' or 'trim', got {point!r}")

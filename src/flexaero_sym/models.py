@@ -185,6 +185,7 @@ class Model:
         self.parameters = self.manifest["parameters"]
         self.state_names = tuple(self.manifest["state_names"])
         self._functions = {f["name"]: f for f in self.manifest["functions"]}
+        self._vector_length = {"q": self.n_q, "qd": self.n_q, "qdd": self.n_q, "p": len(self.parameters)}
         if backend == "numpy":
             self._kernels = _NumpyKernels(self.directory, self.n_booms)
         elif backend == "c":
@@ -204,7 +205,14 @@ class Model:
         function = self._functions[name]
         if len(args) != len(function["args"]):
             raise TypeError(f"{name} takes {function['args']}, got {len(args)} arguments")
-        return self._kernels(function, [np.asarray(a, dtype=np.float64) for a in args])
+        arrays = [np.asarray(a, dtype=np.float64) for a in args]
+        for kind, a in zip(function["args"], arrays):
+            # The C kernels trust these lengths: check them before any pointer is passed.
+            expected = self._vector_length.get(kind)
+            if expected is not None and (a.ndim == 0 or a.shape[-1] != expected):
+                raise ValueError(f"{name}: argument {kind!r} needs {expected} entries on its last axis, "
+                                 f"got shape {a.shape}")
+        return self._kernels(function, arrays)
 
     def mass_matrix(self, q, p):
         return self.call("mass_matrix", q, p)

@@ -1,0 +1,119 @@
+"""Figures of the paper's studies (matplotlib, non-interactive Agg backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _stability_norm(values):
+    from matplotlib.colors import SymLogNorm
+
+    bound = float(np.nanmax(np.abs(values))) or 1.0
+    return SymLogNorm(linthresh=1e-5, vmin=-bound, vmax=bound, base=10)
+
+
+def stability_map(ax, x, y, growth, xlabel, ylabel, title, log_y=False):
+    """Filled map of max Re λ (blue stable, red unstable) with the boundary max Re λ = 0."""
+    plt = _pyplot()
+    mesh = ax.pcolormesh(x, y, growth, cmap="RdBu_r", norm=_stability_norm(growth), shading="nearest")
+    ax.contour(x, y, growth, levels=[0.0], colors="k", linewidths=1.5)
+    if log_y:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    bar = plt.colorbar(mesh, ax=ax)
+    bar.set_label("max Re(λ)  [1/s]   (black line: 0, stability boundary)")
+    return mesh
+
+
+def fig6_deflection(ds, path):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    angle, area = ds["pair.neutral_angle"].values, ds["body.area"].values
+    deflection = ds["static_deflection_deg"].sel(angle="theta_1").transpose("body.area", "pair.neutral_angle").values
+    bound = float(np.nanpercentile(np.abs(deflection), 99)) or 1.0
+    mesh = ax.pcolormesh(angle, area, deflection, cmap="PuOr_r", vmin=-bound, vmax=bound, shading="nearest")
+    ax.contour(angle, area, deflection, levels=[0.0], colors="k", linewidths=1.5)
+    ax.set_yscale("log")
+    ax.set_xlabel("neutral boom angle θ_o of the pair ±θ_o  [deg]")
+    ax.set_ylabel("hub area S_b  [m²]")
+    ax.set_title("Fig 6: static deflection of the +θ_o boom (linear steady state)")
+    bar = fig.colorbar(mesh, ax=ax)
+    bar.set_label("deflection θ_1  [deg]   (> 0: bends further back; black: 0)")
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def _pair_map(ds, path, title):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    growth = ds["max_real_eigenvalue"].transpose("body.area", "pair.neutral_angle").values
+    stability_map(ax, ds["pair.neutral_angle"].values, ds["body.area"].values, growth,
+                  "neutral boom angle θ_o of the pair ±θ_o  [deg]", "hub area S_b  [m²]", title, log_y=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def fig9_controllability(ds, path, k2_marks=()):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 5), constrained_layout=True)
+    k2 = ds["booms[1].stiffness"].values
+    densities = ds["atmosphere.density"].values
+    for area in ds["booms[1].area"].values:
+        curve = ds["log10_doc"].sel({"booms[1].area": area, "atmosphere.density": densities.max()})
+        ax.plot(k2, curve.values, label=f"aeroassist, S_2 = {area:g} m²")
+    free = ds["log10_doc"].sel({"booms[1].area": 0.3, "atmosphere.density": 0.0})
+    ax.plot(k2, free.values, "k--", label="free space (ρ = 0), any S_2")
+    for k in k2_marks:
+        ax.axvline(k, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel("spring constant of boom 2, k_2  [N m/rad]")
+    ax.set_ylabel("log10 degree of controllability  [–]")
+    ax.set_title("Fig 9: degree of controllability, booms at ±135° (|det C| / Π‖A^k B‖)")
+    ax.legend(loc="lower left", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def _hinge_map(ds, path, title):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    growth = ds["max_real_eigenvalue"].transpose("body.aero_center[0]", "boom_defaults.hinge[0]").values
+    stability_map(ax, ds["boom_defaults.hinge[0]"].values, ds["body.aero_center[0]"].values, growth,
+                  "hinge location x_b of every boom (body x; < 0: behind the CM)  [m]",
+                  "hub aero-centre location x_acb (> 0: ahead of the CM)  [m]", title)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def paper_figures(datasets, out_dir) -> list[Path]:
+    """Write the PNG figures of Figs 6–11 into ``out_dir``; returns their paths."""
+    out = Path(out_dir)
+    pair = datasets["fig6_7_deflection_stability"]
+    return [
+        fig6_deflection(pair, out / "fig6_static_deflection.png"),
+        _pair_map(pair, out / "fig7_stability.png", "Fig 7: largest real part of the eigenvalues (2 booms)"),
+        _pair_map(datasets["fig8_stability_zoom"], out / "fig8_stability_zoom.png",
+                  "Fig 8: stability boundary, far-back booms (zoom)"),
+        fig9_controllability(datasets["fig9_controllability"], out / "fig9_controllability.png", (3.7, 4.0)),
+        _hinge_map(datasets["fig10_hinge_aero_center"], out / "fig10_hinge_aero_center.png",
+                   "Fig 10: stability vs hinge and aero-centre location (4 booms)"),
+        _hinge_map(datasets["fig11_hinge_aero_center_zoom"], out / "fig11_hinge_aero_center_zoom.png",
+                   "Fig 11: stability boundary (zoom)"),
+    ]

@@ -1,0 +1,175 @@
+"""The grids of the paper's studies (MODEL.md §6), the findings checked on them, the report."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import load_config
+from .sweep import sweep
+
+STABILITY = ("stability",)
+
+
+def deflection_stability(resolution, backend):
+    """Figs 6–7: a symmetric pair ±θ_o over hub area S_b (2 booms)."""
+    grid = {
+        "body.area": np.geomspace(0.1, 300.0, resolution.areas),
+        "pair.neutral_angle": np.linspace(1.0, 179.0, resolution.angles),
+    }
+    ds = sweep(load_config("paper_2boom"), grid, backend=backend, progress=False,
+               measures=("stability", "deflection"))
+    ds.attrs["title"] = "Figs 6-7: static deflection and stability vs neutral angle and hub area"
+    return ds
+
+
+def stability_zoom(resolution, backend):
+    """Fig 8: the stability boundary of far-back booms at large hub area, finer."""
+    grid = {
+        "body.area": np.geomspace(10.0, 300.0, resolution.areas),
+        "pair.neutral_angle": np.linspace(120.0, 179.0, resolution.angles),
+    }
+    ds = sweep(load_config("paper_2boom"), grid, backend=backend, progress=False, measures=STABILITY)
+    ds.attrs["title"] = "Fig 8: stability boundary (zoom)"
+    return ds
+
+
+def controllability_stiffness(resolution, backend):
+    """Fig 9: degree of controllability vs k_2 for several S_2 (booms ±135°), and free space."""
+    base = load_config("paper_2boom")
+    grid = {
+        "booms[1].area": np.array([0.1, 0.2, 0.3, 0.4]),
+        "atmosphere.density": np.array([0.0, base.value("atmosphere.density")]),
+        "booms[1].stiffness": np.linspace(2.0, 6.0, resolution.stiffness),
+    }
+    ds = sweep(base, grid, backend=backend, progress=False, measures=("controllability",))
+    ds.attrs["title"] = "Fig 9: degree of controllability vs boom-2 spring constant"
+    return ds
+
+
+def hinge_aero_center(resolution, backend):
+    """Fig 10: 4 booms, stability vs hinge x (all booms) and hub aero-centre x."""
+    grid = {
+        "boom_defaults.hinge[0]": np.linspace(-5.0, 0.0, resolution.hinge),
+        "body.aero_center[0]": np.linspace(-1.0, 1.0, resolution.aero_center),
+    }
+    ds = sweep(load_config("paper_4boom"), grid, backend=backend, progress=False, measures=STABILITY)
+    ds.attrs["title"] = "Fig 10: stability vs hinge location and hub aero-centre location (4 booms)"
+    return ds
+
+
+def hinge_aero_center_zoom(resolution, backend):
+    """Fig 11: the neighbourhood of the stability boundary of Fig 10."""
+    grid = {
+        "boom_defaults.hinge[0]": np.linspace(-3.0, -0.5, resolution.hinge),
+        "body.aero_center[0]": np.linspace(-0.2, 0.8, resolution.aero_center),
+    }
+    ds = sweep(load_config("paper_4boom"), grid, backend=backend, progress=False, measures=STABILITY)
+    ds.attrs["title"] = "Fig 11: stability boundary vs hinge and aero centre (zoom)"
+    return ds
+
+
+STUDIES = {
+    "fig6_7_deflection_stability": deflection_stability,
+    "fig8_stability_zoom": stability_zoom,
+    "fig9_controllability": controllability_stiffness,
+    "fig10_hinge_aero_center": hinge_aero_center,
+    "fig11_hinge_aero_center_zoom": hinge_aero_center_zoom,
+}
+
+
+def _finding(paper, ours, agrees):
+    return {"paper": paper, "ours": ours, "agrees": bool(agrees)}
+
+
+def findings(datasets, values) -> list[dict]:
+    """The paper's statements (MODEL.md §6) beside what our data show."""
+    ds = datasets["fig6_7_deflection_stability"]
+    angle = ds["pair.neutral_angle"].values
+    stab = ds["max_real_eigenvalue"]
+    small, large = stab.isel({"body.area": 0}).values, stab.isel({"body.area": -1}).values
+    s_small, s_large = ds["body.area"].values[0], ds["body.area"].values[-1]
+    back, fwd = (angle > 95) & (angle < 175), (angle > 5) & (angle < 85)
+    far_back, far_fwd = angle >= 170, angle <= 20
+    deflect = ds["static_deflection_deg"].sel(angle="theta_1").isel({"body.area": -1}).values
+    out = [
+        _finding("At small hub area, backward booms (θ_o > 90°) are stable.",
+                 f"S_b = {s_small:.3g} m²: {np.mean(small[back] < 0):.0%} of θ_o in (95°, 175°) stable.",
+                 np.all(small[back] < 0)),
+        _finding("At small hub area, forward booms are unstable.",
+                 f"S_b = {s_small:.3g} m²: {np.mean(small[fwd] > 0):.0%} of θ_o in (5°, 85°) unstable.",
+                 np.all(small[fwd] > 0)),
+        _finding("As S_b grows, far-back booms go unstable (buckling-like mode).",
+                 f"S_b = {s_large:.3g} m²: {np.mean(large[far_back] > 0):.0%} of θ_o ≥ 170° unstable; onset at "
+                 f"±165° for S_b = {values['buckling_onset_hub_area_at_165deg']:.4g} m².",
+                 np.all(large[far_back] > 0)),
+        _finding("As S_b grows, far-forward booms become stable.",
+                 f"S_b = {s_large:.3g} m²: {np.mean(large[far_fwd] < 0):.0%} of θ_o ≤ 20° stable.",
+                 np.any(large[far_fwd] < 0)),
+        _finding("Booms bend forward when the hub decelerates more than the booms (Fig 6).",
+                 f"S_b = {s_large:.3g} m²: the +θ_o boom deflects {np.nanmin(deflect[back]):.3g}° to "
+                 f"{np.nanmax(deflect[back]):.3g}° for θ_o in (95°, 175°) (negative = forward); sign change at "
+                 f"±135° for S_b = {values['deflection_sign_change_hub_area_at_135deg']:.4g} m².",
+                 np.all(deflect[back] < 0)),
+        _finding("With S_2 = 0.2 the degree of controllability drops to zero at k_2 = 4.",
+                 f"minimum at k_2 = {values['k2_uncontrollable_S2_0p2']:.6f} N m/rad.",
+                 abs(values["k2_uncontrollable_S2_0p2"] - 4.0) < 1e-6),
+        _finding("With S_2 = 0.3 it drops to zero near k_2 ≈ 3.7 N m/rad.",
+                 f"minimum at k_2 = {values['k2_uncontrollable_S2_0p3']:.6f} N m/rad.",
+                 abs(values["k2_uncontrollable_S2_0p3"] - 3.7) < 0.05),
+        _finding("The same craft is controllable in free space at that k_2 (uncontrollable only in the aeroassist).",
+                 _free_space_text(datasets["fig9_controllability"], values["k2_uncontrollable_S2_0p3"]),
+                 _free_space_controllable(datasets["fig9_controllability"], values["k2_uncontrollable_S2_0p3"])),
+        _finding("With aero centre and centre of mass coincident, the booms must be at least ~1.1 m behind.",
+                 f"{values['min_hinge_offset_behind_cm_for_xac_0']:.4f} m.",
+                 abs(values["min_hinge_offset_behind_cm_for_xac_0"] - 1.1) < 0.1),
+        _finding("With the booms at the tail (x_b = −2.5 m) the aero centre may sit ~0.35 m ahead of the CM.",
+                 f"{values['max_aero_center_ahead_with_hinge_at_nominal']:.4f} m.",
+                 abs(values["max_aero_center_ahead_with_hinge_at_nominal"] - 0.35) < 0.05),
+    ]
+    return out
+
+
+def _free_space_curve(ds, k2):
+    curve = ds["log10_doc"].sel({"booms[1].area": 0.3, "atmosphere.density": 0.0})
+    return curve.interp({"booms[1].stiffness": k2}).item(), curve.min().item()
+
+
+def _free_space_text(ds, k2):
+    at, lowest = _free_space_curve(ds, k2)
+    return (f"free space (ρ = 0), S_2 = 0.3, k_2 = {k2:.3f}: log10 DoC = {at:.2f} "
+            f"(lowest on the curve, at k_2 = 4 where the booms are identical in vacuum: {lowest:.2f}).")
+
+
+def _free_space_controllable(ds, k2):
+    at, lowest = _free_space_curve(ds, k2)
+    return at > lowest + 2
+
+
+def report(datasets, values, findings_, resolution, timings, figures) -> str:
+    """``report.md``: findings beside the paper's, summary values, resolution and timing."""
+    lines = ["# Schultz & Pines (AIAA 2002-4521) reproduced with flexaero-sym", "",
+             "Each finding the paper states, beside what our model gives (MODEL.md §6).", "",
+             "| # | the paper | ours | agrees |", "|---|---|---|---|"]
+    for i, f in enumerate(findings_, 1):
+        lines.append(f"| {i} | {f['paper']} | {f['ours']} | {'yes' if f['agrees'] else '**no**'} |")
+    lines += ["", "## Summary values (`summary.json`, each found by root finding or 1-D minimization)", "",
+              "| key | ours | paper |", "|---|---|---|"]
+    from .reproduce import PAPER_VALUES
+
+    for key, value in values.items():
+        paper = PAPER_VALUES.get(key)
+        lines.append(f"| `{key}` | {value:.6g} | {'' if paper is None else f'≈ {paper:g}'} |")
+    lines += ["", "## Figures", ""]
+    lines += [f"- ![{p.stem}]({p.name})" for p in figures]
+    lines += ["", "## Resolution and time", "",
+              f"Grids: {resolution}.", "",
+              "| study | points | seconds |", "|---|---|---|"]
+    for name, ds in datasets.items():
+        points = int(np.prod([ds.sizes[d] for d in ds["max_real_eigenvalue"].dims])) \
+            if "max_real_eigenvalue" in ds else int(np.prod([ds.sizes[d] for d in ds["log10_doc"].dims]))
+        lines.append(f"| {name} | {points} | {timings[name]:.2f} |")
+    lines.append(f"| summary (root finding) | | {timings['summary']:.2f} |")
+    lines += ["", "Controllability measure: the paper's |det [B, AB, …, A^{n−1}B]|, computed in the log "
+              "domain from an orthonormal Krylov basis and normalized by Hadamard's bound "
+              "Π‖A^k B‖ (so 1 means orthogonal Krylov vectors); `log10_doc` is its base-10 logarithm.", ""]
+    return "\n".join(lines)

@@ -1,0 +1,844 @@
+"""Parameter sweeps: stability, static deflection and controllability over a grid.
+
+:func:`sweep` evaluates a configuration over the outer product of 1-D value arrays
+(one per configuration path) and returns an :class:`xarray.Dataset` with one dimension
+per swept path.  The grid is flattened and evaluated in chunks of points: every chunk is
+one batched :meth:`Config.with_values` + :meth:`Model.linearize` + batched eigenvalue,
+deflection and controllability computations, so there is no Python loop per point and
+the working memory is bounded by the chunk size (see :func:`default_chunk_size`).
+
+:func:`save_dataset` / :func:`load_dataset` write and read the result as NetCDF
+(``.nc``) or CSV (``.csv``, one row per grid point).
+
+Examples
+--------
+>>> import numpy as np
+>>> import flexaero_sym as fx
+>>> ds = fx.sweep("paper_2boom", {"body.area": np.geomspace(0.1, 300, 4),
+...                               "pair.neutral_angle": [100.0, 135.0, 170.0]},
+...               backend="numpy", measures=("stability",))
+>>> dict(ds.sizes)
+{'body.area': 4, 'pair.neutral_angle': 3, 'mode': 6}
+>>> ds["body.area"].attrs["units"], ds["pair.neutral_angle"].attrs["units"]
+('m^2', 'deg')
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from . import controllability as ctr
+from .config import Config, ConfigError, _parse_path, load_config
+from .linear import EDGE_ON_TOLERANCE, EdgeOnError
+from .models import load_model
+
+__all__ = [
+    "DEFAULT_MEMORY_BUDGET",
+    "MEASURES",
+    "SAVE_FORMATS",
+    "default_chunk_size",
+    "load_dataset",
+    "parse_grid_spec",
+    "save_dataset",
+    "sweep",
+]
+
+#: Measure groups accepted by :func:`sweep` (``"controllability"`` = doc + pbh + gramian).
+MEASURES = ("stability", "deflection", "controllability")
+_MEASURE_PARTS = {
+    "stability": ("stability",),
+    "deflection": ("deflection",),
+    "controllability": ("doc", "pbh", "gramian"),
+    "doc": ("doc",),
+    "pbh": ("pbh",),
+    "gramian": ("gramian",),
+}
+#: Default budget for the working arrays of one chunk, bytes.
+DEFAULT_MEMORY_BUDGET = 64 * 2**20
+#: File formats of :func:`save_dataset` / :func:`load_dataset`, by extension.
+SAVE_FORMATS = (".nc", ".csv")
+
+# Working memory per point, in doubles per state-matrix entry (n_states**2), of each
+# stage including the linearization: peaks measured with tracemalloc for N = 1..4 were
+# stability/deflection 4-6, doc 8-9, pbh 12-14, gramian 16-17; the constants are twice
+# that, as headroom for LAPACK workspace that tracemalloc does not see.
+_DOUBLES_PER_ENTRY = {"stability": 12, "deflection": 12, "doc": 18, "pbh": 28, "gramian": 34}
+_BYTES_BASE = 2048  # parameter array, grid indices, kernel outputs and results, per point
+_MIN_CHUNK = 256
+
+_COMPLEX_PART = "flexaero_complex_part"  # attribute marking the real/imag halves on disk
+_ORDER_ATTR = "flexaero_variable_order"  # file attribute: the data variables in order
+_EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle"}
+
+_GAS_SURFACE_INFO = {
+    "energy_accommodation": ("1", "energy accommodation coefficient alpha_E"),
+    "normal_accommodation": ("1", "normal momentum accommodation sigma_N"),
+    "tangential_accommodation": ("1", "tangential momentum accommodation sigma_T"),
+    "wall_temperature_ratio": ("1", "wall to free-stream temperature ratio T_w/T_inf"),
+}
+
+
+# --------------------------------------------------------------------------- grid
+
+
+def parse_grid_spec(spec: str) -> np.ndarray:
+    """Values of a command-line grid specification.
+
+    Parameters
+    ----------
+    spec : str
+        ``linspace:a:b:n`` (``n`` points from ``a`` to ``b`` inclusive),
+        ``geomspace:a:b:n`` (``a``, ``b`` nonzero with the same sign),
+        ``arange:a:b:step`` (``numpy.arange``: ``b`` excluded) or
+        ``values:v1,v2,...``.
+
+    Returns
+    -------
+    numpy.ndarray
+        1-D float array with at least one entry.
+
+    Raises
+    ------
+    ValueError
+        Naming what is wrong with ``spec``.
+
+    Examples
+    --------
+    >>> parse_grid_spec("linspace:90:180:5").tolist()
+    [90.0, 112.5, 135.0, 157.5, 180.0]
+    >>> parse_grid_spec("geomspace:0.1:1000:5").round(6).tolist()
+    [0.1, 1.0, 10.0, 100.0, 1000.0]
+    >>> parse_grid_spec("arange:0:1:0.25").tolist()
+    [0.0, 0.25, 0.5, 0.75]
+    >>> parse_grid_spec("values:1,2.5,-3").tolist()
+    [1.0, 2.5, -3.0]
+    """
+    kinds = "linspace:a:b:n, geomspace:a:b:n, arange:a:b:step or values:v1,v2,..."
+    if not isinstance(spec, str) or ":" not in spec:
+        raise ValueError(f"grid spec {spec!r}: expected {kinds}")
+    kind, _, rest = spec.partition(":")
+    kind = kind.strip().lower()
+
+    def number(text, what):
+        try:
+            x = float(text)
+        except ValueError:
+            raise ValueError(f"grid spec {spec!r}: {what} must be a number, got {text!r}") from None
+        if not math.isfinite(x):
+            raise ValueError(f"grid spec {spec!r}: {what} must be finite, got {text!r}")
+        return x
+
+    if kind == "values":
+        items = [t for t in rest.split(",")]
+        if not rest.strip() or any(not t.strip() for t in items):
+            raise ValueError(f"grid spec {spec!r}: values:v1,v2,... needs comma-separated numbers")
+        return np.array([number(t.strip(), "every value") for t in items])
+    if kind not in ("linspace", "geomspace", "arange"):
+        raise ValueError(f"grid spec {spec!r}: unknown kind {kind!r}; expected {kinds}")
+    parts = rest.split(":")
+    last = "step" if kind == "arange" else "n"
+    if len(parts) != 3:
+        raise ValueError(f"grid spec {spec!r}: {kind} takes exactly 3 fields {kind}:a:b:{last}")
+    a, b = number(parts[0], "a"), number(parts[1], "b")
+    if kind == "arange":
+        step = number(parts[2], "step")
+        if step == 0:
+            raise ValueError(f"grid spec {spec!r}: step must be nonzero")
+        values = np.arange(a, b, step)
+        if values.size == 0:
+            raise ValueError(f"grid spec {spec!r}: arange gives no values (b - a and step differ in sign)")
+        if values.size > 10**8:
+            raise ValueError(f"grid spec {spec!r}: {values.size} values is too many")
+        return values.astype(float)
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise ValueError(f"grid spec {spec!r}: n must be an integer, got {parts[2]!r}") from None
+    if n < 1:
+        raise ValueError(f"grid spec {spec!r}: n must be >= 1, got {n}")
+    if kind == "geomspace" and (a == 0 or b == 0 or (a < 0) != (b < 0)):
+        raise ValueError(f"grid spec {spec!r}: geomspace needs nonzero a and b of the same sign")
+    return (np.linspace if kind == "linspace" else np.geomspace)(a, b, n)
+
+
+def _scalar_path(path: str) -> str:
+    """The resolved ``booms[0]...`` path a broad path (boom_defaults, pair) stands for."""
+    table, _, key, index = _parse_path(path)
+    if table in ("boom_defaults", "pair"):
+        return f"booms[0].{key}" + ("" if index is None else f"[{index}]")
+    return path.strip()
+
+
+def _check_grid(cfg: Config, grid) -> list[tuple[str, np.ndarray]]:
+    """Validate the grid up front (every path and every value) and return it as a list."""
+    if not isinstance(grid, Mapping) or not grid:
+        raise ConfigError(f"sweep grid must be a non-empty mapping path -> 1-D values, got {grid!r}", None)
+    out = []
+    for path, raw in grid.items():
+        if not isinstance(path, str):
+            raise ConfigError(f"{path!r}: a grid path must be a string", str(path))
+        try:
+            values = np.asarray(raw, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{path}: grid values must be numbers, got {raw!r}", path) from None
+        if values.ndim != 1:
+            raise ConfigError(f"{path}: grid values must be a 1-D array, got shape {values.shape}", path)
+        if values.size == 0:
+            raise ConfigError(f"{path}: grid values must not be empty", path)
+        try:
+            current = cfg.value(_scalar_path(path))
+        except ConfigError:
+            cfg.with_values({path: values})  # the same error, naming the path as given
+            raise
+        if isinstance(current, tuple):
+            raise ConfigError(f"{path}: is a 2-vector; sweep one entry, e.g. '{path}[0]'", path)
+        if isinstance(current, str):
+            raise ConfigError(f"{path}: is not numeric and cannot be swept", path)
+        cfg.with_values({path: values})  # validates the path and every value (names the path)
+        out.append((path, values))
+    return out
+
+
+# --------------------------------------------------------------------------- chunking
+
+
+def _parts(measures) -> tuple[str, ...]:
+    if isinstance(measures, str):
+        measures = (measures,)
+    parts = []
+    for m in measures:
+        if m not in _MEASURE_PARTS:
+            raise ValueError(f"unknown measure {m!r}; expected some of {', '.join(_MEASURE_PARTS)}")
+        parts.extend(p for p in _MEASURE_PARTS[m] if p not in parts)
+    if not parts:
+        raise ValueError("measures must name at least one measure")
+    return tuple(parts)
+
+
+def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEFAULT_MEMORY_BUDGET) -> int:
+    """Number of grid points evaluated together, from the working memory per point.
+
+    Policy: the heaviest stage of the requested measures, linearization included, needs
+    about ``c * n**2`` doubles per point (``n = 2N + 2`` states); ``c`` is twice the peak
+    measured with tracemalloc for N = 1..4 (12 for eigenvalues/deflection, 18 for the
+    Kalman measure, 28 for PBH, 34 for the Gramian).  With a fixed 2 kB per point on top,
+    the chunk is ``memory_budget // bytes_per_point``, but at least 256 points (below a
+    few hundred points the per-call overhead dominates).  Throughput is flat from about
+    1 000 to 20 000 points per chunk.
+
+    Parameters
+    ----------
+    n_booms : int
+    measures : sequence of str, optional
+        As for :func:`sweep`.
+    memory_budget : int, optional
+        Bytes of working arrays per chunk (default 64 MiB).
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> default_chunk_size(2)          # all measures: ~11.8 kB per point
+    5667
+    >>> default_chunk_size(4)
+    2294
+    >>> default_chunk_size(2, measures=("stability",)) > default_chunk_size(2)
+    True
+    """
+    n = 2 * int(n_booms) + 2
+    per_entry = max(_DOUBLES_PER_ENTRY[p] for p in _parts(measures))
+    per_point = _BYTES_BASE + 8 * per_entry * n * n
+    return max(_MIN_CHUNK, int(memory_budget) // per_point)
+
+
+# --------------------------------------------------------------------------- evaluation
+
+
+def _edge_on_mask(model, cfg: Config) -> np.ndarray:
+    """Points of a batched configuration with a boom edge-on in an atmosphere.
+
+    The same test as :func:`flexaero_sym.linear.check_not_edge_on`, as a mask.
+    """
+    p = model.parameter_array(cfg)
+    q = np.zeros(p.shape[:-1] + (model.n_q,))
+    alpha = model.boom_flow_angle(q, np.zeros_like(q), p)
+    density = p[..., model.parameter_names.index("rho")]
+    return np.any(np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE, axis=-1) & (density > 0)
+
+
+def _evaluate(model, cfg: Config, values: dict, parts, horizon):
+    """Measures of the points ``values`` (path -> 1-D arrays of one length).
+
+    Returns ``(ok, results)``: ``ok`` marks the points evaluated (not edge-on) and every
+    array in ``results`` has one row per *evaluated* point.
+    """
+    size = len(next(iter(values.values())))
+    ok = np.ones(size, dtype=bool)
+    batch = cfg.with_values(values)
+    try:
+        lin = model.linearize(batch)
+    except EdgeOnError:
+        ok = ~_edge_on_mask(model, batch)
+        if ok.all():  # not the edge-on case we know how to mask
+            raise
+        if not ok.any():
+            return ok, None
+        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()}))
+    out = {}
+    if "stability" in parts:
+        eig = lin.eigenvalues()
+        out["eigenvalues"] = eig
+        out["max_real_eigenvalue"] = eig.real.max(axis=-1)
+    if "deflection" in parts:
+        out["static_deflection_deg"] = lin.static_deflection(degrees=True)
+    if "doc" in parts:
+        out["log10_doc"] = ctr.log10_degree_of_controllability(lin.A, lin.B)
+    if "pbh" in parts:
+        res = ctr.pbh(lin.A, lin.B)
+        out["pbh_min_sigma"] = res.least_sigma_min
+        out["least_controllable_mode"] = res.least_controllable_eigenvalue
+    if "gramian" in parts:
+        with np.errstate(over="ignore", invalid="ignore"):
+            gm = ctr.gramian_measures(lin.A, lin.B, horizon)
+        out["gramian_lambda_min"] = gm.lambda_min
+        out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
+        out["gramian_det_root"] = gm.det_root
+    return ok, out
+
+
+def _openblas_thread_controls():
+    """``(get, set)`` ctypes functions of every OpenBLAS loaded in this process (Linux).
+
+    The fallback when threadpoolctl is not installed: NumPy and SciPy wheels each bundle
+    an OpenBLAS whose symbols carry a build prefix/suffix (``scipy_openblas_set_num_threads64_``).
+    """
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({line.split()[-1] for line in fh
+                            if "openblas" in line.lower() and line.split()[-1].startswith("/")})
+    except OSError:
+        return []
+    controls = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for prefix in ("scipy_openblas", "openblas"):
+            for suffix in ("64_", ""):
+                getter = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
+                setter = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
+                if getter is not None and setter is not None:
+                    getter.restype, setter.argtypes = ctypes.c_int, [ctypes.c_int]
+                    controls.append((getter, setter))
+                    break
+            else:
+                continue
+            break
+    return controls
+
+
+class _BlasThreads:
+    """Limit BLAS/LAPACK threads while the sweep runs.
+
+    The sweep works on stacks of tiny matrices (``n = 2N + 2``); a multi-threaded
+    OpenBLAS spends far more time starting threads per matrix than computing (measured
+    on a busy 2-core machine: a 5 000-point sweep 81 s with 2 threads, 1.7 s with 1).
+    Uses threadpoolctl when installed, else the ``*_set_num_threads`` functions of the
+    OpenBLAS libraries loaded in the process (Linux); restores the counts on exit.
+    """
+
+    def __init__(self, limit):
+        self.limit = limit
+        self._ctx = None
+        self._restore = []
+
+    def __enter__(self):
+        if self.limit is None:
+            return self
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:
+            for getter, setter in _openblas_thread_controls():
+                try:
+                    self._restore.append((setter, getter()))
+                    setter(int(self.limit))
+                except Exception:  # pragma: no cover - a foreign ABI: leave it alone
+                    continue
+            return self
+        self._ctx = threadpool_limits(limits=int(self.limit), user_api="blas")
+        return self
+
+    def __exit__(self, *exc):
+        if self._ctx is not None:
+            self._ctx.unregister()
+        for setter, count in reversed(self._restore):
+            setter(count)
+        self._restore = []
+        return False
+
+
+def _nominal_horizon(model, cfg: Config, grid) -> tuple[float, str]:
+    """One Gramian horizon for the whole grid: ``default_horizon`` of the base config.
+
+    Falls back to the grid's middle point when the base configuration is edge-on.
+    """
+    try:
+        A = model.linearize(cfg).A
+        where = "default_horizon of the base configuration"
+    except EdgeOnError:
+        middle = {path: values[len(values) // 2: len(values) // 2 + 1] for path, values in grid}
+        try:
+            A = model.linearize(cfg.with_values(middle)).A[0]
+        except EdgeOnError:
+            raise ValueError("sweep: the base configuration and the grid's middle point are both "
+                             "edge-on; give horizon= explicitly") from None
+        where = "default_horizon of the grid's middle point (the base configuration is edge-on)"
+    return float(ctr.default_horizon(A)), where
+
+
+_VARIABLE_ATTRS = {
+    "max_real_eigenvalue": ("1/s", "largest real part of the eigenvalues of A (stable when < 0)"),
+    "eigenvalues": ("1/s", "eigenvalues of A, sorted by real then imaginary part"),
+    "static_deflection_deg": ("deg", "static deflection x_ss = x_op - A^-1 F0 (NaN where A is singular)"),
+    "log10_doc": ("1", "log10 |det[B, AB, ..]| / prod ||A^k B|| (paper measure, Hadamard-normalized)"),
+    "pbh_min_sigma": ("mixed", "smallest sigma_min([A - lambda I, B]) over the eigenvalues (PBH)"),
+    "least_controllable_mode": ("1/s", "eigenvalue with the smallest PBH sigma_min"),
+    "gramian_lambda_min": ("mixed", "smallest eigenvalue of the finite-horizon Gramian W(T)"),
+    "gramian_n_over_trace_inv": ("mixed", "n / tr(W(T)^-1)"),
+    "gramian_det_root": ("mixed", "det(W(T))^(1/n)"),
+}
+
+
+def _coordinate_attrs(model, path: str) -> dict:
+    """``units`` (configuration units: degrees for angles) and ``long_name`` of a grid path."""
+    table, _, key, _ = _parse_path(path)
+    if table == "gas_surface":
+        units, name = _GAS_SURFACE_INFO.get(key, ("1", key))
+        return {"units": units, "long_name": name, "path": path}
+    scalar = _scalar_path(path)
+    row = next((r for r in model.parameters if r["path"] == scalar), None)
+    if row is None:
+        return {"units": "1", "long_name": path, "path": path}
+    units = row.get("config_unit", row["unit"])
+    name = row.get("description", path)
+    if table == "boom_defaults":
+        name = re.sub(r"\s*\(boom 1\)$", "", name) + " (all booms)"
+    elif table == "pair":
+        name = re.sub(r"\s*\(boom 1\)$", "", name) + " (pairs: booms 2k at +value, 2k+1 at -value)"
+    return {"units": units, "long_name": name, "path": path}
+
+
+def _plain_json(value):
+    if isinstance(value, dict):
+        return {k: _plain_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=MEASURES,
+          horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1):
+    """Evaluate stability, static deflection and controllability over a parameter grid.
+
+    Parameters
+    ----------
+    cfg : Config, str, pathlib.Path or Mapping
+        The base configuration (anything :func:`load_config` accepts); every value must
+        be a scalar.  Values not on the grid keep their base value.
+    grid : Mapping
+        Configuration path -> 1-D array of values (configuration units: degrees for
+        angles).  Paths are those of :meth:`Config.with_values`, including
+        ``boom_defaults.<key>`` (all booms) and ``pair.neutral_angle`` (booms ``2k`` at
+        ``+theta``, ``2k+1`` at ``-theta``).  The grid is the outer product; the
+        mapping's order is the order of the dimensions.
+    backend : {"c", "numpy"}, optional
+        Kernel backend of :func:`load_model` (default ``"c"``).
+    chunk_size : int, optional
+        Grid points evaluated together; default :func:`default_chunk_size` (from N,
+        the measures and `memory_budget`).  Results do not depend on it.
+    progress : bool or None, optional
+        ``None`` / ``True``: a tqdm bar on stderr when there is more than one chunk;
+        ``False``: none.
+    measures : sequence of str, optional
+        Any of ``"stability"`` (``eigenvalues``, ``max_real_eigenvalue``),
+        ``"deflection"`` (``static_deflection_deg``) and ``"controllability"``
+        (all of ``"doc"``: ``log10_doc``; ``"pbh"``: ``pbh_min_sigma``,
+        ``least_controllable_mode``; ``"gramian"``: ``gramian_lambda_min``,
+        ``gramian_n_over_trace_inv``, ``gramian_det_root``).  Default: all.
+    horizon : float, optional
+        Horizon ``T`` (s) of the Gramian measures, one for the whole grid so the points
+        are comparable.  Default: :func:`flexaero_sym.controllability.default_horizon`
+        of the base configuration (of the grid's middle point if the base is edge-on).
+    memory_budget : int, optional
+        Bytes of working arrays per chunk when `chunk_size` is not given (64 MiB).
+    blas_threads : int or None, optional
+        BLAS/LAPACK threads during the sweep (default 1: the matrices are tiny and
+        threading them only costs, up to 50 x on a busy machine); through threadpoolctl
+        when installed, else OpenBLAS's own ``set_num_threads``; restored afterwards.
+        ``None`` leaves the thread pools alone.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions: the grid paths (coordinates with ``units``, ``long_name``,
+        ``path`` attributes), plus ``mode`` (eigenvalue index) and ``angle``
+        (``theta_b, theta_1, ...``).  Variables (those of the requested measures):
+        ``max_real_eigenvalue``, ``eigenvalues`` (complex), ``static_deflection_deg``,
+        ``log10_doc``, ``pbh_min_sigma``, ``least_controllable_mode`` (complex),
+        ``gramian_lambda_min``, ``gramian_n_over_trace_inv``, ``gramian_det_root``.
+        Attributes: ``n_booms``, ``backend``, ``config_source``, ``base_config`` (JSON),
+        ``grid_paths`` (JSON list), ``measures``, ``n_points``, ``n_edge_on``,
+        ``chunk_size``, ``operating_point``, ``flexaero_version`` and, with the Gramian,
+        ``gramian_horizon`` (s) and ``gramian_horizon_source``.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown grid path or an invalid grid value (naming the path), or a
+        base configuration with array values.
+    ValueError
+        For unknown measures or an invalid chunk size / horizon.
+
+    Notes
+    -----
+    *Edge-on points.*  Where a boom is edge-on to the flow (neutral angle 0 or 180 deg in
+    an atmosphere) the model cannot be linearized (:class:`EdgeOnError`).  Such points do
+    not stop the sweep: when a chunk raises it, the offending points are found with the
+    same test (``|sin alpha| < EDGE_ON_TOLERANCE`` and density > 0), every variable is
+    NaN there, the rest of the chunk is evaluated, and the count is the attribute
+    ``n_edge_on``.
+
+    *Memory.*  Working arrays are bounded by the chunk; the result itself holds
+    ``points * (2 n + ~10)`` doubles (``n = 2N + 2``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> ds = fx.sweep("paper_2boom", {"pair.neutral_angle": [135.0, 180.0]},
+    ...               backend="numpy", measures=("stability", "deflection"))
+    >>> (ds.max_real_eigenvalue.values < 0).tolist()     # 180 deg is edge-on: NaN
+    [True, False]
+    >>> ds.attrs["n_edge_on"]
+    1
+    >>> ds.static_deflection_deg.sel(angle="theta_1").values.round(4).tolist()
+    [4.2352, nan]
+    """
+    import xarray as xr
+
+    if not isinstance(cfg, Config):
+        cfg = load_config(cfg)
+    if cfg.batch_shape:
+        raise ConfigError(f"sweep needs a base configuration of scalars; this one has array values "
+                          f"(batch shape {cfg.batch_shape}): put them on the grid", None)
+    items = _check_grid(cfg, grid)
+    parts = _parts(measures)
+    model = load_model(cfg.n_booms, backend=backend)
+    paths = [p for p, _ in items]
+    shape = tuple(len(v) for _, v in items)
+    total = int(np.prod(shape, dtype=np.int64))
+
+    horizon_source = None
+    if "gramian" in parts:
+        if horizon is None:
+            horizon, horizon_source = _nominal_horizon(model, cfg, items)
+        else:
+            horizon_source = "given"
+        horizon = float(horizon)
+        if not (math.isfinite(horizon) and horizon > 0):
+            raise ValueError(f"horizon must be finite and > 0, got {horizon!r}")
+
+    if chunk_size is None:
+        chunk_size = default_chunk_size(cfg.n_booms, parts, memory_budget)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    chunk_size = int(min(chunk_size, total))
+    n_chunks = -(-total // chunk_size)
+
+    n_states, n_q = 2 * model.n_q, model.n_q
+    complex_vars = ("eigenvalues", "least_controllable_mode")
+    results: dict[str, np.ndarray] = {}
+
+    def slot(name, like):
+        if name not in results:
+            dtype = np.complex128 if name in complex_vars else np.float64
+            width = like.shape[1:]
+            results[name] = np.full((total,) + width, np.nan, dtype=dtype)
+        return results[name]
+
+    bar = None
+    if progress is not False and n_chunks > 1:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, unit="pt", desc="sweep", file=sys.stderr, dynamic_ncols=True)
+    n_edge_on = 0
+    limiter = _BlasThreads(blas_threads).__enter__()
+    try:
+        for start in range(0, total, chunk_size):
+            stop = min(start + chunk_size, total)
+            index = np.unravel_index(np.arange(start, stop), shape)
+            values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
+            ok, out = _evaluate(model, cfg, values, parts, horizon)
+            n_edge_on += int((~ok).sum())
+            if out is not None:
+                rows = np.arange(start, stop)[ok]
+                for name, value in out.items():
+                    slot(name, value)[rows] = value
+            if bar is not None:
+                bar.update(stop - start)
+    finally:
+        limiter.__exit__(None, None, None)
+        if bar is not None:
+            bar.close()
+
+    # variables that never got a value (every point edge-on) still exist, all NaN
+    widths = {"eigenvalues": (n_states,), "static_deflection_deg": (n_q,)}
+    wanted = {
+        "stability": ("max_real_eigenvalue", "eigenvalues"),
+        "deflection": ("static_deflection_deg",),
+        "doc": ("log10_doc",),
+        "pbh": ("pbh_min_sigma", "least_controllable_mode"),
+        "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
+    }
+    coords = {path: (path, values, _coordinate_attrs(model, path)) for path, values in items}
+    data_vars = {}
+    for part in parts:
+        for name in wanted[part]:
+            if name not in results:
+                dtype = np.complex128 if name in complex_vars else np.float64
+                results[name] = np.full((total,) + widths.get(name, ()), np.nan, dtype=dtype)
+            array = results[name].reshape(shape + results[name].shape[1:])
+            dims = tuple(paths) + ((_EXTRA_DIMS[name],) if name in _EXTRA_DIMS else ())
+            units, long_name = _VARIABLE_ATTRS[name]
+            attrs = {"units": units, "long_name": long_name}
+            if part == "gramian":
+                attrs["horizon"] = horizon
+            data_vars[name] = (dims, array, attrs)
+    if "stability" in parts:
+        coords["mode"] = ("mode", np.arange(n_states),
+                          {"long_name": "eigenvalue index (sorted by real, then imaginary part)"})
+    if "deflection" in parts:
+        coords["angle"] = ("angle", np.array(model.state_names[:n_q]),
+                           {"long_name": "angle of the static deflection (hub, booms)"})
+    attrs = {
+        "title": "flexaero-sym parameter sweep",
+        "n_booms": cfg.n_booms,
+        "backend": backend,
+        "config_source": cfg.source or "",
+        "base_config": json.dumps(_plain_json(cfg.to_dict())),
+        "grid_paths": json.dumps(paths),
+        "measures": ",".join(parts),
+        "n_points": total,
+        "n_edge_on": n_edge_on,
+        "chunk_size": chunk_size,
+        "operating_point": "neutral",
+        "flexaero_version": _version(),
+    }
+    if "gramian" in parts:
+        attrs["gramian_horizon"] = horizon
+        attrs["gramian_horizon_source"] = horizon_source
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _suffix(path) -> str:
+    suffix = Path(path).suffix.lower()
+    if suffix not in SAVE_FORMATS:
+        raise ValueError(f"{path}: unsupported file type {suffix or '(none)'!r}; use "
+                         f"{' or '.join(SAVE_FORMATS)} (NetCDF or CSV)")
+    return suffix
+
+
+def _split_complex(ds):
+    """Complex variables as ``<name>_real`` / ``<name>_imag`` pairs, in place (order kept)."""
+    import xarray as xr
+
+    variables = {}
+    for name, var in ds.data_vars.items():
+        if np.iscomplexobj(var.values):
+            for part, value in (("real", var.real), ("imag", var.imag)):
+                variables[f"{name}_{part}"] = value.assign_attrs(var.attrs, **{_COMPLEX_PART: part})
+        else:
+            variables[name] = var
+    return xr.Dataset(variables, coords=ds.coords, attrs=ds.attrs)
+
+
+def _join_complex(ds):
+    """Inverse of :func:`_split_complex` (order kept); ``mode`` back to int64."""
+    import xarray as xr
+
+    variables = {}
+    for name, var in ds.data_vars.items():
+        part = var.attrs.get(_COMPLEX_PART)
+        base = name[:-5]
+        if part == "real" and name.endswith("_real") and f"{base}_imag" in ds:
+            attrs = {k: v for k, v in var.attrs.items() if k != _COMPLEX_PART}
+            variables[base] = (var + 1j * ds[f"{base}_imag"]).assign_attrs(attrs)
+        elif part == "imag" and name.endswith("_imag") and f"{base}_real" in ds:
+            continue
+        else:
+            variables[name] = var
+    out = xr.Dataset(variables, coords=ds.coords, attrs=ds.attrs)
+    if "mode" in out.coords:
+        out = out.assign_coords(mode=out["mode"].astype(np.int64))
+    return out
+
+
+def _to_frame(ds):
+    """One row per grid point: dimension columns (paths), then one column per value."""
+    import pandas as pd
+
+    split = _split_complex(ds)
+    paths = json.loads(ds.attrs["grid_paths"]) if "grid_paths" in ds.attrs else \
+        [d for d in ds.dims if d not in ("mode", "angle")]
+    columns = {}
+    index = None
+    for name in split.data_vars:
+        var = split[name]
+        extra = [d for d in var.dims if d not in paths]
+        var = var.transpose(*paths, *extra)
+        if index is None:
+            index = var.isel({d: 0 for d in extra}).to_series().index
+        if not extra:
+            columns[name] = var.values.reshape(-1)
+            continue
+        if len(extra) != 1:
+            raise ValueError(f"{name}: CSV takes at most one extra dimension, got {extra}")
+        for label in var[extra[0]].values:
+            columns[f"{name}[{label}]"] = var.sel({extra[0]: label}).values.reshape(-1)
+    frame = pd.DataFrame(columns, index=index)
+    return frame.reset_index()
+
+
+def save_dataset(ds, path) -> Path:
+    """Write a sweep result to NetCDF (``.nc``) or CSV (``.csv``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of :func:`sweep`.
+    path : str or pathlib.Path
+        ``.nc``: NetCDF with whichever engine xarray finds (netCDF4, h5netcdf or scipy);
+        complex variables (NetCDF has no complex type) are stored as ``<name>_real`` and
+        ``<name>_imag`` marked with the attribute ``flexaero_complex_part``.
+        ``.csv``: one row per grid point; the first columns are the grid paths, then one
+        column per scalar variable, ``<name>[<label>]`` for each entry of a variable
+        with an extra dimension (``eigenvalues_real[0]``, ``static_deflection_deg[theta_1]``)
+        and ``_real``/``_imag`` halves of complex values.  CSV keeps no attributes.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ValueError
+        For another file extension.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import flexaero_sym as fx
+    >>> ds = fx.sweep("paper_2boom", {"body.area": [1.0, 3.0]}, backend="numpy",
+    ...               measures=("stability",))
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> fx.save_dataset(ds, folder / "s.csv").read_text().splitlines()[0][:49]
+    'body.area,max_real_eigenvalue,eigenvalues_real[0]'
+    >>> back = fx.load_dataset(fx.save_dataset(ds, folder / "s.nc"))
+    >>> bool((back.eigenvalues == ds.eigenvalues).all())
+    True
+    """
+    path = Path(path)
+    suffix = _suffix(path)
+    if suffix == ".nc":
+        split = _split_complex(ds)
+        # NetCDF writers may reorder variables: keep the order for load_dataset
+        split.attrs[_ORDER_ATTR] = json.dumps(list(split.data_vars))
+        split.to_netcdf(path)
+    else:
+        _to_frame(ds).to_csv(path, index=False, float_format="%.17g")
+    return path
+
+
+_COLUMN_RE = re.compile(r"^(?P<name>[A-Za-z_][A-Za-z0-9_]*)\[(?P<label>[^\]]+)\]$")
+
+
+def load_dataset(path):
+    """Read a file written by :func:`save_dataset` back into a sweep dataset.
+
+    NetCDF: the ``_real``/``_imag`` halves are joined into complex variables again and all
+    attributes are restored.  CSV: columns whose name contains a ``.`` are the grid
+    dimensions (every configuration path does), ``<name>[<label>]`` columns are stacked
+    back into the extra dimension (``mode`` for eigenvalues, ``angle`` for the
+    deflection); there are no attributes.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Examples
+    --------
+    See :func:`save_dataset`.
+    """
+    import pandas as pd
+    import xarray as xr
+
+    path = Path(path)
+    if _suffix(path) == ".nc":
+        ds = xr.load_dataset(path)
+        order = json.loads(ds.attrs.pop(_ORDER_ATTR, "[]"))
+        if sorted(order) == sorted(ds.data_vars):
+            ds = ds[order]
+        return _join_complex(ds)
+    frame = pd.read_csv(path)
+    dims = [c for c in frame.columns if "." in c]
+    if not dims:
+        raise ValueError(f"{path}: no grid columns (configuration paths contain a '.')")
+    frame = frame.set_index(dims)
+    ds = xr.Dataset()
+    grouped: dict[str, list[tuple[str, str]]] = {}
+    for column in frame.columns:
+        m = _COLUMN_RE.match(column)
+        if m is None:
+            ds[column] = frame[column].to_xarray()
+        else:
+            grouped.setdefault(m["name"], []).append((m["label"], column))
+    for name, entries in grouped.items():
+        base = name[:-5] if name.endswith(("_real", "_imag")) else name
+        dim = _EXTRA_DIMS.get(base, f"{base}_index")
+        labels = [label for label, _ in entries]
+        if dim == "mode":
+            labels = [int(label) for label in labels]
+        stacked = xr.concat([frame[column].to_xarray() for _, column in entries], dim=dim)
+        ds[name] = stacked.assign_coords({dim: labels}).transpose(*dims, dim)
+    for name in list(ds.data_vars):
+        if name.endswith("_real") and f"{name[:-5]}_imag" in ds:
+            ds[name].attrs[_COMPLEX_PART] = "real"
+            ds[f"{name[:-5]}_imag"].attrs[_COMPLEX_PART] = "imag"
+    return _join_complex(ds)

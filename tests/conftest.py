@@ -1,0 +1,122 @@
+"""Shared fixtures and helpers: random valid configurations (MODEL.md §7) and paths."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src"
+GENERATED = ROOT / "generated"
+BOOM_COUNTS = (1, 2, 3, 4)
+
+
+def _signed(rng, low, high):
+    """A value with magnitude in [low, high] and a random sign (never zero)."""
+    return float(rng.uniform(low, high) * rng.choice([-1.0, 1.0]))
+
+
+def random_neutral_angle(rng):
+    """Degrees, at least 15 deg away from 0 and +-180 (edge-on to the free stream)."""
+    return _signed(rng, 15.0, 165.0)
+
+
+def random_config_dict(rng, n_booms: int) -> dict:
+    """A random but valid configuration mapping in the TOML layout of MODEL.md §7.
+
+    Loads are not negligible (density 1e-9..1e-8 at 7-9 km/s); every hub aero
+    coefficient and the aero centre are nonzero, and every boom has its own values.
+    """
+    booms = []
+    for _ in range(n_booms):
+        length = float(rng.uniform(2.0, 15.0))
+        mass = float(rng.uniform(0.5, 3.0))
+        booms.append({
+            "mass": mass,
+            "inertia": float(mass * length**2 / 12 * rng.uniform(0.5, 1.5)),
+            "length": length,
+            "area": float(rng.uniform(0.05, 0.6)),
+            "stiffness": float(rng.uniform(0.5, 10.0)),
+            "damping": float(rng.uniform(0.0, 2.0)),
+            "hinge": [float(rng.uniform(-3.0, 3.0)), float(rng.uniform(-3.0, 3.0))],
+            "rebound": float(rng.uniform(0.0, 1.0)),
+            "specular_fraction": float(rng.uniform(0.0, 1.0)),
+            "neutral_angle": random_neutral_angle(rng),
+        })
+    return {
+        "atmosphere": {
+            "density": float(10 ** rng.uniform(-9.0, -8.0)),
+            "speed": float(rng.uniform(7000.0, 9000.0)),
+            "thermal_speed": float(rng.uniform(500.0, 800.0)),
+        },
+        "body": {
+            "mass": float(rng.uniform(100.0, 1000.0)),
+            "inertia": float(rng.uniform(2000.0, 20000.0)),
+            "area": float(rng.uniform(0.5, 6.0)),
+            "cd0": float(rng.uniform(1.0, 3.0)),
+            "cl0": _signed(rng, 0.05, 0.5),
+            "cd_alpha": _signed(rng, 0.1, 1.0),
+            "cl_alpha": _signed(rng, 0.1, 2.0),
+            "aero_center": [_signed(rng, 0.05, 1.0), _signed(rng, 0.05, 1.0)],
+        },
+        "booms": booms,
+    }
+
+
+def random_config(rng, n_booms: int):
+    """``fx.load_config`` of :func:`random_config_dict`."""
+    import flexaero_sym as fx
+
+    return fx.load_config(random_config_dict(rng, n_booms))
+
+
+def subprocess_env(**extra) -> dict:
+    """Environment for running the package in a subprocess from the source tree."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(SRC), str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    env.update(extra)
+    return env
+
+
+@pytest.fixture(scope="session")
+def c_cache(tmp_path_factory):
+    """A private XDG cache for compiled C libraries (session-wide, so each compiles once)."""
+    return tmp_path_factory.mktemp("xdg_cache")
+
+
+if str(SRC) not in sys.path:
+    sys.path.insert(0, str(SRC))
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(float(value))
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def write_toml(path: Path, data: dict) -> Path:
+    """Write a configuration mapping (tables + ``booms`` array of tables) as TOML."""
+    lines = []
+    for table, content in data.items():
+        if table == "booms":
+            continue
+        lines.append(f"[{table}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in content.items()]
+        lines.append("")
+    for boom in data.get("booms", []):
+        lines.append("[[booms]]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in boom.items()]
+        lines.append("")
+    path = Path(path)
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
