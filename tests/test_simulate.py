@@ -272,6 +272,18 @@ def test_linear_overlay(model):
     assert fx.simulate(cfg, 1.0, linear_point=None).linear is None
 
 
+def test_start_at_trim_stays_there(model):
+    """Released at rest at the trim, the nonlinear motion and the trim-point linear model
+    (F0 = 0) both stay there: the trim is an equilibrium of the simulated equations."""
+    cfg = fx.default_config()
+    theta_star = fx.trim(model, cfg).theta
+    x0 = np.concatenate([theta_star, np.zeros(3)])
+    res = fx.simulate(cfg, 50.0, x0=x0, t_eval=np.linspace(0.0, 50.0, 11), linear_point="trim")
+    np.testing.assert_allclose(res.theta, np.broadcast_to(theta_star, res.theta.shape), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.linear.theta, np.broadcast_to(theta_star, res.theta.shape), rtol=0,
+                               atol=1e-14)
+
+
 def test_numpy_backend_agrees():
     """Both backends integrate the same equations."""
     cfg = fx.default_config()

@@ -161,6 +161,17 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    from .reproduce import Resolution, reproduce
+
+    if not args.scale > 0:
+        raise CommandError(f"--scale must be > 0, got {args.scale}")
+    resolution = Resolution().scaled(args.scale) if args.scale != 1 else Resolution()
+    reproduce(args.out, backend=args.backend, resolution=resolution)
+    print(f"results in {args.out}/: report.md, summary.json, fig*.png and the data (*.nc)")
+    return 0
+
+
 def cmd_latex(args) -> int:
     source = find_model_dir(args.booms) / "equations.tex"
     if not args.pdf:
@@ -236,6 +247,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--horizon", type=float, default=None, help="Gramian horizon, s (default: from the base)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("reproduce", help="the paper's Figs 6-11, their data, report.md and summary.json")
+    p.add_argument("--out", default="results", help="output folder (default: results)")
+    p.add_argument("--backend", choices=("c", "numpy"), default="c")
+    p.add_argument("--scale", type=float, default=1.0,
+                   help="multiply every grid size by this factor (default 1: the documented resolution)")
+    p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("latex", help="the derived equations as LaTeX (or a PDF with --pdf)")
     p.add_argument("booms", type=int, metavar="N")

@@ -20,7 +20,7 @@ def _stability_norm(values):
     from matplotlib.colors import SymLogNorm
 
     bound = float(np.nanmax(np.abs(values))) or 1.0
-    return SymLogNorm(linthresh=1e-5, vmin=-bound, vmax=bound, base=10)
+    return SymLogNorm(linthresh=1e-9, vmin=-bound, vmax=bound, base=10)
 
 
 def stability_map(ax, x, y, growth, xlabel, ylabel, title, log_y=False):

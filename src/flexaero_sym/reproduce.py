@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,7 +18,8 @@ from scipy.optimize import brentq, minimize_scalar
 
 from . import controllability
 from .config import Config, load_config
-from .models import load_model
+from .models import BackendUnavailableError, load_model
+from .sweep import save_dataset
 
 # What the paper states for the summary quantities it quantifies (MODEL.md §6).
 PAPER_VALUES = {
@@ -34,10 +36,10 @@ class Resolution:
     """Grid sizes of the figures (``flexaero reproduce --resolution``)."""
 
     angles: int = 179  # Figs 6–8: neutral angle from 1° to 179° (0° and 180° are edge-on)
-    areas: int = 60  # Figs 6–8: hub area, geometric from 0.1 to 300 m²
-    stiffness: int = 301  # Fig 9
-    hinge: int = 101  # Figs 10–11: hinge x
-    aero_center: int = 101  # Figs 10–11: aero-centre x
+    areas: int = 150  # Figs 6–8: hub area, geometric from 0.1 to 300 m²
+    stiffness: int = 801  # Fig 9
+    hinge: int = 201  # Figs 10–11: hinge x
+    aero_center: int = 201  # Figs 10–11: aero-centre x
 
     def scaled(self, factor: float) -> "Resolution":
         return Resolution(*(max(5, int(round(v * factor))) for v in
@@ -152,6 +154,12 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     resolution = resolution or Resolution()
+    if backend == "c":
+        try:
+            load_model(2, "c")
+        except BackendUnavailableError as exc:
+            warnings.warn(f"{exc}; running the studies with the NumPy backend", RuntimeWarning, stacklevel=2)
+            backend = "numpy"
     t0 = time.perf_counter()
     timings = {}
 
@@ -163,7 +171,7 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
     for name, study in studies.STUDIES.items():
         t = time.perf_counter()
         datasets[name] = study(resolution, backend)
-        datasets[name].to_netcdf(out / f"{name}.nc")
+        save_dataset(datasets[name], out / f"{name}.nc")
         timings[name] = time.perf_counter() - t
         log(f"{name}: {datasets[name].attrs.get('title', '')} ({timings[name]:.1f} s)")
     figures = plots.paper_figures(datasets, out)

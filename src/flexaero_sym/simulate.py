@@ -104,7 +104,7 @@ class SimulationResult:
         About the system centre of mass, positive along increasing angles, kg m²/s.
     linear : LinearResponse or None
         The linear model's response to the same ``x0`` and torque (``None`` when not
-        requested or when the linearization does not exist, e.g. a boom edge-on).
+        requested or when the linearization does not exist: a boom edge-on, or no trim).
     state_names : tuple of str
     backend : str
         The backend actually used (``"numpy"`` after a fallback).
@@ -167,7 +167,7 @@ class SimulationResult:
         >>> import flexaero_sym as fx
         >>> header, table = fx.simulate(fx.default_config(), 1.0, t_eval=[0.0, 1.0]).csv_columns()
         >>> header[:3], table.shape
-        (['t_s', 'theta_b_deg', 'theta_1_deg'], (2, 15))
+        (['t_s', 'theta_b_deg', 'theta_1_deg'], (2, 14))
         """
         n_q = self.theta.shape[-1]
         names = list(self.state_names) or [f"x{i}" for i in range(2 * n_q)]
@@ -514,6 +514,7 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
     True
     """
     from .linear import EdgeOnError
+    from .trim import TrimError
 
     if cfg.batch_shape:
         raise ValueError(
@@ -566,7 +567,7 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
     if linear_point is not None:
         try:
             lin = model.linearize(cfg, point=linear_point)
-        except EdgeOnError as exc:
+        except (EdgeOnError, TrimError) as exc:
             warnings.warn(f"no linear response: {exc}", RuntimeWarning, stacklevel=2)
         else:
             linear = _linear_response(lin, x0, t, torque, rtol, atol, method)

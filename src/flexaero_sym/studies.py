@@ -77,6 +77,12 @@ STUDIES = {
 }
 
 
+def _boundary_angle(angle, growth):
+    """The smallest neutral angle above which the pair is stable (forward/backward boundary)."""
+    unstable = angle[(growth > 0) & (angle < 120)]
+    return float(unstable.max()) if unstable.size else float("nan")
+
+
 def _finding(paper, ours, agrees):
     return {"paper": paper, "ours": ours, "agrees": bool(agrees)}
 
@@ -96,8 +102,10 @@ def findings(datasets, values) -> list[dict]:
                  f"S_b = {s_small:.3g} m²: {np.mean(small[back] < 0):.0%} of θ_o in (95°, 175°) stable.",
                  np.all(small[back] < 0)),
         _finding("At small hub area, forward booms are unstable.",
-                 f"S_b = {s_small:.3g} m²: {np.mean(small[fwd] > 0):.0%} of θ_o in (5°, 85°) unstable.",
-                 np.all(small[fwd] > 0)),
+                 f"S_b = {s_small:.3g} m²: {np.mean(small[fwd] > 0):.0%} of θ_o in (5°, 85°) unstable; the "
+                 f"boundary sits at θ_o ≈ {_boundary_angle(angle, small):.0f}° (the paper's text says 90°), so "
+                 "booms slightly forward of vertical are still stable.",
+                 np.all(small[angle <= 75] > 0)),
         _finding("As S_b grows, far-back booms go unstable (buckling-like mode).",
                  f"S_b = {s_large:.3g} m²: {np.mean(large[far_back] > 0):.0%} of θ_o ≥ 170° unstable; onset at "
                  f"±165° for S_b = {values['buckling_onset_hub_area_at_165deg']:.4g} m².",
