@@ -1,10 +1,11 @@
 """Free-molecular flat-plate gas–surface models (MODEL.md §3) as symbolic functions.
 
-A model maps the flow geometry of one plate to its drag and lift coefficients. It receives
-the signed sine and cosine of the flow angle, the sign of the sine as a locally constant
-factor (so that ``|sin α| = sgn · sin α`` differentiates cleanly), the local speed and the
-plate's parameters. Registering a new model in ``MODELS`` is all the rest of the
-derivation needs.
+A model maps the flow seen by one plate to its drag and lift coefficients (along ŵ and
+perp(ŵ), per unit plate area and ½ρV²). It receives the signed sine and cosine of the flow
+angle, the sign of the sine as a locally constant factor (so that ``|sin α| = sgn · sin α``
+differentiates cleanly), the local speed, the boom's and the model's parameters.
+Registering a model in ``MODELS`` (and its inputs in ``MODEL_PARAMETERS``) is all the rest
+of the derivation needs.
 """
 
 from __future__ import annotations
@@ -26,13 +27,13 @@ class PlateFlow:
     thermal_speed: sp.Expr  # mean molecular thermal speed c
 
 
-def paper_coefficients(flow: PlateFlow, rebound, specular_fraction):
+def paper_coefficients(flow: PlateFlow, boom: dict, gas: dict):
     """Schultz & Pines eqs 21–24 as decoded in MODEL.md §3 (one face), any sign of α.
 
     Returns ``(C_D, C_L)``; ``C_D`` is even and ``C_L`` odd in ``α``.
     """
     s, c, sign = flow.sin_alpha, flow.cos_alpha, flow.sign
-    eps, xi = rebound, specular_fraction
+    eps, xi = boom["rebound"], boom["specular_fraction"]
     abs_sin = sign * s
     flux = abs_sin + flow.thermal_speed / (4 * flow.speed)
     cos_2a = c**2 - s**2
@@ -46,4 +47,92 @@ def paper_coefficients(flow: PlateFlow, rebound, specular_fraction):
     return drag, lift
 
 
-MODELS: dict[str, Callable] = {"paper": paper_coefficients}
+def speed_ratio(flow: PlateFlow):
+    """``s = V / sqrt(2kT/m) = 2V / (sqrt(π) c)`` from the mean thermal speed ``c``."""
+    return 2 * flow.speed / (sp.sqrt(sp.pi) * flow.thermal_speed)
+
+
+def _flux_terms(gamma, s):
+    """``exp(−γ²s²)`` and ``1 + erf(γs)`` of a face whose inward incidence cosine is ``γ``."""
+    return sp.exp(-(gamma * s) ** 2), 1 + sp.erf(gamma * s)
+
+
+def sentman_face(gamma, s, gas):
+    """Sentman's one-face pressure and shear coefficients (per ½ρV² of the plate area).
+
+    Incident momentum of a drifting Maxwellian plus diffuse re-emission at
+    ``T_r = T_i + α_E (T_w − T_i)``, ``T_i = (2/3) s² T_∞`` (MODEL.md §3): the re-emitted
+    speed ratio is ``r = sqrt(2kT_r/m)/V = sqrt((2/3)(1 − α_E) + α_E (T_w/T_∞) / s²)``.
+    The shear is returned divided by ``sin`` of the incidence (``sqrt(1 − γ²)``).
+    """
+    e, z = _flux_terms(gamma, s)
+    root_pi = sp.sqrt(sp.pi)
+    alpha_e, tau_w = gas["energy_accommodation"], gas["wall_temperature_ratio"]
+    reemitted = sp.sqrt(sp.Rational(2, 3) * (1 - alpha_e) + alpha_e * tau_w / s**2)
+    incident_pressure = (gamma * s / root_pi * e + (gamma**2 * s**2 + sp.S.Half) * z) / s**2
+    reemitted_pressure = reemitted / (2 * s) * (e + root_pi * gamma * s * z)
+    shear = (e + root_pi * gamma * s * z) / (s * root_pi)
+    return incident_pressure + reemitted_pressure, shear
+
+
+def schaaf_chambre_face(gamma, s, gas):
+    """Schaaf & Chambre's one-face pressure and shear coefficients (per ½ρV²).
+
+    Normal and tangential momentum accommodation ``σ_N``, ``σ_T``; re-emission at the wall
+    temperature ratio ``T_w/T_∞``. The shear is returned divided by ``sqrt(1 − γ²)``.
+    """
+    e, z = _flux_terms(gamma, s)
+    root_pi = sp.sqrt(sp.pi)
+    sigma_n, sigma_t = gas["normal_accommodation"], gas["tangential_accommodation"]
+    wall = sp.sqrt(gas["wall_temperature_ratio"])
+    pressure = (((2 - sigma_n) * gamma * s / root_pi + sigma_n / 2 * wall) * e
+                + ((2 - sigma_n) * (gamma**2 * s**2 + sp.S.Half)
+                   + sigma_n / 2 * root_pi * gamma * s * wall) * z) / s**2
+    shear = sigma_t * (e + root_pi * gamma * s * z) / (s * root_pi)
+    return pressure, shear
+
+
+def two_sided_plate(face: Callable):
+    """Coefficients of a thin plate from a one-face panel formula applied to both faces.
+
+    With plate direction t̂ and normal n̂ = perp(t̂), ŵ·n̂ = sin α: the face with outward
+    normal −n̂ sees ``γ = sin α`` and the one with +n̂ sees ``γ = −sin α`` (its thermal,
+    leeward pressure). Pressure pushes each face along minus its outward normal; shear acts
+    along the plate's in-plane wind direction, ``cos α t̂`` after the ``sqrt(1 − γ²)``.
+    """
+
+    def coefficients(flow: PlateFlow, boom: dict, gas: dict):
+        s = speed_ratio(flow)
+        sin_a, cos_a = flow.sin_alpha, flow.cos_alpha
+        p_plus, shear_plus = face(sin_a, s, gas)
+        p_minus, shear_minus = face(-sin_a, s, gas)
+        normal = p_plus - p_minus  # along n̂
+        along = cos_a * (shear_plus + shear_minus)  # along t̂
+        # ŵ·n̂ = sin α, ŵ·t̂ = cos α, perp(ŵ)·n̂ = cos α, perp(ŵ)·t̂ = −sin α
+        return normal * sin_a + along * cos_a, normal * cos_a - along * sin_a
+
+    return coefficients
+
+
+MODELS: dict[str, Callable] = {
+    "paper": paper_coefficients,
+    "sentman": two_sided_plate(sentman_face),
+    "schaaf_chambre": two_sided_plate(schaaf_chambre_face),
+}
+
+# Model inputs appended to the parameter vector: (key in [gas_surface], symbol, description).
+MODEL_PARAMETERS: dict[str, tuple] = {
+    "paper": (),
+    "sentman": (
+        ("energy_accommodation", "alpha_E", "energy accommodation coefficient"),
+        ("wall_temperature_ratio", "tau_w", "wall to free-stream temperature ratio T_w/T_inf"),
+    ),
+    "schaaf_chambre": (
+        ("normal_accommodation", "sigma_N", "normal momentum accommodation coefficient"),
+        ("tangential_accommodation", "sigma_T", "tangential momentum accommodation coefficient"),
+        ("wall_temperature_ratio", "tau_w", "wall to free-stream temperature ratio T_w/T_inf"),
+    ),
+}
+
+# Models whose coefficients have a kink at α = 0 (|sin α|): the runtime refuses edge-on booms.
+KINKED_AT_EDGE_ON = {"paper": True, "sentman": False, "schaaf_chambre": False}

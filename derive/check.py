@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import json
 import sys
 from pathlib import Path
 
@@ -16,14 +17,19 @@ from . import emit
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
 
 
-def committed_boom_counts(root: Path = GENERATED) -> list[int]:
-    return sorted(int(p.name.split("_")[1]) for p in root.glob("booms_*") if (p / "manifest.json").is_file())
+def committed_models(root: Path = GENERATED) -> list[tuple[int, str]]:
+    """(boom count, gas-surface model) of every committed model folder."""
+    found = []
+    for manifest in root.glob("booms_*/manifest.json"):
+        data = json.loads(manifest.read_text())
+        found.append((int(data["n_booms"]), data.get("gas_surface", "paper")))
+    return sorted(found)
 
 
-def differences(n_booms: int, root: Path = GENERATED) -> list[str]:
-    """Unified diffs between the committed files of booms_N and a fresh rendering."""
-    folder = root / f"booms_{n_booms}"
-    fresh, _ = emit.render(n_booms)
+def differences(n_booms: int, gas_surface: str = "paper", root: Path = GENERATED) -> list[str]:
+    """Unified diffs between the committed files of one model and a fresh rendering."""
+    folder = root / emit.folder_name(n_booms, gas_surface)
+    fresh, _ = emit.render(n_booms, gas_surface)
     problems = []
     on_disk = {p.name for p in folder.iterdir() if p.is_file()}
     for extra in sorted(on_disk - fresh.keys()):
@@ -41,16 +47,17 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--update", action="store_true", help="regenerate generated/ instead of checking")
     args = parser.parse_args(argv)
-    counts = committed_boom_counts()
+    models = committed_models()
+    names = ", ".join(emit.folder_name(n, gas) for n, gas in models)
     if args.update:
-        for n in counts:
-            emit.generate(n, GENERATED)
-        print(f"regenerated booms {counts}")
+        for n, gas in models:
+            emit.generate(n, GENERATED, gas)
+        print(f"regenerated {names}")
         return 0
-    failures = [p for n in counts for p in differences(n)]
+    failures = [p for n, gas in models for p in differences(n, gas)]
     for p in failures:
         print(p)
-    print(f"generated/ {'OUT OF SYNC' if failures else 'in sync'} with derive/ for booms {counts}")
+    print(f"generated/ {'OUT OF SYNC' if failures else 'in sync'} with derive/ for {names}")
     return 1 if failures else 0
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import jinja2
 import sympy as sp
 
-from . import GENERATOR_VERSION, latex, linearize, model as model_module
+from . import GENERATOR_VERSION, aero, latex, linearize, model as model_module
 from .backends.c.printer import ModelCPrinter
 from .backends.python.printer import ModelNumPyPrinter
 
@@ -201,7 +201,7 @@ def render(n_booms: int, gas_surface: str = "paper") -> tuple[dict[str, str], di
     lowered = _lowered_functions(model)
     t_derive = time.perf_counter() - t0
     n_q, n_params = n_booms + 1, len(model.parameters)
-    prefix = f"flexaero_b{n_booms}"
+    prefix = f"flexaero_b{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
     info = {
         "n_booms": n_booms, "n_q": n_q, "n_params": n_params, "gas_surface": gas_surface,
         "generator_version": GENERATOR_VERSION, "sympy_version": sp.__version__,
@@ -218,13 +218,15 @@ def render(n_booms: int, gas_surface: str = "paper") -> tuple[dict[str, str], di
     ):
         env = _environment(backend)
         functions = _render_functions(lowered, printer, n_q, n_params)
+        imports = printer.imports() if hasattr(printer, "imports") else []
         for filename, template in templates.items():
-            files[filename] = env.get_template(template).render(info=info, functions=functions)
+            files[filename] = env.get_template(template).render(info=info, functions=functions, imports=imports)
     manifest = {
         "n_booms": n_booms,
         "n_q": n_q,
         "n_states": 2 * n_q,
         "gas_surface": gas_surface,
+        "edge_on_singular": aero.KINKED_AT_EDGE_ON[gas_surface],
         "state_names": list(model.state_names),
         "input_name": "u",
         "parameters": list(model.parameter_table),
@@ -269,16 +271,23 @@ PACKAGE_INIT = '''"""Generated models, one package per boom count (never edited 
 '''
 
 
+def folder_name(n_booms: int, gas_surface: str = "paper") -> str:
+    """``booms_N`` for the paper's gas-surface model, ``booms_N_<model>`` for the others."""
+    return f"booms_{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
+
+
 def generate(n_booms: int, out_dir, gas_surface: str = "paper") -> dict:
-    """Derive and write ``out_dir/booms_N``; returns timing and op-count figures."""
+    """Derive and write ``out_dir/booms_N[_model]``; returns timing and op-count figures."""
     files, timing = render(n_booms, gas_surface)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     init = out_dir / "__init__.py"
     if not init.exists():
         init.write_text(PACKAGE_INIT, encoding="utf-8")
-    write_atomically(out_dir / f"booms_{n_booms}", files)
+    target = out_dir / folder_name(n_booms, gas_surface)
+    write_atomically(target, files)
     manifest = json.loads(files["manifest.json"])
-    return {"n_booms": n_booms, **timing, "total_ops": manifest["provenance"]["total_ops"],
+    return {"n_booms": n_booms, "gas_surface": gas_surface, **timing,
+            "total_ops": manifest["provenance"]["total_ops"],
             "op_counts": {f["name"]: f["op_count"] for f in manifest["functions"]},
-            "path": str(out_dir / f"booms_{n_booms}")}
+            "path": str(target)}

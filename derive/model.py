@@ -90,8 +90,11 @@ class BoomModel:
     body_positions: list  # (N + 1) x 2
 
 
-def parameter_table(n_booms: int) -> tuple[dict, ...]:
-    """The parameter-vector layout of the manifest (docs/CONTRACT.md)."""
+def parameter_table(n_booms: int, gas_surface: str = "paper") -> tuple[dict, ...]:
+    """The parameter-vector layout of the manifest (docs/CONTRACT.md).
+
+    The gas-surface model's own inputs, if any, come last.
+    """
     rows = [
         {"symbol": s, "path": path, "unit": unit, "config_unit": unit, "description": d}
         for s, path, unit, d in GLOBAL_PARAMETERS
@@ -105,6 +108,9 @@ def parameter_table(n_booms: int) -> tuple[dict, ...]:
                 "config_unit": "deg" if unit == "rad" else unit,
                 "description": f"{d} (boom {i + 1})",
             })
+    for key, symbol, d in aero.MODEL_PARAMETERS[gas_surface]:
+        rows.append({"symbol": symbol, "path": f"gas_surface.{key}", "unit": "1", "config_unit": "1",
+                     "description": d})
     return tuple(rows)
 
 
@@ -116,6 +122,8 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
     """
     if not isinstance(n_booms, int) or n_booms < 1:
         raise ValueError(f"n_booms must be an integer >= 1, got {n_booms!r}")
+    if gas_surface not in aero.MODELS:
+        raise ValueError(f"gas_surface must be one of {sorted(aero.MODELS)}, got {gas_surface!r}")
     coefficients = aero.MODELS[gas_surface]
     N = n_booms
     tags = ["b"] + [str(i) for i in range(1, N + 1)]
@@ -123,9 +131,10 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
     qd = tuple(_symbol(f"theta_dot_{t}") for t in tags)
     qdd = tuple(_symbol(f"theta_ddot_{t}") for t in tags)
     u = _symbol("u")
-    table = parameter_table(N)
+    table = parameter_table(N, gas_surface)
     params = tuple(_symbol(row["symbol"]) for row in table)
     P = {row["symbol"]: s for row, s in zip(table, params)}
+    gas = {key: P[symbol] for key, symbol, _ in aero.MODEL_PARAMETERS[gas_surface]}
     g = Graph(variables=q + qd + qdd + (u,))
     n = N + 1
 
@@ -236,7 +245,8 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
         cos_a = g.define(f"cos_alpha_{k}", t[i][0] * wx + t[i][1] * wz, rf"\cos\alpha_{{{k}}}")
         sign = g.define(f"sigma_{k}", sgn(sin_a), rf"\sigma_{{{k}}}")
         flow = aero.PlateFlow(sin_a, cos_a, sign, speed, c)
-        cd, cl = coefficients(flow, P[f"epsilon_{k}"], P[f"xi_{k}"])
+        boom = {"rebound": P[f"epsilon_{k}"], "specular_fraction": P[f"xi_{k}"]}
+        cd, cl = coefficients(flow, boom, gas)
         cd = g.define(f"C_D_{k}", cd, rf"C_{{D{k}}}")
         cl = g.define(f"C_L_{k}", cl, rf"C_{{L{k}}}")
         pressure_area = g.define(f"qS_{k}", rho * speed**2 * P[f"S_{k}"] / 2, rf"\bar q_{{{k}}} S_{{{k}}}")

@@ -2,7 +2,7 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 7ae9115274de456f0f3cb957b92afeeaf3d30892ad4c39a249e15c4f4c9ff824
+// Input hash (sha256 of derive/ sources and N): a81d082a9346de381f48c39491e7ce83603be8dcce9c6628e53c684663cc4a68
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
 //   forcing                   177

@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): c5877ff65930ec13e7e1bfdfab6672a69ec1748cf0a2fe5cf4ae4b03e2c003d1
+// Input hash (sha256 of derive/ sources and N): 8101f7efc5eb34a1d5fc77cc316db668fbcea4f32f8eae767a427f3f1f5d9e19
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   321

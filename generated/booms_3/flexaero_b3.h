@@ -2,7 +2,7 @@
 // Model: hub + 3 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 1f7126db3aa0bef01a2b1b03a52aaeca731bc1f3dce8f69774b90946f8c43257
+// Input hash (sha256 of derive/ sources and N): 2d6e74e12b66c5586dfc1016ec8a9b494436b9654bd5275bb22f4bb4663ede7c
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               197
 //   forcing                   463

@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): ae3a019c0abc01d0d68963e962a576e744154548b1f79aa53c0e275c4ebbf434
+// Input hash (sha256 of derive/ sources and N): 1746342c568d008e5e6a12b08b50d369c04647c2f281023f9d165f308592fcb5
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   605

@@ -12,7 +12,7 @@ Examples
 
 from .config import Config, ConfigError, default_config, load_config, shipped_configs
 from .linear import EdgeOnError, LinearModel
-from .models import BackendUnavailableError, Model, ModelNotFoundError, load_model
+from .models import BackendUnavailableError, Model, ModelNotFoundError, load_model, model_for
 from .sweep import load_dataset, save_dataset, sweep
 from .simulate import SimulationError, SimulationResult, simulate
 from .trim import TrimError, TrimResult, trim
@@ -21,7 +21,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BackendUnavailableError", "Config", "ConfigError", "EdgeOnError", "LinearModel", "Model",
-    "ModelNotFoundError", "default_config", "load_config", "load_model", "shipped_configs",
+    "ModelNotFoundError", "default_config", "load_config", "load_model", "model_for", "shipped_configs",
 ]
 __all__ += ["load_dataset", "save_dataset", "sweep"]
 __all__ += ["SimulationError", "SimulationResult", "TrimError", "TrimResult", "simulate", "trim"]

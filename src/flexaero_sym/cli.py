@@ -14,7 +14,7 @@ import numpy as np
 
 from . import config as config_module
 from .linear import EdgeOnError
-from .models import BackendUnavailableError, ModelNotFoundError, find_model_dir, load_model
+from .models import BackendUnavailableError, ModelNotFoundError, find_model_dir, model_for
 
 TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
 
@@ -43,7 +43,7 @@ def cmd_generate(args) -> int:
     from .generation import generate
 
     for n in args.booms:
-        report = generate(n, args.out)
+        report = generate(n, args.out, gas_surface=args.gas_surface)
         print(f"booms_{n}: derived and emitted in {report['total_s']:.2f} s, "
               f"{report['total_ops']} operations -> {report['path']}")
     return 0
@@ -53,7 +53,7 @@ def cmd_linearize(args) -> int:
     cfg = config_module.load_config(args.config)
     if cfg.batch_shape:
         raise CommandError("linearize takes one configuration (no array values); use `flexaero sweep`")
-    lin = load_model(cfg.n_booms, backend=args.backend).linearize(cfg, point=args.point)
+    lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
     report = _linear_report(lin)
     if args.json:
         print(json.dumps(report))
@@ -104,7 +104,7 @@ def cmd_simulate(args) -> int:
         raise CommandError(f"--t-end must be a finite number > 0, got {args.t_end!r}")
     if args.samples < 2:
         raise CommandError(f"--samples must be >= 2, got {args.samples}")
-    state_names = load_model(cfg.n_booms, backend="numpy").state_names
+    state_names = model_for(cfg, "numpy").state_names
     x0 = _parse_x0(args.x0, state_names)
     result = simulate(cfg, args.t_end, x0=x0, backend=args.backend,
                       t_eval=np.linspace(0.0, args.t_end, args.samples))
@@ -212,6 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("generate", help="derive and emit the model for N booms")
     p.add_argument("--booms", type=int, nargs="+", required=True, metavar="N")
     p.add_argument("--out", default=None, help="folder receiving booms_N/ (default: the user cache)")
+    p.add_argument("--gas-surface", choices=("paper", "sentman", "schaaf_chambre"), default="paper",
+                   help="gas-surface model of the boom plates (default: paper); others go to booms_N_<model>/")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("linearize", help="linear model A, B, F0 of a configuration")

@@ -27,7 +27,7 @@ def _derive_package():
         raise RuntimeError(f"generating a model needs SymPy and Jinja2: {exc}") from exc
 
 
-def generate(n_booms: int, out_dir: str | Path | None = None) -> dict:
+def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str = "paper") -> dict:
     """Derive and emit the model for ``n_booms`` booms.
 
     Parameters
@@ -37,6 +37,8 @@ def generate(n_booms: int, out_dir: str | Path | None = None) -> dict:
     out_dir : path, optional
         Folder that receives ``booms_N/``; default: the user cache, where
         :func:`flexaero_sym.load_model` finds it.
+    gas_surface : {"paper", "sentman", "schaaf_chambre"}
+        Gas-surface model of the boom plates.
 
     Returns
     -------
@@ -52,4 +54,4 @@ def generate(n_booms: int, out_dir: str | Path | None = None) -> dict:
         raise ValueError(f"--booms must be an integer >= 1, got {n_booms!r}")
     emit = _derive_package()
     target = Path(out_dir) if out_dir is not None else cache_dir() / "models"
-    return emit.generate(n_booms, target)
+    return emit.generate(n_booms, target, gas_surface)

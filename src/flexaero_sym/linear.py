@@ -78,8 +78,8 @@ class LinearModel:
         --------
         >>> import flexaero_sym as fx
         >>> lin = fx.load_model(2).linearize(fx.default_config())
-        >>> lin.static_deflection(degrees=True).round(4).tolist()
-        [-0.0, 4.2352, -4.2352]
+        >>> lin.static_deflection(degrees=True)[1:].round(4).tolist()
+        [4.2352, -4.2352]
         """
         n_q = self.n_states // 2
         singular = _reciprocal_condition(self.A) < SINGULAR_RCOND
@@ -121,7 +121,13 @@ def _reciprocal_condition(A: np.ndarray) -> np.ndarray:
 
 
 def check_not_edge_on(model, q, qd, p, density) -> None:
-    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0."""
+    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0.
+
+    Only for gas-surface models with a kink there (the paper's ``|sin α|``); the exact
+    two-sided plate models are smooth at α = 0.
+    """
+    if not model.manifest.get("edge_on_singular", True):
+        return
     alpha = model.boom_flow_angle(q, qd, p)
     edge_on = (np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE) & (np.asarray(density)[..., None] > 0)
     if np.any(edge_on):

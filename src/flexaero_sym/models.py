@@ -65,14 +65,19 @@ def available_boom_counts() -> list[int]:
     for folder in search_path():
         for manifest in folder.glob("booms_*/manifest.json"):
             try:
-                found.add(int(manifest.parent.name.split("_", 1)[1]))
+                found.add(int(manifest.parent.name.split("_")[1]))
             except ValueError:
                 continue
     return sorted(found)
 
 
-def find_model_dir(n_booms: int) -> Path:
-    """The folder of the generated model for ``n_booms`` booms.
+def folder_name(n_booms: int, gas_surface: str = "paper") -> str:
+    """``booms_N`` (the paper's gas-surface model) or ``booms_N_<model>``."""
+    return f"booms_{int(n_booms)}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
+
+
+def find_model_dir(n_booms: int, gas_surface: str = "paper") -> Path:
+    """The folder of the generated model for ``n_booms`` booms and a gas-surface model.
 
     Raises
     ------
@@ -81,16 +86,19 @@ def find_model_dir(n_booms: int) -> Path:
     """
     if isinstance(n_booms, bool) or not isinstance(n_booms, (int, np.integer)) or n_booms < 1:
         raise ValueError(f"n_booms must be an integer >= 1, got {n_booms!r}")
+    name = folder_name(n_booms, gas_surface)
     for folder in search_path():
-        candidate = folder / f"booms_{int(n_booms)}"
+        candidate = folder / name
         if (candidate / "manifest.json").is_file():
             return candidate
     searched = ", ".join(str(p) for p in search_path())
     have = ", ".join(map(str, available_boom_counts())) or "none"
+    option = "" if gas_surface == "paper" else f" --gas-surface {gas_surface}"
+    what = f"{n_booms} boom(s)" + ("" if gas_surface == "paper" else f" with gas-surface model {gas_surface!r}")
     raise ModelNotFoundError(
-        f"no generated model for {n_booms} boom(s) (searched: {searched}; available: {have}). "
-        f"Generate it with `flexaero generate --booms {n_booms}` (writes to the user cache) "
-        f"or `make generate BOOMS={n_booms}` (writes generated/)."
+        f"no generated model for {what} (searched: {searched}; boom counts available: {have}). "
+        f"Generate it with `flexaero generate --booms {n_booms}{option}` (writes to the user cache)"
+        + (f" or `make generate BOOMS={n_booms}` (writes generated/)." if not option else ".")
     )
 
 
@@ -274,7 +282,7 @@ class Model:
 _LOADED: dict[tuple[str, str], Model] = {}
 
 
-def load_model(n_booms: int, backend: str = "numpy") -> Model:
+def load_model(n_booms: int, backend: str = "numpy", gas_surface: str = "paper") -> Model:
     """Load the generated model for ``n_booms`` booms.
 
     Parameters
@@ -284,6 +292,8 @@ def load_model(n_booms: int, backend: str = "numpy") -> Model:
     backend : {"numpy", "c"}
         ``"numpy"`` imports the generated NumPy module; ``"c"`` compiles the generated C on
         first use (cached) and calls it through ctypes.
+    gas_surface : {"paper", "sentman", "schaaf_chambre"}
+        The gas-surface model the kernels were generated with (structural, like N).
 
     Returns
     -------
@@ -305,8 +315,20 @@ def load_model(n_booms: int, backend: str = "numpy") -> Model:
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    directory = find_model_dir(n_booms)
+    directory = find_model_dir(n_booms, gas_surface)
     key = (str(directory), backend)
     if key not in _LOADED:
         _LOADED[key] = Model(directory, backend)
     return _LOADED[key]
+
+
+def model_for(cfg, backend: str = "numpy") -> Model:
+    """The generated model matching a configuration (its boom count and gas-surface model).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> fx.model_for(fx.default_config()).n_booms
+    2
+    """
+    return load_model(cfg.n_booms, backend, gas_surface=cfg.gas_surface["model"])

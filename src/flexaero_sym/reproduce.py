@@ -18,7 +18,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from . import controllability
 from .config import Config, load_config
-from .models import BackendUnavailableError, load_model
+from .models import BackendUnavailableError, load_model, model_for
 from .sweep import save_dataset
 
 # What the paper states for the summary quantities it quantifies (MODEL.md §6).
@@ -47,7 +47,7 @@ class Resolution:
 
 
 def _linearize(cfg: Config, backend: str):
-    return load_model(cfg.n_booms, backend).linearize(cfg)
+    return model_for(cfg, backend).linearize(cfg)
 
 
 def _scalar(fun):

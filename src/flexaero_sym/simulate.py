@@ -44,7 +44,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .models import BackendUnavailableError, load_model
+from .models import BackendUnavailableError, load_model, model_for
 
 __all__ = ["LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
            "energies", "simulate"]
@@ -404,8 +404,18 @@ def _linear_response(lin, x0, t, torque, rtol, atol, method):
         aug[:n, :n] = lin.A
         aug[:n, n] = lin.F0 - lin.A @ lin.x_op
         z0 = np.append(x0, 1.0)
-        phi = scipy.linalg.expm(t[:, None, None] * aug)
-        x = phi[:, :n, :] @ z0
+        steps = np.diff(t)
+        if t.size > 2 and t[0] == 0.0 and np.allclose(steps, steps[0], rtol=1e-12, atol=0.0):
+            # Evenly spaced: one exponential, then exact propagation z_{k+1} = Φ(Δt) z_k.
+            step = scipy.linalg.expm(steps[0] * aug)
+            z = np.empty((t.size, n + 1))
+            z[0] = z0
+            for k in range(1, t.size):
+                z[k] = step @ z[k - 1]
+            x = z[:, :n]
+        else:
+            phi = scipy.linalg.expm(t[:, None, None] * aug)
+            x = phi[:, :n, :] @ z0
     else:
         def rhs(time, state):
             u = _evaluate_torque(torque, time, state)
@@ -530,13 +540,13 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
     if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) or max_nfev < 1:
         raise ValueError(f"max_nfev must be an integer >= 1, got {max_nfev!r}")
     try:
-        model = load_model(cfg.n_booms, backend=backend)
+        model = model_for(cfg, backend)
     except BackendUnavailableError as exc:
         if backend == "numpy":
             raise
         warnings.warn(f"C backend unavailable ({exc}); simulating with the NumPy backend",
                       RuntimeWarning, stacklevel=2)
-        model = load_model(cfg.n_booms, backend="numpy")
+        model = model_for(cfg, "numpy")
     n_q = model.n_q
     state_names = model.state_names
     x0 = _check_x0(x0, 2 * n_q, state_names)

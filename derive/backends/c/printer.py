@@ -10,3 +10,10 @@ class ModelCPrinter(PowerMixin, C99CodePrinter):
         # Same values as numpy.sign, including 0 at 0, so both backends agree exactly.
         a = self._print(expr.args[0])
         return f"((double)(({a} > 0) - ({a} < 0)))"
+
+    def _print_Pi(self, expr):
+        # A literal: M_PI is not part of strict C99 (-std=c99 hides it).
+        return "3.14159265358979323846"
+
+    def _print_Exp1(self, expr):
+        return "2.71828182845904523536"

@@ -1,12 +1,25 @@
-"""NumPy printer: every function broadcasts over arrays of evaluation points."""
+"""NumPy printer: every function broadcasts over arrays of evaluation points.
 
-from sympy.printing.numpy import NumPyPrinter
+Based on SciPy's printer so that special functions (erf of the exact gas-surface models)
+become ``scipy.special`` ufuncs, never scalar-only ``math`` functions; a module imports
+scipy only when it uses one.
+"""
+
+from sympy.printing.numpy import SciPyPrinter
 
 from ..printing import PowerMixin
 
 
-class ModelNumPyPrinter(PowerMixin, NumPyPrinter):
+class ModelNumPyPrinter(PowerMixin, SciPyPrinter):
     _sqrt = "numpy.sqrt"
 
     def _print_sgn(self, expr):
         return f"numpy.sign({self._print(expr.args[0])})"
+
+    def imports(self) -> list[str]:
+        """Modules the printed code used, ``numpy`` first."""
+        used = set(self.module_imports) | {"numpy"}
+        return sorted(used, key=lambda m: (m != "numpy", m))
+
+    def _print_Pi(self, expr):
+        return "numpy.pi"
