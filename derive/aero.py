@@ -68,7 +68,9 @@ def sentman_face(gamma, s, gas):
     e, z = _flux_terms(gamma, s)
     root_pi = sp.sqrt(sp.pi)
     alpha_e, tau_w = gas["energy_accommodation"], gas["wall_temperature_ratio"]
-    reemitted = sp.sqrt(sp.Rational(2, 3) * (1 - alpha_e) + alpha_e * tau_w / s**2)
+    # Written over s² so that SymPy cannot distribute 2/3 into (1 − α_E): the expanded
+    # 2/3 − 2α_E/3 cancels catastrophically as α_E → 1.
+    reemitted = sp.sqrt(sp.Rational(2, 3) * s**2 * (1 - alpha_e) + alpha_e * tau_w) / s
     incident_pressure = (gamma * s / root_pi * e + (gamma**2 * s**2 + sp.S.Half) * z) / s**2
     reemitted_pressure = reemitted / (2 * s) * (e + root_pi * gamma * s * z)
     shear = (e + root_pi * gamma * s * z) / (s * root_pi)

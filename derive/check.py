@@ -18,18 +18,18 @@ GENERATED = Path(__file__).resolve().parents[1] / "generated"
 
 
 def committed_models(root: Path = GENERATED) -> list[tuple[int, str]]:
-    """(boom count, gas-surface model) of every committed model folder."""
+    """(boom count, gas-surface model, sensitivities) of every committed model folder."""
     found = []
     for manifest in root.glob("booms_*/manifest.json"):
         data = json.loads(manifest.read_text())
-        found.append((int(data["n_booms"]), data.get("gas_surface", "paper")))
+        found.append((int(data["n_booms"]), data.get("gas_surface", "paper"), data.get("sensitivities")))
     return sorted(found)
 
 
-def differences(n_booms: int, gas_surface: str = "paper", root: Path = GENERATED) -> list[str]:
+def differences(n_booms: int, gas_surface: str = "paper", sensitivities=None, root: Path = GENERATED) -> list[str]:
     """Unified diffs between the committed files of one model and a fresh rendering."""
     folder = root / emit.folder_name(n_booms, gas_surface)
-    fresh, _ = emit.render(n_booms, gas_surface)
+    fresh, _ = emit.render(n_booms, gas_surface, sensitivities)
     problems = []
     on_disk = {p.name for p in folder.iterdir() if p.is_file()}
     for extra in sorted(on_disk - fresh.keys()):
@@ -48,13 +48,13 @@ def main(argv=None) -> int:
     parser.add_argument("--update", action="store_true", help="regenerate generated/ instead of checking")
     args = parser.parse_args(argv)
     models = committed_models()
-    names = ", ".join(emit.folder_name(n, gas) for n, gas in models)
+    names = ", ".join(emit.folder_name(n, gas) for n, gas, _ in models)
     if args.update:
-        for n, gas in models:
-            emit.generate(n, GENERATED, gas)
+        for n, gas, sensitivities in models:
+            emit.generate(n, GENERATED, gas, sensitivities)
         print(f"regenerated {names}")
         return 0
-    failures = [p for n, gas in models for p in differences(n, gas)]
+    failures = [p for n, gas, sensitivities in models for p in differences(n, gas, sensitivities)]
     for p in failures:
         print(p)
     print(f"generated/ {'OUT OF SYNC' if failures else 'in sync'} with derive/ for {names}")

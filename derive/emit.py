@@ -51,7 +51,20 @@ FUNCTIONS = (
     FunctionSpec("hub_force", "Aerodynamic force [F_x, F_z] on the hub, inertial axes, N.", ("q", "p")),
     FunctionSpec("body_positions", "Centres of mass of hub (row 0) and booms relative to the hub centre, m.",
                  ("q", "p")),
+    FunctionSpec("mass_matrix_dq", "dM_jk/d(theta_i), indexed [i, j, k].", ("q", "p")),
+    FunctionSpec("mass_matrix_dp", "dM/dp_i for every parameter, indexed [i, j, k].", ("q", "p")),
+    FunctionSpec("forcing_dp", "df/dp_i for every parameter, indexed [i, j].", ("q", "qd", "u", "p")),
+    FunctionSpec("jacobian_q_dp", "d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k].",
+                 ("q", "qd", "qdd", "u", "p")),
+    FunctionSpec("jacobian_qd_dp", "d(jacobian_qd)/dp_i, indexed [i, j, k].", ("q", "qd", "p")),
+    FunctionSpec("jacobian_u_dp", "d(jacobian_u)/dp_i, indexed [i, j].", ("q", "p")),
 )
+
+# ∂/∂p kernels (eigenvalue sensitivities) roughly quadruple derivation time and grow as
+# N² × n_params: emitted by default only up to this boom count (``--sensitivities`` forces).
+SENSITIVITY_MAX_BOOMS = 4
+SENSITIVITY_FUNCTIONS = {"mass_matrix_dq", "mass_matrix_dp", "forcing_dp", "jacobian_q_dp",
+                         "jacobian_qd_dp", "jacobian_u_dp"}
 
 ARGUMENT_TEXT = {
     "q": "sequence of N_Q angles (theta_b, theta_1..theta_N), rad",
@@ -75,12 +88,11 @@ def input_hash(n_booms: int, gas_surface: str) -> str:
 
 def _outputs(model, jac, name):
     """The nested output list of one emitted function."""
+    if name in jac:
+        return jac[name]
     return {
         "mass_matrix": model.mass_matrix,
         "forcing": model.forcing,
-        "jacobian_q": jac["jacobian_q"],
-        "jacobian_qd": jac["jacobian_qd"],
-        "jacobian_u": jac["jacobian_u"],
         "boom_flow_angle": model.boom_flow_angle,
         "boom_coefficients": model.boom_coefficients,
         "boom_force": model.boom_force,
@@ -133,11 +145,15 @@ def lower(model, outputs):
     return [(s, rhs_of[s]) for s in order], out
 
 
-def _lowered_functions(model):
+def _lowered_functions(model, sensitivities: bool):
     jac = linearize.jacobians(model)
+    if sensitivities:
+        jac.update(linearize.parameter_jacobians(model, jac))
     arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": (model.u,), "p": model.parameters}
     lowered = []
     for spec in FUNCTIONS:
+        if spec.name in SENSITIVITY_FUNCTIONS and not sensitivities:
+            continue
         entries, shape = _flatten(_outputs(model, jac, spec.name))
         assignments, out = lower(model, entries)
         ops = sum(sp.count_ops(rhs) for _, rhs in assignments) + sum(sp.count_ops(e) for e in out)
@@ -194,11 +210,17 @@ def _environment(backend: str) -> jinja2.Environment:
     )
 
 
-def render(n_booms: int, gas_surface: str = "paper") -> tuple[dict[str, str], dict]:
-    """All files of ``generated/booms_N`` as ``{file name: text}``, plus timing figures."""
+def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None
+           ) -> tuple[dict[str, str], dict]:
+    """All files of ``generated/booms_N`` as ``{file name: text}``, plus timing figures.
+
+    ``sensitivities=None`` emits the ∂/∂p kernels when ``n_booms <= SENSITIVITY_MAX_BOOMS``.
+    """
+    if sensitivities is None:
+        sensitivities = n_booms <= SENSITIVITY_MAX_BOOMS
     t0 = time.perf_counter()
     model = model_module.build(n_booms, gas_surface)
-    lowered = _lowered_functions(model)
+    lowered = _lowered_functions(model, sensitivities)
     t_derive = time.perf_counter() - t0
     n_q, n_params = n_booms + 1, len(model.parameters)
     prefix = f"flexaero_b{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
@@ -211,28 +233,39 @@ def render(n_booms: int, gas_surface: str = "paper") -> tuple[dict[str, str], di
         "functions": [{"name": fn["spec"].name, "op_count": fn["op_count"]} for fn in lowered],
         "total_ops": sum(fn["op_count"] for fn in lowered),
     }
+    # The ∂/∂p kernels get their own C translation unit: it is several times larger than the
+    # rest and is compiled only when sensitivities are asked for.
+    def c_source(name):
+        return f"{prefix}_dp.c" if name in SENSITIVITY_FUNCTIONS else f"{prefix}.c"
+
     files = {}
     for backend, printer, templates in (
-        ("python", ModelNumPyPrinter(), {"__init__.py": "module.py.jinja"}),
-        ("c", ModelCPrinter(), {f"{prefix}.c": "source.c.jinja", f"{prefix}.h": "header.h.jinja"}),
+        ("python", ModelNumPyPrinter(), {"__init__.py": ("module.py.jinja", None)}),
+        ("c", ModelCPrinter(), {f"{prefix}.c": ("source.c.jinja", f"{prefix}.c"),
+                                f"{prefix}_dp.c": ("source.c.jinja", f"{prefix}_dp.c"),
+                                f"{prefix}.h": ("header.h.jinja", None)}),
     ):
         env = _environment(backend)
         functions = _render_functions(lowered, printer, n_q, n_params)
         imports = printer.imports() if hasattr(printer, "imports") else []
-        for filename, template in templates.items():
-            files[filename] = env.get_template(template).render(info=info, functions=functions, imports=imports)
+        for filename, (template, unit) in templates.items():
+            subset = [f for f in functions if unit is None or c_source(f["name"]) == unit]
+            if subset:
+                files[filename] = env.get_template(template).render(info=info, functions=subset, imports=imports)
     manifest = {
         "n_booms": n_booms,
         "n_q": n_q,
         "n_states": 2 * n_q,
         "gas_surface": gas_surface,
         "edge_on_singular": aero.KINKED_AT_EDGE_ON[gas_surface],
+        "sensitivities": sensitivities,
         "state_names": list(model.state_names),
         "input_name": "u",
         "parameters": list(model.parameter_table),
         "functions": [{
             "name": fn["spec"].name, "args": list(fn["spec"].args), "shape": list(fn["shape"]),
             "op_count": fn["op_count"], "c_symbol": f"{prefix}_{fn['spec'].name}",
+            "c_source": c_source(fn["spec"].name),
         } for fn in lowered],
         "c_source": f"{prefix}.c",
         "provenance": {
@@ -276,9 +309,9 @@ def folder_name(n_booms: int, gas_surface: str = "paper") -> str:
     return f"booms_{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
 
 
-def generate(n_booms: int, out_dir, gas_surface: str = "paper") -> dict:
+def generate(n_booms: int, out_dir, gas_surface: str = "paper", sensitivities: bool | None = None) -> dict:
     """Derive and write ``out_dir/booms_N[_model]``; returns timing and op-count figures."""
-    files, timing = render(n_booms, gas_surface)
+    files, timing = render(n_booms, gas_surface, sensitivities)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     init = out_dir / "__init__.py"

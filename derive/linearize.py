@@ -23,3 +23,28 @@ def jacobians(model: BoomModel) -> dict[str, list]:
         "jacobian_qd": [[g.diff(f, v) for v in model.qd] for f in model.forcing],
         "jacobian_u": [g.diff(f, model.u) for f in model.forcing],
     }
+
+
+def parameter_jacobians(model: BoomModel, pieces: dict) -> dict[str, list]:
+    """Derivatives of the linearization pieces with respect to every parameter.
+
+    Leading index = parameter (manifest order). ``mass_matrix_dq[i][j][k] = ∂M_jk/∂θ_i``
+    carries the dependence of ``jacobian_q`` on the operating point's ``θ̈``
+    (``∂ jacobian_q[j][i] / ∂θ̈_k = −∂M_jk/∂θ_i``), which itself depends on the parameters.
+    """
+    g = model.graph
+    M = model.mass_matrix
+
+    def by_parameter(nested):
+        def d(entry, v):
+            return [d(e, v) for e in entry] if isinstance(entry, list) else g.diff(entry, v)
+        return [d(nested, v) for v in model.parameters]
+
+    return {
+        "mass_matrix_dq": [[[g.diff(M[j][k], v) for k in range(len(M))] for j in range(len(M))] for v in model.q],
+        "mass_matrix_dp": by_parameter(M),
+        "forcing_dp": by_parameter(model.forcing),
+        "jacobian_q_dp": by_parameter(pieces["jacobian_q"]),
+        "jacobian_qd_dp": by_parameter(pieces["jacobian_qd"]),
+        "jacobian_u_dp": by_parameter(pieces["jacobian_u"]),
+    }

@@ -135,7 +135,8 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
     params = tuple(_symbol(row["symbol"]) for row in table)
     P = {row["symbol"]: s for row, s in zip(table, params)}
     gas = {key: P[symbol] for key, symbol, _ in aero.MODEL_PARAMETERS[gas_surface]}
-    g = Graph(variables=q + qd + qdd + (u,))
+    # Parameters are differentiation variables too (eigenvalue sensitivities, ∂/∂p).
+    g = Graph(variables=q + qd + qdd + (u,) + params)
     n = N + 1
 
     rho, V_o, c = P["rho"], P["V_o"], P["c"]

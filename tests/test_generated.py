@@ -95,7 +95,8 @@ def test_header_op_counts_match_manifest(n_booms):
 def test_c_header_declares_every_manifest_function(n_booms):
     m = manifest(n_booms)
     text = generated_files(n_booms)[".h"].read_text()
-    source = generated_files(n_booms)[".c"].read_text()
+    folder = generated_files(n_booms)[".c"].parent
     for function in m["functions"]:
+        source = (folder / function["c_source"]).read_text()
         assert re.search(rf"void\s+{function['c_symbol']}\s*\(\s*long P", text), function["c_symbol"]
         assert re.search(rf"void\s+{function['c_symbol']}\s*\(", source), function["c_symbol"]

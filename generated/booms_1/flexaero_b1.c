@@ -2,7 +2,7 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): a81d082a9346de381f48c39491e7ce83603be8dcce9c6628e53c684663cc4a68
+// Input hash (sha256 of derive/ sources and N): 7b8dc7e102af1a9a57b1c34545f701f9e5f0dd0d66426aec287293f1badca5ff
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
 //   forcing                   177
@@ -14,7 +14,13 @@
 //   boom_force                 84
 //   hub_force                  12
 //   body_positions             17
-//   total                    1301
+//   mass_matrix_dq            122
+//   mass_matrix_dp            226
+//   forcing_dp                941
+//   jacobian_q_dp            4011
+//   jacobian_qd_dp           2304
+//   jacobian_u_dp               0
+//   total                    8905
 #include <math.h>
 #include "flexaero_b1.h"
 

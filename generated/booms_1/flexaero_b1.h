@@ -2,7 +2,7 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): a81d082a9346de381f48c39491e7ce83603be8dcce9c6628e53c684663cc4a68
+// Input hash (sha256 of derive/ sources and N): 7b8dc7e102af1a9a57b1c34545f701f9e5f0dd0d66426aec287293f1badca5ff
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
 //   forcing                   177
@@ -14,7 +14,13 @@
 //   boom_force                 84
 //   hub_force                  12
 //   body_positions             17
-//   total                    1301
+//   mass_matrix_dq            122
+//   mass_matrix_dp            226
+//   forcing_dp                941
+//   jacobian_q_dp            4011
+//   jacobian_qd_dp           2304
+//   jacobian_u_dp               0
+//   total                    8905
 #ifndef FLEXAERO_B1_H
 #define FLEXAERO_B1_H
 
@@ -41,5 +47,17 @@ void flexaero_b1_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_b1_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 2, 2)
 void flexaero_b1_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
+void flexaero_b1_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 23, 2, 2)
+void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 23, 2)
+void flexaero_b1_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 23, 2, 2)
+void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 23, 2, 2)
+void flexaero_b1_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 23, 2)
+void flexaero_b1_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

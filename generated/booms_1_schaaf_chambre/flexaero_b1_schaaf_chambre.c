@@ -2,7 +2,7 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2d458de9c62cfca64ab2509afd3fad82f3921e0315409dba6198747ca3135bc5
+// Input hash (sha256 of derive/ sources and N): 5ca3dbefae325fc4d5e7140765ef8459f5df314e8a979147d2c7c56e9d8f344a
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
 //   forcing                   214
@@ -14,7 +14,13 @@
 //   boom_force                121
 //   hub_force                  12
 //   body_positions             17
-//   total                    1635
+//   mass_matrix_dq            122
+//   mass_matrix_dp            226
+//   forcing_dp               1150
+//   jacobian_q_dp            4698
+//   jacobian_qd_dp           2943
+//   jacobian_u_dp               0
+//   total                   10774
 #include <math.h>
 #include "flexaero_b1_schaaf_chambre.h"
 

@@ -2,7 +2,7 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2d458de9c62cfca64ab2509afd3fad82f3921e0315409dba6198747ca3135bc5
+// Input hash (sha256 of derive/ sources and N): 5ca3dbefae325fc4d5e7140765ef8459f5df314e8a979147d2c7c56e9d8f344a
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
 //   forcing                   214
@@ -14,7 +14,13 @@
 //   boom_force                121
 //   hub_force                  12
 //   body_positions             17
-//   total                    1635
+//   mass_matrix_dq            122
+//   mass_matrix_dp            226
+//   forcing_dp               1150
+//   jacobian_q_dp            4698
+//   jacobian_qd_dp           2943
+//   jacobian_u_dp               0
+//   total                   10774
 #ifndef FLEXAERO_B1_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B1_SCHAAF_CHAMBRE_H
 
@@ -41,5 +47,17 @@ void flexaero_b1_schaaf_chambre_boom_force(long P, const double *in_q, const dou
 void flexaero_b1_schaaf_chambre_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 2, 2)
 void flexaero_b1_schaaf_chambre_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
+void flexaero_b1_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 26, 2, 2)
+void flexaero_b1_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 26, 2)
+void flexaero_b1_schaaf_chambre_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 26, 2, 2)
+void flexaero_b1_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 26, 2, 2)
+void flexaero_b1_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 26, 2)
+void flexaero_b1_schaaf_chambre_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,19 +2,25 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): ea41eafe39c219dafa555d35ec3df615331043bc25219a5bb09baab6033e367d
+// Input hash (sha256 of derive/ sources and N): 5da6912dfe7bd584259fedcd3265e307ab8aa710a1f992e475e1aa39b0723c39
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
-//   forcing                   217
+//   forcing                   215
 //   jacobian_q                660
 //   jacobian_qd               427
 //   jacobian_u                  0
 //   boom_flow_angle            40
-//   boom_coefficients         113
-//   boom_force                124
+//   boom_coefficients         111
+//   boom_force                122
 //   hub_force                  12
 //   body_positions             17
-//   total                    1672
+//   mass_matrix_dq            122
+//   mass_matrix_dp            226
+//   forcing_dp               1134
+//   jacobian_q_dp            4548
+//   jacobian_qd_dp           2841
+//   jacobian_u_dp               0
+//   total                   10537
 #ifndef FLEXAERO_B1_SENTMAN_H
 #define FLEXAERO_B1_SENTMAN_H
 
@@ -41,5 +47,17 @@ void flexaero_b1_sentman_boom_force(long P, const double *in_q, const double *in
 void flexaero_b1_sentman_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 2, 2)
 void flexaero_b1_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
+void flexaero_b1_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 25, 2, 2)
+void flexaero_b1_sentman_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 25, 2)
+void flexaero_b1_sentman_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 25, 2, 2)
+void flexaero_b1_sentman_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 25, 2, 2)
+void flexaero_b1_sentman_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 25, 2)
+void flexaero_b1_sentman_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

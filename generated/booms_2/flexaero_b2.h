@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 8101f7efc5eb34a1d5fc77cc316db668fbcea4f32f8eae767a427f3f1f5d9e19
+// Input hash (sha256 of derive/ sources and N): 8f9c18145fc5af408d52cb9d14461e2758ba2d94cd76b913d2ae72d41109f301
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   321
@@ -14,7 +14,13 @@
 //   boom_force                166
 //   hub_force                  12
 //   body_positions             32
-//   total                    2573
+//   mass_matrix_dq            269
+//   mass_matrix_dp            538
+//   forcing_dp               1921
+//   jacobian_q_dp            8816
+//   jacobian_qd_dp           5168
+//   jacobian_u_dp               0
+//   total                   19285
 #ifndef FLEXAERO_B2_H
 #define FLEXAERO_B2_H
 
@@ -41,5 +47,17 @@ void flexaero_b2_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_b2_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 3, 2)
 void flexaero_b2_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
+void flexaero_b2_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 34, 3, 3)
+void flexaero_b2_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 34, 3)
+void flexaero_b2_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 34, 3, 3)
+void flexaero_b2_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 34, 3, 3)
+void flexaero_b2_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 34, 3)
+void flexaero_b2_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2df0b763154871e8392ba47f5170cdfe6071e78dec9c843a86de2f58bc716379
+// Input hash (sha256 of derive/ sources and N): 3722cd2f66b4d7f52741c1fa1d5594d01503514c1c6405e91b114d386165c277
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   382
@@ -14,7 +14,13 @@
 //   boom_force                227
 //   hub_force                  12
 //   body_positions             32
-//   total                    3156
+//   mass_matrix_dq            269
+//   mass_matrix_dp            538
+//   forcing_dp               2335
+//   jacobian_q_dp           10136
+//   jacobian_qd_dp           6422
+//   jacobian_u_dp               0
+//   total                   22856
 #include <math.h>
 #include "flexaero_b2_schaaf_chambre.h"
 

@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2df0b763154871e8392ba47f5170cdfe6071e78dec9c843a86de2f58bc716379
+// Input hash (sha256 of derive/ sources and N): 3722cd2f66b4d7f52741c1fa1d5594d01503514c1c6405e91b114d386165c277
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   382
@@ -14,7 +14,13 @@
 //   boom_force                227
 //   hub_force                  12
 //   body_positions             32
-//   total                    3156
+//   mass_matrix_dq            269
+//   mass_matrix_dp            538
+//   forcing_dp               2335
+//   jacobian_q_dp           10136
+//   jacobian_qd_dp           6422
+//   jacobian_u_dp               0
+//   total                   22856
 #ifndef FLEXAERO_B2_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B2_SCHAAF_CHAMBRE_H
 
@@ -41,5 +47,17 @@ void flexaero_b2_schaaf_chambre_boom_force(long P, const double *in_q, const dou
 void flexaero_b2_schaaf_chambre_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 3, 2)
 void flexaero_b2_schaaf_chambre_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
+void flexaero_b2_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 37, 3, 3)
+void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 37, 3)
+void flexaero_b2_schaaf_chambre_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 37, 3, 3)
+void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 37, 3, 3)
+void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 37, 3)
+void flexaero_b2_schaaf_chambre_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

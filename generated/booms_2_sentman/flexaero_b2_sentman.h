@@ -2,19 +2,25 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2cba0232c85785b6811c7aed719ef08a6f597f91ac3cbc3deb66f06acc2545f0
+// Input hash (sha256 of derive/ sources and N): 48f2fc1d19fbec9f4fb88df6ea927fa3d09fdbe9d1b2e7ff933cf1ce0380353d
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   387
-//   jacobian_q               1285
-//   jacobian_qd               856
+//   jacobian_q               1279
+//   jacobian_qd               850
 //   jacobian_u                  0
 //   boom_flow_angle            79
 //   boom_coefficients         211
 //   boom_force                232
 //   hub_force                  12
 //   body_positions             32
-//   total                    3221
+//   mass_matrix_dq            269
+//   mass_matrix_dp            538
+//   forcing_dp               2287
+//   jacobian_q_dp            9825
+//   jacobian_qd_dp           6201
+//   jacobian_u_dp               0
+//   total                   22329
 #ifndef FLEXAERO_B2_SENTMAN_H
 #define FLEXAERO_B2_SENTMAN_H
 
@@ -41,5 +47,17 @@ void flexaero_b2_sentman_boom_force(long P, const double *in_q, const double *in
 void flexaero_b2_sentman_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 3, 2)
 void flexaero_b2_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
+void flexaero_b2_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 36, 3, 3)
+void flexaero_b2_sentman_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 36, 3)
+void flexaero_b2_sentman_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 36, 3, 3)
+void flexaero_b2_sentman_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 36, 3, 3)
+void flexaero_b2_sentman_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 36, 3)
+void flexaero_b2_sentman_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

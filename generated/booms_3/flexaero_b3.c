@@ -2,7 +2,7 @@
 // Model: hub + 3 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2d6e74e12b66c5586dfc1016ec8a9b494436b9654bd5275bb22f4bb4663ede7c
+// Input hash (sha256 of derive/ sources and N): 8d6b498bc2322d8570b209d6780ea09cf26e6bda3b4ca181ce989b9e870691e3
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               197
 //   forcing                   463
@@ -14,7 +14,13 @@
 //   boom_force                247
 //   hub_force                  12
 //   body_positions             47
-//   total                    3903
+//   mass_matrix_dq            445
+//   mass_matrix_dp            944
+//   forcing_dp               2969
+//   jacobian_q_dp           14544
+//   jacobian_qd_dp           8292
+//   jacobian_u_dp               0
+//   total                   31097
 #include <math.h>
 #include "flexaero_b3.h"
 

@@ -2,7 +2,7 @@
 // Model: hub + 3 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 2d6e74e12b66c5586dfc1016ec8a9b494436b9654bd5275bb22f4bb4663ede7c
+// Input hash (sha256 of derive/ sources and N): 8d6b498bc2322d8570b209d6780ea09cf26e6bda3b4ca181ce989b9e870691e3
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               197
 //   forcing                   463
@@ -14,7 +14,13 @@
 //   boom_force                247
 //   hub_force                  12
 //   body_positions             47
-//   total                    3903
+//   mass_matrix_dq            445
+//   mass_matrix_dp            944
+//   forcing_dp               2969
+//   jacobian_q_dp           14544
+//   jacobian_qd_dp           8292
+//   jacobian_u_dp               0
+//   total                   31097
 #ifndef FLEXAERO_B3_H
 #define FLEXAERO_B3_H
 
@@ -41,5 +47,17 @@ void flexaero_b3_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_b3_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 4, 2)
 void flexaero_b3_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 4, 4, 4)
+void flexaero_b3_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 45, 4, 4)
+void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 45, 4)
+void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 45, 4, 4)
+void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 45, 4, 4)
+void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 45, 4)
+void flexaero_b3_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 1746342c568d008e5e6a12b08b50d369c04647c2f281023f9d165f308592fcb5
+// Input hash (sha256 of derive/ sources and N): 9d4b53990d4332bdedf1c99a5216ce54aa2aedee4f85de4a1225dcaf22fd0e14
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   605
@@ -14,7 +14,13 @@
 //   boom_force                328
 //   hub_force                  12
 //   body_positions             62
-//   total                    5305
+//   mass_matrix_dq            650
+//   mass_matrix_dp           1427
+//   forcing_dp               4091
+//   jacobian_q_dp           21204
+//   jacobian_qd_dp          11776
+//   jacobian_u_dp               0
+//   total                   44453
 #include <math.h>
 #include "flexaero_b4.h"
 

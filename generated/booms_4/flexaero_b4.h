@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 1746342c568d008e5e6a12b08b50d369c04647c2f281023f9d165f308592fcb5
+// Input hash (sha256 of derive/ sources and N): 9d4b53990d4332bdedf1c99a5216ce54aa2aedee4f85de4a1225dcaf22fd0e14
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   605
@@ -14,7 +14,13 @@
 //   boom_force                328
 //   hub_force                  12
 //   body_positions             62
-//   total                    5305
+//   mass_matrix_dq            650
+//   mass_matrix_dp           1427
+//   forcing_dp               4091
+//   jacobian_q_dp           21204
+//   jacobian_qd_dp          11776
+//   jacobian_u_dp               0
+//   total                   44453
 #ifndef FLEXAERO_B4_H
 #define FLEXAERO_B4_H
 
@@ -41,5 +47,17 @@ void flexaero_b4_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_b4_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 5, 2)
 void flexaero_b4_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
+void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 56, 5, 5)
+void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 56, 5)
+void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 56, 5, 5)
+void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 56, 5, 5)
+void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 56, 5)
+void flexaero_b4_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 7bd19015ddf1d52786d35cb03707fadeb28db892073185f4f1a9e505218314d3
+// Input hash (sha256 of derive/ sources and N): 0da5453a22734eb736870302199fb7cc9647a417907c816f6050b2fcbe58527d
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   704
@@ -14,7 +14,13 @@
 //   boom_force                427
 //   hub_force                  12
 //   body_positions             62
-//   total                    6336
+//   mass_matrix_dq            650
+//   mass_matrix_dp           1427
+//   forcing_dp               4816
+//   jacobian_q_dp           23560
+//   jacobian_qd_dp          14182
+//   jacobian_u_dp               0
+//   total                   50971
 #include <math.h>
 #include "flexaero_b4_schaaf_chambre.h"
 

@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 7bd19015ddf1d52786d35cb03707fadeb28db892073185f4f1a9e505218314d3
+// Input hash (sha256 of derive/ sources and N): 0da5453a22734eb736870302199fb7cc9647a417907c816f6050b2fcbe58527d
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   704
@@ -14,7 +14,13 @@
 //   boom_force                427
 //   hub_force                  12
 //   body_positions             62
-//   total                    6336
+//   mass_matrix_dq            650
+//   mass_matrix_dp           1427
+//   forcing_dp               4816
+//   jacobian_q_dp           23560
+//   jacobian_qd_dp          14182
+//   jacobian_u_dp               0
+//   total                   50971
 #ifndef FLEXAERO_B4_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B4_SCHAAF_CHAMBRE_H
 
@@ -41,5 +47,17 @@ void flexaero_b4_schaaf_chambre_boom_force(long P, const double *in_q, const dou
 void flexaero_b4_schaaf_chambre_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 5, 2)
 void flexaero_b4_schaaf_chambre_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
+void flexaero_b4_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 59, 5, 5)
+void flexaero_b4_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 59, 5)
+void flexaero_b4_schaaf_chambre_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 59, 5, 5)
+void flexaero_b4_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 59, 5, 5)
+void flexaero_b4_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 59, 5)
+void flexaero_b4_schaaf_chambre_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,19 +2,25 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 5e48b6fde05e7e18345da9c0237ccdb0286396d126ce3521ee86e2ffba71b309
+// Input hash (sha256 of derive/ sources and N): 34e41c8d05396b6bdb7c536031a2f4e87b6e045f2d37d4a1c9110e82531a84d9
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
-//   forcing                   719
-//   jacobian_q               2633
-//   jacobian_qd              1764
+//   forcing                   721
+//   jacobian_q               2639
+//   jacobian_qd              1770
 //   jacobian_u                  0
 //   boom_flow_angle           155
-//   boom_coefficients         401
-//   boom_force                442
+//   boom_coefficients         403
+//   boom_force                444
 //   hub_force                  12
 //   body_positions             62
-//   total                    6459
+//   mass_matrix_dq            650
+//   mass_matrix_dp           1427
+//   forcing_dp               4741
+//   jacobian_q_dp           22906
+//   jacobian_qd_dp          13706
+//   jacobian_u_dp               0
+//   total                   49907
 #ifndef FLEXAERO_B4_SENTMAN_H
 #define FLEXAERO_B4_SENTMAN_H
 
@@ -41,5 +47,17 @@ void flexaero_b4_sentman_boom_force(long P, const double *in_q, const double *in
 void flexaero_b4_sentman_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 5, 2)
 void flexaero_b4_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
+void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
+// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 58, 5, 5)
+void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
+// df/dp_i for every parameter, indexed [i, j]. out: (P, 58, 5)
+void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 58, 5, 5)
+void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 58, 5, 5)
+void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 58, 5)
+void flexaero_b4_sentman_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

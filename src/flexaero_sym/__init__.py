@@ -12,6 +12,7 @@ Examples
 
 from .config import Config, ConfigError, default_config, load_config, shipped_configs
 from .linear import EdgeOnError, LinearModel
+from .sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .models import BackendUnavailableError, Model, ModelNotFoundError, load_model, model_for
 from .sweep import load_dataset, save_dataset, sweep
 from .simulate import SimulationError, SimulationResult, simulate
@@ -25,3 +26,4 @@ __all__ = [
 ]
 __all__ += ["load_dataset", "save_dataset", "sweep"]
 __all__ += ["SimulationError", "SimulationResult", "TrimError", "TrimResult", "simulate", "trim"]
+__all__ += ["SensitivityResult", "eigenvalue_sensitivities"]

@@ -43,7 +43,7 @@ def cmd_generate(args) -> int:
     from .generation import generate
 
     for n in args.booms:
-        report = generate(n, args.out, gas_surface=args.gas_surface)
+        report = generate(n, args.out, gas_surface=args.gas_surface, sensitivities=args.sensitivities)
         print(f"booms_{n}: derived and emitted in {report['total_s']:.2f} s, "
               f"{report['total_ops']} operations -> {report['path']}")
     return 0
@@ -131,10 +131,12 @@ def cmd_simulate(args) -> int:
 def cmd_sweep(args) -> int:
     import time
 
-    from .sweep import SAVE_FORMATS, parse_grid_spec, save_dataset, sweep
+    from .sweep import SAVE_FORMATS, STORE_SUFFIX, parse_grid_spec, save_dataset, sweep
 
-    if Path(args.out).suffix.lower() not in SAVE_FORMATS:
-        raise CommandError(f"--out {args.out}: unsupported file type; use {' or '.join(SAVE_FORMATS)}")
+    store = Path(args.out).suffix.lower() == STORE_SUFFIX
+    if Path(args.out).suffix.lower() not in SAVE_FORMATS and not store:
+        raise CommandError(f"--out {args.out}: unsupported file type; use "
+                           f"{' or '.join(SAVE_FORMATS + (STORE_SUFFIX,))}")
     grid = {}
     for item in args.grid:
         path, sep, spec = item.partition("=")
@@ -148,10 +150,16 @@ def cmd_sweep(args) -> int:
             raise CommandError(f"--grid {item!r}: {exc}") from None
     cfg = config_module.load_config(args.config)
     start = time.perf_counter()
-    ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size,
-               progress=False if args.no_progress else None, horizon=args.horizon)
+    try:
+        ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size,
+                   progress=False if args.no_progress else None, horizon=args.horizon,
+                   executor=args.executor, scheduler=args.scheduler, workers=args.workers,
+                   out=args.out if store else None)
+    except ImportError as exc:  # executor dask / a .zarr store without the optional extra
+        raise CommandError(str(exc)) from None
     seconds = time.perf_counter() - start
-    save_dataset(ds, args.out)
+    if not store:
+        save_dataset(ds, args.out)
     n, edge_on = ds.attrs["n_points"], ds.attrs["n_edge_on"]
     shape = " x ".join(f"{p} ({ds.sizes[p]})" for p in grid)
     stable = float((ds["max_real_eigenvalue"] < 0).sum()) / max(n - edge_on, 1)
@@ -167,8 +175,53 @@ def cmd_reproduce(args) -> int:
     if not args.scale > 0:
         raise CommandError(f"--scale must be > 0, got {args.scale}")
     resolution = Resolution().scaled(args.scale) if args.scale != 1 else Resolution()
-    reproduce(args.out, backend=args.backend, resolution=resolution)
+    reproduce(args.out, backend=args.backend, resolution=resolution, gas_surface=args.gas_surface)
     print(f"results in {args.out}/: report.md, summary.json, fig*.png and the data (*.nc)")
+    return 0
+
+
+def cmd_sensitivity(args) -> int:
+    from .sensitivity import eigenvalue_sensitivities
+
+    if args.top < 1:
+        raise CommandError(f"--top must be >= 1, got {args.top}")
+    cfg = config_module.load_config(args.config)
+    result = eigenvalue_sensitivities(cfg, backend=args.backend)
+    report = result.to_json()
+    if args.json:
+        print(json.dumps(report))
+    else:
+        re, im = report["eigenvalue"]
+        print(f"least-stable eigenvalue: {re:.6e} {im:+.6e}j" + ("  (repeated: sensitivity undefined)"
+                                                               if report["repeated"] else ""))
+        print(f"{'parameter':32s} {'value':>12s} {'unit':>9s} {'dRe/dp':>13s} {'dIm/dp':>13s} {'dRe x scale':>13s}")
+        for row in report["parameters"][:args.top]:
+            print(f"{row['path']:32s} {row['value']:12.5g} {row['unit']:>9s} {row['d_real']:13.4e} "
+                  f"{row['d_imag']:13.4e} {row['scaled_real']:13.4e}")
+        print("scale = max(|value|, 1 unit): the change of Re(lambda) for a 100 % change of the parameter")
+    if args.plot:
+        from .plots import sensitivity_bars
+
+        sensitivity_bars(report, args.plot, top=args.top)
+        if not args.json:
+            print(f"bar chart: {args.plot}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from . import bench
+
+    if not args.baseline_budget > 0:
+        raise CommandError(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
+    command = "flexaero bench" + (" --quick" if args.quick else "") + (f" --json {args.json}" if args.json else "")
+    if args.baseline_budget != bench.DEFAULT_BASELINE_BUDGET:
+        command += f" --baseline-budget {args.baseline_budget:g}"
+    report = bench.run(quick=args.quick, baseline_budget=args.baseline_budget, command=command)
+    if args.json:
+        bench.write_json(report, args.json)
+    print(bench.format_report(report))
+    if args.json:
+        print(f"figures: {args.json}")
     return 0
 
 
@@ -214,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="folder receiving booms_N/ (default: the user cache)")
     p.add_argument("--gas-surface", choices=("paper", "sentman", "schaaf_chambre"), default="paper",
                    help="gas-surface model of the boom plates (default: paper); others go to booms_N_<model>/")
+    p.add_argument("--sensitivities", action=argparse.BooleanOptionalAction, default=None,
+                   help="emit the d/dp kernels for eigenvalue sensitivities (default: only for N <= 4)")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("linearize", help="linear model A, B, F0 of a configuration")
@@ -243,8 +298,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grid", action="append", required=True, metavar="PATH=SPEC",
                    help="a swept configuration path and its values: linspace:a:b:n, geomspace:a:b:n, "
                         "arange:a:b:step or values:v1,v2,... (repeat for more dimensions)")
-    p.add_argument("--out", required=True, help="result file: .nc (NetCDF) or .csv (one row per point)")
+    p.add_argument("--out", required=True, help="result file: .nc (NetCDF), .csv (one row per point) or "
+                                                "a .zarr store, written chunk by chunk and resumed when run again")
     p.add_argument("--backend", choices=("numpy", "c"), default="c")
+    p.add_argument("--executor", choices=("local", "processes", "dask"), default="local",
+                   help="where chunks run: this process (default), a process pool, or dask (docs/DASK.md)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="dask scheduler address (default with --executor dask: a local 2-worker cluster)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes of --executor processes or of the local dask cluster (default 2)")
     p.add_argument("--chunk-size", type=int, default=None, help="points evaluated together (default: from N)")
     p.add_argument("--horizon", type=float, default=None, help="Gramian horizon, s (default: from the base)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -255,13 +317,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("c", "numpy"), default="c")
     p.add_argument("--scale", type=float, default=1.0,
                    help="multiply every grid size by this factor (default 1: the documented resolution)")
+    p.add_argument("--gas-surface", choices=("paper", "sentman", "schaaf_chambre"), default="paper",
+                   help="gas-surface model of the studies (default: paper, as in the paper)")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("sensitivity", help="rank parameters by their effect on the least-stable eigenvalue")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration")
+    p.add_argument("--json", action="store_true", help="print one JSON object (all parameters)")
+    p.add_argument("--plot", metavar="FILE.png", help="bar chart of the ranked sensitivities")
+    p.add_argument("--top", type=int, default=15, help="rows in the table and bars in the chart (default 15)")
+    p.add_argument("--backend", choices=("c", "numpy"), default="c")
+    p.set_defaults(func=cmd_sensitivity)
 
     p = sub.add_parser("latex", help="the derived equations as LaTeX (or a PDF with --pdf)")
     p.add_argument("booms", type=int, metavar="N")
     p.add_argument("--pdf", action="store_true", help="compile to PDF when a TeX engine is installed")
     p.add_argument("--out", default=".", help="folder for the PDF or .tex (default: current folder)")
     p.set_defaults(func=cmd_latex)
+
+    p = sub.add_parser("bench", help="performance figures: derive, assembly, stability sweep, processes, memory")
+    p.add_argument("--json", default=None, metavar="FILE", help="also write every figure to FILE (JSON)")
+    p.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
+    p.add_argument("--baseline-budget", type=float, default=300.0, metavar="S",
+                   help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds (default 300)")
+    p.set_defaults(func=cmd_bench)
     return parser
 
 

@@ -779,6 +779,9 @@ class Config:
             for i in range(n):
                 assign(data["booms"][i], key, index, value, path, "booms")
 
+        if "gas_surface.model" in values:
+            # A new model starts from an empty table: the old model's inputs do not apply.
+            data["gas_surface"] = {}
         for path, (table, boom, key, index), value in specific:
             if table == "booms":
                 if boom >= n:

@@ -27,7 +27,8 @@ def _derive_package():
         raise RuntimeError(f"generating a model needs SymPy and Jinja2: {exc}") from exc
 
 
-def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str = "paper") -> dict:
+def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str = "paper",
+             sensitivities: bool | None = None) -> dict:
     """Derive and emit the model for ``n_booms`` booms.
 
     Parameters
@@ -39,6 +40,8 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
         :func:`flexaero_sym.load_model` finds it.
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         Gas-surface model of the boom plates.
+    sensitivities : bool, optional
+        Emit the ∂/∂p kernels behind :mod:`flexaero_sym.sensitivity` (default: N <= 4).
 
     Returns
     -------
@@ -54,4 +57,4 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
         raise ValueError(f"--booms must be an integer >= 1, got {n_booms!r}")
     emit = _derive_package()
     target = Path(out_dir) if out_dir is not None else cache_dir() / "models"
-    return emit.generate(n_booms, target, gas_surface)
+    return emit.generate(n_booms, target, gas_surface, sensitivities)

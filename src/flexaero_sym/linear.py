@@ -1,7 +1,7 @@
 """Linear models about an operating point: A, B, F0, eigenvalues, static deflection.
 
 The generated kernels give the pieces M, f, ∂(f − M θ̈)/∂θ, ∂f/∂θ̇, ∂f/∂u; this module
-solves with M numerically (one batched LU for all right-hand sides) and assembles
+solves with M numerically (one batched Cholesky for all right-hand sides) and assembles
 
     A = [[0, I], [M⁻¹ ∂E/∂θ, M⁻¹ ∂f/∂θ̇]],  B = [0; M⁻¹ ∂f/∂u],  F0 = [0; θ̈_op].
 """
@@ -139,6 +139,52 @@ def check_not_edge_on(model, q, qd, p, density) -> None:
             "or set atmosphere.density = 0 for free space.")
 
 
+def _spd_inverse(mass: np.ndarray) -> np.ndarray:
+    """Inverse of a stack (..., n, n) of symmetric positive definite matrices.
+
+    Cholesky ``M = L Lᵀ``, ``X = L⁻¹`` and ``M⁻¹ = Xᵀ X`` written entry by entry, each
+    entry one NumPy operation over the whole stack (batch axis contiguous). For the tiny
+    mass matrices here (n = N + 1) LAPACK through ``np.linalg.solve``/``inv`` is dominated
+    by its per-matrix and per-right-hand-side overhead: for 20 000 matrices, 1.0 ms here
+    against 7.0 ms for ``np.linalg.inv`` (n = 3), 5.2 against 14-18 ms (n = 5), 55 against
+    80 ms (n = 13), measured with one BLAS thread. Raises ``LinAlgError`` for a
+    non-positive pivot (NaN propagates, as with LAPACK).
+    """
+    n = mass.shape[-1]
+    a = np.array(np.moveaxis(mass, (-2, -1), (0, 1)), dtype=np.float64, order="C")
+    L = [[None] * n for _ in range(n)]
+    rdiag = [None] * n
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        if np.any(s <= 0):
+            raise np.linalg.LinAlgError("mass matrix is not positive definite")
+        rdiag[j] = 1.0 / np.sqrt(s)
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k]
+            L[i][j] = s * rdiag[j]
+    X = [[None] * n for _ in range(n)]  # L⁻¹, lower triangular
+    for j in range(n):
+        X[j][j] = rdiag[j]
+        for i in range(j + 1, n):
+            s = L[i][j] * X[j][j]
+            for k in range(j + 1, i):
+                s = s + L[i][k] * X[k][j]
+            X[i][j] = -s * rdiag[i]
+    out = np.empty(mass.shape)
+    for i in range(n):
+        for j in range(i + 1):
+            s = X[i][i] * X[i][j]
+            for k in range(i + 1, n):
+                s = s + X[k][i] * X[k][j]
+            out[..., i, j] = s
+            out[..., j, i] = s
+    return out
+
+
 def assemble(model, q, p, qdd=None) -> LinearModel:
     """Linear model about angles ``q`` (rates zero) for parameter array ``p``."""
     batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
@@ -146,22 +192,21 @@ def assemble(model, q, p, qdd=None) -> LinearModel:
     qd = np.zeros_like(q)
     u = np.zeros(batch)
     mass = model.mass_matrix(q, p)
+    # One Cholesky factorization for every right-hand side (see _spd_inverse).
+    inv_mass = _spd_inverse(mass)
     f = model.forcing(q, qd, u, p)
     if qdd is None:
-        qdd = np.linalg.solve(mass, f[..., None])[..., 0]
+        qdd = np.matmul(inv_mass, f[..., None])[..., 0]
     stiffness = model.jacobian_q(q, qd, qdd, u, p)
     damping = model.jacobian_qd(q, qd, p)
     control_column = model.jacobian_u(q, p)
     n = q.shape[-1]
-    # One factorization for every right-hand side.
-    rhs = np.concatenate([stiffness, damping, control_column[..., None]], axis=-1)
-    solved = np.linalg.solve(mass, rhs)
     A = np.zeros(batch + (2 * n, 2 * n))
     A[..., :n, n:] = np.eye(n)
-    A[..., n:, :n] = solved[..., :, :n]
-    A[..., n:, n:] = solved[..., :, n:2 * n]
+    np.matmul(inv_mass, stiffness, out=A[..., n:, :n])
+    np.matmul(inv_mass, damping, out=A[..., n:, n:])
     B = np.zeros(batch + (2 * n, 1))
-    B[..., n:, 0] = solved[..., :, 2 * n]
+    np.matmul(inv_mass, control_column[..., None], out=B[..., n:, :])
     F0 = np.zeros(batch + (2 * n,))
     F0[..., n:] = qdd
     x_op = np.concatenate([q, qd], axis=-1)

@@ -122,13 +122,27 @@ class _CKernels:
     """Calls the compiled C kernels over contiguous (P, ...) arrays."""
 
     def __init__(self, directory: Path, manifest: dict):
-        self.library = ctypes.CDLL(str(compile_c(directory / manifest["c_source"])))
+        self.directory = directory
+        self.default_source = manifest["c_source"]
+        self.libraries: dict[str, ctypes.CDLL] = {}
         self.functions = {}
-        for function in manifest["functions"]:
-            c_function = getattr(self.library, function["c_symbol"])
+        self._library(self.default_source)  # compile the main unit now: errors surface at load time
+
+    def _library(self, source: str) -> ctypes.CDLL:
+        """Compile (once, cached) and load one C translation unit of the model."""
+        if source not in self.libraries:
+            self.libraries[source] = ctypes.CDLL(str(compile_c(self.directory / source)))
+        return self.libraries[source]
+
+    def _function(self, function: dict):
+        name = function["name"]
+        if name not in self.functions:
+            library = self._library(function.get("c_source", self.default_source))
+            c_function = getattr(library, function["c_symbol"])
             c_function.restype = None
             c_function.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (len(function["args"]) + 1)
-            self.functions[function["name"]] = c_function
+            self.functions[name] = c_function
+        return self.functions[name]
 
     def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
         batch = np.broadcast_shapes(*[a.shape[:-1] if _VECTOR_ARGS[k] else a.shape
@@ -139,8 +153,7 @@ class _CKernels:
             shape = batch + a.shape[-1:] if _VECTOR_ARGS[kind] else batch
             flat.append(np.ascontiguousarray(np.broadcast_to(a, shape), dtype=np.float64))
         out = np.empty(batch + tuple(function["shape"]))
-        self.functions[function["name"]](
-            points, *[a.ctypes.data for a in flat], out.ctypes.data)
+        self._function(function)(points, *[a.ctypes.data for a in flat], out.ctypes.data)
         return out
 
 

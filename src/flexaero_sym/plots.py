@@ -102,6 +102,33 @@ def _hinge_map(ds, path, title):
     return path
 
 
+def gas_surface_comparison(ds, path):
+    """Figs 7–8's stability map under each gas-surface model, boundaries overlaid."""
+    plt = _pyplot()
+    models = list(ds["gas_surface"].values)
+    fig, axes = plt.subplots(1, len(models) + 1, figsize=(5.2 * (len(models) + 1), 4.8), constrained_layout=True)
+    angle, area = ds["pair.neutral_angle"].values, ds["body.area"].values
+    styles = ["k-", "C1--", "C2:"]
+    for ax, name in zip(axes, models):
+        growth = ds["max_real_eigenvalue"].sel(gas_surface=name).transpose("body.area", "pair.neutral_angle").values
+        stability_map(ax, angle, area, growth, "neutral angle θ_o  [deg]", "hub area S_b  [m²]",
+                      f"{name}", log_y=True)
+    ax = axes[-1]
+    for name, style in zip(models, styles):
+        growth = ds["max_real_eigenvalue"].sel(gas_surface=name).transpose("body.area", "pair.neutral_angle").values
+        ax.contour(angle, area, growth, levels=[0.0], colors=style[:2], linestyles=style[2:] or "-")
+        ax.plot([], [], style, label=name)
+    ax.set_yscale("log")
+    ax.set_xlabel("neutral angle θ_o  [deg]")
+    ax.set_ylabel("hub area S_b  [m²]")
+    ax.set_title("stability boundaries (max Re λ = 0)")
+    ax.legend(loc="lower left")
+    fig.suptitle("Figs 7–8 under three gas–surface models (2 booms at ±θ_o)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def paper_figures(datasets, out_dir) -> list[Path]:
     """Write the PNG figures of Figs 6–11 into ``out_dir``; returns their paths."""
     out = Path(out_dir)
@@ -116,4 +143,22 @@ def paper_figures(datasets, out_dir) -> list[Path]:
                    "Fig 10: stability vs hinge and aero-centre location (4 booms)"),
         _hinge_map(datasets["fig11_hinge_aero_center_zoom"], out / "fig11_hinge_aero_center_zoom.png",
                    "Fig 11: stability boundary (zoom)"),
+        gas_surface_comparison(datasets["gas_surface_comparison"], out / "fig7_8_gas_surface_comparison.png"),
     ]
+
+
+def sensitivity_bars(report: dict, path, top: int = 15):
+    """Horizontal bars of ∂Re λ/∂p × scale for the most influential parameters."""
+    plt = _pyplot()
+    rows = report["parameters"][:top][::-1]
+    fig, ax = plt.subplots(figsize=(8, 0.35 * len(rows) + 1.5), constrained_layout=True)
+    values = [r["scaled_real"] for r in rows]
+    ax.barh([f"{r['path']} ({r['unit']})" for r in rows], values,
+            color=["tab:red" if v > 0 else "tab:blue" for v in values])
+    ax.axvline(0, color="k", lw=0.8)
+    re, im = report["eigenvalue"]
+    ax.set_xlabel("∂Re(λ)/∂p × max(|p|, 1 unit)  [1/s]   (> 0: destabilizing)")
+    ax.set_title(f"Sensitivity of the least-stable eigenvalue λ = {re:.3e} {im:+.3e}j")
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

@@ -88,20 +88,17 @@ def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend="
     return float(result.x)
 
 
-def summary(backend: str = "c") -> dict:
+def summary(backend: str = "c", gas_surface: str = "paper") -> dict:
     """The six summary values of the paper's studies (see the README for definitions)."""
-    two = load_config("paper_2boom")
-    four = load_config("paper_4boom")
+    from .studies import base_config
+
+    two = base_config("paper_2boom", gas_surface)
+    four = base_config("paper_4boom", gas_surface)
     areas = np.geomspace(0.1, 300.0, 400)
 
     def deflection_boom_1(area):
         lin = _linearize(two.with_values({"body.area": area}), backend)
         return lin.static_deflection(degrees=True)[..., 1]
-
-    steep = two.with_values({"pair.neutral_angle": 165.0})
-
-    def max_real_165(area):
-        return _linearize(steep.with_values({"body.area": area}), backend).max_real_eigenvalue()
 
     centred = four.with_values({"body.aero_center[0]": 0.0, "body.aero_center[1]": 0.0,
                                 "boom_defaults.hinge[1]": 0.0})
@@ -121,12 +118,24 @@ def summary(backend: str = "c") -> dict:
         "min_hinge_offset_behind_cm_for_xac_0": -hinge_x,
         "max_aero_center_ahead_with_hinge_at_nominal":
             _first_sign_change(max_real_aero_center, np.linspace(-1.0, 1.0, 201), "up"),
-        "buckling_onset_hub_area_at_165deg": _first_sign_change(max_real_165, areas, "up"),
+        "buckling_onset_hub_area_at_165deg": buckling_onset(gas_surface, backend),
     }
 
 
+def buckling_onset(gas_surface: str = "paper", backend: str = "c") -> float:
+    """Smallest hub area S_b with max Re λ > 0 for booms at ±165° (root finding)."""
+    from .studies import base_config
+
+    steep = base_config("paper_2boom", gas_surface).with_values({"pair.neutral_angle": 165.0})
+
+    def max_real(area):
+        return _linearize(steep.with_values({"body.area": area}), backend).max_real_eigenvalue()
+
+    return _first_sign_change(max_real, np.geomspace(0.1, 300.0, 400), "up")
+
+
 def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | None = None,
-              progress: bool = True) -> dict:
+              progress: bool = True, gas_surface: str = "paper") -> dict:
     """Run the paper's studies and write figures, data, ``report.md`` and ``summary.json``.
 
     Parameters
@@ -138,6 +147,9 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
         Grid sizes; the default is the documented default resolution.
     progress : bool
         Print one line per study.
+    gas_surface : {"paper", "sentman", "schaaf_chambre"}
+        Gas-surface model of the studies (inputs: ``studies.GAS_SURFACE_INPUTS``); the
+        comparison figure always shows all three.
 
     Returns
     -------
@@ -170,19 +182,22 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
     datasets = {}
     for name, study in studies.STUDIES.items():
         t = time.perf_counter()
-        datasets[name] = study(resolution, backend)
+        datasets[name] = study(resolution, backend, gas_surface)
         save_dataset(datasets[name], out / f"{name}.nc")
         timings[name] = time.perf_counter() - t
         log(f"{name}: {datasets[name].attrs.get('title', '')} ({timings[name]:.1f} s)")
     figures = plots.paper_figures(datasets, out)
     log(f"figures: {', '.join(p.name for p in figures)}")
     t = time.perf_counter()
-    values = summary(backend)
+    values = summary(backend, gas_surface)
     timings["summary"] = time.perf_counter() - t
     (out / "summary.json").write_text(json.dumps(values, indent=2) + "\n")
     log("summary.json: " + ", ".join(f"{k}={v:.6g}" for k, v in values.items()))
     findings = studies.findings(datasets, values)
-    (out / "report.md").write_text(studies.report(datasets, values, findings, resolution, timings, figures))
+    onsets = {name: buckling_onset(name, backend) for name in studies.GAS_SURFACE_INPUTS}
+    sections = [("Gas-surface models", studies.gas_surface_paragraph(datasets["gas_surface_comparison"], onsets))]
+    (out / "report.md").write_text(studies.report(datasets, values, findings, resolution, timings, figures,
+                                                  sections, gas_surface))
     log(f"report.md ({sum(f['agrees'] for f in findings)}/{len(findings)} findings agree with the paper); "
         f"total {time.perf_counter() - t0:.1f} s")
     return values

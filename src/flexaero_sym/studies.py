@@ -9,33 +9,50 @@ from .sweep import sweep
 
 STABILITY = ("stability",)
 
+# Inputs of the exact gas-surface models for the paper's studies at ~130 km: T_inf ~ 540 K
+# (c = 640 m/s for N2), a wall near 300 K, and the high accommodation of adsorbed oxygen.
+GAS_SURFACE_INPUTS = {
+    "paper": {"gas_surface.model": "paper"},
+    "sentman": {"gas_surface.model": "sentman", "gas_surface.energy_accommodation": 0.93,
+                "gas_surface.wall_temperature_ratio": 0.55},
+    "schaaf_chambre": {"gas_surface.model": "schaaf_chambre", "gas_surface.normal_accommodation": 0.93,
+                       "gas_surface.tangential_accommodation": 0.93, "gas_surface.wall_temperature_ratio": 0.55},
+}
 
-def deflection_stability(resolution, backend):
+
+def base_config(name: str, gas_surface: str = "paper"):
+    """A shipped configuration with the studies' inputs of a gas-surface model."""
+    if gas_surface not in GAS_SURFACE_INPUTS:
+        raise ValueError(f"gas_surface must be one of {sorted(GAS_SURFACE_INPUTS)}, got {gas_surface!r}")
+    return load_config(name).with_values(GAS_SURFACE_INPUTS[gas_surface])
+
+
+def deflection_stability(resolution, backend, gas_surface="paper"):
     """Figs 6–7: a symmetric pair ±θ_o over hub area S_b (2 booms)."""
     grid = {
         "body.area": np.geomspace(0.1, 300.0, resolution.areas),
         "pair.neutral_angle": np.linspace(1.0, 179.0, resolution.angles),
     }
-    ds = sweep(load_config("paper_2boom"), grid, backend=backend, progress=False,
+    ds = sweep(base_config("paper_2boom", gas_surface), grid, backend=backend, progress=False,
                measures=("stability", "deflection"))
     ds.attrs["title"] = "Figs 6-7: static deflection and stability vs neutral angle and hub area"
     return ds
 
 
-def stability_zoom(resolution, backend):
+def stability_zoom(resolution, backend, gas_surface="paper"):
     """Fig 8: the stability boundary of far-back booms at large hub area, finer."""
     grid = {
         "body.area": np.geomspace(10.0, 300.0, resolution.areas),
         "pair.neutral_angle": np.linspace(120.0, 179.0, resolution.angles),
     }
-    ds = sweep(load_config("paper_2boom"), grid, backend=backend, progress=False, measures=STABILITY)
+    ds = sweep(base_config("paper_2boom", gas_surface), grid, backend=backend, progress=False, measures=STABILITY)
     ds.attrs["title"] = "Fig 8: stability boundary (zoom)"
     return ds
 
 
-def controllability_stiffness(resolution, backend):
+def controllability_stiffness(resolution, backend, gas_surface="paper"):
     """Fig 9: degree of controllability vs k_2 for several S_2 (booms ±135°), and free space."""
-    base = load_config("paper_2boom")
+    base = base_config("paper_2boom", gas_surface)
     grid = {
         "booms[1].area": np.array([0.1, 0.2, 0.3, 0.4]),
         "atmosphere.density": np.array([0.0, base.value("atmosphere.density")]),
@@ -46,25 +63,41 @@ def controllability_stiffness(resolution, backend):
     return ds
 
 
-def hinge_aero_center(resolution, backend):
+def hinge_aero_center(resolution, backend, gas_surface="paper"):
     """Fig 10: 4 booms, stability vs hinge x (all booms) and hub aero-centre x."""
     grid = {
         "boom_defaults.hinge[0]": np.linspace(-5.0, 0.0, resolution.hinge),
         "body.aero_center[0]": np.linspace(-1.0, 1.0, resolution.aero_center),
     }
-    ds = sweep(load_config("paper_4boom"), grid, backend=backend, progress=False, measures=STABILITY)
+    ds = sweep(base_config("paper_4boom", gas_surface), grid, backend=backend, progress=False, measures=STABILITY)
     ds.attrs["title"] = "Fig 10: stability vs hinge location and hub aero-centre location (4 booms)"
     return ds
 
 
-def hinge_aero_center_zoom(resolution, backend):
+def hinge_aero_center_zoom(resolution, backend, gas_surface="paper"):
     """Fig 11: the neighbourhood of the stability boundary of Fig 10."""
     grid = {
         "boom_defaults.hinge[0]": np.linspace(-3.0, -0.5, resolution.hinge),
         "body.aero_center[0]": np.linspace(-0.2, 0.8, resolution.aero_center),
     }
-    ds = sweep(load_config("paper_4boom"), grid, backend=backend, progress=False, measures=STABILITY)
+    ds = sweep(base_config("paper_4boom", gas_surface), grid, backend=backend, progress=False, measures=STABILITY)
     ds.attrs["title"] = "Fig 11: stability boundary vs hinge and aero centre (zoom)"
+    return ds
+
+
+def gas_surface_comparison(resolution, backend, gas_surface="paper"):
+    """Figs 7–8 under the three gas-surface models (the paper's future work)."""
+    import xarray as xr
+
+    grid = {
+        "body.area": np.geomspace(0.1, 300.0, resolution.areas),
+        "pair.neutral_angle": np.linspace(1.0, 179.0, resolution.angles),
+    }
+    parts = [sweep(base_config("paper_2boom", name), grid, backend=backend, progress=False, measures=STABILITY)
+             ["max_real_eigenvalue"] for name in GAS_SURFACE_INPUTS]
+    ds = xr.concat(parts, dim=xr.DataArray(list(GAS_SURFACE_INPUTS), dims="gas_surface")).to_dataset()
+    ds.attrs["title"] = "Figs 7-8 under the paper, Sentman and Schaaf-Chambre gas-surface models"
+    ds.attrs["gas_surface_inputs"] = str(GAS_SURFACE_INPUTS)
     return ds
 
 
@@ -74,7 +107,28 @@ STUDIES = {
     "fig9_controllability": controllability_stiffness,
     "fig10_hinge_aero_center": hinge_aero_center,
     "fig11_hinge_aero_center_zoom": hinge_aero_center_zoom,
+    "gas_surface_comparison": gas_surface_comparison,
 }
+
+
+def gas_surface_paragraph(ds, onsets: dict) -> str:
+    """What changes in the stability map when the gas-surface model changes."""
+    growth = ds["max_real_eigenvalue"]
+    angle = ds["pair.neutral_angle"].values
+    lines = []
+    for name in ds["gas_surface"].values:
+        g = growth.sel(gas_surface=name)
+        stable = float((g < 0).mean())
+        small = g.isel({"body.area": 0}).values
+        lines.append(f"`{name}`: {stable:.1%} of the Fig 7 grid stable, forward/backward boundary at small S_b "
+                     f"θ_o ≈ {_boundary_angle(angle, small):.0f}°, buckling onset at ±165° for "
+                     f"S_b = {onsets[str(name)]:.4g} m²")
+    inputs = ds.attrs.get("gas_surface_inputs", "")
+    return ("The stability map of Figs 7–8 under the three gas-surface models "
+            f"(inputs: {inputs}): " + "; ".join(lines) + ". The exact two-sided plates add the leeward "
+            "face's thermal pressure and replace the paper's rebound model by accommodation; the "
+            "map's structure (stable backward booms at small S_b, buckling of far-back booms at large "
+            "S_b) is the same under all three, and the boundaries move by the amounts above.")
 
 
 def _boundary_angle(angle, growth):
@@ -153,10 +207,11 @@ def _free_space_controllable(ds, k2):
     return at > lowest + 2
 
 
-def report(datasets, values, findings_, resolution, timings, figures) -> str:
+def report(datasets, values, findings_, resolution, timings, figures, sections=(), gas_surface="paper") -> str:
     """``report.md``: findings beside the paper's, summary values, resolution and timing."""
     lines = ["# Schultz & Pines (AIAA 2002-4521) reproduced with flexaero-sym", "",
-             "Each finding the paper states, beside what our model gives (MODEL.md §6).", "",
+             "Each finding the paper states, beside what our model gives (MODEL.md §6), with the "
+             f"`{gas_surface}` gas-surface model.", "",
              "| # | the paper | ours | agrees |", "|---|---|---|---|"]
     for i, f in enumerate(findings_, 1):
         lines.append(f"| {i} | {f['paper']} | {f['ours']} | {'yes' if f['agrees'] else '**no**'} |")
@@ -167,14 +222,15 @@ def report(datasets, values, findings_, resolution, timings, figures) -> str:
     for key, value in values.items():
         paper = PAPER_VALUES.get(key)
         lines.append(f"| `{key}` | {value:.6g} | {'' if paper is None else f'≈ {paper:g}'} |")
+    for title, text in sections:
+        lines += ["", f"## {title}", "", text]
     lines += ["", "## Figures", ""]
     lines += [f"- ![{p.stem}]({p.name})" for p in figures]
     lines += ["", "## Resolution and time", "",
               f"Grids: {resolution}.", "",
               "| study | points | seconds |", "|---|---|---|"]
     for name, ds in datasets.items():
-        points = int(np.prod([ds.sizes[d] for d in ds["max_real_eigenvalue"].dims])) \
-            if "max_real_eigenvalue" in ds else int(np.prod([ds.sizes[d] for d in ds["log10_doc"].dims]))
+        points = int(np.prod([ds.sizes[d] for d in ds.dims if d not in ("mode", "angle")]))
         lines.append(f"| {name} | {points} | {timings[name]:.2f} |")
     lines.append(f"| summary (root finding) | | {timings['summary']:.2f} |")
     lines += ["", "Controllability measure: the paper's |det [B, AB, …, A^{n−1}B]|, computed in the log "

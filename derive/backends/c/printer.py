@@ -6,6 +6,10 @@ from ..printing import PowerMixin
 
 
 class ModelCPrinter(PowerMixin, C99CodePrinter):
+    def __init__(self, settings=None):
+        # No M_PI-style macros (M_2_SQRTPI, M_1_PI, ...): strict C99 does not define them.
+        super().__init__({"math_macros": {}, **(settings or {})})
+
     def _print_sgn(self, expr):
         # Same values as numpy.sign, including 0 at 0, so both backends agree exactly.
         a = self._print(expr.args[0])
