@@ -76,7 +76,8 @@ def test_c_backend_agrees_with_numpy(n_booms, c_models):
     assert c_model.backend == "c"
     inputs = random_inputs(rng, n_booms)
     functions = manifest(n_booms)["functions"]
-    assert len(functions) == 10
+    # The 10 contract kernels, plus the 6 d/dp kernels where they are emitted (N <= 4).
+    assert len(functions) == (16 if manifest(n_booms).get("sensitivities") else 10)
     for function in functions:
         args = [inputs[a] for a in function["args"]]
         expected = numpy_model.call(function["name"], *args)

@@ -1,0 +1,893 @@
+"""``flexaero bench``: every performance figure of the project, side by side in one run.
+
+Sections (keys of the JSON report, see docs/BENCH.md for every field):
+
+``derive``
+    Seconds to derive + emit the model (``derive.emit.render``) and the op counts of the
+    emitted kernels (the manifest) for N = 1..12, each N in a fresh Python process so no
+    SymPy cache is shared.
+``assembly``
+    Points per second of :func:`flexaero_sym.linear.assemble` (A, B, F0) for N = 2, 4, 8
+    with the NumPy and the C backend, against a ``sympy.lambdify`` baseline (NumPy
+    module, ``cse=False``) of the same expressions fully expanded (no named
+    intermediates, no CSE), with its build time and op count. A baseline whose build
+    extrapolates beyond ``--baseline-budget`` seconds is reported as not run.
+``stability``
+    Full stability throughput (assembly + eigenvalues + max real part) against
+    ``numpy.linalg.eigvals`` alone on the same stacked matrices, C backend, one BLAS
+    thread; target full >= 0.8 x eigenvalues-only. With a cProfile breakdown of the
+    assembly.
+``parallel``
+    The same stability evaluation in 2 worker processes (half the points each) against
+    1 worker process; target speed-up >= 1.7.
+``memory``
+    Peak resident memory and wall time of a 10^6-point (1000 x 1000) N = 2
+    ``fx.sweep(..., measures=("stability",))`` in a child process; target < 1 GB.
+
+Timing policy: every figure is the best (minimum) of several repetitions, and
+figures that are compared with each other are measured interleaved in the same run, so
+the ratios are what to read on a noisy machine. Nothing is cached between runs (the
+baseline is rebuilt every time); models that are missing (N = 8) are generated into the
+user cache once, as ``flexaero generate`` would.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import json
+import math
+import os
+import platform
+import pstats
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+SCHEMA = "flexaero-bench/1"
+
+TARGETS = {
+    "stability_ratio": 0.8,     # full sweep throughput / eigenvalues-only throughput, >=
+    "parallel_speedup": 1.7,    # 2 worker processes / 1 worker process, >=
+    "memory_peak_mb": 1024.0,   # peak RSS of the 10^6-point sweep, <
+}
+DEFAULT_BASELINE_BUDGET = 300.0
+
+# Sizes of the full run and of --quick.
+FULL = {
+    "derive_booms": tuple(range(1, 13)),
+    "assembly_booms": (2, 4, 8),
+    "baseline_booms": (2, 4, 8),
+    "stability_booms": (2, 4),
+    "parallel_booms": (2, 4),
+    "assembly_points": 20_000,
+    "baseline_points": 2_000,
+    "stability_points": 20_000,
+    "parallel_points": 40_000,
+    "memory_grid": (1000, 1000),
+    "repeats": 5,
+}
+QUICK = {
+    "derive_booms": (1, 2),
+    "assembly_booms": (2,),
+    "baseline_booms": (),
+    "stability_booms": (2,),
+    "parallel_booms": (2,),
+    "assembly_points": 2_000,
+    "baseline_points": 200,
+    "stability_points": 2_000,
+    "parallel_points": 4_000,
+    "memory_grid": (100, 100),
+    "repeats": 2,
+}
+
+# Default growth laws used to extrapolate the baseline when only one size was measured:
+# un-CSE'd op counts grow like N^1.5 (1.37 M at N = 2, 3.87 M at N = 4) and the lambdify
+# build time is taken proportional to the op count.
+_OPS_EXPONENT_IN_N = 1.5
+_BUILD_EXPONENT_IN_OPS = 1.0
+
+_START = time.perf_counter()
+
+
+def _log(message: str) -> None:
+    print(f"[bench {time.perf_counter() - _START:7.1f} s] {message}", file=sys.stderr, flush=True)
+
+
+# --------------------------------------------------------------------------- points
+
+
+def bench_config(n_booms: int):
+    """The nominal paper configuration with ``n_booms`` identical booms.
+
+    Neutral angles spread over 35..145 deg with alternating signs (never near the
+    edge-on 0 / 180 deg).
+    """
+    from .config import default_config, load_config
+
+    raw = default_config().to_dict()
+    template = dict(raw["booms"][0])
+    magnitudes = np.linspace(35.0, 145.0, n_booms) if n_booms > 1 else np.array([135.0])
+    raw["booms"] = [dict(template, neutral_angle=float(m if i % 2 == 0 else -m))
+                    for i, m in enumerate(magnitudes)]
+    return load_config(raw)
+
+
+def bench_points(model, points: int, seed: int = 0):
+    """``(q, p)``: ``points`` random valid configurations of ``model`` at θ = 0.
+
+    Every entry of the nominal parameter vector is scaled by an independent factor in
+    [0.9, 1.1] (signs kept; neutral angles stay within 31..160 deg of the hub axis,
+    rebound and specular fraction within [0, 1]).
+    """
+    nominal = model.parameter_array(bench_config(model.n_booms))
+    rng = np.random.default_rng(seed)
+    p = nominal * (1.0 + 0.1 * rng.uniform(-1.0, 1.0, (points, nominal.size)))
+    q = np.zeros((points, model.n_q))
+    return q, p
+
+
+def _best(fn, repeats: int) -> tuple[float, list[float]]:
+    times = []
+    for _ in range(max(1, repeats)):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times), times
+
+
+def _max_real(model, q, p):
+    from .linear import assemble
+
+    lin = assemble(model, q, p)
+    return np.linalg.eigvals(lin.A).real.max(axis=-1)
+
+
+# --------------------------------------------------------------------------- subprocesses
+
+
+def _child_env() -> dict:
+    """Environment of child processes: the package importable, BLAS settings as they are."""
+    env = dict(os.environ)
+    src = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([src] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    return env
+
+
+def _popen_wait(proc, timeout):
+    """Wait for ``proc`` with os.wait4 (for its own rusage), killing it after ``timeout`` s."""
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while True:
+        pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+        if pid == proc.pid:
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            return usage
+        if deadline is not None and time.monotonic() > deadline:
+            proc.kill()
+            _, status, usage = os.wait4(proc.pid, 0)
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            raise subprocess.TimeoutExpired(proc.args, timeout)
+        time.sleep(0.05)
+
+
+def _child(code: str, args: list[str], timeout: float | None = None) -> tuple[dict, float, float]:
+    """Run ``python -c code args`` in a fresh interpreter.
+
+    Returns (the last JSON line printed, wall seconds, that child's peak RSS in MB). The
+    peak is the child's own ``ru_maxrss`` (``os.wait4``): the per-child form of
+    ``getrusage(RUSAGE_CHILDREN).ru_maxrss``, which is the maximum over *every* child so
+    far (SymPy derive children included) and so cannot isolate one run.
+    """
+    import tempfile
+
+    start = time.perf_counter()
+    with tempfile.TemporaryFile("w+") as out:
+        proc = subprocess.Popen([sys.executable, "-c", code, *args], stdout=out, env=_child_env(), text=True)
+        try:
+            usage = _popen_wait(proc, timeout)
+        except BaseException:
+            if proc.returncode is None:
+                proc.kill()
+                os.wait4(proc.pid, 0)
+                proc.returncode = -9
+            raise
+        out.seek(0)
+        text = out.read()
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise RuntimeError(f"benchmark child {' '.join(args)} failed with exit status {proc.returncode}")
+    lines = [line for line in text.splitlines() if line.startswith("{")]
+    if not lines:
+        raise RuntimeError(f"benchmark child {' '.join(args)} printed no result")
+    return json.loads(lines[-1]), wall, usage.ru_maxrss / 1024.0
+
+
+_CHILD = "import sys; from flexaero_sym import bench; bench._child_main(sys.argv[1:])"
+
+
+def _child_main(argv: list[str]) -> None:
+    """Entry point of the benchmark's child processes: prints one JSON line."""
+    kind, rest = argv[0], argv[1:]
+    result = {"derive": _child_derive, "baseline": _child_baseline, "memory": _child_memory}[kind](*rest)
+    print(json.dumps(result), flush=True)
+
+
+# --------------------------------------------------------------------------- 1. derive
+
+
+# The kernels of docs/CONTRACT.md (emitted for every N; parameter-sensitivity kernels come on top for small N).
+_CONTRACT_FUNCTIONS = ("mass_matrix", "forcing", "jacobian_q", "jacobian_qd", "jacobian_u", "boom_flow_angle",
+                       "boom_coefficients", "boom_force", "hub_force", "body_positions")
+
+
+def _child_derive(n: str) -> dict:
+    n_booms = int(n)
+    start = time.perf_counter()
+    from .generation import _derive_package
+
+    emit = _derive_package()
+    import_s = time.perf_counter() - start
+    start = time.perf_counter()
+    rendered = emit.render(n_booms)
+    render_wall = time.perf_counter() - start
+    files, timing = rendered if isinstance(rendered, tuple) else (rendered, {})
+    manifest = json.loads(files["manifest.json"])
+    return {
+        "n_booms": n_booms,
+        "import_s": import_s,
+        "derive_s": timing.get("derive_and_lower_s"),
+        "render_s": render_wall,
+        "total_ops": manifest["provenance"]["total_ops"],
+        "contract_ops": sum(f["op_count"] for f in manifest["functions"] if f["name"] in _CONTRACT_FUNCTIONS),
+        "n_functions": len(manifest["functions"]),
+        "op_counts": {f["name"]: f["op_count"] for f in manifest["functions"]},
+    }
+
+
+def bench_derive(booms) -> list[dict]:
+    rows = []
+    for n in booms:
+        result, wall, peak = _child(_CHILD, ["derive", str(n)])
+        result.update(process_s=wall, peak_rss_mb=peak)
+        rows.append(result)
+        _log(f"derive N={n}: {result['render_s']:.2f} s render ({wall:.2f} s process), "
+             f"{result['total_ops']} ops, {peak:.0f} MB")
+    return rows
+
+
+# --------------------------------------------------------------------------- 2. assembly
+
+
+class LambdifiedModel:
+    """``sympy.lambdify`` functions behind the kernel interface :func:`linear.assemble` uses.
+
+    ``functions[name]`` is a lambdified function of ``(q, qd, qdd, u, p)`` (sequences of
+    entries, as the generated NumPy module takes) returning the nested list of entries
+    of ``name``; ``shapes[name]`` is the output shape.
+    """
+
+    def __init__(self, functions: dict, shapes: dict, n_q: int, state_names):
+        self.functions = functions
+        self.shapes = shapes
+        self.n_q = n_q
+        self.state_names = tuple(state_names)
+
+    def _call(self, name, q, qd, qdd, u, p):
+        batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
+        value = self.functions[name](np.moveaxis(q, -1, 0), np.moveaxis(qd, -1, 0),
+                                     np.moveaxis(qdd, -1, 0), u, np.moveaxis(p, -1, 0))
+        shape = self.shapes[name]
+        out = np.empty(batch + shape)
+        flat = out.reshape(batch + (-1,))
+        entries = value
+        for _ in range(len(shape) - 1):
+            entries = [e for row in entries for e in row]
+        for k, entry in enumerate(entries):
+            flat[..., k] = entry
+        return flat.reshape(batch + shape)
+
+    def _zeros(self, q):
+        return np.zeros(q.shape[:-1] + (self.n_q,))
+
+    def mass_matrix(self, q, p):
+        z = self._zeros(q)
+        return self._call("mass_matrix", q, z, z, z[..., 0], p)
+
+    def forcing(self, q, qd, u, p):
+        return self._call("forcing", q, qd, self._zeros(q), u, p)
+
+    def jacobian_q(self, q, qd, qdd, u, p):
+        return self._call("jacobian_q", q, qd, qdd, u, p)
+
+    def jacobian_qd(self, q, qd, p):
+        z = self._zeros(q)
+        return self._call("jacobian_qd", q, qd, z, z[..., 0], p)
+
+    def jacobian_u(self, q, p):
+        z = self._zeros(q)
+        return self._call("jacobian_u", q, z, z, z[..., 0], p)
+
+
+_BASELINE_FUNCTIONS = ("mass_matrix", "forcing", "jacobian_q", "jacobian_qd", "jacobian_u")
+
+
+def _nested_map(fn, nested):
+    if isinstance(nested, (list, tuple)):
+        return [_nested_map(fn, e) for e in nested]
+    return fn(nested)
+
+
+def _nested_shape(nested) -> tuple:
+    if isinstance(nested, (list, tuple)):
+        return (len(nested),) + _nested_shape(nested[0])
+    return ()
+
+
+def _nested_flat(nested):
+    if isinstance(nested, (list, tuple)):
+        return [e for x in nested for e in _nested_flat(x)]
+    return [nested]
+
+
+def _child_baseline(n: str, points: str, seed: str, count: str, budget: str, prior: str) -> dict:
+    """Build the lambdify baseline of N booms and time ``assemble`` with it (child process).
+
+    ``prior`` (JSON) holds earlier (ops, build_s) measurements; once the op count is
+    known the build time is extrapolated from them and the build skipped when that
+    exceeds ``budget``. A build that runs past twice the budget is interrupted.
+    """
+    import signal
+
+    import sympy as sp
+
+    from . import linear
+    from .generation import _derive_package
+    from .models import load_model
+
+    n_booms, points, seed, budget = int(n), int(points), int(seed), float(budget)
+    prior = json.loads(prior)
+    _derive_package()
+    from derive import linearize as derive_linearize
+    from derive import model as derive_model
+
+    result = {"n_booms": n_booms, "points": points}
+    start = time.perf_counter()
+    model = derive_model.build(n_booms)
+    jac = derive_linearize.jacobians(model)
+    outputs = {"mass_matrix": model.mass_matrix, "forcing": model.forcing, **jac}
+    expanded = {name: _nested_map(model.graph.expand, outputs[name]) for name in _BASELINE_FUNCTIONS}
+    result["expand_s"] = time.perf_counter() - start
+
+    if count == "1":
+        start = time.perf_counter()
+        result["ops_by_function"] = {name: int(sum(sp.count_ops(e) for e in _nested_flat(expanded[name])))
+                                     for name in _BASELINE_FUNCTIONS}
+        result["ops"] = sum(result["ops_by_function"].values())
+        result["count_ops_s"] = time.perf_counter() - start
+        estimate = _extrapolate_build(prior, n_booms, result["ops"])
+        result["estimated_build_s"] = estimate
+        if estimate is not None and estimate > budget:
+            result.update(status="not run", reason=f"extrapolated build time {estimate:.0f} s > budget {budget:.0f} s")
+            return result
+
+    args = [list(model.q), list(model.qd), list(model.qdd), model.u, list(model.parameters)]
+    modules = [{"sgn": np.sign}, "numpy"]
+
+    def interrupt(signum, frame):
+        raise TimeoutError
+
+    limit = 2.0 * budget
+    signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, limit)
+    functions, build_by_function = {}, {}
+    start = time.perf_counter()
+    try:
+        for name in _BASELINE_FUNCTIONS:
+            t0 = time.perf_counter()
+            functions[name] = sp.lambdify(args, expanded[name], modules=modules, cse=False)
+            build_by_function[name] = time.perf_counter() - t0
+    except TimeoutError:
+        result.update(status="not run", reason=f"build interrupted after {limit:.0f} s (2 x budget)",
+                      build_s=None, partial_build_s=time.perf_counter() - start)
+        return result
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+    result["build_s"] = time.perf_counter() - start
+    result["build_by_function_s"] = build_by_function
+    del expanded
+
+    shapes = {name: _nested_shape(outputs[name]) for name in _BASELINE_FUNCTIONS}
+    baseline = LambdifiedModel(functions, shapes, len(model.q), model.state_names)
+    reference_model = load_model(n_booms, backend="c")
+    q, p = bench_points(reference_model, points, seed)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        first = time.perf_counter()
+        lin = linear.assemble(baseline, q, p)
+        first = time.perf_counter() - first
+        times = [first]
+        if first < 10.0:
+            times.append(_best(lambda: linear.assemble(baseline, q, p), 1)[0])
+        reference = linear.assemble(reference_model, q, p)
+    scale = max(float(np.abs(reference.A).max()), 1e-300)
+    result.update(
+        status="run", seconds=min(times), times_s=times, points_per_s=points / min(times),
+        max_rel_diff_A_vs_c=float(np.abs(lin.A - reference.A).max() / scale),
+    )
+    return result
+
+
+def _extrapolate_build(prior: list[dict], n_booms: int, ops: float | None) -> float | None:
+    """Lambdify build seconds for ``n_booms`` (op count ``ops`` if known) from earlier runs.
+
+    ``prior``: measured ``{"n_booms", "ops", "build_s"}`` rows, smallest N first. With two
+    or more rows the exponents of ``ops ~ N^a`` and ``build ~ ops^b`` come from the last
+    two; with one, the defaults (a = 1.5, b = 1). ``None`` without any measurement.
+    """
+    rows = [r for r in prior if r.get("build_s")]
+    if not rows:
+        return None
+    last = rows[-1]
+    counted = [r for r in prior if r.get("ops")]
+    if ops is None:
+        if len(counted) >= 2:
+            a = math.log(counted[-1]["ops"] / counted[-2]["ops"]) / math.log(counted[-1]["n_booms"] / counted[-2]["n_booms"])
+        else:
+            a = _OPS_EXPONENT_IN_N
+        if last.get("ops"):
+            ops = last["ops"] * (n_booms / last["n_booms"]) ** a
+        else:  # no op counts at all: scale the build time with N directly
+            return last["build_s"] * (n_booms / last["n_booms"]) ** (a * _BUILD_EXPONENT_IN_OPS)
+    if len(rows) >= 2 and rows[-2].get("ops") and last.get("ops") and rows[-2]["ops"] != last["ops"]:
+        b = math.log(last["build_s"] / rows[-2]["build_s"]) / math.log(last["ops"] / rows[-2]["ops"])
+    else:
+        b = _BUILD_EXPONENT_IN_OPS
+    return last["build_s"] * (ops / last["ops"]) ** b if last.get("ops") else None
+
+
+def _extrapolate_ops(prior: list[dict], n_booms: int) -> float | None:
+    counted = [r for r in prior if r.get("ops")]
+    if not counted:
+        return None
+    if len(counted) >= 2:
+        a = math.log(counted[-1]["ops"] / counted[-2]["ops"]) / math.log(counted[-1]["n_booms"] / counted[-2]["n_booms"])
+    else:
+        a = _OPS_EXPONENT_IN_N
+    return counted[-1]["ops"] * (n_booms / counted[-1]["n_booms"]) ** a
+
+
+def bench_baseline(booms, points: int, budget: float, count_ops: bool = True, seed: int = 1) -> list[dict]:
+    rows, prior = [], []
+    for n in booms:
+        ops = _extrapolate_ops(prior, n)
+        estimate = _extrapolate_build(prior, n, ops)
+        if prior and estimate is None:
+            estimate = math.inf
+        # Counting the un-CSE'd ops is itself minutes at N = 8: decide from extrapolation
+        # first, and count in the child only when the build may fit.
+        if estimate is not None and estimate > budget:
+            row = {"n_booms": n, "points": points, "status": "not run", "estimated_build_s": estimate,
+                   "ops_extrapolated": ops,
+                   "reason": f"extrapolated build time {estimate:.0f} s > budget {budget:.0f} s"}
+            rows.append(row)
+            _log(f"baseline N={n}: not run (extrapolated build time {estimate:.0f} s > {budget:.0f} s)")
+            continue
+        _log(f"baseline N={n}: building sympy.lambdify of the expanded expressions "
+             f"(budget {budget:.0f} s{'' if estimate is None else f', extrapolated {estimate:.0f} s'}) ...")
+        try:
+            row, wall, peak = _child(_CHILD, ["baseline", str(n), str(points), str(seed), "1" if count_ops else "0",
+                                              str(budget), json.dumps(prior)], timeout=4 * budget + 900)
+        except subprocess.TimeoutExpired:
+            row, wall, peak = {"n_booms": n, "points": points, "status": "not run",
+                               "reason": "child process killed after its time limit"}, None, None
+        row.update(process_s=wall, peak_rss_mb=peak)
+        rows.append(row)
+        if row.get("build_s"):
+            prior.append({"n_booms": n, "ops": row.get("ops"), "build_s": row["build_s"]})
+            _log(f"baseline N={n}: build {row['build_s']:.1f} s, {row.get('ops') or '?'} ops, "
+                 f"{row['points_per_s']:.0f} points/s (max rel diff of A vs C {row['max_rel_diff_A_vs_c']:.1e})")
+        else:
+            _log(f"baseline N={n}: not run ({row.get('reason')})")
+    return rows
+
+
+def _ensure_model(n_booms: int) -> str:
+    """Find the model for ``n_booms`` or generate it into the user cache; returns where."""
+    from .generation import generate
+    from .models import ModelNotFoundError, find_model_dir
+
+    try:
+        return str(find_model_dir(n_booms))
+    except ModelNotFoundError:
+        _log(f"no generated model for N={n_booms}: generating it into the user cache ...")
+        report = generate(n_booms)
+        return report["path"]
+
+
+def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
+    from .linear import assemble
+    from .models import load_model
+
+    rows = []
+    for n in booms:
+        directory = _ensure_model(n)
+        models = {backend: load_model(n, backend=backend) for backend in ("numpy", "c")}
+        q, p = bench_points(models["c"], points)
+        for model in models.values():
+            assemble(model, q[:100], p[:100])  # warm-up (C compile / import)
+        times = {backend: [] for backend in models}
+        for _ in range(repeats):  # interleaved, so noise hits both backends alike
+            for backend, model in models.items():
+                times[backend].append(_best(lambda: assemble(model, q, p), 1)[0])
+        row = {"n_booms": n, "points": points, "model_dir": directory}
+        for backend in models:
+            best = min(times[backend])
+            row[backend] = {"seconds": best, "points_per_s": points / best, "times_s": times[backend]}
+        row["c_over_numpy"] = row["c"]["points_per_s"] / row["numpy"]["points_per_s"]
+        rows.append(row)
+        _log(f"assembly N={n}: NumPy {row['numpy']['points_per_s']:.0f}, C {row['c']['points_per_s']:.0f} points/s")
+    return rows
+
+
+# --------------------------------------------------------------------------- 3. stability
+
+
+def _profile_assembly(model, q, p, top: int = 6) -> list[dict]:
+    """cProfile of ``assemble``: the functions with the most own time (ufuncs such as
+    matmul count toward the Python function that calls them)."""
+    from .linear import assemble
+
+    profiler = cProfile.Profile()
+    profiler.enable()
+    for _ in range(3):
+        assemble(model, q, p)
+    profiler.disable()
+    stats = pstats.Stats(profiler).stats
+    total = sum(v[2] for v in stats.values()) or 1e-300
+    rows = sorted(((v[2], v[3], v[0], k) for k, v in stats.items()), reverse=True)[:top]
+    return [{"function": f"{Path(k[0]).name}:{k[1]}({k[2]})", "calls": int(calls),
+             "own_s": own / 3, "cumulative_s": cum / 3, "fraction": own / total}
+            for own, cum, calls, k in rows]
+
+
+def bench_stability(booms, points: int, repeats: int) -> list[dict]:
+    from .linear import assemble
+    from .models import load_model
+
+    rows = []
+    for n in booms:
+        model = load_model(n, backend="c")
+        q, p = bench_points(model, points, seed=2)
+        A = assemble(model, q, p).A
+        _max_real(model, q[:100], p[:100])
+        t_full, t_eig, t_asm = [], [], []
+        for _ in range(repeats):  # interleaved
+            t_full.append(_best(lambda: _max_real(model, q, p), 1)[0])
+            t_eig.append(_best(lambda: np.linalg.eigvals(A), 1)[0])
+            t_asm.append(_best(lambda: assemble(model, q, p), 1)[0])
+        full, eig, asm = min(t_full), min(t_eig), min(t_asm)
+        ratio = eig / full  # (points/full) / (points/eig)
+        row = {
+            "n_booms": n, "points": points, "backend": "c", "blas_threads": 1,
+            "full_s": full, "eig_only_s": eig, "assemble_s": asm,
+            "full_points_per_s": points / full, "eig_only_points_per_s": points / eig,
+            "assemble_points_per_s": points / asm,
+            "ratio_full_over_eig_only": ratio, "target": TARGETS["stability_ratio"],
+            "pass": bool(ratio >= TARGETS["stability_ratio"]),
+            "times_s": {"full": t_full, "eig_only": t_eig, "assemble": t_asm},
+            "assembly_profile": _profile_assembly(model, q, p),
+        }
+        rows.append(row)
+        _log(f"stability N={n}: full {points / full:.0f}, eig-only {points / eig:.0f} points/s, "
+             f"ratio {ratio:.3f} (target >= {TARGETS['stability_ratio']})")
+    return rows
+
+
+# --------------------------------------------------------------------------- 4. parallel
+
+_WORKER: dict = {}
+
+
+def _worker_init(booms, points, seed):
+    from threadpoolctl import threadpool_limits
+
+    from .models import load_model
+
+    _WORKER["blas"] = threadpool_limits(limits=1)  # kept for the life of the worker
+    for n in booms:
+        model = load_model(n, backend="c")
+        q, p = bench_points(model, points, seed)
+        half = points // 2
+        _WORKER[n] = (model, ((q[:half], p[:half]), (q[half:], p[half:])))
+        _max_real(model, q[:50], p[:50])
+
+
+def _worker_task(job):
+    """Stability of one half of the points; returns (max real parts, wall s, CPU s)."""
+    n, chunk = job
+    model, chunks = _WORKER[n]
+    q, p = chunks[chunk]
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = _max_real(model, q, p)
+    return result, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def _worker_spin(iterations):
+    """Fixed pure-Python work: calibrates how much parallelism the machine gives right now."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    total = 0
+    for i in range(iterations):
+        total += i * i
+    return total, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def _worker_sleep(seconds):
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def bench_parallel(booms, points: int, repeats: int, seed: int = 3) -> list[dict]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("spawn")
+    pools = {w: ProcessPoolExecutor(w, mp_context=context, initializer=_worker_init,
+                                    initargs=(tuple(booms), points, seed)) for w in (1, 2)}
+    rows = []
+    try:
+        for workers, pool in pools.items():  # start (and initialize) every worker first
+            pids = set(pool.map(_worker_sleep, [1.0] * workers))
+            if len(pids) != workers:
+                _log(f"parallel: warm-up reached {len(pids)} of {workers} workers")
+        def timed(pool, task, jobs):
+            start = time.perf_counter()
+            out = list(pool.map(task, jobs))
+            wall = time.perf_counter() - start
+            # CPU share each task got while it ran: < 1 means it waited for a core
+            share = sum(cpu for _, _, cpu in out) / max(sum(w for _, w, _ in out), 1e-12)
+            return wall, share, [r for r, _, _ in out]
+
+        spin = {1: [], 2: []}
+        for _ in range(repeats):  # the machine's parallel capacity, same protocol
+            for workers, pool in pools.items():
+                spin[workers].append(timed(pool, _worker_spin, [2_000_000, 2_000_000])[:2])
+        spin_speedup = min(w for w, _ in spin[1]) / min(w for w, _ in spin[2])
+        _log(f"parallel: pure-Python calibration speed-up with 2 processes {spin_speedup:.2f}")
+        for n in booms:
+            jobs = [(n, 0), (n, 1)]
+            times = {1: [], 2: []}
+            shares = {1: [], 2: []}
+            results = {}
+            for _ in range(repeats):  # interleaved
+                for workers, pool in pools.items():
+                    wall, share, out = timed(pool, _worker_task, jobs)
+                    results[workers] = np.concatenate(out)
+                    times[workers].append(wall)
+                    shares[workers].append(share)
+            one, two = min(times[1]), min(times[2])
+            speedup = one / two
+            same = bool(np.array_equal(results[1], results[2]))
+            row = {
+                "n_booms": n, "points": points, "backend": "c", "blas_threads_per_worker": 1,
+                "one_process_s": one, "two_processes_s": two,
+                "one_process_points_per_s": points / one, "two_processes_points_per_s": points / two,
+                "speedup": speedup, "target": TARGETS["parallel_speedup"],
+                "pass": bool(speedup >= TARGETS["parallel_speedup"]),
+                "results_identical": same, "times_s": {"1": times[1], "2": times[2]},
+                "cpu_share": {"1": shares[1][int(np.argmin(times[1]))], "2": shares[2][int(np.argmin(times[2]))]},
+                "calibration_speedup": spin_speedup,
+                "calibration_times_s": {str(w): [x for x, _ in spin[w]] for w in spin},
+                "cpu_count": os.cpu_count(),
+                "load_average": list(os.getloadavg()),
+            }
+            rows.append(row)
+            _log(f"parallel N={n}: 1 process {points / one:.0f}, 2 processes {points / two:.0f} points/s, "
+                 f"speed-up {speedup:.2f} (target >= {TARGETS['parallel_speedup']}); CPU share per task "
+                 f"{row['cpu_share']['2']:.2f} with 2 processes, {row['cpu_share']['1']:.2f} with 1")
+    finally:
+        for pool in pools.values():
+            pool.shutdown()
+    return rows
+
+
+# --------------------------------------------------------------------------- 5. memory
+
+
+def _memory_grid(n_area: int, n_angle: int) -> dict:
+    return {"body.area": np.geomspace(0.1, 300.0, n_area),
+            "pair.neutral_angle": np.linspace(5.0, 175.0, n_angle)}
+
+
+def _child_memory(n_area: str, n_angle: str) -> dict:
+    import resource
+
+    import flexaero_sym as fx
+
+    grid = _memory_grid(int(n_area), int(n_angle))
+    cfg = fx.load_config("paper_2boom")
+    start = time.perf_counter()
+    ds = fx.sweep(cfg, grid, measures=("stability",), progress=False)
+    wall = time.perf_counter() - start
+    stable = float((ds["max_real_eigenvalue"] < 0).mean())
+    return {"wall_s": wall, "n_points": int(ds.attrs["n_points"]), "n_edge_on": int(ds.attrs["n_edge_on"]),
+            "chunk_size": int(ds.attrs.get("chunk_size", 0)), "stable_fraction": stable,
+            "self_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+
+
+def bench_memory(grid_shape) -> dict:
+    n_area, n_angle = grid_shape
+    _log(f"memory: {n_area} x {n_angle} N=2 stability sweep in a child process ...")
+    result, wall, peak = _child(_CHILD, ["memory", str(n_area), str(n_angle)])
+    result.update({
+        "grid": {"body.area": f"geomspace(0.1, 300, {n_area})",
+                 "pair.neutral_angle": f"linspace(5, 175, {n_angle}) deg"},
+        "n_booms": 2, "backend": "c", "measures": ["stability"],
+        "process_s": wall, "peak_rss_mb": peak, "points_per_s": result["n_points"] / result["wall_s"],
+        "target_mb": TARGETS["memory_peak_mb"], "pass": bool(peak < TARGETS["memory_peak_mb"]),
+    })
+    _log(f"memory: peak RSS {peak:.0f} MB, sweep {result['wall_s']:.1f} s "
+         f"({result['points_per_s']:.0f} points/s)")
+    return result
+
+
+# --------------------------------------------------------------------------- run + report
+
+
+def _machine() -> dict:
+    import sympy
+    from threadpoolctl import threadpool_info
+
+    return {
+        "platform": platform.platform(), "machine": platform.machine(), "python": platform.python_version(),
+        "numpy": np.__version__, "sympy": sympy.__version__, "cpu_count": os.cpu_count(),
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "environment": {k: os.environ[k] for k in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "OPENBLAS_NUM_THREADS",
+                                                    "OMP_NUM_THREADS", "CC") if k in os.environ},
+        "blas": [{k: lib.get(k) for k in ("internal_api", "version", "num_threads", "architecture", "prefix")}
+                 for lib in threadpool_info()],
+    }
+
+
+def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, command: str | None = None) -> dict:
+    """Run every benchmark and return the report (the ``--json`` object)."""
+    from threadpoolctl import threadpool_limits
+
+    sizes = QUICK if quick else FULL
+    started = datetime.now(timezone.utc)
+    wall = time.perf_counter()
+    report = {
+        "schema": SCHEMA, "command": command or ("flexaero bench --quick" if quick else "flexaero bench"),
+        "quick": quick, "started_at": started.isoformat(timespec="seconds"), "machine": _machine(),
+        "sizes": {k: list(v) if isinstance(v, tuple) else v for k, v in sizes.items()},
+        "baseline_budget_s": baseline_budget, "targets": {},
+    }
+    _log(f"{report['command']}: {'quick' if quick else 'full'} run on {os.cpu_count()} CPUs")
+    report["derive"] = bench_derive(sizes["derive_booms"])
+    with threadpool_limits(limits=1):
+        report["assembly"] = bench_assembly(sizes["assembly_booms"], sizes["assembly_points"], sizes["repeats"])
+        report["stability"] = bench_stability(sizes["stability_booms"], sizes["stability_points"], sizes["repeats"])
+    report["parallel"] = bench_parallel(sizes["parallel_booms"], sizes["parallel_points"], max(2, sizes["repeats"] - 2))
+    report["memory"] = bench_memory(sizes["memory_grid"])
+    if sizes["baseline_booms"]:
+        report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
+    else:
+        report["baseline"] = [{"n_booms": n, "status": "not run", "reason": "--quick"}
+                              for n in FULL["baseline_booms"]]
+    _speedups(report)
+    report["targets"] = _targets(report)
+    report["wall_s"] = time.perf_counter() - wall
+    report["load_average_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+    _log(f"done in {report['wall_s']:.0f} s")
+    return report
+
+
+def _speedups(report) -> None:
+    """C and NumPy against the lambdify baseline, into each assembly row."""
+    baseline = {row["n_booms"]: row for row in report["baseline"]}
+    for row in report["assembly"]:
+        b = baseline.get(row["n_booms"], {})
+        row["baseline"] = {k: b.get(k) for k in ("status", "reason", "points_per_s", "build_s", "ops",
+                                                 "estimated_build_s", "ops_extrapolated")}
+        if b.get("points_per_s"):
+            row["c_over_baseline"] = row["c"]["points_per_s"] / b["points_per_s"]
+            row["numpy_over_baseline"] = row["numpy"]["points_per_s"] / b["points_per_s"]
+
+
+def _targets(report) -> dict:
+    out = {}
+    for row in report["stability"]:
+        out[f"stability_ratio_N{row['n_booms']}"] = {
+            "measured": row["ratio_full_over_eig_only"], "target": f">= {TARGETS['stability_ratio']}",
+            "pass": row["pass"], "what": f"full sweep / eigvals-only throughput, N = {row['n_booms']}, C, 1 thread"}
+    for row in report["parallel"]:
+        out[f"parallel_speedup_N{row['n_booms']}"] = {
+            "measured": row["speedup"], "target": f">= {TARGETS['parallel_speedup']}", "pass": row["pass"],
+            "what": f"2 worker processes / 1, N = {row['n_booms']}, {row['points']} points"}
+    memory = report["memory"]
+    out["memory_peak_mb"] = {
+        "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
+        "what": f"peak RSS of the {memory['n_points']}-point N = 2 stability sweep, MB"}
+    return out
+
+
+def _fmt(x, spec="{:.0f}", none="-"):
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return none
+    return spec.format(x)
+
+
+def _table(headers, rows) -> list[str]:
+    cells = [[str(h) for h in headers]] + [[str(c) for c in r] for r in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
+    lines = ["| " + " | ".join(c.ljust(w) for c, w in zip(cells[0], widths)) + " |",
+             "|" + "|".join("-" * (w + 2) for w in widths) + "|"]
+    lines += ["| " + " | ".join(c.rjust(w) for c, w in zip(r, widths)) + " |" for r in cells[1:]]
+    return lines
+
+
+def format_report(report) -> str:
+    """The human-readable tables (Markdown) of a report."""
+    m = report["machine"]
+    out = [f"flexaero bench ({'quick' if report['quick'] else 'full'} run), {report['started_at']}, "
+           f"{m['cpu_count']} CPUs, Python {m['python']}, NumPy {m['numpy']}, SymPy {m['sympy']}",
+           f"command: {report['command']}", ""]
+
+    out += ["1. derive + emit (derive.emit.render), one fresh process per N", ""]
+    out += _table(["N", "derive s", "derive + emit s", "process s", "kernels", "emitted ops (all)",
+                   "ops of the 10 contract kernels", "peak RSS MB"],
+                  [[r["n_booms"], _fmt(r["derive_s"], "{:.2f}"), _fmt(r["render_s"], "{:.2f}"),
+                    _fmt(r["process_s"], "{:.2f}"), r["n_functions"], r["total_ops"], r["contract_ops"],
+                    _fmt(r["peak_rss_mb"])] for r in report["derive"]])
+
+    out += ["", "2. A/B/F0 assembly (linear.assemble), points/s; 1 BLAS thread", ""]
+    rows = []
+    for r in report["assembly"]:
+        b = r["baseline"]
+        if b.get("points_per_s"):
+            base = _fmt(b["points_per_s"], "{:.1f}")
+        else:
+            base = f"not run ({b.get('reason') or '-'})"
+        rows.append([r["n_booms"], r["points"], _fmt(r["numpy"]["points_per_s"]), _fmt(r["c"]["points_per_s"]),
+                     base, _fmt(r.get("c_over_baseline"), "{:.0f} x"), _fmt(b.get("build_s"), "{:.0f}"),
+                     _fmt(b.get("ops") or b.get("ops_extrapolated"),
+                          "{:.3g}" + ("" if b.get("ops") else " (extrap.)"))])
+    out += _table(["N", "points", "NumPy", "C", "sympy.lambdify (un-CSE'd)", "C / lambdify",
+                   "lambdify build s", "un-CSE'd ops"], rows)
+
+    out += ["", "3. stability sweep: assemble + eigvals + max real part vs eigvals only; C, 1 BLAS thread", ""]
+    out += _table(["N", "points", "assemble pts/s", "eig-only pts/s", "full pts/s", "full / eig-only",
+                   "target", "result"],
+                  [[r["n_booms"], r["points"], _fmt(r["assemble_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
+                    _fmt(r["full_points_per_s"]), _fmt(r["ratio_full_over_eig_only"], "{:.3f}"),
+                    f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report["stability"]])
+    for r in report["stability"]:
+        parts = ", ".join(f"{e['function']} {100 * e['fraction']:.0f} %" for e in r["assembly_profile"][:4])
+        out.append(f"   assembly profile N={r['n_booms']} (own time): {parts}")
+
+    out += ["", "4. stability sweep in 2 worker processes vs 1 (ProcessPoolExecutor, 1 BLAS thread each)", ""]
+    out += _table(["N", "points", "1 process pts/s", "2 processes pts/s", "speed-up", "target", "result"],
+                  [[r["n_booms"], r["points"], _fmt(r["one_process_points_per_s"]),
+                    _fmt(r["two_processes_points_per_s"]), _fmt(r["speedup"], "{:.2f}"), f">= {r['target']}",
+                    "PASS" if r["pass"] else "FAIL"] for r in report["parallel"]])
+
+    mem = report["memory"]
+    out += ["", f"5. fx.sweep(paper_2boom, {mem['grid']['body.area']} x {mem['grid']['pair.neutral_angle']}, "
+                f"measures=('stability',)) in a child process", ""]
+    out += _table(["points", "wall s", "points/s", "peak RSS MB", "target", "result"],
+                  [[mem["n_points"], _fmt(mem["wall_s"], "{:.1f}"), _fmt(mem["points_per_s"]),
+                    _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
+
+    out += ["", "targets", ""]
+    out += _table(["target", "measured", "wanted", "result"],
+                  [[k, _fmt(v["measured"], "{:.3f}" if "mb" not in k else "{:.0f}"), v["target"],
+                    "PASS" if v["pass"] else "FAIL"] for k, v in report["targets"].items()])
+    out.append(f"\nwall time of the benchmark: {report.get('wall_s', 0):.0f} s")
+    return "\n".join(out)
+
+
+def write_json(report, path) -> None:
+    Path(path).write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
