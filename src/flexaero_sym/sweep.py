@@ -37,12 +37,13 @@ import numpy as np
 from . import controllability as ctr
 from .config import Config, ConfigError, _parse_path, load_config
 from .linear import EDGE_ON_TOLERANCE, EdgeOnError
-from .models import load_model
+from .models import load_model, model_for
 
 __all__ = [
     "DEFAULT_MEMORY_BUDGET",
     "MEASURES",
     "SAVE_FORMATS",
+    "STORE_SUFFIX",
     "default_chunk_size",
     "load_dataset",
     "parse_grid_spec",
@@ -64,6 +65,8 @@ _MEASURE_PARTS = {
 DEFAULT_MEMORY_BUDGET = 64 * 2**20
 #: File formats of :func:`save_dataset` / :func:`load_dataset`, by extension.
 SAVE_FORMATS = (".nc", ".csv")
+#: Extension of the resumable sweep store (``sweep(..., out=...)``, a zarr directory).
+STORE_SUFFIX = ".zarr"
 
 # Working memory per point, in doubles per state-matrix entry (n_states**2), of each
 # stage including the linearization: peaks measured with tracemalloc for N = 1..4 were
@@ -315,6 +318,48 @@ def _evaluate(model, cfg: Config, values: dict, parts, horizon):
     return ok, out
 
 
+#: Data variables of each measure part, in dataset order.
+_PART_VARIABLES = {
+    "stability": ("max_real_eigenvalue", "eigenvalues"),
+    "deflection": ("static_deflection_deg",),
+    "doc": ("log10_doc",),
+    "pbh": ("pbh_min_sigma", "least_controllable_mode"),
+    "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
+}
+_COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode")
+
+
+def _variable_widths(n_q: int) -> dict[str, tuple[int, ...]]:
+    """Trailing shape of the variables with an extra dimension (``mode``, ``angle``)."""
+    return {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,)}
+
+
+def _evaluate_chunk(model, cfg: Config, items, shape, parts, horizon, start: int, stop: int):
+    """Every requested variable at the flat grid points ``start:stop``.
+
+    This is the unit of work of every executor (in-process, process pool, dask worker).
+
+    Returns
+    -------
+    (int, dict)
+        The number of edge-on points and, for every variable of `parts`, an array with
+        one row per point of the chunk (NaN at edge-on points).
+    """
+    index = np.unravel_index(np.arange(start, stop), shape)
+    values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
+    ok, out = _evaluate(model, cfg, values, parts, horizon)
+    widths = _variable_widths(model.n_q)
+    arrays = {}
+    for part in parts:
+        for name in _PART_VARIABLES[part]:
+            dtype = np.complex128 if name in _COMPLEX_VARIABLES else np.float64
+            array = np.full((stop - start,) + widths.get(name, ()), np.nan, dtype=dtype)
+            if out is not None:
+                array[ok] = out[name]
+            arrays[name] = array
+    return int((~ok).sum()), arrays
+
+
 def _openblas_thread_controls():
     """``(get, set)`` ctypes functions of every OpenBLAS loaded in this process (Linux).
 
@@ -457,7 +502,8 @@ def _version() -> str:
 
 
 def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=MEASURES,
-          horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1):
+          horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1,
+          executor="local", scheduler=None, workers=None, out=None, callback=None):
     """Evaluate stability, static deflection and controllability over a parameter grid.
 
     Parameters
@@ -495,7 +541,32 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
         BLAS/LAPACK threads during the sweep (default 1: the matrices are tiny and
         threading them only costs, up to 50 x on a busy machine); through threadpoolctl
         when installed, else OpenBLAS's own ``set_num_threads``; restored afterwards.
-        ``None`` leaves the thread pools alone.
+        ``None`` leaves the thread pools alone.  Applies in every executor's workers too.
+    executor : {"local", "processes", "dask"}, optional
+        Where the chunks are evaluated (see :mod:`flexaero_sym.executors`).
+        ``"local"`` (default): one after the other in this process.  ``"processes"``: a
+        :class:`concurrent.futures.ProcessPoolExecutor` of `workers` processes (default
+        2; started with ``spawn``, so a script calling it needs the usual
+        ``if __name__ == "__main__":`` guard).  ``"dask"``: tasks on a
+        ``dask.distributed`` cluster (needs ``pip install 'flexaero-sym[dask]'``),
+        surviving the loss of workers.  The result does not depend on the executor.
+    scheduler : str or distributed.Client, optional
+        ``executor="dask"`` only: the scheduler address (``"tcp://host:8786"``) or a
+        connected client.  Default: a ``LocalCluster`` on 127.0.0.1 with `workers`
+        (default 2) single-threaded worker processes, closed afterwards.
+    workers : int, optional
+        Worker processes of ``"processes"`` and of the default dask ``LocalCluster``
+        (default 2).
+    out : str or pathlib.Path, optional
+        A ``.zarr`` directory: results are written there chunk by chunk as they finish,
+        and a sweep started again with the same `out` (and the same definition) only
+        evaluates the chunks not yet recorded.  A store of a different sweep (grid,
+        configuration, measures, backend, chunk size or horizon) raises ``ValueError``.
+        Needs ``zarr``.  The returned dataset is read back from the store.
+    callback : callable, optional
+        ``callback(chunk_id, n_done, n_chunks)`` after each chunk is recorded (written to
+        `out` when given); an exception it raises stops the sweep (with `out`, a later
+        call resumes from there).
 
     Returns
     -------
@@ -544,17 +615,19 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
     >>> ds.static_deflection_deg.sel(angle="theta_1").values.round(4).tolist()
     [4.2352, nan]
     """
-    import xarray as xr
+    from . import executors
 
     if not isinstance(cfg, Config):
         cfg = load_config(cfg)
     if cfg.batch_shape:
         raise ConfigError(f"sweep needs a base configuration of scalars; this one has array values "
                           f"(batch shape {cfg.batch_shape}): put them on the grid", None)
+    executors.check_executor(executor, scheduler, workers)
     items = _check_grid(cfg, grid)
     parts = _parts(measures)
-    model = load_model(cfg.n_booms, backend=backend)
-    paths = [p for p, _ in items]
+    # The model of the configuration's boom count and gas-surface model; loading compiles
+    # the C kernels (once, into the cache) before any worker needs them.
+    model = model_for(cfg, backend=backend)
     shape = tuple(len(v) for _, v in items)
     total = int(np.prod(shape, dtype=np.int64))
 
@@ -573,90 +646,124 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
     chunk_size = int(min(chunk_size, total))
-    n_chunks = -(-total // chunk_size)
 
-    n_states, n_q = 2 * model.n_q, model.n_q
-    complex_vars = ("eigenvalues", "least_controllable_mode")
+    plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=backend,
+                                     chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads)
+    layout = _layout(model, cfg, plan, horizon_source)
+    store = None
+    if out is not None:
+        store = executors.SweepStore.open(out, plan, layout)
+        todo = store.pending()
+    else:
+        todo = list(range(plan.n_chunks))
+    done = set(range(plan.n_chunks)) - set(todo)
+
     results: dict[str, np.ndarray] = {}
-
-    def slot(name, like):
-        if name not in results:
-            dtype = np.complex128 if name in complex_vars else np.float64
-            width = like.shape[1:]
-            results[name] = np.full((total,) + width, np.nan, dtype=dtype)
-        return results[name]
+    if store is None:
+        widths = _variable_widths(model.n_q)
+        for name, *_ in layout["variables"]:
+            dtype = np.complex128 if name in _COMPLEX_VARIABLES else np.float64
+            results[name] = np.full((total,) + widths.get(name, ()), np.nan, dtype=dtype)
 
     bar = None
-    if progress is not False and n_chunks > 1:
+    if progress is not False and plan.n_chunks > 1 and todo:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=total, unit="pt", desc="sweep", file=sys.stderr, dynamic_ncols=True)
+        bar = tqdm(total=total, initial=total - sum(plan.size(i) for i in todo), unit="pt",
+                   desc="sweep", file=sys.stderr, dynamic_ncols=True)
     n_edge_on = 0
-    limiter = _BlasThreads(blas_threads).__enter__()
+    chunks = executors.run(plan, todo, executor=executor, scheduler=scheduler, workers=workers,
+                           model=model, cfg=cfg)
     try:
-        for start in range(0, total, chunk_size):
-            stop = min(start + chunk_size, total)
-            index = np.unravel_index(np.arange(start, stop), shape)
-            values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
-            ok, out = _evaluate(model, cfg, values, parts, horizon)
-            n_edge_on += int((~ok).sum())
-            if out is not None:
-                rows = np.arange(start, stop)[ok]
-                for name, value in out.items():
-                    slot(name, value)[rows] = value
+        for chunk_id, edge_on, arrays in chunks:
+            if chunk_id in done:  # a task run twice (lost worker): already recorded
+                continue
+            if store is not None:
+                store.write(chunk_id, edge_on, arrays)
+            else:
+                start, stop = plan.bounds(chunk_id)
+                for name, value in arrays.items():
+                    results[name][start:stop] = value
+                n_edge_on += edge_on
+            done.add(chunk_id)
             if bar is not None:
-                bar.update(stop - start)
+                bar.update(plan.size(chunk_id))
+            if callback is not None:
+                callback(chunk_id, len(done), plan.n_chunks)
     finally:
-        limiter.__exit__(None, None, None)
+        chunks.close()  # stops the workers (and a cluster it started) at once, also on errors
         if bar is not None:
             bar.close()
+    if len(done) != plan.n_chunks:  # pragma: no cover - an executor that lost a chunk
+        missing = sorted(set(range(plan.n_chunks)) - done)
+        raise RuntimeError(f"sweep: chunks {missing[:10]} were never evaluated")
+    if store is not None:
+        return load_dataset(store.path)
+    return _assemble(layout, results, n_edge_on)
 
-    # variables that never got a value (every point edge-on) still exist, all NaN
-    widths = {"eigenvalues": (n_states,), "static_deflection_deg": (n_q,)}
-    wanted = {
-        "stability": ("max_real_eigenvalue", "eigenvalues"),
-        "deflection": ("static_deflection_deg",),
-        "doc": ("log10_doc",),
-        "pbh": ("pbh_min_sigma", "least_controllable_mode"),
-        "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
-    }
-    coords = {path: (path, values, _coordinate_attrs(model, path)) for path, values in items}
-    data_vars = {}
-    for part in parts:
-        for name in wanted[part]:
-            if name not in results:
-                dtype = np.complex128 if name in complex_vars else np.float64
-                results[name] = np.full((total,) + widths.get(name, ()), np.nan, dtype=dtype)
-            array = results[name].reshape(shape + results[name].shape[1:])
-            dims = tuple(paths) + ((_EXTRA_DIMS[name],) if name in _EXTRA_DIMS else ())
+
+def _layout(model, cfg: Config, plan, horizon_source) -> dict:
+    """Everything of the result dataset except the values, as plain JSON-able data.
+
+    ``paths``, ``shape``; ``coords``: ``[name, dim, values, attrs]``; ``variables``:
+    ``[name, extra_dim or None, attrs]`` in dataset order; ``attrs``: the dataset's
+    attributes (``n_edge_on`` is filled in by :func:`_assemble`).  A sweep store keeps it
+    so that :func:`load_dataset` rebuilds the dataset without the model.
+    """
+    paths = [p for p, _ in plan.items]
+    n_q = model.n_q
+    coords = [[path, path, values.tolist(), _coordinate_attrs(model, path)] for path, values in plan.items]
+    if "stability" in plan.parts:
+        coords.append(["mode", "mode", list(range(2 * n_q)),
+                       {"long_name": "eigenvalue index (sorted by real, then imaginary part)"}])
+    if "deflection" in plan.parts:
+        coords.append(["angle", "angle", list(model.state_names[:n_q]),
+                       {"long_name": "angle of the static deflection (hub, booms)"}])
+    variables = []
+    for part in plan.parts:
+        for name in _PART_VARIABLES[part]:
             units, long_name = _VARIABLE_ATTRS[name]
             attrs = {"units": units, "long_name": long_name}
             if part == "gramian":
-                attrs["horizon"] = horizon
-            data_vars[name] = (dims, array, attrs)
-    if "stability" in parts:
-        coords["mode"] = ("mode", np.arange(n_states),
-                          {"long_name": "eigenvalue index (sorted by real, then imaginary part)"})
-    if "deflection" in parts:
-        coords["angle"] = ("angle", np.array(model.state_names[:n_q]),
-                           {"long_name": "angle of the static deflection (hub, booms)"})
+                attrs["horizon"] = plan.horizon
+            variables.append([name, _EXTRA_DIMS.get(name), attrs])
     attrs = {
         "title": "flexaero-sym parameter sweep",
         "n_booms": cfg.n_booms,
-        "backend": backend,
+        "backend": plan.backend,
         "config_source": cfg.source or "",
         "base_config": json.dumps(_plain_json(cfg.to_dict())),
         "grid_paths": json.dumps(paths),
-        "measures": ",".join(parts),
-        "n_points": total,
-        "n_edge_on": n_edge_on,
-        "chunk_size": chunk_size,
+        "measures": ",".join(plan.parts),
+        "n_points": plan.total,
+        "n_edge_on": None,
+        "chunk_size": plan.chunk_size,
         "operating_point": "neutral",
         "flexaero_version": _version(),
     }
-    if "gramian" in parts:
-        attrs["gramian_horizon"] = horizon
+    if "gramian" in plan.parts:
+        attrs["gramian_horizon"] = plan.horizon
         attrs["gramian_horizon_source"] = horizon_source
+    return {"paths": paths, "shape": list(plan.shape), "coords": coords, "variables": variables,
+            "attrs": attrs}
+
+
+def _assemble(layout: dict, flat: Mapping, n_edge_on: int):
+    """The sweep dataset from its layout and the flat (point-major) variables."""
+    import xarray as xr
+
+    paths, shape = list(layout["paths"]), tuple(layout["shape"])
+    coords = {}
+    for name, dim, values, attrs in layout["coords"]:
+        array = np.array(values, dtype=np.float64) if name in paths else np.array(values)
+        coords[name] = (dim, array, dict(attrs))
+    data_vars = {}
+    for name, extra, attrs in layout["variables"]:
+        array = np.asarray(flat[name])
+        dims = tuple(paths) + ((extra,) if extra else ())
+        data_vars[name] = (dims, array.reshape(shape + array.shape[1:]), dict(attrs))
+    attrs = dict(layout["attrs"])
+    attrs["n_edge_on"] = int(n_edge_on)
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
@@ -789,7 +896,9 @@ def load_dataset(path):
     """Read a file written by :func:`save_dataset` back into a sweep dataset.
 
     NetCDF: the ``_real``/``_imag`` halves are joined into complex variables again and all
-    attributes are restored.  CSV: columns whose name contains a ``.`` are the grid
+    attributes are restored.  A ``.zarr`` sweep store (``sweep(..., out=...)``) gives the
+    same dataset as the sweep that wrote it; an unfinished store raises ``ValueError``
+    (run the sweep again with the same ``out`` to finish it).  CSV: columns whose name contains a ``.`` are the grid
     dimensions (every configuration path does), ``<name>[<label>]`` columns are stacked
     back into the extra dimension (``mode`` for eigenvalues, ``angle`` for the
     deflection); there are no attributes.
@@ -810,6 +919,11 @@ def load_dataset(path):
     import xarray as xr
 
     path = Path(path)
+    if path.suffix.lower() == STORE_SUFFIX:
+        from . import executors
+
+        layout, flat, n_edge_on = executors.SweepStore.read(path)
+        return _assemble(layout, flat, n_edge_on)
     if _suffix(path) == ".nc":
         ds = xr.load_dataset(path)
         order = json.loads(ds.attrs.pop(_ORDER_ATTR, "[]"))

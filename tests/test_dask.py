@@ -1,0 +1,374 @@
+"""Tests for flexaero_sym.executors: process-pool and dask sweeps, the resumable zarr store,
+and dask staying optional.
+
+Runs against a real ``dask.distributed.LocalCluster`` (2 worker processes, 1 thread each,
+on 127.0.0.1); skipped as a whole where distributed (the ``dask`` extra) is not installed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+distributed = pytest.importorskip("distributed")
+pytest.importorskip("zarr")
+
+import flexaero_sym as fx  # noqa: E402
+from flexaero_sym import cli  # noqa: E402
+from flexaero_sym import executors  # noqa: E402
+from flexaero_sym import models as models_module  # noqa: E402
+
+from conftest import ROOT, subprocess_env  # noqa: E402
+
+# Three dimensions with edge-on neutral angles (0 and 180 deg): 90 points, 13 chunks of 7.
+GRID = {
+    "body.area": np.geomspace(0.1, 300.0, 6),
+    "pair.neutral_angle": np.array([0.0, 60.0, 100.0, 135.0, 180.0]),
+    "booms[1].stiffness": np.array([2.0, 4.0, 7.5]),
+}
+CHUNK = 7
+N_CHUNKS = -(-90 // CHUNK)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def private_c_cache(c_cache):
+    """The C kernels in the session's private cache (inherited by the worker processes)."""
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler (cc): the sweep's default backend is C")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("XDG_CACHE_HOME", str(c_cache))
+        mp.delenv("CC", raising=False)
+        mp.setattr(models_module, "_LOADED", {})
+        yield
+
+
+@pytest.fixture(scope="module")
+def base2():
+    return fx.load_config("paper_2boom")
+
+
+@pytest.fixture(scope="module")
+def reference(base2):
+    """The in-process sweep every executor must reproduce exactly."""
+    return fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False)
+
+
+@pytest.fixture(scope="module")
+def cluster(private_c_cache, reference):
+    # reference first: the client has compiled the C library before any worker starts
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        yield cluster
+
+
+@pytest.fixture(scope="module")
+def client(cluster):
+    with distributed.Client(cluster, set_as_default=False) as client:
+        yield client
+
+
+@pytest.fixture
+def two_workers(client):
+    """Every test starts with both workers up (the kill test restarts one)."""
+    client.wait_for_workers(2, timeout=60)
+    return client
+
+
+class Stop(Exception):
+    """Raised by a callback: the sweep stops as if killed."""
+
+
+def stop_after(k, seen):
+    """A callback recording chunk ids that stops the sweep once `k` chunks are recorded."""
+    def callback(chunk_id, n_done, n_chunks):
+        seen.append(chunk_id)
+        if len(seen) >= k:
+            raise Stop(chunk_id)
+    return callback
+
+
+def recorder(seen):
+    return lambda chunk_id, n_done, n_chunks: seen.append(chunk_id)
+
+
+# --------------------------------------------------------------------------- identical results
+
+
+def test_dask_identical_to_in_process(base2, reference, two_workers, c_cache):
+    libraries = sorted((c_cache / "flexaero-sym" / "c").glob("*/*.so"))
+    mtimes = [p.stat().st_mtime_ns for p in libraries]
+    seen = []
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="dask", scheduler=two_workers,
+                  callback=recorder(seen))
+    xr.testing.assert_identical(ds, reference)  # values, coordinates and attributes, exactly
+    assert sorted(seen) == list(range(N_CHUNKS))
+    # workers found the client's compiled library: nothing was compiled again
+    assert sorted((c_cache / "flexaero-sym" / "c").glob("*/*.so")) == libraries
+    assert [p.stat().st_mtime_ns for p in libraries] == mtimes
+    # BLAS is limited to one thread in the workers
+    info = two_workers.run(lambda: __import__("threadpoolctl").threadpool_info())
+    blas = [lib for libs in info.values() for lib in libs if lib["user_api"] == "blas"]
+    assert blas and all(lib["num_threads"] == 1 for lib in blas)
+
+
+def test_dask_by_address_into_store(base2, reference, two_workers, cluster, tmp_path):
+    out = tmp_path / "sweep.zarr"
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="dask",
+                  scheduler=cluster.scheduler_address, out=out)
+    xr.testing.assert_identical(ds, reference)
+    xr.testing.assert_identical(fx.load_dataset(out), reference)
+    import zarr
+
+    group = zarr.open_group(str(out), mode="r")
+    assert bool(np.all(group["completed"][:])) and group["completed"].shape == (N_CHUNKS,)
+    assert int(np.sum(group["chunk_n_edge_on"][:])) == reference.attrs["n_edge_on"] == 36
+    assert group.attrs["flexaero_store"] == executors.STORE_FORMAT
+    # the flat point axis: C order over the grid
+    flat = np.asarray(group["max_real_eigenvalue"][:])
+    np.testing.assert_array_equal(flat, reference.max_real_eigenvalue.values.reshape(-1))
+    # the store opens as a plain (flat) xarray dataset too
+    raw = xr.open_zarr(out, consolidated=False)
+    assert raw.sizes["point"] == 90 and "eigenvalues_real" in raw
+
+
+def test_processes_identical_to_in_process(base2, reference, tmp_path):
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="processes")
+    xr.testing.assert_identical(ds, reference)
+    seen = []
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="processes", workers=3,
+                  out=tmp_path / "p.zarr", callback=recorder(seen))
+    xr.testing.assert_identical(ds, reference)
+    assert sorted(seen) == list(range(N_CHUNKS))
+
+
+def test_gas_surface_model_reaches_the_workers(two_workers):
+    """Workers load the kernels of the configuration's gas-surface model, as the client does."""
+    data = fx.load_config("paper_2boom").to_dict()
+    data["gas_surface"] = {"model": "sentman", "energy_accommodation": 0.9, "wall_temperature_ratio": 0.3}
+    cfg = fx.load_config(data)
+    grid = {"body.area": [1.0, 3.0, 5.0], "gas_surface.energy_accommodation": [0.5, 0.9]}
+    kw = {"chunk_size": 2, "progress": False, "backend": "numpy"}  # numpy: no compiling in this test
+    reference = fx.sweep(cfg, grid, **kw)
+    paper = fx.sweep("paper_2boom", {"body.area": [1.0, 3.0, 5.0]}, **kw)
+    assert not np.allclose(reference.max_real_eigenvalue.values[:, 1], paper.max_real_eigenvalue.values)
+    for executor, extra in (("dask", {"scheduler": two_workers}), ("processes", {})):
+        ds = fx.sweep(cfg, grid, executor=executor, **extra, **kw)
+        xr.testing.assert_identical(ds, reference)
+
+
+def test_local_store_identical(base2, reference, tmp_path):
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=tmp_path / "l.zarr")
+    xr.testing.assert_identical(ds, reference)
+    # a finished store: nothing left to evaluate, the same dataset again
+    seen = []
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=tmp_path / "l.zarr",
+                  callback=recorder(seen))
+    assert seen == []
+    xr.testing.assert_identical(ds, reference)
+
+
+# --------------------------------------------------------------------------- a worker dies
+
+
+def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
+    """30 chunks of 400 points; after the third is recorded, SIGKILL a worker that is busy.
+
+    The nanny restarts it, the scheduler runs its lost tasks again, and every chunk is
+    recorded exactly once with the in-process values."""
+    grid = {"body.area": np.geomspace(0.1, 300.0, 120), "pair.neutral_angle": np.linspace(95.0, 175.0, 100)}
+    reference = fx.sweep(base2, grid, chunk_size=400, progress=False)
+    pids = two_workers.run(os.getpid)
+    killed = {}
+
+    def callback(chunk_id, n_done, n_chunks):
+        seen.append(chunk_id)
+        if len(seen) == 3:
+            busy = [w for w, keys in two_workers.processing().items() if keys] or list(pids)
+            killed["worker"] = busy[0]
+            killed["tasks"] = len(two_workers.processing()[busy[0]])
+            os.kill(pids[busy[0]], signal.SIGKILL)
+
+    seen = []
+    out = tmp_path / "kill.zarr"
+    ds = fx.sweep(base2, grid, chunk_size=400, progress=False, executor="dask", scheduler=two_workers,
+                  out=out, callback=callback)
+    assert killed and killed["tasks"] >= 1  # the killed worker had a chunk in hand
+    assert sorted(seen) == list(range(30))  # none lost, none recorded twice
+    xr.testing.assert_identical(ds, reference)
+    import zarr
+
+    assert bool(np.all(zarr.open_group(str(out), mode="r")["completed"][:]))
+    # the scheduler did run chunks again (those in hand or in memory on the killed worker)
+    rerun = two_workers.run_on_scheduler(_chunks_sent_twice)
+    if rerun is not None:  # None: this distributed keeps no transition log
+        assert rerun, "no chunk was run again: the kill did not hit a busy worker"
+    two_workers.wait_for_workers(2, timeout=60)
+    assert killed["worker"] not in two_workers.scheduler_info()["workers"]  # a new process took over
+
+
+def _chunks_sent_twice(dask_scheduler):
+    log = getattr(dask_scheduler, "transition_log", None)
+    if log is None:
+        return None
+    counts = {}
+    for event in log:
+        if str(event[0]).startswith("flexaero-chunk-") and event[2] == "processing":
+            counts[str(event[0])] = counts.get(str(event[0]), 0) + 1
+    return sorted(key for key, n in counts.items() if n > 1)
+
+
+# --------------------------------------------------------------------------- resume
+
+
+@pytest.mark.parametrize("first, then", [("local", "dask"), ("dask", "local"), ("processes", "local")])
+def test_resume_after_interruption(base2, reference, two_workers, tmp_path, first, then):
+    out = tmp_path / "resume.zarr"
+    kw = {"scheduler": two_workers} if first == "dask" else {}
+    seen = []
+    with pytest.raises(Stop):
+        fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=out, executor=first,
+                 callback=stop_after(4, seen), **kw)
+    import zarr
+
+    completed = np.asarray(zarr.open_group(str(out), mode="r")["completed"][:])
+    assert completed.sum() == 4 and sorted(np.flatnonzero(completed)) == sorted(seen)
+    with pytest.raises(ValueError, match="unfinished sweep store .4 of 13 chunks"):
+        fx.load_dataset(out)
+    resumed = []
+    kw = {"scheduler": two_workers} if then == "dask" else {}
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=out, executor=then,
+                  callback=recorder(resumed), **kw)
+    assert sorted(seen + resumed) == list(range(N_CHUNKS))  # only the missing chunks ran
+    xr.testing.assert_identical(ds, reference)
+
+
+def test_store_of_another_sweep_is_refused(base2, tmp_path):
+    out = tmp_path / "s.zarr"
+    small = {"body.area": [1.0, 2.0, 3.0]}
+    fx.sweep(base2, small, chunk_size=2, measures=("stability",), progress=False, out=out)
+    cases = [
+        ((base2, {"body.area": [1.0, 2.0, 4.0]}), {}, "grid"),
+        ((base2, small), {"chunk_size": 1}, "chunk_size"),
+        ((base2.with_values({"body.cd0": 2.5}), small), {}, "config"),
+        ((base2, small), {"measures": ("deflection",)}, "measures"),
+        ((base2, small), {"backend": "numpy"}, "backend"),
+    ]
+    for args, extra, what in cases:
+        kw = {"chunk_size": 2, "measures": ("stability",), **extra}
+        with pytest.raises(executors.SweepStoreError, match=f"different sweep .its {what}"):
+            fx.sweep(*args, progress=False, out=out, **kw)
+    (tmp_path / "other.zarr").mkdir()
+    (tmp_path / "other.zarr" / "x.txt").write_text("not a store")
+    with pytest.raises(ValueError, match="not a flexaero-sym sweep store"):
+        fx.sweep(base2, small, progress=False, out=tmp_path / "other.zarr")
+    with pytest.raises(ValueError, match="ends in .zarr"):
+        fx.sweep(base2, small, progress=False, out=tmp_path / "s.nc")
+
+
+def test_bad_executor_arguments(base2):
+    grid = {"body.area": [1.0]}
+    with pytest.raises(ValueError, match="executor must be one of"):
+        fx.sweep(base2, grid, executor="threads")
+    with pytest.raises(ValueError, match="scheduler= is for executor='dask'"):
+        fx.sweep(base2, grid, scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(ValueError, match="workers="):
+        fx.sweep(base2, grid, workers=2)
+    with pytest.raises(ValueError, match="workers must be"):
+        fx.sweep(base2, grid, executor="processes", workers=0)
+
+
+def test_unreachable_scheduler_is_a_clear_error(base2):
+    import dask
+    import socket
+
+    with socket.socket() as sock:  # a free loopback port, closed again: nobody listens there
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        with pytest.raises(RuntimeError, match=f"cannot reach the dask scheduler at tcp://127.0.0.1:{port}"):
+            fx.sweep(base2, {"body.area": [1.0]}, executor="dask", scheduler=f"tcp://127.0.0.1:{port}")
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def test_cli_dask_scheduler_into_store_and_resume(reference, cluster, two_workers, tmp_path, capsys):
+    out = tmp_path / "cli.zarr"
+    argv = ["sweep", "paper_2boom", "--grid", "body.area=geomspace:0.1:300:6",
+            "--grid", "pair.neutral_angle=values:0,60,100,135,180",
+            "--grid", "booms[1].stiffness=values:2,4,7.5", "--chunk-size", str(CHUNK),
+            "--out", str(out), "--executor", "dask", "--scheduler", cluster.scheduler_address,
+            "--no-progress"]
+    status = cli.main(argv)
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    assert "sweep of 90 points" in captured.out and str(out) in captured.out
+    xr.testing.assert_identical(fx.load_dataset(out), reference)
+    assert cli.main(argv[:-5] + ["--executor", "processes", "--no-progress"]) == 0  # finished: resumes to the end
+    capsys.readouterr()
+    status = cli.main(["sweep", "paper_2boom", "--grid", "body.area=values:1", "--out", str(tmp_path / "x.nc"),
+                       "--scheduler", cluster.scheduler_address])
+    assert status == 2 and "scheduler= is for executor='dask'" in capsys.readouterr().err
+    status = cli.main(["sweep", "paper_2boom", "--grid", "body.area=values:1,2", "--out", str(out)])
+    assert status == 2 and "different sweep" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- dask stays optional
+
+NO_DASK = r"""
+import sys
+sys.modules["dask"] = None
+sys.modules["distributed"] = None
+import numpy as np
+import xarray as xr
+import flexaero_sym as fx
+
+if __name__ == "__main__":
+    grid = {"body.area": [0.5, 1.0, 3.0], "pair.neutral_angle": [100.0, 180.0]}
+    ref = fx.sweep("paper_2boom", grid, chunk_size=2, progress=False)
+    assert ref.attrs["n_edge_on"] == 3
+    procs = fx.sweep("paper_2boom", grid, chunk_size=2, progress=False, executor="processes")
+    xr.testing.assert_identical(procs, ref)
+    try:
+        import zarr  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        stored = fx.sweep("paper_2boom", grid, chunk_size=2, progress=False, out=sys.argv[1])
+        xr.testing.assert_identical(stored, ref)
+    try:
+        fx.sweep("paper_2boom", grid, executor="dask")
+    except ImportError as exc:
+        assert "pip install 'flexaero-sym[dask]'" in str(exc), exc
+    else:
+        raise AssertionError("executor='dask' without dask did not raise")
+    assert sys.modules["dask"] is None and sys.modules["distributed"] is None
+    print("no-dask ok")
+"""
+
+
+def test_everything_but_dask_works_without_dask(tmp_path, c_cache):
+    script = tmp_path / "no_dask.py"
+    script.write_text(NO_DASK)
+    result = subprocess.run([sys.executable, str(script), str(tmp_path / "nodask.zarr")], cwd=tmp_path,
+                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "no-dask ok" in result.stdout
+    # and the CLI says how to install it
+    result = subprocess.run(
+        [sys.executable, "-c", "import sys; sys.modules['dask'] = None; sys.modules['distributed'] = None; "
+         "from flexaero_sym.cli import main; sys.exit(main(sys.argv[1:]))",
+         "sweep", "paper_2boom", "--grid", "body.area=values:1", "--out", str(tmp_path / "d.nc"),
+         "--executor", "dask"],
+        cwd=ROOT, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "pip install 'flexaero-sym[dask]'" in result.stderr, result.stderr
