@@ -68,6 +68,9 @@ def c_models(c_cache):
 # --------------------------------------------------------------------------- C vs NumPy
 
 
+CONSTANT_FUNCTIONS = {"jacobian_u", "jacobian_u_dp"}
+
+
 @pytest.mark.parametrize("n_booms", BOOM_COUNTS)
 def test_c_backend_agrees_with_numpy(n_booms, c_models):
     rng = np.random.default_rng(100 + n_booms)
@@ -86,11 +89,15 @@ def test_c_backend_agrees_with_numpy(n_booms, c_models):
         assert np.all(np.isfinite(expected)), function["name"]
         # per point, relative to the largest entry of that point's output
         scale = np.max(np.abs(expected.reshape(P, -1)), axis=1)
+        if function["name"] in CONSTANT_FUNCTIONS:
+            # ∂f/∂u = e_0 whatever the parameters, so its ∂/∂p is exactly zero in both backends
+            np.testing.assert_array_equal(got, expected)
+            continue
         assert np.all(scale > 0), function["name"]
         err = np.max(np.abs(got - expected).reshape(P, -1), axis=1)
         assert np.all(err <= C_RTOL * scale), (function["name"], err / scale)
         # points differ (the batch is not one point repeated)
-        assert not np.allclose(expected[0], expected[1]) or function["name"] == "jacobian_u"
+        assert not np.allclose(expected[0], expected[1]), function["name"]
 
 
 def test_c_backend_broadcasts_like_numpy(c_models):

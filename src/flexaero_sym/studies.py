@@ -112,23 +112,28 @@ STUDIES = {
 
 
 def gas_surface_paragraph(ds, onsets: dict) -> str:
-    """What changes in the stability map when the gas-surface model changes."""
+    """What changes in the stability map when the gas-surface model changes (from the data)."""
     growth = ds["max_real_eigenvalue"]
     angle = ds["pair.neutral_angle"].values
-    lines = []
+    back, far_back = (angle > 95) & (angle < 175), angle >= 170
+    lines, same_structure = [], True
     for name in ds["gas_surface"].values:
         g = growth.sel(gas_surface=name)
-        stable = float((g < 0).mean())
-        small = g.isel({"body.area": 0}).values
-        lines.append(f"`{name}`: {stable:.1%} of the Fig 7 grid stable, forward/backward boundary at small S_b "
-                     f"θ_o ≈ {_boundary_angle(angle, small):.0f}°, buckling onset at ±165° for "
-                     f"S_b = {onsets[str(name)]:.4g} m²")
-    inputs = ds.attrs.get("gas_surface_inputs", "")
-    return ("The stability map of Figs 7–8 under the three gas-surface models "
-            f"(inputs: {inputs}): " + "; ".join(lines) + ". The exact two-sided plates add the leeward "
-            "face's thermal pressure and replace the paper's rebound model by accommodation; the "
-            "map's structure (stable backward booms at small S_b, buckling of far-back booms at large "
-            "S_b) is the same under all three, and the boundaries move by the amounts above.")
+        small, large = g.isel({"body.area": 0}).values, g.isel({"body.area": -1}).values
+        same_structure &= bool(np.all(small[back] < 0) and np.all(large[far_back] > 0))
+        inputs = ", ".join(f"{k.split('.')[1]} = {v}" for k, v in GAS_SURFACE_INPUTS[str(name)].items()
+                           if k != "gas_surface.model")
+        lines.append(f"- `{name}`{f' ({inputs})' if inputs else ''}: {float((g < 0).mean()):.1%} of the "
+                     f"Fig 7 grid stable; forward/backward boundary at the smallest S_b at θ_o ≈ "
+                     f"{_boundary_angle(angle, small):.0f}°; buckling onset of the ±165° pair at "
+                     f"S_b = {onsets[str(name)]:.4g} m².")
+    verdict = ("Under all three models backward booms are stable at small S_b and far-back booms buckle at "
+               "large S_b: the structure of the map is the paper's, only its boundaries move."
+               if same_structure else
+               "The structure of the map differs between the models (see the figure).")
+    return ("The exact two-sided plates (Sentman, Schaaf–Chambre) add the leeward face's thermal pressure and "
+            "replace the paper's rebound/specular model by accommodation coefficients "
+            "(`fig7_8_gas_surface_comparison.png`).\n\n" + "\n".join(lines) + "\n\n" + verdict)
 
 
 def _boundary_angle(angle, growth):
