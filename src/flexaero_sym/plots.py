@@ -90,13 +90,19 @@ def fig9_controllability(ds, path, k2_marks=()):
     return path
 
 
-def _hinge_map(ds, path, title):
+def _hinge_map(ds, path, title, values):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
     growth = ds["max_real_eigenvalue"].transpose("body.aero_center[0]", "boom_defaults.hinge[0]").values
     stability_map(ax, ds["boom_defaults.hinge[0]"].values, ds["body.aero_center[0]"].values, growth,
                   "hinge location x_b of every boom (body x; < 0: behind the CM)  [m]",
                   "hub aero-centre location x_acb (> 0: ahead of the CM)  [m]", title)
+    # The two summary values located by root finding, on the boundary they describe.
+    marks = [(-2.5, values["max_aero_center_ahead_with_hinge_at_nominal"], "x_acb max at x_b = −2.5 m"),
+             (-values["min_hinge_offset_behind_cm_for_xac_0"], 0.0, "x_b min at x_acb = 0")]
+    for x, y, label in marks:
+        ax.plot(x, y, "o", mfc="none", mec="k", ms=9)
+        ax.annotate(f"{label}: ({x:.3f}, {y:.3f})", (x, y), xytext=(8, 8), textcoords="offset points", fontsize=8)
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
@@ -129,8 +135,11 @@ def gas_surface_comparison(ds, path):
     return path
 
 
-def paper_figures(datasets, out_dir) -> list[Path]:
-    """Write the PNG figures of Figs 6–11 into ``out_dir``; returns their paths."""
+def paper_figures(datasets, out_dir, values) -> list[Path]:
+    """Write the PNG figures of Figs 6–11 into ``out_dir``; returns their paths.
+
+    ``values`` are the summary values (marked on Figs 9–11).
+    """
     out = Path(out_dir)
     pair = datasets["fig6_7_deflection_stability"]
     return [
@@ -138,11 +147,12 @@ def paper_figures(datasets, out_dir) -> list[Path]:
         _pair_map(pair, out / "fig7_stability.png", "Fig 7: largest real part of the eigenvalues (2 booms)"),
         _pair_map(datasets["fig8_stability_zoom"], out / "fig8_stability_zoom.png",
                   "Fig 8: stability boundary, far-back booms (zoom)"),
-        fig9_controllability(datasets["fig9_controllability"], out / "fig9_controllability.png", (3.7, 4.0)),
+        fig9_controllability(datasets["fig9_controllability"], out / "fig9_controllability.png",
+                             (values["k2_uncontrollable_S2_0p3"], values["k2_uncontrollable_S2_0p2"])),
         _hinge_map(datasets["fig10_hinge_aero_center"], out / "fig10_hinge_aero_center.png",
-                   "Fig 10: stability vs hinge and aero-centre location (4 booms)"),
+                   "Fig 10: stability vs hinge and aero-centre location (4 booms)", values),
         _hinge_map(datasets["fig11_hinge_aero_center_zoom"], out / "fig11_hinge_aero_center_zoom.png",
-                   "Fig 11: stability boundary (zoom)"),
+                   "Fig 11: stability boundary (zoom)", values),
         gas_surface_comparison(datasets["gas_surface_comparison"], out / "fig7_8_gas_surface_comparison.png"),
     ]
 

@@ -186,13 +186,13 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
         save_dataset(datasets[name], out / f"{name}.nc")
         timings[name] = time.perf_counter() - t
         log(f"{name}: {datasets[name].attrs.get('title', '')} ({timings[name]:.1f} s)")
-    figures = plots.paper_figures(datasets, out)
-    log(f"figures: {', '.join(p.name for p in figures)}")
     t = time.perf_counter()
     values = summary(backend, gas_surface)
     timings["summary"] = time.perf_counter() - t
     (out / "summary.json").write_text(json.dumps(values, indent=2) + "\n")
     log("summary.json: " + ", ".join(f"{k}={v:.6g}" for k, v in values.items()))
+    figures = plots.paper_figures(datasets, out, values)
+    log(f"figures: {', '.join(p.name for p in figures)}")
     findings = studies.findings(datasets, values)
     onsets = {name: buckling_onset(name, backend) for name in studies.GAS_SURFACE_INPUTS}
     sections = [("Gas-surface models", studies.gas_surface_paragraph(datasets["gas_surface_comparison"], onsets))]
