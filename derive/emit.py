@@ -9,7 +9,9 @@ Output is deterministic: the same inputs give the same bytes.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -171,10 +173,8 @@ def _render_functions(lowered, printer, n_q, n_params):
     rendered = []
     for fn in lowered:
         spec, shape = fn["spec"], fn["shape"]
-        size = 1
-        for d in shape:
-            size *= d
-        indices = [tuple(int(i) for i in idx) for idx in _ndindex(shape)]
+        printed = [printer.doprint(e) for e in fn["outputs"]]
+        indices = itertools.product(*map(range, shape))
         rendered.append({
             "name": spec.name,
             "summary": spec.summary,
@@ -185,21 +185,15 @@ def _render_functions(lowered, printer, n_q, n_params):
                 "names": [s.name for s in fn["arg_symbols"][a]],
             } for a in spec.args],
             "shape": shape,
-            "size": size,
+            "size": math.prod(shape),
             "strides": strides,
             "loads": fn["loads"],
             "assignments": [(s.name, printer.doprint(rhs)) for s, rhs in fn["assignments"]],
-            "outputs": [(idx, printer.doprint(e)) for idx, e in zip(indices, fn["outputs"]) if e != 0],
-            "flat_outputs": [(k, printer.doprint(e)) for k, e in enumerate(fn["outputs"])],
+            "outputs": [(idx, code) for idx, code, e in zip(indices, printed, fn["outputs"]) if e != 0],
+            "flat_outputs": list(enumerate(printed)),
             "op_count": fn["op_count"],
         })
     return rendered
-
-
-def _ndindex(shape):
-    if not shape:
-        return [()]
-    return [(i,) + rest for i in range(shape[0]) for rest in _ndindex(shape[1:])]
 
 
 def _environment(backend: str) -> jinja2.Environment:

@@ -74,7 +74,7 @@ named as in the generated code; each is defined once below.
                  "C_D_1", "C_L_1", "qS_1", "F_1_x", "F_1_z"):
         s = sp.Symbol(stem, real=True)
         rhs = g.definitions[s]
-        parts.append(_eq(names[s], rhs, {**names, **{sgn: r"\operatorname{sgn}" for sgn in ()}}))
+        parts.append(_eq(names[s], rhs, names))
     parts.append(r"\subsection*{Hub force}")
     for stem in ("qS_b", "F_b_x", "F_b_z"):
         s = sp.Symbol(stem, real=True)

@@ -7,13 +7,11 @@ on 127.0.0.1); skipped as a whole where distributed (the ``dask`` extra) is not 
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest

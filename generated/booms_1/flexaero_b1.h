@@ -2,7 +2,7 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 7b8dc7e102af1a9a57b1c34545f701f9e5f0dd0d66426aec287293f1badca5ff
+// Input hash (sha256 of derive/ sources and N): 272ba647a2b6cdff096b7d2e9b2467cc9cbb51d30c0c53ac5ef5bbc30a392f32
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
 //   forcing                   177

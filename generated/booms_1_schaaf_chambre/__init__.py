@@ -2,7 +2,7 @@
 # Model: hub + 1 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 # Generator version: 0.1.0
 # SymPy version: 1.14.0
-# Input hash (sha256 of derive/ sources and N): 5ca3dbefae325fc4d5e7140765ef8459f5df314e8a979147d2c7c56e9d8f344a
+# Input hash (sha256 of derive/ sources and N): 24e5290e67d98771cfc572edd1cf0de4ecf1250ef3a45f8c8f03a30baefdec06
 # Operation counts after CSE (sympy count_ops):
 #   mass_matrix                62
 #   forcing                   214

@@ -2,7 +2,7 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 5da6912dfe7bd584259fedcd3265e307ab8aa710a1f992e475e1aa39b0723c39
+// Input hash (sha256 of derive/ sources and N): 0f25792ccae34cdb86e13038866aee5be30b98825d0f9e23c4de662756860ec4
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
 //   forcing                   215

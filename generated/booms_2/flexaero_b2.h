@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 8f9c18145fc5af408d52cb9d14461e2758ba2d94cd76b913d2ae72d41109f301
+// Input hash (sha256 of derive/ sources and N): 6bfd8b13c76e46b5fa74d9bc53555c041f19b04e0505d7f5877c951e2ce2a59c
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   321

@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 3722cd2f66b4d7f52741c1fa1d5594d01503514c1c6405e91b114d386165c277
+// Input hash (sha256 of derive/ sources and N): ca3b9b7d8b92e3ce0551f65f915a304840341740303ced49bb11eb650a082675
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   382

@@ -2,7 +2,7 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 48f2fc1d19fbec9f4fb88df6ea927fa3d09fdbe9d1b2e7ff933cf1ce0380353d
+// Input hash (sha256 of derive/ sources and N): 0c42a0a721f70f48395e996b168b456bcf79029ba61399ae96ec498a782ff2d7
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
 //   forcing                   387

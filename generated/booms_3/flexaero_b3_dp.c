@@ -2,7 +2,7 @@
 // Model: hub + 3 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 8d6b498bc2322d8570b209d6780ea09cf26e6bda3b4ca181ce989b9e870691e3
+// Input hash (sha256 of derive/ sources and N): d22e600e8f6b626a11ec639eef3c0784266cfa87a95a3ce6dc5da1d53811a8a6
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               197
 //   forcing                   463

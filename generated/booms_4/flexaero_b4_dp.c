@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 9d4b53990d4332bdedf1c99a5216ce54aa2aedee4f85de4a1225dcaf22fd0e14
+// Input hash (sha256 of derive/ sources and N): 184f51771e5dc7afbe9ee628e9ac4d3de087c8b3aef158fac461eb9ba6c15ef9
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   605

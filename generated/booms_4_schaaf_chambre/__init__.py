@@ -2,7 +2,7 @@
 # Model: hub + 4 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 # Generator version: 0.1.0
 # SymPy version: 1.14.0
-# Input hash (sha256 of derive/ sources and N): 0da5453a22734eb736870302199fb7cc9647a417907c816f6050b2fcbe58527d
+# Input hash (sha256 of derive/ sources and N): 80b58322e322d3d040fb61dcd658138f38b392d4106e89f4d7932f187c3d8ac9
 # Operation counts after CSE (sympy count_ops):
 #   mass_matrix               271
 #   forcing                   704

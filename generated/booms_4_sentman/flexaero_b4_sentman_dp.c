@@ -2,7 +2,7 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 34e41c8d05396b6bdb7c536031a2f4e87b6e045f2d37d4a1c9110e82531a84d9
+// Input hash (sha256 of derive/ sources and N): 73e911fa5521b6d60999ad7be155c6e624dcd38f8932f73b31ae4bd127189bac
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
 //   forcing                   721

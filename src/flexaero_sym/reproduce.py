@@ -17,17 +17,11 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from . import controllability
-from .config import Config, load_config
+from .config import Config
 from .models import BackendUnavailableError, load_model, model_for
+from .studies import base_config
 from .sweep import save_dataset
 
-# What the paper states for the summary quantities it quantifies (MODEL.md §6).
-PAPER_VALUES = {
-    "k2_uncontrollable_S2_0p3": 3.7,
-    "k2_uncontrollable_S2_0p2": 4.0,
-    "min_hinge_offset_behind_cm_for_xac_0": 1.1,
-    "max_aero_center_ahead_with_hinge_at_nominal": 0.35,
-}
 ROOT_TOL = 1e-10
 
 
@@ -90,8 +84,6 @@ def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend="
 
 def summary(backend: str = "c", gas_surface: str = "paper") -> dict:
     """The six summary values of the paper's studies (see the README for definitions)."""
-    from .studies import base_config
-
     two = base_config("paper_2boom", gas_surface)
     four = base_config("paper_4boom", gas_surface)
     areas = np.geomspace(0.1, 300.0, 400)
@@ -124,8 +116,6 @@ def summary(backend: str = "c", gas_surface: str = "paper") -> dict:
 
 def buckling_onset(gas_surface: str = "paper", backend: str = "c") -> float:
     """Smallest hub area S_b with max Re λ > 0 for booms at ±165° (root finding)."""
-    from .studies import base_config
-
     steep = base_config("paper_2boom", gas_surface).with_values({"pair.neutral_angle": 165.0})
 
     def max_real(area):
@@ -161,7 +151,7 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
     >>> from flexaero_sym.reproduce import reproduce
     >>> values = reproduce("results")  # doctest: +SKIP
     """
-    from . import plots, studies
+    from . import plots, studies  # plots imports matplotlib: only when figures are made
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

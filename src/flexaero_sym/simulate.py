@@ -44,7 +44,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .models import BackendUnavailableError, load_model, model_for
+from .models import BackendUnavailableError, model_for
 
 __all__ = ["LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
            "energies", "simulate"]

@@ -9,6 +9,14 @@ from .sweep import sweep
 
 STABILITY = ("stability",)
 
+# What the paper states for the summary quantities it quantifies (MODEL.md §6).
+PAPER_VALUES = {
+    "k2_uncontrollable_S2_0p3": 3.7,
+    "k2_uncontrollable_S2_0p2": 4.0,
+    "min_hinge_offset_behind_cm_for_xac_0": 1.1,
+    "max_aero_center_ahead_with_hinge_at_nominal": 0.35,
+}
+
 # Inputs of the exact gas-surface models for the paper's studies at ~130 km: T_inf ~ 540 K
 # (c = 640 m/s for N2), a wall near 300 K, and the high accommodation of adsorbed oxygen.
 GAS_SURFACE_INPUTS = {
@@ -222,8 +230,6 @@ def report(datasets, values, findings_, resolution, timings, figures, sections=(
         lines.append(f"| {i} | {f['paper']} | {f['ours']} | {'yes' if f['agrees'] else '**no**'} |")
     lines += ["", "## Summary values (`summary.json`, each found by root finding or 1-D minimization)", "",
               "| key | ours | paper |", "|---|---|---|"]
-    from .reproduce import PAPER_VALUES
-
     for key, value in values.items():
         paper = PAPER_VALUES.get(key)
         lines.append(f"| `{key}` | {value:.6g} | {'' if paper is None else f'≈ {paper:g}'} |")

@@ -37,7 +37,7 @@ import numpy as np
 from . import controllability as ctr
 from .config import Config, ConfigError, _parse_path, load_config
 from .linear import EDGE_ON_TOLERANCE, EdgeOnError
-from .models import load_model, model_for
+from .models import model_for
 
 __all__ = [
     "DEFAULT_MEMORY_BUDGET",
