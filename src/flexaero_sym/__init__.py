@@ -5,25 +5,61 @@ Examples
 --------
 >>> import flexaero_sym as fx
 >>> cfg = fx.load_config("paper_2boom")
->>> lin = fx.load_model(cfg.n_booms).linearize(cfg)
+>>> lin = fx.model_for(cfg).linearize(cfg)
 >>> lin.A.shape
 (6, 6)
 """
 
-from .config import Config, ConfigError, default_config, load_config, shipped_configs
-from .linear import EdgeOnError, LinearModel
+from . import controllability
+from .config import Config, default_config, load_config, shipped_configs
+from .errors import (
+    BackendUnavailableError,
+    ConfigError,
+    ConfigFileNotFoundError,
+    EdgeOnError,
+    FlexaeroError,
+    GenerationUnavailableError,
+    ModelNotFoundError,
+    SimulationError,
+    SweepStoreError,
+    TrimError,
+)
+from .linear import LinearModel
+from .models import Model, load_model, model_for
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
-from .models import BackendUnavailableError, Model, ModelNotFoundError, load_model, model_for
+from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep
-from .simulate import SimulationError, SimulationResult, simulate
-from .trim import TrimError, TrimResult, trim
+from .trim import TrimResult, trim
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
-    "BackendUnavailableError", "Config", "ConfigError", "EdgeOnError", "LinearModel", "Model",
-    "ModelNotFoundError", "default_config", "load_config", "load_model", "model_for", "shipped_configs",
+    "BackendUnavailableError",
+    "Config",
+    "ConfigError",
+    "ConfigFileNotFoundError",
+    "EdgeOnError",
+    "FlexaeroError",
+    "GenerationUnavailableError",
+    "LinearModel",
+    "Model",
+    "ModelNotFoundError",
+    "SensitivityResult",
+    "SimulationError",
+    "SimulationResult",
+    "SweepStoreError",
+    "TrimError",
+    "TrimResult",
+    "controllability",
+    "default_config",
+    "eigenvalue_sensitivities",
+    "load_config",
+    "load_dataset",
+    "load_model",
+    "model_for",
+    "save_dataset",
+    "shipped_configs",
+    "simulate",
+    "sweep",
+    "trim",
 ]
-__all__ += ["load_dataset", "save_dataset", "sweep"]
-__all__ += ["SimulationError", "SimulationResult", "TrimError", "TrimResult", "simulate", "trim"]
-__all__ += ["SensitivityResult", "eigenvalue_sensitivities"]

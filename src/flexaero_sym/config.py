@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ConfigError, ConfigFileNotFoundError
+
 __all__ = [
     "Config",
     "ConfigError",
@@ -48,63 +50,6 @@ __all__ = [
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 DEFAULT_CONFIG_NAME = "paper_2boom"
-
-
-# --------------------------------------------------------------------------- errors
-
-
-class ConfigError(ValueError):
-    """An invalid configuration (or configuration path).
-
-    Parameters
-    ----------
-    message : str
-        Human-readable description; starts with the offending key (and, for boom keys,
-        the 1-based boom number), e.g. ``"booms[1].stiffness (boom 2): must be >= 0,
-        got -1.0"``.
-    key : str or None, optional
-        The offending dotted key, e.g. ``"booms[1].stiffness"``, ``"atmosphere.density"``,
-        ``"body.aero_center"``, ``"gas_surface.model"``.  ``None`` for problems with the
-        file as a whole (missing file, TOML syntax error).
-
-    Attributes
-    ----------
-    key : str or None
-        See above.
-
-    Examples
-    --------
-    >>> try:
-    ...     default_config().with_values({"booms[1].stiffness": -1.0})
-    ... except ConfigError as err:
-    ...     print(err.key)
-    ...     print(err)
-    booms[1].stiffness
-    booms[1].stiffness (boom 2): must be >= 0, got -1.0
-    """
-
-    def __init__(self, message: str, key: str | None = None):
-        super().__init__(message)
-        self.key = key
-
-    def __reduce__(self):  # keep ``key`` through pickling (process-pool sweeps)
-        return (type(self), (str(self), self.key))
-
-
-class ConfigFileNotFoundError(ConfigError, FileNotFoundError):
-    """A configuration file that neither exists nor names a shipped configuration.
-
-    Both a :class:`ConfigError` and a :class:`FileNotFoundError`; its message lists the
-    shipped configuration names.
-
-    Examples
-    --------
-    >>> try:
-    ...     load_config("no_such_config.toml")
-    ... except FileNotFoundError as err:
-    ...     print(isinstance(err, ConfigError), "paper_2boom" in str(err))
-    True True
-    """
 
 
 # --------------------------------------------------------------------------- schema

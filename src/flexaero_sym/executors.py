@@ -54,6 +54,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import SweepStoreError
+
 from .models import load_model
 
 __all__ = ["DEFAULT_WORKERS", "EXECUTORS", "STORE_FORMAT", "SweepPlan", "SweepStore",
@@ -66,10 +68,6 @@ DEFAULT_WORKERS = 2
 #: Value of the ``flexaero_store`` attribute of a sweep store (bumped on layout changes).
 STORE_FORMAT = "sweep/1"
 DASK_HINT = "pip install 'flexaero-sym[dask]'"
-
-
-class SweepStoreError(ValueError):
-    """An ``out=`` store that cannot be used for this sweep (another sweep's, unfinished, ...)."""
 
 
 # --------------------------------------------------------------------------- plan

@@ -12,15 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import EdgeOnError
+
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
 EDGE_ON_TOLERANCE = 1e-9
 # A is called singular (no static deflection) when its reciprocal condition number is below this.
 SINGULAR_RCOND = 1e-13
-
-
-class EdgeOnError(ValueError):
-    """A boom is edge-on to the flow, where the aerodynamics is not differentiable."""
 
 
 @dataclass(frozen=True)

@@ -28,18 +28,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import BackendUnavailableError, ModelNotFoundError
+
 BACKENDS = ("numpy", "c")
 C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
 # Argument kinds of the generated functions and whether each is a vector (last axis).
 _VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True}
-
-
-class ModelNotFoundError(LookupError):
-    """No generated model for the requested boom count."""
-
-
-class BackendUnavailableError(RuntimeError):
-    """The requested backend cannot be used here (e.g. no C compiler)."""
 
 
 def cache_dir() -> Path:

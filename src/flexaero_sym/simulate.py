@@ -41,6 +41,8 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .errors import SimulationError
 import scipy.integrate
 import scipy.linalg
 
@@ -55,10 +57,6 @@ _STENCIL_WEIGHTS = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 
 _STENCIL_STEP = 0.02
 # Right-hand-side evaluations between two progress checks.
 _PROGRESS_CHECK = 10_000
-
-
-class SimulationError(RuntimeError):
-    """The integrator failed (step size underflow, non-finite state, ...)."""
 
 
 @dataclass(frozen=True)

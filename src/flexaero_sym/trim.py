@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import TrimError
+
 __all__ = ["TrimError", "TrimResult", "trim"]
 
 # A Jacobian with reciprocal condition number below this is singular (and not the free hub).
@@ -41,29 +43,6 @@ _ARMIJO = 1e-4
 _MIN_STEP = 2.0 ** -30
 # A failure with a boom this close to edge-on (|sin α|) is explained by the kink there.
 _EDGE_ON_NEAR = 1e-6
-
-
-class TrimError(RuntimeError):
-    """Newton's iteration for the trim did not converge (or met a singular Jacobian).
-
-    Attributes
-    ----------
-    iterations : int or ndarray
-        Newton steps taken (per point for a batch).
-    residual : float or ndarray
-        ``‖M⁻¹ f‖∞`` (rad/s²) at the last iterate (per point for a batch).
-    index : tuple or None
-        Batch index of the first point that failed (``None`` for one configuration).
-    """
-
-    def __init__(self, message, iterations=None, residual=None, index=None):
-        super().__init__(message)
-        self.iterations = iterations
-        self.residual = residual
-        self.index = index
-
-    def __reduce__(self):
-        return (type(self), (str(self), self.iterations, self.residual, self.index))
 
 
 @dataclass(frozen=True)
