@@ -55,7 +55,6 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SweepStoreError
-
 from .models import load_model
 
 __all__ = ["DEFAULT_WORKERS", "EXECUTORS", "STORE_FORMAT", "SweepPlan", "SweepStore",

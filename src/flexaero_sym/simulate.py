@@ -41,11 +41,10 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from .errors import SimulationError
 import scipy.integrate
 import scipy.linalg
 
+from .errors import SimulationError
 from .models import BackendUnavailableError, model_for
 
 __all__ = ["LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
