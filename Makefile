@@ -1,35 +1,48 @@
 # Every target installs what it needs into .venv first (fresh machine: Python + a C compiler).
+# The package is built as a wheel and installed from it, so `make test` and `make run` exercise
+# what users install; the stamp is rebuilt whenever a packaged file changes.
 PY ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 BOOMS ?= 1 2 3 4
+PACKAGED := pyproject.toml setup.py README.md \
+	$(shell find src derive generated -type f -not -path '*/__pycache__/*' 2>/dev/null)
 
-.PHONY: install run test generate check-generated bench clean
+.PHONY: install wheel run test generate check-generated bench clean
 
-$(STAMP): pyproject.toml
-	$(PY) -m venv $(VENV)
+$(STAMP): $(PACKAGED)
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e ".[test]"
+	rm -rf dist build
+	$(BIN)/python -m pip wheel -q --no-deps -w dist .
+	$(BIN)/python -m pip uninstall -q -y flexaero-sym
+	$(BIN)/python -m pip install -q "$$(ls dist/flexaero_sym-*.whl)[test]"
 	touch $(STAMP)
 
 install: $(STAMP)
 
+wheel: $(STAMP)
+	@ls dist/*.whl
+
 run: $(STAMP)
 	$(BIN)/flexaero reproduce --out results
 
+# From a temporary folder: the tests import the installed package, never the source tree.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q "$(CURDIR)/tests"
 
 generate: $(STAMP)
 	$(BIN)/flexaero generate --booms $(BOOMS) --out generated
 
+# Byte-for-byte check of every committed model, sensitivity kernels included (the suite
+# checks the model part; this adds the ~10x slower sensitivity part), in parallel.
 check-generated: $(STAMP)
 	$(BIN)/python -m derive.check
 
 bench: $(STAMP)
-	$(BIN)/flexaero bench
+	$(BIN)/python bench/flexaero_bench.py --json bench/bench.json $(ARGS)
 
 clean:
-	rm -rf $(VENV) results build src/*.egg-info .pytest_cache
+	rm -rf $(VENV) results build dist src/*.egg-info .pytest_cache
 	find . -name __pycache__ -prune -exec rm -rf {} +

@@ -4,8 +4,8 @@ A model maps the flow seen by one plate to its drag and lift coefficients (along
 perp(ŵ), per unit plate area and ½ρV²). It receives the signed sine and cosine of the flow
 angle, the sign of the sine as a locally constant factor (so that ``|sin α| = sgn · sin α``
 differentiates cleanly), the local speed, the boom's and the model's parameters.
-Registering a model in ``MODELS`` (and its inputs in ``MODEL_PARAMETERS``) is all the rest
-of the derivation needs.
+Registering a model in ``MODELS`` (its inputs in ``flexaero_sym.gas_surface``) is all the
+rest of the derivation needs.
 """
 
 from __future__ import annotations
@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from typing import Callable
 
 import sympy as sp
+
+from flexaero_sym.gas_surface import GAS_SURFACE_MODELS
 
 
 @dataclass(frozen=True)
@@ -122,19 +124,13 @@ MODELS: dict[str, Callable] = {
     "schaaf_chambre": two_sided_plate(schaaf_chambre_face),
 }
 
-# Model inputs appended to the parameter vector: (key in [gas_surface], symbol, description).
+# The names, inputs and edge-on behaviour of every model come from the runtime's registry
+# (one table for config, CLI and manifests); the generator adds the symbolic coefficients.
 MODEL_PARAMETERS: dict[str, tuple] = {
-    "paper": (),
-    "sentman": (
-        ("energy_accommodation", "alpha_E", "energy accommodation coefficient"),
-        ("wall_temperature_ratio", "tau_w", "wall to free-stream temperature ratio T_w/T_inf"),
-    ),
-    "schaaf_chambre": (
-        ("normal_accommodation", "sigma_N", "normal momentum accommodation coefficient"),
-        ("tangential_accommodation", "sigma_T", "tangential momentum accommodation coefficient"),
-        ("wall_temperature_ratio", "tau_w", "wall to free-stream temperature ratio T_w/T_inf"),
-    ),
+    name: tuple((i.key, i.symbol, i.description) for i in model.inputs)
+    for name, model in GAS_SURFACE_MODELS.items()
 }
-
-# Models whose coefficients have a kink at α = 0 (|sin α|): the runtime refuses edge-on booms.
-KINKED_AT_EDGE_ON = {"paper": True, "sentman": False, "schaaf_chambre": False}
+KINKED_AT_EDGE_ON = {name: model.kinked_at_edge_on for name, model in GAS_SURFACE_MODELS.items()}
+if set(MODELS) != set(GAS_SURFACE_MODELS):
+    raise ImportError(f"derive/aero.py MODELS {sorted(MODELS)} and flexaero_sym.gas_surface "
+                      f"{sorted(GAS_SURFACE_MODELS)} must name the same gas-surface models")

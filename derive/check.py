@@ -1,5 +1,11 @@
-"""Prove generated/ is in sync with derive/: regenerate every committed boom count in
-memory and compare byte for byte (``make check-generated`` / ``python -m derive.check``).
+"""Prove generated/ is in sync with derive/: regenerate every committed model in memory and
+compare byte for byte (``make check-generated`` / ``python -m derive.check``).
+
+Each model is checked in two independent parts (``emit.PARTS``): the model itself, and its
+∂/∂p sensitivity kernels, which take about ten times longer to derive. ``--part model``
+checks only the first (the test suite does this); the parts of all models are spread over
+``--jobs`` processes. The emitted bytes depend on the SymPy version, so the check refuses
+to run (exit status 2) under another SymPy than the manifests name.
 
 ``python -m derive.check --update`` rewrites generated/ instead (the golden-file switch).
 """
@@ -9,31 +15,48 @@ from __future__ import annotations
 import argparse
 import difflib
 import json
+import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+import sympy as sp
 
 from . import emit
 
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
 
 
-def committed_models(root: Path = GENERATED) -> list[tuple[int, str]]:
+def committed_models(root: Path = GENERATED) -> list[tuple[int, str, bool]]:
     """(boom count, gas-surface model, sensitivities) of every committed model folder."""
     found = []
     for manifest in root.glob("booms_*/manifest.json"):
         data = json.loads(manifest.read_text())
-        found.append((int(data["n_booms"]), data.get("gas_surface", "paper"), data.get("sensitivities")))
+        found.append((int(data["n_booms"]), data.get("gas_surface", "paper"), bool(data.get("sensitivities"))))
     return sorted(found)
 
 
-def differences(n_booms: int, gas_surface: str = "paper", sensitivities=None, root: Path = GENERATED) -> list[str]:
-    """Unified diffs between the committed files of one model and a fresh rendering."""
+def sympy_mismatch(root: Path = GENERATED) -> str | None:
+    """Why this SymPy cannot reproduce generated/ byte for byte (``None`` when it can)."""
+    wanted = sorted({json.loads(m.read_text())["provenance"]["sympy_version"]
+                     for m in root.glob("booms_*/manifest.json")})
+    if wanted and wanted != [sp.__version__]:
+        return (f"generated/ was emitted with SymPy {', '.join(wanted)} but SymPy {sp.__version__} is "
+                f"installed; the emitted bytes depend on the SymPy version: "
+                f"pip install sympy=={wanted[-1]} to check (or regenerate with --update)")
+    return None
+
+
+def differences(n_booms: int, gas_surface: str = "paper", sensitivities=None, root: Path = GENERATED,
+                parts: tuple[str, ...] = emit.PARTS) -> list[str]:
+    """Unified diffs between the committed files of one model's ``parts`` and a fresh rendering."""
     folder = root / emit.folder_name(n_booms, gas_surface)
-    fresh, _ = emit.render(n_booms, gas_surface, sensitivities)
+    fresh, _ = emit.render(n_booms, gas_surface, sensitivities, parts=parts)
     problems = []
-    on_disk = {p.name for p in folder.iterdir() if p.is_file()}
-    for extra in sorted(on_disk - fresh.keys()):
-        problems.append(f"{folder / extra}: not produced by the generator")
+    if set(parts) == set(emit.PARTS):
+        expected = {name for names in emit.file_names(n_booms, gas_surface, sensitivities).values() for name in names}
+        on_disk = {p.name for p in folder.iterdir() if p.is_file()}
+        problems += [f"{folder / extra}: not produced by the generator" for extra in sorted(on_disk - expected)]
     for name, text in sorted(fresh.items()):
         path = folder / name
         old = path.read_text(encoding="utf-8") if path.is_file() else ""
@@ -43,21 +66,57 @@ def differences(n_booms: int, gas_surface: str = "paper", sensitivities=None, ro
     return problems
 
 
+def _check_task(task) -> list[str]:
+    n_booms, gas_surface, sensitivities, part, root = task
+    return differences(n_booms, gas_surface, sensitivities, root=root, parts=(part,))
+
+
+def _update_task(model) -> None:
+    n_booms, gas_surface, sensitivities = model
+    emit.generate(n_booms, GENERATED, gas_surface, sensitivities)
+
+
+def tasks(models, parts) -> list[tuple]:
+    """One task per model and part, the slow sensitivity parts first (better packing)."""
+    todo = [(n, gas, sens, part) for part in parts for n, gas, sens in models
+            if part == "model" or sens]
+    return sorted(todo, key=lambda t: (t[3] != "sensitivity", -t[0], t[1]))
+
+
+def check(parts=emit.PARTS, jobs: int | None = None, root: Path = GENERATED) -> list[str]:
+    """Every difference between ``root`` and a fresh rendering of its models' ``parts``."""
+    todo = [task + (root,) for task in tasks(committed_models(root), parts)]
+    jobs = min(jobs or os.cpu_count() or 1, max(len(todo), 1))
+    if jobs == 1:
+        return [p for task in todo for p in _check_task(task)]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return [p for problems in pool.map(_check_task, todo) for p in problems]
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--update", action="store_true", help="regenerate generated/ instead of checking")
+    parser.add_argument("--part", choices=("all",) + emit.PARTS, default="all",
+                        help="check only the model files or only the sensitivity kernels (default: all)")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per CPU)")
     args = parser.parse_args(argv)
     models = committed_models()
     names = ", ".join(emit.folder_name(n, gas) for n, gas, _ in models)
     if args.update:
-        for n, gas, sensitivities in models:
-            emit.generate(n, GENERATED, gas, sensitivities)
+        with ProcessPoolExecutor(max_workers=args.jobs or os.cpu_count()) as pool:
+            list(pool.map(_update_task, sorted(models, key=lambda m: (not m[2], -m[0]))))
         print(f"regenerated {names}")
         return 0
-    failures = [p for n, gas, sensitivities in models for p in differences(n, gas, sensitivities)]
+    mismatch = sympy_mismatch()
+    if mismatch:
+        print(mismatch, file=sys.stderr)
+        return 2
+    parts = emit.PARTS if args.part == "all" else (args.part,)
+    failures = check(parts, args.jobs)
     for p in failures:
         print(p)
-    print(f"generated/ {'OUT OF SYNC' if failures else 'in sync'} with derive/ for {names}")
+    what = "" if args.part == "all" else f" ({args.part} part)"
+    print(f"generated/{what} {'OUT OF SYNC' if failures else 'in sync'} with derive/ for {names}")
     return 1 if failures else 0
 
 

@@ -22,7 +22,8 @@ from pathlib import Path
 import jinja2
 import sympy as sp
 
-from . import GENERATOR_VERSION, aero, latex, linearize, model as model_module
+from . import GENERATOR_VERSION, aero, latex, linearize
+from . import model as model_module
 from .backends.c.printer import ModelCPrinter
 from .backends.python.printer import ModelNumPyPrinter
 
@@ -37,6 +38,10 @@ class FunctionSpec:
     name: str
     summary: str
     args: tuple[str, ...]
+    # A ∂/∂p (or ∂/∂θ) kernel names the function it differentiates: its output shape is
+    # then known without deriving it, (n_params or N_Q,) + that function's shape.
+    derivative_of: str | None = None
+    by: str | None = None
 
 
 FUNCTIONS = (
@@ -53,20 +58,27 @@ FUNCTIONS = (
     FunctionSpec("hub_force", "Aerodynamic force [F_x, F_z] on the hub, inertial axes, N.", ("q", "p")),
     FunctionSpec("body_positions", "Centres of mass of hub (row 0) and booms relative to the hub centre, m.",
                  ("q", "p")),
-    FunctionSpec("mass_matrix_dq", "dM_jk/d(theta_i), indexed [i, j, k].", ("q", "p")),
-    FunctionSpec("mass_matrix_dp", "dM/dp_i for every parameter, indexed [i, j, k].", ("q", "p")),
-    FunctionSpec("forcing_dp", "df/dp_i for every parameter, indexed [i, j].", ("q", "qd", "u", "p")),
+    FunctionSpec("mass_matrix_dq", "dM_jk/d(theta_i), indexed [i, j, k].", ("q", "p"), "mass_matrix", "q"),
+    FunctionSpec("mass_matrix_dp", "dM/dp_i for every parameter, indexed [i, j, k].", ("q", "p"),
+                 "mass_matrix", "p"),
+    FunctionSpec("forcing_dp", "df/dp_i for every parameter, indexed [i, j].", ("q", "qd", "u", "p"),
+                 "forcing", "p"),
     FunctionSpec("jacobian_q_dp", "d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k].",
-                 ("q", "qd", "qdd", "u", "p")),
-    FunctionSpec("jacobian_qd_dp", "d(jacobian_qd)/dp_i, indexed [i, j, k].", ("q", "qd", "p")),
-    FunctionSpec("jacobian_u_dp", "d(jacobian_u)/dp_i, indexed [i, j].", ("q", "p")),
+                 ("q", "qd", "qdd", "u", "p"), "jacobian_q", "p"),
+    FunctionSpec("jacobian_qd_dp", "d(jacobian_qd)/dp_i, indexed [i, j, k].", ("q", "qd", "p"),
+                 "jacobian_qd", "p"),
+    FunctionSpec("jacobian_u_dp", "d(jacobian_u)/dp_i, indexed [i, j].", ("q", "p"), "jacobian_u", "p"),
 )
 
 # ∂/∂p kernels (eigenvalue sensitivities) roughly quadruple derivation time and grow as
 # N² × n_params: emitted by default only up to this boom count (``--sensitivities`` forces).
 SENSITIVITY_MAX_BOOMS = 4
-SENSITIVITY_FUNCTIONS = {"mass_matrix_dq", "mass_matrix_dp", "forcing_dp", "jacobian_q_dp",
-                         "jacobian_qd_dp", "jacobian_u_dp"}
+SENSITIVITY_FUNCTIONS = {spec.name for spec in FUNCTIONS if spec.derivative_of is not None}
+# The files of one model come in two parts that are rendered (and checked) independently:
+# the ∂/∂p part takes ~10x longer to derive than the model itself, and nothing in the model
+# part depends on it.
+PARTS = ("model", "sensitivity")
+SENSITIVITY_MODULE = "sensitivity_kernels"
 
 ARGUMENT_TEXT = {
     "q": "sequence of N_Q angles (theta_b, theta_1..theta_N), rad",
@@ -147,15 +159,14 @@ def lower(model, outputs):
     return [(s, rhs_of[s]) for s in order], out
 
 
-def _lowered_functions(model, sensitivities: bool):
+def _lowered_functions(model, specs):
+    """Lower the emitted functions ``specs`` of ``model`` (derivatives only where needed)."""
     jac = linearize.jacobians(model)
-    if sensitivities:
+    if any(spec.derivative_of for spec in specs):
         jac.update(linearize.parameter_jacobians(model, jac))
     arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": (model.u,), "p": model.parameters}
     lowered = []
-    for spec in FUNCTIONS:
-        if spec.name in SENSITIVITY_FUNCTIONS and not sensitivities:
-            continue
+    for spec in specs:
         entries, shape = _flatten(_outputs(model, jac, spec.name))
         assignments, out = lower(model, entries)
         ops = sum(sp.count_ops(rhs) for _, rhs in assignments) + sum(sp.count_ops(e) for e in out)
@@ -204,73 +215,117 @@ def _environment(backend: str) -> jinja2.Environment:
     )
 
 
-def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None
-           ) -> tuple[dict[str, str], dict]:
-    """All files of ``generated/booms_N`` as ``{file name: text}``, plus timing figures.
+def _specs(part: str, sensitivities: bool) -> tuple[FunctionSpec, ...]:
+    if part == "model":
+        return tuple(s for s in FUNCTIONS if s.derivative_of is None)
+    return tuple(s for s in FUNCTIONS if s.derivative_of is not None) if sensitivities else ()
 
-    ``sensitivities=None`` emits the ∂/∂p kernels when ``n_booms <= SENSITIVITY_MAX_BOOMS``.
-    """
+
+def _prefix(n_booms: int, gas_surface: str) -> str:
+    return f"flexaero_b{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
+
+
+def file_names(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None) -> dict[str, tuple]:
+    """The files of each part of ``generated/booms_N[_model]``, without deriving anything."""
     if sensitivities is None:
         sensitivities = n_booms <= SENSITIVITY_MAX_BOOMS
-    t0 = time.perf_counter()
-    model = model_module.build(n_booms, gas_surface)
-    lowered = _lowered_functions(model, sensitivities)
-    t_derive = time.perf_counter() - t0
-    n_q, n_params = n_booms + 1, len(model.parameters)
-    prefix = f"flexaero_b{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
-    info = {
-        "n_booms": n_booms, "n_q": n_q, "n_params": n_params, "gas_surface": gas_surface,
-        "generator_version": GENERATOR_VERSION, "sympy_version": sp.__version__,
-        "input_hash": input_hash(n_booms, gas_surface), "prefix": prefix,
-        "parameters": [row["symbol"] for row in model.parameter_table],
-        "state_names": list(model.state_names),
-        "functions": [{"name": fn["spec"].name, "op_count": fn["op_count"]} for fn in lowered],
-        "total_ops": sum(fn["op_count"] for fn in lowered),
+    prefix = _prefix(n_booms, gas_surface)
+    return {
+        "model": ("__init__.py", f"{prefix}.c", f"{prefix}.h", "manifest.json", "equations.tex"),
+        "sensitivity": (f"{SENSITIVITY_MODULE}.py", f"{prefix}_dp.c", f"{prefix}_dp.h") if sensitivities else (),
     }
-    # The ∂/∂p kernels get their own C translation unit: it is several times larger than the
-    # rest and is compiled only when sensitivities are asked for.
-    def c_source(name):
-        return f"{prefix}_dp.c" if name in SENSITIVITY_FUNCTIONS else f"{prefix}.c"
 
-    files = {}
-    for backend, printer, templates in (
-        ("python", ModelNumPyPrinter(), {"__init__.py": ("module.py.jinja", None)}),
-        ("c", ModelCPrinter(), {f"{prefix}.c": ("source.c.jinja", f"{prefix}.c"),
-                                f"{prefix}_dp.c": ("source.c.jinja", f"{prefix}_dp.c"),
-                                f"{prefix}.h": ("header.h.jinja", None)}),
-    ):
-        env = _environment(backend)
-        functions = _render_functions(lowered, printer, n_q, n_params)
-        imports = printer.imports() if hasattr(printer, "imports") else []
-        for filename, (template, unit) in templates.items():
-            subset = [f for f in functions if unit is None or c_source(f["name"]) == unit]
-            if subset:
-                files[filename] = env.get_template(template).render(info=info, functions=subset, imports=imports)
-    manifest = {
+
+def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix) -> dict:
+    """The runtime's contract (docs/CONTRACT.md): layout, functions, where each is emitted."""
+    functions = []
+    for spec in FUNCTIONS:
+        if spec.derivative_of is not None and not sensitivities:
+            continue
+        if spec.derivative_of is None:
+            shape = shapes[spec.name]
+        else:
+            leading = len(model.q) if spec.by == "q" else len(model.parameters)
+            shape = (leading,) + shapes[spec.derivative_of]
+        dp = spec.derivative_of is not None
+        functions.append({
+            "name": spec.name, "args": list(spec.args), "shape": list(shape),
+            "c_symbol": f"{prefix}_{spec.name}",
+            "c_source": f"{prefix}_dp.c" if dp else f"{prefix}.c",
+            "python_module": SENSITIVITY_MODULE if dp else "__init__",
+        })
+    return {
         "n_booms": n_booms,
-        "n_q": n_q,
-        "n_states": 2 * n_q,
+        "n_q": n_booms + 1,
+        "n_states": 2 * (n_booms + 1),
         "gas_surface": gas_surface,
         "edge_on_singular": aero.KINKED_AT_EDGE_ON[gas_surface],
         "sensitivities": sensitivities,
         "state_names": list(model.state_names),
         "input_name": "u",
         "parameters": list(model.parameter_table),
-        "functions": [{
-            "name": fn["spec"].name, "args": list(fn["spec"].args), "shape": list(fn["shape"]),
-            "op_count": fn["op_count"], "c_symbol": f"{prefix}_{fn['spec'].name}",
-            "c_source": c_source(fn["spec"].name),
-        } for fn in lowered],
+        "functions": functions,
         "c_source": f"{prefix}.c",
         "provenance": {
             "generator_version": GENERATOR_VERSION, "sympy_version": sp.__version__,
-            "input_hash": info["input_hash"], "total_ops": info["total_ops"],
+            "input_hash": input_hash(n_booms, gas_surface),
         },
     }
-    files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
-    files["equations.tex"] = latex.document(model, info)
-    timing = {"derive_and_lower_s": t_derive, "total_s": time.perf_counter() - t0}
-    return files, timing
+
+
+def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None,
+           parts: tuple[str, ...] = PARTS) -> tuple[dict[str, str], dict]:
+    """The files of ``generated/booms_N[_model]`` as ``{file name: text}``, plus a report.
+
+    ``sensitivities=None`` emits the ∂/∂p kernels when ``n_booms <= SENSITIVITY_MAX_BOOMS``.
+    ``parts`` selects which of :data:`PARTS` to render (see :func:`file_names`); the report
+    holds seconds spent and the op count of every rendered function.
+    """
+    if sensitivities is None:
+        sensitivities = n_booms <= SENSITIVITY_MAX_BOOMS
+    unknown = set(parts) - set(PARTS)
+    if unknown:
+        raise ValueError(f"parts must be among {PARTS}, got {sorted(unknown)}")
+    t0 = time.perf_counter()
+    model = model_module.build(n_booms, gas_surface)
+    specs = tuple(s for part in PARTS if part in parts for s in _specs(part, sensitivities))
+    lowered = _lowered_functions(model, specs)
+    t_derive = time.perf_counter() - t0
+    n_q, n_params = n_booms + 1, len(model.parameters)
+    prefix = _prefix(n_booms, gas_surface)
+    info = {
+        "n_booms": n_booms, "n_q": n_q, "n_params": n_params, "gas_surface": gas_surface,
+        "generator_version": GENERATOR_VERSION, "prefix": prefix,
+        "parameters": [row["symbol"] for row in model.parameter_table],
+        "state_names": list(model.state_names),
+    }
+    files = {}
+    for part in PARTS:
+        if part not in parts or not _specs(part, sensitivities):
+            continue
+        names = {spec.name for spec in _specs(part, sensitivities)}
+        subset = [fn for fn in lowered if fn["spec"].name in names]
+        c_name = f"{prefix}.c" if part == "model" else f"{prefix}_dp.c"
+        python_name = "__init__.py" if part == "model" else f"{SENSITIVITY_MODULE}.py"
+        for backend, printer, templates in (
+            ("python", ModelNumPyPrinter(), {python_name: "module.py.jinja"}),
+            ("c", ModelCPrinter(), {c_name: "source.c.jinja", c_name[:-2] + ".h": "header.h.jinja"}),
+        ):
+            env = _environment(backend)
+            functions = _render_functions(subset, printer, n_q, n_params)
+            imports = printer.imports() if hasattr(printer, "imports") else []
+            unit = {"functions": functions, "total_ops": sum(fn["op_count"] for fn in functions),
+                    "header": c_name[:-2] + ".h", "part": part}
+            for filename, template in templates.items():
+                files[filename] = env.get_template(template).render(info=info, unit=unit, imports=imports)
+    if "model" in parts:
+        shapes = {fn["spec"].name: fn["shape"] for fn in lowered}
+        manifest = _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix)
+        files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
+        files["equations.tex"] = latex.document(model, info)
+    report = {"derive_and_lower_s": t_derive, "total_s": time.perf_counter() - t0,
+              "op_counts": {fn["spec"].name: fn["op_count"] for fn in lowered}}
+    return files, report
 
 
 def write_atomically(directory: Path, files: dict[str, str]) -> None:
@@ -305,7 +360,7 @@ def folder_name(n_booms: int, gas_surface: str = "paper") -> str:
 
 def generate(n_booms: int, out_dir, gas_surface: str = "paper", sensitivities: bool | None = None) -> dict:
     """Derive and write ``out_dir/booms_N[_model]``; returns timing and op-count figures."""
-    files, timing = render(n_booms, gas_surface, sensitivities)
+    files, report = render(n_booms, gas_surface, sensitivities)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     init = out_dir / "__init__.py"
@@ -313,8 +368,5 @@ def generate(n_booms: int, out_dir, gas_surface: str = "paper", sensitivities: b
         init.write_text(PACKAGE_INIT, encoding="utf-8")
     target = out_dir / folder_name(n_booms, gas_surface)
     write_atomically(target, files)
-    manifest = json.loads(files["manifest.json"])
-    return {"n_booms": n_booms, "gas_surface": gas_surface, **timing,
-            "total_ops": manifest["provenance"]["total_ops"],
-            "op_counts": {f["name"]: f["op_count"] for f in manifest["functions"]},
-            "path": str(target)}
+    return {"n_booms": n_booms, "gas_surface": gas_surface, **report,
+            "total_ops": sum(report["op_counts"].values()), "path": str(target)}

@@ -1,4 +1,10 @@
-"""Shared fixtures and helpers: random valid configurations (MODEL.md §7) and paths."""
+"""Shared fixtures and helpers: random valid configurations (MODEL.md §7) and paths.
+
+The suite tests the *installed* package (``make test`` builds the wheel, installs it and runs
+pytest from a temporary folder); nothing here puts ``src/`` on ``sys.path``. The repository
+is used only where the test is about the repository: the byte-for-byte check of
+``generated/`` against ``derive/``.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +14,21 @@ from pathlib import Path
 
 import pytest
 
+from flexaero_sym.generation import NO_GENERATE_VARIABLE
+from flexaero_sym.models import shipped_models_dir
+
+# A test that asks for a model nobody shipped must not derive one behind its back (minutes for
+# a large N); the tests of generating on first use turn this off for themselves.
+os.environ[NO_GENERATE_VARIABLE] = "1"
+
 ROOT = Path(__file__).resolve().parents[1]
-SRC = ROOT / "src"
-GENERATED = ROOT / "generated"
+#: The models as installed (the wheel's copy of the repository's generated/).
+GENERATED = shipped_models_dir()
+#: The repository's committed models and generator.
+REPO_GENERATED = ROOT / "generated"
 BOOM_COUNTS = (1, 2, 3, 4)
+#: The installed command-line entry point (``flexaero``) beside this interpreter.
+FLEXAERO = [str(Path(sys.executable).with_name("flexaero"))]
 
 
 def _signed(rng, low, high):
@@ -74,9 +91,8 @@ def random_config(rng, n_booms: int):
 
 
 def subprocess_env(**extra) -> dict:
-    """Environment for running the package in a subprocess from the source tree."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(SRC), str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    """Environment for running the installed package in a subprocess (``extra`` added)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env.update(extra)
     return env
 
@@ -85,10 +101,6 @@ def subprocess_env(**extra) -> dict:
 def c_cache(tmp_path_factory):
     """A private XDG cache for compiled C libraries (session-wide, so each compiles once)."""
     return tmp_path_factory.mktemp("xdg_cache")
-
-
-if str(SRC) not in sys.path:
-    sys.path.insert(0, str(SRC))
 
 
 def _toml_value(value) -> str:

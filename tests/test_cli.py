@@ -5,15 +5,14 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
+from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, write_toml
 
 import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym import models as models_module
-from conftest import GENERATED, random_config_dict, subprocess_env, write_toml
 
 REPORT_KEYS = {"n_booms", "state_names", "A", "B", "F0", "eigenvalues", "max_real_eigenvalue",
                "static_deflection_deg"}
@@ -75,8 +74,8 @@ def test_linearize_json_4boom(capsys):
 
 
 def test_linearize_json_subprocess(capsys):
-    result = subprocess.run([sys.executable, "-m", "flexaero_sym.cli", "linearize", "paper_2boom", "--json"],
-                            capture_output=True, text=True, env=subprocess_env(), timeout=120)
+    result = subprocess.run([*FLEXAERO, "linearize", "paper_2boom", "--json"],
+                            capture_output=True, text=True, env=subprocess_env())
     assert result.returncode == 0, result.stderr
     report = parse_single_json(result.stdout)
     check_report_against_library(report, "paper_2boom")
@@ -132,8 +131,8 @@ def test_bad_config_file_subprocess(tmp_path):
     data = random_config_dict(np.random.default_rng(12), 3)
     data["booms"][2]["stiffness"] = -2.0
     path = write_toml(tmp_path / "bad.toml", data)
-    result = subprocess.run([sys.executable, "-m", "flexaero_sym.cli", "linearize", str(path), "--json"],
-                            capture_output=True, text=True, env=subprocess_env(), timeout=120)
+    result = subprocess.run([*FLEXAERO, "linearize", str(path), "--json"],
+                            capture_output=True, text=True, env=subprocess_env())
     assert result.returncode == 2
     assert result.stdout == ""
     assert "booms[2].stiffness" in result.stderr

@@ -11,7 +11,6 @@ import scipy.linalg
 
 from flexaero_sym import controllability as ctr
 
-
 # ----------------------------------------------------------------------------- helpers
 
 

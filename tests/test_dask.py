@@ -20,12 +20,14 @@ import xarray as xr
 distributed = pytest.importorskip("distributed")
 pytest.importorskip("zarr")
 
-import flexaero_sym as fx  # noqa: E402
-from flexaero_sym import cli  # noqa: E402
-from flexaero_sym import executors  # noqa: E402
-from flexaero_sym import models as models_module  # noqa: E402
+from conftest import subprocess_env  # noqa: E402
 
-from conftest import ROOT, subprocess_env  # noqa: E402
+import flexaero_sym as fx  # noqa: E402
+from flexaero_sym import (
+    cli,  # noqa: E402
+    executors,  # noqa: E402
+)
+from flexaero_sym import models as models_module  # noqa: E402
 
 # Three dimensions with edge-on neutral angles (0 and 180 deg): 90 points, 13 chunks of 7.
 GRID = {
@@ -77,7 +79,7 @@ def client(cluster):
 @pytest.fixture
 def two_workers(client):
     """Every test starts with both workers up (the kill test restarts one)."""
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2)
     return client
 
 
@@ -209,7 +211,7 @@ def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
     rerun = two_workers.run_on_scheduler(_chunks_sent_twice)
     if rerun is not None:  # None: this distributed keeps no transition log
         assert rerun, "no chunk was run again: the kill did not hit a busy worker"
-    two_workers.wait_for_workers(2, timeout=60)
+    two_workers.wait_for_workers(2)
     assert killed["worker"] not in two_workers.scheduler_info()["workers"]  # a new process took over
 
 
@@ -285,8 +287,9 @@ def test_bad_executor_arguments(base2):
 
 
 def test_unreachable_scheduler_is_a_clear_error(base2):
-    import dask
     import socket
+
+    import dask
 
     with socket.socket() as sock:  # a free loopback port, closed again: nobody listens there
         sock.bind(("127.0.0.1", 0))
@@ -358,8 +361,7 @@ def test_everything_but_dask_works_without_dask(tmp_path, c_cache):
     script = tmp_path / "no_dask.py"
     script.write_text(NO_DASK)
     result = subprocess.run([sys.executable, str(script), str(tmp_path / "nodask.zarr")], cwd=tmp_path,
-                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True,
-                            timeout=300)
+                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "no-dask ok" in result.stdout
     # and the CLI says how to install it
@@ -368,5 +370,5 @@ def test_everything_but_dask_works_without_dask(tmp_path, c_cache):
          "from flexaero_sym.cli import main; sys.exit(main(sys.argv[1:]))",
          "sweep", "paper_2boom", "--grid", "body.area=values:1", "--out", str(tmp_path / "d.nc"),
          "--executor", "dask"],
-        cwd=ROOT, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True, timeout=120)
+        cwd=tmp_path, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True)
     assert result.returncode == 2 and "pip install 'flexaero-sym[dask]'" in result.stderr, result.stderr

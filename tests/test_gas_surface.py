@@ -33,11 +33,11 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from conftest import random_config_dict
 from scipy import integrate
 
 import flexaero_sym as fx
 from flexaero_sym import models as models_module
-from conftest import random_config_dict
 
 EXACT = ("sentman", "schaaf_chambre")
 ALL_MODELS = ("paper",) + EXACT

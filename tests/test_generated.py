@@ -1,35 +1,45 @@
-"""generated/ is in sync with derive/ and carries consistent provenance."""
+"""generated/ is in sync with derive/, carries provenance that does not churn, and ships.
+
+The byte-for-byte check of the model part of every committed model runs here (a few
+seconds per model); the ~10x slower sensitivity part is checked by ``make check-generated``,
+which CI runs after the suite.
+"""
 
 from __future__ import annotations
 
+import filecmp
+import importlib
 import json
 import re
-import subprocess
 import sys
 
 import pytest
+from conftest import BOOM_COUNTS, GENERATED, REPO_GENERATED, ROOT
 
-from conftest import BOOM_COUNTS, GENERATED, ROOT, subprocess_env
-
-PROVENANCE_KEYS = {"generator_version", "sympy_version", "input_hash", "total_ops"}
-
-
-def committed_counts():
-    return sorted(int(p.name.split("_")[1]) for p in GENERATED.glob("booms_*") if (p / "manifest.json").is_file())
+PROVENANCE_KEYS = {"generator_version", "sympy_version", "input_hash"}
 
 
-def manifest(n_booms):
-    return json.loads((GENERATED / f"booms_{n_booms}" / "manifest.json").read_text())
+@pytest.fixture(scope="module")
+def repo_derive():
+    """The repository's generator package ``derive`` (build-time code is tested from source)."""
+    sys.path.insert(0, str(ROOT))
+    try:
+        yield importlib.import_module("derive.check"), importlib.import_module("derive.emit")
+    finally:
+        sys.path.remove(str(ROOT))
 
 
-def generated_files(n_booms):
-    folder = GENERATED / f"booms_{n_booms}"
-    return {
-        "__init__.py": folder / "__init__.py",
-        ".c": folder / f"flexaero_b{n_booms}.c",
-        ".h": folder / f"flexaero_b{n_booms}.h",
-        "equations.tex": folder / "equations.tex",
-    }
+def model_folders(root=REPO_GENERATED):
+    return sorted(p.parent for p in root.glob("booms_*/manifest.json"))
+
+
+def manifest(folder):
+    return json.loads((folder / "manifest.json").read_text())
+
+
+def emitted_code(folder):
+    """The emitted source files of a model folder: NumPy modules, C sources and headers."""
+    return sorted(p for p in folder.iterdir() if p.suffix in {".py", ".c", ".h"})
 
 
 def header(path, lines=40):
@@ -37,66 +47,91 @@ def header(path, lines=40):
 
 
 def test_committed_boom_counts():
-    assert set(BOOM_COUNTS) <= set(committed_counts())
+    counts = {manifest(f)["n_booms"] for f in model_folders() if manifest(f)["gas_surface"] == "paper"}
+    assert set(BOOM_COUNTS) <= counts
 
 
-def test_generated_in_sync_with_derive():
-    result = subprocess.run([sys.executable, "-m", "derive.check"], cwd=ROOT, capture_output=True, text=True,
-                            env=subprocess_env(), timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "in sync" in result.stdout and "OUT OF SYNC" not in result.stdout
+def test_generated_in_sync_with_derive(repo_derive):
+    check, emit = repo_derive
+    assert check.sympy_mismatch(REPO_GENERATED) is None
+    problems = check.check(parts=("model",), root=REPO_GENERATED)
+    assert problems == [], "\n".join(problems)
 
 
-@pytest.mark.parametrize("n_booms", BOOM_COUNTS)
-def test_manifest_provenance(n_booms):
-    m = manifest(n_booms)
+def test_check_names_the_sympy_it_needs(repo_derive, tmp_path):
+    check, _ = repo_derive
+    folder = tmp_path / "booms_1"
+    folder.mkdir()
+    data = manifest(REPO_GENERATED / "booms_1")
+    data["provenance"]["sympy_version"] = "0.9.9"
+    (folder / "manifest.json").write_text(json.dumps(data))
+    message = check.sympy_mismatch(tmp_path)
+    assert "SymPy 0.9.9" in message and "pip install sympy==0.9.9" in message
+
+
+def test_installed_package_ships_the_committed_models():
+    assert GENERATED != REPO_GENERATED and ROOT not in GENERATED.parents, GENERATED
+    for folder in model_folders():
+        installed = GENERATED / folder.name
+        files = sorted(p.name for p in folder.iterdir() if p.is_file())
+        match, mismatch, errors = filecmp.cmpfiles(folder, installed, files, shallow=False)
+        assert (mismatch, errors) == ([], []), (folder.name, mismatch, errors)
+
+
+@pytest.mark.parametrize("folder", model_folders(), ids=lambda f: f.name)
+def test_manifest_provenance_is_current(folder, repo_derive):
+    _, emit = repo_derive
+    m = manifest(folder)
     provenance = m["provenance"]
-    assert PROVENANCE_KEYS <= set(provenance)
-    assert re.fullmatch(r"[0-9a-f]{64}", provenance["input_hash"])
+    assert set(provenance) == PROVENANCE_KEYS
+    assert provenance["input_hash"] == emit.input_hash(m["n_booms"], m["gas_surface"])
     assert re.fullmatch(r"\d+\.\d+(\.\d+)?.*", provenance["sympy_version"])
-    assert provenance["total_ops"] == sum(f["op_count"] for f in m["functions"])
-    assert m["n_booms"] == n_booms and m["n_q"] == n_booms + 1 and m["n_states"] == 2 * n_booms + 2
-    assert m["c_source"] == f"flexaero_b{n_booms}.c"
-    assert [f["c_symbol"] for f in m["functions"]] == [f"flexaero_b{n_booms}_{f['name']}" for f in m["functions"]]
+    n = m["n_booms"]
+    assert m["n_q"] == n + 1 and m["n_states"] == 2 * n + 2
+    assert [f["c_symbol"] for f in m["functions"]] == [f"{m['c_source'][:-2]}_{f['name']}" for f in m["functions"]]
 
 
-@pytest.mark.parametrize("n_booms", BOOM_COUNTS)
-def test_headers_carry_manifest_hash_and_versions(n_booms):
-    provenance = manifest(n_booms)["provenance"]
-    for kind, path in generated_files(n_booms).items():
+@pytest.mark.parametrize("folder", model_folders(), ids=lambda f: f.name)
+def test_emitted_code_carries_version_and_no_churning_provenance(folder):
+    version = manifest(folder)["provenance"]["generator_version"]
+    for path in emitted_code(folder) + [folder / "equations.tex"]:
         text = "\n".join(header(path))
-        hashes = re.findall(r"[Ii]nput hash[^:]*:\s*([0-9a-f]{64})", text)
-        assert hashes == [provenance["input_hash"]], (kind, hashes)
-        if kind == "equations.tex":
-            assert (f"generator {provenance['generator_version']}, SymPy {provenance['sympy_version']}"
-                    in text)
-        else:
-            assert f"Generator version: {provenance['generator_version']}" in text, kind
-            assert f"SymPy version: {provenance['sympy_version']}" in text, kind
+        assert "do not edit" in text, path.name
+        assert re.search(rf"[Gg]enerator(?: version:)? {re.escape(version)}", text), path.name
+        # The inputs' hash and the SymPy version live in the manifest only: an unrelated
+        # derive/ edit must not rewrite every file.
+        assert not re.search(r"[0-9a-f]{64}", text), path.name
+        assert "SymPy version:" not in text and "SymPy 1." not in text, path.name
 
 
-@pytest.mark.parametrize("n_booms", BOOM_COUNTS)
-def test_header_op_counts_match_manifest(n_booms):
-    m = manifest(n_booms)
-    expected = {f["name"]: f["op_count"] for f in m["functions"]}
-    expected["total"] = m["provenance"]["total_ops"]
-    for kind, path in generated_files(n_booms).items():
-        if kind == "equations.tex":
-            continue
-        counts = {}
-        for line in header(path):
-            match = re.fullmatch(r"(?:#|//)\s+(\w+)\s+(\d+)", line.strip())
-            if match:
-                counts[match.group(1)] = int(match.group(2))
-        assert counts == expected, kind
+def _op_counts(path):
+    counts = {}
+    for line in header(path):
+        match = re.fullmatch(r"(?:#|//)\s+(\w+)\s+(\d+)", line.strip())
+        if match:
+            counts[match.group(1)] = int(match.group(2))
+    return counts
 
 
-@pytest.mark.parametrize("n_booms", BOOM_COUNTS)
-def test_c_header_declares_every_manifest_function(n_booms):
-    m = manifest(n_booms)
-    text = generated_files(n_booms)[".h"].read_text()
-    folder = generated_files(n_booms)[".c"].parent
-    for function in m["functions"]:
-        source = (folder / function["c_source"]).read_text()
-        assert re.search(rf"void\s+{function['c_symbol']}\s*\(\s*long P", text), function["c_symbol"]
-        assert re.search(rf"void\s+{function['c_symbol']}\s*\(", source), function["c_symbol"]
+@pytest.mark.parametrize("folder", model_folders(), ids=lambda f: f.name)
+def test_op_counts_agree_between_backends(folder):
+    m = manifest(folder)
+    by_unit = {}
+    for f in m["functions"]:
+        by_unit.setdefault((f["python_module"], f["c_source"]), []).append(f["name"])
+    for (python_module, c_source), names in by_unit.items():
+        headers = [folder / f"{python_module}.py", folder / c_source, folder / (c_source[:-2] + ".h")]
+        counts = [_op_counts(p) for p in headers]
+        assert counts[0] == counts[1] == counts[2], c_source
+        assert sorted(k for k in counts[0] if k != "total") == sorted(names)
+        assert counts[0]["total"] == sum(v for k, v in counts[0].items() if k != "total")
+
+
+@pytest.mark.parametrize("folder", model_folders(), ids=lambda f: f.name)
+def test_c_headers_declare_every_manifest_function(folder):
+    for function in manifest(folder)["functions"]:
+        source = folder / function["c_source"]
+        declared = (folder / (function["c_source"][:-2] + ".h")).read_text()
+        assert re.search(rf"void\s+{function['c_symbol']}\s*\(\s*long P", declared), function["c_symbol"]
+        assert re.search(rf"void\s+{function['c_symbol']}\s*\(", source.read_text()), function["c_symbol"]
+        assert f'#include "{function["c_source"][:-2]}.h"' in source.read_text()

@@ -19,9 +19,9 @@ import json
 
 import numpy as np
 import pytest
+from conftest import BOOM_COUNTS, random_config, random_config_dict, write_toml
 
 import flexaero_sym as fx
-from conftest import BOOM_COUNTS, random_config, random_config_dict, write_toml
 
 SEEDS = (11, 22, 33)
 # Finite-difference steps: angles and rates are O(0.1..1) rad, rad/s; the wheel torque is

@@ -19,10 +19,10 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import BOOM_COUNTS, GENERATED, random_config, subprocess_env
 
 import flexaero_sym as fx
 from flexaero_sym import models as models_module
-from conftest import BOOM_COUNTS, GENERATED, random_config, subprocess_env
 
 P = 7
 C_RTOL = 1e-12
@@ -211,6 +211,27 @@ def test_missing_boom_count(monkeypatch, tmp_path):
     assert "97" in message and "flexaero generate --booms 97" in message
 
 
+def test_model_not_shipped_is_generated_on_first_use(monkeypatch, tmp_path, capfd):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("FLEXAERO_MODELS", raising=False)
+    monkeypatch.delenv("FLEXAERO_NO_GENERATE")
+    model = fx.load_model(5, backend="numpy")
+    notice = capfd.readouterr().err.strip().splitlines()
+    assert len(notice) == 1 and "5 boom(s)" in notice[0] and "FLEXAERO_NO_GENERATE=1" in notice[0]
+    assert re.search(r"done in \d+\.\d s$", notice[0])
+    assert model.directory == tmp_path / "flexaero-sym" / "models" / "booms_5"
+    # The new model is a real one: its mass matrix is symmetric positive definite at rest.
+    cfg = fx.default_config().to_dict()
+    cfg["booms"] = [dict(neutral_angle=a) for a in (135.0, -135.0, 45.0, -45.0, 100.0)]
+    mass = model.mass_matrix(np.zeros(6), model.parameter_array(fx.load_config(cfg)))
+    np.testing.assert_allclose(mass, mass.T, rtol=1e-14)
+    assert np.linalg.eigvalsh(mass).min() > 0
+    # second use: found in the cache, no notice
+    fx.models._LOADED.clear()
+    assert fx.load_model(5, backend="numpy").directory == model.directory
+    assert capfd.readouterr().err == ""
+
+
 def test_no_c_compiler(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setenv("CC", "/nonexistent/cc")
@@ -255,8 +276,7 @@ imported = sorted(v.__name__ for v in vars(module).values() if isinstance(v, typ
 M = module.mass_matrix([0.1, -0.2, 0.3, 0.05], [0.5] * module.N_PARAMS)
 print(imported, M.shape)
 """
-    env = subprocess_env()
-    env.pop("PYTHONPATH")  # the generated module needs nothing from the source tree
+    env = subprocess_env()  # the generated module needs nothing but NumPy
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "['numpy'] (4, 4)"
@@ -291,5 +311,5 @@ for q, pp in ((np.zeros(2), p), (np.zeros(5), p[:3])):
     raise SystemExit("no error for q of %d entries, p of %d entries" % (q.size, pp.size))
 """
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), timeout=120)
+                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)))
     assert result.returncode == 0, result.stdout + result.stderr

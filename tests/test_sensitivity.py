@@ -4,11 +4,10 @@ import json
 
 import numpy as np
 import pytest
+from conftest import random_config
 
 import flexaero_sym as fx
 from flexaero_sym.cli import main
-
-from conftest import random_config
 
 
 def _matched_eigenvalues(model, cfg):

@@ -182,7 +182,7 @@ def test_steady_state_is_the_trim(model):
     """
     cfg = config(**{"boom_defaults.damping": 5.0})
     res = fx.simulate(cfg, 600.0, t_eval=np.linspace(0.0, 600.0, 61))
-    theta_star = fx.trim(model, cfg).theta
+    theta_star = fx.trim(cfg, model=model).theta
     np.testing.assert_allclose(res.theta[-1], theta_star, rtol=0, atol=1e-8)
     assert np.abs(res.theta_dot[-1]).max() < 1e-9
     linear = model.linearize(cfg).static_deflection()
@@ -276,7 +276,7 @@ def test_start_at_trim_stays_there(model):
     """Released at rest at the trim, the nonlinear motion and the trim-point linear model
     (F0 = 0) both stay there: the trim is an equilibrium of the simulated equations."""
     cfg = fx.default_config()
-    theta_star = fx.trim(model, cfg).theta
+    theta_star = fx.trim(cfg, model=model).theta
     x0 = np.concatenate([theta_star, np.zeros(3)])
     res = fx.simulate(cfg, 50.0, x0=x0, t_eval=np.linspace(0.0, 50.0, 11), linear_point="trim")
     np.testing.assert_allclose(res.theta, np.broadcast_to(theta_star, res.theta.shape), rtol=0, atol=1e-9)
@@ -406,6 +406,6 @@ def test_runtime_does_not_import_sympy():
     import subprocess
 
     code = ("import sys, flexaero_sym as fx; fx.simulate(fx.default_config(), 1.0, backend='numpy'); "
-            "fx.trim(fx.load_model(2), fx.default_config()); print('sympy' in sys.modules)")
+            "fx.trim(fx.default_config(), backend='numpy'); print('sympy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -29,8 +29,8 @@ import numpy as np
 import pytest
 
 import flexaero_sym as fx
+from flexaero_sym import TrimError, trim
 from flexaero_sym.linear import EdgeOnError
-from flexaero_sym.trim import TrimError, trim
 
 CASES = {
     "paper_2boom": {},
@@ -67,7 +67,7 @@ def test_trim_is_an_equilibrium(model, name):
     cfg = fx.default_config().with_values(CASES[name])
     p = model.parameter_array(cfg)
     for tol, relative in ((1e-12, 1e-10), (1e-15, 1e-13)):
-        result = trim(model, cfg, tol=tol)
+        result = trim(cfg, model=model, tol=tol)
         f = static_forces(model, result.theta, p)
         spring_scale = 4.0 * np.abs(result.theta[1:]).max()
         assert spring_scale > 4.0 * 1e-3          # a real deflection (> 1 mrad)
@@ -82,7 +82,7 @@ def test_four_booms(model):
     """The four-boom paper configuration trims (different kernels, N = 4)."""
     cfg = fx.load_config("paper_4boom")
     m4 = fx.load_model(4, backend="c")
-    result = trim(m4, cfg)
+    result = trim(cfg, model=m4)
     p = m4.parameter_array(cfg)
     assert np.abs(static_forces(m4, result.theta, p)).max() < 1e-13
     # Mirror symmetry of the configuration (booms at ±θ): the hub stays level, pairs mirror.
@@ -99,7 +99,7 @@ def test_trim_jacobian_matches_finite_differences(model, name):
     """
     cfg = fx.default_config().with_values(CASES[name])
     p = model.parameter_array(cfg)
-    theta = trim(model, cfg).theta
+    theta = trim(cfg, model=model).theta
     n = theta.size
     analytic = model.jacobian_q(theta, np.zeros(n), np.zeros(n), 0.0, p)
     h = 1e-5
@@ -127,7 +127,7 @@ def test_small_load_trim_equals_linear_static_deflection(model, name):
     differences = []
     for rho in (1e-10, 1e-11):
         cfg = fx.default_config().with_values({**CASES[name], "atmosphere.density": rho})
-        result = trim(model, cfg, tol=1e-17)
+        result = trim(cfg, model=model, tol=1e-17)
         linear = model.linearize(cfg).static_deflection()
         deflection = np.abs(result.theta).max()
         difference = np.abs(result.theta - linear).max()
@@ -143,7 +143,7 @@ def test_free_space_trim_is_unloaded_with_pinned_hub(model):
     the unloaded springs: use a boom stiffness that differs per boom to make it non-trivial.
     """
     cfg = config(**{"atmosphere.density": 0.0, "booms[1].stiffness": 7.0})
-    result = trim(model, cfg)
+    result = trim(cfg, model=model)
     np.testing.assert_array_equal(result.theta, 0.0)
     assert result.pinned_hub and result.converged
     # f is independent of θ_b in free space (the reason for pinning): check it.
@@ -163,14 +163,14 @@ def test_batched_trim_matches_pointwise(model):
     angle = np.array([60.0, 120.0, 150.0, 165.0])
     density = np.array([6.7e-9, 6.7e-9, 0.0, 6.7e-9])
     cfg = config(**{"body.area": area, "pair.neutral_angle": angle, "atmosphere.density": density})
-    batch = trim(model, cfg)
+    batch = trim(cfg, model=model)
     assert batch.theta.shape == (3, 4, 3)
     assert batch.iterations.shape == batch.residual.shape == batch.converged.shape == (3, 4)
     assert batch.converged.all() and (batch.residual <= 1e-12).all()
     np.testing.assert_array_equal(batch.pinned_hub, np.broadcast_to(density == 0.0, (3, 4)))
     for i in range(3):
         for j in range(4):
-            one = trim(model, config(**{"body.area": float(area[i, 0]), "pair.neutral_angle": float(angle[j]),
+            one = trim(model=model, cfg=config(**{"body.area": float(area[i, 0]), "pair.neutral_angle": float(angle[j]),
                                         "atmosphere.density": float(density[j])}))
             np.testing.assert_allclose(batch.theta[i, j], one.theta, rtol=0, atol=1e-13)
             assert batch.iterations[i, j] == one.iterations
@@ -184,7 +184,7 @@ def test_linearize_at_trim(model):
     """
     cfg = fx.default_config()
     lin = model.linearize(cfg, point="trim")
-    theta_star = trim(model, cfg).theta
+    theta_star = trim(cfg, model=model).theta
     np.testing.assert_array_equal(lin.x_op[:3], theta_star)
     np.testing.assert_array_equal(lin.x_op[3:], 0.0)
     np.testing.assert_array_equal(lin.F0, 0.0)
@@ -211,20 +211,20 @@ def test_linearize_at_trim_batched(model):
 def test_non_convergence_raises_trim_error(model):
     """An unreachable tolerance within one step: TrimError with iterations and residual."""
     with pytest.raises(TrimError, match="max_iter=1") as info:
-        trim(model, fx.default_config(), tol=1e-30, max_iter=1)
+        trim(fx.default_config(), model=model, tol=1e-30, max_iter=1)
     assert info.value.iterations == 1
     assert 0 < info.value.residual < 1e-6
     assert isinstance(info.value, RuntimeError)
     cfg = config(**{"body.area": np.array([3.0, 300.0])})
     with pytest.raises(TrimError, match=r"batch index \(0,\)") as info:
-        trim(model, cfg, tol=1e-30, max_iter=1)
+        trim(cfg, model=model, tol=1e-30, max_iter=1)
     assert info.value.index == (0,) and info.value.residual.shape == (2,)
 
 
 @pytest.mark.parametrize("kwargs", [{"tol": 0.0}, {"tol": float("nan")}, {"max_iter": 0}, {"max_iter": 2.5}])
 def test_bad_arguments(model, kwargs):
     with pytest.raises(ValueError):
-        trim(model, fx.default_config(), **kwargs)
+        trim(fx.default_config(), model=model, **kwargs)
 
 
 def test_edge_on_trim_is_reported(model):
@@ -232,7 +232,7 @@ def test_edge_on_trim_is_reported(model):
     along x, so θ = 0 is the trim, with the booms edge-on; the trim exists, but linearizing
     there must raise EdgeOnError (|sin α| has a kink at α = 0)."""
     cfg = config(**{"pair.neutral_angle": 180.0, "boom_defaults.rebound": 0.0})
-    result = trim(model, cfg)
+    result = trim(cfg, model=model)
     np.testing.assert_allclose(result.theta, 0.0, atol=1e-15)
     with pytest.raises(EdgeOnError, match="edge-on"):
         model.linearize(cfg, point="trim")

@@ -13,14 +13,15 @@ from pathlib import Path
 import numpy as np
 
 from . import config as config_module
-from .linear import EdgeOnError
-from .models import BackendUnavailableError, ModelNotFoundError, find_model_dir, model_for
+from .errors import FlexaeroError
+from .gas_surface import gas_surface_names
+from .models import BACKENDS, find_model_dir, model_for
 
 TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
 
 
-class CommandError(Exception):
-    """A user-facing failure: printed without a traceback, exit status 2."""
+class CommandError(FlexaeroError):
+    """A bad command-line argument: printed without a traceback, exit status 2."""
 
 
 def _linear_report(lin) -> dict:
@@ -208,23 +209,6 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
-def cmd_bench(args) -> int:
-    from . import bench
-
-    if not args.baseline_budget > 0:
-        raise CommandError(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
-    command = "flexaero bench" + (" --quick" if args.quick else "") + (f" --json {args.json}" if args.json else "")
-    if args.baseline_budget != bench.DEFAULT_BASELINE_BUDGET:
-        command += f" --baseline-budget {args.baseline_budget:g}"
-    report = bench.run(quick=args.quick, baseline_budget=args.baseline_budget, command=command)
-    if args.json:
-        bench.write_json(report, args.json)
-    print(bench.format_report(report))
-    if args.json:
-        print(f"figures: {args.json}")
-    return 0
-
-
 def cmd_latex(args) -> int:
     source = find_model_dir(args.booms) / "equations.tex"
     if not args.pdf:
@@ -257,6 +241,11 @@ def cmd_latex(args) -> int:
     return 0
 
 
+def _add_backend(parser) -> None:
+    parser.add_argument("--backend", choices=BACKENDS, default=None,
+                        help="kernel backend (default: c where a C compiler exists, else numpy)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="flexaero", description="Flexible spacecraft in a shallow aeroassist: derive, linearize, analyse.")
@@ -265,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("generate", help="derive and emit the model for N booms")
     p.add_argument("--booms", type=int, nargs="+", required=True, metavar="N")
     p.add_argument("--out", default=None, help="folder receiving booms_N/ (default: the user cache)")
-    p.add_argument("--gas-surface", choices=("paper", "sentman", "schaaf_chambre"), default="paper",
+    p.add_argument("--gas-surface", choices=gas_surface_names(), default="paper",
                    help="gas-surface model of the boom plates (default: paper); others go to booms_N_<model>/")
     p.add_argument("--sensitivities", action=argparse.BooleanOptionalAction, default=None,
                    help="emit the d/dp kernels for eigenvalue sensitivities (default: only for N <= 4)")
@@ -274,7 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("linearize", help="linear model A, B, F0 of a configuration")
     p.add_argument("config", help="TOML file or the name of a shipped configuration (paper_2boom, paper_4boom)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    _add_backend(p)
     p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
     p.set_defaults(func=cmd_linearize)
 
@@ -290,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, metavar="FILE.png", help="save a figure (nonlinear vs linear)")
     p.add_argument("--json", action="store_true",
                    help="print {t, theta_deg, theta_dot_deg_s, energy, angular_momentum}")
-    p.add_argument("--backend", choices=("numpy", "c"), default="c")
+    _add_backend(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("sweep", help="stability, deflection and controllability over a parameter grid")
@@ -300,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "arange:a:b:step or values:v1,v2,... (repeat for more dimensions)")
     p.add_argument("--out", required=True, help="result file: .nc (NetCDF), .csv (one row per point) or "
                                                 "a .zarr store, written chunk by chunk and resumed when run again")
-    p.add_argument("--backend", choices=("numpy", "c"), default="c")
+    _add_backend(p)
     p.add_argument("--executor", choices=("local", "processes", "dask"), default="local",
                    help="where chunks run: this process (default), a process pool, or dask (docs/DASK.md)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
@@ -314,10 +303,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reproduce", help="the paper's Figs 6-11, their data, report.md and summary.json")
     p.add_argument("--out", default="results", help="output folder (default: results)")
-    p.add_argument("--backend", choices=("c", "numpy"), default="c")
+    _add_backend(p)
     p.add_argument("--scale", type=float, default=1.0,
                    help="multiply every grid size by this factor (default 1: the documented resolution)")
-    p.add_argument("--gas-surface", choices=("paper", "sentman", "schaaf_chambre"), default="paper",
+    p.add_argument("--gas-surface", choices=gas_surface_names(), default="paper",
                    help="gas-surface model of the studies (default: paper, as in the paper)")
     p.set_defaults(func=cmd_reproduce)
 
@@ -326,7 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object (all parameters)")
     p.add_argument("--plot", metavar="FILE.png", help="bar chart of the ranked sensitivities")
     p.add_argument("--top", type=int, default=15, help="rows in the table and bars in the chart (default 15)")
-    p.add_argument("--backend", choices=("c", "numpy"), default="c")
+    _add_backend(p)
     p.set_defaults(func=cmd_sensitivity)
 
     p = sub.add_parser("latex", help="the derived equations as LaTeX (or a PDF with --pdf)")
@@ -335,12 +324,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=".", help="folder for the PDF or .tex (default: current folder)")
     p.set_defaults(func=cmd_latex)
 
-    p = sub.add_parser("bench", help="performance figures: derive, assembly, stability sweep, processes, memory")
-    p.add_argument("--json", default=None, metavar="FILE", help="also write every figure to FILE (JSON)")
-    p.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
-    p.add_argument("--baseline-budget", type=float, default=300.0, metavar="S",
-                   help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds (default 300)")
-    p.set_defaults(func=cmd_bench)
     return parser
 
 
@@ -349,8 +332,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (config_module.ConfigError, ModelNotFoundError, EdgeOnError, BackendUnavailableError,
-            CommandError, NotImplementedError, RuntimeError, ValueError) as exc:
+    except (FlexaeroError, OSError) as exc:
+        # Bad input, a missing model or extra, a failed computation or a file problem: one
+        # line for the user. Anything else is a bug and keeps its traceback.
         print(f"flexaero {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, ConfigFileNotFoundError
+from .gas_surface import GAS_SURFACE_MODELS
 
 __all__ = [
     "Config",
@@ -97,17 +98,8 @@ BOOM_DEFAULT_FIELDS = (
 NEUTRAL_ANGLE_FIELD = _Field("neutral_angle")
 BOOM_FIELDS = BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
 
-GAS_SURFACE_MODELS: dict[str, tuple[_Field, ...]] = {
-    "paper": (),
-    "sentman": (
-        _Field("energy_accommodation", rule="unit"),
-        _Field("wall_temperature_ratio", rule="positive"),
-    ),
-    "schaaf_chambre": (
-        _Field("normal_accommodation", rule="unit"),
-        _Field("tangential_accommodation", rule="unit"),
-        _Field("wall_temperature_ratio", rule="positive"),
-    ),
+GAS_SURFACE_FIELDS: dict[str, tuple[_Field, ...]] = {
+    name: tuple(_Field(i.key, rule=i.rule) for i in model.inputs) for name, model in GAS_SURFACE_MODELS.items()
 }
 
 TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface")
@@ -309,14 +301,14 @@ def _gas_surface(raw: Mapping) -> dict:
     table = _table(raw, "gas_surface", required=False)
     if table is None:
         return {"model": "paper"}
-    models = ", ".join(repr(m) for m in GAS_SURFACE_MODELS)
+    models = ", ".join(repr(m) for m in GAS_SURFACE_FIELDS)
     if "model" not in table:
         raise ConfigError(f"gas_surface.model: missing; one of {models}", "gas_surface.model")
     model = table["model"]
-    if not isinstance(model, str) or model not in GAS_SURFACE_MODELS:
+    if not isinstance(model, str) or model not in GAS_SURFACE_FIELDS:
         _fail("gas_surface.model", None, f"must be one of {models}", model,
               typed=not isinstance(model, str))
-    fields = GAS_SURFACE_MODELS[model]
+    fields = GAS_SURFACE_FIELDS[model]
     allowed = ["model"] + [f.name for f in fields]
     for name in table:
         if name not in allowed:
@@ -835,13 +827,13 @@ def _resolve_file(source: str | Path) -> Path:
         f"configuration; shipped configurations: {names}", None)
 
 
-def load_config(source: str | Path | Mapping) -> Config:
+def load_config(source: str | Path | Mapping | Config) -> Config:
     """Load and validate a configuration.
 
     Parameters
     ----------
-    source : str, pathlib.Path or Mapping
-        A path to a TOML file; or, when no such file exists, the name of a shipped
+    source : str, pathlib.Path, Mapping or Config
+        A :class:`Config` (returned as it is); a path to a TOML file; or, when no such file exists, the name of a shipped
         configuration with or without ``.toml`` (see :func:`shipped_configs`); or a
         nested mapping with the TOML structure (``atmosphere``, ``body``,
         optional ``boom_defaults``, ``booms`` = list of tables, optional
@@ -878,6 +870,8 @@ def load_config(source: str | Path | Mapping) -> Config:
     >>> cfg.booms[1]["area"], cfg.source is None
     (0.3, True)
     """
+    if isinstance(source, Config):
+        return source
     if isinstance(source, Mapping):
         return Config(**_normalize(source), source=None)
     if not isinstance(source, (str, Path)):

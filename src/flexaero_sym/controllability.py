@@ -30,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .errors import InvalidInputError
+
 __all__ = [
     "GramianMeasures",
     "PBHResult",
@@ -54,20 +56,20 @@ def _as_system(A, B):
     A = np.asarray(A)
     B = np.asarray(B)
     if A.ndim < 2 or A.shape[-1] != A.shape[-2]:
-        raise ValueError(f"A must have shape (..., n, n); got {A.shape}")
+        raise InvalidInputError(f"A must have shape (..., n, n); got {A.shape}")
     if B.ndim < 2:
-        raise ValueError(
+        raise InvalidInputError(
             f"B must have shape (..., n, m) (a single input is (..., n, 1)); got {B.shape}"
         )
     n = A.shape[-1]
     if B.shape[-2] != n:
-        raise ValueError(f"B must have shape (..., {n}, m) to match A {A.shape}; got {B.shape}")
+        raise InvalidInputError(f"B must have shape (..., {n}, m) to match A {A.shape}; got {B.shape}")
     if n == 0:
-        raise ValueError("the state dimension n must be at least 1")
+        raise InvalidInputError("the state dimension n must be at least 1")
     try:
         batch = np.broadcast_shapes(A.shape[:-2], B.shape[:-2])
     except ValueError:
-        raise ValueError(
+        raise InvalidInputError(
             f"batch shapes of A {A.shape[:-2]} and B {B.shape[:-2]} do not broadcast"
         ) from None
     dtype = np.result_type(A.dtype, B.dtype, np.float64)
@@ -78,7 +80,7 @@ def _as_system(A, B):
 
 def _single_input(B, name):
     if B.shape[-1] != 1:
-        raise ValueError(
+        raise InvalidInputError(
             f"{name} is defined for a single input (B of shape (..., n, 1)); got m = {B.shape[-1]}"
         )
     return B[..., 0]
@@ -321,7 +323,7 @@ _NORMALIZATIONS = ("hadamard", "none")
 
 def _log_doc(A, B, normalize):
     if normalize not in _NORMALIZATIONS:
-        raise ValueError(f"normalize must be one of {_NORMALIZATIONS}; got {normalize!r}")
+        raise InvalidInputError(f"normalize must be one of {_NORMALIZATIONS}; got {normalize!r}")
     logdet = kalman_log_det(A, B)
     if normalize == "none":
         return logdet
@@ -599,7 +601,7 @@ def finite_horizon_gramian(A, B, horizon):
     n = A.shape[-1]
     T = np.asarray(horizon, dtype=float)
     if not np.all(np.isfinite(T)) or np.any(T < 0):
-        raise ValueError("horizon must be finite and >= 0")
+        raise InvalidInputError("horizon must be finite and >= 0")
     batch = np.broadcast_shapes(A.shape[:-2], T.shape)
     A = np.broadcast_to(A, batch + (n, n))
     B = np.broadcast_to(B, batch + B.shape[-2:])
@@ -798,9 +800,9 @@ def default_horizon(A, periods=3.0, rtol=1e-6, max_growth=1e3, fallback=1.0):
     """
     A = np.asarray(A)
     if A.ndim < 2 or A.shape[-1] != A.shape[-2] or A.shape[-1] == 0:
-        raise ValueError(f"A must have shape (..., n, n) with n >= 1; got {A.shape}")
+        raise InvalidInputError(f"A must have shape (..., n, n) with n >= 1; got {A.shape}")
     if periods <= 0 or rtol < 0 or fallback <= 0:
-        raise ValueError("periods and fallback must be > 0, rtol >= 0")
+        raise InvalidInputError("periods and fallback must be > 0, rtol >= 0")
     lam = np.linalg.eigvals(A)
     scale = np.linalg.norm(A, ord=2, axis=(-2, -1))
     tol = (rtol * scale)[..., None]
@@ -814,7 +816,7 @@ def default_horizon(A, periods=3.0, rtol=1e-6, max_growth=1e3, fallback=1.0):
         T = np.where(np.isfinite(w), periods * 2.0 * np.pi / w, float(fallback))
     if max_growth is not None:
         if max_growth <= 1:
-            raise ValueError("max_growth must be > 1 (or None)")
+            raise InvalidInputError("max_growth must be > 1 (or None)")
         sigma = np.max(lam.real, axis=-1)
         unstable = sigma > tol[..., 0]
         with np.errstate(divide="ignore"):

@@ -24,6 +24,8 @@ __all__ = [
     "EdgeOnError",
     "FlexaeroError",
     "GenerationUnavailableError",
+    "InvalidInputError",
+    "MissingDependencyError",
     "ModelNotFoundError",
     "SimulationError",
     "SweepStoreError",
@@ -91,6 +93,14 @@ class ConfigFileNotFoundError(ConfigError, FileNotFoundError):
     """
 
 
+class InvalidInputError(FlexaeroError, ValueError):
+    """A function argument outside its domain (a configuration key raises :class:`ConfigError`)."""
+
+
+class MissingDependencyError(FlexaeroError, ImportError):
+    """An optional extra that this call needs is not installed; the message names the extra."""
+
+
 class ModelNotFoundError(FlexaeroError, LookupError):
     """No generated model for the requested boom count (and gas-surface model)."""
 
@@ -99,7 +109,7 @@ class BackendUnavailableError(FlexaeroError, RuntimeError):
     """The requested backend cannot be used here (unknown name, no C compiler, ...)."""
 
 
-class GenerationUnavailableError(FlexaeroError, ImportError):
+class GenerationUnavailableError(MissingDependencyError):
     """Generating a model needs the ``generate`` extra (SymPy and Jinja2)."""
 
 

@@ -1,30 +1,75 @@
-"""Run the build-time generator (``derive/``) from the runtime, on request only.
+"""Run the generator (``derive/``) from the runtime, on request only.
 
-The runtime never imports SymPy, except here, when a user asks for a boom count that was
-not generated. ``derive/`` lives in the source tree beside ``src/``.
+The runtime never imports SymPy, except here, when a model is asked for that was not
+shipped (or a user runs ``flexaero generate``). The generator is part of the distribution
+(``flexaero_sym.derive``, mapped from the repository's top-level ``derive/``); in a bare
+source checkout on ``PYTHONPATH`` it is the ``derive/`` folder beside ``src/``. It needs the
+``generate`` extra: ``pip install 'flexaero-sym[generate]'`` (SymPy and Jinja2).
+
+Generated models that were not shipped go to the user cache,
+``$XDG_CACHE_HOME/flexaero-sym/models`` (default ``~/.cache/flexaero-sym/models``).
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
+import os
 import sys
+import time
 from pathlib import Path
 
-from .models import cache_dir, source_generated_dir
+from .errors import GenerationUnavailableError, InvalidInputError
+
+__all__ = ["NO_GENERATE_VARIABLE", "cache_dir", "generate", "generate_on_first_use", "generator", "validate_boom_count"]
+
+#: Set this environment variable (to anything but "" or "0") to turn off generating a
+#: model that was not shipped on its first use.
+NO_GENERATE_VARIABLE = "FLEXAERO_NO_GENERATE"
+_SOURCE_ROOT = Path(__file__).resolve().parents[2]
 
 
-def _derive_package():
-    root = source_generated_dir().parent
-    if not (root / "derive" / "emit.py").is_file():
-        raise RuntimeError(
-            f"generating a model needs the flexaero-sym source tree (derive/ beside src/), "
-            f"not found at {root}; install from a source checkout (pip install -e .)")
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
+def cache_dir() -> Path:
+    """Root of flexaero-sym's user cache (``$XDG_CACHE_HOME/flexaero-sym``)."""
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "flexaero-sym"
+
+
+def validate_boom_count(n_booms, name: str = "n_booms") -> int:
+    """``n_booms`` as an int, or an :class:`InvalidInputError` naming ``name`` (bools are refused).
+
+    Examples
+    --------
+    >>> validate_boom_count(2)
+    2
+    >>> validate_boom_count(0, "--booms")
+    Traceback (most recent call last):
+    ...
+    flexaero_sym.errors.InvalidInputError: --booms must be an integer >= 1, got 0
+    """
+    if isinstance(n_booms, bool) or not hasattr(n_booms, "__index__") or int(n_booms) < 1:
+        raise InvalidInputError(f"{name} must be an integer >= 1, got {n_booms!r}")
+    return int(n_booms)
+
+
+def generator():
+    """The generator's ``emit`` module: ``flexaero_sym.derive.emit`` as installed, else ``derive.emit``
+    of a bare source checkout."""
+    if importlib.util.find_spec("flexaero_sym.derive") is not None:
+        name = "flexaero_sym.derive.emit"
+    elif (_SOURCE_ROOT / "derive" / "emit.py").is_file():
+        if str(_SOURCE_ROOT) not in sys.path:
+            sys.path.insert(0, str(_SOURCE_ROOT))
+        name = "derive.emit"
+    else:
+        raise GenerationUnavailableError(
+            f"the generator (flexaero_sym.derive) is missing from this installation ({_SOURCE_ROOT}); "
+            "reinstall flexaero-sym")
     try:
-        return importlib.import_module("derive.emit")
+        return importlib.import_module(name)
     except ImportError as exc:
-        raise RuntimeError(f"generating a model needs SymPy and Jinja2: {exc}") from exc
+        raise GenerationUnavailableError(
+            f"generating a model needs SymPy and Jinja2 ({exc}): pip install 'flexaero-sym[generate]'") from exc
 
 
 def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str = "paper",
@@ -36,7 +81,7 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
     n_booms : int
         Number of booms, >= 1.
     out_dir : path, optional
-        Folder that receives ``booms_N/``; default: the user cache, where
+        Folder that receives ``booms_N[_model]/``; default: the user cache, where
         :func:`flexaero_sym.load_model` finds it.
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         Gas-surface model of the boom plates.
@@ -48,13 +93,39 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
     dict
         Seconds to derive and emit, op counts and the folder written.
 
+    Raises
+    ------
+    GenerationUnavailableError
+        Without the ``generate`` extra (SymPy, Jinja2).
+
     Examples
     --------
     >>> from flexaero_sym.generation import generate
     >>> report = generate(1, out_dir="/tmp/flexaero-doctest")  # doctest: +SKIP
     """
-    if isinstance(n_booms, bool) or not isinstance(n_booms, int) or n_booms < 1:
-        raise ValueError(f"--booms must be an integer >= 1, got {n_booms!r}")
-    emit = _derive_package()
+    n_booms = validate_boom_count(n_booms, "--booms")
+    emit = generator()
     target = Path(out_dir) if out_dir is not None else cache_dir() / "models"
     return emit.generate(n_booms, target, gas_surface, sensitivities)
+
+
+def generate_on_first_use(n_booms: int, gas_surface: str, why: str) -> Path | None:
+    """Generate a model that was not shipped into the user cache, with a one-line notice.
+
+    Returns the new model folder, or ``None`` when the user turned this off with the
+    environment variable :data:`NO_GENERATE_VARIABLE`.
+    """
+    if os.environ.get(NO_GENERATE_VARIABLE, "") not in ("", "0"):
+        return None
+    what = f"{n_booms} boom(s)" + ("" if gas_surface == "paper" else f", gas-surface model {gas_surface!r}")
+    target = cache_dir() / "models"
+    print(f"flexaero-sym: {why}; generating the model for {what} into {target} "
+          f"(once; {NO_GENERATE_VARIABLE}=1 turns this off) ...", end="", file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    try:
+        report = generate(n_booms, target, gas_surface)
+    except BaseException:
+        print(" failed", file=sys.stderr)
+        raise
+    print(f" done in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+    return Path(report["path"])

@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import EdgeOnError
+from .errors import EdgeOnError, InvalidInputError, MissingDependencyError
+
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "check_not_edge_on"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -99,9 +101,9 @@ class LinearModel:
         try:
             import control
         except ImportError as exc:
-            raise ImportError("to_control() needs python-control: pip install 'flexaero-sym[control]'") from exc
+            raise MissingDependencyError("to_control() needs python-control: pip install 'flexaero-sym[control]'") from exc
         if self.batch_shape:
-            raise ValueError(f"to_control() needs one configuration; this model is batched {self.batch_shape}: "
+            raise InvalidInputError(f"to_control() needs one configuration; this model is batched {self.batch_shape}: "
                              "use .select(index) first")
         n = self.n_states
         return control.ss(self.A, self.B, np.eye(n), np.zeros((n, 1)),
@@ -209,53 +211,3 @@ def assemble(model, q, p, qdd=None) -> LinearModel:
     F0[..., n:] = qdd
     x_op = np.concatenate([q, qd], axis=-1)
     return LinearModel(A, B, F0, x_op, model.state_names)
-
-
-def linearize(model, cfg, point: str = "neutral") -> LinearModel:
-    """Linearize ``model`` for configuration ``cfg`` (arrays in ``cfg`` give a batch).
-
-    Parameters
-    ----------
-    model : flexaero_sym.models.Model
-    cfg : flexaero_sym.config.Config
-    point : {"neutral", "trim"}
-        ``"neutral"``: θ = 0, θ̇ = 0 as in the paper (F0 holds the constant accelerations
-        there). ``"trim"``: the static equilibrium θ* of the nonlinear model found by
-        :func:`flexaero_sym.trim.trim` (F0 = 0; ``info`` holds ``trim_iterations``,
-        ``trim_residual`` (rad/s²) and ``trim_pinned_hub``).
-
-    Returns
-    -------
-    LinearModel
-
-    Raises
-    ------
-    EdgeOnError
-        If a boom is edge-on to the flow in an atmosphere (ρ > 0) at the operating point.
-    flexaero_sym.trim.TrimError
-        For ``point="trim"`` when the Newton iteration does not converge.
-
-    Examples
-    --------
-    >>> import flexaero_sym as fx
-    >>> cfg = fx.default_config()
-    >>> lin = fx.load_model(cfg.n_booms).linearize(cfg)
-    >>> lin.A.shape, lin.B.shape
-    ((6, 6), (6, 1))
-    """
-    p = model.parameter_array(cfg)
-    q = np.zeros(p.shape[:-1] + (model.n_q,))
-    density = p[..., model.parameter_names.index("rho")]
-    if point == "neutral":
-        check_not_edge_on(model, q, np.zeros_like(q), p, density)
-        return assemble(model, q, p)
-    if point == "trim":
-        from .trim import trim
-
-        result = trim(model, cfg)
-        check_not_edge_on(model, result.theta, np.zeros_like(result.theta), p, density)
-        lin = assemble(model, result.theta, p, qdd=np.zeros_like(result.theta))
-        lin.info.update(point="trim", trim_iterations=result.iterations,
-                        trim_residual=result.residual, trim_pinned_hub=result.pinned_hub)
-        return lin
-    raise ValueError(f"point must be 'neutral' or 'trim', got {point!r}")

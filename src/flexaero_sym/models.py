@@ -1,16 +1,22 @@
-"""Find a generated model, pick its backend (NumPy or compiled C) and call its kernels.
+"""Find a generated model, pick its backend (compiled C or NumPy) and call its kernels.
 
-A generated model is a folder ``booms_N`` holding ``manifest.json``, a NumPy module
-(``__init__.py``) and a C source. Folders are searched in this order:
+A generated model is a folder ``booms_N[_<gas-surface model>]`` holding ``manifest.json``,
+NumPy modules and C sources. Folders are searched in this order:
 
 1. every folder in the environment variable ``FLEXAERO_MODELS`` (``os.pathsep``-separated);
-2. ``generated/`` of this source tree (the committed, verified models);
+2. the shipped models, ``flexaero_sym.generated`` (the repository's committed, verified
+   ``generated/``, mapped into the distribution);
 3. the user cache ``$XDG_CACHE_HOME/flexaero-sym/models`` (default ``~/.cache/...``), where
    ``flexaero generate --booms N`` writes when no ``--out`` is given.
 
+A model found nowhere is generated into the user cache on first use, with a one-line
+notice on stderr, unless ``FLEXAERO_NO_GENERATE=1`` is set (then
+:class:`ModelNotFoundError` says how to generate it).
+
 The C backend compiles the source on first use with the system compiler (``$CC``, else
 ``cc``) into ``$XDG_CACHE_HOME/flexaero-sym/c/<hash of source and flags>/`` and loads it
-with ctypes; later calls reuse the library.
+with ctypes; later calls reuse the library. It is the default backend wherever a compiler
+is found (:func:`default_backend`).
 """
 
 from __future__ import annotations
@@ -23,34 +29,74 @@ import os
 import shutil
 import subprocess
 import tempfile
-from functools import cached_property
+import warnings
+from functools import cache, cached_property
 from pathlib import Path
 
 import numpy as np
 
-from .errors import BackendUnavailableError, ModelNotFoundError
+from . import generation
+from .equilibrium import solve_equilibrium
+from .errors import BackendUnavailableError, InvalidInputError, ModelNotFoundError
+from .generation import cache_dir, validate_boom_count
+from .linear import assemble, check_not_edge_on
 
-BACKENDS = ("numpy", "c")
+__all__ = [
+    "BACKENDS", "Model", "available_boom_counts", "compile_c", "default_backend", "find_model_dir",
+    "load_model", "model_for", "search_path", "shipped_models_dir",
+]
+
+BACKENDS = ("c", "numpy")
 C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
 # Argument kinds of the generated functions and whether each is a vector (last axis).
 _VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True}
 
 
-def cache_dir() -> Path:
-    """Root of flexaero-sym's user cache (``$XDG_CACHE_HOME/flexaero-sym``)."""
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "flexaero-sym"
+def _compiler() -> str:
+    return os.environ.get("CC", "cc")
 
 
-def source_generated_dir() -> Path:
-    """``generated/`` of the source tree this package was installed from."""
+@cache
+def default_backend() -> str:
+    """The backend used when none is named: ``"c"`` where a C compiler exists, else ``"numpy"``.
+
+    Falling back to NumPy warns once, saying why (the kernels are then ~10-100x slower).
+
+    Examples
+    --------
+    >>> from flexaero_sym.models import default_backend
+    >>> default_backend() in ("c", "numpy")
+    True
+    """
+    if shutil.which(_compiler()) is not None:
+        return "c"
+    warnings.warn(f"flexaero-sym: no C compiler ({_compiler()!r} not found; set CC to one): "
+                  "using the slower NumPy backend", RuntimeWarning, stacklevel=2)
+    return "numpy"
+
+
+def _resolve_backend(backend: str | None) -> str:
+    if backend is None:
+        return default_backend()
+    if backend not in BACKENDS:
+        raise BackendUnavailableError(f"backend must be one of {BACKENDS} (or None for the default), "
+                                      f"got {backend!r}")
+    return backend
+
+
+def shipped_models_dir() -> Path:
+    """The models shipped with the package (``generated/`` of the repository)."""
+    spec = importlib.util.find_spec("flexaero_sym.generated")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(list(spec.submodule_search_locations)[0])
+    # A bare source checkout on PYTHONPATH: generated/ beside src/.
     return Path(__file__).resolve().parents[2] / "generated"
 
 
 def search_path() -> list[Path]:
     """Folders searched for ``booms_N`` models, in order."""
     extra = [Path(p) for p in os.environ.get("FLEXAERO_MODELS", "").split(os.pathsep) if p]
-    return extra + [source_generated_dir(), cache_dir() / "models"]
+    return extra + [shipped_models_dir(), cache_dir() / "models"]
 
 
 def available_boom_counts() -> list[int]:
@@ -70,43 +116,64 @@ def folder_name(n_booms: int, gas_surface: str = "paper") -> str:
     return f"booms_{int(n_booms)}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
 
 
-def find_model_dir(n_booms: int, gas_surface: str = "paper") -> Path:
+def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = True) -> Path:
     """The folder of the generated model for ``n_booms`` booms and a gas-surface model.
+
+    Parameters
+    ----------
+    n_booms : int
+    gas_surface : str
+    generate : bool
+        Generate a model found nowhere into the user cache (unless the environment
+        variable ``FLEXAERO_NO_GENERATE`` is set).
 
     Raises
     ------
     ModelNotFoundError
         With the folders searched, the boom counts that do exist and how to generate one.
+    GenerationUnavailableError
+        When the model must be generated but the ``generate`` extra is not installed.
     """
-    if isinstance(n_booms, bool) or not isinstance(n_booms, (int, np.integer)) or n_booms < 1:
-        raise ValueError(f"n_booms must be an integer >= 1, got {n_booms!r}")
+    n_booms = validate_boom_count(n_booms)
     name = folder_name(n_booms, gas_surface)
     for folder in search_path():
         candidate = folder / name
         if (candidate / "manifest.json").is_file():
             return candidate
+    what = f"{n_booms} boom(s)" + ("" if gas_surface == "paper" else f" with gas-surface model {gas_surface!r}")
+    if generate:
+        made = generation.generate_on_first_use(n_booms, gas_surface, f"no model for {what} is shipped")
+        if made is not None:
+            return made
     searched = ", ".join(str(p) for p in search_path())
     have = ", ".join(map(str, available_boom_counts())) or "none"
     option = "" if gas_surface == "paper" else f" --gas-surface {gas_surface}"
-    what = f"{n_booms} boom(s)" + ("" if gas_surface == "paper" else f" with gas-surface model {gas_surface!r}")
     raise ModelNotFoundError(
         f"no generated model for {what} (searched: {searched}; boom counts available: {have}). "
         f"Generate it with `flexaero generate --booms {n_booms}{option}` (writes to the user cache)"
-        + (f" or `make generate BOOMS={n_booms}` (writes generated/)." if not option else ".")
-    )
+        + (f" or `make generate BOOMS={n_booms}` (writes generated/)." if not option else "."))
 
 
 class _NumpyKernels:
-    """Calls the generated NumPy module; arrays carry the vector on the last axis."""
+    """Calls the generated NumPy modules; arrays carry the vector on the last axis."""
 
-    def __init__(self, directory: Path, n_booms: int):
-        spec = importlib.util.spec_from_file_location(
-            f"flexaero_generated_booms_{n_booms}_{abs(hash(str(directory)))}", directory / "__init__.py")
-        self.module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(self.module)
+    def __init__(self, directory: Path):
+        self.directory = directory
+        self.modules = {}
+
+    def _module(self, name: str):
+        """Import one generated module of the model (once) from its file."""
+        if name not in self.modules:
+            path = self.directory / f"{name}.py"
+            digest = hashlib.sha256(str(path).encode()).hexdigest()[:16]
+            spec = importlib.util.spec_from_file_location(f"flexaero_generated_{digest}", path)
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+            self.modules[name] = module
+        return self.modules[name]
 
     def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
-        fn = getattr(self.module, function["name"])
+        fn = getattr(self._module(function["python_module"]), function["name"])
         # The NumPy kernels take sequences of entries: move the vector axis to the front.
         return fn(*[np.moveaxis(a, -1, 0) if _VECTOR_ARGS[kind] else a
                     for kind, a in zip(function["args"], args)])
@@ -159,7 +226,7 @@ def compile_c(source: Path) -> Path:
     BackendUnavailableError
         When no C compiler is found or compilation fails.
     """
-    compiler = os.environ.get("CC", "cc")
+    compiler = _compiler()
     if shutil.which(compiler) is None:
         raise BackendUnavailableError(
             f"the C backend needs a C compiler, and {compiler!r} was not found (set CC to one); "
@@ -186,9 +253,20 @@ def compile_c(source: Path) -> Path:
 class Model:
     """A generated N-boom model with one backend.
 
-    Obtain one with :func:`load_model`. Kernel methods take arrays whose last axis is the
-    vector (``q``: (..., N + 1), ``p``: (..., n_params)) and return the broadcast batch shape
-    followed by the function's output shape.
+    Obtain one with :func:`load_model` or :func:`model_for`. The kernel methods
+    (``mass_matrix`` ... ``body_positions``, docs/CONTRACT.md) take arrays whose last axis
+    is the vector — ``q``, ``qd``, ``qdd``: (..., N + 1) in rad, rad/s, rad/s²; ``u``: (...)
+    in N m; ``p``: (..., n_params) from :meth:`parameter_array` — and return the broadcast
+    batch shape followed by the function's output shape.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> model = fx.load_model(2)
+    >>> p = model.parameter_array(fx.default_config())
+    >>> model.mass_matrix(np.zeros(3), p).shape
+    (3, 3)
     """
 
     def __init__(self, directory: Path, backend: str):
@@ -202,17 +280,18 @@ class Model:
         self._functions = {f["name"]: f for f in self.manifest["functions"]}
         self._vector_length = {"q": self.n_q, "qd": self.n_q, "qdd": self.n_q, "p": len(self.parameters)}
         if backend == "numpy":
-            self._kernels = _NumpyKernels(self.directory, self.n_booms)
+            self._kernels = _NumpyKernels(self.directory)
         elif backend == "c":
             self._kernels = _CKernels(self.directory, self.manifest)
         else:
-            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+            raise BackendUnavailableError(f"backend must be one of {BACKENDS}, got {backend!r}")
 
     def __repr__(self):
         return f"Model(n_booms={self.n_booms}, backend={self.backend!r}, directory='{self.directory}')"
 
     @cached_property
     def parameter_names(self) -> tuple[str, ...]:
+        """Symbols of the parameter vector, in order (manifest ``parameters``)."""
         return tuple(row["symbol"] for row in self.parameters)
 
     def call(self, name: str, *args) -> np.ndarray:
@@ -225,80 +304,129 @@ class Model:
             # The C kernels trust these lengths: check them before any pointer is passed.
             expected = self._vector_length.get(kind)
             if expected is not None and (a.ndim == 0 or a.shape[-1] != expected):
-                raise ValueError(f"{name}: argument {kind!r} needs {expected} entries on its last axis, "
+                raise InvalidInputError(f"{name}: argument {kind!r} needs {expected} entries on its last axis, "
                                  f"got shape {a.shape}")
         return self._kernels(function, arrays)
 
     def mass_matrix(self, q, p):
+        """Mass matrix ``M(θ)`` of ``M θ̈ = f``, (..., n, n), symmetric positive definite."""
         return self.call("mass_matrix", q, p)
 
     def forcing(self, q, qd, u, p):
+        """Forcing ``f(θ, θ̇, u)`` (aero, springs, dampers, wheel, velocity-quadratic terms), (..., n)."""
         return self.call("forcing", q, qd, u, p)
 
     def jacobian_q(self, q, qd, qdd, u, p):
+        """``∂(f − M θ̈)/∂θ`` with ``θ̈ = qdd`` held fixed, (..., n, n)."""
         return self.call("jacobian_q", q, qd, qdd, u, p)
 
     def jacobian_qd(self, q, qd, p):
+        """``∂f/∂θ̇``, (..., n, n)."""
         return self.call("jacobian_qd", q, qd, p)
 
     def jacobian_u(self, q, p):
+        """``∂f/∂u`` (the wheel torque acts on the hub), (..., n)."""
         return self.call("jacobian_u", q, p)
 
     def boom_flow_angle(self, q, qd, p):
+        """Signed flow angle ``α_n`` of each boom, rad, (..., N)."""
         return self.call("boom_flow_angle", q, qd, p)
 
     def boom_coefficients(self, q, qd, p):
+        """``[C_D, C_L]`` of each boom, (..., N, 2)."""
         return self.call("boom_coefficients", q, qd, p)
 
     def boom_force(self, q, qd, p):
+        """Aerodynamic force on each boom, inertial ``(x, z)``, N, (..., N, 2)."""
         return self.call("boom_force", q, qd, p)
 
     def hub_force(self, q, p):
+        """Aerodynamic force on the hub, inertial ``(x, z)``, N, (..., 2)."""
         return self.call("hub_force", q, p)
 
     def body_positions(self, q, p):
+        """Hub (row 0, zeros) and boom centres of mass relative to the hub's, m, (..., N + 1, 2)."""
         return self.call("body_positions", q, p)
 
     def parameter_array(self, cfg) -> np.ndarray:
-        """Pack a configuration into this model's parameter vector(s)."""
+        """Pack a configuration into this model's parameter vector(s), (..., n_params)."""
         if cfg.n_booms != self.n_booms:
-            raise ValueError(f"configuration has {cfg.n_booms} booms but this model has {self.n_booms}")
+            raise InvalidInputError(f"configuration has {cfg.n_booms} booms but this model has {self.n_booms}")
         wanted = cfg.gas_surface["model"]
         if wanted != self.manifest.get("gas_surface", "paper"):
-            raise ValueError(
+            raise InvalidInputError(
                 f"gas_surface.model: the configuration asks for {wanted!r}, but {self.directory} "
                 f"was generated for {self.manifest.get('gas_surface')!r}")
         return cfg.parameter_array(self.parameters)
 
     def accelerations(self, q, qd, u, p):
-        """θ̈ = M⁻¹ f of the nonlinear model (solved numerically, batched)."""
+        """``θ̈ = M⁻¹ f`` of the nonlinear model (solved numerically, batched), (..., n)."""
         mass = self.mass_matrix(q, p)
         rhs = self.forcing(q, qd, u, p)
         return np.linalg.solve(mass, rhs[..., None])[..., 0]
 
     def linearize(self, cfg, point: str = "neutral"):
-        """Linear model ``ẋ = A x + B u + F0`` of ``cfg`` about an operating point.
+        """Linear model ``ẋ = A (x − x_op) + B u + F0`` of ``cfg`` about an operating point.
 
-        See :func:`flexaero_sym.linear.linearize`.
+        Parameters
+        ----------
+        cfg : flexaero_sym.Config
+            One configuration or a batch (array values give stacked results).
+        point : {"neutral", "trim"}
+            ``"neutral"``: θ = 0, θ̇ = 0 as in the paper (F0 holds the constant
+            accelerations there). ``"trim"``: the static equilibrium θ* of the nonlinear
+            model (:func:`flexaero_sym.trim`; F0 = 0; ``info`` holds ``trim_iterations``,
+            ``trim_residual`` (rad/s²) and ``trim_pinned_hub``).
+
+        Returns
+        -------
+        flexaero_sym.LinearModel
+
+        Raises
+        ------
+        EdgeOnError
+            If a boom is edge-on to the flow in an atmosphere (ρ > 0) at the operating point.
+        TrimError
+            For ``point="trim"`` when the Newton iteration does not converge.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> cfg = fx.default_config()
+        >>> lin = fx.model_for(cfg).linearize(cfg)
+        >>> lin.A.shape, lin.B.shape
+        ((6, 6), (6, 1))
         """
-        from .linear import linearize
-
-        return linearize(self, cfg, point=point)
+        if point not in ("neutral", "trim"):
+            raise InvalidInputError(f"point must be 'neutral' or 'trim', got {point!r}")
+        p = self.parameter_array(cfg)
+        density = p[..., self.parameter_names.index("rho")]
+        if point == "neutral":
+            q = np.zeros(p.shape[:-1] + (self.n_q,))
+            check_not_edge_on(self, q, np.zeros_like(q), p, density)
+            return assemble(self, q, p)
+        result = solve_equilibrium(self, p)
+        check_not_edge_on(self, result.theta, np.zeros_like(result.theta), p, density)
+        lin = assemble(self, result.theta, p, qdd=np.zeros_like(result.theta))
+        lin.info.update(point="trim", trim_iterations=result.iterations,
+                        trim_residual=result.residual, trim_pinned_hub=result.pinned_hub)
+        return lin
 
 
 _LOADED: dict[tuple[str, str], Model] = {}
 
 
-def load_model(n_booms: int, backend: str = "numpy", gas_surface: str = "paper") -> Model:
+def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "paper") -> Model:
     """Load the generated model for ``n_booms`` booms.
 
     Parameters
     ----------
     n_booms : int
         Number of booms (structural: one generated model per count).
-    backend : {"numpy", "c"}
-        ``"numpy"`` imports the generated NumPy module; ``"c"`` compiles the generated C on
-        first use (cached) and calls it through ctypes.
+    backend : {"c", "numpy"}, optional
+        ``"c"`` compiles the generated C on first use (cached) and calls it through
+        ctypes; ``"numpy"`` imports the generated NumPy modules. Default:
+        :func:`default_backend` (C where a compiler exists, else NumPy).
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         The gas-surface model the kernels were generated with (structural, like N).
 
@@ -309,9 +437,11 @@ def load_model(n_booms: int, backend: str = "numpy", gas_surface: str = "paper")
     Raises
     ------
     ModelNotFoundError
-        If no model was generated for ``n_booms``.
+        If no model exists for ``n_booms`` and generating it on first use is turned off.
+    GenerationUnavailableError
+        If the model must be generated and the ``generate`` extra is missing.
     BackendUnavailableError
-        If ``backend="c"`` and no working C compiler exists.
+        For an unknown backend, or ``backend="c"`` with no working C compiler.
 
     Examples
     --------
@@ -320,8 +450,7 @@ def load_model(n_booms: int, backend: str = "numpy", gas_surface: str = "paper")
     >>> model.n_booms, model.state_names[:3]
     (2, ('theta_b', 'theta_1', 'theta_2'))
     """
-    if backend not in BACKENDS:
-        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    backend = _resolve_backend(backend)
     directory = find_model_dir(n_booms, gas_surface)
     key = (str(directory), backend)
     if key not in _LOADED:
@@ -329,13 +458,23 @@ def load_model(n_booms: int, backend: str = "numpy", gas_surface: str = "paper")
     return _LOADED[key]
 
 
-def model_for(cfg, backend: str = "numpy") -> Model:
+def model_for(cfg, backend: str | None = None) -> Model:
     """The generated model matching a configuration (its boom count and gas-surface model).
+
+    Parameters
+    ----------
+    cfg : flexaero_sym.Config
+    backend : {"c", "numpy"}, optional
+        Default: :func:`default_backend`.
+
+    Returns
+    -------
+    Model
 
     Examples
     --------
     >>> import flexaero_sym as fx
-    >>> fx.model_for(fx.default_config()).n_booms
-    2
+    >>> fx.model_for(fx.default_config(), backend="numpy").backend
+    'numpy'
     """
     return load_model(cfg.n_booms, backend, gas_surface=cfg.gas_surface["model"])

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import time
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,7 +17,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from . import controllability
 from .config import Config
-from .models import BackendUnavailableError, load_model, model_for
+from .models import model_for
 from .studies import base_config
 from .sweep import save_dataset
 
@@ -68,7 +67,7 @@ def _log10_doc(cfg: Config, backend: str) -> np.ndarray:
     return controllability.log10_degree_of_controllability(lin.A, lin.B)
 
 
-def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend="c") -> float:
+def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend=None) -> float:
     """Spring constant k_2 of boom 2 where the paper's DoC measure vanishes (its minimum)."""
     cfg = base.with_values({"booms[1].area": area_2})
 
@@ -82,7 +81,7 @@ def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend="
     return float(result.x)
 
 
-def summary(backend: str = "c", gas_surface: str = "paper") -> dict:
+def summary(backend: str | None = None, gas_surface: str = "paper") -> dict:
     """The six summary values of the paper's studies (see the README for definitions)."""
     two = base_config("paper_2boom", gas_surface)
     four = base_config("paper_4boom", gas_surface)
@@ -114,7 +113,7 @@ def summary(backend: str = "c", gas_surface: str = "paper") -> dict:
     }
 
 
-def buckling_onset(gas_surface: str = "paper", backend: str = "c") -> float:
+def buckling_onset(gas_surface: str = "paper", backend: str | None = None) -> float:
     """Smallest hub area S_b with max Re λ > 0 for booms at ±165° (root finding)."""
     steep = base_config("paper_2boom", gas_surface).with_values({"pair.neutral_angle": 165.0})
 
@@ -124,7 +123,7 @@ def buckling_onset(gas_surface: str = "paper", backend: str = "c") -> float:
     return _first_sign_change(max_real, np.geomspace(0.1, 300.0, 400), "up")
 
 
-def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | None = None,
+def reproduce(out_dir="results", backend: str | None = None, resolution: Resolution | None = None,
               progress: bool = True, gas_surface: str = "paper") -> dict:
     """Run the paper's studies and write figures, data, ``report.md`` and ``summary.json``.
 
@@ -132,7 +131,9 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
     ----------
     out_dir : path
         Output folder (created).
-    backend : {"c", "numpy"}
+    backend : {"c", "numpy"}, optional
+        Kernel backend (default: C where a compiler exists, else NumPy; see
+        :func:`flexaero_sym.models.default_backend`).
     resolution : Resolution, optional
         Grid sizes; the default is the documented default resolution.
     progress : bool
@@ -156,12 +157,6 @@ def reproduce(out_dir="results", backend: str = "c", resolution: Resolution | No
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     resolution = resolution or Resolution()
-    if backend == "c":
-        try:
-            load_model(2, "c")
-        except BackendUnavailableError as exc:
-            warnings.warn(f"{exc}; running the studies with the NumPy backend", RuntimeWarning, stacklevel=2)
-            backend = "numpy"
     t0 = time.perf_counter()
     timings = {}
 

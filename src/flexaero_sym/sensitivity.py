@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .errors import InvalidInputError
 from .linear import check_not_edge_on
 from .models import model_for
 
@@ -84,14 +85,16 @@ class SensitivityResult:
         }
 
 
-def eigenvalue_sensitivities(cfg, backend: str = "c") -> SensitivityResult:
+def eigenvalue_sensitivities(cfg, backend: str | None = None) -> SensitivityResult:
     """∂λ/∂p of the neutral-point linear model for every configuration parameter.
 
     Parameters
     ----------
     cfg : flexaero_sym.config.Config
         One configuration (no array values).
-    backend : {"c", "numpy"}
+    backend : {"c", "numpy"}, optional
+        Kernel backend (default: C where a compiler exists, else NumPy; see
+        :func:`flexaero_sym.models.default_backend`).
 
     Returns
     -------
@@ -110,10 +113,10 @@ def eigenvalue_sensitivities(cfg, backend: str = "c") -> SensitivityResult:
     'booms[0].damping'
     """
     if cfg.batch_shape:
-        raise ValueError(f"eigenvalue_sensitivities takes one configuration; this one is batched {cfg.batch_shape}")
+        raise InvalidInputError(f"eigenvalue_sensitivities takes one configuration; this one is batched {cfg.batch_shape}")
     model = model_for(cfg, backend)
     if not model.manifest.get("sensitivities"):
-        raise ValueError(
+        raise InvalidInputError(
             f"{model.directory} was generated without the d/dp kernels; regenerate with "
             f"`flexaero generate --booms {model.n_booms} --sensitivities`")
     p = model.parameter_array(cfg)

@@ -44,8 +44,8 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .errors import SimulationError
-from .models import BackendUnavailableError, model_for
+from .errors import InvalidInputError, SimulationError
+from .models import model_for
 
 __all__ = ["LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
            "energies", "simulate"]
@@ -104,7 +104,7 @@ class SimulationResult:
         requested or when the linearization does not exist: a boom edge-on, or no trim).
     state_names : tuple of str
     backend : str
-        The backend actually used (``"numpy"`` after a fallback).
+        The backend used.
     nfev : int
         Right-hand-side evaluations.
     """
@@ -118,7 +118,7 @@ class SimulationResult:
     angular_momentum: np.ndarray
     linear: LinearResponse | None
     state_names: tuple = ()
-    backend: str = "c"
+    backend: str | None = None
     nfev: int = 0
     info: dict = field(default_factory=dict)
 
@@ -333,7 +333,7 @@ def angular_momentum(model, p, theta, theta_dot):
 
 def _check_positive_finite(value, name):
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
 
 
@@ -343,14 +343,14 @@ def _check_x0(x0, n_states, state_names):
     try:
         x = np.array(x0, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"x0 must be {n_states} numbers ({', '.join(state_names)}), got {x0!r}") from None
+        raise InvalidInputError(f"x0 must be {n_states} numbers ({', '.join(state_names)}), got {x0!r}") from None
     if x.shape != (n_states,):
-        raise ValueError(
+        raise InvalidInputError(
             f"x0 must have {n_states} entries ({', '.join(state_names)}; rad and rad/s), "
             f"got shape {x.shape}")
     if not np.isfinite(x).all():
         bad = int(np.flatnonzero(~np.isfinite(x))[0])
-        raise ValueError(f"x0[{bad}] ({state_names[bad]}) must be finite, got {x[bad]!r}")
+        raise InvalidInputError(f"x0[{bad}] ({state_names[bad]}) must be finite, got {x[bad]!r}")
     return x
 
 
@@ -359,11 +359,11 @@ def _check_t_eval(t_eval, t_end):
         return None
     t = np.array(t_eval, dtype=float)
     if t.ndim != 1 or t.size == 0:
-        raise ValueError(f"t_eval must be a non-empty 1-D sequence of times, got shape {t.shape}")
+        raise InvalidInputError(f"t_eval must be a non-empty 1-D sequence of times, got shape {t.shape}")
     if not np.isfinite(t).all():
-        raise ValueError("t_eval must contain finite times only")
+        raise InvalidInputError("t_eval must contain finite times only")
     if t[0] < 0 or t[-1] > t_end or np.any(np.diff(t) < 0):
-        raise ValueError(f"t_eval must be non-decreasing times within [0, t_end={t_end:g}]")
+        raise InvalidInputError(f"t_eval must be non-decreasing times within [0, t_end={t_end:g}]")
     return t
 
 
@@ -372,11 +372,11 @@ def _torque_function(torque):
         return None
     if isinstance(torque, numbers.Real) and not isinstance(torque, bool):
         if not np.isfinite(torque):
-            raise ValueError(f"torque must be finite, got {torque!r}")
+            raise InvalidInputError(f"torque must be finite, got {torque!r}")
         value = float(torque)
         return lambda t, x: value
     if not callable(torque):
-        raise ValueError(f"torque must be None, a number or a callable torque(t, x) -> u, got {torque!r}")
+        raise InvalidInputError(f"torque must be None, a number or a callable torque(t, x) -> u, got {torque!r}")
     return torque
 
 
@@ -385,7 +385,7 @@ def _evaluate_torque(torque, t, x):
         return 0.0
     u = np.asarray(torque(t, x), dtype=float)
     if u.size != 1 or not np.isfinite(u).all():
-        raise ValueError(f"torque(t, x) must return one finite number, got {u!r} at t = {t:g}")
+        raise InvalidInputError(f"torque(t, x) must return one finite number, got {u!r} at t = {t:g}")
     return float(u.reshape(()))
 
 
@@ -455,7 +455,7 @@ def _check_progress(progress, t_end, max_nfev, model, p):
         f"of t_end = {t_end:g} s (projected {projected:.3g} > max_nfev = {max_nfev}); {cause}")
 
 
-def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="c", t_eval=None,
+def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend=None, t_eval=None,
              method="DOP853", linear_point="neutral", max_nfev=20_000_000) -> SimulationResult:
     """Integrate the nonlinear equations of motion of one configuration.
 
@@ -473,8 +473,8 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
     rtol, atol : float, optional
         Integrator tolerances (on rad and rad/s).
     backend : {"c", "numpy"}, optional
-        Kernel backend; ``"c"`` falls back to ``"numpy"`` with a warning when no C compiler
-        is available.
+        Kernel backend (default: C where a compiler exists, else NumPy; see
+        :func:`flexaero_sym.models.default_backend`).
     t_eval : array_like, optional
         Output times within ``[0, t_end]``; default: the integrator's own steps.
     method : str, optional
@@ -524,26 +524,19 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
     from .trim import TrimError
 
     if cfg.batch_shape:
-        raise ValueError(
+        raise InvalidInputError(
             f"simulate takes one configuration, but this one is batched with shape {cfg.batch_shape} "
             "(array values); simulate its points one at a time")
     t_end = _check_positive_finite(t_end, "t_end")
     rtol = _check_positive_finite(rtol, "rtol")
     atol = _check_positive_finite(atol, "atol")
     if linear_point not in ("neutral", "trim", None):
-        raise ValueError(f"linear_point must be 'neutral', 'trim' or None, got {linear_point!r}")
+        raise InvalidInputError(f"linear_point must be 'neutral', 'trim' or None, got {linear_point!r}")
     torque = _torque_function(torque)
     t_eval = _check_t_eval(t_eval, t_end)
     if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) or max_nfev < 1:
-        raise ValueError(f"max_nfev must be an integer >= 1, got {max_nfev!r}")
-    try:
-        model = model_for(cfg, backend)
-    except BackendUnavailableError as exc:
-        if backend == "numpy":
-            raise
-        warnings.warn(f"C backend unavailable ({exc}); simulating with the NumPy backend",
-                      RuntimeWarning, stacklevel=2)
-        model = model_for(cfg, "numpy")
+        raise InvalidInputError(f"max_nfev must be an integer >= 1, got {max_nfev!r}")
+    model = model_for(cfg, backend)
     n_q = model.n_q
     state_names = model.state_names
     x0 = _check_x0(x0, 2 * n_q, state_names)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .config import load_config
+from .errors import InvalidInputError
+from .gas_surface import GAS_SURFACE_MODELS
 from .sweep import sweep
 
 STABILITY = ("stability",)
@@ -17,21 +19,14 @@ PAPER_VALUES = {
     "max_aero_center_ahead_with_hinge_at_nominal": 0.35,
 }
 
-# Inputs of the exact gas-surface models for the paper's studies at ~130 km: T_inf ~ 540 K
-# (c = 640 m/s for N2), a wall near 300 K, and the high accommodation of adsorbed oxygen.
-GAS_SURFACE_INPUTS = {
-    "paper": {"gas_surface.model": "paper"},
-    "sentman": {"gas_surface.model": "sentman", "gas_surface.energy_accommodation": 0.93,
-                "gas_surface.wall_temperature_ratio": 0.55},
-    "schaaf_chambre": {"gas_surface.model": "schaaf_chambre", "gas_surface.normal_accommodation": 0.93,
-                       "gas_surface.tangential_accommodation": 0.93, "gas_surface.wall_temperature_ratio": 0.55},
-}
+# The studies' inputs of each gas-surface model: the registry's typical values.
+GAS_SURFACE_INPUTS = {name: model.typical_values() for name, model in GAS_SURFACE_MODELS.items()}
 
 
 def base_config(name: str, gas_surface: str = "paper"):
     """A shipped configuration with the studies' inputs of a gas-surface model."""
     if gas_surface not in GAS_SURFACE_INPUTS:
-        raise ValueError(f"gas_surface must be one of {sorted(GAS_SURFACE_INPUTS)}, got {gas_surface!r}")
+        raise InvalidInputError(f"gas_surface must be one of {sorted(GAS_SURFACE_INPUTS)}, got {gas_surface!r}")
     return load_config(name).with_values(GAS_SURFACE_INPUTS[gas_surface])
 
 

@@ -1,104 +1,38 @@
-"""Static equilibrium (trim) of the nonlinear model: ``f(θ*, θ̇ = 0, u = 0) = 0``.
+"""Static equilibrium (trim) of a configuration: ``f(θ*, θ̇ = 0, u = 0) = 0``.
 
-Newton's method on the generalized forces at rest, with the analytic Jacobian of the
-generated model (``jacobian_q`` with ``q̈ = 0`` is ``∂f/∂θ`` at rest), started from the
-static deflection of the neutral linear model (``x_ss = −A⁻¹ F0``, paper Fig 6) and
-globalized by a backtracking line search on the merit ``‖M⁻¹ f‖₂`` (the accelerations at
-rest, rad/s²). A batch of configurations is solved in one vectorized iteration; every
-point converges (and stops) on its own.
-
-The free hub in free space
---------------------------
-Without an atmosphere (``ρ = 0``) nothing depends on the hub angle: ``f`` at rest is the
-same for every ``θ_b`` (rotation invariance), the hub row and column of ``∂f/∂θ`` vanish
-and the equilibria form a one-parameter family. Trim then *pins* ``θ_b`` at its starting
-value, 0, and solves for the boom angles alone (their trim is ``θ_n = 0``, the unloaded
-springs). :attr:`TrimResult.pinned_hub` says where this was done. Any other singular
-Jacobian raises :class:`TrimError`.
+Newton's method with the generated model's analytic Jacobian (see
+:mod:`flexaero_sym.equilibrium` for the method, its start and the free hub in free space).
 
 Examples
 --------
->>> import flexaero_sym as fx
->>> cfg = fx.default_config()
->>> result = fx.trim(fx.load_model(cfg.n_booms), cfg)
 >>> import numpy as np
+>>> import flexaero_sym as fx
+>>> result = fx.trim(fx.default_config())
 >>> bool(result.converged), np.degrees(result.theta[1:]).round(3).tolist()
 (True, [4.235, -4.235])
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from .config import load_config
+from .equilibrium import TrimResult, solve_equilibrium
+from .models import model_for
 
-import numpy as np
-
-from .errors import TrimError
-
-__all__ = ["TrimError", "TrimResult", "trim"]
-
-# A Jacobian with reciprocal condition number below this is singular (and not the free hub).
-_SINGULAR_RCOND = 1e-14
-# Backtracking: Armijo constant and the smallest step fraction tried.
-_ARMIJO = 1e-4
-_MIN_STEP = 2.0 ** -30
-# A failure with a boom this close to edge-on (|sin α|) is explained by the kink there.
-_EDGE_ON_NEAR = 1e-6
+__all__ = ["TrimResult", "trim"]
 
 
-@dataclass(frozen=True)
-class TrimResult:
-    """The static equilibrium of one configuration or a batch.
-
-    Attributes
-    ----------
-    theta : ndarray, shape (..., N+1)
-        Equilibrium angles ``[θ_b, θ_1..θ_N]``, rad.
-    iterations : int or ndarray of int
-        Newton steps taken (0 if the starting point already met ``tol``).
-    residual : float or ndarray
-        ``‖M⁻¹ f(θ*, 0, 0)‖∞``, rad/s², at the returned point.
-    converged : bool or ndarray of bool
-        Always true in a returned result (failures raise :class:`TrimError`).
-    pinned_hub : bool or ndarray of bool
-        Where the hub angle was held at 0 because the atmosphere is absent (free rotation).
-    """
-
-    theta: np.ndarray
-    iterations: object
-    residual: object
-    converged: object
-    pinned_hub: object
-
-
-def _unbatch(value, batch):
-    """Python scalars for an unbatched problem, arrays otherwise."""
-    return value.reshape(batch)[()].item() if batch == () else value.reshape(batch)
-
-
-def _edge_on_note(model, theta, p) -> str:
-    """Explain a failure next to an edge-on boom, where the flat-plate loads have a kink."""
-    if p[model.parameter_names.index("rho")] == 0.0:
-        return ""
-    alpha = model.boom_flow_angle(theta, np.zeros_like(theta), p)
-    near = np.flatnonzero(np.abs(np.sin(alpha)) < _EDGE_ON_NEAR)
-    if near.size == 0:
-        return ""
-    boom = int(near[0])
-    return (f". booms[{boom}] (boom {boom + 1}) is edge-on to the flow there (flow angle "
-            f"{np.degrees(alpha[boom]):.3g} deg): the flat-plate loads have a kink (|sin alpha|) "
-            "or a jump (the lift's sgn(sin alpha)) at zero flow angle, so the equilibrium may sit "
-            "on it, where Newton's method (and a linearization) does not apply")
-
-
-def trim(model, cfg, tol: float = 1e-12, max_iter: int = 50) -> TrimResult:
+def trim(cfg, *, backend: str | None = None, model=None, tol: float = 1e-12, max_iter: int = 50) -> TrimResult:
     """Static equilibrium ``θ*`` of the nonlinear model (rates and wheel torque zero).
 
     Parameters
     ----------
-    model : flexaero_sym.models.Model
-        The generated model for ``cfg.n_booms`` booms (either backend).
-    cfg : flexaero_sym.config.Config
-        One configuration or a batch (array values).
+    cfg : flexaero_sym.Config, str, path or mapping
+        One configuration or a batch (array values); anything :func:`flexaero_sym.load_config`
+        takes.
+    backend : {"c", "numpy"}, optional
+        Kernel backend (default: C where a compiler exists, else NumPy).
+    model : flexaero_sym.Model, optional
+        An already loaded model for ``cfg`` (overrides ``backend``).
     tol : float, optional
         Convergence threshold on ``‖M⁻¹ f‖∞`` (the accelerations at rest), rad/s².
     max_iter : int, optional
@@ -113,134 +47,20 @@ def trim(model, cfg, tol: float = 1e-12, max_iter: int = 50) -> TrimResult:
     TrimError
         If a point does not reach ``tol`` within ``max_iter`` steps, the line search
         stalls, or the Jacobian is singular (other than the free hub in free space,
-        which is pinned at ``θ_b = 0``, see the module notes). The message names the
-        batch index, the iterations and the residual.
+        which is pinned at ``θ_b = 0``). The message names the batch index, the
+        iterations and the residual.
     ValueError
         For ``tol <= 0`` or ``max_iter < 1``.
-
-    Notes
-    -----
-    The start is the static deflection of the neutral linear model (exact to first order
-    in the aerodynamic load, so Newton typically needs 2–4 steps); where that does not
-    exist (singular ``A``) or is not finite the start is ``θ = 0``. Each Newton step
-    ``δ = −(∂f/∂θ)⁻¹ f`` is shortened by halving until ``‖M⁻¹ f‖₂`` decreases by the
-    Armijo factor. This function does not check for a boom edge-on to the flow at the
-    result; :func:`flexaero_sym.linear.linearize` does before linearizing there.
 
     Examples
     --------
     >>> import numpy as np
     >>> import flexaero_sym as fx
     >>> cfg = fx.default_config().with_values({"body.area": np.array([1.0, 3.0])})
-    >>> result = fx.trim(fx.load_model(2), cfg)
+    >>> result = fx.trim(cfg, backend="numpy")
     >>> result.theta.shape, bool(result.converged.all()), bool(result.residual.max() < 1e-12)
     ((2, 3), True, True)
     """
-    from .linear import assemble
-
-    if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a positive number, got {tol!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
-
-    p_full = model.parameter_array(cfg)
-    batch = p_full.shape[:-1]
-    n = model.n_q
-    p = p_full.reshape(-1, p_full.shape[-1])
-    points = p.shape[0]
-    density = p[:, model.parameter_names.index("rho")]
-    pinned = density == 0.0
-
-    # Start: the neutral linear model's static deflection, or 0 where it does not exist.
-    with np.errstate(all="ignore"):
-        start = assemble(model, np.zeros((points, n)), p).static_deflection()
-    theta = np.where(np.isfinite(start).all(axis=-1, keepdims=True), start, 0.0)
-    theta[pinned, 0] = 0.0
-
-    zeros_q = np.zeros((points, n))
-    zeros_u = np.zeros(points)
-
-    def accel(th, pp):
-        z = np.zeros_like(th)
-        m = model.mass_matrix(th, pp)
-        f = model.forcing(th, z, np.zeros(th.shape[:-1]), pp)
-        return f, np.linalg.solve(m, f[..., None])[..., 0]
-
-    f, r = accel(theta, p)
-    merit = np.linalg.norm(r, axis=-1)
-    residual = np.abs(r).max(axis=-1)
-    iterations = np.zeros(points, dtype=int)
-    converged = residual <= tol
-    failure = np.full(points, "", dtype=object)
-
-    for _ in range(max_iter):
-        active = np.flatnonzero(~converged & (failure == ""))
-        if active.size == 0:
-            break
-        th, pp, fa = theta[active], p[active], f[active].copy()
-        jac = model.jacobian_q(th, zeros_q[active], zeros_q[active], zeros_u[active], pp)
-        pin = pinned[active]
-        # Free hub in free space: hold θ_b (its row and column of ∂f/∂θ vanish).
-        jac[pin, 0, :] = 0.0
-        jac[pin, :, 0] = 0.0
-        jac[pin, 0, 0] = 1.0
-        fa[pin, 0] = 0.0
-        s = np.linalg.svd(jac, compute_uv=False)
-        singular = ~(s[:, -1] > _SINGULAR_RCOND * s[:, 0])
-        for k in active[singular]:
-            failure[k] = "singular"
-        ok = ~singular
-        active, th, pp, jac, fa = active[ok], th[ok], pp[ok], jac[ok], fa[ok]
-        if active.size == 0:
-            continue
-        step = -np.linalg.solve(jac, fa[..., None])[..., 0]
-        iterations[active] += 1
-        # Backtracking line search on ‖M⁻¹ f‖₂, all active points at once.
-        alpha = np.ones(active.size)
-        pending = np.ones(active.size, dtype=bool)
-        while pending.any():
-            idx = np.flatnonzero(pending)
-            trial = th[idx] + alpha[idx, None] * step[idx]
-            f_t, r_t = accel(trial, pp[idx])
-            merit_t = np.linalg.norm(r_t, axis=-1)
-            accept = merit_t <= (1.0 - _ARMIJO * alpha[idx]) * merit[active[idx]]
-            # At the round-off floor the merit cannot decrease any more: take the full
-            # step if it does not make things worse by more than round-off.
-            floor = (alpha[idx] == 1.0) & (merit_t <= merit[active[idx]] + 1e-3 * tol)
-            accept |= floor
-            done = active[idx[accept]]
-            theta[done] = trial[accept]
-            f[done] = f_t[accept]
-            merit[done] = merit_t[accept]
-            residual[done] = np.abs(r_t[accept]).max(axis=-1)
-            pending[idx[accept]] = False
-            rest = idx[~accept]
-            alpha[rest] *= 0.5
-            stalled = rest[alpha[rest] < _MIN_STEP]
-            for k in active[stalled]:
-                failure[k] = "stalled"
-            pending[stalled] = False
-        converged = residual <= tol
-
-    if not converged.all():
-        bad = int(np.flatnonzero(~converged)[0])
-        index = tuple(int(i) for i in np.unravel_index(bad, batch)) if batch else None
-        where = f" at batch index {index} ({int((~converged).sum())} of {points} points failed)" \
-            if batch else ""
-        reason = {
-            "singular": "the Jacobian df/dtheta is singular (a neutrally stable static mode)",
-            "stalled": "the line search stalled (no decrease of |M^-1 f| along the Newton step)",
-            "": f"did not reach tol={tol:g} within max_iter={max_iter} Newton steps",
-        }[failure[bad]]
-        raise TrimError(
-            f"trim{where}: {reason}; {iterations[bad]} iterations, residual "
-            f"|M^-1 f| = {residual[bad]:.3e} rad/s^2{_edge_on_note(model, theta[bad], p[bad])}",
-            iterations=_unbatch(iterations, batch), residual=_unbatch(residual, batch), index=index)
-
-    return TrimResult(
-        theta=theta.reshape(batch + (n,)),
-        iterations=_unbatch(iterations, batch),
-        residual=_unbatch(residual, batch),
-        converged=_unbatch(converged, batch),
-        pinned_hub=_unbatch(pinned, batch),
-    )
+    cfg = load_config(cfg)
+    model = model if model is not None else model_for(cfg, backend)
+    return solve_equilibrium(model, model.parameter_array(cfg), tol=tol, max_iter=max_iter)

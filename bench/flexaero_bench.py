@@ -1,10 +1,13 @@
-"""``flexaero bench``: every performance figure of the project, side by side in one run.
+"""``make bench`` (``python bench/flexaero_bench.py``): every performance figure, side by side in one run.
+
+Outside the package on purpose, as python-control keeps ``benchmarks/``: it measures the
+installed package (and imports SymPy and the generator for the derivation figures).
 
 Sections (keys of the JSON report, see docs/BENCH.md for every field):
 
 ``derive``
     Seconds to derive + emit the model (``derive.emit.render``) and the op counts of the
-    emitted kernels (the manifest) for N = 1..12, each N in a fresh Python process so no
+    emitted kernels (the render report) for N = 1..12, each N in a fresh Python process so no
     SymPy cache is shared.
 ``assembly``
     Points per second of :func:`flexaero_sym.linear.assemble` (A, B, F0) for N = 2, 4, 8
@@ -33,7 +36,9 @@ user cache once, as ``flexaero generate`` would.
 
 from __future__ import annotations
 
+import argparse
 import cProfile
+import importlib
 import json
 import math
 import os
@@ -106,7 +111,7 @@ def bench_config(n_booms: int):
     Neutral angles spread over 35..145 deg with alternating signs (never near the
     edge-on 0 / 180 deg).
     """
-    from .config import default_config, load_config
+    from flexaero_sym.config import default_config, load_config
 
     raw = default_config().to_dict()
     template = dict(raw["booms"][0])
@@ -140,7 +145,7 @@ def _best(fn, repeats: int) -> tuple[float, list[float]]:
 
 
 def _max_real(model, q, p):
-    from .linear import assemble
+    from flexaero_sym.linear import assemble
 
     lin = assemble(model, q, p)
     return np.linalg.eigvals(lin.A).real.max(axis=-1)
@@ -150,11 +155,8 @@ def _max_real(model, q, p):
 
 
 def _child_env() -> dict:
-    """Environment of child processes: the package importable, BLAS settings as they are."""
-    env = dict(os.environ)
-    src = str(Path(__file__).resolve().parents[1])
-    env["PYTHONPATH"] = os.pathsep.join([src] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-    return env
+    """Environment of child processes: as this one's (BLAS settings included)."""
+    return dict(os.environ)
 
 
 def _popen_wait(proc, timeout):
@@ -205,7 +207,8 @@ def _child(code: str, args: list[str], timeout: float | None = None) -> tuple[di
     return json.loads(lines[-1]), wall, usage.ru_maxrss / 1024.0
 
 
-_CHILD = "import sys; from flexaero_sym import bench; bench._child_main(sys.argv[1:])"
+_CHILD = (f"import sys; sys.path.insert(0, {str(Path(__file__).resolve().parent)!r}); "
+          "import flexaero_bench; flexaero_bench._child_main(sys.argv[1:])")
 
 
 def _child_main(argv: list[str]) -> None:
@@ -226,24 +229,23 @@ _CONTRACT_FUNCTIONS = ("mass_matrix", "forcing", "jacobian_q", "jacobian_qd", "j
 def _child_derive(n: str) -> dict:
     n_booms = int(n)
     start = time.perf_counter()
-    from .generation import _derive_package
+    from flexaero_sym.generation import generator
 
-    emit = _derive_package()
+    emit = generator()
     import_s = time.perf_counter() - start
     start = time.perf_counter()
-    rendered = emit.render(n_booms)
+    _, report = emit.render(n_booms)
     render_wall = time.perf_counter() - start
-    files, timing = rendered if isinstance(rendered, tuple) else (rendered, {})
-    manifest = json.loads(files["manifest.json"])
+    ops = report["op_counts"]
     return {
         "n_booms": n_booms,
         "import_s": import_s,
-        "derive_s": timing.get("derive_and_lower_s"),
+        "derive_s": report["derive_and_lower_s"],
         "render_s": render_wall,
-        "total_ops": manifest["provenance"]["total_ops"],
-        "contract_ops": sum(f["op_count"] for f in manifest["functions"] if f["name"] in _CONTRACT_FUNCTIONS),
-        "n_functions": len(manifest["functions"]),
-        "op_counts": {f["name"]: f["op_count"] for f in manifest["functions"]},
+        "total_ops": sum(ops.values()),
+        "contract_ops": sum(v for k, v in ops.items() if k in _CONTRACT_FUNCTIONS),
+        "n_functions": len(ops),
+        "op_counts": ops,
     }
 
 
@@ -343,15 +345,15 @@ def _child_baseline(n: str, points: str, seed: str, count: str, budget: str, pri
 
     import sympy as sp
 
-    from . import linear
-    from .generation import _derive_package
-    from .models import load_model
+    from flexaero_sym import linear
+    from flexaero_sym.generation import generator
+    from flexaero_sym.models import load_model
 
     n_booms, points, seed, budget = int(n), int(points), int(seed), float(budget)
     prior = json.loads(prior)
-    _derive_package()
-    from derive import linearize as derive_linearize
-    from derive import model as derive_model
+    package = generator().__name__.rpartition(".")[0]
+    derive_linearize = importlib.import_module(f"{package}.linearize")
+    derive_model = importlib.import_module(f"{package}.model")
 
     result = {"n_booms": n_booms, "points": points}
     start = time.perf_counter()
@@ -497,11 +499,11 @@ def bench_baseline(booms, points: int, budget: float, count_ops: bool = True, se
 
 def _ensure_model(n_booms: int) -> str:
     """Find the model for ``n_booms`` or generate it into the user cache; returns where."""
-    from .generation import generate
-    from .models import ModelNotFoundError, find_model_dir
+    from flexaero_sym.generation import generate
+    from flexaero_sym.models import ModelNotFoundError, find_model_dir
 
     try:
-        return str(find_model_dir(n_booms))
+        return str(find_model_dir(n_booms, generate=False))
     except ModelNotFoundError:
         _log(f"no generated model for N={n_booms}: generating it into the user cache ...")
         report = generate(n_booms)
@@ -509,8 +511,8 @@ def _ensure_model(n_booms: int) -> str:
 
 
 def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
-    from .linear import assemble
-    from .models import load_model
+    from flexaero_sym.linear import assemble
+    from flexaero_sym.models import load_model
 
     rows = []
     for n in booms:
@@ -539,7 +541,7 @@ def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
 def _profile_assembly(model, q, p, top: int = 6) -> list[dict]:
     """cProfile of ``assemble``: the functions with the most own time (ufuncs such as
     matmul count toward the Python function that calls them)."""
-    from .linear import assemble
+    from flexaero_sym.linear import assemble
 
     profiler = cProfile.Profile()
     profiler.enable()
@@ -555,8 +557,8 @@ def _profile_assembly(model, q, p, top: int = 6) -> list[dict]:
 
 
 def bench_stability(booms, points: int, repeats: int) -> list[dict]:
-    from .linear import assemble
-    from .models import load_model
+    from flexaero_sym.linear import assemble
+    from flexaero_sym.models import load_model
 
     rows = []
     for n in booms:
@@ -595,7 +597,7 @@ _WORKER: dict = {}
 def _worker_init(booms, points, seed):
     from threadpoolctl import threadpool_limits
 
-    from .models import load_model
+    from flexaero_sym.models import load_model
 
     _WORKER["blas"] = threadpool_limits(limits=1)  # kept for the life of the worker
     for n in booms:
@@ -760,7 +762,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
     started = datetime.now(timezone.utc)
     wall = time.perf_counter()
     report = {
-        "schema": SCHEMA, "command": command or ("flexaero bench --quick" if quick else "flexaero bench"),
+        "schema": SCHEMA, "command": command or ("make bench ARGS=--quick" if quick else "make bench"),
         "quick": quick, "started_at": started.isoformat(timespec="seconds"), "machine": _machine(),
         "sizes": {k: list(v) if isinstance(v, tuple) else v for k, v in sizes.items()},
         "baseline_budget_s": baseline_budget, "targets": {},
@@ -891,3 +893,27 @@ def format_report(report) -> str:
 
 def write_json(report, path) -> None:
     Path(path).write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--json", default=None, metavar="FILE", help="also write every figure to FILE (JSON)")
+    parser.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
+    parser.add_argument("--baseline-budget", type=float, default=DEFAULT_BASELINE_BUDGET, metavar="S",
+                        help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds")
+    args = parser.parse_args(argv)
+    if not args.baseline_budget > 0:
+        parser.error(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
+    command = "python bench/flexaero_bench.py" + " ".join([""] + (argv if argv is not None else sys.argv[1:]))
+    report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip())
+    if args.json:
+        write_json(report, args.json)
+    print(format_report(report))
+    if args.json:
+        print(f"figures: {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
