@@ -29,9 +29,8 @@ from .models import Model, load_model, model_for
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep
+from ._version import __version__
 from .trim import TrimResult, trim
-
-__version__ = "0.2.0"
 
 __all__ = [
     "BackendUnavailableError",

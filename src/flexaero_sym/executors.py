@@ -5,7 +5,7 @@
 points ``i * chunk_size`` up to ``(i + 1) * chunk_size``) and hands the chunk ids to one of
 the executors here; each yields ``(chunk_id, n_edge_on, arrays)`` as chunks finish, in
 any order.  Every executor evaluates a chunk with the same function
-(:func:`flexaero_sym.sweep._evaluate_chunk`), so the results are bit-for-bit the same.
+(:func:`flexaero_sym.chunks.evaluate_chunk`), so the results are bit-for-bit the same.
 
 ``"local"``
     The chunks one after the other in this process (the default).
@@ -54,6 +54,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .chunks import COMPLEX_VARIABLES, BlasThreads, evaluate_chunk
+from .config import load_config
 from .errors import SweepStoreError
 from .models import load_model
 
@@ -70,6 +72,17 @@ DASK_HINT = "pip install 'flexaero-sym[dask]'"
 
 
 # --------------------------------------------------------------------------- plan
+
+
+def _plain_json(value):
+    """`value` with tuples and arrays as lists: what JSON (and the plan's hash) takes."""
+    if isinstance(value, dict):
+        return {k: _plain_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
 
 
 def _manifest_hash(directory) -> str:
@@ -106,8 +119,6 @@ class SweepPlan:
 
     @classmethod
     def build(cls, cfg, items, parts, *, model, backend, chunk_size, horizon, blas_threads):
-        from .sweep import _plain_json
-
         shape = tuple(len(v) for _, v in items)
         plan = cls(config=_plain_json(cfg.to_dict()), n_booms=int(cfg.n_booms),
                    gas_surface=str(cfg.gas_surface["model"]), backend=backend,
@@ -165,11 +176,9 @@ _WORKER = {"configs": {}, "manifests": {}, "blas": None, "plan": None}
 
 def _worker_blas(limit) -> None:
     """Limit BLAS threads for the rest of this (worker) process's life."""
-    from .sweep import _BlasThreads
-
     if limit is None or _WORKER["blas"] == limit:
         return
-    _BlasThreads(limit).__enter__()  # kept: the worker process exists to run chunks
+    BlasThreads(limit).__enter__()  # kept: the worker process exists to run chunks
     _WORKER["blas"] = limit
 
 
@@ -178,9 +187,6 @@ def run_chunk(plan: SweepPlan, chunk_id: int):
 
     The model and the base configuration are built once per process (and per plan).
     """
-    from .config import load_config
-    from .sweep import _evaluate_chunk
-
     model = _plan_model(plan)
     directory = str(model.directory)
     if directory not in _WORKER["manifests"]:
@@ -196,7 +202,7 @@ def run_chunk(plan: SweepPlan, chunk_id: int):
         configs[plan.key] = load_config(plan.config)
     _worker_blas(plan.blas_threads)
     start, stop = plan.bounds(chunk_id)
-    n_edge_on, arrays = _evaluate_chunk(model, configs[plan.key], plan.items, plan.shape, plan.parts,
+    n_edge_on, arrays = evaluate_chunk(model, configs[plan.key], plan.items, plan.shape, plan.parts,
                                         plan.horizon, start, stop)
     return int(chunk_id), n_edge_on, arrays
 
@@ -260,16 +266,13 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
 
 
 def _local(plan, chunk_ids, model, cfg):
-    from .config import load_config
-    from .sweep import _BlasThreads, _evaluate_chunk
-
     model = model if model is not None else _plan_model(plan)
     cfg = cfg if cfg is not None else load_config(plan.config)
-    limiter = _BlasThreads(plan.blas_threads).__enter__()
+    limiter = BlasThreads(plan.blas_threads).__enter__()
     try:
         for chunk_id in chunk_ids:
             start, stop = plan.bounds(chunk_id)
-            yield (chunk_id, *_evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts,
+            yield (chunk_id, *evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts,
                                               plan.horizon, start, stop))
     finally:
         limiter.__exit__(None, None, None)
@@ -341,9 +344,7 @@ def _import_zarr():
 
 
 def _store_names(name: str) -> tuple[str, ...]:
-    from .sweep import _COMPLEX_VARIABLES
-
-    return (f"{name}_real", f"{name}_imag") if name in _COMPLEX_VARIABLES else (name,)
+    return (f"{name}_real", f"{name}_imag") if name in COMPLEX_VARIABLES else (name,)
 
 
 def _read_attrs(path: Path) -> dict:

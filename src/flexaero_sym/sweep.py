@@ -35,8 +35,11 @@ from pathlib import Path
 import numpy as np
 
 from . import controllability as ctr
+from . import executors
+from ._version import __version__
+from .chunks import COMPLEX_VARIABLES, PART_VARIABLES, nan_variable
 from .config import Config, ConfigError, _parse_path, load_config
-from .linear import EDGE_ON_TOLERANCE, EdgeOnError
+from .linear import EdgeOnError
 from .models import model_for
 
 __all__ = [
@@ -266,174 +269,6 @@ def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEF
 # --------------------------------------------------------------------------- evaluation
 
 
-def _edge_on_mask(model, cfg: Config) -> np.ndarray:
-    """Points of a batched configuration with a boom edge-on in an atmosphere.
-
-    The same test as :func:`flexaero_sym.linear.check_not_edge_on`, as a mask.
-    """
-    p = model.parameter_array(cfg)
-    q = np.zeros(p.shape[:-1] + (model.n_q,))
-    alpha = model.boom_flow_angle(q, np.zeros_like(q), p)
-    density = p[..., model.parameter_names.index("rho")]
-    return np.any(np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE, axis=-1) & (density > 0)
-
-
-def _evaluate(model, cfg: Config, values: dict, parts, horizon):
-    """Measures of the points ``values`` (path -> 1-D arrays of one length).
-
-    Returns ``(ok, results)``: ``ok`` marks the points evaluated (not edge-on) and every
-    array in ``results`` has one row per *evaluated* point.
-    """
-    size = len(next(iter(values.values())))
-    ok = np.ones(size, dtype=bool)
-    batch = cfg.with_values(values)
-    try:
-        lin = model.linearize(batch)
-    except EdgeOnError:
-        ok = ~_edge_on_mask(model, batch)
-        if ok.all():  # not the edge-on case we know how to mask
-            raise
-        if not ok.any():
-            return ok, None
-        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()}))
-    out = {}
-    if "stability" in parts:
-        eig = lin.eigenvalues()
-        out["eigenvalues"] = eig
-        out["max_real_eigenvalue"] = eig.real.max(axis=-1)
-    if "deflection" in parts:
-        out["static_deflection_deg"] = lin.static_deflection(degrees=True)
-    if "doc" in parts:
-        out["log10_doc"] = ctr.log10_degree_of_controllability(lin.A, lin.B)
-    if "pbh" in parts:
-        res = ctr.pbh(lin.A, lin.B)
-        out["pbh_min_sigma"] = res.least_sigma_min
-        out["least_controllable_mode"] = res.least_controllable_eigenvalue
-    if "gramian" in parts:
-        with np.errstate(over="ignore", invalid="ignore"):
-            gm = ctr.gramian_measures(lin.A, lin.B, horizon)
-        out["gramian_lambda_min"] = gm.lambda_min
-        out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
-        out["gramian_det_root"] = gm.det_root
-    return ok, out
-
-
-#: Data variables of each measure part, in dataset order.
-_PART_VARIABLES = {
-    "stability": ("max_real_eigenvalue", "eigenvalues"),
-    "deflection": ("static_deflection_deg",),
-    "doc": ("log10_doc",),
-    "pbh": ("pbh_min_sigma", "least_controllable_mode"),
-    "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
-}
-_COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode")
-
-
-def _variable_widths(n_q: int) -> dict[str, tuple[int, ...]]:
-    """Trailing shape of the variables with an extra dimension (``mode``, ``angle``)."""
-    return {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,)}
-
-
-def _evaluate_chunk(model, cfg: Config, items, shape, parts, horizon, start: int, stop: int):
-    """Every requested variable at the flat grid points ``start:stop``.
-
-    This is the unit of work of every executor (in-process, process pool, dask worker).
-
-    Returns
-    -------
-    (int, dict)
-        The number of edge-on points and, for every variable of `parts`, an array with
-        one row per point of the chunk (NaN at edge-on points).
-    """
-    index = np.unravel_index(np.arange(start, stop), shape)
-    values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
-    ok, out = _evaluate(model, cfg, values, parts, horizon)
-    widths = _variable_widths(model.n_q)
-    arrays = {}
-    for part in parts:
-        for name in _PART_VARIABLES[part]:
-            dtype = np.complex128 if name in _COMPLEX_VARIABLES else np.float64
-            array = np.full((stop - start,) + widths.get(name, ()), np.nan, dtype=dtype)
-            if out is not None:
-                array[ok] = out[name]
-            arrays[name] = array
-    return int((~ok).sum()), arrays
-
-
-def _openblas_thread_controls():
-    """``(get, set)`` ctypes functions of every OpenBLAS loaded in this process (Linux).
-
-    The fallback when threadpoolctl is not installed: NumPy and SciPy wheels each bundle
-    an OpenBLAS whose symbols carry a build prefix/suffix (``scipy_openblas_set_num_threads64_``).
-    """
-    import ctypes
-
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = sorted({line.split()[-1] for line in fh
-                            if "openblas" in line.lower() and line.split()[-1].startswith("/")})
-    except OSError:
-        return []
-    controls = []
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for prefix in ("scipy_openblas", "openblas"):
-            for suffix in ("64_", ""):
-                getter = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
-                setter = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
-                if getter is not None and setter is not None:
-                    getter.restype, setter.argtypes = ctypes.c_int, [ctypes.c_int]
-                    controls.append((getter, setter))
-                    break
-            else:
-                continue
-            break
-    return controls
-
-
-class _BlasThreads:
-    """Limit BLAS/LAPACK threads while the sweep runs.
-
-    The sweep works on stacks of tiny matrices (``n = 2N + 2``); a multi-threaded
-    OpenBLAS spends far more time starting threads per matrix than computing (measured
-    on a busy 2-core machine: a 5 000-point sweep 81 s with 2 threads, 1.7 s with 1).
-    Uses threadpoolctl when installed, else the ``*_set_num_threads`` functions of the
-    OpenBLAS libraries loaded in the process (Linux); restores the counts on exit.
-    """
-
-    def __init__(self, limit):
-        self.limit = limit
-        self._ctx = None
-        self._restore = []
-
-    def __enter__(self):
-        if self.limit is None:
-            return self
-        try:
-            from threadpoolctl import threadpool_limits
-        except ImportError:
-            for getter, setter in _openblas_thread_controls():
-                try:
-                    self._restore.append((setter, getter()))
-                    setter(int(self.limit))
-                except Exception:  # pragma: no cover - a foreign ABI: leave it alone
-                    continue
-            return self
-        self._ctx = threadpool_limits(limits=int(self.limit), user_api="blas")
-        return self
-
-    def __exit__(self, *exc):
-        if self._ctx is not None:
-            self._ctx.unregister()
-        for setter, count in reversed(self._restore):
-            setter(count)
-        self._restore = []
-        return False
-
-
 def _nominal_horizon(model, cfg: Config, grid) -> tuple[float, str]:
     """One Gramian horizon for the whole grid: ``default_horizon`` of the base config.
 
@@ -483,22 +318,6 @@ def _coordinate_attrs(model, path: str) -> dict:
     elif table == "pair":
         name = re.sub(r"\s*\(boom 1\)$", "", name) + " (pairs: booms 2k at +value, 2k+1 at -value)"
     return {"units": units, "long_name": name, "path": path}
-
-
-def _plain_json(value):
-    if isinstance(value, dict):
-        return {k: _plain_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
-
-
-def _version() -> str:
-    from . import __version__
-
-    return __version__
 
 
 def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=MEASURES,
@@ -615,8 +434,6 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
     >>> ds.static_deflection_deg.sel(angle="theta_1").values.round(4).tolist()
     [4.2352, nan]
     """
-    from . import executors
-
     if not isinstance(cfg, Config):
         cfg = load_config(cfg)
     if cfg.batch_shape:
@@ -660,10 +477,8 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
 
     results: dict[str, np.ndarray] = {}
     if store is None:
-        widths = _variable_widths(model.n_q)
         for name, *_ in layout["variables"]:
-            dtype = np.complex128 if name in _COMPLEX_VARIABLES else np.float64
-            results[name] = np.full((total,) + widths.get(name, ()), np.nan, dtype=dtype)
+            results[name] = nan_variable(name, (total,), model.n_q)
 
     bar = None
     if progress is not False and plan.n_chunks > 1 and todo:
@@ -721,7 +536,7 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
                        {"long_name": "angle of the static deflection (hub, booms)"}])
     variables = []
     for part in plan.parts:
-        for name in _PART_VARIABLES[part]:
+        for name in PART_VARIABLES[part]:
             units, long_name = _VARIABLE_ATTRS[name]
             attrs = {"units": units, "long_name": long_name}
             if part == "gramian":
@@ -732,14 +547,14 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         "n_booms": cfg.n_booms,
         "backend": plan.backend,
         "config_source": cfg.source or "",
-        "base_config": json.dumps(_plain_json(cfg.to_dict())),
+        "base_config": json.dumps(plan.config),
         "grid_paths": json.dumps(paths),
         "measures": ",".join(plan.parts),
         "n_points": plan.total,
         "n_edge_on": None,
         "chunk_size": plan.chunk_size,
         "operating_point": "neutral",
-        "flexaero_version": _version(),
+        "flexaero_version": __version__,
     }
     if "gramian" in plan.parts:
         attrs["gramian_horizon"] = plan.horizon
@@ -920,8 +735,6 @@ def load_dataset(path):
 
     path = Path(path)
     if path.suffix.lower() == STORE_SUFFIX:
-        from . import executors
-
         layout, flat, n_edge_on = executors.SweepStore.read(path)
         return _assemble(layout, flat, n_edge_on)
     if _suffix(path) == ".nc":

@@ -1,0 +1,275 @@
+"""Evaluate one chunk of a sweep: the unit of work every executor runs.
+
+:func:`flexaero_sym.sweep.sweep` flattens its grid (C order) and cuts it into chunks of
+points; :func:`evaluate_chunk` evaluates one of them with one batched
+:meth:`Config.with_values` + :meth:`Model.linearize` and batched eigenvalue, deflection and
+controllability computations.  :data:`PART_VARIABLES`, :data:`COMPLEX_VARIABLES` and
+:func:`nan_variable` say which arrays a chunk returns; :class:`BlasThreads` keeps
+BLAS/LAPACK to the thread count the sweep asks for.
+
+Both :mod:`flexaero_sym.sweep` (the client: grid, datasets, files) and
+:mod:`flexaero_sym.executors` (where chunks run, the store) import this module; it imports
+neither, so there is no import cycle between them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import controllability as ctr
+from .errors import EdgeOnError
+from .linear import EDGE_ON_TOLERANCE
+
+__all__ = [
+    "COMPLEX_VARIABLES",
+    "PART_VARIABLES",
+    "BlasThreads",
+    "evaluate_chunk",
+    "nan_variable",
+    "openblas_thread_controls",
+]
+
+
+def _edge_on_mask(model, cfg) -> np.ndarray:
+    """Points of a batched configuration with a boom edge-on in an atmosphere.
+
+    The same test as :func:`flexaero_sym.linear.check_not_edge_on`, as a mask.
+    """
+    p = model.parameter_array(cfg)
+    q = np.zeros(p.shape[:-1] + (model.n_q,))
+    alpha = model.boom_flow_angle(q, np.zeros_like(q), p)
+    density = p[..., model.parameter_names.index("rho")]
+    return np.any(np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE, axis=-1) & (density > 0)
+
+
+def _evaluate(model, cfg, values: dict, parts, horizon):
+    """Measures of the points ``values`` (path -> 1-D arrays of one length).
+
+    Returns ``(ok, results)``: ``ok`` marks the points evaluated (not edge-on) and every
+    array in ``results`` has one row per *evaluated* point.
+    """
+    size = len(next(iter(values.values())))
+    ok = np.ones(size, dtype=bool)
+    batch = cfg.with_values(values)
+    try:
+        lin = model.linearize(batch)
+    except EdgeOnError:
+        ok = ~_edge_on_mask(model, batch)
+        if ok.all():  # not the edge-on case we know how to mask
+            raise
+        if not ok.any():
+            return ok, None
+        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()}))
+    out = {}
+    if "stability" in parts:
+        eig = lin.eigenvalues()
+        out["eigenvalues"] = eig
+        out["max_real_eigenvalue"] = eig.real.max(axis=-1)
+    if "deflection" in parts:
+        out["static_deflection_deg"] = lin.static_deflection(degrees=True)
+    if "doc" in parts:
+        out["log10_doc"] = ctr.log10_degree_of_controllability(lin.A, lin.B)
+    if "pbh" in parts:
+        res = ctr.pbh(lin.A, lin.B)
+        out["pbh_min_sigma"] = res.least_sigma_min
+        out["least_controllable_mode"] = res.least_controllable_eigenvalue
+    if "gramian" in parts:
+        with np.errstate(over="ignore", invalid="ignore"):
+            gm = ctr.gramian_measures(lin.A, lin.B, horizon)
+        out["gramian_lambda_min"] = gm.lambda_min
+        out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
+        out["gramian_det_root"] = gm.det_root
+    return ok, out
+
+
+#: Data variables of each measure part (``sweep``'s ``measures`` expand to parts), in
+#: dataset order.
+PART_VARIABLES = {
+    "stability": ("max_real_eigenvalue", "eigenvalues"),
+    "deflection": ("static_deflection_deg",),
+    "doc": ("log10_doc",),
+    "pbh": ("pbh_min_sigma", "least_controllable_mode"),
+    "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
+}
+#: The complex variables (NetCDF and zarr store them as ``_real`` / ``_imag`` halves).
+COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode")
+
+
+def nan_variable(name: str, leading: tuple[int, ...], n_q: int) -> np.ndarray:
+    """An all-NaN array for variable `name`: shape ``leading`` + its extra dimension.
+
+    Parameters
+    ----------
+    name : str
+        A variable of :data:`PART_VARIABLES`.
+    leading : tuple of int
+        The point dimensions (``(n_points,)`` for a flat chunk).
+    n_q : int
+        Angles of the model (``N + 1``): ``eigenvalues`` has ``2 n_q`` entries per point
+        (``mode``), ``static_deflection_deg`` ``n_q`` (``angle``).
+
+    Returns
+    -------
+    numpy.ndarray
+        complex128 for :data:`COMPLEX_VARIABLES`, else float64.
+
+    Examples
+    --------
+    >>> nan_variable("eigenvalues", (4,), n_q=3).shape, nan_variable("log10_doc", (4,), 3).dtype
+    ((4, 6), dtype('float64'))
+    """
+    widths = {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,)}
+    dtype = np.complex128 if name in COMPLEX_VARIABLES else np.float64
+    return np.full(tuple(leading) + widths.get(name, ()), np.nan, dtype=dtype)
+
+
+def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int):
+    """Every requested variable at the flat grid points ``start:stop``.
+
+    This is the unit of work of every executor (in-process, process pool, dask worker),
+    so their results are bit-for-bit the same.
+
+    Parameters
+    ----------
+    model : flexaero_sym.models.Model
+        The generated model of `cfg` (boom count and gas-surface model).
+    cfg : flexaero_sym.config.Config
+        The base configuration (scalars).
+    items : sequence of (str, numpy.ndarray)
+        The grid: configuration paths and their 1-D values, in dimension order.
+    shape : tuple of int
+        The grid's shape (the lengths of the values of `items`).
+    parts : sequence of str
+        Measure parts, keys of :data:`PART_VARIABLES`.
+    horizon : float or None
+        Gramian horizon, s (needed with the part ``"gramian"``).
+    start, stop : int
+        The flat (C-order) point range.
+
+    Returns
+    -------
+    (int, dict)
+        The number of edge-on points and, for every variable of `parts`, an array with
+        one row per point of the chunk (NaN at edge-on points).
+
+    Raises
+    ------
+    flexaero_sym.errors.EdgeOnError
+        Only if the model is edge-on where the masking test does not see it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.load_config("paper_2boom")
+    >>> items = [("pair.neutral_angle", np.array([135.0, 180.0]))]
+    >>> n_edge_on, arrays = evaluate_chunk(fx.load_model(2, "numpy"), cfg, items, (2,),
+    ...                                    ("stability",), None, 0, 2)
+    >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
+    (1, ['eigenvalues', 'max_real_eigenvalue'], (2, 6))
+    """
+    index = np.unravel_index(np.arange(start, stop), shape)
+    values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
+    ok, out = _evaluate(model, cfg, values, parts, horizon)
+    arrays = {}
+    for part in parts:
+        for name in PART_VARIABLES[part]:
+            array = nan_variable(name, (stop - start,), model.n_q)
+            if out is not None:
+                array[ok] = out[name]
+            arrays[name] = array
+    return int((~ok).sum()), arrays
+
+
+def openblas_thread_controls():
+    """``(get, set)`` ctypes functions of every OpenBLAS loaded in this process (Linux).
+
+    The fallback when threadpoolctl is not installed: NumPy and SciPy wheels each bundle
+    an OpenBLAS whose symbols carry a build prefix/suffix (``scipy_openblas_set_num_threads64_``).
+
+    Returns
+    -------
+    list of (callable, callable)
+        Empty where ``/proc/self/maps`` is missing or names no OpenBLAS.
+
+    Examples
+    --------
+    >>> all(getter() >= 1 for getter, _ in openblas_thread_controls())
+    True
+    """
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({line.split()[-1] for line in fh
+                            if "openblas" in line.lower() and line.split()[-1].startswith("/")})
+    except OSError:
+        return []
+    controls = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for prefix in ("scipy_openblas", "openblas"):
+            for suffix in ("64_", ""):
+                getter = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
+                setter = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
+                if getter is not None and setter is not None:
+                    getter.restype, setter.argtypes = ctypes.c_int, [ctypes.c_int]
+                    controls.append((getter, setter))
+                    break
+            else:
+                continue
+            break
+    return controls
+
+
+class BlasThreads:
+    """Limit BLAS/LAPACK threads while the sweep runs.
+
+    The sweep works on stacks of tiny matrices (``n = 2N + 2``); a multi-threaded
+    OpenBLAS spends far more time starting threads per matrix than computing (measured
+    on a busy 2-core machine: a 5 000-point sweep 81 s with 2 threads, 1.7 s with 1).
+    Uses threadpoolctl when installed, else the ``*_set_num_threads`` functions of the
+    OpenBLAS libraries loaded in the process (Linux); restores the counts on exit.
+
+    Parameters
+    ----------
+    limit : int or None
+        Threads while the context is active; ``None`` leaves the thread pools alone.
+
+    Examples
+    --------
+    >>> with BlasThreads(1):
+    ...     pass
+    """
+
+    def __init__(self, limit):
+        self.limit = limit
+        self._ctx = None
+        self._restore = []
+
+    def __enter__(self):
+        if self.limit is None:
+            return self
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:
+            for getter, setter in openblas_thread_controls():
+                try:
+                    self._restore.append((setter, getter()))
+                    setter(int(self.limit))
+                except Exception:  # pragma: no cover - a foreign ABI: leave it alone
+                    continue
+            return self
+        self._ctx = threadpool_limits(limits=int(self.limit), user_api="blas")
+        return self
+
+    def __exit__(self, *exc):
+        if self._ctx is not None:
+            self._ctx.unregister()
+        for setter, count in reversed(self._restore):
+            setter(count)
+        self._restore = []
+        return False
