@@ -34,6 +34,7 @@ GRID = {
     "booms[1].stiffness": np.array([2.0, 4.0, 7.5]),
 }
 CHUNK = 7
+EVERY_MEASURE = ("stability", "deflection", "controllability")  # the default leaves controllability out
 N_CHUNKS = -(-90 // CHUNK)
 
 
@@ -57,7 +58,7 @@ def base2():
 @pytest.fixture(scope="module")
 def reference(base2):
     """The in-process sweep every executor must reproduce exactly."""
-    return fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False)
+    return fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False)
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +106,7 @@ def test_dask_identical_to_in_process(base2, reference, two_workers, c_cache):
     libraries = sorted((c_cache / "flexaero-sym" / "c").glob("*/*.so"))
     mtimes = [p.stat().st_mtime_ns for p in libraries]
     seen = []
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="dask", scheduler=two_workers,
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="dask", scheduler=two_workers,
                   callback=recorder(seen))
     xr.testing.assert_identical(ds, reference)  # values, coordinates and attributes, exactly
     assert sorted(seen) == list(range(N_CHUNKS))
@@ -120,7 +121,7 @@ def test_dask_identical_to_in_process(base2, reference, two_workers, c_cache):
 
 def test_dask_by_address_into_store(base2, reference, two_workers, cluster, tmp_path):
     out = tmp_path / "sweep.zarr"
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="dask",
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="dask",
                   scheduler=cluster.scheduler_address, out=out)
     xr.testing.assert_identical(ds, reference)
     xr.testing.assert_identical(fx.load_dataset(out), reference)
@@ -139,10 +140,10 @@ def test_dask_by_address_into_store(base2, reference, two_workers, cluster, tmp_
 
 
 def test_processes_identical_to_in_process(base2, reference, tmp_path):
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="processes")
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes")
     xr.testing.assert_identical(ds, reference)
     seen = []
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="processes", workers=3,
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes", workers=3,
                   out=tmp_path / "p.zarr", callback=recorder(seen))
     xr.testing.assert_identical(ds, reference)
     assert sorted(seen) == list(range(N_CHUNKS))
@@ -164,11 +165,11 @@ def test_gas_surface_model_reaches_the_workers(two_workers):
 
 
 def test_local_store_identical(base2, reference, tmp_path):
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=tmp_path / "l.zarr")
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=tmp_path / "l.zarr")
     xr.testing.assert_identical(ds, reference)
     # a finished store: nothing left to evaluate, the same dataset again
     seen = []
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=tmp_path / "l.zarr",
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=tmp_path / "l.zarr",
                   callback=recorder(seen))
     assert seen == []
     xr.testing.assert_identical(ds, reference)
@@ -233,7 +234,7 @@ def test_resume_after_interruption(base2, reference, two_workers, tmp_path, firs
     kw = {"scheduler": two_workers} if first == "dask" else {}
     seen = []
     with pytest.raises(Stop):
-        fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=out, executor=first,
+        fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=out, executor=first,
                  callback=stop_after(4, seen), **kw)
     import zarr
 
@@ -243,7 +244,7 @@ def test_resume_after_interruption(base2, reference, two_workers, tmp_path, firs
         fx.load_dataset(out)
     resumed = []
     kw = {"scheduler": two_workers} if then == "dask" else {}
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=out, executor=then,
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=out, executor=then,
                   callback=recorder(resumed), **kw)
     assert sorted(seen + resumed) == list(range(N_CHUNKS))  # only the missing chunks ran
     xr.testing.assert_identical(ds, reference)
@@ -304,6 +305,7 @@ def test_cli_dask_scheduler_into_store_and_resume(reference, cluster, two_worker
     argv = ["sweep", "paper_2boom", "--grid", "body.area=geomspace:0.1:300:6",
             "--grid", "pair.neutral_angle=values:0,60,100,135,180",
             "--grid", "booms[1].stiffness=values:2,4,7.5", "--chunk-size", str(CHUNK),
+            "--measures", ",".join(EVERY_MEASURE),
             "--out", str(out), "--executor", "dask", "--scheduler", cluster.scheduler_address,
             "--no-progress"]
     status = cli.main(argv)

@@ -21,6 +21,7 @@ sweep_module = importlib.import_module("flexaero_sym.sweep")  # fx.sweep is the 
 SCALARS = ("max_real_eigenvalue", "log10_doc", "pbh_min_sigma", "gramian_lambda_min",
            "gramian_n_over_trace_inv", "gramian_det_root")
 ALL_VARIABLES = SCALARS + ("eigenvalues", "static_deflection_deg", "least_controllable_mode")
+EVERY_MEASURE = ("stability", "deflection", "controllability")  # the default leaves controllability out
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -57,7 +58,7 @@ def grid3():
 
 @pytest.fixture(scope="module")
 def ds3(base2, grid3):
-    return fx.sweep(base2, grid3, chunk_size=7, progress=False)
+    return fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=False)
 
 
 def point_reference(cfg, values, horizon):
@@ -107,7 +108,7 @@ def test_four_boom_hinge_and_aero_centre_sweep():
     cfg = fx.load_config("paper_4boom")
     grid = {"boom_defaults.hinge[0]": np.linspace(-3.0, 1.0, 5),
             "body.aero_center[0]": np.linspace(-1.0, 1.0, 3)}
-    ds = fx.sweep(cfg, grid, chunk_size=4, progress=False)
+    ds = fx.sweep(cfg, grid, chunk_size=4, measures=EVERY_MEASURE, progress=False)
     assert dict(ds.sizes) == {"boom_defaults.hinge[0]": 5, "body.aero_center[0]": 3, "mode": 10, "angle": 5}
     assert ds.attrs["n_edge_on"] == 0 and ds.attrs["n_booms"] == 4
     for i, j in ((0, 0), (3, 2), (4, 1)):
@@ -121,13 +122,13 @@ def test_four_boom_hinge_and_aero_centre_sweep():
 
 @pytest.mark.parametrize("chunk_size", [1, 7, None, 10**6])
 def test_result_independent_of_chunk_size(base2, grid3, ds3, chunk_size):
-    ds = fx.sweep(base2, grid3, chunk_size=chunk_size, progress=False)
+    ds = fx.sweep(base2, grid3, chunk_size=chunk_size, measures=EVERY_MEASURE, progress=False)
     xr.testing.assert_identical(ds.drop_attrs(), ds3.drop_attrs())
     assert ds.attrs["n_edge_on"] == ds3.attrs["n_edge_on"]
 
 
 def test_numpy_backend_agrees_with_c(base2, grid3, ds3):
-    ds = fx.sweep(base2, grid3, backend="numpy", progress=False)
+    ds = fx.sweep(base2, grid3, backend="numpy", measures=EVERY_MEASURE, progress=False)
     assert ds.attrs["backend"] == "numpy"
     for name in ALL_VARIABLES:
         assert_close(ds[name].values, ds3[name].values, name, rtol=1e-8)
@@ -142,6 +143,13 @@ def test_measure_subsets(base2, grid3, ds3):
     assert set(ds.data_vars) == {"static_deflection_deg", "log10_doc"}
     with pytest.raises(ValueError, match="unknown measure 'bogus'"):
         fx.sweep(base2, grid3, measures=("bogus",))
+
+
+def test_default_measures_are_stability_and_deflection(base2):
+    ds = fx.sweep(base2, {"body.area": [1.0, 3.0]}, progress=False)
+    assert list(ds.data_vars) == ["max_real_eigenvalue", "eigenvalues", "static_deflection_deg"]
+    assert ds.attrs["measures"] == "stability,deflection" and "gramian_horizon" not in ds.attrs
+    assert sweep_module.DEFAULT_MEASURES == ("stability", "deflection")
 
 
 def test_horizon_default_and_given(base2):
@@ -191,7 +199,8 @@ def test_edge_on_only_in_an_atmosphere(base2):
 
 
 def test_every_point_edge_on(base2):
-    ds = fx.sweep(base2, {"pair.neutral_angle": [0.0, 180.0]}, horizon=10.0, progress=False)
+    ds = fx.sweep(base2, {"pair.neutral_angle": [0.0, 180.0]}, measures=EVERY_MEASURE, horizon=10.0,
+                  progress=False)
     assert ds.attrs["n_edge_on"] == 2
     assert all(bool(ds[name].isnull().all()) for name in ALL_VARIABLES)
     assert ds.eigenvalues.dtype == complex and ds.eigenvalues.shape == (2, 6)
@@ -239,9 +248,10 @@ def test_units_of_broad_paths(base2):
 
 
 def test_default_chunk_size_policy():
-    assert sweep_module.default_chunk_size(2) == 64 * 2**20 // (2048 + 8 * 34 * 36)
+    assert sweep_module.default_chunk_size(2, EVERY_MEASURE) == 64 * 2**20 // (2048 + 8 * 34 * 36)
+    assert sweep_module.default_chunk_size(2) == 64 * 2**20 // (2048 + 8 * 12 * 36)  # the default measures
     assert sweep_module.default_chunk_size(4) < sweep_module.default_chunk_size(2)
-    assert sweep_module.default_chunk_size(2, ("stability",)) > sweep_module.default_chunk_size(2)
+    assert sweep_module.default_chunk_size(2, ("stability",)) > sweep_module.default_chunk_size(2, EVERY_MEASURE)
     assert sweep_module.default_chunk_size(40, memory_budget=1000) == 256
     ds = fx.sweep("paper_2boom", {"body.area": np.linspace(1, 5, 9)}, measures=("stability",),
                   memory_budget=1, progress=False)
@@ -289,12 +299,12 @@ def test_bad_arguments(base2):
 
 
 def test_progress_bar_on_stderr_and_results_unchanged(base2, grid3, ds3, capsys):
-    ds_on = fx.sweep(base2, grid3, chunk_size=7, progress=True)
+    ds_on = fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=True)
     err = capsys.readouterr().err
     assert "sweep" in err and "60/60" in err
-    ds_off = fx.sweep(base2, grid3, chunk_size=7, progress=False)
+    ds_off = fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=False)
     assert capsys.readouterr().err == ""
-    ds_default_one_chunk = fx.sweep(base2, grid3)  # one chunk: no bar
+    ds_default_one_chunk = fx.sweep(base2, grid3, measures=EVERY_MEASURE)  # one chunk: no bar
     assert capsys.readouterr().err == ""
     for ds in (ds_on, ds_off, ds_default_one_chunk):
         xr.testing.assert_identical(ds.drop_attrs(), ds3.drop_attrs())
@@ -358,10 +368,10 @@ def test_working_memory_is_bounded_by_the_chunk():
     """All measures, 4 000 points in chunks of 250: the traced peak beyond the result
     stays at the chunk's working arrays (one chunk of all 4 000 points needs ~20 MB)."""
     grid = {"body.area": np.geomspace(0.1, 300.0, 40), "pair.neutral_angle": np.linspace(90.5, 179.5, 100)}
-    fx.sweep("paper_2boom", {"body.area": [1.0]}, progress=False)  # imports, model loading
+    fx.sweep("paper_2boom", {"body.area": [1.0]}, measures=EVERY_MEASURE, progress=False)  # imports, model loading
     tracemalloc.start()
     try:
-        ds = fx.sweep("paper_2boom", grid, chunk_size=250, progress=False)
+        ds = fx.sweep("paper_2boom", grid, chunk_size=250, measures=EVERY_MEASURE, progress=False)
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
@@ -412,6 +422,20 @@ def test_cli_sweep_writes_file_and_summary(tmp_path, capsys):
     xr.testing.assert_identical(ds.drop_attrs(), reference.drop_attrs())
 
 
+def test_cli_sweep_measures_by_name(tmp_path, capsys):
+    out = tmp_path / "s.nc"
+    argv = ["sweep", "paper_2boom", "--grid", "body.area=values:1,3", "--out", str(out), "--no-progress"]
+    assert cli.main(argv + ["--measures", "deflection, doc"]) == 0
+    assert "stable" not in capsys.readouterr().out  # no stability asked for: no stable fraction
+    assert list(fx.load_dataset(out).data_vars) == ["static_deflection_deg", "log10_doc"]
+    assert cli.main(argv + ["--measures", "stability,controllability"]) == 0
+    capsys.readouterr()
+    assert set(fx.load_dataset(out).data_vars) == {"max_real_eigenvalue", "eigenvalues", *SCALARS[1:],
+                                                   "least_controllable_mode"}
+    assert cli.main(argv + ["--measures", "kalman"]) == 2
+    assert "unknown measure 'kalman'" in capsys.readouterr().err
+
+
 def test_cli_sweep_csv_numpy_backend(tmp_path, capsys):
     out = tmp_path / "s.csv"
     status = cli.main(["sweep", "paper_2boom", "--grid", "booms[1].stiffness=arange:3:4.5:0.5",
@@ -453,8 +477,8 @@ def test_blas_thread_limit_restored_and_results_unchanged(base2, grid3, ds3, mon
     controls = chunks.openblas_thread_controls()
     before = [getter() for getter, _ in controls]
     monkeypatch.setitem(__import__("sys").modules, "threadpoolctl", None)  # the ctypes fallback
-    ds = fx.sweep(base2, grid3, chunk_size=7, progress=False)
+    ds = fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=False)
     assert [getter() for getter, _ in controls] == before
     xr.testing.assert_identical(ds.drop_attrs(), ds3.drop_attrs())
-    ds = fx.sweep(base2, grid3, chunk_size=7, progress=False, blas_threads=None)
+    ds = fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=False, blas_threads=None)
     xr.testing.assert_identical(ds.drop_attrs(), ds3.drop_attrs())

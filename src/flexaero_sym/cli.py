@@ -131,7 +131,7 @@ def cmd_simulate(args) -> int:
 def cmd_sweep(args) -> int:
     import time
 
-    from .sweep import SAVE_FORMATS, STORE_SUFFIX, parse_grid_spec, save_dataset, sweep
+    from .sweep import DEFAULT_MEASURES, SAVE_FORMATS, STORE_SUFFIX, parse_grid_spec, save_dataset, sweep
 
     store = Path(args.out).suffix.lower() == STORE_SUFFIX
     if Path(args.out).suffix.lower() not in SAVE_FORMATS and not store:
@@ -148,10 +148,11 @@ def cmd_sweep(args) -> int:
             grid[path.strip()] = parse_grid_spec(spec)
         except ValueError as exc:
             raise CommandError(f"--grid {item!r}: {exc}") from None
+    measures = DEFAULT_MEASURES if args.measures is None else tuple(m.strip() for m in args.measures.split(","))
     cfg = config_module.load_config(args.config)
     start = time.perf_counter()
     try:
-        ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size,
+        ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size, measures=measures,
                    progress=False if args.no_progress else None, horizon=args.horizon,
                    executor=args.executor, scheduler=args.scheduler, workers=args.workers,
                    out=args.out if store else None)
@@ -162,10 +163,12 @@ def cmd_sweep(args) -> int:
         save_dataset(ds, args.out)
     n, edge_on = ds.attrs["n_points"], ds.attrs["n_edge_on"]
     shape = " x ".join(f"{p} ({ds.sizes[p]})" for p in grid)
-    stable = float((ds["max_real_eigenvalue"] < 0).sum()) / max(n - edge_on, 1)
+    summary = f"{n - edge_on} evaluated"
+    if "max_real_eigenvalue" in ds:  # not when --measures leaves stability out
+        stable = float((ds["max_real_eigenvalue"] < 0).sum()) / max(n - edge_on, 1)
+        summary = f"stable (max Re(lambda) < 0): {100 * stable:.1f} % of {summary}"
     print(f"sweep of {n} points [{shape}] in {seconds:.2f} s ({n / max(seconds, 1e-9):.0f} points/s); "
-          f"stable (max Re(lambda) < 0): {100 * stable:.1f} % of {n - edge_on} evaluated"
-          + (f", {edge_on} edge-on points NaN" if edge_on else "") + f" -> {args.out}")
+          f"{summary}" + (f", {edge_on} edge-on points NaN" if edge_on else "") + f" -> {args.out}")
     return 0
 
 
@@ -293,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("numpy", "c"), default="c")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("sweep", help="stability, deflection and controllability over a parameter grid")
+    p = sub.add_parser("sweep", help="stability and static deflection (controllability on request) over a parameter grid")
     p.add_argument("config", help="TOML file or the name of a shipped configuration")
     p.add_argument("--grid", action="append", required=True, metavar="PATH=SPEC",
                    help="a swept configuration path and its values: linspace:a:b:n, geomspace:a:b:n, "
@@ -301,6 +304,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="result file: .nc (NetCDF), .csv (one row per point) or "
                                                 "a .zarr store, written chunk by chunk and resumed when run again")
     p.add_argument("--backend", choices=("numpy", "c"), default="c")
+    p.add_argument("--measures", default=None, metavar="M[,M...]",
+                   help="comma-separated: stability, deflection, controllability (= doc,pbh,gramian) or "
+                        "doc, pbh, gramian (default: stability,deflection)")
     p.add_argument("--executor", choices=("local", "processes", "dask"), default="local",
                    help="where chunks run: this process (default), a process pool, or dask (docs/DASK.md)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",

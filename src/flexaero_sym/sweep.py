@@ -1,10 +1,11 @@
-"""Parameter sweeps: stability, static deflection and controllability over a grid.
+"""Parameter sweeps: stability and static deflection (and, on request, controllability) over a grid.
 
 :func:`sweep` evaluates a configuration over the outer product of 1-D value arrays
 (one per configuration path) and returns an :class:`xarray.Dataset` with one dimension
 per swept path.  The grid is flattened and evaluated in chunks of points: every chunk is
 one batched :meth:`Config.with_values` + :meth:`Model.linearize` + batched eigenvalue,
-deflection and controllability computations, so there is no Python loop per point and
+deflection and (when asked for) controllability computations
+(:func:`flexaero_sym.chunks.evaluate_chunk`), so there is no Python loop per point and
 the working memory is bounded by the chunk size (see :func:`default_chunk_size`).
 
 :func:`save_dataset` / :func:`load_dataset` write and read the result as NetCDF
@@ -43,6 +44,7 @@ from .linear import EdgeOnError
 from .models import model_for
 
 __all__ = [
+    "DEFAULT_MEASURES",
     "DEFAULT_MEMORY_BUDGET",
     "MEASURES",
     "SAVE_FORMATS",
@@ -56,6 +58,10 @@ __all__ = [
 
 #: Measure groups accepted by :func:`sweep` (``"controllability"`` = doc + pbh + gramian).
 MEASURES = ("stability", "deflection", "controllability")
+#: What :func:`sweep` evaluates unless told otherwise.  Controllability (Kalman, PBH and
+#: the Gramian) costs up to three times the memory per point and is only needed by the
+#: controllability studies, so it is evaluated only when named.
+DEFAULT_MEASURES = ("stability", "deflection")
 _MEASURE_PARTS = {
     "stability": ("stability",),
     "deflection": ("deflection",),
@@ -228,7 +234,7 @@ def _parts(measures) -> tuple[str, ...]:
     return tuple(parts)
 
 
-def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEFAULT_MEMORY_BUDGET) -> int:
+def default_chunk_size(n_booms: int, measures=DEFAULT_MEASURES, memory_budget: int = DEFAULT_MEMORY_BUDGET) -> int:
     """Number of grid points evaluated together, from the working memory per point.
 
     Policy: the heaviest stage of the requested measures, linearization included, needs
@@ -243,7 +249,7 @@ def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEF
     ----------
     n_booms : int
     measures : sequence of str, optional
-        As for :func:`sweep`.
+        As for :func:`sweep` (default :data:`DEFAULT_MEASURES`).
     memory_budget : int, optional
         Bytes of working arrays per chunk (default 64 MiB).
 
@@ -253,11 +259,13 @@ def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEF
 
     Examples
     --------
-    >>> default_chunk_size(2)          # all measures: ~11.8 kB per point
+    >>> default_chunk_size(2)          # stability and deflection: ~5.5 kB per point
+    12192
+    >>> default_chunk_size(2, measures=MEASURES)          # every measure: ~11.8 kB per point
     5667
-    >>> default_chunk_size(4)
+    >>> default_chunk_size(4, measures=MEASURES)
     2294
-    >>> default_chunk_size(2, measures=("stability",)) > default_chunk_size(2)
+    >>> default_chunk_size(2, measures=("stability",)) > default_chunk_size(2, measures=MEASURES)
     True
     """
     n = 2 * int(n_booms) + 2
@@ -320,10 +328,10 @@ def _coordinate_attrs(model, path: str) -> dict:
     return {"units": units, "long_name": name, "path": path}
 
 
-def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=MEASURES,
+def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DEFAULT_MEASURES,
           horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1,
           executor="local", scheduler=None, workers=None, out=None, callback=None):
-    """Evaluate stability, static deflection and controllability over a parameter grid.
+    """Evaluate stability and static deflection (controllability on request) over a grid.
 
     Parameters
     ----------
@@ -349,7 +357,9 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
         ``"deflection"`` (``static_deflection_deg``) and ``"controllability"``
         (all of ``"doc"``: ``log10_doc``; ``"pbh"``: ``pbh_min_sigma``,
         ``least_controllable_mode``; ``"gramian"``: ``gramian_lambda_min``,
-        ``gramian_n_over_trace_inv``, ``gramian_det_root``).  Default: all.
+        ``gramian_n_over_trace_inv``, ``gramian_det_root``).  Default
+        :data:`DEFAULT_MEASURES`: ``("stability", "deflection")``; the controllability
+        measures are evaluated only when named (e.g. ``measures=MEASURES`` for all).
     horizon : float, optional
         Horizon ``T`` (s) of the Gramian measures, one for the whole grid so the points
         are comparable.  Default: :func:`flexaero_sym.controllability.default_horizon`
