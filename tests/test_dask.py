@@ -12,6 +12,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -128,15 +129,14 @@ def test_dask_by_address_into_store(base2, reference, two_workers, cluster, tmp_
     import zarr
 
     group = zarr.open_group(str(out), mode="r")
-    assert bool(np.all(group["completed"][:])) and group["completed"].shape == (N_CHUNKS,)
-    assert int(np.sum(group["chunk_n_edge_on"][:])) == reference.attrs["n_edge_on"] == 36
-    assert group.attrs["flexaero_store"] == executors.STORE_FORMAT
-    # the flat point axis: C order over the grid
-    flat = np.asarray(group["max_real_eigenvalue"][:])
-    np.testing.assert_array_equal(flat, reference.max_real_eigenvalue.values.reshape(-1))
-    # the store opens as a plain (flat) xarray dataset too
-    raw = xr.open_zarr(out, consolidated=False)
-    assert raw.sizes["point"] == 90 and "eigenvalues_real" in raw
+    progress = group[executors.PROGRESS_GROUP]
+    assert bool(np.all(progress["completed"][:])) and progress["completed"].shape == (N_CHUNKS,)
+    assert int(np.sum(progress["chunk_n_edge_on"][:])) == reference.attrs["n_edge_on"] == 36
+    assert progress.attrs["flexaero_store"] == executors.STORE_FORMAT
+    # the variables have the grid's dimensions, in zarr chunks of contiguous flat runs
+    assert group["max_real_eigenvalue"].chunks == executors.grid_chunks((6, 5, 3), CHUNK) == (1, 2, 3)
+    assert group["eigenvalues_real"].chunks == (1, 2, 3, 6)
+    np.testing.assert_array_equal(group["max_real_eigenvalue"][:], reference.max_real_eigenvalue.values)
 
 
 def test_processes_identical_to_in_process(base2, reference, tmp_path):
@@ -175,6 +175,26 @@ def test_local_store_identical(base2, reference, tmp_path):
     xr.testing.assert_identical(ds, reference)
 
 
+@pytest.mark.parametrize("executor", ["local", "processes"])
+def test_store_opens_with_open_zarr_as_the_netcdf_grid(base2, executor, tmp_path):
+    """The finished store, opened by plain xarray, is the grid NetCDF stores: the same
+    dimensions, coordinates (with attributes), variables (complex ones as _real/_imag
+    halves) and dataset attributes, and no warning (the metadata is consolidated)."""
+    grid = {"body.area": np.geomspace(0.1, 300.0, 4), "pair.neutral_angle": [100.0, 135.0, 180.0]}
+    kw = {"chunk_size": 5, "measures": EVERY_MEASURE, "progress": False}  # 5: chunks share zarr chunks
+    fx.save_dataset(fx.sweep(base2, grid, **kw), tmp_path / "s.nc")
+    fx.sweep(base2, grid, executor=executor, out=tmp_path / "s.zarr", **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        stored = xr.open_zarr(tmp_path / "s.zarr")
+    with xr.open_dataset(tmp_path / "s.nc") as netcdf:
+        # identical: values, dims, coordinates and all attributes.  (xarray compares values,
+        # not dtypes: the scipy netCDF3 writer keeps mode as int32 and angle as object.)
+        xr.testing.assert_identical(stored, netcdf)
+        assert stored.attrs["n_edge_on"] == netcdf.attrs["n_edge_on"] == 4
+        assert "least_controllable_mode_imag" in stored and stored.eigenvalues_real.dims[:2] == tuple(grid)
+
+
 # --------------------------------------------------------------------------- a worker dies
 
 
@@ -205,7 +225,7 @@ def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
     xr.testing.assert_identical(ds, reference)
     import zarr
 
-    assert bool(np.all(zarr.open_group(str(out), mode="r")["completed"][:]))
+    assert bool(np.all(zarr.open_group(str(out), mode="r")[executors.PROGRESS_GROUP]["completed"][:]))
     # the scheduler did run chunks again (those in hand or in memory on the killed worker)
     rerun = two_workers.run_on_scheduler(_chunks_sent_twice)
     if rerun is not None:  # None: this distributed keeps no transition log
@@ -238,7 +258,7 @@ def test_resume_after_interruption(base2, reference, two_workers, tmp_path, firs
                  callback=stop_after(4, seen), **kw)
     import zarr
 
-    completed = np.asarray(zarr.open_group(str(out), mode="r")["completed"][:])
+    completed = np.asarray(zarr.open_group(str(out), mode="r")[executors.PROGRESS_GROUP]["completed"][:])
     assert completed.sum() == 4 and sorted(np.flatnonzero(completed)) == sorted(seen)
     with pytest.raises(ValueError, match="unfinished sweep store .4 of 13 chunks"):
         fx.load_dataset(out)

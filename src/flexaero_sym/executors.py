@@ -25,21 +25,31 @@ find the library), and BLAS is limited to ``blas_threads`` (default 1) for the l
 process.
 
 :class:`SweepStore` is the ``.zarr`` directory of ``sweep(..., out=...)``: the client
-writes each finished chunk's region of the flat point axis, then marks the chunk
-completed, so a sweep killed at any moment and started again with the same ``out``
-evaluates only the chunks not marked.  Layout (one zarr group)::
+writes each finished chunk's points, then marks the chunk completed, so a sweep killed at
+any moment and started again with the same ``out`` evaluates only the chunks not marked.
+Its root group is the result as :func:`flexaero_sym.save_dataset` writes NetCDF, so a
+finished store opened with plain ``xarray.open_zarr`` is the same labelled grid as the
+NetCDF file opened with ``xarray.open_dataset``; the bookkeeping is in a subgroup, which
+xarray does not open.  Layout (zarr format 2)::
 
-    <variable>            (point[, mode | angle])  float64; complex ones as
-                                                   <variable>_real / <variable>_imag
-    chunk_n_edge_on       (chunk)                  int64, edge-on points per chunk
-    completed             (chunk)                  bool, written after the chunk's data
-    attrs: flexaero_store ("sweep/1"), flexaero_sweep_hash (sha256 of the definition),
-           flexaero_sweep_definition (JSON), flexaero_layout (JSON: coordinates,
-           variable attributes, dataset attributes), n_points, n_chunks, chunk_size
+    <grid path>, mode, angle   coordinates, with their attributes
+    <variable>                 (<grid paths>[, mode | angle])  float64; complex ones as
+                               <variable>_real / <variable>_imag (attribute
+                               flexaero_complex_part), as in NetCDF
+    attrs                      the dataset's attributes and flexaero_variable_order;
+                               n_edge_on once finished
+    flexaero_sweep/            the bookkeeping subgroup (PROGRESS_GROUP)
+        chunk_n_edge_on (chunk)  int64, edge-on points per chunk
+        completed       (chunk)  bool, written after the chunk's data
+        attrs: flexaero_store ("sweep/2"), flexaero_sweep_hash (sha256 of the definition),
+               flexaero_sweep_definition (JSON), n_points, n_chunks, chunk_size
 
-``point`` is the flattened grid (C order over the grid paths, first path slowest); every
-zarr chunk along it is exactly one sweep chunk.  :func:`flexaero_sym.load_dataset` reads a
-finished store back into the gridded dataset ``sweep`` returns.
+A sweep chunk is a run of the flat (C-order) points, that is a set of grid indices,
+written with a zarr coordinate selection.  The zarr chunks of the variables are also runs
+of the flat points (:func:`grid_chunks`), so a sweep chunk touches only a few of them.
+When every chunk is marked, :meth:`SweepStore.finish` records ``n_edge_on`` and
+consolidates the metadata.  :func:`flexaero_sym.load_dataset` reads a finished store back
+into the dataset ``sweep`` returns.
 """
 
 from __future__ import annotations
@@ -59,15 +69,20 @@ from .config import load_config
 from .errors import SweepStoreError
 from .models import load_model
 
-__all__ = ["DEFAULT_WORKERS", "EXECUTORS", "STORE_FORMAT", "SweepPlan", "SweepStore",
-           "SweepStoreError", "run", "run_chunk"]
+__all__ = ["DEFAULT_WORKERS", "EXECUTORS", "PROGRESS_GROUP", "STORE_FORMAT", "ZARR_FORMAT", "SweepPlan",
+           "SweepStore", "SweepStoreError", "check_executor", "grid_chunks", "run", "run_chunk"]
 
 #: Names accepted by ``sweep(..., executor=...)``.
 EXECUTORS = ("local", "processes", "dask")
 #: Worker processes of ``"processes"`` and of the default dask ``LocalCluster``.
 DEFAULT_WORKERS = 2
 #: Value of the ``flexaero_store`` attribute of a sweep store (bumped on layout changes).
-STORE_FORMAT = "sweep/1"
+STORE_FORMAT = "sweep/2"
+#: The store's subgroup of chunk bookkeeping; ``xarray.open_zarr`` does not see subgroups.
+PROGRESS_GROUP = "flexaero_sweep"
+#: zarr format of the store: version 2, where consolidated metadata and fixed-length
+#: strings (the ``angle`` labels) are part of the specification (zarr 3 warns on both).
+ZARR_FORMAT = 2
 DASK_HINT = "pip install 'flexaero-sym[dask]'"
 
 
@@ -347,11 +362,47 @@ def _store_names(name: str) -> tuple[str, ...]:
     return (f"{name}_real", f"{name}_imag") if name in COMPLEX_VARIABLES else (name,)
 
 
-def _read_attrs(path: Path) -> dict:
+def grid_chunks(shape, chunk_size: int) -> tuple[int, ...]:
+    """zarr chunk shape of the grid dimensions: each zarr chunk is a contiguous run of the
+    flat (C-order) points, of at most `chunk_size` points.
+
+    The trailing dimensions are whole while they fit, the next one is cut into
+    ``chunk_size // (points of the trailing ones)`` entries and the leading ones into 1,
+    so a sweep chunk (a flat range of `chunk_size` points) touches only a few zarr chunks
+    (those of more than half its size, plus the smaller ones at the end of a dimension),
+    and the zarr chunks fill in the order the sweep's chunks are numbered.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        The grid's shape.
+    chunk_size : int
+        Points of a sweep chunk.
+
+    Returns
+    -------
+    tuple of int
+
+    Examples
+    --------
+    >>> grid_chunks((6, 5, 3), 7), grid_chunks((6, 5, 3), 40), grid_chunks((6, 5, 3), 2)
+    ((1, 2, 3), (2, 5, 3), (1, 1, 2))
+    """
+    chunks = [1] * len(shape)
+    block = 1  # points of the whole trailing dimensions
+    for axis in reversed(range(len(shape))):
+        if block * shape[axis] > chunk_size:
+            chunks[axis] = max(1, chunk_size // block)
+            break
+        chunks[axis] = shape[axis]
+        block *= shape[axis]
+    return tuple(chunks)
+
+
+def _progress_attrs(path: Path) -> dict:
     zarr = _import_zarr()
     try:
-        group = zarr.open_group(str(path), mode="r")
-        attrs = dict(group.attrs)
+        attrs = dict(zarr.open_group(str(path / PROGRESS_GROUP), mode="r", use_consolidated=False).attrs)
     except Exception:
         attrs = {}
     if attrs.get("flexaero_store") != STORE_FORMAT or "flexaero_sweep_hash" not in attrs:
@@ -361,18 +412,37 @@ def _read_attrs(path: Path) -> dict:
 
 
 class SweepStore:
-    """The ``.zarr`` directory of a resumable sweep (layout in the module docstring)."""
+    """The ``.zarr`` directory of a resumable sweep (layout in the module docstring).
+
+    Use :meth:`open` to create or reopen one, :meth:`pending` for the chunks still to
+    evaluate, :meth:`write` for each finished chunk and :meth:`finish` at the end.
+    """
 
     def __init__(self, path: Path, plan: SweepPlan):
         zarr = _import_zarr()
         self.path = Path(path)
         self.plan = plan
-        self._group = zarr.open_group(str(self.path), mode="r+")
-        self._arrays = {}
+        # unconsolidated: the writer must see (and change) the metadata itself
+        self._group = zarr.open_group(str(self.path), mode="r+", use_consolidated=False)
+        self._progress = self._group[PROGRESS_GROUP]
 
     @classmethod
-    def open(cls, path, plan: SweepPlan, layout: dict) -> "SweepStore":
+    def open(cls, path, plan: SweepPlan, skeleton) -> "SweepStore":
         """Create the store of `plan` at `path`, or reopen it to resume.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            A directory whose name ends in ``.zarr``.
+        plan : SweepPlan
+        skeleton : xarray.Dataset
+            The result's on-disk form (complex variables split, as in NetCDF) with its
+            coordinates and attributes and all-NaN, zero-strided variables; written when
+            the store is created.
+
+        Returns
+        -------
+        SweepStore
 
         Raises
         ------
@@ -385,8 +455,8 @@ class SweepStore:
             raise SweepStoreError(f"out={str(path)!r}: a sweep store is a directory whose name ends in .zarr")
         _import_zarr()
         if not path.exists():
-            cls._create(path, plan, layout)
-        attrs = _read_attrs(path)
+            cls._create(path, plan, skeleton)
+        attrs = _progress_attrs(path)
         if attrs["flexaero_sweep_hash"] != plan.key:
             try:
                 stored = json.loads(attrs.get("flexaero_sweep_definition", "{}"))
@@ -401,40 +471,30 @@ class SweepStore:
         return cls(path, plan)
 
     @staticmethod
-    def _create(path: Path, plan: SweepPlan, layout: dict) -> None:
+    def _create(path: Path, plan: SweepPlan, skeleton) -> None:
         """The full skeleton (metadata, no data) in a sibling folder, then one rename."""
-        import xarray as xr
-
-        sizes = {dim: len(values) for _, dim, values, _ in layout["coords"]}
-        data_vars, encoding = {}, {}
-        for name, extra, attrs in layout["variables"]:
-            dims = ("point",) + ((extra,) if extra else ())
-            shape = (plan.total,) + ((sizes[extra],) if extra else ())
-            for store_name in _store_names(name):
-                # zero-strided: the skeleton costs no memory and, all fill value, no chunk files
-                data_vars[store_name] = (dims, np.broadcast_to(np.float64(np.nan), shape), attrs)
-                encoding[store_name] = {"chunks": (plan.chunk_size,) + shape[1:]}
-        data_vars["chunk_n_edge_on"] = (("chunk",), np.zeros(plan.n_chunks, dtype=np.int64),
-                                        {"long_name": "edge-on points of each chunk"})
-        data_vars["completed"] = (("chunk",), np.zeros(plan.n_chunks, dtype=bool),
-                                  {"long_name": "chunk written (set after its data)"})
-        encoding["chunk_n_edge_on"] = {"chunks": (1,)}
-        encoding["completed"] = {"chunks": (1,)}
+        zarr = _import_zarr()
+        grid = grid_chunks(plan.shape, plan.chunk_size)
+        encoding = {name: {"chunks": grid + var.shape[len(grid):]} for name, var in skeleton.data_vars.items()}
         attrs = {
             "flexaero_store": STORE_FORMAT,
             "flexaero_sweep_hash": plan.key,
             "flexaero_sweep_definition": json.dumps(plan.definition(), sort_keys=True),
-            "flexaero_layout": json.dumps(layout),
             "n_points": plan.total,
             "n_chunks": plan.n_chunks,
             "chunk_size": plan.chunk_size,
-            "point_order": "C order over " + json.dumps(layout["paths"]),
         }
         tmp = path.with_name(f"{path.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:6]}")
         path.parent.mkdir(parents=True, exist_ok=True)
         try:
-            xr.Dataset(data_vars, attrs=attrs).to_zarr(str(tmp), mode="w-", encoding=encoding,
-                                                       consolidated=False)
+            skeleton.to_zarr(str(tmp), mode="w-", encoding=encoding, consolidated=False, zarr_format=ZARR_FORMAT)
+            progress = zarr.open_group(str(tmp), mode="r+", use_consolidated=False).create_group(
+                PROGRESS_GROUP, attributes=attrs)
+            # chunks of one entry: marking one sweep chunk never rewrites another's mark
+            progress.create_array("chunk_n_edge_on", shape=(plan.n_chunks,), chunks=(1,), dtype="int64",
+                                  fill_value=0, attributes={"long_name": "edge-on points of each chunk"})
+            progress.create_array("completed", shape=(plan.n_chunks,), chunks=(1,), dtype="bool",
+                                  fill_value=False, attributes={"long_name": "chunk written (set after its data)"})
             try:
                 os.rename(tmp, path)
             except OSError:
@@ -445,34 +505,51 @@ class SweepStore:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
 
-    def _array(self, name):
-        if name not in self._arrays:
-            self._arrays[name] = self._group[name]
-        return self._arrays[name]
-
     def completed(self) -> np.ndarray:
-        return np.asarray(self._array("completed")[:], dtype=bool)
+        """One flag per chunk: its data is in the store."""
+        return np.asarray(self._progress["completed"][:], dtype=bool)
 
     def pending(self) -> list[int]:
         """Chunk ids not yet marked completed."""
         return [int(i) for i in np.flatnonzero(~self.completed())]
 
     def write(self, chunk_id: int, n_edge_on: int, arrays: dict) -> None:
-        """Write one chunk's region, its edge-on count, then (last) its completed mark."""
+        """Write one chunk's points, its edge-on count, then (last) its completed mark.
+
+        The chunk's flat points are a C-order run of grid indices, written with one
+        coordinate selection per array.  A zarr chunk shared with a neighbouring sweep
+        chunk is read, updated and rewritten; zarr writes each chunk file through a
+        temporary file and a rename, so a kill leaves the neighbour's points intact.
+        """
         start, stop = self.plan.bounds(chunk_id)
+        index = np.unravel_index(np.arange(start, stop), self.plan.shape)
         for name, value in arrays.items():
             names = _store_names(name)
-            if len(names) == 2:
-                self._array(names[0])[start:stop] = np.ascontiguousarray(value.real)
-                self._array(names[1])[start:stop] = np.ascontiguousarray(value.imag)
-            else:
-                self._array(name)[start:stop] = value
-        self._array("chunk_n_edge_on")[chunk_id] = int(n_edge_on)
-        self._array("completed")[chunk_id] = True
+            halves = (value.real, value.imag) if len(names) == 2 else (value,)
+            for store_name, half in zip(names, halves):
+                selection = index
+                if half.ndim > 1:  # the extra dimension (mode, angle): every entry of each point
+                    selection = tuple(i[:, None] for i in index) + (np.arange(half.shape[1])[None, :],)
+                self._group[store_name].set_coordinate_selection(selection, np.ascontiguousarray(half))
+        self._progress["chunk_n_edge_on"][chunk_id] = int(n_edge_on)
+        self._progress["completed"][chunk_id] = True
+
+    def finish(self) -> None:
+        """Record ``n_edge_on`` and consolidate the metadata: the store now opens with
+        plain ``xarray.open_zarr`` as the result's grid.  Idempotent (a resumed finished
+        store is finished again).
+
+        Raises
+        ------
+        SweepStoreError
+            If a chunk is not marked completed.
+        """
+        self._group.attrs["n_edge_on"] = self.finished(self.path)
+        _import_zarr().consolidate_metadata(str(self.path), zarr_format=ZARR_FORMAT)
 
     @staticmethod
-    def read(path) -> tuple[dict, dict, int]:
-        """``(layout, flat variables, n_edge_on)`` of a finished store.
+    def finished(path) -> int:
+        """The edge-on count of a store whose every chunk is marked completed.
 
         Raises
         ------
@@ -481,24 +558,11 @@ class SweepStore:
         """
         zarr = _import_zarr()
         path = Path(path)
-        attrs = _read_attrs(path)
-        group = zarr.open_group(str(path), mode="r")
-        completed = np.asarray(group["completed"][:], dtype=bool)
+        _progress_attrs(path)
+        progress = zarr.open_group(str(path / PROGRESS_GROUP), mode="r", use_consolidated=False)
+        completed = np.asarray(progress["completed"][:], dtype=bool)
         if not completed.all():
             raise SweepStoreError(
                 f"{path}: unfinished sweep store ({int(completed.sum())} of {completed.size} chunks done); "
                 "run the same sweep again with this out= to finish it")
-        layout = json.loads(attrs["flexaero_layout"])
-        flat = {}
-        for name, _, _ in layout["variables"]:
-            names = _store_names(name)
-            if len(names) == 2:
-                real = np.asarray(group[names[0]][:])
-                value = np.empty(real.shape, dtype=np.complex128)
-                value.real = real
-                value.imag = np.asarray(group[names[1]][:])
-            else:
-                value = np.asarray(group[name][:], dtype=np.float64)
-            flat[name] = value
-        n_edge_on = int(np.asarray(group["chunk_n_edge_on"][:]).sum())
-        return layout, flat, n_edge_on
+        return int(np.asarray(progress["chunk_n_edge_on"][:]).sum())

@@ -38,7 +38,7 @@ import numpy as np
 from . import controllability as ctr
 from . import executors
 from ._version import __version__
-from .chunks import COMPLEX_VARIABLES, PART_VARIABLES, nan_variable
+from .chunks import PART_VARIABLES, nan_variable
 from .config import Config, ConfigError, _parse_path, load_config
 from .linear import EdgeOnError
 from .models import model_for
@@ -390,8 +390,11 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
         A ``.zarr`` directory: results are written there chunk by chunk as they finish,
         and a sweep started again with the same `out` (and the same definition) only
         evaluates the chunks not yet recorded.  A store of a different sweep (grid,
-        configuration, measures, backend, chunk size or horizon) raises ``ValueError``.
-        Needs ``zarr``.  The returned dataset is read back from the store.
+        configuration, measures, backend, chunk size or horizon) raises
+        :class:`~flexaero_sym.errors.SweepStoreError` (a ``ValueError``).  Needs ``zarr``.
+        The returned dataset is read back from the store; the finished store also opens
+        with plain ``xarray.open_zarr`` as the grid the NetCDF file of :func:`save_dataset`
+        holds (layout in :mod:`flexaero_sym.executors`).
     callback : callable, optional
         ``callback(chunk_id, n_done, n_chunks)`` after each chunk is recorded (written to
         `out` when given); an exception it raises stops the sweep (with `out`, a later
@@ -479,7 +482,8 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
     layout = _layout(model, cfg, plan, horizon_source)
     store = None
     if out is not None:
-        store = executors.SweepStore.open(out, plan, layout)
+        skeleton = _to_disk(_assemble(layout, _unwritten(layout, model.n_q), None))
+        store = executors.SweepStore.open(out, plan, skeleton)
         todo = store.pending()
     else:
         todo = list(range(plan.n_chunks))
@@ -523,6 +527,7 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
         missing = sorted(set(range(plan.n_chunks)) - done)
         raise RuntimeError(f"sweep: chunks {missing[:10]} were never evaluated")
     if store is not None:
+        store.finish()
         return load_dataset(store.path)
     return _assemble(layout, results, n_edge_on)
 
@@ -532,8 +537,7 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
 
     ``paths``, ``shape``; ``coords``: ``[name, dim, values, attrs]``; ``variables``:
     ``[name, extra_dim or None, attrs]`` in dataset order; ``attrs``: the dataset's
-    attributes (``n_edge_on`` is filled in by :func:`_assemble`).  A sweep store keeps it
-    so that :func:`load_dataset` rebuilds the dataset without the model.
+    attributes (``n_edge_on`` is filled in by :func:`_assemble`).
     """
     paths = [p for p, _ in plan.items]
     n_q = model.n_q
@@ -573,8 +577,11 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
             "attrs": attrs}
 
 
-def _assemble(layout: dict, flat: Mapping, n_edge_on: int):
-    """The sweep dataset from its layout and the flat (point-major) variables."""
+def _assemble(layout: dict, flat: Mapping, n_edge_on: int | None):
+    """The sweep dataset from its layout and the flat (point-major) variables.
+
+    ``n_edge_on=None`` (a store's skeleton, before any chunk) leaves that attribute out.
+    """
     import xarray as xr
 
     paths, shape = list(layout["paths"]), tuple(layout["shape"])
@@ -588,8 +595,24 @@ def _assemble(layout: dict, flat: Mapping, n_edge_on: int):
         dims = tuple(paths) + ((extra,) if extra else ())
         data_vars[name] = (dims, array.reshape(shape + array.shape[1:]), dict(attrs))
     attrs = dict(layout["attrs"])
-    attrs["n_edge_on"] = int(n_edge_on)
+    if n_edge_on is None:
+        del attrs["n_edge_on"]
+    else:
+        attrs["n_edge_on"] = int(n_edge_on)
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+
+def _unwritten(layout: dict, n_q: int) -> dict[str, np.ndarray]:
+    """All-NaN flat variables for a store's skeleton, zero-strided: no memory, and zarr
+    writes no chunk that is all fill value.  Complex ones are NaN in both halves."""
+    total = int(np.prod(layout["shape"], dtype=np.int64))
+    out = {}
+    for name, *_ in layout["variables"]:
+        row = nan_variable(name, (1,), n_q)
+        if np.iscomplexobj(row):
+            row.imag = np.nan
+        out[name] = np.broadcast_to(row, (total,) + row.shape[1:])
+    return out
 
 
 # --------------------------------------------------------------------------- files
@@ -627,7 +650,11 @@ def _join_complex(ds):
         base = name[:-5]
         if part == "real" and name.endswith("_real") and f"{base}_imag" in ds:
             attrs = {k: v for k, v in var.attrs.items() if k != _COMPLEX_PART}
-            variables[base] = (var + 1j * ds[f"{base}_imag"]).assign_attrs(attrs)
+            # both halves assigned, not real + 1j * imag: that can flip the sign of a zero
+            value = np.empty(var.shape, dtype=np.complex128)
+            value.real = var.values
+            value.imag = ds[f"{base}_imag"].transpose(*var.dims).values
+            variables[base] = (var.dims, value, attrs)
         elif part == "imag" and name.endswith("_imag") and f"{base}_real" in ds:
             continue
         else:
@@ -636,6 +663,22 @@ def _join_complex(ds):
     if "mode" in out.coords:
         out = out.assign_coords(mode=out["mode"].astype(np.int64))
     return out
+
+
+def _to_disk(ds):
+    """`ds` as files store it: complex variables split, their order in an attribute."""
+    split = _split_complex(ds)
+    # NetCDF writers and zarr groups may reorder variables: keep the order for load_dataset
+    split.attrs[_ORDER_ATTR] = json.dumps(list(split.data_vars))
+    return split
+
+
+def _from_disk(ds):
+    """Inverse of :func:`_to_disk`: the variables in their order, complex ones joined."""
+    order = json.loads(ds.attrs.pop(_ORDER_ATTR, "[]"))
+    if sorted(order) == sorted(ds.data_vars):
+        ds = ds[order]
+    return _join_complex(ds)
 
 
 def _to_frame(ds):
@@ -705,10 +748,7 @@ def save_dataset(ds, path) -> Path:
     path = Path(path)
     suffix = _suffix(path)
     if suffix == ".nc":
-        split = _split_complex(ds)
-        # NetCDF writers may reorder variables: keep the order for load_dataset
-        split.attrs[_ORDER_ATTR] = json.dumps(list(split.data_vars))
-        split.to_netcdf(path)
+        _to_disk(ds).to_netcdf(path)
     else:
         _to_frame(ds).to_csv(path, index=False, float_format="%.17g")
     return path
@@ -721,9 +761,10 @@ def load_dataset(path):
     """Read a file written by :func:`save_dataset` back into a sweep dataset.
 
     NetCDF: the ``_real``/``_imag`` halves are joined into complex variables again and all
-    attributes are restored.  A ``.zarr`` sweep store (``sweep(..., out=...)``) gives the
-    same dataset as the sweep that wrote it; an unfinished store raises ``ValueError``
-    (run the sweep again with the same ``out`` to finish it).  CSV: columns whose name contains a ``.`` are the grid
+    attributes are restored.  A ``.zarr`` sweep store (``sweep(..., out=...)``), read the
+    same way, gives the same dataset as the sweep that wrote it; an unfinished store raises
+    :class:`~flexaero_sym.errors.SweepStoreError` (run the sweep again with the same ``out``
+    to finish it).  CSV: columns whose name contains a ``.`` are the grid
     dimensions (every configuration path does), ``<name>[<label>]`` columns are stacked
     back into the extra dimension (``mode`` for eigenvalues, ``angle`` for the
     deflection); there are no attributes.
@@ -745,14 +786,13 @@ def load_dataset(path):
 
     path = Path(path)
     if path.suffix.lower() == STORE_SUFFIX:
-        layout, flat, n_edge_on = executors.SweepStore.read(path)
-        return _assemble(layout, flat, n_edge_on)
+        n_edge_on = executors.SweepStore.finished(path)
+        # unconsolidated: a store whose last chunk is in but which was not finished yet
+        ds = _from_disk(xr.open_zarr(path, chunks=None, consolidated=False).load())
+        ds.attrs["n_edge_on"] = n_edge_on
+        return ds
     if _suffix(path) == ".nc":
-        ds = xr.load_dataset(path)
-        order = json.loads(ds.attrs.pop(_ORDER_ATTR, "[]"))
-        if sorted(order) == sorted(ds.data_vars):
-            ds = ds[order]
-        return _join_complex(ds)
+        return _from_disk(xr.load_dataset(path))
     frame = pd.read_csv(path)
     dims = [c for c in frame.columns if "." in c]
     if not dims:
