@@ -295,7 +295,7 @@ def test_store_of_another_sweep_is_refused(base2, tmp_path):
 
 def test_bad_executor_arguments(base2):
     grid = {"body.area": [1.0]}
-    with pytest.raises(ValueError, match="executor must be one of"):
+    with pytest.raises(fx.SweepError, match="executor must be one of"):
         fx.sweep(base2, grid, executor="threads")
     with pytest.raises(ValueError, match="scheduler= is for executor='dask'"):
         fx.sweep(base2, grid, scheduler="tcp://127.0.0.1:1")
@@ -313,7 +313,7 @@ def test_unreachable_scheduler_is_a_clear_error(base2):
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
-        with pytest.raises(RuntimeError, match=f"cannot reach the dask scheduler at tcp://127.0.0.1:{port}"):
+        with pytest.raises(fx.ExecutorError, match=f"cannot reach the dask scheduler at tcp://127.0.0.1:{port}"):
             fx.sweep(base2, {"body.area": [1.0]}, executor="dask", scheduler=f"tcp://127.0.0.1:{port}")
 
 

@@ -141,7 +141,7 @@ def test_measure_subsets(base2, grid3, ds3):
     xr.testing.assert_identical(ds.max_real_eigenvalue, ds3.max_real_eigenvalue)
     ds = fx.sweep(base2, grid3, measures=("deflection", "doc"), progress=False)
     assert set(ds.data_vars) == {"static_deflection_deg", "log10_doc"}
-    with pytest.raises(ValueError, match="unknown measure 'bogus'"):
+    with pytest.raises(fx.SweepError, match="unknown measure 'bogus'"):
         fx.sweep(base2, grid3, measures=("bogus",))
 
 
@@ -289,7 +289,7 @@ def test_bad_arguments(base2):
         fx.sweep(base2, {})
     with pytest.raises(fx.ConfigError, match="batch shape"):
         fx.sweep(base2.with_values({"body.area": np.array([1.0, 2.0])}), {"body.cd0": [1.0]})
-    with pytest.raises(ValueError, match="chunk_size"):
+    with pytest.raises(fx.SweepError, match="chunk_size"):
         fx.sweep(base2, {"body.area": [1.0]}, chunk_size=0)
     with pytest.raises(ValueError, match="backend"):
         fx.sweep(base2, {"body.area": [1.0]}, backend="fortran")
@@ -403,7 +403,7 @@ def test_parse_grid_spec(spec, expected):
     "logspace:1:2:3", "1,2,3", "",
 ])
 def test_parse_grid_spec_rejects(spec):
-    with pytest.raises(ValueError, match="grid spec"):
+    with pytest.raises(fx.SweepError, match="grid spec"):
         sweep_module.parse_grid_spec(spec)
 
 

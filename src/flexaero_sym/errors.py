@@ -22,10 +22,13 @@ __all__ = [
     "ConfigError",
     "ConfigFileNotFoundError",
     "EdgeOnError",
+    "ExecutorError",
     "FlexaeroError",
     "GenerationUnavailableError",
     "ModelNotFoundError",
+    "OptionalDependencyError",
     "SimulationError",
+    "SweepError",
     "SweepStoreError",
     "TrimError",
 ]
@@ -109,6 +112,20 @@ class EdgeOnError(FlexaeroError, ValueError):
 
 class SimulationError(FlexaeroError, RuntimeError):
     """The integrator failed (step size underflow, non-finite state, ...)."""
+
+
+class SweepError(FlexaeroError, ValueError):
+    """An invalid sweep request: a grid specification, measure, chunk size, horizon,
+    executor argument or file type (the message names which)."""
+
+
+class ExecutorError(FlexaeroError, RuntimeError):
+    """A sweep's chunks could not be evaluated where asked (an unreachable dask scheduler,
+    a worker with another generated model, a chunk never evaluated)."""
+
+
+class OptionalDependencyError(FlexaeroError, ImportError):
+    """A feature needs an optional extra that is not installed (the message says which)."""
 
 
 class SweepStoreError(FlexaeroError, ValueError):

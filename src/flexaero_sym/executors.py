@@ -66,7 +66,7 @@ import numpy as np
 
 from .chunks import COMPLEX_VARIABLES, BlasThreads, evaluate_chunk
 from .config import load_config
-from .errors import SweepStoreError
+from .errors import ExecutorError, OptionalDependencyError, SweepError, SweepStoreError
 from .models import load_model
 
 __all__ = ["DEFAULT_WORKERS", "EXECUTORS", "PROGRESS_GROUP", "STORE_FORMAT", "ZARR_FORMAT", "SweepPlan",
@@ -201,13 +201,29 @@ def run_chunk(plan: SweepPlan, chunk_id: int):
     """Evaluate one chunk in a worker process: ``(chunk_id, n_edge_on, arrays)``.
 
     The model and the base configuration are built once per process (and per plan).
+
+    Parameters
+    ----------
+    plan : SweepPlan
+    chunk_id : int
+
+    Returns
+    -------
+    (int, int, dict)
+        The chunk id, its edge-on points and its arrays
+        (:func:`flexaero_sym.chunks.evaluate_chunk`).
+
+    Raises
+    ------
+    ExecutorError
+        If this process's generated model differs from the client's (manifest hash).
     """
     model = _plan_model(plan)
     directory = str(model.directory)
     if directory not in _WORKER["manifests"]:
         _WORKER["manifests"][directory] = _manifest_hash(directory)
     if _WORKER["manifests"][directory] != plan.model_hash:
-        raise RuntimeError(
+        raise ExecutorError(
             f"worker {os.uname().nodename} pid {os.getpid()}: its generated model {directory} differs "
             f"from the client's (manifest hash); install the same flexaero-sym and generated/ on every worker")
     configs = _WORKER["configs"]
@@ -239,23 +255,44 @@ def _import_distributed():
     try:
         import distributed
     except ImportError as exc:
-        raise ImportError(f"executor='dask' needs dask.distributed, which is not installed: {DASK_HINT}") from exc
+        raise OptionalDependencyError(f"executor='dask' needs dask.distributed, which is not installed: {DASK_HINT}") from exc
     return distributed
 
 
 def check_executor(executor, scheduler, workers) -> None:
-    """Validate ``executor``, ``scheduler`` and ``workers`` before any work starts."""
+    """Validate ``executor``, ``scheduler`` and ``workers`` before any work starts.
+
+    Parameters
+    ----------
+    executor, scheduler, workers
+        As for :func:`flexaero_sym.sweep.sweep`.
+
+    Raises
+    ------
+    SweepError
+        For an unknown executor or arguments that do not go with it.
+    OptionalDependencyError
+        For ``executor="dask"`` without dask.distributed.
+
+    Examples
+    --------
+    >>> check_executor("processes", None, 2)
+    >>> check_executor("local", None, 2)
+    Traceback (most recent call last):
+    ...
+    flexaero_sym.errors.SweepError: workers= is for executor='processes' or 'dask'; 'local' runs in this process
+    """
     if executor not in EXECUTORS:
-        raise ValueError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
+        raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
     if scheduler is not None and executor != "dask":
-        raise ValueError(f"scheduler= is for executor='dask', not {executor!r}")
+        raise SweepError(f"scheduler= is for executor='dask', not {executor!r}")
     if workers is not None:
         if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-            raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+            raise SweepError(f"workers must be an integer >= 1, got {workers!r}")
         if executor == "local":
-            raise ValueError("workers= is for executor='processes' or 'dask'; 'local' runs in this process")
+            raise SweepError("workers= is for executor='processes' or 'dask'; 'local' runs in this process")
         if scheduler is not None:
-            raise ValueError("workers= sizes the default dask LocalCluster; a scheduler= cluster has its own")
+            raise SweepError("workers= sizes the default dask LocalCluster; a scheduler= cluster has its own")
     if executor == "dask":
         _import_distributed()
 
@@ -266,8 +303,24 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
 
     Results come as chunks finish (any order).  Closing the iterator early (or an
     exception in the consumer) cancels the chunks not yet started and shuts the workers
-    (and a cluster it started) down.  ``model`` and ``cfg`` are the client's, used by
-    ``"local"``.
+    (and a cluster it started) down.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+    chunk_ids : iterable of int
+    executor : {"local", "processes", "dask"}, optional
+    scheduler : str or distributed.Client, optional
+    workers : int, optional
+        As for :func:`flexaero_sym.sweep.sweep`.
+    model, cfg : optional
+        The client's model and base configuration, used by ``"local"`` (built from the
+        plan when not given).
+
+    Returns
+    -------
+    iterator of (int, int, dict)
+        As :func:`run_chunk`.
     """
     chunk_ids = [int(i) for i in chunk_ids]
     workers = DEFAULT_WORKERS if workers is None else int(workers)
@@ -277,7 +330,7 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
         return _processes(plan, chunk_ids, workers)
     if executor == "dask":
         return _dask(plan, chunk_ids, scheduler, workers)
-    raise ValueError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
+    raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
 
 
 def _local(plan, chunk_ids, model, cfg):
@@ -327,7 +380,7 @@ def _dask(plan, chunk_ids, scheduler, workers):
             try:
                 client = distributed.Client(cluster if scheduler is None else scheduler, set_as_default=False)
             except OSError as exc:  # includes the connect timeout
-                raise RuntimeError(f"cannot reach the dask scheduler at {scheduler}: {exc}") from exc
+                raise ExecutorError(f"cannot reach the dask scheduler at {scheduler}: {exc}") from exc
         token = uuid.uuid4().hex[:8]
         futures = [client.submit(run_chunk, plan, chunk_id, key=f"flexaero-chunk-{chunk_id}-{token}")
                    for chunk_id in chunk_ids]
@@ -353,7 +406,7 @@ def _import_zarr():
     try:
         import zarr
     except ImportError as exc:
-        raise ImportError(f"out= (a resumable .zarr sweep store) needs zarr: {DASK_HINT} "
+        raise OptionalDependencyError(f"out= (a resumable .zarr sweep store) needs zarr: {DASK_HINT} "
                           "or pip install zarr") from exc
     return zarr
 

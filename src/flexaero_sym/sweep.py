@@ -40,6 +40,7 @@ from . import executors
 from ._version import __version__
 from .chunks import PART_VARIABLES, nan_variable
 from .config import Config, ConfigError, _parse_path, load_config
+from .errors import ExecutorError, SweepError
 from .linear import EdgeOnError
 from .models import model_for
 
@@ -118,8 +119,8 @@ def parse_grid_spec(spec: str) -> np.ndarray:
 
     Raises
     ------
-    ValueError
-        Naming what is wrong with ``spec``.
+    SweepError
+        A ``ValueError``, naming what is wrong with ``spec``.
 
     Examples
     --------
@@ -134,7 +135,7 @@ def parse_grid_spec(spec: str) -> np.ndarray:
     """
     kinds = "linspace:a:b:n, geomspace:a:b:n, arange:a:b:step or values:v1,v2,..."
     if not isinstance(spec, str) or ":" not in spec:
-        raise ValueError(f"grid spec {spec!r}: expected {kinds}")
+        raise SweepError(f"grid spec {spec!r}: expected {kinds}")
     kind, _, rest = spec.partition(":")
     kind = kind.strip().lower()
 
@@ -142,41 +143,41 @@ def parse_grid_spec(spec: str) -> np.ndarray:
         try:
             x = float(text)
         except ValueError:
-            raise ValueError(f"grid spec {spec!r}: {what} must be a number, got {text!r}") from None
+            raise SweepError(f"grid spec {spec!r}: {what} must be a number, got {text!r}") from None
         if not math.isfinite(x):
-            raise ValueError(f"grid spec {spec!r}: {what} must be finite, got {text!r}")
+            raise SweepError(f"grid spec {spec!r}: {what} must be finite, got {text!r}")
         return x
 
     if kind == "values":
         items = [t for t in rest.split(",")]
         if not rest.strip() or any(not t.strip() for t in items):
-            raise ValueError(f"grid spec {spec!r}: values:v1,v2,... needs comma-separated numbers")
+            raise SweepError(f"grid spec {spec!r}: values:v1,v2,... needs comma-separated numbers")
         return np.array([number(t.strip(), "every value") for t in items])
     if kind not in ("linspace", "geomspace", "arange"):
-        raise ValueError(f"grid spec {spec!r}: unknown kind {kind!r}; expected {kinds}")
+        raise SweepError(f"grid spec {spec!r}: unknown kind {kind!r}; expected {kinds}")
     parts = rest.split(":")
     last = "step" if kind == "arange" else "n"
     if len(parts) != 3:
-        raise ValueError(f"grid spec {spec!r}: {kind} takes exactly 3 fields {kind}:a:b:{last}")
+        raise SweepError(f"grid spec {spec!r}: {kind} takes exactly 3 fields {kind}:a:b:{last}")
     a, b = number(parts[0], "a"), number(parts[1], "b")
     if kind == "arange":
         step = number(parts[2], "step")
         if step == 0:
-            raise ValueError(f"grid spec {spec!r}: step must be nonzero")
+            raise SweepError(f"grid spec {spec!r}: step must be nonzero")
         values = np.arange(a, b, step)
         if values.size == 0:
-            raise ValueError(f"grid spec {spec!r}: arange gives no values (b - a and step differ in sign)")
+            raise SweepError(f"grid spec {spec!r}: arange gives no values (b - a and step differ in sign)")
         if values.size > 10**8:
-            raise ValueError(f"grid spec {spec!r}: {values.size} values is too many")
+            raise SweepError(f"grid spec {spec!r}: {values.size} values is too many")
         return values.astype(float)
     try:
         n = int(parts[2])
     except ValueError:
-        raise ValueError(f"grid spec {spec!r}: n must be an integer, got {parts[2]!r}") from None
+        raise SweepError(f"grid spec {spec!r}: n must be an integer, got {parts[2]!r}") from None
     if n < 1:
-        raise ValueError(f"grid spec {spec!r}: n must be >= 1, got {n}")
+        raise SweepError(f"grid spec {spec!r}: n must be >= 1, got {n}")
     if kind == "geomspace" and (a == 0 or b == 0 or (a < 0) != (b < 0)):
-        raise ValueError(f"grid spec {spec!r}: geomspace needs nonzero a and b of the same sign")
+        raise SweepError(f"grid spec {spec!r}: geomspace needs nonzero a and b of the same sign")
     return (np.linspace if kind == "linspace" else np.geomspace)(a, b, n)
 
 
@@ -227,10 +228,10 @@ def _parts(measures) -> tuple[str, ...]:
     parts = []
     for m in measures:
         if m not in _MEASURE_PARTS:
-            raise ValueError(f"unknown measure {m!r}; expected some of {', '.join(_MEASURE_PARTS)}")
+            raise SweepError(f"unknown measure {m!r}; expected some of {', '.join(_MEASURE_PARTS)}")
         parts.extend(p for p in _MEASURE_PARTS[m] if p not in parts)
     if not parts:
-        raise ValueError("measures must name at least one measure")
+        raise SweepError("measures must name at least one measure")
     return tuple(parts)
 
 
@@ -290,7 +291,7 @@ def _nominal_horizon(model, cfg: Config, grid) -> tuple[float, str]:
         try:
             A = model.linearize(cfg.with_values(middle)).A[0]
         except EdgeOnError:
-            raise ValueError("sweep: the base configuration and the grid's middle point are both "
+            raise SweepError("sweep: the base configuration and the grid's middle point are both "
                              "edge-on; give horizon= explicitly") from None
         where = "default_horizon of the grid's middle point (the base configuration is edge-on)"
     return float(ctr.default_horizon(A)), where
@@ -419,8 +420,15 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
     ConfigError
         For an unknown grid path or an invalid grid value (naming the path), or a
         base configuration with array values.
-    ValueError
-        For unknown measures or an invalid chunk size / horizon.
+    SweepError
+        A ``ValueError``: unknown measures, an invalid chunk size / horizon or executor
+        arguments.
+    SweepStoreError
+        For an `out` store of another sweep, or a path that is not a sweep store.
+    OptionalDependencyError
+        An ``ImportError``: ``executor="dask"`` without dask, `out` without zarr.
+    ExecutorError
+        A ``RuntimeError``: an unreachable scheduler, a worker with another model.
 
     Notes
     -----
@@ -469,12 +477,12 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
             horizon_source = "given"
         horizon = float(horizon)
         if not (math.isfinite(horizon) and horizon > 0):
-            raise ValueError(f"horizon must be finite and > 0, got {horizon!r}")
+            raise SweepError(f"horizon must be finite and > 0, got {horizon!r}")
 
     if chunk_size is None:
         chunk_size = default_chunk_size(cfg.n_booms, parts, memory_budget)
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+        raise SweepError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
     chunk_size = int(min(chunk_size, total))
 
     plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=backend,
@@ -525,7 +533,7 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
             bar.close()
     if len(done) != plan.n_chunks:  # pragma: no cover - an executor that lost a chunk
         missing = sorted(set(range(plan.n_chunks)) - done)
-        raise RuntimeError(f"sweep: chunks {missing[:10]} were never evaluated")
+        raise ExecutorError(f"sweep: chunks {missing[:10]} were never evaluated")
     if store is not None:
         store.finish()
         return load_dataset(store.path)
@@ -621,7 +629,7 @@ def _unwritten(layout: dict, n_q: int) -> dict[str, np.ndarray]:
 def _suffix(path) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in SAVE_FORMATS:
-        raise ValueError(f"{path}: unsupported file type {suffix or '(none)'!r}; use "
+        raise SweepError(f"{path}: unsupported file type {suffix or '(none)'!r}; use "
                          f"{' or '.join(SAVE_FORMATS)} (NetCDF or CSV)")
     return suffix
 
@@ -700,7 +708,7 @@ def _to_frame(ds):
             columns[name] = var.values.reshape(-1)
             continue
         if len(extra) != 1:
-            raise ValueError(f"{name}: CSV takes at most one extra dimension, got {extra}")
+            raise SweepError(f"{name}: CSV takes at most one extra dimension, got {extra}")
         for label in var[extra[0]].values:
             columns[f"{name}[{label}]"] = var.sel({extra[0]: label}).values.reshape(-1)
     frame = pd.DataFrame(columns, index=index)
@@ -729,8 +737,8 @@ def save_dataset(ds, path) -> Path:
 
     Raises
     ------
-    ValueError
-        For another file extension.
+    SweepError
+        A ``ValueError``, for another file extension.
 
     Examples
     --------
@@ -796,7 +804,7 @@ def load_dataset(path):
     frame = pd.read_csv(path)
     dims = [c for c in frame.columns if "." in c]
     if not dims:
-        raise ValueError(f"{path}: no grid columns (configuration paths contain a '.')")
+        raise SweepError(f"{path}: no grid columns (configuration paths contain a '.')")
     frame = frame.set_index(dims)
     ds = xr.Dataset()
     grouped: dict[str, list[tuple[str, str]]] = {}
