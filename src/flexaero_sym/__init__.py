@@ -11,6 +11,7 @@ Examples
 """
 
 from . import controllability
+from ._version import __version__ as __version__  # the package version, re-exported
 from .config import Config, default_config, load_config, shipped_configs
 from .errors import (
     BackendUnavailableError,
@@ -32,7 +33,6 @@ from .models import Model, load_model, model_for
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep
-from ._version import __version__
 from .trim import TrimResult, trim
 
 __all__ = [

@@ -296,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("numpy", "c"), default="c")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("sweep", help="stability and static deflection (controllability on request) over a parameter grid")
+    p = sub.add_parser("sweep", help="stability and static deflection (controllability on request) over a grid")
     p.add_argument("config", help="TOML file or the name of a shipped configuration")
     p.add_argument("--grid", action="append", required=True, metavar="PATH=SPEC",
                    help="a swept configuration path and its values: linspace:a:b:n, geomspace:a:b:n, "

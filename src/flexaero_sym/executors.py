@@ -255,7 +255,8 @@ def _import_distributed():
     try:
         import distributed
     except ImportError as exc:
-        raise OptionalDependencyError(f"executor='dask' needs dask.distributed, which is not installed: {DASK_HINT}") from exc
+        raise OptionalDependencyError(
+            f"executor='dask' needs dask.distributed, which is not installed: {DASK_HINT}") from exc
     return distributed
 
 
