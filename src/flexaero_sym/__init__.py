@@ -11,18 +11,21 @@ Examples
 """
 
 from . import controllability
+from ._version import __version__ as __version__  # the package version, re-exported
 from .config import Config, default_config, load_config, shipped_configs
 from .errors import (
     BackendUnavailableError,
     ConfigError,
     ConfigFileNotFoundError,
     EdgeOnError,
+    ExecutorError,
     FlexaeroError,
     GenerationUnavailableError,
     InvalidInputError,
-    MissingDependencyError,
     ModelNotFoundError,
+    OptionalDependencyError,
     SimulationError,
+    SweepError,
     SweepStoreError,
     TrimError,
 )
@@ -33,24 +36,24 @@ from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep
 from .trim import TrimResult, trim
 
-__version__ = "0.2.0"
-
 __all__ = [
     "BackendUnavailableError",
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",
     "EdgeOnError",
+    "ExecutorError",
     "FlexaeroError",
     "GenerationUnavailableError",
     "InvalidInputError",
     "LinearModel",
-    "MissingDependencyError",
     "Model",
     "ModelNotFoundError",
+    "OptionalDependencyError",
     "SensitivityResult",
     "SimulationError",
     "SimulationResult",
+    "SweepError",
     "SweepStoreError",
     "TrimError",
     "TrimResult",

@@ -22,12 +22,14 @@ __all__ = [
     "ConfigError",
     "ConfigFileNotFoundError",
     "EdgeOnError",
+    "ExecutorError",
     "FlexaeroError",
     "GenerationUnavailableError",
     "InvalidInputError",
-    "MissingDependencyError",
     "ModelNotFoundError",
+    "OptionalDependencyError",
     "SimulationError",
+    "SweepError",
     "SweepStoreError",
     "TrimError",
 ]
@@ -97,10 +99,6 @@ class InvalidInputError(FlexaeroError, ValueError):
     """A function argument outside its domain (a configuration key raises :class:`ConfigError`)."""
 
 
-class MissingDependencyError(FlexaeroError, ImportError):
-    """An optional extra that this call needs is not installed; the message names the extra."""
-
-
 class ModelNotFoundError(FlexaeroError, LookupError):
     """No generated model for the requested boom count (and gas-surface model)."""
 
@@ -109,7 +107,11 @@ class BackendUnavailableError(FlexaeroError, RuntimeError):
     """The requested backend cannot be used here (unknown name, no C compiler, ...)."""
 
 
-class GenerationUnavailableError(MissingDependencyError):
+class OptionalDependencyError(FlexaeroError, ImportError):
+    """A feature needs an optional extra that is not installed (the message says which)."""
+
+
+class GenerationUnavailableError(OptionalDependencyError):
     """Generating a model needs the ``generate`` extra (SymPy and Jinja2)."""
 
 
@@ -119,6 +121,16 @@ class EdgeOnError(FlexaeroError, ValueError):
 
 class SimulationError(FlexaeroError, RuntimeError):
     """The integrator failed (step size underflow, non-finite state, ...)."""
+
+
+class SweepError(FlexaeroError, ValueError):
+    """An invalid sweep request: a grid specification, measure, chunk size, horizon,
+    executor argument or file type (the message names which)."""
+
+
+class ExecutorError(FlexaeroError, RuntimeError):
+    """A sweep's chunks could not be evaluated where asked (an unreachable dask scheduler,
+    a worker with another generated model, a chunk never evaluated)."""
 
 
 class SweepStoreError(FlexaeroError, ValueError):

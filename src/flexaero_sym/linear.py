@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import EdgeOnError, InvalidInputError, MissingDependencyError
+from .errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
 __all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "check_not_edge_on"]
 
@@ -101,7 +101,7 @@ class LinearModel:
         try:
             import control
         except ImportError as exc:
-            raise MissingDependencyError("to_control() needs python-control: pip install 'flexaero-sym[control]'") from exc
+            raise OptionalDependencyError("to_control() needs python-control: pip install 'flexaero-sym[control]'") from exc
         if self.batch_shape:
             raise InvalidInputError(f"to_control() needs one configuration; this model is batched {self.batch_shape}: "
                              "use .select(index) first")
