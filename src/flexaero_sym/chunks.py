@@ -18,7 +18,7 @@ import numpy as np
 
 from . import controllability as ctr
 from .errors import EdgeOnError
-from .linear import EDGE_ON_TOLERANCE
+from .linear import edge_on_booms
 
 __all__ = [
     "COMPLEX_VARIABLES",
@@ -28,18 +28,6 @@ __all__ = [
     "nan_variable",
     "openblas_thread_controls",
 ]
-
-
-def _edge_on_mask(model, cfg) -> np.ndarray:
-    """Points of a batched configuration with a boom edge-on in an atmosphere.
-
-    The same test as :func:`flexaero_sym.linear.check_not_edge_on`, as a mask.
-    """
-    p = model.parameter_array(cfg)
-    q = np.zeros(p.shape[:-1] + (model.n_q,))
-    alpha = model.boom_flow_angle(q, np.zeros_like(q), p)
-    density = p[..., model.parameter_names.index("rho")]
-    return np.any(np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE, axis=-1) & (density > 0)
 
 
 def _evaluate(model, cfg, values: dict, parts, horizon):
@@ -54,7 +42,9 @@ def _evaluate(model, cfg, values: dict, parts, horizon):
     try:
         lin = model.linearize(batch)
     except EdgeOnError:
-        ok = ~_edge_on_mask(model, batch)
+        p = model.parameter_array(batch)
+        q = np.zeros(p.shape[:-1] + (model.n_q,))
+        ok = ~edge_on_booms(model, q, q, p).any(axis=-1)
         if ok.all():  # not the edge-on case we know how to mask
             raise
         if not ok.any():

@@ -159,13 +159,10 @@ def cmd_sweep(args) -> int:
     measures = DEFAULT_MEASURES if args.measures is None else tuple(m.strip() for m in args.measures.split(","))
     cfg = config_module.load_config(args.config)
     start = time.perf_counter()
-    try:
-        ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size, measures=measures,
-                   progress=False if args.no_progress else None, horizon=args.horizon,
-                   executor=args.executor, scheduler=args.scheduler, workers=args.workers,
-                   out=args.out if store else None)
-    except ImportError as exc:  # executor dask / a .zarr store without the optional extra
-        raise CommandError(str(exc)) from None
+    ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size, measures=measures,
+               progress=False if args.no_progress else None, horizon=args.horizon,
+               executor=args.executor, scheduler=args.scheduler, workers=args.workers,
+               out=args.out if store else None)
     seconds = time.perf_counter() - start
     if not store:
         save_dataset(ds, args.out)

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InvalidInputError, TrimError
-from .linear import assemble
+from .linear import assemble, edge_on_booms
 
 __all__ = ["TrimResult", "solve_equilibrium", "validate_newton_options"]
 
@@ -81,13 +81,11 @@ def _unbatch(value, batch):
 
 def _edge_on_note(model, theta, p) -> str:
     """Explain a failure next to an edge-on boom, where the flat-plate loads have a kink."""
-    if p[model.parameter_names.index("rho")] == 0.0:
-        return ""
-    alpha = model.boom_flow_angle(theta, np.zeros_like(theta), p)
-    near = np.flatnonzero(np.abs(np.sin(alpha)) < _EDGE_ON_NEAR)
+    near = np.flatnonzero(edge_on_booms(model, theta, np.zeros_like(theta), p, tolerance=_EDGE_ON_NEAR))
     if near.size == 0:
         return ""
     boom = int(near[0])
+    alpha = model.boom_flow_angle(theta, np.zeros_like(theta), p)
     return (f". booms[{boom}] (boom {boom + 1}) is edge-on to the flow there (flow angle "
             f"{np.degrees(alpha[boom]):.3g} deg): the flat-plate loads have a kink (|sin alpha|) "
             "or a jump (the lift's sgn(sin alpha)) at zero flow angle, so the equilibrium may sit "

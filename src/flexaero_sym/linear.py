@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
-__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "check_not_edge_on"]
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "check_not_edge_on", "edge_on_booms"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -120,21 +120,39 @@ def _reciprocal_condition(A: np.ndarray) -> np.ndarray:
     return s[..., -1] / s[..., 0]
 
 
-def check_not_edge_on(model, q, qd, p, density) -> None:
-    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0.
+def edge_on_booms(model, q, qd, p, tolerance: float = EDGE_ON_TOLERANCE) -> np.ndarray:
+    """Mask (..., N) of the booms edge-on to the flow (``|sin α| < tolerance``) while ρ > 0.
 
-    Only for gas-surface models with a kink there (the paper's ``|sin α|``); the exact
-    two-sided plate models are smooth at α = 0.
+    All false for gas-surface models that are smooth at α = 0 (the exact two-sided plates);
+    true only where the paper's ``|sin α|`` kink makes the loads non-differentiable. The one
+    edge-on test of the package (linearization, sweeps, trim diagnostics).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> model = fx.load_model(2)
+    >>> p = model.parameter_array(fx.default_config().with_values({"booms[0].neutral_angle": 180.0}))
+    >>> edge_on_booms(model, np.zeros(3), np.zeros(3), p).tolist()
+    [True, False]
     """
-    if not model.manifest.get("edge_on_singular", True):
-        return
     alpha = model.boom_flow_angle(q, qd, p)
-    edge_on = (np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE) & (np.asarray(density)[..., None] > 0)
+    if not model.manifest.get("edge_on_singular", True):
+        return np.zeros(alpha.shape, dtype=bool)
+    density = np.asarray(p)[..., model.parameter_names.index("rho")]
+    return (np.abs(np.sin(alpha)) < tolerance) & (density[..., None] > 0)
+
+
+def check_not_edge_on(model, q, qd, p) -> None:
+    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0 (see :func:`edge_on_booms`)."""
+    edge_on = edge_on_booms(model, q, qd, p)
     if np.any(edge_on):
-        boom = int(np.argwhere(edge_on)[0][-1])
+        index = tuple(np.argwhere(edge_on)[0])
+        boom = int(index[-1])
+        alpha = model.boom_flow_angle(q, qd, p)[index]
         raise EdgeOnError(
             f"booms[{boom}].neutral_angle (boom {boom + 1}): the boom is edge-on to the flow "
-            f"(flow angle {np.degrees(alpha[edge_on][0]):.6g} deg); the flat-plate aerodynamics "
+            f"(flow angle {np.degrees(alpha):.6g} deg); the flat-plate aerodynamics "
             "has a kink there (|sin alpha|) and cannot be linearized. Move the boom off 0/180 deg, "
             "or set atmosphere.density = 0 for free space.")
 

@@ -400,13 +400,12 @@ class Model:
         if point not in ("neutral", "trim"):
             raise InvalidInputError(f"point must be 'neutral' or 'trim', got {point!r}")
         p = self.parameter_array(cfg)
-        density = p[..., self.parameter_names.index("rho")]
         if point == "neutral":
             q = np.zeros(p.shape[:-1] + (self.n_q,))
-            check_not_edge_on(self, q, np.zeros_like(q), p, density)
+            check_not_edge_on(self, q, np.zeros_like(q), p)
             return assemble(self, q, p)
         result = solve_equilibrium(self, p)
-        check_not_edge_on(self, result.theta, np.zeros_like(result.theta), p, density)
+        check_not_edge_on(self, result.theta, np.zeros_like(result.theta), p)
         lin = assemble(self, result.theta, p, qdd=np.zeros_like(result.theta))
         lin.info.update(point="trim", trim_iterations=result.iterations,
                         trim_residual=result.residual, trim_pinned_hub=result.pinned_hub)

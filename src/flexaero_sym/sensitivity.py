@@ -123,7 +123,7 @@ def eigenvalue_sensitivities(cfg, backend: str | None = None) -> SensitivityResu
     n = model.n_q
     q = np.zeros(n)
     zero = np.zeros(n)
-    check_not_edge_on(model, q, zero, p, p[model.parameter_names.index("rho")])
+    check_not_edge_on(model, q, zero, p)
     mass = model.mass_matrix(q, p)
     qdd = np.linalg.solve(mass, model.forcing(q, zero, 0.0, p))
     stiffness = model.jacobian_q(q, zero, qdd, 0.0, p)

@@ -41,6 +41,7 @@ from ._version import __version__
 from .chunks import PART_VARIABLES, nan_variable
 from .config import Config, ConfigError, _parse_path, load_config
 from .errors import ExecutorError, SweepError
+from .gas_surface import GAS_SURFACE_MODELS
 from .linear import EdgeOnError
 from .models import model_for
 
@@ -90,12 +91,7 @@ _COMPLEX_PART = "flexaero_complex_part"  # attribute marking the real/imag halve
 _ORDER_ATTR = "flexaero_variable_order"  # file attribute: the data variables in order
 _EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle"}
 
-_GAS_SURFACE_INFO = {
-    "energy_accommodation": ("1", "energy accommodation coefficient alpha_E"),
-    "normal_accommodation": ("1", "normal momentum accommodation sigma_N"),
-    "tangential_accommodation": ("1", "tangential momentum accommodation sigma_T"),
-    "wall_temperature_ratio": ("1", "wall to free-stream temperature ratio T_w/T_inf"),
-}
+_GAS_SURFACE_INFO = {i.key: ("1", i.description) for model in GAS_SURFACE_MODELS.values() for i in model.inputs}
 
 
 # --------------------------------------------------------------------------- grid
@@ -329,7 +325,7 @@ def _coordinate_attrs(model, path: str) -> dict:
     return {"units": units, "long_name": name, "path": path}
 
 
-def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DEFAULT_MEASURES,
+def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=DEFAULT_MEASURES,
           horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1,
           executor="local", scheduler=None, workers=None, out=None, callback=None):
     """Evaluate stability and static deflection (controllability on request) over a grid.
@@ -346,7 +342,8 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
         ``+theta``, ``2k+1`` at ``-theta``).  The grid is the outer product; the
         mapping's order is the order of the dimensions.
     backend : {"c", "numpy"}, optional
-        Kernel backend of :func:`load_model` (default ``"c"``).
+        Kernel backend (default: C where a compiler exists, else NumPy; see
+        :func:`flexaero_sym.models.default_backend`).
     chunk_size : int, optional
         Grid points evaluated together; default :func:`default_chunk_size` (from N,
         the measures and `memory_budget`).  Results do not depend on it.
@@ -485,7 +482,7 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=DE
         raise SweepError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
     chunk_size = int(min(chunk_size, total))
 
-    plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=backend,
+    plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=model.backend,
                                      chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads)
     layout = _layout(model, cfg, plan, horizon_source)
     store = None
