@@ -22,7 +22,8 @@ from pathlib import Path
 import jinja2
 import sympy as sp
 
-from . import GENERATOR_VERSION, aero, latex, linearize
+from . import GENERATOR_VERSION, aero, fused, latex, linearize
+from .lowering import lower
 from . import model as model_module
 from .backends.c.printer import ModelCPrinter
 from .backends.python.printer import ModelNumPyPrinter
@@ -42,6 +43,9 @@ class FunctionSpec:
     # then known without deriving it, (n_params or N_Q,) + that function's shape.
     derivative_of: str | None = None
     by: str | None = None
+    # A fused kernel writes several arrays (FUSED_OUTPUTS) in one pass, with the solve by
+    # M inside it (see fused.py).
+    fused: bool = False
 
 
 FUNCTIONS = (
@@ -58,6 +62,10 @@ FUNCTIONS = (
     FunctionSpec("hub_force", "Aerodynamic force [F_x, F_z] on the hub, inertial axes, N.", ("q", "p")),
     FunctionSpec("body_positions", "Centres of mass of hub (row 0) and booms relative to the hub centre, m.",
                  ("q", "p")),
+    FunctionSpec("linearization", "Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve "
+                 "with M inside.", ("q", "p"), fused=True),
+    FunctionSpec("rhs", "Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside).",
+                 ("x", "u", "p"), fused=True),
     FunctionSpec("mass_matrix_dq", "dM_jk/d(theta_i), indexed [i, j, k].", ("q", "p"), "mass_matrix", "q"),
     FunctionSpec("mass_matrix_dp", "dM/dp_i for every parameter, indexed [i, j, k].", ("q", "p"),
                  "mass_matrix", "p"),
@@ -86,6 +94,7 @@ ARGUMENT_TEXT = {
     "qdd": "sequence of N_Q angular accelerations, rad/s^2",
     "u": "wheel torque on the hub, N m",
     "p": "sequence of N_PARAMS parameters in PARAMETERS order",
+    "x": "sequence of 2 N_Q state entries (theta, then theta_dot), rad and rad/s",
 }
 
 
@@ -124,68 +133,49 @@ def _flatten(nested):
     return [e for p, _ in parts for e in p], shape
 
 
-def _postorder(roots, rhs_of):
-    """Dependency-first order of the assignments reachable from ``roots`` (iterative DFS)."""
-    order, done = [], set()
-    for root in roots:
-        if root in done:
-            continue
-        stack = [(root, False)]
-        while stack:
-            s, expanded = stack.pop()
-            if expanded:
-                order.append(s)
-                continue
-            if s in done:
-                continue
-            done.add(s)
-            stack.append((s, True))
-            deps = sorted(rhs_of[s].free_symbols & rhs_of.keys(), key=lambda t: t.name, reverse=True)
-            stack.extend((t, False) for t in deps if t not in done)
-    return order
-
-
-def lower(model, outputs):
-    """Assignments (symbol, expr) in dependency order and the reduced outputs."""
-    g = model.graph
-    named = g.closure(outputs)
-    exprs = [g.definitions[s] for s in named] + list(outputs)
-    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="canonical")
-    rhs_of = dict(replacements)
-    rhs_of.update(zip(named, reduced[: len(named)]))
-    out = reduced[len(named):]
-    roots = named + sorted({s for e in out for s in e.free_symbols if s in rhs_of}, key=lambda t: t.name)
-    order = _postorder(roots, rhs_of)
-    return [(s, rhs_of[s]) for s in order], out
-
-
 def _lowered_functions(model, specs):
     """Lower the emitted functions ``specs`` of ``model`` (derivatives only where needed)."""
     jac = linearize.jacobians(model)
     if any(spec.derivative_of for spec in specs):
         jac.update(linearize.parameter_jacobians(model, jac))
-    arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": (model.u,), "p": model.parameters}
+    arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": (model.u,), "p": model.parameters,
+                   "x": model.q + model.qd}
     lowered = []
     for spec in specs:
-        entries, shape = _flatten(_outputs(model, jac, spec.name))
-        assignments, out = lower(model, entries)
+        if spec.fused:
+            assignments, out, arrays = fused.lower(model, jac, spec.name)
+            shape = arrays[0][1]
+        else:
+            entries, shape = _flatten(_outputs(model, jac, spec.name))
+            assignments, out = lower(model, entries)
+            arrays = [("out", shape)]
         ops = sum(sp.count_ops(rhs) for _, rhs in assignments) + sum(sp.count_ops(e) for e in out)
         used = set().union(*(rhs.free_symbols for _, rhs in assignments), *(e.free_symbols for e in out))
         loads = [(a, i, s.name) for a in spec.args for i, s in enumerate(arg_symbols[a]) if s in used]
         lowered.append({
             "spec": spec, "shape": shape, "assignments": assignments, "outputs": out,
-            "op_count": int(ops), "loads": loads, "arg_symbols": arg_symbols,
+            "op_count": int(ops), "loads": loads, "arg_symbols": arg_symbols, "arrays": arrays,
         })
     return lowered
 
 
 def _render_functions(lowered, printer, n_q, n_params):
-    strides = {"q": n_q, "qd": n_q, "qdd": n_q, "u": 1, "p": n_params}
+    strides = {"q": n_q, "qd": n_q, "qdd": n_q, "u": 1, "p": n_params, "x": 2 * n_q}
     rendered = []
     for fn in lowered:
         spec, shape = fn["spec"], fn["shape"]
         printed = [printer.doprint(e) for e in fn["outputs"]]
         indices = itertools.product(*map(range, shape))
+        arrays, start = [], 0
+        for name, array_shape in fn["arrays"]:
+            size = math.prod(array_shape)
+            entries = fn["outputs"][start:start + size]
+            arrays.append({"name": name, "shape": array_shape, "size": size,
+                           "flat_outputs": list(enumerate(printed[start:start + size])),
+                           "outputs": [(idx, code) for idx, code, e in zip(
+                               itertools.product(*map(range, array_shape)), printed[start:start + size], entries)
+                               if e != 0]})
+            start += size
         rendered.append({
             "name": spec.name,
             "summary": spec.summary,
@@ -202,6 +192,8 @@ def _render_functions(lowered, printer, n_q, n_params):
             "assignments": [(s.name, printer.doprint(rhs)) for s, rhs in fn["assignments"]],
             "outputs": [(idx, code) for idx, code, e in zip(indices, printed, fn["outputs"]) if e != 0],
             "flat_outputs": list(enumerate(printed)),
+            "arrays": arrays,
+            "fused": spec.fused,
             "op_count": fn["op_count"],
         })
     return rendered
@@ -248,12 +240,16 @@ def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix) -> dic
             leading = len(model.q) if spec.by == "q" else len(model.parameters)
             shape = (leading,) + shapes[spec.derivative_of]
         dp = spec.derivative_of is not None
-        functions.append({
+        entry = {
             "name": spec.name, "args": list(spec.args), "shape": list(shape),
             "c_symbol": f"{prefix}_{spec.name}",
             "c_source": f"{prefix}_dp.c" if dp else f"{prefix}.c",
             "python_module": SENSITIVITY_MODULE if dp else "__init__",
-        })
+        }
+        if spec.fused:
+            entry["outputs"] = [{"name": name, "shape": list(array_shape)}
+                                for name, array_shape in fused.output_arrays(spec.name, len(model.q))]
+        functions.append(entry)
     return {
         "n_booms": n_booms,
         "n_q": n_booms + 1,

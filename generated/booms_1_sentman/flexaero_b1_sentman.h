@@ -12,12 +12,15 @@
 //   boom_force                122
 //   hub_force                  12
 //   body_positions             17
-//   total                    1666
+//   linearization             898
+//   rhs                       269
+//   total                    2833
 #ifndef FLEXAERO_B1_SENTMAN_H
 #define FLEXAERO_B1_SENTMAN_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); u: (P,); p: (P, 25); out: (P, <shape>).
+// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 25); out: (P, <shape>).
+// Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 2, 2)
 void flexaero_b1_sentman_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -39,5 +42,9 @@ void flexaero_b1_sentman_boom_force(long P, const double *in_q, const double *in
 void flexaero_b1_sentman_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 2, 2)
 void flexaero_b1_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 4, 4) B: (P, 4, 1) F0: (P, 4)
+void flexaero_b1_sentman_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside). xdot: (P, 4)
+void flexaero_b1_sentman_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 
 #endif

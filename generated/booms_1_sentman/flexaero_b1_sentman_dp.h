@@ -13,7 +13,8 @@
 #define FLEXAERO_B1_SENTMAN_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); u: (P,); p: (P, 25); out: (P, <shape>).
+// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 25); out: (P, <shape>).
+// Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
 void flexaero_b1_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);

@@ -12,12 +12,15 @@
 //   boom_force                166
 //   hub_force                  12
 //   body_positions             32
-//   total                    2573
+//   linearization            1599
+//   rhs                       440
+//   total                    4612
 #ifndef FLEXAERO_B2_H
 #define FLEXAERO_B2_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); u: (P,); p: (P, 34); out: (P, <shape>).
+// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 34); out: (P, <shape>).
+// Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 3, 3)
 void flexaero_b2_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -39,5 +42,9 @@ void flexaero_b2_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_b2_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 3, 2)
 void flexaero_b2_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 6, 6) B: (P, 6, 1) F0: (P, 6)
+void flexaero_b2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside). xdot: (P, 6)
+void flexaero_b2_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 
 #endif

@@ -13,7 +13,8 @@
 #define FLEXAERO_B2_SENTMAN_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); u: (P,); p: (P, 36); out: (P, <shape>).
+// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 36); out: (P, <shape>).
+// Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
 void flexaero_b2_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);

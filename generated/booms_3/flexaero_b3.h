@@ -12,12 +12,15 @@
 //   boom_force                247
 //   hub_force                  12
 //   body_positions             47
-//   total                    3903
+//   linearization            2576
+//   rhs                       662
+//   total                    7141
 #ifndef FLEXAERO_B3_H
 #define FLEXAERO_B3_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 4); u: (P,); p: (P, 45); out: (P, <shape>).
+// q, qd, qdd: (P, 4); x: (P, 8); u: (P,); p: (P, 45); out: (P, <shape>).
+// Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 4, 4)
 void flexaero_b3_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -39,5 +42,9 @@ void flexaero_b3_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_b3_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 4, 2)
 void flexaero_b3_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 8, 8) B: (P, 8, 1) F0: (P, 8)
+void flexaero_b3_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside). xdot: (P, 8)
+void flexaero_b3_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 
 #endif

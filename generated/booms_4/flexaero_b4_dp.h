@@ -13,7 +13,8 @@
 #define FLEXAERO_B4_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); u: (P,); p: (P, 56); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 56); out: (P, <shape>).
+// Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
 void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);

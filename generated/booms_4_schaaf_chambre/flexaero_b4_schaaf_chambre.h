@@ -12,12 +12,15 @@
 //   boom_force                427
 //   hub_force                  12
 //   body_positions             62
-//   total                    6336
+//   linearization            4099
+//   rhs                      1000
+//   total                   11435
 #ifndef FLEXAERO_B4_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B4_SCHAAF_CHAMBRE_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); u: (P,); p: (P, 59); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 59); out: (P, <shape>).
+// Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 5, 5)
 void flexaero_b4_schaaf_chambre_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -39,5 +42,9 @@ void flexaero_b4_schaaf_chambre_boom_force(long P, const double *in_q, const dou
 void flexaero_b4_schaaf_chambre_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 5, 2)
 void flexaero_b4_schaaf_chambre_body_positions(long P, const double *in_q, const double *in_p, double *out);
+// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 10, 10) B: (P, 10, 1) F0: (P, 10)
+void flexaero_b4_schaaf_chambre_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside). xdot: (P, 10)
+void flexaero_b4_schaaf_chambre_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 
 #endif

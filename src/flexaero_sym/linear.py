@@ -1,7 +1,13 @@
 """Linear models about an operating point: A, B, F0, eigenvalues, static deflection.
 
-The generated kernels give the pieces M, f, ∂(f − M θ̈)/∂θ, ∂f/∂θ̇, ∂f/∂u; this module
-solves with M numerically (one batched Cholesky for all right-hand sides) and assembles
+Two routes give the same ``A``, ``B``, ``F0`` to round-off:
+
+* :func:`assemble_fused` (every linearization about θ̇ = 0 with θ̈_op = M⁻¹ f): the fused
+  generated kernel ``linearization`` evaluates M, f and the Jacobian pieces in one pass,
+  solves with M (Cholesky) inside and writes the arrays directly;
+* :func:`assemble` from the separate kernels M, f, ∂(f − M θ̈)/∂θ, ∂f/∂θ̇, ∂f/∂u, solving
+  with M here (one batched Cholesky for all right-hand sides) — the reference the fused
+  kernel is tested against, and the route for a given θ̈ (trim: θ̈ = 0):
 
     A = [[0, I], [M⁻¹ ∂E/∂θ, M⁻¹ ∂f/∂θ̇]],  B = [0; M⁻¹ ∂f/∂u],  F0 = [0; θ̈_op].
 """
@@ -14,7 +20,7 @@ import numpy as np
 
 from .errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
-__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "check_not_edge_on", "edge_on_booms"]
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "check_not_edge_on", "edge_on_booms"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -201,6 +207,27 @@ def _spd_inverse(mass: np.ndarray) -> np.ndarray:
             out[..., i, j] = s
             out[..., j, i] = s
     return out
+
+
+def assemble_fused(model, q, p) -> LinearModel:
+    """Linear model about angles ``q`` (rates zero, θ̈_op = M⁻¹ f) from the fused kernel.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> model = fx.load_model(2)
+    >>> p = model.parameter_array(fx.default_config())
+    >>> fused, separate = assemble_fused(model, np.zeros(3), p), assemble(model, np.zeros(3), p)
+    >>> bool(np.allclose(fused.A, separate.A, rtol=1e-12, atol=0.0))
+    True
+    """
+    q, p = np.asarray(q, dtype=np.float64), np.asarray(p, dtype=np.float64)
+    batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
+    q = np.broadcast_to(q, batch + q.shape[-1:])
+    A, B, F0 = model.linearization(q, p)
+    x_op = np.concatenate([q, np.zeros_like(q)], axis=-1)
+    return LinearModel(A, B, F0, x_op, model.state_names)
 
 
 def assemble(model, q, p, qdd=None) -> LinearModel:

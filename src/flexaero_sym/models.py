@@ -39,7 +39,7 @@ from . import generation
 from .equilibrium import solve_equilibrium
 from .errors import BackendUnavailableError, InvalidInputError, ModelNotFoundError
 from .generation import cache_dir, validate_boom_count
-from .linear import assemble, check_not_edge_on
+from .linear import assemble, assemble_fused, check_not_edge_on
 
 __all__ = [
     "BACKENDS", "Model", "available_boom_counts", "compile_c", "default_backend", "find_model_dir",
@@ -49,7 +49,7 @@ __all__ = [
 BACKENDS = ("c", "numpy")
 C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
 # Argument kinds of the generated functions and whether each is a vector (last axis).
-_VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True}
+_VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True, "x": True}
 
 
 def _compiler() -> str:
@@ -178,6 +178,35 @@ class _NumpyKernels:
         return fn(*[np.moveaxis(a, -1, 0) if _VECTOR_ARGS[kind] else a
                     for kind, a in zip(function["args"], args)])
 
+    def fused(self, function: dict, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
+        """Evaluate a fused kernel into the arrays ``outs`` (one per manifest output)."""
+        results = self(function, args)
+        for out, result in zip(outs, results if len(outs) > 1 else (results,)):
+            out[...] = result
+
+    def bind_rhs(self, function: dict, u: np.ndarray, p: np.ndarray):
+        fn = getattr(self._module(function["python_module"]), function["name"])
+
+        def rhs(x, out):
+            out[...] = fn(x.T, u, p.T)
+        return rhs
+
+
+def _point_stride(out: np.ndarray, batch: tuple, inner: tuple) -> int:
+    """Doubles between consecutive points of ``out``, which a fused C kernel writes in place.
+
+    Each point's block must be C-contiguous; a 1-D batch may have any positive stride (a
+    slice of a larger buffer), a multi-dimensional one must be contiguous as a whole.
+    """
+    block = int(np.prod(inner, dtype=np.int64))
+    if out.strides[len(batch):] != np.empty(inner).strides or (len(batch) > 1 and not out.flags.c_contiguous):
+        raise InvalidInputError(f"out: each point's block {inner} must be C-contiguous (strides {out.strides})")
+    if len(batch) != 1:
+        return block
+    if out.strides[0] <= 0 or out.strides[0] % 8:
+        raise InvalidInputError(f"out: the point stride must be a positive multiple of 8 bytes, got {out.strides[0]}")
+    return out.strides[0] // 8
+
 
 class _CKernels:
     """Calls the compiled C kernels over contiguous (P, ...) arrays."""
@@ -201,21 +230,45 @@ class _CKernels:
             library = self._library(function.get("c_source", self.default_source))
             c_function = getattr(library, function["c_symbol"])
             c_function.restype = None
-            c_function.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (len(function["args"]) + 1)
+            # Fused kernels: a pointer and a point stride per output array.
+            outputs = [ctypes.c_void_p, ctypes.c_long] * len(function["outputs"]) if "outputs" in function \
+                else [ctypes.c_void_p]
+            c_function.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * len(function["args"]) + outputs
             self.functions[name] = c_function
         return self.functions[name]
 
-    def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
+    @staticmethod
+    def _inputs(function: dict, args: list[np.ndarray]):
         batch = np.broadcast_shapes(*[a.shape[:-1] if _VECTOR_ARGS[k] else a.shape
                                       for k, a in zip(function["args"], args)])
-        points = int(np.prod(batch, dtype=np.int64))
         flat = []
         for kind, a in zip(function["args"], args):
             shape = batch + a.shape[-1:] if _VECTOR_ARGS[kind] else batch
             flat.append(np.ascontiguousarray(np.broadcast_to(a, shape), dtype=np.float64))
+        return batch, int(np.prod(batch, dtype=np.int64)), flat
+
+    def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
+        batch, points, flat = self._inputs(function, args)
         out = np.empty(batch + tuple(function["shape"]))
         self._function(function)(points, *[a.ctypes.data for a in flat], out.ctypes.data)
         return out
+
+    def fused(self, function: dict, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
+        """Evaluate a fused kernel straight into ``outs`` (each at its own point stride)."""
+        batch, points, flat = self._inputs(function, args)
+        pointers = []
+        for out, spec in zip(outs, function["outputs"]):
+            pointers += [out.ctypes.data, _point_stride(out, batch, tuple(spec["shape"]))]
+        self._function(function)(points, *[a.ctypes.data for a in flat], *pointers)
+
+    def bind_rhs(self, function: dict, u: np.ndarray, p: np.ndarray):
+        c_function = self._function(function)
+        points, stride = u.shape[0], function["outputs"][0]["shape"][0]
+        fixed = (u, p)  # the closure owns the arrays behind the pointers it passes
+
+        def rhs(x, out):
+            c_function(points, x.ctypes.data, fixed[0].ctypes.data, fixed[1].ctypes.data, out.ctypes.data, stride)
+        return rhs
 
 
 def compile_c(source: Path) -> Path:
@@ -278,7 +331,8 @@ class Model:
         self.parameters = self.manifest["parameters"]
         self.state_names = tuple(self.manifest["state_names"])
         self._functions = {f["name"]: f for f in self.manifest["functions"]}
-        self._vector_length = {"q": self.n_q, "qd": self.n_q, "qdd": self.n_q, "p": len(self.parameters)}
+        self._vector_length = {"q": self.n_q, "qd": self.n_q, "qdd": self.n_q, "p": len(self.parameters),
+                               "x": 2 * self.n_q}
         if backend == "numpy":
             self._kernels = _NumpyKernels(self.directory)
         elif backend == "c":
@@ -297,6 +351,11 @@ class Model:
     def call(self, name: str, *args) -> np.ndarray:
         """Evaluate the generated function ``name`` (see docs/CONTRACT.md) on batched arrays."""
         function = self._functions[name]
+        return self._kernels(function, self._checked(function, args))
+
+    def _checked(self, function: dict, args) -> list[np.ndarray]:
+        """``args`` as float64 arrays, their vector lengths checked against the manifest."""
+        name = function["name"]
         if len(args) != len(function["args"]):
             raise TypeError(f"{name} takes {function['args']}, got {len(args)} arguments")
         arrays = [np.asarray(a, dtype=np.float64) for a in args]
@@ -306,7 +365,7 @@ class Model:
             if expected is not None and (a.ndim == 0 or a.shape[-1] != expected):
                 raise InvalidInputError(f"{name}: argument {kind!r} needs {expected} entries on its last axis, "
                                  f"got shape {a.shape}")
-        return self._kernels(function, arrays)
+        return arrays
 
     def mass_matrix(self, q, p):
         """Mass matrix ``M(θ)`` of ``M θ̈ = f``, (..., n, n), symmetric positive definite."""
@@ -359,6 +418,96 @@ class Model:
                 f"was generated for {self.manifest.get('gas_surface')!r}")
         return cfg.parameter_array(self.parameters)
 
+    def _fused(self, name: str, args: list, out):
+        """Run the fused kernel ``name`` into ``out`` (allocated when ``None``); the arrays."""
+        function = self._functions[name]
+        arrays = self._checked(function, args)
+        batch = np.broadcast_shapes(*[a.shape[:-1] if _VECTOR_ARGS[k] else a.shape
+                                      for k, a in zip(function["args"], arrays)])
+        shapes = [batch + tuple(spec["shape"]) for spec in function["outputs"]]
+        if out is None:
+            out = [np.empty(shape) for shape in shapes]
+        else:
+            out = list(out) if isinstance(out, (list, tuple)) else [out]
+            for array, shape, spec in zip(out, shapes, function["outputs"]):
+                if not isinstance(array, np.ndarray) or array.shape != shape or array.dtype != np.float64:
+                    raise InvalidInputError(f"out: {name} writes {spec['name']} as float64 of shape {shape}, "
+                                            f"got {getattr(array, 'shape', type(array).__name__)}")
+        self._kernels.fused(function, arrays, out)
+        return out
+
+    def linearization(self, q, p, out=None):
+        """Fused ``A, B, F0`` about ``(θ = q, θ̇ = 0, u = 0)`` in one kernel pass.
+
+        One pass over the shared intermediates computes M, f and the Jacobian pieces, solves
+        with M (Cholesky, inside the kernel; θ̈_op = M⁻¹ f feeds ∂E/∂θ) and writes the
+        arrays; the same values as :func:`flexaero_sym.linear.assemble` from the separate
+        kernels, to round-off.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., N+1)
+        p : array_like, shape (..., n_params)
+        out : (A, B, F0), optional
+            float64 arrays of shapes (..., 2n, 2n), (..., 2n, 1), (..., 2n) to write into;
+            the C kernel writes them in place at any point stride (e.g. slices of larger
+            buffers) as long as each point's block is contiguous.
+
+        Returns
+        -------
+        A, B, F0 : ndarray
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexaero_sym as fx
+        >>> model = fx.load_model(2)
+        >>> A, B, F0 = model.linearization(np.zeros(3), model.parameter_array(fx.default_config()))
+        >>> A.shape, B.shape, F0.shape
+        ((6, 6), (6, 1), (6,))
+        """
+        return tuple(self._fused("linearization", [q, p], out))
+
+    def rhs(self, x, u, p, out=None):
+        """Fused state derivative ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` (Cholesky inside), (..., 2n).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexaero_sym as fx
+        >>> model = fx.load_model(2)
+        >>> p = model.parameter_array(fx.default_config())
+        >>> x = np.array([0.0, 0.1, -0.1, 0.0, 0.0, 0.0])
+        >>> bool(np.allclose(model.rhs(x, 0.0, p)[3:], model.accelerations(x[:3], x[3:], 0.0, p)))
+        True
+        """
+        return self._fused("rhs", [x, u, p], out)[0]
+
+    def bind_rhs(self, u, p):
+        """The fused right-hand side for fixed torques and parameters, as a fast ``rhs(x, out)``.
+
+        For integrators that call it many times on the same P members: the arguments are
+        checked once here, and each call then only passes pointers. ``x`` and ``out`` must
+        be C-contiguous float64 arrays of shape (P, 2n); ``u`` (P,) and ``p`` (P, n_params)
+        are kept alive by the returned function.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexaero_sym as fx
+        >>> model = fx.load_model(2)
+        >>> p = model.parameter_array(fx.default_config())[None, :]
+        >>> rhs, out = model.bind_rhs(np.zeros(1), p), np.empty((1, 6))
+        >>> rhs(np.zeros((1, 6)), out); bool(np.allclose(out, model.rhs(np.zeros(6), 0.0, p)))
+        True
+        """
+        u = np.ascontiguousarray(u, dtype=np.float64)
+        p = np.ascontiguousarray(p, dtype=np.float64)
+        if u.ndim != 1 or p.shape != (u.shape[0], len(self.parameters)):
+            raise InvalidInputError(f"bind_rhs: u must have shape (P,) and p (P, {len(self.parameters)}), "
+                                    f"got {u.shape} and {p.shape}")
+        return self._kernels.bind_rhs(self._functions["rhs"], u, p)
+
     def accelerations(self, q, qd, u, p):
         """``θ̈ = M⁻¹ f`` of the nonlinear model (solved numerically, batched), (..., n)."""
         mass = self.mass_matrix(q, p)
@@ -403,7 +552,8 @@ class Model:
         if point == "neutral":
             q = np.zeros(p.shape[:-1] + (self.n_q,))
             check_not_edge_on(self, q, np.zeros_like(q), p)
-            return assemble(self, q, p)
+            # Models generated before the fused kernels existed (user cache) use the pieces.
+            return assemble_fused(self, q, p) if "linearization" in self._functions else assemble(self, q, p)
         result = solve_equilibrium(self, p)
         check_not_edge_on(self, result.theta, np.zeros_like(result.theta), p)
         lin = assemble(self, result.theta, p, qdd=np.zeros_like(result.theta))
