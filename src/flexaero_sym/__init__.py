@@ -32,12 +32,14 @@ from .errors import (
 from .linear import LinearModel
 from .models import Model, load_model, model_for
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
+from .ensemble import BatchSimulationResult
 from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep
 from .trim import TrimResult, trim
 
 __all__ = [
     "BackendUnavailableError",
+    "BatchSimulationResult",
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",

@@ -44,10 +44,11 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .errors import InvalidInputError, SimulationError
+from .ensemble import BatchSimulationResult, simulate_batch
+from .errors import EdgeOnError, InvalidInputError, SimulationError, TrimError
 from .models import model_for
 
-__all__ = ["LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
+__all__ = ["BatchSimulationResult", "LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
            "energies", "simulate"]
 
 # First-derivative central stencil of order 8 (offsets -4..4) and its step.
@@ -457,15 +458,22 @@ def _check_progress(progress, t_end, max_nfev, model, p):
 
 def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend=None, t_eval=None,
              method="DOP853", linear_point="neutral", max_nfev=20_000_000) -> SimulationResult:
-    """Integrate the nonlinear equations of motion of one configuration.
+    """Integrate the nonlinear equations of motion of one configuration, or of a batch.
+
+    A batched ``cfg`` (1-D array values, :meth:`Config.with_values`) or an ``x0`` of shape
+    (P, 2N+2) integrates all P members together (:func:`flexaero_sym.ensemble.simulate_batch`:
+    vectorized Dormand–Prince 5(4) with per-member steps over the fused C right-hand side)
+    and returns a :class:`~flexaero_sym.ensemble.BatchSimulationResult` (``theta`` (P, T,
+    N+1) on the common ``t_eval``, per-member step counts); ``torque`` must then be a
+    constant (one number or one per member), ``method`` and ``linear_point`` do not apply.
 
     Parameters
     ----------
     cfg : flexaero_sym.config.Config
-        One configuration (no array values).
+        One configuration, or a 1-D batch of them.
     t_end : float
         Final time, s (> 0); the integration starts at t = 0.
-    x0 : array_like, shape (2N+2,), optional
+    x0 : array_like, shape (2N+2,) or (P, 2N+2), optional
         Initial state ``[θ_b, θ_1..θ_N, θ̇_b, θ̇_1..θ̇_N]`` in rad and rad/s (default zeros:
         the neutral, unloaded configuration at rest).
     torque : callable or float, optional
@@ -490,13 +498,12 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend=N
 
     Returns
     -------
-    SimulationResult
+    SimulationResult or BatchSimulationResult
 
     Raises
     ------
     ValueError
-        For a batched configuration (the message names the batch shape), ``t_end`` not
-        finite and positive, ``x0`` of the wrong length or not finite, bad ``t_eval`` or
+        For ``t_end`` not finite and positive, ``x0`` of the wrong length or not finite, bad ``t_eval`` or
         ``torque``.
     SimulationError
         When the integrator fails or would exceed ``max_nfev``.
@@ -520,13 +527,10 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend=N
     >>> bool(np.allclose(res.theta, res.linear.theta, atol=1e-3))   # small motion: linear is close
     True
     """
-    from .linear import EdgeOnError
-    from .trim import TrimError
-
-    if cfg.batch_shape:
-        raise InvalidInputError(
-            f"simulate takes one configuration, but this one is batched with shape {cfg.batch_shape} "
-            "(array values); simulate its points one at a time")
+    if cfg.batch_shape or np.ndim(x0) == 2:
+        # A batch of members: integrated together (ensemble.py); no linear overlay.
+        return simulate_batch(cfg, t_end, x0=x0, torque=torque, rtol=rtol, atol=atol, backend=backend,
+                              t_eval=t_eval, max_nfev=max_nfev)
     t_end = _check_positive_finite(t_end, "t_end")
     rtol = _check_positive_finite(rtol, "rtol")
     atol = _check_positive_finite(atol, "atol")
