@@ -164,6 +164,9 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     arrays = {}
     for part in parts:
         for name in PART_VARIABLES[part]:
+            if out is not None and ok.all():  # the usual case: no copy into a NaN array
+                arrays[name] = out[name]
+                continue
             array = nan_variable(name, (stop - start,), model.n_q)
             if out is not None:
                 array[ok] = out[name]

@@ -142,12 +142,27 @@ class SweepPlan:
                    parts=tuple(parts), shape=shape, total=int(np.prod(shape, dtype=np.int64)),
                    chunk_size=int(chunk_size), horizon=None if horizon is None else float(horizon),
                    blas_threads=blas_threads)
-        key = hashlib.sha256(json.dumps(plan.definition(), sort_keys=True).encode()).hexdigest()
-        object.__setattr__(plan, "key", key)
+        object.__setattr__(plan, "key", plan._digest())
         return plan
 
-    def definition(self) -> dict:
-        """What determines the result: equal definitions give identical datasets."""
+    def _digest(self) -> str:
+        """sha256 of the definition, the grid values hashed as float64 bytes.
+
+        Printing a 10⁶-point grid as JSON just to hash it cost as long as evaluating a
+        tenth of the sweep; the bytes carry the same information.
+        """
+        definition = self.definition(grid_values=False)
+        digest = hashlib.sha256(json.dumps(definition, sort_keys=True).encode())
+        for _, values in self.items:
+            digest.update(np.ascontiguousarray(values, dtype="<f8").tobytes())
+        return digest.hexdigest()
+
+    def definition(self, grid_values: bool = True) -> dict:
+        """What determines the result: equal definitions give identical datasets.
+
+        ``grid_values=False`` lists each grid path with its length only (for the digest,
+        which hashes the values' bytes).
+        """
         return {
             "format": STORE_FORMAT,
             "n_booms": self.n_booms,
@@ -155,7 +170,7 @@ class SweepPlan:
             "backend": self.backend,
             "model": self.model_hash,
             "config": self.config,
-            "grid": [[path, values.tolist()] for path, values in self.items],
+            "grid": [[path, values.tolist() if grid_values else len(values)] for path, values in self.items],
             "measures": list(self.parts),
             "chunk_size": self.chunk_size,
             "horizon": self.horizon,

@@ -497,7 +497,10 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     results: dict[str, np.ndarray] = {}
     if store is None:
         for name, *_ in layout["variables"]:
-            results[name] = nan_variable(name, (total,), model.n_q)
+            # Uninitialized: every chunk writes its whole slice (NaN at edge-on points) and
+            # a missing chunk is an error below; filling 10⁶ rows with NaN first cost 5 %.
+            row = nan_variable(name, (1,), model.n_q)
+            results[name] = np.empty((total,) + row.shape[1:], dtype=row.dtype)
 
     bar = None
     if progress is not False and plan.n_chunks > 1 and todo:
