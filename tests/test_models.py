@@ -79,9 +79,10 @@ def test_c_backend_agrees_with_numpy(n_booms, c_models):
     assert c_model.backend == "c"
     inputs = random_inputs(rng, n_booms)
     functions = manifest(n_booms)["functions"]
-    # The 10 contract kernels, plus the 6 d/dp kernels where they are emitted (N <= 4).
-    assert len(functions) == (16 if manifest(n_booms).get("sensitivities") else 10)
-    for function in functions:
+    # The 10 contract kernels, the 2 fused ones (tests/test_fused.py), plus the 6 d/dp
+    # kernels where they are emitted (N <= 4).
+    assert len(functions) == (18 if manifest(n_booms).get("sensitivities") else 12)
+    for function in (f for f in functions if "outputs" not in f):
         args = [inputs[a] for a in function["args"]]
         expected = numpy_model.call(function["name"], *args)
         got = c_model.call(function["name"], *args)
@@ -118,7 +119,7 @@ def test_c_backend_broadcasts_like_numpy(c_models):
 def test_numpy_module_shapes_and_batching(n_booms):
     rng = np.random.default_rng(200 + n_booms)
     module = load_generated_module(n_booms)
-    functions = manifest(n_booms)["functions"]
+    functions = [f for f in manifest(n_booms)["functions"] if "outputs" not in f]  # fused: test_fused.py
     inputs = random_inputs(rng, n_booms)
     for function in functions:
         name, kinds, shape = function["name"], function["args"], tuple(function["shape"])

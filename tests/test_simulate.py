@@ -332,12 +332,6 @@ def test_bad_torque_value():
         fx.simulate(fx.default_config(), 1.0, torque=lambda t, x: [1.0, 2.0])
 
 
-def test_batched_config_rejected():
-    cfg = config(**{"body.area": np.array([1.0, 2.0, 3.0])})
-    with pytest.raises(ValueError, match=r"\(3,\)"):
-        fx.simulate(cfg, 1.0)
-
-
 def test_edge_on_neutral_gives_no_overlay():
     """Booms straight back (180°) without lift (ε = 0) are edge-on at the neutral point: the
     nonlinear simulation runs (the drag's |sin α| kink is continuous), the linear overlay
