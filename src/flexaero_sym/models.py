@@ -42,12 +42,16 @@ from .generation import cache_dir, validate_boom_count
 from .linear import assemble, assemble_fused, check_not_edge_on
 
 __all__ = [
-    "BACKENDS", "Model", "available_boom_counts", "compile_c", "default_backend", "find_model_dir",
+    "BACKENDS", "COLD_C_FLAGS", "C_FLAGS", "Model", "available_boom_counts", "compile_c", "default_backend", "find_model_dir",
     "load_model", "model_for", "search_path", "shipped_models_dir",
 ]
 
 BACKENDS = ("c", "numpy")
 C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
+# The other units (the ∂/∂p sensitivity kernels, ~1 MB of straight-line C for N = 4) are
+# evaluated at a handful of points per sensitivity, so their compile time is all the user
+# sees: cold compile of booms_4's unit 50 s at -O3, 31 s at -O1, 4 s at -O0 (2 busy cores).
+COLD_C_FLAGS = ("-O0",) + C_FLAGS[1:]
 # Argument kinds of the generated functions and whether each is a vector (last axis).
 _VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True, "x": True}
 
@@ -221,7 +225,8 @@ class _CKernels:
     def _library(self, source: str) -> ctypes.CDLL:
         """Compile (once, cached) and load one C translation unit of the model."""
         if source not in self.libraries:
-            self.libraries[source] = ctypes.CDLL(str(compile_c(self.directory / source)))
+            flags = C_FLAGS if source == self.default_source else COLD_C_FLAGS
+            self.libraries[source] = ctypes.CDLL(str(compile_c(self.directory / source, flags)))
         return self.libraries[source]
 
     def _function(self, function: dict):
@@ -271,8 +276,8 @@ class _CKernels:
         return rhs
 
 
-def compile_c(source: Path) -> Path:
-    """Compile ``source`` into a shared library in the cache (once) and return its path.
+def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
+    """Compile ``source`` with ``flags`` into a shared library in the cache (once); its path.
 
     Raises
     ------
@@ -284,7 +289,7 @@ def compile_c(source: Path) -> Path:
         raise BackendUnavailableError(
             f"the C backend needs a C compiler, and {compiler!r} was not found (set CC to one); "
             "the NumPy backend works without it: load_model(n, backend='numpy')")
-    key = hashlib.sha256(source.read_bytes() + " ".join((compiler,) + C_FLAGS).encode()).hexdigest()[:20]
+    key = hashlib.sha256(source.read_bytes() + " ".join((compiler,) + tuple(flags)).encode()).hexdigest()[:20]
     target = cache_dir() / "c" / key / f"lib{source.stem}.so"
     if target.is_file():
         return target
@@ -292,7 +297,7 @@ def compile_c(source: Path) -> Path:
     fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
     os.close(fd)
     try:
-        result = subprocess.run([compiler, *C_FLAGS, "-I", str(source.parent), "-o", tmp, str(source), "-lm"],
+        result = subprocess.run([compiler, *flags, "-I", str(source.parent), "-o", tmp, str(source), "-lm"],
                                 capture_output=True, text=True)
         if result.returncode != 0:
             raise BackendUnavailableError(f"compiling {source} with {compiler} failed:\n{result.stderr}")
