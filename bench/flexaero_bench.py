@@ -27,6 +27,21 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     Peak resident memory and wall time of a 10^6-point (1000 x 1000) N = 2
     ``fx.sweep(..., measures=("stability",))`` in a child process; target < 1 GB.
 
+``sweep_limit``
+    ``fx.sweep(cfg, {"body.area": geomspace(0.1, 300, 10^6)}, measures=("stability",))``
+    (the public API: packing, fused linearization, edge-on test, eigenvalues, dataset)
+    against ``numpy.linalg.eigvals`` alone on the same 10^6 stacked A, interleaved, for
+    N = 2 and 4; target >= 0.95. With the fused kernel's own time on those points.
+``ensemble``
+    1000 members (random initial deflections and rates) of the nominal 2-boom model over
+    600 s: one batched ``fx.simulate`` against one-at-a-time ``fx.simulate`` (timed on a
+    few members, interleaved, scaled to 1000); target >= 50 x; the largest angle
+    difference between a batched member and its single run.
+``cold_compile``
+    First call of ``flexaero sensitivity paper_4boom`` in a child process with an empty
+    compiler cache (both C units compiled), and the ∂/∂p unit alone at -O3 vs the cold-path
+    flags; target < 15 s.
+
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
 the ratios are what to read on a noisy machine. Nothing is cached between runs (the
@@ -58,6 +73,10 @@ TARGETS = {
     "stability_ratio": 0.8,     # full sweep throughput / eigenvalues-only throughput, >=
     "parallel_speedup": 1.7,    # 2 worker processes / 1 worker process, >=
     "memory_peak_mb": 1024.0,   # peak RSS of the 10^6-point sweep, <
+    "sweep_limit_ratio": 0.95,  # fx.sweep stability throughput / eigvals-only, 10^6 points, >=
+    "ensemble_speedup": 50.0,   # batched / one-at-a-time simulation throughput, >=
+    "ensemble_agreement_rad": 1e-6,  # batched member vs its single run, <
+    "cold_sensitivity_s": 15.0,  # first `flexaero sensitivity paper_4boom` on a cold cache, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -74,6 +93,12 @@ FULL = {
     "parallel_points": 40_000,
     "memory_grid": (1000, 1000),
     "repeats": 5,
+    "sweep_limit_booms": (2, 4),
+    "sweep_limit_points": 1_000_000,
+    "ensemble_members": 1000,
+    "ensemble_t_end": 600.0,
+    "ensemble_singles": 3,
+    "cold_compile": True,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -87,6 +112,12 @@ QUICK = {
     "parallel_points": 4_000,
     "memory_grid": (100, 100),
     "repeats": 2,
+    "sweep_limit_booms": (2,),
+    "sweep_limit_points": 20_000,
+    "ensemble_members": 50,
+    "ensemble_t_end": 60.0,
+    "ensemble_singles": 2,
+    "cold_compile": False,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -214,7 +245,8 @@ _CHILD = (f"import sys; sys.path.insert(0, {str(Path(__file__).resolve().parent)
 def _child_main(argv: list[str]) -> None:
     """Entry point of the benchmark's child processes: prints one JSON line."""
     kind, rest = argv[0], argv[1:]
-    result = {"derive": _child_derive, "baseline": _child_baseline, "memory": _child_memory}[kind](*rest)
+    result = {"derive": _child_derive, "baseline": _child_baseline, "memory": _child_memory,
+              "cold": _child_cold}[kind](*rest)
     print(json.dumps(result), flush=True)
 
 
@@ -736,6 +768,134 @@ def bench_memory(grid_shape) -> dict:
     return result
 
 
+# --------------------------------------------------------------------------- 6. sweep at the limit
+
+
+def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
+    import flexaero_sym as fx
+
+    area = np.geomspace(0.1, 300.0, points)
+    rows = []
+    for n in booms:
+        cfg = fx.load_config(f"paper_{n}boom")
+        model = fx.model_for(cfg, backend="c")
+        batch = cfg.with_values({"body.area": area})
+        A = model.linearize(batch).A
+        p = model.parameter_array(batch)
+        q = np.zeros(p.shape[:-1] + (model.n_q,))
+        fx.sweep(cfg, {"body.area": area[:1000]}, measures=("stability",), progress=False)  # warm-up
+        t_sweep, t_eig, t_fused = [], [], []
+        for _ in range(repeats):  # interleaved
+            t_sweep.append(_best(lambda: fx.sweep(cfg, {"body.area": area}, measures=("stability",),
+                                                  progress=False, backend="c"), 1)[0])
+            t_eig.append(_best(lambda: np.linalg.eigvals(A), 1)[0])
+            t_fused.append(_best(lambda: model.linearization(q, p), 1)[0])
+        sweep_s, eig_s, fused_s = min(t_sweep), min(t_eig), min(t_fused)
+        ratio = eig_s / sweep_s
+        rows.append({
+            "n_booms": n, "points": points, "backend": "c", "blas_threads": 1,
+            "sweep_s": sweep_s, "eig_only_s": eig_s, "fused_linearization_s": fused_s,
+            "sweep_points_per_s": points / sweep_s, "eig_only_points_per_s": points / eig_s,
+            "fused_points_per_s": points / fused_s, "ratio_sweep_over_eig_only": ratio,
+            "target": TARGETS["sweep_limit_ratio"], "pass": bool(ratio >= TARGETS["sweep_limit_ratio"]),
+            "times_s": {"sweep": t_sweep, "eig_only": t_eig, "fused": t_fused},
+        })
+        _log(f"sweep limit N={n}: fx.sweep {points / sweep_s:.0f}, eig-only {points / eig_s:.0f}, fused kernel "
+             f"{points / fused_s:.0f} points/s, ratio {ratio:.3f} (target >= {TARGETS['sweep_limit_ratio']})")
+        del A
+    return rows
+
+
+# --------------------------------------------------------------------------- 7. bulk simulation
+
+
+def bench_ensemble(members: int, t_end: float, singles: int) -> dict:
+    import flexaero_sym as fx
+
+    rng = np.random.default_rng(7)
+    cfg = fx.default_config()
+    x0 = np.zeros((members, 6))
+    x0[:, 1:3] = rng.uniform(-0.3, 0.3, (members, 2))
+    x0[:, 3:] = rng.uniform(-0.05, 0.05, (members, 3))
+    t_eval = np.linspace(0.0, t_end, int(t_end) + 1)
+    fx.simulate(cfg, 1.0, x0=x0[:2], backend="c")  # warm-up (compile)
+    single_s, single_theta = [], []
+
+    def one(i):
+        start = time.perf_counter()
+        res = fx.simulate(cfg, t_end, x0=x0[i], t_eval=t_eval, backend="c", linear_point=None)
+        single_s.append(time.perf_counter() - start)
+        single_theta.append(res.theta)
+
+    for i in range(singles // 2 or 1):  # interleaved: singles before and after the batch
+        one(i)
+    start = time.perf_counter()
+    batch = fx.simulate(cfg, t_end, x0=x0, t_eval=t_eval, backend="c")
+    batch_s = time.perf_counter() - start
+    for i in range(singles // 2 or 1, singles):
+        one(i)
+    per_member = float(np.median(single_s))
+    speedup = per_member * members / batch_s
+    agreement = max(float(np.max(np.abs(theta - batch.theta[i]))) for i, theta in enumerate(single_theta))
+    result = {
+        "members": members, "t_end_s": t_end, "backend": "c", "method": batch.info["method"],
+        "rtol": batch.info["rtol"], "atol": batch.info["atol"],
+        "batch_s": batch_s, "single_run_s": single_s, "one_at_a_time_s_estimated": per_member * members,
+        "speedup": speedup, "max_angle_difference_rad": agreement,
+        "mean_steps_per_member": float(batch.n_steps.mean()), "mean_nfev_per_member": float(batch.nfev.mean()),
+        "target_speedup": TARGETS["ensemble_speedup"], "target_agreement_rad": TARGETS["ensemble_agreement_rad"],
+        "pass": bool(speedup >= TARGETS["ensemble_speedup"] and agreement < TARGETS["ensemble_agreement_rad"]),
+    }
+    _log(f"ensemble: {members} members x {t_end:g} s batched {batch_s:.1f} s, one at a time {per_member:.2f} s "
+         f"each -> {speedup:.0f} x; max |dtheta| {agreement:.2e} rad")
+    return result
+
+
+# --------------------------------------------------------------------------- 8. cold compile
+
+
+def _child_cold() -> dict:
+    import flexaero_sym as fx
+    from flexaero_sym.sensitivity import eigenvalue_sensitivities
+
+    start = time.perf_counter()
+    eigenvalue_sensitivities(fx.load_config("paper_4boom"))
+    return {"first_call_s": time.perf_counter() - start}
+
+
+def bench_cold_compile() -> dict:
+    import shutil
+    import tempfile
+
+    from flexaero_sym.models import C_FLAGS, COLD_C_FLAGS, _compiler, find_model_dir
+
+    source = find_model_dir(4) / "flexaero_b4_dp.c"
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="flexaero-cold-") as cache:
+        old = os.environ.get("XDG_CACHE_HOME")
+        os.environ["XDG_CACHE_HOME"] = cache  # the child inherits it: an empty compiler cache
+        try:
+            result, wall, _ = _child(_CHILD, ["cold"])
+        finally:
+            if old is None:
+                del os.environ["XDG_CACHE_HOME"]
+            else:
+                os.environ["XDG_CACHE_HOME"] = old
+        out["first_call_s"], out["process_s"] = result["first_call_s"], wall
+        for label, flags in (("dp_unit_O3_s", C_FLAGS), ("dp_unit_cold_flags_s", COLD_C_FLAGS)):
+            target = Path(cache) / f"{label}.so"
+            start = time.perf_counter()
+            subprocess.run([_compiler(), *flags, "-I", str(source.parent), "-o", str(target), str(source), "-lm"],
+                           check=True, capture_output=True)
+            out[label] = time.perf_counter() - start
+        shutil.rmtree(cache, ignore_errors=True)
+    out.update({"cold_flags": " ".join(COLD_C_FLAGS), "target_s": TARGETS["cold_sensitivity_s"],
+                "pass": bool(out["first_call_s"] < TARGETS["cold_sensitivity_s"])})
+    _log(f"cold compile: first sensitivity call N=4 {out['first_call_s']:.1f} s; d/dp unit "
+         f"{out['dp_unit_O3_s']:.1f} s at -O3, {out['dp_unit_cold_flags_s']:.1f} s at {COLD_C_FLAGS[0]}")
+    return out
+
+
 # --------------------------------------------------------------------------- run + report
 
 
@@ -774,6 +934,12 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         report["stability"] = bench_stability(sizes["stability_booms"], sizes["stability_points"], sizes["repeats"])
     report["parallel"] = bench_parallel(sizes["parallel_booms"], sizes["parallel_points"], max(2, sizes["repeats"] - 2))
     report["memory"] = bench_memory(sizes["memory_grid"])
+    with threadpool_limits(limits=1):
+        report["sweep_limit"] = bench_sweep_limit(sizes["sweep_limit_booms"], sizes["sweep_limit_points"],
+                                                  max(2, sizes["repeats"] - 3))
+        report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
+                                            sizes["ensemble_singles"])
+    report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
         report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
     else:
@@ -809,6 +975,25 @@ def _targets(report) -> dict:
         out[f"parallel_speedup_N{row['n_booms']}"] = {
             "measured": row["speedup"], "target": f">= {TARGETS['parallel_speedup']}", "pass": row["pass"],
             "what": f"2 worker processes / 1, N = {row['n_booms']}, {row['points']} points"}
+    for row in report.get("sweep_limit", []):
+        out[f"sweep_limit_ratio_N{row['n_booms']}"] = {
+            "measured": row["ratio_sweep_over_eig_only"], "target": f">= {TARGETS['sweep_limit_ratio']}",
+            "pass": row["pass"], "what": f"fx.sweep stability / eigvals-only, {row['points']} points, N = {row['n_booms']}"}
+    ens = report.get("ensemble")
+    if ens:
+        out["ensemble_speedup"] = {
+            "measured": ens["speedup"], "target": f">= {TARGETS['ensemble_speedup']:.0f}",
+            "pass": bool(ens["speedup"] >= TARGETS["ensemble_speedup"]),
+            "what": f"{ens['members']} members x {ens['t_end_s']:g} s, batched / one at a time"}
+        out["ensemble_agreement_rad"] = {
+            "measured": ens["max_angle_difference_rad"], "target": f"< {TARGETS['ensemble_agreement_rad']:g}",
+            "pass": bool(ens["max_angle_difference_rad"] < TARGETS["ensemble_agreement_rad"]),
+            "what": "largest angle difference, batched member vs its single run"}
+    cold = report.get("cold_compile", {})
+    if "first_call_s" in cold:
+        out["cold_sensitivity_s"] = {
+            "measured": cold["first_call_s"], "target": f"< {TARGETS['cold_sensitivity_s']:.0f}",
+            "pass": cold["pass"], "what": "first eigenvalue_sensitivities(paper_4boom), empty compiler cache, s"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -882,6 +1067,32 @@ def format_report(report) -> str:
     out += _table(["points", "wall s", "points/s", "peak RSS MB", "target", "result"],
                   [[mem["n_points"], _fmt(mem["wall_s"], "{:.1f}"), _fmt(mem["points_per_s"]),
                     _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
+
+    out += ["", "6. fx.sweep(paper_N, body.area = geomspace(0.1, 300, points), measures=('stability',)) "
+                "vs eigvals only on the same A; C, 1 BLAS thread", ""]
+    out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "sweep / eig-only",
+                   "target", "result"],
+                  [[r["n_booms"], r["points"], _fmt(r["fused_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
+                    _fmt(r["sweep_points_per_s"]), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
+                    f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
+    ens = report.get("ensemble")
+    if ens:
+        out += ["", f"7. bulk simulation: {ens['members']} members x {ens['t_end_s']:g} s, nominal 2-boom model, "
+                    f"{ens['method']}, rtol {ens['rtol']:g}", ""]
+        out += _table(["batched s", "one run s (median)", "1000 one at a time s (est.)", "speed-up",
+                       "max |dtheta| rad", "steps/member", "result"],
+                      [[_fmt(ens["batch_s"], "{:.1f}"), _fmt(float(np.median(ens["single_run_s"])), "{:.2f}"),
+                        _fmt(ens["one_at_a_time_s_estimated"]), _fmt(ens["speedup"], "{:.0f} x"),
+                        _fmt(ens["max_angle_difference_rad"], "{:.1e}"), _fmt(ens["mean_steps_per_member"]),
+                        "PASS" if ens["pass"] else "FAIL"]])
+    cold = report.get("cold_compile", {})
+    if "first_call_s" in cold:
+        out += ["", "8. cold compile: first eigenvalue_sensitivities(paper_4boom) with an empty compiler cache", ""]
+        out += _table(["first call s", "d/dp unit at -O3 s", f"d/dp unit at {cold['cold_flags'].split()[0]} s",
+                       "target", "result"],
+                      [[_fmt(cold["first_call_s"], "{:.1f}"), _fmt(cold["dp_unit_O3_s"], "{:.1f}"),
+                        _fmt(cold["dp_unit_cold_flags_s"], "{:.1f}"), f"< {cold['target_s']:.0f}",
+                        "PASS" if cold["pass"] else "FAIL"]])
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],
