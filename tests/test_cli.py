@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -202,3 +203,61 @@ def test_generate_rejects_bad_count(capsys, tmp_path):
     status, out, err = run_main(capsys, ["generate", "--booms", "0", "--out", str(tmp_path)])
     assert (status, out) == (2, "")
     assert "--booms" in err
+
+
+# --------------------------------------------------------------------------- as installed
+
+
+def _run_installed(args, cwd, **env):
+    """The installed ``flexaero`` command, run from a folder outside the repository."""
+    return subprocess.run([*FLEXAERO, *args], cwd=cwd, capture_output=True, text=True,
+                          env=subprocess_env(**env))
+
+
+def test_installed_command_works_outside_the_repository(tmp_path):
+    cache = tmp_path / "cache"
+    result = _run_installed(["latex", "2"], tmp_path, XDG_CACHE_HOME=str(cache))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("% GENERATED") and r"\begin{document}" in result.stdout
+    result = _run_installed(["generate", "--booms", "5"], tmp_path, XDG_CACHE_HOME=str(cache))
+    assert result.returncode == 0, result.stderr
+    assert (cache / "flexaero-sym" / "models" / "booms_5" / "manifest.json").is_file()
+    # the new model is found and used (a 5-boom configuration written here)
+    data = random_config_dict(np.random.default_rng(5), 5)
+    path = write_toml(tmp_path / "five.toml", data)
+    result = _run_installed(["linearize", str(path), "--json"], tmp_path, XDG_CACHE_HOME=str(cache))
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["n_booms"] == 5
+
+
+def test_generation_without_its_extra_names_the_extra(tmp_path):
+    """Without SymPy/Jinja2 the runtime works and generating says which extra to install."""
+    script = (
+        "import sys; sys.modules['sympy'] = None; sys.modules['jinja2'] = None\n"
+        "import flexaero_sym as fx\n"
+        "cfg = fx.default_config(); fx.model_for(cfg).linearize(cfg)\n"
+        "from flexaero_sym.cli import main\n"
+        "sys.exit(main(['generate', '--booms', '5', '--out', sys.argv[1]]))\n")
+    result = subprocess.run([sys.executable, "-c", script, str(tmp_path / "out")], cwd=tmp_path,
+                            capture_output=True, text=True, env=subprocess_env())
+    assert result.returncode == 2, result.stderr
+    assert "pip install 'flexaero-sym[generate]'" in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "out" / "booms_5").exists()
+
+
+def test_a_bug_keeps_its_traceback(monkeypatch, capsys):
+    """Only FlexaeroError and file errors become one-line messages."""
+    def broken(args):
+        raise KeyError("a bug")
+
+    monkeypatch.setattr(cli, "cmd_latex", broken)
+    with pytest.raises(KeyError):
+        cli.main(["latex", "2"])
+
+    def missing_file(args):
+        raise FileNotFoundError(2, "No such file or directory", "nowhere.toml")
+
+    monkeypatch.setattr(cli, "cmd_latex", missing_file)
+    assert cli.main(["latex", "2"]) == 2
+    assert "nowhere.toml" in capsys.readouterr().err
+

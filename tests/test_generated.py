@@ -70,7 +70,7 @@ def test_check_names_the_sympy_it_needs(repo_derive, tmp_path):
 
 
 def test_installed_package_ships_the_committed_models():
-    assert GENERATED != REPO_GENERATED and ROOT not in GENERATED.parents, GENERATED
+    assert "site-packages" in GENERATED.parts, GENERATED  # the installed copy, not the checkout
     for folder in model_folders():
         installed = GENERATED / folder.name
         files = sorted(p.name for p in folder.iterdir() if p.is_file())

@@ -32,9 +32,9 @@ def manifest(n_booms):
     return json.loads((GENERATED / f"booms_{n_booms}" / "manifest.json").read_text())
 
 
-def load_generated_module(n_booms):
-    path = GENERATED / f"booms_{n_booms}" / "__init__.py"
-    spec = importlib.util.spec_from_file_location(f"_test_models_booms_{n_booms}", path)
+def load_generated_module(n_booms, name="__init__"):
+    path = GENERATED / f"booms_{n_booms}" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"_test_models_booms_{n_booms}_{name}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -117,12 +117,11 @@ def test_c_backend_broadcasts_like_numpy(c_models):
 @pytest.mark.parametrize("n_booms", BOOM_COUNTS)
 def test_numpy_module_shapes_and_batching(n_booms):
     rng = np.random.default_rng(200 + n_booms)
-    module = load_generated_module(n_booms)
     functions = manifest(n_booms)["functions"]
     inputs = random_inputs(rng, n_booms)
     for function in functions:
         name, kinds, shape = function["name"], function["args"], tuple(function["shape"])
-        fn = getattr(module, name)
+        fn = getattr(load_generated_module(n_booms, function["python_module"]), name)
 
         def entries(point):
             """Arguments of one point as sequences of Python floats (u a float)."""
@@ -256,8 +255,21 @@ def test_failing_c_compiler(monkeypatch, tmp_path):
 
 
 def test_unknown_backend():
-    with pytest.raises(ValueError, match="backend"):
+    with pytest.raises(fx.InvalidInputError, match="backend"):
         fx.load_model(2, backend="fortran")
+
+
+def test_default_backend_without_a_compiler(monkeypatch):
+    """One default, stated once: NumPy when no compiler is found, with the reason shown."""
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    models_module.default_backend.cache_clear()
+    try:
+        with pytest.warns(RuntimeWarning, match="no C compiler.*NumPy backend"):
+            assert models_module.default_backend() == "numpy"
+        assert fx.simulate(fx.default_config(), 1.0).backend == "numpy"
+        assert fx.model_for(fx.default_config()).backend == "numpy"
+    finally:
+        models_module.default_backend.cache_clear()
 
 
 # --------------------------------------------------------------------------- generated module
@@ -287,7 +299,7 @@ def test_generated_docstrings_list_argument_order(n_booms):
     module = load_generated_module(n_booms)
     assert ", ".join(module.PARAMETERS) in " ".join(module.__doc__.split())
     for function in manifest(n_booms)["functions"]:
-        doc = getattr(module, function["name"]).__doc__
+        doc = getattr(load_generated_module(n_booms, function["python_module"]), function["name"]).__doc__
         assert "Arguments (in order):" in doc
         section = doc.split("Arguments (in order):", 1)[1]
         listed = re.findall(r"^\s+(\w+):", section, flags=re.MULTILINE)

@@ -294,22 +294,6 @@ def test_numpy_backend_agrees():
     np.testing.assert_allclose(n.theta, c.theta, rtol=0, atol=1e-9)
 
 
-def test_backend_fallback(monkeypatch):
-    """No C compiler: simulate warns and uses NumPy."""
-    module = sys.modules["flexaero_sym.simulate"]   # fx.simulate is the function
-    real = module.model_for
-
-    def fake(cfg, backend="numpy"):
-        if backend == "c":
-            raise fx.BackendUnavailableError("no compiler (test)")
-        return real(cfg, backend)
-
-    monkeypatch.setattr(module, "model_for", fake)
-    with pytest.warns(RuntimeWarning, match="NumPy backend"):
-        res = fx.simulate(fx.default_config(), 1.0)
-    assert res.backend == "numpy"
-
-
 # --------------------------------------------------------------------------- validation
 
 

@@ -79,8 +79,7 @@ def _resolve_backend(backend: str | None) -> str:
     if backend is None:
         return default_backend()
     if backend not in BACKENDS:
-        raise BackendUnavailableError(f"backend must be one of {BACKENDS} (or None for the default), "
-                                      f"got {backend!r}")
+        raise InvalidInputError(f"backend must be one of {BACKENDS} (or None for the default), got {backend!r}")
     return backend
 
 
@@ -284,7 +283,7 @@ class Model:
         elif backend == "c":
             self._kernels = _CKernels(self.directory, self.manifest)
         else:
-            raise BackendUnavailableError(f"backend must be one of {BACKENDS}, got {backend!r}")
+            raise InvalidInputError(f"backend must be one of {BACKENDS}, got {backend!r}")
 
     def __repr__(self):
         return f"Model(n_booms={self.n_booms}, backend={self.backend!r}, directory='{self.directory}')"

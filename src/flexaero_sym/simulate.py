@@ -44,7 +44,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .errors import InvalidInputError, SimulationError
+from .errors import EdgeOnError, InvalidInputError, SimulationError, TrimError
 from .models import model_for
 
 __all__ = ["LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
@@ -520,9 +520,6 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend=N
     >>> bool(np.allclose(res.theta, res.linear.theta, atol=1e-3))   # small motion: linear is close
     True
     """
-    from .linear import EdgeOnError
-    from .trim import TrimError
-
     if cfg.batch_shape:
         raise InvalidInputError(
             f"simulate takes one configuration, but this one is batched with shape {cfg.batch_shape} "
