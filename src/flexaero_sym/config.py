@@ -110,7 +110,24 @@ GAS_SURFACE_MODELS: dict[str, tuple[_Field, ...]] = {
     ),
 }
 
-TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface")
+TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
+                    "sensors")
+
+# Hardware tables of CONTROL.md §1 (optional; scalars only, not part of the batch):
+# name -> (field, default).  ``inf`` limits mean unlimited; ``None`` seed means unseeded.
+HARDWARE_FIELDS: dict[str, tuple[tuple[_Field, Any], ...]] = {
+    "actuator": (
+        (_Field("max_torque", rule="positive"), math.inf),       # u_max, N m
+        (_Field("max_momentum", rule="positive"), math.inf),     # h_max, N m s
+        (_Field("initial_momentum"), 0.0),                       # h_w(0), N m s
+    ),
+    "sensors": (
+        (_Field("attitude_noise", rule="nonnegative"), 0.0),     # std of theta_b, deg
+        (_Field("rate_noise", rule="nonnegative"), 0.0),         # std of theta_b rate, deg/s
+        (_Field("deflection_noise", rule="nonnegative"), 0.0),   # std of theta_n, deg
+        (_Field("seed"), None),                                  # integer >= 0
+    ),
+}
 
 _VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]"}
 
@@ -334,6 +351,39 @@ def _gas_surface(raw: Mapping) -> dict:
     return out
 
 
+def _hardware(raw: Mapping, name: str) -> dict:
+    """The optional ``[actuator]`` / ``[sensors]`` table, with the unlimited/zero defaults."""
+    fields = HARDWARE_FIELDS[name]
+    table = _table(raw, name, required=False) or {}
+    _check_keys(table, [f.name for f, _ in fields], name, None)
+    out: dict[str, Any] = {}
+    for spec, default in fields:
+        key = f"{name}.{spec.name}"
+        value = table.get(spec.name, default)
+        unlimited = spec.name in ("max_torque", "max_momentum") and \
+            isinstance(value, (float, np.floating)) and value == math.inf
+        if (value is None and spec.name == "seed") or unlimited:  # unseeded / unlimited
+            out[spec.name] = None if value is None else math.inf
+            continue
+        if isinstance(value, np.ndarray) and value.ndim > 0:
+            _fail(key, None, "must be a scalar (hardware values are not batched)", value)
+        if spec.name == "seed":
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+                _fail(key, None, "must be an integer >= 0", value, typed=True)
+            if value < 0:
+                _fail(key, None, "must be an integer >= 0", value)
+            out[spec.name] = int(value)
+            continue
+        out[spec.name] = _number(value, key, None, spec.rule)
+    return out
+
+
+def _hardware_plain(table: Mapping, name: str) -> dict:
+    """The entries of a hardware table that differ from their defaults (for to_dict)."""
+    return {spec.name: table[spec.name] for spec, default in HARDWARE_FIELDS[name]
+            if table[spec.name] != default}
+
+
 def _iter_values(atmosphere, body, booms, gas_surface):
     """Yield ``(path, boom, value)`` for every numeric value, in a fixed order."""
     for table, name in ((atmosphere, "atmosphere"), (body, "body"),
@@ -382,6 +432,8 @@ def _normalize(raw: Any) -> dict:
         "body": proxy(body),
         "booms": tuple(proxy(b) for b in booms),
         "gas_surface": proxy(gas_surface),
+        "actuator": proxy(_hardware(raw, "actuator")),
+        "sensors": proxy(_hardware(raw, "sensors")),
     }
 
 
@@ -395,11 +447,12 @@ def _plain(value: Any) -> Any:
 
 
 _PATH_RE = re.compile(
-    r"^(?P<table>atmosphere|body|gas_surface|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
+    r"^(?P<table>atmosphere|body|gas_surface|actuator|sensors|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
     r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
 
 _PATH_HELP = ("expected 'atmosphere.<key>', 'body.<key>', 'body.aero_center[k]', "
-              "'booms[i].<key>', 'booms[i].hinge[k]', 'gas_surface.<key>'")
+              "'booms[i].<key>', 'booms[i].hinge[k]', 'gas_surface.<key>', 'actuator.<key>', "
+              "'sensors.<key>'")
 
 
 def _parse_path(path: Any) -> tuple[str, int | None, str, int | None]:
@@ -449,6 +502,13 @@ class Config:
         parameters.  Default ``{"model": "paper"}``.
     source : str or None, optional
         Where the configuration came from (file path), ``None`` for a mapping.
+    actuator : Mapping, optional
+        ``max_torque`` (N m), ``max_momentum`` (N m s), ``initial_momentum`` (N m s) of the
+        reaction wheel (CONTROL.md §1); limits default to ``inf`` (unlimited), the initial
+        momentum to 0.
+    sensors : Mapping, optional
+        Measurement noise standard deviations ``attitude_noise`` (deg), ``rate_noise``
+        (deg/s), ``deflection_noise`` (deg), default 0, and ``seed`` (int or ``None``).
 
     Attributes
     ----------
@@ -478,6 +538,8 @@ class Config:
     booms: tuple
     gas_surface: Mapping = field(default_factory=lambda: {"model": "paper"})
     source: str | None = None
+    actuator: Mapping = field(default_factory=dict)
+    sensors: Mapping = field(default_factory=dict)
 
     def __post_init__(self):
         parts = _normalize({
@@ -485,6 +547,8 @@ class Config:
             "body": self.body,
             "booms": list(self.booms) if _is_list(self.booms) else self.booms,
             "gas_surface": self.gas_surface,
+            "actuator": self.actuator,
+            "sensors": self.sensors,
         })
         for name, value in parts.items():
             object.__setattr__(self, name, value)
@@ -735,7 +799,7 @@ class Config:
                         f"configuration has {n} booms, indices 0..{n - 1})", path)
                 target = data["booms"][boom]
             else:
-                target = data[table]
+                target = data.setdefault(table, {})
             if index is not None and key not in target:
                 raise ConfigError(f"{path}: no such vector in {table}", path)
             assign(target, key, index, value, path, table)
@@ -748,8 +812,9 @@ class Config:
 
         ``booms`` is the list of fully resolved boom tables (no ``boom_defaults``),
         vectors are 2-element lists, arrays are kept as (copied) NumPy arrays, and
-        ``gas_surface`` is always present.  ``load_config(cfg.to_dict())`` gives an
-        equal configuration.
+        ``gas_surface`` is always present; ``actuator`` and ``sensors`` only when some
+        entry differs from its default (then with just those entries).
+        ``load_config(cfg.to_dict())`` gives an equal configuration.
 
         Returns
         -------
@@ -765,12 +830,17 @@ class Config:
         >>> load_config(d) == default_config()
         True
         """
-        return {
+        out = {
             "atmosphere": {k: _plain(v) for k, v in self.atmosphere.items()},
             "body": {k: _plain(v) for k, v in self.body.items()},
             "booms": [{k: _plain(v) for k, v in b.items()} for b in self.booms],
             "gas_surface": {k: _plain(v) for k, v in self.gas_surface.items()},
         }
+        for name in HARDWARE_FIELDS:
+            table = _hardware_plain(getattr(self, name), name)
+            if table:
+                out[name] = table
+        return out
 
     # ----------------------------------------------------------------- dunder
 
@@ -781,6 +851,8 @@ class Config:
                 dict(other.gas_surface).keys():
             return False
         if self.gas_surface["model"] != other.gas_surface["model"]:
+            return False
+        if dict(self.actuator) != dict(other.actuator) or dict(self.sensors) != dict(other.sensors):
             return False
         mine = list(_iter_values(self.atmosphere, self.body, self.booms, self.gas_surface))
         theirs = list(_iter_values(other.atmosphere, other.body, other.booms,
