@@ -1,0 +1,1425 @@
+"""Controllers for the wheel torque: designs as values, closed-loop analyses, robustness.
+
+A :class:`Controller` is a plain value — the law, its gains, the design point (the
+configuration, the values that were changed, the operating point, the dynamic pressure)
+and the units — that is saved to and loaded from TOML or JSON (:meth:`Controller.save`,
+:func:`load_controller`), so analyses run on a design made earlier.  Every law is also
+written as one linear compensator on the measurements ``y = C_m x``::
+
+    ξ̇ = A_c ξ + B_c y,      u = C_c ξ + D_c y,
+
+which is what the closed-loop eigenvalues, the loop transfer and the sweeps use.
+
+Laws (``design_controller(cfg, method=...)``)
+
+``"pd"``
+    Collocated hub law ``u = −k_p (θ_b − θ_ref) − k_d θ̇_b`` on ``y = [θ_b, θ̇_b]``; from
+    ``k_p, k_d`` or from a ``bandwidth`` ω (rad/s) and ``damping_ratio`` ζ with the
+    rigid-body inertia ``J = M(θ_op)[0, 0]`` (the whole craft, booms locked, about the
+    system centre of mass): ``k_p = J ω²``, ``k_d = 2 ζ ω J``.
+``"lqr"``
+    Full-state ``u = −K (x − x_op)`` with ``K = R⁻¹ Bᵀ P`` and ``P`` from
+    :func:`scipy.linalg.solve_continuous_are`; ``q_diag``/``Q`` and ``r`` in SI units
+    (rad, rad/s, N m), default Bryson weights ``Q_ii = 1/x_max,i²``, ``R = 1/u_max²``
+    from the allowed excursions (:data:`BRYSON_DEFAULTS`).
+``"lqg"``
+    The LQR gain plus a steady-state Kalman filter on the hub measurements only
+    (``y = [θ_b, θ̇_b]``): process noise of intensity ``process_noise`` ((N m)² s) entering
+    with the wheel torque (``G = B``), measurement noise intensities
+    ``measurement_noise = (V_θ, V_θ̇)`` (rad² s, rad² s⁻¹; default from ``[sensors]``
+    standard deviations times ``sample_time``).  ``L = P_e C_mᵀ V⁻¹``.
+``"saturating"``
+    Nonlinear passivity-based hub law for the saturating wheel (below); its linearization
+    inside the limits is the PD law (plus an integrator when ``k_i > 0``).
+
+*The saturating law.*  With ``e = θ_b − θ_ref``, proportional limit ``u_p < u_max``
+(default ``u_p = ½ u_max``), the feedforward ``u_ff`` (the wheel torque that holds the hub
+at ``θ_ref`` against the aerodynamic torque at the nonlinear trim of the booms, Newton's
+method on the generated kernels) and an optional integrator ``ξ`` with back-calculation
+anti-windup::
+
+    u_cmd = u_ff − sat_{u_max}( sat_{u_p}(k_p e) + k_d θ̇_b + k_i ξ ),
+    ξ̇    = e − (u_cmd − u) / (k_i T_aw),      u = wheel_limits(u_cmd, h_w)
+
+(:func:`saturate`: ``|u| ≤ u_max`` and no torque that drives ``|h_w|`` past ``h_max``).
+Stability argument (free space, ``u_ff = 0``, ``k_i = 0``, wheel momentum limit not
+reached): take ``V = T + Σ ½ k_n θ_n² + ∫₀^e sat_{u_p}(k_p s) ds`` (kinetic plus spring
+energy plus a radially unbounded potential in ``e``).  The dampers and the wheel give
+``V̇ = −Σ b_n θ̇_n² + θ̇_b (u + sat_{u_p}(k_p e))``, and with ``a = sat_{u_p}(k_p e)``
+(``|a| < u_max``) the term ``θ̇_b (a − sat_{u_max}(a + k_d θ̇_b))`` is ``≤ 0`` because sat
+is monotone and ``sat(a) = a``; it vanishes only at ``θ̇_b = 0``.  So ``V̇ ≤ 0``, and by
+LaSalle (``b_n > 0``) the motion ends at rest with springs relaxed and ``e = 0``: global
+asymptotic stability whatever the torque limit.  The wheel output ``θ̇_b`` is the
+passive (collocated) port of the structure, which is why no boom model enters the law.
+In the aeroassist the argument holds locally (aero torques are small, smooth, and
+``u_ff`` moves the equilibrium to ``θ_ref``), checked by the closed-loop eigenvalues of
+its linearization.  With ``k_p, k_d > 0`` and no saturation this is the PD law, and
+``E + ½ k_p θ_b²`` never increases (a test checks it with :func:`flexaero_sym.simulate`).
+
+*Schedules.*  :func:`design_schedule` designs one law on a grid of flight conditions
+(e.g. ``atmosphere.density`` values); the gains and compensator matrices are interpolated
+element by element, linearly in ``log q̄`` (``q̄ = ½ ρ V²``), and held at the nearest
+design outside the grid.  Closed-loop analyses of a batch evaluate each point with the
+gains at its own ``q̄``.
+
+Analyses: :func:`closed_loop_eigenvalues` (one configuration or a batch), :func:`margins`
+(gain/phase/disk margins with the loop broken at the wheel torque, own frequency-response
+code), :func:`robustness` (Monte Carlo over the uncertain parameters of CONTROL.md §3).
+
+Examples
+--------
+>>> import flexaero_sym as fx
+>>> cfg = fx.default_config()
+>>> ctrl = fx.design_controller(cfg, method="lqr")
+>>> ctrl.K.shape
+(1, 6)
+>>> bool(fx.closed_loop_eigenvalues(cfg, ctrl).real.max() < 0)
+True
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from .config import Config, load_config
+from .errors import FlexaeroError
+from .models import model_for
+
+__all__ = [
+    "BRYSON_DEFAULTS",
+    "CONTROLLER_FORMAT",
+    "METHODS",
+    "Controller",
+    "ControllerError",
+    "Margins",
+    "RobustnessResult",
+    "UNCERTAINTIES",
+    "closed_loop_eigenvalues",
+    "closed_loop_matrix",
+    "design_controller",
+    "design_schedule",
+    "dynamic_pressure",
+    "load_controller",
+    "loop_transfer",
+    "margins",
+    "robustness",
+    "saturate",
+]
+
+#: Laws of :func:`design_controller`.
+METHODS = ("pd", "lqr", "lqg", "saturating")
+#: ``format`` key of a saved controller.
+CONTROLLER_FORMAT = "flexaero-controller/1"
+#: Allowed excursions behind the default Bryson weights (deg, deg/s, N m).
+BRYSON_DEFAULTS = {"hub_angle_deg": 1.0, "boom_angle_deg": 5.0, "hub_rate_deg_s": 0.1,
+                   "boom_rate_deg_s": 1.0, "torque": 1.0}
+_PD_DEFAULTS = {"bandwidth": 0.05, "damping_ratio": 0.7}
+_LQG_DEFAULTS = {"process_noise": 1e-6, "sample_time": 0.1,
+                 "attitude_noise_floor_deg": 0.01, "rate_noise_floor_deg_s": 0.001}
+_HUB = ("theta_b", "theta_dot_b")
+
+
+class ControllerError(FlexaeroError, ValueError):
+    """A bad design input or a controller that does not fit the model.
+
+    Attributes
+    ----------
+    argument : str or None
+        The offending argument (``"method"``, ``"q_diag"``, ``"r"``, ...).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> try:
+    ...     fx.design_controller(fx.default_config(), method="hinf")
+    ... except fx.ControllerError as err:
+    ...     print(err.argument)
+    method
+    """
+
+    def __init__(self, message: str, argument: str | None = None):
+        super().__init__(message)
+        self.argument = argument
+
+    def __reduce__(self):
+        return (type(self), (str(self), self.argument))
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def dynamic_pressure(cfg: Config) -> np.ndarray | float:
+    """Free-stream dynamic pressure ``q̄ = ½ ρ V_o²`` (Pa) of a configuration (or batch).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> round(float(fx.dynamic_pressure(fx.default_config())), 6)
+    0.230781
+    """
+    rho = np.asarray(cfg.value("atmosphere.density"), dtype=float)
+    speed = np.asarray(cfg.value("atmosphere.speed"), dtype=float)
+    value = 0.5 * rho * speed**2
+    return float(value) if value.ndim == 0 else value
+
+
+def saturate(u_cmd, h_w=0.0, max_torque=math.inf, max_momentum=math.inf):
+    """The wheel torque actually applied: CONTROL.md §1 limits on a commanded torque.
+
+    ``|u| ≤ max_torque``; the wheel takes ``ḣ_w = −u``, so a torque that would push
+    ``|h_w|`` past ``max_momentum`` is cut to zero in that direction (``u > 0`` is refused
+    at ``h_w ≤ −h_max``, ``u < 0`` at ``h_w ≥ h_max``).
+
+    Parameters
+    ----------
+    u_cmd, h_w : float or array_like
+        Commanded torque (N m) and stored wheel momentum (N m s); broadcast together.
+    max_torque, max_momentum : float, optional
+        Limits (default unlimited).
+
+    Returns
+    -------
+    float or ndarray
+
+    Examples
+    --------
+    >>> saturate(3.0, max_torque=1.0), saturate(-3.0, max_torque=1.0)
+    (1.0, -1.0)
+    >>> saturate(0.5, h_w=-2.0, max_momentum=2.0), saturate(-0.5, h_w=-2.0, max_momentum=2.0)
+    (0.0, -0.5)
+    """
+    u = np.clip(np.asarray(u_cmd, dtype=float), -max_torque, max_torque)
+    h = np.asarray(h_w, dtype=float)
+    u = np.where(((h <= -max_momentum) & (u > 0)) | ((h >= max_momentum) & (u < 0)), 0.0, u)
+    return float(u) if u.ndim == 0 else u
+
+
+def _sat(value, limit):
+    return np.clip(value, -limit, limit)
+
+
+def _argument(name, value, *, kind="number", rule=None, length=None):
+    """Validate one design argument (ControllerError naming it)."""
+    if kind == "vector":
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ControllerError(f"{name}: must be a sequence of numbers, got {value!r}", name) from None
+        if arr.ndim != 1 or (length is not None and arr.size != length):
+            raise ControllerError(f"{name}: expected {length} numbers, got {arr.size if arr.ndim == 1 else arr.shape}"
+                                  f" ({value!r})", name)
+    elif kind == "matrix":
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ControllerError(f"{name}: must be a matrix of numbers, got {value!r}", name) from None
+        if arr.shape != (length, length):
+            raise ControllerError(f"{name}: expected a {length} x {length} matrix, got shape {arr.shape}", name)
+    else:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ControllerError(f"{name}: must be a number, got {value!r}", name)
+        arr = np.asarray(float(value))
+    if not np.isfinite(arr).all():
+        raise ControllerError(f"{name}: must be finite, got {value!r}", name)
+    if rule == "positive" and not (arr > 0).all():
+        raise ControllerError(f"{name}: must be > 0, got {value!r}", name)
+    if rule == "nonnegative" and not (arr >= 0).all():
+        raise ControllerError(f"{name}: must be >= 0 (no negative weights), got {value!r}", name)
+    return arr if kind != "number" else float(arr)
+
+
+def _take(weights: dict, allowed: dict, method: str) -> dict:
+    unknown = sorted(set(weights) - set(allowed))
+    if unknown:
+        raise ControllerError(f"{unknown[0]}: not an input of method {method!r}; it takes "
+                              f"{', '.join(sorted(allowed)) or 'nothing'}", unknown[0])
+    out = dict(allowed)
+    out.update({k: v for k, v in weights.items() if v is not None})
+    return out
+
+
+def _hub_rows(state_names) -> np.ndarray:
+    names = list(state_names)
+    n = len(names)
+    C = np.zeros((2, n))
+    C[0, names.index("theta_b")] = 1.0
+    C[1, names.index("theta_dot_b")] = 1.0
+    return C
+
+
+def _plain(value):
+    """JSON/TOML-able copy: arrays to lists, tuples to lists, non-finite floats kept."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    return value
+
+
+# --------------------------------------------------------------------------- the value
+
+
+@dataclass(frozen=True, eq=False)
+class Controller:
+    """A controller design: law, gains, compensator, design point, units (and schedule).
+
+    Attributes
+    ----------
+    method : str
+        ``"pd"``, ``"lqr"``, ``"lqg"`` or ``"saturating"``.
+    state_names : tuple of str
+        The plant state the design is for (``theta_b, theta_1.., theta_dot_b, ..``).
+    measurements : tuple of str
+        Names of ``y``: the full state, or ``("theta_b", "theta_dot_b")``.
+    K : ndarray, shape (1, n)
+        State-feedback gain (``u = −K x``; for PD/saturating ``[k_p, 0.., k_d, 0..]``).
+    L : ndarray, shape (n, 2) or None
+        Kalman gain (LQG only).
+    compensator : dict
+        ``A`` (n_c, n_c), ``B`` (n_c, n_y), ``C`` (1, n_c), ``D`` (1, n_y) of the linear
+        compensator on ``y = measurement_matrix @ x`` (deviations from the operating point).
+    measurement_matrix : ndarray, shape (n_y, n)
+    gains : dict
+        Law-specific scalars (``k_p``, ``k_d``, ``k_i``, ``theta_ref``, ``max_torque``, ...).
+    weights : dict
+        The design inputs actually used (``Q``, ``R``, noise intensities, ...).
+    design_point : dict
+        ``config`` (plain TOML layout), ``config_source``, ``values`` (paths changed for
+        this design), ``operating_point``, ``x_op``, ``density``, ``speed``,
+        ``dynamic_pressure``, ``backend``.
+    units : dict
+        Units of the gains.
+    schedule : tuple of Controller
+        Designs at flight conditions sorted by dynamic pressure (empty: not scheduled).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> ctrl = fx.design_controller(fx.default_config(), method="pd", k_p=30.0, k_d=800.0)
+    >>> ctrl.compensator["D"].tolist(), ctrl.measurements
+    ([[-30.0, -800.0]], ('theta_b', 'theta_dot_b'))
+    """
+
+    method: str
+    state_names: tuple
+    measurements: tuple
+    K: np.ndarray
+    L: np.ndarray | None
+    compensator: dict
+    measurement_matrix: np.ndarray
+    gains: dict = field(default_factory=dict)
+    weights: dict = field(default_factory=dict)
+    design_point: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)
+    schedule: tuple = ()
+
+    # ------------------------------------------------------------- properties
+
+    @property
+    def n_states(self) -> int:
+        """Plant states ``n`` the design is for."""
+        return len(self.state_names)
+
+    @property
+    def n_compensator_states(self) -> int:
+        """States of the compensator (0 for static laws, ``n`` for LQG)."""
+        return int(self.compensator["A"].shape[0])
+
+    @property
+    def scheduled(self) -> bool:
+        """Whether the gains are scheduled over flight conditions."""
+        return bool(self.schedule)
+
+    # ------------------------------------------------------------- schedule
+
+    def at(self, qbar: float) -> "Controller":
+        """The (unscheduled) design at dynamic pressure ``qbar`` (Pa).
+
+        Interpolates ``K``, ``L`` and the compensator matrices element by element,
+        linearly in ``log q̄``; nearest design outside the grid.  An unscheduled controller
+        returns itself.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexaero_sym as fx
+        >>> sched = fx.design_schedule(fx.default_config(), "atmosphere.density",
+        ...                            [1e-9, 1e-8], method="lqr")
+        >>> lo, hi = sched.schedule
+        >>> mid = sched.at(np.sqrt(lo.design_point["dynamic_pressure"] * hi.design_point["dynamic_pressure"]))
+        >>> bool(np.allclose(mid.K, (lo.K + hi.K) / 2))
+        True
+        """
+        if not self.schedule:
+            return self
+        mats = self._matrices_at(np.asarray(float(qbar)))
+        return replace(self, K=mats["K"], L=mats.get("L"),
+                       compensator={k: mats[k] for k in "ABCD"}, schedule=(),
+                       design_point={**self.design_point, "dynamic_pressure": float(qbar),
+                                     "interpolated": True})
+
+    def _matrices_at(self, qbar) -> dict:
+        """Interpolated ``K``, ``L``, ``A``..``D`` with batch shape ``qbar.shape``."""
+        grid = np.log([s.design_point["dynamic_pressure"] for s in self.schedule])
+        with np.errstate(divide="ignore"):
+            x = np.log(np.asarray(qbar, dtype=float))
+        x = np.clip(x, grid[0], grid[-1])  # nearest outside (also q̄ = 0: the lowest design)
+        hi = np.clip(np.searchsorted(grid, x, side="right"), 1, len(grid) - 1) if len(grid) > 1 \
+            else np.zeros(x.shape, dtype=int)
+        lo = np.maximum(hi - 1, 0)
+        span = grid[hi] - grid[lo]
+        w = np.where(span > 0, (x - grid[lo]) / np.where(span > 0, span, 1.0), 0.0)
+        out = {}
+        names = ["K"] + (["L"] if self.schedule[0].L is not None else []) + list("ABCD")
+        for name in names:
+            stack = np.stack([s.K if name == "K" else s.L if name == "L" else s.compensator[name]
+                              for s in self.schedule])
+            ww = w[(...,) + (None,) * (stack.ndim - 1)]
+            out[name] = (1 - ww) * stack[lo] + ww * stack[hi]
+        return out
+
+    def matrices(self, qbar=None) -> tuple:
+        """``(A_c, B_c, C_c, D_c, C_m)``; batched over ``qbar`` for a schedule.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> Ac, Bc, Cc, Dc, Cm = fx.design_controller(fx.default_config(), "lqr").matrices()
+        >>> Ac.shape, Dc.shape, Cm.shape
+        ((0, 0), (1, 6), (6, 6))
+        """
+        if self.schedule and qbar is not None:
+            mats = self._matrices_at(np.asarray(qbar, dtype=float))
+            return mats["A"], mats["B"], mats["C"], mats["D"], self.measurement_matrix
+        c = self.compensator
+        return c["A"], c["B"], c["C"], c["D"], self.measurement_matrix
+
+    # ------------------------------------------------------------- the law itself
+
+    def torque(self, x, h_w=0.0, xi=None):
+        """Wheel torque of a static law at plant state ``x`` (rad, rad/s), limits applied.
+
+        ``pd`` and ``lqr``: the linear law on ``x − x_op`` (and ``θ_ref``), then
+        :func:`saturate` with the design's actuator limits; ``saturating``: the nested
+        saturated law of the module docstring with integrator state ``xi`` (default 0).
+        LQG needs its estimator state and is not a static law.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> ctrl = fx.design_controller(fx.default_config(), "pd", k_p=10.0, k_d=100.0)
+        >>> ctrl.torque([0.01, 0, 0, 0.001, 0, 0])
+        -0.2
+        """
+        x = np.asarray(x, dtype=float)
+        if self.method == "lqg":
+            raise ControllerError("torque(): an LQG law needs its estimator state; use the compensator "
+                                  "matrices (closed-loop pass simulation is not implemented yet)", "method")
+        g = self.gains
+        u_max = g.get("max_torque") or math.inf
+        h_max = g.get("max_momentum") or math.inf
+        x_op = np.asarray(self.design_point.get("x_op", np.zeros(self.n_states)))
+        if self.method == "saturating":
+            names = list(self.state_names)
+            e = x[names.index("theta_b")] - g["theta_ref"]
+            rate = x[names.index("theta_dot_b")]
+            inner = _sat(g["k_p"] * e, g["proportional_limit"] or math.inf) + g["k_d"] * rate
+            inner = inner + g["k_i"] * (0.0 if xi is None else float(xi))
+            u_cmd = g["u_ff"] - _sat(inner, u_max)
+        else:
+            dx = x - x_op
+            if "theta_ref" in g:
+                dx = dx.copy()
+                dx[list(self.state_names).index("theta_b")] -= g["theta_ref"]
+            u_cmd = float(-(self.K @ dx)[0]) + g.get("u_ff", 0.0)
+        return saturate(u_cmd, h_w, u_max, h_max)
+
+    # ------------------------------------------------------------- files
+
+    def to_dict(self) -> dict:
+        """Plain data (lists, floats, strings; ``None`` for unlimited) for TOML/JSON.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> d = fx.design_controller(fx.default_config(), "lqr").to_dict()
+        >>> d["format"], d["method"], len(d["K"][0])
+        ('flexaero-controller/1', 'lqr', 6)
+        """
+        def finite_or_none(mapping):
+            return {k: (None if isinstance(v, float) and math.isinf(v) else v) for k, v in mapping.items()}
+
+        out = {
+            "format": CONTROLLER_FORMAT,
+            "method": self.method,
+            "state_names": list(self.state_names),
+            "measurements": list(self.measurements),
+            "K": _plain(self.K),
+        }
+        if self.L is not None:
+            out["L"] = _plain(self.L)
+        out["gains"] = _plain(finite_or_none(self.gains))
+        out["compensator"] = {"n_states": self.n_compensator_states,
+                              **{k: _plain(self.compensator[k]) for k in "ABCD"},
+                              "measurement_matrix": _plain(self.measurement_matrix)}
+        out["weights"] = _plain(self.weights)
+        out["design_point"] = _plain(finite_or_none(self.design_point))
+        out["units"] = dict(self.units)
+        if self.schedule:
+            entries = []
+            for s in self.schedule:
+                d = s.to_dict()
+                d["design_point"].pop("config", None)
+                for key in ("format", "state_names", "measurements", "units"):
+                    d.pop(key, None)
+                entries.append(d)
+            out["schedule"] = {"variable": "log_dynamic_pressure",
+                               "interpolation": "linear in log q, nearest outside", "entries": entries}
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> "Controller":
+        """Inverse of :meth:`to_dict` (also accepts what :func:`load_controller` read).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexaero_sym as fx
+        >>> ctrl = fx.design_controller(fx.default_config(), "lqg")
+        >>> back = fx.Controller.from_dict(ctrl.to_dict())
+        >>> bool(np.array_equal(back.L, ctrl.L) and np.array_equal(back.compensator["A"], ctrl.compensator["A"]))
+        True
+        """
+        if not isinstance(data, Mapping):
+            raise ControllerError(f"a controller must be a table, got {type(data).__name__}", "controller")
+        if data.get("format") != CONTROLLER_FORMAT:
+            raise ControllerError(f"format: expected {CONTROLLER_FORMAT!r}, got {data.get('format')!r}", "format")
+        try:
+            return cls._from_dict(data, data["state_names"], data["measurements"], data.get("units", {}))
+        except (KeyError, TypeError, ValueError) as exc:
+            if isinstance(exc, ControllerError):
+                raise
+            raise ControllerError(f"not a valid controller file: {type(exc).__name__}: {exc}", "controller") from None
+
+    @classmethod
+    def _from_dict(cls, data, state_names, measurements, units):
+        n = len(state_names)
+        comp = data["compensator"]
+        nc, ny = int(comp["n_states"]), len(measurements)
+
+        def mat(value, shape):
+            return np.array(value, dtype=float).reshape(shape)
+
+        gains = {k: (math.inf if v is None and k in ("max_torque", "max_momentum") else v)
+                 for k, v in dict(data.get("gains", {})).items()}
+        method = data["method"]
+        if method not in METHODS:
+            raise ControllerError(f"method: must be one of {', '.join(METHODS)}, got {method!r}", "method")
+        schedule = ()
+        if "schedule" in data:
+            schedule = tuple(cls._from_dict(e, state_names, measurements, units)
+                             for e in data["schedule"]["entries"])
+        return cls(method=method, state_names=tuple(state_names), measurements=tuple(measurements),
+                   K=mat(data["K"], (1, n)), L=mat(data["L"], (n, ny)) if "L" in data else None,
+                   compensator={"A": mat(comp["A"], (nc, nc)), "B": mat(comp["B"], (nc, ny)),
+                                "C": mat(comp["C"], (1, nc)), "D": mat(comp["D"], (1, ny))},
+                   measurement_matrix=mat(comp["measurement_matrix"], (ny, n)), gains=gains,
+                   weights=dict(data.get("weights", {})), design_point=dict(data.get("design_point", {})),
+                   units=dict(units), schedule=schedule)
+
+    def save(self, path) -> Path:
+        """Write the design to ``.toml`` or ``.json`` (by extension).
+
+        Examples
+        --------
+        >>> import tempfile, pathlib, numpy as np
+        >>> import flexaero_sym as fx
+        >>> ctrl = fx.design_controller(fx.default_config(), "lqr")
+        >>> folder = pathlib.Path(tempfile.mkdtemp())
+        >>> back = fx.load_controller(ctrl.save(folder / "ctrl.toml"))
+        >>> bool(np.array_equal(back.K, ctrl.K)), back.method
+        (True, 'lqr')
+        """
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix == ".toml":
+            path.write_text(_toml_dumps(self.to_dict()), encoding="utf-8")
+        elif suffix == ".json":
+            path.write_text(json.dumps(self.to_dict(), indent=1, allow_nan=False), encoding="utf-8")
+        else:
+            raise ControllerError(f"{path}: a controller file ends in .toml or .json", "path")
+        return path
+
+
+def load_controller(source) -> Controller:
+    """Read a controller written by :meth:`Controller.save` (TOML or JSON), or pass one through.
+
+    Parameters
+    ----------
+    source : str, pathlib.Path, Mapping or Controller
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    ControllerError
+        For a missing file, another extension, a syntax error or a file that is no
+        controller (``argument`` is ``"controller"`` or the bad key).
+
+    Examples
+    --------
+    See :meth:`Controller.save`.
+    """
+    if isinstance(source, Controller):
+        return source
+    if isinstance(source, Mapping):
+        return Controller.from_dict(source)
+    path = Path(source)
+    if not path.is_file():
+        raise ControllerError(f"{path}: controller file not found", "controller")
+    text = path.read_text(encoding="utf-8")
+    try:
+        if path.suffix.lower() == ".toml":
+            data = tomllib.loads(text)
+        elif path.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            raise ControllerError(f"{path}: a controller file ends in .toml or .json", "controller")
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
+        raise ControllerError(f"{path}: invalid {path.suffix[1:].upper()}: {exc}", "controller") from None
+    return Controller.from_dict(data)
+
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _toml_key(key: str) -> str:
+    return key if _BARE_KEY.match(key) else json.dumps(key)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a valid TOML basic string
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def _toml_dumps(data: Mapping) -> str:
+    """A small TOML writer for nested tables, arrays of tables and arrays of numbers.
+
+    ``None`` values are left out (TOML has no null).
+    """
+    lines: list[str] = []
+
+    def is_tables(v):
+        return isinstance(v, list) and v and all(isinstance(e, Mapping) for e in v)
+
+    def emit(table: Mapping, prefix: str):
+        for key, value in table.items():
+            if value is None or isinstance(value, Mapping) or is_tables(value):
+                continue
+            lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
+        for key, value in table.items():
+            name = f"{prefix}.{_toml_key(key)}" if prefix else _toml_key(key)
+            if isinstance(value, Mapping):
+                lines.extend(["", f"[{name}]"])
+                emit(value, name)
+            elif is_tables(value):
+                for entry in value:
+                    lines.extend(["", f"[[{name}]]"])
+                    emit(entry, name)
+
+    emit(data, "")
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- design
+
+
+def _as_config(cfg) -> Config:
+    cfg = cfg if isinstance(cfg, Config) else load_config(cfg)
+    if cfg.batch_shape:
+        raise ControllerError(f"a design needs one configuration; this one is batched {cfg.batch_shape}", "cfg")
+    return cfg
+
+
+def _design_point(cfg: Config, lin, point, backend, values=None) -> dict:
+    return {"config_source": cfg.source or "", "operating_point": point, "values": dict(values or {}),
+            "x_op": lin.x_op.tolist(), "density": float(cfg.value("atmosphere.density")),
+            "speed": float(cfg.value("atmosphere.speed")),
+            "dynamic_pressure": float(dynamic_pressure(cfg)), "backend": backend,
+            "config": _plain(cfg.to_dict())}
+
+
+def _lqr_gain(A, B, Q, R):
+    P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+    return np.linalg.solve(R, B.T @ P), P
+
+
+def _bryson(state_names, opts, u_max):
+    n_q = len(state_names) // 2
+    hub, boom = np.radians(opts["hub_angle_deg"]), np.radians(opts["boom_angle_deg"])
+    hub_rate, boom_rate = np.radians(opts["hub_rate_deg_s"]), np.radians(opts["boom_rate_deg_s"])
+    excursion = np.array([hub] + [boom] * (n_q - 1) + [hub_rate] + [boom_rate] * (n_q - 1))
+    torque = opts["torque"] if opts["torque"] is not None else (u_max if math.isfinite(u_max) else 1.0)
+    return 1.0 / excursion**2, 1.0 / torque**2
+
+
+def _state_feedback_weights(lin, cfg, opts) -> tuple[np.ndarray, np.ndarray, dict]:
+    n = lin.n_states
+    u_max = cfg.actuator["max_torque"]
+    for key in BRYSON_DEFAULTS:
+        if opts.get(key) is not None:
+            _argument(key, opts[key], rule="positive")
+    q_bryson, r_bryson = _bryson(lin.state_names, opts, u_max)
+    if opts.get("Q") is not None and opts.get("q_diag") is not None:
+        raise ControllerError("Q: give Q or q_diag, not both", "Q")
+    if opts.get("Q") is not None:
+        Q = _argument("Q", opts["Q"], kind="matrix", length=n)
+        if not np.allclose(Q, Q.T) or np.linalg.eigvalsh((Q + Q.T) / 2).min() < -1e-12 * max(np.abs(Q).max(), 1):
+            raise ControllerError("Q: must be symmetric positive semidefinite", "Q")
+        source = "given Q"
+    elif opts.get("q_diag") is not None:
+        Q = np.diag(_argument("q_diag", opts["q_diag"], kind="vector", rule="nonnegative", length=n))
+        source = "given q_diag"
+    else:
+        Q = np.diag(q_bryson)
+        source = "Bryson"
+    if opts.get("r") is not None:
+        R = np.array([[_argument("r", opts["r"], rule="positive")]])
+    else:
+        R = np.array([[r_bryson]])
+    weights = {"Q": Q.tolist(), "R": R.tolist(), "weights_source": source}
+    if source == "Bryson" or opts.get("r") is None:
+        weights["bryson"] = {k: opts[k] for k in BRYSON_DEFAULTS}
+    return Q, R, weights
+
+
+def _rigid_inertia(model, cfg, lin) -> float:
+    p = model.parameter_array(cfg)
+    return float(model.mass_matrix(lin.x_op[: model.n_q], p)[0, 0])
+
+
+def _trim_feedforward(model, cfg, theta_ref, iterations=50):
+    """Wheel torque and boom angles of the static equilibrium with the hub held at ``theta_ref``.
+
+    Newton's method on ``f(θ, 0, u) = 0`` (the generated forcing; ``∂f/∂θ`` and ``∂f/∂u``
+    from the generated Jacobians) with unknowns ``θ_1..θ_N`` and ``u``.
+    """
+    p = model.parameter_array(cfg)
+    n_q = model.n_q
+    q = np.zeros(n_q)
+    q[0] = theta_ref
+    u = 0.0
+    zero = np.zeros(n_q)
+    for _ in range(iterations):
+        f = model.forcing(q, zero, np.float64(u), p)
+        if np.abs(f).max() < 1e-13 * max(1.0, float(np.abs(model.jacobian_u(q, p)).max())):
+            break
+        J = np.concatenate([model.jacobian_q(q, zero, zero, np.float64(u), p)[:, 1:],
+                            model.jacobian_u(q, p)[:, None]], axis=1)
+        step = np.linalg.solve(J, -f)
+        q[1:] += step[:-1]
+        u += step[-1]
+    else:  # pragma: no cover - smooth, nearly linear problem
+        raise ControllerError("saturating: the trim feedforward did not converge", "theta_ref")
+    return float(u), q
+
+
+def design_controller(cfg, method="lqr", *, backend="numpy", point="neutral", **weights) -> Controller:
+    """Design a wheel-torque controller at a configuration (the design point).
+
+    Parameters
+    ----------
+    cfg : Config, str, pathlib.Path or Mapping
+        One configuration; its ``[actuator]`` limits are used by ``saturating`` (and as
+        the Bryson torque scale when ``torque`` is not given).
+    method : {"pd", "lqr", "lqg", "saturating"}
+    backend : {"numpy", "c"}, optional
+        Kernel backend of the linearization.
+    point : {"neutral", "trim"}, optional
+        Operating point of the linear model (:meth:`Model.linearize`).
+    **weights
+        ``pd``: ``k_p`` (N m/rad), ``k_d`` (N m s/rad), or ``bandwidth`` (rad/s, default
+        0.05) and ``damping_ratio`` (default 0.7); ``theta_ref`` (rad).
+        ``lqr``: ``q_diag`` (n entries, SI) or ``Q`` (n x n), ``r`` (1/(N m)²), Bryson
+        excursions ``hub_angle_deg``, ``boom_angle_deg``, ``hub_rate_deg_s``,
+        ``boom_rate_deg_s``, ``torque`` (:data:`BRYSON_DEFAULTS`).
+        ``lqg``: as ``lqr`` plus ``process_noise`` ((N m)² s, default 1e-6),
+        ``measurement_noise`` (2 intensities: rad² s, rad² s⁻¹) or ``sample_time`` (s,
+        default 0.1; the intensities are the ``[sensors]`` variances times it, with
+        floors of 0.01 deg and 0.001 deg/s where the sensors say 0).
+        ``saturating``: as ``pd`` plus ``k_i`` (N m/(rad s), default 0),
+        ``proportional_limit`` (N m, default ``max_torque / 2``), ``antiwindup_time``
+        (s, default ``k_p / k_i`` when ``k_i > 0``), ``feedforward`` (bool, default True).
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    ControllerError
+        For an unknown method, an unknown input, a wrong length (``q_diag``), a negative
+        weight or a non-positive ``r`` (``.argument`` names it).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> pd = fx.design_controller(cfg, "pd", bandwidth=0.05, damping_ratio=0.7)
+    >>> round(pd.gains["k_p"], 3), round(pd.gains["inertia"], 1)
+    (27.986, 11194.2)
+    >>> fx.design_controller(cfg, "lqg").L.shape
+    (6, 2)
+    """
+    if method not in METHODS:
+        raise ControllerError(f"method: must be one of {', '.join(map(repr, METHODS))}, got {method!r}", "method")
+    if point not in ("neutral", "trim"):
+        raise ControllerError(f"point: must be 'neutral' or 'trim', got {point!r}", "point")
+    cfg = _as_config(cfg)
+    model = model_for(cfg, backend)
+    lin = model.linearize(cfg, point=point)
+    A, B = lin.A, lin.B
+    n = lin.n_states
+    names = tuple(lin.state_names)
+    dp = _design_point(cfg, lin, point, backend, weights.pop("_values", None))
+    empty = {"A": np.zeros((0, 0)), "C": np.zeros((1, 0))}
+    if method in ("pd", "saturating"):
+        allowed = {"k_p": None, "k_d": None, "bandwidth": None, "damping_ratio": None, "theta_ref": 0.0}
+        if method == "saturating":
+            allowed.update(k_i=0.0, proportional_limit=None, antiwindup_time=None, feedforward=True)
+        opts = _take(weights, allowed, method)
+        inertia = _rigid_inertia(model, cfg, lin)
+        if opts["k_p"] is not None or opts["k_d"] is not None:
+            if opts["bandwidth"] is not None or opts["damping_ratio"] is not None:
+                raise ControllerError("bandwidth: give k_p, k_d or bandwidth, damping_ratio, not both", "bandwidth")
+            k_p = _argument("k_p", opts["k_p"] if opts["k_p"] is not None else 0.0, rule="nonnegative")
+            k_d = _argument("k_d", opts["k_d"] if opts["k_d"] is not None else 0.0, rule="nonnegative")
+            source = "given k_p, k_d"
+        else:
+            omega = _argument("bandwidth", opts["bandwidth"] or _PD_DEFAULTS["bandwidth"], rule="positive")
+            zeta = _argument("damping_ratio", opts["damping_ratio"] or _PD_DEFAULTS["damping_ratio"],
+                             rule="positive")
+            k_p, k_d = inertia * omega**2, 2 * zeta * omega * inertia
+            source = f"bandwidth {omega:g} rad/s, damping ratio {zeta:g}, J = M[0,0] = {inertia:.6g} kg m^2"
+        theta_ref = _argument("theta_ref", opts["theta_ref"])
+        Cm = _hub_rows(names)
+        K = k_p * Cm[:1] + k_d * Cm[1:]
+        gains = {"k_p": k_p, "k_d": k_d, "theta_ref": theta_ref, "inertia": inertia}
+        units = {"k_p": "N m/rad", "k_d": "N m s/rad", "theta_ref": "rad", "inertia": "kg m^2", "K": "N m per SI state"}
+        comp = {**empty, "B": np.zeros((0, 2)), "D": -np.array([[k_p, k_d]])}
+        if method == "saturating":
+            k_i = _argument("k_i", opts["k_i"], rule="nonnegative")
+            u_max, h_max = cfg.actuator["max_torque"], cfg.actuator["max_momentum"]
+            u_p = opts["proportional_limit"]
+            u_p = (u_max / 2 if math.isfinite(u_max) else math.inf) if u_p is None else \
+                _argument("proportional_limit", u_p, rule="positive")
+            if math.isfinite(u_max) and u_p >= u_max:
+                raise ControllerError(f"proportional_limit: must be < max_torque = {u_max:g} (the stability "
+                                      f"argument needs room for the rate term), got {u_p:g}", "proportional_limit")
+            t_aw = opts["antiwindup_time"]
+            t_aw = (k_p / k_i if k_i > 0 and k_p > 0 else 1.0) if t_aw is None else \
+                _argument("antiwindup_time", t_aw, rule="positive")
+            if not isinstance(opts["feedforward"], bool):
+                raise ControllerError(f"feedforward: must be true or false, got {opts['feedforward']!r}", "feedforward")
+            u_ff = _trim_feedforward(model, cfg, theta_ref)[0] if opts["feedforward"] else 0.0
+            gains.update(k_i=k_i, proportional_limit=u_p, antiwindup_time=t_aw, u_ff=u_ff,
+                         max_torque=u_max, max_momentum=h_max)
+            units.update(k_i="N m/(rad s)", proportional_limit="N m", antiwindup_time="s", u_ff="N m",
+                         max_torque="N m", max_momentum="N m s")
+            if k_i > 0:  # ξ̇ = e (= θ_b − θ_ref in deviations), u = −k_i ξ − k_p e − k_d θ̇_b
+                comp = {"A": np.zeros((1, 1)), "B": np.array([[1.0, 0.0]]), "C": np.array([[-k_i]]),
+                        "D": -np.array([[k_p, k_d]])}
+        return Controller(method, names, _HUB, K, None, comp, Cm, gains=gains,
+                          weights={"source": source}, design_point=dp, units=units)
+
+    allowed = {k: v for k, v in BRYSON_DEFAULTS.items()}
+    allowed.update(q_diag=None, Q=None, r=None)
+    if method == "lqg":
+        allowed.update(process_noise=_LQG_DEFAULTS["process_noise"], measurement_noise=None,
+                       sample_time=_LQG_DEFAULTS["sample_time"])
+    opts = _take(weights, allowed, method)
+    if opts["torque"] == BRYSON_DEFAULTS["torque"] and "torque" not in weights:
+        opts["torque"] = None  # the actuator limit when finite, else BRYSON_DEFAULTS
+    Q, R, used = _state_feedback_weights(lin, cfg, opts)
+    try:
+        K, _ = _lqr_gain(A, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ControllerError(f"q_diag: no stabilizing LQR solution for these weights ({exc})", "q_diag") from None
+    units = {"K": "N m per SI state (rad, rad/s)", "Q": "1/SI state^2", "R": "1/(N m)^2"}
+    if method == "lqr":
+        comp = {**empty, "B": np.zeros((0, n)), "D": -K}
+        return Controller("lqr", names, names, K, None, comp, np.eye(n), weights=used, design_point=dp,
+                          units=units)
+    # LQG: Kalman filter on θ_b, θ̇_b with process noise through B.
+    w = _argument("process_noise", opts["process_noise"], rule="positive")
+    if opts["measurement_noise"] is not None:
+        V = np.diag(_argument("measurement_noise", opts["measurement_noise"], kind="vector", rule="positive",
+                              length=2))
+        noise_source = "given"
+    else:
+        dt = _argument("sample_time", opts["sample_time"], rule="positive")
+        att = np.radians(cfg.sensors["attitude_noise"] or _LQG_DEFAULTS["attitude_noise_floor_deg"])
+        rate = np.radians(cfg.sensors["rate_noise"] or _LQG_DEFAULTS["rate_noise_floor_deg_s"])
+        V = np.diag([att**2 * dt, rate**2 * dt])
+        noise_source = f"[sensors] standard deviations (floors 0.01 deg, 0.001 deg/s) x sample_time {dt:g} s"
+    Cm = _hub_rows(names)
+    W = w * (B @ B.T)
+    try:
+        Pe = scipy.linalg.solve_continuous_are(A.T, Cm.T, W, V)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ControllerError(f"process_noise: no steady-state Kalman filter for these intensities ({exc})",
+                              "process_noise") from None
+    L = Pe @ Cm.T @ np.linalg.inv(V)
+    comp = {"A": A - B @ K - L @ Cm, "B": L, "C": -K, "D": np.zeros((1, 2))}
+    used.update(process_noise=w, process_noise_input="wheel torque (G = B)",
+                measurement_noise=np.diag(V).tolist(), measurement_noise_source=noise_source)
+    units.update(L="1/s (per measurement unit)", process_noise="(N m)^2 s",
+                 measurement_noise="rad^2 s, rad^2/s")
+    return Controller("lqg", names, _HUB, K, L, comp, Cm, weights=used, design_point=dp, units=units)
+
+
+def design_schedule(cfg, path, values, method="lqr", **weights) -> Controller:
+    """One design per flight condition, gains interpolated in log dynamic pressure.
+
+    Parameters
+    ----------
+    cfg : Config, str, pathlib.Path or Mapping
+        The base configuration.
+    path : str
+        A configuration path that sets the flight condition (``"atmosphere.density"``,
+        ``"atmosphere.speed"``, ...).
+    values : sequence of float
+        Its values; each must give a distinct ``q̄ > 0``.
+    method, **weights
+        As for :func:`design_controller` (the same inputs at every grid point).
+
+    Returns
+    -------
+    Controller
+        ``schedule`` holds the designs sorted by ``q̄``; the controller's own matrices are
+        those interpolated at the base configuration's ``q̄``.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> sched = fx.design_schedule(fx.default_config(), "atmosphere.density", [1e-9, 3e-9, 1e-8])
+    >>> sched.scheduled, len(sched.schedule)
+    (True, 3)
+    """
+    cfg = _as_config(cfg)
+    try:
+        values = [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise ControllerError(f"values: must be numbers, got {values!r}", "values") from None
+    if not values:
+        raise ControllerError("values: give at least one flight condition", "values")
+    designs = []
+    for value in values:
+        point = cfg.with_values({path: value})
+        if not dynamic_pressure(point) > 0:
+            raise ControllerError(f"values: {path} = {value:g} gives q = 0; a schedule in log q needs q > 0",
+                                  "values")
+        designs.append(design_controller(point, method, _values={path: value}, **weights))
+    designs.sort(key=lambda d: d.design_point["dynamic_pressure"])
+    q = [d.design_point["dynamic_pressure"] for d in designs]
+    if len(set(q)) != len(q):
+        raise ControllerError(f"values: two designs at the same dynamic pressure ({q})", "values")
+    base = replace(designs[0], schedule=tuple(designs),
+                   design_point={**_design_point(cfg, model_for(cfg).linearize(cfg), designs[0].design_point[
+                       "operating_point"], designs[0].design_point["backend"]), "schedule_path": path})
+    here = base.at(dynamic_pressure(cfg))
+    return replace(base, K=here.K, L=here.L, compensator=here.compensator)
+
+
+# --------------------------------------------------------------------------- closed loop
+
+
+def _check_fit(controller: Controller, state_names) -> None:
+    if tuple(state_names) != tuple(controller.state_names):
+        raise ControllerError(
+            f"controller: designed for states {', '.join(controller.state_names)}, but this model has "
+            f"{', '.join(state_names)}", "controller")
+
+
+def closed_loop_matrix(A, B, controller: Controller, qbar=None) -> np.ndarray:
+    """Closed-loop state matrix of plant ``(A, B)`` (batched ``(..., n, n)``) and a design.
+
+    ``[[A + B D_c C_m, B C_c], [B_c C_m, A_c]]`` on ``[x, ξ]``: ``A − B K`` for state
+    feedback, plant plus estimator for LQG.  A schedule is evaluated at ``qbar`` (shape
+    of the batch).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> lin = fx.model_for(cfg).linearize(cfg)
+    >>> ctrl = fx.design_controller(cfg, "lqr")
+    >>> bool(np.allclose(fx.closed_loop_matrix(lin.A, lin.B, ctrl), lin.A - lin.B @ ctrl.K))
+    True
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    Ac, Bc, Cc, Dc, Cm = controller.matrices(qbar)
+    if A.shape[-1] != controller.n_states:
+        raise ControllerError(f"controller: designed for {controller.n_states} states, the plant has "
+                              f"{A.shape[-1]}", "controller")
+    batch = np.broadcast_shapes(A.shape[:-2], B.shape[:-2], np.shape(Ac)[:-2], np.shape(Dc)[:-2])
+    n, nc = A.shape[-1], np.shape(Ac)[-1]
+    out = np.zeros(batch + (n + nc, n + nc))
+    out[..., :n, :n] = A + B @ (Dc @ Cm)
+    if nc:
+        out[..., :n, n:] = B @ Cc
+        out[..., n:, :n] = Bc @ Cm
+        out[..., n:, n:] = Ac
+    return out
+
+
+def _linearized(cfg, backend, point):
+    cfg = cfg if isinstance(cfg, Config) else load_config(cfg)
+    model = model_for(cfg, backend)
+    return cfg, model.linearize(cfg, point=point)
+
+
+def closed_loop_eigenvalues(cfg, controller, *, backend="numpy", point="neutral") -> np.ndarray:
+    """Closed-loop eigenvalues of a configuration (or batch) with a fixed design.
+
+    Sorted by real part, then imaginary part (as ``LinearModel.eigenvalues``), shape
+    ``batch_shape + (n + n_c,)``.  A scheduled design uses the gains at each point's
+    ``q̄``.
+
+    Parameters
+    ----------
+    cfg : Config, str, pathlib.Path, Mapping or LinearModel
+        Configuration(s), or an already linearized model.
+    controller : Controller or path
+    backend : {"numpy", "c"}, optional
+    point : {"neutral", "trim"}, optional
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> ctrl = fx.design_controller(cfg, "pd")
+    >>> batch = cfg.with_values({"atmosphere.density": np.array([0.0, 6.7e-9, 2e-8])})
+    >>> fx.closed_loop_eigenvalues(batch, ctrl).shape
+    (3, 6)
+    """
+    controller = load_controller(controller)
+    if hasattr(cfg, "A") and hasattr(cfg, "B"):
+        lin, qbar = cfg, None
+    else:
+        cfg, lin = _linearized(cfg, backend, point)
+        qbar = dynamic_pressure(cfg) if controller.scheduled else None
+    _check_fit(controller, lin.state_names)
+    return np.sort(np.linalg.eigvals(closed_loop_matrix(lin.A, lin.B, controller, qbar)), axis=-1)
+
+
+# --------------------------------------------------------------------------- margins
+
+
+def loop_transfer(A, B, controller: Controller, qbar=None) -> tuple:
+    """State space ``(A_L, B_L, C_L, D_L)`` of the loop broken at the wheel torque.
+
+    ``L(s) = −K_c(s) C_m (sI − A)⁻¹ B`` with ``K_c(s) = C_c (sI − A_c)⁻¹ B_c + D_c``
+    (the compensator from measurements to torque), so the closed loop is ``1/(1 + L)``
+    (negative feedback) and ``A_L − B_L C_L`` is :func:`closed_loop_matrix`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> lin = fx.model_for(cfg).linearize(cfg)
+    >>> ctrl = fx.design_controller(cfg, "lqg")
+    >>> AL, BL, CL, DL = fx.loop_transfer(lin.A, lin.B, ctrl)
+    >>> bool(np.allclose(AL - BL @ CL, fx.closed_loop_matrix(lin.A, lin.B, ctrl)))
+    True
+    """
+    Ac, Bc, Cc, Dc, Cm = controller.matrices(qbar)
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, nc = A.shape[-1], Ac.shape[-1]
+    AL = np.zeros((n + nc, n + nc))
+    AL[:n, :n] = A
+    AL[n:, :n] = Bc @ Cm
+    AL[n:, n:] = Ac
+    BL = np.vstack([B, np.zeros((nc, 1))])
+    CL = -np.hstack([Dc @ Cm, Cc])
+    return AL, BL, CL, np.zeros((1, 1))
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Loop margins at the wheel torque (classical and disk).
+
+    Attributes
+    ----------
+    gain_margin_db : float
+        ``−20 log10 |L(jω_180)|`` at the phase crossover closest to 0 dB (``inf``: no
+        crossing of the negative real axis).  Negative means a gain *reduction* margin.
+    phase_margin_deg : float
+        ``arg L(jω_c) + 180`` wrapped to [−180, 180) at the gain crossover (``|L| = 1``)
+        with the smallest magnitude (``inf``: no crossover).
+    disk_margin : float
+        Balanced (skew 0) disk margin ``α = 1 / max_ω |S − ½|`` with ``S = 1/(1 + L)``;
+        0 when the closed loop is unstable.
+    disk_gain_margin_db, disk_phase_margin_deg : float
+        The gain (``20 log10((1 + α/2)/(1 − α/2))``) and phase (``2 arctan(α/2)``) ranges
+        the disk guarantees simultaneously.
+    phase_crossover, gain_crossover, disk_frequency : float or None
+        Frequencies (rad/s) where they occur.
+    closed_loop_stable : bool
+    """
+
+    gain_margin_db: float
+    phase_margin_deg: float
+    disk_margin: float
+    disk_gain_margin_db: float
+    disk_phase_margin_deg: float
+    phase_crossover: float | None
+    gain_crossover: float | None
+    disk_frequency: float | None
+    closed_loop_stable: bool
+
+    def to_json(self) -> dict:
+        """Plain floats, ``None`` for infinite margins / missing frequencies."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in self.__dict__.items()}
+
+
+def _frequency_grid(AL) -> np.ndarray:
+    poles = np.linalg.eigvals(AL)
+    mags = np.abs(poles[np.abs(poles) > 1e-12])
+    lo, hi = (mags.min() * 1e-3, mags.max() * 1e3) if mags.size else (1e-4, 1e2)
+    grid = [np.geomspace(lo, hi, 4000)]
+    for pole in poles:
+        if abs(pole.imag) > 1e-12:  # cluster points around each resonance
+            width = max(abs(pole.real), 1e-9 * abs(pole))
+            grid.append(abs(pole.imag) + width * np.sinh(np.linspace(-8, 8, 81)))
+    w = np.concatenate(grid)
+    return np.unique(w[(w > 0) & np.isfinite(w)])
+
+
+def _response(AL, BL, CL, w) -> np.ndarray:
+    n = AL.shape[0]
+    mats = 1j * np.asarray(w)[..., None, None] * np.eye(n) - AL
+    return (CL @ np.linalg.solve(mats, np.broadcast_to(BL, mats.shape[:-1] + (1,)).astype(complex)))[..., 0, 0]
+
+
+def margins(cfg, controller, *, backend="numpy", point="neutral") -> Margins:
+    """Gain, phase and disk margins with the loop broken at the wheel torque.
+
+    Our own frequency response (complex solves on a log grid refined around every
+    lightly damped pole), crossings refined with :func:`scipy.optimize.brentq` and the
+    disk-margin peak with :func:`scipy.optimize.minimize_scalar`.  Definitions in
+    :class:`Margins` (the same choices as python-control's ``stability_margins`` and
+    ``disk_margins(skew=0)``).
+
+    Parameters
+    ----------
+    cfg : Config, str, pathlib.Path, Mapping or LinearModel
+        One configuration (its ``q̄`` selects a scheduled design's gains).
+    controller : Controller or path
+
+    Returns
+    -------
+    Margins
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> m = fx.margins(fx.default_config(), fx.design_controller(fx.default_config(), "lqr"))
+    >>> m.closed_loop_stable, bool(m.phase_margin_deg >= 60.0), bool(m.disk_margin > 1.0)
+    (True, True, True)
+    """
+    controller = load_controller(controller)
+    if hasattr(cfg, "A") and hasattr(cfg, "B"):
+        lin, qbar = cfg, None
+    else:
+        cfg, lin = _linearized(cfg, backend, point)
+        if cfg.batch_shape:
+            raise ControllerError("margins: one configuration at a time (no array values)", "cfg")
+        qbar = dynamic_pressure(cfg) if controller.scheduled else None
+    if lin.A.ndim != 2:
+        raise ControllerError("margins: one configuration at a time (no array values)", "cfg")
+    _check_fit(controller, lin.state_names)
+    AL, BL, CL, _ = loop_transfer(lin.A, lin.B, controller, qbar)
+    stable = bool(np.linalg.eigvals(AL - BL @ CL).real.max() < 0)
+    w = _frequency_grid(AL)
+    L = _response(AL, BL, CL, w)
+
+    def resp(x):
+        return complex(_response(AL, BL, CL, np.array([x]))[0])
+
+    # gain margin: L real and negative
+    gm, w180 = math.inf, None
+    im = L.imag
+    for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
+        if L.real[i] >= 0 or L.real[i + 1] >= 0:
+            continue
+        root = scipy.optimize.brentq(lambda x: resp(x).imag, w[i], w[i + 1], xtol=1e-14 * w[i], rtol=1e-15)
+        value = resp(root)
+        if value.real < 0:
+            g = -20 * math.log10(abs(value))
+            if abs(g) < abs(gm):
+                gm, w180 = g, root
+    # phase margin: |L| = 1
+    pm, wc = math.inf, None
+    mag = np.log(np.abs(L))
+    for i in np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0):
+        root = scipy.optimize.brentq(lambda x: math.log(abs(resp(x))), w[i], w[i + 1], xtol=1e-14 * w[i],
+                                     rtol=1e-15)
+        phase = float(np.remainder(np.degrees(np.angle(resp(root))), 360.0) - 180.0)
+        if abs(phase) < abs(pm):
+            pm, wc = phase, root
+    # disk margin (skew 0): 1 / max |S − ½|
+    dist = np.abs(1.0 / (1.0 + L) - 0.5)
+    k = int(np.argmax(dist))
+    lo, hi = w[max(k - 1, 0)], w[min(k + 1, w.size - 1)]
+    best_w, best = w[k], dist[k]
+    if hi > lo:
+        res = scipy.optimize.minimize_scalar(lambda x: -abs(1.0 / (1.0 + resp(x)) - 0.5), bounds=(lo, hi),
+                                             method="bounded", options={"xatol": 1e-12 * lo})
+        if -res.fun > best:
+            best_w, best = float(res.x), float(-res.fun)
+    alpha = 1.0 / best if stable else 0.0
+    if alpha >= 2.0:
+        dgm, dpm = math.inf, 90.0
+    else:
+        dgm = 20 * math.log10((1 + alpha / 2) / (1 - alpha / 2))
+        dpm = math.degrees(2 * math.atan(alpha / 2))
+    return Margins(float(gm), float(pm), float(alpha), float(dgm), float(dpm),
+                   None if w180 is None else float(w180), None if wc is None else float(wc), float(best_w), stable)
+
+
+# --------------------------------------------------------------------------- robustness
+
+#: Uncertain parameters of CONTROL.md §3 (per boom where the path has ``{i}``):
+#: ``(path, kind, a, b)`` with kind ``"scale"`` (nominal × U(a, b)), ``"logscale"``
+#: (nominal × exp U(ln a, ln b)) or ``"offset"`` (nominal + U(a, b), unit fractions
+#: clipped to [0, 1]).
+UNCERTAINTIES = (
+    ("booms[{i}].stiffness", "scale", 0.7, 1.3),
+    ("booms[{i}].damping", "logscale", 0.5, 2.0),
+    ("booms[{i}].area", "scale", 0.8, 1.2),
+    ("atmosphere.density", "logscale", 0.5, 2.0),
+    ("booms[{i}].rebound", "offset", -0.25, 0.25),
+    ("booms[{i}].specular_fraction", "offset", -0.2, 0.2),
+    ("body.aero_center[0]", "offset", -0.25, 0.25),
+)
+_ACCOMMODATION = {"sentman": ("gas_surface.energy_accommodation",),
+                  "schaaf_chambre": ("gas_surface.normal_accommodation", "gas_surface.tangential_accommodation")}
+_UNIT_FRACTIONS = ("rebound", "specular_fraction", "accommodation")
+
+
+def _uncertainties(cfg: Config) -> list[tuple[str, str, float, float]]:
+    rows = []
+    model = cfg.gas_surface["model"]
+    for path, kind, a, b in UNCERTAINTIES:
+        if model != "paper" and path.split(".")[-1] in ("rebound", "specular_fraction"):
+            continue  # those belong to the paper's gas-surface model only
+        if "{i}" in path:
+            rows += [(path.format(i=i), kind, a, b) for i in range(cfg.n_booms)]
+        else:
+            rows.append((path, kind, a, b))
+    rows += [(path, "offset", -0.05, 0.05) for path in _ACCOMMODATION.get(model, ())]
+    return rows
+
+
+def _draw(cfg: Config, draws: int, seed) -> dict:
+    rng = np.random.default_rng(seed)
+    values = {}
+    for path, kind, a, b in _uncertainties(cfg):
+        nominal = float(cfg.value(path))
+        if kind == "scale":
+            values[path] = nominal * rng.uniform(a, b, draws)
+        elif kind == "logscale":
+            values[path] = nominal * np.exp(rng.uniform(math.log(a), math.log(b), draws))
+        else:
+            v = nominal + rng.uniform(a, b, draws)
+            values[path] = np.clip(v, 0.0, 1.0) if path.split(".")[-1].endswith(_UNIT_FRACTIONS) else v
+    return values
+
+
+def _robustness_chunk(config: dict, controller: dict, values: dict, backend: str, point: str,
+                      blas_threads=1) -> np.ndarray:
+    """Closed-loop max Re λ of one chunk of draws (the unit of work of every executor)."""
+    from .sweep import _BlasThreads
+
+    with _BlasThreads(blas_threads):
+        cfg = load_config(config).with_values(values)
+        ctrl = Controller.from_dict(controller)
+        lin = model_for(cfg, backend).linearize(cfg, point=point)
+        _check_fit(ctrl, lin.state_names)
+        qbar = dynamic_pressure(cfg) if ctrl.scheduled else None
+        return np.linalg.eigvals(closed_loop_matrix(lin.A, lin.B, ctrl, qbar)).real.max(axis=-1)
+
+
+def _map_chunks(tasks, executor, workers, scheduler):
+    """Run ``_robustness_chunk(*task)`` for every task; results in task order."""
+    if executor == "local":
+        return [_robustness_chunk(*t) for t in tasks]
+    if executor == "processes":
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+            return list(pool.map(_robustness_chunk, *zip(*tasks)))
+    from .executors import _import_distributed
+
+    distributed = _import_distributed()
+    cluster = None
+    owns = not isinstance(scheduler, distributed.Client)
+    client = scheduler
+    try:
+        if owns:
+            if scheduler is None:
+                cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                   host="127.0.0.1", dashboard_address=None)
+            client = distributed.Client(cluster if scheduler is None else scheduler, set_as_default=False)
+        futures = [client.submit(_robustness_chunk, *t, pure=False) for t in tasks]
+        return client.gather(futures)
+    finally:
+        if owns and client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """Monte Carlo of the closed loop over the uncertain parameters.
+
+    Attributes
+    ----------
+    draws, seed : int
+    stable_fraction : float
+        Fraction of draws with closed-loop max Re λ < 0.
+    worst_max_real_eigenvalue : float
+    max_real_eigenvalue : ndarray, shape (draws,)
+    parameters : dict of str to ndarray
+        The drawn values (configuration units) by path.
+    uncertainties : list
+        ``(path, kind, a, b)`` rows used.
+    worst : list of dict
+        The ``n_worst`` draws with the largest max Re λ: ``index``, ``max_real_eigenvalue``
+        and ``parameters``.
+    """
+
+    draws: int
+    seed: int | None
+    stable_fraction: float
+    worst_max_real_eigenvalue: float
+    max_real_eigenvalue: np.ndarray
+    parameters: dict
+    uncertainties: list
+    worst: list
+
+    def to_json(self) -> dict:
+        """Summary: everything but the per-draw arrays."""
+        return {"draws": self.draws, "seed": self.seed, "stable_fraction": self.stable_fraction,
+                "worst_max_real_eigenvalue": self.worst_max_real_eigenvalue,
+                "uncertainties": [list(u) for u in self.uncertainties], "worst": self.worst}
+
+
+def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", workers=None, scheduler=None,
+               chunk_size=2000, backend="numpy", point="neutral", n_worst=5) -> RobustnessResult:
+    """Fraction of random plants a fixed design keeps stable (CONTROL.md §3 uncertainties).
+
+    Draws :data:`UNCERTAINTIES` (boom stiffness ±30 %, damping ×0.5–2 log-uniform, boom
+    area ±20 %, density ×0.5–2 log-uniform, rebound ±0.25 and specular fraction ±0.2 of
+    the paper's gas-surface model — or ±0.05 on the accommodation coefficients of the
+    Sentman/Schaaf–Chambre models — and hub aero-centre x ±0.25 m; every boom
+    independently) from ``numpy.random.default_rng(seed)`` in the client, then evaluates
+    chunks of draws as batched configurations (``cfg.with_values`` with arrays → one
+    batched linearization and eigenvalue call per chunk).  Results are in draw order and
+    do not depend on the executor or the chunk size.
+
+    Parameters
+    ----------
+    cfg : Config, str, pathlib.Path or Mapping
+        The nominal configuration.
+    controller : Controller or path
+    draws : int
+    seed : int or None
+    executor : {"local", "processes", "dask"}
+    workers : int, optional
+        Processes of ``"processes"`` / the default dask ``LocalCluster`` (default 2).
+    scheduler : str or distributed.Client, optional
+        Dask scheduler (``executor="dask"``).
+    chunk_size : int
+        Draws per task.
+    backend, point
+        As for the linearization.
+    n_worst : int
+        Worst draws reported with their parameters.
+
+    Returns
+    -------
+    RobustnessResult
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> res = fx.robustness(cfg, fx.design_controller(cfg, "lqr"), draws=200, seed=1)
+    >>> res.stable_fraction, len(res.worst)
+    (1.0, 5)
+    """
+    from .executors import DEFAULT_WORKERS, check_executor
+
+    cfg = _as_config(cfg)
+    controller = load_controller(controller)
+    for name, value, low in (("draws", draws, 1), ("chunk_size", chunk_size, 1), ("n_worst", n_worst, 0)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise ControllerError(f"{name}: must be an integer >= {low}, got {value!r}", name)
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ControllerError(f"seed: must be an integer >= 0 or None, got {seed!r}", "seed")
+    check_executor(executor, scheduler, workers)
+    values = _draw(cfg, int(draws), seed)
+    config = _plain(cfg.to_dict())
+    payload = controller.to_dict()
+    tasks = [(config, payload, {k: v[s:s + chunk_size] for k, v in values.items()}, backend, point)
+             for s in range(0, int(draws), int(chunk_size))]
+    parts = _map_chunks(tasks, executor, workers or DEFAULT_WORKERS, scheduler)
+    max_real = np.concatenate(parts)
+    order = np.argsort(-max_real, kind="stable")[: int(n_worst)]
+    worst = [{"index": int(i), "max_real_eigenvalue": float(max_real[i]),
+              "parameters": {k: float(v[i]) for k, v in values.items()}} for i in order]
+    return RobustnessResult(draws=int(draws), seed=None if seed is None else int(seed),
+                            stable_fraction=float(np.mean(max_real < 0)),
+                            worst_max_real_eigenvalue=float(max_real.max()), max_real_eigenvalue=max_real,
+                            parameters=values, uncertainties=_uncertainties(cfg), worst=worst)
