@@ -1011,7 +1011,7 @@ def _linearized(cfg, backend, point):
     return cfg, model.linearize(cfg, point=point)
 
 
-def closed_loop_eigenvalues(cfg, controller, *, backend="numpy", point="neutral") -> np.ndarray:
+def closed_loop_eigenvalues(cfg, controller, *, backend="numpy", point="neutral", qbar=None) -> np.ndarray:
     """Closed-loop eigenvalues of a configuration (or batch) with a fixed design.
 
     Sorted by real part, then imaginary part (as ``LinearModel.eigenvalues``), shape
@@ -1025,6 +1025,9 @@ def closed_loop_eigenvalues(cfg, controller, *, backend="numpy", point="neutral"
     controller : Controller or path
     backend : {"numpy", "c"}, optional
     point : {"neutral", "trim"}, optional
+    qbar : float or ndarray, optional
+        Dynamic pressure(s) of a scheduled design when `cfg` is a ``LinearModel``
+        (default: the design's own matrices).
 
     Examples
     --------
@@ -1038,7 +1041,7 @@ def closed_loop_eigenvalues(cfg, controller, *, backend="numpy", point="neutral"
     """
     controller = load_controller(controller)
     if hasattr(cfg, "A") and hasattr(cfg, "B"):
-        lin, qbar = cfg, None
+        lin = cfg
     else:
         cfg, lin = _linearized(cfg, backend, point)
         qbar = dynamic_pressure(cfg) if controller.scheduled else None

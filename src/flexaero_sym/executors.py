@@ -103,9 +103,11 @@ class SweepPlan:
     horizon: float | None
     blas_threads: int | None
     key: str = ""
+    controller: dict | None = None  # a fixed design (Controller.to_dict) for the closed loop
+
 
     @classmethod
-    def build(cls, cfg, items, parts, *, model, backend, chunk_size, horizon, blas_threads):
+    def build(cls, cfg, items, parts, *, model, backend, chunk_size, horizon, blas_threads, controller=None):
         from .sweep import _plain_json
 
         shape = tuple(len(v) for _, v in items)
@@ -115,14 +117,14 @@ class SweepPlan:
                    items=tuple((p, np.array(v, dtype=np.float64)) for p, v in items),
                    parts=tuple(parts), shape=shape, total=int(np.prod(shape, dtype=np.int64)),
                    chunk_size=int(chunk_size), horizon=None if horizon is None else float(horizon),
-                   blas_threads=blas_threads)
+                   blas_threads=blas_threads, controller=controller)
         key = hashlib.sha256(json.dumps(plan.definition(), sort_keys=True).encode()).hexdigest()
         object.__setattr__(plan, "key", key)
         return plan
 
     def definition(self) -> dict:
         """What determines the result: equal definitions give identical datasets."""
-        return {
+        definition = {
             "format": STORE_FORMAT,
             "n_booms": self.n_booms,
             "gas_surface": self.gas_surface,
@@ -135,6 +137,9 @@ class SweepPlan:
             "horizon": self.horizon,
             "operating_point": "neutral",
         }
+        if self.controller is not None:  # only then: earlier stores keep their hash
+            definition["controller"] = self.controller
+        return definition
 
     @property
     def n_chunks(self) -> int:
@@ -197,7 +202,7 @@ def run_chunk(plan: SweepPlan, chunk_id: int):
     _worker_blas(plan.blas_threads)
     start, stop = plan.bounds(chunk_id)
     n_edge_on, arrays = _evaluate_chunk(model, configs[plan.key], plan.items, plan.shape, plan.parts,
-                                        plan.horizon, start, stop)
+                                        plan.horizon, start, stop, plan.controller)
     return int(chunk_id), n_edge_on, arrays
 
 
@@ -270,7 +275,7 @@ def _local(plan, chunk_ids, model, cfg):
         for chunk_id in chunk_ids:
             start, stop = plan.bounds(chunk_id)
             yield (chunk_id, *_evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts,
-                                              plan.horizon, start, stop))
+                                              plan.horizon, start, stop, plan.controller))
     finally:
         limiter.__exit__(None, None, None)
 

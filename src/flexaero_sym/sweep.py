@@ -60,6 +60,7 @@ _MEASURE_PARTS = {
     "doc": ("doc",),
     "pbh": ("pbh",),
     "gramian": ("gramian",),
+    "closed_loop": ("closed_loop",),  # needs sweep(..., controller=...)
 }
 #: Default budget for the working arrays of one chunk, bytes.
 DEFAULT_MEMORY_BUDGET = 64 * 2**20
@@ -72,13 +73,15 @@ STORE_SUFFIX = ".zarr"
 # stage including the linearization: peaks measured with tracemalloc for N = 1..4 were
 # stability/deflection 4-6, doc 8-9, pbh 12-14, gramian 16-17; the constants are twice
 # that, as headroom for LAPACK workspace that tracemalloc does not see.
-_DOUBLES_PER_ENTRY = {"stability": 12, "deflection": 12, "doc": 18, "pbh": 28, "gramian": 34}
+_DOUBLES_PER_ENTRY = {"stability": 12, "deflection": 12, "doc": 18, "pbh": 28, "gramian": 34,
+                      "closed_loop": 48}  # closed loop: up to (2n)^2 entries (LQG), not measured
 _BYTES_BASE = 2048  # parameter array, grid indices, kernel outputs and results, per point
 _MIN_CHUNK = 256
 
 _COMPLEX_PART = "flexaero_complex_part"  # attribute marking the real/imag halves on disk
 _ORDER_ATTR = "flexaero_variable_order"  # file attribute: the data variables in order
-_EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle"}
+_EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle",
+               "closed_loop_eigenvalues": "closed_loop_mode"}
 
 _GAS_SURFACE_INFO = {
     "energy_accommodation": ("1", "energy accommodation coefficient alpha_E"),
@@ -278,7 +281,7 @@ def _edge_on_mask(model, cfg: Config) -> np.ndarray:
     return np.any(np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE, axis=-1) & (density > 0)
 
 
-def _evaluate(model, cfg: Config, values: dict, parts, horizon):
+def _evaluate(model, cfg: Config, values: dict, parts, horizon, controller=None):
     """Measures of the points ``values`` (path -> 1-D arrays of one length).
 
     Returns ``(ok, results)``: ``ok`` marks the points evaluated (not edge-on) and every
@@ -315,7 +318,20 @@ def _evaluate(model, cfg: Config, values: dict, parts, horizon):
         out["gramian_lambda_min"] = gm.lambda_min
         out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
         out["gramian_det_root"] = gm.det_root
+    if "closed_loop" in parts:  # a fixed design (controllers.Controller) on every point
+        from .controllers import closed_loop_eigenvalues
+
+        evaluated = batch if ok.all() else cfg.with_values({k: v[ok] for k, v in values.items()})
+        cl = closed_loop_eigenvalues(lin, controller, qbar=_qbar(evaluated) if controller.scheduled else None)
+        out["closed_loop_eigenvalues"] = cl
+        out["closed_loop_max_real_eigenvalue"] = cl.real.max(axis=-1)
     return ok, out
+
+
+def _qbar(cfg: Config):
+    from .controllers import dynamic_pressure
+
+    return dynamic_pressure(cfg)
 
 
 #: Data variables of each measure part, in dataset order.
@@ -325,16 +341,21 @@ _PART_VARIABLES = {
     "doc": ("log10_doc",),
     "pbh": ("pbh_min_sigma", "least_controllable_mode"),
     "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
+    "closed_loop": ("closed_loop_max_real_eigenvalue", "closed_loop_eigenvalues"),
 }
-_COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode")
+_COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode", "closed_loop_eigenvalues")
 
 
-def _variable_widths(n_q: int) -> dict[str, tuple[int, ...]]:
+def _variable_widths(n_q: int, controller=None) -> dict[str, tuple[int, ...]]:
     """Trailing shape of the variables with an extra dimension (``mode``, ``angle``)."""
-    return {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,)}
+    widths = {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,)}
+    if controller is not None:
+        widths["closed_loop_eigenvalues"] = (2 * n_q + controller.n_compensator_states,)
+    return widths
 
 
-def _evaluate_chunk(model, cfg: Config, items, shape, parts, horizon, start: int, stop: int):
+def _evaluate_chunk(model, cfg: Config, items, shape, parts, horizon, start: int, stop: int,
+                    controller=None):
     """Every requested variable at the flat grid points ``start:stop``.
 
     This is the unit of work of every executor (in-process, process pool, dask worker).
@@ -345,10 +366,14 @@ def _evaluate_chunk(model, cfg: Config, items, shape, parts, horizon, start: int
         The number of edge-on points and, for every variable of `parts`, an array with
         one row per point of the chunk (NaN at edge-on points).
     """
+    if controller is not None:
+        from .controllers import load_controller
+
+        controller = load_controller(controller)  # a plan carries it as plain data
     index = np.unravel_index(np.arange(start, stop), shape)
     values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
-    ok, out = _evaluate(model, cfg, values, parts, horizon)
-    widths = _variable_widths(model.n_q)
+    ok, out = _evaluate(model, cfg, values, parts, horizon, controller)
+    widths = _variable_widths(model.n_q, controller)
     arrays = {}
     for part in parts:
         for name in _PART_VARIABLES[part]:
@@ -463,6 +488,9 @@ _VARIABLE_ATTRS = {
     "gramian_lambda_min": ("mixed", "smallest eigenvalue of the finite-horizon Gramian W(T)"),
     "gramian_n_over_trace_inv": ("mixed", "n / tr(W(T)^-1)"),
     "gramian_det_root": ("mixed", "det(W(T))^(1/n)"),
+    "closed_loop_max_real_eigenvalue": ("1/s", "largest real part of the closed-loop eigenvalues (fixed design)"),
+    "closed_loop_eigenvalues": ("1/s", "closed-loop eigenvalues (plant + compensator), sorted by real then "
+                                       "imaginary part"),
 }
 
 
@@ -503,7 +531,7 @@ def _version() -> str:
 
 def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=MEASURES,
           horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1,
-          executor="local", scheduler=None, workers=None, out=None, callback=None):
+          executor="local", scheduler=None, workers=None, out=None, callback=None, controller=None):
     """Evaluate stability, static deflection and controllability over a parameter grid.
 
     Parameters
@@ -567,6 +595,10 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
         ``callback(chunk_id, n_done, n_chunks)`` after each chunk is recorded (written to
         `out` when given); an exception it raises stops the sweep (with `out`, a later
         call resumes from there).
+    controller : controllers.Controller or path, optional
+        A fixed design (or its ``.toml``/``.json`` file): adds ``closed_loop_max_real_eigenvalue``
+        and ``closed_loop_eigenvalues`` (dimension ``closed_loop_mode``) of the plant at every
+        point with this controller; a scheduled design uses the gains at each point's q̄.
 
     Returns
     -------
@@ -625,9 +657,19 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
     executors.check_executor(executor, scheduler, workers)
     items = _check_grid(cfg, grid)
     parts = _parts(measures)
+    if controller is not None:
+        from .controllers import load_controller
+
+        controller = load_controller(controller)
+        parts = parts + (() if "closed_loop" in parts else ("closed_loop",))
+    elif "closed_loop" in parts:
+        raise ValueError("measure 'closed_loop' needs a design: sweep(..., controller=...)")
     # The model of the configuration's boom count and gas-surface model; loading compiles
     # the C kernels (once, into the cache) before any worker needs them.
     model = model_for(cfg, backend=backend)
+    if controller is not None and tuple(controller.state_names) != tuple(model.state_names):
+        raise ValueError(f"controller: designed for states {', '.join(controller.state_names)}, this model has "
+                         f"{', '.join(model.state_names)}")
     shape = tuple(len(v) for _, v in items)
     total = int(np.prod(shape, dtype=np.int64))
 
@@ -648,7 +690,8 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
     chunk_size = int(min(chunk_size, total))
 
     plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=backend,
-                                     chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads)
+                                     chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads,
+                                     controller=None if controller is None else controller.to_dict())
     layout = _layout(model, cfg, plan, horizon_source)
     store = None
     if out is not None:
@@ -660,7 +703,7 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
 
     results: dict[str, np.ndarray] = {}
     if store is None:
-        widths = _variable_widths(model.n_q)
+        widths = _variable_widths(model.n_q, controller)
         for name, *_ in layout["variables"]:
             dtype = np.complex128 if name in _COMPLEX_VARIABLES else np.float64
             results[name] = np.full((total,) + widths.get(name, ()), np.nan, dtype=dtype)
@@ -719,6 +762,10 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
     if "deflection" in plan.parts:
         coords.append(["angle", "angle", list(model.state_names[:n_q]),
                        {"long_name": "angle of the static deflection (hub, booms)"}])
+    if "closed_loop" in plan.parts:
+        width = _variable_widths(n_q, _plan_controller(plan))["closed_loop_eigenvalues"][0]
+        coords.append(["closed_loop_mode", "closed_loop_mode", list(range(width)),
+                       {"long_name": "closed-loop eigenvalue index (sorted by real, then imaginary part)"}])
     variables = []
     for part in plan.parts:
         for name in _PART_VARIABLES[part]:
@@ -741,11 +788,19 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         "operating_point": "neutral",
         "flexaero_version": _version(),
     }
+    if "closed_loop" in plan.parts:
+        attrs["controller"] = json.dumps(plan.controller)
     if "gramian" in plan.parts:
         attrs["gramian_horizon"] = plan.horizon
         attrs["gramian_horizon_source"] = horizon_source
     return {"paths": paths, "shape": list(plan.shape), "coords": coords, "variables": variables,
             "attrs": attrs}
+
+
+def _plan_controller(plan):
+    from .controllers import load_controller
+
+    return load_controller(plan.controller)
 
 
 def _assemble(layout: dict, flat: Mapping, n_edge_on: int):
