@@ -154,7 +154,7 @@ def cmd_sweep(args) -> int:
         ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size,
                    progress=False if args.no_progress else None, horizon=args.horizon,
                    executor=args.executor, scheduler=args.scheduler, workers=args.workers,
-                   out=args.out if store else None)
+                   out=args.out if store else None, controller=args.controller)
     except ImportError as exc:  # executor dask / a .zarr store without the optional extra
         raise CommandError(str(exc)) from None
     seconds = time.perf_counter() - start
@@ -166,6 +166,92 @@ def cmd_sweep(args) -> int:
     print(f"sweep of {n} points [{shape}] in {seconds:.2f} s ({n / max(seconds, 1e-9):.0f} points/s); "
           f"stable (max Re(lambda) < 0): {100 * stable:.1f} % of {n - edge_on} evaluated"
           + (f", {edge_on} edge-on points NaN" if edge_on else "") + f" -> {args.out}")
+    return 0
+
+
+def cmd_control(args) -> int:
+    """``flexaero control``: design a controller, report gains, eigenvalues and margins."""
+    from . import controllers as ctl
+
+    def numbers(flag, text):
+        try:
+            return [float(t) for t in text.split(",")]
+        except ValueError:
+            raise CommandError(f"{flag}: expected comma-separated numbers, got {text!r}") from None
+
+    if args.time is not None:
+        raise CommandError("--time: a design at a time along the pass needs the pass model (an [orbit] "
+                           "configuration, PASS.md), which this version does not have yet; omit --time to design "
+                           "at the configuration's own atmosphere")
+    weights = {"q_diag": None if args.q_diag is None else numbers("--q-diag", args.q_diag), "r": args.r,
+               "k_p": args.kp, "k_d": args.kd, "bandwidth": args.bandwidth, "damping_ratio": args.damping_ratio,
+               "process_noise": args.process_noise,
+               "measurement_noise": None if args.measurement_noise is None
+               else numbers("--measurement-noise", args.measurement_noise)}
+    weights = {k: v for k, v in weights.items() if v is not None}
+    cfg = config_module.load_config(args.config)
+    try:
+        ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
+    except ctl.ControllerError as exc:
+        arg = exc.argument or ""
+        text = str(exc)[len(arg) + 2:] if str(exc).startswith(f"{arg}: ") else str(exc)
+        flag = {"q_diag": "--q-diag", "r": "--r", "k_p": "--kp", "k_d": "--kd", "bandwidth": "--bandwidth",
+                "damping_ratio": "--damping-ratio", "process_noise": "--process-noise",
+                "measurement_noise": "--measurement-noise"}.get(arg)
+        if flag is None:
+            raise CommandError(str(exc)) from None
+        if args.method in ("pd", "saturating") and arg in ("q_diag", "r", "process_noise", "measurement_noise") \
+                or args.method in ("lqr", "lqg") and arg in ("k_p", "k_d", "bandwidth", "damping_ratio"):
+            text = f"not an input of --method {args.method}"
+        raise CommandError(f"{flag}: {text}") from None
+    lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
+    closed = ctl.closed_loop_eigenvalues(lin, ctrl)
+    margin = ctl.margins(lin, ctrl).to_json()
+    report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": ctrl.K.tolist()}
+    if ctrl.L is not None:
+        report["L"] = ctrl.L.tolist()
+    report["closed_loop_eigenvalues"] = [[float(z.real), float(z.imag)] for z in closed]
+    report["open_loop_eigenvalues"] = [[float(z.real), float(z.imag)] for z in lin.eigenvalues()]
+    report.update({k: margin[k] for k in ("gain_margin_db", "phase_margin_deg", "disk_margin")})
+    if args.out:
+        ctrl.save(args.out)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"{ctrl.method} design for {cfg.n_booms}-boom configuration {cfg.source or ''} "
+          f"(q = {ctrl.design_point['dynamic_pressure']:.6g} Pa, operating point {args.point})")
+    print("K =", ", ".join(f"{n}: {k:.6g}" for n, k in zip(ctrl.state_names, ctrl.K[0])))
+    print(f"max Re(lambda): open loop {lin.eigenvalues().real.max():.6e}, closed loop {closed.real.max():.6e}")
+
+    def fmt(v, unit):
+        return "inf" if v is None else f"{v:.4g} {unit}"
+
+    print(f"margins at the wheel torque: gain {fmt(margin['gain_margin_db'], 'dB')}, phase "
+          f"{fmt(margin['phase_margin_deg'], 'deg')}, disk {margin['disk_margin']:.4g}")
+    if args.out:
+        print(f"controller: {args.out}")
+    return 0
+
+
+def cmd_robustness(args) -> int:
+    """``flexaero robustness``: Monte Carlo of a saved design over the uncertain parameters."""
+    from .controllers import load_controller, robustness
+
+    cfg = config_module.load_config(args.config)
+    ctrl = load_controller(args.controller)
+    try:
+        result = robustness(cfg, ctrl, draws=args.draws, seed=args.seed, executor=args.executor,
+                            workers=args.workers, scheduler=args.scheduler, backend=args.backend)
+    except ImportError as exc:
+        raise CommandError(str(exc)) from None
+    if args.json:
+        print(json.dumps(result.to_json()))
+        return 0
+    print(f"{result.draws} draws (seed {result.seed}): closed loop stable in {100 * result.stable_fraction:.2f} %, "
+          f"worst max Re(lambda) = {result.worst_max_real_eigenvalue:.6e}")
+    for row in result.worst:
+        print(f"  draw {row['index']}: {row['max_real_eigenvalue']:.6e}  " +
+              ", ".join(f"{k}={v:.4g}" for k, v in row["parameters"].items()))
     return 0
 
 
@@ -310,7 +396,42 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--chunk-size", type=int, default=None, help="points evaluated together (default: from N)")
     p.add_argument("--horizon", type=float, default=None, help="Gramian horizon, s (default: from the base)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--controller", default=None, metavar="CTRL.toml",
+                   help="a saved design (flexaero control --out): adds the closed-loop eigenvalues")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("control", help="design a wheel controller: gains, closed-loop eigenvalues, margins")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration")
+    p.add_argument("--method", choices=("pd", "lqr", "lqg", "saturating"), default="lqr")
+    p.add_argument("--q-diag", default=None, metavar="Q1,..,Qn", help="LQR state weights (SI: rad, rad/s); "
+                                                                      "default Bryson")
+    p.add_argument("--r", type=float, default=None, help="LQR torque weight, 1/(N m)^2 (default Bryson)")
+    p.add_argument("--kp", type=float, default=None, help="pd/saturating: N m/rad")
+    p.add_argument("--kd", type=float, default=None, help="pd/saturating: N m s/rad")
+    p.add_argument("--bandwidth", type=float, default=None, help="pd/saturating: rad/s (default 0.05)")
+    p.add_argument("--damping-ratio", type=float, default=None, help="pd/saturating (default 0.7)")
+    p.add_argument("--process-noise", type=float, default=None, help="lqg: torque noise intensity, (N m)^2 s")
+    p.add_argument("--measurement-noise", default=None, metavar="V_THETA,V_RATE",
+                   help="lqg: intensities of theta_b and its rate (rad^2 s, rad^2/s)")
+    p.add_argument("--time", type=float, default=None, metavar="T",
+                   help="design at time T of the pass (needs the pass model; not available yet)")
+    p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
+    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    p.add_argument("--out", default=None, metavar="CTRL.toml", help="save the design (.toml or .json)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_control)
+
+    p = sub.add_parser("robustness", help="Monte Carlo of a saved design over the uncertain parameters")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration (the nominal plant)")
+    p.add_argument("--controller", required=True, metavar="CTRL.toml", help="a saved design")
+    p.add_argument("--draws", type=int, default=10000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--executor", choices=("local", "processes", "dask"), default="local")
+    p.add_argument("--workers", type=int, default=None, metavar="N")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT")
+    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    p.add_argument("--json", action="store_true", help="print one JSON object (summary and worst draws)")
+    p.set_defaults(func=cmd_robustness)
 
     p = sub.add_parser("reproduce", help="the paper's Figs 6-11, their data, report.md and summary.json")
     p.add_argument("--out", default="results", help="output folder (default: results)")
