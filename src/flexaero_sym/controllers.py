@@ -174,7 +174,7 @@ def dynamic_pressure(cfg: Config) -> np.ndarray | float:
     return float(value) if value.ndim == 0 else value
 
 
-def saturate(u_cmd, h_w=0.0, max_torque=math.inf, max_momentum=math.inf):
+def saturate(u_cmd, h_w=0.0, max_torque=math.inf, max_momentum=math.inf, dt=None):
     """The wheel torque actually applied: CONTROL.md §1 limits on a commanded torque.
 
     ``|u| ≤ max_torque``; the wheel takes ``ḣ_w = −u``, so a torque that would push
@@ -187,6 +187,9 @@ def saturate(u_cmd, h_w=0.0, max_torque=math.inf, max_momentum=math.inf):
         Commanded torque (N m) and stored wheel momentum (N m s); broadcast together.
     max_torque, max_momentum : float, optional
         Limits (default unlimited).
+    dt : float, optional
+        For a sampled wheel (torque held for ``dt`` seconds): also limit ``u`` so that
+        ``h_w − u dt`` stays within ``±max_momentum``.
 
     Returns
     -------
@@ -202,6 +205,10 @@ def saturate(u_cmd, h_w=0.0, max_torque=math.inf, max_momentum=math.inf):
     u = np.clip(np.asarray(u_cmd, dtype=float), -max_torque, max_torque)
     h = np.asarray(h_w, dtype=float)
     u = np.where(((h <= -max_momentum) & (u > 0)) | ((h >= max_momentum) & (u < 0)), 0.0, u)
+    if dt is not None and math.isfinite(max_momentum):
+        low = np.minimum((h - max_momentum) / dt, 0.0)   # u below this would push h_w past +h_max
+        high = np.maximum((h + max_momentum) / dt, 0.0)  # u above this would push h_w past −h_max
+        u = np.clip(u, low, high)
     return float(u) if u.ndim == 0 else u
 
 
@@ -461,8 +468,8 @@ class Controller:
         >>> d["format"], d["method"], len(d["K"][0])
         ('flexaero-controller/1', 'lqr', 6)
         """
-        def finite_or_none(mapping):
-            return {k: (None if isinstance(v, float) and math.isinf(v) else v) for k, v in mapping.items()}
+        def finite_or_none(mapping):  # unlimited (inf) limits are left out: JSON has no inf
+            return {k: v for k, v in mapping.items() if not (isinstance(v, float) and math.isinf(v))}
 
         out = {
             "format": CONTROLLER_FORMAT,
@@ -525,9 +532,11 @@ class Controller:
         def mat(value, shape):
             return np.array(value, dtype=float).reshape(shape)
 
-        gains = {k: (math.inf if v is None and k in ("max_torque", "max_momentum") else v)
-                 for k, v in dict(data.get("gains", {})).items()}
+        gains = dict(data.get("gains", {}))
         method = data["method"]
+        if method == "saturating":
+            for key in ("max_torque", "max_momentum"):
+                gains[key] = math.inf if gains.get(key) is None else gains[key]
         if method not in METHODS:
             raise ControllerError(f"method: must be one of {', '.join(METHODS)}, got {method!r}", "method")
         schedule = ()
@@ -679,8 +688,41 @@ def _design_point(cfg: Config, lin, point, backend, values=None) -> dict:
             "config": _plain(cfg.to_dict())}
 
 
-def _lqr_gain(A, B, Q, R):
+def _care_residual(A, B, Q, R, P) -> float:
+    """Residual of ``AᵀP + PA − PBR⁻¹BᵀP + Q = 0`` relative to its largest term."""
+    quad = P @ B @ np.linalg.solve(R, B.T @ P)
+    terms = max(np.abs(A.T @ P).max(), np.abs(quad).max(), np.abs(Q).max())
+    return float(np.abs(A.T @ P + P @ A - quad + Q).max() / terms) if terms > 0 else 0.0
+
+
+def _care(A, B, Q, R, steps=6):
+    """Stabilizing solution of the continuous algebraic Riccati equation.
+
+    :func:`scipy.linalg.solve_continuous_are`, then Newton–Kleinman refinement (each step
+    the Lyapunov equation ``(A − BK)ᵀP + P(A − BK) = −(Q + KᵀRK)``), kept while the
+    relative residual falls.  The refinement matters for the Kalman filter on the hub
+    measurements, whose data span ~10 decades (B ~ 1e-4, V ~ 1e-8..1e-10): there the
+    Schur-method solution alone leaves relative residuals ~1e-5.
+    """
     P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+    P = (P + P.T) / 2
+    best = _care_residual(A, B, Q, R, P)
+    for _ in range(steps):
+        if best < 1e-14:
+            break
+        K = np.linalg.solve(R, B.T @ P)
+        Acl = A - B @ K
+        candidate = scipy.linalg.solve_continuous_lyapunov(Acl.T, -(Q + K.T @ R @ K))
+        candidate = (candidate + candidate.T) / 2
+        residual = _care_residual(A, B, Q, R, candidate)
+        if not residual < best or np.linalg.eigvals(A - B @ np.linalg.solve(R, B.T @ candidate)).real.max() >= 0:
+            break
+        P, best = candidate, residual
+    return P
+
+
+def _lqr_gain(A, B, Q, R):
+    P = _care(A, B, Q, R)
     return np.linalg.solve(R, B.T @ P), P
 
 
@@ -719,7 +761,7 @@ def _state_feedback_weights(lin, cfg, opts) -> tuple[np.ndarray, np.ndarray, dic
         R = np.array([[r_bryson]])
     weights = {"Q": Q.tolist(), "R": R.tolist(), "weights_source": source}
     if source == "Bryson" or opts.get("r") is None:
-        weights["bryson"] = {k: opts[k] for k in BRYSON_DEFAULTS}
+        weights["bryson"] = {**{k: opts[k] for k in BRYSON_DEFAULTS}, "torque": float(1 / math.sqrt(r_bryson))}
     return Q, R, weights
 
 
@@ -895,7 +937,7 @@ def design_controller(cfg, method="lqr", *, backend="numpy", point="neutral", **
     Cm = _hub_rows(names)
     W = w * (B @ B.T)
     try:
-        Pe = scipy.linalg.solve_continuous_are(A.T, Cm.T, W, V)
+        Pe = _care(A.T, Cm.T, W, V)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ControllerError(f"process_noise: no steady-state Kalman filter for these intensities ({exc})",
                               "process_noise") from None
