@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import contextlib
+import doctest
+import inspect
 import io
 import json
 import math
@@ -15,9 +17,14 @@ from scipy.optimize import linear_sum_assignment
 
 import flexaero_sym as fx
 from flexaero_sym import cli
+from flexaero_sym import controllers as controllers_module
 from flexaero_sym.controllers import _frequency_grid, _response
 
-control = pytest.importorskip("control")
+try:  # python-control is an optional extra: only the comparisons with it need it
+    import control
+except ImportError:  # pragma: no cover
+    control = None
+needs_control = pytest.mark.skipif(control is None, reason="python-control not installed")
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +58,7 @@ def _care_residual(A, B, Q, R, P):
     return np.abs(A.T @ P + P @ A - quad + Q).max() / scale
 
 
+@needs_control
 @pytest.mark.parametrize("index", range(5))
 def test_lqr_solves_the_riccati_equation_and_equals_python_control(index):
     cfg = _plants()[index]
@@ -91,6 +99,7 @@ def _filter_residual(A, C, W, V, P):
 
 
 @pytest.mark.parametrize("index", [0, 1, 2, 3, 4])
+@needs_control
 def test_lqg_kalman_gain_and_separation_principle(index):
     cfg = _plants()[index]
     lin = fx.model_for(cfg).linearize(cfg)
@@ -289,6 +298,7 @@ def test_load_controller_errors(tmp_path):
 
 
 @pytest.mark.parametrize("case", ["pd", "pd_stiff", "lqr", "lqg", "saturating", "random_lqg"])
+@needs_control
 def test_margins_equal_python_control(case):
     cfg = random_config(np.random.default_rng(11), 2) if case == "random_lqg" else fx.default_config()
     method = {"pd_stiff": "pd", "random_lqg": "lqg"}.get(case, case)
@@ -537,6 +547,7 @@ def _run(argv):
 
 
 @pytest.mark.parametrize("method", ["lqr", "lqg", "pd"])
+@needs_control
 def test_cli_control_json(tmp_path, method):
     argv = ["control", "paper_2boom", "--method", method, "--json", "--out", str(tmp_path / "c.toml")]
     if method == "lqr":
@@ -600,3 +611,26 @@ def test_cli_robustness_and_sweep(tmp_path):
     assert "closed_loop_max_real_eigenvalue" in ds and ds.attrs["controller"]
     code, _, err = _run(["robustness", "paper_2boom", "--controller", str(tmp_path / "none.toml")])
     assert code == 2 and "not found" in err
+
+
+# --------------------------------------------------------------------------- docs
+
+
+def test_docstring_examples():
+    result = doctest.testmod(controllers_module, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
+
+
+def test_public_api_documented_and_exported():
+    for name in controllers_module.__all__:
+        obj = getattr(controllers_module, name)
+        if inspect.isfunction(obj) or inspect.isclass(obj):
+            assert "Examples" in (obj.__doc__ or ""), name
+        if inspect.isclass(obj):
+            for attr, member in vars(obj).items():
+                if not attr.startswith("_") and (inspect.isfunction(member) or isinstance(member, (property,
+                                                                                                    classmethod))):
+                    doc = (member.fget if isinstance(member, property) else getattr(member, "__func__", member)).__doc__
+                    assert "Examples" in (doc or ""), f"{name}.{attr}"
+        if not name.isupper() and name not in ("ControllerError",):
+            assert name in fx.__all__ or name in ("CONTROLLER_FORMAT",), name

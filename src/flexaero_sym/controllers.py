@@ -339,17 +339,39 @@ class Controller:
 
     @property
     def n_states(self) -> int:
-        """Plant states ``n`` the design is for."""
+        """Plant states ``n`` the design is for.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> fx.design_controller(fx.load_config("paper_4boom"), "pd").n_states
+        10
+        """
         return len(self.state_names)
 
     @property
     def n_compensator_states(self) -> int:
-        """States of the compensator (0 for static laws, ``n`` for LQG)."""
+        """States of the compensator (0 for static laws, ``n`` for LQG).
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> cfg = fx.default_config()
+        >>> fx.design_controller(cfg, "lqr").n_compensator_states, fx.design_controller(cfg, "lqg").n_compensator_states
+        (0, 6)
+        """
         return int(self.compensator["A"].shape[0])
 
     @property
     def scheduled(self) -> bool:
-        """Whether the gains are scheduled over flight conditions."""
+        """Whether the gains are scheduled over flight conditions.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> fx.design_controller(fx.default_config(), "lqr").scheduled
+        False
+        """
         return bool(self.schedule)
 
     # ------------------------------------------------------------- schedule
@@ -1146,6 +1168,14 @@ class Margins:
     phase_crossover, gain_crossover, disk_frequency : float or None
         Frequencies (rad/s) where they occur.
     closed_loop_stable : bool
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> m = fx.margins(cfg, fx.design_controller(cfg, "lqg"))
+    >>> round(m.gain_margin_db, 2), round(m.phase_margin_deg, 2), round(m.disk_margin, 3)
+    (17.82, 41.61, 0.749)
     """
 
     gain_margin_db: float
@@ -1159,7 +1189,15 @@ class Margins:
     closed_loop_stable: bool
 
     def to_json(self) -> dict:
-        """Plain floats, ``None`` for infinite margins / missing frequencies."""
+        """Plain floats, ``None`` for infinite margins / missing frequencies.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> cfg = fx.default_config()
+        >>> fx.margins(cfg, fx.design_controller(cfg, "lqr")).to_json()["gain_margin_db"] is None
+        True
+        """
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in self.__dict__.items()}
 
@@ -1382,6 +1420,14 @@ class RobustnessResult:
     worst : list of dict
         The ``n_worst`` draws with the largest max Re λ: ``index``, ``max_real_eigenvalue``
         and ``parameters``.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> res = fx.robustness(cfg, fx.design_controller(cfg, "lqr"), draws=50, seed=0)
+    >>> res.max_real_eigenvalue.shape, res.worst[0]["index"] in range(50)
+    ((50,), True)
     """
 
     draws: int
@@ -1394,7 +1440,15 @@ class RobustnessResult:
     worst: list
 
     def to_json(self) -> dict:
-        """Summary: everything but the per-draw arrays."""
+        """Summary: everything but the per-draw arrays.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> cfg = fx.default_config()
+        >>> sorted(fx.robustness(cfg, fx.design_controller(cfg, "pd"), draws=10).to_json())[:3]
+        ['draws', 'seed', 'stable_fraction']
+        """
         return {"draws": self.draws, "seed": self.seed, "stable_fraction": self.stable_fraction,
                 "worst_max_real_eigenvalue": self.worst_max_real_eigenvalue,
                 "uncertainties": [list(u) for u in self.uncertainties], "worst": self.worst}
