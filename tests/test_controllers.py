@@ -344,6 +344,18 @@ def test_gain_margin_puts_a_closed_loop_pole_on_the_imaginary_axis():
     assert abs(abs(_response(AL, BL, CL, np.array([m.gain_crossover]))[0]) - 1) < 1e-10
 
 
+def test_free_space_pd_has_no_gain_margin_limit():
+    """The free hub is a double integrator: PD holds it for any loop gain, so no crossing."""
+    cfg = fx.default_config().with_values({"atmosphere.density": 0.0})
+    ctrl = fx.design_controller(cfg, "pd")
+    lin = fx.model_for(cfg).linearize(cfg)
+    m = fx.margins(lin, ctrl)
+    assert m.closed_loop_stable and math.isinf(m.gain_margin_db) and m.phase_crossover is None
+    AL, BL, CL, _ = fx.loop_transfer(lin.A, lin.B, ctrl)
+    for k in np.geomspace(1e-3, 1e3, 13):
+        assert np.linalg.eigvals(AL - k * BL @ CL).real.max() < 0
+
+
 # --------------------------------------------------------------------------- schedule
 
 

@@ -166,6 +166,9 @@ def cmd_sweep(args) -> int:
     print(f"sweep of {n} points [{shape}] in {seconds:.2f} s ({n / max(seconds, 1e-9):.0f} points/s); "
           f"stable (max Re(lambda) < 0): {100 * stable:.1f} % of {n - edge_on} evaluated"
           + (f", {edge_on} edge-on points NaN" if edge_on else "") + f" -> {args.out}")
+    if args.controller:
+        closed = float((ds["closed_loop_max_real_eigenvalue"] < 0).sum()) / max(n - edge_on, 1)
+        print(f"closed loop with {args.controller}: stable at {100 * closed:.1f} % of the evaluated points")
     return 0
 
 

@@ -1018,9 +1018,10 @@ def design_schedule(cfg, path, values, method="lqr", **weights) -> Controller:
     q = [d.design_point["dynamic_pressure"] for d in designs]
     if len(set(q)) != len(q):
         raise ControllerError(f"values: two designs at the same dynamic pressure ({q})", "values")
+    backend, point = weights.get("backend", "numpy"), weights.get("point", "neutral")
+    lin = model_for(cfg, backend).linearize(cfg, point=point)
     base = replace(designs[0], schedule=tuple(designs),
-                   design_point={**_design_point(cfg, model_for(cfg).linearize(cfg), designs[0].design_point[
-                       "operating_point"], designs[0].design_point["backend"]), "schedule_path": path})
+                   design_point={**_design_point(cfg, lin, point, backend), "schedule_path": path})
     here = base.at(dynamic_pressure(cfg))
     return replace(base, K=here.K, L=here.L, compensator=here.compensator)
 
@@ -1155,7 +1156,8 @@ class Margins:
     ----------
     gain_margin_db : float
         ``−20 log10 |L(jω_180)|`` at the phase crossover closest to 0 dB (``inf``: no
-        crossing of the negative real axis).  Negative means a gain *reduction* margin.
+        crossing of the negative real axis at ω > 0; the ω → 0 asymptote of a free hub's
+        double integrator is not a crossing).  Negative means a gain *reduction* margin.
     phase_margin_deg : float
         ``arg L(jω_c) + 180`` wrapped to [−180, 180) at the gain crossover (``|L| = 1``)
         with the smallest magnitude (``inf``: no crossover).

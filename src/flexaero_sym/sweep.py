@@ -1002,7 +1002,7 @@ def load_dataset(path):
         base = name[:-5] if name.endswith(("_real", "_imag")) else name
         dim = _EXTRA_DIMS.get(base, f"{base}_index")
         labels = [label for label, _ in entries]
-        if dim == "mode":
+        if dim in ("mode", "closed_loop_mode"):
             labels = [int(label) for label in labels]
         stacked = xr.concat([frame[column].to_xarray() for _, column in entries], dim=dim)
         ds[name] = stacked.assign_coords({dim: labels}).transpose(*dims, dim)
