@@ -231,6 +231,24 @@ def test_saturating_law_lyapunov_function_never_increases_in_free_space():
     assert np.abs(torques).max() <= u_max and np.isclose(np.abs(torques).max(), u_max)  # it saturates
 
 
+def test_saturating_integrator_does_not_wind_up():
+    cfg = fx.default_config().with_values({"actuator.max_torque": 0.5})
+    law = fx.design_controller(cfg, "saturating", k_p=30.0, k_d=800.0, k_i=0.2)
+    x = np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.0])   # a large, held error: the wheel saturates
+    assert law.torque(x) == pytest.approx(-0.25)   # the proportional part alone stops at u_p = u_max / 2
+    xi, dt = 0.0, 1.0
+    history = []
+    for _ in range(20000):
+        xi += dt * law.integrator_rate(x, xi)
+        history.append(xi)
+    # bounded at the back-calculation equilibrium v − sat(v) = k_i T_aw e, not growing like e t
+    g = law.gains
+    v = g["proportional_limit"] + g["k_i"] * xi
+    assert v - 0.5 == pytest.approx(g["k_i"] * g["antiwindup_time"] * 0.2, rel=1e-9)
+    assert abs(history[-1] - history[-2]) < 1e-12 and abs(xi) < 0.2 * 20000 * dt / 100
+    assert abs(law.torque(x, xi=xi)) == pytest.approx(0.5, abs=1e-15)  # u_ff ~ 1e-17 here
+
+
 def test_pd_from_bandwidth_uses_the_rigid_body_inertia(nominal):
     cfg, _ = nominal
     ctrl = fx.design_controller(cfg, "pd", bandwidth=0.04, damping_ratio=0.8)
@@ -263,9 +281,11 @@ def test_saturating_feedforward_holds_the_hub_at_the_reference():
 
 
 @pytest.mark.parametrize("suffix", [".toml", ".json"])
-@pytest.mark.parametrize("method", ["pd", "lqr", "lqg", "saturating", "scheduled"])
+@pytest.mark.parametrize("method", ["pd", "lqr", "lqg", "saturating", "saturating_unlimited", "scheduled"])
 def test_save_load_round_trip(tmp_path, method, suffix):
     cfg = fx.default_config().with_values({"actuator.max_torque": 0.8, "sensors.attitude_noise": 0.002})
+    if method == "saturating_unlimited":
+        cfg, method = fx.default_config(), "saturating"
     if method == "scheduled":
         ctrl = fx.design_schedule(cfg, "atmosphere.density", [1e-9, 5e-9, 2e-8], "lqg")
     elif method == "saturating":

@@ -38,8 +38,9 @@ at ``θ_ref`` against the aerodynamic torque at the nonlinear trim of the booms,
 method on the generated kernels) and an optional integrator ``ξ`` with back-calculation
 anti-windup::
 
-    u_cmd = u_ff − sat_{u_max}( sat_{u_p}(k_p e) + k_d θ̇_b + k_i ξ ),
-    ξ̇    = e − (u_cmd − u) / (k_i T_aw),      u = wheel_limits(u_cmd, h_w)
+    v     = sat_{u_p}(k_p e) + k_d θ̇_b + k_i ξ,
+    u     = wheel_limits(u_ff − sat_{u_max}(v), h_w),
+    ξ̇    = e − (v − (u_ff − u)) / (k_i T_aw)
 
 (:func:`saturate`: ``|u| ≤ u_max`` and no torque that drives ``|h_w|`` past ``h_max``).
 Stability argument (free space, ``u_ff = 0``, ``k_i = 0``, wheel momentum limit not
@@ -478,6 +479,35 @@ class Controller:
             u_cmd = float(-(self.K @ dx)[0]) + g.get("u_ff", 0.0)
         return saturate(u_cmd, h_w, u_max, h_max)
 
+    def integrator_rate(self, x, xi=0.0, h_w=0.0) -> float:
+        """``ξ̇`` of the saturating law's integrator, with back-calculation anti-windup.
+
+        ``ξ̇ = e − (v − (u_ff − u)) / (k_i T_aw)``: the part of the inner command ``v`` that
+        the torque and momentum limits did not deliver bleeds the integrator with time
+        constant ``T_aw``, so ``ξ`` stays bounded while the wheel saturates.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> cfg = fx.default_config().with_values({"actuator.max_torque": 0.5})
+        >>> law = fx.design_controller(cfg, "saturating", k_p=30.0, k_d=800.0, k_i=0.1)
+        >>> law.integrator_rate([0.001, 0, 0, 0, 0, 0])     # unsaturated: ξ̇ = e
+        0.001
+        """
+        if self.method != "saturating":
+            raise ControllerError(f"integrator_rate(): only the saturating law has one, not {self.method!r}",
+                                  "method")
+        g = self.gains
+        x = np.asarray(x, dtype=float)
+        names = list(self.state_names)
+        e = x[names.index("theta_b")] - g["theta_ref"]
+        if g["k_i"] == 0:
+            return 0.0
+        v = _sat(g["k_p"] * e, g["proportional_limit"]) + g["k_d"] * x[names.index("theta_dot_b")] + \
+            g["k_i"] * float(xi)
+        u = self.torque(x, h_w=h_w, xi=xi)
+        return float(e - (v - (g["u_ff"] - u)) / (g["k_i"] * g["antiwindup_time"]))
+
     # ------------------------------------------------------------- files
 
     def to_dict(self) -> dict:
@@ -556,8 +586,8 @@ class Controller:
 
         gains = dict(data.get("gains", {}))
         method = data["method"]
-        if method == "saturating":
-            for key in ("max_torque", "max_momentum"):
+        if method == "saturating":  # unlimited values are left out of the files
+            for key in ("max_torque", "max_momentum", "proportional_limit"):
                 gains[key] = math.inf if gains.get(key) is None else gains[key]
         if method not in METHODS:
             raise ControllerError(f"method: must be one of {', '.join(METHODS)}, got {method!r}", "method")
