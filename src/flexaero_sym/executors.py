@@ -105,7 +105,6 @@ class SweepPlan:
     key: str = ""
     controller: dict | None = None  # a fixed design (Controller.to_dict) for the closed loop
 
-
     @classmethod
     def build(cls, cfg, items, parts, *, model, backend, chunk_size, horizon, blas_threads, controller=None):
         from .sweep import _plain_json
