@@ -75,14 +75,14 @@ def test_lqr_solves_the_riccati_equation_and_equals_python_control(index):
     assert np.linalg.eigvals(A - B @ K).real.max() < 0
     P_sp = scipy.linalg.solve_continuous_are(A, B, Q, R)  # SciPy's Schur method alone
     assert np.allclose(K, np.linalg.solve(R, B.T @ P_sp), rtol=1e-6, atol=1e-9 * np.abs(K).max())
-    K_pc, S_pc, E_pc = control.lqr(A, B, Q, R)  # slycot SB02MD when installed: another solver
+    K_pc, _S_pc, E_pc = control.lqr(A, B, Q, R)  # slycot SB02MD when installed: another solver
     # (slycot's own relative residual here is ~1e-9, ours < 1e-12: agreement to ~1e-6 is what they share)
     assert np.allclose(K, K_pc, rtol=1e-6, atol=1e-9 * np.abs(K_pc).max())
     assert _match(np.linalg.eigvals(A - B @ K), E_pc) <= 1e-7 * np.abs(E_pc).max()
 
 
 def test_lqr_default_weights_are_bryson(nominal):
-    cfg, lin = nominal
+    cfg, _lin = nominal
     ctrl = fx.design_controller(cfg, "lqr")
     expected = 1.0 / np.radians([1.0, 5.0, 5.0, 0.1, 1.0, 1.0]) ** 2
     assert np.allclose(np.diag(ctrl.weights["Q"]), expected, rtol=1e-14)

@@ -101,11 +101,11 @@ __all__ = [
     "BRYSON_DEFAULTS",
     "CONTROLLER_FORMAT",
     "METHODS",
+    "UNCERTAINTIES",
     "Controller",
     "ControllerError",
     "Margins",
     "RobustnessResult",
-    "UNCERTAINTIES",
     "closed_loop_eigenvalues",
     "closed_loop_matrix",
     "design_controller",
@@ -377,7 +377,7 @@ class Controller:
 
     # ------------------------------------------------------------- schedule
 
-    def at(self, qbar: float) -> "Controller":
+    def at(self, qbar: float) -> Controller:
         """The (unscheduled) design at dynamic pressure ``qbar`` (Pa).
 
         Interpolates ``K``, ``L`` and the compensator matrices element by element,
@@ -552,7 +552,7 @@ class Controller:
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping) -> "Controller":
+    def from_dict(cls, data: Mapping) -> Controller:
         """Inverse of :meth:`to_dict` (also accepts what :func:`load_controller` read).
 
         Examples

@@ -489,8 +489,8 @@ _VARIABLE_ATTRS = {
     "gramian_n_over_trace_inv": ("mixed", "n / tr(W(T)^-1)"),
     "gramian_det_root": ("mixed", "det(W(T))^(1/n)"),
     "closed_loop_max_real_eigenvalue": ("1/s", "largest real part of the closed-loop eigenvalues (fixed design)"),
-    "closed_loop_eigenvalues": ("1/s", "closed-loop eigenvalues (plant + compensator), sorted by real then "
-                                       "imaginary part"),
+    "closed_loop_eigenvalues": ("1/s", ("closed-loop eigenvalues (plant + compensator), sorted by real then "
+                                        "imaginary part")),
 }
 
 
