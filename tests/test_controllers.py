@@ -197,8 +197,12 @@ def test_saturation_never_exceeds_the_limits():
     assert fx.saturate(-1.0, -h_max, u_max, h_max) == -u_max
     cfg = fx.default_config().with_values({"actuator.max_torque": u_max, "actuator.max_momentum": h_max})
     law = fx.design_controller(cfg, "saturating", k_p=50.0, k_d=2000.0, k_i=0.5)
+    lqr = fx.design_controller(cfg, "lqr")
     for x in rng.normal(scale=0.5, size=(500, 6)):
         assert abs(law.torque(x, h_w=rng.uniform(-2, 2), xi=rng.normal())) <= u_max
+        h = rng.uniform(-2, 2)
+        u = lqr.torque(x, h_w=h)
+        assert abs(u) <= u_max and not (h >= h_max and u < 0) and not (h <= -h_max and u > 0)
 
 
 def _free_space_energy_run(ctrl, cfg, x0, t_end=400.0):

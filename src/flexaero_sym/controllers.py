@@ -445,7 +445,8 @@ class Controller:
         """Wheel torque of a static law at plant state ``x`` (rad, rad/s), limits applied.
 
         ``pd`` and ``lqr``: the linear law on ``x − x_op`` (and ``θ_ref``), then
-        :func:`saturate` with the design's actuator limits; ``saturating``: the nested
+        :func:`saturate` with the ``[actuator]`` limits of the design configuration;
+        ``saturating``: the nested
         saturated law of the module docstring with integrator state ``xi`` (default 0).
         LQG needs its estimator state and is not a static law.
 
@@ -461,8 +462,9 @@ class Controller:
             raise ControllerError("torque(): an LQG law needs its estimator state; use the compensator "
                                   "matrices (closed-loop pass simulation is not implemented yet)", "method")
         g = self.gains
-        u_max = g.get("max_torque") or math.inf
-        h_max = g.get("max_momentum") or math.inf
+        limits = self.design_point.get("config", {}).get("actuator", {})  # left out = unlimited
+        u_max = g.get("max_torque", limits.get("max_torque", math.inf))
+        h_max = g.get("max_momentum", limits.get("max_momentum", math.inf))
         x_op = np.asarray(self.design_point.get("x_op", np.zeros(self.n_states)))
         if self.method == "saturating":
             names = list(self.state_names)
