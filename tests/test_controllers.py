@@ -547,6 +547,8 @@ def test_controller_for_another_model_is_rejected():
     ({"sensors.attitude_noise": -0.1}, "sensors.attitude_noise"),
     ({"sensors.seed": -3}, "sensors.seed"),
     ({"sensors.gyro": 1.0}, "sensors.gyro"),
+    ({"actuator.max_momentum": 2.0, "actuator.initial_momentum": -3.0}, "actuator.initial_momentum"),
+    ({"actuator.initial_momentum": math.nan}, "actuator.initial_momentum"),
 ])
 def test_hardware_config_validation(values, key):
     with pytest.raises(fx.ConfigError) as err:

@@ -375,6 +375,9 @@ def _hardware(raw: Mapping, name: str) -> dict:
             out[spec.name] = int(value)
             continue
         out[spec.name] = _number(value, key, None, spec.rule)
+    if name == "actuator" and abs(out["initial_momentum"]) > out["max_momentum"]:
+        _fail("actuator.initial_momentum", None,
+              f"must be within +-max_momentum = {out['max_momentum']!r}", out["initial_momentum"])
     return out
 
 
