@@ -19,7 +19,8 @@ Laws (``design_controller(cfg, method=...)``)
     system centre of mass): ``k_p = J ω²``, ``k_d = 2 ζ ω J``.
 ``"lqr"``
     Full-state ``u = −K (x − x_op)`` with ``K = R⁻¹ Bᵀ P`` and ``P`` from
-    :func:`scipy.linalg.solve_continuous_are`; ``q_diag``/``Q`` and ``r`` in SI units
+    :func:`scipy.linalg.solve_continuous_are` refined by Newton–Kleinman steps
+    (:func:`scipy.linalg.solve_continuous_lyapunov`); ``q_diag``/``Q`` and ``r`` in SI units
     (rad, rad/s, N m), default Bryson weights ``Q_ii = 1/x_max,i²``, ``R = 1/u_max²``
     from the allowed excursions (:data:`BRYSON_DEFAULTS`).
 ``"lqg"``
@@ -49,8 +50,9 @@ energy plus a radially unbounded potential in ``e``).  The dampers and the wheel
 ``V̇ = −Σ b_n θ̇_n² + θ̇_b (u + sat_{u_p}(k_p e))``, and with ``a = sat_{u_p}(k_p e)``
 (``|a| < u_max``) the term ``θ̇_b (a − sat_{u_max}(a + k_d θ̇_b))`` is ``≤ 0`` because sat
 is monotone and ``sat(a) = a``; it vanishes only at ``θ̇_b = 0``.  So ``V̇ ≤ 0``, and by
-LaSalle (``b_n > 0``) the motion ends at rest with springs relaxed and ``e = 0``: global
-asymptotic stability whatever the torque limit.  The wheel output ``θ̇_b`` is the
+LaSalle (``b_n > 0``: on ``V̇ ≡ 0`` all rates vanish, so the springs are relaxed and
+``u = −a = 0``) the motion ends at rest with ``e = 0``: global asymptotic stability
+whatever the torque limit (``V`` grows linearly in ``|e|``, so it is radially unbounded).  The wheel output ``θ̇_b`` is the
 passive (collocated) port of the structure, which is why no boom model enters the law.
 In the aeroassist the argument holds locally (aero torques are small, smooth, and
 ``u_ff`` moves the equilibrium to ``θ_ref``), checked by the closed-loop eigenvalues of
