@@ -11,6 +11,7 @@ Examples
 """
 
 from . import controllability
+from ._version import __version__ as __version__  # the package version, re-exported
 from .config import Config, default_config, load_config, shipped_configs
 from .controllers import (
     Controller,
@@ -33,10 +34,14 @@ from .errors import (
     ConfigError,
     ConfigFileNotFoundError,
     EdgeOnError,
+    ExecutorError,
     FlexaeroError,
     GenerationUnavailableError,
+    InvalidInputError,
     ModelNotFoundError,
+    OptionalDependencyError,
     SimulationError,
+    SweepError,
     SweepStoreError,
     TrimError,
 )
@@ -47,8 +52,6 @@ from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep
 from .trim import TrimResult, trim
 
-__version__ = "0.2.0"
-
 __all__ = [
     "BackendUnavailableError",
     "Config",
@@ -57,16 +60,20 @@ __all__ = [
     "Controller",
     "ControllerError",
     "EdgeOnError",
+    "ExecutorError",
     "FlexaeroError",
     "GenerationUnavailableError",
+    "InvalidInputError",
     "LinearModel",
     "Margins",
     "Model",
     "ModelNotFoundError",
+    "OptionalDependencyError",
     "RobustnessResult",
     "SensitivityResult",
     "SimulationError",
     "SimulationResult",
+    "SweepError",
     "SweepStoreError",
     "TrimError",
     "TrimResult",

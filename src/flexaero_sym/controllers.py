@@ -88,6 +88,7 @@ import numbers
 import re
 import tomllib
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -96,12 +97,14 @@ import scipy.linalg
 import scipy.optimize
 
 from .config import Config, load_config
-from .errors import FlexaeroError
+from .errors import InvalidInputError, OptionalDependencyError
 from .models import model_for
 
 __all__ = [
     "BRYSON_DEFAULTS",
     "CONTROLLER_FORMAT",
+    "DEFAULT_WORKERS",
+    "EXECUTORS",
     "METHODS",
     "UNCERTAINTIES",
     "Controller",
@@ -120,6 +123,9 @@ __all__ = [
     "saturate",
 ]
 
+#: Executors of :func:`robustness` (as for sweeps) and their default worker count.
+EXECUTORS = ("local", "processes", "dask")
+DEFAULT_WORKERS = 2
 #: Laws of :func:`design_controller`.
 METHODS = ("pd", "lqr", "lqg", "saturating")
 #: ``format`` key of a saved controller.
@@ -133,7 +139,7 @@ _LQG_DEFAULTS = {"process_noise": 1e-6, "sample_time": 0.1,
 _HUB = ("theta_b", "theta_dot_b")
 
 
-class ControllerError(FlexaeroError, ValueError):
+class ControllerError(InvalidInputError):
     """A bad design input or a controller that does not fit the model.
 
     Attributes
@@ -852,7 +858,7 @@ def _trim_feedforward(model, cfg, theta_ref, iterations=50):
     return float(u), q
 
 
-def design_controller(cfg, method="lqr", *, backend="numpy", point="neutral", **weights) -> Controller:
+def design_controller(cfg, method="lqr", *, backend=None, point="neutral", **weights) -> Controller:
     """Design a wheel-torque controller at a configuration (the design point).
 
     Parameters
@@ -861,8 +867,8 @@ def design_controller(cfg, method="lqr", *, backend="numpy", point="neutral", **
         One configuration; its ``[actuator]`` limits are used by ``saturating`` (and as
         the Bryson torque scale when ``torque`` is not given).
     method : {"pd", "lqr", "lqg", "saturating"}
-    backend : {"numpy", "c"}, optional
-        Kernel backend of the linearization.
+    backend : {"c", "numpy"} or None, optional
+        Kernel backend of the linearization (default: the package default).
     point : {"neutral", "trim"}, optional
         Operating point of the linear model (:meth:`Model.linearize`).
     **weights
@@ -905,6 +911,7 @@ def design_controller(cfg, method="lqr", *, backend="numpy", point="neutral", **
         raise ControllerError(f"point: must be 'neutral' or 'trim', got {point!r}", "point")
     cfg = _as_config(cfg)
     model = model_for(cfg, backend)
+    backend = model.backend
     lin = model.linearize(cfg, point=point)
     A, B = lin.A, lin.B
     n = lin.n_states
@@ -1052,8 +1059,10 @@ def design_schedule(cfg, path, values, method="lqr", **weights) -> Controller:
     q = [d.design_point["dynamic_pressure"] for d in designs]
     if len(set(q)) != len(q):
         raise ControllerError(f"values: two designs at the same dynamic pressure ({q})", "values")
-    backend, point = weights.get("backend", "numpy"), weights.get("point", "neutral")
-    lin = model_for(cfg, backend).linearize(cfg, point=point)
+    point = weights.get("point", "neutral")
+    model = model_for(cfg, weights.get("backend"))
+    backend = model.backend
+    lin = model.linearize(cfg, point=point)
     base = replace(designs[0], schedule=tuple(designs),
                    design_point={**_design_point(cfg, lin, point, backend), "schedule_path": path})
     here = base.at(dynamic_pressure(cfg))
@@ -1110,7 +1119,7 @@ def _linearized(cfg, backend, point):
     return cfg, model.linearize(cfg, point=point)
 
 
-def closed_loop_eigenvalues(cfg, controller, *, backend="numpy", point="neutral", qbar=None) -> np.ndarray:
+def closed_loop_eigenvalues(cfg, controller, *, backend=None, point="neutral", qbar=None) -> np.ndarray:
     """Closed-loop eigenvalues of a configuration (or batch) with a fixed design.
 
     Sorted by real part, then imaginary part (as ``LinearModel.eigenvalues``), shape
@@ -1122,7 +1131,7 @@ def closed_loop_eigenvalues(cfg, controller, *, backend="numpy", point="neutral"
     cfg : Config, str, pathlib.Path, Mapping or LinearModel
         Configuration(s), or an already linearized model.
     controller : Controller or path
-    backend : {"numpy", "c"}, optional
+    backend : {"c", "numpy"} or None, optional
     point : {"neutral", "trim"}, optional
     qbar : float or ndarray, optional
         Dynamic pressure(s) of a scheduled design when `cfg` is a ``LinearModel``
@@ -1257,7 +1266,7 @@ def _response(AL, BL, CL, w) -> np.ndarray:
     return (CL @ np.linalg.solve(mats, np.broadcast_to(BL, mats.shape[:-1] + (1,)).astype(complex)))[..., 0, 0]
 
 
-def margins(cfg, controller, *, backend="numpy", point="neutral") -> Margins:
+def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
     """Gain, phase and disk margins with the loop broken at the wheel torque.
 
     Our own frequency response (complex solves on a log grid refined around every
@@ -1395,15 +1404,50 @@ def _draw(cfg: Config, draws: int, seed) -> dict:
 def _robustness_chunk(config: dict, controller: dict, values: dict, backend: str, point: str,
                       blas_threads=1) -> np.ndarray:
     """Closed-loop max Re λ of one chunk of draws (the unit of work of every executor)."""
-    from .sweep import _BlasThreads
-
-    with _BlasThreads(blas_threads):
+    with _blas_threads(blas_threads):
         cfg = load_config(config).with_values(values)
         ctrl = Controller.from_dict(controller)
         lin = model_for(cfg, backend).linearize(cfg, point=point)
         _check_fit(ctrl, lin.state_names)
         qbar = dynamic_pressure(cfg) if ctrl.scheduled else None
         return np.linalg.eigvals(closed_loop_matrix(lin.A, lin.B, ctrl, qbar)).real.max(axis=-1)
+
+
+@contextmanager
+def _blas_threads(limit):
+    """BLAS/LAPACK threads limited to `limit` (tiny stacked matrices: threads only cost)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - a dependency; without it run as is
+        yield
+        return
+    with threadpool_limits(limits=int(limit), user_api="blas"):
+        yield
+
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError as exc:
+        raise OptionalDependencyError("executor='dask' needs dask.distributed, which is not installed: "
+                                      "pip install 'flexaero-sym[dask]'") from exc
+    return distributed
+
+
+def _check_executor(executor, scheduler, workers) -> None:
+    """The executor arguments of :func:`robustness` (the same names and rules as sweeps)."""
+    if executor not in EXECUTORS:
+        raise ControllerError(f"executor: must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}",
+                              "executor")
+    if scheduler is not None and executor != "dask":
+        raise ControllerError(f"scheduler: is for executor='dask', not {executor!r}", "scheduler")
+    if workers is not None:
+        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+            raise ControllerError(f"workers: must be an integer >= 1, got {workers!r}", "workers")
+        if executor == "local":
+            raise ControllerError("workers: is for executor='processes' or 'dask'", "workers")
+    if executor == "dask":
+        _import_distributed()
 
 
 def _map_chunks(tasks, executor, workers, scheduler):
@@ -1417,8 +1461,6 @@ def _map_chunks(tasks, executor, workers, scheduler):
         with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
                                  mp_context=multiprocessing.get_context("spawn")) as pool:
             return list(pool.map(_robustness_chunk, *zip(*tasks)))
-    from .executors import _import_distributed
-
     distributed = _import_distributed()
     cluster = None
     owns = not isinstance(scheduler, distributed.Client)
@@ -1491,7 +1533,7 @@ class RobustnessResult:
 
 
 def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", workers=None, scheduler=None,
-               chunk_size=2000, backend="numpy", point="neutral", n_worst=5) -> RobustnessResult:
+               chunk_size=2000, backend=None, point="neutral", n_worst=5) -> RobustnessResult:
     """Fraction of random plants a fixed design keeps stable (CONTROL.md §3 uncertainties).
 
     Draws :data:`UNCERTAINTIES` (boom stiffness ±30 %, damping ×0.5–2 log-uniform, boom
@@ -1534,8 +1576,6 @@ def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", worker
     >>> res.stable_fraction, len(res.worst)
     (1.0, 5)
     """
-    from .executors import DEFAULT_WORKERS, check_executor
-
     cfg = _as_config(cfg)
     controller = load_controller(controller)
     for name, value, low in (("draws", draws, 1), ("chunk_size", chunk_size, 1), ("n_worst", n_worst, 0)):
@@ -1543,7 +1583,8 @@ def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", worker
             raise ControllerError(f"{name}: must be an integer >= {low}, got {value!r}", name)
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise ControllerError(f"seed: must be an integer >= 0 or None, got {seed!r}", "seed")
-    check_executor(executor, scheduler, workers)
+    _check_executor(executor, scheduler, workers)
+    backend = model_for(cfg, backend).backend  # resolved once: every worker uses the same kernels
     values = _draw(cfg, int(draws), seed)
     config = _plain(cfg.to_dict())
     payload = controller.to_dict()

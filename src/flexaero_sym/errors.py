@@ -22,10 +22,14 @@ __all__ = [
     "ConfigError",
     "ConfigFileNotFoundError",
     "EdgeOnError",
+    "ExecutorError",
     "FlexaeroError",
     "GenerationUnavailableError",
+    "InvalidInputError",
     "ModelNotFoundError",
+    "OptionalDependencyError",
     "SimulationError",
+    "SweepError",
     "SweepStoreError",
     "TrimError",
 ]
@@ -91,6 +95,10 @@ class ConfigFileNotFoundError(ConfigError, FileNotFoundError):
     """
 
 
+class InvalidInputError(FlexaeroError, ValueError):
+    """A function argument outside its domain (a configuration key raises :class:`ConfigError`)."""
+
+
 class ModelNotFoundError(FlexaeroError, LookupError):
     """No generated model for the requested boom count (and gas-surface model)."""
 
@@ -99,7 +107,11 @@ class BackendUnavailableError(FlexaeroError, RuntimeError):
     """The requested backend cannot be used here (unknown name, no C compiler, ...)."""
 
 
-class GenerationUnavailableError(FlexaeroError, ImportError):
+class OptionalDependencyError(FlexaeroError, ImportError):
+    """A feature needs an optional extra that is not installed (the message says which)."""
+
+
+class GenerationUnavailableError(OptionalDependencyError):
     """Generating a model needs the ``generate`` extra (SymPy and Jinja2)."""
 
 
@@ -109,6 +121,16 @@ class EdgeOnError(FlexaeroError, ValueError):
 
 class SimulationError(FlexaeroError, RuntimeError):
     """The integrator failed (step size underflow, non-finite state, ...)."""
+
+
+class SweepError(FlexaeroError, ValueError):
+    """An invalid sweep request: a grid specification, measure, chunk size, horizon,
+    executor argument or file type (the message names which)."""
+
+
+class ExecutorError(FlexaeroError, RuntimeError):
+    """A sweep's chunks could not be evaluated where asked (an unreachable dask scheduler,
+    a worker with another generated model, a chunk never evaluated)."""
 
 
 class SweepStoreError(FlexaeroError, ValueError):

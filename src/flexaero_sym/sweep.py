@@ -1,10 +1,11 @@
-"""Parameter sweeps: stability, static deflection and controllability over a grid.
+"""Parameter sweeps: stability and static deflection (and, on request, controllability) over a grid.
 
 :func:`sweep` evaluates a configuration over the outer product of 1-D value arrays
 (one per configuration path) and returns an :class:`xarray.Dataset` with one dimension
 per swept path.  The grid is flattened and evaluated in chunks of points: every chunk is
 one batched :meth:`Config.with_values` + :meth:`Model.linearize` + batched eigenvalue,
-deflection and controllability computations, so there is no Python loop per point and
+deflection and (when asked for) controllability computations
+(:func:`flexaero_sym.chunks.evaluate_chunk`), so there is no Python loop per point and
 the working memory is bounded by the chunk size (see :func:`default_chunk_size`).
 
 :func:`save_dataset` / :func:`load_dataset` write and read the result as NetCDF
@@ -35,11 +36,17 @@ from pathlib import Path
 import numpy as np
 
 from . import controllability as ctr
+from . import executors
+from ._version import __version__
+from .chunks import PART_VARIABLES, nan_variable
 from .config import Config, ConfigError, _parse_path, load_config
-from .linear import EDGE_ON_TOLERANCE, EdgeOnError
+from .errors import ExecutorError, SweepError
+from .gas_surface import GAS_SURFACE_MODELS
+from .linear import EdgeOnError
 from .models import model_for
 
 __all__ = [
+    "DEFAULT_MEASURES",
     "DEFAULT_MEMORY_BUDGET",
     "MEASURES",
     "SAVE_FORMATS",
@@ -53,6 +60,10 @@ __all__ = [
 
 #: Measure groups accepted by :func:`sweep` (``"controllability"`` = doc + pbh + gramian).
 MEASURES = ("stability", "deflection", "controllability")
+#: What :func:`sweep` evaluates unless told otherwise.  Controllability (Kalman, PBH and
+#: the Gramian) costs up to three times the memory per point and is only needed by the
+#: controllability studies, so it is evaluated only when named.
+DEFAULT_MEASURES = ("stability", "deflection")
 _MEASURE_PARTS = {
     "stability": ("stability",),
     "deflection": ("deflection",),
@@ -83,12 +94,7 @@ _ORDER_ATTR = "flexaero_variable_order"  # file attribute: the data variables in
 _EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle",
                "closed_loop_eigenvalues": "closed_loop_mode"}
 
-_GAS_SURFACE_INFO = {
-    "energy_accommodation": ("1", "energy accommodation coefficient alpha_E"),
-    "normal_accommodation": ("1", "normal momentum accommodation sigma_N"),
-    "tangential_accommodation": ("1", "tangential momentum accommodation sigma_T"),
-    "wall_temperature_ratio": ("1", "wall to free-stream temperature ratio T_w/T_inf"),
-}
+_GAS_SURFACE_INFO = {i.key: ("1", i.description) for model in GAS_SURFACE_MODELS.values() for i in model.inputs}
 
 
 # --------------------------------------------------------------------------- grid
@@ -112,8 +118,8 @@ def parse_grid_spec(spec: str) -> np.ndarray:
 
     Raises
     ------
-    ValueError
-        Naming what is wrong with ``spec``.
+    SweepError
+        A ``ValueError``, naming what is wrong with ``spec``.
 
     Examples
     --------
@@ -128,7 +134,7 @@ def parse_grid_spec(spec: str) -> np.ndarray:
     """
     kinds = "linspace:a:b:n, geomspace:a:b:n, arange:a:b:step or values:v1,v2,..."
     if not isinstance(spec, str) or ":" not in spec:
-        raise ValueError(f"grid spec {spec!r}: expected {kinds}")
+        raise SweepError(f"grid spec {spec!r}: expected {kinds}")
     kind, _, rest = spec.partition(":")
     kind = kind.strip().lower()
 
@@ -136,41 +142,41 @@ def parse_grid_spec(spec: str) -> np.ndarray:
         try:
             x = float(text)
         except ValueError:
-            raise ValueError(f"grid spec {spec!r}: {what} must be a number, got {text!r}") from None
+            raise SweepError(f"grid spec {spec!r}: {what} must be a number, got {text!r}") from None
         if not math.isfinite(x):
-            raise ValueError(f"grid spec {spec!r}: {what} must be finite, got {text!r}")
+            raise SweepError(f"grid spec {spec!r}: {what} must be finite, got {text!r}")
         return x
 
     if kind == "values":
         items = [t for t in rest.split(",")]
         if not rest.strip() or any(not t.strip() for t in items):
-            raise ValueError(f"grid spec {spec!r}: values:v1,v2,... needs comma-separated numbers")
+            raise SweepError(f"grid spec {spec!r}: values:v1,v2,... needs comma-separated numbers")
         return np.array([number(t.strip(), "every value") for t in items])
     if kind not in ("linspace", "geomspace", "arange"):
-        raise ValueError(f"grid spec {spec!r}: unknown kind {kind!r}; expected {kinds}")
+        raise SweepError(f"grid spec {spec!r}: unknown kind {kind!r}; expected {kinds}")
     parts = rest.split(":")
     last = "step" if kind == "arange" else "n"
     if len(parts) != 3:
-        raise ValueError(f"grid spec {spec!r}: {kind} takes exactly 3 fields {kind}:a:b:{last}")
+        raise SweepError(f"grid spec {spec!r}: {kind} takes exactly 3 fields {kind}:a:b:{last}")
     a, b = number(parts[0], "a"), number(parts[1], "b")
     if kind == "arange":
         step = number(parts[2], "step")
         if step == 0:
-            raise ValueError(f"grid spec {spec!r}: step must be nonzero")
+            raise SweepError(f"grid spec {spec!r}: step must be nonzero")
         values = np.arange(a, b, step)
         if values.size == 0:
-            raise ValueError(f"grid spec {spec!r}: arange gives no values (b - a and step differ in sign)")
+            raise SweepError(f"grid spec {spec!r}: arange gives no values (b - a and step differ in sign)")
         if values.size > 10**8:
-            raise ValueError(f"grid spec {spec!r}: {values.size} values is too many")
+            raise SweepError(f"grid spec {spec!r}: {values.size} values is too many")
         return values.astype(float)
     try:
         n = int(parts[2])
     except ValueError:
-        raise ValueError(f"grid spec {spec!r}: n must be an integer, got {parts[2]!r}") from None
+        raise SweepError(f"grid spec {spec!r}: n must be an integer, got {parts[2]!r}") from None
     if n < 1:
-        raise ValueError(f"grid spec {spec!r}: n must be >= 1, got {n}")
+        raise SweepError(f"grid spec {spec!r}: n must be >= 1, got {n}")
     if kind == "geomspace" and (a == 0 or b == 0 or (a < 0) != (b < 0)):
-        raise ValueError(f"grid spec {spec!r}: geomspace needs nonzero a and b of the same sign")
+        raise SweepError(f"grid spec {spec!r}: geomspace needs nonzero a and b of the same sign")
     return (np.linspace if kind == "linspace" else np.geomspace)(a, b, n)
 
 
@@ -221,14 +227,14 @@ def _parts(measures) -> tuple[str, ...]:
     parts = []
     for m in measures:
         if m not in _MEASURE_PARTS:
-            raise ValueError(f"unknown measure {m!r}; expected some of {', '.join(_MEASURE_PARTS)}")
+            raise SweepError(f"unknown measure {m!r}; expected some of {', '.join(_MEASURE_PARTS)}")
         parts.extend(p for p in _MEASURE_PARTS[m] if p not in parts)
     if not parts:
-        raise ValueError("measures must name at least one measure")
+        raise SweepError("measures must name at least one measure")
     return tuple(parts)
 
 
-def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEFAULT_MEMORY_BUDGET) -> int:
+def default_chunk_size(n_booms: int, measures=DEFAULT_MEASURES, memory_budget: int = DEFAULT_MEMORY_BUDGET) -> int:
     """Number of grid points evaluated together, from the working memory per point.
 
     Policy: the heaviest stage of the requested measures, linearization included, needs
@@ -243,7 +249,7 @@ def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEF
     ----------
     n_booms : int
     measures : sequence of str, optional
-        As for :func:`sweep`.
+        As for :func:`sweep` (default :data:`DEFAULT_MEASURES`).
     memory_budget : int, optional
         Bytes of working arrays per chunk (default 64 MiB).
 
@@ -253,11 +259,13 @@ def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEF
 
     Examples
     --------
-    >>> default_chunk_size(2)          # all measures: ~11.8 kB per point
+    >>> default_chunk_size(2)          # stability and deflection: ~5.5 kB per point
+    12192
+    >>> default_chunk_size(2, measures=MEASURES)          # every measure: ~11.8 kB per point
     5667
-    >>> default_chunk_size(4)
+    >>> default_chunk_size(4, measures=MEASURES)
     2294
-    >>> default_chunk_size(2, measures=("stability",)) > default_chunk_size(2)
+    >>> default_chunk_size(2, measures=("stability",)) > default_chunk_size(2, measures=MEASURES)
     True
     """
     n = 2 * int(n_booms) + 2
@@ -267,196 +275,6 @@ def default_chunk_size(n_booms: int, measures=MEASURES, memory_budget: int = DEF
 
 
 # --------------------------------------------------------------------------- evaluation
-
-
-def _edge_on_mask(model, cfg: Config) -> np.ndarray:
-    """Points of a batched configuration with a boom edge-on in an atmosphere.
-
-    The same test as :func:`flexaero_sym.linear.check_not_edge_on`, as a mask.
-    """
-    p = model.parameter_array(cfg)
-    q = np.zeros(p.shape[:-1] + (model.n_q,))
-    alpha = model.boom_flow_angle(q, np.zeros_like(q), p)
-    density = p[..., model.parameter_names.index("rho")]
-    return np.any(np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE, axis=-1) & (density > 0)
-
-
-def _evaluate(model, cfg: Config, values: dict, parts, horizon, controller=None):
-    """Measures of the points ``values`` (path -> 1-D arrays of one length).
-
-    Returns ``(ok, results)``: ``ok`` marks the points evaluated (not edge-on) and every
-    array in ``results`` has one row per *evaluated* point.
-    """
-    size = len(next(iter(values.values())))
-    ok = np.ones(size, dtype=bool)
-    batch = cfg.with_values(values)
-    try:
-        lin = model.linearize(batch)
-    except EdgeOnError:
-        ok = ~_edge_on_mask(model, batch)
-        if ok.all():  # not the edge-on case we know how to mask
-            raise
-        if not ok.any():
-            return ok, None
-        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()}))
-    out = {}
-    if "stability" in parts:
-        eig = lin.eigenvalues()
-        out["eigenvalues"] = eig
-        out["max_real_eigenvalue"] = eig.real.max(axis=-1)
-    if "deflection" in parts:
-        out["static_deflection_deg"] = lin.static_deflection(degrees=True)
-    if "doc" in parts:
-        out["log10_doc"] = ctr.log10_degree_of_controllability(lin.A, lin.B)
-    if "pbh" in parts:
-        res = ctr.pbh(lin.A, lin.B)
-        out["pbh_min_sigma"] = res.least_sigma_min
-        out["least_controllable_mode"] = res.least_controllable_eigenvalue
-    if "gramian" in parts:
-        with np.errstate(over="ignore", invalid="ignore"):
-            gm = ctr.gramian_measures(lin.A, lin.B, horizon)
-        out["gramian_lambda_min"] = gm.lambda_min
-        out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
-        out["gramian_det_root"] = gm.det_root
-    if "closed_loop" in parts:  # a fixed design (controllers.Controller) on every point
-        from .controllers import closed_loop_eigenvalues
-
-        evaluated = batch if ok.all() else cfg.with_values({k: v[ok] for k, v in values.items()})
-        cl = closed_loop_eigenvalues(lin, controller, qbar=_qbar(evaluated) if controller.scheduled else None)
-        out["closed_loop_eigenvalues"] = cl
-        out["closed_loop_max_real_eigenvalue"] = cl.real.max(axis=-1)
-    return ok, out
-
-
-def _qbar(cfg: Config):
-    from .controllers import dynamic_pressure
-
-    return dynamic_pressure(cfg)
-
-
-#: Data variables of each measure part, in dataset order.
-_PART_VARIABLES = {
-    "stability": ("max_real_eigenvalue", "eigenvalues"),
-    "deflection": ("static_deflection_deg",),
-    "doc": ("log10_doc",),
-    "pbh": ("pbh_min_sigma", "least_controllable_mode"),
-    "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
-    "closed_loop": ("closed_loop_max_real_eigenvalue", "closed_loop_eigenvalues"),
-}
-_COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode", "closed_loop_eigenvalues")
-
-
-def _variable_widths(n_q: int, controller=None) -> dict[str, tuple[int, ...]]:
-    """Trailing shape of the variables with an extra dimension (``mode``, ``angle``)."""
-    widths = {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,)}
-    if controller is not None:
-        widths["closed_loop_eigenvalues"] = (2 * n_q + controller.n_compensator_states,)
-    return widths
-
-
-def _evaluate_chunk(model, cfg: Config, items, shape, parts, horizon, start: int, stop: int,
-                    controller=None):
-    """Every requested variable at the flat grid points ``start:stop``.
-
-    This is the unit of work of every executor (in-process, process pool, dask worker).
-
-    Returns
-    -------
-    (int, dict)
-        The number of edge-on points and, for every variable of `parts`, an array with
-        one row per point of the chunk (NaN at edge-on points).
-    """
-    if controller is not None:
-        from .controllers import load_controller
-
-        controller = load_controller(controller)  # a plan carries it as plain data
-    index = np.unravel_index(np.arange(start, stop), shape)
-    values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
-    ok, out = _evaluate(model, cfg, values, parts, horizon, controller)
-    widths = _variable_widths(model.n_q, controller)
-    arrays = {}
-    for part in parts:
-        for name in _PART_VARIABLES[part]:
-            dtype = np.complex128 if name in _COMPLEX_VARIABLES else np.float64
-            array = np.full((stop - start,) + widths.get(name, ()), np.nan, dtype=dtype)
-            if out is not None:
-                array[ok] = out[name]
-            arrays[name] = array
-    return int((~ok).sum()), arrays
-
-
-def _openblas_thread_controls():
-    """``(get, set)`` ctypes functions of every OpenBLAS loaded in this process (Linux).
-
-    The fallback when threadpoolctl is not installed: NumPy and SciPy wheels each bundle
-    an OpenBLAS whose symbols carry a build prefix/suffix (``scipy_openblas_set_num_threads64_``).
-    """
-    import ctypes
-
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = sorted({line.split()[-1] for line in fh
-                            if "openblas" in line.lower() and line.split()[-1].startswith("/")})
-    except OSError:
-        return []
-    controls = []
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for prefix in ("scipy_openblas", "openblas"):
-            for suffix in ("64_", ""):
-                getter = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
-                setter = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
-                if getter is not None and setter is not None:
-                    getter.restype, setter.argtypes = ctypes.c_int, [ctypes.c_int]
-                    controls.append((getter, setter))
-                    break
-            else:
-                continue
-            break
-    return controls
-
-
-class _BlasThreads:
-    """Limit BLAS/LAPACK threads while the sweep runs.
-
-    The sweep works on stacks of tiny matrices (``n = 2N + 2``); a multi-threaded
-    OpenBLAS spends far more time starting threads per matrix than computing (measured
-    on a busy 2-core machine: a 5 000-point sweep 81 s with 2 threads, 1.7 s with 1).
-    Uses threadpoolctl when installed, else the ``*_set_num_threads`` functions of the
-    OpenBLAS libraries loaded in the process (Linux); restores the counts on exit.
-    """
-
-    def __init__(self, limit):
-        self.limit = limit
-        self._ctx = None
-        self._restore = []
-
-    def __enter__(self):
-        if self.limit is None:
-            return self
-        try:
-            from threadpoolctl import threadpool_limits
-        except ImportError:
-            for getter, setter in _openblas_thread_controls():
-                try:
-                    self._restore.append((setter, getter()))
-                    setter(int(self.limit))
-                except Exception:  # pragma: no cover - a foreign ABI: leave it alone
-                    continue
-            return self
-        self._ctx = threadpool_limits(limits=int(self.limit), user_api="blas")
-        return self
-
-    def __exit__(self, *exc):
-        if self._ctx is not None:
-            self._ctx.unregister()
-        for setter, count in reversed(self._restore):
-            setter(count)
-        self._restore = []
-        return False
 
 
 def _nominal_horizon(model, cfg: Config, grid) -> tuple[float, str]:
@@ -472,7 +290,7 @@ def _nominal_horizon(model, cfg: Config, grid) -> tuple[float, str]:
         try:
             A = model.linearize(cfg.with_values(middle)).A[0]
         except EdgeOnError:
-            raise ValueError("sweep: the base configuration and the grid's middle point are both "
+            raise SweepError("sweep: the base configuration and the grid's middle point are both "
                              "edge-on; give horizon= explicitly") from None
         where = "default_horizon of the grid's middle point (the base configuration is edge-on)"
     return float(ctr.default_horizon(A)), where
@@ -513,26 +331,10 @@ def _coordinate_attrs(model, path: str) -> dict:
     return {"units": units, "long_name": name, "path": path}
 
 
-def _plain_json(value):
-    if isinstance(value, dict):
-        return {k: _plain_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
-
-
-def _version() -> str:
-    from . import __version__
-
-    return __version__
-
-
-def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=MEASURES,
+def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=DEFAULT_MEASURES,
           horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1,
           executor="local", scheduler=None, workers=None, out=None, callback=None, controller=None):
-    """Evaluate stability, static deflection and controllability over a parameter grid.
+    """Evaluate stability and static deflection (controllability on request) over a grid.
 
     Parameters
     ----------
@@ -546,7 +348,8 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
         ``+theta``, ``2k+1`` at ``-theta``).  The grid is the outer product; the
         mapping's order is the order of the dimensions.
     backend : {"c", "numpy"}, optional
-        Kernel backend of :func:`load_model` (default ``"c"``).
+        Kernel backend (default: C where a compiler exists, else NumPy; see
+        :func:`flexaero_sym.models.default_backend`).
     chunk_size : int, optional
         Grid points evaluated together; default :func:`default_chunk_size` (from N,
         the measures and `memory_budget`).  Results do not depend on it.
@@ -558,7 +361,9 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
         ``"deflection"`` (``static_deflection_deg``) and ``"controllability"``
         (all of ``"doc"``: ``log10_doc``; ``"pbh"``: ``pbh_min_sigma``,
         ``least_controllable_mode``; ``"gramian"``: ``gramian_lambda_min``,
-        ``gramian_n_over_trace_inv``, ``gramian_det_root``).  Default: all.
+        ``gramian_n_over_trace_inv``, ``gramian_det_root``).  Default
+        :data:`DEFAULT_MEASURES`: ``("stability", "deflection")``; the controllability
+        measures are evaluated only when named (e.g. ``measures=MEASURES`` for all).
     horizon : float, optional
         Horizon ``T`` (s) of the Gramian measures, one for the whole grid so the points
         are comparable.  Default: :func:`flexaero_sym.controllability.default_horizon`
@@ -589,8 +394,11 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
         A ``.zarr`` directory: results are written there chunk by chunk as they finish,
         and a sweep started again with the same `out` (and the same definition) only
         evaluates the chunks not yet recorded.  A store of a different sweep (grid,
-        configuration, measures, backend, chunk size or horizon) raises ``ValueError``.
-        Needs ``zarr``.  The returned dataset is read back from the store.
+        configuration, measures, backend, chunk size or horizon) raises
+        :class:`~flexaero_sym.errors.SweepStoreError` (a ``ValueError``).  Needs ``zarr``.
+        The returned dataset is read back from the store; the finished store also opens
+        with plain ``xarray.open_zarr`` as the grid the NetCDF file of :func:`save_dataset`
+        holds (layout in :mod:`flexaero_sym.executors`).
     callback : callable, optional
         ``callback(chunk_id, n_done, n_chunks)`` after each chunk is recorded (written to
         `out` when given); an exception it raises stops the sweep (with `out`, a later
@@ -619,8 +427,15 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
     ConfigError
         For an unknown grid path or an invalid grid value (naming the path), or a
         base configuration with array values.
-    ValueError
-        For unknown measures or an invalid chunk size / horizon.
+    SweepError
+        A ``ValueError``: unknown measures, an invalid chunk size / horizon or executor
+        arguments.
+    SweepStoreError
+        For an `out` store of another sweep, or a path that is not a sweep store.
+    OptionalDependencyError
+        An ``ImportError``: ``executor="dask"`` without dask, `out` without zarr.
+    ExecutorError
+        A ``RuntimeError``: an unreachable scheduler, a worker with another model.
 
     Notes
     -----
@@ -647,8 +462,6 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
     >>> ds.static_deflection_deg.sel(angle="theta_1").values.round(4).tolist()
     [4.2352, nan]
     """
-    from . import executors
-
     if not isinstance(cfg, Config):
         cfg = load_config(cfg)
     if cfg.batch_shape:
@@ -663,13 +476,16 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
         controller = load_controller(controller)
         parts = parts + (() if "closed_loop" in parts else ("closed_loop",))
     elif "closed_loop" in parts:
-        raise ValueError("measure 'closed_loop' needs a design: sweep(..., controller=...)")
+        raise SweepError("measure 'closed_loop' needs a design: sweep(..., controller=...)")
     # The model of the configuration's boom count and gas-surface model; loading compiles
     # the C kernels (once, into the cache) before any worker needs them.
     model = model_for(cfg, backend=backend)
-    if controller is not None and tuple(controller.state_names) != tuple(model.state_names):
-        raise ValueError(f"controller: designed for states {', '.join(controller.state_names)}, this model has "
-                         f"{', '.join(model.state_names)}")
+    n_compensator = 0
+    if controller is not None:
+        if tuple(controller.state_names) != tuple(model.state_names):
+            raise SweepError(f"controller: designed for states {', '.join(controller.state_names)}, this model "
+                             f"has {', '.join(model.state_names)}")
+        n_compensator = controller.n_compensator_states
     shape = tuple(len(v) for _, v in items)
     total = int(np.prod(shape, dtype=np.int64))
 
@@ -681,21 +497,22 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
             horizon_source = "given"
         horizon = float(horizon)
         if not (math.isfinite(horizon) and horizon > 0):
-            raise ValueError(f"horizon must be finite and > 0, got {horizon!r}")
+            raise SweepError(f"horizon must be finite and > 0, got {horizon!r}")
 
     if chunk_size is None:
         chunk_size = default_chunk_size(cfg.n_booms, parts, memory_budget)
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+        raise SweepError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
     chunk_size = int(min(chunk_size, total))
 
-    plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=backend,
+    plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=model.backend,
                                      chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads,
                                      controller=None if controller is None else controller.to_dict())
     layout = _layout(model, cfg, plan, horizon_source)
     store = None
     if out is not None:
-        store = executors.SweepStore.open(out, plan, layout)
+        skeleton = _to_disk(_assemble(layout, _unwritten(layout, model.n_q), None))
+        store = executors.SweepStore.open(out, plan, skeleton)
         todo = store.pending()
     else:
         todo = list(range(plan.n_chunks))
@@ -703,10 +520,8 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
 
     results: dict[str, np.ndarray] = {}
     if store is None:
-        widths = _variable_widths(model.n_q, controller)
         for name, *_ in layout["variables"]:
-            dtype = np.complex128 if name in _COMPLEX_VARIABLES else np.float64
-            results[name] = np.full((total,) + widths.get(name, ()), np.nan, dtype=dtype)
+            results[name] = nan_variable(name, (total,), model.n_q, n_compensator)
 
     bar = None
     if progress is not False and plan.n_chunks > 1 and todo:
@@ -739,8 +554,9 @@ def sweep(cfg, grid, *, backend="c", chunk_size=None, progress=None, measures=ME
             bar.close()
     if len(done) != plan.n_chunks:  # pragma: no cover - an executor that lost a chunk
         missing = sorted(set(range(plan.n_chunks)) - done)
-        raise RuntimeError(f"sweep: chunks {missing[:10]} were never evaluated")
+        raise ExecutorError(f"sweep: chunks {missing[:10]} were never evaluated")
     if store is not None:
+        store.finish()
         return load_dataset(store.path)
     return _assemble(layout, results, n_edge_on)
 
@@ -750,8 +566,7 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
 
     ``paths``, ``shape``; ``coords``: ``[name, dim, values, attrs]``; ``variables``:
     ``[name, extra_dim or None, attrs]`` in dataset order; ``attrs``: the dataset's
-    attributes (``n_edge_on`` is filled in by :func:`_assemble`).  A sweep store keeps it
-    so that :func:`load_dataset` rebuilds the dataset without the model.
+    attributes (``n_edge_on`` is filled in by :func:`_assemble`).
     """
     paths = [p for p, _ in plan.items]
     n_q = model.n_q
@@ -763,12 +578,14 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         coords.append(["angle", "angle", list(model.state_names[:n_q]),
                        {"long_name": "angle of the static deflection (hub, booms)"}])
     if "closed_loop" in plan.parts:
-        width = _variable_widths(n_q, _plan_controller(plan))["closed_loop_eigenvalues"][0]
+        from .controllers import load_controller
+
+        width = 2 * n_q + load_controller(plan.controller).n_compensator_states
         coords.append(["closed_loop_mode", "closed_loop_mode", list(range(width)),
                        {"long_name": "closed-loop eigenvalue index (sorted by real, then imaginary part)"}])
     variables = []
     for part in plan.parts:
-        for name in _PART_VARIABLES[part]:
+        for name in PART_VARIABLES[part]:
             units, long_name = _VARIABLE_ATTRS[name]
             attrs = {"units": units, "long_name": long_name}
             if part == "gramian":
@@ -779,14 +596,14 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         "n_booms": cfg.n_booms,
         "backend": plan.backend,
         "config_source": cfg.source or "",
-        "base_config": json.dumps(_plain_json(cfg.to_dict())),
+        "base_config": json.dumps(plan.config),
         "grid_paths": json.dumps(paths),
         "measures": ",".join(plan.parts),
         "n_points": plan.total,
         "n_edge_on": None,
         "chunk_size": plan.chunk_size,
         "operating_point": "neutral",
-        "flexaero_version": _version(),
+        "flexaero_version": __version__,
     }
     if "closed_loop" in plan.parts:
         attrs["controller"] = json.dumps(plan.controller)
@@ -797,14 +614,11 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
             "attrs": attrs}
 
 
-def _plan_controller(plan):
-    from .controllers import load_controller
+def _assemble(layout: dict, flat: Mapping, n_edge_on: int | None):
+    """The sweep dataset from its layout and the flat (point-major) variables.
 
-    return load_controller(plan.controller)
-
-
-def _assemble(layout: dict, flat: Mapping, n_edge_on: int):
-    """The sweep dataset from its layout and the flat (point-major) variables."""
+    ``n_edge_on=None`` (a store's skeleton, before any chunk) leaves that attribute out.
+    """
     import xarray as xr
 
     paths, shape = list(layout["paths"]), tuple(layout["shape"])
@@ -818,8 +632,25 @@ def _assemble(layout: dict, flat: Mapping, n_edge_on: int):
         dims = tuple(paths) + ((extra,) if extra else ())
         data_vars[name] = (dims, array.reshape(shape + array.shape[1:]), dict(attrs))
     attrs = dict(layout["attrs"])
-    attrs["n_edge_on"] = int(n_edge_on)
+    if n_edge_on is None:
+        del attrs["n_edge_on"]
+    else:
+        attrs["n_edge_on"] = int(n_edge_on)
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+
+def _unwritten(layout: dict, n_q: int) -> dict[str, np.ndarray]:
+    """All-NaN flat variables for a store's skeleton, zero-strided: no memory, and zarr
+    writes no chunk that is all fill value.  Complex ones are NaN in both halves."""
+    total = int(np.prod(layout["shape"], dtype=np.int64))
+    n_closed = next((len(values) for name, _, values, _ in layout["coords"] if name == "closed_loop_mode"), 2 * n_q)
+    out = {}
+    for name, *_ in layout["variables"]:
+        row = nan_variable(name, (1,), n_q, n_closed - 2 * n_q)
+        if np.iscomplexobj(row):
+            row.imag = np.nan
+        out[name] = np.broadcast_to(row, (total,) + row.shape[1:])
+    return out
 
 
 # --------------------------------------------------------------------------- files
@@ -828,7 +659,7 @@ def _assemble(layout: dict, flat: Mapping, n_edge_on: int):
 def _suffix(path) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in SAVE_FORMATS:
-        raise ValueError(f"{path}: unsupported file type {suffix or '(none)'!r}; use "
+        raise SweepError(f"{path}: unsupported file type {suffix or '(none)'!r}; use "
                          f"{' or '.join(SAVE_FORMATS)} (NetCDF or CSV)")
     return suffix
 
@@ -857,7 +688,11 @@ def _join_complex(ds):
         base = name[:-5]
         if part == "real" and name.endswith("_real") and f"{base}_imag" in ds:
             attrs = {k: v for k, v in var.attrs.items() if k != _COMPLEX_PART}
-            variables[base] = (var + 1j * ds[f"{base}_imag"]).assign_attrs(attrs)
+            # both halves assigned, not real + 1j * imag: that can flip the sign of a zero
+            value = np.empty(var.shape, dtype=np.complex128)
+            value.real = var.values
+            value.imag = ds[f"{base}_imag"].transpose(*var.dims).values
+            variables[base] = (var.dims, value, attrs)
         elif part == "imag" and name.endswith("_imag") and f"{base}_real" in ds:
             continue
         else:
@@ -866,6 +701,22 @@ def _join_complex(ds):
     if "mode" in out.coords:
         out = out.assign_coords(mode=out["mode"].astype(np.int64))
     return out
+
+
+def _to_disk(ds):
+    """`ds` as files store it: complex variables split, their order in an attribute."""
+    split = _split_complex(ds)
+    # NetCDF writers and zarr groups may reorder variables: keep the order for load_dataset
+    split.attrs[_ORDER_ATTR] = json.dumps(list(split.data_vars))
+    return split
+
+
+def _from_disk(ds):
+    """Inverse of :func:`_to_disk`: the variables in their order, complex ones joined."""
+    order = json.loads(ds.attrs.pop(_ORDER_ATTR, "[]"))
+    if sorted(order) == sorted(ds.data_vars):
+        ds = ds[order]
+    return _join_complex(ds)
 
 
 def _to_frame(ds):
@@ -887,7 +738,7 @@ def _to_frame(ds):
             columns[name] = var.values.reshape(-1)
             continue
         if len(extra) != 1:
-            raise ValueError(f"{name}: CSV takes at most one extra dimension, got {extra}")
+            raise SweepError(f"{name}: CSV takes at most one extra dimension, got {extra}")
         for label in var[extra[0]].values:
             columns[f"{name}[{label}]"] = var.sel({extra[0]: label}).values.reshape(-1)
     frame = pd.DataFrame(columns, index=index)
@@ -916,8 +767,8 @@ def save_dataset(ds, path) -> Path:
 
     Raises
     ------
-    ValueError
-        For another file extension.
+    SweepError
+        A ``ValueError``, for another file extension.
 
     Examples
     --------
@@ -935,10 +786,7 @@ def save_dataset(ds, path) -> Path:
     path = Path(path)
     suffix = _suffix(path)
     if suffix == ".nc":
-        split = _split_complex(ds)
-        # NetCDF writers may reorder variables: keep the order for load_dataset
-        split.attrs[_ORDER_ATTR] = json.dumps(list(split.data_vars))
-        split.to_netcdf(path)
+        _to_disk(ds).to_netcdf(path)
     else:
         _to_frame(ds).to_csv(path, index=False, float_format="%.17g")
     return path
@@ -951,9 +799,10 @@ def load_dataset(path):
     """Read a file written by :func:`save_dataset` back into a sweep dataset.
 
     NetCDF: the ``_real``/``_imag`` halves are joined into complex variables again and all
-    attributes are restored.  A ``.zarr`` sweep store (``sweep(..., out=...)``) gives the
-    same dataset as the sweep that wrote it; an unfinished store raises ``ValueError``
-    (run the sweep again with the same ``out`` to finish it).  CSV: columns whose name contains a ``.`` are the grid
+    attributes are restored.  A ``.zarr`` sweep store (``sweep(..., out=...)``), read the
+    same way, gives the same dataset as the sweep that wrote it; an unfinished store raises
+    :class:`~flexaero_sym.errors.SweepStoreError` (run the sweep again with the same ``out``
+    to finish it).  CSV: columns whose name contains a ``.`` are the grid
     dimensions (every configuration path does), ``<name>[<label>]`` columns are stacked
     back into the extra dimension (``mode`` for eigenvalues, ``angle`` for the
     deflection); there are no attributes.
@@ -975,20 +824,17 @@ def load_dataset(path):
 
     path = Path(path)
     if path.suffix.lower() == STORE_SUFFIX:
-        from . import executors
-
-        layout, flat, n_edge_on = executors.SweepStore.read(path)
-        return _assemble(layout, flat, n_edge_on)
+        n_edge_on = executors.SweepStore.finished(path)
+        # unconsolidated: a store whose last chunk is in but which was not finished yet
+        ds = _from_disk(xr.open_zarr(path, chunks=None, consolidated=False).load())
+        ds.attrs["n_edge_on"] = n_edge_on
+        return ds
     if _suffix(path) == ".nc":
-        ds = xr.load_dataset(path)
-        order = json.loads(ds.attrs.pop(_ORDER_ATTR, "[]"))
-        if sorted(order) == sorted(ds.data_vars):
-            ds = ds[order]
-        return _join_complex(ds)
+        return _from_disk(xr.load_dataset(path))
     frame = pd.read_csv(path)
     dims = [c for c in frame.columns if "." in c]
     if not dims:
-        raise ValueError(f"{path}: no grid columns (configuration paths contain a '.')")
+        raise SweepError(f"{path}: no grid columns (configuration paths contain a '.')")
     frame = frame.set_index(dims)
     ds = xr.Dataset()
     grouped: dict[str, list[tuple[str, str]]] = {}
