@@ -672,3 +672,13 @@ def test_public_api_documented_and_exported():
                     assert "Examples" in (doc or ""), f"{name}.{attr}"
         if not name.isupper() and name not in ("ControllerError",):
             assert name in fx.__all__ or name in ("CONTROLLER_FORMAT",), name
+
+
+def test_one_nominal_pd_design_holds_the_fig7_grid():
+    """The open-loop instabilities of the paper's map are hub-coupled divergences the wheel holds."""
+    cfg = fx.default_config()
+    ctrl = fx.design_controller(cfg, "pd")
+    grid = {"body.area": np.geomspace(0.1, 300, 6), "pair.neutral_angle": np.linspace(5, 175, 8)}
+    ds = fx.sweep(cfg, grid, backend="numpy", measures=("stability",), controller=ctrl, progress=False)
+    assert (ds.max_real_eigenvalue > 0).any()
+    assert (ds.closed_loop_max_real_eigenvalue < 0).all()
