@@ -221,7 +221,7 @@ def test_model_not_shipped_is_generated_on_first_use(monkeypatch, tmp_path, capf
     assert model.directory == tmp_path / "flexaero-sym" / "models" / "booms_5"
     # The new model is a real one: its mass matrix is symmetric positive definite at rest.
     cfg = fx.default_config().to_dict()
-    cfg["booms"] = [dict(neutral_angle=a) for a in (135.0, -135.0, 45.0, -45.0, 100.0)]
+    cfg["booms"] = [dict(cfg["booms"][0], neutral_angle=a) for a in (135.0, -135.0, 45.0, -45.0, 100.0)]
     mass = model.mass_matrix(np.zeros(6), model.parameter_array(fx.load_config(cfg)))
     np.testing.assert_allclose(mass, mass.T, rtol=1e-14)
     assert np.linalg.eigvalsh(mass).min() > 0
