@@ -201,10 +201,12 @@ def test_store_opens_with_open_zarr_as_the_netcdf_grid(base2, executor, tmp_path
 
 
 def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
-    """30 chunks of 400 points; after the third is recorded, SIGKILL a worker that is busy.
+    """30 chunks of 400 points; once three are recorded, SIGKILL a worker that is busy.
 
     The nanny restarts it, the scheduler runs its lost tasks again, and every chunk is
-    recorded exactly once with the in-process values."""
+    recorded exactly once with the in-process values. The kill waits for a moment when a
+    worker has a chunk in hand (the first recorded chunk from the third on at which one
+    has), so the test does not depend on how fast this machine happens to be."""
     grid = {"body.area": np.geomspace(0.1, 300.0, 120), "pair.neutral_angle": np.linspace(95.0, 175.0, 100)}
     reference = fx.sweep(base2, grid, chunk_size=400, progress=False)
     pids = two_workers.run(os.getpid)
@@ -212,11 +214,12 @@ def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
 
     def callback(chunk_id, n_done, n_chunks):
         seen.append(chunk_id)
-        if len(seen) == 3:
-            busy = [w for w, keys in two_workers.processing().items() if keys] or list(pids)
-            killed["worker"] = busy[0]
-            killed["tasks"] = len(two_workers.processing()[busy[0]])
-            os.kill(pids[busy[0]], signal.SIGKILL)
+        if len(seen) >= 3 and not killed:
+            busy = [w for w, keys in two_workers.processing().items() if keys and w in pids]
+            if busy:
+                killed["worker"] = busy[0]
+                killed["tasks"] = len(two_workers.processing()[busy[0]])
+                os.kill(pids[busy[0]], signal.SIGKILL)
 
     seen = []
     out = tmp_path / "kill.zarr"

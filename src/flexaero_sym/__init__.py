@@ -17,7 +17,6 @@ from .controllers import (
     Controller,
     ControllerError,
     Margins,
-    RobustnessResult,
     closed_loop_eigenvalues,
     closed_loop_matrix,
     design_controller,
@@ -26,7 +25,6 @@ from .controllers import (
     load_controller,
     loop_transfer,
     margins,
-    robustness,
     saturate,
 )
 from .errors import (
@@ -47,6 +45,7 @@ from .errors import (
 )
 from .linear import LinearModel
 from .models import Model, load_model, model_for
+from .robustness import RobustnessResult, robustness
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep

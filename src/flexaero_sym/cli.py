@@ -246,7 +246,8 @@ def cmd_control(args) -> int:
 
 def cmd_robustness(args) -> int:
     """``flexaero robustness``: Monte Carlo of a saved design over the uncertain parameters."""
-    from .controllers import load_controller, robustness
+    from .controllers import load_controller
+    from .robustness import robustness
 
     cfg = config_module.load_config(args.config)
     ctrl = load_controller(args.controller)

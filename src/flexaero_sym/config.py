@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError, ConfigFileNotFoundError
+from .errors import ConfigError, ConfigFileNotFoundError, InvalidInputError
 from .gas_surface import GAS_SURFACE_MODELS
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "ConfigError",
     "ConfigFileNotFoundError",
     "default_config",
+    "json_ready",
     "load_config",
     "shipped_configs",
 ]
@@ -441,6 +442,26 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def json_ready(value: Any) -> Any:
+    """A JSON/TOML-able copy of ``value``: mappings to dicts, tuples and arrays to lists,
+    NumPy scalars to Python numbers (what saved designs and sweep plans store).
+
+    Examples
+    --------
+    >>> json_ready({"a": (1, np.float64(2.5)), "b": np.array([[1, 2]])})
+    {'a': [1, 2.5], 'b': [[1, 2]]}
+    """
+    if isinstance(value, Mapping):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    return value
+
+
 _PATH_RE = re.compile(
     r"^(?P<table>atmosphere|body|gas_surface|actuator|sensors|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
     r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
@@ -577,6 +598,22 @@ class Config:
         (3, 4)
         """
         return _batch_shape(self.atmosphere, self.body, self.booms, self.gas_surface)
+
+    def require_single(self, what: str) -> Config:
+        """``self``, or an :class:`InvalidInputError` saying that ``what`` takes one configuration.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> default_config().with_values({"body.area": np.ones(2)}).require_single("margins")
+        Traceback (most recent call last):
+        ...
+        flexaero_sym.errors.InvalidInputError: margins takes one configuration; this one is batched (2,) (array values)
+        """
+        if self.batch_shape:
+            raise InvalidInputError(f"{what} takes one configuration; this one is batched {self.batch_shape} "
+                                    "(array values)")
+        return self
 
     # ----------------------------------------------------------------- access
 

@@ -1,4 +1,4 @@
-"""Controllers for the wheel torque: designs as values, closed-loop analyses, robustness.
+"""Controllers for the wheel torque: designs as values, closed-loop analyses and margins.
 
 A :class:`Controller` is a plain value — the law, its gains, the design point (the
 configuration, the values that were changed, the operating point, the dynamic pressure)
@@ -67,7 +67,7 @@ gains at its own ``q̄``.
 
 Analyses: :func:`closed_loop_eigenvalues` (one configuration or a batch), :func:`margins`
 (gain/phase/disk margins with the loop broken at the wheel torque, own frequency-response
-code), :func:`robustness` (Monte Carlo over the uncertain parameters of CONTROL.md §3).
+code); :func:`flexaero_sym.robustness` (its own module) draws the uncertain plants of CONTROL.md §3.
 
 Examples
 --------
@@ -88,7 +88,6 @@ import numbers
 import re
 import tomllib
 from collections.abc import Mapping
-from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -96,21 +95,17 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .config import Config, load_config
-from .errors import InvalidInputError, OptionalDependencyError
+from .config import Config, json_ready, load_config
+from .errors import InvalidInputError
 from .models import model_for
 
 __all__ = [
     "BRYSON_DEFAULTS",
     "CONTROLLER_FORMAT",
-    "DEFAULT_WORKERS",
-    "EXECUTORS",
     "METHODS",
-    "UNCERTAINTIES",
     "Controller",
     "ControllerError",
     "Margins",
-    "RobustnessResult",
     "closed_loop_eigenvalues",
     "closed_loop_matrix",
     "design_controller",
@@ -119,13 +114,9 @@ __all__ = [
     "load_controller",
     "loop_transfer",
     "margins",
-    "robustness",
     "saturate",
 ]
 
-#: Executors of :func:`robustness` (as for sweeps) and their default worker count.
-EXECUTORS = ("local", "processes", "dask")
-DEFAULT_WORKERS = 2
 #: Laws of :func:`design_controller`.
 METHODS = ("pd", "lqr", "lqg", "saturating")
 #: ``format`` key of a saved controller.
@@ -272,19 +263,6 @@ def _hub_rows(state_names) -> np.ndarray:
     C[0, names.index("theta_b")] = 1.0
     C[1, names.index("theta_dot_b")] = 1.0
     return C
-
-
-def _plain(value):
-    """JSON/TOML-able copy: arrays to lists, tuples to lists, non-finite floats kept."""
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    return value
 
 
 # --------------------------------------------------------------------------- the value
@@ -520,6 +498,25 @@ class Controller:
 
     # ------------------------------------------------------------- files
 
+    def check_states(self, state_names) -> None:
+        """A :class:`ControllerError` unless the plant has the states this design was made for.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> ctrl = fx.design_controller(fx.default_config(), "pd")
+        >>> ctrl.check_states(fx.load_model(2).state_names)
+        >>> ctrl.check_states(fx.load_model(1).state_names)
+        Traceback (most recent call last):
+        ...
+        flexaero_sym.controllers.ControllerError: controller: designed for states theta_b, theta_1, theta_2, \
+theta_dot_b, theta_dot_1, theta_dot_2, but this model has theta_b, theta_1, theta_dot_b, theta_dot_1
+        """
+        if tuple(state_names) != tuple(self.state_names):
+            raise ControllerError(
+                f"controller: designed for states {', '.join(self.state_names)}, but this model has "
+                f"{', '.join(state_names)}", "controller")
+
     def to_dict(self) -> dict:
         """Plain data (lists, floats, strings; ``None`` for unlimited) for TOML/JSON.
 
@@ -538,16 +535,16 @@ class Controller:
             "method": self.method,
             "state_names": list(self.state_names),
             "measurements": list(self.measurements),
-            "K": _plain(self.K),
+            "K": json_ready(self.K),
         }
         if self.L is not None:
-            out["L"] = _plain(self.L)
-        out["gains"] = _plain(finite_or_none(self.gains))
+            out["L"] = json_ready(self.L)
+        out["gains"] = json_ready(finite_or_none(self.gains))
         out["compensator"] = {"n_states": self.n_compensator_states,
-                              **{k: _plain(self.compensator[k]) for k in "ABCD"},
-                              "measurement_matrix": _plain(self.measurement_matrix)}
-        out["weights"] = _plain(self.weights)
-        out["design_point"] = _plain(finite_or_none(self.design_point))
+                              **{k: json_ready(self.compensator[k]) for k in "ABCD"},
+                              "measurement_matrix": json_ready(self.measurement_matrix)}
+        out["weights"] = json_ready(self.weights)
+        out["design_point"] = json_ready(finite_or_none(self.design_point))
         out["units"] = dict(self.units)
         if self.schedule:
             entries = []
@@ -736,10 +733,7 @@ def _toml_dumps(data: Mapping) -> str:
 
 
 def _as_config(cfg) -> Config:
-    cfg = cfg if isinstance(cfg, Config) else load_config(cfg)
-    if cfg.batch_shape:
-        raise ControllerError(f"a design needs one configuration; this one is batched {cfg.batch_shape}", "cfg")
-    return cfg
+    return load_config(cfg).require_single("a controller design")
 
 
 def _design_point(cfg: Config, lin, point, backend, values=None) -> dict:
@@ -747,7 +741,7 @@ def _design_point(cfg: Config, lin, point, backend, values=None) -> dict:
             "x_op": lin.x_op.tolist(), "density": float(cfg.value("atmosphere.density")),
             "speed": float(cfg.value("atmosphere.speed")),
             "dynamic_pressure": float(dynamic_pressure(cfg)), "backend": backend,
-            "config": _plain(cfg.to_dict())}
+            "config": json_ready(cfg.to_dict())}
 
 
 def _care_residual(A, B, Q, R, P) -> float:
@@ -1072,13 +1066,6 @@ def design_schedule(cfg, path, values, method="lqr", **weights) -> Controller:
 # --------------------------------------------------------------------------- closed loop
 
 
-def _check_fit(controller: Controller, state_names) -> None:
-    if tuple(state_names) != tuple(controller.state_names):
-        raise ControllerError(
-            f"controller: designed for states {', '.join(controller.state_names)}, but this model has "
-            f"{', '.join(state_names)}", "controller")
-
-
 def closed_loop_matrix(A, B, controller: Controller, qbar=None) -> np.ndarray:
     """Closed-loop state matrix of plant ``(A, B)`` (batched ``(..., n, n)``) and a design.
 
@@ -1153,7 +1140,7 @@ def closed_loop_eigenvalues(cfg, controller, *, backend=None, point="neutral", q
     else:
         cfg, lin = _linearized(cfg, backend, point)
         qbar = dynamic_pressure(cfg) if controller.scheduled else None
-    _check_fit(controller, lin.state_names)
+    controller.check_states(lin.state_names)
     return np.sort(np.linalg.eigvals(closed_loop_matrix(lin.A, lin.B, controller, qbar)), axis=-1)
 
 
@@ -1297,12 +1284,11 @@ def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
         lin, qbar = cfg, None
     else:
         cfg, lin = _linearized(cfg, backend, point)
-        if cfg.batch_shape:
-            raise ControllerError("margins: one configuration at a time (no array values)", "cfg")
+        cfg.require_single("margins")
         qbar = dynamic_pressure(cfg) if controller.scheduled else None
     if lin.A.ndim != 2:
         raise ControllerError("margins: one configuration at a time (no array values)", "cfg")
-    _check_fit(controller, lin.state_names)
+    controller.check_states(lin.state_names)
     AL, BL, CL, _ = loop_transfer(lin.A, lin.B, controller, qbar)
     stable = bool(np.linalg.eigvals(AL - BL @ CL).real.max() < 0)
     w = _frequency_grid(AL)
@@ -1352,250 +1338,3 @@ def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
                    None if w180 is None else float(w180), None if wc is None else float(wc), float(best_w), stable)
 
 
-# --------------------------------------------------------------------------- robustness
-
-#: Uncertain parameters of CONTROL.md §3 (per boom where the path has ``{i}``):
-#: ``(path, kind, a, b)`` with kind ``"scale"`` (nominal × U(a, b)), ``"logscale"``
-#: (nominal × exp U(ln a, ln b)) or ``"offset"`` (nominal + U(a, b), unit fractions
-#: clipped to [0, 1]).
-UNCERTAINTIES = (
-    ("booms[{i}].stiffness", "scale", 0.7, 1.3),
-    ("booms[{i}].damping", "logscale", 0.5, 2.0),
-    ("booms[{i}].area", "scale", 0.8, 1.2),
-    ("atmosphere.density", "logscale", 0.5, 2.0),
-    ("booms[{i}].rebound", "offset", -0.25, 0.25),
-    ("booms[{i}].specular_fraction", "offset", -0.2, 0.2),
-    ("body.aero_center[0]", "offset", -0.25, 0.25),
-)
-_ACCOMMODATION = {"sentman": ("gas_surface.energy_accommodation",),
-                  "schaaf_chambre": ("gas_surface.normal_accommodation", "gas_surface.tangential_accommodation")}
-_UNIT_FRACTIONS = ("rebound", "specular_fraction", "accommodation")
-
-
-def _uncertainties(cfg: Config) -> list[tuple[str, str, float, float]]:
-    rows = []
-    model = cfg.gas_surface["model"]
-    for path, kind, a, b in UNCERTAINTIES:
-        if model != "paper" and path.split(".")[-1] in ("rebound", "specular_fraction"):
-            continue  # those belong to the paper's gas-surface model only
-        if "{i}" in path:
-            rows += [(path.format(i=i), kind, a, b) for i in range(cfg.n_booms)]
-        else:
-            rows.append((path, kind, a, b))
-    rows += [(path, "offset", -0.05, 0.05) for path in _ACCOMMODATION.get(model, ())]
-    return rows
-
-
-def _draw(cfg: Config, draws: int, seed) -> dict:
-    rng = np.random.default_rng(seed)
-    values = {}
-    for path, kind, a, b in _uncertainties(cfg):
-        nominal = float(cfg.value(path))
-        if kind == "scale":
-            values[path] = nominal * rng.uniform(a, b, draws)
-        elif kind == "logscale":
-            values[path] = nominal * np.exp(rng.uniform(math.log(a), math.log(b), draws))
-        else:
-            v = nominal + rng.uniform(a, b, draws)
-            values[path] = np.clip(v, 0.0, 1.0) if path.split(".")[-1].endswith(_UNIT_FRACTIONS) else v
-    return values
-
-
-def _robustness_chunk(config: dict, controller: dict, values: dict, backend: str, point: str,
-                      blas_threads=1) -> np.ndarray:
-    """Closed-loop max Re λ of one chunk of draws (the unit of work of every executor)."""
-    with _blas_threads(blas_threads):
-        cfg = load_config(config).with_values(values)
-        ctrl = Controller.from_dict(controller)
-        lin = model_for(cfg, backend).linearize(cfg, point=point)
-        _check_fit(ctrl, lin.state_names)
-        qbar = dynamic_pressure(cfg) if ctrl.scheduled else None
-        return np.linalg.eigvals(closed_loop_matrix(lin.A, lin.B, ctrl, qbar)).real.max(axis=-1)
-
-
-@contextmanager
-def _blas_threads(limit):
-    """BLAS/LAPACK threads limited to `limit` (tiny stacked matrices: threads only cost)."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - a dependency; without it run as is
-        yield
-        return
-    with threadpool_limits(limits=int(limit), user_api="blas"):
-        yield
-
-
-def _import_distributed():
-    try:
-        import distributed
-    except ImportError as exc:
-        raise OptionalDependencyError("executor='dask' needs dask.distributed, which is not installed: "
-                                      "pip install 'flexaero-sym[dask]'") from exc
-    return distributed
-
-
-def _check_executor(executor, scheduler, workers) -> None:
-    """The executor arguments of :func:`robustness` (the same names and rules as sweeps)."""
-    if executor not in EXECUTORS:
-        raise ControllerError(f"executor: must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}",
-                              "executor")
-    if scheduler is not None and executor != "dask":
-        raise ControllerError(f"scheduler: is for executor='dask', not {executor!r}", "scheduler")
-    if workers is not None:
-        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-            raise ControllerError(f"workers: must be an integer >= 1, got {workers!r}", "workers")
-        if executor == "local":
-            raise ControllerError("workers: is for executor='processes' or 'dask'", "workers")
-    if executor == "dask":
-        _import_distributed()
-
-
-def _map_chunks(tasks, executor, workers, scheduler):
-    """Run ``_robustness_chunk(*task)`` for every task; results in task order."""
-    if executor == "local":
-        return [_robustness_chunk(*t) for t in tasks]
-    if executor == "processes":
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
-                                 mp_context=multiprocessing.get_context("spawn")) as pool:
-            return list(pool.map(_robustness_chunk, *zip(*tasks)))
-    distributed = _import_distributed()
-    cluster = None
-    owns = not isinstance(scheduler, distributed.Client)
-    client = scheduler
-    try:
-        if owns:
-            if scheduler is None:
-                cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                                   host="127.0.0.1", dashboard_address=None)
-            client = distributed.Client(cluster if scheduler is None else scheduler, set_as_default=False)
-        futures = [client.submit(_robustness_chunk, *t, pure=False) for t in tasks]
-        return client.gather(futures)
-    finally:
-        if owns and client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-
-
-@dataclass(frozen=True)
-class RobustnessResult:
-    """Monte Carlo of the closed loop over the uncertain parameters.
-
-    Attributes
-    ----------
-    draws, seed : int
-    stable_fraction : float
-        Fraction of draws with closed-loop max Re λ < 0.
-    worst_max_real_eigenvalue : float
-    max_real_eigenvalue : ndarray, shape (draws,)
-    parameters : dict of str to ndarray
-        The drawn values (configuration units) by path.
-    uncertainties : list
-        ``(path, kind, a, b)`` rows used.
-    worst : list of dict
-        The ``n_worst`` draws with the largest max Re λ: ``index``, ``max_real_eigenvalue``
-        and ``parameters``.
-
-    Examples
-    --------
-    >>> import flexaero_sym as fx
-    >>> cfg = fx.default_config()
-    >>> res = fx.robustness(cfg, fx.design_controller(cfg, "lqr"), draws=50, seed=0)
-    >>> res.max_real_eigenvalue.shape, res.worst[0]["index"] in range(50)
-    ((50,), True)
-    """
-
-    draws: int
-    seed: int | None
-    stable_fraction: float
-    worst_max_real_eigenvalue: float
-    max_real_eigenvalue: np.ndarray
-    parameters: dict
-    uncertainties: list
-    worst: list
-
-    def to_json(self) -> dict:
-        """Summary: everything but the per-draw arrays.
-
-        Examples
-        --------
-        >>> import flexaero_sym as fx
-        >>> cfg = fx.default_config()
-        >>> sorted(fx.robustness(cfg, fx.design_controller(cfg, "pd"), draws=10).to_json())[:3]
-        ['draws', 'seed', 'stable_fraction']
-        """
-        return {"draws": self.draws, "seed": self.seed, "stable_fraction": self.stable_fraction,
-                "worst_max_real_eigenvalue": self.worst_max_real_eigenvalue,
-                "uncertainties": [list(u) for u in self.uncertainties], "worst": self.worst}
-
-
-def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", workers=None, scheduler=None,
-               chunk_size=2000, backend=None, point="neutral", n_worst=5) -> RobustnessResult:
-    """Fraction of random plants a fixed design keeps stable (CONTROL.md §3 uncertainties).
-
-    Draws :data:`UNCERTAINTIES` (boom stiffness ±30 %, damping ×0.5–2 log-uniform, boom
-    area ±20 %, density ×0.5–2 log-uniform, rebound ±0.25 and specular fraction ±0.2 of
-    the paper's gas-surface model — or ±0.05 on the accommodation coefficients of the
-    Sentman/Schaaf–Chambre models — and hub aero-centre x ±0.25 m; every boom
-    independently) from ``numpy.random.default_rng(seed)`` in the client, then evaluates
-    chunks of draws as batched configurations (``cfg.with_values`` with arrays → one
-    batched linearization and eigenvalue call per chunk).  Results are in draw order and
-    do not depend on the executor or the chunk size.
-
-    Parameters
-    ----------
-    cfg : Config, str, pathlib.Path or Mapping
-        The nominal configuration.
-    controller : Controller or path
-    draws : int
-    seed : int or None
-    executor : {"local", "processes", "dask"}
-    workers : int, optional
-        Processes of ``"processes"`` / the default dask ``LocalCluster`` (default 2).
-    scheduler : str or distributed.Client, optional
-        Dask scheduler (``executor="dask"``).
-    chunk_size : int
-        Draws per task.
-    backend, point
-        As for the linearization.
-    n_worst : int
-        Worst draws reported with their parameters.
-
-    Returns
-    -------
-    RobustnessResult
-
-    Examples
-    --------
-    >>> import flexaero_sym as fx
-    >>> cfg = fx.default_config()
-    >>> res = fx.robustness(cfg, fx.design_controller(cfg, "lqr"), draws=200, seed=1)
-    >>> res.stable_fraction, len(res.worst)
-    (1.0, 5)
-    """
-    cfg = _as_config(cfg)
-    controller = load_controller(controller)
-    for name, value, low in (("draws", draws, 1), ("chunk_size", chunk_size, 1), ("n_worst", n_worst, 0)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ControllerError(f"{name}: must be an integer >= {low}, got {value!r}", name)
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise ControllerError(f"seed: must be an integer >= 0 or None, got {seed!r}", "seed")
-    _check_executor(executor, scheduler, workers)
-    backend = model_for(cfg, backend).backend  # resolved once: every worker uses the same kernels
-    values = _draw(cfg, int(draws), seed)
-    config = _plain(cfg.to_dict())
-    payload = controller.to_dict()
-    tasks = [(config, payload, {k: v[s:s + chunk_size] for k, v in values.items()}, backend, point)
-             for s in range(0, int(draws), int(chunk_size))]
-    parts = _map_chunks(tasks, executor, workers or DEFAULT_WORKERS, scheduler)
-    max_real = np.concatenate(parts)
-    order = np.argsort(-max_real, kind="stable")[: int(n_worst)]
-    worst = [{"index": int(i), "max_real_eigenvalue": float(max_real[i]),
-              "parameters": {k: float(v[i]) for k, v in values.items()}} for i in order]
-    return RobustnessResult(draws=int(draws), seed=None if seed is None else int(seed),
-                            stable_fraction=float(np.mean(max_real < 0)),
-                            worst_max_real_eigenvalue=float(max_real.max()), max_real_eigenvalue=max_real,
-                            parameters=values, uncertainties=_uncertainties(cfg), worst=worst)

@@ -59,18 +59,34 @@ import json
 import os
 import shutil
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .chunks import COMPLEX_VARIABLES, BlasThreads, evaluate_chunk
-from .config import load_config
+from .config import json_ready, load_config
 from .errors import ExecutorError, OptionalDependencyError, SweepError, SweepStoreError
 from .models import load_model
 
-__all__ = ["DEFAULT_WORKERS", "EXECUTORS", "PROGRESS_GROUP", "STORE_FORMAT", "ZARR_FORMAT", "SweepPlan",
-           "SweepStore", "SweepStoreError", "check_executor", "grid_chunks", "run", "run_chunk"]
+__all__ = [
+    "DEFAULT_WORKERS",
+    "EXECUTORS",
+    "PROGRESS_GROUP",
+    "STORE_FORMAT",
+    "SweepPlan",
+    "SweepStore",
+    "SweepStoreError",
+    "ZARR_FORMAT",
+    "check_executor",
+    "dask_client",
+    "grid_chunks",
+    "import_distributed",
+    "map_tasks",
+    "run",
+    "run_chunk",
+]
 
 #: Names accepted by ``sweep(..., executor=...)``.
 EXECUTORS = ("local", "processes", "dask")
@@ -87,17 +103,6 @@ DASK_HINT = "pip install 'flexaero-sym[dask]'"
 
 
 # --------------------------------------------------------------------------- plan
-
-
-def _plain_json(value):
-    """`value` with tuples and arrays as lists: what JSON (and the plan's hash) takes."""
-    if isinstance(value, dict):
-        return {k: _plain_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
 
 
 def _manifest_hash(directory) -> str:
@@ -136,7 +141,7 @@ class SweepPlan:
     @classmethod
     def build(cls, cfg, items, parts, *, model, backend, chunk_size, horizon, blas_threads, controller=None):
         shape = tuple(len(v) for _, v in items)
-        plan = cls(config=_plain_json(cfg.to_dict()), n_booms=int(cfg.n_booms),
+        plan = cls(config=json_ready(cfg.to_dict()), n_booms=int(cfg.n_booms),
                    gas_surface=str(cfg.gas_surface["model"]), backend=backend,
                    model_hash=_manifest_hash(model.directory),
                    items=tuple((p, np.array(v, dtype=np.float64)) for p, v in items),
@@ -255,7 +260,8 @@ def _process_chunk(chunk_id: int):
 # --------------------------------------------------------------------------- executors
 
 
-def _import_distributed():
+def import_distributed():
+    """The ``distributed`` module, or an :class:`OptionalDependencyError` naming the extra."""
     try:
         import distributed
     except ImportError as exc:
@@ -299,7 +305,7 @@ def check_executor(executor, scheduler, workers) -> None:
         if scheduler is not None:
             raise SweepError("workers= sizes the default dask LocalCluster; a scheduler= cluster has its own")
     if executor == "dask":
-        _import_distributed()
+        import_distributed()
 
 
 def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers=None, model=None,
@@ -368,40 +374,97 @@ def _processes(plan, chunk_ids, workers):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _dask(plan, chunk_ids, scheduler, workers):
-    distributed = _import_distributed()
-    if not chunk_ids:
+@contextmanager
+def dask_client(scheduler, workers: int):
+    """A dask client for ``scheduler`` (an address or a ``Client``; ``None``: a new local
+    cluster of ``workers`` single-threaded processes), closed on exit if made here.
+
+    Raises
+    ------
+    ExecutorError
+        When the scheduler cannot be reached.
+    OptionalDependencyError
+        Without dask.distributed.
+    """
+    distributed = import_distributed()
+    if isinstance(scheduler, distributed.Client):
+        yield scheduler
         return
     cluster = client = None
-    owns_client = not isinstance(scheduler, distributed.Client)
-    futures = []
     try:
-        if not owns_client:
-            client = scheduler
-        else:
-            if scheduler is None:
-                cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                                   host="127.0.0.1", dashboard_address=None)
-            try:
-                client = distributed.Client(cluster if scheduler is None else scheduler, set_as_default=False)
-            except OSError as exc:  # includes the connect timeout
-                raise ExecutorError(f"cannot reach the dask scheduler at {scheduler}: {exc}") from exc
-        token = uuid.uuid4().hex[:8]
-        futures = [client.submit(run_chunk, plan, chunk_id, key=f"flexaero-chunk-{chunk_id}-{token}")
-                   for chunk_id in chunk_ids]
-        for future in distributed.as_completed(futures, loop=client.loop):
-            result = future.result()
-            future.release()  # the client keeps the arrays; free the worker's copy
-            yield result
+        if scheduler is None:
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                               host="127.0.0.1", dashboard_address=None)
+        try:
+            client = distributed.Client(cluster if scheduler is None else scheduler, set_as_default=False)
+        except OSError as exc:  # includes the connect timeout
+            raise ExecutorError(f"cannot reach the dask scheduler at {scheduler}: {exc}") from exc
+        yield client
     finally:
-        if futures and client is not None:
-            pending = [f for f in futures if not f.done()]
-            if pending:
-                client.cancel(pending)
-        if owns_client and client is not None:
+        if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _dask(plan, chunk_ids, scheduler, workers):
+    distributed = import_distributed()
+    if not chunk_ids:
+        return
+    with dask_client(scheduler, workers) as client:
+        token = uuid.uuid4().hex[:8]
+        futures = [client.submit(run_chunk, plan, chunk_id, key=f"flexaero-chunk-{chunk_id}-{token}")
+                   for chunk_id in chunk_ids]
+        try:
+            for future in distributed.as_completed(futures, loop=client.loop):
+                result = future.result()
+                future.release()  # the client keeps the arrays; free the worker's copy
+                yield result
+        finally:
+            pending = [f for f in futures if not f.done()]
+            if pending:
+                client.cancel(pending)
+
+
+def map_tasks(function, tasks, *, executor="local", workers=None, scheduler=None) -> list:
+    """``[function(*task) for task in tasks]`` on an executor, results in task order.
+
+    The executors of sweeps for independent tasks that are not sweep chunks (for example
+    :func:`flexaero_sym.robustness`); ``function`` must be importable by the workers.
+
+    Parameters
+    ----------
+    function : callable
+    tasks : sequence of tuple
+    executor : {"local", "processes", "dask"}
+    workers : int, optional
+        Processes of the pool or of the default dask ``LocalCluster`` (default 2).
+    scheduler : str or distributed.Client, optional
+        For ``executor="dask"``.
+
+    Returns
+    -------
+    list
+
+    Examples
+    --------
+    >>> map_tasks(pow, [(2, 3), (3, 2)])
+    [8, 9]
+    """
+    check_executor(executor, scheduler, workers)
+    tasks = [tuple(task) for task in tasks]
+    workers = DEFAULT_WORKERS if workers is None else int(workers)
+    if executor == "local" or not tasks:
+        return [function(*task) for task in tasks]
+    if executor == "processes":
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+            return list(pool.map(function, *zip(*tasks)))
+    with dask_client(scheduler, workers) as client:
+        return client.gather([client.submit(function, *task, pure=False) for task in tasks])
 
 
 # --------------------------------------------------------------------------- store

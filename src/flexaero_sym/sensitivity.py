@@ -112,8 +112,7 @@ def eigenvalue_sensitivities(cfg, backend: str | None = None) -> SensitivityResu
     >>> result.ranking()[0]["path"]  # doctest: +SKIP
     'booms[0].damping'
     """
-    if cfg.batch_shape:
-        raise InvalidInputError(f"eigenvalue_sensitivities takes one configuration; this one is batched {cfg.batch_shape}")
+    cfg.require_single("eigenvalue_sensitivities")
     model = model_for(cfg, backend)
     if not model.manifest.get("sensitivities"):
         raise InvalidInputError(
