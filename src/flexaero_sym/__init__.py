@@ -13,6 +13,20 @@ Examples
 from . import controllability
 from ._version import __version__ as __version__  # the package version, re-exported
 from .config import Config, default_config, load_config, shipped_configs
+from .controllers import (
+    Controller,
+    ControllerError,
+    Margins,
+    closed_loop_eigenvalues,
+    closed_loop_matrix,
+    design_controller,
+    design_schedule,
+    dynamic_pressure,
+    load_controller,
+    loop_transfer,
+    margins,
+    saturate,
+)
 from .errors import (
     BackendUnavailableError,
     ConfigError,
@@ -31,6 +45,7 @@ from .errors import (
 )
 from .linear import LinearModel
 from .models import Model, load_model, model_for
+from .robustness import RobustnessResult, robustness
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .ensemble import BatchSimulationResult
 from .simulate import SimulationResult, simulate
@@ -43,15 +58,19 @@ __all__ = [
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",
+    "Controller",
+    "ControllerError",
     "EdgeOnError",
     "ExecutorError",
     "FlexaeroError",
     "GenerationUnavailableError",
     "InvalidInputError",
     "LinearModel",
+    "Margins",
     "Model",
     "ModelNotFoundError",
     "OptionalDependencyError",
+    "RobustnessResult",
     "SensitivityResult",
     "SimulationError",
     "SimulationResult",
@@ -59,13 +78,23 @@ __all__ = [
     "SweepStoreError",
     "TrimError",
     "TrimResult",
+    "closed_loop_eigenvalues",
+    "closed_loop_matrix",
     "controllability",
     "default_config",
+    "design_controller",
+    "design_schedule",
+    "dynamic_pressure",
     "eigenvalue_sensitivities",
     "load_config",
+    "load_controller",
     "load_dataset",
     "load_model",
+    "loop_transfer",
+    "margins",
     "model_for",
+    "robustness",
+    "saturate",
     "save_dataset",
     "shipped_configs",
     "simulate",
