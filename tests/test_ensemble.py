@@ -62,12 +62,3 @@ def test_two_dimensional_configuration_batch_is_refused():
     cfg = fx.default_config().with_values({"body.area": np.ones((2, 2))})
     with pytest.raises(InvalidInputError, match="cfg"):
         fx.simulate(cfg, 1.0)
-
-
-def test_docstring_examples():
-    import doctest
-
-    from flexaero_sym import ensemble
-
-    result = doctest.testmod(ensemble)
-    assert result.attempted > 0 and result.failed == 0

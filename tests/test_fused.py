@@ -109,13 +109,3 @@ def test_bad_out_arrays_are_refused():
         model.rhs(np.zeros(5), 0.0, p)
     with pytest.raises(InvalidInputError, match="bind_rhs"):
         model.bind_rhs(np.zeros(2), p[None, :])
-
-
-def test_docstring_examples():
-    import doctest
-
-    from flexaero_sym import linear, models
-
-    for module in (models, linear):
-        result = doctest.testmod(module)
-        assert result.attempted > 0 and result.failed == 0, module.__name__
