@@ -1,0 +1,216 @@
+"""Reference pages written from the code at build time, so they cannot drift from it.
+
+Before autosummary runs, this extension writes into ``docs/_generated/``:
+
+- ``api.rst`` and one page per public module: autosummary over ``flexaero_sym.__all__`` and
+  over each public module's own public names (new names appear without editing the docs);
+- ``config.md``: every configuration key with its unit, rule and default, from the schema
+  of :mod:`flexaero_sym.config`, the parameter table of ``derive/model.py`` (units) and the
+  default configuration (defaults);
+- ``cli.md``: every sub-command, argument, choice and default, from
+  :func:`flexaero_sym.cli.build_parser`;
+- ``equations_2.md``: the derived equations for N = 2 as MathJax, from ``derive/latex.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import inspect
+import pkgutil
+import tomllib
+from pathlib import Path
+
+import flexaero_sym
+from flexaero_sym import cli, config
+from flexaero_sym.gas_surface import GAS_SURFACE_MODELS
+
+OUT = Path(__file__).resolve().parents[1] / "_generated"
+
+
+# --------------------------------------------------------------------------- API
+
+
+def public_modules() -> list[str]:
+    """The runtime's modules whose name has no leading underscore."""
+    return sorted(m.name for m in pkgutil.iter_modules(flexaero_sym.__path__) if not m.name.startswith("_"))
+
+
+def module_members(module) -> list[str]:
+    """Public names defined in ``module`` itself (its ``__all__`` when it has one)."""
+    names = getattr(module, "__all__", None)
+    if names is None:
+        names = [n for n, obj in vars(module).items()
+                 if not n.startswith("_") and (inspect.isfunction(obj) or inspect.isclass(obj))]
+    return sorted(n for n in names if getattr(getattr(module, n), "__module__", None) == module.__name__)
+
+
+def _api_pages() -> dict[str, str]:
+    top = "\n".join(f"   {name}" for name in sorted(flexaero_sym.__all__))
+    modules = "\n".join(f"   api/{name}" for name in public_modules())
+    pages = {"api.rst": f"""API reference
+=============
+
+.. currentmodule:: flexaero_sym
+
+The package namespace (``import flexaero_sym as fx``): every name of
+``flexaero_sym.__all__``.
+
+.. autosummary::
+   :toctree: api/generated
+
+{top}
+
+Modules
+-------
+
+Every public module, with the public names it defines.
+
+.. toctree::
+   :maxdepth: 1
+
+{modules}
+"""}
+    for name in public_modules():
+        module = importlib.import_module(f"flexaero_sym.{name}")
+        members = "\n".join(f"   {m}" for m in module_members(module))
+        title = f"``flexaero_sym.{name}``"
+        body = f"{title}\n{'=' * len(title)}\n\n.. automodule:: flexaero_sym.{name}\n   :no-members:\n\n"
+        if members:
+            body += (f".. currentmodule:: flexaero_sym.{name}\n\n.. autosummary::\n"
+                     f"   :toctree: generated\n\n{members}\n")
+        pages[f"api/{name}.rst"] = body
+    return pages
+
+
+# --------------------------------------------------------------------------- configuration
+
+
+def _units() -> dict[str, tuple[str, str]]:
+    """``table.key`` -> (unit as configured, description), from the generator's parameter table."""
+    from derive.model import parameter_table
+
+    units = {}
+    for gas in GAS_SURFACE_MODELS:
+        for row in parameter_table(1, gas):
+            path = row["path"].replace("booms[0].", "booms.").split("[")[0]
+            description = row["description"].replace(" (boom 1)", "")
+            for axis in ("body x", "body z", "hub body x", "hub body z"):
+                description = description.removesuffix(", " + axis)
+            units[path] = (row["config_unit"], description)
+    return units
+
+
+def _rule(field) -> str:
+    text = config._RULES[field.rule][0] if field.rule else "finite"
+    return f"two numbers {config._VECTOR_NAMES[field.name]}, each {text}" if field.kind == "vector" else text
+
+
+def _config_page() -> str:
+    units = _units()
+    default_file = config.shipped_configs()[config.DEFAULT_CONFIG_NAME]
+    default = tomllib.loads(default_file.read_text(encoding="utf-8"))
+    lines = [
+        "# Configuration reference", "",
+        "Generated from the schema in `flexaero_sym/config.py` (keys and rules), the parameter",
+        "table of `derive/model.py` (units) and the default configuration",
+        f"`{config.DEFAULT_CONFIG_NAME}` (the *default* column: the value a key takes there).",
+        "SI units, angles in degrees. A key that is not listed is an error, and every error",
+        "names its key and boom.", "",
+        f"Top-level tables: {', '.join(f'`[{t}]`' for t in config.TOP_LEVEL_TABLES)}. "
+        "`[gas_surface]` is optional (absent = model `paper`); `[boom_defaults]` is optional and",
+        "gives any boom key except `neutral_angle` to every `[[booms]]` table that omits it.", "",
+    ]
+
+    def table(title, prefix, fields, defaults, unit_prefix=None):
+        lines.extend([f"## `{title}`", "", "| key | unit | rule | default | meaning |", "|---|---|---|---|---|"])
+        for f in fields:
+            unit, meaning = units.get(f"{unit_prefix or prefix}.{f.name}", ("1", ""))
+            value = defaults.get(f.name, "—") if defaults is not None else "—"
+            lines.append(f"| `{f.name}` | {unit} | {_rule(f)} | `{value}` | {meaning} |")
+        lines.append("")
+
+    table("[atmosphere]", "atmosphere", config.ATMOSPHERE_FIELDS, default["atmosphere"])
+    table("[body]", "body", config.BODY_FIELDS, default["body"])
+    table("[boom_defaults] and [[booms]]", "booms", config.BOOM_FIELDS,
+          {**default["boom_defaults"], "neutral_angle": "per boom"})
+    lines.append("`neutral_angle` is required in every `[[booms]]` table; the others come from the "
+                 "boom's own table or `[boom_defaults]`.\n")
+    lines.extend(["## `[gas_surface]`", "", "`model` is one of "
+                  + ", ".join(f"`{m}`" for m in GAS_SURFACE_MODELS)
+                  + " (default `paper`); each model requires exactly its own inputs:", "",
+                  "| model | key | rule | meaning |", "|---|---|---|---|"])
+    for name, model in GAS_SURFACE_MODELS.items():
+        if not model.inputs:
+            lines.append(f"| `{name}` | (none) | | {model.description} |")
+        for i in model.inputs:
+            lines.append(f"| `{name}` | `{i.key}` | {config._RULES[i.rule][0]} | {i.description} |")
+    lines.append("")
+    missing = [k for k in units if k.split(".")[0] not in config.TOP_LEVEL_TABLES]
+    if missing:
+        raise RuntimeError(f"parameter paths outside the configuration schema: {missing}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def _argument_row(action: argparse.Action) -> str:
+    name = ", ".join(f"`{s}`" for s in action.option_strings) or f"`{action.metavar or action.dest}`"
+    values = ""
+    if action.choices:
+        values = " \\| ".join(f"`{c}`" for c in action.choices)
+    elif action.nargs != 0 and action.option_strings:
+        values = f"`{action.metavar or action.dest.upper()}`"
+    notes = []
+    if action.required and action.option_strings:
+        notes.append("required")
+    if action.nargs in ("+", "*"):
+        notes.append("one or more")
+    if isinstance(action, argparse._AppendAction):
+        notes.append("repeatable")
+    help_text = (action.help or "").replace("|", "\\|")
+    return f"| {name} | {values} | {', '.join(notes)} | {help_text} |"
+
+
+def _cli_page() -> str:
+    parser = cli.build_parser()
+    lines = ["# Command-line reference", "",
+             "Generated from `flexaero_sym.cli.build_parser()`. Every sub-command prints its own",
+             "`--help`; errors in the input are one line on stderr and exit status 2.", "",
+             "```text", parser.format_usage().strip(), "```", ""]
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {c.dest: c.help for c in subparsers._choices_actions}
+    for name, sub in subparsers.choices.items():
+        lines.extend([f"## `flexaero {name}`", "", f"{helps.get(name, '')}.", "", "```text",
+                      sub.format_usage().strip(), "```", "",
+                      "| argument | values | | meaning |", "|---|---|---|---|"])
+        lines.extend(_argument_row(a) for a in sub._actions if not isinstance(a, argparse._HelpAction))
+        lines.append("")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- build hook
+
+
+def _equations_page() -> str:
+    from derive import latex
+
+    return latex.markdown(2)
+
+
+def write_pages(app=None) -> None:
+    """Write every generated page (unchanged files are left alone, so rebuilds stay cheap)."""
+    pages = {**_api_pages(), "config.md": _config_page(), "cli.md": _cli_page(),
+             "equations_2.md": _equations_page()}
+    for name, text in pages.items():
+        path = OUT / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.exists() or path.read_text(encoding="utf-8") != text:
+            path.write_text(text, encoding="utf-8")
+
+
+def setup(app):
+    # Before autosummary (priority 500) reads api.rst to generate its stub pages.
+    app.connect("builder-inited", write_pages, priority=100)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
