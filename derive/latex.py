@@ -118,7 +118,14 @@ def _tidy(expr, trig, angles, collect_by):
     Targeted identities rather than ``trigsimp``, whose search grows quickly with the number of
     terms (it took minutes on the hub's forcing for N = 4).
     """
-    expr = sp.expand(sp.sympify(expr).xreplace(trig))
+    written = sp.sympify(expr).xreplace(trig)
+    tidy = _rearranged(written, angles, collect_by)
+    # Expanding can lengthen a product form (the plate coefficients): keep the shorter.
+    return min((tidy, written), key=sp.count_ops)
+
+
+def _rearranged(expr, angles, collect_by):
+    expr = sp.expand(expr)
     expr = _pythagoras(expr, [a for a in angles if a in expr.free_symbols])
     if sp.count_ops(expr) <= SMALL:
         expr = TR10i(expr)  # cos a cos b + sin a sin b = cos(a − b), and the like
