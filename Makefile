@@ -9,7 +9,7 @@ BOOMS ?= 1 2 3 4
 PACKAGED := pyproject.toml setup.py README.md \
 	$(shell find src derive generated -type f -not -path '*/__pycache__/*' 2>/dev/null)
 
-.PHONY: install wheel run test generate check-generated bench clean
+.PHONY: install wheel run test docs generate check-generated bench clean
 
 $(STAMP): $(PACKAGED)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -32,6 +32,12 @@ run: $(STAMP)
 test: $(STAMP)
 	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q "$(CURDIR)/tests"
 
+# The documentation site into docs/_build/html; every warning is an error. The gallery runs
+# every script of examples/ (their figures are part of the site).
+docs: $(STAMP)
+	$(BIN)/python -m pip install -q "$$(ls dist/flexaero_sym-*.whl)[docs]"
+	MPLBACKEND=Agg $(BIN)/python -m sphinx -W --keep-going -b html docs docs/_build/html
+
 generate: $(STAMP)
 	$(BIN)/flexaero generate --booms $(BOOMS) --out generated
 
@@ -44,5 +50,5 @@ bench: $(STAMP)
 	$(BIN)/python bench/flexaero_bench.py --json bench/bench.json $(ARGS)
 
 clean:
-	rm -rf $(VENV) results build dist src/*.egg-info .pytest_cache
+	rm -rf $(VENV) results build dist src/*.egg-info .pytest_cache docs/_build docs/_generated docs/gallery
 	find . -name __pycache__ -prune -exec rm -rf {} +
