@@ -20,6 +20,9 @@ from .models import BACKENDS, find_model_dir, model_for
 TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
 
 
+# The command handlers are dispatched by the parser: the public surface is these two.
+__all__ = ["build_parser", "main"]
+
 class CommandError(FlexaeroError):
     """A bad command-line argument: printed without a traceback, exit status 2."""
 
@@ -340,6 +343,7 @@ def _add_backend(parser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``flexaero`` argument parser: one sub-command per action."""
     parser = argparse.ArgumentParser(
         prog="flexaero", description="Flexible spacecraft in a shallow aeroassist: derive, linearize, analyse.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -459,6 +463,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the ``flexaero`` command line; returns the exit status (2: an error in the input).
+
+    Parameters
+    ----------
+    argv : list of str or None
+        Command-line arguments (None: ``sys.argv[1:]``).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -171,6 +171,11 @@ class ControllerError(InvalidInputError):
 def dynamic_pressure(cfg: Config) -> np.ndarray | float:
     """Free-stream dynamic pressure ``q̄ = ½ ρ V_o²`` (Pa) of a configuration (or batch).
 
+    Parameters
+    ----------
+    cfg : Config
+        A configuration (or batch).
+
     Examples
     --------
     >>> import flexaero_sym as fx
@@ -392,6 +397,11 @@ class Controller:
         linearly in ``log q̄``; nearest design outside the grid.  An unscheduled controller
         returns itself.
 
+        Parameters
+        ----------
+        qbar : float
+            Dynamic pressure q̄, Pa.
+
         Examples
         --------
         >>> import numpy as np
@@ -434,6 +444,11 @@ class Controller:
     def matrices(self, qbar=None) -> tuple:
         """``(A_c, B_c, C_c, D_c, C_m)``; batched over ``qbar`` for a schedule.
 
+        Parameters
+        ----------
+        qbar : float or array_like or None
+            Dynamic pressure q̄, Pa, at which a schedule is evaluated (None: an unscheduled design).
+
         Examples
         --------
         >>> import flexaero_sym as fx
@@ -457,6 +472,15 @@ class Controller:
         ``saturating``: the nested
         saturated law of the module docstring with integrator state ``xi`` (default 0).
         LQG needs its estimator state and is not a static law.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            Plant state, rad and rad/s.
+        h_w : float
+            Stored wheel momentum, N m s (for the momentum limit).
+        xi : float or None
+            Integrator state of the saturating law (None: 0).
 
         Examples
         --------
@@ -495,6 +519,15 @@ class Controller:
         ``ξ̇ = e − (v − (u_ff − u)) / (k_i T_aw)``: the part of the inner command ``v`` that
         the torque and momentum limits did not deliver bleeds the integrator with time
         constant ``T_aw``, so ``ξ`` stays bounded while the wheel saturates.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            Plant state, rad and rad/s.
+        xi : float
+            Integrator state.
+        h_w : float
+            Stored wheel momentum, N m s (for the momentum limit).
 
         Examples
         --------
@@ -615,6 +648,11 @@ class Controller:
 
     def save(self, path) -> Path:
         """Write the design to ``.toml`` or ``.json`` (by extension).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            Output file; its extension (``.toml`` or ``.json``) selects the format.
 
         Examples
         --------
@@ -1086,6 +1124,17 @@ def closed_loop_matrix(A, B, controller: Controller, qbar=None) -> np.ndarray:
     feedback, plant plus estimator for LQG.  A schedule is evaluated at ``qbar`` (shape
     of the batch).
 
+    Parameters
+    ----------
+    A : array_like, shape (..., n, n)
+        Plant state matrix.
+    B : array_like, shape (..., n, 1)
+        Plant input matrix (the wheel torque).
+    controller : Controller
+        A design (:func:`flexaero_sym.design_controller`).
+    qbar : float or array_like or None
+        Dynamic pressure q̄, Pa, at which a schedule is evaluated (None: an unscheduled design).
+
     Examples
     --------
     >>> import numpy as np
@@ -1166,6 +1215,17 @@ def loop_transfer(A, B, controller: Controller, qbar=None) -> tuple:
     ``L(s) = −K_c(s) C_m (sI − A)⁻¹ B`` with ``K_c(s) = C_c (sI − A_c)⁻¹ B_c + D_c``
     (the compensator from measurements to torque), so the closed loop is ``1/(1 + L)``
     (negative feedback) and ``A_L − B_L C_L`` is :func:`closed_loop_matrix`.
+
+    Parameters
+    ----------
+    A : array_like, shape (..., n, n)
+        Plant state matrix.
+    B : array_like, shape (..., n, 1)
+        Plant input matrix (the wheel torque).
+    controller : Controller
+        A design (:func:`flexaero_sym.design_controller`).
+    qbar : float or array_like or None
+        Dynamic pressure q̄, Pa, at which a schedule is evaluated (None: an unscheduled design).
 
     Examples
     --------
@@ -1280,6 +1340,10 @@ def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
     cfg : Config, str, pathlib.Path, Mapping or LinearModel
         One configuration (its ``q̄`` selects a scheduled design's gains).
     controller : Controller or path
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    point : {'neutral', 'trim'}
+        Operating point of the linear model.
 
     Returns
     -------

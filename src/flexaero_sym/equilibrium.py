@@ -93,7 +93,15 @@ def _edge_on_note(model, theta, p) -> str:
 
 
 def validate_newton_options(tol, max_iter) -> None:
-    """``ValueError`` naming ``tol`` or ``max_iter`` when they cannot drive Newton's method."""
+    """``ValueError`` naming ``tol`` or ``max_iter`` when they cannot drive Newton's method.
+
+    Parameters
+    ----------
+    tol : float
+        Must be finite and > 0.
+    max_iter : int
+        Must be an integer >= 1.
+    """
     if not (np.isfinite(tol) and tol > 0):
         raise InvalidInputError(f"tol must be a positive number, got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
@@ -105,6 +113,17 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
 
     See :func:`flexaero_sym.trim` for the parameters, the result and the errors; this is the
     same computation on an already packed parameter array.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model (:func:`flexaero_sym.load_model`).
+    p_full : ndarray, shape (..., n_params)
+        Packed parameter array(s).
+    tol : float
+        Newton tolerance on ``‖M⁻¹ f‖₂``.
+    max_iter : int
+        Newton iterations before :class:`TrimError`.
 
     Notes
     -----

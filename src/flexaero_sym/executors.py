@@ -171,11 +171,24 @@ class SweepPlan:
         return -(-self.total // self.chunk_size)
 
     def bounds(self, chunk_id: int) -> tuple[int, int]:
-        """Flat point range ``[start, stop)`` of a chunk."""
+        """Flat point range ``[start, stop)`` of a chunk.
+
+        Parameters
+        ----------
+        chunk_id : int
+            Chunk index.
+        """
         start = int(chunk_id) * self.chunk_size
         return start, min(start + self.chunk_size, self.total)
 
     def size(self, chunk_id: int) -> int:
+        """Number of points of a chunk.
+
+        Parameters
+        ----------
+        chunk_id : int
+            Chunk index.
+        """
         start, stop = self.bounds(chunk_id)
         return stop - start
 
@@ -578,6 +591,15 @@ class SweepStore:
         coordinate selection per array.  A zarr chunk shared with a neighbouring sweep
         chunk is read, updated and rewritten; zarr writes each chunk file through a
         temporary file and a rename, so a kill leaves the neighbour's points intact.
+
+        Parameters
+        ----------
+        chunk_id : int
+            Chunk index.
+        n_edge_on : int
+            Edge-on points of the chunk.
+        arrays : dict of str to ndarray
+            The chunk's results by variable name.
         """
         start, stop = self.plan.bounds(chunk_id)
         index = np.unravel_index(np.arange(start, stop), self.plan.shape)

@@ -38,6 +38,13 @@ def cache_dir() -> Path:
 def validate_boom_count(n_booms, name: str = "n_booms") -> int:
     """``n_booms`` as an int, or an :class:`InvalidInputError` naming ``name`` (bools are refused).
 
+    Parameters
+    ----------
+    n_booms : int
+        The boom count to check.
+    name : str
+        How the error names the value (``n_booms``, ``--booms``).
+
     Examples
     --------
     >>> validate_boom_count(2)
@@ -114,6 +121,15 @@ def generate_on_first_use(n_booms: int, gas_surface: str, why: str) -> Path | No
 
     Returns the new model folder, or ``None`` when the user turned this off with the
     environment variable :data:`NO_GENERATE_VARIABLE`.
+
+    Parameters
+    ----------
+    n_booms : int
+        Boom count.
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    why : str
+        What asked for the model (named in the notice).
     """
     if os.environ.get(NO_GENERATE_VARIABLE, "") not in ("", "0"):
         return None

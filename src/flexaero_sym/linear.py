@@ -74,6 +74,11 @@ class LinearModel:
 
         NaN where A is singular (for example the free hub in free space, ρ = 0).
 
+        Parameters
+        ----------
+        degrees : bool
+            Return degrees instead of radians.
+
         Examples
         --------
         >>> import flexaero_sym as fx
@@ -110,7 +115,13 @@ class LinearModel:
                           states=list(self.state_names), inputs=["u"], outputs=list(self.state_names))
 
     def select(self, index) -> "LinearModel":
-        """The linear model of one point (or a sub-batch) of a batched model."""
+        """The linear model of one point (or a sub-batch) of a batched model.
+
+        Parameters
+        ----------
+        index : int, slice or tuple
+            Index into the batch shape.
+        """
         return LinearModel(self.A[index], self.B[index], self.F0[index], self.x_op[index],
                            self.state_names, self.info)
 
@@ -126,6 +137,19 @@ def edge_on_booms(model, q, qd, p, tolerance: float = EDGE_ON_TOLERANCE) -> np.n
     All false for gas-surface models that are smooth at α = 0 (the exact two-sided plates);
     true only where the paper's ``|sin α|`` kink makes the loads non-differentiable. The one
     edge-on test of the package (linearization, sweeps, trim diagnostics).
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model (:func:`flexaero_sym.load_model`).
+    q : array_like, shape (..., n)
+        Angles θ_b, θ_1..θ_N, rad.
+    qd : array_like, shape (..., n)
+        Angular rates, rad/s.
+    p : array_like, shape (..., n_params)
+        Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+    tolerance : float
+        Bound on ``|sin α|`` below which a boom counts as edge-on.
 
     Examples
     --------
@@ -144,7 +168,19 @@ def edge_on_booms(model, q, qd, p, tolerance: float = EDGE_ON_TOLERANCE) -> np.n
 
 
 def check_not_edge_on(model, q, qd, p) -> None:
-    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0 (see :func:`edge_on_booms`)."""
+    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0 (see :func:`edge_on_booms`).
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model (:func:`flexaero_sym.load_model`).
+    q : array_like, shape (..., n)
+        Angles θ_b, θ_1..θ_N, rad.
+    qd : array_like, shape (..., n)
+        Angular rates, rad/s.
+    p : array_like, shape (..., n_params)
+        Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+    """
     edge_on = edge_on_booms(model, q, qd, p)
     if np.any(edge_on):
         index = tuple(np.argwhere(edge_on)[0])
@@ -204,7 +240,19 @@ def _spd_inverse(mass: np.ndarray) -> np.ndarray:
 
 
 def assemble(model, q, p, qdd=None) -> LinearModel:
-    """Linear model about angles ``q`` (rates zero) for parameter array ``p``."""
+    """Linear model about angles ``q`` (rates zero) for parameter array ``p``.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model (:func:`flexaero_sym.load_model`).
+    q : array_like, shape (..., n)
+        Angles θ_b, θ_1..θ_N, rad.
+    p : array_like, shape (..., n_params)
+        Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+    qdd : array_like or None
+        θ̈ at the operating point (None: ``M⁻¹ f`` at ``q``).
+    """
     batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
     q = np.broadcast_to(q, batch + q.shape[-1:])
     qd = np.zeros_like(q)

@@ -220,6 +220,11 @@ class _CKernels:
 def compile_c(source: Path) -> Path:
     """Compile ``source`` into a shared library in the cache (once) and return its path.
 
+    Parameters
+    ----------
+    source : pathlib.Path
+        The emitted C source.
+
     Raises
     ------
     BackendUnavailableError
@@ -294,7 +299,15 @@ class Model:
         return tuple(row["symbol"] for row in self.parameters)
 
     def call(self, name: str, *args) -> np.ndarray:
-        """Evaluate the generated function ``name`` (see docs/CONTRACT.md) on batched arrays."""
+        """Evaluate the generated function ``name`` (see docs/CONTRACT.md) on batched arrays.
+
+        Parameters
+        ----------
+        name : str
+            Name of a generated function in the manifest.
+        *args : array_like
+            Its arguments, in the manifest's order, broadcast together.
+        """
         function = self._functions[name]
         if len(args) != len(function["args"]):
             raise TypeError(f"{name} takes {function['args']}, got {len(args)} arguments")
@@ -308,47 +321,151 @@ class Model:
         return self._kernels(function, arrays)
 
     def mass_matrix(self, q, p):
-        """Mass matrix ``M(θ)`` of ``M θ̈ = f``, (..., n, n), symmetric positive definite."""
+        """Mass matrix ``M(θ)`` of ``M θ̈ = f``, (..., n, n), symmetric positive definite.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("mass_matrix", q, p)
 
     def forcing(self, q, qd, u, p):
-        """Forcing ``f(θ, θ̇, u)`` (aero, springs, dampers, wheel, velocity-quadratic terms), (..., n)."""
+        """Forcing ``f(θ, θ̇, u)`` (aero, springs, dampers, wheel, velocity-quadratic terms), (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        u : array_like
+            Wheel torque on the hub, N m.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("forcing", q, qd, u, p)
 
     def jacobian_q(self, q, qd, qdd, u, p):
-        """``∂(f − M θ̈)/∂θ`` with ``θ̈ = qdd`` held fixed, (..., n, n)."""
+        """``∂(f − M θ̈)/∂θ`` with ``θ̈ = qdd`` held fixed, (..., n, n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        qdd : array_like, shape (..., n)
+            Angular accelerations, rad/s² (the operating point's θ̈ in ``E = f − M θ̈``).
+        u : array_like
+            Wheel torque on the hub, N m.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("jacobian_q", q, qd, qdd, u, p)
 
     def jacobian_qd(self, q, qd, p):
-        """``∂f/∂θ̇``, (..., n, n)."""
+        """``∂f/∂θ̇``, (..., n, n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("jacobian_qd", q, qd, p)
 
     def jacobian_u(self, q, p):
-        """``∂f/∂u`` (the wheel torque acts on the hub), (..., n)."""
+        """``∂f/∂u`` (the wheel torque acts on the hub), (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("jacobian_u", q, p)
 
     def boom_flow_angle(self, q, qd, p):
-        """Signed flow angle ``α_n`` of each boom, rad, (..., N)."""
+        """Signed flow angle ``α_n`` of each boom, rad, (..., N).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("boom_flow_angle", q, qd, p)
 
     def boom_coefficients(self, q, qd, p):
-        """``[C_D, C_L]`` of each boom, (..., N, 2)."""
+        """``[C_D, C_L]`` of each boom, (..., N, 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("boom_coefficients", q, qd, p)
 
     def boom_force(self, q, qd, p):
-        """Aerodynamic force on each boom, inertial ``(x, z)``, N, (..., N, 2)."""
+        """Aerodynamic force on each boom, inertial ``(x, z)``, N, (..., N, 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("boom_force", q, qd, p)
 
     def hub_force(self, q, p):
-        """Aerodynamic force on the hub, inertial ``(x, z)``, N, (..., 2)."""
+        """Aerodynamic force on the hub, inertial ``(x, z)``, N, (..., 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("hub_force", q, p)
 
     def body_positions(self, q, p):
-        """Hub (row 0, zeros) and boom centres of mass relative to the hub's, m, (..., N + 1, 2)."""
+        """Hub (row 0, zeros) and boom centres of mass relative to the hub's, m, (..., N + 1, 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("body_positions", q, p)
 
     def parameter_array(self, cfg) -> np.ndarray:
-        """Pack a configuration into this model's parameter vector(s), (..., n_params)."""
+        """Pack a configuration into this model's parameter vector(s), (..., n_params).
+
+        Parameters
+        ----------
+        cfg : Config, str, pathlib.Path or Mapping
+            The configuration (anything :func:`flexaero_sym.load_config` accepts).
+        """
         if cfg.n_booms != self.n_booms:
             raise InvalidInputError(f"configuration has {cfg.n_booms} booms but this model has {self.n_booms}")
         wanted = cfg.gas_surface["model"]
@@ -359,7 +476,19 @@ class Model:
         return cfg.parameter_array(self.parameters)
 
     def accelerations(self, q, qd, u, p):
-        """``θ̈ = M⁻¹ f`` of the nonlinear model (solved numerically, batched), (..., n)."""
+        """``θ̈ = M⁻¹ f`` of the nonlinear model (solved numerically, batched), (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        u : array_like
+            Wheel torque on the hub, N m.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         mass = self.mass_matrix(q, p)
         rhs = self.forcing(q, qd, u, p)
         return np.linalg.solve(mass, rhs[..., None])[..., 0]

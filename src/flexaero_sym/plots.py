@@ -24,7 +24,21 @@ def _stability_norm(values):
 
 
 def stability_map(ax, x, y, growth, xlabel, ylabel, title, log_y=False):
-    """Filled map of max Re λ (blue stable, red unstable) with the boundary max Re λ = 0."""
+    """Filled map of max Re λ (blue stable, red unstable) with the boundary max Re λ = 0.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Target axes.
+    x, y : ndarray
+        Grid coordinates.
+    growth : ndarray, shape (len(y), len(x))
+        max Re λ, 1/s.
+    xlabel, ylabel, title : str
+        Axis labels and title.
+    log_y : bool
+        Logarithmic y axis.
+    """
     plt = _pyplot()
     mesh = ax.pcolormesh(x, y, growth, cmap="RdBu_r", norm=_stability_norm(growth), shading="nearest")
     ax.contour(x, y, growth, levels=[0.0], colors="k", linewidths=1.5)
@@ -39,6 +53,15 @@ def stability_map(ax, x, y, growth, xlabel, ylabel, title, log_y=False):
 
 
 def fig6_deflection(ds, path):
+    """Fig 6: static deflection of the +θ_o boom over neutral angle and hub area.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The study's sweep result.
+    path : str or pathlib.Path
+        Output file.
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
     angle, area = ds["pair.neutral_angle"].values, ds["body.area"].values
@@ -69,6 +92,17 @@ def _pair_map(ds, path, title):
 
 
 def fig9_controllability(ds, path, k2_marks=()):
+    """Fig 9: log10 degree of controllability against boom 2's stiffness.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The study's sweep result.
+    path : str or pathlib.Path
+        Output file.
+    k2_marks : sequence of float
+        Stiffnesses to mark (the computed loss of controllability).
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5), constrained_layout=True)
     k2 = ds["booms[1].stiffness"].values
@@ -109,7 +143,15 @@ def _hinge_map(ds, path, title, values):
 
 
 def gas_surface_comparison(ds, path):
-    """Figs 7–8's stability map under each gas-surface model, boundaries overlaid."""
+    """Figs 7–8's stability map under each gas-surface model, boundaries overlaid.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The study's sweep result.
+    path : str or pathlib.Path
+        Output file.
+    """
     plt = _pyplot()
     models = list(ds["gas_surface"].values)
     fig, axes = plt.subplots(1, len(models) + 1, figsize=(5.2 * (len(models) + 1), 4.8), constrained_layout=True)
@@ -139,6 +181,15 @@ def paper_figures(datasets, out_dir, values) -> list[Path]:
     """Write the PNG figures of Figs 6–11 into ``out_dir``; returns their paths.
 
     ``values`` are the summary values (marked on Figs 9–11).
+
+    Parameters
+    ----------
+    datasets : dict of str to xarray.Dataset
+        The studies' results by name.
+    out_dir : pathlib.Path
+        Folder receiving the PNG files.
+    values : dict
+        The summary values (marked on the figures).
     """
     out = Path(out_dir)
     pair = datasets["fig6_7_deflection_stability"]
@@ -158,7 +209,17 @@ def paper_figures(datasets, out_dir, values) -> list[Path]:
 
 
 def sensitivity_bars(report: dict, path, top: int = 15):
-    """Horizontal bars of ∂Re λ/∂p × scale for the most influential parameters."""
+    """Horizontal bars of ∂Re λ/∂p × scale for the most influential parameters.
+
+    Parameters
+    ----------
+    report : dict
+        :meth:`SensitivityResult.to_json` of the configuration.
+    path : str or pathlib.Path
+        Output file.
+    top : int
+        Number of bars.
+    """
     plt = _pyplot()
     rows = report["parameters"][:top][::-1]
     fig, ax = plt.subplots(figsize=(8, 0.35 * len(rows) + 1.5), constrained_layout=True)

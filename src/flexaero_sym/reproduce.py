@@ -35,6 +35,13 @@ class Resolution:
     aero_center: int = 201  # Figs 10–11: aero-centre x
 
     def scaled(self, factor: float) -> "Resolution":
+        """Every grid size multiplied by ``factor`` (at least 5 points per grid).
+
+        Parameters
+        ----------
+        factor : float
+            Multiplier of every grid size (> 0).
+        """
         return Resolution(*(max(5, int(round(v * factor))) for v in
                             (self.angles, self.areas, self.stiffness, self.hinge, self.aero_center)))
 
@@ -68,7 +75,19 @@ def _log10_doc(cfg: Config, backend: str) -> np.ndarray:
 
 
 def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend=None) -> float:
-    """Spring constant k_2 of boom 2 where the paper's DoC measure vanishes (its minimum)."""
+    """Spring constant k_2 of boom 2 where the paper's DoC measure vanishes (its minimum).
+
+    Parameters
+    ----------
+    base : Config
+        The two-boom study configuration.
+    area_2 : float
+        Area of boom 2, m².
+    bracket : tuple of float
+        Stiffness interval known to contain the minimum, N m/rad.
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    """
     cfg = base.with_values({"booms[1].area": area_2})
 
     def measure(k):
@@ -82,7 +101,15 @@ def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend=N
 
 
 def summary(backend: str | None = None, gas_surface: str = "paper") -> dict:
-    """The six summary values of the paper's studies (see the README for definitions)."""
+    """The six summary values of the paper's studies (see the README for definitions).
+
+    Parameters
+    ----------
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     two = base_config("paper_2boom", gas_surface)
     four = base_config("paper_4boom", gas_surface)
     areas = np.geomspace(0.1, 300.0, 400)
@@ -114,7 +141,15 @@ def summary(backend: str | None = None, gas_surface: str = "paper") -> dict:
 
 
 def buckling_onset(gas_surface: str = "paper", backend: str | None = None) -> float:
-    """Smallest hub area S_b with max Re λ > 0 for booms at ±165° (root finding)."""
+    """Smallest hub area S_b with max Re λ > 0 for booms at ±165° (root finding).
+
+    Parameters
+    ----------
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    """
     steep = base_config("paper_2boom", gas_surface).with_values({"pair.neutral_angle": 165.0})
 
     def max_real(area):

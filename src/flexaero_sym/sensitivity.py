@@ -59,13 +59,25 @@ class SensitivityResult:
         return int(candidates[np.argmax(self.eigenvalues.imag[candidates])])
 
     def scaled(self, index: int | None = None) -> np.ndarray:
-        """∂Re λ/∂p × max(|p|, typical scale): the change of Re λ for a 100 % change of p."""
+        """∂Re λ/∂p × max(|p|, typical scale): the change of Re λ for a 100 % change of p.
+
+        Parameters
+        ----------
+        index : int or None
+            Eigenvalue index (None: the least stable).
+        """
         index = self.least_stable if index is None else index
         floor = np.array([ZERO_VALUE_SCALE.get(u, 0.0) for u in self.units])
         return self.derivatives[index].real * np.maximum(np.abs(self.values), floor)
 
     def ranking(self, index: int | None = None) -> list[dict]:
-        """Parameters ranked by their effect on one eigenvalue (default: the least stable)."""
+        """Parameters ranked by their effect on one eigenvalue (default: the least stable).
+
+        Parameters
+        ----------
+        index : int or None
+            Eigenvalue index (None: the least stable).
+        """
         index = self.least_stable if index is None else index
         scaled = self.scaled(index)
         order = np.argsort(-np.abs(scaled), kind="stable")
@@ -76,6 +88,13 @@ class SensitivityResult:
         } for k in order]
 
     def to_json(self, index: int | None = None) -> dict:
+        """The eigenvalues and the ranking as plain JSON types.
+
+        Parameters
+        ----------
+        index : int or None
+            Eigenvalue index of the ranking (None: the least stable).
+        """
         index = self.least_stable if index is None else index
         return {
             "eigenvalue": [float(self.eigenvalues[index].real), float(self.eigenvalues[index].imag)],

@@ -179,7 +179,13 @@ class SimulationResult:
         return header, np.concatenate(columns, axis=1)
 
     def write_csv(self, path) -> None:
-        """Write one row per time sample with a header line (see :meth:`csv_columns`)."""
+        """Write one row per time sample with a header line (see :meth:`csv_columns`).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            Output CSV file, one row per time sample.
+        """
         header, table = self.csv_columns()
         np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
 

@@ -24,14 +24,32 @@ GAS_SURFACE_INPUTS = {name: model.typical_values() for name, model in GAS_SURFAC
 
 
 def base_config(name: str, gas_surface: str = "paper"):
-    """A shipped configuration with the studies' inputs of a gas-surface model."""
+    """A shipped configuration with the studies' inputs of a gas-surface model.
+
+    Parameters
+    ----------
+    name : str
+        A shipped configuration.
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     if gas_surface not in GAS_SURFACE_INPUTS:
         raise InvalidInputError(f"gas_surface must be one of {sorted(GAS_SURFACE_INPUTS)}, got {gas_surface!r}")
     return load_config(name).with_values(GAS_SURFACE_INPUTS[gas_surface])
 
 
 def deflection_stability(resolution, backend, gas_surface="paper"):
-    """Figs 6–7: a symmetric pair ±θ_o over hub area S_b (2 booms)."""
+    """Figs 6–7: a symmetric pair ±θ_o over hub area S_b (2 booms).
+
+    Parameters
+    ----------
+    resolution : reproduce.Resolution
+        Grid sizes of the studies.
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     grid = {
         "body.area": np.geomspace(0.1, 300.0, resolution.areas),
         "pair.neutral_angle": np.linspace(1.0, 179.0, resolution.angles),
@@ -43,7 +61,17 @@ def deflection_stability(resolution, backend, gas_surface="paper"):
 
 
 def stability_zoom(resolution, backend, gas_surface="paper"):
-    """Fig 8: the stability boundary of far-back booms at large hub area, finer."""
+    """Fig 8: the stability boundary of far-back booms at large hub area, finer.
+
+    Parameters
+    ----------
+    resolution : reproduce.Resolution
+        Grid sizes of the studies.
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     grid = {
         "body.area": np.geomspace(10.0, 300.0, resolution.areas),
         "pair.neutral_angle": np.linspace(120.0, 179.0, resolution.angles),
@@ -54,7 +82,17 @@ def stability_zoom(resolution, backend, gas_surface="paper"):
 
 
 def controllability_stiffness(resolution, backend, gas_surface="paper"):
-    """Fig 9: degree of controllability vs k_2 for several S_2 (booms ±135°), and free space."""
+    """Fig 9: degree of controllability vs k_2 for several S_2 (booms ±135°), and free space.
+
+    Parameters
+    ----------
+    resolution : reproduce.Resolution
+        Grid sizes of the studies.
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     base = base_config("paper_2boom", gas_surface)
     grid = {
         "booms[1].area": np.array([0.1, 0.2, 0.3, 0.4]),
@@ -67,7 +105,17 @@ def controllability_stiffness(resolution, backend, gas_surface="paper"):
 
 
 def hinge_aero_center(resolution, backend, gas_surface="paper"):
-    """Fig 10: 4 booms, stability vs hinge x (all booms) and hub aero-centre x."""
+    """Fig 10: 4 booms, stability vs hinge x (all booms) and hub aero-centre x.
+
+    Parameters
+    ----------
+    resolution : reproduce.Resolution
+        Grid sizes of the studies.
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     grid = {
         "boom_defaults.hinge[0]": np.linspace(-5.0, 0.0, resolution.hinge),
         "body.aero_center[0]": np.linspace(-1.0, 1.0, resolution.aero_center),
@@ -78,7 +126,17 @@ def hinge_aero_center(resolution, backend, gas_surface="paper"):
 
 
 def hinge_aero_center_zoom(resolution, backend, gas_surface="paper"):
-    """Fig 11: the neighbourhood of the stability boundary of Fig 10."""
+    """Fig 11: the neighbourhood of the stability boundary of Fig 10.
+
+    Parameters
+    ----------
+    resolution : reproduce.Resolution
+        Grid sizes of the studies.
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     grid = {
         "boom_defaults.hinge[0]": np.linspace(-3.0, -0.5, resolution.hinge),
         "body.aero_center[0]": np.linspace(-0.2, 0.8, resolution.aero_center),
@@ -89,7 +147,17 @@ def hinge_aero_center_zoom(resolution, backend, gas_surface="paper"):
 
 
 def gas_surface_comparison(resolution, backend, gas_surface="paper"):
-    """Figs 7–8 under the three gas-surface models (the paper's future work)."""
+    """Figs 7–8 under the three gas-surface models (the paper's future work).
+
+    Parameters
+    ----------
+    resolution : reproduce.Resolution
+        Grid sizes of the studies.
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     import xarray as xr
 
     grid = {
@@ -115,7 +183,15 @@ STUDIES = {
 
 
 def gas_surface_paragraph(ds, onsets: dict) -> str:
-    """What changes in the stability map when the gas-surface model changes (from the data)."""
+    """What changes in the stability map when the gas-surface model changes (from the data).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The study's sweep result.
+    onsets : dict
+        Buckling-onset hub area of each gas-surface model, m².
+    """
     growth = ds["max_real_eigenvalue"]
     angle = ds["pair.neutral_angle"].values
     back, far_back = (angle > 95) & (angle < 175), angle >= 170
@@ -150,7 +226,15 @@ def _finding(paper, ours, agrees):
 
 
 def findings(datasets, values) -> list[dict]:
-    """The paper's statements (MODEL.md §6) beside what our data show."""
+    """The paper's statements (MODEL.md §6) beside what our data show.
+
+    Parameters
+    ----------
+    datasets : dict of str to xarray.Dataset
+        The studies' results by name.
+    values : dict
+        The summary values.
+    """
     ds = datasets["fig6_7_deflection_stability"]
     angle = ds["pair.neutral_angle"].values
     stab = ds["max_real_eigenvalue"]
@@ -216,7 +300,27 @@ def _free_space_controllable(ds, k2):
 
 
 def report(datasets, values, findings_, resolution, timings, figures, sections=(), gas_surface="paper") -> str:
-    """``report.md``: findings beside the paper's, summary values, resolution and timing."""
+    """``report.md``: findings beside the paper's, summary values, resolution and timing.
+
+    Parameters
+    ----------
+    datasets : dict of str to xarray.Dataset
+        The studies' results by name.
+    values : dict
+        The summary values.
+    findings_ : list
+        The checked findings (:func:`findings`).
+    resolution : reproduce.Resolution
+        Grid sizes of the studies.
+    timings : dict
+        Seconds per study.
+    figures : list of pathlib.Path
+        The written figures.
+    sections : sequence of str
+        Extra report sections.
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
     lines = ["# Schultz & Pines (AIAA 2002-4521) reproduced with flexaero-sym", "",
              "Each finding the paper states, beside what our model gives (MODEL.md §6), with the "
              f"`{gas_surface}` gas-surface model.", "",
