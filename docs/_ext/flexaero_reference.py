@@ -1,6 +1,6 @@
 """Reference pages written from the code at build time, so they cannot drift from it.
 
-Before autosummary runs, this extension writes into ``docs/_generated/``:
+When Sphinx loads it, this extension writes into ``docs/_generated/``:
 
 - ``api.rst`` and one page per public module: autosummary over ``flexaero_sym.__all__`` and
   over each public module's own public names (new names appear without editing the docs);
@@ -199,7 +199,7 @@ def _equations_page() -> str:
     return latex.markdown(2)
 
 
-def write_pages(app=None) -> None:
+def write_pages() -> None:
     """Write every generated page (unchanged files are left alone, so rebuilds stay cheap)."""
     pages = {**_api_pages(), "config.md": _config_page(), "cli.md": _cli_page(),
              "equations_2.md": _equations_page()}
@@ -211,6 +211,7 @@ def write_pages(app=None) -> None:
 
 
 def setup(app):
-    # Before autosummary (priority 500) reads api.rst to generate its stub pages.
-    app.connect("builder-inited", write_pages, priority=100)
+    # Now, before Sphinx lists the source files: autosummary generates its stub pages from
+    # the documents it finds when the builder starts.
+    write_pages()
     return {"parallel_read_safe": True, "parallel_write_safe": True}
