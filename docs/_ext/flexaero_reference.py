@@ -46,7 +46,9 @@ def module_members(module) -> list[str]:
 
 
 def _api_pages() -> dict[str, str]:
-    top = "\n".join(f"   {name}" for name in sorted(flexaero_sym.__all__))
+    # Modules re-exported in the namespace have their own page below.
+    top = "\n".join(f"   {name}" for name in sorted(flexaero_sym.__all__)
+                     if not inspect.ismodule(getattr(flexaero_sym, name)))
     modules = "\n".join(f"   api/{name}" for name in public_modules())
     pages = {"api.rst": f"""API reference
 =============
@@ -54,7 +56,7 @@ def _api_pages() -> dict[str, str]:
 .. currentmodule:: flexaero_sym
 
 The package namespace (``import flexaero_sym as fx``): every name of
-``flexaero_sym.__all__``.
+``flexaero_sym.__all__`` (the modules among them are listed under *Modules*).
 
 .. autosummary::
    :toctree: api/generated
@@ -75,7 +77,9 @@ Every public module, with the public names it defines.
         module = importlib.import_module(f"flexaero_sym.{name}")
         members = "\n".join(f"   {m}" for m in module_members(module))
         title = f"``flexaero_sym.{name}``"
-        body = f"{title}\n{'=' * len(title)}\n\n.. automodule:: flexaero_sym.{name}\n   :no-members:\n\n"
+        # Not indexed: fx.simulate, fx.sweep and fx.trim are functions named like their module.
+        body = (f"{title}\n{'=' * len(title)}\n\n.. automodule:: flexaero_sym.{name}\n"
+                "   :no-members:\n   :no-index:\n\n")
         if members:
             body += (f".. currentmodule:: flexaero_sym.{name}\n\n.. autosummary::\n"
                      f"   :toctree: generated\n\n{members}\n")

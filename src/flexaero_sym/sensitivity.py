@@ -59,7 +59,7 @@ class SensitivityResult:
         return int(candidates[np.argmax(self.eigenvalues.imag[candidates])])
 
     def scaled(self, index: int | None = None) -> np.ndarray:
-        """∂Re λ/∂p × max(|p|, typical scale): the change of Re λ for a 100 % change of p.
+        """∂Re λ/∂p × ``max(|p|, typical scale)``: the change of Re λ for a 100 % change of p.
 
         Parameters
         ----------
