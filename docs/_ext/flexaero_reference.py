@@ -9,7 +9,8 @@ When Sphinx loads it, this extension writes into ``docs/_generated/``:
   default configuration (defaults);
 - ``cli.md``: every sub-command, argument, choice and default, from
   :func:`flexaero_sym.cli.build_parser`;
-- ``equations_2.md``: the derived equations for N = 2 as MathJax, from ``derive/latex.py``.
+- ``equations_2.md``: the derived equations for N = 2 as MathJax, from ``derive/latex.py``;
+- ``gas_surface_formulas.md``: the plate coefficients, printed from ``derive/aero.py``.
 """
 
 from __future__ import annotations
@@ -203,10 +204,44 @@ def _equations_page() -> str:
     return latex.markdown(2)
 
 
+def _gas_surface_page() -> str:
+    """The coefficient formulas of ``derive/aero.py``, printed from the functions themselves."""
+    import sympy as sp
+    from derive import aero
+
+    a, sign, V, c, eps, xi, gamma = sp.symbols(r"alpha sigma V c varepsilon xi gamma", real=True)
+    s = sp.Symbol("s", positive=True)
+    flow = aero.PlateFlow(sp.sin(a), sp.cos(a), sign, V, c)
+    drag, lift = aero.paper_coefficients(flow, {"rebound": eps, "specular_fraction": xi}, {})
+    lines = ["# Gas-surface formulas", "",
+             "Printed at build time from the coefficient functions of `derive/aero.py` (the same",
+             "expressions the generator differentiates). $\\alpha$ is the signed flow angle of the",
+             "plate, $\\sigma = \\operatorname{sgn}(\\sin\\alpha)$ (locally constant), $V$ the",
+             "local speed, $c$ the mean molecular thermal speed; coefficients are per unit plate area",
+             "and $\\tfrac12\\rho V^2$, drag along the wind and lift along its perpendicular.", "",
+             "## `paper`: Schultz & Pines eqs 21–24", "",
+             "Rebound coefficient $\\varepsilon$ and specular fraction $\\xi$ of each boom:", "",
+             f"$$\nC_D = {sp.latex(drag)}\n$$", "", f"$$\nC_L = {sp.latex(lift)}\n$$", "",
+             "## Exact two-sided plates", "",
+             "Each face with inward incidence cosine $\\gamma$ ($\\gamma = \\pm\\sin\\alpha$ for the two",
+             "faces) and speed ratio $s = 2V/(\\sqrt{\\pi}\\,c)$ gets a pressure $p$ and a shear",
+             "$p_t$ (divided by $\\sqrt{1-\\gamma^2}$); the plate's coefficients are the two faces'",
+             "sum resolved along and across the wind.", ""]
+    for name, face, title in (("sentman", aero.sentman_face, "`sentman`: Sentman"),
+                              ("schaaf_chambre", aero.schaaf_chambre_face, "`schaaf_chambre`: Schaaf & Chambre")):
+        model = GAS_SURFACE_MODELS[name]
+        gas = {i.key: sp.Symbol(i.symbol, positive=True) for i in model.inputs}
+        pressure, shear = face(gamma, s, gas)
+        inputs = ", ".join(f"`{i.key}` (${sp.latex(gas[i.key])}$)" for i in model.inputs)
+        lines += [f"### {title}", "", f"Inputs: {inputs}.", "",
+                  f"$$\np = {sp.latex(pressure)}\n$$", "", f"$$\np_t = {sp.latex(shear)}\n$$", ""]
+    return "\n".join(lines)
+
+
 def write_pages() -> None:
     """Write every generated page (unchanged files are left alone, so rebuilds stay cheap)."""
     pages = {**_api_pages(), "config.md": _config_page(), "cli.md": _cli_page(),
-             "equations_2.md": _equations_page()}
+             "equations_2.md": _equations_page(), "gas_surface_formulas.md": _gas_surface_page()}
     for name, text in pages.items():
         path = OUT / name
         path.parent.mkdir(parents=True, exist_ok=True)
