@@ -123,7 +123,8 @@ def _config_page() -> str:
         "SI units, angles in degrees. A key that is not listed is an error, and every error",
         "names its key and boom.", "",
         f"Top-level tables: {', '.join(f'`[{t}]`' for t in config.TOP_LEVEL_TABLES)}. "
-        "`[gas_surface]` is optional (absent = model `paper`); `[boom_defaults]` is optional and",
+        "`[gas_surface]` is optional (absent = model `paper`), and so are the hardware tables",
+        "`[actuator]` and `[sensors]` (scalars only, never batched); `[boom_defaults]` is optional and",
         "gives any boom key except `neutral_angle` to every `[[booms]]` table that omits it.", "",
     ]
 
@@ -151,6 +152,20 @@ def _config_page() -> str:
         for i in model.inputs:
             lines.append(f"| `{name}` | `{i.key}` | {config._RULES[i.rule][0]} | {i.description} |")
     lines.append("")
+    # Hardware tables (optional): defaults and units from the schema itself.
+    hardware_rules = {"seed": "integer >= 0 (absent: unseeded)",
+                      "initial_momentum": "finite, within ±max_momentum"}
+    for name, fields in config.HARDWARE_FIELDS.items():
+        lines.extend([f"## `[{name}]` (optional)", "", "| key | unit | rule | default |", "|---|---|---|---|"])
+        for f, default in fields:
+            rule = hardware_rules.get(f.name, _rule(f))
+            shown = "unlimited" if default == float("inf") else ("unseeded" if default is None else default)
+            lines.append(f"| `{f.name}` | {f.unit} | {rule} | `{shown}` |")
+        lines.append("")
+    documented = {"atmosphere", "body", "boom_defaults", "booms", "gas_surface", *config.HARDWARE_FIELDS}
+    if set(config.TOP_LEVEL_TABLES) - documented:
+        raise RuntimeError(f"configuration tables missing from the reference: "
+                           f"{sorted(set(config.TOP_LEVEL_TABLES) - documented)}")
     missing = [k for k in units if k.split(".")[0] not in config.TOP_LEVEL_TABLES]
     if missing:
         raise RuntimeError(f"parameter paths outside the configuration schema: {missing}")

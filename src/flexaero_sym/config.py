@@ -61,6 +61,7 @@ class _Field:
     name: str
     kind: str = "scalar"  # "scalar" | "vector" (exactly 2 entries)
     rule: str | None = None  # None (finite only) | "positive" | "nonnegative" | "unit"
+    unit: str | None = None  # where no generated parameter carries it (the hardware tables)
 
 
 _RULES = {
@@ -109,15 +110,15 @@ TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface
 # name -> (field, default).  ``inf`` limits mean unlimited; ``None`` seed means unseeded.
 HARDWARE_FIELDS: dict[str, tuple[tuple[_Field, Any], ...]] = {
     "actuator": (
-        (_Field("max_torque", rule="positive"), math.inf),       # u_max, N m
-        (_Field("max_momentum", rule="positive"), math.inf),     # h_max, N m s
-        (_Field("initial_momentum"), 0.0),                       # h_w(0), N m s
+        (_Field("max_torque", rule="positive", unit="N m"), math.inf),          # u_max
+        (_Field("max_momentum", rule="positive", unit="N m s"), math.inf),      # h_max
+        (_Field("initial_momentum", unit="N m s"), 0.0),                        # h_w(0)
     ),
     "sensors": (
-        (_Field("attitude_noise", rule="nonnegative"), 0.0),     # std of theta_b, deg
-        (_Field("rate_noise", rule="nonnegative"), 0.0),         # std of theta_b rate, deg/s
-        (_Field("deflection_noise", rule="nonnegative"), 0.0),   # std of theta_n, deg
-        (_Field("seed"), None),                                  # integer >= 0
+        (_Field("attitude_noise", rule="nonnegative", unit="deg"), 0.0),        # std of theta_b
+        (_Field("rate_noise", rule="nonnegative", unit="deg/s"), 0.0),          # std of its rate
+        (_Field("deflection_noise", rule="nonnegative", unit="deg"), 0.0),      # std of theta_n
+        (_Field("seed", unit="1"), None),                                       # integer >= 0
     ),
 }
 
