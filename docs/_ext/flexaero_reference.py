@@ -189,7 +189,9 @@ def _argument_row(action: argparse.Action) -> str:
         notes.append("one or more")
     if isinstance(action, argparse._AppendAction):
         notes.append("repeatable")
-    help_text = (action.help or "").replace("|", "\\|")
+    if action.default not in (None, False, argparse.SUPPRESS) and action.option_strings:
+        notes.append(f"default `{action.default}`")
+    help_text = (action.help or "").replace("|", "\\|").replace("<", "&lt;")
     return f"| {name} | {values} | {', '.join(notes)} | {help_text} |"
 
 
@@ -204,7 +206,7 @@ def _cli_page() -> str:
     for name, sub in subparsers.choices.items():
         lines.extend([f"## `flexaero {name}`", "", f"{helps.get(name, '')}.", "", "```text",
                       sub.format_usage().strip(), "```", "",
-                      "| argument | values | | meaning |", "|---|---|---|---|"])
+                      "| argument | values | notes | meaning |", "|---|---|---|---|"])
         lines.extend(_argument_row(a) for a in sub._actions if not isinstance(a, argparse._HelpAction))
         lines.append("")
     return "\n".join(lines)
