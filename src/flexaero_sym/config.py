@@ -447,6 +447,11 @@ def json_ready(value: Any) -> Any:
     """A JSON/TOML-able copy of ``value``: mappings to dicts, tuples and arrays to lists,
     NumPy scalars to Python numbers (what saved designs and sweep plans store).
 
+    Parameters
+    ----------
+    value : Any
+        Mappings, sequences, arrays and scalars, nested.
+
     Examples
     --------
     >>> json_ready({"a": (1, np.float64(2.5)), "b": np.array([[1, 2]])})
@@ -602,6 +607,11 @@ class Config:
 
     def require_single(self, what: str) -> Config:
         """``self``, or an :class:`InvalidInputError` saying that ``what`` takes one configuration.
+
+        Parameters
+        ----------
+        what : str
+            The operation that needs one configuration (named in the error).
 
         Examples
         --------

@@ -534,6 +534,11 @@ class Controller:
     def check_states(self, state_names) -> None:
         """A :class:`ControllerError` unless the plant has the states this design was made for.
 
+        Parameters
+        ----------
+        state_names : sequence of str
+            The plant's state names (``Model.state_names``).
+
         Examples
         --------
         >>> import flexaero_sym as fx

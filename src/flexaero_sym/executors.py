@@ -392,6 +392,13 @@ def dask_client(scheduler, workers: int):
     """A dask client for ``scheduler`` (an address or a ``Client``; ``None``: a new local
     cluster of ``workers`` single-threaded processes), closed on exit if made here.
 
+    Parameters
+    ----------
+    scheduler : str, distributed.Client or None
+        Scheduler address, an existing client, or None for a new local cluster.
+    workers : int
+        Processes of the new local cluster.
+
     Raises
     ------
     ExecutorError
