@@ -1,0 +1,401 @@
+"""The 3-D model (SPATIAL.md): a hub with N booms on two-axis hinges, in named intermediates.
+
+Coordinates ``q = [roll φ, pitch θ_b, yaw ψ, θ_1..θ_N, ψ_1..ψ_N]``; the hub-to-reference
+rotation is ``R = Rz(ψ) Ry(−θ_b) Rx(φ)`` (so pitch is MODEL.md's ``θ_b``), boom n's frame
+is hub · neutral frame ``(t̂_o, p̂, q̂)`` · ``Rot(q̂, θ_n) Rot(p̂, ψ_n)``.
+
+Formulation: Kane's method with the system centre of mass as the translational
+coordinate (König), every vector in **hub body axes**. With ``v_i = Σ_j V_ij q̇_j`` the
+velocity of body i's centre relative to the hub centre and ``ω_i = Σ_j Ω_ij q̇_j`` its
+angular velocity,
+
+    M_jk = Σ_i m_i V_ij·V_ik − G_j·G_k / m_tot + Σ_i Ω_ijᵀ I_i Ω_ik,   G_j = Σ_i m_i V_ij,
+    f_j  = Σ_i V_ij·F_i − G_j·F_tot / m_tot + Σ_i Ω_ij·τ_i + (hinge springs and dampers)
+           − [Σ_i m_i V_ij·a_i − G_j·A / m_tot + Σ_i Ω_ij·ḣ_i],
+    E    = f − M q̈,
+
+where ``a_i``, ``ḣ_i`` are the velocity-quadratic parts (``q̈ = 0``) of the inertial
+acceleration and of the rate of the angular momentum about the centre of mass, both in
+hub axes: ``a = d/dt(v) + ω_b × v`` and ``ḣ = d/dt(h) + ω_b × h`` (transport theorem), the
+time derivatives of the components taken through the graph (``Σ_l ∂/∂q_l q̇_l``).
+
+Quaternion form. The mass matrix depends on the hub attitude only through the rate map
+``ω_b = W(φ, θ_b) q̇_hub`` (``hub_angular_velocity``), and the forcing only through it and the
+free stream in hub axes ``Rᵀ(−x̂)``. A nonlinear runtime on a quaternion ``𝐪`` and body rates
+``ν = (ω_b, θ̇_n, ψ̇_n) = S q̇`` (``S = diag(W, I)``) uses ``M_ν = S⁻ᵀ M S⁻¹`` and
+``f_ν = S⁻ᵀ f − M_ν Ṡ q̇`` evaluated at any regular chart point with the same body
+quantities, plus ``𝐪̇ = ½ 𝐪 ⊗ (0, ω_b)``; the linear model uses this chart as is (SPATIAL.md §1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from . import aero, spatial_aero
+from .graph import Graph, sgn
+
+GLOBAL_PARAMETERS = (
+    # symbol, configuration path, unit, description
+    ("rho", "atmosphere.density", "kg/m^3", "atmospheric density"),
+    ("V_o", "atmosphere.speed", "m/s", "free-stream speed"),
+    ("c", "atmosphere.thermal_speed", "m/s", "mean molecular thermal speed"),
+    ("m_b", "body.mass", "kg", "hub mass"),
+    ("J_b", "body.inertia", "kg m^2", "hub pitch inertia I_yy about its centre of mass"),
+    ("I_xx", "body.inertia_xx", "kg m^2", "hub roll inertia I_xx"),
+    ("I_zz", "body.inertia_zz", "kg m^2", "hub yaw inertia I_zz"),
+    ("I_xy", "body.inertia_xy", "kg m^2", "hub inertia tensor entry xy"),
+    ("I_xz", "body.inertia_xz", "kg m^2", "hub inertia tensor entry xz"),
+    ("I_yz", "body.inertia_yz", "kg m^2", "hub inertia tensor entry yz"),
+    ("S_b", "body.area", "m^2", "hub reference area"),
+    ("C_Dob", "body.cd0", "1", "hub drag coefficient at zero angle of attack"),
+    ("C_Lob", "body.cl0", "1", "hub lift coefficient at zero angle of attack"),
+    ("C_Dab", "body.cd_alpha", "1/rad", "hub drag slope"),
+    ("C_Lab", "body.cl_alpha", "1/rad", "hub lift slope"),
+    ("C_Ybb", "body.cy_beta", "1/rad", "hub side-force slope in sideslip"),
+    ("x_acb", "body.aero_center[0]", "m", "hub aero centre, body x"),
+    ("y_acb", "body.aero_center[1]", "m", "hub aero centre, body y"),
+    ("z_acb", "body.aero_center[2]", "m", "hub aero centre, body z"),
+)
+
+BOOM_PARAMETERS = (
+    # symbol stem, key in booms[i], unit, description
+    ("m_", "mass", "kg", "boom mass"),
+    ("J_", "inertia", "kg m^2", "boom transverse inertia about its own centre of mass"),
+    ("Ja_", "axial_inertia", "kg m^2", "boom axial inertia"),
+    ("L_", "length", "m", "boom length"),
+    ("S_", "area", "m^2", "boom plate area"),
+    ("k_", "stiffness", "N m/rad", "hinge spring constant, in plane (theta)"),
+    ("b_", "damping", "N m s/rad", "hinge damping constant, in plane (theta)"),
+    ("kp_", "out_of_plane_stiffness", "N m/rad", "hinge spring constant, out of plane (psi)"),
+    ("bp_", "out_of_plane_damping", "N m s/rad", "hinge damping constant, out of plane (psi)"),
+    ("x_b", "hinge[0]", "m", "hinge location, hub body x"),
+    ("y_b", "hinge[1]", "m", "hinge location, hub body y"),
+    ("z_b", "hinge[2]", "m", "hinge location, hub body z"),
+    ("epsilon_", "rebound", "1", "momentum rebound coefficient"),
+    ("xi_", "specular_fraction", "1", "specular fraction"),
+    ("theta_o", "neutral_angle", "rad", "neutral boom azimuth from hub +x toward +z"),
+    ("beta_o", "neutral_elevation", "rad", "neutral boom elevation out of the x-z plane, toward +y"),
+    ("plate_roll_", "plate_roll", "rad", "plate normal turned about the neutral boom axis"),
+)
+
+
+def parameter_table(n_booms: int, gas_surface: str = "paper") -> tuple[dict, ...]:
+    """The parameter-vector layout (docs/CONTRACT.md rows); gas-surface inputs come last."""
+    rows = [
+        {"symbol": s, "path": path, "unit": unit, "config_unit": unit, "description": d}
+        for s, path, unit, d in GLOBAL_PARAMETERS
+    ]
+    for i in range(n_booms):
+        for stem, key, unit, d in BOOM_PARAMETERS:
+            rows.append({
+                "symbol": f"{stem}{i + 1}",
+                "path": f"booms[{i}].{key}",
+                "unit": unit,
+                "config_unit": "deg" if unit == "rad" else unit,
+                "description": f"{d} (boom {i + 1})",
+            })
+    for key, symbol, d in aero.MODEL_PARAMETERS[gas_surface]:
+        rows.append({"symbol": symbol, "path": f"gas_surface.{key}", "unit": "1", "config_unit": "1",
+                     "description": d})
+    return tuple(rows)
+
+
+@dataclass
+class SpatialBoomModel:
+    """The derived 3-D model: the graph and the named outputs, as ``derive.model.BoomModel``.
+
+    Vectors of the diagnostics (``boom_force``, ``hub_force``, ``body_positions``) are in
+    reference axes; ``boom_coefficients`` rows are ``[C_D, C_L / cos α]``.
+    """
+
+    n_booms: int
+    graph: Graph
+    q: tuple
+    qd: tuple
+    qdd: tuple
+    u: tuple  # wheel torques (u_roll, u_pitch, u_yaw), each signed like its angle
+    parameters: tuple
+    parameter_table: tuple
+    state_names: tuple
+    mass_matrix: list  # n x n, n = 3 + 2N
+    forcing: list  # n
+    residual: list  # n, E = f − M q̈
+    boom_flow_angle: list  # N: atan2(ŵ·n̂, ŵ·t̂), MODEL.md's α in the plane
+    boom_coefficients: list  # N x 2: [C_D, C_L / cos α]
+    boom_force: list  # N x 3, reference axes
+    hub_force: list  # 3, reference axes
+    body_positions: list  # (N + 1) x 3, relative to the hub centre, reference axes
+    hub_angular_velocity: list  # 3, hub body axes: ω_b = W(φ, θ_b) q̇_hub
+    rotation: list  # 3 x 3 hub-to-reference rotation R
+
+
+def input_jacobian(model: SpatialBoomModel) -> list:
+    """``∂f/∂u`` (n x 3) for the three wheel torques.
+
+    ``derive.linearize.jacobians`` differentiates by one input symbol (the planar wheel);
+    this is its ``jacobian_u`` for a tuple ``model.u``.
+    """
+    return [[model.graph.diff(f, v) for v in model.u] for f in model.forcing]
+
+
+def _symbol(name):
+    return sp.Symbol(name, real=True)
+
+
+def dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def add(*vectors):
+    return tuple(sum(v[k] for v in vectors) for k in range(3))
+
+
+def scale(s, v):
+    return tuple(s * x for x in v)
+
+
+def matvec(m, v):
+    return tuple(dot(row, v) for row in m)
+
+
+def named(g: Graph, name: str, vector) -> tuple:
+    """Name each component ``name_x``, ``name_y``, ``name_z`` of a 3-vector."""
+    return tuple(g.define(f"{name}_{axis}", x) for axis, x in zip("xyz", vector))
+
+
+def _hub_kinematics(g: Graph, q, qd):
+    """Rotation R, partial angular velocities ``W_j = ∂ω_b/∂q̇_j`` and the free stream.
+
+    ``ω_b = φ̇ x̂ + Rx(φ)ᵀ(−θ̇_b ŷ) + Rx(φ)ᵀ Ry(−θ_b)ᵀ ψ̇ ẑ`` in hub axes. The free stream
+    direction (reference −x̂, PASS.md would turn it by γ) in hub axes is ``−Rᵀ x̂``.
+    """
+    roll, pitch, yaw = q[:3]
+    cr, sr = g.define("cos_roll", sp.cos(roll)), g.define("sin_roll", sp.sin(roll))
+    cp, spch = g.define("cos_pitch", sp.cos(pitch)), g.define("sin_pitch", sp.sin(pitch))
+    cy, sy = g.define("cos_yaw", sp.cos(yaw)), g.define("sin_yaw", sp.sin(yaw))
+    Rz = ((cy, -sy, 0), (sy, cy, 0), (0, 0, 1))
+    Ry = ((cp, 0, -spch), (0, 1, 0), (spch, 0, cp))  # Ry(−θ_b)
+    Rx = ((1, 0, 0), (0, cr, -sr), (0, sr, cr))
+
+    def mul(a, b):
+        return tuple(tuple(sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)) for i in range(3))
+
+    product = mul(mul(Rz, Ry), Rx)
+    R = [[g.define(f"R_{i}{j}", product[i][j]) for j in range(3)] for i in range(3)]
+    W = [
+        (1, 0, 0),
+        (0, -cr, sr),
+        (g.define("W_yaw_x", spch), g.define("W_yaw_y", sr * cp), g.define("W_yaw_z", cr * cp)),
+    ]
+    omega = named(g, "omega_b", add(*(scale(qd[j], W[j]) for j in range(3))))
+    stream = named(g, "d", tuple(-R[0][k] for k in range(3)))
+    return R, W, omega, stream
+
+
+def _neutral_frame(g: Graph, P, k):
+    """Boom k's neutral frame ``(t̂_o, p̂, q̂)`` in hub axes, from azimuth and elevation."""
+    ca, sa = g.define(f"cos_theta_o{k}", sp.cos(P[f"theta_o{k}"])), g.define(f"sin_theta_o{k}", sp.sin(P[f"theta_o{k}"]))
+    ce, se = g.define(f"cos_beta_o{k}", sp.cos(P[f"beta_o{k}"])), g.define(f"sin_beta_o{k}", sp.sin(P[f"beta_o{k}"]))
+    t_o = named(g, f"t_o{k}", (ce * ca, se, ce * sa))
+    p = (-sa, 0, ca)
+    return t_o, p, named(g, f"q_o{k}", cross(t_o, p))
+
+
+def _boom_kinematics(g: Graph, P, k, theta_index, psi_index, q, W):
+    """Direction, plate normal, centre and partial (angular) velocities of boom k.
+
+    Local rotation ``Rz(θ) Ry(ψ)`` in the neutral basis: axis ``τ = (cθcψ, sθcψ, −sψ)``,
+    relative angular velocity ``θ̇ q̂ + ψ̇ p̂'`` with ``p̂' = −sθ t̂_o + cθ p̂`` (the turned p̂).
+    Partials ``V`` (velocity of the centre relative to the hub centre) and ``Omega`` are
+    dicts keyed by coordinate index: the hub's three and the boom's own two.
+    """
+    t_o, p, q_axis = _neutral_frame(g, P, k)
+    theta, psi = q[theta_index], q[psi_index]
+    ct, st = g.define(f"cos_theta_{k}", sp.cos(theta)), g.define(f"sin_theta_{k}", sp.sin(theta))
+    cs, ss = g.define(f"cos_psi_{k}", sp.cos(psi)), g.define(f"sin_psi_{k}", sp.sin(psi))
+    cr, sr = (g.define(f"cos_plate_roll_{k}", sp.cos(P[f"plate_roll_{k}"])),
+              g.define(f"sin_plate_roll_{k}", sp.sin(P[f"plate_roll_{k}"])))
+
+    def in_hub(v):  # neutral-basis components -> hub axes
+        return add(scale(v[0], t_o), scale(v[1], p), scale(v[2], q_axis))
+
+    t = named(g, f"t_{k}", in_hub((ct * cs, st * cs, -ss)))
+    # Plate normal: p̂ turned about t̂_o by plate_roll, then Rz(θ) Ry(ψ).
+    n_hat = named(g, f"n_{k}", in_hub((ct * ss * sr - st * cr, st * ss * sr + ct * cr, cs * sr)))
+    p_turned = named(g, f"p_turned_{k}", in_hub((-st, ct, 0)))
+    half = P[f"L_{k}"] / 2
+    hinge = (P[f"x_b{k}"], P[f"y_b{k}"], P[f"z_b{k}"])
+    r = named(g, f"r_{k}", add(hinge, scale(half, t)))
+    velocity = {j: named(g, f"V_{k}_{q[j].name}", cross(W[j], r)) for j in range(3)}
+    velocity[theta_index] = named(g, f"V_{k}_{theta.name}", scale(half, cross(q_axis, t)))
+    velocity[psi_index] = named(g, f"V_{k}_{psi.name}", scale(half, cross(p_turned, t)))
+    angular = {j: W[j] for j in range(3)}
+    angular[theta_index], angular[psi_index] = q_axis, p_turned
+    return {"t": t, "n": n_hat, "r": r, "V": velocity, "Omega": angular}
+
+
+def _hub_aero(g: Graph, P, stream):
+    """Hub force (hub axes) from its coefficient model in angle of attack and sideslip.
+
+    Wind ``d`` (free stream in hub axes): ``α = atan2(d_z, −d_x)``, ``β = atan2(−d_y, cos β)``.
+    Drag along ``d``, lift along ``ℓ̂ = d × ŷ / cos β`` (MODEL.md's ``perp(ŵ₀)`` in the plane),
+    side force ``C_Yβ β`` along ``ŝ = ℓ̂ × d`` (``+ŷ`` at zero sideslip).
+    """
+    cos_beta = g.define("cos_beta_b", sp.sqrt(stream[0] ** 2 + stream[2] ** 2))
+    alpha = g.define("alpha_b", sp.atan2(stream[2], -stream[0]))
+    beta = g.define("beta_b", sp.atan2(-stream[1], cos_beta))
+    lift_dir = (-stream[2] / cos_beta, 0, stream[0] / cos_beta)
+    side_dir = cross(lift_dir, stream)
+    qS = g.define("qS_b", P["rho"] * P["V_o"] ** 2 * P["S_b"] / 2)
+    cd = P["C_Dob"] + P["C_Dab"] * alpha
+    cl = P["C_Lob"] + P["C_Lab"] * alpha
+    cy = P["C_Ybb"] * beta
+    return named(g, "F_b", scale(qS, add(scale(cd, stream), scale(cl, lift_dir), scale(cy, side_dir))))
+
+
+def _boom_aero(g: Graph, P, k, boom, velocity, stream, coefficients, gas):
+    """Wind at boom k's centre (hub centre held fixed), flow angle, coefficients and force."""
+    v_air = named(g, f"v_air_{k}", add(scale(P["V_o"], stream), scale(-1, velocity)))
+    speed = g.define(f"V_{k}", sp.sqrt(dot(v_air, v_air)))
+    w = named(g, f"w_{k}", scale(1 / speed, v_air))
+    sin_a = g.define(f"sin_alpha_{k}", dot(w, boom["n"]))
+    cos_a = g.define(f"cos_alpha_{k}", dot(w, boom["t"]))
+    sign = g.define(f"sigma_{k}", sgn(sin_a))
+    flow = aero.PlateFlow(sin_a, cos_a, sign, speed, P["c"])
+    cd, k_lift = coefficients(flow, {"rebound": P[f"epsilon_{k}"], "specular_fraction": P[f"xi_{k}"]}, gas)
+    cd = g.define(f"C_D_{k}", cd)
+    k_lift = g.define(f"K_{k}", k_lift)
+    qS = g.define(f"qS_{k}", P["rho"] * speed**2 * P[f"S_{k}"] / 2)
+    lift_dir = add(boom["n"], scale(-sin_a, w))
+    force = named(g, f"F_{k}", scale(qS, add(scale(cd, w), scale(k_lift, lift_dir))))
+    return force, sp.atan2(sin_a, cos_a), [cd, k_lift]
+
+
+def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
+    """Derive the 3-D model of SPATIAL.md §1–4 (plate booms) for ``n_booms`` booms.
+
+    Every parameter stays a symbol; only ``n_booms`` is structural. Inertial reference
+    frame (PASS.md's orbital-frame terms are not included yet).
+    """
+    if not isinstance(n_booms, int) or n_booms < 1:
+        raise ValueError(f"n_booms must be an integer >= 1, got {n_booms!r}")
+    if gas_surface not in spatial_aero.MODELS:
+        raise ValueError(f"gas_surface must be one of {sorted(spatial_aero.MODELS)}, got {gas_surface!r}")
+    N = n_booms
+    names = ["roll", "pitch", "yaw"] + [f"theta_{k}" for k in range(1, N + 1)] + [f"psi_{k}" for k in range(1, N + 1)]
+    rate_names = [name.replace("_", "_dot_", 1) if "_" in name else f"{name}_dot" for name in names]
+    q = tuple(_symbol(s) for s in names)
+    qd = tuple(_symbol(s) for s in rate_names)
+    qdd = tuple(_symbol(s.replace("_dot", "_ddot", 1)) for s in rate_names)
+    u = (_symbol("u_roll"), _symbol("u_pitch"), _symbol("u_yaw"))
+    table = parameter_table(N, gas_surface)
+    params = tuple(_symbol(row["symbol"]) for row in table)
+    P = {row["symbol"]: s for row, s in zip(table, params)}
+    gas = {key: P[symbol] for key, symbol, _ in aero.MODEL_PARAMETERS[gas_surface]}
+    g = Graph(variables=q + qd + qdd + u + params)
+    n = len(q)
+
+    def rate(expr):
+        """d/dt of ``expr(q, q̇)`` along the motion at q̈ = 0, through the graph."""
+        return sum(g.diff(expr, qj) * qdj for qj, qdj in zip(q, qd))
+
+    R, W, omega_b, stream = _hub_kinematics(g, q, qd)
+    m_tot = g.define("m_tot", P["m_b"] + sum(P[f"m_{k}"] for k in range(1, N + 1)))
+    I_b = ((P["I_xx"], P["I_xy"], P["I_xz"]), (P["I_xy"], P["J_b"], P["I_yz"]), (P["I_xz"], P["I_yz"], P["I_zz"]))
+
+    booms = [_boom_kinematics(g, P, k, 2 + k, 2 + N + k, q, W) for k in range(1, N + 1)]
+    V = [b["V"] for b in booms]  # {coordinate index: partial velocity} of each boom centre
+    Omega = [b["Omega"] for b in booms]
+    mass = [P[f"m_{k}"] for k in range(1, N + 1)]
+    G = {}
+    for j in range(3):
+        G[j] = named(g, f"G_hub{j}", add(*(scale(mass[i], V[i][j]) for i in range(N))))
+    for i in range(N):
+        for j in (3 + i, 3 + N + i):
+            G[j] = scale(mass[i], V[i][j])
+    # Axial components t·Ω of the boom partial angular velocities (the slender-boom inertia
+    # J (E − t tᵀ) + J_a t tᵀ needs only these besides Ω·Ω).
+    axial = [{j: g.define(f"t_{i + 1}_Omega_{j}", dot(booms[i]["t"], w)) for j, w in Omega[i].items()}
+             for i in range(N)]
+
+    M = [[None] * n for _ in range(n)]
+    for j in range(n):
+        for k in range(j, n):
+            entry = -dot(G[j], G[k]) / m_tot
+            for i in range(N):
+                if j in V[i] and k in V[i]:
+                    J, Ja = P[f"J_{i + 1}"], P[f"Ja_{i + 1}"]
+                    entry += mass[i] * dot(V[i][j], V[i][k])
+                    entry += J * dot(Omega[i][j], Omega[i][k]) + (Ja - J) * axial[i][j] * axial[i][k]
+            if j < 3 and k < 3:
+                entry += dot(W[j], matvec(I_b, W[k]))
+            M[j][k] = M[k][j] = g.define(f"M_{j}_{k}", entry)
+
+    # Velocity-quadratic inertia: a_i = d/dt(v_i) + ω_b × v_i, ḣ_i = d/dt(h_i) + ω_b × h_i.
+    velocities, acc, hdot = [], [], []
+    for i, b in enumerate(booms):
+        k = i + 1
+        v = named(g, f"v_{k}", add(*(scale(qd[j], V[i][j]) for j in V[i])))
+        velocities.append(v)
+        acc.append(named(g, f"aq_{k}", add(tuple(rate(x) for x in v), cross(omega_b, v))))
+        w = named(g, f"omega_{k}", add(*(scale(qd[j], Omega[i][j]) for j in Omega[i])))
+        J, Ja = P[f"J_{k}"], P[f"Ja_{k}"]
+        h = named(g, f"h_{k}", add(scale(J, w), scale((Ja - J) * dot(b["t"], w), b["t"])))
+        hdot.append(named(g, f"hq_{k}", add(tuple(rate(x) for x in h), cross(omega_b, h))))
+    h_b = named(g, "h_b", matvec(I_b, omega_b))
+    hdot_b = named(g, "hq_b", add(tuple(rate(x) for x in h_b), cross(omega_b, h_b)))
+    A = add(*(scale(mass[i], acc[i]) for i in range(N)))
+
+    # Loads: aero forces at the boom centres (no moment about them), hub force at its aero
+    # centre, wheel torques on the hub, hinge springs and dampers on the hinge coordinates.
+    coefficients = spatial_aero.MODELS[gas_surface]
+    forces, flow_angle, coeffs = [], [], []
+    for i, b in enumerate(booms):
+        force, alpha, cdk = _boom_aero(g, P, i + 1, b, velocities[i], stream, coefficients, gas)
+        forces.append(force)
+        flow_angle.append(alpha)
+        coeffs.append(cdk)
+    F_b = _hub_aero(g, P, stream)
+    F_tot = named(g, "F_tot", add(F_b, *forces))
+    r_ac = (P["x_acb"], P["y_acb"], P["z_acb"])
+    hub_torque = named(g, "tau_b", add(cross(r_ac, F_b), (u[0], -u[1], u[2])))
+
+    forcing, residual = [], []
+    for j in range(n):
+        applied = -dot(G[j], F_tot) / m_tot
+        inertia = -dot(G[j], A) / m_tot
+        for i in range(N):
+            if j in V[i]:
+                applied += dot(V[i][j], forces[i])
+                inertia += mass[i] * dot(V[i][j], acc[i]) + dot(Omega[i][j], hdot[i])
+        if j < 3:
+            applied += dot(W[j], hub_torque)
+            inertia += dot(W[j], hdot_b)
+        elif j < 3 + N:
+            k = j - 2
+            applied += -P[f"k_{k}"] * q[j] - P[f"b_{k}"] * qd[j]
+        else:
+            k = j - 2 - N
+            applied += -P[f"kp_{k}"] * q[j] - P[f"bp_{k}"] * qd[j]
+        f = g.define(f"f_{j}", applied - inertia)
+        forcing.append(f)
+        residual.append(g.define(f"E_{j}", f - sum(M[j][k] * qdd[k] for k in range(n))))
+
+    def to_reference(name, vector):
+        return list(named(g, name, matvec(R, vector)))
+
+    return SpatialBoomModel(
+        n_booms=N, graph=g, q=q, qd=qd, qdd=qdd, u=u, parameters=params, parameter_table=table,
+        state_names=tuple(names) + tuple(rate_names), mass_matrix=M, forcing=forcing,
+        residual=residual, boom_flow_angle=flow_angle, boom_coefficients=coeffs,
+        boom_force=[to_reference(f"F_ref_{i + 1}", f) for i, f in enumerate(forces)],
+        hub_force=to_reference("F_ref_b", F_b),
+        body_positions=[[sp.S.Zero] * 3] + [to_reference(f"r_ref_{i + 1}", b["r"]) for i, b in enumerate(booms)],
+        hub_angular_velocity=list(omega_b), rotation=R,
+    )

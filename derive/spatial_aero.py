@@ -1,0 +1,67 @@
+"""Flat-plate gas–surface models in 3-D, written through ``sin α = ŵ·n̂`` only (SPATIAL.md §3).
+
+The force on a plate with unit normal ``n̂`` in a wind of direction ``ŵ`` is
+
+    F = ½ ρ V² S [ C_D ŵ + K (n̂ − sin α ŵ) ],   K = C_L / cos α,
+
+where ``n̂ − sin α ŵ`` is the part of ``n̂`` normal to the wind (its length is ``|cos α|``).
+In the plane, ``n̂ − sin α ŵ = cos α perp(ŵ)`` and this is MODEL.md §3 exactly. Every model
+of ``derive/aero.py`` has a ``K`` without the ``1 / cos α`` singularity: the paper's lift
+carries a factor ``cos α``, and the two-sided Maxwellian plates' shear lies along
+``ŵ − sin α n̂``. A model here maps ``(flow, boom, gas)`` to ``(C_D, K)``; ``flow.cos_alpha``
+is never used.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import sympy as sp
+
+from . import aero
+
+
+def paper_coefficients(flow: aero.PlateFlow, boom: dict, gas: dict):
+    """MODEL.md §3's paper model (one face): ``C_D`` and ``K = C_L / cos α`` from ``sin α``.
+
+    ``cos 2α = 1 − 2 sin²α``; ``C_L = 2f ε cos α [2ξ sin α + (2/3)(1 − ξ) sgn(sin α)]``.
+    """
+    s, sign = flow.sin_alpha, flow.sign
+    eps, xi = boom["rebound"], boom["specular_fraction"]
+    abs_sin = sign * s
+    flux = abs_sin + flow.thermal_speed / (4 * flow.speed)
+    cos_2a = 1 - 2 * s**2
+    drag = 2 * flux * (xi * (1 - eps * cos_2a) + (1 - xi) * (1 + sp.Rational(2, 3) * eps * abs_sin))
+    lift_over_cos = 2 * flux * eps * (2 * xi * s + (1 - xi) * sp.Rational(2, 3) * sign)
+    return drag, lift_over_cos
+
+
+def two_sided_plate(face: Callable):
+    """``(C_D, K)`` of a thin plate from a one-face formula of ``derive/aero.py`` on both faces.
+
+    The coefficient vector is ``P n̂ + T (ŵ − sin α n̂)`` with ``P = p(sin α) − p(−sin α)``
+    (pressure on both faces) and ``T`` the two faces' shear divided by ``sqrt(1 − sin²α)``;
+    projecting on ``ŵ`` and on ``n̂ − sin α ŵ`` gives ``C_D = P sin α + T (1 − sin²α)`` and
+    ``K = P − T sin α``.
+    """
+
+    def coefficients(flow: aero.PlateFlow, boom: dict, gas: dict):
+        s = aero.speed_ratio(flow)
+        sin_a = flow.sin_alpha
+        p_plus, shear_plus = face(sin_a, s, gas)
+        p_minus, shear_minus = face(-sin_a, s, gas)
+        normal = p_plus - p_minus
+        shear = shear_plus + shear_minus
+        return normal * sin_a + shear * (1 - sin_a**2), normal - shear * sin_a
+
+    return coefficients
+
+
+MODELS: dict[str, Callable] = {
+    "paper": paper_coefficients,
+    "sentman": two_sided_plate(aero.sentman_face),
+    "schaaf_chambre": two_sided_plate(aero.schaaf_chambre_face),
+}
+if set(MODELS) != set(aero.MODELS):
+    raise ImportError(f"derive/spatial_aero.py MODELS {sorted(MODELS)} and derive/aero.py "
+                      f"{sorted(aero.MODELS)} must name the same gas-surface models")
