@@ -84,8 +84,8 @@ class Kernels:
 
 
 @lru_cache(maxsize=None)
-def spatial_kernels(n_booms, with_jacobians=False):
-    return Kernels(spatial.build(n_booms), with_jacobians)
+def spatial_kernels(n_booms, with_jacobians=False, gas_surface="paper"):
+    return Kernels(spatial.build(n_booms, gas_surface), with_jacobians)
 
 
 @lru_cache(maxsize=None)
@@ -119,6 +119,9 @@ def random_parameters(rng, n_booms, symmetric=False):
         "S_b": rng.uniform(0.5, 5.0), "C_Dob": rng.uniform(1.0, 3.0), "C_Lob": signed(0.1, 0.5),
         "C_Dab": signed(0.1, 1.0), "C_Lab": signed(0.5, 3.0), "C_Ybb": signed(0.5, 3.0),
         "x_acb": signed(0.2, 1.0), "y_acb": lateral(0.2, 1.0), "z_acb": signed(0.2, 1.0),
+        # inputs of the Maxwellian gas-surface models (unused by "paper")
+        "alpha_E": rng.uniform(0.0, 1.0), "tau_w": rng.uniform(0.05, 1.0),
+        "sigma_N": rng.uniform(0.0, 1.0), "sigma_T": rng.uniform(0.0, 1.0),
     }
     for k in range(1, n_booms + 1):
         m, L = rng.uniform(0.5, 3.0), rng.uniform(3.0, 15.0)
@@ -246,13 +249,15 @@ def linear_model(kernels, q_op, p):
     return A, B, np.r_[np.zeros(n), qdd]
 
 
-@pytest.mark.parametrize("n_booms", [1, 2])
-def test_symmetric_case_is_the_planar_model(n_booms):
-    """Longitudinal block (pitch, θ_n and rates) of A, B (u_pitch), F0 = the planar model's;
-    the longitudinal-lateral blocks of A, the lateral inputs' longitudinal rows, the pitch
-    input's lateral rows and the lateral part of F0 vanish (to round-off of the entries)."""
-    kernels = spatial_kernels(n_booms, with_jacobians=True)
-    plane = Kernels(planar.build(n_booms), with_jacobians=True)
+@pytest.mark.parametrize("n_booms, gas_surface", [(1, "paper"), (2, "paper"), (1, "sentman"),
+                                                  (1, "schaaf_chambre")])
+def test_symmetric_case_is_the_planar_model(n_booms, gas_surface):
+    """Longitudinal block (pitch, θ_n and rates) of A, B (u_pitch), F0 = the planar model's
+    for every gas-surface model (so ``C_L / cos α`` of derive/spatial_aero.py is the planar
+    ``C_L``); the longitudinal-lateral blocks of A, the lateral inputs' longitudinal rows,
+    the pitch input's lateral rows and the lateral part of F0 vanish (to round-off)."""
+    kernels = spatial_kernels(n_booms, True, gas_surface)
+    plane = Kernels(planar.build(n_booms, gas_surface), with_jacobians=True)
     N, n = n_booms, 3 + 2 * n_booms
     longitudinal = [1] + list(range(3, 3 + N))
     lateral = [0, 2] + list(range(3 + N, n))
@@ -309,9 +314,13 @@ def test_vacuum_undamped_conserves_energy_and_angular_momentum():
     values["rho"] = 0.0
     for k in range(1, N + 1):
         values[f"b_{k}"] = values[f"bp_{k}"] = 0.0
-    angles, rates = random_state(rng, N, rate_scale=0.8)
+    angles, rates = random_state(rng, N, rate_scale=0.3, angle_deg=20.0)
+    rates[0] = 1.0  # spin up in roll: a large, fully three-dimensional motion
     trajectory = free_motion(kernels, vector(kernels.model, values), np.r_[angles, rates], 8.0)
     n = 3 + 2 * N
+    # the hub turns by more than a revolution and stays clear of the 3-2-1 chart's
+    # singularity at pitch = ±90° (where M is singular)
+    assert np.ptp(trajectory[:, 0]) > 2 * np.pi and np.max(np.abs(trajectory[:, 1])) < np.deg2rad(75)
     E = np.array([energy(kernels, values, y[:n], y[n:]) for y in trajectory])
     p_ref = ref.parameters(values)
     H = np.array([np.ravel(ref.angular_momentum(np.r_[0, 0, 0, y[:n]], np.r_[0, 0, 0, y[n:]], p_ref))
@@ -350,7 +359,8 @@ def test_damped_energy_never_increases():
 @pytest.mark.parametrize("n_booms", [1, 2])
 def test_jacobians_match_central_differences(n_booms):
     """jacobian_q (at a given q̈), jacobian_qd and jacobian_u against central differences of
-    E and f; step 1e-6 gives truncation ~1e-12 and round-off ~1e-10 relative: bound 1e-6."""
+    E and f; step 1e-6 gives truncation ~1e-12 and round-off ~1e-10 relative (observed
+    2e-10..4e-10): bound 1e-8."""
     kernels = spatial_kernels(n_booms, with_jacobians=True)
     rng = np.random.default_rng(31 + n_booms)
     h = 1e-6
@@ -365,6 +375,6 @@ def test_jacobians_match_central_differences(n_booms):
                                - kernels("forcing", angles, rates - h * e, u=wheel, p=p)) / (2 * h) for e in eye])
         du = np.column_stack([(kernels("forcing", angles, rates, u=wheel + h * e, p=p)
                                - kernels("forcing", angles, rates, u=wheel - h * e, p=p)) / (2 * h) for e in np.eye(3)])
-        assert rel_err(kernels("jacobian_q", angles, rates, qdd, wheel, p), dE) < 1e-6
-        assert rel_err(kernels("jacobian_qd", angles, rates, u=wheel, p=p), df) < 1e-6
-        assert rel_err(kernels("jacobian_u", angles, p=p), du) < 1e-6
+        assert rel_err(kernels("jacobian_q", angles, rates, qdd, wheel, p), dE) < 1e-8
+        assert rel_err(kernels("jacobian_qd", angles, rates, u=wheel, p=p), df) < 1e-8
+        assert rel_err(kernels("jacobian_u", angles, p=p), du) < 1e-8
