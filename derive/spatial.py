@@ -164,6 +164,11 @@ def matvec(m, v):
     return tuple(dot(row, v) for row in m)
 
 
+def along(partials: dict, qd) -> tuple:
+    """``Σ_j q̇_j partials[j]``: a (angular) velocity from its partials keyed by coordinate."""
+    return add(*(scale(qd[j], v) for j, v in partials.items()))
+
+
 def named(g: Graph, name: str, vector) -> tuple:
     """Name each component ``name_x``, ``name_y``, ``name_z`` of a 3-vector."""
     return tuple(g.define(f"{name}_{axis}", x) for axis, x in zip("xyz", vector))
@@ -193,7 +198,7 @@ def _hub_kinematics(g: Graph, q, qd):
         (0, -cr, sr),
         (g.define("W_yaw_x", spch), g.define("W_yaw_y", sr * cp), g.define("W_yaw_z", cr * cp)),
     ]
-    omega = named(g, "omega_b", add(*(scale(qd[j], W[j]) for j in range(3))))
+    omega = named(g, "omega_b", along(dict(enumerate(W)), qd))
     stream = named(g, "d", tuple(-R[0][k] for k in range(3)))
     return R, W, omega, stream
 
@@ -277,6 +282,53 @@ def _boom_aero(g: Graph, P, k, boom, velocity, stream, coefficients, gas):
     return force, sp.atan2(sin_a, cos_a), [cd, k_lift]
 
 
+def _coordinates(n_booms: int):
+    """Names of ``q`` (SPATIAL.md §4) and of the rates, in the planar model's convention."""
+    names = (["roll", "pitch", "yaw"] + [f"theta_{k}" for k in range(1, n_booms + 1)]
+             + [f"psi_{k}" for k in range(1, n_booms + 1)])
+    rate_names = [name.replace("_", "_dot_", 1) if "_" in name else f"{name}_dot" for name in names]
+    accel_names = [name.replace("_dot", "_ddot", 1) for name in rate_names]
+    return names, rate_names, accel_names
+
+
+def _mass_matrix(g: Graph, P, booms, W, G, m_tot, I_b):
+    """``M_jk = Σ m V_j·V_k − G_j·G_k/m_tot + Σ Ω_jᵀ I Ω_k`` (symmetric by construction).
+
+    Boom inertia ``J (E − t̂t̂ᵀ) + J_a t̂t̂ᵀ`` needs ``Ω_j·Ω_k`` and the axial parts ``t̂·Ω_j``.
+    """
+    n = len(G)
+    axial = [{j: g.define(f"t_{k}_Omega_{j}", dot(b["t"], w)) for j, w in b["Omega"].items()}
+             for k, b in enumerate(booms, 1)]
+    M = [[None] * n for _ in range(n)]
+    for j in range(n):
+        for l in range(j, n):
+            entry = -dot(G[j], G[l]) / m_tot
+            for k, (b, ax) in enumerate(zip(booms, axial), 1):
+                if j in b["V"] and l in b["V"]:
+                    J, Ja = P[f"J_{k}"], P[f"Ja_{k}"]
+                    entry += P[f"m_{k}"] * dot(b["V"][j], b["V"][l])
+                    entry += J * dot(b["Omega"][j], b["Omega"][l]) + (Ja - J) * ax[j] * ax[l]
+            if j < 3 and l < 3:
+                entry += dot(W[j], matvec(I_b, W[l]))
+            M[j][l] = M[l][j] = g.define(f"M_{j}_{l}", entry)
+    return M
+
+
+def _quadratic_inertia(g: Graph, P, booms, velocities, omega_b, I_b, rate, qd):
+    """Velocity-quadratic parts (q̈ = 0) of each boom's acceleration and angular-momentum rate
+    and of the hub's: ``a = d/dt(v) + ω_b × v``, ``ḣ = d/dt(h) + ω_b × h`` in hub axes."""
+    acc, hdot = [], []
+    for k, (b, v) in enumerate(zip(booms, velocities), 1):
+        acc.append(named(g, f"aq_{k}", add(tuple(rate(x) for x in v), cross(omega_b, v))))
+        w = named(g, f"omega_{k}", along(b["Omega"], qd))
+        J, Ja = P[f"J_{k}"], P[f"Ja_{k}"]
+        h = named(g, f"h_{k}", add(scale(J, w), scale((Ja - J) * dot(b["t"], w), b["t"])))
+        hdot.append(named(g, f"hq_{k}", add(tuple(rate(x) for x in h), cross(omega_b, h))))
+    h_b = named(g, "h_b", matvec(I_b, omega_b))
+    hdot_b = named(g, "hq_b", add(tuple(rate(x) for x in h_b), cross(omega_b, h_b)))
+    return acc, hdot, hdot_b
+
+
 def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
     """Derive the 3-D model of SPATIAL.md §1–4 (plate booms) for ``n_booms`` booms.
 
@@ -288,11 +340,10 @@ def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
     if gas_surface not in spatial_aero.MODELS:
         raise ValueError(f"gas_surface must be one of {sorted(spatial_aero.MODELS)}, got {gas_surface!r}")
     N = n_booms
-    names = ["roll", "pitch", "yaw"] + [f"theta_{k}" for k in range(1, N + 1)] + [f"psi_{k}" for k in range(1, N + 1)]
-    rate_names = [name.replace("_", "_dot_", 1) if "_" in name else f"{name}_dot" for name in names]
+    names, rate_names, accel_names = _coordinates(N)
     q = tuple(_symbol(s) for s in names)
     qd = tuple(_symbol(s) for s in rate_names)
-    qdd = tuple(_symbol(s.replace("_dot", "_ddot", 1)) for s in rate_names)
+    qdd = tuple(_symbol(s) for s in accel_names)
     u = (_symbol("u_roll"), _symbol("u_pitch"), _symbol("u_yaw"))
     table = parameter_table(N, gas_surface)
     params = tuple(_symbol(row["symbol"]) for row in table)
@@ -308,84 +359,48 @@ def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
     R, W, omega_b, stream = _hub_kinematics(g, q, qd)
     m_tot = g.define("m_tot", P["m_b"] + sum(P[f"m_{k}"] for k in range(1, N + 1)))
     I_b = ((P["I_xx"], P["I_xy"], P["I_xz"]), (P["I_xy"], P["J_b"], P["I_yz"]), (P["I_xz"], P["I_yz"], P["I_zz"]))
-
     booms = [_boom_kinematics(g, P, k, 2 + k, 2 + N + k, q, W) for k in range(1, N + 1)]
-    V = [b["V"] for b in booms]  # {coordinate index: partial velocity} of each boom centre
-    Omega = [b["Omega"] for b in booms]
     mass = [P[f"m_{k}"] for k in range(1, N + 1)]
-    G = {}
-    for j in range(3):
-        G[j] = named(g, f"G_hub{j}", add(*(scale(mass[i], V[i][j]) for i in range(N))))
-    for i in range(N):
-        for j in (3 + i, 3 + N + i):
-            G[j] = scale(mass[i], V[i][j])
-    # Axial components t·Ω of the boom partial angular velocities (the slender-boom inertia
-    # J (E − t tᵀ) + J_a t tᵀ needs only these besides Ω·Ω).
-    axial = [{j: g.define(f"t_{i + 1}_Omega_{j}", dot(booms[i]["t"], w)) for j, w in Omega[i].items()}
-             for i in range(N)]
+    # G_j = Σ m_i V_ij = m_tot ∂v_cm/∂q̇_j: the hub's three are sums, a boom's own are one term.
+    G = {j: named(g, f"G_hub{j}", add(*(scale(m, b["V"][j]) for m, b in zip(mass, booms)))) for j in range(3)}
+    for m, b in zip(mass, booms):
+        G.update({j: scale(m, v) for j, v in b["V"].items() if j >= 3})
+    M = _mass_matrix(g, P, booms, W, G, m_tot, I_b)
 
-    M = [[None] * n for _ in range(n)]
-    for j in range(n):
-        for k in range(j, n):
-            entry = -dot(G[j], G[k]) / m_tot
-            for i in range(N):
-                if j in V[i] and k in V[i]:
-                    J, Ja = P[f"J_{i + 1}"], P[f"Ja_{i + 1}"]
-                    entry += mass[i] * dot(V[i][j], V[i][k])
-                    entry += J * dot(Omega[i][j], Omega[i][k]) + (Ja - J) * axial[i][j] * axial[i][k]
-            if j < 3 and k < 3:
-                entry += dot(W[j], matvec(I_b, W[k]))
-            M[j][k] = M[k][j] = g.define(f"M_{j}_{k}", entry)
-
-    # Velocity-quadratic inertia: a_i = d/dt(v_i) + ω_b × v_i, ḣ_i = d/dt(h_i) + ω_b × h_i.
-    velocities, acc, hdot = [], [], []
-    for i, b in enumerate(booms):
-        k = i + 1
-        v = named(g, f"v_{k}", add(*(scale(qd[j], V[i][j]) for j in V[i])))
-        velocities.append(v)
-        acc.append(named(g, f"aq_{k}", add(tuple(rate(x) for x in v), cross(omega_b, v))))
-        w = named(g, f"omega_{k}", add(*(scale(qd[j], Omega[i][j]) for j in Omega[i])))
-        J, Ja = P[f"J_{k}"], P[f"Ja_{k}"]
-        h = named(g, f"h_{k}", add(scale(J, w), scale((Ja - J) * dot(b["t"], w), b["t"])))
-        hdot.append(named(g, f"hq_{k}", add(tuple(rate(x) for x in h), cross(omega_b, h))))
-    h_b = named(g, "h_b", matvec(I_b, omega_b))
-    hdot_b = named(g, "hq_b", add(tuple(rate(x) for x in h_b), cross(omega_b, h_b)))
-    A = add(*(scale(mass[i], acc[i]) for i in range(N)))
+    velocities = [named(g, f"v_{k}", along(b["V"], qd)) for k, b in enumerate(booms, 1)]
+    acc, hdot, hdot_b = _quadratic_inertia(g, P, booms, velocities, omega_b, I_b, rate, qd)
+    A = add(*(scale(m, a) for m, a in zip(mass, acc)))
 
     # Loads: aero forces at the boom centres (no moment about them), hub force at its aero
     # centre, wheel torques on the hub, hinge springs and dampers on the hinge coordinates.
     coefficients = spatial_aero.MODELS[gas_surface]
-    forces, flow_angle, coeffs = [], [], []
-    for i, b in enumerate(booms):
-        force, alpha, cdk = _boom_aero(g, P, i + 1, b, velocities[i], stream, coefficients, gas)
-        forces.append(force)
-        flow_angle.append(alpha)
-        coeffs.append(cdk)
+    aero_terms = [_boom_aero(g, P, k, b, v, stream, coefficients, gas)
+                  for k, (b, v) in enumerate(zip(booms, velocities), 1)]
+    forces = [force for force, _, _ in aero_terms]
     F_b = _hub_aero(g, P, stream)
     F_tot = named(g, "F_tot", add(F_b, *forces))
     r_ac = (P["x_acb"], P["y_acb"], P["z_acb"])
     hub_torque = named(g, "tau_b", add(cross(r_ac, F_b), (u[0], -u[1], u[2])))
+    hinge = ([(P[f"k_{k}"], P[f"b_{k}"]) for k in range(1, N + 1)]
+             + [(P[f"kp_{k}"], P[f"bp_{k}"]) for k in range(1, N + 1)])
 
     forcing, residual = [], []
     for j in range(n):
         applied = -dot(G[j], F_tot) / m_tot
         inertia = -dot(G[j], A) / m_tot
-        for i in range(N):
-            if j in V[i]:
-                applied += dot(V[i][j], forces[i])
-                inertia += mass[i] * dot(V[i][j], acc[i]) + dot(Omega[i][j], hdot[i])
+        for m, b, force, a, h in zip(mass, booms, forces, acc, hdot):
+            if j in b["V"]:
+                applied += dot(b["V"][j], force)
+                inertia += m * dot(b["V"][j], a) + dot(b["Omega"][j], h)
         if j < 3:
             applied += dot(W[j], hub_torque)
             inertia += dot(W[j], hdot_b)
-        elif j < 3 + N:
-            k = j - 2
-            applied += -P[f"k_{k}"] * q[j] - P[f"b_{k}"] * qd[j]
         else:
-            k = j - 2 - N
-            applied += -P[f"kp_{k}"] * q[j] - P[f"bp_{k}"] * qd[j]
+            stiffness, damping = hinge[j - 3]
+            applied += -stiffness * q[j] - damping * qd[j]
         f = g.define(f"f_{j}", applied - inertia)
         forcing.append(f)
-        residual.append(g.define(f"E_{j}", f - sum(M[j][k] * qdd[k] for k in range(n))))
+        residual.append(g.define(f"E_{j}", f - sum(M[j][l] * qdd[l] for l in range(n))))
 
     def to_reference(name, vector):
         return list(named(g, name, matvec(R, vector)))
@@ -393,9 +408,10 @@ def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
     return SpatialBoomModel(
         n_booms=N, graph=g, q=q, qd=qd, qdd=qdd, u=u, parameters=params, parameter_table=table,
         state_names=tuple(names) + tuple(rate_names), mass_matrix=M, forcing=forcing,
-        residual=residual, boom_flow_angle=flow_angle, boom_coefficients=coeffs,
-        boom_force=[to_reference(f"F_ref_{i + 1}", f) for i, f in enumerate(forces)],
+        residual=residual, boom_flow_angle=[alpha for _, alpha, _ in aero_terms],
+        boom_coefficients=[c for _, _, c in aero_terms],
+        boom_force=[to_reference(f"F_ref_{k}", f) for k, f in enumerate(forces, 1)],
         hub_force=to_reference("F_ref_b", F_b),
-        body_positions=[[sp.S.Zero] * 3] + [to_reference(f"r_ref_{i + 1}", b["r"]) for i, b in enumerate(booms)],
+        body_positions=[[sp.S.Zero] * 3] + [to_reference(f"r_ref_{k}", b["r"]) for k, b in enumerate(booms, 1)],
         hub_angular_velocity=list(omega_b), rotation=R,
     )

@@ -16,21 +16,26 @@ NumPy printer of the generator, i.e. the route the emitted kernels take.
 from __future__ import annotations
 
 import sys
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.special
 from scipy.integrate import solve_ivp
 
-from derive import emit, linearize, model as planar, spatial
-from derive.backends.python.printer import ModelNumPyPrinter
-
 HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
+# Build-time code is tested from source (as tests/test_generated.py does): the repository's
+# derive/ and this folder's reference.
+for folder in (HERE, HERE.parent):
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
 
-from spatial_reference import build_reference  # noqa: E402
+from spatial_reference import build_reference
+
+from derive import emit, linearize, spatial
+from derive import model as planar
+from derive.backends.python.printer import ModelNumPyPrinter
 
 RTOL = 1e-10
 EDGE_ON_MIN_SIN = 1e-2  # draws with a plate (almost) edge-on to its wind are redrawn
@@ -68,10 +73,7 @@ class Kernels:
         lines += [f"    {s.name} = {printer.doprint(rhs)}" for s, rhs in assignments]
         lines.append(f"    return numpy.array([{', '.join(printer.doprint(e) for e in out)}], dtype=float)"
                      f".reshape({shape})")
-        namespace = {"numpy": np}
-        if "scipy" in printer.imports():
-            import scipy.special
-            namespace["scipy"] = scipy
+        namespace = {"numpy": np, "scipy": scipy}  # scipy.special: erf of the Maxwellian models
         exec("\n".join(lines), namespace)  # noqa: S102 - code printed from our own model
         return namespace[name]
 
@@ -83,12 +85,12 @@ class Kernels:
                                     np.zeros(n_u) if u is None else np.atleast_1d(u), p)
 
 
-@lru_cache(maxsize=None)
+@cache
 def spatial_kernels(n_booms, with_jacobians=False, gas_surface="paper"):
     return Kernels(spatial.build(n_booms, gas_surface), with_jacobians)
 
 
-@lru_cache(maxsize=None)
+@cache
 def reference(n_booms):
     return build_reference(n_booms)
 
