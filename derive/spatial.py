@@ -21,10 +21,11 @@ time derivatives of the components taken through the graph (``Σ_l ∂/∂q_l q�
 
 Quaternion form. The mass matrix depends on the hub attitude only through the rate map
 ``ω_b = W(φ, θ_b) q̇_hub`` (``hub_angular_velocity``), and the forcing only through it and the
-free stream in hub axes ``Rᵀ(−x̂)``. A nonlinear runtime on a quaternion ``𝐪`` and body rates
-``ν = (ω_b, θ̇_n, ψ̇_n) = S q̇`` (``S = diag(W, I)``) uses ``M_ν = S⁻ᵀ M S⁻¹`` and
-``f_ν = S⁻ᵀ f − M_ν Ṡ q̇`` evaluated at any regular chart point with the same body
-quantities, plus ``𝐪̇ = ½ 𝐪 ⊗ (0, ω_b)``; the linear model uses this chart as is (SPATIAL.md §1).
+free stream in hub axes ``Rᵀ(−x̂)``. With body rates ``ν = (ω_b, θ̇_n, ψ̇_n) = S q̇``,
+``S = diag(W, I)``, the equations ``M_ν ν̇ = f_ν`` have ``M_ν = S⁻ᵀ M S⁻¹`` (a function of the
+boom angles only) and ``f_ν = S⁻ᵀ f + M_ν Ṡ q̇`` (of the boom angles, ν and the free stream in
+hub axes only); a nonlinear runtime on a quaternion ``𝐪`` adds ``𝐪̇ = ½ 𝐪 ⊗ (0, ω_b)``. The
+3-2-1 chart is singular at pitch ±90°; the linear model uses it as SPATIAL.md §1 requires.
 """
 
 from __future__ import annotations

@@ -54,6 +54,13 @@ class Kernels:
                    "residual": model.residual, "boom_force": model.boom_force,
                    "hub_force": model.hub_force, "body_positions": model.body_positions,
                    "boom_flow_angle": model.boom_flow_angle}
+        if hasattr(model, "hub_angular_velocity"):
+            g = model.graph
+            outputs["hub_angular_velocity"] = model.hub_angular_velocity
+            # Ṡ q̇ of the body-rate form: d/dt ω_b at q̈ = 0
+            outputs["hub_angular_velocity_rate"] = [sum(g.diff(w, qj) * qdj for qj, qdj in zip(model.q, model.qd))
+                                                    for w in model.hub_angular_velocity]
+            outputs["rotation"] = model.rotation
         if with_jacobians:
             outputs.update(linearize.jacobians(model))
             if isinstance(model.u, tuple):  # linearize.jacobians takes one input symbol
@@ -352,6 +359,53 @@ def test_damped_energy_never_increases():
     E = np.array([energy(kernels, values, y[:n], y[n:]) for y in trajectory])
     assert np.all(np.diff(E) <= 1e-9 * E[0])
     assert E[-1] < E[0]
+
+
+# ---------------------------------------------------------------------------------------
+# the body-rate (quaternion) form
+# ---------------------------------------------------------------------------------------
+
+def body_rate_form(kernels, q, qd, u, p):
+    """``M_ν = S⁻ᵀ M S⁻¹``, ``f_ν = S⁻ᵀ f + M_ν Ṡ q̇`` and ``ν = S q̇`` with ``S = diag(W, I)``."""
+    n = len(q)
+    S = np.eye(n)
+    S[:3, :3] = np.column_stack([kernels("hub_angular_velocity", q, e, p=p) for e in np.eye(n)[:3]])
+    S_dot_qd = np.r_[kernels("hub_angular_velocity_rate", q, qd, p=p), np.zeros(n - 3)]
+    S_inv = np.linalg.inv(S)
+    M_nu = S_inv.T @ kernels("mass_matrix", q, p=p) @ S_inv
+    f_nu = S_inv.T @ kernels("forcing", q, qd, u=u, p=p) + M_nu @ S_dot_qd
+    return M_nu, f_nu, S @ qd
+
+
+def euler_321(R):
+    """(roll, pitch, yaw) of ``R = Rz(yaw) Ry(−pitch) Rx(roll)``."""
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), np.arcsin(R[2, 0]), np.arctan2(R[1, 0], R[0, 0])])
+
+
+@pytest.mark.parametrize("n_booms", [1, 2])
+def test_body_rate_form_is_independent_of_the_chart(n_booms):
+    """Turning the craft about the free-stream axis changes all three 3-2-1 angles but not the
+    free stream in hub axes: at the same boom angles and body rates ν, ``M_ν`` and ``f_ν``
+    (the quaternion form of the module docstring) must not change, to round-off (observed
+    ~1e-15; bound 1e-11 allows for S⁻¹ at pitch up to 80°)."""
+    kernels = spatial_kernels(n_booms)
+    rng = np.random.default_rng(41 + n_booms)
+    for angles, rates, wheel, values in random_cases(n_booms, 400 + n_booms, 3):
+        p = vector(kernels.model, values)
+        angles[1] = np.clip(angles[1], -0.5, 0.5)
+        M1, f1, nu = body_rate_form(kernels, angles, rates, wheel, p)
+        R = kernels("rotation", angles, p=p)
+        chi = rng.uniform(-1.0, 1.0)
+        turn = np.array([[1, 0, 0], [0, np.cos(chi), -np.sin(chi)], [0, np.sin(chi), np.cos(chi)]])
+        turned = np.r_[euler_321(turn @ R), angles[3:]]
+        assert abs(turned[1]) < np.deg2rad(80)
+        assert not np.allclose(turned[:3], angles[:3])
+        W2 = np.column_stack([kernels("hub_angular_velocity", turned, e, p=p) for e in np.eye(len(angles))[:3]])
+        rates2 = np.r_[np.linalg.solve(W2, nu[:3]), rates[3:]]
+        M2, f2, nu2 = body_rate_form(kernels, turned, rates2, wheel, p)
+        assert rel_err(nu2, nu) < 1e-12
+        assert rel_err(M2, M1) < 1e-11
+        assert rel_err(f2, f1) < 1e-11
 
 
 # ---------------------------------------------------------------------------------------
