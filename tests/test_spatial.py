@@ -180,6 +180,30 @@ def rel_err(a, b):
 
 
 # ---------------------------------------------------------------------------------------
+# layout
+# ---------------------------------------------------------------------------------------
+
+def test_layout_extends_the_planar_one():
+    """Names and sizes of SPATIAL.md §4; every planar parameter keeps its symbol (the
+    symmetric case maps one to one), the new SPATIAL.md keys are there, angles are in deg."""
+    model = spatial.build(2)
+    assert [s.name for s in model.q] == ["roll", "pitch", "yaw", "theta_1", "theta_2", "psi_1", "psi_2"]
+    assert model.state_names[7:] == ("roll_dot", "pitch_dot", "yaw_dot", "theta_dot_1", "theta_dot_2",
+                                     "psi_dot_1", "psi_dot_2")
+    assert [s.name for s in model.u] == ["u_roll", "u_pitch", "u_yaw"]
+    rows = {row["symbol"]: row for row in model.parameter_table}
+    assert len(rows) == len(model.parameter_table) == len(model.parameters)
+    assert {row["symbol"] for row in planar.parameter_table(2)} <= set(rows)
+    paths = {row["path"] for row in model.parameter_table}
+    for key in ("inertia_xx", "inertia_zz", "inertia_xy", "inertia_xz", "inertia_yz", "cy_beta"):
+        assert f"body.{key}" in paths
+    for key in ("axial_inertia", "out_of_plane_stiffness", "out_of_plane_damping", "neutral_elevation",
+                "plate_roll", "hinge[2]"):
+        assert {f"booms[0].{key}", f"booms[1].{key}"} <= paths
+    assert all(row["config_unit"] == "deg" for row in rows.values() if row["unit"] == "rad")
+
+
+# ---------------------------------------------------------------------------------------
 # the reference's own conventions (SPATIAL.md §1-2 read literally)
 # ---------------------------------------------------------------------------------------
 
