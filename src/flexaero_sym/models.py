@@ -278,6 +278,11 @@ class _CKernels:
 def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
     """Compile ``source`` with ``flags`` into a shared library in the cache (once); its path.
 
+    Parameters
+    ----------
+    source : pathlib.Path
+        The emitted C source.
+
     Raises
     ------
     BackendUnavailableError
@@ -353,7 +358,15 @@ class Model:
         return tuple(row["symbol"] for row in self.parameters)
 
     def call(self, name: str, *args) -> np.ndarray:
-        """Evaluate the generated function ``name`` (see docs/CONTRACT.md) on batched arrays."""
+        """Evaluate the generated function ``name`` (see docs/CONTRACT.md) on batched arrays.
+
+        Parameters
+        ----------
+        name : str
+            Name of a generated function in the manifest.
+        *args : array_like
+            Its arguments, in the manifest's order, broadcast together.
+        """
         function = self._functions[name]
         return self._kernels(function, self._checked(function, args))
 
@@ -372,47 +385,151 @@ class Model:
         return arrays
 
     def mass_matrix(self, q, p):
-        """Mass matrix ``M(θ)`` of ``M θ̈ = f``, (..., n, n), symmetric positive definite."""
+        """Mass matrix ``M(θ)`` of ``M θ̈ = f``, (..., n, n), symmetric positive definite.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("mass_matrix", q, p)
 
     def forcing(self, q, qd, u, p):
-        """Forcing ``f(θ, θ̇, u)`` (aero, springs, dampers, wheel, velocity-quadratic terms), (..., n)."""
+        """Forcing ``f(θ, θ̇, u)`` (aero, springs, dampers, wheel, velocity-quadratic terms), (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        u : array_like
+            Wheel torque on the hub, N m.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("forcing", q, qd, u, p)
 
     def jacobian_q(self, q, qd, qdd, u, p):
-        """``∂(f − M θ̈)/∂θ`` with ``θ̈ = qdd`` held fixed, (..., n, n)."""
+        """``∂(f − M θ̈)/∂θ`` with ``θ̈ = qdd`` held fixed, (..., n, n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        qdd : array_like, shape (..., n)
+            Angular accelerations, rad/s² (the operating point's θ̈ in ``E = f − M θ̈``).
+        u : array_like
+            Wheel torque on the hub, N m.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("jacobian_q", q, qd, qdd, u, p)
 
     def jacobian_qd(self, q, qd, p):
-        """``∂f/∂θ̇``, (..., n, n)."""
+        """``∂f/∂θ̇``, (..., n, n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("jacobian_qd", q, qd, p)
 
     def jacobian_u(self, q, p):
-        """``∂f/∂u`` (the wheel torque acts on the hub), (..., n)."""
+        """``∂f/∂u`` (the wheel torque acts on the hub), (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("jacobian_u", q, p)
 
     def boom_flow_angle(self, q, qd, p):
-        """Signed flow angle ``α_n`` of each boom, rad, (..., N)."""
+        """Signed flow angle ``α_n`` of each boom, rad, (..., N).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("boom_flow_angle", q, qd, p)
 
     def boom_coefficients(self, q, qd, p):
-        """``[C_D, C_L]`` of each boom, (..., N, 2)."""
+        """``[C_D, C_L]`` of each boom, (..., N, 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("boom_coefficients", q, qd, p)
 
     def boom_force(self, q, qd, p):
-        """Aerodynamic force on each boom, inertial ``(x, z)``, N, (..., N, 2)."""
+        """Aerodynamic force on each boom, inertial ``(x, z)``, N, (..., N, 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("boom_force", q, qd, p)
 
     def hub_force(self, q, p):
-        """Aerodynamic force on the hub, inertial ``(x, z)``, N, (..., 2)."""
+        """Aerodynamic force on the hub, inertial ``(x, z)``, N, (..., 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("hub_force", q, p)
 
     def body_positions(self, q, p):
-        """Hub (row 0, zeros) and boom centres of mass relative to the hub's, m, (..., N + 1, 2)."""
+        """Hub (row 0, zeros) and boom centres of mass relative to the hub's, m, (..., N + 1, 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         return self.call("body_positions", q, p)
 
     def parameter_array(self, cfg) -> np.ndarray:
-        """Pack a configuration into this model's parameter vector(s), (..., n_params)."""
+        """Pack a configuration into this model's parameter vector(s), (..., n_params).
+
+        Parameters
+        ----------
+        cfg : Config, str, pathlib.Path or Mapping
+            The configuration (anything :func:`flexaero_sym.load_config` accepts).
+        """
         if cfg.n_booms != self.n_booms:
             raise InvalidInputError(f"configuration has {cfg.n_booms} booms but this model has {self.n_booms}")
         wanted = cfg.gas_surface["model"]
@@ -475,6 +592,17 @@ class Model:
     def rhs(self, x, u, p, out=None):
         """Fused state derivative ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` (Cholesky inside), (..., 2n).
 
+        Parameters
+        ----------
+        x : array_like, shape (..., 2n)
+            State ``[θ, θ̇]``, rad and rad/s.
+        u : array_like, shape (...)
+            Wheel torque on the hub, N m.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s).
+        out : ndarray, optional
+            float64 array of the broadcast shape + (2n,) to write into.
+
         Examples
         --------
         >>> import numpy as np
@@ -495,6 +623,13 @@ class Model:
         be C-contiguous float64 arrays of shape (P, 2n); ``u`` (P,) and ``p`` (P, n_params)
         are kept alive by the returned function.
 
+        Parameters
+        ----------
+        u : array_like, shape (P,)
+            Wheel torque of each member, N m.
+        p : array_like, shape (P, n_params)
+            Parameter vector of each member.
+
         Examples
         --------
         >>> import numpy as np
@@ -513,7 +648,19 @@ class Model:
         return self._kernels.bind_rhs(self._functions["rhs"], u, p)
 
     def accelerations(self, q, qd, u, p):
-        """``θ̈ = M⁻¹ f`` of the nonlinear model (solved numerically, batched), (..., n)."""
+        """``θ̈ = M⁻¹ f`` of the nonlinear model (solved numerically, batched), (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Angles θ_b, θ_1..θ_N, rad.
+        qd : array_like, shape (..., n)
+            Angular rates, rad/s.
+        u : array_like
+            Wheel torque on the hub, N m.
+        p : array_like, shape (..., n_params)
+            Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+        """
         mass = self.mass_matrix(q, p)
         rhs = self.forcing(q, qd, u, p)
         return np.linalg.solve(mass, rhs[..., None])[..., 0]
