@@ -37,7 +37,7 @@ import scipy.integrate
 from .errors import InvalidInputError, SimulationError
 from .models import model_for
 
-__all__ = ["BatchSimulationResult", "DEFAULT_SAMPLES", "simulate_batch"]
+__all__ = ["DEFAULT_SAMPLES", "BatchSimulationResult", "simulate_batch"]
 
 # Output samples when no t_eval is given (members step differently, so they share a grid).
 DEFAULT_SAMPLES = 1001

@@ -59,9 +59,9 @@ import json
 import os
 import shutil
 import uuid
-from functools import cached_property
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -76,10 +76,10 @@ __all__ = [
     "EXECUTORS",
     "PROGRESS_GROUP",
     "STORE_FORMAT",
+    "ZARR_FORMAT",
     "SweepPlan",
     "SweepStore",
     "SweepStoreError",
-    "ZARR_FORMAT",
     "check_executor",
     "dask_client",
     "grid_chunks",

@@ -282,6 +282,9 @@ def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
     ----------
     source : pathlib.Path
         The emitted C source.
+    flags : tuple of str
+        Compiler flags: :data:`C_FLAGS` (default, -O3) or :data:`COLD_C_FLAGS` (-O0, for
+        units whose compile time matters more than their run time).
 
     Raises
     ------
