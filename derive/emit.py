@@ -54,8 +54,8 @@ FUNCTIONS = (
     FunctionSpec("body_positions", "Centres of mass of hub (row 0) and booms relative to the hub centre, m.",
                  ("q", "p")),
     FunctionSpec("mass_matrix_dq", "dM_jk/d(theta_i), indexed [i, j, k].", ("q", "p")),
-    FunctionSpec("mass_matrix_dp", "dM/dp_i for every parameter, indexed [i, j, k].", ("q", "p")),
-    FunctionSpec("forcing_dp", "df/dp_i for every parameter, indexed [i, j].", ("q", "qd", "u", "p")),
+    FunctionSpec("mass_matrix_dp", "dM/dp_i for every sensitivity parameter, indexed [i, j, k].", ("q", "p")),
+    FunctionSpec("forcing_dp", "df/dp_i for every sensitivity parameter, indexed [i, j].", ("q", "qd", "u", "p")),
     FunctionSpec("jacobian_q_dp", "d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k].",
                  ("q", "qd", "qdd", "u", "p")),
     FunctionSpec("jacobian_qd_dp", "d(jacobian_qd)/dp_i, indexed [i, j, k].", ("q", "qd", "p")),
@@ -256,6 +256,8 @@ def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None 
         "state_names": list(model.state_names),
         "input_name": "u",
         "parameters": list(model.parameter_table),
+        "sensitivity_parameters": [s.name for s in linearize.sensitivity_parameters(model)]
+        if sensitivities else [],
         "functions": [{
             "name": fn["spec"].name, "args": list(fn["spec"].args), "shape": list(fn["shape"]),
             "op_count": fn["op_count"], "c_symbol": f"{prefix}_{fn['spec'].name}",

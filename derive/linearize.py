@@ -12,7 +12,7 @@ numerically; nothing here inverts it.
 
 from __future__ import annotations
 
-from .model import BoomModel
+from .model import FLIGHT_CONDITION, BoomModel
 
 
 def jacobians(model: BoomModel) -> dict[str, list]:
@@ -25,10 +25,21 @@ def jacobians(model: BoomModel) -> dict[str, list]:
     }
 
 
-def parameter_jacobians(model: BoomModel, pieces: dict) -> dict[str, list]:
-    """Derivatives of the linearization pieces with respect to every parameter.
+def sensitivity_parameters(model: BoomModel) -> tuple:
+    """The parameters the ∂/∂p kernels differentiate: all but the flight condition.
 
-    Leading index = parameter (manifest order). ``mass_matrix_dq[i][j][k] = ∂M_jk/∂θ_i``
+    The flight-condition inputs (γ, ω_o, ω̇_o, μ/r³) describe where the craft is on its
+    pass, not the craft; leaving them out keeps the ∂/∂p kernels (N² × n_params entries,
+    already the slowest to compile) from growing with them.
+    """
+    return tuple(s for s in model.parameters if s.name not in FLIGHT_CONDITION)
+
+
+def parameter_jacobians(model: BoomModel, pieces: dict) -> dict[str, list]:
+    """Derivatives of the linearization pieces with respect to the craft's parameters.
+
+    Leading index = parameter, in manifest order over :func:`sensitivity_parameters`
+    (the manifest lists them as ``"sensitivity_parameters"``). ``mass_matrix_dq[i][j][k] = ∂M_jk/∂θ_i``
     carries the dependence of ``jacobian_q`` on the operating point's ``θ̈``
     (``∂ jacobian_q[j][i] / ∂θ̈_k = −∂M_jk/∂θ_i``), which itself depends on the parameters.
     """
@@ -38,7 +49,7 @@ def parameter_jacobians(model: BoomModel, pieces: dict) -> dict[str, list]:
     def by_parameter(nested):
         def d(entry, v):
             return [d(e, v) for e in entry] if isinstance(entry, list) else g.diff(entry, v)
-        return [d(nested, v) for v in model.parameters]
+        return [d(nested, v) for v in sensitivity_parameters(model)]
 
     return {
         "mass_matrix_dq": [[[g.diff(M[j][k], v) for k in range(len(M))] for j in range(len(M))] for v in model.q],

@@ -11,6 +11,12 @@ with ``g_nj = ∂r_n/∂θ_j`` and ``G_j = Σ_n m_n g_nj = m_tot ∂r_cm/∂θ_j
 terms are where the deceleration of the whole craft enters: the applied-force part
 ``G_j·F_tot/m_tot`` is the inertial load of the common deceleration on each boom (the
 paper's buckling-like mode), kept exactly here and in every Jacobian.
+
+Orbital frame (PASS.md §3): the angles are relative to a frame turning at ``ω_o``; every
+rate in the kinetic energy and in the rotation-induced wind is the absolute one
+(``θ̇_b + ω_o`` for the hub), the frame's angular acceleration enters as ``−M e_b ω̇_o``, the
+free stream comes from the flight-path angle ``γ`` and gravity gradient adds
+``Q_gg = −∂U_gg/∂θ``. With ``γ = ω_o = ω̇_o = μ/r³ = 0`` this is MODEL.md's model.
 """
 
 from __future__ import annotations
@@ -36,7 +42,18 @@ GLOBAL_PARAMETERS = (
     ("C_Lab", "body.cl_alpha", "1/rad", "hub lift slope"),
     ("x_acb", "body.aero_center[0]", "m", "hub aero centre, body x"),
     ("z_acb", "body.aero_center[1]", "m", "hub aero centre, body z"),
+    ("I_xxb", "body.inertia_xx", "kg m^2", "hub second-moment inertia about body x (gravity gradient)"),
+    ("I_zzb", "body.inertia_zz", "kg m^2", "hub second-moment inertia about body z (gravity gradient)"),
+    # The flight condition of an orbital pass (PASS.md §3); all zero: MODEL.md's inertial frame.
+    ("gamma", "flight.flight_path_angle", "rad", "flight-path angle of the free stream"),
+    ("omega_o", "flight.orbit_rate", "rad/s", "rate of the orbital frame (= -true-anomaly rate)"),
+    ("omega_o_dot", "flight.orbit_acceleration", "rad/s^2", "angular acceleration of the orbital frame"),
+    ("mu_r3", "flight.gravity_gradient", "1/s^2", "gravity-gradient strength mu/r^3"),
 )
+
+# Inputs that set the flight condition rather than the craft: left out of the ∂/∂p kernels
+# (whose size grows with the number of differentiated parameters) — see parameter_jacobians.
+FLIGHT_CONDITION = ("gamma", "omega_o", "omega_o_dot", "mu_r3")
 
 BOOM_PARAMETERS = (
     # symbol stem, key in booms[i], unit, description
@@ -114,6 +131,34 @@ def parameter_table(n_booms: int, gas_surface: str = "paper") -> tuple[dict, ...
     return tuple(rows)
 
 
+def gravity_gradient_forces(g: Graph, q, P, r, t, m_tot) -> list:
+    """``Q_gg = −∂U_gg/∂θ`` of PASS.md §3 (local vertical ``ê_R = +z`` of the orbital frame).
+
+    ``U_gg = −(μ/2r³) Σ_i (3 S_i,zz − tr S_i)`` with the second moments ``S_i`` about the
+    system centre of mass; in the x–z plane ``3 S_zz − tr S = 2 S_zz − S_xx`` (the
+    out-of-plane moment is a constant and drops out). The point-mass parts sum to
+    ``Σ m_i r_i r_iᵀ − m r_cm r_cmᵀ`` (positions relative to the hub centre); each boom adds
+    ``J_n t̂ t̂ᵀ`` and the hub ``rot(θ_b) diag(δ/2, −δ/2) rot(θ_b)ᵀ``, δ = I_zz − I_xx (its
+    isotropic part is constant).
+    """
+    N = len(r)
+    masses = [P[f"m_{i + 1}"] for i in range(N)]
+    cm = [g.define(f"r_cm_{a}", sum(m * ri[k] for m, ri in zip(masses, r)) / m_tot, rf"r_{{cm,{a}}}")
+          for k, a in enumerate("xz")]
+
+    def vertical_moment(axis_x, axis_z):
+        """2 S_zz − S_xx of a unit-weight direction or position (axis_x, axis_z)."""
+        return 2 * axis_z**2 - axis_x**2
+
+    potential = sum(m * vertical_moment(*ri) for m, ri in zip(masses, r)) - m_tot * vertical_moment(*cm)
+    potential += sum(P[f"J_{i + 1}"] * vertical_moment(*t[i]) for i in range(N))
+    # rot diag(δ/2, −δ/2) rotᵀ: S_xx = (δ/2) cos 2θ_b, S_zz = −(δ/2) cos 2θ_b.
+    delta = P["I_zzb"] - P["I_xxb"]
+    potential += -3 * (delta / 2) * sp.cos(2 * q[0])
+    U = g.define("U_gg", -P["mu_r3"] / 2 * potential, r"U_{gg}")
+    return [g.define(f"Q_gg_{j}", -g.diff(U, v), rf"Q_{{gg,{j}}}") for j, v in enumerate(q)]
+
+
 def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
     """Derive the model of MODEL.md §1–3 for ``n_booms`` booms.
 
@@ -140,6 +185,11 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
     n = N + 1
 
     rho, V_o, c = P["rho"], P["V_o"], P["c"]
+    gamma, omega_o = P["gamma"], P["omega_o"]
+    # Absolute (inertial) hub rate: the orbital frame turns at ω_o under the relative θ̇_b.
+    w_b = g.define("w_b", qd[0] + omega_o, r"\omega_b")
+    cos_g = g.define("cos_gamma", sp.cos(gamma), r"\cos\gamma")
+    sin_g = g.define("sin_gamma", sp.sin(gamma), r"\sin\gamma")
     cos_b = g.define("cos_b", sp.cos(q[0]), r"\cos\theta_b")
     sin_b = g.define("sin_b", sp.sin(q[0]), r"\sin\theta_b")
     m_tot = g.define("m_tot", P["m_b"] + sum(P[f"m_{i}"] for i in range(1, N + 1)), r"m")
@@ -162,7 +212,7 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
         r.append((rx, rz))
         g_hub.append(perp((rx, rz)))
         g_own.append((-half * tz, half * tx))
-        phi_dot.append(qd[0] + qd[i])
+        phi_dot.append(w_b + qd[i])
 
     def g_of(i, j):
         """∂r_i/∂θ_j for boom index i (0-based) and coordinate j."""
@@ -204,8 +254,8 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
         hz = r[i][1] - (P[f"L_{i + 1}"] / 2) * t[i][1]
         half = P[f"L_{i + 1}"] / 2
         quadratic.append((
-            g.define(f"aq_{i + 1}_x", -hx * qd[0] ** 2 - half * t[i][0] * phi_dot[i] ** 2),
-            g.define(f"aq_{i + 1}_z", -hz * qd[0] ** 2 - half * t[i][1] * phi_dot[i] ** 2),
+            g.define(f"aq_{i + 1}_x", -hx * w_b ** 2 - half * t[i][0] * phi_dot[i] ** 2),
+            g.define(f"aq_{i + 1}_z", -hz * w_b ** 2 - half * t[i][1] * phi_dot[i] ** 2),
         ))
         linear.append((
             g.define(f"al_{i + 1}_x", g_hub[i][0] * qdd[0] + g_own[i][0] * qdd[i + 1]),
@@ -232,13 +282,13 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
         return out
 
     # Aerodynamics of each boom (MODEL.md §3): wind at the boom centre from the free stream
-    # and the rotation rates with the hub centre held fixed.
+    # −V_o (cos γ, sin γ) and the absolute rotation rates with the hub centre held fixed.
     flow_angle, coeffs, force = [], [], []
     for i in range(N):
         k = i + 1
-        v_rot = (g_hub[i][0] * qd[0] + g_own[i][0] * qd[k], g_hub[i][1] * qd[0] + g_own[i][1] * qd[k])
-        vx = g.define(f"v_{k}_x", -V_o - v_rot[0], rf"v_{{{k}x}}")
-        vz = g.define(f"v_{k}_z", -v_rot[1], rf"v_{{{k}z}}")
+        v_rot = (g_hub[i][0] * w_b + g_own[i][0] * qd[k], g_hub[i][1] * w_b + g_own[i][1] * qd[k])
+        vx = g.define(f"v_{k}_x", -V_o * cos_g - v_rot[0], rf"v_{{{k}x}}")
+        vz = g.define(f"v_{k}_z", -V_o * sin_g - v_rot[1], rf"v_{{{k}z}}")
         speed = g.define(f"V_{k}", sp.sqrt(vx**2 + vz**2), rf"V_{{{k}}}")
         wx = g.define(f"w_{k}_x", vx / speed, rf"\hat w_{{{k}x}}")
         wz = g.define(f"w_{k}_z", vz / speed, rf"\hat w_{{{k}z}}")
@@ -257,11 +307,14 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
         coeffs.append([cd, cl])
         force.append((fx, fz))
 
-    # Hub: linear coefficients in pitch, wind ŵ0 = (−1, 0), applied at the rotating aero centre.
+    # Hub: linear coefficients in the angle of attack θ_b − γ, wind ŵ0 = −(cos γ, sin γ),
+    # applied at the rotating aero centre.
     hub_q = g.define("qS_b", rho * V_o**2 * P["S_b"] / 2, r"\bar q_b S_b")
-    hub_cd = P["C_Dob"] + P["C_Dab"] * q[0]
-    hub_cl = P["C_Lob"] + P["C_Lab"] * q[0]
-    Fb = (g.define("F_b_x", -hub_q * hub_cd, r"F_{bx}"), g.define("F_b_z", -hub_q * hub_cl, r"F_{bz}"))
+    hub_cd = g.define("C_D_b", P["C_Dob"] + P["C_Dab"] * (q[0] - gamma), r"C_{Db}")
+    hub_cl = g.define("C_L_b", P["C_Lob"] + P["C_Lab"] * (q[0] - gamma), r"C_{Lb}")
+    w0 = (-cos_g, -sin_g)
+    Fb = (g.define("F_b_x", hub_q * (hub_cd * w0[0] - hub_cl * w0[1]), r"F_{bx}"),
+          g.define("F_b_z", hub_q * (hub_cd * w0[1] + hub_cl * w0[0]), r"F_{bz}"))
     r_ac = rotate(P["x_acb"], P["z_acb"])
     F_tot = (g.define("F_tot_x", Fb[0] + sum(f[0] for f in force), r"F_{x}"),
              g.define("F_tot_z", Fb[1] + sum(f[1] for f in force), r"F_{z}"))
@@ -279,9 +332,12 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
             value += -P[f"k_{j}"] * q[j] - P[f"b_{j}"] * qd[j]
         applied.append(value)
 
+    gravity = gravity_gradient_forces(g, q, P, r, t, m_tot)
     quad_force = inertia_force(quadratic, with_rotation=False)
     lin_force = inertia_force(linear, with_rotation=True)
-    forcing = [g.define(f"f_{j}", applied[j] - quad_force[j], rf"f_{{{j}}}") for j in range(n)]
+    # The frame's angular acceleration: M (θ̈ + ω̇_o e_b) = …, so −M e_b ω̇_o moves into f.
+    forcing = [g.define(f"f_{j}", applied[j] + gravity[j] - quad_force[j] - M[j][0] * P["omega_o_dot"],
+                        rf"f_{{{j}}}") for j in range(n)]
     residual = [g.define(f"E_{j}", forcing[j] - lin_force[j]) for j in range(n)]
 
     positions = [[sp.S.Zero, sp.S.Zero]] + [[rx, rz] for rx, rz in r]

@@ -25,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+import datetime
 import math
 import numbers
 import re
@@ -73,6 +74,40 @@ ATMOSPHERE_FIELDS = (
     _Field("speed", rule="positive"),
     _Field("thermal_speed", rule="nonnegative"),
 )
+# [atmosphere] model -> its inputs (PASS.md §2); "constant" is MODEL.md's fixed condition.
+# Kinds "text" (a string) and "date" (ISO 8601, or a TOML date/datetime) are not numbers.
+ATMOSPHERE_MODELS: dict[str, tuple[_Field, ...]] = {
+    "constant": ATMOSPHERE_FIELDS,
+    "exponential": (
+        _Field("ref_altitude", rule="nonnegative"),  # km
+        _Field("ref_density", rule="positive"),
+        _Field("scale_height", rule="positive"),  # km
+        _Field("thermal_speed", rule="nonnegative"),
+    ),
+    "table": (_Field("file", kind="text"),),
+    "msis": (
+        _Field("date", kind="date"),
+        _Field("latitude"),
+        _Field("longitude"),
+        _Field("f107", rule="positive"),
+        _Field("f107a", rule="positive"),
+        _Field("ap", rule="nonnegative"),
+    ),
+}
+ORBIT_FIELDS = (
+    _Field("perigee_altitude", rule="positive"),  # km
+    _Field("apogee_altitude", rule="positive"),  # km
+    _Field("window", kind="vector"),  # s around perigee
+    _Field("gravity_gradient", kind="bool"),
+)
+ORBIT_DEFAULTS = {"window": (-600.0, 600.0), "gravity_gradient": True}
+# The frozen flight condition of PASS.md §3 in the parameter vector; all 0 = MODEL.md.
+FLIGHT_FIELDS = (
+    _Field("flight_path_angle"),  # rad
+    _Field("orbit_rate"),  # rad/s, = -(true-anomaly rate)
+    _Field("orbit_acceleration"),  # rad/s^2
+    _Field("gravity_gradient", rule="nonnegative"),  # mu/r^3, 1/s^2
+)
 BODY_FIELDS = (
     _Field("mass", rule="positive"),
     _Field("inertia", rule="positive"),
@@ -82,7 +117,11 @@ BODY_FIELDS = (
     _Field("cd_alpha"),
     _Field("cl_alpha"),
     _Field("aero_center", kind="vector"),
+    # Second-moment inertias for gravity gradient; absent = inertia / 2 each (see Config.value).
+    _Field("inertia_xx", rule="positive"),
+    _Field("inertia_zz", rule="positive"),
 )
+OPTIONAL_BODY_FIELDS = ("inertia_xx", "inertia_zz")
 BOOM_DEFAULT_FIELDS = (
     _Field("mass", rule="positive"),
     _Field("inertia", rule="positive"),
@@ -110,9 +149,9 @@ GAS_SURFACE_MODELS: dict[str, tuple[_Field, ...]] = {
     ),
 }
 
-TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface")
+TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface", "orbit", "flight")
 
-_VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]"}
+_VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]", "window": "[start, end] (s)"}
 
 
 # --------------------------------------------------------------------------- helpers
@@ -207,6 +246,24 @@ def _check_field(spec: _Field, value: Any, key: str, boom: int | None):
     """Validate and normalize the value of one schema field."""
     if spec.kind == "scalar":
         return _number(value, key, boom, spec.rule)
+    if spec.kind == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            _fail(key, boom, "must be true or false", value, typed=True)
+        return bool(value)
+    if spec.kind == "text":
+        if not isinstance(value, str) or not value:
+            _fail(key, boom, "must be a non-empty string", value, typed=True)
+        return value
+    if spec.kind == "date":
+        if isinstance(value, (datetime.date, datetime.datetime)):
+            value = value.isoformat()
+        if not isinstance(value, str):
+            _fail(key, boom, "must be an ISO 8601 date/time", value, typed=True)
+        try:
+            np.datetime64(value.removesuffix("Z"))
+        except ValueError:
+            _fail(key, boom, "must be an ISO 8601 date/time such as 2002-08-01T12:00", value)
+        return value
     # vector: a sequence (or array along its first axis) of exactly two entries
     if isinstance(value, np.ndarray) and value.ndim >= 1:
         entries = list(value)
@@ -243,16 +300,79 @@ def _table(raw: Mapping, name: str, required: bool = True) -> Mapping | None:
     return table
 
 
-def _simple_table(raw: Mapping, name: str, fields: Sequence[_Field]) -> dict:
-    table = _table(raw, name)
+def _simple_table(raw: Mapping, name: str, fields: Sequence[_Field], optional: Sequence[str] = (),
+                  defaults: Mapping | None = None, table: Mapping | None = None) -> dict:
+    """Validate a flat table; ``optional`` keys may be absent, ``defaults`` fill others in."""
+    table = _table(raw, name) if table is None else table
     _check_keys(table, [f.name for f in fields], name, None)
     out = {}
     for spec in fields:
         key = f"{name}.{spec.name}"
         if spec.name not in table:
+            if spec.name in optional:
+                continue
+            if defaults is not None and spec.name in defaults:
+                out[spec.name] = defaults[spec.name]
+                continue
             raise ConfigError(f"{key}: missing", key)
         out[spec.name] = _check_field(spec, table[spec.name], key, None)
     return out
+
+
+def _atmosphere(raw: Mapping) -> dict:
+    """``[atmosphere]``: MODEL.md's constant condition, or a model of ρ(h), c(h) for a pass."""
+    table = dict(_table(raw, "atmosphere"))
+    model = table.pop("model", "constant")
+    if not isinstance(model, str) or model not in ATMOSPHERE_MODELS:
+        known = ", ".join(repr(m) for m in ATMOSPHERE_MODELS)
+        _fail("atmosphere.model", None, f"unknown atmosphere model; known models: {known}", model,
+              typed=not isinstance(model, str))
+    out = _simple_table(raw, "atmosphere", ATMOSPHERE_MODELS[model], table=table)
+    if model != "constant":
+        out = {"model": model, **out}
+    return out
+
+
+def _orbit(raw: Mapping, atmosphere: Mapping) -> dict | None:
+    """``[orbit]`` (PASS.md §1): scalars only; it needs an altitude-dependent atmosphere."""
+    model = atmosphere.get("model", "constant")
+    if "orbit" not in raw:
+        if model != "constant":
+            raise ConfigError(
+                f"atmosphere.model: {model!r} gives the density along a pass and needs an [orbit] "
+                "section (perigee_altitude, apogee_altitude)", "atmosphere.model")
+        return None
+    if model == "constant":
+        raise ConfigError(
+            "orbit: a pass needs an altitude-dependent atmosphere; set atmosphere.model to "
+            "'exponential', 'table' or 'msis' (the 'constant' model fixes density and speed)", "orbit")
+    out = _simple_table(raw, "orbit", ORBIT_FIELDS, defaults=ORBIT_DEFAULTS)
+    for path, value in (("orbit.perigee_altitude", out["perigee_altitude"]),
+                        ("orbit.apogee_altitude", out["apogee_altitude"]),
+                        *((f"orbit.window[{k}]", v) for k, v in enumerate(out["window"]))):
+        if np.ndim(value):
+            raise ConfigError(f"{path}: must be a single number (one orbit per configuration), "
+                              f"got {_fmt(value)}", path)
+    out["window"] = tuple(float(v) for v in out["window"])
+    if out["apogee_altitude"] < out["perigee_altitude"]:
+        raise ConfigError(
+            f"orbit.apogee_altitude: must be >= orbit.perigee_altitude ({out['perigee_altitude']!r} km), "
+            f"got {out['apogee_altitude']!r}", "orbit.apogee_altitude")
+    if not out["window"][0] < out["window"][1]:
+        raise ConfigError(f"orbit.window: must be [start, end] with start < end (s from perigee), "
+                          f"got {list(out['window'])}", "orbit.window")
+    return out
+
+
+def _flight(raw: Mapping, orbit: Mapping | None) -> dict:
+    """The frozen flight condition; absent = 0 everywhere (MODEL.md's inertial frame)."""
+    if "flight" in raw and orbit is not None:
+        raise ConfigError("flight: set by the orbit along the pass; give either [orbit] or [flight] "
+                          "(use cfg.at_time(t) for the condition at one time)", "flight")
+    zeros = {f.name: 0.0 for f in FLIGHT_FIELDS}
+    if "flight" not in raw:
+        return zeros
+    return _simple_table(raw, "flight", FLIGHT_FIELDS, defaults=zeros)
 
 
 def _booms(raw: Mapping) -> list[dict]:
@@ -334,11 +454,11 @@ def _gas_surface(raw: Mapping) -> dict:
     return out
 
 
-def _iter_values(atmosphere, body, booms, gas_surface):
+def _iter_values(atmosphere, body, booms, gas_surface, orbit=None, flight=None):
     """Yield ``(path, boom, value)`` for every numeric value, in a fixed order."""
     for table, name in ((atmosphere, "atmosphere"), (body, "body"),
                         *((b, f"booms[{i}]") for i, b in enumerate(booms)),
-                        (gas_surface, "gas_surface")):
+                        (gas_surface, "gas_surface"), (orbit or {}, "orbit"), (flight or {}, "flight")):
         boom = int(name[6:-1]) if name.startswith("booms[") else None
         for key, value in table.items():
             if isinstance(value, tuple):
@@ -348,9 +468,9 @@ def _iter_values(atmosphere, body, booms, gas_surface):
                 yield f"{name}.{key}", boom, value
 
 
-def _batch_shape(atmosphere, body, booms, gas_surface) -> tuple[int, ...]:
+def _batch_shape(atmosphere, body, booms, gas_surface, orbit=None, flight=None) -> tuple[int, ...]:
     shape: tuple[int, ...] = ()
-    for path, boom, value in _iter_values(atmosphere, body, booms, gas_surface):
+    for path, boom, value in _iter_values(atmosphere, body, booms, gas_surface, orbit, flight):
         vshape = np.shape(value)
         try:
             shape = np.broadcast_shapes(shape, vshape)
@@ -371,17 +491,21 @@ def _normalize(raw: Any) -> dict:
             raise ConfigError(
                 f"{name}: unknown top-level table; expected: {', '.join(TOP_LEVEL_TABLES)}",
                 str(name))
-    atmosphere = _simple_table(raw, "atmosphere", ATMOSPHERE_FIELDS)
-    body = _simple_table(raw, "body", BODY_FIELDS)
+    atmosphere = _atmosphere(raw)
+    body = _simple_table(raw, "body", BODY_FIELDS, optional=OPTIONAL_BODY_FIELDS)
     booms = _booms(raw)
     gas_surface = _gas_surface(raw)
-    _batch_shape(atmosphere, body, booms, gas_surface)
+    orbit = _orbit(raw, atmosphere)
+    flight = _flight(raw, orbit)
+    _batch_shape(atmosphere, body, booms, gas_surface, orbit, flight)
     proxy = types.MappingProxyType
     return {
         "atmosphere": proxy(atmosphere),
         "body": proxy(body),
         "booms": tuple(proxy(b) for b in booms),
         "gas_surface": proxy(gas_surface),
+        "orbit": None if orbit is None else proxy(orbit),
+        "flight": proxy(flight),
     }
 
 
@@ -395,11 +519,12 @@ def _plain(value: Any) -> Any:
 
 
 _PATH_RE = re.compile(
-    r"^(?P<table>atmosphere|body|gas_surface|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
+    r"^(?P<table>atmosphere|body|gas_surface|orbit|flight|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
     r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
 
 _PATH_HELP = ("expected 'atmosphere.<key>', 'body.<key>', 'body.aero_center[k]', "
-              "'booms[i].<key>', 'booms[i].hinge[k]', 'gas_surface.<key>'")
+              "'booms[i].<key>', 'booms[i].hinge[k]', 'gas_surface.<key>', 'orbit.<key>', "
+              "'flight.<key>'")
 
 
 def _parse_path(path: Any) -> tuple[str, int | None, str, int | None]:
@@ -419,7 +544,7 @@ def _parse_path(path: Any) -> tuple[str, int | None, str, int | None]:
 def _fields_of(table: str) -> dict[str, _Field]:
     return {f.name: f for f in {
         "atmosphere": ATMOSPHERE_FIELDS, "body": BODY_FIELDS, "booms": BOOM_FIELDS,
-        "boom_defaults": BOOM_DEFAULT_FIELDS}.get(table, ())}
+        "boom_defaults": BOOM_DEFAULT_FIELDS, "orbit": ORBIT_FIELDS, "flight": FLIGHT_FIELDS}.get(table, ())}
 
 
 # --------------------------------------------------------------------------- Config
@@ -478,14 +603,21 @@ class Config:
     booms: tuple
     gas_surface: Mapping = field(default_factory=lambda: {"model": "paper"})
     source: str | None = None
+    orbit: Mapping | None = None
+    flight: Mapping | None = None
 
     def __post_init__(self):
-        parts = _normalize({
+        raw = {
             "atmosphere": self.atmosphere,
             "body": self.body,
             "booms": list(self.booms) if _is_list(self.booms) else self.booms,
             "gas_surface": self.gas_surface,
-        })
+        }
+        if self.orbit is not None:
+            raw["orbit"] = self.orbit
+        if self.flight is not None and self.orbit is None:
+            raw["flight"] = self.flight
+        parts = _normalize(raw)
         for name, value in parts.items():
             object.__setattr__(self, name, value)
         if self.source is not None:
@@ -517,7 +649,7 @@ class Config:
         >>> cfg.batch_shape
         (3, 4)
         """
-        return _batch_shape(self.atmosphere, self.body, self.booms, self.gas_surface)
+        return _batch_shape(self.atmosphere, self.body, self.booms, self.gas_surface, self.orbit, self.flight)
 
     # ----------------------------------------------------------------- access
 
@@ -561,6 +693,11 @@ class Config:
             container = self.booms[boom]
         else:
             container = getattr(self, table)
+            if container is None:
+                raise ConfigError(f"{path}: this configuration has no [{table}] section", path)
+        if table == "body" and key in OPTIONAL_BODY_FIELDS and key not in container:
+            # Absent hub second-moment inertias: an axisymmetric hub, no gravity-gradient torque.
+            return container["inertia"] / 2
         if key not in container:
             raise ConfigError(
                 f"{path}: no such key in {table if boom is None else f'booms[{boom}]'}; "
@@ -607,6 +744,10 @@ class Config:
         >>> p.shape, bool(np.isclose(p[1], 0.75 * np.pi))
         ((2,), True)
         """
+        if self.orbit is not None:
+            raise ConfigError(
+                "orbit: this configuration flies a pass, its flight condition changes with time; "
+                "take the frozen condition at one time with cfg.at_time(t)", "orbit")
         shape = self.batch_shape
         entries = list(parameters)
         out = np.empty(shape + (len(entries),), dtype=np.float64)
@@ -734,8 +875,12 @@ class Config:
                         f"{_label(path, boom)}: boom index {boom} out of range (this "
                         f"configuration has {n} booms, indices 0..{n - 1})", path)
                 target = data["booms"][boom]
-            else:
+            elif table in data:
                 target = data[table]
+            elif table == "flight":
+                target = data["flight"] = {}
+            else:
+                raise ConfigError(f"{path}: this configuration has no [{table}] section", path)
             if index is not None and key not in target:
                 raise ConfigError(f"{path}: no such vector in {table}", path)
             assign(target, key, index, value, path, table)
@@ -770,7 +915,67 @@ class Config:
             "body": {k: _plain(v) for k, v in self.body.items()},
             "booms": [{k: _plain(v) for k, v in b.items()} for b in self.booms],
             "gas_surface": {k: _plain(v) for k, v in self.gas_surface.items()},
+            **({} if self.orbit is None else {"orbit": {k: _plain(v) for k, v in self.orbit.items()}}),
+            # The flight condition only when it differs from MODEL.md's (all zero).
+            **({"flight": {k: _plain(v) for k, v in self.flight.items()}}
+               if any(np.ndim(v) or v != 0.0 for v in self.flight.values()) else {}),
         }
+
+    def at_time(self, t, *, frozen: bool = False) -> Config:
+        """The flight condition of the pass at time(s) ``t``, as a configuration without orbit.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Seconds from perigee passage.
+        frozen : bool, optional
+            ``True``: the condition held constant at ``t`` (``flight.orbit_acceleration = 0``),
+            as the frozen-time analysis and its trim need (PASS.md §4); ``False``: the
+            instantaneous condition, with the frame's angular acceleration.
+
+        Returns
+        -------
+        Config
+            ``atmosphere`` = the constant model with the density, the orbital speed and the
+            thermal speed at ``t``; ``flight`` = ``flight_path_angle`` (γ, rad), ``orbit_rate``
+            (ω_o = −ν̇), ``orbit_acceleration`` (−ν̈, or 0 when frozen) and
+            ``gravity_gradient`` (μ/r³, or 0 when ``orbit.gravity_gradient = false``); batch
+            shape ``np.shape(t)``.
+
+        Raises
+        ------
+        ConfigError
+            Without an ``[orbit]`` section.
+
+        Examples
+        --------
+        >>> cfg = load_config("paper_2boom_pass").at_time([0.0, 150.0])
+        >>> cfg.batch_shape, cfg.value("atmosphere.density").round(12).tolist()
+        ((2,), [6.7e-09, 2.117e-09])
+        >>> float(cfg.value("flight.flight_path_angle")[0])
+        0.0
+        """
+        if self.orbit is None:
+            raise ConfigError("orbit: at_time needs a configuration with an [orbit] section", "orbit")
+        from .atmosphere import evaluate
+        from .orbit import Orbit
+
+        state = Orbit.from_altitudes(self.orbit["perigee_altitude"], self.orbit["apogee_altitude"]).at(t)
+        density, thermal = evaluate(self.atmosphere, state.altitude)
+        data = self.to_dict()
+        data.pop("orbit")
+        data["atmosphere"] = {"density": density, "speed": state.speed, "thermal_speed": thermal}
+        data["flight"] = {
+            "flight_path_angle": state.flight_path_angle,
+            "orbit_rate": -state.true_anomaly_rate,
+            "orbit_acceleration": np.zeros_like(state.t) if frozen else -state.true_anomaly_acceleration,
+            "gravity_gradient": state.gravity_gradient if self.orbit["gravity_gradient"]
+            else np.zeros_like(state.t),
+        }
+        if np.ndim(t) == 0:
+            data["atmosphere"] = {k: float(v) for k, v in data["atmosphere"].items()}
+            data["flight"] = {k: float(v) for k, v in data["flight"].items()}
+        return Config(**_normalize(data), source=self.source)
 
     # ----------------------------------------------------------------- dunder
 
@@ -782,9 +987,13 @@ class Config:
             return False
         if self.gas_surface["model"] != other.gas_surface["model"]:
             return False
-        mine = list(_iter_values(self.atmosphere, self.body, self.booms, self.gas_surface))
+        if (self.orbit is None) != (other.orbit is None) or \
+                self.atmosphere.get("model") != other.atmosphere.get("model"):
+            return False
+        mine = list(_iter_values(self.atmosphere, self.body, self.booms, self.gas_surface,
+                                 self.orbit, self.flight))
         theirs = list(_iter_values(other.atmosphere, other.body, other.booms,
-                                   other.gas_surface))
+                                   other.gas_surface, other.orbit, other.flight))
         return len(mine) == len(theirs) and all(
             a[0] == b[0] and np.shape(a[2]) == np.shape(b[2]) and np.array_equal(a[2], b[2])
             for a, b in zip(mine, theirs))
@@ -892,6 +1101,10 @@ def load_config(source: str | Path | Mapping) -> Config:
         raise ConfigError(f"{path}: invalid TOML: {err}", None) from err
     except UnicodeDecodeError as err:
         raise ConfigError(f"{path}: invalid TOML: not UTF-8 text ({err})", None) from err
+    atmosphere = raw.get("atmosphere")
+    if _is_table(atmosphere) and isinstance(atmosphere.get("file"), str):
+        # A table file named relative to the configuration file, not to the working directory.
+        atmosphere["file"] = str((path.parent / atmosphere["file"]).resolve())
     return Config(**_normalize(raw), source=str(path))
 
 

@@ -24,6 +24,7 @@ __all__ = [
     "EdgeOnError",
     "FlexaeroError",
     "GenerationUnavailableError",
+    "MissingExtraError",
     "ModelNotFoundError",
     "SimulationError",
     "SweepStoreError",
@@ -101,6 +102,10 @@ class BackendUnavailableError(FlexaeroError, RuntimeError):
 
 class GenerationUnavailableError(FlexaeroError, ImportError):
     """Generating a model needs the ``generate`` extra (SymPy and Jinja2)."""
+
+
+class MissingExtraError(FlexaeroError, ImportError):
+    """An optional dependency (a package extra such as ``msis``) is not installed."""
 
 
 class EdgeOnError(FlexaeroError, ValueError):
