@@ -2,30 +2,30 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 272ba647a2b6cdff096b7d2e9b2467cc9cbb51d30c0c53ac5ef5bbc30a392f32
+// Input hash (sha256 of derive/ sources and N): d4204f065df8a345dd178289568d0f48fb0340bfa9bb30553a1b00a82189d5fa
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
-//   forcing                   177
-//   jacobian_q                535
-//   jacobian_qd               302
+//   forcing                   283
+//   jacobian_q                778
+//   jacobian_qd               308
 //   jacobian_u                  0
-//   boom_flow_angle            40
-//   boom_coefficients          72
-//   boom_force                 84
-//   hub_force                  12
+//   boom_flow_angle            46
+//   boom_coefficients          78
+//   boom_force                 90
+//   hub_force                  20
 //   body_positions             17
 //   mass_matrix_dq            122
 //   mass_matrix_dp            226
-//   forcing_dp                941
-//   jacobian_q_dp            4011
-//   jacobian_qd_dp           2304
+//   forcing_dp               1504
+//   jacobian_q_dp            5551
+//   jacobian_qd_dp           2327
 //   jacobian_u_dp               0
-//   total                    8905
+//   total                   11412
 #ifndef FLEXAERO_B1_H
 #define FLEXAERO_B1_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); u: (P,); p: (P, 23); out: (P, <shape>).
+// q, qd, qdd: (P, 2); u: (P,); p: (P, 29); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 2, 2)
 void flexaero_b1_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b1_hub_force(long P, const double *in_q, const double *in_p, doubl
 void flexaero_b1_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
 void flexaero_b1_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 23, 2, 2)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 25, 2, 2)
 void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 23, 2)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 25, 2)
 void flexaero_b1_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 23, 2, 2)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 25, 2, 2)
 void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 23, 2, 2)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 25, 2, 2)
 void flexaero_b1_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 23, 2)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 25, 2)
 void flexaero_b1_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,30 +2,30 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 24e5290e67d98771cfc572edd1cf0de4ecf1250ef3a45f8c8f03a30baefdec06
+// Input hash (sha256 of derive/ sources and N): ca4be5949a6a0edcf17376b610b32f75e3e51d93796db54af0e016acc1e5bd91
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
-//   forcing                   214
-//   jacobian_q                646
-//   jacobian_qd               413
+//   forcing                   320
+//   jacobian_q                889
+//   jacobian_qd               419
 //   jacobian_u                  0
-//   boom_flow_angle            40
-//   boom_coefficients         110
-//   boom_force                121
-//   hub_force                  12
+//   boom_flow_angle            46
+//   boom_coefficients         116
+//   boom_force                127
+//   hub_force                  20
 //   body_positions             17
 //   mass_matrix_dq            122
 //   mass_matrix_dp            226
-//   forcing_dp               1150
-//   jacobian_q_dp            4698
-//   jacobian_qd_dp           2943
+//   forcing_dp               1713
+//   jacobian_q_dp            6238
+//   jacobian_qd_dp           2966
 //   jacobian_u_dp               0
-//   total                   10774
+//   total                   13281
 #ifndef FLEXAERO_B1_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B1_SCHAAF_CHAMBRE_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); u: (P,); p: (P, 26); out: (P, <shape>).
+// q, qd, qdd: (P, 2); u: (P,); p: (P, 32); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 2, 2)
 void flexaero_b1_schaaf_chambre_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b1_schaaf_chambre_hub_force(long P, const double *in_q, const doub
 void flexaero_b1_schaaf_chambre_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
 void flexaero_b1_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 26, 2, 2)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 28, 2, 2)
 void flexaero_b1_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 26, 2)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 28, 2)
 void flexaero_b1_schaaf_chambre_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 26, 2, 2)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 28, 2, 2)
 void flexaero_b1_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 26, 2, 2)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 28, 2, 2)
 void flexaero_b1_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 26, 2)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 28, 2)
 void flexaero_b1_schaaf_chambre_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,30 +2,30 @@
 // Model: hub + 1 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 0f25792ccae34cdb86e13038866aee5be30b98825d0f9e23c4de662756860ec4
+// Input hash (sha256 of derive/ sources and N): f6d87ee11498006c9e34d9e12a17832dee69e4f7923906d1eb6babfc5ffc1a8b
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
-//   forcing                   215
-//   jacobian_q                660
-//   jacobian_qd               427
+//   forcing                   321
+//   jacobian_q                903
+//   jacobian_qd               433
 //   jacobian_u                  0
-//   boom_flow_angle            40
-//   boom_coefficients         111
-//   boom_force                122
-//   hub_force                  12
+//   boom_flow_angle            46
+//   boom_coefficients         117
+//   boom_force                128
+//   hub_force                  20
 //   body_positions             17
 //   mass_matrix_dq            122
 //   mass_matrix_dp            226
-//   forcing_dp               1134
-//   jacobian_q_dp            4548
-//   jacobian_qd_dp           2841
+//   forcing_dp               1697
+//   jacobian_q_dp            6088
+//   jacobian_qd_dp           2864
 //   jacobian_u_dp               0
-//   total                   10537
+//   total                   13044
 #ifndef FLEXAERO_B1_SENTMAN_H
 #define FLEXAERO_B1_SENTMAN_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); u: (P,); p: (P, 25); out: (P, <shape>).
+// q, qd, qdd: (P, 2); u: (P,); p: (P, 31); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 2, 2)
 void flexaero_b1_sentman_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b1_sentman_hub_force(long P, const double *in_q, const double *in_
 void flexaero_b1_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
 void flexaero_b1_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 25, 2, 2)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 27, 2, 2)
 void flexaero_b1_sentman_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 25, 2)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 27, 2)
 void flexaero_b1_sentman_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 25, 2, 2)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 27, 2, 2)
 void flexaero_b1_sentman_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 25, 2, 2)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 27, 2, 2)
 void flexaero_b1_sentman_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 25, 2)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 27, 2)
 void flexaero_b1_sentman_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

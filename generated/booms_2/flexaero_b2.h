@@ -2,30 +2,30 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 6bfd8b13c76e46b5fa74d9bc53555c041f19b04e0505d7f5877c951e2ce2a59c
+// Input hash (sha256 of derive/ sources and N): 6bd2d0c23f3b891a8e7b63f6d677423e702d77402c1e88b59ad180797866ced1
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
-//   forcing                   321
-//   jacobian_q               1061
-//   jacobian_qd               632
+//   forcing                   493
+//   jacobian_q               1511
+//   jacobian_qd               639
 //   jacobian_u                  0
-//   boom_flow_angle            79
-//   boom_coefficients         143
-//   boom_force                166
-//   hub_force                  12
+//   boom_flow_angle            86
+//   boom_coefficients         150
+//   boom_force                173
+//   hub_force                  20
 //   body_positions             32
 //   mass_matrix_dq            269
 //   mass_matrix_dp            538
-//   forcing_dp               1921
-//   jacobian_q_dp            8816
-//   jacobian_qd_dp           5168
+//   forcing_dp               3078
+//   jacobian_q_dp           12611
+//   jacobian_qd_dp           5207
 //   jacobian_u_dp               0
-//   total                   19285
+//   total                   24934
 #ifndef FLEXAERO_B2_H
 #define FLEXAERO_B2_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); u: (P,); p: (P, 34); out: (P, <shape>).
+// q, qd, qdd: (P, 3); u: (P,); p: (P, 40); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 3, 3)
 void flexaero_b2_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b2_hub_force(long P, const double *in_q, const double *in_p, doubl
 void flexaero_b2_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
 void flexaero_b2_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 34, 3, 3)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 36, 3, 3)
 void flexaero_b2_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 34, 3)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 36, 3)
 void flexaero_b2_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 34, 3, 3)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 36, 3, 3)
 void flexaero_b2_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 34, 3, 3)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 36, 3, 3)
 void flexaero_b2_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 34, 3)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 36, 3)
 void flexaero_b2_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

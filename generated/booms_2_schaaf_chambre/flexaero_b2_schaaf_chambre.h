@@ -2,30 +2,30 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): ca3b9b7d8b92e3ce0551f65f915a304840341740303ced49bb11eb650a082675
+// Input hash (sha256 of derive/ sources and N): 9a06a6d3935fddfcd2a5dc74e79b78978cf73aeda63c92176745d0245db675e5
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
-//   forcing                   382
-//   jacobian_q               1260
-//   jacobian_qd               831
+//   forcing                   554
+//   jacobian_q               1710
+//   jacobian_qd               838
 //   jacobian_u                  0
-//   boom_flow_angle            79
-//   boom_coefficients         206
-//   boom_force                227
-//   hub_force                  12
+//   boom_flow_angle            86
+//   boom_coefficients         213
+//   boom_force                234
+//   hub_force                  20
 //   body_positions             32
 //   mass_matrix_dq            269
 //   mass_matrix_dp            538
-//   forcing_dp               2335
-//   jacobian_q_dp           10136
-//   jacobian_qd_dp           6422
+//   forcing_dp               3497
+//   jacobian_q_dp           13931
+//   jacobian_qd_dp           6461
 //   jacobian_u_dp               0
-//   total                   22856
+//   total                   28510
 #ifndef FLEXAERO_B2_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B2_SCHAAF_CHAMBRE_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); u: (P,); p: (P, 37); out: (P, <shape>).
+// q, qd, qdd: (P, 3); u: (P,); p: (P, 43); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 3, 3)
 void flexaero_b2_schaaf_chambre_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b2_schaaf_chambre_hub_force(long P, const double *in_q, const doub
 void flexaero_b2_schaaf_chambre_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
 void flexaero_b2_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 37, 3, 3)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 39, 3, 3)
 void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 37, 3)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 39, 3)
 void flexaero_b2_schaaf_chambre_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 37, 3, 3)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 39, 3, 3)
 void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 37, 3, 3)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 39, 3, 3)
 void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 37, 3)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 39, 3)
 void flexaero_b2_schaaf_chambre_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,30 +2,30 @@
 // Model: hub + 2 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 0c42a0a721f70f48395e996b168b456bcf79029ba61399ae96ec498a782ff2d7
+// Input hash (sha256 of derive/ sources and N): 53d32adc4ef2a426dabd8bb39cd8b6d258658e17e5a0c0f43cd2e2bf5b0fc8b9
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
-//   forcing                   387
-//   jacobian_q               1279
-//   jacobian_qd               850
+//   forcing                   559
+//   jacobian_q               1729
+//   jacobian_qd               857
 //   jacobian_u                  0
-//   boom_flow_angle            79
-//   boom_coefficients         211
-//   boom_force                232
-//   hub_force                  12
+//   boom_flow_angle            86
+//   boom_coefficients         218
+//   boom_force                239
+//   hub_force                  20
 //   body_positions             32
 //   mass_matrix_dq            269
 //   mass_matrix_dp            538
-//   forcing_dp               2287
-//   jacobian_q_dp            9825
-//   jacobian_qd_dp           6201
+//   forcing_dp               3450
+//   jacobian_q_dp           13620
+//   jacobian_qd_dp           6240
 //   jacobian_u_dp               0
-//   total                   22329
+//   total                   27984
 #ifndef FLEXAERO_B2_SENTMAN_H
 #define FLEXAERO_B2_SENTMAN_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); u: (P,); p: (P, 36); out: (P, <shape>).
+// q, qd, qdd: (P, 3); u: (P,); p: (P, 42); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 3, 3)
 void flexaero_b2_sentman_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b2_sentman_hub_force(long P, const double *in_q, const double *in_
 void flexaero_b2_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
 void flexaero_b2_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 36, 3, 3)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 38, 3, 3)
 void flexaero_b2_sentman_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 36, 3)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 38, 3)
 void flexaero_b2_sentman_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 36, 3, 3)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 38, 3, 3)
 void flexaero_b2_sentman_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 36, 3, 3)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 38, 3, 3)
 void flexaero_b2_sentman_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 36, 3)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 38, 3)
 void flexaero_b2_sentman_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,30 +2,30 @@
 // Model: hub + 3 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): d22e600e8f6b626a11ec639eef3c0784266cfa87a95a3ce6dc5da1d53811a8a6
+// Input hash (sha256 of derive/ sources and N): b12f2ae7635775e152e586b78b705da347dfbb4d8a77ec0284663bf036d8dbf5
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               197
-//   forcing                   463
-//   jacobian_q               1624
-//   jacobian_qd               983
+//   forcing                   701
+//   jacobian_q               2304
+//   jacobian_qd               991
 //   jacobian_u                  0
-//   boom_flow_angle           117
-//   boom_coefficients         213
-//   boom_force                247
-//   hub_force                  12
+//   boom_flow_angle           125
+//   boom_coefficients         221
+//   boom_force                255
+//   hub_force                  20
 //   body_positions             47
 //   mass_matrix_dq            445
 //   mass_matrix_dp            944
-//   forcing_dp               2969
-//   jacobian_q_dp           14544
-//   jacobian_qd_dp           8292
+//   forcing_dp               4892
+//   jacobian_q_dp           21465
+//   jacobian_qd_dp           8347
 //   jacobian_u_dp               0
-//   total                   31097
+//   total                   40954
 #ifndef FLEXAERO_B3_H
 #define FLEXAERO_B3_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 4); u: (P,); p: (P, 45); out: (P, <shape>).
+// q, qd, qdd: (P, 4); u: (P,); p: (P, 51); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 4, 4)
 void flexaero_b3_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b3_hub_force(long P, const double *in_q, const double *in_p, doubl
 void flexaero_b3_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 4, 4, 4)
 void flexaero_b3_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 45, 4, 4)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 47, 4, 4)
 void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 45, 4)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 47, 4)
 void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 45, 4, 4)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 47, 4, 4)
 void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 45, 4, 4)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 47, 4, 4)
 void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 45, 4)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 47, 4)
 void flexaero_b3_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

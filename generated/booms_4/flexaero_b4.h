@@ -2,30 +2,30 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "paper" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 184f51771e5dc7afbe9ee628e9ac4d3de087c8b3aef158fac461eb9ba6c15ef9
+// Input hash (sha256 of derive/ sources and N): 0c794a9ea8a986a5907909329637db74f28d555fcdd8101bfd3dfec26b2f88ef
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
-//   forcing                   605
-//   jacobian_q               2229
-//   jacobian_qd              1360
+//   forcing                   909
+//   jacobian_q               3159
+//   jacobian_qd              1369
 //   jacobian_u                  0
-//   boom_flow_angle           155
-//   boom_coefficients         283
-//   boom_force                328
-//   hub_force                  12
+//   boom_flow_angle           164
+//   boom_coefficients         292
+//   boom_force                337
+//   hub_force                  20
 //   body_positions             62
 //   mass_matrix_dq            650
 //   mass_matrix_dp           1427
-//   forcing_dp               4091
-//   jacobian_q_dp           21204
-//   jacobian_qd_dp          11776
+//   forcing_dp               6946
+//   jacobian_q_dp           32201
+//   jacobian_qd_dp          11847
 //   jacobian_u_dp               0
-//   total                   44453
+//   total                   59654
 #ifndef FLEXAERO_B4_H
 #define FLEXAERO_B4_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); u: (P,); p: (P, 56); out: (P, <shape>).
+// q, qd, qdd: (P, 5); u: (P,); p: (P, 62); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 5, 5)
 void flexaero_b4_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b4_hub_force(long P, const double *in_q, const double *in_p, doubl
 void flexaero_b4_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
 void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 56, 5, 5)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 58, 5, 5)
 void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 56, 5)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 58, 5)
 void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 56, 5, 5)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 58, 5, 5)
 void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 56, 5, 5)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 58, 5, 5)
 void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 56, 5)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 58, 5)
 void flexaero_b4_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,30 +2,30 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "schaaf_chambre" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 80b58322e322d3d040fb61dcd658138f38b392d4106e89f4d7932f187c3d8ac9
+// Input hash (sha256 of derive/ sources and N): 3c4f7c56e058c9fa8ef882ce7a0857d8c029e3565f0c702dc5804a658135a05f
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
-//   forcing                   704
-//   jacobian_q               2594
-//   jacobian_qd              1725
+//   forcing                  1008
+//   jacobian_q               3524
+//   jacobian_qd              1734
 //   jacobian_u                  0
-//   boom_flow_angle           155
-//   boom_coefficients         386
-//   boom_force                427
-//   hub_force                  12
+//   boom_flow_angle           164
+//   boom_coefficients         395
+//   boom_force                436
+//   hub_force                  20
 //   body_positions             62
 //   mass_matrix_dq            650
 //   mass_matrix_dp           1427
-//   forcing_dp               4816
-//   jacobian_q_dp           23560
-//   jacobian_qd_dp          14182
+//   forcing_dp               7684
+//   jacobian_q_dp           34557
+//   jacobian_qd_dp          14253
 //   jacobian_u_dp               0
-//   total                   50971
+//   total                   66185
 #ifndef FLEXAERO_B4_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B4_SCHAAF_CHAMBRE_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); u: (P,); p: (P, 59); out: (P, <shape>).
+// q, qd, qdd: (P, 5); u: (P,); p: (P, 65); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 5, 5)
 void flexaero_b4_schaaf_chambre_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b4_schaaf_chambre_hub_force(long P, const double *in_q, const doub
 void flexaero_b4_schaaf_chambre_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
 void flexaero_b4_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 59, 5, 5)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 61, 5, 5)
 void flexaero_b4_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 59, 5)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 61, 5)
 void flexaero_b4_schaaf_chambre_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 59, 5, 5)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 61, 5, 5)
 void flexaero_b4_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 59, 5, 5)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 61, 5, 5)
 void flexaero_b4_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 59, 5)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 61, 5)
 void flexaero_b4_schaaf_chambre_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -2,30 +2,30 @@
 // Model: hub + 4 hinged boom(s), gas-surface model "sentman" (MODEL.md).
 // Generator version: 0.1.0
 // SymPy version: 1.14.0
-// Input hash (sha256 of derive/ sources and N): 73e911fa5521b6d60999ad7be155c6e624dcd38f8932f73b31ae4bd127189bac
+// Input hash (sha256 of derive/ sources and N): 9d8e4a3c8a7f394cd0c6364bbc659596a059831ec168364eca6eed36356b2287
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
-//   forcing                   721
-//   jacobian_q               2639
-//   jacobian_qd              1770
+//   forcing                  1025
+//   jacobian_q               3569
+//   jacobian_qd              1779
 //   jacobian_u                  0
-//   boom_flow_angle           155
-//   boom_coefficients         403
-//   boom_force                444
-//   hub_force                  12
+//   boom_flow_angle           164
+//   boom_coefficients         412
+//   boom_force                453
+//   hub_force                  20
 //   body_positions             62
 //   mass_matrix_dq            650
 //   mass_matrix_dp           1427
-//   forcing_dp               4741
-//   jacobian_q_dp           22906
-//   jacobian_qd_dp          13706
+//   forcing_dp               7610
+//   jacobian_q_dp           33903
+//   jacobian_qd_dp          13777
 //   jacobian_u_dp               0
-//   total                   49907
+//   total                   65122
 #ifndef FLEXAERO_B4_SENTMAN_H
 #define FLEXAERO_B4_SENTMAN_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); u: (P,); p: (P, 58); out: (P, <shape>).
+// q, qd, qdd: (P, 5); u: (P,); p: (P, 64); out: (P, <shape>).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 5, 5)
 void flexaero_b4_sentman_mass_matrix(long P, const double *in_q, const double *in_p, double *out);
@@ -49,15 +49,15 @@ void flexaero_b4_sentman_hub_force(long P, const double *in_q, const double *in_
 void flexaero_b4_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
 void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 58, 5, 5)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 60, 5, 5)
 void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 58, 5)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 60, 5)
 void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 58, 5, 5)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 60, 5, 5)
 void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 58, 5, 5)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 60, 5, 5)
 void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 58, 5)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 60, 5)
 void flexaero_b4_sentman_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

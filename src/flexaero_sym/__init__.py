@@ -19,11 +19,13 @@ from .errors import (
     EdgeOnError,
     FlexaeroError,
     GenerationUnavailableError,
+    MissingExtraError,
     ModelNotFoundError,
     SimulationError,
     SweepStoreError,
     TrimError,
 )
+from .flight_pass import flight_pass
 from .linear import LinearModel
 from .models import Model, load_model, model_for
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
@@ -42,6 +44,7 @@ __all__ = [
     "FlexaeroError",
     "GenerationUnavailableError",
     "LinearModel",
+    "MissingExtraError",
     "Model",
     "ModelNotFoundError",
     "SensitivityResult",
@@ -53,6 +56,7 @@ __all__ = [
     "controllability",
     "default_config",
     "eigenvalue_sensitivities",
+    "flight_pass",
     "load_config",
     "load_dataset",
     "load_model",

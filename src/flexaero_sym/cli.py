@@ -49,8 +49,21 @@ def cmd_generate(args) -> int:
     return 0
 
 
+def _frozen_at(cfg, time, point):
+    """``--time``: the condition of a pass at T (held constant, ω̇_o = 0, for a trim point)."""
+    if cfg.orbit is None:
+        if time is not None:
+            raise CommandError("--time needs a configuration with an [orbit] section")
+        return cfg
+    if time is None:
+        raise CommandError("this configuration flies a pass ([orbit]): give --time T (s from perigee)")
+    if not np.isfinite(time):
+        raise CommandError(f"--time must be a finite number, got {time!r}")
+    return cfg.at_time(time, frozen=point == "trim")
+
+
 def cmd_linearize(args) -> int:
-    cfg = config_module.load_config(args.config)
+    cfg = _frozen_at(config_module.load_config(args.config), args.time, args.point)
     if cfg.batch_shape:
         raise CommandError("linearize takes one configuration (no array values); use `flexaero sweep`")
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
@@ -100,14 +113,19 @@ def cmd_simulate(args) -> int:
     cfg = config_module.load_config(args.config)
     if cfg.batch_shape:
         raise CommandError("simulate takes one configuration (no array values)")
-    if not (np.isfinite(args.t_end) and args.t_end > 0):
-        raise CommandError(f"--t-end must be a finite number > 0, got {args.t_end!r}")
+    if cfg.orbit is None and args.t_end is None:
+        raise CommandError("--t-end is required (without [orbit])")
+    t_start = cfg.orbit["window"][0] if cfg.orbit is not None else 0.0
+    t_end = cfg.orbit["window"][1] if args.t_end is None else args.t_end
+    if not (np.isfinite(t_end) and t_end > t_start):
+        raise CommandError(f"--t-end must be a finite number > {t_start:g}, got {t_end!r}")
     if args.samples < 2:
         raise CommandError(f"--samples must be >= 2, got {args.samples}")
     state_names = model_for(cfg, "numpy").state_names
-    x0 = _parse_x0(args.x0, state_names)
-    result = simulate(cfg, args.t_end, x0=x0, backend=args.backend,
-                      t_eval=np.linspace(0.0, args.t_end, args.samples))
+    # A pass starts from the frozen trim at the window start unless --x0 is given.
+    x0 = None if cfg.orbit is not None and args.x0 is None else _parse_x0(args.x0, state_names)
+    result = simulate(cfg, t_end, x0=x0, backend=args.backend,
+                      t_eval=np.linspace(t_start, t_end, args.samples))
     if args.csv:
         result.write_csv(args.csv)
     if args.plot:
@@ -116,13 +134,47 @@ def cmd_simulate(args) -> int:
         print(json.dumps(result.to_json()))
         return 0
     n_q = len(state_names) // 2
-    print(f"{cfg.n_booms}-boom configuration {cfg.source or ''}: simulated 0..{args.t_end:g} s "
+    print(f"{cfg.n_booms}-boom configuration {cfg.source or ''}: simulated {t_start:g}..{t_end:g} s "
           f"({result.nfev} right-hand sides, backend {result.backend})")
     print("final angles (deg):", ", ".join(
         f"{name}={v:.6f}" for name, v in zip(state_names[:n_q], np.degrees(result.theta[-1]))))
     print(f"energy {result.energy[0]:.9e} -> {result.energy[-1]:.9e} J, angular momentum "
           f"{result.angular_momentum[0]:.9e} -> {result.angular_momentum[-1]:.9e} kg m^2/s")
+    if result.jacobi_integral is not None:
+        print(f"Jacobi integral {result.jacobi_integral[0]:.9e} -> {result.jacobi_integral[-1]:.9e} J")
     for label, path in (("csv", args.csv), ("plot", args.plot)):
+        if path:
+            print(f"{label}: {path}")
+    return 0
+
+
+def cmd_pass(args) -> int:
+    from .flight_pass import flight_pass, pass_to_json, plot_pass
+
+    cfg = config_module.load_config(args.config)
+    if args.points < 2:
+        raise CommandError(f"--points must be >= 2, got {args.points}")
+    ds = flight_pass(cfg, points=args.points, backend=args.backend, controllability=args.controllability)
+    if args.out:
+        from .sweep import save_dataset
+
+        save_dataset(ds, args.out)
+    if args.plot:
+        plot_pass(ds, args.plot)
+    if args.json:
+        print(json.dumps(pass_to_json(ds)))
+        return 0
+    print(f"pass of {cfg.source or 'the configuration'}: {ds.sizes['t']} frozen times "
+          f"{ds['t'].values[0]:+g}..{ds['t'].values[-1]:+g} s from perigee")
+    print(f"{'t (s)':>8s} {'h (km)':>9s} {'q (Pa)':>10s} {'gamma (deg)':>11s} {'max Re(lambda)':>15s}  deflection (deg)")
+    step = max(1, ds.sizes["t"] // 12)
+    for k in range(0, ds.sizes["t"], step):
+        row = ds.isel(t=k)
+        print(f"{float(row['t']):8.1f} {float(row['altitude']):9.3f} {float(row['dynamic_pressure']):10.4g} "
+              f"{float(row['flight_path_angle']):11.5f} {float(row['max_real_eigenvalue']):15.6e}  "
+              + ", ".join(f"{v:.4f}" for v in row["static_deflection"].values))
+    print(ds.attrs["notes"])
+    for label, path in (("dataset", args.out), ("plot", args.plot)):
         if path:
             print(f"{label}: {path}")
     return 0
@@ -276,11 +328,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
     p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
+    p.add_argument("--time", type=float, default=None, metavar="T",
+                   help="with [orbit]: the flight condition at T s from perigee (frozen, omega_o_dot = 0, "
+                        "for --point trim)")
     p.set_defaults(func=cmd_linearize)
 
     p = sub.add_parser("simulate", help="integrate the nonlinear equations (with the linear response)")
     p.add_argument("config", help="TOML file or the name of a shipped configuration (paper_2boom, paper_4boom)")
-    p.add_argument("--t-end", type=float, required=True, metavar="T", help="final time, s")
+    p.add_argument("--t-end", type=float, default=None, metavar="T",
+                   help="final time, s (required without [orbit]; with [orbit]: s from perigee, "
+                        "default the end of orbit.window)")
     p.add_argument("--x0", default=None, metavar="X0",
                    help="initial state, comma-separated in state order (theta_b, theta_1..theta_N in deg, "
                         "then their rates in deg/s; default zeros); write --x0=-5,... for a leading minus")
@@ -292,6 +349,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print {t, theta_deg, theta_dot_deg_s, energy, angular_momentum}")
     p.add_argument("--backend", choices=("numpy", "c"), default="c")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("pass", help="frozen-time analysis of a perigee pass ([orbit]): condition, trim, modes")
+    p.add_argument("config", help="TOML file with [orbit] or a shipped configuration (paper_2boom_pass)")
+    p.add_argument("--points", type=int, default=241, metavar="N", help="times over orbit.window (default 241)")
+    p.add_argument("--plot", default=None, metavar="FILE", help="save the pass figure")
+    p.add_argument("--out", default=None, metavar="FILE.nc", help="save the dataset (.nc or .csv)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (lists over time)")
+    p.add_argument("--controllability", action="store_true", help="add the controllability measures")
+    p.add_argument("--backend", choices=("numpy", "c"), default="c")
+    p.set_defaults(func=cmd_pass)
 
     p = sub.add_parser("sweep", help="stability, deflection and controllability over a parameter grid")
     p.add_argument("config", help="TOML file or the name of a shipped configuration")

@@ -17,6 +17,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -166,3 +167,34 @@ class Orbit:
             true_anomaly=nu, true_anomaly_rate=nu_dot, true_anomaly_acceleration=-2 * r_dot * nu_dot / r,
             radial_rate=r_dot, gravity_gradient=mu / r**3,
         )
+
+    def condition(self, t: float) -> tuple[float, ...]:
+        """``(h, V, γ, ν̇, ν̈, μ/r³)`` at one time, in plain floats.
+
+        The same formulas as :meth:`at` with the :mod:`math` module: a simulation evaluates
+        the orbit at every right-hand side, where NumPy's per-call overhead on scalars would
+        cost more than the dynamics.
+
+        Examples
+        --------
+        >>> orbit = Orbit.from_altitudes(130.0, 2000.0)
+        >>> s = orbit.at(150.0)
+        >>> fast = orbit.condition(150.0)
+        >>> bool(np.allclose(fast, [s.altitude, s.speed, s.flight_path_angle, s.true_anomaly_rate,
+        ...                         s.true_anomaly_acceleration, s.gravity_gradient], rtol=1e-14, atol=0))
+        True
+        """
+        a, e, mu, p = self.semi_major_axis, self.eccentricity, self.mu, self.semi_latus_rectum
+        mean = self.mean_motion * t
+        E = mean + e * math.sin(mean)
+        for _ in range(_KEPLER_MAX_ITER):
+            step = (E - e * math.sin(E) - mean) / (1 - e * math.cos(E))
+            E -= step
+            if abs(step) <= 4 * 2.220446049250313e-16 * max(1.0, abs(E)):
+                break
+        r = a * (1 - e * math.cos(E))
+        nu = 2 * math.atan2(math.sqrt(1 + e) * math.sin(E / 2), math.sqrt(1 - e) * math.cos(E / 2))
+        nu_dot = math.sqrt(mu * p) / r**2
+        r_dot = math.sqrt(mu / p) * e * math.sin(nu)
+        return (r - EARTH_RADIUS, math.sqrt(mu * (2 / r - 1 / a)), math.atan2(e * math.sin(nu), 1 + e * math.cos(nu)),
+                nu_dot, -2 * r_dot * nu_dot / r, mu / r**3)

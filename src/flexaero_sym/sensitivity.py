@@ -1,4 +1,6 @@
-"""Eigenvalue sensitivities ∂λ/∂p for every configuration parameter (the paper's future work).
+"""Eigenvalue sensitivities ∂λ/∂p for every craft parameter (the paper's future work).
+
+The flight-condition inputs of a pass (``flight.*``) are not differentiated.
 
 From the generated ∂/∂p kernels (symbolic Jacobians of M, f and the linearization pieces)
 and first-order eigenvalue perturbation theory, ``dλ = wᴴ dA v / (wᴴ v)`` with right and
@@ -156,8 +158,13 @@ def eigenvalue_sensitivities(cfg, backend: str = "c") -> SensitivityResult:
     gaps = np.abs(eigenvalues[:, None] - eigenvalues[None, :])
     np.fill_diagonal(gaps, np.inf)
     repeated = gaps.min(axis=1) < 1e-9 * np.linalg.norm(A, 2)
+    # The ∂/∂p kernels cover the craft's parameters, not the flight condition of a pass
+    # (manifest "sensitivity_parameters"): map them by name.
+    differentiated = set(model.manifest["sensitivity_parameters"])
     units, values, paths, per_config_unit = [], [], [], []
     for row, value in zip(model.parameters, p):
+        if row["symbol"] not in differentiated:
+            continue
         degrees = row["config_unit"] == "deg" and row["unit"] == "rad"
         per_config_unit.append(np.pi / 180 if degrees else 1.0)
         values.append(np.degrees(value) if degrees else value)

@@ -25,6 +25,16 @@ Diagnostics, each by its own route:
   Without aerodynamics ``dH/dt = u`` (the wheel torque acts on the hub, its reaction on
   the wheel, whose spin is not a state).
 
+Flying a pass
+-------------
+With an ``[orbit]`` section the angles are relative to the orbital frame and the flight
+condition of PASS.md §3 changes along the pass: every right-hand side evaluates the orbit and
+the atmosphere at its own time (no interpolation), and the time axis is the time from
+perigee. For a circular orbit the **Jacobi integral**
+``h = ½ θ̇ᵀ M θ̇ − ½ ω_o² e_bᵀ M e_b + U_gg + ½ Σ k_n θ_n²`` is reported too (conserved in
+vacuum without dampers and wheel torque); ``U_gg`` is computed here from the body positions
+(:func:`gravity_gradient_potential`), not taken from the generated forcing.
+
 Examples
 --------
 >>> import flexaero_sym as fx
@@ -48,7 +58,7 @@ from .errors import SimulationError
 from .models import BackendUnavailableError, model_for
 
 __all__ = ["LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
-           "energies", "simulate"]
+           "energies", "gravity_gradient_potential", "simulate"]
 
 # First-derivative central stencil of order 8 (offsets -4..4) and its step.
 _STENCIL_OFFSETS = np.arange(-4, 5)
@@ -121,6 +131,7 @@ class SimulationResult:
     backend: str = "c"
     nfev: int = 0
     info: dict = field(default_factory=dict)
+    jacobi_integral: np.ndarray | None = None
 
     @property
     def x(self) -> np.ndarray:
@@ -134,7 +145,8 @@ class SimulationResult:
         -------
         dict
             Exactly ``t`` (s), ``theta_deg`` (T lists of N+1), ``theta_dot_deg_s`` (T lists
-            of N+1), ``energy`` (J) and ``angular_momentum`` (kg m²/s).
+            of N+1), ``energy`` (J) and ``angular_momentum`` (kg m²/s); plus
+            ``jacobi_integral`` (J) for a pass on a circular orbit.
 
         Examples
         --------
@@ -143,13 +155,16 @@ class SimulationResult:
         >>> sorted(res.to_json()), len(res.to_json()["theta_deg"][0])
         (['angular_momentum', 'energy', 't', 'theta_deg', 'theta_dot_deg_s'], 3)
         """
-        return {
+        out = {
             "t": self.t.tolist(),
             "theta_deg": np.degrees(self.theta).tolist(),
             "theta_dot_deg_s": np.degrees(self.theta_dot).tolist(),
             "energy": self.energy.tolist(),
             "angular_momentum": self.angular_momentum.tolist(),
         }
+        if self.jacobi_integral is not None:
+            out["jacobi_integral"] = self.jacobi_integral.tolist()
+        return out
 
     def csv_columns(self) -> tuple[list[str], np.ndarray]:
         """Header and (T, columns) table of :meth:`write_csv`.
@@ -328,6 +343,74 @@ def angular_momentum(model, p, theta, theta_dot):
     return orbital + spin
 
 
+def gravity_gradient_potential(model, p, theta):
+    """``U_gg = −(μ/2r³) Σ_i (3 ê_Rᵀ S_i ê_R − tr S_i)`` of PASS.md §3 from the body positions.
+
+    ``S_i`` are the second moments about the system centre of mass in the orbital frame
+    (``ê_R = +z``): point masses at ``body_positions`` relative to their mass centre, plus
+    ``J_n t̂ t̂ᵀ`` for each boom (``t̂`` at ``θ_b + θ_on + θ_n``) and the hub's
+    ``rot diag(δ/2, −δ/2) rotᵀ`` with ``δ = I_zz − I_xx``; constant (isotropic, out-of-plane)
+    parts are dropped. An independent route to the generated ``Q_gg = −∂U_gg/∂θ``.
+
+    Parameters
+    ----------
+    model : flexaero_sym.models.Model
+    p : array_like, shape (..., n_params)
+    theta : array_like, shape (..., N+1)
+
+    Returns
+    -------
+    ndarray, shape (...), J
+    """
+    p = np.asarray(p, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    names = model.parameter_names
+    positions = model.body_positions(theta, p)  # (..., N+1, 2), hub first
+    masses = np.concatenate([p[..., [names.index("m_b")]], p[..., _parameter_columns(model, "m")]], axis=-1)
+    masses = np.broadcast_to(masses, positions.shape[:-1])
+    centre = np.sum(masses[..., None] * positions, axis=-2, keepdims=True) / masses.sum(axis=-1)[..., None, None]
+    rel = positions - centre
+    vertical = np.sum(masses * (2 * rel[..., 1] ** 2 - rel[..., 0] ** 2), axis=-1)
+    phi = theta[..., :1] + p[..., [names.index(f"theta_o{i + 1}") for i in range(model.n_booms)]] + theta[..., 1:]
+    vertical = vertical + np.sum(p[..., _parameter_columns(model, "J")] * (2 * np.sin(phi) ** 2 - np.cos(phi) ** 2),
+                                 axis=-1)
+    delta = p[..., names.index("I_zzb")] - p[..., names.index("I_xxb")]
+    vertical = vertical - 1.5 * delta * np.cos(2 * theta[..., 0])
+    return -0.5 * p[..., names.index("mu_r3")] * vertical
+
+
+class _PassCondition:
+    """``p(t)`` along a pass: the craft's parameters with the flight condition at time t."""
+
+    COLUMNS = ("rho", "V_o", "c", "gamma", "omega_o", "omega_o_dot", "mu_r3")
+
+    def __init__(self, model, cfg):
+        from .orbit import Orbit
+
+        self.base = model.parameter_array(cfg.at_time(cfg.orbit["window"][0]))
+        self.columns = [model.parameter_names.index(name) for name in self.COLUMNS]
+        self.orbit = Orbit.from_altitudes(cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"])
+        self.atmosphere = cfg.atmosphere
+        self.gravity = 1.0 if cfg.orbit["gravity_gradient"] else 0.0
+
+    def __call__(self, t):
+        from .atmosphere import evaluate
+
+        if np.ndim(t) == 0:  # one right-hand side: plain floats (see Orbit.condition)
+            altitude, speed, gamma, nu_dot, nu_ddot, mu_r3 = self.orbit.condition(float(t))
+            density, thermal = evaluate(self.atmosphere, altitude)
+            p = self.base.copy()
+            p[self.columns] = (density, speed, thermal, gamma, -nu_dot, -nu_ddot, self.gravity * mu_r3)
+            return p
+        s = self.orbit.at(t)
+        density, thermal = evaluate(self.atmosphere, s.altitude)
+        p = np.array(np.broadcast_to(self.base, np.shape(t) + self.base.shape))
+        p[..., self.columns] = np.stack(
+            [density, s.speed, thermal, s.flight_path_angle, -s.true_anomaly_rate,
+             -s.true_anomaly_acceleration, self.gravity * s.gravity_gradient], axis=-1)
+        return p
+
+
 # ----------------------------------------------------------------------------- validation
 
 
@@ -354,7 +437,7 @@ def _check_x0(x0, n_states, state_names):
     return x
 
 
-def _check_t_eval(t_eval, t_end):
+def _check_t_eval(t_eval, t_end, t_start=0.0):
     if t_eval is None:
         return None
     t = np.array(t_eval, dtype=float)
@@ -362,8 +445,8 @@ def _check_t_eval(t_eval, t_end):
         raise ValueError(f"t_eval must be a non-empty 1-D sequence of times, got shape {t.shape}")
     if not np.isfinite(t).all():
         raise ValueError("t_eval must contain finite times only")
-    if t[0] < 0 or t[-1] > t_end or np.any(np.diff(t) < 0):
-        raise ValueError(f"t_eval must be non-decreasing times within [0, t_end={t_end:g}]")
+    if t[0] < t_start or t[-1] > t_end or np.any(np.diff(t) < 0):
+        raise ValueError(f"t_eval must be non-decreasing times within [{t_start:g}, t_end={t_end:g}]")
     return t
 
 
@@ -430,10 +513,10 @@ def _linear_response(lin, x0, t, torque, rtol, atol, method):
 # ----------------------------------------------------------------------------- simulate
 
 
-def _check_progress(progress, t_end, max_nfev, model, p):
+def _check_progress(progress, t_end, max_nfev, model, p, t_start=0.0):
     """Stop an integration that would need more than ``max_nfev`` right-hand sides."""
     calls, t = progress["calls"], progress["t"]
-    projected = calls * t_end / t if t > 0 else np.inf
+    projected = calls * (t_end - t_start) / (t - t_start) if t > t_start else np.inf
     if calls < max_nfev and projected <= max_nfev:
         return
     n_q = model.n_q
@@ -455,7 +538,7 @@ def _check_progress(progress, t_end, max_nfev, model, p):
         f"of t_end = {t_end:g} s (projected {projected:.3g} > max_nfev = {max_nfev}); {cause}")
 
 
-def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="c", t_eval=None,
+def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="c", t_eval=None,
              method="DOP853", linear_point="neutral", max_nfev=20_000_000) -> SimulationResult:
     """Integrate the nonlinear equations of motion of one configuration.
 
@@ -463,11 +546,15 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
     ----------
     cfg : flexaero_sym.config.Config
         One configuration (no array values).
+        With an ``[orbit]`` section: the pass (see the module notes).
     t_end : float
-        Final time, s (> 0); the integration starts at t = 0.
+        Final time, s (> 0); the integration starts at t = 0. For a pass: the final time
+        from perigee (default the end of ``orbit.window``); the integration starts at the
+        start of the window.
     x0 : array_like, shape (2N+2,), optional
         Initial state ``[θ_b, θ_1..θ_N, θ̇_b, θ̇_1..θ̇_N]`` in rad and rad/s (default zeros:
-        the neutral, unloaded configuration at rest).
+        the neutral, unloaded configuration at rest; for a pass: the frozen trim at the
+        start of the window, at rest relative to the orbital frame).
     torque : callable or float, optional
         Wheel torque ``u = torque(t, x)`` (N m) on the hub, or a constant; default 0.
     rtol, atol : float, optional
@@ -481,7 +568,8 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
         A :func:`scipy.integrate.solve_ivp` method (default ``"DOP853"``, explicit 8th order).
     linear_point : {"neutral", "trim", None}, optional
         Operating point of the linear model whose response is returned in ``linear`` for
-        comparison (``None``: skip it).
+        comparison (``None``: skip it). Not used for a pass: one time-invariant model does
+        not describe it (see :func:`flexaero_sym.flight_pass`).
     max_nfev : int, optional
         Budget of right-hand-side evaluations. Every 10 000 evaluations the total needed
         is projected from the progress so far; beyond the budget the run stops with
@@ -527,13 +615,23 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
         raise ValueError(
             f"simulate takes one configuration, but this one is batched with shape {cfg.batch_shape} "
             "(array values); simulate its points one at a time")
-    t_end = _check_positive_finite(t_end, "t_end")
+    flying = cfg.orbit is not None
+    t_start = cfg.orbit["window"][0] if flying else 0.0
+    if flying and t_end is None:
+        t_end = cfg.orbit["window"][1]
+    if flying:
+        if isinstance(t_end, bool) or not isinstance(t_end, numbers.Real) or not t_end > t_start:
+            raise ValueError(f"t_end must be a time from perigee after the window start {t_start:g} s, "
+                             f"got {t_end!r}")
+        t_end = float(t_end)
+    else:
+        t_end = _check_positive_finite(t_end, "t_end")
     rtol = _check_positive_finite(rtol, "rtol")
     atol = _check_positive_finite(atol, "atol")
     if linear_point not in ("neutral", "trim", None):
         raise ValueError(f"linear_point must be 'neutral', 'trim' or None, got {linear_point!r}")
     torque = _torque_function(torque)
-    t_eval = _check_t_eval(t_eval, t_end)
+    t_eval = _check_t_eval(t_eval, t_end, t_start)
     if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) or max_nfev < 1:
         raise ValueError(f"max_nfev must be an integer >= 1, got {max_nfev!r}")
     try:
@@ -546,32 +644,49 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
         model = model_for(cfg, "numpy")
     n_q = model.n_q
     state_names = model.state_names
-    x0 = _check_x0(x0, 2 * n_q, state_names)
-    p = model.parameter_array(cfg)
+    if flying:
+        condition = _PassCondition(model, cfg)
+        if x0 is None:
+            x0 = model.linearize(cfg.at_time(t_start, frozen=True), point="trim").x_op
+    else:
+        p_fixed = model.parameter_array(cfg)
 
-    progress = {"calls": 0, "t": 0.0, "x": x0}
+        def condition(t):
+            return p_fixed
+    x0 = _check_x0(x0, 2 * n_q, state_names)
+
+    progress = {"calls": 0, "t": t_start, "x": x0}
 
     def rhs(t, x):
         q, qd = x[:n_q], x[n_q:]
         u = _evaluate_torque(torque, t, x)
+        p = condition(t)
         progress["calls"] += 1
         if t > progress["t"]:
             progress["t"], progress["x"] = t, x
         if progress["calls"] % _PROGRESS_CHECK == 0:
-            _check_progress(progress, t_end, max_nfev, model, p)
+            _check_progress(progress, t_end, max_nfev, model, p, t_start)
         return np.concatenate([qd, model.accelerations(q, qd, u, p)])
 
-    sol = scipy.integrate.solve_ivp(rhs, (0.0, t_end), x0, method=method, t_eval=t_eval,
+    sol = scipy.integrate.solve_ivp(rhs, (t_start, t_end), x0, method=method, t_eval=t_eval,
                                     rtol=rtol, atol=atol)
     if sol.status < 0:
         raise SimulationError(f"the integration failed at t = {sol.t[-1]:g} s: {sol.message}")
     t = sol.t
     theta, theta_dot = sol.y[:n_q].T, sol.y[n_q:].T
+    p = condition(t) if flying else p_fixed
     kinetic, spring = energies(model, p, theta, theta_dot)
     momentum = angular_momentum(model, p, theta, theta_dot)
 
+    jacobi = None
+    if flying and cfg.orbit["perigee_altitude"] == cfg.orbit["apogee_altitude"]:
+        # Circular orbit: ω_o constant, so the Jacobi integral exists (PASS.md §5).
+        omega = p[..., model.parameter_names.index("omega_o")]
+        hub_inertia = model.mass_matrix(theta, p)[..., 0, 0]
+        jacobi = kinetic - 0.5 * omega**2 * hub_inertia + gravity_gradient_potential(model, p, theta) + spring
+
     linear = None
-    if linear_point is not None:
+    if linear_point is not None and not flying:
         try:
             lin = model.linearize(cfg, point=linear_point)
         except (EdgeOnError, TrimError) as exc:
@@ -584,4 +699,5 @@ def simulate(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, backend="
         spring_energy=spring, angular_momentum=momentum, linear=linear, state_names=state_names,
         backend=model.backend, nfev=int(sol.nfev),
         info={"method": method, "rtol": rtol, "atol": atol, "message": sol.message,
-              "linear_point": linear_point})
+              "linear_point": None if flying else linear_point, "pass": flying},
+        jacobi_integral=jacobi)
