@@ -64,7 +64,10 @@ def test_cli_json_and_plot(tmp_path, capsys):
     assert main(["sensitivity", "paper_2boom", "--json", "--plot", str(plot)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report) == {"eigenvalue", "eigenvalue_index", "repeated", "parameters"}
-    assert len(report["parameters"]) == 12 + 11 * 2
+    # 12 globals + the hub's two second moments + 11 per boom; the flight condition (flight.*) is not
+    # differentiated
+    assert len(report["parameters"]) == 12 + 2 + 11 * 2
+    assert not any(r["path"].startswith("flight.") for r in report["parameters"])
     scaled = [abs(r["scaled_real"]) for r in report["parameters"]]
     assert scaled == sorted(scaled, reverse=True)
     assert plot.stat().st_size > 5_000

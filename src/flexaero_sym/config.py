@@ -1018,8 +1018,8 @@ def shipped_configs() -> dict[str, Path]:
 
     Examples
     --------
-    >>> sorted(shipped_configs())[:2]
-    ['paper_2boom', 'paper_4boom']
+    >>> sorted(shipped_configs())[:3]
+    ['paper_2boom', 'paper_2boom_pass', 'paper_4boom']
     >>> shipped_configs()["paper_2boom"].name
     'paper_2boom.toml'
     """
