@@ -40,6 +40,34 @@ def kane(request):
     return build_kane(request.param)
 
 
+# The generated parameter vector has, after the 12 MODEL.md globals, the hub's second moments
+# I_xxb, I_zzb and the flight condition gamma, omega_o, omega_o_dot, mu_r3 of a pass (PASS.md §3).
+# The reference is MODEL.md's inertial model: those enter as zero orbit terms (the second moments
+# only matter through gravity gradient, mu_r3 = 0), which must give exactly MODEL.md's equations.
+N_ORBIT_INPUTS = 6
+
+
+def with_zero_orbit(p):
+    """The reference's parameter vector (first axis) in the generated layout, orbit terms zero."""
+    p = np.asarray(p, dtype=float)
+    extra = np.zeros((N_ORBIT_INPUTS,) + p.shape[1:])
+    extra[:2] = p[4] / 2  # I_xxb = I_zzb = J_b / 2, the configuration default
+    return np.concatenate([p[:12], extra, p[12:]])
+
+
+class _ZeroOrbitModule:
+    """A generated module whose kernels take the reference's parameter vector (last argument)."""
+
+    def __init__(self, module):
+        self._module = module
+
+    def __getattr__(self, name):
+        attr = getattr(self._module, name)
+        if not callable(attr):
+            return attr
+        return lambda *args: attr(*args[:-1], with_zero_orbit(args[-1]))
+
+
 def load_generated(n_booms: int):
     path = ROOT / "generated" / f"booms_{n_booms}" / "__init__.py"
     if not path.is_file():
@@ -48,7 +76,7 @@ def load_generated(n_booms: int):
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return mod
+    return _ZeroOrbitModule(mod)
 
 
 def random_parameters(rng: np.random.Generator, n_booms: int) -> np.ndarray:
@@ -267,7 +295,7 @@ def test_generated_matches_kane(kane):
     N = kane.n_booms
     gen = load_generated(N)
     assert gen.N_BOOMS == N and gen.N_Q == N + 1
-    assert gen.N_PARAMS == 12 + 11 * N
+    assert gen.N_PARAMS == 12 + N_ORBIT_INPUTS + 11 * N
 
     worst = {"M": 0.0, "f": 0.0, "acc": 0.0}
     failures = []
