@@ -163,3 +163,12 @@ def test_pass_configuration_defaults_and_round_trip():
                                                             "orbit_acceleration", "gravity_gradient"))
     swept = plain.with_values({"flight.orbit_rate": np.array([0.0, -1e-3])})
     assert swept.batch_shape == (2,) and fx.load_config(swept.to_dict()) == swept
+
+
+def test_docstring_examples():
+    import doctest
+
+    from flexaero_sym import atmosphere as module
+
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

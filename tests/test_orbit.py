@@ -121,3 +121,12 @@ def test_scalar_condition_equals_the_vectorized_orbit():
 def test_invalid_orbit():
     with pytest.raises(FlexaeroError, match="perigee radius <= apogee"):
         Orbit(7e6, 6.9e6)
+
+
+def test_docstring_examples():
+    import doctest
+
+    from flexaero_sym import orbit as module
+
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

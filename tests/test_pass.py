@@ -276,3 +276,14 @@ def test_cli_simulate_pass(capsys):
     # starts from the frozen trim at the window start
     start = fx.load_model(2).linearize(fx.load_config(PASS).at_time(-600.0, frozen=True), point="trim")
     np.testing.assert_allclose(np.radians(report["theta_deg"][0]), start.x_op[:3], rtol=0, atol=1e-15)
+
+
+def test_docstring_examples():
+    import doctest
+
+    import importlib
+
+    module = importlib.import_module("flexaero_sym.flight_pass")  # the package exports the function
+
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

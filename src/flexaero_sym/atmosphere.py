@@ -36,7 +36,7 @@ def thermal_speed(temperature, molar_mass):
     Examples
     --------
     >>> round(float(thermal_speed(288.15, 0.0289644)), 3)
-    459.448
+    458.949
     """
     return np.sqrt(8 * GAS_CONSTANT * np.asarray(temperature) / (np.pi * np.asarray(molar_mass)))
 

@@ -83,7 +83,7 @@ class Orbit:
     --------
     >>> orbit = Orbit.from_altitudes(400.0, 400.0)
     >>> orbit.eccentricity, round(orbit.period / 60, 3)
-    (0.0, 92.558)
+    (0.0, 92.56)
     """
 
     perigee_radius: float
