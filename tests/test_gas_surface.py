@@ -486,7 +486,7 @@ def test_paper_model_unchanged_without_or_with_explicit_table():
     assert dict(absent.gas_surface) == dict(explicit.gas_surface) == {"model": "paper"}
     model = fx.model_for(absent)
     assert fx.model_for(explicit) is model and model.directory.name == "booms_2"
-    assert len(model.parameters) == 12 + 11 * 2
+    assert len(model.parameters) == 18 + 11 * 2  # 12 + hub second moments + flight condition (PASS.md)
     np.testing.assert_array_equal(model.parameter_array(absent), model.parameter_array(explicit))
     a, b = model.linearize(absent), model.linearize(explicit)
     np.testing.assert_array_equal(a.A, b.A)
@@ -541,7 +541,7 @@ def test_linearize_nominal_with_exact_models(gas, backend, n_booms, request):
     model = get_model(backend, n_booms, gas, request)
     values = GAS_SETS[gas][0]
     cfg = config(gas, values, n_booms=n_booms)
-    n_paper = 12 + 11 * n_booms
+    n_paper = 18 + 11 * n_booms
     assert model.manifest["gas_surface"] == gas
     assert model.parameter_names[:n_paper] == fx.load_model(n_booms).parameter_names
     assert model.parameter_names[n_paper:] == GAS_SYMBOLS[gas]

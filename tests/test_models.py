@@ -173,7 +173,10 @@ def test_manifest_parameters_follow_contract(n_booms):
     glob = [("rho", "atmosphere.density"), ("V_o", "atmosphere.speed"), ("c", "atmosphere.thermal_speed"),
             ("m_b", "body.mass"), ("J_b", "body.inertia"), ("S_b", "body.area"), ("C_Dob", "body.cd0"),
             ("C_Lob", "body.cl0"), ("C_Dab", "body.cd_alpha"), ("C_Lab", "body.cl_alpha"),
-            ("x_acb", "body.aero_center[0]"), ("z_acb", "body.aero_center[1]")]
+            ("x_acb", "body.aero_center[0]"), ("z_acb", "body.aero_center[1]"),
+            ("I_xxb", "body.inertia_xx"), ("I_zzb", "body.inertia_zz"),
+            ("gamma", "flight.flight_path_angle"), ("omega_o", "flight.orbit_rate"),
+            ("omega_o_dot", "flight.orbit_acceleration"), ("mu_r3", "flight.gravity_gradient")]
     per_boom = [("m_{k}", "mass"), ("J_{k}", "inertia"), ("L_{k}", "length"), ("S_{k}", "area"),
                 ("k_{k}", "stiffness"), ("b_{k}", "damping"), ("x_b{k}", "hinge[0]"), ("z_b{k}", "hinge[1]"),
                 ("epsilon_{k}", "rebound"), ("xi_{k}", "specular_fraction"), ("theta_o{k}", "neutral_angle")]
@@ -187,14 +190,15 @@ def test_manifest_parameters_follow_contract(n_booms):
         assert (r["unit"], r["config_unit"]) == (("rad", "deg") if angle else (r["unit"], r["unit"]))
     module = load_generated_module(n_booms)
     assert module.PARAMETERS == tuple(s for s, _ in expected)
-    assert (module.N_BOOMS, module.N_Q, module.N_PARAMS) == (n_booms, n_booms + 1, 12 + 11 * n_booms)
+    assert (module.N_BOOMS, module.N_Q, module.N_PARAMS) == (n_booms, n_booms + 1, 18 + 11 * n_booms)
     assert len(module.STATE_NAMES) == 2 * n_booms + 2
     # packing: config values land where the contract says, angles in radians
     cfg = random_config(np.random.default_rng(400 + n_booms), n_booms)
     p = fx.load_model(n_booms).parameter_array(cfg)
     assert p[0] == cfg.atmosphere["density"] and p[11] == cfg.body["aero_center"][1]
+    assert p[12] == p[13] == cfg.body["inertia"] / 2 and np.all(p[14:18] == 0.0)  # no orbit: MODEL.md
     for i, boom in enumerate(cfg.booms):
-        base = 12 + 11 * i
+        base = 18 + 11 * i
         assert p[base + 4] == boom["stiffness"] and p[base + 6] == boom["hinge"][0]
         assert p[base + 10] == pytest.approx(np.radians(boom["neutral_angle"]), rel=1e-15)
 
