@@ -248,10 +248,12 @@ def frozen_time_notes(ds) -> str:
     ]
     untrimmed = ~ds["trimmed"].values
     if untrimmed.any():
+        where = ", ".join(f"{x:+.0f}" for x in t[untrimmed]) if untrimmed.sum() <= 6 else \
+            f"{t[untrimmed].min():+.0f} .. {t[untrimmed].max():+.0f}"
         lines.append(
-            f"No frozen trim at {int(untrimmed.sum())} of {t.size} times ({t[untrimmed].min():+.0f} s .. "
-            f"{t[untrimmed].max():+.0f} s): the pitch stiffness of the frozen condition passes through zero "
-            "there (NaN results).")
+            f"No frozen trim at {int(untrimmed.sum())} of {t.size} times (t = {where} s): the hub's pitch "
+            "stiffness (aerodynamic weathercock against gravity gradient) passes through zero there "
+            "(NaN results).")
     bad = ratio > FROZEN_LIMIT
     if bad.any():
         lines.append(
