@@ -251,8 +251,13 @@ def test_cli_pass_json_and_plot(tmp_path, capsys):
     assert len(report["t"]) == 7 and len(report["static_deflection_deg"][0]) == 3
     assert report == json.loads(json.dumps(pass_to_json(fx.flight_pass(fx.load_config(PASS), points=7))))
     assert plot.stat().st_size > 10_000
-    assert cli.main(["pass", PASS, "--points", "5"]) == 0
+    out = tmp_path / "pass.nc"
+    assert cli.main(["pass", PASS, "--points", "5", "--out", str(out)]) == 0
     assert "Frozen-time validity" in capsys.readouterr().out
+    saved = fx.load_dataset(out)
+    fresh = fx.flight_pass(fx.load_config(PASS), points=5)
+    np.testing.assert_array_equal(saved["eigenvalues"].values, fresh["eigenvalues"].values)
+    assert saved.attrs["notes"] == fresh.attrs["notes"]
     assert cli.main(["pass", "paper_2boom"]) == 2
 
 

@@ -164,7 +164,8 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str =
         coords={"t": ("t", t, {"units": "s", "description": "time from perigee passage"}),
                 "state": list(model.state_names[:n_q]), "mode": np.arange(eig.shape[-1])},
         attrs={"source": cfg.source or "", "atmosphere_model": cfg.atmosphere["model"],
-               "state_names": list(model.state_names), "backend": model.backend,
+               # a string, not a list: NetCDF attributes hold no list of strings
+               "state_names": ",".join(model.state_names), "backend": model.backend,
                "perigee_altitude_km": cfg.orbit["perigee_altitude"],
                "apogee_altitude_km": cfg.orbit["apogee_altitude"],
                "caveat": "free stream = orbital speed; Earth-co-rotating atmosphere and winds not modelled"},
@@ -287,7 +288,7 @@ def pass_to_json(ds) -> dict:
         "dynamic_pressure": ds["dynamic_pressure"].values.tolist(),
         "max_real_eigenvalue": ds["max_real_eigenvalue"].values.tolist(),
         "static_deflection_deg": ds["static_deflection"].values.tolist(),
-        "state_names": list(ds.attrs["state_names"]),
+        "state_names": ds.attrs["state_names"].split(","),
     }
 
 
