@@ -68,6 +68,9 @@ def test_table_through_the_configuration_and_its_errors(tmp_path):
                                rtol=1e-13)
     with pytest.raises(fx.FlexaeroError, match="outside the atmosphere table"):
         evaluate(cfg.atmosphere, 450e3)
+    with pytest.raises(fx.ConfigError, match="no such file") as err:
+        fx.load_config(pass_dict(model="table", file=str(tmp_path / "missing.csv")))
+    assert err.value.key == "atmosphere.file"
     bad = tmp_path / "bad.csv"
     bad.write_text("altitude_km,density\n100,1e-7\n200,1e-9\n")
     with pytest.raises(fx.ConfigError) as err:

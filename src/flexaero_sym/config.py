@@ -328,6 +328,9 @@ def _atmosphere(raw: Mapping) -> dict:
         _fail("atmosphere.model", None, f"unknown atmosphere model; known models: {known}", model,
               typed=not isinstance(model, str))
     out = _simple_table(raw, "atmosphere", ATMOSPHERE_MODELS[model], table=table)
+    if model == "table" and not Path(out["file"]).is_file():
+        raise ConfigError(f"atmosphere.file: no such file {out['file']!r} (a CSV: altitude_km, density, "
+                          "temperature_K, mean_molar_mass_kg_per_mol)", "atmosphere.file")
     if model != "constant":
         out = {"model": model, **out}
     return out
