@@ -10,7 +10,6 @@ import pytest
 import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym.flight_pass import pass_to_json
-from flexaero_sym.linear import assemble
 from flexaero_sym.simulate import gravity_gradient_potential
 
 PASS = "paper_2boom_pass"
@@ -285,7 +284,6 @@ def test_cli_simulate_pass(capsys):
 
 def test_docstring_examples():
     import doctest
-
     import importlib
 
     module = importlib.import_module("flexaero_sym.flight_pass")  # the package exports the function

@@ -236,17 +236,20 @@ def frozen_time_notes(ds) -> str:
     ratio = ds["frozen_ratio"].values
     rate = ds["condition_rate"].values
     slowest = ds["slowest_mode_rate"].values
-    k = int(np.nanargmax(np.where(np.isfinite(ratio), ratio, np.nan)))
     peak = float(ds["dynamic_pressure"].max())
     lines = [
-        "Frozen-time validity (PASS.md §4): the flight condition changes with the time constant "
-        "1/|d ln q̄/dt|; a frozen-time eigenvalue describes the motion only where that is long "
-        "compared with the mode's own time 1/|λ|.",
-        f"Dynamic pressure peaks at {peak:.4g} Pa; its shortest time constant on the grid is "
-        f"{1 / rate.max():.4g} s (at t = {t[int(np.argmax(rate))]:+.0f} s).",
-        f"Slowest mode: |λ| = {slowest[k]:.4g} 1/s (time {1 / slowest[k]:.4g} s) at t = {t[k]:+.0f} s, "
-        f"where |d ln q̄/dt| / |λ|_min = {ratio[k]:.3g}.",
+        ("Frozen-time validity (PASS.md §4): the flight condition changes with the time constant "
+         "1/|d ln q̄/dt|; a frozen-time eigenvalue describes the motion only where that is long "
+         "compared with the mode's own time 1/|λ|."),
+        (f"Dynamic pressure peaks at {peak:.4g} Pa; its shortest time constant on the grid is "
+         f"{1 / rate.max():.4g} s (at t = {t[int(np.argmax(rate))]:+.0f} s)." if rate.max() > 0 else
+         f"Dynamic pressure {peak:.4g} Pa; one time only, no rate of change."),
     ]
+    finite = np.isfinite(ratio)
+    if finite.any():
+        k = int(np.flatnonzero(finite)[np.argmax(ratio[finite])])
+        lines.append(f"Slowest mode: |λ| = {slowest[k]:.4g} 1/s (time {1 / slowest[k]:.4g} s) at t = {t[k]:+.0f} s, "
+                     f"where |d ln q̄/dt| / |λ|_min = {ratio[k]:.3g}.")
     untrimmed = ~ds["trimmed"].values
     if untrimmed.any():
         where = ", ".join(f"{x:+.0f}" for x in t[untrimmed]) if untrimmed.sum() <= 6 else \
