@@ -577,6 +577,15 @@ class Config:
         parameters.  Default ``{"model": "paper"}``.
     source : str or None, optional
         Where the configuration came from (file path), ``None`` for a mapping.
+    orbit : Mapping or None, optional
+        ``perigee_altitude``, ``apogee_altitude`` (km), ``window`` (s around perigee, default
+        ``(-600, 600)``), ``gravity_gradient`` (default true): a perigee pass (PASS.md); then
+        ``atmosphere`` has a ``model`` (``exponential``, ``table`` or ``msis``) instead of
+        fixed values and :meth:`at_time` gives the flight condition.
+    flight : Mapping or None, optional
+        The frozen flight condition of PASS.md §3 (``flight_path_angle`` rad,
+        ``orbit_rate`` rad/s, ``orbit_acceleration`` rad/s², ``gravity_gradient`` μ/r³ 1/s²);
+        absent = all 0, MODEL.md's inertial frame. Not allowed together with ``orbit``.
 
     Attributes
     ----------
