@@ -112,7 +112,7 @@ def test_msis_without_pymsis_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "pymsis", None)
     cfg = fx.load_config(pass_dict(model="msis", date="2002-08-01", latitude=0.0, longitude=0.0, f107=150.0,
                                    f107a=150.0, ap=4.0))
-    with pytest.raises(fx.MissingExtraError, match=r"extra 'msis'.*flexaero-sym\[msis\]"):
+    with pytest.raises(fx.OptionalDependencyError, match=r"extra 'msis'.*flexaero-sym\[msis\]"):
         cfg.at_time(0.0)
 
 

@@ -12,6 +12,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -20,12 +21,14 @@ import xarray as xr
 distributed = pytest.importorskip("distributed")
 pytest.importorskip("zarr")
 
-import flexaero_sym as fx  # noqa: E402
-from flexaero_sym import cli  # noqa: E402
-from flexaero_sym import executors  # noqa: E402
-from flexaero_sym import models as models_module  # noqa: E402
+from conftest import subprocess_env  # noqa: E402
 
-from conftest import ROOT, subprocess_env  # noqa: E402
+import flexaero_sym as fx  # noqa: E402
+from flexaero_sym import (
+    cli,  # noqa: E402
+    executors,  # noqa: E402
+)
+from flexaero_sym import models as models_module  # noqa: E402
 
 # Three dimensions with edge-on neutral angles (0 and 180 deg): 90 points, 13 chunks of 7.
 GRID = {
@@ -34,6 +37,7 @@ GRID = {
     "booms[1].stiffness": np.array([2.0, 4.0, 7.5]),
 }
 CHUNK = 7
+EVERY_MEASURE = ("stability", "deflection", "controllability")  # the default leaves controllability out
 N_CHUNKS = -(-90 // CHUNK)
 
 
@@ -57,7 +61,7 @@ def base2():
 @pytest.fixture(scope="module")
 def reference(base2):
     """The in-process sweep every executor must reproduce exactly."""
-    return fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False)
+    return fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False)
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +81,7 @@ def client(cluster):
 @pytest.fixture
 def two_workers(client):
     """Every test starts with both workers up (the kill test restarts one)."""
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2)
     return client
 
 
@@ -105,7 +109,7 @@ def test_dask_identical_to_in_process(base2, reference, two_workers, c_cache):
     libraries = sorted((c_cache / "flexaero-sym" / "c").glob("*/*.so"))
     mtimes = [p.stat().st_mtime_ns for p in libraries]
     seen = []
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="dask", scheduler=two_workers,
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="dask", scheduler=two_workers,
                   callback=recorder(seen))
     xr.testing.assert_identical(ds, reference)  # values, coordinates and attributes, exactly
     assert sorted(seen) == list(range(N_CHUNKS))
@@ -120,29 +124,28 @@ def test_dask_identical_to_in_process(base2, reference, two_workers, c_cache):
 
 def test_dask_by_address_into_store(base2, reference, two_workers, cluster, tmp_path):
     out = tmp_path / "sweep.zarr"
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="dask",
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="dask",
                   scheduler=cluster.scheduler_address, out=out)
     xr.testing.assert_identical(ds, reference)
     xr.testing.assert_identical(fx.load_dataset(out), reference)
     import zarr
 
     group = zarr.open_group(str(out), mode="r")
-    assert bool(np.all(group["completed"][:])) and group["completed"].shape == (N_CHUNKS,)
-    assert int(np.sum(group["chunk_n_edge_on"][:])) == reference.attrs["n_edge_on"] == 36
-    assert group.attrs["flexaero_store"] == executors.STORE_FORMAT
-    # the flat point axis: C order over the grid
-    flat = np.asarray(group["max_real_eigenvalue"][:])
-    np.testing.assert_array_equal(flat, reference.max_real_eigenvalue.values.reshape(-1))
-    # the store opens as a plain (flat) xarray dataset too
-    raw = xr.open_zarr(out, consolidated=False)
-    assert raw.sizes["point"] == 90 and "eigenvalues_real" in raw
+    progress = group[executors.PROGRESS_GROUP]
+    assert bool(np.all(progress["completed"][:])) and progress["completed"].shape == (N_CHUNKS,)
+    assert int(np.sum(progress["chunk_n_edge_on"][:])) == reference.attrs["n_edge_on"] == 36
+    assert progress.attrs["flexaero_store"] == executors.STORE_FORMAT
+    # the variables have the grid's dimensions, in zarr chunks of contiguous flat runs
+    assert group["max_real_eigenvalue"].chunks == executors.grid_chunks((6, 5, 3), CHUNK) == (1, 2, 3)
+    assert group["eigenvalues_real"].chunks == (1, 2, 3, 6)
+    np.testing.assert_array_equal(group["max_real_eigenvalue"][:], reference.max_real_eigenvalue.values)
 
 
 def test_processes_identical_to_in_process(base2, reference, tmp_path):
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="processes")
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes")
     xr.testing.assert_identical(ds, reference)
     seen = []
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, executor="processes", workers=3,
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes", workers=3,
                   out=tmp_path / "p.zarr", callback=recorder(seen))
     xr.testing.assert_identical(ds, reference)
     assert sorted(seen) == list(range(N_CHUNKS))
@@ -164,14 +167,34 @@ def test_gas_surface_model_reaches_the_workers(two_workers):
 
 
 def test_local_store_identical(base2, reference, tmp_path):
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=tmp_path / "l.zarr")
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=tmp_path / "l.zarr")
     xr.testing.assert_identical(ds, reference)
     # a finished store: nothing left to evaluate, the same dataset again
     seen = []
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=tmp_path / "l.zarr",
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=tmp_path / "l.zarr",
                   callback=recorder(seen))
     assert seen == []
     xr.testing.assert_identical(ds, reference)
+
+
+@pytest.mark.parametrize("executor", ["local", "processes"])
+def test_store_opens_with_open_zarr_as_the_netcdf_grid(base2, executor, tmp_path):
+    """The finished store, opened by plain xarray, is the grid NetCDF stores: the same
+    dimensions, coordinates (with attributes), variables (complex ones as _real/_imag
+    halves) and dataset attributes, and no warning (the metadata is consolidated)."""
+    grid = {"body.area": np.geomspace(0.1, 300.0, 4), "pair.neutral_angle": [100.0, 135.0, 180.0]}
+    kw = {"chunk_size": 5, "measures": EVERY_MEASURE, "progress": False}  # 5: chunks share zarr chunks
+    fx.save_dataset(fx.sweep(base2, grid, **kw), tmp_path / "s.nc")
+    fx.sweep(base2, grid, executor=executor, out=tmp_path / "s.zarr", **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        stored = xr.open_zarr(tmp_path / "s.zarr")
+    with xr.open_dataset(tmp_path / "s.nc") as netcdf:
+        # identical: values, dims, coordinates and all attributes.  (xarray compares values,
+        # not dtypes: the scipy netCDF3 writer keeps mode as int32 and angle as object.)
+        xr.testing.assert_identical(stored, netcdf)
+        assert stored.attrs["n_edge_on"] == netcdf.attrs["n_edge_on"] == 4
+        assert "least_controllable_mode_imag" in stored and stored.eigenvalues_real.dims[:2] == tuple(grid)
 
 
 # --------------------------------------------------------------------------- a worker dies
@@ -204,12 +227,12 @@ def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
     xr.testing.assert_identical(ds, reference)
     import zarr
 
-    assert bool(np.all(zarr.open_group(str(out), mode="r")["completed"][:]))
+    assert bool(np.all(zarr.open_group(str(out), mode="r")[executors.PROGRESS_GROUP]["completed"][:]))
     # the scheduler did run chunks again (those in hand or in memory on the killed worker)
     rerun = two_workers.run_on_scheduler(_chunks_sent_twice)
     if rerun is not None:  # None: this distributed keeps no transition log
         assert rerun, "no chunk was run again: the kill did not hit a busy worker"
-    two_workers.wait_for_workers(2, timeout=60)
+    two_workers.wait_for_workers(2)
     assert killed["worker"] not in two_workers.scheduler_info()["workers"]  # a new process took over
 
 
@@ -233,17 +256,17 @@ def test_resume_after_interruption(base2, reference, two_workers, tmp_path, firs
     kw = {"scheduler": two_workers} if first == "dask" else {}
     seen = []
     with pytest.raises(Stop):
-        fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=out, executor=first,
+        fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=out, executor=first,
                  callback=stop_after(4, seen), **kw)
     import zarr
 
-    completed = np.asarray(zarr.open_group(str(out), mode="r")["completed"][:])
+    completed = np.asarray(zarr.open_group(str(out), mode="r")[executors.PROGRESS_GROUP]["completed"][:])
     assert completed.sum() == 4 and sorted(np.flatnonzero(completed)) == sorted(seen)
     with pytest.raises(ValueError, match="unfinished sweep store .4 of 13 chunks"):
         fx.load_dataset(out)
     resumed = []
     kw = {"scheduler": two_workers} if then == "dask" else {}
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, progress=False, out=out, executor=then,
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=out, executor=then,
                   callback=recorder(resumed), **kw)
     assert sorted(seen + resumed) == list(range(N_CHUNKS))  # only the missing chunks ran
     xr.testing.assert_identical(ds, reference)
@@ -274,7 +297,7 @@ def test_store_of_another_sweep_is_refused(base2, tmp_path):
 
 def test_bad_executor_arguments(base2):
     grid = {"body.area": [1.0]}
-    with pytest.raises(ValueError, match="executor must be one of"):
+    with pytest.raises(fx.SweepError, match="executor must be one of"):
         fx.sweep(base2, grid, executor="threads")
     with pytest.raises(ValueError, match="scheduler= is for executor='dask'"):
         fx.sweep(base2, grid, scheduler="tcp://127.0.0.1:1")
@@ -285,14 +308,15 @@ def test_bad_executor_arguments(base2):
 
 
 def test_unreachable_scheduler_is_a_clear_error(base2):
-    import dask
     import socket
+
+    import dask
 
     with socket.socket() as sock:  # a free loopback port, closed again: nobody listens there
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
-        with pytest.raises(RuntimeError, match=f"cannot reach the dask scheduler at tcp://127.0.0.1:{port}"):
+        with pytest.raises(fx.ExecutorError, match=f"cannot reach the dask scheduler at tcp://127.0.0.1:{port}"):
             fx.sweep(base2, {"body.area": [1.0]}, executor="dask", scheduler=f"tcp://127.0.0.1:{port}")
 
 
@@ -304,6 +328,7 @@ def test_cli_dask_scheduler_into_store_and_resume(reference, cluster, two_worker
     argv = ["sweep", "paper_2boom", "--grid", "body.area=geomspace:0.1:300:6",
             "--grid", "pair.neutral_angle=values:0,60,100,135,180",
             "--grid", "booms[1].stiffness=values:2,4,7.5", "--chunk-size", str(CHUNK),
+            "--measures", ",".join(EVERY_MEASURE),
             "--out", str(out), "--executor", "dask", "--scheduler", cluster.scheduler_address,
             "--no-progress"]
     status = cli.main(argv)
@@ -358,8 +383,7 @@ def test_everything_but_dask_works_without_dask(tmp_path, c_cache):
     script = tmp_path / "no_dask.py"
     script.write_text(NO_DASK)
     result = subprocess.run([sys.executable, str(script), str(tmp_path / "nodask.zarr")], cwd=tmp_path,
-                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True,
-                            timeout=300)
+                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "no-dask ok" in result.stdout
     # and the CLI says how to install it
@@ -368,5 +392,5 @@ def test_everything_but_dask_works_without_dask(tmp_path, c_cache):
          "from flexaero_sym.cli import main; sys.exit(main(sys.argv[1:]))",
          "sweep", "paper_2boom", "--grid", "body.area=values:1", "--out", str(tmp_path / "d.nc"),
          "--executor", "dask"],
-        cwd=ROOT, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True, timeout=120)
+        cwd=tmp_path, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True)
     assert result.returncode == 2 and "pip install 'flexaero-sym[dask]'" in result.stderr, result.stderr

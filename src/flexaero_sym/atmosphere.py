@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import scipy.interpolate
 
-from .errors import ConfigError, FlexaeroError, MissingExtraError
+from .errors import ConfigError, FlexaeroError, OptionalDependencyError
 
 __all__ = ["GAS_CONSTANT", "TableAtmosphere", "evaluate", "exponential", "msis", "thermal_speed"]
 
@@ -110,13 +110,13 @@ def msis(h, *, date, latitude, longitude, f107, f107a, ap):
 
     Raises
     ------
-    MissingExtraError
+    OptionalDependencyError
         When ``pymsis`` is not installed (``pip install 'flexaero-sym[msis]'``).
     """
     try:
         import pymsis
     except ImportError as exc:
-        raise MissingExtraError(
+        raise OptionalDependencyError(
             "atmosphere.model = 'msis' needs the optional extra 'msis' (the pymsis package): "
             "pip install 'flexaero-sym[msis]'") from exc
     h = np.asarray(h, dtype=float)

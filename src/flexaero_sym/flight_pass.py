@@ -23,13 +23,11 @@ Examples
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import xarray as xr
 
-from .errors import ConfigError
-from .models import BackendUnavailableError, model_for
+from .errors import ConfigError, InvalidInputError
+from .models import model_for
 
 __all__ = ["flight_pass", "pass_to_json", "plot_pass"]
 
@@ -43,25 +41,15 @@ FROZEN_LIMIT = 0.1
 def _times(cfg, times, points):
     if times is None:
         if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
-            raise ValueError(f"points must be an integer >= 2, got {points!r}")
+            raise InvalidInputError(f"points must be an integer >= 2, got {points!r}")
         return np.linspace(*cfg.orbit["window"], int(points))
     t = np.array(times, dtype=float)
     if t.ndim != 1 or t.size == 0 or not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
-        raise ValueError("times must be a non-empty, strictly increasing 1-D sequence of finite times (s from perigee)")
+        raise InvalidInputError("times must be a non-empty, strictly increasing 1-D sequence of finite times (s from perigee)")
     return t
 
 
-def _model(cfg, backend):
-    try:
-        return model_for(cfg, backend)
-    except BackendUnavailableError as exc:
-        if backend == "numpy":
-            raise
-        warnings.warn(f"C backend unavailable ({exc}); using the NumPy backend", RuntimeWarning, stacklevel=3)
-        return model_for(cfg, "numpy")
-
-
-def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str = "c",
+def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str | None = None,
                 controllability: bool = False, horizon: float | None = None) -> xr.Dataset:
     """Frozen-time analysis of the pass of ``cfg`` over time.
 
@@ -75,6 +63,7 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str =
     points : int, optional
         Number of default times (241).
     backend : {"c", "numpy"}, optional
+        Default: C where a compiler exists (:func:`flexaero_sym.models.default_backend`).
     controllability : bool, optional
         Also the single-input controllability measures at every time: ``log10_doc``
         (Kalman, scaled log-domain), ``pbh_min`` (smallest PBH σ_min over the modes) and
@@ -119,7 +108,7 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str =
         raise ConfigError(f"flight_pass takes one configuration; this one is batched {cfg.batch_shape}", None)
     t = _times(cfg, times, points)
     frozen = cfg.at_time(t, frozen=True)
-    model = _model(frozen, backend)
+    model = model_for(frozen, backend)
     lin, trimmed = _frozen_models(model, cfg, frozen, t)
     n_q = model.n_q
     eig = np.full(t.shape + (2 * n_q,), np.nan + 1j * np.nan)

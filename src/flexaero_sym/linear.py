@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import EdgeOnError
+from .errors import EdgeOnError, InvalidInputError, OptionalDependencyError
+
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "check_not_edge_on", "edge_on_booms"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -99,9 +101,9 @@ class LinearModel:
         try:
             import control
         except ImportError as exc:
-            raise ImportError("to_control() needs python-control: pip install 'flexaero-sym[control]'") from exc
+            raise OptionalDependencyError("to_control() needs python-control: pip install 'flexaero-sym[control]'") from exc
         if self.batch_shape:
-            raise ValueError(f"to_control() needs one configuration; this model is batched {self.batch_shape}: "
+            raise InvalidInputError(f"to_control() needs one configuration; this model is batched {self.batch_shape}: "
                              "use .select(index) first")
         n = self.n_states
         return control.ss(self.A, self.B, np.eye(n), np.zeros((n, 1)),
@@ -118,21 +120,39 @@ def _reciprocal_condition(A: np.ndarray) -> np.ndarray:
     return s[..., -1] / s[..., 0]
 
 
-def check_not_edge_on(model, q, qd, p, density) -> None:
-    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0.
+def edge_on_booms(model, q, qd, p, tolerance: float = EDGE_ON_TOLERANCE) -> np.ndarray:
+    """Mask (..., N) of the booms edge-on to the flow (``|sin α| < tolerance``) while ρ > 0.
 
-    Only for gas-surface models with a kink there (the paper's ``|sin α|``); the exact
-    two-sided plate models are smooth at α = 0.
+    All false for gas-surface models that are smooth at α = 0 (the exact two-sided plates);
+    true only where the paper's ``|sin α|`` kink makes the loads non-differentiable. The one
+    edge-on test of the package (linearization, sweeps, trim diagnostics).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> model = fx.load_model(2)
+    >>> p = model.parameter_array(fx.default_config().with_values({"booms[0].neutral_angle": 180.0}))
+    >>> edge_on_booms(model, np.zeros(3), np.zeros(3), p).tolist()
+    [True, False]
     """
-    if not model.manifest.get("edge_on_singular", True):
-        return
     alpha = model.boom_flow_angle(q, qd, p)
-    edge_on = (np.abs(np.sin(alpha)) < EDGE_ON_TOLERANCE) & (np.asarray(density)[..., None] > 0)
+    if not model.manifest.get("edge_on_singular", True):
+        return np.zeros(alpha.shape, dtype=bool)
+    density = np.asarray(p)[..., model.parameter_names.index("rho")]
+    return (np.abs(np.sin(alpha)) < tolerance) & (density[..., None] > 0)
+
+
+def check_not_edge_on(model, q, qd, p) -> None:
+    """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0 (see :func:`edge_on_booms`)."""
+    edge_on = edge_on_booms(model, q, qd, p)
     if np.any(edge_on):
-        boom = int(np.argwhere(edge_on)[0][-1])
+        index = tuple(np.argwhere(edge_on)[0])
+        boom = int(index[-1])
+        alpha = model.boom_flow_angle(q, qd, p)[index]
         raise EdgeOnError(
             f"booms[{boom}].neutral_angle (boom {boom + 1}): the boom is edge-on to the flow "
-            f"(flow angle {np.degrees(alpha[edge_on][0]):.6g} deg); the flat-plate aerodynamics "
+            f"(flow angle {np.degrees(alpha):.6g} deg); the flat-plate aerodynamics "
             "has a kink there (|sin alpha|) and cannot be linearized. Move the boom off 0/180 deg, "
             "or set atmosphere.density = 0 for free space.")
 
@@ -209,53 +229,3 @@ def assemble(model, q, p, qdd=None) -> LinearModel:
     F0[..., n:] = qdd
     x_op = np.concatenate([q, qd], axis=-1)
     return LinearModel(A, B, F0, x_op, model.state_names)
-
-
-def linearize(model, cfg, point: str = "neutral") -> LinearModel:
-    """Linearize ``model`` for configuration ``cfg`` (arrays in ``cfg`` give a batch).
-
-    Parameters
-    ----------
-    model : flexaero_sym.models.Model
-    cfg : flexaero_sym.config.Config
-    point : {"neutral", "trim"}
-        ``"neutral"``: θ = 0, θ̇ = 0 as in the paper (F0 holds the constant accelerations
-        there). ``"trim"``: the static equilibrium θ* of the nonlinear model found by
-        :func:`flexaero_sym.trim.trim` (F0 = 0; ``info`` holds ``trim_iterations``,
-        ``trim_residual`` (rad/s²) and ``trim_pinned_hub``).
-
-    Returns
-    -------
-    LinearModel
-
-    Raises
-    ------
-    EdgeOnError
-        If a boom is edge-on to the flow in an atmosphere (ρ > 0) at the operating point.
-    flexaero_sym.trim.TrimError
-        For ``point="trim"`` when the Newton iteration does not converge.
-
-    Examples
-    --------
-    >>> import flexaero_sym as fx
-    >>> cfg = fx.default_config()
-    >>> lin = fx.load_model(cfg.n_booms).linearize(cfg)
-    >>> lin.A.shape, lin.B.shape
-    ((6, 6), (6, 1))
-    """
-    p = model.parameter_array(cfg)
-    q = np.zeros(p.shape[:-1] + (model.n_q,))
-    density = p[..., model.parameter_names.index("rho")]
-    if point == "neutral":
-        check_not_edge_on(model, q, np.zeros_like(q), p, density)
-        return assemble(model, q, p)
-    if point == "trim":
-        from .trim import trim
-
-        result = trim(model, cfg)
-        check_not_edge_on(model, result.theta, np.zeros_like(result.theta), p, density)
-        lin = assemble(model, result.theta, p, qdd=np.zeros_like(result.theta))
-        lin.info.update(point="trim", trim_iterations=result.iterations,
-                        trim_residual=result.residual, trim_pinned_hub=result.pinned_hub)
-        return lin
-    raise ValueError(f"point must be 'neutral' or 'trim', got {point!r}")
