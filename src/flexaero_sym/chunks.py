@@ -30,7 +30,7 @@ __all__ = [
 ]
 
 
-def _evaluate(model, cfg, values: dict, parts, horizon):
+def _evaluate(model, cfg, values: dict, parts, horizon, controller=None):
     """Measures of the points ``values`` (path -> 1-D arrays of one length).
 
     Returns ``(ok, results)``: ``ok`` marks the points evaluated (not edge-on) and every
@@ -69,6 +69,15 @@ def _evaluate(model, cfg, values: dict, parts, horizon):
         out["gramian_lambda_min"] = gm.lambda_min
         out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
         out["gramian_det_root"] = gm.det_root
+    if "closed_loop" in parts:  # a fixed design (controllers.Controller) on every point
+        from .controllers import closed_loop_eigenvalues, dynamic_pressure
+
+        qbar = None
+        if controller.scheduled:  # the gains at each evaluated point's dynamic pressure
+            qbar = dynamic_pressure(batch if ok.all() else cfg.with_values({k: v[ok] for k, v in values.items()}))
+        cl = closed_loop_eigenvalues(lin, controller, qbar=qbar)
+        out["closed_loop_eigenvalues"] = cl
+        out["closed_loop_max_real_eigenvalue"] = cl.real.max(axis=-1)
     return ok, out
 
 
@@ -80,12 +89,13 @@ PART_VARIABLES = {
     "doc": ("log10_doc",),
     "pbh": ("pbh_min_sigma", "least_controllable_mode"),
     "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
+    "closed_loop": ("closed_loop_max_real_eigenvalue", "closed_loop_eigenvalues"),  # sweep(controller=)
 }
 #: The complex variables (NetCDF and zarr store them as ``_real`` / ``_imag`` halves).
-COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode")
+COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode", "closed_loop_eigenvalues")
 
 
-def nan_variable(name: str, leading: tuple[int, ...], n_q: int) -> np.ndarray:
+def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: int = 0) -> np.ndarray:
     """An all-NaN array for variable `name`: shape ``leading`` + its extra dimension.
 
     Parameters
@@ -97,6 +107,9 @@ def nan_variable(name: str, leading: tuple[int, ...], n_q: int) -> np.ndarray:
     n_q : int
         Angles of the model (``N + 1``): ``eigenvalues`` has ``2 n_q`` entries per point
         (``mode``), ``static_deflection_deg`` ``n_q`` (``angle``).
+    n_compensator : int, optional
+        States of a fixed design's compensator: ``closed_loop_eigenvalues`` has
+        ``2 n_q + n_compensator`` entries (``closed_loop_mode``).
 
     Returns
     -------
@@ -108,12 +121,13 @@ def nan_variable(name: str, leading: tuple[int, ...], n_q: int) -> np.ndarray:
     >>> nan_variable("eigenvalues", (4,), n_q=3).shape, nan_variable("log10_doc", (4,), 3).dtype
     ((4, 6), dtype('float64'))
     """
-    widths = {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,)}
+    widths = {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,),
+              "closed_loop_eigenvalues": (2 * n_q + n_compensator,)}
     dtype = np.complex128 if name in COMPLEX_VARIABLES else np.float64
     return np.full(tuple(leading) + widths.get(name, ()), np.nan, dtype=dtype)
 
 
-def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int):
+def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int, controller=None):
     """Every requested variable at the flat grid points ``start:stop``.
 
     This is the unit of work of every executor (in-process, process pool, dask worker),
@@ -135,6 +149,8 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
         Gramian horizon, s (needed with the part ``"gramian"``).
     start, stop : int
         The flat (C-order) point range.
+    controller : controllers.Controller or dict, optional
+        The fixed design of the part ``"closed_loop"`` (a plan carries it as plain data).
 
     Returns
     -------
@@ -158,13 +174,19 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
     (1, ['eigenvalues', 'max_real_eigenvalue'], (2, 6))
     """
+    n_compensator = 0
+    if controller is not None:
+        from .controllers import load_controller
+
+        controller = load_controller(controller)
+        n_compensator = controller.n_compensator_states
     index = np.unravel_index(np.arange(start, stop), shape)
     values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
-    ok, out = _evaluate(model, cfg, values, parts, horizon)
+    ok, out = _evaluate(model, cfg, values, parts, horizon, controller)
     arrays = {}
     for part in parts:
         for name in PART_VARIABLES[part]:
-            array = nan_variable(name, (stop - start,), model.n_q)
+            array = nan_variable(name, (stop - start,), model.n_q, n_compensator)
             if out is not None:
                 array[ok] = out[name]
             arrays[name] = array

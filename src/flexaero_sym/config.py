@@ -141,7 +141,24 @@ GAS_SURFACE_FIELDS: dict[str, tuple[_Field, ...]] = {
     name: tuple(_Field(i.key, rule=i.rule) for i in model.inputs) for name, model in GAS_SURFACE_MODELS.items()
 }
 
-TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface", "orbit", "flight")
+TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
+                    "sensors", "orbit", "flight")
+
+# Hardware tables of CONTROL.md §1 (optional; scalars only, not part of the batch):
+# name -> (field, default).  ``inf`` limits mean unlimited; ``None`` seed means unseeded.
+HARDWARE_FIELDS: dict[str, tuple[tuple[_Field, Any], ...]] = {
+    "actuator": (
+        (_Field("max_torque", rule="positive"), math.inf),       # u_max, N m
+        (_Field("max_momentum", rule="positive"), math.inf),     # h_max, N m s
+        (_Field("initial_momentum"), 0.0),                       # h_w(0), N m s
+    ),
+    "sensors": (
+        (_Field("attitude_noise", rule="nonnegative"), 0.0),     # std of theta_b, deg
+        (_Field("rate_noise", rule="nonnegative"), 0.0),         # std of theta_b rate, deg/s
+        (_Field("deflection_noise", rule="nonnegative"), 0.0),   # std of theta_n, deg
+        (_Field("seed"), None),                                  # integer >= 0
+    ),
+}
 
 _VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]", "window": "[start, end] (s)"}
 
@@ -449,6 +466,42 @@ def _gas_surface(raw: Mapping) -> dict:
     return out
 
 
+def _hardware(raw: Mapping, name: str) -> dict:
+    """The optional ``[actuator]`` / ``[sensors]`` table, with the unlimited/zero defaults."""
+    fields = HARDWARE_FIELDS[name]
+    table = _table(raw, name, required=False) or {}
+    _check_keys(table, [f.name for f, _ in fields], name, None)
+    out: dict[str, Any] = {}
+    for spec, default in fields:
+        key = f"{name}.{spec.name}"
+        value = table.get(spec.name, default)
+        unlimited = spec.name in ("max_torque", "max_momentum") and \
+            isinstance(value, (float, np.floating)) and value == math.inf
+        if (value is None and spec.name == "seed") or unlimited:  # unseeded / unlimited
+            out[spec.name] = None if value is None else math.inf
+            continue
+        if isinstance(value, np.ndarray) and value.ndim > 0:
+            _fail(key, None, "must be a scalar (hardware values are not batched)", value)
+        if spec.name == "seed":
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+                _fail(key, None, "must be an integer >= 0", value, typed=True)
+            if value < 0:
+                _fail(key, None, "must be an integer >= 0", value)
+            out[spec.name] = int(value)
+            continue
+        out[spec.name] = _number(value, key, None, spec.rule)
+    if name == "actuator" and abs(out["initial_momentum"]) > out["max_momentum"]:
+        _fail("actuator.initial_momentum", None,
+              f"must be within +-max_momentum = {out['max_momentum']!r}", out["initial_momentum"])
+    return out
+
+
+def _hardware_plain(table: Mapping, name: str) -> dict:
+    """The entries of a hardware table that differ from their defaults (for to_dict)."""
+    return {spec.name: table[spec.name] for spec, default in HARDWARE_FIELDS[name]
+            if table[spec.name] != default}
+
+
 def _iter_values(atmosphere, body, booms, gas_surface, orbit=None, flight=None):
     """Yield ``(path, boom, value)`` for every numeric value, in a fixed order."""
     for table, name in ((atmosphere, "atmosphere"), (body, "body"),
@@ -501,6 +554,8 @@ def _normalize(raw: Any) -> dict:
         "gas_surface": proxy(gas_surface),
         "orbit": None if orbit is None else proxy(orbit),
         "flight": proxy(flight),
+        "actuator": proxy(_hardware(raw, "actuator")),
+        "sensors": proxy(_hardware(raw, "sensors")),
     }
 
 
@@ -514,12 +569,12 @@ def _plain(value: Any) -> Any:
 
 
 _PATH_RE = re.compile(
-    r"^(?P<table>atmosphere|body|gas_surface|orbit|flight|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
+    r"^(?P<table>atmosphere|body|gas_surface|actuator|sensors|orbit|flight|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
     r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
 
 _PATH_HELP = ("expected 'atmosphere.<key>', 'body.<key>', 'body.aero_center[k]', "
-              "'booms[i].<key>', 'booms[i].hinge[k]', 'gas_surface.<key>', 'orbit.<key>', "
-              "'flight.<key>'")
+              "'booms[i].<key>', 'booms[i].hinge[k]', 'gas_surface.<key>', 'actuator.<key>', "
+              "'sensors.<key>', 'orbit.<key>', 'flight.<key>'")
 
 
 def _parse_path(path: Any) -> tuple[str, int | None, str, int | None]:
@@ -569,6 +624,13 @@ class Config:
         parameters.  Default ``{"model": "paper"}``.
     source : str or None, optional
         Where the configuration came from (file path), ``None`` for a mapping.
+    actuator : Mapping, optional
+        ``max_torque`` (N m), ``max_momentum`` (N m s), ``initial_momentum`` (N m s) of the
+        reaction wheel (CONTROL.md §1); limits default to ``inf`` (unlimited), the initial
+        momentum to 0.
+    sensors : Mapping, optional
+        Measurement noise standard deviations ``attitude_noise`` (deg), ``rate_noise``
+        (deg/s), ``deflection_noise`` (deg), default 0, and ``seed`` (int or ``None``).
     orbit : Mapping or None, optional
         ``perigee_altitude``, ``apogee_altitude`` (km), ``window`` (s around perigee, default
         ``(-600, 600)``), ``gravity_gradient`` (default true): a perigee pass (PASS.md); then
@@ -607,6 +669,8 @@ class Config:
     booms: tuple
     gas_surface: Mapping = field(default_factory=lambda: {"model": "paper"})
     source: str | None = None
+    actuator: Mapping = field(default_factory=dict)
+    sensors: Mapping = field(default_factory=dict)
     orbit: Mapping | None = None
     flight: Mapping | None = None
 
@@ -616,6 +680,8 @@ class Config:
             "body": self.body,
             "booms": list(self.booms) if _is_list(self.booms) else self.booms,
             "gas_surface": self.gas_surface,
+            "actuator": self.actuator,
+            "sensors": self.sensors,
         }
         if self.orbit is not None:
             raw["orbit"] = self.orbit
@@ -879,12 +945,11 @@ class Config:
                         f"{_label(path, boom)}: boom index {boom} out of range (this "
                         f"configuration has {n} booms, indices 0..{n - 1})", path)
                 target = data["booms"][boom]
-            elif table in data:
-                target = data[table]
-            elif table == "flight":
-                target = data["flight"] = {}
+            elif table == "orbit" and "orbit" not in data:
+                raise ConfigError(f"{path}: this configuration has no [orbit] section", path)
             else:
-                raise ConfigError(f"{path}: this configuration has no [{table}] section", path)
+                # flight.* and the hardware tables are omitted from to_dict() at their defaults
+                target = data.setdefault(table, {})
             if index is not None and key not in target:
                 raise ConfigError(f"{path}: no such vector in {table}", path)
             assign(target, key, index, value, path, table)
@@ -897,8 +962,9 @@ class Config:
 
         ``booms`` is the list of fully resolved boom tables (no ``boom_defaults``),
         vectors are 2-element lists, arrays are kept as (copied) NumPy arrays, and
-        ``gas_surface`` is always present.  ``load_config(cfg.to_dict())`` gives an
-        equal configuration.
+        ``gas_surface`` is always present; ``actuator`` and ``sensors`` only when some
+        entry differs from its default (then with just those entries).
+        ``load_config(cfg.to_dict())`` gives an equal configuration.
 
         Returns
         -------
@@ -914,7 +980,7 @@ class Config:
         >>> load_config(d) == default_config()
         True
         """
-        return {
+        out = {
             "atmosphere": {k: _plain(v) for k, v in self.atmosphere.items()},
             "body": {k: _plain(v) for k, v in self.body.items()},
             "booms": [{k: _plain(v) for k, v in b.items()} for b in self.booms],
@@ -924,6 +990,11 @@ class Config:
             **({"flight": {k: _plain(v) for k, v in self.flight.items()}}
                if any(np.ndim(v) or v != 0.0 for v in self.flight.values()) else {}),
         }
+        for name in HARDWARE_FIELDS:
+            table = _hardware_plain(getattr(self, name), name)
+            if table:
+                out[name] = table
+        return out
 
     def at_time(self, t, *, frozen: bool = False) -> Config:
         """The flight condition of the pass at time(s) ``t``, as a configuration without orbit.
@@ -990,6 +1061,8 @@ class Config:
                 dict(other.gas_surface).keys():
             return False
         if self.gas_surface["model"] != other.gas_surface["model"]:
+            return False
+        if dict(self.actuator) != dict(other.actuator) or dict(self.sensors) != dict(other.sensors):
             return False
         if (self.orbit is None) != (other.orbit is None) or \
                 self.atmosphere.get("model") != other.atmosphere.get("model"):

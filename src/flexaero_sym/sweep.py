@@ -71,6 +71,7 @@ _MEASURE_PARTS = {
     "doc": ("doc",),
     "pbh": ("pbh",),
     "gramian": ("gramian",),
+    "closed_loop": ("closed_loop",),  # needs sweep(..., controller=...)
 }
 #: Default budget for the working arrays of one chunk, bytes.
 DEFAULT_MEMORY_BUDGET = 64 * 2**20
@@ -83,13 +84,15 @@ STORE_SUFFIX = ".zarr"
 # stage including the linearization: peaks measured with tracemalloc for N = 1..4 were
 # stability/deflection 4-6, doc 8-9, pbh 12-14, gramian 16-17; the constants are twice
 # that, as headroom for LAPACK workspace that tracemalloc does not see.
-_DOUBLES_PER_ENTRY = {"stability": 12, "deflection": 12, "doc": 18, "pbh": 28, "gramian": 34}
+_DOUBLES_PER_ENTRY = {"stability": 12, "deflection": 12, "doc": 18, "pbh": 28, "gramian": 34,
+                      "closed_loop": 48}  # closed loop: up to (2n)^2 entries (LQG), not measured
 _BYTES_BASE = 2048  # parameter array, grid indices, kernel outputs and results, per point
 _MIN_CHUNK = 256
 
 _COMPLEX_PART = "flexaero_complex_part"  # attribute marking the real/imag halves on disk
 _ORDER_ATTR = "flexaero_variable_order"  # file attribute: the data variables in order
-_EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle"}
+_EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle",
+               "closed_loop_eigenvalues": "closed_loop_mode"}
 
 _GAS_SURFACE_INFO = {i.key: ("1", i.description) for model in GAS_SURFACE_MODELS.values() for i in model.inputs}
 
@@ -303,6 +306,9 @@ _VARIABLE_ATTRS = {
     "gramian_lambda_min": ("mixed", "smallest eigenvalue of the finite-horizon Gramian W(T)"),
     "gramian_n_over_trace_inv": ("mixed", "n / tr(W(T)^-1)"),
     "gramian_det_root": ("mixed", "det(W(T))^(1/n)"),
+    "closed_loop_max_real_eigenvalue": ("1/s", "largest real part of the closed-loop eigenvalues (fixed design)"),
+    "closed_loop_eigenvalues": ("1/s", ("closed-loop eigenvalues (plant + compensator), sorted by real then "
+                                        "imaginary part")),
 }
 
 
@@ -327,7 +333,7 @@ def _coordinate_attrs(model, path: str) -> dict:
 
 def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=DEFAULT_MEASURES,
           horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1,
-          executor="local", scheduler=None, workers=None, out=None, callback=None):
+          executor="local", scheduler=None, workers=None, out=None, callback=None, controller=None):
     """Evaluate stability and static deflection (controllability on request) over a grid.
 
     Parameters
@@ -397,6 +403,10 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         ``callback(chunk_id, n_done, n_chunks)`` after each chunk is recorded (written to
         `out` when given); an exception it raises stops the sweep (with `out`, a later
         call resumes from there).
+    controller : controllers.Controller or path, optional
+        A fixed design (or its ``.toml``/``.json`` file): adds ``closed_loop_max_real_eigenvalue``
+        and ``closed_loop_eigenvalues`` (dimension ``closed_loop_mode``) of the plant at every
+        point with this controller; a scheduled design uses the gains at each point's q̄.
 
     Returns
     -------
@@ -460,9 +470,22 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     executors.check_executor(executor, scheduler, workers)
     items = _check_grid(cfg, grid)
     parts = _parts(measures)
+    if controller is not None:
+        from .controllers import load_controller
+
+        controller = load_controller(controller)
+        parts = parts + (() if "closed_loop" in parts else ("closed_loop",))
+    elif "closed_loop" in parts:
+        raise SweepError("measure 'closed_loop' needs a design: sweep(..., controller=...)")
     # The model of the configuration's boom count and gas-surface model; loading compiles
     # the C kernels (once, into the cache) before any worker needs them.
     model = model_for(cfg, backend=backend)
+    n_compensator = 0
+    if controller is not None:
+        if tuple(controller.state_names) != tuple(model.state_names):
+            raise SweepError(f"controller: designed for states {', '.join(controller.state_names)}, this model "
+                             f"has {', '.join(model.state_names)}")
+        n_compensator = controller.n_compensator_states
     shape = tuple(len(v) for _, v in items)
     total = int(np.prod(shape, dtype=np.int64))
 
@@ -483,7 +506,8 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     chunk_size = int(min(chunk_size, total))
 
     plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=model.backend,
-                                     chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads)
+                                     chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads,
+                                     controller=None if controller is None else controller.to_dict())
     layout = _layout(model, cfg, plan, horizon_source)
     store = None
     if out is not None:
@@ -497,7 +521,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     results: dict[str, np.ndarray] = {}
     if store is None:
         for name, *_ in layout["variables"]:
-            results[name] = nan_variable(name, (total,), model.n_q)
+            results[name] = nan_variable(name, (total,), model.n_q, n_compensator)
 
     bar = None
     if progress is not False and plan.n_chunks > 1 and todo:
@@ -553,6 +577,12 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
     if "deflection" in plan.parts:
         coords.append(["angle", "angle", list(model.state_names[:n_q]),
                        {"long_name": "angle of the static deflection (hub, booms)"}])
+    if "closed_loop" in plan.parts:
+        from .controllers import load_controller
+
+        width = 2 * n_q + load_controller(plan.controller).n_compensator_states
+        coords.append(["closed_loop_mode", "closed_loop_mode", list(range(width)),
+                       {"long_name": "closed-loop eigenvalue index (sorted by real, then imaginary part)"}])
     variables = []
     for part in plan.parts:
         for name in PART_VARIABLES[part]:
@@ -575,6 +605,8 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         "operating_point": "neutral",
         "flexaero_version": __version__,
     }
+    if "closed_loop" in plan.parts:
+        attrs["controller"] = json.dumps(plan.controller)
     if "gramian" in plan.parts:
         attrs["gramian_horizon"] = plan.horizon
         attrs["gramian_horizon_source"] = horizon_source
@@ -611,9 +643,10 @@ def _unwritten(layout: dict, n_q: int) -> dict[str, np.ndarray]:
     """All-NaN flat variables for a store's skeleton, zero-strided: no memory, and zarr
     writes no chunk that is all fill value.  Complex ones are NaN in both halves."""
     total = int(np.prod(layout["shape"], dtype=np.int64))
+    n_closed = next((len(values) for name, _, values, _ in layout["coords"] if name == "closed_loop_mode"), 2 * n_q)
     out = {}
     for name, *_ in layout["variables"]:
-        row = nan_variable(name, (1,), n_q)
+        row = nan_variable(name, (1,), n_q, n_closed - 2 * n_q)
         if np.iscomplexobj(row):
             row.imag = np.nan
         out[name] = np.broadcast_to(row, (total,) + row.shape[1:])
@@ -815,7 +848,7 @@ def load_dataset(path):
         base = name[:-5] if name.endswith(("_real", "_imag")) else name
         dim = _EXTRA_DIMS.get(base, f"{base}_index")
         labels = [label for label, _ in entries]
-        if dim == "mode":
+        if dim in ("mode", "closed_loop_mode"):
             labels = [int(label) for label in labels]
         stacked = xr.concat([frame[column].to_xarray() for _, column in entries], dim=dim)
         ds[name] = stacked.assign_coords({dim: labels}).transpose(*dims, dim)
