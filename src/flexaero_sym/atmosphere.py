@@ -33,6 +33,13 @@ _MSIS_MOLAR_MASS = np.array([28.0134, 31.9988, 15.9994, 4.002602, 1.00794, 39.94
 def thermal_speed(temperature, molar_mass):
     """Mean molecular speed of a Maxwellian gas, ``c = sqrt(8 R T / (π M))``, m/s.
 
+    Parameters
+    ----------
+    temperature : float or array_like
+        Temperature T, K.
+    molar_mass : float or array_like
+        Mean molar mass M, kg/mol.
+
     Examples
     --------
     >>> round(float(thermal_speed(288.15, 0.0289644)), 3)
@@ -42,7 +49,22 @@ def thermal_speed(temperature, molar_mass):
 
 
 def exponential(h, *, ref_altitude, ref_density, scale_height, thermal_speed):
-    """``ρ = ρ_ref exp(−(h − h_ref)/H)`` with a constant thermal speed (all lengths in m)."""
+    """``ρ = ρ_ref exp(−(h − h_ref)/H)`` with a constant thermal speed (all lengths in m).
+
+    Parameters
+    ----------
+    h : float or array_like
+        Altitude, m.
+    ref_altitude, ref_density, scale_height : float
+        ``h_ref`` (m), ``ρ_ref`` (kg/m³) and ``H`` (m).
+    thermal_speed : float
+        ``c``, m/s, the same at every altitude.
+
+    Returns
+    -------
+    density, thermal_speed : ndarray
+        Shape of ``h``.
+    """
     h = np.asarray(h, dtype=float)
     return ref_density * np.exp(-(h - ref_altitude) / scale_height), np.full(h.shape, float(thermal_speed))
 
@@ -108,6 +130,22 @@ def msis(h, *, date, latitude, longitude, f107, f107a, ap):
     Total mass density, and ``c`` from the temperature and the mean molar mass of the
     species number densities.
 
+    Parameters
+    ----------
+    h : float or array_like
+        Altitudes, m.
+    date : str
+        ISO 8601 date/time (UTC).
+    latitude, longitude : float
+        Degrees.
+    f107, f107a, ap : float
+        Daily and 81-day F10.7 solar flux and the daily Ap index.
+
+    Returns
+    -------
+    density, thermal_speed : ndarray
+        kg/m³ and m/s, shape of ``h``.
+
     Raises
     ------
     OptionalDependencyError
@@ -131,6 +169,18 @@ def evaluate(table, h):
     """``(ρ, c)`` at altitudes ``h`` (m) for a validated ``[atmosphere]`` table with a ``model``.
 
     Configuration units (km for altitudes and scale heights) are converted here.
+
+    Parameters
+    ----------
+    table : Mapping
+        ``Config.atmosphere`` of a pass (its ``model`` and that model's inputs).
+    h : float or array_like
+        Altitudes, m.
+
+    Returns
+    -------
+    density, thermal_speed : ndarray
+        kg/m³ and m/s, shape of ``h``.
 
     Examples
     --------

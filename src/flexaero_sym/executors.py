@@ -176,11 +176,24 @@ class SweepPlan:
         return -(-self.total // self.chunk_size)
 
     def bounds(self, chunk_id: int) -> tuple[int, int]:
-        """Flat point range ``[start, stop)`` of a chunk."""
+        """Flat point range ``[start, stop)`` of a chunk.
+
+        Parameters
+        ----------
+        chunk_id : int
+            Chunk index.
+        """
         start = int(chunk_id) * self.chunk_size
         return start, min(start + self.chunk_size, self.total)
 
     def size(self, chunk_id: int) -> int:
+        """Number of points of a chunk.
+
+        Parameters
+        ----------
+        chunk_id : int
+            Chunk index.
+        """
         start, stop = self.bounds(chunk_id)
         return stop - start
 
@@ -378,6 +391,13 @@ def _processes(plan, chunk_ids, workers):
 def dask_client(scheduler, workers: int):
     """A dask client for ``scheduler`` (an address or a ``Client``; ``None``: a new local
     cluster of ``workers`` single-threaded processes), closed on exit if made here.
+
+    Parameters
+    ----------
+    scheduler : str, distributed.Client or None
+        Scheduler address, an existing client, or None for a new local cluster.
+    workers : int
+        Processes of the new local cluster.
 
     Raises
     ------
@@ -641,6 +661,15 @@ class SweepStore:
         coordinate selection per array.  A zarr chunk shared with a neighbouring sweep
         chunk is read, updated and rewritten; zarr writes each chunk file through a
         temporary file and a rename, so a kill leaves the neighbour's points intact.
+
+        Parameters
+        ----------
+        chunk_id : int
+            Chunk index.
+        n_edge_on : int
+            Edge-on points of the chunk.
+        arrays : dict of str to ndarray
+            The chunk's results by variable name.
         """
         start, stop = self.plan.bounds(chunk_id)
         index = np.unravel_index(np.arange(start, stop), self.plan.shape)

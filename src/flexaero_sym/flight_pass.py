@@ -263,6 +263,15 @@ def frozen_time_notes(ds) -> str:
 def pass_to_json(ds) -> dict:
     """The ``flexaero pass --json`` object (exactly these keys; lists over time).
 
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of :func:`flight_pass`.
+
+    Returns
+    -------
+    dict
+
     Examples
     --------
     >>> import flexaero_sym as fx
@@ -285,7 +294,15 @@ def pass_to_json(ds) -> dict:
 
 
 def plot_pass(ds, path) -> None:
-    """Save the pass figure: condition, eigenvalue real parts and frequencies, deflection vs time."""
+    """Save the pass figure: condition, eigenvalue real parts and frequencies, deflection vs time.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of :func:`flight_pass`.
+    path : str or pathlib.Path
+        Output file; the format follows the suffix.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -126,6 +126,11 @@ class Orbit:
     def eccentric_anomaly(self, t) -> np.ndarray:
         """Solve ``n t = E − e sin E`` for E (rad), to machine precision, elementwise.
 
+        Parameters
+        ----------
+        t : float or array_like
+            Time from perigee, s.
+
         Examples
         --------
         >>> orbit = Orbit.from_altitudes(130.0, 2000.0)
@@ -146,6 +151,15 @@ class Orbit:
 
     def at(self, t) -> OrbitState:
         """The orbit at times ``t`` (s from perigee; scalar or array).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time from perigee, s.
+
+        Returns
+        -------
+        OrbitState
 
         Examples
         --------
@@ -170,6 +184,11 @@ class Orbit:
 
     def condition(self, t: float) -> tuple[float, ...]:
         """``(h, V, γ, ν̇, ν̈, μ/r³)`` at one time, in plain floats.
+
+        Parameters
+        ----------
+        t : float
+            Time from perigee, s.
 
         The same formulas as :meth:`at` with the :mod:`math` module: a simulation evaluates
         the orbit at every right-hand side, where NumPy's per-call overhead on scalars would
