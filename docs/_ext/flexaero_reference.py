@@ -162,7 +162,32 @@ def _config_page() -> str:
             shown = "unlimited" if default == float("inf") else ("unseeded" if default is None else default)
             lines.append(f"| `{f.name}` | {f.unit} | {rule} | `{shown}` |")
         lines.append("")
-    documented = {"atmosphere", "body", "boom_defaults", "booms", "gas_surface", *config.HARDWARE_FIELDS}
+    # A perigee pass (PASS.md): [orbit], the altitude-dependent [atmosphere] models, [flight].
+    kinds = {"bool": "true or false", "text": "a file path (relative to the TOML file)",
+             "date": "ISO 8601 date/time"}
+
+    def pass_rule(f):
+        return kinds.get(f.kind) or _rule(f)
+
+    lines.extend(["## `[orbit]` (optional: a perigee pass)", "",
+                  "Altitudes in km, `window` in s from perigee. With `[orbit]`, `[atmosphere]` needs a `model` "
+                  "other than `constant`; `cfg.at_time(t)` gives the flight condition.", "",
+                  "| key | rule | default |", "|---|---|---|"])
+    for f in config.ORBIT_FIELDS:
+        lines.append(f"| `{f.name}` | {pass_rule(f)} | `{config.ORBIT_DEFAULTS.get(f.name, 'required')}` |")
+    lines.extend(["", "`[atmosphere] model` (default `constant`, the keys above) and the keys each model requires "
+                  "(altitudes and scale heights in km):", "", "| model | key | rule |", "|---|---|---|"])
+    for name, fields in config.ATMOSPHERE_MODELS.items():
+        if name != "constant":
+            lines.extend(f"| `{name}` | `{f.name}` | {pass_rule(f)} |" for f in fields)
+    lines.extend(["", "## `[flight]` (optional, without `[orbit]`)", "",
+                  "The frozen flight condition of PASS.md §3, all 0 by default (MODEL.md's inertial frame); "
+                  "units as in the parameter table.", "", "| key | unit | rule |", "|---|---|---|"])
+    for f in config.FLIGHT_FIELDS:
+        lines.append(f"| `{f.name}` | {units.get(f'flight.{f.name}', ('1', ''))[0]} | {_rule(f)} |")
+    lines.append("")
+    documented = {"atmosphere", "body", "boom_defaults", "booms", "gas_surface", "orbit", "flight",
+                  *config.HARDWARE_FIELDS}
     if set(config.TOP_LEVEL_TABLES) - documented:
         raise RuntimeError(f"configuration tables missing from the reference: "
                            f"{sorted(set(config.TOP_LEVEL_TABLES) - documented)}")
