@@ -67,9 +67,9 @@ FUNCTIONS = (
     FunctionSpec("rhs", "Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside).",
                  ("x", "u", "p"), fused=True),
     FunctionSpec("mass_matrix_dq", "dM_jk/d(theta_i), indexed [i, j, k].", ("q", "p"), "mass_matrix", "q"),
-    FunctionSpec("mass_matrix_dp", "dM/dp_i for every parameter, indexed [i, j, k].", ("q", "p"),
+    FunctionSpec("mass_matrix_dp", "dM/dp_i for every sensitivity parameter, indexed [i, j, k].", ("q", "p"),
                  "mass_matrix", "p"),
-    FunctionSpec("forcing_dp", "df/dp_i for every parameter, indexed [i, j].", ("q", "qd", "u", "p"),
+    FunctionSpec("forcing_dp", "df/dp_i for every sensitivity parameter, indexed [i, j].", ("q", "qd", "u", "p"),
                  "forcing", "p"),
     FunctionSpec("jacobian_q_dp", "d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k].",
                  ("q", "qd", "qdd", "u", "p"), "jacobian_q", "p"),
@@ -237,7 +237,7 @@ def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix) -> dic
         if spec.derivative_of is None:
             shape = shapes[spec.name]
         else:
-            leading = len(model.q) if spec.by == "q" else len(model.parameters)
+            leading = len(model.q) if spec.by == "q" else len(linearize.sensitivity_parameters(model))
             shape = (leading,) + shapes[spec.derivative_of]
         dp = spec.derivative_of is not None
         entry = {
@@ -260,6 +260,8 @@ def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix) -> dic
         "state_names": list(model.state_names),
         "input_name": "u",
         "parameters": list(model.parameter_table),
+        "sensitivity_parameters": [s.name for s in linearize.sensitivity_parameters(model)]
+        if sensitivities else [],
         "functions": functions,
         "c_source": f"{prefix}.c",
         "provenance": {

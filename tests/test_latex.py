@@ -13,7 +13,6 @@ import importlib
 import numpy as np
 import pytest
 import sympy as sp
-
 from flexaero_sym.derive import latex
 from flexaero_sym.derive import model as model_module
 from flexaero_sym.derive.graph import sgn

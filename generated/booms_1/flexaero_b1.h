@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
-//   forcing                   177
-//   jacobian_q                535
-//   jacobian_qd               302
+//   forcing                   283
+//   jacobian_q                778
+//   jacobian_qd               308
 //   jacobian_u                  0
-//   boom_flow_angle            40
-//   boom_coefficients          72
-//   boom_force                 84
-//   hub_force                  12
+//   boom_flow_angle            46
+//   boom_coefficients          78
+//   boom_force                 90
+//   hub_force                  20
 //   body_positions             17
-//   linearization             773
-//   rhs                       231
-//   total                    2305
+//   linearization            1088
+//   rhs                       315
+//   total                    3085
 #ifndef FLEXAERO_B1_H
 #define FLEXAERO_B1_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 23); out: (P, <shape>).
+// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 29); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 2, 2)

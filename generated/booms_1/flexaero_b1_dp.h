@@ -4,29 +4,29 @@
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix_dq            122
 //   mass_matrix_dp            226
-//   forcing_dp                941
-//   jacobian_q_dp            4011
-//   jacobian_qd_dp           2304
+//   forcing_dp               1504
+//   jacobian_q_dp            5551
+//   jacobian_qd_dp           2327
 //   jacobian_u_dp               0
-//   total                    7604
+//   total                    9730
 #ifndef FLEXAERO_B1_DP_H
 #define FLEXAERO_B1_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 23); out: (P, <shape>).
+// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 29); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 2, 2, 2)
 void flexaero_b1_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 23, 2, 2)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 25, 2, 2)
 void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 23, 2)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 25, 2)
 void flexaero_b1_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 23, 2, 2)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 25, 2, 2)
 void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 23, 2, 2)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 25, 2, 2)
 void flexaero_b1_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 23, 2)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 25, 2)
 void flexaero_b1_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

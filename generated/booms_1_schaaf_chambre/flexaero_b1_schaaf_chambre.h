@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
-//   forcing                   214
-//   jacobian_q                646
-//   jacobian_qd               413
+//   forcing                   320
+//   jacobian_q                889
+//   jacobian_qd               419
 //   jacobian_u                  0
-//   boom_flow_angle            40
-//   boom_coefficients         110
-//   boom_force                121
-//   hub_force                  12
+//   boom_flow_angle            46
+//   boom_coefficients         116
+//   boom_force                127
+//   hub_force                  20
 //   body_positions             17
-//   linearization             884
-//   rhs                       268
-//   total                    2787
+//   linearization            1199
+//   rhs                       352
+//   total                    3567
 #ifndef FLEXAERO_B1_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B1_SCHAAF_CHAMBRE_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 26); out: (P, <shape>).
+// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 32); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 2, 2)

@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix                62
-//   forcing                   215
-//   jacobian_q                660
-//   jacobian_qd               427
+//   forcing                   321
+//   jacobian_q                903
+//   jacobian_qd               433
 //   jacobian_u                  0
-//   boom_flow_angle            40
-//   boom_coefficients         111
-//   boom_force                122
-//   hub_force                  12
+//   boom_flow_angle            46
+//   boom_coefficients         117
+//   boom_force                128
+//   hub_force                  20
 //   body_positions             17
-//   linearization             898
-//   rhs                       269
-//   total                    2833
+//   linearization            1213
+//   rhs                       353
+//   total                    3613
 #ifndef FLEXAERO_B1_SENTMAN_H
 #define FLEXAERO_B1_SENTMAN_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 25); out: (P, <shape>).
+// q, qd, qdd: (P, 2); x: (P, 4); u: (P,); p: (P, 31); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 2, 2)

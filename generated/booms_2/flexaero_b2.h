@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
-//   forcing                   321
-//   jacobian_q               1061
-//   jacobian_qd               632
+//   forcing                   493
+//   jacobian_q               1511
+//   jacobian_qd               639
 //   jacobian_u                  0
-//   boom_flow_angle            79
-//   boom_coefficients         143
-//   boom_force                166
-//   hub_force                  12
+//   boom_flow_angle            86
+//   boom_coefficients         150
+//   boom_force                173
+//   hub_force                  20
 //   body_positions             32
-//   linearization            1599
-//   rhs                       440
-//   total                    4612
+//   linearization            2181
+//   rhs                       574
+//   total                    5986
 #ifndef FLEXAERO_B2_H
 #define FLEXAERO_B2_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 34); out: (P, <shape>).
+// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 40); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 3, 3)

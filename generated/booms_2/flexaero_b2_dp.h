@@ -4,29 +4,29 @@
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix_dq            269
 //   mass_matrix_dp            538
-//   forcing_dp               1921
-//   jacobian_q_dp            8816
-//   jacobian_qd_dp           5168
+//   forcing_dp               3078
+//   jacobian_q_dp           12611
+//   jacobian_qd_dp           5207
 //   jacobian_u_dp               0
-//   total                   16712
+//   total                   21703
 #ifndef FLEXAERO_B2_DP_H
 #define FLEXAERO_B2_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 34); out: (P, <shape>).
+// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 40); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 3, 3, 3)
 void flexaero_b2_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 34, 3, 3)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 36, 3, 3)
 void flexaero_b2_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 34, 3)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 36, 3)
 void flexaero_b2_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 34, 3, 3)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 36, 3, 3)
 void flexaero_b2_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 34, 3, 3)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 36, 3, 3)
 void flexaero_b2_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 34, 3)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 36, 3)
 void flexaero_b2_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
-//   forcing                   382
-//   jacobian_q               1260
-//   jacobian_qd               831
+//   forcing                   554
+//   jacobian_q               1710
+//   jacobian_qd               838
 //   jacobian_u                  0
-//   boom_flow_angle            79
-//   boom_coefficients         206
-//   boom_force                227
-//   hub_force                  12
+//   boom_flow_angle            86
+//   boom_coefficients         213
+//   boom_force                234
+//   hub_force                  20
 //   body_positions             32
-//   linearization            1798
-//   rhs                       501
-//   total                    5455
+//   linearization            2380
+//   rhs                       635
+//   total                    6829
 #ifndef FLEXAERO_B2_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B2_SCHAAF_CHAMBRE_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 37); out: (P, <shape>).
+// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 43); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 3, 3)

@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               127
-//   forcing                   387
-//   jacobian_q               1279
-//   jacobian_qd               850
+//   forcing                   559
+//   jacobian_q               1729
+//   jacobian_qd               857
 //   jacobian_u                  0
-//   boom_flow_angle            79
-//   boom_coefficients         211
-//   boom_force                232
-//   hub_force                  12
+//   boom_flow_angle            86
+//   boom_coefficients         218
+//   boom_force                239
+//   hub_force                  20
 //   body_positions             32
-//   linearization            1817
-//   rhs                       506
-//   total                    5532
+//   linearization            2399
+//   rhs                       640
+//   total                    6906
 #ifndef FLEXAERO_B2_SENTMAN_H
 #define FLEXAERO_B2_SENTMAN_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 36); out: (P, <shape>).
+// q, qd, qdd: (P, 3); x: (P, 6); u: (P,); p: (P, 42); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 3, 3)

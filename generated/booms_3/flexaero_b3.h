@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               197
-//   forcing                   463
-//   jacobian_q               1624
-//   jacobian_qd               983
+//   forcing                   701
+//   jacobian_q               2304
+//   jacobian_qd               991
 //   jacobian_u                  0
-//   boom_flow_angle           117
-//   boom_coefficients         213
-//   boom_force                247
-//   hub_force                  12
+//   boom_flow_angle           125
+//   boom_coefficients         221
+//   boom_force                255
+//   hub_force                  20
 //   body_positions             47
-//   linearization            2576
-//   rhs                       662
-//   total                    7141
+//   linearization            3449
+//   rhs                       846
+//   total                    9156
 #ifndef FLEXAERO_B3_H
 #define FLEXAERO_B3_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 4); x: (P, 8); u: (P,); p: (P, 45); out: (P, <shape>).
+// q, qd, qdd: (P, 4); x: (P, 8); u: (P,); p: (P, 51); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 4, 4)

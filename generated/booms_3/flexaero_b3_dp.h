@@ -4,29 +4,29 @@
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix_dq            445
 //   mass_matrix_dp            944
-//   forcing_dp               2969
-//   jacobian_q_dp           14544
-//   jacobian_qd_dp           8292
+//   forcing_dp               4892
+//   jacobian_q_dp           21465
+//   jacobian_qd_dp           8347
 //   jacobian_u_dp               0
-//   total                   27194
+//   total                   36093
 #ifndef FLEXAERO_B3_DP_H
 #define FLEXAERO_B3_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 4); x: (P, 8); u: (P,); p: (P, 45); out: (P, <shape>).
+// q, qd, qdd: (P, 4); x: (P, 8); u: (P,); p: (P, 51); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 4, 4, 4)
 void flexaero_b3_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 45, 4, 4)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 47, 4, 4)
 void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 45, 4)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 47, 4)
 void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 45, 4, 4)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 47, 4, 4)
 void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 45, 4, 4)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 47, 4, 4)
 void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 45, 4)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 47, 4)
 void flexaero_b3_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
-//   forcing                   605
-//   jacobian_q               2229
-//   jacobian_qd              1360
+//   forcing                   909
+//   jacobian_q               3159
+//   jacobian_qd              1369
 //   jacobian_u                  0
-//   boom_flow_angle           155
-//   boom_coefficients         283
-//   boom_force                328
-//   hub_force                  12
+//   boom_flow_angle           164
+//   boom_coefficients         292
+//   boom_force                337
+//   hub_force                  20
 //   body_positions             62
-//   linearization            3734
-//   rhs                       901
-//   total                    9940
+//   linearization            4918
+//   rhs                      1135
+//   total                   12636
 #ifndef FLEXAERO_B4_H
 #define FLEXAERO_B4_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 56); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 62); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 5, 5)

@@ -4,29 +4,29 @@
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix_dq            650
 //   mass_matrix_dp           1427
-//   forcing_dp               4091
-//   jacobian_q_dp           21204
-//   jacobian_qd_dp          11776
+//   forcing_dp               6946
+//   jacobian_q_dp           32201
+//   jacobian_qd_dp          11847
 //   jacobian_u_dp               0
-//   total                   39148
+//   total                   53071
 #ifndef FLEXAERO_B4_DP_H
 #define FLEXAERO_B4_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 56); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 62); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
 void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 56, 5, 5)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 58, 5, 5)
 void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 56, 5)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 58, 5)
 void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 56, 5, 5)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 58, 5, 5)
 void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 56, 5, 5)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 58, 5, 5)
 void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 56, 5)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 58, 5)
 void flexaero_b4_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

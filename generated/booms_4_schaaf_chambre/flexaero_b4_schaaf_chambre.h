@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
-//   forcing                   704
-//   jacobian_q               2594
-//   jacobian_qd              1725
+//   forcing                  1008
+//   jacobian_q               3524
+//   jacobian_qd              1734
 //   jacobian_u                  0
-//   boom_flow_angle           155
-//   boom_coefficients         386
-//   boom_force                427
-//   hub_force                  12
+//   boom_flow_angle           164
+//   boom_coefficients         395
+//   boom_force                436
+//   hub_force                  20
 //   body_positions             62
-//   linearization            4099
-//   rhs                      1000
-//   total                   11435
+//   linearization            5283
+//   rhs                      1234
+//   total                   14131
 #ifndef FLEXAERO_B4_SCHAAF_CHAMBRE_H
 #define FLEXAERO_B4_SCHAAF_CHAMBRE_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 59); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 65); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 5, 5)

@@ -4,29 +4,29 @@
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix_dq            650
 //   mass_matrix_dp           1427
-//   forcing_dp               4816
-//   jacobian_q_dp           23560
-//   jacobian_qd_dp          14182
+//   forcing_dp               7684
+//   jacobian_q_dp           34557
+//   jacobian_qd_dp          14253
 //   jacobian_u_dp               0
-//   total                   44635
+//   total                   58571
 #ifndef FLEXAERO_B4_SCHAAF_CHAMBRE_DP_H
 #define FLEXAERO_B4_SCHAAF_CHAMBRE_DP_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 59); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 65); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // dM_jk/d(theta_i), indexed [i, j, k]. out: (P, 5, 5, 5)
 void flexaero_b4_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const double *in_p, double *out);
-// dM/dp_i for every parameter, indexed [i, j, k]. out: (P, 59, 5, 5)
+// dM/dp_i for every sensitivity parameter, indexed [i, j, k]. out: (P, 61, 5, 5)
 void flexaero_b4_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const double *in_p, double *out);
-// df/dp_i for every parameter, indexed [i, j]. out: (P, 59, 5)
+// df/dp_i for every sensitivity parameter, indexed [i, j]. out: (P, 61, 5)
 void flexaero_b4_schaaf_chambre_forcing_dp(long P, const double *in_q, const double *in_qd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 59, 5, 5)
+// d(jacobian_q)/dp_i at fixed theta_ddot, indexed [i, j, k]. out: (P, 61, 5, 5)
 void flexaero_b4_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const double *in_qd, const double *in_qdd, const double *in_u, const double *in_p, double *out);
-// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 59, 5, 5)
+// d(jacobian_qd)/dp_i, indexed [i, j, k]. out: (P, 61, 5, 5)
 void flexaero_b4_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const double *in_qd, const double *in_p, double *out);
-// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 59, 5)
+// d(jacobian_u)/dp_i, indexed [i, j]. out: (P, 61, 5)
 void flexaero_b4_schaaf_chambre_jacobian_u_dp(long P, const double *in_q, const double *in_p, double *out);
 
 #endif

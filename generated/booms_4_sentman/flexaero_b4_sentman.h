@@ -3,23 +3,23 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               271
-//   forcing                   721
-//   jacobian_q               2639
-//   jacobian_qd              1770
+//   forcing                  1025
+//   jacobian_q               3569
+//   jacobian_qd              1779
 //   jacobian_u                  0
-//   boom_flow_angle           155
-//   boom_coefficients         403
-//   boom_force                444
-//   hub_force                  12
+//   boom_flow_angle           164
+//   boom_coefficients         412
+//   boom_force                453
+//   hub_force                  20
 //   body_positions             62
-//   linearization            4144
-//   rhs                      1017
-//   total                   11638
+//   linearization            5328
+//   rhs                      1251
+//   total                   14334
 #ifndef FLEXAERO_B4_SENTMAN_H
 #define FLEXAERO_B4_SENTMAN_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 58); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P,); p: (P, 64); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(theta) of the attitude equations M theta_ddot = f. out: (P, 5, 5)

@@ -27,6 +27,7 @@ from .controllers import (
     margins,
     saturate,
 )
+from .ensemble import BatchSimulationResult
 from .errors import (
     BackendUnavailableError,
     ConfigError,
@@ -43,11 +44,11 @@ from .errors import (
     SweepStoreError,
     TrimError,
 )
+from .flight_pass import flight_pass
 from .linear import LinearModel
 from .models import Model, load_model, model_for
 from .robustness import RobustnessResult, robustness
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
-from .ensemble import BatchSimulationResult
 from .simulate import SimulationResult, simulate
 from .sweep import load_dataset, save_dataset, sweep
 from .trim import TrimResult, trim
@@ -86,6 +87,7 @@ __all__ = [
     "design_schedule",
     "dynamic_pressure",
     "eigenvalue_sensitivities",
+    "flight_pass",
     "load_config",
     "load_controller",
     "load_dataset",

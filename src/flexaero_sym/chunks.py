@@ -14,6 +14,8 @@ neither, so there is no import cycle between them.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import controllability as ctr
@@ -24,20 +26,47 @@ __all__ = [
     "COMPLEX_VARIABLES",
     "PART_VARIABLES",
     "BlasThreads",
+    "PreparedChunk",
     "evaluate_chunk",
+    "measure_chunk",
     "nan_variable",
     "openblas_thread_controls",
+    "prepare_chunk",
 ]
 
 
-def _evaluate(model, cfg, values: dict, parts, horizon, controller=None):
-    """Measures of the points ``values`` (path -> 1-D arrays of one length).
+@dataclass(frozen=True)
+class PreparedChunk:
+    """Stage 1 of a chunk: its points packed and linearized (kernels only, no eigenvalues).
 
-    Returns ``(ok, results)``: ``ok`` marks the points evaluated (not edge-on) and every
-    array in ``results`` has one row per *evaluated* point.
+    Attributes
+    ----------
+    ok : ndarray of bool
+        The points evaluated (not edge-on).
+    lin : LinearModel or None
+        Their linear models (``None`` when every point is edge-on).
+    values : dict
+        The chunk's configuration values (path -> 1-D arrays, all points).
+    size : int
+        Points in the chunk.
     """
-    size = len(next(iter(values.values())))
-    ok = np.ones(size, dtype=bool)
+
+    ok: np.ndarray
+    lin: object
+    values: dict
+    size: int
+
+
+def prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> PreparedChunk:
+    """Stage 1 of :func:`evaluate_chunk`: pack and linearize the flat grid points ``start:stop``.
+
+    Split from the measures (stage 2, :func:`measure_chunk`) so that an executor can run the
+    kernels of the next chunk while the eigenvalues of this one are computed: both release
+    the GIL (ctypes calls, LAPACK).
+    """
+    index = np.unravel_index(np.arange(start, stop), shape)
+    values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
+    ok = np.ones(stop - start, dtype=bool)
     batch = cfg.with_values(values)
     try:
         lin = model.linearize(batch)
@@ -47,9 +76,12 @@ def _evaluate(model, cfg, values: dict, parts, horizon, controller=None):
         ok = ~edge_on_booms(model, q, q, p).any(axis=-1)
         if ok.all():  # not the edge-on case we know how to mask
             raise
-        if not ok.any():
-            return ok, None
-        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()}))
+        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()})) if ok.any() else None
+    return PreparedChunk(ok, lin, values, stop - start)
+
+
+def _measures(lin, cfg, prepared: PreparedChunk, parts, horizon, controller=None) -> dict:
+    """Every requested measure of the evaluated points (one row per evaluated point)."""
     out = {}
     if "stability" in parts:
         eig = lin.eigenvalues()
@@ -74,11 +106,13 @@ def _evaluate(model, cfg, values: dict, parts, horizon, controller=None):
 
         qbar = None
         if controller.scheduled:  # the gains at each evaluated point's dynamic pressure
-            qbar = dynamic_pressure(batch if ok.all() else cfg.with_values({k: v[ok] for k, v in values.items()}))
+            ok = prepared.ok
+            qbar = dynamic_pressure(cfg.with_values(
+                prepared.values if ok.all() else {k: v[ok] for k, v in prepared.values.items()}))
         cl = closed_loop_eigenvalues(lin, controller, qbar=qbar)
         out["closed_loop_eigenvalues"] = cl
         out["closed_loop_max_real_eigenvalue"] = cl.real.max(axis=-1)
-    return ok, out
+    return out
 
 
 #: Data variables of each measure part (``sweep``'s ``measures`` expand to parts), in
@@ -174,22 +208,30 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
     (1, ['eigenvalues', 'max_real_eigenvalue'], (2, 6))
     """
+    return measure_chunk(prepare_chunk(model, cfg, items, shape, start, stop), model, cfg, parts, horizon,
+                         controller)
+
+
+def measure_chunk(prepared: PreparedChunk, model, cfg, parts, horizon, controller=None):
+    """Stage 2 of :func:`evaluate_chunk`: the measures of a :class:`PreparedChunk`.
+
+    Returns what :func:`evaluate_chunk` returns.
+    """
     n_compensator = 0
     if controller is not None:
         from .controllers import load_controller
 
         controller = load_controller(controller)
         n_compensator = controller.n_compensator_states
-    index = np.unravel_index(np.arange(start, stop), shape)
-    values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
-    ok, out = _evaluate(model, cfg, values, parts, horizon, controller)
+    ok = prepared.ok
+    out = None if prepared.lin is None else _measures(prepared.lin, cfg, prepared, parts, horizon, controller)
     arrays = {}
     for part in parts:
         for name in PART_VARIABLES[part]:
             if out is not None and ok.all():  # the usual case: no copy into a NaN array
                 arrays[name] = out[name]
                 continue
-            array = nan_variable(name, (stop - start,), model.n_q, n_compensator)
+            array = nan_variable(name, (prepared.size,), model.n_q, n_compensator)
             if out is not None:
                 array[ok] = out[name]
             arrays[name] = array

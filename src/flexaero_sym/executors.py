@@ -66,7 +66,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .chunks import COMPLEX_VARIABLES, BlasThreads, evaluate_chunk
+from .chunks import (
+    COMPLEX_VARIABLES,
+    BlasThreads,
+    evaluate_chunk,
+    measure_chunk,
+    prepare_chunk,
+)
 from .config import json_ready, load_config
 from .errors import ExecutorError, OptionalDependencyError, SweepError, SweepStoreError
 from .models import load_model
@@ -366,14 +372,30 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
 
 
 def _local(plan, chunk_ids, model, cfg):
+    """In this process, as a two-stage pipeline: while the main thread computes the
+    eigenvalues (and other measures) of one chunk, a helper thread packs and linearizes
+    the next (:func:`chunks.prepare_chunk`; the kernels and LAPACK both release the GIL).
+    The eigenvalue work, which dominates, stays on one core; the kernels hide behind it."""
+    from concurrent.futures import ThreadPoolExecutor
+
     model = model if model is not None else _plan_model(plan)
     cfg = cfg if cfg is not None else load_config(plan.config)
+    if not chunk_ids:
+        return
+
+    def prepare(chunk_id):
+        start, stop = plan.bounds(chunk_id)
+        return prepare_chunk(model, cfg, plan.items, plan.shape, start, stop)
+
     limiter = BlasThreads(plan.blas_threads).__enter__()
     try:
-        for chunk_id in chunk_ids:
-            start, stop = plan.bounds(chunk_id)
-            yield (chunk_id, *evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts,
-                                              plan.horizon, start, stop, plan.controller))
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="flexaero-prepare") as helper:
+            pending = helper.submit(prepare, chunk_ids[0])
+            for position, chunk_id in enumerate(chunk_ids):
+                prepared = pending.result()
+                if position + 1 < len(chunk_ids):
+                    pending = helper.submit(prepare, chunk_ids[position + 1])
+                yield (chunk_id, *measure_chunk(prepared, model, cfg, plan.parts, plan.horizon, plan.controller))
     finally:
         limiter.__exit__(None, None, None)
 
