@@ -44,8 +44,8 @@ GLOBAL_PARAMETERS = (
     ("c", "atmosphere.thermal_speed", "m/s", "mean molecular thermal speed"),
     ("m_b", "body.mass", "kg", "hub mass"),
     ("J_b", "body.inertia", "kg m^2", "hub pitch inertia I_yy about its centre of mass"),
-    ("I_xx", "body.inertia_xx", "kg m^2", "hub roll inertia I_xx"),
-    ("I_zz", "body.inertia_zz", "kg m^2", "hub yaw inertia I_zz"),
+    ("I_xxb", "body.inertia_xx", "kg m^2", "hub roll inertia I_xx"),
+    ("I_zzb", "body.inertia_zz", "kg m^2", "hub yaw inertia I_zz"),
     ("I_xy", "body.inertia_xy", "kg m^2", "hub inertia tensor entry xy"),
     ("I_xz", "body.inertia_xz", "kg m^2", "hub inertia tensor entry xz"),
     ("I_yz", "body.inertia_yz", "kg m^2", "hub inertia tensor entry yz"),
@@ -359,7 +359,7 @@ def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
 
     R, W, omega_b, stream = _hub_kinematics(g, q, qd)
     m_tot = g.define("m_tot", P["m_b"] + sum(P[f"m_{k}"] for k in range(1, N + 1)))
-    I_b = ((P["I_xx"], P["I_xy"], P["I_xz"]), (P["I_xy"], P["J_b"], P["I_yz"]), (P["I_xz"], P["I_yz"], P["I_zz"]))
+    I_b = ((P["I_xxb"], P["I_xy"], P["I_xz"]), (P["I_xy"], P["J_b"], P["I_yz"]), (P["I_xz"], P["I_yz"], P["I_zzb"]))
     booms = [_boom_kinematics(g, P, k, 2 + k, 2 + N + k, q, W) for k in range(1, N + 1)]
     mass = [P[f"m_{k}"] for k in range(1, N + 1)]
     # G_j = Σ m_i V_ij = m_tot ∂v_cm/∂q̇_j: the hub's three are sums, a boom's own are one term.

@@ -22,7 +22,7 @@ import numpy as np
 import sympy as sp
 import sympy.physics.mechanics as me
 
-HUB_PARAMETERS = ("rho", "V_o", "c", "m_b", "J_b", "I_xx", "I_zz", "I_xy", "I_xz", "I_yz", "S_b",
+HUB_PARAMETERS = ("rho", "V_o", "c", "m_b", "J_b", "I_xxb", "I_zzb", "I_xy", "I_xz", "I_yz", "S_b",
                   "C_Dob", "C_Lob", "C_Dab", "C_Lab", "C_Ybb", "x_acb", "y_acb", "z_acb")
 BOOM_PARAMETERS = ("m_", "J_", "Ja_", "L_", "S_", "k_", "b_", "kp_", "bp_", "x_b", "y_b", "z_b",
                    "epsilon_", "xi_", "theta_o", "beta_o", "plate_roll_")
@@ -126,7 +126,7 @@ def build_reference(n_booms: int) -> SpatialReference:
     Bf = Nf.orientnew("B", "Body", [yaw, -pitch, roll], "ZYX")
     hub_cm = O.locatenew("Pb", X * Nf.x + Y * Nf.y + Z * Nf.z)
     hub_cm.set_vel(Nf, us[0] * Nf.x + us[1] * Nf.y + us[2] * Nf.z)
-    I_hub = me.inertia(Bf, P["I_xx"], P["J_b"], P["I_zz"], P["I_xy"], P["I_yz"], P["I_xz"])
+    I_hub = me.inertia(Bf, P["I_xxb"], P["J_b"], P["I_zzb"], P["I_xy"], P["I_yz"], P["I_xz"])
     hub = me.RigidBody("hub", hub_cm, Bf, P["m_b"], (I_hub, hub_cm))
     bodies, loads = [hub], []
 

@@ -63,6 +63,15 @@ def prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> PreparedCh
     Split from the measures (stage 2, :func:`measure_chunk`) so that an executor can run the
     kernels of the next chunk while the eigenvalues of this one are computed: both release
     the GIL (ctypes calls, LAPACK).
+
+    Parameters
+    ----------
+    model, cfg, items, shape, start, stop
+        As for :func:`evaluate_chunk`.
+
+    Returns
+    -------
+    PreparedChunk
     """
     index = np.unravel_index(np.arange(start, stop), shape)
     values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
@@ -215,7 +224,17 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
 def measure_chunk(prepared: PreparedChunk, model, cfg, parts, horizon, controller=None):
     """Stage 2 of :func:`evaluate_chunk`: the measures of a :class:`PreparedChunk`.
 
-    Returns what :func:`evaluate_chunk` returns.
+    Parameters
+    ----------
+    prepared : PreparedChunk
+        From :func:`prepare_chunk`.
+    model, cfg, parts, horizon, controller
+        As for :func:`evaluate_chunk`.
+
+    Returns
+    -------
+    (int, dict)
+        As :func:`evaluate_chunk`.
     """
     n_compensator = 0
     if controller is not None:
