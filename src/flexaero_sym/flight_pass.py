@@ -83,8 +83,8 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
         ``dynamic_pressure`` (Pa), ``thermal_speed`` (m/s), ``trim`` (rad, angles relative
         to the orbital frame), ``eigenvalues`` (complex, sorted), ``max_real_eigenvalue``
         (1/s), ``static_deflection`` (deg: the trim angles, the exact static deflection),
-        ``condition_rate`` (|d ln q̄/dt|, 1/s), ``slowest_mode_rate`` (smallest nonzero
-        |λ|, 1/s), ``frozen_ratio`` (their quotient) and the controllability measures on
+        ``condition_rate`` (``|d ln q̄/dt|``, 1/s), ``slowest_mode_rate`` (smallest nonzero
+        ``|λ|``, 1/s), ``frozen_ratio`` (their quotient) and the controllability measures on
         request. ``attrs["notes"]`` is the report of how fast the condition changes
         relative to the slowest mode.
 

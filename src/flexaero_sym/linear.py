@@ -69,7 +69,9 @@ class LinearModel:
         >>> bool(lin.eigenvalues().real.max() < 0)
         True
         """
-        return np.sort(np.linalg.eigvals(self.A), axis=-1)
+        eig = np.linalg.eigvals(self.A)
+        eig.sort(axis=-1)  # in place: no second (P, n) complex array on the sweep's hot path
+        return eig
 
     def max_real_eigenvalue(self) -> np.ndarray:
         """Largest real part of the eigenvalues of A (stable when < 0)."""
