@@ -626,6 +626,21 @@ def test_cli_control_bad_input(argv, flag):
     assert f"error: {flag}:" in err
 
 
+def test_cli_control_at_a_time_of_the_pass():
+    """``--time T`` designs on the frozen condition of the pass at T: the LQR gain of that
+    linear model (by SciPy's Riccati solver here), at the pass's density there."""
+    import scipy.linalg
+
+    code, out, err = _run(["control", "paper_2boom_pass", "--method", "lqr", "--q-diag", "1,1,1,1,1,1", "--r", "1",
+                           "--time", "150", "--json"])
+    assert code == 0, err
+    frozen = fx.load_config("paper_2boom_pass").at_time(150.0, frozen=True)
+    lin = fx.model_for(frozen).linearize(frozen)
+    P = scipy.linalg.solve_continuous_are(lin.A, lin.B, np.eye(6), np.eye(1))
+    np.testing.assert_allclose(json.loads(out)["K"], lin.B.T @ P, rtol=1e-6)
+    assert frozen.value("atmosphere.density") < 6.7e-9  # 150 s after perigee: higher, thinner air
+
+
 def test_cli_control_unknown_method():
     code, _, err = _run(["control", "paper_2boom", "--method", "hinf"])
     assert code == 2 and "--method" in err and "hinf" in err

@@ -53,21 +53,21 @@ def cmd_generate(args) -> int:
     return 0
 
 
-def _frozen_at(cfg, time, point):
-    """``--time``: the condition of a pass at T (held constant, ω̇_o = 0, for a trim point)."""
+def _frozen_at(cfg, time, frozen):
+    """``--time``: the condition of a pass at T (``frozen``: held constant, ω̇_o = 0)."""
     if cfg.orbit is None:
         if time is not None:
-            raise CommandError("--time needs a configuration with an [orbit] section")
+            raise CommandError("--time: needs a configuration with an [orbit] section (a pass)")
         return cfg
     if time is None:
         raise CommandError("this configuration flies a pass ([orbit]): give --time T (s from perigee)")
     if not np.isfinite(time):
         raise CommandError(f"--time must be a finite number, got {time!r}")
-    return cfg.at_time(time, frozen=point == "trim")
+    return cfg.at_time(time, frozen=frozen)
 
 
 def cmd_linearize(args) -> int:
-    cfg = _frozen_at(config_module.load_config(args.config), args.time, args.point)
+    cfg = _frozen_at(config_module.load_config(args.config), args.time, frozen=args.point == "trim")
     if cfg.batch_shape:
         raise CommandError("linearize takes one configuration (no array values); use `flexaero sweep`")
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
@@ -245,17 +245,14 @@ def cmd_control(args) -> int:
         except ValueError:
             raise CommandError(f"{flag}: expected comma-separated numbers, got {text!r}") from None
 
-    if args.time is not None:
-        raise CommandError("--time: a design at a time along the pass needs the pass model (an [orbit] "
-                           "configuration, PASS.md), which this version does not have yet; omit --time to design "
-                           "at the configuration's own atmosphere")
     weights = {"q_diag": None if args.q_diag is None else numbers("--q-diag", args.q_diag), "r": args.r,
                "k_p": args.kp, "k_d": args.kd, "bandwidth": args.bandwidth, "damping_ratio": args.damping_ratio,
                "process_noise": args.process_noise,
                "measurement_noise": None if args.measurement_noise is None
                else numbers("--measurement-noise", args.measurement_noise)}
     weights = {k: v for k, v in weights.items() if v is not None}
-    cfg = config_module.load_config(args.config)
+    # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
+    cfg = _frozen_at(config_module.load_config(args.config), args.time, frozen=True)
     try:
         ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
     except ctl.ControllerError as exc:
@@ -485,7 +482,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--measurement-noise", default=None, metavar="V_THETA,V_RATE",
                    help="lqg: intensities of theta_b and its rate (rad^2 s, rad^2/s)")
     p.add_argument("--time", type=float, default=None, metavar="T",
-                   help="design at time T of the pass (needs the pass model; not available yet)")
+                   help="design at time T (s from perigee) of a pass, its condition held frozen (configurations with [orbit])")
     p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
     _add_backend(p)
     p.add_argument("--out", default=None, metavar="CTRL.toml", help="save the design (.toml or .json)")
