@@ -28,7 +28,6 @@ Examples
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,6 +35,7 @@ import scipy.integrate
 
 from .errors import InvalidInputError, SimulationError
 from .models import model_for
+from .validation import positive_number
 
 __all__ = ["DEFAULT_SAMPLES", "BatchSimulationResult", "simulate_batch"]
 
@@ -79,12 +79,6 @@ class BatchSimulationResult:
     def x(self) -> np.ndarray:
         """The state histories ``[θ, θ̇]``, shape (P, T, 2N+2)."""
         return np.concatenate([self.theta, self.theta_dot], axis=-1)
-
-
-def _positive(value, name):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
-        raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
 
 
 def _members(cfg, x0, n_states, state_names):
@@ -220,8 +214,8 @@ def simulate_batch(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, bac
     >>> res.theta.shape
     (2, 2, 3)
     """
-    t_end = _positive(t_end, "t_end")
-    rtol, atol = _positive(rtol, "rtol"), _positive(atol, "atol")
+    t_end = positive_number(t_end, "t_end")
+    rtol, atol = positive_number(rtol, "rtol"), positive_number(atol, "atol")
     model = model_for(cfg, backend)
     n_states = 2 * model.n_q
     members, x = _members(cfg, x0, n_states, model.state_names)

@@ -37,6 +37,7 @@ import numpy as np
 
 from .errors import InvalidInputError, TrimError
 from .linear import assemble, edge_on_booms
+from .validation import integer
 
 __all__ = ["TrimResult", "solve_equilibrium", "validate_newton_options"]
 
@@ -104,8 +105,7 @@ def validate_newton_options(tol, max_iter) -> None:
     """
     if not (np.isfinite(tol) and tol > 0):
         raise InvalidInputError(f"tol must be a positive number, got {tol!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise InvalidInputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    integer(max_iter, "max_iter")
 
 
 def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: int = 50) -> TrimResult:

@@ -76,6 +76,7 @@ from .chunks import (
 from .config import json_ready, load_config
 from .errors import ExecutorError, OptionalDependencyError, SweepError, SweepStoreError
 from .models import load_model
+from .validation import integer
 
 __all__ = [
     "DEFAULT_WORKERS",
@@ -324,8 +325,7 @@ def check_executor(executor, scheduler, workers) -> None:
     if scheduler is not None and executor != "dask":
         raise SweepError(f"scheduler= is for executor='dask', not {executor!r}")
     if workers is not None:
-        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-            raise SweepError(f"workers must be an integer >= 1, got {workers!r}")
+        integer(workers, "workers", error=SweepError)
         if executor == "local":
             raise SweepError("workers= is for executor='processes' or 'dask'; 'local' runs in this process")
         if scheduler is not None:

@@ -28,6 +28,7 @@ import xarray as xr
 
 from .errors import ConfigError, InvalidInputError
 from .models import model_for
+from .validation import integer
 
 __all__ = ["flight_pass", "pass_to_json", "plot_pass"]
 
@@ -40,9 +41,7 @@ FROZEN_LIMIT = 0.1
 
 def _times(cfg, times, points):
     if times is None:
-        if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
-            raise InvalidInputError(f"points must be an integer >= 2, got {points!r}")
-        return np.linspace(*cfg.orbit["window"], int(points))
+        return np.linspace(*cfg.orbit["window"], integer(points, "points", minimum=2))
     t = np.array(times, dtype=float)
     if t.ndim != 1 or t.size == 0 or not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
         raise InvalidInputError("times must be a non-empty, strictly increasing 1-D sequence of finite times (s from perigee)")

@@ -19,7 +19,8 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import GenerationUnavailableError, InvalidInputError
+from .errors import GenerationUnavailableError
+from .validation import integer
 
 __all__ = ["NO_GENERATE_VARIABLE", "cache_dir", "generate", "generate_on_first_use", "generator", "validate_boom_count"]
 
@@ -54,9 +55,7 @@ def validate_boom_count(n_booms, name: str = "n_booms") -> int:
     ...
     flexaero_sym.errors.InvalidInputError: --booms must be an integer >= 1, got 0
     """
-    if isinstance(n_booms, bool) or not hasattr(n_booms, "__index__") or int(n_booms) < 1:
-        raise InvalidInputError(f"{name} must be an integer >= 1, got {n_booms!r}")
-    return int(n_booms)
+    return integer(n_booms, name)
 
 
 def generator():

@@ -21,9 +21,9 @@ from .controllers import (
     dynamic_pressure,
     load_controller,
 )
-from .errors import InvalidInputError
 from .executors import check_executor, map_tasks
 from .models import model_for
+from .validation import integer
 
 __all__ = ["UNCERTAINTIES", "RobustnessResult", "robustness"]
 
@@ -186,10 +186,9 @@ def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", worker
     cfg = load_config(cfg).require_single("robustness")
     controller = load_controller(controller)
     for name, value, low in (("draws", draws, 1), ("chunk_size", chunk_size, 1), ("n_worst", n_worst, 0)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise InvalidInputError(f"{name}: must be an integer >= {low}, got {value!r}")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise InvalidInputError(f"seed: must be an integer >= 0 or None, got {seed!r}")
+        integer(value, name, minimum=low)
+    if seed is not None:
+        integer(seed, "seed", minimum=0)
     check_executor(executor, scheduler, workers)
     backend = model_for(cfg, backend).backend  # resolved once: every worker uses the same kernels
     values = _draw(cfg, int(draws), seed)

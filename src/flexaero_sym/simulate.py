@@ -57,6 +57,7 @@ import scipy.linalg
 from .ensemble import BatchSimulationResult, simulate_batch
 from .errors import EdgeOnError, InvalidInputError, SimulationError, TrimError
 from .models import model_for
+from .validation import integer, positive_number
 
 __all__ = ["BatchSimulationResult", "LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
            "energies", "gravity_gradient_potential", "simulate"]
@@ -421,12 +422,6 @@ class _PassCondition:
 # ----------------------------------------------------------------------------- validation
 
 
-def _check_positive_finite(value, name):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
-        raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
 def _check_x0(x0, n_states, state_names):
     if x0 is None:
         return np.zeros(n_states)
@@ -638,15 +633,14 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
                              f"got {t_end!r}")
         t_end = float(t_end)
     else:
-        t_end = _check_positive_finite(t_end, "t_end")
-    rtol = _check_positive_finite(rtol, "rtol")
-    atol = _check_positive_finite(atol, "atol")
+        t_end = positive_number(t_end, "t_end")
+    rtol = positive_number(rtol, "rtol")
+    atol = positive_number(atol, "atol")
     if linear_point not in ("neutral", "trim", None):
         raise InvalidInputError(f"linear_point must be 'neutral', 'trim' or None, got {linear_point!r}")
     torque = _torque_function(torque)
     t_eval = _check_t_eval(t_eval, t_end, t_start)
-    if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) or max_nfev < 1:
-        raise InvalidInputError(f"max_nfev must be an integer >= 1, got {max_nfev!r}")
+    integer(max_nfev, "max_nfev")
     model = model_for(cfg, backend)
     n_q = model.n_q
     state_names = model.state_names

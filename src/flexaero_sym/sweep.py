@@ -44,6 +44,7 @@ from .errors import ExecutorError, SweepError
 from .gas_surface import GAS_SURFACE_MODELS
 from .linear import EdgeOnError
 from .models import model_for
+from .validation import integer
 
 __all__ = [
     "DEFAULT_MEASURES",
@@ -501,8 +502,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
 
     if chunk_size is None:
         chunk_size = default_chunk_size(cfg.n_booms, parts, memory_budget)
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-        raise SweepError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    integer(chunk_size, "chunk_size", error=SweepError)
     chunk_size = int(min(chunk_size, total))
 
     plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=model.backend,
