@@ -32,7 +32,7 @@ import re
 import tomllib
 import types
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -61,9 +61,10 @@ DEFAULT_CONFIG_NAME = "paper_2boom"
 @dataclass(frozen=True)
 class _Field:
     name: str
-    kind: str = "scalar"  # "scalar" | "vector" (exactly 2 entries)
+    kind: str = "scalar"  # "scalar" | "vector" (exactly `size` entries)
     rule: str | None = None  # None (finite only) | "positive" | "nonnegative" | "unit"
     unit: str | None = None  # where no generated parameter carries it (the hardware tables)
+    size: int = 2  # entries of a vector: 2 in the planar model ([x, z]), 3 in the spatial one
 
 
 _RULES = {
@@ -139,11 +140,51 @@ BOOM_DEFAULT_FIELDS = (
 NEUTRAL_ANGLE_FIELD = _Field("neutral_angle")
 BOOM_FIELDS = BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
 
+# [model] kind: MODEL.md's planar model or SPATIAL.md's 3-D one.
+MODEL_KINDS = ("planar", "spatial")
+MODEL_FIELDS = (_Field("kind", kind="text"),)
+# The spatial model (SPATIAL.md): hinges and aero centre as [x, y, z], the hub inertia tensor's
+# products and side-force slope, the out-of-plane hinge axis and the boom's 3-D orientation.
+# Each new key may be absent; its default is in _DERIVED_DEFAULTS.
+SPATIAL_BODY_EXTRA = (
+    _Field("inertia_xy"),  # inertia tensor entries (I_xy = -integral of x y dm)
+    _Field("inertia_xz"),
+    _Field("inertia_yz"),
+    _Field("cy_beta"),
+)
+SPATIAL_BOOM_EXTRA = (
+    _Field("axial_inertia", rule="nonnegative"),
+    _Field("out_of_plane_stiffness", rule="nonnegative"),
+    _Field("out_of_plane_damping", rule="nonnegative"),
+    _Field("elevation"),  # deg, out of the x-z plane toward +y
+    _Field("plate_roll"),  # deg, plate normal turned about the neutral boom axis
+)
+SPATIAL_BODY_FIELDS = tuple(replace(f, size=3) if f.kind == "vector" else f for f in BODY_FIELDS) \
+    + SPATIAL_BODY_EXTRA
+SPATIAL_BOOM_DEFAULT_FIELDS = tuple(replace(f, size=3) if f.kind == "vector" else f
+                                    for f in BOOM_DEFAULT_FIELDS) + SPATIAL_BOOM_EXTRA
+SPATIAL_BOOM_FIELDS = SPATIAL_BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
+SPATIAL_ONLY_KEYS = frozenset(f.name for f in SPATIAL_BODY_EXTRA + SPATIAL_BOOM_EXTRA)
+# Keys that may be absent, and their value then (SPATIAL.md §1-2, PASS.md for the hub moments).
+_DERIVED_DEFAULTS = {
+    ("body", "inertia_xx"): lambda t: t["inertia"] / 2,
+    ("body", "inertia_zz"): lambda t: t["inertia"] / 2,
+    ("body", "inertia_xy"): lambda t: 0.0,
+    ("body", "inertia_xz"): lambda t: 0.0,
+    ("body", "inertia_yz"): lambda t: 0.0,
+    ("body", "cy_beta"): lambda t: 0.0,
+    ("booms", "axial_inertia"): lambda t: 0.0,
+    ("booms", "out_of_plane_stiffness"): lambda t: t["stiffness"],
+    ("booms", "out_of_plane_damping"): lambda t: t["damping"],
+    ("booms", "elevation"): lambda t: 0.0,
+    ("booms", "plate_roll"): lambda t: 0.0,
+}
+
 GAS_SURFACE_FIELDS: dict[str, tuple[_Field, ...]] = {
     name: tuple(_Field(i.key, rule=i.rule) for i in model.inputs) for name, model in GAS_SURFACE_MODELS.items()
 }
 
-TOP_LEVEL_TABLES = ("atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
+TOP_LEVEL_TABLES = ("model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
                     "sensors", "orbit", "flight")
 
 # Hardware tables of CONTROL.md §1 (optional; scalars only, not part of the batch):
@@ -163,6 +204,35 @@ HARDWARE_FIELDS: dict[str, tuple[tuple[_Field, Any], ...]] = {
 }
 
 _VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]", "window": "[start, end] (s)"}
+_VECTOR_NAMES_3D = {"aero_center": "[x, y, z]", "hinge": "[x, y, z]"}
+
+
+def _vector_layout(spec: _Field) -> str:
+    return _VECTOR_NAMES_3D[spec.name] if spec.size == 3 else _VECTOR_NAMES[spec.name]
+
+
+def body_fields(kind: str = "planar") -> tuple:
+    """The ``[body]`` schema of a model kind (``"planar"`` or ``"spatial"``).
+
+    Examples
+    --------
+    >>> [f.name for f in body_fields("spatial")][-4:]
+    ['inertia_xy', 'inertia_xz', 'inertia_yz', 'cy_beta']
+    """
+    return SPATIAL_BODY_FIELDS if kind == "spatial" else BODY_FIELDS
+
+
+def boom_fields(kind: str = "planar", defaults: bool = False) -> tuple:
+    """The ``[[booms]]`` schema of a model kind (``defaults=True``: ``[boom_defaults]``, no ``neutral_angle``).
+
+    Examples
+    --------
+    >>> [f.size for f in boom_fields("spatial") if f.name == "hinge"]
+    [3]
+    """
+    if kind == "spatial":
+        return SPATIAL_BOOM_DEFAULT_FIELDS if defaults else SPATIAL_BOOM_FIELDS
+    return BOOM_DEFAULT_FIELDS if defaults else BOOM_FIELDS
 
 
 # --------------------------------------------------------------------------- helpers
@@ -275,18 +345,22 @@ def _check_field(spec: _Field, value: Any, key: str, boom: int | None):
         except ValueError:
             _fail(key, boom, "must be an ISO 8601 date/time such as 2002-08-01T12:00", value)
         return value
-    # vector: a sequence (or array along its first axis) of exactly two entries
+    # vector: a sequence (or array along its first axis) of exactly `size` entries
+    layout = _vector_layout(spec)
     if isinstance(value, np.ndarray) and value.ndim >= 1:
         entries = list(value)
     elif _is_list(value):
         entries = list(value)
     else:
-        _fail(key, boom, f"must be a list of exactly 2 numbers {_VECTOR_NAMES[spec.name]}",
+        _fail(key, boom, f"must be a list of exactly {spec.size} numbers {layout}",
               value, typed=True)
-    if len(entries) != 2:
+    if len(entries) != spec.size:
+        # The planar [x, z] is the one mistake worth naming: its [1] is z, the 3-D [1] is y.
+        hint = (" (the spatial model takes 3-D vectors in hub body axes; the planar [x, z] "
+                "becomes [x, 0, z])") if spec.size == 3 and len(entries) == 2 else ""
         raise ConfigError(
-            f"{_label(key, boom)}: must be a list of exactly 2 numbers "
-            f"{_VECTOR_NAMES[spec.name]}, got {_fmt(value)} ({len(entries)} "
+            f"{_label(key, boom)}: must be a list of exactly {spec.size} numbers "
+            f"{layout}{hint}, got {_fmt(value)} ({len(entries)} "
             f"{'entry' if len(entries) == 1 else 'entries'})", key)
     return tuple(_number(v, f"{key}[{k}]", boom, spec.rule) for k, v in enumerate(entries))
 
@@ -297,6 +371,8 @@ def _check_keys(table: Mapping, allowed: Sequence[str], prefix: str, boom: int |
         if not isinstance(name, str) or name not in allowed:
             key = f"{prefix}.{name}"
             hint = f"; expected one of: {', '.join(allowed)}" if allowed else ""
+            if name in SPATIAL_ONLY_KEYS:
+                hint = ('; it belongs to the spatial model: set [model] kind = "spatial"' + hint)
             raise ConfigError(f"{_label(key, boom)}: unknown key{hint}{extra_hint}", key)
 
 
@@ -389,9 +465,45 @@ def _flight(raw: Mapping, orbit: Mapping | None) -> dict:
     return _simple_table(raw, "flight", FLIGHT_FIELDS, defaults=zeros)
 
 
-def _booms(raw: Mapping) -> list[dict]:
+def _model(raw: Mapping) -> dict:
+    """``[model]``: the kind of model (absent = MODEL.md's planar one)."""
+    table = _table(raw, "model", required=False)
+    if table is None:
+        return {"kind": "planar"}
+    _check_keys(table, [f.name for f in MODEL_FIELDS], "model", None)
+    kind = table.get("kind", "planar")
+    if not isinstance(kind, str) or kind not in MODEL_KINDS:
+        _fail("model.kind", None, f"must be one of {', '.join(repr(k) for k in MODEL_KINDS)}", kind,
+              typed=not isinstance(kind, str))
+    return {"kind": kind}
+
+
+def _inertia_tensor(body: Mapping) -> None:
+    """The hub's inertia tensor (spatial model) must be a physical one: positive definite,
+    principal moments obeying the triangle inequality (a flat hub is the limit, allowed)."""
+    value = lambda key: body[key] if key in body else _DERIVED_DEFAULTS[("body", key)](body)
+    entries = [value(k) for k in ("inertia_xx", "inertia", "inertia_zz", "inertia_xy", "inertia_xz",
+                                  "inertia_yz")]
+    xx, yy, zz, xy, xz, yz = np.broadcast_arrays(*[np.asarray(e, dtype=np.float64) for e in entries])
+    tensor = np.stack([np.stack([xx, xy, xz], -1), np.stack([xy, yy, yz], -1),
+                       np.stack([xz, yz, zz], -1)], -2)
+    moments = np.linalg.eigvalsh(tensor)
+    scale = moments[..., -1]
+    names = "body.inertia_xx, inertia, inertia_zz, inertia_xy, inertia_xz, inertia_yz"
+    if np.any(moments[..., 0] <= 0):
+        raise ConfigError(f"{names}: the hub inertia tensor must be positive definite, got principal "
+                          f"moments {np.round(moments.reshape(-1, 3)[0], 12).tolist()} kg m^2", "body.inertia_xx")
+    # Largest <= sum of the other two, to round-off.
+    if np.any(moments[..., 2] > moments[..., 0] + moments[..., 1] + 1e-12 * scale):
+        raise ConfigError(f"{names}: the hub's principal moments must obey the triangle inequality "
+                          f"(largest <= sum of the others), got "
+                          f"{np.round(moments.reshape(-1, 3)[0], 12).tolist()} kg m^2", "body.inertia_xx")
+
+
+def _booms(raw: Mapping, kind: str = "planar") -> list[dict]:
     defaults_raw = _table(raw, "boom_defaults", required=False) or {}
-    default_names = [f.name for f in BOOM_DEFAULT_FIELDS]
+    default_fields = boom_fields(kind, defaults=True)
+    default_names = [f.name for f in default_fields]
     for name in defaults_raw:
         if name == NEUTRAL_ANGLE_FIELD.name:
             raise ConfigError(
@@ -399,7 +511,7 @@ def _booms(raw: Mapping) -> list[dict]:
                 "[[booms]] table gives its own neutral_angle", "boom_defaults.neutral_angle")
     _check_keys(defaults_raw, default_names, "boom_defaults", None)
     defaults = {}
-    for spec in BOOM_DEFAULT_FIELDS:
+    for spec in default_fields:
         if spec.name in defaults_raw:
             key = f"boom_defaults.{spec.name}"
             defaults[spec.name] = _check_field(spec, defaults_raw[spec.name], key, None)
@@ -415,18 +527,21 @@ def _booms(raw: Mapping) -> list[dict]:
     if len(booms_raw) == 0:
         raise ConfigError("booms: at least one [[booms]] table is required, got 0", "booms")
 
-    names = [f.name for f in BOOM_FIELDS]
+    fields = boom_fields(kind)
+    names = [f.name for f in fields]
     out = []
     for i, boom_raw in enumerate(booms_raw):
         prefix = f"booms[{i}]"
         _check_keys(boom_raw, names, prefix, i)
         boom = {}
-        for spec in BOOM_FIELDS:
+        for spec in fields:
             key = f"{prefix}.{spec.name}"
             if spec.name in boom_raw:
                 boom[spec.name] = _check_field(spec, boom_raw[spec.name], key, i)
             elif spec.name in defaults:
                 boom[spec.name] = defaults[spec.name]
+            elif spec in SPATIAL_BOOM_EXTRA:
+                continue  # absent: its default follows the boom's other values (Config.value)
             elif spec is NEUTRAL_ANGLE_FIELD:
                 raise ConfigError(
                     f"{_label(key, i)}: missing; every [[booms]] table needs its own "
@@ -541,15 +656,21 @@ def _normalize(raw: Any) -> dict:
             raise ConfigError(
                 f"{name}: unknown top-level table; expected: {', '.join(TOP_LEVEL_TABLES)}",
                 str(name))
+    model = _model(raw)
+    kind = model["kind"]
     atmosphere = _atmosphere(raw)
-    body = _simple_table(raw, "body", BODY_FIELDS, optional=OPTIONAL_BODY_FIELDS)
-    booms = _booms(raw)
+    body = _simple_table(raw, "body", body_fields(kind),
+                         optional=OPTIONAL_BODY_FIELDS + tuple(f.name for f in SPATIAL_BODY_EXTRA))
+    booms = _booms(raw, kind)
     gas_surface = _gas_surface(raw)
     orbit = _orbit(raw, atmosphere)
     flight = _flight(raw, orbit)
     _batch_shape(atmosphere, body, booms, gas_surface, orbit, flight)
+    if kind == "spatial":
+        _inertia_tensor(body)
     proxy = types.MappingProxyType
     return {
+        "model": proxy(model),
         "atmosphere": proxy(atmosphere),
         "body": proxy(body),
         "booms": tuple(proxy(b) for b in booms),
@@ -596,7 +717,7 @@ def json_ready(value: Any) -> Any:
 
 
 _PATH_RE = re.compile(
-    r"^(?P<table>atmosphere|body|gas_surface|actuator|sensors|orbit|flight|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
+    r"^(?P<table>model|atmosphere|body|gas_surface|actuator|sensors|orbit|flight|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
     r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
 
 _PATH_HELP = ("expected 'atmosphere.<key>', 'body.<key>', 'body.aero_center[k]', "
@@ -618,10 +739,11 @@ def _parse_path(path: Any) -> tuple[str, int | None, str, int | None]:
     return table, boom, m["key"], index
 
 
-def _fields_of(table: str) -> dict[str, _Field]:
+def _fields_of(table: str, kind: str = "planar") -> dict[str, _Field]:
     return {f.name: f for f in {
-        "atmosphere": ATMOSPHERE_FIELDS, "body": BODY_FIELDS, "booms": BOOM_FIELDS,
-        "boom_defaults": BOOM_DEFAULT_FIELDS, "orbit": ORBIT_FIELDS, "flight": FLIGHT_FIELDS}.get(table, ())}
+        "atmosphere": ATMOSPHERE_FIELDS, "body": body_fields(kind), "booms": boom_fields(kind),
+        "boom_defaults": boom_fields(kind, defaults=True), "orbit": ORBIT_FIELDS,
+        "flight": FLIGHT_FIELDS}.get(table, ())}
 
 
 # --------------------------------------------------------------------------- Config
@@ -667,11 +789,17 @@ class Config:
         The frozen flight condition of PASS.md §3 (``flight_path_angle`` rad,
         ``orbit_rate`` rad/s, ``orbit_acceleration`` rad/s², ``gravity_gradient`` μ/r³ 1/s²);
         absent = all 0, MODEL.md's inertial frame. Not allowed together with ``orbit``.
+    model : Mapping, optional
+        ``kind``: ``"planar"`` (default, MODEL.md) or ``"spatial"`` (SPATIAL.md: vectors are
+        ``[x, y, z]``, and the keys ``body.inertia_xy|inertia_xz|inertia_yz|cy_beta`` and
+        ``booms[i].axial_inertia|out_of_plane_stiffness|out_of_plane_damping|elevation|plate_roll``
+        exist, each optional: :meth:`value` gives its default when absent).
 
     Attributes
     ----------
     n_booms : int
     batch_shape : tuple of int
+    kind : str
 
     Notes
     -----
@@ -700,9 +828,11 @@ class Config:
     sensors: Mapping = field(default_factory=dict)
     orbit: Mapping | None = None
     flight: Mapping | None = None
+    model: Mapping = field(default_factory=lambda: {"kind": "planar"})
 
     def __post_init__(self):
         raw = {
+            "model": self.model,
             "atmosphere": self.atmosphere,
             "body": self.body,
             "booms": list(self.booms) if _is_list(self.booms) else self.booms,
@@ -721,6 +851,17 @@ class Config:
             object.__setattr__(self, "source", str(self.source))
 
     # ----------------------------------------------------------------- properties
+
+    @property
+    def kind(self) -> str:
+        """``"planar"`` (MODEL.md, the default) or ``"spatial"`` (SPATIAL.md), from ``[model] kind``.
+
+        Examples
+        --------
+        >>> default_config().kind, load_config("six_boom_example").kind
+        ('planar', 'spatial')
+        """
+        return self.model["kind"]
 
     @property
     def n_booms(self) -> int:
@@ -813,9 +954,12 @@ class Config:
             container = getattr(self, table)
             if container is None:
                 raise ConfigError(f"{path}: this configuration has no [{table}] section", path)
-        if table == "body" and key in OPTIONAL_BODY_FIELDS and key not in container:
-            # Absent hub second-moment inertias: an axisymmetric hub, no gravity-gradient torque.
-            return container["inertia"] / 2
+        derived = _DERIVED_DEFAULTS.get((table, key))
+        if derived is not None and key not in container and (
+                self.kind == "spatial" or key in OPTIONAL_BODY_FIELDS):
+            # An absent optional key (SPATIAL.md's defaults; the hub second moments of PASS.md:
+            # an axisymmetric hub, no gravity-gradient torque).
+            return derived(container)
         if key not in container:
             raise ConfigError(
                 f"{path}: no such key in {table if boom is None else f'booms[{boom}]'}; "
@@ -826,7 +970,7 @@ class Config:
         if not isinstance(value, tuple):
             raise ConfigError(f"{path}: {key} is a scalar, it takes no index", path)
         if index >= len(value):
-            raise ConfigError(f"{path}: index {index} out of range, {key} has 2 entries",
+            raise ConfigError(f"{path}: index {index} out of range, {key} has {len(value)} entries",
                               path)
         return value[index]
 
@@ -944,11 +1088,11 @@ class Config:
             if index is None:
                 target[key] = value
                 return
-            spec = _fields_of(table).get(key)
+            spec = _fields_of(table, self.kind).get(key)
             if spec is None or spec.kind != "vector":
                 raise ConfigError(f"{path}: {key} is not a vector, it takes no index", path)
-            if index >= 2:
-                raise ConfigError(f"{path}: index {index} out of range, {key} has 2 entries",
+            if index >= spec.size:
+                raise ConfigError(f"{path}: index {index} out of range, {key} has {spec.size} entries",
                                   path)
             target[key] = list(target[key])
             target[key][index] = value
@@ -971,11 +1115,11 @@ class Config:
                 raise ConfigError(
                     f"{path}: neutral_angle is per boom; use 'booms[i].neutral_angle' or "
                     "'pair.neutral_angle'", path)
-            spec = _fields_of("boom_defaults").get(key)
+            spec = _fields_of("boom_defaults", self.kind).get(key)
             if spec is None:
                 raise ConfigError(
                     f"{path}: unknown key; expected one of: "
-                    f"{', '.join(f.name for f in BOOM_DEFAULT_FIELDS)}", path)
+                    f"{', '.join(f.name for f in boom_fields(self.kind, defaults=True))}", path)
             if index is None:
                 _check_field(spec, value, path, None)
             else:
@@ -1000,6 +1144,9 @@ class Config:
                 target = data.setdefault(table, {})
             if index is not None and key not in target:
                 raise ConfigError(f"{path}: no such vector in {table}", path)
+            if table == "model":
+                raise ConfigError(f"{path}: the model kind is structural (it sets the state and the vectors' "
+                                  "layout); load a configuration of the other kind instead", path)
             assign(target, key, index, value, path, table)
 
         parts = _normalize(data)
@@ -1029,6 +1176,8 @@ class Config:
         True
         """
         out = {
+            # [model] only for the spatial kind: a planar configuration's dict is MODEL.md's layout.
+            **({} if self.kind == "planar" else {"model": dict(self.model)}),
             "atmosphere": {k: _plain(v) for k, v in self.atmosphere.items()},
             "body": {k: _plain(v) for k, v in self.body.items()},
             "booms": [{k: _plain(v) for k, v in b.items()} for b in self.booms],
@@ -1105,7 +1254,7 @@ class Config:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Config):
             return NotImplemented
-        if self.n_booms != other.n_booms or dict(self.gas_surface).keys() != \
+        if self.n_booms != other.n_booms or self.kind != other.kind or dict(self.gas_surface).keys() != \
                 dict(other.gas_surface).keys():
             return False
         if self.gas_surface["model"] != other.gas_surface["model"]:
@@ -1126,7 +1275,8 @@ class Config:
     __hash__ = None  # holds arrays
 
     def __repr__(self) -> str:
-        return (f"Config(source={self.source!r}, n_booms={self.n_booms}, "
+        kind = "" if self.kind == "planar" else f", kind={self.kind!r}"
+        return (f"Config(source={self.source!r}, n_booms={self.n_booms}{kind}, "
                 f"batch_shape={self.batch_shape}, gas_surface={self.gas_surface['model']!r})")
 
 
