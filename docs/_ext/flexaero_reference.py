@@ -92,23 +92,30 @@ Every public module, with the public names it defines.
 
 
 def _units() -> dict[str, tuple[str, str]]:
-    """``table.key`` -> (unit as configured, description), from the generator's parameter table."""
+    """``table.key`` -> (unit as configured, description), from the generator's parameter tables
+    (the planar one first: a key both models share keeps its planar description)."""
     from derive.model import parameter_table
+    from derive.spatial import parameter_table as spatial_table
 
     units = {}
-    for gas in GAS_SURFACE_MODELS:
-        for row in parameter_table(1, gas):
-            path = row["path"].replace("booms[0].", "booms.").split("[")[0]
-            description = row["description"].replace(" (boom 1)", "")
-            for axis in ("body x", "body z", "hub body x", "hub body z"):
-                description = description.removesuffix(", " + axis)
-            units[path] = (row["config_unit"], description)
+    rows = [row for gas in GAS_SURFACE_MODELS for row in parameter_table(1, gas)]
+    for row in rows + [r for gas in GAS_SURFACE_MODELS for r in spatial_table(1, gas)]:
+        path = row["path"].replace("booms[0].", "booms.").split("[")[0]
+        if path in units:
+            continue
+        description = row["description"].replace(" (boom 1)", "")
+        for axis in ("body x", "body z", "hub body x", "hub body z"):
+            description = description.removesuffix(", " + axis)
+        units[path] = (row["config_unit"], description)
     return units
 
 
 def _rule(field) -> str:
     text = config._RULES[field.rule][0] if field.rule else "finite"
-    return f"two numbers {config._VECTOR_NAMES[field.name]}, each {text}" if field.kind == "vector" else text
+    if field.kind != "vector":
+        return text
+    count = {2: "two", 3: "three"}[field.size]
+    return f"{count} numbers {config._vector_layout(field)}, each {text}"
 
 
 def _config_page() -> str:
@@ -142,6 +149,29 @@ def _config_page() -> str:
           {**default["boom_defaults"], "neutral_angle": "per boom"})
     lines.append("`neutral_angle` is required in every `[[booms]]` table; the others come from the "
                  "boom's own table or `[boom_defaults]`.\n")
+    # The spatial model (SPATIAL.md): [model] kind and the keys it adds or changes.
+    spatial = config.load_config("six_boom_example")
+    lines.extend(["## `[model]` (optional) and the spatial model's keys", "",
+                  "`kind` is one of " + ", ".join(f"`{k}`" for k in config.MODEL_KINDS)
+                  + " (default `planar`: MODEL.md's model, every key above). With `kind = \"spatial\"` "
+                  "(SPATIAL.md) `aero_center` and `hinge` are `[x, y, z]` in hub body axes (the planar "
+                  "`[x, z]` becomes `[x, 0, z]`) and these keys exist, each optional (the *default* "
+                  "column: its value when absent):", "",
+                  "| key | unit | rule | default | meaning |", "|---|---|---|---|---|"])
+    derived = {"inertia_xx": "inertia / 2", "inertia_zz": "inertia / 2",
+               "out_of_plane_stiffness": "stiffness", "out_of_plane_damping": "damping"}
+    for prefix, fields in (("body", config.SPATIAL_BODY_EXTRA), ("booms", config.SPATIAL_BOOM_EXTRA)):
+        for f in fields:
+            # derive/spatial.py names the elevation neutral_elevation (β_o)
+            unit, meaning = units.get(f"{prefix}.{f.name}") or units.get(f"{prefix}.neutral_{f.name}", ("1", ""))
+            if f.name in ("elevation", "plate_roll"):
+                unit = "deg"
+            shown = derived.get(f.name, "0")
+            lines.append(f"| `{prefix}.{f.name}` | {unit} | {_rule(f)} | `{shown}` | {meaning} |")
+    lines.extend(["", "The hub inertia tensor (`inertia_xx`, `inertia` = I_yy, `inertia_zz` and the products, "
+                  "tensor entries: `inertia_xy` = −∫xy dm) must be positive definite with principal moments "
+                  "obeying the triangle inequality. The shipped example is "
+                  f"`six_boom_example` ({spatial.n_booms} booms).", ""])
     lines.extend(["## `[gas_surface]`", "", "`model` is one of "
                   + ", ".join(f"`{m}`" for m in GAS_SURFACE_MODELS)
                   + " (default `paper`); each model requires exactly its own inputs:", "",
@@ -186,7 +216,7 @@ def _config_page() -> str:
     for f in config.FLIGHT_FIELDS:
         lines.append(f"| `{f.name}` | {units.get(f'flight.{f.name}', ('1', ''))[0]} | {_rule(f)} |")
     lines.append("")
-    documented = {"atmosphere", "body", "boom_defaults", "booms", "gas_surface", "orbit", "flight",
+    documented = {"model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "orbit", "flight",
                   *config.HARDWARE_FIELDS}
     if set(config.TOP_LEVEL_TABLES) - documented:
         raise RuntimeError(f"configuration tables missing from the reference: "
