@@ -516,3 +516,83 @@ def test_batch_broadcasting():
     res = ctr.pbh(A2, B)
     assert res.sigma_min.shape == (2, P, n)
     assert res.least_controllable_eigenvalue.shape == (2, P)
+
+
+# ------------------------------------------------- several inputs (the spatial model's wheels)
+
+
+def unit_krylov_measure(A, B):
+    """sqrt(det(C_hat C_hat^T / m)) from python-control's ctrb, columns scaled to unit length."""
+    control = pytest.importorskip("control")
+    C = np.asarray(control.ctrb(A, B))
+    C_hat = C / np.linalg.norm(C, axis=0)
+    return np.sqrt(np.linalg.det(C_hat @ C_hat.T / B.shape[1]))
+
+
+@pytest.mark.parametrize("n, m", [(2, 2), (4, 3), (6, 3), (5, 2)])
+def test_multi_input_doc_matches_ctrb_route(n, m):
+    rng = np.random.default_rng(100 + n * m)
+    A, B = random_system(rng, n, m)
+    assert ctr.degree_of_controllability(A, B) == pytest.approx(unit_krylov_measure(A, B), rel=1e-9)
+    # batched and broadcast like the single-input measure
+    stack = np.stack([A, 2.0 * A])
+    values = ctr.degree_of_controllability(stack, B)
+    assert values.shape == (2,)
+    assert values[1] == pytest.approx(unit_krylov_measure(2.0 * A, B), rel=1e-9)
+
+
+def test_multi_input_doc_reduces_to_single_input_and_is_bounded():
+    rng = np.random.default_rng(5)
+    A, b = random_system(rng, 5, 1)
+    # the m-input formula with m = 1 is |det C_hat|, the single-input Hadamard measure
+    assert float(ctr.degree_of_controllability(A, b)) == pytest.approx(unit_krylov_measure(A, b), rel=1e-9)
+    A, B = random_system(rng, 6, 3)
+    value = float(ctr.degree_of_controllability(A, B))
+    assert 0.0 < value <= 1.0
+    # invariant to scaling each input and to time scaling
+    assert float(ctr.degree_of_controllability(3.0 * A, B * [1.0, 1e-3, 50.0])) == pytest.approx(value, rel=1e-9)
+
+
+def test_multi_input_doc_analytic_cases():
+    # A = J (rotation generator), B = I: unit Krylov vectors e1, e2, J e1, J e2 give C C^T = 2 I
+    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+    assert float(ctr.degree_of_controllability(3.0 * J, np.eye(2))) == pytest.approx(1.0, rel=1e-14)
+    # two wheels with the same column on two identical oscillators: still uncontrollable
+    A = scipy.linalg.block_diag(oscillator(4.0), oscillator(4.0))
+    same = np.hstack([force_input(2), 2.0 * force_input(2)])
+    assert float(ctr.degree_of_controllability(A, same)) < 1e-12
+    assert int(ctr.controllable_dimension(A, same)) == 2
+    with pytest.raises(ValueError, match="normalize='none'.*single input"):
+        ctr.degree_of_controllability(A, same, normalize="none")
+
+
+@pytest.mark.parametrize("n, m, hidden", [(4, 1, 0), (6, 3, 0), (6, 2, 2), (8, 3, 3), (5, 1, 2)])
+def test_controllable_dimension_matches_ctrb_rank(n, m, hidden):
+    """Systems with a known uncontrollable part (block triangular, then a random similarity)."""
+    control = pytest.importorskip("control")
+    rng = np.random.default_rng(n * 10 + m + hidden)
+    r = n - hidden
+    A_c, B_c = random_system(rng, r, m)
+    A = np.zeros((n, n))
+    A[:r, :r] = A_c
+    A[:r, r:] = rng.normal(size=(r, hidden))
+    A[r:, r:] = rng.normal(size=(hidden, hidden))
+    B = np.vstack([B_c, np.zeros((hidden, m))])
+    T = rng.normal(size=(n, n)) + 3.0 * np.eye(n)
+    A, B = T @ A @ np.linalg.inv(T), T @ B
+    assert int(ctr.controllable_dimension(A, B)) == r
+    assert np.linalg.matrix_rank(np.asarray(control.ctrb(A, B))) == r
+    assert ctr.controllable_dimension(np.stack([A, A]), B).tolist() == [r, r]
+
+
+def test_multi_input_gramian_matches_control_gram():
+    control = pytest.importorskip("control")
+    pytest.importorskip("slycot")
+    rng = np.random.default_rng(21)
+    n, m = 6, 3
+    A, B = random_system(rng, n, m, shift=-1.5)
+    W_ref = np.asarray(control.gram(control.ss(A, B, np.eye(n), np.zeros((n, m))), "c"))
+    assert rel_err(ctr.finite_horizon_gramian(A, B, 80.0), W_ref) < 1e-10
+    # the three inputs together: W = sum of the single-input Gramians
+    single = sum(ctr.finite_horizon_gramian(A, B[:, [j]], 80.0) for j in range(m))
+    assert rel_err(ctr.finite_horizon_gramian(A, B, 80.0), single) < 1e-12

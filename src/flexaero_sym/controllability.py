@@ -13,7 +13,10 @@ Measures provided
   :func:`log10_degree_of_controllability` -- the paper's measure
   ``|det [B, AB, ..., A^{n-1}B]|`` (single input), evaluated in the log domain
   through an orthonormal Krylov basis (never by forming the Krylov matrix), raw or
-  normalized by Hadamard's bound.
+  normalized by Hadamard's bound; for several inputs (the three wheels of the spatial
+  model) its generalization ``sqrt(det(C_hat C_hat^H / m))`` on the unit Krylov vectors.
+* :func:`controllable_dimension` -- the Kalman rank, by the orthogonal staircase
+  (block Arnoldi) reduction instead of the rank of the Krylov matrix.
 * :func:`pbh` -- modal (Popov-Belevitch-Hautus) controllability: for each eigenvalue
   the smallest singular value of ``[A - lambda I, B]`` and ``|w^H B|``.
 * :func:`finite_horizon_gramian`, :func:`gramian_measures`, :func:`default_horizon`
@@ -35,6 +38,7 @@ from .errors import InvalidInputError
 __all__ = [
     "GramianMeasures",
     "PBHResult",
+    "controllable_dimension",
     "default_horizon",
     "degree_of_controllability",
     "finite_horizon_gramian",
@@ -321,9 +325,44 @@ def kalman_log_det(A, B):
 _NORMALIZATIONS = ("hadamard", "none")
 
 
+def _unit_krylov(A, B):
+    """The Krylov matrix with every column ``A^k b_j`` scaled to unit length, (..., n, n m).
+
+    Each block is renormalized column by column after every multiplication, so the huge
+    spread of ``||A^k b||`` never appears (and nothing overflows); a vanishing column stays 0.
+    Columns in ``control.ctrb``'s order.
+    """
+    n = A.shape[-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        blocks = []
+        v = B
+        for k in range(n):
+            if k:
+                v = A @ v
+            s = _norm(np.swapaxes(v, -1, -2))[..., None, :]
+            v = np.divide(v, s, out=np.zeros_like(v), where=s > 0)
+            blocks.append(v)
+    return np.concatenate(blocks, axis=-1)
+
+
+def _log_doc_multi(A, B):
+    """``log sqrt(det(C_hat C_hat^H / m))``, C_hat the unit Krylov matrix: the m-input measure."""
+    m = B.shape[-1]
+    sigma = np.linalg.svd(_unit_krylov(A, B), compute_uv=False)
+    with np.errstate(divide="ignore"):
+        out = np.sum(np.log(sigma), axis=-1) - 0.5 * A.shape[-1] * np.log(m)
+    return np.minimum(out, 0.0)  # <= 0 by the AM-GM bound (trace = n m); clip rounding
+
+
 def _log_doc(A, B, normalize):
     if normalize not in _NORMALIZATIONS:
         raise InvalidInputError(f"normalize must be one of {_NORMALIZATIONS}; got {normalize!r}")
+    if np.shape(B)[-1] > 1:
+        if normalize != "hadamard":
+            raise InvalidInputError(
+                "normalize='none' (|det C|) needs a single input: the Kalman matrix of m > 1 inputs is "
+                f"not square; got m = {np.shape(B)[-1]} (pick one column of B, or use 'hadamard')")
+        return _log_doc_multi(*_as_system(A, B))
     logdet = kalman_log_det(A, B)
     if normalize == "none":
         return logdet
@@ -344,14 +383,18 @@ def degree_of_controllability(A, B, normalize="hadamard"):
 
     This is the measure Schultz & Pines use (Mueller & Weber's third measure as the
     paper applies it); the paper normalizes it arbitrarily, this function offers a
-    documented normalization.  Single input only.
+    documented normalization.
 
     Parameters
     ----------
     A : array_like, shape (..., n, n)
         State matrices.
-    B : array_like, shape (..., n, 1)
-        Input vectors; batch dimensions broadcast against `A`.
+    B : array_like, shape (..., n, m)
+        Input matrices; batch dimensions broadcast against `A`.  For ``m > 1`` (several
+        inputs together) only ``"hadamard"`` exists: ``sqrt(det(C_hat C_hat^H / m))`` with
+        ``C_hat`` the ``n x nm`` Kalman matrix whose columns ``A^k b_j`` are scaled to unit
+        length.  Its trace is ``n``, so by the AM-GM inequality the value lies in ``[0, 1]``
+        (1 when ``C_hat C_hat^H = m I``); for ``m = 1`` it is the single-input value.
     normalize : {"hadamard", "none"}, optional
         ``"hadamard"`` (default) returns ``|det C| / prod_{k=0}^{n-1} ||A^k b||``.
         By Hadamard's inequality this lies in ``[0, 1]``; it is the volume of the
@@ -370,12 +413,15 @@ def degree_of_controllability(A, B, normalize="hadamard"):
 
     Notes
     -----
-    Everything is evaluated in the log domain: ``log|det C|`` by
+    Single input: everything is evaluated in the log domain: ``log|det C|`` by
     :func:`kalman_log_det` (orthonormal Krylov basis, no Krylov matrix), and
     ``log ||A^k b||`` accumulated with renormalization of the Krylov vector after
     every multiplication, so nothing overflows.  The value is exponentiated only at
     the end.  A numerically uncontrollable system gives a value of order machine
-    epsilon (or exactly 0), not necessarily 0.
+    epsilon (or exactly 0), not necessarily 0.  Several inputs: the singular values of
+    ``C_hat`` (unit columns, renormalized after each multiplication), each accurate to
+    about ``eps sqrt(n m)`` in absolute terms, so a product far below machine epsilon is
+    round-off; compare with :func:`controllable_dimension` and :func:`pbh`.
 
     Examples
     --------
@@ -392,6 +438,12 @@ def degree_of_controllability(A, B, normalize="hadamard"):
     >>> bool(np.isclose(degree_of_controllability(3 * A2, 7 * b),
     ...                 degree_of_controllability(A2, b)))
     True
+
+    A second input on the second oscillator makes the identical pair controllable:
+
+    >>> B2 = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    >>> print(f"{float(degree_of_controllability(A, B2)):.4f}")
+    0.9817
     """
     with np.errstate(over="ignore"):  # "none" may overflow to inf, as documented
         return np.exp(_log_doc(A, B, normalize))
@@ -404,8 +456,9 @@ def log10_degree_of_controllability(A, B, normalize="hadamard"):
     ----------
     A : array_like, shape (..., n, n)
         State matrices.
-    B : array_like, shape (..., n, 1)
-        Input vectors; batch dimensions broadcast against `A`.
+    B : array_like, shape (..., n, m)
+        Input matrices; batch dimensions broadcast against `A` (``m > 1``: ``"hadamard"``
+        only, see :func:`degree_of_controllability`).
     normalize : {"hadamard", "none"}, optional
         See :func:`degree_of_controllability`.
 
@@ -426,6 +479,71 @@ def log10_degree_of_controllability(A, B, normalize="hadamard"):
     True
     """
     return _log_doc(A, B, normalize) / np.log(10.0)
+
+
+def controllable_dimension(A, B, tol=None):
+    """Dimension of the controllable subspace (the Kalman rank of ``[B, AB, ..., A^{n-1}B]``).
+
+    By the orthogonal staircase reduction (block Arnoldi with deflation): an orthonormal basis
+    of ``range(B)``, then of the part of ``A`` times the newest block that is orthogonal to
+    the basis so far, until no direction is left.  Unlike the rank of the Kalman matrix,
+    whose columns ``A^k b`` become nearly parallel, each step only judges singular values of
+    orthogonal-projection residuals against ``tol``.  Balancing first (an exact similarity)
+    keeps badly scaled state units from hiding directions.
+
+    Parameters
+    ----------
+    A : array_like, shape (..., n, n)
+        State matrices.
+    B : array_like, shape (..., n, m)
+        Input matrices; batch dimensions broadcast against `A`.
+    tol : float, optional
+        Singular values below ``tol`` count as zero; default
+        ``n * eps * max(||A_bal||, ||B_bal||)`` (2-norms, per system).
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (...)
+        ``n`` for a controllable system.
+
+    Examples
+    --------
+    Two identical oscillators driven by one input are not controllable (rank 2 of 4); a
+    second input on one of them makes them so:
+
+    >>> import numpy as np
+    >>> import scipy.linalg
+    >>> osc = np.array([[0.0, 1.0], [-4.0, -0.1]])
+    >>> A = scipy.linalg.block_diag(osc, osc)
+    >>> b = np.array([[0.0], [1.0], [0.0], [1.0]])
+    >>> int(controllable_dimension(A, b)), int(controllable_dimension(A, np.hstack([b, np.eye(4)[:, [3]]])))
+    (2, 4)
+    """
+    A, B = _as_system(A, B)
+    batch, n = A.shape[:-2], A.shape[-1]
+    flat_A = A.reshape((-1, n, n))
+    flat_B = B.reshape((-1, n, B.shape[-1]))
+    out = np.empty(flat_A.shape[0], dtype=int)
+    for k, (a, b) in enumerate(zip(flat_A, flat_B)):
+        a_bal, (d, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
+        b_bal = b / d[:, None]
+        limit = tol if tol is not None else n * np.finfo(float).eps * max(
+            np.linalg.norm(a_bal, 2), np.linalg.norm(b_bal, 2))
+        basis = np.zeros((n, 0), dtype=a_bal.dtype)
+        block = b_bal
+        while basis.shape[1] < n:
+            for _ in range(2):  # twice is enough (Kahan-Parlett) to make the residual orthogonal
+                block = block - basis @ (_ct(basis) @ block)
+            if block.shape[1] == 0:
+                break
+            u, sigma, _ = np.linalg.svd(block, full_matrices=False)
+            new = u[:, sigma > limit]
+            if new.shape[1] == 0:
+                break
+            basis = np.hstack([basis, new])[:, :n]
+            block = a_bal @ new
+        out[k] = basis.shape[1]
+    return out.reshape(batch)[()] if batch else int(out[0])
 
 
 # ----------------------------------------------------------------------------- PBH
