@@ -79,7 +79,7 @@ def generator():
 
 
 def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str = "paper",
-             sensitivities: bool | None = None) -> dict:
+             sensitivities: bool | None = None, kind: str = "planar") -> dict:
     """Derive and emit the model for ``n_booms`` booms.
 
     Parameters
@@ -93,6 +93,8 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
         Gas-surface model of the boom plates.
     sensitivities : bool, optional
         Emit the ∂/∂p kernels behind :mod:`flexaero_sym.sensitivity` (default: N <= 4).
+    kind : {"planar", "spatial"}
+        MODEL.md's planar model (``booms_N``) or SPATIAL.md's (``spatial_booms_N``).
 
     Returns
     -------
@@ -112,10 +114,12 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
     n_booms = validate_boom_count(n_booms, "--booms")
     emit = generator()
     target = Path(out_dir) if out_dir is not None else cache_dir() / "models"
-    return emit.generate(n_booms, target, gas_surface, sensitivities)
+    if kind == "planar":
+        return emit.generate(n_booms, target, gas_surface, sensitivities)
+    return emit.generate(n_booms, target, gas_surface, sensitivities, kind=kind)
 
 
-def generate_on_first_use(n_booms: int, gas_surface: str, why: str) -> Path | None:
+def generate_on_first_use(n_booms: int, gas_surface: str, why: str, kind: str = "planar") -> Path | None:
     """Generate a model that was not shipped into the user cache, with a one-line notice.
 
     Returns the new model folder, or ``None`` when the user turned this off with the
@@ -129,16 +133,19 @@ def generate_on_first_use(n_booms: int, gas_surface: str, why: str) -> Path | No
         Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
     why : str
         What asked for the model (named in the notice).
+    kind : {"planar", "spatial"}
+        The model's kind.
     """
     if os.environ.get(NO_GENERATE_VARIABLE, "") not in ("", "0"):
         return None
-    what = f"{n_booms} boom(s)" + ("" if gas_surface == "paper" else f", gas-surface model {gas_surface!r}")
+    what = ("" if kind == "planar" else f"the {kind} model, ") + f"{n_booms} boom(s)" \
+        + ("" if gas_surface == "paper" else f", gas-surface model {gas_surface!r}")
     target = cache_dir() / "models"
     print(f"flexaero-sym: {why}; generating the model for {what} into {target} "
           f"(once; {NO_GENERATE_VARIABLE}=1 turns this off) ...", end="", file=sys.stderr, flush=True)
     start = time.perf_counter()
     try:
-        report = generate(n_booms, target, gas_surface)
+        report = generate(n_booms, target, gas_surface, kind=kind)
     except BaseException:
         print(" failed", file=sys.stderr)
         raise

@@ -35,13 +35,18 @@ class LinearModel:
 
     Attributes
     ----------
-    A : ndarray, shape (..., 2N+2, 2N+2)
-    B : ndarray, shape (..., 2N+2, 1)
-    F0 : ndarray, shape (..., 2N+2)
+    A : ndarray, shape (..., 2n, 2n)
+        n = N + 1 angles in the planar model, 3 + 2N in the spatial one.
+    B : ndarray, shape (..., 2n, m)
+        One column per wheel torque: m = 1 (planar), 3 (spatial: ``input_names``).
+    F0 : ndarray, shape (..., 2n)
         Constant term: the accelerations at the operating point (zero at a trim point).
-    x_op : ndarray, shape (..., 2N+2)
+    x_op : ndarray, shape (..., 2n)
         The operating point.
     state_names : tuple of str
+    info : dict
+    input_names : tuple of str
+        The columns of ``B``: ``("u",)`` or ``("u_roll", "u_pitch", "u_yaw")``.
     """
 
     A: np.ndarray
@@ -50,6 +55,7 @@ class LinearModel:
     x_op: np.ndarray
     state_names: tuple
     info: dict = field(default_factory=dict)
+    input_names: tuple = ("u",)
 
     @property
     def batch_shape(self) -> tuple:
@@ -119,8 +125,9 @@ class LinearModel:
             raise InvalidInputError(f"to_control() needs one configuration; this model is batched {self.batch_shape}: "
                              "use .select(index) first")
         n = self.n_states
-        return control.ss(self.A, self.B, np.eye(n), np.zeros((n, 1)),
-                          states=list(self.state_names), inputs=["u"], outputs=list(self.state_names))
+        return control.ss(self.A, self.B, np.eye(n), np.zeros((n, self.B.shape[-1])),
+                          states=list(self.state_names), inputs=list(self.input_names),
+                          outputs=list(self.state_names))
 
     def select(self, index) -> "LinearModel":
         """The linear model of one point (or a sub-batch) of a batched model.
@@ -131,7 +138,37 @@ class LinearModel:
             Index into the batch shape.
         """
         return LinearModel(self.A[index], self.B[index], self.F0[index], self.x_op[index],
-                           self.state_names, self.info)
+                           self.state_names, self.info, self.input_names)
+
+    def with_inputs(self, inputs) -> "LinearModel":
+        """The same system driven by a subset of its wheels (columns of ``B``, in the order given).
+
+        Parameters
+        ----------
+        inputs : str or sequence of str
+            Names from :attr:`input_names`, e.g. ``("u_pitch",)``; ``None`` keeps them all.
+
+        Raises
+        ------
+        InvalidInputError
+            For an unknown or repeated name, or an empty selection.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> lin = fx.load_model(2).linearize(fx.default_config())
+        >>> lin.with_inputs(["u"]).B.shape
+        (6, 1)
+        """
+        if inputs is None:
+            return self
+        names = (inputs,) if isinstance(inputs, str) else tuple(inputs)
+        unknown = [name for name in names if name not in self.input_names]
+        if unknown or not names or len(set(names)) != len(names):
+            raise InvalidInputError(f"inputs must be distinct names among {', '.join(self.input_names)}, "
+                                    f"got {list(names)}")
+        columns = [self.input_names.index(name) for name in names]
+        return LinearModel(self.A, self.B[..., columns], self.F0, self.x_op, self.state_names, self.info, names)
 
 
 def _reciprocal_condition(A: np.ndarray) -> np.ndarray:
@@ -194,6 +231,13 @@ def check_not_edge_on(model, q, qd, p) -> None:
         index = tuple(np.argwhere(edge_on)[0])
         boom = int(index[-1])
         alpha = model.boom_flow_angle(q, qd, p)[index]
+        if model.kind == "spatial":
+            # In 3-D the plate's normal n depends on the azimuth, the elevation and the plate roll.
+            raise EdgeOnError(
+                f"booms[{boom}] (boom {boom + 1}): the plate is edge-on to the flow (sin alpha = w.n = 0, "
+                f"flow angle {np.degrees(alpha):.6g} deg); the flat-plate aerodynamics has a kink there "
+                "(|sin alpha|) and cannot be linearized. Turn the plate off edge-on (its neutral_angle, "
+                "elevation or plate_roll), or set atmosphere.density = 0 for free space.")
         raise EdgeOnError(
             f"booms[{boom}].neutral_angle (boom {boom + 1}): the boom is edge-on to the flow "
             f"(flow angle {np.degrees(alpha):.6g} deg); the flat-plate aerodynamics "
@@ -278,7 +322,7 @@ def assemble_fused(model, q, p) -> LinearModel:
     q = np.broadcast_to(q, batch + q.shape[-1:])
     A, B, F0 = model.linearization(q, p)
     x_op = np.concatenate([q, np.zeros_like(q)], axis=-1)
-    return LinearModel(A, B, F0, x_op, model.state_names)
+    return LinearModel(A, B, F0, x_op, model.state_names, input_names=model.input_names)
 
 
 def assemble(model, q, p, qdd=None) -> LinearModel:
@@ -298,7 +342,8 @@ def assemble(model, q, p, qdd=None) -> LinearModel:
     batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
     q = np.broadcast_to(q, batch + q.shape[-1:])
     qd = np.zeros_like(q)
-    u = np.zeros(batch)
+    inputs = model.input_names
+    u = np.zeros(batch) if model.kind == "planar" else np.zeros(batch + (len(inputs),))
     mass = model.mass_matrix(q, p)
     # One Cholesky factorization for every right-hand side (see _spd_inverse).
     inv_mass = _spd_inverse(mass)
@@ -307,15 +352,17 @@ def assemble(model, q, p, qdd=None) -> LinearModel:
         qdd = np.matmul(inv_mass, f[..., None])[..., 0]
     stiffness = model.jacobian_q(q, qd, qdd, u, p)
     damping = model.jacobian_qd(q, qd, p)
-    control_column = model.jacobian_u(q, p)
+    control = model.jacobian_u(q, p)
+    if control.ndim == len(batch) + 1:  # one input: the planar kernel returns a column (..., n)
+        control = control[..., None]
     n = q.shape[-1]
     A = np.zeros(batch + (2 * n, 2 * n))
     A[..., :n, n:] = np.eye(n)
     np.matmul(inv_mass, stiffness, out=A[..., n:, :n])
     np.matmul(inv_mass, damping, out=A[..., n:, n:])
-    B = np.zeros(batch + (2 * n, 1))
-    np.matmul(inv_mass, control_column[..., None], out=B[..., n:, :])
+    B = np.zeros(batch + (2 * n, control.shape[-1]))
+    np.matmul(inv_mass, control, out=B[..., n:, :])
     F0 = np.zeros(batch + (2 * n,))
     F0[..., n:] = qdd
     x_op = np.concatenate([q, qd], axis=-1)
-    return LinearModel(A, B, F0, x_op, model.state_names)
+    return LinearModel(A, B, F0, x_op, model.state_names, input_names=inputs)

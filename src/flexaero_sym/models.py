@@ -1,6 +1,7 @@
 """Find a generated model, pick its backend (compiled C or NumPy) and call its kernels.
 
-A generated model is a folder ``booms_N[_<gas-surface model>]`` holding ``manifest.json``,
+A generated model is a folder ``booms_N[_<gas-surface model>]`` (the planar model, MODEL.md)
+or ``spatial_booms_N[_<gas-surface model>]`` (SPATIAL.md) holding ``manifest.json``,
 NumPy modules and C sources. Folders are searched in this order:
 
 1. every folder in the environment variable ``FLEXAERO_MODELS`` (``os.pathsep``-separated);
@@ -52,8 +53,11 @@ C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
 # evaluated at a handful of points per sensitivity, so their compile time is all the user
 # sees: cold compile of booms_4's unit 50 s at -O3, 31 s at -O1, 4 s at -O0 (2 busy cores).
 COLD_C_FLAGS = ("-O0",) + C_FLAGS[1:]
-# Argument kinds of the generated functions and whether each is a vector (last axis).
+# Argument kinds of the generated functions and whether each is a vector (last axis): the
+# planar model's wheel torque is one number, the spatial model's three (manifest input_names).
 _VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True, "x": True}
+_SPATIAL_VECTOR_ARGS = {**_VECTOR_ARGS, "u": True}
+MODEL_KINDS = ("planar", "spatial")
 
 
 def _compiler() -> str:
@@ -102,24 +106,36 @@ def search_path() -> list[Path]:
     return extra + [shipped_models_dir(), cache_dir() / "models"]
 
 
-def available_boom_counts() -> list[int]:
-    """Boom counts that have a generated model somewhere on the search path."""
+def available_boom_counts(kind: str = "planar") -> list[int]:
+    """Boom counts that have a generated model of ``kind`` somewhere on the search path."""
+    prefix = "" if kind == "planar" else f"{kind}_"
     found = set()
     for folder in search_path():
-        for manifest in folder.glob("booms_*/manifest.json"):
+        for manifest in folder.glob(f"{prefix}booms_*/manifest.json"):
             try:
-                found.add(int(manifest.parent.name.split("_")[1]))
+                found.add(int(manifest.parent.name[len(prefix):].split("_")[1]))
             except ValueError:
                 continue
     return sorted(found)
 
 
-def folder_name(n_booms: int, gas_surface: str = "paper") -> str:
-    """``booms_N`` (the paper's gas-surface model) or ``booms_N_<model>``."""
-    return f"booms_{int(n_booms)}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
+def folder_name(n_booms: int, gas_surface: str = "paper", kind: str = "planar") -> str:
+    """``booms_N`` (the paper's gas-surface model) or ``booms_N_<model>``; ``spatial_`` in front
+    for the spatial model.
+
+    Examples
+    --------
+    >>> folder_name(2), folder_name(6, kind="spatial"), folder_name(1, "sentman", "spatial")
+    ('booms_2', 'spatial_booms_6', 'spatial_booms_1_sentman')
+    """
+    if kind not in MODEL_KINDS:
+        raise InvalidInputError(f"kind must be one of {MODEL_KINDS}, got {kind!r}")
+    return ("" if kind == "planar" else f"{kind}_") + f"booms_{int(n_booms)}" \
+        + ("" if gas_surface == "paper" else f"_{gas_surface}")
 
 
-def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = True) -> Path:
+def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = True,
+                   kind: str = "planar") -> Path:
     """The folder of the generated model for ``n_booms`` booms and a gas-surface model.
 
     Parameters
@@ -129,6 +145,8 @@ def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = Tr
     generate : bool
         Generate a model found nowhere into the user cache (unless the environment
         variable ``FLEXAERO_NO_GENERATE`` is set).
+    kind : {"planar", "spatial"}
+        MODEL.md's planar model or SPATIAL.md's 3-D one (``[model] kind``).
 
     Raises
     ------
@@ -138,19 +156,21 @@ def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = Tr
         When the model must be generated but the ``generate`` extra is not installed.
     """
     n_booms = validate_boom_count(n_booms)
-    name = folder_name(n_booms, gas_surface)
+    name = folder_name(n_booms, gas_surface, kind)
     for folder in search_path():
         candidate = folder / name
         if (candidate / "manifest.json").is_file():
             return candidate
-    what = f"{n_booms} boom(s)" + ("" if gas_surface == "paper" else f" with gas-surface model {gas_surface!r}")
+    what = ("" if kind == "planar" else f"the {kind} model with ") + f"{n_booms} boom(s)" \
+        + ("" if gas_surface == "paper" else f" with gas-surface model {gas_surface!r}")
     if generate:
-        made = generation.generate_on_first_use(n_booms, gas_surface, f"no model for {what} is shipped")
+        made = generation.generate_on_first_use(n_booms, gas_surface, f"no model for {what} is shipped", kind=kind)
         if made is not None:
             return made
     searched = ", ".join(str(p) for p in search_path())
-    have = ", ".join(map(str, available_boom_counts())) or "none"
-    option = "" if gas_surface == "paper" else f" --gas-surface {gas_surface}"
+    have = ", ".join(map(str, available_boom_counts(kind))) or "none"
+    option = ("" if gas_surface == "paper" else f" --gas-surface {gas_surface}") \
+        + ("" if kind == "planar" else f" --{kind}")
     raise ModelNotFoundError(
         f"no generated model for {what} (searched: {searched}; boom counts available: {have}). "
         f"Generate it with `flexaero generate --booms {n_booms}{option}` (writes to the user cache)"
@@ -160,8 +180,9 @@ def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = Tr
 class _NumpyKernels:
     """Calls the generated NumPy modules; arrays carry the vector on the last axis."""
 
-    def __init__(self, directory: Path):
+    def __init__(self, directory: Path, vector_args: dict):
         self.directory = directory
+        self.vector_args = vector_args
         self.modules = {}
 
     def _module(self, name: str):
@@ -178,7 +199,7 @@ class _NumpyKernels:
     def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
         fn = getattr(self._module(function["python_module"]), function["name"])
         # The NumPy kernels take sequences of entries: move the vector axis to the front.
-        return fn(*[np.moveaxis(a, -1, 0) if _VECTOR_ARGS[kind] else a
+        return fn(*[np.moveaxis(a, -1, 0) if self.vector_args[kind] else a
                     for kind, a in zip(function["args"], args)])
 
     def fused(self, function: dict, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
@@ -190,8 +211,10 @@ class _NumpyKernels:
     def bind_rhs(self, function: dict, u: np.ndarray, p: np.ndarray):
         fn = getattr(self._module(function["python_module"]), function["name"])
 
+        u_arg = u.T if self.vector_args["u"] else u
+
         def rhs(x, out):
-            out[...] = fn(x.T, u, p.T)
+            out[...] = fn(x.T, u_arg, p.T)
         return rhs
 
 
@@ -214,8 +237,9 @@ def _point_stride(out: np.ndarray, batch: tuple, inner: tuple) -> int:
 class _CKernels:
     """Calls the compiled C kernels over contiguous (P, ...) arrays."""
 
-    def __init__(self, directory: Path, manifest: dict):
+    def __init__(self, directory: Path, manifest: dict, vector_args: dict):
         self.directory = directory
+        self.vector_args = vector_args
         self.default_source = manifest["c_source"]
         self.libraries: dict[str, ctypes.CDLL] = {}
         self.functions = {}
@@ -241,13 +265,12 @@ class _CKernels:
             self.functions[name] = c_function
         return self.functions[name]
 
-    @staticmethod
-    def _inputs(function: dict, args: list[np.ndarray]):
-        batch = np.broadcast_shapes(*[a.shape[:-1] if _VECTOR_ARGS[k] else a.shape
+    def _inputs(self, function: dict, args: list[np.ndarray]):
+        batch = np.broadcast_shapes(*[a.shape[:-1] if self.vector_args[k] else a.shape
                                       for k, a in zip(function["args"], args)])
         flat = []
         for kind, a in zip(function["args"], args):
-            shape = batch + a.shape[-1:] if _VECTOR_ARGS[kind] else batch
+            shape = batch + a.shape[-1:] if self.vector_args[kind] else batch
             flat.append(np.ascontiguousarray(np.broadcast_to(a, shape), dtype=np.float64))
         return batch, int(np.prod(batch, dtype=np.int64)), flat
 
@@ -340,20 +363,25 @@ class Model:
         self.backend = backend
         self.n_booms = int(self.manifest["n_booms"])
         self.n_q = int(self.manifest["n_q"])
+        self.kind = self.manifest.get("kind", "planar")
+        # The wheel torques: one ("u") in the planar model, (u_roll, u_pitch, u_yaw) in the spatial one.
+        self.input_names = tuple(self.manifest.get("input_names", ["u"]))
         self.parameters = self.manifest["parameters"]
         self.state_names = tuple(self.manifest["state_names"])
         self._functions = {f["name"]: f for f in self.manifest["functions"]}
+        self._vector_args = _VECTOR_ARGS if self.kind == "planar" else _SPATIAL_VECTOR_ARGS
         self._vector_length = {"q": self.n_q, "qd": self.n_q, "qdd": self.n_q, "p": len(self.parameters),
-                               "x": 2 * self.n_q}
+                               "x": 2 * self.n_q, **({} if self.kind == "planar" else {"u": len(self.input_names)})}
         if backend == "numpy":
-            self._kernels = _NumpyKernels(self.directory)
+            self._kernels = _NumpyKernels(self.directory, self._vector_args)
         elif backend == "c":
-            self._kernels = _CKernels(self.directory, self.manifest)
+            self._kernels = _CKernels(self.directory, self.manifest, self._vector_args)
         else:
             raise InvalidInputError(f"backend must be one of {BACKENDS}, got {backend!r}")
 
     def __repr__(self):
-        return f"Model(n_booms={self.n_booms}, backend={self.backend!r}, directory='{self.directory}')"
+        kind = "" if self.kind == "planar" else f", kind={self.kind!r}"
+        return f"Model(n_booms={self.n_booms}{kind}, backend={self.backend!r}, directory='{self.directory}')"
 
     @cached_property
     def parameter_names(self) -> tuple[str, ...]:
@@ -535,6 +563,9 @@ class Model:
         """
         if cfg.n_booms != self.n_booms:
             raise InvalidInputError(f"configuration has {cfg.n_booms} booms but this model has {self.n_booms}")
+        if cfg.kind != self.kind:
+            raise InvalidInputError(f"model.kind: the configuration is {cfg.kind!r}, but {self.directory} "
+                                    f"is the {self.kind!r} model")
         wanted = cfg.gas_surface["model"]
         if wanted != self.manifest.get("gas_surface", "paper"):
             raise InvalidInputError(
@@ -546,7 +577,7 @@ class Model:
         """Run the fused kernel ``name`` into ``out`` (allocated when ``None``); the arrays."""
         function = self._functions[name]
         arrays = self._checked(function, args)
-        batch = np.broadcast_shapes(*[a.shape[:-1] if _VECTOR_ARGS[k] else a.shape
+        batch = np.broadcast_shapes(*[a.shape[:-1] if self._vector_args[k] else a.shape
                                       for k, a in zip(function["args"], arrays)])
         shapes = [batch + tuple(spec["shape"]) for spec in function["outputs"]]
         if out is None:
@@ -645,8 +676,10 @@ class Model:
         """
         u = np.ascontiguousarray(u, dtype=np.float64)
         p = np.ascontiguousarray(p, dtype=np.float64)
-        if u.ndim != 1 or p.shape != (u.shape[0], len(self.parameters)):
-            raise InvalidInputError(f"bind_rhs: u must have shape (P,) and p (P, {len(self.parameters)}), "
+        u_shape = "(P,)" if self.kind == "planar" else f"(P, {len(self.input_names)})"
+        if u.ndim != (1 if self.kind == "planar" else 2) or p.shape != (u.shape[0], len(self.parameters)) \
+                or (self.kind != "planar" and u.shape[1] != len(self.input_names)):
+            raise InvalidInputError(f"bind_rhs: u must have shape {u_shape} and p (P, {len(self.parameters)}), "
                                     f"got {u.shape} and {p.shape}")
         return self._kernels.bind_rhs(self._functions["rhs"], u, p)
 
@@ -719,7 +752,7 @@ class Model:
 _LOADED: dict[tuple[str, str], Model] = {}
 
 
-def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "paper") -> Model:
+def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "paper", kind: str = "planar") -> Model:
     """Load the generated model for ``n_booms`` booms.
 
     Parameters
@@ -732,6 +765,9 @@ def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "pap
         :func:`default_backend` (C where a compiler exists, else NumPy).
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         The gas-surface model the kernels were generated with (structural, like N).
+    kind : {"planar", "spatial"}
+        MODEL.md's planar model (``generated/booms_N``) or SPATIAL.md's
+        (``generated/spatial_booms_N``: n = 3 + 2N angles, three wheel torques).
 
     Returns
     -------
@@ -754,7 +790,7 @@ def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "pap
     (2, ('theta_b', 'theta_1', 'theta_2'))
     """
     backend = _resolve_backend(backend)
-    directory = find_model_dir(n_booms, gas_surface)
+    directory = find_model_dir(n_booms, gas_surface, kind=kind)
     key = (str(directory), backend)
     if key not in _LOADED:
         _LOADED[key] = Model(directory, backend)
@@ -762,7 +798,7 @@ def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "pap
 
 
 def model_for(cfg, backend: str | None = None) -> Model:
-    """The generated model matching a configuration (its boom count and gas-surface model).
+    """The generated model matching a configuration (its kind, boom count and gas-surface model).
 
     Parameters
     ----------
@@ -780,4 +816,4 @@ def model_for(cfg, backend: str | None = None) -> Model:
     >>> fx.model_for(fx.default_config(), backend="numpy").backend
     'numpy'
     """
-    return load_model(cfg.n_booms, backend, gas_surface=cfg.gas_surface["model"])
+    return load_model(cfg.n_booms, backend, gas_surface=cfg.gas_surface["model"], kind=cfg.kind)
