@@ -31,6 +31,7 @@ __all__ = [
     "measure_chunk",
     "nan_variable",
     "openblas_thread_controls",
+    "part_variables",
     "prepare_chunk",
 ]
 
@@ -89,9 +90,13 @@ def prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> PreparedCh
     return PreparedChunk(ok, lin, values, stop - start)
 
 
-def _measures(lin, cfg, prepared: PreparedChunk, parts, horizon, controller=None) -> dict:
-    """Every requested measure of the evaluated points (one row per evaluated point)."""
+def _measures(lin, cfg, prepared: PreparedChunk, parts, horizon, controller=None, inputs=None) -> dict:
+    """Every requested measure of the evaluated points (one row per evaluated point).
+
+    The controllability measures see the wheels ``inputs`` (default: all of the model's).
+    """
     out = {}
+    driven = lin.with_inputs(inputs)
     if "stability" in parts:
         eig = lin.eigenvalues()
         out["eigenvalues"] = eig
@@ -99,14 +104,18 @@ def _measures(lin, cfg, prepared: PreparedChunk, parts, horizon, controller=None
     if "deflection" in parts:
         out["static_deflection_deg"] = lin.static_deflection(degrees=True)
     if "doc" in parts:
-        out["log10_doc"] = ctr.log10_degree_of_controllability(lin.A, lin.B)
+        out["log10_doc"] = ctr.log10_degree_of_controllability(driven.A, driven.B)
+        if driven.B.shape[-1] > 1:  # each wheel alone, beside all of them together
+            out["log10_doc_per_input"] = np.stack(
+                [ctr.log10_degree_of_controllability(driven.A, driven.B[..., [j]])
+                 for j in range(driven.B.shape[-1])], axis=-1)
     if "pbh" in parts:
-        res = ctr.pbh(lin.A, lin.B)
+        res = ctr.pbh(driven.A, driven.B)
         out["pbh_min_sigma"] = res.least_sigma_min
         out["least_controllable_mode"] = res.least_controllable_eigenvalue
     if "gramian" in parts:
         with np.errstate(over="ignore", invalid="ignore"):
-            gm = ctr.gramian_measures(lin.A, lin.B, horizon)
+            gm = ctr.gramian_measures(driven.A, driven.B, horizon)
         out["gramian_lambda_min"] = gm.lambda_min
         out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
         out["gramian_det_root"] = gm.det_root
@@ -134,11 +143,35 @@ PART_VARIABLES = {
     "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
     "closed_loop": ("closed_loop_max_real_eigenvalue", "closed_loop_eigenvalues"),  # sweep(controller=)
 }
+
+
+def part_variables(part: str, n_inputs: int = 1) -> tuple[str, ...]:
+    """The variables of a measure part for a system of ``n_inputs`` wheels (in dataset order).
+
+    :data:`PART_VARIABLES`, plus ``log10_doc_per_input`` (dimension ``input``: each wheel
+    alone) for ``"doc"`` with more than one input (the spatial model's three wheels).
+
+    Parameters
+    ----------
+    part : str
+        A key of :data:`PART_VARIABLES`.
+    n_inputs : int
+        Columns of ``B`` the controllability measures see.
+
+    Examples
+    --------
+    >>> part_variables("doc"), part_variables("doc", 3)
+    (('log10_doc',), ('log10_doc', 'log10_doc_per_input'))
+    """
+    return PART_VARIABLES[part] + (("log10_doc_per_input",) if part == "doc" and n_inputs > 1 else ())
+
+
 #: The complex variables (NetCDF and zarr store them as ``_real`` / ``_imag`` halves).
 COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode", "closed_loop_eigenvalues")
 
 
-def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: int = 0) -> np.ndarray:
+def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: int = 0,
+                 n_inputs: int = 1) -> np.ndarray:
     """An all-NaN array for variable `name`: shape ``leading`` + its extra dimension.
 
     Parameters
@@ -153,6 +186,9 @@ def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: i
     n_compensator : int, optional
         States of a fixed design's compensator: ``closed_loop_eigenvalues`` has
         ``2 n_q + n_compensator`` entries (``closed_loop_mode``).
+    n_inputs : int, optional
+        Wheels the controllability measures see: ``log10_doc_per_input`` has one entry each
+        (``input``).
 
     Returns
     -------
@@ -165,12 +201,13 @@ def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: i
     ((4, 6), dtype('float64'))
     """
     widths = {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,),
-              "closed_loop_eigenvalues": (2 * n_q + n_compensator,)}
+              "closed_loop_eigenvalues": (2 * n_q + n_compensator,), "log10_doc_per_input": (n_inputs,)}
     dtype = np.complex128 if name in COMPLEX_VARIABLES else np.float64
     return np.full(tuple(leading) + widths.get(name, ()), np.nan, dtype=dtype)
 
 
-def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int, controller=None):
+def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int, controller=None,
+                   inputs=None):
     """Every requested variable at the flat grid points ``start:stop``.
 
     This is the unit of work of every executor (in-process, process pool, dask worker),
@@ -194,6 +231,8 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
         The flat (C-order) point range.
     controller : controllers.Controller or dict, optional
         The fixed design of the part ``"closed_loop"`` (a plan carries it as plain data).
+    inputs : sequence of str, optional
+        The wheels (``model.input_names``) the controllability measures see; default all.
 
     Returns
     -------
@@ -218,17 +257,17 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     (1, ['eigenvalues', 'max_real_eigenvalue'], (2, 6))
     """
     return measure_chunk(prepare_chunk(model, cfg, items, shape, start, stop), model, cfg, parts, horizon,
-                         controller)
+                         controller, inputs)
 
 
-def measure_chunk(prepared: PreparedChunk, model, cfg, parts, horizon, controller=None):
+def measure_chunk(prepared: PreparedChunk, model, cfg, parts, horizon, controller=None, inputs=None):
     """Stage 2 of :func:`evaluate_chunk`: the measures of a :class:`PreparedChunk`.
 
     Parameters
     ----------
     prepared : PreparedChunk
         From :func:`prepare_chunk`.
-    model, cfg, parts, horizon, controller
+    model, cfg, parts, horizon, controller, inputs
         As for :func:`evaluate_chunk`.
 
     Returns
@@ -243,14 +282,16 @@ def measure_chunk(prepared: PreparedChunk, model, cfg, parts, horizon, controlle
         controller = load_controller(controller)
         n_compensator = controller.n_compensator_states
     ok = prepared.ok
-    out = None if prepared.lin is None else _measures(prepared.lin, cfg, prepared, parts, horizon, controller)
+    out = None if prepared.lin is None else _measures(prepared.lin, cfg, prepared, parts, horizon, controller,
+                                                      inputs)
+    n_inputs = len(model.input_names if inputs is None else inputs)
     arrays = {}
     for part in parts:
-        for name in PART_VARIABLES[part]:
+        for name in part_variables(part, n_inputs):
             if out is not None and ok.all():  # the usual case: no copy into a NaN array
                 arrays[name] = out[name]
                 continue
-            array = nan_variable(name, (prepared.size,), model.n_q, n_compensator)
+            array = nan_variable(name, (prepared.size,), model.n_q, n_compensator, n_inputs)
             if out is not None:
                 array[ok] = out[name]
             arrays[name] = array

@@ -18,6 +18,11 @@ value, 0, and solves for the boom angles alone (their trim is ``θ_n = 0``, the 
 springs). :attr:`TrimResult.pinned_hub` says where this was done. Any other singular
 Jacobian raises :class:`TrimError`.
 
+The spatial model (SPATIAL.md) has three hub angles: in free space all three are pinned, and
+with an atmosphere roll still is (``held_angles``): the free stream lies along the reference
+x axis, so turning the craft about it changes no load and the roll column of ``∂f/∂θ`` is
+zero; its equilibria are a family in roll, and trim returns the one at roll 0.
+
 Examples
 --------
 >>> import numpy as np
@@ -36,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InvalidInputError, TrimError
-from .linear import assemble, edge_on_booms
+from .linear import assemble, edge_on_booms, held_angles
 from .validation import integer
 
 __all__ = ["TrimResult", "solve_equilibrium", "validate_newton_options"]
@@ -56,8 +61,8 @@ class TrimResult:
 
     Attributes
     ----------
-    theta : ndarray, shape (..., N+1)
-        Equilibrium angles ``[θ_b, θ_1..θ_N]``, rad.
+    theta : ndarray, shape (..., n)
+        Equilibrium angles ``[θ_b, θ_1..θ_N]`` (spatial: ``[roll, pitch, yaw, θ_1.., ψ_1..]``), rad.
     iterations : int or ndarray of int
         Newton steps taken (0 if the starting point already met ``tol``).
     residual : float or ndarray
@@ -142,20 +147,26 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
     points = p.shape[0]
     density = p[:, model.parameter_names.index("rho")]
     pinned = density == 0.0
+    # The angles held fixed: the hub's (θ_b; roll, pitch, yaw) in free space, and the spatial
+    # model's roll everywhere.
+    n_hub = 3 if model.kind == "spatial" else 1
+    hold = np.zeros((points, n), dtype=bool)
+    hold[:, :n_hub] = pinned[:, None]
+    hold[:, list(held_angles(model))] = True
 
     # Start: the neutral linear model's static deflection, or 0 where it does not exist.
     with np.errstate(all="ignore"):
         start = assemble(model, np.zeros((points, n)), p).static_deflection()
     theta = np.where(np.isfinite(start).all(axis=-1, keepdims=True), start, 0.0)
-    theta[pinned, 0] = 0.0
+    theta[hold] = 0.0
 
     zeros_q = np.zeros((points, n))
-    zeros_u = np.zeros(points)
+    zeros_u = np.zeros(points) if model.kind == "planar" else np.zeros((points, len(model.input_names)))
 
     def accel(th, pp):
         z = np.zeros_like(th)
         m = model.mass_matrix(th, pp)
-        f = model.forcing(th, z, np.zeros(th.shape[:-1]), pp)
+        f = model.forcing(th, z, zeros_u[: th.shape[0]], pp)
         return f, np.linalg.solve(m, f[..., None])[..., 0]
 
     f, r = accel(theta, p)
@@ -171,12 +182,14 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
             break
         th, pp, fa = theta[active], p[active], f[active].copy()
         jac = model.jacobian_q(th, zeros_q[active], zeros_q[active], zeros_u[active], pp)
-        pin = pinned[active]
-        # Free hub in free space: hold θ_b (its row and column of ∂f/∂θ vanish).
-        jac[pin, 0, :] = 0.0
-        jac[pin, :, 0] = 0.0
-        jac[pin, 0, 0] = 1.0
-        fa[pin, 0] = 0.0
+        # Free hub in free space (and the spatial roll): hold those angles (their rows and
+        # columns of ∂f/∂θ vanish).
+        for j in range(n_hub):
+            pin = hold[active, j]
+            jac[pin, j, :] = 0.0
+            jac[pin, :, j] = 0.0
+            jac[pin, j, j] = 1.0
+            fa[pin, j] = 0.0
         s = np.linalg.svd(jac, compute_uv=False)
         singular = ~(s[:, -1] > _SINGULAR_RCOND * s[:, 0])
         for k in active[singular]:
@@ -224,6 +237,14 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
             "stalled": "the line search stalled (no decrease of |M^-1 f| along the Newton step)",
             "": f"did not reach tol={tol:g} within max_iter={max_iter} Newton steps",
         }[failure[bad]]
+        held = hold[bad]
+        if held.any() and not pinned[bad] and \
+                np.linalg.norm(f[bad, ~held]) < 1e-6 * np.linalg.norm(f[bad, held]):
+            # Everything balances but the moment about the free stream: the craft spins up in roll.
+            reason = ("there is no static equilibrium: the other generalized forces vanish but the roll "
+                      f"moment does not (f_roll = {f[bad, held][0]:.3e} N m: the loads turn the craft about "
+                      "the free stream, e.g. an elevated boom or a rolled plate without its mirror image); "
+                      + reason)
         raise TrimError(
             f"trim{where}: {reason}; {iterations[bad]} iterations, residual "
             f"|M^-1 f| = {residual[bad]:.3e} rad/s^2{_edge_on_note(model, theta[bad], p[bad])}",

@@ -144,9 +144,12 @@ class SweepPlan:
     horizon: float | None
     blas_threads: int | None
     controller: dict | None = None  # a fixed design (Controller.to_dict) for the closed loop
+    inputs: tuple | None = None  # the wheels the controllability measures see (None: all)
+    kind: str = "planar"  # [model] kind of the configuration (its model folder)
 
     @classmethod
-    def build(cls, cfg, items, parts, *, model, backend, chunk_size, horizon, blas_threads, controller=None):
+    def build(cls, cfg, items, parts, *, model, backend, chunk_size, horizon, blas_threads, controller=None,
+              inputs=None):
         shape = tuple(len(v) for _, v in items)
         return cls(config=json_ready(cfg.to_dict()), n_booms=int(cfg.n_booms),
                    gas_surface=str(cfg.gas_surface["model"]), backend=backend,
@@ -154,7 +157,8 @@ class SweepPlan:
                    items=tuple((p, np.array(v, dtype=np.float64)) for p, v in items),
                    parts=tuple(parts), shape=shape, total=int(np.prod(shape, dtype=np.int64)),
                    chunk_size=int(chunk_size), horizon=None if horizon is None else float(horizon),
-                   blas_threads=blas_threads, controller=controller)
+                   blas_threads=blas_threads, controller=controller,
+                   inputs=None if inputs is None else tuple(inputs), kind=cfg.kind)
 
     @cached_property
     def key(self) -> str:
@@ -183,6 +187,8 @@ class SweepPlan:
         }
         if self.controller is not None:  # only then: earlier stores keep their hash
             definition["controller"] = self.controller
+        if self.inputs is not None:
+            definition["inputs"] = list(self.inputs)
         return definition
 
     @property
@@ -217,7 +223,7 @@ class SweepPlan:
 
 def _plan_model(plan: SweepPlan):
     """The plan's generated model in this process (loaded and, for C, compiled once)."""
-    return load_model(plan.n_booms, backend=plan.backend, gas_surface=plan.gas_surface)
+    return load_model(plan.n_booms, backend=plan.backend, gas_surface=plan.gas_surface, kind=plan.kind)
 
 
 #: Per-process state of a worker: base configurations by plan key, manifest hashes, the
@@ -270,7 +276,7 @@ def run_chunk(plan: SweepPlan, chunk_id: int):
     _worker_blas(plan.blas_threads)
     start, stop = plan.bounds(chunk_id)
     n_edge_on, arrays = evaluate_chunk(model, configs[plan.key], plan.items, plan.shape, plan.parts,
-                                        plan.horizon, start, stop, plan.controller)
+                                        plan.horizon, start, stop, plan.controller, plan.inputs)
     return int(chunk_id), n_edge_on, arrays
 
 
@@ -395,7 +401,8 @@ def _local(plan, chunk_ids, model, cfg):
                 prepared = pending.result()
                 if position + 1 < len(chunk_ids):
                     pending = helper.submit(prepare, chunk_ids[position + 1])
-                yield (chunk_id, *measure_chunk(prepared, model, cfg, plan.parts, plan.horizon, plan.controller))
+                yield (chunk_id, *measure_chunk(prepared, model, cfg, plan.parts, plan.horizon, plan.controller,
+                                                plan.inputs))
     finally:
         limiter.__exit__(None, None, None)
 

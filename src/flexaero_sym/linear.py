@@ -20,7 +20,8 @@ import numpy as np
 
 from .errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
-__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "check_not_edge_on", "edge_on_booms"]
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "check_not_edge_on", "edge_on_booms",
+           "held_angles"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -47,6 +48,10 @@ class LinearModel:
     info : dict
     input_names : tuple of str
         The columns of ``B``: ``("u",)`` or ``("u_roll", "u_pitch", "u_yaw")``.
+    held : tuple of int
+        Angles :meth:`static_deflection` holds at their operating value: ``(0,)`` (roll) in the
+        spatial model, whose loads do not change when the craft turns about the free stream
+        (SPATIAL.md: the wind is along the reference x axis), so ``A`` is always singular there.
     """
 
     A: np.ndarray
@@ -56,6 +61,7 @@ class LinearModel:
     state_names: tuple
     info: dict = field(default_factory=dict)
     input_names: tuple = ("u",)
+    held: tuple = ()
 
     @property
     def batch_shape(self) -> tuple:
@@ -101,10 +107,25 @@ class LinearModel:
         [4.2352, -4.2352]
         """
         n_q = self.n_states // 2
+        if self.held:
+            return self._held_deflection(degrees)
         singular = _reciprocal_condition(self.A) < SINGULAR_RCOND
         safe_A = np.where(singular[..., None, None], np.eye(self.n_states), self.A)
         steady = self.x_op - np.linalg.solve(safe_A, self.F0[..., None])[..., 0]
         angles = np.where(singular[..., None], np.nan, steady[..., :n_q])
+        return np.degrees(angles) if degrees else angles
+
+    def _held_deflection(self, degrees: bool) -> np.ndarray:
+        """Static deflection with the angles ``held`` fixed: at rest ``K δq = −F0`` (the rate
+        equations give θ̇ = 0), solved for the other angles, their own rows only."""
+        n_q = self.n_states // 2
+        free = [j for j in range(n_q) if j not in self.held]
+        K = self.A[..., n_q:, :n_q][..., free, :][..., :, free]
+        singular = _reciprocal_condition(K) < SINGULAR_RCOND
+        safe_K = np.where(singular[..., None, None], np.eye(len(free)), K)
+        angles = np.array(self.x_op[..., :n_q], dtype=np.float64, copy=True)
+        angles[..., free] -= np.linalg.solve(safe_K, self.F0[..., n_q:][..., free, None])[..., 0]
+        angles = np.where(singular[..., None], np.nan, angles)
         return np.degrees(angles) if degrees else angles
 
     def to_control(self):
@@ -138,7 +159,7 @@ class LinearModel:
             Index into the batch shape.
         """
         return LinearModel(self.A[index], self.B[index], self.F0[index], self.x_op[index],
-                           self.state_names, self.info, self.input_names)
+                           self.state_names, self.info, self.input_names, self.held)
 
     def with_inputs(self, inputs) -> "LinearModel":
         """The same system driven by a subset of its wheels (columns of ``B``, in the order given).
@@ -168,7 +189,20 @@ class LinearModel:
             raise InvalidInputError(f"inputs must be distinct names among {', '.join(self.input_names)}, "
                                     f"got {list(names)}")
         columns = [self.input_names.index(name) for name in names]
-        return LinearModel(self.A, self.B[..., columns], self.F0, self.x_op, self.state_names, self.info, names)
+        return LinearModel(self.A, self.B[..., columns], self.F0, self.x_op, self.state_names, self.info, names,
+                           self.held)
+
+
+def held_angles(model) -> tuple:
+    """The angles a static solution holds fixed: roll in the spatial model (see ``LinearModel.held``).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> held_angles(fx.load_model(2))
+    ()
+    """
+    return (0,) if model.kind == "spatial" else ()
 
 
 def _reciprocal_condition(A: np.ndarray) -> np.ndarray:
@@ -322,7 +356,7 @@ def assemble_fused(model, q, p) -> LinearModel:
     q = np.broadcast_to(q, batch + q.shape[-1:])
     A, B, F0 = model.linearization(q, p)
     x_op = np.concatenate([q, np.zeros_like(q)], axis=-1)
-    return LinearModel(A, B, F0, x_op, model.state_names, input_names=model.input_names)
+    return LinearModel(A, B, F0, x_op, model.state_names, input_names=model.input_names, held=held_angles(model))
 
 
 def assemble(model, q, p, qdd=None) -> LinearModel:
@@ -365,4 +399,4 @@ def assemble(model, q, p, qdd=None) -> LinearModel:
     F0 = np.zeros(batch + (2 * n,))
     F0[..., n:] = qdd
     x_op = np.concatenate([q, qd], axis=-1)
-    return LinearModel(A, B, F0, x_op, model.state_names, input_names=inputs)
+    return LinearModel(A, B, F0, x_op, model.state_names, input_names=inputs, held=held_angles(model))

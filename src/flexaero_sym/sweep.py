@@ -38,7 +38,7 @@ import numpy as np
 from . import controllability as ctr
 from . import executors
 from ._version import __version__
-from .chunks import PART_VARIABLES, nan_variable
+from .chunks import nan_variable, part_variables
 from .config import Config, ConfigError, _parse_path, load_config
 from .errors import ExecutorError, SweepError
 from .gas_surface import GAS_SURFACE_MODELS
@@ -93,7 +93,7 @@ _MIN_CHUNK = 256
 _COMPLEX_PART = "flexaero_complex_part"  # attribute marking the real/imag halves on disk
 _ORDER_ATTR = "flexaero_variable_order"  # file attribute: the data variables in order
 _EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle",
-               "closed_loop_eigenvalues": "closed_loop_mode"}
+               "closed_loop_eigenvalues": "closed_loop_mode", "log10_doc_per_input": "input"}
 
 _GAS_SURFACE_INFO = {i.key: ("1", i.description) for model in GAS_SURFACE_MODELS.values() for i in model.inputs}
 
@@ -235,7 +235,8 @@ def _parts(measures) -> tuple[str, ...]:
     return tuple(parts)
 
 
-def default_chunk_size(n_booms: int, measures=DEFAULT_MEASURES, memory_budget: int = DEFAULT_MEMORY_BUDGET) -> int:
+def default_chunk_size(n_booms: int, measures=DEFAULT_MEASURES, memory_budget: int = DEFAULT_MEMORY_BUDGET,
+                       n_states: int | None = None) -> int:
     """Number of grid points evaluated together, from the working memory per point.
 
     Policy: the heaviest stage of the requested measures, linearization included, needs
@@ -253,6 +254,8 @@ def default_chunk_size(n_booms: int, measures=DEFAULT_MEASURES, memory_budget: i
         As for :func:`sweep` (default :data:`DEFAULT_MEASURES`).
     memory_budget : int, optional
         Bytes of working arrays per chunk (default 64 MiB).
+    n_states : int, optional
+        States of the model when not the planar ``2N + 2`` (the spatial model: ``2 (3 + 2N)``).
 
     Returns
     -------
@@ -269,7 +272,7 @@ def default_chunk_size(n_booms: int, measures=DEFAULT_MEASURES, memory_budget: i
     >>> default_chunk_size(2, measures=("stability",)) > default_chunk_size(2, measures=MEASURES)
     True
     """
-    n = 2 * int(n_booms) + 2
+    n = 2 * int(n_booms) + 2 if n_states is None else int(n_states)
     per_entry = max(_DOUBLES_PER_ENTRY[p] for p in _parts(measures))
     per_point = _BYTES_BASE + 8 * per_entry * n * n
     return max(_MIN_CHUNK, int(memory_budget) // per_point)
@@ -301,7 +304,9 @@ _VARIABLE_ATTRS = {
     "max_real_eigenvalue": ("1/s", "largest real part of the eigenvalues of A (stable when < 0)"),
     "eigenvalues": ("1/s", "eigenvalues of A, sorted by real then imaginary part"),
     "static_deflection_deg": ("deg", "static deflection x_ss = x_op - A^-1 F0 (NaN where A is singular)"),
-    "log10_doc": ("1", "log10 |det[B, AB, ..]| / prod ||A^k B|| (paper measure, Hadamard-normalized)"),
+    "log10_doc": ("1", "log10 |det[B, AB, ..]| / prod ||A^k B|| (paper measure, Hadamard-normalized; "
+                       "several wheels: log10 sqrt(det(C_hat C_hat^T / m)))"),
+    "log10_doc_per_input": ("1", "log10_doc of each wheel alone"),
     "pbh_min_sigma": ("mixed", "smallest sigma_min([A - lambda I, B]) over the eigenvalues (PBH)"),
     "least_controllable_mode": ("1/s", "eigenvalue with the smallest PBH sigma_min"),
     "gramian_lambda_min": ("mixed", "smallest eigenvalue of the finite-horizon Gramian W(T)"),
@@ -334,7 +339,8 @@ def _coordinate_attrs(model, path: str) -> dict:
 
 def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=DEFAULT_MEASURES,
           horizon=None, memory_budget=DEFAULT_MEMORY_BUDGET, blas_threads=1,
-          executor="local", scheduler=None, workers=None, out=None, callback=None, controller=None):
+          executor="local", scheduler=None, workers=None, out=None, callback=None, controller=None,
+          inputs=None):
     """Evaluate stability and static deflection (controllability on request) over a grid.
 
     Parameters
@@ -408,13 +414,19 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         A fixed design (or its ``.toml``/``.json`` file): adds ``closed_loop_max_real_eigenvalue``
         and ``closed_loop_eigenvalues`` (dimension ``closed_loop_mode``) of the plant at every
         point with this controller; a scheduled design uses the gains at each point's q̄.
+    inputs : sequence of str, optional
+        The wheels the controllability measures see, from the model's ``input_names``
+        (the spatial model: ``("u_roll", "u_pitch", "u_yaw")``, e.g. ``("u_pitch",)``);
+        default all. With more than one, ``"doc"`` adds ``log10_doc_per_input``
+        (dimension ``input``: each wheel alone) beside ``log10_doc`` (all together).
 
     Returns
     -------
     xarray.Dataset
         Dimensions: the grid paths (coordinates with ``units``, ``long_name``,
         ``path`` attributes), plus ``mode`` (eigenvalue index) and ``angle``
-        (``theta_b, theta_1, ...``).  Variables (those of the requested measures):
+        (``theta_b, theta_1, ...``; spatial: ``roll, pitch, yaw, theta_1.., psi_1..``) and,
+        for several wheels, ``input``.  Variables (those of the requested measures):
         ``max_real_eigenvalue``, ``eigenvalues`` (complex), ``static_deflection_deg``,
         ``log10_doc``, ``pbh_min_sigma``, ``least_controllable_mode`` (complex),
         ``gramian_lambda_min``, ``gramian_n_over_trace_inv``, ``gramian_det_root``.
@@ -481,6 +493,12 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     # The model of the configuration's boom count and gas-surface model; loading compiles
     # the C kernels (once, into the cache) before any worker needs them.
     model = model_for(cfg, backend=backend)
+    if inputs is not None:
+        names = (inputs,) if isinstance(inputs, str) else tuple(inputs)
+        if not names or len(set(names)) != len(names) or any(n not in model.input_names for n in names):
+            raise SweepError(f"inputs must be distinct names among {', '.join(model.input_names)}, got {list(names)}")
+        inputs = names
+    n_inputs = len(model.input_names if inputs is None else inputs)
     n_compensator = 0
     if controller is not None:
         if tuple(controller.state_names) != tuple(model.state_names):
@@ -501,17 +519,18 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
             raise SweepError(f"horizon must be finite and > 0, got {horizon!r}")
 
     if chunk_size is None:
-        chunk_size = default_chunk_size(cfg.n_booms, parts, memory_budget)
+        chunk_size = default_chunk_size(cfg.n_booms, parts, memory_budget, n_states=2 * model.n_q)
     integer(chunk_size, "chunk_size", error=SweepError)
     chunk_size = int(min(chunk_size, total))
 
     plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=model.backend,
                                      chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads,
-                                     controller=None if controller is None else controller.to_dict())
+                                     controller=None if controller is None else controller.to_dict(),
+                                     inputs=inputs)
     layout = _layout(model, cfg, plan, horizon_source)
     store = None
     if out is not None:
-        skeleton = _to_disk(_assemble(layout, _unwritten(layout, model.n_q), None))
+        skeleton = _to_disk(_assemble(layout, _unwritten(layout, model.n_q, n_inputs), None))
         store = executors.SweepStore.open(out, plan, skeleton)
         todo = store.pending()
     else:
@@ -523,7 +542,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         for name, *_ in layout["variables"]:
             # Uninitialized: every chunk writes its whole slice (NaN at edge-on points) and
             # a missing chunk is an error below; filling 10⁶ rows with NaN first cost 5 %.
-            row = nan_variable(name, (1,), model.n_q, n_compensator)
+            row = nan_variable(name, (1,), model.n_q, n_compensator, n_inputs)
             results[name] = np.empty((total,) + row.shape[1:], dtype=row.dtype)
 
     bar = None
@@ -580,6 +599,9 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
     if "deflection" in plan.parts:
         coords.append(["angle", "angle", list(model.state_names[:n_q]),
                        {"long_name": "angle of the static deflection (hub, booms)"}])
+    inputs = list(model.input_names if plan.inputs is None else plan.inputs)
+    if "doc" in plan.parts and len(inputs) > 1:
+        coords.append(["input", "input", inputs, {"long_name": "wheel torque driving the system alone"}])
     if "closed_loop" in plan.parts:
         from .controllers import load_controller
 
@@ -588,7 +610,7 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
                        {"long_name": "closed-loop eigenvalue index (sorted by real, then imaginary part)"}])
     variables = []
     for part in plan.parts:
-        for name in PART_VARIABLES[part]:
+        for name in part_variables(part, len(inputs)):
             units, long_name = _VARIABLE_ATTRS[name]
             attrs = {"units": units, "long_name": long_name}
             if part == "gramian":
@@ -608,6 +630,9 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         "operating_point": "neutral",
         "flexaero_version": __version__,
     }
+    if cfg.kind != "planar":  # only then: a planar dataset keeps its attributes
+        attrs["model_kind"] = cfg.kind
+        attrs["inputs"] = ",".join(inputs)
     if "closed_loop" in plan.parts:
         attrs["controller"] = json.dumps(plan.controller)
     if "gramian" in plan.parts:
@@ -642,14 +667,14 @@ def _assemble(layout: dict, flat: Mapping, n_edge_on: int | None):
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
 
-def _unwritten(layout: dict, n_q: int) -> dict[str, np.ndarray]:
+def _unwritten(layout: dict, n_q: int, n_inputs: int = 1) -> dict[str, np.ndarray]:
     """All-NaN flat variables for a store's skeleton, zero-strided: no memory, and zarr
     writes no chunk that is all fill value.  Complex ones are NaN in both halves."""
     total = int(np.prod(layout["shape"], dtype=np.int64))
     n_closed = next((len(values) for name, _, values, _ in layout["coords"] if name == "closed_loop_mode"), 2 * n_q)
     out = {}
     for name, *_ in layout["variables"]:
-        row = nan_variable(name, (1,), n_q, n_closed - 2 * n_q)
+        row = nan_variable(name, (1,), n_q, n_closed - 2 * n_q, n_inputs)
         if np.iscomplexobj(row):
             row.imag = np.nan
         out[name] = np.broadcast_to(row, (total,) + row.shape[1:])
