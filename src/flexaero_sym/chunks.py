@@ -20,7 +20,7 @@ import numpy as np
 
 from . import controllability as ctr
 from .errors import EdgeOnError
-from .linear import edge_on_booms
+from .linear import edge_on_booms, max_real_part
 
 __all__ = [
     "COMPLEX_VARIABLES",
@@ -100,7 +100,7 @@ def _measures(lin, cfg, prepared: PreparedChunk, parts, horizon, controller=None
     if "stability" in parts:
         eig = lin.eigenvalues()
         out["eigenvalues"] = eig
-        out["max_real_eigenvalue"] = eig.real.max(axis=-1)
+        out["max_real_eigenvalue"] = max_real_part(eig, len(lin.held))
     if "deflection" in parts:
         out["static_deflection_deg"] = lin.static_deflection(degrees=True)
     if "doc" in parts:

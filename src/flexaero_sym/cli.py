@@ -15,6 +15,7 @@ import numpy as np
 from . import config as config_module
 from .errors import FlexaeroError
 from .gas_surface import gas_surface_names
+from .linear import max_real_part
 from .models import BACKENDS, find_model_dir, model_for
 
 TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
@@ -31,16 +32,21 @@ def _linear_report(lin) -> dict:
     """The ``linearize --json`` object (exact key set documented in the README)."""
     eig = lin.eigenvalues()
     deflection = lin.static_deflection(degrees=True)
-    return {
-        "n_booms": lin.n_states // 2 - 1,
+    spatial = lin.state_names[:3] == ("roll", "pitch", "yaw")
+    report = {
+        # n = N + 1 angles (planar), 3 + 2N (spatial)
+        "n_booms": (lin.n_states // 2 - 3) // 2 if spatial else lin.n_states // 2 - 1,
         "state_names": list(lin.state_names),
         "A": lin.A.tolist(),
         "B": lin.B.tolist(),
         "F0": lin.F0.tolist(),
         "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
-        "max_real_eigenvalue": float(eig.real.max()),
+        "max_real_eigenvalue": float(max_real_part(eig, len(lin.held))),
         "static_deflection_deg": None if np.isnan(deflection).any() else deflection.tolist(),
     }
+    if lin.input_names != ("u",):  # the columns of B, where there is more than the planar wheel
+        report["input_names"] = list(lin.input_names)
+    return report
 
 
 def cmd_generate(args) -> int:
@@ -71,6 +77,8 @@ def cmd_linearize(args) -> int:
     if cfg.batch_shape:
         raise CommandError("linearize takes one configuration (no array values); use `flexaero sweep`")
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
+    if args.inputs is not None:
+        lin = lin.with_inputs(_input_list(args.inputs))
     report = _linear_report(lin)
     if args.json:
         print(json.dumps(report))
@@ -78,16 +86,28 @@ def cmd_linearize(args) -> int:
     np.set_printoptions(linewidth=140, precision=6)
     print(f"{cfg.n_booms}-boom configuration {cfg.source or ''}, operating point {args.point}")
     print("state:", ", ".join(lin.state_names))
-    print("A =\n", lin.A, "\nB =", lin.B[:, 0], "\nF0 =", lin.F0)
+    if lin.B.shape[1] == 1:
+        print("A =\n", lin.A, "\nB =", lin.B[:, 0], "\nF0 =", lin.F0)
+    else:
+        print("A =\n", lin.A, f"\nB (columns {', '.join(lin.input_names)}) =\n", lin.B, "\nF0 =", lin.F0)
     print("eigenvalues (sorted by real part):")
     for re, im in report["eigenvalues"]:
         print(f"  {re: .10e} {im:+.10e}j")
     verdict = "stable" if report["max_real_eigenvalue"] < 0 else "NOT stable"
-    print(f"max Re(lambda) = {report['max_real_eigenvalue']:.6e} ({verdict})")
+    neutral = ", without the neutral roll about the free stream (eigenvalue 0)" if lin.held else ""
+    print(f"max Re(lambda) = {report['max_real_eigenvalue']:.6e} ({verdict}{neutral})")
     deflection = report["static_deflection_deg"]
     print("static deflection (deg):", "A is singular (free hub)" if deflection is None
           else ", ".join(f"{name}={v:.6f}" for name, v in zip(lin.state_names, deflection)))
     return 0
+
+
+def _input_list(text: str) -> tuple[str, ...]:
+    """``--inputs u_pitch,u_yaw``: the wheel names (checked against the model by the library)."""
+    names = tuple(part.strip() for part in text.split(",") if part.strip())
+    if not names:
+        raise CommandError(f"--inputs: expected comma-separated wheel names such as u_pitch, got {text!r}")
+    return names
 
 
 def _parse_x0(text, state_names) -> np.ndarray:
@@ -217,7 +237,8 @@ def cmd_sweep(args) -> int:
     ds = sweep(cfg, grid, backend=args.backend, chunk_size=args.chunk_size, measures=measures,
                progress=False if args.no_progress else None, horizon=args.horizon,
                executor=args.executor, scheduler=args.scheduler, workers=args.workers,
-               out=args.out if store else None, controller=args.controller)
+               out=args.out if store else None, controller=args.controller,
+               inputs=None if args.inputs is None else _input_list(args.inputs))
     seconds = time.perf_counter() - start
     if not store:
         save_dataset(ds, args.out)
@@ -412,6 +433,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_backend(p)
     p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
+    p.add_argument("--inputs", default=None, metavar="U[,U...]",
+                   help="keep only these wheels' columns of B (spatial model: u_roll, u_pitch, u_yaw)")
     p.add_argument("--time", type=float, default=None, metavar="T",
                    help="with [orbit]: the flight condition at T s from perigee (frozen, omega_o_dot = 0, "
                         "for --point trim)")
@@ -466,6 +489,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--controller", default=None, metavar="CTRL.toml",
                    help="a saved design (flexaero control --out): adds the closed-loop eigenvalues")
+    p.add_argument("--inputs", default=None, metavar="U[,U...]",
+                   help="the wheels the controllability measures see (spatial model: u_roll, u_pitch, u_yaw; "
+                        "default all, then log10_doc_per_input gives each alone)")
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("control", help="design a wheel controller: gains, closed-loop eigenvalues, margins")

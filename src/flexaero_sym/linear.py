@@ -21,7 +21,7 @@ import numpy as np
 from .errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
 __all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "check_not_edge_on", "edge_on_booms",
-           "held_angles"]
+           "held_angles", "max_real_part"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -86,8 +86,18 @@ class LinearModel:
         return eig
 
     def max_real_eigenvalue(self) -> np.ndarray:
-        """Largest real part of the eigenvalues of A (stable when < 0)."""
-        return np.linalg.eigvals(self.A).real.max(axis=-1)
+        """Largest real part of the eigenvalues of A (stable when < 0), without the neutral ones.
+
+        The spatial model's roll about the free stream is neutral whatever the configuration
+        (``held``): its eigenvalue 0 is left out, see :func:`max_real_part`.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> bool(fx.load_model(2).linearize(fx.default_config()).max_real_eigenvalue() < 0)
+        True
+        """
+        return max_real_part(np.linalg.eigvals(self.A), len(self.held))
 
     def static_deflection(self, degrees: bool = False) -> np.ndarray:
         """Angles of the linear steady state ``x_ss = x_op − A⁻¹ F0`` (θ_b, θ_1..θ_N).
@@ -191,6 +201,35 @@ class LinearModel:
         columns = [self.input_names.index(name) for name in names]
         return LinearModel(self.A, self.B[..., columns], self.F0, self.x_op, self.state_names, self.info, names,
                            self.held)
+
+
+def max_real_part(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
+    """Largest real part over the last axis, leaving out the ``neutral`` eigenvalues nearest 0.
+
+    The spatial model has one eigenvalue 0 by construction (turning the craft about the free
+    stream changes no load: the eigenvector is that rotation); whether the rest is stable is
+    what a stability map asks, so the ``neutral`` eigenvalues of smallest modulus are not
+    counted. A second eigenvalue near 0 (a free hub in free space) still counts.
+
+    Parameters
+    ----------
+    eigenvalues : ndarray, shape (..., 2n)
+    neutral : int
+        How many to leave out (``len(LinearModel.held)``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> float(max_real_part(np.array([-1.0, 1e-17, -0.1 + 2j, -0.1 - 2j]), neutral=1))
+    -0.1
+    """
+    real = np.real(eigenvalues)
+    if neutral == 0:
+        return real.max(axis=-1)
+    order = np.argsort(np.abs(eigenvalues), axis=-1)
+    keep = np.ones(real.shape, dtype=bool)
+    np.put_along_axis(keep, order[..., :neutral], False, axis=-1)
+    return np.where(keep, real, -np.inf).max(axis=-1)
 
 
 def held_angles(model) -> tuple:

@@ -301,7 +301,8 @@ def _nominal_horizon(model, cfg: Config, grid) -> tuple[float, str]:
 
 
 _VARIABLE_ATTRS = {
-    "max_real_eigenvalue": ("1/s", "largest real part of the eigenvalues of A (stable when < 0)"),
+    "max_real_eigenvalue": ("1/s", "largest real part of the eigenvalues of A (stable when < 0; spatial model: "
+                                   "without the neutral roll about the free stream, one eigenvalue 0)"),
     "eigenvalues": ("1/s", "eigenvalues of A, sorted by real then imaginary part"),
     "static_deflection_deg": ("deg", "static deflection x_ss = x_op - A^-1 F0 (NaN where A is singular)"),
     "log10_doc": ("1", "log10 |det[B, AB, ..]| / prod ||A^k B|| (paper measure, Hadamard-normalized; "
