@@ -56,7 +56,9 @@ COLD_C_FLAGS = ("-O0",) + C_FLAGS[1:]
 # Argument kinds of the generated functions and whether each is a vector (last axis): the
 # planar model's wheel torque is one number, the spatial model's three (manifest input_names).
 _VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True, "x": True}
-_SPATIAL_VECTOR_ARGS = {**_VECTOR_ARGS, "u": True}
+_SPATIAL_VECTOR_ARGS = {**_VECTOR_ARGS, "u": True, "xq": True}
+# The spatial model's quaternion-form kernels take x = [quaternion, θ, ψ, ω_b, θ̇, ψ̇] (2n + 1).
+_QUATERNION_FUNCTIONS = ("rhs_quaternion", "energy", "angular_momentum")
 MODEL_KINDS = ("planar", "spatial")
 
 
@@ -410,6 +412,8 @@ class Model:
         for kind, a in zip(function["args"], arrays):
             # The C kernels trust these lengths: check them before any pointer is passed.
             expected = self._vector_length.get(kind)
+            if kind in ("x", "xq") and name in _QUATERNION_FUNCTIONS:
+                expected = 2 * self.n_q + 1
             if expected is not None and (a.ndim == 0 or a.shape[-1] != expected):
                 raise InvalidInputError(f"{name}: argument {kind!r} needs {expected} entries on its last axis, "
                                  f"got shape {a.shape}")
@@ -682,6 +686,51 @@ class Model:
             raise InvalidInputError(f"bind_rhs: u must have shape {u_shape} and p (P, {len(self.parameters)}), "
                                     f"got {u.shape} and {p.shape}")
         return self._kernels.bind_rhs(self._functions["rhs"], u, p)
+
+    def _kernel(self, name: str, args: list):
+        """A fused kernel (manifest ``outputs``) or a plain one, by what the manifest says."""
+        if name not in self._functions:
+            raise InvalidInputError(f"{self.directory} has no {name!r} kernel (the spatial model's quaternion "
+                                    "form); regenerate the model")
+        if "outputs" in self._functions[name]:
+            return self._fused(name, args, None)[0]
+        return self.call(name, *args)
+
+    def rhs_quaternion(self, x, u, p):
+        """Spatial model: ``ẋ`` of the quaternion form ``x = [𝐪, θ, ψ, ω_b, θ̇, ψ̇]``, (..., 2n + 1).
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 2n + 1)
+            Quaternion (w, x, y, z; hub → reference), hinge angles, hub body rates (hub axes),
+            hinge rates.
+        u : array_like, shape (..., 3)
+            ``(u_roll, u_pitch, u_yaw)``, N m.
+        p : array_like, shape (..., n_params)
+        """
+        return self._kernel("rhs_quaternion", [x, u, p])
+
+    def energy(self, x, p):
+        """Spatial model: kinetic (relative to the system centre of mass) plus spring energy, J, (...).
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 2n + 1)
+            The quaternion-form state (:meth:`rhs_quaternion`).
+        p : array_like, shape (..., n_params)
+        """
+        return self._kernel("energy", [x, p])
+
+    def angular_momentum(self, x, p):
+        """Spatial model: angular momentum of hub and booms about the system centre of mass, reference axes, (..., 3).
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 2n + 1)
+            The quaternion-form state (:meth:`rhs_quaternion`).
+        p : array_like, shape (..., n_params)
+        """
+        return self._kernel("angular_momentum", [x, p])
 
     def accelerations(self, q, qd, u, p):
         """``θ̈ = M⁻¹ f`` of the nonlinear model (solved numerically, batched), (..., n).

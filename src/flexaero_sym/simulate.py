@@ -57,6 +57,7 @@ import scipy.linalg
 from .ensemble import BatchSimulationResult, simulate_batch
 from .errors import EdgeOnError, InvalidInputError, SimulationError, TrimError
 from .models import model_for
+from .spatial_simulation import simulate_spatial
 from .validation import integer, positive_number
 
 __all__ = ["BatchSimulationResult", "LinearResponse", "SimulationError", "SimulationResult", "angular_momentum",
@@ -587,7 +588,10 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
 
     Returns
     -------
-    SimulationResult or BatchSimulationResult
+    SimulationResult or BatchSimulationResult or SpatialSimulationResult
+        The last for a spatial configuration (``[model] kind = "spatial"``): the quaternion
+        form, see :func:`flexaero_sym.spatial_simulation.simulate_spatial` (``x0`` is then the
+        linear model's chart state, ``torque`` three numbers or a callable giving them).
 
     Raises
     ------
@@ -617,6 +621,11 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
     True
     """
     flying = cfg.orbit is not None
+    if cfg.kind == "spatial":  # the quaternion form (spatial_simulation.py)
+        if t_end is None:
+            raise InvalidInputError("t_end: the final time (s) is required")
+        return simulate_spatial(model_for(cfg, backend), cfg, t_end, x0=x0, torque=torque, rtol=rtol, atol=atol,
+                                t_eval=t_eval, method=method, linear_point=linear_point)
     if cfg.batch_shape or np.ndim(x0) == 2:
         if flying:
             raise InvalidInputError("a batch of pass simulations ([orbit] with array values or x0 of shape "

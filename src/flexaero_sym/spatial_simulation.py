@@ -1,0 +1,401 @@
+"""Nonlinear simulation of the spatial model (SPATIAL.md) on its quaternion form.
+
+The 3-2-1 angles of the linear model are singular at pitch ±90° and a tumbling craft passes
+there, so the generated ``rhs_quaternion`` kernel integrates the attitude as a unit quaternion
+``𝐪`` (w, x, y, z; hub → reference) with the hub's body rates ``ω_b`` (hub axes):
+
+``x = [𝐪, θ_1..θ_N, ψ_1..ψ_N, ω_b, θ̇_1..θ̇_N, ψ̇_1..ψ̇_N]`` (2n + 1 entries, n = 3 + 2N),
+
+``𝐪̇ = ½ 𝐪 ⊗ (0, ω_b)``. The user-facing state stays the linear model's
+``[roll, pitch, yaw, θ.., ψ.., rates]`` (3-2-1 chart, ``R = Rz(yaw) Ry(−pitch) Rx(roll)``):
+``x0`` is given in it and converted here (:func:`chart_to_quaternion_state`), and the output
+carries the quaternion, the 3-2-1 angles computed from it for display
+(:func:`euler_321`), the boom angles and rates, the body rates, the energy ``T + V`` and the
+angular momentum vector about the system centre of mass in reference axes (the generated
+``energy`` and ``angular_momentum`` kernels).
+
+The quaternion is integrated as it is (no projection inside the integrator, which would
+change the ODE); every output sample is renormalized and the largest ``| |𝐪| − 1 |`` met
+is reported as ``info["quaternion_norm_drift"]``. The reaction wheels are torque sources:
+their spin is not a state, so the angular momentum reported is that of hub and booms only;
+without aerodynamics it changes exactly by the time integral of the wheel torque (in vacuum
+with no torque it is conserved).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.integrate
+import scipy.linalg
+
+from .errors import InvalidInputError, SimulationError
+from .validation import positive_number
+
+__all__ = ["SpatialSimulationResult", "chart_to_quaternion_state", "euler_321", "quaternion_to_chart_state",
+           "rotation_321", "simulate_spatial"]
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_321(roll, pitch, yaw) -> np.ndarray:
+    """The hub-to-reference rotation ``R = Rz(yaw) Ry(−pitch) Rx(roll)`` of SPATIAL.md §1.
+
+    Pitch carries MODEL.md's sign (a right-handed rotation about −y), so the planar θ_b is the pitch.
+
+    Parameters
+    ----------
+    roll, pitch, yaw : float
+        rad.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> R = rotation_321(0.0, np.pi / 2, 0.0)     # pitch up: the nose (+x) turns to +z
+    >>> (R @ [1.0, 0.0, 0.0]).round(12).tolist()
+    [0.0, 0.0, 1.0]
+    """
+    return _rz(yaw) @ _ry(-pitch) @ _rx(roll)
+
+
+def _quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z, w >= 0) of a rotation matrix (Shepperd's method)."""
+    trace = np.trace(R)
+    k = int(np.argmax([trace, R[0, 0], R[1, 1], R[2, 2]]))
+    if k == 0:
+        w = 0.5 * np.sqrt(1.0 + trace)
+        q = np.array([w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)])
+    else:
+        i, j, m = {1: (0, 1, 2), 2: (1, 2, 0), 3: (2, 0, 1)}[k]
+        s = 0.5 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
+        q = np.empty(4)
+        q[1 + i] = s
+        q[1 + j] = (R[j, i] + R[i, j]) / (4 * s)
+        q[1 + m] = (R[m, i] + R[i, m]) / (4 * s)
+        q[0] = (R[m, j] - R[j, m]) / (4 * s)
+    return q if q[0] >= 0 else -q
+
+
+def _matrix_from_quaternion(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of quaternions (..., 4), normalized first."""
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def euler_321(quaternion) -> np.ndarray:
+    """The 3-2-1 angles ``(roll, pitch, yaw)`` of hub-to-reference quaternions (w, x, y, z), rad.
+
+    Inverse of :func:`rotation_321` (pitch in [−90°, 90°], roll and yaw in (−180°, 180°]); for
+    display: near pitch ±90° roll and yaw are ill-defined, the quaternion is not.
+
+    Parameters
+    ----------
+    quaternion : array_like, shape (..., 4)
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = chart_to_quaternion_state(np.r_[0.1, -0.2, 0.3, np.zeros(3)], 0)[:4]
+    >>> euler_321(q).round(12).tolist()
+    [0.1, -0.2, 0.3]
+    """
+    R = _matrix_from_quaternion(np.asarray(quaternion, dtype=float))
+    # R = Rz(ψ) Ry(−θ) Rx(φ): R[2, 0] = sin θ, R[2, 1] = cos θ sin φ, R[1, 0] = cos θ sin ψ
+    pitch = np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
+    roll = np.arctan2(R[..., 2, 1], R[..., 2, 2])
+    yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    return np.stack([roll, pitch, yaw], axis=-1)
+
+
+def _body_rates(angles, rates) -> np.ndarray:
+    """``ω_b`` (hub axes) of the 3-2-1 chart rates: ``Rᵀ Ṙ = [ω_b]×`` for ``R = Rz Ry(−θ) Rx``."""
+    roll, pitch, _ = angles
+    roll_dot, pitch_dot, yaw_dot = rates
+    inner = _rx(roll).T
+    return (inner @ _ry(-pitch).T @ np.array([0.0, 0.0, yaw_dot])
+            + inner @ np.array([0.0, -pitch_dot, 0.0]) + np.array([roll_dot, 0.0, 0.0]))
+
+
+def chart_to_quaternion_state(x, n_booms: int) -> np.ndarray:
+    """The quaternion-form state of a 3-2-1 chart state (the linear model's order).
+
+    Parameters
+    ----------
+    x : array_like, shape (2n,)
+        ``[roll, pitch, yaw, θ_1.., ψ_1.., their rates]``, rad and rad/s (n = 3 + 2N).
+    n_booms : int
+
+    Returns
+    -------
+    ndarray, shape (2n + 1,)
+        ``[𝐪 (w, x, y, z), θ.., ψ.., ω_b, θ̇.., ψ̇..]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = chart_to_quaternion_state(np.r_[np.zeros(5), 0.1, 0.2, 0.3, 0.0, 0.0], 1)
+    >>> x[:4].tolist(), x[6:9].round(12).tolist()   # at zero attitude ω_b = (roll', -pitch', yaw')
+    ([1.0, 0.0, 0.0, 0.0], [0.1, -0.2, 0.3])
+    """
+    x = np.asarray(x, dtype=float)
+    n = 3 + 2 * n_booms
+    quaternion = _quaternion_from_matrix(rotation_321(*x[:3]))
+    return np.concatenate([quaternion, x[3:n], _body_rates(x[:3], x[n:n + 3]), x[n + 3:]])
+
+
+def quaternion_to_chart_state(xq, n_booms: int) -> np.ndarray:
+    """The 3-2-1 chart state of quaternion-form states (inverse of :func:`chart_to_quaternion_state`).
+
+    Parameters
+    ----------
+    xq : array_like, shape (..., 2n + 1)
+    n_booms : int
+
+    Returns
+    -------
+    ndarray, shape (..., 2n)
+        NaN rates at pitch ±90° exactly, where the chart's rates do not exist.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.r_[0.3, -0.4, 1.0, 0.05, -0.02, 0.01, 0.02, 0.03, 0.1, 0.2]
+    >>> bool(np.allclose(quaternion_to_chart_state(chart_to_quaternion_state(x, 1), 1), x, atol=1e-12))
+    True
+    """
+    xq = np.asarray(xq, dtype=float)
+    n = 3 + 2 * n_booms
+    angles = euler_321(xq[..., :4])
+    roll, pitch = angles[..., 0], angles[..., 1]
+    omega = xq[..., n + 1:n + 4]
+    # ω_b = (φ̇ + sin θ ψ̇,  −cos φ θ̇ + sin φ cos θ ψ̇,  sin φ θ̇ + cos φ cos θ ψ̇) (from _body_rates)
+    c, s = np.cos(roll), np.sin(roll)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        yaw_dot = (s * omega[..., 1] + c * omega[..., 2]) / np.cos(pitch)
+    pitch_dot = -c * omega[..., 1] + s * omega[..., 2]
+    roll_dot = omega[..., 0] - np.sin(pitch) * yaw_dot
+    rates = np.stack([roll_dot, pitch_dot, yaw_dot], axis=-1)
+    return np.concatenate([angles, xq[..., 4:n + 1], rates, xq[..., n + 4:]], axis=-1)
+
+
+@dataclass(frozen=True)
+class SpatialSimulationResult:
+    """A nonlinear simulation of the spatial model and its diagnostics.
+
+    Attributes
+    ----------
+    t : ndarray, shape (T,)
+        Times, s.
+    quaternion : ndarray, shape (T, 4)
+        Hub-to-reference attitude (w, x, y, z), renormalized.
+    euler_321 : ndarray, shape (T, 3)
+        ``(roll, pitch, yaw)`` from the quaternion, rad (for display).
+    theta, psi : ndarray, shape (T, N)
+        In-plane and out-of-plane hinge angles, rad.
+    omega : ndarray, shape (T, 3)
+        Hub body rates ``ω_b`` in hub axes, rad/s.
+    theta_dot, psi_dot : ndarray, shape (T, N)
+        Hinge rates, rad/s.
+    energy : ndarray, shape (T,)
+        Kinetic energy relative to the system centre of mass plus spring energy, J.
+    angular_momentum : ndarray, shape (T, 3)
+        Of hub and booms about the system centre of mass, reference axes, kg m²/s (the
+        wheels' spin is not modelled).
+    linear : ndarray or None, shape (T, 2n)
+        The linear model's response from the same initial state (chart coordinates), or ``None``.
+    state_names : tuple of str
+        The chart state of the linear model.
+    backend : str
+    nfev : int
+    info : dict
+        ``quaternion_norm_drift`` (largest ``| |𝐪| − 1 |`` of the integrated quaternion),
+        the integrator settings and message.
+    """
+
+    t: np.ndarray
+    quaternion: np.ndarray
+    euler_321: np.ndarray
+    theta: np.ndarray
+    psi: np.ndarray
+    omega: np.ndarray
+    theta_dot: np.ndarray
+    psi_dot: np.ndarray
+    energy: np.ndarray
+    angular_momentum: np.ndarray
+    linear: np.ndarray | None
+    state_names: tuple = ()
+    backend: str | None = None
+    nfev: int = 0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def x_chart(self) -> np.ndarray:
+        """The history in the linear model's chart state ``[roll, pitch, yaw, θ, ψ, rates]``, (T, 2n)."""
+        xq = np.concatenate([self.quaternion, self.theta, self.psi, self.omega, self.theta_dot, self.psi_dot],
+                            axis=-1)
+        return quaternion_to_chart_state(xq, self.theta.shape[-1])
+
+    def to_json(self) -> dict:
+        """Plain lists for ``flexaero simulate --json`` (angles in degrees).
+
+        Returns
+        -------
+        dict
+            ``t``, ``quaternion``, ``euler_321_deg``, ``theta_deg``, ``psi_deg``, ``omega_deg_s``,
+            ``energy``, ``angular_momentum`` (T lists of 3) and ``quaternion_norm_drift``.
+        """
+        return {
+            "t": self.t.tolist(),
+            "quaternion": self.quaternion.tolist(),
+            "euler_321_deg": np.degrees(self.euler_321).tolist(),
+            "theta_deg": np.degrees(self.theta).tolist(),
+            "psi_deg": np.degrees(self.psi).tolist(),
+            "omega_deg_s": np.degrees(self.omega).tolist(),
+            "energy": self.energy.tolist(),
+            "angular_momentum": self.angular_momentum.tolist(),
+            "quaternion_norm_drift": float(self.info["quaternion_norm_drift"]),
+        }
+
+
+def _torque_function(torque):
+    """``None``, a constant 3-vector or a callable ``torque(t, x_chart) -> (u_roll, u_pitch, u_yaw)``."""
+    if torque is None or callable(torque):
+        return torque
+    value = np.asarray(torque, dtype=float) if not isinstance(torque, (str, bytes)) else None
+    if value is None or value.shape != (3,) or not np.isfinite(value).all():
+        raise InvalidInputError(f"torque must be None, three finite numbers (u_roll, u_pitch, u_yaw, N m) or a "
+                                f"callable torque(t, x) -> 3 numbers, got {torque!r}")
+    return lambda t, x: value
+
+
+def _evaluate_torque(torque, t, xq, n_booms):
+    if torque is None:
+        return np.zeros(3)
+    u = np.asarray(torque(t, quaternion_to_chart_state(xq, n_booms)), dtype=float)
+    if u.shape != (3,) or not np.isfinite(u).all():
+        raise InvalidInputError(f"torque(t, x) must return 3 finite numbers (u_roll, u_pitch, u_yaw), got {u!r} "
+                                f"at t = {t:g}")
+    return u
+
+
+def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, t_eval=None,
+                     method="DOP853", linear_point="neutral") -> SpatialSimulationResult:
+    """Integrate the spatial model's nonlinear equations (quaternion form) of one configuration.
+
+    Called by :func:`flexaero_sym.simulate` for a configuration with ``[model] kind =
+    "spatial"``; see there for the common arguments.
+
+    Parameters
+    ----------
+    model : flexaero_sym.models.Model
+        The configuration's spatial model (``model_for(cfg)``).
+    cfg : flexaero_sym.config.Config
+        One spatial configuration (no pass, no batch).
+    t_end : float
+        Final time, s.
+    x0 : array_like, shape (2n,), optional
+        Initial chart state ``[roll, pitch, yaw, θ.., ψ.., rates]`` (rad, rad/s; pitch off
+        ±90°); default zeros.
+    torque : callable or array_like, optional
+        ``(u_roll, u_pitch, u_yaw)`` in N m, constant or ``torque(t, x_chart)``.
+    rtol, atol : float
+    t_eval : array_like, optional
+    method : str
+    linear_point : {"neutral", "trim", None}
+        The linear model whose response (from the same ``x0``, without torque) is returned
+        in ``linear``; ``None`` skips it.
+
+    Returns
+    -------
+    SpatialSimulationResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.load_config("six_boom_example").with_values({"atmosphere.density": 0.0})
+    >>> x0 = np.zeros(30); x0[15:18] = [0.02, 0.01, -0.03]    # a slow tumble
+    >>> res = fx.simulate(cfg, 20.0, x0=x0, t_eval=[0.0, 10.0, 20.0], linear_point=None)
+    >>> res.angular_momentum.shape, bool(np.ptp(res.energy) < 1e-9 * res.energy[0])
+    ((3, 3), True)
+    """
+    if cfg.orbit is not None or cfg.batch_shape:
+        raise InvalidInputError("the spatial model is simulated one configuration at a time, without [orbit] "
+                                "(its orbital terms are not derived yet)")
+    t_end = positive_number(t_end, "t_end")
+    rtol = positive_number(rtol, "rtol")
+    atol = positive_number(atol, "atol")
+    if linear_point not in ("neutral", "trim", None):
+        raise InvalidInputError(f"linear_point must be 'neutral', 'trim' or None, got {linear_point!r}")
+    n, N = model.n_q, model.n_booms
+    if x0 is None:
+        x0 = np.zeros(2 * n)
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (2 * n,) or not np.isfinite(x0).all():
+        raise InvalidInputError(f"x0 must be {2 * n} finite numbers ({', '.join(model.state_names)}; rad and rad/s), "
+                                f"got shape {x0.shape}")
+    if abs(np.cos(x0[1])) < 1e-9:
+        raise InvalidInputError("x0: pitch = ±90 deg is the 3-2-1 chart's singularity, where its rates do not "
+                                "give the body rates; start off it (the integration itself passes it freely)")
+    if t_eval is not None:
+        t_eval = np.asarray(t_eval, dtype=float)
+        if t_eval.ndim != 1 or t_eval.size == 0 or t_eval[0] < 0 or t_eval[-1] > t_end or np.any(np.diff(t_eval) < 0):
+            raise InvalidInputError(f"t_eval must be non-decreasing times within [0, t_end={t_end:g}]")
+    if not (isinstance(method, str) and method):
+        raise InvalidInputError(f"method must be a solve_ivp method name, got {method!r}")
+    torque = _torque_function(torque)
+    p = model.parameter_array(cfg)
+    xq0 = chart_to_quaternion_state(x0, N)
+
+    def rhs(t, xq):
+        return model.rhs_quaternion(xq, _evaluate_torque(torque, t, xq, N), p)
+
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, t_end), xq0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    if sol.status < 0:
+        raise SimulationError(f"the integration failed at t = {sol.t[-1]:g} s: {sol.message}")
+    xq = sol.y.T.copy()
+    norm = np.linalg.norm(xq[:, :4], axis=-1)
+    drift = float(np.max(np.abs(norm - 1.0)))
+    xq[:, :4] /= norm[:, None]
+    energy = model.energy(xq, p)
+    momentum = model.angular_momentum(xq, p)
+
+    linear = None
+    if linear_point is not None:  # exact: the exponential of the augmented [[A, c], [0, 0]]
+        lin = model.linearize(cfg, point=linear_point)
+        aug = np.zeros((2 * n + 1, 2 * n + 1))
+        aug[:2 * n, :2 * n] = lin.A
+        aug[:2 * n, 2 * n] = lin.F0 - lin.A @ lin.x_op
+        z0 = np.append(x0, 1.0)
+        linear = (scipy.linalg.expm(sol.t[:, None, None] * aug) @ z0)[:, :2 * n]
+
+    return SpatialSimulationResult(
+        t=sol.t, quaternion=xq[:, :4], euler_321=euler_321(xq[:, :4]), theta=xq[:, 4:4 + N],
+        psi=xq[:, 4 + N:n + 1], omega=xq[:, n + 1:n + 4], theta_dot=xq[:, n + 4:n + 4 + N],
+        psi_dot=xq[:, n + 4 + N:], energy=energy, angular_momentum=momentum, linear=linear,
+        state_names=model.state_names, backend=model.backend, nfev=int(sol.nfev),
+        info={"method": method, "rtol": rtol, "atol": atol, "message": sol.message,
+              "linear_point": linear_point, "quaternion_norm_drift": drift, "wheel_momentum": "not modelled"})

@@ -1,0 +1,309 @@
+"""The spatial model at runtime (SPATIAL.md): linearize, trim, sweeps, controllability per wheel,
+the quaternion-form simulation; each checked by an independent route.
+
+* the symmetric configuration's longitudinal block (pitch, θ_n; u_pitch) of A, B, F0 is the
+  planar model's for the same values (the planar configuration loaded and linearized on its
+  own), its lateral block decoupled (cross terms exactly 0);
+* the per-wheel and three-wheel controllability of a sweep equal the measures computed
+  directly on the linear model's columns;
+* chart ↔ quaternion kinematics against finite differences of the rotation;
+* energy and angular-momentum kernels against ``½ q̇ᵀ M q̇`` and ``R W⁻ᵀ (M q̇)_hub`` of the chart
+  kernels; conservation in vacuum while tumbling; dissipation with dampers; a small motion
+  against the linear model.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from conftest import FLEXAERO, subprocess_env
+
+import flexaero_sym as fx
+from flexaero_sym import controllability as ctr
+from flexaero_sym.errors import EdgeOnError, InvalidInputError, TrimError
+from flexaero_sym.spatial_simulation import (
+    _body_rates,
+    chart_to_quaternion_state,
+    euler_321,
+    quaternion_to_chart_state,
+    rotation_321,
+)
+
+RTOL = 1e-12
+
+
+def spatial_of(planar, **changes) -> fx.Config:
+    """The spatial configuration with the planar one's values: [x, z] -> [x, 0, z]."""
+    data = fx.load_config(planar).to_dict()
+    data["model"] = {"kind": "spatial"}
+    data["body"]["aero_center"] = [data["body"]["aero_center"][0], 0.0, data["body"]["aero_center"][1]]
+    for boom in data["booms"]:
+        boom["hinge"] = [boom["hinge"][0], 0.0, boom["hinge"][1]]
+    return fx.load_config(data).with_values(changes) if changes else fx.load_config(data)
+
+
+def blocks(N):
+    n = 3 + 2 * N
+    lon = [1] + list(range(3, 3 + N))
+    lat = [0, 2] + list(range(3 + N, n))
+    return lon + [n + j for j in lon], lat + [n + j for j in lat]
+
+
+def rel_err(a, b):
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+# --------------------------------------------------------------------------- the key route
+
+
+PLANAR_CHANGES = [
+    {},
+    {"body.cl0": 0.3, "body.cd_alpha": 0.4, "body.cl_alpha": -0.7, "body.aero_center[0]": 0.4,
+     "body.aero_center[1]": -0.2, "booms[0].hinge[1]": 0.3, "booms[1].stiffness": 9.0,
+     "booms[1].neutral_angle": -120.0, "booms[0].area": 0.35, "atmosphere.density": 4e-8},
+]
+
+
+@pytest.mark.parametrize("planar", ["paper_2boom", "paper_4boom"])
+@pytest.mark.parametrize("changes", PLANAR_CHANGES)
+def test_symmetric_longitudinal_block_is_the_planar_model(planar, changes):
+    cp = fx.load_config(planar).with_values(changes) if changes else fx.load_config(planar)
+    spatial_changes = {k.replace("hinge[1]", "hinge[2]").replace("aero_center[1]", "aero_center[2]"): v
+                       for k, v in changes.items()}
+    # lateral-only values (roll/yaw inertia, y-free products, side force, out-of-plane hinge)
+    # must not reach the longitudinal block
+    cs = spatial_of(planar, **spatial_changes, **{
+        "body.inertia_xx": 7000.0, "body.inertia_zz": 9000.0, "body.inertia_xz": 300.0, "body.cy_beta": 1.5,
+        "booms[0].out_of_plane_stiffness": 2.5, "booms[0].out_of_plane_damping": 0.3,
+        "booms[1].axial_inertia": 0.05})
+    lin_p = fx.model_for(cp).linearize(cp)
+    lin_s = fx.model_for(cs).linearize(cs)
+    lon, lat = blocks(cp.n_booms)
+    assert lin_s.input_names == ("u_roll", "u_pitch", "u_yaw")
+    assert [lin_s.state_names[i] for i in lon] == ["pitch", *lin_p.state_names[1:cp.n_booms + 1], "pitch_dot",
+                                                  *lin_p.state_names[cp.n_booms + 2:]]
+    assert rel_err(lin_s.A[np.ix_(lon, lon)], lin_p.A) < RTOL
+    assert rel_err(lin_s.B[lon, 1], lin_p.B[:, 0]) < RTOL
+    assert rel_err(lin_s.F0[lon], lin_p.F0) < RTOL
+    # decoupled: the cross blocks, the other wheels' longitudinal rows, u_pitch's lateral rows
+    assert np.all(lin_s.A[np.ix_(lon, lat)] == 0.0) and np.all(lin_s.A[np.ix_(lat, lon)] == 0.0)
+    assert np.all(lin_s.B[lon][:, [0, 2]] == 0.0) and np.all(lin_s.B[lat, 1] == 0.0)
+    assert np.all(lin_s.F0[lat] == 0.0)
+    # the lateral block is not empty: the values that only it sees reach it
+    assert np.max(np.abs(lin_s.A[np.ix_(lat, lat)])) > 0
+
+
+def test_backends_agree_on_the_spatial_model():
+    cfg = fx.load_config("six_boom_example").with_values({"booms[0].elevation": 12.0, "booms[2].plate_roll": 8.0,
+                                                          "booms[5].hinge[1]": -0.4})
+    c = fx.model_for(cfg, backend="c").linearize(cfg)
+    py = fx.model_for(cfg, backend="numpy").linearize(cfg)
+    for a, b in ((c.A, py.A), (c.B, py.B), (c.F0, py.F0)):
+        assert rel_err(a, b) < 1e-12
+
+
+def test_fused_linearization_equals_the_pieces():
+    from flexaero_sym.linear import assemble
+
+    cfg = fx.load_config("six_boom_example").with_values({"booms[1].elevation": -20.0})
+    model = fx.model_for(cfg)
+    fused = model.linearize(cfg)
+    pieces = assemble(model, np.zeros(model.n_q), model.parameter_array(cfg))
+    for a, b in ((fused.A, pieces.A), (fused.B, pieces.B), (fused.F0, pieces.F0)):
+        assert rel_err(a, b) < 1e-11
+
+
+def test_linearize_json_cli():
+    out = subprocess.run([*FLEXAERO, "linearize", "six_boom_example", "--json"], capture_output=True, text=True,
+                         env=subprocess_env(), check=True).stdout
+    report = json.loads(out)
+    n = 3 + 2 * 6
+    model = fx.model_for(fx.load_config("six_boom_example"))
+    assert report["n_booms"] == 6 and report["state_names"] == list(model.state_names)
+    assert np.shape(report["B"]) == (2 * n, 3) and report["input_names"] == ["u_roll", "u_pitch", "u_yaw"]
+    pitch_only = json.loads(subprocess.run(
+        [*FLEXAERO, "linearize", "six_boom_example", "--json", "--inputs", "u_pitch"], capture_output=True,
+        text=True, env=subprocess_env(), check=True).stdout)
+    assert np.array_equal(np.array(pitch_only["B"])[:, 0], np.array(report["B"])[:, 1])
+
+
+# --------------------------------------------------------------------------- edge-on, trim
+
+
+def test_edge_on_spatial_boom_names_the_boom():
+    cfg = fx.load_config("six_boom_example")
+    # along +y the azimuth 0 turns the plate edge-on; in the x-z plane a plate rolled 90 deg is
+    for changes, boom in (({"booms[4].neutral_angle": 0.0}, 4), ({"booms[1].plate_roll": 90.0}, 1)):
+        with pytest.raises(EdgeOnError, match=rf"booms\[{boom}\] \(boom {boom + 1}\): the plate is edge-on"):
+            fx.model_for(cfg).linearize(cfg.with_values(changes))
+    # in free space there is no kink: it linearizes
+    fx.model_for(cfg).linearize(cfg.with_values({"booms[4].neutral_angle": 0.0, "atmosphere.density": 0.0}))
+
+
+def test_trim_of_the_symmetric_configuration_is_the_planar_trim():
+    cp = fx.load_config("paper_2boom").with_values({"body.cl0": 0.2, "booms[1].neutral_angle": -110.0})
+    cs = spatial_of("paper_2boom", **{"body.cl0": 0.2, "booms[1].neutral_angle": -110.0})
+    planar, spatial = fx.trim(cp), fx.trim(cs)
+    lon, lat = blocks(2)
+    assert np.max(np.abs(spatial.theta[lon[:3]] - planar.theta)) < 1e-12
+    assert np.all(spatial.theta[lat[:4]] == 0.0)
+    lin = fx.model_for(cs).linearize(cs, point="trim")
+    assert np.max(np.abs(lin.F0)) < 1e-10
+
+
+def test_trim_without_roll_balance_says_there_is_no_equilibrium():
+    cfg = spatial_of("paper_2boom", **{"booms[0].elevation": 20.0, "booms[1].elevation": -20.0})
+    with pytest.raises(TrimError, match="no static equilibrium.*roll moment"):
+        fx.trim(cfg)
+
+
+def test_static_deflection_holds_the_neutral_roll():
+    cp, cs = fx.load_config("paper_2boom"), spatial_of("paper_2boom")
+    planar = fx.model_for(cp).linearize(cp)
+    spatial = fx.model_for(cs).linearize(cs)
+    lon, _ = blocks(2)
+    assert spatial.held == (0,)
+    # roll's column of A vanishes: one eigenvalue 0, left out of the stability margin
+    assert np.min(np.abs(spatial.eigenvalues())) < 1e-12
+    assert spatial.max_real_eigenvalue() < 0
+    assert np.max(np.abs(spatial.static_deflection()[lon[:3]] - planar.static_deflection())) < 1e-12
+
+
+# --------------------------------------------------------------------------- sweeps, controllability
+
+
+def test_sweep_of_the_six_boom_example_with_per_wheel_controllability():
+    cfg = fx.load_config("six_boom_example")
+    grid = {"body.area": [1.0, 5.0], "atmosphere.density": [2e-9, 2e-8]}
+    ds = fx.sweep(cfg, grid, measures=("stability", "deflection", "doc", "pbh"))
+    assert ds.sizes["mode"] == 30 and list(ds["input"].values) == ["u_roll", "u_pitch", "u_yaw"]
+    assert list(ds["angle"].values[-6:]) == [f"psi_{i}" for i in range(1, 7)]
+    point = cfg.with_values({"body.area": 5.0, "atmosphere.density": 2e-9})
+    lin = fx.model_for(point).linearize(point)
+    got = ds.sel({"body.area": 5.0, "atmosphere.density": 2e-9})
+    assert got.log10_doc.item() == pytest.approx(float(ctr.log10_degree_of_controllability(lin.A, lin.B)), rel=1e-9)
+    for j, name in enumerate(lin.input_names):
+        direct = float(ctr.log10_degree_of_controllability(lin.A, lin.B[:, [j]]))
+        assert got.log10_doc_per_input.sel(input=name).item() == pytest.approx(direct, rel=1e-9)
+    assert got.max_real_eigenvalue.item() == pytest.approx(float(lin.max_real_eigenvalue()), rel=1e-9)
+    np.testing.assert_allclose(got.static_deflection_deg.values, lin.static_deflection(degrees=True), atol=1e-12)
+    # one wheel: everything sees that column only
+    pitch = fx.sweep(cfg, grid, measures=("pbh",), inputs=("u_pitch",))
+    res = ctr.pbh(lin.A, lin.B[:, [1]])
+    assert pitch.pbh_min_sigma.sel({"body.area": 5.0, "atmosphere.density": 2e-9}).item() == \
+        pytest.approx(float(res.least_sigma_min), rel=1e-9)
+    with pytest.raises(ValueError, match="inputs must be distinct names among u_roll, u_pitch, u_yaw"):
+        fx.sweep(cfg, grid, inputs=("u_spin",))
+
+
+def test_controllable_dimension_splits_into_the_decoupled_blocks():
+    """The symmetric layout: u_pitch alone reaches what the planar wheel reaches (the
+    symmetric boom pair hides the antisymmetric mode); the three wheels, decoupled, reach the
+    longitudinal part through u_pitch and the lateral part through u_roll and u_yaw."""
+    cs, cp = spatial_of("paper_2boom"), fx.load_config("paper_2boom")
+    lin, planar = fx.model_for(cs).linearize(cs), fx.model_for(cp).linearize(cp)
+    lon, lat = blocks(2)
+    assert int(ctr.controllable_dimension(lin.A, lin.with_inputs("u_pitch").B)) == \
+        int(ctr.controllable_dimension(planar.A, planar.B))
+    lateral = int(ctr.controllable_dimension(lin.A[np.ix_(lat, lat)], lin.B[lat][:, [0, 2]]))
+    assert lateral > 0
+    assert int(ctr.controllable_dimension(lin.A, lin.B)) == int(ctr.controllable_dimension(planar.A, planar.B)) \
+        + lateral
+
+
+# --------------------------------------------------------------------------- simulation
+
+
+def test_chart_kinematics_against_finite_differences():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        angles = np.r_[rng.uniform(-3, 3), rng.uniform(-1.4, 1.4), rng.uniform(-3, 3)]
+        rates = rng.normal(size=3)
+        h = 1e-6
+        dR = (rotation_321(*(angles + h * rates)) - rotation_321(*(angles - h * rates))) / (2 * h)
+        skew = rotation_321(*angles).T @ dR
+        assert np.allclose(_body_rates(angles, rates), [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-8)
+        x = np.r_[angles, rng.normal(size=4), rates, rng.normal(size=4)]
+        xq = chart_to_quaternion_state(x, 2)
+        assert abs(np.linalg.norm(xq[:4]) - 1.0) < 1e-15
+        assert np.allclose(quaternion_to_chart_state(xq, 2), x, atol=1e-12)
+        assert np.allclose(euler_321(xq[:4]), angles, atol=1e-12)
+
+
+def asymmetric_vacuum(damped=False):
+    cfg = fx.load_config("six_boom_example").with_values({
+        "atmosphere.density": 0.0, "booms[0].elevation": 25.0, "booms[2].plate_roll": 30.0,
+        "booms[5].hinge[1]": -0.6, "booms[3].mass": 2.5, "body.inertia_xz": 400.0,
+        "body.inertia_xx": 7000.0, "body.inertia_zz": 8000.0, "booms[1].axial_inertia": 0.02,
+        "boom_defaults.damping": 1.0 if damped else 0.0, "boom_defaults.out_of_plane_damping": 0.5 if damped else 0.0})
+    n = 15
+    x0 = np.zeros(2 * n)
+    x0[:3] = [0.3, -0.2, 0.5]
+    x0[3:n] = np.linspace(-0.2, 0.25, 12)
+    x0[n:n + 3] = [0.9, 0.6, -0.7]   # fast enough to tumble through pitch ±90 deg
+    x0[n + 3:] = np.linspace(0.1, -0.1, 12)
+    return cfg, x0
+
+
+def test_energy_and_momentum_kernels_by_the_chart_route():
+    cfg, x0 = asymmetric_vacuum()
+    model = fx.model_for(cfg)
+    p = model.parameter_array(cfg)
+    n = model.n_q
+    q, qd = x0[:n], x0[n:]
+    M = model.mass_matrix(q, p)
+    k = p[[model.parameter_names.index(f"k_{i}") for i in range(1, 7)]]
+    kp = p[[model.parameter_names.index(f"kp_{i}") for i in range(1, 7)]]
+    energy = 0.5 * qd @ M @ qd + 0.5 * np.sum(k * q[3:9] ** 2) + 0.5 * np.sum(kp * q[9:] ** 2)
+    xq = chart_to_quaternion_state(x0, 6)
+    assert model.energy(xq, p) == pytest.approx(energy, rel=1e-12)
+    # ∂T/∂q̇_hub = Wᵀ H_body with ω_b = W q̇_hub, so H_ref = R W⁻ᵀ (M q̇)_hub
+    W = np.column_stack([_body_rates(q[:3], e) for e in np.eye(3)])
+    H = rotation_321(*q[:3]) @ np.linalg.solve(W.T, (M @ qd)[:3])
+    np.testing.assert_allclose(model.angular_momentum(xq, p), H, rtol=1e-11, atol=1e-11 * np.linalg.norm(H))
+
+
+def test_vacuum_tumbling_conserves_energy_and_angular_momentum():
+    cfg, x0 = asymmetric_vacuum()
+    res = fx.simulate(cfg, 30.0, x0=x0, t_eval=np.linspace(0.0, 30.0, 301), rtol=1e-12, atol=1e-13,
+                      linear_point=None)
+    assert np.max(np.abs(res.euler_321[:, 1])) > np.radians(80)  # through (near) the chart's singularity
+    energy_drift = np.max(np.abs(res.energy - res.energy[0])) / abs(res.energy[0])
+    H0 = res.angular_momentum[0]
+    momentum_drift = np.max(np.linalg.norm(res.angular_momentum - H0, axis=-1)) / np.linalg.norm(H0)
+    assert energy_drift < 1e-9 and momentum_drift < 1e-9
+    assert res.info["quaternion_norm_drift"] < 1e-9
+
+
+def test_dampers_never_increase_the_energy():
+    cfg, x0 = asymmetric_vacuum(damped=True)
+    res = fx.simulate(cfg, 30.0, x0=x0, t_eval=np.linspace(0.0, 30.0, 301), linear_point=None)
+    assert np.all(np.diff(res.energy) <= 1e-9 * res.energy[0])
+    assert res.energy[-1] < 0.9 * res.energy[0]
+
+
+def test_small_motion_follows_the_linear_model():
+    cfg = fx.load_config("six_boom_example")
+    n = 15
+    x0 = np.zeros(2 * n)
+    x0[3:n] = 1e-4 * np.linspace(-1.0, 1.0, 12)
+    x0[n:n + 3] = [2e-5, -1e-5, 1.5e-5]
+    res = fx.simulate(cfg, 60.0, x0=x0, t_eval=np.linspace(0.0, 60.0, 121))
+    lin = fx.model_for(cfg).linearize(cfg)
+    nonlinear = res.x_chart
+    # deviations from the operating point's own motion (F0 drives the loaded neutral point)
+    scale = np.max(np.abs(res.linear - lin.x_op))
+    assert np.max(np.abs(nonlinear - res.linear)) < 2e-3 * scale
+
+
+def test_simulate_checks_its_spatial_arguments():
+    cfg = fx.load_config("six_boom_example")
+    with pytest.raises(InvalidInputError, match="x0 must be 30 finite numbers"):
+        fx.simulate(cfg, 1.0, x0=np.zeros(14))
+    with pytest.raises(InvalidInputError, match="torque must be None, three finite numbers"):
+        fx.simulate(cfg, 1.0, torque=1.0)
+    with pytest.raises(InvalidInputError, match="pitch = ±90 deg"):
+        fx.simulate(cfg, 1.0, x0=np.r_[0.0, np.pi / 2, np.zeros(28)])
