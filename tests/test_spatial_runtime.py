@@ -307,3 +307,14 @@ def test_simulate_checks_its_spatial_arguments():
         fx.simulate(cfg, 1.0, torque=1.0)
     with pytest.raises(InvalidInputError, match="pitch = ±90 deg"):
         fx.simulate(cfg, 1.0, x0=np.r_[0.0, np.pi / 2, np.zeros(28)])
+
+
+def test_only_a_zero_eigenvalue_is_left_out_of_the_stability_margin():
+    from flexaero_sym.linear import max_real_part
+
+    # a roll pair away from equilibrium (elevated booms on one side: the chart couples roll in)
+    assert float(max_real_part(np.array([-1.0, 1e-3 + 2e-3j, 1e-3 - 2e-3j]), neutral=1)) == 1e-3
+    assert float(max_real_part(np.array([-1.0, 3e-17, -0.2 + 1j, -0.2 - 1j]), neutral=1)) == -0.2
+    cfg = spatial_of("paper_2boom", **{"booms[0].elevation": 20.0, "booms[1].elevation": 20.0})
+    lin = fx.model_for(cfg).linearize(cfg)
+    assert float(lin.max_real_eigenvalue()) == float(lin.eigenvalues().real.max())

@@ -28,6 +28,9 @@ __all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "ch
 EDGE_ON_TOLERANCE = 1e-9
 # A is called singular (no static deflection) when its reciprocal condition number is below this.
 SINGULAR_RCOND = 1e-13
+# An eigenvalue this small relative to the largest is the spatial model's neutral roll (exactly 0
+# but for round-off, ~1e-16 relative), and a roll column of A this small relative to A is zero.
+NEUTRAL_RTOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -49,9 +52,13 @@ class LinearModel:
     input_names : tuple of str
         The columns of ``B``: ``("u",)`` or ``("u_roll", "u_pitch", "u_yaw")``.
     held : tuple of int
-        Angles :meth:`static_deflection` holds at their operating value: ``(0,)`` (roll) in the
-        spatial model, whose loads do not change when the craft turns about the free stream
-        (SPATIAL.md: the wind is along the reference x axis), so ``A`` is always singular there.
+        Angles that may be neutral: ``(0,)`` (roll) in the spatial model, whose loads do not
+        change when the craft turns about the free stream (SPATIAL.md: the wind is along the
+        reference x axis). At an equilibrium or a symmetric neutral point roll's column of
+        ``A`` then vanishes (one eigenvalue 0, ``A`` singular); :meth:`static_deflection`
+        holds such an angle at its operating value and :meth:`max_real_eigenvalue` leaves
+        that eigenvalue out. Away from equilibrium the chart's kinematics couple roll in
+        (SPATIAL.md §1) and nothing is held.
     """
 
     A: np.ndarray
@@ -126,16 +133,24 @@ class LinearModel:
         return np.degrees(angles) if degrees else angles
 
     def _held_deflection(self, degrees: bool) -> np.ndarray:
-        """Static deflection with the angles ``held`` fixed: at rest ``K δq = −F0`` (the rate
-        equations give θ̇ = 0), solved for the other angles, their own rows only."""
+        """Static deflection where the ``held`` angles' columns of A vanish: at rest
+        ``K δq = −F0`` (the rate equations give θ̇ = 0), solved for the other angles on their
+        own rows, the held ones kept; elsewhere the full ``x_op − A⁻¹ F0``."""
         n_q = self.n_states // 2
         free = [j for j in range(n_q) if j not in self.held]
-        K = self.A[..., n_q:, :n_q][..., free, :][..., :, free]
+        K_full = self.A[..., n_q:, :n_q]
+        scale = np.max(np.abs(K_full), axis=(-2, -1))
+        neutral = np.all(np.abs(K_full[..., :, list(self.held)]) <= NEUTRAL_RTOL * scale[..., None, None],
+                         axis=(-2, -1))
+        K = K_full[..., free, :][..., :, free]
         singular = _reciprocal_condition(K) < SINGULAR_RCOND
         safe_K = np.where(singular[..., None, None], np.eye(len(free)), K)
         angles = np.array(self.x_op[..., :n_q], dtype=np.float64, copy=True)
         angles[..., free] -= np.linalg.solve(safe_K, self.F0[..., n_q:][..., free, None])[..., 0]
         angles = np.where(singular[..., None], np.nan, angles)
+        if not np.all(neutral):
+            full = LinearModel(self.A, self.B, self.F0, self.x_op, self.state_names).static_deflection()
+            angles = np.where(neutral[..., None], angles, full)
         return np.degrees(angles) if degrees else angles
 
     def to_control(self):
@@ -204,12 +219,14 @@ class LinearModel:
 
 
 def max_real_part(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
-    """Largest real part over the last axis, leaving out the ``neutral`` eigenvalues nearest 0.
+    """Largest real part over the last axis, leaving out up to ``neutral`` eigenvalues that are 0.
 
-    The spatial model has one eigenvalue 0 by construction (turning the craft about the free
-    stream changes no load: the eigenvector is that rotation); whether the rest is stable is
-    what a stability map asks, so the ``neutral`` eigenvalues of smallest modulus are not
-    counted. A second eigenvalue near 0 (a free hub in free space) still counts.
+    The spatial model has an eigenvalue 0 wherever roll's column of A vanishes (turning the
+    craft about the free stream changes no load: the eigenvector is that rotation); whether
+    the rest is stable is what a stability map asks, so up to ``neutral`` of the eigenvalues
+    of smallest modulus are not counted, each only if it is 0 to round-off
+    (``|λ| <= NEUTRAL_RTOL max |λ|``). A further eigenvalue 0 (a free hub in free space)
+    still counts.
 
     Parameters
     ----------
@@ -226,9 +243,11 @@ def max_real_part(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
     real = np.real(eigenvalues)
     if neutral == 0:
         return real.max(axis=-1)
-    order = np.argsort(np.abs(eigenvalues), axis=-1)
+    size = np.abs(eigenvalues)
+    order = np.argsort(size, axis=-1)[..., :neutral]
+    zero = np.take_along_axis(size, order, axis=-1) <= NEUTRAL_RTOL * size.max(axis=-1, keepdims=True)
     keep = np.ones(real.shape, dtype=bool)
-    np.put_along_axis(keep, order[..., :neutral], False, axis=-1)
+    np.put_along_axis(keep, order, ~zero, axis=-1)
     return np.where(keep, real, -np.inf).max(axis=-1)
 
 
