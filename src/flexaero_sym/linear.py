@@ -254,6 +254,11 @@ def max_real_part(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
 def held_angles(model) -> tuple:
     """The angles a static solution holds fixed: roll in the spatial model (see ``LinearModel.held``).
 
+    Parameters
+    ----------
+    model : Model
+        A loaded model.
+
     Examples
     --------
     >>> import flexaero_sym as fx

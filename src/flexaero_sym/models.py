@@ -109,7 +109,13 @@ def search_path() -> list[Path]:
 
 
 def available_boom_counts(kind: str = "planar") -> list[int]:
-    """Boom counts that have a generated model of ``kind`` somewhere on the search path."""
+    """Boom counts that have a generated model of ``kind`` somewhere on the search path.
+
+    Parameters
+    ----------
+    kind : {"planar", "spatial"}
+        The model kind (``booms_N`` or ``spatial_booms_N`` folders).
+    """
     prefix = "" if kind == "planar" else f"{kind}_"
     found = set()
     for folder in search_path():

@@ -233,3 +233,42 @@ def sensitivity_bars(report: dict, path, top: int = 15):
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def mode_shares(rows: list[dict], path=None, title: str = "Mode shapes: share of each angle group"):
+    """Stacked bars of each mode's angle-group shares (:func:`flexaero_sym.modes.mode_table`).
+
+    Modes coupling roll or yaw with the out-of-plane bending ψ are marked with a star.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`flexaero_sym.modes.mode_table` of one linear model.
+    path : str or pathlib.Path, optional
+        Output file (the figure is then closed); ``None`` returns the open figure.
+    title : str
+        Figure title.
+    """
+    plt = _pyplot()
+    groups = list(rows[0]["shares"])
+    colors = {"pitch": "tab:blue", "roll": "tab:red", "yaw": "tab:orange", "theta": "tab:green",
+              "psi": "tab:purple"}
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.55 * len(rows) + 2), 4.2), constrained_layout=True)
+    x = np.arange(len(rows))
+    bottom = np.zeros(len(rows))
+    for group in groups:
+        share = np.array([100 * row["shares"][group] for row in rows])
+        ax.bar(x, share, bottom=bottom, color=colors.get(group), label=group)
+        bottom += share
+    labels = [f"{1e3 * row['frequency_hz']:.2f}" + ("*" if row["lateral_bending"] else "") for row in rows]
+    ax.set_xticks(x, labels, rotation=60, fontsize="small")
+    ax.set_xlabel("mode frequency (mHz; * roll/yaw with out-of-plane bending)")
+    ax.set_ylabel("share of the mode's angles (%)")
+    ax.set_ylim(0, 100)
+    ax.set_title(title)
+    ax.legend(ncol=len(groups), fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.32))
+    if path is None:
+        return fig
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
