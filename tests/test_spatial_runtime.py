@@ -15,13 +15,12 @@ the quaternion-form simulation; each checked by an independent route.
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
-from conftest import FLEXAERO, subprocess_env
 
 import flexaero_sym as fx
+from flexaero_sym import cli
 from flexaero_sym import controllability as ctr
 from flexaero_sym.errors import EdgeOnError, InvalidInputError, TrimError
 from flexaero_sym.spatial_simulation import (
@@ -116,18 +115,25 @@ def test_fused_linearization_equals_the_pieces():
         assert rel_err(a, b) < 1e-11
 
 
-def test_linearize_json_cli():
-    out = subprocess.run([*FLEXAERO, "linearize", "six_boom_example", "--json"], capture_output=True, text=True,
-                         env=subprocess_env(), check=True).stdout
-    report = json.loads(out)
+def run_cli(capsys, *argv):
+    status = cli.main(list(argv))
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    return captured.out
+
+
+def test_linearize_json_cli(capsys):
+    report = json.loads(run_cli(capsys, "linearize", "six_boom_example", "--json"))
     n = 3 + 2 * 6
-    model = fx.model_for(fx.load_config("six_boom_example"))
-    assert report["n_booms"] == 6 and report["state_names"] == list(model.state_names)
+    cfg = fx.load_config("six_boom_example")
+    lin = fx.model_for(cfg).linearize(cfg)
+    assert report["n_booms"] == 6 and report["state_names"] == list(lin.state_names)
     assert np.shape(report["B"]) == (2 * n, 3) and report["input_names"] == ["u_roll", "u_pitch", "u_yaw"]
-    pitch_only = json.loads(subprocess.run(
-        [*FLEXAERO, "linearize", "six_boom_example", "--json", "--inputs", "u_pitch"], capture_output=True,
-        text=True, env=subprocess_env(), check=True).stdout)
+    assert np.array_equal(report["B"], lin.B) and report["max_real_eigenvalue"] == float(lin.max_real_eigenvalue())
+    pitch_only = json.loads(run_cli(capsys, "linearize", "six_boom_example", "--json", "--inputs", "u_pitch"))
     assert np.array_equal(np.array(pitch_only["B"])[:, 0], np.array(report["B"])[:, 1])
+    assert cli.main(["linearize", "six_boom_example", "--inputs", "u_spin"]) == 2
+    assert "inputs must be distinct names among u_roll, u_pitch, u_yaw" in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------- edge-on, trim
