@@ -4,11 +4,13 @@ For every eigenvalue of ``A`` (one of each complex-conjugate pair) the angle par
 its eigenvector gives the mode's shape; since the rate part is ``λ v_q`` the angles say it
 all. Each angle's share is ``|v_q,j|² / Σ |v_q|²`` (all angles are radians, so the shares
 compare like with like), summed into groups: the hub's pitch (θ_b), roll and yaw, the booms'
-in-plane angles θ_n and, in the spatial model, their out-of-plane angles ψ_n. A mode
-*couples* two groups when each carries at least ``threshold`` of it: in a spatial
-configuration that is not symmetric about the x–z plane, roll and yaw share modes with the
-out-of-plane bending ψ_n (in a symmetric one the lateral block keeps them together and away
-from pitch and θ_n).
+in-plane angles θ_n and, in the spatial model, their out-of-plane angles ψ_n. A group takes
+part in a mode when it carries at least ``threshold`` of it (default 1e-6 of the squared
+angles, i.e. about 1e-3 of the mode's amplitude: the hub is some 300 times heavier than a
+boom, so a bending mode turns it by little, and a symmetric layout's decoupled blocks
+give shares of 1e-30). In the spatial model the modes where roll or yaw take part together
+with ψ_n are flagged ``lateral_bending``: in a configuration symmetric about the x–z plane
+they are the lateral block's, and pitch does not take part in them.
 
 Examples
 --------
@@ -16,7 +18,7 @@ Examples
 >>> cfg = fx.load_config("paper_2boom")
 >>> table = mode_table(fx.model_for(cfg).linearize(cfg))
 >>> [row["dominant"] for row in table][:2]
-['theta', 'theta']
+['pitch', 'theta']
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ from .errors import InvalidInputError
 
 __all__ = ["COUPLING_THRESHOLD", "GROUPS", "format_mode_table", "mode_table"]
 
-#: A group carrying at least this share of a mode takes part in it.
-COUPLING_THRESHOLD = 0.05
+#: A group carrying at least this share of a mode's squared angles takes part in it.
+COUPLING_THRESHOLD = 1e-6
 #: The angle groups, by the state names' stems.
 GROUPS = ("pitch", "roll", "yaw", "theta", "psi")
 
@@ -49,7 +51,7 @@ def mode_table(lin, threshold: float = COUPLING_THRESHOLD) -> list[dict]:
     lin : flexaero_sym.linear.LinearModel
         One configuration (not a batch).
     threshold : float
-        Share of the mode a group needs to count as taking part (default 5 %).
+        Share of the mode a group needs to count as taking part (default 1e-6).
 
     Returns
     -------
@@ -104,7 +106,7 @@ def mode_table(lin, threshold: float = COUPLING_THRESHOLD) -> list[dict]:
 
 
 def format_mode_table(rows: list[dict]) -> str:
-    """The rows of :func:`mode_table` as a Markdown table (shares in percent).
+    """The rows of :func:`mode_table` as a Markdown table (shares of the squared angles).
 
     Parameters
     ----------
@@ -115,15 +117,15 @@ def format_mode_table(rows: list[dict]) -> str:
     >>> import flexaero_sym as fx
     >>> cfg = fx.load_config("paper_2boom")
     >>> print(format_mode_table(mode_table(fx.model_for(cfg).linearize(cfg))).splitlines()[0])
-    | mode | eigenvalue (1/s) | f (mHz) | zeta | pitch % | theta % | couples |
+    | mode | eigenvalue (1/s) | f (mHz) | zeta | pitch | theta | takes part |
     """
     groups = list(rows[0]["shares"]) if rows else []
-    lines = ["| mode | eigenvalue (1/s) | f (mHz) | zeta | " + " | ".join(f"{g} %" for g in groups) + " | couples |",
+    lines = ["| mode | eigenvalue (1/s) | f (mHz) | zeta | " + " | ".join(groups) + " | takes part |",
              "|---" * (len(groups) + 5) + "|"]
     for i, row in enumerate(rows, 1):
         lam = row["eigenvalue"]
-        shares = " | ".join(f"{100 * row['shares'][g]:.1f}" for g in groups)
-        couples = ", ".join(row["groups"]) + (" (roll/yaw + out-of-plane)" if row["lateral_bending"] else "")
+        shares = " | ".join(f"{row['shares'][g]:.2g}" for g in groups)
+        couples = ", ".join(row["groups"]) + (" **(roll/yaw + out-of-plane)**" if row["lateral_bending"] else "")
         lines.append(f"| {i} | {lam.real:.3e} {lam.imag:+.3e}j | {1e3 * row['frequency_hz']:.3f} | "
                      f"{row['damping_ratio']:.3g} | {shares} | {couples} |")
     return "\n".join(lines)
