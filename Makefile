@@ -6,6 +6,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 BOOMS ?= 1 2 3 4
+SPATIAL_BOOMS ?= 1 2 4 6
 PACKAGED := pyproject.toml setup.py README.md \
 	$(shell find src derive generated -type f -not -path '*/__pycache__/*' 2>/dev/null)
 
@@ -38,8 +39,9 @@ docs: $(STAMP)
 	$(BIN)/python -m pip install -q "$$(ls dist/flexaero_sym-*.whl)[docs]"
 	MPLBACKEND=Agg $(BIN)/python -m sphinx -W --keep-going -b html docs docs/_build/html
 
+# SPATIAL=1: the 3-D model (generated/spatial_booms_N/) instead of the planar one.
 generate: $(STAMP)
-	$(BIN)/flexaero generate --booms $(BOOMS) --out generated
+	$(BIN)/flexaero generate --booms $(if $(SPATIAL),$(SPATIAL_BOOMS) --spatial,$(BOOMS)) --out generated
 
 # Byte-for-byte check of every committed model, sensitivity kernels included (the suite
 # checks the model part; this adds the ~10x slower sensitivity part), in parallel.

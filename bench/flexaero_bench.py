@@ -37,6 +37,10 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     600 s: one batched ``fx.simulate`` against one-at-a-time ``fx.simulate`` (timed on a
     few members, interleaved, scaled to 1000); target >= 50 x; the largest angle
     difference between a batched member and its single run.
+``spatial``
+    Seconds to derive + emit the spatial (3-D, SPATIAL.md) model for N = 6
+    (``derive.emit.render(6, kind="spatial")``, fresh process); target < 120 s. With the
+    compile time of its C library at the runtime's flags (``models.C_FLAGS``, -O3).
 ``cold_compile``
     First call of ``flexaero sensitivity paper_4boom`` in a child process with an empty
     compiler cache (both C units compiled), and the ∂/∂p unit alone at -O3 vs the cold-path
@@ -77,6 +81,7 @@ TARGETS = {
     "ensemble_speedup": 50.0,   # batched / one-at-a-time simulation throughput, >=
     "ensemble_agreement_rad": 1e-6,  # batched member vs its single run, <
     "cold_sensitivity_s": 15.0,  # first `flexaero sensitivity paper_4boom` on a cold cache, <
+    "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -99,6 +104,7 @@ FULL = {
     "ensemble_t_end": 600.0,
     "ensemble_singles": 3,
     "cold_compile": True,
+    "spatial_booms": 6,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -118,6 +124,7 @@ QUICK = {
     "ensemble_t_end": 60.0,
     "ensemble_singles": 2,
     "cold_compile": False,
+    "spatial_booms": 1,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -246,7 +253,7 @@ def _child_main(argv: list[str]) -> None:
     """Entry point of the benchmark's child processes: prints one JSON line."""
     kind, rest = argv[0], argv[1:]
     result = {"derive": _child_derive, "baseline": _child_baseline, "memory": _child_memory,
-              "cold": _child_cold}[kind](*rest)
+              "cold": _child_cold, "spatial": _child_spatial}[kind](*rest)
     print(json.dumps(result), flush=True)
 
 
@@ -290,6 +297,39 @@ def bench_derive(booms) -> list[dict]:
         _log(f"derive N={n}: {result['render_s']:.2f} s render ({wall:.2f} s process), "
              f"{result['total_ops']} ops, {peak:.0f} MB")
     return rows
+
+
+def _child_spatial(n: str, out_dir: str) -> dict:
+    from flexaero_sym.generation import generator
+
+    emit = generator()
+    start = time.perf_counter()
+    files, report = emit.render(int(n), kind="spatial")
+    render_wall = time.perf_counter() - start
+    target = Path(out_dir) / emit.folder_name(int(n), kind="spatial")
+    emit.write_atomically(target, files)
+    return {"n_booms": int(n), "derive_s": report["derive_and_lower_s"], "render_s": render_wall,
+            "total_ops": sum(report["op_counts"].values()), "op_counts": report["op_counts"], "path": str(target)}
+
+
+def bench_spatial(n_booms: int) -> dict:
+    """Derive + emit of the spatial model in a fresh process, then its C library's compile time."""
+    import tempfile
+
+    from flexaero_sym.models import C_FLAGS, _compiler
+
+    with tempfile.TemporaryDirectory(prefix="flexaero-spatial-") as out_dir:
+        result, wall, peak = _child(_CHILD, ["spatial", str(n_booms), out_dir])
+        source = Path(result.pop("path")) / f"flexaero_s{n_booms}.c"
+        start = time.perf_counter()
+        subprocess.run([_compiler(), *C_FLAGS, "-I", str(source.parent), "-o", str(source.with_suffix(".so")),
+                        str(source), "-lm"], check=True, capture_output=True)
+        result["compile_O3_s"] = time.perf_counter() - start
+    result.update(process_s=wall, peak_rss_mb=peak, target_s=TARGETS["spatial_derive_s"],
+                  c_flags=" ".join(C_FLAGS), **{"pass": bool(result["render_s"] < TARGETS["spatial_derive_s"])})
+    _log(f"spatial N={n_booms}: derive + emit {result['render_s']:.1f} s ({wall:.1f} s process), "
+         f"{result['total_ops']} ops, C compile {result['compile_O3_s']:.1f} s at {C_FLAGS[0]}")
+    return result
 
 
 # --------------------------------------------------------------------------- 2. assembly
@@ -929,6 +969,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
     }
     _log(f"{report['command']}: {'quick' if quick else 'full'} run on {os.cpu_count()} CPUs")
     report["derive"] = bench_derive(sizes["derive_booms"])
+    report["spatial"] = bench_spatial(sizes["spatial_booms"])
     with threadpool_limits(limits=1):
         report["assembly"] = bench_assembly(sizes["assembly_booms"], sizes["assembly_points"], sizes["repeats"])
         report["stability"] = bench_stability(sizes["stability_booms"], sizes["stability_points"], sizes["repeats"])
@@ -994,6 +1035,11 @@ def _targets(report) -> dict:
         out["cold_sensitivity_s"] = {
             "measured": cold["first_call_s"], "target": f"< {TARGETS['cold_sensitivity_s']:.0f}",
             "pass": cold["pass"], "what": "first eigenvalue_sensitivities(paper_4boom), empty compiler cache, s"}
+    spatial = report.get("spatial")
+    if spatial:
+        out["spatial_derive_s"] = {
+            "measured": spatial["render_s"], "target": f"< {TARGETS['spatial_derive_s']:.0f}", "pass": spatial["pass"],
+            "what": f"derive + emit of the spatial model, N = {spatial['n_booms']}, s"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1030,6 +1076,11 @@ def format_report(report) -> str:
                     _fmt(r["process_s"], "{:.2f}"), r["n_functions"], r["total_ops"], r["contract_ops"],
                     _fmt(r["peak_rss_mb"])] for r in report["derive"]])
 
+    spatial = report.get("spatial")
+    if spatial:
+        out += ["", f"1b. spatial model (SPATIAL.md), N = {spatial['n_booms']}: derive + emit "
+                f"{spatial['render_s']:.1f} s (target < {spatial['target_s']:.0f} s), {spatial['total_ops']} ops, "
+                f"C library compile {spatial['compile_O3_s']:.1f} s ({spatial['c_flags']})"]
     out += ["", "2. A/B/F0 assembly (linear.assemble), points/s; 1 BLAS thread", ""]
     rows = []
     for r in report["assembly"]:

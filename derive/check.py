@@ -25,21 +25,28 @@ import sympy as sp
 from . import emit
 
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
+# The model folders: planar booms_N[_model]/ and spatial_booms_N[_model]/.
+MANIFEST_PATTERNS = ("booms_*/manifest.json", "spatial_booms_*/manifest.json")
 
 
-def committed_models(root: Path = GENERATED) -> list[tuple[int, str, bool]]:
-    """(boom count, gas-surface model, sensitivities) of every committed model folder."""
+def _manifests(root: Path) -> list[Path]:
+    return [m for pattern in MANIFEST_PATTERNS for m in root.glob(pattern)]
+
+
+def committed_models(root: Path = GENERATED) -> list[tuple[int, str, bool, str]]:
+    """(boom count, gas-surface model, sensitivities, kind) of every committed model folder."""
     found = []
-    for manifest in root.glob("booms_*/manifest.json"):
+    for manifest in _manifests(root):
         data = json.loads(manifest.read_text())
-        found.append((int(data["n_booms"]), data.get("gas_surface", "paper"), bool(data.get("sensitivities"))))
+        found.append((int(data["n_booms"]), data.get("gas_surface", "paper"), bool(data.get("sensitivities")),
+                      data.get("kind", "planar")))
     return sorted(found)
 
 
 def sympy_mismatch(root: Path = GENERATED) -> str | None:
     """Why this SymPy cannot reproduce generated/ byte for byte (``None`` when it can)."""
     wanted = sorted({json.loads(m.read_text())["provenance"]["sympy_version"]
-                     for m in root.glob("booms_*/manifest.json")})
+                     for m in _manifests(root)})
     if wanted and wanted != [sp.__version__]:
         return (f"generated/ was emitted with SymPy {', '.join(wanted)} but SymPy {sp.__version__} is "
                 f"installed; the emitted bytes depend on the SymPy version: "
@@ -48,13 +55,14 @@ def sympy_mismatch(root: Path = GENERATED) -> str | None:
 
 
 def differences(n_booms: int, gas_surface: str = "paper", sensitivities=None, root: Path = GENERATED,
-                parts: tuple[str, ...] = emit.PARTS) -> list[str]:
+                parts: tuple[str, ...] = emit.PARTS, kind: str = "planar") -> list[str]:
     """Unified diffs between the committed files of one model's ``parts`` and a fresh rendering."""
-    folder = root / emit.folder_name(n_booms, gas_surface)
-    fresh, _ = emit.render(n_booms, gas_surface, sensitivities, parts=parts)
+    folder = root / emit.folder_name(n_booms, gas_surface, kind)
+    fresh, _ = emit.render(n_booms, gas_surface, sensitivities, parts=parts, kind=kind)
     problems = []
     if set(parts) == set(emit.PARTS):
-        expected = {name for names in emit.file_names(n_booms, gas_surface, sensitivities).values() for name in names}
+        expected = {name for names in emit.file_names(n_booms, gas_surface, sensitivities, kind).values()
+                    for name in names}
         on_disk = {p.name for p in folder.iterdir() if p.is_file()}
         problems += [f"{folder / extra}: not produced by the generator" for extra in sorted(on_disk - expected)]
     for name, text in sorted(fresh.items()):
@@ -67,20 +75,25 @@ def differences(n_booms: int, gas_surface: str = "paper", sensitivities=None, ro
 
 
 def _check_task(task) -> list[str]:
-    n_booms, gas_surface, sensitivities, part, root = task
-    return differences(n_booms, gas_surface, sensitivities, root=root, parts=(part,))
+    n_booms, gas_surface, sensitivities, kind, part, root = task
+    return differences(n_booms, gas_surface, sensitivities, root=root, parts=(part,), kind=kind)
 
 
 def _update_task(model) -> None:
-    n_booms, gas_surface, sensitivities = model
-    emit.generate(n_booms, GENERATED, gas_surface, sensitivities)
+    n_booms, gas_surface, sensitivities, kind = model
+    emit.generate(n_booms, GENERATED, gas_surface, sensitivities, kind)
+
+
+def _cost(n_booms: int, kind: str) -> int:
+    """Rough derivation cost, for packing the slowest first (a spatial N costs about a planar 3N)."""
+    return 3 * n_booms if kind == "spatial" else n_booms
 
 
 def tasks(models, parts) -> list[tuple]:
     """One task per model and part, the slow sensitivity parts first (better packing)."""
-    todo = [(n, gas, sens, part) for part in parts for n, gas, sens in models
+    todo = [(n, gas, sens, kind, part) for part in parts for n, gas, sens, kind in models
             if part == "model" or sens]
-    return sorted(todo, key=lambda t: (t[3] != "sensitivity", -t[0], t[1]))
+    return sorted(todo, key=lambda t: (t[4] != "sensitivity", -_cost(t[0], t[3]), t[1], t[3]))
 
 
 def check(parts=emit.PARTS, jobs: int | None = None, root: Path = GENERATED) -> list[str]:
@@ -101,10 +114,10 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per CPU)")
     args = parser.parse_args(argv)
     models = committed_models()
-    names = ", ".join(emit.folder_name(n, gas) for n, gas, _ in models)
+    names = ", ".join(emit.folder_name(n, gas, kind) for n, gas, _, kind in models)
     if args.update:
         with ProcessPoolExecutor(max_workers=args.jobs or os.cpu_count()) as pool:
-            list(pool.map(_update_task, sorted(models, key=lambda m: (not m[2], -m[0]))))
+            list(pool.map(_update_task, sorted(models, key=lambda m: (not m[2], -_cost(m[0], m[3])))))
         print(f"regenerated {names}")
         return 0
     mismatch = sympy_mismatch()

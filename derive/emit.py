@@ -1,6 +1,7 @@
 """Common-subexpression elimination, printing and rendering of one boom count.
 
-``generate(n_booms, out_dir)`` derives the model, lowers each emitted function to a list of
+``generate(n_booms, out_dir)`` derives the model (``kind="planar"``: MODEL.md's,
+:mod:`derive.model`; ``kind="spatial"``: SPATIAL.md's, :mod:`derive.spatial`), lowers each emitted function to a list of
 assignments (named intermediates + CSE temporaries, in dependency order), prints it with
 each backend's printer and renders the backend templates, the manifest and the LaTeX.
 Output is deterministic: the same inputs give the same bytes.
@@ -22,7 +23,7 @@ from pathlib import Path
 import jinja2
 import sympy as sp
 
-from . import GENERATOR_VERSION, aero, fused, latex, linearize
+from . import GENERATOR_VERSION, aero, fused, latex, linearize, spatial
 from .lowering import lower
 from . import model as model_module
 from .backends.c.printer import ModelCPrinter
@@ -88,6 +89,26 @@ SENSITIVITY_FUNCTIONS = {spec.name for spec in FUNCTIONS if spec.derivative_of i
 PARTS = ("model", "sensitivity")
 SENSITIVITY_MODULE = "sensitivity_kernels"
 
+KINDS = ("planar", "spatial")
+
+# The spatial model's functions take the same arguments but say other things: three
+# wheels, 3-vectors, the (roll, pitch, yaw, theta_n, psi_n) coordinates.
+SPATIAL_SUMMARIES = {
+    "mass_matrix": "Mass matrix M(q) of the attitude equations M q_ddot = f, q = (roll, pitch, yaw, theta_n, psi_n).",
+    "forcing": "Forcing f(q, q_dot, u): aero, springs, dampers, three wheels, velocity-quadratic terms.",
+    "jacobian_q": "d(f - M q_ddot)/dq with q_ddot held at the given value.",
+    "jacobian_qd": "df/d(q_dot).",
+    "jacobian_u": "df/du, one column per wheel (u_roll, u_pitch, u_yaw).",
+    "boom_flow_angle": "Flow angle alpha = atan2(w.n, w.t) of each boom, rad.",
+    "boom_coefficients": "Drag and lift coefficients [C_D, C_L / cos(alpha)] of each boom.",
+    "boom_force": "Aerodynamic force [F_x, F_y, F_z] on each boom, reference axes, N.",
+    "hub_force": "Aerodynamic force [F_x, F_y, F_z] on the hub, reference axes, N.",
+    "body_positions": "Centres of mass of hub (row 0) and booms relative to the hub centre, reference axes, m.",
+    "linearization": "Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky "
+                     "solve with M inside.",
+    "rhs": "Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside).",
+}
+
 ARGUMENT_TEXT = {
     "q": "sequence of N_Q angles (theta_b, theta_1..theta_N), rad",
     "qd": "sequence of N_Q angular rates, rad/s",
@@ -96,11 +117,19 @@ ARGUMENT_TEXT = {
     "p": "sequence of N_PARAMS parameters in PARAMETERS order",
     "x": "sequence of 2 N_Q state entries (theta, then theta_dot), rad and rad/s",
 }
+SPATIAL_ARGUMENT_TEXT = {
+    "q": "sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad",
+    "qd": "sequence of N_Q angular rates, rad/s",
+    "qdd": "sequence of N_Q angular accelerations, rad/s^2",
+    "u": "sequence of 3 wheel torques (u_roll, u_pitch, u_yaw), N m",
+    "p": "sequence of N_PARAMS parameters in PARAMETERS order",
+    "x": "sequence of 2 N_Q state entries (q, then q_dot), rad and rad/s",
+}
 
 
-def input_hash(n_booms: int, gas_surface: str) -> str:
-    """sha256 over every derive/ source and template, the boom count and the gas model."""
-    digest = hashlib.sha256(f"n_booms={n_booms};gas_surface={gas_surface}\n".encode())
+def input_hash(n_booms: int, gas_surface: str, kind: str = "planar") -> str:
+    """sha256 over every derive/ source and template, the boom count, the gas model and the kind."""
+    digest = hashlib.sha256(f"n_booms={n_booms};gas_surface={gas_surface};kind={kind}\n".encode())
     for path in sorted(DERIVE_DIR.rglob("*")):
         if (path.is_file() and path.suffix in {".py", ".jinja"} and "__pycache__" not in path.parts
                 and path.name not in NOT_GENERATOR_INPUTS):
@@ -133,12 +162,17 @@ def _flatten(nested):
     return [e for p, _ in parts for e in p], shape
 
 
+def _inputs(model) -> tuple:
+    """The input symbols: the planar wheel alone, or the spatial model's three."""
+    return model.u if isinstance(model.u, tuple) else (model.u,)
+
+
 def _lowered_functions(model, specs):
     """Lower the emitted functions ``specs`` of ``model`` (derivatives only where needed)."""
     jac = linearize.jacobians(model)
     if any(spec.derivative_of for spec in specs):
         jac.update(linearize.parameter_jacobians(model, jac))
-    arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": (model.u,), "p": model.parameters,
+    arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": _inputs(model), "p": model.parameters,
                    "x": model.q + model.qd}
     lowered = []
     for spec in specs:
@@ -159,8 +193,11 @@ def _lowered_functions(model, specs):
     return lowered
 
 
-def _render_functions(lowered, printer, n_q, n_params):
-    strides = {"q": n_q, "qd": n_q, "qdd": n_q, "u": 1, "p": n_params, "x": 2 * n_q}
+def _render_functions(lowered, printer, n_q, n_params, kind="planar"):
+    n_u = 3 if kind == "spatial" else 1
+    strides = {"q": n_q, "qd": n_q, "qdd": n_q, "u": n_u, "p": n_params, "x": 2 * n_q}
+    summaries = SPATIAL_SUMMARIES if kind == "spatial" else {}
+    describe = SPATIAL_ARGUMENT_TEXT if kind == "spatial" else ARGUMENT_TEXT
     rendered = []
     for fn in lowered:
         spec, shape = fn["spec"], fn["shape"]
@@ -178,11 +215,12 @@ def _render_functions(lowered, printer, n_q, n_params):
             start += size
         rendered.append({
             "name": spec.name,
-            "summary": spec.summary,
+            "summary": summaries.get(spec.name, spec.summary),
             "args": [{
                 "name": a,
-                "describe": ARGUMENT_TEXT[a],
-                "size": None if a == "u" else len(fn["arg_symbols"][a]),
+                "describe": describe[a],
+                # The planar wheel torque is one value, not a sequence.
+                "size": None if a == "u" and n_u == 1 else len(fn["arg_symbols"][a]),
                 "names": [s.name for s in fn["arg_symbols"][a]],
             } for a in spec.args],
             "shape": shape,
@@ -207,28 +245,45 @@ def _environment(backend: str) -> jinja2.Environment:
     )
 
 
+def _check_kind(kind: str) -> None:
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+
+
+def _default_sensitivities(n_booms: int, kind: str) -> bool:
+    """∂/∂p kernels by default: planar models up to SENSITIVITY_MAX_BOOMS, spatial never.
+
+    The spatial ∂/∂p kernels would multiply the derivation and compile time of models
+    already 5-10x the planar ones; nothing in the runtime needs them yet.
+    """
+    return kind == "planar" and n_booms <= SENSITIVITY_MAX_BOOMS
+
+
 def _specs(part: str, sensitivities: bool) -> tuple[FunctionSpec, ...]:
     if part == "model":
         return tuple(s for s in FUNCTIONS if s.derivative_of is None)
     return tuple(s for s in FUNCTIONS if s.derivative_of is not None) if sensitivities else ()
 
 
-def _prefix(n_booms: int, gas_surface: str) -> str:
-    return f"flexaero_b{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
+def c_prefix(n_booms: int, gas_surface: str = "paper", kind: str = "planar") -> str:
+    """Prefix of the C symbols: ``flexaero_bN`` (planar), ``flexaero_sN`` (spatial), plus ``_<model>``."""
+    letter = "s" if kind == "spatial" else "b"
+    return f"flexaero_{letter}{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
 
 
-def file_names(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None) -> dict[str, tuple]:
-    """The files of each part of ``generated/booms_N[_model]``, without deriving anything."""
+def file_names(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None,
+               kind: str = "planar") -> dict[str, tuple]:
+    """The files of each part of ``generated/[spatial_]booms_N[_model]``, without deriving anything."""
     if sensitivities is None:
-        sensitivities = n_booms <= SENSITIVITY_MAX_BOOMS
-    prefix = _prefix(n_booms, gas_surface)
+        sensitivities = _default_sensitivities(n_booms, kind)
+    prefix = c_prefix(n_booms, gas_surface, kind)
     return {
         "model": ("__init__.py", f"{prefix}.c", f"{prefix}.h", "manifest.json", "equations.tex"),
         "sensitivity": (f"{SENSITIVITY_MODULE}.py", f"{prefix}_dp.c", f"{prefix}_dp.h") if sensitivities else (),
     }
 
 
-def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix) -> dict:
+def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix, kind="planar") -> dict:
     """The runtime's contract (docs/CONTRACT.md): layout, functions, where each is emitted."""
     functions = []
     for spec in FUNCTIONS:
@@ -247,53 +302,58 @@ def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix) -> dic
             "python_module": SENSITIVITY_MODULE if dp else "__init__",
         }
         if spec.fused:
-            entry["outputs"] = [{"name": name, "shape": list(array_shape)}
-                                for name, array_shape in fused.output_arrays(spec.name, len(model.q))]
+            entry["outputs"] = [{"name": name, "shape": list(array_shape)} for name, array_shape
+                                in fused.output_arrays(spec.name, len(model.q), len(_inputs(model)))]
         functions.append(entry)
+    inputs = {"input_names": [s.name for s in model.u]} if kind == "spatial" else {"input_name": "u"}
     return {
+        "kind": kind,
         "n_booms": n_booms,
-        "n_q": n_booms + 1,
-        "n_states": 2 * (n_booms + 1),
+        "n_q": len(model.q),
+        "n_states": 2 * len(model.q),
         "gas_surface": gas_surface,
         "edge_on_singular": aero.KINKED_AT_EDGE_ON[gas_surface],
         "sensitivities": sensitivities,
         "state_names": list(model.state_names),
-        "input_name": "u",
+        **inputs,
         "parameters": list(model.parameter_table),
         "sensitivity_parameters": [s.name for s in linearize.sensitivity_parameters(model)]
         if sensitivities else [],
         "functions": functions,
         "c_source": f"{prefix}.c",
+        "c_prefix": prefix,
         "provenance": {
             "generator_version": GENERATOR_VERSION, "sympy_version": sp.__version__,
-            "input_hash": input_hash(n_booms, gas_surface),
+            "input_hash": input_hash(n_booms, gas_surface, kind),
         },
     }
 
 
 def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None,
-           parts: tuple[str, ...] = PARTS) -> tuple[dict[str, str], dict]:
-    """The files of ``generated/booms_N[_model]`` as ``{file name: text}``, plus a report.
+           parts: tuple[str, ...] = PARTS, kind: str = "planar") -> tuple[dict[str, str], dict]:
+    """The files of ``generated/[spatial_]booms_N[_model]`` as ``{file name: text}``, plus a report.
 
-    ``sensitivities=None`` emits the ∂/∂p kernels when ``n_booms <= SENSITIVITY_MAX_BOOMS``.
+    ``sensitivities=None`` emits the ∂/∂p kernels for planar models with
+    ``n_booms <= SENSITIVITY_MAX_BOOMS`` (never for spatial ones).
     ``parts`` selects which of :data:`PARTS` to render (see :func:`file_names`); the report
     holds seconds spent and the op count of every rendered function.
     """
+    _check_kind(kind)
     if sensitivities is None:
-        sensitivities = n_booms <= SENSITIVITY_MAX_BOOMS
+        sensitivities = _default_sensitivities(n_booms, kind)
     unknown = set(parts) - set(PARTS)
     if unknown:
         raise ValueError(f"parts must be among {PARTS}, got {sorted(unknown)}")
     t0 = time.perf_counter()
-    model = model_module.build(n_booms, gas_surface)
+    model = spatial.build(n_booms, gas_surface) if kind == "spatial" else model_module.build(n_booms, gas_surface)
     specs = tuple(s for part in PARTS if part in parts for s in _specs(part, sensitivities))
     lowered = _lowered_functions(model, specs)
     t_derive = time.perf_counter() - t0
-    n_q, n_params = n_booms + 1, len(model.parameters)
-    prefix = _prefix(n_booms, gas_surface)
+    n_q, n_params = len(model.q), len(model.parameters)
+    prefix = c_prefix(n_booms, gas_surface, kind)
     info = {
-        "n_booms": n_booms, "n_q": n_q, "n_params": n_params, "gas_surface": gas_surface,
-        "generator_version": GENERATOR_VERSION, "prefix": prefix,
+        "n_booms": n_booms, "n_q": n_q, "n_params": n_params, "gas_surface": gas_surface, "kind": kind,
+        "n_u": len(_inputs(model)), "generator_version": GENERATOR_VERSION, "prefix": prefix,
         "parameters": [row["symbol"] for row in model.parameter_table],
         "state_names": list(model.state_names),
     }
@@ -310,7 +370,7 @@ def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None 
             ("c", ModelCPrinter(), {c_name: "source.c.jinja", c_name[:-2] + ".h": "header.h.jinja"}),
         ):
             env = _environment(backend)
-            functions = _render_functions(subset, printer, n_q, n_params)
+            functions = _render_functions(subset, printer, n_q, n_params, kind)
             imports = printer.imports() if hasattr(printer, "imports") else []
             unit = {"functions": functions, "total_ops": sum(fn["op_count"] for fn in functions),
                     "header": c_name[:-2] + ".h", "part": part}
@@ -318,9 +378,9 @@ def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None 
                 files[filename] = env.get_template(template).render(info=info, unit=unit, imports=imports)
     if "model" in parts:
         shapes = {fn["spec"].name: fn["shape"] for fn in lowered}
-        manifest = _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix)
+        manifest = _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix, kind)
         files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
-        files["equations.tex"] = latex.document(model, info)
+        files["equations.tex"] = (latex.spatial_document if kind == "spatial" else latex.document)(model, info)
     report = {"derive_and_lower_s": t_derive, "total_s": time.perf_counter() - t0,
               "op_counts": {fn["spec"].name: fn["op_count"] for fn in lowered}}
     return files, report
@@ -351,20 +411,23 @@ PACKAGE_INIT = '''"""Generated models, one package per boom count (never edited 
 '''
 
 
-def folder_name(n_booms: int, gas_surface: str = "paper") -> str:
-    """``booms_N`` for the paper's gas-surface model, ``booms_N_<model>`` for the others."""
-    return f"booms_{n_booms}" + ("" if gas_surface == "paper" else f"_{gas_surface}")
+def folder_name(n_booms: int, gas_surface: str = "paper", kind: str = "planar") -> str:
+    """``booms_N`` for the paper's gas-surface model, ``booms_N_<model>`` for the others;
+    ``spatial_`` in front for the spatial model."""
+    return ("spatial_" if kind == "spatial" else "") + f"booms_{n_booms}" + (
+        "" if gas_surface == "paper" else f"_{gas_surface}")
 
 
-def generate(n_booms: int, out_dir, gas_surface: str = "paper", sensitivities: bool | None = None) -> dict:
-    """Derive and write ``out_dir/booms_N[_model]``; returns timing and op-count figures."""
-    files, report = render(n_booms, gas_surface, sensitivities)
+def generate(n_booms: int, out_dir, gas_surface: str = "paper", sensitivities: bool | None = None,
+             kind: str = "planar") -> dict:
+    """Derive and write ``out_dir/[spatial_]booms_N[_model]``; returns timing and op-count figures."""
+    files, report = render(n_booms, gas_surface, sensitivities, kind=kind)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     init = out_dir / "__init__.py"
     if not init.exists():
         init.write_text(PACKAGE_INIT, encoding="utf-8")
-    target = out_dir / folder_name(n_booms, gas_surface)
+    target = out_dir / folder_name(n_booms, gas_surface, kind)
     write_atomically(target, files)
-    return {"n_booms": n_booms, "gas_surface": gas_surface, **report,
+    return {"n_booms": n_booms, "gas_surface": gas_surface, "kind": kind, **report,
             "total_ops": sum(report["op_counts"].values()), "path": str(target)}

@@ -23,11 +23,15 @@ from .lowering import order_assignments
 
 __all__ = ["cholesky_factor", "cholesky_solve", "lower", "output_arrays"]
 
-def output_arrays(name: str, n_q: int) -> list[tuple[str, tuple[int, ...]]]:
-    """The arrays a fused kernel writes, in argument order, with their per-point shapes."""
+def output_arrays(name: str, n_q: int, n_u: int = 1) -> list[tuple[str, tuple[int, ...]]]:
+    """The arrays a fused kernel writes, in argument order, with their per-point shapes.
+
+    ``n_u`` is the number of inputs (columns of B): 1 for the planar wheel, 3 for the
+    spatial model's wheels.
+    """
     n = 2 * n_q
     if name == "linearization":
-        return [("A", (n, n)), ("B", (n, 1)), ("F0", (n,))]
+        return [("A", (n, n)), ("B", (n, n_u)), ("F0", (n,))]
     if name == "rhs":
         return [("xdot", (n,))]
     raise ValueError(f"no fused kernel {name!r}")
@@ -141,19 +145,23 @@ def lower(model, jac, name):
     ``outputs`` is the flat list of every array's entries, in :func:`output_arrays` order.
     """
     n = len(model.q)
+    inputs = model.u if isinstance(model.u, tuple) else (model.u,)
     zero = sp.S.Zero
     code = _Code()
     if name == "rhs":
         assignments, (mass, forcing) = _cse(model, [_lower_triangle(model.mass_matrix), model.forcing], {})
         factor = cholesky_factor(code, _symmetric(mass, n))
         qdd = cholesky_solve(code, factor, forcing, "qdd")
-        return assignments + code.assignments, list(model.qd) + qdd, output_arrays(name, n)
+        return assignments + code.assignments, list(model.qd) + qdd, output_arrays(name, n, len(inputs))
     if name != "linearization":
         raise ValueError(f"no fused kernel {name!r}")
-    at_rest = {s: zero for s in model.qd} | {model.u: zero}
+    at_rest = {s: zero for s in model.qd + inputs}
+    # jacobian_u is (n,) for one input, (n, m) for several: column-major, one solve per input.
+    control = jac["jacobian_u"] if isinstance(model.u, tuple) else [[e] for e in jac["jacobian_u"]]
     groups = [_lower_triangle(model.mass_matrix), model.forcing,
               [e for row in jac["jacobian_q"] for e in row],
-              [e for row in jac["jacobian_qd"] for e in row], list(jac["jacobian_u"])]
+              [e for row in jac["jacobian_qd"] for e in row],
+              [row[c] for c in range(len(inputs)) for row in control]]
     assignments, (mass, forcing, stiffness, damping, control) = _cse(model, groups, at_rest)
     # ∂E/∂θ depends on θ̈_op, known only after the first solve: its share of the CSE waits.
     early, late = _split(assignments, model.qdd)
@@ -162,12 +170,15 @@ def lower(model, jac, name):
     code.assignments += list(zip(model.qdd, qdd)) + late
     columns = [[row[j] for row in _square(stiffness, n)] for j in range(n)]
     columns += [[row[j] for row in _square(damping, n)] for j in range(n)]
-    solved = [cholesky_solve(code, factor, col, f"col{c}") for c, col in enumerate(columns + [control])]
+    columns += [control[c * n:(c + 1) * n] for c in range(len(inputs))]
+    solved = [cholesky_solve(code, factor, col, f"col{c}") for c, col in enumerate(columns)]
     A = [[zero] * (2 * n) for _ in range(2 * n)]
     for i in range(n):
         A[i][n + i] = sp.S.One
         for j in range(n):
             A[n + i][j] = solved[j][i]
             A[n + i][n + j] = solved[n + j][i]
-    outputs = [e for row in A for e in row] + [zero] * n + solved[2 * n] + [zero] * n + qdd
-    return early + code.assignments, outputs, output_arrays(name, n)
+    B = [[zero] * len(inputs) for _ in range(n)]
+    B += [[solved[2 * n + c][i] for c in range(len(inputs))] for i in range(n)]
+    outputs = [e for row in A for e in row] + [e for row in B for e in row] + [zero] * n + qdd
+    return early + code.assignments, outputs, output_arrays(name, n, len(inputs))

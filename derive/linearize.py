@@ -16,12 +16,20 @@ from .model import FLIGHT_CONDITION, BoomModel
 
 
 def jacobians(model: BoomModel) -> dict[str, list]:
-    """``jacobian_q`` (n x n), ``jacobian_qd`` (n x n) and ``jacobian_u`` (n) of ``model``."""
+    """``jacobian_q`` (n x n), ``jacobian_qd`` (n x n) and ``jacobian_u`` of ``model``.
+
+    ``jacobian_u`` is ``(n,)`` for one input symbol ``model.u`` (the planar wheel) and
+    ``(n, m)`` for a tuple of m inputs (the spatial model's three wheels).
+    """
     g = model.graph
+    if isinstance(model.u, tuple):
+        control = [[g.diff(f, v) for v in model.u] for f in model.forcing]
+    else:
+        control = [g.diff(f, model.u) for f in model.forcing]
     return {
         "jacobian_q": [[g.diff(e, v) for v in model.q] for e in model.residual],
         "jacobian_qd": [[g.diff(f, v) for v in model.qd] for f in model.forcing],
-        "jacobian_u": [g.diff(f, model.u) for f in model.forcing],
+        "jacobian_u": control,
     }
 
 

@@ -77,7 +77,7 @@ BOOM_PARAMETERS = (
     ("epsilon_", "rebound", "1", "momentum rebound coefficient"),
     ("xi_", "specular_fraction", "1", "specular fraction"),
     ("theta_o", "neutral_angle", "rad", "neutral boom azimuth from hub +x toward +z"),
-    ("beta_o", "neutral_elevation", "rad", "neutral boom elevation out of the x-z plane, toward +y"),
+    ("beta_o", "elevation", "rad", "neutral boom elevation out of the x-z plane, toward +y"),
     ("plate_roll_", "plate_roll", "rad", "plate normal turned about the neutral boom axis"),
 )
 
@@ -130,15 +130,6 @@ class SpatialBoomModel:
     body_positions: list  # (N + 1) x 3, relative to the hub centre, reference axes
     hub_angular_velocity: list  # 3, hub body axes: ω_b = W(φ, θ_b) q̇_hub
     rotation: list  # 3 x 3 hub-to-reference rotation R
-
-
-def input_jacobian(model: SpatialBoomModel) -> list:
-    """``∂f/∂u`` (n x 3) for the three wheel torques.
-
-    ``derive.linearize.jacobians`` differentiates by one input symbol (the planar wheel);
-    this is its ``jacobian_u`` for a tuple ``model.u``.
-    """
-    return [[model.graph.diff(f, v) for v in model.u] for f in model.forcing]
 
 
 def _symbol(name):

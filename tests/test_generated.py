@@ -30,7 +30,8 @@ def repo_derive():
 
 
 def model_folders(root=REPO_GENERATED):
-    return sorted(p.parent for p in root.glob("booms_*/manifest.json"))
+    return sorted(p.parent for pattern in ("booms_*/manifest.json", "spatial_booms_*/manifest.json")
+                  for p in root.glob(pattern))
 
 
 def manifest(folder):
@@ -84,11 +85,13 @@ def test_manifest_provenance_is_current(folder, repo_derive):
     m = manifest(folder)
     provenance = m["provenance"]
     assert set(provenance) == PROVENANCE_KEYS
-    assert provenance["input_hash"] == emit.input_hash(m["n_booms"], m["gas_surface"])
+    assert provenance["input_hash"] == emit.input_hash(m["n_booms"], m["gas_surface"], m["kind"])
     assert re.fullmatch(r"\d+\.\d+(\.\d+)?.*", provenance["sympy_version"])
     n = m["n_booms"]
-    assert m["n_q"] == n + 1 and m["n_states"] == 2 * n + 2
-    assert [f["c_symbol"] for f in m["functions"]] == [f"{m['c_source'][:-2]}_{f['name']}" for f in m["functions"]]
+    n_q = 3 + 2 * n if m["kind"] == "spatial" else n + 1
+    assert m["n_q"] == n_q and m["n_states"] == 2 * n_q
+    assert m["c_prefix"] == m["c_source"][:-2]
+    assert [f["c_symbol"] for f in m["functions"]] == [f"{m['c_prefix']}_{f['name']}" for f in m["functions"]]
 
 
 @pytest.mark.parametrize("folder", model_folders(), ids=lambda f: f.name)

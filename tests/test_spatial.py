@@ -63,8 +63,6 @@ class Kernels:
             outputs["rotation"] = model.rotation
         if with_jacobians:
             outputs.update(linearize.jacobians(model))
-            if isinstance(model.u, tuple):  # linearize.jacobians takes one input symbol
-                outputs["jacobian_u"] = spatial.input_jacobian(model)
         self.functions = {name: self._compile(name, nested) for name, nested in outputs.items()}
 
     def _compile(self, name, nested):
@@ -202,7 +200,7 @@ def test_layout_extends_the_planar_one():
     paths = {row["path"] for row in model.parameter_table}
     for key in ("inertia_xx", "inertia_zz", "inertia_xy", "inertia_xz", "inertia_yz", "cy_beta"):
         assert f"body.{key}" in paths
-    for key in ("axial_inertia", "out_of_plane_stiffness", "out_of_plane_damping", "neutral_elevation",
+    for key in ("axial_inertia", "out_of_plane_stiffness", "out_of_plane_damping", "elevation",
                 "plate_roll", "hinge[2]"):
         assert {f"booms[0].{key}", f"booms[1].{key}"} <= paths
     assert all(row["config_unit"] == "deg" for row in rows.values() if row["unit"] == "rad")

@@ -47,8 +47,9 @@ def cmd_generate(args) -> int:
     from .generation import generate
 
     for n in args.booms:
-        report = generate(n, args.out, gas_surface=args.gas_surface, sensitivities=args.sensitivities)
-        print(f"booms_{n}: derived and emitted in {report['total_s']:.2f} s, "
+        report = generate(n, args.out, gas_surface=args.gas_surface, sensitivities=args.sensitivities,
+                          spatial=args.spatial)
+        print(f"{Path(report['path']).name}: derived and emitted in {report['total_s']:.2f} s, "
               f"{report['total_ops']} operations -> {report['path']}")
     return 0
 
@@ -404,7 +405,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gas-surface", choices=gas_surface_names(), default="paper",
                    help="gas-surface model of the boom plates (default: paper); others go to booms_N_<model>/")
     p.add_argument("--sensitivities", action=argparse.BooleanOptionalAction, default=None,
-                   help="emit the d/dp kernels for eigenvalue sensitivities (default: only for N <= 4)")
+                   help="emit the d/dp kernels for eigenvalue sensitivities (default: only for planar N <= 4)")
+    p.add_argument("--spatial", action="store_true",
+                   help="the 3-D model (SPATIAL.md) into spatial_booms_N[_<model>]/ instead of the planar one")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("linearize", help="linear model A, B, F0 of a configuration")

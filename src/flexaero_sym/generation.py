@@ -79,7 +79,7 @@ def generator():
 
 
 def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str = "paper",
-             sensitivities: bool | None = None) -> dict:
+             sensitivities: bool | None = None, spatial: bool = False) -> dict:
     """Derive and emit the model for ``n_booms`` booms.
 
     Parameters
@@ -87,12 +87,15 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
     n_booms : int
         Number of booms, >= 1.
     out_dir : path, optional
-        Folder that receives ``booms_N[_model]/``; default: the user cache, where
-        :func:`flexaero_sym.load_model` finds it.
+        Folder that receives ``booms_N[_model]/`` (``spatial_booms_N[_model]/``); default: the
+        user cache, where :func:`flexaero_sym.load_model` finds it.
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         Gas-surface model of the boom plates.
     sensitivities : bool, optional
-        Emit the ∂/∂p kernels behind :mod:`flexaero_sym.sensitivity` (default: N <= 4).
+        Emit the ∂/∂p kernels behind :mod:`flexaero_sym.sensitivity` (default: N <= 4 for the
+        planar model, never for the spatial one).
+    spatial : bool
+        The 3-D model of SPATIAL.md (three wheels, two-axis hinges) instead of the planar one.
 
     Returns
     -------
@@ -112,7 +115,7 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
     n_booms = validate_boom_count(n_booms, "--booms")
     emit = generator()
     target = Path(out_dir) if out_dir is not None else cache_dir() / "models"
-    return emit.generate(n_booms, target, gas_surface, sensitivities)
+    return emit.generate(n_booms, target, gas_surface, sensitivities, kind="spatial" if spatial else "planar")
 
 
 def generate_on_first_use(n_booms: int, gas_surface: str, why: str) -> Path | None:
