@@ -79,7 +79,7 @@ def generator():
 
 
 def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str = "paper",
-             sensitivities: bool | None = None, kind: str = "planar") -> dict:
+             sensitivities: bool | None = None, spatial: bool = False) -> dict:
     """Derive and emit the model for ``n_booms`` booms.
 
     Parameters
@@ -87,14 +87,15 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
     n_booms : int
         Number of booms, >= 1.
     out_dir : path, optional
-        Folder that receives ``booms_N[_model]/``; default: the user cache, where
-        :func:`flexaero_sym.load_model` finds it.
+        Folder that receives ``booms_N[_model]/`` (``spatial_booms_N[_model]/``); default: the
+        user cache, where :func:`flexaero_sym.load_model` finds it.
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         Gas-surface model of the boom plates.
     sensitivities : bool, optional
-        Emit the ∂/∂p kernels behind :mod:`flexaero_sym.sensitivity` (default: N <= 4).
-    kind : {"planar", "spatial"}
-        MODEL.md's planar model (``booms_N``) or SPATIAL.md's (``spatial_booms_N``).
+        Emit the ∂/∂p kernels behind :mod:`flexaero_sym.sensitivity` (default: N <= 4 for the
+        planar model, never for the spatial one).
+    spatial : bool
+        The 3-D model of SPATIAL.md (three wheels, two-axis hinges) instead of the planar one.
 
     Returns
     -------
@@ -114,9 +115,7 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
     n_booms = validate_boom_count(n_booms, "--booms")
     emit = generator()
     target = Path(out_dir) if out_dir is not None else cache_dir() / "models"
-    if kind == "planar":
-        return emit.generate(n_booms, target, gas_surface, sensitivities)
-    return emit.generate(n_booms, target, gas_surface, sensitivities, kind=kind)
+    return emit.generate(n_booms, target, gas_surface, sensitivities, kind="spatial" if spatial else "planar")
 
 
 def generate_on_first_use(n_booms: int, gas_surface: str, why: str, kind: str = "planar") -> Path | None:
@@ -145,7 +144,7 @@ def generate_on_first_use(n_booms: int, gas_surface: str, why: str, kind: str = 
           f"(once; {NO_GENERATE_VARIABLE}=1 turns this off) ...", end="", file=sys.stderr, flush=True)
     start = time.perf_counter()
     try:
-        report = generate(n_booms, target, gas_surface, kind=kind)
+        report = generate(n_booms, target, gas_surface, spatial=kind == "spatial")
     except BaseException:
         print(" failed", file=sys.stderr)
         raise
