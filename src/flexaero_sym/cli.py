@@ -158,6 +158,29 @@ def cmd_simulate(args) -> int:
     if args.json:
         print(json.dumps(result.to_json()))
         return 0
+    if cfg.kind == "spatial":
+        _print_spatial_simulation(cfg, result, t_start, t_end)
+    else:
+        _print_planar_simulation(cfg, result, state_names, t_start, t_end)
+    for label, path in (("csv", args.csv), ("plot", args.plot)):
+        if path:
+            print(f"{label}: {path}")
+    return 0
+
+
+def _print_spatial_simulation(cfg, result, t_start, t_end) -> None:
+    """The quaternion-form run: final 3-2-1 angles, energy, the momentum vector, quaternion drift."""
+    print(f"{cfg.n_booms}-boom spatial configuration {cfg.source or ''}: simulated {t_start:g}..{t_end:g} s "
+          f"({result.nfev} right-hand sides, backend {result.backend})")
+    print("final hub angles (deg, 3-2-1 from the quaternion):", ", ".join(
+        f"{name}={v:.6f}" for name, v in zip(("roll", "pitch", "yaw"), np.degrees(result.euler_321[-1]))))
+    print(f"energy {result.energy[0]:.9e} -> {result.energy[-1]:.9e} J; angular momentum (reference axes) "
+          f"{np.array2string(result.angular_momentum[0], precision=9)} -> "
+          f"{np.array2string(result.angular_momentum[-1], precision=9)} kg m^2/s (wheels not modelled)")
+    print(f"quaternion norm drift {result.info['quaternion_norm_drift']:.3e} (output renormalized)")
+
+
+def _print_planar_simulation(cfg, result, state_names, t_start, t_end) -> None:
     n_q = len(state_names) // 2
     print(f"{cfg.n_booms}-boom configuration {cfg.source or ''}: simulated {t_start:g}..{t_end:g} s "
           f"({result.nfev} right-hand sides, backend {result.backend})")
@@ -167,10 +190,6 @@ def cmd_simulate(args) -> int:
           f"{result.angular_momentum[0]:.9e} -> {result.angular_momentum[-1]:.9e} kg m^2/s")
     if result.jacobi_integral is not None:
         print(f"Jacobi integral {result.jacobi_integral[0]:.9e} -> {result.jacobi_integral[-1]:.9e} J")
-    for label, path in (("csv", args.csv), ("plot", args.plot)):
-        if path:
-            print(f"{label}: {path}")
-    return 0
 
 
 def cmd_pass(args) -> int:

@@ -279,6 +279,69 @@ class SpatialSimulationResult:
             "quaternion_norm_drift": float(self.info["quaternion_norm_drift"]),
         }
 
+    def csv_columns(self) -> tuple[list[str], np.ndarray]:
+        """Header and (T, columns) table of :meth:`write_csv`.
+
+        Columns: ``t_s``, the quaternion ``q_w..q_z``, ``roll_deg``, ``pitch_deg``, ``yaw_deg``
+        (from the quaternion), ``theta_<n>_deg``, ``psi_<n>_deg``, ``omega_x|y|z_deg_s``, the
+        hinge rates ``theta_dot_<n>_deg_s``, ``psi_dot_<n>_deg_s``, ``energy_J`` and
+        ``angular_momentum_x|y|z_kg_m2_s``.
+        """
+        N = self.theta.shape[-1]
+        header = (["t_s", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg"]
+                  + [f"theta_{i}_deg" for i in range(1, N + 1)] + [f"psi_{i}_deg" for i in range(1, N + 1)]
+                  + [f"omega_{a}_deg_s" for a in "xyz"] + [f"theta_dot_{i}_deg_s" for i in range(1, N + 1)]
+                  + [f"psi_dot_{i}_deg_s" for i in range(1, N + 1)] + ["energy_J"]
+                  + [f"angular_momentum_{a}_kg_m2_s" for a in "xyz"])
+        table = np.concatenate([self.t[:, None], self.quaternion, np.degrees(self.euler_321), np.degrees(self.theta),
+                                np.degrees(self.psi), np.degrees(self.omega), np.degrees(self.theta_dot),
+                                np.degrees(self.psi_dot), self.energy[:, None], self.angular_momentum], axis=1)
+        return header, table
+
+    def write_csv(self, path) -> None:
+        """Write one row per time sample with a header line (see :meth:`csv_columns`).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            Output CSV file.
+        """
+        header, table = self.csv_columns()
+        np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+
+    def plot(self, path) -> None:
+        """Save a figure: hub angles (3-2-1, from the quaternion), hinge angles, energy and |H|.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            Output file; the format follows the suffix.
+        """
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(9, 8), layout="constrained")
+        FigureCanvasAgg(fig)
+        hub, booms, diagnostics = fig.subplots(3, 1, sharex=True)
+        for i, name in enumerate(("roll", "pitch", "yaw")):
+            hub.plot(self.t, np.degrees(self.euler_321[:, i]), label=name)
+        hub.set_ylabel("hub, 3-2-1 (deg)")
+        hub.legend(fontsize="small", ncol=3)
+        for i in range(self.theta.shape[-1]):
+            (line,) = booms.plot(self.t, np.degrees(self.theta[:, i]), label=f"theta_{i + 1}")
+            booms.plot(self.t, np.degrees(self.psi[:, i]), "--", color=line.get_color(), label=f"psi_{i + 1}")
+        booms.set_ylabel("hinge angles (deg; psi dashed)")
+        booms.legend(fontsize="x-small", ncol=4)
+        diagnostics.plot(self.t, self.energy, color="C0")
+        diagnostics.set_ylabel("energy (J)", color="C0")
+        diagnostics.set_xlabel("time (s)")
+        twin = diagnostics.twinx()
+        twin.plot(self.t, np.linalg.norm(self.angular_momentum, axis=-1), color="C3")
+        twin.set_ylabel("|H| about the CM (kg m²/s)", color="C3")
+        for ax in (hub, booms, diagnostics):
+            ax.grid(True, alpha=0.3)
+        fig.savefig(path, dpi=120)
+
 
 def _torque_function(torque):
     """``None``, a constant 3-vector or a callable ``torque(t, x_chart) -> (u_roll, u_pitch, u_yaw)``."""
