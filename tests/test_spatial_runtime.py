@@ -324,3 +324,15 @@ def test_only_a_zero_eigenvalue_is_left_out_of_the_stability_margin():
     cfg = spatial_of("paper_2boom", **{"booms[0].elevation": 20.0, "booms[1].elevation": 20.0})
     lin = fx.model_for(cfg).linearize(cfg)
     assert float(lin.max_real_eigenvalue()) == float(lin.eigenvalues().real.max())
+
+
+def test_sweep_cli_with_inputs(capsys, tmp_path):
+    out = tmp_path / "six.nc"
+    run_cli(capsys, "sweep", "six_boom_example", "--grid", "body.area=values:1,3", "--out", str(out),
+            "--measures", "stability,doc", "--inputs", "u_roll,u_yaw", "--no-progress")
+    ds = fx.load_dataset(out)
+    assert list(ds["input"].values) == ["u_roll", "u_yaw"] and ds.attrs["inputs"] == "u_roll,u_yaw"
+    cfg = fx.load_config("six_boom_example").with_values({"body.area": 3.0})
+    lin = fx.model_for(cfg).linearize(cfg).with_inputs(("u_roll", "u_yaw"))
+    assert float(ds.log10_doc.sel({"body.area": 3.0})) == pytest.approx(
+        float(ctr.log10_degree_of_controllability(lin.A, lin.B)), rel=1e-9)
