@@ -336,3 +336,13 @@ def test_sweep_cli_with_inputs(capsys, tmp_path):
     lin = fx.model_for(cfg).linearize(cfg).with_inputs(("u_roll", "u_yaw"))
     assert float(ds.log10_doc.sel({"body.area": 3.0})) == pytest.approx(
         float(ctr.log10_degree_of_controllability(lin.A, lin.B)), rel=1e-9)
+
+
+def test_what_the_spatial_model_cannot_do_yet_is_an_error():
+    cfg = fx.load_config("six_boom_example")
+    with pytest.raises(InvalidInputError, match="without the d/dp kernels"):
+        fx.eigenvalue_sensitivities(cfg)
+    model = fx.model_for(cfg)
+    if "flight.orbit_rate" not in {row["path"] for row in model.parameters}:
+        with pytest.raises(InvalidInputError, match="flight.orbit_rate: .* has no orbital terms"):
+            model.linearize(cfg.with_values({"flight.orbit_rate": 1e-3}))

@@ -581,6 +581,13 @@ class Model:
             raise InvalidInputError(
                 f"gas_surface.model: the configuration asks for {wanted!r}, but {self.directory} "
                 f"was generated for {self.manifest.get('gas_surface')!r}")
+        flown = [f"flight.{k}" for k, v in cfg.flight.items() if np.any(np.asarray(v) != 0.0)] \
+            if cfg.orbit is None else []
+        missing = [path for path in flown if path not in {row["path"] for row in self.parameters}]
+        if missing:
+            # Packing only reads the manifest's paths: the flight condition would be dropped silently.
+            raise InvalidInputError(f"{missing[0]}: {self.directory} has no orbital terms (PASS.md §3), so it "
+                                    "cannot fly this condition; set the flight.* values to 0")
         return cfg.parameter_array(self.parameters)
 
     def _fused(self, name: str, args: list, out):

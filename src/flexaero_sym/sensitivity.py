@@ -135,6 +135,10 @@ def eigenvalue_sensitivities(cfg, backend: str | None = None) -> SensitivityResu
     """
     cfg.require_single("eigenvalue_sensitivities")
     model = model_for(cfg, backend)
+    if model.kind == "spatial":
+        raise InvalidInputError("eigenvalue_sensitivities: the spatial model is generated without the d/dp kernels "
+                                "(they would multiply its derive and compile time); use finite differences of "
+                                "fx.sweep over the parameter instead")
     if not model.manifest.get("sensitivities"):
         raise InvalidInputError(
             f"{model.directory} was generated without the d/dp kernels; regenerate with "
