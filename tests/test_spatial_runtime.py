@@ -25,6 +25,7 @@ from flexaero_sym import controllability as ctr
 from flexaero_sym.errors import EdgeOnError, InvalidInputError, TrimError
 from flexaero_sym.spatial_simulation import (
     _body_rates,
+    chart_route,
     chart_to_quaternion_state,
     euler_321,
     quaternion_to_chart_state,
@@ -254,22 +255,46 @@ def asymmetric_vacuum(damped=False):
     return cfg, x0
 
 
-def test_energy_and_momentum_kernels_by_the_chart_route():
-    cfg, x0 = asymmetric_vacuum()
+def chart_energy_and_momentum(model, x, p):
+    """½ q̇ᵀ M q̇ + springs and H = R W⁻ᵀ (M q̇)_hub in the configuration's own chart (no turned reference)."""
+    n, N = model.n_q, model.n_booms
+    q, qd = x[:n], x[n:]
+    M = model.mass_matrix(q, p)
+    k = p[[model.parameter_names.index(f"k_{i}") for i in range(1, N + 1)]]
+    kp = p[[model.parameter_names.index(f"kp_{i}") for i in range(1, N + 1)]]
+    energy = 0.5 * qd @ M @ qd + 0.5 * np.sum(k * q[3:3 + N] ** 2) + 0.5 * np.sum(kp * q[3 + N:] ** 2)
+    # ∂T/∂q̇_hub = Wᵀ H_body with ω_b = W q̇_hub
+    W = np.column_stack([_body_rates(q[:3], e) for e in np.eye(3)])
+    return energy, rotation_321(*q[:3]) @ np.linalg.solve(W.T, (M @ qd)[:3])
+
+
+def test_quaternion_form_by_the_configuration_chart():
+    """The turned-reference chart of chart_route (and the generated quaternion kernels, where
+    the model has them) against the configuration's own chart, far from its singularity."""
+    cfg, _ = asymmetric_vacuum()
+    cfg = cfg.with_values({"atmosphere.density": 6.7e-9})  # with loads: the free stream matters
     model = fx.model_for(cfg)
     p = model.parameter_array(cfg)
-    n = model.n_q
-    q, qd = x0[:n], x0[n:]
-    M = model.mass_matrix(q, p)
-    k = p[[model.parameter_names.index(f"k_{i}") for i in range(1, 7)]]
-    kp = p[[model.parameter_names.index(f"kp_{i}") for i in range(1, 7)]]
-    energy = 0.5 * qd @ M @ qd + 0.5 * np.sum(k * q[3:9] ** 2) + 0.5 * np.sum(kp * q[9:] ** 2)
-    xq = chart_to_quaternion_state(x0, 6)
-    assert model.energy(xq, p) == pytest.approx(energy, rel=1e-12)
-    # ∂T/∂q̇_hub = Wᵀ H_body with ω_b = W q̇_hub, so H_ref = R W⁻ᵀ (M q̇)_hub
-    W = np.column_stack([_body_rates(q[:3], e) for e in np.eye(3)])
-    H = rotation_321(*q[:3]) @ np.linalg.solve(W.T, (M @ qd)[:3])
-    np.testing.assert_allclose(model.angular_momentum(xq, p), H, rtol=1e-11, atol=1e-11 * np.linalg.norm(H))
+    n, rng = model.n_q, np.random.default_rng(11)
+    for _ in range(5):
+        x = np.r_[rng.uniform(-2, 2), rng.uniform(-1.2, 1.2), rng.uniform(-2, 2), rng.uniform(-0.3, 0.3, 12),
+                  rng.normal(scale=0.05, size=15)]
+        xq = chart_to_quaternion_state(x, 6)
+        u = rng.normal(size=3)
+        xdot, energy, H = chart_route(model, xq, u, p)
+        energy_ref, H_ref = chart_energy_and_momentum(model, x, p)
+        assert energy == pytest.approx(energy_ref, rel=1e-12)
+        np.testing.assert_allclose(H, H_ref, rtol=0, atol=1e-11 * np.linalg.norm(H_ref))
+        # ẋ: the chart's own accelerations, carried to the quaternion form by finite differences of the kinematics
+        chart_xdot = model.rhs(x, u, p)
+        h = 1e-6
+        forward = chart_to_quaternion_state(x + h * chart_xdot, 6)
+        backward = chart_to_quaternion_state(x - h * chart_xdot, 6)
+        np.testing.assert_allclose(xdot, (forward - backward) / (2 * h), rtol=0, atol=1e-7)
+        if "rhs_quaternion" in model.manifest_functions:
+            np.testing.assert_allclose(model.rhs_quaternion(xq, u, p), xdot, rtol=0, atol=1e-12 * np.abs(xdot).max())
+            assert model.energy(xq, p) == pytest.approx(energy, rel=1e-12)
+            np.testing.assert_allclose(model.angular_momentum(xq, p), H, rtol=0, atol=1e-11 * np.linalg.norm(H))
 
 
 def test_vacuum_tumbling_conserves_energy_and_angular_momentum():
@@ -288,21 +313,26 @@ def test_dampers_never_increase_the_energy():
     cfg, x0 = asymmetric_vacuum(damped=True)
     res = fx.simulate(cfg, 30.0, x0=x0, t_eval=np.linspace(0.0, 30.0, 301), linear_point=None)
     assert np.all(np.diff(res.energy) <= 1e-9 * res.energy[0])
-    assert res.energy[-1] < 0.9 * res.energy[0]
+    # the dampers take the relative motion's energy, not the tumble's
+    assert res.energy[0] - res.energy[-1] > 1e-3 * res.energy[0]
 
 
 def test_small_motion_follows_the_linear_model():
+    """A small motion about the trim (the aeroassist, loads on): the nonlinear run and the linear
+    model's response agree to second order in the amplitude, frequencies and damping included."""
     cfg = fx.load_config("six_boom_example")
+    lin = fx.model_for(cfg).linearize(cfg, point="trim")
     n = 15
-    x0 = np.zeros(2 * n)
-    x0[3:n] = 1e-4 * np.linspace(-1.0, 1.0, 12)
-    x0[n:n + 3] = [2e-5, -1e-5, 1.5e-5]
-    res = fx.simulate(cfg, 60.0, x0=x0, t_eval=np.linspace(0.0, 60.0, 121))
-    lin = fx.model_for(cfg).linearize(cfg)
-    nonlinear = res.x_chart
-    # deviations from the operating point's own motion (F0 drives the loaded neutral point)
-    scale = np.max(np.abs(res.linear - lin.x_op))
-    assert np.max(np.abs(nonlinear - res.linear)) < 2e-3 * scale
+    for amplitude in (1e-3, 2e-3):
+        x0 = lin.x_op.copy()
+        x0[3:n] += amplitude * np.linspace(-1.0, 1.0, 12)
+        x0[n:n + 3] += amplitude * np.array([0.02, -0.01, 0.015])
+        res = fx.simulate(cfg, 200.0, x0=x0, t_eval=np.linspace(0.0, 200.0, 401), linear_point="trim")
+        error = np.max(np.abs(res.x_chart - res.linear)) / amplitude
+        if amplitude == 1e-3:
+            first = error
+    assert first < 2e-2       # relative to the amplitude: the linear model is right to first order
+    assert error == pytest.approx(2 * first, rel=0.2)   # and the error is quadratic in it
 
 
 def test_simulate_checks_its_spatial_arguments():

@@ -391,6 +391,11 @@ class Model:
         kind = "" if self.kind == "planar" else f", kind={self.kind!r}"
         return f"Model(n_booms={self.n_booms}{kind}, backend={self.backend!r}, directory='{self.directory}')"
 
+    @property
+    def manifest_functions(self) -> tuple[str, ...]:
+        """Names of the generated functions this model has (manifest ``functions``)."""
+        return tuple(self._functions)
+
     @cached_property
     def parameter_names(self) -> tuple[str, ...]:
         """Symbols of the parameter vector, in order (manifest ``parameters``)."""

@@ -14,6 +14,18 @@ carries the quaternion, the 3-2-1 angles computed from it for display
 angular momentum vector about the system centre of mass in reference axes (the generated
 ``energy`` and ``angular_momentum`` kernels).
 
+**Two routes to the quaternion form.** Where the model's manifest lists the generated
+``rhs_quaternion``, ``energy`` and ``angular_momentum`` kernels they are used. Otherwise (and
+as the tests' independent check of those kernels) :func:`chart_route` evaluates the chart
+kernels in a chart that is never singular: the loads and the mass matrix depend on the
+attitude only through the body rates and the free stream in hub axes (SPATIAL_DERIVATION.md),
+and turning the reference frame about the free stream (reference x) changes neither, so the
+attitude is re-expressed in the reference turned by ``α`` about x that brings the chart's
+pitch to 0 (``R' = Rx(α) R``); there ``q̇_hub = W⁻¹ ω_b`` exists,
+``ω̇_b = W q̈_hub + Ẇ q̇_hub`` follows from the chart's ``M⁻¹ f``, the kinetic energy is
+``½ q̇ᵀ M q̇`` and, since ``∂T/∂q̇_hub = Wᵀ H_b``, the angular momentum is
+``H = R W⁻ᵀ (M q̇)_hub``.
+
 The quaternion is integrated as it is (no projection inside the integrator, which would
 change the ODE); every output sample is renormalized and the largest ``| |𝐪| − 1 |`` met
 is reported as ``info["quaternion_norm_drift"]``. The reaction wheels are torque sources:
@@ -33,8 +45,11 @@ import scipy.linalg
 from .errors import InvalidInputError, SimulationError
 from .validation import positive_number
 
-__all__ = ["SpatialSimulationResult", "chart_to_quaternion_state", "euler_321", "quaternion_to_chart_state",
-           "rotation_321", "simulate_spatial"]
+__all__ = ["SpatialSimulationResult", "chart_route", "chart_to_quaternion_state", "euler_321",
+           "quaternion_to_chart_state", "rotation_321", "simulate_spatial"]
+
+#: The kernels of the quaternion form; without them :func:`chart_route` gives the same values.
+QUATERNION_KERNELS = ("rhs_quaternion", "energy", "angular_momentum")
 
 
 def _rx(a):
@@ -137,6 +152,77 @@ def _body_rates(angles, rates) -> np.ndarray:
     inner = _rx(roll).T
     return (inner @ _ry(-pitch).T @ np.array([0.0, 0.0, yaw_dot])
             + inner @ np.array([0.0, -pitch_dot, 0.0]) + np.array([roll_dot, 0.0, 0.0]))
+
+
+def _quaternion_product_rate(q, omega):
+    """``½ q ⊗ (0, ω)`` for (w, x, y, z) quaternions (..., 4) and body rates (..., 3)."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    p, r, s = np.moveaxis(omega, -1, 0)
+    return 0.5 * np.stack([-x * p - y * r - z * s, w * p + y * s - z * r, w * r + z * p - x * s,
+                           w * s + x * r - y * p], axis=-1)
+
+
+def chart_route(model, xq, u, p):
+    """The quaternion form from the chart kernels: ``(ẋ, energy, H)`` of one state.
+
+    See the module notes: the chart of the reference turned about the free stream so that
+    pitch is 0, where ``W`` is regular.
+
+    Parameters
+    ----------
+    model : flexaero_sym.models.Model
+        A spatial model (its ``mass_matrix``, ``forcing`` kernels and parameter names).
+    xq : array_like, shape (2n + 1,)
+        ``[𝐪, θ.., ψ.., ω_b, θ̇.., ψ̇..]``.
+    u : array_like, shape (3,)
+        Wheel torques, N m.
+    p : array_like, shape (n_params,)
+
+    Returns
+    -------
+    xdot : ndarray, shape (2n + 1,)
+    energy : float
+        Kinetic energy relative to the system centre of mass plus spring energy, J.
+    momentum : ndarray, shape (3,)
+        Angular momentum about the system centre of mass, reference axes, kg m²/s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.load_config("six_boom_example")
+    >>> model = fx.model_for(cfg)
+    >>> xq = chart_to_quaternion_state(np.r_[0.1, 1.2, -0.3, np.zeros(12), 0.01, 0.0, 0.02, np.zeros(12)], 6)
+    >>> xdot, energy, H = chart_route(model, xq, np.zeros(3), model.parameter_array(cfg))
+    >>> xdot.shape, H.shape
+    ((31,), (3,))
+    """
+    xq, u, p = (np.asarray(a, dtype=float) for a in (xq, u, p))
+    n, N = model.n_q, model.n_booms
+    quaternion = xq[:4] / np.linalg.norm(xq[:4])
+    R = _matrix_from_quaternion(quaternion)
+    alpha = np.arctan2(-R[2, 0], R[1, 0])  # turns the body x axis into the chart's x-y plane
+    roll, _, yaw = euler_321(_quaternion_from_matrix(_rx(alpha) @ R))
+    omega = xq[n + 1:n + 4]
+    c, s = np.cos(roll), np.sin(roll)
+    W = np.array([[1.0, 0.0, 0.0], [0.0, -c, s], [0.0, s, c]])  # ω_b = W q̇_hub at pitch 0
+    hub_rates = np.linalg.solve(W, omega)
+    q = np.concatenate([[roll, 0.0, yaw], xq[4:n + 1]])
+    qd = np.concatenate([hub_rates, xq[n + 4:]])
+    M = model.mass_matrix(q, p)
+    qdd = np.linalg.solve(M, model.forcing(q, qd, u, p))
+    roll_dot, pitch_dot, yaw_dot = hub_rates
+    # Ẇ q̇_hub at pitch 0: ∂(W q̇)/∂roll · roll_dot + ∂(W q̇)/∂pitch · pitch_dot
+    w_dot = roll_dot * np.array([0.0, s * pitch_dot + c * yaw_dot, c * pitch_dot - s * yaw_dot]) \
+        + pitch_dot * np.array([yaw_dot, 0.0, 0.0])
+    xdot = np.concatenate([_quaternion_product_rate(xq[:4], omega), xq[n + 4:], W @ qdd[:3] + w_dot, qdd[3:]])
+    names = model.parameter_names
+    k = p[[names.index(f"k_{i}") for i in range(1, N + 1)]]
+    kp = p[[names.index(f"kp_{i}") for i in range(1, N + 1)]]
+    generalized = M @ qd
+    energy = 0.5 * qd @ generalized + 0.5 * (k @ q[3:3 + N] ** 2 + kp @ q[3 + N:] ** 2)
+    momentum = R @ np.linalg.solve(W.T, generalized[:3])
+    return xdot, float(energy), momentum
 
 
 def chart_to_quaternion_state(x, n_booms: int) -> np.ndarray:
@@ -399,8 +485,9 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     --------
     >>> import numpy as np
     >>> import flexaero_sym as fx
-    >>> cfg = fx.load_config("six_boom_example").with_values({"atmosphere.density": 0.0})
-    >>> x0 = np.zeros(30); x0[15:18] = [0.02, 0.01, -0.03]    # a slow tumble
+    >>> cfg = fx.load_config("six_boom_example").with_values({
+    ...     "atmosphere.density": 0.0, "boom_defaults.damping": 0.0, "boom_defaults.out_of_plane_damping": 0.0})
+    >>> x0 = np.zeros(30); x0[15:18] = [0.02, 0.01, -0.03]    # a slow tumble in vacuum, no dampers
     >>> res = fx.simulate(cfg, 20.0, x0=x0, t_eval=[0.0, 10.0, 20.0], linear_point=None)
     >>> res.angular_momentum.shape, bool(np.ptp(res.energy) < 1e-9 * res.energy[0])
     ((3, 3), True)
@@ -432,9 +519,11 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     torque = _torque_function(torque)
     p = model.parameter_array(cfg)
     xq0 = chart_to_quaternion_state(x0, N)
+    generated = all(name in model.manifest_functions for name in QUATERNION_KERNELS)
 
     def rhs(t, xq):
-        return model.rhs_quaternion(xq, _evaluate_torque(torque, t, xq, N), p)
+        u = _evaluate_torque(torque, t, xq, N)
+        return model.rhs_quaternion(xq, u, p) if generated else chart_route(model, xq, u, p)[0]
 
     sol = scipy.integrate.solve_ivp(rhs, (0.0, t_end), xq0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
     if sol.status < 0:
@@ -443,8 +532,12 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     norm = np.linalg.norm(xq[:, :4], axis=-1)
     drift = float(np.max(np.abs(norm - 1.0)))
     xq[:, :4] /= norm[:, None]
-    energy = model.energy(xq, p)
-    momentum = model.angular_momentum(xq, p)
+    if generated:
+        energy, momentum = model.energy(xq, p), model.angular_momentum(xq, p)
+    else:
+        diagnostics = [chart_route(model, state, np.zeros(3), p)[1:] for state in xq]
+        energy = np.array([e for e, _ in diagnostics])
+        momentum = np.array([h for _, h in diagnostics]).reshape(-1, 3)
 
     linear = None
     if linear_point is not None:  # exact: the exponential of the augmented [[A, c], [0, 0]]
@@ -461,4 +554,5 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
         psi_dot=xq[:, n + 4 + N:], energy=energy, angular_momentum=momentum, linear=linear,
         state_names=model.state_names, backend=model.backend, nfev=int(sol.nfev),
         info={"method": method, "rtol": rtol, "atol": atol, "message": sol.message,
-              "linear_point": linear_point, "quaternion_norm_drift": drift, "wheel_momentum": "not modelled"})
+              "linear_point": linear_point, "quaternion_norm_drift": drift, "wheel_momentum": "not modelled",
+              "route": "generated quaternion kernels" if generated else "chart kernels (chart_route)"})
