@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import importlib
 import doctest
 import inspect
 import io
@@ -17,8 +18,9 @@ from scipy.optimize import linear_sum_assignment
 
 import flexaero_sym as fx
 from flexaero_sym import cli
+from flexaero_sym import closed_loop as closed_loop_module
 from flexaero_sym import controllers as controllers_module
-from flexaero_sym.controllers import _frequency_grid, _response
+from flexaero_sym.margins import _frequency_grid, _response
 
 try:  # python-control is an optional extra: only the comparisons with it need it
     import control
@@ -669,14 +671,21 @@ def test_cli_robustness_and_sweep(tmp_path):
 # --------------------------------------------------------------------------- docs
 
 
-def test_docstring_examples():
-    result = doctest.testmod(controllers_module, optionflags=doctest.ELLIPSIS)
+# fx.margins is the function; the module of that name is reached by its full name.
+margins_module = importlib.import_module("flexaero_sym.margins")
+CONTROL_MODULES = (controllers_module, closed_loop_module, margins_module)
+
+
+@pytest.mark.parametrize("module", CONTROL_MODULES, ids=lambda m: m.__name__)
+def test_docstring_examples(module):
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0
 
 
-def test_public_api_documented_and_exported():
-    for name in controllers_module.__all__:
-        obj = getattr(controllers_module, name)
+@pytest.mark.parametrize("module", CONTROL_MODULES, ids=lambda m: m.__name__)
+def test_public_api_documented_and_exported(module):
+    for name in module.__all__:
+        obj = getattr(module, name)
         if inspect.isfunction(obj) or inspect.isclass(obj):
             assert "Examples" in (obj.__doc__ or ""), name
         if inspect.isclass(obj):
@@ -685,7 +694,7 @@ def test_public_api_documented_and_exported():
                                                                                                     classmethod))):
                     doc = (member.fget if isinstance(member, property) else getattr(member, "__func__", member)).__doc__
                     assert "Examples" in (doc or ""), f"{name}.{attr}"
-        if not name.isupper() and name not in ("ControllerError",):
+        if not name.isupper() and name not in ("ControllerError", "linearized_for"):
             assert name in fx.__all__ or name in ("CONTROLLER_FORMAT",), name
 
 

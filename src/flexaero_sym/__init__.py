@@ -13,18 +13,14 @@ Examples
 from . import controllability
 from ._version import __version__ as __version__  # the package version, re-exported
 from .config import Config, default_config, load_config, shipped_configs
+from .closed_loop import closed_loop_eigenvalues, closed_loop_matrix
 from .controllers import (
     Controller,
     ControllerError,
-    Margins,
-    closed_loop_eigenvalues,
-    closed_loop_matrix,
     design_controller,
     design_schedule,
     dynamic_pressure,
     load_controller,
-    loop_transfer,
-    margins,
     saturate,
 )
 from .ensemble import BatchSimulationResult
@@ -46,6 +42,7 @@ from .errors import (
 )
 from .flight_pass import flight_pass
 from .linear import LinearModel
+from .margins import Margins, loop_transfer, margins
 from .models import Model, load_model, model_for
 from .robustness import RobustnessResult, robustness
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities

@@ -111,7 +111,8 @@ def _measures(lin, cfg, prepared: PreparedChunk, parts, horizon, controller=None
         out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
         out["gramian_det_root"] = gm.det_root
     if "closed_loop" in parts:  # a fixed design (controllers.Controller) on every point
-        from .controllers import closed_loop_eigenvalues, dynamic_pressure
+        from .closed_loop import closed_loop_eigenvalues
+        from .controllers import dynamic_pressure
 
         qbar = None
         if controller.scheduled:  # the gains at each evaluated point's dynamic pressure

@@ -238,6 +238,8 @@ def cmd_sweep(args) -> int:
 def cmd_control(args) -> int:
     """``flexaero control``: design a controller, report gains, eigenvalues and margins."""
     from . import controllers as ctl
+    from .closed_loop import closed_loop_eigenvalues
+    from .margins import margins
 
     def numbers(flag, text):
         try:
@@ -268,8 +270,8 @@ def cmd_control(args) -> int:
             text = f"not an input of --method {args.method}"
         raise CommandError(f"{flag}: {text}") from None
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
-    closed = ctl.closed_loop_eigenvalues(lin, ctrl)
-    margin = ctl.margins(lin, ctrl).to_json()
+    closed = closed_loop_eigenvalues(lin, ctrl)
+    margin = margins(lin, ctrl).to_json()
     report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": ctrl.K.tolist()}
     if ctrl.L is not None:
         report["L"] = ctrl.L.tolist()

@@ -15,12 +15,8 @@ import numpy as np
 
 from .chunks import BlasThreads
 from .config import Config, json_ready, load_config
-from .controllers import (
-    Controller,
-    closed_loop_matrix,
-    dynamic_pressure,
-    load_controller,
-)
+from .closed_loop import closed_loop_matrix
+from .controllers import Controller, dynamic_pressure, load_controller
 from .executors import check_executor, map_tasks
 from .models import model_for
 from .validation import integer
