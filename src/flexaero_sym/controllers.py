@@ -1018,12 +1018,12 @@ def design_controller(cfg, method="lqr", *, backend=None, point="neutral", **wei
                           units=units)
     # LQG: Kalman filter on θ_b, θ̇_b with process noise through B.
     w = _argument("process_noise", opts["process_noise"], rule="positive")
+    dt = _argument("sample_time", opts["sample_time"], rule="positive")
     if opts["measurement_noise"] is not None:
         V = np.diag(_argument("measurement_noise", opts["measurement_noise"], kind="vector", rule="positive",
                               length=2))
         noise_source = "given"
     else:
-        dt = _argument("sample_time", opts["sample_time"], rule="positive")
         att = np.radians(cfg.sensors["attitude_noise"] or _LQG_DEFAULTS["attitude_noise_floor_deg"])
         rate = np.radians(cfg.sensors["rate_noise"] or _LQG_DEFAULTS["rate_noise_floor_deg_s"])
         V = np.diag([att**2 * dt, rate**2 * dt])
@@ -1037,59 +1037,102 @@ def design_controller(cfg, method="lqr", *, backend=None, point="neutral", **wei
                               "process_noise") from None
     L = Pe @ Cm.T @ np.linalg.inv(V)
     comp = {"A": A - B @ K - L @ Cm, "B": L, "C": -K, "D": np.zeros((1, 2))}
-    used.update(process_noise=w, process_noise_input="wheel torque (G = B)",
+    used.update(process_noise=w, process_noise_input="wheel torque (G = B)", sample_time=dt,
                 measurement_noise=np.diag(V).tolist(), measurement_noise_source=noise_source)
-    units.update(L="1/s (per measurement unit)", process_noise="(N m)^2 s",
+    units.update(L="1/s (per measurement unit)", process_noise="(N m)^2 s", sample_time="s",
                  measurement_noise="rad^2 s, rad^2/s")
     return Controller("lqg", names, _HUB, K, L, comp, Cm, weights=used, design_point=dp, units=units)
 
 
-def design_schedule(cfg, path, values, method="lqr", **weights) -> Controller:
+def design_schedule(cfg, path=None, values=None, method="lqr", *, times=None, **weights) -> Controller:
     """One design per flight condition, gains interpolated in log dynamic pressure.
+
+    The flight conditions are either the values of one configuration path, or (``times``)
+    the frozen conditions of a pass: at each time T the design is made on
+    ``cfg.at_time(T, frozen=True)`` (PASS.md §4: the condition held constant at T, ω̇_o = 0),
+    exactly as :func:`design_controller` would make it there.
 
     Parameters
     ----------
     cfg : Config, str, pathlib.Path or Mapping
-        The base configuration.
-    path : str
+        The base configuration (with ``times``: one with an ``[orbit]`` section).
+    path : str, optional
         A configuration path that sets the flight condition (``"atmosphere.density"``,
-        ``"atmosphere.speed"``, ...).
-    values : sequence of float
+        ``"atmosphere.speed"``, ...); not with ``times``.
+    values : sequence of float, optional
         Its values; each must give a distinct ``q̄ > 0``.
-    method, **weights
+    method : str, optional
         As for :func:`design_controller` (the same inputs at every grid point).
+    times : sequence of float, optional
+        Times from perigee, s, of the pass's frozen conditions to design on.  Each must
+        give a distinct ``q̄``: the pass is symmetric about perigee (ρ and V are even in
+        t), so take the times of one side, e.g. ``np.linspace(-600, 0, 13)``; the schedule
+        then serves both sides through ``q̄(t)``.
+    **weights
+        As for :func:`design_controller` (``backend``, ``point`` and the law's inputs).
 
     Returns
     -------
     Controller
         ``schedule`` holds the designs sorted by ``q̄``; the controller's own matrices are
-        those interpolated at the base configuration's ``q̄``.
+        those interpolated at the base configuration's ``q̄`` (with ``times``: the design of
+        the largest ``q̄``).  ``design_point["schedule_path"]`` is the path, or ``"time"``
+        with ``design_point["schedule_times"]``.
+
+    Raises
+    ------
+    ControllerError
+        For no or non-numeric values/times, both or neither of ``path`` and ``times``, a
+        grid point with ``q̄ = 0``, or two grid points with the same ``q̄``.
 
     Examples
     --------
+    >>> import numpy as np
     >>> import flexaero_sym as fx
     >>> sched = fx.design_schedule(fx.default_config(), "atmosphere.density", [1e-9, 3e-9, 1e-8])
     >>> sched.scheduled, len(sched.schedule)
     (True, 3)
+    >>> over = fx.design_schedule(fx.load_config("paper_2boom_pass"), method="lqr",
+    ...                           times=np.linspace(-600.0, 0.0, 5))
+    >>> len(over.schedule), over.design_point["schedule_path"], over.design_point["schedule_times"][-1]
+    (5, 'time', 0.0)
     """
-    cfg = _as_config(cfg)
+    if (path is None) == (times is None):
+        raise ControllerError("times: give either a configuration path and its values, or the times of a pass",
+                              "times" if times is not None else "path")
+    name = "values" if times is None else "times"
+    grid = values if times is None else times
     try:
-        values = [float(v) for v in values]
+        grid = [float(v) for v in grid]
     except (TypeError, ValueError):
-        raise ControllerError(f"values: must be numbers, got {values!r}", "values") from None
-    if not values:
-        raise ControllerError("values: give at least one flight condition", "values")
+        raise ControllerError(f"{name}: must be numbers, got {grid!r}", name) from None
+    if not grid or not all(math.isfinite(v) for v in grid):
+        raise ControllerError(f"{name}: give at least one finite flight condition, got {grid!r}", name)
+    if times is None:
+        cfg = _as_config(cfg)
+        points = [(cfg.with_values({path: value}), {path: value}) for value in grid]
+    else:
+        cfg = load_config(cfg).require_single("a schedule over a pass")
+        points = [(cfg.at_time(value, frozen=True), {"time": value}) for value in grid]
     designs = []
-    for value in values:
-        point = cfg.with_values({path: value})
-        if not dynamic_pressure(point) > 0:
-            raise ControllerError(f"values: {path} = {value:g} gives q = 0; a schedule in log q needs q > 0",
-                                  "values")
-        designs.append(design_controller(point, method, _values={path: value}, **weights))
+    for (point_cfg, changed), value in zip(points, grid):
+        if not dynamic_pressure(point_cfg) > 0:
+            where = f"{path} = {value:g}" if times is None else f"t = {value:g} s"
+            raise ControllerError(f"{name}: {where} gives q = 0; a schedule in log q needs q > 0", name)
+        designs.append(design_controller(point_cfg, method, _values=changed, **weights))
     designs.sort(key=lambda d: d.design_point["dynamic_pressure"])
-    q = [d.design_point["dynamic_pressure"] for d in designs]
-    if len(set(q)) != len(q):
-        raise ControllerError(f"values: two designs at the same dynamic pressure ({q})", "values")
+    q = np.array([d.design_point["dynamic_pressure"] for d in designs])
+    same = np.flatnonzero(np.diff(q) <= 1e-12 * q[1:])
+    if same.size:
+        a, b = designs[same[0]].design_point["values"], designs[same[0] + 1].design_point["values"]
+        hint = " (the pass is symmetric about perigee: take the times of one side)" if times is not None else ""
+        raise ControllerError(f"{name}: two designs at the same dynamic pressure {q[same[0]]:.6g} Pa "
+                              f"({a} and {b}){hint}", name)
+    if times is not None:
+        top = designs[-1]
+        dp = {**top.design_point, "schedule_path": "time",
+              "schedule_times": sorted(d.design_point["values"]["time"] for d in designs)}
+        return replace(top, schedule=tuple(designs), design_point=dp)
     point = weights.get("point", "neutral")
     model = model_for(cfg, weights.get("backend"))
     backend = model.backend

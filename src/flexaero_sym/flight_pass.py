@@ -49,7 +49,7 @@ def _times(cfg, times, points):
 
 
 def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str | None = None,
-                controllability: bool = False, horizon: float | None = None) -> xr.Dataset:
+                controllability: bool = False, horizon: float | None = None, controller=None) -> xr.Dataset:
     """Frozen-time analysis of the pass of ``cfg`` over time.
 
     Parameters
@@ -71,6 +71,12 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
     horizon : float, optional
         Gramian horizon, s (default: :func:`flexaero_sym.controllability.default_horizon`
         of the first time).
+    controller : Controller or path, optional
+        A design (one, or a schedule, :func:`flexaero_sym.design_schedule` with ``times``):
+        adds its loop margins at every frozen time (:func:`flexaero_sym.margins.batch_margins`
+        on the frozen linear model at the design's operating point; a schedule at that
+        time's ``q̄``): ``gain_margin_db``, ``phase_margin_deg``, ``disk_margin`` and
+        ``closed_loop_max_real_eigenvalue``.
 
     Returns
     -------
@@ -84,7 +90,7 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
         (1/s), ``static_deflection`` (deg: the trim angles, the exact static deflection),
         ``condition_rate`` (``|d ln q̄/dt|``, 1/s), ``slowest_mode_rate`` (smallest nonzero
         ``|λ|``, 1/s), ``frozen_ratio`` (their quotient) and the controllability measures on
-        request. ``attrs["notes"]`` is the report of how fast the condition changes
+        request, the margins with ``controller``. ``attrs["notes"]`` is the report of how fast the condition changes
         relative to the slowest mode.
 
     Raises
@@ -160,6 +166,8 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
     )
     if controllability:
         _add_controllability(ds, lin.select(trimmed), trimmed, horizon)
+    if controller is not None:
+        _add_margins(ds, model, frozen, lin, controller)
     ds.attrs["notes"] = frozen_time_notes(ds)
     return ds
 
@@ -218,6 +226,26 @@ def _add_controllability(ds, lin, trimmed, horizon):
     ds.attrs["gramian_horizon_s"] = horizon
 
 
+def _add_margins(ds, model, frozen, lin, controller):
+    """The design's margins at every frozen time, on the model at its own operating point."""
+    from .controllers import dynamic_pressure, load_controller
+    from .margins import MARGIN_FIELDS, batch_margins
+
+    controller = load_controller(controller)
+    point = controller.design_point.get("operating_point", "neutral")
+    if point != "trim":  # the trim models are the dataset's; other points are linearized here
+        lin = model.linearize(frozen, point=point)
+    values = batch_margins(lin, controller, dynamic_pressure(frozen))
+    units = {"gain_margin_db": "dB", "phase_margin_deg": "deg", "disk_margin": "1",
+             "closed_loop_max_real_eigenvalue": "1/s"}
+    for name in MARGIN_FIELDS:
+        ds[name] = ("t", values[name], {"units": units[name], "description": "loop broken at the wheel torque"
+                                        if name != "closed_loop_max_real_eigenvalue" else "with the design"})
+    ds.attrs["controller_method"] = controller.method
+    ds.attrs["controller_operating_point"] = point
+    ds.attrs["controller_scheduled"] = int(controller.scheduled)
+
+
 def frozen_time_notes(ds) -> str:
     """Text: how fast the condition changes relative to the slowest mode over the pass."""
     t = ds["t"].values
@@ -262,6 +290,11 @@ def frozen_time_notes(ds) -> str:
 def pass_to_json(ds) -> dict:
     """The ``flexaero pass --json`` object (exactly these keys; lists over time).
 
+    With a controller (:func:`flight_pass` with ``controller=``) it has one more key,
+    ``margins``: ``gain_margin_db``, ``phase_margin_deg``, ``disk_margin`` and
+    ``closed_loop_max_real_eigenvalue``, each a list over time (``null`` for an infinite
+    margin or a time without frozen trim).
+
     Parameters
     ----------
     ds : xarray.Dataset
@@ -278,7 +311,7 @@ def pass_to_json(ds) -> dict:
     >>> sorted(pass_to_json(ds))[:4]
     ['altitude_km', 'density', 'dynamic_pressure', 'flight_path_angle_deg']
     """
-    return {
+    out = {
         "t": ds["t"].values.tolist(),
         "altitude_km": ds["altitude"].values.tolist(),
         "density": ds["density"].values.tolist(),
@@ -290,6 +323,12 @@ def pass_to_json(ds) -> dict:
         "static_deflection_deg": ds["static_deflection"].values.tolist(),
         "state_names": ds.attrs["state_names"].split(","),
     }
+    if "disk_margin" in ds:  # flight_pass(controller=...): lists over time, null = infinite / no trim
+        from .margins import MARGIN_FIELDS
+
+        out["margins"] = {name: [v if np.isfinite(v) else None for v in ds[name].values.tolist()]
+                          for name in MARGIN_FIELDS}
+    return out
 
 
 def plot_pass(ds, path) -> None:

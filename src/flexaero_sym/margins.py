@@ -25,7 +25,10 @@ import scipy.optimize
 from .closed_loop import linearized_for
 from .controllers import Controller, ControllerError, dynamic_pressure, load_controller
 
-__all__ = ["Margins", "loop_transfer", "margins"]
+__all__ = ["MARGIN_FIELDS", "Margins", "batch_margins", "loop_transfer", "margins"]
+
+#: The per-model fields of :func:`batch_margins` (and of ``flexaero pass --controller``).
+MARGIN_FIELDS = ("gain_margin_db", "phase_margin_deg", "disk_margin", "closed_loop_max_real_eigenvalue")
 
 
 
@@ -146,7 +149,7 @@ def _response(AL, BL, CL, w) -> np.ndarray:
     return (CL @ np.linalg.solve(mats, np.broadcast_to(BL, mats.shape[:-1] + (1,)).astype(complex)))[..., 0, 0]
 
 
-def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
+def margins(cfg, controller, *, backend=None, point="neutral", qbar=None) -> Margins:
     """Gain, phase and disk margins with the loop broken at the wheel torque.
 
     Our own frequency response (complex solves on a log grid refined around every
@@ -164,6 +167,9 @@ def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
         Kernel backend (None: the default backend).
     point : {'neutral', 'trim'}
         Operating point of the linear model.
+    qbar : float, optional
+        Dynamic pressure, Pa, at which a scheduled design is evaluated when `cfg` is a
+        ``LinearModel`` (default: the design's own matrices).
 
     Returns
     -------
@@ -178,7 +184,8 @@ def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
     """
     controller = load_controller(controller)
     if hasattr(cfg, "A") and hasattr(cfg, "B"):
-        lin, qbar = cfg, None
+        lin = cfg
+        qbar = None if qbar is None or not controller.scheduled else float(qbar)
     else:
         cfg, lin = linearized_for(cfg, backend, point)
         cfg.require_single("margins")
@@ -233,3 +240,57 @@ def margins(cfg, controller, *, backend=None, point="neutral") -> Margins:
         dpm = math.degrees(2 * math.atan(alpha / 2))
     return Margins(float(gm), float(pm), float(alpha), float(dgm), float(dpm),
                    None if w180 is None else float(w180), None if wc is None else float(wc), float(best_w), stable)
+
+
+def batch_margins(lin, controller, qbar=None) -> dict:
+    """Margins and closed-loop max Re λ of one design on every model of a batch.
+
+    For a stack of frozen conditions (the times of a pass, :func:`flexaero_sym.flight_pass`
+    with ``controller=``): :func:`margins` on each model, a scheduled design evaluated at
+    that model's ``q̄``.  Models whose matrices are NaN (no frozen trim) give NaN.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        A 1-D batch of linear models (``A`` of shape (P, n, n)).
+    controller : Controller or path
+        A design (:func:`flexaero_sym.design_controller`, :func:`flexaero_sym.design_schedule`).
+    qbar : array_like, shape (P,), optional
+        Dynamic pressure of each model, Pa (needed for a schedule).
+
+    Returns
+    -------
+    dict of str to ndarray
+        :data:`MARGIN_FIELDS`, each of shape (P,); infinite margins stay ``inf``.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.load_config("paper_2boom_pass")
+    >>> frozen = cfg.at_time([-300.0, 0.0], frozen=True)
+    >>> lin = fx.model_for(frozen).linearize(frozen)
+    >>> ctrl = fx.design_controller(cfg.at_time(0.0, frozen=True), "lqr")
+    >>> out = batch_margins(lin, ctrl, fx.dynamic_pressure(frozen))
+    >>> out["disk_margin"].shape, bool((out["closed_loop_max_real_eigenvalue"] < 0).all())
+    ((2,), True)
+    """
+    controller = load_controller(controller)
+    A = np.asarray(lin.A, dtype=float)
+    if A.ndim != 3:
+        raise ControllerError(f"lin: batch_margins takes a 1-D batch of models, got A of shape {A.shape}", "lin")
+    controller.check_states(lin.state_names)
+    points = A.shape[0]
+    q = np.full(points, np.nan) if qbar is None else np.broadcast_to(np.asarray(qbar, dtype=float), (points,))
+    if controller.scheduled and qbar is None:
+        raise ControllerError("qbar: a scheduled design needs the dynamic pressure of every model", "qbar")
+    out = {name: np.full(points, np.nan) for name in MARGIN_FIELDS}
+    for k in range(points):
+        if not np.isfinite(A[k]).all():
+            continue
+        one = lin.select(k)
+        m = margins(one, controller, qbar=q[k] if controller.scheduled else None)
+        out["gain_margin_db"][k], out["phase_margin_deg"][k] = m.gain_margin_db, m.phase_margin_deg
+        out["disk_margin"][k] = m.disk_margin
+        AL, BL, CL, _ = loop_transfer(one.A, one.B, controller, q[k] if controller.scheduled else None)
+        out["closed_loop_max_real_eigenvalue"][k] = np.linalg.eigvals(AL - BL @ CL).real.max()
+    return out
