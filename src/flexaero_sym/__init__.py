@@ -14,6 +14,7 @@ from . import controllability
 from ._version import __version__ as __version__  # the package version, re-exported
 from .config import Config, default_config, load_config, shipped_configs
 from .closed_loop import closed_loop_eigenvalues, closed_loop_matrix
+from .closed_loop_pass import ClosedLoopPassResult, simulate_pass
 from .controllers import (
     Controller,
     ControllerError,
@@ -53,6 +54,7 @@ from .trim import TrimResult, trim
 __all__ = [
     "BackendUnavailableError",
     "BatchSimulationResult",
+    "ClosedLoopPassResult",
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",
@@ -97,6 +99,7 @@ __all__ = [
     "save_dataset",
     "shipped_configs",
     "simulate",
+    "simulate_pass",
     "sweep",
     "trim",
 ]

@@ -158,15 +158,34 @@ def cmd_pass(args) -> int:
     cfg = config_module.load_config(args.config)
     if args.points < 2:
         raise CommandError(f"--points must be >= 2, got {args.points}")
-    ds = flight_pass(cfg, points=args.points, backend=args.backend, controllability=args.controllability)
+    if args.simulate and not args.controller:
+        raise CommandError("--simulate: give the design to fly with --controller CTRL.toml")
+    ctrl = None
+    if args.controller:
+        from .controllers import load_controller
+
+        ctrl = load_controller(args.controller)
+    ds = flight_pass(cfg, points=args.points, backend=args.backend, controllability=args.controllability,
+                     controller=ctrl)
+    run = None
+    if args.simulate:
+        from .closed_loop_pass import simulate_pass
+
+        run = simulate_pass(cfg, ctrl, seed=args.seed, backend=args.backend)
     if args.out:
         from .sweep import save_dataset
 
         save_dataset(ds, args.out)
     if args.plot:
-        plot_pass(ds, args.plot)
+        if run is not None:  # the closed-loop run's figure: pointing, booms, torque, momentum
+            run.plot(args.plot)
+        else:
+            plot_pass(ds, args.plot)
     if args.json:
-        print(json.dumps(pass_to_json(ds)))
+        report = pass_to_json(ds)
+        if run is not None:
+            report["simulation"] = run.to_json()
+        print(json.dumps(report))
         return 0
     print(f"pass of {cfg.source or 'the configuration'}: {ds.sizes['t']} frozen times "
           f"{ds['t'].values[0]:+g}..{ds['t'].values[-1]:+g} s from perigee")
@@ -178,6 +197,18 @@ def cmd_pass(args) -> int:
               f"{float(row['flight_path_angle']):11.5f} {float(row['max_real_eigenvalue']):15.6e}  "
               + ", ".join(f"{v:.4f}" for v in row["static_deflection"].values))
     print(ds.attrs["notes"])
+    if ctrl is not None:
+        gm, pm, dm = (ds[k].values for k in ("gain_margin_db", "phase_margin_deg", "disk_margin"))
+        print(f"with {args.controller} ({ctrl.method}{', scheduled' if ctrl.scheduled else ''}): closed-loop max "
+              f"Re(lambda) <= {np.nanmax(ds['closed_loop_max_real_eigenvalue'].values):.4e}; margins over the "
+              f"pass: gain >= {np.nanmin(gm):.3g} dB, phase >= {np.nanmin(pm):.3g} deg, disk >= {np.nanmin(dm):.3g}")
+    if run is not None:
+        summary = run.summary()
+        print(f"closed-loop pass ({summary['sample_time']:g} s samples, seed {run.seed}): pointing error max "
+              f"{summary['pointing_error_max_deg']:.4g} deg (rms {summary['pointing_error_rms_deg']:.3g}), boom "
+              f"deflection max {', '.join(f'{v:.3g}' for v in summary['boom_deflection_max_deg'])} deg, |u| <= "
+              f"{summary['max_abs_torque']:.4g} N m, |h_w| <= {summary['max_abs_momentum']:.4g} N m s, "
+              f"saturated {summary['saturated_time_s']:g} s")
     for label, path in (("dataset", args.out), ("plot", args.plot)):
         if path:
             print(f"{label}: {path}")
@@ -443,6 +474,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, metavar="FILE.nc", help="save the dataset (.nc or .csv)")
     p.add_argument("--json", action="store_true", help="print one JSON object (lists over time)")
     p.add_argument("--controllability", action="store_true", help="add the controllability measures")
+    p.add_argument("--controller", default=None, metavar="CTRL.toml",
+                   help="a saved design or schedule: adds its margins at every frozen time (JSON key margins)")
+    p.add_argument("--simulate", action="store_true",
+                   help="with --controller: fly the nonlinear pass closed loop (noise, estimator, wheel limits); "
+                        "JSON key simulation, --plot draws it")
+    p.add_argument("--seed", type=int, default=None, help="--simulate: sensor-noise seed (default sensors.seed)")
     _add_backend(p)
     p.set_defaults(func=cmd_pass)
 

@@ -233,3 +233,36 @@ def sensitivity_bars(report: dict, path, top: int = 15):
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def closed_loop_pass_figure(runs, path):
+    """Pointing error, boom deflections, wheel torque and wheel momentum of pass runs vs time.
+
+    Parameters
+    ----------
+    runs : sequence of (str, ClosedLoopPassResult-like)
+        Label and run; a run needs ``t``, ``theta`` (rad), ``theta_ref``, ``u`` and
+        ``wheel_momentum`` (an open-loop run may give zeros for the last two).
+    path : str or pathlib.Path
+        Output file.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, constrained_layout=True)
+    for i, (label, run) in enumerate(runs):
+        color = f"C{i}"
+        axes[0].plot(run.t, np.degrees(run.theta[:, 0] - run.theta_ref), color=color, lw=0.8, label=label)
+        for n in range(1, run.theta.shape[1]):
+            axes[1].plot(run.t, np.degrees(run.theta[:, n]), color=color, lw=0.8,
+                         ls=("-", "--", ":", "-.")[(n - 1) % 4], label=f"{label}: boom {n}")
+        axes[2].plot(run.t, run.u, color=color, lw=0.8, label=label)
+        axes[3].plot(run.t, run.wheel_momentum, color=color, lw=0.8, label=label)
+    for ax, name in zip(axes, ("pointing error θ_b − θ_ref (deg)", "boom deflection (deg)", "wheel torque (N m)",
+                               "wheel momentum (N m s)")):
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+    axes[-1].set_xlabel("time from perigee (s)")
+    axes[0].set_title("closed-loop pass")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
