@@ -41,6 +41,12 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     First call of ``flexaero sensitivity paper_4boom`` in a child process with an empty
     compiler cache (both C units compiled), and the ∂/∂p unit alone at -O3 vs the cold-path
     flags; target < 15 s.
+``control``
+    (a) ``fx.robustness`` of an LQG schedule designed over ``paper_2boom_pass`` (13 frozen
+    times, −600..0 s): 10^4 draws, each with the closed-loop eigenvalues at 25 frozen pass
+    conditions (−600..600 s), both worker processes; target < 60 s.  (b) ``fx.simulate_pass``
+    of that schedule through the whole window (LQG estimator, wheel torque and momentum
+    limits, sensor noise; 0.1 s samples, RK4 on the fused C right-hand side); target < 3 s.
 
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
@@ -77,6 +83,8 @@ TARGETS = {
     "ensemble_speedup": 50.0,   # batched / one-at-a-time simulation throughput, >=
     "ensemble_agreement_rad": 1e-6,  # batched member vs its single run, <
     "cold_sensitivity_s": 15.0,  # first `flexaero sensitivity paper_4boom` on a cold cache, <
+    "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
+    "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -99,6 +107,8 @@ FULL = {
     "ensemble_t_end": 600.0,
     "ensemble_singles": 3,
     "cold_compile": True,
+    "control_draws": 10_000,
+    "control_times": 25,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -118,6 +128,8 @@ QUICK = {
     "ensemble_t_end": 60.0,
     "ensemble_singles": 2,
     "cold_compile": False,
+    "control_draws": 1_000,
+    "control_times": 25,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -851,6 +863,43 @@ def bench_ensemble(members: int, t_end: float, singles: int) -> dict:
     return result
 
 
+# --------------------------------------------------------------------------- 9. control along the pass
+
+
+def bench_control(draws: int, n_times: int) -> dict:
+    """Robustness at frozen pass conditions and the closed-loop LQG pass simulation (section 9)."""
+    import flexaero_sym as fx
+
+    cfg = fx.load_config("paper_2boom_pass").with_values(
+        {"actuator.max_torque": 0.05, "actuator.max_momentum": 5.0, "sensors.attitude_noise": 0.01,
+         "sensors.rate_noise": 0.001})
+    sched = fx.design_schedule(cfg, method="lqg", times=np.linspace(-600.0, 0.0, 13))
+    times = np.linspace(*cfg.orbit["window"], n_times)
+    fx.robustness(cfg, sched, draws=10, times=times[:2], backend="c")  # warm-up (compile)
+    start = time.perf_counter()
+    res = fx.robustness(cfg, sched, draws=draws, seed=0, times=times, executor="processes", workers=2,
+                        chunk_size=max(1, draws // 8), backend="c")
+    robust_s = time.perf_counter() - start
+    fx.simulate_pass(cfg, sched, seed=0, t_end=-590.0, backend="c")  # warm-up
+    start = time.perf_counter()
+    run = fx.simulate_pass(cfg, sched, seed=0, backend="c")
+    sim_s = time.perf_counter() - start
+    summary = run.summary()
+    out = {
+        "draws": draws, "times": n_times, "closed_loop_points": draws * n_times, "robustness_s": robust_s,
+        "robustness_points_per_s": draws * n_times / robust_s, "stable_fraction": res.stable_fraction,
+        "worst_max_real_eigenvalue": res.worst_max_real_eigenvalue, "simulation_s": sim_s,
+        "samples": int(run.t.size), "sample_time_s": run.sample_time, "substeps": run.info["substeps"],
+        "max_abs_torque": summary["max_abs_torque"], "max_abs_momentum": summary["max_abs_momentum"],
+        "pointing_error_max_deg": summary["pointing_error_max_deg"],
+        "target_robustness_s": TARGETS["robustness_pass_s"], "target_simulation_s": TARGETS["closed_loop_pass_s"],
+    }
+    out["pass"] = bool(robust_s < TARGETS["robustness_pass_s"] and sim_s < TARGETS["closed_loop_pass_s"])
+    _log(f"control: robustness {draws} draws x {n_times} times {robust_s:.1f} s; closed-loop LQG pass "
+         f"{run.t.size} samples {sim_s:.2f} s")
+    return out
+
+
 # --------------------------------------------------------------------------- 8. cold compile
 
 
@@ -939,6 +988,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
                                                   max(2, sizes["repeats"] - 3))
         report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
                                             sizes["ensemble_singles"])
+    report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
     report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
         report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
@@ -994,6 +1044,16 @@ def _targets(report) -> dict:
         out["cold_sensitivity_s"] = {
             "measured": cold["first_call_s"], "target": f"< {TARGETS['cold_sensitivity_s']:.0f}",
             "pass": cold["pass"], "what": "first eigenvalue_sensitivities(paper_4boom), empty compiler cache, s"}
+    control = report.get("control")
+    if control:
+        out["robustness_pass_s"] = {
+            "measured": control["robustness_s"], "target": f"< {TARGETS['robustness_pass_s']:.0f}",
+            "pass": bool(control["robustness_s"] < TARGETS["robustness_pass_s"]),
+            "what": f"fx.robustness, {control['draws']} draws x {control['times']} frozen pass conditions, s"}
+        out["closed_loop_pass_s"] = {
+            "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
+            "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
+            "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1093,6 +1153,16 @@ def format_report(report) -> str:
                       [[_fmt(cold["first_call_s"], "{:.1f}"), _fmt(cold["dp_unit_O3_s"], "{:.1f}"),
                         _fmt(cold["dp_unit_cold_flags_s"], "{:.1f}"), f"< {cold['target_s']:.0f}",
                         "PASS" if cold["pass"] else "FAIL"]])
+
+    control = report.get("control")
+    if control:
+        out += ["", "9. control along the pass: LQG schedule on paper_2boom_pass (limits, noise)", ""]
+        out += _table(["robustness draws x times", "robustness s", "closed-loop pts/s", "stable fraction",
+                       "pass simulation samples", "simulation s", "result"],
+                      [[f"{control['draws']} x {control['times']}", _fmt(control["robustness_s"], "{:.1f}"),
+                        _fmt(control["robustness_points_per_s"]), _fmt(control["stable_fraction"], "{:.4f}"),
+                        control["samples"], _fmt(control["simulation_s"], "{:.2f}"),
+                        "PASS" if control["pass"] else "FAIL"]])
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],

@@ -213,3 +213,37 @@ def test_cli_pass_controller_simulate_json_keys(tmp_path):
     assert again["simulation"] == sim  # sensors.seed: reproducible
     code, _, err = _run(["pass", str(cfg), "--simulate"])
     assert code == 2 and "--controller" in err
+
+
+# --------------------------------------------------------------------------- robustness at pass times
+
+
+def test_robustness_at_pass_times_repeats_with_the_seed_and_matches_a_direct_evaluation():
+    cfg = fx.load_config(PASS)
+    sched = fx.design_schedule(cfg, method="lqr", times=np.linspace(-600.0, 0.0, 5))
+    times = [-400.0, 0.0, 250.0]
+    a = fx.robustness(cfg, sched, draws=30, seed=4, times=times, chunk_size=7)
+    b = fx.robustness(cfg, sched, draws=30, seed=4, times=times, chunk_size=30)
+    np.testing.assert_array_equal(a.max_real_eigenvalue_by_time, b.max_real_eigenvalue_by_time)
+    assert a.to_json() == b.to_json() and a.to_json()["times"] == times
+    c = fx.robustness(cfg, sched, draws=30, seed=5, times=times)
+    assert not np.array_equal(a.max_real_eigenvalue, c.max_real_eigenvalue)
+    # draw 3 at t = 250 s, by hand: the frozen condition, the drawn parameters, the nominal q̄ schedule
+    i, k = 3, 2
+    frozen = cfg.at_time(times[k], frozen=True)
+    drawn = {path: float(v[i]) for path, v in a.parameters.items() if path != "atmosphere.density_factor"}
+    drawn["atmosphere.density"] = float(frozen.value("atmosphere.density")) * a.parameters[
+        "atmosphere.density_factor"][i]
+    lin = fx.model_for(frozen, "numpy").linearize(frozen.with_values(drawn))
+    expected = np.linalg.eigvals(fx.closed_loop_matrix(lin.A, lin.B, sched.at(fx.dynamic_pressure(frozen)))).real.max()
+    assert a.max_real_eigenvalue_by_time[i, k] == pytest.approx(expected, rel=1e-9)
+    assert a.max_real_eigenvalue[i] == a.max_real_eigenvalue_by_time[i].max()
+
+
+def test_robustness_of_a_pass_needs_times():
+    cfg = fx.load_config(PASS)
+    ctrl = fx.design_controller(cfg.at_time(0.0, frozen=True), "pd")
+    with pytest.raises(fx.ConfigError, match="times"):
+        fx.robustness(cfg, ctrl, draws=5)
+    with pytest.raises(fx.ConfigError, match="orbit"):
+        fx.robustness(fx.default_config(), ctrl, draws=5, times=[0.0])

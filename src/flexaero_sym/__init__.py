@@ -12,9 +12,9 @@ Examples
 
 from . import controllability
 from ._version import __version__ as __version__  # the package version, re-exported
-from .config import Config, default_config, load_config, shipped_configs
 from .closed_loop import closed_loop_eigenvalues, closed_loop_matrix
 from .closed_loop_pass import ClosedLoopPassResult, simulate_pass
+from .config import Config, default_config, load_config, shipped_configs
 from .controllers import (
     Controller,
     ControllerError,

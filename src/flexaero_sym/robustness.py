@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .chunks import BlasThreads
-from .config import Config, json_ready, load_config
 from .closed_loop import closed_loop_matrix
+from .config import Config, json_ready, load_config
 from .controllers import Controller, dynamic_pressure, load_controller
+from .errors import ConfigError, InvalidInputError
 from .executors import check_executor, map_tasks
 from .models import model_for
 from .validation import integer
@@ -56,10 +57,17 @@ def _uncertainties(cfg: Config) -> list[tuple[str, str, float, float]]:
     return rows
 
 
+# Along a pass the density follows the altitude: the draw is a factor on ρ(h) at every time.
+DENSITY_FACTOR = "atmosphere.density_factor"
+
+
 def _draw(cfg: Config, draws: int, seed) -> dict:
     rng = np.random.default_rng(seed)
     values = {}
     for path, kind, a, b in _uncertainties(cfg):
+        if path == "atmosphere.density" and cfg.orbit is not None:
+            values[DENSITY_FACTOR] = np.exp(rng.uniform(math.log(a), math.log(b), draws))
+            continue
         nominal = float(cfg.value(path))
         if kind == "scale":
             values[path] = nominal * rng.uniform(a, b, draws)
@@ -71,15 +79,31 @@ def _draw(cfg: Config, draws: int, seed) -> dict:
     return values
 
 
-def _robustness_chunk(config: dict, controller: dict, values: dict, backend: str, point: str,
+def _robustness_chunk(config: dict, controller: dict, values: dict, backend: str, point: str, times=None,
                       blas_threads=1) -> np.ndarray:
-    """Closed-loop max Re λ of one chunk of draws (the unit of work of every executor)."""
+    """Closed-loop max Re λ of one chunk of draws (the unit of work of every executor).
+
+    With ``times``: shape (draws, times), each draw at every frozen condition of the pass
+    (one batched linearization of draws × times); a schedule reads the nominal ``q̄(t)``,
+    which is what the craft would know in flight.
+    """
     with BlasThreads(blas_threads):
-        cfg = load_config(config).with_values(values)
         ctrl = Controller.from_dict(controller)
+        if times is None:
+            cfg = load_config(config).with_values(values)
+            qbar = dynamic_pressure(cfg) if ctrl.scheduled else None
+        else:
+            frozen = load_config(config).at_time(np.asarray(times, dtype=float), frozen=True)
+            draws = next(iter(values.values())).size
+            shape = (draws, len(times))
+            batch = {k: np.broadcast_to(np.asarray(v)[:, None], shape) for k, v in values.items()
+                     if k != DENSITY_FACTOR}
+            if DENSITY_FACTOR in values:
+                batch["atmosphere.density"] = values[DENSITY_FACTOR][:, None] * frozen.value("atmosphere.density")
+            cfg = frozen.with_values(batch)
+            qbar = np.broadcast_to(dynamic_pressure(frozen), shape) if ctrl.scheduled else None
         lin = model_for(cfg, backend).linearize(cfg, point=point)
         ctrl.check_states(lin.state_names)
-        qbar = dynamic_pressure(cfg) if ctrl.scheduled else None
         return np.linalg.eigvals(closed_loop_matrix(lin.A, lin.B, ctrl, qbar)).real.max(axis=-1)
 
 
@@ -91,9 +115,10 @@ class RobustnessResult:
     ----------
     draws, seed : int
     stable_fraction : float
-        Fraction of draws with closed-loop max Re λ < 0.
+        Fraction of draws with closed-loop max Re λ < 0 (with ``times``: at every time).
     worst_max_real_eigenvalue : float
     max_real_eigenvalue : ndarray, shape (draws,)
+        Per draw (with ``times``: the largest over the times).
     parameters : dict of str to ndarray
         The drawn values (configuration units) by path.
     uncertainties : list
@@ -119,6 +144,8 @@ class RobustnessResult:
     parameters: dict
     uncertainties: list
     worst: list
+    times: tuple = ()
+    max_real_eigenvalue_by_time: np.ndarray | None = None
 
     def to_json(self) -> dict:
         """Summary: everything but the per-draw arrays.
@@ -132,11 +159,12 @@ class RobustnessResult:
         """
         return {"draws": self.draws, "seed": self.seed, "stable_fraction": self.stable_fraction,
                 "worst_max_real_eigenvalue": self.worst_max_real_eigenvalue,
-                "uncertainties": [list(u) for u in self.uncertainties], "worst": self.worst}
+                "uncertainties": [list(u) for u in self.uncertainties], "worst": self.worst,
+                **({"times": list(self.times)} if self.times else {})}
 
 
 def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", workers=None, scheduler=None,
-               chunk_size=2000, backend=None, point="neutral", n_worst=5) -> RobustnessResult:
+               chunk_size=2000, backend=None, point="neutral", n_worst=5, times=None) -> RobustnessResult:
     """Fraction of random plants a fixed design keeps stable (CONTROL.md §3 uncertainties).
 
     Draws :data:`UNCERTAINTIES` (boom stiffness ±30 %, damping ×0.5–2 log-uniform, boom
@@ -166,6 +194,11 @@ def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", worker
         As for the linearization.
     n_worst : int
         Worst draws reported with their parameters.
+    times : sequence of float, optional
+        Times from perigee, s (``cfg`` with an ``[orbit]`` section): every draw is evaluated
+        at the frozen condition of each (``cfg.at_time(times, frozen=True)``; the density
+        draw is a factor ``atmosphere.density_factor`` on ρ(h(t))), and a draw counts as
+        stable only when it is stable at every time.
 
     Returns
     -------
@@ -178,6 +211,10 @@ def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", worker
     >>> res = fx.robustness(cfg, fx.design_controller(cfg, "lqr"), draws=200, seed=1)
     >>> res.stable_fraction, len(res.worst)
     (1.0, 5)
+    >>> flying = fx.load_config("paper_2boom_pass")
+    >>> lqr = fx.design_controller(flying.at_time(0.0, frozen=True), "lqr")
+    >>> fx.robustness(flying, lqr, draws=20, times=[-300.0, 0.0, 300.0]).max_real_eigenvalue_by_time.shape
+    (20, 3)
     """
     cfg = load_config(cfg).require_single("robustness")
     controller = load_controller(controller)
@@ -187,17 +224,27 @@ def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", worker
         integer(seed, "seed", minimum=0)
     check_executor(executor, scheduler, workers)
     backend = model_for(cfg, backend).backend  # resolved once: every worker uses the same kernels
+    if times is not None:
+        if cfg.orbit is None:
+            raise ConfigError("orbit: robustness with times needs a configuration with an [orbit] section", "orbit")
+        times = [float(t) for t in np.atleast_1d(np.asarray(times, dtype=float))]
+        if not times or not np.isfinite(times).all():
+            raise InvalidInputError(f"times must be finite times from perigee, got {times!r}")
+    elif cfg.orbit is not None:
+        raise ConfigError("orbit: this configuration flies a pass; give times= (frozen conditions to test)", "orbit")
     values = _draw(cfg, int(draws), seed)
     config = json_ready(cfg.to_dict())
     payload = controller.to_dict()
-    tasks = [(config, payload, {k: v[s:s + chunk_size] for k, v in values.items()}, backend, point)
+    tasks = [(config, payload, {k: v[s:s + chunk_size] for k, v in values.items()}, backend, point, times)
              for s in range(0, int(draws), int(chunk_size))]
     parts = map_tasks(_robustness_chunk, tasks, executor=executor, workers=workers, scheduler=scheduler)
-    max_real = np.concatenate(parts)
+    by_time = np.concatenate(parts) if times is not None else None
+    max_real = by_time.max(axis=-1) if times is not None else np.concatenate(parts)
     order = np.argsort(-max_real, kind="stable")[: int(n_worst)]
     worst = [{"index": int(i), "max_real_eigenvalue": float(max_real[i]),
               "parameters": {k: float(v[i]) for k, v in values.items()}} for i in order]
     return RobustnessResult(draws=int(draws), seed=None if seed is None else int(seed),
                             stable_fraction=float(np.mean(max_real < 0)),
                             worst_max_real_eigenvalue=float(max_real.max()), max_real_eigenvalue=max_real,
-                            parameters=values, uncertainties=_uncertainties(cfg), worst=worst)
+                            parameters=values, uncertainties=_uncertainties(cfg), worst=worst,
+                            times=tuple(times or ()), max_real_eigenvalue_by_time=by_time)
