@@ -136,3 +136,23 @@ def reproduce_studies():
 
 def test_reproduce_rejects_bad_scale(tmp_path):
     assert main(["reproduce", "--out", str(tmp_path), "--scale", "0"]) == 2
+
+
+def test_reproduce_control_adds_the_closed_loop_section(tmp_path):
+    from flexaero_sym.reproduce import Resolution
+    from flexaero_sym.reproduce import reproduce as run
+
+    values = run(tmp_path, resolution=Resolution().scaled(0.1), progress=False, control=True)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    closed = summary["closed_loop"]
+    assert {k: summary[k] for k in values} == values  # the paper's values are unchanged
+    # the Fig 9 mode the wheel cannot move is among the closed-loop eigenvalues
+    assert closed["fig9_pbh_sigma_min"] < 1e-5
+    assert closed["fig9_distance_to_nearest_closed_loop_eigenvalue"] < 1e-6
+    assert closed["fig7_closed_loop_stable_fraction"] > closed["fig7_open_loop_stable_fraction"]
+    assert closed["pass_closed_loop_pointing_error_max_deg"] < closed["pass_open_loop_pointing_error_max_deg"]
+    assert closed["pass_max_abs_torque"] <= 0.05 and closed["pass_max_abs_momentum"] <= 5.0
+    for name in ("control_fig7_closed_loop.png", "control_pass.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    report = (tmp_path / "report.md").read_text()
+    assert "## Closed loop (reproduce --control)" in report and "control_pass.png" in report

@@ -355,7 +355,8 @@ def cmd_reproduce(args) -> int:
     if not args.scale > 0:
         raise CommandError(f"--scale must be > 0, got {args.scale}")
     resolution = Resolution().scaled(args.scale) if args.scale != 1 else Resolution()
-    reproduce(args.out, backend=args.backend, resolution=resolution, gas_surface=args.gas_surface)
+    reproduce(args.out, backend=args.backend, resolution=resolution, gas_surface=args.gas_surface,
+              control=args.control)
     print(f"results in {args.out}/: report.md, summary.json, fig*.png and the data (*.nc)")
     return 0
 
@@ -547,6 +548,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="multiply every grid size by this factor (default 1: the documented resolution)")
     p.add_argument("--gas-surface", choices=gas_surface_names(), default="paper",
                    help="gas-surface model of the studies (default: paper, as in the paper)")
+    p.add_argument("--control", action="store_true",
+                   help="add the closed-loop section: Fig 7 with one nominal LQR, the Fig 9 uncontrollable mode "
+                        "under feedback, the pass with and without control")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("sensitivity", help="rank parameters by their effect on the least-stable eigenvalue")

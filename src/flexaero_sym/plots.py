@@ -265,4 +265,27 @@ def closed_loop_pass_figure(runs, path):
     axes[0].set_title("closed-loop pass")
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return path
+    return Path(path)
+
+
+def closed_loop_fig7(ds, path):
+    """Fig 7 side by side: open-loop and closed-loop max Re λ of a fixed design over the same grid.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep over ``body.area`` × ``pair.neutral_angle`` with ``controller=`` (both
+        ``max_real_eigenvalue`` and ``closed_loop_max_real_eigenvalue``).
+    path : str or pathlib.Path
+        Output file.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), constrained_layout=True)
+    for ax, name, title in zip(axes, ("max_real_eigenvalue", "closed_loop_max_real_eigenvalue"),
+                               ("Fig 7 open loop", "Fig 7 closed loop, one LQR designed at the nominal point")):
+        growth = ds[name].transpose("body.area", "pair.neutral_angle").values
+        stability_map(ax, ds["pair.neutral_angle"].values, ds["body.area"].values, growth,
+                      "neutral boom angle θ_o of the pair ±θ_o  [deg]", "hub area S_b  [m²]", title, log_y=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return Path(path)

@@ -159,7 +159,7 @@ def buckling_onset(gas_surface: str = "paper", backend: str | None = None) -> fl
 
 
 def reproduce(out_dir="results", backend: str | None = None, resolution: Resolution | None = None,
-              progress: bool = True, gas_surface: str = "paper") -> dict:
+              progress: bool = True, gas_surface: str = "paper", control: bool = False) -> dict:
     """Run the paper's studies and write figures, data, ``report.md`` and ``summary.json``.
 
     Parameters
@@ -176,6 +176,10 @@ def reproduce(out_dir="results", backend: str | None = None, resolution: Resolut
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         Gas-surface model of the studies (inputs: ``studies.GAS_SURFACE_INPUTS``); the
         comparison figure always shows all three.
+    control : bool
+        Also the closed-loop section (:func:`flexaero_sym.control_studies.closed_loop_section`):
+        the Fig 7 map with one nominal LQR, the Fig 9 uncontrollable mode under feedback and
+        the pass with and without control; ``summary.json`` gains ``closed_loop``.
 
     Returns
     -------
@@ -216,6 +220,16 @@ def reproduce(out_dir="results", backend: str | None = None, resolution: Resolut
     findings = studies.findings(datasets, values)
     onsets = {name: buckling_onset(name, backend) for name in studies.GAS_SURFACE_INPUTS}
     sections = [("Gas-surface models", studies.gas_surface_paragraph(datasets["gas_surface_comparison"], onsets))]
+    if control:
+        from .control_studies import closed_loop_section
+
+        t = time.perf_counter()
+        closed, text, control_figures = closed_loop_section(datasets, values, out, backend, gas_surface)
+        timings["closed_loop"] = time.perf_counter() - t
+        sections.append(("Closed loop (reproduce --control)", text))
+        figures = figures + control_figures
+        (out / "summary.json").write_text(json.dumps({**values, "closed_loop": closed}, indent=2) + "\n")
+        log(f"closed loop: {', '.join(p.name for p in control_figures)} ({timings['closed_loop']:.1f} s)")
     (out / "report.md").write_text(studies.report(datasets, values, findings, resolution, timings, figures,
                                                   sections, gas_surface))
     log(f"report.md ({sum(f['agrees'] for f in findings)}/{len(findings)} findings agree with the paper); "
