@@ -289,8 +289,8 @@ def test_bad_executor_arguments(base2):
         fx.sweep(base2, grid, executor="threads")
     with pytest.raises(ValueError, match="scheduler= is for executor='dask'"):
         fx.sweep(base2, grid, scheduler="tcp://127.0.0.1:1")
-    with pytest.raises(ValueError, match="workers="):
-        fx.sweep(base2, grid, workers=2)
+    with pytest.raises(ValueError, match="workers must be"):
+        fx.sweep(base2, grid, workers=0)  # the local executor's threads
     with pytest.raises(ValueError, match="workers must be"):
         fx.sweep(base2, grid, executor="processes", workers=0)
 

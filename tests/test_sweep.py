@@ -364,20 +364,47 @@ def test_large_sweep_with_small_chunks_completes():
     xr.testing.assert_identical(ds.isel({"body.area": [0, 250, 499]}).drop_attrs(), small.drop_attrs())
 
 
-def test_working_memory_is_bounded_by_the_chunk():
+@pytest.mark.parametrize("workers", [1, 3])
+def test_working_memory_is_bounded_by_the_chunks_in_flight(workers):
     """All measures, 4 000 points in chunks of 250: the traced peak beyond the result
-    stays at the chunk's working arrays (one chunk of all 4 000 points needs ~20 MB)."""
+    stays at the working arrays of the ``workers + 1`` chunks the local executor holds
+    (one chunk of all 4 000 points needs ~20 MB)."""
     grid = {"body.area": np.geomspace(0.1, 300.0, 40), "pair.neutral_angle": np.linspace(90.5, 179.5, 100)}
     fx.sweep("paper_2boom", {"body.area": [1.0]}, measures=EVERY_MEASURE, progress=False)  # imports, model loading
     tracemalloc.start()
     try:
-        ds = fx.sweep("paper_2boom", grid, chunk_size=250, measures=EVERY_MEASURE, progress=False)
+        ds = fx.sweep("paper_2boom", grid, chunk_size=250, measures=EVERY_MEASURE, progress=False,
+                      workers=workers)
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
     result = sum(v.nbytes for v in ds.data_vars.values())
     per_point = 2048 + 8 * 34 * 36  # default_chunk_size's (conservative) estimate
-    assert peak - result < 250 * per_point + 2**20, (peak, result)
+    assert peak - result < (workers + 1) * 250 * per_point + 2**20, (peak, result)
+
+
+@pytest.mark.parametrize("workers", [1, 2, 5])
+def test_local_threads_give_identical_results(base2, grid3, ds3, workers):
+    """Any number of local threads: every chunk once, the same values bit for bit (more
+    threads than chunks included)."""
+    ds = fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=False, workers=workers)
+    xr.testing.assert_identical(ds.drop_attrs(), ds3.drop_attrs())
+    assert ds.attrs["n_edge_on"] == ds3.attrs["n_edge_on"]
+
+
+def test_local_sweep_stopped_by_its_callback_leaves_no_thread_behind(base2, grid3):
+    """An exception in the consumer (here the progress callback) cancels the queued chunks
+    and joins the running ones before the error reaches the caller."""
+    import threading
+
+    def stop(chunk_id, done, total):
+        raise KeyboardInterrupt
+
+    before = {t for t in threading.enumerate() if t.name.startswith("flexaero-chunk")}
+    with pytest.raises(KeyboardInterrupt):
+        fx.sweep(base2, grid3, chunk_size=1, progress=False, workers=2, callback=stop)
+    after = {t for t in threading.enumerate() if t.name.startswith("flexaero-chunk")}
+    assert after <= before
 
 
 # --------------------------------------------------------------------------- grid specs and CLI

@@ -26,17 +26,14 @@ __all__ = [
     "COMPLEX_VARIABLES",
     "PART_VARIABLES",
     "BlasThreads",
-    "PreparedChunk",
     "evaluate_chunk",
-    "measure_chunk",
     "nan_variable",
     "openblas_thread_controls",
-    "prepare_chunk",
 ]
 
 
 @dataclass(frozen=True)
-class PreparedChunk:
+class _PreparedChunk:
     """Stage 1 of a chunk: its points packed and linearized (kernels only, no eigenvalues).
 
     Attributes
@@ -57,12 +54,8 @@ class PreparedChunk:
     size: int
 
 
-def prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> PreparedChunk:
+def _prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> _PreparedChunk:
     """Stage 1 of :func:`evaluate_chunk`: pack and linearize the flat grid points ``start:stop``.
-
-    Split from the measures (stage 2, :func:`measure_chunk`) so that an executor can run the
-    kernels of the next chunk while the eigenvalues of this one are computed: both release
-    the GIL (ctypes calls, LAPACK).
 
     Parameters
     ----------
@@ -71,7 +64,7 @@ def prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> PreparedCh
 
     Returns
     -------
-    PreparedChunk
+    _PreparedChunk
     """
     index = np.unravel_index(np.arange(start, stop), shape)
     values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
@@ -86,10 +79,10 @@ def prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> PreparedCh
         if ok.all():  # not the edge-on case we know how to mask
             raise
         lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()})) if ok.any() else None
-    return PreparedChunk(ok, lin, values, stop - start)
+    return _PreparedChunk(ok, lin, values, stop - start)
 
 
-def _measures(lin, cfg, prepared: PreparedChunk, parts, horizon, controller=None) -> dict:
+def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=None) -> dict:
     """Every requested measure of the evaluated points (one row per evaluated point)."""
     out = {}
     if "stability" in parts:
@@ -217,17 +210,17 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
     (1, ['eigenvalues', 'max_real_eigenvalue'], (2, 6))
     """
-    return measure_chunk(prepare_chunk(model, cfg, items, shape, start, stop), model, cfg, parts, horizon,
-                         controller)
+    return _measure_chunk(_prepare_chunk(model, cfg, items, shape, start, stop), model, cfg, parts,
+                          horizon, controller)
 
 
-def measure_chunk(prepared: PreparedChunk, model, cfg, parts, horizon, controller=None):
-    """Stage 2 of :func:`evaluate_chunk`: the measures of a :class:`PreparedChunk`.
+def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, controller=None):
+    """Stage 2 of :func:`evaluate_chunk`: the measures of a :class:`_PreparedChunk`.
 
     Parameters
     ----------
-    prepared : PreparedChunk
-        From :func:`prepare_chunk`.
+    prepared : _PreparedChunk
+        From :func:`_prepare_chunk`.
     model, cfg, parts, horizon, controller
         As for :func:`evaluate_chunk`.
 

@@ -456,11 +456,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma-separated: stability, deflection, controllability (= doc,pbh,gramian) or "
                         "doc, pbh, gramian (default: stability,deflection)")
     p.add_argument("--executor", choices=("local", "processes", "dask"), default="local",
-                   help="where chunks run: this process (default), a process pool, or dask (docs/DASK.md)")
+                   help="where chunks run: threads of this process (default), a process pool, or dask "
+                        "(docs/DASK.md)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="dask scheduler address (default with --executor dask: a local 2-worker cluster)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="processes of --executor processes or of the local dask cluster (default 2)")
+                   help="threads of --executor local (default: the usable CPUs, at most 8), processes of "
+                        "--executor processes or of the local dask cluster (default 2)")
     p.add_argument("--chunk-size", type=int, default=None, help="points evaluated together (default: from N)")
     p.add_argument("--horizon", type=float, default=None, help="Gramian horizon, s (default: from the base)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

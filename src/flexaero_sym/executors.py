@@ -8,7 +8,9 @@ any order.  Every executor evaluates a chunk with the same function
 (:func:`flexaero_sym.chunks.evaluate_chunk`), so the results are bit-for-bit the same.
 
 ``"local"``
-    The chunks one after the other in this process (the default).
+    In this process (the default), on ``workers`` threads (default :func:`local_threads`,
+    the usable CPUs up to 8): the generated kernels and LAPACK release the GIL, so the
+    threads run on separate cores; at most ``workers + 1`` chunks are in flight.
 ``"processes"``
     A :class:`concurrent.futures.ProcessPoolExecutor` of ``workers`` (default 2)
     processes, started with ``spawn``; the plan is sent once per process.
@@ -70,8 +72,6 @@ from .chunks import (
     COMPLEX_VARIABLES,
     BlasThreads,
     evaluate_chunk,
-    measure_chunk,
-    prepare_chunk,
 )
 from .config import json_ready, load_config
 from .errors import ExecutorError, OptionalDependencyError, SweepError, SweepStoreError
@@ -81,6 +81,7 @@ from .validation import integer
 __all__ = [
     "DEFAULT_WORKERS",
     "EXECUTORS",
+    "MAX_LOCAL_THREADS",
     "PROGRESS_GROUP",
     "STORE_FORMAT",
     "ZARR_FORMAT",
@@ -91,6 +92,7 @@ __all__ = [
     "dask_client",
     "grid_chunks",
     "import_distributed",
+    "local_threads",
     "map_tasks",
     "run",
     "run_chunk",
@@ -100,6 +102,8 @@ __all__ = [
 EXECUTORS = ("local", "processes", "dask")
 #: Worker processes of ``"processes"`` and of the default dask ``LocalCluster``.
 DEFAULT_WORKERS = 2
+#: Most threads of the default ``"local"`` executor (each holds a chunk in memory).
+MAX_LOCAL_THREADS = 8
 #: Value of the ``flexaero_store`` attribute of a sweep store (bumped on layout changes).
 STORE_FORMAT = "sweep/2"
 #: The store's subgroup of chunk bookkeeping; ``xarray.open_zarr`` does not see subgroups.
@@ -315,10 +319,10 @@ def check_executor(executor, scheduler, workers) -> None:
     Examples
     --------
     >>> check_executor("processes", None, 2)
-    >>> check_executor("local", None, 2)
+    >>> check_executor("local", None, 0)
     Traceback (most recent call last):
     ...
-    flexaero_sym.errors.SweepError: workers= is for executor='processes' or 'dask'; 'local' runs in this process
+    flexaero_sym.errors.SweepError: workers must be an integer >= 1, got 0
     """
     if executor not in EXECUTORS:
         raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
@@ -326,8 +330,6 @@ def check_executor(executor, scheduler, workers) -> None:
         raise SweepError(f"scheduler= is for executor='dask', not {executor!r}")
     if workers is not None:
         integer(workers, "workers", error=SweepError)
-        if executor == "local":
-            raise SweepError("workers= is for executor='processes' or 'dask'; 'local' runs in this process")
         if scheduler is not None:
             raise SweepError("workers= sizes the default dask LocalCluster; a scheduler= cluster has its own")
     if executor == "dask":
@@ -360,9 +362,9 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
         As :func:`run_chunk`.
     """
     chunk_ids = [int(i) for i in chunk_ids]
-    workers = DEFAULT_WORKERS if workers is None else int(workers)
     if executor == "local":
-        return _local(plan, chunk_ids, model, cfg)
+        return _local(plan, chunk_ids, model, cfg, local_threads() if workers is None else int(workers))
+    workers = DEFAULT_WORKERS if workers is None else int(workers)
     _ = plan.key  # computed once here, so the pickled plan carries it to every task
     if executor == "processes":
         return _processes(plan, chunk_ids, workers)
@@ -371,32 +373,54 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
     raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
 
 
-def _local(plan, chunk_ids, model, cfg):
-    """In this process, as a two-stage pipeline: while the main thread computes the
-    eigenvalues (and other measures) of one chunk, a helper thread packs and linearizes
-    the next (:func:`chunks.prepare_chunk`; the kernels and LAPACK both release the GIL).
-    The eigenvalue work, which dominates, stays on one core; the kernels hide behind it."""
+def local_threads() -> int:
+    """Threads of the ``"local"`` executor by default: the CPUs this process may use, at most
+    :data:`MAX_LOCAL_THREADS`.
+
+    Examples
+    --------
+    >>> 1 <= local_threads() <= MAX_LOCAL_THREADS
+    True
+    """
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(usable, MAX_LOCAL_THREADS))
+
+
+def _local(plan, chunk_ids, model, cfg, threads: int):
+    """In this process, on ``threads`` threads, each evaluating whole chunks
+    (:func:`chunks.evaluate_chunk`). The kernels (ctypes calls) and LAPACK release the GIL,
+    so the eigenvalues, which dominate, run on every core; one chunk more than there are
+    threads is queued so that no thread waits while this generator's consumer records a
+    result. Chunks are yielded in submission order."""
+    from collections import deque
     from concurrent.futures import ThreadPoolExecutor
+    from itertools import islice
 
     model = model if model is not None else _plan_model(plan)
     cfg = cfg if cfg is not None else load_config(plan.config)
     if not chunk_ids:
         return
 
-    def prepare(chunk_id):
+    def evaluate(chunk_id):
         start, stop = plan.bounds(chunk_id)
-        return prepare_chunk(model, cfg, plan.items, plan.shape, start, stop)
+        return (chunk_id, *evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts, plan.horizon,
+                                          start, stop, plan.controller))
 
     limiter = BlasThreads(plan.blas_threads).__enter__()
+    pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="flexaero-chunk")
     try:
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="flexaero-prepare") as helper:
-            pending = helper.submit(prepare, chunk_ids[0])
-            for position, chunk_id in enumerate(chunk_ids):
-                prepared = pending.result()
-                if position + 1 < len(chunk_ids):
-                    pending = helper.submit(prepare, chunk_ids[position + 1])
-                yield (chunk_id, *measure_chunk(prepared, model, cfg, plan.parts, plan.horizon, plan.controller))
+        queue = iter(chunk_ids)
+        pending = deque(pool.submit(evaluate, chunk_id) for chunk_id in islice(queue, threads + 1))
+        while pending:
+            result = pending.popleft().result()
+            following = next(queue, None)
+            if following is not None:
+                pending.append(pool.submit(evaluate, following))
+            yield result
     finally:
+        # Closing early (the consumer stopped or failed): drop the queued chunks, let the
+        # running ones finish, and only then give the BLAS thread pools back.
+        pool.shutdown(wait=True, cancel_futures=True)
         limiter.__exit__(None, None, None)
 
 
@@ -488,7 +512,9 @@ def map_tasks(function, tasks, *, executor="local", workers=None, scheduler=None
     tasks : sequence of tuple
     executor : {"local", "processes", "dask"}
     workers : int, optional
-        Processes of the pool or of the default dask ``LocalCluster`` (default 2).
+        Processes of the pool or of the default dask ``LocalCluster`` (default 2); with
+        ``"local"``, threads (default: none, the tasks run one after the other; only worth
+        it for functions that release the GIL, like the generated kernels and LAPACK).
     scheduler : str or distributed.Client, optional
         For ``executor="dask"``.
 
@@ -503,9 +529,14 @@ def map_tasks(function, tasks, *, executor="local", workers=None, scheduler=None
     """
     check_executor(executor, scheduler, workers)
     tasks = [tuple(task) for task in tasks]
-    workers = DEFAULT_WORKERS if workers is None else int(workers)
+    if executor == "local" and workers is not None and len(tasks) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=min(int(workers), len(tasks))) as pool:
+            return list(pool.map(function, *zip(*tasks)))
     if executor == "local" or not tasks:
         return [function(*task) for task in tasks]
+    workers = DEFAULT_WORKERS if workers is None else int(workers)
     if executor == "processes":
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor

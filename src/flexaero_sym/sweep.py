@@ -370,7 +370,8 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         are comparable.  Default: :func:`flexaero_sym.controllability.default_horizon`
         of the base configuration (of the grid's middle point if the base is edge-on).
     memory_budget : int, optional
-        Bytes of working arrays per chunk when `chunk_size` is not given (64 MiB).
+        Bytes of working arrays per chunk when `chunk_size` is not given (64 MiB); the
+        local executor holds ``workers + 1`` chunks at a time, each worker process one.
     blas_threads : int or None, optional
         BLAS/LAPACK threads during the sweep (default 1: the matrices are tiny and
         threading them only costs, up to 50 x on a busy machine); through threadpoolctl
@@ -378,7 +379,8 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         ``None`` leaves the thread pools alone.  Applies in every executor's workers too.
     executor : {"local", "processes", "dask"}, optional
         Where the chunks are evaluated (see :mod:`flexaero_sym.executors`).
-        ``"local"`` (default): one after the other in this process.  ``"processes"``: a
+        ``"local"`` (default): in this process, on `workers` threads (the kernels and
+        LAPACK release the GIL, so they use every core).  ``"processes"``: a
         :class:`concurrent.futures.ProcessPoolExecutor` of `workers` processes (default
         2; started with ``spawn``, so a script calling it needs the usual
         ``if __name__ == "__main__":`` guard).  ``"dask"``: tasks on a
@@ -389,8 +391,9 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         connected client.  Default: a ``LocalCluster`` on 127.0.0.1 with `workers`
         (default 2) single-threaded worker processes, closed afterwards.
     workers : int, optional
-        Worker processes of ``"processes"`` and of the default dask ``LocalCluster``
-        (default 2).
+        Threads of ``"local"`` (default :func:`flexaero_sym.executors.local_threads`: the
+        usable CPUs, at most 8), worker processes of ``"processes"`` and of the default dask
+        ``LocalCluster`` (default 2).
     out : str or pathlib.Path, optional
         A ``.zarr`` directory: results are written there chunk by chunk as they finish,
         and a sweep started again with the same `out` (and the same definition) only
