@@ -31,7 +31,9 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     ``fx.sweep(cfg, {"body.area": geomspace(0.1, 300, 10^6)}, measures=("stability",))``
     (the public API: packing, fused linearization, edge-on test, eigenvalues, dataset)
     against ``numpy.linalg.eigvals`` alone on the same 10^6 stacked A, interleaved, for
-    N = 2 and 4; target >= 0.95. With the fused kernel's own time on those points.
+    N = 2 and 4; target >= 0.95. The sweep runs on the local executor's default threads,
+    and once more with ``workers=1`` (one core, for comparison). With the fused kernel's
+    own time on those points.
 ``ensemble``
     1000 members (random initial deflections and rates) of the nominal 2-boom model over
     600 s: one batched ``fx.simulate`` against one-at-a-time ``fx.simulate`` (timed on a
@@ -773,6 +775,7 @@ def bench_memory(grid_shape) -> dict:
 
 def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
     import flexaero_sym as fx
+    from flexaero_sym.executors import local_threads
 
     area = np.geomspace(0.1, 300.0, points)
     rows = []
@@ -784,24 +787,30 @@ def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
         p = model.parameter_array(batch)
         q = np.zeros(p.shape[:-1] + (model.n_q,))
         fx.sweep(cfg, {"body.area": area[:1000]}, measures=("stability",), progress=False)  # warm-up
-        t_sweep, t_eig, t_fused = [], [], []
+        t_sweep, t_single, t_eig, t_fused = [], [], [], []
         for _ in range(repeats):  # interleaved
             t_sweep.append(_best(lambda: fx.sweep(cfg, {"body.area": area}, measures=("stability",),
                                                   progress=False, backend="c"), 1)[0])
+            t_single.append(_best(lambda: fx.sweep(cfg, {"body.area": area}, measures=("stability",),
+                                                   progress=False, backend="c", workers=1), 1)[0])
             t_eig.append(_best(lambda: np.linalg.eigvals(A), 1)[0])
             t_fused.append(_best(lambda: model.linearization(q, p), 1)[0])
-        sweep_s, eig_s, fused_s = min(t_sweep), min(t_eig), min(t_fused)
+        sweep_s, single_s, eig_s, fused_s = min(t_sweep), min(t_single), min(t_eig), min(t_fused)
         ratio = eig_s / sweep_s
         rows.append({
-            "n_booms": n, "points": points, "backend": "c", "blas_threads": 1,
-            "sweep_s": sweep_s, "eig_only_s": eig_s, "fused_linearization_s": fused_s,
+            "n_booms": n, "points": points, "backend": "c", "blas_threads": 1, "threads": local_threads(),
+            "sweep_s": sweep_s, "sweep_one_thread_s": single_s, "eig_only_s": eig_s,
+            "fused_linearization_s": fused_s,
             "sweep_points_per_s": points / sweep_s, "eig_only_points_per_s": points / eig_s,
             "fused_points_per_s": points / fused_s, "ratio_sweep_over_eig_only": ratio,
+            "ratio_one_thread_over_eig_only": eig_s / single_s,
             "target": TARGETS["sweep_limit_ratio"], "pass": bool(ratio >= TARGETS["sweep_limit_ratio"]),
-            "times_s": {"sweep": t_sweep, "eig_only": t_eig, "fused": t_fused},
+            "times_s": {"sweep": t_sweep, "sweep_one_thread": t_single, "eig_only": t_eig, "fused": t_fused},
         })
-        _log(f"sweep limit N={n}: fx.sweep {points / sweep_s:.0f}, eig-only {points / eig_s:.0f}, fused kernel "
-             f"{points / fused_s:.0f} points/s, ratio {ratio:.3f} (target >= {TARGETS['sweep_limit_ratio']})")
+        _log(f"sweep limit N={n}: fx.sweep {points / sweep_s:.0f} ({local_threads()} threads; one thread "
+             f"{points / single_s:.0f}), eig-only {points / eig_s:.0f}, fused kernel {points / fused_s:.0f} "
+             f"points/s, ratio {ratio:.3f} (one thread {eig_s / single_s:.3f}; target >= "
+             f"{TARGETS['sweep_limit_ratio']})")
         del A
     return rows
 
@@ -1069,11 +1078,12 @@ def format_report(report) -> str:
                     _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
 
     out += ["", "6. fx.sweep(paper_N, body.area = geomspace(0.1, 300, points), measures=('stability',)) "
-                "vs eigvals only on the same A; C, 1 BLAS thread", ""]
-    out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "sweep / eig-only",
-                   "target", "result"],
+                "vs eigvals only on the same A; C, 1 BLAS thread, default local threads (and workers=1)", ""]
+    out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "threads",
+                   "sweep / eig-only", "one thread / eig-only", "target", "result"],
                   [[r["n_booms"], r["points"], _fmt(r["fused_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
-                    _fmt(r["sweep_points_per_s"]), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
+                    _fmt(r["sweep_points_per_s"]), r.get("threads", 1), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
+                    _fmt(r.get("ratio_one_thread_over_eig_only"), "{:.3f}"),
                     f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
     ens = report.get("ensemble")
     if ens:
