@@ -280,19 +280,47 @@ def _gas_surface_page() -> str:
     return "\n".join(lines)
 
 
-def write_pages() -> None:
-    """Write every generated page (unchanged files are left alone, so rebuilds stay cheap)."""
-    pages = {**_api_pages(), "config.md": _config_page(), "cli.md": _cli_page(),
+def write_pages() -> list[str]:
+    """Write every generated page (unchanged files are left alone, so rebuilds stay cheap),
+    remove the pages of modules and names that no longer exist, and return the pages that
+    carry autosummary tables (source-relative paths)."""
+    api = _api_pages()
+    pages = {**api, "config.md": _config_page(), "cli.md": _cli_page(),
              "equations_2.md": _equations_page(), "gas_surface_formulas.md": _gas_surface_page()}
     for name, text in pages.items():
         path = OUT / name
         path.parent.mkdir(parents=True, exist_ok=True)
         if not path.exists() or path.read_text(encoding="utf-8") != text:
             path.write_text(text, encoding="utf-8")
+    for stale in (OUT / "api").glob("*.rst"):
+        if f"api/{stale.name}" not in pages:
+            stale.unlink()
+    # Autosummary's stubs of a renamed or removed name would be orphans (a warning, so an
+    # error under -W); autosummary writes the current ones again from the tables.
+    expected = _stub_names(api)
+    for stub in (OUT / "api" / "generated").glob("*.rst"):
+        if stub.stem not in expected:
+            stub.unlink()
+    return [f"{OUT.name}/{name}" for name in api]
+
+
+def _stub_names(api: dict[str, str]) -> set[str]:
+    """Qualified names autosummary writes a stub for, from the tables of the API pages."""
+    names = set()
+    for text in api.values():
+        module = "flexaero_sym"
+        for line in text.splitlines():
+            if line.startswith(".. currentmodule:: "):
+                module = line.split()[-1]
+            elif line.startswith("   ") and not line.strip().startswith((":", "api/")):
+                names.add(f"{module}.{line.strip()}")
+    return names
 
 
 def setup(app):
-    # Now, before Sphinx lists the source files: autosummary generates its stub pages from
-    # the documents it finds when the builder starts.
-    write_pages()
+    # Now, before Sphinx lists the source files. Autosummary is given the pages explicitly:
+    # by default it scans the documents of the *previous* build's environment, which on an
+    # incremental build does not yet know a page written here for a new module.
+    autosummary_pages = write_pages()
+    app.connect("config-inited", lambda app, config: setattr(config, "autosummary_generate", autosummary_pages))
     return {"parallel_read_safe": True, "parallel_write_safe": True}
