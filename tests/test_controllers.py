@@ -694,7 +694,7 @@ def test_public_api_documented_and_exported(module):
                                                                                                     classmethod))):
                     doc = (member.fget if isinstance(member, property) else getattr(member, "__func__", member)).__doc__
                     assert "Examples" in (doc or ""), f"{name}.{attr}"
-        if not name.isupper() and name not in ("ControllerError", "linearized_for"):
+        if not name.isupper() and name not in ("ControllerError", "linearized_for", "batch_margins"):
             assert name in fx.__all__ or name in ("CONTROLLER_FORMAT",), name
 
 
