@@ -200,6 +200,9 @@ def test_cli_pass_controller_simulate_json_keys(tmp_path):
                            "--plot", str(tmp_path / "run.png")])
     assert code == 0, err
     report = json.loads(out)
+    assert set(report) == {"t", "altitude_km", "density", "speed", "flight_path_angle_deg", "orbit_rate",
+                           "dynamic_pressure", "max_real_eigenvalue", "static_deflection_deg", "state_names",
+                           "margins", "simulation"}
     assert set(report["simulation"]) == {"t", "theta_deg", "u", "wheel_momentum", "saturated"}
     assert set(report["margins"]) == {"gain_margin_db", "phase_margin_deg", "disk_margin",
                                       "closed_loop_max_real_eigenvalue"}
@@ -247,3 +250,19 @@ def test_robustness_of_a_pass_needs_times():
         fx.robustness(cfg, ctrl, draws=5)
     with pytest.raises(fx.ConfigError, match="orbit"):
         fx.robustness(fx.default_config(), ctrl, draws=5, times=[0.0])
+
+
+def test_cli_control_schedule_over_the_pass(tmp_path):
+    out = tmp_path / "sched.toml"
+    code, text, err = _run(["control", PASS, "--method", "lqr", "--schedule-times=-600:0:7", "--time", "-250",
+                            "--out", str(out), "--json"])
+    assert code == 0, err
+    report = json.loads(text)
+    sched = fx.load_controller(out)
+    assert sched.scheduled and sched.design_point["schedule_times"] == list(np.linspace(-600.0, 0.0, 7))
+    frozen = fx.load_config(PASS).at_time(-250.0, frozen=True)
+    np.testing.assert_allclose(report["K"], sched.at(fx.dynamic_pressure(frozen)).K, rtol=1e-14)
+    code, _, err = _run(["control", PASS, "--schedule-times=-100,100"])
+    assert code == 2 and "--schedule-times" in err and "symmetric" in err
+    code, _, err = _run(["control", "paper_2boom", "--schedule-times=-100:0:3"])
+    assert code == 2 and "[orbit]" in err

@@ -53,6 +53,20 @@ def cmd_generate(args) -> int:
     return 0
 
 
+def _time_grid(text):
+    """``--schedule-times``: ``START:STOP:N`` (evenly spaced) or ``T1,T2,...`` (s from perigee)."""
+    try:
+        if ":" in text:
+            start, stop, n = text.split(":")
+            if int(n) < 1:
+                raise ValueError
+            return np.linspace(float(start), float(stop), int(n)).tolist()
+        return [float(t) for t in text.split(",")]
+    except ValueError:
+        raise CommandError(f"--schedule-times: expected START:STOP:N or T1,T2,... (s from perigee), got {text!r}") \
+            from None
+
+
 def _frozen_at(cfg, time, frozen):
     """``--time``: the condition of a pass at T (``frozen``: held constant, ω̇_o = 0)."""
     if cfg.orbit is None:
@@ -284,16 +298,26 @@ def cmd_control(args) -> int:
                "measurement_noise": None if args.measurement_noise is None
                else numbers("--measurement-noise", args.measurement_noise)}
     weights = {k: v for k, v in weights.items() if v is not None}
-    # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
-    cfg = _frozen_at(config_module.load_config(args.config), args.time, frozen=True)
+    base = config_module.load_config(args.config)
     try:
-        ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
+        if args.schedule_times is not None:  # designs on the pass's frozen conditions, one side of perigee
+            times = _time_grid(args.schedule_times)
+            if base.orbit is None:
+                raise CommandError("--schedule-times: needs a configuration with an [orbit] section (a pass)")
+            ctrl = ctl.design_schedule(base, method=args.method, times=times, backend=args.backend,
+                                       point=args.point, **weights)
+            when = args.time if args.time is not None else ctrl.design_point["values"]["time"]
+            cfg = _frozen_at(base, when, frozen=True)  # the report: the schedule at q̄(T)
+        else:
+            # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
+            cfg = _frozen_at(base, args.time, frozen=True)
+            ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
     except ctl.ControllerError as exc:
         arg = exc.argument or ""
         text = str(exc)[len(arg) + 2:] if str(exc).startswith(f"{arg}: ") else str(exc)
         flag = {"q_diag": "--q-diag", "r": "--r", "k_p": "--kp", "k_d": "--kd", "bandwidth": "--bandwidth",
                 "damping_ratio": "--damping-ratio", "process_noise": "--process-noise",
-                "measurement_noise": "--measurement-noise"}.get(arg)
+                "measurement_noise": "--measurement-noise", "times": "--schedule-times"}.get(arg)
         if flag is None:
             raise CommandError(str(exc)) from None
         if args.method in ("pd", "saturating") and arg in ("q_diag", "r", "process_noise", "measurement_noise") \
@@ -301,11 +325,12 @@ def cmd_control(args) -> int:
             text = f"not an input of --method {args.method}"
         raise CommandError(f"{flag}: {text}") from None
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
-    closed = closed_loop_eigenvalues(lin, ctrl)
-    margin = margins(lin, ctrl).to_json()
-    report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": ctrl.K.tolist()}
-    if ctrl.L is not None:
-        report["L"] = ctrl.L.tolist()
+    here = ctrl.at(ctl.dynamic_pressure(cfg))  # a schedule's gains at this condition (a design: itself)
+    closed = closed_loop_eigenvalues(lin, here)
+    margin = margins(lin, here).to_json()
+    report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": here.K.tolist()}
+    if here.L is not None:
+        report["L"] = here.L.tolist()
     report["closed_loop_eigenvalues"] = [[float(z.real), float(z.imag)] for z in closed]
     report["open_loop_eigenvalues"] = [[float(z.real), float(z.imag)] for z in lin.eigenvalues()]
     report.update({k: margin[k] for k in ("gain_margin_db", "phase_margin_deg", "disk_margin")})
@@ -525,6 +550,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="lqg: intensities of theta_b and its rate (rad^2 s, rad^2/s)")
     p.add_argument("--time", type=float, default=None, metavar="T",
                    help="design at time T (s from perigee) of a pass, its condition held frozen (configurations with [orbit])")
+    p.add_argument("--schedule-times", default=None, metavar="START:STOP:N",
+                   help="a schedule over a pass: one design per frozen time (START:STOP:N or T1,T2,...; one side "
+                        "of perigee), gains interpolated in log q; the report is at --time (default: the largest q)")
     p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
     _add_backend(p)
     p.add_argument("--out", default=None, metavar="CTRL.toml", help="save the design (.toml or .json)")

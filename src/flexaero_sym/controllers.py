@@ -464,7 +464,7 @@ class Controller:
         x = np.asarray(x, dtype=float)
         if self.method == "lqg":
             raise ControllerError("torque(): an LQG law needs its estimator state; use the compensator "
-                                  "matrices (closed-loop pass simulation is not implemented yet)", "method")
+                                  "matrices, or fly it with fx.simulate_pass", "method")
         g = self.gains
         limits = self.design_point.get("config", {}).get("actuator", {})  # left out = unlimited
         u_max = g.get("max_torque", limits.get("max_torque", math.inf))
