@@ -126,24 +126,25 @@ def closed_loop_section(datasets, values, out, backend=None, gas_surface="paper"
     numbers = {**fig7, **fig9, **flown}
     re, im = fig9["fig9_uncontrollable_eigenvalue"]
     text = "\n".join([
-        f"One LQR (Bryson weights, `lqr`) designed at the nominal point and held fixed over the Fig 7 grid "
+        (f"One LQR (Bryson weights, `lqr`) designed at the nominal point and held fixed over the Fig 7 grid "
         f"({fig7['fig7_points']} points): open loop {100 * fig7['fig7_open_loop_stable_fraction']:.1f} % stable, "
         f"closed loop {100 * fig7['fig7_closed_loop_stable_fraction']:.1f} % (worst closed-loop max Re λ "
         f"{fig7['fig7_closed_loop_worst_max_real_eigenvalue']:.4g} 1/s): the open-loop instabilities move the hub, "
-        "which the wheel holds.",
+        "which the wheel holds."),
         "",
-        f"Fig 9 configuration (±135°, S₂ = 0.3 m², k₂ = {fig9['fig9_k2']:.6g} N m/rad): the mode the wheel cannot "
+        (f"Fig 9 configuration (±135°, S₂ = 0.3 m², k₂ = {fig9['fig9_k2']:.6g} N m/rad): the mode the wheel cannot "
         f"move (PBH σ_min {fig9['fig9_pbh_sigma_min']:.2e}) has λ = {re:.6g} ± {im:.6g}j open loop; the nearest "
         f"closed-loop eigenvalue of an LQR designed there is {fig9['fig9_distance_to_nearest_closed_loop_eigenvalue']:.2e} "
-        "away — feedback leaves it where it was.",
+        "away — feedback leaves it where it was."),
         "",
-        f"The pass (`paper_2boom_pass`, wheel 0.05 N m / 5 N m s, sensors 0.01° and 0.001°/s, seed 0), "
+        (f"The pass (`paper_2boom_pass`, wheel 0.05 N m / 5 N m s, sensors 0.01° and 0.001°/s, seed 0), "
         f"LQG scheduled in log q̄ over 13 frozen times −600..0 s: hub pointing error max "
         f"{flown['pass_open_loop_pointing_error_max_deg']:.3g}° open loop, "
         f"{flown['pass_closed_loop_pointing_error_max_deg']:.3g}° closed loop (rms "
         f"{flown['pass_closed_loop_pointing_error_rms_deg']:.3g}°); boom deflection max "
-        f"{flown['pass_open_loop_boom_deflection_max_deg']:.3g}° / {flown['pass_closed_loop_boom_deflection_max_deg']:.3g}°; "
+        f"{flown['pass_open_loop_boom_deflection_max_deg']:.3g}° open loop, "
+        f"{flown['pass_closed_loop_boom_deflection_max_deg']:.3g}° closed loop (the aerodynamic load bends them); "
         f"torque ≤ {flown['pass_max_abs_torque']:.3g} N m, wheel momentum ≤ {flown['pass_max_abs_momentum']:.3g} N m s, "
-        f"{flown['pass_saturated_time_s']:g} s in saturation.",
+        f"{flown['pass_saturated_time_s']:g} s in saturation."),
     ])
     return numbers, text, figures
