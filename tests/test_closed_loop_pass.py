@@ -183,6 +183,10 @@ def test_simulate_pass_errors_name_the_argument():
         fx.simulate_pass(_short(), ctrl, sample_time=-1.0)
     with pytest.raises(fx.ControllerError, match="designed for"):
         fx.simulate_pass(_short(), fx.design_controller("paper_4boom", "pd"))
+    about_trim = fx.design_controller(fx.load_config(PASS).at_time(0.0, frozen=True), "lqr", point="trim")
+    with pytest.raises(fx.ControllerError, match="neutral point") as err:  # no frozen trim near ±425 s
+        fx.simulate_pass(PASS, about_trim)
+    assert err.value.argument == "controller"
 
 
 # --------------------------------------------------------------------------- CLI

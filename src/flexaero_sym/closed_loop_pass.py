@@ -45,8 +45,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .controllers import dynamic_pressure, load_controller, saturate
-from .errors import InvalidInputError
+from .controllers import ControllerError, dynamic_pressure, load_controller, saturate
+from .errors import EdgeOnError, InvalidInputError, TrimError
 from .models import model_for
 from .simulate import _check_x0, _PassCondition
 from .validation import integer, positive_number
@@ -250,7 +250,8 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     InvalidInputError
         For a bad ``sample_time``, ``substeps``, ``seed``, ``x0`` or ``t_end``.
     flexaero_sym.ControllerError
-        When the design was made for other states.
+        When the design was made for other states, or about the trim of a pass that has no
+        frozen trim at some sample.
 
     Examples
     --------
@@ -293,7 +294,12 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     n_q, n = model.n_q, 2 * model.n_q
     point = controller.design_point.get("operating_point", "neutral")
     frozen = cfg.at_time(t, frozen=True)
-    lin = model.linearize(frozen, point=point)
+    try:
+        lin = model.linearize(frozen, point=point)
+    except (TrimError, EdgeOnError) as exc:
+        raise ControllerError(f"controller: designed about the {point} point, whose frozen model does not exist "
+                              f"at every sample of the pass ({exc}); design about the neutral point "
+                              "(point='neutral')", "controller") from None
     qbar = dynamic_pressure(frozen)
     if x0 is None:
         x0 = model.linearize(cfg.at_time(t0, frozen=True), point="trim").x_op
