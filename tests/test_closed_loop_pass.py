@@ -270,3 +270,40 @@ def test_cli_control_schedule_over_the_pass(tmp_path):
     assert code == 2 and "--schedule-times" in err and "symmetric" in err
     code, _, err = _run(["control", "paper_2boom", "--schedule-times=-100:0:3"])
     assert code == 2 and "[orbit]" in err
+
+
+def test_cli_robustness_at_pass_times(tmp_path):
+    ctrl = tmp_path / "c.toml"
+    fx.design_controller(fx.load_config(PASS).at_time(0.0, frozen=True), "lqr").save(ctrl)
+    code, text, err = _run(["robustness", PASS, "--controller", str(ctrl), "--draws", "20", "--times=-300:300:3",
+                            "--json"])
+    assert code == 0, err
+    report = json.loads(text)
+    assert report["times"] == [-300.0, 0.0, 300.0] and report["draws"] == 20
+    direct = fx.robustness(PASS, ctrl, draws=20, seed=0, times=[-300.0, 0.0, 300.0])
+    assert report["worst_max_real_eigenvalue"] == direct.worst_max_real_eigenvalue
+    code, _, err = _run(["robustness", PASS, "--controller", str(ctrl), "--draws", "5"])
+    assert code == 2 and "times" in err
+
+
+def test_saturating_law_through_the_pass_respects_the_limits():
+    u_max, h_max = 1e-3, 0.02
+    cfg = _short((-120.0, 120.0), **{"actuator.max_torque": u_max, "actuator.max_momentum": h_max,
+                                     "sensors.attitude_noise": 0.005, "sensors.rate_noise": 0.0005})
+    law = fx.design_controller(cfg.at_time(0.0, frozen=True), "saturating", k_p=30.0, k_d=800.0, k_i=0.5)
+    run = fx.simulate_pass(cfg, law, seed=1, x0=[0.05, 0, 0, 0, 0, 0])
+    assert run.saturated.any() and run.estimate is None
+    assert np.all(np.abs(run.u) <= u_max) and np.all(np.abs(run.wheel_momentum) <= h_max * (1 + 1e-12))
+    # the wheel momentum is the integral of -u (held over each sample)
+    np.testing.assert_allclose(np.diff(run.wheel_momentum), -run.u[:-1] * run.sample_time, atol=1e-15)
+
+
+def test_full_state_lqr_reads_noisy_boom_sensors():
+    cfg = _short(**{"sensors.deflection_noise": 0.05})
+    ctrl = fx.design_controller(cfg.at_time(0.0, frozen=True), "lqr")
+    quiet = fx.simulate_pass(cfg.with_values({"sensors.deflection_noise": 0.0}), ctrl, seed=2)
+    noisy = fx.simulate_pass(cfg, ctrl, seed=2)
+    assert not np.array_equal(quiet.u, noisy.u)  # only the strain gauges are noisy: LQR feeds them back
+    # without noise the law is u = -K (x - x_op) at every sample (x_op = 0: the neutral point)
+    x = np.c_[quiet.theta, quiet.theta_dot]
+    np.testing.assert_allclose(quiet.u, -(x @ ctrl.K[0]), rtol=1e-12, atol=1e-18)

@@ -53,8 +53,8 @@ def cmd_generate(args) -> int:
     return 0
 
 
-def _time_grid(text):
-    """``--schedule-times``: ``START:STOP:N`` (evenly spaced) or ``T1,T2,...`` (s from perigee)."""
+def _time_grid(text, flag="--schedule-times"):
+    """``START:STOP:N`` (evenly spaced) or ``T1,T2,...``: times from perigee, s, of a pass option."""
     try:
         if ":" in text:
             start, stop, n = text.split(":")
@@ -63,8 +63,7 @@ def _time_grid(text):
             return np.linspace(float(start), float(stop), int(n)).tolist()
         return [float(t) for t in text.split(",")]
     except ValueError:
-        raise CommandError(f"--schedule-times: expected START:STOP:N or T1,T2,... (s from perigee), got {text!r}") \
-            from None
+        raise CommandError(f"{flag}: expected START:STOP:N or T1,T2,... (s from perigee), got {text!r}") from None
 
 
 def _frozen_at(cfg, time, frozen):
@@ -361,12 +360,14 @@ def cmd_robustness(args) -> int:
 
     cfg = config_module.load_config(args.config)
     ctrl = load_controller(args.controller)
+    times = None if args.times is None else _time_grid(args.times, "--times")
     result = robustness(cfg, ctrl, draws=args.draws, seed=args.seed, executor=args.executor,
-                        workers=args.workers, scheduler=args.scheduler, backend=args.backend)
+                        workers=args.workers, scheduler=args.scheduler, backend=args.backend, times=times)
     if args.json:
         print(json.dumps(result.to_json()))
         return 0
-    print(f"{result.draws} draws (seed {result.seed}): closed loop stable in {100 * result.stable_fraction:.2f} %, "
+    at = f" at {len(result.times)} frozen pass times" if result.times else ""
+    print(f"{result.draws} draws (seed {result.seed}){at}: closed loop stable in {100 * result.stable_fraction:.2f} %, "
           f"worst max Re(lambda) = {result.worst_max_real_eigenvalue:.6e}")
     for row in result.worst:
         print(f"  draw {row['index']}: {row['max_real_eigenvalue']:.6e}  " +
@@ -563,6 +564,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="TOML file or the name of a shipped configuration (the nominal plant)")
     p.add_argument("--controller", required=True, metavar="CTRL.toml", help="a saved design")
     p.add_argument("--draws", type=int, default=10000)
+    p.add_argument("--times", default=None, metavar="START:STOP:N",
+                   help="a pass ([orbit]): every draw at these frozen times (START:STOP:N or T1,T2,...)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--executor", choices=("local", "processes", "dask"), default="local")
     p.add_argument("--workers", type=int, default=None, metavar="N")
