@@ -60,6 +60,19 @@ def cmd_generate(args) -> int:
     return 0
 
 
+def _time_grid(text, flag="--schedule-times"):
+    """``START:STOP:N`` (evenly spaced) or ``T1,T2,...``: times from perigee, s, of a pass option."""
+    try:
+        if ":" in text:
+            start, stop, n = text.split(":")
+            if int(n) < 1:
+                raise ValueError
+            return np.linspace(float(start), float(stop), int(n)).tolist()
+        return [float(t) for t in text.split(",")]
+    except ValueError:
+        raise CommandError(f"{flag}: expected START:STOP:N or T1,T2,... (s from perigee), got {text!r}") from None
+
+
 def _frozen_at(cfg, time, frozen):
     """``--time``: the condition of a pass at T (``frozen``: held constant, ω̇_o = 0)."""
     if cfg.orbit is None:
@@ -198,15 +211,34 @@ def cmd_pass(args) -> int:
     cfg = config_module.load_config(args.config)
     if args.points < 2:
         raise CommandError(f"--points must be >= 2, got {args.points}")
-    ds = flight_pass(cfg, points=args.points, backend=args.backend, controllability=args.controllability)
+    if args.simulate and not args.controller:
+        raise CommandError("--simulate: give the design to fly with --controller CTRL.toml")
+    ctrl = None
+    if args.controller:
+        from .controllers import load_controller
+
+        ctrl = load_controller(args.controller)
+    ds = flight_pass(cfg, points=args.points, backend=args.backend, controllability=args.controllability,
+                     controller=ctrl)
+    run = None
+    if args.simulate:
+        from .closed_loop_pass import simulate_pass
+
+        run = simulate_pass(cfg, ctrl, seed=args.seed, backend=args.backend)
     if args.out:
         from .sweep import save_dataset
 
         save_dataset(ds, args.out)
     if args.plot:
-        plot_pass(ds, args.plot)
+        if run is not None:  # the closed-loop run's figure: pointing, booms, torque, momentum
+            run.plot(args.plot)
+        else:
+            plot_pass(ds, args.plot)
     if args.json:
-        print(json.dumps(pass_to_json(ds)))
+        report = pass_to_json(ds)
+        if run is not None:
+            report["simulation"] = run.to_json()
+        print(json.dumps(report))
         return 0
     print(f"pass of {cfg.source or 'the configuration'}: {ds.sizes['t']} frozen times "
           f"{ds['t'].values[0]:+g}..{ds['t'].values[-1]:+g} s from perigee")
@@ -218,6 +250,18 @@ def cmd_pass(args) -> int:
               f"{float(row['flight_path_angle']):11.5f} {float(row['max_real_eigenvalue']):15.6e}  "
               + ", ".join(f"{v:.4f}" for v in row["static_deflection"].values))
     print(ds.attrs["notes"])
+    if ctrl is not None:
+        gm, pm, dm = (ds[k].values for k in ("gain_margin_db", "phase_margin_deg", "disk_margin"))
+        print(f"with {args.controller} ({ctrl.method}{', scheduled' if ctrl.scheduled else ''}): closed-loop max "
+              f"Re(lambda) <= {np.nanmax(ds['closed_loop_max_real_eigenvalue'].values):.4e}; margins over the "
+              f"pass: gain >= {np.nanmin(gm):.3g} dB, phase >= {np.nanmin(pm):.3g} deg, disk >= {np.nanmin(dm):.3g}")
+    if run is not None:
+        summary = run.summary()
+        print(f"closed-loop pass ({summary['sample_time']:g} s samples, seed {run.seed}): pointing error max "
+              f"{summary['pointing_error_max_deg']:.4g} deg (rms {summary['pointing_error_rms_deg']:.3g}), boom "
+              f"deflection max {', '.join(f'{v:.3g}' for v in summary['boom_deflection_max_deg'])} deg, |u| <= "
+              f"{summary['max_abs_torque']:.4g} N m, |h_w| <= {summary['max_abs_momentum']:.4g} N m s, "
+              f"saturated {summary['saturated_time_s']:g} s")
     for label, path in (("dataset", args.out), ("plot", args.plot)):
         if path:
             print(f"{label}: {path}")
@@ -279,6 +323,8 @@ def cmd_sweep(args) -> int:
 def cmd_control(args) -> int:
     """``flexaero control``: design a controller, report gains, eigenvalues and margins."""
     from . import controllers as ctl
+    from .closed_loop import closed_loop_eigenvalues
+    from .margins import margins
 
     def numbers(flag, text):
         try:
@@ -292,16 +338,26 @@ def cmd_control(args) -> int:
                "measurement_noise": None if args.measurement_noise is None
                else numbers("--measurement-noise", args.measurement_noise)}
     weights = {k: v for k, v in weights.items() if v is not None}
-    # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
-    cfg = _frozen_at(config_module.load_config(args.config), args.time, frozen=True)
+    base = config_module.load_config(args.config)
     try:
-        ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
+        if args.schedule_times is not None:  # designs on the pass's frozen conditions, one side of perigee
+            times = _time_grid(args.schedule_times)
+            if base.orbit is None:
+                raise CommandError("--schedule-times: needs a configuration with an [orbit] section (a pass)")
+            ctrl = ctl.design_schedule(base, method=args.method, times=times, backend=args.backend,
+                                       point=args.point, **weights)
+            when = args.time if args.time is not None else ctrl.design_point["values"]["time"]
+            cfg = _frozen_at(base, when, frozen=True)  # the report: the schedule at q̄(T)
+        else:
+            # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
+            cfg = _frozen_at(base, args.time, frozen=True)
+            ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
     except ctl.ControllerError as exc:
         arg = exc.argument or ""
         text = str(exc)[len(arg) + 2:] if str(exc).startswith(f"{arg}: ") else str(exc)
         flag = {"q_diag": "--q-diag", "r": "--r", "k_p": "--kp", "k_d": "--kd", "bandwidth": "--bandwidth",
                 "damping_ratio": "--damping-ratio", "process_noise": "--process-noise",
-                "measurement_noise": "--measurement-noise"}.get(arg)
+                "measurement_noise": "--measurement-noise", "times": "--schedule-times"}.get(arg)
         if flag is None:
             raise CommandError(str(exc)) from None
         if args.method in ("pd", "saturating") and arg in ("q_diag", "r", "process_noise", "measurement_noise") \
@@ -309,11 +365,12 @@ def cmd_control(args) -> int:
             text = f"not an input of --method {args.method}"
         raise CommandError(f"{flag}: {text}") from None
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
-    closed = ctl.closed_loop_eigenvalues(lin, ctrl)
-    margin = ctl.margins(lin, ctrl).to_json()
-    report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": ctrl.K.tolist()}
-    if ctrl.L is not None:
-        report["L"] = ctrl.L.tolist()
+    here = ctrl.at(ctl.dynamic_pressure(cfg))  # a schedule's gains at this condition (a design: itself)
+    closed = closed_loop_eigenvalues(lin, here)
+    margin = margins(lin, here).to_json()
+    report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": here.K.tolist()}
+    if here.L is not None:
+        report["L"] = here.L.tolist()
     report["closed_loop_eigenvalues"] = [[float(z.real), float(z.imag)] for z in closed]
     report["open_loop_eigenvalues"] = [[float(z.real), float(z.imag)] for z in lin.eigenvalues()]
     report.update({k: margin[k] for k in ("gain_margin_db", "phase_margin_deg", "disk_margin")})
@@ -344,12 +401,14 @@ def cmd_robustness(args) -> int:
 
     cfg = config_module.load_config(args.config)
     ctrl = load_controller(args.controller)
+    times = None if args.times is None else _time_grid(args.times, "--times")
     result = robustness(cfg, ctrl, draws=args.draws, seed=args.seed, executor=args.executor,
-                        workers=args.workers, scheduler=args.scheduler, backend=args.backend)
+                        workers=args.workers, scheduler=args.scheduler, backend=args.backend, times=times)
     if args.json:
         print(json.dumps(result.to_json()))
         return 0
-    print(f"{result.draws} draws (seed {result.seed}): closed loop stable in {100 * result.stable_fraction:.2f} %, "
+    at = f" at {len(result.times)} frozen pass times" if result.times else ""
+    print(f"{result.draws} draws (seed {result.seed}){at}: closed loop stable in {100 * result.stable_fraction:.2f} %, "
           f"worst max Re(lambda) = {result.worst_max_real_eigenvalue:.6e}")
     for row in result.worst:
         print(f"  draw {row['index']}: {row['max_real_eigenvalue']:.6e}  " +
@@ -363,7 +422,8 @@ def cmd_reproduce(args) -> int:
     if not args.scale > 0:
         raise CommandError(f"--scale must be > 0, got {args.scale}")
     resolution = Resolution().scaled(args.scale) if args.scale != 1 else Resolution()
-    reproduce(args.out, backend=args.backend, resolution=resolution, gas_surface=args.gas_surface)
+    reproduce(args.out, backend=args.backend, resolution=resolution, gas_surface=args.gas_surface,
+              control=args.control)
     print(f"results in {args.out}/: report.md, summary.json, fig*.png and the data (*.nc)")
     return 0
 
@@ -486,6 +546,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, metavar="FILE.nc", help="save the dataset (.nc or .csv)")
     p.add_argument("--json", action="store_true", help="print one JSON object (lists over time)")
     p.add_argument("--controllability", action="store_true", help="add the controllability measures")
+    p.add_argument("--controller", default=None, metavar="CTRL.toml",
+                   help="a saved design or schedule: adds its margins at every frozen time (JSON key margins)")
+    p.add_argument("--simulate", action="store_true",
+                   help="with --controller: fly the nonlinear pass closed loop (noise, estimator, wheel limits); "
+                        "JSON key simulation, --plot draws it")
+    p.add_argument("--seed", type=int, default=None, help="--simulate: sensor-noise seed (default sensors.seed)")
     _add_backend(p)
     p.set_defaults(func=cmd_pass)
 
@@ -501,11 +567,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma-separated: stability, deflection, controllability (= doc,pbh,gramian) or "
                         "doc, pbh, gramian (default: stability,deflection)")
     p.add_argument("--executor", choices=("local", "processes", "dask"), default="local",
-                   help="where chunks run: this process (default), a process pool, or dask (docs/DASK.md)")
+                   help="where chunks run: threads of this process (default), a process pool, or dask "
+                        "(docs/DASK.md)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="dask scheduler address (default with --executor dask: a local 2-worker cluster)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="processes of --executor processes or of the local dask cluster (default 2)")
+                   help="threads of --executor local (default: the usable CPUs, at most 8), processes of "
+                        "--executor processes or of the local dask cluster (default 2)")
     p.add_argument("--chunk-size", type=int, default=None, help="points evaluated together (default: from N)")
     p.add_argument("--horizon", type=float, default=None, help="Gramian horizon, s (default: from the base)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -531,6 +599,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="lqg: intensities of theta_b and its rate (rad^2 s, rad^2/s)")
     p.add_argument("--time", type=float, default=None, metavar="T",
                    help="design at time T (s from perigee) of a pass, its condition held frozen (configurations with [orbit])")
+    p.add_argument("--schedule-times", default=None, metavar="START:STOP:N",
+                   help="a schedule over a pass: one design per frozen time (START:STOP:N or T1,T2,...; one side "
+                        "of perigee), gains interpolated in log q; the report is at --time (default: the largest q)")
     p.add_argument("--point", choices=("neutral", "trim"), default="neutral")
     _add_backend(p)
     p.add_argument("--out", default=None, metavar="CTRL.toml", help="save the design (.toml or .json)")
@@ -541,6 +612,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="TOML file or the name of a shipped configuration (the nominal plant)")
     p.add_argument("--controller", required=True, metavar="CTRL.toml", help="a saved design")
     p.add_argument("--draws", type=int, default=10000)
+    p.add_argument("--times", default=None, metavar="START:STOP:N",
+                   help="a pass ([orbit]): every draw at these frozen times (START:STOP:N or T1,T2,...)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--executor", choices=("local", "processes", "dask"), default="local")
     p.add_argument("--workers", type=int, default=None, metavar="N")
@@ -556,6 +629,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="multiply every grid size by this factor (default 1: the documented resolution)")
     p.add_argument("--gas-surface", choices=gas_surface_names(), default="paper",
                    help="gas-surface model of the studies (default: paper, as in the paper)")
+    p.add_argument("--control", action="store_true",
+                   help="add the closed-loop section: Fig 7 with one nominal LQR, the Fig 9 uncontrollable mode "
+                        "under feedback, the pass with and without control")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("sensitivity", help="rank parameters by their effect on the least-stable eigenvalue")
