@@ -292,9 +292,11 @@ def closed_loop_fig7(ds, path):
 
 
 def mode_shares(rows: list[dict], path=None, title: str = "Mode shapes: share of each angle group"):
-    """Stacked bars of each mode's angle-group shares (:func:`flexaero_sym.modes.mode_table`).
+    """Map of each mode's angle-group shares, log10 (:func:`flexaero_sym.modes.mode_table`).
 
-    Modes coupling roll or yaw with the out-of-plane bending ψ are marked with a star.
+    A boom mode turns the heavy hub by little (shares of 1e-6 to 1e-4) and a decoupled group
+    has none (1e-30), so the colour is ``log10(share)`` from -12 to 0; modes where roll or yaw
+    take part with the out-of-plane bending ψ are starred.
 
     Parameters
     ----------
@@ -307,22 +309,15 @@ def mode_shares(rows: list[dict], path=None, title: str = "Mode shapes: share of
     """
     plt = _pyplot()
     groups = list(rows[0]["shares"])
-    colors = {"pitch": "tab:blue", "roll": "tab:red", "yaw": "tab:orange", "theta": "tab:green",
-              "psi": "tab:purple"}
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.55 * len(rows) + 2), 4.2), constrained_layout=True)
-    x = np.arange(len(rows))
-    bottom = np.zeros(len(rows))
-    for group in groups:
-        share = np.array([100 * row["shares"][group] for row in rows])
-        ax.bar(x, share, bottom=bottom, color=colors.get(group), label=group)
-        bottom += share
+    shares = np.array([[row["shares"][g] for row in rows] for g in groups])
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.5 * len(rows) + 2.5), 3.6), constrained_layout=True)
+    mesh = ax.pcolormesh(np.log10(np.maximum(shares, 1e-12)), cmap="viridis", vmin=-12, vmax=0)
+    ax.set_yticks(np.arange(len(groups)) + 0.5, groups)
     labels = [f"{1e3 * row['frequency_hz']:.2f}" + ("*" if row["lateral_bending"] else "") for row in rows]
-    ax.set_xticks(x, labels, rotation=60, fontsize="small")
+    ax.set_xticks(np.arange(len(rows)) + 0.5, labels, rotation=60, fontsize="small")
     ax.set_xlabel("mode frequency (mHz; * roll/yaw with out-of-plane bending)")
-    ax.set_ylabel("share of the mode's angles (%)")
-    ax.set_ylim(0, 100)
     ax.set_title(title)
-    ax.legend(ncol=len(groups), fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.32))
+    plt.colorbar(mesh, ax=ax).set_label("log10 share of the mode's squared angles")
     if path is None:
         return fig
     fig.savefig(path, dpi=130)
