@@ -47,6 +47,9 @@ class FunctionSpec:
     # A fused kernel writes several arrays (FUSED_OUTPUTS) in one pass, with the solve by
     # M inside it (see fused.py).
     fused: bool = False
+    # "body": a spatial-only kernel of the body-rate (quaternion) form, derived by
+    # derive.spatial.build(..., body_rates=True); its x is that form's state.
+    form: str = "chart"
 
 
 FUNCTIONS = (
@@ -67,6 +70,13 @@ FUNCTIONS = (
                  "with M inside.", ("q", "p"), fused=True),
     FunctionSpec("rhs", "Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside).",
                  ("x", "u", "p"), fused=True),
+    FunctionSpec("rhs_quaternion", "Fused state derivative of the quaternion (body-rate) form: "
+                 "[0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside).",
+                 ("x", "u", "p"), fused=True, form="body"),
+    FunctionSpec("energy", "Kinetic energy relative to the system centre of mass plus hinge-spring energy, J.",
+                 ("x", "p"), form="body"),
+    FunctionSpec("angular_momentum", "Angular momentum about the system centre of mass, reference axes, "
+                 "wheels excluded, N m s.", ("x", "p"), form="body"),
     FunctionSpec("mass_matrix_dq", "dM_jk/d(theta_i), indexed [i, j, k].", ("q", "p"), "mass_matrix", "q"),
     FunctionSpec("mass_matrix_dp", "dM/dp_i for every sensitivity parameter, indexed [i, j, k].", ("q", "p"),
                  "mass_matrix", "p"),
@@ -124,6 +134,8 @@ SPATIAL_ARGUMENT_TEXT = {
     "u": "sequence of 3 wheel torques (u_roll, u_pitch, u_yaw), N m",
     "p": "sequence of N_PARAMS parameters in PARAMETERS order",
     "x": "sequence of 2 N_Q state entries (q, then q_dot), rad and rad/s",
+    "x_body": "sequence of 2 N_Q + 1 entries: quaternion (w, x, y, z) hub to reference, theta_1..N, psi_1..N, "
+              "omega_b (3, hub axes), theta_dot_1..N, psi_dot_1..N",
 }
 
 
@@ -150,6 +162,8 @@ def _outputs(model, jac, name):
         "boom_force": model.boom_force,
         "hub_force": model.hub_force,
         "body_positions": model.body_positions,
+        "energy": getattr(model, "energy", None),
+        "angular_momentum": getattr(model, "angular_momentum", None),
     }[name]
 
 
@@ -169,11 +183,12 @@ def _inputs(model) -> tuple:
 
 def _lowered_functions(model, specs):
     """Lower the emitted functions ``specs`` of ``model`` (derivatives only where needed)."""
-    jac = linearize.jacobians(model)
+    # The body-rate form emits no Jacobians: only a model that needs them pays for them.
+    jac = linearize.jacobians(model) if any(s.form == "chart" for s in specs) else {}
     if any(spec.derivative_of for spec in specs):
         jac.update(linearize.parameter_jacobians(model, jac))
     arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": _inputs(model), "p": model.parameters,
-                   "x": model.q + model.qd}
+                   "x": getattr(model, "state", model.q + model.qd)}
     lowered = []
     for spec in specs:
         if spec.fused:
@@ -195,12 +210,12 @@ def _lowered_functions(model, specs):
 
 def _render_functions(lowered, printer, n_q, n_params, kind="planar"):
     n_u = 3 if kind == "spatial" else 1
-    strides = {"q": n_q, "qd": n_q, "qdd": n_q, "u": n_u, "p": n_params, "x": 2 * n_q}
     summaries = SPATIAL_SUMMARIES if kind == "spatial" else {}
     describe = SPATIAL_ARGUMENT_TEXT if kind == "spatial" else ARGUMENT_TEXT
     rendered = []
     for fn in lowered:
         spec, shape = fn["spec"], fn["shape"]
+        strides = {a: len(symbols) for a, symbols in fn["arg_symbols"].items()}
         printed = [printer.doprint(e) for e in fn["outputs"]]
         indices = itertools.product(*map(range, shape))
         arrays, start = [], 0
@@ -218,7 +233,7 @@ def _render_functions(lowered, printer, n_q, n_params, kind="planar"):
             "summary": summaries.get(spec.name, spec.summary),
             "args": [{
                 "name": a,
-                "describe": describe[a],
+                "describe": describe["x_body" if a == "x" and spec.form == "body" else a],
                 # The planar wheel torque is one value, not a sequence.
                 "size": None if a == "u" and n_u == 1 else len(fn["arg_symbols"][a]),
                 "names": [s.name for s in fn["arg_symbols"][a]],
@@ -259,9 +274,9 @@ def _default_sensitivities(n_booms: int, kind: str) -> bool:
     return kind == "planar" and n_booms <= SENSITIVITY_MAX_BOOMS
 
 
-def _specs(part: str, sensitivities: bool) -> tuple[FunctionSpec, ...]:
+def _specs(part: str, sensitivities: bool, kind: str = "planar") -> tuple[FunctionSpec, ...]:
     if part == "model":
-        return tuple(s for s in FUNCTIONS if s.derivative_of is None)
+        return tuple(s for s in FUNCTIONS if s.derivative_of is None and (kind == "spatial" or s.form == "chart"))
     return tuple(s for s in FUNCTIONS if s.derivative_of is not None) if sensitivities else ()
 
 
@@ -287,7 +302,7 @@ def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix, kind="
     """The runtime's contract (docs/CONTRACT.md): layout, functions, where each is emitted."""
     functions = []
     for spec in FUNCTIONS:
-        if spec.derivative_of is not None and not sensitivities:
+        if (spec.derivative_of is not None and not sensitivities) or (spec.form == "body" and kind != "spatial"):
             continue
         if spec.derivative_of is None:
             shape = shapes[spec.name]
@@ -346,8 +361,12 @@ def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None 
         raise ValueError(f"parts must be among {PARTS}, got {sorted(unknown)}")
     t0 = time.perf_counter()
     model = spatial.build(n_booms, gas_surface) if kind == "spatial" else model_module.build(n_booms, gas_surface)
-    specs = tuple(s for part in PARTS if part in parts for s in _specs(part, sensitivities))
-    lowered = _lowered_functions(model, specs)
+    specs = tuple(s for part in PARTS if part in parts for s in _specs(part, sensitivities, kind))
+    lowered = _lowered_functions(model, tuple(s for s in specs if s.form == "chart"))
+    if any(s.form == "body" for s in specs):
+        body = spatial.build(n_booms, gas_surface, body_rates=True)
+        lowered += _lowered_functions(body, tuple(s for s in specs if s.form == "body"))
+        lowered.sort(key=lambda fn: specs.index(fn["spec"]))
     t_derive = time.perf_counter() - t0
     n_q, n_params = len(model.q), len(model.parameters)
     prefix = c_prefix(n_booms, gas_surface, kind)
@@ -359,9 +378,9 @@ def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None 
     }
     files = {}
     for part in PARTS:
-        if part not in parts or not _specs(part, sensitivities):
+        if part not in parts or not _specs(part, sensitivities, kind):
             continue
-        names = {spec.name for spec in _specs(part, sensitivities)}
+        names = {spec.name for spec in _specs(part, sensitivities, kind)}
         subset = [fn for fn in lowered if fn["spec"].name in names]
         c_name = f"{prefix}.c" if part == "model" else f"{prefix}_dp.c"
         python_name = "__init__.py" if part == "model" else f"{SENSITIVITY_MODULE}.py"

@@ -7,7 +7,9 @@ and writes
     A = [[0, I], [M⁻¹ ∂E/∂θ, M⁻¹ ∂f/∂θ̇]],  B = [0; M⁻¹ ∂f/∂u],  F0 = [0; θ̈_op],
 
 with ``θ̈_op = M⁻¹ f`` computed in the same kernel and fed into ∂E/∂θ (which depends on
-θ̈). ``rhs(x, u, p)`` writes ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` the same way, for integrators.
+θ̈). ``rhs(x, u, p)`` writes ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` the same way, for integrators;
+``rhs_quaternion(x, u, p)`` does so for the spatial model's body-rate form
+(``x = [𝐪, θ_n, ψ_n, ν]``, ``ẋ = [½ 𝐪 ⊗ (0, ω_b), θ̇_n, ψ̇_n, M_ν⁻¹ f_ν]``).
 
 Everything is built from ``model.mass_matrix``, ``model.forcing`` and the Jacobian pieces
 of :mod:`derive.linearize`, so new terms or parameters of the model reach the fused
@@ -34,6 +36,8 @@ def output_arrays(name: str, n_q: int, n_u: int = 1) -> list[tuple[str, tuple[in
         return [("A", (n, n)), ("B", (n, n_u)), ("F0", (n,))]
     if name == "rhs":
         return [("xdot", (n,))]
+    if name == "rhs_quaternion":  # 4 quaternion entries for the hub's 3 angles
+        return [("xdot", (n + 1,))]
     raise ValueError(f"no fused kernel {name!r}")
 
 
@@ -153,6 +157,14 @@ def lower(model, jac, name):
         factor = cholesky_factor(code, _symmetric(mass, n))
         qdd = cholesky_solve(code, factor, forcing, "qdd")
         return assignments + code.assignments, list(model.qd) + qdd, output_arrays(name, n, len(inputs))
+    if name == "rhs_quaternion":
+        # Body-rate model (derive.spatial.build(..., body_rates=True)): x = [𝐪, θ, ψ, ν].
+        groups = [_lower_triangle(model.mass_matrix), model.forcing, model.quaternion_rate]
+        assignments, (mass, forcing, quaternion_rate) = _cse(model, groups, {})
+        factor = cholesky_factor(code, _symmetric(mass, n))
+        nu_dot = cholesky_solve(code, factor, forcing, "nudot")
+        outputs = quaternion_rate + list(model.qd[3:]) + nu_dot
+        return assignments + code.assignments, outputs, output_arrays(name, n, len(inputs))
     if name != "linearization":
         raise ValueError(f"no fused kernel {name!r}")
     at_rest = {s: zero for s in model.qd + inputs}

@@ -130,6 +130,13 @@ class SpatialBoomModel:
     body_positions: list  # (N + 1) x 3, relative to the hub centre, reference axes
     hub_angular_velocity: list  # 3, hub body axes: ω_b = W(φ, θ_b) q̇_hub
     rotation: list  # 3 x 3 hub-to-reference rotation R
+    # The state x of the integrator: [q, q̇] in the chart; with body_rates,
+    # [quaternion (w, x, y, z), θ_n, ψ_n, ω_b, θ̇_n, ψ̇_n] (4 + 2N + 3 + 2N entries).
+    state: tuple
+    quaternion: tuple  # (w, x, y, z) hub to reference with body_rates, else ()
+    quaternion_rate: list  # ½ 𝐪 ⊗ (0, ω_b) with body_rates, else []
+    energy: sp.Expr  # ½ q̇ᵀ M q̇ (König, relative to the system centre of mass) + hinge springs
+    angular_momentum: list  # 3, about the system centre of mass, reference axes (wheels excluded)
 
 
 def _symbol(name):
@@ -164,6 +171,30 @@ def along(partials: dict, qd) -> tuple:
 def named(g: Graph, name: str, vector) -> tuple:
     """Name each component ``name_x``, ``name_y``, ``name_z`` of a 3-vector."""
     return tuple(g.define(f"{name}_{axis}", x) for axis, x in zip("xyz", vector))
+
+
+def _quaternion_kinematics(g: Graph, quaternion, qd):
+    """Body-rate form: R of the unit quaternion (polynomial), ``W_j = ê_j`` and the free stream.
+
+    The hub's generalized speeds are ``ω_b`` itself, so its partial angular velocities are
+    the unit vectors; R is the rotation of ``𝐪 ⊗ v ⊗ 𝐪*`` (hub to reference), written for
+    a unit quaternion.
+    """
+    w, x, y, z = quaternion
+    product = ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+               (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+               (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
+    R = [[g.define(f"R_{i}{j}", product[i][j]) for j in range(3)] for i in range(3)]
+    W = [(1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    omega = named(g, "omega_b", tuple(qd[:3]))
+    stream = named(g, "d", tuple(-R[0][k] for k in range(3)))
+    return R, W, omega, stream
+
+
+def quaternion_rate(quaternion, omega) -> list:
+    """``½ 𝐪 ⊗ (0, ω)``: the rate of the hub-to-reference quaternion for body rates ω."""
+    w, v = quaternion[0], quaternion[1:]
+    return [-dot(v, omega) / 2] + [x / 2 for x in add(scale(w, omega), cross(v, omega))]
 
 
 def _hub_kinematics(g: Graph, q, qd):
@@ -274,12 +305,19 @@ def _boom_aero(g: Graph, P, k, boom, velocity, stream, coefficients, gas):
     return force, sp.atan2(sin_a, cos_a), [cd, k_lift]
 
 
-def _coordinates(n_booms: int):
-    """Names of ``q`` (SPATIAL.md §4) and of the rates, in the planar model's convention."""
+def _coordinates(n_booms: int, body_rates: bool = False):
+    """Names of ``q`` (SPATIAL.md §4) and of the rates, in the planar model's convention.
+
+    With ``body_rates`` the hub's speeds are ``omega_x, omega_y, omega_z`` (ω_b in hub axes);
+    the hub's three angles then stay in ``q`` as placeholders nothing depends on.
+    """
     names = (["roll", "pitch", "yaw"] + [f"theta_{k}" for k in range(1, n_booms + 1)]
              + [f"psi_{k}" for k in range(1, n_booms + 1)])
     rate_names = [name.replace("_", "_dot_", 1) if "_" in name else f"{name}_dot" for name in names]
-    accel_names = [name.replace("_dot", "_ddot", 1) for name in rate_names]
+    if body_rates:
+        rate_names[:3] = ["omega_x", "omega_y", "omega_z"]
+    accel_names = [name.replace("_dot", "_ddot", 1) if "_dot" in name else name.replace("_", "_dot_", 1)
+                   for name in rate_names]
     return names, rate_names, accel_names
 
 
@@ -308,47 +346,73 @@ def _mass_matrix(g: Graph, P, booms, W, G, m_tot, I_b):
 
 def _quadratic_inertia(g: Graph, P, booms, velocities, omega_b, I_b, rate, qd):
     """Velocity-quadratic parts (q̈ = 0) of each boom's acceleration and angular-momentum rate
-    and of the hub's: ``a = d/dt(v) + ω_b × v``, ``ḣ = d/dt(h) + ω_b × h`` in hub axes."""
-    acc, hdot = [], []
+    and of the hub's: ``a = d/dt(v) + ω_b × v``, ``ḣ = d/dt(h) + ω_b × h`` in hub axes.
+
+    Returns those and the angular momenta ``h`` of the booms and of the hub about their centres."""
+    acc, hdot, spins = [], [], []
     for k, (b, v) in enumerate(zip(booms, velocities), 1):
         acc.append(named(g, f"aq_{k}", add(tuple(rate(x) for x in v), cross(omega_b, v))))
         w = named(g, f"omega_{k}", along(b["Omega"], qd))
         J, Ja = P[f"J_{k}"], P[f"Ja_{k}"]
         h = named(g, f"h_{k}", add(scale(J, w), scale((Ja - J) * dot(b["t"], w), b["t"])))
+        spins.append(h)
         hdot.append(named(g, f"hq_{k}", add(tuple(rate(x) for x in h), cross(omega_b, h))))
     h_b = named(g, "h_b", matvec(I_b, omega_b))
     hdot_b = named(g, "hq_b", add(tuple(rate(x) for x in h_b), cross(omega_b, h_b)))
-    return acc, hdot, hdot_b
+    return acc, hdot, hdot_b, spins + [h_b]
 
 
-def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
+def _angular_momentum(g: Graph, P, booms, velocities, m_tot, R, spins):
+    """``H = Σ m r × v − m_tot r_c × v_c + Σ h`` about the system centre of mass, reference axes.
+
+    ``r``, ``v`` of the boom centres relative to the hub centre (the hub's own are zero),
+    ``spins`` the bodies' own angular momenta about their centres; the wheels' momentum is not included (their torque on the hub is internal to the craft).
+    """
+    masses = [P[f"m_{k}"] for k in range(1, len(booms) + 1)]
+    moment = add(*(scale(m, b["r"]) for m, b in zip(masses, booms)))
+    momentum = add(*(scale(m, v) for m, v in zip(masses, velocities)))
+    H = add(*(scale(m, cross(b["r"], v)) for m, b, v in zip(masses, booms, velocities)),
+            scale(-1 / m_tot, cross(moment, momentum)), *spins)
+    return list(named(g, "H_ref", matvec(R, named(g, "H", H))))
+
+
+def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) -> SpatialBoomModel:
     """Derive the 3-D model of SPATIAL.md §1–4 (plate booms) for ``n_booms`` booms.
 
     Every parameter stays a symbol; only ``n_booms`` is structural. Inertial reference
     frame (PASS.md's orbital-frame terms are not included yet).
+
+    ``body_rates=True`` derives the quaternion form directly: the hub's generalized speeds
+    are the body rates ``ω_b`` (``qd[:3]`` = ``omega_x, omega_y, omega_z``), its attitude the
+    quaternion ``model.quaternion`` (R polynomial in it, no trigonometry), so the equations
+    ``M_ν ν̇ = f_ν`` hold at every attitude (no chart singularity); ``model.state`` is
+    the integrator's ``[𝐪, θ_n, ψ_n, ω_b, θ̇_n, ψ̇_n]`` and ``model.quaternion_rate`` its
+    kinematics. The hub angles in ``q`` are then placeholders nothing depends on.
     """
     if not isinstance(n_booms, int) or n_booms < 1:
         raise ValueError(f"n_booms must be an integer >= 1, got {n_booms!r}")
     if gas_surface not in spatial_aero.MODELS:
         raise ValueError(f"gas_surface must be one of {sorted(spatial_aero.MODELS)}, got {gas_surface!r}")
     N = n_booms
-    names, rate_names, accel_names = _coordinates(N)
+    names, rate_names, accel_names = _coordinates(N, body_rates)
     q = tuple(_symbol(s) for s in names)
     qd = tuple(_symbol(s) for s in rate_names)
     qdd = tuple(_symbol(s) for s in accel_names)
     u = (_symbol("u_roll"), _symbol("u_pitch"), _symbol("u_yaw"))
+    quaternion = tuple(_symbol(f"quat_{c}") for c in "wxyz") if body_rates else ()
     table = parameter_table(N, gas_surface)
     params = tuple(_symbol(row["symbol"]) for row in table)
     P = {row["symbol"]: s for row, s in zip(table, params)}
     gas = {key: P[symbol] for key, symbol, _ in aero.MODEL_PARAMETERS[gas_surface]}
-    g = Graph(variables=q + qd + qdd + u + params)
+    g = Graph(variables=q + qd + qdd + u + params + quaternion)
     n = len(q)
 
     def rate(expr):
         """d/dt of ``expr(q, q̇)`` along the motion at q̈ = 0, through the graph."""
         return sum(g.diff(expr, qj) * qdj for qj, qdj in zip(q, qd))
 
-    R, W, omega_b, stream = _hub_kinematics(g, q, qd)
+    R, W, omega_b, stream = (_quaternion_kinematics(g, quaternion, qd) if body_rates
+                             else _hub_kinematics(g, q, qd))
     m_tot = g.define("m_tot", P["m_b"] + sum(P[f"m_{k}"] for k in range(1, N + 1)))
     I_b = ((P["I_xxb"], P["I_xy"], P["I_xz"]), (P["I_xy"], P["J_b"], P["I_yz"]), (P["I_xz"], P["I_yz"], P["I_zzb"]))
     booms = [_boom_kinematics(g, P, k, 2 + k, 2 + N + k, q, W) for k in range(1, N + 1)]
@@ -360,7 +424,7 @@ def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
     M = _mass_matrix(g, P, booms, W, G, m_tot, I_b)
 
     velocities = [named(g, f"v_{k}", along(b["V"], qd)) for k, b in enumerate(booms, 1)]
-    acc, hdot, hdot_b = _quadratic_inertia(g, P, booms, velocities, omega_b, I_b, rate, qd)
+    acc, hdot, hdot_b, spins = _quadratic_inertia(g, P, booms, velocities, omega_b, I_b, rate, qd)
     A = add(*(scale(m, a) for m, a in zip(mass, acc)))
 
     # Loads: aero forces at the boom centres (no moment about them), hub force at its aero
@@ -397,6 +461,16 @@ def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
     def to_reference(name, vector):
         return list(named(g, name, matvec(R, vector)))
 
+    springs = sum(stiffness * coordinate**2 for (stiffness, _), coordinate in zip(hinge, q[3:])) / 2
+    kinetic = sum(qd[j] * M[j][l] * qd[l] for j in range(n) for l in range(n)) / 2
+    energy = g.define("energy", kinetic + springs)
+    H_ref = _angular_momentum(g, P, booms, velocities, m_tot, R, spins)
+    if body_rates:
+        state = quaternion + q[3:] + qd
+        rates = quaternion_rate(quaternion, omega_b)
+    else:
+        state, rates = q + qd, []
+
     return SpatialBoomModel(
         n_booms=N, graph=g, q=q, qd=qd, qdd=qdd, u=u, parameters=params, parameter_table=table,
         state_names=tuple(names) + tuple(rate_names), mass_matrix=M, forcing=forcing,
@@ -405,5 +479,6 @@ def build(n_booms: int, gas_surface: str = "paper") -> SpatialBoomModel:
         boom_force=[to_reference(f"F_ref_{k}", f) for k, f in enumerate(forces, 1)],
         hub_force=to_reference("F_ref_b", F_b),
         body_positions=[[sp.S.Zero] * 3] + [to_reference(f"r_ref_{k}", b["r"]) for k, b in enumerate(booms, 1)],
-        hub_angular_velocity=list(omega_b), rotation=R,
+        hub_angular_velocity=list(omega_b), rotation=R, state=state, quaternion=quaternion,
+        quaternion_rate=rates, energy=energy, angular_momentum=H_ref,
     )

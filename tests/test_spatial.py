@@ -61,6 +61,7 @@ class Kernels:
             outputs["hub_angular_velocity_rate"] = [sum(g.diff(w, qj) * qdj for qj, qdj in zip(model.q, model.qd))
                                                     for w in model.hub_angular_velocity]
             outputs["rotation"] = model.rotation
+            outputs["energy"] = [model.energy]
         if with_jacobians:
             outputs.update(linearize.jacobians(model))
         self.functions = {name: self._compile(name, nested) for name, nested in outputs.items()}

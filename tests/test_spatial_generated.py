@@ -35,6 +35,7 @@ from flexaero_sym.models import COLD_C_FLAGS, compile_c  # noqa: E402
 REPO_GENERATED = HERE.parent / "generated"
 RTOL = 1e-10
 HAVE_CC = shutil.which("cc") is not None
+QUATERNION_FORM = ("rhs_quaternion", "energy", "angular_momentum")  # their x is [𝐪, θ, ψ, ω_b, θ̇, ψ̇]
 
 
 def folder(n_booms):
@@ -81,6 +82,9 @@ def test_manifest_layout(n_booms):
     assert functions["body_positions"]["shape"] == [n_booms + 1, 3]
     assert [o["shape"] for o in functions["linearization"]["outputs"]] == [[2 * n, 2 * n], [2 * n, 3], [2 * n]]
     assert all(f["c_symbol"] == f"{m['c_prefix']}_{name}" for name, f in functions.items())
+    assert functions["rhs_quaternion"]["args"] == ["x", "u", "p"]
+    assert functions["rhs_quaternion"]["outputs"] == [{"name": "xdot", "shape": [2 * n + 1]}]
+    assert (functions["energy"]["shape"], functions["angular_momentum"]["shape"]) == ([], [3])
     module = numpy_module(n_booms) if n_booms <= 2 else None
     if module is not None:
         assert module.N_Q == n and list(module.STATE_NAMES) == m["state_names"]
@@ -154,9 +158,13 @@ def test_c_library_matches_numpy_module():
     for angles, rates, wheel, values in random_cases(1, 990, 2):
         p = vector(model, values)
         qdd = rng.uniform(-1.0, 1.0, len(angles))
+        quaternion = rng.normal(size=4)
         values_of = {"q": angles, "qd": rates, "qdd": qdd, "u": wheel, "p": p, "x": np.r_[angles, rates]}
+        # the quaternion form's state: [quaternion, boom angles, body rates and boom rates]
+        body_x = np.r_[quaternion / np.linalg.norm(quaternion), angles[3:], rates]
         for function in m["functions"]:
-            arguments = [values_of[a] for a in function["args"]]
+            arguments = [body_x if a == "x" and function["name"] in QUATERNION_FORM else values_of[a]
+                         for a in function["args"]]
             want = getattr(module, function["name"])(*arguments)
             want = want if isinstance(want, tuple) else (want,)
             for got, expected in zip(call_c(library, function, arguments), want):

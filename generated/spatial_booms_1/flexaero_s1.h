@@ -14,7 +14,10 @@
 //   body_positions             79
 //   linearization            6708
 //   rhs                      1454
-//   total                   17395
+//   rhs_quaternion           1110
+//   energy                    383
+//   angular_momentum          225
+//   total                   19113
 #ifndef FLEXAERO_S1_H
 #define FLEXAERO_S1_H
 
@@ -46,5 +49,11 @@ void flexaero_s1_body_positions(long P, const double *in_q, const double *in_p, 
 void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
 // Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside). xdot: (P, 10)
 void flexaero_s1_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
+// Fused state derivative of the quaternion (body-rate) form: [0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside). xdot: (P, 11)
+void flexaero_s1_rhs_quaternion(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
+// Kinetic energy relative to the system centre of mass plus hinge-spring energy, J. out: (P)
+void flexaero_s1_energy(long P, const double *in_x, const double *in_p, double *out);
+// Angular momentum about the system centre of mass, reference axes, wheels excluded, N m s. out: (P, 3)
+void flexaero_s1_angular_momentum(long P, const double *in_x, const double *in_p, double *out);
 
 #endif

@@ -14,7 +14,10 @@
 //   body_positions            133
 //   linearization           13627
 //   rhs                      2669
-//   total                   34036
+//   rhs_quaternion           2099
+//   energy                    769
+//   angular_momentum          384
+//   total                   37288
 #ifndef FLEXAERO_S2_H
 #define FLEXAERO_S2_H
 
@@ -46,5 +49,11 @@ void flexaero_s2_body_positions(long P, const double *in_q, const double *in_p, 
 void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
 // Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside). xdot: (P, 14)
 void flexaero_s2_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
+// Fused state derivative of the quaternion (body-rate) form: [0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside). xdot: (P, 15)
+void flexaero_s2_rhs_quaternion(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
+// Kinetic energy relative to the system centre of mass plus hinge-spring energy, J. out: (P)
+void flexaero_s2_energy(long P, const double *in_x, const double *in_p, double *out);
+// Angular momentum about the system centre of mass, reference axes, wheels excluded, N m s. out: (P, 3)
+void flexaero_s2_angular_momentum(long P, const double *in_x, const double *in_p, double *out);
 
 #endif

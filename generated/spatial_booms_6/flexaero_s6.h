@@ -14,7 +14,10 @@
 //   body_positions            349
 //   linearization           60021
 //   rhs                      8705
-//   total                  129371
+//   rhs_quaternion           7231
+//   energy                   2783
+//   angular_momentum         1004
+//   total                  140389
 #ifndef FLEXAERO_S6_H
 #define FLEXAERO_S6_H
 
@@ -46,5 +49,11 @@ void flexaero_s6_body_positions(long P, const double *in_q, const double *in_p, 
 void flexaero_s6_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
 // Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside). xdot: (P, 30)
 void flexaero_s6_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
+// Fused state derivative of the quaternion (body-rate) form: [0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside). xdot: (P, 31)
+void flexaero_s6_rhs_quaternion(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
+// Kinetic energy relative to the system centre of mass plus hinge-spring energy, J. out: (P)
+void flexaero_s6_energy(long P, const double *in_x, const double *in_p, double *out);
+// Angular momentum about the system centre of mass, reference axes, wheels excluded, N m s. out: (P, 3)
+void flexaero_s6_angular_momentum(long P, const double *in_x, const double *in_p, double *out);
 
 #endif
