@@ -376,3 +376,15 @@ def test_what_the_spatial_model_cannot_do_yet_is_an_error():
     if "flight.orbit_rate" not in {row["path"] for row in model.parameters}:
         with pytest.raises(InvalidInputError, match="flight.orbit_rate: .* has no orbital terms"):
             model.linearize(cfg.with_values({"flight.orbit_rate": 1e-3}))
+
+
+def test_free_space_trim_pins_the_hub_and_python_control_sees_three_inputs():
+    control = pytest.importorskip("control")
+    cfg = fx.load_config("six_boom_example").with_values({"atmosphere.density": 0.0})
+    result = fx.trim(cfg)
+    assert result.pinned_hub and np.all(result.theta == 0.0)
+    lin = fx.model_for(cfg).linearize(cfg)
+    system = lin.to_control()
+    assert system.ninputs == 3 and list(system.input_labels) == ["u_roll", "u_pitch", "u_yaw"]
+    # python-control's own Kalman matrix has the rank the staircase finds
+    assert np.linalg.matrix_rank(control.ctrb(lin.A, lin.B)) == int(ctr.controllable_dimension(lin.A, lin.B))

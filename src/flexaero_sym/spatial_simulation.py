@@ -396,7 +396,7 @@ class SpatialSimulationResult:
         np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
 
     def plot(self, path) -> None:
-        """Save a figure: hub angles (3-2-1, from the quaternion), hinge angles, energy and |H|.
+        """Save a figure: hub angles (3-2-1, from the quaternion), hinge angles, energy and ``|H|``.
 
         Parameters
         ----------
