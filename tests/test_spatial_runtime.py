@@ -388,3 +388,15 @@ def test_free_space_trim_pins_the_hub_and_python_control_sees_three_inputs():
     assert system.ninputs == 3 and list(system.input_labels) == ["u_roll", "u_pitch", "u_yaw"]
     # python-control's own Kalman matrix has the rank the staircase finds
     assert np.linalg.matrix_rank(control.ctrb(lin.A, lin.B)) == int(ctr.controllable_dimension(lin.A, lin.B))
+
+
+def test_simulate_cli_on_a_spatial_configuration(capsys, tmp_path):
+    out = json.loads(run_cli(capsys, "simulate", "six_boom_example", "--t-end", "20", "--samples", "5", "--json"))
+    assert np.shape(out["quaternion"]) == (5, 4) and np.shape(out["angular_momentum"]) == (5, 3)
+    assert np.shape(out["theta_deg"]) == (5, 6) and np.shape(out["psi_deg"]) == (5, 6)
+    text = run_cli(capsys, "simulate", "six_boom_example", "--t-end", "20", "--samples", "5",
+                   "--csv", str(tmp_path / "run.csv"), "--plot", str(tmp_path / "run.png"))
+    assert "quaternion norm drift" in text and (tmp_path / "run.png").stat().st_size > 0
+    header = (tmp_path / "run.csv").read_text().splitlines()[0].split(",")
+    assert header[:8] == ["t_s", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg"]
+    assert header[-3:] == [f"angular_momentum_{a}_kg_m2_s" for a in "xyz"]
