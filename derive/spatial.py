@@ -58,6 +58,12 @@ GLOBAL_PARAMETERS = (
     ("x_acb", "body.aero_center[0]", "m", "hub aero centre, body x"),
     ("y_acb", "body.aero_center[1]", "m", "hub aero centre, body y"),
     ("z_acb", "body.aero_center[2]", "m", "hub aero centre, body z"),
+    # The flight condition of an orbital pass (PASS.md §3), as in derive.model; all zero:
+    # an inertial reference frame.
+    ("gamma", "flight.flight_path_angle", "rad", "flight-path angle of the free stream"),
+    ("omega_o", "flight.orbit_rate", "rad/s", "rate of the orbital frame (= -true-anomaly rate)"),
+    ("omega_o_dot", "flight.orbit_acceleration", "rad/s^2", "angular acceleration of the orbital frame"),
+    ("mu_r3", "flight.gravity_gradient", "1/s^2", "gravity-gradient strength mu/r^3"),
 )
 
 BOOM_PARAMETERS = (
@@ -174,7 +180,7 @@ def named(g: Graph, name: str, vector) -> tuple:
 
 
 def _quaternion_kinematics(g: Graph, quaternion, qd):
-    """Body-rate form: R of the unit quaternion (polynomial), ``W_j = ê_j`` and the free stream.
+    """Body-rate form: R of the unit quaternion (polynomial), ``W_j = ê_j`` and ``ω_b``.
 
     The hub's generalized speeds are ``ω_b`` itself, so its partial angular velocities are
     the unit vectors; R is the rotation of ``𝐪 ⊗ v ⊗ 𝐪*`` (hub to reference), written for
@@ -186,9 +192,7 @@ def _quaternion_kinematics(g: Graph, quaternion, qd):
                (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
     R = [[g.define(f"R_{i}{j}", product[i][j]) for j in range(3)] for i in range(3)]
     W = [(1, 0, 0), (0, 1, 0), (0, 0, 1)]
-    omega = named(g, "omega_b", tuple(qd[:3]))
-    stream = named(g, "d", tuple(-R[0][k] for k in range(3)))
-    return R, W, omega, stream
+    return R, W, named(g, "omega_b", tuple(qd[:3]))
 
 
 def quaternion_rate(quaternion, omega) -> list:
@@ -198,10 +202,10 @@ def quaternion_rate(quaternion, omega) -> list:
 
 
 def _hub_kinematics(g: Graph, q, qd):
-    """Rotation R, partial angular velocities ``W_j = ∂ω_b/∂q̇_j`` and the free stream.
+    """Rotation R, partial angular velocities ``W_j = ∂ω_b/∂q̇_j`` and ``ω_b`` (hub axes).
 
-    ``ω_b = φ̇ x̂ + Rx(φ)ᵀ(−θ̇_b ŷ) + Rx(φ)ᵀ Ry(−θ_b)ᵀ ψ̇ ẑ`` in hub axes. The free stream
-    direction (reference −x̂, PASS.md would turn it by γ) in hub axes is ``−Rᵀ x̂``.
+    ``ω_b = φ̇ x̂ + Rx(φ)ᵀ(−θ̇_b ŷ) + Rx(φ)ᵀ Ry(−θ_b)ᵀ ψ̇ ẑ``, the hub's rate relative to the
+    reference frame.
     """
     roll, pitch, yaw = q[:3]
     cr, sr = g.define("cos_roll", sp.cos(roll)), g.define("sin_roll", sp.sin(roll))
@@ -221,9 +225,7 @@ def _hub_kinematics(g: Graph, q, qd):
         (0, -cr, sr),
         (g.define("W_yaw_x", spch), g.define("W_yaw_y", sr * cp), g.define("W_yaw_z", cr * cp)),
     ]
-    omega = named(g, "omega_b", along(dict(enumerate(W)), qd))
-    stream = named(g, "d", tuple(-R[0][k] for k in range(3)))
-    return R, W, omega, stream
+    return R, W, named(g, "omega_b", along(dict(enumerate(W)), qd))
 
 
 def _neutral_frame(g: Graph, P, k):
@@ -344,15 +346,16 @@ def _mass_matrix(g: Graph, P, booms, W, G, m_tot, I_b):
     return M
 
 
-def _quadratic_inertia(g: Graph, P, booms, velocities, omega_b, I_b, rate, qd):
+def _quadratic_inertia(g: Graph, P, booms, velocities, omega_b, omega_f, I_b, rate, qd):
     """Velocity-quadratic parts (q̈ = 0) of each boom's acceleration and angular-momentum rate
-    and of the hub's: ``a = d/dt(v) + ω_b × v``, ``ḣ = d/dt(h) + ω_b × h`` in hub axes.
+    and of the hub's: ``a = d/dt(v) + ω_b × v``, ``ḣ = d/dt(h) + ω_b × h`` in hub axes, with
+    ``ω_b`` the hub's absolute rate and ``ω_f`` the reference frame's (in every body's ω).
 
     Returns those and the angular momenta ``h`` of the booms and of the hub about their centres."""
     acc, hdot, spins = [], [], []
     for k, (b, v) in enumerate(zip(booms, velocities), 1):
         acc.append(named(g, f"aq_{k}", add(tuple(rate(x) for x in v), cross(omega_b, v))))
-        w = named(g, f"omega_{k}", along(b["Omega"], qd))
+        w = named(g, f"omega_{k}", add(along(b["Omega"], qd), omega_f))
         J, Ja = P[f"J_{k}"], P[f"Ja_{k}"]
         h = named(g, f"h_{k}", add(scale(J, w), scale((Ja - J) * dot(b["t"], w), b["t"])))
         spins.append(h)
@@ -376,11 +379,39 @@ def _angular_momentum(g: Graph, P, booms, velocities, m_tot, R, spins):
     return list(named(g, "H_ref", matvec(R, named(g, "H", H))))
 
 
+def _system_inertia(g: Graph, P, booms, m_tot, I_b):
+    """The craft's inertia tensor about its centre of mass, hub axes (6 named entries).
+
+    ``Σ m (|r|² E − r rᵀ) − m_tot (|r_c|² E − r_c r_cᵀ) + Σ [J (E − t̂t̂ᵀ) + J_a t̂t̂ᵀ] + I_b``
+    with ``r`` the boom centres relative to the hub centre.
+    """
+    masses = [P[f"m_{k}"] for k in range(1, len(booms) + 1)]
+    r_c = named(g, "r_c", scale(1 / m_tot, add(*(scale(m, b["r"]) for m, b in zip(masses, booms)))))
+
+    def point(m, r, i, j):
+        return m * ((dot(r, r) if i == j else 0) - r[i] * r[j])
+
+    entries = {}
+    for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)):
+        value = I_b[i][j] - point(m_tot, r_c, i, j)
+        for k, (m, b) in enumerate(zip(masses, booms), 1):
+            t = b["t"]
+            value += point(m, b["r"], i, j) + P[f"J_{k}"] * ((1 if i == j else 0) - t[i] * t[j])
+            value += P[f"Ja_{k}"] * t[i] * t[j]
+        entries[i, j] = entries[j, i] = g.define(f"I_sys_{'xyz'[i]}{'xyz'[j]}", value)
+    return [[entries[i, j] for j in range(3)] for i in range(3)]
+
+
 def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) -> SpatialBoomModel:
     """Derive the 3-D model of SPATIAL.md §1–4 (plate booms) for ``n_booms`` booms.
 
-    Every parameter stays a symbol; only ``n_booms`` is structural. Inertial reference
-    frame (PASS.md's orbital-frame terms are not included yet).
+    Every parameter stays a symbol; only ``n_booms`` is structural. The reference frame is
+    PASS.md §3's orbital frame: it turns at ``ω_o`` about ``−ŷ`` (so ``ω_f = −ω_o Rᵀŷ`` in
+    hub axes adds to every body's rate, ``ω̇_o`` enters through the rates' time
+    derivatives), the free stream comes from ``−(cos γ, 0, sin γ)`` and gravity gradient
+    adds ``−∂U_gg/∂q`` with ``U_gg = (μ/2r³)(3 êᵀ I ê − tr I)``, ``ê = Rᵀẑ``, I the craft's
+    inertia tensor about its centre of mass. With ``γ = ω_o = ω̇_o = μ/r³ = 0`` the frame
+    is inertial.
 
     ``body_rates=True`` derives the quaternion form directly: the hub's generalized speeds
     are the body rates ``ω_b`` (``qd[:3]`` = ``omega_x, omega_y, omega_z``), its attitude the
@@ -407,12 +438,20 @@ def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) ->
     g = Graph(variables=q + qd + qdd + u + params + quaternion)
     n = len(q)
 
-    def rate(expr):
-        """d/dt of ``expr(q, q̇)`` along the motion at q̈ = 0, through the graph."""
-        return sum(g.diff(expr, qj) * qdj for qj, qdj in zip(q, qd))
+    R, W, omega_b = _quaternion_kinematics(g, quaternion, qd) if body_rates else _hub_kinematics(g, q, qd)
+    rates = quaternion_rate(quaternion, omega_b) if body_rates else []
+    # Free stream from the flight-path angle and the orbital frame's rate, in hub axes.
+    cos_g, sin_g = g.define("cos_gamma", sp.cos(P["gamma"])), g.define("sin_gamma", sp.sin(P["gamma"]))
+    stream = named(g, "d", tuple(-(cos_g * R[0][k] + sin_g * R[2][k]) for k in range(3)))
+    omega_f = named(g, "omega_f", tuple(-P["omega_o"] * R[1][k] for k in range(3)))
+    omega_abs = named(g, "omega_a", add(omega_b, omega_f))
 
-    R, W, omega_b, stream = (_quaternion_kinematics(g, quaternion, qd) if body_rates
-                             else _hub_kinematics(g, q, qd))
+    def rate(expr):
+        """d/dt of ``expr(q, q̇, ω_o)`` along the motion at q̈ = 0, through the graph (the
+        attitude's share through the quaternion's rate in the body-rate form)."""
+        total = sum(g.diff(expr, qj) * qdj for qj, qdj in zip(q + quaternion, qd + tuple(rates)))
+        return total + g.diff(expr, P["omega_o"]) * P["omega_o_dot"]
+
     m_tot = g.define("m_tot", P["m_b"] + sum(P[f"m_{k}"] for k in range(1, N + 1)))
     I_b = ((P["I_xxb"], P["I_xy"], P["I_xz"]), (P["I_xy"], P["J_b"], P["I_yz"]), (P["I_xz"], P["I_yz"], P["I_zzb"]))
     booms = [_boom_kinematics(g, P, k, 2 + k, 2 + N + k, q, W) for k in range(1, N + 1)]
@@ -423,8 +462,10 @@ def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) ->
         G.update({j: scale(m, v) for j, v in b["V"].items() if j >= 3})
     M = _mass_matrix(g, P, booms, W, G, m_tot, I_b)
 
-    velocities = [named(g, f"v_{k}", along(b["V"], qd)) for k, b in enumerate(booms, 1)]
-    acc, hdot, hdot_b, spins = _quadratic_inertia(g, P, booms, velocities, omega_b, I_b, rate, qd)
+    # Absolute velocities relative to the hub centre: the frame's rotation carries every boom.
+    velocities = [named(g, f"v_{k}", add(along(b["V"], qd), cross(omega_f, b["r"])))
+                  for k, b in enumerate(booms, 1)]
+    acc, hdot, hdot_b, spins = _quadratic_inertia(g, P, booms, velocities, omega_abs, omega_f, I_b, rate, qd)
     A = add(*(scale(m, a) for m, a in zip(mass, acc)))
 
     # Loads: aero forces at the boom centres (no moment about them), hub force at its aero
@@ -439,6 +480,16 @@ def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) ->
     hub_torque = named(g, "tau_b", add(cross(r_ac, F_b), (u[0], -u[1], u[2])))
     hinge = ([(P[f"k_{k}"], P[f"b_{k}"]) for k in range(1, N + 1)]
              + [(P[f"kp_{k}"], P[f"bp_{k}"]) for k in range(1, N + 1)])
+    inertia_sys = _system_inertia(g, P, booms, m_tot, I_b)
+    vertical = tuple(R[2][k] for k in range(3))  # the local vertical ê_R = Rᵀẑ in hub axes
+    trace = sum(inertia_sys[i][i] for i in range(3))
+    U_gg = g.define("U_gg", P["mu_r3"] / 2 * (3 * dot(vertical, matvec(inertia_sys, vertical)) - trace))
+    if body_rates:
+        # Generalized force of a body rate: −dU/dt along the quaternion's motion for ω_b = ê_j.
+        gravity = [-sum(g.diff(U_gg, c) * sp.diff(r, qd[j]) for c, r in zip(quaternion, rates)) for j in range(3)]
+        gravity += [-g.diff(U_gg, q[j]) for j in range(3, n)]
+    else:
+        gravity = [-g.diff(U_gg, q[j]) for j in range(n)]
 
     forcing, residual = [], []
     for j in range(n):
@@ -454,7 +505,7 @@ def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) ->
         else:
             stiffness, damping = hinge[j - 3]
             applied += -stiffness * q[j] - damping * qd[j]
-        f = g.define(f"f_{j}", applied - inertia)
+        f = g.define(f"f_{j}", applied + gravity[j] - inertia)
         forcing.append(f)
         residual.append(g.define(f"E_{j}", f - sum(M[j][l] * qdd[l] for l in range(n))))
 
@@ -463,13 +514,12 @@ def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) ->
 
     springs = sum(stiffness * coordinate**2 for (stiffness, _), coordinate in zip(hinge, q[3:])) / 2
     kinetic = sum(qd[j] * M[j][l] * qd[l] for j in range(n) for l in range(n)) / 2
-    energy = g.define("energy", kinetic + springs)
+    # Jacobi's integral: relative kinetic energy + potentials − ½ ω_fᵀ I ω_f (the frame's
+    # centrifugal potential); T + V in an inertial frame.
+    centrifugal = dot(omega_f, matvec(inertia_sys, omega_f)) / 2
+    energy = g.define("energy", kinetic + springs + U_gg - centrifugal)
     H_ref = _angular_momentum(g, P, booms, velocities, m_tot, R, spins)
-    if body_rates:
-        state = quaternion + q[3:] + qd
-        rates = quaternion_rate(quaternion, omega_b)
-    else:
-        state, rates = q + qd, []
+    state = quaternion + q[3:] + qd if body_rates else q + qd
 
     return SpatialBoomModel(
         n_booms=N, graph=g, q=q, qd=qd, qdd=qdd, u=u, parameters=params, parameter_table=table,

@@ -123,8 +123,8 @@ def random_parameters(rng, n_booms, symmetric=False):
         "rho": 2.0 * rng.uniform(0.5, 5.0) / V_o**2, "V_o": V_o, "c": rng.uniform(300.0, 1000.0),
         "m_b": rng.uniform(20.0, 500.0), "J_b": J_b,
         "I_xxb": J_b * rng.uniform(0.5, 1.5), "I_zzb": J_b * rng.uniform(0.5, 1.5),
-        # the planar model's flight condition (PASS.md): zero, since the spatial model is
-        # written in an inertial frame so far
+        # the flight condition (PASS.md): zero, an inertial frame (tests/test_spatial_orbit.py
+        # sets it)
         "gamma": 0.0, "omega_o": 0.0, "omega_o_dot": 0.0, "mu_r3": 0.0,
         "I_xy": lateral(1.0, 10.0), "I_xz": signed(1.0, 10.0), "I_yz": lateral(1.0, 10.0),
         "S_b": rng.uniform(0.5, 5.0), "C_Dob": rng.uniform(1.0, 3.0), "C_Lob": signed(0.1, 0.5),
@@ -195,16 +195,17 @@ def test_layout_extends_the_planar_one():
     assert [s.name for s in model.u] == ["u_roll", "u_pitch", "u_yaw"]
     rows = {row["symbol"]: row for row in model.parameter_table}
     assert len(rows) == len(model.parameter_table) == len(model.parameters)
-    # every planar parameter but the pass's flight condition (the spatial model is inertial so far)
-    flight = {"gamma", "omega_o", "omega_o_dot", "mu_r3"}
-    assert {row["symbol"] for row in planar.parameter_table(2)} - flight <= set(rows)
+    # every planar parameter, the pass's flight condition included
+    assert {row["symbol"] for row in planar.parameter_table(2)} <= set(rows)
     paths = {row["path"] for row in model.parameter_table}
     for key in ("inertia_xx", "inertia_zz", "inertia_xy", "inertia_xz", "inertia_yz", "cy_beta"):
         assert f"body.{key}" in paths
     for key in ("axial_inertia", "out_of_plane_stiffness", "out_of_plane_damping", "elevation",
                 "plate_roll", "hinge[2]"):
         assert {f"booms[0].{key}", f"booms[1].{key}"} <= paths
-    assert all(row["config_unit"] == "deg" for row in rows.values() if row["unit"] == "rad")
+    # boom angles in degrees in the configuration; the flight-path angle in rad, as planar
+    assert all(row["config_unit"] == ("rad" if row["symbol"] == "gamma" else "deg")
+               for row in rows.values() if row["unit"] == "rad")
 
 
 # ---------------------------------------------------------------------------------------

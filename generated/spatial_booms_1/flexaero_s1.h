@@ -3,26 +3,26 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               471
-//   forcing                   981
-//   jacobian_q               4722
-//   jacobian_qd              2241
+//   forcing                  1515
+//   jacobian_q               6859
+//   jacobian_qd              2422
 //   jacobian_u                  7
-//   boom_flow_angle           185
-//   boom_coefficients         209
-//   boom_force                254
-//   hub_force                  84
+//   boom_flow_angle           222
+//   boom_coefficients         246
+//   boom_force                283
+//   hub_force                  95
 //   body_positions             79
-//   linearization            6708
-//   rhs                      1454
-//   rhs_quaternion           1110
-//   energy                    383
-//   angular_momentum          225
-//   total                   19113
+//   linearization            8658
+//   rhs                      1986
+//   rhs_quaternion           1772
+//   energy                    536
+//   angular_momentum          246
+//   total                   25397
 #ifndef FLEXAERO_S1_H
 #define FLEXAERO_S1_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); x: (P, 10); u: (P, 3); p: (P, 36); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P, 3); p: (P, 40); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(q) of the attitude equations M q_ddot = f, q = (roll, pitch, yaw, theta_n, psi_n). out: (P, 5, 5)

@@ -3,26 +3,26 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix              1833
-//   forcing                  3293
-//   jacobian_q              20051
-//   jacobian_qd              9567
+//   forcing                  4830
+//   jacobian_q              28008
+//   jacobian_qd              9994
 //   jacobian_u                  7
-//   boom_flow_angle           671
-//   boom_coefficients         764
-//   boom_force                917
-//   hub_force                  84
+//   boom_flow_angle           744
+//   boom_coefficients         837
+//   boom_force                982
+//   hub_force                  95
 //   body_positions            241
-//   linearization           32675
-//   rhs                      5415
-//   rhs_quaternion           4393
-//   energy                   1682
-//   angular_momentum          694
-//   total                   82287
+//   linearization           40013
+//   rhs                      6947
+//   rhs_quaternion           6223
+//   energy                   1983
+//   angular_momentum          751
+//   total                  103488
 #ifndef FLEXAERO_S4_H
 #define FLEXAERO_S4_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 11); x: (P, 22); u: (P, 3); p: (P, 87); out: (P, <shape>).
+// q, qd, qdd: (P, 11); x: (P, 22); u: (P, 3); p: (P, 91); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(q) of the attitude equations M q_ddot = f, q = (roll, pitch, yaw, theta_n, psi_n). out: (P, 11, 11)
