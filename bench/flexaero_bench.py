@@ -31,7 +31,9 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     ``fx.sweep(cfg, {"body.area": geomspace(0.1, 300, 10^6)}, measures=("stability",))``
     (the public API: packing, fused linearization, edge-on test, eigenvalues, dataset)
     against ``numpy.linalg.eigvals`` alone on the same 10^6 stacked A, interleaved, for
-    N = 2 and 4; target >= 0.95. With the fused kernel's own time on those points.
+    N = 2 and 4; target >= 0.95. The sweep runs on the local executor's default threads,
+    and once more with ``workers=1`` (one core, for comparison). With the fused kernel's
+    own time on those points.
 ``ensemble``
     1000 members (random initial deflections and rates) of the nominal 2-boom model over
     600 s: one batched ``fx.simulate`` against one-at-a-time ``fx.simulate`` (timed on a
@@ -45,6 +47,12 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     First call of ``flexaero sensitivity paper_4boom`` in a child process with an empty
     compiler cache (both C units compiled), and the ∂/∂p unit alone at -O3 vs the cold-path
     flags; target < 15 s.
+``control``
+    (a) ``fx.robustness`` of an LQG schedule designed over ``paper_2boom_pass`` (13 frozen
+    times, −600..0 s): 10^4 draws, each with the closed-loop eigenvalues at 25 frozen pass
+    conditions (−600..600 s), both worker processes; target < 60 s.  (b) ``fx.simulate_pass``
+    of that schedule through the whole window (LQG estimator, wheel torque and momentum
+    limits, sensor noise; 0.1 s samples, RK4 on the fused C right-hand side); target < 3 s.
 
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
@@ -82,6 +90,8 @@ TARGETS = {
     "ensemble_agreement_rad": 1e-6,  # batched member vs its single run, <
     "cold_sensitivity_s": 15.0,  # first `flexaero sensitivity paper_4boom` on a cold cache, <
     "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
+    "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
+    "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -105,6 +115,8 @@ FULL = {
     "ensemble_singles": 3,
     "cold_compile": True,
     "spatial_booms": 6,
+    "control_draws": 10_000,
+    "control_times": 25,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -125,6 +137,8 @@ QUICK = {
     "ensemble_singles": 2,
     "cold_compile": False,
     "spatial_booms": 1,
+    "control_draws": 1_000,
+    "control_times": 25,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -813,6 +827,7 @@ def bench_memory(grid_shape) -> dict:
 
 def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
     import flexaero_sym as fx
+    from flexaero_sym.executors import local_threads
 
     area = np.geomspace(0.1, 300.0, points)
     rows = []
@@ -824,24 +839,30 @@ def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
         p = model.parameter_array(batch)
         q = np.zeros(p.shape[:-1] + (model.n_q,))
         fx.sweep(cfg, {"body.area": area[:1000]}, measures=("stability",), progress=False)  # warm-up
-        t_sweep, t_eig, t_fused = [], [], []
+        t_sweep, t_single, t_eig, t_fused = [], [], [], []
         for _ in range(repeats):  # interleaved
             t_sweep.append(_best(lambda: fx.sweep(cfg, {"body.area": area}, measures=("stability",),
                                                   progress=False, backend="c"), 1)[0])
+            t_single.append(_best(lambda: fx.sweep(cfg, {"body.area": area}, measures=("stability",),
+                                                   progress=False, backend="c", workers=1), 1)[0])
             t_eig.append(_best(lambda: np.linalg.eigvals(A), 1)[0])
             t_fused.append(_best(lambda: model.linearization(q, p), 1)[0])
-        sweep_s, eig_s, fused_s = min(t_sweep), min(t_eig), min(t_fused)
+        sweep_s, single_s, eig_s, fused_s = min(t_sweep), min(t_single), min(t_eig), min(t_fused)
         ratio = eig_s / sweep_s
         rows.append({
-            "n_booms": n, "points": points, "backend": "c", "blas_threads": 1,
-            "sweep_s": sweep_s, "eig_only_s": eig_s, "fused_linearization_s": fused_s,
+            "n_booms": n, "points": points, "backend": "c", "blas_threads": 1, "threads": local_threads(),
+            "sweep_s": sweep_s, "sweep_one_thread_s": single_s, "eig_only_s": eig_s,
+            "fused_linearization_s": fused_s,
             "sweep_points_per_s": points / sweep_s, "eig_only_points_per_s": points / eig_s,
             "fused_points_per_s": points / fused_s, "ratio_sweep_over_eig_only": ratio,
+            "ratio_one_thread_over_eig_only": eig_s / single_s,
             "target": TARGETS["sweep_limit_ratio"], "pass": bool(ratio >= TARGETS["sweep_limit_ratio"]),
-            "times_s": {"sweep": t_sweep, "eig_only": t_eig, "fused": t_fused},
+            "times_s": {"sweep": t_sweep, "sweep_one_thread": t_single, "eig_only": t_eig, "fused": t_fused},
         })
-        _log(f"sweep limit N={n}: fx.sweep {points / sweep_s:.0f}, eig-only {points / eig_s:.0f}, fused kernel "
-             f"{points / fused_s:.0f} points/s, ratio {ratio:.3f} (target >= {TARGETS['sweep_limit_ratio']})")
+        _log(f"sweep limit N={n}: fx.sweep {points / sweep_s:.0f} ({local_threads()} threads; one thread "
+             f"{points / single_s:.0f}), eig-only {points / eig_s:.0f}, fused kernel {points / fused_s:.0f} "
+             f"points/s, ratio {ratio:.3f} (one thread {eig_s / single_s:.3f}; target >= "
+             f"{TARGETS['sweep_limit_ratio']})")
         del A
     return rows
 
@@ -889,6 +910,43 @@ def bench_ensemble(members: int, t_end: float, singles: int) -> dict:
     _log(f"ensemble: {members} members x {t_end:g} s batched {batch_s:.1f} s, one at a time {per_member:.2f} s "
          f"each -> {speedup:.0f} x; max |dtheta| {agreement:.2e} rad")
     return result
+
+
+# --------------------------------------------------------------------------- 9. control along the pass
+
+
+def bench_control(draws: int, n_times: int) -> dict:
+    """Robustness at frozen pass conditions and the closed-loop LQG pass simulation (section 9)."""
+    import flexaero_sym as fx
+
+    cfg = fx.load_config("paper_2boom_pass").with_values(
+        {"actuator.max_torque": 0.05, "actuator.max_momentum": 5.0, "sensors.attitude_noise": 0.01,
+         "sensors.rate_noise": 0.001})
+    sched = fx.design_schedule(cfg, method="lqg", times=np.linspace(-600.0, 0.0, 13))
+    times = np.linspace(*cfg.orbit["window"], n_times)
+    fx.robustness(cfg, sched, draws=10, times=times[:2], backend="c")  # warm-up (compile)
+    start = time.perf_counter()
+    res = fx.robustness(cfg, sched, draws=draws, seed=0, times=times, executor="processes", workers=2,
+                        chunk_size=max(1, draws // 8), backend="c")
+    robust_s = time.perf_counter() - start
+    fx.simulate_pass(cfg, sched, seed=0, t_end=-590.0, backend="c")  # warm-up
+    start = time.perf_counter()
+    run = fx.simulate_pass(cfg, sched, seed=0, backend="c")
+    sim_s = time.perf_counter() - start
+    summary = run.summary()
+    out = {
+        "draws": draws, "times": n_times, "closed_loop_points": draws * n_times, "robustness_s": robust_s,
+        "robustness_points_per_s": draws * n_times / robust_s, "stable_fraction": res.stable_fraction,
+        "worst_max_real_eigenvalue": res.worst_max_real_eigenvalue, "simulation_s": sim_s,
+        "samples": int(run.t.size), "sample_time_s": run.sample_time, "substeps": run.info["substeps"],
+        "max_abs_torque": summary["max_abs_torque"], "max_abs_momentum": summary["max_abs_momentum"],
+        "pointing_error_max_deg": summary["pointing_error_max_deg"],
+        "target_robustness_s": TARGETS["robustness_pass_s"], "target_simulation_s": TARGETS["closed_loop_pass_s"],
+    }
+    out["pass"] = bool(robust_s < TARGETS["robustness_pass_s"] and sim_s < TARGETS["closed_loop_pass_s"])
+    _log(f"control: robustness {draws} draws x {n_times} times {robust_s:.1f} s; closed-loop LQG pass "
+         f"{run.t.size} samples {sim_s:.2f} s")
+    return out
 
 
 # --------------------------------------------------------------------------- 8. cold compile
@@ -980,6 +1038,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
                                                   max(2, sizes["repeats"] - 3))
         report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
                                             sizes["ensemble_singles"])
+    report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
     report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
         report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
@@ -1040,6 +1099,16 @@ def _targets(report) -> dict:
         out["spatial_derive_s"] = {
             "measured": spatial["render_s"], "target": f"< {TARGETS['spatial_derive_s']:.0f}", "pass": spatial["pass"],
             "what": f"derive + emit of the spatial model, N = {spatial['n_booms']}, s"}
+    control = report.get("control")
+    if control:
+        out["robustness_pass_s"] = {
+            "measured": control["robustness_s"], "target": f"< {TARGETS['robustness_pass_s']:.0f}",
+            "pass": bool(control["robustness_s"] < TARGETS["robustness_pass_s"]),
+            "what": f"fx.robustness, {control['draws']} draws x {control['times']} frozen pass conditions, s"}
+        out["closed_loop_pass_s"] = {
+            "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
+            "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
+            "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1120,11 +1189,12 @@ def format_report(report) -> str:
                     _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
 
     out += ["", "6. fx.sweep(paper_N, body.area = geomspace(0.1, 300, points), measures=('stability',)) "
-                "vs eigvals only on the same A; C, 1 BLAS thread", ""]
-    out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "sweep / eig-only",
-                   "target", "result"],
+                "vs eigvals only on the same A; C, 1 BLAS thread, default local threads (and workers=1)", ""]
+    out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "threads",
+                   "sweep / eig-only", "one thread / eig-only", "target", "result"],
                   [[r["n_booms"], r["points"], _fmt(r["fused_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
-                    _fmt(r["sweep_points_per_s"]), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
+                    _fmt(r["sweep_points_per_s"]), r.get("threads", 1), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
+                    _fmt(r.get("ratio_one_thread_over_eig_only"), "{:.3f}"),
                     f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
     ens = report.get("ensemble")
     if ens:
@@ -1144,6 +1214,16 @@ def format_report(report) -> str:
                       [[_fmt(cold["first_call_s"], "{:.1f}"), _fmt(cold["dp_unit_O3_s"], "{:.1f}"),
                         _fmt(cold["dp_unit_cold_flags_s"], "{:.1f}"), f"< {cold['target_s']:.0f}",
                         "PASS" if cold["pass"] else "FAIL"]])
+
+    control = report.get("control")
+    if control:
+        out += ["", "9. control along the pass: LQG schedule on paper_2boom_pass (limits, noise)", ""]
+        out += _table(["robustness draws x times", "robustness s", "closed-loop pts/s", "stable fraction",
+                       "pass simulation samples", "simulation s", "result"],
+                      [[f"{control['draws']} x {control['times']}", _fmt(control["robustness_s"], "{:.1f}"),
+                        _fmt(control["robustness_points_per_s"]), _fmt(control["stable_fraction"], "{:.4f}"),
+                        control["samples"], _fmt(control["simulation_s"], "{:.2f}"),
+                        "PASS" if control["pass"] else "FAIL"]])
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],

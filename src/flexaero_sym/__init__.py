@@ -12,19 +12,16 @@ Examples
 
 from . import controllability
 from ._version import __version__ as __version__  # the package version, re-exported
+from .closed_loop import closed_loop_eigenvalues, closed_loop_matrix
+from .closed_loop_pass import ClosedLoopPassResult, simulate_pass
 from .config import Config, default_config, load_config, shipped_configs
 from .controllers import (
     Controller,
     ControllerError,
-    Margins,
-    closed_loop_eigenvalues,
-    closed_loop_matrix,
     design_controller,
     design_schedule,
     dynamic_pressure,
     load_controller,
-    loop_transfer,
-    margins,
     saturate,
 )
 from .ensemble import BatchSimulationResult
@@ -46,6 +43,7 @@ from .errors import (
 )
 from .flight_pass import flight_pass
 from .linear import LinearModel
+from .margins import Margins, loop_transfer, margins
 from .models import Model, load_model, model_for
 from .robustness import RobustnessResult, robustness
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
@@ -56,6 +54,7 @@ from .trim import TrimResult, trim
 __all__ = [
     "BackendUnavailableError",
     "BatchSimulationResult",
+    "ClosedLoopPassResult",
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",
@@ -100,6 +99,7 @@ __all__ = [
     "save_dataset",
     "shipped_configs",
     "simulate",
+    "simulate_pass",
     "sweep",
     "trim",
 ]
