@@ -199,6 +199,17 @@ def test_generate_reproduces_committed_files(capsys, tmp_path):
         assert (fresh / name).read_bytes() == (committed / name).read_bytes(), name
 
 
+def test_generate_spatial_reproduces_committed_files(capsys, tmp_path):
+    status, out, err = run_main(capsys, ["generate", "--spatial", "--booms", "1", "--out", str(tmp_path)])
+    assert status == 0, err
+    assert "spatial_booms_1" in out
+    fresh, committed = tmp_path / "spatial_booms_1", GENERATED / "spatial_booms_1"
+    names = sorted(p.name for p in committed.iterdir() if p.is_file())
+    assert sorted(p.name for p in fresh.iterdir()) == names
+    for name in names:
+        assert (fresh / name).read_bytes() == (committed / name).read_bytes(), name
+
+
 def test_generate_rejects_bad_count(capsys, tmp_path):
     status, out, err = run_main(capsys, ["generate", "--booms", "0", "--out", str(tmp_path)])
     assert (status, out) == (2, "")
