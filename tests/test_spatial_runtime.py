@@ -400,3 +400,20 @@ def test_simulate_cli_on_a_spatial_configuration(capsys, tmp_path):
     header = (tmp_path / "run.csv").read_text().splitlines()[0].split(",")
     assert header[:8] == ["t_s", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg"]
     assert header[-3:] == [f"angular_momentum_{a}_kg_m2_s" for a in "xyz"]
+
+
+def test_flight_condition_gives_roll_a_stiffness():
+    """With gravity gradient roll is no longer neutral: trim solves for it (the windmill pair of
+    test_trim_without_roll_balance_says_there_is_no_equilibrium settles at a roll angle where the
+    gravity-gradient torque balances its roll moment) and the chart route refuses the condition."""
+    cfg = spatial_of("paper_2boom", **{"booms[0].elevation": 20.0, "booms[1].elevation": -20.0,
+                                       "flight.gravity_gradient": 1e-5,
+                                       "body.inertia_xx": 7000.0, "body.inertia_zz": 6000.0})
+    result = fx.trim(cfg)
+    assert not result.pinned_hub and abs(result.theta[0]) > 1e-6
+    model = fx.model_for(cfg)
+    p = model.parameter_array(cfg)
+    # an equilibrium: the accelerations at rest vanish
+    assert np.max(np.abs(model.rhs(np.r_[result.theta, np.zeros(model.n_q)], np.zeros(3), p))) < 1e-12
+    with pytest.raises(InvalidInputError, match="flight condition"):
+        chart_route(model, chart_to_quaternion_state(np.zeros(2 * model.n_q), 2), np.zeros(3), p)

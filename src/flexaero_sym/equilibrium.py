@@ -21,7 +21,9 @@ Jacobian raises :class:`TrimError`.
 The spatial model (SPATIAL.md) has three hub angles: in free space all three are pinned, and
 with an atmosphere roll still is (``held_angles``): the free stream lies along the reference
 x axis, so turning the craft about it changes no load and the roll column of ``∂f/∂θ`` is
-zero; its equilibria are a family in roll, and trim returns the one at roll 0.
+zero; its equilibria are a family in roll, and trim returns the one at roll 0. A flight
+condition (PASS.md §3: the flight-path angle tilts the stream, the orbital frame turns,
+gravity gradient) gives roll a stiffness, and then it is solved for like the other angles.
 
 Examples
 --------
@@ -152,7 +154,13 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
     n_hub = 3 if model.kind == "spatial" else 1
     hold = np.zeros((points, n), dtype=bool)
     hold[:, :n_hub] = pinned[:, None]
-    hold[:, list(held_angles(model))] = True
+    # Roll is neutral only about a free stream along reference x in an inertial frame: a flight
+    # condition (γ tilts the stream, ω_o turns the frame, μ/r³ pulls) gives it a stiffness.
+    flight = [model.parameter_names.index(s) for s in ("gamma", "omega_o", "omega_o_dot", "mu_r3")
+              if s in model.parameter_names]
+    inertial = np.all(p[:, flight] == 0.0, axis=-1) if flight else np.ones(points, dtype=bool)
+    for j in held_angles(model):
+        hold[:, j] |= inertial
 
     # Start: the neutral linear model's static deflection, or 0 where it does not exist.
     with np.errstate(all="ignore"):

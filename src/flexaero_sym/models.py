@@ -249,6 +249,9 @@ class _CKernels:
         self.directory = directory
         self.vector_args = vector_args
         self.default_source = manifest["c_source"]
+        # The spatial units are long straight-line code where -O3 buys 25 % for 25 x the compile
+        # time (149 s against 6 s for N = 6, docs/CONTRACT.md): they compile at COLD_C_FLAGS.
+        self.main_flags = C_FLAGS if manifest.get("kind", "planar") == "planar" else COLD_C_FLAGS
         self.libraries: dict[str, ctypes.CDLL] = {}
         self.functions = {}
         self._library(self.default_source)  # compile the main unit now: errors surface at load time
@@ -256,7 +259,7 @@ class _CKernels:
     def _library(self, source: str) -> ctypes.CDLL:
         """Compile (once, cached) and load one C translation unit of the model."""
         if source not in self.libraries:
-            flags = C_FLAGS if source == self.default_source else COLD_C_FLAGS
+            flags = self.main_flags if source == self.default_source else COLD_C_FLAGS
             self.libraries[source] = ctypes.CDLL(str(compile_c(self.directory / source, flags)))
         return self.libraries[source]
 

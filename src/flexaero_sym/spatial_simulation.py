@@ -166,7 +166,8 @@ def chart_route(model, xq, u, p):
     """The quaternion form from the chart kernels: ``(ẋ, energy, H)`` of one state.
 
     See the module notes: the chart of the reference turned about the free stream so that
-    pitch is 0, where ``W`` is regular.
+    pitch is 0, where ``W`` is regular. Only without a flight condition (all ``flight.*`` 0:
+    the free stream along reference x, an inertial reference).
 
     Parameters
     ----------
@@ -199,6 +200,13 @@ def chart_route(model, xq, u, p):
     """
     xq, u, p = (np.asarray(a, dtype=float) for a in (xq, u, p))
     n, N = model.n_q, model.n_booms
+    names = model.parameter_names
+    flown = [s for s in ("gamma", "omega_o", "omega_o_dot", "mu_r3") if s in names and p[names.index(s)] != 0.0]
+    if flown:
+        # The turned reference keeps the loads only when the free stream is the reference x axis
+        # and the frame does not turn (no orbit rate, no gravity gradient).
+        raise InvalidInputError(f"chart_route: the flight condition ({', '.join(flown)} not 0) breaks the symmetry "
+                                "about the free stream it relies on; use a model with the quaternion kernels")
     quaternion = xq[:4] / np.linalg.norm(xq[:4])
     R = _matrix_from_quaternion(quaternion)
     alpha = np.arctan2(-R[2, 0], R[1, 0])  # turns the body x axis into the chart's x-y plane
@@ -216,7 +224,6 @@ def chart_route(model, xq, u, p):
     w_dot = roll_dot * np.array([0.0, s * pitch_dot + c * yaw_dot, c * pitch_dot - s * yaw_dot]) \
         + pitch_dot * np.array([yaw_dot, 0.0, 0.0])
     xdot = np.concatenate([_quaternion_product_rate(xq[:4], omega), xq[n + 4:], W @ qdd[:3] + w_dot, qdd[3:]])
-    names = model.parameter_names
     k = p[[names.index(f"k_{i}") for i in range(1, N + 1)]]
     kp = p[[names.index(f"kp_{i}") for i in range(1, N + 1)]]
     generalized = M @ qd
