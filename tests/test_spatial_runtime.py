@@ -417,3 +417,17 @@ def test_flight_condition_gives_roll_a_stiffness():
     assert np.max(np.abs(model.rhs(np.r_[result.theta, np.zeros(model.n_q)], np.zeros(3), p))) < 1e-12
     with pytest.raises(InvalidInputError, match="flight condition"):
         chart_route(model, chart_to_quaternion_state(np.zeros(2 * model.n_q), 2), np.zeros(3), p)
+
+
+def test_symmetric_spatial_pass_flies_like_the_planar_pass():
+    """A pass (time-varying condition, orbital frame, gravity gradient): the symmetric spatial
+    craft's pitch and θ_n follow the planar simulation of the same craft; roll, yaw and ψ_n stay 0."""
+    cp = fx.load_config("paper_2boom_pass")
+    cs = spatial_of("paper_2boom_pass")
+    t_eval = np.linspace(-600.0, -200.0, 41)
+    planar = fx.simulate(cp, -200.0, t_eval=t_eval, linear_point=None)
+    spatial = fx.simulate(cs, -200.0, t_eval=t_eval)
+    scale = np.max(np.abs(planar.theta))
+    np.testing.assert_allclose(spatial.euler_321[:, 1], planar.theta[:, 0], rtol=0, atol=1e-8 * scale)
+    np.testing.assert_allclose(spatial.theta, planar.theta[:, 1:], rtol=0, atol=1e-8 * scale)
+    assert np.max(np.abs(spatial.euler_321[:, [0, 2]])) < 1e-12 and np.max(np.abs(spatial.psi)) < 1e-12

@@ -622,10 +622,12 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
     """
     flying = cfg.orbit is not None
     if cfg.kind == "spatial":  # the quaternion form (spatial_simulation.py)
-        if t_end is None:
+        if t_end is None and not flying:
             raise InvalidInputError("t_end: the final time (s) is required")
-        return simulate_spatial(model_for(cfg, backend), cfg, t_end, x0=x0, torque=torque, rtol=rtol, atol=atol,
-                                t_eval=t_eval, method=method, linear_point=linear_point)
+        model = model_for(cfg, backend)
+        return simulate_spatial(model, cfg, cfg.orbit["window"][1] if t_end is None else t_end, x0=x0,
+                                torque=torque, rtol=rtol, atol=atol, t_eval=t_eval, method=method,
+                                linear_point=linear_point, condition=_PassCondition(model, cfg) if flying else None)
     if cfg.batch_shape or np.ndim(x0) == 2:
         if flying:
             raise InvalidInputError("a batch of pass simulations ([orbit] with array values or x0 of shape "

@@ -458,7 +458,7 @@ def _evaluate_torque(torque, t, xq, n_booms):
 
 
 def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, t_eval=None,
-                     method="DOP853", linear_point="neutral") -> SpatialSimulationResult:
+                     method="DOP853", linear_point="neutral", condition=None) -> SpatialSimulationResult:
     """Integrate the spatial model's nonlinear equations (quaternion form) of one configuration.
 
     Called by :func:`flexaero_sym.simulate` for a configuration with ``[model] kind =
@@ -471,10 +471,11 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     cfg : flexaero_sym.config.Config
         One spatial configuration (no pass, no batch).
     t_end : float
-        Final time, s.
+        Final time, s (for a pass: from perigee; the run starts at the window's start).
     x0 : array_like, shape (2n,), optional
         Initial chart state ``[roll, pitch, yaw, θ.., ψ.., rates]`` (rad, rad/s; pitch off
-        ±90°); default zeros.
+        ±90°); default zeros (for a pass: the frozen trim at the window's start, at rest in the
+        orbital frame).
     torque : callable or array_like, optional
         ``(u_roll, u_pitch, u_yaw)`` in N m, constant or ``torque(t, x_chart)``.
     rtol, atol : float
@@ -482,7 +483,11 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     method : str
     linear_point : {"neutral", "trim", None}
         The linear model whose response (from the same ``x0``, without torque) is returned
-        in ``linear``; ``None`` skips it.
+        in ``linear``; ``None`` skips it. Not used for a pass.
+    condition : callable, optional
+        ``p(t)`` along a pass (``[orbit]``), from :func:`flexaero_sym.simulate`; every right-hand
+        side evaluates the flight condition at its own time. ``energy`` is then the generated
+        kernel's (Jacobi's integral at each time's condition).
 
     Returns
     -------
@@ -499,17 +504,26 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     >>> res.angular_momentum.shape, bool(np.ptp(res.energy) < 1e-9 * res.energy[0])
     ((3, 3), True)
     """
-    if cfg.orbit is not None or cfg.batch_shape:
-        raise InvalidInputError("the spatial model is simulated one configuration at a time, without [orbit] "
-                                "(its orbital terms are not derived yet)")
-    t_end = positive_number(t_end, "t_end")
+    if cfg.batch_shape:
+        raise InvalidInputError("the spatial model is simulated one configuration at a time (no array values)")
+    flying = cfg.orbit is not None
+    if flying and condition is None:
+        raise InvalidInputError("a pass ([orbit]) needs its flight condition p(t): call flexaero_sym.simulate")
+    t_start = cfg.orbit["window"][0] if flying else 0.0
+    if flying:
+        if isinstance(t_end, bool) or not np.isfinite(t_end) or not t_end > t_start:
+            raise InvalidInputError(f"t_end must be a time from perigee after the window start {t_start:g} s, "
+                                    f"got {t_end!r}")
+        t_end, linear_point = float(t_end), None
+    else:
+        t_end = positive_number(t_end, "t_end")
     rtol = positive_number(rtol, "rtol")
     atol = positive_number(atol, "atol")
     if linear_point not in ("neutral", "trim", None):
         raise InvalidInputError(f"linear_point must be 'neutral', 'trim' or None, got {linear_point!r}")
     n, N = model.n_q, model.n_booms
     if x0 is None:
-        x0 = np.zeros(2 * n)
+        x0 = model.linearize(cfg.at_time(t_start, frozen=True), point="trim").x_op if flying else np.zeros(2 * n)
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (2 * n,) or not np.isfinite(x0).all():
         raise InvalidInputError(f"x0 must be {2 * n} finite numbers ({', '.join(model.state_names)}; rad and rad/s), "
@@ -519,26 +533,30 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
                                 "give the body rates; start off it (the integration itself passes it freely)")
     if t_eval is not None:
         t_eval = np.asarray(t_eval, dtype=float)
-        if t_eval.ndim != 1 or t_eval.size == 0 or t_eval[0] < 0 or t_eval[-1] > t_end or np.any(np.diff(t_eval) < 0):
-            raise InvalidInputError(f"t_eval must be non-decreasing times within [0, t_end={t_end:g}]")
+        if t_eval.ndim != 1 or t_eval.size == 0 or t_eval[0] < t_start or t_eval[-1] > t_end \
+                or np.any(np.diff(t_eval) < 0):
+            raise InvalidInputError(f"t_eval must be non-decreasing times within [{t_start:g}, t_end={t_end:g}]")
     if not (isinstance(method, str) and method):
         raise InvalidInputError(f"method must be a solve_ivp method name, got {method!r}")
     torque = _torque_function(torque)
-    p = model.parameter_array(cfg)
+    p = condition(t_start) if flying else model.parameter_array(cfg)
     xq0 = chart_to_quaternion_state(x0, N)
     generated = all(name in model.manifest_functions for name in QUATERNION_KERNELS)
 
     def rhs(t, xq):
         u = _evaluate_torque(torque, t, xq, N)
-        return model.rhs_quaternion(xq, u, p) if generated else chart_route(model, xq, u, p)[0]
+        pt = condition(t) if flying else p
+        return model.rhs_quaternion(xq, u, pt) if generated else chart_route(model, xq, u, pt)[0]
 
-    sol = scipy.integrate.solve_ivp(rhs, (0.0, t_end), xq0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = scipy.integrate.solve_ivp(rhs, (t_start, t_end), xq0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
     if sol.status < 0:
         raise SimulationError(f"the integration failed at t = {sol.t[-1]:g} s: {sol.message}")
     xq = sol.y.T.copy()
     norm = np.linalg.norm(xq[:, :4], axis=-1)
     drift = float(np.max(np.abs(norm - 1.0)))
     xq[:, :4] /= norm[:, None]
+    if flying:
+        p = condition(sol.t)
     if generated:
         energy, momentum = model.energy(xq, p), model.angular_momentum(xq, p)
     else:
