@@ -19,6 +19,8 @@ import json
 import numpy as np
 import pytest
 
+from conftest import random_config_dict
+
 import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym import controllability as ctr
@@ -94,6 +96,33 @@ def test_symmetric_longitudinal_block_is_the_planar_model(planar, changes):
     assert np.all(lin_s.F0[lat] == 0.0)
     # the lateral block is not empty: the values that only it sees reach it
     assert np.max(np.abs(lin_s.A[np.ix_(lat, lat)])) > 0
+
+
+@pytest.mark.parametrize("n_booms", [1, 2, 4])
+def test_random_symmetric_configurations_are_the_planar_model(n_booms):
+    """Random planar craft (every hub coefficient, aero centre and boom its own), their spatial
+    twins; the neutral point and the trim point (the pieces route with θ̈ = 0)."""
+    rng = np.random.default_rng(40 + n_booms)
+    lon, lat = blocks(n_booms)
+    for _ in range(3):
+        data = random_config_dict(rng, n_booms)
+        cp = fx.load_config(data)
+        cs = spatial_of(cp)
+        for point in ("neutral", "trim"):
+            try:
+                lin_p = fx.model_for(cp).linearize(cp, point=point)
+            except TrimError:
+                continue  # a draw without a static equilibrium: nothing to compare at trim
+            if abs(lin_p.x_op[0]) > np.pi:
+                # a planar trim beyond ±180 deg (one draw: θ_b = 210 deg): the planar hub takes
+                # α = θ_b unwrapped, the spatial one atan2 (α = −150 deg), so the loads differ there
+                continue
+            lin_s = fx.model_for(cs).linearize(cs, point=point)
+            assert rel_err(lin_s.A[np.ix_(lon, lon)], lin_p.A) < 1e-11
+            assert rel_err(lin_s.B[lon, 1], lin_p.B[:, 0]) < 1e-11
+            assert np.max(np.abs(lin_s.F0[lon] - lin_p.F0)) <= 1e-11 * max(np.max(np.abs(lin_p.F0)), 1e-300)
+            assert np.all(lin_s.A[np.ix_(lon, lat)] == 0.0) and np.all(lin_s.A[np.ix_(lat, lon)] == 0.0)
+            assert np.all(lin_s.B[lon][:, [0, 2]] == 0.0) and np.all(lin_s.B[lat, 1] == 0.0)
 
 
 def test_backends_agree_on_the_spatial_model():
