@@ -86,6 +86,12 @@ BOOM_PARAMETERS = (
     ("beta_o", "elevation", "rad", "neutral boom elevation out of the x-z plane, toward +y"),
     ("plate_roll_", "plate_roll", "rad", "plate normal turned about the neutral boom axis"),
 )
+# The cylinder booms of the paper model (its one closed form, spatial_aero.paper_cylinder):
+# booms[i].shape "plate" | "cylinder" is packed as 0 | 1 (config_unit "shape").
+CYLINDER_PARAMETERS = (
+    ("shape_", "shape", "1", "shape", "boom shape: 0 = \"plate\" (flat plate), 1 = \"cylinder\""),
+    ("d_", "diameter", "m", "m", "cylinder diameter"),
+)
 
 
 def parameter_table(n_booms: int, gas_surface: str = "paper") -> tuple[dict, ...]:
@@ -103,6 +109,10 @@ def parameter_table(n_booms: int, gas_surface: str = "paper") -> tuple[dict, ...
                 "config_unit": "deg" if unit == "rad" else unit,
                 "description": f"{d} (boom {i + 1})",
             })
+        if gas_surface == "paper":
+            rows.extend({"symbol": f"{stem}{i + 1}", "path": f"booms[{i}].{key}", "unit": unit,
+                         "config_unit": config_unit, "description": f"{d} (boom {i + 1})"}
+                        for stem, key, unit, config_unit, d in CYLINDER_PARAMETERS)
     for key, symbol, d in aero.MODEL_PARAMETERS[gas_surface]:
         rows.append({"symbol": symbol, "path": f"gas_surface.{key}", "unit": "1", "config_unit": "1",
                      "description": d})
@@ -114,7 +124,8 @@ class SpatialBoomModel:
     """The derived 3-D model: the graph and the named outputs, as ``derive.model.BoomModel``.
 
     Vectors of the diagnostics (``boom_force``, ``hub_force``, ``body_positions``) are in
-    reference axes; ``boom_coefficients`` rows are ``[C_D, C_L / cos α]``.
+    reference axes; ``boom_coefficients`` rows are ``[C_D, C_L / cos α]`` (a cylinder boom's:
+    ``[a, b]`` of ``spatial_aero.paper_cylinder``).
     """
 
     n_booms: int
@@ -129,8 +140,9 @@ class SpatialBoomModel:
     mass_matrix: list  # n x n, n = 3 + 2N
     forcing: list  # n
     residual: list  # n, E = f − M q̈
-    boom_flow_angle: list  # N: atan2(ŵ·n̂, ŵ·t̂), MODEL.md's α in the plane
-    boom_coefficients: list  # N x 2: [C_D, C_L / cos α]
+    # N: atan2(ŵ·n̂, ŵ·t̂), MODEL.md's α in the plane; a cylinder's: atan2(|ŵ_⊥|, ŵ·t̂)
+    boom_flow_angle: list
+    boom_coefficients: list  # N x 2: [C_D, C_L / cos α]; a cylinder's [a, b]
     boom_force: list  # N x 3, reference axes
     hub_force: list  # 3, reference axes
     body_positions: list  # (N + 1) x 3, relative to the hub centre, reference axes
@@ -290,7 +302,11 @@ def _hub_aero(g: Graph, P, stream):
 
 
 def _boom_aero(g: Graph, P, k, boom, velocity, stream, coefficients, gas):
-    """Wind at boom k's centre (hub centre held fixed), flow angle, coefficients and force."""
+    """Wind at boom k's centre (hub centre held fixed), flow angle, coefficients and force.
+
+    In the paper model the force is ``(1 − shape) F_plate + shape F_cylinder`` (``shape_k`` is
+    0 or 1, see ``_cylinder_aero``); the flow angle and the coefficients switch the same way.
+    """
     v_air = named(g, f"v_air_{k}", add(scale(P["V_o"], stream), scale(-1, velocity)))
     speed = g.define(f"V_{k}", sp.sqrt(dot(v_air, v_air)))
     w = named(g, f"w_{k}", scale(1 / speed, v_air))
@@ -298,13 +314,42 @@ def _boom_aero(g: Graph, P, k, boom, velocity, stream, coefficients, gas):
     cos_a = g.define(f"cos_alpha_{k}", dot(w, boom["t"]))
     sign = g.define(f"sigma_{k}", sgn(sin_a))
     flow = aero.PlateFlow(sin_a, cos_a, sign, speed, P["c"])
-    cd, k_lift = coefficients(flow, {"rebound": P[f"epsilon_{k}"], "specular_fraction": P[f"xi_{k}"]}, gas)
+    boom_gas = {"rebound": P[f"epsilon_{k}"], "specular_fraction": P[f"xi_{k}"]}
+    cd, k_lift = coefficients(flow, boom_gas, gas)
     cd = g.define(f"C_D_{k}", cd)
     k_lift = g.define(f"K_{k}", k_lift)
     qS = g.define(f"qS_{k}", P["rho"] * speed**2 * P[f"S_{k}"] / 2)
     lift_dir = add(boom["n"], scale(-sin_a, w))
-    force = named(g, f"F_{k}", scale(qS, add(scale(cd, w), scale(k_lift, lift_dir))))
-    return force, sp.atan2(sin_a, cos_a), [cd, k_lift]
+    alpha = sp.atan2(sin_a, cos_a)
+    if f"shape_{k}" not in P:
+        force = named(g, f"F_{k}", scale(qS, add(scale(cd, w), scale(k_lift, lift_dir))))
+        return force, alpha, [cd, k_lift]
+    plate = named(g, f"F_plate_{k}", scale(qS, add(scale(cd, w), scale(k_lift, lift_dir))))
+    cylinder, cross_angle, cylinder_coefficients = _cylinder_aero(g, P, k, boom, w, cos_a, speed, qS, boom_gas)
+    shape = P[f"shape_{k}"]
+    force = named(g, f"F_{k}", add(scale(1 - shape, plate), scale(shape, cylinder)))
+    coefficients_k = [(1 - shape) * plate_c + shape * cyl_c
+                      for plate_c, cyl_c in zip([cd, k_lift], cylinder_coefficients)]
+    return force, (1 - shape) * alpha + shape * cross_angle, coefficients_k
+
+
+def _cylinder_aero(g: Graph, P, k, boom, w, cos_a, speed, qS, boom_gas):
+    """Boom k as a cylinder of diameter ``d_k``: ``½ρV² d L [a ŵ + b ŵ_⊥]`` (spatial_aero.paper_cylinder).
+
+    Returns the force, the angle between the wind and the axis (``sin = |ŵ_⊥|``, the axial-flow
+    test of the runtime) and ``[a, b]``. ``|ŵ_⊥|`` is taken as ``sqrt(ŵ_⊥·ŵ_⊥ + 1 − shape)``:
+    exact for a cylinder, and at least 1 for a plate boom, whose unused cylinder force must
+    stay finite where ŵ ∥ t̂ (it is multiplied by 0, and NaN·0 = NaN).
+    """
+    w_perp = named(g, f"w_perp_{k}", add(w, scale(-cos_a, boom["t"])))
+    cross_flow = g.define(f"sigma_perp_{k}", sp.sqrt(dot(w_perp, w_perp) + 1 - P[f"shape_{k}"]))
+    a, b = spatial_aero.paper_cylinder(cross_flow, speed, P["c"], boom_gas)
+    a, b = g.define(f"a_cyl_{k}", a), g.define(f"b_cyl_{k}", b)
+    # ½ρV² d L through the plate's ½ρV² S (S > 0): sharing ρV² with the plate's expression
+    # would let CSE re-associate the plate's product, and a plate boom must keep its bits.
+    qdL = g.define(f"qdL_{k}", qS * P[f"d_{k}"] * P[f"L_{k}"] / P[f"S_{k}"])
+    force = named(g, f"F_cyl_{k}", scale(qdL, add(scale(a, w), scale(b, w_perp))))
+    return force, sp.atan2(cross_flow, cos_a), [a, b]
 
 
 def _coordinates(n_booms: int, body_rates: bool = False):
@@ -403,7 +448,8 @@ def _system_inertia(g: Graph, P, booms, m_tot, I_b):
 
 
 def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) -> SpatialBoomModel:
-    """Derive the 3-D model of SPATIAL.md §1–4 (plate booms) for ``n_booms`` booms.
+    """Derive the 3-D model of SPATIAL.md §1–4 for ``n_booms`` booms (plates; in the paper
+    model also cylinders, by the parameter ``shape_k``).
 
     Every parameter stays a symbol; only ``n_booms`` is structural. The reference frame is
     PASS.md §3's orbital frame: it turns at ``ω_o`` about ``−ŷ`` (so ``ω_f = −ω_o Rᵀŷ`` in

@@ -10,6 +10,10 @@ of ``derive/aero.py`` has a ``K`` without the ``1 / cos α`` singularity: the pa
 carries a factor ``cos α``, and the two-sided Maxwellian plates' shear lies along
 ``ŵ − sin α n̂``. A model here maps ``(flow, boom, gas)`` to ``(C_D, K)``; ``flow.cos_alpha``
 is never used.
+
+A boom may instead be a circular cylinder (``paper_cylinder``): the paper's one-face element
+law integrated in closed form over the windward half of its surface (SPATIAL_DERIVATION.md
+"Cylinder booms").
 """
 
 from __future__ import annotations
@@ -34,6 +38,36 @@ def paper_coefficients(flow: aero.PlateFlow, boom: dict, gas: dict):
     drag = 2 * flux * (xi * (1 - eps * cos_2a) + (1 - xi) * (1 + sp.Rational(2, 3) * eps * abs_sin))
     lift_over_cos = 2 * flux * eps * (2 * xi * s + (1 - xi) * sp.Rational(2, 3) * sign)
     return drag, lift_over_cos
+
+
+def _windward_half_integral(expr, phi):
+    """``∫ expr dφ`` over ``|φ| < π/2`` of a polynomial in ``cos φ`` (SymPy's Wallis integrals)."""
+    c = sp.Dummy("c")
+    poly = sp.Poly(sp.expand(expr).subs(sp.cos(phi), c), c)
+    return sum(coefficient * sp.integrate(sp.cos(phi) ** m, (phi, -sp.pi / 2, sp.pi / 2))
+               for (m,), coefficient in poly.terms())
+
+
+def paper_cylinder(cross_flow, speed, thermal_speed, boom: dict):
+    """A circular cylinder (STEM tube) in the paper model: ``(a, b)`` of
+    ``F = ½ ρ V² d L [a ŵ + b ŵ_⊥]``, ``ŵ_⊥ = ŵ − (ŵ·t̂) t̂``, ``cross_flow = |ŵ_⊥| = σ``.
+
+    The surface element at ``n̂(φ) = cos φ ê₁ + sin φ ê₂`` (``ê₁ = ŵ_⊥/σ``, ``ê₂ = t̂ × ê₁``,
+    area ``(d/2) L dφ``; ``n̂`` as the plate's: the direction the element is pushed, minus its
+    outward normal, so ``ŵ·n̂ > 0`` on the windward side) takes MODEL.md §3's one-face plate force with ``sin α_φ = σ cos φ``
+    on the windward half ``|φ| < π/2`` only (Newtonian shadowing of the lee side); the ``ê₂``
+    parts cancel by symmetry. So ``a = ½ ∫ (C_D − sin α_φ K) dφ`` and
+    ``b = (1/2σ) ∫ K cos φ dφ``, each a polynomial in σ (``b`` with a ``1/σ`` term: the
+    direction of the cross-flow force is undefined in axial flow, σ = 0).
+    """
+    phi = sp.Dummy("phi", real=True)
+    sigma = sp.Dummy("sigma", positive=True)
+    s = sigma * sp.cos(phi)
+    flow = aero.PlateFlow(s, None, sp.S.One, speed, thermal_speed)
+    drag, lift_over_cos = paper_coefficients(flow, boom, {})
+    a = _windward_half_integral(drag - s * lift_over_cos, phi) / 2
+    b = _windward_half_integral(lift_over_cos * sp.cos(phi), phi) / (2 * sigma)
+    return a.subs(sigma, cross_flow), b.subs(sigma, cross_flow)
 
 
 def two_sided_plate(face: Callable):

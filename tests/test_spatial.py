@@ -147,6 +147,9 @@ def random_parameters(rng, n_booms, symmetric=False):
             f"theta_o{k}": np.deg2rad(signed(10.0, 170.0)),
             f"beta_o{k}": 0.0 if symmetric else np.deg2rad(signed(5.0, 80.0)),
             f"plate_roll_{k}": 0.0 if symmetric else np.deg2rad(signed(5.0, 60.0)),
+            # plate booms (the paper model's cylinder: tests/test_spatial_cylinder.py) with a
+            # diameter they must ignore; no draw, so the random stream is the plates' own
+            f"shape_{k}": 0.0, f"d_{k}": 0.03,
         })
     return values
 

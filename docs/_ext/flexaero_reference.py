@@ -166,8 +166,13 @@ def _config_page() -> str:
             unit, meaning = units.get(f"{prefix}.{f.name}") or units.get(f"{prefix}.neutral_{f.name}", ("1", ""))
             if f.name in ("elevation", "plate_roll"):
                 unit = "deg"
-            shown = derived.get(f.name, "0")
-            lines.append(f"| `{prefix}.{f.name}` | {unit} | {_rule(f)} | `{shown}` | {meaning} |")
+            shown, rule = derived.get(f.name, "0"), _rule(f)
+            if f.name == "shape":  # a string, packed as its index in BOOM_SHAPES
+                unit, shown = "—", config.BOOM_SHAPES[0]
+                rule = "one of " + ", ".join(f"`{s}`" for s in config.BOOM_SHAPES) + " (cylinder: paper model only)"
+            elif f.name == "diameter":
+                rule += " (> 0 for a cylinder)"
+            lines.append(f"| `{prefix}.{f.name}` | {unit} | {rule} | `{shown}` | {meaning} |")
     lines.extend(["", "The hub inertia tensor (`inertia_xx`, `inertia` = I_yy, `inertia_zz` and the products, "
                   "tensor entries: `inertia_xy` = −∫xy dm) must be positive definite with principal moments "
                   "obeying the triangle inequality. The shipped example is "

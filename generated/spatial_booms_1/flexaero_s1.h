@@ -3,26 +3,26 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               471
-//   forcing                  1515
-//   jacobian_q               6859
-//   jacobian_qd              2422
+//   forcing                  1594
+//   jacobian_q               7304
+//   jacobian_qd              2831
 //   jacobian_u                  7
-//   boom_flow_angle           222
-//   boom_coefficients         246
-//   boom_force                283
+//   boom_flow_angle           242
+//   boom_coefficients         307
+//   boom_force                362
 //   hub_force                  95
 //   body_positions             79
-//   linearization            8658
-//   rhs                      1986
-//   rhs_quaternion           1772
+//   linearization            9408
+//   rhs                      2065
+//   rhs_quaternion           1851
 //   energy                    536
 //   angular_momentum          246
-//   total                   25397
+//   total                   27398
 #ifndef FLEXAERO_S1_H
 #define FLEXAERO_S1_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 5); x: (P, 10); u: (P, 3); p: (P, 40); out: (P, <shape>).
+// q, qd, qdd: (P, 5); x: (P, 10); u: (P, 3); p: (P, 42); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(q) of the attitude equations M q_ddot = f, q = (roll, pitch, yaw, theta_n, psi_n). out: (P, 5, 5)

@@ -3,26 +3,26 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix               890
-//   forcing                  2619
-//   jacobian_q              13102
-//   jacobian_qd              4700
+//   forcing                  2780
+//   jacobian_q              13994
+//   jacobian_qd              5520
 //   jacobian_u                  7
-//   boom_flow_angle           396
-//   boom_coefficients         443
-//   boom_force                516
+//   boom_flow_angle           436
+//   boom_coefficients         568
+//   boom_force                677
 //   hub_force                  95
 //   body_positions            133
-//   linearization           17178
-//   rhs                      3532
-//   rhs_quaternion           3148
+//   linearization           18680
+//   rhs                      3693
+//   rhs_quaternion           3309
 //   energy                    967
 //   angular_momentum          417
-//   total                   48143
+//   total                   52166
 #ifndef FLEXAERO_S2_H
 #define FLEXAERO_S2_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 7); x: (P, 14); u: (P, 3); p: (P, 57); out: (P, <shape>).
+// q, qd, qdd: (P, 7); x: (P, 14); u: (P, 3); p: (P, 61); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(q) of the attitude equations M q_ddot = f, q = (roll, pitch, yaw, theta_n, psi_n). out: (P, 7, 7)

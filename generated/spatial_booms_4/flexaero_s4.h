@@ -3,26 +3,26 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix              1833
-//   forcing                  4830
-//   jacobian_q              28008
-//   jacobian_qd              9994
+//   forcing                  5151
+//   jacobian_q              29790
+//   jacobian_qd             11632
 //   jacobian_u                  7
-//   boom_flow_angle           744
-//   boom_coefficients         837
-//   boom_force                982
+//   boom_flow_angle           824
+//   boom_coefficients        1086
+//   boom_force               1303
 //   hub_force                  95
 //   body_positions            241
-//   linearization           40013
-//   rhs                      6947
-//   rhs_quaternion           6223
+//   linearization           43015
+//   rhs                      7268
+//   rhs_quaternion           6544
 //   energy                   1983
 //   angular_momentum          751
-//   total                  103488
+//   total                  111523
 #ifndef FLEXAERO_S4_H
 #define FLEXAERO_S4_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 11); x: (P, 22); u: (P, 3); p: (P, 91); out: (P, <shape>).
+// q, qd, qdd: (P, 11); x: (P, 22); u: (P, 3); p: (P, 99); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(q) of the attitude equations M q_ddot = f, q = (roll, pitch, yaw, theta_n, psi_n). out: (P, 11, 11)

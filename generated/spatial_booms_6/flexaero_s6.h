@@ -3,26 +3,26 @@
 // Generator version: 0.1.0 (provenance: manifest.json)
 // Operation counts after CSE (sympy count_ops):
 //   mass_matrix              2916
-//   forcing                  7036
-//   jacobian_q              46090
-//   jacobian_qd             16264
+//   forcing                  7517
+//   jacobian_q              48762
+//   jacobian_qd             18720
 //   jacobian_u                  7
-//   boom_flow_angle          1092
-//   boom_coefficients        1231
-//   boom_force               1448
+//   boom_flow_angle          1212
+//   boom_coefficients        1604
+//   boom_force               1929
 //   hub_force                  95
 //   body_positions            349
-//   linearization           71909
-//   rhs                     10901
-//   rhs_quaternion           9837
+//   linearization           76411
+//   rhs                     11382
+//   rhs_quaternion          10318
 //   energy                   3180
 //   angular_momentum         1085
-//   total                  173440
+//   total                  185487
 #ifndef FLEXAERO_S6_H
 #define FLEXAERO_S6_H
 
 // Every function loops over P points; arrays are row-major and contiguous:
-// q, qd, qdd: (P, 15); x: (P, 30); u: (P, 3); p: (P, 125); out: (P, <shape>).
+// q, qd, qdd: (P, 15); x: (P, 30); u: (P, 3); p: (P, 137); out: (P, <shape>).
 // Fused kernels write each output array at its own point stride (doubles between points).
 
 // Mass matrix M(q) of the attitude equations M q_ddot = f, q = (roll, pitch, yaw, theta_n, psi_n). out: (P, 15, 15)

@@ -158,7 +158,12 @@ SPATIAL_BOOM_EXTRA = (
     _Field("out_of_plane_damping", rule="nonnegative"),
     _Field("elevation"),  # deg, out of the x-z plane toward +y
     _Field("plate_roll"),  # deg, plate normal turned about the neutral boom axis
+    _Field("shape", kind="text"),  # one of BOOM_SHAPES
+    _Field("diameter", rule="nonnegative"),  # m, of a cylinder boom
 )
+# booms[i].shape, packed as its index (manifest config_unit "shape"): a flat plate or a
+# circular cylinder (STEM tube), the latter in the paper gas-surface model only.
+BOOM_SHAPES = ("plate", "cylinder")
 SPATIAL_BODY_FIELDS = tuple(replace(f, size=3) if f.kind == "vector" else f for f in BODY_FIELDS) \
     + SPATIAL_BODY_EXTRA
 SPATIAL_BOOM_DEFAULT_FIELDS = tuple(replace(f, size=3) if f.kind == "vector" else f
@@ -178,6 +183,8 @@ _DERIVED_DEFAULTS = {
     ("booms", "out_of_plane_damping"): lambda t: t["damping"],
     ("booms", "elevation"): lambda t: 0.0,
     ("booms", "plate_roll"): lambda t: 0.0,
+    ("booms", "shape"): lambda t: "plate",
+    ("booms", "diameter"): lambda t: 0.0,
 }
 
 GAS_SURFACE_FIELDS: dict[str, tuple[_Field, ...]] = {
@@ -554,6 +561,28 @@ def _booms(raw: Mapping, kind: str = "planar") -> list[dict]:
     return out
 
 
+def _boom_shapes(booms: Sequence[Mapping], gas_surface: Mapping) -> None:
+    """``booms[i].shape`` is one of BOOM_SHAPES; a cylinder has a diameter > 0 and exists in the
+    paper gas-surface model only (the others' cylinder integrals need modified Bessel functions,
+    which C99 lacks)."""
+    for i, boom in enumerate(booms):
+        shape = boom.get("shape", "plate")
+        if shape not in BOOM_SHAPES:
+            _fail(f"booms[{i}].shape", i, f"must be one of {', '.join(repr(s) for s in BOOM_SHAPES)}", shape)
+        if shape != "cylinder":
+            continue
+        if gas_surface["model"] != "paper":
+            raise ConfigError(
+                f"{_label(f'booms[{i}].shape', i)}: a cylinder boom exists in the paper gas-surface "
+                f"model only, got gas_surface.model = {gas_surface['model']!r} (its free-molecular "
+                "cylinder needs modified Bessel functions, which the generated C cannot call); use "
+                "shape = \"plate\" or the paper model", f"booms[{i}].shape")
+        diameter = np.asarray(boom.get("diameter", 0.0))
+        if not np.all(diameter > 0):
+            _fail(f"booms[{i}].diameter", i, "must be > 0 for a cylinder boom (shape = \"cylinder\")",
+                  boom.get("diameter", 0.0))
+
+
 def _gas_surface(raw: Mapping) -> dict:
     table = _table(raw, "gas_surface", required=False)
     if table is None:
@@ -668,6 +697,7 @@ def _normalize(raw: Any) -> dict:
     _batch_shape(atmosphere, body, booms, gas_surface, orbit, flight)
     if kind == "spatial":
         _inertia_tensor(body)
+        _boom_shapes(booms, gas_surface)
     proxy = types.MappingProxyType
     return {
         "model": proxy(model),
@@ -792,8 +822,10 @@ class Config:
     model : Mapping, optional
         ``kind``: ``"planar"`` (default, MODEL.md) or ``"spatial"`` (SPATIAL.md: vectors are
         ``[x, y, z]``, and the keys ``body.inertia_xy|inertia_xz|inertia_yz|cy_beta`` and
-        ``booms[i].axial_inertia|out_of_plane_stiffness|out_of_plane_damping|elevation|plate_roll``
-        exist, each optional: :meth:`value` gives its default when absent).
+        ``booms[i].axial_inertia|out_of_plane_stiffness|out_of_plane_damping|elevation|plate_roll|shape|diameter``
+        exist, each optional: :meth:`value` gives its default when absent; ``shape`` is
+        ``"plate"`` (default) or ``"cylinder"``, the latter with ``diameter`` > 0 m and the
+        paper gas-surface model only).
 
     Attributes
     ----------
@@ -1020,13 +1052,15 @@ class Config:
                     f"{_typed(entry)}", None)
             path = entry["path"]
             value = self.value(path)
-            if isinstance(value, (tuple, str)):
+            if entry.get("config_unit") == "shape" and isinstance(value, str):
+                value = float(BOOM_SHAPES.index(value))  # validated: one of BOOM_SHAPES
+            elif isinstance(value, (tuple, str)):
                 raise ConfigError(
                     f"{path}: not a single numeric value (give a vector entry such as "
                     f"'{path}[0]')", path)
             unit = entry.get("unit")
             config_unit = entry.get("config_unit", unit)
-            if config_unit != unit:
+            if config_unit != unit and config_unit != "shape":
                 if config_unit == "deg" and unit == "rad":
                     value = np.deg2rad(value)
                 else:

@@ -276,6 +276,9 @@ def _reciprocal_condition(A: np.ndarray) -> np.ndarray:
 def edge_on_booms(model, q, qd, p, tolerance: float = EDGE_ON_TOLERANCE) -> np.ndarray:
     """Mask (..., N) of the booms edge-on to the flow (``|sin α| < tolerance``) while ρ > 0.
 
+    A spatial cylinder boom's flow angle is the wind's angle to its axis, so for it the test
+    is axial flow (``|ŵ_⊥| < tolerance``), and a plate boom's is the plate's edge-on test.
+
     All false for gas-surface models that are smooth at α = 0 (the exact two-sided plates);
     true only where the paper's ``|sin α|`` kink makes the loads non-differentiable. The one
     edge-on test of the package (linearization, sweeps, trim diagnostics).
@@ -309,6 +312,15 @@ def edge_on_booms(model, q, qd, p, tolerance: float = EDGE_ON_TOLERANCE) -> np.n
     return (np.abs(np.sin(alpha)) < tolerance) & (density[..., None] > 0)
 
 
+def _is_cylinder(model, p, edge_on: np.ndarray, index: tuple) -> bool:
+    """Whether the boom at ``index`` (batch indices..., boom) of the mask ``edge_on`` is a cylinder."""
+    name = f"shape_{index[-1] + 1}"
+    if name not in model.parameter_names:  # planar models, spatial models without cylinders
+        return False
+    shape = np.broadcast_to(np.asarray(p)[..., model.parameter_names.index(name)], edge_on.shape[:-1])
+    return bool(shape[index[:-1]] == 1)
+
+
 def check_not_edge_on(model, q, qd, p) -> None:
     """Raise :class:`EdgeOnError` naming the boom if one is edge-on while ρ > 0 (see :func:`edge_on_booms`).
 
@@ -328,6 +340,14 @@ def check_not_edge_on(model, q, qd, p) -> None:
         index = tuple(np.argwhere(edge_on)[0])
         boom = int(index[-1])
         alpha = model.boom_flow_angle(q, qd, p)[index]
+        if _is_cylinder(model, p, edge_on, index):
+            # A cylinder boom's flow angle is the wind's angle to its axis: sin = |w_perp|.
+            raise EdgeOnError(
+                f"booms[{boom}].shape (boom {boom + 1}): the cylinder boom is in axial flow (the wind "
+                f"along its axis, angle {np.degrees(alpha):.6g} deg); the direction of its cross-flow "
+                "force is undefined there (w_perp / |w_perp|) and it cannot be linearized. Turn the "
+                "boom off the wind (its neutral_angle or elevation), or set atmosphere.density = 0 "
+                "for free space.")
         if model.kind == "spatial":
             # In 3-D the plate's normal n depends on the azimuth, the elevation and the plate roll.
             raise EdgeOnError(
