@@ -357,6 +357,10 @@ class LambdifiedModel:
     of ``name``; ``shapes[name]`` is the output shape.
     """
 
+    # What linear.assemble asks of a model besides its kernels: a planar one, one wheel.
+    kind = "planar"
+    input_names = ("u",)
+
     def __init__(self, functions: dict, shapes: dict, n_q: int, state_names):
         self.functions = functions
         self.shapes = shapes
