@@ -460,3 +460,33 @@ def test_symmetric_spatial_pass_flies_like_the_planar_pass():
     np.testing.assert_allclose(spatial.euler_321[:, 1], planar.theta[:, 0], rtol=0, atol=1e-8 * scale)
     np.testing.assert_allclose(spatial.theta, planar.theta[:, 1:], rtol=0, atol=1e-8 * scale)
     assert np.max(np.abs(spatial.euler_321[:, [0, 2]])) < 1e-12 and np.max(np.abs(spatial.psi)) < 1e-12
+
+
+# --------------------------------------------------------------------------- the pass and controllers
+
+
+def test_frozen_pass_analysis_of_the_symmetric_spatial_craft_matches_the_planar_one():
+    """fx.flight_pass on the spatial twin of the shipped pass: the longitudinal block of every
+    frozen trim model is the planar model's (the planar pass is the independent route), so the
+    trims agree and the planar eigenvalues are among the spatial ones at every time."""
+    t = np.linspace(-600.0, 600.0, 13)
+    planar = fx.flight_pass(fx.load_config("paper_2boom_pass"), times=t)
+    spatial = fx.flight_pass(spatial_of("paper_2boom_pass"), times=t)
+    assert spatial.sizes["t"] == planar.sizes["t"]
+    lon = [1, 3, 4]  # pitch, theta_1, theta_2 among roll, pitch, yaw, theta_1, theta_2, psi_1, psi_2
+    trimmed = np.isfinite(planar["trim"].values).all(axis=1)
+    assert trimmed.sum() >= 9
+    np.testing.assert_allclose(spatial["trim"].values[trimmed][:, lon], planar["trim"].values[trimmed],
+                               rtol=0, atol=1e-10)
+    for k in np.flatnonzero(trimmed):
+        eig_s = spatial["eigenvalues"].values[k]
+        for lam in planar["eigenvalues"].values[k]:
+            assert np.min(np.abs(eig_s - lam)) <= 1e-9 * max(1.0, abs(lam)), (t[k], lam)
+
+
+def test_controllers_refuse_the_spatial_model_naming_the_kind():
+    with pytest.raises(fx.ConfigError, match="model.kind: a controller design takes a planar"):
+        fx.design_controller("six_boom_example", "lqr")
+    with pytest.raises(fx.ConfigError, match="model.kind: a closed-loop pass simulation"):
+        fx.simulate_pass(spatial_of("paper_2boom_pass"), fx.design_controller(
+            fx.load_config("paper_2boom_pass").at_time(0.0, frozen=True), "pd"))

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .controllers import ControllerError, dynamic_pressure, load_controller, saturate
+from .controllers import ControllerError, dynamic_pressure, load_controller, require_planar, saturate
 from .errors import EdgeOnError, InvalidInputError, TrimError
 from .models import model_for
 from .simulate import _check_x0, _PassCondition
@@ -267,7 +267,8 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     from .config import load_config
     from .errors import ConfigError
 
-    cfg = load_config(cfg).require_single("a closed-loop pass simulation")
+    cfg = require_planar(load_config(cfg).require_single("a closed-loop pass simulation"),
+                         "a closed-loop pass simulation")
     if cfg.orbit is None:
         raise ConfigError("orbit: simulate_pass needs a configuration with an [orbit] section", "orbit")
     controller = load_controller(controller)

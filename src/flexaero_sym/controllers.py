@@ -108,6 +108,7 @@ __all__ = [
     "design_schedule",
     "dynamic_pressure",
     "load_controller",
+    "require_planar",
     "saturate",
 ]
 
@@ -770,7 +771,28 @@ def _toml_dumps(data: Mapping) -> str:
 
 
 def _as_config(cfg) -> Config:
-    return load_config(cfg).require_single("a controller design")
+    return require_planar(load_config(cfg).require_single("a controller design"), "a controller design")
+
+
+def require_planar(cfg: Config, what: str) -> Config:
+    """``cfg`` unless it is a spatial configuration, for which the controllers (one wheel
+    torque, CONTROL.md) are not designed yet: a ConfigError naming ``model.kind``.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> require_planar(fx.load_config("six_boom_example"), "a controller design")
+    Traceback (most recent call last):
+    ...
+    flexaero_sym.errors.ConfigError: model.kind: a controller design takes a planar configuration (one wheel, CONTROL.md); the spatial model's three wheels are analysed by linearize, sweep (per-wheel controllability with inputs=) and simulate, but no controller is designed for them yet
+    """
+    if cfg.kind == "spatial":
+        from .errors import ConfigError
+
+        raise ConfigError(f"model.kind: {what} takes a planar configuration (one wheel, CONTROL.md); the spatial "
+                          "model's three wheels are analysed by linearize, sweep (per-wheel controllability with "
+                          "inputs=) and simulate, but no controller is designed for them yet", "model.kind")
+    return cfg
 
 
 def _design_point(cfg: Config, lin, point, backend, values=None) -> dict:

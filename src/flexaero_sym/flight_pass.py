@@ -183,14 +183,14 @@ def _frozen_models(model, cfg, frozen, t):
     hidden.
     """
     from .errors import EdgeOnError, TrimError
-    from .linear import LinearModel
+    from .linear import LinearModel, held_angles
 
     try:
         return model.linearize(frozen, point="trim"), np.ones(t.shape, dtype=bool)
     except (TrimError, EdgeOnError):
         pass
-    n = 2 * model.n_q
-    A, B, x_op = np.full(t.shape + (n, n), np.nan), np.full(t.shape + (n, 1), np.nan), np.full(t.shape + (n,), np.nan)
+    n, m = 2 * model.n_q, len(model.input_names)
+    A, B, x_op = np.full(t.shape + (n, n), np.nan), np.full(t.shape + (n, m), np.nan), np.full(t.shape + (n,), np.nan)
     trimmed = np.zeros(t.shape, dtype=bool)
     pending = [np.arange(t.size)]
     while pending:
@@ -202,7 +202,8 @@ def _frozen_models(model, cfg, frozen, t):
                 pending += [index[: index.size // 2], index[index.size // 2:]]
             continue
         A[index], B[index], x_op[index], trimmed[index] = lin.A, lin.B, lin.x_op, True
-    return LinearModel(A, B, np.zeros(t.shape + (n,)), x_op, model.state_names), trimmed
+    return LinearModel(A, B, np.zeros(t.shape + (n,)), x_op, model.state_names, input_names=model.input_names,
+                       held=held_angles(model)), trimmed
 
 
 def _add_controllability(ds, lin, trimmed, horizon):
