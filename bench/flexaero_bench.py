@@ -1231,7 +1231,7 @@ def format_report(report) -> str:
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],
-                  [[k, _fmt(v["measured"], "{:.0f}" if "mb" in k else "{:.1e}" if "rad" in k else "{:.3f}"), v["target"],
+                  [[k, _fmt(v["measured"], "{:.0f}" if k.endswith("_mb") else "{:.1e}" if k.endswith("_rad") else "{:.3f}"), v["target"],
                     "PASS" if v["pass"] else "FAIL"] for k, v in report["targets"].items()])
     out.append(f"\nwall time of the benchmark: {report.get('wall_s', 0):.0f} s")
     return "\n".join(out)
