@@ -108,7 +108,6 @@ __all__ = [
     "design_schedule",
     "dynamic_pressure",
     "load_controller",
-    "require_planar",
     "saturate",
 ]
 
@@ -777,6 +776,18 @@ def _as_config(cfg) -> Config:
 def require_planar(cfg: Config, what: str) -> Config:
     """``cfg`` unless it is a spatial configuration, for which the controllers (one wheel
     torque, CONTROL.md) are not designed yet: a ConfigError naming ``model.kind``.
+
+    Parameters
+    ----------
+    cfg : Config
+        A loaded configuration.
+    what : str
+        The analysis asking, for the message (``"a controller design"``).
+
+    Returns
+    -------
+    Config
+        ``cfg`` itself.
 
     Examples
     --------
