@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.integrate
 import scipy.linalg
+from scipy.spatial.transform import Rotation
 
 from .errors import InvalidInputError, SimulationError
 from .validation import positive_number
@@ -50,21 +51,6 @@ __all__ = ["SpatialSimulationResult", "chart_route", "chart_to_quaternion_state"
 
 #: The kernels of the quaternion form; without them :func:`chart_route` gives the same values.
 QUATERNION_KERNELS = ("rhs_quaternion", "energy", "angular_momentum")
-
-
-def _rx(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _ry(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def rotation_321(roll, pitch, yaw) -> np.ndarray:
@@ -84,36 +70,22 @@ def rotation_321(roll, pitch, yaw) -> np.ndarray:
     >>> (R @ [1.0, 0.0, 0.0]).round(12).tolist()
     [0.0, 0.0, 1.0]
     """
-    return _rz(yaw) @ _ry(-pitch) @ _rx(roll)
+    return _chart_rotation(roll, pitch, yaw).as_matrix()
 
 
-def _quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z, w >= 0) of a rotation matrix (Shepperd's method)."""
-    trace = np.trace(R)
-    k = int(np.argmax([trace, R[0, 0], R[1, 1], R[2, 2]]))
-    if k == 0:
-        w = 0.5 * np.sqrt(1.0 + trace)
-        q = np.array([w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)])
-    else:
-        i, j, m = {1: (0, 1, 2), 2: (1, 2, 0), 3: (2, 0, 1)}[k]
-        s = 0.5 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
-        q = np.empty(4)
-        q[1 + i] = s
-        q[1 + j] = (R[j, i] + R[i, j]) / (4 * s)
-        q[1 + m] = (R[m, i] + R[i, m]) / (4 * s)
-        q[0] = (R[m, j] - R[j, m]) / (4 * s)
-    return q if q[0] >= 0 else -q
+def _chart_rotation(roll, pitch, yaw) -> Rotation:
+    # Intrinsic z, y', x'' (SciPy's upper-case axes): R = Rz(yaw) Ry(−pitch) Rx(roll).
+    return Rotation.from_euler("ZYX", [yaw, -pitch, roll])
 
 
-def _matrix_from_quaternion(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of quaternions (..., 4), normalized first."""
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
+def _quaternion(rotation: Rotation) -> np.ndarray:
+    """(w, x, y, z) with w >= 0 of a rotation."""
+    return rotation.as_quat(canonical=True, scalar_first=True)
+
+
+def _from_quaternion(quaternion) -> Rotation:
+    """Rotations of (..., 4) quaternions (w, x, y, z), normalized by SciPy."""
+    return Rotation.from_quat(np.asarray(quaternion, dtype=float).reshape(-1, 4), scalar_first=True)
 
 
 def euler_321(quaternion) -> np.ndarray:
@@ -137,21 +109,18 @@ def euler_321(quaternion) -> np.ndarray:
     >>> euler_321(q).round(12).tolist()
     [0.1, -0.2, 0.3]
     """
-    R = _matrix_from_quaternion(np.asarray(quaternion, dtype=float))
-    # R = Rz(ψ) Ry(−θ) Rx(φ): R[2, 0] = sin θ, R[2, 1] = cos θ sin φ, R[1, 0] = cos θ sin ψ
-    pitch = np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
-    roll = np.arctan2(R[..., 2, 1], R[..., 2, 2])
-    yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
-    return np.stack([roll, pitch, yaw], axis=-1)
+    quaternion = np.asarray(quaternion, dtype=float)
+    yaw, minus_pitch, roll = _from_quaternion(quaternion).as_euler("ZYX").T
+    return np.stack([roll, -minus_pitch, yaw], axis=-1).reshape(quaternion.shape[:-1] + (3,))
 
 
 def _body_rates(angles, rates) -> np.ndarray:
     """``ω_b`` (hub axes) of the 3-2-1 chart rates: ``Rᵀ Ṙ = [ω_b]×`` for ``R = Rz Ry(−θ) Rx``."""
     roll, pitch, _ = angles
     roll_dot, pitch_dot, yaw_dot = rates
-    inner = _rx(roll).T
-    return (inner @ _ry(-pitch).T @ np.array([0.0, 0.0, yaw_dot])
-            + inner @ np.array([0.0, -pitch_dot, 0.0]) + np.array([roll_dot, 0.0, 0.0]))
+    c, s, cp = np.cos(roll), np.sin(roll), np.cos(pitch)
+    return np.array([roll_dot + np.sin(pitch) * yaw_dot, -c * pitch_dot + s * cp * yaw_dot,
+                     s * pitch_dot + c * cp * yaw_dot])
 
 
 def _quaternion_product_rate(q, omega):
@@ -208,9 +177,10 @@ def chart_route(model, xq, u, p):
         raise InvalidInputError(f"chart_route: the flight condition ({', '.join(flown)} not 0) breaks the symmetry "
                                 "about the free stream it relies on; use a model with the quaternion kernels")
     quaternion = xq[:4] / np.linalg.norm(xq[:4])
-    R = _matrix_from_quaternion(quaternion)
+    attitude = _from_quaternion(quaternion)[0]
+    R = attitude.as_matrix()
     alpha = np.arctan2(-R[2, 0], R[1, 0])  # turns the body x axis into the chart's x-y plane
-    roll, _, yaw = euler_321(_quaternion_from_matrix(_rx(alpha) @ R))
+    roll, _, yaw = euler_321(_quaternion(Rotation.from_euler("x", alpha) * attitude))
     omega = xq[n + 1:n + 4]
     c, s = np.cos(roll), np.sin(roll)
     W = np.array([[1.0, 0.0, 0.0], [0.0, -c, s], [0.0, s, c]])  # ω_b = W q̇_hub at pitch 0
@@ -255,7 +225,7 @@ def chart_to_quaternion_state(x, n_booms: int) -> np.ndarray:
     """
     x = np.asarray(x, dtype=float)
     n = 3 + 2 * n_booms
-    quaternion = _quaternion_from_matrix(rotation_321(*x[:3]))
+    quaternion = _quaternion(_chart_rotation(*x[:3]))
     return np.concatenate([quaternion, x[3:n], _body_rates(x[:3], x[n:n + 3]), x[n + 3:]])
 
 
