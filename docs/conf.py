@@ -6,6 +6,7 @@ drift from it. ``flexaero_sym`` is imported as installed; the generator (``deriv
 the gallery scripts are read from this checkout.
 """
 
+import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -65,4 +66,12 @@ html_theme_options = {
     "show_toc_level": 2,
     "footer_start": ["copyright"],
 }
-html_static_path = []
+# Equations render without a network: the site carries MathJax 3 (the files that the
+# sphinx-mathjax-offline package ships) in _static/mathjax and loads it from there, never from
+# a CDN. The SVG output draws its glyphs itself, so no web font has to load from file://.
+_mathjax_package = importlib.util.find_spec("sphinx-mathjax-offline")
+if _mathjax_package is None:
+    raise RuntimeError("the documentation needs MathJax from the package sphinx-mathjax-offline: "
+                       "pip install '.[docs]'")
+html_static_path = [str(Path(_mathjax_package.origin).parent / "static")]
+mathjax_path = "mathjax/tex-svg.js"
