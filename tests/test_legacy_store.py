@@ -1,0 +1,75 @@
+"""Sweep stores written before the subpackage layout still resume and load.
+
+``tests/data/legacy_store`` was written by the package as it was before the move
+(``write_stores.py`` there, version in ``sweep.json``): a store stopped after its first of
+three chunks, the same sweep finished, and its NetCDF file.  The current code must accept the
+stopped store as the same sweep, evaluate only the two missing chunks, and give the grid the
+finished store holds; the finished store and the NetCDF file must load as that grid too.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import flexaero_sym as fx
+
+pytest.importorskip("zarr")
+
+DATA = Path(__file__).parent / "data" / "legacy_store"
+SWEEP = json.loads((DATA / "sweep.json").read_text())
+# where and by which version it was written: not part of the result
+VOLATILE = {"config_source", "flexaero_version"}
+
+
+def assert_same_grid(ds, expected):
+    assert set(ds.data_vars) == set(expected.data_vars)
+    for name in expected.coords:
+        np.testing.assert_array_equal(ds[name].values, expected[name].values)
+    for name, var in expected.data_vars.items():
+        assert ds[name].dims == var.dims, name
+        np.testing.assert_allclose(ds[name].values, var.values, rtol=1e-12, atol=0, err_msg=name)
+        assert ds[name].attrs == var.attrs, name
+    strip = lambda attrs: {k: v for k, v in attrs.items() if k not in VOLATILE}
+    assert strip(ds.attrs) == strip(expected.attrs)
+
+
+@pytest.fixture(scope="module")
+def finished():
+    return fx.load_dataset(DATA / "complete.zarr")
+
+
+def test_finished_store_and_netcdf_load_as_the_same_grid(finished):
+    assert finished.sizes["atmosphere.density"] == 2 and finished.sizes["boom_defaults.length"] == 3
+    assert finished.attrs["n_edge_on"] == 0
+    assert np.iscomplexobj(finished["eigenvalues"].values)  # complex parts joined back
+    assert_same_grid(fx.load_dataset(DATA / "complete.nc"), finished)
+
+
+def test_stopped_store_resumes_only_its_missing_chunks(finished, tmp_path):
+    out = tmp_path / "partial.zarr"
+    shutil.copytree(DATA / "partial.zarr", out)
+    ran = []
+    ds = fx.sweep(SWEEP["config"], SWEEP["grid"], out=out, callback=lambda i, done, n: ran.append(i),
+                  **SWEEP["args"])
+    assert sorted(ran) == [1, 2]  # chunk 0 was recorded by the earlier code
+    assert_same_grid(ds, finished)
+    assert_same_grid(fx.load_dataset(out), finished)
+    # plain xarray sees the same labelled grid in both stores (complex parts split)
+    xr.testing.assert_allclose(xr.open_zarr(out).load().drop_attrs(),
+                               xr.open_zarr(DATA / "complete.zarr").load().drop_attrs())
+
+
+def test_finished_store_resumes_with_nothing_to_do(finished, tmp_path):
+    out = tmp_path / "complete.zarr"
+    shutil.copytree(DATA / "complete.zarr", out)
+    ran = []
+    ds = fx.sweep(SWEEP["config"], SWEEP["grid"], out=out, callback=lambda i, done, n: ran.append(i),
+                  **SWEEP["args"])
+    assert ran == []
+    assert_same_grid(ds, finished)
