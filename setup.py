@@ -23,8 +23,10 @@ def subpackages(package: str, folder: str) -> list[str]:
 
 
 mapped = [name for package, folder in MAPPED.items() for name in subpackages(package, folder)]
+# The runtime's layers (flexaero_sym.config, .model, .sweeps, ...) and the shipped configurations.
+runtime = [*subpackages("flexaero_sym", "src/flexaero_sym"), "flexaero_sym.config.shipped"]
 setup(
-    packages=["flexaero_sym", "flexaero_sym.configs", *mapped],
+    packages=[*runtime, *mapped],
     package_dir={"": "src", **MAPPED},
-    package_data={"flexaero_sym.configs": ["*.toml"], **{name: DATA for name in mapped}},
+    package_data={"flexaero_sym.config.shipped": ["*.toml"], **{name: DATA for name in mapped}},
 )

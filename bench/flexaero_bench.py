@@ -10,7 +10,7 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     emitted kernels (the render report) for N = 1..12, each N in a fresh Python process so no
     SymPy cache is shared.
 ``assembly``
-    Points per second of :func:`flexaero_sym.linear.assemble` (A, B, F0) for N = 2, 4, 8
+    Points per second of :func:`flexaero_sym.model.linear.assemble` (A, B, F0) for N = 2, 4, 8
     with the NumPy and the C backend, against a ``sympy.lambdify`` baseline (NumPy
     module, ``cse=False``) of the same expressions fully expanded (no named
     intermediates, no CSE), with its build time and op count. A baseline whose build
@@ -163,7 +163,7 @@ def bench_config(n_booms: int):
     Neutral angles spread over 35..145 deg with alternating signs (never near the
     edge-on 0 / 180 deg).
     """
-    from flexaero_sym.config import default_config, load_config
+    from flexaero_sym.config.configuration import default_config, load_config
 
     raw = default_config().to_dict()
     template = dict(raw["booms"][0])
@@ -197,7 +197,7 @@ def _best(fn, repeats: int) -> tuple[float, list[float]]:
 
 
 def _max_real(model, q, p):
-    from flexaero_sym.linear import assemble
+    from flexaero_sym.model.linear import assemble
 
     lin = assemble(model, q, p)
     return np.linalg.eigvals(lin.A).real.max(axis=-1)
@@ -282,7 +282,7 @@ _CONTRACT_FUNCTIONS = ("mass_matrix", "forcing", "jacobian_q", "jacobian_qd", "j
 def _child_derive(n: str) -> dict:
     n_booms = int(n)
     start = time.perf_counter()
-    from flexaero_sym.generation import generator
+    from flexaero_sym.model.generation import generator
 
     emit = generator()
     import_s = time.perf_counter() - start
@@ -314,7 +314,7 @@ def bench_derive(booms) -> list[dict]:
 
 
 def _child_spatial(n: str, out_dir: str) -> dict:
-    from flexaero_sym.generation import generator
+    from flexaero_sym.model.generation import generator
 
     emit = generator()
     start = time.perf_counter()
@@ -330,7 +330,7 @@ def bench_spatial(n_booms: int) -> dict:
     """Derive + emit of the spatial model in a fresh process, then its C library's compile time."""
     import tempfile
 
-    from flexaero_sym.models import C_FLAGS, _compiler
+    from flexaero_sym.model.models import C_FLAGS, _compiler
 
     with tempfile.TemporaryDirectory(prefix="flexaero-spatial-") as out_dir:
         result, wall, peak = _child(_CHILD, ["spatial", str(n_booms), out_dir])
@@ -435,9 +435,9 @@ def _child_baseline(n: str, points: str, seed: str, count: str, budget: str, pri
 
     import sympy as sp
 
-    from flexaero_sym import linear
-    from flexaero_sym.generation import generator
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model import linear
+    from flexaero_sym.model.generation import generator
+    from flexaero_sym.model.models import load_model
 
     n_booms, points, seed, budget = int(n), int(points), int(seed), float(budget)
     prior = json.loads(prior)
@@ -589,8 +589,8 @@ def bench_baseline(booms, points: int, budget: float, count_ops: bool = True, se
 
 def _ensure_model(n_booms: int) -> str:
     """Find the model for ``n_booms`` or generate it into the user cache; returns where."""
-    from flexaero_sym.generation import generate
-    from flexaero_sym.models import ModelNotFoundError, find_model_dir
+    from flexaero_sym.model.generation import generate
+    from flexaero_sym.model.models import ModelNotFoundError, find_model_dir
 
     try:
         return str(find_model_dir(n_booms, generate=False))
@@ -601,8 +601,8 @@ def _ensure_model(n_booms: int) -> str:
 
 
 def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
-    from flexaero_sym.linear import assemble
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model.linear import assemble
+    from flexaero_sym.model.models import load_model
 
     rows = []
     for n in booms:
@@ -631,7 +631,7 @@ def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
 def _profile_assembly(model, q, p, top: int = 6) -> list[dict]:
     """cProfile of ``assemble``: the functions with the most own time (ufuncs such as
     matmul count toward the Python function that calls them)."""
-    from flexaero_sym.linear import assemble
+    from flexaero_sym.model.linear import assemble
 
     profiler = cProfile.Profile()
     profiler.enable()
@@ -647,8 +647,8 @@ def _profile_assembly(model, q, p, top: int = 6) -> list[dict]:
 
 
 def bench_stability(booms, points: int, repeats: int) -> list[dict]:
-    from flexaero_sym.linear import assemble
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model.linear import assemble
+    from flexaero_sym.model.models import load_model
 
     rows = []
     for n in booms:
@@ -687,7 +687,7 @@ _WORKER: dict = {}
 def _worker_init(booms, points, seed):
     from threadpoolctl import threadpool_limits
 
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model.models import load_model
 
     _WORKER["blas"] = threadpool_limits(limits=1)  # kept for the life of the worker
     for n in booms:
@@ -831,7 +831,7 @@ def bench_memory(grid_shape) -> dict:
 
 def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
     import flexaero_sym as fx
-    from flexaero_sym.executors import local_threads
+    from flexaero_sym.sweeps.executors import local_threads
 
     area = np.geomspace(0.1, 300.0, points)
     rows = []
@@ -958,7 +958,7 @@ def bench_control(draws: int, n_times: int) -> dict:
 
 def _child_cold() -> dict:
     import flexaero_sym as fx
-    from flexaero_sym.sensitivity import eigenvalue_sensitivities
+    from flexaero_sym.analysis.sensitivity import eigenvalue_sensitivities
 
     start = time.perf_counter()
     eigenvalue_sensitivities(fx.load_config("paper_4boom"))
@@ -969,7 +969,7 @@ def bench_cold_compile() -> dict:
     import shutil
     import tempfile
 
-    from flexaero_sym.models import C_FLAGS, COLD_C_FLAGS, _compiler, find_model_dir
+    from flexaero_sym.model.models import C_FLAGS, COLD_C_FLAGS, _compiler, find_model_dir
 
     source = find_model_dir(4) / "flexaero_b4_dp.c"
     out = {}

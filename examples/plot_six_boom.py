@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import flexaero_sym as fx
-from flexaero_sym.modes import format_mode_table, mode_table
+from flexaero_sym.analysis.modes import format_mode_table, mode_table
 from flexaero_sym.plots import mode_shares, stability_map
 
 # Small grids when the test suite runs the gallery.

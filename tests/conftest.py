@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from flexaero_sym.generation import NO_GENERATE_VARIABLE
-from flexaero_sym.models import shipped_models_dir
+from flexaero_sym.model.generation import NO_GENERATE_VARIABLE
+from flexaero_sym.model.models import shipped_models_dir
 
 # A test that asks for a model nobody shipped must not derive one behind its back (minutes for
 # a large N); the tests of generating on first use turn this off for themselves.

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import flexaero_sym as fx
-from flexaero_sym.atmosphere import TableAtmosphere, evaluate
-from flexaero_sym.orbit import Orbit
+from flexaero_sym.environment.atmosphere import TableAtmosphere, evaluate
+from flexaero_sym.environment.orbit import Orbit
 
 R = 8.314462618  # J/(mol K), CODATA 2018
 
@@ -171,7 +171,7 @@ def test_pass_configuration_defaults_and_round_trip():
 def test_docstring_examples():
     import doctest
 
-    from flexaero_sym import atmosphere as module
+    from flexaero_sym.environment import atmosphere as module
 
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0

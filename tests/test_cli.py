@@ -13,7 +13,7 @@ from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, wr
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym import models as models_module
+from flexaero_sym.model import models as models_module
 
 REPORT_KEYS = {"n_booms", "state_names", "A", "B", "F0", "eigenvalues", "max_real_eigenvalue",
                "static_deflection_deg"}

@@ -14,7 +14,7 @@ import scipy.linalg
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym.closed_loop_pass import _expm_held
+from flexaero_sym.flight.closed_loop import _expm_held
 
 try:  # python-control is an optional extra: only the comparisons with it need it
     import control

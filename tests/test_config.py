@@ -1,4 +1,4 @@
-"""Tests for flexaero_sym.config: schema, validation, loading, packing."""
+"""Tests for flexaero_sym.config.configuration: schema, validation, loading, packing."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexaero_sym import config as config_module
-from flexaero_sym.config import (
+from flexaero_sym.config import configuration as config_module
+from flexaero_sym.config.configuration import (
     Config,
     ConfigError,
     ConfigFileNotFoundError,

@@ -7,7 +7,7 @@ import copy
 import numpy as np
 import pytest
 
-from flexaero_sym.config import ConfigError, default_config, load_config
+from flexaero_sym.config.configuration import ConfigError, default_config, load_config
 
 SPATIAL = {
     "model": {"kind": "spatial"},

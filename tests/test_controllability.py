@@ -1,4 +1,4 @@
-"""Tests for flexaero_sym.controllability; every check goes through an independent route."""
+"""Tests for flexaero_sym.analysis.controllability; every check goes through an independent route."""
 
 from __future__ import annotations
 

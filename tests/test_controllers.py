@@ -18,9 +18,9 @@ from scipy.optimize import linear_sum_assignment
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym import closed_loop as closed_loop_module
-from flexaero_sym import controllers as controllers_module
-from flexaero_sym.margins import _frequency_grid, _response
+from flexaero_sym.control import closed_loop as closed_loop_module
+from flexaero_sym.control import controllers as controllers_module
+from flexaero_sym.control.margins import _frequency_grid, _response
 
 try:  # python-control is an optional extra: only the comparisons with it need it
     import control
@@ -143,7 +143,7 @@ def test_lqg_on_the_symmetric_pair_solves_the_filter_riccati_equation(nominal):
 
 @pytest.fixture(scope="module")
 def fig9():
-    from flexaero_sym.reproduce import k2_uncontrollable
+    from flexaero_sym.studies.reproduce import k2_uncontrollable
 
     base = fx.default_config()
     k2 = k2_uncontrollable(base, 0.3, backend="numpy")
@@ -274,7 +274,7 @@ def test_saturating_feedforward_holds_the_hub_at_the_reference():
     ctrl = fx.design_controller(cfg, "saturating", k_p=30.0, k_d=800.0, theta_ref=0.05)
     model = fx.model_for(cfg)
     p = model.parameter_array(cfg)
-    from flexaero_sym.controllers import _trim_feedforward
+    from flexaero_sym.control.controllers import _trim_feedforward
 
     u, q = _trim_feedforward(model, cfg, 0.05)
     assert u == ctrl.gains["u_ff"] and u != 0.0
@@ -672,7 +672,7 @@ def test_cli_robustness_and_sweep(tmp_path):
 
 
 # fx.margins is the function; the module of that name is reached by its full name.
-margins_module = importlib.import_module("flexaero_sym.margins")
+margins_module = importlib.import_module("flexaero_sym.control.margins")
 CONTROL_MODULES = (controllers_module, closed_loop_module, margins_module)
 
 

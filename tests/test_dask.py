@@ -1,4 +1,4 @@
-"""Tests for flexaero_sym.executors: process-pool and dask sweeps, the resumable zarr store,
+"""Tests for flexaero_sym.sweeps.executors: process-pool and dask sweeps, the resumable zarr store,
 and dask staying optional.
 
 Runs against a real ``dask.distributed.LocalCluster`` (2 worker processes, 1 thread each,
@@ -24,11 +24,9 @@ pytest.importorskip("zarr")
 from conftest import subprocess_env  # noqa: E402
 
 import flexaero_sym as fx  # noqa: E402
-from flexaero_sym import (
-    cli,  # noqa: E402
-    executors,  # noqa: E402
-)
-from flexaero_sym import models as models_module  # noqa: E402
+from flexaero_sym import cli  # noqa: E402
+from flexaero_sym.sweeps import executors  # noqa: E402
+from flexaero_sym.model import models as models_module  # noqa: E402
 
 # Three dimensions with edge-on neutral angles (0 and 180 deg): 90 points, 13 chunks of 7.
 GRID = {

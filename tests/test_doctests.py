@@ -16,7 +16,7 @@ MODULES = sorted(info.name for info in pkgutil.walk_packages(flexaero_sym.__path
 
 
 def test_every_module_is_found():
-    assert {"flexaero_sym.config", "flexaero_sym.models", "flexaero_sym.derive.emit"} <= set(MODULES)
+    assert {"flexaero_sym.config.configuration", "flexaero_sym.model.models", "flexaero_sym.derive.emit"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", ["flexaero_sym"] + MODULES)

@@ -17,7 +17,7 @@ from conftest import BOOM_COUNTS, random_config
 import flexaero_sym as fx
 from flexaero_sym.errors import InvalidInputError
 from flexaero_sym.gas_surface import GAS_SURFACE_MODELS
-from flexaero_sym.linear import assemble, assemble_fused
+from flexaero_sym.model.linear import assemble, assemble_fused
 
 P = 6
 RTOL = 1e-12

@@ -37,7 +37,7 @@ from conftest import random_config_dict
 from scipy import integrate
 
 import flexaero_sym as fx
-from flexaero_sym import models as models_module
+from flexaero_sym.model import models as models_module
 
 EXACT = ("sentman", "schaaf_chambre")
 ALL_MODELS = ("paper",) + EXACT

@@ -1,10 +1,13 @@
-"""The package's import graph, function-level imports included, has no cycle.
+"""The package's layers, read from the source (function-level imports included).
 
 An import inside a function still makes two modules depend on each other; it only hides
-the cycle from Python's import machinery.  This test parses every module of
+the dependency from Python's import machinery.  This test parses every module of
 ``flexaero_sym`` with :mod:`ast`, follows every ``import flexaero_sym.x`` and
 ``from . import x`` / ``from .x import y`` (at any depth of the module) to the package
-module it names, and fails on any cycle of that graph.
+module it names, and checks that graph: no cycle, at most :data:`MAX_DEPTH` modules deep,
+every subpackage imports only the layers below it (:data:`MAY_IMPORT`), no private name
+crosses a module (in the package, the tests and the benchmark), and no module is longer
+than :data:`MAX_LINES` lines.
 """
 
 from __future__ import annotations
@@ -104,10 +107,10 @@ GRAPH = import_graph()
 
 
 def test_graph_sees_module_function_level_and_relative_imports():
-    assert {"sweep", "executors", "chunks", ""} <= set(GRAPH)  # "" is the package __init__
-    assert {"chunks", "executors", "config"} <= GRAPH["sweep"]  # module level, relative
-    assert "sweep" in GRAPH["cli"]  # only inside cmd_sweep
-    assert "sweep" in GRAPH[""]  # from .sweep import load_dataset, ...
+    assert {"sweeps.sweep", "sweeps.executors", "sweeps.chunks", ""} <= set(GRAPH)  # "" is the package __init__
+    assert {"sweeps.executors", "config.configuration"} <= GRAPH["sweeps.sweep"]  # module level, relative
+    assert "sweeps.sweep" in GRAPH["cli"]  # only inside cmd_sweep
+    assert "sweeps.sweep" in GRAPH[""]  # from .sweeps.sweep import load_dataset, ...
 
 
 def test_cycles_finds_strongly_connected_modules():
@@ -123,7 +126,158 @@ def test_no_import_cycle_through(module):
 
 def test_runtime_never_imports_the_generator_or_sympy_at_module_level():
     for name in GRAPH:
-        if name.startswith("derive") or name == "generation":
+        if name.startswith("derive") or name == "model.generation":
             continue
         assert not any(m.startswith("derive") for m in GRAPH[name]), name
 
+
+
+# --------------------------------------------------------------------------- layers
+
+#: Longest chain of imports (in modules, the importing one included) from any module.
+MAX_DEPTH = 9
+#: Longest module of the runtime, in lines.
+MAX_LINES = 800
+#: The bottom layer: every module may import these.
+BOTTOM = {"errors", "validation", "gas_surface", "_version", "parallel"}
+#: Layer (top-level module or subpackage) -> the layers it may import, besides itself and
+#: BOTTOM.  ``design``, ``explore`` and ``model.eigen`` are reserved for work landing next.
+MAY_IMPORT = {
+    "errors": set(), "validation": set(), "gas_surface": set(), "_version": set(), "parallel": set(),
+    "environment": set(),
+    "config": {"environment"},
+    "model": {"config", "environment"},
+    "analysis": {"model", "config", "environment"},
+    "simulation": {"model", "config", "environment", "plots"},
+    "control": {"model", "analysis", "config", "environment", "plots"},
+    "sweeps": {"model", "analysis", "control", "config", "environment"},
+    "flight": {"model", "analysis", "control", "simulation", "sweeps", "config", "environment", "plots"},
+    "design": {"model", "analysis", "control", "sweeps", "flight", "simulation", "config", "environment"},
+    "studies": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation", "config",
+                "environment", "plots"},
+    "plots": set(),
+    "explore": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation", "studies",
+                "config", "environment", "plots"},
+    "cli": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation", "studies",
+            "config", "environment", "plots"},
+    "derive": set(),
+}
+
+
+def layer(module: str) -> str:
+    return module.split(".")[0]
+
+
+def test_layer_rules_name_every_layer():
+    assert {layer(m) for m in GRAPH if m} <= set(MAY_IMPORT), "a new layer needs its rule in MAY_IMPORT"
+
+
+@pytest.mark.parametrize("module", sorted(m for m in GRAPH if m), ids=str)
+def test_imports_only_lower_layers(module):
+    allowed = MAY_IMPORT[layer(module)] | BOTTOM | {layer(module)}
+    if layer(module) == "model":  # generation runs the generator, on request only
+        allowed = allowed | {"derive"}
+    wrong = sorted(m for m in GRAPH[module] if m and layer(m) not in allowed)
+    assert not wrong, f"{module} imports {wrong} (layer {layer(module)!r} may import {sorted(allowed)})"
+
+
+def test_package_rules():
+    """The rules a newcomer should be able to rely on, stated once more by name."""
+    for name, imports in GRAPH.items():
+        targets = {layer(m) for m in imports}
+        if layer(name) in ("environment", "config"):
+            assert "model" not in targets, name
+        if layer(name) == "control":
+            assert "sweeps" not in targets, name
+        assert "cli" not in targets, name
+        if name != "cli" and layer(name) not in ("studies", "explore"):
+            assert "studies" not in targets, name
+
+
+def depth(graph: dict[str, set[str]]) -> dict[str, int]:
+    """Modules on the longest import chain starting at each module (itself included)."""
+    memo: dict[str, int] = {}
+
+    def visit(node):
+        if node not in memo:
+            memo[node] = 1 + max((visit(n) for n in graph[node]), default=0)
+        return memo[node]
+
+    for node in graph:
+        visit(node)
+    return memo
+
+
+def test_depth_counts_the_longest_chain():
+    assert depth({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == {"a": 3, "b": 2, "c": 1}
+
+
+@pytest.mark.parametrize("module", sorted(GRAPH), ids=lambda m: m or "__init__")
+def test_import_graph_depth(module):
+    graph = {m: {n for n in deps if n} for m, deps in GRAPH.items()}  # the namespace re-exports only
+    assert depth(graph)[module] <= MAX_DEPTH, module
+
+
+@pytest.mark.parametrize("module", sorted(GRAPH), ids=lambda m: m or "__init__")
+def test_module_size(module):
+    path = SOURCE.joinpath(*module.split("."))
+    path = path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
+    assert len(path.read_text().splitlines()) <= MAX_LINES, module
+
+
+# --------------------------------------------------------------------------- private names
+
+REPOSITORY = Path(__file__).resolve().parents[1]
+
+
+def private_imports(path: Path) -> list[str]:
+    """``from <flexaero_sym module> import _name`` and ``<module alias>._name`` uses in a file.
+
+    A private name may be used inside its own module only; the package's ``__init__`` and
+    ``_version`` are not private modules (``from ._version import __version__``).
+    """
+    tree = ast.parse(path.read_text(), filename=str(path))
+    found, aliases = [], set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            ours = node.level or (node.module or "").split(".")[0] == PACKAGE
+            if not ours:
+                continue
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__"):
+                    found.append(f"{node.module}.{alias.name}")
+                else:
+                    aliases.add(alias.asname or alias.name)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.split(".")[0] == PACKAGE:
+                    aliases.add(alias.asname or alias.name.split(".")[0])
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+            base = node.value
+            while isinstance(base, ast.Attribute):
+                base = base.value
+            if isinstance(base, ast.Name) and base.id in aliases | {"fx", PACKAGE}:
+                found.append(ast.unparse(node))
+    return found
+
+
+def test_private_imports_finds_both_forms(tmp_path):
+    path = tmp_path / "t.py"
+    path.write_text("from flexaero_sym.model.models import _compiler, Model\n"
+                    "from flexaero_sym.model import models\nmodels._LOADED\nModel._x\nobj._fine\n")
+    assert private_imports(path) == ["flexaero_sym.model.models._compiler", "models._LOADED", "Model._x"]
+
+
+def python_files():
+    yield from (p for p in sorted(SOURCE.rglob("*.py")) if p.relative_to(SOURCE).parts[0] not in SKIP + ("derive",))
+    for folder in ("tests", "bench", "examples"):
+        if (REPOSITORY / folder).is_dir():
+            yield from sorted((REPOSITORY / folder).rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", list(python_files()), ids=lambda p: p.name)
+def test_no_private_name_crosses_a_module(path):
+    if path.name == "test_imports.py":
+        return  # its own example above
+    assert private_imports(path) == [], path

@@ -280,9 +280,9 @@ def test_identical_booms_have_an_uncontrollable_mode():
     relative_detuned, sigma_detuned, _ = direct_pbh(detuned.A, detuned.B)
     assert relative_detuned > 1e-6
 
-    controllability = pytest.importorskip("flexaero_sym.controllability")
+    controllability = pytest.importorskip("flexaero_sym.analysis.controllability")
     if not hasattr(controllability, "pbh"):
-        pytest.skip("flexaero_sym.controllability.pbh not available")
+        pytest.skip("flexaero_sym.analysis.controllability.pbh not available")
     result = controllability.pbh(lin.A, lin.B)
     norm = np.linalg.norm(np.hstack([lin.A, lin.B]), 2)
     assert result.least_sigma_min / norm < 1e-10

@@ -22,7 +22,7 @@ import pytest
 from conftest import BOOM_COUNTS, GENERATED, random_config, subprocess_env
 
 import flexaero_sym as fx
-from flexaero_sym import models as models_module
+from flexaero_sym.model import models as models_module
 
 P = 7
 C_RTOL = 1e-12

@@ -1,4 +1,4 @@
-"""Tests for flexaero_sym.modes: mode shares against analytic systems and the spatial model's decoupling."""
+"""Tests for flexaero_sym.analysis.modes: mode shares against analytic systems and the spatial model's decoupling."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import scipy.linalg
 
 import flexaero_sym as fx
 from flexaero_sym.errors import InvalidInputError
-from flexaero_sym.linear import LinearModel
-from flexaero_sym.modes import format_mode_table, mode_table
+from flexaero_sym.model.linear import LinearModel
+from flexaero_sym.analysis.modes import format_mode_table, mode_table
 
 
 def oscillators(k, d, coupling=0.0):

@@ -9,7 +9,7 @@ import scipy.optimize
 
 import flexaero_sym as fx
 from flexaero_sym.errors import FlexaeroError
-from flexaero_sym.orbit import EARTH_RADIUS, MU_EARTH, Orbit
+from flexaero_sym.environment.orbit import EARTH_RADIUS, MU_EARTH, Orbit
 
 ORBIT = Orbit.from_altitudes(130.0, 2000.0)
 TIMES = np.linspace(-600.0, 600.0, 25)
@@ -126,7 +126,7 @@ def test_invalid_orbit():
 def test_docstring_examples():
     import doctest
 
-    from flexaero_sym import orbit as module
+    from flexaero_sym.environment import orbit as module
 
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0

@@ -9,8 +9,8 @@ import pytest
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym.flight_pass import pass_to_json
-from flexaero_sym.simulate import gravity_gradient_potential
+from flexaero_sym.flight.frozen import pass_to_json
+from flexaero_sym.simulation.planar import gravity_gradient_potential
 
 PASS = "paper_2boom_pass"
 MU = 3.986004418e14
@@ -286,7 +286,7 @@ def test_docstring_examples():
     import doctest
     import importlib
 
-    module = importlib.import_module("flexaero_sym.flight_pass")  # the package exports the function
+    module = importlib.import_module("flexaero_sym.flight.frozen")
 
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import flexaero_sym as fx
-from flexaero_sym import controllability, reproduce
+from flexaero_sym import controllability
+from flexaero_sym.studies import reproduce
 from flexaero_sym.cli import main
 
 
@@ -129,7 +130,7 @@ def test_reproduce_writes_figures_data_report_and_summary(tmp_path, capsys):
 
 
 def reproduce_studies():
-    from flexaero_sym import studies
+    from flexaero_sym.studies import paper as studies
 
     return studies.STUDIES
 
@@ -139,8 +140,8 @@ def test_reproduce_rejects_bad_scale(tmp_path):
 
 
 def test_reproduce_control_adds_the_closed_loop_section(tmp_path):
-    from flexaero_sym.reproduce import Resolution
-    from flexaero_sym.reproduce import reproduce as run
+    from flexaero_sym.studies.reproduce import Resolution
+    from flexaero_sym.studies.reproduce import reproduce as run
 
     values = run(tmp_path, resolution=Resolution().scaled(0.1), progress=False, control=True)
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -1,4 +1,4 @@
-"""Validation of ``flexaero_sym.simulate`` (nonlinear integration) and ``flexaero simulate``.
+"""Validation of ``flexaero_sym.simulation.planar`` (nonlinear integration) and ``flexaero simulate``.
 
 Validation test description
 ---------------------------
@@ -36,7 +36,7 @@ from scipy.integrate import cumulative_simpson
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym.simulate import angular_momentum, energies
+from flexaero_sym.simulation.planar import angular_momentum, energies
 
 DEG = np.pi / 180.0
 FREE = {"atmosphere.density": 0.0}

@@ -33,7 +33,7 @@ from derive import spatial_aero
 
 import flexaero_sym as fx
 from flexaero_sym.errors import ConfigError, EdgeOnError
-from flexaero_sym.linear import check_not_edge_on, edge_on_booms
+from flexaero_sym.model.linear import check_not_edge_on, edge_on_booms
 
 RTOL = 1e-12
 

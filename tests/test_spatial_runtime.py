@@ -25,7 +25,7 @@ import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym import controllability as ctr
 from flexaero_sym.errors import EdgeOnError, InvalidInputError, TrimError
-from flexaero_sym.spatial_simulation import (
+from flexaero_sym.simulation.spatial import (
     _body_rates,
     chart_route,
     chart_to_quaternion_state,
@@ -135,7 +135,7 @@ def test_backends_agree_on_the_spatial_model():
 
 
 def test_fused_linearization_equals_the_pieces():
-    from flexaero_sym.linear import assemble
+    from flexaero_sym.model.linear import assemble
 
     cfg = fx.load_config("six_boom_example").with_values({"booms[1].elevation": -20.0})
     model = fx.model_for(cfg)
@@ -375,7 +375,7 @@ def test_simulate_checks_its_spatial_arguments():
 
 
 def test_only_a_zero_eigenvalue_is_left_out_of_the_stability_margin():
-    from flexaero_sym.linear import max_real_part
+    from flexaero_sym.model.linear import max_real_part
 
     # a roll pair away from equilibrium (elevated booms on one side: the chart couples roll in)
     assert float(max_real_part(np.array([-1.0, 1e-3 + 2e-3j, 1e-3 - 2e-3j]), neutral=1)) == 1e-3

@@ -1,4 +1,4 @@
-"""Tests for flexaero_sym.sweep (grid sweeps) and the ``flexaero sweep`` command."""
+"""Tests for flexaero_sym.sweeps.sweep (grid sweeps) and the ``flexaero sweep`` command."""
 
 from __future__ import annotations
 
@@ -12,11 +12,12 @@ import pytest
 import xarray as xr
 
 import flexaero_sym as fx
-from flexaero_sym import chunks, cli
+from flexaero_sym import cli
+from flexaero_sym.sweeps import chunks
 from flexaero_sym import controllability as ctr
-from flexaero_sym import models as models_module
+from flexaero_sym.model import models as models_module
 
-sweep_module = importlib.import_module("flexaero_sym.sweep")  # fx.sweep is the function
+sweep_module = importlib.import_module("flexaero_sym.sweeps.sweep")
 
 SCALARS = ("max_real_eigenvalue", "log10_doc", "pbh_min_sigma", "gramian_lambda_min",
            "gramian_n_over_trace_inv", "gramian_det_root")

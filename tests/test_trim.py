@@ -1,4 +1,4 @@
-"""Validation of ``flexaero_sym.trim`` (static equilibrium of the nonlinear model).
+"""Validation of ``flexaero_sym.model.trim`` (static equilibrium of the nonlinear model).
 
 Validation test description
 ---------------------------
@@ -29,8 +29,9 @@ import numpy as np
 import pytest
 
 import flexaero_sym as fx
-from flexaero_sym import TrimError, trim
-from flexaero_sym.linear import EdgeOnError
+from flexaero_sym import TrimError
+from flexaero_sym.model import trim
+from flexaero_sym.model.linear import EdgeOnError
 
 CASES = {
     "paper_2boom": {},

@@ -5,7 +5,7 @@ When Sphinx loads it, this extension writes into ``docs/_generated/``:
 - ``api.rst`` and one page per public module: autosummary over ``flexaero_sym.__all__`` and
   over each public module's own public names (new names appear without editing the docs);
 - ``config.md``: every configuration key with its unit, rule and default, from the schema
-  of :mod:`flexaero_sym.config`, the parameter table of ``derive/model.py`` (units) and the
+  of :mod:`flexaero_sym.config.configuration`, the parameter table of ``derive/model.py`` (units) and the
   default configuration (defaults);
 - ``cli.md``: every sub-command, argument, choice and default, from
   :func:`flexaero_sym.cli.build_parser`;
@@ -23,7 +23,8 @@ import tomllib
 from pathlib import Path
 
 import flexaero_sym
-from flexaero_sym import cli, config
+from flexaero_sym import cli
+from flexaero_sym.config.configuration import configuration as config
 from flexaero_sym.gas_surface import GAS_SURFACE_MODELS
 
 OUT = Path(__file__).resolve().parents[1] / "_generated"

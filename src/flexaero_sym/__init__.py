@@ -10,12 +10,12 @@ Examples
 (6, 6)
 """
 
-from . import controllability
+from .analysis import controllability
 from ._version import __version__ as __version__  # the package version, re-exported
-from .closed_loop import closed_loop_eigenvalues, closed_loop_matrix
-from .closed_loop_pass import ClosedLoopPassResult, simulate_pass
-from .config import Config, default_config, load_config, shipped_configs
-from .controllers import (
+from .control.closed_loop import closed_loop_eigenvalues, closed_loop_matrix
+from .flight.closed_loop import ClosedLoopPassResult, simulate_pass
+from .config.configuration import Config, default_config, load_config, shipped_configs
+from .control.controllers import (
     Controller,
     ControllerError,
     design_controller,
@@ -24,7 +24,7 @@ from .controllers import (
     load_controller,
     saturate,
 )
-from .ensemble import BatchSimulationResult
+from .simulation.batch import BatchSimulationResult
 from .errors import (
     BackendUnavailableError,
     ConfigError,
@@ -41,15 +41,15 @@ from .errors import (
     SweepStoreError,
     TrimError,
 )
-from .flight_pass import flight_pass
-from .linear import LinearModel
-from .margins import Margins, loop_transfer, margins
-from .models import Model, load_model, model_for
-from .robustness import RobustnessResult, robustness
-from .sensitivity import SensitivityResult, eigenvalue_sensitivities
-from .simulate import SimulationResult, simulate
-from .sweep import load_dataset, save_dataset, sweep
-from .trim import TrimResult, trim
+from .flight.frozen import flight_pass
+from .model.linear import LinearModel
+from .control.margins import Margins, loop_transfer, margins
+from .model.models import Model, load_model, model_for
+from .control.robustness import RobustnessResult, robustness
+from .analysis.sensitivity import SensitivityResult, eigenvalue_sensitivities
+from .simulation.planar import SimulationResult, simulate
+from .sweeps.sweep import load_dataset, save_dataset, sweep
+from .model.trim import TrimResult, trim
 
 __all__ = [
     "BackendUnavailableError",

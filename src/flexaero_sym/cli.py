@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import config as config_module
+from .config import configuration as config_module
 from .errors import FlexaeroError
 from .gas_surface import gas_surface_names
-from .linear import max_real_part
-from .models import BACKENDS, find_model_dir, model_for
+from .model.linear import max_real_part
+from .model.models import BACKENDS, find_model_dir, model_for
 
 TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
 
@@ -50,7 +50,7 @@ def _linear_report(lin) -> dict:
 
 
 def cmd_generate(args) -> int:
-    from .generation import generate
+    from .model.generation import generate
 
     for n in args.booms:
         report = generate(n, args.out, gas_surface=args.gas_surface, sensitivities=args.sensitivities,
@@ -146,7 +146,7 @@ def _parse_x0(text, state_names) -> np.ndarray:
 
 
 def cmd_simulate(args) -> int:
-    from .simulate import simulate
+    from .simulation.planar import simulate
 
     cfg = config_module.load_config(args.config)
     if cfg.batch_shape:
@@ -206,7 +206,7 @@ def _print_planar_simulation(cfg, result, state_names, t_start, t_end) -> None:
 
 
 def cmd_pass(args) -> int:
-    from .flight_pass import flight_pass, pass_to_json, plot_pass
+    from .flight.frozen import flight_pass, pass_to_json, plot_pass
 
     cfg = config_module.load_config(args.config)
     if args.points < 2:
@@ -215,18 +215,18 @@ def cmd_pass(args) -> int:
         raise CommandError("--simulate: give the design to fly with --controller CTRL.toml")
     ctrl = None
     if args.controller:
-        from .controllers import load_controller
+        from .control.controllers import load_controller
 
         ctrl = load_controller(args.controller)
     ds = flight_pass(cfg, points=args.points, backend=args.backend, controllability=args.controllability,
                      controller=ctrl)
     run = None
     if args.simulate:
-        from .closed_loop_pass import simulate_pass
+        from .flight.closed_loop import simulate_pass
 
         run = simulate_pass(cfg, ctrl, seed=args.seed, backend=args.backend)
     if args.out:
-        from .sweep import save_dataset
+        from .sweeps.sweep import save_dataset
 
         save_dataset(ds, args.out)
     if args.plot:
@@ -271,7 +271,7 @@ def cmd_pass(args) -> int:
 def cmd_sweep(args) -> int:
     import time
 
-    from .sweep import (
+    from .sweeps.sweep import (
         DEFAULT_MEASURES,
         SAVE_FORMATS,
         STORE_SUFFIX,
@@ -322,9 +322,9 @@ def cmd_sweep(args) -> int:
 
 def cmd_control(args) -> int:
     """``flexaero control``: design a controller, report gains, eigenvalues and margins."""
-    from . import controllers as ctl
-    from .closed_loop import closed_loop_eigenvalues
-    from .margins import margins
+    from .control import controllers as ctl
+    from .control.closed_loop import closed_loop_eigenvalues
+    from .control.margins import margins
 
     def numbers(flag, text):
         try:
@@ -396,8 +396,8 @@ def cmd_control(args) -> int:
 
 def cmd_robustness(args) -> int:
     """``flexaero robustness``: Monte Carlo of a saved design over the uncertain parameters."""
-    from .controllers import load_controller
-    from .robustness import robustness
+    from .control.controllers import load_controller
+    from .control.robustness import robustness
 
     cfg = config_module.load_config(args.config)
     ctrl = load_controller(args.controller)
@@ -417,7 +417,7 @@ def cmd_robustness(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .reproduce import Resolution, reproduce
+    from .studies.reproduce import Resolution, reproduce
 
     if not args.scale > 0:
         raise CommandError(f"--scale must be > 0, got {args.scale}")
@@ -429,7 +429,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_sensitivity(args) -> int:
-    from .sensitivity import eigenvalue_sensitivities
+    from .analysis.sensitivity import eigenvalue_sensitivities
 
     if args.top < 1:
         raise CommandError(f"--top must be >= 1, got {args.top}")

@@ -292,7 +292,7 @@ def closed_loop_fig7(ds, path):
 
 
 def mode_shares(rows: list[dict], path=None, title: str = "Mode shapes: share of each angle group"):
-    """Map of each mode's angle-group shares, log10 (:func:`flexaero_sym.modes.mode_table`).
+    """Map of each mode's angle-group shares, log10 (:func:`flexaero_sym.analysis.modes.mode_table`).
 
     A boom mode turns the heavy hub by little (shares of 1e-6 to 1e-4) and a decoupled group
     has none (1e-30), so the colour is ``log10(share)`` from -12 to 0; modes where roll or yaw
@@ -301,7 +301,7 @@ def mode_shares(rows: list[dict], path=None, title: str = "Mode shapes: share of
     Parameters
     ----------
     rows : list of dict
-        :func:`flexaero_sym.modes.mode_table` of one linear model.
+        :func:`flexaero_sym.analysis.modes.mode_table` of one linear model.
     path : str or pathlib.Path, optional
         Output file (the figure is then closed); ``None`` returns the open figure.
     title : str

@@ -1,0 +1,3 @@
+"""Analysis of a linear model: controllability measures, mode shapes, eigenvalue
+sensitivities.
+"""

@@ -1,0 +1,3 @@
+"""A pass through the atmosphere: frozen-time analysis over the pass and the closed-loop
+nonlinear pass.
+"""

@@ -1,0 +1,386 @@
+"""Evaluate one chunk of a sweep: the unit of work every executor runs.
+
+:func:`flexaero_sym.sweeps.sweep.sweep` flattens its grid (C order) and cuts it into chunks of
+points; :func:`evaluate_chunk` evaluates one of them with one batched
+:meth:`Config.with_values` + :meth:`Model.linearize` and batched eigenvalue, deflection and
+controllability computations.  :data:`PART_VARIABLES`, :data:`COMPLEX_VARIABLES` and
+:func:`nan_variable` say which arrays a chunk returns; :class:`BlasThreads` keeps
+BLAS/LAPACK to the thread count the sweep asks for.
+
+Both :mod:`flexaero_sym.sweeps.sweep` (the client: grid, datasets, files) and
+:mod:`flexaero_sym.sweeps.executors` (where chunks run, the store) import this module; it imports
+neither, so there is no import cycle between them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis import controllability as ctr
+from ..errors import EdgeOnError
+from ..model.linear import edge_on_booms, max_real_part
+
+__all__ = [
+    "COMPLEX_VARIABLES",
+    "PART_VARIABLES",
+    "BlasThreads",
+    "evaluate_chunk",
+    "nan_variable",
+    "openblas_thread_controls",
+    "part_variables",
+]
+
+
+@dataclass(frozen=True)
+class _PreparedChunk:
+    """Stage 1 of a chunk: its points packed and linearized (kernels only, no eigenvalues).
+
+    Attributes
+    ----------
+    ok : ndarray of bool
+        The points evaluated (not edge-on).
+    lin : LinearModel or None
+        Their linear models (``None`` when every point is edge-on).
+    values : dict
+        The chunk's configuration values (path -> 1-D arrays, all points).
+    size : int
+        Points in the chunk.
+    """
+
+    ok: np.ndarray
+    lin: object
+    values: dict
+    size: int
+
+
+def _prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> _PreparedChunk:
+    """Stage 1 of :func:`evaluate_chunk`: pack and linearize the flat grid points ``start:stop``.
+
+    Parameters
+    ----------
+    model, cfg, items, shape, start, stop
+        As for :func:`evaluate_chunk`.
+
+    Returns
+    -------
+    _PreparedChunk
+    """
+    index = np.unravel_index(np.arange(start, stop), shape)
+    values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
+    ok = np.ones(stop - start, dtype=bool)
+    batch = cfg.with_values(values)
+    try:
+        lin = model.linearize(batch)
+    except EdgeOnError:
+        p = model.parameter_array(batch)
+        q = np.zeros(p.shape[:-1] + (model.n_q,))
+        ok = ~edge_on_booms(model, q, q, p).any(axis=-1)
+        if ok.all():  # not the edge-on case we know how to mask
+            raise
+        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()})) if ok.any() else None
+    return _PreparedChunk(ok, lin, values, stop - start)
+
+
+def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=None, inputs=None) -> dict:
+    """Every requested measure of the evaluated points (one row per evaluated point).
+
+    The controllability measures see the wheels ``inputs`` (default: all of the model's).
+    """
+    out = {}
+    driven = lin.with_inputs(inputs)
+    if "stability" in parts:
+        eig = lin.eigenvalues()
+        out["eigenvalues"] = eig
+        out["max_real_eigenvalue"] = max_real_part(eig, len(lin.held))
+    if "deflection" in parts:
+        out["static_deflection_deg"] = lin.static_deflection(degrees=True)
+    if "doc" in parts:
+        out["log10_doc"] = ctr.log10_degree_of_controllability(driven.A, driven.B)
+        if driven.B.shape[-1] > 1:  # each wheel alone, beside all of them together
+            out["log10_doc_per_input"] = np.stack(
+                [ctr.log10_degree_of_controllability(driven.A, driven.B[..., [j]])
+                 for j in range(driven.B.shape[-1])], axis=-1)
+    if "pbh" in parts:
+        res = ctr.pbh(driven.A, driven.B)
+        out["pbh_min_sigma"] = res.least_sigma_min
+        out["least_controllable_mode"] = res.least_controllable_eigenvalue
+    if "gramian" in parts:
+        with np.errstate(over="ignore", invalid="ignore"):
+            gm = ctr.gramian_measures(driven.A, driven.B, horizon)
+        out["gramian_lambda_min"] = gm.lambda_min
+        out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
+        out["gramian_det_root"] = gm.det_root
+    if "closed_loop" in parts:  # a fixed design (controllers.Controller) on every point
+        from ..control.closed_loop import closed_loop_eigenvalues
+        from ..control.controllers import dynamic_pressure
+
+        qbar = None
+        if controller.scheduled:  # the gains at each evaluated point's dynamic pressure
+            ok = prepared.ok
+            qbar = dynamic_pressure(cfg.with_values(
+                prepared.values if ok.all() else {k: v[ok] for k, v in prepared.values.items()}))
+        cl = closed_loop_eigenvalues(lin, controller, qbar=qbar)
+        out["closed_loop_eigenvalues"] = cl
+        out["closed_loop_max_real_eigenvalue"] = cl.real.max(axis=-1)
+    return out
+
+
+#: Data variables of each measure part (``sweep``'s ``measures`` expand to parts), in
+#: dataset order.
+PART_VARIABLES = {
+    "stability": ("max_real_eigenvalue", "eigenvalues"),
+    "deflection": ("static_deflection_deg",),
+    "doc": ("log10_doc",),
+    "pbh": ("pbh_min_sigma", "least_controllable_mode"),
+    "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
+    "closed_loop": ("closed_loop_max_real_eigenvalue", "closed_loop_eigenvalues"),  # sweep(controller=)
+}
+
+
+def part_variables(part: str, n_inputs: int = 1) -> tuple[str, ...]:
+    """The variables of a measure part for a system of ``n_inputs`` wheels (in dataset order).
+
+    :data:`PART_VARIABLES`, plus ``log10_doc_per_input`` (dimension ``input``: each wheel
+    alone) for ``"doc"`` with more than one input (the spatial model's three wheels).
+
+    Parameters
+    ----------
+    part : str
+        A key of :data:`PART_VARIABLES`.
+    n_inputs : int
+        Columns of ``B`` the controllability measures see.
+
+    Examples
+    --------
+    >>> part_variables("doc"), part_variables("doc", 3)
+    (('log10_doc',), ('log10_doc', 'log10_doc_per_input'))
+    """
+    return PART_VARIABLES[part] + (("log10_doc_per_input",) if part == "doc" and n_inputs > 1 else ())
+
+
+#: The complex variables (NetCDF and zarr store them as ``_real`` / ``_imag`` halves).
+COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode", "closed_loop_eigenvalues")
+
+
+def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: int = 0,
+                 n_inputs: int = 1) -> np.ndarray:
+    """An all-NaN array for variable `name`: shape ``leading`` + its extra dimension.
+
+    Parameters
+    ----------
+    name : str
+        A variable of :data:`PART_VARIABLES`.
+    leading : tuple of int
+        The point dimensions (``(n_points,)`` for a flat chunk).
+    n_q : int
+        Angles of the model (``N + 1``): ``eigenvalues`` has ``2 n_q`` entries per point
+        (``mode``), ``static_deflection_deg`` ``n_q`` (``angle``).
+    n_compensator : int, optional
+        States of a fixed design's compensator: ``closed_loop_eigenvalues`` has
+        ``2 n_q + n_compensator`` entries (``closed_loop_mode``).
+    n_inputs : int, optional
+        Wheels the controllability measures see: ``log10_doc_per_input`` has one entry each
+        (``input``).
+
+    Returns
+    -------
+    numpy.ndarray
+        complex128 for :data:`COMPLEX_VARIABLES`, else float64.
+
+    Examples
+    --------
+    >>> nan_variable("eigenvalues", (4,), n_q=3).shape, nan_variable("log10_doc", (4,), 3).dtype
+    ((4, 6), dtype('float64'))
+    """
+    widths = {"eigenvalues": (2 * n_q,), "static_deflection_deg": (n_q,),
+              "closed_loop_eigenvalues": (2 * n_q + n_compensator,), "log10_doc_per_input": (n_inputs,)}
+    dtype = np.complex128 if name in COMPLEX_VARIABLES else np.float64
+    return np.full(tuple(leading) + widths.get(name, ()), np.nan, dtype=dtype)
+
+
+def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int, controller=None,
+                   inputs=None):
+    """Every requested variable at the flat grid points ``start:stop``.
+
+    This is the unit of work of every executor (in-process, process pool, dask worker),
+    so their results are bit-for-bit the same.
+
+    Parameters
+    ----------
+    model : flexaero_sym.model.models.Model
+        The generated model of `cfg` (boom count and gas-surface model).
+    cfg : flexaero_sym.config.configuration.Config
+        The base configuration (scalars).
+    items : sequence of (str, numpy.ndarray)
+        The grid: configuration paths and their 1-D values, in dimension order.
+    shape : tuple of int
+        The grid's shape (the lengths of the values of `items`).
+    parts : sequence of str
+        Measure parts, keys of :data:`PART_VARIABLES`.
+    horizon : float or None
+        Gramian horizon, s (needed with the part ``"gramian"``).
+    start, stop : int
+        The flat (C-order) point range.
+    controller : controllers.Controller or dict, optional
+        The fixed design of the part ``"closed_loop"`` (a plan carries it as plain data).
+    inputs : sequence of str, optional
+        The wheels (``model.input_names``) the controllability measures see; default all.
+
+    Returns
+    -------
+    (int, dict)
+        The number of edge-on points and, for every variable of `parts`, an array with
+        one row per point of the chunk (NaN at edge-on points).
+
+    Raises
+    ------
+    flexaero_sym.errors.EdgeOnError
+        Only if the model is edge-on where the masking test does not see it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.load_config("paper_2boom")
+    >>> items = [("pair.neutral_angle", np.array([135.0, 180.0]))]
+    >>> n_edge_on, arrays = evaluate_chunk(fx.load_model(2, "numpy"), cfg, items, (2,),
+    ...                                    ("stability",), None, 0, 2)
+    >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
+    (1, ['eigenvalues', 'max_real_eigenvalue'], (2, 6))
+    """
+    return _measure_chunk(_prepare_chunk(model, cfg, items, shape, start, stop), model, cfg, parts,
+                          horizon, controller, inputs)
+
+
+def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, controller=None, inputs=None):
+    """Stage 2 of :func:`evaluate_chunk`: the measures of a :class:`_PreparedChunk`.
+
+    Parameters
+    ----------
+    prepared : _PreparedChunk
+        From :func:`_prepare_chunk`.
+    model, cfg, parts, horizon, controller, inputs
+        As for :func:`evaluate_chunk`.
+
+    Returns
+    -------
+    (int, dict)
+        As :func:`evaluate_chunk`.
+    """
+    n_compensator = 0
+    if controller is not None:
+        from ..control.controllers import load_controller
+
+        controller = load_controller(controller)
+        n_compensator = controller.n_compensator_states
+    ok = prepared.ok
+    out = None if prepared.lin is None else _measures(prepared.lin, cfg, prepared, parts, horizon, controller,
+                                                      inputs)
+    n_inputs = len(model.input_names if inputs is None else inputs)
+    arrays = {}
+    for part in parts:
+        for name in part_variables(part, n_inputs):
+            if out is not None and ok.all():  # the usual case: no copy into a NaN array
+                arrays[name] = out[name]
+                continue
+            array = nan_variable(name, (prepared.size,), model.n_q, n_compensator, n_inputs)
+            if out is not None:
+                array[ok] = out[name]
+            arrays[name] = array
+    return int((~ok).sum()), arrays
+
+
+def openblas_thread_controls():
+    """``(get, set)`` ctypes functions of every OpenBLAS loaded in this process (Linux).
+
+    The fallback when threadpoolctl is not installed: NumPy and SciPy wheels each bundle
+    an OpenBLAS whose symbols carry a build prefix/suffix (``scipy_openblas_set_num_threads64_``).
+
+    Returns
+    -------
+    list of (callable, callable)
+        Empty where ``/proc/self/maps`` is missing or names no OpenBLAS.
+
+    Examples
+    --------
+    >>> all(getter() >= 1 for getter, _ in openblas_thread_controls())
+    True
+    """
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({line.split()[-1] for line in fh
+                            if "openblas" in line.lower() and line.split()[-1].startswith("/")})
+    except OSError:
+        return []
+    controls = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for prefix in ("scipy_openblas", "openblas"):
+            for suffix in ("64_", ""):
+                getter = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
+                setter = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
+                if getter is not None and setter is not None:
+                    getter.restype, setter.argtypes = ctypes.c_int, [ctypes.c_int]
+                    controls.append((getter, setter))
+                    break
+            else:
+                continue
+            break
+    return controls
+
+
+class BlasThreads:
+    """Limit BLAS/LAPACK threads while the sweep runs.
+
+    The sweep works on stacks of tiny matrices (``n = 2N + 2``); a multi-threaded
+    OpenBLAS spends far more time starting threads per matrix than computing (measured
+    on a busy 2-core machine: a 5 000-point sweep 81 s with 2 threads, 1.7 s with 1).
+    Uses threadpoolctl when installed, else the ``*_set_num_threads`` functions of the
+    OpenBLAS libraries loaded in the process (Linux); restores the counts on exit.
+
+    Parameters
+    ----------
+    limit : int or None
+        Threads while the context is active; ``None`` leaves the thread pools alone.
+
+    Examples
+    --------
+    >>> with BlasThreads(1):
+    ...     pass
+    """
+
+    def __init__(self, limit):
+        self.limit = limit
+        self._ctx = None
+        self._restore = []
+
+    def __enter__(self):
+        if self.limit is None:
+            return self
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:
+            for getter, setter in openblas_thread_controls():
+                try:
+                    self._restore.append((setter, getter()))
+                    setter(int(self.limit))
+                except Exception:  # pragma: no cover - a foreign ABI: leave it alone
+                    continue
+            return self
+        self._ctx = threadpool_limits(limits=int(self.limit), user_api="blas")
+        return self
+
+    def __exit__(self, *exc):
+        if self._ctx is not None:
+            self._ctx.unregister()
+        for setter, count in reversed(self._restore):
+            setter(count)
+        self._restore = []
+        return False
