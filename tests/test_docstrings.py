@@ -14,7 +14,12 @@ import pytest
 
 import flexaero_sym
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(flexaero_sym.__path__) if not m.name.startswith("_"))
+# The runtime's modules and subpackages by dotted name (``sweeps.sweep``); the mapped generator
+# and the emitted models have their own checks.
+MODULES = sorted(m.name.removeprefix("flexaero_sym.")
+                 for m in pkgutil.walk_packages(flexaero_sym.__path__, "flexaero_sym.")
+                 if not any(part.startswith("_") for part in m.name.split("."))
+                 and m.name.split(".")[1] not in ("derive", "generated"))
 
 
 def _module(name):

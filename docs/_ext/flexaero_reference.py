@@ -5,7 +5,7 @@ When Sphinx loads it, this extension writes into ``docs/_generated/``:
 - ``api.rst`` and one page per public module: autosummary over ``flexaero_sym.__all__`` and
   over each public module's own public names (new names appear without editing the docs);
 - ``config.md``: every configuration key with its unit, rule and default, from the schema
-  of :mod:`flexaero_sym.config.configuration`, the parameter table of ``derive/model.py`` (units) and the
+  of :mod:`flexaero_sym.config.schema`, the parameter table of ``derive/model.py`` (units) and the
   default configuration (defaults);
 - ``cli.md``: every sub-command, argument, choice and default, from
   :func:`flexaero_sym.cli.build_parser`;
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import flexaero_sym
 from flexaero_sym import cli
-from flexaero_sym.config.configuration import configuration as config
+from flexaero_sym.config import configuration, schema
 from flexaero_sym.gas_surface import GAS_SURFACE_MODELS
 
 OUT = Path(__file__).resolve().parents[1] / "_generated"
@@ -34,8 +34,12 @@ OUT = Path(__file__).resolve().parents[1] / "_generated"
 
 
 def public_modules() -> list[str]:
-    """The runtime's modules whose name has no leading underscore."""
-    return sorted(m.name for m in pkgutil.iter_modules(flexaero_sym.__path__) if not m.name.startswith("_"))
+    """The runtime's modules and subpackages (``sweeps.sweep``) whose names have no leading
+    underscore; the mapped generator and the emitted models are not the runtime's API."""
+    return sorted(m.name.removeprefix("flexaero_sym.")
+                 for m in pkgutil.walk_packages(flexaero_sym.__path__, "flexaero_sym.")
+                  if not any(part.startswith("_") for part in m.name.split("."))
+                  and m.name.split(".")[1] not in ("derive", "generated"))
 
 
 def module_members(module) -> list[str]:
@@ -112,25 +116,25 @@ def _units() -> dict[str, tuple[str, str]]:
 
 
 def _rule(field) -> str:
-    text = config._RULES[field.rule][0] if field.rule else "finite"
+    text = schema.RULES[field.rule][0] if field.rule else "finite"
     if field.kind != "vector":
         return text
     count = {2: "two", 3: "three"}[field.size]
-    return f"{count} numbers {config._vector_layout(field)}, each {text}"
+    return f"{count} numbers {schema.vector_layout(field)}, each {text}"
 
 
 def _config_page() -> str:
     units = _units()
-    default_file = config.shipped_configs()[config.DEFAULT_CONFIG_NAME]
+    default_file = configuration.shipped_configs()[configuration.DEFAULT_CONFIG_NAME]
     default = tomllib.loads(default_file.read_text(encoding="utf-8"))
     lines = [
         "# Configuration reference", "",
-        "Generated from the schema in `flexaero_sym/config.py` (keys and rules), the parameter",
+        "Generated from the schema in `flexaero_sym/config/schema.py` (keys and rules), the parameter",
         "table of `derive/model.py` (units) and the default configuration",
-        f"`{config.DEFAULT_CONFIG_NAME}` (the *default* column: the value a key takes there).",
+        f"`{configuration.DEFAULT_CONFIG_NAME}` (the *default* column: the value a key takes there).",
         "SI units, angles in degrees. A key that is not listed is an error, and every error",
         "names its key and boom.", "",
-        f"Top-level tables: {', '.join(f'`[{t}]`' for t in config.TOP_LEVEL_TABLES)}. "
+        f"Top-level tables: {', '.join(f'`[{t}]`' for t in schema.TOP_LEVEL_TABLES)}. "
         "`[gas_surface]` is optional (absent = model `paper`), and so are the hardware tables",
         "`[actuator]` and `[sensors]` (scalars only, never batched); `[boom_defaults]` is optional and",
         "gives any boom key except `neutral_angle` to every `[[booms]]` table that omits it.", "",
@@ -144,16 +148,16 @@ def _config_page() -> str:
             lines.append(f"| `{f.name}` | {unit} | {_rule(f)} | `{value}` | {meaning} |")
         lines.append("")
 
-    table("[atmosphere]", "atmosphere", config.ATMOSPHERE_FIELDS, default["atmosphere"])
-    table("[body]", "body", config.BODY_FIELDS, default["body"])
-    table("[boom_defaults] and [[booms]]", "booms", config.BOOM_FIELDS,
+    table("[atmosphere]", "atmosphere", schema.ATMOSPHERE_FIELDS, default["atmosphere"])
+    table("[body]", "body", schema.BODY_FIELDS, default["body"])
+    table("[boom_defaults] and [[booms]]", "booms", schema.BOOM_FIELDS,
           {**default["boom_defaults"], "neutral_angle": "per boom"})
     lines.append("`neutral_angle` is required in every `[[booms]]` table; the others come from the "
                  "boom's own table or `[boom_defaults]`.\n")
     # The spatial model (SPATIAL.md): [model] kind and the keys it adds or changes.
-    spatial = config.load_config("six_boom_example")
+    spatial = configuration.load_config("six_boom_example")
     lines.extend(["## `[model]` (optional) and the spatial model's keys", "",
-                  "`kind` is one of " + ", ".join(f"`{k}`" for k in config.MODEL_KINDS)
+                  "`kind` is one of " + ", ".join(f"`{k}`" for k in schema.MODEL_KINDS)
                   + " (default `planar`: MODEL.md's model, every key above). With `kind = \"spatial\"` "
                   "(SPATIAL.md) `aero_center` and `hinge` are `[x, y, z]` in hub body axes (the planar "
                   "`[x, z]` becomes `[x, 0, z]`) and these keys exist, each optional (the *default* "
@@ -161,7 +165,7 @@ def _config_page() -> str:
                   "| key | unit | rule | default | meaning |", "|---|---|---|---|---|"])
     derived = {"inertia_xx": "inertia / 2", "inertia_zz": "inertia / 2",
                "out_of_plane_stiffness": "stiffness", "out_of_plane_damping": "damping"}
-    for prefix, fields in (("body", config.SPATIAL_BODY_EXTRA), ("booms", config.SPATIAL_BOOM_EXTRA)):
+    for prefix, fields in (("body", schema.SPATIAL_BODY_EXTRA), ("booms", schema.SPATIAL_BOOM_EXTRA)):
         for f in fields:
             # derive/spatial.py names the elevation neutral_elevation (β_o)
             unit, meaning = units.get(f"{prefix}.{f.name}") or units.get(f"{prefix}.neutral_{f.name}", ("1", ""))
@@ -169,8 +173,8 @@ def _config_page() -> str:
                 unit = "deg"
             shown, rule = derived.get(f.name, "0"), _rule(f)
             if f.name == "shape":  # a string, packed as its index in BOOM_SHAPES
-                unit, shown = "—", config.BOOM_SHAPES[0]
-                rule = "one of " + ", ".join(f"`{s}`" for s in config.BOOM_SHAPES) + " (cylinder: paper model only)"
+                unit, shown = "—", schema.BOOM_SHAPES[0]
+                rule = "one of " + ", ".join(f"`{s}`" for s in schema.BOOM_SHAPES) + " (cylinder: paper model only)"
             elif f.name == "diameter":
                 rule += " (> 0 for a cylinder)"
             lines.append(f"| `{prefix}.{f.name}` | {unit} | {rule} | `{shown}` | {meaning} |")
@@ -186,12 +190,12 @@ def _config_page() -> str:
         if not model.inputs:
             lines.append(f"| `{name}` | (none) | | {model.description} |")
         for i in model.inputs:
-            lines.append(f"| `{name}` | `{i.key}` | {config._RULES[i.rule][0]} | {i.description} |")
+            lines.append(f"| `{name}` | `{i.key}` | {schema.RULES[i.rule][0]} | {i.description} |")
     lines.append("")
     # Hardware tables (optional): defaults and units from the schema itself.
     hardware_rules = {"seed": "integer >= 0 (absent: unseeded)",
                       "initial_momentum": "finite, within ±max_momentum"}
-    for name, fields in config.HARDWARE_FIELDS.items():
+    for name, fields in schema.HARDWARE_FIELDS.items():
         lines.extend([f"## `[{name}]` (optional)", "", "| key | unit | rule | default |", "|---|---|---|---|"])
         for f, default in fields:
             rule = hardware_rules.get(f.name, _rule(f))
@@ -209,25 +213,25 @@ def _config_page() -> str:
                   "Altitudes in km, `window` in s from perigee. With `[orbit]`, `[atmosphere]` needs a `model` "
                   "other than `constant`; `cfg.at_time(t)` gives the flight condition.", "",
                   "| key | rule | default |", "|---|---|---|"])
-    for f in config.ORBIT_FIELDS:
-        lines.append(f"| `{f.name}` | {pass_rule(f)} | `{config.ORBIT_DEFAULTS.get(f.name, 'required')}` |")
+    for f in schema.ORBIT_FIELDS:
+        lines.append(f"| `{f.name}` | {pass_rule(f)} | `{schema.ORBIT_DEFAULTS.get(f.name, 'required')}` |")
     lines.extend(["", "`[atmosphere] model` (default `constant`, the keys above) and the keys each model requires "
                   "(altitudes and scale heights in km):", "", "| model | key | rule |", "|---|---|---|"])
-    for name, fields in config.ATMOSPHERE_MODELS.items():
+    for name, fields in schema.ATMOSPHERE_MODELS.items():
         if name != "constant":
             lines.extend(f"| `{name}` | `{f.name}` | {pass_rule(f)} |" for f in fields)
     lines.extend(["", "## `[flight]` (optional, without `[orbit]`)", "",
                   "The frozen flight condition of PASS.md §3, all 0 by default (MODEL.md's inertial frame); "
                   "units as in the parameter table.", "", "| key | unit | rule |", "|---|---|---|"])
-    for f in config.FLIGHT_FIELDS:
+    for f in schema.FLIGHT_FIELDS:
         lines.append(f"| `{f.name}` | {units.get(f'flight.{f.name}', ('1', ''))[0]} | {_rule(f)} |")
     lines.append("")
     documented = {"model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "orbit", "flight",
-                  *config.HARDWARE_FIELDS}
-    if set(config.TOP_LEVEL_TABLES) - documented:
+                  *schema.HARDWARE_FIELDS}
+    if set(schema.TOP_LEVEL_TABLES) - documented:
         raise RuntimeError(f"configuration tables missing from the reference: "
-                           f"{sorted(set(config.TOP_LEVEL_TABLES) - documented)}")
-    missing = [k for k in units if k.split(".")[0] not in config.TOP_LEVEL_TABLES]
+                           f"{sorted(set(schema.TOP_LEVEL_TABLES) - documented)}")
+    missing = [k for k in units if k.split(".")[0] not in schema.TOP_LEVEL_TABLES]
     if missing:
         raise RuntimeError(f"parameter paths outside the configuration schema: {missing}")
     return "\n".join(lines)

@@ -39,7 +39,8 @@ from ..analysis import controllability as ctr
 from . import executors
 from .._version import __version__
 from .chunks import nan_variable, part_variables
-from ..config.configuration import Config, ConfigError, _parse_path, load_config
+from ..config.configuration import Config, ConfigError, load_config
+from ..config.paths import parse_path
 from ..errors import ExecutorError, SweepError
 from ..gas_surface import GAS_SURFACE_MODELS
 from ..model.linear import EdgeOnError
@@ -183,7 +184,7 @@ def parse_grid_spec(spec: str) -> np.ndarray:
 
 def _scalar_path(path: str) -> str:
     """The resolved ``booms[0]...`` path a broad path (boom_defaults, pair) stands for."""
-    table, _, key, index = _parse_path(path)
+    table, _, key, index = parse_path(path)
     if table in ("boom_defaults", "pair"):
         return f"booms[0].{key}" + ("" if index is None else f"[{index}]")
     return path.strip()
@@ -321,7 +322,7 @@ _VARIABLE_ATTRS = {
 
 def _coordinate_attrs(model, path: str) -> dict:
     """``units`` (configuration units: degrees for angles) and ``long_name`` of a grid path."""
-    table, _, key, _ = _parse_path(path)
+    table, _, key, _ = parse_path(path)
     if table == "gas_surface":
         units, name = _GAS_SURFACE_INFO.get(key, ("1", key))
         return {"units": units, "long_name": name, "path": path}

@@ -1,0 +1,205 @@
+"""The configuration schema: every table's keys, their kinds (scalar, vector, text), rules and
+units, the keys of the spatial model, the derived defaults and the hardware tables
+(docs/theory/model.md §7, docs/theory/spatial.md §1-2, docs/theory/control.md §1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+
+from ..gas_surface import GAS_SURFACE_MODELS
+
+# The names other layers use; the rest serve the configuration package itself.
+__all__ = ["BOOM_SHAPES", "HARDWARE_FIELDS", "MODEL_KINDS", "RULES", "TOP_LEVEL_TABLES", "Field"]
+
+
+# --------------------------------------------------------------------------- schema
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    kind: str = "scalar"  # "scalar" | "vector" (exactly `size` entries)
+    rule: str | None = None  # None (finite only) | "positive" | "nonnegative" | "unit"
+    unit: str | None = None  # where no generated parameter carries it (the hardware tables)
+    size: int = 2  # entries of a vector: 2 in the planar model ([x, z]), 3 in the spatial one
+
+
+RULES = {
+    "positive": ("must be > 0", lambda a: a > 0),
+    "nonnegative": ("must be >= 0", lambda a: a >= 0),
+    "unit": ("must be in [0, 1]", lambda a: (a >= 0) & (a <= 1)),
+}
+
+ATMOSPHERE_FIELDS = (
+    Field("density", rule="nonnegative"),  # 0 = free space
+    Field("speed", rule="positive"),
+    Field("thermal_speed", rule="nonnegative"),
+)
+# [atmosphere] model -> its inputs (PASS.md §2); "constant" is MODEL.md's fixed condition.
+# Kinds "text" (a string) and "date" (ISO 8601, or a TOML date/datetime) are not numbers.
+ATMOSPHERE_MODELS: dict[str, tuple[Field, ...]] = {
+    "constant": ATMOSPHERE_FIELDS,
+    "exponential": (
+        Field("ref_altitude", rule="nonnegative"),  # km
+        Field("ref_density", rule="positive"),
+        Field("scale_height", rule="positive"),  # km
+        Field("thermal_speed", rule="nonnegative"),
+    ),
+    "table": (Field("file", kind="text"),),
+    "msis": (
+        Field("date", kind="date"),
+        Field("latitude"),
+        Field("longitude"),
+        Field("f107", rule="positive"),
+        Field("f107a", rule="positive"),
+        Field("ap", rule="nonnegative"),
+    ),
+}
+ORBIT_FIELDS = (
+    Field("perigee_altitude", rule="positive"),  # km
+    Field("apogee_altitude", rule="positive"),  # km
+    Field("window", kind="vector"),  # s around perigee
+    Field("gravity_gradient", kind="bool"),
+)
+ORBIT_DEFAULTS = {"window": (-600.0, 600.0), "gravity_gradient": True}
+# The frozen flight condition of PASS.md §3 in the parameter vector; all 0 = MODEL.md.
+FLIGHT_FIELDS = (
+    Field("flight_path_angle"),  # rad
+    Field("orbit_rate"),  # rad/s, = -(true-anomaly rate)
+    Field("orbit_acceleration"),  # rad/s^2
+    Field("gravity_gradient", rule="nonnegative"),  # mu/r^3, 1/s^2
+)
+BODY_FIELDS = (
+    Field("mass", rule="positive"),
+    Field("inertia", rule="positive"),
+    Field("area", rule="positive"),
+    Field("cd0"),
+    Field("cl0"),
+    Field("cd_alpha"),
+    Field("cl_alpha"),
+    Field("aero_center", kind="vector"),
+    # Second-moment inertias for gravity gradient; absent = inertia / 2 each (see Config.value).
+    Field("inertia_xx", rule="positive"),
+    Field("inertia_zz", rule="positive"),
+)
+OPTIONAL_BODY_FIELDS = ("inertia_xx", "inertia_zz")
+BOOM_DEFAULT_FIELDS = (
+    Field("mass", rule="positive"),
+    Field("inertia", rule="positive"),
+    Field("length", rule="positive"),
+    Field("area", rule="positive"),
+    Field("stiffness", rule="nonnegative"),
+    Field("damping", rule="nonnegative"),
+    Field("hinge", kind="vector"),
+    Field("rebound", rule="unit"),
+    Field("specular_fraction", rule="unit"),
+)
+NEUTRAL_ANGLE_FIELD = Field("neutral_angle")
+BOOM_FIELDS = BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
+
+# [model] kind: MODEL.md's planar model or SPATIAL.md's 3-D one.
+MODEL_KINDS = ("planar", "spatial")
+MODEL_FIELDS = (Field("kind", kind="text"),)
+# The spatial model (SPATIAL.md): hinges and aero centre as [x, y, z], the hub inertia tensor's
+# products and side-force slope, the out-of-plane hinge axis and the boom's 3-D orientation.
+# Each new key may be absent; its default is in DERIVED_DEFAULTS.
+SPATIAL_BODY_EXTRA = (
+    Field("inertia_xy"),  # inertia tensor entries (I_xy = -integral of x y dm)
+    Field("inertia_xz"),
+    Field("inertia_yz"),
+    Field("cy_beta"),
+)
+SPATIAL_BOOM_EXTRA = (
+    Field("axial_inertia", rule="nonnegative"),
+    Field("out_of_plane_stiffness", rule="nonnegative"),
+    Field("out_of_plane_damping", rule="nonnegative"),
+    Field("elevation"),  # deg, out of the x-z plane toward +y
+    Field("plate_roll"),  # deg, plate normal turned about the neutral boom axis
+    Field("shape", kind="text"),  # one of BOOM_SHAPES
+    Field("diameter", rule="nonnegative"),  # m, of a cylinder boom
+)
+# booms[i].shape, packed as its index (manifest config_unit "shape"): a flat plate or a
+# circular cylinder (STEM tube), the latter in the paper gas-surface model only.
+BOOM_SHAPES = ("plate", "cylinder")
+SPATIAL_BODY_FIELDS = tuple(replace(f, size=3) if f.kind == "vector" else f for f in BODY_FIELDS) \
+    + SPATIAL_BODY_EXTRA
+SPATIAL_BOOM_DEFAULT_FIELDS = tuple(replace(f, size=3) if f.kind == "vector" else f
+                                    for f in BOOM_DEFAULT_FIELDS) + SPATIAL_BOOM_EXTRA
+SPATIAL_BOOM_FIELDS = SPATIAL_BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
+SPATIAL_ONLY_KEYS = frozenset(f.name for f in SPATIAL_BODY_EXTRA + SPATIAL_BOOM_EXTRA)
+# Keys that may be absent, and their value then (SPATIAL.md §1-2, PASS.md for the hub moments).
+DERIVED_DEFAULTS = {
+    ("body", "inertia_xx"): lambda t: t["inertia"] / 2,
+    ("body", "inertia_zz"): lambda t: t["inertia"] / 2,
+    ("body", "inertia_xy"): lambda t: 0.0,
+    ("body", "inertia_xz"): lambda t: 0.0,
+    ("body", "inertia_yz"): lambda t: 0.0,
+    ("body", "cy_beta"): lambda t: 0.0,
+    ("booms", "axial_inertia"): lambda t: 0.0,
+    ("booms", "out_of_plane_stiffness"): lambda t: t["stiffness"],
+    ("booms", "out_of_plane_damping"): lambda t: t["damping"],
+    ("booms", "elevation"): lambda t: 0.0,
+    ("booms", "plate_roll"): lambda t: 0.0,
+    ("booms", "shape"): lambda t: "plate",
+    ("booms", "diameter"): lambda t: 0.0,
+}
+
+GAS_SURFACE_FIELDS: dict[str, tuple[Field, ...]] = {
+    name: tuple(Field(i.key, rule=i.rule) for i in model.inputs) for name, model in GAS_SURFACE_MODELS.items()
+}
+
+TOP_LEVEL_TABLES = ("model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
+                    "sensors", "orbit", "flight")
+
+# Hardware tables of CONTROL.md §1 (optional; scalars only, not part of the batch):
+# name -> (field, default).  ``inf`` limits mean unlimited; ``None`` seed means unseeded.
+HARDWARE_FIELDS: dict[str, tuple[tuple[Field, Any], ...]] = {
+    "actuator": (
+        (Field("max_torque", rule="positive", unit="N m"), math.inf),          # u_max
+        (Field("max_momentum", rule="positive", unit="N m s"), math.inf),      # h_max
+        (Field("initial_momentum", unit="N m s"), 0.0),                        # h_w(0)
+    ),
+    "sensors": (
+        (Field("attitude_noise", rule="nonnegative", unit="deg"), 0.0),        # std of theta_b
+        (Field("rate_noise", rule="nonnegative", unit="deg/s"), 0.0),          # std of its rate
+        (Field("deflection_noise", rule="nonnegative", unit="deg"), 0.0),      # std of theta_n
+        (Field("seed", unit="1"), None),                                       # integer >= 0
+    ),
+}
+
+_VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]", "window": "[start, end] (s)"}
+_VECTOR_NAMES_3D = {"aero_center": "[x, y, z]", "hinge": "[x, y, z]"}
+
+
+def vector_layout(spec: Field) -> str:
+    return _VECTOR_NAMES_3D[spec.name] if spec.size == 3 else _VECTOR_NAMES[spec.name]
+
+
+def body_fields(kind: str = "planar") -> tuple:
+    """The ``[body]`` schema of a model kind (``"planar"`` or ``"spatial"``).
+
+    Examples
+    --------
+    >>> [f.name for f in body_fields("spatial")][-4:]
+    ['inertia_xy', 'inertia_xz', 'inertia_yz', 'cy_beta']
+    """
+    return SPATIAL_BODY_FIELDS if kind == "spatial" else BODY_FIELDS
+
+
+def boom_fields(kind: str = "planar", defaults: bool = False) -> tuple:
+    """The ``[[booms]]`` schema of a model kind (``defaults=True``: ``[boom_defaults]``, no ``neutral_angle``).
+
+    Examples
+    --------
+    >>> [f.size for f in boom_fields("spatial") if f.name == "hinge"]
+    [3]
+    """
+    if kind == "spatial":
+        return SPATIAL_BOOM_DEFAULT_FIELDS if defaults else SPATIAL_BOOM_FIELDS
+    return BOOM_DEFAULT_FIELDS if defaults else BOOM_FIELDS
+
+
