@@ -330,13 +330,13 @@ def bench_spatial(n_booms: int) -> dict:
     """Derive + emit of the spatial model in a fresh process, then its C library's compile time."""
     import tempfile
 
-    from flexaero_sym.model.models import C_FLAGS, _compiler
+    from flexaero_sym.model.kernels import C_FLAGS, c_compiler
 
     with tempfile.TemporaryDirectory(prefix="flexaero-spatial-") as out_dir:
         result, wall, peak = _child(_CHILD, ["spatial", str(n_booms), out_dir])
         source = Path(result.pop("path")) / f"flexaero_s{n_booms}.c"
         start = time.perf_counter()
-        subprocess.run([_compiler(), *C_FLAGS, "-I", str(source.parent), "-o", str(source.with_suffix(".so")),
+        subprocess.run([c_compiler(), *C_FLAGS, "-I", str(source.parent), "-o", str(source.with_suffix(".so")),
                         str(source), "-lm"], check=True, capture_output=True)
         result["compile_O3_s"] = time.perf_counter() - start
     result.update(process_s=wall, peak_rss_mb=peak, target_s=TARGETS["spatial_derive_s"],
@@ -831,7 +831,7 @@ def bench_memory(grid_shape) -> dict:
 
 def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
     import flexaero_sym as fx
-    from flexaero_sym.sweeps.executors import local_threads
+    from flexaero_sym.parallel import local_threads
 
     area = np.geomspace(0.1, 300.0, points)
     rows = []
@@ -969,7 +969,8 @@ def bench_cold_compile() -> dict:
     import shutil
     import tempfile
 
-    from flexaero_sym.model.models import C_FLAGS, COLD_C_FLAGS, _compiler, find_model_dir
+    from flexaero_sym.model.kernels import C_FLAGS, COLD_C_FLAGS, c_compiler
+    from flexaero_sym.model.models import find_model_dir
 
     source = find_model_dir(4) / "flexaero_b4_dp.c"
     out = {}
@@ -987,7 +988,7 @@ def bench_cold_compile() -> dict:
         for label, flags in (("dp_unit_O3_s", C_FLAGS), ("dp_unit_cold_flags_s", COLD_C_FLAGS)):
             target = Path(cache) / f"{label}.so"
             start = time.perf_counter()
-            subprocess.run([_compiler(), *flags, "-I", str(source.parent), "-o", str(target), str(source), "-lm"],
+            subprocess.run([c_compiler(), *flags, "-I", str(source.parent), "-o", str(target), str(source), "-lm"],
                            check=True, capture_output=True)
             out[label] = time.perf_counter() - start
         shutil.rmtree(cache, ignore_errors=True)

@@ -95,7 +95,7 @@ def test_linearize_c_backend_matches_numpy(capsys, monkeypatch, c_cache):
         pytest.skip("no C compiler")
     monkeypatch.setenv("XDG_CACHE_HOME", str(c_cache))
     monkeypatch.delenv("CC", raising=False)
-    monkeypatch.setattr(models_module, "_LOADED", {})
+    monkeypatch.setattr(models_module, "LOADED_MODELS", {})
     reports = {}
     for backend in ("numpy", "c"):
         status, out, err = run_main(capsys, ["linearize", "paper_4boom", "--json", "--backend", backend])

@@ -14,7 +14,7 @@ import scipy.linalg
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym.flight.closed_loop import _expm_held
+from flexaero_sym.flight.closed_loop import expm_held
 
 try:  # python-control is an optional extra: only the comparisons with it need it
     import control
@@ -104,7 +104,7 @@ def test_margins_along_the_pass_equal_python_control_on_the_frozen_loop():
 def test_estimator_discretization_equals_scipy_expm():
     rng = np.random.default_rng(0)
     M = rng.standard_normal((5, 8, 8)) * np.array([0.02, 0.05, 0.06, 0.3, 2.0])[:, None, None]
-    np.testing.assert_allclose(_expm_held(M), scipy.linalg.expm(M), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(expm_held(M), scipy.linalg.expm(M), rtol=1e-13, atol=1e-15)
 
 
 def test_zero_gain_loop_is_the_adaptive_pass_simulation():

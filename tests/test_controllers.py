@@ -20,7 +20,7 @@ import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym.control import closed_loop as closed_loop_module
 from flexaero_sym.control import controllers as controllers_module
-from flexaero_sym.control.margins import _frequency_grid, _response
+from flexaero_sym.control.margins import frequency_grid, frequency_response
 
 try:  # python-control is an optional extra: only the comparisons with it need it
     import control
@@ -274,9 +274,9 @@ def test_saturating_feedforward_holds_the_hub_at_the_reference():
     ctrl = fx.design_controller(cfg, "saturating", k_p=30.0, k_d=800.0, theta_ref=0.05)
     model = fx.model_for(cfg)
     p = model.parameter_array(cfg)
-    from flexaero_sym.control.controllers import _trim_feedforward
+    from flexaero_sym.control.controllers import trim_feedforward
 
-    u, q = _trim_feedforward(model, cfg, 0.05)
+    u, q = trim_feedforward(model, cfg, 0.05)
     assert u == ctrl.gains["u_ff"] and u != 0.0
     x = np.concatenate([q, np.zeros(3)])
     assert ctrl.torque(x) == pytest.approx(u, abs=1e-15)
@@ -344,7 +344,7 @@ def test_margins_equal_python_control(case):
     assert ours.phase_margin_deg == pytest.approx(pm, rel=1e-8)
     assert ours.gain_crossover == pytest.approx(wgc, rel=1e-8)
     if hasattr(control, "disk_margins"):
-        w = np.unique(np.concatenate([np.geomspace(1e-5, 1e2, 20000), _frequency_grid(L.A)]))
+        w = np.unique(np.concatenate([np.geomspace(1e-5, 1e2, 20000), frequency_grid(L.A)]))
         dm, dgm, dpm = control.disk_margins(L, w)
         # ours maximizes |S − ½| continuously: never above the grid value, and equal to it here
         assert ours.disk_margin <= dm * (1 + 1e-9)
@@ -367,7 +367,7 @@ def test_gain_margin_puts_a_closed_loop_pole_on_the_imaginary_axis():
     assert abs(abs(eig[i].imag) - m.phase_crossover) < 1e-6 * m.phase_crossover
     assert np.linalg.eigvals(AL - 0.9 * k * BL @ CL).real.max() < 0
     # and the gain crossover is where |L| = 1, by our own frequency response
-    assert abs(abs(_response(AL, BL, CL, np.array([m.gain_crossover]))[0]) - 1) < 1e-10
+    assert abs(abs(frequency_response(AL, BL, CL, np.array([m.gain_crossover]))[0]) - 1) < 1e-10
 
 
 def test_free_space_pd_has_no_gain_margin_limit():

@@ -25,7 +25,7 @@ from conftest import subprocess_env  # noqa: E402
 
 import flexaero_sym as fx  # noqa: E402
 from flexaero_sym import cli  # noqa: E402
-from flexaero_sym.sweeps import executors  # noqa: E402
+from flexaero_sym.sweeps import executors, store  # noqa: E402
 from flexaero_sym.model import models as models_module  # noqa: E402
 
 # Three dimensions with edge-on neutral angles (0 and 180 deg): 90 points, 13 chunks of 7.
@@ -47,7 +47,7 @@ def private_c_cache(c_cache):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("XDG_CACHE_HOME", str(c_cache))
         mp.delenv("CC", raising=False)
-        mp.setattr(models_module, "_LOADED", {})
+        mp.setattr(models_module, "LOADED_MODELS", {})
         yield
 
 
@@ -129,12 +129,12 @@ def test_dask_by_address_into_store(base2, reference, two_workers, cluster, tmp_
     import zarr
 
     group = zarr.open_group(str(out), mode="r")
-    progress = group[executors.PROGRESS_GROUP]
+    progress = group[store.PROGRESS_GROUP]
     assert bool(np.all(progress["completed"][:])) and progress["completed"].shape == (N_CHUNKS,)
     assert int(np.sum(progress["chunk_n_edge_on"][:])) == reference.attrs["n_edge_on"] == 36
-    assert progress.attrs["flexaero_store"] == executors.STORE_FORMAT
+    assert progress.attrs["flexaero_store"] == store.STORE_FORMAT
     # the variables have the grid's dimensions, in zarr chunks of contiguous flat runs
-    assert group["max_real_eigenvalue"].chunks == executors.grid_chunks((6, 5, 3), CHUNK) == (1, 2, 3)
+    assert group["max_real_eigenvalue"].chunks == store.grid_chunks((6, 5, 3), CHUNK) == (1, 2, 3)
     assert group["eigenvalues_real"].chunks == (1, 2, 3, 6)
     np.testing.assert_array_equal(group["max_real_eigenvalue"][:], reference.max_real_eigenvalue.values)
 
@@ -228,7 +228,7 @@ def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
     xr.testing.assert_identical(ds, reference)
     import zarr
 
-    assert bool(np.all(zarr.open_group(str(out), mode="r")[executors.PROGRESS_GROUP]["completed"][:]))
+    assert bool(np.all(zarr.open_group(str(out), mode="r")[store.PROGRESS_GROUP]["completed"][:]))
     two_workers.wait_for_workers(2)
     assert killed["worker"] not in two_workers.scheduler_info()["workers"]  # a new process took over
 
@@ -246,7 +246,7 @@ def test_resume_after_interruption(base2, reference, two_workers, tmp_path, firs
                  callback=stop_after(4, seen), **kw)
     import zarr
 
-    completed = np.asarray(zarr.open_group(str(out), mode="r")[executors.PROGRESS_GROUP]["completed"][:])
+    completed = np.asarray(zarr.open_group(str(out), mode="r")[store.PROGRESS_GROUP]["completed"][:])
     assert completed.sum() == 4 and sorted(np.flatnonzero(completed)) == sorted(seen)
     with pytest.raises(ValueError, match="unfinished sweep store .4 of 13 chunks"):
         fx.load_dataset(out)
@@ -271,7 +271,7 @@ def test_store_of_another_sweep_is_refused(base2, tmp_path):
     ]
     for args, extra, what in cases:
         kw = {"chunk_size": 2, "measures": ("stability",), **extra}
-        with pytest.raises(executors.SweepStoreError, match=f"different sweep .its {what}"):
+        with pytest.raises(fx.SweepStoreError, match=f"different sweep .its {what}"):
             fx.sweep(*args, progress=False, out=out, **kw)
     (tmp_path / "other.zarr").mkdir()
     (tmp_path / "other.zarr" / "x.txt").write_text("not a store")

@@ -22,6 +22,7 @@ import pytest
 from conftest import BOOM_COUNTS, GENERATED, random_config, subprocess_env
 
 import flexaero_sym as fx
+from flexaero_sym.model import kernels as kernels_module
 from flexaero_sym.model import models as models_module
 
 P = 7
@@ -231,7 +232,7 @@ def test_model_not_shipped_is_generated_on_first_use(monkeypatch, tmp_path, capf
     np.testing.assert_allclose(mass, mass.T, rtol=1e-14)
     assert np.linalg.eigvalsh(mass).min() > 0
     # second use: found in the cache, no notice
-    fx.models._LOADED.clear()
+    models_module.LOADED_MODELS.clear()
     assert fx.load_model(5, backend="numpy").directory == model.directory
     assert capfd.readouterr().err == ""
 
@@ -239,7 +240,7 @@ def test_model_not_shipped_is_generated_on_first_use(monkeypatch, tmp_path, capf
 def test_no_c_compiler(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setenv("CC", "/nonexistent/cc")
-    monkeypatch.setattr(models_module, "_LOADED", {})
+    monkeypatch.setattr(models_module, "LOADED_MODELS", {})
     with pytest.raises(fx.BackendUnavailableError, match="NumPy backend"):
         fx.load_model(2, backend="c")
     assert not any(tmp_path.rglob("*.so"))
@@ -253,7 +254,7 @@ def test_failing_c_compiler(monkeypatch, tmp_path):
         pytest.skip("no `false` program")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setenv("CC", false)
-    monkeypatch.setattr(models_module, "_LOADED", {})
+    monkeypatch.setattr(models_module, "LOADED_MODELS", {})
     with pytest.raises(fx.BackendUnavailableError, match="failed"):
         fx.load_model(1, backend="c")
     assert not any(tmp_path.rglob("*.so"))
@@ -267,14 +268,14 @@ def test_unknown_backend():
 def test_default_backend_without_a_compiler(monkeypatch):
     """One default, stated once: NumPy when no compiler is found, with the reason shown."""
     monkeypatch.setenv("CC", "/nonexistent/cc")
-    models_module.default_backend.cache_clear()
+    kernels_module.default_backend.cache_clear()
     try:
         with pytest.warns(RuntimeWarning, match="no C compiler.*NumPy backend"):
-            assert models_module.default_backend() == "numpy"
+            assert kernels_module.default_backend() == "numpy"
         assert fx.simulate(fx.default_config(), 1.0).backend == "numpy"
         assert fx.model_for(fx.default_config()).backend == "numpy"
     finally:
-        models_module.default_backend.cache_clear()
+        kernels_module.default_backend.cache_clear()
 
 
 # --------------------------------------------------------------------------- generated module

@@ -30,7 +30,7 @@ for folder in (HERE, HERE.parent):
 
 from test_spatial import random_cases, reference, rel_err, spatial_kernels, vector  # noqa: E402
 
-from flexaero_sym.model.models import COLD_C_FLAGS, compile_c  # noqa: E402
+from flexaero_sym.model.kernels import COLD_C_FLAGS, compile_c
 
 REPO_GENERATED = HERE.parent / "generated"
 RTOL = 1e-10

@@ -26,7 +26,7 @@ from flexaero_sym import cli
 from flexaero_sym import controllability as ctr
 from flexaero_sym.errors import EdgeOnError, InvalidInputError, TrimError
 from flexaero_sym.simulation.spatial import (
-    _body_rates,
+    body_rates,
     chart_route,
     chart_to_quaternion_state,
     euler_321,
@@ -261,7 +261,7 @@ def test_chart_kinematics_against_finite_differences():
         h = 1e-6
         dR = (rotation_321(*(angles + h * rates)) - rotation_321(*(angles - h * rates))) / (2 * h)
         skew = rotation_321(*angles).T @ dR
-        assert np.allclose(_body_rates(angles, rates), [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-8)
+        assert np.allclose(body_rates(angles, rates), [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-8)
         x = np.r_[angles, rng.normal(size=4), rates, rng.normal(size=4)]
         xq = chart_to_quaternion_state(x, 2)
         assert abs(np.linalg.norm(xq[:4]) - 1.0) < 1e-15
@@ -293,7 +293,7 @@ def chart_energy_and_momentum(model, x, p):
     kp = p[[model.parameter_names.index(f"kp_{i}") for i in range(1, N + 1)]]
     energy = 0.5 * qd @ M @ qd + 0.5 * np.sum(k * q[3:3 + N] ** 2) + 0.5 * np.sum(kp * q[3 + N:] ** 2)
     # ∂T/∂q̇_hub = Wᵀ H_body with ω_b = W q̇_hub
-    W = np.column_stack([_body_rates(q[:3], e) for e in np.eye(3)])
+    W = np.column_stack([body_rates(q[:3], e) for e in np.eye(3)])
     return energy, rotation_321(*q[:3]) @ np.linalg.solve(W.T, (M @ qd)[:3])
 
 

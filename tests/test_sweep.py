@@ -18,6 +18,7 @@ from flexaero_sym import controllability as ctr
 from flexaero_sym.model import models as models_module
 
 sweep_module = importlib.import_module("flexaero_sym.sweeps.sweep")
+store_module = importlib.import_module("flexaero_sym.sweeps.store")
 
 SCALARS = ("max_real_eigenvalue", "log10_doc", "pbh_min_sigma", "gramian_lambda_min",
            "gramian_n_over_trace_inv", "gramian_det_root")
@@ -33,7 +34,7 @@ def private_c_cache(c_cache):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("XDG_CACHE_HOME", str(c_cache))
         mp.delenv("CC", raising=False)
-        mp.setattr(models_module, "_LOADED", {})
+        mp.setattr(models_module, "LOADED_MODELS", {})
         yield
 
 
@@ -338,7 +339,7 @@ def test_csv_round_trip(ds3, tmp_path):
     assert set(back.data_vars) == set(ds3.data_vars)
     xr.testing.assert_equal(back, ds3.drop_attrs().transpose(*back.dims))
     # the frame itself: one row per point, grid order
-    frame = sweep_module._to_frame(ds3)
+    frame = store_module.to_frame(ds3)
     np.testing.assert_array_equal(frame["max_real_eigenvalue"], ds3.max_real_eigenvalue.values.ravel())
 
 

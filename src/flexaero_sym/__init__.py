@@ -15,15 +15,11 @@ from ._version import __version__ as __version__  # the package version, re-expo
 from .control.closed_loop import closed_loop_eigenvalues, closed_loop_matrix
 from .flight.closed_loop import ClosedLoopPassResult, simulate_pass
 from .config.configuration import Config, default_config, load_config, shipped_configs
-from .control.controllers import (
-    Controller,
-    ControllerError,
-    design_controller,
-    design_schedule,
-    dynamic_pressure,
-    load_controller,
-    saturate,
-)
+from .control.controllers import Controller, load_controller
+from .errors import ControllerError
+from .control.design import design_controller, design_schedule
+from .environment.condition import dynamic_pressure
+from .control.actuator import saturate
 from .simulation.batch import BatchSimulationResult
 from .errors import (
     BackendUnavailableError,
@@ -48,7 +44,8 @@ from .model.models import Model, load_model, model_for
 from .control.robustness import RobustnessResult, robustness
 from .analysis.sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .simulation.planar import SimulationResult, simulate
-from .sweeps.sweep import load_dataset, save_dataset, sweep
+from .sweeps.store import load_dataset, save_dataset
+from .sweeps.sweep import sweep
 from .model.trim import TrimResult, trim
 
 __all__ = [

@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from .config import configuration as config_module
-from .errors import FlexaeroError
+from .errors import ControllerError, FlexaeroError
 from .gas_surface import gas_surface_names
 from .model.linear import max_real_part
-from .model.models import BACKENDS, find_model_dir, model_for
+from .model.kernels import BACKENDS
+from .model.models import find_model_dir, model_for
 
 TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
 
@@ -226,7 +227,7 @@ def cmd_pass(args) -> int:
 
         run = simulate_pass(cfg, ctrl, seed=args.seed, backend=args.backend)
     if args.out:
-        from .sweeps.sweep import save_dataset
+        from .sweeps.store import save_dataset
 
         save_dataset(ds, args.out)
     if args.plot:
@@ -271,14 +272,9 @@ def cmd_pass(args) -> int:
 def cmd_sweep(args) -> int:
     import time
 
-    from .sweeps.sweep import (
-        DEFAULT_MEASURES,
-        SAVE_FORMATS,
-        STORE_SUFFIX,
-        parse_grid_spec,
-        save_dataset,
-        sweep,
-    )
+    from .sweeps.measures import DEFAULT_MEASURES
+    from .sweeps.sweep import parse_grid_spec, sweep
+    from .sweeps.store import SAVE_FORMATS, STORE_SUFFIX, save_dataset
 
     store = Path(args.out).suffix.lower() == STORE_SUFFIX
     if Path(args.out).suffix.lower() not in SAVE_FORMATS and not store:
@@ -322,7 +318,8 @@ def cmd_sweep(args) -> int:
 
 def cmd_control(args) -> int:
     """``flexaero control``: design a controller, report gains, eigenvalues and margins."""
-    from .control import controllers as ctl
+    from .control import design
+    from .environment.condition import dynamic_pressure
     from .control.closed_loop import closed_loop_eigenvalues
     from .control.margins import margins
 
@@ -344,28 +341,24 @@ def cmd_control(args) -> int:
             times = _time_grid(args.schedule_times)
             if base.orbit is None:
                 raise CommandError("--schedule-times: needs a configuration with an [orbit] section (a pass)")
-            ctrl = ctl.design_schedule(base, method=args.method, times=times, backend=args.backend,
+            ctrl = design.design_schedule(base, method=args.method, times=times, backend=args.backend,
                                        point=args.point, **weights)
             when = args.time if args.time is not None else ctrl.design_point["values"]["time"]
             cfg = _frozen_at(base, when, frozen=True)  # the report: the schedule at q̄(T)
         else:
             # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
             cfg = _frozen_at(base, args.time, frozen=True)
-            ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
-    except ctl.ControllerError as exc:
-        arg = exc.argument or ""
-        text = str(exc)[len(arg) + 2:] if str(exc).startswith(f"{arg}: ") else str(exc)
+            ctrl = design.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
+    except ControllerError as exc:
         flag = {"q_diag": "--q-diag", "r": "--r", "k_p": "--kp", "k_d": "--kd", "bandwidth": "--bandwidth",
                 "damping_ratio": "--damping-ratio", "process_noise": "--process-noise",
-                "measurement_noise": "--measurement-noise", "times": "--schedule-times"}.get(arg)
+                "measurement_noise": "--measurement-noise", "times": "--schedule-times"}.get(exc.argument)
         if flag is None:
             raise CommandError(str(exc)) from None
-        if args.method in ("pd", "saturating") and arg in ("q_diag", "r", "process_noise", "measurement_noise") \
-                or args.method in ("lqr", "lqg") and arg in ("k_p", "k_d", "bandwidth", "damping_ratio"):
-            text = f"not an input of --method {args.method}"
+        text = f"not an input of --method {exc.not_input_of}" if exc.not_input_of else exc.reason
         raise CommandError(f"{flag}: {text}") from None
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
-    here = ctrl.at(ctl.dynamic_pressure(cfg))  # a schedule's gains at this condition (a design: itself)
+    here = ctrl.at(dynamic_pressure(cfg))  # a schedule's gains at this condition (a design: itself)
     closed = closed_loop_eigenvalues(lin, here)
     margin = margins(lin, here).to_json()
     report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": here.K.tolist()}

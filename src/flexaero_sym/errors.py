@@ -21,6 +21,7 @@ __all__ = [
     "BackendUnavailableError",
     "ConfigError",
     "ConfigFileNotFoundError",
+    "ControllerError",
     "EdgeOnError",
     "ExecutorError",
     "FlexaeroError",
@@ -158,3 +159,46 @@ class TrimError(FlexaeroError, RuntimeError):
 
     def __reduce__(self):
         return (type(self), (str(self), self.iterations, self.residual, self.index))
+
+
+class ControllerError(InvalidInputError):
+    """A bad design input or a controller that does not fit the model.
+
+    Attributes
+    ----------
+    argument : str or None
+        The offending argument (``"method"``, ``"q_diag"``, ``"r"``, ...).
+    reason : str
+        What is wrong with it: the message without its ``"<argument>: "`` prefix.
+    not_input_of : str or None
+        The design method the argument is not an input of (``"pd"`` for ``q_diag``), or
+        ``None`` when the argument belongs to the method but its value is wrong.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> try:
+    ...     fx.design_controller(fx.default_config(), method="hinf")
+    ... except fx.ControllerError as err:
+    ...     print(err.argument)
+    method
+    >>> try:
+    ...     fx.design_controller(fx.default_config(), method="pd", r=1.0)
+    ... except fx.ControllerError as err:
+    ...     print(err.argument, err.not_input_of)
+    r pd
+    """
+
+    def __init__(self, message: str, argument: str | None = None, *, not_input_of: str | None = None):
+        super().__init__(message)
+        self.argument = argument
+        self.not_input_of = not_input_of
+        prefix = f"{argument}: "
+        self.reason = message[len(prefix):] if argument and message.startswith(prefix) else message
+
+    def __reduce__(self):
+        return (_rebuild_controller_error, (str(self), self.argument, self.not_input_of))
+
+
+def _rebuild_controller_error(message, argument, not_input_of):
+    return ControllerError(message, argument, not_input_of=not_input_of)

@@ -115,7 +115,7 @@ def eigenvalue_sensitivities(cfg, backend: str | None = None) -> SensitivityResu
         One configuration (no array values).
     backend : {"c", "numpy"}, optional
         Kernel backend (default: C where a compiler exists, else NumPy; see
-        :func:`flexaero_sym.model.models.default_backend`).
+        :func:`flexaero_sym.model.kernels.default_backend`).
 
     Returns
     -------

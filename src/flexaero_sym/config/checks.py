@@ -18,7 +18,7 @@ from ..errors import ConfigError
 from .schema import ATMOSPHERE_MODELS, BOOM_SHAPES, DERIVED_DEFAULTS, FLIGHT_FIELDS, Field, GAS_SURFACE_FIELDS, HARDWARE_FIELDS, MODEL_FIELDS, MODEL_KINDS, NEUTRAL_ANGLE_FIELD, OPTIONAL_BODY_FIELDS, ORBIT_DEFAULTS, ORBIT_FIELDS, RULES, SPATIAL_BODY_EXTRA, SPATIAL_BOOM_EXTRA, SPATIAL_ONLY_KEYS, TOP_LEVEL_TABLES, body_fields, boom_fields, vector_layout
 
 # The names other layers use; the rest serve the configuration package itself.
-__all__ = ["json_ready"]
+__all__: list[str] = []  # the configuration package's own checks
 
 
 # --------------------------------------------------------------------------- helpers
@@ -500,27 +500,4 @@ def plain(value: Any) -> Any:
     return value
 
 
-def json_ready(value: Any) -> Any:
-    """A JSON/TOML-able copy of ``value``: mappings to dicts, tuples and arrays to lists,
-    NumPy scalars to Python numbers (what saved designs and sweep plans store).
-
-    Parameters
-    ----------
-    value : Any
-        Mappings, sequences, arrays and scalars, nested.
-
-    Examples
-    --------
-    >>> json_ready({"a": (1, np.float64(2.5)), "b": np.array([[1, 2]])})
-    {'a': [1, 2.5], 'b': [[1, 2]]}
-    """
-    if isinstance(value, Mapping):
-        return {str(k): json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_ready(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return json_ready(value.tolist())
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    return value
 

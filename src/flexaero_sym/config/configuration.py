@@ -33,9 +33,11 @@ from typing import Any
 
 import numpy as np
 
+from ..environment.condition import flight_condition
 from ..errors import ConfigError, ConfigFileNotFoundError, InvalidInputError
 from .schema import BOOM_SHAPES, DERIVED_DEFAULTS, HARDWARE_FIELDS, NEUTRAL_ANGLE_FIELD, OPTIONAL_BODY_FIELDS, boom_fields
-from .checks import batch_shape, check_field, hardware_plain, is_list, is_table, iter_values, json_ready, label, normalize, number, plain, type_label
+from .checks import batch_shape, check_field, hardware_plain, is_list, is_table, iter_values, label, normalize, number, plain, type_label
+from ..plain_data import json_ready
 from .paths import fields_of, parse_path
 
 __all__ = [
@@ -539,20 +541,15 @@ class Config:
         """
         if self.orbit is None:
             raise ConfigError("orbit: at_time needs a configuration with an [orbit] section", "orbit")
-        from ..environment.atmosphere import evaluate
-        from ..environment.orbit import Orbit
-
-        state = Orbit.from_altitudes(self.orbit["perigee_altitude"], self.orbit["apogee_altitude"]).at(t)
-        density, thermal = evaluate(self.atmosphere, state.altitude)
+        c = flight_condition(self.orbit, self.atmosphere, t)
         data = self.to_dict()
         data.pop("orbit")
-        data["atmosphere"] = {"density": density, "speed": state.speed, "thermal_speed": thermal}
+        data["atmosphere"] = {"density": c.density, "speed": c.speed, "thermal_speed": c.thermal_speed}
         data["flight"] = {
-            "flight_path_angle": state.flight_path_angle,
-            "orbit_rate": -state.true_anomaly_rate,
-            "orbit_acceleration": np.zeros_like(state.t) if frozen else -state.true_anomaly_acceleration,
-            "gravity_gradient": state.gravity_gradient if self.orbit["gravity_gradient"]
-            else np.zeros_like(state.t),
+            "flight_path_angle": c.flight_path_angle,
+            "orbit_rate": c.orbit_rate,
+            "orbit_acceleration": np.zeros_like(c.t) if frozen else c.orbit_acceleration,
+            "gravity_gradient": c.gravity_gradient,
         }
         if np.ndim(t) == 0:
             data["atmosphere"] = {k: float(v) for k, v in data["atmosphere"].items()}

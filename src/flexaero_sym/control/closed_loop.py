@@ -19,11 +19,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..config.configuration import Config, load_config
-from .controllers import Controller, ControllerError, dynamic_pressure, load_controller
+from .controllers import Controller, load_controller
+from ..errors import ControllerError
+from ..environment.condition import dynamic_pressure
 from ..model.models import model_for
 
 __all__ = ["closed_loop_eigenvalues", "closed_loop_matrix", "linearized_for"]
-
 
 
 def closed_loop_matrix(A, B, controller: Controller, qbar=None) -> np.ndarray:

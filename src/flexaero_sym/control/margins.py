@@ -23,13 +23,14 @@ import numpy as np
 import scipy.optimize
 
 from .closed_loop import linearized_for
-from .controllers import Controller, ControllerError, dynamic_pressure, load_controller
+from .controllers import Controller, load_controller
+from ..errors import ControllerError
+from ..environment.condition import dynamic_pressure
 
 __all__ = ["MARGIN_FIELDS", "Margins", "batch_margins", "loop_transfer", "margins"]
 
 #: The per-model fields of :func:`batch_margins` (and of ``flexaero pass --controller``).
 MARGIN_FIELDS = ("gain_margin_db", "phase_margin_deg", "disk_margin", "closed_loop_max_real_eigenvalue")
-
 
 
 def loop_transfer(A, B, controller: Controller, qbar=None) -> tuple:
@@ -130,7 +131,7 @@ class Margins:
                 for k, v in self.__dict__.items()}
 
 
-def _frequency_grid(AL) -> np.ndarray:
+def frequency_grid(AL) -> np.ndarray:
     poles = np.linalg.eigvals(AL)
     mags = np.abs(poles[np.abs(poles) > 1e-12])
     lo, hi = (mags.min() * 1e-3, mags.max() * 1e3) if mags.size else (1e-4, 1e2)
@@ -143,7 +144,7 @@ def _frequency_grid(AL) -> np.ndarray:
     return np.unique(w[(w > 0) & np.isfinite(w)])
 
 
-def _response(AL, BL, CL, w) -> np.ndarray:
+def frequency_response(AL, BL, CL, w) -> np.ndarray:
     n = AL.shape[0]
     mats = 1j * np.asarray(w)[..., None, None] * np.eye(n) - AL
     return (CL @ np.linalg.solve(mats, np.broadcast_to(BL, mats.shape[:-1] + (1,)).astype(complex)))[..., 0, 0]
@@ -195,11 +196,11 @@ def margins(cfg, controller, *, backend=None, point="neutral", qbar=None) -> Mar
     controller.check_states(lin.state_names)
     AL, BL, CL, _ = loop_transfer(lin.A, lin.B, controller, qbar)
     stable = bool(np.linalg.eigvals(AL - BL @ CL).real.max() < 0)
-    w = _frequency_grid(AL)
-    L = _response(AL, BL, CL, w)
+    w = frequency_grid(AL)
+    L = frequency_response(AL, BL, CL, w)
 
     def resp(x):
-        return complex(_response(AL, BL, CL, np.array([x]))[0])
+        return complex(frequency_response(AL, BL, CL, np.array([x]))[0])
 
     # gain margin: L real and negative
     gm, w180 = math.inf, None

@@ -13,12 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sweeps.chunks import BlasThreads
+from ..parallel import BlasThreads
 from .closed_loop import closed_loop_matrix
-from ..config.configuration import Config, json_ready, load_config
-from .controllers import Controller, dynamic_pressure, load_controller
+from ..config.configuration import Config, load_config
+from ..plain_data import json_ready
+from .controllers import Controller, load_controller
+from ..environment.condition import dynamic_pressure
 from ..errors import ConfigError, InvalidInputError
-from ..sweeps.executors import check_executor, map_tasks
+from ..parallel import check_executor, map_tasks
 from ..model.models import model_for
 from ..validation import integer
 

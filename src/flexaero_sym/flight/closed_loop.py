@@ -45,10 +45,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.controllers import ControllerError, dynamic_pressure, load_controller, require_planar, saturate
+from ..errors import ControllerError
+from ..environment.condition import dynamic_pressure
+from ..control.controllers import load_controller
+from ..control.design import require_planar
+from ..control.actuator import saturate
 from ..errors import EdgeOnError, InvalidInputError, TrimError
 from ..model.models import model_for
-from ..simulation.planar import _check_x0, _PassCondition
+from ..simulation.inputs import check_x0
+from ..simulation.pass_parameters import PassParameters
 from ..validation import integer, positive_number
 
 __all__ = ["DEFAULT_SAMPLE_TIME", "ClosedLoopPassResult", "simulate_pass"]
@@ -165,7 +170,7 @@ class ClosedLoopPassResult:
         closed_loop_pass_figure([(f"{self.method}", self)], path)
 
 
-def _expm_held(M: np.ndarray) -> np.ndarray:
+def expm_held(M: np.ndarray) -> np.ndarray:
     """``exp(M)`` of a stack of small matrices (Taylor where ‖M‖₁ ≤ 0.5, else scipy)."""
     norm = np.abs(M).sum(axis=-2).max(axis=-1)
     out = np.empty_like(M)
@@ -195,7 +200,7 @@ def _estimator_steps(lin, L, Cm, dt):
     M[:, :n, n] = B[..., 0]
     M[:, :n, n + 1:n + 1 + ny] = L
     M[:, :n, n + 1 + ny] = F0
-    E = _expm_held(M * dt)
+    E = expm_held(M * dt)
     return np.ascontiguousarray(E[:, :n, :n]), np.ascontiguousarray(E[:, :n, n:])
 
 
@@ -304,7 +309,7 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     qbar = dynamic_pressure(frozen)
     if x0 is None:
         x0 = model.linearize(cfg.at_time(t0, frozen=True), point="trim").x_op
-    x = _check_x0(x0, n, model.state_names)
+    x = check_x0(x0, n, model.state_names)
 
     # Gains at every sample (a schedule at the sample's q̄), as stacks over the samples.
     if controller.scheduled:
@@ -336,7 +341,7 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     # p at every Runge–Kutta stage time (t_k + j h/2), one vectorized evaluation of the pass.
     h_step = dt / substeps
     stage_t = t0 + (h_step / 2) * np.arange(2 * substeps * samples + 1)
-    stage_p = np.ascontiguousarray(_PassCondition(model, cfg)(stage_t))
+    stage_p = np.ascontiguousarray(PassParameters(model, cfg)(stage_t))
     u_buf = np.zeros(1)
     p_buf = np.ascontiguousarray(stage_p[:1].copy())
     rhs = model.bind_rhs(u_buf, p_buf)

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from ..environment.condition import flight_condition
 from ..errors import ConfigError, InvalidInputError
 from ..model.models import model_for
 from ..validation import integer
@@ -62,7 +63,7 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
     points : int, optional
         Number of default times (241).
     backend : {"c", "numpy"}, optional
-        Default: C where a compiler exists (:func:`flexaero_sym.model.models.default_backend`).
+        Default: C where a compiler exists (:func:`flexaero_sym.model.kernels.default_backend`).
     controllability : bool, optional
         Also the single-input controllability measures at every time: ``log10_doc``
         (Kalman, scaled log-domain), ``pbh_min`` (smallest PBH σ_min over the modes) and
@@ -121,12 +122,8 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
     deflection = np.full(t.shape + (n_q,), np.nan)
     deflection[trimmed] = lin.select(trimmed).static_deflection(degrees=True)
 
-    from ..environment.atmosphere import evaluate
-    from ..environment.orbit import Orbit
-
-    state = Orbit.from_altitudes(cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"]).at(t)
-    density, thermal = evaluate(cfg.atmosphere, state.altitude)
-    pressure = 0.5 * density * state.speed**2
+    state = flight_condition(cfg.orbit, cfg.atmosphere, t)
+    density, thermal, pressure = state.density, state.thermal_speed, state.dynamic_pressure
     with np.errstate(divide="ignore", invalid="ignore"):
         rate = np.abs(np.gradient(np.log(pressure), t)) if t.size > 1 else np.zeros_like(t)
         magnitude = np.abs(eig)
@@ -140,9 +137,9 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
             "density": ("t", density, {"units": "kg/m^3"}),
             "speed": ("t", state.speed, {"units": "m/s", "description": "orbital speed = free-stream speed"}),
             "flight_path_angle": ("t", np.degrees(state.flight_path_angle), {"units": "deg"}),
-            "orbit_rate": ("t", state.true_anomaly_rate,
+            "orbit_rate": ("t", -state.orbit_rate,
                            {"units": "rad/s", "description": "true-anomaly rate; the frame turns at -this"}),
-            "orbit_acceleration": ("t", state.true_anomaly_acceleration, {"units": "rad/s^2"}),
+            "orbit_acceleration": ("t", -state.orbit_acceleration, {"units": "rad/s^2"}),
             "gravity_gradient": ("t", frozen.value("flight.gravity_gradient"), {"units": "1/s^2"}),
             "dynamic_pressure": ("t", pressure, {"units": "Pa"}),
             "thermal_speed": ("t", thermal, {"units": "m/s"}),
@@ -229,7 +226,8 @@ def _add_controllability(ds, lin, trimmed, horizon):
 
 def _add_margins(ds, model, frozen, lin, controller):
     """The design's margins at every frozen time, on the model at its own operating point."""
-    from ..control.controllers import dynamic_pressure, load_controller
+    from ..environment.condition import dynamic_pressure
+    from ..control.controllers import load_controller
     from ..control.margins import MARGIN_FIELDS, batch_margins
 
     controller = load_controller(controller)

@@ -19,6 +19,7 @@ import sys
 import time
 from pathlib import Path
 
+from .cache import cache_dir
 from ..errors import GenerationUnavailableError
 from ..validation import integer
 
@@ -28,12 +29,6 @@ __all__ = ["NO_GENERATE_VARIABLE", "cache_dir", "generate", "generate_on_first_u
 #: model that was not shipped on its first use.
 NO_GENERATE_VARIABLE = "FLEXAERO_NO_GENERATE"
 _SOURCE_ROOT = Path(__file__).resolve().parents[3]
-
-
-def cache_dir() -> Path:
-    """Root of flexaero-sym's user cache (``$XDG_CACHE_HOME/flexaero-sym``)."""
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "flexaero-sym"
 
 
 def validate_boom_count(n_booms, name: str = "n_booms") -> int:

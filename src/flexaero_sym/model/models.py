@@ -22,75 +22,31 @@ is found (:func:`default_backend`).
 
 from __future__ import annotations
 
-import ctypes
-import hashlib
 import importlib.util
 import json
 import os
-import shutil
-import subprocess
-import tempfile
-import warnings
-from functools import cache, cached_property
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
 from . import generation
 from .equilibrium import solve_equilibrium
-from ..errors import BackendUnavailableError, InvalidInputError, ModelNotFoundError
-from .generation import cache_dir, validate_boom_count
+from ..config.schema import MODEL_KINDS
+from ..errors import InvalidInputError, ModelNotFoundError
+from .cache import cache_dir
+from .generation import validate_boom_count
 from .linear import assemble, assemble_fused, check_not_edge_on
+from .kernels import BACKENDS, CKernels, NumpyKernels, SPATIAL_VECTOR_ARGS, VECTOR_ARGS, resolve_backend
 
 __all__ = [
-    "BACKENDS", "COLD_C_FLAGS", "C_FLAGS", "Model", "available_boom_counts", "compile_c", "default_backend", "find_model_dir",
+    "QUATERNION_KERNELS", "Model", "available_boom_counts", "find_model_dir",
     "load_model", "model_for", "search_path", "shipped_models_dir",
 ]
 
-BACKENDS = ("c", "numpy")
-C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
-# The other units (the ∂/∂p sensitivity kernels, ~1 MB of straight-line C for N = 4) are
-# evaluated at a handful of points per sensitivity, so their compile time is all the user
-# sees: cold compile of booms_4's unit 50 s at -O3, 31 s at -O1, 4 s at -O0 (2 busy cores).
-COLD_C_FLAGS = ("-O0",) + C_FLAGS[1:]
-# Argument kinds of the generated functions and whether each is a vector (last axis): the
-# planar model's wheel torque is one number, the spatial model's three (manifest input_names).
-_VECTOR_ARGS = {"q": True, "qd": True, "qdd": True, "u": False, "p": True, "x": True}
-_SPATIAL_VECTOR_ARGS = {**_VECTOR_ARGS, "u": True, "xq": True}
 # The spatial model's quaternion-form kernels take x = [quaternion, θ, ψ, ω_b, θ̇, ψ̇] (2n + 1).
-_QUATERNION_FUNCTIONS = ("rhs_quaternion", "energy", "angular_momentum")
-MODEL_KINDS = ("planar", "spatial")
-
-
-def _compiler() -> str:
-    return os.environ.get("CC", "cc")
-
-
-@cache
-def default_backend() -> str:
-    """The backend used when none is named: ``"c"`` where a C compiler exists, else ``"numpy"``.
-
-    Falling back to NumPy warns once, saying why (the kernels are then ~10-100x slower).
-
-    Examples
-    --------
-    >>> from flexaero_sym.model.models import default_backend
-    >>> default_backend() in ("c", "numpy")
-    True
-    """
-    if shutil.which(_compiler()) is not None:
-        return "c"
-    warnings.warn(f"flexaero-sym: no C compiler ({_compiler()!r} not found; set CC to one): "
-                  "using the slower NumPy backend", RuntimeWarning, stacklevel=2)
-    return "numpy"
-
-
-def _resolve_backend(backend: str | None) -> str:
-    if backend is None:
-        return default_backend()
-    if backend not in BACKENDS:
-        raise InvalidInputError(f"backend must be one of {BACKENDS} (or None for the default), got {backend!r}")
-    return backend
+#: The spatial model's quaternion-form kernels (state x = [quaternion, θ, ψ, ω_b, θ̇, ψ̇], 2n + 1).
+QUATERNION_KERNELS = ("rhs_quaternion", "energy", "angular_momentum")
 
 
 def shipped_models_dir() -> Path:
@@ -185,170 +141,6 @@ def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = Tr
         + (f" or `make generate BOOMS={n_booms}` (writes generated/)." if not option else "."))
 
 
-class _NumpyKernels:
-    """Calls the generated NumPy modules; arrays carry the vector on the last axis."""
-
-    def __init__(self, directory: Path, vector_args: dict):
-        self.directory = directory
-        self.vector_args = vector_args
-        self.modules = {}
-
-    def _module(self, name: str):
-        """Import one generated module of the model (once) from its file."""
-        if name not in self.modules:
-            path = self.directory / f"{name}.py"
-            digest = hashlib.sha256(str(path).encode()).hexdigest()[:16]
-            spec = importlib.util.spec_from_file_location(f"flexaero_generated_{digest}", path)
-            module = importlib.util.module_from_spec(spec)
-            spec.loader.exec_module(module)
-            self.modules[name] = module
-        return self.modules[name]
-
-    def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
-        fn = getattr(self._module(function["python_module"]), function["name"])
-        # The NumPy kernels take sequences of entries: move the vector axis to the front.
-        return fn(*[np.moveaxis(a, -1, 0) if self.vector_args[kind] else a
-                    for kind, a in zip(function["args"], args)])
-
-    def fused(self, function: dict, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
-        """Evaluate a fused kernel into the arrays ``outs`` (one per manifest output)."""
-        results = self(function, args)
-        for out, result in zip(outs, results if len(outs) > 1 else (results,)):
-            out[...] = result
-
-    def bind_rhs(self, function: dict, u: np.ndarray, p: np.ndarray):
-        fn = getattr(self._module(function["python_module"]), function["name"])
-
-        u_arg = u.T if self.vector_args["u"] else u
-
-        def rhs(x, out):
-            out[...] = fn(x.T, u_arg, p.T)
-        return rhs
-
-
-def _point_stride(out: np.ndarray, batch: tuple, inner: tuple) -> int:
-    """Doubles between consecutive points of ``out``, which a fused C kernel writes in place.
-
-    Each point's block must be C-contiguous; a 1-D batch may have any positive stride (a
-    slice of a larger buffer), a multi-dimensional one must be contiguous as a whole.
-    """
-    block = int(np.prod(inner, dtype=np.int64))
-    if out.strides[len(batch):] != np.empty(inner).strides or (len(batch) > 1 and not out.flags.c_contiguous):
-        raise InvalidInputError(f"out: each point's block {inner} must be C-contiguous (strides {out.strides})")
-    if len(batch) != 1:
-        return block
-    if out.strides[0] <= 0 or out.strides[0] % 8:
-        raise InvalidInputError(f"out: the point stride must be a positive multiple of 8 bytes, got {out.strides[0]}")
-    return out.strides[0] // 8
-
-
-class _CKernels:
-    """Calls the compiled C kernels over contiguous (P, ...) arrays."""
-
-    def __init__(self, directory: Path, manifest: dict, vector_args: dict):
-        self.directory = directory
-        self.vector_args = vector_args
-        self.default_source = manifest["c_source"]
-        # The spatial units are long straight-line code where -O3 buys 25 % for 25 x the compile
-        # time (149 s against 6 s for N = 6, docs/CONTRACT.md): they compile at COLD_C_FLAGS.
-        self.main_flags = C_FLAGS if manifest.get("kind", "planar") == "planar" else COLD_C_FLAGS
-        self.libraries: dict[str, ctypes.CDLL] = {}
-        self.functions = {}
-        self._library(self.default_source)  # compile the main unit now: errors surface at load time
-
-    def _library(self, source: str) -> ctypes.CDLL:
-        """Compile (once, cached) and load one C translation unit of the model."""
-        if source not in self.libraries:
-            flags = self.main_flags if source == self.default_source else COLD_C_FLAGS
-            self.libraries[source] = ctypes.CDLL(str(compile_c(self.directory / source, flags)))
-        return self.libraries[source]
-
-    def _function(self, function: dict):
-        name = function["name"]
-        if name not in self.functions:
-            library = self._library(function.get("c_source", self.default_source))
-            c_function = getattr(library, function["c_symbol"])
-            c_function.restype = None
-            # Fused kernels: a pointer and a point stride per output array.
-            outputs = [ctypes.c_void_p, ctypes.c_long] * len(function["outputs"]) if "outputs" in function \
-                else [ctypes.c_void_p]
-            c_function.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * len(function["args"]) + outputs
-            self.functions[name] = c_function
-        return self.functions[name]
-
-    def _inputs(self, function: dict, args: list[np.ndarray]):
-        batch = np.broadcast_shapes(*[a.shape[:-1] if self.vector_args[k] else a.shape
-                                      for k, a in zip(function["args"], args)])
-        flat = []
-        for kind, a in zip(function["args"], args):
-            shape = batch + a.shape[-1:] if self.vector_args[kind] else batch
-            flat.append(np.ascontiguousarray(np.broadcast_to(a, shape), dtype=np.float64))
-        return batch, int(np.prod(batch, dtype=np.int64)), flat
-
-    def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
-        batch, points, flat = self._inputs(function, args)
-        out = np.empty(batch + tuple(function["shape"]))
-        self._function(function)(points, *[a.ctypes.data for a in flat], out.ctypes.data)
-        return out
-
-    def fused(self, function: dict, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
-        """Evaluate a fused kernel straight into ``outs`` (each at its own point stride)."""
-        batch, points, flat = self._inputs(function, args)
-        pointers = []
-        for out, spec in zip(outs, function["outputs"]):
-            pointers += [out.ctypes.data, _point_stride(out, batch, tuple(spec["shape"]))]
-        self._function(function)(points, *[a.ctypes.data for a in flat], *pointers)
-
-    def bind_rhs(self, function: dict, u: np.ndarray, p: np.ndarray):
-        c_function = self._function(function)
-        points, stride = u.shape[0], function["outputs"][0]["shape"][0]
-        fixed = (u, p)  # the closure owns the arrays behind the pointers it passes
-
-        def rhs(x, out):
-            c_function(points, x.ctypes.data, fixed[0].ctypes.data, fixed[1].ctypes.data, out.ctypes.data, stride)
-        return rhs
-
-
-def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
-    """Compile ``source`` with ``flags`` into a shared library in the cache (once); its path.
-
-    Parameters
-    ----------
-    source : pathlib.Path
-        The emitted C source.
-    flags : tuple of str
-        Compiler flags: :data:`C_FLAGS` (default, -O3) or :data:`COLD_C_FLAGS` (-O0, for
-        units whose compile time matters more than their run time).
-
-    Raises
-    ------
-    BackendUnavailableError
-        When no C compiler is found or compilation fails.
-    """
-    compiler = _compiler()
-    if shutil.which(compiler) is None:
-        raise BackendUnavailableError(
-            f"the C backend needs a C compiler, and {compiler!r} was not found (set CC to one); "
-            "the NumPy backend works without it: load_model(n, backend='numpy')")
-    key = hashlib.sha256(source.read_bytes() + " ".join((compiler,) + tuple(flags)).encode()).hexdigest()[:20]
-    target = cache_dir() / "c" / key / f"lib{source.stem}.so"
-    if target.is_file():
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
-    os.close(fd)
-    try:
-        result = subprocess.run([compiler, *flags, "-I", str(source.parent), "-o", tmp, str(source), "-lm"],
-                                capture_output=True, text=True)
-        if result.returncode != 0:
-            raise BackendUnavailableError(f"compiling {source} with {compiler} failed:\n{result.stderr}")
-        os.replace(tmp, target)  # atomic: a concurrent process sees the old or the new file
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
-
-
 class Model:
     """A generated N-boom model with one backend.
 
@@ -380,13 +172,13 @@ class Model:
         self.parameters = self.manifest["parameters"]
         self.state_names = tuple(self.manifest["state_names"])
         self._functions = {f["name"]: f for f in self.manifest["functions"]}
-        self._vector_args = _VECTOR_ARGS if self.kind == "planar" else _SPATIAL_VECTOR_ARGS
+        self._vector_args = VECTOR_ARGS if self.kind == "planar" else SPATIAL_VECTOR_ARGS
         self._vector_length = {"q": self.n_q, "qd": self.n_q, "qdd": self.n_q, "p": len(self.parameters),
                                "x": 2 * self.n_q, **({} if self.kind == "planar" else {"u": len(self.input_names)})}
         if backend == "numpy":
-            self._kernels = _NumpyKernels(self.directory, self._vector_args)
+            self._kernels = NumpyKernels(self.directory, self._vector_args)
         elif backend == "c":
-            self._kernels = _CKernels(self.directory, self.manifest, self._vector_args)
+            self._kernels = CKernels(self.directory, self.manifest, self._vector_args)
         else:
             raise InvalidInputError(f"backend must be one of {BACKENDS}, got {backend!r}")
 
@@ -426,7 +218,7 @@ class Model:
         for kind, a in zip(function["args"], arrays):
             # The C kernels trust these lengths: check them before any pointer is passed.
             expected = self._vector_length.get(kind)
-            if kind in ("x", "xq") and name in _QUATERNION_FUNCTIONS:
+            if kind in ("x", "xq") and name in QUATERNION_KERNELS:
                 expected = 2 * self.n_q + 1
             if expected is not None and (a.ndim == 0 or a.shape[-1] != expected):
                 raise InvalidInputError(f"{name}: argument {kind!r} needs {expected} entries on its last axis, "
@@ -819,7 +611,7 @@ class Model:
         return lin
 
 
-_LOADED: dict[tuple[str, str], Model] = {}
+LOADED_MODELS: dict[tuple[str, str], Model] = {}
 
 
 def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "paper", kind: str = "planar") -> Model:
@@ -859,12 +651,12 @@ def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "pap
     >>> model.n_booms, model.state_names[:3]
     (2, ('theta_b', 'theta_1', 'theta_2'))
     """
-    backend = _resolve_backend(backend)
+    backend = resolve_backend(backend)
     directory = find_model_dir(n_booms, gas_surface, kind=kind)
     key = (str(directory), backend)
-    if key not in _LOADED:
-        _LOADED[key] = Model(directory, backend)
-    return _LOADED[key]
+    if key not in LOADED_MODELS:
+        LOADED_MODELS[key] = Model(directory, backend)
+    return LOADED_MODELS[key]
 
 
 def model_for(cfg, backend: str | None = None) -> Model:

@@ -54,6 +54,8 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
+from .inputs import check_times, check_x0, evaluate_torque, torque_function
+from .pass_parameters import PassParameters
 from .batch import BatchSimulationResult, simulate_batch
 from ..errors import EdgeOnError, InvalidInputError, SimulationError, TrimError
 from ..model.models import model_for
@@ -388,91 +390,7 @@ def gravity_gradient_potential(model, p, theta):
     return -0.5 * p[..., names.index("mu_r3")] * vertical
 
 
-class _PassCondition:
-    """``p(t)`` along a pass: the craft's parameters with the flight condition at time t."""
-
-    COLUMNS = ("rho", "V_o", "c", "gamma", "omega_o", "omega_o_dot", "mu_r3")
-
-    def __init__(self, model, cfg):
-        from ..environment.orbit import Orbit
-
-        self.base = model.parameter_array(cfg.at_time(cfg.orbit["window"][0]))
-        self.columns = [model.parameter_names.index(name) for name in self.COLUMNS]
-        self.orbit = Orbit.from_altitudes(cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"])
-        self.atmosphere = cfg.atmosphere
-        self.gravity = 1.0 if cfg.orbit["gravity_gradient"] else 0.0
-
-    def __call__(self, t):
-        from ..environment.atmosphere import evaluate
-
-        if np.ndim(t) == 0:  # one right-hand side: plain floats (see Orbit.condition)
-            altitude, speed, gamma, nu_dot, nu_ddot, mu_r3 = self.orbit.condition(float(t))
-            density, thermal = evaluate(self.atmosphere, altitude)
-            p = self.base.copy()
-            p[self.columns] = (density, speed, thermal, gamma, -nu_dot, -nu_ddot, self.gravity * mu_r3)
-            return p
-        s = self.orbit.at(t)
-        density, thermal = evaluate(self.atmosphere, s.altitude)
-        p = np.array(np.broadcast_to(self.base, np.shape(t) + self.base.shape))
-        p[..., self.columns] = np.stack(
-            [density, s.speed, thermal, s.flight_path_angle, -s.true_anomaly_rate,
-             -s.true_anomaly_acceleration, self.gravity * s.gravity_gradient], axis=-1)
-        return p
-
-
 # ----------------------------------------------------------------------------- validation
-
-
-def _check_x0(x0, n_states, state_names):
-    if x0 is None:
-        return np.zeros(n_states)
-    try:
-        x = np.array(x0, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"x0 must be {n_states} numbers ({', '.join(state_names)}), got {x0!r}") from None
-    if x.shape != (n_states,):
-        raise InvalidInputError(
-            f"x0 must have {n_states} entries ({', '.join(state_names)}; rad and rad/s), "
-            f"got shape {x.shape}")
-    if not np.isfinite(x).all():
-        bad = int(np.flatnonzero(~np.isfinite(x))[0])
-        raise InvalidInputError(f"x0[{bad}] ({state_names[bad]}) must be finite, got {x[bad]!r}")
-    return x
-
-
-def _check_t_eval(t_eval, t_end, t_start=0.0):
-    if t_eval is None:
-        return None
-    t = np.array(t_eval, dtype=float)
-    if t.ndim != 1 or t.size == 0:
-        raise InvalidInputError(f"t_eval must be a non-empty 1-D sequence of times, got shape {t.shape}")
-    if not np.isfinite(t).all():
-        raise InvalidInputError("t_eval must contain finite times only")
-    if t[0] < t_start or t[-1] > t_end or np.any(np.diff(t) < 0):
-        raise InvalidInputError(f"t_eval must be non-decreasing times within [{t_start:g}, t_end={t_end:g}]")
-    return t
-
-
-def _torque_function(torque):
-    if torque is None:
-        return None
-    if isinstance(torque, numbers.Real) and not isinstance(torque, bool):
-        if not np.isfinite(torque):
-            raise InvalidInputError(f"torque must be finite, got {torque!r}")
-        value = float(torque)
-        return lambda t, x: value
-    if not callable(torque):
-        raise InvalidInputError(f"torque must be None, a number or a callable torque(t, x) -> u, got {torque!r}")
-    return torque
-
-
-def _evaluate_torque(torque, t, x):
-    if torque is None:
-        return 0.0
-    u = np.asarray(torque(t, x), dtype=float)
-    if u.size != 1 or not np.isfinite(u).all():
-        raise InvalidInputError(f"torque(t, x) must return one finite number, got {u!r} at t = {t:g}")
-    return float(u.reshape(()))
 
 
 # ----------------------------------------------------------------------------- linear overlay
@@ -501,7 +419,7 @@ def _linear_response(lin, x0, t, torque, rtol, atol, method):
             x = phi[:, :n, :] @ z0
     else:
         def rhs(time, state):
-            u = _evaluate_torque(torque, time, state)
+            u = evaluate_torque(torque, time, state)
             return lin.A @ (state - lin.x_op) + lin.B[:, 0] * u + lin.F0
 
         sol = scipy.integrate.solve_ivp(rhs, (0.0, float(t[-1])), x0, method=method, t_eval=t,
@@ -571,7 +489,7 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
         Integrator tolerances (on rad and rad/s).
     backend : {"c", "numpy"}, optional
         Kernel backend (default: C where a compiler exists, else NumPy; see
-        :func:`flexaero_sym.model.models.default_backend`).
+        :func:`flexaero_sym.model.kernels.default_backend`).
     t_eval : array_like, optional
         Output times within ``[0, t_end]``; default: the integrator's own steps.
     method : str, optional
@@ -627,7 +545,7 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
         model = model_for(cfg, backend)
         return simulate_spatial(model, cfg, cfg.orbit["window"][1] if t_end is None else t_end, x0=x0,
                                 torque=torque, rtol=rtol, atol=atol, t_eval=t_eval, method=method,
-                                linear_point=linear_point, condition=_PassCondition(model, cfg) if flying else None)
+                                linear_point=linear_point, condition=PassParameters(model, cfg) if flying else None)
     if cfg.batch_shape or np.ndim(x0) == 2:
         if flying:
             raise InvalidInputError("a batch of pass simulations ([orbit] with array values or x0 of shape "
@@ -649,14 +567,14 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
     atol = positive_number(atol, "atol")
     if linear_point not in ("neutral", "trim", None):
         raise InvalidInputError(f"linear_point must be 'neutral', 'trim' or None, got {linear_point!r}")
-    torque = _torque_function(torque)
-    t_eval = _check_t_eval(t_eval, t_end, t_start)
+    torque = torque_function(torque)
+    t_eval = check_times(t_eval, t_end, t_start)
     integer(max_nfev, "max_nfev")
     model = model_for(cfg, backend)
     n_q = model.n_q
     state_names = model.state_names
     if flying:
-        condition = _PassCondition(model, cfg)
+        condition = PassParameters(model, cfg)
         if x0 is None:
             x0 = model.linearize(cfg.at_time(t_start, frozen=True), point="trim").x_op
     else:
@@ -664,13 +582,13 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
 
         def condition(t):
             return p_fixed
-    x0 = _check_x0(x0, 2 * n_q, state_names)
+    x0 = check_x0(x0, 2 * n_q, state_names)
 
     progress = {"calls": 0, "t": t_start, "x": x0}
 
     def rhs(t, x):
         q, qd = x[:n_q], x[n_q:]
-        u = _evaluate_torque(torque, t, x)
+        u = evaluate_torque(torque, t, x)
         p = condition(t)
         progress["calls"] += 1
         if t > progress["t"]:

@@ -43,14 +43,13 @@ import scipy.integrate
 import scipy.linalg
 from scipy.spatial.transform import Rotation
 
+from .inputs import check_times, evaluate_torque, torque_function
+from ..model.models import QUATERNION_KERNELS
 from ..errors import InvalidInputError, SimulationError
 from ..validation import positive_number
 
 __all__ = ["SpatialSimulationResult", "chart_route", "chart_to_quaternion_state", "euler_321",
            "quaternion_to_chart_state", "rotation_321", "simulate_spatial"]
-
-#: The kernels of the quaternion form; without them :func:`chart_route` gives the same values.
-QUATERNION_KERNELS = ("rhs_quaternion", "energy", "angular_momentum")
 
 
 def rotation_321(roll, pitch, yaw) -> np.ndarray:
@@ -114,7 +113,7 @@ def euler_321(quaternion) -> np.ndarray:
     return np.stack([roll, -minus_pitch, yaw], axis=-1).reshape(quaternion.shape[:-1] + (3,))
 
 
-def _body_rates(angles, rates) -> np.ndarray:
+def body_rates(angles, rates) -> np.ndarray:
     """``ω_b`` (hub axes) of the 3-2-1 chart rates: ``Rᵀ Ṙ = [ω_b]×`` for ``R = Rz Ry(−θ) Rx``."""
     roll, pitch, _ = angles
     roll_dot, pitch_dot, yaw_dot = rates
@@ -226,7 +225,7 @@ def chart_to_quaternion_state(x, n_booms: int) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     n = 3 + 2 * n_booms
     quaternion = _quaternion(_chart_rotation(*x[:3]))
-    return np.concatenate([quaternion, x[3:n], _body_rates(x[:3], x[n:n + 3]), x[n + 3:]])
+    return np.concatenate([quaternion, x[3:n], body_rates(x[:3], x[n:n + 3]), x[n + 3:]])
 
 
 def quaternion_to_chart_state(xq, n_booms: int) -> np.ndarray:
@@ -254,7 +253,7 @@ def quaternion_to_chart_state(xq, n_booms: int) -> np.ndarray:
     angles = euler_321(xq[..., :4])
     roll, pitch = angles[..., 0], angles[..., 1]
     omega = xq[..., n + 1:n + 4]
-    # ω_b = (φ̇ + sin θ ψ̇,  −cos φ θ̇ + sin φ cos θ ψ̇,  sin φ θ̇ + cos φ cos θ ψ̇) (from _body_rates)
+    # ω_b = (φ̇ + sin θ ψ̇,  −cos φ θ̇ + sin φ cos θ ψ̇,  sin φ θ̇ + cos φ cos θ ψ̇) (from body_rates)
     c, s = np.cos(roll), np.sin(roll)
     with np.errstate(divide="ignore", invalid="ignore"):
         yaw_dot = (s * omega[..., 1] + c * omega[..., 2]) / np.cos(pitch)
@@ -406,27 +405,6 @@ class SpatialSimulationResult:
         fig.savefig(path, dpi=120)
 
 
-def _torque_function(torque):
-    """``None``, a constant 3-vector or a callable ``torque(t, x_chart) -> (u_roll, u_pitch, u_yaw)``."""
-    if torque is None or callable(torque):
-        return torque
-    value = np.asarray(torque, dtype=float) if not isinstance(torque, (str, bytes)) else None
-    if value is None or value.shape != (3,) or not np.isfinite(value).all():
-        raise InvalidInputError(f"torque must be None, three finite numbers (u_roll, u_pitch, u_yaw, N m) or a "
-                                f"callable torque(t, x) -> 3 numbers, got {torque!r}")
-    return lambda t, x: value
-
-
-def _evaluate_torque(torque, t, xq, n_booms):
-    if torque is None:
-        return np.zeros(3)
-    u = np.asarray(torque(t, quaternion_to_chart_state(xq, n_booms)), dtype=float)
-    if u.shape != (3,) or not np.isfinite(u).all():
-        raise InvalidInputError(f"torque(t, x) must return 3 finite numbers (u_roll, u_pitch, u_yaw), got {u!r} "
-                                f"at t = {t:g}")
-    return u
-
-
 def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, t_eval=None,
                      method="DOP853", linear_point="neutral", condition=None) -> SpatialSimulationResult:
     """Integrate the spatial model's nonlinear equations (quaternion form) of one configuration.
@@ -501,20 +479,16 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     if abs(np.cos(x0[1])) < 1e-9:
         raise InvalidInputError("x0: pitch = ±90 deg is the 3-2-1 chart's singularity, where its rates do not "
                                 "give the body rates; start off it (the integration itself passes it freely)")
-    if t_eval is not None:
-        t_eval = np.asarray(t_eval, dtype=float)
-        if t_eval.ndim != 1 or t_eval.size == 0 or t_eval[0] < t_start or t_eval[-1] > t_end \
-                or np.any(np.diff(t_eval) < 0):
-            raise InvalidInputError(f"t_eval must be non-decreasing times within [{t_start:g}, t_end={t_end:g}]")
+    t_eval = check_times(t_eval, t_end, t_start)
     if not (isinstance(method, str) and method):
         raise InvalidInputError(f"method must be a solve_ivp method name, got {method!r}")
-    torque = _torque_function(torque)
+    torque = torque_function(torque, size=3)
     p = condition(t_start) if flying else model.parameter_array(cfg)
     xq0 = chart_to_quaternion_state(x0, N)
     generated = all(name in model.manifest_functions for name in QUATERNION_KERNELS)
 
     def rhs(t, xq):
-        u = _evaluate_torque(torque, t, xq, N)
+        u = evaluate_torque(torque, t, quaternion_to_chart_state(xq, N), size=3)
         pt = condition(t) if flying else p
         return model.rhs_quaternion(xq, u, pt) if generated else chart_route(model, xq, u, pt)[0]
 

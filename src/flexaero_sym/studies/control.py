@@ -24,10 +24,10 @@ from ..analysis import controllability
 from ..control.closed_loop import closed_loop_eigenvalues
 from ..flight.closed_loop import simulate_pass
 from ..config.configuration import load_config
-from ..control.controllers import design_controller, design_schedule
+from ..control.design import design_controller, design_schedule
 from ..model.models import model_for
 from ..simulation.planar import simulate
-from .paper import base_config
+from .common import base_config
 from ..sweeps.sweep import sweep
 
 __all__ = ["PASS_HARDWARE", "closed_loop_section"]

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config.configuration import load_config
-from ..errors import InvalidInputError
-from ..gas_surface import GAS_SURFACE_MODELS
 from ..sweeps.sweep import sweep
+from .common import GAS_SURFACE_INPUTS, base_config
 
 STABILITY = ("stability",)
 
@@ -19,23 +17,6 @@ PAPER_VALUES = {
     "max_aero_center_ahead_with_hinge_at_nominal": 0.35,
 }
 
-# The studies' inputs of each gas-surface model: the registry's typical values.
-GAS_SURFACE_INPUTS = {name: model.typical_values() for name, model in GAS_SURFACE_MODELS.items()}
-
-
-def base_config(name: str, gas_surface: str = "paper"):
-    """A shipped configuration with the studies' inputs of a gas-surface model.
-
-    Parameters
-    ----------
-    name : str
-        A shipped configuration.
-    gas_surface : str
-        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
-    """
-    if gas_surface not in GAS_SURFACE_INPUTS:
-        raise InvalidInputError(f"gas_surface must be one of {sorted(GAS_SURFACE_INPUTS)}, got {gas_surface!r}")
-    return load_config(name).with_values(GAS_SURFACE_INPUTS[gas_surface])
 
 
 def deflection_stability(resolution, backend, gas_surface="paper"):

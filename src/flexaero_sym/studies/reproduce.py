@@ -18,8 +18,8 @@ from scipy.optimize import brentq, minimize_scalar
 from ..analysis import controllability
 from ..config.configuration import Config
 from ..model.models import model_for
-from .paper import base_config
-from ..sweeps.sweep import save_dataset
+from .common import base_config
+from ..sweeps.store import save_dataset
 
 ROOT_TOL = 1e-10
 
@@ -168,7 +168,7 @@ def reproduce(out_dir="results", backend: str | None = None, resolution: Resolut
         Output folder (created).
     backend : {"c", "numpy"}, optional
         Kernel backend (default: C where a compiler exists, else NumPy; see
-        :func:`flexaero_sym.model.models.default_backend`).
+        :func:`flexaero_sym.model.kernels.default_backend`).
     resolution : Resolution, optional
         Grid sizes; the default is the documented default resolution.
     progress : bool
@@ -192,7 +192,7 @@ def reproduce(out_dir="results", backend: str | None = None, resolution: Resolut
     >>> values = reproduce("results")  # doctest: +SKIP
     """
     from .. import plots
-    from .. import studies  # plots imports matplotlib: only when figures are made
+    from . import paper as studies  # plots imports matplotlib: only when figures are made
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -20,16 +20,12 @@ import numpy as np
 
 from ..analysis import controllability as ctr
 from ..errors import EdgeOnError
+from .measures import COMPLEX_VARIABLES, part_variables
 from ..model.linear import edge_on_booms, max_real_part
 
 __all__ = [
-    "COMPLEX_VARIABLES",
-    "PART_VARIABLES",
-    "BlasThreads",
     "evaluate_chunk",
     "nan_variable",
-    "openblas_thread_controls",
-    "part_variables",
 ]
 
 
@@ -114,7 +110,7 @@ def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=Non
         out["gramian_det_root"] = gm.det_root
     if "closed_loop" in parts:  # a fixed design (controllers.Controller) on every point
         from ..control.closed_loop import closed_loop_eigenvalues
-        from ..control.controllers import dynamic_pressure
+        from ..environment.condition import dynamic_pressure
 
         qbar = None
         if controller.scheduled:  # the gains at each evaluated point's dynamic pressure
@@ -127,41 +123,6 @@ def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=Non
     return out
 
 
-#: Data variables of each measure part (``sweep``'s ``measures`` expand to parts), in
-#: dataset order.
-PART_VARIABLES = {
-    "stability": ("max_real_eigenvalue", "eigenvalues"),
-    "deflection": ("static_deflection_deg",),
-    "doc": ("log10_doc",),
-    "pbh": ("pbh_min_sigma", "least_controllable_mode"),
-    "gramian": ("gramian_lambda_min", "gramian_n_over_trace_inv", "gramian_det_root"),
-    "closed_loop": ("closed_loop_max_real_eigenvalue", "closed_loop_eigenvalues"),  # sweep(controller=)
-}
-
-
-def part_variables(part: str, n_inputs: int = 1) -> tuple[str, ...]:
-    """The variables of a measure part for a system of ``n_inputs`` wheels (in dataset order).
-
-    :data:`PART_VARIABLES`, plus ``log10_doc_per_input`` (dimension ``input``: each wheel
-    alone) for ``"doc"`` with more than one input (the spatial model's three wheels).
-
-    Parameters
-    ----------
-    part : str
-        A key of :data:`PART_VARIABLES`.
-    n_inputs : int
-        Columns of ``B`` the controllability measures see.
-
-    Examples
-    --------
-    >>> part_variables("doc"), part_variables("doc", 3)
-    (('log10_doc',), ('log10_doc', 'log10_doc_per_input'))
-    """
-    return PART_VARIABLES[part] + (("log10_doc_per_input",) if part == "doc" and n_inputs > 1 else ())
-
-
-#: The complex variables (NetCDF and zarr store them as ``_real`` / ``_imag`` halves).
-COMPLEX_VARIABLES = ("eigenvalues", "least_controllable_mode", "closed_loop_eigenvalues")
 
 
 def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: int = 0,
@@ -292,95 +253,3 @@ def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, control
     return int((~ok).sum()), arrays
 
 
-def openblas_thread_controls():
-    """``(get, set)`` ctypes functions of every OpenBLAS loaded in this process (Linux).
-
-    The fallback when threadpoolctl is not installed: NumPy and SciPy wheels each bundle
-    an OpenBLAS whose symbols carry a build prefix/suffix (``scipy_openblas_set_num_threads64_``).
-
-    Returns
-    -------
-    list of (callable, callable)
-        Empty where ``/proc/self/maps`` is missing or names no OpenBLAS.
-
-    Examples
-    --------
-    >>> all(getter() >= 1 for getter, _ in openblas_thread_controls())
-    True
-    """
-    import ctypes
-
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = sorted({line.split()[-1] for line in fh
-                            if "openblas" in line.lower() and line.split()[-1].startswith("/")})
-    except OSError:
-        return []
-    controls = []
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for prefix in ("scipy_openblas", "openblas"):
-            for suffix in ("64_", ""):
-                getter = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
-                setter = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
-                if getter is not None and setter is not None:
-                    getter.restype, setter.argtypes = ctypes.c_int, [ctypes.c_int]
-                    controls.append((getter, setter))
-                    break
-            else:
-                continue
-            break
-    return controls
-
-
-class BlasThreads:
-    """Limit BLAS/LAPACK threads while the sweep runs.
-
-    The sweep works on stacks of tiny matrices (``n = 2N + 2``); a multi-threaded
-    OpenBLAS spends far more time starting threads per matrix than computing (measured
-    on a busy 2-core machine: a 5 000-point sweep 81 s with 2 threads, 1.7 s with 1).
-    Uses threadpoolctl when installed, else the ``*_set_num_threads`` functions of the
-    OpenBLAS libraries loaded in the process (Linux); restores the counts on exit.
-
-    Parameters
-    ----------
-    limit : int or None
-        Threads while the context is active; ``None`` leaves the thread pools alone.
-
-    Examples
-    --------
-    >>> with BlasThreads(1):
-    ...     pass
-    """
-
-    def __init__(self, limit):
-        self.limit = limit
-        self._ctx = None
-        self._restore = []
-
-    def __enter__(self):
-        if self.limit is None:
-            return self
-        try:
-            from threadpoolctl import threadpool_limits
-        except ImportError:
-            for getter, setter in openblas_thread_controls():
-                try:
-                    self._restore.append((setter, getter()))
-                    setter(int(self.limit))
-                except Exception:  # pragma: no cover - a foreign ABI: leave it alone
-                    continue
-            return self
-        self._ctx = threadpool_limits(limits=int(self.limit), user_api="blas")
-        return self
-
-    def __exit__(self, *exc):
-        if self._ctx is not None:
-            self._ctx.unregister()
-        for setter, count in reversed(self._restore):
-            setter(count)
-        self._restore = []
-        return False

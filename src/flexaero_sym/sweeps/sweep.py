@@ -31,16 +31,20 @@ import math
 import re
 import sys
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 
 from ..analysis import controllability as ctr
 from . import executors
 from .._version import __version__
-from .chunks import nan_variable, part_variables
+from .chunks import nan_variable
+from .measures import part_variables
 from ..config.configuration import Config, ConfigError, load_config
 from ..config.paths import parse_path
+from .store import SweepStore, load_dataset, to_disk
+from .plan import SweepPlan
+from ..parallel import check_executor
+from .measures import DEFAULT_MEASURES, EXTRA_DIMS, MEASURE_PARTS, MEASURES
 from ..errors import ExecutorError, SweepError
 from ..gas_surface import GAS_SURFACE_MODELS
 from ..model.linear import EdgeOnError
@@ -51,36 +55,13 @@ __all__ = [
     "DEFAULT_MEASURES",
     "DEFAULT_MEMORY_BUDGET",
     "MEASURES",
-    "SAVE_FORMATS",
-    "STORE_SUFFIX",
     "default_chunk_size",
-    "load_dataset",
     "parse_grid_spec",
-    "save_dataset",
     "sweep",
 ]
 
-#: Measure groups accepted by :func:`sweep` (``"controllability"`` = doc + pbh + gramian).
-MEASURES = ("stability", "deflection", "controllability")
-#: What :func:`sweep` evaluates unless told otherwise.  Controllability (Kalman, PBH and
-#: the Gramian) costs up to three times the memory per point and is only needed by the
-#: controllability studies, so it is evaluated only when named.
-DEFAULT_MEASURES = ("stability", "deflection")
-_MEASURE_PARTS = {
-    "stability": ("stability",),
-    "deflection": ("deflection",),
-    "controllability": ("doc", "pbh", "gramian"),
-    "doc": ("doc",),
-    "pbh": ("pbh",),
-    "gramian": ("gramian",),
-    "closed_loop": ("closed_loop",),  # needs sweep(..., controller=...)
-}
 #: Default budget for the working arrays of one chunk, bytes.
 DEFAULT_MEMORY_BUDGET = 64 * 2**20
-#: File formats of :func:`save_dataset` / :func:`load_dataset`, by extension.
-SAVE_FORMATS = (".nc", ".csv")
-#: Extension of the resumable sweep store (``sweep(..., out=...)``, a zarr directory).
-STORE_SUFFIX = ".zarr"
 
 # Working memory per point, in doubles per state-matrix entry (n_states**2), of each
 # stage including the linearization: peaks measured with tracemalloc for N = 1..4 were
@@ -91,10 +72,6 @@ _DOUBLES_PER_ENTRY = {"stability": 12, "deflection": 12, "doc": 18, "pbh": 28, "
 _BYTES_BASE = 2048  # parameter array, grid indices, kernel outputs and results, per point
 _MIN_CHUNK = 256
 
-_COMPLEX_PART = "flexaero_complex_part"  # attribute marking the real/imag halves on disk
-_ORDER_ATTR = "flexaero_variable_order"  # file attribute: the data variables in order
-_EXTRA_DIMS = {"eigenvalues": "mode", "static_deflection_deg": "angle",
-               "closed_loop_eigenvalues": "closed_loop_mode", "log10_doc_per_input": "input"}
 
 _GAS_SURFACE_INFO = {i.key: ("1", i.description) for model in GAS_SURFACE_MODELS.values() for i in model.inputs}
 
@@ -228,9 +205,9 @@ def _parts(measures) -> tuple[str, ...]:
         measures = (measures,)
     parts = []
     for m in measures:
-        if m not in _MEASURE_PARTS:
-            raise SweepError(f"unknown measure {m!r}; expected some of {', '.join(_MEASURE_PARTS)}")
-        parts.extend(p for p in _MEASURE_PARTS[m] if p not in parts)
+        if m not in MEASURE_PARTS:
+            raise SweepError(f"unknown measure {m!r}; expected some of {', '.join(MEASURE_PARTS)}")
+        parts.extend(p for p in MEASURE_PARTS[m] if p not in parts)
     if not parts:
         raise SweepError("measures must name at least one measure")
     return tuple(parts)
@@ -358,7 +335,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         mapping's order is the order of the dimensions.
     backend : {"c", "numpy"}, optional
         Kernel backend (default: C where a compiler exists, else NumPy; see
-        :func:`flexaero_sym.model.models.default_backend`).
+        :func:`flexaero_sym.model.kernels.default_backend`).
     chunk_size : int, optional
         Grid points evaluated together; default :func:`default_chunk_size` (from N,
         the measures and `memory_budget`).  Results do not depend on it.
@@ -485,7 +462,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     if cfg.batch_shape:
         raise ConfigError(f"sweep needs a base configuration of scalars; this one has array values "
                           f"(batch shape {cfg.batch_shape}): put them on the grid", None)
-    executors.check_executor(executor, scheduler, workers)
+    check_executor(executor, scheduler, workers)
     items = _check_grid(cfg, grid)
     parts = _parts(measures)
     if controller is not None:
@@ -528,15 +505,15 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     integer(chunk_size, "chunk_size", error=SweepError)
     chunk_size = int(min(chunk_size, total))
 
-    plan = executors.SweepPlan.build(cfg, items, parts, model=model, backend=model.backend,
+    plan = SweepPlan.build(cfg, items, parts, model=model, backend=model.backend,
                                      chunk_size=chunk_size, horizon=horizon, blas_threads=blas_threads,
                                      controller=None if controller is None else controller.to_dict(),
                                      inputs=inputs)
     layout = _layout(model, cfg, plan, horizon_source)
     store = None
     if out is not None:
-        skeleton = _to_disk(_assemble(layout, _unwritten(layout, model.n_q, n_inputs), None))
-        store = executors.SweepStore.open(out, plan, skeleton)
+        skeleton = to_disk(_assemble(layout, _unwritten(layout, model.n_q, n_inputs), None))
+        store = SweepStore.open(out, plan, skeleton)
         todo = store.pending()
     else:
         todo = list(range(plan.n_chunks))
@@ -620,7 +597,7 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
             attrs = {"units": units, "long_name": long_name}
             if part == "gramian":
                 attrs["horizon"] = plan.horizon
-            variables.append([name, _EXTRA_DIMS.get(name), attrs])
+            variables.append([name, EXTRA_DIMS.get(name), attrs])
     attrs = {
         "title": "flexaero-sym parameter sweep",
         "n_booms": cfg.n_booms,
@@ -686,207 +663,3 @@ def _unwritten(layout: dict, n_q: int, n_inputs: int = 1) -> dict[str, np.ndarra
     return out
 
 
-# --------------------------------------------------------------------------- files
-
-
-def _suffix(path) -> str:
-    suffix = Path(path).suffix.lower()
-    if suffix not in SAVE_FORMATS:
-        raise SweepError(f"{path}: unsupported file type {suffix or '(none)'!r}; use "
-                         f"{' or '.join(SAVE_FORMATS)} (NetCDF or CSV)")
-    return suffix
-
-
-def _split_complex(ds):
-    """Complex variables as ``<name>_real`` / ``<name>_imag`` pairs, in place (order kept)."""
-    import xarray as xr
-
-    variables = {}
-    for name, var in ds.data_vars.items():
-        if np.iscomplexobj(var.values):
-            for part, value in (("real", var.real), ("imag", var.imag)):
-                variables[f"{name}_{part}"] = value.assign_attrs(var.attrs, **{_COMPLEX_PART: part})
-        else:
-            variables[name] = var
-    return xr.Dataset(variables, coords=ds.coords, attrs=ds.attrs)
-
-
-def _join_complex(ds):
-    """Inverse of :func:`_split_complex` (order kept); ``mode`` back to int64."""
-    import xarray as xr
-
-    variables = {}
-    for name, var in ds.data_vars.items():
-        part = var.attrs.get(_COMPLEX_PART)
-        base = name[:-5]
-        if part == "real" and name.endswith("_real") and f"{base}_imag" in ds:
-            attrs = {k: v for k, v in var.attrs.items() if k != _COMPLEX_PART}
-            # both halves assigned, not real + 1j * imag: that can flip the sign of a zero
-            value = np.empty(var.shape, dtype=np.complex128)
-            value.real = var.values
-            value.imag = ds[f"{base}_imag"].transpose(*var.dims).values
-            variables[base] = (var.dims, value, attrs)
-        elif part == "imag" and name.endswith("_imag") and f"{base}_real" in ds:
-            continue
-        else:
-            variables[name] = var
-    out = xr.Dataset(variables, coords=ds.coords, attrs=ds.attrs)
-    if "mode" in out.coords:
-        out = out.assign_coords(mode=out["mode"].astype(np.int64))
-    return out
-
-
-def _to_disk(ds):
-    """`ds` as files store it: complex variables split, their order in an attribute."""
-    split = _split_complex(ds)
-    # NetCDF writers and zarr groups may reorder variables: keep the order for load_dataset
-    split.attrs[_ORDER_ATTR] = json.dumps(list(split.data_vars))
-    return split
-
-
-def _from_disk(ds):
-    """Inverse of :func:`_to_disk`: the variables in their order, complex ones joined."""
-    order = json.loads(ds.attrs.pop(_ORDER_ATTR, "[]"))
-    if sorted(order) == sorted(ds.data_vars):
-        ds = ds[order]
-    return _join_complex(ds)
-
-
-def _to_frame(ds):
-    """One row per grid point: dimension columns (paths), then one column per value."""
-    import pandas as pd
-
-    split = _split_complex(ds)
-    paths = json.loads(ds.attrs["grid_paths"]) if "grid_paths" in ds.attrs else \
-        [d for d in ds.dims if d not in ("mode", "angle")]
-    columns = {}
-    index = None
-    for name in split.data_vars:
-        var = split[name]
-        extra = [d for d in var.dims if d not in paths]
-        var = var.transpose(*paths, *extra)
-        if index is None:
-            index = var.isel({d: 0 for d in extra}).to_series().index
-        if not extra:
-            columns[name] = var.values.reshape(-1)
-            continue
-        if len(extra) != 1:
-            raise SweepError(f"{name}: CSV takes at most one extra dimension, got {extra}")
-        for label in var[extra[0]].values:
-            columns[f"{name}[{label}]"] = var.sel({extra[0]: label}).values.reshape(-1)
-    frame = pd.DataFrame(columns, index=index)
-    return frame.reset_index()
-
-
-def save_dataset(ds, path) -> Path:
-    """Write a sweep result to NetCDF (``.nc``) or CSV (``.csv``).
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A result of :func:`sweep`.
-    path : str or pathlib.Path
-        ``.nc``: NetCDF with whichever engine xarray finds (netCDF4, h5netcdf or scipy);
-        complex variables (NetCDF has no complex type) are stored as ``<name>_real`` and
-        ``<name>_imag`` marked with the attribute ``flexaero_complex_part``.
-        ``.csv``: one row per grid point; the first columns are the grid paths, then one
-        column per scalar variable, ``<name>[<label>]`` for each entry of a variable
-        with an extra dimension (``eigenvalues_real[0]``, ``static_deflection_deg[theta_1]``)
-        and ``_real``/``_imag`` halves of complex values.  CSV keeps no attributes.
-
-    Returns
-    -------
-    pathlib.Path
-
-    Raises
-    ------
-    SweepError
-        A ``ValueError``, for another file extension.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> import flexaero_sym as fx
-    >>> ds = fx.sweep("paper_2boom", {"body.area": [1.0, 3.0]}, backend="numpy",
-    ...               measures=("stability",))
-    >>> folder = pathlib.Path(tempfile.mkdtemp())
-    >>> fx.save_dataset(ds, folder / "s.csv").read_text().splitlines()[0][:49]
-    'body.area,max_real_eigenvalue,eigenvalues_real[0]'
-    >>> back = fx.load_dataset(fx.save_dataset(ds, folder / "s.nc"))
-    >>> bool((back.eigenvalues == ds.eigenvalues).all())
-    True
-    """
-    path = Path(path)
-    suffix = _suffix(path)
-    if suffix == ".nc":
-        _to_disk(ds).to_netcdf(path)
-    else:
-        _to_frame(ds).to_csv(path, index=False, float_format="%.17g")
-    return path
-
-
-_COLUMN_RE = re.compile(r"^(?P<name>[A-Za-z_][A-Za-z0-9_]*)\[(?P<label>[^\]]+)\]$")
-
-
-def load_dataset(path):
-    """Read a file written by :func:`save_dataset` back into a sweep dataset.
-
-    NetCDF: the ``_real``/``_imag`` halves are joined into complex variables again and all
-    attributes are restored.  A ``.zarr`` sweep store (``sweep(..., out=...)``), read the
-    same way, gives the same dataset as the sweep that wrote it; an unfinished store raises
-    :class:`~flexaero_sym.errors.SweepStoreError` (run the sweep again with the same ``out``
-    to finish it).  CSV: columns whose name contains a ``.`` are the grid
-    dimensions (every configuration path does), ``<name>[<label>]`` columns are stacked
-    back into the extra dimension (``mode`` for eigenvalues, ``angle`` for the
-    deflection); there are no attributes.
-
-    Parameters
-    ----------
-    path : str or pathlib.Path
-
-    Returns
-    -------
-    xarray.Dataset
-
-    Examples
-    --------
-    See :func:`save_dataset`.
-    """
-    import pandas as pd
-    import xarray as xr
-
-    path = Path(path)
-    if path.suffix.lower() == STORE_SUFFIX:
-        n_edge_on = executors.SweepStore.finished(path)
-        # unconsolidated: a store whose last chunk is in but which was not finished yet
-        ds = _from_disk(xr.open_zarr(path, chunks=None, consolidated=False).load())
-        ds.attrs["n_edge_on"] = n_edge_on
-        return ds
-    if _suffix(path) == ".nc":
-        return _from_disk(xr.load_dataset(path))
-    frame = pd.read_csv(path)
-    dims = [c for c in frame.columns if "." in c]
-    if not dims:
-        raise SweepError(f"{path}: no grid columns (configuration paths contain a '.')")
-    frame = frame.set_index(dims)
-    ds = xr.Dataset()
-    grouped: dict[str, list[tuple[str, str]]] = {}
-    for column in frame.columns:
-        m = _COLUMN_RE.match(column)
-        if m is None:
-            ds[column] = frame[column].to_xarray()
-        else:
-            grouped.setdefault(m["name"], []).append((m["label"], column))
-    for name, entries in grouped.items():
-        base = name[:-5] if name.endswith(("_real", "_imag")) else name
-        dim = _EXTRA_DIMS.get(base, f"{base}_index")
-        labels = [label for label, _ in entries]
-        if dim in ("mode", "closed_loop_mode"):
-            labels = [int(label) for label in labels]
-        stacked = xr.concat([frame[column].to_xarray() for _, column in entries], dim=dim)
-        ds[name] = stacked.assign_coords({dim: labels}).transpose(*dims, dim)
-    for name in list(ds.data_vars):
-        if name.endswith("_real") and f"{name[:-5]}_imag" in ds:
-            ds[name].attrs[_COMPLEX_PART] = "real"
-            ds[f"{name[:-5]}_imag"].attrs[_COMPLEX_PART] = "imag"
-    return _join_complex(ds)
