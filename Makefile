@@ -5,6 +5,10 @@ PY ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# `make run` needs the package and its runtime dependencies only (no pytest, slycot, dask):
+# its own environment, so that the test extra of `make test` is not part of it.
+RUN_VENV ?= .venv-run
+RUN_STAMP := $(RUN_VENV)/.installed
 BOOMS ?= 1 2 3 4
 SPATIAL_BOOMS ?= 1 2 4 6
 PACKAGED := pyproject.toml setup.py README.md \
@@ -12,22 +16,30 @@ PACKAGED := pyproject.toml setup.py README.md \
 
 .PHONY: install wheel run test docs generate check-generated bench clean
 
-$(STAMP): $(PACKAGED)
-	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
+# The wheel into venv $(1) with the extra $(2) (empty: the runtime only), then the stamp.
+define install_wheel
+	test -x $(1)/bin/python || $(PY) -m venv $(1)
+	$(1)/bin/python -m pip install -q --upgrade pip
 	rm -rf dist build
-	$(BIN)/python -m pip wheel -q --no-deps -w dist .
-	$(BIN)/python -m pip uninstall -q -y flexaero-sym
-	$(BIN)/python -m pip install -q "$$(ls dist/flexaero_sym-*.whl)[test]"
-	touch $(STAMP)
+	$(1)/bin/python -m pip wheel -q --no-deps -w dist .
+	$(1)/bin/python -m pip uninstall -q -y flexaero-sym
+	$(1)/bin/python -m pip install -q "$$(ls dist/flexaero_sym-*.whl)$(2)"
+	touch $(1)/.installed
+endef
+
+$(STAMP): $(PACKAGED)
+	$(call install_wheel,$(VENV),[test])
+
+$(RUN_STAMP): $(PACKAGED)
+	$(call install_wheel,$(RUN_VENV),)
 
 install: $(STAMP)
 
 wheel: $(STAMP)
 	@ls dist/*.whl
 
-run: $(STAMP)
-	$(BIN)/flexaero reproduce --out results
+run: $(RUN_STAMP)
+	$(RUN_VENV)/bin/flexaero reproduce --out results
 
 # From a temporary folder: the tests import the installed package, never the source tree.
 test: $(STAMP)
@@ -52,5 +64,5 @@ bench: $(STAMP)
 	$(BIN)/python bench/flexaero_bench.py --json bench/bench.json $(ARGS)
 
 clean:
-	rm -rf $(VENV) results build dist src/*.egg-info .pytest_cache docs/_build docs/_generated docs/gallery
+	rm -rf $(VENV) $(RUN_VENV) results build dist src/*.egg-info .pytest_cache docs/_build docs/_generated docs/gallery
 	find . -name __pycache__ -prune -exec rm -rf {} +

@@ -274,7 +274,7 @@ def test_saturating_feedforward_holds_the_hub_at_the_reference():
     ctrl = fx.design_controller(cfg, "saturating", k_p=30.0, k_d=800.0, theta_ref=0.05)
     model = fx.model_for(cfg)
     p = model.parameter_array(cfg)
-    from flexaero_sym.control.controllers import trim_feedforward
+    from flexaero_sym.control.design import trim_feedforward
 
     u, q = trim_feedforward(model, cfg, 0.05)
     assert u == ctrl.gains["u_ff"] and u != 0.0

@@ -31,7 +31,9 @@ def _public_functions():
     found = {}
     for name in MODULES:
         module = _module(name)
-        names = getattr(module, "__all__", None) or [n for n in vars(module) if not n.startswith("_")]
+        names = getattr(module, "__all__", None)  # an empty __all__: no public names
+        if names is None:
+            names = [n for n in vars(module) if not n.startswith("_")]
         for attr in names:
             obj = getattr(module, attr)
             if getattr(obj, "__module__", None) != module.__name__:

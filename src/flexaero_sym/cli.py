@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import configuration as config_module
+from ._version import __version__
 from .errors import ControllerError, FlexaeroError
 from .gas_surface import gas_surface_names
 from .model.linear import max_real_part
@@ -490,6 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``flexaero`` argument parser: one sub-command per action."""
     parser = argparse.ArgumentParser(
         prog="flexaero", description="Flexible spacecraft in a shallow aeroassist: derive, linearize, analyse.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("generate", help="derive and emit the model for N booms")

@@ -345,7 +345,13 @@ def _join_complex(ds):
 
 
 def to_disk(ds):
-    """`ds` as files store it: complex variables split, their order in an attribute."""
+    """`ds` as files store it: complex variables split, their order in an attribute.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep's result (as :func:`~flexaero_sym.sweeps.sweep.sweep` returns it).
+    """
     split = _split_complex(ds)
     # NetCDF writers and zarr groups may reorder variables: keep the order for load_dataset
     split.attrs[_ORDER_ATTR] = json.dumps(list(split.data_vars))
