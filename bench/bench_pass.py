@@ -1,4 +1,4 @@
-"""Timings of the pass (issue 12, not asserted in tests): frozen-time analysis and simulation.
+"""Timings of the pass (not asserted in tests): frozen-time analysis and simulation.
 
     PYTHONPATH=src:. python bench/bench_pass.py
 

@@ -40,7 +40,7 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     few members, interleaved, scaled to 1000); target >= 50 x; the largest angle
     difference between a batched member and its single run.
 ``spatial``
-    Seconds to derive + emit the spatial (3-D, SPATIAL.md) model for N = 6
+    Seconds to derive + emit the spatial (3-D, docs/theory/spatial.md) model for N = 6
     (``derive.emit.render(6, kind="spatial")``, fresh process); target < 120 s. With the
     compile time of its C library at the runtime's flags (``models.C_FLAGS``, -O3).
 ``cold_compile``
@@ -1152,7 +1152,7 @@ def format_report(report) -> str:
 
     spatial = report.get("spatial")
     if spatial:
-        out += ["", f"1b. spatial model (SPATIAL.md), N = {spatial['n_booms']}: derive + emit "
+        out += ["", f"1b. spatial model (docs/theory/spatial.md), N = {spatial['n_booms']}: derive + emit "
                 f"{spatial['render_s']:.1f} s (target < {spatial['target_s']:.0f} s), {spatial['total_ops']} ops, "
                 f"C library compile {spatial['compile_O3_s']:.1f} s ({spatial['c_flags']})"]
     out += ["", "2. A/B/F0 assembly (linear.assemble), points/s; 1 BLAS thread", ""]

@@ -2,7 +2,7 @@
 The six-boom spatial example: stability map and mode shapes
 ============================================================
 
-The shipped ``six_boom_example`` (SPATIAL.md §4: the paper's four booms at ±135° and ±45°
+The shipped ``six_boom_example`` (docs/theory/spatial.md §4: the paper's four booms at ±135° and ±45°
 in the x–z plane plus two along ±y) with the spatial model. A sweep over the hub's area and
 the density maps the stability (without the neutral roll about the free stream); then the
 booms along ±y are tilted out of symmetry (elevation 70°) and the eigenvectors say which

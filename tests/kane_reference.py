@@ -1,4 +1,4 @@
-"""Independent reference formulation of the hub + N hinged booms model (MODEL.md §1-3).
+"""Independent reference formulation of the hub + N hinged booms model (docs/theory/model.md §1-3).
 
 Built directly with ``sympy.physics.mechanics`` (Kane's method) on the *full* set of
 generalized coordinates ``q = [X, Z, theta_b, theta_1..theta_N]`` (hub centre of mass at
@@ -6,7 +6,7 @@ generalized coordinates ``q = [X, Z, theta_b, theta_1..theta_N]`` (hub centre of
 are eliminated numerically afterwards (Schur complement), which must reproduce the
 attitude-only model ``M(theta) theta_dd = f(theta, theta_d, u)`` of ``generated/booms_N``.
 
-Conventions (MODEL.md §1): inertial frame ``N`` with x along ``N.x`` and z along ``N.z``;
+Conventions (docs/theory/model.md §1): inertial frame ``N`` with x along ``N.x`` and z along ``N.z``;
 angles go from +x toward +z.  A rotation about ``+N.y`` by ``+theta`` takes x toward -z in
 the right-handed frame, so every body is rotated about ``-N.y``: the body x axis is then
 ``(cos theta, sin theta)`` and the body z axis ``(-sin theta, cos theta)`` in (x, z),
@@ -38,7 +38,7 @@ def parameter_names(n_booms: int) -> list[str]:
 
 
 def paper_coefficients(sin_a, cos_a, V, c, eps, xi):
-    """Paper gas-surface model (MODEL.md §3), one face, written from the spec.
+    """Paper gas-surface model (docs/theory/model.md §3), one face, written from the spec.
 
     Works for sympy expressions (Abs/sign) and numpy arrays (abs/sign) alike."""
     if isinstance(sin_a, sp.Basic):
@@ -131,7 +131,7 @@ def build_kane(n_booms: int) -> KaneModel:
     def xz(vec):
         return sp.Matrix([vec.dot(Nf.x), vec.dot(Nf.z)])
 
-    # ---- hub aerodynamics (MODEL.md §3, linear coefficient model) ---------------------
+    # ---- hub aerodynamics (docs/theory/model.md §3, linear coefficient model) ---------------------
     qdyn0 = sp.Rational(1, 2) * rho * V_o**2
     CDb = P["C_Dob"] + P["C_Dab"] * th_b
     CLb = P["C_Lob"] + P["C_Lab"] * th_b
@@ -263,7 +263,7 @@ def build_kane(n_booms: int) -> KaneModel:
 
 
 def nominal_parameters(n_booms: int) -> np.ndarray:
-    """MODEL.md §5 nominal values (booms alternate 135, -135, 45, -45 degrees)."""
+    """docs/theory/model.md §5 nominal values (booms alternate 135, -135, 45, -45 degrees)."""
     hub = [6.7e-9, 8300.0, 640.0, 500.0, 11080.0, 3.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     angles = [135.0, -135.0, 45.0, -45.0]
     p = list(hub)

@@ -1,8 +1,8 @@
-"""Independent reference of the 3-D model (SPATIAL.md) with ``sympy.physics.mechanics``.
+"""Independent reference of the 3-D model (docs/theory/spatial.md) with ``sympy.physics.mechanics``.
 
 Kane's method on the *full* coordinates ``[X, Y, Z, roll, pitch, yaw, theta_1..theta_N,
 psi_1..psi_N]`` (hub centre of mass at ``(X, Y, Z)``), sharing no code with ``derive/``:
-frames by ``orientnew`` in the rotation sequences of SPATIAL.md, rigid bodies with inertia
+frames by ``orientnew`` in the rotation sequences of docs/theory/spatial.md, rigid bodies with inertia
 dyadics, hinge torques applied as equal and opposite loads on boom and hub. The
 translations are eliminated numerically afterwards (Schur complement).
 
@@ -29,12 +29,12 @@ BOOM_PARAMETERS = ("m_", "J_", "Ja_", "L_", "S_", "k_", "b_", "kp_", "bp_", "x_b
 
 
 def parameter_names(n_booms: int) -> list[str]:
-    """Parameter names of the reference (the symbols of SPATIAL.md's parameter table)."""
+    """Parameter names of the reference (the symbols of docs/theory/spatial.md's parameter table)."""
     return list(HUB_PARAMETERS) + [f"{stem}{i + 1}" for i in range(n_booms) for stem in BOOM_PARAMETERS]
 
 
 def paper_cd_cl(sin_a, cos_a, V, c, eps, xi):
-    """MODEL.md §3 paper model, one face, as written there (numpy)."""
+    """docs/theory/model.md §3 paper model, one face, as written there (numpy)."""
     f = np.abs(sin_a) + c / (4 * V)
     cd = xi * 2 * f * (1 - eps * (cos_a**2 - sin_a**2)) + (1 - xi) * 2 * f * (1 + 2 / 3 * eps * np.abs(sin_a))
     cl = xi * 2 * f * eps * 2 * sin_a * cos_a + (1 - xi) * 2 * f * 2 / 3 * eps * cos_a * np.sign(sin_a)
@@ -56,7 +56,7 @@ class SpatialReference:
         return np.array([values[name] for name in self.names], dtype=float)
 
     def aero_forces(self, q, qd, p):
-        """Hub force and boom forces (inertial components), computed from SPATIAL.md §3."""
+        """Hub force and boom forces (inertial components), computed from docs/theory/spatial.md §3."""
         P = dict(zip(self.names, p))
         kin = self.kinematics(q, qd, p)
         stream = np.array([-P["V_o"], 0.0, 0.0])

@@ -1,4 +1,4 @@
-"""Atmosphere models of PASS.md §2 against their formulas, and the [atmosphere]/[orbit] schema."""
+"""Atmosphere models of docs/theory/pass.md §2 against their formulas, and the [atmosphere]/[orbit] schema."""
 
 from __future__ import annotations
 

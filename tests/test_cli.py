@@ -63,7 +63,7 @@ def test_linearize_json(capsys):
     assert status == 0, err
     report = parse_single_json(out)
     check_report_against_library(report, "paper_2boom")
-    # the paper's nominal case: stable, booms bent back symmetrically (VECTORS.md)
+    # the paper's nominal case: stable, booms bent back symmetrically (docs/theory/vectors.md)
     assert report["max_real_eigenvalue"] < 0
     np.testing.assert_allclose(report["static_deflection_deg"], [0.0, 4.23520930, -4.23520930], atol=2e-8)
 

@@ -59,7 +59,7 @@ def boom_label(i):
 
 
 def contract_parameters(n):
-    """The MODEL.md entries (12 + 11 N) of the docs/CONTRACT.md layout, as a manifest parameter list."""
+    """The docs/theory/model.md entries (12 + 11 N) of the docs/CONTRACT.md layout, as a manifest parameter list."""
     head = [
         ("rho", "atmosphere.density", "kg/m^3"),
         ("V_o", "atmosphere.speed", "m/s"),

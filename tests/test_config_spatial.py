@@ -1,4 +1,4 @@
-"""Tests for the spatial model's configuration (``[model] kind = "spatial"``, SPATIAL.md)."""
+"""Tests for the spatial model's configuration (``[model] kind = "spatial"``, docs/theory/spatial.md)."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def test_kind_defaults_to_planar_and_planar_dict_is_unchanged():
 def test_spatial_defaults_follow_spatial_md():
     cfg = load_config(raw())
     assert cfg.kind == "spatial"
-    # out-of-plane = in-plane, I_xx = I_zz = J/2 (PASS.md), everything else 0
+    # out-of-plane = in-plane, I_xx = I_zz = J/2 (docs/theory/pass.md), everything else 0
     assert cfg.value("booms[1].out_of_plane_stiffness") == 4.0
     assert cfg.value("booms[1].out_of_plane_damping") == 1.0
     assert cfg.value("body.inertia_xx") == cfg.value("body.inertia_zz") == 5540.0

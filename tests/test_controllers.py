@@ -1,4 +1,4 @@
-"""Controllers (CONTROL.md §2-§4): designs, closed loop, margins, robustness, files, CLI."""
+"""Controllers (docs/theory/control.md §2-§4): designs, closed loop, margins, robustness, files, CLI."""
 
 from __future__ import annotations
 
@@ -474,7 +474,7 @@ def test_robustness_is_reproducible_and_matches_single_points(lqr_design):
     assert not np.array_equal(a.max_real_eigenvalue, c.max_real_eigenvalue)
     assert a.stable_fraction == float(np.mean(a.max_real_eigenvalue < 0))
     assert a.worst[0]["max_real_eigenvalue"] == a.worst_max_real_eigenvalue == a.max_real_eigenvalue.max()
-    # the draws follow CONTROL.md §3
+    # the draws follow docs/theory/control.md §3
     p = a.parameters
     assert set(p) >= {"booms[0].stiffness", "booms[1].damping", "booms[1].area", "atmosphere.density",
                       "booms[0].rebound", "body.aero_center[0]"}

@@ -1,4 +1,4 @@
-"""Gas–surface models of the booms (MODEL.md §3, §7): ``paper``, ``sentman``, ``schaaf_chambre``.
+"""Gas–surface models of the booms (docs/theory/model.md §3, §7): ``paper``, ``sentman``, ``schaaf_chambre``.
 
 Every check reaches the generated kernels' coefficients by a route of its own:
 
@@ -12,7 +12,7 @@ Every check reaches the generated kernels' coefficients by a route of its own:
 4. a direct numerical quadrature of the free-molecular momentum flux of a drifting
    Maxwellian onto each face of the plate (no closed form reused), to 1e-8;
 5. the paper model is unchanged with ``[gas_surface]`` absent or ``model = "paper"``, and the
-   VECTORS.md coefficient table and nominal eigenvalues still hold;
+   docs/theory/vectors.md coefficient table and nominal eigenvalues still hold;
 6. linearization of the exact models (smooth at edge-on, unlike the paper's ``|sin α|``),
    C vs NumPy, central differences of ``forcing`` against ``jacobian_q`` / ``jacobian_qd``;
 7. validation of the ``[gas_surface]`` table by ``load_config``.
@@ -72,7 +72,7 @@ def gas_values(gas: str, values=()) -> dict:
 
 
 def nominal_dict(n_booms: int) -> dict:
-    """The nominal configuration (MODEL.md §5/§7) with the first ``n_booms`` booms (1 or 2)."""
+    """The nominal configuration (docs/theory/model.md §5/§7) with the first ``n_booms`` booms (1 or 2)."""
     data = fx.default_config().to_dict()
     data.pop("gas_surface", None)
     data["booms"] = data["booms"][:n_booms]
@@ -486,13 +486,13 @@ def test_paper_model_unchanged_without_or_with_explicit_table():
     assert dict(absent.gas_surface) == dict(explicit.gas_surface) == {"model": "paper"}
     model = fx.model_for(absent)
     assert fx.model_for(explicit) is model and model.directory.name == "booms_2"
-    assert len(model.parameters) == 18 + 11 * 2  # 12 + hub second moments + flight condition (PASS.md)
+    assert len(model.parameters) == 18 + 11 * 2  # 12 + hub second moments + flight condition (docs/theory/pass.md)
     np.testing.assert_array_equal(model.parameter_array(absent), model.parameter_array(explicit))
     a, b = model.linearize(absent), model.linearize(explicit)
     np.testing.assert_array_equal(a.A, b.A)
     np.testing.assert_array_equal(a.B, b.B)
     np.testing.assert_array_equal(a.F0, b.F0)
-    # VECTORS.md, nominal 2 booms
+    # docs/theory/vectors.md, nominal 2 booms
     expected = np.array([-1.5173130618e-02 - 3.7248460650e-01j, -1.5173130618e-02 + 3.7248460650e-01j,
                          -1.5030694540e-02 - 3.7106703712e-01j, -1.5030694540e-02 + 3.7106703712e-01j,
                          -1.7862648405e-06 - 1.1259259545e-02j, -1.7862648405e-06 + 1.1259259545e-02j])
@@ -501,7 +501,7 @@ def test_paper_model_unchanged_without_or_with_explicit_table():
     np.testing.assert_allclose(eig[order], expected, rtol=0, atol=1e-10)
 
 
-VECTORS_TABLE = {  # VECTORS.md: paper model, ε = 0.5, ξ = 0.2, c/V = 640/8300
+VECTORS_TABLE = {  # docs/theory/vectors.md: paper model, ε = 0.5, ξ = 0.2, c/V = 640/8300
     0.0: (0.034698795181, 0.0),
     10.0: (0.367459744983, 0.114527169469),
     30.0: (1.125100401606, 0.329785256172),

@@ -166,6 +166,7 @@ MAY_IMPORT = {
     "cli": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation", "studies",
             "config", "environment", "plots"},
     "derive": set(),
+    "__main__": {"cli"},  # python -m flexaero_sym
 }
 
 
@@ -194,7 +195,7 @@ def test_package_rules():
             assert "model" not in targets, name
         if layer(name) == "control":
             assert "sweeps" not in targets, name
-        assert "cli" not in targets, name
+        assert "cli" not in targets or name == "__main__", name
         if name != "cli" and layer(name) not in ("studies", "explore"):
             assert "studies" not in targets, name
 
@@ -219,6 +220,8 @@ def test_depth_counts_the_longest_chain():
 
 @pytest.mark.parametrize("module", sorted(GRAPH), ids=lambda m: m or "__init__")
 def test_import_graph_depth(module):
+    if module == "__main__":
+        return  # the entry point of python -m: cli's depth + 1
     graph = {m: {n for n in deps if n} for m, deps in GRAPH.items()}  # the namespace re-exports only
     assert depth(graph)[module] <= MAX_DEPTH, module
 

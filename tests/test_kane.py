@@ -40,10 +40,10 @@ def kane(request):
     return build_kane(request.param)
 
 
-# The generated parameter vector has, after the 12 MODEL.md globals, the hub's second moments
-# I_xxb, I_zzb and the flight condition gamma, omega_o, omega_o_dot, mu_r3 of a pass (PASS.md §3).
-# The reference is MODEL.md's inertial model: those enter as zero orbit terms (the second moments
-# only matter through gravity gradient, mu_r3 = 0), which must give exactly MODEL.md's equations.
+# The generated parameter vector has, after the 12 docs/theory/model.md globals, the hub's second moments
+# I_xxb, I_zzb and the flight condition gamma, omega_o, omega_o_dot, mu_r3 of a pass (docs/theory/pass.md §3).
+# The reference is docs/theory/model.md's inertial model: those enter as zero orbit terms (the second moments
+# only matter through gravity gradient, mu_r3 = 0), which must give exactly docs/theory/model.md's equations.
 N_ORBIT_INPUTS = 6
 
 
@@ -241,7 +241,7 @@ def test_reference_boom_aero_by_hand(kane):
 
 
 def test_reference_paper_model_nominal():
-    """MODEL.md §3: theta_o = 135 deg in the free stream has alpha = 45 deg, lift along -z."""
+    """docs/theory/model.md §3: theta_o = 135 deg in the free stream has alpha = 45 deg, lift along -z."""
     kane = build_kane(1)
     p = nominal_parameters(1)
     aero = np.asarray(kane.boom_aero(np.zeros(4), np.zeros(4), 0.0, p), float)[0]

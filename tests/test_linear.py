@@ -6,10 +6,10 @@
   differences of ``f − M q̈`` / ``f`` at random nonzero states;
 * M symmetric positive definite, and ½ θ̇ᵀ M θ̇ equal to the kinetic energy (relative to
   the system centre of mass) of the bodies moving along θ + t θ̇ (König);
-* body positions against the geometry of MODEL.md §1;
+* body positions against the geometry of docs/theory/model.md §1;
 * free space (F0 = 0, zero eigenvalue, no static deflection), the uncontrollable
   symmetric mode of identical booms (PBH computed directly with an SVD);
-* the values of docs VECTORS.md (an independent implementation);
+* the values of docs docs/theory/vectors.md (an independent implementation);
 * batching, edge-on handling, operating-point names.
 """
 
@@ -294,7 +294,7 @@ def test_identical_booms_have_an_uncontrollable_mode():
                                rtol=0, atol=1e-12)
 
 
-# --------------------------------------------------------------------------- VECTORS.md
+# --------------------------------------------------------------------------- docs/theory/vectors.md
 
 VECTORS = {
     "paper_2boom": {

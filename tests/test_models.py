@@ -197,7 +197,7 @@ def test_manifest_parameters_follow_contract(n_booms):
     cfg = random_config(np.random.default_rng(400 + n_booms), n_booms)
     p = fx.load_model(n_booms).parameter_array(cfg)
     assert p[0] == cfg.atmosphere["density"] and p[11] == cfg.body["aero_center"][1]
-    assert p[12] == p[13] == cfg.body["inertia"] / 2 and np.all(p[14:18] == 0.0)  # no orbit: MODEL.md
+    assert p[12] == p[13] == cfg.body["inertia"] / 2 and np.all(p[14:18] == 0.0)  # no orbit: docs/theory/model.md
     for i, boom in enumerate(cfg.booms):
         base = 18 + 11 * i
         assert p[base + 4] == boom["stiffness"] and p[base + 6] == boom["hinge"][0]

@@ -1,4 +1,4 @@
-"""Kepler orbit of PASS.md §1, each quantity against an independent route."""
+"""Kepler orbit of docs/theory/pass.md §1, each quantity against an independent route."""
 
 from __future__ import annotations
 
@@ -100,7 +100,7 @@ def test_periodicity_and_symmetry_about_perigee():
 
 
 def test_vectors_flight_condition():
-    """VECTORS.md 'Flying the pass' table (independent implementation)."""
+    """docs/theory/vectors.md 'Flying the pass' table (independent implementation)."""
     state = ORBIT.at(np.array([0.0, 150.0]))
     np.testing.assert_allclose(state.altitude / 1e3, [130.0, 143.249951789], rtol=1e-11)
     np.testing.assert_allclose(state.speed, [8303.023499292, 8288.022795425], rtol=1e-12)

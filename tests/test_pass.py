@@ -1,4 +1,4 @@
-"""The pass (PASS.md §3-5): orbital-frame kernels, libration, Jacobi integral, frozen-time analysis."""
+"""The pass (docs/theory/pass.md §3-5): orbital-frame kernels, libration, Jacobi integral, frozen-time analysis."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def sort_eig(z):
      [0.0, 4.22114025, -4.22114025, 5.68395720, -5.68395720]),
 ])
 def test_zero_orbit_terms_give_the_model_md_vectors(name, eig_re, eig_im, deflection):
-    """VECTORS.md (an independent implementation of MODEL.md), with the flight condition set to
+    """docs/theory/vectors.md (an independent implementation of docs/theory/model.md), with the flight condition set to
     zero explicitly and the hub second moments far from the default (no effect without mu/r^3)."""
     cfg = fx.load_config(name).with_values({
         "flight.flight_path_angle": 0.0, "flight.orbit_rate": 0.0, "flight.orbit_acceleration": 0.0,
@@ -48,7 +48,7 @@ def test_zero_orbit_terms_give_the_model_md_vectors(name, eig_re, eig_im, deflec
         np.testing.assert_allclose(lin.static_deflection(degrees=True), deflection, rtol=0, atol=5e-8)
 
 
-# ----------------------------------------------------------------------------- VECTORS.md pass values
+# ----------------------------------------------------------------------------- docs/theory/vectors.md pass values
 
 
 @pytest.mark.parametrize("t, eigs, f0", [
@@ -163,7 +163,7 @@ def test_locked_pitch_libration_frequency():
     ix_minus_iz = (s_zz - s_xx) + hub_sz_minus_sx
     i_y = 11080.0 + 2 * J_n + np.sum(masses * np.sum(rho**2, axis=-1))
     omega = n * np.sqrt(3 * ix_minus_iz / i_y)
-    # VECTORS.md's independent numbers for the same case
+    # docs/theory/vectors.md's independent numbers for the same case
     assert n == pytest.approx(1.131366654e-03, rel=1e-9)
     assert i_y == pytest.approx(11194.231745, rel=1e-10)
     assert ix_minus_iz == pytest.approx(5952.434921, rel=1e-9)

@@ -1,4 +1,4 @@
-"""The paper's findings (MODEL.md §6) asserted on the physics, and `flexaero reproduce` end to end."""
+"""The paper's findings (docs/theory/model.md §6) asserted on the physics, and `flexaero reproduce` end to end."""
 
 import json
 

@@ -4,7 +4,7 @@
   full coordinates (translations eliminated by a Schur complement) must give the same
   ``M`` and ``f`` to 1e-10 relative at random states and parameters (N = 1, 2);
 - the symmetric configuration decouples, and its longitudinal A, B, F0 equal the planar
-  ``derive.model``'s for the same parameters (SPATIAL.md §4);
+  ``derive.model``'s for the same parameters (docs/theory/spatial.md §4);
 - vacuum and undamped: energy and the angular-momentum vector about the system centre
   of mass are conserved along the nonlinear motion; with dampers energy never increases;
 - the Jacobian pieces of ``derive.linearize`` equal central differences of f and E.
@@ -123,7 +123,7 @@ def random_parameters(rng, n_booms, symmetric=False):
         "rho": 2.0 * rng.uniform(0.5, 5.0) / V_o**2, "V_o": V_o, "c": rng.uniform(300.0, 1000.0),
         "m_b": rng.uniform(20.0, 500.0), "J_b": J_b,
         "I_xxb": J_b * rng.uniform(0.5, 1.5), "I_zzb": J_b * rng.uniform(0.5, 1.5),
-        # the flight condition (PASS.md): zero, an inertial frame (tests/test_spatial_orbit.py
+        # the flight condition (docs/theory/pass.md): zero, an inertial frame (tests/test_spatial_orbit.py
         # sets it)
         "gamma": 0.0, "omega_o": 0.0, "omega_o_dot": 0.0, "mu_r3": 0.0,
         "I_xy": lateral(1.0, 10.0), "I_xz": signed(1.0, 10.0), "I_yz": lateral(1.0, 10.0),
@@ -189,8 +189,8 @@ def rel_err(a, b):
 # ---------------------------------------------------------------------------------------
 
 def test_layout_extends_the_planar_one():
-    """Names and sizes of SPATIAL.md §4; every planar parameter keeps its symbol (the
-    symmetric case maps one to one), the new SPATIAL.md keys are there, angles are in deg."""
+    """Names and sizes of docs/theory/spatial.md §4; every planar parameter keeps its symbol (the
+    symmetric case maps one to one), the new docs/theory/spatial.md keys are there, angles are in deg."""
     model = spatial.build(2)
     assert [s.name for s in model.q] == ["roll", "pitch", "yaw", "theta_1", "theta_2", "psi_1", "psi_2"]
     assert model.state_names[7:] == ("roll_dot", "pitch_dot", "yaw_dot", "theta_dot_1", "theta_dot_2",
@@ -212,7 +212,7 @@ def test_layout_extends_the_planar_one():
 
 
 # ---------------------------------------------------------------------------------------
-# the reference's own conventions (SPATIAL.md §1-2 read literally)
+# the reference's own conventions (docs/theory/spatial.md §1-2 read literally)
 # ---------------------------------------------------------------------------------------
 
 def test_reference_frames_follow_the_spec():

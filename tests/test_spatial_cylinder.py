@@ -1,13 +1,13 @@
-"""Cylinder booms of the spatial model (SPATIAL.md §2–3, SPATIAL_DERIVATION.md "Cylinder booms").
+"""Cylinder booms of the spatial model (docs/theory/spatial.md §2–3, SPATIAL_DERIVATION.md "Cylinder booms").
 
 Independent routes:
 
 * the closed form of ``derive.spatial_aero.paper_cylinder`` against direct numerical quadrature
-  (``scipy.integrate.quad`` over the surface angle) of MODEL.md §3's one-face element law,
+  (``scipy.integrate.quad`` over the surface angle) of docs/theory/model.md §3's one-face element law,
   written here in its ``α`` form, over the windward half;
 * the generated kernels' ``boom_force`` of a cylinder boom against that quadrature at random
   states, the local wind taken from finite differences of the ``body_positions`` kernel;
-* a plate boom next to a cylinder keeps MODEL.md's plate force, and an explicit
+* a plate boom next to a cylinder keeps docs/theory/model.md's plate force, and an explicit
   ``shape = "plate"`` (with any diameter) gives bit-for-bit the default's kernels;
 * Jacobians against central differences with a cylinder boom; vacuum conservation with
   cylinders; a symmetric cylinder configuration decouples exactly;
@@ -42,7 +42,7 @@ RTOL = 1e-12
 
 
 def element_force(s_w, m, eps, xi, kappa):
-    """MODEL.md §3 per unit area and ½ρV², one face, at incidence ``sin α = ŵ·m ≥ 0`` (``m``:
+    """docs/theory/model.md §3 per unit area and ½ρV², one face, at incidence ``sin α = ŵ·m ≥ 0`` (``m``:
     the direction the element is pushed, minus its outward normal): ``C_D ŵ + C_L l̂``."""
     w = s_w
     s = float(w @ m)

@@ -1,4 +1,4 @@
-"""The spatial model's orbital-frame terms (PASS.md §3 in 3-D) by independent routes.
+"""The spatial model's orbital-frame terms (docs/theory/pass.md §3 in 3-D) by independent routes.
 
 - symmetric configuration with a flight condition (γ, ω_o, ω̇_o, μ/r³ all nonzero): the
   longitudinal A, B, F0 equal the planar ``derive.model``'s (which carries the same terms

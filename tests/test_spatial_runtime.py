@@ -1,4 +1,4 @@
-"""The spatial model at runtime (SPATIAL.md): linearize, trim, sweeps, controllability per wheel,
+"""The spatial model at runtime (docs/theory/spatial.md): linearize, trim, sweeps, controllability per wheel,
 the quaternion-form simulation; each checked by an independent route.
 
 * the symmetric configuration's longitudinal block (pitch, θ_n; u_pitch) of A, B, F0 is the

@@ -154,12 +154,12 @@ def _config_page() -> str:
           {**default["boom_defaults"], "neutral_angle": "per boom"})
     lines.append("`neutral_angle` is required in every `[[booms]]` table; the others come from the "
                  "boom's own table or `[boom_defaults]`.\n")
-    # The spatial model (SPATIAL.md): [model] kind and the keys it adds or changes.
+    # The spatial model (docs/theory/spatial.md): [model] kind and the keys it adds or changes.
     spatial = configuration.load_config("six_boom_example")
     lines.extend(["## `[model]` (optional) and the spatial model's keys", "",
                   "`kind` is one of " + ", ".join(f"`{k}`" for k in schema.MODEL_KINDS)
-                  + " (default `planar`: MODEL.md's model, every key above). With `kind = \"spatial\"` "
-                  "(SPATIAL.md) `aero_center` and `hinge` are `[x, y, z]` in hub body axes (the planar "
+                  + " (default `planar`: the planar model of docs/theory/model.md, every key above). With `kind = \"spatial\"` "
+                  "(docs/theory/spatial.md) `aero_center` and `hinge` are `[x, y, z]` in hub body axes (the planar "
                   "`[x, z]` becomes `[x, 0, z]`) and these keys exist, each optional (the *default* "
                   "column: its value when absent):", "",
                   "| key | unit | rule | default | meaning |", "|---|---|---|---|---|"])
@@ -202,7 +202,7 @@ def _config_page() -> str:
             shown = "unlimited" if default == float("inf") else ("unseeded" if default is None else default)
             lines.append(f"| `{f.name}` | {f.unit} | {rule} | `{shown}` |")
         lines.append("")
-    # A perigee pass (PASS.md): [orbit], the altitude-dependent [atmosphere] models, [flight].
+    # A perigee pass (docs/theory/pass.md): [orbit], the altitude-dependent [atmosphere] models, [flight].
     kinds = {"bool": "true or false", "text": "a file path (relative to the TOML file)",
              "date": "ISO 8601 date/time"}
 
@@ -221,7 +221,7 @@ def _config_page() -> str:
         if name != "constant":
             lines.extend(f"| `{name}` | `{f.name}` | {pass_rule(f)} |" for f in fields)
     lines.extend(["", "## `[flight]` (optional, without `[orbit]`)", "",
-                  "The frozen flight condition of PASS.md §3, all 0 by default (MODEL.md's inertial frame); "
+                  "The frozen flight condition of docs/theory/pass.md §3, all 0 by default (the inertial frame of docs/theory/model.md); "
                   "units as in the parameter table.", "", "| key | unit | rule |", "|---|---|---|"])
     for f in schema.FLIGHT_FIELDS:
         lines.append(f"| `{f.name}` | {units.get(f'flight.{f.name}', ('1', ''))[0]} | {_rule(f)} |")

@@ -16,7 +16,6 @@ from .config import configuration as config_module
 from ._version import __version__
 from .errors import ControllerError, FlexaeroError
 from .gas_surface import gas_surface_names
-from .model.linear import max_real_part
 from .model.kernels import BACKENDS
 from .model.models import find_model_dir, model_for
 
@@ -30,25 +29,21 @@ class CommandError(FlexaeroError):
     """A bad command-line argument: printed without a traceback, exit status 2."""
 
 
-def _linear_report(lin) -> dict:
-    """The ``linearize --json`` object (exact key set documented in the README)."""
-    eig = lin.eigenvalues()
-    deflection = lin.static_deflection(degrees=True)
-    spatial = lin.state_names[:3] == ("roll", "pitch", "yaw")
-    report = {
-        # n = N + 1 angles (planar), 3 + 2N (spatial)
-        "n_booms": (lin.n_states // 2 - 3) // 2 if spatial else lin.n_states // 2 - 1,
-        "state_names": list(lin.state_names),
-        "A": lin.A.tolist(),
-        "B": lin.B.tolist(),
-        "F0": lin.F0.tolist(),
-        "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
-        "max_real_eigenvalue": float(max_real_part(eig, len(lin.held))),
-        "static_deflection_deg": None if np.isnan(deflection).any() else deflection.tolist(),
-    }
-    if lin.input_names != ("u",):  # the columns of B, where there is more than the planar wheel
-        report["input_names"] = list(lin.input_names)
-    return report
+def cmd_config(args) -> int:
+    """``flexaero config NAME``: a shipped configuration as commented TOML, to start from."""
+    from .config.schema import key_comment
+    from .toml_text import dumps
+
+    cfg = config_module.load_config(args.name)
+    text = (f"# flexaero-sym configuration, from the shipped {args.name!r} (docs/theory/model.md §7).\n"
+            "# Each key: its unit, then its meaning.  SI units, angles in degrees.\n"
+            + dumps(cfg.to_dict(), comments=key_comment))
+    if args.out:
+        Path(args.out).write_text(text, encoding="utf-8")
+        print(f"wrote {args.out}")
+    else:
+        print(text, end="")
+    return 0
 
 
 def cmd_generate(args) -> int:
@@ -95,7 +90,7 @@ def cmd_linearize(args) -> int:
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
     if args.inputs is not None:
         lin = lin.with_inputs(_input_list(args.inputs))
-    report = _linear_report(lin)
+    report = lin.to_json(cfg.n_booms)
     if args.json:
         print(json.dumps(report))
         return 0
@@ -347,7 +342,7 @@ def cmd_control(args) -> int:
             when = args.time if args.time is not None else ctrl.design_point["values"]["time"]
             cfg = _frozen_at(base, when, frozen=True)  # the report: the schedule at q̄(T)
         else:
-            # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
+            # A design along a pass holds the condition at T (docs/theory/pass.md §4: a frozen condition).
             cfg = _frozen_at(base, args.time, frozen=True)
             ctrl = design.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
     except ControllerError as exc:
@@ -494,6 +489,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
+    p = sub.add_parser("config", help="write a shipped configuration as commented TOML (to start from)")
+    p.add_argument("name", choices=sorted(config_module.shipped_configs()), help="a shipped configuration")
+    p.add_argument("--out", default=None, metavar="FILE", help="write to FILE instead of printing")
+    p.set_defaults(func=cmd_config)
+
     p = sub.add_parser("generate", help="derive and emit the model for N booms")
     p.add_argument("--booms", type=int, nargs="+", required=True, metavar="N")
     p.add_argument("--out", default=None, help="folder receiving booms_N/ (default: the user cache)")
@@ -502,7 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sensitivities", action=argparse.BooleanOptionalAction, default=None,
                    help="emit the d/dp kernels for eigenvalue sensitivities (default: only for planar N <= 4)")
     p.add_argument("--spatial", action="store_true",
-                   help="the 3-D model (SPATIAL.md) into spatial_booms_N[_<model>]/ instead of the planar one")
+                   help="the 3-D model (docs/theory/spatial.md) into spatial_booms_N[_<model>]/ instead of the planar one")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("linearize", help="linear model A, B, F0 of a configuration")

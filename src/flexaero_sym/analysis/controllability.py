@@ -1,4 +1,4 @@
-"""Controllability measures for linear systems ``x' = A x + B u`` (MODEL.md §4).
+"""Controllability measures for linear systems ``x' = A x + B u`` (docs/theory/model.md §4).
 
 Every function accepts *stacked* systems: ``A`` of shape ``(..., n, n)`` and ``B``
 of shape ``(..., n, m)``.  The leading batch dimensions of ``A`` and ``B`` are

@@ -193,7 +193,7 @@ def _simple_table(raw: Mapping, name: str, fields: Sequence[Field], optional: Se
 
 
 def _atmosphere(raw: Mapping) -> dict:
-    """``[atmosphere]``: MODEL.md's constant condition, or a model of ρ(h), c(h) for a pass."""
+    """``[atmosphere]``: docs/theory/model.md's constant condition, or a model of ρ(h), c(h) for a pass."""
     table = dict(_table(raw, "atmosphere"))
     model = table.pop("model", "constant")
     if not isinstance(model, str) or model not in ATMOSPHERE_MODELS:
@@ -210,7 +210,7 @@ def _atmosphere(raw: Mapping) -> dict:
 
 
 def _orbit(raw: Mapping, atmosphere: Mapping) -> dict | None:
-    """``[orbit]`` (PASS.md §1): scalars only; it needs an altitude-dependent atmosphere."""
+    """``[orbit]`` (docs/theory/pass.md §1): scalars only; it needs an altitude-dependent atmosphere."""
     model = atmosphere.get("model", "constant")
     if "orbit" not in raw:
         if model != "constant":
@@ -241,7 +241,7 @@ def _orbit(raw: Mapping, atmosphere: Mapping) -> dict | None:
 
 
 def _flight(raw: Mapping, orbit: Mapping | None) -> dict:
-    """The frozen flight condition; absent = 0 everywhere (MODEL.md's inertial frame)."""
+    """The frozen flight condition; absent = 0 everywhere (docs/theory/model.md's inertial frame)."""
     if "flight" in raw and orbit is not None:
         raise ConfigError("flight: set by the orbit along the pass; give either [orbit] or [flight] "
                           "(use cfg.at_time(t) for the condition at one time)", "flight")
@@ -252,7 +252,7 @@ def _flight(raw: Mapping, orbit: Mapping | None) -> dict:
 
 
 def _model(raw: Mapping) -> dict:
-    """``[model]``: the kind of model (absent = MODEL.md's planar one)."""
+    """``[model]``: the kind of model (absent = docs/theory/model.md's planar one)."""
     table = _table(raw, "model", required=False)
     if table is None:
         return {"kind": "planar"}

@@ -1,7 +1,7 @@
 """Configuration: schema, loading, validation, defaults and packing.
 
 A configuration describes one spacecraft (hub + N hinged booms), its atmosphere and the
-gas-surface interaction model, in the TOML layout of ``MODEL.md`` section 7 (SI units,
+gas-surface interaction model, in the TOML layout of ``docs/theory/model.md`` section 7 (SI units,
 angles in degrees).  :func:`load_config` reads a TOML file, the name of a shipped
 configuration, or a nested mapping with the same structure, validates it and returns
 a frozen :class:`Config`.  :meth:`Config.parameter_array` packs it into the flat parameter
@@ -83,22 +83,22 @@ class Config:
         Where the configuration came from (file path), ``None`` for a mapping.
     actuator : Mapping, optional
         ``max_torque`` (N m), ``max_momentum`` (N m s), ``initial_momentum`` (N m s) of the
-        reaction wheel (CONTROL.md §1); limits default to ``inf`` (unlimited), the initial
+        reaction wheel (docs/theory/control.md §1); limits default to ``inf`` (unlimited), the initial
         momentum to 0.
     sensors : Mapping, optional
         Measurement noise standard deviations ``attitude_noise`` (deg), ``rate_noise``
         (deg/s), ``deflection_noise`` (deg), default 0, and ``seed`` (int or ``None``).
     orbit : Mapping or None, optional
         ``perigee_altitude``, ``apogee_altitude`` (km), ``window`` (s around perigee, default
-        ``(-600, 600)``), ``gravity_gradient`` (default true): a perigee pass (PASS.md); then
+        ``(-600, 600)``), ``gravity_gradient`` (default true): a perigee pass (docs/theory/pass.md); then
         ``atmosphere`` has a ``model`` (``exponential``, ``table`` or ``msis``) instead of
         fixed values and :meth:`at_time` gives the flight condition.
     flight : Mapping or None, optional
-        The frozen flight condition of PASS.md §3 (``flight_path_angle`` rad,
+        The frozen flight condition of docs/theory/pass.md §3 (``flight_path_angle`` rad,
         ``orbit_rate`` rad/s, ``orbit_acceleration`` rad/s², ``gravity_gradient`` μ/r³ 1/s²);
-        absent = all 0, MODEL.md's inertial frame. Not allowed together with ``orbit``.
+        absent = all 0, docs/theory/model.md's inertial frame. Not allowed together with ``orbit``.
     model : Mapping, optional
-        ``kind``: ``"planar"`` (default, MODEL.md) or ``"spatial"`` (SPATIAL.md: vectors are
+        ``kind``: ``"planar"`` (default, docs/theory/model.md) or ``"spatial"`` (docs/theory/spatial.md: vectors are
         ``[x, y, z]``, and the keys ``body.inertia_xy|inertia_xz|inertia_yz|cy_beta`` and
         ``booms[i].axial_inertia|out_of_plane_stiffness|out_of_plane_damping|elevation|plate_roll|shape|diameter``
         exist, each optional: :meth:`value` gives its default when absent; ``shape`` is
@@ -164,7 +164,7 @@ class Config:
 
     @property
     def kind(self) -> str:
-        """``"planar"`` (MODEL.md, the default) or ``"spatial"`` (SPATIAL.md), from ``[model] kind``.
+        """``"planar"`` (docs/theory/model.md, the default) or ``"spatial"`` (docs/theory/spatial.md), from ``[model] kind``.
 
         Examples
         --------
@@ -267,7 +267,7 @@ class Config:
         derived = DERIVED_DEFAULTS.get((table, key))
         if derived is not None and key not in container and (
                 self.kind == "spatial" or key in OPTIONAL_BODY_FIELDS):
-            # An absent optional key (SPATIAL.md's defaults; the hub second moments of PASS.md:
+            # An absent optional key (docs/theory/spatial.md's defaults; the hub second moments of docs/theory/pass.md:
             # an axisymmetric hub, no gravity-gradient torque).
             return derived(container)
         if key not in container:
@@ -488,14 +488,14 @@ class Config:
         True
         """
         out = {
-            # [model] only for the spatial kind: a planar configuration's dict is MODEL.md's layout.
+            # [model] only for the spatial kind: a planar configuration's dict is docs/theory/model.md's layout.
             **({} if self.kind == "planar" else {"model": dict(self.model)}),
             "atmosphere": {k: plain(v) for k, v in self.atmosphere.items()},
             "body": {k: plain(v) for k, v in self.body.items()},
             "booms": [{k: plain(v) for k, v in b.items()} for b in self.booms],
             "gas_surface": {k: plain(v) for k, v in self.gas_surface.items()},
             **({} if self.orbit is None else {"orbit": {k: plain(v) for k, v in self.orbit.items()}}),
-            # The flight condition only when it differs from MODEL.md's (all zero).
+            # The flight condition only when it differs from docs/theory/model.md's (all zero).
             **({"flight": {k: plain(v) for k, v in self.flight.items()}}
                if any(np.ndim(v) or v != 0.0 for v in self.flight.values()) else {}),
         }
@@ -514,7 +514,7 @@ class Config:
             Seconds from perigee passage.
         frozen : bool, optional
             ``True``: the condition held constant at ``t`` (``flight.orbit_acceleration = 0``),
-            as the frozen-time analysis and its trim need (PASS.md §4); ``False``: the
+            as the frozen-time analysis and its trim need (docs/theory/pass.md §4); ``False``: the
             instantaneous condition, with the frame's angular acceleration.
 
         Returns

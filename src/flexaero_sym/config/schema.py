@@ -13,7 +13,7 @@ from typing import Any
 from ..gas_surface import GAS_SURFACE_MODELS
 
 # The names other layers use; the rest serve the configuration package itself.
-__all__ = ["BOOM_SHAPES", "HARDWARE_FIELDS", "MODEL_KINDS", "RULES", "TOP_LEVEL_TABLES", "Field"]
+__all__ = ["BOOM_SHAPES", "HARDWARE_FIELDS", "KEY_DOCS", "MODEL_KINDS", "RULES", "TOP_LEVEL_TABLES", "Field", "key_comment"]
 
 
 # --------------------------------------------------------------------------- schema
@@ -39,7 +39,7 @@ ATMOSPHERE_FIELDS = (
     Field("speed", rule="positive"),
     Field("thermal_speed", rule="nonnegative"),
 )
-# [atmosphere] model -> its inputs (PASS.md §2); "constant" is MODEL.md's fixed condition.
+# [atmosphere] model -> its inputs (docs/theory/pass.md §2); "constant" is docs/theory/model.md's fixed condition.
 # Kinds "text" (a string) and "date" (ISO 8601, or a TOML date/datetime) are not numbers.
 ATMOSPHERE_MODELS: dict[str, tuple[Field, ...]] = {
     "constant": ATMOSPHERE_FIELDS,
@@ -66,7 +66,7 @@ ORBIT_FIELDS = (
     Field("gravity_gradient", kind="bool"),
 )
 ORBIT_DEFAULTS = {"window": (-600.0, 600.0), "gravity_gradient": True}
-# The frozen flight condition of PASS.md §3 in the parameter vector; all 0 = MODEL.md.
+# The frozen flight condition of docs/theory/pass.md §3 in the parameter vector; all 0 = docs/theory/model.md.
 FLIGHT_FIELDS = (
     Field("flight_path_angle"),  # rad
     Field("orbit_rate"),  # rad/s, = -(true-anomaly rate)
@@ -101,10 +101,10 @@ BOOM_DEFAULT_FIELDS = (
 NEUTRAL_ANGLE_FIELD = Field("neutral_angle")
 BOOM_FIELDS = BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
 
-# [model] kind: MODEL.md's planar model or SPATIAL.md's 3-D one.
+# [model] kind: docs/theory/model.md's planar model or docs/theory/spatial.md's 3-D one.
 MODEL_KINDS = ("planar", "spatial")
 MODEL_FIELDS = (Field("kind", kind="text"),)
-# The spatial model (SPATIAL.md): hinges and aero centre as [x, y, z], the hub inertia tensor's
+# The spatial model (docs/theory/spatial.md): hinges and aero centre as [x, y, z], the hub inertia tensor's
 # products and side-force slope, the out-of-plane hinge axis and the boom's 3-D orientation.
 # Each new key may be absent; its default is in DERIVED_DEFAULTS.
 SPATIAL_BODY_EXTRA = (
@@ -131,7 +131,7 @@ SPATIAL_BOOM_DEFAULT_FIELDS = tuple(replace(f, size=3) if f.kind == "vector" els
                                     for f in BOOM_DEFAULT_FIELDS) + SPATIAL_BOOM_EXTRA
 SPATIAL_BOOM_FIELDS = SPATIAL_BOOM_DEFAULT_FIELDS + (NEUTRAL_ANGLE_FIELD,)
 SPATIAL_ONLY_KEYS = frozenset(f.name for f in SPATIAL_BODY_EXTRA + SPATIAL_BOOM_EXTRA)
-# Keys that may be absent, and their value then (SPATIAL.md §1-2, PASS.md for the hub moments).
+# Keys that may be absent, and their value then (docs/theory/spatial.md §1-2, docs/theory/pass.md for the hub moments).
 DERIVED_DEFAULTS = {
     ("body", "inertia_xx"): lambda t: t["inertia"] / 2,
     ("body", "inertia_zz"): lambda t: t["inertia"] / 2,
@@ -155,7 +155,7 @@ GAS_SURFACE_FIELDS: dict[str, tuple[Field, ...]] = {
 TOP_LEVEL_TABLES = ("model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
                     "sensors", "orbit", "flight")
 
-# Hardware tables of CONTROL.md §1 (optional; scalars only, not part of the batch):
+# Hardware tables of docs/theory/control.md §1 (optional; scalars only, not part of the batch):
 # name -> (field, default).  ``inf`` limits mean unlimited; ``None`` seed means unseeded.
 HARDWARE_FIELDS: dict[str, tuple[tuple[Field, Any], ...]] = {
     "actuator": (
@@ -203,3 +203,100 @@ def boom_fields(kind: str = "planar", defaults: bool = False) -> tuple:
     return BOOM_DEFAULT_FIELDS if defaults else BOOM_FIELDS
 
 
+
+
+# --------------------------------------------------------------------------- key documentation
+
+#: ``"<table>.<key>"`` -> ``(unit, meaning)`` of every key (``booms.<key>`` also documents
+#: ``boom_defaults.<key>``; the gas-surface inputs are documented by their registry).  What
+#: ``flexaero config`` writes beside each key and what the configuration page lists.
+KEY_DOCS: dict[str, tuple[str, str]] = {
+    "model.kind": ("", '"planar" (one wheel, in-plane booms) or "spatial" (three wheels, 3-D)'),
+    "atmosphere.model": ("", '"constant" | "exponential" | "table" | "msis" (altitude-dependent with [orbit])'),
+    "atmosphere.density": ("kg/m^3", "free-stream density rho"),
+    "atmosphere.speed": ("m/s", "free-stream speed V_o"),
+    "atmosphere.thermal_speed": ("m/s", "thermal speed c of the gas"),
+    "atmosphere.ref_altitude": ("km", "reference altitude of the exponential atmosphere"),
+    "atmosphere.ref_density": ("kg/m^3", "density at the reference altitude"),
+    "atmosphere.scale_height": ("km", "scale height H"),
+    "atmosphere.file": ("", "CSV table of altitude (km), density (kg/m^3), thermal speed (m/s)"),
+    "atmosphere.date": ("", "NRLMSIS date/time (ISO 8601)"),
+    "atmosphere.latitude": ("deg", "NRLMSIS latitude"),
+    "atmosphere.longitude": ("deg", "NRLMSIS longitude"),
+    "atmosphere.f107": ("sfu", "daily F10.7 solar flux"),
+    "atmosphere.f107a": ("sfu", "81-day mean F10.7"),
+    "atmosphere.ap": ("1", "geomagnetic Ap index"),
+    "body.mass": ("kg", "hub mass m_b"),
+    "body.inertia": ("kg m^2", "hub pitch inertia J_b about its centre of mass"),
+    "body.area": ("m^2", "hub reference area S_b"),
+    "body.cd0": ("1", "hub drag coefficient C_Dob"),
+    "body.cl0": ("1", "hub lift coefficient C_Lob"),
+    "body.cd_alpha": ("1/rad", "hub drag slope C_Dab"),
+    "body.cl_alpha": ("1/rad", "hub lift slope C_Lab"),
+    "body.aero_center": ("m", "hub aerodynamic centre in hub body axes"),
+    "body.inertia_xx": ("kg m^2", "hub roll inertia (spatial)"),
+    "body.inertia_zz": ("kg m^2", "hub yaw inertia (spatial)"),
+    "body.inertia_xy": ("kg m^2", "hub product of inertia xy (spatial)"),
+    "body.inertia_xz": ("kg m^2", "hub product of inertia xz (spatial)"),
+    "body.inertia_yz": ("kg m^2", "hub product of inertia yz (spatial)"),
+    "body.cy_beta": ("1/rad", "hub side-force slope (spatial)"),
+    "booms.mass": ("kg", "boom mass m_n"),
+    "booms.inertia": ("kg m^2", "boom inertia J_n about its own centre of mass"),
+    "booms.length": ("m", "boom length L_n"),
+    "booms.area": ("m^2", "boom plate area S_n"),
+    "booms.stiffness": ("N m/rad", "hinge stiffness k_n"),
+    "booms.damping": ("N m s/rad", "hinge damping b_n"),
+    "booms.hinge": ("m", "hinge position x_bn in hub body axes"),
+    "booms.rebound": ("1", "rebound coefficient epsilon (paper gas-surface model)"),
+    "booms.specular_fraction": ("1", "specular fraction xi (paper gas-surface model)"),
+    "booms.neutral_angle": ("deg", "neutral angle theta_on from hub +x toward +z"),
+    "booms.axial_inertia": ("kg m^2", "boom inertia about its own axis (spatial)"),
+    "booms.out_of_plane_stiffness": ("N m/rad", "out-of-plane hinge stiffness (spatial)"),
+    "booms.out_of_plane_damping": ("N m s/rad", "out-of-plane hinge damping (spatial)"),
+    "booms.elevation": ("deg", "neutral elevation out of the x-z plane (spatial)"),
+    "booms.plate_roll": ("deg", "roll of the boom plate about the boom axis (spatial)"),
+    "booms.shape": ("", '"plate" or "cylinder" (spatial)'),
+    "booms.diameter": ("m", "cylinder diameter (spatial, shape = cylinder)"),
+    "gas_surface.model": ("", '"paper" | "sentman" | "schaaf_chambre"'),
+    "orbit.perigee_altitude": ("km", "perigee altitude of the pass"),
+    "orbit.apogee_altitude": ("km", "apogee altitude"),
+    "orbit.window": ("s", "[start, end] of the pass around perigee"),
+    "orbit.gravity_gradient": ("", "include the gravity-gradient torque mu/r^3"),
+    "flight.flight_path_angle": ("rad", "flight-path angle gamma of a frozen condition"),
+    "flight.orbit_rate": ("rad/s", "frame rate omega_o = -true-anomaly rate"),
+    "flight.orbit_acceleration": ("rad/s^2", "frame angular acceleration"),
+    "flight.gravity_gradient": ("1/s^2", "mu/r^3 (0: off)"),
+    "actuator.max_torque": ("N m", "wheel torque limit u_max (inf: none)"),
+    "actuator.max_momentum": ("N m s", "wheel momentum limit h_max (inf: none)"),
+    "actuator.initial_momentum": ("N m s", "wheel momentum at the start h_w(0)"),
+    "sensors.attitude_noise": ("deg", "standard deviation of the measured hub angle"),
+    "sensors.rate_noise": ("deg/s", "standard deviation of the measured hub rate"),
+    "sensors.deflection_noise": ("deg", "standard deviation of the measured boom angles"),
+    "sensors.seed": ("1", "seed of the sensor noise (absent: unseeded)"),
+    **{f"gas_surface.{i.key.split('.')[-1]}": ("1", i.description)
+       for model in GAS_SURFACE_MODELS.values() for i in model.inputs},
+}
+
+
+def key_comment(path: str) -> str | None:
+    """The comment of a configuration key: ``"<unit>, <meaning>"`` (``None`` for a table).
+
+    Parameters
+    ----------
+    path : str
+        ``"<table>.<key>"`` as :func:`flexaero_sym.toml_text.dumps` passes it
+        (``booms.length`` for every boom, ``boom_defaults.length``).
+
+    Examples
+    --------
+    >>> key_comment("booms.length")
+    'm, boom length L_n'
+    >>> key_comment("body") is None
+    True
+    """
+    table, _, key = path.partition(".")
+    entry = KEY_DOCS.get(f"{'booms' if table == 'boom_defaults' else table}.{key}")
+    if entry is None:
+        return None
+    unit, meaning = entry
+    return f"{unit}, {meaning}" if unit else meaning

@@ -12,7 +12,7 @@ __all__ = ["saturate"]
 
 
 def saturate(u_cmd, h_w=0.0, max_torque=math.inf, max_momentum=math.inf, dt=None):
-    """The wheel torque actually applied: CONTROL.md §1 limits on a commanded torque.
+    """The wheel torque actually applied: docs/theory/control.md §1 limits on a commanded torque.
 
     ``|u| ≤ max_torque``; the wheel takes ``ḣ_w = −u``, so a torque that would push
     ``|h_w|`` past ``max_momentum`` is cut to zero in that direction (``u > 0`` is refused

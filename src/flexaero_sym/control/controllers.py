@@ -68,7 +68,7 @@ gains at its own ``q̄``.
 Analyses live in their own modules: :mod:`flexaero_sym.control.closed_loop` (closed-loop matrix and
 eigenvalues, one configuration or a batch), :mod:`flexaero_sym.control.margins` (gain/phase/disk
 margins with the loop broken at the wheel torque), :mod:`flexaero_sym.control.robustness` (the
-uncertain plants of CONTROL.md §3) and :mod:`flexaero_sym.flight.closed_loop` (the nonlinear
+uncertain plants of docs/theory/control.md §3) and :mod:`flexaero_sym.flight.closed_loop` (the nonlinear
 pass with the controller in the loop).
 
 Examples
@@ -393,7 +393,7 @@ class Controller:
         >>> ctrl.check_states(fx.load_model(1).state_names)
         Traceback (most recent call last):
         ...
-        flexaero_sym.control.controllers.ControllerError: controller: designed for states theta_b, theta_1, theta_2, \
+        flexaero_sym.errors.ControllerError: controller: designed for states theta_b, theta_1, theta_2, \
 theta_dot_b, theta_dot_1, theta_dot_2, but this model has theta_b, theta_1, theta_dot_b, theta_dot_1
         """
         if tuple(state_names) != tuple(self.state_names):

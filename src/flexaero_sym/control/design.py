@@ -83,7 +83,7 @@ def _as_config(cfg) -> Config:
 
 def require_planar(cfg: Config, what: str) -> Config:
     """``cfg`` unless it is a spatial configuration, for which the controllers (one wheel
-    torque, CONTROL.md) are not designed yet: a ConfigError naming ``model.kind``.
+    torque, docs/theory/control.md) are not designed yet: a ConfigError naming ``model.kind``.
 
     Parameters
     ----------
@@ -103,12 +103,12 @@ def require_planar(cfg: Config, what: str) -> Config:
     >>> require_planar(fx.load_config("six_boom_example"), "a controller design")
     Traceback (most recent call last):
     ...
-    flexaero_sym.errors.ConfigError: model.kind: a controller design takes a planar configuration (one wheel, CONTROL.md); the spatial model's three wheels are analysed by linearize, sweep (per-wheel controllability with inputs=) and simulate, but no controller is designed for them yet
+    flexaero_sym.errors.ConfigError: model.kind: a controller design takes a planar configuration (one wheel, docs/theory/control.md); the spatial model's three wheels are analysed by linearize, sweep (per-wheel controllability with inputs=) and simulate, but no controller is designed for them yet
     """
     if cfg.kind == "spatial":
         from ..errors import ConfigError
 
-        raise ConfigError(f"model.kind: {what} takes a planar configuration (one wheel, CONTROL.md); the spatial "
+        raise ConfigError(f"model.kind: {what} takes a planar configuration (one wheel, docs/theory/control.md); the spatial "
                           "model's three wheels are analysed by linearize, sweep (per-wheel controllability with "
                           "inputs=) and simulate, but no controller is designed for them yet", "model.kind")
     return cfg
@@ -390,7 +390,7 @@ def design_schedule(cfg, path=None, values=None, method="lqr", *, times=None, **
 
     The flight conditions are either the values of one configuration path, or (``times``)
     the frozen conditions of a pass: at each time T the design is made on
-    ``cfg.at_time(T, frozen=True)`` (PASS.md §4: the condition held constant at T, ω̇_o = 0),
+    ``cfg.at_time(T, frozen=True)`` (docs/theory/pass.md §4: the condition held constant at T, ω̇_o = 0),
     exactly as :func:`design_controller` would make it there.
 
     Parameters

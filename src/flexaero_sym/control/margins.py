@@ -1,4 +1,4 @@
-"""Loop margins of a design with the loop broken at the wheel torque (CONTROL.md §3).
+"""Loop margins of a design with the loop broken at the wheel torque (docs/theory/control.md §3).
 
 Our own frequency response of the loop transfer ``L(s) = −K_c(s) C_m (sI − A)⁻¹ B``
 (complex solves on a log grid refined around every lightly damped pole), classical gain

@@ -1,4 +1,4 @@
-"""Robustness of a fixed design: closed-loop stability over random plants (CONTROL.md §3).
+"""Robustness of a fixed design: closed-loop stability over random plants (docs/theory/control.md §3).
 
 Draws the uncertain parameters in the client from one seeded generator, evaluates chunks of
 draws as batched configurations through the sweep executors (in-process, a process pool or
@@ -27,7 +27,7 @@ from ..validation import integer
 __all__ = ["UNCERTAINTIES", "RobustnessResult", "robustness"]
 
 
-#: Uncertain parameters of CONTROL.md §3 (per boom where the path has ``{i}``):
+#: Uncertain parameters of docs/theory/control.md §3 (per boom where the path has ``{i}``):
 #: ``(path, kind, a, b)`` with kind ``"scale"`` (nominal × U(a, b)), ``"logscale"``
 #: (nominal × exp U(ln a, ln b)) or ``"offset"`` (nominal + U(a, b), unit fractions
 #: clipped to [0, 1]).
@@ -167,7 +167,7 @@ class RobustnessResult:
 
 def robustness(cfg, controller, draws=10000, seed=0, *, executor="local", workers=None, scheduler=None,
                chunk_size=2000, backend=None, point="neutral", n_worst=5, times=None) -> RobustnessResult:
-    """Fraction of random plants a fixed design keeps stable (CONTROL.md §3 uncertainties).
+    """Fraction of random plants a fixed design keeps stable (docs/theory/control.md §3 uncertainties).
 
     Draws :data:`UNCERTAINTIES` (boom stiffness ±30 %, damping ×0.5–2 log-uniform, boom
     area ±20 %, density ×0.5–2 log-uniform, rebound ±0.25 and specular fraction ±0.2 of

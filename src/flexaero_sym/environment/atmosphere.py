@@ -1,4 +1,4 @@
-"""Density and mean molecular thermal speed along a pass (PASS.md §2).
+"""Density and mean molecular thermal speed along a pass (docs/theory/pass.md §2).
 
 Each model maps the altitude ``h`` (m) to ``(ρ, c)``: density (kg/m³) and mean molecular
 thermal speed ``c = sqrt(8 R T / (π M))`` (m/s), vectorized over ``h``. The free stream

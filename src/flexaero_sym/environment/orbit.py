@@ -1,4 +1,4 @@
-"""The Keplerian ellipse of the system centre of mass through a perigee pass (PASS.md §1).
+"""The Keplerian ellipse of the system centre of mass through a perigee pass (docs/theory/pass.md §1).
 
 The orbit is a given function of time: the attitude motion does not perturb it (the drag
 ΔV of one shallow pass is ~1 m/s of ~8 km/s). Time ``t`` is measured from perigee passage.

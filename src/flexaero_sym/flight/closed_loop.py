@@ -1,8 +1,8 @@
 """Closed-loop pass simulation: the nonlinear plant through the window with a design in the loop.
 
-CONTROL.md §3's last analysis.  A sampled-data loop with sample time ``T_s``:
+docs/theory/control.md §3's last analysis.  A sampled-data loop with sample time ``T_s``:
 
-* **Plant**: the nonlinear equations of PASS.md §3 (every stage of every step at its own
+* **Plant**: the nonlinear equations of docs/theory/pass.md §3 (every stage of every step at its own
   time's flight condition, as :func:`flexaero_sym.simulate` evaluates it), integrated by
   classical fixed-step Runge–Kutta 4 over the fused right-hand side, ``substeps`` steps per
   sample, the wheel torque held over each sample (zero-order hold).

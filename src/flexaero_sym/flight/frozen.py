@@ -1,4 +1,4 @@
-"""Frozen-time analysis of a perigee pass (PASS.md §4): the condition, trim and modes over time.
+"""Frozen-time analysis of a perigee pass (docs/theory/pass.md §4): the condition, trim and modes over time.
 
 At every time of a grid over ``orbit.window`` the flight condition is frozen
 (:meth:`Config.at_time` with ``frozen=True``: ω_o held at its value, ω̇_o = 0), the craft is
@@ -253,7 +253,7 @@ def frozen_time_notes(ds) -> str:
     slowest = ds["slowest_mode_rate"].values
     peak = float(ds["dynamic_pressure"].max())
     lines = [
-        ("Frozen-time validity (PASS.md §4): the flight condition changes with the time constant "
+        ("Frozen-time validity (docs/theory/pass.md §4): the flight condition changes with the time constant "
          "1/|d ln q̄/dt|; a frozen-time eigenvalue describes the motion only where that is long "
          "compared with the mode's own time 1/|λ|."),
         (f"Dynamic pressure peaks at {peak:.4g} Pa; its shortest time constant on the grid is "

@@ -18,11 +18,11 @@ value, 0, and solves for the boom angles alone (their trim is ``θ_n = 0``, the 
 springs). :attr:`TrimResult.pinned_hub` says where this was done. Any other singular
 Jacobian raises :class:`TrimError`.
 
-The spatial model (SPATIAL.md) has three hub angles: in free space all three are pinned, and
+The spatial model (docs/theory/spatial.md) has three hub angles: in free space all three are pinned, and
 with an atmosphere roll still is (``held_angles``): the free stream lies along the reference
 x axis, so turning the craft about it changes no load and the roll column of ``∂f/∂θ`` is
 zero; its equilibria are a family in roll, and trim returns the one at roll 0. A flight
-condition (PASS.md §3: the flight-path angle tilts the stream, the orbital frame turns,
+condition (docs/theory/pass.md §3: the flight-path angle tilts the stream, the orbital frame turns,
 gravity gradient) gives roll a stiffness, and then it is solved for like the other angles.
 
 Examples

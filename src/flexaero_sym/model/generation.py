@@ -90,7 +90,7 @@ def generate(n_booms: int, out_dir: str | Path | None = None, gas_surface: str =
         Emit the ∂/∂p kernels behind :mod:`flexaero_sym.analysis.sensitivity` (default: N <= 4 for the
         planar model, never for the spatial one).
     spatial : bool
-        The 3-D model of SPATIAL.md (three wheels, two-axis hinges) instead of the planar one.
+        The 3-D model of docs/theory/spatial.md (three wheels, two-axis hinges) instead of the planar one.
 
     Returns
     -------

@@ -53,12 +53,12 @@ class LinearModel:
         The columns of ``B``: ``("u",)`` or ``("u_roll", "u_pitch", "u_yaw")``.
     held : tuple of int
         Angles that may be neutral: ``(0,)`` (roll) in the spatial model, whose loads do not
-        change when the craft turns about the free stream (SPATIAL.md: the wind is along the
+        change when the craft turns about the free stream (docs/theory/spatial.md: the wind is along the
         reference x axis). At an equilibrium or a symmetric neutral point roll's column of
         ``A`` then vanishes (one eigenvalue 0, ``A`` singular); :meth:`static_deflection`
         holds such an angle at its operating value and :meth:`max_real_eigenvalue` leaves
         that eigenvalue out. Away from equilibrium the chart's kinematics couple roll in
-        (SPATIAL.md §1) and nothing is held.
+        (docs/theory/spatial.md §1) and nothing is held.
     """
 
     A: np.ndarray
@@ -105,6 +105,45 @@ class LinearModel:
         True
         """
         return max_real_part(np.linalg.eigvals(self.A), len(self.held))
+
+    def to_json(self, n_booms: int) -> dict:
+        """The ``flexaero linearize --json`` object of one linear model.
+
+        Parameters
+        ----------
+        n_booms : int
+            The configuration's boom count (reported as given, not read off the states).
+
+        Returns
+        -------
+        dict
+            ``n_booms``, ``state_names``, ``A``, ``B``, ``F0``, ``eigenvalues`` (``[re, im]``
+            pairs), ``max_real_eigenvalue`` (without the held neutral roll),
+            ``static_deflection_deg`` (``None`` where ``A`` is singular) and, with more than the
+            planar wheel, ``input_names``.
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> cfg = fx.load_config("paper_2boom")
+        >>> sorted(fx.model_for(cfg).linearize(cfg).to_json(cfg.n_booms))[:3]
+        ['A', 'B', 'F0']
+        """
+        eig = self.eigenvalues()
+        deflection = self.static_deflection(degrees=True)
+        report = {
+            "n_booms": int(n_booms),
+            "state_names": list(self.state_names),
+            "A": self.A.tolist(),
+            "B": self.B.tolist(),
+            "F0": self.F0.tolist(),
+            "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+            "max_real_eigenvalue": float(max_real_part(eig, len(self.held))),
+            "static_deflection_deg": None if np.isnan(deflection).any() else deflection.tolist(),
+        }
+        if self.input_names != ("u",):  # the columns of B, where there is more than the planar wheel
+            report["input_names"] = list(self.input_names)
+        return report
 
     def static_deflection(self, degrees: bool = False) -> np.ndarray:
         """Angles of the linear steady state ``x_ss = x_op − A⁻¹ F0`` (θ_b, θ_1..θ_N).

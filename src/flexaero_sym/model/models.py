@@ -1,7 +1,7 @@
 """Find a generated model, pick its backend (compiled C or NumPy) and call its kernels.
 
-A generated model is a folder ``booms_N[_<gas-surface model>]`` (the planar model, MODEL.md)
-or ``spatial_booms_N[_<gas-surface model>]`` (SPATIAL.md) holding ``manifest.json``,
+A generated model is a folder ``booms_N[_<gas-surface model>]`` (the planar model, docs/theory/model.md)
+or ``spatial_booms_N[_<gas-surface model>]`` (docs/theory/spatial.md) holding ``manifest.json``,
 NumPy modules and C sources. Folders are searched in this order:
 
 1. every folder in the environment variable ``FLEXAERO_MODELS`` (``os.pathsep``-separated);
@@ -110,7 +110,7 @@ def find_model_dir(n_booms: int, gas_surface: str = "paper", generate: bool = Tr
         Generate a model found nowhere into the user cache (unless the environment
         variable ``FLEXAERO_NO_GENERATE`` is set).
     kind : {"planar", "spatial"}
-        MODEL.md's planar model or SPATIAL.md's 3-D one (``[model] kind``).
+        docs/theory/model.md's planar model or docs/theory/spatial.md's 3-D one (``[model] kind``).
 
     Raises
     ------
@@ -386,7 +386,7 @@ class Model:
         missing = [path for path in flown if path not in {row["path"] for row in self.parameters}]
         if missing:
             # Packing only reads the manifest's paths: the flight condition would be dropped silently.
-            raise InvalidInputError(f"{missing[0]}: {self.directory} has no orbital terms (PASS.md §3), so it "
+            raise InvalidInputError(f"{missing[0]}: {self.directory} has no orbital terms (docs/theory/pass.md §3), so it "
                                     "cannot fly this condition; set the flight.* values to 0")
         return cfg.parameter_array(self.parameters)
 
@@ -628,7 +628,7 @@ def load_model(n_booms: int, backend: str | None = None, gas_surface: str = "pap
     gas_surface : {"paper", "sentman", "schaaf_chambre"}
         The gas-surface model the kernels were generated with (structural, like N).
     kind : {"planar", "spatial"}
-        MODEL.md's planar model (``generated/booms_N``) or SPATIAL.md's
+        docs/theory/model.md's planar model (``generated/booms_N``) or docs/theory/spatial.md's
         (``generated/spatial_booms_N``: n = 3 + 2N angles, three wheel torques).
 
     Returns

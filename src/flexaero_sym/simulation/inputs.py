@@ -100,7 +100,7 @@ def check_times(t_eval, t_end: float, t_start: float = 0.0) -> np.ndarray | None
 
 
 def _describe(size: int) -> str:
-    return "one finite number" if size == 1 else f"{size} finite numbers (u_roll, u_pitch, u_yaw, N m)"
+    return "one finite number" if size == 1 else "three finite numbers (u_roll, u_pitch, u_yaw, N m)"
 
 
 def torque_function(torque, size: int = 1):

@@ -28,7 +28,7 @@ Diagnostics, each by its own route:
 Flying a pass
 -------------
 With an ``[orbit]`` section the angles are relative to the orbital frame and the flight
-condition of PASS.md §3 changes along the pass: every right-hand side evaluates the orbit and
+condition of docs/theory/pass.md §3 changes along the pass: every right-hand side evaluates the orbit and
 the atmosphere at its own time (no interpolation), and the time axis is the time from
 perigee. For a circular orbit the **Jacobi integral**
 ``h = ½ θ̇ᵀ M θ̇ − ½ ω_o² e_bᵀ M e_b + U_gg + ½ Σ k_n θ_n²`` is reported too (conserved in
@@ -355,7 +355,7 @@ def angular_momentum(model, p, theta, theta_dot):
 
 
 def gravity_gradient_potential(model, p, theta):
-    """``U_gg = −(μ/2r³) Σ_i (3 ê_Rᵀ S_i ê_R − tr S_i)`` of PASS.md §3 from the body positions.
+    """``U_gg = −(μ/2r³) Σ_i (3 ê_Rᵀ S_i ê_R − tr S_i)`` of docs/theory/pass.md §3 from the body positions.
 
     ``S_i`` are the second moments about the system centre of mass in the orbital frame
     (``ê_R = +z``): point masses at ``body_positions`` relative to their mass centre, plus
@@ -521,7 +521,7 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
 
     Notes
     -----
-    The aerodynamic loads depend on the angles and rates only (``MODEL.md`` §2), so the
+    The aerodynamic loads depend on the angles and rates only (``docs/theory/model.md`` §2), so the
     translation of the system centre of mass is eliminated exactly and not integrated.
     The C backend costs ~0.1 ms per right-hand side; a few hundred oscillation periods
     take seconds. When the linearization for ``linear`` does not exist (a boom edge-on to
@@ -609,7 +609,7 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
 
     jacobi = None
     if flying and cfg.orbit["perigee_altitude"] == cfg.orbit["apogee_altitude"]:
-        # Circular orbit: ω_o constant, so the Jacobi integral exists (PASS.md §5).
+        # Circular orbit: ω_o constant, so the Jacobi integral exists (docs/theory/pass.md §5).
         omega = p[..., model.parameter_names.index("omega_o")]
         hub_inertia = model.mass_matrix(theta, p)[..., 0, 0]
         jacobi = kinetic - 0.5 * omega**2 * hub_inertia + gravity_gradient_potential(model, p, theta) + spring

@@ -1,4 +1,4 @@
-"""Nonlinear simulation of the spatial model (SPATIAL.md) on its quaternion form.
+"""Nonlinear simulation of the spatial model (docs/theory/spatial.md) on its quaternion form.
 
 The 3-2-1 angles of the linear model are singular at pitch ±90° and a tumbling craft passes
 there, so the generated ``rhs_quaternion`` kernel integrates the attitude as a unit quaternion
@@ -53,9 +53,9 @@ __all__ = ["SpatialSimulationResult", "chart_route", "chart_to_quaternion_state"
 
 
 def rotation_321(roll, pitch, yaw) -> np.ndarray:
-    """The hub-to-reference rotation ``R = Rz(yaw) Ry(−pitch) Rx(roll)`` of SPATIAL.md §1.
+    """The hub-to-reference rotation ``R = Rz(yaw) Ry(−pitch) Rx(roll)`` of docs/theory/spatial.md §1.
 
-    Pitch carries MODEL.md's sign (a right-handed rotation about −y), so the planar θ_b is the pitch.
+    Pitch carries docs/theory/model.md's sign (a right-handed rotation about −y), so the planar θ_b is the pitch.
 
     Parameters
     ----------

@@ -32,7 +32,7 @@ from ..sweeps.sweep import sweep
 
 __all__ = ["PASS_HARDWARE", "closed_loop_section"]
 
-#: The wheel and sensors of the pass study (CONTROL.md §1 inputs).
+#: The wheel and sensors of the pass study (docs/theory/control.md §1 inputs).
 PASS_HARDWARE = {"actuator.max_torque": 0.05, "actuator.max_momentum": 5.0, "sensors.attitude_noise": 0.01,
                  "sensors.rate_noise": 0.001, "sensors.seed": 0}
 

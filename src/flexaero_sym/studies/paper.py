@@ -1,4 +1,4 @@
-"""The grids of the paper's studies (MODEL.md §6), the findings checked on them, the report."""
+"""The grids of the paper's studies (docs/theory/model.md §6), the findings checked on them, the report."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from .common import GAS_SURFACE_INPUTS, base_config
 
 STABILITY = ("stability",)
 
-# What the paper states for the summary quantities it quantifies (MODEL.md §6).
+# What the paper states for the summary quantities it quantifies (docs/theory/model.md §6).
 PAPER_VALUES = {
     "k2_uncontrollable_S2_0p3": 3.7,
     "k2_uncontrollable_S2_0p2": 4.0,
@@ -207,7 +207,7 @@ def _finding(paper, ours, agrees):
 
 
 def findings(datasets, values) -> list[dict]:
-    """The paper's statements (MODEL.md §6) beside what our data show.
+    """The paper's statements (docs/theory/model.md §6) beside what our data show.
 
     Parameters
     ----------
@@ -303,7 +303,7 @@ def report(datasets, values, findings_, resolution, timings, figures, sections=(
         Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
     """
     lines = ["# Schultz & Pines (AIAA 2002-4521) reproduced with flexaero-sym", "",
-             "Each finding the paper states, beside what our model gives (MODEL.md §6), with the "
+             "Each finding the paper states, beside what our model gives (docs/theory/model.md §6), with the "
              f"`{gas_surface}` gas-surface model.", "",
              "| # | the paper | ours | agrees |", "|---|---|---|---|"]
     for i, f in enumerate(findings_, 1):

@@ -1,4 +1,4 @@
-"""The paper's studies (MODEL.md §6): figures 6–11, their data, a report and a summary.
+"""The paper's studies (docs/theory/model.md §6): figures 6–11, their data, a report and a summary.
 
 Every summary value is located by a batched scan that brackets it, then refined by
 ``scipy.optimize.brentq`` (a sign change) or ``minimize_scalar`` (a minimum of the
