@@ -12,7 +12,7 @@ import pytest
 import xarray as xr
 
 import flexaero_sym as fx
-from flexaero_sym import cli
+from flexaero_sym import cli, parallel
 from flexaero_sym.sweeps import chunks
 from flexaero_sym import controllability as ctr
 from flexaero_sym.model import models as models_module
@@ -503,7 +503,7 @@ def test_cli_bad_path_value_and_extension_exit_2(tmp_path, capsys):
 
 
 def test_blas_thread_limit_restored_and_results_unchanged(base2, grid3, ds3, monkeypatch):
-    controls = chunks.openblas_thread_controls()
+    controls = parallel.openblas_thread_controls()
     before = [getter() for getter, _ in controls]
     monkeypatch.setitem(__import__("sys").modules, "threadpoolctl", None)  # the ctypes fallback
     ds = fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=False)

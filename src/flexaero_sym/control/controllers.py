@@ -239,14 +239,44 @@ class Controller:
         """
         if not self.schedule:
             return self
-        mats = self._matrices_at(np.asarray(float(qbar)))
+        mats = self._interpolated(np.asarray(float(qbar)))
         return replace(self, K=mats["K"], L=mats.get("L"),
                        compensator={k: mats[k] for k in "ABCD"}, schedule=(),
                        design_point={**self.design_point, "dynamic_pressure": float(qbar),
                                      "interpolated": True})
 
-    def _matrices_at(self, qbar) -> dict:
-        """Interpolated ``K``, ``L``, ``A``..``D`` with batch shape ``qbar.shape``."""
+    def gains_at(self, qbar) -> dict:
+        """The gains at dynamic pressure(s) ``qbar``: ``K``, ``L`` (LQG only) and the
+        compensator ``A``..``D``, each with batch shape ``np.shape(qbar)`` in front.
+
+        A schedule interpolates in log q̄ (nearest design outside its range); a fixed design
+        gives its own matrices at every ``qbar``, so a caller need not ask which it holds.
+
+        Parameters
+        ----------
+        qbar : float or array_like
+            Dynamic pressure(s), Pa.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> ctrl = fx.design_controller(fx.default_config(), "lqr")
+        >>> ctrl.gains_at([0.1, 0.2])["K"].shape == (2,) + ctrl.K.shape
+        True
+        """
+        qbar = np.asarray(qbar, dtype=float)
+        if not self.schedule:
+            fixed = {"K": self.K, **({"L": self.L} if self.L is not None else {}),
+                     **{k: np.asarray(self.compensator[k]) for k in "ABCD"}}
+            return {k: np.broadcast_to(v, qbar.shape + v.shape) for k, v in fixed.items()}
+        return self._interpolated(qbar)
+
+    def _interpolated(self, qbar) -> dict:
+        """A schedule's ``K``, ``L``, ``A``..``D`` with batch shape ``qbar.shape``."""
         grid = np.log([s.design_point["dynamic_pressure"] for s in self.schedule])
         with np.errstate(divide="ignore"):
             x = np.log(np.asarray(qbar, dtype=float))
@@ -281,7 +311,7 @@ class Controller:
         ((0, 0), (1, 6), (6, 6))
         """
         if self.schedule and qbar is not None:
-            mats = self._matrices_at(np.asarray(qbar, dtype=float))
+            mats = self._interpolated(np.asarray(qbar, dtype=float))
             return mats["A"], mats["B"], mats["C"], mats["D"], self.measurement_matrix
         c = self.compensator
         return c["A"], c["B"], c["C"], c["D"], self.measurement_matrix

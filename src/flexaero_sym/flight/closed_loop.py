@@ -312,13 +312,8 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     x = check_x0(x0, n, model.state_names)
 
     # Gains at every sample (a schedule at the sample's q̄), as stacks over the samples.
-    if controller.scheduled:
-        mats = controller._matrices_at(qbar)
-        K_all, L_all, Dc = mats["K"], mats.get("L"), mats["D"]
-    else:
-        K_all = np.broadcast_to(controller.K, (t.size,) + controller.K.shape)
-        L_all = None if controller.L is None else np.broadcast_to(controller.L, (t.size,) + controller.L.shape)
-        Dc = np.broadcast_to(controller.compensator["D"], (t.size,) + controller.compensator["D"].shape)
+    mats = controller.gains_at(qbar)
+    K_all, L_all, Dc = mats["K"], mats.get("L"), mats["D"]
     Cm = controller.measurement_matrix
     g = controller.gains
     theta_ref = float(g.get("theta_ref", 0.0))

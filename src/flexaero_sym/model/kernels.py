@@ -46,7 +46,7 @@ def default_backend() -> str:
 
     Examples
     --------
-    >>> from flexaero_sym.model.models import default_backend
+    >>> from flexaero_sym.model.kernels import default_backend
     >>> default_backend() in ("c", "numpy")
     True
     """
