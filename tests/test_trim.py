@@ -29,8 +29,7 @@ import numpy as np
 import pytest
 
 import flexaero_sym as fx
-from flexaero_sym import TrimError
-from flexaero_sym.model import trim
+from flexaero_sym import TrimError, trim
 from flexaero_sym.model.linear import EdgeOnError
 
 CASES = {
