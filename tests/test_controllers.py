@@ -1,4 +1,4 @@
-"""Controllers (CONTROL.md §2-§4): designs, closed loop, margins, robustness, files, CLI."""
+"""Controllers (docs/theory/control.md §2-§4): designs, closed loop, margins, robustness, files, CLI."""
 
 from __future__ import annotations
 
@@ -18,9 +18,9 @@ from scipy.optimize import linear_sum_assignment
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym import closed_loop as closed_loop_module
-from flexaero_sym import controllers as controllers_module
-from flexaero_sym.margins import _frequency_grid, _response
+from flexaero_sym.control import closed_loop as closed_loop_module
+from flexaero_sym.control import controllers as controllers_module
+from flexaero_sym.control.margins import frequency_grid, frequency_response
 
 try:  # python-control is an optional extra: only the comparisons with it need it
     import control
@@ -143,7 +143,7 @@ def test_lqg_on_the_symmetric_pair_solves_the_filter_riccati_equation(nominal):
 
 @pytest.fixture(scope="module")
 def fig9():
-    from flexaero_sym.reproduce import k2_uncontrollable
+    from flexaero_sym.studies.reproduce import k2_uncontrollable
 
     base = fx.default_config()
     k2 = k2_uncontrollable(base, 0.3, backend="numpy")
@@ -274,9 +274,9 @@ def test_saturating_feedforward_holds_the_hub_at_the_reference():
     ctrl = fx.design_controller(cfg, "saturating", k_p=30.0, k_d=800.0, theta_ref=0.05)
     model = fx.model_for(cfg)
     p = model.parameter_array(cfg)
-    from flexaero_sym.controllers import _trim_feedforward
+    from flexaero_sym.control.design import trim_feedforward
 
-    u, q = _trim_feedforward(model, cfg, 0.05)
+    u, q = trim_feedforward(model, cfg, 0.05)
     assert u == ctrl.gains["u_ff"] and u != 0.0
     x = np.concatenate([q, np.zeros(3)])
     assert ctrl.torque(x) == pytest.approx(u, abs=1e-15)
@@ -344,7 +344,7 @@ def test_margins_equal_python_control(case):
     assert ours.phase_margin_deg == pytest.approx(pm, rel=1e-8)
     assert ours.gain_crossover == pytest.approx(wgc, rel=1e-8)
     if hasattr(control, "disk_margins"):
-        w = np.unique(np.concatenate([np.geomspace(1e-5, 1e2, 20000), _frequency_grid(L.A)]))
+        w = np.unique(np.concatenate([np.geomspace(1e-5, 1e2, 20000), frequency_grid(L.A)]))
         dm, dgm, dpm = control.disk_margins(L, w)
         # ours maximizes |S − ½| continuously: never above the grid value, and equal to it here
         assert ours.disk_margin <= dm * (1 + 1e-9)
@@ -367,7 +367,7 @@ def test_gain_margin_puts_a_closed_loop_pole_on_the_imaginary_axis():
     assert abs(abs(eig[i].imag) - m.phase_crossover) < 1e-6 * m.phase_crossover
     assert np.linalg.eigvals(AL - 0.9 * k * BL @ CL).real.max() < 0
     # and the gain crossover is where |L| = 1, by our own frequency response
-    assert abs(abs(_response(AL, BL, CL, np.array([m.gain_crossover]))[0]) - 1) < 1e-10
+    assert abs(abs(frequency_response(AL, BL, CL, np.array([m.gain_crossover]))[0]) - 1) < 1e-10
 
 
 def test_free_space_pd_has_no_gain_margin_limit():
@@ -474,7 +474,7 @@ def test_robustness_is_reproducible_and_matches_single_points(lqr_design):
     assert not np.array_equal(a.max_real_eigenvalue, c.max_real_eigenvalue)
     assert a.stable_fraction == float(np.mean(a.max_real_eigenvalue < 0))
     assert a.worst[0]["max_real_eigenvalue"] == a.worst_max_real_eigenvalue == a.max_real_eigenvalue.max()
-    # the draws follow CONTROL.md §3
+    # the draws follow docs/theory/control.md §3
     p = a.parameters
     assert set(p) >= {"booms[0].stiffness", "booms[1].damping", "booms[1].area", "atmosphere.density",
                       "booms[0].rebound", "body.aero_center[0]"}
@@ -672,7 +672,7 @@ def test_cli_robustness_and_sweep(tmp_path):
 
 
 # fx.margins is the function; the module of that name is reached by its full name.
-margins_module = importlib.import_module("flexaero_sym.margins")
+margins_module = importlib.import_module("flexaero_sym.control.margins")
 CONTROL_MODULES = (controllers_module, closed_loop_module, margins_module)
 
 
