@@ -8,6 +8,7 @@ is used only where the test is about the repository: the byte-for-byte check of
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 from pathlib import Path
@@ -29,6 +30,42 @@ REPO_GENERATED = ROOT / "generated"
 BOOM_COUNTS = (1, 2, 3, 4)
 #: The installed command-line entry point (``flexaero``) beside this interpreter.
 FLEXAERO = [str(Path(sys.executable).with_name("flexaero"))]
+
+
+#: Set (to anything but "", "0", "false", "no") by CI: a missing optional dependency of the
+#: ``test`` extra then fails the run instead of skipping, so a green CI run has run every check.
+CI_VARIABLE = "CI"
+
+
+def running_in_ci() -> bool:
+    """Whether the environment variable ``CI`` is set to a true value."""
+    return os.environ.get(CI_VARIABLE, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def require(module: str, extra: str):
+    """Import an optional dependency of the ``test`` extra, or skip (locally) / fail (under CI).
+
+    The one way a test asks for an optional package: at module level it skips or fails the
+    whole module, inside a test only that test, and ``@pytest.mark.requires(module, extra)``
+    calls it before the test runs. ``extra`` names the pyproject extra that installs it.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        message = f"{module} is not importable (install the [{extra}] extra): {exc}"
+        if running_in_ci():
+            pytest.fail(f"{CI_VARIABLE} is set and {message}", pytrace=False)
+        pytest.skip(message, allow_module_level=True)
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "requires(module, extra): the test needs an optional package (see require)")
+
+
+def pytest_runtest_setup(item):
+    for mark in item.iter_markers(name="requires"):
+        require(*mark.args, **mark.kwargs)
 
 
 def _signed(rng, low, high):

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import require
 
 import flexaero_sym as fx
 from flexaero_sym.atmosphere import TableAtmosphere, evaluate
@@ -88,7 +89,7 @@ def test_table_file_is_relative_to_the_configuration(tmp_path):
 
 
 def test_msis_against_pymsis_directly():
-    pymsis = pytest.importorskip("pymsis")
+    pymsis = require("pymsis", "msis")
     settings = {"date": "2002-08-01T12:00", "latitude": 10.0, "longitude": -40.0, "f107": 150.0,
                 "f107a": 140.0, "ap": 4.0}
     cfg = fx.load_config(pass_dict(model="msis", **settings))

@@ -20,7 +20,7 @@ try:  # python-control is an optional extra: only the comparisons with it need i
     import control
 except ImportError:  # pragma: no cover
     control = None
-needs_control = pytest.mark.skipif(control is None, reason="python-control not installed")
+needs_control = pytest.mark.requires("control", "control")
 
 PASS = "paper_2boom_pass"
 

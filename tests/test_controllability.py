@@ -6,6 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
+from conftest import require
 import scipy.integrate
 import scipy.linalg
 
@@ -63,7 +64,7 @@ def rel_err(X, Y):
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
 @pytest.mark.parametrize("m", [1, 2])
 def test_kalman_matrix_matches_control_ctrb(n, m):
-    control = pytest.importorskip("control")
+    control = require("control", "control")
     rng = np.random.default_rng(100 + 10 * n + m)
     A, B = random_system(rng, n, m)
     K = ctr.kalman_matrix(A, B)
@@ -76,7 +77,7 @@ def test_kalman_matrix_matches_control_ctrb(n, m):
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
 def test_kalman_log_det_matches_control_ctrb(n):
-    control = pytest.importorskip("control")
+    control = require("control", "control")
     rng = np.random.default_rng(n)
     checked = 0
     for _ in range(20):
@@ -382,8 +383,8 @@ def test_gramian_long_horizon_matches_lyapunov():
 
 
 def test_gramian_matches_control_gram():
-    control = pytest.importorskip("control")
-    pytest.importorskip("slycot")  # control.gram needs it
+    control = require("control", "control")
+    require("slycot", "test")  # control.gram needs it
     rng = np.random.default_rng(12)
     n = 4
     A, B = random_system(rng, n, 1, shift=-1.5)
@@ -523,7 +524,7 @@ def test_batch_broadcasting():
 
 def unit_krylov_measure(A, B):
     """sqrt(det(C_hat C_hat^T / m)) from python-control's ctrb, columns scaled to unit length."""
-    control = pytest.importorskip("control")
+    control = require("control", "control")
     C = np.asarray(control.ctrb(A, B))
     C_hat = C / np.linalg.norm(C, axis=0)
     return np.sqrt(np.linalg.det(C_hat @ C_hat.T / B.shape[1]))
@@ -569,7 +570,7 @@ def test_multi_input_doc_analytic_cases():
 @pytest.mark.parametrize("n, m, hidden", [(4, 1, 0), (6, 3, 0), (6, 2, 2), (8, 3, 3), (5, 1, 2)])
 def test_controllable_dimension_matches_ctrb_rank(n, m, hidden):
     """Systems with a known uncontrollable part (block triangular, then a random similarity)."""
-    control = pytest.importorskip("control")
+    control = require("control", "control")
     rng = np.random.default_rng(n * 10 + m + hidden)
     r = n - hidden
     A_c, B_c = random_system(rng, r, m)
@@ -586,8 +587,8 @@ def test_controllable_dimension_matches_ctrb_rank(n, m, hidden):
 
 
 def test_multi_input_gramian_matches_control_gram():
-    control = pytest.importorskip("control")
-    pytest.importorskip("slycot")
+    control = require("control", "control")
+    require("slycot", "test")
     rng = np.random.default_rng(21)
     n, m = 6, 3
     A, B = random_system(rng, n, m, shift=-1.5)

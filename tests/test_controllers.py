@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg
-from conftest import random_config
+from conftest import random_config, require
 from scipy.optimize import linear_sum_assignment
 
 import flexaero_sym as fx
@@ -26,7 +26,7 @@ try:  # python-control is an optional extra: only the comparisons with it need i
     import control
 except ImportError:  # pragma: no cover
     control = None
-needs_control = pytest.mark.skipif(control is None, reason="python-control not installed")
+needs_control = pytest.mark.requires("control", "control")
 
 
 @pytest.fixture(scope="module")
@@ -507,7 +507,7 @@ def test_robustness_same_across_executors(lqr_design):
     local = fx.robustness(cfg, ctrl, draws=300, seed=9, chunk_size=100)
     procs = fx.robustness(cfg, ctrl, draws=300, seed=9, chunk_size=100, executor="processes", workers=2)
     assert np.array_equal(local.max_real_eigenvalue, procs.max_real_eigenvalue)
-    pytest.importorskip("distributed")
+    require("distributed", "dask")
     dask = fx.robustness(cfg, ctrl, draws=300, seed=9, chunk_size=100, executor="dask", workers=1)
     assert np.array_equal(local.max_real_eigenvalue, dask.max_real_eigenvalue)
 

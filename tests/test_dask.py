@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-distributed = pytest.importorskip("distributed")
-pytest.importorskip("zarr")
+from conftest import require, subprocess_env
 
-from conftest import subprocess_env  # noqa: E402
+distributed = require("distributed", "dask")
+require("zarr", "dask")
 
 import flexaero_sym as fx  # noqa: E402
 from flexaero_sym import (

@@ -22,6 +22,7 @@ import pytest
 from conftest import BOOM_COUNTS, random_config, random_config_dict, write_toml
 
 import flexaero_sym as fx
+from flexaero_sym import controllability
 
 SEEDS = (11, 22, 33)
 # Finite-difference steps: angles and rates are O(0.1..1) rad, rad/s; the wheel torque is
@@ -280,9 +281,6 @@ def test_identical_booms_have_an_uncontrollable_mode():
     relative_detuned, sigma_detuned, _ = direct_pbh(detuned.A, detuned.B)
     assert relative_detuned > 1e-6
 
-    controllability = pytest.importorskip("flexaero_sym.controllability")
-    if not hasattr(controllability, "pbh"):
-        pytest.skip("flexaero_sym.controllability.pbh not available")
     result = controllability.pbh(lin.A, lin.B)
     norm = np.linalg.norm(np.hstack([lin.A, lin.B]), 2)
     assert result.least_sigma_min / norm < 1e-10

@@ -226,10 +226,10 @@ def test_flight_pass_reports_times_without_a_trim():
     assert np.isfinite(ds["max_real_eigenvalue"].values[~untrimmed]).all()
     if untrimmed.any():
         assert "No frozen trim" in ds.attrs["notes"]
-    # around perigee aerodynamics dominates: stable, booms deflected as in paper Fig 6
+    # around perigee aerodynamics dominates: stable (its deflection, gravity gradient on and
+    # off, against an independent trim: test_proof_pass_condition.py)
     near = ds.sel(t=0.0)
     assert float(near["max_real_eigenvalue"]) < 0
-    assert float(near["static_deflection"].sel(state="theta_1")) == pytest.approx(4.2368, abs=1e-3)
 
 
 def test_flight_pass_needs_an_orbit():

@@ -19,7 +19,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import random_config_dict
+from conftest import random_config_dict, require
 
 import flexaero_sym as fx
 from flexaero_sym import cli
@@ -408,7 +408,7 @@ def test_what_the_spatial_model_cannot_do_yet_is_an_error():
 
 
 def test_free_space_trim_pins_the_hub_and_python_control_sees_three_inputs():
-    control = pytest.importorskip("control")
+    control = require("control", "control")
     cfg = fx.load_config("six_boom_example").with_values({"atmosphere.density": 0.0})
     result = fx.trim(cfg)
     assert result.pinned_hub and np.all(result.theta == 0.0)

@@ -91,6 +91,11 @@ class ClosedLoopPassResult:
     seed : int or None
     info : dict
         ``substeps``, ``scheduled``, ``operating_point``, ``max_torque``, ``max_momentum``.
+    measurements : ndarray, shape (T, n_y)
+        What the law read at each sample: the true value plus the sensor noise, rad and
+        rad/s (state values, not deviations from the operating point).
+    measurement_names : tuple of str
+        The channels of ``measurements`` (state names, e.g. ``("theta_b", "theta_dot_b")``).
     """
 
     t: np.ndarray
@@ -107,6 +112,8 @@ class ClosedLoopPassResult:
     sample_time: float
     seed: int | None
     info: dict = field(default_factory=dict)
+    measurements: np.ndarray | None = None
+    measurement_names: tuple = ()
 
     def to_json(self) -> dict:
         """The ``simulation`` object of ``flexaero pass --simulate --json`` (exactly these keys).
@@ -346,11 +353,13 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     U, U_cmd, H = np.empty(t.size), np.empty(t.size), np.empty(t.size)
     sat = np.zeros(t.size, dtype=bool)
     y_buf = np.empty(Cm.shape[0])
+    Y = np.empty((t.size, Cm.shape[0]))
     xs = x.reshape(1, n).copy()
     for k in range(t.size):
         X[k], H[k] = xs[0], h
         x_op = lin.x_op[k]
         y_buf[:] = Cm @ (xs[0] - x_op) + noise[k]
+        Y[k] = y_buf + Cm @ x_op
         if lqg:
             estimate[k] = x_hat + x_op
             u_cmd = -float(K_all[k, 0] @ x_hat)
@@ -390,4 +399,5 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
         estimate=estimate if lqg else None, theta_ref=theta_ref, state_names=tuple(model.state_names),
         method=controller.method, sample_time=float(dt), seed=seed,
         info={"substeps": substeps, "scheduled": controller.scheduled, "operating_point": point,
-              "max_torque": u_max, "max_momentum": h_max, "backend": model.backend})
+              "max_torque": u_max, "max_momentum": h_max, "backend": model.backend},
+        measurements=Y, measurement_names=tuple(controller.measurements))

@@ -1,0 +1,252 @@
+"""The closed-loop pass (``simulate_pass``) against a sampled-data loop built here.
+
+docs/theory/control.md §1-§3 and the sampled-data conventions of ``simulate_pass`` (sample
+time ``T_s``, the torque held over each sample, the LQG torque computed from the estimate
+*before* the current sample, the continuous Kalman filter discretized for inputs held over
+the sample) are rebuilt in this file from the formulas: the linear plant and the filter are
+discretized with ``scipy.signal.cont2discrete`` (zero-order hold) and the loop is stepped by
+hand with the one-sample delay explicit. On a circular orbit (constant flight condition) the
+frozen trim is an exact relative equilibrium, so about it the loop is linear and time
+invariant; small noise-free perturbations then leave only the plant's nonlinearity (removed
+to second order by the odd part of ±ε runs) and the Runge–Kutta error.
+
+Also: the sensor noise per channel (σ from the ``[sensors]`` degrees, which channel gets
+which), and the schedule's interpolation of K, L and the compensator in log q̄ against
+designs made afresh at the grid points.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.signal
+
+import flexaero_sym as fx
+
+PASS = "paper_2boom_pass"
+T_S = 0.1
+EPSILON = 1e-5  # rad: the perturbation of every angle (rates ε/10 rad/s)
+
+
+def circular(window=(0.0, 40.0), **values):
+    """The pass craft on a circular orbit at the perigee altitude: a constant condition."""
+    cfg = fx.load_config(PASS)
+    return cfg.with_values({"orbit.apogee_altitude": cfg.orbit["perigee_altitude"],
+                            "orbit.window": list(window), **values})
+
+
+def _zoh(A, B, dt):
+    Ad, Bd, *_ = scipy.signal.cont2discrete((A, B, np.eye(A.shape[0]), np.zeros((A.shape[0], B.shape[1]))), dt,
+                                            method="zoh")
+    return Ad, Bd
+
+
+def reference_loop(lin, ctrl, dx0, steps, dt):
+    """The sampled-data loop stepped by hand: deviations from the operating point.
+
+    Plant ``δx_{k+1} = Φ δx_k + Γ u_k`` (u held over the sample). LQG: the filter
+    ``x̂̇ = (A − L C) x̂ + B u + L y`` with u and y held, ``u_k = −K x̂_k`` where ``x̂_k``
+    has seen ``y_0..y_{k−1}`` only (the delay); static laws ``u_k = −K δx_k`` (full state)
+    or ``D (C δx_k)``.
+    """
+    A, B = np.asarray(lin.A), np.asarray(lin.B)
+    C = np.asarray(ctrl.measurement_matrix)
+    Phi, Gam = _zoh(A, B, dt)
+    lqg = ctrl.method == "lqg"
+    if lqg:
+        L = np.asarray(ctrl.L)
+        Phi_e, Gam_e = _zoh(A - L @ C, np.hstack([B, L]), dt)
+    K = np.atleast_2d(ctrl.K)
+    D = np.atleast_2d(ctrl.compensator["D"])
+    x, x_hat = np.array(dx0, float), np.zeros(A.shape[0])
+    xs, est, us = [], [], []
+    for _ in range(steps + 1):
+        y = C @ x
+        u = float(-(K @ x_hat)[0]) if lqg else float((D @ y)[0])
+        xs.append(x.copy())
+        est.append(x_hat.copy())
+        us.append(u)
+        x = Phi @ x + Gam[:, 0] * u
+        if lqg:
+            x_hat = Phi_e @ x_hat + Gam_e @ np.r_[u, y]
+    return np.array(xs), np.array(est), np.array(us)
+
+
+def _perturbation(n, sign):
+    n_q = n // 2
+    dx = np.r_[np.linspace(1.0, -0.6, n_q), np.linspace(0.05, -0.1, n_q)] * EPSILON
+    return sign * dx
+
+
+@pytest.fixture(scope="module")
+def circular_plant():
+    cfg = circular()
+    frozen = cfg.at_time(0.0, frozen=True)
+    assert frozen.value("flight.orbit_acceleration") == 0.0
+    model = fx.model_for(frozen)
+    lin = model.linearize(frozen, point="trim")
+    # the frozen trim of a circular orbit is an equilibrium of the flown (unfrozen) plant
+    flown = cfg.at_time(17.0)
+    acc = model.accelerations(lin.x_op[:3], np.zeros(3), 0.0, model.parameter_array(flown))
+    assert np.abs(acc).max() < 1e-12
+    return cfg, frozen, lin
+
+
+@pytest.mark.parametrize("method", ["lqg", "lqr", "pd"])
+def test_closed_loop_pass_equals_the_sampled_data_reference(circular_plant, method):
+    cfg, frozen, lin = circular_plant
+    ctrl = fx.design_controller(frozen, method, point="trim")
+    steps = round((cfg.orbit["window"][1] - cfg.orbit["window"][0]) / T_S)
+    runs = [fx.simulate_pass(cfg, ctrl, sample_time=T_S, substeps=4, x0=lin.x_op + _perturbation(6, s))
+            for s in (1.0, -1.0)]
+    run = runs[0]
+    assert run.t.size == steps + 1 and run.sample_time == pytest.approx(T_S)
+    np.testing.assert_allclose(np.diff(run.t), T_S, rtol=1e-12)
+    # odd part of the ±ε runs: the linear response, the quadratic nonlinearity cancelled
+    dtheta = (runs[0].theta - runs[1].theta) / 2
+    du = (runs[0].u - runs[1].u) / 2
+    xs, est, us = reference_loop(lin, ctrl, _perturbation(6, 1.0), steps, T_S)
+    amplitude = np.abs(xs[:, :3]).max()
+    np.testing.assert_allclose(dtheta, xs[:, :3], rtol=0, atol=1e-6 * amplitude)
+    np.testing.assert_allclose(du, us, rtol=0, atol=1e-6 * np.abs(us).max())
+    if method == "lqg":
+        dest = (runs[0].estimate - runs[1].estimate) / 2
+        np.testing.assert_allclose(dest, est, rtol=0, atol=1e-6 * np.abs(est).max())
+        # the delay: the first torque is computed from the initial estimate (zero deviation)
+        assert us[0] == 0.0 and abs(du[0]) < 1e-12 * np.abs(us).max()
+        # a loop without the delay (u_k from the estimate updated with y_k) is told apart
+        assert np.abs(est[1:] - est[:-1]).max() > 1e3 * 1e-6 * np.abs(est).max()
+    else:
+        # static laws act on the current sample: the first torque already answers δx_0
+        assert abs(du[0]) > 0.01 * np.abs(us).max()
+    # the response is not trivial: the loop moved the state by a fair fraction of ε
+    assert np.abs(xs[-1, :3] - xs[0, :3]).max() > 0.1 * amplitude
+
+
+def test_closed_loop_pass_near_perigee_follows_the_frozen_loop():
+    """Elliptic orbit, ±5 s about perigee: the condition is stationary to first order there
+    (ρ, V even in t), so the sampled-data reference frozen at t = 0 still holds to the
+    size of the condition's change over the window (relative q̄ change ~1e-3)."""
+    cfg = fx.load_config(PASS).with_values({"orbit.window": [-5.0, 5.0]})
+    frozen = cfg.at_time(0.0, frozen=True)
+    lin = fx.model_for(frozen).linearize(frozen, point="trim")
+    ctrl = fx.design_controller(frozen, "lqg", point="trim")
+    q = fx.dynamic_pressure(cfg.at_time(np.array([-5.0, 0.0])))
+    change = abs(q[0] / q[1] - 1)
+    assert change < 2e-3
+    runs = [fx.simulate_pass(cfg, ctrl, sample_time=T_S, substeps=4, x0=lin.x_op + _perturbation(6, s) * 100)
+            for s in (1.0, -1.0)]
+    dtheta = (runs[0].theta - runs[1].theta) / 2
+    xs, est, _ = reference_loop(lin, ctrl, _perturbation(6, 1.0) * 100, runs[0].t.size - 1, T_S)
+    amplitude = np.abs(xs[:, :3]).max()
+    np.testing.assert_allclose(dtheta, xs[:, :3], rtol=0, atol=10 * change * amplitude)
+
+
+# ------------------------------------------------------------------ sensor noise
+
+NOISE_DEG = {"attitude_noise": 0.02, "rate_noise": 0.003, "deflection_noise": 0.05}
+
+
+@pytest.mark.parametrize("method, channels", [
+    ("lqr", {"theta_b": "attitude_noise", "theta_1": "deflection_noise", "theta_2": "deflection_noise",
+             "theta_dot_b": "rate_noise", "theta_dot_1": "rate_noise", "theta_dot_2": "rate_noise"}),
+    ("lqg", {"theta_b": "attitude_noise", "theta_dot_b": "rate_noise"}),
+    ("pd", {"theta_b": "attitude_noise", "theta_dot_b": "rate_noise"}),
+])
+def test_sensor_noise_per_channel(method, channels):
+    """σ of every channel within 4 % over 10⁴ seeded samples (σ's standard error there is
+    0.7 %), in radians from the configuration's degrees; channels independent, mean zero."""
+    samples = 10_000
+    cfg = circular(window=(0.0, samples * 0.01), **{f"sensors.{k}": v for k, v in NOISE_DEG.items()})
+    frozen = cfg.at_time(0.0, frozen=True)
+    ctrl = fx.design_controller(frozen, method, point="trim")
+    run = fx.simulate_pass(cfg, ctrl, seed=12345, sample_time=0.01, substeps=1)
+    assert run.measurements.shape == (samples + 1, len(channels))
+    assert run.measurement_names == tuple(channels)
+    names = list(run.state_names) + [f"theta_dot_{s.split('_', 1)[1]}" for s in run.state_names]
+    state = np.hstack([run.theta, run.theta_dot])
+    truth = state[:, [names.index(c) for c in channels]]
+    noise = run.measurements - truth
+    sigma = np.array([math.radians(NOISE_DEG[channels[c]]) for c in channels])
+    np.testing.assert_allclose(noise.std(axis=0), sigma, rtol=0.04)
+    assert (np.abs(noise.mean(axis=0)) < 4 * sigma / math.sqrt(samples)).all()
+    corr = np.corrcoef(noise.T)
+    assert np.abs(corr - np.eye(len(channels))).max() < 0.05
+    # the same seed, the same noise; another seed, other noise
+    again = fx.simulate_pass(cfg, ctrl, seed=12345, sample_time=0.01, substeps=1, t_end=1.0)
+    np.testing.assert_array_equal(again.measurements, run.measurements[:again.t.size])
+    other = fx.simulate_pass(cfg, ctrl, seed=1, sample_time=0.01, substeps=1, t_end=1.0)
+    assert not np.allclose(other.measurements, again.measurements)
+
+
+def test_quiet_sensors_measure_the_state():
+    cfg = circular(window=(0.0, 2.0))
+    frozen = cfg.at_time(0.0, frozen=True)
+    run = fx.simulate_pass(cfg, fx.design_controller(frozen, "lqg", point="trim"), seed=3)
+    np.testing.assert_array_equal(run.measurements, np.column_stack([run.theta[:, 0], run.theta_dot[:, 0]]))
+
+
+# ------------------------------------------------------------------ schedules
+
+SCHEDULE_TIMES = [-240.0, -120.0, -60.0, 0.0]
+
+
+@pytest.fixture(scope="module")
+def lqg_schedule():
+    cfg = fx.load_config(PASS)
+    sched = fx.design_schedule(cfg, method="lqg", times=SCHEDULE_TIMES)
+    fresh = [fx.design_controller(cfg.at_time(t, frozen=True), "lqg") for t in SCHEDULE_TIMES]
+    q = [0.5 * c.value("atmosphere.density") * c.value("atmosphere.speed") ** 2
+         for c in (cfg.at_time(t, frozen=True) for t in SCHEDULE_TIMES)]
+    order = np.argsort(q)
+    return sched, [fresh[i] for i in order], np.array(q)[order]
+
+
+def _matrices(ctrl):
+    return {"K": np.asarray(ctrl.K), "L": np.asarray(ctrl.L),
+            **{k: np.asarray(ctrl.compensator[k]) for k in "ABCD"}}
+
+
+@pytest.mark.parametrize("w", [0.13, 0.5, 0.87])
+def test_schedule_interpolates_every_matrix_in_log_qbar(lqg_schedule, w):
+    """At q̄ = q_lo^(1−w) q_hi^w inside every interval, each of K, L, A_c, B_c, C_c, D_c is
+    (1 − w) M_lo + w M_hi of the designs made afresh at the grid points."""
+    sched, fresh, q = lqg_schedule
+    assert len(sched.schedule) == len(fresh)
+    for lo, hi in zip(range(len(q) - 1), range(1, len(q))):
+        qbar = math.exp((1 - w) * math.log(q[lo]) + w * math.log(q[hi]))
+        got = _matrices(sched.at(qbar))
+        m_lo, m_hi = _matrices(fresh[lo]), _matrices(fresh[hi])
+        for name in got:
+            expected = (1 - w) * m_lo[name] + w * m_hi[name]
+            scale = max(np.abs(m_lo[name]).max(), np.abs(m_hi[name]).max(), 1e-300)
+            np.testing.assert_allclose(got[name], expected, rtol=0, atol=1e-10 * scale, err_msg=name)
+            if name in ("K", "L") and w == 0.5:
+                # interpolation in q̄ itself would be told apart at the midpoint in log q̄
+                linear_w = (qbar - q[lo]) / (q[hi] - q[lo])
+                assert np.abs((1 - linear_w) * m_lo[name] + linear_w * m_hi[name] - expected).max() \
+                    > 1e-6 * scale
+    # nearest design outside the grid
+    for qbar, end in ((q[0] / 3, 0), (q[-1] * 3, -1)):
+        got, expected = _matrices(sched.at(qbar)), _matrices(fresh[end])
+        for name in got:
+            np.testing.assert_allclose(got[name], expected[name], rtol=1e-12, atol=0, err_msg=name)
+
+
+def test_schedule_in_the_loop_uses_the_gains_at_each_samples_qbar(lqg_schedule):
+    """A scheduled LQG flown through an interval of the grid: the torque of every sample is
+    −K(q̄(t_k)) x̂_k with K interpolated by hand from the fresh designs."""
+    sched, fresh, q = lqg_schedule
+    cfg = fx.load_config(PASS).with_values({"orbit.window": [-200.0, -180.0]})
+    run = fx.simulate_pass(cfg, sched, sample_time=T_S)
+    qbar = fx.dynamic_pressure(cfg.at_time(run.t))
+    x = np.log(qbar)
+    grid = np.log(q)
+    assert (grid[0] < x).all() and (x < grid[1]).all()
+    w = (x - grid[0]) / (grid[1] - grid[0])
+    K = (1 - w)[:, None] * np.ravel(fresh[0].K) + w[:, None] * np.ravel(fresh[1].K)
+    x_op = fx.model_for(cfg.at_time(0.0, frozen=True)).linearize(cfg.at_time(run.t, frozen=True)).x_op
+    u = -np.einsum("ij,ij->i", K, run.estimate - x_op)
+    np.testing.assert_allclose(run.u, u, rtol=1e-9, atol=1e-12 * np.abs(u).max())
