@@ -41,6 +41,33 @@ def paper_cd_cl(sin_a, cos_a, V, c, eps, xi):
     return cd, cl
 
 
+def schaaf_chambre_plate_force(w, normal, V, c, sigma_N, sigma_T, tau_w):
+    """Force on a two-sided thin plate per ``½ ρ V² S``, Schaaf & Chambre's free-molecular panel.
+
+    Written from the textbook form (Schaaf & Chambre 1958; Bird, *Molecular Gas Dynamics*):
+    for one face at angle θ between stream and surface (``sin θ = −ŵ·n̂_out``, windward > 0),
+    speed ratio ``s = 2V/(√π c)`` (MODEL.md §3),
+
+    ``C_p = [((2−σ_N)/√π · s sin θ + σ_N/2 √τ) e^{−s² sin²θ}
+             + ((2−σ_N)(s² sin²θ + ½) + σ_N/2 √(πτ) s sin θ)(1 + erf(s sin θ))] / s²``
+    along ``−n̂_out`` and ``C_τ = σ_T cos θ/(√π s) [e^{−s² sin²θ} + √π s sin θ (1 + erf(s sin θ))]``
+    along the stream's tangential direction; both faces (``n̂_out = ±n̂``) are added."""
+    from scipy.special import erf
+
+    s = 2 * V / (np.sqrt(np.pi) * c)
+    tangential = w - (w @ normal) * normal  # = cos θ × the unit tangent: C_τ / cos θ multiplies it
+    force = np.zeros(3)
+    for n_out in (normal, -normal):
+        sin_t = -(w @ n_out)
+        x = s * sin_t
+        decay, grow = np.exp(-x**2), 1 + erf(x)
+        cp = (((2 - sigma_N) / np.sqrt(np.pi) * x + sigma_N / 2 * np.sqrt(tau_w)) * decay
+              + ((2 - sigma_N) * (x**2 + 0.5) + sigma_N / 2 * np.sqrt(np.pi * tau_w) * x) * grow) / s**2
+        ct_over_cos = sigma_T / (np.sqrt(np.pi) * s) * (decay + np.sqrt(np.pi) * x * grow)
+        force += -cp * n_out + ct_over_cos * tangential
+    return force
+
+
 @dataclass
 class SpatialReference:
     n_booms: int
@@ -55,8 +82,11 @@ class SpatialReference:
     def parameters(self, values: dict) -> np.ndarray:
         return np.array([values[name] for name in self.names], dtype=float)
 
-    def aero_forces(self, q, qd, p):
-        """Hub force and boom forces (inertial components), computed from SPATIAL.md §3."""
+    def aero_forces(self, q, qd, p, gas=None):
+        """Hub force and boom forces (inertial components), computed from SPATIAL.md §3.
+
+        ``gas``: None (the paper model) or ``{"model": "schaaf_chambre", "sigma_N",
+        "sigma_T", "tau_w"}`` (:func:`schaaf_chambre_plate_force` on each boom)."""
         P = dict(zip(self.names, p))
         kin = self.kinematics(q, qd, p)
         stream = np.array([-P["V_o"], 0.0, 0.0])
@@ -67,6 +97,12 @@ class SpatialReference:
             V = np.linalg.norm(v_air)
             w = v_air / V
             normal = kin["normal"][i]
+            if gas is not None:
+                assert gas["model"] == "schaaf_chambre", gas
+                coefficient = schaaf_chambre_plate_force(w, normal, V, P["c"], gas["sigma_N"], gas["sigma_T"],
+                                                         gas["tau_w"])
+                forces.append(0.5 * P["rho"] * V**2 * P[f"S_{k}"] * coefficient)
+                continue
             sin_a = w @ normal
             cos_a = np.sqrt(1.0 - sin_a**2)
             cd, cl = paper_cd_cl(sin_a, cos_a, V, P["c"], P[f"epsilon_{k}"], P[f"xi_{k}"])
@@ -87,11 +123,11 @@ class SpatialReference:
         F_body = 0.5 * P["rho"] * P["V_o"] ** 2 * P["S_b"] * (-cd * x_w - cl * z_w + cy * y_w)
         return B.T @ F_body, np.array(forces)
 
-    def reduced(self, angles, rates, wheel, p, X=(0.0, 0.0, 0.0), X_dot=(0.0, 0.0, 0.0)):
+    def reduced(self, angles, rates, wheel, p, X=(0.0, 0.0, 0.0), X_dot=(0.0, 0.0, 0.0), gas=None):
         """Attitude ``M``, ``f`` with the translations eliminated (Schur complement)."""
         q = np.r_[X, angles]
         qd = np.r_[X_dot, rates]
-        F_hub, F_booms = self.aero_forces(q, qd, p)
+        F_hub, F_booms = self.aero_forces(q, qd, p, gas)
         loads = np.r_[F_hub, F_booms.ravel()]
         M = np.asarray(self.mass_matrix_full(q, p), float)
         f = np.asarray(self.forcing_full(q, qd, loads, wheel, p), float).ravel()

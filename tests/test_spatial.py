@@ -273,6 +273,29 @@ def test_loads_and_positions_match_reference(n_booms):
         assert rel_err(kernels("body_positions", angles, p=p)[1:], positions) < RTOL
 
 
+def test_maxwellian_plate_matches_reference():
+    """A Schaaf–Chambre plate in 3-D (elevation, plate roll, out-of-plane wind): the derived
+    model's M, f and boom force against the reference with the textbook panel formulas written
+    there (spatial_reference.schaaf_chambre_plate_force), accommodation and wall temperature
+    drawn, at random states."""
+    kernels, ref = spatial_kernels(1, True, "schaaf_chambre"), reference(1)
+    worst, compared = 0.0, 0
+    for angles, rates, wheel, values in random_cases(1, 260, 6):
+        gas = {"model": "schaaf_chambre", **{k: values[k] for k in ("sigma_N", "sigma_T", "tau_w")}}
+        p, p_ref = vector(kernels.model, values), ref.parameters(values)
+        M_ref, f_ref = ref.reduced(angles, rates, wheel, p_ref, gas=gas)
+        worst = max(worst, rel_err(kernels("mass_matrix", angles, p=p), M_ref),
+                    rel_err(kernels("forcing", angles, rates, u=wheel, p=p), f_ref))
+        _, F_booms = ref.aero_forces(np.r_[0, 0, 0, angles], np.r_[0, 0, 0, rates], p_ref, gas)
+        worst = max(worst, rel_err(kernels("boom_force", angles, rates, p=p), F_booms))
+        # the out-of-plane wind is there and the Maxwellian force is not the paper model's
+        _, F_paper = ref.aero_forces(np.r_[0, 0, 0, angles], np.r_[0, 0, 0, rates], p_ref)
+        assert rel_err(F_paper, F_booms) > 1e-2 and abs(F_booms[0, 1]) > 1e-3 * np.abs(F_booms).max()
+        compared += 1
+    assert worst < RTOL, worst
+    assert compared == 6
+
+
 # ---------------------------------------------------------------------------------------
 # the symmetric configuration is the planar model
 # ---------------------------------------------------------------------------------------

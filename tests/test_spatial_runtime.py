@@ -104,6 +104,7 @@ def test_random_symmetric_configurations_are_the_planar_model(n_booms):
     twins; the neutral point and the trim point (the pieces route with θ̈ = 0)."""
     rng = np.random.default_rng(40 + n_booms)
     lon, lat = blocks(n_booms)
+    compared = {"neutral": 0, "trim": 0}
     for _ in range(3):
         data = random_config_dict(rng, n_booms)
         cp = fx.load_config(data)
@@ -123,6 +124,9 @@ def test_random_symmetric_configurations_are_the_planar_model(n_booms):
             assert np.max(np.abs(lin_s.F0[lon] - lin_p.F0)) <= 1e-11 * max(np.max(np.abs(lin_p.F0)), 1e-300)
             assert np.all(lin_s.A[np.ix_(lon, lat)] == 0.0) and np.all(lin_s.A[np.ix_(lat, lon)] == 0.0)
             assert np.all(lin_s.B[lon][:, [0, 2]] == 0.0) and np.all(lin_s.B[lat, 1] == 0.0)
+            compared[point] += 1
+    # every neutral point is compared, and most trims (a draw may have none, or one beyond 180 deg)
+    assert compared["neutral"] == 3 and compared["trim"] >= 2, compared
 
 
 def test_backends_agree_on_the_spatial_model():
@@ -335,7 +339,13 @@ def test_vacuum_tumbling_conserves_energy_and_angular_momentum():
     H0 = res.angular_momentum[0]
     momentum_drift = np.max(np.linalg.norm(res.angular_momentum - H0, axis=-1)) / np.linalg.norm(H0)
     assert energy_drift < 1e-9 and momentum_drift < 1e-9
-    assert res.info["quaternion_norm_drift"] < 1e-9
+    # the output quaternion is unit; the drift of the integrated one is measured (an explicit
+    # integrator never holds |q| = 1 exactly) and small, and it grows at a loose tolerance
+    np.testing.assert_allclose(np.linalg.norm(res.quaternion, axis=1), 1.0, rtol=0, atol=1e-15)
+    assert 0.0 < res.info["quaternion_norm_drift"] < 1e-9
+    loose = fx.simulate(cfg, 30.0, x0=x0, t_eval=np.linspace(0.0, 30.0, 301), rtol=1e-5, atol=1e-7,
+                        linear_point=None)
+    assert loose.info["quaternion_norm_drift"] > 10 * res.info["quaternion_norm_drift"]
 
 
 def test_dampers_never_increase_the_energy():
@@ -401,10 +411,8 @@ def test_what_the_spatial_model_cannot_do_yet_is_an_error():
     cfg = fx.load_config("six_boom_example")
     with pytest.raises(InvalidInputError, match="without the d/dp kernels"):
         fx.eigenvalue_sensitivities(cfg)
-    model = fx.model_for(cfg)
-    if "flight.orbit_rate" not in {row["path"] for row in model.parameters}:
-        with pytest.raises(InvalidInputError, match="flight.orbit_rate: .* has no orbital terms"):
-            model.linearize(cfg.with_values({"flight.orbit_rate": 1e-3}))
+    # the orbital terms are there: a flight condition linearizes (tests/test_spatial_orbit.py)
+    assert "flight.orbit_rate" in {row["path"] for row in fx.model_for(cfg).parameters}
 
 
 def test_free_space_trim_pins_the_hub_and_python_control_sees_three_inputs():
