@@ -125,23 +125,58 @@ def test_closed_loop_pass_equals_the_sampled_data_reference(circular_plant, meth
     assert np.abs(xs[-1, :3] - xs[0, :3]).max() > 0.1 * amplitude
 
 
-def test_closed_loop_pass_near_perigee_follows_the_frozen_loop():
-    """Elliptic orbit, ±5 s about perigee: the condition is stationary to first order there
-    (ρ, V even in t), so the sampled-data reference frozen at t = 0 still holds to the
-    size of the condition's change over the window (relative q̄ change ~1e-3)."""
-    cfg = fx.load_config(PASS).with_values({"orbit.window": [-5.0, 5.0]})
+def _jacobians(model, x, u, p, step=1e-6):
+    """∂ẋ/∂x and ∂ẋ/∂u of the model's right-hand side by central differences."""
+    u = np.atleast_1d(float(u))
+
+    def rhs(x_, u_):
+        return np.ravel(model.rhs(x_, u_, p))
+
+    A = np.column_stack([(rhs(x + step * e, u) - rhs(x - step * e, u)) / (2 * step) for e in np.eye(x.size)])
+    B = ((rhs(x, u + 1e-3) - rhs(x, u - 1e-3)) / 2e-3)[:, None]
+    return A, B
+
+
+def test_closed_loop_pass_near_perigee_equals_the_time_varying_reference():
+    """Elliptic orbit, ±10 s about perigee: the condition changes with time, so the reference is
+    time varying. The plant over each sample is linearized along the unperturbed closed-loop
+    run at the sample's midpoint (condition at that time, central differences of the model's
+    right-hand side: the plant's own equations are checked against Kane's method and Basilisk
+    elsewhere); the filter runs, as specified, on the frozen linear model at each sample's time.
+    The odd part of ±ε runs is that linear response to ~1e-8; linearizing the plant at the
+    frozen trim instead leaves 1e-5 to 1e-4 (measured), so 1e-6 tells the two apart."""
+    cfg = fx.load_config(PASS).with_values({"orbit.window": [-10.0, 10.0]})
     frozen = cfg.at_time(0.0, frozen=True)
-    lin = fx.model_for(frozen).linearize(frozen, point="trim")
+    model = fx.model_for(frozen)
     ctrl = fx.design_controller(frozen, "lqg", point="trim")
-    q = fx.dynamic_pressure(cfg.at_time(np.array([-5.0, 0.0])))
-    change = abs(q[0] / q[1] - 1)
-    assert change < 2e-3
-    runs = [fx.simulate_pass(cfg, ctrl, sample_time=T_S, substeps=4, x0=lin.x_op + _perturbation(6, s) * 100)
-            for s in (1.0, -1.0)]
+    x_start = model.linearize(cfg.at_time(-10.0, frozen=True), point="trim").x_op
+    scale = 10.0
+    runs = [fx.simulate_pass(cfg, ctrl, sample_time=T_S, substeps=4, x0=x_start + _perturbation(6, s) * scale)
+            for s in (1.0, -1.0, 0.0)]
+    t = runs[0].t
+    nominal = np.hstack([runs[2].theta, runs[2].theta_dot])
+    filter_model = model.linearize(cfg.at_time(t, frozen=True), point="trim")
+    p_mid = model.parameter_array(cfg.at_time(t[:-1] + T_S / 2))
+    C, K, L = np.asarray(ctrl.measurement_matrix), np.atleast_2d(ctrl.K), np.asarray(ctrl.L)
+    x, x_hat = _perturbation(6, 1.0) * scale, np.zeros(6)
+    xs, est = [x.copy()], [x_hat.copy()]
+    for k in range(t.size - 1):
+        y, u = C @ x, float(-(K @ x_hat)[0])
+        A_k, B_k = _jacobians(model, (nominal[k] + nominal[k + 1]) / 2, runs[2].u[k], p_mid[k])
+        Phi, Gam = _zoh(A_k, B_k, T_S)
+        Phi_e, Gam_e = _zoh(filter_model.A[k] - L @ C, np.hstack([filter_model.B[k], L]), T_S)
+        x = Phi @ x + Gam[:, 0] * u
+        x_hat = Phi_e @ x_hat + Gam_e @ np.r_[u, y]
+        xs.append(x.copy())
+        est.append(x_hat.copy())
+    xs, est = np.array(xs), np.array(est)
     dtheta = (runs[0].theta - runs[1].theta) / 2
-    xs, est, _ = reference_loop(lin, ctrl, _perturbation(6, 1.0) * 100, runs[0].t.size - 1, T_S)
-    amplitude = np.abs(xs[:, :3]).max()
-    np.testing.assert_allclose(dtheta, xs[:, :3], rtol=0, atol=10 * change * amplitude)
+    dest = (runs[0].estimate - runs[1].estimate) / 2
+    np.testing.assert_allclose(dtheta, xs[:, :3], rtol=0, atol=1e-6 * np.abs(xs[:, :3]).max())
+    np.testing.assert_allclose(dest, est, rtol=0, atol=1e-6 * np.abs(est).max())
+    # the condition did change over the window (so a frozen reference would not do)
+    q = fx.dynamic_pressure(cfg.at_time(np.array([-10.0, 0.0])))
+    assert abs(q[0] / q[1] - 1) > 1e-3
 
 
 # ------------------------------------------------------------------ sensor noise
