@@ -1,4 +1,4 @@
-"""Shared fixtures and helpers: random valid configurations (MODEL.md §7) and paths.
+"""Shared fixtures and helpers: random valid configurations (docs/theory/model.md §7) and paths.
 
 The suite tests the *installed* package (``make test`` builds the wheel, installs it and runs
 pytest from a temporary folder); nothing here puts ``src/`` on ``sys.path``. The repository
@@ -79,7 +79,7 @@ def random_neutral_angle(rng):
 
 
 def random_config_dict(rng, n_booms: int) -> dict:
-    """A random but valid configuration mapping in the TOML layout of MODEL.md §7.
+    """A random but valid configuration mapping in the TOML layout of docs/theory/model.md §7.
 
     Loads are not negligible (density 1e-9..1e-8 at 7-9 km/s); every hub aero
     coefficient and the aero centre are nonzero, and every boom has its own values.

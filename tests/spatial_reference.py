@@ -1,9 +1,9 @@
-"""Independent reference of the 3-D model (SPATIAL.md) with ``sympy.physics.mechanics``.
+"""Independent reference of the 3-D model (docs/theory/spatial.md) with ``sympy.physics.mechanics``.
 
 Kane's method on the *full* coordinates ``[X, Y, Z, roll, pitch, yaw, theta_1..theta_N,
 psi_1..psi_N]`` (hub centre of mass at ``(X, Y, Z)``), sharing no code with ``derive/``:
-frames by ``orientnew`` in the rotation sequences of SPATIAL.md, rigid bodies with inertia
-dyadics, hinge torques applied as equal and opposite loads on boom and hub. The
+frames by ``orientnew`` in the rotation sequences of docs/theory/spatial.md §1-§2, rigid
+bodies with inertia dyadics, hinge torques applied as equal and opposite loads on boom and hub. The
 translations are eliminated numerically afterwards (Schur complement).
 
 The aerodynamic loads enter Kane's equations as placeholder force vectors (symbols),
@@ -29,12 +29,12 @@ BOOM_PARAMETERS = ("m_", "J_", "Ja_", "L_", "S_", "k_", "b_", "kp_", "bp_", "x_b
 
 
 def parameter_names(n_booms: int) -> list[str]:
-    """Parameter names of the reference (the symbols of SPATIAL.md's parameter table)."""
+    """Parameter names of the reference (the symbols of the spatial model's parameter table)."""
     return list(HUB_PARAMETERS) + [f"{stem}{i + 1}" for i in range(n_booms) for stem in BOOM_PARAMETERS]
 
 
 def paper_cd_cl(sin_a, cos_a, V, c, eps, xi):
-    """MODEL.md §3 paper model, one face, as written there (numpy)."""
+    """docs/theory/model.md §3 paper model, one face, as written there (numpy)."""
     f = np.abs(sin_a) + c / (4 * V)
     cd = xi * 2 * f * (1 - eps * (cos_a**2 - sin_a**2)) + (1 - xi) * 2 * f * (1 + 2 / 3 * eps * np.abs(sin_a))
     cl = xi * 2 * f * eps * 2 * sin_a * cos_a + (1 - xi) * 2 * f * 2 / 3 * eps * cos_a * np.sign(sin_a)
@@ -46,7 +46,7 @@ def schaaf_chambre_plate_force(w, normal, V, c, sigma_N, sigma_T, tau_w):
 
     Written from the textbook form (Schaaf & Chambre 1958; Bird, *Molecular Gas Dynamics*):
     for one face at angle θ between stream and surface (``sin θ = −ŵ·n̂_out``, windward > 0),
-    speed ratio ``s = 2V/(√π c)`` (MODEL.md §3),
+    speed ratio ``s = 2V/(√π c)`` (docs/theory/model.md §3),
 
     ``C_p = [((2−σ_N)/√π · s sin θ + σ_N/2 √τ) e^{−s² sin²θ}
              + ((2−σ_N)(s² sin²θ + ½) + σ_N/2 √(πτ) s sin θ)(1 + erf(s sin θ))] / s²``
@@ -83,7 +83,7 @@ class SpatialReference:
         return np.array([values[name] for name in self.names], dtype=float)
 
     def aero_forces(self, q, qd, p, gas=None):
-        """Hub force and boom forces (inertial components), computed from SPATIAL.md §3.
+        """Hub force and boom forces (inertial components), computed from docs/theory/spatial.md §3.
 
         ``gas``: None (the paper model) or ``{"model": "schaaf_chambre", "sigma_N",
         "sigma_T", "tau_w"}`` (:func:`schaaf_chambre_plate_force` on each boom)."""
