@@ -179,6 +179,31 @@ def test_closed_loop_pass_near_perigee_equals_the_time_varying_reference():
     assert abs(q[0] / q[1] - 1) > 1e-3
 
 
+def test_the_filter_is_fed_the_applied_torque_and_the_noisy_samples(circular_plant):
+    """With the torque limit active and sensor noise on, the estimate of every sample is the
+    ZOH filter recursion driven by the torque actually applied (not the command) and the
+    measured samples (``result.measurements``, deviations from the operating point)."""
+    cfg, frozen, lin = circular_plant
+    cfg = cfg.with_values({"actuator.max_torque": 2e-3, "sensors.attitude_noise": 0.01,
+                           "sensors.rate_noise": 0.001})
+    ctrl = fx.design_controller(frozen, "lqg", point="trim")
+    run = fx.simulate_pass(cfg, ctrl, seed=4, sample_time=T_S, x0=lin.x_op + _perturbation(6, 1.0) * 3e3)
+    assert run.saturated[:-1].any() and not run.saturated[:-1].all()
+    C, L = np.asarray(ctrl.measurement_matrix), np.asarray(ctrl.L)
+    Phi_e, Gam_e = _zoh(lin.A - L @ C, np.hstack([lin.B, L]), T_S)
+    x_hat = np.zeros(6)
+    for k in range(run.t.size):
+        np.testing.assert_allclose(run.estimate[k] - lin.x_op, x_hat, rtol=0, atol=1e-12)
+        assert run.u_command[k] == pytest.approx(float(-(np.atleast_2d(ctrl.K) @ x_hat)[0]), rel=1e-10, abs=1e-16)
+        y = run.measurements[k] - C @ lin.x_op
+        x_hat = Phi_e @ x_hat + Gam_e @ np.r_[run.u[k], y]
+    # fed the command instead, the recursion would leave the run's estimate
+    x_cmd = np.zeros(6)
+    for k in range(run.t.size - 1):
+        x_cmd = Phi_e @ x_cmd + Gam_e @ np.r_[run.u_command[k], run.measurements[k] - C @ lin.x_op]
+    assert np.abs(x_cmd - (run.estimate[-1] - lin.x_op)).max() > 1e-6 * np.abs(run.estimate[-1] - lin.x_op).max()
+
+
 # ------------------------------------------------------------------ sensor noise
 
 NOISE_DEG = {"attitude_noise": 0.02, "rate_noise": 0.003, "deflection_noise": 0.05}
