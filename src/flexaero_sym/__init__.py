@@ -41,6 +41,7 @@ from .errors import (
     SweepStoreError,
     TrimError,
 )
+from .explore import animate, explore
 from .flight_pass import flight_pass
 from .linear import LinearModel
 from .margins import Margins, loop_transfer, margins
@@ -78,6 +79,7 @@ __all__ = [
     "SweepStoreError",
     "TrimError",
     "TrimResult",
+    "animate",
     "closed_loop_eigenvalues",
     "closed_loop_matrix",
     "controllability",
@@ -86,6 +88,7 @@ __all__ = [
     "design_schedule",
     "dynamic_pressure",
     "eigenvalue_sensitivities",
+    "explore",
     "flight_pass",
     "load_config",
     "load_controller",

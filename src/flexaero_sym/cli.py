@@ -14,6 +14,7 @@ import numpy as np
 
 from . import config as config_module
 from .errors import FlexaeroError
+from .explore.commands import add_commands as add_explore_commands
 from .gas_surface import gas_surface_names
 from .linear import max_real_part
 from .models import BACKENDS, find_model_dir, model_for
@@ -647,6 +648,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pdf", action="store_true", help="compile to PDF when a TeX engine is installed")
     p.add_argument("--out", default=".", help="folder for the PDF or .tex (default: current folder)")
     p.set_defaults(func=cmd_latex)
+
+    add_explore_commands(sub, _add_backend)
 
     return parser
 

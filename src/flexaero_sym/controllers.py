@@ -663,7 +663,7 @@ theta_dot_b, theta_dot_1, theta_dot_2, but this model has theta_b, theta_1, thet
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix == ".toml":
-            path.write_text(_toml_dumps(self.to_dict()), encoding="utf-8")
+            path.write_text(toml_dumps(self.to_dict()), encoding="utf-8")
         elif suffix == ".json":
             path.write_text(json.dumps(self.to_dict(), indent=1, allow_nan=False), encoding="utf-8")
         else:
@@ -737,10 +737,27 @@ def _toml_value(value) -> str:
     raise TypeError(f"cannot write {value!r} as TOML")
 
 
-def _toml_dumps(data: Mapping) -> str:
+def toml_dumps(data: Mapping) -> str:
     """A small TOML writer for nested tables, arrays of tables and arrays of numbers.
 
-    ``None`` values are left out (TOML has no null).
+    ``None`` values are left out (TOML has no null). Saved designs and the explorer's
+    configuration download are written with it.
+
+    Parameters
+    ----------
+    data : Mapping
+        Tables, arrays of tables (lists of mappings), numbers, strings, booleans and lists.
+
+    Examples
+    --------
+    >>> print(toml_dumps({"body": {"area": 3.0}, "booms": [{"neutral_angle": 135.0}]}))
+    <BLANKLINE>
+    [body]
+    area = 3.0
+    <BLANKLINE>
+    [[booms]]
+    neutral_angle = 135.0
+    <BLANKLINE>
     """
     lines: list[str] = []
 
