@@ -54,6 +54,12 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     of that schedule through the whole window (LQG estimator, wheel torque and momentum
     limits, sensor noise; 0.1 s samples, RK4 on the fused C right-hand side); target < 3 s.
 
+``explore_map``
+    The explorer's stability map (``flexaero explore``): the default 100 x 100 grid of the
+    paper's Fig 7 axes on ``paper_2boom`` through ``fx.sweep`` (C backend, default local
+    threads), and the whole map callback (sweep + the plotly figure the page receives);
+    target < 0.5 s.
+
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
 the ratios are what to read on a noisy machine. Nothing is cached between runs (the
@@ -92,6 +98,7 @@ TARGETS = {
     "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
+    "explore_map_s": 0.5,       # the explorer's 100 x 100 stability map callback, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -117,6 +124,7 @@ FULL = {
     "spatial_booms": 6,
     "control_draws": 10_000,
     "control_times": 25,
+    "explore_points": 100,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -139,6 +147,7 @@ QUICK = {
     "spatial_booms": 1,
     "control_draws": 1_000,
     "control_times": 25,
+    "explore_points": 100,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -953,6 +962,25 @@ def bench_control(draws: int, n_times: int) -> dict:
     return out
 
 
+def bench_explore_map(points: int, repeats: int) -> dict:
+    """The explorer's map: fx.sweep of the Fig 7 axes and the whole callback, best of ``repeats`` (section 10)."""
+    from flexaero_sym.explore.analysis import MapAxis, stability_map
+    from flexaero_sym.explore.callbacks import Explorer
+
+    explorer = Explorer("paper_2boom", backend="c")
+    x = MapAxis("pair.neutral_angle", 1.0, 179.0, points)
+    y = MapAxis("body.area", 0.1, 300.0, points, log=True)
+    stability_map(explorer.base, x, y, backend="c")  # warm-up (compile, thread pool)
+    sweep_s, _ = _best(lambda: stability_map(explorer.base, x, y, backend="c"), repeats)
+    # A new design every time, so the callback's cache never answers.
+    stiffness = iter(np.linspace(3.0, 5.0, repeats))
+    callback_s, _ = _best(lambda: explorer.map_figure({"booms[0].stiffness": str(next(stiffness))}, x, y), repeats)
+    out = {"points": points * points, "sweep_s": sweep_s, "callback_s": callback_s,
+           "target_s": TARGETS["explore_map_s"], "pass": bool(callback_s < TARGETS["explore_map_s"])}
+    _log(f"explore map: {points} x {points} sweep {sweep_s:.3f} s, whole callback {callback_s:.3f} s")
+    return out
+
+
 # --------------------------------------------------------------------------- 8. cold compile
 
 
@@ -1043,6 +1071,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
                                             sizes["ensemble_singles"])
     report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
+    report["explore_map"] = bench_explore_map(sizes["explore_points"], sizes["repeats"])
     report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
         report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
@@ -1113,6 +1142,11 @@ def _targets(report) -> dict:
             "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
             "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
             "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
+    explore = report.get("explore_map")
+    if explore:
+        out["explore_map_s"] = {
+            "measured": explore["callback_s"], "target": f"< {TARGETS['explore_map_s']}", "pass": explore["pass"],
+            "what": f"the explorer's map callback, {explore['points']} points (fx.sweep + figure), s"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1228,6 +1262,13 @@ def format_report(report) -> str:
                         _fmt(control["robustness_points_per_s"]), _fmt(control["stable_fraction"], "{:.4f}"),
                         control["samples"], _fmt(control["simulation_s"], "{:.2f}"),
                         "PASS" if control["pass"] else "FAIL"]])
+
+    explore = report.get("explore_map")
+    if explore:
+        out += ["", "10. the explorer's stability map: paper_2boom, Fig 7 axes, C backend", ""]
+        out += _table(["points", "fx.sweep s", "map callback s", "target", "result"],
+                      [[explore["points"], _fmt(explore["sweep_s"], "{:.3f}"), _fmt(explore["callback_s"], "{:.3f}"),
+                        f"< {explore['target_s']}", "PASS" if explore["pass"] else "FAIL"]])
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],

@@ -73,7 +73,7 @@ def test_command_line_animates_the_closed_loop_pass(tmp_path, capsys):
     out = tmp_path / "pass.gif"
     assert main(["animate", str(config), "--pass", "--frames", "3", "--fps", "5", "--out", str(out)]) == 0
     assert capsys.readouterr().out.strip() == f"animation: {out}"
-    assert frames_of(out)[0] == (640, 360) and len(frames_of(out)[1]) == 3
+    assert frames_of(out)[0] == (800, 450) and len(frames_of(out)[1]) == 3
 
 
 def test_command_line_errors_are_one_line(tmp_path, capsys):

@@ -235,9 +235,10 @@ def least_stable(eigenvalues, held: int = 0) -> dict:
     frequency = abs(lam.imag) / (2 * math.pi) if oscillatory else 0.0
     damping = -lam.real / abs(lam) if lam != 0 else math.nan
     time_constant = 1 / abs(lam.real) if lam.real != 0 else math.inf
-    text = (f"least stable: λ = {lam.real:.6g} {'+' if lam.imag >= 0 else '-'} {abs(lam.imag):.6g}j 1/s — {kind}; "
-            f"frequency {1e3 * frequency:.4g} mHz, damping ratio {damping:.4g}, "
-            f"{'e-folding' if lam.real > 0 else 'decay'} time {time_constant:.4g} s")
+    timing = f"{'e-folding' if lam.real > 0 else 'decay'} time {time_constant:.4g} s"
+    if oscillatory:
+        timing = f"frequency {1e3 * frequency:.4g} mHz, damping ratio {damping:.4g}, {timing}"
+    text = f"least stable: λ = {lam.real:.6g} {'+' if lam.imag >= 0 else '-'} {abs(lam.imag):.6g}j 1/s — {kind}; {timing}"
     return {"eigenvalue": lam, "kind": kind, "frequency_hz": frequency, "damping_ratio": damping,
             "time_constant_s": time_constant, "text": text}
 

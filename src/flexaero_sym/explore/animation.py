@@ -166,7 +166,7 @@ def _hub_attitude(flight: Flight) -> tuple[np.ndarray, list[str]]:
 
 
 def animate(cfg, out, *, t_end=None, closed_loop: bool = False, controller=None, frames: int = DEFAULT_FRAMES,
-            fps: int = 20, exaggeration: float = 1.0, x0=None, seed=None, dpi: int = 80, backend=None) -> Path:
+            fps: int = 20, exaggeration: float = 1.0, x0=None, seed=None, dpi: int = 100, backend=None) -> Path:
     """Write an animation of the craft to scale through its simulated flight.
 
     Parameters
@@ -243,7 +243,7 @@ def _render(flight: Flight, out: Path, writer, exaggeration: float, dpi: int) ->
     spatial = flight.config.kind == "spatial"
     reach = 1.1 * max(g.extent for g in geometries)
     fig = plt.figure(figsize=(8, 4.5), dpi=dpi)
-    grid = fig.add_gridspec(2, 2, width_ratios=(1.25, 1), left=0.06, right=0.98, bottom=0.12, top=0.9, hspace=0.35,
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.25, 1), left=0.08, right=0.98, bottom=0.12, top=0.9, hspace=0.35,
                             wspace=0.35 if spatial else 0.25)
     craft = fig.add_subplot(grid[:, 0], **({"projection": "3d", "proj_type": "persp"} if spatial else {}))
     attitude, wheel = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
@@ -267,7 +267,7 @@ def _render(flight: Flight, out: Path, writer, exaggeration: float, dpi: int) ->
         for cursor in cursors:
             cursor.set_xdata([flight.t[k], flight.t[k]])
         label.set_text(f"t = {flight.t[k]:+.1f} s   q̄ = {flight.dynamic_pressure[k]:.3g} Pa\n"
-                       f"{', '.join(f'{n} {v:+.2f}°' for n, v in zip(names, hub_deg[k]))}   "
+                       f"{', '.join(f'{n} {v:+.3g}°' for n, v in zip(names, hub_deg[k]))}   "
                        f"u = {', '.join(f'{u:+.3g}' for u in flight.torque[k])} N m")
         return []
 

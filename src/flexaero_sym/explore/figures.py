@@ -210,7 +210,14 @@ def craft_figure(geometry: CraftGeometry, title: str = "") -> go.Figure:
         if g.kind == "planar":
             fig.add_trace(go.Scatter(x=px, y=pz, name=name, **style))
         else:
+            if "marker" in style:  # a 3-D marker of the same size looks twice as large
+                style["marker"] = {**style["marker"], "size": style["marker"]["size"] // 2}
             fig.add_trace(go.Scatter3d(x=px, y=py, z=pz, name=name, **style))
+    if g.kind == "spatial":  # arrow heads of the free stream
+        fig.add_trace(go.Cone(x=ends[:, 0], y=ends[:, 1], z=ends[:, 2], u=np.full(2, g.flow[0]), v=np.full(2, g.flow[1]),
+                              w=np.full(2, g.flow[2]), sizemode="absolute", sizeref=0.08 * reach, anchor="tip",
+                              showscale=False, colorscale=[[0, "skyblue"], [1, "skyblue"]], name="free stream",
+                              hoverinfo="skip"))
     if g.kind == "planar":
         for start, end in zip(starts, ends):
             fig.add_annotation(x=end[0], y=end[2], ax=start[0], ay=start[2], xref="x", yref="y", axref="x",
