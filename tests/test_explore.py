@@ -47,7 +47,8 @@ def test_planar_hinges_tips_and_aero_centre_by_hand():
     # the hub: a square of side sqrt(S_b) = sqrt(3) about the centre of mass, turned with the hub
     np.testing.assert_allclose(np.linalg.norm(geo.hub[:4], axis=1), math.sqrt(3.0 / 2), rtol=1e-12)
     edge = geo.hub[1] - geo.hub[0]
-    np.testing.assert_allclose(math.atan2(edge[2], edge[0]), pitch - math.pi, atol=1e-12)  # the edge from (h, h) to (-h, h)
+    # the edge from corner (h, h) to (-h, h), turned by the pitch
+    np.testing.assert_allclose(math.atan2(edge[2], edge[0]), pitch - math.pi, atol=1e-12)
 
 
 def test_boom_lengths_are_kept_whatever_the_angles():

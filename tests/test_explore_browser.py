@@ -115,8 +115,8 @@ def test_a_changed_parameter_gives_the_sweep_and_the_linearization(page):
     before_map, before_eig = shown_map(driver), shown_least_stable(driver)
 
     type_into(driver, "booms[0].stiffness", "1.5")
-    wait_for("the map of the new stiffness", lambda: (m := shown_map(driver)) is not None and m.shape == before_map.shape
-             and not np.allclose(m, before_map, equal_nan=True))
+    wait_for("the map of the new stiffness", lambda: (m := shown_map(driver)) is not None
+             and m.shape == before_map.shape and not np.allclose(m, before_map, equal_nan=True))
     wait_for("the new least-stable eigenvalue", lambda: (e := shown_least_stable(driver)) and e != before_eig)
 
     cfg = fx.load_config("paper_2boom").with_values({"booms[0].stiffness": 1.5})

@@ -76,7 +76,8 @@ class MapAxis:
                                     f"got {self.start!r}..{self.stop!r}")
         if self.log:
             if self.start <= 0 or self.stop <= 0:
-                raise InvalidInputError(f"{self.path}: a logarithmic axis needs ends > 0, got {self.start!r}..{self.stop!r}")
+                raise InvalidInputError(f"{self.path}: a logarithmic axis needs ends > 0, "
+                                        f"got {self.start!r}..{self.stop!r}")
             return np.geomspace(self.start, self.stop, self.points)
         return np.linspace(self.start, self.stop, self.points)
 
@@ -238,7 +239,8 @@ def least_stable(eigenvalues, held: int = 0) -> dict:
     timing = f"{'e-folding' if lam.real > 0 else 'decay'} time {time_constant:.4g} s"
     if oscillatory:
         timing = f"frequency {1e3 * frequency:.4g} mHz, damping ratio {damping:.4g}, {timing}"
-    text = f"least stable: λ = {lam.real:.6g} {'+' if lam.imag >= 0 else '-'} {abs(lam.imag):.6g}j 1/s — {kind}; {timing}"
+    sign = "+" if lam.imag >= 0 else "-"
+    text = f"least stable: λ = {lam.real:.6g} {sign} {abs(lam.imag):.6g}j 1/s — {kind}; {timing}"
     return {"eigenvalue": lam, "kind": kind, "frequency_hz": frequency, "damping_ratio": damping,
             "time_constant_s": time_constant, "text": text}
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import dash
 from dash import ALL, Input, Output, State, dcc, html
 
-from ..errors import FlexaeroError
+from ..errors import FlexaeroError, InvalidInputError
 from .analysis import DEFAULT_POINTS, MapAxis, default_axes, default_axis
 from .callbacks import Explorer
 from .parameters import TABLE_TITLES, config_name
@@ -77,7 +77,8 @@ def _layout(explorer: Explorer) -> html.Div:
     pass_panel = html.Div([
         html.B("time from perigee (s): "),
         dcc.Slider(id="time", min=window[0], max=window[1], value=0.0 if explorer.is_pass else None,
-                   step=(window[1] - window[0]) / 240, marks=None, tooltip={"placement": "bottom", "always_visible": True}),
+                   step=(window[1] - window[0]) / 240, marks=None,
+                   tooltip={"placement": "bottom", "always_visible": True}),
         dcc.Loading(dcc.Graph(id="timeline")),
     ], style={**_BOX, "display": "block" if explorer.is_pass else "none"})
     return html.Div([
@@ -120,8 +121,6 @@ def _axis(path, start, stop, log, points) -> MapAxis:
     try:
         return MapAxis(path, float(start), float(stop), int(points), log=bool(log))
     except (TypeError, ValueError):
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"{path}: the map's range and points must be numbers, got {start!r}..{stop!r}, "
                                 f"{points!r} points") from None
 
@@ -174,6 +173,14 @@ def _register(app: dash.Dash, explorer: Explorer) -> None:
             point = click["points"][0]
             eigenvalue = complex(point["x"], point["y"])
         return explorer.mode_figure(texts, time, eigenvalue)
+
+    @app.callback(Output("time", "min"), Output("time", "max"), Output("time", "step"), Input("design", "data"),
+                  prevent_initial_call=True)
+    def on_window(texts):
+        if not explorer.is_pass:
+            return dash.no_update, dash.no_update, dash.no_update
+        start, end = explorer.config(texts).orbit["window"]
+        return start, end, (end - start) / 240
 
     @app.callback(Output("timeline", "figure"), Input("design", "data"), Input("time", "value"))
     def on_timeline(texts, time):

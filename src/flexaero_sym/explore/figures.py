@@ -190,8 +190,8 @@ def craft_figure(geometry: CraftGeometry, title: str = "") -> go.Figure:
     origin = np.zeros((len(g.hinges), 3))
     reach = 1.15 * g.extent
     # Free-stream arrows upstream of the craft, pointing along the flow.
-    starts = np.array([-g.flow * reach * 0.95 + offset for offset in
-                       (np.array([0, 0, s]) if g.kind == "planar" else np.array([0, s, s]) for s in (-0.5 * reach, 0.5 * reach))])
+    across = [np.array([0, 0, s]) if g.kind == "planar" else np.array([0, s, s]) for s in (-0.5 * reach, 0.5 * reach)]
+    starts = np.array([-g.flow * reach * 0.95 + offset for offset in across])
     ends = starts + g.flow * 0.35 * reach
     hub = g.hub_outline
     parts = [
@@ -202,7 +202,8 @@ def craft_figure(geometry: CraftGeometry, title: str = "") -> go.Figure:
          dict(mode="markers", marker=dict(size=8, color="black"))),
         ("aero centre", [g.aero_center[0]], [g.aero_center[1]], [g.aero_center[2]],
          dict(mode="markers", marker=dict(size=10, color="crimson", symbol="diamond"))),
-        ("centre of mass", [0.0], [0.0], [0.0], dict(mode="markers", marker=dict(size=8, color="green", symbol="cross"))),
+        ("centre of mass", [0.0], [0.0], [0.0],
+         dict(mode="markers", marker=dict(size=8, color="green", symbol="cross"))),
         ("free stream", *segments(starts, ends).T, dict(mode="lines", line=dict(color="skyblue", width=3))),
     ]
     fig = go.Figure()
@@ -214,8 +215,8 @@ def craft_figure(geometry: CraftGeometry, title: str = "") -> go.Figure:
                 style["marker"] = {**style["marker"], "size": style["marker"]["size"] // 2}
             fig.add_trace(go.Scatter3d(x=px, y=py, z=pz, name=name, **style))
     if g.kind == "spatial":  # arrow heads of the free stream
-        fig.add_trace(go.Cone(x=ends[:, 0], y=ends[:, 1], z=ends[:, 2], u=np.full(2, g.flow[0]), v=np.full(2, g.flow[1]),
-                              w=np.full(2, g.flow[2]), sizemode="absolute", sizeref=0.08 * reach, anchor="tip",
+        fig.add_trace(go.Cone(x=ends[:, 0], y=ends[:, 1], z=ends[:, 2], u=np.full(2, g.flow[0]),
+                              v=np.full(2, g.flow[1]), w=np.full(2, g.flow[2]), sizemode="absolute", sizeref=0.08 * reach, anchor="tip",
                               showscale=False, colorscale=[[0, "skyblue"], [1, "skyblue"]], name="free stream",
                               hoverinfo="skip"))
     if g.kind == "planar":
@@ -266,5 +267,6 @@ def timeline_figure(ds, time: float | None = None) -> go.Figure:
     if time is not None:
         fig.add_vline(x=time, line=dict(color="crimson", width=2))
     fig.update_xaxes(title="t from perigee (s)", row=4, col=1)
-    fig.update_layout(height=620, margin=_MARGIN, modebar=_MODEBAR, legend=dict(orientation="h", y=-0.1), title="The pass")
+    fig.update_layout(height=620, margin=_MARGIN, modebar=_MODEBAR, legend=dict(orientation="h", y=-0.1),
+                      title="The pass")
     return fig
