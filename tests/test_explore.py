@@ -162,8 +162,9 @@ def test_map_axis_ranges():
     assert MapAxis("body.area", 1.0, 100.0, 3, log=True).values().tolist() == pytest.approx([1.0, 10.0, 100.0])
     with pytest.raises(fx.InvalidInputError, match="logarithmic"):
         MapAxis("body.cd0", -1.0, 1.0, 5, log=True).values()
-    with pytest.raises(fx.InvalidInputError, match="at least 2 points"):
-        MapAxis("body.cd0", 0.0, 1.0, 1).values()
+    for points in (1, 1001):
+        with pytest.raises(fx.InvalidInputError, match="2 to 1000 points"):
+            MapAxis("body.cd0", 0.0, 1.0, points).values()
 
 
 # --------------------------------------------------------------------------- callbacks
@@ -254,3 +255,13 @@ def test_default_axes_are_fig7():
     x, y = default_axes(fx.load_config("paper_2boom"))
     assert (x.path, x.start, x.stop, y.path, y.start, y.stop, y.log) == (
         "pair.neutral_angle", 1.0, 179.0, "body.area", 0.1, 300.0, True)
+
+
+def test_bad_map_requests_are_notes_not_errors(explorer):
+    figure, note = explorer.map_figure({}, MapAxis("body.area", 1.0, 10.0, 3), MapAxis("body.area", 1.0, 3.0, 3))
+    assert figure is None and note == "map: the map needs two different parameters, got 'body.area' twice"
+    # neutral angles 0 and 180 deg put the booms edge-on: those points are blank and said so
+    figure, note = explorer.map_figure({}, MapAxis("pair.neutral_angle", 0.0, 180.0, 5), MapAxis("body.cd0", 1, 3, 2))
+    shown = np.asarray(figure.data[0].customdata)
+    assert np.isnan(shown[:, [0, -1]]).all() and np.isfinite(shown[:, 1:-1]).all()
+    assert "4 points with a boom edge-on to the flow" in note

@@ -30,6 +30,8 @@ __all__ = ["DesignPoint", "MapAxis", "boundary_curves", "default_axes", "default
 
 #: Points per axis of the map unless the user picks otherwise.
 DEFAULT_POINTS = 100
+#: At most this many per axis: a map is computed while the page waits (10^6 points take seconds).
+MAX_POINTS = 1000
 # |Im λ| below this share of |λ| is a real eigenvalue (the eigen-solver's round-off is ~1e-15).
 _REAL_TOLERANCE = 1e-9
 
@@ -69,8 +71,9 @@ class MapAxis:
         >>> MapAxis("body.area", 1.0, 100.0, 3, log=True).values().tolist()
         [1.0, 10.0, 100.0]
         """
-        if not (isinstance(self.points, int) and self.points >= 2):
-            raise InvalidInputError(f"{self.path}: the map needs at least 2 points per axis, got {self.points!r}")
+        if not (isinstance(self.points, int) and 2 <= self.points <= MAX_POINTS):
+            raise InvalidInputError(f"{self.path}: the map takes 2 to {MAX_POINTS} points per axis, "
+                                    f"got {self.points!r}")
         if not (math.isfinite(self.start) and math.isfinite(self.stop)) or self.start == self.stop:
             raise InvalidInputError(f"{self.path}: the range needs two different finite ends, "
                                     f"got {self.start!r}..{self.stop!r}")

@@ -177,10 +177,13 @@ class Explorer:
         except FlexaeroError as exc:
             return None, f"map: {exc}"
         growth = ds["max_real_eigenvalue"].values
-        stable = float(np.mean(growth < 0)) if growth.size else 0.0
+        stable = float(np.mean(growth < 0))
+        edge_on = int(np.isnan(growth).sum())
         where = "" if time is None or not self.is_pass else f", frozen at t = {float(time):+.1f} s"
-        note = (f"{x.points} × {y.points} grid, {100 * stable:.0f} % stable{where}; eigenvalues about the neutral "
-                f"point θ = 0 as in the paper{'' if curves else '; boundary: the grid contour max Re λ = 0'}")
+        blank = f", {edge_on} points with a boom edge-on to the flow (no linear model: blank)" if edge_on else ""
+        boundary = "" if curves else "; boundary: the grid contour max Re λ = 0"
+        note = (f"{x.points} × {y.points} grid, {100 * stable:.0f} % stable{blank}{where}; eigenvalues about the "
+                f"neutral point θ = 0 as in the paper{boundary}")
         return figures.map_figure(ds, x, y, design, curves), note
 
     def design_figures(self, texts: dict, time=None, exaggeration: float = 1.0):

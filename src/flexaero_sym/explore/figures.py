@@ -82,15 +82,17 @@ def map_figure(ds, x, y, design: tuple[float, float] | None = None, curves=()) -
     (2, 3)
     """
     growth = np.asarray(ds["max_real_eigenvalue"].values, dtype=float).T  # rows: y, columns: x
+    finite = growth[np.isfinite(growth)]  # edge-on points have no linear model (NaN, left blank)
+    low, high = (finite.min(), finite.max()) if finite.size else (0.0, 0.0)
     xs, ys = x.values(), y.values()
     fig = go.Figure()
     fig.add_trace(go.Heatmap(
         x=xs, y=ys, z=map_colour(growth), customdata=growth, name="max Re λ", zmid=0.0, zmin=-1.0, zmax=1.0,
         colorscale="RdBu_r", colorbar=dict(title="max Re λ (1/s)", tickvals=[-1, 0, 1],
-                                           ticktext=[f"{np.nanmin(growth):.2g}", "0", f"{np.nanmax(growth):.2g}"]),
+                                           ticktext=[f"{low:.2g}", "0", f"{high:.2g}"]),
         hovertemplate=f"{x.path} = %{{x:.4g}}<br>{y.path} = %{{y:.4g}}<br>max Re λ = %{{customdata:.4e}} 1/s"
                       "<extra></extra>"))
-    if np.nanmin(growth) < 0 < np.nanmax(growth):
+    if low < 0 < high:
         fig.add_trace(go.Contour(x=xs, y=ys, z=growth, name="max Re λ = 0 (grid)", showscale=False,
                                  contours=dict(start=0.0, end=0.0, size=1.0, coloring="none"),
                                  line=dict(color="black", width=2), hoverinfo="skip", showlegend=True))
@@ -216,7 +218,8 @@ def craft_figure(geometry: CraftGeometry, title: str = "") -> go.Figure:
             fig.add_trace(go.Scatter3d(x=px, y=py, z=pz, name=name, **style))
     if g.kind == "spatial":  # arrow heads of the free stream
         fig.add_trace(go.Cone(x=ends[:, 0], y=ends[:, 1], z=ends[:, 2], u=np.full(2, g.flow[0]),
-                              v=np.full(2, g.flow[1]), w=np.full(2, g.flow[2]), sizemode="absolute", sizeref=0.08 * reach, anchor="tip",
+                              v=np.full(2, g.flow[1]), w=np.full(2, g.flow[2]), sizemode="absolute",
+                              sizeref=0.08 * reach, anchor="tip",
                               showscale=False, colorscale=[[0, "skyblue"], [1, "skyblue"]], name="free stream",
                               hoverinfo="skip"))
     if g.kind == "planar":
