@@ -37,6 +37,7 @@ from .errors import (
     SweepStoreError,
     TrimError,
 )
+from .explore import animate, explore
 from .flight.frozen import flight_pass
 from .model.linear import LinearModel
 from .control.margins import Margins, loop_transfer, margins
@@ -75,6 +76,7 @@ __all__ = [
     "SweepStoreError",
     "TrimError",
     "TrimResult",
+    "animate",
     "closed_loop_eigenvalues",
     "closed_loop_matrix",
     "controllability",
@@ -83,6 +85,7 @@ __all__ = [
     "design_schedule",
     "dynamic_pressure",
     "eigenvalue_sensitivities",
+    "explore",
     "flight_pass",
     "load_config",
     "load_controller",
