@@ -136,7 +136,16 @@ def subprocess_env(**extra) -> dict:
 
 @pytest.fixture(scope="session")
 def c_cache(tmp_path_factory):
-    """A private XDG cache for compiled C libraries (session-wide, so each compiles once)."""
+    """A private XDG cache for compiled C libraries, one for the whole run, so each compiles once.
+
+    Under pytest-xdist every worker has its own session; the folder beside the workers' base
+    folders is common to all of them (a library is written by an atomic rename, so two
+    workers compiling the same one at once is only wasted work).
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        shared = tmp_path_factory.getbasetemp().parent / "xdg_cache"
+        shared.mkdir(exist_ok=True)
+        return shared
     return tmp_path_factory.mktemp("xdg_cache")
 
 
