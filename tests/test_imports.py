@@ -161,10 +161,10 @@ MAY_IMPORT = {
     "studies": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation", "config",
                 "environment", "plots"},
     "plots": set(),
-    "explore": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation", "studies",
+    "explore": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation",
                 "config", "environment", "plots"},
     "cli": {"model", "analysis", "control", "sweeps", "flight", "design", "simulation", "studies",
-            "config", "environment", "plots"},
+            "explore", "config", "environment", "plots"},
     "derive": set(),
     "__main__": {"cli"},  # python -m flexaero_sym
 }
