@@ -24,7 +24,7 @@ def subpackages(package: str, folder: str) -> list[str]:
 
 mapped = [name for package, folder in MAPPED.items() for name in subpackages(package, folder)]
 setup(
-    packages=["flexaero_sym", "flexaero_sym.configs", *mapped],
+    packages=["flexaero_sym", "flexaero_sym.configs", "flexaero_sym.design", *mapped],
     package_dir={"": "src", **MAPPED},
     package_data={"flexaero_sym.configs": ["*.toml"], **{name: DATA for name in mapped}},
 )

@@ -24,6 +24,14 @@ from .controllers import (
     load_controller,
     saturate,
 )
+from .design import (
+    BoundaryResult,
+    DesignResult,
+    OnsetResult,
+    onset,
+    optimize_design,
+    stability_boundary,
+)
 from .ensemble import BatchSimulationResult
 from .errors import (
     BackendUnavailableError,
@@ -54,12 +62,14 @@ from .trim import TrimResult, trim
 __all__ = [
     "BackendUnavailableError",
     "BatchSimulationResult",
+    "BoundaryResult",
     "ClosedLoopPassResult",
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",
     "Controller",
     "ControllerError",
+    "DesignResult",
     "EdgeOnError",
     "ExecutorError",
     "FlexaeroError",
@@ -69,6 +79,7 @@ __all__ = [
     "Margins",
     "Model",
     "ModelNotFoundError",
+    "OnsetResult",
     "OptionalDependencyError",
     "RobustnessResult",
     "SensitivityResult",
@@ -94,12 +105,15 @@ __all__ = [
     "loop_transfer",
     "margins",
     "model_for",
+    "onset",
+    "optimize_design",
     "robustness",
     "saturate",
     "save_dataset",
     "shipped_configs",
     "simulate",
     "simulate_pass",
+    "stability_boundary",
     "sweep",
     "trim",
 ]

@@ -52,6 +52,68 @@ def stability_map(ax, x, y, growth, xlabel, ylabel, title, log_y=False):
     return mesh
 
 
+def boundary_overlay(ax, boundary, label: bool = True):
+    """Draw the curves of a :class:`flexaero_sym.BoundaryResult` onto axes (any sweep map).
+
+    Divergence points are drawn as a solid black line, flutter as a dashed magenta line,
+    switch points (another mode becomes critical) as open circles.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Target axes, in the boundary's x and y units.
+    boundary : BoundaryResult
+        The traced curves.
+    label : bool
+        Add legend entries.
+    """
+    styles = {"divergence": dict(color="k", ls="-"), "flutter": dict(color="m", ls="--")}
+    seen = set()
+    for curve in boundary.curves:
+        x, y, kind = np.asarray(curve["x"]), np.asarray(curve["y"]), list(curve["kind"])
+        start = 0
+        for i in range(1, len(kind) + 1):  # one line per run of the same kind
+            if i == len(kind) or kind[i] != kind[start]:
+                name = kind[start]
+                ax.plot(x[start:i + 1], y[start:i + 1], lw=2.2, **styles[name],
+                        label=f"exact boundary ({name})" if label and name not in seen else None)
+                seen.add(name)
+                start = i
+        switch = np.asarray(curve["switch"], dtype=bool)
+        if switch.any():
+            ax.plot(x[switch], y[switch], "o", mfc="none", mec="k", ms=7,
+                    label="switch point" if label and "switch" not in seen else None)
+            seen.add("switch")
+    if label and seen:
+        ax.legend(loc="best", fontsize=8)
+
+
+def boundary_figure(boundary, path, title: str = "stability boundary (α = 0) by continuation"):
+    """The coarse scan's α map of a :class:`flexaero_sym.BoundaryResult` with its exact curves.
+
+    Parameters
+    ----------
+    boundary : BoundaryResult
+        The traced curves (its ``scan`` is the background).
+    path : str or pathlib.Path
+        Output file.
+    title : str
+        Figure title.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    scan = boundary.scan
+    stability_map(ax, scan["x"], scan["y"], scan["alpha"], boundary.x_path, boundary.y_path,
+                  f"{title}\n{boundary.evaluations} evaluations; background: the {len(scan['x'])} x "
+                  f"{len(scan['y'])} starting scan", log_y=boundary.y_scale == "log")
+    if boundary.x_scale == "log":
+        ax.set_xscale("log")
+    boundary_overlay(ax, boundary)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return Path(path)
+
+
 def fig6_deflection(ds, path):
     """Fig 6: static deflection of the +θ_o boom over neutral angle and hub area.
 

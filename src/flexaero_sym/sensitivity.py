@@ -158,14 +158,15 @@ def eigenvalue_sensitivities(cfg, backend: str | None = None) -> SensitivityResu
     d_damping = model.call("jacobian_qd_dp", q, zero, p)
     mass_dq = model.call("mass_matrix_dq", q, p)  # [l, j, k] = ∂M_jk/∂θ_l
 
-    lu = scipy.linalg.lu_factor(mass)
-    X = scipy.linalg.lu_solve(lu, stiffness)
-    Y = scipy.linalg.lu_solve(lu, damping)
+    # One batched solve per quantity for all parameters at once (a loop of per-parameter
+    # solves costs most of the time for these small matrices).
+    X = np.linalg.solve(mass, stiffness)
+    Y = np.linalg.solve(mass, damping)
     # θ̈_op moves with p: dθ̈ = M⁻¹(∂f/∂p − ∂M/∂p θ̈); ∂K[j, l]/∂θ̈_k = −∂M_jk/∂θ_l.
-    d_qdd = scipy.linalg.lu_solve(lu, (d_forcing - d_mass @ qdd).T).T  # (k, n)
+    d_qdd = np.linalg.solve(mass, (d_forcing - d_mass @ qdd).T).T  # (k, n)
     d_stiffness_total = d_stiffness - np.einsum("ljk,pk->pjl", mass_dq, d_qdd)
-    dX = np.stack([scipy.linalg.lu_solve(lu, dk - dm @ X) for dk, dm in zip(d_stiffness_total, d_mass)])
-    dY = np.stack([scipy.linalg.lu_solve(lu, dd - dm @ Y) for dd, dm in zip(d_damping, d_mass)])
+    dX = np.linalg.solve(mass[None], d_stiffness_total - d_mass @ X)
+    dY = np.linalg.solve(mass[None], d_damping - d_mass @ Y)
 
     A = np.zeros((2 * n, 2 * n))
     A[:n, n:] = np.eye(n)
