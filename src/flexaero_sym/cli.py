@@ -488,9 +488,100 @@ def cmd_latex(args) -> int:
     return 0
 
 
+def _overrides(cfg, items):
+    """``--set PATH=VALUE`` (repeatable): the configuration with those values (numbers where they parse)."""
+    values = {}
+    for item in items or ():
+        path, sep, text = item.partition("=")
+        if not sep or not path.strip():
+            raise CommandError(f"--set {item!r}: expected PATH=VALUE, e.g. body.area=50")
+        try:
+            values[path.strip()] = float(text)
+        except ValueError:
+            values[path.strip()] = text.strip()
+    return cfg.with_values(values) if values else cfg
+
+
+def _range(text, flag, scaled=False):
+    """``LO:HI`` (``scaled``: ``LO:HI[:log|:linear]``) → (lo, hi[, scale])."""
+    parts = text.split(":")
+    try:
+        if len(parts) not in ((2, 3) if scaled else (2,)) or (len(parts) == 3 and parts[2] not in ("log", "linear")):
+            raise ValueError
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise CommandError(f"{flag}: expected LO:HI{'[:log]' if scaled else ''}, got {text!r}") from None
+    return (lo, hi, parts[2] if len(parts) == 3 else None) if scaled else (lo, hi)
+
+
+def _path_range(item, flag, scaled=False):
+    path, sep, text = item.partition("=")
+    if not sep or not path.strip():
+        raise CommandError(f"{flag} {item!r}: expected PATH=LO:HI")
+    return path.strip(), _range(text, flag, scaled)
+
+
+def cmd_onset(args) -> int:
+    from .design import onset
+
+    cfg = _overrides(config_module.load_config(args.config), args.set)
+    result = onset(cfg, args.param, _range(args.bracket, "--bracket"), measure=args.measure,
+                   resolution=args.resolution, backend=args.backend)
+    print(json.dumps(result.to_json()) if args.json else result.summary())
+    return 0
+
+
+def cmd_boundary(args) -> int:
+    from .design import stability_boundary
+
+    cfg = _overrides(config_module.load_config(args.config), args.set)
+    (x_path, (x_lo, x_hi, x_scale)), (y_path, (y_lo, y_hi, y_scale)) = (
+        _path_range(args.x, "--x", scaled=True), _path_range(args.y, "--y", scaled=True))
+    try:
+        resolution = tuple(int(n) for n in args.resolution.split(","))
+        if len(resolution) != 2:
+            raise ValueError
+    except ValueError:
+        raise CommandError(f"--resolution: expected NX,NY, got {args.resolution!r}") from None
+    result = stability_boundary(cfg, (x_path, x_lo, x_hi), (y_path, y_lo, y_hi), (x_scale, y_scale),
+                                resolution=resolution, backend=args.backend)
+    if args.out:
+        result.save(args.out)
+    if args.plot:
+        from .plots import boundary_figure
+
+        boundary_figure(result, args.plot)
+    if args.json:
+        print(json.dumps(result.to_json()))
+    else:
+        print(f"{len(result.curves)} curve(s), {sum(len(c['x']) for c in result.curves)} points, "
+              f"{result.evaluations} evaluations (scan {result.scan['evaluations']}); derivative: "
+              f"{result.derivative}")
+        print("\n".join(result.notes))
+    return 0
+
+
+def cmd_optimize(args) -> int:
+    from .design import optimize_design
+
+    cfg = _overrides(config_module.load_config(args.config), args.set)
+    vary = dict(_path_range(item, "--vary") for item in args.vary)
+    times = None if args.times is None else _time_grid(args.times, "--times")
+    result = optimize_design(cfg, vary, args.objective, times=times, constraints=args.constraint or (),
+                             starts=args.starts, backend=args.backend)
+    print(json.dumps(result.to_json()) if args.json else result.summary())
+    return 0
+
+
 def _add_backend(parser) -> None:
     parser.add_argument("--backend", choices=BACKENDS, default=None,
                         help="kernel backend (default: c where a C compiler exists, else numpy)")
+
+
+def _add_design_common(parser) -> None:
+    parser.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a configuration value")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_backend(parser)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -641,6 +732,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--top", type=int, default=15, help="rows in the table and bars in the chart (default 15)")
     _add_backend(p)
     p.set_defaults(func=cmd_sensitivity)
+
+    p = sub.add_parser("onset", help="exact onsets of stability, controllability or deflection along a path")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration")
+    p.add_argument("--param", required=True, metavar="PATH", help="the configuration path varied")
+    p.add_argument("--bracket", required=True, metavar="LO:HI", help="the interval searched")
+    p.add_argument("--measure", choices=("stability", "controllability", "deflection"), default="stability")
+    p.add_argument("--resolution", type=int, default=64, help="points of the coarse scan (default 64)")
+    _add_design_common(p)
+    p.set_defaults(func=cmd_onset)
+
+    p = sub.add_parser("boundary", help="stability boundaries in a plane by continuation")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration")
+    p.add_argument("--x", required=True, metavar="PATH=LO:HI[:log]", help="the horizontal axis")
+    p.add_argument("--y", required=True, metavar="PATH=LO:HI[:log]", help="the vertical axis")
+    p.add_argument("--resolution", default="12,12", metavar="NX,NY",
+                   help="the coarse scan that finds starting points (default 12,12)")
+    p.add_argument("--plot", metavar="FILE.png", help="the scan's map with the traced curves")
+    p.add_argument("--out", metavar="FILE", help="the points as .nc (NetCDF) or .csv")
+    _add_design_common(p)
+    p.set_defaults(func=cmd_boundary)
+
+    p = sub.add_parser("optimize", help="the most stable design in a box (SLSQP, exact gradients)")
+    p.add_argument("config", help="TOML file or the name of a shipped configuration")
+    p.add_argument("--vary", action="append", required=True, metavar="PATH=LO:HI",
+                   help="a design variable and its box (repeat)")
+    p.add_argument("--objective", choices=("spectral_abscissa", "damping_ratio"), default="spectral_abscissa")
+    p.add_argument("--times", default=None, metavar="START:STOP:N|T1,T2,...",
+                   help="worst case over these frozen times of a pass ([orbit]), s from perigee")
+    p.add_argument("--constraint", action="append", metavar="NAME<=|>=VALUE",
+                   help="log10_doc>=F (controllability floor) or deflection<=D (deg); repeat")
+    p.add_argument("--starts", type=int, default=4, help="SLSQP starts (default 4)")
+    _add_design_common(p)
+    p.set_defaults(func=cmd_optimize)
 
     p = sub.add_parser("latex", help="the derived equations as LaTeX (or a PDF with --pdf)")
     p.add_argument("booms", type=int, metavar="N")

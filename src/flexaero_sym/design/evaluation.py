@@ -272,8 +272,10 @@ class Evaluator:
             out[ok] = lin.eigenvalues()
         return out
 
-    def abscissa(self, values) -> np.ndarray:
-        """Spectral abscissa α (without the neutral eigenvalues) at a batch of points; NaN when edge-on.
+    def scan(self, values):
+        """Spectral abscissa α, the critical eigenvalue and the spectral radius at a batch of points.
+
+        NaN at edge-on points (not linearized).
 
         Parameters
         ----------
@@ -282,8 +284,20 @@ class Evaluator:
         """
         lam = self.spectra(values)
         index = critical_index(np.nan_to_num(lam, nan=-np.inf), self.neutral)
-        alpha = np.real(np.take_along_axis(lam, index[:, None], axis=-1)[:, 0])
-        return np.where(np.isnan(lam).any(axis=-1), np.nan, alpha)
+        critical = np.take_along_axis(lam, index[:, None], axis=-1)[:, 0]
+        bad = np.isnan(lam).any(axis=-1)
+        critical = np.where(bad, np.nan, critical)
+        return critical.real, critical, np.abs(lam).max(axis=-1)
+
+    def abscissa(self, values) -> np.ndarray:
+        """Spectral abscissa α (without the neutral eigenvalues) at a batch of points; NaN when edge-on.
+
+        Parameters
+        ----------
+        values : array_like, shape (k, d)
+            Points, in configuration units.
+        """
+        return self.scan(values)[0]
 
     # ------------------------------------------------------------------ one point
 

@@ -40,12 +40,14 @@ from scipy.optimize import brentq
 from .. import controllability as ctr
 from ..errors import InvalidInputError
 from ..validation import integer
-from .evaluation import Evaluator, critical_index
+from .evaluation import Evaluator, critical_index, is_real
 
 MEASURES = ("stability", "controllability", "deflection")
 #: Onsets are refined to |Δp| ≤ RELATIVE_TOLERANCE · max(|p|, the bracket width · 1e-6).
 RELATIVE_TOLERANCE = 1e-10
 MAX_ITERATIONS = 100
+#: |α| below this fraction of the spectral radius is zero to round-off.
+ROUND_OFF = 1e-12
 #: A minimum of log10 of the Kalman measure below this is zero to round-off (uncontrollable).
 EXACT_ZERO_LOG10 = -14.0
 
@@ -328,17 +330,35 @@ def _brackets(scan, values, notes):
 
 def _stability(ev, scan, **_):
     notes = []
-    alpha = ev.abscissa(scan[:, None])
+    alpha, critical, radius = ev.scan(scan[:, None])
     onsets = []
-
-    def fun(x):
-        c = ev.critical([x])
-        return c.eigenvalue.real, c.gradient[0].real, c
-
+    width = scan[-1] - scan[0]
     for i in _brackets(scan, alpha, notes):
-        tol = _tolerance(scan[i], scan[-1] - scan[0])
-        x, crit, step, iterations = refine_crossing(fun, scan[i], scan[i + 1], alpha[i], alpha[i + 1], tol)
-        if step > _tolerance(x, scan[-1] - scan[0]):
+        # Newton on the crossing function of the kind seen at the unstable end (a divergence's
+        # is smooth where α has a square-root branch: Critical.crossing_function); α itself
+        # if that does not bracket or does not converge to α = 0.
+        unstable = i if alpha[i] > 0 else i + 1
+        kind = "divergence" if is_real(critical[unstable], radius[unstable]) else "flutter"
+        found = None
+        for attempt in dict.fromkeys((kind, "flutter")):
+            def fun(x, attempt=attempt):
+                c = ev.critical([x])
+                value, gradient = c.crossing_function(attempt)
+                return value, gradient[0].real, c
+
+            ends = [fun(scan[i])[0], fun(scan[i + 1])[0]] if attempt != "flutter" else alpha[i:i + 2]
+            if not ends[0] * ends[1] < 0:
+                continue
+            x, crit, step, iterations = refine_crossing(fun, scan[i], scan[i + 1], ends[0], ends[1],
+                                                        _tolerance(scan[i], width))
+            if abs(crit.eigenvalue.real) <= ROUND_OFF * crit.scale or step <= _tolerance(x, width):
+                found = (x, crit, step, iterations)
+                break
+        if found is None:
+            notes.append(f"no onset converged in [{scan[i]:.10g}, {scan[i + 1]:.10g}]")
+            continue
+        x, crit, step, iterations = found
+        if step > _tolerance(x, width):
             notes.append(f"onset near {x:.12g}: |Δp| = {step:.2g} (the eigenvalue's round-off limits it)")
         onsets.append(Onset(x, crit.kind, crit.eigenvalue, abs(crit.eigenvalue.imag) / (2 * np.pi),
                             crit.eigenvalue.real, step, iterations))
