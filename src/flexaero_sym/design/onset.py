@@ -236,7 +236,7 @@ def golden_minimum(fun, a: float, b: float, tolerance: float):
     Examples
     --------
     >>> x, value, calls = golden_minimum(lambda x: abs(x - 0.3), 0.0, 1.0, 1e-10)
-    >>> round(x, 9)
+    >>> round(float(x), 9)
     0.3
     """
     ratio = (np.sqrt(5.0) - 1) / 2

@@ -1,0 +1,92 @@
+"""fx.optimize_design: the optimum against an exhaustive grid search by the plain sweep route."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexaero_sym as fx
+from flexaero_sym.design.optimize import parse_constraint
+from flexaero_sym.studies import base_config
+
+VARY = {"pair.neutral_angle": (91.0, 179.0), "boom_defaults.hinge[0]": (-4.0, -0.5)}
+
+
+def grid(cfg, measures=("stability", "deflection")):
+    angles, hinges = np.linspace(91.0, 179.0, 89), np.linspace(-4.0, -0.5, 36)
+    ds = fx.sweep(cfg, {"pair.neutral_angle": angles, "boom_defaults.hinge[0]": hinges}, measures=measures,
+                  progress=False)
+    return ds, angles, hinges
+
+
+def plain_alpha(cfg, values):
+    c = cfg.with_values(values)
+    return float(fx.model_for(c).linearize(c).max_real_eigenvalue())
+
+
+def test_two_variable_optimum_beats_the_grid():
+    cfg = base_config("paper_2boom")
+    result = fx.optimize_design(cfg, VARY, starts=3)
+    ds, angles, hinges = grid(cfg, ("stability",))
+    alpha = ds["max_real_eigenvalue"].values
+    best = np.unravel_index(np.argmin(alpha), alpha.shape)
+    # ours is at least as good as every grid point, and where the grid's best is
+    assert result.objective <= alpha.min() + 1e-12 * abs(alpha.min())
+    assert abs(result.values["pair.neutral_angle"] - angles[best[0]]) <= angles[1] - angles[0]
+    assert abs(result.values["boom_defaults.hinge[0]"] - hinges[best[1]]) <= hinges[1] - hinges[0]
+    assert result.objective == pytest.approx(plain_alpha(cfg, result.values), rel=1e-10)
+    assert result.start_objective == pytest.approx(plain_alpha(cfg, {}), rel=1e-10)
+    assert result.converged and result.check["optimum_is_best"]
+    assert "boom_defaults.hinge[0]=lo" in result.active
+    assert result.evaluations < alpha.size / 10
+    assert set(result.to_json()) == {"values", "objective", "start_objective", "evaluations", "converged"}
+
+
+def test_deflection_constraint_is_respected_and_the_optimum_beats_the_feasible_grid():
+    cfg = base_config("paper_2boom")
+    limit = 3.0  # the unconstrained optimum bends the booms by 4.1 deg
+    result = fx.optimize_design(cfg, VARY, constraints=[f"deflection<={limit}"], starts=4)
+    ds, angles, hinges = grid(cfg)
+    alpha = ds["max_real_eigenvalue"].values
+    deflection = np.abs(ds["static_deflection_deg"].values[..., 1:]).max(axis=-1)
+    feasible = deflection <= limit
+    assert feasible.any() and not feasible.all()
+    c = cfg.with_values(result.values)
+    ours = np.abs(fx.model_for(c).linearize(c).static_deflection(degrees=True)[1:]).max()
+    assert ours <= limit + 1e-6
+    assert f"deflection<={limit:g}" in result.active
+    assert result.objective <= alpha[feasible].min() + 1e-9 * abs(alpha[feasible].min())
+
+
+def test_worst_case_over_frozen_pass_times():
+    cfg = fx.load_config("paper_2boom_pass")
+    times = [-200.0, 0.0, 200.0]
+    vary = {"pair.neutral_angle": (100.0, 170.0)}
+    result = fx.optimize_design(cfg, vary, times=times, starts=2)
+    worst = max(plain_alpha(cfg.at_time(t, frozen=True), result.values) for t in times)
+    assert result.objective == pytest.approx(worst, rel=1e-10)
+    # no angle of a fine plain grid does better in the worst case
+    angles = np.linspace(100.0, 170.0, 141)
+    per_time = [fx.sweep(cfg.at_time(t, frozen=True), {"pair.neutral_angle": angles}, measures=("stability",),
+                         progress=False)["max_real_eigenvalue"].values for t in times]
+    assert result.objective <= np.max(per_time, axis=0).min() + 1e-12
+
+
+def test_damping_ratio_objective_against_the_grid():
+    cfg = base_config("paper_2boom")
+    vary = {"pair.neutral_angle": (100.0, 170.0)}
+    result = fx.optimize_design(cfg, vary, objective="damping_ratio", starts=2)
+    angles = np.linspace(100.0, 170.0, 141)
+    lam = fx.sweep(cfg, {"pair.neutral_angle": angles}, measures=("stability",), progress=False)["eigenvalues"].values
+    least = (-lam.real / np.abs(lam)).min(axis=-1)  # ζ = −Re λ / |λ|, the least per angle
+    assert result.objective >= least.max() - 1e-12
+
+
+def test_constraint_parsing_and_errors():
+    assert parse_constraint("log10_doc>=-8") == ("log10_doc", -8.0)
+    with pytest.raises(fx.InvalidInputError, match="constraint"):
+        parse_constraint("deflection>=3")
+    with pytest.raises(fx.InvalidInputError, match="objective"):
+        fx.optimize_design(base_config("paper_2boom"), VARY, objective="bogus")
+    with pytest.raises(fx.InvalidInputError, match="vary"):
+        fx.optimize_design(base_config("paper_2boom"), {"body.area": (2.0, 1.0)})
