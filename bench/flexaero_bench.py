@@ -53,6 +53,13 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     conditions (−600..600 s), both worker processes; target < 60 s.  (b) ``fx.simulate_pass``
     of that schedule through the whole window (LQG estimator, wheel torque and momentum
     limits, sensor noise; 0.1 s samples, RK4 on the fused C right-hand side); target < 3 s.
+``design``
+    Evaluations and seconds of the Fig 7 stability boundary by continuation
+    (``fx.stability_boundary``) against the 60 x 91 grid (target: < 10 % of its evaluations,
+    every point |α| ≤ 1e-9 of the spectral radius), and of the most stable layout of the two-
+    boom craft (pair angle, hinge x) and the four-boom craft (four boom angles) by
+    ``fx.optimize_design`` against the grids that answer the same questions (89 x 36, 12^4).
+    ``--only design`` runs this section alone.
 
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
@@ -82,6 +89,7 @@ import numpy as np
 SCHEMA = "flexaero-bench/1"
 
 TARGETS = {
+    "design_boundary_fraction": 0.1,  # evaluations of the Fig 7 boundary / the 60 x 91 grid's, <
     "stability_ratio": 0.8,     # full sweep throughput / eigenvalues-only throughput, >=
     "parallel_speedup": 1.7,    # 2 worker processes / 1 worker process, >=
     "memory_peak_mb": 1024.0,   # peak RSS of the 10^6-point sweep, <
@@ -953,6 +961,75 @@ def bench_control(draws: int, n_times: int) -> dict:
     return out
 
 
+# --------------------------------------------------------------------------- 10. design answers
+
+#: The design benchmark's questions: Fig 7's boundary, and the most stable layout of the two- and
+#: the four-boom craft (boxes as in docs/guide/design.md), each against the grid that answers it.
+DESIGN_FIG7 = {"x": ("pair.neutral_angle", 1.0, 179.0), "y": ("body.area", 0.1, 300.0), "grid": (91, 60)}
+DESIGN_TWO = {"pair.neutral_angle": (91.0, 179.0), "boom_defaults.hinge[0]": (-4.0, -0.5)}
+DESIGN_FOUR = {"booms[0].neutral_angle": (95.0, 175.0), "booms[1].neutral_angle": (-175.0, -95.0),
+               "booms[2].neutral_angle": (5.0, 85.0), "booms[3].neutral_angle": (-85.0, -5.0)}
+
+
+def _timed(fn):
+    start = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - start
+
+
+def bench_design(grid_two=(89, 36), grid_four=12) -> dict:
+    """Evaluations and seconds of the design answers against the grids that answer the same questions."""
+    import flexaero_sym as fx
+    from flexaero_sym.studies import base_config
+
+    two, four = base_config("paper_2boom"), base_config("paper_4boom")
+    fx.onset(two, "body.area", (1.0, 2.0), resolution=2)  # warm-up (compile)
+    (x_path, x_lo, x_hi), (y_path, y_lo, y_hi) = DESIGN_FIG7["x"], DESIGN_FIG7["y"]
+    boundary, boundary_s = _timed(lambda: fx.stability_boundary(two, DESIGN_FIG7["x"], DESIGN_FIG7["y"]))
+    nx, ny = DESIGN_FIG7["grid"]
+    grid = {x_path: np.linspace(x_lo, x_hi, nx), y_path: np.geomspace(y_lo, y_hi, ny)}
+    _, grid_s = _timed(lambda: fx.sweep(two, grid, measures=("stability",), progress=False))
+    fig7 = {"evaluations": boundary.evaluations, "s": boundary_s, "curves": len(boundary.curves),
+            "points": sum(len(c["x"]) for c in boundary.curves), "grid_points": nx * ny, "grid_s": grid_s,
+            "fraction_of_grid": boundary.evaluations / (nx * ny),
+            "max_relative_alpha": max(abs(a) / r for c in boundary.curves for a, r in zip(c["alpha"], c["scale"]))}
+    rows = []
+    for name, cfg, vary, sizes in (("two-boom, 2 variables", two, DESIGN_TWO, grid_two),
+                                    ("four-boom, 4 variables", four, DESIGN_FOUR, (grid_four,) * 4)):
+        result, s = _timed(lambda: fx.optimize_design(cfg, vary, starts=4))
+        axes = {p: np.linspace(lo, hi, n) for (p, (lo, hi)), n in zip(vary.items(), sizes)}
+        ds, g_s = _timed(lambda: fx.sweep(cfg, axes, measures=("stability",), progress=False))
+        alpha = ds["max_real_eigenvalue"].values
+        rows.append({"question": name, "variables": len(vary), "evaluations": result.evaluations, "s": s,
+                     "objective": result.objective, "start_objective": result.start_objective,
+                     "converged": result.converged, "grid_points": int(alpha.size), "grid_s": g_s,
+                     "grid_objective": float(alpha.min()),
+                     "optimum_beats_grid": bool(result.objective <= alpha.min())})
+    out = {"fig7_boundary": fig7, "optimization": rows,
+           "target_fraction_of_grid": TARGETS["design_boundary_fraction"]}
+    out["pass"] = bool(fig7["fraction_of_grid"] < TARGETS["design_boundary_fraction"]
+                       and fig7["max_relative_alpha"] <= 1e-9 and all(r["optimum_beats_grid"] for r in rows))
+    _log(f"design: Fig 7 boundary {fig7['evaluations']} evaluations ({100 * fig7['fraction_of_grid']:.1f} % of the "
+         f"{nx} x {ny} grid) in {boundary_s:.1f} s; optimizations " +
+         ", ".join(f"{r['question']}: {r['evaluations']} evaluations vs {r['grid_points']}" for r in rows))
+    return out
+
+
+def format_design(design) -> list[str]:
+    """The design section's tables (Markdown)."""
+    f7 = design["fig7_boundary"]
+    out = ["10. design answers against the grid that answers the same question (C backend)", ""]
+    out += _table(["question", "evaluations", "s", "grid points", "grid s", "evaluations / grid", "result"],
+                  [["Fig 7 boundary (continuation, α within 1e-9 ρ of 0)", f7["evaluations"], _fmt(f7["s"], "{:.2f}"),
+                    f7["grid_points"], _fmt(f7["grid_s"], "{:.2f}"), _fmt(f7["fraction_of_grid"], "{:.3f}"),
+                    "PASS" if f7["fraction_of_grid"] < design["target_fraction_of_grid"] else "FAIL"]]
+                  + [[f"optimum, {r['question']} (α {r['objective']:.6e} vs grid {r['grid_objective']:.6e})",
+                      r["evaluations"], _fmt(r["s"], "{:.2f}"), r["grid_points"], _fmt(r["grid_s"], "{:.2f}"),
+                      _fmt(r["evaluations"] / r["grid_points"], "{:.3f}"),
+                      "PASS" if r["optimum_beats_grid"] else "FAIL"] for r in design["optimization"]])
+    return out
+
+
 # --------------------------------------------------------------------------- 8. cold compile
 
 
@@ -1043,6 +1120,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
                                             sizes["ensemble_singles"])
     report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
+    report["design"] = bench_design()
     report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
         report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
@@ -1113,6 +1191,12 @@ def _targets(report) -> dict:
             "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
             "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
             "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
+    design = report.get("design")
+    if design:
+        out["design_boundary_fraction"] = {
+            "measured": design["fig7_boundary"]["fraction_of_grid"],
+            "target": f"< {TARGETS['design_boundary_fraction']}", "pass": design["pass"],
+            "what": "evaluations of the Fig 7 boundary by continuation / the 60 x 91 grid's"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1229,6 +1313,9 @@ def format_report(report) -> str:
                         control["samples"], _fmt(control["simulation_s"], "{:.2f}"),
                         "PASS" if control["pass"] else "FAIL"]])
 
+    if report.get("design"):
+        out += [""] + format_design(report["design"])
+
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],
                   [[k, _fmt(v["measured"], "{:.0f}" if k.endswith("_mb") else "{:.1e}" if k.endswith("_rad") else "{:.3f}"), v["target"],
@@ -1248,7 +1335,15 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
     parser.add_argument("--baseline-budget", type=float, default=DEFAULT_BASELINE_BUDGET, metavar="S",
                         help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds")
+    parser.add_argument("--only", choices=("design",), default=None,
+                        help="run one section alone (its table and figures; no targets of the others)")
     args = parser.parse_args(argv)
+    if args.only == "design":
+        design = bench_design()
+        if args.json:
+            write_json({"schema": SCHEMA, "design": design}, args.json)
+        print("\n".join(format_design(design)))
+        return 0
     if not args.baseline_budget > 0:
         parser.error(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
     command = "python bench/flexaero_bench.py" + " ".join([""] + (argv if argv is not None else sys.argv[1:]))

@@ -142,12 +142,14 @@ def fig6_deflection(ds, path):
     return path
 
 
-def _pair_map(ds, path, title):
+def _pair_map(ds, path, title, boundary=None):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
     growth = ds["max_real_eigenvalue"].transpose("body.area", "pair.neutral_angle").values
     stability_map(ax, ds["pair.neutral_angle"].values, ds["body.area"].values, growth,
                   "neutral boom angle θ_o of the pair ±θ_o  [deg]", "hub area S_b  [m²]", title, log_y=True)
+    if boundary is not None:
+        boundary_overlay(ax, boundary)
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
@@ -186,13 +188,15 @@ def fig9_controllability(ds, path, k2_marks=()):
     return path
 
 
-def _hinge_map(ds, path, title, values):
+def _hinge_map(ds, path, title, values, boundary=None):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
     growth = ds["max_real_eigenvalue"].transpose("body.aero_center[0]", "boom_defaults.hinge[0]").values
     stability_map(ax, ds["boom_defaults.hinge[0]"].values, ds["body.aero_center[0]"].values, growth,
                   "hinge location x_b of every boom (body x; < 0: behind the CM)  [m]",
                   "hub aero-centre location x_acb (> 0: ahead of the CM)  [m]", title)
+    if boundary is not None:
+        boundary_overlay(ax, boundary)
     # The two summary values located by root finding, on the boundary they describe.
     marks = [(-2.5, values["max_aero_center_ahead_with_hinge_at_nominal"], "x_acb max at x_b = −2.5 m"),
              (-values["min_hinge_offset_behind_cm_for_xac_0"], 0.0, "x_b min at x_acb = 0")]
@@ -239,7 +243,7 @@ def gas_surface_comparison(ds, path):
     return path
 
 
-def paper_figures(datasets, out_dir, values) -> list[Path]:
+def paper_figures(datasets, out_dir, values, boundaries=None) -> list[Path]:
     """Write the PNG figures of Figs 6–11 into ``out_dir``; returns their paths.
 
     ``values`` are the summary values (marked on Figs 9–11).
@@ -252,20 +256,25 @@ def paper_figures(datasets, out_dir, values) -> list[Path]:
         Folder receiving the PNG files.
     values : dict
         The summary values (marked on the figures).
+    boundaries : dict of str to BoundaryResult, optional
+        Exact boundaries by study name (``studies.exact_boundaries``), drawn on Figs 7, 8, 10, 11.
     """
     out = Path(out_dir)
     pair = datasets["fig6_7_deflection_stability"]
+    exact = (boundaries or {}).get
     return [
         fig6_deflection(pair, out / "fig6_static_deflection.png"),
-        _pair_map(pair, out / "fig7_stability.png", "Fig 7: largest real part of the eigenvalues (2 booms)"),
+        _pair_map(pair, out / "fig7_stability.png", "Fig 7: largest real part of the eigenvalues (2 booms)",
+                  exact("fig6_7_deflection_stability")),
         _pair_map(datasets["fig8_stability_zoom"], out / "fig8_stability_zoom.png",
-                  "Fig 8: stability boundary, far-back booms (zoom)"),
+                  "Fig 8: stability boundary, far-back booms (zoom)", exact("fig8_stability_zoom")),
         fig9_controllability(datasets["fig9_controllability"], out / "fig9_controllability.png",
                              (values["k2_uncontrollable_S2_0p3"], values["k2_uncontrollable_S2_0p2"])),
         _hinge_map(datasets["fig10_hinge_aero_center"], out / "fig10_hinge_aero_center.png",
-                   "Fig 10: stability vs hinge and aero-centre location (4 booms)", values),
+                   "Fig 10: stability vs hinge and aero-centre location (4 booms)", values,
+                   exact("fig10_hinge_aero_center")),
         _hinge_map(datasets["fig11_hinge_aero_center_zoom"], out / "fig11_hinge_aero_center_zoom.png",
-                   "Fig 11: stability boundary (zoom)", values),
+                   "Fig 11: stability boundary (zoom)", values, exact("fig11_hinge_aero_center_zoom")),
         gas_surface_comparison(datasets["gas_surface_comparison"], out / "fig7_8_gas_surface_comparison.png"),
     ]
 

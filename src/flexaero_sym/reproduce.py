@@ -215,11 +215,19 @@ def reproduce(out_dir="results", backend: str | None = None, resolution: Resolut
     timings["summary"] = time.perf_counter() - t
     (out / "summary.json").write_text(json.dumps(values, indent=2) + "\n")
     log("summary.json: " + ", ".join(f"{k}={v:.6g}" for k, v in values.items()))
-    figures = plots.paper_figures(datasets, out, values)
+    t = time.perf_counter()
+    boundaries = studies.exact_boundaries(backend, gas_surface)
+    for name, boundary in boundaries.items():
+        boundary.save(out / f"{name}_boundary.csv")
+    timings["boundaries"] = time.perf_counter() - t
+    log(f"exact boundaries of Figs 7, 8, 10, 11: {sum(b.evaluations for b in boundaries.values())} evaluations "
+        f"({timings['boundaries']:.1f} s)")
+    figures = plots.paper_figures(datasets, out, values, boundaries)
     log(f"figures: {', '.join(p.name for p in figures)}")
     findings = studies.findings(datasets, values)
     onsets = {name: buckling_onset(name, backend) for name in studies.GAS_SURFACE_INPUTS}
-    sections = [("Gas-surface models", studies.gas_surface_paragraph(datasets["gas_surface_comparison"], onsets))]
+    sections = [("Gas-surface models", studies.gas_surface_paragraph(datasets["gas_surface_comparison"], onsets)),
+                ("Exact stability boundaries", studies.boundary_paragraph(boundaries, datasets))]
     if control:
         from .control_studies import closed_loop_section
 

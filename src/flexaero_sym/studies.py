@@ -182,6 +182,54 @@ STUDIES = {
 }
 
 
+#: The boxes of Figs 7, 8, 10 and 11 (the studies' grids): configuration, x axis, y axis.
+BOUNDARY_BOXES = {
+    "fig6_7_deflection_stability": ("paper_2boom", ("pair.neutral_angle", 1.0, 179.0), ("body.area", 0.1, 300.0)),
+    "fig8_stability_zoom": ("paper_2boom", ("pair.neutral_angle", 120.0, 179.0), ("body.area", 10.0, 300.0)),
+    "fig10_hinge_aero_center": ("paper_4boom", ("boom_defaults.hinge[0]", -5.0, 0.0),
+                                ("body.aero_center[0]", -1.0, 1.0)),
+    "fig11_hinge_aero_center_zoom": ("paper_4boom", ("boom_defaults.hinge[0]", -3.0, -0.5),
+                                     ("body.aero_center[0]", -0.2, 0.8)),
+}
+
+
+def exact_boundaries(backend, gas_surface="paper") -> dict:
+    """The stability boundaries of Figs 7, 8, 10 and 11 by continuation (:func:`flexaero_sym.stability_boundary`).
+
+    Parameters
+    ----------
+    backend : {'c', 'numpy'} or None
+        Kernel backend (None: the default backend).
+    gas_surface : str
+        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    """
+    from .design import stability_boundary
+
+    return {name: stability_boundary(base_config(config, gas_surface), x, y, backend=backend)
+            for name, (config, x, y) in BOUNDARY_BOXES.items()}
+
+
+def boundary_paragraph(boundaries: dict, datasets: dict) -> str:
+    """Each exact boundary's cost beside its figure's grid.
+
+    Parameters
+    ----------
+    boundaries : dict of str to BoundaryResult
+        The traced boundaries by study name.
+    datasets : dict of str to xarray.Dataset
+        The studies' results by name (their grids).
+    """
+    lines = ["The black lines on Figs 7, 8, 10 and 11 are traced by pseudo-arclength continuation "
+             "(`flexaero boundary`): every point has |α| ≤ 1e-9 of the spectral radius.", "",
+             "| figure | curves | points | evaluations | grid points |", "|---|---|---|---|---|"]
+    for name, result in boundaries.items():
+        ds = datasets[name]
+        grid = ds.sizes[BOUNDARY_BOXES[name][1][0]] * ds.sizes[BOUNDARY_BOXES[name][2][0]]
+        lines.append(f"| {name} | {len(result.curves)} | {sum(len(c['x']) for c in result.curves)} | "
+                     f"{result.evaluations} | {grid} |")
+    return "\n".join(lines)
+
+
 def gas_surface_paragraph(ds, onsets: dict) -> str:
     """What changes in the stability map when the gas-surface model changes (from the data).
 

@@ -153,7 +153,9 @@ class _Problem:
                     dr = (lam.conj()[:, None] * grad).real / r[:, None]
                     q = lam.real / r
                     dq = (grad.real * r[:, None] - lam.real[:, None] * dr) / r[:, None] ** 2
-                order = np.argsort(-q)[:self.rightmost]
+                # A fixed count per time (SLSQP wants a constant number of constraints): at
+                # least half the spectrum has Im ≥ 0, whatever pairs turn real.
+                order = np.argsort(-q)[:min(self.rightmost, ev.model.n_q - ev.neutral)]
                 out.append((q[order], dq[order]))
             self._cache[key] = out
         return self._cache[key]
@@ -177,13 +179,20 @@ class _Problem:
         return out  # in "≤" form: −log10_doc ≤ −floor, deflection ≤ max
 
     def constraint_values(self, z):
+        """The constraint quantities at z (one evaluation per time)."""
         key = ("measures",) + tuple(np.round(z, 15))
         if key not in self._cache:
-            d = len(z)
-            step = 1e-6
-            points = np.vstack([z, z + step * np.eye(d), z - step * np.eye(d)])
-            m = self.measures(points)
-            self._cache[key] = (m[0], (m[1:d + 1] - m[d + 1:]).T / (2 * step))
+            self._cache[key] = self.measures(np.asarray(z)[None, :])[0]
+        return self._cache[key]
+
+    def constraint_gradients(self, z):
+        """Central differences of the constraint quantities (2d stacked evaluations per time),
+        asked for only where SLSQP wants a Jacobian, not at every line-search point."""
+        key = ("gradients",) + tuple(np.round(z, 15))
+        if key not in self._cache:
+            d, step = len(z), 1e-6
+            m = self.measures(np.vstack([z + step * np.eye(d), z - step * np.eye(d)]))
+            self._cache[key] = (m[:d] - m[d:]).T / (2 * step)
         return self._cache[key]
 
     def limits(self):
@@ -199,13 +208,13 @@ class _Problem:
         out = [{"type": "ineq", "fun": epigraph, "jac": epigraph_jac}]
         if self.constraints:
             limits = self.limits()
-            out.append({"type": "ineq", "fun": lambda w: limits - self.constraint_values(w[:-1])[0],
-                        "jac": lambda w: np.hstack([-self.constraint_values(w[:-1])[1],
+            out.append({"type": "ineq", "fun": lambda w: limits - self.constraint_values(w[:-1]),
+                        "jac": lambda w: np.hstack([-self.constraint_gradients(w[:-1]),
                                                     np.zeros((len(limits), 1))])})
         return out
 
     def feasible(self, z) -> bool:
-        return not self.constraints or bool(np.all(self.constraint_values(z)[0] <= self.limits() + 1e-9))
+        return not self.constraints or bool(np.all(self.constraint_values(z) <= self.limits() + 1e-9))
 
 
 def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=None, constraints=(),
@@ -291,7 +300,7 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
               if z <= ACTIVE_TOLERANCE or z >= 1 - ACTIVE_TOLERANCE]
     constraint_report = {}
     if parsed:
-        values = problem.constraint_values(best["z"])[0]
+        values = problem.constraint_values(best["z"])
         for (name, limit), value in zip(parsed, values):
             shown = -value if name == "log10_doc" else value
             constraint_report[f"{name}{CONSTRAINTS[name]}{limit:g}"] = float(shown)
