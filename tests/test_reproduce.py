@@ -126,6 +126,12 @@ def test_reproduce_writes_figures_data_report_and_summary(tmp_path, capsys):
     loaded = fx.load_dataset(tmp_path / "fig6_7_deflection_stability.nc")
     assert "max_real_eigenvalue" in loaded and "static_deflection_deg" in loaded
     assert "| the paper | ours |" in (tmp_path / "report.md").read_text()
+    # the exact boundaries drawn on Figs 7, 8, 10, 11, written beside them, counted in the report
+    from flexaero_sym.studies import BOUNDARY_BOXES
+
+    for name in BOUNDARY_BOXES:
+        assert len((tmp_path / f"{name}_boundary.csv").read_text().splitlines()) > 2
+    assert "## Exact stability boundaries" in (tmp_path / "report.md").read_text()
 
 
 def reproduce_studies():
