@@ -220,7 +220,7 @@ def boundary_paragraph(boundaries: dict, datasets: dict) -> str:
         The studies' results by name (their grids).
     """
     lines = ["The black lines on Figs 7, 8, 10 and 11 are traced by pseudo-arclength continuation "
-             "(`flexaero boundary`): every point has |α| ≤ 1e-9 of the spectral radius.", "",
+             "(`flexaero boundary`): every point has |α| ≤ 1e-10 of the spectral radius.", "",
              "| figure | curves | points | evaluations | grid points |", "|---|---|---|---|---|"]
     for name, result in boundaries.items():
         ds = datasets[name]

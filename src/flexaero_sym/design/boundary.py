@@ -331,7 +331,7 @@ def _crosses(polyline: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.any((d1 * d2 <= 0) & (d3 * d4 <= 0)))
 
 
-def stability_boundary(cfg, x, y, scale=(None, None), *, resolution=(12, 12), tolerance: float = 1e-9,
+def stability_boundary(cfg, x, y, scale=(None, None), *, resolution=(12, 12), tolerance: float = 1e-10,
                        step: float = 0.02, max_step: float = 0.08, min_step: float = 1e-4,
                        backend: str | None = None) -> BoundaryResult:
     """Every curve α = 0 (spectral abscissa) crossing a box, by pseudo-arclength continuation.
@@ -347,7 +347,8 @@ def stability_boundary(cfg, x, y, scale=(None, None), *, resolution=(12, 12), to
     resolution : tuple of int
         ``(nx, ny)`` points of the coarse scan that finds the starting points.
     tolerance : float
-        Every returned point has ``|α| ≤ tolerance × ρ(A)`` (spectral radius).
+        Every returned point has ``|α| ≤ tolerance × ρ(A)`` (spectral radius); the default is
+        ten times below 1e-9, so another model's round-off does not tip a point's sign.
     step, max_step, min_step : float
         Initial, largest and smallest continuation step in the unit square.
     backend : {"c", "numpy"}, optional

@@ -186,7 +186,7 @@ class Evaluator:
         self.model = model_for(cfg, backend)
         self.backend = backend
         self.neutral = len(held_angles(self.model))
-        self.nominal = np.array([float(cfg.value(_resolved_path(cfg, p))) for p in self.paths])
+        self.nominal = np.array([_numeric(cfg, p) for p in self.paths])
         widths = np.maximum(np.abs(self.nominal), 1.0) if widths is None else np.asarray(widths, dtype=float)
         self.fd_steps = FD_RELATIVE_STEP * widths
         self.evaluations = 0
@@ -350,6 +350,16 @@ class Evaluator:
         lam, gradients = self.sensitivities(values)
         i = int(critical_index(lam, self.neutral))
         return Critical(complex(lam[i]), gradients[i], float(np.abs(lam).max()), lam, gradients, self.neutral)
+
+
+def _numeric(cfg, path: str) -> float:
+    """The configuration's number at a path (a broad path: its first boom's), or an error naming it."""
+    value = cfg.value(_resolved_path(cfg, path))
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{path}: not a single number ({value!r}); give a numeric path "
+                                "(a vector entry such as 'body.aero_center[0]')") from None
 
 
 def _resolved_path(cfg, path: str) -> str:
