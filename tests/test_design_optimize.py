@@ -90,3 +90,21 @@ def test_constraint_parsing_and_errors():
         fx.optimize_design(base_config("paper_2boom"), VARY, objective="bogus")
     with pytest.raises(fx.InvalidInputError, match="vary"):
         fx.optimize_design(base_config("paper_2boom"), {"body.area": (2.0, 1.0)})
+
+
+def test_spatial_model_by_finite_differences_against_the_grid():
+    data = base_config("paper_2boom").to_dict()
+    data["model"] = {"kind": "spatial"}
+    data["body"]["aero_center"] = [data["body"]["aero_center"][0], 0.0, data["body"]["aero_center"][1]]
+    for boom in data["booms"]:
+        boom["hinge"] = [boom["hinge"][0], 0.0, boom["hinge"][1]]
+    cfg = fx.load_config(data)
+    vary = {"pair.neutral_angle": (100.0, 170.0)}
+    result = fx.optimize_design(cfg, vary, starts=2)
+    assert result.derivative == "finite_difference"
+    angles = np.linspace(100.0, 170.0, 141)
+    # the spatial model's neutral roll is left out of α, as in the sweep's max_real_eigenvalue
+    alpha = fx.sweep(cfg, {"pair.neutral_angle": angles}, measures=("stability",),
+                     progress=False)["max_real_eigenvalue"].values
+    assert result.objective <= alpha.min() + 1e-12
+    assert result.objective == pytest.approx(plain_alpha(cfg, result.values), rel=1e-8)
