@@ -140,3 +140,17 @@ def test_bad_axis_names_the_path():
         fx.stability_boundary(base_config("paper_2boom"), x=("body.area", 2.0, 1.0), y=FIG7["x"])
     with pytest.raises(fx.InvalidInputError, match="log"):
         fx.stability_boundary(base_config("paper_4boom"), **FIG11, scale=("log", None))
+
+
+def test_spatial_twin_by_finite_differences():
+    """The 3-D model (no ∂/∂p kernels): its points are on α = 0 and separate the two sides too."""
+    data = base_config("paper_4boom").to_dict()
+    data["model"] = {"kind": "spatial"}
+    data["body"]["aero_center"] = [data["body"]["aero_center"][0], 0.0, data["body"]["aero_center"][1]]
+    for boom in data["booms"]:
+        boom["hinge"] = [boom["hinge"][0], 0.0, boom["hinge"][1]]
+    cfg = fx.load_config(data)
+    result = fx.stability_boundary(cfg, **FIG11, resolution=(5, 5))
+    assert result.derivative == "finite_difference"
+    assert sum(len(c["x"]) for c in result.curves) >= 10
+    check_curves(result, cfg, FIG11, (False, False))

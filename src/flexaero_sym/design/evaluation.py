@@ -113,14 +113,21 @@ class Critical:
     gradients : ndarray, shape (2n, d), complex
     neutral : int
         How many zero eigenvalues are left out (the spatial model's neutral roll).
+    perturbed : ndarray, shape (2d, 2n), optional
+        Without ∂/∂p kernels (``gradients`` is then None): the spectra at ``v + h e_j``, then
+        ``v − h e_j``, from which the crossing functions are differenced.
+    steps : ndarray, shape (d,), optional
+        The steps ``h`` of ``perturbed``.
     """
 
     eigenvalue: complex
     gradient: np.ndarray
     scale: float
     eigenvalues: np.ndarray
-    gradients: np.ndarray
+    gradients: np.ndarray | None
     neutral: int = 0
+    perturbed: np.ndarray | None = None
+    steps: np.ndarray | None = None
 
     @property
     def kind(self) -> str:
@@ -145,6 +152,8 @@ class Critical:
         """
         if kind == "flutter":
             return self.eigenvalue.real, self.gradient.real
+        if self.perturbed is not None:
+            return self._divergence_by_differences()
         keep = np.flatnonzero(counted(self.eigenvalues, self.neutral))
         a, b = keep[np.argsort(np.abs(self.eigenvalues[keep]))[:2]]
         la, lb = self.eigenvalues[a], self.eigenvalues[b]
@@ -152,6 +161,32 @@ class Critical:
         value = -(la * lb).real / size
         gradient = -(lb * self.gradients[a] + la * self.gradients[b]).real / size
         return value, gradient
+
+    def _divergence_by_differences(self):
+        """The divergence function from differences, where no eigenvalue gradients exist.
+
+        The product of the counted eigenvalues is a smooth function of A (a coefficient of
+        its characteristic polynomial once the structural zeros are left out) and vanishes
+        exactly where a real eigenvalue does, however many others sit near zero (the spatial
+        model's slow drift modes make pairing eigenvalues unreliable). Its sign is made α's
+        by ``−(−1)^r`` (r real eigenvalues at this point, all but the crossing one negative
+        near a crossing) and its size α's by dividing by the other moduli; both factors are
+        this point's, shared by the differences, so Newton's step is that of the smooth product.
+        """
+        lam = self.eigenvalues
+        keep = counted(lam, self.neutral)
+        real = int(np.count_nonzero(is_real(lam[keep], self.scale)))
+        smallest = np.min(np.abs(lam[keep]))
+        log_norm = np.sum(np.log(np.abs(lam[keep]))) - np.log(max(smallest, 1e-300))
+        sign = -(-1.0) ** real
+
+        def scaled_product(spectrum):
+            kept = spectrum[counted(spectrum, self.neutral)]
+            return sign * np.exp(np.sum(np.log(kept.astype(complex))) - log_norm).real
+
+        d = len(self.steps)
+        values = np.array([scaled_product(p) for p in self.perturbed])
+        return scaled_product(lam), (values[:d] - values[d:]) / (2 * self.steps)
 
 
 class Evaluator:
@@ -328,16 +363,33 @@ class Evaluator:
             # Sensitivities are per configuration unit; the packing Jacobian is per raw unit.
             per_raw = np.array([180.0 / np.pi if u == "deg" else 1.0 for u in result.units])
             return result.eigenvalues, (result.derivatives * per_raw) @ self._jacobian[rows]
+        lam, perturbed = self.perturbed_spectra(values)
         d = len(self.paths)
-        points = np.vstack([values, values + np.diag(self.fd_steps), values - np.diag(self.fd_steps)])
-        lam_all = self.spectra(points)
-        lam = lam_all[0]
 
         def follow(rows):
             return np.array([row[np.argmin(np.abs(row[None, :] - lam[:, None]), axis=1)] for row in rows])
 
-        gradients = (follow(lam_all[1:d + 1]) - follow(lam_all[d + 1:])).T / (2 * self.fd_steps)
+        gradients = (follow(perturbed[:d]) - follow(perturbed[d:])).T / (2 * self.fd_steps)
         return lam, gradients
+
+    def perturbed_spectra(self, values):
+        """The spectrum at one point and at ``v ± h e_j`` (one stacked batch of 1 + 2d points).
+
+        Parameters
+        ----------
+        values : array_like, shape (d,)
+            The point, in configuration units.
+
+        Returns
+        -------
+        eigenvalues : ndarray, shape (2n,)
+        perturbed : ndarray, shape (2d, 2n)
+            At ``v + h e_j`` (first d rows), then ``v − h e_j``.
+        """
+        values = np.asarray(values, dtype=float)
+        steps = np.diag(self.fd_steps)
+        lam_all = self.spectra(np.vstack([values, values + steps, values - steps]))
+        return lam_all[0], lam_all[1:]
 
     def critical(self, values) -> Critical:
         """The critical eigenvalue at one point and its gradient (see :meth:`sensitivities`).
@@ -347,9 +399,18 @@ class Evaluator:
         values : array_like, shape (d,)
             The point, in configuration units.
         """
-        lam, gradients = self.sensitivities(values)
+        if self.derivative == "exact":
+            lam, gradients = self.sensitivities(values)
+            i = int(critical_index(lam, self.neutral))
+            return Critical(complex(lam[i]), gradients[i], float(np.abs(lam).max()), lam, gradients, self.neutral)
+        lam, perturbed = self.perturbed_spectra(values)
         i = int(critical_index(lam, self.neutral))
-        return Critical(complex(lam[i]), gradients[i], float(np.abs(lam).max()), lam, gradients, self.neutral)
+        d = len(self.paths)
+        # the critical eigenvalue's own difference: α's gradient where it is smooth
+        follow = np.array([row[np.argmin(np.abs(row - lam[i]))] for row in perturbed])
+        gradient = (follow[:d] - follow[d:]) / (2 * self.fd_steps)
+        return Critical(complex(lam[i]), gradient, float(np.abs(lam).max()), lam, None, self.neutral,
+                        perturbed, self.fd_steps)
 
 
 def _numeric(cfg, path: str) -> float:
