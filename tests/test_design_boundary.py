@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import flexaero_sym as fx
-from flexaero_sym.studies import base_config
+from flexaero_sym.studies.common import base_config
 
 FIG7 = dict(x=("pair.neutral_angle", 1.0, 179.0), y=("body.area", 0.1, 300.0))
 FIG11 = dict(x=("boom_defaults.hinge[0]", -3.0, -0.5), y=("body.aero_center[0]", -0.2, 0.8))

@@ -9,7 +9,7 @@ import pytest
 import flexaero_sym as fx
 from flexaero_sym.design.evaluation import Critical
 from flexaero_sym.design.onset import golden_minimum, refine_crossing
-from flexaero_sym.studies import base_config
+from flexaero_sym.studies.common import base_config
 
 
 def plain_alpha(cfg, path, value):

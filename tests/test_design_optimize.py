@@ -7,7 +7,7 @@ import pytest
 
 import flexaero_sym as fx
 from flexaero_sym.design.optimize import parse_constraint
-from flexaero_sym.studies import base_config
+from flexaero_sym.studies.common import base_config
 
 VARY = {"pair.neutral_angle": (91.0, 179.0), "boom_defaults.hinge[0]": (-4.0, -0.5)}
 

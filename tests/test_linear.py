@@ -6,10 +6,10 @@
   differences of ``f − M q̈`` / ``f`` at random nonzero states;
 * M symmetric positive definite, and ½ θ̇ᵀ M θ̇ equal to the kinetic energy (relative to
   the system centre of mass) of the bodies moving along θ + t θ̇ (König);
-* body positions against the geometry of MODEL.md §1;
+* body positions against the geometry of docs/theory/model.md §1;
 * free space (F0 = 0, zero eigenvalue, no static deflection), the uncontrollable
   symmetric mode of identical booms (PBH computed directly with an SVD);
-* the values of docs VECTORS.md (an independent implementation);
+* the values of docs docs/theory/vectors.md (an independent implementation);
 * batching, edge-on handling, operating-point names.
 """
 
@@ -280,9 +280,9 @@ def test_identical_booms_have_an_uncontrollable_mode():
     relative_detuned, sigma_detuned, _ = direct_pbh(detuned.A, detuned.B)
     assert relative_detuned > 1e-6
 
-    controllability = pytest.importorskip("flexaero_sym.controllability")
+    controllability = pytest.importorskip("flexaero_sym.analysis.controllability")
     if not hasattr(controllability, "pbh"):
-        pytest.skip("flexaero_sym.controllability.pbh not available")
+        pytest.skip("flexaero_sym.analysis.controllability.pbh not available")
     result = controllability.pbh(lin.A, lin.B)
     norm = np.linalg.norm(np.hstack([lin.A, lin.B]), 2)
     assert result.least_sigma_min / norm < 1e-10
@@ -294,7 +294,7 @@ def test_identical_booms_have_an_uncontrollable_mode():
                                rtol=0, atol=1e-12)
 
 
-# --------------------------------------------------------------------------- VECTORS.md
+# --------------------------------------------------------------------------- docs/theory/vectors.md
 
 VECTORS = {
     "paper_2boom": {

@@ -1,4 +1,4 @@
-"""The spatial model at runtime (SPATIAL.md): linearize, trim, sweeps, controllability per wheel,
+"""The spatial model at runtime (docs/theory/spatial.md): linearize, trim, sweeps, controllability per wheel,
 the quaternion-form simulation; each checked by an independent route.
 
 * the symmetric configuration's longitudinal block (pitch, θ_n; u_pitch) of A, B, F0 is the
@@ -25,8 +25,8 @@ import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym import controllability as ctr
 from flexaero_sym.errors import EdgeOnError, InvalidInputError, TrimError
-from flexaero_sym.spatial_simulation import (
-    _body_rates,
+from flexaero_sym.simulation.spatial import (
+    body_rates,
     chart_route,
     chart_to_quaternion_state,
     euler_321,
@@ -135,7 +135,7 @@ def test_backends_agree_on_the_spatial_model():
 
 
 def test_fused_linearization_equals_the_pieces():
-    from flexaero_sym.linear import assemble
+    from flexaero_sym.model.linear import assemble
 
     cfg = fx.load_config("six_boom_example").with_values({"booms[1].elevation": -20.0})
     model = fx.model_for(cfg)
@@ -261,7 +261,7 @@ def test_chart_kinematics_against_finite_differences():
         h = 1e-6
         dR = (rotation_321(*(angles + h * rates)) - rotation_321(*(angles - h * rates))) / (2 * h)
         skew = rotation_321(*angles).T @ dR
-        assert np.allclose(_body_rates(angles, rates), [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-8)
+        assert np.allclose(body_rates(angles, rates), [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-8)
         x = np.r_[angles, rng.normal(size=4), rates, rng.normal(size=4)]
         xq = chart_to_quaternion_state(x, 2)
         assert abs(np.linalg.norm(xq[:4]) - 1.0) < 1e-15
@@ -293,7 +293,7 @@ def chart_energy_and_momentum(model, x, p):
     kp = p[[model.parameter_names.index(f"kp_{i}") for i in range(1, N + 1)]]
     energy = 0.5 * qd @ M @ qd + 0.5 * np.sum(k * q[3:3 + N] ** 2) + 0.5 * np.sum(kp * q[3 + N:] ** 2)
     # ∂T/∂q̇_hub = Wᵀ H_body with ω_b = W q̇_hub
-    W = np.column_stack([_body_rates(q[:3], e) for e in np.eye(3)])
+    W = np.column_stack([body_rates(q[:3], e) for e in np.eye(3)])
     return energy, rotation_321(*q[:3]) @ np.linalg.solve(W.T, (M @ qd)[:3])
 
 
@@ -375,7 +375,7 @@ def test_simulate_checks_its_spatial_arguments():
 
 
 def test_only_a_zero_eigenvalue_is_left_out_of_the_stability_margin():
-    from flexaero_sym.linear import max_real_part
+    from flexaero_sym.model.linear import max_real_part
 
     # a roll pair away from equilibrium (elevated booms on one side: the chart couples roll in)
     assert float(max_real_part(np.array([-1.0, 1e-3 + 2e-3j, 1e-3 - 2e-3j]), neutral=1)) == 1e-3

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, InvalidInputError
-from ..linear import NEUTRAL_RTOL, assemble, assemble_fused, edge_on_booms, held_angles
-from ..models import model_for
-from ..sensitivity import eigenvalue_sensitivities
+from ..model.linear import NEUTRAL_RTOL, assemble, assemble_fused, edge_on_booms, held_angles
+from ..model.models import model_for
+from ..analysis.sensitivity import eigenvalue_sensitivities
 
 #: Relative finite-difference step (of the box width, or of |value|) where no ∂/∂p kernel exists.
 FD_RELATIVE_STEP = 1e-6

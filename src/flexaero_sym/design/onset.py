@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import controllability as ctr
+from ..analysis import controllability as ctr
 from ..errors import InvalidInputError
 from ..validation import integer
 from .evaluation import Evaluator, critical_index, is_real

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.stats import qmc
 
-from .. import controllability as ctr
+from ..analysis import controllability as ctr
 from ..errors import InvalidInputError
 from ..validation import integer
 from .evaluation import Evaluator, counted
