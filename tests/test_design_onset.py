@@ -8,7 +8,7 @@ import pytest
 
 import flexaero_sym as fx
 from flexaero_sym.design.evaluation import Critical
-from flexaero_sym.design.onset import golden_minimum, refine_crossing
+from flexaero_sym.design.roots import golden_minimum, refine_crossing
 from flexaero_sym.studies.common import base_config
 
 

@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..validation import integer
 from .evaluation import Critical, Evaluator
-from .onset import refine_crossing
+from .roots import refine_crossing
 
 #: The tangent may turn this much (radians) in one accepted step.
 MAX_TURN = np.radians(20.0)

@@ -41,11 +41,11 @@ from ..analysis import controllability as ctr
 from ..errors import InvalidInputError
 from ..validation import integer
 from .evaluation import Evaluator, critical_index, is_real
+from .roots import golden_minimum, refine_crossing, scan_points
 
 MEASURES = ("stability", "controllability", "deflection")
 #: Onsets are refined to |Δp| ≤ RELATIVE_TOLERANCE · max(|p|, the bracket width · 1e-6).
 RELATIVE_TOLERANCE = 1e-10
-MAX_ITERATIONS = 100
 #: |α| below this fraction of the spectral radius is zero to round-off.
 ROUND_OFF = 1e-12
 #: A minimum of log10 of the Kalman measure below this is zero to round-off (uncontrollable).
@@ -138,122 +138,6 @@ class OnsetResult:
         lines.append(f"{self.evaluations} evaluations ({len(self.scan)}-point scan, step ≤ {self.scan_step:.3g}: "
                      f"crossings closer than that and tangencies can be missed; derivative: {self.derivative})")
         return "\n".join(lines + self.notes)
-
-
-def scan_points(lo: float, hi: float, resolution: int, scale: str | None) -> np.ndarray:
-    """The coarse scan of a bracket: linear, or logarithmic (``scale="log"``; default for
-    0 < lo and hi/lo ≥ 100).
-
-    Parameters
-    ----------
-    lo, hi : float
-        The bracket.
-    resolution : int
-        Number of points (≥ 2).
-    scale : {"linear", "log"} or None
-        Spacing (None: chosen as above).
-    """
-    if scale is None:
-        scale = "log" if lo > 0 and hi / lo >= 100 else "linear"
-    if scale not in ("linear", "log"):
-        raise InvalidInputError(f"scale must be 'linear' or 'log', got {scale!r}")
-    if scale == "log":
-        if lo <= 0:
-            raise InvalidInputError(f"scale='log' needs a positive bracket, got lo = {lo:g}")
-        return np.geomspace(lo, hi, resolution)
-    return np.linspace(lo, hi, resolution)
-
-
-def refine_crossing(fun, a: float, b: float, fa: float, fb: float, tolerance: float):
-    """Newton's method on a sign change of ``fun`` in [a, b], safeguarded by bisection.
-
-    Parameters
-    ----------
-    fun : callable
-        ``fun(x) -> (f, df/dx, payload)``.
-    a, b : float
-        Bracket with ``fa * fb < 0``.
-    fa, fb : float
-        ``fun`` at ``a`` and ``b``.
-    tolerance : float
-        Absolute tolerance on the last correction |Δx| (or on the bracket width).
-
-    Returns
-    -------
-    x, payload, step, iterations
-        The root, ``fun``'s payload there, the last |Δx| (the error estimate: Newton converges
-        quadratically), the calls of ``fun``.
-    """
-    if not fa * fb < 0:
-        raise InvalidInputError(f"no sign change in [{a:g}, {b:g}] ({fa:g}, {fb:g})")
-    # Start from the regula falsi point: one interpolation from the scan's values.
-    x = a - fa * (b - a) / (fb - fa)
-    previous = abs(fa) if abs(fa) < abs(fb) else abs(fb)
-    for iteration in range(1, MAX_ITERATIONS + 1):
-        f, df, payload = fun(x)
-        if f == 0:
-            return x, payload, 0.0, iteration
-        if np.sign(f) == np.sign(fa):
-            a, fa = x, f
-        else:
-            b, fb = x, f
-        newton = x - f / df if df != 0 and np.isfinite(df) else np.nan
-        inside = min(a, b) < newton < max(a, b)
-        if inside and abs(f) <= 0.5 * previous:
-            step = abs(newton - x)
-            x_next = newton
-        else:
-            x_next = 0.5 * (a + b)
-            step = abs(b - a) * 0.5
-        previous = abs(f)
-        if step <= tolerance or abs(b - a) <= tolerance:
-            # The last Newton step is the error estimate; evaluate its result once more so the
-            # payload (the eigenvalue) belongs to the returned point.
-            if inside:
-                x = x_next
-                payload = fun(x)[2]
-            return x, payload, min(step, abs(b - a)), iteration + int(inside)
-        x = x_next
-    return x, payload, abs(b - a), MAX_ITERATIONS
-
-
-def golden_minimum(fun, a: float, b: float, tolerance: float):
-    """Golden-section search for a minimum of ``fun`` in [a, b] to a bracket of ``tolerance``.
-
-    Parameters
-    ----------
-    fun : callable
-        Scalar function of one float.
-    a, b : float
-        The bracket.
-    tolerance : float
-        Final bracket width.
-
-    Returns
-    -------
-    x, fun(x), calls
-
-    Examples
-    --------
-    >>> x, value, calls = golden_minimum(lambda x: abs(x - 0.3), 0.0, 1.0, 1e-10)
-    >>> round(float(x), 9)
-    0.3
-    """
-    ratio = (np.sqrt(5.0) - 1) / 2
-    c, d = b - ratio * (b - a), a + ratio * (b - a)
-    fc, fd = fun(c), fun(d)
-    calls = 2
-    while abs(b - a) > tolerance and calls < 4 * MAX_ITERATIONS:
-        if fc <= fd:
-            b, d, fd = d, c, fc
-            c = b - ratio * (b - a)
-            fc = fun(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + ratio * (b - a)
-            fd = fun(d)
-        calls += 1
-    return (c, fc, calls) if fc <= fd else (d, fd, calls)
 
 
 def onset(cfg, path: str, bracket, measure: str = "stability", *, resolution: int = 64, scale: str | None = None,
@@ -438,4 +322,4 @@ def _controllability(ev, scan, depth=3.0, **_):
     return onsets, "none", notes
 
 
-__all__ = ["MEASURES", "Onset", "OnsetResult", "golden_minimum", "onset", "refine_crossing", "scan_points"]
+__all__ = ["MEASURES", "Onset", "OnsetResult", "onset"]

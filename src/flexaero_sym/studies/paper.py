@@ -184,7 +184,7 @@ def exact_boundaries(backend, gas_surface="paper") -> dict:
     gas_surface : str
         Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
     """
-    from ..design import stability_boundary
+    from ..design.boundary import stability_boundary
 
     return {name: stability_boundary(base_config(config, gas_surface), x, y, backend=backend)
             for name, (config, x, y) in BOUNDARY_BOXES.items()}
