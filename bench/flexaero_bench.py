@@ -61,6 +61,12 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     ``fx.optimize_design`` against the grids that answer the same questions (89 x 36, 12^4).
     ``--only design`` runs this section alone.
 
+``explore_map``
+    The explorer's stability map (``flexaero explore``): the default 100 x 100 grid of the
+    paper's Fig 7 axes on ``paper_2boom`` through ``fx.sweep`` (C backend, default local
+    threads), and the whole map callback (sweep + the plotly figure the page receives);
+    target < 0.5 s.
+
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
 the ratios are what to read on a noisy machine. Nothing is cached between runs (the
@@ -100,6 +106,7 @@ TARGETS = {
     "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
+    "explore_map_s": 0.5,       # the explorer's 100 x 100 stability map callback, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -125,6 +132,7 @@ FULL = {
     "spatial_booms": 6,
     "control_draws": 10_000,
     "control_times": 25,
+    "explore_points": 100,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -147,6 +155,7 @@ QUICK = {
     "spatial_booms": 1,
     "control_draws": 1_000,
     "control_times": 25,
+    "explore_points": 100,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -961,7 +970,7 @@ def bench_control(draws: int, n_times: int) -> dict:
     return out
 
 
-# --------------------------------------------------------------------------- 10. design answers
+# --------------------------------------------------------------------------- 11. design answers
 
 #: The design benchmark's questions: Fig 7's boundary, and the most stable layout of the two- and
 #: the four-boom craft (boxes as in docs/guide/design.md), each against the grid that answers it.
@@ -1018,7 +1027,7 @@ def bench_design(grid_two=(89, 36), grid_four=12) -> dict:
 def format_design(design) -> list[str]:
     """The design section's tables (Markdown)."""
     f7 = design["fig7_boundary"]
-    out = ["10. design answers against the grid that answers the same question (C backend)", ""]
+    out = ["11. design answers against the grid that answers the same question (C backend)", ""]
     out += _table(["question", "evaluations", "s", "grid points", "grid s", "evaluations / grid", "result"],
                   [["Fig 7 boundary (continuation, α within 1e-9 ρ of 0)", f7["evaluations"], _fmt(f7["s"], "{:.2f}"),
                     f7["grid_points"], _fmt(f7["grid_s"], "{:.2f}"), _fmt(f7["fraction_of_grid"], "{:.3f}"),
@@ -1027,6 +1036,28 @@ def format_design(design) -> list[str]:
                       r["evaluations"], _fmt(r["s"], "{:.2f}"), r["grid_points"], _fmt(r["grid_s"], "{:.2f}"),
                       _fmt(r["evaluations"] / r["grid_points"], "{:.3f}"),
                       "PASS" if r["optimum_beats_grid"] else "FAIL"] for r in design["optimization"]])
+    return out
+
+
+# --------------------------------------------------------------------------- 10. the explorer's map
+
+
+def bench_explore_map(points: int, repeats: int) -> dict:
+    """The explorer's map: fx.sweep of the Fig 7 axes and the whole callback, best of ``repeats`` (section 10)."""
+    from flexaero_sym.explore.analysis import MapAxis, stability_map
+    from flexaero_sym.explore.callbacks import Explorer
+
+    explorer = Explorer("paper_2boom", backend="c")
+    x = MapAxis("pair.neutral_angle", 1.0, 179.0, points)
+    y = MapAxis("body.area", 0.1, 300.0, points, log=True)
+    stability_map(explorer.base, x, y, backend="c")  # warm-up (compile, thread pool)
+    sweep_s, _ = _best(lambda: stability_map(explorer.base, x, y, backend="c"), repeats)
+    # A new design every time, so the callback's cache never answers.
+    stiffness = iter(np.linspace(3.0, 5.0, repeats))
+    callback_s, _ = _best(lambda: explorer.map_figure({"booms[0].stiffness": str(next(stiffness))}, x, y), repeats)
+    out = {"points": points * points, "sweep_s": sweep_s, "callback_s": callback_s,
+           "target_s": TARGETS["explore_map_s"], "pass": bool(callback_s < TARGETS["explore_map_s"])}
+    _log(f"explore map: {points} x {points} sweep {sweep_s:.3f} s, whole callback {callback_s:.3f} s")
     return out
 
 
@@ -1122,6 +1153,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
                                             sizes["ensemble_singles"])
     report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
     report["design"] = bench_design()
+    report["explore_map"] = bench_explore_map(sizes["explore_points"], sizes["repeats"])
     report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
         report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
@@ -1198,6 +1230,11 @@ def _targets(report) -> dict:
             "measured": design["fig7_boundary"]["fraction_of_grid"],
             "target": f"< {TARGETS['design_boundary_fraction']}", "pass": design["pass"],
             "what": "evaluations of the Fig 7 boundary by continuation / the 60 x 91 grid's"}
+    explore = report.get("explore_map")
+    if explore:
+        out["explore_map_s"] = {
+            "measured": explore["callback_s"], "target": f"< {TARGETS['explore_map_s']}", "pass": explore["pass"],
+            "what": f"the explorer's map callback, {explore['points']} points (fx.sweep + figure), s"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1316,6 +1353,12 @@ def format_report(report) -> str:
 
     if report.get("design"):
         out += [""] + format_design(report["design"])
+    explore = report.get("explore_map")
+    if explore:
+        out += ["", "10. the explorer's stability map: paper_2boom, Fig 7 axes, C backend", ""]
+        out += _table(["points", "fx.sweep s", "map callback s", "target", "result"],
+                      [[explore["points"], _fmt(explore["sweep_s"], "{:.3f}"), _fmt(explore["callback_s"], "{:.3f}"),
+                        f"< {explore['target_s']}", "PASS" if explore["pass"] else "FAIL"]])
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],

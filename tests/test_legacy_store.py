@@ -17,9 +17,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import require
+
 import flexaero_sym as fx
 
-pytest.importorskip("zarr")
+require("zarr", "dask")
 
 DATA = Path(__file__).parent / "data" / "legacy_store"
 SWEEP = json.loads((DATA / "sweep.json").read_text())

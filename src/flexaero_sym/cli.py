@@ -15,6 +15,7 @@ import numpy as np
 from .config import configuration as config_module
 from ._version import __version__
 from .errors import ControllerError, FlexaeroError
+from .explore.commands import add_commands as add_explore_commands
 from .gas_surface import gas_surface_names
 from .model.kernels import BACKENDS
 from .model.models import find_model_dir, model_for
@@ -766,6 +767,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pdf", action="store_true", help="compile to PDF when a TeX engine is installed")
     p.add_argument("--out", default=".", help="folder for the PDF or .tex (default: current folder)")
     p.set_defaults(func=cmd_latex)
+
+    add_explore_commands(sub, _add_backend)
 
     return parser
 
