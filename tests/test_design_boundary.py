@@ -128,7 +128,6 @@ def test_json_has_exactly_the_cli_keys(fig11):
 
 
 def test_overlay_draws_onto_a_sweep_map(fig11, tmp_path):
-    pytest.importorskip("matplotlib")
     from flexaero_sym import plots
 
     path = plots.boundary_figure(fig11, tmp_path / "b.png")
