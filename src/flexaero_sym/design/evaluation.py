@@ -78,7 +78,8 @@ def critical_index(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
     lam = np.asarray(eigenvalues)
     real = np.where(counted(lam, neutral), np.real(lam), -np.inf)
     top = real.max(axis=-1, keepdims=True)
-    tie = np.abs(real - top) <= 1e-14 + 1e-12 * np.abs(top)
+    with np.errstate(invalid="ignore"):  # a row of an edge-on point is all −inf
+        tie = np.abs(real - top) <= 1e-14 + 1e-12 * np.abs(top)
     # Among the tied (a conjugate pair) take the member with the larger imaginary part.
     score = np.where(tie, np.imag(lam), -np.inf)
     return np.argmax(score, axis=-1)

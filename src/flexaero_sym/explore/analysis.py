@@ -192,13 +192,9 @@ def boundary_curves(cfg, x: MapAxis, y: MapAxis) -> list[tuple[np.ndarray, np.nd
     trace = getattr(sys.modules[__name__.split(".")[0]], "stability_boundary", None)
     if trace is None:
         return []
-    ds = trace(cfg, x=(x.path, x.start, x.stop), y=(y.path, y.start, y.stop),
-               scale=tuple("log" if a.log else "linear" for a in (x, y)))
-    curve_dim = next((d for d in ds["x"].dims if d != ds["x"].dims[-1]), None)
-    if curve_dim is None:
-        return [(np.asarray(ds["x"]), np.asarray(ds["y"]))]
-    return [(np.asarray(ds["x"].isel({curve_dim: k})), np.asarray(ds["y"].isel({curve_dim: k})))
-            for k in range(ds.sizes[curve_dim])]
+    result = trace(cfg, x=(x.path, x.start, x.stop), y=(y.path, y.start, y.stop),
+                   scale=tuple("log" if a.log else "linear" for a in (x, y)))
+    return [(np.asarray(curve["x"]), np.asarray(curve["y"])) for curve in result.curves]
 
 
 def least_stable(eigenvalues, held: int = 0) -> dict:
