@@ -230,7 +230,8 @@ def gas_surface_comparison(ds, path):
     ax = axes[-1]
     for name, style in zip(models, styles):
         growth = ds["max_real_eigenvalue"].sel(gas_surface=name).transpose("body.area", "pair.neutral_angle").values
-        ax.contour(angle, area, growth, levels=[0.0], colors=style[:2], linestyles=style[2:] or "-")
+        color = style.rstrip("-:")  # "k-" -> "k", "C1--" -> "C1": matplotlib 3.10 rejects "k-" as a colour
+        ax.contour(angle, area, growth, levels=[0.0], colors=color, linestyles=style[len(color):] or "-")
         ax.plot([], [], style, label=name)
     ax.set_yscale("log")
     ax.set_xlabel("neutral angle θ_o  [deg]")
