@@ -20,6 +20,14 @@ from .errors import ControllerError
 from .control.design import design_controller, design_schedule
 from .environment.condition import dynamic_pressure
 from .control.actuator import saturate
+from .design import (
+    BoundaryResult,
+    DesignResult,
+    OnsetResult,
+    onset,
+    optimize_design,
+    stability_boundary,
+)
 from .simulation.batch import BatchSimulationResult
 from .errors import (
     BackendUnavailableError,
@@ -52,12 +60,14 @@ from .model.trim import TrimResult, trim
 __all__ = [
     "BackendUnavailableError",
     "BatchSimulationResult",
+    "BoundaryResult",
     "ClosedLoopPassResult",
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",
     "Controller",
     "ControllerError",
+    "DesignResult",
     "EdgeOnError",
     "ExecutorError",
     "FlexaeroError",
@@ -67,6 +77,7 @@ __all__ = [
     "Margins",
     "Model",
     "ModelNotFoundError",
+    "OnsetResult",
     "OptionalDependencyError",
     "RobustnessResult",
     "SensitivityResult",
@@ -94,12 +105,15 @@ __all__ = [
     "loop_transfer",
     "margins",
     "model_for",
+    "onset",
+    "optimize_design",
     "robustness",
     "saturate",
     "save_dataset",
     "shipped_configs",
     "simulate",
     "simulate_pass",
+    "stability_boundary",
     "sweep",
     "trim",
 ]
