@@ -22,7 +22,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from . import emit
+from . import eigen, emit
 
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
 # The model folders: planar booms_N[_model]/ and spatial_booms_N[_model]/.
@@ -97,13 +97,15 @@ def tasks(models, parts) -> list[tuple]:
 
 
 def check(parts=emit.PARTS, jobs: int | None = None, root: Path = GENERATED) -> list[str]:
-    """Every difference between ``root`` and a fresh rendering of its models' ``parts``."""
+    """Every difference between ``root`` and a fresh rendering of its models' ``parts``, and
+    of its batched eigen-solvers (``root/eigensolvers``, milliseconds: always checked)."""
     todo = [task + (root,) for task in tasks(committed_models(root), parts)]
     jobs = min(jobs or os.cpu_count() or 1, max(len(todo), 1))
+    solvers = eigen.differences(root / eigen.FOLDER)
     if jobs == 1:
-        return [p for task in todo for p in _check_task(task)]
+        return solvers + [p for task in todo for p in _check_task(task)]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return [p for problems in pool.map(_check_task, todo) for p in problems]
+        return solvers + [p for problems in pool.map(_check_task, todo) for p in problems]
 
 
 def main(argv=None) -> int:
@@ -118,7 +120,8 @@ def main(argv=None) -> int:
     if args.update:
         with ProcessPoolExecutor(max_workers=args.jobs or os.cpu_count()) as pool:
             list(pool.map(_update_task, sorted(models, key=lambda m: (not m[2], -_cost(m[0], m[3])))))
-        print(f"regenerated {names}")
+        eigen.update(GENERATED / eigen.FOLDER)
+        print(f"regenerated {names} and {eigen.FOLDER}/")
         return 0
     mismatch = sympy_mismatch()
     if mismatch:

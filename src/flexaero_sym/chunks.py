@@ -19,11 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import controllability as ctr
+from .eigen_solver import batched_eigvals
 from .errors import EdgeOnError
 from .linear import edge_on_booms, max_real_part
 
 __all__ = [
     "COMPLEX_VARIABLES",
+    "EIGEN_FALLBACK_KEY",
     "PART_VARIABLES",
     "BlasThreads",
     "evaluate_chunk",
@@ -83,15 +85,23 @@ def _prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> _Prepared
     return _PreparedChunk(ok, lin, values, stop - start)
 
 
-def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=None, inputs=None) -> dict:
+#: The key of a chunk's result that counts the points whose eigenvalues LAPACK recomputed
+#: (the generated solver flagged them: :func:`flexaero_sym.eigen_solver.batched_eigvals`); an
+#: int beside the arrays, present with the part ``"stability"``.
+EIGEN_FALLBACK_KEY = "n_eigen_fallback"
+
+
+def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=None, inputs=None,
+              backend="numpy") -> dict:
     """Every requested measure of the evaluated points (one row per evaluated point).
 
-    The controllability measures see the wheels ``inputs`` (default: all of the model's).
+    The controllability measures see the wheels ``inputs`` (default: all of the model's);
+    the eigenvalues come from the generated solver with the C ``backend``, else LAPACK.
     """
     out = {}
     driven = lin.with_inputs(inputs)
     if "stability" in parts:
-        eig = lin.eigenvalues()
+        eig, out[EIGEN_FALLBACK_KEY] = batched_eigvals(lin.A, backend)
         out["eigenvalues"] = eig
         out["max_real_eigenvalue"] = max_real_part(eig, len(lin.held))
     if "deflection" in parts:
@@ -232,7 +242,9 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     -------
     (int, dict)
         The number of edge-on points and, for every variable of `parts`, an array with
-        one row per point of the chunk (NaN at edge-on points).
+        one row per point of the chunk (NaN at edge-on points); with the part
+        ``"stability"`` also :data:`EIGEN_FALLBACK_KEY`: the points whose eigenvalues
+        LAPACK recomputed.
 
     Raises
     ------
@@ -248,7 +260,7 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     >>> n_edge_on, arrays = evaluate_chunk(fx.load_model(2, "numpy"), cfg, items, (2,),
     ...                                    ("stability",), None, 0, 2)
     >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
-    (1, ['eigenvalues', 'max_real_eigenvalue'], (2, 6))
+    (1, ['eigenvalues', 'max_real_eigenvalue', 'n_eigen_fallback'], (2, 6))
     """
     return _measure_chunk(_prepare_chunk(model, cfg, items, shape, start, stop), model, cfg, parts,
                           horizon, controller, inputs)
@@ -277,7 +289,7 @@ def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, control
         n_compensator = controller.n_compensator_states
     ok = prepared.ok
     out = None if prepared.lin is None else _measures(prepared.lin, cfg, prepared, parts, horizon, controller,
-                                                      inputs)
+                                                      inputs, model.backend)
     n_inputs = len(model.input_names if inputs is None else inputs)
     arrays = {}
     for part in parts:
@@ -289,6 +301,8 @@ def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, control
             if out is not None:
                 array[ok] = out[name]
             arrays[name] = array
+    if "stability" in parts:
+        arrays[EIGEN_FALLBACK_KEY] = 0 if out is None else int(out[EIGEN_FALLBACK_KEY])
     return int((~ok).sum()), arrays
 
 

@@ -58,15 +58,22 @@ def validate_boom_count(n_booms, name: str = "n_booms") -> int:
     return integer(n_booms, name)
 
 
-def generator():
-    """The generator's ``emit`` module: ``flexaero_sym.derive.emit`` as installed, else ``derive.emit``
-    of a bare source checkout."""
+def generator(module: str = "emit"):
+    """A module of the generator: ``flexaero_sym.derive.<module>`` as installed, else
+    ``derive.<module>`` of a bare source checkout.
+
+    Parameters
+    ----------
+    module : str
+        ``"emit"`` (the models; SymPy and Jinja2) or ``"eigen"`` (the batched eigen-solvers;
+        Jinja2 only).
+    """
     if importlib.util.find_spec("flexaero_sym.derive") is not None:
-        name = "flexaero_sym.derive.emit"
-    elif (_SOURCE_ROOT / "derive" / "emit.py").is_file():
+        name = f"flexaero_sym.derive.{module}"
+    elif (_SOURCE_ROOT / "derive" / f"{module}.py").is_file():
         if str(_SOURCE_ROOT) not in sys.path:
             sys.path.insert(0, str(_SOURCE_ROOT))
-        name = "derive.emit"
+        name = f"derive.{module}"
     else:
         raise GenerationUnavailableError(
             f"the generator (flexaero_sym.derive) is missing from this installation ({_SOURCE_ROOT}); "

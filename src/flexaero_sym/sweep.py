@@ -38,7 +38,7 @@ import numpy as np
 from . import controllability as ctr
 from . import executors
 from ._version import __version__
-from .chunks import nan_variable, part_variables
+from .chunks import EIGEN_FALLBACK_KEY, nan_variable, part_variables
 from .config import Config, ConfigError, _parse_path, load_config
 from .errors import ExecutorError, SweepError
 from .gas_surface import GAS_SURFACE_MODELS
@@ -436,7 +436,10 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         ``gramian_lambda_min``, ``gramian_n_over_trace_inv``, ``gramian_det_root``.
         Attributes: ``n_booms``, ``backend``, ``config_source``, ``base_config`` (JSON),
         ``grid_paths`` (JSON list), ``measures``, ``n_points``, ``n_edge_on``,
-        ``chunk_size``, ``operating_point``, ``flexaero_version`` and, with the Gramian,
+        ``chunk_size``, ``operating_point``, ``flexaero_version``; with the part
+        ``"stability"`` (unless `out` is a store) ``eigen_solver`` and ``n_eigen_fallback``,
+        the points whose eigenvalues LAPACK recomputed because the generated solver (the C
+        backend's) flagged them (docs/theory/eigensolver.md); with the Gramian,
         ``gramian_horizon`` (s) and ``gramian_horizon_source``.
 
     Raises
@@ -555,13 +558,14 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
 
         bar = tqdm(total=total, initial=total - sum(plan.size(i) for i in todo), unit="pt",
                    desc="sweep", file=sys.stderr, dynamic_ncols=True)
-    n_edge_on = 0
+    n_edge_on = n_eigen_fallback = 0
     chunks = executors.run(plan, todo, executor=executor, scheduler=scheduler, workers=workers,
                            model=model, cfg=cfg)
     try:
         for chunk_id, edge_on, arrays in chunks:
             if chunk_id in done:  # a task run twice (lost worker): already recorded
                 continue
+            n_eigen_fallback += arrays.pop(EIGEN_FALLBACK_KEY, 0)
             if store is not None:
                 store.write(chunk_id, edge_on, arrays)
             else:
@@ -584,7 +588,11 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     if store is not None:
         store.finish()
         return load_dataset(store.path)
-    return _assemble(layout, results, n_edge_on)
+    ds = _assemble(layout, results, n_edge_on)
+    if "stability" in plan.parts:  # (a store's dataset does not record it: a resumed run saw only some chunks)
+        ds.attrs["eigen_solver"] = "generated (LAPACK where flagged)" if plan.backend == "c" else "LAPACK"
+        ds.attrs["n_eigen_fallback"] = int(n_eigen_fallback)
+    return ds
 
 
 def _layout(model, cfg: Config, plan, horizon_source) -> dict:

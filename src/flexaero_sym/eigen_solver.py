@@ -1,0 +1,247 @@
+"""Eigenvalues of stacks of small real matrices: the generated batched C solver, LAPACK where it flags a point.
+
+The generator emits one C unit per matrix size n (``derive/eigen.py``,
+``generated/eigensolvers/eigen_n{n}.c``): balancing, Householder reduction to Hessenberg
+form and Francis double-shift QR specialised to that n, with checks that flag a point whose
+answer may be poor (non-finite input or output, no convergence, eigenvalues so close that
+they are ill-conditioned or that their sorted order is a matter of round-off). Flagged
+points are recomputed by LAPACK (``numpy.linalg.eigvals``) and counted
+(docs/theory/eigensolver.md). A size that was not shipped is generated into the user cache
+on first use, as a model is; without Jinja2 (or with generation turned off) that size is
+solved by LAPACK throughout.
+
+The C call releases the GIL (ctypes), so the sweep's threads evaluate chunks in parallel.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import sys
+import threading
+from functools import cache
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import GenerationUnavailableError, InvalidInputError
+from .generation import NO_GENERATE_VARIABLE, cache_dir, generator
+from .models import C_FLAGS, compile_c, default_backend, shipped_models_dir
+
+__all__ = ["EIGEN_BACKENDS", "FLAGS", "EigenResult", "batched_eigvals", "generated_eigvals", "lapack_eigvals",
+           "solver_available"]
+
+#: ``"c"``: the generated solver (LAPACK for the points it flags); ``"numpy"``: LAPACK for all.
+EIGEN_BACKENDS = ("c", "numpy")
+#: Why the solver flags a point (bits of the flags; the same in every size's manifest).
+FLAGS = {"NOT_FINITE": 1, "NO_CONVERGENCE": 2, "CONDITIONING": 4, "ORDER": 8, "TRACE": 16}
+_FOLDER = "eigensolvers"
+_LOCK = threading.Lock()
+
+
+class EigenResult(NamedTuple):
+    """What :func:`batched_eigvals` returns: ``eig, n_fallback = batched_eigvals(A)``."""
+
+    eigenvalues: np.ndarray  #: complex128, shape (..., n), sorted by real then imaginary part
+    n_fallback: int  #: matrices LAPACK answered (flagged by the solver, or no solver for n)
+
+
+def lapack_eigvals(A: np.ndarray) -> np.ndarray:
+    """Eigenvalues of the stacked matrices by LAPACK (``numpy.linalg.eigvals``), sorted.
+
+    Sorted as the sweep sorts them: by real part, then imaginary part (numpy's complex order).
+
+    Parameters
+    ----------
+    A : ndarray, shape (..., n, n)
+        Real square matrices.
+
+    Returns
+    -------
+    ndarray, shape (..., n), complex128
+        NaN for a matrix with a non-finite entry or on which LAPACK does not converge.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lapack_eigvals(np.array([[0.0, 1.0], [-4.0, 0.0]])).tolist()
+    [-2j, 2j]
+    """
+    A = np.asarray(A)
+    try:
+        eig = np.linalg.eigvals(A).astype(np.complex128, copy=False)
+    except np.linalg.LinAlgError:  # a non-finite entry or no convergence somewhere: point by point
+        flat = A.reshape((-1,) + A.shape[-2:])
+        eig = np.full(flat.shape[:-1], np.nan, dtype=np.complex128)
+        for k, matrix in enumerate(flat):
+            if np.isfinite(matrix).all():
+                try:
+                    eig[k] = np.linalg.eigvals(matrix)
+                except np.linalg.LinAlgError:
+                    pass  # stays NaN
+        eig = eig.reshape(A.shape[:-1])
+    eig.sort(axis=-1)
+    return eig
+
+
+def _manifest(n: int) -> Path | None:
+    """Size n's manifest: shipped, else in the user cache, else generated there (or None)."""
+    for folder in (shipped_models_dir() / _FOLDER, cache_dir() / _FOLDER):
+        path = folder / f"eigen_n{n}.json"
+        if path.is_file():
+            return path
+    if os.environ.get(NO_GENERATE_VARIABLE, "") not in ("", "0"):
+        return None
+    try:
+        eigen = generator("eigen")
+    except GenerationUnavailableError:
+        return None
+    print(f"flexaero-sym: no eigen-solver for {n} x {n} matrices was shipped; generating it into "
+          f"{cache_dir() / _FOLDER} (once; {NO_GENERATE_VARIABLE}=1 turns this off)", file=sys.stderr)
+    return eigen.generate(n, cache_dir() / _FOLDER)
+
+
+@cache
+def _kernel(n: int):
+    """The ctypes function of size n's solver, or None where it cannot be had (LAPACK then)."""
+    manifest_path = _manifest(n)
+    if manifest_path is None:
+        return None
+    manifest = json.loads(manifest_path.read_text())
+    library = ctypes.CDLL(str(compile_c(manifest_path.parent / manifest["c_source"], C_FLAGS)))
+    function = getattr(library, manifest["c_symbol"])
+    function.restype = ctypes.c_long
+    function.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    return function
+
+
+def _solver(n: int):
+    with _LOCK:  # one generation and compilation per size, whichever thread asks first
+        return _kernel(n)
+
+
+def solver_available(n: int) -> bool:
+    """Whether the generated solver for ``n x n`` matrices can be used here (shipped, cached or
+    generated now, and compiled).
+
+    Parameters
+    ----------
+    n : int
+        Matrix size.
+
+    Examples
+    --------
+    >>> solver_available(6)
+    True
+    """
+    return _solver(int(n)) is not None
+
+
+def _checked(A) -> np.ndarray:
+    A = np.asarray(A)
+    if A.ndim < 2 or A.shape[-1] != A.shape[-2] or A.shape[-1] == 0:
+        raise InvalidInputError(f"A must be a stack of square matrices, shape (..., n, n), got shape {A.shape}")
+    if not (np.issubdtype(A.dtype, np.floating) or np.issubdtype(A.dtype, np.integer)):
+        raise InvalidInputError(f"A must be real (float64), got dtype {A.dtype}")
+    return A
+
+
+def batched_eigvals(A, backend: str | None = None) -> EigenResult:
+    """Eigenvalues of a stack of real square matrices, sorted by real then imaginary part.
+
+    With the C backend every matrix goes through the generated solver of its size; the
+    points it flags (non-finite entries, no convergence, ill-conditioned or order-ambiguous
+    eigenvalues: docs/theory/eigensolver.md) are recomputed by LAPACK and counted. Where
+    the solver agrees it matches LAPACK to ~1e-13 of the spectral radius.
+
+    Parameters
+    ----------
+    A : array_like, shape (..., n, n)
+        Real matrices (for example ``LinearModel.A``).
+    backend : {"c", "numpy"}, optional
+        ``"c"``: the generated solver; ``"numpy"``: LAPACK for every point. Default: the
+        models' default backend (:func:`flexaero_sym.models.default_backend`).
+
+    Returns
+    -------
+    EigenResult
+        ``(eigenvalues, n_fallback)``: complex128 of shape (..., n), sorted as the sweep
+        sorts them, and the number of matrices LAPACK answered because the solver flagged
+        them or had no kernel for this size (0 with the NumPy backend).
+
+    Raises
+    ------
+    InvalidInputError
+        When ``A`` is not a stack of real square matrices or ``backend`` is unknown.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.array([[[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-6.0, -11.0, -6.0]]])
+    >>> eig, n_fallback = batched_eigvals(A, backend="c")
+    >>> np.round(eig.real, 12).tolist(), n_fallback
+    ([[-3.0, -2.0, -1.0]], 0)
+    """
+    A = _checked(A)
+    backend = default_backend() if backend is None else backend
+    if backend not in EIGEN_BACKENDS:
+        raise InvalidInputError(f"backend must be one of {EIGEN_BACKENDS}, got {backend!r}")
+    if backend == "numpy":
+        return EigenResult(lapack_eigvals(A), 0)
+    solved = generated_eigvals(A)
+    if solved is None:  # no solver of this size here
+        return EigenResult(lapack_eigvals(A), int(np.prod(A.shape[:-2])))
+    eig, flags = solved
+    n = A.shape[-1]
+    eig = eig.reshape((-1, n))
+    flagged = np.flatnonzero(flags)
+    if flagged.size:
+        eig[flagged] = lapack_eigvals(A.reshape((-1, n, n))[flagged])
+    return EigenResult(eig.reshape(A.shape[:-1]), flagged.size)
+
+
+def generated_eigvals(A) -> tuple[np.ndarray, np.ndarray] | None:
+    """The generated solver alone: eigenvalues, NaN where it flags a point, and the flags.
+
+    :func:`batched_eigvals` recomputes the flagged points with LAPACK; this is the solver
+    without that step (for tests and benchmarks).
+
+    Parameters
+    ----------
+    A : array_like, shape (..., n, n)
+        Real matrices.
+
+    Returns
+    -------
+    (ndarray, ndarray) or None
+        Eigenvalues (complex128, shape (..., n), sorted by real then imaginary part; NaN at
+        flagged points) and the flags (uint8, shape (...): 0, or the sum of the reasons in
+        :data:`FLAGS`); ``None`` where no solver of size n can be had (not shipped, and
+        generation unavailable or turned off).
+
+    Raises
+    ------
+    InvalidInputError
+        When ``A`` is not a stack of real square matrices.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> eig, flags = generated_eigvals(np.diag([3.0, 1.0, 2.0])[None])
+    >>> eig.real.tolist(), flags.tolist()
+    ([[1.0, 2.0, 3.0]], [0])
+    >>> generated_eigvals(np.full((1, 3, 3), np.nan))[1].tolist() == [FLAGS["NOT_FINITE"]]
+    True
+    """
+    A = _checked(A)
+    batch, n = A.shape[:-2], A.shape[-1]
+    kernel = _solver(n)
+    if kernel is None:
+        return None
+    flat = np.ascontiguousarray(A.reshape((-1, n, n)), dtype=np.float64)
+    eig = np.empty((flat.shape[0], n), dtype=np.complex128)
+    flags = np.empty(flat.shape[0], dtype=np.uint8)
+    kernel(flat.shape[0], flat.ctypes.data, eig.ctypes.data, flags.ctypes.data)
+    return eig.reshape(batch + (n,)), flags.reshape(batch)
