@@ -47,6 +47,16 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     First call of ``flexaero sensitivity paper_4boom`` in a child process with an empty
     compiler cache (both C units compiled), and the ∂/∂p unit alone at -O3 vs the cold-path
     flags; target < 15 s.
+``eigen``
+    The generated batched eigen-solver (``flexaero_sym.eigen_solver.batched_eigvals``, LAPACK
+    fallback included) against ``numpy.linalg.eigvals`` on the same 10^6 stacked A of
+    ``paper_{N}boom`` over ``body.area`` (N = 2, 4; N = 8 reported, on fewer points), one
+    BLAS thread; and ``fx.sweep(..., measures=("stability",))`` on one worker against
+    ``eigvals`` on one thread, and on the local executor's threads against ``eigvals`` over the
+    sweep's chunks on a thread pool of the same size. Targets: solver >= 3 x, both sweeps
+    >= 2.5 x. With the largest disagreement with LAPACK (sorted; relative to the point's
+    spectral radius and to each eigenvalue) and the fallback counts. ``--only eigen`` runs
+    this section alone.
 ``control``
     (a) ``fx.robustness`` of an LQG schedule designed over ``paper_2boom_pass`` (13 frozen
     times, −600..0 s): 10^4 draws, each with the closed-loop eigenvalues at 25 frozen pass
@@ -92,6 +102,8 @@ TARGETS = {
     "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
+    "eigen_solver_ratio": 3.0,  # batched eigen-solver / numpy.linalg.eigvals, one thread each, >=
+    "eigen_sweep_ratio": 2.5,   # fx.sweep stability / eigvals, same thread count on both sides, >=
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -117,6 +129,10 @@ FULL = {
     "spatial_booms": 6,
     "control_draws": 10_000,
     "control_times": 25,
+    "eigen_booms": (2, 4),
+    "eigen_points": 1_000_000,
+    "eigen_reported_booms": (8,),
+    "eigen_reported_points": 200_000,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -139,6 +155,10 @@ QUICK = {
     "spatial_booms": 1,
     "control_draws": 1_000,
     "control_times": 25,
+    "eigen_booms": (2,),
+    "eigen_points": 20_000,
+    "eigen_reported_booms": (),
+    "eigen_reported_points": 0,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -871,6 +891,104 @@ def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
     return rows
 
 
+# --------------------------------------------------------------------------- 6b. batched eigen-solver
+
+
+def _eigvals_on_threads(A, threads: int, chunk: int) -> None:
+    """``numpy.linalg.eigvals`` over chunks of ``A`` on a pool of ``threads`` (LAPACK releases the GIL)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(lambda start: np.linalg.eigvals(A[start:start + chunk]), range(0, len(A), chunk)))
+
+
+def _disagreement(eig, ref) -> dict:
+    """Largest difference from LAPACK's sorted eigenvalues: relative to each point's spectral
+    radius, and to each eigenvalue (|lambda| > 0); points beyond 1e-10 of either kind."""
+    diff = np.abs(eig - ref)
+    radius = np.abs(ref).max(axis=-1, keepdims=True)
+    by_radius = diff / radius
+    with np.errstate(divide="ignore", invalid="ignore"):
+        by_value = np.where(np.abs(ref) > 0, diff / np.abs(ref), 0.0)
+    return {"max_rel_radius": float(by_radius.max()), "max_rel_eigenvalue": float(by_value.max()),
+            "points_over_1e-10": int(((by_radius > 1e-10) | (by_value > 1e-10)).any(axis=-1).sum())}
+
+
+def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: int = 0) -> list[dict]:
+    import flexaero_sym as fx
+    from flexaero_sym.eigen_solver import batched_eigvals, lapack_eigvals
+    from flexaero_sym.executors import local_threads
+
+    threads = local_threads()
+    rows = []
+    for n, count in [(n, points) for n in booms] + [(n, reported_points) for n in reported]:
+        _ensure_model(n)
+        cfg = fx.load_config(f"paper_{n}boom") if n <= 4 else bench_config(n)
+        grid = {"body.area": np.geomspace(0.1, 300.0, count)}
+        A = fx.model_for(cfg, backend="c").linearize(cfg.with_values(grid)).A
+        batched_eigvals(A[:1000], "c")  # warm-up: compile (once, cached) and load the solver
+        fx.sweep(cfg, {"body.area": grid["body.area"][:1000]}, measures=("stability",), progress=False)
+        times = {k: [] for k in ("solver", "eigvals", "sweep_one", "sweep_all", "eigvals_all")}
+        for _ in range(repeats):  # interleaved
+            start = time.perf_counter()
+            eig, n_fallback = batched_eigvals(A, "c")
+            times["solver"].append(time.perf_counter() - start)
+            times["eigvals"].append(_best(lambda: np.linalg.eigvals(A), 1)[0])
+            start = time.perf_counter()
+            one = fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c", workers=1)
+            times["sweep_one"].append(time.perf_counter() - start)
+            start = time.perf_counter()
+            ds = fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c", workers=threads)
+            times["sweep_all"].append(time.perf_counter() - start)
+            chunk = int(ds.attrs["chunk_size"])
+            times["eigvals_all"].append(_best(lambda: _eigvals_on_threads(A, threads, chunk), 1)[0])
+        best = {k: min(v) for k, v in times.items()}
+        ref = lapack_eigvals(A)
+        row = {
+            "n_booms": n, "n_states": A.shape[-1], "points": count, "threads": threads, "blas_threads": 1,
+            "reported_only": n in reported, "chunk_size": chunk, **{f"{k}_s": v for k, v in best.items()},
+            "ratio_solver": best["eigvals"] / best["solver"],
+            "ratio_sweep_one_thread": best["eigvals"] / best["sweep_one"],
+            "ratio_sweep_all_threads": best["eigvals_all"] / best["sweep_all"],
+            "solver_fallbacks": int(n_fallback), "sweep_fallbacks": int(ds.attrs["n_eigen_fallback"]),
+            "solver_vs_lapack": _disagreement(eig, ref),
+            "sweep_vs_lapack": _disagreement(ds.eigenvalues.values, ref),
+            "times_s": times,
+        }
+        row["pass"] = bool(row["ratio_solver"] >= TARGETS["eigen_solver_ratio"]
+                           and min(row["ratio_sweep_one_thread"], row["ratio_sweep_all_threads"])
+                           >= TARGETS["eigen_sweep_ratio"])
+        rows.append(row)
+        _log(f"eigen N={n} ({count} points, {threads} threads): solver / eigvals {row['ratio_solver']:.2f}, "
+             f"sweep(workers=1) / eigvals {row['ratio_sweep_one_thread']:.2f}, sweep({threads} threads) / "
+             f"eigvals on {threads} threads {row['ratio_sweep_all_threads']:.2f}; fallbacks {n_fallback} (solver), "
+             f"{row['sweep_fallbacks']} (sweep); max rel. difference from LAPACK "
+             f"{row['sweep_vs_lapack']['max_rel_radius']:.1e} (of the radius), "
+             f"{row['sweep_vs_lapack']['max_rel_eigenvalue']:.1e} (of the eigenvalue)")
+        del A, eig, ref, one, ds
+    return rows
+
+
+def format_eigen(rows) -> list[str]:
+    """The table of :func:`bench_eigen`."""
+    out = ["eigen: generated batched eigen-solver vs numpy.linalg.eigvals (1 BLAS thread per call), "
+           "sweep stability throughput, same thread count on both sides; target solver >= "
+           f"{TARGETS['eigen_solver_ratio']}, sweeps >= {TARGETS['eigen_sweep_ratio']}", ""]
+    out += _table(["N", "n", "points", "threads", "solver s", "eigvals s", "solver x", "sweep(1) s", "sweep(1) x",
+                   "sweep(T) s", "eigvals(T) s", "sweep(T) x", "fallbacks solver/sweep",
+                   "max rel. diff (radius / eigenvalue)", "pts > 1e-10", "pass"],
+                  [[r["n_booms"], r["n_states"], r["points"], r["threads"], _fmt(r["solver_s"], "{:.2f}"),
+                    _fmt(r["eigvals_s"], "{:.2f}"), _fmt(r["ratio_solver"], "{:.2f}"),
+                    _fmt(r["sweep_one_s"], "{:.2f}"), _fmt(r["ratio_sweep_one_thread"], "{:.2f}"),
+                    _fmt(r["sweep_all_s"], "{:.2f}"), _fmt(r["eigvals_all_s"], "{:.2f}"),
+                    _fmt(r["ratio_sweep_all_threads"], "{:.2f}"),
+                    f"{r['solver_fallbacks']}/{r['sweep_fallbacks']}",
+                    f"{r['sweep_vs_lapack']['max_rel_radius']:.1e} / {r['sweep_vs_lapack']['max_rel_eigenvalue']:.1e}",
+                    r["sweep_vs_lapack"]["points_over_1e-10"],
+                    "reported" if r["reported_only"] else ("yes" if r["pass"] else "NO")] for r in rows])
+    return out
+
+
 # --------------------------------------------------------------------------- 7. bulk simulation
 
 
@@ -1016,8 +1134,21 @@ def _machine() -> dict:
     }
 
 
-def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, command: str | None = None) -> dict:
-    """Run every benchmark and return the report (the ``--json`` object)."""
+def _eigen_section(sizes) -> list[dict]:
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return bench_eigen(sizes["eigen_booms"], sizes["eigen_points"], 2, sizes["eigen_reported_booms"],
+                           sizes["eigen_reported_points"])
+
+
+#: Sections that ``--only`` runs alone.
+ONLY = {"eigen": _eigen_section}
+
+
+def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, command: str | None = None,
+        only: str | None = None) -> dict:
+    """Run every benchmark (or only the section `only`) and return the report (the ``--json`` object)."""
     from threadpoolctl import threadpool_limits
 
     sizes = QUICK if quick else FULL
@@ -1030,6 +1161,11 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         "baseline_budget_s": baseline_budget, "targets": {},
     }
     _log(f"{report['command']}: {'quick' if quick else 'full'} run on {os.cpu_count()} CPUs")
+    if only is not None:
+        report[only] = ONLY[only](sizes)
+        report["wall_s"] = time.perf_counter() - wall
+        report["load_average_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+        return report
     report["derive"] = bench_derive(sizes["derive_booms"])
     report["spatial"] = bench_spatial(sizes["spatial_booms"])
     with threadpool_limits(limits=1):
@@ -1042,6 +1178,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
                                                   max(2, sizes["repeats"] - 3))
         report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
                                             sizes["ensemble_singles"])
+    report["eigen"] = _eigen_section(sizes)
     report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
     report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
@@ -1113,6 +1250,15 @@ def _targets(report) -> dict:
             "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
             "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
             "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
+    for row in report.get("eigen", []):
+        if row["reported_only"]:
+            continue
+        for key, measured, target in (("solver", row["ratio_solver"], "eigen_solver_ratio"),
+                                      ("sweep_one_thread", row["ratio_sweep_one_thread"], "eigen_sweep_ratio"),
+                                      ("sweep_all_threads", row["ratio_sweep_all_threads"], "eigen_sweep_ratio")):
+            out[f"eigen_{key}_N{row['n_booms']}"] = {
+                "measured": measured, "target": f">= {TARGETS[target]}", "pass": bool(measured >= TARGETS[target]),
+                "what": f"{key.replace('_', ' ')} / numpy.linalg.eigvals, {row['points']} points, N = {row['n_booms']}"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1200,6 +1346,8 @@ def format_report(report) -> str:
                     _fmt(r["sweep_points_per_s"]), r.get("threads", 1), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
                     _fmt(r.get("ratio_one_thread_over_eig_only"), "{:.3f}"),
                     f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
+    if report.get("eigen"):
+        out += [""] + format_eigen(report["eigen"])
     ens = report.get("ensemble")
     if ens:
         out += ["", f"7. bulk simulation: {ens['members']} members x {ens['t_end_s']:g} s, nominal 2-boom model, "
@@ -1248,14 +1396,22 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
     parser.add_argument("--baseline-budget", type=float, default=DEFAULT_BASELINE_BUDGET, metavar="S",
                         help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds")
+    parser.add_argument("--only", choices=sorted(ONLY), default=None,
+                        help="run this section alone (its table; the JSON holds only it)")
     args = parser.parse_args(argv)
     if not args.baseline_budget > 0:
         parser.error(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
     command = "python bench/flexaero_bench.py" + " ".join([""] + (argv if argv is not None else sys.argv[1:]))
-    report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip())
-    if args.json:
-        write_json(report, args.json)
-    print(format_report(report))
+    report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip(), only=args.only)
+    if args.json:  # a section alone never overwrites the full run's file: bench.json -> bench_eigen.json
+        path = Path(args.json)
+        write_json(report, path if args.only is None else path.with_name(f"{path.stem}_{args.only}{path.suffix}"))
+    if args.only is not None:
+        print(f"command: {report['command']}, {report['machine']['cpu_count']} CPUs, load average at the end "
+              f"{report['load_average_end']}")
+        print("\n".join(format_eigen(report[args.only])))
+    else:
+        print(format_report(report))
     if args.json:
         print(f"figures: {args.json}")
     return 0

@@ -37,7 +37,7 @@ FLAGS = (("NOT_FINITE", 1), ("NO_CONVERGENCE", 2), ("CONDITIONING", 4), ("ORDER"
 # Thresholds of the checks, relative to the Frobenius norm of the balanced matrix (the scale
 # of a backward-stable eigenvalue's error); their reasons: docs/theory/eigensolver.md.
 PARAMETERS = {
-    "max_iterations": 30,      # QR sweeps per eigenvalue before giving up (LAPACK dlahqr's 30)
+    "max_iterations": 60,      # QR sweeps on one eigenvalue before giving up (exceptional shift every 10)
     "balance_passes": 20,      # passes of the balancing loop (it settles in 2-4)
     "balance_exponent": 100,   # balancing keeps row and column norms within 2^+-100
     "separation": "1e-5",      # two eigenvalues closer than this: ill-conditioned (near-defective)

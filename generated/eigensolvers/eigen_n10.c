@@ -77,8 +77,8 @@ static void hessenberg(double a[N][N])
 }
 
 // Francis double-shift QR on the Hessenberg matrix, eigenvalues only (EISPACK hqr, with
-// exceptional shifts after 10 and 20 sweeps on one eigenvalue). Returns 0, or 1 when an
-// eigenvalue took more than 30 sweeps.
+// an exceptional shift after every 10 sweeps without a deflation). Returns 0, or 1 when an
+// eigenvalue took more than 60 sweeps.
 static int francis(double a[N][N], double wr[N], double wi[N])
 {
     double anorm = 0.0;
@@ -117,8 +117,8 @@ static int francis(double a[N][N], double wr[N], double wi[N])
                     }
                     nn -= 2;
                 } else {
-                    if (its == 30) return 1;
-                    if (its == 10 || its == 20) {  // exceptional shift
+                    if (its == 60) return 1;
+                    if (its > 0 && its % 10 == 0) {  // exceptional shift, every 10 sweeps without deflation
                         t += x;
                         for (int i = 0; i <= nn; ++i) a[i][i] -= x;
                         const double s = fabs(a[nn][nn - 1]) + fabs(a[nn - 1][nn - 2]);
@@ -238,7 +238,7 @@ static int checks(const double wr[N], const double wi[N], double trace, double s
         } else if (i + 1 < N && wr[i + 1] - wr[i] <= 1e-10 * size) {
             flags |= FLEXAERO_EIG_ORDER;
         }
-        for (int j = i + 1; j < N; ++j) {
+        for (int j = i + 1; j < N && wr[j] - wr[i] <= near; ++j) {  // sorted: no nearer one beyond
             if (j == i + 1 && partners(wr, wi, i)) continue;
             const double dr = wr[j] - wr[i], di = wi[j] - wi[i];
             if (dr * dr + di * di <= near2) flags |= FLEXAERO_EIG_CONDITIONING;
@@ -267,10 +267,12 @@ long flexaero_eig_n10_eigvals(long P, const double *A, double *out, unsigned cha
             // overflow or underflow in the squares and sums below, at 1e-150 as at 1e150.
             int exponent = 0;
             if (amax > 0.0) frexp(amax, &exponent);
+            // Two factors, each a normal power of two, also for a subnormal amax (2^1074).
+            const double down1 = ldexp(1.0, -exponent / 2), down2 = ldexp(1.0, -exponent + exponent / 2);
             double a[N][N], wr[N], wi[N];
             double trace = 0.0;
             for (int i = 0; i < N; ++i)
-                for (int j = 0; j < N; ++j) a[i][j] = ldexp(ak[i * N + j], -exponent);
+                for (int j = 0; j < N; ++j) a[i][j] = ak[i * N + j] * down1 * down2;
             for (int i = 0; i < N; ++i) trace += a[i][i];
             balance(a);
             double size = 0.0;
@@ -283,9 +285,10 @@ long flexaero_eig_n10_eigvals(long P, const double *A, double *out, unsigned cha
             } else {
                 sort_eigenvalues(wr, wi);
                 flag = checks(wr, wi, trace, size);
+                const double up1 = 1.0 / down1, up2 = 1.0 / down2;
                 for (int i = 0; i < N; ++i) {
-                    o[2 * i] = ldexp(wr[i], exponent);
-                    o[2 * i + 1] = ldexp(wi[i], exponent);
+                    o[2 * i] = wr[i] * up1 * up2;
+                    o[2 * i + 1] = wi[i] * up1 * up2;
                 }
             }
         }

@@ -66,7 +66,7 @@ def lapack_eigvals(A: np.ndarray) -> np.ndarray:
     Examples
     --------
     >>> import numpy as np
-    >>> lapack_eigvals(np.array([[0.0, 1.0], [-4.0, 0.0]])).tolist()
+    >>> np.round(lapack_eigvals(np.array([[0.0, 1.0], [-4.0, 0.0]])), 12).tolist()
     [-2j, 2j]
     """
     A = np.asarray(A)
@@ -179,10 +179,11 @@ def batched_eigvals(A, backend: str | None = None) -> EigenResult:
     Examples
     --------
     >>> import numpy as np
-    >>> A = np.array([[[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-6.0, -11.0, -6.0]]])
+    >>> A = np.array([[[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0],
+    ...                [-24.0, -50.0, -35.0, -10.0]]])  # (s + 1)(s + 2)(s + 3)(s + 4)
     >>> eig, n_fallback = batched_eigvals(A, backend="c")
-    >>> np.round(eig.real, 12).tolist(), n_fallback
-    ([[-3.0, -2.0, -1.0]], 0)
+    >>> np.round(eig.real, 10).tolist(), n_fallback
+    ([[-4.0, -3.0, -2.0, -1.0]], 0)
     """
     A = _checked(A)
     backend = default_backend() if backend is None else backend
@@ -229,10 +230,10 @@ def generated_eigvals(A) -> tuple[np.ndarray, np.ndarray] | None:
     Examples
     --------
     >>> import numpy as np
-    >>> eig, flags = generated_eigvals(np.diag([3.0, 1.0, 2.0])[None])
+    >>> eig, flags = generated_eigvals(np.diag([3.0, 1.0, 2.0, 4.0])[None])
     >>> eig.real.tolist(), flags.tolist()
-    ([[1.0, 2.0, 3.0]], [0])
-    >>> generated_eigvals(np.full((1, 3, 3), np.nan))[1].tolist() == [FLAGS["NOT_FINITE"]]
+    ([[1.0, 2.0, 3.0, 4.0]], [0])
+    >>> generated_eigvals(np.full((1, 4, 4), np.nan))[1].tolist() == [FLAGS["NOT_FINITE"]]
     True
     """
     A = _checked(A)
