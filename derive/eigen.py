@@ -40,7 +40,8 @@ PARAMETERS = {
     "max_iterations": 60,      # QR sweeps on one eigenvalue before giving up (exceptional shift every 10)
     "balance_passes": 20,      # passes of the balancing loop (it settles in 2-4)
     "balance_exponent": 100,   # balancing keeps row and column norms within 2^+-100
-    "separation": "1e-5",      # two eigenvalues closer than this: ill-conditioned (near-defective)
+    "cluster": "1e-3",         # eigenvalues this close count as one cluster in the conditioning estimate
+    "conditioning": "1e-11",   # a cluster estimate of the error beyond this: ill-conditioned
     "order_tie": "1e-10",      # real parts closer than this: the sorted order is round-off
     "radius_ratio": "1e-3",    # spectral radius below this: eigenvalues small beside the error
     "trace_tolerance": 100,    # |sum(lambda) - trace| beyond this many n eps ||A||: a failed run

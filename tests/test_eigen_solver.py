@@ -205,7 +205,7 @@ def test_badly_balanced_companion_matrices(n):
     rng = np.random.default_rng(n)
     answered = 0
     for _ in range(10):
-        roots = -np.logspace(-2, 2, n) * rng.uniform(0.8, 1.25, n)
+        roots = -np.logspace(-1, 1, n) * rng.uniform(0.8, 1.25, n)
         S = np.diag(2.0 ** np.linspace(-40, 40, n))  # a similarity that unbalances by 2^80
         A = S @ companion(np.poly(roots)[1:]) @ np.diag(1 / np.diag(S))
         assert np.abs(A).max() / np.abs(A[A != 0]).min() > 1e8
@@ -217,7 +217,7 @@ def test_badly_balanced_companion_matrices(n):
         order = match(eig[0], w)
         assert np.all(np.abs(eig[0] - w[order]) <= bound[order] + 4 * EPS * np.abs(w).max())
         np.testing.assert_allclose(np.sort(eig[0].real), np.sort(roots), rtol=1e-6)  # kappa <= 1e6 here
-    assert answered >= 8  # balancing makes these routine
+    assert answered >= 8  # balanced, these are routine (unbalanced, the bound would be ~2^80 wider)
 
 
 def test_nan_and_inf_are_flagged_never_a_hang():

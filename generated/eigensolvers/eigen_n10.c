@@ -219,31 +219,38 @@ static int partners(const double wr[N], const double wi[N], int i)
 }
 
 // The flags of one point's sorted eigenvalues (units of the prescaled matrix, norm `size`).
+// Conditioning: a cluster of eigenvalues from a near-defective block moves together, each
+// by about eps size^k / prod |lambda_i - lambda_j| over its k - 1 cluster neighbours (the
+// root sensitivity of the cluster's factor of the characteristic polynomial: a k x k Jordan
+// block's eps^(1/k) splitting gives back about its own radius). Neighbours are the eigenvalues
+// within 1e-3 size; a point is flagged when the estimate exceeds 1e-11 size.
 static int checks(const double wr[N], const double wi[N], double trace, double size)
 {
     int flags = 0;
-    // Squared moduli, no hypot: the matrix was prescaled, so nothing here over- or underflows.
-    const double near = 1e-5 * size, near2 = near * near;
-    double sum = 0.0, radius2 = 0.0;
+    const double reach = 1e-3 * size, limit = 1e-11 / EPS;
+    double sum = 0.0, radius2 = 0.0, growth[N];
     for (int i = 0; i < N; ++i) {
         if (!isfinite(wr[i]) || !isfinite(wi[i])) return FLEXAERO_EIG_NOT_FINITE;
         sum += wr[i];
         radius2 = fmax(radius2, wr[i] * wr[i] + wi[i] * wi[i]);
+        growth[i] = 1.0;
     }
     if (fabs(sum - trace) > 100 * N * EPS * size) flags |= FLEXAERO_EIG_TRACE;
+    // squared moduli, no hypot: the matrix was prescaled, so nothing here over- or underflows
     if (!(radius2 >= 1e-3 * 1e-3 * size * size)) flags |= FLEXAERO_EIG_CONDITIONING;
     for (int i = 0; i < N; ++i) {
-        if (partners(wr, wi, i)) {
-            if (-2.0 * wi[i] <= near) flags |= FLEXAERO_EIG_CONDITIONING;
-        } else if (i + 1 < N && wr[i + 1] - wr[i] <= 1e-10 * size) {
+        if (!partners(wr, wi, i) && i + 1 < N && wr[i + 1] - wr[i] <= 1e-10 * size)
             flags |= FLEXAERO_EIG_ORDER;
-        }
-        for (int j = i + 1; j < N && wr[j] - wr[i] <= near; ++j) {  // sorted: no nearer one beyond
-            if (j == i + 1 && partners(wr, wi, i)) continue;
-            const double dr = wr[j] - wr[i], di = wi[j] - wi[i];
-            if (dr * dr + di * di <= near2) flags |= FLEXAERO_EIG_CONDITIONING;
+        for (int j = i + 1; j < N && wr[j] - wr[i] <= reach; ++j) {  // sorted by real part: none nearer beyond
+            const double dr = wr[j] - wr[i], di = wi[j] - wi[i], d = sqrt(dr * dr + di * di);
+            if (d > reach) continue;
+            const double factor = d > 0.0 ? size / d : limit;
+            growth[i] = fmin(growth[i] * factor, limit);
+            growth[j] = fmin(growth[j] * factor, limit);
         }
     }
+    for (int i = 0; i < N; ++i)
+        if (growth[i] >= limit) flags |= FLEXAERO_EIG_CONDITIONING;
     return flags;
 }
 
