@@ -169,7 +169,7 @@ def test_defective_jordan_blocks(k):
             continue
         order = match(ours, theirs)
         assert np.abs(ours - theirs[order]).max() <= tol
-    assert flags.any()  # at least some are recognised as ill-conditioned
+    assert np.all(flags & es.FLAGS["CONDITIONING"])  # the cluster estimate sees every one
     sorted_agreement_defective = np.abs(es.batched_eigvals(A, "c")[0] - ref).max()
     assert sorted_agreement_defective <= tol
 
