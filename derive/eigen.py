@@ -3,7 +3,7 @@
 ``generated/eigensolvers/`` holds ``eigen_n{n}.c``, ``eigen_n{n}.h`` and ``eigen_n{n}.json``
 (the manifest: symbol, flag bits, thresholds, provenance) for every state size of the
 shipped and reported models (:data:`SHIPPED_SIZES`); the runtime
-(``flexaero_sym.eigen_solver``) generates any other size into the user cache on first use.
+(``flexaero_sym.model.eigen``) generates any other size into the user cache on first use.
 The algorithm and its accuracy study: docs/theory/eigensolver.md.
 
 ``python -m derive.eigen --size 12 --out DIR`` writes one size; ``--update`` rewrites

@@ -1,4 +1,4 @@
-"""Shared fixtures and helpers: random valid configurations (MODEL.md §7) and paths.
+"""Shared fixtures and helpers: random valid configurations (docs/theory/model.md §7) and paths.
 
 The suite tests the *installed* package (``make test`` builds the wheel, installs it and runs
 pytest from a temporary folder); nothing here puts ``src/`` on ``sys.path``. The repository
@@ -8,14 +8,15 @@ is used only where the test is about the repository: the byte-for-byte check of
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 from pathlib import Path
 
 import pytest
 
-from flexaero_sym.generation import NO_GENERATE_VARIABLE
-from flexaero_sym.models import shipped_models_dir
+from flexaero_sym.model.generation import NO_GENERATE_VARIABLE
+from flexaero_sym.model.models import shipped_models_dir
 
 # A test that asks for a model nobody shipped must not derive one behind its back (minutes for
 # a large N); the tests of generating on first use turn this off for themselves.
@@ -31,6 +32,42 @@ BOOM_COUNTS = (1, 2, 3, 4)
 FLEXAERO = [str(Path(sys.executable).with_name("flexaero"))]
 
 
+#: Set (to anything but "", "0", "false", "no") by CI: a missing optional dependency of the
+#: ``test`` extra then fails the run instead of skipping, so a green CI run has run every check.
+CI_VARIABLE = "CI"
+
+
+def running_in_ci() -> bool:
+    """Whether the environment variable ``CI`` is set to a true value."""
+    return os.environ.get(CI_VARIABLE, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def require(module: str, extra: str):
+    """Import an optional dependency of the ``test`` extra, or skip (locally) / fail (under CI).
+
+    The one way a test asks for an optional package: at module level it skips or fails the
+    whole module, inside a test only that test, and ``@pytest.mark.requires(module, extra)``
+    calls it before the test runs. ``extra`` names the pyproject extra that installs it.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        message = f"{module} is not importable (install the [{extra}] extra): {exc}"
+        if running_in_ci():
+            pytest.fail(f"{CI_VARIABLE} is set and {message}", pytrace=False)
+        pytest.skip(message, allow_module_level=True)
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "requires(module, extra): the test needs an optional package (see require)")
+
+
+def pytest_runtest_setup(item):
+    for mark in item.iter_markers(name="requires"):
+        require(*mark.args, **mark.kwargs)
+
+
 def _signed(rng, low, high):
     """A value with magnitude in [low, high] and a random sign (never zero)."""
     return float(rng.uniform(low, high) * rng.choice([-1.0, 1.0]))
@@ -42,7 +79,7 @@ def random_neutral_angle(rng):
 
 
 def random_config_dict(rng, n_booms: int) -> dict:
-    """A random but valid configuration mapping in the TOML layout of MODEL.md §7.
+    """A random but valid configuration mapping in the TOML layout of docs/theory/model.md §7.
 
     Loads are not negligible (density 1e-9..1e-8 at 7-9 km/s); every hub aero
     coefficient and the aero centre are nonzero, and every boom has its own values.

@@ -1,4 +1,4 @@
-"""Atmosphere models of PASS.md §2 against their formulas, and the [atmosphere]/[orbit] schema."""
+"""Atmosphere models of docs/theory/pass.md §2 against their formulas, and the [atmosphere]/[orbit] schema."""
 
 from __future__ import annotations
 
@@ -6,10 +6,11 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import require
 
 import flexaero_sym as fx
-from flexaero_sym.atmosphere import TableAtmosphere, evaluate
-from flexaero_sym.orbit import Orbit
+from flexaero_sym.environment.atmosphere import TableAtmosphere, evaluate
+from flexaero_sym.environment.orbit import Orbit
 
 R = 8.314462618  # J/(mol K), CODATA 2018
 
@@ -88,7 +89,7 @@ def test_table_file_is_relative_to_the_configuration(tmp_path):
 
 
 def test_msis_against_pymsis_directly():
-    pymsis = pytest.importorskip("pymsis")
+    pymsis = require("pymsis", "msis")
     settings = {"date": "2002-08-01T12:00", "latitude": 10.0, "longitude": -40.0, "f107": 150.0,
                 "f107a": 140.0, "ap": 4.0}
     cfg = fx.load_config(pass_dict(model="msis", **settings))
@@ -171,7 +172,7 @@ def test_pass_configuration_defaults_and_round_trip():
 def test_docstring_examples():
     import doctest
 
-    from flexaero_sym import atmosphere as module
+    from flexaero_sym.environment import atmosphere as module
 
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0

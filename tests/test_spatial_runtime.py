@@ -1,4 +1,4 @@
-"""The spatial model at runtime (SPATIAL.md): linearize, trim, sweeps, controllability per wheel,
+"""The spatial model at runtime (docs/theory/spatial.md): linearize, trim, sweeps, controllability per wheel,
 the quaternion-form simulation; each checked by an independent route.
 
 * the symmetric configuration's longitudinal block (pitch, θ_n; u_pitch) of A, B, F0 is the
@@ -19,14 +19,14 @@ import json
 import numpy as np
 import pytest
 
-from conftest import random_config_dict
+from conftest import random_config_dict, require
 
 import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym import controllability as ctr
 from flexaero_sym.errors import EdgeOnError, InvalidInputError, TrimError
-from flexaero_sym.spatial_simulation import (
-    _body_rates,
+from flexaero_sym.simulation.spatial import (
+    body_rates,
     chart_route,
     chart_to_quaternion_state,
     euler_321,
@@ -104,6 +104,7 @@ def test_random_symmetric_configurations_are_the_planar_model(n_booms):
     twins; the neutral point and the trim point (the pieces route with θ̈ = 0)."""
     rng = np.random.default_rng(40 + n_booms)
     lon, lat = blocks(n_booms)
+    compared = {"neutral": 0, "trim": 0}
     for _ in range(3):
         data = random_config_dict(rng, n_booms)
         cp = fx.load_config(data)
@@ -123,6 +124,9 @@ def test_random_symmetric_configurations_are_the_planar_model(n_booms):
             assert np.max(np.abs(lin_s.F0[lon] - lin_p.F0)) <= 1e-11 * max(np.max(np.abs(lin_p.F0)), 1e-300)
             assert np.all(lin_s.A[np.ix_(lon, lat)] == 0.0) and np.all(lin_s.A[np.ix_(lat, lon)] == 0.0)
             assert np.all(lin_s.B[lon][:, [0, 2]] == 0.0) and np.all(lin_s.B[lat, 1] == 0.0)
+            compared[point] += 1
+    # every neutral point is compared, and most trims (a draw may have none, or one beyond 180 deg)
+    assert compared["neutral"] == 3 and compared["trim"] >= 2, compared
 
 
 def test_backends_agree_on_the_spatial_model():
@@ -135,7 +139,7 @@ def test_backends_agree_on_the_spatial_model():
 
 
 def test_fused_linearization_equals_the_pieces():
-    from flexaero_sym.linear import assemble
+    from flexaero_sym.model.linear import assemble
 
     cfg = fx.load_config("six_boom_example").with_values({"booms[1].elevation": -20.0})
     model = fx.model_for(cfg)
@@ -261,7 +265,7 @@ def test_chart_kinematics_against_finite_differences():
         h = 1e-6
         dR = (rotation_321(*(angles + h * rates)) - rotation_321(*(angles - h * rates))) / (2 * h)
         skew = rotation_321(*angles).T @ dR
-        assert np.allclose(_body_rates(angles, rates), [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-8)
+        assert np.allclose(body_rates(angles, rates), [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-8)
         x = np.r_[angles, rng.normal(size=4), rates, rng.normal(size=4)]
         xq = chart_to_quaternion_state(x, 2)
         assert abs(np.linalg.norm(xq[:4]) - 1.0) < 1e-15
@@ -293,7 +297,7 @@ def chart_energy_and_momentum(model, x, p):
     kp = p[[model.parameter_names.index(f"kp_{i}") for i in range(1, N + 1)]]
     energy = 0.5 * qd @ M @ qd + 0.5 * np.sum(k * q[3:3 + N] ** 2) + 0.5 * np.sum(kp * q[3 + N:] ** 2)
     # ∂T/∂q̇_hub = Wᵀ H_body with ω_b = W q̇_hub
-    W = np.column_stack([_body_rates(q[:3], e) for e in np.eye(3)])
+    W = np.column_stack([body_rates(q[:3], e) for e in np.eye(3)])
     return energy, rotation_321(*q[:3]) @ np.linalg.solve(W.T, (M @ qd)[:3])
 
 
@@ -335,7 +339,13 @@ def test_vacuum_tumbling_conserves_energy_and_angular_momentum():
     H0 = res.angular_momentum[0]
     momentum_drift = np.max(np.linalg.norm(res.angular_momentum - H0, axis=-1)) / np.linalg.norm(H0)
     assert energy_drift < 1e-9 and momentum_drift < 1e-9
-    assert res.info["quaternion_norm_drift"] < 1e-9
+    # the output quaternion is unit; the drift of the integrated one is measured (an explicit
+    # integrator never holds |q| = 1 exactly) and small, and it grows at a loose tolerance
+    np.testing.assert_allclose(np.linalg.norm(res.quaternion, axis=1), 1.0, rtol=0, atol=1e-15)
+    assert 0.0 < res.info["quaternion_norm_drift"] < 1e-9
+    loose = fx.simulate(cfg, 30.0, x0=x0, t_eval=np.linspace(0.0, 30.0, 301), rtol=1e-5, atol=1e-7,
+                        linear_point=None)
+    assert loose.info["quaternion_norm_drift"] > 10 * res.info["quaternion_norm_drift"]
 
 
 def test_dampers_never_increase_the_energy():
@@ -375,7 +385,7 @@ def test_simulate_checks_its_spatial_arguments():
 
 
 def test_only_a_zero_eigenvalue_is_left_out_of_the_stability_margin():
-    from flexaero_sym.linear import max_real_part
+    from flexaero_sym.model.linear import max_real_part
 
     # a roll pair away from equilibrium (elevated booms on one side: the chart couples roll in)
     assert float(max_real_part(np.array([-1.0, 1e-3 + 2e-3j, 1e-3 - 2e-3j]), neutral=1)) == 1e-3
@@ -401,14 +411,12 @@ def test_what_the_spatial_model_cannot_do_yet_is_an_error():
     cfg = fx.load_config("six_boom_example")
     with pytest.raises(InvalidInputError, match="without the d/dp kernels"):
         fx.eigenvalue_sensitivities(cfg)
-    model = fx.model_for(cfg)
-    if "flight.orbit_rate" not in {row["path"] for row in model.parameters}:
-        with pytest.raises(InvalidInputError, match="flight.orbit_rate: .* has no orbital terms"):
-            model.linearize(cfg.with_values({"flight.orbit_rate": 1e-3}))
+    # the orbital terms are there: a flight condition linearizes (tests/test_spatial_orbit.py)
+    assert "flight.orbit_rate" in {row["path"] for row in fx.model_for(cfg).parameters}
 
 
 def test_free_space_trim_pins_the_hub_and_python_control_sees_three_inputs():
-    control = pytest.importorskip("control")
+    control = require("control", "control")
     cfg = fx.load_config("six_boom_example").with_values({"atmosphere.density": 0.0})
     result = fx.trim(cfg)
     assert result.pinned_hub and np.all(result.theta == 0.0)

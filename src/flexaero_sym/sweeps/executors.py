@@ -1,0 +1,231 @@
+"""Where a sweep's chunks are evaluated, and the resumable sweep store.
+
+:func:`flexaero_sym.sweep` cuts the flattened grid into chunks of
+:func:`~flexaero_sym.sweeps.sweep.default_chunk_size` points (chunk ``i`` is the flat, C-order
+points ``i * chunk_size`` up to ``(i + 1) * chunk_size``) and hands the chunk ids to one of
+the executors here; each yields ``(chunk_id, n_edge_on, arrays)`` as chunks finish, in
+any order.  Every executor evaluates a chunk with the same function
+(:func:`flexaero_sym.sweeps.chunks.evaluate_chunk`), so the results are bit-for-bit the same.
+
+``"local"``
+    In this process (the default), on ``workers`` threads (default :func:`local_threads`,
+    the usable CPUs up to 8): the generated kernels and LAPACK release the GIL, so the
+    threads run on separate cores; at most ``workers + 1`` chunks are in flight.
+``"processes"``
+    A :class:`concurrent.futures.ProcessPoolExecutor` of ``workers`` (default 2)
+    processes, started with ``spawn``; the plan is sent once per process.
+``"dask"``
+    One ``dask.distributed`` task per chunk, on the cluster at ``scheduler`` (an address
+    or a :class:`distributed.Client`) or on a ``LocalCluster`` of ``workers`` (default 2)
+    single-threaded processes on 127.0.0.1.  A task lost with its worker is run again by
+    the scheduler; the client records each chunk once.  Needs
+    ``pip install 'flexaero-sym[dask]'``; nothing else in the package imports dask.
+
+In a worker process the generated model is loaded once (:func:`load_model` caches per
+process; the client compiles the C kernels before submitting, so workers sharing its cache
+find the library), and BLAS is limited to ``blas_threads`` (default 1) for the life of the
+process.
+
+Chunks are recorded by :class:`flexaero_sym.sweeps.store.SweepStore` (the on-disk format).
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+
+
+from .chunks import evaluate_chunk
+from ..parallel import BlasThreads
+from ..config.configuration import load_config
+from ..parallel import DEFAULT_WORKERS, EXECUTORS, dask_client, import_distributed, local_threads
+from ..errors import ExecutorError, SweepError
+from ..model.models import load_model
+from .plan import SweepPlan, manifest_hash
+
+__all__ = ["run", "run_chunk"]
+
+
+# --------------------------------------------------------------------------- workers
+
+
+def _plan_model(plan: SweepPlan):
+    """The plan's generated model in this process (loaded and, for C, compiled once)."""
+    return load_model(plan.n_booms, backend=plan.backend, gas_surface=plan.gas_surface, kind=plan.kind)
+
+
+#: Per-process state of a worker: base configurations by plan key, manifest hashes, the
+#: BLAS limit applied, and the plan of a process-pool worker.
+_WORKER = {"configs": {}, "manifests": {}, "blas": None, "plan": None}
+
+
+def _worker_blas(limit) -> None:
+    """Limit BLAS threads for the rest of this (worker) process's life."""
+    if limit is None or _WORKER["blas"] == limit:
+        return
+    BlasThreads(limit).__enter__()  # kept: the worker process exists to run chunks
+    _WORKER["blas"] = limit
+
+
+def run_chunk(plan: SweepPlan, chunk_id: int):
+    """Evaluate one chunk in a worker process: ``(chunk_id, n_edge_on, arrays)``.
+
+    The model and the base configuration are built once per process (and per plan).
+
+    Parameters
+    ----------
+    plan : SweepPlan
+    chunk_id : int
+
+    Returns
+    -------
+    (int, int, dict)
+        The chunk id, its edge-on points and its arrays
+        (:func:`flexaero_sym.sweeps.chunks.evaluate_chunk`).
+
+    Raises
+    ------
+    ExecutorError
+        If this process's generated model differs from the client's (manifest hash).
+    """
+    model = _plan_model(plan)
+    directory = str(model.directory)
+    if directory not in _WORKER["manifests"]:
+        _WORKER["manifests"][directory] = manifest_hash(directory)
+    if _WORKER["manifests"][directory] != plan.model_hash:
+        raise ExecutorError(
+            f"worker {os.uname().nodename} pid {os.getpid()}: its generated model {directory} differs "
+            f"from the client's (manifest hash); install the same flexaero-sym and generated/ on every worker")
+    configs = _WORKER["configs"]
+    if plan.key not in configs:
+        if len(configs) > 8:
+            configs.clear()
+        configs[plan.key] = load_config(plan.config)
+    _worker_blas(plan.blas_threads)
+    start, stop = plan.bounds(chunk_id)
+    n_edge_on, arrays = evaluate_chunk(model, configs[plan.key], plan.items, plan.shape, plan.parts,
+                                        plan.horizon, start, stop, plan.controller, plan.inputs)
+    return int(chunk_id), n_edge_on, arrays
+
+
+def _init_process(plan: SweepPlan) -> None:
+    _WORKER["plan"] = plan
+    _plan_model(plan)
+    _worker_blas(plan.blas_threads)
+
+
+def _process_chunk(chunk_id: int):
+    return run_chunk(_WORKER["plan"], chunk_id)
+
+
+def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers=None, model=None,
+        cfg=None):
+    """Evaluate the chunks ``chunk_ids``: an iterator of ``(chunk_id, n_edge_on, arrays)``.
+
+    Results come as chunks finish (any order).  Closing the iterator early (or an
+    exception in the consumer) cancels the chunks not yet started and shuts the workers
+    (and a cluster it started) down.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+    chunk_ids : iterable of int
+    executor : {"local", "processes", "dask"}, optional
+    scheduler : str or distributed.Client, optional
+    workers : int, optional
+        As for :func:`flexaero_sym.sweeps.sweep.sweep`.
+    model, cfg : optional
+        The client's model and base configuration, used by ``"local"`` (built from the
+        plan when not given).
+
+    Returns
+    -------
+    iterator of (int, int, dict)
+        As :func:`run_chunk`.
+    """
+    chunk_ids = [int(i) for i in chunk_ids]
+    if executor == "local":
+        return _local(plan, chunk_ids, model, cfg, local_threads() if workers is None else int(workers))
+    workers = DEFAULT_WORKERS if workers is None else int(workers)
+    _ = plan.key  # computed once here, so the pickled plan carries it to every task
+    if executor == "processes":
+        return _processes(plan, chunk_ids, workers)
+    if executor == "dask":
+        return _dask(plan, chunk_ids, scheduler, workers)
+    raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
+
+
+def _local(plan, chunk_ids, model, cfg, threads: int):
+    """In this process, on ``threads`` threads, each evaluating whole chunks
+    (:func:`chunks.evaluate_chunk`). The kernels (ctypes calls) and LAPACK release the GIL,
+    so the eigenvalues, which dominate, run on every core; one chunk more than there are
+    threads is queued so that no thread waits while this generator's consumer records a
+    result. Chunks are yielded in submission order."""
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+    from itertools import islice
+
+    model = model if model is not None else _plan_model(plan)
+    cfg = cfg if cfg is not None else load_config(plan.config)
+    if not chunk_ids:
+        return
+
+    def evaluate(chunk_id):
+        start, stop = plan.bounds(chunk_id)
+        return (chunk_id, *evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts, plan.horizon,
+                                          start, stop, plan.controller, plan.inputs))
+
+    limiter = BlasThreads(plan.blas_threads).__enter__()
+    pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="flexaero-chunk")
+    try:
+        queue = iter(chunk_ids)
+        pending = deque(pool.submit(evaluate, chunk_id) for chunk_id in islice(queue, threads + 1))
+        while pending:
+            result = pending.popleft().result()
+            following = next(queue, None)
+            if following is not None:
+                pending.append(pool.submit(evaluate, following))
+            yield result
+    finally:
+        # Closing early (the consumer stopped or failed): drop the queued chunks, let the
+        # running ones finish, and only then give the BLAS thread pools back.
+        pool.shutdown(wait=True, cancel_futures=True)
+        limiter.__exit__(None, None, None)
+
+
+def _processes(plan, chunk_ids, workers):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    if not chunk_ids:
+        return
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(chunk_ids)),
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_init_process, initargs=(plan,))
+    try:
+        futures = [pool.submit(_process_chunk, chunk_id) for chunk_id in chunk_ids]
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask(plan, chunk_ids, scheduler, workers):
+    distributed = import_distributed()
+    if not chunk_ids:
+        return
+    with dask_client(scheduler, workers) as client:
+        token = uuid.uuid4().hex[:8]
+        futures = [client.submit(run_chunk, plan, chunk_id, key=f"flexaero-chunk-{chunk_id}-{token}")
+                   for chunk_id in chunk_ids]
+        try:
+            for future in distributed.as_completed(futures, loop=client.loop):
+                result = future.result()
+                future.release()  # the client keeps the arrays; free the worker's copy
+                yield result
+        finally:
+            pending = [f for f in futures if not f.done()]
+            if pending:
+                client.cancel(pending)
+
+
