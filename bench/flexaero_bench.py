@@ -917,7 +917,7 @@ def _disagreement(eig, ref) -> dict:
 def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: int = 0) -> list[dict]:
     import flexaero_sym as fx
     from flexaero_sym.model.eigen import batched_eigvals, lapack_eigvals
-    from flexaero_sym.executors import local_threads
+    from flexaero_sym.parallel import local_threads
 
     threads = local_threads()
     rows = []
