@@ -14,9 +14,10 @@ Layout (zarr format 2)::
                                <variable>_real / <variable>_imag (attribute
                                flexaero_complex_part), as in NetCDF
     attrs                      the dataset's attributes and flexaero_variable_order;
-                               n_edge_on once finished
+                               n_edge_on (and n_eigen_fallback) once finished
     flexaero_sweep/            the bookkeeping subgroup (PROGRESS_GROUP)
         chunk_n_edge_on (chunk)  int64, edge-on points per chunk
+        chunk_n_eigen_fallback (chunk)  int64, points whose eigenvalues LAPACK re-solved
         completed       (chunk)  bool, written after the chunk's data
         attrs: flexaero_store ("sweep/2"), flexaero_sweep_hash (sha256 of the definition),
                flexaero_sweep_definition (JSON), n_points, n_chunks, chunk_size
@@ -201,6 +202,8 @@ class SweepStore:
             # chunks of one entry: marking one sweep chunk never rewrites another's mark
             progress.create_array("chunk_n_edge_on", shape=(plan.n_chunks,), chunks=(1,), dtype="int64",
                                   fill_value=0, attributes={"long_name": "edge-on points of each chunk"})
+            progress.create_array("chunk_n_eigen_fallback", shape=(plan.n_chunks,), chunks=(1,), dtype="int64",
+                                  fill_value=0, attributes={"long_name": "points of each chunk LAPACK re-solved"})
             progress.create_array("completed", shape=(plan.n_chunks,), chunks=(1,), dtype="bool",
                                   fill_value=False, attributes={"long_name": "chunk written (set after its data)"})
             try:
@@ -221,7 +224,7 @@ class SweepStore:
         """Chunk ids not yet marked completed."""
         return [int(i) for i in np.flatnonzero(~self.completed())]
 
-    def write(self, chunk_id: int, n_edge_on: int, arrays: dict) -> None:
+    def write(self, chunk_id: int, n_edge_on: int, arrays: dict, n_eigen_fallback: int = 0) -> None:
         """Write one chunk's points, its edge-on count, then (last) its completed mark.
 
         The chunk's flat points are a C-order run of grid indices, written with one
@@ -237,6 +240,8 @@ class SweepStore:
             Edge-on points of the chunk.
         arrays : dict of str to ndarray
             The chunk's results by variable name.
+        n_eigen_fallback : int
+            Points of the chunk whose eigenvalues LAPACK recomputed (``flexaero_sym.model.eigen``).
         """
         start, stop = self.plan.bounds(chunk_id)
         index = np.unravel_index(np.arange(start, stop), self.plan.shape)
@@ -249,6 +254,8 @@ class SweepStore:
                     selection = tuple(i[:, None] for i in index) + (np.arange(half.shape[1])[None, :],)
                 self._group[store_name].set_coordinate_selection(selection, np.ascontiguousarray(half))
         self._progress["chunk_n_edge_on"][chunk_id] = int(n_edge_on)
+        if "chunk_n_eigen_fallback" in self._progress:  # not in a store from before the count was kept
+            self._progress["chunk_n_eigen_fallback"][chunk_id] = int(n_eigen_fallback)
         self._progress["completed"][chunk_id] = True
 
     def finish(self) -> None:
@@ -262,6 +269,9 @@ class SweepStore:
             If a chunk is not marked completed.
         """
         self._group.attrs["n_edge_on"] = self.finished(self.path)
+        fallbacks = self.eigen_fallbacks(self.path)
+        if fallbacks is not None and "eigen_solver" in self._group.attrs:
+            self._group.attrs["n_eigen_fallback"] = fallbacks
         _import_zarr().consolidate_metadata(str(self.path), zarr_format=ZARR_FORMAT)
 
     @staticmethod
@@ -283,6 +293,21 @@ class SweepStore:
                 f"{path}: unfinished sweep store ({int(completed.sum())} of {completed.size} chunks done); "
                 "run the same sweep again with this out= to finish it")
         return int(np.asarray(progress["chunk_n_edge_on"][:]).sum())
+
+    @staticmethod
+    def eigen_fallbacks(path) -> int | None:
+        """Points whose eigenvalues LAPACK recomputed, over the chunks written so far (``None``
+        for a store from before the count was kept).
+
+        Parameters
+        ----------
+        path : path-like
+            The store.
+        """
+        progress = _import_zarr().open_group(str(Path(path) / PROGRESS_GROUP), mode="r", use_consolidated=False)
+        if "chunk_n_eigen_fallback" not in progress:
+            return None
+        return int(np.asarray(progress["chunk_n_eigen_fallback"][:]).sum())
 
 
 # --------------------------------------------------------------------------- NetCDF and CSV
@@ -475,6 +500,9 @@ def load_dataset(path):
         # unconsolidated: a store whose last chunk is in but which was not finished yet
         ds = _from_disk(xr.open_zarr(path, chunks=None, consolidated=False).load())
         ds.attrs["n_edge_on"] = n_edge_on
+        fallbacks = SweepStore.eigen_fallbacks(path)
+        if fallbacks is not None and "eigen_solver" in ds.attrs:
+            ds.attrs["n_eigen_fallback"] = fallbacks
         return ds
     if _suffix(path) == ".nc":
         return _from_disk(xr.load_dataset(path))

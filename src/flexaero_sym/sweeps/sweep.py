@@ -415,7 +415,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         Attributes: ``n_booms``, ``backend``, ``config_source``, ``base_config`` (JSON),
         ``grid_paths`` (JSON list), ``measures``, ``n_points``, ``n_edge_on``,
         ``chunk_size``, ``operating_point``, ``flexaero_version``; with the part
-        ``"stability"`` (unless `out` is a store) ``eigen_solver`` and ``n_eigen_fallback``,
+        ``"stability"`` ``eigen_solver`` and ``n_eigen_fallback``,
         the points whose eigenvalues LAPACK recomputed because the generated solver (the C
         backend's) flagged them (docs/theory/eigensolver.md); with the Gramian,
         ``gramian_horizon`` (s) and ``gramian_horizon_source``.
@@ -543,9 +543,10 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         for chunk_id, edge_on, arrays in chunks:
             if chunk_id in done:  # a task run twice (lost worker): already recorded
                 continue
-            n_eigen_fallback += arrays.pop(EIGEN_FALLBACK_KEY, 0)
+            chunk_fallbacks = arrays.pop(EIGEN_FALLBACK_KEY, 0)
+            n_eigen_fallback += chunk_fallbacks
             if store is not None:
-                store.write(chunk_id, edge_on, arrays)
+                store.write(chunk_id, edge_on, arrays, chunk_fallbacks)
             else:
                 start, stop = plan.bounds(chunk_id)
                 for name, value in arrays.items():
@@ -567,8 +568,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         store.finish()
         return load_dataset(store.path)
     ds = _assemble(layout, results, n_edge_on)
-    if "stability" in plan.parts:  # (a store's dataset does not record it: a resumed run saw only some chunks)
-        ds.attrs["eigen_solver"] = "generated (LAPACK where flagged)" if plan.backend == "c" else "LAPACK"
+    if "stability" in plan.parts:
         ds.attrs["n_eigen_fallback"] = int(n_eigen_fallback)
     return ds
 
@@ -616,6 +616,8 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         "measures": ",".join(plan.parts),
         "n_points": plan.total,
         "n_edge_on": None,
+        **({"eigen_solver": "generated (LAPACK where flagged)" if plan.backend == "c" else "LAPACK"}
+           if "stability" in plan.parts else {}),
         "chunk_size": plan.chunk_size,
         "operating_point": "neutral",
         "flexaero_version": __version__,
