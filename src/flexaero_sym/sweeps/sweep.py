@@ -37,7 +37,7 @@ import numpy as np
 from ..analysis import controllability as ctr
 from . import executors
 from .._version import __version__
-from .chunks import nan_variable
+from .chunks import EIGEN_FALLBACK_KEY, nan_variable
 from .measures import part_variables
 from ..config.configuration import Config, ConfigError, load_config
 from ..config.paths import parse_path
@@ -414,7 +414,10 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         ``gramian_lambda_min``, ``gramian_n_over_trace_inv``, ``gramian_det_root``.
         Attributes: ``n_booms``, ``backend``, ``config_source``, ``base_config`` (JSON),
         ``grid_paths`` (JSON list), ``measures``, ``n_points``, ``n_edge_on``,
-        ``chunk_size``, ``operating_point``, ``flexaero_version`` and, with the Gramian,
+        ``chunk_size``, ``operating_point``, ``flexaero_version``; with the part
+        ``"stability"`` ``eigen_solver`` and ``n_eigen_fallback``,
+        the points whose eigenvalues LAPACK recomputed because the generated solver (the C
+        backend's) flagged them (docs/theory/eigensolver.md); with the Gramian,
         ``gramian_horizon`` (s) and ``gramian_horizon_source``.
 
     Raises
@@ -533,15 +536,17 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
 
         bar = tqdm(total=total, initial=total - sum(plan.size(i) for i in todo), unit="pt",
                    desc="sweep", file=sys.stderr, dynamic_ncols=True)
-    n_edge_on = 0
+    n_edge_on = n_eigen_fallback = 0
     chunks = executors.run(plan, todo, executor=executor, scheduler=scheduler, workers=workers,
                            model=model, cfg=cfg)
     try:
         for chunk_id, edge_on, arrays in chunks:
             if chunk_id in done:  # a task run twice (lost worker): already recorded
                 continue
+            chunk_fallbacks = arrays.pop(EIGEN_FALLBACK_KEY, 0)
+            n_eigen_fallback += chunk_fallbacks
             if store is not None:
-                store.write(chunk_id, edge_on, arrays)
+                store.write(chunk_id, edge_on, arrays, chunk_fallbacks)
             else:
                 start, stop = plan.bounds(chunk_id)
                 for name, value in arrays.items():
@@ -562,7 +567,10 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
     if store is not None:
         store.finish()
         return load_dataset(store.path)
-    return _assemble(layout, results, n_edge_on)
+    ds = _assemble(layout, results, n_edge_on)
+    if "stability" in plan.parts:
+        ds.attrs["n_eigen_fallback"] = int(n_eigen_fallback)
+    return ds
 
 
 def _layout(model, cfg: Config, plan, horizon_source) -> dict:
@@ -608,6 +616,8 @@ def _layout(model, cfg: Config, plan, horizon_source) -> dict:
         "measures": ",".join(plan.parts),
         "n_points": plan.total,
         "n_edge_on": None,
+        **({"eigen_solver": "generated (LAPACK where flagged)" if plan.backend == "c" else "LAPACK"}
+           if "stability" in plan.parts else {}),
         "chunk_size": plan.chunk_size,
         "operating_point": "neutral",
         "flexaero_version": __version__,
