@@ -506,7 +506,7 @@ def load_dataset(path):
         return ds
     if _suffix(path) == ".nc":
         return _from_disk(xr.load_dataset(path))
-    frame = pd.read_csv(path)
+    frame = pd.read_csv(path, float_precision="round_trip")  # the written repr reads back exactly
     dims = [c for c in frame.columns if "." in c]
     if not dims:
         raise SweepError(f"{path}: no grid columns (configuration paths contain a '.')")
