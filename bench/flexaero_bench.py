@@ -1055,9 +1055,12 @@ def bench_explore_map(points: int, repeats: int) -> dict:
     # A new design every time, so the callback's cache never answers.
     stiffness = iter(np.linspace(3.0, 5.0, repeats))
     callback_s, _ = _best(lambda: explorer.map_figure({"booms[0].stiffness": str(next(stiffness))}, x, y), repeats)
-    out = {"points": points * points, "sweep_s": sweep_s, "callback_s": callback_s,
+    # The exact boundary follows the map in its own callback (traced once: it takes seconds).
+    boundary_s, _ = _best(lambda: explorer.boundary({"booms[0].stiffness": "4.25"}, x, y), 1)
+    out = {"points": points * points, "sweep_s": sweep_s, "callback_s": callback_s, "boundary_s": boundary_s,
            "target_s": TARGETS["explore_map_s"], "pass": bool(callback_s < TARGETS["explore_map_s"])}
-    _log(f"explore map: {points} x {points} sweep {sweep_s:.3f} s, whole callback {callback_s:.3f} s")
+    _log(f"explore map: {points} x {points} sweep {sweep_s:.3f} s, whole callback {callback_s:.3f} s, "
+         f"exact boundary after it {boundary_s:.3f} s")
     return out
 
 

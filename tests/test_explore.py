@@ -195,6 +195,24 @@ def test_map_equals_pointwise_linearization(explorer):
     assert "5 × 4 grid" in note
 
 
+def test_the_exact_boundary_is_neutrally_stable_and_not_in_the_map(explorer):
+    x, y = MapAxis("pair.neutral_angle", 60.0, 100.0, 5), MapAxis("body.area", 1.0, 10.0, 5, log=True)
+    figure, _ = explorer.map_figure({}, x, y)
+    assert "exact boundary" not in [trace.name for trace in figure.data]  # it follows, once traced
+    traces, note = explorer.boundary({}, x, y)
+    assert traces and {t["name"] for t in traces} == {"exact boundary"} and "exact boundary" in note
+    cfg = fx.load_config("paper_2boom")
+    model = fx.model_for(cfg)
+    for trace in traces:
+        cx, cy = np.asarray(trace["x"]), np.asarray(trace["y"])
+        for k in (0, len(cx) // 2, len(cx) - 1):
+            point = cfg.with_values({"booms[0].neutral_angle": cx[k], "booms[1].neutral_angle": -cx[k],
+                                     "body.area": cy[k]})
+            eig = np.linalg.eigvals(model.linearize(point).A)
+            # the tracer promises |max Re λ| <= 1e-10 ρ(A); a factor 10 for the round-off of another route
+            assert abs(eig.real.max()) <= 1e-9 * np.abs(eig).max(), (cx[k], cy[k])
+
+
 def test_least_stable_shown_equals_the_eigen_solver(explorer):
     eig_figure, text, craft = explorer.design_figures({"body.cd0": "2.4"}, None, 1.0)
     cfg = fx.load_config("paper_2boom").with_values({"body.cd0": 2.4})

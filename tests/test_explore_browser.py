@@ -96,6 +96,12 @@ def shown_least_stable(driver):
     return complex(numbers(marked[0]["x"])[0], numbers(marked[0]["y"])[0]) if marked else None
 
 
+def shown_boundary(driver):
+    """The exact boundary's curves on the map, ``[(x, y), ...]`` (``None`` before they are added)."""
+    curves = [trace for trace in graph_data(driver, "map") or [] if trace.get("name") == "exact boundary"]
+    return [(numbers(c["x"]).astype(float), numbers(c["y"]).astype(float)) for c in curves] or None
+
+
 def type_into(driver, name, text):
     """Type into a parameter field (its name is the configuration path) or a control (by id)."""
     field = (driver.find_elements(By.NAME, name) or driver.find_elements(By.ID, name))[0]
@@ -135,6 +141,34 @@ def test_a_changed_parameter_gives_the_sweep_and_the_linearization(page):
     assert shown.real == pytest.approx(top.real, rel=1e-12) and shown.imag == pytest.approx(top.imag, rel=1e-12)
     text = driver.find_element(By.ID, "least-stable").text
     assert f"{top.real:.6g}" in text and "stable" in text
+
+
+def test_the_exact_boundary_follows_the_map_and_is_neutrally_stable(page):
+    driver, _ = page
+    wait_for("the first map", lambda: shown_map(driver) is not None)
+    type_into(driver, "points", str(POINTS))
+    type_into(driver, "booms[0].stiffness", "3")
+    cfg = fx.load_config("paper_2boom").with_values({"booms[0].stiffness": 3.0})
+    expected = fx.sweep(cfg, fig7_grid(POINTS), progress=False, measures=("stability",))["max_real_eigenvalue"]
+
+    def boundary_of_the_new_map():
+        shown = shown_map(driver)
+        new = shown is not None and shown.shape == (POINTS, POINTS) and np.allclose(
+            shown, expected.values.T, rtol=1e-12, equal_nan=True)
+        return shown_boundary(driver) if new else None
+
+    curves = wait_for("the exact boundary added to the new map", boundary_of_the_new_map)
+    assert graph_data(driver, "map")[0]["type"] == "heatmap"  # added to the map, not drawn instead of it
+    assert "exact boundary" in driver.find_element(By.ID, "boundary-note").text
+    model = fx.model_for(cfg)
+    for cx, cy in curves[:2]:
+        assert np.all((1.0 <= cx) & (cx <= 179.0)) and np.all((0.1 <= cy) & (cy <= 300.0))
+        for k in (0, len(cx) // 2, len(cx) - 1):
+            point = cfg.with_values({"booms[0].neutral_angle": cx[k], "booms[1].neutral_angle": -cx[k],
+                                     "body.area": cy[k]})
+            eig = model.linearize(point).eigenvalues()
+            # the tracer promises |max Re λ| <= 1e-10 ρ(A); a factor 10 for the round-off of another route
+            assert abs(eig.real.max()) <= 1e-9 * np.abs(eig).max(), (cx[k], cy[k], eig.real.max())
 
 
 def test_bad_input_shows_its_error_and_the_app_keeps_answering(page):

@@ -17,16 +17,19 @@ Examples
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..design.boundary import stability_boundary
 from ..errors import ConfigError, EdgeOnError, InvalidInputError, TrimError
 from ..model.linear import max_real_part
+from ..model.models import model_for
+from ..model.trim import trim
+from ..sweeps.sweep import sweep
 
 __all__ = ["DesignPoint", "MapAxis", "boundary_curves", "default_axes", "default_axis", "design_point",
-           "least_stable", "mode_shape", "stability_map"]
+           "least_stable", "mode_shape", "stability_map", "trim_angles"]
 
 #: Points per axis of the map unless the user picks otherwise.
 DEFAULT_POINTS = 100
@@ -157,8 +160,6 @@ def stability_map(cfg, x: MapAxis, y: MapAxis, *, backend=None):
     >>> ds["max_real_eigenvalue"].shape
     (3, 2)
     """
-    from ..sweeps.sweep import sweep
-
     if x.path == y.path:
         raise InvalidInputError(f"the map needs two different parameters, got {x.path!r} twice")
     return sweep(cfg, {x.path: x.values(), y.path: y.values()}, backend=backend, progress=False,
@@ -166,34 +167,32 @@ def stability_map(cfg, x: MapAxis, y: MapAxis, *, backend=None):
 
 
 def boundary_curves(cfg, x: MapAxis, y: MapAxis) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The exact stability boundary max Re λ = 0 in the map's box, where the package traces it.
+    """The exact stability boundary max Re λ = 0 in the map's box, by continuation.
 
-    The curves come from ``flexaero_sym.stability_boundary`` (continuation of the boundary);
-    in a package without it the list is empty and the map shows only its own contour.
+    :func:`flexaero_sym.stability_boundary` over the map's box (seconds for the Fig 7 box,
+    so the explorer draws it after the map).
 
     Parameters
     ----------
     cfg : flexaero_sym.Config
+        One configuration without ``[orbit]``.
     x, y : MapAxis
 
     Returns
     -------
     list of (ndarray, ndarray)
-        ``(x, y)`` of each curve.
+        ``(x, y)`` of each curve; every point has ``|max Re λ| ≤ 1e-10 ρ(A)``.
 
     Examples
     --------
     >>> import flexaero_sym as fx
-    >>> isinstance(boundary_curves(fx.load_config("paper_2boom"), *default_axes(fx.load_config("paper_2boom"))), list)
+    >>> cfg = fx.load_config("paper_2boom")
+    >>> curves = boundary_curves(cfg, MapAxis("pair.neutral_angle", 60, 100, 5), MapAxis("body.area", 1, 10, 5))
+    >>> len(curves) >= 1
     True
     """
-    # Looked up at call time in the package's namespace, where the boundary tracer is published:
-    # the explorer depends on its name only, not on the module that holds it.
-    trace = getattr(sys.modules[__name__.split(".")[0]], "stability_boundary", None)
-    if trace is None:
-        return []
-    result = trace(cfg, x=(x.path, x.start, x.stop), y=(y.path, y.start, y.stop),
-                   scale=tuple("log" if a.log else "linear" for a in (x, y)))
+    result = stability_boundary(cfg, x=(x.path, x.start, x.stop), y=(y.path, y.start, y.stop),
+                                scale=tuple("log" if a.log else "linear" for a in (x, y)))
     return [(np.asarray(curve["x"]), np.asarray(curve["y"])) for curve in result.curves]
 
 
@@ -283,6 +282,24 @@ def mode_shape(lin, eigenvalue) -> dict:
             "vector": angles}
 
 
+def trim_angles(cfg, *, backend=None) -> np.ndarray:
+    """The static equilibrium angles of one configuration (:func:`flexaero_sym.trim`), rad.
+
+    Parameters
+    ----------
+    cfg : flexaero_sym.Config
+        One configuration (a pass: freeze it first with ``cfg.at_time(t, frozen=True)``).
+    backend : {"c", "numpy"}, optional
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> trim_angles(fx.load_config("paper_2boom")).shape
+    (3,)
+    """
+    return np.asarray(trim(cfg, backend=backend).theta, dtype=float)
+
+
 @dataclass(frozen=True)
 class DesignPoint:
     """One design (at one time of a pass) as the explorer shows it.
@@ -338,9 +355,6 @@ def design_point(cfg, time: float | None = None, *, backend=None) -> DesignPoint
     >>> point.config.orbit is None, point.linear.info["point"]
     (True, 'trim')
     """
-    from ..model.models import model_for
-    from .geometry import trim_angles
-
     cfg = cfg.require_single("the explorer")
     if cfg.orbit is not None:
         time = 0.0 if time is None else float(time)

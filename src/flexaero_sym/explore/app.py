@@ -1,4 +1,5 @@
-"""The explorer as a Dash app: layout and the wiring of its callbacks to :class:`Explorer`.
+"""The explorer as a Dash app: its layout, and its controls wired to the methods of
+:class:`~flexaero_sym.explore.callbacks.Explorer`.
 
 Dash because its callbacks are "recompute on change" by construction, it serves its own
 JavaScript (nothing comes from a CDN: the explorer works off-line), it runs in a notebook
@@ -8,7 +9,8 @@ figure shows a loading indicator while it computes).
 
 Examples
 --------
->>> app = create_app("paper_2boom")
+>>> from flexaero_sym.explore.callbacks import Explorer
+>>> app = create_app(Explorer("paper_2boom"))
 >>> app.config.serve_locally
 True
 """
@@ -16,11 +18,10 @@ True
 from __future__ import annotations
 
 import dash
-from dash import ALL, Input, Output, State, dcc, html
+from dash import ALL, Input, Output, Patch, State, dcc, html
 
 from ..errors import FlexaeroError, InvalidInputError
 from .analysis import DEFAULT_POINTS, MapAxis, default_axes, default_axis
-from .callbacks import Explorer
 from .parameters import TABLE_TITLES, config_name
 
 __all__ = ["create_app"]
@@ -46,7 +47,7 @@ def _field_row(field) -> html.Div:
     ], style={"marginBottom": "4px"})
 
 
-def _parameter_panel(explorer: Explorer) -> html.Div:
+def _parameter_panel(explorer) -> html.Div:
     groups: dict[str, list] = {}
     for field in explorer.fields:
         groups.setdefault(field.table, []).append(field)
@@ -70,7 +71,7 @@ def _axis_controls(name: str, axis: MapAxis, paths: list[str]) -> html.Div:
     ], style={"margin": "2px"})
 
 
-def _layout(explorer: Explorer) -> html.Div:
+def _layout(explorer) -> html.Div:
     x, y = default_axes(explorer.base)
     paths = explorer.map_paths()
     window = explorer.base.orbit["window"] if explorer.is_pass else (0.0, 1.0)
@@ -95,8 +96,12 @@ def _layout(explorer: Explorer) -> html.Div:
                     html.Button("configuration (TOML)", id="get-toml", style={"marginLeft": "20px"}),
                     html.Button("map (NetCDF)", id="get-netcdf"), html.Button("map (PNG)", id="get-png"),
                     dcc.Download(id="download"),
-                    dcc.Loading(dcc.Graph(id="map", style={"height": "520px"})),
+                    # The spinner covers the map while it is swept, not while the boundary is added to it.
+                    dcc.Loading([dcc.Graph(id="map", style={"height": "520px"}), dcc.Store(id="map-drawn")],
+                                target_components={"map-drawn": "data"}),
                     html.Div(id="map-note", style={"fontSize": "0.85em"}),
+                    dcc.Loading(html.Div(id="boundary-note", style={"fontSize": "0.85em", "minHeight": "1.2em"}),
+                                type="dot"),
                 ], style=_BOX),
                 html.Div([
                     html.Div([dcc.Loading(dcc.Graph(id="eigenvalues")),
@@ -125,7 +130,7 @@ def _axis(path, start, stop, log, points) -> MapAxis:
                                 f"{points!r} points") from None
 
 
-def _register(app: dash.Dash, explorer: Explorer) -> None:
+def _register(app: dash.Dash, explorer) -> None:
     param = {"type": "param", "path": ALL}
     axes_inputs = [Input(f"{a}-{part}", "value") for a in ("x", "y") for part in ("path", "start", "stop", "log")]
 
@@ -150,15 +155,32 @@ def _register(app: dash.Dash, explorer: Explorer) -> None:
         (xp, xa, xb, xl), (yp, ya, yb, yl) = values[:4], values[4:]
         return _axis(xp, xa, xb, xl, points), _axis(yp, ya, yb, yl, points)
 
-    @app.callback(Output("map", "figure"), Output("map-note", "children"), Input("design", "data"),
-                  *axes_inputs, Input("points", "value"), Input("time", "value"))
+    @app.callback(Output("map", "figure"), Output("map-note", "children"), Output("map-drawn", "data"),
+                  Input("design", "data"), *axes_inputs, Input("points", "value"), Input("time", "value"))
     def on_map(texts, *rest):
         *values, points, time = rest
         try:
             figure, note = explorer.map_figure(texts, *axes(values, points), time)
         except FlexaeroError as exc:
-            return dash.no_update, f"map: {exc}"
-        return (figure if figure is not None else dash.no_update), note
+            return dash.no_update, f"map: {exc}", dash.no_update
+        if figure is None:
+            return dash.no_update, note, dash.no_update
+        return figure, note, {"texts": texts, "axes": values, "points": points, "time": time}
+
+    # The exact boundary takes seconds: it follows the map drawn (what that map was made of rides
+    # in map-drawn) and is appended to the figure in place.
+    @app.callback(Output("map", "figure", allow_duplicate=True), Output("boundary-note", "children"),
+                  Input("map-drawn", "data"), prevent_initial_call=True)
+    def on_boundary(drawn):
+        try:
+            traces, note = explorer.boundary(drawn["texts"], *axes(drawn["axes"], drawn["points"]), drawn["time"])
+        except FlexaeroError as exc:
+            return dash.no_update, f"exact boundary: {exc}"
+        if not traces:
+            return dash.no_update, note
+        patch = Patch()
+        patch["data"].extend(traces)
+        return patch, note
 
     @app.callback(Output("eigenvalues", "figure"), Output("least-stable", "children"), Output("craft", "figure"),
                   Input("design", "data"), Input("time", "value"), Input("exaggeration", "value"))
@@ -202,22 +224,21 @@ def _register(app: dash.Dash, explorer: Explorer) -> None:
         return dcc.send_bytes(explorer.map_png(texts, x, y, time), f"{stem}_map.png")
 
 
-def create_app(cfg, *, backend=None) -> dash.Dash:
-    """The explorer's Dash app for one configuration (serve it with :func:`flexaero_sym.explore`).
+def create_app(explorer) -> dash.Dash:
+    """The Dash app of an explorer's state: its layout, its controls wired to the explorer's methods.
+
+    Serve it with :func:`flexaero_sym.explore`.
 
     Parameters
     ----------
-    cfg : flexaero_sym.Config, str, pathlib.Path or Mapping
-        The design to start from (anything :func:`flexaero_sym.load_config` takes).
-    backend : {"c", "numpy"}, optional
-        Kernel backend (default: C where a compiler exists).
+    explorer : flexaero_sym.explore.callbacks.Explorer
+        The design to start from and the caches behind the page.
 
     Returns
     -------
     dash.Dash
         Its Flask server is ``app.server``.
     """
-    explorer = Explorer(cfg, backend=backend)
     app = dash.Dash(__name__, title="flexaero explore", serve_locally=True, update_title=None)
     app.layout = _layout(explorer)
     app.explorer = explorer  # the state behind the page, for a notebook or a test to inspect

@@ -61,6 +61,7 @@ class Explorer:
         self._config = functools.lru_cache(maxsize=64)(self._config_uncached)
         self._point = functools.lru_cache(maxsize=64)(self._point_uncached)
         self._map = functools.lru_cache(maxsize=16)(self._map_uncached)
+        self._boundary = functools.lru_cache(maxsize=16)(self._boundary_uncached)
         self._pass = functools.lru_cache(maxsize=8)(self._pass_uncached)
 
     # ------------------------------------------------------------------ the design
@@ -106,6 +107,10 @@ class Explorer:
         together = [f"boom_defaults.{f.label}" for f in fields if f.table == "booms[0]"]
         return (["pair.neutral_angle"] if self.base.n_booms % 2 == 0 else []) + together + paths
 
+    def _time(self, time):
+        """The cache key of a time: ``None`` off a pass (the slider's value does not matter there)."""
+        return None if not self.is_pass or time is None else float(time)
+
     def _map_config(self, cfg, time=None):
         """The configuration the map sweeps: the design, frozen at ``time`` on a pass."""
         return cfg if cfg.orbit is None else cfg.at_time(0.0 if time is None else float(time), frozen=True)
@@ -138,7 +143,7 @@ class Explorer:
         texts : dict
         time : float, optional
         """
-        return self._point(_key(texts), None if not self.is_pass or time is None else float(time))
+        return self._point(_key(texts), self._time(time))
 
     def _map_uncached(self, key: tuple, x: analysis.MapAxis, y: analysis.MapAxis, time):
         return analysis.stability_map(self._map_config(self.config(dict(key)), time), x, y, backend=self.backend)
@@ -152,10 +157,10 @@ class Explorer:
         x, y : MapAxis
         time : float, optional
         """
-        return self._map(_key(texts), x, y, None if not self.is_pass or time is None else float(time))
+        return self._map(_key(texts), x, y, self._time(time))
 
     def map_figure(self, texts: dict, x: analysis.MapAxis, y: analysis.MapAxis, time=None):
-        """The stability map with the design marked and the exact boundary where available.
+        """The stability map with the design marked (the exact boundary follows: :meth:`boundary`).
 
         Parameters
         ----------
@@ -172,7 +177,6 @@ class Explorer:
         try:
             cfg = self.config(texts)
             ds = self.map_dataset(texts, x, y, time)
-            curves = analysis.boundary_curves(self._map_config(cfg, time), x, y)
             design = (self.design_value(cfg, x.path, time), self.design_value(cfg, y.path, time))
         except FlexaeroError as exc:
             return None, f"map: {exc}"
@@ -181,10 +185,36 @@ class Explorer:
         edge_on = int(np.isnan(growth).sum())
         where = "" if time is None or not self.is_pass else f", frozen at t = {float(time):+.1f} s"
         blank = f", {edge_on} points with a boom edge-on to the flow (no linear model: blank)" if edge_on else ""
-        boundary = "" if curves else "; boundary: the grid contour max Re λ = 0"
         note = (f"{x.points} × {y.points} grid, {100 * stable:.0f} % stable{blank}{where}; eigenvalues about the "
-                f"neutral point θ = 0 as in the paper{boundary}")
-        return figures.map_figure(ds, x, y, design, curves), note
+                "neutral point θ = 0 as in the paper; black: the grid's contour max Re λ = 0")
+        return figures.map_figure(ds, x, y, design), note
+
+    def _boundary_uncached(self, key: tuple, x: analysis.MapAxis, y: analysis.MapAxis, time):
+        return analysis.boundary_curves(self._map_config(self.config(dict(key)), time), x, y)
+
+    def boundary(self, texts: dict, x: analysis.MapAxis, y: analysis.MapAxis, time=None) -> tuple[list, str]:
+        """The exact boundary in the map's box as traces to add to the map, and a note (cached).
+
+        Parameters
+        ----------
+        texts : dict
+        x, y : MapAxis
+        time : float, optional
+
+        Returns
+        -------
+        (list of dict, str)
+            :func:`flexaero_sym.explore.figures.boundary_traces` (empty where none is found or
+            it cannot be traced) and what they are (or why not).
+        """
+        try:
+            curves = self._boundary(_key(texts), x, y, self._time(time))
+        except FlexaeroError as exc:
+            return [], f"exact boundary: {exc}"
+        if not curves:
+            return [], "exact boundary: none found in this box"
+        return figures.boundary_traces(curves), (f"gold: the exact boundary max Re λ = 0 by continuation "
+                                                 f"({len(curves)} curve{'s' if len(curves) > 1 else ''})")
 
     def design_figures(self, texts: dict, time=None, exaggeration: float = 1.0):
         """The eigenvalue plot, the least-stable line and the craft at its trim.

@@ -22,9 +22,9 @@ def cmd_explore(args) -> int:
     args : argparse.Namespace
         ``config``, ``port``, ``no_browser``, ``backend``.
     """
-    from . import explore
+    from .server import serve
 
-    explore(args.config, port=args.port, open_browser=not args.no_browser, background=False, backend=args.backend)
+    serve(args.config, port=args.port, open_browser=not args.no_browser, background=False, backend=args.backend)
     return 0
 
 

@@ -22,7 +22,8 @@ from plotly.subplots import make_subplots
 
 from .geometry import CraftGeometry, segments
 
-__all__ = ["craft_figure", "eigenvalue_figure", "map_colour", "map_figure", "mode_figure", "timeline_figure"]
+__all__ = ["boundary_traces", "craft_figure", "eigenvalue_figure", "map_colour", "map_figure", "mode_figure",
+           "timeline_figure"]
 
 # Growth rates span decades on both sides of 0; the colour follows sign(α) log10(1 + |α| / this).
 _COLOUR_SCALE = 1e-6
@@ -59,8 +60,11 @@ def _label(path: str) -> str:
     return "pair neutral angle ±θ_o (deg)" if path == "pair.neutral_angle" else path
 
 
-def map_figure(ds, x, y, design: tuple[float, float] | None = None, curves=()) -> go.Figure:
-    """The stability map: max Re λ over the two axes, its zero contour, the design, the boundary.
+def map_figure(ds, x, y, design: tuple[float, float] | None = None) -> go.Figure:
+    """The stability map: max Re λ over the two axes, its grid contour max Re λ = 0, the design.
+
+    The exact boundary follows in a second step (:func:`boundary_traces`, added to the page's
+    figure once traced).
 
     Parameters
     ----------
@@ -69,8 +73,6 @@ def map_figure(ds, x, y, design: tuple[float, float] | None = None, curves=()) -
     x, y : flexaero_sym.explore.analysis.MapAxis
     design : (float, float), optional
         The current design's values of the two paths.
-    curves : sequence of (ndarray, ndarray), optional
-        The exact boundary (:func:`flexaero_sym.explore.analysis.boundary_curves`).
 
     Examples
     --------
@@ -86,19 +88,18 @@ def map_figure(ds, x, y, design: tuple[float, float] | None = None, curves=()) -
     low, high = (finite.min(), finite.max()) if finite.size else (0.0, 0.0)
     xs, ys = x.values(), y.values()
     fig = go.Figure()
+    # Only customdata must read back exactly; the colour and the grid contour go to the page as
+    # float32 (half the bytes of the figure's largest arrays).
     fig.add_trace(go.Heatmap(
-        x=xs, y=ys, z=map_colour(growth), customdata=growth, name="max Re λ", zmid=0.0, zmin=-1.0, zmax=1.0,
+        x=xs, y=ys, z=map_colour(growth).astype(np.float32), customdata=growth, name="max Re λ", zmid=0.0, zmin=-1.0, zmax=1.0,
         colorscale="RdBu_r", colorbar=dict(title="max Re λ (1/s)", tickvals=[-1, 0, 1],
                                            ticktext=[f"{low:.2g}", "0", f"{high:.2g}"]),
         hovertemplate=f"{x.path} = %{{x:.4g}}<br>{y.path} = %{{y:.4g}}<br>max Re λ = %{{customdata:.4e}} 1/s"
                       "<extra></extra>"))
     if low < 0 < high:
-        fig.add_trace(go.Contour(x=xs, y=ys, z=growth, name="max Re λ = 0 (grid)", showscale=False,
+        fig.add_trace(go.Contour(x=xs, y=ys, z=growth.astype(np.float32), name="max Re λ = 0 (grid)", showscale=False,
                                  contours=dict(start=0.0, end=0.0, size=1.0, coloring="none"),
                                  line=dict(color="black", width=2), hoverinfo="skip", showlegend=True))
-    for k, (cx, cy) in enumerate(curves):
-        fig.add_trace(go.Scatter(x=cx, y=cy, mode="lines", line=dict(color="gold", width=2),
-                                 name="exact boundary", showlegend=k == 0))
     if design is not None:
         fig.add_trace(go.Scatter(x=[design[0]], y=[design[1]], mode="markers", name="this design",
                                  marker=dict(symbol="x", size=14, color="lime", line=dict(color="black", width=2))))
@@ -107,6 +108,24 @@ def map_figure(ds, x, y, design: tuple[float, float] | None = None, curves=()) -
     fig.update_xaxes(title=_label(x.path), type="log" if x.log else "linear")
     fig.update_yaxes(title=_label(y.path), type="log" if y.log else "linear")
     return fig
+
+
+def boundary_traces(curves) -> list[dict]:
+    """The exact boundary as plotly line traces (plain dicts: they go into a figure patch).
+
+    Parameters
+    ----------
+    curves : sequence of (ndarray, ndarray)
+        :func:`flexaero_sym.explore.analysis.boundary_curves`.
+
+    Examples
+    --------
+    >>> traces = boundary_traces([(np.array([1.0, 2.0]), np.array([3.0, 4.0]))])
+    >>> traces[0]["name"], traces[0]["x"].tolist()
+    ('exact boundary', [1.0, 2.0])
+    """
+    return [go.Scatter(x=cx, y=cy, mode="lines", line=dict(color="gold", width=2), name="exact boundary",
+                       showlegend=k == 0, hoverinfo="skip").to_plotly_json() for k, (cx, cy) in enumerate(curves)]
 
 
 def eigenvalue_figure(point) -> go.Figure:

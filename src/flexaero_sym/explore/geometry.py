@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import InvalidInputError
 
-__all__ = ["CraftGeometry", "craft_geometry", "exaggerate", "segments", "trim_angles"]
+__all__ = ["CraftGeometry", "craft_geometry", "exaggerate", "segments"]
 
 
 @dataclass(frozen=True)
@@ -213,23 +213,3 @@ def exaggerate(angles, n_booms: int, kind: str, factor: float) -> np.ndarray:
     hub = 3 if kind == "spatial" else 1
     out[hub:hub + (2 * n_booms if kind == "spatial" else n_booms)] *= factor
     return out
-
-
-def trim_angles(cfg, *, backend=None) -> np.ndarray:
-    """The static equilibrium angles of one configuration (:func:`flexaero_sym.trim`), rad.
-
-    Parameters
-    ----------
-    cfg : flexaero_sym.Config
-        One configuration (a pass: freeze it first with ``cfg.at_time(t, frozen=True)``).
-    backend : {"c", "numpy"}, optional
-
-    Examples
-    --------
-    >>> import flexaero_sym as fx
-    >>> trim_angles(fx.load_config("paper_2boom")).shape
-    (3,)
-    """
-    from ..model.trim import trim
-
-    return np.asarray(trim(cfg, backend=backend).theta, dtype=float)

@@ -103,11 +103,12 @@ def serve(cfg=None, *, port: int = 8050, open_browser: bool = True, background: 
         from werkzeug.serving import make_server
 
         from .app import create_app
+        from .callbacks import Explorer
     except ImportError as exc:
         raise OptionalDependencyError(f"the explorer needs Dash and plotly: {EXPLORE_HINT} ({exc})") from exc
     from ..config.configuration import default_config
 
-    app = create_app(default_config() if cfg is None else cfg, backend=backend)
+    app = create_app(Explorer(default_config() if cfg is None else cfg, backend=backend))
     server = make_server(HOST, port, app.server, threaded=True, request_handler=_quiet_handler())
     running = ExplorerServer(url=f"http://{HOST}:{server.server_port}/", app=app, thread=None, _server=server)
     if open_browser:
