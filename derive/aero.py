@@ -1,4 +1,4 @@
-"""Free-molecular flat-plate gas–surface models (MODEL.md §3) as symbolic functions.
+"""Free-molecular flat-plate gas–surface models (docs/theory/model.md §3) as symbolic functions.
 
 A model maps the flow seen by one plate to its drag and lift coefficients (along ŵ and
 perp(ŵ), per unit plate area and ½ρV²). It receives the signed sine and cosine of the flow
@@ -30,7 +30,7 @@ class PlateFlow:
 
 
 def paper_coefficients(flow: PlateFlow, boom: dict, gas: dict):
-    """Schultz & Pines eqs 21–24 as decoded in MODEL.md §3 (one face), any sign of α.
+    """Schultz & Pines eqs 21–24 as decoded in docs/theory/model.md §3 (one face), any sign of α.
 
     Returns ``(C_D, C_L)``; ``C_D`` is even and ``C_L`` odd in ``α``.
     """
@@ -63,7 +63,7 @@ def sentman_face(gamma, s, gas):
     """Sentman's one-face pressure and shear coefficients (per ½ρV² of the plate area).
 
     Incident momentum of a drifting Maxwellian plus diffuse re-emission at
-    ``T_r = T_i + α_E (T_w − T_i)``, ``T_i = (2/3) s² T_∞`` (MODEL.md §3): the re-emitted
+    ``T_r = T_i + α_E (T_w − T_i)``, ``T_i = (2/3) s² T_∞`` (docs/theory/model.md §3): the re-emitted
     speed ratio is ``r = sqrt(2kT_r/m)/V = sqrt((2/3)(1 − α_E) + α_E (T_w/T_∞) / s²)``.
     The shear is returned divided by ``sin`` of the incidence (``sqrt(1 − γ²)``).
     """

@@ -1,10 +1,12 @@
 """Common-subexpression elimination, printing and rendering of one boom count.
 
-``generate(n_booms, out_dir)`` derives the model (``kind="planar"``: MODEL.md's,
-:mod:`derive.model`; ``kind="spatial"``: SPATIAL.md's, :mod:`derive.spatial`), lowers each emitted function to a list of
-assignments (named intermediates + CSE temporaries, in dependency order), prints it with
-each backend's printer and renders the backend templates, the manifest and the LaTeX.
-Output is deterministic: the same inputs give the same bytes.
+``generate(n_booms, out_dir)`` derives the model (``kind="planar"``: docs/theory/model.md,
+:mod:`derive.model`; ``kind="spatial"``: docs/theory/spatial.md, :mod:`derive.spatial`),
+lowers each emitted function to a list of assignments (named intermediates + CSE
+temporaries, in dependency order), prints it with each backend's printer and renders the
+backend templates, the manifest and the LaTeX; the lowering, printing and LaTeX steps run
+on several processes (:mod:`derive.workers`). Output is deterministic: the same inputs give
+the same bytes.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import sympy as sp
 
 from . import GENERATOR_VERSION, aero, fused, latex, linearize, spatial
 from .lowering import lower
+from .workers import run as run_steps
 from . import model as model_module
 from .backends.c.printer import ModelCPrinter
 from .backends.python.printer import ModelNumPyPrinter
@@ -141,6 +144,13 @@ SPATIAL_ARGUMENT_TEXT = {
 }
 
 
+# The printers of each backend. ``order="none"`` prints the terms of a sum in SymPy's own
+# canonical argument order instead of sorting them again for display: the same bytes on
+# every run, at a third of the printing time.
+PRINTERS = {"python": ModelNumPyPrinter, "c": ModelCPrinter}
+PRINTER_SETTINGS = {"order": "none"}
+
+
 def generator_inputs(kind: str = "planar") -> list[Path]:
     """The derive/ sources and templates that shape the models of ``kind``, sorted.
 
@@ -198,75 +208,100 @@ def _inputs(model) -> tuple:
     return model.u if isinstance(model.u, tuple) else (model.u,)
 
 
-def _lowered_functions(model, specs):
-    """Lower the emitted functions ``specs`` of ``model`` (derivatives only where needed)."""
+def _jacobians(model, specs) -> dict:
+    """The Jacobian pieces ``specs`` need (their ∂/∂p only where a ∂/∂p kernel is emitted)."""
     # The body-rate form emits no Jacobians: only a model that needs them pays for them.
     jac = linearize.jacobians(model) if any(s.form == "chart" for s in specs) else {}
     if any(spec.derivative_of for spec in specs):
         jac.update(linearize.parameter_jacobians(model, jac))
+    return jac
+
+
+def _lower_function(model, jac, spec):
+    """Lower one emitted function of ``model`` to assignments and outputs, with its op count."""
     arg_symbols = {"q": model.q, "qd": model.qd, "qdd": model.qdd, "u": _inputs(model), "p": model.parameters,
                    "x": getattr(model, "state", model.q + model.qd)}
-    lowered = []
-    for spec in specs:
-        if spec.fused:
-            assignments, out, arrays = fused.lower(model, jac, spec.name)
-            shape = arrays[0][1]
-        else:
-            entries, shape = _flatten(_outputs(model, jac, spec.name))
-            assignments, out = lower(model, entries)
-            arrays = [("out", shape)]
-        ops = sum(sp.count_ops(rhs) for _, rhs in assignments) + sum(sp.count_ops(e) for e in out)
-        used = set().union(*(rhs.free_symbols for _, rhs in assignments), *(e.free_symbols for e in out))
-        loads = [(a, i, s.name) for a in spec.args for i, s in enumerate(arg_symbols[a]) if s in used]
-        lowered.append({
-            "spec": spec, "shape": shape, "assignments": assignments, "outputs": out,
-            "op_count": int(ops), "loads": loads, "arg_symbols": arg_symbols, "arrays": arrays,
-        })
-    return lowered
+    if spec.fused:
+        assignments, out, arrays = fused.lower(model, jac, spec.name)
+        shape = arrays[0][1]
+    else:
+        entries, shape = _flatten(_outputs(model, jac, spec.name))
+        assignments, out = lower(model, entries)
+        arrays = [("out", shape)]
+    ops = sum(sp.count_ops(rhs) for _, rhs in assignments) + sum(sp.count_ops(e) for e in out)
+    used = set().union(*(rhs.free_symbols for _, rhs in assignments), *(e.free_symbols for e in out))
+    loads = [(a, i, s.name) for a in spec.args for i, s in enumerate(arg_symbols[a]) if s in used]
+    return {"spec": spec, "shape": shape, "assignments": assignments, "outputs": out,
+            "op_count": int(ops), "loads": loads, "arg_symbols": arg_symbols, "arrays": arrays}
 
 
-def _render_functions(lowered, printer, n_q, n_params, kind="planar"):
+def _render_function(fn, printer, kind="planar"):
+    """What the templates need of one lowered function, printed by ``printer``."""
     n_u = 3 if kind == "spatial" else 1
     summaries = SPATIAL_SUMMARIES if kind == "spatial" else {}
     describe = SPATIAL_ARGUMENT_TEXT if kind == "spatial" else ARGUMENT_TEXT
-    rendered = []
-    for fn in lowered:
-        spec, shape = fn["spec"], fn["shape"]
-        strides = {a: len(symbols) for a, symbols in fn["arg_symbols"].items()}
-        printed = [printer.doprint(e) for e in fn["outputs"]]
-        indices = itertools.product(*map(range, shape))
-        arrays, start = [], 0
-        for name, array_shape in fn["arrays"]:
-            size = math.prod(array_shape)
-            entries = fn["outputs"][start:start + size]
-            arrays.append({"name": name, "shape": array_shape, "size": size,
-                           "flat_outputs": list(enumerate(printed[start:start + size])),
-                           "outputs": [(idx, code) for idx, code, e in zip(
-                               itertools.product(*map(range, array_shape)), printed[start:start + size], entries)
-                               if e != 0]})
-            start += size
-        rendered.append({
-            "name": spec.name,
-            "summary": summaries.get(spec.name, spec.summary),
-            "args": [{
-                "name": a,
-                "describe": describe["x_body" if a == "x" and spec.form == "body" else a],
-                # The planar wheel torque is one value, not a sequence.
-                "size": None if a == "u" and n_u == 1 else len(fn["arg_symbols"][a]),
-                "names": [s.name for s in fn["arg_symbols"][a]],
-            } for a in spec.args],
-            "shape": shape,
-            "size": math.prod(shape),
-            "strides": strides,
-            "loads": fn["loads"],
-            "assignments": [(s.name, printer.doprint(rhs)) for s, rhs in fn["assignments"]],
-            "outputs": [(idx, code) for idx, code, e in zip(indices, printed, fn["outputs"]) if e != 0],
-            "flat_outputs": list(enumerate(printed)),
-            "arrays": arrays,
-            "fused": spec.fused,
-            "op_count": fn["op_count"],
-        })
-    return rendered
+    spec, shape = fn["spec"], fn["shape"]
+    strides = {a: len(symbols) for a, symbols in fn["arg_symbols"].items()}
+    printed = [printer.doprint(e) for e in fn["outputs"]]
+    indices = itertools.product(*map(range, shape))
+    arrays, start = [], 0
+    for name, array_shape in fn["arrays"]:
+        size = math.prod(array_shape)
+        entries = fn["outputs"][start:start + size]
+        arrays.append({"name": name, "shape": array_shape, "size": size,
+                       "flat_outputs": list(enumerate(printed[start:start + size])),
+                       "outputs": [(idx, code) for idx, code, e in zip(
+                           itertools.product(*map(range, array_shape)), printed[start:start + size], entries)
+                           if e != 0]})
+        start += size
+    return {
+        "name": spec.name,
+        "summary": summaries.get(spec.name, spec.summary),
+        "args": [{
+            "name": a,
+            "describe": describe["x_body" if a == "x" and spec.form == "body" else a],
+            # The planar wheel torque is one value, not a sequence.
+            "size": None if a == "u" and n_u == 1 else len(fn["arg_symbols"][a]),
+            "names": [s.name for s in fn["arg_symbols"][a]],
+        } for a in spec.args],
+        "shape": shape,
+        "size": math.prod(shape),
+        "strides": strides,
+        "loads": fn["loads"],
+        "assignments": [(s.name, printer.doprint(rhs)) for s, rhs in fn["assignments"]],
+        "outputs": [(idx, code) for idx, code, e in zip(indices, printed, fn["outputs"]) if e != 0],
+        "flat_outputs": list(enumerate(printed)),
+        "arrays": arrays,
+        "fused": spec.fused,
+        "op_count": fn["op_count"],
+    }
+
+
+def _emit_function(model, jac, spec, kind):
+    """One worker step: lower ``spec`` and print it for every backend (plain, picklable data)."""
+    fn = _lower_function(model, jac, spec)
+    printed, modules = {}, {}
+    for backend, printer_class in PRINTERS.items():
+        printer = printer_class(PRINTER_SETTINGS)
+        printed[backend] = _render_function(fn, printer, kind)
+        modules[backend] = sorted(getattr(printer, "module_imports", ()))
+    return {"name": spec.name, "shape": fn["shape"], "op_count": fn["op_count"], "printed": printed,
+            "modules": modules}
+
+
+def _imports(backend, emitted) -> list[str]:
+    """The modules a backend's file imports: those its printed functions used."""
+    printer = PRINTERS[backend](PRINTER_SETTINGS)
+    if not hasattr(printer, "imports"):
+        return []
+    return printer.imports(m for fn in emitted for m in fn["modules"][backend])
+
+
+def _step_cost(spec) -> int:
+    """Rank of a step's expected cost, slowest first (better packing over the workers)."""
+    if spec is None:  # the presentation LaTeX
+        return 2
+    return 0 if spec.derivative_of else 1 if spec.fused else 3
 
 
 def _environment(backend: str) -> jinja2.Environment:
@@ -362,13 +397,18 @@ def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix, kind="
 
 
 def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None = None,
-           parts: tuple[str, ...] = PARTS, kind: str = "planar") -> tuple[dict[str, str], dict]:
+           parts: tuple[str, ...] = PARTS, kind: str = "planar",
+           workers: int | None = None) -> tuple[dict[str, str], dict]:
     """The files of ``generated/[spatial_]booms_N[_model]`` as ``{file name: text}``, plus a report.
 
     ``sensitivities=None`` emits the ∂/∂p kernels for planar models with
     ``n_booms <= SENSITIVITY_MAX_BOOMS`` (never for spatial ones).
-    ``parts`` selects which of :data:`PARTS` to render (see :func:`file_names`); the report
-    holds seconds spent and the op count of every rendered function.
+    ``parts`` selects which of :data:`PARTS` to render (see :func:`file_names`). After the
+    model and its Jacobians are derived, each function is lowered and printed (and the LaTeX
+    written) as a separate step on up to ``workers`` processes (default
+    :func:`derive.workers.default_workers`); the bytes do not depend on ``workers``. The report
+    holds ``derive_s`` (model and Jacobians), ``total_s`` and the op count of every rendered
+    function.
     """
     _check_kind(kind)
     if sensitivities is None:
@@ -379,12 +419,6 @@ def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None 
     t0 = time.perf_counter()
     model = spatial.build(n_booms, gas_surface) if kind == "spatial" else model_module.build(n_booms, gas_surface)
     specs = tuple(s for part in PARTS if part in parts for s in _specs(part, sensitivities, kind))
-    lowered = _lowered_functions(model, tuple(s for s in specs if s.form == "chart"))
-    if any(s.form == "body" for s in specs):
-        body = spatial.build(n_booms, gas_surface, body_rates=True)
-        lowered += _lowered_functions(body, tuple(s for s in specs if s.form == "body"))
-        lowered.sort(key=lambda fn: specs.index(fn["spec"]))
-    t_derive = time.perf_counter() - t0
     n_q, n_params = len(model.q), len(model.parameters)
     prefix = c_prefix(n_booms, gas_surface, kind)
     info = {
@@ -393,32 +427,43 @@ def render(n_booms: int, gas_surface: str = "paper", sensitivities: bool | None 
         "parameters": [row["symbol"] for row in model.parameter_table],
         "state_names": list(model.state_names),
     }
+    chart = tuple(s for s in specs if s.form == "chart")
+    jac = _jacobians(model, chart)
+    steps = [(spec, (_emit_function, (model, jac, spec, kind))) for spec in chart]
+    if any(s.form == "body" for s in specs):
+        body = spatial.build(n_booms, gas_surface, body_rates=True)
+        steps += [(spec, (_emit_function, (body, {}, spec, kind))) for spec in specs if spec.form == "body"]
+    if "model" in parts:
+        steps.append((None, ((latex.spatial_document if kind == "spatial" else latex.document), (model, info))))
+    t_derive = time.perf_counter() - t0
+    order = sorted(range(len(steps)), key=lambda i: _step_cost(steps[i][0]))
+    results = dict(zip(order, run_steps([steps[i][1] for i in order], workers)))
+    emitted = {steps[i][0].name: results[i] for i in range(len(steps)) if steps[i][0] is not None}
     files = {}
     for part in PARTS:
         if part not in parts or not _specs(part, sensitivities, kind):
             continue
-        names = {spec.name for spec in _specs(part, sensitivities, kind)}
-        subset = [fn for fn in lowered if fn["spec"].name in names]
+        subset = [emitted[spec.name] for spec in _specs(part, sensitivities, kind)]
         c_name = f"{prefix}.c" if part == "model" else f"{prefix}_dp.c"
         python_name = "__init__.py" if part == "model" else f"{SENSITIVITY_MODULE}.py"
-        for backend, printer, templates in (
-            ("python", ModelNumPyPrinter(), {python_name: "module.py.jinja"}),
-            ("c", ModelCPrinter(), {c_name: "source.c.jinja", c_name[:-2] + ".h": "header.h.jinja"}),
+        for backend, templates in (
+            ("python", {python_name: "module.py.jinja"}),
+            ("c", {c_name: "source.c.jinja", c_name[:-2] + ".h": "header.h.jinja"}),
         ):
             env = _environment(backend)
-            functions = _render_functions(subset, printer, n_q, n_params, kind)
-            imports = printer.imports() if hasattr(printer, "imports") else []
+            functions = [fn["printed"][backend] for fn in subset]
             unit = {"functions": functions, "total_ops": sum(fn["op_count"] for fn in functions),
                     "header": c_name[:-2] + ".h", "part": part}
             for filename, template in templates.items():
-                files[filename] = env.get_template(template).render(info=info, unit=unit, imports=imports)
+                files[filename] = env.get_template(template).render(
+                    info=info, unit=unit, imports=_imports(backend, subset))
     if "model" in parts:
-        shapes = {fn["spec"].name: fn["shape"] for fn in lowered}
+        shapes = {name: fn["shape"] for name, fn in emitted.items()}
         manifest = _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix, kind)
         files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
-        files["equations.tex"] = (latex.spatial_document if kind == "spatial" else latex.document)(model, info)
-    report = {"derive_and_lower_s": t_derive, "total_s": time.perf_counter() - t0,
-              "op_counts": {fn["spec"].name: fn["op_count"] for fn in lowered}}
+        files["equations.tex"] = results[len(steps) - 1]
+    report = {"derive_s": t_derive, "total_s": time.perf_counter() - t0,
+              "op_counts": {spec.name: emitted[spec.name]["op_count"] for spec in specs}}
     return files, report
 
 
@@ -455,9 +500,9 @@ def folder_name(n_booms: int, gas_surface: str = "paper", kind: str = "planar") 
 
 
 def generate(n_booms: int, out_dir, gas_surface: str = "paper", sensitivities: bool | None = None,
-             kind: str = "planar") -> dict:
+             kind: str = "planar", workers: int | None = None) -> dict:
     """Derive and write ``out_dir/[spatial_]booms_N[_model]``; returns timing and op-count figures."""
-    files, report = render(n_booms, gas_surface, sensitivities, kind=kind)
+    files, report = render(n_booms, gas_surface, sensitivities, kind=kind, workers=workers)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     init = out_dir / "__init__.py"

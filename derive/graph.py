@@ -38,6 +38,9 @@ class Graph:
     latex_names: dict[sp.Symbol, str] = field(default_factory=dict)
     _depends_on: dict[sp.Symbol, frozenset] = field(default_factory=dict)
     _derivatives: dict[tuple[sp.Symbol, sp.Symbol], sp.Expr] = field(default_factory=dict)
+    # ∂expr/∂s of an expression by one of its intermediates, shared by every variable that
+    # reaches s: without it each of the N_Q (or N_params) variables redoes the same partials.
+    _partials: dict[tuple[sp.Expr, sp.Symbol], sp.Expr] = field(default_factory=dict)
 
     def define(self, name: str, expr, latex: str | None = None):
         """Name ``expr``; trivial expressions (numbers, single symbols) are returned as-is."""
@@ -72,8 +75,14 @@ class Graph:
                 continue
             inner = self.derivative(s, variable)
             if inner != 0:
-                result += expr.diff(s) * inner
+                result += self._partial(expr, s) * inner
         return result
+
+    def _partial(self, expr, symbol):
+        key = (expr, symbol)
+        if key not in self._partials:
+            self._partials[key] = expr.diff(symbol)
+        return self._partials[key]
 
     def derivative(self, symbol, variable):
         """Memoized derivative of one intermediate, itself named as an intermediate."""

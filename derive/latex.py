@@ -230,7 +230,8 @@ SPATIAL_NAMES = {"roll": r"\phi", "pitch": r"\theta_b", "yaw": r"\psi", "roll_do
 SPATIAL_GREEK = {"psi": r"\psi", "beta": r"\beta", "omega": r"\omega", "alpha": r"\alpha", "sigma": r"\sigma",
                  "tau": r"\tau"}
 SPATIAL_INTRO = (r"Coordinates $q = [\phi, \theta_b, \psi, \theta_1, \dots, \theta_N, \psi_1, \dots, \psi_N]$ "
-                 r"(SPATIAL.md), equations $M(q)\,\ddot q = f(q, \dot q, u)$, $u = (u_{roll}, u_{pitch}, u_{yaw})$. "
+                 r"(docs/theory/spatial.md), equations $M(q)\,\ddot q = f(q, \dot q, u)$, "
+                 r"$u = (u_{roll}, u_{pitch}, u_{yaw})$. "
                  r"Every vector is in hub axes (components $x, y, z$) unless it carries $ref$; $\omega_b$ is "
                  r"the hub's angular velocity, $t_n$, $n_n$ boom $n$'s axis and plate normal, $r_n$ its centre "
                  r"relative to the hub centre, $V_{n,j}$ its partial velocities, $G$ the mass-weighted ones, "

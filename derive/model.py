@@ -1,6 +1,6 @@
 """Symbols, kinematics, mass matrix and forcing of the hub with N hinged booms.
 
-Formulation (MODEL.md §2): König's theorem with the system centre of mass as the
+Formulation (docs/theory/model.md §2): König's theorem with the system centre of mass as the
 translational coordinate. Positions ``r_n`` are taken relative to the hub centre of mass;
 for the attitude coordinates ``θ = [θ_b, θ_1..θ_N]``
 
@@ -12,11 +12,11 @@ terms are where the deceleration of the whole craft enters: the applied-force pa
 ``G_j·F_tot/m_tot`` is the inertial load of the common deceleration on each boom (the
 paper's buckling-like mode), kept exactly here and in every Jacobian.
 
-Orbital frame (PASS.md §3): the angles are relative to a frame turning at ``ω_o``; every
+Orbital frame (docs/theory/pass.md §3): the angles are relative to a frame turning at ``ω_o``; every
 rate in the kinetic energy and in the rotation-induced wind is the absolute one
 (``θ̇_b + ω_o`` for the hub), the frame's angular acceleration enters as ``−M e_b ω̇_o``, the
 free stream comes from the flight-path angle ``γ`` and gravity gradient adds
-``Q_gg = −∂U_gg/∂θ``. With ``γ = ω_o = ω̇_o = μ/r³ = 0`` this is MODEL.md's model.
+``Q_gg = −∂U_gg/∂θ``. With ``γ = ω_o = ω̇_o = μ/r³ = 0`` this is the model of docs/theory/model.md.
 """
 
 from __future__ import annotations
@@ -44,7 +44,8 @@ GLOBAL_PARAMETERS = (
     ("z_acb", "body.aero_center[1]", "m", "hub aero centre, body z"),
     ("I_xxb", "body.inertia_xx", "kg m^2", "hub second-moment inertia about body x (gravity gradient)"),
     ("I_zzb", "body.inertia_zz", "kg m^2", "hub second-moment inertia about body z (gravity gradient)"),
-    # The flight condition of an orbital pass (PASS.md §3); all zero: MODEL.md's inertial frame.
+    # The flight condition of an orbital pass (docs/theory/pass.md §3); all zero: the inertial
+    # frame of docs/theory/model.md.
     ("gamma", "flight.flight_path_angle", "rad", "flight-path angle of the free stream"),
     ("omega_o", "flight.orbit_rate", "rad/s", "rate of the orbital frame (= -true-anomaly rate)"),
     ("omega_o_dot", "flight.orbit_acceleration", "rad/s^2", "angular acceleration of the orbital frame"),
@@ -132,7 +133,7 @@ def parameter_table(n_booms: int, gas_surface: str = "paper") -> tuple[dict, ...
 
 
 def gravity_gradient_forces(g: Graph, q, P, r, t, m_tot) -> list:
-    """``Q_gg = −∂U_gg/∂θ`` of PASS.md §3 (local vertical ``ê_R = +z`` of the orbital frame).
+    """``Q_gg = −∂U_gg/∂θ`` of docs/theory/pass.md §3 (local vertical ``ê_R = +z`` of the orbital frame).
 
     ``U_gg = −(μ/2r³) Σ_i (3 S_i,zz − tr S_i)`` with the second moments ``S_i`` about the
     system centre of mass; in the x–z plane ``3 S_zz − tr S = 2 S_zz − S_xx`` (the
@@ -160,7 +161,7 @@ def gravity_gradient_forces(g: Graph, q, P, r, t, m_tot) -> list:
 
 
 def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
-    """Derive the model of MODEL.md §1–3 for ``n_booms`` booms.
+    """Derive the model of docs/theory/model.md §1–3 for ``n_booms`` booms.
 
     Every physical parameter, neutral angle and hinge stays a symbol; only ``n_booms`` is
     structural.
@@ -281,7 +282,7 @@ def build(n_booms: int, gas_surface: str = "paper") -> BoomModel:
             out.append(value)
         return out
 
-    # Aerodynamics of each boom (MODEL.md §3): wind at the boom centre from the free stream
+    # Aerodynamics of each boom (docs/theory/model.md §3): wind at the boom centre from the free stream
     # −V_o (cos γ, sin γ) and the absolute rotation rates with the hub centre held fixed.
     flow_angle, coeffs, force = [], [], []
     for i in range(N):

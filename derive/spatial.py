@@ -1,7 +1,7 @@
-"""The 3-D model (SPATIAL.md): a hub with N booms on two-axis hinges, in named intermediates.
+"""The 3-D model (docs/theory/spatial.md): a hub with N booms on two-axis hinges, in named intermediates.
 
 Coordinates ``q = [roll φ, pitch θ_b, yaw ψ, θ_1..θ_N, ψ_1..ψ_N]``; the hub-to-reference
-rotation is ``R = Rz(ψ) Ry(−θ_b) Rx(φ)`` (so pitch is MODEL.md's ``θ_b``), boom n's frame
+rotation is ``R = Rz(ψ) Ry(−θ_b) Rx(φ)`` (so pitch is the ``θ_b`` of docs/theory/model.md), boom n's frame
 is hub · neutral frame ``(t̂_o, p̂, q̂)`` · ``Rot(q̂, θ_n) Rot(p̂, ψ_n)``.
 
 Formulation: Kane's method with the system centre of mass as the translational
@@ -25,7 +25,7 @@ free stream in hub axes ``Rᵀ(−x̂)``. With body rates ``ν = (ω_b, θ̇_n, 
 ``S = diag(W, I)``, the equations ``M_ν ν̇ = f_ν`` have ``M_ν = S⁻ᵀ M S⁻¹`` (a function of the
 boom angles only) and ``f_ν = S⁻ᵀ f + M_ν Ṡ q̇`` (of the boom angles, ν and the free stream in
 hub axes only); a nonlinear runtime on a quaternion ``𝐪`` adds ``𝐪̇ = ½ 𝐪 ⊗ (0, ω_b)``. The
-3-2-1 chart is singular at pitch ±90°; the linear model uses it as SPATIAL.md §1 requires.
+3-2-1 chart is singular at pitch ±90°; the linear model uses it as docs/theory/spatial.md §1 requires.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ GLOBAL_PARAMETERS = (
     ("x_acb", "body.aero_center[0]", "m", "hub aero centre, body x"),
     ("y_acb", "body.aero_center[1]", "m", "hub aero centre, body y"),
     ("z_acb", "body.aero_center[2]", "m", "hub aero centre, body z"),
-    # The flight condition of an orbital pass (PASS.md §3), as in derive.model; all zero:
+    # The flight condition of an orbital pass (docs/theory/pass.md §3), as in derive.model; all zero:
     # an inertial reference frame.
     ("gamma", "flight.flight_path_angle", "rad", "flight-path angle of the free stream"),
     ("omega_o", "flight.orbit_rate", "rad/s", "rate of the orbital frame (= -true-anomaly rate)"),
@@ -140,7 +140,7 @@ class SpatialBoomModel:
     mass_matrix: list  # n x n, n = 3 + 2N
     forcing: list  # n
     residual: list  # n, E = f − M q̈
-    # N: atan2(ŵ·n̂, ŵ·t̂), MODEL.md's α in the plane; a cylinder's: atan2(|ŵ_⊥|, ŵ·t̂)
+    # N: atan2(ŵ·n̂, ŵ·t̂), the α of docs/theory/model.md in the plane; a cylinder's: atan2(|ŵ_⊥|, ŵ·t̂)
     boom_flow_angle: list
     boom_coefficients: list  # N x 2: [C_D, C_L / cos α]; a cylinder's [a, b]
     boom_force: list  # N x 3, reference axes
@@ -286,8 +286,8 @@ def _hub_aero(g: Graph, P, stream):
     """Hub force (hub axes) from its coefficient model in angle of attack and sideslip.
 
     Wind ``d`` (free stream in hub axes): ``α = atan2(d_z, −d_x)``, ``β = atan2(−d_y, cos β)``.
-    Drag along ``d``, lift along ``ℓ̂ = d × ŷ / cos β`` (MODEL.md's ``perp(ŵ₀)`` in the plane),
-    side force ``C_Yβ β`` along ``ŝ = ℓ̂ × d`` (``+ŷ`` at zero sideslip).
+    Drag along ``d``, lift along ``ℓ̂ = d × ŷ / cos β`` (the ``perp(ŵ₀)`` of docs/theory/model.md
+    in the plane), side force ``C_Yβ β`` along ``ŝ = ℓ̂ × d`` (``+ŷ`` at zero sideslip).
     """
     cos_beta = g.define("cos_beta_b", sp.sqrt(stream[0] ** 2 + stream[2] ** 2))
     alpha = g.define("alpha_b", sp.atan2(stream[2], -stream[0]))
@@ -353,7 +353,7 @@ def _cylinder_aero(g: Graph, P, k, boom, w, cos_a, speed, qS, boom_gas):
 
 
 def _coordinates(n_booms: int, body_rates: bool = False):
-    """Names of ``q`` (SPATIAL.md §4) and of the rates, in the planar model's convention.
+    """Names of ``q`` (docs/theory/spatial.md §4) and of the rates, in the planar model's convention.
 
     With ``body_rates`` the hub's speeds are ``omega_x, omega_y, omega_z`` (ω_b in hub axes);
     the hub's three angles then stay in ``q`` as placeholders nothing depends on.
@@ -448,11 +448,11 @@ def _system_inertia(g: Graph, P, booms, m_tot, I_b):
 
 
 def build(n_booms: int, gas_surface: str = "paper", body_rates: bool = False) -> SpatialBoomModel:
-    """Derive the 3-D model of SPATIAL.md §1–4 for ``n_booms`` booms (plates; in the paper
+    """Derive the 3-D model of docs/theory/spatial.md §1–4 for ``n_booms`` booms (plates; in the paper
     model also cylinders, by the parameter ``shape_k``).
 
     Every parameter stays a symbol; only ``n_booms`` is structural. The reference frame is
-    PASS.md §3's orbital frame: it turns at ``ω_o`` about ``−ŷ`` (so ``ω_f = −ω_o Rᵀŷ`` in
+    The orbital frame of docs/theory/pass.md §3: it turns at ``ω_o`` about ``−ŷ`` (so ``ω_f = −ω_o Rᵀŷ`` in
     hub axes adds to every body's rate, ``ω̇_o`` enters through the rates' time
     derivatives), the free stream comes from ``−(cos γ, 0, sin γ)`` and gravity gradient
     adds ``−∂U_gg/∂q`` with ``U_gg = (μ/2r³)(3 êᵀ I ê − tr I)``, ``ê = Rᵀẑ``, I the craft's

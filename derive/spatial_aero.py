@@ -1,18 +1,18 @@
-"""Flat-plate gas–surface models in 3-D, written through ``sin α = ŵ·n̂`` only (SPATIAL.md §3).
+"""Flat-plate gas–surface models in 3-D, written through ``sin α = ŵ·n̂`` only (docs/theory/spatial.md §3).
 
 The force on a plate with unit normal ``n̂`` in a wind of direction ``ŵ`` is
 
     F = ½ ρ V² S [ C_D ŵ + K (n̂ − sin α ŵ) ],   K = C_L / cos α,
 
 where ``n̂ − sin α ŵ`` is the part of ``n̂`` normal to the wind (its length is ``|cos α|``).
-In the plane, ``n̂ − sin α ŵ = cos α perp(ŵ)`` and this is MODEL.md §3 exactly. Every model
+In the plane, ``n̂ − sin α ŵ = cos α perp(ŵ)`` and this is docs/theory/model.md §3 exactly. Every model
 of ``derive/aero.py`` has a ``K`` without the ``1 / cos α`` singularity: the paper's lift
 carries a factor ``cos α``, and the two-sided Maxwellian plates' shear lies along
 ``ŵ − sin α n̂``. A model here maps ``(flow, boom, gas)`` to ``(C_D, K)``; ``flow.cos_alpha``
 is never used.
 
 A boom may instead be a circular cylinder (``paper_cylinder``): the paper's one-face element
-law integrated in closed form over the windward half of its surface (SPATIAL_DERIVATION.md
+law integrated in closed form over the windward half of its surface (docs/SPATIAL_DERIVATION.md
 "Cylinder booms").
 """
 
@@ -26,7 +26,7 @@ from . import aero
 
 
 def paper_coefficients(flow: aero.PlateFlow, boom: dict, gas: dict):
-    """MODEL.md §3's paper model (one face): ``C_D`` and ``K = C_L / cos α`` from ``sin α``.
+    """The paper model of docs/theory/model.md §3 (one face): ``C_D`` and ``K = C_L / cos α`` from ``sin α``.
 
     ``cos 2α = 1 − 2 sin²α``; ``C_L = 2f ε cos α [2ξ sin α + (2/3)(1 − ξ) sgn(sin α)]``.
     """
@@ -54,9 +54,9 @@ def paper_cylinder(cross_flow, speed, thermal_speed, boom: dict):
 
     The surface element at ``n̂(φ) = cos φ ê₁ + sin φ ê₂`` (``ê₁ = ŵ_⊥/σ``, ``ê₂ = t̂ × ê₁``,
     area ``(d/2) L dφ``; ``n̂`` as the plate's: the direction the element is pushed, minus its
-    outward normal, so ``ŵ·n̂ > 0`` on the windward side) takes MODEL.md §3's one-face plate force with ``sin α_φ = σ cos φ``
-    on the windward half ``|φ| < π/2`` only (Newtonian shadowing of the lee side); the ``ê₂``
-    parts cancel by symmetry. So ``a = ½ ∫ (C_D − sin α_φ K) dφ`` and
+    outward normal, so ``ŵ·n̂ > 0`` on the windward side) takes the one-face plate force of
+    docs/theory/model.md §3 with ``sin α_φ = σ cos φ`` on the windward half ``|φ| < π/2``
+    only (Newtonian shadowing of the lee side); the ``ê₂`` parts cancel by symmetry. So ``a = ½ ∫ (C_D − sin α_φ K) dφ`` and
     ``b = (1/2σ) ∫ K cos φ dφ``, each a polynomial in σ (``b`` with a ``1/σ`` term: the
     direction of the cross-flow force is undefined in axial flow, σ = 0).
     """

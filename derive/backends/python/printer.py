@@ -16,9 +16,9 @@ class ModelNumPyPrinter(PowerMixin, SciPyPrinter):
     def _print_sgn(self, expr):
         return f"numpy.sign({self._print(expr.args[0])})"
 
-    def imports(self) -> list[str]:
-        """Modules the printed code used, ``numpy`` first."""
-        used = set(self.module_imports) | {"numpy"}
+    def imports(self, used=()) -> list[str]:
+        """Modules the printed code used (and the modules ``used`` by other printers), ``numpy`` first."""
+        used = set(self.module_imports) | set(used) | {"numpy"}
         return sorted(used, key=lambda m: (m != "numpy", m))
 
     def _print_Pi(self, expr):
