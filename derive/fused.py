@@ -102,7 +102,7 @@ def _cse(model, groups, substitutions):
     named = g.closure(entries)
     exprs = [g.definitions[s].xreplace(substitutions) for s in named]
     exprs += [sp.sympify(e).xreplace(substitutions) for e in entries]
-    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="canonical")
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="none")
     assignments, out = order_assignments(named, replacements, reduced)
     reduced_groups, start = [], 0
     for group in groups:

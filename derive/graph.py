@@ -11,8 +11,10 @@ is what makes the obvious KanesMethod + ``linearize`` route produce millions of 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import reduce
 
 import sympy as sp
+from sympy.core.function import ArgumentIndexError
 
 
 class sgn(sp.Function):
@@ -29,6 +31,74 @@ class sgn(sp.Function):
         return sp.S.Zero
 
 
+def _free_symbols(expr, cache: dict) -> frozenset:
+    """``expr.free_symbols``, memoized per sub-expression (SymPy walks the whole tree each call)."""
+    found = cache.get(expr)
+    if found is None:
+        if type(expr) in (sp.Add, sp.Mul, sp.Pow) or isinstance(expr, sp.Function):
+            found = frozenset().union(*(_free_symbols(a, cache) for a in expr.args))
+        else:
+            found = frozenset(expr.free_symbols)
+        cache[expr] = found
+    return found
+
+
+def partial_derivative(expr, symbol, free: dict):
+    """``expr.diff(symbol)`` by the same rules, without SymPy's ``Derivative`` machinery on
+    every node and with the free symbols memoized in ``free`` (a third of the time).
+
+    Sums, products, powers and functions differentiate by the rules of SymPy's own
+    ``_eval_derivative``, so the result is SymPy's expression (in rare products its automatic
+    evaluation groups a sign differently: equal in value); anything else is left to SymPy.
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> partial_derivative(x**2 * sp.sin(x * y), x, {})
+    x**2*y*cos(x*y) + 2*x*sin(x*y)
+    """
+    memo = {}
+
+    def d(e):
+        if symbol not in _free_symbols(e, free):
+            return sp.S.Zero
+        if e == symbol:
+            return sp.S.One
+        if e in memo:
+            return memo[e]
+        kind = type(e)
+        if kind is sp.Add:
+            result = sp.Add(*[d(a) for a in e.args])
+        elif kind is sp.Mul:
+            args, terms = list(e.args), []
+            for i in range(len(args)):
+                da = d(args[i])
+                if da:
+                    terms.append(reduce(lambda x, y: x * y, args[:i] + [da] + args[i + 1:], sp.S.One))
+            result = sp.Add.fromiter(terms)
+        elif kind is sp.Pow:
+            base, exponent = e.args
+            result = e * (d(exponent) * sp.log(base) + d(base) * exponent / base)
+        elif isinstance(e, sp.Function) and kind._eval_derivative is sp.Function._eval_derivative:
+            terms = []
+            for i, a in enumerate(e.args, 1):
+                da = d(a)
+                if da.is_zero:
+                    continue
+                try:
+                    df = e.fdiff(i)
+                except ArgumentIndexError:
+                    df = sp.Function.fdiff(e, i)
+                terms.append(df * da)
+            result = sp.Add(*terms)
+        else:
+            result = e.diff(symbol)
+        memo[e] = result
+        return result
+
+    return d(sp.sympify(expr))
+
+
 @dataclass
 class Graph:
     """An ordered set of named intermediates over a set of independent variables."""
@@ -41,6 +111,7 @@ class Graph:
     # ∂expr/∂s of an expression by one of its intermediates, shared by every variable that
     # reaches s: without it each of the N_Q (or N_params) variables redoes the same partials.
     _partials: dict[tuple[sp.Expr, sp.Symbol], sp.Expr] = field(default_factory=dict)
+    _free: dict[sp.Expr, frozenset] = field(default_factory=dict)
 
     def define(self, name: str, expr, latex: str | None = None):
         """Name ``expr``; trivial expressions (numbers, single symbols) are returned as-is."""
@@ -69,7 +140,7 @@ class Graph:
     def diff(self, expr, variable):
         """Total derivative of ``expr`` with respect to one independent variable."""
         expr = sp.sympify(expr)
-        result = expr.diff(variable) if variable in expr.free_symbols else sp.S.Zero
+        result = self._partial(expr, variable)
         for s in sorted(expr.free_symbols & self.definitions.keys(), key=sp.default_sort_key):
             if variable not in self._depends_on[s]:
                 continue
@@ -81,7 +152,7 @@ class Graph:
     def _partial(self, expr, symbol):
         key = (expr, symbol)
         if key not in self._partials:
-            self._partials[key] = expr.diff(symbol)
+            self._partials[key] = partial_derivative(expr, symbol, self._free)
         return self._partials[key]
 
     def derivative(self, symbol, variable):

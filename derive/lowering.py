@@ -3,7 +3,9 @@
 ``lower(model, outputs)`` gives the assignments ``(symbol, expr)`` in dependency order and
 the reduced outputs; :func:`order_assignments` is the ordering step alone, shared with the
 fused kernels (:mod:`derive.fused`), which run their own CSE over several output groups.
-The order is deterministic (the CSE is canonical, ties broken by symbol name).
+The order is deterministic: the CSE walks each sum and product in SymPy's canonical argument
+order (``order="none"`` only skips sorting them once more, which costs a third of the CSE),
+ties are broken by symbol name.
 """
 
 from __future__ import annotations
@@ -52,5 +54,5 @@ def lower(model, outputs):
     g = model.graph
     named = g.closure(outputs)
     exprs = [g.definitions[s] for s in named] + list(outputs)
-    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="canonical")
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="none")
     return order_assignments(named, replacements, reduced)
