@@ -6,9 +6,10 @@ installed package (and imports SymPy and the generator for the derivation figure
 Sections (keys of the JSON report, see docs/BENCH.md for every field):
 
 ``derive``
-    Seconds to derive + emit the model (``derive.emit.render``) and the op counts of the
-    emitted kernels (the render report) for N = 1..12, each N in a fresh Python process so no
-    SymPy cache is shared.
+    ``flexaero generate --booms N --out DIR`` for N = 1..12 as a user runs it: a fresh
+    process (imports, derivation, lowering and printing on its worker processes, LaTeX,
+    files), its wall and CPU seconds, and the op counts of the emitted kernels (from the C
+    header); targets N = 8 <= 15 s, N = 12 <= 30 s.
 ``assembly``
     Points per second of :func:`flexaero_sym.linear.assemble` (A, B, F0) for N = 2, 4, 8
     with the NumPy and the C backend, against a ``sympy.lambdify`` baseline (NumPy
@@ -40,9 +41,9 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     few members, interleaved, scaled to 1000); target >= 50 x; the largest angle
     difference between a batched member and its single run.
 ``spatial``
-    Seconds to derive + emit the spatial (3-D, SPATIAL.md) model for N = 6
-    (``derive.emit.render(6, kind="spatial")``, fresh process); target < 120 s. With the
-    compile time of its C library at the runtime's flags (``models.C_FLAGS``, -O3).
+    ``flexaero generate --spatial --booms 6`` (the 3-D model, docs/theory/spatial.md) in a
+    fresh process; target <= 60 s. With the compile time of its C library at the runtime's
+    flags (``models.C_FLAGS``, -O3).
 ``cold_compile``
     First call of ``flexaero sensitivity paper_4boom`` in a child process with an empty
     compiler cache (both C units compiled), and the ∂/∂p unit alone at -O3 vs the cold-path
@@ -89,11 +90,15 @@ TARGETS = {
     "ensemble_speedup": 50.0,   # batched / one-at-a-time simulation throughput, >=
     "ensemble_agreement_rad": 1e-6,  # batched member vs its single run, <
     "cold_sensitivity_s": 15.0,  # first `flexaero sensitivity paper_4boom` on a cold cache, <
-    "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
+    "generate_s": {8: 15.0, 12: 30.0},  # `flexaero generate --booms N`, fresh process, wall s, <=
+    "spatial_generate_s": 60.0,  # `flexaero generate --spatial --booms 6`, fresh process, wall s, <=
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
+# The sections of a report, in the order they run (``--only`` picks some).
+SECTIONS = ("derive", "spatial", "assembly", "stability", "parallel", "memory", "sweep_limit", "ensemble",
+            "control", "cold_compile", "baseline")
 
 # Sizes of the full run and of --quick.
 FULL = {
@@ -266,8 +271,7 @@ _CHILD = (f"import sys; sys.path.insert(0, {str(Path(__file__).resolve().parent)
 def _child_main(argv: list[str]) -> None:
     """Entry point of the benchmark's child processes: prints one JSON line."""
     kind, rest = argv[0], argv[1:]
-    result = {"derive": _child_derive, "baseline": _child_baseline, "memory": _child_memory,
-              "cold": _child_cold, "spatial": _child_spatial}[kind](*rest)
+    result = {"baseline": _child_baseline, "memory": _child_memory, "cold": _child_cold}[kind](*rest)
     print(json.dumps(result), flush=True)
 
 
@@ -279,70 +283,88 @@ _CONTRACT_FUNCTIONS = ("mass_matrix", "forcing", "jacobian_q", "jacobian_qd", "j
                        "boom_coefficients", "boom_force", "hub_force", "body_positions")
 
 
-def _child_derive(n: str) -> dict:
-    n_booms = int(n)
-    start = time.perf_counter()
-    from flexaero_sym.generation import generator
+def _flexaero_command() -> list[str]:
+    """The ``flexaero`` console script of this interpreter (``python -m flexaero_sym.cli`` without one)."""
+    script = Path(sys.executable).with_name("flexaero")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "flexaero_sym.cli"]
 
-    emit = generator()
-    import_s = time.perf_counter() - start
-    start = time.perf_counter()
-    _, report = emit.render(n_booms)
-    render_wall = time.perf_counter() - start
-    ops = report["op_counts"]
-    return {
-        "n_booms": n_booms,
-        "import_s": import_s,
-        "derive_s": report["derive_and_lower_s"],
-        "render_s": render_wall,
-        "total_ops": sum(ops.values()),
-        "contract_ops": sum(v for k, v in ops.items() if k in _CONTRACT_FUNCTIONS),
-        "n_functions": len(ops),
-        "op_counts": ops,
-    }
+
+def _header_op_counts(header: Path) -> dict:
+    """``{kernel: ops}`` from the "Operation counts after CSE" block of an emitted C header."""
+    counts, inside = {}, False
+    for line in header.read_text().splitlines():
+        if "Operation counts after CSE" in line:
+            inside = True
+        elif inside:
+            fields = line.lstrip("/ ").split()
+            if len(fields) != 2 or not fields[1].isdigit():
+                break
+            if fields[0] != "total":
+                counts[fields[0]] = int(fields[1])
+    return counts
+
+
+def time_generate(n_booms: int, spatial: bool = False) -> dict:
+    """``flexaero generate --booms N`` (``--spatial``) as a user runs it: a fresh process, timed.
+
+    ``process_s`` is its wall time (the figure the targets and the pages quote), ``cpu_s`` the
+    CPU seconds of the process and its worker processes, ``render_s`` what the command itself
+    prints (derive + emit, imports excluded).
+    """
+    import tempfile
+
+    flags = ["--spatial"] if spatial else []
+    with tempfile.TemporaryDirectory(prefix="flexaero-generate-") as out_dir:
+        argv = _flexaero_command() + ["generate", *flags, "--booms", str(n_booms), "--out", out_dir]
+        start = time.perf_counter()
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=_child_env(), text=True)
+        text = proc.stdout.read()
+        usage = _popen_wait(proc, None)
+        wall = time.perf_counter() - start
+        if proc.returncode != 0:
+            raise RuntimeError(f"{' '.join(argv)} failed with exit status {proc.returncode}:\n{text}")
+        folder = Path(out_dir) / (("spatial_" if spatial else "") + f"booms_{n_booms}")
+        header = folder / f"flexaero_{'s' if spatial else 'b'}{n_booms}.h"
+        ops = {}
+        for path in (header, header.with_name(header.stem + "_dp.h")):  # the ∂/∂p unit, where emitted
+            ops.update(_header_op_counts(path) if path.is_file() else {})
+        result = {"n_booms": n_booms, "command": "flexaero generate " + " ".join(flags + ["--booms", str(n_booms)]),
+                  "process_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime,
+                  "render_s": float(text.split("derived and emitted in ")[1].split(" s")[0]),
+                  "total_ops": sum(ops.values()),
+                  "contract_ops": sum(v for k, v in ops.items() if k in _CONTRACT_FUNCTIONS),
+                  "n_functions": len(ops), "op_counts": ops, "peak_rss_mb": usage.ru_maxrss / 1024.0}
+        if spatial:
+            source = header.with_suffix(".c")
+            from flexaero_sym.models import C_FLAGS, _compiler
+
+            start = time.perf_counter()
+            subprocess.run([_compiler(), *C_FLAGS, "-I", str(folder), "-o", str(source.with_suffix(".so")),
+                            str(source), "-lm"], check=True, capture_output=True)
+            result.update(compile_O3_s=time.perf_counter() - start, c_flags=" ".join(C_FLAGS))
+    return result
 
 
 def bench_derive(booms) -> list[dict]:
     rows = []
     for n in booms:
-        result, wall, peak = _child(_CHILD, ["derive", str(n)])
-        result.update(process_s=wall, peak_rss_mb=peak)
-        rows.append(result)
-        _log(f"derive N={n}: {result['render_s']:.2f} s render ({wall:.2f} s process), "
-             f"{result['total_ops']} ops, {peak:.0f} MB")
+        row = time_generate(n)
+        target = TARGETS["generate_s"].get(n)
+        if target is not None:
+            row.update(target_s=target, **{"pass": bool(row["process_s"] <= target)})
+        rows.append(row)
+        _log(f"{row['command']}: {row['process_s']:.2f} s ({row['cpu_s']:.2f} CPU s, derive + emit "
+             f"{row['render_s']:.2f} s), {row['total_ops']} ops, {row['peak_rss_mb']:.0f} MB")
     return rows
 
 
-def _child_spatial(n: str, out_dir: str) -> dict:
-    from flexaero_sym.generation import generator
-
-    emit = generator()
-    start = time.perf_counter()
-    files, report = emit.render(int(n), kind="spatial")
-    render_wall = time.perf_counter() - start
-    target = Path(out_dir) / emit.folder_name(int(n), kind="spatial")
-    emit.write_atomically(target, files)
-    return {"n_booms": int(n), "derive_s": report["derive_and_lower_s"], "render_s": render_wall,
-            "total_ops": sum(report["op_counts"].values()), "op_counts": report["op_counts"], "path": str(target)}
-
-
 def bench_spatial(n_booms: int) -> dict:
-    """Derive + emit of the spatial model in a fresh process, then its C library's compile time."""
-    import tempfile
-
-    from flexaero_sym.models import C_FLAGS, _compiler
-
-    with tempfile.TemporaryDirectory(prefix="flexaero-spatial-") as out_dir:
-        result, wall, peak = _child(_CHILD, ["spatial", str(n_booms), out_dir])
-        source = Path(result.pop("path")) / f"flexaero_s{n_booms}.c"
-        start = time.perf_counter()
-        subprocess.run([_compiler(), *C_FLAGS, "-I", str(source.parent), "-o", str(source.with_suffix(".so")),
-                        str(source), "-lm"], check=True, capture_output=True)
-        result["compile_O3_s"] = time.perf_counter() - start
-    result.update(process_s=wall, peak_rss_mb=peak, target_s=TARGETS["spatial_derive_s"],
-                  c_flags=" ".join(C_FLAGS), **{"pass": bool(result["render_s"] < TARGETS["spatial_derive_s"])})
-    _log(f"spatial N={n_booms}: derive + emit {result['render_s']:.1f} s ({wall:.1f} s process), "
-         f"{result['total_ops']} ops, C compile {result['compile_O3_s']:.1f} s at {C_FLAGS[0]}")
+    """``flexaero generate --spatial --booms N`` in a fresh process, then its C library's compile time."""
+    result = time_generate(n_booms, spatial=True)
+    result.update(target_s=TARGETS["spatial_generate_s"],
+                  **{"pass": bool(result["process_s"] <= TARGETS["spatial_generate_s"])})
+    _log(f"{result['command']}: {result['process_s']:.1f} s ({result['cpu_s']:.1f} CPU s), "
+         f"{result['total_ops']} ops, C compile {result['compile_O3_s']:.1f} s at {result['c_flags'].split()[0]}")
     return result
 
 
@@ -1016,8 +1038,9 @@ def _machine() -> dict:
     }
 
 
-def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, command: str | None = None) -> dict:
-    """Run every benchmark and return the report (the ``--json`` object)."""
+def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, command: str | None = None,
+        only=None) -> dict:
+    """Run every benchmark (or the sections named in ``only``) and return the report (the ``--json`` object)."""
     from threadpoolctl import threadpool_limits
 
     sizes = QUICK if quick else FULL
@@ -1030,25 +1053,39 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         "baseline_budget_s": baseline_budget, "targets": {},
     }
     _log(f"{report['command']}: {'quick' if quick else 'full'} run on {os.cpu_count()} CPUs")
-    report["derive"] = bench_derive(sizes["derive_booms"])
-    report["spatial"] = bench_spatial(sizes["spatial_booms"])
+    wanted = set(SECTIONS if only is None else only)
+    if "derive" in wanted:
+        report["derive"] = bench_derive(sizes["derive_booms"])
+    if "spatial" in wanted:
+        report["spatial"] = bench_spatial(sizes["spatial_booms"])
     with threadpool_limits(limits=1):
-        report["assembly"] = bench_assembly(sizes["assembly_booms"], sizes["assembly_points"], sizes["repeats"])
-        report["stability"] = bench_stability(sizes["stability_booms"], sizes["stability_points"], sizes["repeats"])
-    report["parallel"] = bench_parallel(sizes["parallel_booms"], sizes["parallel_points"], max(2, sizes["repeats"] - 2))
-    report["memory"] = bench_memory(sizes["memory_grid"])
+        if "assembly" in wanted:
+            report["assembly"] = bench_assembly(sizes["assembly_booms"], sizes["assembly_points"], sizes["repeats"])
+        if "stability" in wanted:
+            report["stability"] = bench_stability(sizes["stability_booms"], sizes["stability_points"],
+                                                  sizes["repeats"])
+    if "parallel" in wanted:
+        report["parallel"] = bench_parallel(sizes["parallel_booms"], sizes["parallel_points"],
+                                            max(2, sizes["repeats"] - 2))
+    if "memory" in wanted:
+        report["memory"] = bench_memory(sizes["memory_grid"])
     with threadpool_limits(limits=1):
-        report["sweep_limit"] = bench_sweep_limit(sizes["sweep_limit_booms"], sizes["sweep_limit_points"],
-                                                  max(2, sizes["repeats"] - 3))
-        report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
-                                            sizes["ensemble_singles"])
-    report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
-    report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
-    if sizes["baseline_booms"]:
-        report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
-    else:
-        report["baseline"] = [{"n_booms": n, "status": "not run", "reason": "--quick"}
-                              for n in FULL["baseline_booms"]]
+        if "sweep_limit" in wanted:
+            report["sweep_limit"] = bench_sweep_limit(sizes["sweep_limit_booms"], sizes["sweep_limit_points"],
+                                                      max(2, sizes["repeats"] - 3))
+        if "ensemble" in wanted:
+            report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
+                                                sizes["ensemble_singles"])
+    if "control" in wanted:
+        report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
+    if "cold_compile" in wanted:
+        report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
+    if "baseline" in wanted:
+        if sizes["baseline_booms"]:
+            report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
+        else:
+            report["baseline"] = [{"n_booms": n, "status": "not run", "reason": "--quick"}
+                                  for n in FULL["baseline_booms"]]
     _speedups(report)
     report["targets"] = _targets(report)
     report["wall_s"] = time.perf_counter() - wall
@@ -1059,8 +1096,8 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
 
 def _speedups(report) -> None:
     """C and NumPy against the lambdify baseline, into each assembly row."""
-    baseline = {row["n_booms"]: row for row in report["baseline"]}
-    for row in report["assembly"]:
+    baseline = {row["n_booms"]: row for row in report.get("baseline", [])}
+    for row in report.get("assembly", []):
         b = baseline.get(row["n_booms"], {})
         row["baseline"] = {k: b.get(k) for k in ("status", "reason", "points_per_s", "build_s", "ops",
                                                  "estimated_build_s", "ops_extrapolated")}
@@ -1071,11 +1108,11 @@ def _speedups(report) -> None:
 
 def _targets(report) -> dict:
     out = {}
-    for row in report["stability"]:
+    for row in report.get("stability", []):
         out[f"stability_ratio_N{row['n_booms']}"] = {
             "measured": row["ratio_full_over_eig_only"], "target": f">= {TARGETS['stability_ratio']}",
             "pass": row["pass"], "what": f"full sweep / eigvals-only throughput, N = {row['n_booms']}, C, 1 thread"}
-    for row in report["parallel"]:
+    for row in report.get("parallel", []):
         out[f"parallel_speedup_N{row['n_booms']}"] = {
             "measured": row["speedup"], "target": f">= {TARGETS['parallel_speedup']}", "pass": row["pass"],
             "what": f"2 worker processes / 1, N = {row['n_booms']}, {row['points']} points"}
@@ -1098,11 +1135,16 @@ def _targets(report) -> dict:
         out["cold_sensitivity_s"] = {
             "measured": cold["first_call_s"], "target": f"< {TARGETS['cold_sensitivity_s']:.0f}",
             "pass": cold["pass"], "what": "first eigenvalue_sensitivities(paper_4boom), empty compiler cache, s"}
+    for row in report.get("derive", []):
+        if "target_s" in row:
+            out[f"generate_N{row['n_booms']}_s"] = {
+                "measured": row["process_s"], "target": f"<= {row['target_s']:.0f}", "pass": row["pass"],
+                "what": f"`{row['command']}`, fresh process, wall s"}
     spatial = report.get("spatial")
     if spatial:
-        out["spatial_derive_s"] = {
-            "measured": spatial["render_s"], "target": f"< {TARGETS['spatial_derive_s']:.0f}", "pass": spatial["pass"],
-            "what": f"derive + emit of the spatial model, N = {spatial['n_booms']}, s"}
+        out["spatial_generate_s"] = {
+            "measured": spatial["process_s"], "target": f"<= {spatial['target_s']:.0f}", "pass": spatial["pass"],
+            "what": f"`{spatial['command']}`, fresh process, wall s"}
     control = report.get("control")
     if control:
         out["robustness_pass_s"] = {
@@ -1113,10 +1155,11 @@ def _targets(report) -> dict:
             "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
             "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
             "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
-    memory = report["memory"]
-    out["memory_peak_mb"] = {
-        "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
-        "what": f"peak RSS of the {memory['n_points']}-point N = 2 stability sweep, MB"}
+    memory = report.get("memory")
+    if memory:
+        out["memory_peak_mb"] = {
+            "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}",
+            "pass": memory["pass"], "what": f"peak RSS of the {memory['n_points']}-point N = 2 stability sweep, MB"}
     return out
 
 
@@ -1142,64 +1185,71 @@ def format_report(report) -> str:
            f"{m['cpu_count']} CPUs, Python {m['python']}, NumPy {m['numpy']}, SymPy {m['sympy']}",
            f"command: {report['command']}", ""]
 
-    out += ["1. derive + emit (derive.emit.render), one fresh process per N", ""]
-    out += _table(["N", "derive s", "derive + emit s", "process s", "kernels", "emitted ops (all)",
-                   "ops of the 10 contract kernels", "peak RSS MB"],
-                  [[r["n_booms"], _fmt(r["derive_s"], "{:.2f}"), _fmt(r["render_s"], "{:.2f}"),
-                    _fmt(r["process_s"], "{:.2f}"), r["n_functions"], r["total_ops"], r["contract_ops"],
-                    _fmt(r["peak_rss_mb"])] for r in report["derive"]])
+    if report.get("derive"):
+        out += ["1. `flexaero generate --booms N --out DIR`, one fresh process per N (wall s: what a user waits)", ""]
+        out += _table(["N", "command s", "CPU s", "derive + emit s (printed)", "kernels", "emitted ops (all)",
+                       "ops of the 10 contract kernels", "peak RSS MB"],
+                      [[r["n_booms"], _fmt(r["process_s"], "{:.2f}"), _fmt(r["cpu_s"], "{:.2f}"),
+                        _fmt(r["render_s"], "{:.2f}"), r["n_functions"], r["total_ops"], r["contract_ops"],
+                        _fmt(r["peak_rss_mb"])] for r in report["derive"]])
 
     spatial = report.get("spatial")
     if spatial:
-        out += ["", f"1b. spatial model (SPATIAL.md), N = {spatial['n_booms']}: derive + emit "
-                f"{spatial['render_s']:.1f} s (target < {spatial['target_s']:.0f} s), {spatial['total_ops']} ops, "
-                f"C library compile {spatial['compile_O3_s']:.1f} s ({spatial['c_flags']})"]
-    out += ["", "2. A/B/F0 assembly (linear.assemble), points/s; 1 BLAS thread", ""]
-    rows = []
-    for r in report["assembly"]:
-        b = r["baseline"]
-        if b.get("points_per_s"):
-            base = _fmt(b["points_per_s"], "{:.1f}")
-        else:
-            base = f"not run ({b.get('reason') or '-'})"
-        rows.append([r["n_booms"], r["points"], _fmt(r["numpy"]["points_per_s"]), _fmt(r["c"]["points_per_s"]),
-                     base, _fmt(r.get("c_over_baseline"), "{:.0f} x"), _fmt(b.get("build_s"), "{:.0f}"),
-                     _fmt(b.get("ops") or b.get("ops_extrapolated"),
-                          "{:.3g}" + ("" if b.get("ops") else " (extrap.)"))])
-    out += _table(["N", "points", "NumPy", "C", "sympy.lambdify (un-CSE'd)", "C / lambdify",
-                   "lambdify build s", "un-CSE'd ops"], rows)
+        out += ["", f"1b. `{spatial['command']}`: {spatial['process_s']:.1f} s ({spatial['cpu_s']:.1f} CPU s; target "
+                f"<= {spatial['target_s']:.0f} s), {spatial['total_ops']} ops, C library compile "
+                f"{spatial['compile_O3_s']:.1f} s ({spatial['c_flags']})"]
+    if report.get("assembly"):
+        out += ["", "2. A/B/F0 assembly (linear.assemble), points/s; 1 BLAS thread", ""]
+        rows = []
+        for r in report["assembly"]:
+            b = r["baseline"]
+            if b.get("points_per_s"):
+                base = _fmt(b["points_per_s"], "{:.1f}")
+            else:
+                base = f"not run ({b.get('reason') or '-'})"
+            rows.append([r["n_booms"], r["points"], _fmt(r["numpy"]["points_per_s"]), _fmt(r["c"]["points_per_s"]),
+                         base, _fmt(r.get("c_over_baseline"), "{:.0f} x"), _fmt(b.get("build_s"), "{:.0f}"),
+                         _fmt(b.get("ops") or b.get("ops_extrapolated"),
+                              "{:.3g}" + ("" if b.get("ops") else " (extrap.)"))])
+        out += _table(["N", "points", "NumPy", "C", "sympy.lambdify (un-CSE'd)", "C / lambdify",
+                       "lambdify build s", "un-CSE'd ops"], rows)
 
-    out += ["", "3. stability sweep: assemble + eigvals + max real part vs eigvals only; C, 1 BLAS thread", ""]
-    out += _table(["N", "points", "assemble pts/s", "eig-only pts/s", "full pts/s", "full / eig-only",
-                   "target", "result"],
-                  [[r["n_booms"], r["points"], _fmt(r["assemble_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
-                    _fmt(r["full_points_per_s"]), _fmt(r["ratio_full_over_eig_only"], "{:.3f}"),
-                    f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report["stability"]])
-    for r in report["stability"]:
-        parts = ", ".join(f"{e['function']} {100 * e['fraction']:.0f} %" for e in r["assembly_profile"][:4])
-        out.append(f"   assembly profile N={r['n_booms']} (own time): {parts}")
+    if report.get("stability"):
+        out += ["", "3. stability sweep: assemble + eigvals + max real part vs eigvals only; C, 1 BLAS thread", ""]
+        out += _table(["N", "points", "assemble pts/s", "eig-only pts/s", "full pts/s", "full / eig-only",
+                       "target", "result"],
+                      [[r["n_booms"], r["points"], _fmt(r["assemble_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
+                        _fmt(r["full_points_per_s"]), _fmt(r["ratio_full_over_eig_only"], "{:.3f}"),
+                        f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report["stability"]])
+        for r in report["stability"]:
+            parts = ", ".join(f"{e['function']} {100 * e['fraction']:.0f} %" for e in r["assembly_profile"][:4])
+            out.append(f"   assembly profile N={r['n_booms']} (own time): {parts}")
 
-    out += ["", "4. stability sweep in 2 worker processes vs 1 (ProcessPoolExecutor, 1 BLAS thread each)", ""]
-    out += _table(["N", "points", "1 process pts/s", "2 processes pts/s", "speed-up", "target", "result"],
-                  [[r["n_booms"], r["points"], _fmt(r["one_process_points_per_s"]),
-                    _fmt(r["two_processes_points_per_s"]), _fmt(r["speedup"], "{:.2f}"), f">= {r['target']}",
-                    "PASS" if r["pass"] else "FAIL"] for r in report["parallel"]])
+    if report.get("parallel"):
+        out += ["", "4. stability sweep in 2 worker processes vs 1 (ProcessPoolExecutor, 1 BLAS thread each)", ""]
+        out += _table(["N", "points", "1 process pts/s", "2 processes pts/s", "speed-up", "target", "result"],
+                      [[r["n_booms"], r["points"], _fmt(r["one_process_points_per_s"]),
+                        _fmt(r["two_processes_points_per_s"]), _fmt(r["speedup"], "{:.2f}"), f">= {r['target']}",
+                        "PASS" if r["pass"] else "FAIL"] for r in report["parallel"]])
 
-    mem = report["memory"]
-    out += ["", f"5. fx.sweep(paper_2boom, {mem['grid']['body.area']} x {mem['grid']['pair.neutral_angle']}, "
-                f"measures=('stability',)) in a child process", ""]
-    out += _table(["points", "wall s", "points/s", "peak RSS MB", "target", "result"],
-                  [[mem["n_points"], _fmt(mem["wall_s"], "{:.1f}"), _fmt(mem["points_per_s"]),
-                    _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
+    if "memory" in report:
+        mem = report["memory"]
+        out += ["", f"5. fx.sweep(paper_2boom, {mem['grid']['body.area']} x {mem['grid']['pair.neutral_angle']}, "
+                    f"measures=('stability',)) in a child process", ""]
+        out += _table(["points", "wall s", "points/s", "peak RSS MB", "target", "result"],
+                      [[mem["n_points"], _fmt(mem["wall_s"], "{:.1f}"), _fmt(mem["points_per_s"]),
+                        _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
 
-    out += ["", "6. fx.sweep(paper_N, body.area = geomspace(0.1, 300, points), measures=('stability',)) "
-                "vs eigvals only on the same A; C, 1 BLAS thread, default local threads (and workers=1)", ""]
-    out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "threads",
-                   "sweep / eig-only", "one thread / eig-only", "target", "result"],
-                  [[r["n_booms"], r["points"], _fmt(r["fused_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
-                    _fmt(r["sweep_points_per_s"]), r.get("threads", 1), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
-                    _fmt(r.get("ratio_one_thread_over_eig_only"), "{:.3f}"),
-                    f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
+    if report.get("sweep_limit"):
+        out += ["", "6. fx.sweep(paper_N, body.area = geomspace(0.1, 300, points), measures=('stability',)) "
+                    "vs eigvals only on the same A; C, 1 BLAS thread, default local threads (and workers=1)", ""]
+        out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "threads",
+                       "sweep / eig-only", "one thread / eig-only", "target", "result"],
+                      [[r["n_booms"], r["points"], _fmt(r["fused_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
+                        _fmt(r["sweep_points_per_s"]), r.get("threads", 1), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
+                        _fmt(r.get("ratio_one_thread_over_eig_only"), "{:.3f}"),
+                        f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
+
     ens = report.get("ensemble")
     if ens:
         out += ["", f"7. bulk simulation: {ens['members']} members x {ens['t_end_s']:g} s, nominal 2-boom model, "
@@ -1248,11 +1298,16 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
     parser.add_argument("--baseline-budget", type=float, default=DEFAULT_BASELINE_BUDGET, metavar="S",
                         help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds")
+    parser.add_argument("--only", default=None, metavar="SECTIONS",
+                        help=f"run only these comma-separated sections ({', '.join(SECTIONS)})")
     args = parser.parse_args(argv)
+    only = None if args.only is None else tuple(args.only.split(","))
+    if only is not None and not set(only) <= set(SECTIONS):
+        parser.error(f"--only: unknown sections {sorted(set(only) - set(SECTIONS))}; choose from {', '.join(SECTIONS)}")
     if not args.baseline_budget > 0:
         parser.error(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
     command = "python bench/flexaero_bench.py" + " ".join([""] + (argv if argv is not None else sys.argv[1:]))
-    report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip())
+    report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip(), only=only)
     if args.json:
         write_json(report, args.json)
     print(format_report(report))
