@@ -11,7 +11,7 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     files), its wall and CPU seconds, and the op counts of the emitted kernels (from the C
     header); targets N = 8 <= 15 s, N = 12 <= 30 s.
 ``assembly``
-    Points per second of :func:`flexaero_sym.linear.assemble` (A, B, F0) for N = 2, 4, 8
+    Points per second of :func:`flexaero_sym.model.linear.assemble` (A, B, F0) for N = 2, 4, 8
     with the NumPy and the C backend, against a ``sympy.lambdify`` baseline (NumPy
     module, ``cse=False``) of the same expressions fully expanded (no named
     intermediates, no CSE), with its build time and op count. A baseline whose build
@@ -55,6 +55,12 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     of that schedule through the whole window (LQG estimator, wheel torque and momentum
     limits, sensor noise; 0.1 s samples, RK4 on the fused C right-hand side); target < 3 s.
 
+``explore_map``
+    The explorer's stability map (``flexaero explore``): the default 100 x 100 grid of the
+    paper's Fig 7 axes on ``paper_2boom`` through ``fx.sweep`` (C backend, default local
+    threads), and the whole map callback (sweep + the plotly figure the page receives);
+    target < 0.5 s.
+
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
 the ratios are what to read on a noisy machine. Nothing is cached between runs (the
@@ -94,11 +100,12 @@ TARGETS = {
     "spatial_generate_s": 60.0,  # `flexaero generate --spatial --booms 6`, fresh process, wall s, <=
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
+    "explore_map_s": 0.5,       # the explorer's 100 x 100 stability map callback, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 # The sections of a report, in the order they run (``--only`` picks some).
 SECTIONS = ("derive", "spatial", "assembly", "stability", "parallel", "memory", "sweep_limit", "ensemble",
-            "control", "cold_compile", "baseline")
+            "control", "explore_map", "cold_compile", "baseline")
 
 # Sizes of the full run and of --quick.
 FULL = {
@@ -122,6 +129,7 @@ FULL = {
     "spatial_booms": 6,
     "control_draws": 10_000,
     "control_times": 25,
+    "explore_points": 100,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -144,6 +152,7 @@ QUICK = {
     "spatial_booms": 1,
     "control_draws": 1_000,
     "control_times": 25,
+    "explore_points": 100,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -168,7 +177,7 @@ def bench_config(n_booms: int):
     Neutral angles spread over 35..145 deg with alternating signs (never near the
     edge-on 0 / 180 deg).
     """
-    from flexaero_sym.config import default_config, load_config
+    from flexaero_sym.config.configuration import default_config, load_config
 
     raw = default_config().to_dict()
     template = dict(raw["booms"][0])
@@ -202,7 +211,7 @@ def _best(fn, repeats: int) -> tuple[float, list[float]]:
 
 
 def _max_real(model, q, p):
-    from flexaero_sym.linear import assemble
+    from flexaero_sym.model.linear import assemble
 
     lin = assemble(model, q, p)
     return np.linalg.eigvals(lin.A).real.max(axis=-1)
@@ -336,10 +345,10 @@ def time_generate(n_booms: int, spatial: bool = False) -> dict:
                   "n_functions": len(ops), "op_counts": ops, "peak_rss_mb": usage.ru_maxrss / 1024.0}
         if spatial:
             source = header.with_suffix(".c")
-            from flexaero_sym.models import C_FLAGS, _compiler
+            from flexaero_sym.model.kernels import C_FLAGS, c_compiler
 
             start = time.perf_counter()
-            subprocess.run([_compiler(), *C_FLAGS, "-I", str(folder), "-o", str(source.with_suffix(".so")),
+            subprocess.run([c_compiler(), *C_FLAGS, "-I", str(folder), "-o", str(source.with_suffix(".so")),
                             str(source), "-lm"], check=True, capture_output=True)
             result.update(compile_O3_s=time.perf_counter() - start, c_flags=" ".join(C_FLAGS))
     return result
@@ -457,9 +466,9 @@ def _child_baseline(n: str, points: str, seed: str, count: str, budget: str, pri
 
     import sympy as sp
 
-    from flexaero_sym import linear
-    from flexaero_sym.generation import generator
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model import linear
+    from flexaero_sym.model.generation import generator
+    from flexaero_sym.model.models import load_model
 
     n_booms, points, seed, budget = int(n), int(points), int(seed), float(budget)
     prior = json.loads(prior)
@@ -611,8 +620,8 @@ def bench_baseline(booms, points: int, budget: float, count_ops: bool = True, se
 
 def _ensure_model(n_booms: int) -> str:
     """Find the model for ``n_booms`` or generate it into the user cache; returns where."""
-    from flexaero_sym.generation import generate
-    from flexaero_sym.models import ModelNotFoundError, find_model_dir
+    from flexaero_sym.model.generation import generate
+    from flexaero_sym.model.models import ModelNotFoundError, find_model_dir
 
     try:
         return str(find_model_dir(n_booms, generate=False))
@@ -623,8 +632,8 @@ def _ensure_model(n_booms: int) -> str:
 
 
 def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
-    from flexaero_sym.linear import assemble
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model.linear import assemble
+    from flexaero_sym.model.models import load_model
 
     rows = []
     for n in booms:
@@ -653,7 +662,7 @@ def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
 def _profile_assembly(model, q, p, top: int = 6) -> list[dict]:
     """cProfile of ``assemble``: the functions with the most own time (ufuncs such as
     matmul count toward the Python function that calls them)."""
-    from flexaero_sym.linear import assemble
+    from flexaero_sym.model.linear import assemble
 
     profiler = cProfile.Profile()
     profiler.enable()
@@ -669,8 +678,8 @@ def _profile_assembly(model, q, p, top: int = 6) -> list[dict]:
 
 
 def bench_stability(booms, points: int, repeats: int) -> list[dict]:
-    from flexaero_sym.linear import assemble
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model.linear import assemble
+    from flexaero_sym.model.models import load_model
 
     rows = []
     for n in booms:
@@ -709,7 +718,7 @@ _WORKER: dict = {}
 def _worker_init(booms, points, seed):
     from threadpoolctl import threadpool_limits
 
-    from flexaero_sym.models import load_model
+    from flexaero_sym.model.models import load_model
 
     _WORKER["blas"] = threadpool_limits(limits=1)  # kept for the life of the worker
     for n in booms:
@@ -853,7 +862,7 @@ def bench_memory(grid_shape) -> dict:
 
 def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
     import flexaero_sym as fx
-    from flexaero_sym.executors import local_threads
+    from flexaero_sym.parallel import local_threads
 
     area = np.geomspace(0.1, 300.0, points)
     rows = []
@@ -975,12 +984,31 @@ def bench_control(draws: int, n_times: int) -> dict:
     return out
 
 
+def bench_explore_map(points: int, repeats: int) -> dict:
+    """The explorer's map: fx.sweep of the Fig 7 axes and the whole callback, best of ``repeats`` (section 10)."""
+    from flexaero_sym.explore.analysis import MapAxis, stability_map
+    from flexaero_sym.explore.callbacks import Explorer
+
+    explorer = Explorer("paper_2boom", backend="c")
+    x = MapAxis("pair.neutral_angle", 1.0, 179.0, points)
+    y = MapAxis("body.area", 0.1, 300.0, points, log=True)
+    stability_map(explorer.base, x, y, backend="c")  # warm-up (compile, thread pool)
+    sweep_s, _ = _best(lambda: stability_map(explorer.base, x, y, backend="c"), repeats)
+    # A new design every time, so the callback's cache never answers.
+    stiffness = iter(np.linspace(3.0, 5.0, repeats))
+    callback_s, _ = _best(lambda: explorer.map_figure({"booms[0].stiffness": str(next(stiffness))}, x, y), repeats)
+    out = {"points": points * points, "sweep_s": sweep_s, "callback_s": callback_s,
+           "target_s": TARGETS["explore_map_s"], "pass": bool(callback_s < TARGETS["explore_map_s"])}
+    _log(f"explore map: {points} x {points} sweep {sweep_s:.3f} s, whole callback {callback_s:.3f} s")
+    return out
+
+
 # --------------------------------------------------------------------------- 8. cold compile
 
 
 def _child_cold() -> dict:
     import flexaero_sym as fx
-    from flexaero_sym.sensitivity import eigenvalue_sensitivities
+    from flexaero_sym.analysis.sensitivity import eigenvalue_sensitivities
 
     start = time.perf_counter()
     eigenvalue_sensitivities(fx.load_config("paper_4boom"))
@@ -991,7 +1019,8 @@ def bench_cold_compile() -> dict:
     import shutil
     import tempfile
 
-    from flexaero_sym.models import C_FLAGS, COLD_C_FLAGS, _compiler, find_model_dir
+    from flexaero_sym.model.kernels import C_FLAGS, COLD_C_FLAGS, c_compiler
+    from flexaero_sym.model.models import find_model_dir
 
     source = find_model_dir(4) / "flexaero_b4_dp.c"
     out = {}
@@ -1009,7 +1038,7 @@ def bench_cold_compile() -> dict:
         for label, flags in (("dp_unit_O3_s", C_FLAGS), ("dp_unit_cold_flags_s", COLD_C_FLAGS)):
             target = Path(cache) / f"{label}.so"
             start = time.perf_counter()
-            subprocess.run([_compiler(), *flags, "-I", str(source.parent), "-o", str(target), str(source), "-lm"],
+            subprocess.run([c_compiler(), *flags, "-I", str(source.parent), "-o", str(target), str(source), "-lm"],
                            check=True, capture_output=True)
             out[label] = time.perf_counter() - start
         shutil.rmtree(cache, ignore_errors=True)
@@ -1078,6 +1107,8 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
                                                 sizes["ensemble_singles"])
     if "control" in wanted:
         report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
+    if "explore_map" in wanted:
+        report["explore_map"] = bench_explore_map(sizes["explore_points"], sizes["repeats"])
     if "cold_compile" in wanted:
         report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if "baseline" in wanted:
@@ -1155,6 +1186,11 @@ def _targets(report) -> dict:
             "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
             "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
             "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
+    explore = report.get("explore_map")
+    if explore:
+        out["explore_map_s"] = {
+            "measured": explore["callback_s"], "target": f"< {TARGETS['explore_map_s']}", "pass": explore["pass"],
+            "what": f"the explorer's map callback, {explore['points']} points (fx.sweep + figure), s"}
     memory = report.get("memory")
     if memory:
         out["memory_peak_mb"] = {
@@ -1278,6 +1314,13 @@ def format_report(report) -> str:
                         _fmt(control["robustness_points_per_s"]), _fmt(control["stable_fraction"], "{:.4f}"),
                         control["samples"], _fmt(control["simulation_s"], "{:.2f}"),
                         "PASS" if control["pass"] else "FAIL"]])
+
+    explore = report.get("explore_map")
+    if explore:
+        out += ["", "10. the explorer's stability map: paper_2boom, Fig 7 axes, C backend", ""]
+        out += _table(["points", "fx.sweep s", "map callback s", "target", "result"],
+                      [[explore["points"], _fmt(explore["sweep_s"], "{:.3f}"), _fmt(explore["callback_s"], "{:.3f}"),
+                        f"< {explore['target_s']}", "PASS" if explore["pass"] else "FAIL"]])
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],

@@ -13,7 +13,7 @@ from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, wr
 
 import flexaero_sym as fx
 from flexaero_sym import cli
-from flexaero_sym import models as models_module
+from flexaero_sym.model import models as models_module
 
 REPORT_KEYS = {"n_booms", "state_names", "A", "B", "F0", "eigenvalues", "max_real_eigenvalue",
                "static_deflection_deg"}
@@ -63,7 +63,7 @@ def test_linearize_json(capsys):
     assert status == 0, err
     report = parse_single_json(out)
     check_report_against_library(report, "paper_2boom")
-    # the paper's nominal case: stable, booms bent back symmetrically (VECTORS.md)
+    # the paper's nominal case: stable, booms bent back symmetrically (docs/theory/vectors.md)
     assert report["max_real_eigenvalue"] < 0
     np.testing.assert_allclose(report["static_deflection_deg"], [0.0, 4.23520930, -4.23520930], atol=2e-8)
 
@@ -95,7 +95,7 @@ def test_linearize_c_backend_matches_numpy(capsys, monkeypatch, c_cache):
         pytest.skip("no C compiler")
     monkeypatch.setenv("XDG_CACHE_HOME", str(c_cache))
     monkeypatch.delenv("CC", raising=False)
-    monkeypatch.setattr(models_module, "_LOADED", {})
+    monkeypatch.setattr(models_module, "LOADED_MODELS", {})
     reports = {}
     for backend in ("numpy", "c"):
         status, out, err = run_main(capsys, ["linearize", "paper_4boom", "--json", "--backend", backend])

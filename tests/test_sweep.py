@@ -1,4 +1,4 @@
-"""Tests for flexaero_sym.sweep (grid sweeps) and the ``flexaero sweep`` command."""
+"""Tests for flexaero_sym.sweeps.sweep (grid sweeps) and the ``flexaero sweep`` command."""
 
 from __future__ import annotations
 
@@ -12,11 +12,13 @@ import pytest
 import xarray as xr
 
 import flexaero_sym as fx
-from flexaero_sym import chunks, cli
+from flexaero_sym import cli, parallel
+from flexaero_sym.sweeps import chunks
 from flexaero_sym import controllability as ctr
-from flexaero_sym import models as models_module
+from flexaero_sym.model import models as models_module
 
-sweep_module = importlib.import_module("flexaero_sym.sweep")  # fx.sweep is the function
+sweep_module = importlib.import_module("flexaero_sym.sweeps.sweep")
+store_module = importlib.import_module("flexaero_sym.sweeps.store")
 
 SCALARS = ("max_real_eigenvalue", "log10_doc", "pbh_min_sigma", "gramian_lambda_min",
            "gramian_n_over_trace_inv", "gramian_det_root")
@@ -32,7 +34,7 @@ def private_c_cache(c_cache):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("XDG_CACHE_HOME", str(c_cache))
         mp.delenv("CC", raising=False)
-        mp.setattr(models_module, "_LOADED", {})
+        mp.setattr(models_module, "LOADED_MODELS", {})
         yield
 
 
@@ -337,7 +339,7 @@ def test_csv_round_trip(ds3, tmp_path):
     assert set(back.data_vars) == set(ds3.data_vars)
     xr.testing.assert_equal(back, ds3.drop_attrs().transpose(*back.dims))
     # the frame itself: one row per point, grid order
-    frame = sweep_module._to_frame(ds3)
+    frame = store_module.to_frame(ds3)
     np.testing.assert_array_equal(frame["max_real_eigenvalue"], ds3.max_real_eigenvalue.values.ravel())
 
 
@@ -501,7 +503,7 @@ def test_cli_bad_path_value_and_extension_exit_2(tmp_path, capsys):
 
 
 def test_blas_thread_limit_restored_and_results_unchanged(base2, grid3, ds3, monkeypatch):
-    controls = chunks.openblas_thread_controls()
+    controls = parallel.openblas_thread_controls()
     before = [getter() for getter, _ in controls]
     monkeypatch.setitem(__import__("sys").modules, "threadpoolctl", None)  # the ctypes fallback
     ds = fx.sweep(base2, grid3, chunk_size=7, measures=EVERY_MEASURE, progress=False)

@@ -12,11 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import config as config_module
-from .errors import FlexaeroError
+from .config import configuration as config_module
+from ._version import __version__
+from .errors import ControllerError, FlexaeroError
+from .explore.commands import add_commands as add_explore_commands
 from .gas_surface import gas_surface_names
-from .linear import max_real_part
-from .models import BACKENDS, find_model_dir, model_for
+from .model.kernels import BACKENDS
+from .model.models import find_model_dir, model_for
 
 TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
 
@@ -28,29 +30,25 @@ class CommandError(FlexaeroError):
     """A bad command-line argument: printed without a traceback, exit status 2."""
 
 
-def _linear_report(lin) -> dict:
-    """The ``linearize --json`` object (exact key set documented in the README)."""
-    eig = lin.eigenvalues()
-    deflection = lin.static_deflection(degrees=True)
-    spatial = lin.state_names[:3] == ("roll", "pitch", "yaw")
-    report = {
-        # n = N + 1 angles (planar), 3 + 2N (spatial)
-        "n_booms": (lin.n_states // 2 - 3) // 2 if spatial else lin.n_states // 2 - 1,
-        "state_names": list(lin.state_names),
-        "A": lin.A.tolist(),
-        "B": lin.B.tolist(),
-        "F0": lin.F0.tolist(),
-        "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
-        "max_real_eigenvalue": float(max_real_part(eig, len(lin.held))),
-        "static_deflection_deg": None if np.isnan(deflection).any() else deflection.tolist(),
-    }
-    if lin.input_names != ("u",):  # the columns of B, where there is more than the planar wheel
-        report["input_names"] = list(lin.input_names)
-    return report
+def cmd_config(args) -> int:
+    """``flexaero config NAME``: a shipped configuration as commented TOML, to start from."""
+    from .config.schema import key_comment
+    from .toml_text import dumps
+
+    cfg = config_module.load_config(args.name)
+    text = (f"# flexaero-sym configuration, from the shipped {args.name!r} (docs/theory/model.md §7).\n"
+            "# Each key: its unit, then its meaning.  SI units, angles in degrees.\n"
+            + dumps(cfg.to_dict(), comments=key_comment))
+    if args.out:
+        Path(args.out).write_text(text, encoding="utf-8")
+        print(f"wrote {args.out}")
+    else:
+        print(text, end="")
+    return 0
 
 
 def cmd_generate(args) -> int:
-    from .generation import generate
+    from .model.generation import generate
 
     for n in args.booms:
         report = generate(n, args.out, gas_surface=args.gas_surface, sensitivities=args.sensitivities,
@@ -93,7 +91,7 @@ def cmd_linearize(args) -> int:
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
     if args.inputs is not None:
         lin = lin.with_inputs(_input_list(args.inputs))
-    report = _linear_report(lin)
+    report = lin.to_json(cfg.n_booms)
     if args.json:
         print(json.dumps(report))
         return 0
@@ -146,7 +144,7 @@ def _parse_x0(text, state_names) -> np.ndarray:
 
 
 def cmd_simulate(args) -> int:
-    from .simulate import simulate
+    from .simulation.planar import simulate
 
     cfg = config_module.load_config(args.config)
     if cfg.batch_shape:
@@ -206,7 +204,7 @@ def _print_planar_simulation(cfg, result, state_names, t_start, t_end) -> None:
 
 
 def cmd_pass(args) -> int:
-    from .flight_pass import flight_pass, pass_to_json, plot_pass
+    from .flight.frozen import flight_pass, pass_to_json, plot_pass
 
     cfg = config_module.load_config(args.config)
     if args.points < 2:
@@ -215,18 +213,18 @@ def cmd_pass(args) -> int:
         raise CommandError("--simulate: give the design to fly with --controller CTRL.toml")
     ctrl = None
     if args.controller:
-        from .controllers import load_controller
+        from .control.controllers import load_controller
 
         ctrl = load_controller(args.controller)
     ds = flight_pass(cfg, points=args.points, backend=args.backend, controllability=args.controllability,
                      controller=ctrl)
     run = None
     if args.simulate:
-        from .closed_loop_pass import simulate_pass
+        from .flight.closed_loop import simulate_pass
 
         run = simulate_pass(cfg, ctrl, seed=args.seed, backend=args.backend)
     if args.out:
-        from .sweep import save_dataset
+        from .sweeps.store import save_dataset
 
         save_dataset(ds, args.out)
     if args.plot:
@@ -271,14 +269,9 @@ def cmd_pass(args) -> int:
 def cmd_sweep(args) -> int:
     import time
 
-    from .sweep import (
-        DEFAULT_MEASURES,
-        SAVE_FORMATS,
-        STORE_SUFFIX,
-        parse_grid_spec,
-        save_dataset,
-        sweep,
-    )
+    from .sweeps.measures import DEFAULT_MEASURES
+    from .sweeps.sweep import parse_grid_spec, sweep
+    from .sweeps.store import SAVE_FORMATS, STORE_SUFFIX, save_dataset
 
     store = Path(args.out).suffix.lower() == STORE_SUFFIX
     if Path(args.out).suffix.lower() not in SAVE_FORMATS and not store:
@@ -322,9 +315,10 @@ def cmd_sweep(args) -> int:
 
 def cmd_control(args) -> int:
     """``flexaero control``: design a controller, report gains, eigenvalues and margins."""
-    from . import controllers as ctl
-    from .closed_loop import closed_loop_eigenvalues
-    from .margins import margins
+    from .control import design
+    from .environment.condition import dynamic_pressure
+    from .control.closed_loop import closed_loop_eigenvalues
+    from .control.margins import margins
 
     def numbers(flag, text):
         try:
@@ -344,28 +338,24 @@ def cmd_control(args) -> int:
             times = _time_grid(args.schedule_times)
             if base.orbit is None:
                 raise CommandError("--schedule-times: needs a configuration with an [orbit] section (a pass)")
-            ctrl = ctl.design_schedule(base, method=args.method, times=times, backend=args.backend,
+            ctrl = design.design_schedule(base, method=args.method, times=times, backend=args.backend,
                                        point=args.point, **weights)
             when = args.time if args.time is not None else ctrl.design_point["values"]["time"]
             cfg = _frozen_at(base, when, frozen=True)  # the report: the schedule at q̄(T)
         else:
-            # A design along a pass holds the condition at T (PASS.md §4: a frozen condition).
+            # A design along a pass holds the condition at T (docs/theory/pass.md §4: a frozen condition).
             cfg = _frozen_at(base, args.time, frozen=True)
-            ctrl = ctl.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
-    except ctl.ControllerError as exc:
-        arg = exc.argument or ""
-        text = str(exc)[len(arg) + 2:] if str(exc).startswith(f"{arg}: ") else str(exc)
+            ctrl = design.design_controller(cfg, args.method, backend=args.backend, point=args.point, **weights)
+    except ControllerError as exc:
         flag = {"q_diag": "--q-diag", "r": "--r", "k_p": "--kp", "k_d": "--kd", "bandwidth": "--bandwidth",
                 "damping_ratio": "--damping-ratio", "process_noise": "--process-noise",
-                "measurement_noise": "--measurement-noise", "times": "--schedule-times"}.get(arg)
+                "measurement_noise": "--measurement-noise", "times": "--schedule-times"}.get(exc.argument)
         if flag is None:
             raise CommandError(str(exc)) from None
-        if args.method in ("pd", "saturating") and arg in ("q_diag", "r", "process_noise", "measurement_noise") \
-                or args.method in ("lqr", "lqg") and arg in ("k_p", "k_d", "bandwidth", "damping_ratio"):
-            text = f"not an input of --method {args.method}"
+        text = f"not an input of --method {exc.not_input_of}" if exc.not_input_of else exc.reason
         raise CommandError(f"{flag}: {text}") from None
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
-    here = ctrl.at(ctl.dynamic_pressure(cfg))  # a schedule's gains at this condition (a design: itself)
+    here = ctrl.at(dynamic_pressure(cfg))  # a schedule's gains at this condition (a design: itself)
     closed = closed_loop_eigenvalues(lin, here)
     margin = margins(lin, here).to_json()
     report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": here.K.tolist()}
@@ -396,8 +386,8 @@ def cmd_control(args) -> int:
 
 def cmd_robustness(args) -> int:
     """``flexaero robustness``: Monte Carlo of a saved design over the uncertain parameters."""
-    from .controllers import load_controller
-    from .robustness import robustness
+    from .control.controllers import load_controller
+    from .control.robustness import robustness
 
     cfg = config_module.load_config(args.config)
     ctrl = load_controller(args.controller)
@@ -417,7 +407,7 @@ def cmd_robustness(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .reproduce import Resolution, reproduce
+    from .studies.reproduce import Resolution, reproduce
 
     if not args.scale > 0:
         raise CommandError(f"--scale must be > 0, got {args.scale}")
@@ -429,7 +419,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_sensitivity(args) -> int:
-    from .sensitivity import eigenvalue_sensitivities
+    from .analysis.sensitivity import eigenvalue_sensitivities
 
     if args.top < 1:
         raise CommandError(f"--top must be >= 1, got {args.top}")
@@ -497,7 +487,13 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``flexaero`` argument parser: one sub-command per action."""
     parser = argparse.ArgumentParser(
         prog="flexaero", description="Flexible spacecraft in a shallow aeroassist: derive, linearize, analyse.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("config", help="write a shipped configuration as commented TOML (to start from)")
+    p.add_argument("name", choices=sorted(config_module.shipped_configs()), help="a shipped configuration")
+    p.add_argument("--out", default=None, metavar="FILE", help="write to FILE instead of printing")
+    p.set_defaults(func=cmd_config)
 
     p = sub.add_parser("generate", help="derive and emit the model for N booms")
     p.add_argument("--booms", type=int, nargs="+", required=True, metavar="N")
@@ -507,7 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sensitivities", action=argparse.BooleanOptionalAction, default=None,
                    help="emit the d/dp kernels for eigenvalue sensitivities (default: only for planar N <= 4)")
     p.add_argument("--spatial", action="store_true",
-                   help="the 3-D model (SPATIAL.md) into spatial_booms_N[_<model>]/ instead of the planar one")
+                   help="the 3-D model (docs/theory/spatial.md) into spatial_booms_N[_<model>]/ instead of the planar one")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("linearize", help="linear model A, B, F0 of a configuration")
@@ -647,6 +643,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pdf", action="store_true", help="compile to PDF when a TeX engine is installed")
     p.add_argument("--out", default=".", help="folder for the PDF or .tex (default: current folder)")
     p.set_defaults(func=cmd_latex)
+
+    add_explore_commands(sub, _add_backend)
 
     return parser
 
