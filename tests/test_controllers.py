@@ -673,7 +673,8 @@ def test_cli_robustness_and_sweep(tmp_path):
 
 # fx.margins is the function; the module of that name is reached by its full name.
 margins_module = importlib.import_module("flexaero_sym.control.margins")
-CONTROL_MODULES = (controllers_module, closed_loop_module, margins_module)
+plant_module = importlib.import_module("flexaero_sym.control.plant")
+CONTROL_MODULES = (controllers_module, closed_loop_module, plant_module, margins_module)
 
 
 @pytest.mark.parametrize("module", CONTROL_MODULES, ids=lambda m: m.__name__)

@@ -135,11 +135,10 @@ def test_runtime_never_imports_the_generator_or_sympy_at_module_level():
 # --------------------------------------------------------------------------- layers
 
 #: Longest chain of imports (in modules, the importing one included) from any module.  The
-#: flat layout was 13 deep; the target is 9.  Still over it: cli -> studies.reproduce ->
-#: studies.paper -> sweeps.sweep -> sweeps.executors -> sweeps.chunks -> control.closed_loop ->
-#: config.configuration -> config.paths -> config.schema -> gas_surface (closed_loop takes a
-#: configuration as well as a linear model; the studies import each other).
-MAX_DEPTH = 11
+#: flat layout was 13 deep.  At 9 today: cli -> studies.reproduce -> studies.control ->
+#: simulation.planar -> simulation.batch -> model.models -> model.generation -> validation ->
+#: errors (the sweeps' chain is 7: studies.paper -> sweeps.sweep -> sweeps.chunks -> ...).
+MAX_DEPTH = 9
 #: Longest module of the runtime, in lines.
 MAX_LINES = 800
 #: The bottom layer: every module may import these.

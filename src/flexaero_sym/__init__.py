@@ -12,7 +12,8 @@ Examples
 
 from .analysis import controllability
 from ._version import __version__ as __version__  # the package version, re-exported
-from .control.closed_loop import closed_loop_eigenvalues, closed_loop_matrix
+from .control.closed_loop import closed_loop_matrix, linear_closed_loop_eigenvalues
+from .control.plant import closed_loop_eigenvalues
 from .flight.closed_loop import ClosedLoopPassResult, simulate_pass
 from .config.configuration import Config, default_config, load_config, shipped_configs
 from .control.controllers import Controller, load_controller
@@ -84,6 +85,7 @@ __all__ = [
     "dynamic_pressure",
     "eigenvalue_sensitivities",
     "flight_pass",
+    "linear_closed_loop_eigenvalues",
     "load_config",
     "load_controller",
     "load_dataset",

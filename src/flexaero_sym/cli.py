@@ -316,7 +316,7 @@ def cmd_control(args) -> int:
     """``flexaero control``: design a controller, report gains, eigenvalues and margins."""
     from .control import design
     from .environment.condition import dynamic_pressure
-    from .control.closed_loop import closed_loop_eigenvalues
+    from .control.closed_loop import linear_closed_loop_eigenvalues
     from .control.margins import margins
 
     def numbers(flag, text):
@@ -355,7 +355,7 @@ def cmd_control(args) -> int:
         raise CommandError(f"{flag}: {text}") from None
     lin = model_for(cfg, args.backend).linearize(cfg, point=args.point)
     here = ctrl.at(dynamic_pressure(cfg))  # a schedule's gains at this condition (a design: itself)
-    closed = closed_loop_eigenvalues(lin, here)
+    closed = linear_closed_loop_eigenvalues(lin, here)
     margin = margins(lin, here).to_json()
     report = {"method": ctrl.method, "state_names": list(ctrl.state_names), "K": here.K.tolist()}
     if here.L is not None:

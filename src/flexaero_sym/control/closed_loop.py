@@ -1,5 +1,7 @@
-"""Closed loop of a plant and a fixed design: the state matrix and its eigenvalues.
+"""Closed loop of a linear plant and a fixed design: the state matrix and its eigenvalues.
 
+The core works on arrays and linear models only (no configuration, no model loading):
+:mod:`flexaero_sym.control.plant` builds the linear model of a configuration and calls it.
 A design (:class:`flexaero_sym.control.controllers.Controller`) is one linear compensator on the
 measurements ``y = C_m x``; with the plant ``ẋ = A x + B u`` the closed loop on ``[x, ξ]``
 is ``[[A + B D_c C_m, B C_c], [B_c C_m, A_c]]`` (``A − B K`` for state feedback, plant plus
@@ -10,7 +12,8 @@ Examples
 --------
 >>> import flexaero_sym as fx
 >>> cfg = fx.default_config()
->>> bool(fx.closed_loop_eigenvalues(cfg, fx.design_controller(cfg, "lqr")).real.max() < 0)
+>>> lin = fx.model_for(cfg).linearize(cfg)
+>>> bool(linear_closed_loop_eigenvalues(lin, fx.design_controller(cfg, "lqr")).real.max() < 0)
 True
 """
 
@@ -18,13 +21,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config.configuration import Config, load_config
 from .controllers import Controller, load_controller
 from ..errors import ControllerError
-from ..environment.condition import dynamic_pressure
-from ..model.models import model_for
 
-__all__ = ["closed_loop_eigenvalues", "closed_loop_matrix", "linearized_for"]
+__all__ = ["closed_loop_matrix", "linear_closed_loop_eigenvalues"]
 
 
 def closed_loop_matrix(A, B, controller: Controller, qbar=None) -> np.ndarray:
@@ -72,66 +72,36 @@ def closed_loop_matrix(A, B, controller: Controller, qbar=None) -> np.ndarray:
     return out
 
 
-def linearized_for(cfg, backend=None, point="neutral"):
-    """The configuration and its linear model, as the closed-loop analyses take them.
+def linear_closed_loop_eigenvalues(lin, controller, qbar=None) -> np.ndarray:
+    """Closed-loop eigenvalues of a linear model (or batch) with a fixed design.
+
+    Sorted by real part, then imaginary part (as ``LinearModel.eigenvalues``), shape
+    ``batch_shape + (n + n_c,)``.
 
     Parameters
     ----------
-    cfg : Config, str, pathlib.Path or Mapping
-        Configuration(s) (anything :func:`flexaero_sym.load_config` accepts).
-    backend : {"c", "numpy"} or None, optional
-        Kernel backend (None: the default backend).
-    point : {"neutral", "trim"}, optional
-        Operating point of the linear model.
+    lin : LinearModel
+        The plant: ``A``, ``B`` (batched) and its ``state_names``, which the design must match.
+    controller : Controller or path
+        A design (:func:`flexaero_sym.design_controller`) or its file.
+    qbar : float or ndarray, optional
+        Dynamic pressure(s), Pa, at which a scheduled design is evaluated (default: the
+        design's own matrices).
 
     Returns
     -------
-    tuple of (Config, LinearModel)
-
-    Examples
-    --------
-    >>> cfg, lin = linearized_for("paper_2boom")
-    >>> lin.A.shape
-    (6, 6)
-    """
-    cfg = cfg if isinstance(cfg, Config) else load_config(cfg)
-    model = model_for(cfg, backend)
-    return cfg, model.linearize(cfg, point=point)
-
-
-def closed_loop_eigenvalues(cfg, controller, *, backend=None, point="neutral", qbar=None) -> np.ndarray:
-    """Closed-loop eigenvalues of a configuration (or batch) with a fixed design.
-
-    Sorted by real part, then imaginary part (as ``LinearModel.eigenvalues``), shape
-    ``batch_shape + (n + n_c,)``.  A scheduled design uses the gains at each point's
-    ``q̄``.
-
-    Parameters
-    ----------
-    cfg : Config, str, pathlib.Path, Mapping or LinearModel
-        Configuration(s), or an already linearized model.
-    controller : Controller or path
-    backend : {"c", "numpy"} or None, optional
-    point : {"neutral", "trim"}, optional
-    qbar : float or ndarray, optional
-        Dynamic pressure(s) of a scheduled design when `cfg` is a ``LinearModel``
-        (default: the design's own matrices).
+    numpy.ndarray of complex
 
     Examples
     --------
     >>> import numpy as np
     >>> import flexaero_sym as fx
     >>> cfg = fx.default_config()
+    >>> lin = fx.model_for(cfg).linearize(cfg)
     >>> ctrl = fx.design_controller(cfg, "pd")
-    >>> batch = cfg.with_values({"atmosphere.density": np.array([0.0, 6.7e-9, 2e-8])})
-    >>> fx.closed_loop_eigenvalues(batch, ctrl).shape
-    (3, 6)
+    >>> linear_closed_loop_eigenvalues(lin, ctrl).shape
+    (6,)
     """
     controller = load_controller(controller)
-    if hasattr(cfg, "A") and hasattr(cfg, "B"):
-        lin = cfg
-    else:
-        cfg, lin = linearized_for(cfg, backend, point)
-        qbar = dynamic_pressure(cfg) if controller.scheduled else None
     controller.check_states(lin.state_names)
     return np.sort(np.linalg.eigvals(closed_loop_matrix(lin.A, lin.B, controller, qbar)), axis=-1)

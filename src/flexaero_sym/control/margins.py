@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .closed_loop import linearized_for
+from .plant import linearized_for
 from .controllers import Controller, load_controller
 from ..errors import ControllerError
 from ..environment.condition import dynamic_pressure

@@ -21,7 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..analysis import controllability
-from ..control.closed_loop import closed_loop_eigenvalues
+from ..control.closed_loop import linear_closed_loop_eigenvalues
 from ..flight.closed_loop import simulate_pass
 from ..config.configuration import load_config
 from ..control.design import design_controller, design_schedule
@@ -58,7 +58,7 @@ def _fig9(k2, backend, gas_surface):
     lin = model_for(cfg, backend).linearize(cfg)
     pbh = controllability.pbh(lin.A, lin.B)
     mode = complex(pbh.least_controllable_eigenvalue)
-    closed = closed_loop_eigenvalues(lin, design_controller(cfg, "lqr", backend=backend))
+    closed = linear_closed_loop_eigenvalues(lin, design_controller(cfg, "lqr", backend=backend))
     open_loop = lin.eigenvalues()
     return {
         "fig9_k2": float(k2),

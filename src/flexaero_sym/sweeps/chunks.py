@@ -109,7 +109,7 @@ def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=Non
         out["gramian_n_over_trace_inv"] = gm.n_over_trace_inv
         out["gramian_det_root"] = gm.det_root
     if "closed_loop" in parts:  # a fixed design (controllers.Controller) on every point
-        from ..control.closed_loop import closed_loop_eigenvalues
+        from ..control.closed_loop import linear_closed_loop_eigenvalues
         from ..environment.condition import dynamic_pressure
 
         qbar = None
@@ -117,7 +117,7 @@ def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=Non
             ok = prepared.ok
             qbar = dynamic_pressure(cfg.with_values(
                 prepared.values if ok.all() else {k: v[ok] for k, v in prepared.values.items()}))
-        cl = closed_loop_eigenvalues(lin, controller, qbar=qbar)
+        cl = linear_closed_loop_eigenvalues(lin, controller, qbar)
         out["closed_loop_eigenvalues"] = cl
         out["closed_loop_max_real_eigenvalue"] = cl.real.max(axis=-1)
     return out

@@ -4,8 +4,10 @@
 :func:`~flexaero_sym.sweeps.sweep.default_chunk_size` points (chunk ``i`` is the flat, C-order
 points ``i * chunk_size`` up to ``(i + 1) * chunk_size``) and hands the chunk ids to one of
 the executors here; each yields ``(chunk_id, n_edge_on, arrays)`` as chunks finish, in
-any order.  Every executor evaluates a chunk with the same function
-(:func:`flexaero_sym.sweeps.chunks.evaluate_chunk`), so the results are bit-for-bit the same.
+any order.  Every executor evaluates a chunk with the function the sweep hands it
+(:func:`flexaero_sym.sweeps.chunks.evaluate_chunk`), so the results are bit-for-bit the same;
+this module knows where chunks run, not what a chunk computes (it does not import
+:mod:`~flexaero_sym.sweeps.chunks`, which keeps the import graph shallow).
 
 ``"local"``
     In this process (the default), on ``workers`` threads (default :func:`local_threads`,
@@ -35,7 +37,6 @@ import os
 import uuid
 
 
-from .chunks import evaluate_chunk
 from ..parallel import BlasThreads
 from ..config.configuration import load_config
 from ..parallel import DEFAULT_WORKERS, EXECUTORS, dask_client, import_distributed, local_threads
@@ -67,21 +68,22 @@ def _worker_blas(limit) -> None:
     _WORKER["blas"] = limit
 
 
-def run_chunk(plan: SweepPlan, chunk_id: int):
+def run_chunk(evaluate, plan: SweepPlan, chunk_id: int):
     """Evaluate one chunk in a worker process: ``(chunk_id, n_edge_on, arrays)``.
 
     The model and the base configuration are built once per process (and per plan).
 
     Parameters
     ----------
+    evaluate : callable
+        :func:`flexaero_sym.sweeps.chunks.evaluate_chunk` (importable by the workers).
     plan : SweepPlan
     chunk_id : int
 
     Returns
     -------
     (int, int, dict)
-        The chunk id, its edge-on points and its arrays
-        (:func:`flexaero_sym.sweeps.chunks.evaluate_chunk`).
+        The chunk id, its edge-on points and its arrays (as `evaluate` returns them).
 
     Raises
     ------
@@ -103,22 +105,22 @@ def run_chunk(plan: SweepPlan, chunk_id: int):
         configs[plan.key] = load_config(plan.config)
     _worker_blas(plan.blas_threads)
     start, stop = plan.bounds(chunk_id)
-    n_edge_on, arrays = evaluate_chunk(model, configs[plan.key], plan.items, plan.shape, plan.parts,
-                                        plan.horizon, start, stop, plan.controller, plan.inputs)
+    n_edge_on, arrays = evaluate(model, configs[plan.key], plan.items, plan.shape, plan.parts,
+                                 plan.horizon, start, stop, plan.controller, plan.inputs)
     return int(chunk_id), n_edge_on, arrays
 
 
-def _init_process(plan: SweepPlan) -> None:
-    _WORKER["plan"] = plan
+def _init_process(evaluate, plan: SweepPlan) -> None:
+    _WORKER["plan"] = (evaluate, plan)
     _plan_model(plan)
     _worker_blas(plan.blas_threads)
 
 
 def _process_chunk(chunk_id: int):
-    return run_chunk(_WORKER["plan"], chunk_id)
+    return run_chunk(*_WORKER["plan"], chunk_id)
 
 
-def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers=None, model=None,
+def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=None, workers=None, model=None,
         cfg=None):
     """Evaluate the chunks ``chunk_ids``: an iterator of ``(chunk_id, n_edge_on, arrays)``.
 
@@ -130,6 +132,8 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
     ----------
     plan : SweepPlan
     chunk_ids : iterable of int
+    evaluate : callable
+        What a chunk computes: :func:`flexaero_sym.sweeps.chunks.evaluate_chunk`.
     executor : {"local", "processes", "dask"}, optional
     scheduler : str or distributed.Client, optional
     workers : int, optional
@@ -145,19 +149,19 @@ def run(plan: SweepPlan, chunk_ids, *, executor="local", scheduler=None, workers
     """
     chunk_ids = [int(i) for i in chunk_ids]
     if executor == "local":
-        return _local(plan, chunk_ids, model, cfg, local_threads() if workers is None else int(workers))
+        return _local(plan, chunk_ids, evaluate, model, cfg, local_threads() if workers is None else int(workers))
     workers = DEFAULT_WORKERS if workers is None else int(workers)
     _ = plan.key  # computed once here, so the pickled plan carries it to every task
     if executor == "processes":
-        return _processes(plan, chunk_ids, workers)
+        return _processes(plan, chunk_ids, evaluate, workers)
     if executor == "dask":
-        return _dask(plan, chunk_ids, scheduler, workers)
+        return _dask(plan, chunk_ids, evaluate, scheduler, workers)
     raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
 
 
-def _local(plan, chunk_ids, model, cfg, threads: int):
+def _local(plan, chunk_ids, evaluate_chunk, model, cfg, threads: int):
     """In this process, on ``threads`` threads, each evaluating whole chunks
-    (:func:`chunks.evaluate_chunk`). The kernels (ctypes calls) and LAPACK release the GIL,
+    (``evaluate_chunk``). The kernels (ctypes calls) and LAPACK release the GIL,
     so the eigenvalues, which dominate, run on every core; one chunk more than there are
     threads is queued so that no thread waits while this generator's consumer records a
     result. Chunks are yielded in submission order."""
@@ -193,7 +197,7 @@ def _local(plan, chunk_ids, model, cfg, threads: int):
         limiter.__exit__(None, None, None)
 
 
-def _processes(plan, chunk_ids, workers):
+def _processes(plan, chunk_ids, evaluate, workers):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -201,7 +205,7 @@ def _processes(plan, chunk_ids, workers):
         return
     pool = ProcessPoolExecutor(max_workers=min(workers, len(chunk_ids)),
                                mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_process, initargs=(plan,))
+                               initializer=_init_process, initargs=(evaluate, plan))
     try:
         futures = [pool.submit(_process_chunk, chunk_id) for chunk_id in chunk_ids]
         for future in as_completed(futures):
@@ -210,13 +214,13 @@ def _processes(plan, chunk_ids, workers):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _dask(plan, chunk_ids, scheduler, workers):
+def _dask(plan, chunk_ids, evaluate, scheduler, workers):
     distributed = import_distributed()
     if not chunk_ids:
         return
     with dask_client(scheduler, workers) as client:
         token = uuid.uuid4().hex[:8]
-        futures = [client.submit(run_chunk, plan, chunk_id, key=f"flexaero-chunk-{chunk_id}-{token}")
+        futures = [client.submit(run_chunk, evaluate, plan, chunk_id, key=f"flexaero-chunk-{chunk_id}-{token}")
                    for chunk_id in chunk_ids]
         try:
             for future in distributed.as_completed(futures, loop=client.loop):

@@ -37,7 +37,7 @@ import numpy as np
 from ..analysis import controllability as ctr
 from . import executors
 from .._version import __version__
-from .chunks import nan_variable
+from .chunks import evaluate_chunk, nan_variable
 from .measures import part_variables
 from ..config.configuration import Config, ConfigError, load_config
 from ..config.paths import parse_path
@@ -534,7 +534,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
         bar = tqdm(total=total, initial=total - sum(plan.size(i) for i in todo), unit="pt",
                    desc="sweep", file=sys.stderr, dynamic_ncols=True)
     n_edge_on = 0
-    chunks = executors.run(plan, todo, executor=executor, scheduler=scheduler, workers=workers,
+    chunks = executors.run(plan, todo, evaluate_chunk, executor=executor, scheduler=scheduler, workers=workers,
                            model=model, cfg=cfg)
     try:
         for chunk_id, edge_on, arrays in chunks:
