@@ -56,6 +56,7 @@ import scipy.linalg
 
 from .inputs import check_times, check_x0, evaluate_torque, torque_function
 from .pass_parameters import PassParameters
+from .results import TimeHistoryResult
 from .batch import BatchSimulationResult, simulate_batch
 from ..errors import EdgeOnError, InvalidInputError, SimulationError, TrimError
 from ..model.models import model_for
@@ -95,7 +96,7 @@ class LinearResponse:
 
 
 @dataclass(frozen=True)
-class SimulationResult:
+class SimulationResult(TimeHistoryResult):
     """A nonlinear simulation and its diagnostics.
 
     Attributes
@@ -143,13 +144,13 @@ class SimulationResult:
         """The state history ``[θ, θ̇]``, shape (T, 2N+2)."""
         return np.concatenate([self.theta, self.theta_dot], axis=-1)
 
-    def to_json(self) -> dict:
-        """The ``flexaero simulate --json`` object: plain lists, angles in degrees.
+    def json_fields(self) -> dict:
+        """The ``flexaero simulate --json`` fields (:meth:`to_json`), angles in degrees.
 
         Returns
         -------
         dict
-            Exactly ``t`` (s), ``theta_deg`` (T lists of N+1), ``theta_dot_deg_s`` (T lists
+            Exactly ``t`` (s), ``theta_deg`` (T rows of N+1), ``theta_dot_deg_s`` (T rows
             of N+1), ``energy`` (J) and ``angular_momentum`` (kg m²/s); plus
             ``jacobi_integral`` (J) for a pass on a circular orbit.
 
@@ -161,14 +162,14 @@ class SimulationResult:
         (['angular_momentum', 'energy', 't', 'theta_deg', 'theta_dot_deg_s'], 3)
         """
         out = {
-            "t": self.t.tolist(),
-            "theta_deg": np.degrees(self.theta).tolist(),
-            "theta_dot_deg_s": np.degrees(self.theta_dot).tolist(),
-            "energy": self.energy.tolist(),
-            "angular_momentum": self.angular_momentum.tolist(),
+            "t": self.t,
+            "theta_deg": np.degrees(self.theta),
+            "theta_dot_deg_s": np.degrees(self.theta_dot),
+            "energy": self.energy,
+            "angular_momentum": self.angular_momentum,
         }
         if self.jacobi_integral is not None:
-            out["jacobi_integral"] = self.jacobi_integral.tolist()
+            out["jacobi_integral"] = self.jacobi_integral
         return out
 
     def csv_columns(self) -> tuple[list[str], np.ndarray]:
@@ -198,35 +199,16 @@ class SimulationResult:
             columns.append(np.degrees(self.linear.theta))
         return header, np.concatenate(columns, axis=1)
 
-    def write_csv(self, path) -> None:
-        """Write one row per time sample with a header line (see :meth:`csv_columns`).
+    def draw(self, fig) -> None:
+        """Angles (nonlinear solid, linear dashed) above energy and angular momentum.
 
         Parameters
         ----------
-        path : str or pathlib.Path
-            Output CSV file, one row per time sample.
+        fig : matplotlib.figure.Figure
+            The empty figure of :meth:`plot`.
         """
-        header, table = self.csv_columns()
-        np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
-
-    def plot(self, path) -> None:
-        """Save a figure: angles (nonlinear solid, linear dashed) and energy/momentum.
-
-        Uses matplotlib's Agg canvas directly (imported here, not at package import; the
-        pyplot state and the user's backend are left alone).
-
-        Parameters
-        ----------
-        path : str or pathlib.Path
-            Output file; the format follows the suffix (``.png``, ``.pdf``, ``.svg``).
-        """
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
         n_q = self.theta.shape[-1]
         names = list(self.state_names[:n_q]) or [f"theta_{i}" for i in range(n_q)]
-        fig = Figure(figsize=(9, 7), layout="constrained")
-        FigureCanvasAgg(fig)
         top, bottom = fig.subplots(2, 1, sharex=True)
         for i, name in enumerate(names):
             (line,) = top.plot(self.t, np.degrees(self.theta[:, i]), label=f"{name} nonlinear")
@@ -244,7 +226,6 @@ class SimulationResult:
         twin = bottom.twinx()
         twin.plot(self.t, self.angular_momentum, color="C3", label="angular momentum")
         twin.set_ylabel("angular momentum about the CM (kg m²/s)", color="C3")
-        fig.savefig(path, dpi=120)
 
 
 # ----------------------------------------------------------------------------- diagnostics

@@ -44,6 +44,7 @@ import scipy.linalg
 from scipy.spatial.transform import Rotation
 
 from .inputs import check_times, evaluate_torque, torque_function
+from .results import TimeHistoryResult
 from ..model.models import QUATERNION_KERNELS
 from ..errors import InvalidInputError, SimulationError
 from ..validation import positive_number
@@ -264,7 +265,7 @@ def quaternion_to_chart_state(xq, n_booms: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class SpatialSimulationResult:
+class SpatialSimulationResult(TimeHistoryResult):
     """A nonlinear simulation of the spatial model and its diagnostics.
 
     Attributes
@@ -313,6 +314,8 @@ class SpatialSimulationResult:
     nfev: int = 0
     info: dict = field(default_factory=dict)
 
+    figure_size = (9, 8)
+
     @property
     def x_chart(self) -> np.ndarray:
         """The history in the linear model's chart state ``[roll, pitch, yaw, θ, ψ, rates]``, (T, 2n)."""
@@ -320,24 +323,24 @@ class SpatialSimulationResult:
                             axis=-1)
         return quaternion_to_chart_state(xq, self.theta.shape[-1])
 
-    def to_json(self) -> dict:
-        """Plain lists for ``flexaero simulate --json`` (angles in degrees).
+    def json_fields(self) -> dict:
+        """The ``flexaero simulate --json`` fields (:meth:`to_json`), angles in degrees.
 
         Returns
         -------
         dict
             ``t``, ``quaternion``, ``euler_321_deg``, ``theta_deg``, ``psi_deg``, ``omega_deg_s``,
-            ``energy``, ``angular_momentum`` (T lists of 3) and ``quaternion_norm_drift``.
+            ``energy``, ``angular_momentum`` (T rows of 3) and ``quaternion_norm_drift``.
         """
         return {
-            "t": self.t.tolist(),
-            "quaternion": self.quaternion.tolist(),
-            "euler_321_deg": np.degrees(self.euler_321).tolist(),
-            "theta_deg": np.degrees(self.theta).tolist(),
-            "psi_deg": np.degrees(self.psi).tolist(),
-            "omega_deg_s": np.degrees(self.omega).tolist(),
-            "energy": self.energy.tolist(),
-            "angular_momentum": self.angular_momentum.tolist(),
+            "t": self.t,
+            "quaternion": self.quaternion,
+            "euler_321_deg": np.degrees(self.euler_321),
+            "theta_deg": np.degrees(self.theta),
+            "psi_deg": np.degrees(self.psi),
+            "omega_deg_s": np.degrees(self.omega),
+            "energy": self.energy,
+            "angular_momentum": self.angular_momentum,
             "quaternion_norm_drift": float(self.info["quaternion_norm_drift"]),
         }
 
@@ -360,30 +363,14 @@ class SpatialSimulationResult:
                                 np.degrees(self.psi_dot), self.energy[:, None], self.angular_momentum], axis=1)
         return header, table
 
-    def write_csv(self, path) -> None:
-        """Write one row per time sample with a header line (see :meth:`csv_columns`).
+    def draw(self, fig) -> None:
+        """Hub angles (3-2-1, from the quaternion), hinge angles, energy and ``|H|``.
 
         Parameters
         ----------
-        path : str or pathlib.Path
-            Output CSV file.
+        fig : matplotlib.figure.Figure
+            The empty figure of :meth:`plot`.
         """
-        header, table = self.csv_columns()
-        np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
-
-    def plot(self, path) -> None:
-        """Save a figure: hub angles (3-2-1, from the quaternion), hinge angles, energy and ``|H|``.
-
-        Parameters
-        ----------
-        path : str or pathlib.Path
-            Output file; the format follows the suffix.
-        """
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(9, 8), layout="constrained")
-        FigureCanvasAgg(fig)
         hub, booms, diagnostics = fig.subplots(3, 1, sharex=True)
         for i, name in enumerate(("roll", "pitch", "yaw")):
             hub.plot(self.t, np.degrees(self.euler_321[:, i]), label=name)
@@ -402,7 +389,6 @@ class SpatialSimulationResult:
         twin.set_ylabel("|H| about the CM (kg m²/s)", color="C3")
         for ax in (hub, booms, diagnostics):
             ax.grid(True, alpha=0.3)
-        fig.savefig(path, dpi=120)
 
 
 def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, t_eval=None,
