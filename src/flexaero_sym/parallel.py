@@ -1,9 +1,10 @@
 """Where independent work runs: in this process (threads), in a pool of processes, or on a
 dask.distributed cluster, and the BLAS thread limit of the workers.
 
-The bottom of the house: :mod:`flexaero_sym.sweeps.executors` runs sweep chunks on these
-executors, :func:`map_tasks` runs any other independent tasks on them (the robustness Monte
-Carlo), so neither the control layer nor the sweeps repeat the local / process / dask branches.
+The bottom of the house: :func:`stream_tasks` holds the local / process / dask branches once;
+:mod:`flexaero_sym.sweeps.executors` runs sweep chunks through it and :func:`map_tasks` any
+other independent tasks (the robustness Monte Carlo), so neither the control layer nor the
+sweeps repeat them.
 
 ``"local"``
     In this process, on threads (the generated kernels and LAPACK release the GIL).
@@ -23,7 +24,7 @@ from .errors import ExecutorError, OptionalDependencyError, SweepError
 from .validation import integer
 
 __all__ = ["DEFAULT_WORKERS", "EXECUTORS", "MAX_LOCAL_THREADS", "BlasThreads", "check_executor", "dask_client",
-           "import_distributed", "local_threads", "map_tasks", "openblas_thread_controls"]
+           "import_distributed", "local_threads", "map_tasks", "openblas_thread_controls", "stream_tasks"]
 
 
 #: Names accepted by ``sweep(..., executor=...)``.
@@ -130,6 +131,121 @@ def dask_client(scheduler, workers: int):
         if cluster is not None:
             cluster.close()
 
+def stream_tasks(function, tasks, *, executor="local", workers=None, scheduler=None, initializer=None,
+                 initargs=(), name="flexaero-task"):
+    """``(index, function(*task))`` for each task, as the tasks finish: the one home of the
+    local / process / dask branches (the sweep executors and :func:`map_tasks` use it).
+
+    Closing the iterator early (or an exception in the consumer) cancels the tasks not yet
+    started and shuts the workers (and a cluster started here) down.
+
+    Parameters
+    ----------
+    function : callable
+        Importable by the workers for ``"processes"`` and ``"dask"``.
+    tasks : sequence of tuple
+        The arguments of each call.
+    executor : {"local", "processes", "dask"}
+        ``"local"``: on ``workers`` threads (default 1) of this process, at most one task
+        more than threads in flight, results in task order; otherwise in any order.
+    workers : int, optional
+        Threads of ``"local"``; processes of the pool or of the default dask ``LocalCluster``
+        (default :data:`DEFAULT_WORKERS`).
+    scheduler : str or distributed.Client, optional
+        For ``executor="dask"``.
+    initializer : callable, optional
+        Run with ``initargs`` once in each process of ``"processes"`` (before its tasks).
+    initargs : tuple, optional
+        Arguments of `initializer`.
+    name : str, optional
+        Prefix of the dask task keys (``name-<index>-<token>``).
+
+    Returns
+    -------
+    iterator of (int, object)
+
+    Examples
+    --------
+    >>> sorted(stream_tasks(pow, [(2, 3), (3, 2)], workers=2))
+    [(0, 8), (1, 9)]
+    """
+    tasks = [tuple(task) for task in tasks]
+    if executor == "local":
+        return _local_tasks(function, tasks, 1 if workers is None else int(workers))
+    workers = DEFAULT_WORKERS if workers is None else int(workers)
+    if executor == "processes":
+        return _process_tasks(function, tasks, workers, initializer, initargs)
+    if executor == "dask":
+        return _dask_tasks(function, tasks, scheduler, workers, name)
+    raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
+
+
+def _local_tasks(function, tasks, threads: int):
+    """On ``threads`` threads (the generated kernels and LAPACK release the GIL); one task
+    more than there are threads is queued so that no thread waits while the consumer handles
+    a result."""
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
+    if not tasks:
+        return
+    pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="flexaero-task")
+    try:
+        queue = iter(enumerate(tasks))
+        pending = deque()
+        for index, task in queue:
+            pending.append((index, pool.submit(function, *task)))
+            if len(pending) > threads:
+                break
+        while pending:
+            index, future = pending.popleft()
+            result = future.result()
+            following = next(queue, None)
+            if following is not None:
+                pending.append((following[0], pool.submit(function, *following[1])))
+            yield index, result
+    finally:
+        # Closing early: drop the queued tasks and let the running ones finish.
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _process_tasks(function, tasks, workers, initializer, initargs):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    if not tasks:
+        return
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=multiprocessing.get_context("spawn"),
+                               initializer=initializer, initargs=initargs)
+    try:
+        futures = {pool.submit(function, *task): index for index, task in enumerate(tasks)}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask_tasks(function, tasks, scheduler, workers, name):
+    import uuid
+
+    distributed = import_distributed()
+    if not tasks:
+        return
+    with dask_client(scheduler, workers) as client:
+        token = uuid.uuid4().hex[:8]
+        futures = {client.submit(function, *task, key=f"{name}-{index}-{token}"): index
+                   for index, task in enumerate(tasks)}
+        try:
+            for future in distributed.as_completed(list(futures), loop=client.loop):
+                result = future.result()
+                future.release()  # the client keeps the result; free the worker's copy
+                yield futures[future], result
+        finally:
+            pending = [f for f in futures if not f.done()]
+            if pending:
+                client.cancel(pending)
+
+
 def map_tasks(function, tasks, *, executor="local", workers=None, scheduler=None) -> list:
     """``[function(*task) for task in tasks]`` on an executor, results in task order.
 
@@ -159,23 +275,10 @@ def map_tasks(function, tasks, *, executor="local", workers=None, scheduler=None
     """
     check_executor(executor, scheduler, workers)
     tasks = [tuple(task) for task in tasks]
-    if executor == "local" and workers is not None and len(tasks) > 1:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=min(int(workers), len(tasks))) as pool:
-            return list(pool.map(function, *zip(*tasks)))
-    if executor == "local" or not tasks:
+    if executor == "local" and workers is None:
         return [function(*task) for task in tasks]
-    workers = DEFAULT_WORKERS if workers is None else int(workers)
-    if executor == "processes":
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
-                                 mp_context=multiprocessing.get_context("spawn")) as pool:
-            return list(pool.map(function, *zip(*tasks)))
-    with dask_client(scheduler, workers) as client:
-        return client.gather([client.submit(function, *task, pure=False) for task in tasks])
+    results = dict(stream_tasks(function, tasks, executor=executor, workers=workers, scheduler=scheduler))
+    return [results[index] for index in range(len(tasks))]
 
 
 # --------------------------------------------------------------------------- BLAS threads

@@ -34,13 +34,11 @@ Chunks are recorded by :class:`flexaero_sym.sweeps.store.SweepStore` (the on-dis
 from __future__ import annotations
 
 import os
-import uuid
-
 
 from ..parallel import BlasThreads
 from ..config.configuration import load_config
-from ..parallel import DEFAULT_WORKERS, EXECUTORS, dask_client, import_distributed, local_threads
-from ..errors import ExecutorError, SweepError
+from ..parallel import local_threads, stream_tasks
+from ..errors import ExecutorError
 from ..model.models import load_model
 from .plan import SweepPlan, manifest_hash
 
@@ -120,17 +118,18 @@ def _process_chunk(chunk_id: int):
     return run_chunk(*_WORKER["plan"], chunk_id)
 
 
-def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=None, workers=None, model=None,
-        cfg=None):
+def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=None, workers=None, model=None):
     """Evaluate the chunks ``chunk_ids``: an iterator of ``(chunk_id, n_edge_on, arrays)``.
 
     Results come as chunks finish (any order).  Closing the iterator early (or an
     exception in the consumer) cancels the chunks not yet started and shuts the workers
-    (and a cluster it started) down.
+    (and a cluster it started) down.  The branches per executor are
+    :func:`flexaero_sym.parallel.stream_tasks`.
 
     Parameters
     ----------
     plan : SweepPlan
+        The sweep, its base configuration included (``plan.config``).
     chunk_ids : iterable of int
     evaluate : callable
         What a chunk computes: :func:`flexaero_sym.sweeps.chunks.evaluate_chunk`.
@@ -138,9 +137,8 @@ def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=Non
     scheduler : str or distributed.Client, optional
     workers : int, optional
         As for :func:`flexaero_sym.sweeps.sweep.sweep`.
-    model, cfg : optional
-        The client's model and base configuration, used by ``"local"`` (built from the
-        plan when not given).
+    model : Model, optional
+        The client's model, used by ``"local"`` (loaded from the plan when not given).
 
     Returns
     -------
@@ -149,30 +147,33 @@ def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=Non
     """
     chunk_ids = [int(i) for i in chunk_ids]
     if executor == "local":
-        return _local(plan, chunk_ids, evaluate, model, cfg, local_threads() if workers is None else int(workers))
-    workers = DEFAULT_WORKERS if workers is None else int(workers)
+        return _local(plan, chunk_ids, evaluate, model, local_threads() if workers is None else int(workers))
     _ = plan.key  # computed once here, so the pickled plan carries it to every task
     if executor == "processes":
-        return _processes(plan, chunk_ids, evaluate, workers)
-    if executor == "dask":
-        return _dask(plan, chunk_ids, evaluate, scheduler, workers)
-    raise SweepError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}")
+        tasks = stream_tasks(_process_chunk, [(i,) for i in chunk_ids], executor=executor, workers=workers,
+                             initializer=_init_process, initargs=(evaluate, plan))
+    else:
+        tasks = stream_tasks(run_chunk, [(evaluate, plan, i) for i in chunk_ids], executor=executor,
+                             workers=workers, scheduler=scheduler, name="flexaero-chunk")
+    return _results(tasks)
 
 
-def _local(plan, chunk_ids, evaluate_chunk, model, cfg, threads: int):
+def _results(tasks):
+    """The results of :func:`~flexaero_sym.parallel.stream_tasks` without their task index."""
+    try:
+        for _, result in tasks:
+            yield result
+    finally:
+        tasks.close()  # closed early: cancel the tasks not yet started
+
+
+def _local(plan, chunk_ids, evaluate_chunk, model, threads: int):
     """In this process, on ``threads`` threads, each evaluating whole chunks
-    (``evaluate_chunk``). The kernels (ctypes calls) and LAPACK release the GIL,
-    so the eigenvalues, which dominate, run on every core; one chunk more than there are
-    threads is queued so that no thread waits while this generator's consumer records a
-    result. Chunks are yielded in submission order."""
-    from collections import deque
-    from concurrent.futures import ThreadPoolExecutor
-    from itertools import islice
-
+    (``evaluate_chunk``) with the client's model: the kernels (ctypes calls) and LAPACK
+    release the GIL, so the eigenvalues, which dominate, run on every core. Chunks are
+    yielded in submission order."""
     model = model if model is not None else _plan_model(plan)
-    cfg = cfg if cfg is not None else load_config(plan.config)
-    if not chunk_ids:
-        return
+    cfg = load_config(plan.config)
 
     def evaluate(chunk_id):
         start, stop = plan.bounds(chunk_id)
@@ -180,56 +181,9 @@ def _local(plan, chunk_ids, evaluate_chunk, model, cfg, threads: int):
                                           start, stop, plan.controller, plan.inputs))
 
     limiter = BlasThreads(plan.blas_threads).__enter__()
-    pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="flexaero-chunk")
     try:
-        queue = iter(chunk_ids)
-        pending = deque(pool.submit(evaluate, chunk_id) for chunk_id in islice(queue, threads + 1))
-        while pending:
-            result = pending.popleft().result()
-            following = next(queue, None)
-            if following is not None:
-                pending.append(pool.submit(evaluate, following))
-            yield result
+        # Closed early (the consumer stopped or failed): the queued chunks are dropped and the
+        # running ones finish first; only then are the BLAS thread pools given back.
+        yield from _results(stream_tasks(evaluate, [(i,) for i in chunk_ids], executor="local", workers=threads))
     finally:
-        # Closing early (the consumer stopped or failed): drop the queued chunks, let the
-        # running ones finish, and only then give the BLAS thread pools back.
-        pool.shutdown(wait=True, cancel_futures=True)
         limiter.__exit__(None, None, None)
-
-
-def _processes(plan, chunk_ids, evaluate, workers):
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    if not chunk_ids:
-        return
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(chunk_ids)),
-                               mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_process, initargs=(evaluate, plan))
-    try:
-        futures = [pool.submit(_process_chunk, chunk_id) for chunk_id in chunk_ids]
-        for future in as_completed(futures):
-            yield future.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _dask(plan, chunk_ids, evaluate, scheduler, workers):
-    distributed = import_distributed()
-    if not chunk_ids:
-        return
-    with dask_client(scheduler, workers) as client:
-        token = uuid.uuid4().hex[:8]
-        futures = [client.submit(run_chunk, evaluate, plan, chunk_id, key=f"flexaero-chunk-{chunk_id}-{token}")
-                   for chunk_id in chunk_ids]
-        try:
-            for future in distributed.as_completed(futures, loop=client.loop):
-                result = future.result()
-                future.release()  # the client keeps the arrays; free the worker's copy
-                yield result
-        finally:
-            pending = [f for f in futures if not f.done()]
-            if pending:
-                client.cancel(pending)
-
-

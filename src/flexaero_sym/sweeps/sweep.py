@@ -535,7 +535,7 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
                    desc="sweep", file=sys.stderr, dynamic_ncols=True)
     n_edge_on = 0
     chunks = executors.run(plan, todo, evaluate_chunk, executor=executor, scheduler=scheduler, workers=workers,
-                           model=model, cfg=cfg)
+                           model=model)
     try:
         for chunk_id, edge_on, arrays in chunks:
             if chunk_id in done:  # a task run twice (lost worker): already recorded
