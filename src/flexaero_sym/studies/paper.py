@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from ..sweeps.sweep import sweep
@@ -18,31 +20,8 @@ PAPER_VALUES = {
 }
 
 
-
-def deflection_stability(resolution, backend, gas_surface="paper"):
-    """Figs 6–7: a symmetric pair ±θ_o over hub area S_b (2 booms).
-
-    Parameters
-    ----------
-    resolution : reproduce.Resolution
-        Grid sizes of the studies.
-    backend : {'c', 'numpy'} or None
-        Kernel backend (None: the default backend).
-    gas_surface : str
-        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
-    """
-    grid = {
-        "body.area": np.geomspace(0.1, 300.0, resolution.areas),
-        "pair.neutral_angle": np.linspace(1.0, 179.0, resolution.angles),
-    }
-    ds = sweep(base_config("paper_2boom", gas_surface), grid, backend=backend, progress=False,
-               measures=("stability", "deflection"))
-    ds.attrs["title"] = "Figs 6-7: static deflection and stability vs neutral angle and hub area"
-    return ds
-
-
-def stability_zoom(resolution, backend, gas_surface="paper"):
-    """Fig 8: the stability boundary of far-back booms at large hub area, finer.
+def grid_study(resolution, backend, gas_surface="paper", *, config, grid, measures=STABILITY, title):
+    """One of the paper's grids swept: the body of every study but the gas-surface comparison.
 
     Parameters
     ----------
@@ -52,79 +31,38 @@ def stability_zoom(resolution, backend, gas_surface="paper"):
         Kernel backend (None: the default backend).
     gas_surface : str
         Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
+    config : str
+        The shipped configuration swept (``"paper_2boom"``, ``"paper_4boom"``).
+    grid : callable
+        ``grid(resolution, base)``: the sweep's grid (path → values) for the grid sizes and
+        the base configuration.
+    measures : tuple of str
+        The sweep's measures.
+    title : str
+        The dataset's ``title`` attribute (the figure's caption in the log).
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Examples
+    --------
+    >>> from flexaero_sym.studies.reproduce import Resolution
+    >>> ds = grid_study(Resolution(5, 5, 5, 5, 5), None, config="paper_2boom", title="a pair",
+    ...                 grid=lambda r, base: {"pair.neutral_angle": np.linspace(100.0, 170.0, r.angles)})
+    >>> ds.attrs["title"], ds["max_real_eigenvalue"].shape
+    ('a pair', (5,))
     """
-    grid = {
-        "body.area": np.geomspace(10.0, 300.0, resolution.areas),
-        "pair.neutral_angle": np.linspace(120.0, 179.0, resolution.angles),
-    }
-    ds = sweep(base_config("paper_2boom", gas_surface), grid, backend=backend, progress=False, measures=STABILITY)
-    ds.attrs["title"] = "Fig 8: stability boundary (zoom)"
+    base = base_config(config, gas_surface)
+    ds = sweep(base, grid(resolution, base), backend=backend, progress=False, measures=measures)
+    ds.attrs["title"] = title
     return ds
 
 
-def controllability_stiffness(resolution, backend, gas_surface="paper"):
-    """Fig 9: degree of controllability vs k_2 for several S_2 (booms ±135°), and free space.
-
-    Parameters
-    ----------
-    resolution : reproduce.Resolution
-        Grid sizes of the studies.
-    backend : {'c', 'numpy'} or None
-        Kernel backend (None: the default backend).
-    gas_surface : str
-        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
-    """
-    base = base_config("paper_2boom", gas_surface)
-    grid = {
-        "booms[1].area": np.array([0.1, 0.2, 0.3, 0.4]),
-        "atmosphere.density": np.array([0.0, base.value("atmosphere.density")]),
-        "booms[1].stiffness": np.linspace(2.0, 6.0, resolution.stiffness),
-    }
-    ds = sweep(base, grid, backend=backend, progress=False, measures=("controllability",))
-    ds.attrs["title"] = "Fig 9: degree of controllability vs boom-2 spring constant"
-    return ds
-
-
-def hinge_aero_center(resolution, backend, gas_surface="paper"):
-    """Fig 10: 4 booms, stability vs hinge x (all booms) and hub aero-centre x.
-
-    Parameters
-    ----------
-    resolution : reproduce.Resolution
-        Grid sizes of the studies.
-    backend : {'c', 'numpy'} or None
-        Kernel backend (None: the default backend).
-    gas_surface : str
-        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
-    """
-    grid = {
-        "boom_defaults.hinge[0]": np.linspace(-5.0, 0.0, resolution.hinge),
-        "body.aero_center[0]": np.linspace(-1.0, 1.0, resolution.aero_center),
-    }
-    ds = sweep(base_config("paper_4boom", gas_surface), grid, backend=backend, progress=False, measures=STABILITY)
-    ds.attrs["title"] = "Fig 10: stability vs hinge location and hub aero-centre location (4 booms)"
-    return ds
-
-
-def hinge_aero_center_zoom(resolution, backend, gas_surface="paper"):
-    """Fig 11: the neighbourhood of the stability boundary of Fig 10.
-
-    Parameters
-    ----------
-    resolution : reproduce.Resolution
-        Grid sizes of the studies.
-    backend : {'c', 'numpy'} or None
-        Kernel backend (None: the default backend).
-    gas_surface : str
-        Gas-surface model of the booms (``flexaero_sym.gas_surface.GAS_SURFACE_MODELS``).
-    """
-    grid = {
-        "boom_defaults.hinge[0]": np.linspace(-3.0, -0.5, resolution.hinge),
-        "body.aero_center[0]": np.linspace(-0.2, 0.8, resolution.aero_center),
-    }
-    ds = sweep(base_config("paper_4boom", gas_surface), grid, backend=backend, progress=False, measures=STABILITY)
-    ds.attrs["title"] = "Fig 11: stability boundary vs hinge and aero centre (zoom)"
-    return ds
+def _pair_grid(resolution, base):
+    """Figs 6–7: a symmetric pair ±θ_o over hub area S_b (2 booms)."""
+    return {"body.area": np.geomspace(0.1, 300.0, resolution.areas),
+            "pair.neutral_angle": np.linspace(1.0, 179.0, resolution.angles)}
 
 
 def gas_surface_comparison(resolution, backend, gas_surface="paper"):
@@ -141,11 +79,7 @@ def gas_surface_comparison(resolution, backend, gas_surface="paper"):
     """
     import xarray as xr
 
-    grid = {
-        "body.area": np.geomspace(0.1, 300.0, resolution.areas),
-        "pair.neutral_angle": np.linspace(1.0, 179.0, resolution.angles),
-    }
-    parts = [sweep(base_config("paper_2boom", name), grid, backend=backend, progress=False, measures=STABILITY)
+    parts = [grid_study(resolution, backend, name, config="paper_2boom", grid=_pair_grid, title="")
              ["max_real_eigenvalue"] for name in GAS_SURFACE_INPUTS]
     ds = xr.concat(parts, dim=xr.DataArray(list(GAS_SURFACE_INPUTS), dims="gas_surface")).to_dataset()
     ds.attrs["title"] = "Figs 7-8 under the paper, Sentman and Schaaf-Chambre gas-surface models"
@@ -153,12 +87,34 @@ def gas_surface_comparison(resolution, backend, gas_surface="paper"):
     return ds
 
 
+#: The paper's studies by dataset name: each is ``study(resolution, backend, gas_surface)``.
 STUDIES = {
-    "fig6_7_deflection_stability": deflection_stability,
-    "fig8_stability_zoom": stability_zoom,
-    "fig9_controllability": controllability_stiffness,
-    "fig10_hinge_aero_center": hinge_aero_center,
-    "fig11_hinge_aero_center_zoom": hinge_aero_center_zoom,
+    "fig6_7_deflection_stability": partial(
+        grid_study, config="paper_2boom", grid=_pair_grid, measures=("stability", "deflection"),
+        title="Figs 6-7: static deflection and stability vs neutral angle and hub area"),
+    # Fig 8: the stability boundary of far-back booms at large hub area, finer
+    "fig8_stability_zoom": partial(
+        grid_study, config="paper_2boom", title="Fig 8: stability boundary (zoom)",
+        grid=lambda r, base: {"body.area": np.geomspace(10.0, 300.0, r.areas),
+                              "pair.neutral_angle": np.linspace(120.0, 179.0, r.angles)}),
+    # Fig 9: degree of controllability vs k_2 for several S_2 (booms ±135°), and free space
+    "fig9_controllability": partial(
+        grid_study, config="paper_2boom", measures=("controllability",),
+        title="Fig 9: degree of controllability vs boom-2 spring constant",
+        grid=lambda r, base: {"booms[1].area": np.array([0.1, 0.2, 0.3, 0.4]),
+                              "atmosphere.density": np.array([0.0, base.value("atmosphere.density")]),
+                              "booms[1].stiffness": np.linspace(2.0, 6.0, r.stiffness)}),
+    # Fig 10: 4 booms, stability vs hinge x (all booms) and hub aero-centre x
+    "fig10_hinge_aero_center": partial(
+        grid_study, config="paper_4boom",
+        title="Fig 10: stability vs hinge location and hub aero-centre location (4 booms)",
+        grid=lambda r, base: {"boom_defaults.hinge[0]": np.linspace(-5.0, 0.0, r.hinge),
+                              "body.aero_center[0]": np.linspace(-1.0, 1.0, r.aero_center)}),
+    # Fig 11: the neighbourhood of the stability boundary of Fig 10
+    "fig11_hinge_aero_center_zoom": partial(
+        grid_study, config="paper_4boom", title="Fig 11: stability boundary vs hinge and aero centre (zoom)",
+        grid=lambda r, base: {"boom_defaults.hinge[0]": np.linspace(-3.0, -0.5, r.hinge),
+                              "body.aero_center[0]": np.linspace(-0.2, 0.8, r.aero_center)}),
     "gas_surface_comparison": gas_surface_comparison,
 }
 
