@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.integrate
 
+from .inputs import check_times, member_torques
 from ..errors import InvalidInputError, SimulationError
 from ..model.models import model_for
 from ..validation import positive_number
@@ -100,30 +101,6 @@ def _members(cfg, x0, n_states, state_names):
     if members == 0:
         raise InvalidInputError("x0: a batched simulation needs at least one member")
     return members, np.array(np.broadcast_to(x, (members, n_states)), order="C")
-
-
-def _t_eval(t_eval, t_end):
-    if t_eval is None:
-        return np.linspace(0.0, t_end, DEFAULT_SAMPLES)
-    t = np.array(t_eval, dtype=float)
-    if t.ndim != 1 or t.size == 0 or not np.isfinite(t).all():
-        raise InvalidInputError(f"t_eval must be a non-empty 1-D sequence of finite times, got shape {t.shape}")
-    if t[0] < 0 or t[-1] > t_end or np.any(np.diff(t) < 0):
-        raise InvalidInputError(f"t_eval must be non-decreasing times within [0, t_end={t_end:g}]")
-    return t
-
-
-def _torque(torque, members):
-    """The wheel torque of each member, (P,): the batched path takes constants only."""
-    if torque is None:
-        return np.zeros(members)
-    if callable(torque):
-        raise InvalidInputError("torque: a batched simulation takes a constant torque (a number or one per "
-                                "member, shape (P,)), not a callable")
-    u = np.asarray(torque, dtype=float)
-    if u.ndim > 1 or (u.ndim == 1 and u.shape[0] != members) or not np.isfinite(u).all():
-        raise InvalidInputError(f"torque must be a finite number or {members} of them, got shape {u.shape}")
-    return np.array(np.broadcast_to(u, (members,)), order="C")
 
 
 def _rms(values, scale):
@@ -219,9 +196,10 @@ def simulate_batch(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, bac
     model = model_for(cfg, backend)
     n_states = 2 * model.n_q
     members, x = _members(cfg, x0, n_states, model.state_names)
-    times = _t_eval(t_eval, t_end)
+    times = check_times(t_eval, t_end)
+    times = np.linspace(0.0, t_end, DEFAULT_SAMPLES) if times is None else times
     p = np.array(np.broadcast_to(model.parameter_array(cfg), (members, len(model.parameters))), order="C")
-    live = _Live(model, x, _torque(torque, members), p, t_end)
+    live = _Live(model, x, member_torques(torque, members), p, t_end)
     out = np.empty((members, times.size, n_states))
     next_out = np.searchsorted(times, 0.0, side="right")
     out[:, :next_out] = x[:, None, :]

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 
-__all__ = ["check_times", "check_x0", "evaluate_torque", "torque_function"]
+__all__ = ["check_times", "check_x0", "evaluate_torque", "member_torques", "torque_function"]
 
 
 def check_x0(x0, n_states: int, state_names) -> np.ndarray:
@@ -173,3 +173,40 @@ def evaluate_torque(torque, t: float, x, size: int = 1):
         raise InvalidInputError(f"torque(t, x) must return {size} finite numbers (u_roll, u_pitch, u_yaw), "
                                 f"got {u!r} at t = {t:g}")
     return u
+
+
+def member_torques(torque, members: int) -> np.ndarray:
+    """The constant wheel torque of each member of a batched run, shape ``(members,)``.
+
+    The batched integrator steps all members together, so it takes constants only.
+
+    Parameters
+    ----------
+    torque : None, number or array_like
+        ``None`` (no torque), one number for every member, or one per member.
+    members : int
+        Members of the batch, P.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``torque``: a callable, a wrong shape or a value that is not finite.
+
+    Examples
+    --------
+    >>> member_torques(0.5, 3).tolist()
+    [0.5, 0.5, 0.5]
+    """
+    if torque is None:
+        return np.zeros(members)
+    if callable(torque):
+        raise InvalidInputError("torque: a batched simulation takes a constant torque (a number or one per "
+                                "member, shape (P,)), not a callable")
+    u = np.asarray(torque, dtype=float)
+    if u.ndim > 1 or (u.ndim == 1 and u.shape[0] != members) or not np.isfinite(u).all():
+        raise InvalidInputError(f"torque must be a finite number or {members} of them, got shape {u.shape}")
+    return np.array(np.broadcast_to(u, (members,)), order="C")
