@@ -135,10 +135,11 @@ def test_runtime_never_imports_the_generator_or_sympy_at_module_level():
 # --------------------------------------------------------------------------- layers
 
 #: Longest chain of imports (in modules, the importing one included) from any module.  The
-#: flat layout was 13 deep.  At 9 today: cli -> studies.reproduce -> studies.control ->
-#: simulation.planar -> simulation.batch -> model.models -> model.generation -> validation ->
-#: errors (the sweeps' chain is 7: studies.paper -> sweeps.sweep -> sweeps.chunks -> ...).
-MAX_DEPTH = 9
+#: flat layout was 13 deep; the core (studies, sweeps, control, simulation) is 9 deep.  The
+#: explorer stacks on the design tools: 12 today, cli -> explore.commands -> explore.server ->
+#: explore.callbacks -> explore.analysis -> design.boundary -> design.evaluation ->
+#: analysis.sensitivity -> model.models -> model.equilibrium -> model.linear -> errors.
+MAX_DEPTH = 12
 #: Longest module of the runtime, in lines.
 MAX_LINES = 800
 #: The bottom layer: every module may import these.
