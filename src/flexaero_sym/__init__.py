@@ -41,10 +41,12 @@ from .errors import (
     SweepStoreError,
     TrimError,
 )
+from .delta_v import campaign
 from .flight_pass import flight_pass
 from .linear import LinearModel
 from .margins import Margins, loop_transfer, margins
 from .models import Model, load_model, model_for
+from .monte_carlo import MonteCarloResult, monte_carlo
 from .robustness import RobustnessResult, robustness
 from .sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .simulate import SimulationResult, simulate
@@ -69,6 +71,7 @@ __all__ = [
     "Margins",
     "Model",
     "ModelNotFoundError",
+    "MonteCarloResult",
     "OptionalDependencyError",
     "RobustnessResult",
     "SensitivityResult",
@@ -78,6 +81,7 @@ __all__ = [
     "SweepStoreError",
     "TrimError",
     "TrimResult",
+    "campaign",
     "closed_loop_eigenvalues",
     "closed_loop_matrix",
     "controllability",
@@ -94,6 +98,7 @@ __all__ = [
     "loop_transfer",
     "margins",
     "model_for",
+    "monte_carlo",
     "robustness",
     "saturate",
     "save_dataset",

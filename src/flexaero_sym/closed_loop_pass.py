@@ -51,7 +51,8 @@ from .models import model_for
 from .simulate import _check_x0, _PassCondition
 from .validation import integer, positive_number
 
-__all__ = ["DEFAULT_SAMPLE_TIME", "ClosedLoopPassResult", "simulate_pass"]
+__all__ = ["DEFAULT_SAMPLE_TIME", "ClosedLoopPassResult", "SampledLoop", "measurement_noise_scales", "sampled_loop",
+           "simulate_pass"]
 
 #: Sample time when neither the argument nor the design (LQG ``sample_time``) gives one, s.
 DEFAULT_SAMPLE_TIME = 0.1
@@ -199,7 +200,120 @@ def _estimator_steps(lin, L, Cm, dt):
     return np.ascontiguousarray(E[:, :n, :n]), np.ascontiguousarray(E[:, :n, n:])
 
 
-def _noise_scales(cfg, measurements, state_names):
+@dataclass(frozen=True)
+class SampledLoop:
+    """The design side of the sampled-data loop at every sample: what the flight computer knows.
+
+    Attributes
+    ----------
+    linear : flexaero_sym.linear.LinearModel
+        The frozen linear models at the samples, about the design's operating point
+        (``x_op`` (T, n) the point the law and the estimator work about).
+    point : str
+        That operating point (``"neutral"`` or ``"trim"``).
+    K, D : ndarray, shape (T, 1, n) and (T, 1, n_y)
+        State-feedback gain and static law at every sample (a schedule at the sample's q̄).
+    measurement_matrix : ndarray, shape (n_y, n)
+    reference : ndarray, shape (n_y,)
+        The measured reference (``θ_ref`` in the ``θ_b`` entry).
+    theta_ref : float
+        rad.
+    Phi, Gamma : ndarray or None
+        The LQG estimator's steps ``x̂_{k+1} = Φ_k x̂_k + Γ_k [u_k, y_k, 1]`` (``None`` otherwise).
+    """
+
+    linear: object
+    point: str
+    K: np.ndarray
+    D: np.ndarray
+    measurement_matrix: np.ndarray
+    reference: np.ndarray
+    theta_ref: float
+    Phi: np.ndarray | None
+    Gamma: np.ndarray | None
+
+
+def sampled_loop(design_config, controller, model, t, dt) -> SampledLoop:
+    """Gains, operating points and estimator steps of ``controller`` at the sample times ``t``.
+
+    Parameters
+    ----------
+    design_config : flexaero_sym.config.Config
+        The pass the flight computer believes it flies (its frozen conditions give the linear
+        models, the operating points and the schedule's ``q̄``).
+    controller : Controller
+    model : flexaero_sym.models.Model
+    t : ndarray, shape (T,)
+        Sample times from perigee, s.
+    dt : float
+        Sample time, s.
+
+    Returns
+    -------
+    SampledLoop
+
+    Raises
+    ------
+    flexaero_sym.ControllerError
+        When the design was made for other states, or about the trim of a pass that has no
+        frozen trim at some sample.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.load_config("paper_2boom_pass")
+    >>> ctrl = fx.design_controller(cfg.at_time(0.0, frozen=True), "lqg")
+    >>> loop = sampled_loop(cfg, ctrl, fx.model_for(cfg.at_time(0.0)), np.array([0.0, 0.1]), 0.1)
+    >>> loop.K.shape, loop.Phi.shape
+    ((2, 1, 6), (2, 6, 6))
+    """
+    controller.check_states(model.state_names)
+    point = controller.design_point.get("operating_point", "neutral")
+    frozen = design_config.at_time(t, frozen=True)
+    try:
+        lin = model.linearize(frozen, point=point)
+    except (TrimError, EdgeOnError) as exc:
+        raise ControllerError(f"controller: designed about the {point} point, whose frozen model does not exist "
+                              f"at every sample of the pass ({exc}); design about the neutral point "
+                              "(point='neutral')", "controller") from None
+    # Gains at every sample (a schedule at the sample's q̄), as stacks over the samples.
+    if controller.scheduled:
+        mats = controller._matrices_at(dynamic_pressure(frozen))
+        K_all, L_all, Dc = mats["K"], mats.get("L"), mats["D"]
+    else:
+        K_all = np.broadcast_to(controller.K, (t.size,) + controller.K.shape)
+        L_all = None if controller.L is None else np.broadcast_to(controller.L, (t.size,) + controller.L.shape)
+        Dc = np.broadcast_to(controller.compensator["D"], (t.size,) + controller.compensator["D"].shape)
+    Cm = controller.measurement_matrix
+    g = controller.gains
+    theta_ref = float(g.get("theta_ref", 0.0))
+    ref = np.zeros(Cm.shape[0])
+    if "theta_ref" in g:
+        ref[list(controller.measurements).index("theta_b")] = theta_ref
+    Phi = Gamma = None
+    if controller.method == "lqg":
+        Phi, Gamma = _estimator_steps(lin, L_all, Cm, dt)
+    return SampledLoop(linear=lin, point=point, K=K_all, D=Dc, measurement_matrix=Cm, reference=ref,
+                       theta_ref=theta_ref, Phi=Phi, Gamma=Gamma)
+
+
+def measurement_noise_scales(cfg, measurements) -> np.ndarray:
+    """Standard deviations (rad, rad/s) of the measured quantities, from ``[sensors]``.
+
+    Parameters
+    ----------
+    cfg : flexaero_sym.config.Config
+    measurements : sequence of str
+        The design's measured state names (``theta_b``, ``theta_dot_*``, boom angles).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.load_config("paper_2boom_pass")
+    >>> measurement_noise_scales(cfg, ["theta_b", "theta_dot_b"]).tolist()
+    [0.0, 0.0]
+    """
     sensors = cfg.sensors
     scale = []
     for name in measurements:
@@ -213,7 +327,7 @@ def _noise_scales(cfg, measurements, state_names):
 
 
 def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x0=None, t_end=None,
-                  backend=None) -> ClosedLoopPassResult:
+                  backend=None, design_config=None) -> ClosedLoopPassResult:
     """Fly the pass of ``cfg`` with ``controller`` in the loop (sensor noise, estimator, wheel limits).
 
     Parameters
@@ -238,6 +352,11 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
         Final time from perigee, s (default the window end).
     backend : {"c", "numpy"}, optional
         Kernel backend.
+    design_config : Config, optional
+        The pass the flight computer believes it flies (default ``cfg``): its frozen
+        conditions give the estimator's models, the operating points and the schedule's
+        ``q̄``, while the plant flies ``cfg`` (a dispersed craft and atmosphere the
+        flight computer does not know: :func:`flexaero_sym.monte_carlo`).
 
     Returns
     -------
@@ -272,6 +391,11 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     if cfg.orbit is None:
         raise ConfigError("orbit: simulate_pass needs a configuration with an [orbit] section", "orbit")
     controller = load_controller(controller)
+    if design_config is not None:
+        design_config = load_config(design_config).require_single("design_config")
+        if design_config.orbit is None:
+            raise ConfigError("design_config: needs an [orbit] section (the pass the flight computer believes)",
+                              "design_config")
     substeps = integer(substeps, "substeps", minimum=1)
     if seed is None:
         seed = cfg.sensors["seed"]
@@ -291,44 +415,21 @@ def simulate_pass(cfg, controller, seed=None, *, sample_time=None, substeps=2, x
     t[-1] = t1
 
     model = model_for(cfg, backend)
-    controller.check_states(model.state_names)
     n_q, n = model.n_q, 2 * model.n_q
-    point = controller.design_point.get("operating_point", "neutral")
-    frozen = cfg.at_time(t, frozen=True)
-    try:
-        lin = model.linearize(frozen, point=point)
-    except (TrimError, EdgeOnError) as exc:
-        raise ControllerError(f"controller: designed about the {point} point, whose frozen model does not exist "
-                              f"at every sample of the pass ({exc}); design about the neutral point "
-                              "(point='neutral')", "controller") from None
-    qbar = dynamic_pressure(frozen)
+    loop = sampled_loop(cfg if design_config is None else design_config, controller, model, t, dt)
+    lin, point = loop.linear, loop.point
+    K_all, Dc, Cm, ref, theta_ref = loop.K, loop.D, loop.measurement_matrix, loop.reference, loop.theta_ref
     if x0 is None:
         x0 = model.linearize(cfg.at_time(t0, frozen=True), point="trim").x_op
     x = _check_x0(x0, n, model.state_names)
 
-    # Gains at every sample (a schedule at the sample's q̄), as stacks over the samples.
-    if controller.scheduled:
-        mats = controller._matrices_at(qbar)
-        K_all, L_all, Dc = mats["K"], mats.get("L"), mats["D"]
-    else:
-        K_all = np.broadcast_to(controller.K, (t.size,) + controller.K.shape)
-        L_all = None if controller.L is None else np.broadcast_to(controller.L, (t.size,) + controller.L.shape)
-        Dc = np.broadcast_to(controller.compensator["D"], (t.size,) + controller.compensator["D"].shape)
-    Cm = controller.measurement_matrix
-    g = controller.gains
-    theta_ref = float(g.get("theta_ref", 0.0))
-    ref = np.zeros(Cm.shape[0])
-    if "theta_ref" in g:
-        ref[list(controller.measurements).index("theta_b")] = theta_ref
-
     u_max, h_max = cfg.actuator["max_torque"], cfg.actuator["max_momentum"]
     h = float(cfg.actuator["initial_momentum"])
     rng = np.random.default_rng(seed)
-    noise = rng.standard_normal((t.size, Cm.shape[0])) * _noise_scales(cfg, controller.measurements,
-                                                                      model.state_names)
+    noise = rng.standard_normal((t.size, Cm.shape[0])) * measurement_noise_scales(cfg, controller.measurements)
     lqg = controller.method == "lqg"
     if lqg:
-        Phi, Gamma = _estimator_steps(lin, L_all, Cm, dt)
+        Phi, Gamma = loop.Phi, loop.Gamma
         x_hat = np.zeros(n)  # deviation from the operating point: the filter starts at x_op
         estimate = np.empty((t.size, n))
     xi = 0.0

@@ -89,6 +89,8 @@ ATMOSPHERE_MODELS: dict[str, tuple[_Field, ...]] = {
         _Field("thermal_speed", rule="nonnegative"),
     ),
     "table": (_Field("file", kind="text"),),
+    # a measured density profile along time from perigee (CSV: time_s, density)
+    "time_table": (_Field("file", kind="text"), _Field("thermal_speed", rule="nonnegative")),
     "msis": (
         _Field("date", kind="date"),
         _Field("latitude"),
@@ -192,7 +194,7 @@ GAS_SURFACE_FIELDS: dict[str, tuple[_Field, ...]] = {
 }
 
 TOP_LEVEL_TABLES = ("model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
-                    "sensors", "orbit", "flight")
+                    "sensors", "orbit", "flight", "thermal", "dispersions", "requirements")
 
 # Hardware tables of CONTROL.md §1 (optional; scalars only, not part of the batch):
 # name -> (field, default).  ``inf`` limits mean unlimited; ``None`` seed means unseeded.
@@ -209,6 +211,40 @@ HARDWARE_FIELDS: dict[str, tuple[tuple[_Field, Any], ...]] = {
         (_Field("seed", unit="1"), None),                                       # integer >= 0
     ),
 }
+
+# [atmosphere.perturbation] (a pass only): the log-density process of docs/theory/pass.md §2.
+PERTURBATION_MODELS = ("ou",)
+PERTURBATION_FIELDS: tuple[tuple[_Field, Any], ...] = (
+    (_Field("model", kind="text"), "ou"),
+    (_Field("sigma", rule="nonnegative", unit="1"), None),               # std of ln rho, required
+    (_Field("correlation_time", rule="positive", unit="s"), None),       # tau, required
+    (_Field("time_step", rule="positive", unit="s"), 1.0),               # grid of the exact draws
+    (_Field("seed", unit="1"), 0),                                       # integer >= 0
+)
+# Free-molecular heating (Schaaf–Chambre) and the limits that make a pass fail (optional tables,
+# scalars only): name -> (field, default); ``inf`` limits mean none.
+MISSION_FIELDS: dict[str, tuple[tuple[_Field, Any], ...]] = {
+    "thermal": (
+        (_Field("accommodation", rule="unit", unit="1"), 1.0),                  # thermal alpha
+        (_Field("wall_temperature_ratio", rule="positive", unit="1"), 0.6),     # T_w / T_inf
+        (_Field("heat_capacity_ratio", rule="positive", unit="1"), 1.4),        # gamma > 1
+    ),
+    "requirements": (
+        (_Field("max_pointing_error_deg", rule="positive", unit="deg"), math.inf),
+        (_Field("max_deflection_deg", rule="positive", unit="deg"), math.inf),
+        (_Field("max_heat_load", rule="positive", unit="J/m^2"), math.inf),
+    ),
+}
+# [dispersions.parameters."<path>"] / [dispersions.initial_state.<state>]: one distribution each.
+DISPERSION_DISTRIBUTIONS = ("normal", "uniform", "lognormal")
+DISPERSION_FIELDS: tuple[tuple[_Field, Any], ...] = (
+    (_Field("distribution", kind="text"), None),       # required
+    (_Field("std", rule="nonnegative"), None),          # normal, lognormal (std of ln)
+    (_Field("half_width", rule="nonnegative"), None),   # uniform
+    (_Field("relative", kind="bool"), False),           # spread as a fraction of the nominal
+    (_Field("min"), None),                              # further bounds of the clip
+    (_Field("max"), None),
+)
 
 _VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]", "window": "[start, end] (s)"}
 _VECTOR_NAMES_3D = {"aero_center": "[x, y, z]", "hinge": "[x, y, z]"}
@@ -416,6 +452,7 @@ def _simple_table(raw: Mapping, name: str, fields: Sequence[_Field], optional: S
 def _atmosphere(raw: Mapping) -> dict:
     """``[atmosphere]``: MODEL.md's constant condition, or a model of ρ(h), c(h) for a pass."""
     table = dict(_table(raw, "atmosphere"))
+    table.pop("perturbation", None)  # its own table: _perturbation
     model = table.pop("model", "constant")
     if not isinstance(model, str) or model not in ATMOSPHERE_MODELS:
         known = ", ".join(repr(m) for m in ATMOSPHERE_MODELS)
@@ -425,8 +462,113 @@ def _atmosphere(raw: Mapping) -> dict:
     if model == "table" and not Path(out["file"]).is_file():
         raise ConfigError(f"atmosphere.file: no such file {out['file']!r} (a CSV: altitude_km, density, "
                           "temperature_K, mean_molar_mass_kg_per_mol)", "atmosphere.file")
+    if model == "time_table" and not Path(out["file"]).is_file():
+        raise ConfigError(f"atmosphere.file: no such file {out['file']!r} (a CSV: time_s, density)",
+                          "atmosphere.file")
     if model != "constant":
         out = {"model": model, **out}
+    return out
+
+
+def _seed(value: Any, key: str) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        _fail(key, None, "must be an integer >= 0", value, typed=True)
+    if value < 0:
+        _fail(key, None, "must be an integer >= 0", value)
+    return int(value)
+
+
+def _scalar(spec: _Field, value: Any, key: str, limitless: bool = False):
+    """One value of an unbatched table (``limitless``: ``inf`` allowed, meaning no limit)."""
+    if limitless and isinstance(value, (float, np.floating)) and value == math.inf:
+        return math.inf
+    if isinstance(value, np.ndarray) and value.ndim > 0:
+        _fail(key, None, "must be a scalar (this table is not batched)", value)
+    return _check_field(spec, value, key, None)
+
+
+def _perturbation(raw: Mapping, atmosphere: Mapping) -> dict | None:
+    """``[atmosphere.perturbation]``: the log-density process of a pass (docs/theory/pass.md §2)."""
+    table = raw["atmosphere"].get("perturbation") if _is_table(raw.get("atmosphere")) else None
+    if table is None:
+        return None
+    name = "atmosphere.perturbation"
+    if not _is_table(table):
+        _fail(name, None, f"must be a table [{name}]", table, typed=True)
+    if atmosphere.get("model", "constant") == "constant":
+        raise ConfigError(f"{name}: perturbs the density along a pass; it needs an [orbit] section and an "
+                          "altitude- or time-dependent atmosphere.model", name)
+    _check_keys(table, [f.name for f, _ in PERTURBATION_FIELDS], name, None)
+    out: dict[str, Any] = {}
+    for spec, default in PERTURBATION_FIELDS:
+        key = f"{name}.{spec.name}"
+        if spec.name not in table:
+            if default is None:
+                raise ConfigError(f"{key}: missing", key)
+            out[spec.name] = default
+        elif spec.name == "seed":
+            out[spec.name] = _seed(table[spec.name], key)
+        else:
+            out[spec.name] = _scalar(spec, table[spec.name], key)
+    if out["model"] not in PERTURBATION_MODELS:
+        _fail(f"{name}.model", None, f"must be one of {', '.join(map(repr, PERTURBATION_MODELS))}", out["model"])
+    return out
+
+
+def _mission_table(raw: Mapping, name: str) -> dict:
+    """The optional ``[thermal]`` / ``[requirements]`` table with its defaults (``inf``: no limit)."""
+    fields = MISSION_FIELDS[name]
+    table = _table(raw, name, required=False) or {}
+    _check_keys(table, [f.name for f, _ in fields], name, None)
+    out = {spec.name: _scalar(spec, table.get(spec.name, default), f"{name}.{spec.name}",
+                              limitless=name == "requirements") for spec, default in fields}
+    if name == "thermal" and not out["heat_capacity_ratio"] > 1:
+        _fail("thermal.heat_capacity_ratio", None, "must be > 1", out["heat_capacity_ratio"])
+    return out
+
+
+def _distribution(spec_table: Any, key: str) -> dict:
+    """One ``{distribution = ..., std | half_width, relative, min, max}`` of ``[dispersions]``."""
+    if not _is_table(spec_table):
+        _fail(key, None, "must be a table {distribution = 'normal' | 'uniform' | 'lognormal', ...}",
+              spec_table, typed=True)
+    _check_keys(spec_table, [f.name for f, _ in DISPERSION_FIELDS], key, None)
+    out: dict[str, Any] = {}
+    for spec, default in DISPERSION_FIELDS:
+        if spec.name in spec_table:
+            out[spec.name] = _scalar(spec, spec_table[spec.name], f"{key}.{spec.name}")
+        elif default is not None:
+            out[spec.name] = default
+    kind = out.get("distribution")
+    if kind not in DISPERSION_DISTRIBUTIONS:
+        _fail(f"{key}.distribution", None, f"must be one of {', '.join(map(repr, DISPERSION_DISTRIBUTIONS))}",
+              kind, got=kind is not None)
+    spread, other = ("half_width", "std") if kind == "uniform" else ("std", "half_width")
+    if spread not in out:
+        raise ConfigError(f"{key}.{spread}: missing; required by a {kind} distribution", f"{key}.{spread}")
+    if other in out:
+        raise ConfigError(f"{key}.{other}: not used by a {kind} distribution (it takes {spread})", f"{key}.{other}")
+    if kind == "lognormal" and out["relative"]:
+        raise ConfigError(f"{key}.relative: a lognormal draw is multiplicative already (median = nominal, "
+                          "std of the log)", f"{key}.relative")
+    if "min" in out and "max" in out and not out["min"] < out["max"]:
+        _fail(f"{key}.max", None, f"must be > min = {out['min']!r}", out["max"])
+    return out
+
+
+def _dispersions(raw: Mapping) -> dict | None:
+    """``[dispersions]``: ``parameters`` by configuration path and ``initial_state`` by state name."""
+    table = _table(raw, "dispersions", required=False)
+    if table is None:
+        return None
+    _check_keys(table, ["parameters", "initial_state"], "dispersions", None)
+    out = {}
+    for part in ("parameters", "initial_state"):
+        entries = table.get(part, {})
+        if not _is_table(entries):
+            _fail(f"dispersions.{part}", None, "must be a table of name = {distribution = ...}", entries, typed=True)
+        out[part] = types.MappingProxyType({str(name): types.MappingProxyType(
+            _distribution(spec, f"dispersions.{part}.{name}")) for name, spec in entries.items()})
     return out
 
 
@@ -442,7 +584,7 @@ def _orbit(raw: Mapping, atmosphere: Mapping) -> dict | None:
     if model == "constant":
         raise ConfigError(
             "orbit: a pass needs an altitude-dependent atmosphere; set atmosphere.model to "
-            "'exponential', 'table' or 'msis' (the 'constant' model fixes density and speed)", "orbit")
+            "'exponential', 'table', 'time_table' or 'msis' (the 'constant' model fixes density and speed)", "orbit")
     out = _simple_table(raw, "orbit", ORBIT_FIELDS, defaults=ORBIT_DEFAULTS)
     for path, value in (("orbit.perigee_altitude", out["perigee_altitude"]),
                         ("orbit.apogee_altitude", out["apogee_altitude"]),
@@ -629,11 +771,7 @@ def _hardware(raw: Mapping, name: str) -> dict:
         if isinstance(value, np.ndarray) and value.ndim > 0:
             _fail(key, None, "must be a scalar (hardware values are not batched)", value)
         if spec.name == "seed":
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-                _fail(key, None, "must be an integer >= 0", value, typed=True)
-            if value < 0:
-                _fail(key, None, "must be an integer >= 0", value)
-            out[spec.name] = int(value)
+            out[spec.name] = _seed(value, key)
             continue
         out[spec.name] = _number(value, key, None, spec.rule)
     if name == "actuator" and abs(out["initial_momentum"]) > out["max_momentum"]:
@@ -709,6 +847,10 @@ def _normalize(raw: Any) -> dict:
         "flight": proxy(flight),
         "actuator": proxy(_hardware(raw, "actuator")),
         "sensors": proxy(_hardware(raw, "sensors")),
+        "perturbation": None if (perturbation := _perturbation(raw, atmosphere)) is None else proxy(perturbation),
+        "thermal": proxy(_mission_table(raw, "thermal")),
+        "requirements": proxy(_mission_table(raw, "requirements")),
+        "dispersions": None if (dispersions := _dispersions(raw)) is None else proxy(dispersions),
     }
 
 
@@ -718,6 +860,13 @@ def _plain(value: Any) -> Any:
         return [_plain(v) for v in value]
     if isinstance(value, np.ndarray):
         return value.copy()
+    return value
+
+
+def _nested_plain(value: Any) -> Any:
+    """Nested read-only mappings as plain dicts (``None`` stays)."""
+    if isinstance(value, Mapping):
+        return {k: _nested_plain(v) for k, v in value.items()}
     return value
 
 
@@ -747,7 +896,8 @@ def json_ready(value: Any) -> Any:
 
 
 _PATH_RE = re.compile(
-    r"^(?P<table>model|atmosphere|body|gas_surface|actuator|sensors|orbit|flight|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
+    r"^(?P<table>model|atmosphere|body|gas_surface|actuator|sensors|orbit|flight|thermal|requirements|boom_defaults|pair|"
+    r"booms\[(?P<boom>\d+)\])"
     r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
 
 _PATH_HELP = ("expected 'atmosphere.<key>', 'body.<key>', 'body.aero_center[k]', "
@@ -819,6 +969,20 @@ class Config:
         The frozen flight condition of PASS.md §3 (``flight_path_angle`` rad,
         ``orbit_rate`` rad/s, ``orbit_acceleration`` rad/s², ``gravity_gradient`` μ/r³ 1/s²);
         absent = all 0, MODEL.md's inertial frame. Not allowed together with ``orbit``.
+    perturbation : Mapping or None, optional
+        ``[atmosphere.perturbation]`` of a pass: ``model`` (``"ou"``), ``sigma`` (std of ln ρ),
+        ``correlation_time`` (s), ``time_step`` (s, default 1), ``seed`` (default 0); the density
+        of the pass is ``ρ̄(h) exp(δ − σ²/2)``
+        (:mod:`flexaero_sym.environment_perturbation`). Given inside ``atmosphere`` in a file.
+    thermal : Mapping, optional
+        Free-molecular heating: ``accommodation`` (default 1), ``wall_temperature_ratio``
+        (T_w/T∞, default 0.6), ``heat_capacity_ratio`` (γ, default 1.4).
+    requirements : Mapping, optional
+        Limits of a successful pass: ``max_pointing_error_deg``, ``max_deflection_deg``,
+        ``max_heat_load`` (J/m²), default ``inf`` (none).
+    dispersions : Mapping or None, optional
+        ``parameters`` (configuration path → distribution) and ``initial_state`` (state name →
+        distribution, deg and deg/s): :mod:`flexaero_sym.dispersions`.
     model : Mapping, optional
         ``kind``: ``"planar"`` (default, MODEL.md) or ``"spatial"`` (SPATIAL.md: vectors are
         ``[x, y, z]``, and the keys ``body.inertia_xy|inertia_xz|inertia_yz|cy_beta`` and
@@ -861,11 +1025,17 @@ class Config:
     orbit: Mapping | None = None
     flight: Mapping | None = None
     model: Mapping = field(default_factory=lambda: {"kind": "planar"})
+    perturbation: Mapping | None = None
+    thermal: Mapping = field(default_factory=dict)
+    requirements: Mapping = field(default_factory=dict)
+    dispersions: Mapping | None = None
 
     def __post_init__(self):
+        atmosphere = self.atmosphere if self.perturbation is None else \
+            {**self.atmosphere, "perturbation": self.perturbation}
         raw = {
             "model": self.model,
-            "atmosphere": self.atmosphere,
+            "atmosphere": atmosphere,
             "body": self.body,
             "booms": list(self.booms) if _is_list(self.booms) else self.booms,
             "gas_surface": self.gas_surface,
@@ -876,11 +1046,45 @@ class Config:
             raw["orbit"] = self.orbit
         if self.flight is not None and self.orbit is None:
             raw["flight"] = self.flight
+        for name in ("thermal", "requirements", "dispersions"):
+            if getattr(self, name):
+                raw[name] = getattr(self, name)
         parts = _normalize(raw)
         for name, value in parts.items():
             object.__setattr__(self, name, value)
         if self.source is not None:
             object.__setattr__(self, "source", str(self.source))
+        self._check_dispersed_names()
+
+    def _check_dispersed_names(self) -> None:
+        """Every dispersed path names one number of this configuration, every state one state."""
+        if self.dispersions is None:
+            return
+        for path in self.dispersions["parameters"]:
+            key = f"dispersions.parameters.{path}"
+            try:
+                value = self.value(path)
+            except ConfigError as exc:
+                raise ConfigError(f"{key}: not a value of this configuration ({exc})", key) from None
+            if isinstance(value, (tuple, str)):
+                raise ConfigError(f"{key}: must name one number (give a vector entry such as '{path}[0]')", key)
+        states = self.state_names
+        for name in self.dispersions["initial_state"]:
+            if name not in states:
+                key = f"dispersions.initial_state.{name}"
+                raise ConfigError(f"{key}: unknown state; expected one of: {', '.join(states)}", key)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """The planar state ``θ_b, θ_1..θ_N, θ̇_b, θ̇_1..θ̇_N`` by name (as the models name it).
+
+        Examples
+        --------
+        >>> default_config().state_names[:3]
+        ('theta_b', 'theta_1', 'theta_2')
+        """
+        angles = ("theta_b",) + tuple(f"theta_{i + 1}" for i in range(self.n_booms))
+        return angles + tuple(name.replace("theta", "theta_dot", 1) for name in angles)
 
     # ----------------------------------------------------------------- properties
 
@@ -1005,6 +1209,33 @@ class Config:
             raise ConfigError(f"{path}: index {index} out of range, {key} has {len(value)} entries",
                               path)
         return value[index]
+
+    def value_range(self, path: str) -> tuple[float, float, bool]:
+        """``(low, high, low_open)``: the values the schema allows at ``path`` (a number's path).
+
+        Parameters
+        ----------
+        path : str
+            As for :meth:`value`.
+
+        Examples
+        --------
+        >>> cfg = default_config()
+        >>> cfg.value_range("body.mass"), cfg.value_range("booms[0].rebound")
+        ((0.0, inf, True), (0.0, 1.0, False))
+        """
+        table, _, key, _ = _parse_path(path)
+        fields = {"atmosphere": ATMOSPHERE_MODELS[self.atmosphere.get("model", "constant")],
+                  "gas_surface": GAS_SURFACE_FIELDS[self.gas_surface["model"]],
+                  "thermal": tuple(f for f, _ in MISSION_FIELDS["thermal"]),
+                  **{name: tuple(f for f, _ in fields) for name, fields in HARDWARE_FIELDS.items()}}.get(table)
+        spec = {f.name: f for f in fields}.get(key) if fields is not None else _fields_of(table, self.kind).get(key)
+        if spec is None:
+            raise ConfigError(f"{path}: no such number in the schema", path)
+        if key == "heat_capacity_ratio":
+            return 1.0, math.inf, True
+        return {"positive": (0.0, math.inf, True), "nonnegative": (0.0, math.inf, False),
+                "unit": (0.0, 1.0, False), None: (-math.inf, math.inf, False)}[spec.rule]
 
     def parameter_array(self, parameters: Sequence[Mapping]) -> np.ndarray:
         """Pack the configuration into a parameter array in manifest order.
@@ -1225,6 +1456,15 @@ class Config:
             table = _hardware_plain(getattr(self, name), name)
             if table:
                 out[name] = table
+        if self.perturbation is not None:
+            out["atmosphere"]["perturbation"] = dict(self.perturbation)
+        for name, fields in MISSION_FIELDS.items():
+            table = {spec.name: getattr(self, name)[spec.name] for spec, default in fields
+                     if getattr(self, name)[spec.name] != default}
+            if table:
+                out[name] = table
+        if self.dispersions is not None:
+            out["dispersions"] = _nested_plain(self.dispersions)
         return out
 
     def at_time(self, t, *, frozen: bool = False) -> Config:
@@ -1263,13 +1503,15 @@ class Config:
         """
         if self.orbit is None:
             raise ConfigError("orbit: at_time needs a configuration with an [orbit] section", "orbit")
-        from .atmosphere import evaluate
+        from .environment_perturbation import pass_atmosphere
         from .orbit import Orbit
 
         state = Orbit.from_altitudes(self.orbit["perigee_altitude"], self.orbit["apogee_altitude"]).at(t)
-        density, thermal = evaluate(self.atmosphere, state.altitude)
+        density, thermal = pass_atmosphere(self.atmosphere, self.perturbation, self.orbit["window"], state.t,
+                                           state.altitude)
         data = self.to_dict()
         data.pop("orbit")
+        data.pop("dispersions", None)  # the dispersed paths may be the pass's (orbit, atmosphere model)
         data["atmosphere"] = {"density": density, "speed": state.speed, "thermal_speed": thermal}
         data["flight"] = {
             "flight_path_angle": state.flight_path_angle,
@@ -1294,6 +1536,9 @@ class Config:
         if self.gas_surface["model"] != other.gas_surface["model"]:
             return False
         if dict(self.actuator) != dict(other.actuator) or dict(self.sensors) != dict(other.sensors):
+            return False
+        if any(_nested_plain(getattr(self, name)) != _nested_plain(getattr(other, name))
+               for name in ("perturbation", "thermal", "requirements", "dispersions")):
             return False
         if (self.orbit is None) != (other.orbit is None) or \
                 self.atmosphere.get("model") != other.atmosphere.get("model"):

@@ -23,6 +23,8 @@ Examples
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import xarray as xr
 
@@ -90,8 +92,13 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
         (1/s), ``static_deflection`` (deg: the trim angles, the exact static deflection),
         ``condition_rate`` (``|d ln q̄/dt|``, 1/s), ``slowest_mode_rate`` (smallest nonzero
         ``|λ|``, 1/s), ``frozen_ratio`` (their quotient) and the controllability measures on
-        request, the margins with ``controller``. ``attrs["notes"]`` is the report of how fast the condition changes
-        relative to the slowest mode.
+        request, the margins with ``controller``; ``heat_flux`` (``t`` × ``surface``: hub, boom_1..N;
+        W/m², :mod:`flexaero_sym.heating` at the frozen trim) and ``heat_load`` (per surface, J/m²,
+        over the times). ``attrs["notes"]`` is the report of how fast the condition changes
+        relative to the slowest mode; ``attrs["delta_v"]`` (m/s, :mod:`flexaero_sym.delta_v` at the
+        frozen trim over the times), ``attrs["perigee_after_km"]`` and ``attrs["apogee_after_km"]``
+        the orbit after the pass. With ``[atmosphere.perturbation]`` the density (and everything
+        that follows from it) is the perturbed one of the configuration's seed.
 
     Raises
     ------
@@ -121,11 +128,11 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
     deflection = np.full(t.shape + (n_q,), np.nan)
     deflection[trimmed] = lin.select(trimmed).static_deflection(degrees=True)
 
-    from .atmosphere import evaluate
+    from .environment_perturbation import pass_atmosphere
     from .orbit import Orbit
 
     state = Orbit.from_altitudes(cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"]).at(t)
-    density, thermal = evaluate(cfg.atmosphere, state.altitude)
+    density, thermal = pass_atmosphere(cfg.atmosphere, cfg.perturbation, cfg.orbit["window"], t, state.altitude)
     pressure = 0.5 * density * state.speed**2
     with np.errstate(divide="ignore", invalid="ignore"):
         rate = np.abs(np.gradient(np.log(pressure), t)) if t.size > 1 else np.zeros_like(t)
@@ -164,6 +171,7 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
                "apogee_altitude_km": cfg.orbit["apogee_altitude"],
                "caveat": "free stream = orbital speed; Earth-co-rotating atmosphere and winds not modelled"},
     )
+    _add_heating_and_delta_v(ds, model, cfg, frozen, lin.x_op)
     if controllability:
         _add_controllability(ds, lin.select(trimmed), trimmed, horizon)
     if controller is not None:
@@ -204,6 +212,26 @@ def _frozen_models(model, cfg, frozen, t):
         A[index], B[index], x_op[index], trimmed[index] = lin.A, lin.B, lin.x_op, True
     return LinearModel(A, B, np.zeros(t.shape + (n,)), x_op, model.state_names, input_names=model.input_names,
                        held=held_angles(model)), trimmed
+
+
+def _add_heating_and_delta_v(ds, model, cfg, frozen, x_op):
+    """Heat flux and load of every surface, the drag Δv and the orbit after, at the frozen trim."""
+    from .delta_v import orbit_after, pass_delta_v
+    from .heating import heat_load, pass_heat_flux, surface_names
+
+    t, n_q = ds["t"].values, model.n_q
+    q, qd, p = x_op[:, :n_q], np.zeros_like(x_op[:, :n_q]), model.parameter_array(frozen)
+    flux = pass_heat_flux(model, cfg.thermal, q, qd, p)
+    ds.coords["surface"] = surface_names(model.n_booms)
+    ds["heat_flux"] = (("t", "surface"), flux, {"units": "W/m^2", "description": "Schaaf-Chambre, at the trim"})
+    ds["heat_load"] = ("surface", heat_load(t, flux), {"units": "J/m^2", "description": "over the times"})
+    delta_v = pass_delta_v(model, t, q, qd, p)
+    ds.attrs["delta_v"] = delta_v
+    if np.isfinite(delta_v):
+        ds.attrs["perigee_after_km"], ds.attrs["apogee_after_km"] = orbit_after(
+            cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"], delta_v)
+    else:  # a time without frozen trim: no drag there
+        ds.attrs["perigee_after_km"] = ds.attrs["apogee_after_km"] = math.nan
 
 
 def _add_controllability(ds, lin, trimmed, horizon):
@@ -291,7 +319,9 @@ def frozen_time_notes(ds) -> str:
 def pass_to_json(ds) -> dict:
     """The ``flexaero pass --json`` object (exactly these keys; lists over time).
 
-    With a controller (:func:`flight_pass` with ``controller=``) it has one more key,
+    ``heat_flux`` (one list per time: hub, boom 1..N, W/m²), ``heat_load`` (J/m² per surface),
+    ``delta_v`` (m/s), ``apogee_after_km`` and ``perigee_after_km`` (``null`` where a time has
+    no frozen trim). With a controller (:func:`flight_pass` with ``controller=``) it has one more key,
     ``margins``: ``gain_margin_db``, ``phase_margin_deg``, ``disk_margin`` and
     ``closed_loop_max_real_eigenvalue``, each a list over time (``null`` for an infinite
     margin or a time without frozen trim).
@@ -323,6 +353,10 @@ def pass_to_json(ds) -> dict:
         "max_real_eigenvalue": ds["max_real_eigenvalue"].values.tolist(),
         "static_deflection_deg": ds["static_deflection"].values.tolist(),
         "state_names": ds.attrs["state_names"].split(","),
+        "heat_flux": ds["heat_flux"].values.tolist(),
+        "heat_load": ds["heat_load"].values.tolist(),
+        **{key: (None if math.isnan(ds.attrs[key]) else ds.attrs[key])
+           for key in ("delta_v", "apogee_after_km", "perigee_after_km")},
     }
     if "disk_margin" in ds:  # flight_pass(controller=...): lists over time, null = infinite / no trim
         from .margins import MARGIN_FIELDS
@@ -346,9 +380,9 @@ def plot_pass(ds, path) -> None:
     from matplotlib.figure import Figure
 
     t = ds["t"].values
-    fig = Figure(figsize=(9, 10), layout="constrained")
+    fig = Figure(figsize=(9, 12), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(4, 1, sharex=True)
+    axes = fig.subplots(5, 1, sharex=True)
     ax = axes[0]
     ax.semilogy(t, ds["dynamic_pressure"], color="C0")
     ax.set_ylabel("dynamic pressure (Pa)", color="C0")
@@ -372,8 +406,14 @@ def plot_pass(ds, path) -> None:
     for i, name in enumerate(ds["state"].values):
         axes[3].plot(t, ds["static_deflection"][:, i], label=str(name))
     axes[3].set_ylabel("static deflection (deg)")
-    axes[3].set_xlabel("time from perigee (s)")
     axes[3].legend(fontsize="small")
+    for name, flux, load in zip(ds["surface"].values, ds["heat_flux"].values.T, ds["heat_load"].values):
+        axes[4].plot(t, flux, label=f"{name}: {load:.3g} J/m²")
+    axes[4].set_ylabel("heat flux (W/m²)")
+    axes[4].set_title(f"free-molecular heating; drag Δv = {ds.attrs['delta_v']:.3g} m/s, apogee after "
+                      f"{ds.attrs['apogee_after_km']:.6g} km", fontsize="small")
+    axes[4].set_xlabel("time from perigee (s)")
+    axes[4].legend(fontsize="small")
     for ax in axes:
         ax.grid(True, alpha=0.3)
     fig.savefig(path, dpi=110)

@@ -400,10 +400,14 @@ class _PassCondition:
         self.columns = [model.parameter_names.index(name) for name in self.COLUMNS]
         self.orbit = Orbit.from_altitudes(cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"])
         self.atmosphere = cfg.atmosphere
+        self.perturbation, self.window = cfg.perturbation, cfg.orbit["window"]
         self.gravity = 1.0 if cfg.orbit["gravity_gradient"] else 0.0
 
     def __call__(self, t):
-        from .atmosphere import evaluate
+        from .environment_perturbation import pass_atmosphere
+
+        def evaluate(atmosphere, altitude):  # the density of the pass at t: its model and perturbation
+            return pass_atmosphere(atmosphere, self.perturbation, self.window, t, altitude)
 
         if np.ndim(t) == 0:  # one right-hand side: plain floats (see Orbit.condition)
             altitude, speed, gamma, nu_dot, nu_ddot, mu_r3 = self.orbit.condition(float(t))
