@@ -211,6 +211,10 @@ def cmd_pass(args) -> int:
     cfg = config_module.load_config(args.config)
     if args.points < 2:
         raise CommandError(f"--points must be >= 2, got {args.points}")
+    if args.seed is not None:
+        from .environment_perturbation import with_perturbation_seed
+
+        cfg = with_perturbation_seed(cfg, args.seed)
     if args.simulate and not args.controller:
         raise CommandError("--simulate: give the design to fly with --controller CTRL.toml")
     ctrl = None
@@ -250,6 +254,9 @@ def cmd_pass(args) -> int:
               f"{float(row['flight_path_angle']):11.5f} {float(row['max_real_eigenvalue']):15.6e}  "
               + ", ".join(f"{v:.4f}" for v in row["static_deflection"].values))
     print(ds.attrs["notes"])
+    print(f"heat load (J/m^2): {', '.join(f'{n} {v:.4g}' for n, v in zip(ds['surface'].values, ds['heat_load'].values))}; "
+          f"drag delta-v {ds.attrs['delta_v']:.4g} m/s: orbit after {ds.attrs['perigee_after_km']:.6g} x "
+          f"{ds.attrs['apogee_after_km']:.6g} km")
     if ctrl is not None:
         gm, pm, dm = (ds[k].values for k in ("gain_margin_db", "phase_margin_deg", "disk_margin"))
         print(f"with {args.controller} ({ctrl.method}{', scheduled' if ctrl.scheduled else ''}): closed-loop max "
@@ -416,6 +423,38 @@ def cmd_robustness(args) -> int:
     return 0
 
 
+def cmd_montecarlo(args) -> int:
+    """``flexaero montecarlo``: dispersed nonlinear passes in bulk, and the odds that one fails."""
+    from .monte_carlo import monte_carlo
+
+    ctrl = None
+    if args.controller:
+        from .controllers import load_controller
+
+        ctrl = load_controller(args.controller)
+    result = monte_carlo(config_module.load_config(args.config), ctrl, draws=args.draws, seed=args.seed,
+                         executor=args.executor, workers=args.workers, scheduler=args.scheduler, backend=args.backend)
+    if args.out:
+        result.save(args.out)
+    if args.plot:
+        result.plot(args.plot)
+    report = result.to_json()
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    failures = report["failures"]
+    print(f"{report['draws']} dispersed passes (seed {report['seed']}, {result.dataset.attrs['controller']}): "
+          f"{failures['count']} failed, P = {failures['probability']:.4g} "
+          f"(95 % CI {failures['ci95'][0]:.4g}..{failures['ci95'][1]:.4g})")
+    for key in ("peak_pointing_error_deg", "peak_deflection_deg", "delta_v", "heat_load"):
+        row = report[key]
+        print(f"  {key}: p50 {row['p50']:.4g}, p95 {row['p95']:.4g}, p99 {row['p99']:.4g}, max {row['max']:.4g}")
+    for label, path in (("dataset", args.out), ("plot", args.plot)):
+        if path:
+            print(f"{label}: {path}")
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .reproduce import Resolution, reproduce
 
@@ -551,7 +590,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--simulate", action="store_true",
                    help="with --controller: fly the nonlinear pass closed loop (noise, estimator, wheel limits); "
                         "JSON key simulation, --plot draws it")
-    p.add_argument("--seed", type=int, default=None, help="--simulate: sensor-noise seed (default sensors.seed)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the density perturbation (atmosphere.perturbation.seed) and, with --simulate, "
+                        "of the sensor noise (default sensors.seed)")
     _add_backend(p)
     p.set_defaults(func=cmd_pass)
 
@@ -621,6 +662,21 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend(p)
     p.add_argument("--json", action="store_true", help="print one JSON object (summary and worst draws)")
     p.set_defaults(func=cmd_robustness)
+
+    p = sub.add_parser("montecarlo", help="dispersed nonlinear passes ([dispersions], density perturbation): "
+                                          "failure odds, Δv, heat load")
+    p.add_argument("config", help="TOML file with [orbit] or a shipped configuration (paper_2boom_mission)")
+    p.add_argument("--controller", default=None, metavar="CTRL.toml", help="a saved design or schedule (default: open loop)")
+    p.add_argument("--draws", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=None, metavar="FILE.nc", help="save the dataset (.nc or .zarr)")
+    p.add_argument("--plot", default=None, metavar="FILE", help="save the histograms and percentile bands")
+    p.add_argument("--executor", choices=("local", "processes", "dask"), default="local")
+    p.add_argument("--workers", type=int, default=None, metavar="N")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT")
+    _add_backend(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object (failures and percentiles)")
+    p.set_defaults(func=cmd_montecarlo)
 
     p = sub.add_parser("reproduce", help="the paper's Figs 6-11, their data, report.md and summary.json")
     p.add_argument("--out", default="results", help="output folder (default: results)")

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy.integrate
 import scipy.stats
 import xarray as xr
 
@@ -61,7 +62,7 @@ DEFAULT_CHUNK_SIZE = 500
 DEFAULT_BAND_POINTS = 241
 PERCENTILES = (5.0, 50.0, 95.0)
 # Samples whose flight conditions are evaluated at once (bounds the per-draw density arrays).
-_BLOCK = 256
+_BLOCK = 128
 _CONDITION = ("V_o", "gamma", "omega_o", "omega_o_dot", "mu_r3")
 _TABLES_IN_P = ("body", "booms", "boom_defaults", "gas_surface")
 
@@ -164,7 +165,7 @@ def fly_draws(cfg, controller, draws, *, sample_time=None, substeps=2, band_poin
     names = model.parameter_names
     in_p, in_atmosphere, in_thermal = _split(draws.values)
     batch = nominal_config(cfg).with_values(in_p) if in_p else nominal_config(cfg)
-    thermal = {**cfg.thermal, **{k: np.asarray(v)[:, None] for k, v in in_thermal.items()}}
+    thermal = {**cfg.thermal, **{k: np.asarray(v)[:, None, None] for k, v in in_thermal.items()}}  # (D, T, S)
 
     h_step = dt / substeps
     stage_t = t[0] + (h_step / 2) * np.arange(2 * substeps * (t.size - 1) + 1)
@@ -195,15 +196,8 @@ def fly_draws(cfg, controller, draws, *, sample_time=None, substeps=2, band_poin
     rhs = model.bind_rhs(u_buf, p_buf)
     k1, k2, k3, k4 = (np.empty((size, n)) for _ in range(4))
 
-    band = np.unique(np.linspace(0, t.size - 1, min(integer(band_points, "band_points", minimum=2), t.size))
-                     .round().astype(int))
-    band_theta = np.empty((size, band.size, n_q))
-    peak_error, peak_deflection = np.zeros(size), np.zeros((size, n_q - 1))
+    tally = _Tally(model, thermal, t, band_points, 0.0 if loop is None else loop.theta_ref, size)
     max_u, saturated = np.zeros(size), np.zeros(size)
-    mass = total_mass(model, p_buf)
-    delta_v, heat = np.zeros(size), np.zeros((size, n_q))
-    previous = None
-    theta_ref = 0.0 if loop is None else loop.theta_ref
     stride = 2 * substeps
 
     def set_condition(j, rho, c, jj):
@@ -216,24 +210,14 @@ def fly_draws(cfg, controller, draws, *, sample_time=None, substeps=2, band_poin
             k1_ = min(k0 + _BLOCK, t.size)
             index = np.arange(stride * k0, min(stride * k1_, stage_t.size - 1) + 1)
             rho, c = density.block(index, stage_t, s.altitude)
+            states = np.empty((size, k1_ - k0, n))
             noise = None
             if loop is not None and rngs is not None:
                 noise = np.stack([r.standard_normal((k1_ - k0, scales.size)) for r in rngs]) * scales
             for k in range(k0, k1_):
                 base = stride * k
                 set_condition(base, rho, c, base - index[0])
-                q, qd = xs[:, :n_q], xs[:, n_q:]
-                now = (drag(model, q, qd, p_buf) / mass, pass_heat_flux(model, thermal, q, qd, p_buf))
-                if previous is not None:
-                    step = t[k] - t[k - 1]
-                    delta_v += 0.5 * step * (previous[0] + now[0])
-                    heat += 0.5 * step * (previous[1] + now[1])
-                previous = now
-                peak_error = np.maximum(peak_error, np.abs(xs[:, 0] - theta_ref))
-                peak_deflection = np.maximum(peak_deflection, np.abs(xs[:, 1:n_q]))
-                where = np.searchsorted(band, k)
-                if where < band.size and band[where] == k:
-                    band_theta[:, where] = xs[:, :n_q]
+                states[:, k - k0] = xs
                 u = np.zeros(size)
                 if loop is not None:
                     x_op = loop.linear.x_op[k]
@@ -264,14 +248,60 @@ def fly_draws(cfg, controller, draws, *, sample_time=None, substeps=2, band_poin
                     rhs(xs + h_step * k3, k4)
                     xs = xs + (h_step / 6) * (k1 + 2 * k2 + 2 * k3 + k4)  # the next substep starts at j + 2
                 h = h - u * dt
-    diverged = ~np.isfinite(band_theta).all(axis=(1, 2)) | ~np.isfinite(xs).all(axis=1)
-    peak_error[diverged] = np.nan
-    return {"peak_pointing_error_deg": np.degrees(peak_error),
-            "peak_deflection_deg": np.where(diverged, np.nan, np.degrees(peak_deflection.max(axis=1))),
-            "max_abs_torque": max_u, "saturated_time": saturated, "delta_v": np.where(diverged, np.nan, delta_v),
-            "heat_load": np.where(diverged[:, None], np.nan, heat), "diverged": diverged,
-            "band_t": t[band], "pointing_error_deg": np.degrees(band_theta[:, :, 0] - theta_ref),
-            "deflection_deg": np.degrees(band_theta[:, :, 1:])}
+            # The block's samples at their own conditions: drag, heating, peaks, band times, at once.
+            at_samples = np.repeat(p_buf[:, None, :], k1_ - k0, axis=1)
+            samples = np.arange(k0, k1_) * stride - index[0]
+            at_samples[..., common_cols] = common[index[samples]]
+            at_samples[..., rho_col], at_samples[..., c_col] = rho[:, samples], c[:, samples]
+            tally.add(np.arange(k0, k1_), states, at_samples)
+    return {**tally.result(), "max_abs_torque": max_u, "saturated_time": saturated}
+
+
+class _Tally:
+    """Per-draw peaks, Δv and heat loads (trapezoids over the samples) and the band-time histories."""
+
+    def __init__(self, model, thermal, t, band_points, theta_ref, size):
+        self.model, self.thermal, self.t, self.theta_ref = model, thermal, t, theta_ref
+        self.band = np.unique(np.linspace(0, t.size - 1, min(integer(band_points, "band_points", minimum=2), t.size))
+                              .round().astype(int))
+        n_q = model.n_q
+        self.band_theta = np.empty((size, self.band.size, n_q))
+        self.peak_error, self.peak_deflection = np.zeros(size), np.zeros(size)
+        self.delta_v, self.heat = np.zeros(size), np.zeros((size, n_q))
+        self.mass = None
+        self.last = None  # (time, deceleration, flux) of the previous block's last sample
+
+    def add(self, k, states, p):
+        n_q = self.model.n_q
+        q, qd = states[..., :n_q], states[..., n_q:]
+        if self.mass is None:
+            self.mass = total_mass(self.model, p[:, 0])
+        deceleration = drag(self.model, q, qd, p) / self.mass[:, None]
+        flux = pass_heat_flux(self.model, self.thermal, q, qd, p)
+        t = self.t[k]
+        if self.last is not None:
+            t = np.concatenate([[self.last[0]], t])
+            deceleration = np.concatenate([self.last[1][:, None], deceleration], axis=1)
+            flux = np.concatenate([self.last[2][:, None], flux], axis=1)
+        if t.size > 1:
+            self.delta_v += scipy.integrate.trapezoid(deceleration, t, axis=1)
+            self.heat += scipy.integrate.trapezoid(flux, t, axis=1)
+        self.last = (t[-1], deceleration[:, -1], flux[:, -1])
+        self.peak_error = np.maximum(self.peak_error, np.abs(q[..., 0] - self.theta_ref).max(axis=1))
+        self.peak_deflection = np.maximum(self.peak_deflection, np.abs(q[..., 1:]).max(axis=(1, 2)))
+        inside = np.isin(self.band, k)
+        self.band_theta[:, inside] = q[:, self.band[inside] - k[0]]
+
+    def result(self) -> dict:
+        diverged = ~np.isfinite(self.band_theta).all(axis=(1, 2)) | ~np.isfinite(self.delta_v)
+        def nan_where(values):
+            return np.where(diverged.reshape((-1,) + (1,) * (values.ndim - 1)), np.nan, values)
+
+        return {"peak_pointing_error_deg": nan_where(np.degrees(self.peak_error)),
+                "peak_deflection_deg": nan_where(np.degrees(self.peak_deflection)),
+                "delta_v": nan_where(self.delta_v), "heat_load": nan_where(self.heat), "diverged": diverged,
+                "band_t": self.t[self.band], "pointing_error_deg": np.degrees(self.band_theta[..., 0] - self.theta_ref),
+                "deflection_deg": np.degrees(self.band_theta[..., 1:])}
 
 
 def _chunk(config, controller, seed, start, stop, options):
