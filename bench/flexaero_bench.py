@@ -54,6 +54,15 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     of that schedule through the whole window (LQG estimator, wheel torque and momentum
     limits, sensor noise; 0.1 s samples, RK4 on the fused C right-hand side); target < 3 s.
 
+``monte_carlo``
+    1000 dispersed closed-loop passes of ``paper_2boom_mission`` (its ``[dispersions]``,
+    density perturbation, sensor noise and wheel limits; an LQG schedule designed on the
+    nominal pass) in bulk (``fx.monte_carlo``, one chunk, local) against ``fx.simulate_pass``
+    of the same draws one at a time (``design_config`` the nominal pass): a sample of the
+    single calls is timed, interleaved, and scaled to 1000; target >= 20 x; the largest
+    difference of peak pointing error and peak deflection (deg) between a bulk draw and its
+    single call. ``--only monte_carlo`` runs this section alone.
+
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
 the ratios are what to read on a noisy machine. Nothing is cached between runs (the
@@ -92,6 +101,8 @@ TARGETS = {
     "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
+    "monte_carlo_speedup": 20.0,  # bulk dispersed closed-loop passes / one simulate_pass at a time, >=
+    "monte_carlo_agreement_deg": 1e-6,  # bulk draw vs its single simulate_pass, peak angles, <
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 
@@ -117,6 +128,9 @@ FULL = {
     "spatial_booms": 6,
     "control_draws": 10_000,
     "control_times": 25,
+    "monte_carlo_draws": 1000,
+    "monte_carlo_singles": 20,
+    "monte_carlo_window": (-600.0, 600.0),
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -139,6 +153,9 @@ QUICK = {
     "spatial_booms": 1,
     "control_draws": 1_000,
     "control_times": 25,
+    "monte_carlo_draws": 100,
+    "monte_carlo_singles": 4,
+    "monte_carlo_window": (-60.0, 60.0),
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -953,6 +970,73 @@ def bench_control(draws: int, n_times: int) -> dict:
     return out
 
 
+# --------------------------------------------------------------------------- 10. Monte Carlo of the pass
+
+
+def bench_monte_carlo(draws: int, singles: int, window) -> dict:
+    """Bulk dispersed closed-loop passes against one simulate_pass per draw (section 10)."""
+    import flexaero_sym as fx
+    from flexaero_sym.dispersions import draw, nominal_config
+    from flexaero_sym.environment_perturbation import with_perturbation_seed
+
+    cfg = fx.load_config("paper_2boom_mission").with_values({"orbit.window": list(window)})
+    nominal = nominal_config(cfg)
+    sched = fx.design_schedule(nominal, method="lqg", times=np.linspace(window[0], 0.0, 7))
+    seed = 0
+    drawn = draw(cfg, 0, singles, seed)
+    model = fx.model_for(nominal, "c")
+    fx.monte_carlo(cfg.with_values({"orbit.window": [window[0], window[0] + 2.0]}), sched, draws=2, backend="c")
+    single_s, single = [], []
+
+    def one(i):
+        flown = with_perturbation_seed(cfg.with_values({k: float(v[i]) for k, v in drawn.values.items()}),
+                                       int(drawn.perturbation_seeds[i]))
+        start = time.perf_counter()
+        x0 = model.linearize(flown.at_time(window[0], frozen=True), point="trim").x_op + drawn.initial_state[i]
+        run = fx.simulate_pass(flown, sched, seed=int(drawn.noise_seeds[i]), x0=x0, design_config=nominal,
+                               backend="c")
+        single_s.append(time.perf_counter() - start)
+        summary = run.summary()
+        single.append((summary["pointing_error_max_deg"], max(summary["boom_deflection_max_deg"])))
+
+    for i in range(singles // 2 or 1):  # interleaved: singles before and after the bulk run
+        one(i)
+    start = time.perf_counter()
+    bulk = fx.monte_carlo(cfg, sched, draws=draws, seed=seed, chunk_size=draws, backend="c").dataset
+    bulk_s = time.perf_counter() - start
+    for i in range(singles // 2 or 1, singles):
+        one(i)
+    per_pass = float(np.median(single_s))
+    speedup = per_pass * draws / bulk_s
+    agreement = max(max(abs(p - float(bulk["peak_pointing_error_deg"][i])),
+                        abs(d - float(bulk["peak_deflection_deg"][i]))) for i, (p, d) in enumerate(single))
+    result = {
+        "draws": draws, "window_s": list(window), "samples": int(math.ceil((window[1] - window[0]) / 0.1 - 1e-9)) + 1,
+        "controller": "lqg schedule (7 frozen times)", "bulk_s": bulk_s, "single_pass_s": single_s,
+        "one_at_a_time_s_estimated": per_pass * draws, "singles_timed": singles, "speedup": speedup,
+        "max_peak_difference_deg": agreement,
+        "failure_probability": float(bulk["failure_probability"].sel(requirement="any")),
+        "target_speedup": TARGETS["monte_carlo_speedup"], "target_agreement_deg": TARGETS["monte_carlo_agreement_deg"],
+        "pass": bool(speedup >= TARGETS["monte_carlo_speedup"] and agreement < TARGETS["monte_carlo_agreement_deg"]),
+    }
+    _log(f"monte carlo: {draws} dispersed closed-loop passes ({window[0]:g}..{window[1]:g} s) in bulk {bulk_s:.1f} s, "
+         f"one simulate_pass {per_pass:.2f} s (median of {singles}) -> {speedup:.1f} x; max |d peak| {agreement:.2e} deg")
+    return result
+
+
+def format_monte_carlo(result: dict) -> str:
+    """The Monte Carlo section as a table (also ``--only monte_carlo``)."""
+    out = ["10. Monte Carlo of the pass: bulk dispersed closed-loop passes vs one fx.simulate_pass per draw "
+           f"(the median of {result['singles_timed']} timed singles x {result['draws']})", ""]
+    out += _table(["draws", "window (s)", "bulk (s)", "one pass (s)", "one at a time est. (s)", "speed-up",
+                   "max |d peak| (deg)", "target", "result"],
+                  [[result["draws"], f"{result['window_s'][0]:g}..{result['window_s'][1]:g}", f"{result['bulk_s']:.1f}",
+                    f"{float(np.median(result['single_pass_s'])):.3f}", f"{result['one_at_a_time_s_estimated']:.0f}",
+                    f"{result['speedup']:.1f}", f"{result['max_peak_difference_deg']:.1e}",
+                    f">= {result['target_speedup']:.0f} x", "PASS" if result["pass"] else "FAIL"]])
+    return "\n".join(out)
+
+
 # --------------------------------------------------------------------------- 8. cold compile
 
 
@@ -1043,6 +1127,8 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
                                             sizes["ensemble_singles"])
     report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
+    report["monte_carlo"] = bench_monte_carlo(sizes["monte_carlo_draws"], sizes["monte_carlo_singles"],
+                                              sizes["monte_carlo_window"])
     report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if sizes["baseline_booms"]:
         report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
@@ -1113,6 +1199,12 @@ def _targets(report) -> dict:
             "measured": control["simulation_s"], "target": f"< {TARGETS['closed_loop_pass_s']:.0f}",
             "pass": bool(control["simulation_s"] < TARGETS["closed_loop_pass_s"]),
             "what": "fx.simulate_pass, LQG schedule, limits and noise, the whole shipped pass, s"}
+    monte_carlo = report.get("monte_carlo")
+    if monte_carlo:
+        out["monte_carlo_speedup"] = {
+            "measured": monte_carlo["speedup"], "target": f">= {TARGETS['monte_carlo_speedup']:.0f}",
+            "pass": monte_carlo["pass"],
+            "what": f"fx.monte_carlo bulk / simulate_pass one at a time, {monte_carlo['draws']} dispersed LQG passes"}
     memory = report["memory"]
     out["memory_peak_mb"] = {
         "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
@@ -1228,6 +1320,8 @@ def format_report(report) -> str:
                         _fmt(control["robustness_points_per_s"]), _fmt(control["stable_fraction"], "{:.4f}"),
                         control["samples"], _fmt(control["simulation_s"], "{:.2f}"),
                         "PASS" if control["pass"] else "FAIL"]])
+    if report.get("monte_carlo"):
+        out += ["", format_monte_carlo(report["monte_carlo"])]
 
     out += ["", "targets", ""]
     out += _table(["target", "measured", "wanted", "result"],
@@ -1248,10 +1342,19 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
     parser.add_argument("--baseline-budget", type=float, default=DEFAULT_BASELINE_BUDGET, metavar="S",
                         help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds")
+    parser.add_argument("--only", choices=("monte_carlo",), default=None,
+                        help="run one section alone and print its table (no --json: the full report stays as it is)")
     args = parser.parse_args(argv)
     if not args.baseline_budget > 0:
         parser.error(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
     command = "python bench/flexaero_bench.py" + " ".join([""] + (argv if argv is not None else sys.argv[1:]))
+    if args.only == "monte_carlo":
+        sizes = QUICK if args.quick else FULL
+        report = {"schema": SCHEMA, "command": command.strip(), "quick": args.quick, "machine": _machine(),
+                  "monte_carlo": bench_monte_carlo(sizes["monte_carlo_draws"], sizes["monte_carlo_singles"],
+                                                   sizes["monte_carlo_window"])}
+        print(format_monte_carlo(report["monte_carlo"]))  # a partial report: bench.json is left alone
+        return 0
     report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip())
     if args.json:
         write_json(report, args.json)
