@@ -41,7 +41,7 @@ from .errors import (
     SweepStoreError,
     TrimError,
 )
-from .delta_v import campaign
+from .campaign import campaign
 from .flight_pass import flight_pass
 from .linear import LinearModel
 from .margins import Margins, loop_transfer, margins

@@ -9,8 +9,6 @@ hub and boom masses. The pass does not perturb the orbit it flies (``docs/theory
 the orbit *after* it is the ellipse through the perigee with the speed there lowered by
 ``Δv`` (vis-viva: ``1/a' = 2/r_p − (v_p − Δv)²/μ``, ``r_a' = 2a' − r_p``).
 
-A campaign repeats the pass: each pass flies the orbit left by the previous one.
-
 Examples
 --------
 >>> perigee, apogee = orbit_after(130.0, 2000.0, 1.0)
@@ -24,13 +22,11 @@ import math
 
 import numpy as np
 import scipy.integrate
-import xarray as xr
 
 from .errors import InvalidInputError
 from .orbit import EARTH_RADIUS, MU_EARTH, Orbit
-from .validation import integer
 
-__all__ = ["campaign", "drag", "orbit_after", "pass_delta_v", "total_mass"]
+__all__ = ["drag", "orbit_after", "pass_delta_v", "total_mass"]
 
 
 def total_mass(model, p) -> np.ndarray:
@@ -149,91 +145,3 @@ def orbit_after(perigee_altitude, apogee_altitude, delta_v, mu=MU_EARTH) -> tupl
         far = orbit.apogee_radius  # exactly: the round trip through vis-viva loses the last digits
     low, high = sorted((r_p, far))
     return (low - EARTH_RADIUS) / 1e3, (high - EARTH_RADIUS) / 1e3
-
-
-def campaign(cfg, passes, *, points=241, seed=None, backend=None) -> xr.Dataset:
-    """Fly ``passes`` passes in a row, each on the orbit the previous one left (frozen-time trim).
-
-    Each pass is :func:`flexaero_sym.flight_pass` of the current orbit (its Δv, heat load and
-    peak dynamic pressure at the frozen trim); the orbit is then lowered by its Δv at perigee.
-    With ``[atmosphere.perturbation]`` every pass draws its own density realization, seeded
-    from ``(seed, pass index)``.
-
-    Parameters
-    ----------
-    cfg : Config, str, pathlib.Path or Mapping
-        One configuration with an ``[orbit]`` section.
-    passes : int
-        K >= 1.
-    points : int, optional
-        Times per pass (default 241 over ``orbit.window``).
-    seed : int, optional
-        Root seed of the per-pass perturbation seeds (default ``atmosphere.perturbation.seed``).
-    backend : {"c", "numpy"}, optional
-
-    Returns
-    -------
-    xarray.Dataset
-        Over ``pass_number`` (1..K): ``perigee_altitude``, ``apogee_altitude`` (km, before the
-        pass), ``delta_v`` (m/s), ``apogee_after`` and ``perigee_after`` (km),
-        ``peak_dynamic_pressure`` (Pa) and ``heat_load`` (J/m², over ``surface``).
-
-    Raises
-    ------
-    flexaero_sym.errors.ConfigError
-        Without an ``[orbit]`` section.
-    InvalidInputError
-        For a bad ``passes`` or ``seed``.
-
-    Examples
-    --------
-    >>> import flexaero_sym as fx
-    >>> cfg = fx.load_config("paper_2boom_pass").with_values({"orbit.window": [-200.0, 200.0]})
-    >>> ds = fx.campaign(cfg, passes=2, points=41)
-    >>> bool(ds["apogee_altitude"][1] < ds["apogee_altitude"][0])
-    True
-    """
-    from .config import load_config
-    from .environment_perturbation import with_perturbation_seed
-    from .errors import ConfigError
-    from .flight_pass import flight_pass
-
-    cfg = load_config(cfg).require_single("a campaign")
-    if cfg.orbit is None:
-        raise ConfigError("orbit: a campaign needs a configuration with an [orbit] section", "orbit")
-    passes = integer(passes, "passes", minimum=1)
-    if seed is None and cfg.perturbation is not None:
-        seed = cfg.perturbation["seed"]
-    if seed is not None:
-        seed = integer(seed, "seed", minimum=0)
-    rows = []
-    perigee, apogee = cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"]
-    for k in range(passes):
-        flown = cfg.with_values({"orbit.perigee_altitude": perigee, "orbit.apogee_altitude": apogee})
-        if cfg.perturbation is not None:
-            flown = with_perturbation_seed(flown, _pass_seed(seed, k))
-        ds = flight_pass(flown, points=points, backend=backend)
-        rows.append((perigee, apogee, ds))
-        perigee, apogee = float(ds.attrs["perigee_after_km"]), float(ds.attrs["apogee_after_km"])
-    surfaces = rows[0][2]["surface"].values
-    return xr.Dataset(
-        {
-            "perigee_altitude": ("pass_number", [r[0] for r in rows], {"units": "km", "description": "before"}),
-            "apogee_altitude": ("pass_number", [r[1] for r in rows], {"units": "km", "description": "before"}),
-            "delta_v": ("pass_number", [r[2].attrs["delta_v"] for r in rows], {"units": "m/s"}),
-            "perigee_after": ("pass_number", [r[2].attrs["perigee_after_km"] for r in rows], {"units": "km"}),
-            "apogee_after": ("pass_number", [r[2].attrs["apogee_after_km"] for r in rows], {"units": "km"}),
-            "peak_dynamic_pressure": ("pass_number", [float(r[2]["dynamic_pressure"].max()) for r in rows],
-                                      {"units": "Pa"}),
-            "heat_load": (("pass_number", "surface"), np.stack([r[2]["heat_load"].values for r in rows]),
-                          {"units": "J/m^2"}),
-        },
-        coords={"pass_number": np.arange(1, passes + 1), "surface": surfaces},
-        attrs={"source": cfg.source or "", "window_s": list(cfg.orbit["window"]),
-               "caveat": "Δv at the frozen trim, applied at perigee after each pass"},
-    )
-
-
-def _pass_seed(seed, index) -> int:
-    """The perturbation seed of pass ``index``: a stream keyed by (seed, index)."""
-    return int(np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(1, np.uint32)[0])

@@ -27,6 +27,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from pathlib import Path
@@ -265,12 +266,8 @@ def with_perturbation_seed(cfg, seed):
     >>> with_perturbation_seed(cfg, 4) == cfg      # no perturbation: nothing to reseed
     True
     """
-    from .config import load_config
-
     if cfg.perturbation is None:
         return cfg
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InvalidInputError(f"seed must be an integer >= 0, got {seed!r}")
-    data = cfg.to_dict()
-    data["atmosphere"]["perturbation"]["seed"] = int(seed)
-    return load_config(data)
+    return dataclasses.replace(cfg, perturbation={**cfg.perturbation, "seed": int(seed)})
