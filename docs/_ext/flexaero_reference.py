@@ -215,6 +215,31 @@ def _config_page() -> str:
     for name, fields in config.ATMOSPHERE_MODELS.items():
         if name != "constant":
             lines.extend(f"| `{name}` | `{f.name}` | {pass_rule(f)} |" for f in fields)
+    lines.extend(["", "`[atmosphere.perturbation]` (optional, a pass only): the density "
+                  "`ρ = ρ̄(h) exp(δ − σ²/2)` with `δ` an Ornstein–Uhlenbeck process (the mission guide).", "",
+                  "| key | unit | rule | default |", "|---|---|---|---|"])
+    for f, default in config.PERTURBATION_FIELDS:
+        rule = ("one of " + ", ".join(f"`{m}`" for m in config.PERTURBATION_MODELS) if f.name == "model"
+                else "integer >= 0" if f.name == "seed" else _rule(f))
+        lines.append(f"| `{f.name}` | {f.unit or '—'} | {rule} | `{'required' if default is None else default}` |")
+    for name, fields in config.MISSION_FIELDS.items():
+        lines.extend(["", f"## `[{name}]` (optional)", "", "| key | unit | rule | default |", "|---|---|---|---|"])
+        for f, default in fields:
+            rule = "must be > 1" if f.name == "heat_capacity_ratio" else _rule(f)
+            shown = "no limit" if default == float("inf") else default
+            lines.append(f"| `{f.name}` | {f.unit} | {rule} | `{shown}` |")
+    lines.extend(["", "## `[dispersions]` (optional, a pass)", "",
+                  "`[dispersions.parameters]` maps a configuration path (quoted: `\"booms[0].stiffness\"`) to "
+                  "a distribution, `[dispersions.initial_state]` a state name (`theta_b`, `theta_dot_1`, ...; deg "
+                  "and deg/s from the trim) to one. Each distribution is a table with these keys:", "",
+                  "| key | rule | default |", "|---|---|---|"])
+    for f, default in config.DISPERSION_FIELDS:
+        rule = ("one of " + ", ".join(f"`{d}`" for d in config.DISPERSION_DISTRIBUTIONS)
+                if f.name == "distribution" else "true or false" if f.kind == "bool" else _rule(f))
+        lines.append(f"| `{f.name}` | {rule} | `{'—' if default is None else default}` |")
+    lines.extend(["", "`normal` and `lognormal` take `std` (lognormal: of the log, median = nominal), `uniform` "
+                  "takes `half_width`; `relative = true` scales the spread by the nominal value. Draws outside "
+                  "the valid range (and `min`/`max`) are clipped, with a warning."])
     lines.extend(["", "## `[flight]` (optional, without `[orbit]`)", "",
                   "The frozen flight condition of PASS.md §3, all 0 by default (MODEL.md's inertial frame); "
                   "units as in the parameter table.", "", "| key | unit | rule |", "|---|---|---|"])
@@ -222,7 +247,7 @@ def _config_page() -> str:
         lines.append(f"| `{f.name}` | {units.get(f'flight.{f.name}', ('1', ''))[0]} | {_rule(f)} |")
     lines.append("")
     documented = {"model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "orbit", "flight",
-                  *config.HARDWARE_FIELDS}
+                  "dispersions", *config.HARDWARE_FIELDS, *config.MISSION_FIELDS}
     if set(config.TOP_LEVEL_TABLES) - documented:
         raise RuntimeError(f"configuration tables missing from the reference: "
                            f"{sorted(set(config.TOP_LEVEL_TABLES) - documented)}")
