@@ -1573,7 +1573,7 @@ def shipped_configs() -> dict[str, Path]:
     Examples
     --------
     >>> sorted(shipped_configs())[:3]
-    ['paper_2boom', 'paper_2boom_pass', 'paper_4boom']
+    ['paper_2boom', 'paper_2boom_mission', 'paper_2boom_pass']
     >>> shipped_configs()["paper_2boom"].name
     'paper_2boom.toml'
     """

@@ -13,7 +13,7 @@ Examples
 --------
 >>> perigee, apogee = orbit_after(130.0, 2000.0, 1.0)
 >>> perigee, round(apogee, 1)
-(130.0, 1996.1)
+(130.0, 1995.4)
 """
 
 from __future__ import annotations
@@ -41,8 +41,8 @@ def total_mass(model, p) -> np.ndarray:
     --------
     >>> import flexaero_sym as fx
     >>> model = fx.load_model(2)
-    >>> float(total_mass(model, model.parameter_array(fx.default_config())))
-    70.0
+    >>> float(total_mass(model, model.parameter_array(fx.default_config())))    # hub 500 kg, booms 1 kg
+    502.0
     """
     p = np.asarray(p, dtype=float)
     names = model.parameter_names
@@ -96,7 +96,7 @@ def pass_delta_v(model, t, q, qd, p) -> float | np.ndarray:
     >>> model = fx.load_model(2)
     >>> p = np.repeat(model.parameter_array(fx.default_config())[None], 2, axis=0)
     >>> dv = pass_delta_v(model, [0.0, 10.0], np.zeros((2, 3)), np.zeros((2, 3)), p)
-    >>> bool(np.isclose(dv, 10.0 * drag(model, np.zeros(3), np.zeros(3), p[0]) / 70.0))
+    >>> bool(np.isclose(dv, 10.0 * drag(model, np.zeros(3), np.zeros(3), p[0]) / total_mass(model, p[0])))
     True
     """
     deceleration = drag(model, q, qd, p) / total_mass(model, p)

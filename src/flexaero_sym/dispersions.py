@@ -109,7 +109,7 @@ def draw(cfg, start, stop, seed) -> Draws:
     >>> cfg = fx.load_config({**fx.load_config("paper_2boom_pass").to_dict(), "dispersions": {
     ...     "parameters": {"body.mass": {"distribution": "uniform", "half_width": 0.1, "relative": True}}}})
     >>> d = draw(cfg, 0, 4, seed=0)
-    >>> bool(((d.values["body.mass"] > 45.0) & (d.values["body.mass"] < 55.0)).all())
+    >>> bool(((d.values["body.mass"] > 450.0) & (d.values["body.mass"] < 550.0)).all())
     True
     >>> bool((draw(cfg, 2, 4, seed=0).values["body.mass"] == d.values["body.mass"][2:]).all())
     True

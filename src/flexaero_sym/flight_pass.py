@@ -339,8 +339,8 @@ def pass_to_json(ds) -> dict:
     --------
     >>> import flexaero_sym as fx
     >>> ds = fx.flight_pass(fx.load_config("paper_2boom_pass"), times=[0.0, 100.0])
-    >>> sorted(pass_to_json(ds))[:4]
-    ['altitude_km', 'density', 'dynamic_pressure', 'flight_path_angle_deg']
+    >>> sorted(pass_to_json(ds))[:5]
+    ['altitude_km', 'apogee_after_km', 'delta_v', 'density', 'dynamic_pressure']
     """
     out = {
         "t": ds["t"].values.tolist(),

@@ -387,7 +387,7 @@ class MonteCarloResult:
         2
         """
         path = Path(path)
-        ds = self.dataset.copy()
+        ds = self.dataset.drop_dims([d for d, n in self.dataset.sizes.items() if n == 0])  # nothing dispersed
         for name in ds.data_vars:  # NetCDF has no bool type
             if ds[name].dtype == bool:
                 ds[name] = ds[name].astype("int8")
