@@ -206,6 +206,7 @@ def test_cli_pass_controller_simulate_json_keys(tmp_path):
     report = json.loads(out)
     assert set(report) == {"t", "altitude_km", "density", "speed", "flight_path_angle_deg", "orbit_rate",
                            "dynamic_pressure", "max_real_eigenvalue", "static_deflection_deg", "state_names",
+                           "heat_flux", "heat_load", "delta_v", "apogee_after_km", "perigee_after_km",
                            "margins", "simulation"}
     assert set(report["simulation"]) == {"t", "theta_deg", "u", "wheel_momentum", "saturated"}
     assert set(report["margins"]) == {"gain_margin_db", "phase_margin_deg", "disk_margin",

@@ -198,7 +198,7 @@ def test_flight_pass_dataset_against_pointwise_linearizations():
     cfg = fx.load_config(PASS)
     times = np.array([-300.0, -60.0, 0.0, 150.0, 420.0])
     ds = fx.flight_pass(cfg, times=times, controllability=True)
-    assert ds.sizes == {"t": 5, "state": 3, "mode": 6}
+    assert ds.sizes == {"t": 5, "state": 3, "mode": 6, "surface": 3}
     for k, t in enumerate(times):
         lin = fx.load_model(2, "c").linearize(cfg.at_time(t, frozen=True), point="trim")
         np.testing.assert_allclose(ds["eigenvalues"].values[k], lin.eigenvalues(), rtol=1e-10, atol=1e-14)
@@ -246,7 +246,8 @@ def test_cli_pass_json_and_plot(tmp_path, capsys):
     assert cli.main(["pass", PASS, "--points", "7", "--json", "--plot", str(plot)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report) == {"t", "altitude_km", "density", "speed", "flight_path_angle_deg", "orbit_rate",
-                           "dynamic_pressure", "max_real_eigenvalue", "static_deflection_deg", "state_names"}
+                           "dynamic_pressure", "max_real_eigenvalue", "static_deflection_deg", "state_names",
+                           "heat_flux", "heat_load", "delta_v", "apogee_after_km", "perigee_after_km"}
     assert len(report["t"]) == 7 and len(report["static_deflection_deg"][0]) == 3
     assert report == json.loads(json.dumps(pass_to_json(fx.flight_pass(fx.load_config(PASS), points=7))))
     assert plot.stat().st_size > 10_000

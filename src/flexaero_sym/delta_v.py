@@ -73,7 +73,8 @@ def drag(model, q, qd, p) -> np.ndarray:
     p = np.asarray(p, dtype=float)
     force = np.asarray(model.hub_force(q, p)) + np.asarray(model.boom_force(q, qd, p)).sum(axis=-2)
     gamma = p[..., model.parameter_names.index("gamma")]
-    return -(force[..., 0] * np.cos(gamma) + force[..., 1] * np.sin(gamma))
+    # x along the local horizontal and z to the zenith: the last entry ((x, z) planar, (x, y, z) spatial)
+    return -(force[..., 0] * np.cos(gamma) + force[..., -1] * np.sin(gamma))
 
 
 def pass_delta_v(model, t, q, qd, p) -> float | np.ndarray:
