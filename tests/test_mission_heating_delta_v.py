@@ -19,7 +19,7 @@ from flexaero_sym.orbit import EARTH_RADIUS, MU_EARTH, Orbit
 
 
 def schaaf_chambre(rho, V, c, theta, alpha=1.0, ratio=0.6, gamma=1.4):
-    """The issue's formula, one number at a time, with math.erf."""
+    """Schaaf and Chambre's heat flux, one number at a time, with math.erf."""
     c_mp = math.sqrt(math.pi) * c / 2
     s = V / c_mp
     x = s * math.sin(theta)
