@@ -43,7 +43,7 @@ __all__ = ["Draws", "draw", "failed", "nominal_config", "warn_clipped"]
 # A clip at an open lower bound (``> 0``) lands this fraction of the nominal above it.
 _OPEN_BOUND_FRACTION = 1e-6
 # Tables whose values the bulk pass can disperse (the orbit and the hardware are one per run).
-DISPERSIBLE_TABLES = ("body", "booms", "boom_defaults", "gas_surface", "atmosphere", "thermal")
+DISPERSIBLE_TABLES = ("body", "booms", "gas_surface", "atmosphere", "thermal")
 
 
 @dataclass(frozen=True)

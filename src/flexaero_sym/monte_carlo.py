@@ -64,7 +64,7 @@ PERCENTILES = (5.0, 50.0, 95.0)
 # Samples whose flight conditions are evaluated at once (bounds the per-draw density arrays).
 _BLOCK = 128
 _CONDITION = ("V_o", "gamma", "omega_o", "omega_o_dot", "mu_r3")
-_TABLES_IN_P = ("body", "booms", "boom_defaults", "gas_surface")
+_TABLES_IN_P = ("body", "booms", "gas_surface")
 
 
 def _sample_times(cfg, controller, sample_time):
