@@ -22,7 +22,7 @@ small = bool(os.environ.get("FLEXAERO_EXAMPLE_SMALL"))
 cfg = fx.load_config("paper_2boom_mission")
 if small:
     cfg = cfg.with_values({"orbit.window": [-100.0, 100.0]})
-draws = 10 if small else 200
+draws = 10 if small else 100
 start = cfg.orbit["window"][0]
 
 # The flight computer knows the nominal pass only: the schedule is designed there.

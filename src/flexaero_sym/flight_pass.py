@@ -94,9 +94,9 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
         ``|λ|``, 1/s), ``frozen_ratio`` (their quotient) and the controllability measures on
         request, the margins with ``controller``; ``heat_flux`` (``t`` × ``surface``: hub, boom_1..N;
         W/m², :mod:`flexaero_sym.heating` at the frozen trim) and ``heat_load`` (per surface, J/m²,
-        over the times). ``attrs["notes"]`` is the report of how fast the condition changes
+        over the times with a frozen trim). ``attrs["notes"]`` is the report of how fast the condition changes
         relative to the slowest mode; ``attrs["delta_v"]`` (m/s, :mod:`flexaero_sym.delta_v` at the
-        frozen trim over the times), ``attrs["perigee_after_km"]`` and ``attrs["apogee_after_km"]``
+        frozen trim over the times that have one), ``attrs["perigee_after_km"]`` and ``attrs["apogee_after_km"]``
         the orbit after the pass. With ``[atmosphere.perturbation]`` the density (and everything
         that follows from it) is the perturbed one of the configuration's seed.
 
@@ -224,13 +224,20 @@ def _add_heating_and_delta_v(ds, model, cfg, frozen, x_op):
     flux = pass_heat_flux(model, cfg.thermal, q, qd, p)
     ds.coords["surface"] = surface_names(model.n_booms)
     ds["heat_flux"] = (("t", "surface"), flux, {"units": "W/m^2", "description": "Schaaf-Chambre, at the trim"})
-    ds["heat_load"] = ("surface", heat_load(t, flux), {"units": "J/m^2", "description": "over the times"})
-    delta_v = pass_delta_v(model, t, q, qd, p)
+    # Times without a frozen trim (where the pitch stiffness crosses zero, at low q̄) are left out
+    # of the integrals: the trapezoids bridge them.
+    trimmed = ds["trimmed"].values
+    load = np.full(flux.shape[1], np.nan)
+    delta_v = math.nan
+    if trimmed.sum() >= 2:
+        load = heat_load(t[trimmed], flux[trimmed])
+        delta_v = pass_delta_v(model, t[trimmed], q[trimmed], qd[trimmed], p[trimmed])
+    ds["heat_load"] = ("surface", load, {"units": "J/m^2", "description": "over the trimmed times"})
     ds.attrs["delta_v"] = delta_v
     if np.isfinite(delta_v):
         ds.attrs["perigee_after_km"], ds.attrs["apogee_after_km"] = orbit_after(
             cfg.orbit["perigee_altitude"], cfg.orbit["apogee_altitude"], delta_v)
-    else:  # a time without frozen trim: no drag there
+    else:  # fewer than two trimmed times: no drag to integrate
         ds.attrs["perigee_after_km"] = ds.attrs["apogee_after_km"] = math.nan
 
 
@@ -320,8 +327,8 @@ def pass_to_json(ds) -> dict:
     """The ``flexaero pass --json`` object (exactly these keys; lists over time).
 
     ``heat_flux`` (one list per time: hub, boom 1..N, W/m²), ``heat_load`` (J/m² per surface),
-    ``delta_v`` (m/s), ``apogee_after_km`` and ``perigee_after_km`` (``null`` where a time has
-    no frozen trim). With a controller (:func:`flight_pass` with ``controller=``) it has one more key,
+    ``delta_v`` (m/s), ``apogee_after_km`` and ``perigee_after_km`` (the integrals over the times
+    with a frozen trim; ``null`` with fewer than two). With a controller (:func:`flight_pass` with ``controller=``) it has one more key,
     ``margins``: ``gain_margin_db``, ``phase_margin_deg``, ``disk_margin`` and
     ``closed_loop_max_real_eigenvalue``, each a list over time (``null`` for an infinite
     margin or a time without frozen trim).

@@ -344,7 +344,8 @@ class MonteCarloResult:
 
         ``draws``, ``seed``, ``failures`` (``count``, ``probability``, ``ci95``) and, each with
         ``p50``, ``p95``, ``p99`` and ``max`` over the draws, ``peak_pointing_error_deg``,
-        ``peak_deflection_deg``, ``delta_v`` (m/s) and ``heat_load`` (J/m², the largest surface).
+        ``peak_deflection_deg``, ``delta_v`` (m/s) and ``heat_load`` (J/m², the largest surface);
+        ``null`` where diverged draws reach the percentile.
 
         Examples
         --------
@@ -357,10 +358,10 @@ class MonteCarloResult:
         overall = ds["failure_count"].sel(requirement="any")
 
         def spread(values):
-            values = np.asarray(values, dtype=float)
-            q = np.percentile(values, [50, 95, 99]) if np.isfinite(values).all() else [math.nan] * 3
-            top = float(values.max()) if np.isfinite(values).all() else math.inf
-            return json_ready({"p50": float(q[0]), "p95": float(q[1]), "p99": float(q[2]), "max": top})
+            # A diverged draw has no finite value: its percentiles above it are null (JSON has no inf).
+            values = np.sort(np.where(np.isfinite(values), values, np.inf))
+            q = [float(x) for x in np.percentile(values, [50, 95, 99, 100], method="linear")]
+            return {k: (v if math.isfinite(v) else None) for k, v in zip(("p50", "p95", "p99", "max"), q)}
 
         return {"draws": int(ds.sizes["draw"]), "seed": int(ds.attrs["seed"]),
                 "failures": {"count": int(overall), "probability": float(ds["failure_probability"].sel(requirement="any")),
