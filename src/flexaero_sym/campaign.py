@@ -57,6 +57,8 @@ def campaign(cfg, passes, *, points=241, seed=None, backend=None) -> xr.Dataset:
         Without an ``[orbit]`` section.
     InvalidInputError
         For a bad ``passes`` or ``seed``.
+    flexaero_sym.errors.TrimError
+        When a pass has fewer than two times with a frozen trim.
 
     Examples
     --------
@@ -68,7 +70,7 @@ def campaign(cfg, passes, *, points=241, seed=None, backend=None) -> xr.Dataset:
     """
     from .config import load_config
     from .environment_perturbation import with_perturbation_seed
-    from .errors import ConfigError
+    from .errors import ConfigError, TrimError
     from .flight_pass import flight_pass
 
     cfg = load_config(cfg).require_single("a campaign")
@@ -88,6 +90,9 @@ def campaign(cfg, passes, *, points=241, seed=None, backend=None) -> xr.Dataset:
         ds = flight_pass(flown, points=points, backend=backend)
         rows.append((perigee, apogee, ds))
         perigee, apogee = float(ds.attrs["perigee_after_km"]), float(ds.attrs["apogee_after_km"])
+        if not np.isfinite(apogee):
+            raise TrimError(f"pass {k + 1} of the campaign has fewer than two times with a frozen trim: "
+                            "no drag to integrate (see flight_pass notes)")
     surfaces = rows[0][2]["surface"].values
     return xr.Dataset(
         {
