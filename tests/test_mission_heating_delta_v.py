@@ -168,3 +168,16 @@ def test_pass_json_has_heating_and_delta_v():
     out = pass_to_json(ds)
     assert np.shape(out["heat_flux"]) == (3, 3) and len(out["heat_load"]) == 3
     assert out["delta_v"] > 0 and out["perigee_after_km"] == 130.0 and out["apogee_after_km"] < 2000.0
+
+
+def test_the_spatial_twin_of_the_pass_buys_the_same():
+    planar = fx.load_config("paper_2boom_pass").with_values({"orbit.window": [-100.0, 100.0]})
+    data = planar.to_dict()
+    data["model"] = {"kind": "spatial"}
+    data["body"]["aero_center"] = [data["body"]["aero_center"][0], 0.0, data["body"]["aero_center"][1]]
+    for boom in data["booms"]:
+        boom["hinge"] = [boom["hinge"][0], 0.0, boom["hinge"][1]]
+    a, b = fx.flight_pass(planar, points=21), fx.flight_pass(fx.load_config(data), points=21)
+    # the spatial model's force is (x, y, z): the drag and the flow angles must read the same plane
+    assert b.attrs["delta_v"] == pytest.approx(a.attrs["delta_v"], rel=1e-10)
+    np.testing.assert_allclose(b["heat_load"].values, a["heat_load"].values, rtol=1e-10)
