@@ -31,9 +31,19 @@ def test_every_key_carries_its_unit_and_meaning(name, tmp_path):
     text = out.read_text()
     data = tomllib.loads(text)
     key_lines = [line for line in text.splitlines() if re.match(r"^[A-Za-z_][A-Za-z0-9_]* = ", line)]
-    n_keys = sum(len([k for k, v in table.items() if not isinstance(v, (dict, list)) or
-                      (isinstance(v, list) and not (v and isinstance(v[0], dict)))])
-                 for tables in data.values() for table in (tables if isinstance(tables, list) else [tables]))
+
+    def count_keys(table):  # the values of a table and of the tables nested in it
+        n = 0
+        for value in table.values():
+            if isinstance(value, dict):
+                n += count_keys(value)
+            elif isinstance(value, list) and value and isinstance(value[0], dict):
+                n += sum(count_keys(entry) for entry in value)
+            else:
+                n += 1
+        return n
+
+    n_keys = count_keys(data)
     assert len(key_lines) == n_keys > 10
     for line in key_lines:
         comment = line.partition("  # ")[2]

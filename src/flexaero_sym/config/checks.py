@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from .schema import ATMOSPHERE_MODELS, BOOM_SHAPES, DERIVED_DEFAULTS, FLIGHT_FIELDS, Field, GAS_SURFACE_FIELDS, HARDWARE_FIELDS, MODEL_FIELDS, MODEL_KINDS, NEUTRAL_ANGLE_FIELD, OPTIONAL_BODY_FIELDS, ORBIT_DEFAULTS, ORBIT_FIELDS, RULES, SPATIAL_BODY_EXTRA, SPATIAL_BOOM_EXTRA, SPATIAL_ONLY_KEYS, TOP_LEVEL_TABLES, body_fields, boom_fields, vector_layout
+from .schema import ATMOSPHERE_MODELS, BOOM_SHAPES, DERIVED_DEFAULTS, DISPERSION_DISTRIBUTIONS, DISPERSION_FIELDS, FLIGHT_FIELDS, Field, GAS_SURFACE_FIELDS, HARDWARE_FIELDS, MISSION_FIELDS, MODEL_FIELDS, MODEL_KINDS, NEUTRAL_ANGLE_FIELD, OPTIONAL_BODY_FIELDS, ORBIT_DEFAULTS, ORBIT_FIELDS, PERTURBATION_FIELDS, PERTURBATION_MODELS, RULES, SPATIAL_BODY_EXTRA, SPATIAL_BOOM_EXTRA, SPATIAL_ONLY_KEYS, TOP_LEVEL_TABLES, body_fields, boom_fields, vector_layout
 
 # The names other layers use; the rest serve the configuration package itself.
 __all__: list[str] = []  # the configuration package's own checks
@@ -195,6 +195,7 @@ def _simple_table(raw: Mapping, name: str, fields: Sequence[Field], optional: Se
 def _atmosphere(raw: Mapping) -> dict:
     """``[atmosphere]``: docs/theory/model.md's constant condition, or a model of ρ(h), c(h) for a pass."""
     table = dict(_table(raw, "atmosphere"))
+    table.pop("perturbation", None)  # its own table: _perturbation
     model = table.pop("model", "constant")
     if not isinstance(model, str) or model not in ATMOSPHERE_MODELS:
         known = ", ".join(repr(m) for m in ATMOSPHERE_MODELS)
@@ -204,8 +205,113 @@ def _atmosphere(raw: Mapping) -> dict:
     if model == "table" and not Path(out["file"]).is_file():
         raise ConfigError(f"atmosphere.file: no such file {out['file']!r} (a CSV: altitude_km, density, "
                           "temperature_K, mean_molar_mass_kg_per_mol)", "atmosphere.file")
+    if model == "time_table" and not Path(out["file"]).is_file():
+        raise ConfigError(f"atmosphere.file: no such file {out['file']!r} (a CSV: time_s, density)",
+                          "atmosphere.file")
     if model != "constant":
         out = {"model": model, **out}
+    return out
+
+
+def _seed(value: Any, key: str) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        _fail(key, None, "must be an integer >= 0", value, typed=True)
+    if value < 0:
+        _fail(key, None, "must be an integer >= 0", value)
+    return int(value)
+
+
+def _scalar(spec: Field, value: Any, key: str, limitless: bool = False):
+    """One value of an unbatched table (``limitless``: ``inf`` allowed, meaning no limit)."""
+    if limitless and isinstance(value, (float, np.floating)) and value == math.inf:
+        return math.inf
+    if isinstance(value, np.ndarray) and value.ndim > 0:
+        _fail(key, None, "must be a scalar (this table is not batched)", value)
+    return check_field(spec, value, key, None)
+
+
+def _perturbation(raw: Mapping, atmosphere: Mapping) -> dict | None:
+    """``[atmosphere.perturbation]``: the log-density process of a pass (docs/theory/pass.md §2)."""
+    table = raw["atmosphere"].get("perturbation") if is_table(raw.get("atmosphere")) else None
+    if table is None:
+        return None
+    name = "atmosphere.perturbation"
+    if not is_table(table):
+        _fail(name, None, f"must be a table [{name}]", table, typed=True)
+    if atmosphere.get("model", "constant") == "constant":
+        raise ConfigError(f"{name}: perturbs the density along a pass; it needs an [orbit] section and an "
+                          "altitude- or time-dependent atmosphere.model", name)
+    _check_keys(table, [f.name for f, _ in PERTURBATION_FIELDS], name, None)
+    out: dict[str, Any] = {}
+    for spec, default in PERTURBATION_FIELDS:
+        key = f"{name}.{spec.name}"
+        if spec.name not in table:
+            if default is None:
+                raise ConfigError(f"{key}: missing", key)
+            out[spec.name] = default
+        elif spec.name == "seed":
+            out[spec.name] = _seed(table[spec.name], key)
+        else:
+            out[spec.name] = _scalar(spec, table[spec.name], key)
+    if out["model"] not in PERTURBATION_MODELS:
+        _fail(f"{name}.model", None, f"must be one of {', '.join(map(repr, PERTURBATION_MODELS))}", out["model"])
+    return out
+
+
+def _mission_table(raw: Mapping, name: str) -> dict:
+    """The optional ``[thermal]`` / ``[requirements]`` table with its defaults (``inf``: no limit)."""
+    fields = MISSION_FIELDS[name]
+    table = _table(raw, name, required=False) or {}
+    _check_keys(table, [f.name for f, _ in fields], name, None)
+    out = {spec.name: _scalar(spec, table.get(spec.name, default), f"{name}.{spec.name}",
+                              limitless=name == "requirements") for spec, default in fields}
+    if name == "thermal" and not out["heat_capacity_ratio"] > 1:
+        _fail("thermal.heat_capacity_ratio", None, "must be > 1", out["heat_capacity_ratio"])
+    return out
+
+
+def _distribution(spec_table: Any, key: str) -> dict:
+    """One ``{distribution = ..., std | half_width, relative, min, max}`` of ``[dispersions]``."""
+    if not is_table(spec_table):
+        _fail(key, None, "must be a table {distribution = 'normal' | 'uniform' | 'lognormal', ...}",
+              spec_table, typed=True)
+    _check_keys(spec_table, [f.name for f, _ in DISPERSION_FIELDS], key, None)
+    out: dict[str, Any] = {}
+    for spec, default in DISPERSION_FIELDS:
+        if spec.name in spec_table:
+            out[spec.name] = _scalar(spec, spec_table[spec.name], f"{key}.{spec.name}")
+        elif default is not None:
+            out[spec.name] = default
+    kind = out.get("distribution")
+    if kind not in DISPERSION_DISTRIBUTIONS:
+        _fail(f"{key}.distribution", None, f"must be one of {', '.join(map(repr, DISPERSION_DISTRIBUTIONS))}",
+              kind, got=kind is not None)
+    spread, other = ("half_width", "std") if kind == "uniform" else ("std", "half_width")
+    if spread not in out:
+        raise ConfigError(f"{key}.{spread}: missing; required by a {kind} distribution", f"{key}.{spread}")
+    if other in out:
+        raise ConfigError(f"{key}.{other}: not used by a {kind} distribution (it takes {spread})", f"{key}.{other}")
+    if kind == "lognormal" and out["relative"]:
+        raise ConfigError(f"{key}.relative: a lognormal draw is multiplicative already (median = nominal, "
+                          "std of the log)", f"{key}.relative")
+    if "min" in out and "max" in out and not out["min"] < out["max"]:
+        _fail(f"{key}.max", None, f"must be > min = {out['min']!r}", out["max"])
+    return out
+
+
+def _dispersions(raw: Mapping) -> dict | None:
+    """``[dispersions]``: ``parameters`` by configuration path and ``initial_state`` by state name."""
+    table = _table(raw, "dispersions", required=False)
+    if table is None:
+        return None
+    _check_keys(table, ["parameters", "initial_state"], "dispersions", None)
+    out = {}
+    for part in ("parameters", "initial_state"):
+        entries = table.get(part, {})
+        if not is_table(entries):
+            _fail(f"dispersions.{part}", None, "must be a table of name = {distribution = ...}", entries, typed=True)
+        out[part] = types.MappingProxyType({str(name): types.MappingProxyType(
+            _distribution(spec, f"dispersions.{part}.{name}")) for name, spec in entries.items()})
     return out
 
 
@@ -221,7 +327,7 @@ def _orbit(raw: Mapping, atmosphere: Mapping) -> dict | None:
     if model == "constant":
         raise ConfigError(
             "orbit: a pass needs an altitude-dependent atmosphere; set atmosphere.model to "
-            "'exponential', 'table' or 'msis' (the 'constant' model fixes density and speed)", "orbit")
+            "'exponential', 'table', 'time_table' or 'msis' (the 'constant' model fixes density and speed)", "orbit")
     out = _simple_table(raw, "orbit", ORBIT_FIELDS, defaults=ORBIT_DEFAULTS)
     for path, value in (("orbit.perigee_altitude", out["perigee_altitude"]),
                         ("orbit.apogee_altitude", out["apogee_altitude"]),
@@ -408,11 +514,7 @@ def _hardware(raw: Mapping, name: str) -> dict:
         if isinstance(value, np.ndarray) and value.ndim > 0:
             _fail(key, None, "must be a scalar (hardware values are not batched)", value)
         if spec.name == "seed":
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-                _fail(key, None, "must be an integer >= 0", value, typed=True)
-            if value < 0:
-                _fail(key, None, "must be an integer >= 0", value)
-            out[spec.name] = int(value)
+            out[spec.name] = _seed(value, key)
             continue
         out[spec.name] = number(value, key, None, spec.rule)
     if name == "actuator" and abs(out["initial_momentum"]) > out["max_momentum"]:
@@ -488,6 +590,10 @@ def normalize(raw: Any) -> dict:
         "flight": proxy(flight),
         "actuator": proxy(_hardware(raw, "actuator")),
         "sensors": proxy(_hardware(raw, "sensors")),
+        "perturbation": None if (perturbation := _perturbation(raw, atmosphere)) is None else proxy(perturbation),
+        "thermal": proxy(_mission_table(raw, "thermal")),
+        "requirements": proxy(_mission_table(raw, "requirements")),
+        "dispersions": None if (dispersions := _dispersions(raw)) is None else proxy(dispersions),
     }
 
 
@@ -500,4 +606,8 @@ def plain(value: Any) -> Any:
     return value
 
 
-
+def nested_plain(value: Any) -> Any:
+    """Nested read-only mappings as plain dicts (``None`` stays)."""
+    if isinstance(value, Mapping):
+        return {k: nested_plain(v) for k, v in value.items()}
+    return value

@@ -13,7 +13,9 @@ from typing import Any
 from ..gas_surface import GAS_SURFACE_MODELS
 
 # The names other layers use; the rest serve the configuration package itself.
-__all__ = ["BOOM_SHAPES", "HARDWARE_FIELDS", "KEY_DOCS", "MODEL_KINDS", "RULES", "TOP_LEVEL_TABLES", "Field", "key_comment"]
+__all__ = ["BOOM_SHAPES", "DISPERSION_DISTRIBUTIONS", "DISPERSION_FIELDS", "HARDWARE_FIELDS", "KEY_DOCS",
+           "MISSION_FIELDS", "MODEL_KINDS", "PERTURBATION_FIELDS", "PERTURBATION_MODELS", "RULES", "TOP_LEVEL_TABLES",
+           "Field", "key_comment"]
 
 
 # --------------------------------------------------------------------------- schema
@@ -50,6 +52,8 @@ ATMOSPHERE_MODELS: dict[str, tuple[Field, ...]] = {
         Field("thermal_speed", rule="nonnegative"),
     ),
     "table": (Field("file", kind="text"),),
+    # a measured density profile along time from perigee (CSV: time_s, density)
+    "time_table": (Field("file", kind="text"), Field("thermal_speed", rule="nonnegative")),
     "msis": (
         Field("date", kind="date"),
         Field("latitude"),
@@ -153,7 +157,7 @@ GAS_SURFACE_FIELDS: dict[str, tuple[Field, ...]] = {
 }
 
 TOP_LEVEL_TABLES = ("model", "atmosphere", "body", "boom_defaults", "booms", "gas_surface", "actuator",
-                    "sensors", "orbit", "flight")
+                    "sensors", "orbit", "flight", "thermal", "dispersions", "requirements")
 
 # Hardware tables of docs/theory/control.md §1 (optional; scalars only, not part of the batch):
 # name -> (field, default).  ``inf`` limits mean unlimited; ``None`` seed means unseeded.
@@ -170,6 +174,40 @@ HARDWARE_FIELDS: dict[str, tuple[tuple[Field, Any], ...]] = {
         (Field("seed", unit="1"), None),                                       # integer >= 0
     ),
 }
+
+# [atmosphere.perturbation] (a pass only): the log-density process of docs/theory/pass.md §2.
+PERTURBATION_MODELS = ("ou",)
+PERTURBATION_FIELDS: tuple[tuple[Field, Any], ...] = (
+    (Field("model", kind="text"), "ou"),
+    (Field("sigma", rule="nonnegative", unit="1"), None),               # std of ln rho, required
+    (Field("correlation_time", rule="positive", unit="s"), None),       # tau, required
+    (Field("time_step", rule="positive", unit="s"), 1.0),               # grid of the exact draws
+    (Field("seed", unit="1"), 0),                                       # integer >= 0
+)
+# Free-molecular heating (Schaaf–Chambre) and the limits that make a pass fail (optional tables,
+# scalars only): name -> (field, default); ``inf`` limits mean none.
+MISSION_FIELDS: dict[str, tuple[tuple[Field, Any], ...]] = {
+    "thermal": (
+        (Field("accommodation", rule="unit", unit="1"), 1.0),                  # thermal alpha
+        (Field("wall_temperature_ratio", rule="positive", unit="1"), 0.6),     # T_w / T_inf
+        (Field("heat_capacity_ratio", rule="positive", unit="1"), 1.4),        # gamma > 1
+    ),
+    "requirements": (
+        (Field("max_pointing_error_deg", rule="positive", unit="deg"), math.inf),
+        (Field("max_deflection_deg", rule="positive", unit="deg"), math.inf),
+        (Field("max_heat_load", rule="positive", unit="J/m^2"), math.inf),
+    ),
+}
+# [dispersions.parameters."<path>"] / [dispersions.initial_state.<state>]: one distribution each.
+DISPERSION_DISTRIBUTIONS = ("normal", "uniform", "lognormal")
+DISPERSION_FIELDS: tuple[tuple[Field, Any], ...] = (
+    (Field("distribution", kind="text"), None),       # required
+    (Field("std", rule="nonnegative"), None),          # normal, lognormal (std of ln)
+    (Field("half_width", rule="nonnegative"), None),   # uniform
+    (Field("relative", kind="bool"), False),           # spread as a fraction of the nominal
+    (Field("min"), None),                              # further bounds of the clip
+    (Field("max"), None),
+)
 
 _VECTOR_NAMES = {"aero_center": "[x, z]", "hinge": "[x, z]", "window": "[start, end] (s)"}
 _VECTOR_NAMES_3D = {"aero_center": "[x, y, z]", "hinge": "[x, y, z]"}
@@ -212,14 +250,15 @@ def boom_fields(kind: str = "planar", defaults: bool = False) -> tuple:
 #: ``flexaero config`` writes beside each key and what the configuration page lists.
 KEY_DOCS: dict[str, tuple[str, str]] = {
     "model.kind": ("", '"planar" (one wheel, in-plane booms) or "spatial" (three wheels, 3-D)'),
-    "atmosphere.model": ("", '"constant" | "exponential" | "table" | "msis" (altitude-dependent with [orbit])'),
+    "atmosphere.model": ("", '"constant" | "exponential" | "table" | "time_table" | "msis" (along a pass with [orbit])'),
     "atmosphere.density": ("kg/m^3", "free-stream density rho"),
     "atmosphere.speed": ("m/s", "free-stream speed V_o"),
     "atmosphere.thermal_speed": ("m/s", "thermal speed c of the gas"),
     "atmosphere.ref_altitude": ("km", "reference altitude of the exponential atmosphere"),
     "atmosphere.ref_density": ("kg/m^3", "density at the reference altitude"),
     "atmosphere.scale_height": ("km", "scale height H"),
-    "atmosphere.file": ("", "CSV table of altitude (km), density (kg/m^3), thermal speed (m/s)"),
+    "atmosphere.file": ("", "CSV table of altitude (km), density (kg/m^3), thermal speed (m/s); "
+                        "time_table: time from perigee (s), density (kg/m^3)"),
     "atmosphere.date": ("", "NRLMSIS date/time (ISO 8601)"),
     "atmosphere.latitude": ("deg", "NRLMSIS latitude"),
     "atmosphere.longitude": ("deg", "NRLMSIS longitude"),
@@ -273,6 +312,23 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
     "sensors.rate_noise": ("deg/s", "standard deviation of the measured hub rate"),
     "sensors.deflection_noise": ("deg", "standard deviation of the measured boom angles"),
     "sensors.seed": ("1", "seed of the sensor noise (absent: unseeded)"),
+    "atmosphere.perturbation.model": ("", '"ou": Ornstein-Uhlenbeck log-density along the pass'),
+    "atmosphere.perturbation.sigma": ("1", "stationary standard deviation of ln rho"),
+    "atmosphere.perturbation.correlation_time": ("s", "correlation time tau of the log-density"),
+    "atmosphere.perturbation.time_step": ("s", "grid step of the exact draws"),
+    "atmosphere.perturbation.seed": ("1", "seed of the density realization"),
+    "thermal.accommodation": ("1", "thermal accommodation coefficient alpha"),
+    "thermal.wall_temperature_ratio": ("1", "wall to free-stream temperature ratio T_w/T_inf"),
+    "thermal.heat_capacity_ratio": ("1", "heat capacity ratio gamma of the gas (> 1)"),
+    "requirements.max_pointing_error_deg": ("deg", "largest hub pointing error of a successful pass (inf: none)"),
+    "requirements.max_deflection_deg": ("deg", "largest boom deflection of a successful pass (inf: none)"),
+    "requirements.max_heat_load": ("J/m^2", "largest heat load of any surface (inf: none)"),
+    "dispersions.distribution": ("", '"normal" | "uniform" | "lognormal" (of the nominal value)'),
+    "dispersions.std": ("", "standard deviation (lognormal: of the log), in the value's unit or relative"),
+    "dispersions.half_width": ("", "half width of a uniform draw, in the value's unit or relative"),
+    "dispersions.relative": ("", "spread as a fraction of the nominal value"),
+    "dispersions.min": ("", "lower bound of the clip, besides the schema's range"),
+    "dispersions.max": ("", "upper bound of the clip, besides the schema's range"),
     **{f"gas_surface.{i.key.split('.')[-1]}": ("1", i.description)
        for model in GAS_SURFACE_MODELS.values() for i in model.inputs},
 }
@@ -293,8 +349,12 @@ def key_comment(path: str) -> str | None:
     'm, boom length L_n'
     >>> key_comment("body") is None
     True
+    >>> key_comment("dispersions.parameters.body.cd0.std").startswith("standard deviation")
+    True
     """
     table, _, key = path.partition(".")
+    if table == "dispersions":  # dispersions.parameters.<path>.<field>: documented by its field
+        key = key.rpartition(".")[2]
     entry = KEY_DOCS.get(f"{'booms' if table == 'boom_defaults' else table}.{key}")
     if entry is None:
         return None

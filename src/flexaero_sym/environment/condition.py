@@ -25,8 +25,9 @@ import numpy as np
 
 from .atmosphere import evaluate
 from .orbit import Orbit
+from .perturbation import density_factor, time_table
 
-__all__ = ["FlightCondition", "dynamic_pressure", "flight_condition"]
+__all__ = ["FlightCondition", "dynamic_pressure", "flight_condition", "pass_atmosphere"]
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,7 @@ class FlightCondition:
         return 0.5 * self.density * self.speed**2
 
 
-def flight_condition(orbit: dict, atmosphere: dict, t) -> FlightCondition:
+def flight_condition(orbit: dict, atmosphere: dict, t, perturbation: dict | None = None) -> FlightCondition:
     """The flight condition of a pass at time(s) ``t`` from its ``[orbit]`` and ``[atmosphere]``.
 
     Parameters
@@ -80,6 +81,10 @@ def flight_condition(orbit: dict, atmosphere: dict, t) -> FlightCondition:
         Seconds from perigee passage.  A Python or NumPy scalar takes the scalar path of
         :meth:`~flexaero_sym.environment.orbit.Orbit.condition` (plain floats: a simulation
         asks at every right-hand side).
+    perturbation : Mapping or None, optional
+        A validated ``[atmosphere.perturbation]`` table (``Config.perturbation``): the density
+        is multiplied by its realization over ``orbit["window"]``
+        (:func:`pass_atmosphere`); ``None``: the model's.
 
     Returns
     -------
@@ -98,13 +103,50 @@ def flight_condition(orbit: dict, atmosphere: dict, t) -> FlightCondition:
     gravity = 1.0 if orbit["gravity_gradient"] else 0.0
     if np.ndim(t) == 0:
         altitude, speed, gamma, nu_dot, nu_ddot, mu_r3 = path.condition(float(t))
-        density, thermal = evaluate(atmosphere, altitude)
+        density, thermal = pass_atmosphere(atmosphere, perturbation, orbit.get("window"), float(t), altitude)
         return FlightCondition(float(t), altitude, float(density), speed, float(thermal), gamma,
                                -nu_dot, -nu_ddot, gravity * mu_r3)
     s = path.at(t)
-    density, thermal = evaluate(atmosphere, s.altitude)
+    density, thermal = pass_atmosphere(atmosphere, perturbation, orbit.get("window"), s.t, s.altitude)
     return FlightCondition(s.t, s.altitude, density, s.speed, thermal, s.flight_path_angle,
                            -s.true_anomaly_rate, -s.true_anomaly_acceleration, gravity * s.gravity_gradient)
+
+
+def pass_atmosphere(atmosphere, perturbation, window, t, altitude):
+    """``(ρ, c)`` of a pass at times ``t`` and altitudes ``altitude``: the model, then the perturbation.
+
+    Parameters
+    ----------
+    atmosphere : Mapping
+        ``Config.atmosphere`` of a pass (its ``model`` and that model's inputs).
+    perturbation : Mapping or None
+        ``Config.perturbation``.
+    window : (float, float)
+        ``orbit.window``, s.
+    t, altitude : float or array_like
+        Times from perigee (s) and the altitudes there (m), of one shape.
+
+    Returns
+    -------
+    density, thermal_speed : ndarray
+        kg/m³ and m/s.
+
+    Examples
+    --------
+    >>> table = {"model": "exponential", "ref_altitude": 130.0, "ref_density": 6.7e-9,
+    ...          "scale_height": 11.5, "thermal_speed": 640.0}
+    >>> [float(x) for x in pass_atmosphere(table, None, (-600.0, 600.0), 0.0, 130e3)]
+    [6.7e-09, 640.0]
+    """
+    if atmosphere["model"] == "time_table":
+        density = time_table(atmosphere["file"])(t)
+        thermal = np.full(np.shape(density), float(atmosphere["thermal_speed"]))
+    else:
+        density, thermal = evaluate(atmosphere, altitude)
+    factor = density_factor(perturbation, window)
+    if factor is not None:
+        density = density * factor(t)
+    return density, thermal
 
 
 def dynamic_pressure(cfg) -> np.ndarray | float:

@@ -43,9 +43,10 @@ class PassParameters:
         self.columns = [model.parameter_names.index(name) for name in self.COLUMNS]
         self.orbit = cfg.orbit
         self.atmosphere = cfg.atmosphere
+        self.perturbation = cfg.perturbation
 
     def __call__(self, t):
-        c = flight_condition(self.orbit, self.atmosphere, t)
+        c = flight_condition(self.orbit, self.atmosphere, t, self.perturbation)
         values = (c.density, c.speed, c.thermal_speed, c.flight_path_angle, c.orbit_rate,
                   c.orbit_acceleration, c.gravity_gradient)
         if np.ndim(t) == 0:  # one right-hand side: plain floats, no stacking
