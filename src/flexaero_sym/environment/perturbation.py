@@ -218,9 +218,9 @@ def time_table(path: str) -> TimeTableAtmosphere:
     --------
     >>> import pathlib, tempfile
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "rho.csv"
-    >>> _ = path.write_text("time_s,density\\n-10,1e-9\\n10,1e-9\\n")
-    >>> float(time_table(str(path))(0.0))
-    1e-09
+    >>> _ = path.write_text("time_s,density\\n-10,1e-9\\n10,4e-9\\n")
+    >>> round(float(time_table(str(path))(-10.0)), 15), time_table(str(path)).time_range
+    (1e-09, (-10.0, 10.0))
     """
     return TimeTableAtmosphere(path)
 
