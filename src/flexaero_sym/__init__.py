@@ -20,6 +20,14 @@ from .errors import ControllerError
 from .control.design import design_controller, design_schedule
 from .environment.condition import dynamic_pressure
 from .control.actuator import saturate
+from .design import (
+    BoundaryResult,
+    DesignResult,
+    OnsetResult,
+    onset,
+    optimize_design,
+    stability_boundary,
+)
 from .simulation.batch import BatchSimulationResult
 from .errors import (
     BackendUnavailableError,
@@ -54,12 +62,14 @@ from .model.trim import TrimResult, trim
 __all__ = [
     "BackendUnavailableError",
     "BatchSimulationResult",
+    "BoundaryResult",
     "ClosedLoopPassResult",
     "Config",
     "ConfigError",
     "ConfigFileNotFoundError",
     "Controller",
     "ControllerError",
+    "DesignResult",
     "EdgeOnError",
     "ExecutorError",
     "FlexaeroError",
@@ -70,6 +80,7 @@ __all__ = [
     "Model",
     "ModelNotFoundError",
     "MonteCarloResult",
+    "OnsetResult",
     "OptionalDependencyError",
     "RobustnessResult",
     "SensitivityResult",
@@ -99,12 +110,15 @@ __all__ = [
     "margins",
     "model_for",
     "monte_carlo",
+    "onset",
+    "optimize_design",
     "robustness",
     "saturate",
     "save_dataset",
     "shipped_configs",
     "simulate",
     "simulate_pass",
+    "stability_boundary",
     "sweep",
     "trim",
 ]
