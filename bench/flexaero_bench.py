@@ -6,9 +6,10 @@ installed package (and imports SymPy and the generator for the derivation figure
 Sections (keys of the JSON report, see docs/BENCH.md for every field):
 
 ``derive``
-    Seconds to derive + emit the model (``derive.emit.render``) and the op counts of the
-    emitted kernels (the render report) for N = 1..12, each N in a fresh Python process so no
-    SymPy cache is shared.
+    ``flexaero generate --booms N --out DIR`` for N = 1..12 as a user runs it: a fresh
+    process (imports, derivation, lowering and printing on its worker processes, LaTeX,
+    files), its wall and CPU seconds, and the op counts of the emitted kernels (from the C
+    header); targets N = 8 <= 15 s, N = 12 <= 30 s.
 ``assembly``
     Points per second of :func:`flexaero_sym.model.linear.assemble` (A, B, F0) for N = 2, 4, 8
     with the NumPy and the C backend, against a ``sympy.lambdify`` baseline (NumPy
@@ -40,13 +41,23 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     few members, interleaved, scaled to 1000); target >= 50 x; the largest angle
     difference between a batched member and its single run.
 ``spatial``
-    Seconds to derive + emit the spatial (3-D, docs/theory/spatial.md) model for N = 6
-    (``derive.emit.render(6, kind="spatial")``, fresh process); target < 120 s. With the
-    compile time of its C library at the runtime's flags (``models.C_FLAGS``, -O3).
+    ``flexaero generate --spatial --booms 6`` (the 3-D model, docs/theory/spatial.md) in a
+    fresh process; target <= 60 s. With the compile time of its C library at the runtime's
+    flags (``models.C_FLAGS``, -O3).
 ``cold_compile``
     First call of ``flexaero sensitivity paper_4boom`` in a child process with an empty
     compiler cache (both C units compiled), and the ∂/∂p unit alone at -O3 vs the cold-path
     flags; target < 15 s.
+``eigen``
+    The generated batched eigen-solver (``flexaero_sym.model.eigen.batched_eigvals``, LAPACK
+    fallback included) against ``numpy.linalg.eigvals`` on the same 10^6 stacked A of
+    ``paper_{N}boom`` over ``body.area`` (N = 2, 4; N = 8 reported, on fewer points), one
+    BLAS thread; and ``fx.sweep(..., measures=("stability",))`` on one worker against
+    ``eigvals`` on one thread, and on the local executor's threads against ``eigvals`` over the
+    sweep's chunks on a thread pool of the same size. Targets: solver >= 3 x, both sweeps
+    >= 2.5 x. With the largest disagreement with LAPACK (sorted; relative to the point's
+    spectral radius and to each eigenvalue) and the fallback counts. ``--only eigen`` runs
+    this section alone.
 ``control``
     (a) ``fx.robustness`` of an LQG schedule designed over ``paper_2boom_pass`` (13 frozen
     times, −600..0 s): 10^4 draws, each with the closed-loop eigenvalues at 25 frozen pass
@@ -111,14 +122,20 @@ TARGETS = {
     "ensemble_speedup": 50.0,   # batched / one-at-a-time simulation throughput, >=
     "ensemble_agreement_rad": 1e-6,  # batched member vs its single run, <
     "cold_sensitivity_s": 15.0,  # first `flexaero sensitivity paper_4boom` on a cold cache, <
-    "spatial_derive_s": 120.0,  # derive + emit of the spatial N = 6 model, <
+    "generate_s": {8: 15.0, 12: 30.0},  # `flexaero generate --booms N`, fresh process, wall s, <=
+    "spatial_generate_s": 60.0,  # `flexaero generate --spatial --booms 6`, fresh process, wall s, <=
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
     "explore_map_s": 0.5,       # the explorer's 100 x 100 stability map callback, <
     "monte_carlo_speedup": 20.0,  # bulk dispersed closed-loop passes / one simulate_pass at a time, >=
     "monte_carlo_agreement_deg": 1e-6,  # bulk draw vs its single simulate_pass, peak angles, <
+    "eigen_solver_ratio": 3.0,  # batched eigen-solver / numpy.linalg.eigvals, one thread each, >=
+    "eigen_sweep_ratio": 2.5,   # fx.sweep stability / eigvals, same thread count on both sides, >=
 }
 DEFAULT_BASELINE_BUDGET = 300.0
+# The sections of a report, in the order they run (``--only`` picks some).
+SECTIONS = ("derive", "spatial", "assembly", "stability", "parallel", "memory", "sweep_limit", "ensemble",
+            "eigen", "control", "design", "explore_map", "monte_carlo", "cold_compile", "baseline")
 
 # Sizes of the full run and of --quick.
 FULL = {
@@ -146,6 +163,10 @@ FULL = {
     "monte_carlo_draws": 1000,
     "monte_carlo_singles": 20,
     "monte_carlo_window": (-600.0, 600.0),
+    "eigen_booms": (2, 4),
+    "eigen_points": 1_000_000,
+    "eigen_reported_booms": (8,),
+    "eigen_reported_points": 200_000,
 }
 QUICK = {
     "derive_booms": (1, 2),
@@ -172,6 +193,10 @@ QUICK = {
     "monte_carlo_draws": 100,
     "monte_carlo_singles": 4,
     "monte_carlo_window": (-60.0, 60.0),
+    "eigen_booms": (2,),
+    "eigen_points": 20_000,
+    "eigen_reported_booms": (),
+    "eigen_reported_points": 0,
 }
 
 # Default growth laws used to extrapolate the baseline when only one size was measured:
@@ -299,8 +324,7 @@ _CHILD = (f"import sys; sys.path.insert(0, {str(Path(__file__).resolve().parent)
 def _child_main(argv: list[str]) -> None:
     """Entry point of the benchmark's child processes: prints one JSON line."""
     kind, rest = argv[0], argv[1:]
-    result = {"derive": _child_derive, "baseline": _child_baseline, "memory": _child_memory,
-              "cold": _child_cold, "spatial": _child_spatial}[kind](*rest)
+    result = {"baseline": _child_baseline, "memory": _child_memory, "cold": _child_cold}[kind](*rest)
     print(json.dumps(result), flush=True)
 
 
@@ -312,70 +336,88 @@ _CONTRACT_FUNCTIONS = ("mass_matrix", "forcing", "jacobian_q", "jacobian_qd", "j
                        "boom_coefficients", "boom_force", "hub_force", "body_positions")
 
 
-def _child_derive(n: str) -> dict:
-    n_booms = int(n)
-    start = time.perf_counter()
-    from flexaero_sym.model.generation import generator
+def _flexaero_command() -> list[str]:
+    """The ``flexaero`` console script of this interpreter (``python -m flexaero_sym.cli`` without one)."""
+    script = Path(sys.executable).with_name("flexaero")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "flexaero_sym.cli"]
 
-    emit = generator()
-    import_s = time.perf_counter() - start
-    start = time.perf_counter()
-    _, report = emit.render(n_booms)
-    render_wall = time.perf_counter() - start
-    ops = report["op_counts"]
-    return {
-        "n_booms": n_booms,
-        "import_s": import_s,
-        "derive_s": report["derive_and_lower_s"],
-        "render_s": render_wall,
-        "total_ops": sum(ops.values()),
-        "contract_ops": sum(v for k, v in ops.items() if k in _CONTRACT_FUNCTIONS),
-        "n_functions": len(ops),
-        "op_counts": ops,
-    }
+
+def _header_op_counts(header: Path) -> dict:
+    """``{kernel: ops}`` from the "Operation counts after CSE" block of an emitted C header."""
+    counts, inside = {}, False
+    for line in header.read_text().splitlines():
+        if "Operation counts after CSE" in line:
+            inside = True
+        elif inside:
+            fields = line.lstrip("/ ").split()
+            if len(fields) != 2 or not fields[1].isdigit():
+                break
+            if fields[0] != "total":
+                counts[fields[0]] = int(fields[1])
+    return counts
+
+
+def time_generate(n_booms: int, spatial: bool = False) -> dict:
+    """``flexaero generate --booms N`` (``--spatial``) as a user runs it: a fresh process, timed.
+
+    ``process_s`` is its wall time (the figure the targets and the pages quote), ``cpu_s`` the
+    CPU seconds of the process and its worker processes, ``render_s`` what the command itself
+    prints (derive + emit, imports excluded).
+    """
+    import tempfile
+
+    flags = ["--spatial"] if spatial else []
+    with tempfile.TemporaryDirectory(prefix="flexaero-generate-") as out_dir:
+        argv = _flexaero_command() + ["generate", *flags, "--booms", str(n_booms), "--out", out_dir]
+        start = time.perf_counter()
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=_child_env(), text=True)
+        text = proc.stdout.read()
+        usage = _popen_wait(proc, None)
+        wall = time.perf_counter() - start
+        if proc.returncode != 0:
+            raise RuntimeError(f"{' '.join(argv)} failed with exit status {proc.returncode}:\n{text}")
+        folder = Path(out_dir) / (("spatial_" if spatial else "") + f"booms_{n_booms}")
+        header = folder / f"flexaero_{'s' if spatial else 'b'}{n_booms}.h"
+        ops = {}
+        for path in (header, header.with_name(header.stem + "_dp.h")):  # the ∂/∂p unit, where emitted
+            ops.update(_header_op_counts(path) if path.is_file() else {})
+        result = {"n_booms": n_booms, "command": "flexaero generate " + " ".join(flags + ["--booms", str(n_booms)]),
+                  "process_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime,
+                  "render_s": float(text.split("derived and emitted in ")[1].split(" s")[0]),
+                  "total_ops": sum(ops.values()),
+                  "contract_ops": sum(v for k, v in ops.items() if k in _CONTRACT_FUNCTIONS),
+                  "n_functions": len(ops), "op_counts": ops, "peak_rss_mb": usage.ru_maxrss / 1024.0}
+        if spatial:
+            source = header.with_suffix(".c")
+            from flexaero_sym.model.kernels import C_FLAGS, c_compiler
+
+            start = time.perf_counter()
+            subprocess.run([c_compiler(), *C_FLAGS, "-I", str(folder), "-o", str(source.with_suffix(".so")),
+                            str(source), "-lm"], check=True, capture_output=True)
+            result.update(compile_O3_s=time.perf_counter() - start, c_flags=" ".join(C_FLAGS))
+    return result
 
 
 def bench_derive(booms) -> list[dict]:
     rows = []
     for n in booms:
-        result, wall, peak = _child(_CHILD, ["derive", str(n)])
-        result.update(process_s=wall, peak_rss_mb=peak)
-        rows.append(result)
-        _log(f"derive N={n}: {result['render_s']:.2f} s render ({wall:.2f} s process), "
-             f"{result['total_ops']} ops, {peak:.0f} MB")
+        row = time_generate(n)
+        target = TARGETS["generate_s"].get(n)
+        if target is not None:
+            row.update(target_s=target, **{"pass": bool(row["process_s"] <= target)})
+        rows.append(row)
+        _log(f"{row['command']}: {row['process_s']:.2f} s ({row['cpu_s']:.2f} CPU s, derive + emit "
+             f"{row['render_s']:.2f} s), {row['total_ops']} ops, {row['peak_rss_mb']:.0f} MB")
     return rows
 
 
-def _child_spatial(n: str, out_dir: str) -> dict:
-    from flexaero_sym.model.generation import generator
-
-    emit = generator()
-    start = time.perf_counter()
-    files, report = emit.render(int(n), kind="spatial")
-    render_wall = time.perf_counter() - start
-    target = Path(out_dir) / emit.folder_name(int(n), kind="spatial")
-    emit.write_atomically(target, files)
-    return {"n_booms": int(n), "derive_s": report["derive_and_lower_s"], "render_s": render_wall,
-            "total_ops": sum(report["op_counts"].values()), "op_counts": report["op_counts"], "path": str(target)}
-
-
 def bench_spatial(n_booms: int) -> dict:
-    """Derive + emit of the spatial model in a fresh process, then its C library's compile time."""
-    import tempfile
-
-    from flexaero_sym.model.kernels import C_FLAGS, c_compiler
-
-    with tempfile.TemporaryDirectory(prefix="flexaero-spatial-") as out_dir:
-        result, wall, peak = _child(_CHILD, ["spatial", str(n_booms), out_dir])
-        source = Path(result.pop("path")) / f"flexaero_s{n_booms}.c"
-        start = time.perf_counter()
-        subprocess.run([c_compiler(), *C_FLAGS, "-I", str(source.parent), "-o", str(source.with_suffix(".so")),
-                        str(source), "-lm"], check=True, capture_output=True)
-        result["compile_O3_s"] = time.perf_counter() - start
-    result.update(process_s=wall, peak_rss_mb=peak, target_s=TARGETS["spatial_derive_s"],
-                  c_flags=" ".join(C_FLAGS), **{"pass": bool(result["render_s"] < TARGETS["spatial_derive_s"])})
-    _log(f"spatial N={n_booms}: derive + emit {result['render_s']:.1f} s ({wall:.1f} s process), "
-         f"{result['total_ops']} ops, C compile {result['compile_O3_s']:.1f} s at {C_FLAGS[0]}")
+    """``flexaero generate --spatial --booms N`` in a fresh process, then its C library's compile time."""
+    result = time_generate(n_booms, spatial=True)
+    result.update(target_s=TARGETS["spatial_generate_s"],
+                  **{"pass": bool(result["process_s"] <= TARGETS["spatial_generate_s"])})
+    _log(f"{result['command']}: {result['process_s']:.1f} s ({result['cpu_s']:.1f} CPU s), "
+         f"{result['total_ops']} ops, C compile {result['compile_O3_s']:.1f} s at {result['c_flags'].split()[0]}")
     return result
 
 
@@ -904,6 +946,104 @@ def bench_sweep_limit(booms, points: int, repeats: int) -> list[dict]:
     return rows
 
 
+# --------------------------------------------------------------------------- 6b. batched eigen-solver
+
+
+def _eigvals_on_threads(A, threads: int, chunk: int) -> None:
+    """``numpy.linalg.eigvals`` over chunks of ``A`` on a pool of ``threads`` (LAPACK releases the GIL)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(lambda start: np.linalg.eigvals(A[start:start + chunk]), range(0, len(A), chunk)))
+
+
+def _disagreement(eig, ref) -> dict:
+    """Largest difference from LAPACK's sorted eigenvalues: relative to each point's spectral
+    radius, and to each eigenvalue (|lambda| > 0); points beyond 1e-10 of either kind."""
+    diff = np.abs(eig - ref)
+    radius = np.abs(ref).max(axis=-1, keepdims=True)
+    by_radius = diff / radius
+    with np.errstate(divide="ignore", invalid="ignore"):
+        by_value = np.where(np.abs(ref) > 0, diff / np.abs(ref), 0.0)
+    return {"max_rel_radius": float(by_radius.max()), "max_rel_eigenvalue": float(by_value.max()),
+            "points_over_1e-10": int(((by_radius > 1e-10) | (by_value > 1e-10)).any(axis=-1).sum())}
+
+
+def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: int = 0) -> list[dict]:
+    import flexaero_sym as fx
+    from flexaero_sym.model.eigen import batched_eigvals, lapack_eigvals
+    from flexaero_sym.parallel import local_threads
+
+    threads = local_threads()
+    rows = []
+    for n, count in [(n, points) for n in booms] + [(n, reported_points) for n in reported]:
+        _ensure_model(n)
+        cfg = fx.load_config(f"paper_{n}boom") if n <= 4 else bench_config(n)
+        grid = {"body.area": np.geomspace(0.1, 300.0, count)}
+        A = fx.model_for(cfg, backend="c").linearize(cfg.with_values(grid)).A
+        batched_eigvals(A[:1000], "c")  # warm-up: compile (once, cached) and load the solver
+        fx.sweep(cfg, {"body.area": grid["body.area"][:1000]}, measures=("stability",), progress=False)
+        times = {k: [] for k in ("solver", "eigvals", "sweep_one", "sweep_all", "eigvals_all")}
+        for _ in range(repeats):  # interleaved
+            start = time.perf_counter()
+            eig, n_fallback = batched_eigvals(A, "c")
+            times["solver"].append(time.perf_counter() - start)
+            times["eigvals"].append(_best(lambda: np.linalg.eigvals(A), 1)[0])
+            start = time.perf_counter()
+            one = fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c", workers=1)
+            times["sweep_one"].append(time.perf_counter() - start)
+            start = time.perf_counter()
+            ds = fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c", workers=threads)
+            times["sweep_all"].append(time.perf_counter() - start)
+            chunk = int(ds.attrs["chunk_size"])
+            times["eigvals_all"].append(_best(lambda: _eigvals_on_threads(A, threads, chunk), 1)[0])
+        best = {k: min(v) for k, v in times.items()}
+        ref = lapack_eigvals(A)
+        row = {
+            "n_booms": n, "n_states": A.shape[-1], "points": count, "threads": threads, "blas_threads": 1,
+            "reported_only": n in reported, "chunk_size": chunk, **{f"{k}_s": v for k, v in best.items()},
+            "ratio_solver": best["eigvals"] / best["solver"],
+            "ratio_sweep_one_thread": best["eigvals"] / best["sweep_one"],
+            "ratio_sweep_all_threads": best["eigvals_all"] / best["sweep_all"],
+            "solver_fallbacks": int(n_fallback), "sweep_fallbacks": int(ds.attrs["n_eigen_fallback"]),
+            "solver_vs_lapack": _disagreement(eig, ref),
+            "sweep_vs_lapack": _disagreement(ds.eigenvalues.values, ref),
+            "times_s": times,
+        }
+        row["pass"] = bool(row["ratio_solver"] >= TARGETS["eigen_solver_ratio"]
+                           and min(row["ratio_sweep_one_thread"], row["ratio_sweep_all_threads"])
+                           >= TARGETS["eigen_sweep_ratio"])
+        rows.append(row)
+        _log(f"eigen N={n} ({count} points, {threads} threads): solver / eigvals {row['ratio_solver']:.2f}, "
+             f"sweep(workers=1) / eigvals {row['ratio_sweep_one_thread']:.2f}, sweep({threads} threads) / "
+             f"eigvals on {threads} threads {row['ratio_sweep_all_threads']:.2f}; fallbacks {n_fallback} (solver), "
+             f"{row['sweep_fallbacks']} (sweep); max rel. difference from LAPACK "
+             f"{row['sweep_vs_lapack']['max_rel_radius']:.1e} (of the radius), "
+             f"{row['sweep_vs_lapack']['max_rel_eigenvalue']:.1e} (of the eigenvalue)")
+        del A, eig, ref, one, ds
+    return rows
+
+
+def format_eigen(rows) -> list[str]:
+    """The table of :func:`bench_eigen`."""
+    out = ["eigen: generated batched eigen-solver vs numpy.linalg.eigvals (1 BLAS thread per call), "
+           "sweep stability throughput, same thread count on both sides; target solver >= "
+           f"{TARGETS['eigen_solver_ratio']}, sweeps >= {TARGETS['eigen_sweep_ratio']}", ""]
+    out += _table(["N", "n", "points", "threads", "solver s", "eigvals s", "solver x", "sweep(1) s", "sweep(1) x",
+                   "sweep(T) s", "eigvals(T) s", "sweep(T) x", "fallbacks solver/sweep",
+                   "max rel. diff (radius / eigenvalue)", "pts > 1e-10", "pass"],
+                  [[r["n_booms"], r["n_states"], r["points"], r["threads"], _fmt(r["solver_s"], "{:.2f}"),
+                    _fmt(r["eigvals_s"], "{:.2f}"), _fmt(r["ratio_solver"], "{:.2f}"),
+                    _fmt(r["sweep_one_s"], "{:.2f}"), _fmt(r["ratio_sweep_one_thread"], "{:.2f}"),
+                    _fmt(r["sweep_all_s"], "{:.2f}"), _fmt(r["eigvals_all_s"], "{:.2f}"),
+                    _fmt(r["ratio_sweep_all_threads"], "{:.2f}"),
+                    f"{r['solver_fallbacks']}/{r['sweep_fallbacks']}",
+                    f"{r['sweep_vs_lapack']['max_rel_radius']:.1e} / {r['sweep_vs_lapack']['max_rel_eigenvalue']:.1e}",
+                    r["sweep_vs_lapack"]["points_over_1e-10"],
+                    "reported" if r["reported_only"] else ("yes" if r["pass"] else "NO")] for r in rows])
+    return out
+
+
 # --------------------------------------------------------------------------- 7. bulk simulation
 
 
@@ -1071,9 +1211,12 @@ def bench_explore_map(points: int, repeats: int) -> dict:
     # A new design every time, so the callback's cache never answers.
     stiffness = iter(np.linspace(3.0, 5.0, repeats))
     callback_s, _ = _best(lambda: explorer.map_figure({"booms[0].stiffness": str(next(stiffness))}, x, y), repeats)
-    out = {"points": points * points, "sweep_s": sweep_s, "callback_s": callback_s,
+    # The exact boundary follows the map in its own callback (traced once: it takes seconds).
+    boundary_s, _ = _best(lambda: explorer.boundary({"booms[0].stiffness": "4.25"}, x, y), 1)
+    out = {"points": points * points, "sweep_s": sweep_s, "callback_s": callback_s, "boundary_s": boundary_s,
            "target_s": TARGETS["explore_map_s"], "pass": bool(callback_s < TARGETS["explore_map_s"])}
-    _log(f"explore map: {points} x {points} sweep {sweep_s:.3f} s, whole callback {callback_s:.3f} s")
+    _log(f"explore map: {points} x {points} sweep {sweep_s:.3f} s, whole callback {callback_s:.3f} s, "
+         f"exact boundary after it {boundary_s:.3f} s")
     return out
 
 
@@ -1208,8 +1351,17 @@ def _machine() -> dict:
     }
 
 
-def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, command: str | None = None) -> dict:
-    """Run every benchmark and return the report (the ``--json`` object)."""
+def _eigen_section(sizes) -> list[dict]:
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return bench_eigen(sizes["eigen_booms"], sizes["eigen_points"], 2, sizes["eigen_reported_booms"],
+                           sizes["eigen_reported_points"])
+
+
+def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, command: str | None = None,
+        only=None) -> dict:
+    """Run every benchmark (or the sections named in ``only``) and return the report (the ``--json`` object)."""
     from threadpoolctl import threadpool_limits
 
     sizes = QUICK if quick else FULL
@@ -1222,29 +1374,48 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         "baseline_budget_s": baseline_budget, "targets": {},
     }
     _log(f"{report['command']}: {'quick' if quick else 'full'} run on {os.cpu_count()} CPUs")
-    report["derive"] = bench_derive(sizes["derive_booms"])
-    report["spatial"] = bench_spatial(sizes["spatial_booms"])
+    wanted = set(SECTIONS if only is None else only)
+    if "derive" in wanted:
+        report["derive"] = bench_derive(sizes["derive_booms"])
+    if "spatial" in wanted:
+        report["spatial"] = bench_spatial(sizes["spatial_booms"])
     with threadpool_limits(limits=1):
-        report["assembly"] = bench_assembly(sizes["assembly_booms"], sizes["assembly_points"], sizes["repeats"])
-        report["stability"] = bench_stability(sizes["stability_booms"], sizes["stability_points"], sizes["repeats"])
-    report["parallel"] = bench_parallel(sizes["parallel_booms"], sizes["parallel_points"], max(2, sizes["repeats"] - 2))
-    report["memory"] = bench_memory(sizes["memory_grid"])
+        if "assembly" in wanted:
+            report["assembly"] = bench_assembly(sizes["assembly_booms"], sizes["assembly_points"], sizes["repeats"])
+        if "stability" in wanted:
+            report["stability"] = bench_stability(sizes["stability_booms"], sizes["stability_points"],
+                                                  sizes["repeats"])
+    if "parallel" in wanted:
+        report["parallel"] = bench_parallel(sizes["parallel_booms"], sizes["parallel_points"],
+                                            max(2, sizes["repeats"] - 2))
+    if "memory" in wanted:
+        report["memory"] = bench_memory(sizes["memory_grid"])
     with threadpool_limits(limits=1):
-        report["sweep_limit"] = bench_sweep_limit(sizes["sweep_limit_booms"], sizes["sweep_limit_points"],
-                                                  max(2, sizes["repeats"] - 3))
-        report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
-                                            sizes["ensemble_singles"])
-    report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
-    report["design"] = bench_design()
-    report["explore_map"] = bench_explore_map(sizes["explore_points"], sizes["repeats"])
-    report["monte_carlo"] = bench_monte_carlo(sizes["monte_carlo_draws"], sizes["monte_carlo_singles"],
-                                              sizes["monte_carlo_window"])
-    report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
-    if sizes["baseline_booms"]:
-        report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
-    else:
-        report["baseline"] = [{"n_booms": n, "status": "not run", "reason": "--quick"}
-                              for n in FULL["baseline_booms"]]
+        if "sweep_limit" in wanted:
+            report["sweep_limit"] = bench_sweep_limit(sizes["sweep_limit_booms"], sizes["sweep_limit_points"],
+                                                      max(2, sizes["repeats"] - 3))
+        if "ensemble" in wanted:
+            report["ensemble"] = bench_ensemble(sizes["ensemble_members"], sizes["ensemble_t_end"],
+                                                sizes["ensemble_singles"])
+    if "eigen" in wanted:
+        report["eigen"] = _eigen_section(sizes)
+    if "control" in wanted:
+        report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
+    if "design" in wanted:
+        report["design"] = bench_design()
+    if "explore_map" in wanted:
+        report["explore_map"] = bench_explore_map(sizes["explore_points"], sizes["repeats"])
+    if "monte_carlo" in wanted:
+        report["monte_carlo"] = bench_monte_carlo(sizes["monte_carlo_draws"], sizes["monte_carlo_singles"],
+                                                  sizes["monte_carlo_window"])
+    if "cold_compile" in wanted:
+        report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
+    if "baseline" in wanted:
+        if sizes["baseline_booms"]:
+            report["baseline"] = bench_baseline(sizes["baseline_booms"], sizes["baseline_points"], baseline_budget)
+        else:
+            report["baseline"] = [{"n_booms": n, "status": "not run", "reason": "--quick"}
+                                  for n in FULL["baseline_booms"]]
     _speedups(report)
     report["targets"] = _targets(report)
     report["wall_s"] = time.perf_counter() - wall
@@ -1255,8 +1426,8 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
 
 def _speedups(report) -> None:
     """C and NumPy against the lambdify baseline, into each assembly row."""
-    baseline = {row["n_booms"]: row for row in report["baseline"]}
-    for row in report["assembly"]:
+    baseline = {row["n_booms"]: row for row in report.get("baseline", [])}
+    for row in report.get("assembly", []):
         b = baseline.get(row["n_booms"], {})
         row["baseline"] = {k: b.get(k) for k in ("status", "reason", "points_per_s", "build_s", "ops",
                                                  "estimated_build_s", "ops_extrapolated")}
@@ -1267,11 +1438,11 @@ def _speedups(report) -> None:
 
 def _targets(report) -> dict:
     out = {}
-    for row in report["stability"]:
+    for row in report.get("stability", []):
         out[f"stability_ratio_N{row['n_booms']}"] = {
             "measured": row["ratio_full_over_eig_only"], "target": f">= {TARGETS['stability_ratio']}",
             "pass": row["pass"], "what": f"full sweep / eigvals-only throughput, N = {row['n_booms']}, C, 1 thread"}
-    for row in report["parallel"]:
+    for row in report.get("parallel", []):
         out[f"parallel_speedup_N{row['n_booms']}"] = {
             "measured": row["speedup"], "target": f">= {TARGETS['parallel_speedup']}", "pass": row["pass"],
             "what": f"2 worker processes / 1, N = {row['n_booms']}, {row['points']} points"}
@@ -1294,11 +1465,16 @@ def _targets(report) -> dict:
         out["cold_sensitivity_s"] = {
             "measured": cold["first_call_s"], "target": f"< {TARGETS['cold_sensitivity_s']:.0f}",
             "pass": cold["pass"], "what": "first eigenvalue_sensitivities(paper_4boom), empty compiler cache, s"}
+    for row in report.get("derive", []):
+        if "target_s" in row:
+            out[f"generate_N{row['n_booms']}_s"] = {
+                "measured": row["process_s"], "target": f"<= {row['target_s']:.0f}", "pass": row["pass"],
+                "what": f"`{row['command']}`, fresh process, wall s"}
     spatial = report.get("spatial")
     if spatial:
-        out["spatial_derive_s"] = {
-            "measured": spatial["render_s"], "target": f"< {TARGETS['spatial_derive_s']:.0f}", "pass": spatial["pass"],
-            "what": f"derive + emit of the spatial model, N = {spatial['n_booms']}, s"}
+        out["spatial_generate_s"] = {
+            "measured": spatial["process_s"], "target": f"<= {spatial['target_s']:.0f}", "pass": spatial["pass"],
+            "what": f"`{spatial['command']}`, fresh process, wall s"}
     control = report.get("control")
     if control:
         out["robustness_pass_s"] = {
@@ -1326,10 +1502,20 @@ def _targets(report) -> dict:
             "measured": monte_carlo["speedup"], "target": f">= {TARGETS['monte_carlo_speedup']:.0f}",
             "pass": monte_carlo["pass"],
             "what": f"fx.monte_carlo bulk / simulate_pass one at a time, {monte_carlo['draws']} dispersed LQG passes"}
-    memory = report["memory"]
-    out["memory_peak_mb"] = {
-        "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}", "pass": memory["pass"],
-        "what": f"peak RSS of the {memory['n_points']}-point N = 2 stability sweep, MB"}
+    for row in report.get("eigen", []):
+        if row["reported_only"]:
+            continue
+        for key, measured, target in (("solver", row["ratio_solver"], "eigen_solver_ratio"),
+                                      ("sweep_one_thread", row["ratio_sweep_one_thread"], "eigen_sweep_ratio"),
+                                      ("sweep_all_threads", row["ratio_sweep_all_threads"], "eigen_sweep_ratio")):
+            out[f"eigen_{key}_N{row['n_booms']}"] = {
+                "measured": measured, "target": f">= {TARGETS[target]}", "pass": bool(measured >= TARGETS[target]),
+                "what": f"{key.replace('_', ' ')} / numpy.linalg.eigvals, {row['points']} points, N = {row['n_booms']}"}
+    memory = report.get("memory")
+    if memory:
+        out["memory_peak_mb"] = {
+            "measured": memory["peak_rss_mb"], "target": f"< {TARGETS['memory_peak_mb']:.0f}",
+            "pass": memory["pass"], "what": f"peak RSS of the {memory['n_points']}-point N = 2 stability sweep, MB"}
     return out
 
 
@@ -1355,64 +1541,73 @@ def format_report(report) -> str:
            f"{m['cpu_count']} CPUs, Python {m['python']}, NumPy {m['numpy']}, SymPy {m['sympy']}",
            f"command: {report['command']}", ""]
 
-    out += ["1. derive + emit (derive.emit.render), one fresh process per N", ""]
-    out += _table(["N", "derive s", "derive + emit s", "process s", "kernels", "emitted ops (all)",
-                   "ops of the 10 contract kernels", "peak RSS MB"],
-                  [[r["n_booms"], _fmt(r["derive_s"], "{:.2f}"), _fmt(r["render_s"], "{:.2f}"),
-                    _fmt(r["process_s"], "{:.2f}"), r["n_functions"], r["total_ops"], r["contract_ops"],
-                    _fmt(r["peak_rss_mb"])] for r in report["derive"]])
+    if report.get("derive"):
+        out += ["1. `flexaero generate --booms N --out DIR`, one fresh process per N (wall s: what a user waits)", ""]
+        out += _table(["N", "command s", "CPU s", "derive + emit s (printed)", "kernels", "emitted ops (all)",
+                       "ops of the 10 contract kernels", "peak RSS MB"],
+                      [[r["n_booms"], _fmt(r["process_s"], "{:.2f}"), _fmt(r["cpu_s"], "{:.2f}"),
+                        _fmt(r["render_s"], "{:.2f}"), r["n_functions"], r["total_ops"], r["contract_ops"],
+                        _fmt(r["peak_rss_mb"])] for r in report["derive"]])
 
     spatial = report.get("spatial")
     if spatial:
-        out += ["", f"1b. spatial model (docs/theory/spatial.md), N = {spatial['n_booms']}: derive + emit "
-                f"{spatial['render_s']:.1f} s (target < {spatial['target_s']:.0f} s), {spatial['total_ops']} ops, "
-                f"C library compile {spatial['compile_O3_s']:.1f} s ({spatial['c_flags']})"]
-    out += ["", "2. A/B/F0 assembly (linear.assemble), points/s; 1 BLAS thread", ""]
-    rows = []
-    for r in report["assembly"]:
-        b = r["baseline"]
-        if b.get("points_per_s"):
-            base = _fmt(b["points_per_s"], "{:.1f}")
-        else:
-            base = f"not run ({b.get('reason') or '-'})"
-        rows.append([r["n_booms"], r["points"], _fmt(r["numpy"]["points_per_s"]), _fmt(r["c"]["points_per_s"]),
-                     base, _fmt(r.get("c_over_baseline"), "{:.0f} x"), _fmt(b.get("build_s"), "{:.0f}"),
-                     _fmt(b.get("ops") or b.get("ops_extrapolated"),
-                          "{:.3g}" + ("" if b.get("ops") else " (extrap.)"))])
-    out += _table(["N", "points", "NumPy", "C", "sympy.lambdify (un-CSE'd)", "C / lambdify",
-                   "lambdify build s", "un-CSE'd ops"], rows)
+        out += ["", f"1b. `{spatial['command']}`: {spatial['process_s']:.1f} s ({spatial['cpu_s']:.1f} CPU s; target "
+                f"<= {spatial['target_s']:.0f} s), {spatial['total_ops']} ops, C library compile "
+                f"{spatial['compile_O3_s']:.1f} s ({spatial['c_flags']})"]
+    if report.get("assembly"):
+        out += ["", "2. A/B/F0 assembly (linear.assemble), points/s; 1 BLAS thread", ""]
+        rows = []
+        for r in report["assembly"]:
+            b = r["baseline"]
+            if b.get("points_per_s"):
+                base = _fmt(b["points_per_s"], "{:.1f}")
+            else:
+                base = f"not run ({b.get('reason') or '-'})"
+            rows.append([r["n_booms"], r["points"], _fmt(r["numpy"]["points_per_s"]), _fmt(r["c"]["points_per_s"]),
+                         base, _fmt(r.get("c_over_baseline"), "{:.0f} x"), _fmt(b.get("build_s"), "{:.0f}"),
+                         _fmt(b.get("ops") or b.get("ops_extrapolated"),
+                              "{:.3g}" + ("" if b.get("ops") else " (extrap.)"))])
+        out += _table(["N", "points", "NumPy", "C", "sympy.lambdify (un-CSE'd)", "C / lambdify",
+                       "lambdify build s", "un-CSE'd ops"], rows)
 
-    out += ["", "3. stability sweep: assemble + eigvals + max real part vs eigvals only; C, 1 BLAS thread", ""]
-    out += _table(["N", "points", "assemble pts/s", "eig-only pts/s", "full pts/s", "full / eig-only",
-                   "target", "result"],
-                  [[r["n_booms"], r["points"], _fmt(r["assemble_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
-                    _fmt(r["full_points_per_s"]), _fmt(r["ratio_full_over_eig_only"], "{:.3f}"),
-                    f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report["stability"]])
-    for r in report["stability"]:
-        parts = ", ".join(f"{e['function']} {100 * e['fraction']:.0f} %" for e in r["assembly_profile"][:4])
-        out.append(f"   assembly profile N={r['n_booms']} (own time): {parts}")
+    if report.get("stability"):
+        out += ["", "3. stability sweep: assemble + eigvals + max real part vs eigvals only; C, 1 BLAS thread", ""]
+        out += _table(["N", "points", "assemble pts/s", "eig-only pts/s", "full pts/s", "full / eig-only",
+                       "target", "result"],
+                      [[r["n_booms"], r["points"], _fmt(r["assemble_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
+                        _fmt(r["full_points_per_s"]), _fmt(r["ratio_full_over_eig_only"], "{:.3f}"),
+                        f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report["stability"]])
+        for r in report["stability"]:
+            parts = ", ".join(f"{e['function']} {100 * e['fraction']:.0f} %" for e in r["assembly_profile"][:4])
+            out.append(f"   assembly profile N={r['n_booms']} (own time): {parts}")
 
-    out += ["", "4. stability sweep in 2 worker processes vs 1 (ProcessPoolExecutor, 1 BLAS thread each)", ""]
-    out += _table(["N", "points", "1 process pts/s", "2 processes pts/s", "speed-up", "target", "result"],
-                  [[r["n_booms"], r["points"], _fmt(r["one_process_points_per_s"]),
-                    _fmt(r["two_processes_points_per_s"]), _fmt(r["speedup"], "{:.2f}"), f">= {r['target']}",
-                    "PASS" if r["pass"] else "FAIL"] for r in report["parallel"]])
+    if report.get("parallel"):
+        out += ["", "4. stability sweep in 2 worker processes vs 1 (ProcessPoolExecutor, 1 BLAS thread each)", ""]
+        out += _table(["N", "points", "1 process pts/s", "2 processes pts/s", "speed-up", "target", "result"],
+                      [[r["n_booms"], r["points"], _fmt(r["one_process_points_per_s"]),
+                        _fmt(r["two_processes_points_per_s"]), _fmt(r["speedup"], "{:.2f}"), f">= {r['target']}",
+                        "PASS" if r["pass"] else "FAIL"] for r in report["parallel"]])
 
-    mem = report["memory"]
-    out += ["", f"5. fx.sweep(paper_2boom, {mem['grid']['body.area']} x {mem['grid']['pair.neutral_angle']}, "
-                f"measures=('stability',)) in a child process", ""]
-    out += _table(["points", "wall s", "points/s", "peak RSS MB", "target", "result"],
-                  [[mem["n_points"], _fmt(mem["wall_s"], "{:.1f}"), _fmt(mem["points_per_s"]),
-                    _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
+    if "memory" in report:
+        mem = report["memory"]
+        out += ["", f"5. fx.sweep(paper_2boom, {mem['grid']['body.area']} x {mem['grid']['pair.neutral_angle']}, "
+                    f"measures=('stability',)) in a child process", ""]
+        out += _table(["points", "wall s", "points/s", "peak RSS MB", "target", "result"],
+                      [[mem["n_points"], _fmt(mem["wall_s"], "{:.1f}"), _fmt(mem["points_per_s"]),
+                        _fmt(mem["peak_rss_mb"]), f"< {mem['target_mb']:.0f}", "PASS" if mem["pass"] else "FAIL"]])
 
-    out += ["", "6. fx.sweep(paper_N, body.area = geomspace(0.1, 300, points), measures=('stability',)) "
-                "vs eigvals only on the same A; C, 1 BLAS thread, default local threads (and workers=1)", ""]
-    out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "threads",
-                   "sweep / eig-only", "one thread / eig-only", "target", "result"],
-                  [[r["n_booms"], r["points"], _fmt(r["fused_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
-                    _fmt(r["sweep_points_per_s"]), r.get("threads", 1), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
-                    _fmt(r.get("ratio_one_thread_over_eig_only"), "{:.3f}"),
-                    f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
+    if report.get("sweep_limit"):
+        out += ["", "6. fx.sweep(paper_N, body.area = geomspace(0.1, 300, points), measures=('stability',)) "
+                    "vs eigvals only on the same A; C, 1 BLAS thread, default local threads (and workers=1)", ""]
+        out += _table(["N", "points", "fused kernel pts/s", "eig-only pts/s", "fx.sweep pts/s", "threads",
+                       "sweep / eig-only", "one thread / eig-only", "target", "result"],
+                      [[r["n_booms"], r["points"], _fmt(r["fused_points_per_s"]), _fmt(r["eig_only_points_per_s"]),
+                        _fmt(r["sweep_points_per_s"]), r.get("threads", 1), _fmt(r["ratio_sweep_over_eig_only"], "{:.3f}"),
+                        _fmt(r.get("ratio_one_thread_over_eig_only"), "{:.3f}"),
+                        f">= {r['target']}", "PASS" if r["pass"] else "FAIL"] for r in report.get("sweep_limit", [])])
+
+    if report.get("eigen"):
+        out += [""] + format_eigen(report["eigen"])
     ens = report.get("ensemble")
     if ens:
         out += ["", f"7. bulk simulation: {ens['members']} members x {ens['t_end_s']:g} s, nominal 2-boom model, "
@@ -1472,26 +1667,16 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a reduced set in about a minute (no lambdify baseline)")
     parser.add_argument("--baseline-budget", type=float, default=DEFAULT_BASELINE_BUDGET, metavar="S",
                         help="skip a sympy.lambdify baseline whose build extrapolates beyond S seconds")
-    parser.add_argument("--only", choices=("design", "monte_carlo"), default=None,
-                        help="run one section alone (its table and figures; no targets of the others)")
+    parser.add_argument("--only", default=None, metavar="SECTIONS",
+                        help=f"run only these comma-separated sections ({', '.join(SECTIONS)})")
     args = parser.parse_args(argv)
-    if args.only == "design":
-        design = bench_design()
-        if args.json:
-            write_json({"schema": SCHEMA, "design": design}, args.json)
-        print("\n".join(format_design(design)))
-        return 0
+    only = None if args.only is None else tuple(args.only.split(","))
+    if only is not None and not set(only) <= set(SECTIONS):
+        parser.error(f"--only: unknown sections {sorted(set(only) - set(SECTIONS))}; choose from {', '.join(SECTIONS)}")
     if not args.baseline_budget > 0:
         parser.error(f"--baseline-budget must be > 0 seconds, got {args.baseline_budget}")
     command = "python bench/flexaero_bench.py" + " ".join([""] + (argv if argv is not None else sys.argv[1:]))
-    if args.only == "monte_carlo":
-        sizes = QUICK if args.quick else FULL
-        report = {"schema": SCHEMA, "command": command.strip(), "quick": args.quick, "machine": _machine(),
-                  "monte_carlo": bench_monte_carlo(sizes["monte_carlo_draws"], sizes["monte_carlo_singles"],
-                                                   sizes["monte_carlo_window"])}
-        print(format_monte_carlo(report["monte_carlo"]))  # a partial report: bench.json is left alone
-        return 0
-    report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip())
+    report = run(quick=args.quick, baseline_budget=args.baseline_budget, command=command.strip(), only=only)
     if args.json:
         write_json(report, args.json)
     print(format_report(report))
