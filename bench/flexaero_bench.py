@@ -77,6 +77,14 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     paper's Fig 7 axes on ``paper_2boom`` through ``fx.sweep`` (C backend, default local
     threads), and the whole map callback (sweep + the plotly figure the page receives);
     target < 0.5 s.
+``monte_carlo``
+    1000 dispersed closed-loop passes of ``paper_2boom_mission`` (its ``[dispersions]``,
+    density perturbation, sensor noise and wheel limits; an LQG schedule designed on the
+    nominal pass) in bulk (``fx.monte_carlo``, one chunk, local) against ``fx.simulate_pass``
+    of the same draws one at a time (``design_config`` the nominal pass): a sample of the
+    single calls is timed, interleaved, and scaled to 1000; target >= 20 x; the largest
+    difference of peak pointing error and peak deflection (deg) between a bulk draw and its
+    single call. ``--only monte_carlo`` runs this section alone.
 
 Timing policy: every figure is the best (minimum) of several repetitions, and
 figures that are compared with each other are measured interleaved in the same run, so
@@ -119,13 +127,15 @@ TARGETS = {
     "robustness_pass_s": 60.0,  # 10^4 draws x 25 frozen pass conditions, closed-loop eigenvalues, <
     "closed_loop_pass_s": 3.0,  # LQG pass simulation with limits and noise, <
     "explore_map_s": 0.5,       # the explorer's 100 x 100 stability map callback, <
+    "monte_carlo_speedup": 20.0,  # bulk dispersed closed-loop passes / one simulate_pass at a time, >=
+    "monte_carlo_agreement_deg": 1e-6,  # bulk draw vs its single simulate_pass, peak angles, <
     "eigen_solver_ratio": 3.0,  # batched eigen-solver / numpy.linalg.eigvals, one thread each, >=
     "eigen_sweep_ratio": 2.5,   # fx.sweep stability / eigvals, same thread count on both sides, >=
 }
 DEFAULT_BASELINE_BUDGET = 300.0
 # The sections of a report, in the order they run (``--only`` picks some).
 SECTIONS = ("derive", "spatial", "assembly", "stability", "parallel", "memory", "sweep_limit", "ensemble",
-            "eigen", "control", "design", "explore_map", "cold_compile", "baseline")
+            "eigen", "control", "design", "explore_map", "monte_carlo", "cold_compile", "baseline")
 
 # Sizes of the full run and of --quick.
 FULL = {
@@ -150,6 +160,9 @@ FULL = {
     "control_draws": 10_000,
     "control_times": 25,
     "explore_points": 100,
+    "monte_carlo_draws": 1000,
+    "monte_carlo_singles": 20,
+    "monte_carlo_window": (-600.0, 600.0),
     "eigen_booms": (2, 4),
     "eigen_points": 1_000_000,
     "eigen_reported_booms": (8,),
@@ -177,6 +190,9 @@ QUICK = {
     "control_draws": 1_000,
     "control_times": 25,
     "explore_points": 100,
+    "monte_carlo_draws": 100,
+    "monte_carlo_singles": 4,
+    "monte_carlo_window": (-60.0, 60.0),
     "eigen_booms": (2,),
     "eigen_points": 20_000,
     "eigen_reported_booms": (),
@@ -1204,6 +1220,73 @@ def bench_explore_map(points: int, repeats: int) -> dict:
     return out
 
 
+# --------------------------------------------------------------------------- 12. Monte Carlo of the pass
+
+
+def bench_monte_carlo(draws: int, singles: int, window) -> dict:
+    """Bulk dispersed closed-loop passes against one simulate_pass per draw (section 12)."""
+    import flexaero_sym as fx
+    from flexaero_sym.flight.dispersions import draw, nominal_config
+    from flexaero_sym.environment.perturbation import with_perturbation_seed
+
+    cfg = fx.load_config("paper_2boom_mission").with_values({"orbit.window": list(window)})
+    nominal = nominal_config(cfg)
+    sched = fx.design_schedule(nominal, method="lqg", times=np.linspace(window[0], 0.0, 7))
+    seed = 0
+    drawn = draw(cfg, 0, singles, seed)
+    model = fx.model_for(nominal, "c")
+    fx.monte_carlo(cfg.with_values({"orbit.window": [window[0], window[0] + 2.0]}), sched, draws=2, backend="c")
+    single_s, single = [], []
+
+    def one(i):
+        flown = with_perturbation_seed(cfg.with_values({k: float(v[i]) for k, v in drawn.values.items()}),
+                                       int(drawn.perturbation_seeds[i]))
+        start = time.perf_counter()
+        x0 = model.linearize(flown.at_time(window[0], frozen=True), point="trim").x_op + drawn.initial_state[i]
+        run = fx.simulate_pass(flown, sched, seed=int(drawn.noise_seeds[i]), x0=x0, design_config=nominal,
+                               backend="c")
+        single_s.append(time.perf_counter() - start)
+        summary = run.summary()
+        single.append((summary["pointing_error_max_deg"], max(summary["boom_deflection_max_deg"])))
+
+    for i in range(singles // 2 or 1):  # interleaved: singles before and after the bulk run
+        one(i)
+    start = time.perf_counter()
+    bulk = fx.monte_carlo(cfg, sched, draws=draws, seed=seed, chunk_size=draws, backend="c").dataset
+    bulk_s = time.perf_counter() - start
+    for i in range(singles // 2 or 1, singles):
+        one(i)
+    per_pass = float(np.median(single_s))
+    speedup = per_pass * draws / bulk_s
+    agreement = max(max(abs(p - float(bulk["peak_pointing_error_deg"][i])),
+                        abs(d - float(bulk["peak_deflection_deg"][i]))) for i, (p, d) in enumerate(single))
+    result = {
+        "draws": draws, "window_s": list(window), "samples": int(math.ceil((window[1] - window[0]) / 0.1 - 1e-9)) + 1,
+        "controller": "lqg schedule (7 frozen times)", "bulk_s": bulk_s, "single_pass_s": single_s,
+        "one_at_a_time_s_estimated": per_pass * draws, "singles_timed": singles, "speedup": speedup,
+        "max_peak_difference_deg": agreement,
+        "failure_probability": float(bulk["failure_probability"].sel(requirement="any")),
+        "target_speedup": TARGETS["monte_carlo_speedup"], "target_agreement_deg": TARGETS["monte_carlo_agreement_deg"],
+        "pass": bool(speedup >= TARGETS["monte_carlo_speedup"] and agreement < TARGETS["monte_carlo_agreement_deg"]),
+    }
+    _log(f"monte carlo: {draws} dispersed closed-loop passes ({window[0]:g}..{window[1]:g} s) in bulk {bulk_s:.1f} s, "
+         f"one simulate_pass {per_pass:.2f} s (median of {singles}) -> {speedup:.1f} x; max |d peak| {agreement:.2e} deg")
+    return result
+
+
+def format_monte_carlo(result: dict) -> str:
+    """The Monte Carlo section as a table (also ``--only monte_carlo``)."""
+    out = ["12. Monte Carlo of the pass: bulk dispersed closed-loop passes vs one fx.simulate_pass per draw "
+           f"(the median of {result['singles_timed']} timed singles x {result['draws']})", ""]
+    out += _table(["draws", "window (s)", "bulk (s)", "one pass (s)", "one at a time est. (s)", "speed-up",
+                   "max |d peak| (deg)", "target", "result"],
+                  [[result["draws"], f"{result['window_s'][0]:g}..{result['window_s'][1]:g}", f"{result['bulk_s']:.1f}",
+                    f"{float(np.median(result['single_pass_s'])):.3f}", f"{result['one_at_a_time_s_estimated']:.0f}",
+                    f"{result['speedup']:.1f}", f"{result['max_peak_difference_deg']:.1e}",
+                    f">= {result['target_speedup']:.0f} x", "PASS" if result["pass"] else "FAIL"]])
+    return "\n".join(out)
+
+
 # --------------------------------------------------------------------------- 8. cold compile
 
 
@@ -1322,6 +1405,9 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         report["design"] = bench_design()
     if "explore_map" in wanted:
         report["explore_map"] = bench_explore_map(sizes["explore_points"], sizes["repeats"])
+    if "monte_carlo" in wanted:
+        report["monte_carlo"] = bench_monte_carlo(sizes["monte_carlo_draws"], sizes["monte_carlo_singles"],
+                                                  sizes["monte_carlo_window"])
     if "cold_compile" in wanted:
         report["cold_compile"] = bench_cold_compile() if sizes["cold_compile"] else {"status": "not run (--quick)"}
     if "baseline" in wanted:
@@ -1410,6 +1496,12 @@ def _targets(report) -> dict:
         out["explore_map_s"] = {
             "measured": explore["callback_s"], "target": f"< {TARGETS['explore_map_s']}", "pass": explore["pass"],
             "what": f"the explorer's map callback, {explore['points']} points (fx.sweep + figure), s"}
+    monte_carlo = report.get("monte_carlo")
+    if monte_carlo:
+        out["monte_carlo_speedup"] = {
+            "measured": monte_carlo["speedup"], "target": f">= {TARGETS['monte_carlo_speedup']:.0f}",
+            "pass": monte_carlo["pass"],
+            "what": f"fx.monte_carlo bulk / simulate_pass one at a time, {monte_carlo['draws']} dispersed LQG passes"}
     for row in report.get("eigen", []):
         if row["reported_only"]:
             continue
@@ -1544,6 +1636,8 @@ def format_report(report) -> str:
                         _fmt(control["robustness_points_per_s"]), _fmt(control["stable_fraction"], "{:.4f}"),
                         control["samples"], _fmt(control["simulation_s"], "{:.2f}"),
                         "PASS" if control["pass"] else "FAIL"]])
+    if report.get("monte_carlo"):
+        out += ["", format_monte_carlo(report["monte_carlo"])]
 
     if report.get("design"):
         out += [""] + format_design(report["design"])

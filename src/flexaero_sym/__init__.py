@@ -47,6 +47,7 @@ from .errors import (
     TrimError,
 )
 from .explore import animate, explore
+from .flight.campaign import campaign
 from .flight.frozen import flight_pass
 from .model.linear import LinearModel
 from .control.margins import Margins, loop_transfer, margins
@@ -56,6 +57,7 @@ from .analysis.sensitivity import SensitivityResult, eigenvalue_sensitivities
 from .simulation.planar import SimulationResult, simulate
 from .sweeps.store import load_dataset, save_dataset
 from .sweeps.sweep import sweep
+from .flight.monte_carlo import MonteCarloResult, monte_carlo
 from .model.trim import TrimResult, trim
 
 __all__ = [
@@ -78,6 +80,7 @@ __all__ = [
     "Margins",
     "Model",
     "ModelNotFoundError",
+    "MonteCarloResult",
     "OnsetResult",
     "OptionalDependencyError",
     "RobustnessResult",
@@ -89,6 +92,7 @@ __all__ = [
     "TrimError",
     "TrimResult",
     "animate",
+    "campaign",
     "closed_loop_eigenvalues",
     "closed_loop_matrix",
     "controllability",
@@ -107,6 +111,7 @@ __all__ = [
     "loop_transfer",
     "margins",
     "model_for",
+    "monte_carlo",
     "onset",
     "optimize_design",
     "robustness",

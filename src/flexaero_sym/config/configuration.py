@@ -35,10 +35,10 @@ import numpy as np
 
 from ..environment.condition import flight_condition
 from ..errors import ConfigError, ConfigFileNotFoundError, InvalidInputError
-from .schema import BOOM_SHAPES, DERIVED_DEFAULTS, HARDWARE_FIELDS, NEUTRAL_ANGLE_FIELD, OPTIONAL_BODY_FIELDS, boom_fields
-from .checks import batch_shape, check_field, hardware_plain, is_list, is_table, iter_values, label, normalize, number, plain, type_label
+from .schema import BOOM_SHAPES, DERIVED_DEFAULTS, HARDWARE_FIELDS, MISSION_FIELDS, NEUTRAL_ANGLE_FIELD, OPTIONAL_BODY_FIELDS, boom_fields
+from .checks import batch_shape, check_field, hardware_plain, is_list, is_table, iter_values, label, nested_plain, normalize, number, plain, type_label
 from ..plain_data import json_ready
-from .paths import fields_of, parse_path
+from .paths import fields_of, parse_path, value_range
 
 __all__ = [
     "Config",
@@ -97,6 +97,20 @@ class Config:
         The frozen flight condition of docs/theory/pass.md §3 (``flight_path_angle`` rad,
         ``orbit_rate`` rad/s, ``orbit_acceleration`` rad/s², ``gravity_gradient`` μ/r³ 1/s²);
         absent = all 0, docs/theory/model.md's inertial frame. Not allowed together with ``orbit``.
+    perturbation : Mapping or None, optional
+        ``[atmosphere.perturbation]`` of a pass: ``model`` (``"ou"``), ``sigma`` (std of ln ρ),
+        ``correlation_time`` (s), ``time_step`` (s, default 1), ``seed`` (default 0); the density
+        of the pass is ``ρ̄(h) exp(δ − σ²/2)``
+        (:mod:`flexaero_sym.environment.perturbation`). Given inside ``atmosphere`` in a file.
+    thermal : Mapping, optional
+        Free-molecular heating: ``accommodation`` (default 1), ``wall_temperature_ratio``
+        (T_w/T∞, default 0.6), ``heat_capacity_ratio`` (γ, default 1.4).
+    requirements : Mapping, optional
+        Limits of a successful pass: ``max_pointing_error_deg``, ``max_deflection_deg``,
+        ``max_heat_load`` (J/m²), default ``inf`` (none).
+    dispersions : Mapping or None, optional
+        ``parameters`` (configuration path → distribution) and ``initial_state`` (state name →
+        distribution, deg and deg/s): :mod:`flexaero_sym.flight.dispersions`.
     model : Mapping, optional
         ``kind``: ``"planar"`` (default, docs/theory/model.md) or ``"spatial"`` (docs/theory/spatial.md: vectors are
         ``[x, y, z]``, and the keys ``body.inertia_xy|inertia_xz|inertia_yz|cy_beta`` and
@@ -139,11 +153,17 @@ class Config:
     orbit: Mapping | None = None
     flight: Mapping | None = None
     model: Mapping = field(default_factory=lambda: {"kind": "planar"})
+    perturbation: Mapping | None = None
+    thermal: Mapping = field(default_factory=dict)
+    requirements: Mapping = field(default_factory=dict)
+    dispersions: Mapping | None = None
 
     def __post_init__(self):
+        atmosphere = self.atmosphere if self.perturbation is None else \
+            {**self.atmosphere, "perturbation": self.perturbation}
         raw = {
             "model": self.model,
-            "atmosphere": self.atmosphere,
+            "atmosphere": atmosphere,
             "body": self.body,
             "booms": list(self.booms) if is_list(self.booms) else self.booms,
             "gas_surface": self.gas_surface,
@@ -154,11 +174,45 @@ class Config:
             raw["orbit"] = self.orbit
         if self.flight is not None and self.orbit is None:
             raw["flight"] = self.flight
+        for name in ("thermal", "requirements", "dispersions"):
+            if getattr(self, name):
+                raw[name] = getattr(self, name)
         parts = normalize(raw)
         for name, value in parts.items():
             object.__setattr__(self, name, value)
         if self.source is not None:
             object.__setattr__(self, "source", str(self.source))
+        self._check_dispersed_names()
+
+    def _check_dispersed_names(self) -> None:
+        """Every dispersed path names one number of this configuration, every state one state."""
+        if self.dispersions is None:
+            return
+        for path in self.dispersions["parameters"]:
+            key = f"dispersions.parameters.{path}"
+            try:
+                value = self.value(path)
+            except ConfigError as exc:
+                raise ConfigError(f"{key}: not a value of this configuration ({exc})", key) from None
+            if isinstance(value, (tuple, str)):
+                raise ConfigError(f"{key}: must name one number (give a vector entry such as '{path}[0]')", key)
+        states = self.state_names
+        for name in self.dispersions["initial_state"]:
+            if name not in states:
+                key = f"dispersions.initial_state.{name}"
+                raise ConfigError(f"{key}: unknown state; expected one of: {', '.join(states)}", key)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """The planar state ``θ_b, θ_1..θ_N, θ̇_b, θ̇_1..θ̇_N`` by name (as the models name it).
+
+        Examples
+        --------
+        >>> default_config().state_names[:3]
+        ('theta_b', 'theta_1', 'theta_2')
+        """
+        angles = ("theta_b",) + tuple(f"theta_{i + 1}" for i in range(self.n_booms))
+        return angles + tuple(name.replace("theta", "theta_dot", 1) for name in angles)
 
     # ----------------------------------------------------------------- properties
 
@@ -283,6 +337,22 @@ class Config:
             raise ConfigError(f"{path}: index {index} out of range, {key} has {len(value)} entries",
                               path)
         return value[index]
+
+    def value_range(self, path: str) -> tuple[float, float, bool]:
+        """``(low, high, low_open)``: the values the schema allows at ``path`` (a number's path).
+
+        Parameters
+        ----------
+        path : str
+            As for :meth:`value`.
+
+        Examples
+        --------
+        >>> cfg = default_config()
+        >>> cfg.value_range("body.mass"), cfg.value_range("booms[0].rebound")
+        ((0.0, inf, True), (0.0, 1.0, False))
+        """
+        return value_range(path, self.kind, self.atmosphere.get("model", "constant"), self.gas_surface["model"])
 
     def parameter_array(self, parameters: Sequence[Mapping]) -> np.ndarray:
         """Pack the configuration into a parameter array in manifest order.
@@ -503,6 +573,15 @@ class Config:
             table = hardware_plain(getattr(self, name), name)
             if table:
                 out[name] = table
+        if self.perturbation is not None:
+            out["atmosphere"]["perturbation"] = dict(self.perturbation)
+        for name, fields in MISSION_FIELDS.items():
+            table = {spec.name: getattr(self, name)[spec.name] for spec, default in fields
+                     if getattr(self, name)[spec.name] != default}
+            if table:
+                out[name] = table
+        if self.dispersions is not None:
+            out["dispersions"] = nested_plain(self.dispersions)
         return out
 
     def at_time(self, t, *, frozen: bool = False) -> Config:
@@ -541,9 +620,10 @@ class Config:
         """
         if self.orbit is None:
             raise ConfigError("orbit: at_time needs a configuration with an [orbit] section", "orbit")
-        c = flight_condition(self.orbit, self.atmosphere, t)
+        c = flight_condition(self.orbit, self.atmosphere, t, self.perturbation)
         data = self.to_dict()
         data.pop("orbit")
+        data.pop("dispersions", None)  # the dispersed paths may be the pass's (orbit, atmosphere model)
         data["atmosphere"] = {"density": c.density, "speed": c.speed, "thermal_speed": c.thermal_speed}
         data["flight"] = {
             "flight_path_angle": c.flight_path_angle,
@@ -567,6 +647,9 @@ class Config:
         if self.gas_surface["model"] != other.gas_surface["model"]:
             return False
         if dict(self.actuator) != dict(other.actuator) or dict(self.sensors) != dict(other.sensors):
+            return False
+        if any(nested_plain(getattr(self, name)) != nested_plain(getattr(other, name))
+               for name in ("perturbation", "thermal", "requirements", "dispersions")):
             return False
         if (self.orbit is None) != (other.orbit is None) or \
                 self.atmosphere.get("model") != other.atmosphere.get("model"):
@@ -601,7 +684,7 @@ def shipped_configs() -> dict[str, Path]:
     Examples
     --------
     >>> sorted(shipped_configs())[:3]
-    ['paper_2boom', 'paper_2boom_pass', 'paper_4boom']
+    ['paper_2boom', 'paper_2boom_mission', 'paper_2boom_pass']
     >>> shipped_configs()["paper_2boom"].name
     'paper_2boom.toml'
     """

@@ -4,19 +4,22 @@ their grammar and :func:`parse_path`, the public resolver every module uses.
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any
 
 
 from ..errors import ConfigError
-from .schema import ATMOSPHERE_FIELDS, FLIGHT_FIELDS, Field, ORBIT_FIELDS, body_fields, boom_fields
+from .schema import (ATMOSPHERE_FIELDS, ATMOSPHERE_MODELS, FLIGHT_FIELDS, GAS_SURFACE_FIELDS, HARDWARE_FIELDS,
+                     MISSION_FIELDS, ORBIT_FIELDS, Field, body_fields, boom_fields)
 
 # The names other layers use; the rest serve the configuration package itself.
-__all__ = ["parse_path"]
+__all__ = ["parse_path", "value_range"]
 
 
 _PATH_RE = re.compile(
-    r"^(?P<table>model|atmosphere|body|gas_surface|actuator|sensors|orbit|flight|boom_defaults|pair|booms\[(?P<boom>\d+)\])"
+    r"^(?P<table>model|atmosphere|body|gas_surface|actuator|sensors|orbit|flight|thermal|requirements|boom_defaults|pair|"
+    r"booms\[(?P<boom>\d+)\])"
     r"\.(?P<key>[A-Za-z_][A-Za-z0-9_]*)(?:\[(?P<index>\d+)\])?$")
 
 _PATH_HELP = ("expected 'atmosphere.<key>', 'body.<key>', 'body.aero_center[k]', "
@@ -75,3 +78,34 @@ def fields_of(table: str, kind: str = "planar") -> dict[str, Field]:
         "boom_defaults": boom_fields(kind, defaults=True), "orbit": ORBIT_FIELDS,
         "flight": FLIGHT_FIELDS}.get(table, ())}
 
+
+def value_range(path: str, kind: str = "planar", atmosphere_model: str = "constant",
+                gas_surface_model: str = "paper") -> tuple[float, float, bool]:
+    """``(low, high, low_open)``: the values the schema allows at the number ``path``.
+
+    Parameters
+    ----------
+    path : str
+        A configuration path of one number (``body.mass``, ``booms[0].rebound``).
+    kind : str, optional
+        The model kind (``"planar"`` or ``"spatial"``).
+    atmosphere_model, gas_surface_model : str, optional
+        The configuration's ``atmosphere.model`` and ``gas_surface.model`` (their inputs differ).
+
+    Examples
+    --------
+    >>> value_range("body.mass"), value_range("thermal.accommodation")
+    ((0.0, inf, True), (0.0, 1.0, False))
+    """
+    table, _, key, _ = parse_path(path)
+    fields = {"atmosphere": ATMOSPHERE_MODELS[atmosphere_model],
+              "gas_surface": GAS_SURFACE_FIELDS[gas_surface_model],
+              **{name: tuple(f for f, _ in entries) for name, entries in (*HARDWARE_FIELDS.items(),
+                                                                         *MISSION_FIELDS.items())}}.get(table)
+    spec = {f.name: f for f in fields}.get(key) if fields is not None else fields_of(table, kind).get(key)
+    if spec is None:
+        raise ConfigError(f"{path}: no such number in the schema", path)
+    if key == "heat_capacity_ratio":  # gamma > 1: the one bound the rules do not name
+        return 1.0, math.inf, True
+    return {"positive": (0.0, math.inf, True), "nonnegative": (0.0, math.inf, False),
+            "unit": (0.0, 1.0, False), None: (-math.inf, math.inf, False)}[spec.rule]
