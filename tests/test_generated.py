@@ -1,8 +1,9 @@
 """generated/ is in sync with derive/, carries provenance that does not churn, and ships.
 
-The byte-for-byte check of the model part of every committed model runs here (a few
-seconds per model); the ~10x slower sensitivity part is checked by ``make check-generated``,
-which CI runs after the suite.
+The byte-for-byte check of the model part runs here on the smallest committed model of
+every kind and gas-surface model (one boom: every path of the generator, in seconds); every
+committed model, sensitivity kernels included, is checked by ``make check-generated``, which
+CI runs after the suite.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import filecmp
 import importlib
 import json
 import re
+import shutil
 import sys
 
 import pytest
@@ -52,10 +54,16 @@ def test_committed_boom_counts():
     assert set(BOOM_COUNTS) <= counts
 
 
-def test_generated_in_sync_with_derive(repo_derive):
+def test_generated_in_sync_with_derive(repo_derive, tmp_path):
     check, emit = repo_derive
     assert check.sympy_mismatch(REPO_GENERATED) is None
-    problems = check.check(parts=("model",), root=REPO_GENERATED)
+    smallest = [f for f in model_folders() if manifest(f)["n_booms"] == 1]
+    assert {(manifest(f)["kind"], manifest(f)["gas_surface"]) for f in smallest} == \
+        {(manifest(f)["kind"], manifest(f)["gas_surface"]) for f in model_folders()}, "a kind without its N = 1 model"
+    for folder in smallest:
+        shutil.copytree(folder, tmp_path / folder.name)
+    shutil.copytree(REPO_GENERATED / "eigensolvers", tmp_path / "eigensolvers")
+    problems = check.check(parts=("model",), root=tmp_path)
     assert problems == [], "\n".join(problems)
 
 

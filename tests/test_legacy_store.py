@@ -57,8 +57,9 @@ def test_stopped_store_resumes_only_its_missing_chunks(finished, tmp_path):
     out = tmp_path / "partial.zarr"
     shutil.copytree(DATA / "partial.zarr", out)
     ran = []
-    ds = fx.sweep(SWEEP["config"], SWEEP["grid"], out=out, callback=lambda i, done, n: ran.append(i),
-                  **SWEEP["args"])
+    with pytest.warns(UserWarning, match="before sweeps identified the model by its kernel contract"):
+        ds = fx.sweep(SWEEP["config"], SWEEP["grid"], out=out, callback=lambda i, done, n: ran.append(i),
+                      **SWEEP["args"])
     assert sorted(ran) == [1, 2]  # chunk 0 was recorded by the earlier code
     assert_same_grid(ds, finished)
     assert_same_grid(fx.load_dataset(out), finished)
@@ -71,7 +72,17 @@ def test_finished_store_resumes_with_nothing_to_do(finished, tmp_path):
     out = tmp_path / "complete.zarr"
     shutil.copytree(DATA / "complete.zarr", out)
     ran = []
-    ds = fx.sweep(SWEEP["config"], SWEEP["grid"], out=out, callback=lambda i, done, n: ran.append(i),
-                  **SWEEP["args"])
+    with pytest.warns(UserWarning, match="kernel contract"):
+        ds = fx.sweep(SWEEP["config"], SWEEP["grid"], out=out, callback=lambda i, done, n: ran.append(i),
+                      **SWEEP["args"])
     assert ran == []
     assert_same_grid(ds, finished)
+
+
+def test_a_legacy_store_of_another_grid_is_still_refused(tmp_path):
+    out = tmp_path / "partial.zarr"
+    shutil.copytree(DATA / "partial.zarr", out)
+    grid = {**SWEEP["grid"], "boom_defaults.length": [8.0, 10.0, 13.0]}
+    with pytest.raises(fx.SweepStoreError, match="grid"):
+        fx.sweep(SWEEP["config"], grid, out=out, **SWEEP["args"])
+

@@ -14,14 +14,26 @@ import numpy as np
 
 from ..plain_data import json_ready
 
-__all__ = ["STORE_FORMAT", "SweepPlan"]
+__all__ = ["MODEL_IDENTITY", "STORE_FORMAT", "SweepPlan", "manifest_hash", "same_sweep_as_legacy"]
 
 #: Value of the ``flexaero_store`` attribute of a sweep store (bumped on layout changes).
 STORE_FORMAT = "sweep/2"
 
 
+#: How the definition's ``model`` identifies the kernels (absent in stores written before it).
+MODEL_IDENTITY = "manifest without provenance"
+
+
 def manifest_hash(directory) -> str:
-    return hashlib.sha256((Path(directory) / "manifest.json").read_bytes()).hexdigest()
+    """SHA-256 of a model's kernel contract: its manifest without the ``provenance`` entry.
+
+    The provenance says which generator run wrote the files (its inputs' hash changes with
+    any edit of the generator); the rest (parameters, inputs, functions, operation counts)
+    is what the kernels compute, so a regenerated but unchanged model keeps its stores.
+    """
+    manifest = json.loads((Path(directory) / "manifest.json").read_text(encoding="utf-8"))
+    manifest.pop("provenance", None)
+    return hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,6 +97,7 @@ class SweepPlan:
             "gas_surface": self.gas_surface,
             "backend": self.backend,
             "model": self.model_hash,
+            "model_identity": MODEL_IDENTITY,
             "config": self.config,
             "grid": [[path, values.tolist()] for path, values in self.items],
             "measures": list(self.parts),
@@ -124,4 +137,31 @@ class SweepPlan:
         start, stop = self.bounds(chunk_id)
         return stop - start
 
+
+def same_sweep_as_legacy(stored: dict, mine: dict) -> bool:
+    """Whether a store written before the model contract hash holds this sweep.
+
+    Such a store identified the model by the hash of its whole manifest, provenance included,
+    which no later generator run reproduces; every other entry of the definition must agree.
+
+    Parameters
+    ----------
+    stored : dict
+        The store's recorded definition.
+    mine : dict
+        :meth:`SweepPlan.definition` of the sweep being resumed.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> same_sweep_as_legacy({"grid": [1], "model": "a"}, {"grid": [1], "model": "b", "model_identity": MODEL_IDENTITY})
+    True
+    """
+    if "model_identity" in stored:
+        return False
+    ignored = {"model", "model_identity"}
+    return {k: v for k, v in stored.items() if k not in ignored} == {k: v for k, v in mine.items() if k not in ignored}
 

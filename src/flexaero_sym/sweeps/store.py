@@ -37,6 +37,7 @@ import os
 import re
 import shutil
 import uuid
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +45,7 @@ import numpy as np
 from .measures import COMPLEX_VARIABLES, EXTRA_DIMS
 from ..parallel import DASK_HINT
 from ..errors import OptionalDependencyError, SweepError, SweepStoreError
-from .plan import STORE_FORMAT, SweepPlan
+from .plan import STORE_FORMAT, SweepPlan, same_sweep_as_legacy
 
 __all__ = ["PROGRESS_GROUP", "SAVE_FORMATS", "STORE_FORMAT", "STORE_SUFFIX", "ZARR_FORMAT", "SweepStore",
            "grid_chunks", "load_dataset", "save_dataset", "to_disk"]
@@ -172,6 +173,11 @@ class SweepStore:
             except ValueError:
                 stored = {}
             mine = plan.definition()
+            if same_sweep_as_legacy(stored, mine):
+                warnings.warn(f"{path} was written before sweeps identified the model by its kernel contract; "
+                              "resumed as the same sweep (grid, configuration, measures, backend and chunks agree)",
+                              stacklevel=3)
+                return cls(path, plan)
             differ = [k for k in mine if stored.get(k) != mine[k]] or ["definition"]
             raise SweepStoreError(
                 f"{path} holds a different sweep (its {', '.join(differ)} differ from this one's); "
