@@ -690,7 +690,7 @@ def bench_assembly(booms, points: int, repeats: int) -> list[dict]:
         for _ in range(repeats):  # interleaved, so noise hits both backends alike
             for backend, model in models.items():
                 times[backend].append(_best(lambda: assemble(model, q, p), 1)[0])
-        row = {"n_booms": n, "points": points, "model_dir": directory}
+        row = {"n_booms": n, "points": points, "model": Path(directory).name}  # the folder, not this machine's path
         for backend in models:
             best = min(times[backend])
             row[backend] = {"seconds": best, "points_per_s": points / best, "times_s": times[backend]}

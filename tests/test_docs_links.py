@@ -70,9 +70,7 @@ def _code() -> list[Path]:
 AREAS = {"documentation": _documentation, "code": _code}
 # The code's comments are moved onto the theory pages by the restructuring of the package;
 # until that lands, the "code" area is expected to fail (remove the mark once it passes).
-PENDING = pytest.mark.xfail(reason="source comments still cite the old specification files",
-                            strict=False)
-AREA_PARAMS = [pytest.param("documentation"), pytest.param("code", marks=PENDING)]
+AREA_PARAMS = ["documentation", "code"]
 
 
 def _display(path: Path) -> str:

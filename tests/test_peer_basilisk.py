@@ -157,7 +157,7 @@ def basilisk_planar(hub, booms, x0, t_end, dt):
             panel.d = b["length"] / 2
             panel.k, panel.c = b["stiffness"], b["damping"]
             panel.r_HB_B = _column(b["hinge"])
-            # hinge frame: h₁ = −t̂_o (the centre sits at −d h₁), h₂ = −y (MODEL.md's positive
+            # hinge frame: h₁ = −t̂_o (the centre sits at −d h₁), h₂ = −y (docs/theory/model.md's positive
             # sense), h₃ = h₁ × h₂
             t_hat, _, q_hat = neutral_frame(b["neutral_angle"])
             h1 = -t_hat
