@@ -144,7 +144,7 @@ class Critical:
         critical, and stays smooth where λ_a meets its neighbour and the two turn complex
         (α = max Re λ has a square-root branch there: the lightly damped pitch pair
         λ² + cλ + k = 0 near k = 0, on which Newton's method on α fails); its sign is
-        α's near the crossing (−|λ| on the stable side where the pair is complex).
+        α's near the crossing (``−|λ|`` on the stable side where the pair is complex).
 
         Parameters
         ----------

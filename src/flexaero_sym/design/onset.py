@@ -6,7 +6,7 @@ is refined by Newton's method on the real part of the critical eigenvalue with i
 derivative ∂λ/∂p (eigenvector perturbation of the generated ∂/∂p kernels, or central
 differences of the kernels where no such kernel exists), safeguarded by bisection: a
 sign-change bracket is kept at every step, and a Newton step that leaves it or does not
-halve |α| is replaced by the bisection point. α is a maximum over eigenvalues and only
+halve ``|α|`` is replaced by the bisection point. α is a maximum over eigenvalues and only
 piecewise smooth; the bracket makes that harmless.
 
 ``measure="deflection"``: the sign change of one angle of the static deflection (default
@@ -21,7 +21,7 @@ reaching zero (both Re and Im of wᴴb would have to vanish). Either way there i
 change to bracket, so the onsets are the local minima of log10 of the measure that lie at
 least ``depth`` decades below the scan's median once refined (each local minimum of the scan
 is refined by bounded Brent minimization of log10 of the measure, whose cusp at a zero,
-log|p − p₀|, golden-section search handles: SciPy's bounded Brent stops at √ε relative).
+log ``|p − p₀|``, golden-section search handles: SciPy's bounded Brent stops at √ε relative).
 At an exact zero the minimum is found to the tolerance; a minimum that stays above zero is
 smooth and flat to round-off over about √ε relative, which limits how well it is defined.
 
@@ -72,7 +72,7 @@ class Onset:
     measure_value : float
         α (1/s), log10 of the measure, or the deflection (deg) at ``value``.
     step : float
-        The last correction |Δp| (or the final bracket width).
+        The last correction ``|Δp|`` (or the final bracket width).
     iterations : int
         Refinement iterations.
     """

@@ -235,7 +235,7 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
         which the worst case is taken (None: the configuration's own condition).
     constraints : sequence of str or (name, limit)
         ``"log10_doc>=F"`` (a floor on log10 of the degree of controllability) and/or
-        ``"deflection<=D"`` (largest |static deflection| of the booms, degrees).
+        ``"deflection<=D"`` (the largest static deflection of the booms in absolute value, degrees).
     starts : int
         SLSQP runs: the given configuration, then Latin hypercube points of the box.
     rightmost : int

@@ -52,12 +52,12 @@ def refine_crossing(fun, a: float, b: float, fa: float, fb: float, tolerance: fl
     fa, fb : float
         ``fun`` at ``a`` and ``b``.
     tolerance : float
-        Absolute tolerance on the last correction |Δx| (or on the bracket width).
+        Absolute tolerance on the last correction ``|Δx|`` (or on the bracket width).
 
     Returns
     -------
     x, payload, step, iterations
-        The root, ``fun``'s payload there, the last |Δx| (the error estimate: Newton converges
+        The root, ``fun``'s payload there, the last ``|Δx|`` (the error estimate: Newton converges
         quadratically), the calls of ``fun``.
     """
     if not fa * fb < 0:

@@ -112,7 +112,7 @@ def default_axes(cfg, points: int = DEFAULT_POINTS) -> tuple[MapAxis, MapAxis]:
 
 def default_axis(cfg, path: str, points: int = DEFAULT_POINTS) -> MapAxis:
     """A range about the configuration's value of ``path``: a decade each way for a positive
-    value, the angles' range for an angle, ±(|value| or 1) otherwise.
+    value, the angles' range for an angle, ±(``|value|`` or 1) otherwise.
 
     Parameters
     ----------
@@ -210,8 +210,8 @@ def least_stable(eigenvalues, held: int = 0) -> dict:
     dict
         ``eigenvalue`` (complex; of a pair the one with Im λ ≥ 0), ``kind`` (``"divergence"``
         or ``"flutter"`` when Re λ > 0, else ``"stable, oscillatory"`` or
-        ``"stable, non-oscillatory"``), ``frequency_hz`` (|Im λ| / 2π), ``damping_ratio``
-        (−Re λ / |λ|), ``time_constant_s`` (1 / |Re λ|, the e-folding time), ``text``.
+        ``"stable, non-oscillatory"``), ``frequency_hz`` (``|Im λ|`` / 2π), ``damping_ratio``
+        (−Re λ / ``|λ|``), ``time_constant_s`` (1 / ``|Re λ|``, the e-folding time), ``text``.
 
     Examples
     --------
@@ -256,7 +256,7 @@ def mode_shape(lin, eigenvalue) -> dict:
     Returns
     -------
     dict
-        ``eigenvalue`` (the one taken), ``names`` (the angles), ``amplitude`` (|v_j|, the
+        ``eigenvalue`` (the one taken), ``names`` (the angles), ``amplitude`` (``|v_j|``, the
         largest 1), ``phase_deg`` (relative to the largest), ``vector`` (complex angles,
         normalized so that the largest is 1 at phase 0).
 
