@@ -35,7 +35,10 @@ def assert_same_grid(ds, expected):
         np.testing.assert_array_equal(ds[name].values, expected[name].values)
     for name, var in expected.data_vars.items():
         assert ds[name].dims == var.dims, name
-        np.testing.assert_allclose(ds[name].values, var.values, rtol=1e-12, atol=0, err_msg=name)
+        # values that are zero up to round-off (a symmetric craft's hub deflection) differ by
+        # ~1e-15 of the variable's scale between builds of the same kernels
+        scale = float(np.max(np.abs(np.nan_to_num(var.values)), initial=0.0))
+        np.testing.assert_allclose(ds[name].values, var.values, rtol=1e-12, atol=1e-13 * scale, err_msg=name)
         assert ds[name].attrs == var.attrs, name
     strip = lambda attrs: {k: v for k, v in attrs.items() if k not in VOLATILE}
     assert strip(ds.attrs) == strip(expected.attrs)

@@ -52,14 +52,22 @@ def spatial_paper_2boom():
 
 def test_symmetric_spatial_modes_are_longitudinal_or_lateral():
     cfg = spatial_paper_2boom()
-    rows = mode_table(fx.model_for(cfg).linearize(cfg))
-    # A's cross blocks are exactly 0; LAPACK's eigenvectors of the (badly scaled, non-normal)
-    # A carry round-off of ~1e-7 in amplitude, 1e-14 in share, far below COUPLING_THRESHOLD
+    lin = fx.model_for(cfg).linearize(cfg)
+    names = list(lin.state_names)
+    longitudinal = [i for i, s in enumerate(names) if s.startswith(("pitch", "theta"))]
+    lateral_states = [i for i in range(len(names)) if i not in longitudinal]
+    # the decoupling itself is exact: A's cross blocks are 0
+    assert not lin.A[np.ix_(longitudinal, lateral_states)].any()
+    assert not lin.A[np.ix_(lateral_states, longitudinal)].any()
+    rows = mode_table(lin)
+    # LAPACK's eigenvectors of the badly scaled, non-normal A mix the two blocks' nearly
+    # repeated near-zero eigenvalues (-3e-8 and ~1e-17 1/s) by round-off: up to ~1e-5 in
+    # amplitude, 1e-10 in share, still far below COUPLING_THRESHOLD (1e-6)
     for row in rows:
         s = row["shares"]
-        assert min(s["pitch"] + s["theta"], s["roll"] + s["yaw"] + s["psi"]) < 1e-12
+        assert min(s["pitch"] + s["theta"], s["roll"] + s["yaw"] + s["psi"]) < 1e-9
     lateral = [row for row in rows if row["lateral_bending"]]
-    assert lateral and all(row["shares"]["pitch"] < 1e-12 for row in lateral)
+    assert lateral and all(row["shares"]["pitch"] < 1e-9 for row in lateral)
     # the longitudinal modes are the planar model's
     planar = fx.load_config("paper_2boom")
     frequencies = sorted(row["frequency_hz"] for row in mode_table(fx.model_for(planar).linearize(planar)))

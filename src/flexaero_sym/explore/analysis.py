@@ -266,7 +266,7 @@ def mode_shape(lin, eigenvalue) -> dict:
     >>> import flexaero_sym as fx
     >>> lin = fx.model_for(fx.default_config()).linearize(fx.default_config())
     >>> shape = mode_shape(lin, lin.eigenvalues()[-1])
-    >>> shape["names"], float(max(shape["amplitude"]))
+    >>> shape["names"], round(float(max(shape["amplitude"])), 12)
     (['theta_b', 'theta_1', 'theta_2'], 1.0)
     """
     if lin.batch_shape:

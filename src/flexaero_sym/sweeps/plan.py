@@ -30,6 +30,16 @@ def manifest_hash(directory) -> str:
     The provenance says which generator run wrote the files (its inputs' hash changes with
     any edit of the generator); the rest (parameters, inputs, functions, operation counts)
     is what the kernels compute, so a regenerated but unchanged model keeps its stores.
+
+    Parameters
+    ----------
+    directory : str or pathlib.Path
+        The model's folder (holding ``manifest.json``).
+
+    Returns
+    -------
+    str
+        Hex digest.
     """
     manifest = json.loads((Path(directory) / "manifest.json").read_text(encoding="utf-8"))
     manifest.pop("provenance", None)
