@@ -27,6 +27,10 @@ DATA = Path(__file__).parent / "data" / "legacy_store"
 SWEEP = json.loads((DATA / "sweep.json").read_text())
 # where and by which version it was written: not part of the result
 VOLATILE = {"config_source", "flexaero_version"}
+#: Controllability measures of an exactly uncontrollable craft, and the bound below which each
+#: is zero to round-off (log10 of the normalized Kalman determinant; the others in their units).
+ROUND_OFF = {"log10_doc": -14.0, "pbh_min_sigma": 1e-12, "gramian_lambda_min": 1e-12,
+             "gramian_n_over_trace_inv": 1e-12, "gramian_det_root": 1e-8}
 
 
 def assert_same_grid(ds, expected):
@@ -35,10 +39,18 @@ def assert_same_grid(ds, expected):
         np.testing.assert_array_equal(ds[name].values, expected[name].values)
     for name, var in expected.data_vars.items():
         assert ds[name].dims == var.dims, name
+        actual, wanted = ds[name].values, var.values
+        if name in ROUND_OFF:
+            # paper_2boom's booms are mirror images: the craft is exactly uncontrollable and
+            # these measures are round-off, which both builds must report as such (their
+            # digits are not a property of the sweep)
+            floor = ROUND_OFF[name]
+            assert (wanted < floor).all() and (actual < floor).all(), name
+            continue
         # values that are zero up to round-off (a symmetric craft's hub deflection) differ by
         # ~1e-15 of the variable's scale between builds of the same kernels
-        scale = float(np.max(np.abs(np.nan_to_num(var.values)), initial=0.0))
-        np.testing.assert_allclose(ds[name].values, var.values, rtol=1e-12, atol=1e-13 * scale, err_msg=name)
+        scale = float(np.max(np.abs(np.nan_to_num(wanted)), initial=0.0))
+        np.testing.assert_allclose(actual, wanted, rtol=1e-12, atol=1e-13 * scale, err_msg=name)
         assert ds[name].attrs == var.attrs, name
     strip = lambda attrs: {k: v for k, v in attrs.items() if k not in VOLATILE}
     assert strip(ds.attrs) == strip(expected.attrs)
@@ -67,8 +79,9 @@ def test_stopped_store_resumes_only_its_missing_chunks(finished, tmp_path):
     assert_same_grid(ds, finished)
     assert_same_grid(fx.load_dataset(out), finished)
     # plain xarray sees the same labelled grid in both stores (complex parts split)
-    xr.testing.assert_allclose(xr.open_zarr(out).load().drop_attrs(),
-                               xr.open_zarr(DATA / "complete.zarr").load().drop_attrs())
+    # (the round-off measures are checked above: they have no digits to compare)
+    plain = lambda path: xr.open_zarr(path).load().drop_attrs().drop_vars(list(ROUND_OFF), errors="ignore")
+    xr.testing.assert_allclose(plain(out), plain(DATA / "complete.zarr"))
 
 
 def test_finished_store_resumes_with_nothing_to_do(finished, tmp_path):
