@@ -59,6 +59,17 @@ def test_optimize_json(tmp_path):
     assert report["objective"] <= report["start_objective"]
 
 
+def test_optimize_weighted_margin_with_weights(tmp_path):
+    result = run(["optimize", "paper_2boom", "--vary", "pair.neutral_angle=100:170", "--objective", "weighted_margin",
+                  "--weights", "4e5,1e4", "--starts", "2", "--json"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    library = fx.optimize_design(fx.load_config("paper_2boom"), {"pair.neutral_angle": (100.0, 170.0)},
+                                 "weighted_margin", weights={"decay_rate": 4e5, "damping_ratio": 1e4}, starts=2)
+    assert report == library.to_json()
+    assert report["objective"] >= report["start_objective"]
+
+
 def test_optimize_over_pass_times_with_a_constraint(tmp_path):
     result = run(["optimize", "paper_2boom_pass", "--vary", "pair.neutral_angle=100:170", "--times=-100:100:3",
                   "--constraint", "log10_doc>=-12", "--starts", "1", "--json"], tmp_path)
@@ -69,7 +80,10 @@ def test_optimize_over_pass_times_with_a_constraint(tmp_path):
 def test_errors_are_one_line(tmp_path):
     for args, word in ((["onset", "paper_2boom", "--param", "body.area", "--bracket", "5"], "--bracket"),
                        (["boundary", "paper_2boom", "--x", "body.area", "--y", "pair.neutral_angle=1:179"], "--x"),
-                       (["optimize", "paper_2boom", "--vary", "body.area=1:2", "--constraint", "x<=1"], "constraint")):
+                       (["optimize", "paper_2boom", "--vary", "body.area=1:2", "--constraint", "x<=1"], "constraint"),
+                       (["optimize", "paper_2boom", "--vary", "body.area=1:2", "--objective", "weighted_margin",
+                         "--weights", "1,a"], "--weights"),
+                       (["optimize", "paper_2boom", "--vary", "body.area=1:2", "--weights", "1,1"], "weights")):
         result = run(args, tmp_path)
         assert result.returncode == 2 and result.stdout == ""
         assert word in result.stderr and len(result.stderr.strip().splitlines()) == 1

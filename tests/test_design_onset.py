@@ -51,20 +51,33 @@ def test_buckling_onset_at_165_deg_matches_a_bisection_of_the_plain_route():
     assert result.evaluations <= 40 + 15
 
 
+def plain_matrix(cfg, path, value):
+    """A of the plain route: with_values + Model.linearize (one point)."""
+    c = cfg.with_values({path: value})
+    return np.asarray(fx.model_for(c).linearize(c).A).reshape(2 * [fx.model_for(c).n_q * 2])
+
+
 def test_several_crossings_in_one_bracket_are_all_found():
     cfg = base_config("paper_2boom").with_values({"body.area": 100.0})
+    path = "pair.neutral_angle"
     values = np.linspace(1.0, 179.0, 400)
-    brackets = dense_sign_changes(cfg, "pair.neutral_angle", values)
-    result = fx.onset(cfg, "pair.neutral_angle", (1.0, 179.0), resolution=90)
+    brackets = dense_sign_changes(cfg, path, values)
+    result = fx.onset(cfg, path, (1.0, 179.0), resolution=90)
     assert len(brackets) >= 2
     assert len(result.onsets) == len(brackets)
     for onset, (lo, hi) in zip(result.onsets, brackets):
-        reference = bisect(lambda a: plain_alpha(cfg, "pair.neutral_angle", a), lo, hi)
-        # 1e-10 relative, or within the accuracy the onset reports for itself (its last
-        # correction): near a divergence where a real pair meets, alpha is flat to round-off
-        # over ~1e-9 of the angle and the onset says so rather than claiming more
-        assert abs(onset.value - reference) <= max(1e-10 * abs(reference), 3 * onset.step)
-        assert onset.kind in ("divergence", "flutter")
+        # the reference: bisection to 1e-13 of max Re of numpy's eigenvalues of the plain route's A
+        reference = bisect(lambda a: np.linalg.eigvals(plain_matrix(cfg, path, a)).real.max(), lo, hi)
+        if onset.kind == "divergence":
+            # a second reference, free of eigenvalues: a real eigenvalue through zero is a sign
+            # change of det A (LU), smooth where two real eigenvalues meet near zero, as at
+            # 12.34 deg here, where eigenvalues are least accurate; the two references agree
+            determinant = bisect(lambda a: np.linalg.det(plain_matrix(cfg, path, a)), lo, hi)
+            assert abs(determinant - reference) <= 1e-11 * abs(reference)
+        else:
+            assert onset.kind == "flutter"
+        assert abs(onset.value - reference) <= 1e-10 * abs(reference)
+        assert onset.step <= 1e-10 * abs(onset.value)
 
 
 def test_aero_centre_onset_is_the_papers_035_m():

@@ -495,8 +495,14 @@ def cmd_optimize(args) -> int:
     cfg = _overrides(config_module.load_config(args.config), args.set)
     vary = dict(_path_range(item, "--vary") for item in args.vary)
     times = None if args.times is None else _time_grid(args.times, "--times")
+    weights = None
+    if args.weights is not None:
+        try:
+            weights = tuple(float(w) for w in args.weights.split(","))
+        except ValueError:
+            raise CommandError(f"--weights: expected W_DECAY,W_DAMPING (numbers), got {args.weights!r}") from None
     result = optimize_design(cfg, vary, args.objective, times=times, constraints=args.constraint or (),
-                             starts=args.starts, backend=args.backend)
+                             weights=weights, starts=args.starts, backend=args.backend)
     print(json.dumps(result.to_json()) if args.json else result.summary())
     return 0
 
@@ -677,7 +683,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="TOML file or the name of a shipped configuration")
     p.add_argument("--vary", action="append", required=True, metavar="PATH=LO:HI",
                    help="a design variable and its box (repeat)")
-    p.add_argument("--objective", choices=("spectral_abscissa", "damping_ratio"), default="spectral_abscissa")
+    p.add_argument("--objective", choices=("spectral_abscissa", "damping_ratio", "weighted_margin"),
+                   default="spectral_abscissa",
+                   help="minimise max Re λ, maximise the least damping ratio, or maximise "
+                        "W_DECAY·(−max Re λ) + W_DAMPING·ζ_min (default spectral_abscissa)")
+    p.add_argument("--weights", default=None, metavar="W_DECAY,W_DAMPING",
+                   help="weighted_margin: the decay rate's weight (s) and the damping ratio's (default: each "
+                        "margin's reciprocal value at the start)")
     p.add_argument("--times", default=None, metavar="START:STOP:N|T1,T2,...",
                    help="worst case over these frozen times of a pass ([orbit]), s from perigee")
     p.add_argument("--constraint", action="append", metavar="NAME<=|>=VALUE",

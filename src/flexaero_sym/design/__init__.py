@@ -7,7 +7,7 @@ Built on the generated kernels and the eigenvalue sensitivities ∂λ/∂p
 
 from .boundary import BoundaryResult, stability_boundary
 from .onset import Onset, OnsetResult, onset
-from .optimize import DesignResult, optimize_design
+from .optimize import DesignResult, design_objective, optimize_design
 
-__all__ = ["BoundaryResult", "DesignResult", "Onset", "OnsetResult", "onset", "optimize_design",
-           "stability_boundary"]
+__all__ = ["BoundaryResult", "DesignResult", "Onset", "OnsetResult", "design_objective", "onset",
+           "optimize_design", "stability_boundary"]

@@ -233,8 +233,9 @@ def _stability(ev, scan, **_):
             ends = [fun(scan[i])[0], fun(scan[i + 1])[0]] if attempt != "flutter" else alpha[i:i + 2]
             if not ends[0] * ends[1] < 0:
                 continue
-            x, crit, step, iterations = refine_crossing(fun, scan[i], scan[i + 1], ends[0], ends[1],
-                                                        _tolerance(scan[i], width))
+            # the end nearer zero: 1e-10 of it is at most 1e-10 of the onset's |p|
+            tolerance = _tolerance(min(abs(scan[i]), abs(scan[i + 1])), width)
+            x, crit, step, iterations = refine_crossing(fun, scan[i], scan[i + 1], ends[0], ends[1], tolerance)
             if abs(crit.eigenvalue.real) <= ROUND_OFF * crit.scale or step <= _tolerance(x, width):
                 found = (x, crit, step, iterations)
                 break

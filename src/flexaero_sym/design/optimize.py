@@ -9,7 +9,20 @@ continuous and piecewise smooth, and where two modes compete SLSQP sees both wit
 own gradients (the gradient of ``max`` alone would jump). The gradients are the exact
 ∂λ/∂p of the generated kernels (finite differences of the kernels where none exists,
 e.g. the spatial model). The least damping ratio ``ζ = −Re λ/|λ|`` is maximised the same
-way. Constraints on the degree of controllability and on the static deflection have no
+way.
+
+The *weighted margin* combines the two margins a GNC requirement states — every mode decays
+at least at a rate σ and has at least a damping ratio ζ — into one number to maximise:
+
+    M = w_σ · (−α) + w_ζ · ζ_min,
+
+with ``α`` and ``ζ_min`` each the worst case over the frozen times (the guaranteed decay
+rate and the guaranteed damping of the pass, possibly of different modes), ``w_σ`` in
+seconds and ``w_ζ`` dimensionless. Its epigraph has one variable per margin,
+``s_σ ≥ Re λ_(i)(v, t)`` and ``s_ζ ≥ −ζ_(i)(v, t)``, and minimises ``w_σ s_σ + w_ζ s_ζ``
+(non-negative weights make that exact). By default each margin is counted in units of its
+value at the start (``w_σ = 1/|α₀|``, ``w_ζ = 1/|ζ₀|``): each contributes ±1 there (M = 2 at a
+stable start), and a gain of 1 in M is a gain of the start's whole decay rate or damping. Constraints on the degree of controllability and on the static deflection have no
 ∂/∂p kernel; their gradients are central differences of the kernels (2d extra stacked
 evaluations per time and iterate), which the evaluation count includes.
 
@@ -32,7 +45,12 @@ from ..errors import InvalidInputError
 from ..validation import integer
 from .evaluation import Evaluator, counted
 
-OBJECTIVES = ("spectral_abscissa", "damping_ratio")
+OBJECTIVES = ("spectral_abscissa", "damping_ratio", "weighted_margin")
+#: The margins of ``objective="weighted_margin"``: the decay rate −α (1/s; weight in s) and the
+#: least damping ratio ζ_min (weight dimensionless).
+MARGINS = ("decay_rate", "damping_ratio")
+#: What each epigraph term bounds per mode: Re λ, or Re λ/|λ| = −ζ.
+_TERMS = {"spectral_abscissa": ("real",), "damping_ratio": ("damping",), "weighted_margin": ("real", "damping")}
 #: Constraint quantities: log10 of the degree of controllability (a floor), the largest
 #: |static deflection| of the booms in degrees (a maximum).
 CONSTRAINTS = {"log10_doc": ">=", "deflection": "<="}
@@ -70,8 +88,8 @@ class DesignResult:
     values : dict
         Path → value at the optimum (configuration units).
     objective : float
-        Spectral abscissa (1/s, minimised) or least damping ratio (maximised) at the
-        optimum: the worst case over ``times``.
+        Spectral abscissa (1/s, minimised), least damping ratio or weighted margin
+        (maximised) at the optimum: each margin the worst case over ``times``.
     start_objective : float
         The same at the given configuration (clipped into the box).
     evaluations : int
@@ -90,6 +108,9 @@ class DesignResult:
     derivative : str
         ``"exact"`` or ``"finite_difference"`` (the eigenvalue gradients).
     times : list of float or None
+    notes : list of str
+    weights : dict or None
+        ``objective="weighted_margin"``: the weights used (``MARGINS`` → weight; decay rate in s).
     """
 
     values: dict
@@ -105,6 +126,7 @@ class DesignResult:
     derivative: str
     times: list | None = None
     notes: list = field(default_factory=list)
+    weights: dict | None = None
 
     def to_json(self) -> dict:
         """``values``, ``objective``, ``start_objective``, ``evaluations``, ``converged``: ``flexaero optimize --json``."""
@@ -125,19 +147,24 @@ class DesignResult:
 
 
 class _Problem:
-    """The epigraph problem in scaled variables z ∈ [0, 1]^d (and the epigraph variable s)."""
+    """The epigraph problem in scaled variables z ∈ [0, 1]^d (and one epigraph variable per term).
 
-    def __init__(self, evaluators, lo, hi, objective, constraints, rightmost):
+    ``terms`` are the bounded quantities (``"real"``: Re λ; ``"damping"``: Re λ/|λ| = −ζ) and
+    ``weights`` theirs: the problem minimises ``Σ_k weights[k] · max_(t, i) q_k``.
+    """
+
+    def __init__(self, evaluators, lo, hi, terms, weights, constraints, rightmost):
         self.evaluators, self.lo, self.hi = evaluators, lo, hi
-        self.objective, self.constraints, self.rightmost = objective, constraints, rightmost
+        self.terms, self.weights = tuple(terms), np.asarray(weights, dtype=float)
+        self.constraints, self.rightmost = constraints, rightmost
         self._cache = {}
-        self.unit = 1.0  # the epigraph variable's unit (set from the start's objective)
+        self.units = np.ones(len(self.terms))  # the epigraph variables' units (set from the start)
 
     def values(self, z):
         return self.lo + np.asarray(z) * (self.hi - self.lo)
 
     def modes(self, z):
-        """Per time: the mode quantities to bound (order statistics) and their z-gradients."""
+        """Per time and term: the mode quantities to bound (order statistics) and their z-gradients."""
         key = ("modes",) + tuple(np.round(z, 15))
         if key not in self._cache:
             out = []
@@ -146,23 +173,49 @@ class _Problem:
                 grad = grad * (self.hi - self.lo)
                 keep = (lam.imag >= 0) & counted(lam, ev.neutral)
                 lam, grad = lam[keep], grad[keep]
-                if self.objective == "spectral_abscissa":
-                    q, dq = lam.real, grad.real
-                else:  # ζ = −Re λ / |λ|, to be maximised: bound −ζ
-                    r = np.abs(lam)
-                    dr = (lam.conj()[:, None] * grad).real / r[:, None]
-                    q = lam.real / r
-                    dq = (grad.real * r[:, None] - lam.real[:, None] * dr) / r[:, None] ** 2
-                # A fixed count per time (SLSQP wants a constant number of constraints): at
-                # least half the spectrum has Im ≥ 0, whatever pairs turn real.
-                order = np.argsort(-q)[:min(self.rightmost, ev.model.n_q - ev.neutral)]
-                out.append((q[order], dq[order]))
+                per_term = []
+                for term in self.terms:
+                    if term == "real":
+                        q, dq = lam.real, grad.real
+                    else:  # −ζ = Re λ / |λ|
+                        r = np.abs(lam)
+                        dr = (lam.conj()[:, None] * grad).real / r[:, None]
+                        q = lam.real / r
+                        dq = (grad.real * r[:, None] - lam.real[:, None] * dr) / r[:, None] ** 2
+                    # A fixed count per time (SLSQP wants a constant number of constraints): at
+                    # least half the spectrum has Im ≥ 0, whatever pairs turn real.
+                    order = np.argsort(-q)[:min(self.rightmost, ev.model.n_q - ev.neutral)]
+                    per_term.append((q[order], dq[order]))
+                out.append(per_term)
             self._cache[key] = out
         return self._cache[key]
 
+    def term_worst(self, z) -> np.ndarray:
+        """Per term: the max over times of its bounded quantity (α, −ζ_min)."""
+        return np.array([max(float(per_term[k][0][0]) for per_term in self.modes(z)) for k in range(len(self.terms))])
+
     def worst(self, z) -> float:
-        """max over times of the bounded quantity (α, or −ζ_min)."""
-        return max(float(q[0]) for q, _ in self.modes(z))
+        """The minimised objective: Σ weights · term_worst."""
+        return float(self.weights @ self.term_worst(z))
+
+    def gradient(self, z) -> np.ndarray:
+        """z-gradient of ``worst`` where each term's maximum is attained by one mode at one time."""
+        out = np.zeros(len(z))
+        for k, w in enumerate(self.weights):
+            q, dq = max((per_term[k] for per_term in self.modes(z)), key=lambda qd: qd[0][0])
+            out += w * dq[0]
+        return out
+
+    def spectra_worst(self, points) -> np.ndarray:
+        """The minimised objective at a batch of z points from their spectra alone (no gradients)."""
+        worst = np.full((len(points), len(self.terms)), -np.inf)
+        for ev in self.evaluators:
+            lam = ev.spectra(self.values(points))
+            keep = counted(np.nan_to_num(lam, nan=np.inf), ev.neutral)
+            for k, term in enumerate(self.terms):
+                q = lam.real if term == "real" else lam.real / np.abs(lam)
+                worst[:, k] = np.maximum(worst[:, k], np.where(keep, q, -np.inf).max(axis=-1))
+        return worst @ self.weights
 
     def measures(self, points):
         """Constraint quantities at a batch of z points (k, d), worst over times: (k, n_constraints)."""
@@ -199,28 +252,93 @@ class _Problem:
         return np.array([-limit if name == "log10_doc" else limit for name, limit in self.constraints])
 
     def scipy_constraints(self):
+        """``s_k − q_k,i / unit_k ≥ 0`` per term k, time and mode; then the constraints. The
+        variables are ``w = (z, s_1 … s_K)``."""
+        d, n_terms = len(self.lo), len(self.terms)
+
         def epigraph(w):
-            return np.concatenate([w[-1] - q / self.unit for q, _ in self.modes(w[:-1])])
+            return np.concatenate([w[d + k] - q / self.units[k] for per_term in self.modes(w[:d])
+                                   for k, (q, _) in enumerate(per_term)])
 
         def epigraph_jac(w):
-            return np.vstack([np.hstack([-dq / self.unit, np.ones((len(q), 1))]) for q, dq in self.modes(w[:-1])])
+            rows = []
+            for per_term in self.modes(w[:d]):
+                for k, (q, dq) in enumerate(per_term):
+                    block = np.zeros((len(q), d + n_terms))
+                    block[:, :d] = -dq / self.units[k]
+                    block[:, d + k] = 1.0
+                    rows.append(block)
+            return np.vstack(rows)
 
         out = [{"type": "ineq", "fun": epigraph, "jac": epigraph_jac}]
         if self.constraints:
             limits = self.limits()
-            out.append({"type": "ineq", "fun": lambda w: limits - self.constraint_values(w[:-1]),
-                        "jac": lambda w: np.hstack([-self.constraint_gradients(w[:-1]),
-                                                    np.zeros((len(limits), 1))])})
+            out.append({"type": "ineq", "fun": lambda w: limits - self.constraint_values(w[:d]),
+                        "jac": lambda w: np.hstack([-self.constraint_gradients(w[:d]),
+                                                    np.zeros((len(limits), n_terms))])})
         return out
+
+    def epigraph_objective(self):
+        """The linear objective ``Σ_k weights_k units_k s_k`` (normalised to O(1)) and its gradient."""
+        d = len(self.lo)
+        c = np.concatenate([np.zeros(d), self.weights * self.units])
+        c /= max(np.abs(c).sum(), 1e-300)
+        return (lambda w: float(c @ w)), (lambda w: c)
 
     def feasible(self, z) -> bool:
         return not self.constraints or bool(np.all(self.constraint_values(z) <= self.limits() + 1e-9))
 
 
+def _weights(objective, weights, problem: _Problem, z0) -> np.ndarray:
+    """The weights of the objective's terms: 1 for a single margin; for the weighted margin
+    ``(w_σ, w_ζ)`` as given (a mapping over ``MARGINS`` or a pair), or each margin's reciprocal
+    value at z0 (they weigh the same there)."""
+    if objective != "weighted_margin":
+        if weights is not None:
+            raise InvalidInputError(f"weights: only objective='weighted_margin' takes weights, not {objective!r}")
+        return np.ones(1)
+    if weights is None:
+        return 1.0 / np.maximum(np.abs(problem.term_worst(z0)), 1e-300)
+    if isinstance(weights, dict):
+        unknown = set(weights) - set(MARGINS)
+        if unknown:
+            raise InvalidInputError(f"weights: unknown margin(s) {sorted(unknown)}; use {', '.join(MARGINS)}")
+        weights = [weights.get(name, 0.0) for name in MARGINS]
+    try:
+        values = np.array([float(w) for w in weights])
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"weights: expected (w_decay_rate, w_damping_ratio) numbers, got {weights!r}") \
+            from None
+    if values.shape != (2,) or not np.all(np.isfinite(values)) or np.any(values < 0) or not values.any():
+        raise InvalidInputError(f"weights: two finite non-negative numbers, not both 0 "
+                                f"({', '.join(MARGINS)}), got {weights!r}")
+    return values
+
+
+def _setup(cfg, paths, lo, hi, objective, weights, times, constraints, rightmost, backend, clip=True):
+    """The evaluators, the problem and the start of one search: the configuration's own values,
+    clipped into the box (or not: ``clip=False``), where default weights are taken."""
+    if objective not in OBJECTIVES:
+        raise InvalidInputError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    configs = [cfg] if times is None else [cfg.at_time(float(t), frozen=True) for t in times]
+    evaluators = [Evaluator(c, paths, backend, widths=hi - lo) for c in configs]
+    terms = _TERMS[objective]
+    problem = _Problem(evaluators, lo, hi, terms, np.ones(len(terms)), constraints, rightmost)
+    z0 = (evaluators[0].nominal - lo) / (hi - lo)
+    z0 = np.clip(z0, 0.0, 1.0) if clip else z0
+    problem.weights = _weights(objective, weights, problem, z0)
+    return evaluators, problem, z0
+
+
+def _sign(objective: str) -> float:
+    """+1 where the objective reported is the minimised one (α), −1 where it is maximised."""
+    return 1.0 if objective == "spectral_abscissa" else -1.0
+
+
 def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=None, constraints=(),
-                    starts: int = 4, rightmost: int = 4, seed: int = 0, max_iterations: int = 100,
+                    weights=None, starts: int = 4, rightmost: int = 4, seed: int = 0, max_iterations: int = 100,
                     backend: str | None = None) -> DesignResult:
-    """Minimise the spectral abscissa (or maximise the least damping ratio) over configuration paths.
+    """Minimise the spectral abscissa, maximise the least damping ratio or a weighted margin over configuration paths.
 
     Parameters
     ----------
@@ -228,18 +346,24 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
         The configuration (with ``[orbit]`` when ``times`` is given).
     vary : dict
         Path → ``(lo, hi)`` box, configuration units.
-    objective : {"spectral_abscissa", "damping_ratio"}
-        What to optimise (the worst case over ``times``).
+    objective : {"spectral_abscissa", "damping_ratio", "weighted_margin"}
+        What to optimise (each margin the worst case over ``times``): α = max Re λ (1/s,
+        minimised), ζ_min = min −Re λ/|λ| (maximised), or ``M = w_σ·(−α) + w_ζ·ζ_min``
+        (maximised; see the module notes).
     times : sequence of float, optional
         Seconds from perigee: the frozen conditions ``cfg.at_time(t, frozen=True)`` over
         which the worst case is taken (None: the configuration's own condition).
     constraints : sequence of str or (name, limit)
         ``"log10_doc>=F"`` (a floor on log10 of the degree of controllability) and/or
         ``"deflection<=D"`` (the largest static deflection of the booms in absolute value, degrees).
+    weights : dict or pair of float, optional
+        ``objective="weighted_margin"`` only: ``{"decay_rate": w_σ, "damping_ratio": w_ζ}``
+        (a missing one is 0) or ``(w_σ, w_ζ)``; ``w_σ`` in seconds, both ≥ 0. Default: each
+        margin's reciprocal value at the start (the configuration clipped into the box).
     starts : int
         SLSQP runs: the given configuration, then Latin hypercube points of the box.
     rightmost : int
-        Modes in the epigraph (one per conjugate pair).
+        Modes in the epigraph (one per conjugate pair), per margin.
     seed : int
         Seed of the Latin hypercube.
     max_iterations : int
@@ -254,7 +378,7 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
     Raises
     ------
     InvalidInputError
-        For an empty or inverted box, an unknown objective or constraint.
+        For an empty or inverted box, an unknown objective or constraint, bad weights.
 
     Examples
     --------
@@ -264,8 +388,6 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
     >>> result.objective < result.start_objective
     True
     """
-    if objective not in OBJECTIVES:
-        raise InvalidInputError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     if not vary:
         raise InvalidInputError("vary: give at least one path with its (lo, hi)")
     paths = list(vary)
@@ -275,27 +397,27 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
         raise InvalidInputError(f"vary: every box needs lo < hi, got {vary}")
     parsed = [parse_constraint(c) if isinstance(c, str) else (str(c[0]), float(c[1])) for c in constraints]
     starts = integer(starts, "starts", minimum=1)
-    configs = [cfg] if times is None else [cfg.at_time(float(t), frozen=True) for t in times]
-    evaluators = [Evaluator(c, paths, backend, widths=hi - lo) for c in configs]
-    problem = _Problem(evaluators, lo, hi, objective, parsed, integer(rightmost, "rightmost", minimum=1))
-    first = np.clip((evaluators[0].nominal - lo) / (hi - lo), 0.0, 1.0)
+    evaluators, problem, first = _setup(cfg, paths, lo, hi, objective, weights, times, parsed,
+                                        integer(rightmost, "rightmost", minimum=1), backend)
     points = [first] + list(qmc.LatinHypercube(d=len(paths), seed=seed).random(starts - 1))
-    # The epigraph variable in units of the start's objective: α may be ~1e-6 1/s (a pitch
+    # The epigraph variables in units of the start's margins: α may be ~1e-6 1/s (a pitch
     # mode damped only by the thin flow), far below SLSQP's absolute tolerances otherwise.
-    problem.unit = max(abs(problem.worst(first)), 1e-12)
+    problem.units = np.maximum(np.abs(problem.term_worst(first)), 1e-12)
+    fun, jac = problem.epigraph_objective()
+    d = len(paths)
     runs = []
     for z0 in points:
-        w0 = np.append(z0, problem.worst(z0) / problem.unit + 1e-9)
-        res = minimize(lambda w: w[-1], w0, jac=lambda w: np.eye(len(w))[-1], method="SLSQP",
-                       bounds=[(0.0, 1.0)] * len(paths) + [(None, None)], constraints=problem.scipy_constraints(),
-                       options={"maxiter": max_iterations, "ftol": 1e-10})
-        z = np.clip(res.x[:-1], 0.0, 1.0)
+        w0 = np.concatenate([z0, problem.term_worst(z0) / problem.units + 1e-9])
+        res = minimize(fun, w0, jac=jac, method="SLSQP",
+                       bounds=[(0.0, 1.0)] * d + [(None, None)] * len(problem.terms),
+                       constraints=problem.scipy_constraints(), options={"maxiter": max_iterations, "ftol": 1e-10})
+        z = np.clip(res.x[:d], 0.0, 1.0)
         runs.append({"start": problem.values(z0), "end": problem.values(z), "z": z, "objective": problem.worst(z),
                      "feasible": problem.feasible(z), "converged": bool(res.success), "iterations": int(res.nit)})
     pool = [r for r in runs if r["feasible"]] or runs
     best = min(pool, key=lambda r: r["objective"])
-    sign = 1.0 if objective == "spectral_abscissa" else -1.0
-    check = _grid_check(problem, best["z"], best["objective"])
+    sign = _sign(objective)
+    check = _grid_check(problem, best["z"], best["objective"], sign)
     active = [f"{p}={'lo' if z <= ACTIVE_TOLERANCE else 'hi'}" for p, z in zip(paths, best["z"])
               if z <= ACTIVE_TOLERANCE or z >= 1 - ACTIVE_TOLERANCE]
     constraint_report = {}
@@ -307,6 +429,8 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
             if abs(shown - limit) <= ACTIVE_TOLERANCE * max(1.0, abs(limit)):
                 active.append(f"{name}{CONSTRAINTS[name]}{limit:g}")
     notes = [] if best["feasible"] else ["no start reached a feasible point: the least infeasible end is returned"]
+    if objective == "weighted_margin":
+        notes.append(f"weights: {dict(zip(MARGINS, problem.weights.tolist()))} (decay rate in s)")
     return DesignResult(
         values=dict(zip(paths, best["end"].tolist())), objective=sign * best["objective"],
         start_objective=sign * problem.worst(first), evaluations=sum(ev.evaluations for ev in evaluators),
@@ -314,31 +438,77 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
         starts=[{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in r.items() if k != "z"}
                 for r in runs],
         check=check, derivative=evaluators[0].derivative, times=None if times is None else [float(t) for t in times],
-        notes=notes)
+        notes=notes, weights=None if objective != "weighted_margin" else dict(zip(MARGINS, problem.weights.tolist())))
 
 
-def _grid_check(problem: _Problem, z, value) -> dict:
+def design_objective(cfg, values, objective: str = "spectral_abscissa", *, weights=None, times=None,
+                     rightmost: int = 4, backend: str | None = None):
+    """The objective of :func:`optimize_design` at one point, and its gradient.
+
+    The gradient is the one SLSQP sees: the exact ∂λ/∂p (finite differences of the kernels
+    where no ∂/∂p kernel exists) of the mode, and time, that attains each margin. It is the
+    objective's gradient wherever that mode is unique (a margin is a max over modes: at a
+    point where two compete it has a kink).
+
+    Parameters
+    ----------
+    cfg : flexaero_sym.Config
+        The configuration (with ``[orbit]`` when ``times`` is given).
+    values : dict
+        Path → value (configuration units): the point, and the paths differentiated.
+    objective : {"spectral_abscissa", "damping_ratio", "weighted_margin"}
+        As in :func:`optimize_design` (the value has its sign: α, ζ_min or M).
+    weights : dict or pair of float, optional
+        As in :func:`optimize_design`; default: each margin's reciprocal value at ``cfg`` as
+        given (not moved to ``values``).
+    times : sequence of float, optional
+        Frozen times of a pass (the worst case over them).
+    rightmost : int
+        Modes considered per margin.
+    backend : {"c", "numpy"}, optional
+        Kernel backend.
+
+    Returns
+    -------
+    value : float
+    gradient : dict
+        Path → ∂value/∂path, configuration units.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> value, gradient = design_objective(fx.load_config("paper_2boom"), {"pair.neutral_angle": 135.0})
+    >>> value < 0 and list(gradient) == ["pair.neutral_angle"]
+    True
+    """
+    if not values:
+        raise InvalidInputError("values: give at least one path with its value")
+    paths = list(values)
+    point = np.array([float(values[p]) for p in paths])
+    # the box [v, v + 1]: z = 0 is the point and z-gradients are per configuration unit
+    evaluators, problem, _ = _setup(cfg, paths, point, point + 1.0, objective, weights, times, [],
+                                    integer(rightmost, "rightmost", minimum=1), backend, clip=False)
+    z = np.zeros(len(paths))
+    sign = _sign(objective)
+    return sign * problem.worst(z), dict(zip(paths, (sign * problem.gradient(z)).tolist()))
+
+
+def _grid_check(problem: _Problem, z, value, sign) -> dict:
     """The 3^d neighbours of z (CHECK_FRACTION of each width away, inside the box): is any better and feasible?"""
     d = len(z)
     offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * d, indexing="ij"), axis=-1).reshape(-1, d)
     offsets = offsets[np.any(offsets != 0, axis=1)]
     neighbours = np.unique(np.clip(z + CHECK_FRACTION * offsets, 0, 1), axis=0)
     neighbours = neighbours[np.any(np.abs(neighbours - z) > 0, axis=1)]
-    worst = np.full(len(neighbours), -np.inf)
-    for ev in problem.evaluators:
-        lam = ev.spectra(problem.values(neighbours))
-        keep = counted(np.nan_to_num(lam, nan=np.inf), ev.neutral)
-        q = lam.real if problem.objective == "spectral_abscissa" else lam.real / np.abs(lam)
-        q = np.where(keep, q, -np.inf).max(axis=-1)
-        worst = np.maximum(worst, q)
+    worst = problem.spectra_worst(neighbours)
     feasible = np.ones(len(neighbours), dtype=bool)
     if problem.constraints:
         feasible = np.all(problem.measures(neighbours) <= problem.limits() + 1e-9, axis=1)
     candidates = worst[feasible]
     best = float(candidates.min()) if candidates.size else float("nan")
-    sign = 1.0 if problem.objective == "spectral_abscissa" else -1.0
     return {"neighbours": int(len(neighbours)), "best_neighbour_objective": sign * best,
             "optimum_is_best": bool(not candidates.size or best >= value - 1e-9 * max(1.0, abs(value)))}
 
 
-__all__ = ["CONSTRAINTS", "DesignResult", "OBJECTIVES", "optimize_design", "parse_constraint"]
+__all__ = ["CONSTRAINTS", "DesignResult", "MARGINS", "OBJECTIVES", "design_objective", "optimize_design",
+           "parse_constraint"]

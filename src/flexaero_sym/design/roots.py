@@ -57,8 +57,17 @@ def refine_crossing(fun, a: float, b: float, fa: float, fb: float, tolerance: fl
     Returns
     -------
     x, payload, step, iterations
-        The root, ``fun``'s payload there, the last ``|Δx|`` (the error estimate: Newton converges
-        quadratically), the calls of ``fun``.
+        The root, ``fun``'s payload there, an error bound (the last Newton correction, which
+        converges quadratically, or the width of the final bracket, which holds ``x``), the
+        calls of ``fun``.
+
+    Notes
+    -----
+    The iteration stops on a Newton correction below ``tolerance`` (its result is evaluated
+    once more, so the payload belongs to the returned point) or on a bracket narrower than
+    ``tolerance``. A converged Newton point that rounds onto the end of the bracket it has
+    just moved (its correction below one ulp) is converged, not a reason to bisect: bisecting
+    from there walks back from the far end and stops wherever the bracket happens to be.
     """
     if not fa * fb < 0:
         raise InvalidInputError(f"no sign change in [{a:g}, {b:g}] ({fa:g}, {fb:g})")
@@ -74,22 +83,19 @@ def refine_crossing(fun, a: float, b: float, fa: float, fb: float, tolerance: fl
         else:
             b, fb = x, f
         newton = x - f / df if df != 0 and np.isfinite(df) else np.nan
-        inside = min(a, b) < newton < max(a, b)
-        if inside and abs(f) <= 0.5 * previous:
+        # A Newton step is trusted where |f| has at least halved and it stays in the bracket
+        # (to the tolerance): that rules out the tiny steps of a steep branch far from a root.
+        trusted = abs(f) <= 0.5 * previous and min(a, b) - tolerance <= newton <= max(a, b) + tolerance
+        if trusted and abs(newton - x) <= tolerance:
             step = abs(newton - x)
-            x_next = newton
-        else:
-            x_next = 0.5 * (a + b)
-            step = abs(b - a) * 0.5
+            x_next = min(max(newton, min(a, b)), max(a, b))
+            if x_next == x:
+                return x, payload, step, iteration
+            return x_next, fun(x_next)[2], step, iteration + 1
+        if abs(b - a) <= tolerance:
+            return x, payload, abs(b - a), iteration
+        x = newton if trusted and min(a, b) < newton < max(a, b) else 0.5 * (a + b)
         previous = abs(f)
-        if step <= tolerance or abs(b - a) <= tolerance:
-            # The last Newton step is the error estimate; evaluate its result once more so the
-            # payload (the eigenvalue) belongs to the returned point.
-            if inside:
-                x = x_next
-                payload = fun(x)[2]
-            return x, payload, min(step, abs(b - a)), iteration + int(inside)
-        x = x_next
     return x, payload, abs(b - a), MAX_ITERATIONS
 
 
