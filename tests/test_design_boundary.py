@@ -72,15 +72,31 @@ def check_curves(result, cfg, box, logs, offset=2e-4):
         assert np.all(separated | corner), "the curve does not separate stable from unstable"
 
 
+def check_ends(result, box, logs):
+    """Every curve that is not closed ends on the box edge both ways, exactly (to 1e-12 of the
+    unit square); the points there are on α = 0 (check_curves checks every point)."""
+    (_, xlo, xhi), (_, ylo, yhi) = box["x"], box["y"]
+    for curve in result.curves:
+        if curve["closed"]:
+            continue
+        assert curve["ends"] == ["box edge", "box edge"], curve["ends"]
+        for end in (0, -1):
+            u = np.array([unit(curve["x"][end], xlo, xhi, logs[0]), unit(curve["y"][end], ylo, yhi, logs[1])])
+            assert np.all((u >= -1e-12) & (u <= 1 + 1e-12))
+            assert np.min(np.minimum(np.abs(u), np.abs(1 - u))) <= 1e-12, "an end short of the box edge"
+
+
 def test_fig11_points_are_on_the_boundary_and_separate(fig11):
     cfg = base_config("paper_4boom")
     assert fig11.curves
     check_curves(fig11, cfg, FIG11, (False, False))
+    check_ends(fig11, FIG11, (False, False))
 
 
 def test_fig7_boundary_by_continuation(fig7):
     cfg = base_config("paper_2boom")
     check_curves(fig7, cfg, FIG7, (False, True))
+    check_ends(fig7, FIG7, (False, True))
     assert fig7.evaluations < 0.1 * 60 * 91
     assert fig7.derivative == "exact"
     assert set(k for c in fig7.curves for k in c["kind"]) <= {"divergence", "flutter"}
@@ -142,7 +158,9 @@ def test_bad_axis_names_the_path():
 
 
 def test_spatial_twin_by_finite_differences():
-    """The 3-D model (no ∂/∂p kernels): its points are on α = 0 and separate the two sides too."""
+    """The 3-D model (no ∂/∂p kernels): its points are on α = 0 and separate the two sides too.
+    Near the x = −3 m edge a lateral divergence takes over from the pitch divergence at a corner
+    0.0023 m from the edge: the curve passes the corner and ends on the edge, one curve."""
     data = base_config("paper_4boom").to_dict()
     data["model"] = {"kind": "spatial"}
     data["body"]["aero_center"] = [data["body"]["aero_center"][0], 0.0, data["body"]["aero_center"][1]]
@@ -153,3 +171,7 @@ def test_spatial_twin_by_finite_differences():
     assert result.derivative == "finite_difference"
     assert sum(len(c["x"]) for c in result.curves) >= 10
     check_curves(result, cfg, FIG11, (False, False))
+    check_ends(result, FIG11, (False, False))
+    assert len(result.curves) == 1 and any(result.curves[0]["switch"])
+    ends = [(result.curves[0]["x"][e], result.curves[0]["y"][e]) for e in (0, -1)]
+    assert {round(x, 12) for x, _ in ends} == {-3.0, -0.5}

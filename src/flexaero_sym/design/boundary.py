@@ -12,12 +12,17 @@ the edge, safeguarded by bisection) and the curve is followed both ways from it:
 * step control: halve ``h`` when the corrector does not converge in a few iterations or the
   tangent turns by more than ``MAX_TURN``; grow it after an easy step, up to ``max_step``;
 * a step that would leave the box is replaced by the curve's crossing of the box edge
-  (Newton along the edge) and ends the branch; a curve that comes back to its start is closed.
+  (Newton along the edge, the point on the edge exactly) and ends the branch; a curve that
+  comes back to its start is closed.
 
 α is the maximum over eigenvalues: where another mode becomes critical the curve has a
 corner. The tracer reaches it with shrinking steps; a corrected point whose critical
 eigenvalue changed kind (real ↔ complex) or frequency (by more than ``SWITCH_JUMP``) from
-the previous point is marked a *switch* point. Near a divergence the corrector works on a
+the previous point is marked a *switch* point. Where the steps cannot round the corner (the
+old mode's crossing function stays zero along its own curve, which runs on inside the
+unstable region: two divergences crossing), the tracer scans a small circle around the last
+point for the crossing of α = 0 that goes on, seeds there and carries on (a switch point; the
+polyline cuts the corner by at most the circle's radius, ``CORNER_RADII`` × ``min_step``). Near a divergence the corrector works on a
 smooth function of the two smallest eigenvalues instead of α (which has a square-root
 branch where the lightly damped pitch pair turns real; ``Critical.crossing_function``).
 
@@ -46,6 +51,11 @@ MAX_CORRECTOR = 6
 SWITCH_JUMP = 0.1
 #: Points per curve before the tracer gives up (a safeguard, reported).
 MAX_POINTS = 4000
+#: Past a corner: the radii (in ``min_step``) of the circles scanned around the last point,
+#: their samples, and the corners one branch may pass.
+CORNER_RADII = (4.0, 16.0)
+CORNER_SAMPLES = 32
+MAX_SWITCHES = 20
 
 
 @dataclass
@@ -222,7 +232,8 @@ class _Tracer:
 
     def correct(self, u, row, rhs, kind):
         """Newton on [f(u), row·u − rhs] = 0 from u (f the crossing function of ``kind``),
-        then the other kind's function if that fails; None when neither converges to α = 0."""
+        then the other kind's function if that fails; None when neither converges to α = 0.
+        With ``row`` a unit vector (a box edge) the point is on that edge exactly."""
         for attempt in (kind, "flutter" if kind == "divergence" else "divergence"):
             pt = self._newton(u, row, rhs, attempt)
             if pt is not None:
@@ -231,6 +242,8 @@ class _Tracer:
 
     def _newton(self, u, row, rhs, kind):
         u = np.array(u, dtype=float)
+        # on a box edge (row = a unit vector) the iterates sit on it exactly, not to rounding
+        edge = int(np.argmax(row)) if np.count_nonzero(row) == 1 and row.max() == 1.0 else None
         for iteration in range(1, MAX_CORRECTOR + 1):
             if np.any(u < -1e-12) or np.any(u > 1 + 1e-12):
                 return None
@@ -243,6 +256,8 @@ class _Tracer:
             if not np.all(np.isfinite(jac)) or abs(np.linalg.det(jac)) < 1e-14 * np.abs(jac).max() ** 2:
                 return None
             u = pt.u + np.linalg.solve(jac, [-value, rhs - row @ pt.u])
+            if edge is not None:
+                u[edge] = rhs
         return None
 
     def on_edge(self, u_start, t, h, kind):
@@ -272,6 +287,7 @@ class _Tracer:
         points = [start]
         t = direction * start.tangent(start.kind)
         h = self.step
+        switches = 0
         while len(points) < MAX_POINTS:
             last = points[-1]
             edge = self.on_edge(last.u, t, h, last.kind)
@@ -285,7 +301,13 @@ class _Tracer:
             if pt is None or (turn > MAX_TURN and h > 2 * self.min_step):
                 h *= 0.5
                 if h < self.min_step:
-                    return points, f"step below {self.min_step:g} (a cusp or a degenerate point)", False
+                    corner = self.past_corner(last, t) if switches < MAX_SWITCHES else None
+                    if corner is None:
+                        return points, f"step below {self.min_step:g} (a cusp or a degenerate point)", False
+                    switches += 1
+                    pt, t, h = corner, corner.tangent(corner.kind, corner.u - last.u), self.step
+                    pt.switch = True
+                    points.append(pt)
                 continue
             pt.switch = not self.same_branch(last, pt)
             points.append(pt)
@@ -296,22 +318,51 @@ class _Tracer:
             h = min(self.max_step, h * 1.5) if pt.iterations <= 3 else h
         return points, f"{MAX_POINTS} points", False
 
-    def seed(self, a, b, fa, fb, k):
-        """The point of the curve on the grid edge a–b (α changes sign along coordinate k), or None."""
-        unstable_u, stable_u = (a, b) if fa > 0 else (b, a)
-        unstable = self.point(unstable_u)
+    def past_corner(self, last: _Point, t: np.ndarray):
+        """Where the curve goes on past a corner the steps cannot round, or None.
+
+        At a corner of α = 0 another mode becomes critical: the crossing function of the old
+        one stays zero along its own curve, now inside the unstable region, and no step
+        converges. A circle of ``CORNER_RADII`` × ``min_step`` around the last point is
+        scanned (one stacked batch); α = 0 crosses it where the curve came in (nearest −t)
+        and where it goes on, the crossing nearest +t, refined as a seed on its chord. Samples
+        outside the box are left out: a corner by the edge ends the curve there.
+        """
+        angles = np.arctan2(t[1], t[0]) + np.linspace(0.0, 2 * np.pi, CORNER_SAMPLES, endpoint=False)
+        ring = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+        for radius in CORNER_RADII:
+            u = last.u + radius * self.min_step * ring
+            inside = np.all((u >= 0) & (u <= 1), axis=-1)
+            alpha = np.full(len(u), np.nan)
+            alpha[inside] = self.ev.abscissa(self.values(u[inside]))
+            after = np.roll(np.arange(len(u)), -1)
+            crossings = [j for j in range(len(u)) if alpha[j] * alpha[after[j]] < 0]
+            if len(crossings) < 2:
+                continue
+            # angle of each crossing from the forward direction, in (−π, π]
+            offset = np.angle(np.exp(2j * np.pi * (np.array(crossings) + 0.5) / CORNER_SAMPLES))
+            incoming = int(np.argmax(np.abs(offset)))
+            j = crossings[min((c for c in range(len(crossings)) if c != incoming), key=lambda c: abs(offset[c]))]
+            pt = self.seed(u[j], u[after[j]], alpha[j], alpha[after[j]])
+            if pt is not None:
+                return pt
+        return None
+
+    def seed(self, a, b, fa, fb):
+        """The point of the curve on the segment a–b (α changes sign along it), or None."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        stable_s = 1.0 if fa > 0 else 0.0
+        unstable = self.point(a if fa > 0 else b)
         for kind in dict.fromkeys((unstable.kind, "flutter")):
             def along(s, kind=kind):
-                u = a.copy()
-                u[k] = s
-                pt = self.point(u)
+                pt = self.point(a + s * (b - a))
                 value, gradient = pt.function(kind)
-                return value, gradient[k], pt
+                return value, gradient @ (b - a), pt
 
-            f_unstable, f_stable = unstable.function(kind)[0], along(stable_u[k])[0]
+            f_unstable, f_stable = unstable.function(kind)[0], along(stable_s)[0]
             if f_unstable * f_stable < 0:
-                fa_k, fb_k = (f_unstable, f_stable) if fa > 0 else (f_stable, f_unstable)
-                _, start, _, _ = refine_crossing(along, a[k], b[k], fa_k, fb_k, 1e-13)
+                fa_s, fb_s = (f_unstable, f_stable) if fa > 0 else (f_stable, f_unstable)
+                _, start, _, _ = refine_crossing(along, 0.0, 1.0, fa_s, fb_s, 1e-13)
                 if self.converged(start):
                     return start
         return None
@@ -382,22 +433,22 @@ def stability_boundary(cfg, x, y, scale=(None, None), *, resolution=(12, 12), to
     U = np.stack(np.meshgrid(gu, gv), axis=-1)  # (ny, nx, 2)
     alpha = ev.abscissa(tracer.values(U).reshape(-1, 2)).reshape(ny, nx)
     scan = {"x": axes[0].value(gu), "y": axes[1].value(gv), "alpha": alpha, "evaluations": ev.evaluations}
-    seeds = []  # grid edges with a sign change: (a, b, alpha_a, alpha_b, axis moving)
+    seeds = []  # grid edges with a sign change: (a, b, alpha_a, alpha_b)
     for j in range(ny):
         for i in range(nx):
-            for dj, di, k in ((0, 1, 0), (1, 0, 1)):
+            for dj, di in ((0, 1), (1, 0)):
                 if j + dj < ny and i + di < nx and alpha[j, i] * alpha[j + dj, i + di] < 0:
-                    seeds.append((U[j, i], U[j + dj, i + di], alpha[j, i], alpha[j + dj, i + di], k))
+                    seeds.append((U[j, i], U[j + dj, i + di], alpha[j, i], alpha[j + dj, i + di]))
     notes = [f"coarse scan {nx} x {ny} (cell {1 / (nx - 1):.3g} x {1 / (ny - 1):.3g} of the unit square): "
              "closed curves inside one cell, two crossings of one cell edge and tangencies can be missed"]
     if np.isnan(alpha).any():
         notes.append(f"{int(np.isnan(alpha).sum())} scan points are edge-on (not linearized)")
     curves = []
-    for a, b, fa, fb, k in seeds:
+    for a, b, fa, fb in seeds:
         if any(_crosses(c["_u"], a, b) for c in curves):
             continue
 
-        start = tracer.seed(a, b, fa, fb, k)
+        start = tracer.seed(a, b, fa, fb)
         if start is None:
             notes.append(f"no point of α = 0 converged on the grid edge {tracer.values(a)}–{tracer.values(b)}")
             continue
