@@ -80,6 +80,31 @@ def test_several_crossings_in_one_bracket_are_all_found():
         assert onset.step <= 1e-10 * abs(onset.value)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_random_craft_and_brackets_against_a_bisection_of_numpy_eigenvalues(seed):
+    """Random two-boom craft (pair angle, hub area, hinge, stiffness) and a random bracket of the
+    pair angle or the hub area: every sign change of a dense plain scan is an onset, each within
+    1e-10 (relative) of a bisection of max Re of numpy's eigenvalues."""
+    rng = np.random.default_rng(seed)
+    craft = {"pair.neutral_angle": rng.uniform(100.0, 175.0), "body.area": rng.uniform(10.0, 200.0),
+             "boom_defaults.hinge[0]": rng.uniform(-3.0, -0.5), "boom_defaults.stiffness": rng.uniform(2.0, 6.0)}
+    path = ("pair.neutral_angle", "body.area")[seed % 2]
+    lo, hi = ((rng.uniform(1.0, 60.0), rng.uniform(120.0, 179.0)) if path == "pair.neutral_angle"
+              else (rng.uniform(0.5, 20.0), rng.uniform(150.0, 300.0)))
+    cfg = base_config("paper_2boom").with_values(craft)
+
+    def alpha(value):
+        return np.linalg.eigvals(plain_matrix(cfg, path, value)).real.max()
+
+    values = np.linspace(lo, hi, 300)
+    brackets = dense_sign_changes(cfg, path, values)
+    result = fx.onset(cfg, path, (lo, hi), resolution=48)
+    assert len(brackets) >= 1 and len(result.onsets) == len(brackets)
+    for onset, bracket in zip(result.onsets, brackets):
+        reference = bisect(alpha, *bracket)
+        assert abs(onset.value - reference) <= 1e-10 * abs(reference)
+
+
 def test_aero_centre_onset_is_the_papers_035_m():
     result = fx.onset(base_config("paper_4boom"), "body.aero_center[0]", (-1.0, 1.0))
     assert len(result.onsets) == 1
@@ -93,7 +118,7 @@ def test_fig9_controllability_onsets():
     # S_2 = 0.2: boom 2 is boom 1's mirror image at k_2 = 4 = k_1, the antisymmetric mode is exactly
     # uncontrollable there (the paper's k_2 = 4).
     assert [o.kind for o in symmetric.onsets] == ["uncontrollable"]
-    assert abs(symmetric.onsets[0].value - 4.0) <= 1e-9
+    assert abs(symmetric.onsets[0].value - 4.0) <= 1e-10 * 4.0
     assert symmetric.onsets[0].measure_value < -14
     asymmetric = fx.onset(two.with_values({"booms[1].area": 0.3}), "booms[1].stiffness", (2.0, 6.0),
                           measure="controllability")
@@ -107,6 +132,13 @@ def test_fig9_controllability_onsets():
     scan = fx.controllability.log10_degree_of_controllability(lin.A, lin.B)
     assert abs(stiffness[np.argmin(scan)] - k2) <= stiffness[1] - stiffness[0]
     assert asymmetric.onsets[0].measure_value <= scan.min() + 1e-9
+    # the minimum is smooth (|det| stays above zero): the vertex of a least-squares parabola
+    # through the plain route's log10 measure on k2 ± 1e-6 (residual ~1e-10 of it) is its location
+    offsets = np.linspace(-1e-6, 1e-6, 21)
+    near = two.with_values({"booms[1].area": 0.3, "booms[1].stiffness": k2 + offsets})
+    lin = fx.model_for(near).linearize(near)
+    c2, c1, _ = np.polyfit(offsets, fx.controllability.log10_degree_of_controllability(lin.A, lin.B), 2)
+    assert c2 > 0 and abs(-c1 / (2 * c2)) <= 1e-10 * k2
 
 
 def test_deflection_sign_change_matches_a_bisection_of_the_steady_state():

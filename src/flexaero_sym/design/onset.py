@@ -20,10 +20,12 @@ pair becomes nearly uncontrollable and the measure dips to a sharp minimum witho
 reaching zero (both Re and Im of wᴴb would have to vanish). Either way there is no sign
 change to bracket, so the onsets are the local minima of log10 of the measure that lie at
 least ``depth`` decades below the scan's median once refined (each local minimum of the scan
-is refined by bounded Brent minimization of log10 of the measure, whose cusp at a zero,
-log ``|p − p₀|``, golden-section search handles: SciPy's bounded Brent stops at √ε relative).
+is refined by golden-section search on log10 of the measure, which handles its cusp at a
+zero, log ``|p − p₀|``, to any tolerance; SciPy's bounded Brent stops at √ε relative).
 At an exact zero the minimum is found to the tolerance; a minimum that stays above zero is
-smooth and flat to round-off over about √ε relative, which limits how well it is defined.
+smooth and flat to round-off over a span that limits how well it is defined: about √ε
+relative for a broad minimum, far less for the sharp dip of a nearly uncontrollable pair
+(at S₂ = 0.3 a parabola through the measure puts it within 1e-11 of the search's answer).
 
 What a scan of n points can miss: two crossings (or a minimum narrower than) closer than
 one scan step, and tangencies (α touching 0 without changing sign). The result says the
@@ -311,7 +313,8 @@ def _controllability(ev, scan, depth=3.0, **_):
             continue
         if at > EXACT_ZERO_LOG10:
             notes.append(f"minimum at {x:.10g} (log10 measure {at:.3g}) is not zero to round-off: a smooth "
-                         "minimum, flat to round-off over about 1e-8 relative, which limits its location")
+                         "minimum, located to the tolerance unless flat to round-off over a wider span "
+                         "(up to about 1e-8 relative for a broad one)")
         lin, _ = ev.linear([[x]])
         pbh = ctr.pbh(lin.A, lin.B)
         lam = complex(np.asarray(pbh.least_controllable_eigenvalue).ravel()[0])
