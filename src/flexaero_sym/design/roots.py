@@ -58,8 +58,8 @@ def refine_crossing(fun, a: float, b: float, fa: float, fb: float, tolerance: fl
     -------
     x, payload, step, iterations
         The root, ``fun``'s payload there, an error bound (the last Newton correction, which
-        converges quadratically, or the width of the final bracket, which holds ``x``), the
-        calls of ``fun``.
+        converges quadratically, or the width of the final bracket, whose end nearer zero
+        ``x`` is), the calls of ``fun``.
 
     Notes
     -----
@@ -74,14 +74,15 @@ def refine_crossing(fun, a: float, b: float, fa: float, fb: float, tolerance: fl
     # Start from the regula falsi point: one interpolation from the scan's values.
     x = a - fa * (b - a) / (fb - fa)
     previous = abs(fa) if abs(fa) < abs(fb) else abs(fb)
+    pa = pb = None  # fun's payloads at a and b, once evaluated there
     for iteration in range(1, MAX_ITERATIONS + 1):
         f, df, payload = fun(x)
         if f == 0:
             return x, payload, 0.0, iteration
         if np.sign(f) == np.sign(fa):
-            a, fa = x, f
+            a, fa, pa = x, f, payload
         else:
-            b, fb = x, f
+            b, fb, pb = x, f, payload
         newton = x - f / df if df != 0 and np.isfinite(df) else np.nan
         # A Newton step is trusted where |f| has at least halved and it stays in the bracket
         # (to the tolerance): that rules out the tiny steps of a steep branch far from a root.
@@ -93,6 +94,10 @@ def refine_crossing(fun, a: float, b: float, fa: float, fb: float, tolerance: fl
                 return x, payload, step, iteration
             return x_next, fun(x_next)[2], step, iteration + 1
         if abs(b - a) <= tolerance:
+            # the end of the final bracket nearer zero (where a function is not smooth across
+            # the root, e.g. a square-root branch, the two ends differ much)
+            ends = [(abs(fv), xv, pv) for fv, xv, pv in ((fa, a, pa), (fb, b, pb)) if pv is not None]
+            _, x, payload = min(ends, key=lambda end: end[0])
             return x, payload, abs(b - a), iteration
         x = newton if trusted and min(a, b) < newton < max(a, b) else 0.5 * (a + b)
         previous = abs(f)
