@@ -202,6 +202,26 @@ def test_refine_crossing_on_the_analytic_two_state_system():
         assert value == pytest.approx(p / abs(small), rel=1e-12)
 
 
+def test_refine_crossing_error_bound_holds_and_a_closing_bracket_returns_its_end_nearer_zero():
+    """The returned step bounds the error, for smooth roots (Newton) and for a root where the
+    function jumps (a flat −1e-12 stable side, √ on the other: the spatial twins' divergences)."""
+    rng = np.random.default_rng(1)
+    for root in rng.uniform(0.1, 0.9, 20):
+        def smooth(x, root=root):
+            return np.tanh(3 * (x - root)) + 0.1 * (x - root) ** 2, 3 / np.cosh(3 * (x - root)) ** 2 + 0.2 * (x - root), x
+
+        x, payload, step, _ = refine_crossing(smooth, 0.0, 1.0, smooth(0.0)[0], smooth(1.0)[0], 1e-12)
+        assert abs(x - root) <= max(step, 1e-15) and step <= 1e-12 and payload == x
+
+        def jump(x, root=root):
+            value = np.sqrt(x - root) if x > root else -1e-12
+            return value, 1e-13 * np.sin(1e6 * x), x  # a derivative of no use
+
+        x, payload, step, _ = refine_crossing(jump, 0.0, 1.0, jump(0.0)[0], jump(1.0)[0], 1e-12)
+        assert abs(x - root) <= step <= 1e-12 and payload == x
+        assert abs(jump(x)[0]) <= 1e-12  # the end nearer zero (here the flat side), not the last evaluated
+
+
 def test_golden_minimum_finds_a_cusp_to_the_tolerance():
     x, value, calls = golden_minimum(lambda x: np.log(abs(x - 0.123456789) + 1e-300), 0.0, 1.0, 1e-12)
     assert abs(x - 0.123456789) <= 1e-12
