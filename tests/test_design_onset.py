@@ -51,20 +51,58 @@ def test_buckling_onset_at_165_deg_matches_a_bisection_of_the_plain_route():
     assert result.evaluations <= 40 + 15
 
 
+def plain_matrix(cfg, path, value):
+    """A of the plain route: with_values + Model.linearize (one point)."""
+    c = cfg.with_values({path: value})
+    return np.asarray(fx.model_for(c).linearize(c).A).reshape(2 * [fx.model_for(c).n_q * 2])
+
+
 def test_several_crossings_in_one_bracket_are_all_found():
     cfg = base_config("paper_2boom").with_values({"body.area": 100.0})
+    path = "pair.neutral_angle"
     values = np.linspace(1.0, 179.0, 400)
-    brackets = dense_sign_changes(cfg, "pair.neutral_angle", values)
-    result = fx.onset(cfg, "pair.neutral_angle", (1.0, 179.0), resolution=90)
+    brackets = dense_sign_changes(cfg, path, values)
+    result = fx.onset(cfg, path, (1.0, 179.0), resolution=90)
     assert len(brackets) >= 2
     assert len(result.onsets) == len(brackets)
     for onset, (lo, hi) in zip(result.onsets, brackets):
-        reference = bisect(lambda a: plain_alpha(cfg, "pair.neutral_angle", a), lo, hi)
-        # 1e-10 relative, or within the accuracy the onset reports for itself (its last
-        # correction): near a divergence where a real pair meets, alpha is flat to round-off
-        # over ~1e-9 of the angle and the onset says so rather than claiming more
-        assert abs(onset.value - reference) <= max(1e-10 * abs(reference), 3 * onset.step)
-        assert onset.kind in ("divergence", "flutter")
+        # the reference: bisection to 1e-13 of max Re of numpy's eigenvalues of the plain route's A
+        reference = bisect(lambda a: np.linalg.eigvals(plain_matrix(cfg, path, a)).real.max(), lo, hi)
+        if onset.kind == "divergence":
+            # a second reference, free of eigenvalues: a real eigenvalue through zero is a sign
+            # change of det A (LU), smooth where two real eigenvalues meet near zero, as at
+            # 12.34 deg here, where eigenvalues are least accurate; the two references agree
+            determinant = bisect(lambda a: np.linalg.det(plain_matrix(cfg, path, a)), lo, hi)
+            assert abs(determinant - reference) <= 1e-11 * abs(reference)
+        else:
+            assert onset.kind == "flutter"
+        assert abs(onset.value - reference) <= 1e-10 * abs(reference)
+        assert onset.step <= 1e-10 * abs(onset.value)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_craft_and_brackets_against_a_bisection_of_numpy_eigenvalues(seed):
+    """Random two-boom craft (pair angle, hub area, hinge, stiffness) and a random bracket of the
+    pair angle or the hub area: every sign change of a dense plain scan is an onset, each within
+    1e-10 (relative) of a bisection of max Re of numpy's eigenvalues."""
+    rng = np.random.default_rng(seed)
+    craft = {"pair.neutral_angle": rng.uniform(100.0, 175.0), "body.area": rng.uniform(10.0, 200.0),
+             "boom_defaults.hinge[0]": rng.uniform(-3.0, -0.5), "boom_defaults.stiffness": rng.uniform(2.0, 6.0)}
+    path = ("pair.neutral_angle", "body.area")[seed % 2]
+    lo, hi = ((rng.uniform(1.0, 60.0), rng.uniform(120.0, 179.0)) if path == "pair.neutral_angle"
+              else (rng.uniform(0.5, 20.0), rng.uniform(150.0, 300.0)))
+    cfg = base_config("paper_2boom").with_values(craft)
+
+    def alpha(value):
+        return np.linalg.eigvals(plain_matrix(cfg, path, value)).real.max()
+
+    values = np.linspace(lo, hi, 300)
+    brackets = dense_sign_changes(cfg, path, values)
+    result = fx.onset(cfg, path, (lo, hi), resolution=48)
+    assert len(brackets) >= 1 and len(result.onsets) == len(brackets)
+    for onset, bracket in zip(result.onsets, brackets):
+        reference = bisect(alpha, *bracket)
+        assert abs(onset.value - reference) <= 1e-10 * abs(reference)
 
 
 def test_aero_centre_onset_is_the_papers_035_m():
@@ -80,7 +118,7 @@ def test_fig9_controllability_onsets():
     # S_2 = 0.2: boom 2 is boom 1's mirror image at k_2 = 4 = k_1, the antisymmetric mode is exactly
     # uncontrollable there (the paper's k_2 = 4).
     assert [o.kind for o in symmetric.onsets] == ["uncontrollable"]
-    assert abs(symmetric.onsets[0].value - 4.0) <= 1e-9
+    assert abs(symmetric.onsets[0].value - 4.0) <= 1e-10 * 4.0
     assert symmetric.onsets[0].measure_value < -14
     asymmetric = fx.onset(two.with_values({"booms[1].area": 0.3}), "booms[1].stiffness", (2.0, 6.0),
                           measure="controllability")
@@ -94,6 +132,13 @@ def test_fig9_controllability_onsets():
     scan = fx.controllability.log10_degree_of_controllability(lin.A, lin.B)
     assert abs(stiffness[np.argmin(scan)] - k2) <= stiffness[1] - stiffness[0]
     assert asymmetric.onsets[0].measure_value <= scan.min() + 1e-9
+    # the minimum is smooth (|det| stays above zero): the vertex of a least-squares parabola
+    # through the plain route's log10 measure on k2 ± 1e-6 (residual ~1e-10 of it) is its location
+    offsets = np.linspace(-1e-6, 1e-6, 21)
+    near = two.with_values({"booms[1].area": 0.3, "booms[1].stiffness": k2 + offsets})
+    lin = fx.model_for(near).linearize(near)
+    c2, c1, _ = np.polyfit(offsets, fx.controllability.log10_degree_of_controllability(lin.A, lin.B), 2)
+    assert c2 > 0 and abs(-c1 / (2 * c2)) <= 1e-10 * k2
 
 
 def test_deflection_sign_change_matches_a_bisection_of_the_steady_state():
@@ -155,6 +200,26 @@ def test_refine_crossing_on_the_analytic_two_state_system():
         value, gradient = crit.crossing_function("divergence")
         small = lam[np.argsort(np.abs(lam))[1]]
         assert value == pytest.approx(p / abs(small), rel=1e-12)
+
+
+def test_refine_crossing_error_bound_holds_and_a_closing_bracket_returns_its_end_nearer_zero():
+    """The returned step bounds the error, for smooth roots (Newton) and for a root where the
+    function jumps (a flat −1e-12 stable side, √ on the other: the spatial twins' divergences)."""
+    rng = np.random.default_rng(1)
+    for root in rng.uniform(0.1, 0.9, 20):
+        def smooth(x, root=root):
+            return np.tanh(3 * (x - root)) + 0.1 * (x - root) ** 2, 3 / np.cosh(3 * (x - root)) ** 2 + 0.2 * (x - root), x
+
+        x, payload, step, _ = refine_crossing(smooth, 0.0, 1.0, smooth(0.0)[0], smooth(1.0)[0], 1e-12)
+        assert abs(x - root) <= max(step, 1e-15) and step <= 1e-12 and payload == x
+
+        def jump(x, root=root):
+            value = np.sqrt(x - root) if x > root else -1e-12
+            return value, 1e-13 * np.sin(1e6 * x), x  # a derivative of no use
+
+        x, payload, step, _ = refine_crossing(jump, 0.0, 1.0, jump(0.0)[0], jump(1.0)[0], 1e-12)
+        assert abs(x - root) <= step <= 1e-12 and payload == x
+        assert abs(jump(x)[0]) <= 1e-12  # the end nearer zero (here the flat side), not the last evaluated
 
 
 def test_golden_minimum_finds_a_cusp_to_the_tolerance():
