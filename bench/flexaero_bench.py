@@ -1200,8 +1200,9 @@ def format_design(design) -> list[str]:
 
 def bench_explore_map(points: int, repeats: int) -> dict:
     """The explorer's map: fx.sweep of the Fig 7 axes and the whole callback, best of ``repeats`` (section 10)."""
-    from flexaero_sym.explore.analysis import MapAxis, stability_map
-    from flexaero_sym.explore.callbacks import Explorer
+    from flexaero_sym.explore.analysis import stability_map
+    from flexaero_sym.explore.axes import MapAxis
+    from flexaero_sym.explore.explorer import Explorer
 
     explorer = Explorer("paper_2boom", backend="c")
     x = MapAxis("pair.neutral_angle", 1.0, 179.0, points)

@@ -16,14 +16,15 @@ import pytest
 from conftest import require
 
 import flexaero_sym as fx
-from flexaero_sym.explore.analysis import MapAxis, default_axes, least_stable, mode_shape
+from flexaero_sym.explore.analysis import least_stable, mode_shape
+from flexaero_sym.explore.axes import MapAxis, default_axes
 from flexaero_sym.explore.geometry import craft_geometry, exaggerate
 from flexaero_sym.explore.parameters import field_errors, parameter_fields
 
 require("dash", "explore")
 require("plotly", "explore")
 
-from flexaero_sym.explore.callbacks import Explorer  # noqa: E402  (needs plotly)
+from flexaero_sym.explore.explorer import Explorer  # noqa: E402  (needs plotly)
 
 
 # --------------------------------------------------------------------------- geometry
@@ -169,7 +170,7 @@ def test_map_axis_ranges():
             MapAxis("body.cd0", 0.0, 1.0, points).values()
 
 
-# --------------------------------------------------------------------------- callbacks
+# --------------------------------------------------------------------------- the explorer
 
 
 @pytest.fixture(scope="module")

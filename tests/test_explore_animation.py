@@ -10,6 +10,7 @@ import flexaero_sym as fx
 from flexaero_sym.cli import main
 from flexaero_sym.plain_data import json_ready
 from flexaero_sym.toml_text import dumps as toml_dumps
+from flexaero_sym.explore import explorer
 from flexaero_sym.explore.animation import fly
 
 
@@ -82,3 +83,13 @@ def test_command_line_errors_are_one_line(tmp_path, capsys):
                                               "without [orbit] (s)"
     assert main(["explore", "no_such_configuration", "--no-browser"]) == 2
     assert "no_such_configuration" in capsys.readouterr().err
+
+
+def test_command_line_explore_passes_its_arguments(monkeypatch):
+    calls = []
+    monkeypatch.setattr(explorer, "explore", lambda *a, **k: calls.append((a, k)))
+    assert main(["explore", "paper_2boom_pass", "--port", "0", "--no-browser", "--backend", "numpy"]) == 0
+    assert main(["explore"]) == 0
+    assert calls == [(("paper_2boom_pass",), {"port": 0, "open_browser": False, "background": False,
+                                             "backend": "numpy"}),
+                     ((None,), {"port": 8050, "open_browser": True, "background": False, "backend": None})]

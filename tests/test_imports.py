@@ -135,11 +135,10 @@ def test_runtime_never_imports_the_generator_or_sympy_at_module_level():
 # --------------------------------------------------------------------------- layers
 
 #: Longest chain of imports (in modules, the importing one included) from any module.  The
-#: flat layout was 13 deep; the core (studies, sweeps, control, simulation) is 9 deep.  The
-#: explorer stacks on the design tools: 12 today, cli -> explore.commands -> explore.server ->
-#: explore.callbacks -> explore.analysis -> design.boundary -> design.evaluation ->
-#: analysis.sensitivity -> model.models -> model.equilibrium -> model.linear -> errors.
-MAX_DEPTH = 12
+#: flat layout was 13 deep.  Now 9: cli, the package and the explorer sit on
+#: explore.explorer -> explore.analysis -> sweeps.sweep -> sweeps.executors ->
+#: config.configuration -> environment.condition -> environment.orbit -> errors.
+MAX_DEPTH = 9
 #: Longest module of the runtime, in lines.
 MAX_LINES = 800
 #: The bottom layer: every module may import these.

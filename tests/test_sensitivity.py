@@ -7,7 +7,9 @@ import pytest
 from conftest import random_config
 
 import flexaero_sym as fx
+from flexaero_sym.analysis.eigen_perturbation import eigenvalue_derivatives
 from flexaero_sym.cli import main
+from flexaero_sym.model.linear import assemble
 
 
 def _matched_eigenvalues(model, cfg):
@@ -39,6 +41,30 @@ def test_sensitivities_match_finite_differences(n_booms, seed):
     for k, path in enumerate(result.paths):
         fd = _finite_difference(model, cfg, path, result.values[k], index, eigs)
         assert abs(result.derivatives[index, k] - fd) <= 1e-5 * scale + 1e-6 * abs(fd), path
+
+
+def test_raw_derivatives_match_differences_of_the_raw_parameter_array():
+    """The model-level derivatives (used by the design tools) in raw units, by central
+    differences of A assembled straight from the parameter array: no configuration in between."""
+    cfg = random_config(np.random.default_rng(7), 2)
+    model = fx.model_for(cfg, "c")
+    p = model.parameter_array(cfg)
+    result = eigenvalue_derivatives(model, p)
+    q = np.zeros(model.n_q)
+    eigs = assemble(model, q, p).eigenvalues()
+    np.testing.assert_allclose(result.eigenvalues, eigs, rtol=1e-10, atol=1e-12)
+    assert len(result.rows) == result.derivatives.shape[1] < len(p)  # the flight condition is not differentiated
+    for j, k in enumerate(result.rows):
+        h = 1e-6 * abs(p[k]) if p[k] != 0 else 1e-6
+        moved = []
+        for sign in (1, -1):
+            shifted = p.copy()
+            shifted[k] += sign * h
+            lam = assemble(model, q, shifted).eigenvalues()
+            moved.append(lam[np.argmin(np.abs(lam[:, None] - eigs[None, :]), axis=0)])
+        fd = (moved[0] - moved[1]) / (2 * h)
+        scale = np.abs(result.derivatives).max(axis=1)
+        assert np.all(np.abs(result.derivatives[:, j] - fd) <= 1e-5 * scale + 1e-6 * np.abs(fd)), model.parameters[k]["path"]
 
 
 def test_all_modes_and_gas_surface_model():

@@ -46,7 +46,8 @@ from .errors import (
     SweepStoreError,
     TrimError,
 )
-from .explore import animate, explore
+from .explore.animation import animate
+from .explore.explorer import explore
 from .flight.campaign import campaign
 from .flight.frozen import flight_pass
 from .model.linear import LinearModel

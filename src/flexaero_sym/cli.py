@@ -15,7 +15,6 @@ import numpy as np
 from .config import configuration as config_module
 from ._version import __version__
 from .errors import ControllerError, FlexaeroError
-from .explore.commands import add_commands as add_explore_commands
 from .flight.commands import add_commands as add_flight_commands
 from .gas_surface import gas_surface_names
 from .model.kernels import BACKENDS
@@ -501,6 +500,23 @@ def cmd_optimize(args) -> int:
     return 0
 
 
+def cmd_explore(args) -> int:
+    from .explore.explorer import explore
+
+    explore(args.config, port=args.port, open_browser=not args.no_browser, background=False, backend=args.backend)
+    return 0
+
+
+def cmd_animate(args) -> int:
+    from .explore.animation import animate
+
+    path = animate(args.config, args.out, t_end=args.t_end, closed_loop=args.closed_loop, controller=args.controller,
+                   frames=args.frames, fps=args.fps, exaggeration=args.exaggerate, seed=args.seed,
+                   backend=args.backend)
+    print(f"animation: {path}")
+    return 0
+
+
 def _add_backend(parser) -> None:
     parser.add_argument("--backend", choices=BACKENDS, default=None,
                         help="kernel backend (default: c where a C compiler exists, else numpy)")
@@ -692,7 +708,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=".", help="folder for the PDF or .tex (default: current folder)")
     p.set_defaults(func=cmd_latex)
 
-    add_explore_commands(sub, _add_backend)
+    p = sub.add_parser("explore", help="the interactive explorer in the browser (needs the explore extra)")
+    p.add_argument("config", nargs="?", default=None,
+                   help="TOML file or a shipped configuration (default paper_2boom)")
+    p.add_argument("--port", type=int, default=8050, help="port on 127.0.0.1 (default 8050; 0: any free port)")
+    p.add_argument("--no-browser", action="store_true", help="do not open the page in the web browser")
+    _add_backend(p)
+    p.set_defaults(func=cmd_explore)
+
+    p = sub.add_parser("animate", help="the craft to scale through a simulation or the closed-loop pass, as GIF/MP4")
+    p.add_argument("config", help="TOML file or a shipped configuration")
+    when = p.add_mutually_exclusive_group()
+    when.add_argument("--t-end", type=float, default=None, metavar="T",
+                      help="final time, s (required without [orbit]; a pass: from perigee, default the window end)")
+    when.add_argument("--pass", dest="closed_loop", action="store_true",
+                      help="fly the pass closed loop (needs [orbit]): the --controller design, default LQR at perigee")
+    p.add_argument("--out", required=True, metavar="FILE", help=".gif (Pillow) or .mp4 (needs ffmpeg)")
+    p.add_argument("--controller", default=None, metavar="CTRL.toml", help="--pass: a saved design or schedule")
+    p.add_argument("--frames", type=int, default=120, metavar="N", help="frames, evenly spaced in time (default 120)")
+    p.add_argument("--fps", type=int, default=20, help="frames per second of the file (default 20)")
+    p.add_argument("--exaggerate", type=float, default=1.0, metavar="X",
+                   help="factor on the drawn boom deflections (default 1: to scale)")
+    p.add_argument("--seed", type=int, default=None, help="--pass: sensor-noise seed (default sensors.seed)")
+    _add_backend(p)
+    p.set_defaults(func=cmd_animate)
 
     return parser
 

@@ -2,11 +2,10 @@
 
 The flight-condition inputs of a pass (``flight.*``) are not differentiated.
 
-From the generated ∂/∂p kernels (symbolic Jacobians of M, f and the linearization pieces)
-and first-order eigenvalue perturbation theory, ``dλ = wᴴ dA v / (wᴴ v)`` with right and
-left eigenvectors ``v``, ``w`` — no finite differences. At the neutral operating point the
-operating acceleration ``θ̈_op = M⁻¹f`` depends on the parameters too, and ``∂E/∂θ`` depends
-on ``θ̈_op`` through ``−∂M/∂θ``; both chains are included.
+The derivatives are exact: the generated ∂/∂p kernels and first-order eigenvalue
+perturbation theory, ``dλ = wᴴ dA v / (wᴴ v)``
+(:func:`flexaero_sym.analysis.eigen_perturbation.eigenvalue_derivatives`, in model units);
+this module maps them to configuration paths and units and ranks them.
 
 Sensitivities of a repeated (defective or semisimple) eigenvalue are not defined; the
 result flags eigenvalues closer than ``1e-9 ‖A‖`` to another.
@@ -17,11 +16,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ..errors import InvalidInputError
-from ..model.linear import check_not_edge_on
 from ..model.models import model_for
+from .eigen_perturbation import eigenvalue_derivatives
 
 # Typical scale of a parameter whose value is 0 (aero centre, lift coefficients): the
 # ranking multiplies ∂λ/∂p by max(|p|, this) so such parameters are not ranked as zero.
@@ -144,57 +142,15 @@ def eigenvalue_sensitivities(cfg, backend: str | None = None) -> SensitivityResu
             f"{model.directory} was generated without the d/dp kernels; regenerate with "
             f"`flexaero generate --booms {model.n_booms} --sensitivities`")
     p = model.parameter_array(cfg)
-    n = model.n_q
-    q = np.zeros(n)
-    zero = np.zeros(n)
-    check_not_edge_on(model, q, zero, p)
-    mass = model.mass_matrix(q, p)
-    qdd = np.linalg.solve(mass, model.forcing(q, zero, 0.0, p))
-    stiffness = model.jacobian_q(q, zero, qdd, 0.0, p)
-    damping = model.jacobian_qd(q, zero, p)
-    d_mass = model.call("mass_matrix_dp", q, p)  # (k, n, n)
-    d_forcing = model.call("forcing_dp", q, zero, 0.0, p)  # (k, n)
-    d_stiffness = model.call("jacobian_q_dp", q, zero, qdd, 0.0, p)  # (k, n, n), θ̈ fixed
-    d_damping = model.call("jacobian_qd_dp", q, zero, p)
-    mass_dq = model.call("mass_matrix_dq", q, p)  # [l, j, k] = ∂M_jk/∂θ_l
-
-    # One batched solve per quantity for all parameters at once (a loop of per-parameter
-    # solves costs most of the time for these small matrices).
-    X = np.linalg.solve(mass, stiffness)
-    Y = np.linalg.solve(mass, damping)
-    # θ̈_op moves with p: dθ̈ = M⁻¹(∂f/∂p − ∂M/∂p θ̈); ∂K[j, l]/∂θ̈_k = −∂M_jk/∂θ_l.
-    d_qdd = np.linalg.solve(mass, (d_forcing - d_mass @ qdd).T).T  # (k, n)
-    d_stiffness_total = d_stiffness - np.einsum("ljk,pk->pjl", mass_dq, d_qdd)
-    dX = np.linalg.solve(mass[None], d_stiffness_total - d_mass @ X)
-    dY = np.linalg.solve(mass[None], d_damping - d_mass @ Y)
-
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = X
-    A[n:, n:] = Y
-    eigenvalues, left, right = scipy.linalg.eig(A, left=True, right=True)
-    order = np.lexsort((eigenvalues.imag, eigenvalues.real))
-    eigenvalues, left, right = eigenvalues[order], left[:, order], right[:, order]
-    # wᴴ dA v with dA = [[0, 0], [dX, dY]]
-    top, bottom = right[:n], right[n:]
-    numerator = np.einsum("ai,pab,bi->ip", left[n:].conj(), dX, top) + \
-        np.einsum("ai,pab,bi->ip", left[n:].conj(), dY, bottom)
-    derivatives = numerator / np.einsum("ai,ai->i", left.conj(), right)[:, None]
-
-    gaps = np.abs(eigenvalues[:, None] - eigenvalues[None, :])
-    np.fill_diagonal(gaps, np.inf)
-    repeated = gaps.min(axis=1) < 1e-9 * np.linalg.norm(A, 2)
-    # The ∂/∂p kernels cover the craft's parameters, not the flight condition of a pass
-    # (manifest "sensitivity_parameters"): map them by name.
-    differentiated = set(model.manifest["sensitivity_parameters"])
+    result = eigenvalue_derivatives(model, p)
     units, values, paths, per_config_unit = [], [], [], []
-    for row, value in zip(model.parameters, p):
-        if row["symbol"] not in differentiated:
-            continue
+    for k in result.rows:
+        row, value = model.parameters[k], p[k]
         degrees = row["config_unit"] == "deg" and row["unit"] == "rad"
         per_config_unit.append(np.pi / 180 if degrees else 1.0)
         values.append(np.degrees(value) if degrees else value)
         units.append(row["config_unit"])
         paths.append(row["path"])
-    derivatives = derivatives * np.array(per_config_unit)[None, :]
-    return SensitivityResult(eigenvalues, derivatives, tuple(paths), tuple(units), np.array(values), repeated)
+    derivatives = result.derivatives * np.array(per_config_unit)[None, :]
+    return SensitivityResult(result.eigenvalues, derivatives, tuple(paths), tuple(units), np.array(values),
+                             result.repeated)

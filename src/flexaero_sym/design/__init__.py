@@ -1,7 +1,7 @@
 """Design answers: exact onsets along a path, stability boundaries by continuation, optimal layouts.
 
 Built on the generated kernels and the eigenvalue sensitivities ∂λ/∂p
-(:mod:`flexaero_sym.sensitivity`); every model evaluation is counted
+(:mod:`flexaero_sym.analysis.eigen_perturbation`); every model evaluation is counted
 (:class:`flexaero_sym.design.evaluation.Evaluator`).
 """
 

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import ConfigError, InvalidInputError
 from ..model.linear import NEUTRAL_RTOL, assemble, assemble_fused, edge_on_booms, held_angles
 from ..model.models import model_for
-from ..analysis.sensitivity import eigenvalue_sensitivities
+from ..analysis.eigen_perturbation import differentiated_rows, eigenvalue_derivatives
 
 #: Relative finite-difference step (of the box width, or of |value|) where no ∂/∂p kernel exists.
 FD_RELATIVE_STEP = 1e-6
@@ -265,12 +265,9 @@ class Evaluator:
         """Which sensitivity columns carry the paths, or None where a moved parameter has no ∂/∂p kernel."""
         if self.model.kind != "planar" or not self.model.manifest.get("sensitivities"):
             return None
-        differentiated = set(self.model.manifest.get("sensitivity_parameters", ()))
-        moved = np.any(self._jacobian != 0, axis=1)
-        rows = [row["symbol"] for row in self.model.parameters]
-        if any(m and rows[i] not in differentiated for i, m in enumerate(moved)):
-            return None
-        return [i for i, symbol in enumerate(rows) if symbol in differentiated]
+        rows = differentiated_rows(self.model)
+        moved = np.flatnonzero(np.any(self._jacobian != 0, axis=1))
+        return rows if set(moved.tolist()) <= set(rows) else None
 
     # ------------------------------------------------------------------ batches
 
@@ -359,11 +356,10 @@ class Evaluator:
         values = np.asarray(values, dtype=float)
         rows = self._exact_rows()
         if rows is not None:
-            result = eigenvalue_sensitivities(self.config(values), backend=self.backend)
+            result = eigenvalue_derivatives(self.model, self.model.parameter_array(self.config(values)))
             self.evaluations += 1
-            # Sensitivities are per configuration unit; the packing Jacobian is per raw unit.
-            per_raw = np.array([180.0 / np.pi if u == "deg" else 1.0 for u in result.units])
-            return result.eigenvalues, (result.derivatives * per_raw) @ self._jacobian[rows]
+            # ∂λ/∂p (raw model units) times the packing Jacobian ∂p/∂v: ∂λ/∂v along the paths.
+            return result.eigenvalues, result.derivatives @ self._jacobian[rows]
         lam, perturbed = self.perturbed_spectra(values)
         d = len(self.paths)
 

@@ -1,5 +1,5 @@
 """The explorer as a Dash app: its layout, and its controls wired to the methods of
-:class:`~flexaero_sym.explore.callbacks.Explorer`.
+:class:`~flexaero_sym.explore.explorer.Explorer`.
 
 Dash because its callbacks are "recompute on change" by construction, it serves its own
 JavaScript (nothing comes from a CDN: the explorer works off-line), it runs in a notebook
@@ -9,7 +9,7 @@ figure shows a loading indicator while it computes).
 
 Examples
 --------
->>> from flexaero_sym.explore.callbacks import Explorer
+>>> from flexaero_sym.explore.explorer import Explorer
 >>> app = create_app(Explorer("paper_2boom"))
 >>> app.config.serve_locally
 True
@@ -21,7 +21,7 @@ import dash
 from dash import ALL, Input, Output, Patch, State, dcc, html
 
 from ..errors import FlexaeroError, InvalidInputError
-from .analysis import DEFAULT_POINTS, MapAxis, default_axes, default_axis
+from .axes import DEFAULT_POINTS, MapAxis, default_axes, default_axis
 from .parameters import TABLE_TITLES, config_name
 
 __all__ = ["create_app"]
@@ -231,7 +231,7 @@ def create_app(explorer) -> dash.Dash:
 
     Parameters
     ----------
-    explorer : flexaero_sym.explore.callbacks.Explorer
+    explorer : flexaero_sym.explore.explorer.Explorer
         The design to start from and the caches behind the page.
 
     Returns

@@ -70,14 +70,15 @@ def map_figure(ds, x, y, design: tuple[float, float] | None = None) -> go.Figure
     ----------
     ds : xarray.Dataset
         :func:`flexaero_sym.explore.analysis.stability_map` of the axes ``x``, ``y``.
-    x, y : flexaero_sym.explore.analysis.MapAxis
+    x, y : flexaero_sym.explore.axes.MapAxis
     design : (float, float), optional
         The current design's values of the two paths.
 
     Examples
     --------
     >>> import flexaero_sym as fx
-    >>> from flexaero_sym.explore.analysis import MapAxis, stability_map
+    >>> from flexaero_sym.explore.analysis import stability_map
+    >>> from flexaero_sym.explore.axes import MapAxis
     >>> axes = MapAxis("pair.neutral_angle", 30, 150, 3), MapAxis("body.area", 1, 10, 2)
     >>> fig = map_figure(stability_map(fx.load_config("paper_2boom"), *axes), *axes)
     >>> np.shape(fig.data[0].customdata)

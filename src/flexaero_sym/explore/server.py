@@ -1,8 +1,11 @@
-"""Serving the explorer on 127.0.0.1: in the foreground (the command line) or in a thread (a notebook).
+"""Serving a Dash app on 127.0.0.1: in the foreground (the command line) or in a thread (a notebook).
+
+Which app is served is the caller's: :func:`flexaero_sym.explore` serves the explorer's.
 
 Examples
 --------
->>> server = serve("paper_2boom", port=0, background=True, open_browser=False)
+>>> import dash
+>>> server = serve(dash.Dash("example"), port=0, background=True, open_browser=False)
 >>> server.url.startswith("http://127.0.0.1:")
 True
 >>> server.stop()
@@ -16,23 +19,24 @@ from dataclasses import dataclass
 
 from ..errors import OptionalDependencyError
 
-__all__ = ["ExplorerServer", "HOST", "serve"]
+__all__ = ["EXPLORE_HINT", "ExplorerServer", "HOST", "serve"]
 
 #: The explorer listens on the loopback interface only: it runs computations on request.
 HOST = "127.0.0.1"
+#: What to install for the explorer.
 EXPLORE_HINT = "pip install 'flexaero-sym[explore]'"
 
 
 @dataclass
 class ExplorerServer:
-    """A running explorer.
+    """A running server of an app (the explorer's, from :func:`flexaero_sym.explore`).
 
     Attributes
     ----------
     url : str
         Where the page is, ``http://127.0.0.1:PORT/``.
     app : dash.Dash
-        The app (``app.explorer`` holds its state).
+        The app served (the explorer's: ``app.explorer`` holds its state).
     thread : threading.Thread or None
         The thread serving it (``None`` after :meth:`stop`, or when served in the foreground).
     """
@@ -47,7 +51,8 @@ class ExplorerServer:
 
         Examples
         --------
-        >>> server = serve("paper_2boom", port=0, background=True, open_browser=False)
+        >>> import dash
+        >>> server = serve(dash.Dash("example"), port=0, background=True, open_browser=False)
         >>> server.stop(); server.thread is None
         True
         """
@@ -71,14 +76,13 @@ def _quiet_handler():
     return QuietHandler
 
 
-def serve(cfg=None, *, port: int = 8050, open_browser: bool = True, background: bool = False,
-          backend=None) -> ExplorerServer:
-    """Build the explorer of ``cfg`` and serve it on ``http://127.0.0.1:port/``.
+def serve(app, *, port: int = 8050, open_browser: bool = True, background: bool = False) -> ExplorerServer:
+    """Serve a Dash app on ``http://127.0.0.1:port/``.
 
     Parameters
     ----------
-    cfg : flexaero_sym.Config, str, pathlib.Path or Mapping, optional
-        The design to start from (default: the paper's two-boom craft).
+    app : dash.Dash
+        The app (its Flask server ``app.server`` is the WSGI application served).
     port : int, optional
         TCP port (0: any free one; the URL says which).
     open_browser : bool, optional
@@ -87,8 +91,6 @@ def serve(cfg=None, *, port: int = 8050, open_browser: bool = True, background: 
         Serve from a daemon thread and return at once (a notebook: the page keeps working
         while the kernel runs other cells; :meth:`ExplorerServer.stop` ends it). Otherwise
         serve until interrupted (Ctrl-C), then return.
-    backend : {"c", "numpy"}, optional
-        Kernel backend (default: C where a compiler exists).
 
     Returns
     -------
@@ -97,18 +99,21 @@ def serve(cfg=None, *, port: int = 8050, open_browser: bool = True, background: 
     Raises
     ------
     flexaero_sym.OptionalDependencyError
-        Without Dash (the ``explore`` extra).
+        Without Werkzeug (it comes with Dash, the ``explore`` extra).
+
+    Examples
+    --------
+    >>> import dash
+    >>> server = serve(dash.Dash("example"), port=0, background=True, open_browser=False)
+    >>> server.app.title
+    'Dash'
+    >>> server.stop()
     """
     try:
         from werkzeug.serving import make_server
-
-        from .app import create_app
-        from .callbacks import Explorer
     except ImportError as exc:
         raise OptionalDependencyError(f"the explorer needs Dash and plotly: {EXPLORE_HINT} ({exc})") from exc
-    from ..config.configuration import default_config
 
-    app = create_app(Explorer(default_config() if cfg is None else cfg, backend=backend))
     server = make_server(HOST, port, app.server, threaded=True, request_handler=_quiet_handler())
     running = ExplorerServer(url=f"http://{HOST}:{server.server_port}/", app=app, thread=None, _server=server)
     if open_browser:

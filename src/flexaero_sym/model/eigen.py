@@ -27,10 +27,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import GenerationUnavailableError, InvalidInputError
-from .cache import cache_dir
+from .cache import cache_dir, shipped_models_dir
 from .generation import NO_GENERATE_VARIABLE, generator
 from .kernels import C_FLAGS, compile_c, default_backend
-from .models import shipped_models_dir
 
 __all__ = ["EIGEN_BACKENDS", "FLAGS", "EigenResult", "batched_eigvals", "generated_eigvals", "lapack_eigvals",
            "solver_available"]

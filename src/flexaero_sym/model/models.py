@@ -22,7 +22,6 @@ is found (:func:`default_backend`).
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 from functools import cached_property
@@ -34,7 +33,7 @@ from . import generation
 from .equilibrium import solve_equilibrium
 from ..config.schema import MODEL_KINDS
 from ..errors import InvalidInputError, ModelNotFoundError
-from .cache import cache_dir
+from .cache import cache_dir, shipped_models_dir
 from .generation import validate_boom_count
 from .linear import assemble, assemble_fused, check_not_edge_on
 from .kernels import BACKENDS, CKernels, NumpyKernels, SPATIAL_VECTOR_ARGS, VECTOR_ARGS, resolve_backend
@@ -47,15 +46,6 @@ __all__ = [
 # The spatial model's quaternion-form kernels take x = [quaternion, θ, ψ, ω_b, θ̇, ψ̇] (2n + 1).
 #: The spatial model's quaternion-form kernels (state x = [quaternion, θ, ψ, ω_b, θ̇, ψ̇], 2n + 1).
 QUATERNION_KERNELS = ("rhs_quaternion", "energy", "angular_momentum")
-
-
-def shipped_models_dir() -> Path:
-    """The models shipped with the package (``generated/`` of the repository)."""
-    spec = importlib.util.find_spec("flexaero_sym.generated")
-    if spec is not None and spec.submodule_search_locations:
-        return Path(list(spec.submodule_search_locations)[0])
-    # A bare source checkout on PYTHONPATH: generated/ beside src/.
-    return Path(__file__).resolve().parents[3] / "generated"
 
 
 def search_path() -> list[Path]:

@@ -1,4 +1,10 @@
-"""What the explorer's controls do, as plain methods (the Dash app only wires them).
+"""The explorer: what its controls do, as plain methods, and :func:`explore`, which serves it.
+
+:func:`explore` builds an :class:`Explorer`, wires it into the Dash app
+(:func:`flexaero_sym.explore.app.create_app`) and serves that on 127.0.0.1
+(:func:`flexaero_sym.explore.server.serve`). The Dash app only wires the methods. The
+methods that draw import :mod:`~flexaero_sym.explore.figures` (plotly, the ``explore`` extra)
+when called, so this module, and ``import flexaero_sym`` with it, needs neither plotly nor Dash.
 
 An :class:`Explorer` holds the base configuration; a design is that configuration with the
 texts of the parameter fields applied (:func:`flexaero_sym.explore.parameters.apply_fields`).
@@ -19,20 +25,22 @@ from __future__ import annotations
 
 import functools
 import io
+import sys
 import tempfile
 import threading
 from pathlib import Path
 
 import numpy as np
 
-from ..config.configuration import load_config
+from ..config.configuration import default_config, load_config
 from ..toml_text import dumps as toml_dumps
-from ..errors import FlexaeroError
-from . import analysis, figures
+from ..errors import FlexaeroError, OptionalDependencyError
+from . import analysis
+from .axes import MapAxis
 from .geometry import craft_geometry, exaggerate
 from .parameters import apply_fields, config_name, field_errors, parameter_fields
 
-__all__ = ["Explorer"]
+__all__ = ["Explorer", "explore"]
 
 # Tables whose values the stability map can sweep (the hardware and the orbit are not in the linear model).
 _MAP_TABLES = ("atmosphere", "body", "booms[", "gas_surface", "flight")
@@ -145,10 +153,10 @@ class Explorer:
         """
         return self._point(_key(texts), self._time(time))
 
-    def _map_uncached(self, key: tuple, x: analysis.MapAxis, y: analysis.MapAxis, time):
+    def _map_uncached(self, key: tuple, x: MapAxis, y: MapAxis, time):
         return analysis.stability_map(self._map_config(self.config(dict(key)), time), x, y, backend=self.backend)
 
-    def map_dataset(self, texts: dict, x: analysis.MapAxis, y: analysis.MapAxis, time=None):
+    def map_dataset(self, texts: dict, x: MapAxis, y: MapAxis, time=None):
         """The sweep behind the map (cached).
 
         Parameters
@@ -159,7 +167,7 @@ class Explorer:
         """
         return self._map(_key(texts), x, y, self._time(time))
 
-    def map_figure(self, texts: dict, x: analysis.MapAxis, y: analysis.MapAxis, time=None):
+    def map_figure(self, texts: dict, x: MapAxis, y: MapAxis, time=None):
         """The stability map with the design marked (the exact boundary follows: :meth:`boundary`).
 
         Parameters
@@ -174,6 +182,8 @@ class Explorer:
             The figure (``None`` when the map cannot be computed) and a note (why not, or
             what it shows).
         """
+        from . import figures
+
         try:
             cfg = self.config(texts)
             ds = self.map_dataset(texts, x, y, time)
@@ -189,10 +199,10 @@ class Explorer:
                 "neutral point θ = 0 as in the paper; black: the grid's contour max Re λ = 0")
         return figures.map_figure(ds, x, y, design), note
 
-    def _boundary_uncached(self, key: tuple, x: analysis.MapAxis, y: analysis.MapAxis, time):
+    def _boundary_uncached(self, key: tuple, x: MapAxis, y: MapAxis, time):
         return analysis.boundary_curves(self._map_config(self.config(dict(key)), time), x, y)
 
-    def boundary(self, texts: dict, x: analysis.MapAxis, y: analysis.MapAxis, time=None) -> tuple[list, str]:
+    def boundary(self, texts: dict, x: MapAxis, y: MapAxis, time=None) -> tuple[list, str]:
         """The exact boundary in the map's box as traces to add to the map, and a note (cached).
 
         Parameters
@@ -207,6 +217,8 @@ class Explorer:
             :func:`flexaero_sym.explore.figures.boundary_traces` (empty where none is found or
             it cannot be traced) and what they are (or why not).
         """
+        from . import figures
+
         try:
             curves = self._boundary(_key(texts), x, y, self._time(time))
         except FlexaeroError as exc:
@@ -230,6 +242,8 @@ class Explorer:
         -------
         (Figure, str, Figure)
         """
+        from . import figures
+
         point = self.point(texts, time)
         cfg = point.config
         angles = exaggerate(point.angles, cfg.n_booms, cfg.kind, float(exaggeration or 1.0))
@@ -250,6 +264,8 @@ class Explorer:
         time : float, optional
         eigenvalue : complex, optional
         """
+        from . import figures
+
         point = self.point(texts, time)
         if point.linear is None:
             return figures.mode_figure(None)
@@ -270,6 +286,8 @@ class Explorer:
         texts : dict
         time : float, optional
         """
+        from . import figures
+
         if not self.is_pass:
             return None
         return figures.timeline_figure(self._pass(_key(texts)), time)
@@ -294,7 +312,7 @@ class Explorer:
 
         return toml_dumps(json_ready(self.config(texts).to_dict()))
 
-    def map_netcdf(self, texts: dict, x: analysis.MapAxis, y: analysis.MapAxis, time=None) -> bytes:
+    def map_netcdf(self, texts: dict, x: MapAxis, y: MapAxis, time=None) -> bytes:
         """The map's dataset as NetCDF (:func:`flexaero_sym.save_dataset`).
 
         Parameters
@@ -309,7 +327,7 @@ class Explorer:
             path = save_dataset(self.map_dataset(texts, x, y, time), Path(folder) / "map.nc")
             return path.read_bytes()
 
-    def map_png(self, texts: dict, x: analysis.MapAxis, y: analysis.MapAxis, time=None) -> bytes:
+    def map_png(self, texts: dict, x: MapAxis, y: MapAxis, time=None) -> bytes:
         """The map as a PNG (the figures of ``flexaero reproduce``), the design marked.
 
         Parameters
@@ -350,3 +368,54 @@ def _map_png(plt, stability_map, ds, x, y, title, design) -> bytes:
         return buffer.getvalue()
     finally:
         plt.close(fig)
+
+
+def explore(cfg=None, *, port: int = 8050, open_browser: bool = True, background: bool | None = None,
+            backend=None):
+    """Open the interactive explorer of a configuration in the browser.
+
+    In a Jupyter notebook the server runs in a background thread (the call returns, the page
+    keeps answering while other cells run; ``server.stop()`` ends it); in a script or at the
+    command line it serves until Ctrl-C.
+
+    Parameters
+    ----------
+    cfg : flexaero_sym.Config, str, pathlib.Path or Mapping, optional
+        The design to start from (default: the paper's two-boom craft).
+    port : int, optional
+        TCP port on 127.0.0.1 (default 8050; 0: any free port).
+    open_browser : bool, optional
+        Open the page in the default web browser.
+    background : bool, optional
+        Serve from a thread and return at once (default: only inside a Jupyter kernel).
+    backend : {"c", "numpy"}, optional
+        Kernel backend (default: C where a compiler exists).
+
+    Returns
+    -------
+    flexaero_sym.explore.server.ExplorerServer
+        ``url``, ``app`` and ``stop()``.
+
+    Raises
+    ------
+    flexaero_sym.OptionalDependencyError
+        Without Dash: ``pip install 'flexaero-sym[explore]'``.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> server = fx.explore("paper_2boom_pass", port=0, background=True, open_browser=False)
+    >>> server.app.explorer.is_pass
+    True
+    >>> server.stop()
+    """
+    from .server import EXPLORE_HINT, serve
+
+    try:
+        from .app import create_app
+    except ImportError as exc:
+        raise OptionalDependencyError(f"the explorer needs Dash and plotly: {EXPLORE_HINT} ({exc})") from exc
+    if background is None:
+        background = "ipykernel" in sys.modules
+    app = create_app(Explorer(default_config() if cfg is None else cfg, backend=backend))
+    return serve(app, port=port, open_browser=open_browser, background=background)
