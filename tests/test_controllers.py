@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.optimize
 from conftest import random_config, require
 from scipy.optimize import linear_sum_assignment
 
@@ -281,6 +282,15 @@ def test_saturating_feedforward_holds_the_hub_at_the_reference():
     x = np.concatenate([q, np.zeros(3)])
     assert ctrl.torque(x) == pytest.approx(u, abs=1e-15)
     assert np.abs(model.accelerations(q, np.zeros(3), u, p)).max() < 1e-12
+    assert np.abs(model.forcing(q, np.zeros(3), np.float64(u), p)).max() < 1e-10 * abs(u)
+    # The same equilibrium by another route: MINPACK's hybrid method on the forcing kernel
+    # (the values the feed-forward had before it shared the trim's Newton iteration).
+    def forces(z):
+        return model.forcing(np.concatenate([[0.05], z[:-1]]), np.zeros(3), np.float64(z[-1]), p)
+
+    z = scipy.optimize.fsolve(forces, np.zeros(3), xtol=1e-14)
+    assert u == pytest.approx(z[-1], rel=1e-9)
+    np.testing.assert_allclose(q, np.concatenate([[0.05], z[:-1]]), rtol=0, atol=1e-12)
 
 
 # --------------------------------------------------------------------------- files

@@ -14,6 +14,9 @@ property through a route that does not reuse the code under test:
 * a batch converges point by point to the same answers as one-at-a-time solves;
 * ``linearize(point="trim")`` linearizes about θ*: F0 = 0 and the info dict carries the
   Newton statistics;
+* with the hub held at an angle (``hub_angle``: the saturating controller's feed-forward),
+  the wheel torque and boom angles solve f(θ_ref, θ_1..θ_N, 0, u) = 0, as
+  ``scipy.optimize.fsolve`` on the forcing kernel finds them, point by point in a batch;
 * non-convergence raises ``TrimError`` carrying the iterations and residual, and a boom
   edge-on at the trim stops the linearization with ``EdgeOnError``.
 
@@ -27,9 +30,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import fsolve
 
 import flexaero_sym as fx
 from flexaero_sym import TrimError, trim
+from flexaero_sym.errors import InvalidInputError
+from flexaero_sym.model.equilibrium import solve_equilibrium
 from flexaero_sym.model.linear import EdgeOnError
 
 CASES = {
@@ -174,6 +180,66 @@ def test_batched_trim_matches_pointwise(model):
                                         "atmosphere.density": float(density[j])}))
             np.testing.assert_allclose(batch.theta[i, j], one.theta, rtol=0, atol=1e-13)
             assert batch.iterations[i, j] == one.iterations
+
+
+def held_hub_by_fsolve(model, p, hub_angle):
+    """Torque and boom angles with f(θ_ref, θ_booms, 0, u) = 0, by MINPACK's hybrid method on
+    the forcing kernel alone (finite-difference Jacobian, started at zero)."""
+    n = model.n_q
+
+    def forces(unknowns):
+        q = np.concatenate([[hub_angle], unknowns[:-1]])
+        return model.forcing(q, np.zeros(n), np.float64(unknowns[-1]), p)
+
+    solution, info, ok, message = fsolve(forces, np.zeros(n), xtol=1e-14, full_output=True)
+    assert ok == 1, message
+    return float(solution[-1]), np.concatenate([[hub_angle], solution[:-1]])
+
+
+HELD = {  # configuration values, hub angle (rad)
+    "offset_aero_centre": ({"body.aero_center[0]": 0.3, "body.cl_alpha": 0.5}, 0.05),
+    "hub_tilted_back": ({"pair.neutral_angle": 150.0}, -0.2),
+    "free_space": ({"atmosphere.density": 0.0, "booms[1].stiffness": 7.0}, 0.1),
+}
+
+
+@pytest.mark.parametrize("name", sorted(HELD))
+def test_held_hub_torque_balances_the_forces(model, name):
+    values, hub_angle = HELD[name]
+    cfg = config(**values)
+    p = model.parameter_array(cfg)
+    held = solve_equilibrium(model, p, hub_angle=hub_angle)
+    assert held.theta[0] == hub_angle and held.converged and not held.pinned_hub
+    forces = model.forcing(held.theta, np.zeros(3), np.float64(held.torque), p)
+    scale = np.abs(model.jacobian_u(held.theta, p)).max() * max(abs(held.torque), 1e-3)
+    assert np.abs(forces).max() <= 1e-10 * scale
+    u, q = held_hub_by_fsolve(model, p, hub_angle)
+    assert held.torque == pytest.approx(u, rel=1e-9, abs=1e-14)
+    np.testing.assert_allclose(held.theta, q, rtol=0, atol=1e-12)
+    if name == "free_space":  # nothing loads the booms: the springs are unloaded, the wheel idle
+        np.testing.assert_allclose(held.theta[1:], 0.0, atol=1e-15)
+        assert abs(held.torque) <= 1e-15
+    else:
+        assert abs(held.torque) > 1e-3
+
+
+def test_held_hub_batch_matches_fsolve_pointwise(model):
+    area = np.array([1.0, 30.0, 300.0])
+    cfg = config(**{"body.area": area, "body.aero_center[0]": 0.2})
+    p = model.parameter_array(cfg)
+    held = solve_equilibrium(model, p, hub_angle=0.03)
+    assert held.theta.shape == (3, 3) and held.torque.shape == (3,)
+    for k in range(3):
+        u, q = held_hub_by_fsolve(model, p[k], 0.03)
+        assert held.torque[k] == pytest.approx(u, rel=1e-9, abs=1e-14)
+        np.testing.assert_allclose(held.theta[k], q, rtol=0, atol=1e-12)
+    assert np.all(trim(cfg, model=model).torque == 0.0)  # a trim has no wheel torque
+
+
+def test_held_hub_needs_the_planar_model():
+    spatial = fx.model_for(fx.load_config("six_boom_example"))
+    with pytest.raises(InvalidInputError, match="hub_angle: .*planar"):
+        solve_equilibrium(spatial, spatial.parameter_array(fx.load_config("six_boom_example")), hub_angle=0.1)
 
 
 def test_linearize_at_trim(model):

@@ -15,7 +15,8 @@ import scipy.linalg
 from ..config.configuration import Config, load_config
 from ..plain_data import json_ready
 from ..environment.condition import dynamic_pressure
-from ..errors import ControllerError
+from ..errors import ControllerError, TrimError
+from ..model.equilibrium import solve_equilibrium
 from ..model.models import model_for
 from .controllers import BRYSON_DEFAULTS, Controller, METHODS
 
@@ -204,30 +205,38 @@ def _rigid_inertia(model, cfg, lin) -> float:
     return float(model.mass_matrix(lin.x_op[: model.n_q], p)[0, 0])
 
 
-def trim_feedforward(model, cfg, theta_ref, iterations=50):
-    """Wheel torque and boom angles of the static equilibrium with the hub held at ``theta_ref``.
+def trim_feedforward(model, cfg, theta_ref):
+    """Wheel torque and angles of the static equilibrium with the hub held at ``theta_ref``.
 
-    Newton's method on ``f(θ, 0, u) = 0`` (the generated forcing; ``∂f/∂θ`` and ``∂f/∂u``
-    from the generated Jacobians) with unknowns ``θ_1..θ_N`` and ``u``.
+    The one Newton of :func:`flexaero_sym.model.equilibrium.solve_equilibrium`, with the
+    wheel torque as the unknown in the hub's place: ``f(θ, 0, u) = 0`` for ``θ_1..θ_N`` and
+    ``u`` with ``θ_b = theta_ref``.
+
+    Parameters
+    ----------
+    model : flexaero_sym.Model
+        The planar model of ``cfg``.
+    cfg : flexaero_sym.Config
+        The design point.
+    theta_ref : float
+        The hub angle held, rad.
+
+    Returns
+    -------
+    (float, ndarray)
+        The torque ``u_ff`` (N m) and the angles ``[θ_ref, θ_1..θ_N]`` (rad).
+
+    Raises
+    ------
+    ControllerError
+        Naming ``theta_ref`` where no such equilibrium is found.
     """
-    p = model.parameter_array(cfg)
-    n_q = model.n_q
-    q = np.zeros(n_q)
-    q[0] = theta_ref
-    u = 0.0
-    zero = np.zeros(n_q)
-    for _ in range(iterations):
-        f = model.forcing(q, zero, np.float64(u), p)
-        if np.abs(f).max() < 1e-13 * max(1.0, float(np.abs(model.jacobian_u(q, p)).max())):
-            break
-        J = np.concatenate([model.jacobian_q(q, zero, zero, np.float64(u), p)[:, 1:],
-                            model.jacobian_u(q, p)[:, None]], axis=1)
-        step = np.linalg.solve(J, -f)
-        q[1:] += step[:-1]
-        u += step[-1]
-    else:  # pragma: no cover - smooth, nearly linear problem
-        raise ControllerError("saturating: the trim feedforward did not converge", "theta_ref")
-    return float(u), q
+    try:
+        held = solve_equilibrium(model, model.parameter_array(cfg), hub_angle=theta_ref)
+    except TrimError as exc:
+        raise ControllerError(f"theta_ref: saturating: no trim feed-forward with the hub held there ({exc})",
+                              "theta_ref") from exc
+    return float(held.torque), np.asarray(held.theta, dtype=float)
 
 
 def design_controller(cfg, method="lqr", *, backend=None, point="neutral", **weights) -> Controller:

@@ -1,6 +1,9 @@
 """Static equilibrium of a generated model over parameter arrays: ``f(θ*, θ̇ = 0, u = 0) = 0``.
 
-The engine behind :func:`flexaero_sym.trim` and ``Model.linearize(cfg, point="trim")``.
+The engine behind :func:`flexaero_sym.trim` and ``Model.linearize(cfg, point="trim")``, and,
+with the hub held at an angle (``hub_angle``), behind the saturating controller's trim
+feed-forward: then the unknowns are the wheel torque and the boom angles,
+``f(θ_ref, θ_1..θ_N, θ̇ = 0, u*) = 0``, and ``∂f/∂u`` takes the hub's column of the Jacobian.
 
 Newton's method on the generalized forces at rest, with the analytic Jacobian of the
 generated model (``jacobian_q`` with ``q̈ = 0`` is ``∂f/∂θ`` at rest), started from the
@@ -73,6 +76,9 @@ class TrimResult:
         Always true in a returned result (failures raise :class:`TrimError`).
     pinned_hub : bool or ndarray of bool
         Where the hub angle was held at 0 because the atmosphere is absent (free rotation).
+    torque : float or ndarray
+        The wheel torque of the equilibrium, N m: 0 for a trim, the torque that holds the hub
+        at ``hub_angle`` when one is given (:func:`solve_equilibrium`).
     """
 
     theta: np.ndarray
@@ -80,6 +86,7 @@ class TrimResult:
     residual: object
     converged: object
     pinned_hub: object
+    torque: object = 0.0
 
 
 def _unbatch(value, batch):
@@ -115,7 +122,8 @@ def validate_newton_options(tol, max_iter) -> None:
     integer(max_iter, "max_iter")
 
 
-def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: int = 50) -> TrimResult:
+def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: int = 50,
+                      hub_angle: float | None = None) -> TrimResult:
     """Static equilibrium ``θ*`` of ``model`` for parameter array(s) ``p_full`` (..., n_params).
 
     See :func:`flexaero_sym.trim` for the parameters, the result and the errors; this is the
@@ -131,6 +139,23 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
         Newton tolerance on ``‖M⁻¹ f‖₂``.
     max_iter : int
         Newton iterations before :class:`TrimError`.
+    hub_angle : float, optional
+        Hold the hub at this angle (rad, planar model) and solve for the wheel torque that
+        holds it there, with the boom angles: the unknowns are ``u, θ_1..θ_N`` and the result's
+        ``torque`` is ``u*``. Nothing is pinned then (the hub is held by the wheel).
+
+    Returns
+    -------
+    TrimResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexaero_sym as fx
+    >>> model = fx.load_model(2)
+    >>> held = solve_equilibrium(model, model.parameter_array(fx.default_config()), hub_angle=0.1)
+    >>> float(held.theta[0]), round(held.torque, 6)
+    (0.1, 0.142095)
 
     Notes
     -----
@@ -142,13 +167,17 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
     ``Model.linearize`` makes it before linearizing there.
     """
     validate_newton_options(tol, max_iter)
+    held_hub = hub_angle is not None
+    if held_hub and model.kind != "planar":
+        raise InvalidInputError("hub_angle: a held hub with the wheel torque as unknown needs the planar model "
+                                f"(one wheel), got a {model.kind} model")
     p_full = np.asarray(p_full, dtype=np.float64)
     batch = p_full.shape[:-1]
     n = model.n_q
     p = p_full.reshape(-1, p_full.shape[-1])
     points = p.shape[0]
     density = p[:, model.parameter_names.index("rho")]
-    pinned = density == 0.0
+    pinned = (density == 0.0) & (not held_hub)
     # The angles held fixed: the hub's (θ_b; roll, pitch, yaw) in free space, and the spatial
     # model's roll everywhere.
     n_hub = 3 if model.kind == "spatial" else 1
@@ -165,19 +194,35 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
     # Start: the neutral linear model's static deflection, or 0 where it does not exist.
     with np.errstate(all="ignore"):
         start = assemble(model, np.zeros((points, n)), p).static_deflection()
-    theta = np.where(np.isfinite(start).all(axis=-1, keepdims=True), start, 0.0)
-    theta[hold] = 0.0
-
+    z = np.where(np.isfinite(start).all(axis=-1, keepdims=True), start, 0.0)
+    z[hold] = 0.0
     zeros_q = np.zeros((points, n))
     zeros_u = np.zeros(points) if model.kind == "planar" else np.zeros((points, len(model.input_names)))
+    # The unknowns z: the angles, or with the hub held the wheel torque in the hub's place.
+    if held_hub:
+        z[:, 0] = 0.0  # z_0 = u, starting at 0
 
-    def accel(th, pp):
-        z = np.zeros_like(th)
-        m = model.mass_matrix(th, pp)
-        f = model.forcing(th, z, zeros_u[: th.shape[0]], pp)
+    def angles_and_torque(z):
+        if not held_hub:
+            return z, zeros_u[: z.shape[0]]
+        angles = z.copy()
+        angles[:, 0] = hub_angle
+        return angles, z[:, 0]
+
+    def accel(z, pp):
+        angles, u = angles_and_torque(z)
+        m = model.mass_matrix(angles, pp)
+        f = model.forcing(angles, np.zeros_like(angles), u, pp)
         return f, np.linalg.solve(m, f[..., None])[..., 0]
 
-    f, r = accel(theta, p)
+    def jacobian(z, pp):
+        angles, u = angles_and_torque(z)
+        jac = model.jacobian_q(angles, zeros_q[: z.shape[0]], zeros_q[: z.shape[0]], u, pp)
+        if held_hub:
+            jac[:, :, 0] = model.jacobian_u(angles, pp)
+        return jac
+
+    f, r = accel(z, p)
     merit = np.linalg.norm(r, axis=-1)
     residual = np.abs(r).max(axis=-1)
     iterations = np.zeros(points, dtype=int)
@@ -188,8 +233,8 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
         active = np.flatnonzero(~converged & (failure == ""))
         if active.size == 0:
             break
-        th, pp, fa = theta[active], p[active], f[active].copy()
-        jac = model.jacobian_q(th, zeros_q[active], zeros_q[active], zeros_u[active], pp)
+        zk, pp, fa = z[active], p[active], f[active].copy()
+        jac = jacobian(zk, pp)
         # Free hub in free space (and the spatial roll): hold those angles (their rows and
         # columns of ∂f/∂θ vanish).
         for j in range(n_hub):
@@ -203,7 +248,7 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
         for k in active[singular]:
             failure[k] = "singular"
         ok = ~singular
-        active, th, pp, jac, fa = active[ok], th[ok], pp[ok], jac[ok], fa[ok]
+        active, zk, pp, jac, fa = active[ok], zk[ok], pp[ok], jac[ok], fa[ok]
         if active.size == 0:
             continue
         step = -np.linalg.solve(jac, fa[..., None])[..., 0]
@@ -213,7 +258,7 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
         pending = np.ones(active.size, dtype=bool)
         while pending.any():
             idx = np.flatnonzero(pending)
-            trial = th[idx] + alpha[idx, None] * step[idx]
+            trial = zk[idx] + alpha[idx, None] * step[idx]
             f_t, r_t = accel(trial, pp[idx])
             merit_t = np.linalg.norm(r_t, axis=-1)
             accept = merit_t <= (1.0 - _ARMIJO * alpha[idx]) * merit[active[idx]]
@@ -222,7 +267,7 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
             floor = (alpha[idx] == 1.0) & (merit_t <= merit[active[idx]] + 1e-3 * tol)
             accept |= floor
             done = active[idx[accept]]
-            theta[done] = trial[accept]
+            z[done] = trial[accept]
             f[done] = f_t[accept]
             merit[done] = merit_t[accept]
             residual[done] = np.abs(r_t[accept]).max(axis=-1)
@@ -235,6 +280,9 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
             pending[stalled] = False
         converged = residual <= tol
 
+    angles, torque = angles_and_torque(z)
+    if not held_hub:
+        torque = np.zeros(points)  # a trim: no wheel torque (every wheel of the spatial model)
     if not converged.all():
         bad = int(np.flatnonzero(~converged)[0])
         index = tuple(int(i) for i in np.unravel_index(bad, batch)) if batch else None
@@ -255,13 +303,14 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
                       + reason)
         raise TrimError(
             f"trim{where}: {reason}; {iterations[bad]} iterations, residual "
-            f"|M^-1 f| = {residual[bad]:.3e} rad/s^2{_edge_on_note(model, theta[bad], p[bad])}",
+            f"|M^-1 f| = {residual[bad]:.3e} rad/s^2{_edge_on_note(model, angles[bad], p[bad])}",
             iterations=_unbatch(iterations, batch), residual=_unbatch(residual, batch), index=index)
 
     return TrimResult(
-        theta=theta.reshape(batch + (n,)),
+        theta=angles.reshape(batch + (n,)),
         iterations=_unbatch(iterations, batch),
         residual=_unbatch(residual, batch),
         converged=_unbatch(converged, batch),
         pinned_hub=_unbatch(pinned, batch),
+        torque=_unbatch(torque, batch),
     )
