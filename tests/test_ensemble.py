@@ -43,11 +43,13 @@ def test_shared_configuration_and_constant_torque():
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    ({"x0": np.zeros((3, 5))}, "x0"),
+    ({"x0": np.zeros((3, 5))}, r"x0 must have shape \(6,\) or \(P, 6\) \(theta_b, "),
+    ({"x0": np.zeros((2, 3, 6)), "cfg_members": 2}, r"x0 must have shape \(6,\) or \(P, 6\)"),
     ({"x0": np.zeros((3, 6)), "cfg_members": 2}, "x0 has 3 members"),
     ({"x0": np.zeros((2, 6)), "torque": lambda t, x: 0.0}, "torque"),
     ({"x0": np.zeros((2, 6)), "torque": [1.0, 2.0, 3.0]}, "torque"),
-    ({"x0": np.full((2, 6), np.nan)}, "x0"),
+    ({"x0": np.where(np.arange(12).reshape(2, 6) == 8, np.nan, 0.0)}, r"x0\[1, 2\] \(theta_2\) must be finite, got nan"),
+    ({"x0": np.zeros((0, 6))}, "x0: a batched simulation needs at least one member"),
 ])
 def test_bad_batches_name_the_argument(kwargs, match):
     cfg = fx.default_config()

@@ -376,7 +376,7 @@ def test_small_motion_follows_the_linear_model():
 
 def test_simulate_checks_its_spatial_arguments():
     cfg = fx.load_config("six_boom_example")
-    with pytest.raises(InvalidInputError, match="x0 must be 30 finite numbers"):
+    with pytest.raises(InvalidInputError, match=r"x0 must have 30 entries \(roll, pitch, yaw"):
         fx.simulate(cfg, 1.0, x0=np.zeros(14))
     with pytest.raises(InvalidInputError, match="torque must be None, three finite numbers"):
         fx.simulate(cfg, 1.0, torque=1.0)

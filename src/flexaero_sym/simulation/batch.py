@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.integrate
 
-from .inputs import check_times, member_torques
+from .inputs import check_times, check_x0, member_torques
 from ..errors import InvalidInputError, SimulationError
 from ..model.models import model_for
 from ..validation import positive_number
@@ -88,15 +88,10 @@ def _members(cfg, x0, n_states, state_names):
         raise InvalidInputError(f"cfg: a batched simulation takes a 1-D batch of configurations, "
                                 f"got batch shape {cfg.batch_shape}")
     n_cfg = cfg.batch_shape[0] if cfg.batch_shape else None
-    x = np.zeros(n_states) if x0 is None else np.asarray(x0, dtype=float)
-    if x.ndim not in (1, 2) or x.shape[-1] != n_states:
-        raise InvalidInputError(f"x0 must have shape ({n_states},) or (P, {n_states}) "
-                                f"({', '.join(state_names)}; rad and rad/s), got shape {x.shape}")
+    x = check_x0(x0, n_states, state_names, batch=True)
     if x.ndim == 2 and n_cfg is not None and x.shape[0] != n_cfg:
         raise InvalidInputError(f"x0 has {x.shape[0]} members (shape {x.shape}) but cfg has {n_cfg} "
                                 f"(batch shape {cfg.batch_shape})")
-    if not np.isfinite(x).all():
-        raise InvalidInputError("x0 must be finite")
     members = x.shape[0] if x.ndim == 2 else n_cfg
     if members == 0:
         raise InvalidInputError("x0: a batched simulation needs at least one member")

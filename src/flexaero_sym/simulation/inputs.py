@@ -24,7 +24,7 @@ from ..errors import InvalidInputError
 __all__ = ["check_times", "check_x0", "evaluate_torque", "member_torques", "torque_function"]
 
 
-def check_x0(x0, n_states: int, state_names) -> np.ndarray:
+def check_x0(x0, n_states: int, state_names, batch: bool = False) -> np.ndarray:
     """The initial state as ``n_states`` finite floats (zeros when ``None``).
 
     Parameters
@@ -35,10 +35,13 @@ def check_x0(x0, n_states: int, state_names) -> np.ndarray:
         Its length, ``2 n_q``.
     state_names : sequence of str
         The model's state names, for the messages.
+    batch : bool, optional
+        Also take one initial state per member, shape ``(P, n_states)`` (a batched run).
 
     Returns
     -------
     numpy.ndarray
+        Shape ``(n_states,)``, or ``(P, n_states)`` for a batch given so.
 
     Raises
     ------
@@ -49,20 +52,25 @@ def check_x0(x0, n_states: int, state_names) -> np.ndarray:
     --------
     >>> check_x0(None, 2, ("theta_b", "theta_dot_b")).tolist()
     [0.0, 0.0]
+    >>> check_x0([[0.0, 1.0], [0.0, float("nan")]], 2, ("theta_b", "theta_dot_b"), batch=True)
+    Traceback (most recent call last):
+    ...
+    flexaero_sym.errors.InvalidInputError: x0[1, 1] (theta_dot_b) must be finite, got nan
     """
     if x0 is None:
         return np.zeros(n_states)
+    names = ", ".join(state_names)
     try:
         x = np.array(x0, dtype=float)
     except (TypeError, ValueError):
-        raise InvalidInputError(f"x0 must be {n_states} numbers ({', '.join(state_names)}), got {x0!r}") from None
-    if x.shape != (n_states,):
-        raise InvalidInputError(
-            f"x0 must have {n_states} entries ({', '.join(state_names)}; rad and rad/s), "
-            f"got shape {x.shape}")
+        raise InvalidInputError(f"x0 must be {n_states} numbers ({names}), got {x0!r}") from None
+    if x.shape[-1:] != (n_states,) or x.ndim not in ((1, 2) if batch else (1,)):
+        shapes = f"shape ({n_states},) or (P, {n_states})" if batch else f"{n_states} entries"
+        raise InvalidInputError(f"x0 must have {shapes} ({names}; rad and rad/s), got shape {x.shape}")
     if not np.isfinite(x).all():
-        bad = int(np.flatnonzero(~np.isfinite(x))[0])
-        raise InvalidInputError(f"x0[{bad}] ({state_names[bad]}) must be finite, got {x[bad]!r}")
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(x))[0])
+        raise InvalidInputError(f"x0[{', '.join(map(str, bad))}] ({state_names[bad[-1]]}) must be finite, "
+                                f"got {float(x[bad])!r}")
     return x
 
 

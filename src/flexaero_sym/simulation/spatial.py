@@ -43,7 +43,7 @@ import scipy.integrate
 import scipy.linalg
 from scipy.spatial.transform import Rotation
 
-from .inputs import check_times, evaluate_torque, torque_function
+from .inputs import check_times, check_x0, evaluate_torque, torque_function
 from .results import TimeHistoryResult
 from ..model.models import QUATERNION_KERNELS
 from ..errors import InvalidInputError, SimulationError
@@ -458,10 +458,7 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     n, N = model.n_q, model.n_booms
     if x0 is None:
         x0 = model.linearize(cfg.at_time(t_start, frozen=True), point="trim").x_op if flying else np.zeros(2 * n)
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (2 * n,) or not np.isfinite(x0).all():
-        raise InvalidInputError(f"x0 must be {2 * n} finite numbers ({', '.join(model.state_names)}; rad and rad/s), "
-                                f"got shape {x0.shape}")
+    x0 = check_x0(x0, 2 * n, model.state_names)
     if abs(np.cos(x0[1])) < 1e-9:
         raise InvalidInputError("x0: pitch = ±90 deg is the 3-2-1 chart's singularity, where its rates do not "
                                 "give the body rates; start off it (the integration itself passes it freely)")
