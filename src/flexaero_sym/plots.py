@@ -258,7 +258,7 @@ def paper_figures(datasets, out_dir, values, boundaries=None) -> list[Path]:
     values : dict
         The summary values (marked on the figures).
     boundaries : dict of str to BoundaryResult, optional
-        Exact boundaries by study name (``studies.exact_boundaries``), drawn on Figs 7, 8, 10, 11.
+        Exact boundaries by study name (``studies.paper.exact_boundaries``), drawn on Figs 7, 8, 10, 11.
     """
     out = Path(out_dir)
     pair = datasets["fig6_7_deflection_stability"]

@@ -1,4 +1,4 @@
-"""The checks of plain function arguments (configuration keys have their own, in config.py).
+"""The checks of plain function arguments (configuration keys have their own, in config.checks).
 
 Examples
 --------

@@ -6,7 +6,7 @@ routines (onsets, boundaries, optimization) go through an :class:`Evaluator`, so
 counts they report are the model's work, honestly.
 
 The critical eigenvalue is the one that attains the spectral abscissa as
-:func:`flexaero_sym.linear.max_real_part` defines it: the spatial model's neutral roll (an
+:func:`flexaero_sym.model.linear.max_real_part` defines it: the spatial model's neutral roll (an
 eigenvalue 0 wherever roll's column of A vanishes) is left out, any other eigenvalue 0
 (a free hub in free space) counts.
 """
@@ -29,7 +29,7 @@ REAL_RTOL = 1e-10
 
 
 def counted(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
-    """Mask of the eigenvalues the spectral abscissa counts (as :func:`flexaero_sym.linear.max_real_part`).
+    """Mask of the eigenvalues the spectral abscissa counts (as :func:`flexaero_sym.model.linear.max_real_part`).
 
     Up to ``neutral`` eigenvalues of smallest modulus are left out, each only if it is 0
     to round-off (``|λ| ≤ NEUTRAL_RTOL max |λ|``): the spatial model's neutral roll.
@@ -60,7 +60,7 @@ def counted(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
 def critical_index(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
     """Index of the eigenvalue attaining the spectral abscissa (Im ≥ 0 member of a pair).
 
-    The same eigenvalues count as in :func:`flexaero_sym.linear.max_real_part` (see :func:`counted`).
+    The same eigenvalues count as in :func:`flexaero_sym.model.linear.max_real_part` (see :func:`counted`).
 
     Parameters
     ----------

@@ -14,7 +14,7 @@ the first boom, θ_1); refined by Brent's method (derivative-free). A sign chang
 a pole (A singular: a divergence) is not a zero of the deflection and is reported apart.
 
 ``measure="controllability"``: where the paper's Kalman determinant measure vanishes
-(:func:`flexaero_sym.controllability.log10_degree_of_controllability`). It is an absolute
+(:func:`flexaero_sym.analysis.controllability.log10_degree_of_controllability`). It is an absolute
 value: at a symmetric point (identical booms) it goes to zero exactly, elsewhere a complex
 pair becomes nearly uncontrollable and the measure dips to a sharp minimum without ever
 reaching zero (both Re and Im of wᴴb would have to vanish). Either way there is no sign

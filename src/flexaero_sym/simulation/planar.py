@@ -520,7 +520,7 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
     True
     """
     flying = cfg.orbit is not None
-    if cfg.kind == "spatial":  # the quaternion form (spatial_simulation.py)
+    if cfg.kind == "spatial":  # the quaternion form (simulation.spatial)
         if t_end is None and not flying:
             raise InvalidInputError("t_end: the final time (s) is required")
         model = model_for(cfg, backend)
@@ -531,7 +531,7 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
         if flying:
             raise InvalidInputError("a batch of pass simulations ([orbit] with array values or x0 of shape "
                                     "(P, n)) is not supported: simulate the members of a pass one at a time")
-        # A batch of members: integrated together (ensemble.py); no linear overlay.
+        # A batch of members: integrated together (simulation.batch); no linear overlay.
         return simulate_batch(cfg, t_end, x0=x0, torque=torque, rtol=rtol, atol=atol, backend=backend,
                               t_eval=t_eval, max_nfev=max_nfev)
     t_start = cfg.orbit["window"][0] if flying else 0.0
