@@ -14,7 +14,7 @@ import numpy as np
 
 from .config import configuration as config_module
 from ._version import __version__
-from .errors import ControllerError, FlexaeroError
+from .errors import CommandError, ControllerError, FlexaeroError
 from .flight.commands import add_commands as add_flight_commands
 from .gas_surface import gas_surface_names
 from .model.kernels import BACKENDS
@@ -25,9 +25,6 @@ TEX_ENGINES = ("latexmk", "pdflatex", "lualatex", "xelatex", "tectonic")
 
 # The command handlers are dispatched by the parser: the public surface is these two.
 __all__ = ["build_parser", "main"]
-
-class CommandError(FlexaeroError):
-    """A bad command-line argument: printed without a traceback, exit status 2."""
 
 
 def cmd_config(args) -> int:

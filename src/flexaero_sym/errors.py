@@ -19,6 +19,7 @@ from __future__ import annotations
 
 __all__ = [
     "BackendUnavailableError",
+    "CommandError",
     "ConfigError",
     "ConfigFileNotFoundError",
     "ControllerError",
@@ -98,6 +99,10 @@ class ConfigFileNotFoundError(ConfigError, FileNotFoundError):
 
 class InvalidInputError(FlexaeroError, ValueError):
     """A function argument outside its domain (a configuration key raises :class:`ConfigError`)."""
+
+
+class CommandError(InvalidInputError):
+    """A bad command-line argument (``flexaero``): the message names the flag first."""
 
 
 class ModelNotFoundError(FlexaeroError, LookupError):
