@@ -148,15 +148,6 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
     -------
     TrimResult
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> import flexaero_sym as fx
-    >>> model = fx.load_model(2)
-    >>> held = solve_equilibrium(model, model.parameter_array(fx.default_config()), hub_angle=0.1)
-    >>> float(held.theta[0]), round(held.torque, 6)
-    (0.1, 0.142095)
-
     Notes
     -----
     The start is the static deflection of the neutral linear model (exact to first order
@@ -165,6 +156,14 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
     ``δ = −(∂f/∂θ)⁻¹ f`` is shortened by halving until ``‖M⁻¹ f‖₂`` decreases by the
     Armijo factor. No check for a boom edge-on to the flow is made at the result;
     ``Model.linearize`` makes it before linearizing there.
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> model = fx.load_model(2)
+    >>> held = solve_equilibrium(model, model.parameter_array(fx.default_config()), hub_angle=0.1)
+    >>> float(held.theta[0]), round(held.torque, 6)
+    (0.1, 0.142095)
     """
     validate_newton_options(tol, max_iter)
     held_hub = hub_angle is not None
