@@ -6,7 +6,7 @@ routines (onsets, boundaries, optimization) go through an :class:`Evaluator`, so
 counts they report are the model's work, honestly.
 
 The critical eigenvalue is the one that attains the spectral abscissa as
-:func:`flexaero_sym.linear.max_real_part` defines it: the spatial model's neutral roll (an
+:func:`flexaero_sym.model.linear.max_real_part` defines it: the spatial model's neutral roll (an
 eigenvalue 0 wherever roll's column of A vanishes) is left out, any other eigenvalue 0
 (a free hub in free space) counts.
 """
@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import ConfigError, InvalidInputError
 from ..model.linear import NEUTRAL_RTOL, assemble, assemble_fused, edge_on_booms, held_angles
 from ..model.models import model_for
-from ..analysis.sensitivity import eigenvalue_sensitivities
+from ..analysis.eigen_perturbation import differentiated_rows, eigenvalue_derivatives
 
 #: Relative finite-difference step (of the box width, or of |value|) where no ∂/∂p kernel exists.
 FD_RELATIVE_STEP = 1e-6
@@ -29,7 +29,7 @@ REAL_RTOL = 1e-10
 
 
 def counted(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
-    """Mask of the eigenvalues the spectral abscissa counts (as :func:`flexaero_sym.linear.max_real_part`).
+    """Mask of the eigenvalues the spectral abscissa counts (as :func:`flexaero_sym.model.linear.max_real_part`).
 
     Up to ``neutral`` eigenvalues of smallest modulus are left out, each only if it is 0
     to round-off (``|λ| ≤ NEUTRAL_RTOL max |λ|``): the spatial model's neutral roll.
@@ -60,7 +60,7 @@ def counted(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
 def critical_index(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
     """Index of the eigenvalue attaining the spectral abscissa (Im ≥ 0 member of a pair).
 
-    The same eigenvalues count as in :func:`flexaero_sym.linear.max_real_part` (see :func:`counted`).
+    The same eigenvalues count as in :func:`flexaero_sym.model.linear.max_real_part` (see :func:`counted`).
 
     Parameters
     ----------
@@ -265,12 +265,9 @@ class Evaluator:
         """Which sensitivity columns carry the paths, or None where a moved parameter has no ∂/∂p kernel."""
         if self.model.kind != "planar" or not self.model.manifest.get("sensitivities"):
             return None
-        differentiated = set(self.model.manifest.get("sensitivity_parameters", ()))
-        moved = np.any(self._jacobian != 0, axis=1)
-        rows = [row["symbol"] for row in self.model.parameters]
-        if any(m and rows[i] not in differentiated for i, m in enumerate(moved)):
-            return None
-        return [i for i, symbol in enumerate(rows) if symbol in differentiated]
+        rows = differentiated_rows(self.model)
+        moved = np.flatnonzero(np.any(self._jacobian != 0, axis=1))
+        return rows if set(moved.tolist()) <= set(rows) else None
 
     # ------------------------------------------------------------------ batches
 
@@ -359,11 +356,10 @@ class Evaluator:
         values = np.asarray(values, dtype=float)
         rows = self._exact_rows()
         if rows is not None:
-            result = eigenvalue_sensitivities(self.config(values), backend=self.backend)
+            result = eigenvalue_derivatives(self.model, self.model.parameter_array(self.config(values)))
             self.evaluations += 1
-            # Sensitivities are per configuration unit; the packing Jacobian is per raw unit.
-            per_raw = np.array([180.0 / np.pi if u == "deg" else 1.0 for u in result.units])
-            return result.eigenvalues, (result.derivatives * per_raw) @ self._jacobian[rows]
+            # ∂λ/∂p (raw model units) times the packing Jacobian ∂p/∂v: ∂λ/∂v along the paths.
+            return result.eigenvalues, result.derivatives @ self._jacobian[rows]
         lam, perturbed = self.perturbed_spectra(values)
         d = len(self.paths)
 
