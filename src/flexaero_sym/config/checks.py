@@ -544,8 +544,13 @@ def iter_values(atmosphere, body, booms, gas_surface, orbit=None, flight=None):
 
 
 def batch_shape(atmosphere, body, booms, gas_surface, orbit=None, flight=None) -> tuple[int, ...]:
+    values = list(iter_values(atmosphere, body, booms, gas_surface, orbit, flight))
+    try:  # one broadcast for all (a sweep packs a configuration per chunk); the loop names a misfit
+        return np.broadcast_shapes(*[np.shape(value) for _, _, value in values])
+    except ValueError:
+        pass
     shape: tuple[int, ...] = ()
-    for path, boom, value in iter_values(atmosphere, body, booms, gas_surface, orbit, flight):
+    for path, boom, value in values:
         vshape = np.shape(value)
         try:
             shape = np.broadcast_shapes(shape, vshape)

@@ -392,7 +392,8 @@ class Config:
                 "take the frozen condition at one time with cfg.at_time(t)", "orbit")
         shape = self.batch_shape
         entries = list(parameters)
-        out = np.empty(shape + (len(entries),), dtype=np.float64)
+        row = np.empty(len(entries), dtype=np.float64)
+        columns = {}  # the array values, written after the scalars
         for j, entry in enumerate(entries):
             if not is_table(entry) or "path" not in entry:
                 raise ConfigError(
@@ -415,6 +416,14 @@ class Config:
                     raise ConfigError(
                         f"{path}: cannot convert from config_unit {config_unit!r} to unit "
                         f"{unit!r} (only 'deg' -> 'rad' is supported)", path)
+            if np.ndim(value):
+                columns[j] = value
+            else:
+                row[j] = value
+        # The scalars in one pass, then the arrays: a pass per column is slow on a sweep chunk.
+        out = np.empty(shape + (len(entries),), dtype=np.float64)
+        out[...] = row
+        for j, value in columns.items():
             out[..., j] = value
         return out
 

@@ -574,15 +574,16 @@ def sweep(cfg, grid, *, backend=None, chunk_size=None, progress=None, measures=D
 
 
 def _layout(model, cfg: Config, plan, horizon_source) -> dict:
-    """Everything of the result dataset except the values, as plain JSON-able data.
+    """Everything of the result dataset except the values, as plain data.
 
-    ``paths``, ``shape``; ``coords``: ``[name, dim, values, attrs]``; ``variables``:
+    ``paths``, ``shape``; ``coords``: ``[name, dim, values, attrs]`` (a grid path's values
+    are its float64 array: to a list of 10⁶ floats and back took 0.1 s); ``variables``:
     ``[name, extra_dim or None, attrs]`` in dataset order; ``attrs``: the dataset's
     attributes (``n_edge_on`` is filled in by :func:`_assemble`).
     """
     paths = [p for p, _ in plan.items]
     n_q = model.n_q
-    coords = [[path, path, values.tolist(), _coordinate_attrs(model, path)] for path, values in plan.items]
+    coords = [[path, path, values, _coordinate_attrs(model, path)] for path, values in plan.items]
     if "stability" in plan.parts:
         coords.append(["mode", "mode", list(range(2 * n_q)),
                        {"long_name": "eigenvalue index (sorted by real, then imaginary part)"}])
