@@ -58,6 +58,12 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     >= 2.5 x. With the largest disagreement with LAPACK (sorted; relative to the point's
     spectral radius and to each eigenvalue) and the fallback counts. ``--only eigen`` runs
     this section alone.
+``sweep_stages``
+    Thread CPU time per point of each stage of one default-size stability chunk (packing,
+    edge-on test, fused linearization, solver, max real part, the whole chunk as the sweep
+    runs it and by the configuration route) against
+    ``numpy.linalg.eigvals`` on the same A, one thread, N as ``eigen``: what the sweep spends
+    outside the solver, as a share of LAPACK's time. ``--only sweep_stages`` (seconds).
 ``control``
     (a) ``fx.robustness`` of an LQG schedule designed over ``paper_2boom_pass`` (13 frozen
     times, −600..0 s): 10^4 draws, each with the closed-loop eigenvalues at 25 frozen pass
@@ -135,7 +141,7 @@ TARGETS = {
 DEFAULT_BASELINE_BUDGET = 300.0
 # The sections of a report, in the order they run (``--only`` picks some).
 SECTIONS = ("derive", "spatial", "assembly", "stability", "parallel", "memory", "sweep_limit", "ensemble",
-            "eigen", "control", "design", "explore_map", "monte_carlo", "cold_compile", "baseline")
+            "eigen", "sweep_stages", "control", "design", "explore_map", "monte_carlo", "cold_compile", "baseline")
 
 # Sizes of the full run and of --quick.
 FULL = {
@@ -1024,6 +1030,73 @@ def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: 
     return rows
 
 
+# --------------------------------------------------------------------------- 6c. a sweep chunk, stage by stage
+
+
+def bench_sweep_stages(booms, repeats: int) -> list[dict]:
+    """CPU time per point of each stage of one default-size stability chunk, one thread.
+
+    The stages of ``evaluate_chunk`` called one by one on ``paper_{N}boom`` over
+    ``body.area``: packing a configuration of the chunk (``with_values`` +
+    ``parameter_array``), the edge-on test, the fused linearization, the solver
+    (``batched_eigvals``), ``max_real_part``; then the whole chunk as the sweep runs it (its
+    ``scratch`` kept: the grid's columns gathered) and by the configuration route (no
+    scratch), and ``numpy.linalg.eigvals`` on the same A. Thread CPU time
+    (``time.thread_time``), best of ``repeats`` interleaved: on a shared machine it moves far
+    less than wall time.
+    """
+    import flexaero_sym as fx
+    from flexaero_sym.model.eigen import batched_eigvals
+    from flexaero_sym.model.linear import assemble_fused, check_not_edge_on, max_real_part
+    from flexaero_sym.sweeps.chunks import evaluate_chunk
+    from flexaero_sym.sweeps.sweep import default_chunk_size
+
+    rows = []
+    for n in booms:
+        _ensure_model(n)
+        cfg = fx.load_config(f"paper_{n}boom")
+        model = fx.model_for(cfg, backend="c")
+        size = default_chunk_size(n, ("stability",))
+        items = [("body.area", np.geomspace(0.1, 300.0, size))]
+        q = np.zeros((size, model.n_q))
+        state, scratch = {}, {}
+        evaluate_chunk(model, cfg, items, (size,), ("stability",), None, 0, size, scratch=scratch)
+        stages = {
+            "pack": lambda: state.update(p=model.parameter_array(cfg.with_values(dict(items)))),
+            "edge_on": lambda: check_not_edge_on(model, q, q, state["p"]),
+            "linearization": lambda: state.update(A=assemble_fused(model, q, state["p"]).A),
+            "solver": lambda: state.update(eig=batched_eigvals(state["A"], "c").eigenvalues),
+            "max_real": lambda: max_real_part(state["eig"]),
+            "chunk": lambda: evaluate_chunk(model, cfg, items, (size,), ("stability",), None, 0, size,
+                                            scratch=scratch),
+            "chunk_packed": lambda: evaluate_chunk(model, cfg, items, (size,), ("stability",), None, 0, size),
+            "eigvals": lambda: np.linalg.eigvals(state["A"]),
+        }
+        times = {name: [] for name in stages}
+        for _ in range(repeats):
+            for name, stage in stages.items():
+                start = time.thread_time()
+                stage()
+                times[name].append(time.thread_time() - start)
+        us = {name: 1e6 * min(v) / size for name, v in times.items()}
+        outside = us["chunk"] - us["solver"]
+        rows.append({"n_booms": n, "chunk_size": size, "us_per_point": us, "outside_solver_us": outside,
+                     "outside_solver_over_eigvals": outside / us["eigvals"]})
+        _log(f"sweep stages N={n} (chunk {size}, CPU us/point): " + ", ".join(f"{k} {v:.3f}" for k, v in us.items())
+             + f"; outside the solver {outside:.3f} = {outside / us['eigvals']:.1%} of eigvals")
+    return rows
+
+
+def format_sweep_stages(rows) -> list[str]:
+    """The table of :func:`bench_sweep_stages`."""
+    names = list(rows[0]["us_per_point"])
+    out = ["sweep stages: CPU us per point of one default stability chunk (thread time, best of the repeats), "
+           "one thread", ""]
+    return out + _table(["N", "chunk"] + names + ["outside solver", "of eigvals"],
+                        [[r["n_booms"], r["chunk_size"]] + [f"{r['us_per_point'][k]:.3f}" for k in names]
+                         + [f"{r['outside_solver_us']:.3f}", f"{r['outside_solver_over_eigvals']:.1%}"] for r in rows])
+
+
 def format_eigen(rows) -> list[str]:
     """The table of :func:`bench_eigen`."""
     out = ["eigen: generated batched eigen-solver vs numpy.linalg.eigvals (1 BLAS thread per call), "
@@ -1399,6 +1472,9 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
                                                 sizes["ensemble_singles"])
     if "eigen" in wanted:
         report["eigen"] = _eigen_section(sizes)
+    if "sweep_stages" in wanted:
+        with threadpool_limits(limits=1):
+            report["sweep_stages"] = bench_sweep_stages(sizes["eigen_booms"], 4 * sizes["repeats"])
     if "control" in wanted:
         report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
     if "design" in wanted:
@@ -1608,6 +1684,8 @@ def format_report(report) -> str:
 
     if report.get("eigen"):
         out += [""] + format_eigen(report["eigen"])
+    if report.get("sweep_stages"):
+        out += [""] + format_sweep_stages(report["sweep_stages"])
     ens = report.get("ensemble")
     if ens:
         out += ["", f"7. bulk simulation: {ens['members']} members x {ens['t_end_s']:g} s, nominal 2-boom model, "

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
-__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "check_not_edge_on", "edge_on_booms",
-           "held_angles", "max_real_part"]
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "assemble_neutral", "check_not_edge_on",
+           "edge_on_booms", "held_angles", "max_real_part"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -479,6 +479,38 @@ def assemble_fused(model, q, p) -> LinearModel:
     A, B, F0 = model.linearization(q, p)
     x_op = np.concatenate([q, np.zeros_like(q)], axis=-1)
     return LinearModel(A, B, F0, x_op, model.state_names, input_names=model.input_names, held=held_angles(model))
+
+
+def assemble_neutral(model, p) -> LinearModel:
+    """Linear model about the neutral point (θ = 0, θ̇ = 0) of packed parameter vectors ``p``.
+
+    The fused kernel where the model has it (:func:`assemble_fused`), else the separate
+    kernels (:func:`assemble`; models generated before the fused kernels). No edge-on test:
+    :meth:`Model.linearize` makes it first, a sweep masks the edge-on points
+    (:func:`edge_on_booms`) and passes the others.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model (:func:`flexaero_sym.load_model`).
+    p : array_like, shape (..., n_params)
+        Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+
+    Returns
+    -------
+    LinearModel
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> model = fx.load_model(2)
+    >>> bool((assemble_neutral(model, model.parameter_array(cfg)).A == model.linearize(cfg).A).all())
+    True
+    """
+    p = np.asarray(p, dtype=np.float64)
+    q = np.zeros(p.shape[:-1] + (model.n_q,))
+    return assemble_fused(model, q, p) if "linearization" in model.manifest_functions else assemble(model, q, p)
 
 
 def assemble(model, q, p, qdd=None) -> LinearModel:

@@ -36,7 +36,7 @@ from ..config.schema import MODEL_KINDS
 from ..errors import InvalidInputError, ModelNotFoundError
 from .cache import cache_dir
 from .generation import validate_boom_count
-from .linear import assemble, assemble_fused, check_not_edge_on
+from .linear import assemble, assemble_neutral, check_not_edge_on
 from .kernels import BACKENDS, CKernels, NumpyKernels, SPATIAL_VECTOR_ARGS, VECTOR_ARGS, resolve_backend
 
 __all__ = [
@@ -601,8 +601,7 @@ class Model:
         if point == "neutral":
             q = np.zeros(p.shape[:-1] + (self.n_q,))
             check_not_edge_on(self, q, np.zeros_like(q), p)
-            # Models generated before the fused kernels existed (user cache) use the pieces.
-            return assemble_fused(self, q, p) if "linearization" in self._functions else assemble(self, q, p)
+            return assemble_neutral(self, p)
         result = solve_equilibrium(self, p)
         check_not_edge_on(self, result.theta, np.zeros_like(result.theta), p)
         lin = assemble(self, result.theta, p, qdd=np.zeros_like(result.theta))

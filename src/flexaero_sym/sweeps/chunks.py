@@ -1,8 +1,9 @@
 """Evaluate one chunk of a sweep: the unit of work every executor runs.
 
 :func:`flexaero_sym.sweeps.sweep.sweep` flattens its grid (C order) and cuts it into chunks of
-points; :func:`evaluate_chunk` evaluates one of them with one batched
-:meth:`Config.with_values` + :meth:`Model.linearize` and batched eigenvalue, deflection and
+points; :func:`evaluate_chunk` evaluates one of them: its parameter array (gathered from the
+grid's columns, packed once per sweep, or one batched :meth:`Config.with_values`), one
+edge-on mask, one batched linearization and batched eigenvalue, deflection and
 controllability computations.  :data:`PART_VARIABLES`, :data:`COMPLEX_VARIABLES` and
 :func:`nan_variable` say which arrays a chunk returns; :class:`BlasThreads` keeps
 BLAS/LAPACK to the thread count the sweep asks for.
@@ -19,9 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis import controllability as ctr
-from ..errors import EdgeOnError
 from ..model.eigen import batched_eigvals
-from ..model.linear import edge_on_booms, max_real_part
+from ..model.linear import assemble_neutral, edge_on_booms, max_real_part
 from .measures import COMPLEX_VARIABLES, part_variables
 
 __all__ = [
@@ -53,12 +53,70 @@ class _PreparedChunk:
     size: int
 
 
-def _prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> _PreparedChunk:
+class _GridColumns:
+    """The parameter columns each grid path sets, packed once per sweep for all of its values.
+
+    A chunk's parameter array is then the base configuration's vector with these columns
+    gathered at the chunk's grid indices: no :meth:`Config.with_values` and no packing of
+    a configuration per chunk (together ~1 ms of Python per chunk). A path sets the
+    columns whose configuration value becomes an array when the path alone is swept (its
+    own and any value derived from it, e.g. ``body.inertia_xx`` from ``body.inertia``).
+    Used only where that is the whole story: every path sets a column and no two paths set
+    the same one; :meth:`build` also checks the grid's corners against the configuration
+    route and returns ``None`` (that route, chunk by chunk) where they differ.
+    """
+
+    def __init__(self, base: np.ndarray, columns: list, tables: list):
+        self.base, self.columns, self.tables = base, columns, tables
+
+    @classmethod
+    def build(cls, model, cfg, items):
+        """The columns of the grid ``items`` about ``cfg`` (None where they do not apply)."""
+        rows = list(model.parameters)
+        base = model.parameter_array(cfg)  # the model's checks (kind, booms, flight terms) on the base
+        columns, tables = [], []
+        for path, values in items:
+            swept = cfg.with_values({path: values})
+            changed = [j for j, row in enumerate(rows) if np.ndim(swept.value(row["path"]))]
+            if not changed:  # e.g. a flight term this model lacks: the configuration route raises
+                return None
+            columns.append(np.array(changed))
+            tables.append(swept.parameter_array([rows[j] for j in changed]))
+        every = np.concatenate(columns)
+        if len(np.unique(every)) != len(every):  # two paths set one value (pair. and booms[i].)
+            return None
+        packer = cls(base, columns, tables)
+        ends = [np.unique([0, len(values) - 1]) for _, values in items]
+        corners = tuple(axis.ravel() for axis in np.meshgrid(*ends, indexing="ij"))
+        reference = model.parameter_array(cfg.with_values(
+            {path: values[corners[k]] for k, (path, values) in enumerate(items)}))
+        return packer if np.array_equal(packer.pack(corners), reference) else None
+
+    def pack(self, index: tuple) -> np.ndarray:
+        """The parameter array (points, n_params) at the grid indices ``index`` (one array per path)."""
+        p = np.empty((len(index[0]), len(self.base)))
+        p[...] = self.base
+        for k, (columns, table) in enumerate(zip(self.columns, self.tables)):
+            p[:, columns] = table[index[k]]
+        return p
+
+
+def _parameters(model, cfg, items, index, values, scratch) -> np.ndarray:
+    """The chunk's parameter array: from the grid's columns kept in ``scratch``, else packed."""
+    if scratch is not None:
+        if "grid_columns" not in scratch:  # threads may build it twice; it is the same
+            scratch["grid_columns"] = _GridColumns.build(model, cfg, items)
+        if scratch["grid_columns"] is not None:
+            return scratch["grid_columns"].pack(index)
+    return model.parameter_array(cfg.with_values(values))
+
+
+def _prepare_chunk(model, cfg, items, shape, start: int, stop: int, scratch=None) -> _PreparedChunk:
     """Stage 1 of :func:`evaluate_chunk`: pack and linearize the flat grid points ``start:stop``.
 
     Parameters
     ----------
-    model, cfg, items, shape, start, stop
+    model, cfg, items, shape, start, stop, scratch
         As for :func:`evaluate_chunk`.
 
     Returns
@@ -67,17 +125,11 @@ def _prepare_chunk(model, cfg, items, shape, start: int, stop: int) -> _Prepared
     """
     index = np.unravel_index(np.arange(start, stop), shape)
     values = {path: grid_values[index[k]] for k, (path, grid_values) in enumerate(items)}
-    ok = np.ones(stop - start, dtype=bool)
-    batch = cfg.with_values(values)
-    try:
-        lin = model.linearize(batch)
-    except EdgeOnError:
-        p = model.parameter_array(batch)
-        q = np.zeros(p.shape[:-1] + (model.n_q,))
-        ok = ~edge_on_booms(model, q, q, p).any(axis=-1)
-        if ok.all():  # not the edge-on case we know how to mask
-            raise
-        lin = model.linearize(cfg.with_values({k: v[ok] for k, v in values.items()})) if ok.any() else None
+    p = _parameters(model, cfg, items, index, values, scratch)
+    # The test Model.linearize makes, once: the edge-on points are masked, not raised.
+    q = np.zeros(p.shape[:-1] + (model.n_q,))
+    ok = ~edge_on_booms(model, q, q, p).any(axis=-1)
+    lin = assemble_neutral(model, p if ok.all() else p[ok]) if ok.any() else None
     return _PreparedChunk(ok, lin, values, stop - start)
 
 
@@ -172,7 +224,7 @@ def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: i
 
 
 def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int, controller=None,
-                   inputs=None):
+                   inputs=None, scratch=None):
     """Every requested variable at the flat grid points ``start:stop``.
 
     This is the unit of work of every executor (in-process, process pool, dask worker),
@@ -198,6 +250,11 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
         The fixed design of the part ``"closed_loop"`` (a plan carries it as plain data).
     inputs : sequence of str, optional
         The wheels (``model.input_names``) the controllability measures see; default all.
+    scratch : dict, optional
+        Kept by the caller for the chunks of one sweep (the same `model`, `cfg` and
+        `items`): the parameter columns of the grid are packed there once, for all its
+        values, and each chunk gathers its own. Without it every chunk packs a
+        configuration of its points; the results are the same.
 
     Returns
     -------
@@ -206,11 +263,6 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
         one row per point of the chunk (NaN at edge-on points); with the part
         ``"stability"`` also :data:`EIGEN_FALLBACK_KEY`: the points whose eigenvalues
         LAPACK recomputed.
-
-    Raises
-    ------
-    flexaero_sym.errors.EdgeOnError
-        Only if the model is edge-on where the masking test does not see it.
 
     Examples
     --------
@@ -223,7 +275,7 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
     (1, ['eigenvalues', 'max_real_eigenvalue', 'n_eigen_fallback'], (2, 6))
     """
-    return _measure_chunk(_prepare_chunk(model, cfg, items, shape, start, stop), model, cfg, parts,
+    return _measure_chunk(_prepare_chunk(model, cfg, items, shape, start, stop, scratch), model, cfg, parts,
                           horizon, controller, inputs)
 
 

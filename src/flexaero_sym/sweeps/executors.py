@@ -53,9 +53,9 @@ def _plan_model(plan: SweepPlan):
     return load_model(plan.n_booms, backend=plan.backend, gas_surface=plan.gas_surface, kind=plan.kind)
 
 
-#: Per-process state of a worker: base configurations by plan key, manifest hashes, the
-#: BLAS limit applied, and the plan of a process-pool worker.
-_WORKER = {"configs": {}, "manifests": {}, "blas": None, "plan": None}
+#: Per-process state of a worker: base configurations and the chunks' scratch dicts by plan
+#: key, manifest hashes, the BLAS limit applied, and the plan of a process-pool worker.
+_WORKER = {"configs": {}, "scratch": {}, "manifests": {}, "blas": None, "plan": None}
 
 
 def _worker_blas(limit) -> None:
@@ -96,15 +96,16 @@ def run_chunk(evaluate, plan: SweepPlan, chunk_id: int):
         raise ExecutorError(
             f"worker {os.uname().nodename} pid {os.getpid()}: its generated model {directory} differs "
             f"from the client's (manifest hash); install the same flexaero-sym and generated/ on every worker")
-    configs = _WORKER["configs"]
+    configs, scratch = _WORKER["configs"], _WORKER["scratch"]
     if plan.key not in configs:
         if len(configs) > 8:
             configs.clear()
-        configs[plan.key] = load_config(plan.config)
+            scratch.clear()
+        configs[plan.key], scratch[plan.key] = load_config(plan.config), {}
     _worker_blas(plan.blas_threads)
     start, stop = plan.bounds(chunk_id)
     n_edge_on, arrays = evaluate(model, configs[plan.key], plan.items, plan.shape, plan.parts,
-                                 plan.horizon, start, stop, plan.controller, plan.inputs)
+                                 plan.horizon, start, stop, plan.controller, plan.inputs, scratch[plan.key])
     return int(chunk_id), n_edge_on, arrays
 
 
@@ -174,11 +175,12 @@ def _local(plan, chunk_ids, evaluate_chunk, model, threads: int):
     yielded in submission order."""
     model = model if model is not None else _plan_model(plan)
     cfg = load_config(plan.config)
+    scratch = {}  # what evaluate_chunk keeps between the chunks of this sweep
 
     def evaluate(chunk_id):
         start, stop = plan.bounds(chunk_id)
         return (chunk_id, *evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts, plan.horizon,
-                                          start, stop, plan.controller, plan.inputs))
+                                          start, stop, plan.controller, plan.inputs, scratch))
 
     limiter = BlasThreads(plan.blas_threads).__enter__()
     try:
