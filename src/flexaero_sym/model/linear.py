@@ -281,13 +281,22 @@ def max_real_part(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
     """
     real = np.real(eigenvalues)
     if neutral == 0:
-        return real.max(axis=-1)
+        return _last_axis_max(real)
     size = np.abs(eigenvalues)
     order = np.argsort(size, axis=-1)[..., :neutral]
     zero = np.take_along_axis(size, order, axis=-1) <= NEUTRAL_RTOL * size.max(axis=-1, keepdims=True)
     keep = np.ones(real.shape, dtype=bool)
     np.put_along_axis(keep, order, ~zero, axis=-1)
-    return np.where(keep, real, -np.inf).max(axis=-1)
+    return _last_axis_max(np.where(keep, real, -np.inf))
+
+
+def _last_axis_max(a: np.ndarray) -> np.ndarray:
+    """``a.max(axis=-1)`` (NaN propagating alike) as one ``np.maximum`` per entry of the short last
+    axis: a reduction along it costs ~0.05 µs per row of 6 or 10 entries, this ~0.01."""
+    out = np.array(a[..., 0], dtype=a.dtype)
+    for j in range(1, a.shape[-1]):
+        np.maximum(out, a[..., j], out=out)
+    return out[()]
 
 
 def held_angles(model) -> tuple:
