@@ -1474,7 +1474,7 @@ def run(quick: bool = False, baseline_budget: float = DEFAULT_BASELINE_BUDGET, c
         report["eigen"] = _eigen_section(sizes)
     if "sweep_stages" in wanted:
         with threadpool_limits(limits=1):
-            report["sweep_stages"] = bench_sweep_stages(sizes["eigen_booms"], 4 * sizes["repeats"])
+            report["sweep_stages"] = bench_sweep_stages(sizes["eigen_booms"], 8 * sizes["repeats"])
     if "control" in wanted:
         report["control"] = bench_control(sizes["control_draws"], sizes["control_times"])
     if "design" in wanted:

@@ -456,7 +456,7 @@ def _spd_inverse(mass: np.ndarray) -> np.ndarray:
     return out
 
 
-def assemble_fused(model, q, p) -> LinearModel:
+def assemble_fused(model, q, p, out=None) -> LinearModel:
     """Linear model about angles ``q`` (rates zero, θ̈_op = M⁻¹ f) from the fused kernel.
 
     Parameters
@@ -467,6 +467,9 @@ def assemble_fused(model, q, p) -> LinearModel:
         Operating-point angles θ_b, θ_1..θ_N, rad.
     p : array_like, shape (..., n_params)
         Parameter vector(s) (:meth:`Model.parameter_array`).
+    out : (A, B, F0), optional
+        Arrays the kernel writes into (as :meth:`Model.linearization`); the linear model
+        holds them.
 
     Returns
     -------
@@ -485,12 +488,12 @@ def assemble_fused(model, q, p) -> LinearModel:
     q, p = np.asarray(q, dtype=np.float64), np.asarray(p, dtype=np.float64)
     batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
     q = np.broadcast_to(q, batch + q.shape[-1:])
-    A, B, F0 = model.linearization(q, p)
+    A, B, F0 = model.linearization(q, p, out)
     x_op = np.concatenate([q, np.zeros_like(q)], axis=-1)
     return LinearModel(A, B, F0, x_op, model.state_names, input_names=model.input_names, held=held_angles(model))
 
 
-def assemble_neutral(model, p) -> LinearModel:
+def assemble_neutral(model, p, out=None) -> LinearModel:
     """Linear model about the neutral point (θ = 0, θ̇ = 0) of packed parameter vectors ``p``.
 
     The fused kernel where the model has it (:func:`assemble_fused`), else the separate
@@ -504,6 +507,9 @@ def assemble_neutral(model, p) -> LinearModel:
         A loaded model (:func:`flexaero_sym.load_model`).
     p : array_like, shape (..., n_params)
         Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+    out : (A, B, F0), optional
+        Arrays the fused kernel writes into (a sweep reuses them between chunks); the
+        separate kernels allocate their own.
 
     Returns
     -------
@@ -519,7 +525,7 @@ def assemble_neutral(model, p) -> LinearModel:
     """
     p = np.asarray(p, dtype=np.float64)
     q = np.zeros(p.shape[:-1] + (model.n_q,))
-    return assemble_fused(model, q, p) if "linearization" in model.manifest_functions else assemble(model, q, p)
+    return assemble_fused(model, q, p, out) if "linearization" in model.manifest_functions else assemble(model, q, p)
 
 
 def assemble(model, q, p, qdd=None) -> LinearModel:

@@ -53,8 +53,8 @@ def _plan_model(plan: SweepPlan):
     return load_model(plan.n_booms, backend=plan.backend, gas_surface=plan.gas_surface, kind=plan.kind)
 
 
-#: Per-process state of a worker: base configurations and the chunks' scratch dicts by plan
-#: key, manifest hashes, the BLAS limit applied, and the plan of a process-pool worker.
+#: Per-process state of a worker: base configurations by plan key, the latest plan's scratch
+#: dict for its chunks, manifest hashes, the BLAS limit applied, and the plan of a process-pool worker.
 _WORKER = {"configs": {}, "scratch": {}, "manifests": {}, "blas": None, "plan": None}
 
 
@@ -100,8 +100,10 @@ def run_chunk(evaluate, plan: SweepPlan, chunk_id: int):
     if plan.key not in configs:
         if len(configs) > 8:
             configs.clear()
-            scratch.clear()
-        configs[plan.key], scratch[plan.key] = load_config(plan.config), {}
+        configs[plan.key] = load_config(plan.config)
+    if plan.key not in scratch:  # the latest plan's only: it holds working arrays
+        scratch.clear()
+        scratch[plan.key] = {}
     _worker_blas(plan.blas_threads)
     start, stop = plan.bounds(chunk_id)
     n_edge_on, arrays = evaluate(model, configs[plan.key], plan.items, plan.shape, plan.parts,
