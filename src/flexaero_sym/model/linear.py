@@ -20,8 +20,8 @@ import numpy as np
 
 from ..errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
-__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "check_not_edge_on", "edge_on_booms",
-           "held_angles", "max_real_part"]
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "assemble_neutral", "check_not_edge_on",
+           "edge_on_booms", "held_angles", "max_real_part"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -281,13 +281,22 @@ def max_real_part(eigenvalues: np.ndarray, neutral: int = 0) -> np.ndarray:
     """
     real = np.real(eigenvalues)
     if neutral == 0:
-        return real.max(axis=-1)
+        return _last_axis_max(real)
     size = np.abs(eigenvalues)
     order = np.argsort(size, axis=-1)[..., :neutral]
     zero = np.take_along_axis(size, order, axis=-1) <= NEUTRAL_RTOL * size.max(axis=-1, keepdims=True)
     keep = np.ones(real.shape, dtype=bool)
     np.put_along_axis(keep, order, ~zero, axis=-1)
-    return np.where(keep, real, -np.inf).max(axis=-1)
+    return _last_axis_max(np.where(keep, real, -np.inf))
+
+
+def _last_axis_max(a: np.ndarray) -> np.ndarray:
+    """``a.max(axis=-1)`` (NaN propagating alike) as one ``np.maximum`` per entry of the short last
+    axis: a reduction along it costs ~0.05 µs per row of 6 or 10 entries, this ~0.01."""
+    out = np.array(a[..., 0], dtype=a.dtype)
+    for j in range(1, a.shape[-1]):
+        np.maximum(out, a[..., j], out=out)
+    return out[()]
 
 
 def held_angles(model) -> tuple:
@@ -447,7 +456,7 @@ def _spd_inverse(mass: np.ndarray) -> np.ndarray:
     return out
 
 
-def assemble_fused(model, q, p) -> LinearModel:
+def assemble_fused(model, q, p, out=None) -> LinearModel:
     """Linear model about angles ``q`` (rates zero, θ̈_op = M⁻¹ f) from the fused kernel.
 
     Parameters
@@ -458,6 +467,9 @@ def assemble_fused(model, q, p) -> LinearModel:
         Operating-point angles θ_b, θ_1..θ_N, rad.
     p : array_like, shape (..., n_params)
         Parameter vector(s) (:meth:`Model.parameter_array`).
+    out : (A, B, F0), optional
+        Arrays the kernel writes into (as :meth:`Model.linearization`); the linear model
+        holds them.
 
     Returns
     -------
@@ -476,9 +488,44 @@ def assemble_fused(model, q, p) -> LinearModel:
     q, p = np.asarray(q, dtype=np.float64), np.asarray(p, dtype=np.float64)
     batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
     q = np.broadcast_to(q, batch + q.shape[-1:])
-    A, B, F0 = model.linearization(q, p)
+    A, B, F0 = model.linearization(q, p, out)
     x_op = np.concatenate([q, np.zeros_like(q)], axis=-1)
     return LinearModel(A, B, F0, x_op, model.state_names, input_names=model.input_names, held=held_angles(model))
+
+
+def assemble_neutral(model, p, out=None) -> LinearModel:
+    """Linear model about the neutral point (θ = 0, θ̇ = 0) of packed parameter vectors ``p``.
+
+    The fused kernel where the model has it (:func:`assemble_fused`), else the separate
+    kernels (:func:`assemble`; models generated before the fused kernels). No edge-on test:
+    :meth:`Model.linearize` makes it first, a sweep masks the edge-on points
+    (:func:`edge_on_booms`) and passes the others.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model (:func:`flexaero_sym.load_model`).
+    p : array_like, shape (..., n_params)
+        Parameter vector(s) in the manifest's order (:meth:`Model.parameter_array`).
+    out : (A, B, F0), optional
+        Arrays the fused kernel writes into (a sweep reuses them between chunks); the
+        separate kernels allocate their own.
+
+    Returns
+    -------
+    LinearModel
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> cfg = fx.default_config()
+    >>> model = fx.load_model(2)
+    >>> bool((assemble_neutral(model, model.parameter_array(cfg)).A == model.linearize(cfg).A).all())
+    True
+    """
+    p = np.asarray(p, dtype=np.float64)
+    q = np.zeros(p.shape[:-1] + (model.n_q,))
+    return assemble_fused(model, q, p, out) if "linearization" in model.manifest_functions else assemble(model, q, p)
 
 
 def assemble(model, q, p, qdd=None) -> LinearModel:
