@@ -17,4 +17,9 @@
 // (numpy complex128, shape (P, 10)). flags receives P bytes. Returns the number of flagged points.
 long flexaero_eig_n10_eigvals(long P, const double *A, double *out, unsigned char *flags);
 
+// Stability only: of each point the eigenvalue of largest real part (of those, the largest
+// imaginary part: the last of the sorted eigenvalues) as a (real, imaginary) pair, so out
+// holds P * 2 doubles. The same solve, checks and flags as flexaero_eig_n10_eigvals.
+long flexaero_eig_n10_abscissa(long P, const double *A, double *out, unsigned char *flags);
+
 #endif

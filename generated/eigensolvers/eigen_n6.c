@@ -9,6 +9,7 @@
 // the checks that flag a point for the LAPACK fallback.
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 #include "eigen_n6.h"
 
@@ -26,174 +27,271 @@ static void balance(double a[N][N])
         int changed = 0;
         for (int i = 0; i < N; ++i) {
             double c = 0.0, r = 0.0;
-            for (int j = 0; j < N; ++j) {
-                if (j == i) continue;
+            for (int j = 0; j < i; ++j) {
                 c += a[j][i] * a[j][i];
                 r += a[i][j] * a[i][j];
             }
+            for (int j = i + 1; j < N; ++j) {
+                c += a[j][i] * a[j][i];
+                r += a[i][j] * a[i][j];
+            }
+            if (c == 0.0 || r == 0.0) continue;
             c = sqrt(c);
             r = sqrt(r);
-            if (c == 0.0 || r == 0.0) continue;
             const double s = c + r;
-            double f = 1.0, g = r / 2.0;
-            while (c < g && c < 0x1p100 && r > 1.0 / 0x1p100) { f *= 2.0; c *= 2.0; r /= 2.0; g /= 2.0; }
-            g = c / 2.0;
-            while (g >= r && r < 0x1p100 && c > 1.0 / 0x1p100) { f /= 2.0; c /= 2.0; g /= 2.0; r *= 2.0; }
+            double f = 1.0, g = r * 0.5;
+            while (c < g && c < 0x1p100 && r > 0x1p-100) { f *= 2.0; c *= 2.0; r *= 0.5; g *= 0.5; }
+            g = c * 0.5;
+            while (g >= r && r < 0x1p100 && c > 0x1p-100) { f *= 0.5; c *= 0.5; g *= 0.5; r *= 2.0; }
             if (c + r >= 0.95 * s) continue;
             changed = 1;
-            for (int j = 0; j < N; ++j) { a[i][j] /= f; a[j][i] *= f; }
+            const double inverse = 1.0 / f;  // f is a power of two: both products are exact
+            for (int j = 0; j < N; ++j) { a[i][j] *= inverse; a[j][i] *= f; }
         }
         if (!changed) return;
     }
 }
 
-// Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged).
-static void hessenberg(double a[N][N])
+// Two points side by side: entry (i, j) of both in one vector of two doubles (the SSE2
+// width every x86-64 has), so one sweep of Francis QR updates both.
+typedef double lanes __attribute__((vector_size(2 * sizeof(double))));
+
+static inline lanes lanes_abs(lanes v) { return (lanes){fabs(v[0]), fabs(v[1])}; }
+
+// Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged), both
+// lanes at once. Where a lane's column is already reduced (xx = 0) its reflector is the
+// identity (tau = 0).
+static void hessenberg(lanes a[N][N])
 {
+    const lanes zero = {0.0, 0.0};
     for (int k = 0; k < N - 2; ++k) {
-        const double alpha = a[k + 1][k];
-        double xx = 0.0;
+        const lanes alpha = a[k + 1][k];
+        lanes xx = zero;
         for (int i = k + 2; i < N; ++i) xx += a[i][k] * a[i][k];
-        if (xx == 0.0) continue;
-        const double beta = -copysign(sqrt(alpha * alpha + xx), alpha);
-        const double tau = (beta - alpha) / beta;
-        double v[N];
-        v[k + 1] = 1.0;
-        for (int i = k + 2; i < N; ++i) { v[i] = a[i][k] / (alpha - beta); a[i][k] = 0.0; }
-        a[k + 1][k] = beta;
-        for (int j = k + 1; j < N; ++j) {
-            double w = 0.0;
-            for (int i = k + 1; i < N; ++i) w += v[i] * a[i][j];
-            w *= tau;
-            for (int i = k + 1; i < N; ++i) a[i][j] -= w * v[i];
+        lanes beta, tau, scale;
+        for (int c = 0; c < 2; ++c) {
+            if (xx[c] == 0.0) {
+                beta[c] = alpha[c];
+                tau[c] = scale[c] = 0.0;
+            } else {
+                beta[c] = -copysign(sqrt(alpha[c] * alpha[c] + xx[c]), alpha[c]);
+                tau[c] = (beta[c] - alpha[c]) / beta[c];
+                scale[c] = 1.0 / (alpha[c] - beta[c]);
+            }
         }
+        lanes v[N], w[N];
+        v[k + 1] = (lanes){1.0, 1.0};
+        for (int i = k + 2; i < N; ++i) { v[i] = a[i][k] * scale; a[i][k] = zero; }
+        a[k + 1][k] = beta;
+        // from the left, row by row: w = tau v^T a
+        for (int j = k + 1; j < N; ++j) w[j] = zero;
+        for (int i = k + 1; i < N; ++i)
+            for (int j = k + 1; j < N; ++j) w[j] += v[i] * a[i][j];
+        for (int j = k + 1; j < N; ++j) w[j] *= tau;
+        for (int i = k + 1; i < N; ++i)
+            for (int j = k + 1; j < N; ++j) a[i][j] -= w[j] * v[i];
+        // from the right: one dot product per row
         for (int i = 0; i < N; ++i) {
-            double w = 0.0;
-            for (int j = k + 1; j < N; ++j) w += a[i][j] * v[j];
-            w *= tau;
-            for (int j = k + 1; j < N; ++j) a[i][j] -= w * v[j];
+            lanes d = zero;
+            for (int j = k + 1; j < N; ++j) d += a[i][j] * v[j];
+            d *= tau;
+            for (int j = k + 1; j < N; ++j) a[i][j] -= d * v[j];
         }
     }
 }
 
-// Francis double-shift QR on the Hessenberg matrix, eigenvalues only (EISPACK hqr, with
-// an exceptional shift after every 10 sweeps without a deflation). Returns 0, or 1 when an
-// eigenvalue took more than 60 sweeps.
-static int francis(double a[N][N], double wr[N], double wi[N])
+// The eigenvalues of a deflated 2 x 2 block [[y, .], [., x]] (w: the product of its
+// off-diagonal entries) plus the accumulated shift t: a real pair, or a complex-conjugate
+// pair with identical real parts and opposite imaginary parts.
+static void block_eigenvalues(double x, double y, double w, double t, double wr[2], double wi[2])
 {
-    double anorm = 0.0;
+    const double p = 0.5 * (y - x), q = p * p + w;
+    double z = sqrt(fabs(q));
+    x += t;
+    if (q >= 0.0) {
+        z = p + copysign(z, p);
+        wr[0] = wr[1] = x + z;
+        if (z != 0.0) wr[1] = x - w / z;
+        wi[0] = wi[1] = 0.0;
+    } else {
+        wr[0] = wr[1] = x + p;
+        wi[0] = -z;
+        wi[1] = z;
+    }
+}
+
+// One step of the bulge chase: the reflector that zeroes q and r of (p, q, r), as hqr's
+// coefficients c = (x, y, z, q', r') (x = (p + s) / s, y = q / s, z = r / s, q' = q / (p + s),
+// r' = r / (p + s), s = sign(p) ||(p, q, r)||) and the new subdiagonal entry -s in *beta.
+// Returns 0 for p = q = r = 0 (no reflector). The matrix was prescaled to norm ~1, so the
+// squares are safe unless the entries are tiny: only then are they scaled first (hqr always
+// scales); two independent divisions instead of hqr's chain of five.
+static inline int reflector(double p, double q, double r, double c[5], double *beta)
+{
+    double scale = 1.0, norm2 = p * p + q * q + r * r;
+    if (!(norm2 >= 0x1p-900)) {
+        scale = fabs(p) + fabs(q) + fabs(r);
+        if (scale != 0.0) { p /= scale; q /= scale; r /= scale; }
+        norm2 = p * p + q * q + r * r;
+    }
+    const double s = copysign(sqrt(norm2), p);
+    if (s == 0.0) return 0;
+    *beta = -s * scale;
+    p += s;
+    const double inv_s = 1.0 / s, inv_p = 1.0 / p;
+    c[0] = p * inv_s;
+    c[1] = q * inv_s;
+    c[2] = r * inv_s;
+    c[3] = q * inv_p;
+    c[4] = r * inv_p;
+    return 1;
+}
+
+// Whether subdiagonal entry (l, l - 1) of a lane is negligible (francis's test); it is zeroed if so.
+static int negligible(lanes a[N][N], int lane, int l, double anorm)
+{
+    double s = fabs(a[l - 1][l - 1][lane]) + fabs(a[l][l][lane]);
+    if (s == 0.0) s = anorm;
+    if (!(fabs(a[l][l - 1][lane]) <= EPS * s)) return 0;
+    a[l][l - 1][lane] = 0.0;
+    return 1;
+}
+
+// francis's deflation search on one lane: the first row of its active window ending at nn.
+static int window_start(lanes a[N][N], int lane, int nn, double anorm)
+{
+    int l = nn;
+    while (l >= 1 && !negligible(a, lane, l, anorm)) --l;
+    return l;
+}
+
+// Francis double-shift QR on the Hessenberg matrices of two points in lockstep, eigenvalues
+// only (EISPACK hqr: only the active window is updated; an exceptional shift after every 10
+// sweeps without a deflation, at most 60 sweeps on one eigenvalue), each lane with its own
+// shifts, for as long as the two deflate alike (the neighbouring points of a sweep mostly
+// do). Every sweep starts its bulge at the window's first row (always valid; hqr's search
+// for a later start would differ between the lanes). From the state (nn, t, its) on: the
+// window ends at row nn, t is the shift accumulated in each lane and its the sweeps spent on
+// the current eigenvalue (a fresh start: N - 1, 0, 0). Returns -1 when both are done, -2
+// when they did not converge, else the row nn where their deflations part, with t and its
+// updated: each lane then goes on alone, duplicated into both lanes.
+static int francis_pair(lanes a[N][N], double wr[2][N], double wi[2][N], int nn, lanes *shift, int *sweeps)
+{
+    double anorm[2] = {0.0, 0.0};
     for (int i = 0; i < N; ++i)
-        for (int j = (i > 0 ? i - 1 : 0); j < N; ++j) anorm += fabs(a[i][j]);
-    int nn = N - 1, l = 0;
-    double t = 0.0;
+        for (int j = (i > 0 ? i - 1 : 0); j < N; ++j) {
+            anorm[0] += fabs(a[i][j][0]);
+            anorm[1] += fabs(a[i][j][1]);
+        }
+    lanes t = *shift;
+    int its = *sweeps, apart = 0;
     while (nn >= 0) {
-        int its = 0;
-        do {
-            for (l = nn; l >= 1; --l) {
-                double s = fabs(a[l - 1][l - 1]) + fabs(a[l][l]);
-                if (s == 0.0) s = anorm;
-                if (fabs(a[l][l - 1]) <= EPS * s) { a[l][l - 1] = 0.0; break; }
+        const int l0 = window_start(a, 0, nn, anorm[0]), l1 = window_start(a, 1, nn, anorm[1]);
+        apart = l0 == l1 ? 0 : apart + 1;
+        if (its == 60) return -2;
+        if ((l0 != l1 && l0 >= nn - 1 && l1 >= nn - 1) || apart > 3) {
+            // blocks of different sizes deflate, or the windows stay apart: each lane on alone
+            // (its sweeps on this eigenvalue counted on)
+            *shift = t;
+            *sweeps = its;
+            return nn;
+        }
+        if (l0 == nn && l1 == nn) {  // a 1 x 1 block deflated in both
+            for (int c = 0; c < 2; ++c) {
+                wr[c][nn] = a[nn][nn][c] + t[c];
+                wi[c][nn] = 0.0;
             }
-            double x = a[nn][nn];
-            if (l == nn) {  // a 1 x 1 block deflated
-                wr[nn] = x + t;
-                wi[nn--] = 0.0;
+            nn -= 1;
+            its = 0;
+            continue;
+        }
+        lanes x = a[nn][nn], y = a[nn - 1][nn - 1], w = a[nn][nn - 1] * a[nn - 1][nn];
+        if (l0 == nn - 1 && l1 == nn - 1) {  // a 2 x 2 block in both
+            for (int c = 0; c < 2; ++c) block_eigenvalues(x[c], y[c], w[c], t[c], wr[c] + nn - 1, wi[c] + nn - 1);
+            nn -= 2;
+            its = 0;
+            continue;
+        }
+        // A sweep on a window that is one in both lanes: it starts at the first row from the
+        // larger window down where both lanes' subdiagonals are negligible (zeroed), so it is
+        // an orthogonal similarity in each. The lane whose own window is smaller (it may even
+        // have converged: one sweep ahead of the other) sweeps across its zeroed subdiagonal
+        // entry; with its shifts from the same trailing 2 x 2 block its converged part only
+        // converges further.
+        int l = l0 < l1 ? l0 : l1;
+        while (l > 0 && !(negligible(a, 0, l, anorm[0]) && negligible(a, 1, l, anorm[1]))) --l;
+        if (its > 0 && its % 10 == 0) {  // exceptional shift, as francis
+            t += x;
+            for (int i = 0; i <= nn; ++i) a[i][i] -= x;
+            const lanes s = lanes_abs(a[nn][nn - 1]) + lanes_abs(a[nn - 1][nn - 2]);
+            y = x = 0.75 * s;
+            w = -0.4375 * s * s;
+        }
+        ++its;
+        // The first column of (H - shift_1)(H - shift_2), as hqr computes it but multiplied by
+        // a[l + 1][l] (which is zero in a lane whose window starts lower: no bulge then).
+        const lanes z0 = a[l][l], r0 = x - z0, s0 = y - z0, h10 = a[l + 1][l];
+        lanes p = (r0 * s0 - w) + a[l][l + 1] * h10, q = (a[l + 1][l + 1] - z0 - r0 - s0) * h10;
+        lanes r = a[l + 2][l + 1] * h10;
+        lanes norm1 = lanes_abs(p) + lanes_abs(q) + lanes_abs(r);
+        for (int c = 0; c < 2; ++c)
+            if (!(norm1[c] > 0.0)) norm1[c] = 1.0;  // all zero: no reflector in this lane
+        p /= norm1;
+        q /= norm1;
+        r /= norm1;
+        for (int i = l + 2; i <= nn; ++i) {
+            a[i][i - 2] = (lanes){0.0, 0.0};
+            if (i != l + 2) a[i][i - 3] = (lanes){0.0, 0.0};
+        }
+        for (int k = l; k <= nn - 1; ++k) {  // chase the bulge
+            const int three = k != nn - 1;
+            if (k != l) {
+                p = a[k][k - 1];
+                q = a[k + 1][k - 1];
+                r = three ? a[k + 2][k - 1] : (lanes){0.0, 0.0};
+            }
+            // each lane's reflector (the identity where it has none: all coefficients 0)
+            lanes cx = {0.0, 0.0}, cy = cx, cz = cx, cq = cx, cr = cx, sub = k != l ? a[k][k - 1] : (lanes){0.0, 0.0};
+            for (int c = 0; c < 2; ++c) {
+                double coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
+                reflector(p[c], q[c], r[c], coef, &beta);
+                cx[c] = coef[0];
+                cy[c] = coef[1];
+                cz[c] = coef[2];
+                cq[c] = coef[3];
+                cr[c] = coef[4];
+                sub[c] = beta;
+            }
+            if (k != l) a[k][k - 1] = sub;
+            const int last = nn < k + 3 ? nn : k + 3;
+            if (three) {
+                for (int j = k; j <= nn; ++j) {
+                    const lanes u = a[k][j] + cq * a[k + 1][j] + cr * a[k + 2][j];
+                    a[k + 2][j] -= u * cz;
+                    a[k + 1][j] -= u * cy;
+                    a[k][j] -= u * cx;
+                }
+                for (int i = l; i <= last; ++i) {
+                    const lanes u = cx * a[i][k] + cy * a[i][k + 1] + cz * a[i][k + 2];
+                    a[i][k + 2] -= u * cr;
+                    a[i][k + 1] -= u * cq;
+                    a[i][k] -= u;
+                }
             } else {
-                double y = a[nn - 1][nn - 1];
-                double w = a[nn][nn - 1] * a[nn - 1][nn];
-                if (l == nn - 1) {  // a 2 x 2 block: a real pair or a complex-conjugate pair
-                    const double p = 0.5 * (y - x), q = p * p + w;
-                    double z = sqrt(fabs(q));
-                    x += t;
-                    if (q >= 0.0) {
-                        z = p + copysign(z, p);
-                        wr[nn - 1] = wr[nn] = x + z;
-                        if (z != 0.0) wr[nn] = x - w / z;
-                        wi[nn - 1] = wi[nn] = 0.0;
-                    } else {
-                        wr[nn - 1] = wr[nn] = x + p;
-                        wi[nn - 1] = -z;
-                        wi[nn] = z;
-                    }
-                    nn -= 2;
-                } else {
-                    if (its == 60) return 1;
-                    if (its > 0 && its % 10 == 0) {  // exceptional shift, every 10 sweeps without deflation
-                        t += x;
-                        for (int i = 0; i <= nn; ++i) a[i][i] -= x;
-                        const double s = fabs(a[nn][nn - 1]) + fabs(a[nn - 1][nn - 2]);
-                        y = x = 0.75 * s;
-                        w = -0.4375 * s * s;
-                    }
-                    ++its;
-                    int m;
-                    double p = 0.0, q = 0.0, r = 0.0, z;
-                    for (m = nn - 2; m >= l; --m) {  // where two small subdiagonals let the bulge start
-                        z = a[m][m];
-                        r = x - z;
-                        double s = y - z;
-                        p = (r * s - w) / a[m + 1][m] + a[m][m + 1];
-                        q = a[m + 1][m + 1] - z - r - s;
-                        r = a[m + 2][m + 1];
-                        s = fabs(p) + fabs(q) + fabs(r);
-                        p /= s;
-                        q /= s;
-                        r /= s;
-                        if (m == l) break;
-                        const double u = fabs(a[m][m - 1]) * (fabs(q) + fabs(r));
-                        const double v = fabs(p) * (fabs(a[m - 1][m - 1]) + fabs(z) + fabs(a[m + 1][m + 1]));
-                        if (u <= EPS * v) break;
-                    }
-                    for (int i = m + 2; i <= nn; ++i) {
-                        a[i][i - 2] = 0.0;
-                        if (i != m + 2) a[i][i - 3] = 0.0;
-                    }
-                    for (int k = m; k <= nn - 1; ++k) {  // chase the bulge
-                        if (k != m) {
-                            p = a[k][k - 1];
-                            q = a[k + 1][k - 1];
-                            r = (k != nn - 1) ? a[k + 2][k - 1] : 0.0;
-                            x = fabs(p) + fabs(q) + fabs(r);
-                            if (x != 0.0) { p /= x; q /= x; r /= x; }
-                        }
-                        const double s = copysign(sqrt(p * p + q * q + r * r), p);
-                        if (s == 0.0) continue;
-                        if (k == m) {
-                            if (l != m) a[k][k - 1] = -a[k][k - 1];
-                        } else {
-                            a[k][k - 1] = -s * x;
-                        }
-                        p += s;
-                        x = p / s;
-                        y = q / s;
-                        z = r / s;
-                        q /= p;
-                        r /= p;
-                        for (int j = k; j <= nn; ++j) {
-                            p = a[k][j] + q * a[k + 1][j];
-                            if (k != nn - 1) {
-                                p += r * a[k + 2][j];
-                                a[k + 2][j] -= p * z;
-                            }
-                            a[k + 1][j] -= p * y;
-                            a[k][j] -= p * x;
-                        }
-                        const int last = nn < k + 3 ? nn : k + 3;
-                        for (int i = l; i <= last; ++i) {
-                            p = x * a[i][k] + y * a[i][k + 1];
-                            if (k != nn - 1) {
-                                p += z * a[i][k + 2];
-                                a[i][k + 2] -= p * r;
-                            }
-                            a[i][k + 1] -= p * q;
-                            a[i][k] -= p;
-                        }
-                    }
+                for (int j = k; j <= nn; ++j) {
+                    const lanes u = a[k][j] + cq * a[k + 1][j];
+                    a[k + 1][j] -= u * cy;
+                    a[k][j] -= u * cx;
+                }
+                for (int i = l; i <= last; ++i) {
+                    const lanes u = cx * a[i][k] + cy * a[i][k + 1];
+                    a[i][k + 1] -= u * cq;
+                    a[i][k] -= u;
                 }
             }
-        } while (nn >= 0 && l < nn - 1);
+        }
     }
-    return 0;
+    return -1;
 }
 
 // numpy's order for complex numbers: by real part, then imaginary part.
@@ -254,56 +352,161 @@ static int checks(const double wr[N], const double wi[N], double trace, double s
     return flags;
 }
 
-long flexaero_eig_n6_eigvals(long P, const double *A, double *out, unsigned char *flags)
+// One point between the steps: its prescaled, balanced (then Hessenberg) matrix, the
+// trace and Frobenius norm the checks compare with, and the prescaling factors.
+struct point {
+    double a[N][N], trace, size, down1, down2;
+};
+
+// Prescaling and balancing of one point; FLEXAERO_EIG_NOT_FINITE for a NaN or infinite
+// entry, else 0.
+static int prepare(const double *ak, struct point *pt)
 {
-    long flagged = 0;
-    for (long k = 0; k < P; ++k) {
-        const double *ak = A + k * N * N;
-        double *o = out + 2 * k * N;
-        double amax = 0.0;
-        int finite = 1;
-        for (int i = 0; i < N * N; ++i) {
-            finite &= isfinite(ak[i]) != 0;
-            amax = fmax(amax, fabs(ak[i]));
+    // The largest |entry| from the bit patterns (integer max: no libm call, no branch on NaN);
+    // a NaN or an infinity has the largest patterns of all.
+    uint64_t top = 0;
+    for (int i = 0; i < N * N; ++i) {
+        uint64_t u;
+        memcpy(&u, ak + i, sizeof u);
+        u &= 0x7fffffffffffffffULL;
+        top = u > top ? u : top;
+    }
+    if (top >= 0x7ff0000000000000ULL) return FLEXAERO_EIG_NOT_FINITE;
+    // Scale by a power of two (exact) so the largest entry is in [0.5, 1): no overflow or
+    // underflow in the squares and sums below, at 1e-150 as at 1e150.
+    const int biased = (int)(top >> 52);
+    pt->down1 = pt->down2 = 1.0;
+    if (biased > 1 && biased < 2045) {  // one normal factor 2^(1022 - biased)
+        const uint64_t u = (uint64_t)(2045 - biased) << 52;
+        memcpy(&pt->down1, &u, sizeof u);
+    } else if (top != 0) {  // two factors, each a normal power of two, also for a subnormal maximum
+        double amax;
+        int exponent;
+        memcpy(&amax, &top, sizeof amax);
+        frexp(amax, &exponent);
+        pt->down1 = ldexp(1.0, -exponent / 2);
+        pt->down2 = ldexp(1.0, -exponent + exponent / 2);
+    }
+    pt->trace = 0.0;
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) pt->a[i][j] = ak[i * N + j] * pt->down1 * pt->down2;
+    for (int i = 0; i < N; ++i) pt->trace += pt->a[i][i];
+    balance(pt->a);
+    double size = 0.0;
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) size += pt->a[i][j] * pt->a[i][j];
+    pt->size = sqrt(size);
+    return 0;
+}
+
+// After the QR: sort, check, and undo the prescaling; the point's flags.
+static int finish(const struct point *pt, double wr[N], double wi[N])
+{
+    sort_eigenvalues(wr, wi);
+    const int flag = checks(wr, wi, pt->trace, pt->size);
+    const double up = 1.0 / pt->down1 / pt->down2;
+    for (int i = 0; i < N; ++i) {
+        wr[i] *= up;
+        wi[i] *= up;
+    }
+    return flag;
+}
+
+// Two points (the same one twice for a lone point), their Hessenberg reduction and QR in
+// the two lanes; where their deflations part, each lane goes on alone, duplicated into both
+// lanes. Sorted eigenvalues in wr[c] / wi[c] and flags in flag[c].
+static void solve_two(const double *a0, const double *a1, double wr[2][N], double wi[2][N], int flag[2])
+{
+    struct point pt[2];
+    flag[0] = prepare(a0, &pt[0]);
+    flag[1] = prepare(a1, &pt[1]);
+    if (flag[0] != flag[1]) {  // one is not finite: the other paired with itself
+        const int c = flag[0] ? 1 : 0;
+        const double *finite = c ? a1 : a0;
+        double wr2[2][N], wi2[2][N];
+        int flag2[2];
+        solve_two(finite, finite, wr2, wi2, flag2);
+        memcpy(wr[c], wr2[0], sizeof wr2[0]);
+        memcpy(wi[c], wi2[0], sizeof wi2[0]);
+        flag[c] = flag2[0];
+        return;
+    }
+    if (flag[0]) return;
+    lanes h[N][N];
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) h[i][j] = (lanes){pt[0].a[i][j], pt[1].a[i][j]};
+    hessenberg(h);
+    lanes t = {0.0, 0.0};
+    int its = 0;
+    const int nn = francis_pair(h, wr, wi, N - 1, &t, &its);
+    for (int c = 0; c < 2; ++c) {
+        if (nn == -2) {
+            flag[c] = FLEXAERO_EIG_NO_CONVERGENCE;
+            continue;
         }
-        int flag = 0;
-        if (!finite) {
-            flag = FLEXAERO_EIG_NOT_FINITE;
-        } else {
-            // Scale by a power of two (exact) so the largest entry is in [0.5, 1): no
-            // overflow or underflow in the squares and sums below, at 1e-150 as at 1e150.
-            int exponent = 0;
-            if (amax > 0.0) frexp(amax, &exponent);
-            // Two factors, each a normal power of two, also for a subnormal amax (2^1074).
-            const double down1 = ldexp(1.0, -exponent / 2), down2 = ldexp(1.0, -exponent + exponent / 2);
-            double a[N][N], wr[N], wi[N];
-            double trace = 0.0;
+        if (nn >= 0) {  // lane c on alone from where the lanes parted
+            lanes alone[N][N], shift = {t[c], t[c]};
+            double wr2[2][N], wi2[2][N];
+            int sweeps = its;
             for (int i = 0; i < N; ++i)
-                for (int j = 0; j < N; ++j) a[i][j] = ak[i * N + j] * down1 * down2;
-            for (int i = 0; i < N; ++i) trace += a[i][i];
-            balance(a);
-            double size = 0.0;
-            for (int i = 0; i < N; ++i)
-                for (int j = 0; j < N; ++j) size += a[i][j] * a[i][j];
-            size = sqrt(size);
-            hessenberg(a);
-            if (francis(a, wr, wi)) {
-                flag = FLEXAERO_EIG_NO_CONVERGENCE;
-            } else {
-                sort_eigenvalues(wr, wi);
-                flag = checks(wr, wi, trace, size);
-                const double up1 = 1.0 / down1, up2 = 1.0 / down2;
-                for (int i = 0; i < N; ++i) {
-                    o[2 * i] = wr[i] * up1 * up2;
-                    o[2 * i + 1] = wi[i] * up1 * up2;
-                }
+                for (int j = 0; j < N; ++j) alone[i][j] = (lanes){h[i][j][c], h[i][j][c]};
+            if (francis_pair(alone, wr2, wi2, nn, &shift, &sweeps) == -2) {
+                flag[c] = FLEXAERO_EIG_NO_CONVERGENCE;
+                continue;
             }
+            memcpy(wr[c], wr2[0], (nn + 1) * sizeof(double));
+            memcpy(wi[c], wi2[0], (nn + 1) * sizeof(double));
         }
-        if (flag) {
-            for (int i = 0; i < 2 * N; ++i) o[i] = NAN;
-            ++flagged;
+        flag[c] = finish(&pt[c], wr[c], wi[c]);
+    }
+}
+
+// Point k's answer into out: all its eigenvalues (2 N doubles), or (stability only) the last
+// of them in the sort, the largest real part (2 doubles); NaN where it is flagged.
+static void store(double *out, long k, int all, int flag, const double wr[N], const double wi[N])
+{
+    if (all) {
+        double *o = out + 2 * k * N;
+        for (int i = 0; i < N; ++i) {
+            o[2 * i] = flag ? NAN : wr[i];
+            o[2 * i + 1] = flag ? NAN : wi[i];
         }
-        flags[k] = (unsigned char)flag;
+    } else {
+        out[2 * k] = flag ? NAN : wr[N - 1];
+        out[2 * k + 1] = flag ? NAN : wi[N - 1];
+    }
+}
+
+static long solve_all(long P, const double *A, double *out, unsigned char *flags, int all)
+{
+    long flagged = 0, k = 0;
+    for (; k + 1 < P; k += 2) {
+        double wr[2][N], wi[2][N];
+        int flag[2];
+        solve_two(A + k * N * N, A + (k + 1) * N * N, wr, wi, flag);
+        for (int c = 0; c < 2; ++c) {
+            store(out, k + c, all, flag[c], wr[c], wi[c]);
+            flagged += flag[c] != 0;
+            flags[k + c] = (unsigned char)flag[c];
+        }
+    }
+    if (k < P) {  // an odd point at the end: paired with itself
+        double wr[2][N], wi[2][N];
+        int flag[2];
+        solve_two(A + k * N * N, A + k * N * N, wr, wi, flag);
+        store(out, k, all, flag[0], wr[0], wi[0]);
+        flagged += flag[0] != 0;
+        flags[k] = (unsigned char)flag[0];
     }
     return flagged;
+}
+
+long flexaero_eig_n6_eigvals(long P, const double *A, double *out, unsigned char *flags)
+{
+    return solve_all(P, A, out, flags, 1);
+}
+
+long flexaero_eig_n6_abscissa(long P, const double *A, double *out, unsigned char *flags)
+{
+    return solve_all(P, A, out, flags, 0);
 }

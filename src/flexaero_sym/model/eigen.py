@@ -32,8 +32,8 @@ from .generation import NO_GENERATE_VARIABLE, generator
 from .kernels import C_FLAGS, compile_c, default_backend
 from .models import shipped_models_dir
 
-__all__ = ["EIGEN_BACKENDS", "FLAGS", "EigenResult", "batched_eigvals", "generated_eigvals", "lapack_eigvals",
-           "solver_available"]
+__all__ = ["EIGEN_BACKENDS", "FLAGS", "AbscissaResult", "EigenResult", "batched_eigvals",
+           "batched_spectral_abscissa", "generated_eigvals", "lapack_eigvals", "solver_available"]
 
 #: ``"c"``: the generated solver (LAPACK for the points it flags); ``"numpy"``: LAPACK for all.
 EIGEN_BACKENDS = ("c", "numpy")
@@ -47,6 +47,14 @@ class EigenResult(NamedTuple):
     """What :func:`batched_eigvals` returns: ``eig, n_fallback = batched_eigvals(A)``."""
 
     eigenvalues: np.ndarray  #: complex128, shape (..., n), sorted by real then imaginary part
+    n_fallback: int  #: matrices LAPACK answered (flagged by the solver, or no solver for n)
+
+
+class AbscissaResult(NamedTuple):
+    """What :func:`batched_spectral_abscissa` returns."""
+
+    max_real: np.ndarray  #: float64, shape (...): the largest real part of each matrix's eigenvalues
+    eigenvalue: np.ndarray  #: complex128, shape (...): an eigenvalue with that real part (the last in the sort)
     n_fallback: int  #: matrices LAPACK answered (flagged by the solver, or no solver for n)
 
 
@@ -105,18 +113,26 @@ def _manifest(n: int) -> Path | None:
     return eigen.generate(n, cache_dir() / _FOLDER)
 
 
+def _c_function(library, symbol: str):
+    function = getattr(library, symbol)
+    function.restype = ctypes.c_long
+    function.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    return function
+
+
 @cache
 def _kernel(n: int):
-    """The ctypes function of size n's solver, or None where it cannot be had (LAPACK then)."""
+    """Size n's ctypes functions ``{"eigvals": f, "abscissa": f or None}``, or None where they
+    cannot be had (LAPACK then). A solver generated into the cache by an older version has no
+    stability-only entry: :func:`batched_spectral_abscissa` then takes the full solver's last."""
     manifest_path = _manifest(n)
     if manifest_path is None:
         return None
     manifest = json.loads(manifest_path.read_text())
     library = ctypes.CDLL(str(compile_c(manifest_path.parent / manifest["c_source"], C_FLAGS)))
-    function = getattr(library, manifest["c_symbol"])
-    function.restype = ctypes.c_long
-    function.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-    return function
+    abscissa = manifest.get("c_symbol_abscissa")
+    return {"eigvals": _c_function(library, manifest["c_symbol"]),
+            "abscissa": _c_function(library, abscissa) if abscissa else None}
 
 
 def _solver(n: int):
@@ -148,6 +164,13 @@ def _checked(A) -> np.ndarray:
     if not (np.issubdtype(A.dtype, np.floating) or np.issubdtype(A.dtype, np.integer)):
         raise InvalidInputError(f"A must be real (float64), got dtype {A.dtype}")
     return A
+
+
+def _eigen_backend(backend: str | None) -> str:
+    backend = default_backend() if backend is None else backend
+    if backend not in EIGEN_BACKENDS:
+        raise InvalidInputError(f"backend must be one of {EIGEN_BACKENDS}, got {backend!r}")
+    return backend
 
 
 def batched_eigvals(A, backend: str | None = None) -> EigenResult:
@@ -187,10 +210,7 @@ def batched_eigvals(A, backend: str | None = None) -> EigenResult:
     >>> np.round(eig.real, 10).tolist(), n_fallback
     ([[-4.0, -3.0, -2.0, -1.0]], 0)
     """
-    A = _checked(A)
-    backend = default_backend() if backend is None else backend
-    if backend not in EIGEN_BACKENDS:
-        raise InvalidInputError(f"backend must be one of {EIGEN_BACKENDS}, got {backend!r}")
+    A, backend = _checked(A), _eigen_backend(backend)
     if backend == "numpy":
         return EigenResult(lapack_eigvals(A), 0)
     solved = generated_eigvals(A)
@@ -240,11 +260,66 @@ def generated_eigvals(A) -> tuple[np.ndarray, np.ndarray] | None:
     """
     A = _checked(A)
     batch, n = A.shape[:-2], A.shape[-1]
-    kernel = _solver(n)
-    if kernel is None:
+    kernels = _solver(n)
+    if kernels is None:
         return None
     flat = np.ascontiguousarray(A.reshape((-1, n, n)), dtype=np.float64)
     eig = np.empty((flat.shape[0], n), dtype=np.complex128)
     flags = np.empty(flat.shape[0], dtype=np.uint8)
-    kernel(flat.shape[0], flat.ctypes.data, eig.ctypes.data, flags.ctypes.data)
+    kernels["eigvals"](flat.shape[0], flat.ctypes.data, eig.ctypes.data, flags.ctypes.data)
     return eig.reshape(batch + (n,)), flags.reshape(batch)
+
+
+def batched_spectral_abscissa(A, backend: str | None = None) -> AbscissaResult:
+    """Stability only: the largest real part of each matrix's eigenvalues, and that eigenvalue.
+
+    The same solve, checks and LAPACK fallback as :func:`batched_eigvals` (so the same
+    points fall back, and the answer is ``batched_eigvals(A).eigenvalues[..., -1]``), without
+    storing and returning every eigenvalue. Of the eigenvalues with the largest real part it
+    returns the last in the sort, the one of largest imaginary part (of a complex pair, the
+    one with positive imaginary part).
+
+    Parameters
+    ----------
+    A : array_like, shape (..., n, n)
+        Real matrices (for example ``LinearModel.A``).
+    backend : {"c", "numpy"}, optional
+        ``"c"``: the generated solver; ``"numpy"``: LAPACK for every point. Default: the
+        models' default backend (:func:`flexaero_sym.model.kernels.default_backend`).
+
+    Returns
+    -------
+    AbscissaResult
+        ``(max_real, eigenvalue, n_fallback)``: float64 and complex128 arrays of shape
+        (...), and the number of matrices LAPACK answered (0 with the NumPy backend). NaN
+        for a matrix with a non-finite entry.
+
+    Raises
+    ------
+    InvalidInputError
+        When ``A`` is not a stack of real square matrices or ``backend`` is unknown.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.array([[[-1.0, 2.0, 0.0], [-2.0, -1.0, 0.0], [0.0, 0.0, -3.0]]])  # -1 +- 2i, -3
+    >>> res = batched_spectral_abscissa(A, backend="c")
+    >>> res.max_real.round(12).tolist(), res.eigenvalue.round(12).tolist(), res.n_fallback
+    ([-1.0], [(-1+2j)], 0)
+    """
+    A, backend = _checked(A), _eigen_backend(backend)
+    n = A.shape[-1]
+    kernels = _solver(n) if backend == "c" else None
+    if kernels is None or kernels["abscissa"] is None:
+        eig, n_fallback = batched_eigvals(A, backend)
+        last = eig[..., -1]
+        return AbscissaResult(last.real.copy(), last, n_fallback)
+    flat = np.ascontiguousarray(A.reshape((-1, n, n)), dtype=np.float64)
+    last = np.empty(flat.shape[0], dtype=np.complex128)
+    flags = np.empty(flat.shape[0], dtype=np.uint8)
+    kernels["abscissa"](flat.shape[0], flat.ctypes.data, last.ctypes.data, flags.ctypes.data)
+    flagged = np.flatnonzero(flags)
+    if flagged.size:
+        last[flagged] = lapack_eigvals(flat[flagged])[:, -1]
+    last = last.reshape(A.shape[:-2])
+    return AbscissaResult(last.real.copy(), last, flagged.size)
