@@ -307,3 +307,72 @@ def test_sweep_threads_share_the_solver():
     two = fx.sweep(cfg, grid, backend="c", measures=("stability",), progress=False, chunk_size=50, workers=2)
     np.testing.assert_array_equal(one.eigenvalues, two.eigenvalues)
     assert one.attrs["n_eigen_fallback"] == two.attrs["n_eigen_fallback"]
+
+
+def test_points_solved_in_pairs_and_alone_agree():
+    # The solver takes two points at a time (one SIMD vector), in lockstep while they deflate
+    # alike; an odd last point is paired with itself. Whatever its partner, a point's answer
+    # is a backward-stable one: against scipy, and against the point solved on its own.
+    rng = np.random.default_rng(21)
+    sweep_like = rng.standard_normal((6, 6)) + 1e-3 * rng.standard_normal((9, 6, 6))  # neighbours
+    triangular = np.triu(rng.standard_normal((6, 6)))  # deflates at once: its partner sweeps on
+    A = np.concatenate([sweep_like, [triangular, rng.standard_normal((6, 6)), triangular]])  # P = 12
+    for P in (1, 2, 3, 11, 12):
+        eig, flags = es.generated_eigvals(A[:P])
+        ref = reference(A[:P])
+        radius = np.abs(ref).max(axis=-1, keepdims=True)
+        ok = flags == 0
+        assert ok.sum() >= P - 1
+        assert np.all(np.abs(eig - ref)[ok] <= 1e-12 * radius[ok])
+        alone = np.concatenate([es.generated_eigvals(a[None])[0] for a in A[:P]])
+        assert np.all(np.abs(eig - alone)[ok] <= 1e-12 * radius[ok])
+    # the triangular matrix's eigenvalues are its diagonal (an independent route)
+    np.testing.assert_allclose(es.generated_eigvals(A[9:11])[0][0].real, np.sort(np.diag(triangular)),
+                               rtol=0, atol=1e-14 * np.abs(triangular).max())
+
+
+def test_a_non_finite_point_leaves_its_partner_answered():
+    rng = np.random.default_rng(22)
+    A = rng.standard_normal((5, 10, 10))
+    A[2, 4, 4] = np.nan  # paired with point 3
+    A[4, 0, 9] = np.inf  # the odd last point
+    eig, flags = es.generated_eigvals(A)
+    assert flags[[2, 4]].tolist() == [es.FLAGS["NOT_FINITE"]] * 2
+    good = [0, 1, 3]
+    ref = reference(A[good])
+    assert np.all(np.abs(eig[good] - ref)[flags[good] == 0] <= 1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("n", SHIPPED_SIZES)
+def test_stability_only_agrees_with_the_full_solver_and_scipy(n):
+    rng = np.random.default_rng(200 + n)
+    A = rng.standard_normal((15, n, n))  # odd: the last point is paired with itself
+    A[3, 1, 1] = np.nan
+    res = es.batched_spectral_abscissa(A, backend="c")
+    full, n_fallback = es.batched_eigvals(A, backend="c")
+    assert res.n_fallback == n_fallback  # the same checks flag the same points
+    np.testing.assert_array_equal(res.eigenvalue, full[:, -1])
+    np.testing.assert_array_equal(res.max_real, full[:, -1].real)
+    good = np.isfinite(A).all(axis=(1, 2))
+    assert np.isnan(res.max_real[~good]).all()
+    # scipy: the largest real part by max() over the unsorted eigenvalues, a separate route
+    theirs = np.array([sla.eigvals(a) for a in A[good]])
+    radius = np.abs(theirs).max(axis=-1)
+    assert np.all(np.abs(res.max_real[good] - theirs.real.max(axis=-1)) <= 1e-12 * radius)
+    # the eigenvalue returned has the largest real part and, of a pair, the positive imaginary part
+    assert np.all(np.abs(res.eigenvalue[good].imag - np.abs(res.eigenvalue[good].imag)) == 0)
+    lapack = es.batched_spectral_abscissa(A, backend="numpy")
+    assert lapack.n_fallback == 0
+    assert np.all(np.abs(lapack.max_real[good] - res.max_real[good]) <= 1e-12 * radius)
+
+
+def test_stability_only_of_a_craft_sweep():
+    cfg = fx.load_config("paper_4boom")
+    A = fx.model_for(cfg, backend="c").linearize(cfg.with_values({"body.area": np.geomspace(0.1, 300.0, 301)})).A
+    res = es.batched_spectral_abscissa(A, backend="c")
+    ref = reference(A)
+    theirs = ref.real.max(axis=-1)
+    assert np.all(np.abs(res.max_real - theirs) <= 1e-10 * np.abs(theirs))
+    assert res.n_fallback == int((es.generated_eigvals(A)[1] != 0).sum())
+    with pytest.raises(fx.InvalidInputError, match="backend"):
+        es.batched_spectral_abscissa(A, backend="fortran")

@@ -302,7 +302,8 @@ def batched_spectral_abscissa(A, backend: str | None = None) -> AbscissaResult:
     Examples
     --------
     >>> import numpy as np
-    >>> A = np.array([[[-1.0, 2.0, 0.0], [-2.0, -1.0, 0.0], [0.0, 0.0, -3.0]]])  # -1 +- 2i, -3
+    >>> A = np.array([[[-1.0, 2.0, 0.0, 0.0], [-2.0, -1.0, 0.0, 0.0],
+    ...                [0.0, 0.0, -3.0, 0.0], [0.0, 0.0, 0.0, -4.0]]])  # -1 +- 2i, -3, -4
     >>> res = batched_spectral_abscissa(A, backend="c")
     >>> res.max_real.round(12).tolist(), res.eigenvalue.round(12).tolist(), res.n_fallback
     ([-1.0], [(-1+2j)], 0)
