@@ -251,16 +251,29 @@ static int francis_pair(lanes a[N][N], double wr[2][N], double wi[2][N], int nn,
                 r = three ? a[k + 2][k - 1] : (lanes){0.0, 0.0};
             }
             // each lane's reflector (the identity where it has none: all coefficients 0)
-            lanes cx = {0.0, 0.0}, cy = cx, cz = cx, cq = cx, cr = cx, sub = k != l ? a[k][k - 1] : (lanes){0.0, 0.0};
-            for (int c = 0; c < 2; ++c) {
-                double coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
-                reflector(p[c], q[c], r[c], coef, &beta);
-                cx[c] = coef[0];
-                cy[c] = coef[1];
-                cz[c] = coef[2];
-                cq[c] = coef[3];
-                cr[c] = coef[4];
-                sub[c] = beta;
+            lanes cx = {0.0, 0.0}, cy = cx, cz = cx, cq = cx, cr = cx, sub = k != l ? a[k][k - 1] : cx;
+            const lanes norm2 = p * p + q * q + r * r;
+            if (norm2[0] >= 0x1p-900 && norm2[1] >= 0x1p-900) {  // reflector() in both lanes at once
+                const lanes s = {copysign(sqrt(norm2[0]), p[0]), copysign(sqrt(norm2[1]), p[1])};
+                sub = -s;
+                p += s;
+                const lanes inv_s = 1.0 / s, inv_p = 1.0 / p;
+                cx = p * inv_s;
+                cy = q * inv_s;
+                cz = r * inv_s;
+                cq = q * inv_p;
+                cr = r * inv_p;
+            } else {
+                for (int c = 0; c < 2; ++c) {
+                    double coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
+                    reflector(p[c], q[c], r[c], coef, &beta);
+                    cx[c] = coef[0];
+                    cy[c] = coef[1];
+                    cz[c] = coef[2];
+                    cq[c] = coef[3];
+                    cr[c] = coef[4];
+                    sub[c] = beta;
+                }
             }
             if (k != l) a[k][k - 1] = sub;
             const int last = nn < k + 3 ? nn : k + 3;
