@@ -310,9 +310,10 @@ def test_sweep_threads_share_the_solver():
 
 
 def test_points_solved_in_pairs_and_alone_agree():
-    # The solver takes two points at a time (one SIMD vector), in lockstep while they deflate
-    # alike; an odd last point is paired with itself. Whatever its partner, a point's answer
-    # is a backward-stable one: against scipy, and against the point solved on its own.
+    # The solver takes two points at a time (one SIMD vector), in lockstep while they take the
+    # same decisions; an odd last point is paired with itself. Whatever its partner, a point's
+    # answer agrees with scipy, and is bit for bit the one it gets solved on its own (so a
+    # sweep's results do not depend on its chunks).
     rng = np.random.default_rng(21)
     sweep_like = rng.standard_normal((6, 6)) + 1e-3 * rng.standard_normal((9, 6, 6))  # neighbours
     triangular = np.triu(rng.standard_normal((6, 6)))  # deflates at once: its partner sweeps on
@@ -324,8 +325,9 @@ def test_points_solved_in_pairs_and_alone_agree():
         ok = flags == 0
         assert ok.sum() >= P - 1
         assert np.all(np.abs(eig - ref)[ok] <= 1e-12 * radius[ok])
-        alone = np.concatenate([es.generated_eigvals(a[None])[0] for a in A[:P]])
-        assert np.all(np.abs(eig - alone)[ok] <= 1e-12 * radius[ok])
+        alone = [es.generated_eigvals(a[None]) for a in A[:P]]
+        np.testing.assert_array_equal(eig, np.concatenate([e for e, _ in alone]))
+        np.testing.assert_array_equal(flags, np.concatenate([f for _, f in alone]))
     # the triangular matrix's eigenvalues are its diagonal (an independent route)
     np.testing.assert_allclose(es.generated_eigvals(A[9:11])[0][0].real, np.sort(np.diag(triangular)),
                                rtol=0, atol=1e-14 * np.abs(triangular).max())

@@ -168,12 +168,14 @@ static int window_start(lanes a[N][N], int lane, int nn, double anorm)
 // Francis double-shift QR on the Hessenberg matrices of two points in lockstep, eigenvalues
 // only (EISPACK hqr: only the active window is updated; an exceptional shift after every 10
 // sweeps without a deflation, at most 60 sweeps on one eigenvalue), each lane with its own
-// shifts, for as long as the two deflate alike (the neighbouring points of a sweep mostly
-// do). Every sweep starts its bulge at the window's first row (always valid; hqr's search
-// for a later start would differ between the lanes). From the state (nn, t, its) on: the
+// shifts, for as long as the two lanes take the same decisions (window, deflation). The
+// arithmetic is lane by lane and every decision is the one the lane takes alone, so a
+// point's answer does not depend on its partner, bit for bit (a sweep's results do not
+// depend on its chunks). Every sweep starts its bulge at the window's first row (always
+// valid; hqr's search for a later start is left out). From the state (nn, t, its) on: the
 // window ends at row nn, t is the shift accumulated in each lane and its the sweeps spent on
 // the current eigenvalue (a fresh start: N - 1, 0, 0). Returns -1 when both are done, -2
-// when they did not converge, else the row nn where their deflations part, with t and its
+// when they did not converge, else the row nn where their decisions part, with t and its
 // updated: each lane then goes on alone, duplicated into both lanes.
 static int francis_pair(lanes a[N][N], double wr[2][N], double wi[2][N], int nn, lanes *shift, int *sweeps)
 {
@@ -184,19 +186,16 @@ static int francis_pair(lanes a[N][N], double wr[2][N], double wi[2][N], int nn,
             anorm[1] += fabs(a[i][j][1]);
         }
     lanes t = *shift;
-    int its = *sweeps, apart = 0;
+    int its = *sweeps;
     while (nn >= 0) {
-        const int l0 = window_start(a, 0, nn, anorm[0]), l1 = window_start(a, 1, nn, anorm[1]);
-        apart = l0 == l1 ? 0 : apart + 1;
-        if (its == 60) return -2;
-        if ((l0 != l1 && l0 >= nn - 1 && l1 >= nn - 1) || apart > 3) {
-            // blocks of different sizes deflate, or the windows stay apart: each lane on alone
-            // (its sweeps on this eigenvalue counted on)
+        const int l = window_start(a, 0, nn, anorm[0]);
+        if (window_start(a, 1, nn, anorm[1]) != l) {
+            // the lanes part: each goes on alone (its sweeps on this eigenvalue counted on)
             *shift = t;
             *sweeps = its;
             return nn;
         }
-        if (l0 == nn && l1 == nn) {  // a 1 x 1 block deflated in both
+        if (l == nn) {  // a 1 x 1 block deflated
             for (int c = 0; c < 2; ++c) {
                 wr[c][nn] = a[nn][nn][c] + t[c];
                 wi[c][nn] = 0.0;
@@ -206,20 +205,13 @@ static int francis_pair(lanes a[N][N], double wr[2][N], double wi[2][N], int nn,
             continue;
         }
         lanes x = a[nn][nn], y = a[nn - 1][nn - 1], w = a[nn][nn - 1] * a[nn - 1][nn];
-        if (l0 == nn - 1 && l1 == nn - 1) {  // a 2 x 2 block in both
+        if (l == nn - 1) {  // a 2 x 2 block
             for (int c = 0; c < 2; ++c) block_eigenvalues(x[c], y[c], w[c], t[c], wr[c] + nn - 1, wi[c] + nn - 1);
             nn -= 2;
             its = 0;
             continue;
         }
-        // A sweep on a window that is one in both lanes: it starts at the first row from the
-        // larger window down where both lanes' subdiagonals are negligible (zeroed), so it is
-        // an orthogonal similarity in each. The lane whose own window is smaller (it may even
-        // have converged: one sweep ahead of the other) sweeps across its zeroed subdiagonal
-        // entry; with its shifts from the same trailing 2 x 2 block its converged part only
-        // converges further.
-        int l = l0 < l1 ? l0 : l1;
-        while (l > 0 && !(negligible(a, 0, l, anorm[0]) && negligible(a, 1, l, anorm[1]))) --l;
+        if (its == 60) return -2;
         if (its > 0 && its % 10 == 0) {  // exceptional shift, as francis
             t += x;
             for (int i = 0; i <= nn; ++i) a[i][i] -= x;
@@ -228,8 +220,8 @@ static int francis_pair(lanes a[N][N], double wr[2][N], double wi[2][N], int nn,
             w = -0.4375 * s * s;
         }
         ++its;
-        // The first column of (H - shift_1)(H - shift_2), as hqr computes it but multiplied by
-        // a[l + 1][l] (which is zero in a lane whose window starts lower: no bulge then).
+        // The first column of (H - shift_1)(H - shift_2), as hqr computes it but multiplied
+        // through by a[l + 1][l] (no division); normalized to |p| + |q| + |r| = 1 as hqr does.
         const lanes z0 = a[l][l], r0 = x - z0, s0 = y - z0, h10 = a[l + 1][l];
         lanes p = (r0 * s0 - w) + a[l][l + 1] * h10, q = (a[l + 1][l + 1] - z0 - r0 - s0) * h10;
         lanes r = a[l + 2][l + 1] * h10;
