@@ -18,11 +18,31 @@ from flexaero_sym.derive import model as model_module
 from flexaero_sym.derive.graph import sgn
 
 
-def _evaluate(model, expr, values):
-    """``expr`` (presented symbols and named intermediates allowed) at one point."""
-    full = model.graph.expand(sp.sympify(expr).xreplace(latex.presentation_definitions(model)))
-    # The locally constant sign is numpy.sign in the kernels.
-    return complex(full.replace(sgn, sp.sign).xreplace(values).evalf(30))
+class _Point:
+    """Expressions of the model's symbols at one point, to 30 digits.
+
+    Every named intermediate (and presented symbol) is evaluated once, from its definition,
+    and reused by every expression that needs it: the expansion of each expression into the
+    model's symbols has the same value, but is far too large a tree to walk for each one.
+    """
+
+    def __init__(self, model, values):
+        self.graph = model.graph
+        self.known = {s: sp.Float(v, 30) for s, v in values.items()}
+        for symbol, definition in latex.presentation_definitions(model).items():
+            self.known[symbol] = self.value(definition)
+
+    def _substitute(self, expr):
+        # The locally constant sign is numpy.sign in the kernels.
+        return expr.replace(sgn, sp.sign).xreplace(self.known).evalf(30)
+
+    def value(self, expr):
+        """``expr`` (presented symbols and named intermediates allowed) at this point."""
+        expr = sp.sympify(expr)
+        for s in self.graph.closure([expr]):
+            if s not in self.known:
+                self.known[s] = self._substitute(self.graph.definitions[s])
+        return complex(self._substitute(expr))
 
 
 @pytest.mark.parametrize("n_booms", [1, 2])
@@ -46,6 +66,7 @@ def test_presented_forms_equal_emitted(n_booms):
             emitted[model.forcing[j]] = f[j]
             for k in range(n_booms + 1):
                 emitted[model.mass_matrix[j][k]] = M[j, k]
+        point = _Point(model, values)
         checked = 0
         for _, quantities in latex.presented(model):
             for quantity in quantities:
@@ -53,8 +74,8 @@ def test_presented_forms_equal_emitted(n_booms):
                     continue
                 want = emitted.get(quantity.symbol)
                 if want is None:
-                    want = _evaluate(model, quantity.symbol, values)
-                got = _evaluate(model, quantity.rhs, values)
+                    want = point.value(quantity.symbol)
+                got = point.value(quantity.rhs)
                 assert got == pytest.approx(complex(want), rel=1e-9, abs=1e-9), quantity.lhs
                 checked += 1
         assert checked >= len(emitted)
