@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -13,10 +14,25 @@ from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, wr
 
 import flexaero_sym as fx
 from flexaero_sym import cli
+from flexaero_sym.derive import workers
 from flexaero_sym.model import models as models_module
 
 REPORT_KEYS = {"n_booms", "state_names", "A", "B", "F0", "eigenvalues", "max_real_eigenvalue",
                "static_deflection_deg"}
+
+
+def two_workers():
+    """The rendering's steps on two processes, whatever the machine: the committed files were
+    rendered on one (``make check-generated`` and tests/test_generated.py render each model
+    inside a process-pool worker), so the generate tests below also show that the bytes do
+    not depend on the number of workers."""
+    return 2
+
+
+def committed_operations(folder):
+    """The operation count of a committed model: the totals of its C headers' op-count tables."""
+    return sum(int(re.search(r"^//\s+total\s+(\d+)$", h.read_text(), re.MULTILINE).group(1))
+               for h in folder.glob("*.h"))
 
 
 def run_main(capsys, argv):
@@ -188,22 +204,26 @@ def test_latex_pdf_without_tex_engine(capsys, tmp_path, monkeypatch):
     assert "no TeX engine" in out and str(tex) in out
 
 
-def test_generate_reproduces_committed_files(capsys, tmp_path):
+def test_generate_reproduces_committed_files(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(workers, "default_workers", two_workers)
     status, out, err = run_main(capsys, ["generate", "--booms", "1", "--out", str(tmp_path)])
     assert status == 0, err
     assert "booms_1" in out
     fresh, committed = tmp_path / "booms_1", GENERATED / "booms_1"
+    assert f" {committed_operations(committed)} operations " in out
     names = sorted(p.name for p in committed.iterdir() if p.is_file())
     assert sorted(p.name for p in fresh.iterdir()) == names
     for name in names:
         assert (fresh / name).read_bytes() == (committed / name).read_bytes(), name
 
 
-def test_generate_spatial_reproduces_committed_files(capsys, tmp_path):
+def test_generate_spatial_reproduces_committed_files(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(workers, "default_workers", two_workers)
     status, out, err = run_main(capsys, ["generate", "--spatial", "--booms", "1", "--out", str(tmp_path)])
     assert status == 0, err
     assert "spatial_booms_1" in out
     fresh, committed = tmp_path / "spatial_booms_1", GENERATED / "spatial_booms_1"
+    assert f" {committed_operations(committed)} operations " in out
     names = sorted(p.name for p in committed.iterdir() if p.is_file())
     assert sorted(p.name for p in fresh.iterdir()) == names
     for name in names:

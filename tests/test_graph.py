@@ -3,8 +3,9 @@
 ``graph.partial_derivative`` replaces ``sympy.diff`` inside the chain rule; here it is checked
 against ``sympy.diff`` itself (structurally where SymPy's evaluation agrees, numerically
 always) on the model's real definitions and on hand-made expressions with every node type.
-``workers.run`` must give the serial results in order, and a rendering must not depend on
-the number of workers.
+``workers.run`` must give the serial results in order. That a rendering does not depend on
+the number of workers is checked in tests/test_cli.py: ``flexaero generate`` on two workers
+reproduces the committed files, which were rendered on one.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import random
 
 import pytest
 import sympy as sp
-from flexaero_sym.derive import emit, workers
+from flexaero_sym.derive import workers
 from flexaero_sym.derive import model as model_module
 from flexaero_sym.derive.graph import partial_derivative, sgn
 
@@ -57,11 +58,3 @@ def test_partial_derivative_is_sympy_diff_on_the_model():
 def test_workers_return_the_serial_results_in_order():
     steps = [(pow, (i, 2)) for i in range(7)]
     assert workers.run(steps, workers=2) == workers.run(steps, workers=1) == [i * i for i in range(7)]
-
-
-@pytest.mark.parametrize("kind", ["planar", "spatial"])
-def test_rendering_does_not_depend_on_workers(kind):
-    one, _ = emit.render(1, parts=("model",), kind=kind, workers=1)
-    two, report = emit.render(1, parts=("model",), kind=kind, workers=2)
-    assert one == two
-    assert set(report["op_counts"]) >= {"mass_matrix", "linearization", "rhs"}
