@@ -110,8 +110,10 @@ def test_summary_close_to_the_papers_statements(summary_values):
     assert abs(summary_values["max_aero_center_ahead_with_hinge_at_nominal"] - 0.35) < 0.03
 
 
-def test_reproduce_writes_figures_data_report_and_summary(tmp_path, capsys):
-    assert main(["reproduce", "--out", str(tmp_path), "--scale", "0.1"]) == 0
+def test_reproduce_writes_figures_data_report_summary_and_closed_loop(tmp_path, summary_values):
+    """One run of ``flexaero reproduce --control``: the paper's outputs and the closed-loop
+    section it adds (the paper's part is computed before, and independently of, the control)."""
+    assert main(["reproduce", "--out", str(tmp_path), "--scale", "0.1", "--control"]) == 0
     names = {p.name for p in tmp_path.iterdir()}
     for figure in ("fig6_static_deflection", "fig7_stability", "fig8_stability_zoom", "fig9_controllability",
                    "fig10_hinge_aero_center", "fig11_hinge_aero_center_zoom"):
@@ -120,19 +122,33 @@ def test_reproduce_writes_figures_data_report_and_summary(tmp_path, capsys):
     assert {"report.md", "summary.json"} <= names
     assert sum(n.endswith(".nc") for n in names) == len(reproduce_studies())
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == {
+    paper_keys = {
         "k2_uncontrollable_S2_0p3", "k2_uncontrollable_S2_0p2", "deflection_sign_change_hub_area_at_135deg",
         "min_hinge_offset_behind_cm_for_xac_0", "max_aero_center_ahead_with_hinge_at_nominal",
         "buckling_onset_hub_area_at_165deg"}
+    assert set(summary) == paper_keys | {"closed_loop"}
+    # the paper's values, unchanged by the control: those of reproduce.summary() on its own
+    assert {k: summary[k] for k in paper_keys} == summary_values
     loaded = fx.load_dataset(tmp_path / "fig6_7_deflection_stability.nc")
     assert "max_real_eigenvalue" in loaded and "static_deflection_deg" in loaded
-    assert "| the paper | ours |" in (tmp_path / "report.md").read_text()
+    report = (tmp_path / "report.md").read_text()
+    assert "| the paper | ours |" in report
     # the exact boundaries drawn on Figs 7, 8, 10, 11, written beside them, counted in the report
     from flexaero_sym.studies.paper import BOUNDARY_BOXES
 
     for name in BOUNDARY_BOXES:
         assert len((tmp_path / f"{name}_boundary.csv").read_text().splitlines()) > 2
-    assert "## Exact stability boundaries" in (tmp_path / "report.md").read_text()
+    assert "## Exact stability boundaries" in report
+    closed = summary["closed_loop"]
+    # the Fig 9 mode the wheel cannot move is among the closed-loop eigenvalues
+    assert closed["fig9_pbh_sigma_min"] < 1e-5
+    assert closed["fig9_distance_to_nearest_closed_loop_eigenvalue"] < 1e-6
+    assert closed["fig7_closed_loop_stable_fraction"] > closed["fig7_open_loop_stable_fraction"]
+    assert closed["pass_closed_loop_pointing_error_max_deg"] < closed["pass_open_loop_pointing_error_max_deg"]
+    assert closed["pass_max_abs_torque"] <= 0.05 and closed["pass_max_abs_momentum"] <= 5.0
+    for name in ("control_fig7_closed_loop.png", "control_pass.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    assert "## Closed loop (reproduce --control)" in report and "control_pass.png" in report
 
 
 def reproduce_studies():
@@ -143,23 +159,3 @@ def reproduce_studies():
 
 def test_reproduce_rejects_bad_scale(tmp_path):
     assert main(["reproduce", "--out", str(tmp_path), "--scale", "0"]) == 2
-
-
-def test_reproduce_control_adds_the_closed_loop_section(tmp_path):
-    from flexaero_sym.studies.reproduce import Resolution
-    from flexaero_sym.studies.reproduce import reproduce as run
-
-    values = run(tmp_path, resolution=Resolution().scaled(0.1), progress=False, control=True)
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    closed = summary["closed_loop"]
-    assert {k: summary[k] for k in values} == values  # the paper's values are unchanged
-    # the Fig 9 mode the wheel cannot move is among the closed-loop eigenvalues
-    assert closed["fig9_pbh_sigma_min"] < 1e-5
-    assert closed["fig9_distance_to_nearest_closed_loop_eigenvalue"] < 1e-6
-    assert closed["fig7_closed_loop_stable_fraction"] > closed["fig7_open_loop_stable_fraction"]
-    assert closed["pass_closed_loop_pointing_error_max_deg"] < closed["pass_open_loop_pointing_error_max_deg"]
-    assert closed["pass_max_abs_torque"] <= 0.05 and closed["pass_max_abs_momentum"] <= 5.0
-    for name in ("control_fig7_closed_loop.png", "control_pass.png"):
-        assert (tmp_path / name).stat().st_size > 10_000
-    report = (tmp_path / "report.md").read_text()
-    assert "## Closed loop (reproduce --control)" in report and "control_pass.png" in report
