@@ -43,10 +43,11 @@ run: $(RUN_STAMP)
 
 # From a temporary folder: the tests import the installed package, never the source tree.
 # Over every core (pytest-xdist; a test file stays on one worker, so its module fixtures are
-# built once); TEST_WORKERS=0 runs in one process.
+# built once; files go out in the order of tests/conftest.py, slowest first); TEST_WORKERS=0
+# runs in one process.
 TEST_WORKERS ?= auto
 test: $(STAMP)
-	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q -n $(TEST_WORKERS) --dist loadfile "$(CURDIR)/tests"
+	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder "$(CURDIR)/tests"
 
 # The documentation site into docs/_build/html; every warning is an error. The gallery runs
 # every script of examples/ (their figures are part of the site).

@@ -63,6 +63,20 @@ def pytest_configure(config):
         "markers", "requires(module, extra): the test needs an optional package (see require)")
 
 
+#: The test files that take longest (CPU seconds of ``pytest --durations``), slowest first.
+#: ``make test`` hands whole files to the xdist workers in collection order
+#: (``--dist loadfile --no-loadscope-reorder``): these go first, so that the last files to
+#: finish, while the other core may already be idle, are short ones.
+SLOWEST_FILES = ("test_dask.py", "test_spatial.py", "test_cli.py", "test_examples.py", "test_spatial_orbit.py",
+                 "test_doctests.py", "test_design_cli.py", "test_spatial_quaternion.py", "test_reproduce.py",
+                 "test_controllers.py", "test_pass.py", "test_generated.py")
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: i for i, name in enumerate(SLOWEST_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(SLOWEST_FILES)))  # stable: file order kept
+
+
 def pytest_runtest_setup(item):
     for mark in item.iter_markers(name="requires"):
         require(*mark.args, **mark.kwargs)
@@ -134,19 +148,24 @@ def subprocess_env(**extra) -> dict:
     return env
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="session", autouse=True)
 def c_cache(tmp_path_factory):
-    """A private XDG cache for compiled C libraries, one for the whole run, so each compiles once.
+    """The run's XDG cache (compiled C libraries): one for the whole run, so each compiles once.
 
-    Under pytest-xdist every worker has its own session; the folder beside the workers' base
-    folders is common to all of them (a library is written by an atomic rename, so two
-    workers compiling the same one at once is only wasted work).
+    It is ``XDG_CACHE_HOME`` for every test and the processes they start, so that nothing
+    compiles into the user's own cache (a run on a fresh machine and a run here do the same
+    work). Under pytest-xdist every worker has its own session; the folder beside the
+    workers' base folders is common to all of them (a library is written by an atomic
+    rename, so two workers compiling the same one at once is only wasted work).
     """
     if os.environ.get("PYTEST_XDIST_WORKER"):
         shared = tmp_path_factory.getbasetemp().parent / "xdg_cache"
         shared.mkdir(exist_ok=True)
-        return shared
-    return tmp_path_factory.mktemp("xdg_cache")
+    else:
+        shared = tmp_path_factory.mktemp("xdg_cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("XDG_CACHE_HOME", str(shared))
+        yield shared
 
 
 def _toml_value(value) -> str:

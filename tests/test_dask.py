@@ -40,15 +40,17 @@ N_CHUNKS = -(-90 // CHUNK)
 
 
 @pytest.fixture(scope="module", autouse=True)
-def private_c_cache(c_cache):
-    """The C kernels in the session's private cache (inherited by the worker processes)."""
+def private_c_cache(tmp_path_factory):
+    """The C kernels in this module's own cache (inherited by the worker processes): the run's
+    cache may receive another xdist worker's libraries while a test here lists its files."""
     if shutil.which("cc") is None:
         pytest.skip("no C compiler (cc): the sweep's default backend is C")
+    folder = tmp_path_factory.mktemp("dask_xdg_cache")
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("XDG_CACHE_HOME", str(c_cache))
+        mp.setenv("XDG_CACHE_HOME", str(folder))
         mp.delenv("CC", raising=False)
         mp.setattr(models_module, "LOADED_MODELS", {})
-        yield
+        yield folder
 
 
 @pytest.fixture(scope="module")
@@ -103,8 +105,8 @@ def recorder(seen):
 # --------------------------------------------------------------------------- identical results
 
 
-def test_dask_identical_to_in_process(base2, reference, two_workers, c_cache):
-    libraries = sorted((c_cache / "flexaero-sym" / "c").glob("*/*.so"))
+def test_dask_identical_to_in_process(base2, reference, two_workers, private_c_cache):
+    libraries = sorted((private_c_cache / "flexaero-sym" / "c").glob("*/*.so"))
     mtimes = [p.stat().st_mtime_ns for p in libraries]
     seen = []
     ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="dask", scheduler=two_workers,
@@ -112,7 +114,7 @@ def test_dask_identical_to_in_process(base2, reference, two_workers, c_cache):
     xr.testing.assert_identical(ds, reference)  # values, coordinates and attributes, exactly
     assert sorted(seen) == list(range(N_CHUNKS))
     # workers found the client's compiled library: nothing was compiled again
-    assert sorted((c_cache / "flexaero-sym" / "c").glob("*/*.so")) == libraries
+    assert sorted((private_c_cache / "flexaero-sym" / "c").glob("*/*.so")) == libraries
     assert [p.stat().st_mtime_ns for p in libraries] == mtimes
     # BLAS is limited to one thread in the workers
     info = two_workers.run(lambda: __import__("threadpoolctl").threadpool_info())

@@ -64,7 +64,9 @@ class Kernels:
             outputs["energy"] = [model.energy]
         if with_jacobians:
             outputs.update(linearize.jacobians(model))
-        self.functions = {name: self._compile(name, nested) for name, nested in outputs.items()}
+        # Each output is lowered and compiled on first use: a test needs a few of them.
+        self.outputs = outputs
+        self.functions = {}
 
     def _compile(self, name, nested):
         entries, shape = emit._flatten(nested)
@@ -87,6 +89,8 @@ class Kernels:
         n = len(self.model.q)
         n_u = len(self.model.u) if isinstance(self.model.u, tuple) else 1
         zeros = np.zeros(n)
+        if name not in self.functions:
+            self.functions[name] = self._compile(name, self.outputs[name])
         return self.functions[name](q, zeros if qd is None else qd, zeros if qdd is None else qdd,
                                     np.zeros(n_u) if u is None else np.atleast_1d(u), p)
 
