@@ -348,7 +348,7 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
         Path → ``(lo, hi)`` box, configuration units.
     objective : {"spectral_abscissa", "damping_ratio", "weighted_margin"}
         What to optimise (each margin the worst case over ``times``): α = max Re λ (1/s,
-        minimised), ζ_min = min −Re λ/|λ| (maximised), or ``M = w_σ·(−α) + w_ζ·ζ_min``
+        minimised), ``ζ_min = min −Re λ/|λ|`` (maximised), or ``M = w_σ·(−α) + w_ζ·ζ_min``
         (maximised; see the module notes).
     times : sequence of float, optional
         Seconds from perigee: the frozen conditions ``cfg.at_time(t, frozen=True)`` over
