@@ -44,10 +44,12 @@ run: $(RUN_STAMP)
 # From a temporary folder: the tests import the installed package, never the source tree.
 # Over every core (pytest-xdist; a test file stays on one worker, so its module fixtures are
 # built once; files go out in the order of tests/conftest.py, slowest first); TEST_WORKERS=0
-# runs in one process.
+# runs in one process. PYTEST_ARGS: more pytest arguments (.ci/run deselects with it the tests
+# marked `generation`, whose renderings `make check-generated` repeats right after).
 TEST_WORKERS ?= auto
+PYTEST_ARGS ?=
 test: $(STAMP)
-	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder "$(CURDIR)/tests"
+	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder "$(CURDIR)/tests" $(PYTEST_ARGS)
 
 # The documentation site into docs/_build/html; every warning is an error. The gallery runs
 # every script of examples/ (their figures are part of the site).

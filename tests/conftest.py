@@ -32,6 +32,9 @@ BOOM_COUNTS = (1, 2, 3, 4)
 FLEXAERO = [str(Path(sys.executable).with_name("flexaero"))]
 
 
+#: The marker of the tests whose every rendering ``make check-generated`` repeats.
+GENERATION_MARK = "generation"
+
 #: Set (to anything but "", "0", "false", "no") by CI: a missing optional dependency of the
 #: ``test`` extra then fails the run instead of skipping, so a green CI run has run every check.
 CI_VARIABLE = "CI"
@@ -61,6 +64,9 @@ def require(module: str, extra: str):
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "requires(module, extra): the test needs an optional package (see require)")
+    config.addinivalue_line(
+        "markers", f"{GENERATION_MARK}: renders committed models from derive/ and compares them byte for byte, "
+        "a subset of `make check-generated` (.ci/run, which runs that too, deselects these)")
 
 
 #: The test files that take longest (CPU seconds of ``pytest --durations``), slowest first.

@@ -142,13 +142,15 @@ def test_dask_by_address_into_store(base2, reference, two_workers, cluster, tmp_
 
 
 def test_processes_identical_to_in_process(base2, reference, tmp_path):
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes")
-    xr.testing.assert_identical(ds, reference)
+    """The default pool (two processes, chunks coming back in any order) into a store, then
+    a pool of the given size (one: each started process imports the package, seconds)."""
     seen = []
-    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes", workers=3,
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes",
                   out=tmp_path / "p.zarr", callback=recorder(seen))
     xr.testing.assert_identical(ds, reference)
     assert sorted(seen) == list(range(N_CHUNKS))
+    ds = fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, executor="processes", workers=1)
+    xr.testing.assert_identical(ds, reference)
 
 
 def test_gas_surface_model_reaches_the_workers(two_workers):
@@ -161,7 +163,7 @@ def test_gas_surface_model_reaches_the_workers(two_workers):
     reference = fx.sweep(cfg, grid, **kw)
     paper = fx.sweep("paper_2boom", {"body.area": [1.0, 3.0, 5.0]}, **kw)
     assert not np.allclose(reference.max_real_eigenvalue.values[:, 1], paper.max_real_eigenvalue.values)
-    for executor, extra in (("dask", {"scheduler": two_workers}), ("processes", {})):
+    for executor, extra in (("dask", {"scheduler": two_workers}), ("processes", {"workers": 1})):
         ds = fx.sweep(cfg, grid, executor=executor, **extra, **kw)
         xr.testing.assert_identical(ds, reference)
 
@@ -241,7 +243,8 @@ def test_worker_killed_mid_sweep(base2, two_workers, tmp_path):
 @pytest.mark.parametrize("first, then", [("local", "dask"), ("dask", "local"), ("processes", "local")])
 def test_resume_after_interruption(base2, reference, two_workers, tmp_path, first, then):
     out = tmp_path / "resume.zarr"
-    kw = {"scheduler": two_workers} if first == "dask" else {}
+    # one process is enough to be interrupted (two, chunks out of order: the test above)
+    kw = {"scheduler": two_workers} if first == "dask" else {"workers": 1} if first == "processes" else {}
     seen = []
     with pytest.raises(Stop):
         fx.sweep(base2, GRID, chunk_size=CHUNK, measures=EVERY_MEASURE, progress=False, out=out, executor=first,
@@ -347,7 +350,7 @@ if __name__ == "__main__":
     grid = {"body.area": [0.5, 1.0, 3.0], "pair.neutral_angle": [100.0, 180.0]}
     ref = fx.sweep("paper_2boom", grid, chunk_size=2, progress=False)
     assert ref.attrs["n_edge_on"] == 3
-    procs = fx.sweep("paper_2boom", grid, chunk_size=2, progress=False, executor="processes")
+    procs = fx.sweep("paper_2boom", grid, chunk_size=2, progress=False, executor="processes", workers=1)
     xr.testing.assert_identical(procs, ref)
     try:
         import zarr  # noqa: F401
@@ -362,6 +365,17 @@ if __name__ == "__main__":
         assert "pip install 'flexaero-sym[dask]'" in str(exc), exc
     else:
         raise AssertionError("executor='dask' without dask did not raise")
+    # and the command line says how to install it
+    import contextlib
+    import io
+
+    from flexaero_sym.cli import main
+
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr):
+        status = main(["sweep", "paper_2boom", "--grid", "body.area=values:1", "--out", sys.argv[2],
+                       "--executor", "dask"])
+    assert status == 2 and "pip install 'flexaero-sym[dask]'" in stderr.getvalue(), (status, stderr.getvalue())
     assert sys.modules["dask"] is None and sys.modules["distributed"] is None
     print("no-dask ok")
 """
@@ -370,15 +384,8 @@ if __name__ == "__main__":
 def test_everything_but_dask_works_without_dask(tmp_path, c_cache):
     script = tmp_path / "no_dask.py"
     script.write_text(NO_DASK)
-    result = subprocess.run([sys.executable, str(script), str(tmp_path / "nodask.zarr")], cwd=tmp_path,
-                            env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True)
+    result = subprocess.run([sys.executable, str(script), str(tmp_path / "nodask.zarr"), str(tmp_path / "d.nc")],
+                            cwd=tmp_path, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True,
+                            text=True)
     assert result.returncode == 0, result.stderr
     assert "no-dask ok" in result.stdout
-    # and the CLI says how to install it
-    result = subprocess.run(
-        [sys.executable, "-c", "import sys; sys.modules['dask'] = None; sys.modules['distributed'] = None; "
-         "from flexaero_sym.cli import main; sys.exit(main(sys.argv[1:]))",
-         "sweep", "paper_2boom", "--grid", "body.area=values:1", "--out", str(tmp_path / "d.nc"),
-         "--executor", "dask"],
-        cwd=tmp_path, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True, text=True)
-    assert result.returncode == 2 and "pip install 'flexaero-sym[dask]'" in result.stderr, result.stderr

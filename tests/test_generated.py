@@ -1,9 +1,11 @@
 """generated/ is in sync with derive/, carries provenance that does not churn, and ships.
 
 The byte-for-byte check of the model part runs here on the smallest committed model of
-every kind and gas-surface model (one boom: every path of the generator, in seconds); every
-committed model, sensitivity kernels included, is checked by ``make check-generated``, which
-CI runs after the suite.
+every kind and gas-surface model (one boom: every path of the generator, in seconds):
+booms_1 and spatial_booms_1, every file, by the generate tests of tests/test_cli.py, the
+other N = 1 folders by ``derive.check`` below. Every committed model, sensitivity kernels
+included, is checked by ``make check-generated``; ``.ci/run`` runs it after the suite, which
+there leaves out the tests marked ``generation`` (their renderings are a subset of it).
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import pytest
 from conftest import BOOM_COUNTS, GENERATED, REPO_GENERATED, ROOT
 
 PROVENANCE_KEYS = {"generator_version", "sympy_version", "input_hash"}
+#: The N = 1 folders whose every file tests/test_cli.py regenerates and compares.
+RENDERED_BY_CLI_TESTS = {"booms_1", "spatial_booms_1"}
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +38,10 @@ def repo_derive():
 def model_folders(root=REPO_GENERATED):
     return sorted(p.parent for pattern in ("booms_*/manifest.json", "spatial_booms_*/manifest.json")
                   for p in root.glob(pattern))
+
+
+def one_boom_folders():
+    return [f for f in model_folders() if manifest(f)["n_booms"] == 1]
 
 
 def manifest(folder):
@@ -54,14 +62,23 @@ def test_committed_boom_counts():
     assert set(BOOM_COUNTS) <= counts
 
 
-def test_generated_in_sync_with_derive(repo_derive, tmp_path):
-    check, emit = repo_derive
+def test_every_kind_has_its_one_boom_model(repo_derive):
+    """The rendering check below covers every kind and gas-surface model through its N = 1
+    folder, and the generator is the SymPy the manifests name."""
+    check, _ = repo_derive
     assert check.sympy_mismatch(REPO_GENERATED) is None
-    smallest = [f for f in model_folders() if manifest(f)["n_booms"] == 1]
-    assert {(manifest(f)["kind"], manifest(f)["gas_surface"]) for f in smallest} == \
+    assert {(manifest(f)["kind"], manifest(f)["gas_surface"]) for f in one_boom_folders()} == \
         {(manifest(f)["kind"], manifest(f)["gas_surface"]) for f in model_folders()}, "a kind without its N = 1 model"
-    for folder in smallest:
-        shutil.copytree(folder, tmp_path / folder.name)
+
+
+@pytest.mark.generation
+def test_generated_in_sync_with_derive(repo_derive, tmp_path):
+    """The model part of the N = 1 folders the generate tests of tests/test_cli.py do not
+    render (those compare every file of booms_1 and spatial_booms_1), through ``derive.check``."""
+    check, _ = repo_derive
+    for folder in one_boom_folders():
+        if folder.name not in RENDERED_BY_CLI_TESTS:
+            shutil.copytree(folder, tmp_path / folder.name)
     shutil.copytree(REPO_GENERATED / "eigensolvers", tmp_path / "eigensolvers")
     problems = check.check(parts=("model",), root=tmp_path)
     assert problems == [], "\n".join(problems)

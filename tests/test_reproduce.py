@@ -151,6 +151,40 @@ def test_reproduce_writes_figures_data_report_summary_and_closed_loop(tmp_path, 
     assert "## Closed loop (reproduce --control)" in report and "control_pass.png" in report
 
 
+def test_reproduce_without_control_leaves_out_the_closed_loop(tmp_path, monkeypatch):
+    """``flexaero reproduce`` without ``--control`` never computes the closed-loop section, and
+    report.md and summary.json carry none of it. The run above computes the paper's studies;
+    here they are stand-ins (the choice of sections is all that is tested), so this costs nothing."""
+    from flexaero_sym import plots
+    from flexaero_sym.studies import control, paper
+
+    def never(*args, **kwargs):
+        raise AssertionError("the closed-loop section was computed without --control")
+
+    monkeypatch.setattr(control, "closed_loop_section", never)
+    # any dataset will do: the paper's steps below, which would read it, are stand-ins too
+    monkeypatch.setattr(paper, "STUDIES", {name: (lambda *args: stand_in_dataset()) for name in paper.STUDIES})
+    monkeypatch.setattr(reproduce, "summary", lambda *args: {"a_paper_value": 1.0})
+    monkeypatch.setattr(reproduce, "buckling_onset", lambda *args: 1.0)
+    monkeypatch.setattr(paper, "exact_boundaries", lambda *args: {})
+    monkeypatch.setattr(paper, "findings", lambda *args: [])
+    monkeypatch.setattr(paper, "gas_surface_paragraph", lambda *args: "gas-surface paragraph")
+    monkeypatch.setattr(paper, "boundary_paragraph", lambda *args: "boundary paragraph")
+    monkeypatch.setattr(plots, "paper_figures", lambda *args: [])
+    sections = []
+    monkeypatch.setattr(paper, "report", lambda *args: sections.extend(args[6]) or "report")
+    assert main(["reproduce", "--out", str(tmp_path), "--scale", "0.1"]) == 0
+    assert [title for title, _ in sections] == ["Gas-surface models", "Exact stability boundaries"]
+    assert json.loads((tmp_path / "summary.json").read_text()) == {"a_paper_value": 1.0}
+    assert not list(tmp_path.glob("control_*"))
+
+
+def stand_in_dataset():
+    import xarray as xr
+
+    return xr.Dataset({"x": ("i", np.zeros(2))}, attrs={"title": "stand-in"})
+
+
 def reproduce_studies():
     from flexaero_sym.studies import paper as studies
 
