@@ -69,13 +69,15 @@ def pytest_configure(config):
         "a subset of `make check-generated` (.ci/run, which runs that too, deselects these)")
 
 
-#: The test files that take longest (CPU seconds of ``pytest --durations``), slowest first.
+#: The test files that take longest (their tests' seconds in ``make test PYTEST_ARGS=--durations=0``,
+#: summed per file), slowest first.
 #: ``make test`` hands whole files to the xdist workers in collection order
 #: (``--dist loadfile --no-loadscope-reorder``): these go first, so that the last files to
 #: finish, while the other core may already be idle, are short ones.
-SLOWEST_FILES = ("test_dask.py", "test_spatial.py", "test_cli.py", "test_examples.py", "test_spatial_orbit.py",
-                 "test_doctests.py", "test_design_cli.py", "test_spatial_quaternion.py", "test_reproduce.py",
-                 "test_controllers.py", "test_pass.py", "test_generated.py")
+SLOWEST_FILES = ("test_spatial.py", "test_cli.py", "test_dask.py", "test_examples.py", "test_design_cli.py",
+                 "test_spatial_orbit.py", "test_reproduce.py", "test_models.py", "test_spatial_quaternion.py",
+                 "test_proof_spatial.py", "test_mission_monte_carlo.py", "test_explore_browser.py",
+                 "test_controllers.py", "test_kane.py", "test_doctests.py", "test_pass.py")
 
 
 def pytest_collection_modifyitems(items):
