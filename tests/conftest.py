@@ -32,6 +32,9 @@ BOOM_COUNTS = (1, 2, 3, 4)
 FLEXAERO = [str(Path(sys.executable).with_name("flexaero"))]
 
 
+#: The marker of the tests whose every rendering ``make check-generated`` repeats.
+GENERATION_MARK = "generation"
+
 #: Set (to anything but "", "0", "false", "no") by CI: a missing optional dependency of the
 #: ``test`` extra then fails the run instead of skipping, so a green CI run has run every check.
 CI_VARIABLE = "CI"
@@ -61,15 +64,20 @@ def require(module: str, extra: str):
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "requires(module, extra): the test needs an optional package (see require)")
+    config.addinivalue_line(
+        "markers", f"{GENERATION_MARK}: renders committed models from derive/ and compares them byte for byte, "
+        "a subset of `make check-generated` (.ci/run, which runs that too, deselects these)")
 
 
-#: The test files that take longest (CPU seconds of ``pytest --durations``), slowest first.
+#: The test files that take longest (their tests' seconds in ``make test PYTEST_ARGS=--durations=0``,
+#: summed per file), slowest first.
 #: ``make test`` hands whole files to the xdist workers in collection order
 #: (``--dist loadfile --no-loadscope-reorder``): these go first, so that the last files to
 #: finish, while the other core may already be idle, are short ones.
-SLOWEST_FILES = ("test_dask.py", "test_spatial.py", "test_cli.py", "test_examples.py", "test_spatial_orbit.py",
-                 "test_doctests.py", "test_design_cli.py", "test_spatial_quaternion.py", "test_reproduce.py",
-                 "test_controllers.py", "test_pass.py", "test_generated.py")
+SLOWEST_FILES = ("test_spatial.py", "test_cli.py", "test_dask.py", "test_examples.py", "test_design_cli.py",
+                 "test_spatial_orbit.py", "test_reproduce.py", "test_models.py", "test_spatial_quaternion.py",
+                 "test_proof_spatial.py", "test_mission_monte_carlo.py", "test_explore_browser.py",
+                 "test_controllers.py", "test_kane.py", "test_doctests.py", "test_pass.py")
 
 
 def pytest_collection_modifyitems(items):
