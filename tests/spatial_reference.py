@@ -11,16 +11,23 @@ and are computed numerically from the spec's formulas (``aero_forces``) from the
 kinematics of the same frames: this keeps the symbolic work small while the loads are still
 evaluated by an independent route (the paper's ``C_L`` divided by ``cos α``, the hub's wind
 axes built by rotations).
+
+Kane's method and the printing of its functions take most of a minute for N = 2, and several
+test files need the same reference: the printed functions are kept in the run's cache
+(tests/run_cache.py, keyed by this file's text), so a second file reads what the first derived.
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
 import sympy.physics.mechanics as me
+from run_cache import stored
 
 HUB_PARAMETERS = ("rho", "V_o", "c", "m_b", "J_b", "I_xxb", "I_zzb", "I_xy", "I_xz", "I_yz", "S_b",
                   "C_Dob", "C_Lob", "C_Dab", "C_Lab", "C_Ybb", "x_acb", "y_acb", "z_acb")
@@ -144,8 +151,8 @@ class SpatialReference:
         return float(self.kinetic_energy_full(q, qd, p)) - 0.5 * masses.sum() * v_cm @ v_cm
 
 
-def build_reference(n_booms: int) -> SpatialReference:
-    N = int(n_booms)
+def _derive_sources(N: int) -> dict[str, str]:
+    """Kane's equations and kinematics of the reference, printed as Python functions (lambdify)."""
     names = parameter_names(N)
     P = dict(zip(names, sp.symbols(names, real=True)))
     coords = ["X", "Y", "Z", "roll", "pitch", "yaw"] + [f"theta{k}" for k in range(1, N + 1)] \
@@ -228,12 +235,6 @@ def build_reference(n_booms: int) -> SpatialReference:
                    [Bf.z.dot(Nf.x), Bf.z.dot(Nf.y), Bf.z.dot(Nf.z)]]),
         *[components(v).T for v in v_rot], *[components(n).T for n in normals],
         *[components(bf.x).T for bf in boom_frames], *[components(c.pos_from(hub_cm)).T for c in centres])
-    kin_fn = sp.lambdify([q_s, qd_s, p_s], symbolic(kinematic_rows), cse=True)
-
-    def kinematics(q, qd, p):
-        rows = np.asarray(kin_fn(q, qd, p), float)
-        return {"hub_axes": rows[:3], "v_rot": rows[3:3 + N], "normal": rows[3 + N:3 + 2 * N],
-                "axis": rows[3 + 2 * N:3 + 3 * N], "position": rows[3 + 3 * N:]}
 
     m_tot = P["m_b"] + sum(P[f"m_{k}"] for k in range(1, N + 1))
     cm = O.locatenew("CM", (P["m_b"] * hub_cm.pos_from(O)
@@ -244,12 +245,30 @@ def build_reference(n_booms: int) -> SpatialReference:
     velocities = sp.Matrix.vstack(*[components(b.masscenter.vel(Nf)).T for b in bodies])
     loads_s = list(hub_force) + boom_force_symbols
     state = [q_s, qd_s, p_s]
-    return SpatialReference(
-        n_booms=N, names=names,
-        mass_matrix_full=sp.lambdify([q_s, p_s], symbolic(kane.mass_matrix), cse=True),
-        forcing_full=sp.lambdify([q_s, qd_s, loads_s, list(wheel), p_s], symbolic(kane.forcing), cse=True),
-        kinematics=kinematics,
-        angular_momentum=sp.lambdify(state, symbolic(H), cse=True),
-        body_velocities=sp.lambdify(state, symbolic(velocities), cse=True),
-        kinetic_energy_full=sp.lambdify(state, symbolic(T), cse=True),
-    )
+    functions = {
+        "mass_matrix_full": ([q_s, p_s], kane.mass_matrix),
+        "forcing_full": ([q_s, qd_s, loads_s, list(wheel), p_s], kane.forcing),
+        "kinematic_rows": (state, kinematic_rows),
+        "angular_momentum": (state, H),
+        "body_velocities": (state, velocities),
+        "kinetic_energy_full": (state, T),
+    }
+    return {name: inspect.getsource(sp.lambdify(args, symbolic(expr), cse=True))
+            for name, (args, expr) in functions.items()}
+
+
+def build_reference(n_booms: int) -> SpatialReference:
+    N = int(n_booms)
+    functions = {}
+    for name, source in stored(f"spatial_reference_{N}", [Path(__file__)], lambda: _derive_sources(N)).items():
+        namespace = dict(sp.lambdify([], 0).__globals__)  # the modules lambdify prints against
+        exec(source, namespace)  # noqa: S102 - lambdify's own printing of the reference
+        functions[name] = namespace["_lambdifygenerated"]
+    kin_fn = functions.pop("kinematic_rows")
+
+    def kinematics(q, qd, p):
+        rows = np.asarray(kin_fn(q, qd, p), float)
+        return {"hub_axes": rows[:3], "v_rot": rows[3:3 + N], "normal": rows[3 + N:3 + 2 * N],
+                "axis": rows[3 + 2 * N:3 + 3 * N], "position": rows[3 + 3 * N:]}
+
+    return SpatialReference(n_booms=N, names=parameter_names(N), kinematics=kinematics, **functions)

@@ -31,6 +31,7 @@ for folder in (HERE, HERE.parent):
     if str(folder) not in sys.path:
         sys.path.insert(0, str(folder))
 
+from run_cache import source_files, stored
 from spatial_reference import build_reference
 
 from derive import emit, linearize, spatial
@@ -38,6 +39,12 @@ from derive import model as planar
 from derive.backends.python.printer import ModelNumPyPrinter
 
 RTOL = 1e-10
+#: What the derived models and their printed kernels are made from (tests/run_cache.py's key).
+DERIVE_SOURCES = source_files(HERE.parent / "derive")
+JACOBIANS = ("jacobian_q", "jacobian_qd", "jacobian_u")
+#: Kernels' outputs that are the model's own attributes of the same name.
+PLAIN_OUTPUTS = ("mass_matrix", "forcing", "residual", "boom_force", "hub_force", "body_positions",
+                 "boom_flow_angle", "hub_angular_velocity", "rotation")
 EDGE_ON_MIN_SIN = 1e-2  # draws with a plate (almost) edge-on to its wind are redrawn
 
 
@@ -46,30 +53,39 @@ EDGE_ON_MIN_SIN = 1e-2  # draws with a plate (almost) edge-on to its wind are re
 # ---------------------------------------------------------------------------------------
 
 class Kernels:
-    """NumPy functions of a ``SpatialBoomModel`` (or planar ``BoomModel``) output set."""
+    """NumPy functions of a ``SpatialBoomModel`` (or planar ``BoomModel``) output set.
 
-    def __init__(self, model, with_jacobians=False):
+    ``name``: the model's identity in the run's cache (tests/run_cache.py, keyed by derive/'s
+    text); each output's printed function is kept there, so that another test file asking for
+    the same model and output prints nothing. None: nothing is kept.
+    """
+
+    def __init__(self, model, with_jacobians=False, name=None):
         self.model = model
-        outputs = {"mass_matrix": model.mass_matrix, "forcing": model.forcing,
-                   "residual": model.residual, "boom_force": model.boom_force,
-                   "hub_force": model.hub_force, "body_positions": model.body_positions,
-                   "boom_flow_angle": model.boom_flow_angle}
-        if hasattr(model, "hub_angular_velocity"):
-            g = model.graph
-            outputs["hub_angular_velocity"] = model.hub_angular_velocity
-            # Ṡ q̇ of the body-rate form: d/dt ω_b at q̈ = 0
-            outputs["hub_angular_velocity_rate"] = [sum(g.diff(w, qj) * qdj for qj, qdj in zip(model.q, model.qd))
-                                                    for w in model.hub_angular_velocity]
-            outputs["rotation"] = model.rotation
-            outputs["energy"] = [model.energy]
-        if with_jacobians:
-            outputs.update(linearize.jacobians(model))
-        # Each output is lowered and compiled on first use: a test needs a few of them.
-        self.outputs = outputs
+        self.with_jacobians = with_jacobians
+        self.name = name
+        self._jacobians = None
         self.functions = {}
 
-    def _compile(self, name, nested):
-        entries, shape = emit._flatten(nested)
+    def output(self, name):
+        """The expressions of output ``name``, derived on first use (a test needs a few of them)."""
+        if name in JACOBIANS:
+            if self._jacobians is None:
+                self._jacobians = linearize.jacobians(self.model)
+            return self._jacobians[name]
+        model = self.model
+        if name == "hub_angular_velocity_rate":  # Ṡ q̇ of the body-rate form: d/dt ω_b at q̈ = 0
+            return [sum(model.graph.diff(w, qj) * qdj for qj, qdj in zip(model.q, model.qd))
+                    for w in model.hub_angular_velocity]
+        if name == "energy":
+            return [model.energy]
+        if name not in PLAIN_OUTPUTS:
+            raise KeyError(name)
+        return getattr(model, name)  # hub_angular_velocity and rotation: the spatial model's only
+
+    def _source(self, name):
+        """The text of the NumPy function of output ``name``, printed by the generator's printer."""
+        entries, shape = emit._flatten(self.output(name))
         assignments, out = emit.lower(self.model, entries)
         printer = ModelNumPyPrinter()
         u = self.model.u if isinstance(self.model.u, tuple) else (self.model.u,)
@@ -81,8 +97,17 @@ class Kernels:
         lines += [f"    {s.name} = {printer.doprint(rhs)}" for s, rhs in assignments]
         lines.append(f"    return numpy.array([{', '.join(printer.doprint(e) for e in out)}], dtype=float)"
                      f".reshape({shape})")
+        return "\n".join(lines)
+
+    def _compile(self, name):
+        if name in JACOBIANS and not self.with_jacobians:
+            raise KeyError(name)  # asked of kernels made without them
+        if self.name is None:
+            source = self._source(name)
+        else:
+            source = stored(f"kernel-{self.name}-{name}", DERIVE_SOURCES, lambda: self._source(name))
         namespace = {"numpy": np, "scipy": scipy}  # scipy.special: erf of the Maxwellian models
-        exec("\n".join(lines), namespace)  # noqa: S102 - code printed from our own model
+        exec(source, namespace)  # noqa: S102 - code printed from our own model
         return namespace[name]
 
     def __call__(self, name, q, qd=None, qdd=None, u=None, p=None):
@@ -90,14 +115,24 @@ class Kernels:
         n_u = len(self.model.u) if isinstance(self.model.u, tuple) else 1
         zeros = np.zeros(n)
         if name not in self.functions:
-            self.functions[name] = self._compile(name, self.outputs[name])
+            self.functions[name] = self._compile(name)
         return self.functions[name](q, zeros if qd is None else qd, zeros if qdd is None else qdd,
                                     np.zeros(n_u) if u is None else np.atleast_1d(u), p)
 
 
 @cache
 def spatial_kernels(n_booms, with_jacobians=False, gas_surface="paper"):
-    return Kernels(spatial.build(n_booms, gas_surface), with_jacobians)
+    name = f"spatial-{n_booms}-{gas_surface}"
+    model = stored(name, DERIVE_SOURCES, lambda: spatial.build(n_booms, gas_surface))
+    return Kernels(model, with_jacobians, name)
+
+
+@cache
+def planar_kernels(n_booms, gas_surface="paper"):
+    """The planar ``derive.model``'s kernels, Jacobians included."""
+    name = f"planar-{n_booms}-{gas_surface}"
+    model = stored(name, DERIVE_SOURCES, lambda: planar.build(n_booms, gas_surface))
+    return Kernels(model, True, name)
 
 
 @cache
@@ -195,7 +230,7 @@ def rel_err(a, b):
 def test_layout_extends_the_planar_one():
     """Names and sizes of docs/theory/spatial.md §4; every planar parameter keeps its symbol (the
     symmetric case maps one to one), the new docs/theory/spatial.md keys are there, angles are in deg."""
-    model = spatial.build(2)
+    model = spatial_kernels(2).model
     assert [s.name for s in model.q] == ["roll", "pitch", "yaw", "theta_1", "theta_2", "psi_1", "psi_2"]
     assert model.state_names[7:] == ("roll_dot", "pitch_dot", "yaw_dot", "theta_dot_1", "theta_dot_2",
                                      "psi_dot_1", "psi_dot_2")
@@ -325,7 +360,7 @@ def test_symmetric_case_is_the_planar_model(n_booms, gas_surface):
     ``C_L``); the longitudinal-lateral blocks of A, the lateral inputs' longitudinal rows,
     the pitch input's lateral rows and the lateral part of F0 vanish (to round-off)."""
     kernels = spatial_kernels(n_booms, True, gas_surface)
-    plane = Kernels(planar.build(n_booms, gas_surface), with_jacobians=True)
+    plane = planar_kernels(n_booms, gas_surface)
     N, n = n_booms, 3 + 2 * n_booms
     longitudinal = [1] + list(range(3, 3 + N))
     lateral = [0, 2] + list(range(3 + N, n))

@@ -24,12 +24,10 @@ for folder in (HERE, HERE.parent):
     if str(folder) not in sys.path:
         sys.path.insert(0, str(folder))
 
-from test_spatial import (RTOL, Kernels, linear_model, random_cases, random_parameters, random_state,  # noqa: E402
-                          rel_err, spatial_kernels, vector)
+from test_spatial import (RTOL, linear_model, planar_kernels, random_cases, random_parameters,  # noqa: E402
+                          random_state, rel_err, spatial_kernels, vector)
 from test_spatial_generated import numpy_module  # noqa: E402
 from test_spatial_quaternion import body_state  # noqa: E402
-
-from derive import model as planar  # noqa: E402
 
 
 def flight_condition(rng, values, steady=False):
@@ -50,7 +48,7 @@ def test_symmetric_case_with_a_flight_condition_is_the_planar_model(n_booms):
     gradient has neither (its boom second moment is J t̂t̂ᵀ, the spatial one
     (J_a/2) E + (J − J_a) t̂t̂ᵀ)."""
     kernels = spatial_kernels(n_booms, True)
-    plane = Kernels(planar.build(n_booms), with_jacobians=True)
+    plane = planar_kernels(n_booms)
     N, n = n_booms, 3 + 2 * n_booms
     longitudinal = [1] + list(range(3, 3 + N))
     lateral = [0, 2] + list(range(3 + N, n))
