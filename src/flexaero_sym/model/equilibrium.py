@@ -136,7 +136,7 @@ def solve_equilibrium(model, p_full: np.ndarray, tol: float = 1e-12, max_iter: i
     p_full : ndarray, shape (..., n_params)
         Packed parameter array(s).
     tol : float
-        Newton tolerance on ``‖M⁻¹ f‖₂``.
+        Newton tolerance on ``‖M⁻¹ f‖∞`` (the line search decreases ``‖M⁻¹ f‖₂``).
     max_iter : int
         Newton iterations before :class:`TrimError`.
     hub_angle : float, optional

@@ -107,9 +107,9 @@ def _working_arrays(model, scratch, size: int):
     """This thread's parameter array and ``(A, B, F0)`` for ``size`` points, kept in ``scratch``
     from chunk to chunk (None without it).
 
-    Fresh multi-megabyte arrays for every chunk cost their page faults each time: with glibc
-    told to keep freed memory (``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``) a
-    stability chunk took 10–20 % less CPU time. Nothing a chunk returns is a view of them.
+    Fresh multi-megabyte arrays for every chunk cost their page faults each time; keeping
+    them made a stability chunk take 10–15 % less CPU time. Nothing a chunk returns is a
+    view of them.
     """
     if scratch is None:
         return None
