@@ -258,6 +258,27 @@ def test_backends_shapes_and_errors():
         es.batched_eigvals(A, backend="fortran")
 
 
+@pytest.mark.parametrize("backend", es.EIGEN_BACKENDS)
+def test_eigenvalues_written_into_a_given_array(backend):
+    """``out``: the same answer, written where it is asked for (the flagged points included)."""
+    rng = np.random.default_rng(8)
+    A = rng.standard_normal((7, 6, 6))
+    A[3] = np.nan  # flagged: answered by LAPACK (NaN) into out as well
+    expected, n_expected = es.batched_eigvals(A, backend)
+    rows = np.full((9, 6), 99.0 + 0j)  # a larger array: its rows 1..7 are the target
+    eig, n_fallback = es.batched_eigvals(A, backend, out=rows[1:8])
+    assert eig.base is rows and n_fallback == n_expected
+    np.testing.assert_array_equal(rows[1:8], expected)
+    assert (rows[[0, 8]] == 99.0).all()  # nothing outside the rows asked for
+    finite = ~np.isnan(A).any(axis=(1, 2))
+    lapack = reference(A[finite])
+    np.testing.assert_allclose(expected[finite], lapack, rtol=0, atol=1e-12 * np.abs(lapack).max())
+    assert np.isnan(expected[~finite]).all()
+    for bad in (np.empty((7, 6)), np.empty((7, 5), complex), np.empty((6, 7), complex).T, [[0j] * 6] * 7):
+        with pytest.raises(fx.InvalidInputError, match="out must be"):
+            es.batched_eigvals(A, backend, out=bad)
+
+
 def test_a_size_not_shipped_is_generated_on_first_use(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.delenv(NO_GENERATE_VARIABLE, raising=False)

@@ -95,3 +95,27 @@ def test_a_derived_value_follows_its_source():
     column = model.parameter_names.index("I_xxb")
     p = scratch["grid_columns"].pack((np.array([0, 1]),))
     np.testing.assert_array_equal(p[:, column], [50.0, 150.0])
+
+
+@pytest.mark.parametrize("grid", GATHERED, ids=["derived", "edge_on"])
+def test_chunks_writing_into_the_result_give_the_returned_arrays(grid):
+    """``out`` (the in-process sweep's result arrays): each chunk writes its rows there, edge-on
+    rows NaN, and returns only what is not there; the same values as the returned route."""
+    cfg = fx.load_config("paper_2boom")
+    model = fx.model_for(cfg)
+    items = [(path, np.asarray(values, dtype=np.float64)) for path, values in grid.items()]
+    shape = tuple(len(values) for _, values in items)
+    total = int(np.prod(shape))
+    out = {"eigenvalues": np.full((total, 6), 7.0 + 0j), "static_deflection_deg": np.full((total, 3), 7.0)}
+    scratch = {}
+    for start, (edge_on_ref, reference) in zip(range(0, total, 5), chunked(cfg, grid, None, 5)):
+        stop = min(start + 5, total)
+        edge_on, arrays = chunks.evaluate_chunk(model, cfg, items, shape, PARTS, None, start, stop,
+                                                scratch=scratch, out=out)
+        assert edge_on == edge_on_ref
+        assert sorted(arrays) == ["max_real_eigenvalue", "n_eigen_fallback"]
+        np.testing.assert_array_equal(arrays["max_real_eigenvalue"], reference["max_real_eigenvalue"])
+        for name, array in out.items():
+            np.testing.assert_array_equal(array[start:stop], reference[name], err_msg=name)
+    assert not (out["eigenvalues"] == 7.0).any()  # every row written
+

@@ -172,7 +172,7 @@ def _eigen_backend(backend: str | None) -> str:
     return backend
 
 
-def batched_eigvals(A, backend: str | None = None) -> EigenResult:
+def batched_eigvals(A, backend: str | None = None, out: np.ndarray | None = None) -> EigenResult:
     """Eigenvalues of a stack of real square matrices, sorted by real then imaginary part.
 
     With the C backend every matrix goes through the generated solver of its size; the
@@ -187,6 +187,9 @@ def batched_eigvals(A, backend: str | None = None) -> EigenResult:
     backend : {"c", "numpy"}, optional
         ``"c"``: the generated solver; ``"numpy"``: LAPACK for every point. Default: the
         models' default backend (:func:`flexaero_sym.model.kernels.default_backend`).
+    out : ndarray, shape (..., n), complex128, C-contiguous, optional
+        Where to write the eigenvalues (a sweep passes the rows of its result, so that
+        nothing is copied afterwards); returned as ``eigenvalues``.
 
     Returns
     -------
@@ -198,7 +201,8 @@ def batched_eigvals(A, backend: str | None = None) -> EigenResult:
     Raises
     ------
     InvalidInputError
-        When ``A`` is not a stack of real square matrices or ``backend`` is unknown.
+        When ``A`` is not a stack of real square matrices, ``backend`` is unknown or ``out``
+        is not a C-contiguous complex128 array of shape ``A.shape[:-1]``.
 
     Examples
     --------
@@ -210,21 +214,31 @@ def batched_eigvals(A, backend: str | None = None) -> EigenResult:
     ([[-4.0, -3.0, -2.0, -1.0]], 0)
     """
     A, backend = _checked(A), _eigen_backend(backend)
-    if backend == "numpy":
-        return EigenResult(lapack_eigvals(A), 0)
-    solved = generated_eigvals(A)
-    if solved is None:  # no solver of this size here
-        return EigenResult(lapack_eigvals(A), int(np.prod(A.shape[:-2])))
+    _check_out(out, A.shape[:-1])
+    solved = generated_eigvals(A, out) if backend == "c" else None
+    if solved is None:  # the NumPy backend, or no solver of this size here
+        eig = lapack_eigvals(A)
+        if out is not None:
+            out[...] = eig
+            eig = out
+        return EigenResult(eig, 0 if backend == "numpy" else int(np.prod(A.shape[:-2])))
     eig, flags = solved
     n = A.shape[-1]
-    eig = eig.reshape((-1, n))
+    flat = eig.reshape((-1, n))
     flagged = np.flatnonzero(flags)
     if flagged.size:
-        eig[flagged] = lapack_eigvals(A.reshape((-1, n, n))[flagged])
-    return EigenResult(eig.reshape(A.shape[:-1]), flagged.size)
+        flat[flagged] = lapack_eigvals(A.reshape((-1, n, n))[flagged])
+    return EigenResult(eig, flagged.size)
 
 
-def generated_eigvals(A) -> tuple[np.ndarray, np.ndarray] | None:
+def _check_out(out, shape) -> None:
+    if out is not None and not (isinstance(out, np.ndarray) and out.shape == tuple(shape)
+                                and out.dtype == np.complex128 and out.flags.c_contiguous):
+        got = f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
+        raise InvalidInputError(f"out must be a C-contiguous complex128 array of shape {tuple(shape)}, got {got}")
+
+
+def generated_eigvals(A, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """The generated solver alone: eigenvalues, NaN where it flags a point, and the flags.
 
     :func:`batched_eigvals` recomputes the flagged points with LAPACK; this is the solver
@@ -234,6 +248,8 @@ def generated_eigvals(A) -> tuple[np.ndarray, np.ndarray] | None:
     ----------
     A : array_like, shape (..., n, n)
         Real matrices.
+    out : ndarray, shape (..., n), complex128, C-contiguous, optional
+        Where the solver writes the eigenvalues (returned); as for :func:`batched_eigvals`.
 
     Returns
     -------
@@ -246,7 +262,7 @@ def generated_eigvals(A) -> tuple[np.ndarray, np.ndarray] | None:
     Raises
     ------
     InvalidInputError
-        When ``A`` is not a stack of real square matrices.
+        When ``A`` is not a stack of real square matrices, or ``out`` is not as described.
 
     Examples
     --------
@@ -259,14 +275,15 @@ def generated_eigvals(A) -> tuple[np.ndarray, np.ndarray] | None:
     """
     A = _checked(A)
     batch, n = A.shape[:-2], A.shape[-1]
+    _check_out(out, A.shape[:-1])
     kernels = _solver(n)
     if kernels is None:
         return None
     flat = np.ascontiguousarray(A.reshape((-1, n, n)), dtype=np.float64)
-    eig = np.empty((flat.shape[0], n), dtype=np.complex128)
+    eig = np.empty(batch + (n,), dtype=np.complex128) if out is None else out
     flags = np.empty(flat.shape[0], dtype=np.uint8)
     kernels["eigvals"](flat.shape[0], flat.ctypes.data, eig.ctypes.data, flags.ctypes.data)
-    return eig.reshape(batch + (n,)), flags.reshape(batch)
+    return eig, flags.reshape(batch)
 
 
 def batched_spectral_abscissa(A, backend: str | None = None) -> AbscissaResult:

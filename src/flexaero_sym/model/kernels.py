@@ -25,7 +25,12 @@ from .cache import cache_dir
 __all__ = ["BACKENDS", "COLD_C_FLAGS", "C_FLAGS", "c_compiler", "compile_c", "default_backend"]
 
 BACKENDS = ("c", "numpy")
-C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
+# -ffp-contract=off: no fused multiply-adds, so the C kernels round as the NumPy ones do.
+# -fno-math-errno: sqrt becomes one instruction instead of a call guarded for errno, which
+# nothing here reads (the values are the same, correctly rounded). Measured side by side
+# (CPU time, one thread, the same session): the fused linearization of four booms 1.37 ->
+# 1.27 µs per point, a four-boom stability sweep 7.0 -> 6.0-6.6 µs per point.
+C_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
 # The other units (the ∂/∂p sensitivity kernels, ~1 MB of straight-line C for N = 4) are
 # evaluated at a handful of points per sensitivity, so their compile time is all the user
 # sees: cold compile of booms_4's unit 50 s at -O3, 31 s at -O1, 4 s at -O0 (2 busy cores).

@@ -166,16 +166,17 @@ EIGEN_FALLBACK_KEY = "n_eigen_fallback"
 
 
 def _measures(lin, cfg, prepared: _PreparedChunk, parts, horizon, controller=None, inputs=None,
-              backend="numpy") -> dict:
+              backend="numpy", eigenvalues=None) -> dict:
     """Every requested measure of the evaluated points (one row per evaluated point).
 
     The controllability measures see the wheels ``inputs`` (default: all of the model's);
-    the eigenvalues come from the generated solver with the C ``backend``, else LAPACK.
+    the eigenvalues come from the generated solver with the C ``backend``, else LAPACK,
+    written into ``eigenvalues`` when given.
     """
     out = {}
     driven = lin.with_inputs(inputs)
     if "stability" in parts:
-        eig, out[EIGEN_FALLBACK_KEY] = batched_eigvals(lin.A, backend)
+        eig, out[EIGEN_FALLBACK_KEY] = batched_eigvals(lin.A, backend, eigenvalues)
         out["eigenvalues"] = eig
         out["max_real_eigenvalue"] = max_real_part(eig, len(lin.held))
     if "deflection" in parts:
@@ -250,7 +251,7 @@ def nan_variable(name: str, leading: tuple[int, ...], n_q: int, n_compensator: i
 
 
 def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: int, controller=None,
-                   inputs=None, scratch=None):
+                   inputs=None, scratch=None, out=None):
     """Every requested variable at the flat grid points ``start:stop``.
 
     This is the unit of work of every executor (in-process, process pool, dask worker),
@@ -281,12 +282,18 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
         `items`): the parameter columns of the grid are packed there once, for all its
         values, and each chunk gathers its own. Without it every chunk packs a
         configuration of its points; the results are the same.
+    out : dict, optional
+        Variable name -> an array over the whole flat grid (one row per point, C-contiguous):
+        the chunk writes its rows ``start:stop`` there itself (the solver straight into
+        ``out["eigenvalues"]``) and leaves those variables out of what it returns. The
+        in-process executor passes the sweep's result arrays, so that the client thread
+        copies nothing.
 
     Returns
     -------
     (int, dict)
-        The number of edge-on points and, for every variable of `parts`, an array with
-        one row per point of the chunk (NaN at edge-on points); with the part
+        The number of edge-on points and, for every variable of `parts` not in `out`, an
+        array with one row per point of the chunk (NaN at edge-on points); with the part
         ``"stability"`` also :data:`EIGEN_FALLBACK_KEY`: the points whose eigenvalues
         LAPACK recomputed.
 
@@ -301,11 +308,13 @@ def evaluate_chunk(model, cfg, items, shape, parts, horizon, start: int, stop: i
     >>> n_edge_on, sorted(arrays), arrays["eigenvalues"].shape
     (1, ['eigenvalues', 'max_real_eigenvalue', 'n_eigen_fallback'], (2, 6))
     """
+    rows = None if out is None else {name: array[start:stop] for name, array in out.items()}
     return _measure_chunk(_prepare_chunk(model, cfg, items, shape, start, stop, scratch), model, cfg, parts,
-                          horizon, controller, inputs)
+                          horizon, controller, inputs, rows)
 
 
-def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, controller=None, inputs=None):
+def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, controller=None, inputs=None,
+                   rows=None):
     """Stage 2 of :func:`evaluate_chunk`: the measures of a :class:`_PreparedChunk`.
 
     Parameters
@@ -314,12 +323,15 @@ def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, control
         From :func:`_prepare_chunk`.
     model, cfg, parts, horizon, controller, inputs
         As for :func:`evaluate_chunk`.
+    rows : dict, optional
+        Variable name -> the chunk's rows of `evaluate_chunk`'s `out`.
 
     Returns
     -------
     (int, dict)
         As :func:`evaluate_chunk`.
     """
+    rows = {} if rows is None else rows
     n_compensator = 0
     if controller is not None:
         from ..control.controllers import load_controller
@@ -327,19 +339,24 @@ def _measure_chunk(prepared: _PreparedChunk, model, cfg, parts, horizon, control
         controller = load_controller(controller)
         n_compensator = controller.n_compensator_states
     ok = prepared.ok
+    # With no edge-on point the solver writes straight into the result's rows.
+    eigenvalues = rows.get("eigenvalues") if ok.all() else None
     out = None if prepared.lin is None else _measures(prepared.lin, cfg, prepared, parts, horizon, controller,
-                                                      inputs, model.backend)
+                                                      inputs, model.backend, eigenvalues)
     n_inputs = len(model.input_names if inputs is None else inputs)
     arrays = {}
     for part in parts:
         for name in part_variables(part, n_inputs):
             if out is not None and ok.all():  # the usual case: no copy into a NaN array
-                arrays[name] = out[name]
-                continue
-            array = nan_variable(name, (prepared.size,), model.n_q, n_compensator, n_inputs)
-            if out is not None:
-                array[ok] = out[name]
-            arrays[name] = array
+                array = out[name]
+            else:
+                array = nan_variable(name, (prepared.size,), model.n_q, n_compensator, n_inputs)
+                if out is not None:
+                    array[ok] = out[name]
+            if name not in rows:
+                arrays[name] = array
+            elif array is not rows[name]:
+                rows[name][...] = array
     if "stability" in parts:
         arrays[EIGEN_FALLBACK_KEY] = 0 if out is None else int(out[EIGEN_FALLBACK_KEY])
     return int((~ok).sum()), arrays

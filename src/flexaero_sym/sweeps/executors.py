@@ -121,7 +121,8 @@ def _process_chunk(chunk_id: int):
     return run_chunk(*_WORKER["plan"], chunk_id)
 
 
-def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=None, workers=None, model=None):
+def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=None, workers=None, model=None,
+        out=None):
     """Evaluate the chunks ``chunk_ids``: an iterator of ``(chunk_id, n_edge_on, arrays)``.
 
     Results come as chunks finish (any order).  Closing the iterator early (or an
@@ -142,6 +143,10 @@ def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=Non
         As for :func:`flexaero_sym.sweeps.sweep.sweep`.
     model : Model, optional
         The client's model, used by ``"local"`` (loaded from the plan when not given).
+    out : dict, optional
+        ``"local"`` only: the client's result arrays over the whole grid, which the chunks
+        write into themselves (``evaluate``'s `out`); their variables are then not in the
+        chunks' results.
 
     Returns
     -------
@@ -150,7 +155,9 @@ def run(plan: SweepPlan, chunk_ids, evaluate, *, executor="local", scheduler=Non
     """
     chunk_ids = [int(i) for i in chunk_ids]
     if executor == "local":
-        return _local(plan, chunk_ids, evaluate, model, local_threads() if workers is None else int(workers))
+        return _local(plan, chunk_ids, evaluate, model, local_threads() if workers is None else int(workers), out)
+    if out is not None:
+        raise ExecutorError(f"only the local executor writes into the client's arrays, not {executor!r}")
     _ = plan.key  # computed once here, so the pickled plan carries it to every task
     if executor == "processes":
         tasks = stream_tasks(_process_chunk, [(i,) for i in chunk_ids], executor=executor, workers=workers,
@@ -170,11 +177,11 @@ def _results(tasks):
         tasks.close()  # closed early: cancel the tasks not yet started
 
 
-def _local(plan, chunk_ids, evaluate_chunk, model, threads: int):
+def _local(plan, chunk_ids, evaluate_chunk, model, threads: int, out=None):
     """In this process, on ``threads`` threads, each evaluating whole chunks
     (``evaluate_chunk``) with the client's model: the kernels (ctypes calls) and LAPACK
     release the GIL, so the eigenvalues, which dominate, run on every core. Chunks are
-    yielded in submission order."""
+    yielded in submission order; with ``out`` they write their rows there."""
     model = model if model is not None else _plan_model(plan)
     cfg = load_config(plan.config)
     scratch = {}  # what evaluate_chunk keeps between the chunks of this sweep
@@ -182,7 +189,7 @@ def _local(plan, chunk_ids, evaluate_chunk, model, threads: int):
     def evaluate(chunk_id):
         start, stop = plan.bounds(chunk_id)
         return (chunk_id, *evaluate_chunk(model, cfg, plan.items, plan.shape, plan.parts, plan.horizon,
-                                          start, stop, plan.controller, plan.inputs, scratch))
+                                          start, stop, plan.controller, plan.inputs, scratch, out=out))
 
     limiter = BlasThreads(plan.blas_threads).__enter__()
     try:
