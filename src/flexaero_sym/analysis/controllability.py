@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ..errors import InvalidInputError
 # The Gramian measures are part of this module's API (fx.controllability.gramian_measures).
@@ -171,6 +170,7 @@ def kalman_log_det(A, B):
     >>> print(f"{float(np.exp(kalman_log_det(np.diag([1.0, 3.0]), [[2.0], [5.0]]))):.10f}")
     20.0000000000
     """
+    import scipy.linalg
     A, B = as_system(A, B)
     b = single_input(B, "kalman_log_det")
     n = A.shape[-1]
@@ -396,6 +396,7 @@ def controllable_dimension(A, B, tol=None):
     >>> int(controllable_dimension(A, b)), int(controllable_dimension(A, np.hstack([b, np.eye(4)[:, [3]]])))
     (2, 4)
     """
+    import scipy.linalg
     A, B = as_system(A, B)
     batch, n = A.shape[:-2], A.shape[-1]
     flat_A = A.reshape((-1, n, n))
@@ -511,6 +512,7 @@ def pbh(A, B):
     >>> bool(res.least_sigma_min < 1e-12)
     True
     """
+    import scipy.linalg
     A, B = as_system(A, B)
     batch = A.shape[:-2]
     n, m = B.shape[-2:]

@@ -26,7 +26,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import scipy.linalg
 
 from ..model.linear import check_not_edge_on
 
@@ -108,6 +107,7 @@ def eigenvalue_derivatives(model, p: np.ndarray) -> EigenvalueDerivatives:
     >>> bool(result.repeated.any())
     False
     """
+    import scipy.linalg
     n = model.n_q
     q = np.zeros(n)
     zero = np.zeros(n)

@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ..errors import InvalidInputError
 from .linear_systems import as_system, ct
@@ -69,6 +68,7 @@ def finite_horizon_gramian(A, B, horizon):
     >>> finite_horizon_gramian(A, B, [1.0, 2.0, 3.0]).shape
     (3, 2, 2)
     """
+    import scipy.linalg
     A, B = as_system(A, B)
     n = A.shape[-1]
     T = np.asarray(horizon, dtype=float)

@@ -10,7 +10,6 @@ import numbers
 from dataclasses import replace
 
 import numpy as np
-import scipy.linalg
 
 from ..config.configuration import Config, load_config
 from ..plain_data import json_ready
@@ -139,6 +138,7 @@ def _care(A, B, Q, R, steps=6):
     measurements, whose data span ~10 decades (B ~ 1e-4, V ~ 1e-8..1e-10): there the
     Schur-method solution alone leaves relative residuals ~1e-5.
     """
+    import scipy.linalg
     P = scipy.linalg.solve_continuous_are(A, B, Q, R)
     P = (P + P.T) / 2
     best = _care_residual(A, B, Q, R, P)

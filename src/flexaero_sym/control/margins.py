@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from .plant import linearized_for
 from .controllers import Controller, load_controller
@@ -183,6 +182,7 @@ def margins(cfg, controller, *, backend=None, point="neutral", qbar=None) -> Mar
     >>> m.closed_loop_stable, bool(m.phase_margin_deg >= 60.0), bool(m.disk_margin > 1.0)
     (True, True, True)
     """
+    import scipy.optimize
     controller = load_controller(controller)
     if hasattr(cfg, "A") and hasattr(cfg, "B"):
         lin = cfg

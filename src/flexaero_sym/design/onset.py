@@ -37,7 +37,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..analysis import controllability as ctr
 from ..errors import InvalidInputError
@@ -253,6 +252,7 @@ def _stability(ev, scan, **_):
 
 
 def _deflection(ev, scan, angle=1, **_):
+    from scipy.optimize import brentq
     n_q = ev.model.n_q
     if not 0 <= angle < n_q:
         raise InvalidInputError(f"angle must be in 0..{n_q - 1} (0 hub, 1.. booms), got {angle}")

@@ -37,8 +37,6 @@ import re
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
-from scipy.stats import qmc
 
 from ..analysis import controllability as ctr
 from ..errors import InvalidInputError
@@ -388,6 +386,8 @@ def optimize_design(cfg, vary, objective: str = "spectral_abscissa", *, times=No
     >>> result.objective < result.start_objective
     True
     """
+    from scipy.optimize import minimize
+    from scipy.stats import qmc
     if not vary:
         raise InvalidInputError("vary: give at least one path with its (lo, hi)")
     paths = list(vary)

@@ -19,7 +19,6 @@ import functools
 from pathlib import Path
 
 import numpy as np
-import scipy.interpolate
 
 from ..errors import ConfigError, FlexaeroError, OptionalDependencyError
 
@@ -86,6 +85,7 @@ class TableAtmosphere:
     """
 
     def __init__(self, path, key: str = "atmosphere.file"):
+        import scipy.interpolate
         path = Path(path)
         try:
             data = np.genfromtxt(path, delimiter=",", comments="#", skip_header=0, dtype=float)

@@ -33,8 +33,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import scipy.interpolate
-import scipy.signal
 
 from ..errors import ConfigError, InvalidInputError
 
@@ -72,6 +70,7 @@ def ou_log_density(n, time_step, sigma, correlation_time, rng) -> np.ndarray:
     >>> d.tolist()
     [0.0, 0.0, 0.0, 0.0]
     """
+    import scipy.signal
     xi = rng.standard_normal(n)
     decay = math.exp(-time_step / correlation_time)
     kick = sigma * math.sqrt(-math.expm1(-2 * time_step / correlation_time))
@@ -174,6 +173,7 @@ class TimeTableAtmosphere:
     """
 
     def __init__(self, path, key: str = "atmosphere.file"):
+        import scipy.interpolate
         path = Path(path)
         try:
             data = np.atleast_2d(np.genfromtxt(path, delimiter=",", comments="#", dtype=float))

@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ..errors import InvalidInputError
 
@@ -119,6 +118,7 @@ def _hub_corners(side: float, kind: str) -> np.ndarray:
 
 def _boom_axis(neutral_deg: float, elevation_deg: float, theta: float, psi: float) -> np.ndarray:
     """Boom axis in hub axes after the two-axis hinge turns θ then ψ (spatial.md §2)."""
+    from scipy.spatial.transform import Rotation
     azimuth, elevation = np.radians(neutral_deg), np.radians(elevation_deg)
     t_o = np.cos(elevation) * np.array([np.cos(azimuth), 0.0, np.sin(azimuth)]) \
         + np.sin(elevation) * np.array([0.0, 1.0, 0.0])
@@ -158,6 +158,7 @@ def craft_geometry(cfg, angles, *, flight_path_angle: float = 0.0) -> CraftGeome
     >>> np.round(geo.hinges[0], 12) + 0.0  # (+ 0.0: no negative zero)
     array([ 0. ,  0. , -2.5])
     """
+    from scipy.spatial.transform import Rotation
     cfg = cfg.require_single("a drawing of the craft")
     n = cfg.n_booms
     spatial = cfg.kind == "spatial"

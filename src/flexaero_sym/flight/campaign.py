@@ -17,7 +17,6 @@ Examples
 from __future__ import annotations
 
 import numpy as np
-import xarray as xr
 
 from ..validation import integer
 
@@ -68,6 +67,7 @@ def campaign(cfg, passes, *, points=241, seed=None, backend=None) -> xr.Dataset:
     >>> bool(ds["apogee_altitude"][1] < ds["apogee_altitude"][0])
     True
     """
+    import xarray as xr
     from ..config.configuration import load_config
     from ..environment.perturbation import with_perturbation_seed
     from ..errors import ConfigError, TrimError

@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.integrate
 
 from ..errors import InvalidInputError
 from ..environment.orbit import EARTH_RADIUS, MU_EARTH, Orbit
@@ -100,6 +99,7 @@ def pass_delta_v(model, t, q, qd, p) -> float | np.ndarray:
     >>> bool(np.isclose(dv, 10.0 * drag(model, np.zeros(3), np.zeros(3), p[0]) / total_mass(model, p[0])))
     True
     """
+    import scipy.integrate
     deceleration = drag(model, q, qd, p) / total_mass(model, p)
     value = scipy.integrate.trapezoid(deceleration, np.asarray(t, dtype=float), axis=-1)
     return float(value) if np.ndim(value) == 0 else value

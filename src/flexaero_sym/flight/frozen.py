@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import xarray as xr
 
 from ..environment.condition import flight_condition
 from ..errors import ConfigError, InvalidInputError
@@ -115,6 +114,7 @@ def flight_pass(cfg, times=None, *, points: int = DEFAULT_POINTS, backend: str |
     of paper Fig 6. ``condition_rate`` is a finite-difference derivative of ``ln q̄`` on the
     time grid (second order, :func:`numpy.gradient`).
     """
+    import xarray as xr
     if cfg.orbit is None:
         raise ConfigError("orbit: flight_pass needs a configuration with an [orbit] section", "orbit")
     if cfg.batch_shape:

@@ -30,8 +30,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.integrate
-import scipy.special
 
 __all__ = ["heat_flux", "heat_load", "pass_heat_flux", "surface_incidence", "surface_names"]
 
@@ -67,6 +65,7 @@ def heat_flux(density, speed, thermal_speed, incidence, *, accommodation=1.0, wa
     >>> round(float(heat_flux(1e-9, 7800.0, 700.0, np.radians(30.0))), 2)
     119.91
     """
+    import scipy.special
     rho = np.asarray(density, dtype=float)
     c_mp = 0.5 * math.sqrt(math.pi) * np.asarray(thermal_speed, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -172,4 +171,5 @@ def heat_load(t, flux) -> np.ndarray:
     >>> heat_load([0.0, 1.0, 2.0], [[1.0], [1.0], [1.0]]).tolist()
     [2.0]
     """
+    import scipy.integrate
     return scipy.integrate.trapezoid(np.asarray(flux, dtype=float), np.asarray(t, dtype=float), axis=-2)

@@ -37,9 +37,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.integrate
-import scipy.stats
-import xarray as xr
 
 from .closed_loop import DEFAULT_SAMPLE_TIME, measurement_noise_scales, sampled_loop
 from ..config.configuration import load_config
@@ -276,6 +273,7 @@ class _Tally:
         self.last = None  # (time, deceleration, flux) of the previous block's last sample
 
     def add(self, k, states, p):
+        import scipy.integrate
         n_q = self.model.n_q
         q, qd = states[..., :n_q], states[..., n_q:]
         if self.mass is None:
@@ -321,6 +319,7 @@ def _chunk(config, controller, seed, start, stop, options):
 
 
 def _clopper_pearson(count, total):
+    import scipy.stats
     interval = scipy.stats.binomtest(int(count), int(total)).proportion_ci(0.95, method="exact")
     return [float(interval.low), float(interval.high)]
 
@@ -535,6 +534,7 @@ def monte_carlo(cfg, controller=None, draws=1000, seed=0, *, executor="local", w
 
 
 def _dataset(cfg, controller, seed, parts) -> xr.Dataset:
+    import xarray as xr
     def joined(name):
         return np.concatenate([p[name] for p in parts])
 

@@ -28,10 +28,10 @@ Examples
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.integrate
 
 from .inputs import check_times, check_x0, member_torques
 from ..errors import InvalidInputError, SimulationError
@@ -42,10 +42,14 @@ __all__ = ["DEFAULT_SAMPLES", "BatchSimulationResult", "simulate_batch"]
 
 # Output samples when no t_eval is given (members step differently, so they share a grid).
 DEFAULT_SAMPLES = 1001
-_RK = scipy.integrate.RK45
-_A, _B, _C, _E, _P = _RK.A, _RK.B, _RK.C, _RK.E, _RK.P
-_ORDER_EXPONENT = -1.0 / (_RK.error_estimator_order + 1)
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+
+
+@functools.cache
+def _dormand_prince():
+    """scipy's RK45 class, whose tableau (A, B, E, P), stage count and orders the steps use."""
+    from scipy.integrate import RK45
+    return RK45
 
 
 @dataclass(frozen=True)
@@ -110,7 +114,7 @@ class _Live:
         self.ids = np.arange(x0.shape[0])
         self.t = np.zeros(x0.shape[0])
         self.y, self.u, self.p = x0, u, p
-        self.k = np.empty((_RK.n_stages + 1,) + x0.shape)
+        self.k = np.empty((_dormand_prince().n_stages + 1,) + x0.shape)
         self.rhs = model.bind_rhs(u, p)
         self.rhs(np.ascontiguousarray(self.y), self.k[0])
         self.nfev = np.ones(x0.shape[0], dtype=np.int64)
@@ -135,7 +139,7 @@ def _initial_step(live, rtol, atol):
     d2 = _rms(f1 - f, scale) / h0
     big = np.maximum(d1, d2)
     h1 = np.where(big <= 1e-15, np.maximum(1e-6, h0 * 1e-3),
-                  (0.01 / np.where(big > 0, big, 1.0)) ** (1.0 / (_RK.order + 1)))
+                  (0.01 / np.where(big > 0, big, 1.0)) ** (1.0 / (_dormand_prince().order + 1)))
     live.nfev += 1
     return np.minimum(np.minimum(100 * h0, h1), live.t_end)
 
@@ -188,6 +192,8 @@ def simulate_batch(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, bac
     """
     t_end = positive_number(t_end, "t_end")
     rtol, atol = positive_number(rtol, "rtol"), positive_number(atol, "atol")
+    rk = _dormand_prince()
+    order_exponent = -1.0 / (rk.error_estimator_order + 1)
     model = model_for(cfg, backend)
     n_states = 2 * model.n_q
     members, x = _members(cfg, x0, n_states, model.state_names)
@@ -211,16 +217,16 @@ def simulate_batch(cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1e-12, bac
         t_new = np.where(last_step, live.t_end, live.t + h)
         k, y = live.k, live.y
         hc = h[:, None]
-        for s in range(1, _RK.n_stages):
-            live.rhs(y + hc * np.tensordot(_A[s, :s], k[:s], axes=1), k[s])
-        y_new = y + hc * np.tensordot(_B, k[:_RK.n_stages], axes=1)
+        for s in range(1, rk.n_stages):
+            live.rhs(y + hc * np.tensordot(rk.A[s, :s], k[:s], axes=1), k[s])
+        y_new = y + hc * np.tensordot(rk.B, k[:rk.n_stages], axes=1)
         live.rhs(y_new, k[-1])
-        live.nfev += _RK.n_stages
-        error = hc * np.tensordot(_E, k, axes=1)
+        live.nfev += rk.n_stages
+        error = hc * np.tensordot(rk.E, k, axes=1)
         norm = _rms(error, atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
         accept = norm < 1.0
         with np.errstate(divide="ignore"):
-            factor = _SAFETY * norm ** _ORDER_EXPONENT
+            factor = _SAFETY * norm ** order_exponent
         factor = np.where(accept, np.minimum(_MAX_FACTOR, factor), np.clip(factor, _MIN_FACTOR, 1.0))
         ids = live.ids
         steps[ids] += accept
@@ -259,12 +265,13 @@ def _dense_output(times, out, next_out, live, accept, h, t1):
     if not pending.any():
         return
     rows = np.flatnonzero(pending)
-    q = np.einsum("sri,sk->rik", live.k[:, rows], _P)  # (rows, n, 4)
+    P = _dormand_prince().P
+    q = np.einsum("sri,sk->rik", live.k[:, rows], P)  # (rows, n, 4)
     while rows.size:
         member = ids[rows]
         j = next_out[member]
         x = (times[j] - t0[rows]) / h[rows]
-        powers = np.cumprod(np.repeat(x[:, None], _P.shape[1], axis=1), axis=1)
+        powers = np.cumprod(np.repeat(x[:, None], P.shape[1], axis=1), axis=1)
         out[member, j] = live.y[rows] + h[rows, None] * np.einsum("rik,rk->ri", q, powers)
         next_out[member] = j + 1
         more = next_out[member] < last[rows]

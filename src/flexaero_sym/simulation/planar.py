@@ -51,8 +51,6 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.integrate
-import scipy.linalg
 
 from .inputs import check_times, check_x0, evaluate_torque, torque_function
 from .pass_parameters import PassParameters
@@ -379,6 +377,8 @@ def gravity_gradient_potential(model, p, theta):
 
 def _linear_response(lin, x0, t, torque, rtol, atol, method):
     """Response of ``ẋ = A (x − x_op) + B u + F0`` at the times ``t``."""
+    import scipy.integrate
+    import scipy.linalg
     n = lin.n_states
     if torque is None:
         # Exact: exponential of the augmented matrix [[A, c], [0, 0]], c = F0 − A x_op.
@@ -519,6 +519,7 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
     >>> bool(np.allclose(res.theta, res.linear.theta, atol=1e-3))   # small motion: linear is close
     True
     """
+    import scipy.integrate
     flying = cfg.orbit is not None
     if cfg.kind == "spatial":  # the quaternion form (simulation.spatial)
         if t_end is None and not flying:

@@ -39,9 +39,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.integrate
-import scipy.linalg
-from scipy.spatial.transform import Rotation
 
 from .inputs import check_times, check_x0, evaluate_torque, torque_function
 from .results import TimeHistoryResult
@@ -74,6 +71,7 @@ def rotation_321(roll, pitch, yaw) -> np.ndarray:
 
 
 def _chart_rotation(roll, pitch, yaw) -> Rotation:
+    from scipy.spatial.transform import Rotation
     # Intrinsic z, y', x'' (SciPy's upper-case axes): R = Rz(yaw) Ry(−pitch) Rx(roll).
     return Rotation.from_euler("ZYX", [yaw, -pitch, roll])
 
@@ -85,6 +83,7 @@ def _quaternion(rotation: Rotation) -> np.ndarray:
 
 def _from_quaternion(quaternion) -> Rotation:
     """Rotations of (..., 4) quaternions (w, x, y, z), normalized by SciPy."""
+    from scipy.spatial.transform import Rotation
     return Rotation.from_quat(np.asarray(quaternion, dtype=float).reshape(-1, 4), scalar_first=True)
 
 
@@ -167,6 +166,7 @@ def chart_route(model, xq, u, p):
     >>> xdot.shape, H.shape
     ((31,), (3,))
     """
+    from scipy.spatial.transform import Rotation
     xq, u, p = (np.asarray(a, dtype=float) for a in (xq, u, p))
     n, N = model.n_q, model.n_booms
     names = model.parameter_names
@@ -438,6 +438,8 @@ def simulate_spatial(model, cfg, t_end, x0=None, torque=None, rtol=1e-10, atol=1
     >>> res.angular_momentum.shape, bool(np.ptp(res.energy) < 1e-9 * res.energy[0])
     ((3, 3), True)
     """
+    import scipy.integrate
+    import scipy.linalg
     if cfg.batch_shape:
         raise InvalidInputError("the spatial model is simulated one configuration at a time (no array values)")
     flying = cfg.orbit is not None

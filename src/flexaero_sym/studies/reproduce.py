@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from ..analysis import controllability
 from ..config.configuration import Config
@@ -59,6 +58,7 @@ def _first_sign_change(fun, scan: np.ndarray, want: str) -> float:
 
     ``want`` is ``"up"`` (− to +) or ``"down"`` (+ to −).
     """
+    from scipy.optimize import brentq
     values = fun(scan)
     s = np.sign(values)
     steps = np.flatnonzero((s[:-1] < 0) & (s[1:] > 0)) if want == "up" else \
@@ -88,6 +88,7 @@ def k2_uncontrollable(base: Config, area_2: float, bracket=(3.0, 4.5), backend=N
     backend : {'c', 'numpy'} or None
         Kernel backend (None: the default backend).
     """
+    from scipy.optimize import minimize_scalar
     cfg = base.with_values({"booms[1].area": area_2})
 
     def measure(k):
