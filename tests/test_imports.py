@@ -7,17 +7,23 @@ the dependency from Python's import machinery.  This test parses every module of
 module it names, and checks that graph: no cycle, at most :data:`MAX_DEPTH` modules deep,
 every subpackage imports only the layers below it (:data:`MAY_IMPORT`), no private name
 crosses a module (in the package, the tests and the benchmark), and no module is longer
-than :data:`MAX_LINES` lines.
+than :data:`MAX_LINES` lines.  Last, what importing the package costs: a fresh interpreter that
+imports it (or starts the ``flexaero`` command line) loads none of the heavy libraries, which
+the modules import inside the functions that use them.
 """
 
 from __future__ import annotations
 
 import ast
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 import flexaero_sym
+from conftest import subprocess_env
 
 PACKAGE = "flexaero_sym"
 # The installed package (runtime and generator); the emitted models import only NumPy.
@@ -288,3 +294,45 @@ def test_no_private_name_crosses_a_module(path):
     if path.name == "test_imports.py":
         return  # its own example above
     assert private_imports(path) == [], path
+
+
+# --------------------------------------------------------------------------- import cost
+
+#: Libraries that ``import flexaero_sym`` and ``flexaero --help`` must not load: together they
+#: took ~1.8 s of CPU per process (the CLI, every worker process, every test subprocess); the
+#: modules that need one import it inside the function that uses it.
+DEFERRED = ("scipy", "xarray", "pandas", "matplotlib", "plotly", "dash", "sympy", "jinja2", "dask")
+
+LOADED_PROBE = """
+import json, sys
+def loaded():
+    return sorted({name.split(".")[0] for name in sys.modules} & set(json.loads(sys.argv[1])))
+"""
+
+
+def loaded_after(code: str) -> list[str]:
+    """The :data:`DEFERRED` top-level packages loaded once ``code`` ran in a fresh interpreter
+    (``code`` ends by printing ``json.dumps(loaded())`` on its last line)."""
+    result = subprocess.run([sys.executable, "-c", LOADED_PROBE + code, json.dumps(DEFERRED)],
+                            capture_output=True, text=True, env=subprocess_env())
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout.splitlines()[-1])
+
+
+def test_importing_the_package_loads_no_heavy_library():
+    assert loaded_after("import flexaero_sym\nprint(json.dumps(loaded()))") == []
+
+
+def test_the_command_line_help_loads_no_heavy_library():
+    code = ("from flexaero_sym.cli import main\n"
+            "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+            "print(json.dumps(loaded()))")
+    assert loaded_after(code) == []
+
+
+def test_the_probe_sees_a_library_loaded_on_first_use():
+    """The check above can fail: a function that needs SciPy loads it when called."""
+    code = ("import numpy as np, flexaero_sym as fx\n"
+            "fx.controllability.pbh(np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]))\n"
+            "print(json.dumps(loaded()))")
+    assert loaded_after(code) == ["scipy"]
