@@ -52,10 +52,11 @@ test: $(STAMP)
 	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder "$(CURDIR)/tests" $(PYTEST_ARGS)
 
 # The documentation site into docs/_build/html; every warning is an error. The gallery runs
-# every script of examples/ (their figures are part of the site).
+# every script of examples/ (their figures are part of the site), two at a time (joblib);
+# the pages are read and written on every core (-j auto): 100 s -> 64 s from clean.
 docs: $(STAMP)
 	$(BIN)/python -m pip install -q "$$(ls dist/flexaero_sym-*.whl)[docs]"
-	MPLBACKEND=Agg $(BIN)/python -m sphinx -W --keep-going -b html docs docs/_build/html
+	MPLBACKEND=Agg $(BIN)/python -m sphinx -j auto -W --keep-going -b html docs docs/_build/html
 
 # SPATIAL=1: the 3-D model (generated/spatial_booms_N/) instead of the planar one.
 generate: $(STAMP)

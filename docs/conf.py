@@ -56,6 +56,8 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "reset_modules": ("matplotlib",),
     "within_subsection_order": "FileNameSortKey",
+    # Two examples at a time (joblib): the Monte Carlo example alone takes half of the gallery.
+    "parallel": 2,
 }
 os.environ.setdefault("MPLBACKEND", "Agg")
 
