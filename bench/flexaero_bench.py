@@ -54,8 +54,8 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     ``paper_{N}boom`` over ``body.area`` (N = 2, 4; N = 8 reported, on fewer points), one
     BLAS thread; and ``fx.sweep(..., measures=("stability",))`` on one worker against
     ``eigvals`` on one thread, and on the local executor's threads against ``eigvals`` over the
-    sweep's chunks on a thread pool of the same size. Targets: solver >= 3 x, both sweeps
-    >= 2.5 x. With the largest disagreement with LAPACK (sorted; relative to the point's
+    sweep's chunks on a thread pool of the same size, best of three interleaved repeats.
+    Targets: solver >= 3 x, both sweeps >= 2.5 x. With the largest disagreement with LAPACK (sorted; relative to the point's
     spectral radius and to each eigenvalue) and the fallback counts. ``--only eigen`` runs
     this section alone.
 ``sweep_stages``
@@ -1429,7 +1429,9 @@ def _eigen_section(sizes) -> list[dict]:
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1):
-        return bench_eigen(sizes["eigen_booms"], sizes["eigen_points"], 2, sizes["eigen_reported_booms"],
+        # best of three interleaved: on this shared 2-core machine one repeat in two can be 20-40 %
+        # slow on either side
+        return bench_eigen(sizes["eigen_booms"], sizes["eigen_points"], 3, sizes["eigen_reported_booms"],
                            sizes["eigen_reported_points"])
 
 
