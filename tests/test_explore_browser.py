@@ -155,11 +155,13 @@ def test_the_exact_boundary_follows_the_map_and_is_neutrally_stable(page):
         shown = shown_map(driver)
         new = shown is not None and shown.shape == (POINTS, POINTS) and np.allclose(
             shown, expected.values.T, rtol=1e-12, equal_nan=True)
-        return shown_boundary(driver) if new else None
+        # and its note: the note sits in a dcc.Loading, whose spinner hides it (empty text) while
+        # a later call of the boundary's callback is still running (seen once on an idle machine)
+        noted = new and "exact boundary" in driver.find_element(By.ID, "boundary-note").text
+        return shown_boundary(driver) if noted else None
 
-    curves = wait_for("the exact boundary added to the new map", boundary_of_the_new_map)
+    curves = wait_for("the exact boundary added to the new map, with its note", boundary_of_the_new_map)
     assert graph_data(driver, "map")[0]["type"] == "heatmap"  # added to the map, not drawn instead of it
-    assert "exact boundary" in driver.find_element(By.ID, "boundary-note").text
     model = fx.model_for(cfg)
     for cx, cy in curves[:2]:
         assert np.all((1.0 <= cx) & (cx <= 179.0)) and np.all((0.1 <= cy) & (cy <= 300.0))
