@@ -47,8 +47,8 @@ run: $(RUN_STAMP)
 # From a temporary folder: the tests import the installed package, never the source tree.
 # Over every core (pytest-xdist; a test file stays on one worker, so its module fixtures are
 # built once; files go out in the order of tests/conftest.py, slowest first); TEST_WORKERS=0
-# runs in one process. PYTEST_ARGS: more pytest arguments (.ci/run deselects with it the tests
-# marked `generation`, whose renderings `make check-generated` repeats right after).
+# runs in one process. PYTEST_ARGS: more pytest arguments (e.g. -m "not generation" leaves out
+# the renderings that `make check-generated` repeats in full; .ci/run runs everything).
 TEST_WORKERS ?= auto
 PYTEST_ARGS ?=
 test: $(STAMP)
