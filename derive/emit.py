@@ -26,7 +26,7 @@ import jinja2
 import sympy as sp
 
 from . import GENERATOR_VERSION, aero, fused, latex, linearize, spatial
-from .lowering import lower
+from .lowering import lower, op_count
 from .workers import run as run_steps
 from . import model as model_module
 from .backends.c.printer import ModelCPrinter
@@ -229,7 +229,7 @@ def _lower_function(model, jac, spec):
         entries, shape = _flatten(_outputs(model, jac, spec.name))
         assignments, out = lower(model, entries)
         arrays = [("out", shape)]
-    ops = sum(sp.count_ops(rhs) for _, rhs in assignments) + sum(sp.count_ops(e) for e in out)
+    ops = op_count([rhs for _, rhs in assignments] + list(out))
     used = set().union(*(rhs.free_symbols for _, rhs in assignments), *(e.free_symbols for e in out))
     loads = [(a, i, s.name) for a in spec.args for i, s in enumerate(arg_symbols[a]) if s in used]
     return {"spec": spec, "shape": shape, "assignments": assignments, "outputs": out,

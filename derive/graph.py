@@ -112,6 +112,9 @@ class Graph:
     # reaches s: without it each of the N_Q (or N_params) variables redoes the same partials.
     _partials: dict[tuple[sp.Expr, sp.Symbol], sp.Expr] = field(default_factory=dict)
     _free: dict[sp.Expr, frozenset] = field(default_factory=dict)
+    # The intermediates each definition uses directly, for closure (walked once per definition,
+    # not once per emitted function that needs it).
+    _uses: dict[sp.Symbol, frozenset] = field(default_factory=dict)
 
     def define(self, name: str, expr, latex: str | None = None):
         """Name ``expr``; trivial expressions (numbers, single symbols) are returned as-is."""
@@ -123,6 +126,7 @@ class Graph:
             raise ValueError(f"intermediate {name!r} defined twice")
         self.definitions[symbol] = expr
         self._depends_on[symbol] = self.dependencies(expr)
+        self._uses[symbol] = self._free_symbols(expr) & self.definitions.keys()
         if latex is not None:
             self.latex_names[symbol] = latex
         return symbol
@@ -130,7 +134,7 @@ class Graph:
     def dependencies(self, expr) -> frozenset:
         """The independent variables that ``expr`` depends on, through any intermediate."""
         found = set()
-        for s in expr.free_symbols:
+        for s in self._free_symbols(expr):
             if s in self._depends_on:
                 found |= self._depends_on[s]
             elif s in self.variables:
@@ -140,14 +144,18 @@ class Graph:
     def diff(self, expr, variable):
         """Total derivative of ``expr`` with respect to one independent variable."""
         expr = sp.sympify(expr)
-        result = self._partial(expr, variable)
-        for s in sorted(expr.free_symbols & self.definitions.keys(), key=sp.default_sort_key):
+        terms = [self._partial(expr, variable)]
+        for s in sorted(self._free_symbols(expr) & self.definitions.keys(), key=sp.default_sort_key):
             if variable not in self._depends_on[s]:
                 continue
             inner = self.derivative(s, variable)
             if inner != 0:
-                result += self._partial(expr, s) * inner
-        return result
+                terms.append(self._partial(expr, s) * inner)
+        # One sum of every term (adding them one at a time re-sorts the growing sum each time).
+        return sp.Add(*terms)
+
+    def _free_symbols(self, expr) -> frozenset:
+        return _free_symbols(expr, self._free)
 
     def _partial(self, expr, symbol):
         key = (expr, symbol)
@@ -166,13 +174,13 @@ class Graph:
     def closure(self, exprs) -> list[sp.Symbol]:
         """The intermediates that ``exprs`` need, in definition (dependency) order."""
         needed: set[sp.Symbol] = set()
-        stack = [s for e in exprs for s in sp.sympify(e).free_symbols if s in self.definitions]
+        stack = [s for e in exprs for s in self._free_symbols(sp.sympify(e)) if s in self.definitions]
         while stack:
             s = stack.pop()
             if s in needed:
                 continue
             needed.add(s)
-            stack.extend(t for t in self.definitions[s].free_symbols if t in self.definitions)
+            stack.extend(self._uses[s] - needed)
         return [s for s in self.definitions if s in needed]
 
     def expand(self, expr):
