@@ -62,9 +62,11 @@ generate: $(STAMP)
 	$(BIN)/flexaero generate --booms $(if $(SPATIAL),$(SPATIAL_BOOMS) --spatial,$(BOOMS)) --out generated
 
 # Byte-for-byte check of every committed model, sensitivity kernels included (the suite
-# checks the model part; this adds the ~10x slower sensitivity part), in parallel.
+# checks the model part; this adds the ~10x slower sensitivity part), in parallel. SymPy reads
+# its cache size at import: 10^5 entries instead of 10^3 keep what the CSE of each kernel
+# recomputes from the previous ones (~10 % less CPU, the same bytes).
 check-generated: $(STAMP)
-	$(BIN)/python -m derive.check
+	SYMPY_CACHE_SIZE=100000 $(BIN)/python -m derive.check
 
 bench: $(STAMP)
 	$(BIN)/python bench/flexaero_bench.py --json bench/bench.json $(ARGS)

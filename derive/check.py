@@ -1,10 +1,11 @@
 """Prove generated/ is in sync with derive/: regenerate every committed model in memory and
 compare byte for byte (``make check-generated`` / ``python -m derive.check``).
 
-Each model is checked in two independent parts (``emit.PARTS``): the model itself, and its
-∂/∂p sensitivity kernels, which take about ten times longer to derive. ``--part model``
-checks only the first (the test suite does this); the parts of all models are spread over
-``--jobs`` processes. The emitted bytes depend on the SymPy version, so the check refuses
+Each model has two parts (``emit.PARTS``): the model itself, and its ∂/∂p sensitivity
+kernels, which take about ten times longer to derive; both are rendered together (the model
+and its Jacobians derived once) and every file of the folder is compared. ``--part model``
+checks only the first (the test suite does this); the models are spread over ``--jobs``
+processes, the slowest first. The emitted bytes depend on the SymPy version, so the check refuses
 to run (exit status 2) under another SymPy than the manifests name.
 
 ``python -m derive.check --update`` rewrites generated/ instead (the golden-file switch).
@@ -75,8 +76,8 @@ def differences(n_booms: int, gas_surface: str = "paper", sensitivities=None, ro
 
 
 def _check_task(task) -> list[str]:
-    n_booms, gas_surface, sensitivities, kind, part, root = task
-    return differences(n_booms, gas_surface, sensitivities, root=root, parts=(part,), kind=kind)
+    n_booms, gas_surface, sensitivities, kind, parts, root = task
+    return differences(n_booms, gas_surface, sensitivities, root=root, parts=parts, kind=kind)
 
 
 def _update_task(model) -> None:
@@ -84,16 +85,18 @@ def _update_task(model) -> None:
     emit.generate(n_booms, GENERATED, gas_surface, sensitivities, kind)
 
 
-def _cost(n_booms: int, kind: str) -> int:
-    """Rough derivation cost, for packing the slowest first (a spatial N costs about a planar 3N)."""
-    return 3 * n_booms if kind == "spatial" else n_booms
+def _cost(n_booms: int, kind: str, sensitivity: bool = False) -> int:
+    """Rough CPU cost of one model's rendering, for packing the slowest first: per boom, about
+    2 units for a planar model part, 7 more with its ∂/∂p part, 10 for a spatial model."""
+    return (10 if kind == "spatial" else 9 if sensitivity else 2) * n_booms
 
 
 def tasks(models, parts) -> list[tuple]:
-    """One task per model and part, the slow sensitivity parts first (better packing)."""
-    todo = [(n, gas, sens, kind, part) for part in parts for n, gas, sens, kind in models
-            if part == "model" or sens]
-    return sorted(todo, key=lambda t: (t[4] != "sensitivity", -_cost(t[0], t[3]), t[1], t[3]))
+    """One task per model: its ``parts`` in one rendering (the model and its Jacobians are
+    derived once for both), the slowest first so that no process idles at the end."""
+    todo = [(n, gas, sens, kind, tuple(p for p in parts if p == "model" or sens)) for n, gas, sens, kind in models]
+    todo = [task for task in todo if task[4]]
+    return sorted(todo, key=lambda t: (-_cost(t[0], t[3], "sensitivity" in t[4]), t[1], t[3]))
 
 
 def check(parts=emit.PARTS, jobs: int | None = None, root: Path = GENERATED) -> list[str]:
@@ -119,7 +122,7 @@ def main(argv=None) -> int:
     names = ", ".join(emit.folder_name(n, gas, kind) for n, gas, _, kind in models)
     if args.update:
         with ProcessPoolExecutor(max_workers=args.jobs or os.cpu_count()) as pool:
-            list(pool.map(_update_task, sorted(models, key=lambda m: (not m[2], -_cost(m[0], m[3])))))
+            list(pool.map(_update_task, sorted(models, key=lambda m: -_cost(m[0], m[3], m[2]))))
         eigen.update(GENERATED / eigen.FOLDER)
         print(f"regenerated {names} and {eigen.FOLDER}/")
         return 0
