@@ -18,7 +18,7 @@ True
 from __future__ import annotations
 
 import dash
-from dash import ALL, Input, Output, Patch, State, dcc, html
+from dash import ALL, Input, Output, State, dcc, html
 
 from ..errors import FlexaeroError, InvalidInputError
 from .axes import DEFAULT_POINTS, MapAxis, default_axes, default_axis
@@ -100,8 +100,8 @@ def _layout(explorer) -> html.Div:
                     dcc.Loading([dcc.Graph(id="map", style={"height": "520px"}), dcc.Store(id="map-drawn")],
                                 target_components={"map-drawn": "data"}),
                     html.Div(id="map-note", style={"fontSize": "0.85em"}),
-                    dcc.Loading(html.Div(id="boundary-note", style={"fontSize": "0.85em", "minHeight": "1.2em"}),
-                                type="dot"),
+                    dcc.Loading([html.Div(id="boundary-note", style={"fontSize": "0.85em", "minHeight": "1.2em"}),
+                                 dcc.Store(id="boundary")], type="dot"),
                 ], style=_BOX),
                 html.Div([
                     html.Div([dcc.Loading(dcc.Graph(id="eigenvalues")),
@@ -168,19 +168,28 @@ def _register(app: dash.Dash, explorer) -> None:
         return figure, note, {"texts": texts, "axes": values, "points": points, "time": time}
 
     # The exact boundary takes seconds: it follows the map drawn (what that map was made of rides
-    # in map-drawn) and is appended to the figure in place.
-    @app.callback(Output("map", "figure", allow_duplicate=True), Output("boundary-note", "children"),
-                  Input("map-drawn", "data"), prevent_initial_call=True)
+    # in map-drawn) and comes back with the map it belongs to. The browser adds it to the figure
+    # only if that map is still the one shown: by then another map may have been drawn, and a
+    # boundary of the old design must not land on the new map.
+    @app.callback(Output("boundary", "data"), Input("map-drawn", "data"), prevent_initial_call=True)
     def on_boundary(drawn):
         try:
             traces, note = explorer.boundary(drawn["texts"], *axes(drawn["axes"], drawn["points"]), drawn["time"])
         except FlexaeroError as exc:
-            return dash.no_update, f"exact boundary: {exc}"
-        if not traces:
-            return dash.no_update, note
-        patch = Patch()
-        patch["data"].extend(traces)
-        return patch, note
+            traces, note = [], f"exact boundary: {exc}"
+        return {"drawn": drawn, "traces": traces, "note": note}
+
+    app.clientside_callback(
+        """function(boundary, figure, drawn) {
+            const skip = window.dash_clientside.no_update;
+            if (!boundary || !figure || JSON.stringify(boundary.drawn) !== JSON.stringify(drawn)) {
+                return [skip, skip];
+            }
+            if (!boundary.traces.length) { return [skip, boundary.note]; }
+            return [Object.assign({}, figure, {data: figure.data.concat(boundary.traces)}), boundary.note];
+        }""",
+        Output("map", "figure", allow_duplicate=True), Output("boundary-note", "children"),
+        Input("boundary", "data"), State("map", "figure"), State("map-drawn", "data"), prevent_initial_call=True)
 
     @app.callback(Output("eigenvalues", "figure"), Output("least-stable", "children"), Output("craft", "figure"),
                   Input("design", "data"), Input("time", "value"), Input("exaggeration", "value"))
