@@ -236,6 +236,14 @@ def _lower_function(model, jac, spec):
             "op_count": int(ops), "loads": loads, "arg_symbols": arg_symbols, "arrays": arrays}
 
 
+def _constants(named) -> set:
+    """The keys of the ``(key, expression)`` pairs whose expression is a constant.
+
+    A backend that holds several points per value (C's two lanes) stores these as they are.
+    """
+    return {key for key, expr in named if not expr.free_symbols}
+
+
 def _render_function(fn, printer, kind="planar"):
     """What the templates need of one lowered function, printed by ``printer``."""
     n_u = 3 if kind == "spatial" else 1
@@ -251,6 +259,7 @@ def _render_function(fn, printer, kind="planar"):
         entries = fn["outputs"][start:start + size]
         arrays.append({"name": name, "shape": array_shape, "size": size,
                        "flat_outputs": list(enumerate(printed[start:start + size])),
+                       "constant_flats": _constants(enumerate(entries)),
                        "outputs": [(idx, code) for idx, code, e in zip(
                            itertools.product(*map(range, array_shape)), printed[start:start + size], entries)
                            if e != 0]})
@@ -270,8 +279,10 @@ def _render_function(fn, printer, kind="planar"):
         "strides": strides,
         "loads": fn["loads"],
         "assignments": [(s.name, printer.doprint(rhs)) for s, rhs in fn["assignments"]],
+        "constants": _constants((s.name, rhs) for s, rhs in fn["assignments"]),
         "outputs": [(idx, code) for idx, code, e in zip(indices, printed, fn["outputs"]) if e != 0],
         "flat_outputs": list(enumerate(printed)),
+        "constant_flats": _constants(enumerate(fn["outputs"])),
         "arrays": arrays,
         "fused": spec.fused,
         "op_count": fn["op_count"],

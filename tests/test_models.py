@@ -102,6 +102,43 @@ def test_c_backend_agrees_with_numpy(n_booms, c_models):
         assert not np.allclose(expected[0], expected[1]), function["name"]
 
 
+def _c_outputs(model, function, inputs, order):
+    """Every output array of one C kernel over the points ``order`` of ``inputs``."""
+    pick = {kind: value[order] for kind, value in inputs.items()}
+    pick["x"] = np.concatenate([pick["q"], pick["qd"]], axis=-1)
+    if function["name"] == "linearization":
+        return model.linearization(pick["q"], pick["p"])
+    if function["name"] == "rhs":
+        return (model.rhs(pick["x"], pick["u"], pick["p"]),)
+    return (model.call(function["name"], *[pick[a] for a in function["args"]]),)
+
+
+@pytest.mark.parametrize("n_booms", BOOM_COUNTS)
+def test_c_kernels_give_each_point_its_own_bits(n_booms, c_models):
+    """The C kernels hold two points per vector (derive/backends/c): a point's result does not
+    depend on its lane, its partner or the batch's length, to the bit.
+
+    Seven points (odd: the last one fills both lanes) against the same points reversed (each
+    in the other lane, beside another partner) and against each point alone.
+    """
+    rng = np.random.default_rng(160 + n_booms)
+    inputs = random_inputs(rng, n_booms)
+    model = c_models[n_booms]
+    reverse = np.arange(P)[::-1]
+    functions = manifest(n_booms)["functions"]
+    assert {"linearization", "rhs"} <= {f["name"] for f in functions}
+    for function in functions:
+        batch = _c_outputs(model, function, inputs, np.arange(P))
+        reversed_batch = _c_outputs(model, function, inputs, reverse)
+        for i in range(P):
+            alone = _c_outputs(model, function, inputs, [i])
+            for whole, backwards, single in zip(batch, reversed_batch, alone):
+                assert whole[i].tobytes() == backwards[P - 1 - i].tobytes() == single[0].tobytes(), \
+                    (function["name"], i)
+        if function["name"] not in CONSTANT_FUNCTIONS:
+            assert not np.array_equal(batch[0][0], batch[0][1]), function["name"]
+
+
 def test_c_backend_broadcasts_like_numpy(c_models):
     """The runtime broadcasts C inputs: one q against P parameter vectors."""
     rng = np.random.default_rng(150)

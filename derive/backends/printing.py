@@ -21,7 +21,13 @@ class PowerMixin:
             product = "*".join([b] * abs(int(exp)))
             return product if exp > 0 else f"1.0/({product})"
         if exp == sp.S.Half:
-            return f"{self._sqrt}({self._print(base)})"
+            return self._print_root(base)
         if exp == -sp.S.Half:
-            return f"1.0/{self._sqrt}({self._print(base)})"
+            return f"1.0/{self._print_root(base)}"
+        return self._print_general_power(expr)
+
+    def _print_root(self, base) -> str:
+        return f"{self._sqrt}({self._print(base)})"
+
+    def _print_general_power(self, expr) -> str:
         return super()._print_Pow(expr)
