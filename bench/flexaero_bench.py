@@ -1038,7 +1038,8 @@ def bench_sweep_stages(booms, repeats: int) -> list[dict]:
 
     The stages of ``evaluate_chunk`` called one by one on ``paper_{N}boom`` over
     ``body.area``: packing a configuration of the chunk (``with_values`` +
-    ``parameter_array``), the edge-on test, the fused linearization, the solver
+    ``parameter_array``), the fused linearization with the edge-on test on its ``sin α``
+    (``assemble_neutral_off_edge``), the solver
     (``batched_eigvals``), ``max_real_part``; then the whole chunk as the sweep runs it (its
     ``scratch`` kept: the grid's columns gathered) and by the configuration route (no
     scratch), and ``numpy.linalg.eigvals`` on the same A. Thread CPU time
@@ -1047,7 +1048,7 @@ def bench_sweep_stages(booms, repeats: int) -> list[dict]:
     """
     import flexaero_sym as fx
     from flexaero_sym.model.eigen import batched_eigvals
-    from flexaero_sym.model.linear import assemble_fused, check_not_edge_on, max_real_part
+    from flexaero_sym.model.linear import assemble_neutral_off_edge, max_real_part
     from flexaero_sym.sweeps.chunks import evaluate_chunk
     from flexaero_sym.sweeps.sweep import default_chunk_size
 
@@ -1058,13 +1059,11 @@ def bench_sweep_stages(booms, repeats: int) -> list[dict]:
         model = fx.model_for(cfg, backend="c")
         size = default_chunk_size(n, ("stability",))
         items = [("body.area", np.geomspace(0.1, 300.0, size))]
-        q = np.zeros((size, model.n_q))
         state, scratch = {}, {}
         evaluate_chunk(model, cfg, items, (size,), ("stability",), None, 0, size, scratch=scratch)
         stages = {
             "pack": lambda: state.update(p=model.parameter_array(cfg.with_values(dict(items)))),
-            "edge_on": lambda: check_not_edge_on(model, q, q, state["p"]),
-            "linearization": lambda: state.update(A=assemble_fused(model, q, state["p"]).A),
+            "linearization": lambda: state.update(A=assemble_neutral_off_edge(model, state["p"])[1].A),
             "solver": lambda: state.update(eig=batched_eigvals(state["A"], "c").eigenvalues),
             "max_real": lambda: max_real_part(state["eig"]),
             "chunk": lambda: evaluate_chunk(model, cfg, items, (size,), ("stability",), None, 0, size,

@@ -382,7 +382,8 @@ def _manifest(model, n_booms, gas_surface, sensitivities, shapes, prefix, kind="
         }
         if spec.fused:
             entry["outputs"] = [{"name": name, "shape": list(array_shape)} for name, array_shape
-                                in fused.output_arrays(spec.name, len(model.q), len(_inputs(model)))]
+                                in fused.output_arrays(spec.name, len(model.q), len(_inputs(model)),
+                                                      len(model.boom_flow_angle))]
         functions.append(entry)
     inputs = {"input_names": [s.name for s in model.u]} if kind == "spatial" else {"input_name": "u"}
     return {

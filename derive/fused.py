@@ -7,7 +7,8 @@ and writes
     A = [[0, I], [M⁻¹ ∂E/∂θ, M⁻¹ ∂f/∂θ̇]],  B = [0; M⁻¹ ∂f/∂u],  F0 = [0; θ̈_op],
 
 with ``θ̈_op = M⁻¹ f`` computed in the same kernel and fed into ∂E/∂θ (which depends on
-θ̈). ``rhs(x, u, p)`` writes ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` the same way, for integrators;
+θ̈), and each boom's ``sin α`` (of ``boom_flow_angle``), from which a sweep tells the
+edge-on points without a second pass over the geometry. ``rhs(x, u, p)`` writes ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` the same way, for integrators;
 ``rhs_quaternion(x, u, p)`` does so for the spatial model's body-rate form
 (``x = [𝐪, θ_n, ψ_n, ν]``, ``ẋ = [½ 𝐪 ⊗ (0, ω_b), θ̇_n, ψ̇_n, M_ν⁻¹ f_ν]``).
 
@@ -25,7 +26,7 @@ from .lowering import order_assignments
 
 __all__ = ["cholesky_factor", "cholesky_solve", "lower", "output_arrays"]
 
-def output_arrays(name: str, n_q: int, n_u: int = 1) -> list[tuple[str, tuple[int, ...]]]:
+def output_arrays(name: str, n_q: int, n_u: int, n_booms: int) -> list[tuple[str, tuple[int, ...]]]:
     """The arrays a fused kernel writes, in argument order, with their per-point shapes.
 
     ``n_u`` is the number of inputs (columns of B): 1 for the planar wheel, 3 for the
@@ -33,7 +34,7 @@ def output_arrays(name: str, n_q: int, n_u: int = 1) -> list[tuple[str, tuple[in
     """
     n = 2 * n_q
     if name == "linearization":
-        return [("A", (n, n)), ("B", (n, n_u)), ("F0", (n,))]
+        return [("A", (n, n)), ("B", (n, n_u)), ("F0", (n,)), ("sin_alpha", (n_booms,))]
     if name == "rhs":
         return [("xdot", (n,))]
     if name == "rhs_quaternion":  # 4 quaternion entries for the hub's 3 angles
@@ -91,18 +92,20 @@ def cholesky_solve(code, factor, column, tag):
     return back
 
 
-def _cse(model, groups, substitutions):
+def _cse(model, groups, substitutions, defined=frozenset(), prefix="x"):
     """One CSE over the named intermediates the ``groups`` of outputs need.
 
     ``substitutions`` (θ̇ = 0, u = 0 for the linearization) are applied to every
-    definition first. Returns the ordered assignments and the reduced groups.
+    definition first; named intermediates in ``defined`` (assigned by an earlier CSE) are
+    used, not defined again; the temporaries are ``prefix`` + a number. Returns the ordered
+    assignments and the reduced groups.
     """
     g = model.graph
     entries = [e for group in groups for e in group]
-    named = g.closure(entries)
+    named = [s for s in g.closure(entries) if s not in defined]
     exprs = [g.definitions[s].xreplace(substitutions) for s in named]
     exprs += [sp.sympify(e).xreplace(substitutions) for e in entries]
-    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="none")
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), order="none")
     assignments, out = order_assignments(named, replacements, reduced)
     reduced_groups, start = [], 0
     for group in groups:
@@ -152,11 +155,12 @@ def lower(model, jac, name):
     inputs = model.u if isinstance(model.u, tuple) else (model.u,)
     zero = sp.S.Zero
     code = _Code()
+    arrays = output_arrays(name, n, len(inputs), len(model.boom_flow_angle))
     if name == "rhs":
         assignments, (mass, forcing) = _cse(model, [_lower_triangle(model.mass_matrix), model.forcing], {})
         factor = cholesky_factor(code, _symmetric(mass, n))
         qdd = cholesky_solve(code, factor, forcing, "qdd")
-        return assignments + code.assignments, list(model.qd) + qdd, output_arrays(name, n, len(inputs))
+        return assignments + code.assignments, list(model.qd) + qdd, arrays
     if name == "rhs_quaternion":
         # Body-rate model (derive.spatial.build(..., body_rates=True)): x = [𝐪, θ, ψ, ν].
         groups = [_lower_triangle(model.mass_matrix), model.forcing, model.quaternion_rate]
@@ -164,7 +168,7 @@ def lower(model, jac, name):
         factor = cholesky_factor(code, _symmetric(mass, n))
         nu_dot = cholesky_solve(code, factor, forcing, "nudot")
         outputs = quaternion_rate + list(model.qd[3:]) + nu_dot
-        return assignments + code.assignments, outputs, output_arrays(name, n, len(inputs))
+        return assignments + code.assignments, outputs, arrays
     if name != "linearization":
         raise ValueError(f"no fused kernel {name!r}")
     at_rest = {s: zero for s in model.qd + inputs}
@@ -175,6 +179,10 @@ def lower(model, jac, name):
               [e for row in jac["jacobian_qd"] for e in row],
               [row[c] for c in range(len(inputs)) for row in control]]
     assignments, (mass, forcing, stiffness, damping, control) = _cse(model, groups, at_rest)
+    # sin α of each boom under a CSE of its own: in the one above it would regroup products
+    # that A shares and move A's rounding.
+    flow, (sin_alpha,) = _cse(model, [[sp.sin(alpha) for alpha in model.boom_flow_angle]], at_rest,
+                              defined={s for s, _ in assignments}, prefix="xa")
     # ∂E/∂θ depends on θ̈_op, known only after the first solve: its share of the CSE waits.
     early, late = _split(assignments, model.qdd)
     factor = cholesky_factor(code, _symmetric(mass, n))
@@ -192,5 +200,5 @@ def lower(model, jac, name):
             A[n + i][n + j] = solved[n + j][i]
     B = [[zero] * len(inputs) for _ in range(n)]
     B += [[solved[2 * n + c][i] for c in range(len(inputs))] for i in range(n)]
-    outputs = [e for row in A for e in row] + [e for row in B for e in row] + [zero] * n + qdd
-    return early + code.assignments, outputs, output_arrays(name, n, len(inputs))
+    outputs = [e for row in A for e in row] + [e for row in B for e in row] + [zero] * n + qdd + sin_alpha
+    return early + code.assignments + flow, outputs, arrays

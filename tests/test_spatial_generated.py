@@ -80,7 +80,7 @@ def test_manifest_layout(n_booms):
     assert functions["boom_force"]["shape"] == [n_booms, 3]
     assert functions["hub_force"]["shape"] == [3]
     assert functions["body_positions"]["shape"] == [n_booms + 1, 3]
-    assert [o["shape"] for o in functions["linearization"]["outputs"]] == [[2 * n, 2 * n], [2 * n, 3], [2 * n]]
+    assert [o["shape"] for o in functions["linearization"]["outputs"]] == [[2 * n, 2 * n], [2 * n, 3], [2 * n], [n_booms]]
     assert all(f["c_symbol"] == f"{m['c_prefix']}_{name}" for name, f in functions.items())
     assert functions["rhs_quaternion"]["args"] == ["x", "u", "p"]
     assert functions["rhs_quaternion"]["outputs"] == [{"name": "xdot", "shape": [2 * n + 1]}]
@@ -122,9 +122,13 @@ def test_fused_kernels_match_separate_ones(n_booms):
     model = spatial_kernels(n_booms).model
     for angles, rates, wheel, values in random_cases(n_booms, 950 + n_booms, 3):
         p = vector(model, values)
-        for got, want in zip(module.linearization(angles, p), separate_linearization(module, angles, p)):
+        fused = module.linearization(angles, p)
+        for got, want in zip(fused, separate_linearization(module, angles, p)):
             assert got.shape == want.shape
             assert rel_err(got, want) < 1e-12
+        # the fourth output, sin α of each boom, against sin of the flow-angle kernel's atan2
+        flow_angle = module.boom_flow_angle(angles, np.zeros_like(angles), p)
+        np.testing.assert_allclose(fused[3], np.sin(flow_angle), rtol=0, atol=4e-16)
         M = module.mass_matrix(angles, p)
         want = np.r_[rates, np.linalg.solve(M, module.forcing(angles, rates, wheel, p))]
         assert rel_err(module.rhs(np.r_[angles, rates], wheel, p), want) < 1e-12

@@ -12,9 +12,9 @@
 #   boom_force                 90
 #   hub_force                  20
 #   body_positions             17
-#   linearization            1088
+#   linearization            1094
 #   rhs                       315
-#   total                    3085
+#   total                    3091
 """NumPy model of a hub with 1 hinged boom(s) (imports only numpy).
 
 Every argument entry may be a scalar or an array of shape (P,); outputs carry the broadcast
@@ -865,7 +865,7 @@ def linearization(q, p):
         q: sequence of N_Q angles (theta_b, theta_1..theta_N), rad
         p: sequence of N_PARAMS parameters in PARAMETERS order
 
-    Returns a tuple of arrays A (..., 4, 4), B (..., 4, 1), F0 (..., 4).
+    Returns a tuple of arrays A (..., 4, 4), B (..., 4, 1), F0 (..., 4), sin_alpha (..., 1).
     """
     (theta_b, theta_1,) = q
     (rho, V_o, c, m_b, J_b, S_b, C_Dob, C_Lob, C_Dab, C_Lab, x_acb, z_acb, I_xxb, I_zzb, gamma, omega_o, omega_o_dot, mu_r3, m_1, J_1, L_1, S_1, k_1, b_1, x_b1, z_b1, epsilon_1, xi_1, theta_o1,) = p
@@ -1236,7 +1236,9 @@ def linearization(q, p):
     out_F0 = numpy.zeros(shape + (4,))
     out_F0[..., 2] = qdd_s0
     out_F0[..., 3] = qdd_s1
-    return out_A, out_B, out_F0
+    out_sin_alpha = numpy.zeros(shape + (1,))
+    out_sin_alpha[..., 0] = sin_alpha_1/numpy.sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1)
+    return out_A, out_B, out_F0, out_sin_alpha
 
 
 def rhs(x, u, p):

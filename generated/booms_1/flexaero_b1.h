@@ -12,9 +12,9 @@
 //   boom_force                 90
 //   hub_force                  20
 //   body_positions             17
-//   linearization            1088
+//   linearization            1094
 //   rhs                       315
-//   total                    3085
+//   total                    3091
 #ifndef FLEXAERO_B1_H
 #define FLEXAERO_B1_H
 
@@ -42,8 +42,8 @@ void flexaero_b1_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_b1_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 2, 2)
 void flexaero_b1_body_positions(long P, const double *in_q, const double *in_p, double *out);
-// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 4, 4) B: (P, 4, 1) F0: (P, 4)
-void flexaero_b1_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 4, 4) B: (P, 4, 1) F0: (P, 4) sin_alpha: (P, 1)
+void flexaero_b1_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha);
 // Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside). xdot: (P, 4)
 void flexaero_b1_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 

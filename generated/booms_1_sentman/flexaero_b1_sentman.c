@@ -12,9 +12,9 @@
 //   boom_force                128
 //   hub_force                  20
 //   body_positions             17
-//   linearization            1213
+//   linearization            1219
 //   rhs                       353
-//   total                    3613
+//   total                    3619
 #include <math.h>
 #include "flexaero_b1_sentman.h"
 
@@ -1165,7 +1165,7 @@ void flexaero_b1_sentman_body_positions(long P, const double *in_q, const double
 //   q: sequence of N_Q angles (theta_b, theta_1..theta_N), rad
 //   p: sequence of N_PARAMS parameters in PARAMETERS order
 
-void flexaero_b1_sentman_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0)
+void flexaero_b1_sentman_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha)
 {
     // Points k and k1 = k + 1 in the two lanes; for an odd P the last point fills both
     // lanes and both stores write the same values to it.
@@ -1667,6 +1667,11 @@ void flexaero_b1_sentman_linearization(long P, const double *in_q, const double 
 
         o_F0[3] = (qdd_s1)[0];
         o_F01[3] = (qdd_s1)[1];
+
+        double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
+        double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
+        o_sin_alpha[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[0];
+        o_sin_alpha1[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[1];
 
     }
 }

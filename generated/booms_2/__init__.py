@@ -12,9 +12,9 @@
 #   boom_force                173
 #   hub_force                  20
 #   body_positions             32
-#   linearization            2181
+#   linearization            2193
 #   rhs                       574
-#   total                    5986
+#   total                    5998
 """NumPy model of a hub with 2 hinged boom(s) (imports only numpy).
 
 Every argument entry may be a scalar or an array of shape (P,); outputs carry the broadcast
@@ -1409,7 +1409,7 @@ def linearization(q, p):
         q: sequence of N_Q angles (theta_b, theta_1..theta_N), rad
         p: sequence of N_PARAMS parameters in PARAMETERS order
 
-    Returns a tuple of arrays A (..., 6, 6), B (..., 6, 1), F0 (..., 6).
+    Returns a tuple of arrays A (..., 6, 6), B (..., 6, 1), F0 (..., 6), sin_alpha (..., 2).
     """
     (theta_b, theta_1, theta_2,) = q
     (rho, V_o, c, m_b, J_b, S_b, C_Dob, C_Lob, C_Dab, C_Lab, x_acb, z_acb, I_xxb, I_zzb, gamma, omega_o, omega_o_dot, mu_r3, m_1, J_1, L_1, S_1, k_1, b_1, x_b1, z_b1, epsilon_1, xi_1, theta_o1, m_2, J_2, L_2, S_2, k_2, b_2, x_b2, z_b2, epsilon_2, xi_2, theta_o2,) = p
@@ -2106,7 +2106,10 @@ def linearization(q, p):
     out_F0[..., 3] = qdd_s0
     out_F0[..., 4] = qdd_s1
     out_F0[..., 5] = qdd_s2
-    return out_A, out_B, out_F0
+    out_sin_alpha = numpy.zeros(shape + (2,))
+    out_sin_alpha[..., 0] = sin_alpha_1/numpy.sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1)
+    out_sin_alpha[..., 1] = sin_alpha_2/numpy.sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2)
+    return out_A, out_B, out_F0, out_sin_alpha
 
 
 def rhs(x, u, p):

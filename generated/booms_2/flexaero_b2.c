@@ -12,9 +12,9 @@
 //   boom_force                173
 //   hub_force                  20
 //   body_positions             32
-//   linearization            2181
+//   linearization            2193
 //   rhs                       574
-//   total                    5986
+//   total                    5998
 #include <math.h>
 #include "flexaero_b2.h"
 
@@ -1676,7 +1676,7 @@ void flexaero_b2_body_positions(long P, const double *in_q, const double *in_p, 
 //   q: sequence of N_Q angles (theta_b, theta_1..theta_N), rad
 //   p: sequence of N_PARAMS parameters in PARAMETERS order
 
-void flexaero_b2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0)
+void flexaero_b2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha)
 {
     // Points k and k1 = k + 1 in the two lanes; for an odd P the last point fills both
     // lanes and both stores write the same values to it.
@@ -2512,6 +2512,14 @@ void flexaero_b2_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[5] = (qdd_s2)[0];
         o_F01[5] = (qdd_s2)[1];
+
+        double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
+        double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
+        o_sin_alpha[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[0];
+        o_sin_alpha1[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[1];
+
+        o_sin_alpha[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[0];
+        o_sin_alpha1[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[1];
 
     }
 }

@@ -12,9 +12,9 @@
 #   boom_force                436
 #   hub_force                  20
 #   body_positions             62
-#   linearization            5283
+#   linearization            5307
 #   rhs                      1234
-#   total                   14131
+#   total                   14155
 """NumPy model of a hub with 4 hinged boom(s) (imports only numpy and scipy.special).
 
 Every argument entry may be a scalar or an array of shape (P,); outputs carry the broadcast
@@ -2981,7 +2981,7 @@ def linearization(q, p):
         q: sequence of N_Q angles (theta_b, theta_1..theta_N), rad
         p: sequence of N_PARAMS parameters in PARAMETERS order
 
-    Returns a tuple of arrays A (..., 10, 10), B (..., 10, 1), F0 (..., 10).
+    Returns a tuple of arrays A (..., 10, 10), B (..., 10, 1), F0 (..., 10), sin_alpha (..., 4).
     """
     (theta_b, theta_1, theta_2, theta_3, theta_4,) = q
     (rho, V_o, c, m_b, J_b, S_b, C_Dob, C_Lob, C_Dab, C_Lab, x_acb, z_acb, I_xxb, I_zzb, gamma, omega_o, omega_o_dot, mu_r3, m_1, J_1, L_1, S_1, k_1, b_1, x_b1, z_b1, epsilon_1, xi_1, theta_o1, m_2, J_2, L_2, S_2, k_2, b_2, x_b2, z_b2, epsilon_2, xi_2, theta_o2, m_3, J_3, L_3, S_3, k_3, b_3, x_b3, z_b3, epsilon_3, xi_3, theta_o3, m_4, J_4, L_4, S_4, k_4, b_4, x_b4, z_b4, epsilon_4, xi_4, theta_o4, sigma_N, sigma_T, tau_w,) = p
@@ -4559,7 +4559,12 @@ def linearization(q, p):
     out_F0[..., 7] = qdd_s2
     out_F0[..., 8] = qdd_s3
     out_F0[..., 9] = qdd_s4
-    return out_A, out_B, out_F0
+    out_sin_alpha = numpy.zeros(shape + (4,))
+    out_sin_alpha[..., 0] = sin_alpha_1/numpy.sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1)
+    out_sin_alpha[..., 1] = sin_alpha_2/numpy.sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2)
+    out_sin_alpha[..., 2] = sin_alpha_3/numpy.sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3)
+    out_sin_alpha[..., 3] = sin_alpha_4/numpy.sqrt(cos_alpha_4*cos_alpha_4 + sin_alpha_4*sin_alpha_4)
+    return out_A, out_B, out_F0, out_sin_alpha
 
 
 def rhs(x, u, p):

@@ -12,9 +12,9 @@
 //   boom_force                436
 //   hub_force                  20
 //   body_positions             62
-//   linearization            5283
+//   linearization            5307
 //   rhs                      1234
-//   total                   14131
+//   total                   14155
 #include <math.h>
 #include "flexaero_b4_schaaf_chambre.h"
 
@@ -3468,7 +3468,7 @@ void flexaero_b4_schaaf_chambre_body_positions(long P, const double *in_q, const
 //   q: sequence of N_Q angles (theta_b, theta_1..theta_N), rad
 //   p: sequence of N_PARAMS parameters in PARAMETERS order
 
-void flexaero_b4_schaaf_chambre_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0)
+void flexaero_b4_schaaf_chambre_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha)
 {
     // Points k and k1 = k + 1 in the two lanes; for an odd P the last point fills both
     // lanes and both stores write the same values to it.
@@ -5346,6 +5346,20 @@ void flexaero_b4_schaaf_chambre_linearization(long P, const double *in_q, const 
 
         o_F0[9] = (qdd_s4)[0];
         o_F01[9] = (qdd_s4)[1];
+
+        double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
+        double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
+        o_sin_alpha[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[0];
+        o_sin_alpha1[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[1];
+
+        o_sin_alpha[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[0];
+        o_sin_alpha1[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[1];
+
+        o_sin_alpha[2] = (sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3))[0];
+        o_sin_alpha1[2] = (sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3))[1];
+
+        o_sin_alpha[3] = (sin_alpha_4/v_sqrt(cos_alpha_4*cos_alpha_4 + sin_alpha_4*sin_alpha_4))[0];
+        o_sin_alpha1[3] = (sin_alpha_4/v_sqrt(cos_alpha_4*cos_alpha_4 + sin_alpha_4*sin_alpha_4))[1];
 
     }
 }

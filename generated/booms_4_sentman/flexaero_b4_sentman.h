@@ -12,9 +12,9 @@
 //   boom_force                453
 //   hub_force                  20
 //   body_positions             62
-//   linearization            5328
+//   linearization            5352
 //   rhs                      1251
-//   total                   14334
+//   total                   14358
 #ifndef FLEXAERO_B4_SENTMAN_H
 #define FLEXAERO_B4_SENTMAN_H
 
@@ -42,8 +42,8 @@ void flexaero_b4_sentman_boom_force(long P, const double *in_q, const double *in
 void flexaero_b4_sentman_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, m. out: (P, 5, 2)
 void flexaero_b4_sentman_body_positions(long P, const double *in_q, const double *in_p, double *out);
-// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 10, 10) B: (P, 10, 1) F0: (P, 10)
-void flexaero_b4_sentman_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused A, B, F0 about (theta, theta_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 10, 10) B: (P, 10, 1) F0: (P, 10) sin_alpha: (P, 4)
+void flexaero_b4_sentman_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha);
 // Fused state derivative [theta_dot, M^-1 f(theta, theta_dot, u)] (Cholesky solve inside). xdot: (P, 10)
 void flexaero_b4_sentman_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 

@@ -12,12 +12,12 @@
 #   boom_force                362
 #   hub_force                  95
 #   body_positions             79
-#   linearization            9408
+#   linearization            9415
 #   rhs                      2065
 #   rhs_quaternion           1851
 #   energy                    536
 #   angular_momentum          246
-#   total                   27398
+#   total                   27405
 """NumPy model of a 3-D hub with 1 hinged boom(s) (imports only numpy).
 
 Every argument entry may be a scalar or an array of shape (P,); outputs carry the broadcast
@@ -4042,7 +4042,7 @@ def linearization(q, p):
         q: sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad
         p: sequence of N_PARAMS parameters in PARAMETERS order
 
-    Returns a tuple of arrays A (..., 10, 10), B (..., 10, 3), F0 (..., 10).
+    Returns a tuple of arrays A (..., 10, 10), B (..., 10, 3), F0 (..., 10), sin_alpha (..., 1).
     """
     (roll, pitch, yaw, theta_1, psi_1,) = q
     (rho, V_o, c, m_b, J_b, I_xxb, I_zzb, I_xy, I_xz, I_yz, S_b, C_Dob, C_Lob, C_Dab, C_Lab, C_Ybb, x_acb, y_acb, z_acb, gamma, omega_o, omega_o_dot, mu_r3, m_1, J_1, Ja_1, L_1, S_1, k_1, b_1, kp_1, bp_1, x_b1, y_b1, z_b1, epsilon_1, xi_1, theta_o1, beta_o1, plate_roll_1, shape_1, d_1,) = p
@@ -6583,7 +6583,9 @@ def linearization(q, p):
     out_F0[..., 7] = qdd_s2
     out_F0[..., 8] = qdd_s3
     out_F0[..., 9] = qdd_s4
-    return out_A, out_B, out_F0
+    out_sin_alpha = numpy.zeros(shape + (1,))
+    out_sin_alpha[..., 0] = numpy.sin(shape_1*numpy.arctan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*numpy.arctan2(sin_alpha_1, cos_alpha_1))
+    return out_A, out_B, out_F0, out_sin_alpha
 
 
 def rhs(x, u, p):

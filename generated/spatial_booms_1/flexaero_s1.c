@@ -12,12 +12,12 @@
 //   boom_force                362
 //   hub_force                  95
 //   body_positions             79
-//   linearization            9408
+//   linearization            9415
 //   rhs                      2065
 //   rhs_quaternion           1851
 //   energy                    536
 //   angular_momentum          246
-//   total                   27398
+//   total                   27405
 #include <math.h>
 #include "flexaero_s1.h"
 
@@ -4466,7 +4466,7 @@ void flexaero_s1_body_positions(long P, const double *in_q, const double *in_p, 
 //   q: sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad
 //   p: sequence of N_PARAMS parameters in PARAMETERS order
 
-void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0)
+void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha)
 {
     // Points k and k1 = k + 1 in the two lanes; for an odd P the last point fills both
     // lanes and both stores write the same values to it.
@@ -7332,6 +7332,11 @@ void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[9] = (qdd_s4)[0];
         o_F01[9] = (qdd_s4)[1];
+
+        double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
+        double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
+        o_sin_alpha[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[0];
+        o_sin_alpha1[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[1];
 
     }
 }

@@ -12,12 +12,12 @@
 //   boom_force                362
 //   hub_force                  95
 //   body_positions             79
-//   linearization            9408
+//   linearization            9415
 //   rhs                      2065
 //   rhs_quaternion           1851
 //   energy                    536
 //   angular_momentum          246
-//   total                   27398
+//   total                   27405
 #ifndef FLEXAERO_S1_H
 #define FLEXAERO_S1_H
 
@@ -45,8 +45,8 @@ void flexaero_s1_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_s1_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, reference axes, m. out: (P, 2, 3)
 void flexaero_s1_body_positions(long P, const double *in_q, const double *in_p, double *out);
-// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 10, 10) B: (P, 10, 3) F0: (P, 10)
-void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 10, 10) B: (P, 10, 3) F0: (P, 10) sin_alpha: (P, 1)
+void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha);
 // Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside). xdot: (P, 10)
 void flexaero_s1_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 // Fused state derivative of the quaternion (body-rate) form: [0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside). xdot: (P, 11)

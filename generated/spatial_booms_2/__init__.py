@@ -12,12 +12,12 @@
 #   boom_force                677
 #   hub_force                  95
 #   body_positions            133
-#   linearization           18680
+#   linearization           18694
 #   rhs                      3693
 #   rhs_quaternion           3309
 #   energy                    967
 #   angular_momentum          417
-#   total                   52166
+#   total                   52180
 """NumPy model of a 3-D hub with 2 hinged boom(s) (imports only numpy).
 
 Every argument entry may be a scalar or an array of shape (P,); outputs carry the broadcast
@@ -7038,7 +7038,7 @@ def linearization(q, p):
         q: sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad
         p: sequence of N_PARAMS parameters in PARAMETERS order
 
-    Returns a tuple of arrays A (..., 14, 14), B (..., 14, 3), F0 (..., 14).
+    Returns a tuple of arrays A (..., 14, 14), B (..., 14, 3), F0 (..., 14), sin_alpha (..., 2).
     """
     (roll, pitch, yaw, theta_1, theta_2, psi_1, psi_2,) = q
     (rho, V_o, c, m_b, J_b, I_xxb, I_zzb, I_xy, I_xz, I_yz, S_b, C_Dob, C_Lob, C_Dab, C_Lab, C_Ybb, x_acb, y_acb, z_acb, gamma, omega_o, omega_o_dot, mu_r3, m_1, J_1, Ja_1, L_1, S_1, k_1, b_1, kp_1, bp_1, x_b1, y_b1, z_b1, epsilon_1, xi_1, theta_o1, beta_o1, plate_roll_1, shape_1, d_1, m_2, J_2, Ja_2, L_2, S_2, k_2, b_2, kp_2, bp_2, x_b2, y_b2, z_b2, epsilon_2, xi_2, theta_o2, beta_o2, plate_roll_2, shape_2, d_2,) = p
@@ -11666,7 +11666,10 @@ def linearization(q, p):
     out_F0[..., 11] = qdd_s4
     out_F0[..., 12] = qdd_s5
     out_F0[..., 13] = qdd_s6
-    return out_A, out_B, out_F0
+    out_sin_alpha = numpy.zeros(shape + (2,))
+    out_sin_alpha[..., 0] = numpy.sin(shape_1*numpy.arctan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*numpy.arctan2(sin_alpha_1, cos_alpha_1))
+    out_sin_alpha[..., 1] = numpy.sin(shape_2*numpy.arctan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*numpy.arctan2(sin_alpha_2, cos_alpha_2))
+    return out_A, out_B, out_F0, out_sin_alpha
 
 
 def rhs(x, u, p):

@@ -12,12 +12,12 @@
 //   boom_force                677
 //   hub_force                  95
 //   body_positions            133
-//   linearization           18680
+//   linearization           18694
 //   rhs                      3693
 //   rhs_quaternion           3309
 //   energy                    967
 //   angular_momentum          417
-//   total                   52166
+//   total                   52180
 #include <math.h>
 #include "flexaero_s2.h"
 
@@ -7745,7 +7745,7 @@ void flexaero_s2_body_positions(long P, const double *in_q, const double *in_p, 
 //   q: sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad
 //   p: sequence of N_PARAMS parameters in PARAMETERS order
 
-void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0)
+void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha)
 {
     // Points k and k1 = k + 1 in the two lanes; for an odd P the last point fills both
     // lanes and both stores write the same values to it.
@@ -12941,6 +12941,14 @@ void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[13] = (qdd_s6)[0];
         o_F01[13] = (qdd_s6)[1];
+
+        double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
+        double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
+        o_sin_alpha[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[0];
+        o_sin_alpha1[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[1];
+
+        o_sin_alpha[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[0];
+        o_sin_alpha1[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[1];
 
     }
 }

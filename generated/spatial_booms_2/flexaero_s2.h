@@ -12,12 +12,12 @@
 //   boom_force                677
 //   hub_force                  95
 //   body_positions            133
-//   linearization           18680
+//   linearization           18694
 //   rhs                      3693
 //   rhs_quaternion           3309
 //   energy                    967
 //   angular_momentum          417
-//   total                   52166
+//   total                   52180
 #ifndef FLEXAERO_S2_H
 #define FLEXAERO_S2_H
 
@@ -45,8 +45,8 @@ void flexaero_s2_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_s2_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, reference axes, m. out: (P, 3, 3)
 void flexaero_s2_body_positions(long P, const double *in_q, const double *in_p, double *out);
-// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 14, 14) B: (P, 14, 3) F0: (P, 14)
-void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 14, 14) B: (P, 14, 3) F0: (P, 14) sin_alpha: (P, 2)
+void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha);
 // Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside). xdot: (P, 14)
 void flexaero_s2_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 // Fused state derivative of the quaternion (body-rate) form: [0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside). xdot: (P, 15)

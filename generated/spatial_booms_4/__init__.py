@@ -12,12 +12,12 @@
 #   boom_force               1303
 #   hub_force                  95
 #   body_positions            241
-#   linearization           43015
+#   linearization           43043
 #   rhs                      7268
 #   rhs_quaternion           6544
 #   energy                   1983
 #   angular_momentum          751
-#   total                  111523
+#   total                  111551
 """NumPy model of a 3-D hub with 4 hinged boom(s) (imports only numpy).
 
 Every argument entry may be a scalar or an array of shape (P,); outputs carry the broadcast
@@ -13508,7 +13508,7 @@ def linearization(q, p):
         q: sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad
         p: sequence of N_PARAMS parameters in PARAMETERS order
 
-    Returns a tuple of arrays A (..., 22, 22), B (..., 22, 3), F0 (..., 22).
+    Returns a tuple of arrays A (..., 22, 22), B (..., 22, 3), F0 (..., 22), sin_alpha (..., 4).
     """
     (roll, pitch, yaw, theta_1, theta_2, theta_3, theta_4, psi_1, psi_2, psi_3, psi_4,) = q
     (rho, V_o, c, m_b, J_b, I_xxb, I_zzb, I_xy, I_xz, I_yz, S_b, C_Dob, C_Lob, C_Dab, C_Lab, C_Ybb, x_acb, y_acb, z_acb, gamma, omega_o, omega_o_dot, mu_r3, m_1, J_1, Ja_1, L_1, S_1, k_1, b_1, kp_1, bp_1, x_b1, y_b1, z_b1, epsilon_1, xi_1, theta_o1, beta_o1, plate_roll_1, shape_1, d_1, m_2, J_2, Ja_2, L_2, S_2, k_2, b_2, kp_2, bp_2, x_b2, y_b2, z_b2, epsilon_2, xi_2, theta_o2, beta_o2, plate_roll_2, shape_2, d_2, m_3, J_3, Ja_3, L_3, S_3, k_3, b_3, kp_3, bp_3, x_b3, y_b3, z_b3, epsilon_3, xi_3, theta_o3, beta_o3, plate_roll_3, shape_3, d_3, m_4, J_4, Ja_4, L_4, S_4, k_4, b_4, kp_4, bp_4, x_b4, y_b4, z_b4, epsilon_4, xi_4, theta_o4, beta_o4, plate_roll_4, shape_4, d_4,) = p
@@ -22950,7 +22950,12 @@ def linearization(q, p):
     out_F0[..., 19] = qdd_s8
     out_F0[..., 20] = qdd_s9
     out_F0[..., 21] = qdd_s10
-    return out_A, out_B, out_F0
+    out_sin_alpha = numpy.zeros(shape + (4,))
+    out_sin_alpha[..., 0] = numpy.sin(shape_1*numpy.arctan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*numpy.arctan2(sin_alpha_1, cos_alpha_1))
+    out_sin_alpha[..., 1] = numpy.sin(shape_2*numpy.arctan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*numpy.arctan2(sin_alpha_2, cos_alpha_2))
+    out_sin_alpha[..., 2] = numpy.sin(shape_3*numpy.arctan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*numpy.arctan2(sin_alpha_3, cos_alpha_3))
+    out_sin_alpha[..., 3] = numpy.sin(shape_4*numpy.arctan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*numpy.arctan2(sin_alpha_4, cos_alpha_4))
+    return out_A, out_B, out_F0, out_sin_alpha
 
 
 def rhs(x, u, p):

@@ -12,12 +12,12 @@
 //   boom_force               1303
 //   hub_force                  95
 //   body_positions            241
-//   linearization           43015
+//   linearization           43043
 //   rhs                      7268
 //   rhs_quaternion           6544
 //   energy                   1983
 //   angular_momentum          751
-//   total                  111523
+//   total                  111551
 #include <math.h>
 #include "flexaero_s4.h"
 
@@ -14925,7 +14925,7 @@ void flexaero_s4_body_positions(long P, const double *in_q, const double *in_p, 
 //   q: sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad
 //   p: sequence of N_PARAMS parameters in PARAMETERS order
 
-void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0)
+void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha)
 {
     // Points k and k1 = k + 1 in the two lanes; for an odd P the last point fills both
     // lanes and both stores write the same values to it.
@@ -25613,6 +25613,20 @@ void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[21] = (qdd_s10)[0];
         o_F01[21] = (qdd_s10)[1];
+
+        double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
+        double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
+        o_sin_alpha[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[0];
+        o_sin_alpha1[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[1];
+
+        o_sin_alpha[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[0];
+        o_sin_alpha1[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[1];
+
+        o_sin_alpha[2] = (v_sin(shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3)))[0];
+        o_sin_alpha1[2] = (v_sin(shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3)))[1];
+
+        o_sin_alpha[3] = (v_sin(shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4)))[0];
+        o_sin_alpha1[3] = (v_sin(shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4)))[1];
 
     }
 }

@@ -12,12 +12,12 @@
 //   boom_force               1303
 //   hub_force                  95
 //   body_positions            241
-//   linearization           43015
+//   linearization           43043
 //   rhs                      7268
 //   rhs_quaternion           6544
 //   energy                   1983
 //   angular_momentum          751
-//   total                  111523
+//   total                  111551
 #ifndef FLEXAERO_S4_H
 #define FLEXAERO_S4_H
 
@@ -45,8 +45,8 @@ void flexaero_s4_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_s4_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, reference axes, m. out: (P, 5, 3)
 void flexaero_s4_body_positions(long P, const double *in_q, const double *in_p, double *out);
-// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 22, 22) B: (P, 22, 3) F0: (P, 22)
-void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 22, 22) B: (P, 22, 3) F0: (P, 22) sin_alpha: (P, 4)
+void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha);
 // Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside). xdot: (P, 22)
 void flexaero_s4_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 // Fused state derivative of the quaternion (body-rate) form: [0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside). xdot: (P, 23)

@@ -12,12 +12,12 @@
 #   boom_force               1929
 #   hub_force                  95
 #   body_positions            349
-#   linearization           76411
+#   linearization           76453
 #   rhs                     11382
 #   rhs_quaternion          10318
 #   energy                   3180
 #   angular_momentum         1085
-#   total                  185487
+#   total                  185529
 """NumPy model of a 3-D hub with 6 hinged boom(s) (imports only numpy).
 
 Every argument entry may be a scalar or an array of shape (P,); outputs carry the broadcast
@@ -20833,7 +20833,7 @@ def linearization(q, p):
         q: sequence of N_Q angles (roll, pitch, yaw, theta_1..theta_N, psi_1..psi_N), rad
         p: sequence of N_PARAMS parameters in PARAMETERS order
 
-    Returns a tuple of arrays A (..., 30, 30), B (..., 30, 3), F0 (..., 30).
+    Returns a tuple of arrays A (..., 30, 30), B (..., 30, 3), F0 (..., 30), sin_alpha (..., 6).
     """
     (roll, pitch, yaw, theta_1, theta_2, theta_3, theta_4, theta_5, theta_6, psi_1, psi_2, psi_3, psi_4, psi_5, psi_6,) = q
     (rho, V_o, c, m_b, J_b, I_xxb, I_zzb, I_xy, I_xz, I_yz, S_b, C_Dob, C_Lob, C_Dab, C_Lab, C_Ybb, x_acb, y_acb, z_acb, gamma, omega_o, omega_o_dot, mu_r3, m_1, J_1, Ja_1, L_1, S_1, k_1, b_1, kp_1, bp_1, x_b1, y_b1, z_b1, epsilon_1, xi_1, theta_o1, beta_o1, plate_roll_1, shape_1, d_1, m_2, J_2, Ja_2, L_2, S_2, k_2, b_2, kp_2, bp_2, x_b2, y_b2, z_b2, epsilon_2, xi_2, theta_o2, beta_o2, plate_roll_2, shape_2, d_2, m_3, J_3, Ja_3, L_3, S_3, k_3, b_3, kp_3, bp_3, x_b3, y_b3, z_b3, epsilon_3, xi_3, theta_o3, beta_o3, plate_roll_3, shape_3, d_3, m_4, J_4, Ja_4, L_4, S_4, k_4, b_4, kp_4, bp_4, x_b4, y_b4, z_b4, epsilon_4, xi_4, theta_o4, beta_o4, plate_roll_4, shape_4, d_4, m_5, J_5, Ja_5, L_5, S_5, k_5, b_5, kp_5, bp_5, x_b5, y_b5, z_b5, epsilon_5, xi_5, theta_o5, beta_o5, plate_roll_5, shape_5, d_5, m_6, J_6, Ja_6, L_6, S_6, k_6, b_6, kp_6, bp_6, x_b6, y_b6, z_b6, epsilon_6, xi_6, theta_o6, beta_o6, plate_roll_6, shape_6, d_6,) = p
@@ -35981,7 +35981,14 @@ def linearization(q, p):
     out_F0[..., 27] = qdd_s12
     out_F0[..., 28] = qdd_s13
     out_F0[..., 29] = qdd_s14
-    return out_A, out_B, out_F0
+    out_sin_alpha = numpy.zeros(shape + (6,))
+    out_sin_alpha[..., 0] = numpy.sin(shape_1*numpy.arctan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*numpy.arctan2(sin_alpha_1, cos_alpha_1))
+    out_sin_alpha[..., 1] = numpy.sin(shape_2*numpy.arctan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*numpy.arctan2(sin_alpha_2, cos_alpha_2))
+    out_sin_alpha[..., 2] = numpy.sin(shape_3*numpy.arctan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*numpy.arctan2(sin_alpha_3, cos_alpha_3))
+    out_sin_alpha[..., 3] = numpy.sin(shape_4*numpy.arctan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*numpy.arctan2(sin_alpha_4, cos_alpha_4))
+    out_sin_alpha[..., 4] = numpy.sin(shape_5*numpy.arctan2(sigma_perp_5, cos_alpha_5) + (1 - shape_5)*numpy.arctan2(sin_alpha_5, cos_alpha_5))
+    out_sin_alpha[..., 5] = numpy.sin(shape_6*numpy.arctan2(sigma_perp_6, cos_alpha_6) + (1 - shape_6)*numpy.arctan2(sin_alpha_6, cos_alpha_6))
+    return out_A, out_B, out_F0, out_sin_alpha
 
 
 def rhs(x, u, p):

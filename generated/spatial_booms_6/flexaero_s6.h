@@ -12,12 +12,12 @@
 //   boom_force               1929
 //   hub_force                  95
 //   body_positions            349
-//   linearization           76411
+//   linearization           76453
 //   rhs                     11382
 //   rhs_quaternion          10318
 //   energy                   3180
 //   angular_momentum         1085
-//   total                  185487
+//   total                  185529
 #ifndef FLEXAERO_S6_H
 #define FLEXAERO_S6_H
 
@@ -45,8 +45,8 @@ void flexaero_s6_boom_force(long P, const double *in_q, const double *in_qd, con
 void flexaero_s6_hub_force(long P, const double *in_q, const double *in_p, double *out);
 // Centres of mass of hub (row 0) and booms relative to the hub centre, reference axes, m. out: (P, 7, 3)
 void flexaero_s6_body_positions(long P, const double *in_q, const double *in_p, double *out);
-// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 30, 30) B: (P, 30, 3) F0: (P, 30)
-void flexaero_s6_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0);
+// Fused A, B (three wheel columns), F0 about (q, q_dot = 0, u = 0): one pass, Cholesky solve with M inside. A: (P, 30, 30) B: (P, 30, 3) F0: (P, 30) sin_alpha: (P, 6)
+void flexaero_s6_linearization(long P, const double *in_q, const double *in_p, double *out_A, long stride_A, double *out_B, long stride_B, double *out_F0, long stride_F0, double *out_sin_alpha, long stride_sin_alpha);
 // Fused state derivative [q_dot, M^-1 f(q, q_dot, u)] (Cholesky solve inside). xdot: (P, 30)
 void flexaero_s6_rhs(long P, const double *in_x, const double *in_u, const double *in_p, double *out_xdot, long stride_xdot);
 // Fused state derivative of the quaternion (body-rate) form: [0.5 quat x (0, omega_b), theta_dot, psi_dot, M_nu^-1 f_nu] (Cholesky solve inside). xdot: (P, 31)

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..errors import EdgeOnError, InvalidInputError, OptionalDependencyError
 
-__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "assemble_neutral", "check_not_edge_on",
-           "edge_on_booms", "held_angles", "max_real_part"]
+__all__ = ["EDGE_ON_TOLERANCE", "LinearModel", "assemble", "assemble_fused", "assemble_neutral",
+           "assemble_neutral_off_edge", "check_not_edge_on", "edge_on_booms", "held_angles", "max_real_part"]
 
 # A boom closer than this to edge-on (|sin α|) is treated as edge-on: the flat-plate
 # coefficients contain |sin α|, whose derivative jumps there.
@@ -353,11 +353,15 @@ def edge_on_booms(model, q, qd, p, tolerance: float = EDGE_ON_TOLERANCE) -> np.n
     >>> edge_on_booms(model, np.zeros(3), np.zeros(3), p).tolist()
     [True, False]
     """
-    alpha = model.boom_flow_angle(q, qd, p)
+    return _edge_on(model, np.sin(model.boom_flow_angle(q, qd, p)), p, tolerance)
+
+
+def _edge_on(model, sin_alpha: np.ndarray, p, tolerance: float) -> np.ndarray:
+    """The edge-on test of :func:`edge_on_booms` on each boom's ``sin α``."""
     if not model.manifest.get("edge_on_singular", True):
-        return np.zeros(alpha.shape, dtype=bool)
+        return np.zeros(sin_alpha.shape, dtype=bool)
     density = np.asarray(p)[..., model.parameter_names.index("rho")]
-    return (np.abs(np.sin(alpha)) < tolerance) & (density[..., None] > 0)
+    return (np.abs(sin_alpha) < tolerance) & (density[..., None] > 0)
 
 
 def _is_cylinder(model, p, edge_on: np.ndarray, index: tuple) -> bool:
@@ -456,7 +460,7 @@ def _spd_inverse(mass: np.ndarray) -> np.ndarray:
     return out
 
 
-def assemble_fused(model, q, p, out=None) -> LinearModel:
+def assemble_fused(model, q, p, out=None, sin_alpha=None) -> LinearModel:
     """Linear model about angles ``q`` (rates zero, θ̈_op = M⁻¹ f) from the fused kernel.
 
     Parameters
@@ -470,6 +474,8 @@ def assemble_fused(model, q, p, out=None) -> LinearModel:
     out : (A, B, F0), optional
         Arrays the kernel writes into (as :meth:`Model.linearization`); the linear model
         holds them.
+    sin_alpha : ndarray, shape (..., N), optional
+        Array the kernel also writes each boom's ``sin α`` into (:meth:`Model.linearization`).
 
     Returns
     -------
@@ -488,9 +494,62 @@ def assemble_fused(model, q, p, out=None) -> LinearModel:
     q, p = np.asarray(q, dtype=np.float64), np.asarray(p, dtype=np.float64)
     batch = np.broadcast_shapes(q.shape[:-1], p.shape[:-1])
     q = np.broadcast_to(q, batch + q.shape[-1:])
-    A, B, F0 = model.linearization(q, p, out)
+    A, B, F0 = model.linearization(q, p, out, sin_alpha=sin_alpha)
     x_op = np.concatenate([q, np.zeros_like(q)], axis=-1)
     return LinearModel(A, B, F0, x_op, model.state_names, input_names=model.input_names, held=held_angles(model))
+
+
+def assemble_neutral_off_edge(model, p, out=None) -> tuple[np.ndarray, LinearModel | None]:
+    """The points of ``p`` that are not edge-on at the neutral point, and their linear models.
+
+    Where the fused kernel writes ``sin α`` (:meth:`Model.fused_outputs`), one pass: every
+    point is linearized and the edge-on ones (the test of :func:`edge_on_booms` on that
+    ``sin α``) are dropped after, which saves a sweep the separate pass over the geometry
+    (``boom_flow_angle``) and its ``atan2``. Otherwise the edge-on test comes first and the
+    other points are linearized (:func:`assemble_neutral`). The two ``sin α`` agree to
+    round-off, so the routes differ only for a boom within round-off of the tolerance.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model (:func:`flexaero_sym.load_model`).
+    p : array_like, shape (P, n_params)
+        Parameter vectors (:meth:`Model.parameter_array`).
+    out : (A, B, F0, sin_alpha), optional
+        Arrays for all P points (shapes as :meth:`Model.linearization`) that the kernel
+        writes into; the linear model holds their leading rows where no point is edge-on.
+
+    Returns
+    -------
+    ok : ndarray of bool, shape (P,)
+        The points not edge-on.
+    lin : LinearModel or None
+        The linear models of ``p[ok]`` (``None`` when every point is edge-on).
+
+    Examples
+    --------
+    >>> import flexaero_sym as fx
+    >>> model = fx.load_model(2)
+    >>> cfg = fx.default_config()
+    >>> p = model.parameter_array(cfg.with_values({"booms[0].neutral_angle": [30.0, 180.0]}))
+    >>> ok, lin = assemble_neutral_off_edge(model, p)
+    >>> ok.tolist(), lin.A.shape
+    ([True, False], (1, 6, 6))
+    """
+    p = np.asarray(p, dtype=np.float64)
+    q = np.zeros(p.shape[:-1] + (model.n_q,))
+    fused = "linearization" in model.manifest_functions and "sin_alpha" in model.fused_outputs("linearization")
+    if not fused:
+        ok = ~edge_on_booms(model, q, q, p).any(axis=-1)
+        count = int(ok.sum())
+        arrays = None if out is None else tuple(array[:count] for array in out[:3])
+        return ok, assemble_neutral(model, p if count == len(ok) else p[ok], arrays) if count else None
+    sin_alpha = np.empty(p.shape[:-1] + (model.n_booms,)) if out is None else out[3]
+    lin = assemble_fused(model, q, p, None if out is None else out[:3], sin_alpha=sin_alpha)
+    ok = ~_edge_on(model, sin_alpha, p, EDGE_ON_TOLERANCE).any(axis=-1)
+    if ok.all():
+        return ok, lin
+    return ok, lin.select(ok) if ok.any() else None
 
 
 def assemble_neutral(model, p, out=None) -> LinearModel:

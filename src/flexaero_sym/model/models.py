@@ -381,24 +381,41 @@ class Model:
         return cfg.parameter_array(self.parameters)
 
     def _fused(self, name: str, args: list, out):
-        """Run the fused kernel ``name`` into ``out`` (allocated when ``None``); the arrays."""
+        """Run the fused kernel ``name`` into ``out``; the arrays.
+
+        ``out``: one array, or a sequence with an entry (an array, or ``None``) for each of
+        the kernel's leading outputs; what it leaves out is allocated.
+        """
         function = self._functions[name]
         arrays = self._checked(function, args)
         batch = np.broadcast_shapes(*[a.shape[:-1] if self._vector_args[k] else a.shape
                                       for k, a in zip(function["args"], arrays)])
         shapes = [batch + tuple(spec["shape"]) for spec in function["outputs"]]
-        if out is None:
-            out = [np.empty(shape) for shape in shapes]
-        else:
-            out = list(out) if isinstance(out, (list, tuple)) else [out]
-            for array, shape, spec in zip(out, shapes, function["outputs"]):
-                if not isinstance(array, np.ndarray) or array.shape != shape or array.dtype != np.float64:
-                    raise InvalidInputError(f"out: {name} writes {spec['name']} as float64 of shape {shape}, "
-                                            f"got {getattr(array, 'shape', type(array).__name__)}")
+        given = [] if out is None else list(out) if isinstance(out, (list, tuple)) else [out]
+        given += [None] * (len(shapes) - len(given))
+        out = []
+        for array, shape, spec in zip(given, shapes, function["outputs"]):
+            if array is None:
+                array = np.empty(shape)
+            elif not isinstance(array, np.ndarray) or array.shape != shape or array.dtype != np.float64:
+                raise InvalidInputError(f"out: {name} writes {spec['name']} as float64 of shape {shape}, "
+                                        f"got {getattr(array, 'shape', type(array).__name__)}")
+            out.append(array)
         self._kernels.fused(function, arrays, out)
         return out
 
-    def linearization(self, q, p, out=None):
+    def fused_outputs(self, name: str) -> tuple[str, ...]:
+        """The names of the arrays the fused kernel ``name`` writes, in order (the manifest's).
+
+        Examples
+        --------
+        >>> import flexaero_sym as fx
+        >>> fx.load_model(2).fused_outputs("linearization")
+        ('A', 'B', 'F0', 'sin_alpha')
+        """
+        return tuple(spec["name"] for spec in self._functions[name]["outputs"])
+
+    def linearization(self, q, p, out=None, sin_alpha=None):
         """Fused ``A, B, F0`` about ``(θ = q, θ̇ = 0, u = 0)`` in one kernel pass.
 
         One pass over the shared intermediates computes M, f and the Jacobian pieces, solves
@@ -414,6 +431,10 @@ class Model:
             float64 arrays of shapes (..., 2n, 2n), (..., 2n, 1), (..., 2n) to write into;
             the C kernel writes them in place at any point stride (e.g. slices of larger
             buffers) as long as each point's block is contiguous.
+        sin_alpha : ndarray, shape (..., N), optional
+            float64 array the kernel also writes each boom's ``sin α`` into (``sin`` of
+            :meth:`boom_flow_angle` at θ̇ = 0, to round-off), where the model's kernel has
+            that output (``fused_outputs``; models generated before it do not).
 
         Returns
         -------
@@ -428,7 +449,13 @@ class Model:
         >>> A.shape, B.shape, F0.shape
         ((6, 6), (6, 1), (6,))
         """
-        return tuple(self._fused("linearization", [q, p], out))
+        arrays = [None] * 3 if out is None else list(out)
+        if sin_alpha is not None:
+            if "sin_alpha" not in self.fused_outputs("linearization"):
+                raise InvalidInputError(f"sin_alpha: the linearization kernel of {self.directory} does not write "
+                                        "sin alpha (generated before it had that output); regenerate the model")
+            arrays.append(sin_alpha)
+        return tuple(self._fused("linearization", [q, p], arrays)[:3])
 
     def rhs(self, x, u, p, out=None):
         """Fused state derivative ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` (Cholesky inside), (..., 2n).

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..analysis import controllability as ctr
 from ..model.eigen import batched_eigvals
-from ..model.linear import assemble_neutral, edge_on_booms, max_real_part
+from ..model.linear import assemble_neutral_off_edge, max_real_part
 from .measures import COMPLEX_VARIABLES, part_variables
 
 __all__ = [
@@ -104,7 +104,7 @@ class _GridColumns:
 
 
 def _working_arrays(model, scratch, size: int):
-    """This thread's parameter array and ``(A, B, F0)`` for ``size`` points, kept in ``scratch``
+    """This thread's parameter array and ``(A, B, F0, sin_alpha)`` for ``size`` points, kept in ``scratch``
     from chunk to chunk (None without it).
 
     Fresh multi-megabyte arrays for every chunk cost their page faults each time; keeping
@@ -118,7 +118,7 @@ def _working_arrays(model, scratch, size: int):
     if arrays is None or len(arrays[0]) < size:
         n = 2 * model.n_q
         arrays = (np.empty((size, len(model.parameters))), np.empty((size, n, n)),
-                  np.empty((size, n, len(model.input_names))), np.empty((size, n)))
+                  np.empty((size, n, len(model.input_names))), np.empty((size, n)), np.empty((size, model.n_booms)))
         scratch[key] = arrays
     return tuple(array[:size] for array in arrays)
 
@@ -151,11 +151,7 @@ def _prepare_chunk(model, cfg, items, shape, start: int, stop: int, scratch=None
     working = _working_arrays(model, scratch, stop - start)
     p = _parameters(model, cfg, items, index, values, scratch, None if working is None else working[0])
     # The test Model.linearize makes, once: the edge-on points are masked, not raised.
-    q = np.zeros(p.shape[:-1] + (model.n_q,))
-    ok = ~edge_on_booms(model, q, q, p).any(axis=-1)
-    count = int(ok.sum())
-    out = None if working is None else tuple(array[:count] for array in working[1:])
-    lin = assemble_neutral(model, p if count == len(ok) else p[ok], out) if count else None
+    ok, lin = assemble_neutral_off_edge(model, p, None if working is None else working[1:])
     return _PreparedChunk(ok, lin, values, stop - start)
 
 
