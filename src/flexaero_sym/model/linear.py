@@ -528,10 +528,12 @@ def assemble_neutral_off_edge(model, p, out=None) -> tuple[np.ndarray, LinearMod
 
     Examples
     --------
+    >>> import numpy as np
     >>> import flexaero_sym as fx
     >>> model = fx.load_model(2)
     >>> cfg = fx.default_config()
-    >>> p = model.parameter_array(cfg.with_values({"booms[0].neutral_angle": [30.0, 180.0]}))
+    >>> p = np.stack([model.parameter_array(cfg.with_values({"booms[0].neutral_angle": angle}))
+    ...               for angle in (30.0, 180.0)])
     >>> ok, lin = assemble_neutral_off_edge(model, p)
     >>> ok.tolist(), lin.A.shape
     ([True, False], (1, 6, 6))

@@ -407,6 +407,12 @@ class Model:
     def fused_outputs(self, name: str) -> tuple[str, ...]:
         """The names of the arrays the fused kernel ``name`` writes, in order (the manifest's).
 
+        Parameters
+        ----------
+        name : str
+            A fused kernel of the manifest: ``"linearization"``, ``"rhs"`` (spatial models
+            also ``"rhs_quaternion"``).
+
         Examples
         --------
         >>> import flexaero_sym as fx
