@@ -106,15 +106,15 @@ def test_linearization_writes_strided_outputs(backend):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("gas_surface", ["paper", "sentman"])
-def test_linearization_writes_sin_alpha(backend, gas_surface):
+@pytest.mark.parametrize("n_booms, gas_surface", [(4, "paper"), (2, "sentman")])
+def test_linearization_writes_sin_alpha(backend, n_booms, gas_surface):
     """Each boom's sin α from the fused kernel (its own CSE: y / √(x² + y²)) against sin of the
     flow-angle kernel's atan2(y, x); asking for it leaves A, B, F0 as they were, to the bit."""
     rng = np.random.default_rng(745)
-    model = fx.load_model(4, backend, gas_surface=gas_surface)
+    model = fx.load_model(n_booms, backend, gas_surface=gas_surface)
     assert model.fused_outputs("linearization") == ("A", "B", "F0", "sin_alpha")
-    q, p = _points(rng, model, 4, gas_surface)
-    sin_alpha = np.full((P, 4), np.nan)
+    q, p = _points(rng, model, n_booms, gas_surface)
+    sin_alpha = np.full((P, n_booms), np.nan)
     with_sin = model.linearization(q, p, sin_alpha=sin_alpha)
     np.testing.assert_allclose(sin_alpha, np.sin(model.boom_flow_angle(q, np.zeros_like(q), p)), rtol=0, atol=4e-16)
     assert np.ptp(np.abs(sin_alpha)) > 0.1  # booms at different incidences
