@@ -8,9 +8,10 @@ and writes
 
 with ``θ̈_op = M⁻¹ f`` computed in the same kernel and fed into ∂E/∂θ (which depends on
 θ̈), and each boom's ``sin α`` (of ``boom_flow_angle``), from which a sweep tells the
-edge-on points without a second pass over the geometry. ``rhs(x, u, p)`` writes ``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` the same way, for integrators;
-``rhs_quaternion(x, u, p)`` does so for the spatial model's body-rate form
-(``x = [𝐪, θ_n, ψ_n, ν]``, ``ẋ = [½ 𝐪 ⊗ (0, ω_b), θ̇_n, ψ̇_n, M_ν⁻¹ f_ν]``).
+edge-on points without a second pass over the geometry. ``rhs(x, u, p)`` writes
+``ẋ = [θ̇, M⁻¹ f(θ, θ̇, u)]`` the same way, for integrators; ``rhs_quaternion(x, u, p)``
+does so for the spatial model's body-rate form (``x = [𝐪, θ_n, ψ_n, ν]``,
+``ẋ = [½ 𝐪 ⊗ (0, ω_b), θ̇_n, ψ̇_n, M_ν⁻¹ f_ν]``).
 
 Everything is built from ``model.mass_matrix``, ``model.forcing`` and the Jacobian pieces
 of :mod:`derive.linearize`, so new terms or parameters of the model reach the fused
