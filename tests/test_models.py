@@ -351,6 +351,33 @@ def test_generated_docstrings_list_argument_order(n_booms):
     assert mass_doc.index("q:") < mass_doc.index("p:")
 
 
+def test_compiled_library_is_rebuilt_when_a_header_or_the_compiler_changes(monkeypatch, tmp_path):
+    """The compile cache's key covers the included header and the compiler's --version, not
+    only the source and the flags: a stale library is never loaded."""
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler (cc) on this machine")
+    unit = tmp_path / "unit"
+    unit.mkdir()
+    for name in ("flexaero_b1.c", "flexaero_b1.h"):
+        shutil.copy(GENERATED / "booms_1" / name, unit / name)
+    version = tmp_path / "version.txt"
+    version.write_text("cc 1\n")
+    wrapper = tmp_path / "cc-wrapper"
+    wrapper.write_text(f'#!/bin/sh\nif [ "$1" = --version ]; then cat "{version}"; else exec cc "$@"; fi\n')
+    wrapper.chmod(0o755)
+    monkeypatch.setenv("CC", str(wrapper))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    source = unit / "flexaero_b1.c"
+    first = kernels_module.compile_c(source)
+    assert kernels_module.compile_c(source) == first  # cached
+    with open(unit / "flexaero_b1.h", "a") as header:
+        header.write("// a changed header\n")
+    second = kernels_module.compile_c(source)
+    version.write_text("cc 2\n")
+    third = kernels_module.compile_c(source)
+    assert len({first, second, third}) == 3 and all(path.is_file() for path in (first, second, third))
+
+
 def test_c_backend_rejects_wrong_vector_length(c_cache):
     if shutil.which("cc") is None:
         pytest.skip("no C compiler")

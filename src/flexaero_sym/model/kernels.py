@@ -9,6 +9,7 @@ import ctypes
 import hashlib
 import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -194,8 +195,25 @@ class CKernels:
         return rhs
 
 
+def _build_key(source: Path, compiler: str, flags: tuple[str, ...]) -> str:
+    """What a compiled library depends on: the source, the headers it includes from its own
+    folder, the compiler (its ``--version``, so that an upgraded compiler builds anew) and
+    the flags."""
+    text = source.read_bytes()
+    digest = hashlib.sha256(text)
+    for name in sorted(set(re.findall(rb'#include "([^"]+)"', text))):
+        header = source.parent / name.decode()
+        digest.update(name + b"\0" + (header.read_bytes() if header.is_file() else b""))
+    version = subprocess.run([compiler, "--version"], capture_output=True, text=True)
+    digest.update("\0".join((compiler, version.stdout, *flags)).encode())
+    return digest.hexdigest()[:20]
+
+
 def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
     """Compile ``source`` with ``flags`` into a shared library in the cache (once); its path.
+
+    The cache folder is named after what the library depends on: the source, the headers it
+    includes from its own folder, the compiler's ``--version`` and the flags.
 
     Parameters
     ----------
@@ -215,8 +233,7 @@ def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
         raise BackendUnavailableError(
             f"the C backend needs a C compiler, and {compiler!r} was not found (set CC to one); "
             "the NumPy backend works without it: load_model(n, backend='numpy')")
-    key = hashlib.sha256(source.read_bytes() + " ".join((compiler,) + tuple(flags)).encode()).hexdigest()[:20]
-    target = cache_dir() / "c" / key / f"lib{source.stem}.so"
+    target = cache_dir() / "c" / _build_key(source, compiler, flags) / f"lib{source.stem}.so"
     if target.is_file():
         return target
     target.parent.mkdir(parents=True, exist_ok=True)
