@@ -55,8 +55,9 @@ Sections (keys of the JSON report, see docs/BENCH.md for every field):
     BLAS thread; and ``fx.sweep(..., measures=("stability",))`` on one worker against
     ``eigvals`` on one thread, and on the local executor's threads against ``eigvals`` over the
     sweep's chunks on a thread pool of the same size, best of three interleaved repeats.
-    Targets: solver >= 3 x, both sweeps >= 2.5 x. With the largest disagreement with LAPACK (sorted; relative to the point's
-    spectral radius and to each eigenvalue) and the fallback counts. ``--only eigen`` runs
+    Targets: solver >= 3 x, both sweeps >= 2.5 x. With the largest disagreement with LAPACK
+    (sorted; relative to the point's spectral radius and to each eigenvalue) and the fallback
+    counts. ``--only eigen`` runs
     this section alone.
 ``sweep_stages``
     Thread CPU time per point of each stage of one default-size stability chunk (packing,

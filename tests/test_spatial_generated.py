@@ -80,7 +80,8 @@ def test_manifest_layout(n_booms):
     assert functions["boom_force"]["shape"] == [n_booms, 3]
     assert functions["hub_force"]["shape"] == [3]
     assert functions["body_positions"]["shape"] == [n_booms + 1, 3]
-    assert [o["shape"] for o in functions["linearization"]["outputs"]] == [[2 * n, 2 * n], [2 * n, 3], [2 * n], [n_booms]]
+    assert [o["shape"] for o in functions["linearization"]["outputs"]] == [
+        [2 * n, 2 * n], [2 * n, 3], [2 * n], [n_booms]]
     assert all(f["c_symbol"] == f"{m['c_prefix']}_{name}" for name, f in functions.items())
     assert functions["rhs_quaternion"]["args"] == ["x", "u", "p"]
     assert functions["rhs_quaternion"]["outputs"] == [{"name": "xdot", "shape": [2 * n + 1]}]

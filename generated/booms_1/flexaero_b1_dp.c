@@ -103,29 +103,21 @@ void flexaero_b1_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
         const lanes M_1_1__d_theta_1 = x26*t_1_x__d_theta_1 + x27*t_1_z__d_theta_1;
         double *o = out + k * 8;
         double *o1 = out + k1 * 8;
-        o[0] = (M_0_0__d_theta_b)[0];
-        o1[0] = (M_0_0__d_theta_b)[1];
+        { const lanes out_lanes = M_0_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1__d_theta_b)[0];
-        o1[1] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_1__d_theta_b)[0];
-        o1[2] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_1_1__d_theta_b)[0];
-        o1[3] = (M_1_1__d_theta_b)[1];
+        { const lanes out_lanes = M_1_1__d_theta_b; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_0__d_theta_1)[0];
-        o1[4] = (M_0_0__d_theta_1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_1; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_0_1__d_theta_1)[0];
-        o1[5] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_0_1__d_theta_1)[0];
-        o1[6] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_1__d_theta_1)[0];
-        o1[7] = (M_1_1__d_theta_1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_1; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
     }
 }
@@ -260,17 +252,13 @@ void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[11] = o1[11] = 0;
 
-        o[12] = (M_0_0__d_m_b)[0];
-        o1[12] = (M_0_0__d_m_b)[1];
+        { const lanes out_lanes = M_0_0__d_m_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_0_1__d_m_b)[0];
-        o1[13] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_0_1__d_m_b)[0];
-        o1[14] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_1_1__d_m_b)[0];
-        o1[15] = (M_1_1__d_m_b)[1];
+        { const lanes out_lanes = M_1_1__d_m_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
         o[16] = o1[16] = 1;
 
@@ -352,17 +340,13 @@ void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[55] = o1[55] = 0;
 
-        o[56] = (M_0_0__d_m_1)[0];
-        o1[56] = (M_0_0__d_m_1)[1];
+        { const lanes out_lanes = M_0_0__d_m_1; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (M_0_1__d_m_1)[0];
-        o1[57] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (M_0_1__d_m_1)[0];
-        o1[58] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (M_1_1__d_m_1)[0];
-        o1[59] = (M_1_1__d_m_1)[1];
+        { const lanes out_lanes = M_1_1__d_m_1; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
         o[60] = o1[60] = 1;
 
@@ -372,17 +356,13 @@ void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[63] = o1[63] = 1;
 
-        o[64] = (M_0_0__d_L_1)[0];
-        o1[64] = (M_0_0__d_L_1)[1];
+        { const lanes out_lanes = M_0_0__d_L_1; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (M_0_1__d_L_1)[0];
-        o1[65] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (M_0_1__d_L_1)[0];
-        o1[66] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (M_1_1__d_L_1)[0];
-        o1[67] = (M_1_1__d_L_1)[1];
+        { const lanes out_lanes = M_1_1__d_L_1; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
         o[68] = o1[68] = 0;
 
@@ -408,25 +388,19 @@ void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[79] = o1[79] = 0;
 
-        o[80] = (M_0_0__d_x_b1)[0];
-        o1[80] = (M_0_0__d_x_b1)[1];
+        { const lanes out_lanes = M_0_0__d_x_b1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (M_0_1__d_x_b1)[0];
-        o1[81] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (M_0_1__d_x_b1)[0];
-        o1[82] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
         o[83] = o1[83] = 0;
 
-        o[84] = (M_0_0__d_z_b1)[0];
-        o1[84] = (M_0_0__d_z_b1)[1];
+        { const lanes out_lanes = M_0_0__d_z_b1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (M_0_1__d_z_b1)[0];
-        o1[85] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (M_0_1__d_z_b1)[0];
-        o1[86] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
         o[87] = o1[87] = 0;
 
@@ -446,17 +420,13 @@ void flexaero_b1_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[95] = o1[95] = 0;
 
-        o[96] = (M_0_0__d_theta_o1)[0];
-        o1[96] = (M_0_0__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o1; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (M_0_1__d_theta_o1)[0];
-        o1[97] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (M_0_1__d_theta_o1)[0];
-        o1[98] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (M_1_1__d_theta_o1)[0];
-        o1[99] = (M_1_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_o1; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
     }
 }
@@ -1021,148 +991,105 @@ void flexaero_b1_forcing_dp(long P, const double *in_q, const double *in_qd, con
         const lanes f_1__d_theta_o1 = x210 + Q_gg_1__d_theta_o1 - x211 + x161*aq_1_x__d_theta_o1 + x162*aq_1_z__d_theta_o1 + x211*x58 + t_1_x__d_theta_o1*(x209*aq_1_z + x70*F_1_z - x142*x70 - x140*x70*m_1) + t_1_z__d_theta_o1*(-x209*aq_1_x - x70*F_1_x + (1.0/2.0)*L_1*aq_1_x*m_1 + (1.0/2.0)*x44*F_tot_x*L_1*m_1) - x210*x58 - M_0_1__d_theta_o1*omega_o_dot;
         double *o = out + k * 50;
         double *o1 = out + k1 * 50;
-        o[0] = (f_0__d_rho)[0];
-        o1[0] = (f_0__d_rho)[1];
+        { const lanes out_lanes = f_0__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1__d_rho)[0];
-        o1[1] = (f_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_V_o)[0];
-        o1[2] = (f_0__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_V_o; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_1__d_V_o)[0];
-        o1[3] = (f_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_V_o; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_c)[0];
-        o1[4] = (f_0__d_c)[1];
+        { const lanes out_lanes = f_0__d_c; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_c)[0];
-        o1[5] = (f_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_c; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_0__d_m_b)[0];
-        o1[6] = (f_0__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_m_b; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_m_b)[0];
-        o1[7] = (f_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_m_b; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_0__d_J_b)[0];
-        o1[8] = (f_0__d_J_b)[1];
+        { const lanes out_lanes = f_0__d_J_b; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
         o[9] = o1[9] = 0;
 
-        o[10] = (f_0__d_S_b)[0];
-        o1[10] = (f_0__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_S_b; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_1__d_S_b)[0];
-        o1[11] = (f_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_S_b; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_0__d_C_Dob)[0];
-        o1[12] = (f_0__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_C_Dob; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_1__d_C_Dob)[0];
-        o1[13] = (f_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_C_Dob; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_0__d_C_Lob)[0];
-        o1[14] = (f_0__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_C_Lob; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_1__d_C_Lob)[0];
-        o1[15] = (f_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_C_Lob; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_0__d_C_Dab)[0];
-        o1[16] = (f_0__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_C_Dab; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_1__d_C_Dab)[0];
-        o1[17] = (f_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_C_Dab; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_0__d_C_Lab)[0];
-        o1[18] = (f_0__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_C_Lab; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_1__d_C_Lab)[0];
-        o1[19] = (f_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_C_Lab; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_0__d_x_acb)[0];
-        o1[20] = (f_0__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_x_acb; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
         o[21] = o1[21] = 0;
 
-        o[22] = (f_0__d_z_acb)[0];
-        o1[22] = (f_0__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_z_acb; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
         o[23] = o1[23] = 0;
 
-        o[24] = (Q_gg_0__d_I_xxb)[0];
-        o1[24] = (Q_gg_0__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_xxb; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
         o[25] = o1[25] = 0;
 
-        o[26] = (Q_gg_0__d_I_zzb)[0];
-        o1[26] = (Q_gg_0__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_zzb; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
         o[27] = o1[27] = 0;
 
-        o[28] = (f_0__d_m_1)[0];
-        o1[28] = (f_0__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_m_1; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_1__d_m_1)[0];
-        o1[29] = (f_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_m_1; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_0__d_J_1)[0];
-        o1[30] = (f_0__d_J_1)[1];
+        { const lanes out_lanes = f_0__d_J_1; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_J_1)[0];
-        o1[31] = (f_1__d_J_1)[1];
+        { const lanes out_lanes = f_1__d_J_1; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_0__d_L_1)[0];
-        o1[32] = (f_0__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_L_1; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_1__d_L_1)[0];
-        o1[33] = (f_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_L_1; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_0__d_S_1)[0];
-        o1[34] = (f_0__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_S_1; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_1__d_S_1)[0];
-        o1[35] = (f_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_S_1; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
         o[36] = o1[36] = 0;
 
-        o[37] = (f_1__d_k_1)[0];
-        o1[37] = (f_1__d_k_1)[1];
+        { const lanes out_lanes = f_1__d_k_1; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
         o[38] = o1[38] = 0;
 
-        o[39] = (f_1__d_b_1)[0];
-        o1[39] = (f_1__d_b_1)[1];
+        { const lanes out_lanes = f_1__d_b_1; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_0__d_x_b1)[0];
-        o1[40] = (f_0__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_x_b1; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_1__d_x_b1)[0];
-        o1[41] = (f_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_x_b1; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_0__d_z_b1)[0];
-        o1[42] = (f_0__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_z_b1; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_1__d_z_b1)[0];
-        o1[43] = (f_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_z_b1; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_0__d_epsilon_1)[0];
-        o1[44] = (f_0__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_epsilon_1; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_1__d_epsilon_1)[0];
-        o1[45] = (f_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_epsilon_1; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_0__d_xi_1)[0];
-        o1[46] = (f_0__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_xi_1; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_1__d_xi_1)[0];
-        o1[47] = (f_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_xi_1; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_0__d_theta_o1)[0];
-        o1[48] = (f_0__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_o1; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_1__d_theta_o1)[0];
-        o1[49] = (f_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_o1; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
     }
 }
@@ -2606,53 +2533,37 @@ void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
         const lanes E_1__d_theta_1__d_theta_o1 = f_1__d_theta_1__d_theta_o1 + x501*al_1_x__d_theta_1__d_theta_o1 + x504*al_1_z__d_theta_1__d_theta_o1 + x525*al_1_x__d_theta_o1 + x526*al_1_z__d_theta_o1 + x652*t_1_x__d_theta_1__d_theta_o1 + x653*t_1_z__d_theta_1__d_theta_o1 + x654*al_1_x__d_theta_1 + x655*al_1_z__d_theta_1;
         double *o = out + k * 100;
         double *o1 = out + k1 * 100;
-        o[0] = (f_0__d_theta_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_1__d_theta_b__d_rho)[0];
-        o1[2] = (f_1__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_1__d_theta_1__d_rho)[0];
-        o1[3] = (f_1__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_b__d_V_o)[0];
-        o1[4] = (f_0__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_V_o; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_0__d_theta_1__d_V_o)[0];
-        o1[5] = (f_0__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_V_o; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_b__d_V_o)[0];
-        o1[6] = (f_1__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_V_o; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_1__d_V_o)[0];
-        o1[7] = (f_1__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_V_o; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_0__d_theta_b__d_c)[0];
-        o1[8] = (f_0__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_c; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_0__d_theta_1__d_c)[0];
-        o1[9] = (f_0__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_c; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_1__d_theta_b__d_c)[0];
-        o1[10] = (f_1__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_c; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_1__d_theta_1__d_c)[0];
-        o1[11] = (f_1__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_c; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (E_0__d_theta_b__d_m_b)[0];
-        o1[12] = (E_0__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (E_0__d_theta_1__d_m_b)[0];
-        o1[13] = (E_0__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_b; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (E_1__d_theta_b__d_m_b)[0];
-        o1[14] = (E_1__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_b; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (E_1__d_theta_1__d_m_b)[0];
-        o1[15] = (E_1__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
         o[16] = o1[16] = 0;
 
@@ -2662,68 +2573,47 @@ void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[19] = o1[19] = 0;
 
-        o[20] = (f_0__d_theta_b__d_S_b)[0];
-        o1[20] = (f_0__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_0__d_theta_1__d_S_b)[0];
-        o1[21] = (f_0__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_b; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_1__d_theta_b__d_S_b)[0];
-        o1[22] = (f_1__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_b; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_1__d_theta_1__d_S_b)[0];
-        o1[23] = (f_1__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_b; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_0__d_theta_b__d_C_Dob)[0];
-        o1[24] = (f_0__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dob; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_0__d_theta_1__d_C_Dob)[0];
-        o1[25] = (f_0__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dob; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_1__d_theta_b__d_C_Dob)[0];
-        o1[26] = (f_1__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dob; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_1__d_theta_1__d_C_Dob)[0];
-        o1[27] = (f_1__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dob; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_0__d_theta_b__d_C_Lob)[0];
-        o1[28] = (f_0__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lob; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_0__d_theta_1__d_C_Lob)[0];
-        o1[29] = (f_0__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lob; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_1__d_theta_b__d_C_Lob)[0];
-        o1[30] = (f_1__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lob; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_theta_1__d_C_Lob)[0];
-        o1[31] = (f_1__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lob; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_0__d_theta_b__d_C_Dab)[0];
-        o1[32] = (f_0__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dab; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_0__d_theta_1__d_C_Dab)[0];
-        o1[33] = (f_0__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dab; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_1__d_theta_b__d_C_Dab)[0];
-        o1[34] = (f_1__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dab; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_1__d_theta_1__d_C_Dab)[0];
-        o1[35] = (f_1__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dab; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_0__d_theta_b__d_C_Lab)[0];
-        o1[36] = (f_0__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lab; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_0__d_theta_1__d_C_Lab)[0];
-        o1[37] = (f_0__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lab; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_1__d_theta_b__d_C_Lab)[0];
-        o1[38] = (f_1__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lab; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_1__d_theta_1__d_C_Lab)[0];
-        o1[39] = (f_1__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lab; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_0__d_theta_b__d_x_acb)[0];
-        o1[40] = (f_0__d_theta_b__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_x_acb; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
         o[41] = o1[41] = 0;
 
@@ -2731,8 +2621,7 @@ void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[43] = o1[43] = 0;
 
-        o[44] = (f_0__d_theta_b__d_z_acb)[0];
-        o1[44] = (f_0__d_theta_b__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_z_acb; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
         o[45] = o1[45] = 0;
 
@@ -2740,8 +2629,7 @@ void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[47] = o1[47] = 0;
 
-        o[48] = (Q_gg_0__d_theta_b__d_I_xxb)[0];
-        o1[48] = (Q_gg_0__d_theta_b__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_xxb; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
         o[49] = o1[49] = 0;
 
@@ -2749,8 +2637,7 @@ void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[51] = o1[51] = 0;
 
-        o[52] = (Q_gg_0__d_theta_b__d_I_zzb)[0];
-        o1[52] = (Q_gg_0__d_theta_b__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_zzb; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
         o[53] = o1[53] = 0;
 
@@ -2758,53 +2645,37 @@ void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[55] = o1[55] = 0;
 
-        o[56] = (E_0__d_theta_b__d_m_1)[0];
-        o1[56] = (E_0__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_1; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (E_0__d_theta_1__d_m_1)[0];
-        o1[57] = (E_0__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_1; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (E_1__d_theta_b__d_m_1)[0];
-        o1[58] = (E_1__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_1; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (E_1__d_theta_1__d_m_1)[0];
-        o1[59] = (E_1__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_1; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (Q_gg_0__d_theta_b__d_J_1)[0];
-        o1[60] = (Q_gg_0__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_1; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (Q_gg_0__d_theta_1__d_J_1)[0];
-        o1[61] = (Q_gg_0__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_1__d_J_1; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (Q_gg_1__d_theta_b__d_J_1)[0];
-        o1[62] = (Q_gg_1__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_b__d_J_1; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (Q_gg_1__d_theta_1__d_J_1)[0];
-        o1[63] = (Q_gg_1__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_1__d_J_1; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (E_0__d_theta_b__d_L_1)[0];
-        o1[64] = (E_0__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_1; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (E_0__d_theta_1__d_L_1)[0];
-        o1[65] = (E_0__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_1; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (E_1__d_theta_b__d_L_1)[0];
-        o1[66] = (E_1__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_1; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (E_1__d_theta_1__d_L_1)[0];
-        o1[67] = (E_1__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_1; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_0__d_theta_b__d_S_1)[0];
-        o1[68] = (f_0__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_1; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_0__d_theta_1__d_S_1)[0];
-        o1[69] = (f_0__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_1; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_1__d_theta_b__d_S_1)[0];
-        o1[70] = (f_1__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_1; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_1__d_theta_1__d_S_1)[0];
-        o1[71] = (f_1__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_1; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
         o[72] = o1[72] = 0;
 
@@ -2822,65 +2693,45 @@ void flexaero_b1_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[79] = o1[79] = 0;
 
-        o[80] = (E_0__d_theta_b__d_x_b1)[0];
-        o1[80] = (E_0__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (E_0__d_theta_1__d_x_b1)[0];
-        o1[81] = (E_0__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b1; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (E_1__d_theta_b__d_x_b1)[0];
-        o1[82] = (E_1__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b1; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (E_1__d_theta_1__d_x_b1)[0];
-        o1[83] = (E_1__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b1; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (E_0__d_theta_b__d_z_b1)[0];
-        o1[84] = (E_0__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (E_0__d_theta_1__d_z_b1)[0];
-        o1[85] = (E_0__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b1; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (E_1__d_theta_b__d_z_b1)[0];
-        o1[86] = (E_1__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b1; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (E_1__d_theta_1__d_z_b1)[0];
-        o1[87] = (E_1__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b1; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_0__d_theta_b__d_epsilon_1)[0];
-        o1[88] = (f_0__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_1; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_0__d_theta_1__d_epsilon_1)[0];
-        o1[89] = (f_0__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_1; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_1__d_theta_b__d_epsilon_1)[0];
-        o1[90] = (f_1__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_1; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (f_1__d_theta_1__d_epsilon_1)[0];
-        o1[91] = (f_1__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_1; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (f_0__d_theta_b__d_xi_1)[0];
-        o1[92] = (f_0__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_1; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (f_0__d_theta_1__d_xi_1)[0];
-        o1[93] = (f_0__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_1; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (f_1__d_theta_b__d_xi_1)[0];
-        o1[94] = (f_1__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_1; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (f_1__d_theta_1__d_xi_1)[0];
-        o1[95] = (f_1__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_1; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (E_0__d_theta_b__d_theta_o1)[0];
-        o1[96] = (E_0__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o1; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (E_0__d_theta_1__d_theta_o1)[0];
-        o1[97] = (E_0__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o1; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (E_1__d_theta_b__d_theta_o1)[0];
-        o1[98] = (E_1__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o1; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (E_1__d_theta_1__d_theta_o1)[0];
-        o1[99] = (E_1__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o1; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
     }
 }
@@ -3551,53 +3402,37 @@ void flexaero_b1_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
         const lanes f_1__d_theta_dot_1__d_theta_o1 = x127*F_1_x__d_theta_dot_1__d_theta_o1 + x128*F_1_z__d_theta_dot_1__d_theta_o1 + x249*aq_1_x__d_theta_dot_1__d_theta_o1 + x252*aq_1_z__d_theta_dot_1__d_theta_o1 + t_1_x__d_theta_o1*(x304*aq_1_z__d_theta_dot_1 + x95*F_1_z__d_theta_dot_1 - x224*x303) + t_1_z__d_theta_o1*(x222*x303 + x305*aq_1_x__d_theta_dot_1 - x95*F_1_x__d_theta_dot_1);
         double *o = out + k * 100;
         double *o1 = out + k1 * 100;
-        o[0] = (f_0__d_theta_dot_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_1__d_theta_dot_b__d_rho)[0];
-        o1[2] = (f_1__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_1__d_theta_dot_1__d_rho)[0];
-        o1[3] = (f_1__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_dot_b__d_V_o)[0];
-        o1[4] = (f_0__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_V_o; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_0__d_theta_dot_1__d_V_o)[0];
-        o1[5] = (f_0__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_V_o; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_dot_b__d_V_o)[0];
-        o1[6] = (f_1__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_V_o; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_dot_1__d_V_o)[0];
-        o1[7] = (f_1__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_V_o; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_0__d_theta_dot_b__d_c)[0];
-        o1[8] = (f_0__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_c; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_0__d_theta_dot_1__d_c)[0];
-        o1[9] = (f_0__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_c; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_1__d_theta_dot_b__d_c)[0];
-        o1[10] = (f_1__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_c; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_1__d_theta_dot_1__d_c)[0];
-        o1[11] = (f_1__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_c; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_0__d_theta_dot_b__d_m_b)[0];
-        o1[12] = (f_0__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_0__d_theta_dot_1__d_m_b)[0];
-        o1[13] = (f_0__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_b; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_1__d_theta_dot_b__d_m_b)[0];
-        o1[14] = (f_1__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_b; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_1__d_theta_dot_1__d_m_b)[0];
-        o1[15] = (f_1__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
         o[16] = o1[16] = 0;
 
@@ -3679,17 +3514,13 @@ void flexaero_b1_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[55] = o1[55] = 0;
 
-        o[56] = (f_0__d_theta_dot_b__d_m_1)[0];
-        o1[56] = (f_0__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_1; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_0__d_theta_dot_1__d_m_1)[0];
-        o1[57] = (f_0__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_1; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_1__d_theta_dot_b__d_m_1)[0];
-        o1[58] = (f_1__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_1; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_1__d_theta_dot_1__d_m_1)[0];
-        o1[59] = (f_1__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_1; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
         o[60] = o1[60] = 0;
 
@@ -3699,29 +3530,21 @@ void flexaero_b1_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[63] = o1[63] = 0;
 
-        o[64] = (f_0__d_theta_dot_b__d_L_1)[0];
-        o1[64] = (f_0__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_1; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_0__d_theta_dot_1__d_L_1)[0];
-        o1[65] = (f_0__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_1; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_1__d_theta_dot_b__d_L_1)[0];
-        o1[66] = (f_1__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_1; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_1__d_theta_dot_1__d_L_1)[0];
-        o1[67] = (f_1__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_L_1; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_0__d_theta_dot_b__d_S_1)[0];
-        o1[68] = (f_0__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_1; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_0__d_theta_dot_1__d_S_1)[0];
-        o1[69] = (f_0__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_S_1; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_1__d_theta_dot_b__d_S_1)[0];
-        o1[70] = (f_1__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_1; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_1__d_theta_dot_1__d_S_1)[0];
-        o1[71] = (f_1__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_S_1; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
         o[72] = o1[72] = 0;
 
@@ -3739,65 +3562,45 @@ void flexaero_b1_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[79] = o1[79] = -1;
 
-        o[80] = (f_0__d_theta_dot_b__d_x_b1)[0];
-        o1[80] = (f_0__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_0__d_theta_dot_1__d_x_b1)[0];
-        o1[81] = (f_0__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b1; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_1__d_theta_dot_b__d_x_b1)[0];
-        o1[82] = (f_1__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b1; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_1__d_theta_dot_1__d_x_b1)[0];
-        o1[83] = (f_1__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_x_b1; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_0__d_theta_dot_b__d_z_b1)[0];
-        o1[84] = (f_0__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_0__d_theta_dot_1__d_z_b1)[0];
-        o1[85] = (f_0__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b1; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_1__d_theta_dot_b__d_z_b1)[0];
-        o1[86] = (f_1__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b1; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (f_1__d_theta_dot_1__d_z_b1)[0];
-        o1[87] = (f_1__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_z_b1; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_0__d_theta_dot_b__d_epsilon_1)[0];
-        o1[88] = (f_0__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_1; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_0__d_theta_dot_1__d_epsilon_1)[0];
-        o1[89] = (f_0__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_epsilon_1; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_1__d_theta_dot_b__d_epsilon_1)[0];
-        o1[90] = (f_1__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_1; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (f_1__d_theta_dot_1__d_epsilon_1)[0];
-        o1[91] = (f_1__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_epsilon_1; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (f_0__d_theta_dot_b__d_xi_1)[0];
-        o1[92] = (f_0__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_1; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (f_0__d_theta_dot_1__d_xi_1)[0];
-        o1[93] = (f_0__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_xi_1; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (f_1__d_theta_dot_b__d_xi_1)[0];
-        o1[94] = (f_1__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_1; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (f_1__d_theta_dot_1__d_xi_1)[0];
-        o1[95] = (f_1__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_xi_1; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (f_0__d_theta_dot_b__d_theta_o1)[0];
-        o1[96] = (f_0__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o1; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (f_0__d_theta_dot_1__d_theta_o1)[0];
-        o1[97] = (f_0__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o1; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (f_1__d_theta_dot_b__d_theta_o1)[0];
-        o1[98] = (f_1__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o1; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (f_1__d_theta_dot_1__d_theta_o1)[0];
-        o1[99] = (f_1__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_theta_o1; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
     }
 }

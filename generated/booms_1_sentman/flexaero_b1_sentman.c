@@ -74,17 +74,13 @@ void flexaero_b1_sentman_mass_matrix(long P, const double *in_q, const double *i
         const lanes M_1_1 = J_1 + x4*(-x6*x8 - x7*x8) + m_1*(x6 + x7);
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (M_0_0)[0];
-        o1[0] = (M_0_0)[1];
+        { const lanes out_lanes = M_0_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1)[0];
-        o1[1] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_1)[0];
-        o1[2] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_1_1)[0];
-        o1[3] = (M_1_1)[1];
+        { const lanes out_lanes = M_1_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -245,11 +241,9 @@ void flexaero_b1_sentman_forcing(long P, const double *in_q, const double *in_qd
         const lanes f_1 = Q_gg_1 + x10*(x7*F_tot_x*m_1 - x6*F_tot_z*m_1) - x10*(x48*x49 - x49*x6*aq_1_z) - x7*F_1_x - M_0_1*omega_o_dot - b_1*theta_dot_1 - k_1*theta_1 - m_1*(-x48 + (1.0/2.0)*L_1*aq_1_z*t_1_x) + (1.0/2.0)*F_1_z*L_1*t_1_x;
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (f_0)[0];
-        o1[0] = (f_0)[1];
+        { const lanes out_lanes = f_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1)[0];
-        o1[1] = (f_1)[1];
+        { const lanes out_lanes = f_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -609,17 +603,13 @@ void flexaero_b1_sentman_jacobian_q(long P, const double *in_q, const double *in
         const lanes E_1__d_theta_1 = f_1__d_theta_1 + x159*al_1_x__d_theta_1 + x160*al_1_z__d_theta_1 + x165*t_1_x__d_theta_1 + x166*t_1_z__d_theta_1;
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (E_0__d_theta_b)[0];
-        o1[0] = (E_0__d_theta_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (E_0__d_theta_1)[0];
-        o1[1] = (E_0__d_theta_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (E_1__d_theta_b)[0];
-        o1[2] = (E_1__d_theta_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (E_1__d_theta_1)[0];
-        o1[3] = (E_1__d_theta_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -829,17 +819,13 @@ void flexaero_b1_sentman_jacobian_qd(long P, const double *in_q, const double *i
         const lanes f_1__d_theta_dot_1 = x117 - x118 - b_1 + x104*x118 + x113*aq_1_x__d_theta_dot_1 + x114*aq_1_z__d_theta_dot_1 - x104*x117;
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (f_0__d_theta_dot_b)[0];
-        o1[0] = (f_0__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1)[0];
-        o1[1] = (f_0__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_1__d_theta_dot_b)[0];
-        o1[2] = (f_1__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_1__d_theta_dot_1)[0];
-        o1[3] = (f_1__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -910,8 +896,7 @@ void flexaero_b1_sentman_boom_flow_angle(long P, const double *in_q, const doubl
         const lanes cos_alpha_1 = t_1_x*w_1_x + t_1_z*w_1_z;
         double *o = out + k * 1;
         double *o1 = out + k1 * 1;
-        o[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[0];
-        o1[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_1, cos_alpha_1); o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
     }
 }
@@ -987,11 +972,9 @@ void flexaero_b1_sentman_boom_coefficients(long P, const double *in_q, const dou
         const lanes C_L_1 = x22*cos_alpha_1 - x24*cos_alpha_1*sin_alpha_1;
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (C_D_1)[0];
-        o1[0] = (C_D_1)[1];
+        { const lanes out_lanes = C_D_1; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (C_L_1)[0];
-        o1[1] = (C_L_1)[1];
+        { const lanes out_lanes = C_L_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -1072,11 +1055,9 @@ void flexaero_b1_sentman_boom_force(long P, const double *in_q, const double *in
         const lanes F_1_z = qS_1*(C_D_1*w_1_z + C_L_1*w_1_x);
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (F_1_x)[0];
-        o1[0] = (F_1_x)[1];
+        { const lanes out_lanes = F_1_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_1_z)[0];
-        o1[1] = (F_1_z)[1];
+        { const lanes out_lanes = F_1_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -1111,11 +1092,9 @@ void flexaero_b1_sentman_hub_force(long P, const double *in_q, const double *in_
         const lanes F_b_z = qS_b*(-C_D_b*sin_gamma - C_L_b*cos_gamma);
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (F_b_x)[0];
-        o1[0] = (F_b_x)[1];
+        { const lanes out_lanes = F_b_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_b_z)[0];
-        o1[1] = (F_b_z)[1];
+        { const lanes out_lanes = F_b_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -1151,11 +1130,9 @@ void flexaero_b1_sentman_body_positions(long P, const double *in_q, const double
 
         o[1] = o1[1] = 0;
 
-        o[2] = (r_1_x)[0];
-        o1[2] = (r_1_x)[1];
+        { const lanes out_lanes = r_1_x; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (r_1_z)[0];
-        o1[3] = (r_1_z)[1];
+        { const lanes out_lanes = r_1_z; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -1620,29 +1597,21 @@ void flexaero_b1_sentman_linearization(long P, const double *in_q, const double 
 
         o_A[7] = o_A1[7] = 1;
 
-        o_A[8] = (col0_s0)[0];
-        o_A1[8] = (col0_s0)[1];
+        { const lanes out_lanes = col0_s0; o_A[8] = out_lanes[0]; o_A1[8] = out_lanes[1]; }
 
-        o_A[9] = (col1_s0)[0];
-        o_A1[9] = (col1_s0)[1];
+        { const lanes out_lanes = col1_s0; o_A[9] = out_lanes[0]; o_A1[9] = out_lanes[1]; }
 
-        o_A[10] = (col2_s0)[0];
-        o_A1[10] = (col2_s0)[1];
+        { const lanes out_lanes = col2_s0; o_A[10] = out_lanes[0]; o_A1[10] = out_lanes[1]; }
 
-        o_A[11] = (col3_s0)[0];
-        o_A1[11] = (col3_s0)[1];
+        { const lanes out_lanes = col3_s0; o_A[11] = out_lanes[0]; o_A1[11] = out_lanes[1]; }
 
-        o_A[12] = (col0_s1)[0];
-        o_A1[12] = (col0_s1)[1];
+        { const lanes out_lanes = col0_s1; o_A[12] = out_lanes[0]; o_A1[12] = out_lanes[1]; }
 
-        o_A[13] = (col1_s1)[0];
-        o_A1[13] = (col1_s1)[1];
+        { const lanes out_lanes = col1_s1; o_A[13] = out_lanes[0]; o_A1[13] = out_lanes[1]; }
 
-        o_A[14] = (col2_s1)[0];
-        o_A1[14] = (col2_s1)[1];
+        { const lanes out_lanes = col2_s1; o_A[14] = out_lanes[0]; o_A1[14] = out_lanes[1]; }
 
-        o_A[15] = (col3_s1)[0];
-        o_A1[15] = (col3_s1)[1];
+        { const lanes out_lanes = col3_s1; o_A[15] = out_lanes[0]; o_A1[15] = out_lanes[1]; }
 
         double *o_B = out_B + k * stride_B;
         double *o_B1 = out_B + k1 * stride_B;
@@ -1650,11 +1619,9 @@ void flexaero_b1_sentman_linearization(long P, const double *in_q, const double 
 
         o_B[1] = o_B1[1] = 0;
 
-        o_B[2] = (col4_s0)[0];
-        o_B1[2] = (col4_s0)[1];
+        { const lanes out_lanes = col4_s0; o_B[2] = out_lanes[0]; o_B1[2] = out_lanes[1]; }
 
-        o_B[3] = (col4_s1)[0];
-        o_B1[3] = (col4_s1)[1];
+        { const lanes out_lanes = col4_s1; o_B[3] = out_lanes[0]; o_B1[3] = out_lanes[1]; }
 
         double *o_F0 = out_F0 + k * stride_F0;
         double *o_F01 = out_F0 + k1 * stride_F0;
@@ -1662,16 +1629,13 @@ void flexaero_b1_sentman_linearization(long P, const double *in_q, const double 
 
         o_F0[1] = o_F01[1] = 0;
 
-        o_F0[2] = (qdd_s0)[0];
-        o_F01[2] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_F0[2] = out_lanes[0]; o_F01[2] = out_lanes[1]; }
 
-        o_F0[3] = (qdd_s1)[0];
-        o_F01[3] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_F0[3] = out_lanes[0]; o_F01[3] = out_lanes[1]; }
 
         double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
         double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
-        o_sin_alpha[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[0];
-        o_sin_alpha1[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[1];
+        { const lanes out_lanes = sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1); o_sin_alpha[0] = out_lanes[0]; o_sin_alpha1[0] = out_lanes[1]; }
 
     }
 }
@@ -1842,17 +1806,13 @@ void flexaero_b1_sentman_rhs(long P, const double *in_x, const double *in_u, con
         const lanes qdd_s0 = chol_r0*(qdd_y0 - chol_l1_0*qdd_s1);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (theta_dot_b)[0];
-        o_xdot1[0] = (theta_dot_b)[1];
+        { const lanes out_lanes = theta_dot_b; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (theta_dot_1)[0];
-        o_xdot1[1] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (qdd_s0)[0];
-        o_xdot1[2] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (qdd_s1)[0];
-        o_xdot1[3] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
     }
 }

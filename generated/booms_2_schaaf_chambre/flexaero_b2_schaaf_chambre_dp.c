@@ -167,84 +167,59 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dq(long P, const double *in_q, const
         const lanes M_2_2__d_theta_2 = x61*t_2_x__d_theta_2 + x62*t_2_z__d_theta_2;
         double *o = out + k * 27;
         double *o1 = out + k1 * 27;
-        o[0] = (M_0_0__d_theta_b)[0];
-        o1[0] = (M_0_0__d_theta_b)[1];
+        { const lanes out_lanes = M_0_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1__d_theta_b)[0];
-        o1[1] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2__d_theta_b)[0];
-        o1[2] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_1__d_theta_b)[0];
-        o1[3] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_1_1__d_theta_b)[0];
-        o1[4] = (M_1_1__d_theta_b)[1];
+        { const lanes out_lanes = M_1_1__d_theta_b; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_1_2__d_theta_b)[0];
-        o1[5] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_0_2__d_theta_b)[0];
-        o1[6] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_2__d_theta_b)[0];
-        o1[7] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_2_2__d_theta_b)[0];
-        o1[8] = (M_2_2__d_theta_b)[1];
+        { const lanes out_lanes = M_2_2__d_theta_b; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_0_0__d_theta_1)[0];
-        o1[9] = (M_0_0__d_theta_1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_1; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_0_1__d_theta_1)[0];
-        o1[10] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_0_2__d_theta_1)[0];
-        o1[11] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_0_1__d_theta_1)[0];
-        o1[12] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_1_1__d_theta_1)[0];
-        o1[13] = (M_1_1__d_theta_1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_1; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_1_2__d_theta_1)[0];
-        o1[14] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_0_2__d_theta_1)[0];
-        o1[15] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_1_2__d_theta_1)[0];
-        o1[16] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
         o[17] = o1[17] = 0;
 
-        o[18] = (M_0_0__d_theta_2)[0];
-        o1[18] = (M_0_0__d_theta_2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_2; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_0_1__d_theta_2)[0];
-        o1[19] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_0_2__d_theta_2)[0];
-        o1[20] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_0_1__d_theta_2)[0];
-        o1[21] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
         o[22] = o1[22] = 0;
 
-        o[23] = (M_1_2__d_theta_2)[0];
-        o1[23] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_0_2__d_theta_2)[0];
-        o1[24] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (M_1_2__d_theta_2)[0];
-        o1[25] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (M_2_2__d_theta_2)[0];
-        o1[26] = (M_2_2__d_theta_2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_2; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
     }
 }
@@ -530,32 +505,23 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[26] = o1[26] = 0;
 
-        o[27] = (M_0_0__d_m_b)[0];
-        o1[27] = (M_0_0__d_m_b)[1];
+        { const lanes out_lanes = M_0_0__d_m_b; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (M_0_1__d_m_b)[0];
-        o1[28] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (M_0_2__d_m_b)[0];
-        o1[29] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (M_0_1__d_m_b)[0];
-        o1[30] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (M_1_1__d_m_b)[0];
-        o1[31] = (M_1_1__d_m_b)[1];
+        { const lanes out_lanes = M_1_1__d_m_b; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (M_1_2__d_m_b)[0];
-        o1[32] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (M_0_2__d_m_b)[0];
-        o1[33] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (M_1_2__d_m_b)[0];
-        o1[34] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (M_2_2__d_m_b)[0];
-        o1[35] = (M_2_2__d_m_b)[1];
+        { const lanes out_lanes = M_2_2__d_m_b; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
         o[36] = o1[36] = 1;
 
@@ -737,32 +703,23 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[125] = o1[125] = 0;
 
-        o[126] = (M_0_0__d_m_1)[0];
-        o1[126] = (M_0_0__d_m_1)[1];
+        { const lanes out_lanes = M_0_0__d_m_1; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (M_0_1__d_m_1)[0];
-        o1[127] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (M_0_2__d_m_1)[0];
-        o1[128] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (M_0_1__d_m_1)[0];
-        o1[129] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (M_1_1__d_m_1)[0];
-        o1[130] = (M_1_1__d_m_1)[1];
+        { const lanes out_lanes = M_1_1__d_m_1; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
-        o[131] = (M_1_2__d_m_1)[0];
-        o1[131] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[131] = out_lanes[0]; o1[131] = out_lanes[1]; }
 
-        o[132] = (M_0_2__d_m_1)[0];
-        o1[132] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[132] = out_lanes[0]; o1[132] = out_lanes[1]; }
 
-        o[133] = (M_1_2__d_m_1)[0];
-        o1[133] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[133] = out_lanes[0]; o1[133] = out_lanes[1]; }
 
-        o[134] = (M_2_2__d_m_1)[0];
-        o1[134] = (M_2_2__d_m_1)[1];
+        { const lanes out_lanes = M_2_2__d_m_1; o[134] = out_lanes[0]; o1[134] = out_lanes[1]; }
 
         o[135] = o1[135] = 1;
 
@@ -782,29 +739,21 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[143] = o1[143] = 0;
 
-        o[144] = (M_0_0__d_L_1)[0];
-        o1[144] = (M_0_0__d_L_1)[1];
+        { const lanes out_lanes = M_0_0__d_L_1; o[144] = out_lanes[0]; o1[144] = out_lanes[1]; }
 
-        o[145] = (M_0_1__d_L_1)[0];
-        o1[145] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[145] = out_lanes[0]; o1[145] = out_lanes[1]; }
 
-        o[146] = (M_0_2__d_L_1)[0];
-        o1[146] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[146] = out_lanes[0]; o1[146] = out_lanes[1]; }
 
-        o[147] = (M_0_1__d_L_1)[0];
-        o1[147] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[147] = out_lanes[0]; o1[147] = out_lanes[1]; }
 
-        o[148] = (M_1_1__d_L_1)[0];
-        o1[148] = (M_1_1__d_L_1)[1];
+        { const lanes out_lanes = M_1_1__d_L_1; o[148] = out_lanes[0]; o1[148] = out_lanes[1]; }
 
-        o[149] = (M_1_2__d_L_1)[0];
-        o1[149] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[149] = out_lanes[0]; o1[149] = out_lanes[1]; }
 
-        o[150] = (M_0_2__d_L_1)[0];
-        o1[150] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[150] = out_lanes[0]; o1[150] = out_lanes[1]; }
 
-        o[151] = (M_1_2__d_L_1)[0];
-        o1[151] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[151] = out_lanes[0]; o1[151] = out_lanes[1]; }
 
         o[152] = o1[152] = 0;
 
@@ -862,47 +811,37 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[179] = o1[179] = 0;
 
-        o[180] = (M_0_0__d_x_b1)[0];
-        o1[180] = (M_0_0__d_x_b1)[1];
+        { const lanes out_lanes = M_0_0__d_x_b1; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (M_0_1__d_x_b1)[0];
-        o1[181] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
-        o[182] = (M_0_2__d_x_b1)[0];
-        o1[182] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[182] = out_lanes[0]; o1[182] = out_lanes[1]; }
 
-        o[183] = (M_0_1__d_x_b1)[0];
-        o1[183] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[183] = out_lanes[0]; o1[183] = out_lanes[1]; }
 
         o[184] = o1[184] = 0;
 
         o[185] = o1[185] = 0;
 
-        o[186] = (M_0_2__d_x_b1)[0];
-        o1[186] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[186] = out_lanes[0]; o1[186] = out_lanes[1]; }
 
         o[187] = o1[187] = 0;
 
         o[188] = o1[188] = 0;
 
-        o[189] = (M_0_0__d_z_b1)[0];
-        o1[189] = (M_0_0__d_z_b1)[1];
+        { const lanes out_lanes = M_0_0__d_z_b1; o[189] = out_lanes[0]; o1[189] = out_lanes[1]; }
 
-        o[190] = (M_0_1__d_z_b1)[0];
-        o1[190] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[190] = out_lanes[0]; o1[190] = out_lanes[1]; }
 
-        o[191] = (M_0_2__d_z_b1)[0];
-        o1[191] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[191] = out_lanes[0]; o1[191] = out_lanes[1]; }
 
-        o[192] = (M_0_1__d_z_b1)[0];
-        o1[192] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[192] = out_lanes[0]; o1[192] = out_lanes[1]; }
 
         o[193] = o1[193] = 0;
 
         o[194] = o1[194] = 0;
 
-        o[195] = (M_0_2__d_z_b1)[0];
-        o1[195] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[195] = out_lanes[0]; o1[195] = out_lanes[1]; }
 
         o[196] = o1[196] = 0;
 
@@ -944,58 +883,41 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[215] = o1[215] = 0;
 
-        o[216] = (M_0_0__d_theta_o1)[0];
-        o1[216] = (M_0_0__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o1; o[216] = out_lanes[0]; o1[216] = out_lanes[1]; }
 
-        o[217] = (M_0_1__d_theta_o1)[0];
-        o1[217] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[217] = out_lanes[0]; o1[217] = out_lanes[1]; }
 
-        o[218] = (M_0_2__d_theta_o1)[0];
-        o1[218] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[218] = out_lanes[0]; o1[218] = out_lanes[1]; }
 
-        o[219] = (M_0_1__d_theta_o1)[0];
-        o1[219] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[219] = out_lanes[0]; o1[219] = out_lanes[1]; }
 
-        o[220] = (M_1_1__d_theta_o1)[0];
-        o1[220] = (M_1_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_o1; o[220] = out_lanes[0]; o1[220] = out_lanes[1]; }
 
-        o[221] = (M_1_2__d_theta_o1)[0];
-        o1[221] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[221] = out_lanes[0]; o1[221] = out_lanes[1]; }
 
-        o[222] = (M_0_2__d_theta_o1)[0];
-        o1[222] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[222] = out_lanes[0]; o1[222] = out_lanes[1]; }
 
-        o[223] = (M_1_2__d_theta_o1)[0];
-        o1[223] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[223] = out_lanes[0]; o1[223] = out_lanes[1]; }
 
         o[224] = o1[224] = 0;
 
-        o[225] = (M_0_0__d_m_2)[0];
-        o1[225] = (M_0_0__d_m_2)[1];
+        { const lanes out_lanes = M_0_0__d_m_2; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (M_0_1__d_m_2)[0];
-        o1[226] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (M_0_2__d_m_2)[0];
-        o1[227] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (M_0_1__d_m_2)[0];
-        o1[228] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (M_1_1__d_m_2)[0];
-        o1[229] = (M_1_1__d_m_2)[1];
+        { const lanes out_lanes = M_1_1__d_m_2; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (M_1_2__d_m_2)[0];
-        o1[230] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (M_0_2__d_m_2)[0];
-        o1[231] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (M_1_2__d_m_2)[0];
-        o1[232] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (M_2_2__d_m_2)[0];
-        o1[233] = (M_2_2__d_m_2)[1];
+        { const lanes out_lanes = M_2_2__d_m_2; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
         o[234] = o1[234] = 1;
 
@@ -1015,31 +937,23 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[242] = o1[242] = 1;
 
-        o[243] = (M_0_0__d_L_2)[0];
-        o1[243] = (M_0_0__d_L_2)[1];
+        { const lanes out_lanes = M_0_0__d_L_2; o[243] = out_lanes[0]; o1[243] = out_lanes[1]; }
 
-        o[244] = (M_0_1__d_L_2)[0];
-        o1[244] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[244] = out_lanes[0]; o1[244] = out_lanes[1]; }
 
-        o[245] = (M_0_2__d_L_2)[0];
-        o1[245] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
-        o[246] = (M_0_1__d_L_2)[0];
-        o1[246] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[246] = out_lanes[0]; o1[246] = out_lanes[1]; }
 
         o[247] = o1[247] = 0;
 
-        o[248] = (M_1_2__d_L_2)[0];
-        o1[248] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[248] = out_lanes[0]; o1[248] = out_lanes[1]; }
 
-        o[249] = (M_0_2__d_L_2)[0];
-        o1[249] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[249] = out_lanes[0]; o1[249] = out_lanes[1]; }
 
-        o[250] = (M_1_2__d_L_2)[0];
-        o1[250] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[250] = out_lanes[0]; o1[250] = out_lanes[1]; }
 
-        o[251] = (M_2_2__d_L_2)[0];
-        o1[251] = (M_2_2__d_L_2)[1];
+        { const lanes out_lanes = M_2_2__d_L_2; o[251] = out_lanes[0]; o1[251] = out_lanes[1]; }
 
         o[252] = o1[252] = 0;
 
@@ -1095,47 +1009,37 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[278] = o1[278] = 0;
 
-        o[279] = (M_0_0__d_x_b2)[0];
-        o1[279] = (M_0_0__d_x_b2)[1];
+        { const lanes out_lanes = M_0_0__d_x_b2; o[279] = out_lanes[0]; o1[279] = out_lanes[1]; }
 
-        o[280] = (M_0_1__d_x_b2)[0];
-        o1[280] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[280] = out_lanes[0]; o1[280] = out_lanes[1]; }
 
-        o[281] = (M_0_2__d_x_b2)[0];
-        o1[281] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[281] = out_lanes[0]; o1[281] = out_lanes[1]; }
 
-        o[282] = (M_0_1__d_x_b2)[0];
-        o1[282] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[282] = out_lanes[0]; o1[282] = out_lanes[1]; }
 
         o[283] = o1[283] = 0;
 
         o[284] = o1[284] = 0;
 
-        o[285] = (M_0_2__d_x_b2)[0];
-        o1[285] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[285] = out_lanes[0]; o1[285] = out_lanes[1]; }
 
         o[286] = o1[286] = 0;
 
         o[287] = o1[287] = 0;
 
-        o[288] = (M_0_0__d_z_b2)[0];
-        o1[288] = (M_0_0__d_z_b2)[1];
+        { const lanes out_lanes = M_0_0__d_z_b2; o[288] = out_lanes[0]; o1[288] = out_lanes[1]; }
 
-        o[289] = (M_0_1__d_z_b2)[0];
-        o1[289] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[289] = out_lanes[0]; o1[289] = out_lanes[1]; }
 
-        o[290] = (M_0_2__d_z_b2)[0];
-        o1[290] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[290] = out_lanes[0]; o1[290] = out_lanes[1]; }
 
-        o[291] = (M_0_1__d_z_b2)[0];
-        o1[291] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[291] = out_lanes[0]; o1[291] = out_lanes[1]; }
 
         o[292] = o1[292] = 0;
 
         o[293] = o1[293] = 0;
 
-        o[294] = (M_0_2__d_z_b2)[0];
-        o1[294] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[294] = out_lanes[0]; o1[294] = out_lanes[1]; }
 
         o[295] = o1[295] = 0;
 
@@ -1177,31 +1081,23 @@ void flexaero_b2_schaaf_chambre_mass_matrix_dp(long P, const double *in_q, const
 
         o[314] = o1[314] = 0;
 
-        o[315] = (M_0_0__d_theta_o2)[0];
-        o1[315] = (M_0_0__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o2; o[315] = out_lanes[0]; o1[315] = out_lanes[1]; }
 
-        o[316] = (M_0_1__d_theta_o2)[0];
-        o1[316] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[316] = out_lanes[0]; o1[316] = out_lanes[1]; }
 
-        o[317] = (M_0_2__d_theta_o2)[0];
-        o1[317] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[317] = out_lanes[0]; o1[317] = out_lanes[1]; }
 
-        o[318] = (M_0_1__d_theta_o2)[0];
-        o1[318] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[318] = out_lanes[0]; o1[318] = out_lanes[1]; }
 
         o[319] = o1[319] = 0;
 
-        o[320] = (M_1_2__d_theta_o2)[0];
-        o1[320] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[320] = out_lanes[0]; o1[320] = out_lanes[1]; }
 
-        o[321] = (M_0_2__d_theta_o2)[0];
-        o1[321] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[321] = out_lanes[0]; o1[321] = out_lanes[1]; }
 
-        o[322] = (M_1_2__d_theta_o2)[0];
-        o1[322] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[322] = out_lanes[0]; o1[322] = out_lanes[1]; }
 
-        o[323] = (M_2_2__d_theta_o2)[0];
-        o1[323] = (M_2_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_o2; o[323] = out_lanes[0]; o1[323] = out_lanes[1]; }
 
         o[324] = o1[324] = 0;
 
@@ -2442,188 +2338,137 @@ void flexaero_b2_schaaf_chambre_forcing_dp(long P, const double *in_q, const dou
         const lanes f_2__d_tau_w = -x15*F_2_x__d_tau_w - x170*F_tot_z__d_tau_w + (1.0/2.0)*F_2_z__d_tau_w*L_2*t_2_x + (1.0/2.0)*x133*F_tot_x__d_tau_w*L_2*m_2*t_2_z;
         double *o = out + k * 117;
         double *o1 = out + k1 * 117;
-        o[0] = (f_0__d_rho)[0];
-        o1[0] = (f_0__d_rho)[1];
+        { const lanes out_lanes = f_0__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1__d_rho)[0];
-        o1[1] = (f_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2__d_rho)[0];
-        o1[2] = (f_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_V_o)[0];
-        o1[3] = (f_0__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_V_o; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_1__d_V_o)[0];
-        o1[4] = (f_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_V_o; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_2__d_V_o)[0];
-        o1[5] = (f_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_V_o; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_0__d_c)[0];
-        o1[6] = (f_0__d_c)[1];
+        { const lanes out_lanes = f_0__d_c; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_c)[0];
-        o1[7] = (f_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_c; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_2__d_c)[0];
-        o1[8] = (f_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_c; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_0__d_m_b)[0];
-        o1[9] = (f_0__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_m_b; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_1__d_m_b)[0];
-        o1[10] = (f_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_m_b; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_m_b)[0];
-        o1[11] = (f_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_m_b; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_0__d_J_b)[0];
-        o1[12] = (f_0__d_J_b)[1];
+        { const lanes out_lanes = f_0__d_J_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
         o[13] = o1[13] = 0;
 
         o[14] = o1[14] = 0;
 
-        o[15] = (f_0__d_S_b)[0];
-        o1[15] = (f_0__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_S_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_1__d_S_b)[0];
-        o1[16] = (f_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_S_b; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_2__d_S_b)[0];
-        o1[17] = (f_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_S_b; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_0__d_C_Dob)[0];
-        o1[18] = (f_0__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_C_Dob; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_1__d_C_Dob)[0];
-        o1[19] = (f_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_C_Dob; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_2__d_C_Dob)[0];
-        o1[20] = (f_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_C_Dob; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_0__d_C_Lob)[0];
-        o1[21] = (f_0__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_C_Lob; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_1__d_C_Lob)[0];
-        o1[22] = (f_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_C_Lob; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_2__d_C_Lob)[0];
-        o1[23] = (f_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_C_Lob; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_0__d_C_Dab)[0];
-        o1[24] = (f_0__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_C_Dab; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_1__d_C_Dab)[0];
-        o1[25] = (f_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_C_Dab; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_2__d_C_Dab)[0];
-        o1[26] = (f_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_C_Dab; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_0__d_C_Lab)[0];
-        o1[27] = (f_0__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_C_Lab; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_1__d_C_Lab)[0];
-        o1[28] = (f_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_C_Lab; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_2__d_C_Lab)[0];
-        o1[29] = (f_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_C_Lab; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_0__d_x_acb)[0];
-        o1[30] = (f_0__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_x_acb; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
         o[31] = o1[31] = 0;
 
         o[32] = o1[32] = 0;
 
-        o[33] = (f_0__d_z_acb)[0];
-        o1[33] = (f_0__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_z_acb; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
         o[34] = o1[34] = 0;
 
         o[35] = o1[35] = 0;
 
-        o[36] = (Q_gg_0__d_I_xxb)[0];
-        o1[36] = (Q_gg_0__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_xxb; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
         o[37] = o1[37] = 0;
 
         o[38] = o1[38] = 0;
 
-        o[39] = (Q_gg_0__d_I_zzb)[0];
-        o1[39] = (Q_gg_0__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_zzb; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
         o[40] = o1[40] = 0;
 
         o[41] = o1[41] = 0;
 
-        o[42] = (f_0__d_m_1)[0];
-        o1[42] = (f_0__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_m_1; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_1__d_m_1)[0];
-        o1[43] = (f_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_m_1; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_2__d_m_1)[0];
-        o1[44] = (f_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_m_1; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_0__d_J_1)[0];
-        o1[45] = (f_0__d_J_1)[1];
+        { const lanes out_lanes = f_0__d_J_1; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_1__d_J_1)[0];
-        o1[46] = (f_1__d_J_1)[1];
+        { const lanes out_lanes = f_1__d_J_1; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
         o[47] = o1[47] = 0;
 
-        o[48] = (f_0__d_L_1)[0];
-        o1[48] = (f_0__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_L_1; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_1__d_L_1)[0];
-        o1[49] = (f_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_L_1; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_2__d_L_1)[0];
-        o1[50] = (f_2__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_L_1; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (f_0__d_S_1)[0];
-        o1[51] = (f_0__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_S_1; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (f_1__d_S_1)[0];
-        o1[52] = (f_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_S_1; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (f_2__d_S_1)[0];
-        o1[53] = (f_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_S_1; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
         o[54] = o1[54] = 0;
 
-        o[55] = (f_1__d_k_1)[0];
-        o1[55] = (f_1__d_k_1)[1];
+        { const lanes out_lanes = f_1__d_k_1; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
         o[56] = o1[56] = 0;
 
         o[57] = o1[57] = 0;
 
-        o[58] = (f_1__d_b_1)[0];
-        o1[58] = (f_1__d_b_1)[1];
+        { const lanes out_lanes = f_1__d_b_1; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
         o[59] = o1[59] = 0;
 
-        o[60] = (f_0__d_x_b1)[0];
-        o1[60] = (f_0__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_x_b1; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_1__d_x_b1)[0];
-        o1[61] = (f_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_x_b1; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (f_2__d_x_b1)[0];
-        o1[62] = (f_2__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_x_b1; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_0__d_z_b1)[0];
-        o1[63] = (f_0__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_z_b1; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (f_1__d_z_b1)[0];
-        o1[64] = (f_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_z_b1; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_2__d_z_b1)[0];
-        o1[65] = (f_2__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_z_b1; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
         o[66] = o1[66] = 0;
 
@@ -2637,81 +2482,59 @@ void flexaero_b2_schaaf_chambre_forcing_dp(long P, const double *in_q, const dou
 
         o[71] = o1[71] = 0;
 
-        o[72] = (f_0__d_theta_o1)[0];
-        o1[72] = (f_0__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_o1; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_1__d_theta_o1)[0];
-        o1[73] = (f_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_o1; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_2__d_theta_o1)[0];
-        o1[74] = (f_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_o1; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (f_0__d_m_2)[0];
-        o1[75] = (f_0__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_m_2; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (f_1__d_m_2)[0];
-        o1[76] = (f_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_m_2; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (f_2__d_m_2)[0];
-        o1[77] = (f_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_m_2; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (f_0__d_J_2)[0];
-        o1[78] = (f_0__d_J_2)[1];
+        { const lanes out_lanes = f_0__d_J_2; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
         o[79] = o1[79] = 0;
 
-        o[80] = (f_2__d_J_2)[0];
-        o1[80] = (f_2__d_J_2)[1];
+        { const lanes out_lanes = f_2__d_J_2; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_0__d_L_2)[0];
-        o1[81] = (f_0__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_L_2; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_1__d_L_2)[0];
-        o1[82] = (f_1__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_L_2; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_2__d_L_2)[0];
-        o1[83] = (f_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_L_2; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_0__d_S_2)[0];
-        o1[84] = (f_0__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_S_2; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_1__d_S_2)[0];
-        o1[85] = (f_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_S_2; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_2__d_S_2)[0];
-        o1[86] = (f_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_S_2; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
         o[87] = o1[87] = 0;
 
         o[88] = o1[88] = 0;
 
-        o[89] = (f_2__d_k_2)[0];
-        o1[89] = (f_2__d_k_2)[1];
+        { const lanes out_lanes = f_2__d_k_2; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
         o[90] = o1[90] = 0;
 
         o[91] = o1[91] = 0;
 
-        o[92] = (f_2__d_b_2)[0];
-        o1[92] = (f_2__d_b_2)[1];
+        { const lanes out_lanes = f_2__d_b_2; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (f_0__d_x_b2)[0];
-        o1[93] = (f_0__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_x_b2; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (f_1__d_x_b2)[0];
-        o1[94] = (f_1__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_x_b2; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (f_2__d_x_b2)[0];
-        o1[95] = (f_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_x_b2; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (f_0__d_z_b2)[0];
-        o1[96] = (f_0__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_z_b2; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (f_1__d_z_b2)[0];
-        o1[97] = (f_1__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_z_b2; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (f_2__d_z_b2)[0];
-        o1[98] = (f_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_z_b2; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
         o[99] = o1[99] = 0;
 
@@ -2725,41 +2548,29 @@ void flexaero_b2_schaaf_chambre_forcing_dp(long P, const double *in_q, const dou
 
         o[104] = o1[104] = 0;
 
-        o[105] = (f_0__d_theta_o2)[0];
-        o1[105] = (f_0__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_o2; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
-        o[106] = (f_1__d_theta_o2)[0];
-        o1[106] = (f_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_o2; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
-        o[107] = (f_2__d_theta_o2)[0];
-        o1[107] = (f_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_o2; o[107] = out_lanes[0]; o1[107] = out_lanes[1]; }
 
-        o[108] = (f_0__d_sigma_N)[0];
-        o1[108] = (f_0__d_sigma_N)[1];
+        { const lanes out_lanes = f_0__d_sigma_N; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
-        o[109] = (f_1__d_sigma_N)[0];
-        o1[109] = (f_1__d_sigma_N)[1];
+        { const lanes out_lanes = f_1__d_sigma_N; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (f_2__d_sigma_N)[0];
-        o1[110] = (f_2__d_sigma_N)[1];
+        { const lanes out_lanes = f_2__d_sigma_N; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
-        o[111] = (f_0__d_sigma_T)[0];
-        o1[111] = (f_0__d_sigma_T)[1];
+        { const lanes out_lanes = f_0__d_sigma_T; o[111] = out_lanes[0]; o1[111] = out_lanes[1]; }
 
-        o[112] = (f_1__d_sigma_T)[0];
-        o1[112] = (f_1__d_sigma_T)[1];
+        { const lanes out_lanes = f_1__d_sigma_T; o[112] = out_lanes[0]; o1[112] = out_lanes[1]; }
 
-        o[113] = (f_2__d_sigma_T)[0];
-        o1[113] = (f_2__d_sigma_T)[1];
+        { const lanes out_lanes = f_2__d_sigma_T; o[113] = out_lanes[0]; o1[113] = out_lanes[1]; }
 
-        o[114] = (f_0__d_tau_w)[0];
-        o1[114] = (f_0__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_tau_w; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (f_1__d_tau_w)[0];
-        o1[115] = (f_1__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_tau_w; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
-        o[116] = (f_2__d_tau_w)[0];
-        o1[116] = (f_2__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_tau_w; o[116] = out_lanes[0]; o1[116] = out_lanes[1]; }
 
     }
 }
@@ -6148,113 +5959,77 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
         const lanes f_2__d_theta_2__d_tau_w = x1165*F_tot_x__d_tau_w + x169*F_2_z__d_tau_w + x616*F_2_x__d_theta_2__d_tau_w + x618*F_2_z__d_theta_2__d_tau_w - x1164*F_tot_z__d_tau_w - x171*F_2_x__d_tau_w;
         double *o = out + k * 351;
         double *o1 = out + k1 * 351;
-        o[0] = (f_0__d_theta_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_1__d_theta_b__d_rho)[0];
-        o1[3] = (f_1__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_1__d_theta_1__d_rho)[0];
-        o1[4] = (f_1__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_2__d_rho)[0];
-        o1[5] = (f_1__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_2__d_theta_b__d_rho)[0];
-        o1[6] = (f_2__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_theta_1__d_rho)[0];
-        o1[7] = (f_2__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_2__d_theta_2__d_rho)[0];
-        o1[8] = (f_2__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_0__d_theta_b__d_V_o)[0];
-        o1[9] = (f_0__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_V_o; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_0__d_theta_1__d_V_o)[0];
-        o1[10] = (f_0__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_V_o; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_0__d_theta_2__d_V_o)[0];
-        o1[11] = (f_0__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_V_o; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_1__d_theta_b__d_V_o)[0];
-        o1[12] = (f_1__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_V_o; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_1__d_theta_1__d_V_o)[0];
-        o1[13] = (f_1__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_V_o; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_1__d_theta_2__d_V_o)[0];
-        o1[14] = (f_1__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_V_o; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_2__d_theta_b__d_V_o)[0];
-        o1[15] = (f_2__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_V_o; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_2__d_theta_1__d_V_o)[0];
-        o1[16] = (f_2__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_V_o; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_2__d_theta_2__d_V_o)[0];
-        o1[17] = (f_2__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_V_o; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_0__d_theta_b__d_c)[0];
-        o1[18] = (f_0__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_c; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_0__d_theta_1__d_c)[0];
-        o1[19] = (f_0__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_c; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_0__d_theta_2__d_c)[0];
-        o1[20] = (f_0__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_c; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_1__d_theta_b__d_c)[0];
-        o1[21] = (f_1__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_c; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_1__d_theta_1__d_c)[0];
-        o1[22] = (f_1__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_c; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_1__d_theta_2__d_c)[0];
-        o1[23] = (f_1__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_c; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_2__d_theta_b__d_c)[0];
-        o1[24] = (f_2__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_c; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_2__d_theta_1__d_c)[0];
-        o1[25] = (f_2__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_c; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_2__d_theta_2__d_c)[0];
-        o1[26] = (f_2__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_c; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (E_0__d_theta_b__d_m_b)[0];
-        o1[27] = (E_0__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_b; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (E_0__d_theta_1__d_m_b)[0];
-        o1[28] = (E_0__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_b; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (E_0__d_theta_2__d_m_b)[0];
-        o1[29] = (E_0__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_b; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (E_1__d_theta_b__d_m_b)[0];
-        o1[30] = (E_1__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_b; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (E_1__d_theta_1__d_m_b)[0];
-        o1[31] = (E_1__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_b; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (E_1__d_theta_2__d_m_b)[0];
-        o1[32] = (E_1__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_b; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (E_2__d_theta_b__d_m_b)[0];
-        o1[33] = (E_2__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_b; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (E_2__d_theta_1__d_m_b)[0];
-        o1[34] = (E_2__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_b; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (E_2__d_theta_2__d_m_b)[0];
-        o1[35] = (E_2__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_b; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
         o[36] = o1[36] = 0;
 
@@ -6274,133 +6049,97 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[44] = o1[44] = 0;
 
-        o[45] = (f_0__d_theta_b__d_S_b)[0];
-        o1[45] = (f_0__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_b; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_0__d_theta_1__d_S_b)[0];
-        o1[46] = (f_0__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_b; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_0__d_theta_2__d_S_b)[0];
-        o1[47] = (f_0__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_b; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_1__d_theta_b__d_S_b)[0];
-        o1[48] = (f_1__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_b; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_1__d_theta_1__d_S_b)[0];
-        o1[49] = (f_1__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_b; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
         o[50] = o1[50] = 0;
 
-        o[51] = (f_2__d_theta_b__d_S_b)[0];
-        o1[51] = (f_2__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_b; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
         o[52] = o1[52] = 0;
 
-        o[53] = (f_2__d_theta_2__d_S_b)[0];
-        o1[53] = (f_2__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_b; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (f_0__d_theta_b__d_C_Dob)[0];
-        o1[54] = (f_0__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dob; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (f_0__d_theta_1__d_C_Dob)[0];
-        o1[55] = (f_0__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dob; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (f_0__d_theta_2__d_C_Dob)[0];
-        o1[56] = (f_0__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dob; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_1__d_theta_b__d_C_Dob)[0];
-        o1[57] = (f_1__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dob; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_1__d_theta_1__d_C_Dob)[0];
-        o1[58] = (f_1__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dob; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
         o[59] = o1[59] = 0;
 
-        o[60] = (f_2__d_theta_b__d_C_Dob)[0];
-        o1[60] = (f_2__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dob; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
         o[61] = o1[61] = 0;
 
-        o[62] = (f_2__d_theta_2__d_C_Dob)[0];
-        o1[62] = (f_2__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dob; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_0__d_theta_b__d_C_Lob)[0];
-        o1[63] = (f_0__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lob; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (f_0__d_theta_1__d_C_Lob)[0];
-        o1[64] = (f_0__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lob; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_0__d_theta_2__d_C_Lob)[0];
-        o1[65] = (f_0__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lob; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_1__d_theta_b__d_C_Lob)[0];
-        o1[66] = (f_1__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lob; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_1__d_theta_1__d_C_Lob)[0];
-        o1[67] = (f_1__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lob; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
         o[68] = o1[68] = 0;
 
-        o[69] = (f_2__d_theta_b__d_C_Lob)[0];
-        o1[69] = (f_2__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lob; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
         o[70] = o1[70] = 0;
 
-        o[71] = (f_2__d_theta_2__d_C_Lob)[0];
-        o1[71] = (f_2__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lob; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_0__d_theta_b__d_C_Dab)[0];
-        o1[72] = (f_0__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dab; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_0__d_theta_1__d_C_Dab)[0];
-        o1[73] = (f_0__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dab; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_0__d_theta_2__d_C_Dab)[0];
-        o1[74] = (f_0__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dab; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (f_1__d_theta_b__d_C_Dab)[0];
-        o1[75] = (f_1__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dab; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (f_1__d_theta_1__d_C_Dab)[0];
-        o1[76] = (f_1__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dab; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
         o[77] = o1[77] = 0;
 
-        o[78] = (f_2__d_theta_b__d_C_Dab)[0];
-        o1[78] = (f_2__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dab; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
         o[79] = o1[79] = 0;
 
-        o[80] = (f_2__d_theta_2__d_C_Dab)[0];
-        o1[80] = (f_2__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dab; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_0__d_theta_b__d_C_Lab)[0];
-        o1[81] = (f_0__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lab; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_0__d_theta_1__d_C_Lab)[0];
-        o1[82] = (f_0__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lab; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_0__d_theta_2__d_C_Lab)[0];
-        o1[83] = (f_0__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lab; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_1__d_theta_b__d_C_Lab)[0];
-        o1[84] = (f_1__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lab; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_1__d_theta_1__d_C_Lab)[0];
-        o1[85] = (f_1__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lab; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
         o[86] = o1[86] = 0;
 
-        o[87] = (f_2__d_theta_b__d_C_Lab)[0];
-        o1[87] = (f_2__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lab; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
         o[88] = o1[88] = 0;
 
-        o[89] = (f_2__d_theta_2__d_C_Lab)[0];
-        o1[89] = (f_2__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lab; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_0__d_theta_b__d_x_acb)[0];
-        o1[90] = (f_0__d_theta_b__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_x_acb; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
         o[91] = o1[91] = 0;
 
@@ -6418,8 +6157,7 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[98] = o1[98] = 0;
 
-        o[99] = (f_0__d_theta_b__d_z_acb)[0];
-        o1[99] = (f_0__d_theta_b__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_z_acb; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
         o[100] = o1[100] = 0;
 
@@ -6437,8 +6175,7 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[107] = o1[107] = 0;
 
-        o[108] = (Q_gg_0__d_theta_b__d_I_xxb)[0];
-        o1[108] = (Q_gg_0__d_theta_b__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_xxb; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
         o[109] = o1[109] = 0;
 
@@ -6456,8 +6193,7 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[116] = o1[116] = 0;
 
-        o[117] = (Q_gg_0__d_theta_b__d_I_zzb)[0];
-        o1[117] = (Q_gg_0__d_theta_b__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_zzb; o[117] = out_lanes[0]; o1[117] = out_lanes[1]; }
 
         o[118] = o1[118] = 0;
 
@@ -6475,46 +6211,33 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[125] = o1[125] = 0;
 
-        o[126] = (E_0__d_theta_b__d_m_1)[0];
-        o1[126] = (E_0__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_1; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (E_0__d_theta_1__d_m_1)[0];
-        o1[127] = (E_0__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_1; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (E_0__d_theta_2__d_m_1)[0];
-        o1[128] = (E_0__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_1; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (E_1__d_theta_b__d_m_1)[0];
-        o1[129] = (E_1__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_1; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (E_1__d_theta_1__d_m_1)[0];
-        o1[130] = (E_1__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_1; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
-        o[131] = (E_1__d_theta_2__d_m_1)[0];
-        o1[131] = (E_1__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_1; o[131] = out_lanes[0]; o1[131] = out_lanes[1]; }
 
-        o[132] = (E_2__d_theta_b__d_m_1)[0];
-        o1[132] = (E_2__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_1; o[132] = out_lanes[0]; o1[132] = out_lanes[1]; }
 
-        o[133] = (E_2__d_theta_1__d_m_1)[0];
-        o1[133] = (E_2__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_1; o[133] = out_lanes[0]; o1[133] = out_lanes[1]; }
 
-        o[134] = (E_2__d_theta_2__d_m_1)[0];
-        o1[134] = (E_2__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_1; o[134] = out_lanes[0]; o1[134] = out_lanes[1]; }
 
-        o[135] = (Q_gg_0__d_theta_b__d_J_1)[0];
-        o1[135] = (Q_gg_0__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_1; o[135] = out_lanes[0]; o1[135] = out_lanes[1]; }
 
-        o[136] = (Q_gg_0__d_theta_1__d_J_1)[0];
-        o1[136] = (Q_gg_0__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_1__d_J_1; o[136] = out_lanes[0]; o1[136] = out_lanes[1]; }
 
         o[137] = o1[137] = 0;
 
-        o[138] = (Q_gg_1__d_theta_b__d_J_1)[0];
-        o1[138] = (Q_gg_1__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_b__d_J_1; o[138] = out_lanes[0]; o1[138] = out_lanes[1]; }
 
-        o[139] = (Q_gg_1__d_theta_1__d_J_1)[0];
-        o1[139] = (Q_gg_1__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_1__d_J_1; o[139] = out_lanes[0]; o1[139] = out_lanes[1]; }
 
         o[140] = o1[140] = 0;
 
@@ -6524,58 +6247,41 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[143] = o1[143] = 0;
 
-        o[144] = (E_0__d_theta_b__d_L_1)[0];
-        o1[144] = (E_0__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_1; o[144] = out_lanes[0]; o1[144] = out_lanes[1]; }
 
-        o[145] = (E_0__d_theta_1__d_L_1)[0];
-        o1[145] = (E_0__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_1; o[145] = out_lanes[0]; o1[145] = out_lanes[1]; }
 
-        o[146] = (E_0__d_theta_2__d_L_1)[0];
-        o1[146] = (E_0__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_1; o[146] = out_lanes[0]; o1[146] = out_lanes[1]; }
 
-        o[147] = (E_1__d_theta_b__d_L_1)[0];
-        o1[147] = (E_1__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_1; o[147] = out_lanes[0]; o1[147] = out_lanes[1]; }
 
-        o[148] = (E_1__d_theta_1__d_L_1)[0];
-        o1[148] = (E_1__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_1; o[148] = out_lanes[0]; o1[148] = out_lanes[1]; }
 
-        o[149] = (E_1__d_theta_2__d_L_1)[0];
-        o1[149] = (E_1__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_1; o[149] = out_lanes[0]; o1[149] = out_lanes[1]; }
 
-        o[150] = (E_2__d_theta_b__d_L_1)[0];
-        o1[150] = (E_2__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_1; o[150] = out_lanes[0]; o1[150] = out_lanes[1]; }
 
-        o[151] = (E_2__d_theta_1__d_L_1)[0];
-        o1[151] = (E_2__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_1; o[151] = out_lanes[0]; o1[151] = out_lanes[1]; }
 
-        o[152] = (E_2__d_theta_2__d_L_1)[0];
-        o1[152] = (E_2__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_1; o[152] = out_lanes[0]; o1[152] = out_lanes[1]; }
 
-        o[153] = (f_0__d_theta_b__d_S_1)[0];
-        o1[153] = (f_0__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_1; o[153] = out_lanes[0]; o1[153] = out_lanes[1]; }
 
-        o[154] = (f_0__d_theta_1__d_S_1)[0];
-        o1[154] = (f_0__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_1; o[154] = out_lanes[0]; o1[154] = out_lanes[1]; }
 
-        o[155] = (f_0__d_theta_2__d_S_1)[0];
-        o1[155] = (f_0__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_1; o[155] = out_lanes[0]; o1[155] = out_lanes[1]; }
 
-        o[156] = (f_1__d_theta_b__d_S_1)[0];
-        o1[156] = (f_1__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_1; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
-        o[157] = (f_1__d_theta_1__d_S_1)[0];
-        o1[157] = (f_1__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_1; o[157] = out_lanes[0]; o1[157] = out_lanes[1]; }
 
         o[158] = o1[158] = 0;
 
-        o[159] = (f_2__d_theta_b__d_S_1)[0];
-        o1[159] = (f_2__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_1; o[159] = out_lanes[0]; o1[159] = out_lanes[1]; }
 
-        o[160] = (f_2__d_theta_1__d_S_1)[0];
-        o1[160] = (f_2__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_S_1; o[160] = out_lanes[0]; o1[160] = out_lanes[1]; }
 
-        o[161] = (f_2__d_theta_2__d_S_1)[0];
-        o1[161] = (f_2__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_1; o[161] = out_lanes[0]; o1[161] = out_lanes[1]; }
 
         o[162] = o1[162] = 0;
 
@@ -6613,57 +6319,41 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[179] = o1[179] = 0;
 
-        o[180] = (E_0__d_theta_b__d_x_b1)[0];
-        o1[180] = (E_0__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b1; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (E_0__d_theta_1__d_x_b1)[0];
-        o1[181] = (E_0__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b1; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
-        o[182] = (E_0__d_theta_2__d_x_b1)[0];
-        o1[182] = (E_0__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b1; o[182] = out_lanes[0]; o1[182] = out_lanes[1]; }
 
-        o[183] = (E_1__d_theta_b__d_x_b1)[0];
-        o1[183] = (E_1__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b1; o[183] = out_lanes[0]; o1[183] = out_lanes[1]; }
 
-        o[184] = (E_1__d_theta_1__d_x_b1)[0];
-        o1[184] = (E_1__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b1; o[184] = out_lanes[0]; o1[184] = out_lanes[1]; }
 
         o[185] = o1[185] = 0;
 
-        o[186] = (E_2__d_theta_b__d_x_b1)[0];
-        o1[186] = (E_2__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b1; o[186] = out_lanes[0]; o1[186] = out_lanes[1]; }
 
-        o[187] = (f_2__d_theta_1__d_x_b1)[0];
-        o1[187] = (f_2__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_x_b1; o[187] = out_lanes[0]; o1[187] = out_lanes[1]; }
 
-        o[188] = (E_2__d_theta_2__d_x_b1)[0];
-        o1[188] = (E_2__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b1; o[188] = out_lanes[0]; o1[188] = out_lanes[1]; }
 
-        o[189] = (E_0__d_theta_b__d_z_b1)[0];
-        o1[189] = (E_0__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b1; o[189] = out_lanes[0]; o1[189] = out_lanes[1]; }
 
-        o[190] = (E_0__d_theta_1__d_z_b1)[0];
-        o1[190] = (E_0__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b1; o[190] = out_lanes[0]; o1[190] = out_lanes[1]; }
 
-        o[191] = (E_0__d_theta_2__d_z_b1)[0];
-        o1[191] = (E_0__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b1; o[191] = out_lanes[0]; o1[191] = out_lanes[1]; }
 
-        o[192] = (E_1__d_theta_b__d_z_b1)[0];
-        o1[192] = (E_1__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b1; o[192] = out_lanes[0]; o1[192] = out_lanes[1]; }
 
-        o[193] = (E_1__d_theta_1__d_z_b1)[0];
-        o1[193] = (E_1__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b1; o[193] = out_lanes[0]; o1[193] = out_lanes[1]; }
 
         o[194] = o1[194] = 0;
 
-        o[195] = (E_2__d_theta_b__d_z_b1)[0];
-        o1[195] = (E_2__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b1; o[195] = out_lanes[0]; o1[195] = out_lanes[1]; }
 
-        o[196] = (f_2__d_theta_1__d_z_b1)[0];
-        o1[196] = (f_2__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_z_b1; o[196] = out_lanes[0]; o1[196] = out_lanes[1]; }
 
-        o[197] = (E_2__d_theta_2__d_z_b1)[0];
-        o1[197] = (E_2__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b1; o[197] = out_lanes[0]; o1[197] = out_lanes[1]; }
 
         o[198] = o1[198] = 0;
 
@@ -6701,67 +6391,47 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[215] = o1[215] = 0;
 
-        o[216] = (E_0__d_theta_b__d_theta_o1)[0];
-        o1[216] = (E_0__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o1; o[216] = out_lanes[0]; o1[216] = out_lanes[1]; }
 
-        o[217] = (E_0__d_theta_1__d_theta_o1)[0];
-        o1[217] = (E_0__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o1; o[217] = out_lanes[0]; o1[217] = out_lanes[1]; }
 
-        o[218] = (E_0__d_theta_2__d_theta_o1)[0];
-        o1[218] = (E_0__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o1; o[218] = out_lanes[0]; o1[218] = out_lanes[1]; }
 
-        o[219] = (E_1__d_theta_b__d_theta_o1)[0];
-        o1[219] = (E_1__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o1; o[219] = out_lanes[0]; o1[219] = out_lanes[1]; }
 
-        o[220] = (E_1__d_theta_1__d_theta_o1)[0];
-        o1[220] = (E_1__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o1; o[220] = out_lanes[0]; o1[220] = out_lanes[1]; }
 
-        o[221] = (E_1__d_theta_2__d_theta_o1)[0];
-        o1[221] = (E_1__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o1; o[221] = out_lanes[0]; o1[221] = out_lanes[1]; }
 
-        o[222] = (E_2__d_theta_b__d_theta_o1)[0];
-        o1[222] = (E_2__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o1; o[222] = out_lanes[0]; o1[222] = out_lanes[1]; }
 
-        o[223] = (E_2__d_theta_1__d_theta_o1)[0];
-        o1[223] = (E_2__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o1; o[223] = out_lanes[0]; o1[223] = out_lanes[1]; }
 
-        o[224] = (E_2__d_theta_2__d_theta_o1)[0];
-        o1[224] = (E_2__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o1; o[224] = out_lanes[0]; o1[224] = out_lanes[1]; }
 
-        o[225] = (E_0__d_theta_b__d_m_2)[0];
-        o1[225] = (E_0__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_2; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (E_0__d_theta_1__d_m_2)[0];
-        o1[226] = (E_0__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_2; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (E_0__d_theta_2__d_m_2)[0];
-        o1[227] = (E_0__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_2; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (E_1__d_theta_b__d_m_2)[0];
-        o1[228] = (E_1__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_2; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (E_1__d_theta_1__d_m_2)[0];
-        o1[229] = (E_1__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_2; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (E_1__d_theta_2__d_m_2)[0];
-        o1[230] = (E_1__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_2; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (E_2__d_theta_b__d_m_2)[0];
-        o1[231] = (E_2__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_2; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (E_2__d_theta_1__d_m_2)[0];
-        o1[232] = (E_2__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_2; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (E_2__d_theta_2__d_m_2)[0];
-        o1[233] = (E_2__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_2; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
-        o[234] = (Q_gg_0__d_theta_b__d_J_2)[0];
-        o1[234] = (Q_gg_0__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_2; o[234] = out_lanes[0]; o1[234] = out_lanes[1]; }
 
         o[235] = o1[235] = 0;
 
-        o[236] = (Q_gg_0__d_theta_2__d_J_2)[0];
-        o1[236] = (Q_gg_0__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_2__d_J_2; o[236] = out_lanes[0]; o1[236] = out_lanes[1]; }
 
         o[237] = o1[237] = 0;
 
@@ -6769,66 +6439,47 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[239] = o1[239] = 0;
 
-        o[240] = (Q_gg_2__d_theta_b__d_J_2)[0];
-        o1[240] = (Q_gg_2__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_b__d_J_2; o[240] = out_lanes[0]; o1[240] = out_lanes[1]; }
 
         o[241] = o1[241] = 0;
 
-        o[242] = (Q_gg_2__d_theta_2__d_J_2)[0];
-        o1[242] = (Q_gg_2__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_2__d_J_2; o[242] = out_lanes[0]; o1[242] = out_lanes[1]; }
 
-        o[243] = (E_0__d_theta_b__d_L_2)[0];
-        o1[243] = (E_0__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_2; o[243] = out_lanes[0]; o1[243] = out_lanes[1]; }
 
-        o[244] = (E_0__d_theta_1__d_L_2)[0];
-        o1[244] = (E_0__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_2; o[244] = out_lanes[0]; o1[244] = out_lanes[1]; }
 
-        o[245] = (E_0__d_theta_2__d_L_2)[0];
-        o1[245] = (E_0__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_2; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
-        o[246] = (E_1__d_theta_b__d_L_2)[0];
-        o1[246] = (E_1__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_2; o[246] = out_lanes[0]; o1[246] = out_lanes[1]; }
 
-        o[247] = (E_1__d_theta_1__d_L_2)[0];
-        o1[247] = (E_1__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_2; o[247] = out_lanes[0]; o1[247] = out_lanes[1]; }
 
-        o[248] = (E_1__d_theta_2__d_L_2)[0];
-        o1[248] = (E_1__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_2; o[248] = out_lanes[0]; o1[248] = out_lanes[1]; }
 
-        o[249] = (E_2__d_theta_b__d_L_2)[0];
-        o1[249] = (E_2__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_2; o[249] = out_lanes[0]; o1[249] = out_lanes[1]; }
 
-        o[250] = (E_2__d_theta_1__d_L_2)[0];
-        o1[250] = (E_2__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_2; o[250] = out_lanes[0]; o1[250] = out_lanes[1]; }
 
-        o[251] = (E_2__d_theta_2__d_L_2)[0];
-        o1[251] = (E_2__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_2; o[251] = out_lanes[0]; o1[251] = out_lanes[1]; }
 
-        o[252] = (f_0__d_theta_b__d_S_2)[0];
-        o1[252] = (f_0__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_2; o[252] = out_lanes[0]; o1[252] = out_lanes[1]; }
 
-        o[253] = (f_0__d_theta_1__d_S_2)[0];
-        o1[253] = (f_0__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_2; o[253] = out_lanes[0]; o1[253] = out_lanes[1]; }
 
-        o[254] = (f_0__d_theta_2__d_S_2)[0];
-        o1[254] = (f_0__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_2; o[254] = out_lanes[0]; o1[254] = out_lanes[1]; }
 
-        o[255] = (f_1__d_theta_b__d_S_2)[0];
-        o1[255] = (f_1__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_2; o[255] = out_lanes[0]; o1[255] = out_lanes[1]; }
 
-        o[256] = (f_1__d_theta_1__d_S_2)[0];
-        o1[256] = (f_1__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_2; o[256] = out_lanes[0]; o1[256] = out_lanes[1]; }
 
-        o[257] = (f_1__d_theta_2__d_S_2)[0];
-        o1[257] = (f_1__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_S_2; o[257] = out_lanes[0]; o1[257] = out_lanes[1]; }
 
-        o[258] = (f_2__d_theta_b__d_S_2)[0];
-        o1[258] = (f_2__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_2; o[258] = out_lanes[0]; o1[258] = out_lanes[1]; }
 
         o[259] = o1[259] = 0;
 
-        o[260] = (f_2__d_theta_2__d_S_2)[0];
-        o1[260] = (f_2__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_2; o[260] = out_lanes[0]; o1[260] = out_lanes[1]; }
 
         o[261] = o1[261] = 0;
 
@@ -6866,57 +6517,41 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[278] = o1[278] = 0;
 
-        o[279] = (E_0__d_theta_b__d_x_b2)[0];
-        o1[279] = (E_0__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b2; o[279] = out_lanes[0]; o1[279] = out_lanes[1]; }
 
-        o[280] = (E_0__d_theta_1__d_x_b2)[0];
-        o1[280] = (E_0__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b2; o[280] = out_lanes[0]; o1[280] = out_lanes[1]; }
 
-        o[281] = (E_0__d_theta_2__d_x_b2)[0];
-        o1[281] = (E_0__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b2; o[281] = out_lanes[0]; o1[281] = out_lanes[1]; }
 
-        o[282] = (E_1__d_theta_b__d_x_b2)[0];
-        o1[282] = (E_1__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b2; o[282] = out_lanes[0]; o1[282] = out_lanes[1]; }
 
-        o[283] = (E_1__d_theta_1__d_x_b2)[0];
-        o1[283] = (E_1__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b2; o[283] = out_lanes[0]; o1[283] = out_lanes[1]; }
 
-        o[284] = (f_1__d_theta_2__d_x_b2)[0];
-        o1[284] = (f_1__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_x_b2; o[284] = out_lanes[0]; o1[284] = out_lanes[1]; }
 
-        o[285] = (E_2__d_theta_b__d_x_b2)[0];
-        o1[285] = (E_2__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b2; o[285] = out_lanes[0]; o1[285] = out_lanes[1]; }
 
         o[286] = o1[286] = 0;
 
-        o[287] = (E_2__d_theta_2__d_x_b2)[0];
-        o1[287] = (E_2__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b2; o[287] = out_lanes[0]; o1[287] = out_lanes[1]; }
 
-        o[288] = (E_0__d_theta_b__d_z_b2)[0];
-        o1[288] = (E_0__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b2; o[288] = out_lanes[0]; o1[288] = out_lanes[1]; }
 
-        o[289] = (E_0__d_theta_1__d_z_b2)[0];
-        o1[289] = (E_0__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b2; o[289] = out_lanes[0]; o1[289] = out_lanes[1]; }
 
-        o[290] = (E_0__d_theta_2__d_z_b2)[0];
-        o1[290] = (E_0__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b2; o[290] = out_lanes[0]; o1[290] = out_lanes[1]; }
 
-        o[291] = (E_1__d_theta_b__d_z_b2)[0];
-        o1[291] = (E_1__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b2; o[291] = out_lanes[0]; o1[291] = out_lanes[1]; }
 
-        o[292] = (E_1__d_theta_1__d_z_b2)[0];
-        o1[292] = (E_1__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b2; o[292] = out_lanes[0]; o1[292] = out_lanes[1]; }
 
-        o[293] = (f_1__d_theta_2__d_z_b2)[0];
-        o1[293] = (f_1__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_z_b2; o[293] = out_lanes[0]; o1[293] = out_lanes[1]; }
 
-        o[294] = (E_2__d_theta_b__d_z_b2)[0];
-        o1[294] = (E_2__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b2; o[294] = out_lanes[0]; o1[294] = out_lanes[1]; }
 
         o[295] = o1[295] = 0;
 
-        o[296] = (E_2__d_theta_2__d_z_b2)[0];
-        o1[296] = (E_2__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b2; o[296] = out_lanes[0]; o1[296] = out_lanes[1]; }
 
         o[297] = o1[297] = 0;
 
@@ -6954,113 +6589,77 @@ void flexaero_b2_schaaf_chambre_jacobian_q_dp(long P, const double *in_q, const 
 
         o[314] = o1[314] = 0;
 
-        o[315] = (E_0__d_theta_b__d_theta_o2)[0];
-        o1[315] = (E_0__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o2; o[315] = out_lanes[0]; o1[315] = out_lanes[1]; }
 
-        o[316] = (E_0__d_theta_1__d_theta_o2)[0];
-        o1[316] = (E_0__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o2; o[316] = out_lanes[0]; o1[316] = out_lanes[1]; }
 
-        o[317] = (E_0__d_theta_2__d_theta_o2)[0];
-        o1[317] = (E_0__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o2; o[317] = out_lanes[0]; o1[317] = out_lanes[1]; }
 
-        o[318] = (E_1__d_theta_b__d_theta_o2)[0];
-        o1[318] = (E_1__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o2; o[318] = out_lanes[0]; o1[318] = out_lanes[1]; }
 
-        o[319] = (E_1__d_theta_1__d_theta_o2)[0];
-        o1[319] = (E_1__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o2; o[319] = out_lanes[0]; o1[319] = out_lanes[1]; }
 
-        o[320] = (E_1__d_theta_2__d_theta_o2)[0];
-        o1[320] = (E_1__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o2; o[320] = out_lanes[0]; o1[320] = out_lanes[1]; }
 
-        o[321] = (E_2__d_theta_b__d_theta_o2)[0];
-        o1[321] = (E_2__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o2; o[321] = out_lanes[0]; o1[321] = out_lanes[1]; }
 
-        o[322] = (E_2__d_theta_1__d_theta_o2)[0];
-        o1[322] = (E_2__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o2; o[322] = out_lanes[0]; o1[322] = out_lanes[1]; }
 
-        o[323] = (E_2__d_theta_2__d_theta_o2)[0];
-        o1[323] = (E_2__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o2; o[323] = out_lanes[0]; o1[323] = out_lanes[1]; }
 
-        o[324] = (f_0__d_theta_b__d_sigma_N)[0];
-        o1[324] = (f_0__d_theta_b__d_sigma_N)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_sigma_N; o[324] = out_lanes[0]; o1[324] = out_lanes[1]; }
 
-        o[325] = (f_0__d_theta_1__d_sigma_N)[0];
-        o1[325] = (f_0__d_theta_1__d_sigma_N)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_sigma_N; o[325] = out_lanes[0]; o1[325] = out_lanes[1]; }
 
-        o[326] = (f_0__d_theta_2__d_sigma_N)[0];
-        o1[326] = (f_0__d_theta_2__d_sigma_N)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_sigma_N; o[326] = out_lanes[0]; o1[326] = out_lanes[1]; }
 
-        o[327] = (f_1__d_theta_b__d_sigma_N)[0];
-        o1[327] = (f_1__d_theta_b__d_sigma_N)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_sigma_N; o[327] = out_lanes[0]; o1[327] = out_lanes[1]; }
 
-        o[328] = (f_1__d_theta_1__d_sigma_N)[0];
-        o1[328] = (f_1__d_theta_1__d_sigma_N)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_sigma_N; o[328] = out_lanes[0]; o1[328] = out_lanes[1]; }
 
-        o[329] = (f_1__d_theta_2__d_sigma_N)[0];
-        o1[329] = (f_1__d_theta_2__d_sigma_N)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_sigma_N; o[329] = out_lanes[0]; o1[329] = out_lanes[1]; }
 
-        o[330] = (f_2__d_theta_b__d_sigma_N)[0];
-        o1[330] = (f_2__d_theta_b__d_sigma_N)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_sigma_N; o[330] = out_lanes[0]; o1[330] = out_lanes[1]; }
 
-        o[331] = (f_2__d_theta_1__d_sigma_N)[0];
-        o1[331] = (f_2__d_theta_1__d_sigma_N)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_sigma_N; o[331] = out_lanes[0]; o1[331] = out_lanes[1]; }
 
-        o[332] = (f_2__d_theta_2__d_sigma_N)[0];
-        o1[332] = (f_2__d_theta_2__d_sigma_N)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_sigma_N; o[332] = out_lanes[0]; o1[332] = out_lanes[1]; }
 
-        o[333] = (f_0__d_theta_b__d_sigma_T)[0];
-        o1[333] = (f_0__d_theta_b__d_sigma_T)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_sigma_T; o[333] = out_lanes[0]; o1[333] = out_lanes[1]; }
 
-        o[334] = (f_0__d_theta_1__d_sigma_T)[0];
-        o1[334] = (f_0__d_theta_1__d_sigma_T)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_sigma_T; o[334] = out_lanes[0]; o1[334] = out_lanes[1]; }
 
-        o[335] = (f_0__d_theta_2__d_sigma_T)[0];
-        o1[335] = (f_0__d_theta_2__d_sigma_T)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_sigma_T; o[335] = out_lanes[0]; o1[335] = out_lanes[1]; }
 
-        o[336] = (f_1__d_theta_b__d_sigma_T)[0];
-        o1[336] = (f_1__d_theta_b__d_sigma_T)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_sigma_T; o[336] = out_lanes[0]; o1[336] = out_lanes[1]; }
 
-        o[337] = (f_1__d_theta_1__d_sigma_T)[0];
-        o1[337] = (f_1__d_theta_1__d_sigma_T)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_sigma_T; o[337] = out_lanes[0]; o1[337] = out_lanes[1]; }
 
-        o[338] = (f_1__d_theta_2__d_sigma_T)[0];
-        o1[338] = (f_1__d_theta_2__d_sigma_T)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_sigma_T; o[338] = out_lanes[0]; o1[338] = out_lanes[1]; }
 
-        o[339] = (f_2__d_theta_b__d_sigma_T)[0];
-        o1[339] = (f_2__d_theta_b__d_sigma_T)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_sigma_T; o[339] = out_lanes[0]; o1[339] = out_lanes[1]; }
 
-        o[340] = (f_2__d_theta_1__d_sigma_T)[0];
-        o1[340] = (f_2__d_theta_1__d_sigma_T)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_sigma_T; o[340] = out_lanes[0]; o1[340] = out_lanes[1]; }
 
-        o[341] = (f_2__d_theta_2__d_sigma_T)[0];
-        o1[341] = (f_2__d_theta_2__d_sigma_T)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_sigma_T; o[341] = out_lanes[0]; o1[341] = out_lanes[1]; }
 
-        o[342] = (f_0__d_theta_b__d_tau_w)[0];
-        o1[342] = (f_0__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_tau_w; o[342] = out_lanes[0]; o1[342] = out_lanes[1]; }
 
-        o[343] = (f_0__d_theta_1__d_tau_w)[0];
-        o1[343] = (f_0__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_tau_w; o[343] = out_lanes[0]; o1[343] = out_lanes[1]; }
 
-        o[344] = (f_0__d_theta_2__d_tau_w)[0];
-        o1[344] = (f_0__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_tau_w; o[344] = out_lanes[0]; o1[344] = out_lanes[1]; }
 
-        o[345] = (f_1__d_theta_b__d_tau_w)[0];
-        o1[345] = (f_1__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_tau_w; o[345] = out_lanes[0]; o1[345] = out_lanes[1]; }
 
-        o[346] = (f_1__d_theta_1__d_tau_w)[0];
-        o1[346] = (f_1__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_tau_w; o[346] = out_lanes[0]; o1[346] = out_lanes[1]; }
 
-        o[347] = (f_1__d_theta_2__d_tau_w)[0];
-        o1[347] = (f_1__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_tau_w; o[347] = out_lanes[0]; o1[347] = out_lanes[1]; }
 
-        o[348] = (f_2__d_theta_b__d_tau_w)[0];
-        o1[348] = (f_2__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_tau_w; o[348] = out_lanes[0]; o1[348] = out_lanes[1]; }
 
-        o[349] = (f_2__d_theta_1__d_tau_w)[0];
-        o1[349] = (f_2__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_tau_w; o[349] = out_lanes[0]; o1[349] = out_lanes[1]; }
 
-        o[350] = (f_2__d_theta_2__d_tau_w)[0];
-        o1[350] = (f_2__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_tau_w; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
     }
 }
@@ -8842,113 +8441,77 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
         const lanes f_2__d_theta_dot_2__d_tau_w = x440*F_2_x__d_theta_dot_2__d_tau_w + x441*F_2_z__d_theta_dot_2__d_tau_w;
         double *o = out + k * 351;
         double *o1 = out + k1 * 351;
-        o[0] = (f_0__d_theta_dot_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_dot_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_1__d_theta_dot_b__d_rho)[0];
-        o1[3] = (f_1__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_1__d_theta_dot_1__d_rho)[0];
-        o1[4] = (f_1__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_dot_2__d_rho)[0];
-        o1[5] = (f_1__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_2__d_theta_dot_b__d_rho)[0];
-        o1[6] = (f_2__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_theta_dot_1__d_rho)[0];
-        o1[7] = (f_2__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_2__d_theta_dot_2__d_rho)[0];
-        o1[8] = (f_2__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_0__d_theta_dot_b__d_V_o)[0];
-        o1[9] = (f_0__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_V_o; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_0__d_theta_dot_1__d_V_o)[0];
-        o1[10] = (f_0__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_V_o; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_0__d_theta_dot_2__d_V_o)[0];
-        o1[11] = (f_0__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_V_o; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_1__d_theta_dot_b__d_V_o)[0];
-        o1[12] = (f_1__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_V_o; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_1__d_theta_dot_1__d_V_o)[0];
-        o1[13] = (f_1__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_V_o; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_1__d_theta_dot_2__d_V_o)[0];
-        o1[14] = (f_1__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_V_o; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_2__d_theta_dot_b__d_V_o)[0];
-        o1[15] = (f_2__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_V_o; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_2__d_theta_dot_1__d_V_o)[0];
-        o1[16] = (f_2__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_V_o; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_2__d_theta_dot_2__d_V_o)[0];
-        o1[17] = (f_2__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_V_o; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_0__d_theta_dot_b__d_c)[0];
-        o1[18] = (f_0__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_c; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_0__d_theta_dot_1__d_c)[0];
-        o1[19] = (f_0__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_c; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_0__d_theta_dot_2__d_c)[0];
-        o1[20] = (f_0__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_c; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_1__d_theta_dot_b__d_c)[0];
-        o1[21] = (f_1__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_c; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_1__d_theta_dot_1__d_c)[0];
-        o1[22] = (f_1__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_c; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_1__d_theta_dot_2__d_c)[0];
-        o1[23] = (f_1__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_c; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_2__d_theta_dot_b__d_c)[0];
-        o1[24] = (f_2__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_c; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_2__d_theta_dot_1__d_c)[0];
-        o1[25] = (f_2__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_c; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_2__d_theta_dot_2__d_c)[0];
-        o1[26] = (f_2__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_c; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_0__d_theta_dot_b__d_m_b)[0];
-        o1[27] = (f_0__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_b; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_0__d_theta_dot_1__d_m_b)[0];
-        o1[28] = (f_0__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_b; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_0__d_theta_dot_2__d_m_b)[0];
-        o1[29] = (f_0__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_b; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_1__d_theta_dot_b__d_m_b)[0];
-        o1[30] = (f_1__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_b; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_theta_dot_1__d_m_b)[0];
-        o1[31] = (f_1__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_b; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_1__d_theta_dot_2__d_m_b)[0];
-        o1[32] = (f_1__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_b; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_2__d_theta_dot_b__d_m_b)[0];
-        o1[33] = (f_2__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_b; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_2__d_theta_dot_1__d_m_b)[0];
-        o1[34] = (f_2__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_b; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_2__d_theta_dot_2__d_m_b)[0];
-        o1[35] = (f_2__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_b; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
         o[36] = o1[36] = 0;
 
@@ -9130,32 +8693,23 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
 
         o[125] = o1[125] = 0;
 
-        o[126] = (f_0__d_theta_dot_b__d_m_1)[0];
-        o1[126] = (f_0__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_1; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (f_0__d_theta_dot_1__d_m_1)[0];
-        o1[127] = (f_0__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_1; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (f_0__d_theta_dot_2__d_m_1)[0];
-        o1[128] = (f_0__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_1; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (f_1__d_theta_dot_b__d_m_1)[0];
-        o1[129] = (f_1__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_1; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (f_1__d_theta_dot_1__d_m_1)[0];
-        o1[130] = (f_1__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_1; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
-        o[131] = (f_1__d_theta_dot_2__d_m_1)[0];
-        o1[131] = (f_1__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_1; o[131] = out_lanes[0]; o1[131] = out_lanes[1]; }
 
-        o[132] = (f_2__d_theta_dot_b__d_m_1)[0];
-        o1[132] = (f_2__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_1; o[132] = out_lanes[0]; o1[132] = out_lanes[1]; }
 
-        o[133] = (f_2__d_theta_dot_1__d_m_1)[0];
-        o1[133] = (f_2__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_1; o[133] = out_lanes[0]; o1[133] = out_lanes[1]; }
 
-        o[134] = (f_2__d_theta_dot_2__d_m_1)[0];
-        o1[134] = (f_2__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_1; o[134] = out_lanes[0]; o1[134] = out_lanes[1]; }
 
         o[135] = o1[135] = 0;
 
@@ -9175,53 +8729,39 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
 
         o[143] = o1[143] = 0;
 
-        o[144] = (f_0__d_theta_dot_b__d_L_1)[0];
-        o1[144] = (f_0__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_1; o[144] = out_lanes[0]; o1[144] = out_lanes[1]; }
 
-        o[145] = (f_0__d_theta_dot_1__d_L_1)[0];
-        o1[145] = (f_0__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_1; o[145] = out_lanes[0]; o1[145] = out_lanes[1]; }
 
-        o[146] = (f_0__d_theta_dot_2__d_L_1)[0];
-        o1[146] = (f_0__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_1; o[146] = out_lanes[0]; o1[146] = out_lanes[1]; }
 
-        o[147] = (f_1__d_theta_dot_b__d_L_1)[0];
-        o1[147] = (f_1__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_1; o[147] = out_lanes[0]; o1[147] = out_lanes[1]; }
 
-        o[148] = (f_1__d_theta_dot_1__d_L_1)[0];
-        o1[148] = (f_1__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_L_1; o[148] = out_lanes[0]; o1[148] = out_lanes[1]; }
 
-        o[149] = (f_1__d_theta_dot_2__d_L_1)[0];
-        o1[149] = (f_1__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_1; o[149] = out_lanes[0]; o1[149] = out_lanes[1]; }
 
-        o[150] = (f_2__d_theta_dot_b__d_L_1)[0];
-        o1[150] = (f_2__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_1; o[150] = out_lanes[0]; o1[150] = out_lanes[1]; }
 
-        o[151] = (f_2__d_theta_dot_1__d_L_1)[0];
-        o1[151] = (f_2__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_1; o[151] = out_lanes[0]; o1[151] = out_lanes[1]; }
 
         o[152] = o1[152] = 0;
 
-        o[153] = (f_0__d_theta_dot_b__d_S_1)[0];
-        o1[153] = (f_0__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_1; o[153] = out_lanes[0]; o1[153] = out_lanes[1]; }
 
-        o[154] = (f_0__d_theta_dot_1__d_S_1)[0];
-        o1[154] = (f_0__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_S_1; o[154] = out_lanes[0]; o1[154] = out_lanes[1]; }
 
         o[155] = o1[155] = 0;
 
-        o[156] = (f_1__d_theta_dot_b__d_S_1)[0];
-        o1[156] = (f_1__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_1; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
-        o[157] = (f_1__d_theta_dot_1__d_S_1)[0];
-        o1[157] = (f_1__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_S_1; o[157] = out_lanes[0]; o1[157] = out_lanes[1]; }
 
         o[158] = o1[158] = 0;
 
-        o[159] = (f_2__d_theta_dot_b__d_S_1)[0];
-        o1[159] = (f_2__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_1; o[159] = out_lanes[0]; o1[159] = out_lanes[1]; }
 
-        o[160] = (f_2__d_theta_dot_1__d_S_1)[0];
-        o1[160] = (f_2__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_S_1; o[160] = out_lanes[0]; o1[160] = out_lanes[1]; }
 
         o[161] = o1[161] = 0;
 
@@ -9261,53 +8801,39 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
 
         o[179] = o1[179] = 0;
 
-        o[180] = (f_0__d_theta_dot_b__d_x_b1)[0];
-        o1[180] = (f_0__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b1; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (f_0__d_theta_dot_1__d_x_b1)[0];
-        o1[181] = (f_0__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b1; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
-        o[182] = (f_0__d_theta_dot_2__d_x_b1)[0];
-        o1[182] = (f_0__d_theta_dot_2__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b1; o[182] = out_lanes[0]; o1[182] = out_lanes[1]; }
 
-        o[183] = (f_1__d_theta_dot_b__d_x_b1)[0];
-        o1[183] = (f_1__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b1; o[183] = out_lanes[0]; o1[183] = out_lanes[1]; }
 
-        o[184] = (f_1__d_theta_dot_1__d_x_b1)[0];
-        o1[184] = (f_1__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_x_b1; o[184] = out_lanes[0]; o1[184] = out_lanes[1]; }
 
         o[185] = o1[185] = 0;
 
-        o[186] = (f_2__d_theta_dot_b__d_x_b1)[0];
-        o1[186] = (f_2__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b1; o[186] = out_lanes[0]; o1[186] = out_lanes[1]; }
 
-        o[187] = (f_2__d_theta_dot_1__d_x_b1)[0];
-        o1[187] = (f_2__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_x_b1; o[187] = out_lanes[0]; o1[187] = out_lanes[1]; }
 
         o[188] = o1[188] = 0;
 
-        o[189] = (f_0__d_theta_dot_b__d_z_b1)[0];
-        o1[189] = (f_0__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b1; o[189] = out_lanes[0]; o1[189] = out_lanes[1]; }
 
-        o[190] = (f_0__d_theta_dot_1__d_z_b1)[0];
-        o1[190] = (f_0__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b1; o[190] = out_lanes[0]; o1[190] = out_lanes[1]; }
 
-        o[191] = (f_0__d_theta_dot_2__d_z_b1)[0];
-        o1[191] = (f_0__d_theta_dot_2__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b1; o[191] = out_lanes[0]; o1[191] = out_lanes[1]; }
 
-        o[192] = (f_1__d_theta_dot_b__d_z_b1)[0];
-        o1[192] = (f_1__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b1; o[192] = out_lanes[0]; o1[192] = out_lanes[1]; }
 
-        o[193] = (f_1__d_theta_dot_1__d_z_b1)[0];
-        o1[193] = (f_1__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_z_b1; o[193] = out_lanes[0]; o1[193] = out_lanes[1]; }
 
         o[194] = o1[194] = 0;
 
-        o[195] = (f_2__d_theta_dot_b__d_z_b1)[0];
-        o1[195] = (f_2__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b1; o[195] = out_lanes[0]; o1[195] = out_lanes[1]; }
 
-        o[196] = (f_2__d_theta_dot_1__d_z_b1)[0];
-        o1[196] = (f_2__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_z_b1; o[196] = out_lanes[0]; o1[196] = out_lanes[1]; }
 
         o[197] = o1[197] = 0;
 
@@ -9347,58 +8873,41 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
 
         o[215] = o1[215] = 0;
 
-        o[216] = (f_0__d_theta_dot_b__d_theta_o1)[0];
-        o1[216] = (f_0__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o1; o[216] = out_lanes[0]; o1[216] = out_lanes[1]; }
 
-        o[217] = (f_0__d_theta_dot_1__d_theta_o1)[0];
-        o1[217] = (f_0__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o1; o[217] = out_lanes[0]; o1[217] = out_lanes[1]; }
 
-        o[218] = (f_0__d_theta_dot_2__d_theta_o1)[0];
-        o1[218] = (f_0__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o1; o[218] = out_lanes[0]; o1[218] = out_lanes[1]; }
 
-        o[219] = (f_1__d_theta_dot_b__d_theta_o1)[0];
-        o1[219] = (f_1__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o1; o[219] = out_lanes[0]; o1[219] = out_lanes[1]; }
 
-        o[220] = (f_1__d_theta_dot_1__d_theta_o1)[0];
-        o1[220] = (f_1__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_theta_o1; o[220] = out_lanes[0]; o1[220] = out_lanes[1]; }
 
-        o[221] = (f_1__d_theta_dot_2__d_theta_o1)[0];
-        o1[221] = (f_1__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o1; o[221] = out_lanes[0]; o1[221] = out_lanes[1]; }
 
-        o[222] = (f_2__d_theta_dot_b__d_theta_o1)[0];
-        o1[222] = (f_2__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o1; o[222] = out_lanes[0]; o1[222] = out_lanes[1]; }
 
-        o[223] = (f_2__d_theta_dot_1__d_theta_o1)[0];
-        o1[223] = (f_2__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o1; o[223] = out_lanes[0]; o1[223] = out_lanes[1]; }
 
         o[224] = o1[224] = 0;
 
-        o[225] = (f_0__d_theta_dot_b__d_m_2)[0];
-        o1[225] = (f_0__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_2; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (f_0__d_theta_dot_1__d_m_2)[0];
-        o1[226] = (f_0__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_2; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (f_0__d_theta_dot_2__d_m_2)[0];
-        o1[227] = (f_0__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_2; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (f_1__d_theta_dot_b__d_m_2)[0];
-        o1[228] = (f_1__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_2; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (f_1__d_theta_dot_1__d_m_2)[0];
-        o1[229] = (f_1__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_2; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (f_1__d_theta_dot_2__d_m_2)[0];
-        o1[230] = (f_1__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_2; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (f_2__d_theta_dot_b__d_m_2)[0];
-        o1[231] = (f_2__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_2; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (f_2__d_theta_dot_1__d_m_2)[0];
-        o1[232] = (f_2__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_2; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (f_2__d_theta_dot_2__d_m_2)[0];
-        o1[233] = (f_2__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_2; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
         o[234] = o1[234] = 0;
 
@@ -9418,55 +8927,41 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
 
         o[242] = o1[242] = 0;
 
-        o[243] = (f_0__d_theta_dot_b__d_L_2)[0];
-        o1[243] = (f_0__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_2; o[243] = out_lanes[0]; o1[243] = out_lanes[1]; }
 
-        o[244] = (f_0__d_theta_dot_1__d_L_2)[0];
-        o1[244] = (f_0__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_2; o[244] = out_lanes[0]; o1[244] = out_lanes[1]; }
 
-        o[245] = (f_0__d_theta_dot_2__d_L_2)[0];
-        o1[245] = (f_0__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_2; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
-        o[246] = (f_1__d_theta_dot_b__d_L_2)[0];
-        o1[246] = (f_1__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_2; o[246] = out_lanes[0]; o1[246] = out_lanes[1]; }
 
         o[247] = o1[247] = 0;
 
-        o[248] = (f_1__d_theta_dot_2__d_L_2)[0];
-        o1[248] = (f_1__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_2; o[248] = out_lanes[0]; o1[248] = out_lanes[1]; }
 
-        o[249] = (f_2__d_theta_dot_b__d_L_2)[0];
-        o1[249] = (f_2__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_2; o[249] = out_lanes[0]; o1[249] = out_lanes[1]; }
 
-        o[250] = (f_2__d_theta_dot_1__d_L_2)[0];
-        o1[250] = (f_2__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_2; o[250] = out_lanes[0]; o1[250] = out_lanes[1]; }
 
-        o[251] = (f_2__d_theta_dot_2__d_L_2)[0];
-        o1[251] = (f_2__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_L_2; o[251] = out_lanes[0]; o1[251] = out_lanes[1]; }
 
-        o[252] = (f_0__d_theta_dot_b__d_S_2)[0];
-        o1[252] = (f_0__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_2; o[252] = out_lanes[0]; o1[252] = out_lanes[1]; }
 
         o[253] = o1[253] = 0;
 
-        o[254] = (f_0__d_theta_dot_2__d_S_2)[0];
-        o1[254] = (f_0__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_S_2; o[254] = out_lanes[0]; o1[254] = out_lanes[1]; }
 
-        o[255] = (f_1__d_theta_dot_b__d_S_2)[0];
-        o1[255] = (f_1__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_2; o[255] = out_lanes[0]; o1[255] = out_lanes[1]; }
 
         o[256] = o1[256] = 0;
 
-        o[257] = (f_1__d_theta_dot_2__d_S_2)[0];
-        o1[257] = (f_1__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_S_2; o[257] = out_lanes[0]; o1[257] = out_lanes[1]; }
 
-        o[258] = (f_2__d_theta_dot_b__d_S_2)[0];
-        o1[258] = (f_2__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_2; o[258] = out_lanes[0]; o1[258] = out_lanes[1]; }
 
         o[259] = o1[259] = 0;
 
-        o[260] = (f_2__d_theta_dot_2__d_S_2)[0];
-        o1[260] = (f_2__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_S_2; o[260] = out_lanes[0]; o1[260] = out_lanes[1]; }
 
         o[261] = o1[261] = 0;
 
@@ -9504,55 +8999,41 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
 
         o[278] = o1[278] = -1;
 
-        o[279] = (f_0__d_theta_dot_b__d_x_b2)[0];
-        o1[279] = (f_0__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b2; o[279] = out_lanes[0]; o1[279] = out_lanes[1]; }
 
-        o[280] = (f_0__d_theta_dot_1__d_x_b2)[0];
-        o1[280] = (f_0__d_theta_dot_1__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b2; o[280] = out_lanes[0]; o1[280] = out_lanes[1]; }
 
-        o[281] = (f_0__d_theta_dot_2__d_x_b2)[0];
-        o1[281] = (f_0__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b2; o[281] = out_lanes[0]; o1[281] = out_lanes[1]; }
 
-        o[282] = (f_1__d_theta_dot_b__d_x_b2)[0];
-        o1[282] = (f_1__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b2; o[282] = out_lanes[0]; o1[282] = out_lanes[1]; }
 
         o[283] = o1[283] = 0;
 
-        o[284] = (f_1__d_theta_dot_2__d_x_b2)[0];
-        o1[284] = (f_1__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_x_b2; o[284] = out_lanes[0]; o1[284] = out_lanes[1]; }
 
-        o[285] = (f_2__d_theta_dot_b__d_x_b2)[0];
-        o1[285] = (f_2__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b2; o[285] = out_lanes[0]; o1[285] = out_lanes[1]; }
 
         o[286] = o1[286] = 0;
 
-        o[287] = (f_2__d_theta_dot_2__d_x_b2)[0];
-        o1[287] = (f_2__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_x_b2; o[287] = out_lanes[0]; o1[287] = out_lanes[1]; }
 
-        o[288] = (f_0__d_theta_dot_b__d_z_b2)[0];
-        o1[288] = (f_0__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b2; o[288] = out_lanes[0]; o1[288] = out_lanes[1]; }
 
-        o[289] = (f_0__d_theta_dot_1__d_z_b2)[0];
-        o1[289] = (f_0__d_theta_dot_1__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b2; o[289] = out_lanes[0]; o1[289] = out_lanes[1]; }
 
-        o[290] = (f_0__d_theta_dot_2__d_z_b2)[0];
-        o1[290] = (f_0__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b2; o[290] = out_lanes[0]; o1[290] = out_lanes[1]; }
 
-        o[291] = (f_1__d_theta_dot_b__d_z_b2)[0];
-        o1[291] = (f_1__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b2; o[291] = out_lanes[0]; o1[291] = out_lanes[1]; }
 
         o[292] = o1[292] = 0;
 
-        o[293] = (f_1__d_theta_dot_2__d_z_b2)[0];
-        o1[293] = (f_1__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_z_b2; o[293] = out_lanes[0]; o1[293] = out_lanes[1]; }
 
-        o[294] = (f_2__d_theta_dot_b__d_z_b2)[0];
-        o1[294] = (f_2__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b2; o[294] = out_lanes[0]; o1[294] = out_lanes[1]; }
 
         o[295] = o1[295] = 0;
 
-        o[296] = (f_2__d_theta_dot_2__d_z_b2)[0];
-        o1[296] = (f_2__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_z_b2; o[296] = out_lanes[0]; o1[296] = out_lanes[1]; }
 
         o[297] = o1[297] = 0;
 
@@ -9590,112 +9071,77 @@ void flexaero_b2_schaaf_chambre_jacobian_qd_dp(long P, const double *in_q, const
 
         o[314] = o1[314] = 0;
 
-        o[315] = (f_0__d_theta_dot_b__d_theta_o2)[0];
-        o1[315] = (f_0__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o2; o[315] = out_lanes[0]; o1[315] = out_lanes[1]; }
 
-        o[316] = (f_0__d_theta_dot_1__d_theta_o2)[0];
-        o1[316] = (f_0__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o2; o[316] = out_lanes[0]; o1[316] = out_lanes[1]; }
 
-        o[317] = (f_0__d_theta_dot_2__d_theta_o2)[0];
-        o1[317] = (f_0__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o2; o[317] = out_lanes[0]; o1[317] = out_lanes[1]; }
 
-        o[318] = (f_1__d_theta_dot_b__d_theta_o2)[0];
-        o1[318] = (f_1__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o2; o[318] = out_lanes[0]; o1[318] = out_lanes[1]; }
 
         o[319] = o1[319] = 0;
 
-        o[320] = (f_1__d_theta_dot_2__d_theta_o2)[0];
-        o1[320] = (f_1__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o2; o[320] = out_lanes[0]; o1[320] = out_lanes[1]; }
 
-        o[321] = (f_2__d_theta_dot_b__d_theta_o2)[0];
-        o1[321] = (f_2__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o2; o[321] = out_lanes[0]; o1[321] = out_lanes[1]; }
 
-        o[322] = (f_2__d_theta_dot_1__d_theta_o2)[0];
-        o1[322] = (f_2__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o2; o[322] = out_lanes[0]; o1[322] = out_lanes[1]; }
 
-        o[323] = (f_2__d_theta_dot_2__d_theta_o2)[0];
-        o1[323] = (f_2__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_theta_o2; o[323] = out_lanes[0]; o1[323] = out_lanes[1]; }
 
-        o[324] = (f_0__d_theta_dot_b__d_sigma_N)[0];
-        o1[324] = (f_0__d_theta_dot_b__d_sigma_N)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_sigma_N; o[324] = out_lanes[0]; o1[324] = out_lanes[1]; }
 
-        o[325] = (f_0__d_theta_dot_1__d_sigma_N)[0];
-        o1[325] = (f_0__d_theta_dot_1__d_sigma_N)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_sigma_N; o[325] = out_lanes[0]; o1[325] = out_lanes[1]; }
 
-        o[326] = (f_0__d_theta_dot_2__d_sigma_N)[0];
-        o1[326] = (f_0__d_theta_dot_2__d_sigma_N)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_sigma_N; o[326] = out_lanes[0]; o1[326] = out_lanes[1]; }
 
-        o[327] = (f_1__d_theta_dot_b__d_sigma_N)[0];
-        o1[327] = (f_1__d_theta_dot_b__d_sigma_N)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_sigma_N; o[327] = out_lanes[0]; o1[327] = out_lanes[1]; }
 
-        o[328] = (f_1__d_theta_dot_1__d_sigma_N)[0];
-        o1[328] = (f_1__d_theta_dot_1__d_sigma_N)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_sigma_N; o[328] = out_lanes[0]; o1[328] = out_lanes[1]; }
 
-        o[329] = (f_1__d_theta_dot_2__d_sigma_N)[0];
-        o1[329] = (f_1__d_theta_dot_2__d_sigma_N)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_sigma_N; o[329] = out_lanes[0]; o1[329] = out_lanes[1]; }
 
-        o[330] = (f_2__d_theta_dot_b__d_sigma_N)[0];
-        o1[330] = (f_2__d_theta_dot_b__d_sigma_N)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_sigma_N; o[330] = out_lanes[0]; o1[330] = out_lanes[1]; }
 
-        o[331] = (f_2__d_theta_dot_1__d_sigma_N)[0];
-        o1[331] = (f_2__d_theta_dot_1__d_sigma_N)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_sigma_N; o[331] = out_lanes[0]; o1[331] = out_lanes[1]; }
 
-        o[332] = (f_2__d_theta_dot_2__d_sigma_N)[0];
-        o1[332] = (f_2__d_theta_dot_2__d_sigma_N)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_sigma_N; o[332] = out_lanes[0]; o1[332] = out_lanes[1]; }
 
-        o[333] = (f_0__d_theta_dot_b__d_sigma_T)[0];
-        o1[333] = (f_0__d_theta_dot_b__d_sigma_T)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_sigma_T; o[333] = out_lanes[0]; o1[333] = out_lanes[1]; }
 
-        o[334] = (f_0__d_theta_dot_1__d_sigma_T)[0];
-        o1[334] = (f_0__d_theta_dot_1__d_sigma_T)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_sigma_T; o[334] = out_lanes[0]; o1[334] = out_lanes[1]; }
 
-        o[335] = (f_0__d_theta_dot_2__d_sigma_T)[0];
-        o1[335] = (f_0__d_theta_dot_2__d_sigma_T)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_sigma_T; o[335] = out_lanes[0]; o1[335] = out_lanes[1]; }
 
-        o[336] = (f_1__d_theta_dot_b__d_sigma_T)[0];
-        o1[336] = (f_1__d_theta_dot_b__d_sigma_T)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_sigma_T; o[336] = out_lanes[0]; o1[336] = out_lanes[1]; }
 
-        o[337] = (f_1__d_theta_dot_1__d_sigma_T)[0];
-        o1[337] = (f_1__d_theta_dot_1__d_sigma_T)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_sigma_T; o[337] = out_lanes[0]; o1[337] = out_lanes[1]; }
 
-        o[338] = (f_1__d_theta_dot_2__d_sigma_T)[0];
-        o1[338] = (f_1__d_theta_dot_2__d_sigma_T)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_sigma_T; o[338] = out_lanes[0]; o1[338] = out_lanes[1]; }
 
-        o[339] = (f_2__d_theta_dot_b__d_sigma_T)[0];
-        o1[339] = (f_2__d_theta_dot_b__d_sigma_T)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_sigma_T; o[339] = out_lanes[0]; o1[339] = out_lanes[1]; }
 
-        o[340] = (f_2__d_theta_dot_1__d_sigma_T)[0];
-        o1[340] = (f_2__d_theta_dot_1__d_sigma_T)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_sigma_T; o[340] = out_lanes[0]; o1[340] = out_lanes[1]; }
 
-        o[341] = (f_2__d_theta_dot_2__d_sigma_T)[0];
-        o1[341] = (f_2__d_theta_dot_2__d_sigma_T)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_sigma_T; o[341] = out_lanes[0]; o1[341] = out_lanes[1]; }
 
-        o[342] = (f_0__d_theta_dot_b__d_tau_w)[0];
-        o1[342] = (f_0__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_tau_w; o[342] = out_lanes[0]; o1[342] = out_lanes[1]; }
 
-        o[343] = (f_0__d_theta_dot_1__d_tau_w)[0];
-        o1[343] = (f_0__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_tau_w; o[343] = out_lanes[0]; o1[343] = out_lanes[1]; }
 
-        o[344] = (f_0__d_theta_dot_2__d_tau_w)[0];
-        o1[344] = (f_0__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_tau_w; o[344] = out_lanes[0]; o1[344] = out_lanes[1]; }
 
-        o[345] = (f_1__d_theta_dot_b__d_tau_w)[0];
-        o1[345] = (f_1__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_tau_w; o[345] = out_lanes[0]; o1[345] = out_lanes[1]; }
 
-        o[346] = (f_1__d_theta_dot_1__d_tau_w)[0];
-        o1[346] = (f_1__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_tau_w; o[346] = out_lanes[0]; o1[346] = out_lanes[1]; }
 
-        o[347] = (f_1__d_theta_dot_2__d_tau_w)[0];
-        o1[347] = (f_1__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_tau_w; o[347] = out_lanes[0]; o1[347] = out_lanes[1]; }
 
-        o[348] = (f_2__d_theta_dot_b__d_tau_w)[0];
-        o1[348] = (f_2__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_tau_w; o[348] = out_lanes[0]; o1[348] = out_lanes[1]; }
 
-        o[349] = (f_2__d_theta_dot_1__d_tau_w)[0];
-        o1[349] = (f_2__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_tau_w; o[349] = out_lanes[0]; o1[349] = out_lanes[1]; }
 
-        o[350] = (f_2__d_theta_dot_2__d_tau_w)[0];
-        o1[350] = (f_2__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_tau_w; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
     }
 }

@@ -97,32 +97,23 @@ void flexaero_b2_sentman_mass_matrix(long P, const double *in_q, const double *i
         const lanes M_2_2 = J_2 + x8*(-x15*x17 - x16*x17) + m_2*(x15 + x16);
         double *o = out + k * 9;
         double *o1 = out + k1 * 9;
-        o[0] = (M_0_0)[0];
-        o1[0] = (M_0_0)[1];
+        { const lanes out_lanes = M_0_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1)[0];
-        o1[1] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2)[0];
-        o1[2] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_1)[0];
-        o1[3] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_1_1)[0];
-        o1[4] = (M_1_1)[1];
+        { const lanes out_lanes = M_1_1; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_1_2)[0];
-        o1[5] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_0_2)[0];
-        o1[6] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_2)[0];
-        o1[7] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_2_2)[0];
-        o1[8] = (M_2_2)[1];
+        { const lanes out_lanes = M_2_2; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
     }
 }
@@ -377,14 +368,11 @@ void flexaero_b2_sentman_forcing(long P, const double *in_q, const double *in_qd
         const lanes f_2 = Q_gg_2 + x20*(x23*F_tot_x - x24*F_tot_z) - x13*F_2_x - x20*(-x100*x24 + (1.0/2.0)*x99*L_2*m_2*t_2_z) - M_0_2*omega_o_dot - b_2*theta_dot_2 - k_2*theta_2 - m_2*(-x13*aq_2_x + (1.0/2.0)*L_2*aq_2_z*t_2_x) + (1.0/2.0)*F_2_z*L_2*t_2_x;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (f_0)[0];
-        o1[0] = (f_0)[1];
+        { const lanes out_lanes = f_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1)[0];
-        o1[1] = (f_1)[1];
+        { const lanes out_lanes = f_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2)[0];
-        o1[2] = (f_2)[1];
+        { const lanes out_lanes = f_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }
@@ -1025,32 +1013,23 @@ void flexaero_b2_sentman_jacobian_q(long P, const double *in_q, const double *in
         const lanes E_2__d_theta_2 = f_2__d_theta_2 + x316*al_2_x__d_theta_2 + x318*al_2_z__d_theta_2 + x324*t_2_x__d_theta_2 + x325*t_2_z__d_theta_2;
         double *o = out + k * 9;
         double *o1 = out + k1 * 9;
-        o[0] = (E_0__d_theta_b)[0];
-        o1[0] = (E_0__d_theta_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (E_0__d_theta_1)[0];
-        o1[1] = (E_0__d_theta_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (E_0__d_theta_2)[0];
-        o1[2] = (E_0__d_theta_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (E_1__d_theta_b)[0];
-        o1[3] = (E_1__d_theta_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (E_1__d_theta_1)[0];
-        o1[4] = (E_1__d_theta_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (E_1__d_theta_2)[0];
-        o1[5] = (E_1__d_theta_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (E_2__d_theta_b)[0];
-        o1[6] = (E_2__d_theta_b)[1];
+        { const lanes out_lanes = E_2__d_theta_b; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (E_2__d_theta_1)[0];
-        o1[7] = (E_2__d_theta_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (E_2__d_theta_2)[0];
-        o1[8] = (E_2__d_theta_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
     }
 }
@@ -1430,32 +1409,23 @@ void flexaero_b2_sentman_jacobian_qd(long P, const double *in_q, const double *i
         const lanes f_2__d_theta_dot_2 = x230 - x231 - b_2 + x202*x231 + x223*aq_2_x__d_theta_dot_2 + x225*aq_2_z__d_theta_dot_2 - x202*x230;
         double *o = out + k * 9;
         double *o1 = out + k1 * 9;
-        o[0] = (f_0__d_theta_dot_b)[0];
-        o1[0] = (f_0__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1)[0];
-        o1[1] = (f_0__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_dot_2)[0];
-        o1[2] = (f_0__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_1__d_theta_dot_b)[0];
-        o1[3] = (f_1__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_1__d_theta_dot_1)[0];
-        o1[4] = (f_1__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_dot_2)[0];
-        o1[5] = (f_1__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_2__d_theta_dot_b)[0];
-        o1[6] = (f_2__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_theta_dot_1)[0];
-        o1[7] = (f_2__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_2__d_theta_dot_2)[0];
-        o1[8] = (f_2__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
     }
 }
@@ -1552,11 +1522,9 @@ void flexaero_b2_sentman_boom_flow_angle(long P, const double *in_q, const doubl
         const lanes cos_alpha_2 = t_2_x*w_2_x + t_2_z*w_2_z;
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[0];
-        o1[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_1, cos_alpha_1); o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (v_atan2(sin_alpha_2, cos_alpha_2))[0];
-        o1[1] = (v_atan2(sin_alpha_2, cos_alpha_2))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_2, cos_alpha_2); o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -1685,17 +1653,13 @@ void flexaero_b2_sentman_boom_coefficients(long P, const double *in_q, const dou
         const lanes C_L_2 = x56*cos_alpha_2 - x58*cos_alpha_2*sin_alpha_2;
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (C_D_1)[0];
-        o1[0] = (C_D_1)[1];
+        { const lanes out_lanes = C_D_1; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (C_L_1)[0];
-        o1[1] = (C_L_1)[1];
+        { const lanes out_lanes = C_L_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (C_D_2)[0];
-        o1[2] = (C_D_2)[1];
+        { const lanes out_lanes = C_D_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (C_L_2)[0];
-        o1[3] = (C_L_2)[1];
+        { const lanes out_lanes = C_L_2; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -1834,17 +1798,13 @@ void flexaero_b2_sentman_boom_force(long P, const double *in_q, const double *in
         const lanes F_2_z = qS_2*(C_D_2*w_2_z + C_L_2*w_2_x);
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (F_1_x)[0];
-        o1[0] = (F_1_x)[1];
+        { const lanes out_lanes = F_1_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_1_z)[0];
-        o1[1] = (F_1_z)[1];
+        { const lanes out_lanes = F_1_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_2_x)[0];
-        o1[2] = (F_2_x)[1];
+        { const lanes out_lanes = F_2_x; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (F_2_z)[0];
-        o1[3] = (F_2_z)[1];
+        { const lanes out_lanes = F_2_z; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -1879,11 +1839,9 @@ void flexaero_b2_sentman_hub_force(long P, const double *in_q, const double *in_
         const lanes F_b_z = qS_b*(-C_D_b*sin_gamma - C_L_b*cos_gamma);
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (F_b_x)[0];
-        o1[0] = (F_b_x)[1];
+        { const lanes out_lanes = F_b_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_b_z)[0];
-        o1[1] = (F_b_z)[1];
+        { const lanes out_lanes = F_b_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -1930,17 +1888,13 @@ void flexaero_b2_sentman_body_positions(long P, const double *in_q, const double
 
         o[1] = o1[1] = 0;
 
-        o[2] = (r_1_x)[0];
-        o1[2] = (r_1_x)[1];
+        { const lanes out_lanes = r_1_x; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (r_1_z)[0];
-        o1[3] = (r_1_z)[1];
+        { const lanes out_lanes = r_1_z; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (r_2_x)[0];
-        o1[4] = (r_2_x)[1];
+        { const lanes out_lanes = r_2_x; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (r_2_z)[0];
-        o1[5] = (r_2_z)[1];
+        { const lanes out_lanes = r_2_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
     }
 }
@@ -2790,59 +2744,41 @@ void flexaero_b2_sentman_linearization(long P, const double *in_q, const double 
 
         o_A[17] = o_A1[17] = 1;
 
-        o_A[18] = (col0_s0)[0];
-        o_A1[18] = (col0_s0)[1];
+        { const lanes out_lanes = col0_s0; o_A[18] = out_lanes[0]; o_A1[18] = out_lanes[1]; }
 
-        o_A[19] = (col1_s0)[0];
-        o_A1[19] = (col1_s0)[1];
+        { const lanes out_lanes = col1_s0; o_A[19] = out_lanes[0]; o_A1[19] = out_lanes[1]; }
 
-        o_A[20] = (col2_s0)[0];
-        o_A1[20] = (col2_s0)[1];
+        { const lanes out_lanes = col2_s0; o_A[20] = out_lanes[0]; o_A1[20] = out_lanes[1]; }
 
-        o_A[21] = (col3_s0)[0];
-        o_A1[21] = (col3_s0)[1];
+        { const lanes out_lanes = col3_s0; o_A[21] = out_lanes[0]; o_A1[21] = out_lanes[1]; }
 
-        o_A[22] = (col4_s0)[0];
-        o_A1[22] = (col4_s0)[1];
+        { const lanes out_lanes = col4_s0; o_A[22] = out_lanes[0]; o_A1[22] = out_lanes[1]; }
 
-        o_A[23] = (col5_s0)[0];
-        o_A1[23] = (col5_s0)[1];
+        { const lanes out_lanes = col5_s0; o_A[23] = out_lanes[0]; o_A1[23] = out_lanes[1]; }
 
-        o_A[24] = (col0_s1)[0];
-        o_A1[24] = (col0_s1)[1];
+        { const lanes out_lanes = col0_s1; o_A[24] = out_lanes[0]; o_A1[24] = out_lanes[1]; }
 
-        o_A[25] = (col1_s1)[0];
-        o_A1[25] = (col1_s1)[1];
+        { const lanes out_lanes = col1_s1; o_A[25] = out_lanes[0]; o_A1[25] = out_lanes[1]; }
 
-        o_A[26] = (col2_s1)[0];
-        o_A1[26] = (col2_s1)[1];
+        { const lanes out_lanes = col2_s1; o_A[26] = out_lanes[0]; o_A1[26] = out_lanes[1]; }
 
-        o_A[27] = (col3_s1)[0];
-        o_A1[27] = (col3_s1)[1];
+        { const lanes out_lanes = col3_s1; o_A[27] = out_lanes[0]; o_A1[27] = out_lanes[1]; }
 
-        o_A[28] = (col4_s1)[0];
-        o_A1[28] = (col4_s1)[1];
+        { const lanes out_lanes = col4_s1; o_A[28] = out_lanes[0]; o_A1[28] = out_lanes[1]; }
 
-        o_A[29] = (col5_s1)[0];
-        o_A1[29] = (col5_s1)[1];
+        { const lanes out_lanes = col5_s1; o_A[29] = out_lanes[0]; o_A1[29] = out_lanes[1]; }
 
-        o_A[30] = (col0_s2)[0];
-        o_A1[30] = (col0_s2)[1];
+        { const lanes out_lanes = col0_s2; o_A[30] = out_lanes[0]; o_A1[30] = out_lanes[1]; }
 
-        o_A[31] = (col1_s2)[0];
-        o_A1[31] = (col1_s2)[1];
+        { const lanes out_lanes = col1_s2; o_A[31] = out_lanes[0]; o_A1[31] = out_lanes[1]; }
 
-        o_A[32] = (col2_s2)[0];
-        o_A1[32] = (col2_s2)[1];
+        { const lanes out_lanes = col2_s2; o_A[32] = out_lanes[0]; o_A1[32] = out_lanes[1]; }
 
-        o_A[33] = (col3_s2)[0];
-        o_A1[33] = (col3_s2)[1];
+        { const lanes out_lanes = col3_s2; o_A[33] = out_lanes[0]; o_A1[33] = out_lanes[1]; }
 
-        o_A[34] = (col4_s2)[0];
-        o_A1[34] = (col4_s2)[1];
+        { const lanes out_lanes = col4_s2; o_A[34] = out_lanes[0]; o_A1[34] = out_lanes[1]; }
 
-        o_A[35] = (col5_s2)[0];
-        o_A1[35] = (col5_s2)[1];
+        { const lanes out_lanes = col5_s2; o_A[35] = out_lanes[0]; o_A1[35] = out_lanes[1]; }
 
         double *o_B = out_B + k * stride_B;
         double *o_B1 = out_B + k1 * stride_B;
@@ -2852,14 +2788,11 @@ void flexaero_b2_sentman_linearization(long P, const double *in_q, const double 
 
         o_B[2] = o_B1[2] = 0;
 
-        o_B[3] = (col6_s0)[0];
-        o_B1[3] = (col6_s0)[1];
+        { const lanes out_lanes = col6_s0; o_B[3] = out_lanes[0]; o_B1[3] = out_lanes[1]; }
 
-        o_B[4] = (col6_s1)[0];
-        o_B1[4] = (col6_s1)[1];
+        { const lanes out_lanes = col6_s1; o_B[4] = out_lanes[0]; o_B1[4] = out_lanes[1]; }
 
-        o_B[5] = (col6_s2)[0];
-        o_B1[5] = (col6_s2)[1];
+        { const lanes out_lanes = col6_s2; o_B[5] = out_lanes[0]; o_B1[5] = out_lanes[1]; }
 
         double *o_F0 = out_F0 + k * stride_F0;
         double *o_F01 = out_F0 + k1 * stride_F0;
@@ -2869,22 +2802,17 @@ void flexaero_b2_sentman_linearization(long P, const double *in_q, const double 
 
         o_F0[2] = o_F01[2] = 0;
 
-        o_F0[3] = (qdd_s0)[0];
-        o_F01[3] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_F0[3] = out_lanes[0]; o_F01[3] = out_lanes[1]; }
 
-        o_F0[4] = (qdd_s1)[0];
-        o_F01[4] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_F0[4] = out_lanes[0]; o_F01[4] = out_lanes[1]; }
 
-        o_F0[5] = (qdd_s2)[0];
-        o_F01[5] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_F0[5] = out_lanes[0]; o_F01[5] = out_lanes[1]; }
 
         double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
         double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
-        o_sin_alpha[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[0];
-        o_sin_alpha1[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[1];
+        { const lanes out_lanes = sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1); o_sin_alpha[0] = out_lanes[0]; o_sin_alpha1[0] = out_lanes[1]; }
 
-        o_sin_alpha[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[0];
-        o_sin_alpha1[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[1];
+        { const lanes out_lanes = sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2); o_sin_alpha[1] = out_lanes[0]; o_sin_alpha1[1] = out_lanes[1]; }
 
     }
 }
@@ -3162,23 +3090,17 @@ void flexaero_b2_sentman_rhs(long P, const double *in_x, const double *in_u, con
         const lanes qdd_s0 = chol_r0*(qdd_y0 - chol_l1_0*qdd_s1 - chol_l2_0*qdd_s2);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (theta_dot_b)[0];
-        o_xdot1[0] = (theta_dot_b)[1];
+        { const lanes out_lanes = theta_dot_b; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (theta_dot_1)[0];
-        o_xdot1[1] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (theta_dot_2)[0];
-        o_xdot1[2] = (theta_dot_2)[1];
+        { const lanes out_lanes = theta_dot_2; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (qdd_s0)[0];
-        o_xdot1[3] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (qdd_s1)[0];
-        o_xdot1[4] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (qdd_s2)[0];
-        o_xdot1[5] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
     }
 }

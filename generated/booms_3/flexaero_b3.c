@@ -129,53 +129,37 @@ void flexaero_b3_mass_matrix(long P, const double *in_q, const double *in_p, dou
         const lanes M_3_3 = J_3 + x12*(-x31*x33 - x32*x33) + m_3*(x31 + x32);
         double *o = out + k * 16;
         double *o1 = out + k1 * 16;
-        o[0] = (M_0_0)[0];
-        o1[0] = (M_0_0)[1];
+        { const lanes out_lanes = M_0_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1)[0];
-        o1[1] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2)[0];
-        o1[2] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3)[0];
-        o1[3] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_1)[0];
-        o1[4] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_1_1)[0];
-        o1[5] = (M_1_1)[1];
+        { const lanes out_lanes = M_1_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_1_2)[0];
-        o1[6] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_3)[0];
-        o1[7] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_0_2)[0];
-        o1[8] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_1_2)[0];
-        o1[9] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_2_2)[0];
-        o1[10] = (M_2_2)[1];
+        { const lanes out_lanes = M_2_2; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_2_3)[0];
-        o1[11] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_0_3)[0];
-        o1[12] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_1_3)[0];
-        o1[13] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_2_3)[0];
-        o1[14] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_3_3)[0];
-        o1[15] = (M_3_3)[1];
+        { const lanes out_lanes = M_3_3; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
     }
 }
@@ -470,17 +454,13 @@ void flexaero_b3_forcing(long P, const double *in_q, const double *in_qd, const 
         const lanes f_3 = Q_gg_3 + x28*(x33*F_tot_x - x34*F_tot_z) - x19*F_3_x - x28*(-x34*x90 + (1.0/2.0)*x89*L_3*m_3*t_3_z) - M_0_3*omega_o_dot - b_3*theta_dot_3 - k_3*theta_3 - m_3*(-x19*aq_3_x + (1.0/2.0)*L_3*aq_3_z*t_3_x) + (1.0/2.0)*F_3_z*L_3*t_3_x;
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (f_0)[0];
-        o1[0] = (f_0)[1];
+        { const lanes out_lanes = f_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1)[0];
-        o1[1] = (f_1)[1];
+        { const lanes out_lanes = f_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2)[0];
-        o1[2] = (f_2)[1];
+        { const lanes out_lanes = f_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3)[0];
-        o1[3] = (f_3)[1];
+        { const lanes out_lanes = f_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -1275,53 +1255,37 @@ void flexaero_b3_jacobian_q(long P, const double *in_q, const double *in_qd, con
         const lanes E_3__d_theta_3 = f_3__d_theta_3 + x328*al_3_x__d_theta_3 + x330*al_3_z__d_theta_3 + x339*t_3_x__d_theta_3 + x340*t_3_z__d_theta_3;
         double *o = out + k * 16;
         double *o1 = out + k1 * 16;
-        o[0] = (E_0__d_theta_b)[0];
-        o1[0] = (E_0__d_theta_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (E_0__d_theta_1)[0];
-        o1[1] = (E_0__d_theta_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (E_0__d_theta_2)[0];
-        o1[2] = (E_0__d_theta_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (E_0__d_theta_3)[0];
-        o1[3] = (E_0__d_theta_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (E_1__d_theta_b)[0];
-        o1[4] = (E_1__d_theta_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (E_1__d_theta_1)[0];
-        o1[5] = (E_1__d_theta_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (E_1__d_theta_2)[0];
-        o1[6] = (E_1__d_theta_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (E_1__d_theta_3)[0];
-        o1[7] = (E_1__d_theta_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (E_2__d_theta_b)[0];
-        o1[8] = (E_2__d_theta_b)[1];
+        { const lanes out_lanes = E_2__d_theta_b; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (E_2__d_theta_1)[0];
-        o1[9] = (E_2__d_theta_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (E_2__d_theta_2)[0];
-        o1[10] = (E_2__d_theta_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (E_2__d_theta_3)[0];
-        o1[11] = (E_2__d_theta_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (E_3__d_theta_b)[0];
-        o1[12] = (E_3__d_theta_b)[1];
+        { const lanes out_lanes = E_3__d_theta_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (E_3__d_theta_1)[0];
-        o1[13] = (E_3__d_theta_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (E_3__d_theta_2)[0];
-        o1[14] = (E_3__d_theta_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (E_3__d_theta_3)[0];
-        o1[15] = (E_3__d_theta_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
     }
 }
@@ -1742,53 +1706,37 @@ void flexaero_b3_jacobian_qd(long P, const double *in_q, const double *in_qd, co
         const lanes f_3__d_theta_dot_3 = x207 - x208 - b_3 + x159*x208 + x197*aq_3_x__d_theta_dot_3 + x199*aq_3_z__d_theta_dot_3 - x159*x207;
         double *o = out + k * 16;
         double *o1 = out + k1 * 16;
-        o[0] = (f_0__d_theta_dot_b)[0];
-        o1[0] = (f_0__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1)[0];
-        o1[1] = (f_0__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_dot_2)[0];
-        o1[2] = (f_0__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_3)[0];
-        o1[3] = (f_0__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_1__d_theta_dot_b)[0];
-        o1[4] = (f_1__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_dot_1)[0];
-        o1[5] = (f_1__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_dot_2)[0];
-        o1[6] = (f_1__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_dot_3)[0];
-        o1[7] = (f_1__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_2__d_theta_dot_b)[0];
-        o1[8] = (f_2__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_2__d_theta_dot_1)[0];
-        o1[9] = (f_2__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_dot_2)[0];
-        o1[10] = (f_2__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_dot_3)[0];
-        o1[11] = (f_2__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_3__d_theta_dot_b)[0];
-        o1[12] = (f_3__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_3__d_theta_dot_1)[0];
-        o1[13] = (f_3__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_3__d_theta_dot_2)[0];
-        o1[14] = (f_3__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_dot_3)[0];
-        o1[15] = (f_3__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
     }
 }
@@ -1909,14 +1857,11 @@ void flexaero_b3_boom_flow_angle(long P, const double *in_q, const double *in_qd
         const lanes cos_alpha_3 = t_3_x*w_3_x + t_3_z*w_3_z;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[0];
-        o1[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_1, cos_alpha_1); o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (v_atan2(sin_alpha_2, cos_alpha_2))[0];
-        o1[1] = (v_atan2(sin_alpha_2, cos_alpha_2))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_2, cos_alpha_2); o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (v_atan2(sin_alpha_3, cos_alpha_3))[0];
-        o1[2] = (v_atan2(sin_alpha_3, cos_alpha_3))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_3, cos_alpha_3); o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }
@@ -2047,23 +1992,17 @@ void flexaero_b3_boom_coefficients(long P, const double *in_q, const double *in_
         const lanes C_L_3 = 2*x32*x34*sin_alpha_3 + x33*x34*sigma_3*((1.0/3.0)*x29 + (4.0/3.0)*x30);
         double *o = out + k * 6;
         double *o1 = out + k1 * 6;
-        o[0] = (C_D_1)[0];
-        o1[0] = (C_D_1)[1];
+        { const lanes out_lanes = C_D_1; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (C_L_1)[0];
-        o1[1] = (C_L_1)[1];
+        { const lanes out_lanes = C_L_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (C_D_2)[0];
-        o1[2] = (C_D_2)[1];
+        { const lanes out_lanes = C_D_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (C_L_2)[0];
-        o1[3] = (C_L_2)[1];
+        { const lanes out_lanes = C_L_2; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (C_D_3)[0];
-        o1[4] = (C_D_3)[1];
+        { const lanes out_lanes = C_D_3; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (C_L_3)[0];
-        o1[5] = (C_L_3)[1];
+        { const lanes out_lanes = C_L_3; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
     }
 }
@@ -2208,23 +2147,17 @@ void flexaero_b3_boom_force(long P, const double *in_q, const double *in_qd, con
         const lanes F_3_z = qS_3*(C_D_3*w_3_z + C_L_3*w_3_x);
         double *o = out + k * 6;
         double *o1 = out + k1 * 6;
-        o[0] = (F_1_x)[0];
-        o1[0] = (F_1_x)[1];
+        { const lanes out_lanes = F_1_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_1_z)[0];
-        o1[1] = (F_1_z)[1];
+        { const lanes out_lanes = F_1_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_2_x)[0];
-        o1[2] = (F_2_x)[1];
+        { const lanes out_lanes = F_2_x; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (F_2_z)[0];
-        o1[3] = (F_2_z)[1];
+        { const lanes out_lanes = F_2_z; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (F_3_x)[0];
-        o1[4] = (F_3_x)[1];
+        { const lanes out_lanes = F_3_x; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (F_3_z)[0];
-        o1[5] = (F_3_z)[1];
+        { const lanes out_lanes = F_3_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
     }
 }
@@ -2259,11 +2192,9 @@ void flexaero_b3_hub_force(long P, const double *in_q, const double *in_p, doubl
         const lanes F_b_z = qS_b*(-C_D_b*sin_gamma - C_L_b*cos_gamma);
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (F_b_x)[0];
-        o1[0] = (F_b_x)[1];
+        { const lanes out_lanes = F_b_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_b_z)[0];
-        o1[1] = (F_b_z)[1];
+        { const lanes out_lanes = F_b_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -2321,23 +2252,17 @@ void flexaero_b3_body_positions(long P, const double *in_q, const double *in_p, 
 
         o[1] = o1[1] = 0;
 
-        o[2] = (r_1_x)[0];
-        o1[2] = (r_1_x)[1];
+        { const lanes out_lanes = r_1_x; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (r_1_z)[0];
-        o1[3] = (r_1_z)[1];
+        { const lanes out_lanes = r_1_z; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (r_2_x)[0];
-        o1[4] = (r_2_x)[1];
+        { const lanes out_lanes = r_2_x; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (r_2_z)[0];
-        o1[5] = (r_2_z)[1];
+        { const lanes out_lanes = r_2_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (r_3_x)[0];
-        o1[6] = (r_3_x)[1];
+        { const lanes out_lanes = r_3_x; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (r_3_z)[0];
-        o1[7] = (r_3_z)[1];
+        { const lanes out_lanes = r_3_z; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
     }
 }
@@ -3471,101 +3396,69 @@ void flexaero_b3_linearization(long P, const double *in_q, const double *in_p, d
 
         o_A[31] = o_A1[31] = 1;
 
-        o_A[32] = (col0_s0)[0];
-        o_A1[32] = (col0_s0)[1];
+        { const lanes out_lanes = col0_s0; o_A[32] = out_lanes[0]; o_A1[32] = out_lanes[1]; }
 
-        o_A[33] = (col1_s0)[0];
-        o_A1[33] = (col1_s0)[1];
+        { const lanes out_lanes = col1_s0; o_A[33] = out_lanes[0]; o_A1[33] = out_lanes[1]; }
 
-        o_A[34] = (col2_s0)[0];
-        o_A1[34] = (col2_s0)[1];
+        { const lanes out_lanes = col2_s0; o_A[34] = out_lanes[0]; o_A1[34] = out_lanes[1]; }
 
-        o_A[35] = (col3_s0)[0];
-        o_A1[35] = (col3_s0)[1];
+        { const lanes out_lanes = col3_s0; o_A[35] = out_lanes[0]; o_A1[35] = out_lanes[1]; }
 
-        o_A[36] = (col4_s0)[0];
-        o_A1[36] = (col4_s0)[1];
+        { const lanes out_lanes = col4_s0; o_A[36] = out_lanes[0]; o_A1[36] = out_lanes[1]; }
 
-        o_A[37] = (col5_s0)[0];
-        o_A1[37] = (col5_s0)[1];
+        { const lanes out_lanes = col5_s0; o_A[37] = out_lanes[0]; o_A1[37] = out_lanes[1]; }
 
-        o_A[38] = (col6_s0)[0];
-        o_A1[38] = (col6_s0)[1];
+        { const lanes out_lanes = col6_s0; o_A[38] = out_lanes[0]; o_A1[38] = out_lanes[1]; }
 
-        o_A[39] = (col7_s0)[0];
-        o_A1[39] = (col7_s0)[1];
+        { const lanes out_lanes = col7_s0; o_A[39] = out_lanes[0]; o_A1[39] = out_lanes[1]; }
 
-        o_A[40] = (col0_s1)[0];
-        o_A1[40] = (col0_s1)[1];
+        { const lanes out_lanes = col0_s1; o_A[40] = out_lanes[0]; o_A1[40] = out_lanes[1]; }
 
-        o_A[41] = (col1_s1)[0];
-        o_A1[41] = (col1_s1)[1];
+        { const lanes out_lanes = col1_s1; o_A[41] = out_lanes[0]; o_A1[41] = out_lanes[1]; }
 
-        o_A[42] = (col2_s1)[0];
-        o_A1[42] = (col2_s1)[1];
+        { const lanes out_lanes = col2_s1; o_A[42] = out_lanes[0]; o_A1[42] = out_lanes[1]; }
 
-        o_A[43] = (col3_s1)[0];
-        o_A1[43] = (col3_s1)[1];
+        { const lanes out_lanes = col3_s1; o_A[43] = out_lanes[0]; o_A1[43] = out_lanes[1]; }
 
-        o_A[44] = (col4_s1)[0];
-        o_A1[44] = (col4_s1)[1];
+        { const lanes out_lanes = col4_s1; o_A[44] = out_lanes[0]; o_A1[44] = out_lanes[1]; }
 
-        o_A[45] = (col5_s1)[0];
-        o_A1[45] = (col5_s1)[1];
+        { const lanes out_lanes = col5_s1; o_A[45] = out_lanes[0]; o_A1[45] = out_lanes[1]; }
 
-        o_A[46] = (col6_s1)[0];
-        o_A1[46] = (col6_s1)[1];
+        { const lanes out_lanes = col6_s1; o_A[46] = out_lanes[0]; o_A1[46] = out_lanes[1]; }
 
-        o_A[47] = (col7_s1)[0];
-        o_A1[47] = (col7_s1)[1];
+        { const lanes out_lanes = col7_s1; o_A[47] = out_lanes[0]; o_A1[47] = out_lanes[1]; }
 
-        o_A[48] = (col0_s2)[0];
-        o_A1[48] = (col0_s2)[1];
+        { const lanes out_lanes = col0_s2; o_A[48] = out_lanes[0]; o_A1[48] = out_lanes[1]; }
 
-        o_A[49] = (col1_s2)[0];
-        o_A1[49] = (col1_s2)[1];
+        { const lanes out_lanes = col1_s2; o_A[49] = out_lanes[0]; o_A1[49] = out_lanes[1]; }
 
-        o_A[50] = (col2_s2)[0];
-        o_A1[50] = (col2_s2)[1];
+        { const lanes out_lanes = col2_s2; o_A[50] = out_lanes[0]; o_A1[50] = out_lanes[1]; }
 
-        o_A[51] = (col3_s2)[0];
-        o_A1[51] = (col3_s2)[1];
+        { const lanes out_lanes = col3_s2; o_A[51] = out_lanes[0]; o_A1[51] = out_lanes[1]; }
 
-        o_A[52] = (col4_s2)[0];
-        o_A1[52] = (col4_s2)[1];
+        { const lanes out_lanes = col4_s2; o_A[52] = out_lanes[0]; o_A1[52] = out_lanes[1]; }
 
-        o_A[53] = (col5_s2)[0];
-        o_A1[53] = (col5_s2)[1];
+        { const lanes out_lanes = col5_s2; o_A[53] = out_lanes[0]; o_A1[53] = out_lanes[1]; }
 
-        o_A[54] = (col6_s2)[0];
-        o_A1[54] = (col6_s2)[1];
+        { const lanes out_lanes = col6_s2; o_A[54] = out_lanes[0]; o_A1[54] = out_lanes[1]; }
 
-        o_A[55] = (col7_s2)[0];
-        o_A1[55] = (col7_s2)[1];
+        { const lanes out_lanes = col7_s2; o_A[55] = out_lanes[0]; o_A1[55] = out_lanes[1]; }
 
-        o_A[56] = (col0_s3)[0];
-        o_A1[56] = (col0_s3)[1];
+        { const lanes out_lanes = col0_s3; o_A[56] = out_lanes[0]; o_A1[56] = out_lanes[1]; }
 
-        o_A[57] = (col1_s3)[0];
-        o_A1[57] = (col1_s3)[1];
+        { const lanes out_lanes = col1_s3; o_A[57] = out_lanes[0]; o_A1[57] = out_lanes[1]; }
 
-        o_A[58] = (col2_s3)[0];
-        o_A1[58] = (col2_s3)[1];
+        { const lanes out_lanes = col2_s3; o_A[58] = out_lanes[0]; o_A1[58] = out_lanes[1]; }
 
-        o_A[59] = (col3_s3)[0];
-        o_A1[59] = (col3_s3)[1];
+        { const lanes out_lanes = col3_s3; o_A[59] = out_lanes[0]; o_A1[59] = out_lanes[1]; }
 
-        o_A[60] = (col4_s3)[0];
-        o_A1[60] = (col4_s3)[1];
+        { const lanes out_lanes = col4_s3; o_A[60] = out_lanes[0]; o_A1[60] = out_lanes[1]; }
 
-        o_A[61] = (col5_s3)[0];
-        o_A1[61] = (col5_s3)[1];
+        { const lanes out_lanes = col5_s3; o_A[61] = out_lanes[0]; o_A1[61] = out_lanes[1]; }
 
-        o_A[62] = (col6_s3)[0];
-        o_A1[62] = (col6_s3)[1];
+        { const lanes out_lanes = col6_s3; o_A[62] = out_lanes[0]; o_A1[62] = out_lanes[1]; }
 
-        o_A[63] = (col7_s3)[0];
-        o_A1[63] = (col7_s3)[1];
+        { const lanes out_lanes = col7_s3; o_A[63] = out_lanes[0]; o_A1[63] = out_lanes[1]; }
 
         double *o_B = out_B + k * stride_B;
         double *o_B1 = out_B + k1 * stride_B;
@@ -3577,17 +3470,13 @@ void flexaero_b3_linearization(long P, const double *in_q, const double *in_p, d
 
         o_B[3] = o_B1[3] = 0;
 
-        o_B[4] = (col8_s0)[0];
-        o_B1[4] = (col8_s0)[1];
+        { const lanes out_lanes = col8_s0; o_B[4] = out_lanes[0]; o_B1[4] = out_lanes[1]; }
 
-        o_B[5] = (col8_s1)[0];
-        o_B1[5] = (col8_s1)[1];
+        { const lanes out_lanes = col8_s1; o_B[5] = out_lanes[0]; o_B1[5] = out_lanes[1]; }
 
-        o_B[6] = (col8_s2)[0];
-        o_B1[6] = (col8_s2)[1];
+        { const lanes out_lanes = col8_s2; o_B[6] = out_lanes[0]; o_B1[6] = out_lanes[1]; }
 
-        o_B[7] = (col8_s3)[0];
-        o_B1[7] = (col8_s3)[1];
+        { const lanes out_lanes = col8_s3; o_B[7] = out_lanes[0]; o_B1[7] = out_lanes[1]; }
 
         double *o_F0 = out_F0 + k * stride_F0;
         double *o_F01 = out_F0 + k1 * stride_F0;
@@ -3599,28 +3488,21 @@ void flexaero_b3_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[3] = o_F01[3] = 0;
 
-        o_F0[4] = (qdd_s0)[0];
-        o_F01[4] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_F0[4] = out_lanes[0]; o_F01[4] = out_lanes[1]; }
 
-        o_F0[5] = (qdd_s1)[0];
-        o_F01[5] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_F0[5] = out_lanes[0]; o_F01[5] = out_lanes[1]; }
 
-        o_F0[6] = (qdd_s2)[0];
-        o_F01[6] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_F0[6] = out_lanes[0]; o_F01[6] = out_lanes[1]; }
 
-        o_F0[7] = (qdd_s3)[0];
-        o_F01[7] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_F0[7] = out_lanes[0]; o_F01[7] = out_lanes[1]; }
 
         double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
         double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
-        o_sin_alpha[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[0];
-        o_sin_alpha1[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[1];
+        { const lanes out_lanes = sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1); o_sin_alpha[0] = out_lanes[0]; o_sin_alpha1[0] = out_lanes[1]; }
 
-        o_sin_alpha[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[0];
-        o_sin_alpha1[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[1];
+        { const lanes out_lanes = sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2); o_sin_alpha[1] = out_lanes[0]; o_sin_alpha1[1] = out_lanes[1]; }
 
-        o_sin_alpha[2] = (sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3))[0];
-        o_sin_alpha1[2] = (sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3))[1];
+        { const lanes out_lanes = sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3); o_sin_alpha[2] = out_lanes[0]; o_sin_alpha1[2] = out_lanes[1]; }
 
     }
 }
@@ -3959,29 +3841,21 @@ void flexaero_b3_rhs(long P, const double *in_x, const double *in_u, const doubl
         const lanes qdd_s0 = chol_r0*(qdd_y0 - chol_l1_0*qdd_s1 - chol_l2_0*qdd_s2 - chol_l3_0*qdd_s3);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (theta_dot_b)[0];
-        o_xdot1[0] = (theta_dot_b)[1];
+        { const lanes out_lanes = theta_dot_b; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (theta_dot_1)[0];
-        o_xdot1[1] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (theta_dot_2)[0];
-        o_xdot1[2] = (theta_dot_2)[1];
+        { const lanes out_lanes = theta_dot_2; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (theta_dot_3)[0];
-        o_xdot1[3] = (theta_dot_3)[1];
+        { const lanes out_lanes = theta_dot_3; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (qdd_s0)[0];
-        o_xdot1[4] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (qdd_s1)[0];
-        o_xdot1[5] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (qdd_s2)[0];
-        o_xdot1[6] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (qdd_s3)[0];
-        o_xdot1[7] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
     }
 }

@@ -248,185 +248,133 @@ void flexaero_b3_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
         const lanes M_3_3__d_theta_3 = x104*t_3_x__d_theta_3 + x105*t_3_z__d_theta_3;
         double *o = out + k * 64;
         double *o1 = out + k1 * 64;
-        o[0] = (M_0_0__d_theta_b)[0];
-        o1[0] = (M_0_0__d_theta_b)[1];
+        { const lanes out_lanes = M_0_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1__d_theta_b)[0];
-        o1[1] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2__d_theta_b)[0];
-        o1[2] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3__d_theta_b)[0];
-        o1[3] = (M_0_3__d_theta_b)[1];
+        { const lanes out_lanes = M_0_3__d_theta_b; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_1__d_theta_b)[0];
-        o1[4] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_1_1__d_theta_b)[0];
-        o1[5] = (M_1_1__d_theta_b)[1];
+        { const lanes out_lanes = M_1_1__d_theta_b; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_1_2__d_theta_b)[0];
-        o1[6] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_3__d_theta_b)[0];
-        o1[7] = (M_1_3__d_theta_b)[1];
+        { const lanes out_lanes = M_1_3__d_theta_b; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_0_2__d_theta_b)[0];
-        o1[8] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_1_2__d_theta_b)[0];
-        o1[9] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_2_2__d_theta_b)[0];
-        o1[10] = (M_2_2__d_theta_b)[1];
+        { const lanes out_lanes = M_2_2__d_theta_b; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_2_3__d_theta_b)[0];
-        o1[11] = (M_2_3__d_theta_b)[1];
+        { const lanes out_lanes = M_2_3__d_theta_b; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_0_3__d_theta_b)[0];
-        o1[12] = (M_0_3__d_theta_b)[1];
+        { const lanes out_lanes = M_0_3__d_theta_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_1_3__d_theta_b)[0];
-        o1[13] = (M_1_3__d_theta_b)[1];
+        { const lanes out_lanes = M_1_3__d_theta_b; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_2_3__d_theta_b)[0];
-        o1[14] = (M_2_3__d_theta_b)[1];
+        { const lanes out_lanes = M_2_3__d_theta_b; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_3_3__d_theta_b)[0];
-        o1[15] = (M_3_3__d_theta_b)[1];
+        { const lanes out_lanes = M_3_3__d_theta_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_0_0__d_theta_1)[0];
-        o1[16] = (M_0_0__d_theta_1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_1; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (M_0_1__d_theta_1)[0];
-        o1[17] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (M_0_2__d_theta_1)[0];
-        o1[18] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_0_3__d_theta_1)[0];
-        o1[19] = (M_0_3__d_theta_1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_1; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_0_1__d_theta_1)[0];
-        o1[20] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_1_1__d_theta_1)[0];
-        o1[21] = (M_1_1__d_theta_1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_1; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (M_1_2__d_theta_1)[0];
-        o1[22] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (M_1_3__d_theta_1)[0];
-        o1[23] = (M_1_3__d_theta_1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_1; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_0_2__d_theta_1)[0];
-        o1[24] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (M_1_2__d_theta_1)[0];
-        o1[25] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
         o[26] = o1[26] = 0;
 
         o[27] = o1[27] = 0;
 
-        o[28] = (M_0_3__d_theta_1)[0];
-        o1[28] = (M_0_3__d_theta_1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_1; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (M_1_3__d_theta_1)[0];
-        o1[29] = (M_1_3__d_theta_1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_1; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
         o[30] = o1[30] = 0;
 
         o[31] = o1[31] = 0;
 
-        o[32] = (M_0_0__d_theta_2)[0];
-        o1[32] = (M_0_0__d_theta_2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_2; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (M_0_1__d_theta_2)[0];
-        o1[33] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (M_0_2__d_theta_2)[0];
-        o1[34] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (M_0_3__d_theta_2)[0];
-        o1[35] = (M_0_3__d_theta_2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_2; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (M_0_1__d_theta_2)[0];
-        o1[36] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
         o[37] = o1[37] = 0;
 
-        o[38] = (M_1_2__d_theta_2)[0];
-        o1[38] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
         o[39] = o1[39] = 0;
 
-        o[40] = (M_0_2__d_theta_2)[0];
-        o1[40] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (M_1_2__d_theta_2)[0];
-        o1[41] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (M_2_2__d_theta_2)[0];
-        o1[42] = (M_2_2__d_theta_2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_2; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (M_2_3__d_theta_2)[0];
-        o1[43] = (M_2_3__d_theta_2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_2; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (M_0_3__d_theta_2)[0];
-        o1[44] = (M_0_3__d_theta_2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_2; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
         o[45] = o1[45] = 0;
 
-        o[46] = (M_2_3__d_theta_2)[0];
-        o1[46] = (M_2_3__d_theta_2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_2; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
         o[47] = o1[47] = 0;
 
-        o[48] = (M_0_0__d_theta_3)[0];
-        o1[48] = (M_0_0__d_theta_3)[1];
+        { const lanes out_lanes = M_0_0__d_theta_3; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (M_0_1__d_theta_3)[0];
-        o1[49] = (M_0_1__d_theta_3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_3; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (M_0_2__d_theta_3)[0];
-        o1[50] = (M_0_2__d_theta_3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_3; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (M_0_3__d_theta_3)[0];
-        o1[51] = (M_0_3__d_theta_3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_3; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (M_0_1__d_theta_3)[0];
-        o1[52] = (M_0_1__d_theta_3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_3; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
         o[53] = o1[53] = 0;
 
         o[54] = o1[54] = 0;
 
-        o[55] = (M_1_3__d_theta_3)[0];
-        o1[55] = (M_1_3__d_theta_3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_3; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (M_0_2__d_theta_3)[0];
-        o1[56] = (M_0_2__d_theta_3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_3; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
         o[57] = o1[57] = 0;
 
         o[58] = o1[58] = 0;
 
-        o[59] = (M_2_3__d_theta_3)[0];
-        o1[59] = (M_2_3__d_theta_3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_3; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (M_0_3__d_theta_3)[0];
-        o1[60] = (M_0_3__d_theta_3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_3; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (M_1_3__d_theta_3)[0];
-        o1[61] = (M_1_3__d_theta_3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_3; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (M_2_3__d_theta_3)[0];
-        o1[62] = (M_2_3__d_theta_3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_3; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (M_3_3__d_theta_3)[0];
-        o1[63] = (M_3_3__d_theta_3)[1];
+        { const lanes out_lanes = M_3_3__d_theta_3; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
     }
 }
@@ -917,53 +865,37 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[47] = o1[47] = 0;
 
-        o[48] = (M_0_0__d_m_b)[0];
-        o1[48] = (M_0_0__d_m_b)[1];
+        { const lanes out_lanes = M_0_0__d_m_b; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (M_0_1__d_m_b)[0];
-        o1[49] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (M_0_2__d_m_b)[0];
-        o1[50] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (M_0_3__d_m_b)[0];
-        o1[51] = (M_0_3__d_m_b)[1];
+        { const lanes out_lanes = M_0_3__d_m_b; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (M_0_1__d_m_b)[0];
-        o1[52] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (M_1_1__d_m_b)[0];
-        o1[53] = (M_1_1__d_m_b)[1];
+        { const lanes out_lanes = M_1_1__d_m_b; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (M_1_2__d_m_b)[0];
-        o1[54] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (M_1_3__d_m_b)[0];
-        o1[55] = (M_1_3__d_m_b)[1];
+        { const lanes out_lanes = M_1_3__d_m_b; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (M_0_2__d_m_b)[0];
-        o1[56] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (M_1_2__d_m_b)[0];
-        o1[57] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (M_2_2__d_m_b)[0];
-        o1[58] = (M_2_2__d_m_b)[1];
+        { const lanes out_lanes = M_2_2__d_m_b; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (M_2_3__d_m_b)[0];
-        o1[59] = (M_2_3__d_m_b)[1];
+        { const lanes out_lanes = M_2_3__d_m_b; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (M_0_3__d_m_b)[0];
-        o1[60] = (M_0_3__d_m_b)[1];
+        { const lanes out_lanes = M_0_3__d_m_b; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (M_1_3__d_m_b)[0];
-        o1[61] = (M_1_3__d_m_b)[1];
+        { const lanes out_lanes = M_1_3__d_m_b; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (M_2_3__d_m_b)[0];
-        o1[62] = (M_2_3__d_m_b)[1];
+        { const lanes out_lanes = M_2_3__d_m_b; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (M_3_3__d_m_b)[0];
-        o1[63] = (M_3_3__d_m_b)[1];
+        { const lanes out_lanes = M_3_3__d_m_b; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
         o[64] = o1[64] = 1;
 
@@ -1285,53 +1217,37 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[223] = o1[223] = 0;
 
-        o[224] = (M_0_0__d_m_1)[0];
-        o1[224] = (M_0_0__d_m_1)[1];
+        { const lanes out_lanes = M_0_0__d_m_1; o[224] = out_lanes[0]; o1[224] = out_lanes[1]; }
 
-        o[225] = (M_0_1__d_m_1)[0];
-        o1[225] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (M_0_2__d_m_1)[0];
-        o1[226] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (M_0_3__d_m_1)[0];
-        o1[227] = (M_0_3__d_m_1)[1];
+        { const lanes out_lanes = M_0_3__d_m_1; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (M_0_1__d_m_1)[0];
-        o1[228] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (M_1_1__d_m_1)[0];
-        o1[229] = (M_1_1__d_m_1)[1];
+        { const lanes out_lanes = M_1_1__d_m_1; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (M_1_2__d_m_1)[0];
-        o1[230] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (M_1_3__d_m_1)[0];
-        o1[231] = (M_1_3__d_m_1)[1];
+        { const lanes out_lanes = M_1_3__d_m_1; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (M_0_2__d_m_1)[0];
-        o1[232] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (M_1_2__d_m_1)[0];
-        o1[233] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
-        o[234] = (M_2_2__d_m_1)[0];
-        o1[234] = (M_2_2__d_m_1)[1];
+        { const lanes out_lanes = M_2_2__d_m_1; o[234] = out_lanes[0]; o1[234] = out_lanes[1]; }
 
-        o[235] = (M_2_3__d_m_1)[0];
-        o1[235] = (M_2_3__d_m_1)[1];
+        { const lanes out_lanes = M_2_3__d_m_1; o[235] = out_lanes[0]; o1[235] = out_lanes[1]; }
 
-        o[236] = (M_0_3__d_m_1)[0];
-        o1[236] = (M_0_3__d_m_1)[1];
+        { const lanes out_lanes = M_0_3__d_m_1; o[236] = out_lanes[0]; o1[236] = out_lanes[1]; }
 
-        o[237] = (M_1_3__d_m_1)[0];
-        o1[237] = (M_1_3__d_m_1)[1];
+        { const lanes out_lanes = M_1_3__d_m_1; o[237] = out_lanes[0]; o1[237] = out_lanes[1]; }
 
-        o[238] = (M_2_3__d_m_1)[0];
-        o1[238] = (M_2_3__d_m_1)[1];
+        { const lanes out_lanes = M_2_3__d_m_1; o[238] = out_lanes[0]; o1[238] = out_lanes[1]; }
 
-        o[239] = (M_3_3__d_m_1)[0];
-        o1[239] = (M_3_3__d_m_1)[1];
+        { const lanes out_lanes = M_3_3__d_m_1; o[239] = out_lanes[0]; o1[239] = out_lanes[1]; }
 
         o[240] = o1[240] = 1;
 
@@ -1365,45 +1281,33 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[255] = o1[255] = 0;
 
-        o[256] = (M_0_0__d_L_1)[0];
-        o1[256] = (M_0_0__d_L_1)[1];
+        { const lanes out_lanes = M_0_0__d_L_1; o[256] = out_lanes[0]; o1[256] = out_lanes[1]; }
 
-        o[257] = (M_0_1__d_L_1)[0];
-        o1[257] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[257] = out_lanes[0]; o1[257] = out_lanes[1]; }
 
-        o[258] = (M_0_2__d_L_1)[0];
-        o1[258] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[258] = out_lanes[0]; o1[258] = out_lanes[1]; }
 
-        o[259] = (M_0_3__d_L_1)[0];
-        o1[259] = (M_0_3__d_L_1)[1];
+        { const lanes out_lanes = M_0_3__d_L_1; o[259] = out_lanes[0]; o1[259] = out_lanes[1]; }
 
-        o[260] = (M_0_1__d_L_1)[0];
-        o1[260] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[260] = out_lanes[0]; o1[260] = out_lanes[1]; }
 
-        o[261] = (M_1_1__d_L_1)[0];
-        o1[261] = (M_1_1__d_L_1)[1];
+        { const lanes out_lanes = M_1_1__d_L_1; o[261] = out_lanes[0]; o1[261] = out_lanes[1]; }
 
-        o[262] = (M_1_2__d_L_1)[0];
-        o1[262] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[262] = out_lanes[0]; o1[262] = out_lanes[1]; }
 
-        o[263] = (M_1_3__d_L_1)[0];
-        o1[263] = (M_1_3__d_L_1)[1];
+        { const lanes out_lanes = M_1_3__d_L_1; o[263] = out_lanes[0]; o1[263] = out_lanes[1]; }
 
-        o[264] = (M_0_2__d_L_1)[0];
-        o1[264] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[264] = out_lanes[0]; o1[264] = out_lanes[1]; }
 
-        o[265] = (M_1_2__d_L_1)[0];
-        o1[265] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[265] = out_lanes[0]; o1[265] = out_lanes[1]; }
 
         o[266] = o1[266] = 0;
 
         o[267] = o1[267] = 0;
 
-        o[268] = (M_0_3__d_L_1)[0];
-        o1[268] = (M_0_3__d_L_1)[1];
+        { const lanes out_lanes = M_0_3__d_L_1; o[268] = out_lanes[0]; o1[268] = out_lanes[1]; }
 
-        o[269] = (M_1_3__d_L_1)[0];
-        o1[269] = (M_1_3__d_L_1)[1];
+        { const lanes out_lanes = M_1_3__d_L_1; o[269] = out_lanes[0]; o1[269] = out_lanes[1]; }
 
         o[270] = o1[270] = 0;
 
@@ -1505,20 +1409,15 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[319] = o1[319] = 0;
 
-        o[320] = (M_0_0__d_x_b1)[0];
-        o1[320] = (M_0_0__d_x_b1)[1];
+        { const lanes out_lanes = M_0_0__d_x_b1; o[320] = out_lanes[0]; o1[320] = out_lanes[1]; }
 
-        o[321] = (M_0_1__d_x_b1)[0];
-        o1[321] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[321] = out_lanes[0]; o1[321] = out_lanes[1]; }
 
-        o[322] = (M_0_2__d_x_b1)[0];
-        o1[322] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[322] = out_lanes[0]; o1[322] = out_lanes[1]; }
 
-        o[323] = (M_0_3__d_x_b1)[0];
-        o1[323] = (M_0_3__d_x_b1)[1];
+        { const lanes out_lanes = M_0_3__d_x_b1; o[323] = out_lanes[0]; o1[323] = out_lanes[1]; }
 
-        o[324] = (M_0_1__d_x_b1)[0];
-        o1[324] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[324] = out_lanes[0]; o1[324] = out_lanes[1]; }
 
         o[325] = o1[325] = 0;
 
@@ -1526,8 +1425,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[327] = o1[327] = 0;
 
-        o[328] = (M_0_2__d_x_b1)[0];
-        o1[328] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[328] = out_lanes[0]; o1[328] = out_lanes[1]; }
 
         o[329] = o1[329] = 0;
 
@@ -1535,8 +1433,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[331] = o1[331] = 0;
 
-        o[332] = (M_0_3__d_x_b1)[0];
-        o1[332] = (M_0_3__d_x_b1)[1];
+        { const lanes out_lanes = M_0_3__d_x_b1; o[332] = out_lanes[0]; o1[332] = out_lanes[1]; }
 
         o[333] = o1[333] = 0;
 
@@ -1544,20 +1441,15 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[335] = o1[335] = 0;
 
-        o[336] = (M_0_0__d_z_b1)[0];
-        o1[336] = (M_0_0__d_z_b1)[1];
+        { const lanes out_lanes = M_0_0__d_z_b1; o[336] = out_lanes[0]; o1[336] = out_lanes[1]; }
 
-        o[337] = (M_0_1__d_z_b1)[0];
-        o1[337] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[337] = out_lanes[0]; o1[337] = out_lanes[1]; }
 
-        o[338] = (M_0_2__d_z_b1)[0];
-        o1[338] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[338] = out_lanes[0]; o1[338] = out_lanes[1]; }
 
-        o[339] = (M_0_3__d_z_b1)[0];
-        o1[339] = (M_0_3__d_z_b1)[1];
+        { const lanes out_lanes = M_0_3__d_z_b1; o[339] = out_lanes[0]; o1[339] = out_lanes[1]; }
 
-        o[340] = (M_0_1__d_z_b1)[0];
-        o1[340] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[340] = out_lanes[0]; o1[340] = out_lanes[1]; }
 
         o[341] = o1[341] = 0;
 
@@ -1565,8 +1457,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[343] = o1[343] = 0;
 
-        o[344] = (M_0_2__d_z_b1)[0];
-        o1[344] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[344] = out_lanes[0]; o1[344] = out_lanes[1]; }
 
         o[345] = o1[345] = 0;
 
@@ -1574,8 +1465,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[347] = o1[347] = 0;
 
-        o[348] = (M_0_3__d_z_b1)[0];
-        o1[348] = (M_0_3__d_z_b1)[1];
+        { const lanes out_lanes = M_0_3__d_z_b1; o[348] = out_lanes[0]; o1[348] = out_lanes[1]; }
 
         o[349] = o1[349] = 0;
 
@@ -1647,97 +1537,69 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[383] = o1[383] = 0;
 
-        o[384] = (M_0_0__d_theta_o1)[0];
-        o1[384] = (M_0_0__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o1; o[384] = out_lanes[0]; o1[384] = out_lanes[1]; }
 
-        o[385] = (M_0_1__d_theta_o1)[0];
-        o1[385] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[385] = out_lanes[0]; o1[385] = out_lanes[1]; }
 
-        o[386] = (M_0_2__d_theta_o1)[0];
-        o1[386] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[386] = out_lanes[0]; o1[386] = out_lanes[1]; }
 
-        o[387] = (M_0_3__d_theta_o1)[0];
-        o1[387] = (M_0_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o1; o[387] = out_lanes[0]; o1[387] = out_lanes[1]; }
 
-        o[388] = (M_0_1__d_theta_o1)[0];
-        o1[388] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[388] = out_lanes[0]; o1[388] = out_lanes[1]; }
 
-        o[389] = (M_1_1__d_theta_o1)[0];
-        o1[389] = (M_1_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_o1; o[389] = out_lanes[0]; o1[389] = out_lanes[1]; }
 
-        o[390] = (M_1_2__d_theta_o1)[0];
-        o1[390] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[390] = out_lanes[0]; o1[390] = out_lanes[1]; }
 
-        o[391] = (M_1_3__d_theta_o1)[0];
-        o1[391] = (M_1_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o1; o[391] = out_lanes[0]; o1[391] = out_lanes[1]; }
 
-        o[392] = (M_0_2__d_theta_o1)[0];
-        o1[392] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[392] = out_lanes[0]; o1[392] = out_lanes[1]; }
 
-        o[393] = (M_1_2__d_theta_o1)[0];
-        o1[393] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[393] = out_lanes[0]; o1[393] = out_lanes[1]; }
 
         o[394] = o1[394] = 0;
 
         o[395] = o1[395] = 0;
 
-        o[396] = (M_0_3__d_theta_o1)[0];
-        o1[396] = (M_0_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o1; o[396] = out_lanes[0]; o1[396] = out_lanes[1]; }
 
-        o[397] = (M_1_3__d_theta_o1)[0];
-        o1[397] = (M_1_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o1; o[397] = out_lanes[0]; o1[397] = out_lanes[1]; }
 
         o[398] = o1[398] = 0;
 
         o[399] = o1[399] = 0;
 
-        o[400] = (M_0_0__d_m_2)[0];
-        o1[400] = (M_0_0__d_m_2)[1];
+        { const lanes out_lanes = M_0_0__d_m_2; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (M_0_1__d_m_2)[0];
-        o1[401] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (M_0_2__d_m_2)[0];
-        o1[402] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (M_0_3__d_m_2)[0];
-        o1[403] = (M_0_3__d_m_2)[1];
+        { const lanes out_lanes = M_0_3__d_m_2; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (M_0_1__d_m_2)[0];
-        o1[404] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (M_1_1__d_m_2)[0];
-        o1[405] = (M_1_1__d_m_2)[1];
+        { const lanes out_lanes = M_1_1__d_m_2; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (M_1_2__d_m_2)[0];
-        o1[406] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (M_1_3__d_m_2)[0];
-        o1[407] = (M_1_3__d_m_2)[1];
+        { const lanes out_lanes = M_1_3__d_m_2; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (M_0_2__d_m_2)[0];
-        o1[408] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (M_1_2__d_m_2)[0];
-        o1[409] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (M_2_2__d_m_2)[0];
-        o1[410] = (M_2_2__d_m_2)[1];
+        { const lanes out_lanes = M_2_2__d_m_2; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (M_2_3__d_m_2)[0];
-        o1[411] = (M_2_3__d_m_2)[1];
+        { const lanes out_lanes = M_2_3__d_m_2; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
-        o[412] = (M_0_3__d_m_2)[0];
-        o1[412] = (M_0_3__d_m_2)[1];
+        { const lanes out_lanes = M_0_3__d_m_2; o[412] = out_lanes[0]; o1[412] = out_lanes[1]; }
 
-        o[413] = (M_1_3__d_m_2)[0];
-        o1[413] = (M_1_3__d_m_2)[1];
+        { const lanes out_lanes = M_1_3__d_m_2; o[413] = out_lanes[0]; o1[413] = out_lanes[1]; }
 
-        o[414] = (M_2_3__d_m_2)[0];
-        o1[414] = (M_2_3__d_m_2)[1];
+        { const lanes out_lanes = M_2_3__d_m_2; o[414] = out_lanes[0]; o1[414] = out_lanes[1]; }
 
-        o[415] = (M_3_3__d_m_2)[0];
-        o1[415] = (M_3_3__d_m_2)[1];
+        { const lanes out_lanes = M_3_3__d_m_2; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
         o[416] = o1[416] = 1;
 
@@ -1771,47 +1633,35 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[431] = o1[431] = 0;
 
-        o[432] = (M_0_0__d_L_2)[0];
-        o1[432] = (M_0_0__d_L_2)[1];
+        { const lanes out_lanes = M_0_0__d_L_2; o[432] = out_lanes[0]; o1[432] = out_lanes[1]; }
 
-        o[433] = (M_0_1__d_L_2)[0];
-        o1[433] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[433] = out_lanes[0]; o1[433] = out_lanes[1]; }
 
-        o[434] = (M_0_2__d_L_2)[0];
-        o1[434] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[434] = out_lanes[0]; o1[434] = out_lanes[1]; }
 
-        o[435] = (M_0_3__d_L_2)[0];
-        o1[435] = (M_0_3__d_L_2)[1];
+        { const lanes out_lanes = M_0_3__d_L_2; o[435] = out_lanes[0]; o1[435] = out_lanes[1]; }
 
-        o[436] = (M_0_1__d_L_2)[0];
-        o1[436] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[436] = out_lanes[0]; o1[436] = out_lanes[1]; }
 
         o[437] = o1[437] = 0;
 
-        o[438] = (M_1_2__d_L_2)[0];
-        o1[438] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[438] = out_lanes[0]; o1[438] = out_lanes[1]; }
 
         o[439] = o1[439] = 0;
 
-        o[440] = (M_0_2__d_L_2)[0];
-        o1[440] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[440] = out_lanes[0]; o1[440] = out_lanes[1]; }
 
-        o[441] = (M_1_2__d_L_2)[0];
-        o1[441] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[441] = out_lanes[0]; o1[441] = out_lanes[1]; }
 
-        o[442] = (M_2_2__d_L_2)[0];
-        o1[442] = (M_2_2__d_L_2)[1];
+        { const lanes out_lanes = M_2_2__d_L_2; o[442] = out_lanes[0]; o1[442] = out_lanes[1]; }
 
-        o[443] = (M_2_3__d_L_2)[0];
-        o1[443] = (M_2_3__d_L_2)[1];
+        { const lanes out_lanes = M_2_3__d_L_2; o[443] = out_lanes[0]; o1[443] = out_lanes[1]; }
 
-        o[444] = (M_0_3__d_L_2)[0];
-        o1[444] = (M_0_3__d_L_2)[1];
+        { const lanes out_lanes = M_0_3__d_L_2; o[444] = out_lanes[0]; o1[444] = out_lanes[1]; }
 
         o[445] = o1[445] = 0;
 
-        o[446] = (M_2_3__d_L_2)[0];
-        o1[446] = (M_2_3__d_L_2)[1];
+        { const lanes out_lanes = M_2_3__d_L_2; o[446] = out_lanes[0]; o1[446] = out_lanes[1]; }
 
         o[447] = o1[447] = 0;
 
@@ -1911,20 +1761,15 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[495] = o1[495] = 0;
 
-        o[496] = (M_0_0__d_x_b2)[0];
-        o1[496] = (M_0_0__d_x_b2)[1];
+        { const lanes out_lanes = M_0_0__d_x_b2; o[496] = out_lanes[0]; o1[496] = out_lanes[1]; }
 
-        o[497] = (M_0_1__d_x_b2)[0];
-        o1[497] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[497] = out_lanes[0]; o1[497] = out_lanes[1]; }
 
-        o[498] = (M_0_2__d_x_b2)[0];
-        o1[498] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[498] = out_lanes[0]; o1[498] = out_lanes[1]; }
 
-        o[499] = (M_0_3__d_x_b2)[0];
-        o1[499] = (M_0_3__d_x_b2)[1];
+        { const lanes out_lanes = M_0_3__d_x_b2; o[499] = out_lanes[0]; o1[499] = out_lanes[1]; }
 
-        o[500] = (M_0_1__d_x_b2)[0];
-        o1[500] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
         o[501] = o1[501] = 0;
 
@@ -1932,8 +1777,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[503] = o1[503] = 0;
 
-        o[504] = (M_0_2__d_x_b2)[0];
-        o1[504] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
         o[505] = o1[505] = 0;
 
@@ -1941,8 +1785,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[507] = o1[507] = 0;
 
-        o[508] = (M_0_3__d_x_b2)[0];
-        o1[508] = (M_0_3__d_x_b2)[1];
+        { const lanes out_lanes = M_0_3__d_x_b2; o[508] = out_lanes[0]; o1[508] = out_lanes[1]; }
 
         o[509] = o1[509] = 0;
 
@@ -1950,20 +1793,15 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[511] = o1[511] = 0;
 
-        o[512] = (M_0_0__d_z_b2)[0];
-        o1[512] = (M_0_0__d_z_b2)[1];
+        { const lanes out_lanes = M_0_0__d_z_b2; o[512] = out_lanes[0]; o1[512] = out_lanes[1]; }
 
-        o[513] = (M_0_1__d_z_b2)[0];
-        o1[513] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[513] = out_lanes[0]; o1[513] = out_lanes[1]; }
 
-        o[514] = (M_0_2__d_z_b2)[0];
-        o1[514] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[514] = out_lanes[0]; o1[514] = out_lanes[1]; }
 
-        o[515] = (M_0_3__d_z_b2)[0];
-        o1[515] = (M_0_3__d_z_b2)[1];
+        { const lanes out_lanes = M_0_3__d_z_b2; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
-        o[516] = (M_0_1__d_z_b2)[0];
-        o1[516] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[516] = out_lanes[0]; o1[516] = out_lanes[1]; }
 
         o[517] = o1[517] = 0;
 
@@ -1971,8 +1809,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[519] = o1[519] = 0;
 
-        o[520] = (M_0_2__d_z_b2)[0];
-        o1[520] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
         o[521] = o1[521] = 0;
 
@@ -1980,8 +1817,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[523] = o1[523] = 0;
 
-        o[524] = (M_0_3__d_z_b2)[0];
-        o1[524] = (M_0_3__d_z_b2)[1];
+        { const lanes out_lanes = M_0_3__d_z_b2; o[524] = out_lanes[0]; o1[524] = out_lanes[1]; }
 
         o[525] = o1[525] = 0;
 
@@ -2053,97 +1889,69 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[559] = o1[559] = 0;
 
-        o[560] = (M_0_0__d_theta_o2)[0];
-        o1[560] = (M_0_0__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o2; o[560] = out_lanes[0]; o1[560] = out_lanes[1]; }
 
-        o[561] = (M_0_1__d_theta_o2)[0];
-        o1[561] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[561] = out_lanes[0]; o1[561] = out_lanes[1]; }
 
-        o[562] = (M_0_2__d_theta_o2)[0];
-        o1[562] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[562] = out_lanes[0]; o1[562] = out_lanes[1]; }
 
-        o[563] = (M_0_3__d_theta_o2)[0];
-        o1[563] = (M_0_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o2; o[563] = out_lanes[0]; o1[563] = out_lanes[1]; }
 
-        o[564] = (M_0_1__d_theta_o2)[0];
-        o1[564] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[564] = out_lanes[0]; o1[564] = out_lanes[1]; }
 
         o[565] = o1[565] = 0;
 
-        o[566] = (M_1_2__d_theta_o2)[0];
-        o1[566] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[566] = out_lanes[0]; o1[566] = out_lanes[1]; }
 
         o[567] = o1[567] = 0;
 
-        o[568] = (M_0_2__d_theta_o2)[0];
-        o1[568] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[568] = out_lanes[0]; o1[568] = out_lanes[1]; }
 
-        o[569] = (M_1_2__d_theta_o2)[0];
-        o1[569] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[569] = out_lanes[0]; o1[569] = out_lanes[1]; }
 
-        o[570] = (M_2_2__d_theta_o2)[0];
-        o1[570] = (M_2_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_o2; o[570] = out_lanes[0]; o1[570] = out_lanes[1]; }
 
-        o[571] = (M_2_3__d_theta_o2)[0];
-        o1[571] = (M_2_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o2; o[571] = out_lanes[0]; o1[571] = out_lanes[1]; }
 
-        o[572] = (M_0_3__d_theta_o2)[0];
-        o1[572] = (M_0_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o2; o[572] = out_lanes[0]; o1[572] = out_lanes[1]; }
 
         o[573] = o1[573] = 0;
 
-        o[574] = (M_2_3__d_theta_o2)[0];
-        o1[574] = (M_2_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o2; o[574] = out_lanes[0]; o1[574] = out_lanes[1]; }
 
         o[575] = o1[575] = 0;
 
-        o[576] = (M_0_0__d_m_3)[0];
-        o1[576] = (M_0_0__d_m_3)[1];
+        { const lanes out_lanes = M_0_0__d_m_3; o[576] = out_lanes[0]; o1[576] = out_lanes[1]; }
 
-        o[577] = (M_0_1__d_m_3)[0];
-        o1[577] = (M_0_1__d_m_3)[1];
+        { const lanes out_lanes = M_0_1__d_m_3; o[577] = out_lanes[0]; o1[577] = out_lanes[1]; }
 
-        o[578] = (M_0_2__d_m_3)[0];
-        o1[578] = (M_0_2__d_m_3)[1];
+        { const lanes out_lanes = M_0_2__d_m_3; o[578] = out_lanes[0]; o1[578] = out_lanes[1]; }
 
-        o[579] = (M_0_3__d_m_3)[0];
-        o1[579] = (M_0_3__d_m_3)[1];
+        { const lanes out_lanes = M_0_3__d_m_3; o[579] = out_lanes[0]; o1[579] = out_lanes[1]; }
 
-        o[580] = (M_0_1__d_m_3)[0];
-        o1[580] = (M_0_1__d_m_3)[1];
+        { const lanes out_lanes = M_0_1__d_m_3; o[580] = out_lanes[0]; o1[580] = out_lanes[1]; }
 
-        o[581] = (M_1_1__d_m_3)[0];
-        o1[581] = (M_1_1__d_m_3)[1];
+        { const lanes out_lanes = M_1_1__d_m_3; o[581] = out_lanes[0]; o1[581] = out_lanes[1]; }
 
-        o[582] = (M_1_2__d_m_3)[0];
-        o1[582] = (M_1_2__d_m_3)[1];
+        { const lanes out_lanes = M_1_2__d_m_3; o[582] = out_lanes[0]; o1[582] = out_lanes[1]; }
 
-        o[583] = (M_1_3__d_m_3)[0];
-        o1[583] = (M_1_3__d_m_3)[1];
+        { const lanes out_lanes = M_1_3__d_m_3; o[583] = out_lanes[0]; o1[583] = out_lanes[1]; }
 
-        o[584] = (M_0_2__d_m_3)[0];
-        o1[584] = (M_0_2__d_m_3)[1];
+        { const lanes out_lanes = M_0_2__d_m_3; o[584] = out_lanes[0]; o1[584] = out_lanes[1]; }
 
-        o[585] = (M_1_2__d_m_3)[0];
-        o1[585] = (M_1_2__d_m_3)[1];
+        { const lanes out_lanes = M_1_2__d_m_3; o[585] = out_lanes[0]; o1[585] = out_lanes[1]; }
 
-        o[586] = (M_2_2__d_m_3)[0];
-        o1[586] = (M_2_2__d_m_3)[1];
+        { const lanes out_lanes = M_2_2__d_m_3; o[586] = out_lanes[0]; o1[586] = out_lanes[1]; }
 
-        o[587] = (M_2_3__d_m_3)[0];
-        o1[587] = (M_2_3__d_m_3)[1];
+        { const lanes out_lanes = M_2_3__d_m_3; o[587] = out_lanes[0]; o1[587] = out_lanes[1]; }
 
-        o[588] = (M_0_3__d_m_3)[0];
-        o1[588] = (M_0_3__d_m_3)[1];
+        { const lanes out_lanes = M_0_3__d_m_3; o[588] = out_lanes[0]; o1[588] = out_lanes[1]; }
 
-        o[589] = (M_1_3__d_m_3)[0];
-        o1[589] = (M_1_3__d_m_3)[1];
+        { const lanes out_lanes = M_1_3__d_m_3; o[589] = out_lanes[0]; o1[589] = out_lanes[1]; }
 
-        o[590] = (M_2_3__d_m_3)[0];
-        o1[590] = (M_2_3__d_m_3)[1];
+        { const lanes out_lanes = M_2_3__d_m_3; o[590] = out_lanes[0]; o1[590] = out_lanes[1]; }
 
-        o[591] = (M_3_3__d_m_3)[0];
-        o1[591] = (M_3_3__d_m_3)[1];
+        { const lanes out_lanes = M_3_3__d_m_3; o[591] = out_lanes[0]; o1[591] = out_lanes[1]; }
 
         o[592] = o1[592] = 1;
 
@@ -2177,49 +1985,37 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[607] = o1[607] = 1;
 
-        o[608] = (M_0_0__d_L_3)[0];
-        o1[608] = (M_0_0__d_L_3)[1];
+        { const lanes out_lanes = M_0_0__d_L_3; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (M_0_1__d_L_3)[0];
-        o1[609] = (M_0_1__d_L_3)[1];
+        { const lanes out_lanes = M_0_1__d_L_3; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (M_0_2__d_L_3)[0];
-        o1[610] = (M_0_2__d_L_3)[1];
+        { const lanes out_lanes = M_0_2__d_L_3; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (M_0_3__d_L_3)[0];
-        o1[611] = (M_0_3__d_L_3)[1];
+        { const lanes out_lanes = M_0_3__d_L_3; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
-        o[612] = (M_0_1__d_L_3)[0];
-        o1[612] = (M_0_1__d_L_3)[1];
+        { const lanes out_lanes = M_0_1__d_L_3; o[612] = out_lanes[0]; o1[612] = out_lanes[1]; }
 
         o[613] = o1[613] = 0;
 
         o[614] = o1[614] = 0;
 
-        o[615] = (M_1_3__d_L_3)[0];
-        o1[615] = (M_1_3__d_L_3)[1];
+        { const lanes out_lanes = M_1_3__d_L_3; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (M_0_2__d_L_3)[0];
-        o1[616] = (M_0_2__d_L_3)[1];
+        { const lanes out_lanes = M_0_2__d_L_3; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
         o[618] = o1[618] = 0;
 
-        o[619] = (M_2_3__d_L_3)[0];
-        o1[619] = (M_2_3__d_L_3)[1];
+        { const lanes out_lanes = M_2_3__d_L_3; o[619] = out_lanes[0]; o1[619] = out_lanes[1]; }
 
-        o[620] = (M_0_3__d_L_3)[0];
-        o1[620] = (M_0_3__d_L_3)[1];
+        { const lanes out_lanes = M_0_3__d_L_3; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (M_1_3__d_L_3)[0];
-        o1[621] = (M_1_3__d_L_3)[1];
+        { const lanes out_lanes = M_1_3__d_L_3; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
-        o[622] = (M_2_3__d_L_3)[0];
-        o1[622] = (M_2_3__d_L_3)[1];
+        { const lanes out_lanes = M_2_3__d_L_3; o[622] = out_lanes[0]; o1[622] = out_lanes[1]; }
 
-        o[623] = (M_3_3__d_L_3)[0];
-        o1[623] = (M_3_3__d_L_3)[1];
+        { const lanes out_lanes = M_3_3__d_L_3; o[623] = out_lanes[0]; o1[623] = out_lanes[1]; }
 
         o[624] = o1[624] = 0;
 
@@ -2317,20 +2113,15 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[671] = o1[671] = 0;
 
-        o[672] = (M_0_0__d_x_b3)[0];
-        o1[672] = (M_0_0__d_x_b3)[1];
+        { const lanes out_lanes = M_0_0__d_x_b3; o[672] = out_lanes[0]; o1[672] = out_lanes[1]; }
 
-        o[673] = (M_0_1__d_x_b3)[0];
-        o1[673] = (M_0_1__d_x_b3)[1];
+        { const lanes out_lanes = M_0_1__d_x_b3; o[673] = out_lanes[0]; o1[673] = out_lanes[1]; }
 
-        o[674] = (M_0_2__d_x_b3)[0];
-        o1[674] = (M_0_2__d_x_b3)[1];
+        { const lanes out_lanes = M_0_2__d_x_b3; o[674] = out_lanes[0]; o1[674] = out_lanes[1]; }
 
-        o[675] = (M_0_3__d_x_b3)[0];
-        o1[675] = (M_0_3__d_x_b3)[1];
+        { const lanes out_lanes = M_0_3__d_x_b3; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (M_0_1__d_x_b3)[0];
-        o1[676] = (M_0_1__d_x_b3)[1];
+        { const lanes out_lanes = M_0_1__d_x_b3; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
         o[677] = o1[677] = 0;
 
@@ -2338,8 +2129,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[679] = o1[679] = 0;
 
-        o[680] = (M_0_2__d_x_b3)[0];
-        o1[680] = (M_0_2__d_x_b3)[1];
+        { const lanes out_lanes = M_0_2__d_x_b3; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
         o[681] = o1[681] = 0;
 
@@ -2347,8 +2137,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[683] = o1[683] = 0;
 
-        o[684] = (M_0_3__d_x_b3)[0];
-        o1[684] = (M_0_3__d_x_b3)[1];
+        { const lanes out_lanes = M_0_3__d_x_b3; o[684] = out_lanes[0]; o1[684] = out_lanes[1]; }
 
         o[685] = o1[685] = 0;
 
@@ -2356,20 +2145,15 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[687] = o1[687] = 0;
 
-        o[688] = (M_0_0__d_z_b3)[0];
-        o1[688] = (M_0_0__d_z_b3)[1];
+        { const lanes out_lanes = M_0_0__d_z_b3; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (M_0_1__d_z_b3)[0];
-        o1[689] = (M_0_1__d_z_b3)[1];
+        { const lanes out_lanes = M_0_1__d_z_b3; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (M_0_2__d_z_b3)[0];
-        o1[690] = (M_0_2__d_z_b3)[1];
+        { const lanes out_lanes = M_0_2__d_z_b3; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
-        o[691] = (M_0_3__d_z_b3)[0];
-        o1[691] = (M_0_3__d_z_b3)[1];
+        { const lanes out_lanes = M_0_3__d_z_b3; o[691] = out_lanes[0]; o1[691] = out_lanes[1]; }
 
-        o[692] = (M_0_1__d_z_b3)[0];
-        o1[692] = (M_0_1__d_z_b3)[1];
+        { const lanes out_lanes = M_0_1__d_z_b3; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
         o[693] = o1[693] = 0;
 
@@ -2377,8 +2161,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[695] = o1[695] = 0;
 
-        o[696] = (M_0_2__d_z_b3)[0];
-        o1[696] = (M_0_2__d_z_b3)[1];
+        { const lanes out_lanes = M_0_2__d_z_b3; o[696] = out_lanes[0]; o1[696] = out_lanes[1]; }
 
         o[697] = o1[697] = 0;
 
@@ -2386,8 +2169,7 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[699] = o1[699] = 0;
 
-        o[700] = (M_0_3__d_z_b3)[0];
-        o1[700] = (M_0_3__d_z_b3)[1];
+        { const lanes out_lanes = M_0_3__d_z_b3; o[700] = out_lanes[0]; o1[700] = out_lanes[1]; }
 
         o[701] = o1[701] = 0;
 
@@ -2459,49 +2241,37 @@ void flexaero_b3_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[735] = o1[735] = 0;
 
-        o[736] = (M_0_0__d_theta_o3)[0];
-        o1[736] = (M_0_0__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o3; o[736] = out_lanes[0]; o1[736] = out_lanes[1]; }
 
-        o[737] = (M_0_1__d_theta_o3)[0];
-        o1[737] = (M_0_1__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o3; o[737] = out_lanes[0]; o1[737] = out_lanes[1]; }
 
-        o[738] = (M_0_2__d_theta_o3)[0];
-        o1[738] = (M_0_2__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o3; o[738] = out_lanes[0]; o1[738] = out_lanes[1]; }
 
-        o[739] = (M_0_3__d_theta_o3)[0];
-        o1[739] = (M_0_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o3; o[739] = out_lanes[0]; o1[739] = out_lanes[1]; }
 
-        o[740] = (M_0_1__d_theta_o3)[0];
-        o1[740] = (M_0_1__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o3; o[740] = out_lanes[0]; o1[740] = out_lanes[1]; }
 
         o[741] = o1[741] = 0;
 
         o[742] = o1[742] = 0;
 
-        o[743] = (M_1_3__d_theta_o3)[0];
-        o1[743] = (M_1_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o3; o[743] = out_lanes[0]; o1[743] = out_lanes[1]; }
 
-        o[744] = (M_0_2__d_theta_o3)[0];
-        o1[744] = (M_0_2__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o3; o[744] = out_lanes[0]; o1[744] = out_lanes[1]; }
 
         o[745] = o1[745] = 0;
 
         o[746] = o1[746] = 0;
 
-        o[747] = (M_2_3__d_theta_o3)[0];
-        o1[747] = (M_2_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o3; o[747] = out_lanes[0]; o1[747] = out_lanes[1]; }
 
-        o[748] = (M_0_3__d_theta_o3)[0];
-        o1[748] = (M_0_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o3; o[748] = out_lanes[0]; o1[748] = out_lanes[1]; }
 
-        o[749] = (M_1_3__d_theta_o3)[0];
-        o1[749] = (M_1_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o3; o[749] = out_lanes[0]; o1[749] = out_lanes[1]; }
 
-        o[750] = (M_2_3__d_theta_o3)[0];
-        o1[750] = (M_2_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o3; o[750] = out_lanes[0]; o1[750] = out_lanes[1]; }
 
-        o[751] = (M_3_3__d_theta_o3)[0];
-        o1[751] = (M_3_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_3_3__d_theta_o3; o[751] = out_lanes[0]; o1[751] = out_lanes[1]; }
 
     }
 }
@@ -4094,56 +3864,39 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
         const lanes f_3__d_theta_o3 = x588 + Q_gg_3__d_theta_o3 - x589 + x168*x589 + x536*aq_3_x__d_theta_o3 + x537*aq_3_z__d_theta_o3 + t_3_x__d_theta_o3*(x206*F_3_z + x316*x587 - x206*x315 - x206*x360*m_3) + t_3_z__d_theta_o3*(-x206*F_3_x - x312*x587 + (1.0/2.0)*L_3*aq_3_x*m_3 + (1.0/2.0)*x120*F_tot_x*L_3*m_3) - x168*x588 - M_0_3__d_theta_o3*omega_o_dot;
         double *o = out + k * 188;
         double *o1 = out + k1 * 188;
-        o[0] = (f_0__d_rho)[0];
-        o1[0] = (f_0__d_rho)[1];
+        { const lanes out_lanes = f_0__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1__d_rho)[0];
-        o1[1] = (f_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2__d_rho)[0];
-        o1[2] = (f_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3__d_rho)[0];
-        o1[3] = (f_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_V_o)[0];
-        o1[4] = (f_0__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_V_o; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_V_o)[0];
-        o1[5] = (f_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_V_o; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_2__d_V_o)[0];
-        o1[6] = (f_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_V_o; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_3__d_V_o)[0];
-        o1[7] = (f_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_V_o; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_0__d_c)[0];
-        o1[8] = (f_0__d_c)[1];
+        { const lanes out_lanes = f_0__d_c; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_c)[0];
-        o1[9] = (f_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_c; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_c)[0];
-        o1[10] = (f_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_c; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_3__d_c)[0];
-        o1[11] = (f_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_c; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_0__d_m_b)[0];
-        o1[12] = (f_0__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_m_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_1__d_m_b)[0];
-        o1[13] = (f_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_m_b; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_m_b)[0];
-        o1[14] = (f_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_m_b; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_m_b)[0];
-        o1[15] = (f_3__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_m_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_0__d_J_b)[0];
-        o1[16] = (f_0__d_J_b)[1];
+        { const lanes out_lanes = f_0__d_J_b; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
         o[17] = o1[17] = 0;
 
@@ -4151,68 +3904,47 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[19] = o1[19] = 0;
 
-        o[20] = (f_0__d_S_b)[0];
-        o1[20] = (f_0__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_S_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_1__d_S_b)[0];
-        o1[21] = (f_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_S_b; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_2__d_S_b)[0];
-        o1[22] = (f_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_S_b; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_3__d_S_b)[0];
-        o1[23] = (f_3__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_S_b; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_0__d_C_Dob)[0];
-        o1[24] = (f_0__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_C_Dob; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_1__d_C_Dob)[0];
-        o1[25] = (f_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_C_Dob; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_2__d_C_Dob)[0];
-        o1[26] = (f_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_C_Dob; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_3__d_C_Dob)[0];
-        o1[27] = (f_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_C_Dob; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_0__d_C_Lob)[0];
-        o1[28] = (f_0__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_C_Lob; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_1__d_C_Lob)[0];
-        o1[29] = (f_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_C_Lob; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_2__d_C_Lob)[0];
-        o1[30] = (f_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_C_Lob; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_3__d_C_Lob)[0];
-        o1[31] = (f_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_C_Lob; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_0__d_C_Dab)[0];
-        o1[32] = (f_0__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_C_Dab; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_1__d_C_Dab)[0];
-        o1[33] = (f_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_C_Dab; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_2__d_C_Dab)[0];
-        o1[34] = (f_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_C_Dab; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_3__d_C_Dab)[0];
-        o1[35] = (f_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_C_Dab; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_0__d_C_Lab)[0];
-        o1[36] = (f_0__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_C_Lab; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_1__d_C_Lab)[0];
-        o1[37] = (f_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_C_Lab; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_2__d_C_Lab)[0];
-        o1[38] = (f_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_C_Lab; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_3__d_C_Lab)[0];
-        o1[39] = (f_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_C_Lab; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_0__d_x_acb)[0];
-        o1[40] = (f_0__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_x_acb; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
         o[41] = o1[41] = 0;
 
@@ -4220,8 +3952,7 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[43] = o1[43] = 0;
 
-        o[44] = (f_0__d_z_acb)[0];
-        o1[44] = (f_0__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_z_acb; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
         o[45] = o1[45] = 0;
 
@@ -4229,8 +3960,7 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[47] = o1[47] = 0;
 
-        o[48] = (Q_gg_0__d_I_xxb)[0];
-        o1[48] = (Q_gg_0__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_xxb; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
         o[49] = o1[49] = 0;
 
@@ -4238,8 +3968,7 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[51] = o1[51] = 0;
 
-        o[52] = (Q_gg_0__d_I_zzb)[0];
-        o1[52] = (Q_gg_0__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_zzb; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
         o[53] = o1[53] = 0;
 
@@ -4247,56 +3976,41 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[55] = o1[55] = 0;
 
-        o[56] = (f_0__d_m_1)[0];
-        o1[56] = (f_0__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_m_1; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_1__d_m_1)[0];
-        o1[57] = (f_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_m_1; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_2__d_m_1)[0];
-        o1[58] = (f_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_m_1; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_3__d_m_1)[0];
-        o1[59] = (f_3__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_m_1; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (f_0__d_J_1)[0];
-        o1[60] = (f_0__d_J_1)[1];
+        { const lanes out_lanes = f_0__d_J_1; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_1__d_J_1)[0];
-        o1[61] = (f_1__d_J_1)[1];
+        { const lanes out_lanes = f_1__d_J_1; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
         o[62] = o1[62] = 0;
 
         o[63] = o1[63] = 0;
 
-        o[64] = (f_0__d_L_1)[0];
-        o1[64] = (f_0__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_L_1; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_1__d_L_1)[0];
-        o1[65] = (f_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_L_1; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_2__d_L_1)[0];
-        o1[66] = (f_2__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_L_1; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_3__d_L_1)[0];
-        o1[67] = (f_3__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_L_1; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_0__d_S_1)[0];
-        o1[68] = (f_0__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_S_1; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_1__d_S_1)[0];
-        o1[69] = (f_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_S_1; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_2__d_S_1)[0];
-        o1[70] = (f_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_S_1; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_3__d_S_1)[0];
-        o1[71] = (f_3__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_S_1; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
         o[72] = o1[72] = 0;
 
-        o[73] = (f_1__d_k_1)[0];
-        o1[73] = (f_1__d_k_1)[1];
+        { const lanes out_lanes = f_1__d_k_1; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
         o[74] = o1[74] = 0;
 
@@ -4304,125 +4018,89 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[76] = o1[76] = 0;
 
-        o[77] = (f_1__d_b_1)[0];
-        o1[77] = (f_1__d_b_1)[1];
+        { const lanes out_lanes = f_1__d_b_1; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
         o[78] = o1[78] = 0;
 
         o[79] = o1[79] = 0;
 
-        o[80] = (f_0__d_x_b1)[0];
-        o1[80] = (f_0__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_x_b1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_1__d_x_b1)[0];
-        o1[81] = (f_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_x_b1; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_2__d_x_b1)[0];
-        o1[82] = (f_2__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_x_b1; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_3__d_x_b1)[0];
-        o1[83] = (f_3__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_x_b1; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_0__d_z_b1)[0];
-        o1[84] = (f_0__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_z_b1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_1__d_z_b1)[0];
-        o1[85] = (f_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_z_b1; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_2__d_z_b1)[0];
-        o1[86] = (f_2__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_z_b1; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (f_3__d_z_b1)[0];
-        o1[87] = (f_3__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_z_b1; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_0__d_epsilon_1)[0];
-        o1[88] = (f_0__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_epsilon_1; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_1__d_epsilon_1)[0];
-        o1[89] = (f_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_epsilon_1; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_2__d_epsilon_1)[0];
-        o1[90] = (f_2__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_epsilon_1; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (f_3__d_epsilon_1)[0];
-        o1[91] = (f_3__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_epsilon_1; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (f_0__d_xi_1)[0];
-        o1[92] = (f_0__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_xi_1; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (f_1__d_xi_1)[0];
-        o1[93] = (f_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_xi_1; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (f_2__d_xi_1)[0];
-        o1[94] = (f_2__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_xi_1; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (f_3__d_xi_1)[0];
-        o1[95] = (f_3__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_xi_1; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (f_0__d_theta_o1)[0];
-        o1[96] = (f_0__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_o1; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (f_1__d_theta_o1)[0];
-        o1[97] = (f_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_o1; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (f_2__d_theta_o1)[0];
-        o1[98] = (f_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_o1; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (f_3__d_theta_o1)[0];
-        o1[99] = (f_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_o1; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
-        o[100] = (f_0__d_m_2)[0];
-        o1[100] = (f_0__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_m_2; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (f_1__d_m_2)[0];
-        o1[101] = (f_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_m_2; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (f_2__d_m_2)[0];
-        o1[102] = (f_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_m_2; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (f_3__d_m_2)[0];
-        o1[103] = (f_3__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_m_2; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (f_0__d_J_2)[0];
-        o1[104] = (f_0__d_J_2)[1];
+        { const lanes out_lanes = f_0__d_J_2; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
         o[105] = o1[105] = 0;
 
-        o[106] = (f_2__d_J_2)[0];
-        o1[106] = (f_2__d_J_2)[1];
+        { const lanes out_lanes = f_2__d_J_2; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
         o[107] = o1[107] = 0;
 
-        o[108] = (f_0__d_L_2)[0];
-        o1[108] = (f_0__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_L_2; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
-        o[109] = (f_1__d_L_2)[0];
-        o1[109] = (f_1__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_L_2; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (f_2__d_L_2)[0];
-        o1[110] = (f_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_L_2; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
-        o[111] = (f_3__d_L_2)[0];
-        o1[111] = (f_3__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_L_2; o[111] = out_lanes[0]; o1[111] = out_lanes[1]; }
 
-        o[112] = (f_0__d_S_2)[0];
-        o1[112] = (f_0__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_S_2; o[112] = out_lanes[0]; o1[112] = out_lanes[1]; }
 
-        o[113] = (f_1__d_S_2)[0];
-        o1[113] = (f_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_S_2; o[113] = out_lanes[0]; o1[113] = out_lanes[1]; }
 
-        o[114] = (f_2__d_S_2)[0];
-        o1[114] = (f_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_S_2; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (f_3__d_S_2)[0];
-        o1[115] = (f_3__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_S_2; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
         o[116] = o1[116] = 0;
 
         o[117] = o1[117] = 0;
 
-        o[118] = (f_2__d_k_2)[0];
-        o1[118] = (f_2__d_k_2)[1];
+        { const lanes out_lanes = f_2__d_k_2; o[118] = out_lanes[0]; o1[118] = out_lanes[1]; }
 
         o[119] = o1[119] = 0;
 
@@ -4430,116 +4108,81 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[121] = o1[121] = 0;
 
-        o[122] = (f_2__d_b_2)[0];
-        o1[122] = (f_2__d_b_2)[1];
+        { const lanes out_lanes = f_2__d_b_2; o[122] = out_lanes[0]; o1[122] = out_lanes[1]; }
 
         o[123] = o1[123] = 0;
 
-        o[124] = (f_0__d_x_b2)[0];
-        o1[124] = (f_0__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_x_b2; o[124] = out_lanes[0]; o1[124] = out_lanes[1]; }
 
-        o[125] = (f_1__d_x_b2)[0];
-        o1[125] = (f_1__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_x_b2; o[125] = out_lanes[0]; o1[125] = out_lanes[1]; }
 
-        o[126] = (f_2__d_x_b2)[0];
-        o1[126] = (f_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_x_b2; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (f_3__d_x_b2)[0];
-        o1[127] = (f_3__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_x_b2; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (f_0__d_z_b2)[0];
-        o1[128] = (f_0__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_z_b2; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (f_1__d_z_b2)[0];
-        o1[129] = (f_1__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_z_b2; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (f_2__d_z_b2)[0];
-        o1[130] = (f_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_z_b2; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
-        o[131] = (f_3__d_z_b2)[0];
-        o1[131] = (f_3__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_z_b2; o[131] = out_lanes[0]; o1[131] = out_lanes[1]; }
 
-        o[132] = (f_0__d_epsilon_2)[0];
-        o1[132] = (f_0__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_epsilon_2; o[132] = out_lanes[0]; o1[132] = out_lanes[1]; }
 
-        o[133] = (f_1__d_epsilon_2)[0];
-        o1[133] = (f_1__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_epsilon_2; o[133] = out_lanes[0]; o1[133] = out_lanes[1]; }
 
-        o[134] = (f_2__d_epsilon_2)[0];
-        o1[134] = (f_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_epsilon_2; o[134] = out_lanes[0]; o1[134] = out_lanes[1]; }
 
-        o[135] = (f_3__d_epsilon_2)[0];
-        o1[135] = (f_3__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_epsilon_2; o[135] = out_lanes[0]; o1[135] = out_lanes[1]; }
 
-        o[136] = (f_0__d_xi_2)[0];
-        o1[136] = (f_0__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_xi_2; o[136] = out_lanes[0]; o1[136] = out_lanes[1]; }
 
-        o[137] = (f_1__d_xi_2)[0];
-        o1[137] = (f_1__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_xi_2; o[137] = out_lanes[0]; o1[137] = out_lanes[1]; }
 
-        o[138] = (f_2__d_xi_2)[0];
-        o1[138] = (f_2__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_xi_2; o[138] = out_lanes[0]; o1[138] = out_lanes[1]; }
 
-        o[139] = (f_3__d_xi_2)[0];
-        o1[139] = (f_3__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_xi_2; o[139] = out_lanes[0]; o1[139] = out_lanes[1]; }
 
-        o[140] = (f_0__d_theta_o2)[0];
-        o1[140] = (f_0__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_o2; o[140] = out_lanes[0]; o1[140] = out_lanes[1]; }
 
-        o[141] = (f_1__d_theta_o2)[0];
-        o1[141] = (f_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_o2; o[141] = out_lanes[0]; o1[141] = out_lanes[1]; }
 
-        o[142] = (f_2__d_theta_o2)[0];
-        o1[142] = (f_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_o2; o[142] = out_lanes[0]; o1[142] = out_lanes[1]; }
 
-        o[143] = (f_3__d_theta_o2)[0];
-        o1[143] = (f_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_o2; o[143] = out_lanes[0]; o1[143] = out_lanes[1]; }
 
-        o[144] = (f_0__d_m_3)[0];
-        o1[144] = (f_0__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_m_3; o[144] = out_lanes[0]; o1[144] = out_lanes[1]; }
 
-        o[145] = (f_1__d_m_3)[0];
-        o1[145] = (f_1__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_m_3; o[145] = out_lanes[0]; o1[145] = out_lanes[1]; }
 
-        o[146] = (f_2__d_m_3)[0];
-        o1[146] = (f_2__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_m_3; o[146] = out_lanes[0]; o1[146] = out_lanes[1]; }
 
-        o[147] = (f_3__d_m_3)[0];
-        o1[147] = (f_3__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_m_3; o[147] = out_lanes[0]; o1[147] = out_lanes[1]; }
 
-        o[148] = (f_0__d_J_3)[0];
-        o1[148] = (f_0__d_J_3)[1];
+        { const lanes out_lanes = f_0__d_J_3; o[148] = out_lanes[0]; o1[148] = out_lanes[1]; }
 
         o[149] = o1[149] = 0;
 
         o[150] = o1[150] = 0;
 
-        o[151] = (f_3__d_J_3)[0];
-        o1[151] = (f_3__d_J_3)[1];
+        { const lanes out_lanes = f_3__d_J_3; o[151] = out_lanes[0]; o1[151] = out_lanes[1]; }
 
-        o[152] = (f_0__d_L_3)[0];
-        o1[152] = (f_0__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_L_3; o[152] = out_lanes[0]; o1[152] = out_lanes[1]; }
 
-        o[153] = (f_1__d_L_3)[0];
-        o1[153] = (f_1__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_L_3; o[153] = out_lanes[0]; o1[153] = out_lanes[1]; }
 
-        o[154] = (f_2__d_L_3)[0];
-        o1[154] = (f_2__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_L_3; o[154] = out_lanes[0]; o1[154] = out_lanes[1]; }
 
-        o[155] = (f_3__d_L_3)[0];
-        o1[155] = (f_3__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_L_3; o[155] = out_lanes[0]; o1[155] = out_lanes[1]; }
 
-        o[156] = (f_0__d_S_3)[0];
-        o1[156] = (f_0__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_S_3; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
-        o[157] = (f_1__d_S_3)[0];
-        o1[157] = (f_1__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_S_3; o[157] = out_lanes[0]; o1[157] = out_lanes[1]; }
 
-        o[158] = (f_2__d_S_3)[0];
-        o1[158] = (f_2__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_S_3; o[158] = out_lanes[0]; o1[158] = out_lanes[1]; }
 
-        o[159] = (f_3__d_S_3)[0];
-        o1[159] = (f_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_S_3; o[159] = out_lanes[0]; o1[159] = out_lanes[1]; }
 
         o[160] = o1[160] = 0;
 
@@ -4547,8 +4190,7 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[162] = o1[162] = 0;
 
-        o[163] = (f_3__d_k_3)[0];
-        o1[163] = (f_3__d_k_3)[1];
+        { const lanes out_lanes = f_3__d_k_3; o[163] = out_lanes[0]; o1[163] = out_lanes[1]; }
 
         o[164] = o1[164] = 0;
 
@@ -4556,68 +4198,47 @@ void flexaero_b3_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[166] = o1[166] = 0;
 
-        o[167] = (f_3__d_b_3)[0];
-        o1[167] = (f_3__d_b_3)[1];
+        { const lanes out_lanes = f_3__d_b_3; o[167] = out_lanes[0]; o1[167] = out_lanes[1]; }
 
-        o[168] = (f_0__d_x_b3)[0];
-        o1[168] = (f_0__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_x_b3; o[168] = out_lanes[0]; o1[168] = out_lanes[1]; }
 
-        o[169] = (f_1__d_x_b3)[0];
-        o1[169] = (f_1__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_x_b3; o[169] = out_lanes[0]; o1[169] = out_lanes[1]; }
 
-        o[170] = (f_2__d_x_b3)[0];
-        o1[170] = (f_2__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_x_b3; o[170] = out_lanes[0]; o1[170] = out_lanes[1]; }
 
-        o[171] = (f_3__d_x_b3)[0];
-        o1[171] = (f_3__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_x_b3; o[171] = out_lanes[0]; o1[171] = out_lanes[1]; }
 
-        o[172] = (f_0__d_z_b3)[0];
-        o1[172] = (f_0__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_z_b3; o[172] = out_lanes[0]; o1[172] = out_lanes[1]; }
 
-        o[173] = (f_1__d_z_b3)[0];
-        o1[173] = (f_1__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_z_b3; o[173] = out_lanes[0]; o1[173] = out_lanes[1]; }
 
-        o[174] = (f_2__d_z_b3)[0];
-        o1[174] = (f_2__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_z_b3; o[174] = out_lanes[0]; o1[174] = out_lanes[1]; }
 
-        o[175] = (f_3__d_z_b3)[0];
-        o1[175] = (f_3__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_z_b3; o[175] = out_lanes[0]; o1[175] = out_lanes[1]; }
 
-        o[176] = (f_0__d_epsilon_3)[0];
-        o1[176] = (f_0__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_epsilon_3; o[176] = out_lanes[0]; o1[176] = out_lanes[1]; }
 
-        o[177] = (f_1__d_epsilon_3)[0];
-        o1[177] = (f_1__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_epsilon_3; o[177] = out_lanes[0]; o1[177] = out_lanes[1]; }
 
-        o[178] = (f_2__d_epsilon_3)[0];
-        o1[178] = (f_2__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_epsilon_3; o[178] = out_lanes[0]; o1[178] = out_lanes[1]; }
 
-        o[179] = (f_3__d_epsilon_3)[0];
-        o1[179] = (f_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_epsilon_3; o[179] = out_lanes[0]; o1[179] = out_lanes[1]; }
 
-        o[180] = (f_0__d_xi_3)[0];
-        o1[180] = (f_0__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_xi_3; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (f_1__d_xi_3)[0];
-        o1[181] = (f_1__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_xi_3; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
-        o[182] = (f_2__d_xi_3)[0];
-        o1[182] = (f_2__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_xi_3; o[182] = out_lanes[0]; o1[182] = out_lanes[1]; }
 
-        o[183] = (f_3__d_xi_3)[0];
-        o1[183] = (f_3__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_xi_3; o[183] = out_lanes[0]; o1[183] = out_lanes[1]; }
 
-        o[184] = (f_0__d_theta_o3)[0];
-        o1[184] = (f_0__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_o3; o[184] = out_lanes[0]; o1[184] = out_lanes[1]; }
 
-        o[185] = (f_1__d_theta_o3)[0];
-        o1[185] = (f_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_o3; o[185] = out_lanes[0]; o1[185] = out_lanes[1]; }
 
-        o[186] = (f_2__d_theta_o3)[0];
-        o1[186] = (f_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_o3; o[186] = out_lanes[0]; o1[186] = out_lanes[1]; }
 
-        o[187] = (f_3__d_theta_o3)[0];
-        o1[187] = (f_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_o3; o[187] = out_lanes[0]; o1[187] = out_lanes[1]; }
 
     }
 }
@@ -9578,197 +9199,133 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
         const lanes E_3__d_theta_3__d_theta_o3 = f_3__d_theta_3__d_theta_o3 + x1866*al_3_x__d_theta_3__d_theta_o3 + x1869*al_3_z__d_theta_3__d_theta_o3 + x1891*al_3_x__d_theta_o3 + x1892*al_3_z__d_theta_o3 + x2017*t_3_x__d_theta_3__d_theta_o3 + x2018*t_3_z__d_theta_3__d_theta_o3 + x1875*al_3_z__d_theta_3*t_3_x__d_theta_o3 + x1876*al_3_x__d_theta_3*t_3_z__d_theta_o3;
         double *o = out + k * 752;
         double *o1 = out + k1 * 752;
-        o[0] = (f_0__d_theta_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_3__d_rho)[0];
-        o1[3] = (f_0__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_1__d_theta_b__d_rho)[0];
-        o1[4] = (f_1__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_1__d_rho)[0];
-        o1[5] = (f_1__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_2__d_rho)[0];
-        o1[6] = (f_1__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_3__d_rho)[0];
-        o1[7] = (f_1__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_2__d_theta_b__d_rho)[0];
-        o1[8] = (f_2__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_2__d_theta_1__d_rho)[0];
-        o1[9] = (f_2__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_rho; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_2__d_rho)[0];
-        o1[10] = (f_2__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_rho; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_3__d_rho)[0];
-        o1[11] = (f_2__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_rho; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_3__d_theta_b__d_rho)[0];
-        o1[12] = (f_3__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_rho; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_3__d_theta_1__d_rho)[0];
-        o1[13] = (f_3__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_rho; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_3__d_theta_2__d_rho)[0];
-        o1[14] = (f_3__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_rho; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_3__d_rho)[0];
-        o1[15] = (f_3__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_rho; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_0__d_theta_b__d_V_o)[0];
-        o1[16] = (f_0__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_V_o; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_0__d_theta_1__d_V_o)[0];
-        o1[17] = (f_0__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_V_o; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_0__d_theta_2__d_V_o)[0];
-        o1[18] = (f_0__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_V_o; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_0__d_theta_3__d_V_o)[0];
-        o1[19] = (f_0__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_V_o; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_1__d_theta_b__d_V_o)[0];
-        o1[20] = (f_1__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_V_o; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_1__d_theta_1__d_V_o)[0];
-        o1[21] = (f_1__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_V_o; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_1__d_theta_2__d_V_o)[0];
-        o1[22] = (f_1__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_V_o; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_1__d_theta_3__d_V_o)[0];
-        o1[23] = (f_1__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_V_o; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_2__d_theta_b__d_V_o)[0];
-        o1[24] = (f_2__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_V_o; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_2__d_theta_1__d_V_o)[0];
-        o1[25] = (f_2__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_V_o; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_2__d_theta_2__d_V_o)[0];
-        o1[26] = (f_2__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_V_o; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_2__d_theta_3__d_V_o)[0];
-        o1[27] = (f_2__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_V_o; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_3__d_theta_b__d_V_o)[0];
-        o1[28] = (f_3__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_V_o; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_3__d_theta_1__d_V_o)[0];
-        o1[29] = (f_3__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_V_o; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_3__d_theta_2__d_V_o)[0];
-        o1[30] = (f_3__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_V_o; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_3__d_theta_3__d_V_o)[0];
-        o1[31] = (f_3__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_V_o; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_0__d_theta_b__d_c)[0];
-        o1[32] = (f_0__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_c; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_0__d_theta_1__d_c)[0];
-        o1[33] = (f_0__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_c; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_0__d_theta_2__d_c)[0];
-        o1[34] = (f_0__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_c; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_0__d_theta_3__d_c)[0];
-        o1[35] = (f_0__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_c; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_1__d_theta_b__d_c)[0];
-        o1[36] = (f_1__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_c; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_1__d_theta_1__d_c)[0];
-        o1[37] = (f_1__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_c; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_1__d_theta_2__d_c)[0];
-        o1[38] = (f_1__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_c; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_1__d_theta_3__d_c)[0];
-        o1[39] = (f_1__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_c; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_2__d_theta_b__d_c)[0];
-        o1[40] = (f_2__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_c; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_2__d_theta_1__d_c)[0];
-        o1[41] = (f_2__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_c; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_2__d_theta_2__d_c)[0];
-        o1[42] = (f_2__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_c; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_2__d_theta_3__d_c)[0];
-        o1[43] = (f_2__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_c; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_3__d_theta_b__d_c)[0];
-        o1[44] = (f_3__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_c; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_3__d_theta_1__d_c)[0];
-        o1[45] = (f_3__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_c; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_3__d_theta_2__d_c)[0];
-        o1[46] = (f_3__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_c; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_3__d_theta_3__d_c)[0];
-        o1[47] = (f_3__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_c; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (E_0__d_theta_b__d_m_b)[0];
-        o1[48] = (E_0__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_b; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (E_0__d_theta_1__d_m_b)[0];
-        o1[49] = (E_0__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_b; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (E_0__d_theta_2__d_m_b)[0];
-        o1[50] = (E_0__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_b; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (E_0__d_theta_3__d_m_b)[0];
-        o1[51] = (E_0__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_b; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (E_1__d_theta_b__d_m_b)[0];
-        o1[52] = (E_1__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_b; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (E_1__d_theta_1__d_m_b)[0];
-        o1[53] = (E_1__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_b; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (E_1__d_theta_2__d_m_b)[0];
-        o1[54] = (E_1__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_b; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (E_1__d_theta_3__d_m_b)[0];
-        o1[55] = (E_1__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_b; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (E_2__d_theta_b__d_m_b)[0];
-        o1[56] = (E_2__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_b; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (E_2__d_theta_1__d_m_b)[0];
-        o1[57] = (E_2__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_b; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (E_2__d_theta_2__d_m_b)[0];
-        o1[58] = (E_2__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_b; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (E_2__d_theta_3__d_m_b)[0];
-        o1[59] = (E_2__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_b; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (E_3__d_theta_b__d_m_b)[0];
-        o1[60] = (E_3__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_b; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (E_3__d_theta_1__d_m_b)[0];
-        o1[61] = (E_3__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_b; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (E_3__d_theta_2__d_m_b)[0];
-        o1[62] = (E_3__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_b; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (E_3__d_theta_3__d_m_b)[0];
-        o1[63] = (E_3__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_b; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
         o[64] = o1[64] = 0;
 
@@ -9802,218 +9359,167 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[79] = o1[79] = 0;
 
-        o[80] = (f_0__d_theta_b__d_S_b)[0];
-        o1[80] = (f_0__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_b; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_0__d_theta_1__d_S_b)[0];
-        o1[81] = (f_0__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_b; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_0__d_theta_2__d_S_b)[0];
-        o1[82] = (f_0__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_b; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_0__d_theta_3__d_S_b)[0];
-        o1[83] = (f_0__d_theta_3__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_b; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_1__d_theta_b__d_S_b)[0];
-        o1[84] = (f_1__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_b; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_1__d_theta_1__d_S_b)[0];
-        o1[85] = (f_1__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_b; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
         o[86] = o1[86] = 0;
 
         o[87] = o1[87] = 0;
 
-        o[88] = (f_2__d_theta_b__d_S_b)[0];
-        o1[88] = (f_2__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_b; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
         o[89] = o1[89] = 0;
 
-        o[90] = (f_2__d_theta_2__d_S_b)[0];
-        o1[90] = (f_2__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_b; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
         o[91] = o1[91] = 0;
 
-        o[92] = (f_3__d_theta_b__d_S_b)[0];
-        o1[92] = (f_3__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_b; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
         o[93] = o1[93] = 0;
 
         o[94] = o1[94] = 0;
 
-        o[95] = (f_3__d_theta_3__d_S_b)[0];
-        o1[95] = (f_3__d_theta_3__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_b; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (f_0__d_theta_b__d_C_Dob)[0];
-        o1[96] = (f_0__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dob; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (f_0__d_theta_1__d_C_Dob)[0];
-        o1[97] = (f_0__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dob; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (f_0__d_theta_2__d_C_Dob)[0];
-        o1[98] = (f_0__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dob; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (f_0__d_theta_3__d_C_Dob)[0];
-        o1[99] = (f_0__d_theta_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Dob; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
-        o[100] = (f_1__d_theta_b__d_C_Dob)[0];
-        o1[100] = (f_1__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dob; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (f_1__d_theta_1__d_C_Dob)[0];
-        o1[101] = (f_1__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dob; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
         o[102] = o1[102] = 0;
 
         o[103] = o1[103] = 0;
 
-        o[104] = (f_2__d_theta_b__d_C_Dob)[0];
-        o1[104] = (f_2__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dob; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
         o[105] = o1[105] = 0;
 
-        o[106] = (f_2__d_theta_2__d_C_Dob)[0];
-        o1[106] = (f_2__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dob; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
         o[107] = o1[107] = 0;
 
-        o[108] = (f_3__d_theta_b__d_C_Dob)[0];
-        o1[108] = (f_3__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Dob; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
         o[109] = o1[109] = 0;
 
         o[110] = o1[110] = 0;
 
-        o[111] = (f_3__d_theta_3__d_C_Dob)[0];
-        o1[111] = (f_3__d_theta_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Dob; o[111] = out_lanes[0]; o1[111] = out_lanes[1]; }
 
-        o[112] = (f_0__d_theta_b__d_C_Lob)[0];
-        o1[112] = (f_0__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lob; o[112] = out_lanes[0]; o1[112] = out_lanes[1]; }
 
-        o[113] = (f_0__d_theta_1__d_C_Lob)[0];
-        o1[113] = (f_0__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lob; o[113] = out_lanes[0]; o1[113] = out_lanes[1]; }
 
-        o[114] = (f_0__d_theta_2__d_C_Lob)[0];
-        o1[114] = (f_0__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lob; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (f_0__d_theta_3__d_C_Lob)[0];
-        o1[115] = (f_0__d_theta_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Lob; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
-        o[116] = (f_1__d_theta_b__d_C_Lob)[0];
-        o1[116] = (f_1__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lob; o[116] = out_lanes[0]; o1[116] = out_lanes[1]; }
 
-        o[117] = (f_1__d_theta_1__d_C_Lob)[0];
-        o1[117] = (f_1__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lob; o[117] = out_lanes[0]; o1[117] = out_lanes[1]; }
 
         o[118] = o1[118] = 0;
 
         o[119] = o1[119] = 0;
 
-        o[120] = (f_2__d_theta_b__d_C_Lob)[0];
-        o1[120] = (f_2__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lob; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
         o[121] = o1[121] = 0;
 
-        o[122] = (f_2__d_theta_2__d_C_Lob)[0];
-        o1[122] = (f_2__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lob; o[122] = out_lanes[0]; o1[122] = out_lanes[1]; }
 
         o[123] = o1[123] = 0;
 
-        o[124] = (f_3__d_theta_b__d_C_Lob)[0];
-        o1[124] = (f_3__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Lob; o[124] = out_lanes[0]; o1[124] = out_lanes[1]; }
 
         o[125] = o1[125] = 0;
 
         o[126] = o1[126] = 0;
 
-        o[127] = (f_3__d_theta_3__d_C_Lob)[0];
-        o1[127] = (f_3__d_theta_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Lob; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (f_0__d_theta_b__d_C_Dab)[0];
-        o1[128] = (f_0__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dab; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (f_0__d_theta_1__d_C_Dab)[0];
-        o1[129] = (f_0__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dab; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (f_0__d_theta_2__d_C_Dab)[0];
-        o1[130] = (f_0__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dab; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
-        o[131] = (f_0__d_theta_3__d_C_Dab)[0];
-        o1[131] = (f_0__d_theta_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Dab; o[131] = out_lanes[0]; o1[131] = out_lanes[1]; }
 
-        o[132] = (f_1__d_theta_b__d_C_Dab)[0];
-        o1[132] = (f_1__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dab; o[132] = out_lanes[0]; o1[132] = out_lanes[1]; }
 
-        o[133] = (f_1__d_theta_1__d_C_Dab)[0];
-        o1[133] = (f_1__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dab; o[133] = out_lanes[0]; o1[133] = out_lanes[1]; }
 
         o[134] = o1[134] = 0;
 
         o[135] = o1[135] = 0;
 
-        o[136] = (f_2__d_theta_b__d_C_Dab)[0];
-        o1[136] = (f_2__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dab; o[136] = out_lanes[0]; o1[136] = out_lanes[1]; }
 
         o[137] = o1[137] = 0;
 
-        o[138] = (f_2__d_theta_2__d_C_Dab)[0];
-        o1[138] = (f_2__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dab; o[138] = out_lanes[0]; o1[138] = out_lanes[1]; }
 
         o[139] = o1[139] = 0;
 
-        o[140] = (f_3__d_theta_b__d_C_Dab)[0];
-        o1[140] = (f_3__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Dab; o[140] = out_lanes[0]; o1[140] = out_lanes[1]; }
 
         o[141] = o1[141] = 0;
 
         o[142] = o1[142] = 0;
 
-        o[143] = (f_3__d_theta_3__d_C_Dab)[0];
-        o1[143] = (f_3__d_theta_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Dab; o[143] = out_lanes[0]; o1[143] = out_lanes[1]; }
 
-        o[144] = (f_0__d_theta_b__d_C_Lab)[0];
-        o1[144] = (f_0__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lab; o[144] = out_lanes[0]; o1[144] = out_lanes[1]; }
 
-        o[145] = (f_0__d_theta_1__d_C_Lab)[0];
-        o1[145] = (f_0__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lab; o[145] = out_lanes[0]; o1[145] = out_lanes[1]; }
 
-        o[146] = (f_0__d_theta_2__d_C_Lab)[0];
-        o1[146] = (f_0__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lab; o[146] = out_lanes[0]; o1[146] = out_lanes[1]; }
 
-        o[147] = (f_0__d_theta_3__d_C_Lab)[0];
-        o1[147] = (f_0__d_theta_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Lab; o[147] = out_lanes[0]; o1[147] = out_lanes[1]; }
 
-        o[148] = (f_1__d_theta_b__d_C_Lab)[0];
-        o1[148] = (f_1__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lab; o[148] = out_lanes[0]; o1[148] = out_lanes[1]; }
 
-        o[149] = (f_1__d_theta_1__d_C_Lab)[0];
-        o1[149] = (f_1__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lab; o[149] = out_lanes[0]; o1[149] = out_lanes[1]; }
 
         o[150] = o1[150] = 0;
 
         o[151] = o1[151] = 0;
 
-        o[152] = (f_2__d_theta_b__d_C_Lab)[0];
-        o1[152] = (f_2__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lab; o[152] = out_lanes[0]; o1[152] = out_lanes[1]; }
 
         o[153] = o1[153] = 0;
 
-        o[154] = (f_2__d_theta_2__d_C_Lab)[0];
-        o1[154] = (f_2__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lab; o[154] = out_lanes[0]; o1[154] = out_lanes[1]; }
 
         o[155] = o1[155] = 0;
 
-        o[156] = (f_3__d_theta_b__d_C_Lab)[0];
-        o1[156] = (f_3__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Lab; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
         o[157] = o1[157] = 0;
 
         o[158] = o1[158] = 0;
 
-        o[159] = (f_3__d_theta_3__d_C_Lab)[0];
-        o1[159] = (f_3__d_theta_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Lab; o[159] = out_lanes[0]; o1[159] = out_lanes[1]; }
 
-        o[160] = (f_0__d_theta_b__d_x_acb)[0];
-        o1[160] = (f_0__d_theta_b__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_x_acb; o[160] = out_lanes[0]; o1[160] = out_lanes[1]; }
 
         o[161] = o1[161] = 0;
 
@@ -10045,8 +9551,7 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[175] = o1[175] = 0;
 
-        o[176] = (f_0__d_theta_b__d_z_acb)[0];
-        o1[176] = (f_0__d_theta_b__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_z_acb; o[176] = out_lanes[0]; o1[176] = out_lanes[1]; }
 
         o[177] = o1[177] = 0;
 
@@ -10078,8 +9583,7 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[191] = o1[191] = 0;
 
-        o[192] = (Q_gg_0__d_theta_b__d_I_xxb)[0];
-        o1[192] = (Q_gg_0__d_theta_b__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_xxb; o[192] = out_lanes[0]; o1[192] = out_lanes[1]; }
 
         o[193] = o1[193] = 0;
 
@@ -10111,8 +9615,7 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[207] = o1[207] = 0;
 
-        o[208] = (Q_gg_0__d_theta_b__d_I_zzb)[0];
-        o1[208] = (Q_gg_0__d_theta_b__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_zzb; o[208] = out_lanes[0]; o1[208] = out_lanes[1]; }
 
         o[209] = o1[209] = 0;
 
@@ -10144,69 +9647,49 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[223] = o1[223] = 0;
 
-        o[224] = (E_0__d_theta_b__d_m_1)[0];
-        o1[224] = (E_0__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_1; o[224] = out_lanes[0]; o1[224] = out_lanes[1]; }
 
-        o[225] = (E_0__d_theta_1__d_m_1)[0];
-        o1[225] = (E_0__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_1; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (E_0__d_theta_2__d_m_1)[0];
-        o1[226] = (E_0__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_1; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (E_0__d_theta_3__d_m_1)[0];
-        o1[227] = (E_0__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_1; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (E_1__d_theta_b__d_m_1)[0];
-        o1[228] = (E_1__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_1; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (E_1__d_theta_1__d_m_1)[0];
-        o1[229] = (E_1__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_1; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (E_1__d_theta_2__d_m_1)[0];
-        o1[230] = (E_1__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_1; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (E_1__d_theta_3__d_m_1)[0];
-        o1[231] = (E_1__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_1; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (E_2__d_theta_b__d_m_1)[0];
-        o1[232] = (E_2__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_1; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (E_2__d_theta_1__d_m_1)[0];
-        o1[233] = (E_2__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_1; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
-        o[234] = (E_2__d_theta_2__d_m_1)[0];
-        o1[234] = (E_2__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_1; o[234] = out_lanes[0]; o1[234] = out_lanes[1]; }
 
-        o[235] = (E_2__d_theta_3__d_m_1)[0];
-        o1[235] = (E_2__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_1; o[235] = out_lanes[0]; o1[235] = out_lanes[1]; }
 
-        o[236] = (E_3__d_theta_b__d_m_1)[0];
-        o1[236] = (E_3__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_1; o[236] = out_lanes[0]; o1[236] = out_lanes[1]; }
 
-        o[237] = (E_3__d_theta_1__d_m_1)[0];
-        o1[237] = (E_3__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_1; o[237] = out_lanes[0]; o1[237] = out_lanes[1]; }
 
-        o[238] = (E_3__d_theta_2__d_m_1)[0];
-        o1[238] = (E_3__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_1; o[238] = out_lanes[0]; o1[238] = out_lanes[1]; }
 
-        o[239] = (E_3__d_theta_3__d_m_1)[0];
-        o1[239] = (E_3__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_1; o[239] = out_lanes[0]; o1[239] = out_lanes[1]; }
 
-        o[240] = (Q_gg_0__d_theta_b__d_J_1)[0];
-        o1[240] = (Q_gg_0__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_1; o[240] = out_lanes[0]; o1[240] = out_lanes[1]; }
 
-        o[241] = (Q_gg_0__d_theta_1__d_J_1)[0];
-        o1[241] = (Q_gg_0__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_1__d_J_1; o[241] = out_lanes[0]; o1[241] = out_lanes[1]; }
 
         o[242] = o1[242] = 0;
 
         o[243] = o1[243] = 0;
 
-        o[244] = (Q_gg_1__d_theta_b__d_J_1)[0];
-        o1[244] = (Q_gg_1__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_b__d_J_1; o[244] = out_lanes[0]; o1[244] = out_lanes[1]; }
 
-        o[245] = (Q_gg_1__d_theta_1__d_J_1)[0];
-        o1[245] = (Q_gg_1__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_1__d_J_1; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
         o[246] = o1[246] = 0;
 
@@ -10228,95 +9711,69 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[255] = o1[255] = 0;
 
-        o[256] = (E_0__d_theta_b__d_L_1)[0];
-        o1[256] = (E_0__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_1; o[256] = out_lanes[0]; o1[256] = out_lanes[1]; }
 
-        o[257] = (E_0__d_theta_1__d_L_1)[0];
-        o1[257] = (E_0__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_1; o[257] = out_lanes[0]; o1[257] = out_lanes[1]; }
 
-        o[258] = (E_0__d_theta_2__d_L_1)[0];
-        o1[258] = (E_0__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_1; o[258] = out_lanes[0]; o1[258] = out_lanes[1]; }
 
-        o[259] = (E_0__d_theta_3__d_L_1)[0];
-        o1[259] = (E_0__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_1; o[259] = out_lanes[0]; o1[259] = out_lanes[1]; }
 
-        o[260] = (E_1__d_theta_b__d_L_1)[0];
-        o1[260] = (E_1__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_1; o[260] = out_lanes[0]; o1[260] = out_lanes[1]; }
 
-        o[261] = (E_1__d_theta_1__d_L_1)[0];
-        o1[261] = (E_1__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_1; o[261] = out_lanes[0]; o1[261] = out_lanes[1]; }
 
-        o[262] = (E_1__d_theta_2__d_L_1)[0];
-        o1[262] = (E_1__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_1; o[262] = out_lanes[0]; o1[262] = out_lanes[1]; }
 
-        o[263] = (E_1__d_theta_3__d_L_1)[0];
-        o1[263] = (E_1__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_L_1; o[263] = out_lanes[0]; o1[263] = out_lanes[1]; }
 
-        o[264] = (E_2__d_theta_b__d_L_1)[0];
-        o1[264] = (E_2__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_1; o[264] = out_lanes[0]; o1[264] = out_lanes[1]; }
 
-        o[265] = (E_2__d_theta_1__d_L_1)[0];
-        o1[265] = (E_2__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_1; o[265] = out_lanes[0]; o1[265] = out_lanes[1]; }
 
-        o[266] = (E_2__d_theta_2__d_L_1)[0];
-        o1[266] = (E_2__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_1; o[266] = out_lanes[0]; o1[266] = out_lanes[1]; }
 
         o[267] = o1[267] = 0;
 
-        o[268] = (E_3__d_theta_b__d_L_1)[0];
-        o1[268] = (E_3__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_1; o[268] = out_lanes[0]; o1[268] = out_lanes[1]; }
 
-        o[269] = (E_3__d_theta_1__d_L_1)[0];
-        o1[269] = (E_3__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_L_1; o[269] = out_lanes[0]; o1[269] = out_lanes[1]; }
 
         o[270] = o1[270] = 0;
 
-        o[271] = (E_3__d_theta_3__d_L_1)[0];
-        o1[271] = (E_3__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_1; o[271] = out_lanes[0]; o1[271] = out_lanes[1]; }
 
-        o[272] = (f_0__d_theta_b__d_S_1)[0];
-        o1[272] = (f_0__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_1; o[272] = out_lanes[0]; o1[272] = out_lanes[1]; }
 
-        o[273] = (f_0__d_theta_1__d_S_1)[0];
-        o1[273] = (f_0__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_1; o[273] = out_lanes[0]; o1[273] = out_lanes[1]; }
 
-        o[274] = (f_0__d_theta_2__d_S_1)[0];
-        o1[274] = (f_0__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_1; o[274] = out_lanes[0]; o1[274] = out_lanes[1]; }
 
-        o[275] = (f_0__d_theta_3__d_S_1)[0];
-        o1[275] = (f_0__d_theta_3__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_1; o[275] = out_lanes[0]; o1[275] = out_lanes[1]; }
 
-        o[276] = (f_1__d_theta_b__d_S_1)[0];
-        o1[276] = (f_1__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_1; o[276] = out_lanes[0]; o1[276] = out_lanes[1]; }
 
-        o[277] = (f_1__d_theta_1__d_S_1)[0];
-        o1[277] = (f_1__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_1; o[277] = out_lanes[0]; o1[277] = out_lanes[1]; }
 
         o[278] = o1[278] = 0;
 
         o[279] = o1[279] = 0;
 
-        o[280] = (f_2__d_theta_b__d_S_1)[0];
-        o1[280] = (f_2__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_1; o[280] = out_lanes[0]; o1[280] = out_lanes[1]; }
 
-        o[281] = (f_2__d_theta_1__d_S_1)[0];
-        o1[281] = (f_2__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_S_1; o[281] = out_lanes[0]; o1[281] = out_lanes[1]; }
 
-        o[282] = (f_2__d_theta_2__d_S_1)[0];
-        o1[282] = (f_2__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_1; o[282] = out_lanes[0]; o1[282] = out_lanes[1]; }
 
         o[283] = o1[283] = 0;
 
-        o[284] = (f_3__d_theta_b__d_S_1)[0];
-        o1[284] = (f_3__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_1; o[284] = out_lanes[0]; o1[284] = out_lanes[1]; }
 
-        o[285] = (f_3__d_theta_1__d_S_1)[0];
-        o1[285] = (f_3__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_S_1; o[285] = out_lanes[0]; o1[285] = out_lanes[1]; }
 
         o[286] = o1[286] = 0;
 
-        o[287] = (f_3__d_theta_3__d_S_1)[0];
-        o1[287] = (f_3__d_theta_3__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_1; o[287] = out_lanes[0]; o1[287] = out_lanes[1]; }
 
         o[288] = o1[288] = 0;
 
@@ -10382,283 +9839,203 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[319] = o1[319] = 0;
 
-        o[320] = (E_0__d_theta_b__d_x_b1)[0];
-        o1[320] = (E_0__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b1; o[320] = out_lanes[0]; o1[320] = out_lanes[1]; }
 
-        o[321] = (E_0__d_theta_1__d_x_b1)[0];
-        o1[321] = (E_0__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b1; o[321] = out_lanes[0]; o1[321] = out_lanes[1]; }
 
-        o[322] = (E_0__d_theta_2__d_x_b1)[0];
-        o1[322] = (E_0__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b1; o[322] = out_lanes[0]; o1[322] = out_lanes[1]; }
 
-        o[323] = (E_0__d_theta_3__d_x_b1)[0];
-        o1[323] = (E_0__d_theta_3__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b1; o[323] = out_lanes[0]; o1[323] = out_lanes[1]; }
 
-        o[324] = (E_1__d_theta_b__d_x_b1)[0];
-        o1[324] = (E_1__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b1; o[324] = out_lanes[0]; o1[324] = out_lanes[1]; }
 
-        o[325] = (E_1__d_theta_1__d_x_b1)[0];
-        o1[325] = (E_1__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b1; o[325] = out_lanes[0]; o1[325] = out_lanes[1]; }
 
         o[326] = o1[326] = 0;
 
         o[327] = o1[327] = 0;
 
-        o[328] = (E_2__d_theta_b__d_x_b1)[0];
-        o1[328] = (E_2__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b1; o[328] = out_lanes[0]; o1[328] = out_lanes[1]; }
 
-        o[329] = (f_2__d_theta_1__d_x_b1)[0];
-        o1[329] = (f_2__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_x_b1; o[329] = out_lanes[0]; o1[329] = out_lanes[1]; }
 
-        o[330] = (E_2__d_theta_2__d_x_b1)[0];
-        o1[330] = (E_2__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b1; o[330] = out_lanes[0]; o1[330] = out_lanes[1]; }
 
         o[331] = o1[331] = 0;
 
-        o[332] = (E_3__d_theta_b__d_x_b1)[0];
-        o1[332] = (E_3__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b1; o[332] = out_lanes[0]; o1[332] = out_lanes[1]; }
 
-        o[333] = (f_3__d_theta_1__d_x_b1)[0];
-        o1[333] = (f_3__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_x_b1; o[333] = out_lanes[0]; o1[333] = out_lanes[1]; }
 
         o[334] = o1[334] = 0;
 
-        o[335] = (E_3__d_theta_3__d_x_b1)[0];
-        o1[335] = (E_3__d_theta_3__d_x_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b1; o[335] = out_lanes[0]; o1[335] = out_lanes[1]; }
 
-        o[336] = (E_0__d_theta_b__d_z_b1)[0];
-        o1[336] = (E_0__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b1; o[336] = out_lanes[0]; o1[336] = out_lanes[1]; }
 
-        o[337] = (E_0__d_theta_1__d_z_b1)[0];
-        o1[337] = (E_0__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b1; o[337] = out_lanes[0]; o1[337] = out_lanes[1]; }
 
-        o[338] = (E_0__d_theta_2__d_z_b1)[0];
-        o1[338] = (E_0__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b1; o[338] = out_lanes[0]; o1[338] = out_lanes[1]; }
 
-        o[339] = (E_0__d_theta_3__d_z_b1)[0];
-        o1[339] = (E_0__d_theta_3__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b1; o[339] = out_lanes[0]; o1[339] = out_lanes[1]; }
 
-        o[340] = (E_1__d_theta_b__d_z_b1)[0];
-        o1[340] = (E_1__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b1; o[340] = out_lanes[0]; o1[340] = out_lanes[1]; }
 
-        o[341] = (E_1__d_theta_1__d_z_b1)[0];
-        o1[341] = (E_1__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b1; o[341] = out_lanes[0]; o1[341] = out_lanes[1]; }
 
         o[342] = o1[342] = 0;
 
         o[343] = o1[343] = 0;
 
-        o[344] = (E_2__d_theta_b__d_z_b1)[0];
-        o1[344] = (E_2__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b1; o[344] = out_lanes[0]; o1[344] = out_lanes[1]; }
 
-        o[345] = (f_2__d_theta_1__d_z_b1)[0];
-        o1[345] = (f_2__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_z_b1; o[345] = out_lanes[0]; o1[345] = out_lanes[1]; }
 
-        o[346] = (E_2__d_theta_2__d_z_b1)[0];
-        o1[346] = (E_2__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b1; o[346] = out_lanes[0]; o1[346] = out_lanes[1]; }
 
         o[347] = o1[347] = 0;
 
-        o[348] = (E_3__d_theta_b__d_z_b1)[0];
-        o1[348] = (E_3__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b1; o[348] = out_lanes[0]; o1[348] = out_lanes[1]; }
 
-        o[349] = (f_3__d_theta_1__d_z_b1)[0];
-        o1[349] = (f_3__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_z_b1; o[349] = out_lanes[0]; o1[349] = out_lanes[1]; }
 
         o[350] = o1[350] = 0;
 
-        o[351] = (E_3__d_theta_3__d_z_b1)[0];
-        o1[351] = (E_3__d_theta_3__d_z_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b1; o[351] = out_lanes[0]; o1[351] = out_lanes[1]; }
 
-        o[352] = (f_0__d_theta_b__d_epsilon_1)[0];
-        o1[352] = (f_0__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (f_0__d_theta_1__d_epsilon_1)[0];
-        o1[353] = (f_0__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
-        o[354] = (f_0__d_theta_2__d_epsilon_1)[0];
-        o1[354] = (f_0__d_theta_2__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_epsilon_1; o[354] = out_lanes[0]; o1[354] = out_lanes[1]; }
 
-        o[355] = (f_0__d_theta_3__d_epsilon_1)[0];
-        o1[355] = (f_0__d_theta_3__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_epsilon_1; o[355] = out_lanes[0]; o1[355] = out_lanes[1]; }
 
-        o[356] = (f_1__d_theta_b__d_epsilon_1)[0];
-        o1[356] = (f_1__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (f_1__d_theta_1__d_epsilon_1)[0];
-        o1[357] = (f_1__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
         o[358] = o1[358] = 0;
 
         o[359] = o1[359] = 0;
 
-        o[360] = (f_2__d_theta_b__d_epsilon_1)[0];
-        o1[360] = (f_2__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_epsilon_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (f_2__d_theta_1__d_epsilon_1)[0];
-        o1[361] = (f_2__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_epsilon_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
-        o[362] = (f_2__d_theta_2__d_epsilon_1)[0];
-        o1[362] = (f_2__d_theta_2__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_epsilon_1; o[362] = out_lanes[0]; o1[362] = out_lanes[1]; }
 
         o[363] = o1[363] = 0;
 
-        o[364] = (f_3__d_theta_b__d_epsilon_1)[0];
-        o1[364] = (f_3__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_epsilon_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (f_3__d_theta_1__d_epsilon_1)[0];
-        o1[365] = (f_3__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_epsilon_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
         o[366] = o1[366] = 0;
 
-        o[367] = (f_3__d_theta_3__d_epsilon_1)[0];
-        o1[367] = (f_3__d_theta_3__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_epsilon_1; o[367] = out_lanes[0]; o1[367] = out_lanes[1]; }
 
-        o[368] = (f_0__d_theta_b__d_xi_1)[0];
-        o1[368] = (f_0__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (f_0__d_theta_1__d_xi_1)[0];
-        o1[369] = (f_0__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
-        o[370] = (f_0__d_theta_2__d_xi_1)[0];
-        o1[370] = (f_0__d_theta_2__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_xi_1; o[370] = out_lanes[0]; o1[370] = out_lanes[1]; }
 
-        o[371] = (f_0__d_theta_3__d_xi_1)[0];
-        o1[371] = (f_0__d_theta_3__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_xi_1; o[371] = out_lanes[0]; o1[371] = out_lanes[1]; }
 
-        o[372] = (f_1__d_theta_b__d_xi_1)[0];
-        o1[372] = (f_1__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (f_1__d_theta_1__d_xi_1)[0];
-        o1[373] = (f_1__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
         o[374] = o1[374] = 0;
 
         o[375] = o1[375] = 0;
 
-        o[376] = (f_2__d_theta_b__d_xi_1)[0];
-        o1[376] = (f_2__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_xi_1; o[376] = out_lanes[0]; o1[376] = out_lanes[1]; }
 
-        o[377] = (f_2__d_theta_1__d_xi_1)[0];
-        o1[377] = (f_2__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_xi_1; o[377] = out_lanes[0]; o1[377] = out_lanes[1]; }
 
-        o[378] = (f_2__d_theta_2__d_xi_1)[0];
-        o1[378] = (f_2__d_theta_2__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_xi_1; o[378] = out_lanes[0]; o1[378] = out_lanes[1]; }
 
         o[379] = o1[379] = 0;
 
-        o[380] = (f_3__d_theta_b__d_xi_1)[0];
-        o1[380] = (f_3__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_xi_1; o[380] = out_lanes[0]; o1[380] = out_lanes[1]; }
 
-        o[381] = (f_3__d_theta_1__d_xi_1)[0];
-        o1[381] = (f_3__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_xi_1; o[381] = out_lanes[0]; o1[381] = out_lanes[1]; }
 
         o[382] = o1[382] = 0;
 
-        o[383] = (f_3__d_theta_3__d_xi_1)[0];
-        o1[383] = (f_3__d_theta_3__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_xi_1; o[383] = out_lanes[0]; o1[383] = out_lanes[1]; }
 
-        o[384] = (E_0__d_theta_b__d_theta_o1)[0];
-        o1[384] = (E_0__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o1; o[384] = out_lanes[0]; o1[384] = out_lanes[1]; }
 
-        o[385] = (E_0__d_theta_1__d_theta_o1)[0];
-        o1[385] = (E_0__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o1; o[385] = out_lanes[0]; o1[385] = out_lanes[1]; }
 
-        o[386] = (E_0__d_theta_2__d_theta_o1)[0];
-        o1[386] = (E_0__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o1; o[386] = out_lanes[0]; o1[386] = out_lanes[1]; }
 
-        o[387] = (E_0__d_theta_3__d_theta_o1)[0];
-        o1[387] = (E_0__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o1; o[387] = out_lanes[0]; o1[387] = out_lanes[1]; }
 
-        o[388] = (E_1__d_theta_b__d_theta_o1)[0];
-        o1[388] = (E_1__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o1; o[388] = out_lanes[0]; o1[388] = out_lanes[1]; }
 
-        o[389] = (E_1__d_theta_1__d_theta_o1)[0];
-        o1[389] = (E_1__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o1; o[389] = out_lanes[0]; o1[389] = out_lanes[1]; }
 
-        o[390] = (E_1__d_theta_2__d_theta_o1)[0];
-        o1[390] = (E_1__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o1; o[390] = out_lanes[0]; o1[390] = out_lanes[1]; }
 
-        o[391] = (E_1__d_theta_3__d_theta_o1)[0];
-        o1[391] = (E_1__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_theta_o1; o[391] = out_lanes[0]; o1[391] = out_lanes[1]; }
 
-        o[392] = (E_2__d_theta_b__d_theta_o1)[0];
-        o1[392] = (E_2__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o1; o[392] = out_lanes[0]; o1[392] = out_lanes[1]; }
 
-        o[393] = (E_2__d_theta_1__d_theta_o1)[0];
-        o1[393] = (E_2__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o1; o[393] = out_lanes[0]; o1[393] = out_lanes[1]; }
 
-        o[394] = (E_2__d_theta_2__d_theta_o1)[0];
-        o1[394] = (E_2__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o1; o[394] = out_lanes[0]; o1[394] = out_lanes[1]; }
 
         o[395] = o1[395] = 0;
 
-        o[396] = (E_3__d_theta_b__d_theta_o1)[0];
-        o1[396] = (E_3__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o1; o[396] = out_lanes[0]; o1[396] = out_lanes[1]; }
 
-        o[397] = (E_3__d_theta_1__d_theta_o1)[0];
-        o1[397] = (E_3__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_theta_o1; o[397] = out_lanes[0]; o1[397] = out_lanes[1]; }
 
         o[398] = o1[398] = 0;
 
-        o[399] = (E_3__d_theta_3__d_theta_o1)[0];
-        o1[399] = (E_3__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o1; o[399] = out_lanes[0]; o1[399] = out_lanes[1]; }
 
-        o[400] = (E_0__d_theta_b__d_m_2)[0];
-        o1[400] = (E_0__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_2; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (E_0__d_theta_1__d_m_2)[0];
-        o1[401] = (E_0__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_2; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (E_0__d_theta_2__d_m_2)[0];
-        o1[402] = (E_0__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_2; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (E_0__d_theta_3__d_m_2)[0];
-        o1[403] = (E_0__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_2; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (E_1__d_theta_b__d_m_2)[0];
-        o1[404] = (E_1__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_2; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (E_1__d_theta_1__d_m_2)[0];
-        o1[405] = (E_1__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_2; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (E_1__d_theta_2__d_m_2)[0];
-        o1[406] = (E_1__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_2; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (E_1__d_theta_3__d_m_2)[0];
-        o1[407] = (E_1__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_2; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (E_2__d_theta_b__d_m_2)[0];
-        o1[408] = (E_2__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_2; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (E_2__d_theta_1__d_m_2)[0];
-        o1[409] = (E_2__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_2; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (E_2__d_theta_2__d_m_2)[0];
-        o1[410] = (E_2__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_2; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (E_2__d_theta_3__d_m_2)[0];
-        o1[411] = (E_2__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_2; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
-        o[412] = (E_3__d_theta_b__d_m_2)[0];
-        o1[412] = (E_3__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_2; o[412] = out_lanes[0]; o1[412] = out_lanes[1]; }
 
-        o[413] = (E_3__d_theta_1__d_m_2)[0];
-        o1[413] = (E_3__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_2; o[413] = out_lanes[0]; o1[413] = out_lanes[1]; }
 
-        o[414] = (E_3__d_theta_2__d_m_2)[0];
-        o1[414] = (E_3__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_2; o[414] = out_lanes[0]; o1[414] = out_lanes[1]; }
 
-        o[415] = (E_3__d_theta_3__d_m_2)[0];
-        o1[415] = (E_3__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_2; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
-        o[416] = (Q_gg_0__d_theta_b__d_J_2)[0];
-        o1[416] = (Q_gg_0__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_2; o[416] = out_lanes[0]; o1[416] = out_lanes[1]; }
 
         o[417] = o1[417] = 0;
 
-        o[418] = (Q_gg_0__d_theta_2__d_J_2)[0];
-        o1[418] = (Q_gg_0__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_2__d_J_2; o[418] = out_lanes[0]; o1[418] = out_lanes[1]; }
 
         o[419] = o1[419] = 0;
 
@@ -10670,13 +10047,11 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[423] = o1[423] = 0;
 
-        o[424] = (Q_gg_2__d_theta_b__d_J_2)[0];
-        o1[424] = (Q_gg_2__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_b__d_J_2; o[424] = out_lanes[0]; o1[424] = out_lanes[1]; }
 
         o[425] = o1[425] = 0;
 
-        o[426] = (Q_gg_2__d_theta_2__d_J_2)[0];
-        o1[426] = (Q_gg_2__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_2__d_J_2; o[426] = out_lanes[0]; o1[426] = out_lanes[1]; }
 
         o[427] = o1[427] = 0;
 
@@ -10688,95 +10063,69 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[431] = o1[431] = 0;
 
-        o[432] = (E_0__d_theta_b__d_L_2)[0];
-        o1[432] = (E_0__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_2; o[432] = out_lanes[0]; o1[432] = out_lanes[1]; }
 
-        o[433] = (E_0__d_theta_1__d_L_2)[0];
-        o1[433] = (E_0__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_2; o[433] = out_lanes[0]; o1[433] = out_lanes[1]; }
 
-        o[434] = (E_0__d_theta_2__d_L_2)[0];
-        o1[434] = (E_0__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_2; o[434] = out_lanes[0]; o1[434] = out_lanes[1]; }
 
-        o[435] = (E_0__d_theta_3__d_L_2)[0];
-        o1[435] = (E_0__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_2; o[435] = out_lanes[0]; o1[435] = out_lanes[1]; }
 
-        o[436] = (E_1__d_theta_b__d_L_2)[0];
-        o1[436] = (E_1__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_2; o[436] = out_lanes[0]; o1[436] = out_lanes[1]; }
 
-        o[437] = (E_1__d_theta_1__d_L_2)[0];
-        o1[437] = (E_1__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_2; o[437] = out_lanes[0]; o1[437] = out_lanes[1]; }
 
-        o[438] = (E_1__d_theta_2__d_L_2)[0];
-        o1[438] = (E_1__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_2; o[438] = out_lanes[0]; o1[438] = out_lanes[1]; }
 
         o[439] = o1[439] = 0;
 
-        o[440] = (E_2__d_theta_b__d_L_2)[0];
-        o1[440] = (E_2__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_2; o[440] = out_lanes[0]; o1[440] = out_lanes[1]; }
 
-        o[441] = (E_2__d_theta_1__d_L_2)[0];
-        o1[441] = (E_2__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_2; o[441] = out_lanes[0]; o1[441] = out_lanes[1]; }
 
-        o[442] = (E_2__d_theta_2__d_L_2)[0];
-        o1[442] = (E_2__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_2; o[442] = out_lanes[0]; o1[442] = out_lanes[1]; }
 
-        o[443] = (E_2__d_theta_3__d_L_2)[0];
-        o1[443] = (E_2__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_L_2; o[443] = out_lanes[0]; o1[443] = out_lanes[1]; }
 
-        o[444] = (E_3__d_theta_b__d_L_2)[0];
-        o1[444] = (E_3__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_2; o[444] = out_lanes[0]; o1[444] = out_lanes[1]; }
 
         o[445] = o1[445] = 0;
 
-        o[446] = (E_3__d_theta_2__d_L_2)[0];
-        o1[446] = (E_3__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_L_2; o[446] = out_lanes[0]; o1[446] = out_lanes[1]; }
 
-        o[447] = (E_3__d_theta_3__d_L_2)[0];
-        o1[447] = (E_3__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_2; o[447] = out_lanes[0]; o1[447] = out_lanes[1]; }
 
-        o[448] = (f_0__d_theta_b__d_S_2)[0];
-        o1[448] = (f_0__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_2; o[448] = out_lanes[0]; o1[448] = out_lanes[1]; }
 
-        o[449] = (f_0__d_theta_1__d_S_2)[0];
-        o1[449] = (f_0__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_2; o[449] = out_lanes[0]; o1[449] = out_lanes[1]; }
 
-        o[450] = (f_0__d_theta_2__d_S_2)[0];
-        o1[450] = (f_0__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_2; o[450] = out_lanes[0]; o1[450] = out_lanes[1]; }
 
-        o[451] = (f_0__d_theta_3__d_S_2)[0];
-        o1[451] = (f_0__d_theta_3__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_2; o[451] = out_lanes[0]; o1[451] = out_lanes[1]; }
 
-        o[452] = (f_1__d_theta_b__d_S_2)[0];
-        o1[452] = (f_1__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_2; o[452] = out_lanes[0]; o1[452] = out_lanes[1]; }
 
-        o[453] = (f_1__d_theta_1__d_S_2)[0];
-        o1[453] = (f_1__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_2; o[453] = out_lanes[0]; o1[453] = out_lanes[1]; }
 
-        o[454] = (f_1__d_theta_2__d_S_2)[0];
-        o1[454] = (f_1__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_S_2; o[454] = out_lanes[0]; o1[454] = out_lanes[1]; }
 
         o[455] = o1[455] = 0;
 
-        o[456] = (f_2__d_theta_b__d_S_2)[0];
-        o1[456] = (f_2__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_2; o[456] = out_lanes[0]; o1[456] = out_lanes[1]; }
 
         o[457] = o1[457] = 0;
 
-        o[458] = (f_2__d_theta_2__d_S_2)[0];
-        o1[458] = (f_2__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_2; o[458] = out_lanes[0]; o1[458] = out_lanes[1]; }
 
         o[459] = o1[459] = 0;
 
-        o[460] = (f_3__d_theta_b__d_S_2)[0];
-        o1[460] = (f_3__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_2; o[460] = out_lanes[0]; o1[460] = out_lanes[1]; }
 
         o[461] = o1[461] = 0;
 
-        o[462] = (f_3__d_theta_2__d_S_2)[0];
-        o1[462] = (f_3__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_S_2; o[462] = out_lanes[0]; o1[462] = out_lanes[1]; }
 
-        o[463] = (f_3__d_theta_3__d_S_2)[0];
-        o1[463] = (f_3__d_theta_3__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_2; o[463] = out_lanes[0]; o1[463] = out_lanes[1]; }
 
         o[464] = o1[464] = 0;
 
@@ -10842,285 +10191,205 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[495] = o1[495] = 0;
 
-        o[496] = (E_0__d_theta_b__d_x_b2)[0];
-        o1[496] = (E_0__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b2; o[496] = out_lanes[0]; o1[496] = out_lanes[1]; }
 
-        o[497] = (E_0__d_theta_1__d_x_b2)[0];
-        o1[497] = (E_0__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b2; o[497] = out_lanes[0]; o1[497] = out_lanes[1]; }
 
-        o[498] = (E_0__d_theta_2__d_x_b2)[0];
-        o1[498] = (E_0__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b2; o[498] = out_lanes[0]; o1[498] = out_lanes[1]; }
 
-        o[499] = (E_0__d_theta_3__d_x_b2)[0];
-        o1[499] = (E_0__d_theta_3__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b2; o[499] = out_lanes[0]; o1[499] = out_lanes[1]; }
 
-        o[500] = (E_1__d_theta_b__d_x_b2)[0];
-        o1[500] = (E_1__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b2; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
-        o[501] = (E_1__d_theta_1__d_x_b2)[0];
-        o1[501] = (E_1__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b2; o[501] = out_lanes[0]; o1[501] = out_lanes[1]; }
 
-        o[502] = (f_1__d_theta_2__d_x_b2)[0];
-        o1[502] = (f_1__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_x_b2; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
         o[503] = o1[503] = 0;
 
-        o[504] = (E_2__d_theta_b__d_x_b2)[0];
-        o1[504] = (E_2__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b2; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
         o[505] = o1[505] = 0;
 
-        o[506] = (E_2__d_theta_2__d_x_b2)[0];
-        o1[506] = (E_2__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b2; o[506] = out_lanes[0]; o1[506] = out_lanes[1]; }
 
         o[507] = o1[507] = 0;
 
-        o[508] = (E_3__d_theta_b__d_x_b2)[0];
-        o1[508] = (E_3__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b2; o[508] = out_lanes[0]; o1[508] = out_lanes[1]; }
 
         o[509] = o1[509] = 0;
 
-        o[510] = (f_3__d_theta_2__d_x_b2)[0];
-        o1[510] = (f_3__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_x_b2; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
-        o[511] = (E_3__d_theta_3__d_x_b2)[0];
-        o1[511] = (E_3__d_theta_3__d_x_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b2; o[511] = out_lanes[0]; o1[511] = out_lanes[1]; }
 
-        o[512] = (E_0__d_theta_b__d_z_b2)[0];
-        o1[512] = (E_0__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b2; o[512] = out_lanes[0]; o1[512] = out_lanes[1]; }
 
-        o[513] = (E_0__d_theta_1__d_z_b2)[0];
-        o1[513] = (E_0__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b2; o[513] = out_lanes[0]; o1[513] = out_lanes[1]; }
 
-        o[514] = (E_0__d_theta_2__d_z_b2)[0];
-        o1[514] = (E_0__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b2; o[514] = out_lanes[0]; o1[514] = out_lanes[1]; }
 
-        o[515] = (E_0__d_theta_3__d_z_b2)[0];
-        o1[515] = (E_0__d_theta_3__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b2; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
-        o[516] = (E_1__d_theta_b__d_z_b2)[0];
-        o1[516] = (E_1__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b2; o[516] = out_lanes[0]; o1[516] = out_lanes[1]; }
 
-        o[517] = (E_1__d_theta_1__d_z_b2)[0];
-        o1[517] = (E_1__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b2; o[517] = out_lanes[0]; o1[517] = out_lanes[1]; }
 
-        o[518] = (f_1__d_theta_2__d_z_b2)[0];
-        o1[518] = (f_1__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_z_b2; o[518] = out_lanes[0]; o1[518] = out_lanes[1]; }
 
         o[519] = o1[519] = 0;
 
-        o[520] = (E_2__d_theta_b__d_z_b2)[0];
-        o1[520] = (E_2__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b2; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
         o[521] = o1[521] = 0;
 
-        o[522] = (E_2__d_theta_2__d_z_b2)[0];
-        o1[522] = (E_2__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b2; o[522] = out_lanes[0]; o1[522] = out_lanes[1]; }
 
         o[523] = o1[523] = 0;
 
-        o[524] = (E_3__d_theta_b__d_z_b2)[0];
-        o1[524] = (E_3__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b2; o[524] = out_lanes[0]; o1[524] = out_lanes[1]; }
 
         o[525] = o1[525] = 0;
 
-        o[526] = (f_3__d_theta_2__d_z_b2)[0];
-        o1[526] = (f_3__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_z_b2; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
-        o[527] = (E_3__d_theta_3__d_z_b2)[0];
-        o1[527] = (E_3__d_theta_3__d_z_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b2; o[527] = out_lanes[0]; o1[527] = out_lanes[1]; }
 
-        o[528] = (f_0__d_theta_b__d_epsilon_2)[0];
-        o1[528] = (f_0__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_2; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
-        o[529] = (f_0__d_theta_1__d_epsilon_2)[0];
-        o1[529] = (f_0__d_theta_1__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_2; o[529] = out_lanes[0]; o1[529] = out_lanes[1]; }
 
-        o[530] = (f_0__d_theta_2__d_epsilon_2)[0];
-        o1[530] = (f_0__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_epsilon_2; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
-        o[531] = (f_0__d_theta_3__d_epsilon_2)[0];
-        o1[531] = (f_0__d_theta_3__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_epsilon_2; o[531] = out_lanes[0]; o1[531] = out_lanes[1]; }
 
-        o[532] = (f_1__d_theta_b__d_epsilon_2)[0];
-        o1[532] = (f_1__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_2; o[532] = out_lanes[0]; o1[532] = out_lanes[1]; }
 
-        o[533] = (f_1__d_theta_1__d_epsilon_2)[0];
-        o1[533] = (f_1__d_theta_1__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_2; o[533] = out_lanes[0]; o1[533] = out_lanes[1]; }
 
-        o[534] = (f_1__d_theta_2__d_epsilon_2)[0];
-        o1[534] = (f_1__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_epsilon_2; o[534] = out_lanes[0]; o1[534] = out_lanes[1]; }
 
         o[535] = o1[535] = 0;
 
-        o[536] = (f_2__d_theta_b__d_epsilon_2)[0];
-        o1[536] = (f_2__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_epsilon_2; o[536] = out_lanes[0]; o1[536] = out_lanes[1]; }
 
         o[537] = o1[537] = 0;
 
-        o[538] = (f_2__d_theta_2__d_epsilon_2)[0];
-        o1[538] = (f_2__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_epsilon_2; o[538] = out_lanes[0]; o1[538] = out_lanes[1]; }
 
         o[539] = o1[539] = 0;
 
-        o[540] = (f_3__d_theta_b__d_epsilon_2)[0];
-        o1[540] = (f_3__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_epsilon_2; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
         o[541] = o1[541] = 0;
 
-        o[542] = (f_3__d_theta_2__d_epsilon_2)[0];
-        o1[542] = (f_3__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_epsilon_2; o[542] = out_lanes[0]; o1[542] = out_lanes[1]; }
 
-        o[543] = (f_3__d_theta_3__d_epsilon_2)[0];
-        o1[543] = (f_3__d_theta_3__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_epsilon_2; o[543] = out_lanes[0]; o1[543] = out_lanes[1]; }
 
-        o[544] = (f_0__d_theta_b__d_xi_2)[0];
-        o1[544] = (f_0__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_2; o[544] = out_lanes[0]; o1[544] = out_lanes[1]; }
 
-        o[545] = (f_0__d_theta_1__d_xi_2)[0];
-        o1[545] = (f_0__d_theta_1__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_2; o[545] = out_lanes[0]; o1[545] = out_lanes[1]; }
 
-        o[546] = (f_0__d_theta_2__d_xi_2)[0];
-        o1[546] = (f_0__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_xi_2; o[546] = out_lanes[0]; o1[546] = out_lanes[1]; }
 
-        o[547] = (f_0__d_theta_3__d_xi_2)[0];
-        o1[547] = (f_0__d_theta_3__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_xi_2; o[547] = out_lanes[0]; o1[547] = out_lanes[1]; }
 
-        o[548] = (f_1__d_theta_b__d_xi_2)[0];
-        o1[548] = (f_1__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_2; o[548] = out_lanes[0]; o1[548] = out_lanes[1]; }
 
-        o[549] = (f_1__d_theta_1__d_xi_2)[0];
-        o1[549] = (f_1__d_theta_1__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_2; o[549] = out_lanes[0]; o1[549] = out_lanes[1]; }
 
-        o[550] = (f_1__d_theta_2__d_xi_2)[0];
-        o1[550] = (f_1__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_xi_2; o[550] = out_lanes[0]; o1[550] = out_lanes[1]; }
 
         o[551] = o1[551] = 0;
 
-        o[552] = (f_2__d_theta_b__d_xi_2)[0];
-        o1[552] = (f_2__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_xi_2; o[552] = out_lanes[0]; o1[552] = out_lanes[1]; }
 
         o[553] = o1[553] = 0;
 
-        o[554] = (f_2__d_theta_2__d_xi_2)[0];
-        o1[554] = (f_2__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_xi_2; o[554] = out_lanes[0]; o1[554] = out_lanes[1]; }
 
         o[555] = o1[555] = 0;
 
-        o[556] = (f_3__d_theta_b__d_xi_2)[0];
-        o1[556] = (f_3__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_xi_2; o[556] = out_lanes[0]; o1[556] = out_lanes[1]; }
 
         o[557] = o1[557] = 0;
 
-        o[558] = (f_3__d_theta_2__d_xi_2)[0];
-        o1[558] = (f_3__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_xi_2; o[558] = out_lanes[0]; o1[558] = out_lanes[1]; }
 
-        o[559] = (f_3__d_theta_3__d_xi_2)[0];
-        o1[559] = (f_3__d_theta_3__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_xi_2; o[559] = out_lanes[0]; o1[559] = out_lanes[1]; }
 
-        o[560] = (E_0__d_theta_b__d_theta_o2)[0];
-        o1[560] = (E_0__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o2; o[560] = out_lanes[0]; o1[560] = out_lanes[1]; }
 
-        o[561] = (E_0__d_theta_1__d_theta_o2)[0];
-        o1[561] = (E_0__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o2; o[561] = out_lanes[0]; o1[561] = out_lanes[1]; }
 
-        o[562] = (E_0__d_theta_2__d_theta_o2)[0];
-        o1[562] = (E_0__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o2; o[562] = out_lanes[0]; o1[562] = out_lanes[1]; }
 
-        o[563] = (E_0__d_theta_3__d_theta_o2)[0];
-        o1[563] = (E_0__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o2; o[563] = out_lanes[0]; o1[563] = out_lanes[1]; }
 
-        o[564] = (E_1__d_theta_b__d_theta_o2)[0];
-        o1[564] = (E_1__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o2; o[564] = out_lanes[0]; o1[564] = out_lanes[1]; }
 
-        o[565] = (E_1__d_theta_1__d_theta_o2)[0];
-        o1[565] = (E_1__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o2; o[565] = out_lanes[0]; o1[565] = out_lanes[1]; }
 
-        o[566] = (E_1__d_theta_2__d_theta_o2)[0];
-        o1[566] = (E_1__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o2; o[566] = out_lanes[0]; o1[566] = out_lanes[1]; }
 
         o[567] = o1[567] = 0;
 
-        o[568] = (E_2__d_theta_b__d_theta_o2)[0];
-        o1[568] = (E_2__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o2; o[568] = out_lanes[0]; o1[568] = out_lanes[1]; }
 
-        o[569] = (E_2__d_theta_1__d_theta_o2)[0];
-        o1[569] = (E_2__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o2; o[569] = out_lanes[0]; o1[569] = out_lanes[1]; }
 
-        o[570] = (E_2__d_theta_2__d_theta_o2)[0];
-        o1[570] = (E_2__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o2; o[570] = out_lanes[0]; o1[570] = out_lanes[1]; }
 
-        o[571] = (E_2__d_theta_3__d_theta_o2)[0];
-        o1[571] = (E_2__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_theta_o2; o[571] = out_lanes[0]; o1[571] = out_lanes[1]; }
 
-        o[572] = (E_3__d_theta_b__d_theta_o2)[0];
-        o1[572] = (E_3__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o2; o[572] = out_lanes[0]; o1[572] = out_lanes[1]; }
 
         o[573] = o1[573] = 0;
 
-        o[574] = (E_3__d_theta_2__d_theta_o2)[0];
-        o1[574] = (E_3__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_theta_o2; o[574] = out_lanes[0]; o1[574] = out_lanes[1]; }
 
-        o[575] = (E_3__d_theta_3__d_theta_o2)[0];
-        o1[575] = (E_3__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o2; o[575] = out_lanes[0]; o1[575] = out_lanes[1]; }
 
-        o[576] = (E_0__d_theta_b__d_m_3)[0];
-        o1[576] = (E_0__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_3; o[576] = out_lanes[0]; o1[576] = out_lanes[1]; }
 
-        o[577] = (E_0__d_theta_1__d_m_3)[0];
-        o1[577] = (E_0__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_3; o[577] = out_lanes[0]; o1[577] = out_lanes[1]; }
 
-        o[578] = (E_0__d_theta_2__d_m_3)[0];
-        o1[578] = (E_0__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_3; o[578] = out_lanes[0]; o1[578] = out_lanes[1]; }
 
-        o[579] = (E_0__d_theta_3__d_m_3)[0];
-        o1[579] = (E_0__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_3; o[579] = out_lanes[0]; o1[579] = out_lanes[1]; }
 
-        o[580] = (E_1__d_theta_b__d_m_3)[0];
-        o1[580] = (E_1__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_3; o[580] = out_lanes[0]; o1[580] = out_lanes[1]; }
 
-        o[581] = (E_1__d_theta_1__d_m_3)[0];
-        o1[581] = (E_1__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_3; o[581] = out_lanes[0]; o1[581] = out_lanes[1]; }
 
-        o[582] = (E_1__d_theta_2__d_m_3)[0];
-        o1[582] = (E_1__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_3; o[582] = out_lanes[0]; o1[582] = out_lanes[1]; }
 
-        o[583] = (E_1__d_theta_3__d_m_3)[0];
-        o1[583] = (E_1__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_3; o[583] = out_lanes[0]; o1[583] = out_lanes[1]; }
 
-        o[584] = (E_2__d_theta_b__d_m_3)[0];
-        o1[584] = (E_2__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_3; o[584] = out_lanes[0]; o1[584] = out_lanes[1]; }
 
-        o[585] = (E_2__d_theta_1__d_m_3)[0];
-        o1[585] = (E_2__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_3; o[585] = out_lanes[0]; o1[585] = out_lanes[1]; }
 
-        o[586] = (E_2__d_theta_2__d_m_3)[0];
-        o1[586] = (E_2__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_3; o[586] = out_lanes[0]; o1[586] = out_lanes[1]; }
 
-        o[587] = (E_2__d_theta_3__d_m_3)[0];
-        o1[587] = (E_2__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_3; o[587] = out_lanes[0]; o1[587] = out_lanes[1]; }
 
-        o[588] = (E_3__d_theta_b__d_m_3)[0];
-        o1[588] = (E_3__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_3; o[588] = out_lanes[0]; o1[588] = out_lanes[1]; }
 
-        o[589] = (E_3__d_theta_1__d_m_3)[0];
-        o1[589] = (E_3__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_3; o[589] = out_lanes[0]; o1[589] = out_lanes[1]; }
 
-        o[590] = (E_3__d_theta_2__d_m_3)[0];
-        o1[590] = (E_3__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_3; o[590] = out_lanes[0]; o1[590] = out_lanes[1]; }
 
-        o[591] = (E_3__d_theta_3__d_m_3)[0];
-        o1[591] = (E_3__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_3; o[591] = out_lanes[0]; o1[591] = out_lanes[1]; }
 
-        o[592] = (Q_gg_0__d_theta_b__d_J_3)[0];
-        o1[592] = (Q_gg_0__d_theta_b__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_3; o[592] = out_lanes[0]; o1[592] = out_lanes[1]; }
 
         o[593] = o1[593] = 0;
 
         o[594] = o1[594] = 0;
 
-        o[595] = (Q_gg_0__d_theta_3__d_J_3)[0];
-        o1[595] = (Q_gg_0__d_theta_3__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_3__d_J_3; o[595] = out_lanes[0]; o1[595] = out_lanes[1]; }
 
         o[596] = o1[596] = 0;
 
@@ -11138,105 +10407,77 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[603] = o1[603] = 0;
 
-        o[604] = (Q_gg_3__d_theta_b__d_J_3)[0];
-        o1[604] = (Q_gg_3__d_theta_b__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_3__d_theta_b__d_J_3; o[604] = out_lanes[0]; o1[604] = out_lanes[1]; }
 
         o[605] = o1[605] = 0;
 
         o[606] = o1[606] = 0;
 
-        o[607] = (Q_gg_3__d_theta_3__d_J_3)[0];
-        o1[607] = (Q_gg_3__d_theta_3__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_3__d_theta_3__d_J_3; o[607] = out_lanes[0]; o1[607] = out_lanes[1]; }
 
-        o[608] = (E_0__d_theta_b__d_L_3)[0];
-        o1[608] = (E_0__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_3; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (E_0__d_theta_1__d_L_3)[0];
-        o1[609] = (E_0__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_3; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (E_0__d_theta_2__d_L_3)[0];
-        o1[610] = (E_0__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_3; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (E_0__d_theta_3__d_L_3)[0];
-        o1[611] = (E_0__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_3; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
-        o[612] = (E_1__d_theta_b__d_L_3)[0];
-        o1[612] = (E_1__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_3; o[612] = out_lanes[0]; o1[612] = out_lanes[1]; }
 
-        o[613] = (E_1__d_theta_1__d_L_3)[0];
-        o1[613] = (E_1__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_3; o[613] = out_lanes[0]; o1[613] = out_lanes[1]; }
 
         o[614] = o1[614] = 0;
 
-        o[615] = (E_1__d_theta_3__d_L_3)[0];
-        o1[615] = (E_1__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_L_3; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (E_2__d_theta_b__d_L_3)[0];
-        o1[616] = (E_2__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_3; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
-        o[618] = (E_2__d_theta_2__d_L_3)[0];
-        o1[618] = (E_2__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_3; o[618] = out_lanes[0]; o1[618] = out_lanes[1]; }
 
-        o[619] = (E_2__d_theta_3__d_L_3)[0];
-        o1[619] = (E_2__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_L_3; o[619] = out_lanes[0]; o1[619] = out_lanes[1]; }
 
-        o[620] = (E_3__d_theta_b__d_L_3)[0];
-        o1[620] = (E_3__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_3; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (E_3__d_theta_1__d_L_3)[0];
-        o1[621] = (E_3__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_L_3; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
-        o[622] = (E_3__d_theta_2__d_L_3)[0];
-        o1[622] = (E_3__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_L_3; o[622] = out_lanes[0]; o1[622] = out_lanes[1]; }
 
-        o[623] = (E_3__d_theta_3__d_L_3)[0];
-        o1[623] = (E_3__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_3; o[623] = out_lanes[0]; o1[623] = out_lanes[1]; }
 
-        o[624] = (f_0__d_theta_b__d_S_3)[0];
-        o1[624] = (f_0__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_3; o[624] = out_lanes[0]; o1[624] = out_lanes[1]; }
 
-        o[625] = (f_0__d_theta_1__d_S_3)[0];
-        o1[625] = (f_0__d_theta_1__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_3; o[625] = out_lanes[0]; o1[625] = out_lanes[1]; }
 
-        o[626] = (f_0__d_theta_2__d_S_3)[0];
-        o1[626] = (f_0__d_theta_2__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_3; o[626] = out_lanes[0]; o1[626] = out_lanes[1]; }
 
-        o[627] = (f_0__d_theta_3__d_S_3)[0];
-        o1[627] = (f_0__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_3; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (f_1__d_theta_b__d_S_3)[0];
-        o1[628] = (f_1__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_3; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
-        o[629] = (f_1__d_theta_1__d_S_3)[0];
-        o1[629] = (f_1__d_theta_1__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_3; o[629] = out_lanes[0]; o1[629] = out_lanes[1]; }
 
         o[630] = o1[630] = 0;
 
-        o[631] = (f_1__d_theta_3__d_S_3)[0];
-        o1[631] = (f_1__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_S_3; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (f_2__d_theta_b__d_S_3)[0];
-        o1[632] = (f_2__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_3; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
         o[633] = o1[633] = 0;
 
-        o[634] = (f_2__d_theta_2__d_S_3)[0];
-        o1[634] = (f_2__d_theta_2__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_3; o[634] = out_lanes[0]; o1[634] = out_lanes[1]; }
 
-        o[635] = (f_2__d_theta_3__d_S_3)[0];
-        o1[635] = (f_2__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_S_3; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (f_3__d_theta_b__d_S_3)[0];
-        o1[636] = (f_3__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_3; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
         o[637] = o1[637] = 0;
 
         o[638] = o1[638] = 0;
 
-        o[639] = (f_3__d_theta_3__d_S_3)[0];
-        o1[639] = (f_3__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_3; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
         o[640] = o1[640] = 0;
 
@@ -11302,227 +10543,165 @@ void flexaero_b3_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[671] = o1[671] = 0;
 
-        o[672] = (E_0__d_theta_b__d_x_b3)[0];
-        o1[672] = (E_0__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b3; o[672] = out_lanes[0]; o1[672] = out_lanes[1]; }
 
-        o[673] = (E_0__d_theta_1__d_x_b3)[0];
-        o1[673] = (E_0__d_theta_1__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b3; o[673] = out_lanes[0]; o1[673] = out_lanes[1]; }
 
-        o[674] = (E_0__d_theta_2__d_x_b3)[0];
-        o1[674] = (E_0__d_theta_2__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b3; o[674] = out_lanes[0]; o1[674] = out_lanes[1]; }
 
-        o[675] = (E_0__d_theta_3__d_x_b3)[0];
-        o1[675] = (E_0__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b3; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (E_1__d_theta_b__d_x_b3)[0];
-        o1[676] = (E_1__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b3; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
-        o[677] = (E_1__d_theta_1__d_x_b3)[0];
-        o1[677] = (E_1__d_theta_1__d_x_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b3; o[677] = out_lanes[0]; o1[677] = out_lanes[1]; }
 
         o[678] = o1[678] = 0;
 
-        o[679] = (f_1__d_theta_3__d_x_b3)[0];
-        o1[679] = (f_1__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_x_b3; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (E_2__d_theta_b__d_x_b3)[0];
-        o1[680] = (E_2__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b3; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
         o[681] = o1[681] = 0;
 
-        o[682] = (E_2__d_theta_2__d_x_b3)[0];
-        o1[682] = (E_2__d_theta_2__d_x_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b3; o[682] = out_lanes[0]; o1[682] = out_lanes[1]; }
 
-        o[683] = (f_2__d_theta_3__d_x_b3)[0];
-        o1[683] = (f_2__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_x_b3; o[683] = out_lanes[0]; o1[683] = out_lanes[1]; }
 
-        o[684] = (E_3__d_theta_b__d_x_b3)[0];
-        o1[684] = (E_3__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b3; o[684] = out_lanes[0]; o1[684] = out_lanes[1]; }
 
         o[685] = o1[685] = 0;
 
         o[686] = o1[686] = 0;
 
-        o[687] = (E_3__d_theta_3__d_x_b3)[0];
-        o1[687] = (E_3__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b3; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (E_0__d_theta_b__d_z_b3)[0];
-        o1[688] = (E_0__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b3; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (E_0__d_theta_1__d_z_b3)[0];
-        o1[689] = (E_0__d_theta_1__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b3; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (E_0__d_theta_2__d_z_b3)[0];
-        o1[690] = (E_0__d_theta_2__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b3; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
-        o[691] = (E_0__d_theta_3__d_z_b3)[0];
-        o1[691] = (E_0__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b3; o[691] = out_lanes[0]; o1[691] = out_lanes[1]; }
 
-        o[692] = (E_1__d_theta_b__d_z_b3)[0];
-        o1[692] = (E_1__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b3; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
-        o[693] = (E_1__d_theta_1__d_z_b3)[0];
-        o1[693] = (E_1__d_theta_1__d_z_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b3; o[693] = out_lanes[0]; o1[693] = out_lanes[1]; }
 
         o[694] = o1[694] = 0;
 
-        o[695] = (f_1__d_theta_3__d_z_b3)[0];
-        o1[695] = (f_1__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_z_b3; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
-        o[696] = (E_2__d_theta_b__d_z_b3)[0];
-        o1[696] = (E_2__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b3; o[696] = out_lanes[0]; o1[696] = out_lanes[1]; }
 
         o[697] = o1[697] = 0;
 
-        o[698] = (E_2__d_theta_2__d_z_b3)[0];
-        o1[698] = (E_2__d_theta_2__d_z_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b3; o[698] = out_lanes[0]; o1[698] = out_lanes[1]; }
 
-        o[699] = (f_2__d_theta_3__d_z_b3)[0];
-        o1[699] = (f_2__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_z_b3; o[699] = out_lanes[0]; o1[699] = out_lanes[1]; }
 
-        o[700] = (E_3__d_theta_b__d_z_b3)[0];
-        o1[700] = (E_3__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b3; o[700] = out_lanes[0]; o1[700] = out_lanes[1]; }
 
         o[701] = o1[701] = 0;
 
         o[702] = o1[702] = 0;
 
-        o[703] = (E_3__d_theta_3__d_z_b3)[0];
-        o1[703] = (E_3__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b3; o[703] = out_lanes[0]; o1[703] = out_lanes[1]; }
 
-        o[704] = (f_0__d_theta_b__d_epsilon_3)[0];
-        o1[704] = (f_0__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_3; o[704] = out_lanes[0]; o1[704] = out_lanes[1]; }
 
-        o[705] = (f_0__d_theta_1__d_epsilon_3)[0];
-        o1[705] = (f_0__d_theta_1__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_3; o[705] = out_lanes[0]; o1[705] = out_lanes[1]; }
 
-        o[706] = (f_0__d_theta_2__d_epsilon_3)[0];
-        o1[706] = (f_0__d_theta_2__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_epsilon_3; o[706] = out_lanes[0]; o1[706] = out_lanes[1]; }
 
-        o[707] = (f_0__d_theta_3__d_epsilon_3)[0];
-        o1[707] = (f_0__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_epsilon_3; o[707] = out_lanes[0]; o1[707] = out_lanes[1]; }
 
-        o[708] = (f_1__d_theta_b__d_epsilon_3)[0];
-        o1[708] = (f_1__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_3; o[708] = out_lanes[0]; o1[708] = out_lanes[1]; }
 
-        o[709] = (f_1__d_theta_1__d_epsilon_3)[0];
-        o1[709] = (f_1__d_theta_1__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_3; o[709] = out_lanes[0]; o1[709] = out_lanes[1]; }
 
         o[710] = o1[710] = 0;
 
-        o[711] = (f_1__d_theta_3__d_epsilon_3)[0];
-        o1[711] = (f_1__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_epsilon_3; o[711] = out_lanes[0]; o1[711] = out_lanes[1]; }
 
-        o[712] = (f_2__d_theta_b__d_epsilon_3)[0];
-        o1[712] = (f_2__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_epsilon_3; o[712] = out_lanes[0]; o1[712] = out_lanes[1]; }
 
         o[713] = o1[713] = 0;
 
-        o[714] = (f_2__d_theta_2__d_epsilon_3)[0];
-        o1[714] = (f_2__d_theta_2__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_epsilon_3; o[714] = out_lanes[0]; o1[714] = out_lanes[1]; }
 
-        o[715] = (f_2__d_theta_3__d_epsilon_3)[0];
-        o1[715] = (f_2__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_epsilon_3; o[715] = out_lanes[0]; o1[715] = out_lanes[1]; }
 
-        o[716] = (f_3__d_theta_b__d_epsilon_3)[0];
-        o1[716] = (f_3__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_epsilon_3; o[716] = out_lanes[0]; o1[716] = out_lanes[1]; }
 
         o[717] = o1[717] = 0;
 
         o[718] = o1[718] = 0;
 
-        o[719] = (f_3__d_theta_3__d_epsilon_3)[0];
-        o1[719] = (f_3__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_epsilon_3; o[719] = out_lanes[0]; o1[719] = out_lanes[1]; }
 
-        o[720] = (f_0__d_theta_b__d_xi_3)[0];
-        o1[720] = (f_0__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_3; o[720] = out_lanes[0]; o1[720] = out_lanes[1]; }
 
-        o[721] = (f_0__d_theta_1__d_xi_3)[0];
-        o1[721] = (f_0__d_theta_1__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_3; o[721] = out_lanes[0]; o1[721] = out_lanes[1]; }
 
-        o[722] = (f_0__d_theta_2__d_xi_3)[0];
-        o1[722] = (f_0__d_theta_2__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_xi_3; o[722] = out_lanes[0]; o1[722] = out_lanes[1]; }
 
-        o[723] = (f_0__d_theta_3__d_xi_3)[0];
-        o1[723] = (f_0__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_xi_3; o[723] = out_lanes[0]; o1[723] = out_lanes[1]; }
 
-        o[724] = (f_1__d_theta_b__d_xi_3)[0];
-        o1[724] = (f_1__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_3; o[724] = out_lanes[0]; o1[724] = out_lanes[1]; }
 
-        o[725] = (f_1__d_theta_1__d_xi_3)[0];
-        o1[725] = (f_1__d_theta_1__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_3; o[725] = out_lanes[0]; o1[725] = out_lanes[1]; }
 
         o[726] = o1[726] = 0;
 
-        o[727] = (f_1__d_theta_3__d_xi_3)[0];
-        o1[727] = (f_1__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_xi_3; o[727] = out_lanes[0]; o1[727] = out_lanes[1]; }
 
-        o[728] = (f_2__d_theta_b__d_xi_3)[0];
-        o1[728] = (f_2__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_xi_3; o[728] = out_lanes[0]; o1[728] = out_lanes[1]; }
 
         o[729] = o1[729] = 0;
 
-        o[730] = (f_2__d_theta_2__d_xi_3)[0];
-        o1[730] = (f_2__d_theta_2__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_xi_3; o[730] = out_lanes[0]; o1[730] = out_lanes[1]; }
 
-        o[731] = (f_2__d_theta_3__d_xi_3)[0];
-        o1[731] = (f_2__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_xi_3; o[731] = out_lanes[0]; o1[731] = out_lanes[1]; }
 
-        o[732] = (f_3__d_theta_b__d_xi_3)[0];
-        o1[732] = (f_3__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_xi_3; o[732] = out_lanes[0]; o1[732] = out_lanes[1]; }
 
         o[733] = o1[733] = 0;
 
         o[734] = o1[734] = 0;
 
-        o[735] = (f_3__d_theta_3__d_xi_3)[0];
-        o1[735] = (f_3__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_xi_3; o[735] = out_lanes[0]; o1[735] = out_lanes[1]; }
 
-        o[736] = (E_0__d_theta_b__d_theta_o3)[0];
-        o1[736] = (E_0__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o3; o[736] = out_lanes[0]; o1[736] = out_lanes[1]; }
 
-        o[737] = (E_0__d_theta_1__d_theta_o3)[0];
-        o1[737] = (E_0__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o3; o[737] = out_lanes[0]; o1[737] = out_lanes[1]; }
 
-        o[738] = (E_0__d_theta_2__d_theta_o3)[0];
-        o1[738] = (E_0__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o3; o[738] = out_lanes[0]; o1[738] = out_lanes[1]; }
 
-        o[739] = (E_0__d_theta_3__d_theta_o3)[0];
-        o1[739] = (E_0__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o3; o[739] = out_lanes[0]; o1[739] = out_lanes[1]; }
 
-        o[740] = (E_1__d_theta_b__d_theta_o3)[0];
-        o1[740] = (E_1__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o3; o[740] = out_lanes[0]; o1[740] = out_lanes[1]; }
 
-        o[741] = (E_1__d_theta_1__d_theta_o3)[0];
-        o1[741] = (E_1__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o3; o[741] = out_lanes[0]; o1[741] = out_lanes[1]; }
 
         o[742] = o1[742] = 0;
 
-        o[743] = (E_1__d_theta_3__d_theta_o3)[0];
-        o1[743] = (E_1__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_theta_o3; o[743] = out_lanes[0]; o1[743] = out_lanes[1]; }
 
-        o[744] = (E_2__d_theta_b__d_theta_o3)[0];
-        o1[744] = (E_2__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o3; o[744] = out_lanes[0]; o1[744] = out_lanes[1]; }
 
         o[745] = o1[745] = 0;
 
-        o[746] = (E_2__d_theta_2__d_theta_o3)[0];
-        o1[746] = (E_2__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o3; o[746] = out_lanes[0]; o1[746] = out_lanes[1]; }
 
-        o[747] = (E_2__d_theta_3__d_theta_o3)[0];
-        o1[747] = (E_2__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_theta_o3; o[747] = out_lanes[0]; o1[747] = out_lanes[1]; }
 
-        o[748] = (E_3__d_theta_b__d_theta_o3)[0];
-        o1[748] = (E_3__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o3; o[748] = out_lanes[0]; o1[748] = out_lanes[1]; }
 
-        o[749] = (E_3__d_theta_1__d_theta_o3)[0];
-        o1[749] = (E_3__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_theta_o3; o[749] = out_lanes[0]; o1[749] = out_lanes[1]; }
 
-        o[750] = (E_3__d_theta_2__d_theta_o3)[0];
-        o1[750] = (E_3__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_theta_o3; o[750] = out_lanes[0]; o1[750] = out_lanes[1]; }
 
-        o[751] = (E_3__d_theta_3__d_theta_o3)[0];
-        o1[751] = (E_3__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o3; o[751] = out_lanes[0]; o1[751] = out_lanes[1]; }
 
     }
 }
@@ -13736,197 +12915,133 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
         const lanes f_3__d_theta_dot_3__d_theta_o3 = x388*F_3_x__d_theta_dot_3__d_theta_o3 + x389*F_3_z__d_theta_dot_3__d_theta_o3 + x939*aq_3_x__d_theta_dot_3__d_theta_o3 + x942*aq_3_z__d_theta_dot_3__d_theta_o3 + t_3_x__d_theta_o3*(x1005*aq_3_z__d_theta_dot_3 + x292*F_3_z__d_theta_dot_3 - x1004*x713) + t_3_z__d_theta_o3*(x1004*x711 + x1006*aq_3_x__d_theta_dot_3 - x292*F_3_x__d_theta_dot_3);
         double *o = out + k * 752;
         double *o1 = out + k1 * 752;
-        o[0] = (f_0__d_theta_dot_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_dot_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_3__d_rho)[0];
-        o1[3] = (f_0__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_1__d_theta_dot_b__d_rho)[0];
-        o1[4] = (f_1__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_dot_1__d_rho)[0];
-        o1[5] = (f_1__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_dot_2__d_rho)[0];
-        o1[6] = (f_1__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_dot_3__d_rho)[0];
-        o1[7] = (f_1__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_2__d_theta_dot_b__d_rho)[0];
-        o1[8] = (f_2__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_2__d_theta_dot_1__d_rho)[0];
-        o1[9] = (f_2__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_rho; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_dot_2__d_rho)[0];
-        o1[10] = (f_2__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_rho; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_dot_3__d_rho)[0];
-        o1[11] = (f_2__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_rho; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_3__d_theta_dot_b__d_rho)[0];
-        o1[12] = (f_3__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_rho; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_3__d_theta_dot_1__d_rho)[0];
-        o1[13] = (f_3__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_rho; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_3__d_theta_dot_2__d_rho)[0];
-        o1[14] = (f_3__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_rho; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_dot_3__d_rho)[0];
-        o1[15] = (f_3__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_rho; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_0__d_theta_dot_b__d_V_o)[0];
-        o1[16] = (f_0__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_V_o; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_0__d_theta_dot_1__d_V_o)[0];
-        o1[17] = (f_0__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_V_o; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_0__d_theta_dot_2__d_V_o)[0];
-        o1[18] = (f_0__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_V_o; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_0__d_theta_dot_3__d_V_o)[0];
-        o1[19] = (f_0__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_V_o; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_1__d_theta_dot_b__d_V_o)[0];
-        o1[20] = (f_1__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_V_o; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_1__d_theta_dot_1__d_V_o)[0];
-        o1[21] = (f_1__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_V_o; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_1__d_theta_dot_2__d_V_o)[0];
-        o1[22] = (f_1__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_V_o; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_1__d_theta_dot_3__d_V_o)[0];
-        o1[23] = (f_1__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_V_o; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_2__d_theta_dot_b__d_V_o)[0];
-        o1[24] = (f_2__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_V_o; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_2__d_theta_dot_1__d_V_o)[0];
-        o1[25] = (f_2__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_V_o; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_2__d_theta_dot_2__d_V_o)[0];
-        o1[26] = (f_2__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_V_o; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_2__d_theta_dot_3__d_V_o)[0];
-        o1[27] = (f_2__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_V_o; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_3__d_theta_dot_b__d_V_o)[0];
-        o1[28] = (f_3__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_V_o; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_3__d_theta_dot_1__d_V_o)[0];
-        o1[29] = (f_3__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_V_o; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_3__d_theta_dot_2__d_V_o)[0];
-        o1[30] = (f_3__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_V_o; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_3__d_theta_dot_3__d_V_o)[0];
-        o1[31] = (f_3__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_V_o; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_0__d_theta_dot_b__d_c)[0];
-        o1[32] = (f_0__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_c; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_0__d_theta_dot_1__d_c)[0];
-        o1[33] = (f_0__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_c; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_0__d_theta_dot_2__d_c)[0];
-        o1[34] = (f_0__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_c; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_0__d_theta_dot_3__d_c)[0];
-        o1[35] = (f_0__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_c; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_1__d_theta_dot_b__d_c)[0];
-        o1[36] = (f_1__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_c; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_1__d_theta_dot_1__d_c)[0];
-        o1[37] = (f_1__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_c; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_1__d_theta_dot_2__d_c)[0];
-        o1[38] = (f_1__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_c; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_1__d_theta_dot_3__d_c)[0];
-        o1[39] = (f_1__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_c; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_2__d_theta_dot_b__d_c)[0];
-        o1[40] = (f_2__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_c; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_2__d_theta_dot_1__d_c)[0];
-        o1[41] = (f_2__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_c; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_2__d_theta_dot_2__d_c)[0];
-        o1[42] = (f_2__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_c; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_2__d_theta_dot_3__d_c)[0];
-        o1[43] = (f_2__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_c; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_3__d_theta_dot_b__d_c)[0];
-        o1[44] = (f_3__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_c; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_3__d_theta_dot_1__d_c)[0];
-        o1[45] = (f_3__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_c; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_3__d_theta_dot_2__d_c)[0];
-        o1[46] = (f_3__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_c; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_3__d_theta_dot_3__d_c)[0];
-        o1[47] = (f_3__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_c; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_0__d_theta_dot_b__d_m_b)[0];
-        o1[48] = (f_0__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_b; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_0__d_theta_dot_1__d_m_b)[0];
-        o1[49] = (f_0__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_b; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_0__d_theta_dot_2__d_m_b)[0];
-        o1[50] = (f_0__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_b; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (f_0__d_theta_dot_3__d_m_b)[0];
-        o1[51] = (f_0__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_b; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (f_1__d_theta_dot_b__d_m_b)[0];
-        o1[52] = (f_1__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_b; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (f_1__d_theta_dot_1__d_m_b)[0];
-        o1[53] = (f_1__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_b; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (f_1__d_theta_dot_2__d_m_b)[0];
-        o1[54] = (f_1__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_b; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (f_1__d_theta_dot_3__d_m_b)[0];
-        o1[55] = (f_1__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_b; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (f_2__d_theta_dot_b__d_m_b)[0];
-        o1[56] = (f_2__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_b; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_2__d_theta_dot_1__d_m_b)[0];
-        o1[57] = (f_2__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_b; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_2__d_theta_dot_2__d_m_b)[0];
-        o1[58] = (f_2__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_b; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_2__d_theta_dot_3__d_m_b)[0];
-        o1[59] = (f_2__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_b; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (f_3__d_theta_dot_b__d_m_b)[0];
-        o1[60] = (f_3__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_b; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_3__d_theta_dot_1__d_m_b)[0];
-        o1[61] = (f_3__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_b; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (f_3__d_theta_dot_2__d_m_b)[0];
-        o1[62] = (f_3__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_b; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_3__d_theta_dot_3__d_m_b)[0];
-        o1[63] = (f_3__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_b; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
         o[64] = o1[64] = 0;
 
@@ -14248,53 +13363,37 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[223] = o1[223] = 0;
 
-        o[224] = (f_0__d_theta_dot_b__d_m_1)[0];
-        o1[224] = (f_0__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_1; o[224] = out_lanes[0]; o1[224] = out_lanes[1]; }
 
-        o[225] = (f_0__d_theta_dot_1__d_m_1)[0];
-        o1[225] = (f_0__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_1; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (f_0__d_theta_dot_2__d_m_1)[0];
-        o1[226] = (f_0__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_1; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (f_0__d_theta_dot_3__d_m_1)[0];
-        o1[227] = (f_0__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_1; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (f_1__d_theta_dot_b__d_m_1)[0];
-        o1[228] = (f_1__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_1; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (f_1__d_theta_dot_1__d_m_1)[0];
-        o1[229] = (f_1__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_1; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (f_1__d_theta_dot_2__d_m_1)[0];
-        o1[230] = (f_1__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_1; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (f_1__d_theta_dot_3__d_m_1)[0];
-        o1[231] = (f_1__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_1; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (f_2__d_theta_dot_b__d_m_1)[0];
-        o1[232] = (f_2__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_1; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (f_2__d_theta_dot_1__d_m_1)[0];
-        o1[233] = (f_2__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_1; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
-        o[234] = (f_2__d_theta_dot_2__d_m_1)[0];
-        o1[234] = (f_2__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_1; o[234] = out_lanes[0]; o1[234] = out_lanes[1]; }
 
-        o[235] = (f_2__d_theta_dot_3__d_m_1)[0];
-        o1[235] = (f_2__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_1; o[235] = out_lanes[0]; o1[235] = out_lanes[1]; }
 
-        o[236] = (f_3__d_theta_dot_b__d_m_1)[0];
-        o1[236] = (f_3__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_1; o[236] = out_lanes[0]; o1[236] = out_lanes[1]; }
 
-        o[237] = (f_3__d_theta_dot_1__d_m_1)[0];
-        o1[237] = (f_3__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_1; o[237] = out_lanes[0]; o1[237] = out_lanes[1]; }
 
-        o[238] = (f_3__d_theta_dot_2__d_m_1)[0];
-        o1[238] = (f_3__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_1; o[238] = out_lanes[0]; o1[238] = out_lanes[1]; }
 
-        o[239] = (f_3__d_theta_dot_3__d_m_1)[0];
-        o1[239] = (f_3__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_1; o[239] = out_lanes[0]; o1[239] = out_lanes[1]; }
 
         o[240] = o1[240] = 0;
 
@@ -14328,85 +13427,65 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[255] = o1[255] = 0;
 
-        o[256] = (f_0__d_theta_dot_b__d_L_1)[0];
-        o1[256] = (f_0__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_1; o[256] = out_lanes[0]; o1[256] = out_lanes[1]; }
 
-        o[257] = (f_0__d_theta_dot_1__d_L_1)[0];
-        o1[257] = (f_0__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_1; o[257] = out_lanes[0]; o1[257] = out_lanes[1]; }
 
-        o[258] = (f_0__d_theta_dot_2__d_L_1)[0];
-        o1[258] = (f_0__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_1; o[258] = out_lanes[0]; o1[258] = out_lanes[1]; }
 
-        o[259] = (f_0__d_theta_dot_3__d_L_1)[0];
-        o1[259] = (f_0__d_theta_dot_3__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_1; o[259] = out_lanes[0]; o1[259] = out_lanes[1]; }
 
-        o[260] = (f_1__d_theta_dot_b__d_L_1)[0];
-        o1[260] = (f_1__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_1; o[260] = out_lanes[0]; o1[260] = out_lanes[1]; }
 
-        o[261] = (f_1__d_theta_dot_1__d_L_1)[0];
-        o1[261] = (f_1__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_L_1; o[261] = out_lanes[0]; o1[261] = out_lanes[1]; }
 
-        o[262] = (f_1__d_theta_dot_2__d_L_1)[0];
-        o1[262] = (f_1__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_1; o[262] = out_lanes[0]; o1[262] = out_lanes[1]; }
 
-        o[263] = (f_1__d_theta_dot_3__d_L_1)[0];
-        o1[263] = (f_1__d_theta_dot_3__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_L_1; o[263] = out_lanes[0]; o1[263] = out_lanes[1]; }
 
-        o[264] = (f_2__d_theta_dot_b__d_L_1)[0];
-        o1[264] = (f_2__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_1; o[264] = out_lanes[0]; o1[264] = out_lanes[1]; }
 
-        o[265] = (f_2__d_theta_dot_1__d_L_1)[0];
-        o1[265] = (f_2__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_1; o[265] = out_lanes[0]; o1[265] = out_lanes[1]; }
 
         o[266] = o1[266] = 0;
 
         o[267] = o1[267] = 0;
 
-        o[268] = (f_3__d_theta_dot_b__d_L_1)[0];
-        o1[268] = (f_3__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_1; o[268] = out_lanes[0]; o1[268] = out_lanes[1]; }
 
-        o[269] = (f_3__d_theta_dot_1__d_L_1)[0];
-        o1[269] = (f_3__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_L_1; o[269] = out_lanes[0]; o1[269] = out_lanes[1]; }
 
         o[270] = o1[270] = 0;
 
         o[271] = o1[271] = 0;
 
-        o[272] = (f_0__d_theta_dot_b__d_S_1)[0];
-        o1[272] = (f_0__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_1; o[272] = out_lanes[0]; o1[272] = out_lanes[1]; }
 
-        o[273] = (f_0__d_theta_dot_1__d_S_1)[0];
-        o1[273] = (f_0__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_S_1; o[273] = out_lanes[0]; o1[273] = out_lanes[1]; }
 
         o[274] = o1[274] = 0;
 
         o[275] = o1[275] = 0;
 
-        o[276] = (f_1__d_theta_dot_b__d_S_1)[0];
-        o1[276] = (f_1__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_1; o[276] = out_lanes[0]; o1[276] = out_lanes[1]; }
 
-        o[277] = (f_1__d_theta_dot_1__d_S_1)[0];
-        o1[277] = (f_1__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_S_1; o[277] = out_lanes[0]; o1[277] = out_lanes[1]; }
 
         o[278] = o1[278] = 0;
 
         o[279] = o1[279] = 0;
 
-        o[280] = (f_2__d_theta_dot_b__d_S_1)[0];
-        o1[280] = (f_2__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_1; o[280] = out_lanes[0]; o1[280] = out_lanes[1]; }
 
-        o[281] = (f_2__d_theta_dot_1__d_S_1)[0];
-        o1[281] = (f_2__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_S_1; o[281] = out_lanes[0]; o1[281] = out_lanes[1]; }
 
         o[282] = o1[282] = 0;
 
         o[283] = o1[283] = 0;
 
-        o[284] = (f_3__d_theta_dot_b__d_S_1)[0];
-        o1[284] = (f_3__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_1; o[284] = out_lanes[0]; o1[284] = out_lanes[1]; }
 
-        o[285] = (f_3__d_theta_dot_1__d_S_1)[0];
-        o1[285] = (f_3__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_S_1; o[285] = out_lanes[0]; o1[285] = out_lanes[1]; }
 
         o[286] = o1[286] = 0;
 
@@ -14476,261 +13555,197 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[319] = o1[319] = 0;
 
-        o[320] = (f_0__d_theta_dot_b__d_x_b1)[0];
-        o1[320] = (f_0__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b1; o[320] = out_lanes[0]; o1[320] = out_lanes[1]; }
 
-        o[321] = (f_0__d_theta_dot_1__d_x_b1)[0];
-        o1[321] = (f_0__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b1; o[321] = out_lanes[0]; o1[321] = out_lanes[1]; }
 
-        o[322] = (f_0__d_theta_dot_2__d_x_b1)[0];
-        o1[322] = (f_0__d_theta_dot_2__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b1; o[322] = out_lanes[0]; o1[322] = out_lanes[1]; }
 
-        o[323] = (f_0__d_theta_dot_3__d_x_b1)[0];
-        o1[323] = (f_0__d_theta_dot_3__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b1; o[323] = out_lanes[0]; o1[323] = out_lanes[1]; }
 
-        o[324] = (f_1__d_theta_dot_b__d_x_b1)[0];
-        o1[324] = (f_1__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b1; o[324] = out_lanes[0]; o1[324] = out_lanes[1]; }
 
-        o[325] = (f_1__d_theta_dot_1__d_x_b1)[0];
-        o1[325] = (f_1__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_x_b1; o[325] = out_lanes[0]; o1[325] = out_lanes[1]; }
 
         o[326] = o1[326] = 0;
 
         o[327] = o1[327] = 0;
 
-        o[328] = (f_2__d_theta_dot_b__d_x_b1)[0];
-        o1[328] = (f_2__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b1; o[328] = out_lanes[0]; o1[328] = out_lanes[1]; }
 
-        o[329] = (f_2__d_theta_dot_1__d_x_b1)[0];
-        o1[329] = (f_2__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_x_b1; o[329] = out_lanes[0]; o1[329] = out_lanes[1]; }
 
         o[330] = o1[330] = 0;
 
         o[331] = o1[331] = 0;
 
-        o[332] = (f_3__d_theta_dot_b__d_x_b1)[0];
-        o1[332] = (f_3__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b1; o[332] = out_lanes[0]; o1[332] = out_lanes[1]; }
 
-        o[333] = (f_3__d_theta_dot_1__d_x_b1)[0];
-        o1[333] = (f_3__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_x_b1; o[333] = out_lanes[0]; o1[333] = out_lanes[1]; }
 
         o[334] = o1[334] = 0;
 
         o[335] = o1[335] = 0;
 
-        o[336] = (f_0__d_theta_dot_b__d_z_b1)[0];
-        o1[336] = (f_0__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b1; o[336] = out_lanes[0]; o1[336] = out_lanes[1]; }
 
-        o[337] = (f_0__d_theta_dot_1__d_z_b1)[0];
-        o1[337] = (f_0__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b1; o[337] = out_lanes[0]; o1[337] = out_lanes[1]; }
 
-        o[338] = (f_0__d_theta_dot_2__d_z_b1)[0];
-        o1[338] = (f_0__d_theta_dot_2__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b1; o[338] = out_lanes[0]; o1[338] = out_lanes[1]; }
 
-        o[339] = (f_0__d_theta_dot_3__d_z_b1)[0];
-        o1[339] = (f_0__d_theta_dot_3__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b1; o[339] = out_lanes[0]; o1[339] = out_lanes[1]; }
 
-        o[340] = (f_1__d_theta_dot_b__d_z_b1)[0];
-        o1[340] = (f_1__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b1; o[340] = out_lanes[0]; o1[340] = out_lanes[1]; }
 
-        o[341] = (f_1__d_theta_dot_1__d_z_b1)[0];
-        o1[341] = (f_1__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_z_b1; o[341] = out_lanes[0]; o1[341] = out_lanes[1]; }
 
         o[342] = o1[342] = 0;
 
         o[343] = o1[343] = 0;
 
-        o[344] = (f_2__d_theta_dot_b__d_z_b1)[0];
-        o1[344] = (f_2__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b1; o[344] = out_lanes[0]; o1[344] = out_lanes[1]; }
 
-        o[345] = (f_2__d_theta_dot_1__d_z_b1)[0];
-        o1[345] = (f_2__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_z_b1; o[345] = out_lanes[0]; o1[345] = out_lanes[1]; }
 
         o[346] = o1[346] = 0;
 
         o[347] = o1[347] = 0;
 
-        o[348] = (f_3__d_theta_dot_b__d_z_b1)[0];
-        o1[348] = (f_3__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b1; o[348] = out_lanes[0]; o1[348] = out_lanes[1]; }
 
-        o[349] = (f_3__d_theta_dot_1__d_z_b1)[0];
-        o1[349] = (f_3__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_z_b1; o[349] = out_lanes[0]; o1[349] = out_lanes[1]; }
 
         o[350] = o1[350] = 0;
 
         o[351] = o1[351] = 0;
 
-        o[352] = (f_0__d_theta_dot_b__d_epsilon_1)[0];
-        o1[352] = (f_0__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (f_0__d_theta_dot_1__d_epsilon_1)[0];
-        o1[353] = (f_0__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_epsilon_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
         o[354] = o1[354] = 0;
 
         o[355] = o1[355] = 0;
 
-        o[356] = (f_1__d_theta_dot_b__d_epsilon_1)[0];
-        o1[356] = (f_1__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (f_1__d_theta_dot_1__d_epsilon_1)[0];
-        o1[357] = (f_1__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_epsilon_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
         o[358] = o1[358] = 0;
 
         o[359] = o1[359] = 0;
 
-        o[360] = (f_2__d_theta_dot_b__d_epsilon_1)[0];
-        o1[360] = (f_2__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_epsilon_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (f_2__d_theta_dot_1__d_epsilon_1)[0];
-        o1[361] = (f_2__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_epsilon_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
         o[362] = o1[362] = 0;
 
         o[363] = o1[363] = 0;
 
-        o[364] = (f_3__d_theta_dot_b__d_epsilon_1)[0];
-        o1[364] = (f_3__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_epsilon_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (f_3__d_theta_dot_1__d_epsilon_1)[0];
-        o1[365] = (f_3__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_epsilon_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
         o[366] = o1[366] = 0;
 
         o[367] = o1[367] = 0;
 
-        o[368] = (f_0__d_theta_dot_b__d_xi_1)[0];
-        o1[368] = (f_0__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (f_0__d_theta_dot_1__d_xi_1)[0];
-        o1[369] = (f_0__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_xi_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
         o[370] = o1[370] = 0;
 
         o[371] = o1[371] = 0;
 
-        o[372] = (f_1__d_theta_dot_b__d_xi_1)[0];
-        o1[372] = (f_1__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (f_1__d_theta_dot_1__d_xi_1)[0];
-        o1[373] = (f_1__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_xi_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
         o[374] = o1[374] = 0;
 
         o[375] = o1[375] = 0;
 
-        o[376] = (f_2__d_theta_dot_b__d_xi_1)[0];
-        o1[376] = (f_2__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_xi_1; o[376] = out_lanes[0]; o1[376] = out_lanes[1]; }
 
-        o[377] = (f_2__d_theta_dot_1__d_xi_1)[0];
-        o1[377] = (f_2__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_xi_1; o[377] = out_lanes[0]; o1[377] = out_lanes[1]; }
 
         o[378] = o1[378] = 0;
 
         o[379] = o1[379] = 0;
 
-        o[380] = (f_3__d_theta_dot_b__d_xi_1)[0];
-        o1[380] = (f_3__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_xi_1; o[380] = out_lanes[0]; o1[380] = out_lanes[1]; }
 
-        o[381] = (f_3__d_theta_dot_1__d_xi_1)[0];
-        o1[381] = (f_3__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_xi_1; o[381] = out_lanes[0]; o1[381] = out_lanes[1]; }
 
         o[382] = o1[382] = 0;
 
         o[383] = o1[383] = 0;
 
-        o[384] = (f_0__d_theta_dot_b__d_theta_o1)[0];
-        o1[384] = (f_0__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o1; o[384] = out_lanes[0]; o1[384] = out_lanes[1]; }
 
-        o[385] = (f_0__d_theta_dot_1__d_theta_o1)[0];
-        o1[385] = (f_0__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o1; o[385] = out_lanes[0]; o1[385] = out_lanes[1]; }
 
-        o[386] = (f_0__d_theta_dot_2__d_theta_o1)[0];
-        o1[386] = (f_0__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o1; o[386] = out_lanes[0]; o1[386] = out_lanes[1]; }
 
-        o[387] = (f_0__d_theta_dot_3__d_theta_o1)[0];
-        o1[387] = (f_0__d_theta_dot_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o1; o[387] = out_lanes[0]; o1[387] = out_lanes[1]; }
 
-        o[388] = (f_1__d_theta_dot_b__d_theta_o1)[0];
-        o1[388] = (f_1__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o1; o[388] = out_lanes[0]; o1[388] = out_lanes[1]; }
 
-        o[389] = (f_1__d_theta_dot_1__d_theta_o1)[0];
-        o1[389] = (f_1__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_theta_o1; o[389] = out_lanes[0]; o1[389] = out_lanes[1]; }
 
-        o[390] = (f_1__d_theta_dot_2__d_theta_o1)[0];
-        o1[390] = (f_1__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o1; o[390] = out_lanes[0]; o1[390] = out_lanes[1]; }
 
-        o[391] = (f_1__d_theta_dot_3__d_theta_o1)[0];
-        o1[391] = (f_1__d_theta_dot_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_theta_o1; o[391] = out_lanes[0]; o1[391] = out_lanes[1]; }
 
-        o[392] = (f_2__d_theta_dot_b__d_theta_o1)[0];
-        o1[392] = (f_2__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o1; o[392] = out_lanes[0]; o1[392] = out_lanes[1]; }
 
-        o[393] = (f_2__d_theta_dot_1__d_theta_o1)[0];
-        o1[393] = (f_2__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o1; o[393] = out_lanes[0]; o1[393] = out_lanes[1]; }
 
         o[394] = o1[394] = 0;
 
         o[395] = o1[395] = 0;
 
-        o[396] = (f_3__d_theta_dot_b__d_theta_o1)[0];
-        o1[396] = (f_3__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o1; o[396] = out_lanes[0]; o1[396] = out_lanes[1]; }
 
-        o[397] = (f_3__d_theta_dot_1__d_theta_o1)[0];
-        o1[397] = (f_3__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_theta_o1; o[397] = out_lanes[0]; o1[397] = out_lanes[1]; }
 
         o[398] = o1[398] = 0;
 
         o[399] = o1[399] = 0;
 
-        o[400] = (f_0__d_theta_dot_b__d_m_2)[0];
-        o1[400] = (f_0__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_2; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (f_0__d_theta_dot_1__d_m_2)[0];
-        o1[401] = (f_0__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_2; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (f_0__d_theta_dot_2__d_m_2)[0];
-        o1[402] = (f_0__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_2; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (f_0__d_theta_dot_3__d_m_2)[0];
-        o1[403] = (f_0__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_2; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (f_1__d_theta_dot_b__d_m_2)[0];
-        o1[404] = (f_1__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_2; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (f_1__d_theta_dot_1__d_m_2)[0];
-        o1[405] = (f_1__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_2; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (f_1__d_theta_dot_2__d_m_2)[0];
-        o1[406] = (f_1__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_2; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (f_1__d_theta_dot_3__d_m_2)[0];
-        o1[407] = (f_1__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_2; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (f_2__d_theta_dot_b__d_m_2)[0];
-        o1[408] = (f_2__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_2; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (f_2__d_theta_dot_1__d_m_2)[0];
-        o1[409] = (f_2__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_2; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (f_2__d_theta_dot_2__d_m_2)[0];
-        o1[410] = (f_2__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_2; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (f_2__d_theta_dot_3__d_m_2)[0];
-        o1[411] = (f_2__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_2; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
-        o[412] = (f_3__d_theta_dot_b__d_m_2)[0];
-        o1[412] = (f_3__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_2; o[412] = out_lanes[0]; o1[412] = out_lanes[1]; }
 
-        o[413] = (f_3__d_theta_dot_1__d_m_2)[0];
-        o1[413] = (f_3__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_2; o[413] = out_lanes[0]; o1[413] = out_lanes[1]; }
 
-        o[414] = (f_3__d_theta_dot_2__d_m_2)[0];
-        o1[414] = (f_3__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_2; o[414] = out_lanes[0]; o1[414] = out_lanes[1]; }
 
-        o[415] = (f_3__d_theta_dot_3__d_m_2)[0];
-        o1[415] = (f_3__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_2; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
         o[416] = o1[416] = 0;
 
@@ -14764,87 +13779,67 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[431] = o1[431] = 0;
 
-        o[432] = (f_0__d_theta_dot_b__d_L_2)[0];
-        o1[432] = (f_0__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_2; o[432] = out_lanes[0]; o1[432] = out_lanes[1]; }
 
-        o[433] = (f_0__d_theta_dot_1__d_L_2)[0];
-        o1[433] = (f_0__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_2; o[433] = out_lanes[0]; o1[433] = out_lanes[1]; }
 
-        o[434] = (f_0__d_theta_dot_2__d_L_2)[0];
-        o1[434] = (f_0__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_2; o[434] = out_lanes[0]; o1[434] = out_lanes[1]; }
 
-        o[435] = (f_0__d_theta_dot_3__d_L_2)[0];
-        o1[435] = (f_0__d_theta_dot_3__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_2; o[435] = out_lanes[0]; o1[435] = out_lanes[1]; }
 
-        o[436] = (f_1__d_theta_dot_b__d_L_2)[0];
-        o1[436] = (f_1__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_2; o[436] = out_lanes[0]; o1[436] = out_lanes[1]; }
 
         o[437] = o1[437] = 0;
 
-        o[438] = (f_1__d_theta_dot_2__d_L_2)[0];
-        o1[438] = (f_1__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_2; o[438] = out_lanes[0]; o1[438] = out_lanes[1]; }
 
         o[439] = o1[439] = 0;
 
-        o[440] = (f_2__d_theta_dot_b__d_L_2)[0];
-        o1[440] = (f_2__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_2; o[440] = out_lanes[0]; o1[440] = out_lanes[1]; }
 
-        o[441] = (f_2__d_theta_dot_1__d_L_2)[0];
-        o1[441] = (f_2__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_2; o[441] = out_lanes[0]; o1[441] = out_lanes[1]; }
 
-        o[442] = (f_2__d_theta_dot_2__d_L_2)[0];
-        o1[442] = (f_2__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_L_2; o[442] = out_lanes[0]; o1[442] = out_lanes[1]; }
 
-        o[443] = (f_2__d_theta_dot_3__d_L_2)[0];
-        o1[443] = (f_2__d_theta_dot_3__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_L_2; o[443] = out_lanes[0]; o1[443] = out_lanes[1]; }
 
-        o[444] = (f_3__d_theta_dot_b__d_L_2)[0];
-        o1[444] = (f_3__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_2; o[444] = out_lanes[0]; o1[444] = out_lanes[1]; }
 
         o[445] = o1[445] = 0;
 
-        o[446] = (f_3__d_theta_dot_2__d_L_2)[0];
-        o1[446] = (f_3__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_L_2; o[446] = out_lanes[0]; o1[446] = out_lanes[1]; }
 
         o[447] = o1[447] = 0;
 
-        o[448] = (f_0__d_theta_dot_b__d_S_2)[0];
-        o1[448] = (f_0__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_2; o[448] = out_lanes[0]; o1[448] = out_lanes[1]; }
 
         o[449] = o1[449] = 0;
 
-        o[450] = (f_0__d_theta_dot_2__d_S_2)[0];
-        o1[450] = (f_0__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_S_2; o[450] = out_lanes[0]; o1[450] = out_lanes[1]; }
 
         o[451] = o1[451] = 0;
 
-        o[452] = (f_1__d_theta_dot_b__d_S_2)[0];
-        o1[452] = (f_1__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_2; o[452] = out_lanes[0]; o1[452] = out_lanes[1]; }
 
         o[453] = o1[453] = 0;
 
-        o[454] = (f_1__d_theta_dot_2__d_S_2)[0];
-        o1[454] = (f_1__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_S_2; o[454] = out_lanes[0]; o1[454] = out_lanes[1]; }
 
         o[455] = o1[455] = 0;
 
-        o[456] = (f_2__d_theta_dot_b__d_S_2)[0];
-        o1[456] = (f_2__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_2; o[456] = out_lanes[0]; o1[456] = out_lanes[1]; }
 
         o[457] = o1[457] = 0;
 
-        o[458] = (f_2__d_theta_dot_2__d_S_2)[0];
-        o1[458] = (f_2__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_S_2; o[458] = out_lanes[0]; o1[458] = out_lanes[1]; }
 
         o[459] = o1[459] = 0;
 
-        o[460] = (f_3__d_theta_dot_b__d_S_2)[0];
-        o1[460] = (f_3__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_2; o[460] = out_lanes[0]; o1[460] = out_lanes[1]; }
 
         o[461] = o1[461] = 0;
 
-        o[462] = (f_3__d_theta_dot_2__d_S_2)[0];
-        o1[462] = (f_3__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_S_2; o[462] = out_lanes[0]; o1[462] = out_lanes[1]; }
 
         o[463] = o1[463] = 0;
 
@@ -14912,261 +13907,197 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[495] = o1[495] = 0;
 
-        o[496] = (f_0__d_theta_dot_b__d_x_b2)[0];
-        o1[496] = (f_0__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b2; o[496] = out_lanes[0]; o1[496] = out_lanes[1]; }
 
-        o[497] = (f_0__d_theta_dot_1__d_x_b2)[0];
-        o1[497] = (f_0__d_theta_dot_1__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b2; o[497] = out_lanes[0]; o1[497] = out_lanes[1]; }
 
-        o[498] = (f_0__d_theta_dot_2__d_x_b2)[0];
-        o1[498] = (f_0__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b2; o[498] = out_lanes[0]; o1[498] = out_lanes[1]; }
 
-        o[499] = (f_0__d_theta_dot_3__d_x_b2)[0];
-        o1[499] = (f_0__d_theta_dot_3__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b2; o[499] = out_lanes[0]; o1[499] = out_lanes[1]; }
 
-        o[500] = (f_1__d_theta_dot_b__d_x_b2)[0];
-        o1[500] = (f_1__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b2; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
         o[501] = o1[501] = 0;
 
-        o[502] = (f_1__d_theta_dot_2__d_x_b2)[0];
-        o1[502] = (f_1__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_x_b2; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
         o[503] = o1[503] = 0;
 
-        o[504] = (f_2__d_theta_dot_b__d_x_b2)[0];
-        o1[504] = (f_2__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b2; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
         o[505] = o1[505] = 0;
 
-        o[506] = (f_2__d_theta_dot_2__d_x_b2)[0];
-        o1[506] = (f_2__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_x_b2; o[506] = out_lanes[0]; o1[506] = out_lanes[1]; }
 
         o[507] = o1[507] = 0;
 
-        o[508] = (f_3__d_theta_dot_b__d_x_b2)[0];
-        o1[508] = (f_3__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b2; o[508] = out_lanes[0]; o1[508] = out_lanes[1]; }
 
         o[509] = o1[509] = 0;
 
-        o[510] = (f_3__d_theta_dot_2__d_x_b2)[0];
-        o1[510] = (f_3__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_x_b2; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
         o[511] = o1[511] = 0;
 
-        o[512] = (f_0__d_theta_dot_b__d_z_b2)[0];
-        o1[512] = (f_0__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b2; o[512] = out_lanes[0]; o1[512] = out_lanes[1]; }
 
-        o[513] = (f_0__d_theta_dot_1__d_z_b2)[0];
-        o1[513] = (f_0__d_theta_dot_1__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b2; o[513] = out_lanes[0]; o1[513] = out_lanes[1]; }
 
-        o[514] = (f_0__d_theta_dot_2__d_z_b2)[0];
-        o1[514] = (f_0__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b2; o[514] = out_lanes[0]; o1[514] = out_lanes[1]; }
 
-        o[515] = (f_0__d_theta_dot_3__d_z_b2)[0];
-        o1[515] = (f_0__d_theta_dot_3__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b2; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
-        o[516] = (f_1__d_theta_dot_b__d_z_b2)[0];
-        o1[516] = (f_1__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b2; o[516] = out_lanes[0]; o1[516] = out_lanes[1]; }
 
         o[517] = o1[517] = 0;
 
-        o[518] = (f_1__d_theta_dot_2__d_z_b2)[0];
-        o1[518] = (f_1__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_z_b2; o[518] = out_lanes[0]; o1[518] = out_lanes[1]; }
 
         o[519] = o1[519] = 0;
 
-        o[520] = (f_2__d_theta_dot_b__d_z_b2)[0];
-        o1[520] = (f_2__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b2; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
         o[521] = o1[521] = 0;
 
-        o[522] = (f_2__d_theta_dot_2__d_z_b2)[0];
-        o1[522] = (f_2__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_z_b2; o[522] = out_lanes[0]; o1[522] = out_lanes[1]; }
 
         o[523] = o1[523] = 0;
 
-        o[524] = (f_3__d_theta_dot_b__d_z_b2)[0];
-        o1[524] = (f_3__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b2; o[524] = out_lanes[0]; o1[524] = out_lanes[1]; }
 
         o[525] = o1[525] = 0;
 
-        o[526] = (f_3__d_theta_dot_2__d_z_b2)[0];
-        o1[526] = (f_3__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_z_b2; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
         o[527] = o1[527] = 0;
 
-        o[528] = (f_0__d_theta_dot_b__d_epsilon_2)[0];
-        o1[528] = (f_0__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_2; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
         o[529] = o1[529] = 0;
 
-        o[530] = (f_0__d_theta_dot_2__d_epsilon_2)[0];
-        o1[530] = (f_0__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_epsilon_2; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
         o[531] = o1[531] = 0;
 
-        o[532] = (f_1__d_theta_dot_b__d_epsilon_2)[0];
-        o1[532] = (f_1__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_2; o[532] = out_lanes[0]; o1[532] = out_lanes[1]; }
 
         o[533] = o1[533] = 0;
 
-        o[534] = (f_1__d_theta_dot_2__d_epsilon_2)[0];
-        o1[534] = (f_1__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_epsilon_2; o[534] = out_lanes[0]; o1[534] = out_lanes[1]; }
 
         o[535] = o1[535] = 0;
 
-        o[536] = (f_2__d_theta_dot_b__d_epsilon_2)[0];
-        o1[536] = (f_2__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_epsilon_2; o[536] = out_lanes[0]; o1[536] = out_lanes[1]; }
 
         o[537] = o1[537] = 0;
 
-        o[538] = (f_2__d_theta_dot_2__d_epsilon_2)[0];
-        o1[538] = (f_2__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_epsilon_2; o[538] = out_lanes[0]; o1[538] = out_lanes[1]; }
 
         o[539] = o1[539] = 0;
 
-        o[540] = (f_3__d_theta_dot_b__d_epsilon_2)[0];
-        o1[540] = (f_3__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_epsilon_2; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
         o[541] = o1[541] = 0;
 
-        o[542] = (f_3__d_theta_dot_2__d_epsilon_2)[0];
-        o1[542] = (f_3__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_epsilon_2; o[542] = out_lanes[0]; o1[542] = out_lanes[1]; }
 
         o[543] = o1[543] = 0;
 
-        o[544] = (f_0__d_theta_dot_b__d_xi_2)[0];
-        o1[544] = (f_0__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_2; o[544] = out_lanes[0]; o1[544] = out_lanes[1]; }
 
         o[545] = o1[545] = 0;
 
-        o[546] = (f_0__d_theta_dot_2__d_xi_2)[0];
-        o1[546] = (f_0__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_xi_2; o[546] = out_lanes[0]; o1[546] = out_lanes[1]; }
 
         o[547] = o1[547] = 0;
 
-        o[548] = (f_1__d_theta_dot_b__d_xi_2)[0];
-        o1[548] = (f_1__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_2; o[548] = out_lanes[0]; o1[548] = out_lanes[1]; }
 
         o[549] = o1[549] = 0;
 
-        o[550] = (f_1__d_theta_dot_2__d_xi_2)[0];
-        o1[550] = (f_1__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_xi_2; o[550] = out_lanes[0]; o1[550] = out_lanes[1]; }
 
         o[551] = o1[551] = 0;
 
-        o[552] = (f_2__d_theta_dot_b__d_xi_2)[0];
-        o1[552] = (f_2__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_xi_2; o[552] = out_lanes[0]; o1[552] = out_lanes[1]; }
 
         o[553] = o1[553] = 0;
 
-        o[554] = (f_2__d_theta_dot_2__d_xi_2)[0];
-        o1[554] = (f_2__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_xi_2; o[554] = out_lanes[0]; o1[554] = out_lanes[1]; }
 
         o[555] = o1[555] = 0;
 
-        o[556] = (f_3__d_theta_dot_b__d_xi_2)[0];
-        o1[556] = (f_3__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_xi_2; o[556] = out_lanes[0]; o1[556] = out_lanes[1]; }
 
         o[557] = o1[557] = 0;
 
-        o[558] = (f_3__d_theta_dot_2__d_xi_2)[0];
-        o1[558] = (f_3__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_xi_2; o[558] = out_lanes[0]; o1[558] = out_lanes[1]; }
 
         o[559] = o1[559] = 0;
 
-        o[560] = (f_0__d_theta_dot_b__d_theta_o2)[0];
-        o1[560] = (f_0__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o2; o[560] = out_lanes[0]; o1[560] = out_lanes[1]; }
 
-        o[561] = (f_0__d_theta_dot_1__d_theta_o2)[0];
-        o1[561] = (f_0__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o2; o[561] = out_lanes[0]; o1[561] = out_lanes[1]; }
 
-        o[562] = (f_0__d_theta_dot_2__d_theta_o2)[0];
-        o1[562] = (f_0__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o2; o[562] = out_lanes[0]; o1[562] = out_lanes[1]; }
 
-        o[563] = (f_0__d_theta_dot_3__d_theta_o2)[0];
-        o1[563] = (f_0__d_theta_dot_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o2; o[563] = out_lanes[0]; o1[563] = out_lanes[1]; }
 
-        o[564] = (f_1__d_theta_dot_b__d_theta_o2)[0];
-        o1[564] = (f_1__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o2; o[564] = out_lanes[0]; o1[564] = out_lanes[1]; }
 
         o[565] = o1[565] = 0;
 
-        o[566] = (f_1__d_theta_dot_2__d_theta_o2)[0];
-        o1[566] = (f_1__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o2; o[566] = out_lanes[0]; o1[566] = out_lanes[1]; }
 
         o[567] = o1[567] = 0;
 
-        o[568] = (f_2__d_theta_dot_b__d_theta_o2)[0];
-        o1[568] = (f_2__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o2; o[568] = out_lanes[0]; o1[568] = out_lanes[1]; }
 
-        o[569] = (f_2__d_theta_dot_1__d_theta_o2)[0];
-        o1[569] = (f_2__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o2; o[569] = out_lanes[0]; o1[569] = out_lanes[1]; }
 
-        o[570] = (f_2__d_theta_dot_2__d_theta_o2)[0];
-        o1[570] = (f_2__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_theta_o2; o[570] = out_lanes[0]; o1[570] = out_lanes[1]; }
 
-        o[571] = (f_2__d_theta_dot_3__d_theta_o2)[0];
-        o1[571] = (f_2__d_theta_dot_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_theta_o2; o[571] = out_lanes[0]; o1[571] = out_lanes[1]; }
 
-        o[572] = (f_3__d_theta_dot_b__d_theta_o2)[0];
-        o1[572] = (f_3__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o2; o[572] = out_lanes[0]; o1[572] = out_lanes[1]; }
 
         o[573] = o1[573] = 0;
 
-        o[574] = (f_3__d_theta_dot_2__d_theta_o2)[0];
-        o1[574] = (f_3__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_theta_o2; o[574] = out_lanes[0]; o1[574] = out_lanes[1]; }
 
         o[575] = o1[575] = 0;
 
-        o[576] = (f_0__d_theta_dot_b__d_m_3)[0];
-        o1[576] = (f_0__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_3; o[576] = out_lanes[0]; o1[576] = out_lanes[1]; }
 
-        o[577] = (f_0__d_theta_dot_1__d_m_3)[0];
-        o1[577] = (f_0__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_3; o[577] = out_lanes[0]; o1[577] = out_lanes[1]; }
 
-        o[578] = (f_0__d_theta_dot_2__d_m_3)[0];
-        o1[578] = (f_0__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_3; o[578] = out_lanes[0]; o1[578] = out_lanes[1]; }
 
-        o[579] = (f_0__d_theta_dot_3__d_m_3)[0];
-        o1[579] = (f_0__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_3; o[579] = out_lanes[0]; o1[579] = out_lanes[1]; }
 
-        o[580] = (f_1__d_theta_dot_b__d_m_3)[0];
-        o1[580] = (f_1__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_3; o[580] = out_lanes[0]; o1[580] = out_lanes[1]; }
 
-        o[581] = (f_1__d_theta_dot_1__d_m_3)[0];
-        o1[581] = (f_1__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_3; o[581] = out_lanes[0]; o1[581] = out_lanes[1]; }
 
-        o[582] = (f_1__d_theta_dot_2__d_m_3)[0];
-        o1[582] = (f_1__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_3; o[582] = out_lanes[0]; o1[582] = out_lanes[1]; }
 
-        o[583] = (f_1__d_theta_dot_3__d_m_3)[0];
-        o1[583] = (f_1__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_3; o[583] = out_lanes[0]; o1[583] = out_lanes[1]; }
 
-        o[584] = (f_2__d_theta_dot_b__d_m_3)[0];
-        o1[584] = (f_2__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_3; o[584] = out_lanes[0]; o1[584] = out_lanes[1]; }
 
-        o[585] = (f_2__d_theta_dot_1__d_m_3)[0];
-        o1[585] = (f_2__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_3; o[585] = out_lanes[0]; o1[585] = out_lanes[1]; }
 
-        o[586] = (f_2__d_theta_dot_2__d_m_3)[0];
-        o1[586] = (f_2__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_3; o[586] = out_lanes[0]; o1[586] = out_lanes[1]; }
 
-        o[587] = (f_2__d_theta_dot_3__d_m_3)[0];
-        o1[587] = (f_2__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_3; o[587] = out_lanes[0]; o1[587] = out_lanes[1]; }
 
-        o[588] = (f_3__d_theta_dot_b__d_m_3)[0];
-        o1[588] = (f_3__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_3; o[588] = out_lanes[0]; o1[588] = out_lanes[1]; }
 
-        o[589] = (f_3__d_theta_dot_1__d_m_3)[0];
-        o1[589] = (f_3__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_3; o[589] = out_lanes[0]; o1[589] = out_lanes[1]; }
 
-        o[590] = (f_3__d_theta_dot_2__d_m_3)[0];
-        o1[590] = (f_3__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_3; o[590] = out_lanes[0]; o1[590] = out_lanes[1]; }
 
-        o[591] = (f_3__d_theta_dot_3__d_m_3)[0];
-        o1[591] = (f_3__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_3; o[591] = out_lanes[0]; o1[591] = out_lanes[1]; }
 
         o[592] = o1[592] = 0;
 
@@ -15200,89 +14131,69 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[607] = o1[607] = 0;
 
-        o[608] = (f_0__d_theta_dot_b__d_L_3)[0];
-        o1[608] = (f_0__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_3; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (f_0__d_theta_dot_1__d_L_3)[0];
-        o1[609] = (f_0__d_theta_dot_1__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_3; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (f_0__d_theta_dot_2__d_L_3)[0];
-        o1[610] = (f_0__d_theta_dot_2__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_3; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (f_0__d_theta_dot_3__d_L_3)[0];
-        o1[611] = (f_0__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_3; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
-        o[612] = (f_1__d_theta_dot_b__d_L_3)[0];
-        o1[612] = (f_1__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_3; o[612] = out_lanes[0]; o1[612] = out_lanes[1]; }
 
         o[613] = o1[613] = 0;
 
         o[614] = o1[614] = 0;
 
-        o[615] = (f_1__d_theta_dot_3__d_L_3)[0];
-        o1[615] = (f_1__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_L_3; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (f_2__d_theta_dot_b__d_L_3)[0];
-        o1[616] = (f_2__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_3; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
         o[618] = o1[618] = 0;
 
-        o[619] = (f_2__d_theta_dot_3__d_L_3)[0];
-        o1[619] = (f_2__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_L_3; o[619] = out_lanes[0]; o1[619] = out_lanes[1]; }
 
-        o[620] = (f_3__d_theta_dot_b__d_L_3)[0];
-        o1[620] = (f_3__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_3; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (f_3__d_theta_dot_1__d_L_3)[0];
-        o1[621] = (f_3__d_theta_dot_1__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_L_3; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
-        o[622] = (f_3__d_theta_dot_2__d_L_3)[0];
-        o1[622] = (f_3__d_theta_dot_2__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_L_3; o[622] = out_lanes[0]; o1[622] = out_lanes[1]; }
 
-        o[623] = (f_3__d_theta_dot_3__d_L_3)[0];
-        o1[623] = (f_3__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_L_3; o[623] = out_lanes[0]; o1[623] = out_lanes[1]; }
 
-        o[624] = (f_0__d_theta_dot_b__d_S_3)[0];
-        o1[624] = (f_0__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_3; o[624] = out_lanes[0]; o1[624] = out_lanes[1]; }
 
         o[625] = o1[625] = 0;
 
         o[626] = o1[626] = 0;
 
-        o[627] = (f_0__d_theta_dot_3__d_S_3)[0];
-        o1[627] = (f_0__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_S_3; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (f_1__d_theta_dot_b__d_S_3)[0];
-        o1[628] = (f_1__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_3; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
         o[629] = o1[629] = 0;
 
         o[630] = o1[630] = 0;
 
-        o[631] = (f_1__d_theta_dot_3__d_S_3)[0];
-        o1[631] = (f_1__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_S_3; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (f_2__d_theta_dot_b__d_S_3)[0];
-        o1[632] = (f_2__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_3; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
         o[633] = o1[633] = 0;
 
         o[634] = o1[634] = 0;
 
-        o[635] = (f_2__d_theta_dot_3__d_S_3)[0];
-        o1[635] = (f_2__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_S_3; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (f_3__d_theta_dot_b__d_S_3)[0];
-        o1[636] = (f_3__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_3; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
         o[637] = o1[637] = 0;
 
         o[638] = o1[638] = 0;
 
-        o[639] = (f_3__d_theta_dot_3__d_S_3)[0];
-        o1[639] = (f_3__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_S_3; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
         o[640] = o1[640] = 0;
 
@@ -15348,213 +14259,165 @@ void flexaero_b3_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[671] = o1[671] = -1;
 
-        o[672] = (f_0__d_theta_dot_b__d_x_b3)[0];
-        o1[672] = (f_0__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b3; o[672] = out_lanes[0]; o1[672] = out_lanes[1]; }
 
-        o[673] = (f_0__d_theta_dot_1__d_x_b3)[0];
-        o1[673] = (f_0__d_theta_dot_1__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b3; o[673] = out_lanes[0]; o1[673] = out_lanes[1]; }
 
-        o[674] = (f_0__d_theta_dot_2__d_x_b3)[0];
-        o1[674] = (f_0__d_theta_dot_2__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b3; o[674] = out_lanes[0]; o1[674] = out_lanes[1]; }
 
-        o[675] = (f_0__d_theta_dot_3__d_x_b3)[0];
-        o1[675] = (f_0__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b3; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (f_1__d_theta_dot_b__d_x_b3)[0];
-        o1[676] = (f_1__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b3; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
         o[677] = o1[677] = 0;
 
         o[678] = o1[678] = 0;
 
-        o[679] = (f_1__d_theta_dot_3__d_x_b3)[0];
-        o1[679] = (f_1__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_x_b3; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (f_2__d_theta_dot_b__d_x_b3)[0];
-        o1[680] = (f_2__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b3; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
         o[681] = o1[681] = 0;
 
         o[682] = o1[682] = 0;
 
-        o[683] = (f_2__d_theta_dot_3__d_x_b3)[0];
-        o1[683] = (f_2__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_x_b3; o[683] = out_lanes[0]; o1[683] = out_lanes[1]; }
 
-        o[684] = (f_3__d_theta_dot_b__d_x_b3)[0];
-        o1[684] = (f_3__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b3; o[684] = out_lanes[0]; o1[684] = out_lanes[1]; }
 
         o[685] = o1[685] = 0;
 
         o[686] = o1[686] = 0;
 
-        o[687] = (f_3__d_theta_dot_3__d_x_b3)[0];
-        o1[687] = (f_3__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_x_b3; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (f_0__d_theta_dot_b__d_z_b3)[0];
-        o1[688] = (f_0__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b3; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (f_0__d_theta_dot_1__d_z_b3)[0];
-        o1[689] = (f_0__d_theta_dot_1__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b3; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (f_0__d_theta_dot_2__d_z_b3)[0];
-        o1[690] = (f_0__d_theta_dot_2__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b3; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
-        o[691] = (f_0__d_theta_dot_3__d_z_b3)[0];
-        o1[691] = (f_0__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b3; o[691] = out_lanes[0]; o1[691] = out_lanes[1]; }
 
-        o[692] = (f_1__d_theta_dot_b__d_z_b3)[0];
-        o1[692] = (f_1__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b3; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
         o[693] = o1[693] = 0;
 
         o[694] = o1[694] = 0;
 
-        o[695] = (f_1__d_theta_dot_3__d_z_b3)[0];
-        o1[695] = (f_1__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_z_b3; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
-        o[696] = (f_2__d_theta_dot_b__d_z_b3)[0];
-        o1[696] = (f_2__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b3; o[696] = out_lanes[0]; o1[696] = out_lanes[1]; }
 
         o[697] = o1[697] = 0;
 
         o[698] = o1[698] = 0;
 
-        o[699] = (f_2__d_theta_dot_3__d_z_b3)[0];
-        o1[699] = (f_2__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_z_b3; o[699] = out_lanes[0]; o1[699] = out_lanes[1]; }
 
-        o[700] = (f_3__d_theta_dot_b__d_z_b3)[0];
-        o1[700] = (f_3__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b3; o[700] = out_lanes[0]; o1[700] = out_lanes[1]; }
 
         o[701] = o1[701] = 0;
 
         o[702] = o1[702] = 0;
 
-        o[703] = (f_3__d_theta_dot_3__d_z_b3)[0];
-        o1[703] = (f_3__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_z_b3; o[703] = out_lanes[0]; o1[703] = out_lanes[1]; }
 
-        o[704] = (f_0__d_theta_dot_b__d_epsilon_3)[0];
-        o1[704] = (f_0__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_3; o[704] = out_lanes[0]; o1[704] = out_lanes[1]; }
 
         o[705] = o1[705] = 0;
 
         o[706] = o1[706] = 0;
 
-        o[707] = (f_0__d_theta_dot_3__d_epsilon_3)[0];
-        o1[707] = (f_0__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_epsilon_3; o[707] = out_lanes[0]; o1[707] = out_lanes[1]; }
 
-        o[708] = (f_1__d_theta_dot_b__d_epsilon_3)[0];
-        o1[708] = (f_1__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_3; o[708] = out_lanes[0]; o1[708] = out_lanes[1]; }
 
         o[709] = o1[709] = 0;
 
         o[710] = o1[710] = 0;
 
-        o[711] = (f_1__d_theta_dot_3__d_epsilon_3)[0];
-        o1[711] = (f_1__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_epsilon_3; o[711] = out_lanes[0]; o1[711] = out_lanes[1]; }
 
-        o[712] = (f_2__d_theta_dot_b__d_epsilon_3)[0];
-        o1[712] = (f_2__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_epsilon_3; o[712] = out_lanes[0]; o1[712] = out_lanes[1]; }
 
         o[713] = o1[713] = 0;
 
         o[714] = o1[714] = 0;
 
-        o[715] = (f_2__d_theta_dot_3__d_epsilon_3)[0];
-        o1[715] = (f_2__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_epsilon_3; o[715] = out_lanes[0]; o1[715] = out_lanes[1]; }
 
-        o[716] = (f_3__d_theta_dot_b__d_epsilon_3)[0];
-        o1[716] = (f_3__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_epsilon_3; o[716] = out_lanes[0]; o1[716] = out_lanes[1]; }
 
         o[717] = o1[717] = 0;
 
         o[718] = o1[718] = 0;
 
-        o[719] = (f_3__d_theta_dot_3__d_epsilon_3)[0];
-        o1[719] = (f_3__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_epsilon_3; o[719] = out_lanes[0]; o1[719] = out_lanes[1]; }
 
-        o[720] = (f_0__d_theta_dot_b__d_xi_3)[0];
-        o1[720] = (f_0__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_3; o[720] = out_lanes[0]; o1[720] = out_lanes[1]; }
 
         o[721] = o1[721] = 0;
 
         o[722] = o1[722] = 0;
 
-        o[723] = (f_0__d_theta_dot_3__d_xi_3)[0];
-        o1[723] = (f_0__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_xi_3; o[723] = out_lanes[0]; o1[723] = out_lanes[1]; }
 
-        o[724] = (f_1__d_theta_dot_b__d_xi_3)[0];
-        o1[724] = (f_1__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_3; o[724] = out_lanes[0]; o1[724] = out_lanes[1]; }
 
         o[725] = o1[725] = 0;
 
         o[726] = o1[726] = 0;
 
-        o[727] = (f_1__d_theta_dot_3__d_xi_3)[0];
-        o1[727] = (f_1__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_xi_3; o[727] = out_lanes[0]; o1[727] = out_lanes[1]; }
 
-        o[728] = (f_2__d_theta_dot_b__d_xi_3)[0];
-        o1[728] = (f_2__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_xi_3; o[728] = out_lanes[0]; o1[728] = out_lanes[1]; }
 
         o[729] = o1[729] = 0;
 
         o[730] = o1[730] = 0;
 
-        o[731] = (f_2__d_theta_dot_3__d_xi_3)[0];
-        o1[731] = (f_2__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_xi_3; o[731] = out_lanes[0]; o1[731] = out_lanes[1]; }
 
-        o[732] = (f_3__d_theta_dot_b__d_xi_3)[0];
-        o1[732] = (f_3__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_xi_3; o[732] = out_lanes[0]; o1[732] = out_lanes[1]; }
 
         o[733] = o1[733] = 0;
 
         o[734] = o1[734] = 0;
 
-        o[735] = (f_3__d_theta_dot_3__d_xi_3)[0];
-        o1[735] = (f_3__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_xi_3; o[735] = out_lanes[0]; o1[735] = out_lanes[1]; }
 
-        o[736] = (f_0__d_theta_dot_b__d_theta_o3)[0];
-        o1[736] = (f_0__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o3; o[736] = out_lanes[0]; o1[736] = out_lanes[1]; }
 
-        o[737] = (f_0__d_theta_dot_1__d_theta_o3)[0];
-        o1[737] = (f_0__d_theta_dot_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o3; o[737] = out_lanes[0]; o1[737] = out_lanes[1]; }
 
-        o[738] = (f_0__d_theta_dot_2__d_theta_o3)[0];
-        o1[738] = (f_0__d_theta_dot_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o3; o[738] = out_lanes[0]; o1[738] = out_lanes[1]; }
 
-        o[739] = (f_0__d_theta_dot_3__d_theta_o3)[0];
-        o1[739] = (f_0__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o3; o[739] = out_lanes[0]; o1[739] = out_lanes[1]; }
 
-        o[740] = (f_1__d_theta_dot_b__d_theta_o3)[0];
-        o1[740] = (f_1__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o3; o[740] = out_lanes[0]; o1[740] = out_lanes[1]; }
 
         o[741] = o1[741] = 0;
 
         o[742] = o1[742] = 0;
 
-        o[743] = (f_1__d_theta_dot_3__d_theta_o3)[0];
-        o1[743] = (f_1__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_theta_o3; o[743] = out_lanes[0]; o1[743] = out_lanes[1]; }
 
-        o[744] = (f_2__d_theta_dot_b__d_theta_o3)[0];
-        o1[744] = (f_2__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o3; o[744] = out_lanes[0]; o1[744] = out_lanes[1]; }
 
         o[745] = o1[745] = 0;
 
         o[746] = o1[746] = 0;
 
-        o[747] = (f_2__d_theta_dot_3__d_theta_o3)[0];
-        o1[747] = (f_2__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_theta_o3; o[747] = out_lanes[0]; o1[747] = out_lanes[1]; }
 
-        o[748] = (f_3__d_theta_dot_b__d_theta_o3)[0];
-        o1[748] = (f_3__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o3; o[748] = out_lanes[0]; o1[748] = out_lanes[1]; }
 
-        o[749] = (f_3__d_theta_dot_1__d_theta_o3)[0];
-        o1[749] = (f_3__d_theta_dot_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_theta_o3; o[749] = out_lanes[0]; o1[749] = out_lanes[1]; }
 
-        o[750] = (f_3__d_theta_dot_2__d_theta_o3)[0];
-        o1[750] = (f_3__d_theta_dot_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_theta_o3; o[750] = out_lanes[0]; o1[750] = out_lanes[1]; }
 
-        o[751] = (f_3__d_theta_dot_3__d_theta_o3)[0];
-        o1[751] = (f_3__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_theta_o3; o[751] = out_lanes[0]; o1[751] = out_lanes[1]; }
 
     }
 }

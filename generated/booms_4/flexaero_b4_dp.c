@@ -338,116 +338,79 @@ void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
         const lanes M_4_4__d_theta_4 = x152*t_4_x__d_theta_4 + x153*t_4_z__d_theta_4;
         double *o = out + k * 125;
         double *o1 = out + k1 * 125;
-        o[0] = (M_0_0__d_theta_b)[0];
-        o1[0] = (M_0_0__d_theta_b)[1];
+        { const lanes out_lanes = M_0_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1__d_theta_b)[0];
-        o1[1] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2__d_theta_b)[0];
-        o1[2] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3__d_theta_b)[0];
-        o1[3] = (M_0_3__d_theta_b)[1];
+        { const lanes out_lanes = M_0_3__d_theta_b; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_4__d_theta_b)[0];
-        o1[4] = (M_0_4__d_theta_b)[1];
+        { const lanes out_lanes = M_0_4__d_theta_b; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_0_1__d_theta_b)[0];
-        o1[5] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_1_1__d_theta_b)[0];
-        o1[6] = (M_1_1__d_theta_b)[1];
+        { const lanes out_lanes = M_1_1__d_theta_b; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_2__d_theta_b)[0];
-        o1[7] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_1_3__d_theta_b)[0];
-        o1[8] = (M_1_3__d_theta_b)[1];
+        { const lanes out_lanes = M_1_3__d_theta_b; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_1_4__d_theta_b)[0];
-        o1[9] = (M_1_4__d_theta_b)[1];
+        { const lanes out_lanes = M_1_4__d_theta_b; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_0_2__d_theta_b)[0];
-        o1[10] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_1_2__d_theta_b)[0];
-        o1[11] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_2_2__d_theta_b)[0];
-        o1[12] = (M_2_2__d_theta_b)[1];
+        { const lanes out_lanes = M_2_2__d_theta_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_2_3__d_theta_b)[0];
-        o1[13] = (M_2_3__d_theta_b)[1];
+        { const lanes out_lanes = M_2_3__d_theta_b; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_2_4__d_theta_b)[0];
-        o1[14] = (M_2_4__d_theta_b)[1];
+        { const lanes out_lanes = M_2_4__d_theta_b; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_0_3__d_theta_b)[0];
-        o1[15] = (M_0_3__d_theta_b)[1];
+        { const lanes out_lanes = M_0_3__d_theta_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_1_3__d_theta_b)[0];
-        o1[16] = (M_1_3__d_theta_b)[1];
+        { const lanes out_lanes = M_1_3__d_theta_b; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (M_2_3__d_theta_b)[0];
-        o1[17] = (M_2_3__d_theta_b)[1];
+        { const lanes out_lanes = M_2_3__d_theta_b; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (M_3_3__d_theta_b)[0];
-        o1[18] = (M_3_3__d_theta_b)[1];
+        { const lanes out_lanes = M_3_3__d_theta_b; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_3_4__d_theta_b)[0];
-        o1[19] = (M_3_4__d_theta_b)[1];
+        { const lanes out_lanes = M_3_4__d_theta_b; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_0_4__d_theta_b)[0];
-        o1[20] = (M_0_4__d_theta_b)[1];
+        { const lanes out_lanes = M_0_4__d_theta_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_1_4__d_theta_b)[0];
-        o1[21] = (M_1_4__d_theta_b)[1];
+        { const lanes out_lanes = M_1_4__d_theta_b; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (M_2_4__d_theta_b)[0];
-        o1[22] = (M_2_4__d_theta_b)[1];
+        { const lanes out_lanes = M_2_4__d_theta_b; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (M_3_4__d_theta_b)[0];
-        o1[23] = (M_3_4__d_theta_b)[1];
+        { const lanes out_lanes = M_3_4__d_theta_b; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_4_4__d_theta_b)[0];
-        o1[24] = (M_4_4__d_theta_b)[1];
+        { const lanes out_lanes = M_4_4__d_theta_b; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (M_0_0__d_theta_1)[0];
-        o1[25] = (M_0_0__d_theta_1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_1; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (M_0_1__d_theta_1)[0];
-        o1[26] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (M_0_2__d_theta_1)[0];
-        o1[27] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (M_0_3__d_theta_1)[0];
-        o1[28] = (M_0_3__d_theta_1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_1; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (M_0_4__d_theta_1)[0];
-        o1[29] = (M_0_4__d_theta_1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_1; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (M_0_1__d_theta_1)[0];
-        o1[30] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (M_1_1__d_theta_1)[0];
-        o1[31] = (M_1_1__d_theta_1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_1; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (M_1_2__d_theta_1)[0];
-        o1[32] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (M_1_3__d_theta_1)[0];
-        o1[33] = (M_1_3__d_theta_1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_1; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (M_1_4__d_theta_1)[0];
-        o1[34] = (M_1_4__d_theta_1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_1; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (M_0_2__d_theta_1)[0];
-        o1[35] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (M_1_2__d_theta_1)[0];
-        o1[36] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
         o[37] = o1[37] = 0;
 
@@ -455,11 +418,9 @@ void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
 
         o[39] = o1[39] = 0;
 
-        o[40] = (M_0_3__d_theta_1)[0];
-        o1[40] = (M_0_3__d_theta_1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_1; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (M_1_3__d_theta_1)[0];
-        o1[41] = (M_1_3__d_theta_1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_1; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
         o[42] = o1[42] = 0;
 
@@ -467,11 +428,9 @@ void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
 
         o[44] = o1[44] = 0;
 
-        o[45] = (M_0_4__d_theta_1)[0];
-        o1[45] = (M_0_4__d_theta_1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_1; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (M_1_4__d_theta_1)[0];
-        o1[46] = (M_1_4__d_theta_1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_1; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
         o[47] = o1[47] = 0;
 
@@ -479,155 +438,117 @@ void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
 
         o[49] = o1[49] = 0;
 
-        o[50] = (M_0_0__d_theta_2)[0];
-        o1[50] = (M_0_0__d_theta_2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_2; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (M_0_1__d_theta_2)[0];
-        o1[51] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (M_0_2__d_theta_2)[0];
-        o1[52] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (M_0_3__d_theta_2)[0];
-        o1[53] = (M_0_3__d_theta_2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_2; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (M_0_4__d_theta_2)[0];
-        o1[54] = (M_0_4__d_theta_2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_2; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (M_0_1__d_theta_2)[0];
-        o1[55] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
         o[56] = o1[56] = 0;
 
-        o[57] = (M_1_2__d_theta_2)[0];
-        o1[57] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
         o[58] = o1[58] = 0;
 
         o[59] = o1[59] = 0;
 
-        o[60] = (M_0_2__d_theta_2)[0];
-        o1[60] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (M_1_2__d_theta_2)[0];
-        o1[61] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (M_2_2__d_theta_2)[0];
-        o1[62] = (M_2_2__d_theta_2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_2; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (M_2_3__d_theta_2)[0];
-        o1[63] = (M_2_3__d_theta_2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_2; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (M_2_4__d_theta_2)[0];
-        o1[64] = (M_2_4__d_theta_2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_2; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (M_0_3__d_theta_2)[0];
-        o1[65] = (M_0_3__d_theta_2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_2; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
         o[66] = o1[66] = 0;
 
-        o[67] = (M_2_3__d_theta_2)[0];
-        o1[67] = (M_2_3__d_theta_2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_2; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
         o[68] = o1[68] = 0;
 
         o[69] = o1[69] = 0;
 
-        o[70] = (M_0_4__d_theta_2)[0];
-        o1[70] = (M_0_4__d_theta_2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_2; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
         o[71] = o1[71] = 0;
 
-        o[72] = (M_2_4__d_theta_2)[0];
-        o1[72] = (M_2_4__d_theta_2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_2; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
         o[73] = o1[73] = 0;
 
         o[74] = o1[74] = 0;
 
-        o[75] = (M_0_0__d_theta_3)[0];
-        o1[75] = (M_0_0__d_theta_3)[1];
+        { const lanes out_lanes = M_0_0__d_theta_3; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (M_0_1__d_theta_3)[0];
-        o1[76] = (M_0_1__d_theta_3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_3; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (M_0_2__d_theta_3)[0];
-        o1[77] = (M_0_2__d_theta_3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_3; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (M_0_3__d_theta_3)[0];
-        o1[78] = (M_0_3__d_theta_3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_3; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (M_0_4__d_theta_3)[0];
-        o1[79] = (M_0_4__d_theta_3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_3; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (M_0_1__d_theta_3)[0];
-        o1[80] = (M_0_1__d_theta_3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_3; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
         o[81] = o1[81] = 0;
 
         o[82] = o1[82] = 0;
 
-        o[83] = (M_1_3__d_theta_3)[0];
-        o1[83] = (M_1_3__d_theta_3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_3; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
         o[84] = o1[84] = 0;
 
-        o[85] = (M_0_2__d_theta_3)[0];
-        o1[85] = (M_0_2__d_theta_3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_3; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
         o[86] = o1[86] = 0;
 
         o[87] = o1[87] = 0;
 
-        o[88] = (M_2_3__d_theta_3)[0];
-        o1[88] = (M_2_3__d_theta_3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_3; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
         o[89] = o1[89] = 0;
 
-        o[90] = (M_0_3__d_theta_3)[0];
-        o1[90] = (M_0_3__d_theta_3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_3; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (M_1_3__d_theta_3)[0];
-        o1[91] = (M_1_3__d_theta_3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_3; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (M_2_3__d_theta_3)[0];
-        o1[92] = (M_2_3__d_theta_3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_3; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (M_3_3__d_theta_3)[0];
-        o1[93] = (M_3_3__d_theta_3)[1];
+        { const lanes out_lanes = M_3_3__d_theta_3; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (M_3_4__d_theta_3)[0];
-        o1[94] = (M_3_4__d_theta_3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_3; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (M_0_4__d_theta_3)[0];
-        o1[95] = (M_0_4__d_theta_3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_3; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
         o[96] = o1[96] = 0;
 
         o[97] = o1[97] = 0;
 
-        o[98] = (M_3_4__d_theta_3)[0];
-        o1[98] = (M_3_4__d_theta_3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_3; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
         o[99] = o1[99] = 0;
 
-        o[100] = (M_0_0__d_theta_4)[0];
-        o1[100] = (M_0_0__d_theta_4)[1];
+        { const lanes out_lanes = M_0_0__d_theta_4; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (M_0_1__d_theta_4)[0];
-        o1[101] = (M_0_1__d_theta_4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_4; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (M_0_2__d_theta_4)[0];
-        o1[102] = (M_0_2__d_theta_4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_4; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (M_0_3__d_theta_4)[0];
-        o1[103] = (M_0_3__d_theta_4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_4; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (M_0_4__d_theta_4)[0];
-        o1[104] = (M_0_4__d_theta_4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_4; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
-        o[105] = (M_0_1__d_theta_4)[0];
-        o1[105] = (M_0_1__d_theta_4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_4; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
         o[106] = o1[106] = 0;
 
@@ -635,11 +556,9 @@ void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
 
         o[108] = o1[108] = 0;
 
-        o[109] = (M_1_4__d_theta_4)[0];
-        o1[109] = (M_1_4__d_theta_4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_4; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (M_0_2__d_theta_4)[0];
-        o1[110] = (M_0_2__d_theta_4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_4; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
         o[111] = o1[111] = 0;
 
@@ -647,11 +566,9 @@ void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
 
         o[113] = o1[113] = 0;
 
-        o[114] = (M_2_4__d_theta_4)[0];
-        o1[114] = (M_2_4__d_theta_4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_4; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (M_0_3__d_theta_4)[0];
-        o1[115] = (M_0_3__d_theta_4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_4; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
         o[116] = o1[116] = 0;
 
@@ -659,23 +576,17 @@ void flexaero_b4_mass_matrix_dq(long P, const double *in_q, const double *in_p, 
 
         o[118] = o1[118] = 0;
 
-        o[119] = (M_3_4__d_theta_4)[0];
-        o1[119] = (M_3_4__d_theta_4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_4; o[119] = out_lanes[0]; o1[119] = out_lanes[1]; }
 
-        o[120] = (M_0_4__d_theta_4)[0];
-        o1[120] = (M_0_4__d_theta_4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_4; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
-        o[121] = (M_1_4__d_theta_4)[0];
-        o1[121] = (M_1_4__d_theta_4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_4; o[121] = out_lanes[0]; o1[121] = out_lanes[1]; }
 
-        o[122] = (M_2_4__d_theta_4)[0];
-        o1[122] = (M_2_4__d_theta_4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_4; o[122] = out_lanes[0]; o1[122] = out_lanes[1]; }
 
-        o[123] = (M_3_4__d_theta_4)[0];
-        o1[123] = (M_3_4__d_theta_4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_4; o[123] = out_lanes[0]; o1[123] = out_lanes[1]; }
 
-        o[124] = (M_4_4__d_theta_4)[0];
-        o1[124] = (M_4_4__d_theta_4)[1];
+        { const lanes out_lanes = M_4_4__d_theta_4; o[124] = out_lanes[0]; o1[124] = out_lanes[1]; }
 
     }
 }
@@ -1416,80 +1327,55 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[74] = o1[74] = 0;
 
-        o[75] = (M_0_0__d_m_b)[0];
-        o1[75] = (M_0_0__d_m_b)[1];
+        { const lanes out_lanes = M_0_0__d_m_b; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (M_0_1__d_m_b)[0];
-        o1[76] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (M_0_2__d_m_b)[0];
-        o1[77] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (M_0_3__d_m_b)[0];
-        o1[78] = (M_0_3__d_m_b)[1];
+        { const lanes out_lanes = M_0_3__d_m_b; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (M_0_4__d_m_b)[0];
-        o1[79] = (M_0_4__d_m_b)[1];
+        { const lanes out_lanes = M_0_4__d_m_b; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (M_0_1__d_m_b)[0];
-        o1[80] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (M_1_1__d_m_b)[0];
-        o1[81] = (M_1_1__d_m_b)[1];
+        { const lanes out_lanes = M_1_1__d_m_b; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (M_1_2__d_m_b)[0];
-        o1[82] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (M_1_3__d_m_b)[0];
-        o1[83] = (M_1_3__d_m_b)[1];
+        { const lanes out_lanes = M_1_3__d_m_b; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (M_1_4__d_m_b)[0];
-        o1[84] = (M_1_4__d_m_b)[1];
+        { const lanes out_lanes = M_1_4__d_m_b; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (M_0_2__d_m_b)[0];
-        o1[85] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (M_1_2__d_m_b)[0];
-        o1[86] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (M_2_2__d_m_b)[0];
-        o1[87] = (M_2_2__d_m_b)[1];
+        { const lanes out_lanes = M_2_2__d_m_b; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (M_2_3__d_m_b)[0];
-        o1[88] = (M_2_3__d_m_b)[1];
+        { const lanes out_lanes = M_2_3__d_m_b; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (M_2_4__d_m_b)[0];
-        o1[89] = (M_2_4__d_m_b)[1];
+        { const lanes out_lanes = M_2_4__d_m_b; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (M_0_3__d_m_b)[0];
-        o1[90] = (M_0_3__d_m_b)[1];
+        { const lanes out_lanes = M_0_3__d_m_b; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (M_1_3__d_m_b)[0];
-        o1[91] = (M_1_3__d_m_b)[1];
+        { const lanes out_lanes = M_1_3__d_m_b; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (M_2_3__d_m_b)[0];
-        o1[92] = (M_2_3__d_m_b)[1];
+        { const lanes out_lanes = M_2_3__d_m_b; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (M_3_3__d_m_b)[0];
-        o1[93] = (M_3_3__d_m_b)[1];
+        { const lanes out_lanes = M_3_3__d_m_b; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (M_3_4__d_m_b)[0];
-        o1[94] = (M_3_4__d_m_b)[1];
+        { const lanes out_lanes = M_3_4__d_m_b; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (M_0_4__d_m_b)[0];
-        o1[95] = (M_0_4__d_m_b)[1];
+        { const lanes out_lanes = M_0_4__d_m_b; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (M_1_4__d_m_b)[0];
-        o1[96] = (M_1_4__d_m_b)[1];
+        { const lanes out_lanes = M_1_4__d_m_b; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (M_2_4__d_m_b)[0];
-        o1[97] = (M_2_4__d_m_b)[1];
+        { const lanes out_lanes = M_2_4__d_m_b; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (M_3_4__d_m_b)[0];
-        o1[98] = (M_3_4__d_m_b)[1];
+        { const lanes out_lanes = M_3_4__d_m_b; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (M_4_4__d_m_b)[0];
-        o1[99] = (M_4_4__d_m_b)[1];
+        { const lanes out_lanes = M_4_4__d_m_b; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
         o[100] = o1[100] = 1;
 
@@ -1991,80 +1877,55 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[349] = o1[349] = 0;
 
-        o[350] = (M_0_0__d_m_1)[0];
-        o1[350] = (M_0_0__d_m_1)[1];
+        { const lanes out_lanes = M_0_0__d_m_1; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
-        o[351] = (M_0_1__d_m_1)[0];
-        o1[351] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[351] = out_lanes[0]; o1[351] = out_lanes[1]; }
 
-        o[352] = (M_0_2__d_m_1)[0];
-        o1[352] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (M_0_3__d_m_1)[0];
-        o1[353] = (M_0_3__d_m_1)[1];
+        { const lanes out_lanes = M_0_3__d_m_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
-        o[354] = (M_0_4__d_m_1)[0];
-        o1[354] = (M_0_4__d_m_1)[1];
+        { const lanes out_lanes = M_0_4__d_m_1; o[354] = out_lanes[0]; o1[354] = out_lanes[1]; }
 
-        o[355] = (M_0_1__d_m_1)[0];
-        o1[355] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[355] = out_lanes[0]; o1[355] = out_lanes[1]; }
 
-        o[356] = (M_1_1__d_m_1)[0];
-        o1[356] = (M_1_1__d_m_1)[1];
+        { const lanes out_lanes = M_1_1__d_m_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (M_1_2__d_m_1)[0];
-        o1[357] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
-        o[358] = (M_1_3__d_m_1)[0];
-        o1[358] = (M_1_3__d_m_1)[1];
+        { const lanes out_lanes = M_1_3__d_m_1; o[358] = out_lanes[0]; o1[358] = out_lanes[1]; }
 
-        o[359] = (M_1_4__d_m_1)[0];
-        o1[359] = (M_1_4__d_m_1)[1];
+        { const lanes out_lanes = M_1_4__d_m_1; o[359] = out_lanes[0]; o1[359] = out_lanes[1]; }
 
-        o[360] = (M_0_2__d_m_1)[0];
-        o1[360] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (M_1_2__d_m_1)[0];
-        o1[361] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
-        o[362] = (M_2_2__d_m_1)[0];
-        o1[362] = (M_2_2__d_m_1)[1];
+        { const lanes out_lanes = M_2_2__d_m_1; o[362] = out_lanes[0]; o1[362] = out_lanes[1]; }
 
-        o[363] = (M_2_3__d_m_1)[0];
-        o1[363] = (M_2_3__d_m_1)[1];
+        { const lanes out_lanes = M_2_3__d_m_1; o[363] = out_lanes[0]; o1[363] = out_lanes[1]; }
 
-        o[364] = (M_2_4__d_m_1)[0];
-        o1[364] = (M_2_4__d_m_1)[1];
+        { const lanes out_lanes = M_2_4__d_m_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (M_0_3__d_m_1)[0];
-        o1[365] = (M_0_3__d_m_1)[1];
+        { const lanes out_lanes = M_0_3__d_m_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
-        o[366] = (M_1_3__d_m_1)[0];
-        o1[366] = (M_1_3__d_m_1)[1];
+        { const lanes out_lanes = M_1_3__d_m_1; o[366] = out_lanes[0]; o1[366] = out_lanes[1]; }
 
-        o[367] = (M_2_3__d_m_1)[0];
-        o1[367] = (M_2_3__d_m_1)[1];
+        { const lanes out_lanes = M_2_3__d_m_1; o[367] = out_lanes[0]; o1[367] = out_lanes[1]; }
 
-        o[368] = (M_3_3__d_m_1)[0];
-        o1[368] = (M_3_3__d_m_1)[1];
+        { const lanes out_lanes = M_3_3__d_m_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (M_3_4__d_m_1)[0];
-        o1[369] = (M_3_4__d_m_1)[1];
+        { const lanes out_lanes = M_3_4__d_m_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
-        o[370] = (M_0_4__d_m_1)[0];
-        o1[370] = (M_0_4__d_m_1)[1];
+        { const lanes out_lanes = M_0_4__d_m_1; o[370] = out_lanes[0]; o1[370] = out_lanes[1]; }
 
-        o[371] = (M_1_4__d_m_1)[0];
-        o1[371] = (M_1_4__d_m_1)[1];
+        { const lanes out_lanes = M_1_4__d_m_1; o[371] = out_lanes[0]; o1[371] = out_lanes[1]; }
 
-        o[372] = (M_2_4__d_m_1)[0];
-        o1[372] = (M_2_4__d_m_1)[1];
+        { const lanes out_lanes = M_2_4__d_m_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (M_3_4__d_m_1)[0];
-        o1[373] = (M_3_4__d_m_1)[1];
+        { const lanes out_lanes = M_3_4__d_m_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
-        o[374] = (M_4_4__d_m_1)[0];
-        o1[374] = (M_4_4__d_m_1)[1];
+        { const lanes out_lanes = M_4_4__d_m_1; o[374] = out_lanes[0]; o1[374] = out_lanes[1]; }
 
         o[375] = o1[375] = 1;
 
@@ -2116,41 +1977,29 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[399] = o1[399] = 0;
 
-        o[400] = (M_0_0__d_L_1)[0];
-        o1[400] = (M_0_0__d_L_1)[1];
+        { const lanes out_lanes = M_0_0__d_L_1; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (M_0_1__d_L_1)[0];
-        o1[401] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (M_0_2__d_L_1)[0];
-        o1[402] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (M_0_3__d_L_1)[0];
-        o1[403] = (M_0_3__d_L_1)[1];
+        { const lanes out_lanes = M_0_3__d_L_1; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (M_0_4__d_L_1)[0];
-        o1[404] = (M_0_4__d_L_1)[1];
+        { const lanes out_lanes = M_0_4__d_L_1; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (M_0_1__d_L_1)[0];
-        o1[405] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (M_1_1__d_L_1)[0];
-        o1[406] = (M_1_1__d_L_1)[1];
+        { const lanes out_lanes = M_1_1__d_L_1; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (M_1_2__d_L_1)[0];
-        o1[407] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (M_1_3__d_L_1)[0];
-        o1[408] = (M_1_3__d_L_1)[1];
+        { const lanes out_lanes = M_1_3__d_L_1; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (M_1_4__d_L_1)[0];
-        o1[409] = (M_1_4__d_L_1)[1];
+        { const lanes out_lanes = M_1_4__d_L_1; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (M_0_2__d_L_1)[0];
-        o1[410] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (M_1_2__d_L_1)[0];
-        o1[411] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
         o[412] = o1[412] = 0;
 
@@ -2158,11 +2007,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[414] = o1[414] = 0;
 
-        o[415] = (M_0_3__d_L_1)[0];
-        o1[415] = (M_0_3__d_L_1)[1];
+        { const lanes out_lanes = M_0_3__d_L_1; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
-        o[416] = (M_1_3__d_L_1)[0];
-        o1[416] = (M_1_3__d_L_1)[1];
+        { const lanes out_lanes = M_1_3__d_L_1; o[416] = out_lanes[0]; o1[416] = out_lanes[1]; }
 
         o[417] = o1[417] = 0;
 
@@ -2170,11 +2017,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[419] = o1[419] = 0;
 
-        o[420] = (M_0_4__d_L_1)[0];
-        o1[420] = (M_0_4__d_L_1)[1];
+        { const lanes out_lanes = M_0_4__d_L_1; o[420] = out_lanes[0]; o1[420] = out_lanes[1]; }
 
-        o[421] = (M_1_4__d_L_1)[0];
-        o1[421] = (M_1_4__d_L_1)[1];
+        { const lanes out_lanes = M_1_4__d_L_1; o[421] = out_lanes[0]; o1[421] = out_lanes[1]; }
 
         o[422] = o1[422] = 0;
 
@@ -2332,23 +2177,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[499] = o1[499] = 0;
 
-        o[500] = (M_0_0__d_x_b1)[0];
-        o1[500] = (M_0_0__d_x_b1)[1];
+        { const lanes out_lanes = M_0_0__d_x_b1; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
-        o[501] = (M_0_1__d_x_b1)[0];
-        o1[501] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[501] = out_lanes[0]; o1[501] = out_lanes[1]; }
 
-        o[502] = (M_0_2__d_x_b1)[0];
-        o1[502] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
-        o[503] = (M_0_3__d_x_b1)[0];
-        o1[503] = (M_0_3__d_x_b1)[1];
+        { const lanes out_lanes = M_0_3__d_x_b1; o[503] = out_lanes[0]; o1[503] = out_lanes[1]; }
 
-        o[504] = (M_0_4__d_x_b1)[0];
-        o1[504] = (M_0_4__d_x_b1)[1];
+        { const lanes out_lanes = M_0_4__d_x_b1; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
-        o[505] = (M_0_1__d_x_b1)[0];
-        o1[505] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[505] = out_lanes[0]; o1[505] = out_lanes[1]; }
 
         o[506] = o1[506] = 0;
 
@@ -2358,8 +2197,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[509] = o1[509] = 0;
 
-        o[510] = (M_0_2__d_x_b1)[0];
-        o1[510] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
         o[511] = o1[511] = 0;
 
@@ -2369,8 +2207,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[514] = o1[514] = 0;
 
-        o[515] = (M_0_3__d_x_b1)[0];
-        o1[515] = (M_0_3__d_x_b1)[1];
+        { const lanes out_lanes = M_0_3__d_x_b1; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
         o[516] = o1[516] = 0;
 
@@ -2380,8 +2217,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[519] = o1[519] = 0;
 
-        o[520] = (M_0_4__d_x_b1)[0];
-        o1[520] = (M_0_4__d_x_b1)[1];
+        { const lanes out_lanes = M_0_4__d_x_b1; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
         o[521] = o1[521] = 0;
 
@@ -2391,23 +2227,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[524] = o1[524] = 0;
 
-        o[525] = (M_0_0__d_z_b1)[0];
-        o1[525] = (M_0_0__d_z_b1)[1];
+        { const lanes out_lanes = M_0_0__d_z_b1; o[525] = out_lanes[0]; o1[525] = out_lanes[1]; }
 
-        o[526] = (M_0_1__d_z_b1)[0];
-        o1[526] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
-        o[527] = (M_0_2__d_z_b1)[0];
-        o1[527] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[527] = out_lanes[0]; o1[527] = out_lanes[1]; }
 
-        o[528] = (M_0_3__d_z_b1)[0];
-        o1[528] = (M_0_3__d_z_b1)[1];
+        { const lanes out_lanes = M_0_3__d_z_b1; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
-        o[529] = (M_0_4__d_z_b1)[0];
-        o1[529] = (M_0_4__d_z_b1)[1];
+        { const lanes out_lanes = M_0_4__d_z_b1; o[529] = out_lanes[0]; o1[529] = out_lanes[1]; }
 
-        o[530] = (M_0_1__d_z_b1)[0];
-        o1[530] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
         o[531] = o1[531] = 0;
 
@@ -2417,8 +2247,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[534] = o1[534] = 0;
 
-        o[535] = (M_0_2__d_z_b1)[0];
-        o1[535] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[535] = out_lanes[0]; o1[535] = out_lanes[1]; }
 
         o[536] = o1[536] = 0;
 
@@ -2428,8 +2257,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[539] = o1[539] = 0;
 
-        o[540] = (M_0_3__d_z_b1)[0];
-        o1[540] = (M_0_3__d_z_b1)[1];
+        { const lanes out_lanes = M_0_3__d_z_b1; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
         o[541] = o1[541] = 0;
 
@@ -2439,8 +2267,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[544] = o1[544] = 0;
 
-        o[545] = (M_0_4__d_z_b1)[0];
-        o1[545] = (M_0_4__d_z_b1)[1];
+        { const lanes out_lanes = M_0_4__d_z_b1; o[545] = out_lanes[0]; o1[545] = out_lanes[1]; }
 
         o[546] = o1[546] = 0;
 
@@ -2550,41 +2377,29 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[599] = o1[599] = 0;
 
-        o[600] = (M_0_0__d_theta_o1)[0];
-        o1[600] = (M_0_0__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o1; o[600] = out_lanes[0]; o1[600] = out_lanes[1]; }
 
-        o[601] = (M_0_1__d_theta_o1)[0];
-        o1[601] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[601] = out_lanes[0]; o1[601] = out_lanes[1]; }
 
-        o[602] = (M_0_2__d_theta_o1)[0];
-        o1[602] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[602] = out_lanes[0]; o1[602] = out_lanes[1]; }
 
-        o[603] = (M_0_3__d_theta_o1)[0];
-        o1[603] = (M_0_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o1; o[603] = out_lanes[0]; o1[603] = out_lanes[1]; }
 
-        o[604] = (M_0_4__d_theta_o1)[0];
-        o1[604] = (M_0_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o1; o[604] = out_lanes[0]; o1[604] = out_lanes[1]; }
 
-        o[605] = (M_0_1__d_theta_o1)[0];
-        o1[605] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[605] = out_lanes[0]; o1[605] = out_lanes[1]; }
 
-        o[606] = (M_1_1__d_theta_o1)[0];
-        o1[606] = (M_1_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_o1; o[606] = out_lanes[0]; o1[606] = out_lanes[1]; }
 
-        o[607] = (M_1_2__d_theta_o1)[0];
-        o1[607] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[607] = out_lanes[0]; o1[607] = out_lanes[1]; }
 
-        o[608] = (M_1_3__d_theta_o1)[0];
-        o1[608] = (M_1_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o1; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (M_1_4__d_theta_o1)[0];
-        o1[609] = (M_1_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o1; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (M_0_2__d_theta_o1)[0];
-        o1[610] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (M_1_2__d_theta_o1)[0];
-        o1[611] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
         o[612] = o1[612] = 0;
 
@@ -2592,11 +2407,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[614] = o1[614] = 0;
 
-        o[615] = (M_0_3__d_theta_o1)[0];
-        o1[615] = (M_0_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o1; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (M_1_3__d_theta_o1)[0];
-        o1[616] = (M_1_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o1; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
@@ -2604,11 +2417,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[619] = o1[619] = 0;
 
-        o[620] = (M_0_4__d_theta_o1)[0];
-        o1[620] = (M_0_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o1; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (M_1_4__d_theta_o1)[0];
-        o1[621] = (M_1_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o1; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
         o[622] = o1[622] = 0;
 
@@ -2616,80 +2427,55 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[624] = o1[624] = 0;
 
-        o[625] = (M_0_0__d_m_2)[0];
-        o1[625] = (M_0_0__d_m_2)[1];
+        { const lanes out_lanes = M_0_0__d_m_2; o[625] = out_lanes[0]; o1[625] = out_lanes[1]; }
 
-        o[626] = (M_0_1__d_m_2)[0];
-        o1[626] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[626] = out_lanes[0]; o1[626] = out_lanes[1]; }
 
-        o[627] = (M_0_2__d_m_2)[0];
-        o1[627] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (M_0_3__d_m_2)[0];
-        o1[628] = (M_0_3__d_m_2)[1];
+        { const lanes out_lanes = M_0_3__d_m_2; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
-        o[629] = (M_0_4__d_m_2)[0];
-        o1[629] = (M_0_4__d_m_2)[1];
+        { const lanes out_lanes = M_0_4__d_m_2; o[629] = out_lanes[0]; o1[629] = out_lanes[1]; }
 
-        o[630] = (M_0_1__d_m_2)[0];
-        o1[630] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[630] = out_lanes[0]; o1[630] = out_lanes[1]; }
 
-        o[631] = (M_1_1__d_m_2)[0];
-        o1[631] = (M_1_1__d_m_2)[1];
+        { const lanes out_lanes = M_1_1__d_m_2; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (M_1_2__d_m_2)[0];
-        o1[632] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
-        o[633] = (M_1_3__d_m_2)[0];
-        o1[633] = (M_1_3__d_m_2)[1];
+        { const lanes out_lanes = M_1_3__d_m_2; o[633] = out_lanes[0]; o1[633] = out_lanes[1]; }
 
-        o[634] = (M_1_4__d_m_2)[0];
-        o1[634] = (M_1_4__d_m_2)[1];
+        { const lanes out_lanes = M_1_4__d_m_2; o[634] = out_lanes[0]; o1[634] = out_lanes[1]; }
 
-        o[635] = (M_0_2__d_m_2)[0];
-        o1[635] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (M_1_2__d_m_2)[0];
-        o1[636] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
-        o[637] = (M_2_2__d_m_2)[0];
-        o1[637] = (M_2_2__d_m_2)[1];
+        { const lanes out_lanes = M_2_2__d_m_2; o[637] = out_lanes[0]; o1[637] = out_lanes[1]; }
 
-        o[638] = (M_2_3__d_m_2)[0];
-        o1[638] = (M_2_3__d_m_2)[1];
+        { const lanes out_lanes = M_2_3__d_m_2; o[638] = out_lanes[0]; o1[638] = out_lanes[1]; }
 
-        o[639] = (M_2_4__d_m_2)[0];
-        o1[639] = (M_2_4__d_m_2)[1];
+        { const lanes out_lanes = M_2_4__d_m_2; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
-        o[640] = (M_0_3__d_m_2)[0];
-        o1[640] = (M_0_3__d_m_2)[1];
+        { const lanes out_lanes = M_0_3__d_m_2; o[640] = out_lanes[0]; o1[640] = out_lanes[1]; }
 
-        o[641] = (M_1_3__d_m_2)[0];
-        o1[641] = (M_1_3__d_m_2)[1];
+        { const lanes out_lanes = M_1_3__d_m_2; o[641] = out_lanes[0]; o1[641] = out_lanes[1]; }
 
-        o[642] = (M_2_3__d_m_2)[0];
-        o1[642] = (M_2_3__d_m_2)[1];
+        { const lanes out_lanes = M_2_3__d_m_2; o[642] = out_lanes[0]; o1[642] = out_lanes[1]; }
 
-        o[643] = (M_3_3__d_m_2)[0];
-        o1[643] = (M_3_3__d_m_2)[1];
+        { const lanes out_lanes = M_3_3__d_m_2; o[643] = out_lanes[0]; o1[643] = out_lanes[1]; }
 
-        o[644] = (M_3_4__d_m_2)[0];
-        o1[644] = (M_3_4__d_m_2)[1];
+        { const lanes out_lanes = M_3_4__d_m_2; o[644] = out_lanes[0]; o1[644] = out_lanes[1]; }
 
-        o[645] = (M_0_4__d_m_2)[0];
-        o1[645] = (M_0_4__d_m_2)[1];
+        { const lanes out_lanes = M_0_4__d_m_2; o[645] = out_lanes[0]; o1[645] = out_lanes[1]; }
 
-        o[646] = (M_1_4__d_m_2)[0];
-        o1[646] = (M_1_4__d_m_2)[1];
+        { const lanes out_lanes = M_1_4__d_m_2; o[646] = out_lanes[0]; o1[646] = out_lanes[1]; }
 
-        o[647] = (M_2_4__d_m_2)[0];
-        o1[647] = (M_2_4__d_m_2)[1];
+        { const lanes out_lanes = M_2_4__d_m_2; o[647] = out_lanes[0]; o1[647] = out_lanes[1]; }
 
-        o[648] = (M_3_4__d_m_2)[0];
-        o1[648] = (M_3_4__d_m_2)[1];
+        { const lanes out_lanes = M_3_4__d_m_2; o[648] = out_lanes[0]; o1[648] = out_lanes[1]; }
 
-        o[649] = (M_4_4__d_m_2)[0];
-        o1[649] = (M_4_4__d_m_2)[1];
+        { const lanes out_lanes = M_4_4__d_m_2; o[649] = out_lanes[0]; o1[649] = out_lanes[1]; }
 
         o[650] = o1[650] = 1;
 
@@ -2741,67 +2527,51 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[674] = o1[674] = 0;
 
-        o[675] = (M_0_0__d_L_2)[0];
-        o1[675] = (M_0_0__d_L_2)[1];
+        { const lanes out_lanes = M_0_0__d_L_2; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (M_0_1__d_L_2)[0];
-        o1[676] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
-        o[677] = (M_0_2__d_L_2)[0];
-        o1[677] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[677] = out_lanes[0]; o1[677] = out_lanes[1]; }
 
-        o[678] = (M_0_3__d_L_2)[0];
-        o1[678] = (M_0_3__d_L_2)[1];
+        { const lanes out_lanes = M_0_3__d_L_2; o[678] = out_lanes[0]; o1[678] = out_lanes[1]; }
 
-        o[679] = (M_0_4__d_L_2)[0];
-        o1[679] = (M_0_4__d_L_2)[1];
+        { const lanes out_lanes = M_0_4__d_L_2; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (M_0_1__d_L_2)[0];
-        o1[680] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
         o[681] = o1[681] = 0;
 
-        o[682] = (M_1_2__d_L_2)[0];
-        o1[682] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[682] = out_lanes[0]; o1[682] = out_lanes[1]; }
 
         o[683] = o1[683] = 0;
 
         o[684] = o1[684] = 0;
 
-        o[685] = (M_0_2__d_L_2)[0];
-        o1[685] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[685] = out_lanes[0]; o1[685] = out_lanes[1]; }
 
-        o[686] = (M_1_2__d_L_2)[0];
-        o1[686] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[686] = out_lanes[0]; o1[686] = out_lanes[1]; }
 
-        o[687] = (M_2_2__d_L_2)[0];
-        o1[687] = (M_2_2__d_L_2)[1];
+        { const lanes out_lanes = M_2_2__d_L_2; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (M_2_3__d_L_2)[0];
-        o1[688] = (M_2_3__d_L_2)[1];
+        { const lanes out_lanes = M_2_3__d_L_2; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (M_2_4__d_L_2)[0];
-        o1[689] = (M_2_4__d_L_2)[1];
+        { const lanes out_lanes = M_2_4__d_L_2; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (M_0_3__d_L_2)[0];
-        o1[690] = (M_0_3__d_L_2)[1];
+        { const lanes out_lanes = M_0_3__d_L_2; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
         o[691] = o1[691] = 0;
 
-        o[692] = (M_2_3__d_L_2)[0];
-        o1[692] = (M_2_3__d_L_2)[1];
+        { const lanes out_lanes = M_2_3__d_L_2; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
         o[693] = o1[693] = 0;
 
         o[694] = o1[694] = 0;
 
-        o[695] = (M_0_4__d_L_2)[0];
-        o1[695] = (M_0_4__d_L_2)[1];
+        { const lanes out_lanes = M_0_4__d_L_2; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
         o[696] = o1[696] = 0;
 
-        o[697] = (M_2_4__d_L_2)[0];
-        o1[697] = (M_2_4__d_L_2)[1];
+        { const lanes out_lanes = M_2_4__d_L_2; o[697] = out_lanes[0]; o1[697] = out_lanes[1]; }
 
         o[698] = o1[698] = 0;
 
@@ -2957,23 +2727,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[774] = o1[774] = 0;
 
-        o[775] = (M_0_0__d_x_b2)[0];
-        o1[775] = (M_0_0__d_x_b2)[1];
+        { const lanes out_lanes = M_0_0__d_x_b2; o[775] = out_lanes[0]; o1[775] = out_lanes[1]; }
 
-        o[776] = (M_0_1__d_x_b2)[0];
-        o1[776] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[776] = out_lanes[0]; o1[776] = out_lanes[1]; }
 
-        o[777] = (M_0_2__d_x_b2)[0];
-        o1[777] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[777] = out_lanes[0]; o1[777] = out_lanes[1]; }
 
-        o[778] = (M_0_3__d_x_b2)[0];
-        o1[778] = (M_0_3__d_x_b2)[1];
+        { const lanes out_lanes = M_0_3__d_x_b2; o[778] = out_lanes[0]; o1[778] = out_lanes[1]; }
 
-        o[779] = (M_0_4__d_x_b2)[0];
-        o1[779] = (M_0_4__d_x_b2)[1];
+        { const lanes out_lanes = M_0_4__d_x_b2; o[779] = out_lanes[0]; o1[779] = out_lanes[1]; }
 
-        o[780] = (M_0_1__d_x_b2)[0];
-        o1[780] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[780] = out_lanes[0]; o1[780] = out_lanes[1]; }
 
         o[781] = o1[781] = 0;
 
@@ -2983,8 +2747,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[784] = o1[784] = 0;
 
-        o[785] = (M_0_2__d_x_b2)[0];
-        o1[785] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[785] = out_lanes[0]; o1[785] = out_lanes[1]; }
 
         o[786] = o1[786] = 0;
 
@@ -2994,8 +2757,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[789] = o1[789] = 0;
 
-        o[790] = (M_0_3__d_x_b2)[0];
-        o1[790] = (M_0_3__d_x_b2)[1];
+        { const lanes out_lanes = M_0_3__d_x_b2; o[790] = out_lanes[0]; o1[790] = out_lanes[1]; }
 
         o[791] = o1[791] = 0;
 
@@ -3005,8 +2767,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[794] = o1[794] = 0;
 
-        o[795] = (M_0_4__d_x_b2)[0];
-        o1[795] = (M_0_4__d_x_b2)[1];
+        { const lanes out_lanes = M_0_4__d_x_b2; o[795] = out_lanes[0]; o1[795] = out_lanes[1]; }
 
         o[796] = o1[796] = 0;
 
@@ -3016,23 +2777,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[799] = o1[799] = 0;
 
-        o[800] = (M_0_0__d_z_b2)[0];
-        o1[800] = (M_0_0__d_z_b2)[1];
+        { const lanes out_lanes = M_0_0__d_z_b2; o[800] = out_lanes[0]; o1[800] = out_lanes[1]; }
 
-        o[801] = (M_0_1__d_z_b2)[0];
-        o1[801] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[801] = out_lanes[0]; o1[801] = out_lanes[1]; }
 
-        o[802] = (M_0_2__d_z_b2)[0];
-        o1[802] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[802] = out_lanes[0]; o1[802] = out_lanes[1]; }
 
-        o[803] = (M_0_3__d_z_b2)[0];
-        o1[803] = (M_0_3__d_z_b2)[1];
+        { const lanes out_lanes = M_0_3__d_z_b2; o[803] = out_lanes[0]; o1[803] = out_lanes[1]; }
 
-        o[804] = (M_0_4__d_z_b2)[0];
-        o1[804] = (M_0_4__d_z_b2)[1];
+        { const lanes out_lanes = M_0_4__d_z_b2; o[804] = out_lanes[0]; o1[804] = out_lanes[1]; }
 
-        o[805] = (M_0_1__d_z_b2)[0];
-        o1[805] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[805] = out_lanes[0]; o1[805] = out_lanes[1]; }
 
         o[806] = o1[806] = 0;
 
@@ -3042,8 +2797,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[809] = o1[809] = 0;
 
-        o[810] = (M_0_2__d_z_b2)[0];
-        o1[810] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[810] = out_lanes[0]; o1[810] = out_lanes[1]; }
 
         o[811] = o1[811] = 0;
 
@@ -3053,8 +2807,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[814] = o1[814] = 0;
 
-        o[815] = (M_0_3__d_z_b2)[0];
-        o1[815] = (M_0_3__d_z_b2)[1];
+        { const lanes out_lanes = M_0_3__d_z_b2; o[815] = out_lanes[0]; o1[815] = out_lanes[1]; }
 
         o[816] = o1[816] = 0;
 
@@ -3064,8 +2817,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[819] = o1[819] = 0;
 
-        o[820] = (M_0_4__d_z_b2)[0];
-        o1[820] = (M_0_4__d_z_b2)[1];
+        { const lanes out_lanes = M_0_4__d_z_b2; o[820] = out_lanes[0]; o1[820] = out_lanes[1]; }
 
         o[821] = o1[821] = 0;
 
@@ -3175,146 +2927,105 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[874] = o1[874] = 0;
 
-        o[875] = (M_0_0__d_theta_o2)[0];
-        o1[875] = (M_0_0__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o2; o[875] = out_lanes[0]; o1[875] = out_lanes[1]; }
 
-        o[876] = (M_0_1__d_theta_o2)[0];
-        o1[876] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[876] = out_lanes[0]; o1[876] = out_lanes[1]; }
 
-        o[877] = (M_0_2__d_theta_o2)[0];
-        o1[877] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[877] = out_lanes[0]; o1[877] = out_lanes[1]; }
 
-        o[878] = (M_0_3__d_theta_o2)[0];
-        o1[878] = (M_0_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o2; o[878] = out_lanes[0]; o1[878] = out_lanes[1]; }
 
-        o[879] = (M_0_4__d_theta_o2)[0];
-        o1[879] = (M_0_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o2; o[879] = out_lanes[0]; o1[879] = out_lanes[1]; }
 
-        o[880] = (M_0_1__d_theta_o2)[0];
-        o1[880] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[880] = out_lanes[0]; o1[880] = out_lanes[1]; }
 
         o[881] = o1[881] = 0;
 
-        o[882] = (M_1_2__d_theta_o2)[0];
-        o1[882] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[882] = out_lanes[0]; o1[882] = out_lanes[1]; }
 
         o[883] = o1[883] = 0;
 
         o[884] = o1[884] = 0;
 
-        o[885] = (M_0_2__d_theta_o2)[0];
-        o1[885] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[885] = out_lanes[0]; o1[885] = out_lanes[1]; }
 
-        o[886] = (M_1_2__d_theta_o2)[0];
-        o1[886] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[886] = out_lanes[0]; o1[886] = out_lanes[1]; }
 
-        o[887] = (M_2_2__d_theta_o2)[0];
-        o1[887] = (M_2_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_o2; o[887] = out_lanes[0]; o1[887] = out_lanes[1]; }
 
-        o[888] = (M_2_3__d_theta_o2)[0];
-        o1[888] = (M_2_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o2; o[888] = out_lanes[0]; o1[888] = out_lanes[1]; }
 
-        o[889] = (M_2_4__d_theta_o2)[0];
-        o1[889] = (M_2_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o2; o[889] = out_lanes[0]; o1[889] = out_lanes[1]; }
 
-        o[890] = (M_0_3__d_theta_o2)[0];
-        o1[890] = (M_0_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o2; o[890] = out_lanes[0]; o1[890] = out_lanes[1]; }
 
         o[891] = o1[891] = 0;
 
-        o[892] = (M_2_3__d_theta_o2)[0];
-        o1[892] = (M_2_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o2; o[892] = out_lanes[0]; o1[892] = out_lanes[1]; }
 
         o[893] = o1[893] = 0;
 
         o[894] = o1[894] = 0;
 
-        o[895] = (M_0_4__d_theta_o2)[0];
-        o1[895] = (M_0_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o2; o[895] = out_lanes[0]; o1[895] = out_lanes[1]; }
 
         o[896] = o1[896] = 0;
 
-        o[897] = (M_2_4__d_theta_o2)[0];
-        o1[897] = (M_2_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o2; o[897] = out_lanes[0]; o1[897] = out_lanes[1]; }
 
         o[898] = o1[898] = 0;
 
         o[899] = o1[899] = 0;
 
-        o[900] = (M_0_0__d_m_3)[0];
-        o1[900] = (M_0_0__d_m_3)[1];
+        { const lanes out_lanes = M_0_0__d_m_3; o[900] = out_lanes[0]; o1[900] = out_lanes[1]; }
 
-        o[901] = (M_0_1__d_m_3)[0];
-        o1[901] = (M_0_1__d_m_3)[1];
+        { const lanes out_lanes = M_0_1__d_m_3; o[901] = out_lanes[0]; o1[901] = out_lanes[1]; }
 
-        o[902] = (M_0_2__d_m_3)[0];
-        o1[902] = (M_0_2__d_m_3)[1];
+        { const lanes out_lanes = M_0_2__d_m_3; o[902] = out_lanes[0]; o1[902] = out_lanes[1]; }
 
-        o[903] = (M_0_3__d_m_3)[0];
-        o1[903] = (M_0_3__d_m_3)[1];
+        { const lanes out_lanes = M_0_3__d_m_3; o[903] = out_lanes[0]; o1[903] = out_lanes[1]; }
 
-        o[904] = (M_0_4__d_m_3)[0];
-        o1[904] = (M_0_4__d_m_3)[1];
+        { const lanes out_lanes = M_0_4__d_m_3; o[904] = out_lanes[0]; o1[904] = out_lanes[1]; }
 
-        o[905] = (M_0_1__d_m_3)[0];
-        o1[905] = (M_0_1__d_m_3)[1];
+        { const lanes out_lanes = M_0_1__d_m_3; o[905] = out_lanes[0]; o1[905] = out_lanes[1]; }
 
-        o[906] = (M_1_1__d_m_3)[0];
-        o1[906] = (M_1_1__d_m_3)[1];
+        { const lanes out_lanes = M_1_1__d_m_3; o[906] = out_lanes[0]; o1[906] = out_lanes[1]; }
 
-        o[907] = (M_1_2__d_m_3)[0];
-        o1[907] = (M_1_2__d_m_3)[1];
+        { const lanes out_lanes = M_1_2__d_m_3; o[907] = out_lanes[0]; o1[907] = out_lanes[1]; }
 
-        o[908] = (M_1_3__d_m_3)[0];
-        o1[908] = (M_1_3__d_m_3)[1];
+        { const lanes out_lanes = M_1_3__d_m_3; o[908] = out_lanes[0]; o1[908] = out_lanes[1]; }
 
-        o[909] = (M_1_4__d_m_3)[0];
-        o1[909] = (M_1_4__d_m_3)[1];
+        { const lanes out_lanes = M_1_4__d_m_3; o[909] = out_lanes[0]; o1[909] = out_lanes[1]; }
 
-        o[910] = (M_0_2__d_m_3)[0];
-        o1[910] = (M_0_2__d_m_3)[1];
+        { const lanes out_lanes = M_0_2__d_m_3; o[910] = out_lanes[0]; o1[910] = out_lanes[1]; }
 
-        o[911] = (M_1_2__d_m_3)[0];
-        o1[911] = (M_1_2__d_m_3)[1];
+        { const lanes out_lanes = M_1_2__d_m_3; o[911] = out_lanes[0]; o1[911] = out_lanes[1]; }
 
-        o[912] = (M_2_2__d_m_3)[0];
-        o1[912] = (M_2_2__d_m_3)[1];
+        { const lanes out_lanes = M_2_2__d_m_3; o[912] = out_lanes[0]; o1[912] = out_lanes[1]; }
 
-        o[913] = (M_2_3__d_m_3)[0];
-        o1[913] = (M_2_3__d_m_3)[1];
+        { const lanes out_lanes = M_2_3__d_m_3; o[913] = out_lanes[0]; o1[913] = out_lanes[1]; }
 
-        o[914] = (M_2_4__d_m_3)[0];
-        o1[914] = (M_2_4__d_m_3)[1];
+        { const lanes out_lanes = M_2_4__d_m_3; o[914] = out_lanes[0]; o1[914] = out_lanes[1]; }
 
-        o[915] = (M_0_3__d_m_3)[0];
-        o1[915] = (M_0_3__d_m_3)[1];
+        { const lanes out_lanes = M_0_3__d_m_3; o[915] = out_lanes[0]; o1[915] = out_lanes[1]; }
 
-        o[916] = (M_1_3__d_m_3)[0];
-        o1[916] = (M_1_3__d_m_3)[1];
+        { const lanes out_lanes = M_1_3__d_m_3; o[916] = out_lanes[0]; o1[916] = out_lanes[1]; }
 
-        o[917] = (M_2_3__d_m_3)[0];
-        o1[917] = (M_2_3__d_m_3)[1];
+        { const lanes out_lanes = M_2_3__d_m_3; o[917] = out_lanes[0]; o1[917] = out_lanes[1]; }
 
-        o[918] = (M_3_3__d_m_3)[0];
-        o1[918] = (M_3_3__d_m_3)[1];
+        { const lanes out_lanes = M_3_3__d_m_3; o[918] = out_lanes[0]; o1[918] = out_lanes[1]; }
 
-        o[919] = (M_3_4__d_m_3)[0];
-        o1[919] = (M_3_4__d_m_3)[1];
+        { const lanes out_lanes = M_3_4__d_m_3; o[919] = out_lanes[0]; o1[919] = out_lanes[1]; }
 
-        o[920] = (M_0_4__d_m_3)[0];
-        o1[920] = (M_0_4__d_m_3)[1];
+        { const lanes out_lanes = M_0_4__d_m_3; o[920] = out_lanes[0]; o1[920] = out_lanes[1]; }
 
-        o[921] = (M_1_4__d_m_3)[0];
-        o1[921] = (M_1_4__d_m_3)[1];
+        { const lanes out_lanes = M_1_4__d_m_3; o[921] = out_lanes[0]; o1[921] = out_lanes[1]; }
 
-        o[922] = (M_2_4__d_m_3)[0];
-        o1[922] = (M_2_4__d_m_3)[1];
+        { const lanes out_lanes = M_2_4__d_m_3; o[922] = out_lanes[0]; o1[922] = out_lanes[1]; }
 
-        o[923] = (M_3_4__d_m_3)[0];
-        o1[923] = (M_3_4__d_m_3)[1];
+        { const lanes out_lanes = M_3_4__d_m_3; o[923] = out_lanes[0]; o1[923] = out_lanes[1]; }
 
-        o[924] = (M_4_4__d_m_3)[0];
-        o1[924] = (M_4_4__d_m_3)[1];
+        { const lanes out_lanes = M_4_4__d_m_3; o[924] = out_lanes[0]; o1[924] = out_lanes[1]; }
 
         o[925] = o1[925] = 1;
 
@@ -3366,69 +3077,53 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[949] = o1[949] = 0;
 
-        o[950] = (M_0_0__d_L_3)[0];
-        o1[950] = (M_0_0__d_L_3)[1];
+        { const lanes out_lanes = M_0_0__d_L_3; o[950] = out_lanes[0]; o1[950] = out_lanes[1]; }
 
-        o[951] = (M_0_1__d_L_3)[0];
-        o1[951] = (M_0_1__d_L_3)[1];
+        { const lanes out_lanes = M_0_1__d_L_3; o[951] = out_lanes[0]; o1[951] = out_lanes[1]; }
 
-        o[952] = (M_0_2__d_L_3)[0];
-        o1[952] = (M_0_2__d_L_3)[1];
+        { const lanes out_lanes = M_0_2__d_L_3; o[952] = out_lanes[0]; o1[952] = out_lanes[1]; }
 
-        o[953] = (M_0_3__d_L_3)[0];
-        o1[953] = (M_0_3__d_L_3)[1];
+        { const lanes out_lanes = M_0_3__d_L_3; o[953] = out_lanes[0]; o1[953] = out_lanes[1]; }
 
-        o[954] = (M_0_4__d_L_3)[0];
-        o1[954] = (M_0_4__d_L_3)[1];
+        { const lanes out_lanes = M_0_4__d_L_3; o[954] = out_lanes[0]; o1[954] = out_lanes[1]; }
 
-        o[955] = (M_0_1__d_L_3)[0];
-        o1[955] = (M_0_1__d_L_3)[1];
+        { const lanes out_lanes = M_0_1__d_L_3; o[955] = out_lanes[0]; o1[955] = out_lanes[1]; }
 
         o[956] = o1[956] = 0;
 
         o[957] = o1[957] = 0;
 
-        o[958] = (M_1_3__d_L_3)[0];
-        o1[958] = (M_1_3__d_L_3)[1];
+        { const lanes out_lanes = M_1_3__d_L_3; o[958] = out_lanes[0]; o1[958] = out_lanes[1]; }
 
         o[959] = o1[959] = 0;
 
-        o[960] = (M_0_2__d_L_3)[0];
-        o1[960] = (M_0_2__d_L_3)[1];
+        { const lanes out_lanes = M_0_2__d_L_3; o[960] = out_lanes[0]; o1[960] = out_lanes[1]; }
 
         o[961] = o1[961] = 0;
 
         o[962] = o1[962] = 0;
 
-        o[963] = (M_2_3__d_L_3)[0];
-        o1[963] = (M_2_3__d_L_3)[1];
+        { const lanes out_lanes = M_2_3__d_L_3; o[963] = out_lanes[0]; o1[963] = out_lanes[1]; }
 
         o[964] = o1[964] = 0;
 
-        o[965] = (M_0_3__d_L_3)[0];
-        o1[965] = (M_0_3__d_L_3)[1];
+        { const lanes out_lanes = M_0_3__d_L_3; o[965] = out_lanes[0]; o1[965] = out_lanes[1]; }
 
-        o[966] = (M_1_3__d_L_3)[0];
-        o1[966] = (M_1_3__d_L_3)[1];
+        { const lanes out_lanes = M_1_3__d_L_3; o[966] = out_lanes[0]; o1[966] = out_lanes[1]; }
 
-        o[967] = (M_2_3__d_L_3)[0];
-        o1[967] = (M_2_3__d_L_3)[1];
+        { const lanes out_lanes = M_2_3__d_L_3; o[967] = out_lanes[0]; o1[967] = out_lanes[1]; }
 
-        o[968] = (M_3_3__d_L_3)[0];
-        o1[968] = (M_3_3__d_L_3)[1];
+        { const lanes out_lanes = M_3_3__d_L_3; o[968] = out_lanes[0]; o1[968] = out_lanes[1]; }
 
-        o[969] = (M_3_4__d_L_3)[0];
-        o1[969] = (M_3_4__d_L_3)[1];
+        { const lanes out_lanes = M_3_4__d_L_3; o[969] = out_lanes[0]; o1[969] = out_lanes[1]; }
 
-        o[970] = (M_0_4__d_L_3)[0];
-        o1[970] = (M_0_4__d_L_3)[1];
+        { const lanes out_lanes = M_0_4__d_L_3; o[970] = out_lanes[0]; o1[970] = out_lanes[1]; }
 
         o[971] = o1[971] = 0;
 
         o[972] = o1[972] = 0;
 
-        o[973] = (M_3_4__d_L_3)[0];
-        o1[973] = (M_3_4__d_L_3)[1];
+        { const lanes out_lanes = M_3_4__d_L_3; o[973] = out_lanes[0]; o1[973] = out_lanes[1]; }
 
         o[974] = o1[974] = 0;
 
@@ -3582,23 +3277,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1049] = o1[1049] = 0;
 
-        o[1050] = (M_0_0__d_x_b3)[0];
-        o1[1050] = (M_0_0__d_x_b3)[1];
+        { const lanes out_lanes = M_0_0__d_x_b3; o[1050] = out_lanes[0]; o1[1050] = out_lanes[1]; }
 
-        o[1051] = (M_0_1__d_x_b3)[0];
-        o1[1051] = (M_0_1__d_x_b3)[1];
+        { const lanes out_lanes = M_0_1__d_x_b3; o[1051] = out_lanes[0]; o1[1051] = out_lanes[1]; }
 
-        o[1052] = (M_0_2__d_x_b3)[0];
-        o1[1052] = (M_0_2__d_x_b3)[1];
+        { const lanes out_lanes = M_0_2__d_x_b3; o[1052] = out_lanes[0]; o1[1052] = out_lanes[1]; }
 
-        o[1053] = (M_0_3__d_x_b3)[0];
-        o1[1053] = (M_0_3__d_x_b3)[1];
+        { const lanes out_lanes = M_0_3__d_x_b3; o[1053] = out_lanes[0]; o1[1053] = out_lanes[1]; }
 
-        o[1054] = (M_0_4__d_x_b3)[0];
-        o1[1054] = (M_0_4__d_x_b3)[1];
+        { const lanes out_lanes = M_0_4__d_x_b3; o[1054] = out_lanes[0]; o1[1054] = out_lanes[1]; }
 
-        o[1055] = (M_0_1__d_x_b3)[0];
-        o1[1055] = (M_0_1__d_x_b3)[1];
+        { const lanes out_lanes = M_0_1__d_x_b3; o[1055] = out_lanes[0]; o1[1055] = out_lanes[1]; }
 
         o[1056] = o1[1056] = 0;
 
@@ -3608,8 +3297,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1059] = o1[1059] = 0;
 
-        o[1060] = (M_0_2__d_x_b3)[0];
-        o1[1060] = (M_0_2__d_x_b3)[1];
+        { const lanes out_lanes = M_0_2__d_x_b3; o[1060] = out_lanes[0]; o1[1060] = out_lanes[1]; }
 
         o[1061] = o1[1061] = 0;
 
@@ -3619,8 +3307,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1064] = o1[1064] = 0;
 
-        o[1065] = (M_0_3__d_x_b3)[0];
-        o1[1065] = (M_0_3__d_x_b3)[1];
+        { const lanes out_lanes = M_0_3__d_x_b3; o[1065] = out_lanes[0]; o1[1065] = out_lanes[1]; }
 
         o[1066] = o1[1066] = 0;
 
@@ -3630,8 +3317,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1069] = o1[1069] = 0;
 
-        o[1070] = (M_0_4__d_x_b3)[0];
-        o1[1070] = (M_0_4__d_x_b3)[1];
+        { const lanes out_lanes = M_0_4__d_x_b3; o[1070] = out_lanes[0]; o1[1070] = out_lanes[1]; }
 
         o[1071] = o1[1071] = 0;
 
@@ -3641,23 +3327,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1074] = o1[1074] = 0;
 
-        o[1075] = (M_0_0__d_z_b3)[0];
-        o1[1075] = (M_0_0__d_z_b3)[1];
+        { const lanes out_lanes = M_0_0__d_z_b3; o[1075] = out_lanes[0]; o1[1075] = out_lanes[1]; }
 
-        o[1076] = (M_0_1__d_z_b3)[0];
-        o1[1076] = (M_0_1__d_z_b3)[1];
+        { const lanes out_lanes = M_0_1__d_z_b3; o[1076] = out_lanes[0]; o1[1076] = out_lanes[1]; }
 
-        o[1077] = (M_0_2__d_z_b3)[0];
-        o1[1077] = (M_0_2__d_z_b3)[1];
+        { const lanes out_lanes = M_0_2__d_z_b3; o[1077] = out_lanes[0]; o1[1077] = out_lanes[1]; }
 
-        o[1078] = (M_0_3__d_z_b3)[0];
-        o1[1078] = (M_0_3__d_z_b3)[1];
+        { const lanes out_lanes = M_0_3__d_z_b3; o[1078] = out_lanes[0]; o1[1078] = out_lanes[1]; }
 
-        o[1079] = (M_0_4__d_z_b3)[0];
-        o1[1079] = (M_0_4__d_z_b3)[1];
+        { const lanes out_lanes = M_0_4__d_z_b3; o[1079] = out_lanes[0]; o1[1079] = out_lanes[1]; }
 
-        o[1080] = (M_0_1__d_z_b3)[0];
-        o1[1080] = (M_0_1__d_z_b3)[1];
+        { const lanes out_lanes = M_0_1__d_z_b3; o[1080] = out_lanes[0]; o1[1080] = out_lanes[1]; }
 
         o[1081] = o1[1081] = 0;
 
@@ -3667,8 +3347,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1084] = o1[1084] = 0;
 
-        o[1085] = (M_0_2__d_z_b3)[0];
-        o1[1085] = (M_0_2__d_z_b3)[1];
+        { const lanes out_lanes = M_0_2__d_z_b3; o[1085] = out_lanes[0]; o1[1085] = out_lanes[1]; }
 
         o[1086] = o1[1086] = 0;
 
@@ -3678,8 +3357,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1089] = o1[1089] = 0;
 
-        o[1090] = (M_0_3__d_z_b3)[0];
-        o1[1090] = (M_0_3__d_z_b3)[1];
+        { const lanes out_lanes = M_0_3__d_z_b3; o[1090] = out_lanes[0]; o1[1090] = out_lanes[1]; }
 
         o[1091] = o1[1091] = 0;
 
@@ -3689,8 +3367,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1094] = o1[1094] = 0;
 
-        o[1095] = (M_0_4__d_z_b3)[0];
-        o1[1095] = (M_0_4__d_z_b3)[1];
+        { const lanes out_lanes = M_0_4__d_z_b3; o[1095] = out_lanes[0]; o1[1095] = out_lanes[1]; }
 
         o[1096] = o1[1096] = 0;
 
@@ -3800,146 +3477,105 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1149] = o1[1149] = 0;
 
-        o[1150] = (M_0_0__d_theta_o3)[0];
-        o1[1150] = (M_0_0__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o3; o[1150] = out_lanes[0]; o1[1150] = out_lanes[1]; }
 
-        o[1151] = (M_0_1__d_theta_o3)[0];
-        o1[1151] = (M_0_1__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o3; o[1151] = out_lanes[0]; o1[1151] = out_lanes[1]; }
 
-        o[1152] = (M_0_2__d_theta_o3)[0];
-        o1[1152] = (M_0_2__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o3; o[1152] = out_lanes[0]; o1[1152] = out_lanes[1]; }
 
-        o[1153] = (M_0_3__d_theta_o3)[0];
-        o1[1153] = (M_0_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o3; o[1153] = out_lanes[0]; o1[1153] = out_lanes[1]; }
 
-        o[1154] = (M_0_4__d_theta_o3)[0];
-        o1[1154] = (M_0_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o3; o[1154] = out_lanes[0]; o1[1154] = out_lanes[1]; }
 
-        o[1155] = (M_0_1__d_theta_o3)[0];
-        o1[1155] = (M_0_1__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o3; o[1155] = out_lanes[0]; o1[1155] = out_lanes[1]; }
 
         o[1156] = o1[1156] = 0;
 
         o[1157] = o1[1157] = 0;
 
-        o[1158] = (M_1_3__d_theta_o3)[0];
-        o1[1158] = (M_1_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o3; o[1158] = out_lanes[0]; o1[1158] = out_lanes[1]; }
 
         o[1159] = o1[1159] = 0;
 
-        o[1160] = (M_0_2__d_theta_o3)[0];
-        o1[1160] = (M_0_2__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o3; o[1160] = out_lanes[0]; o1[1160] = out_lanes[1]; }
 
         o[1161] = o1[1161] = 0;
 
         o[1162] = o1[1162] = 0;
 
-        o[1163] = (M_2_3__d_theta_o3)[0];
-        o1[1163] = (M_2_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o3; o[1163] = out_lanes[0]; o1[1163] = out_lanes[1]; }
 
         o[1164] = o1[1164] = 0;
 
-        o[1165] = (M_0_3__d_theta_o3)[0];
-        o1[1165] = (M_0_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o3; o[1165] = out_lanes[0]; o1[1165] = out_lanes[1]; }
 
-        o[1166] = (M_1_3__d_theta_o3)[0];
-        o1[1166] = (M_1_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o3; o[1166] = out_lanes[0]; o1[1166] = out_lanes[1]; }
 
-        o[1167] = (M_2_3__d_theta_o3)[0];
-        o1[1167] = (M_2_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o3; o[1167] = out_lanes[0]; o1[1167] = out_lanes[1]; }
 
-        o[1168] = (M_3_3__d_theta_o3)[0];
-        o1[1168] = (M_3_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_3_3__d_theta_o3; o[1168] = out_lanes[0]; o1[1168] = out_lanes[1]; }
 
-        o[1169] = (M_3_4__d_theta_o3)[0];
-        o1[1169] = (M_3_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o3; o[1169] = out_lanes[0]; o1[1169] = out_lanes[1]; }
 
-        o[1170] = (M_0_4__d_theta_o3)[0];
-        o1[1170] = (M_0_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o3; o[1170] = out_lanes[0]; o1[1170] = out_lanes[1]; }
 
         o[1171] = o1[1171] = 0;
 
         o[1172] = o1[1172] = 0;
 
-        o[1173] = (M_3_4__d_theta_o3)[0];
-        o1[1173] = (M_3_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o3; o[1173] = out_lanes[0]; o1[1173] = out_lanes[1]; }
 
         o[1174] = o1[1174] = 0;
 
-        o[1175] = (M_0_0__d_m_4)[0];
-        o1[1175] = (M_0_0__d_m_4)[1];
+        { const lanes out_lanes = M_0_0__d_m_4; o[1175] = out_lanes[0]; o1[1175] = out_lanes[1]; }
 
-        o[1176] = (M_0_1__d_m_4)[0];
-        o1[1176] = (M_0_1__d_m_4)[1];
+        { const lanes out_lanes = M_0_1__d_m_4; o[1176] = out_lanes[0]; o1[1176] = out_lanes[1]; }
 
-        o[1177] = (M_0_2__d_m_4)[0];
-        o1[1177] = (M_0_2__d_m_4)[1];
+        { const lanes out_lanes = M_0_2__d_m_4; o[1177] = out_lanes[0]; o1[1177] = out_lanes[1]; }
 
-        o[1178] = (M_0_3__d_m_4)[0];
-        o1[1178] = (M_0_3__d_m_4)[1];
+        { const lanes out_lanes = M_0_3__d_m_4; o[1178] = out_lanes[0]; o1[1178] = out_lanes[1]; }
 
-        o[1179] = (M_0_4__d_m_4)[0];
-        o1[1179] = (M_0_4__d_m_4)[1];
+        { const lanes out_lanes = M_0_4__d_m_4; o[1179] = out_lanes[0]; o1[1179] = out_lanes[1]; }
 
-        o[1180] = (M_0_1__d_m_4)[0];
-        o1[1180] = (M_0_1__d_m_4)[1];
+        { const lanes out_lanes = M_0_1__d_m_4; o[1180] = out_lanes[0]; o1[1180] = out_lanes[1]; }
 
-        o[1181] = (M_1_1__d_m_4)[0];
-        o1[1181] = (M_1_1__d_m_4)[1];
+        { const lanes out_lanes = M_1_1__d_m_4; o[1181] = out_lanes[0]; o1[1181] = out_lanes[1]; }
 
-        o[1182] = (M_1_2__d_m_4)[0];
-        o1[1182] = (M_1_2__d_m_4)[1];
+        { const lanes out_lanes = M_1_2__d_m_4; o[1182] = out_lanes[0]; o1[1182] = out_lanes[1]; }
 
-        o[1183] = (M_1_3__d_m_4)[0];
-        o1[1183] = (M_1_3__d_m_4)[1];
+        { const lanes out_lanes = M_1_3__d_m_4; o[1183] = out_lanes[0]; o1[1183] = out_lanes[1]; }
 
-        o[1184] = (M_1_4__d_m_4)[0];
-        o1[1184] = (M_1_4__d_m_4)[1];
+        { const lanes out_lanes = M_1_4__d_m_4; o[1184] = out_lanes[0]; o1[1184] = out_lanes[1]; }
 
-        o[1185] = (M_0_2__d_m_4)[0];
-        o1[1185] = (M_0_2__d_m_4)[1];
+        { const lanes out_lanes = M_0_2__d_m_4; o[1185] = out_lanes[0]; o1[1185] = out_lanes[1]; }
 
-        o[1186] = (M_1_2__d_m_4)[0];
-        o1[1186] = (M_1_2__d_m_4)[1];
+        { const lanes out_lanes = M_1_2__d_m_4; o[1186] = out_lanes[0]; o1[1186] = out_lanes[1]; }
 
-        o[1187] = (M_2_2__d_m_4)[0];
-        o1[1187] = (M_2_2__d_m_4)[1];
+        { const lanes out_lanes = M_2_2__d_m_4; o[1187] = out_lanes[0]; o1[1187] = out_lanes[1]; }
 
-        o[1188] = (M_2_3__d_m_4)[0];
-        o1[1188] = (M_2_3__d_m_4)[1];
+        { const lanes out_lanes = M_2_3__d_m_4; o[1188] = out_lanes[0]; o1[1188] = out_lanes[1]; }
 
-        o[1189] = (M_2_4__d_m_4)[0];
-        o1[1189] = (M_2_4__d_m_4)[1];
+        { const lanes out_lanes = M_2_4__d_m_4; o[1189] = out_lanes[0]; o1[1189] = out_lanes[1]; }
 
-        o[1190] = (M_0_3__d_m_4)[0];
-        o1[1190] = (M_0_3__d_m_4)[1];
+        { const lanes out_lanes = M_0_3__d_m_4; o[1190] = out_lanes[0]; o1[1190] = out_lanes[1]; }
 
-        o[1191] = (M_1_3__d_m_4)[0];
-        o1[1191] = (M_1_3__d_m_4)[1];
+        { const lanes out_lanes = M_1_3__d_m_4; o[1191] = out_lanes[0]; o1[1191] = out_lanes[1]; }
 
-        o[1192] = (M_2_3__d_m_4)[0];
-        o1[1192] = (M_2_3__d_m_4)[1];
+        { const lanes out_lanes = M_2_3__d_m_4; o[1192] = out_lanes[0]; o1[1192] = out_lanes[1]; }
 
-        o[1193] = (M_3_3__d_m_4)[0];
-        o1[1193] = (M_3_3__d_m_4)[1];
+        { const lanes out_lanes = M_3_3__d_m_4; o[1193] = out_lanes[0]; o1[1193] = out_lanes[1]; }
 
-        o[1194] = (M_3_4__d_m_4)[0];
-        o1[1194] = (M_3_4__d_m_4)[1];
+        { const lanes out_lanes = M_3_4__d_m_4; o[1194] = out_lanes[0]; o1[1194] = out_lanes[1]; }
 
-        o[1195] = (M_0_4__d_m_4)[0];
-        o1[1195] = (M_0_4__d_m_4)[1];
+        { const lanes out_lanes = M_0_4__d_m_4; o[1195] = out_lanes[0]; o1[1195] = out_lanes[1]; }
 
-        o[1196] = (M_1_4__d_m_4)[0];
-        o1[1196] = (M_1_4__d_m_4)[1];
+        { const lanes out_lanes = M_1_4__d_m_4; o[1196] = out_lanes[0]; o1[1196] = out_lanes[1]; }
 
-        o[1197] = (M_2_4__d_m_4)[0];
-        o1[1197] = (M_2_4__d_m_4)[1];
+        { const lanes out_lanes = M_2_4__d_m_4; o[1197] = out_lanes[0]; o1[1197] = out_lanes[1]; }
 
-        o[1198] = (M_3_4__d_m_4)[0];
-        o1[1198] = (M_3_4__d_m_4)[1];
+        { const lanes out_lanes = M_3_4__d_m_4; o[1198] = out_lanes[0]; o1[1198] = out_lanes[1]; }
 
-        o[1199] = (M_4_4__d_m_4)[0];
-        o1[1199] = (M_4_4__d_m_4)[1];
+        { const lanes out_lanes = M_4_4__d_m_4; o[1199] = out_lanes[0]; o1[1199] = out_lanes[1]; }
 
         o[1200] = o1[1200] = 1;
 
@@ -3991,23 +3627,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1224] = o1[1224] = 1;
 
-        o[1225] = (M_0_0__d_L_4)[0];
-        o1[1225] = (M_0_0__d_L_4)[1];
+        { const lanes out_lanes = M_0_0__d_L_4; o[1225] = out_lanes[0]; o1[1225] = out_lanes[1]; }
 
-        o[1226] = (M_0_1__d_L_4)[0];
-        o1[1226] = (M_0_1__d_L_4)[1];
+        { const lanes out_lanes = M_0_1__d_L_4; o[1226] = out_lanes[0]; o1[1226] = out_lanes[1]; }
 
-        o[1227] = (M_0_2__d_L_4)[0];
-        o1[1227] = (M_0_2__d_L_4)[1];
+        { const lanes out_lanes = M_0_2__d_L_4; o[1227] = out_lanes[0]; o1[1227] = out_lanes[1]; }
 
-        o[1228] = (M_0_3__d_L_4)[0];
-        o1[1228] = (M_0_3__d_L_4)[1];
+        { const lanes out_lanes = M_0_3__d_L_4; o[1228] = out_lanes[0]; o1[1228] = out_lanes[1]; }
 
-        o[1229] = (M_0_4__d_L_4)[0];
-        o1[1229] = (M_0_4__d_L_4)[1];
+        { const lanes out_lanes = M_0_4__d_L_4; o[1229] = out_lanes[0]; o1[1229] = out_lanes[1]; }
 
-        o[1230] = (M_0_1__d_L_4)[0];
-        o1[1230] = (M_0_1__d_L_4)[1];
+        { const lanes out_lanes = M_0_1__d_L_4; o[1230] = out_lanes[0]; o1[1230] = out_lanes[1]; }
 
         o[1231] = o1[1231] = 0;
 
@@ -4015,11 +3645,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1233] = o1[1233] = 0;
 
-        o[1234] = (M_1_4__d_L_4)[0];
-        o1[1234] = (M_1_4__d_L_4)[1];
+        { const lanes out_lanes = M_1_4__d_L_4; o[1234] = out_lanes[0]; o1[1234] = out_lanes[1]; }
 
-        o[1235] = (M_0_2__d_L_4)[0];
-        o1[1235] = (M_0_2__d_L_4)[1];
+        { const lanes out_lanes = M_0_2__d_L_4; o[1235] = out_lanes[0]; o1[1235] = out_lanes[1]; }
 
         o[1236] = o1[1236] = 0;
 
@@ -4027,11 +3655,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1238] = o1[1238] = 0;
 
-        o[1239] = (M_2_4__d_L_4)[0];
-        o1[1239] = (M_2_4__d_L_4)[1];
+        { const lanes out_lanes = M_2_4__d_L_4; o[1239] = out_lanes[0]; o1[1239] = out_lanes[1]; }
 
-        o[1240] = (M_0_3__d_L_4)[0];
-        o1[1240] = (M_0_3__d_L_4)[1];
+        { const lanes out_lanes = M_0_3__d_L_4; o[1240] = out_lanes[0]; o1[1240] = out_lanes[1]; }
 
         o[1241] = o1[1241] = 0;
 
@@ -4039,23 +3665,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1243] = o1[1243] = 0;
 
-        o[1244] = (M_3_4__d_L_4)[0];
-        o1[1244] = (M_3_4__d_L_4)[1];
+        { const lanes out_lanes = M_3_4__d_L_4; o[1244] = out_lanes[0]; o1[1244] = out_lanes[1]; }
 
-        o[1245] = (M_0_4__d_L_4)[0];
-        o1[1245] = (M_0_4__d_L_4)[1];
+        { const lanes out_lanes = M_0_4__d_L_4; o[1245] = out_lanes[0]; o1[1245] = out_lanes[1]; }
 
-        o[1246] = (M_1_4__d_L_4)[0];
-        o1[1246] = (M_1_4__d_L_4)[1];
+        { const lanes out_lanes = M_1_4__d_L_4; o[1246] = out_lanes[0]; o1[1246] = out_lanes[1]; }
 
-        o[1247] = (M_2_4__d_L_4)[0];
-        o1[1247] = (M_2_4__d_L_4)[1];
+        { const lanes out_lanes = M_2_4__d_L_4; o[1247] = out_lanes[0]; o1[1247] = out_lanes[1]; }
 
-        o[1248] = (M_3_4__d_L_4)[0];
-        o1[1248] = (M_3_4__d_L_4)[1];
+        { const lanes out_lanes = M_3_4__d_L_4; o[1248] = out_lanes[0]; o1[1248] = out_lanes[1]; }
 
-        o[1249] = (M_4_4__d_L_4)[0];
-        o1[1249] = (M_4_4__d_L_4)[1];
+        { const lanes out_lanes = M_4_4__d_L_4; o[1249] = out_lanes[0]; o1[1249] = out_lanes[1]; }
 
         o[1250] = o1[1250] = 0;
 
@@ -4207,23 +3827,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1324] = o1[1324] = 0;
 
-        o[1325] = (M_0_0__d_x_b4)[0];
-        o1[1325] = (M_0_0__d_x_b4)[1];
+        { const lanes out_lanes = M_0_0__d_x_b4; o[1325] = out_lanes[0]; o1[1325] = out_lanes[1]; }
 
-        o[1326] = (M_0_1__d_x_b4)[0];
-        o1[1326] = (M_0_1__d_x_b4)[1];
+        { const lanes out_lanes = M_0_1__d_x_b4; o[1326] = out_lanes[0]; o1[1326] = out_lanes[1]; }
 
-        o[1327] = (M_0_2__d_x_b4)[0];
-        o1[1327] = (M_0_2__d_x_b4)[1];
+        { const lanes out_lanes = M_0_2__d_x_b4; o[1327] = out_lanes[0]; o1[1327] = out_lanes[1]; }
 
-        o[1328] = (M_0_3__d_x_b4)[0];
-        o1[1328] = (M_0_3__d_x_b4)[1];
+        { const lanes out_lanes = M_0_3__d_x_b4; o[1328] = out_lanes[0]; o1[1328] = out_lanes[1]; }
 
-        o[1329] = (M_0_4__d_x_b4)[0];
-        o1[1329] = (M_0_4__d_x_b4)[1];
+        { const lanes out_lanes = M_0_4__d_x_b4; o[1329] = out_lanes[0]; o1[1329] = out_lanes[1]; }
 
-        o[1330] = (M_0_1__d_x_b4)[0];
-        o1[1330] = (M_0_1__d_x_b4)[1];
+        { const lanes out_lanes = M_0_1__d_x_b4; o[1330] = out_lanes[0]; o1[1330] = out_lanes[1]; }
 
         o[1331] = o1[1331] = 0;
 
@@ -4233,8 +3847,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1334] = o1[1334] = 0;
 
-        o[1335] = (M_0_2__d_x_b4)[0];
-        o1[1335] = (M_0_2__d_x_b4)[1];
+        { const lanes out_lanes = M_0_2__d_x_b4; o[1335] = out_lanes[0]; o1[1335] = out_lanes[1]; }
 
         o[1336] = o1[1336] = 0;
 
@@ -4244,8 +3857,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1339] = o1[1339] = 0;
 
-        o[1340] = (M_0_3__d_x_b4)[0];
-        o1[1340] = (M_0_3__d_x_b4)[1];
+        { const lanes out_lanes = M_0_3__d_x_b4; o[1340] = out_lanes[0]; o1[1340] = out_lanes[1]; }
 
         o[1341] = o1[1341] = 0;
 
@@ -4255,8 +3867,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1344] = o1[1344] = 0;
 
-        o[1345] = (M_0_4__d_x_b4)[0];
-        o1[1345] = (M_0_4__d_x_b4)[1];
+        { const lanes out_lanes = M_0_4__d_x_b4; o[1345] = out_lanes[0]; o1[1345] = out_lanes[1]; }
 
         o[1346] = o1[1346] = 0;
 
@@ -4266,23 +3877,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1349] = o1[1349] = 0;
 
-        o[1350] = (M_0_0__d_z_b4)[0];
-        o1[1350] = (M_0_0__d_z_b4)[1];
+        { const lanes out_lanes = M_0_0__d_z_b4; o[1350] = out_lanes[0]; o1[1350] = out_lanes[1]; }
 
-        o[1351] = (M_0_1__d_z_b4)[0];
-        o1[1351] = (M_0_1__d_z_b4)[1];
+        { const lanes out_lanes = M_0_1__d_z_b4; o[1351] = out_lanes[0]; o1[1351] = out_lanes[1]; }
 
-        o[1352] = (M_0_2__d_z_b4)[0];
-        o1[1352] = (M_0_2__d_z_b4)[1];
+        { const lanes out_lanes = M_0_2__d_z_b4; o[1352] = out_lanes[0]; o1[1352] = out_lanes[1]; }
 
-        o[1353] = (M_0_3__d_z_b4)[0];
-        o1[1353] = (M_0_3__d_z_b4)[1];
+        { const lanes out_lanes = M_0_3__d_z_b4; o[1353] = out_lanes[0]; o1[1353] = out_lanes[1]; }
 
-        o[1354] = (M_0_4__d_z_b4)[0];
-        o1[1354] = (M_0_4__d_z_b4)[1];
+        { const lanes out_lanes = M_0_4__d_z_b4; o[1354] = out_lanes[0]; o1[1354] = out_lanes[1]; }
 
-        o[1355] = (M_0_1__d_z_b4)[0];
-        o1[1355] = (M_0_1__d_z_b4)[1];
+        { const lanes out_lanes = M_0_1__d_z_b4; o[1355] = out_lanes[0]; o1[1355] = out_lanes[1]; }
 
         o[1356] = o1[1356] = 0;
 
@@ -4292,8 +3897,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1359] = o1[1359] = 0;
 
-        o[1360] = (M_0_2__d_z_b4)[0];
-        o1[1360] = (M_0_2__d_z_b4)[1];
+        { const lanes out_lanes = M_0_2__d_z_b4; o[1360] = out_lanes[0]; o1[1360] = out_lanes[1]; }
 
         o[1361] = o1[1361] = 0;
 
@@ -4303,8 +3907,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1364] = o1[1364] = 0;
 
-        o[1365] = (M_0_3__d_z_b4)[0];
-        o1[1365] = (M_0_3__d_z_b4)[1];
+        { const lanes out_lanes = M_0_3__d_z_b4; o[1365] = out_lanes[0]; o1[1365] = out_lanes[1]; }
 
         o[1366] = o1[1366] = 0;
 
@@ -4314,8 +3917,7 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1369] = o1[1369] = 0;
 
-        o[1370] = (M_0_4__d_z_b4)[0];
-        o1[1370] = (M_0_4__d_z_b4)[1];
+        { const lanes out_lanes = M_0_4__d_z_b4; o[1370] = out_lanes[0]; o1[1370] = out_lanes[1]; }
 
         o[1371] = o1[1371] = 0;
 
@@ -4425,23 +4027,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1424] = o1[1424] = 0;
 
-        o[1425] = (M_0_0__d_theta_o4)[0];
-        o1[1425] = (M_0_0__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o4; o[1425] = out_lanes[0]; o1[1425] = out_lanes[1]; }
 
-        o[1426] = (M_0_1__d_theta_o4)[0];
-        o1[1426] = (M_0_1__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o4; o[1426] = out_lanes[0]; o1[1426] = out_lanes[1]; }
 
-        o[1427] = (M_0_2__d_theta_o4)[0];
-        o1[1427] = (M_0_2__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o4; o[1427] = out_lanes[0]; o1[1427] = out_lanes[1]; }
 
-        o[1428] = (M_0_3__d_theta_o4)[0];
-        o1[1428] = (M_0_3__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o4; o[1428] = out_lanes[0]; o1[1428] = out_lanes[1]; }
 
-        o[1429] = (M_0_4__d_theta_o4)[0];
-        o1[1429] = (M_0_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o4; o[1429] = out_lanes[0]; o1[1429] = out_lanes[1]; }
 
-        o[1430] = (M_0_1__d_theta_o4)[0];
-        o1[1430] = (M_0_1__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o4; o[1430] = out_lanes[0]; o1[1430] = out_lanes[1]; }
 
         o[1431] = o1[1431] = 0;
 
@@ -4449,11 +4045,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1433] = o1[1433] = 0;
 
-        o[1434] = (M_1_4__d_theta_o4)[0];
-        o1[1434] = (M_1_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o4; o[1434] = out_lanes[0]; o1[1434] = out_lanes[1]; }
 
-        o[1435] = (M_0_2__d_theta_o4)[0];
-        o1[1435] = (M_0_2__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o4; o[1435] = out_lanes[0]; o1[1435] = out_lanes[1]; }
 
         o[1436] = o1[1436] = 0;
 
@@ -4461,11 +4055,9 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1438] = o1[1438] = 0;
 
-        o[1439] = (M_2_4__d_theta_o4)[0];
-        o1[1439] = (M_2_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o4; o[1439] = out_lanes[0]; o1[1439] = out_lanes[1]; }
 
-        o[1440] = (M_0_3__d_theta_o4)[0];
-        o1[1440] = (M_0_3__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o4; o[1440] = out_lanes[0]; o1[1440] = out_lanes[1]; }
 
         o[1441] = o1[1441] = 0;
 
@@ -4473,23 +4065,17 @@ void flexaero_b4_mass_matrix_dp(long P, const double *in_q, const double *in_p, 
 
         o[1443] = o1[1443] = 0;
 
-        o[1444] = (M_3_4__d_theta_o4)[0];
-        o1[1444] = (M_3_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o4; o[1444] = out_lanes[0]; o1[1444] = out_lanes[1]; }
 
-        o[1445] = (M_0_4__d_theta_o4)[0];
-        o1[1445] = (M_0_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o4; o[1445] = out_lanes[0]; o1[1445] = out_lanes[1]; }
 
-        o[1446] = (M_1_4__d_theta_o4)[0];
-        o1[1446] = (M_1_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o4; o[1446] = out_lanes[0]; o1[1446] = out_lanes[1]; }
 
-        o[1447] = (M_2_4__d_theta_o4)[0];
-        o1[1447] = (M_2_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o4; o[1447] = out_lanes[0]; o1[1447] = out_lanes[1]; }
 
-        o[1448] = (M_3_4__d_theta_o4)[0];
-        o1[1448] = (M_3_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o4; o[1448] = out_lanes[0]; o1[1448] = out_lanes[1]; }
 
-        o[1449] = (M_4_4__d_theta_o4)[0];
-        o1[1449] = (M_4_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_4_4__d_theta_o4; o[1449] = out_lanes[0]; o1[1449] = out_lanes[1]; }
 
     }
 }
@@ -6668,68 +6254,47 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
         const lanes f_4__d_theta_o4 = x775 + Q_gg_4__d_theta_o4 - x776 + x217*x776 + x723*aq_4_x__d_theta_o4 + x724*aq_4_z__d_theta_o4 + t_4_x__d_theta_o4*(x270*F_4_z + x409*x774 - x270*x408 - x270*x464*m_4) + t_4_z__d_theta_o4*(-x270*F_4_x - x404*x774 + (1.0/2.0)*L_4*aq_4_x*m_4 + (1.0/2.0)*x156*F_tot_x*L_4*m_4) - x217*x775 - M_0_4__d_theta_o4*omega_o_dot;
         double *o = out + k * 290;
         double *o1 = out + k1 * 290;
-        o[0] = (f_0__d_rho)[0];
-        o1[0] = (f_0__d_rho)[1];
+        { const lanes out_lanes = f_0__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1__d_rho)[0];
-        o1[1] = (f_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2__d_rho)[0];
-        o1[2] = (f_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3__d_rho)[0];
-        o1[3] = (f_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_4__d_rho)[0];
-        o1[4] = (f_4__d_rho)[1];
+        { const lanes out_lanes = f_4__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_0__d_V_o)[0];
-        o1[5] = (f_0__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_V_o; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_V_o)[0];
-        o1[6] = (f_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_V_o; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_V_o)[0];
-        o1[7] = (f_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_V_o; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_3__d_V_o)[0];
-        o1[8] = (f_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_V_o; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_4__d_V_o)[0];
-        o1[9] = (f_4__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_V_o; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_0__d_c)[0];
-        o1[10] = (f_0__d_c)[1];
+        { const lanes out_lanes = f_0__d_c; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_1__d_c)[0];
-        o1[11] = (f_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_c; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_c)[0];
-        o1[12] = (f_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_c; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_3__d_c)[0];
-        o1[13] = (f_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_c; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_4__d_c)[0];
-        o1[14] = (f_4__d_c)[1];
+        { const lanes out_lanes = f_4__d_c; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_0__d_m_b)[0];
-        o1[15] = (f_0__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_m_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_1__d_m_b)[0];
-        o1[16] = (f_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_m_b; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_2__d_m_b)[0];
-        o1[17] = (f_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_m_b; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_m_b)[0];
-        o1[18] = (f_3__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_m_b; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_4__d_m_b)[0];
-        o1[19] = (f_4__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_m_b; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_0__d_J_b)[0];
-        o1[20] = (f_0__d_J_b)[1];
+        { const lanes out_lanes = f_0__d_J_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
         o[21] = o1[21] = 0;
 
@@ -6739,83 +6304,57 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[24] = o1[24] = 0;
 
-        o[25] = (f_0__d_S_b)[0];
-        o1[25] = (f_0__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_S_b; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_1__d_S_b)[0];
-        o1[26] = (f_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_S_b; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_2__d_S_b)[0];
-        o1[27] = (f_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_S_b; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_3__d_S_b)[0];
-        o1[28] = (f_3__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_S_b; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_4__d_S_b)[0];
-        o1[29] = (f_4__d_S_b)[1];
+        { const lanes out_lanes = f_4__d_S_b; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_0__d_C_Dob)[0];
-        o1[30] = (f_0__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_C_Dob; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_C_Dob)[0];
-        o1[31] = (f_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_C_Dob; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_2__d_C_Dob)[0];
-        o1[32] = (f_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_C_Dob; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_3__d_C_Dob)[0];
-        o1[33] = (f_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_C_Dob; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_4__d_C_Dob)[0];
-        o1[34] = (f_4__d_C_Dob)[1];
+        { const lanes out_lanes = f_4__d_C_Dob; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_0__d_C_Lob)[0];
-        o1[35] = (f_0__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_C_Lob; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_1__d_C_Lob)[0];
-        o1[36] = (f_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_C_Lob; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_2__d_C_Lob)[0];
-        o1[37] = (f_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_C_Lob; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_3__d_C_Lob)[0];
-        o1[38] = (f_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_C_Lob; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_4__d_C_Lob)[0];
-        o1[39] = (f_4__d_C_Lob)[1];
+        { const lanes out_lanes = f_4__d_C_Lob; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_0__d_C_Dab)[0];
-        o1[40] = (f_0__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_C_Dab; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_1__d_C_Dab)[0];
-        o1[41] = (f_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_C_Dab; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_2__d_C_Dab)[0];
-        o1[42] = (f_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_C_Dab; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_3__d_C_Dab)[0];
-        o1[43] = (f_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_C_Dab; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_4__d_C_Dab)[0];
-        o1[44] = (f_4__d_C_Dab)[1];
+        { const lanes out_lanes = f_4__d_C_Dab; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_0__d_C_Lab)[0];
-        o1[45] = (f_0__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_C_Lab; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_1__d_C_Lab)[0];
-        o1[46] = (f_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_C_Lab; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_2__d_C_Lab)[0];
-        o1[47] = (f_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_C_Lab; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_3__d_C_Lab)[0];
-        o1[48] = (f_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_C_Lab; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_4__d_C_Lab)[0];
-        o1[49] = (f_4__d_C_Lab)[1];
+        { const lanes out_lanes = f_4__d_C_Lab; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_0__d_x_acb)[0];
-        o1[50] = (f_0__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_x_acb; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
         o[51] = o1[51] = 0;
 
@@ -6825,8 +6364,7 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[54] = o1[54] = 0;
 
-        o[55] = (f_0__d_z_acb)[0];
-        o1[55] = (f_0__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_z_acb; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
         o[56] = o1[56] = 0;
 
@@ -6836,8 +6374,7 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[59] = o1[59] = 0;
 
-        o[60] = (Q_gg_0__d_I_xxb)[0];
-        o1[60] = (Q_gg_0__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_xxb; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
         o[61] = o1[61] = 0;
 
@@ -6847,8 +6384,7 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[64] = o1[64] = 0;
 
-        o[65] = (Q_gg_0__d_I_zzb)[0];
-        o1[65] = (Q_gg_0__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_zzb; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
         o[66] = o1[66] = 0;
 
@@ -6858,26 +6394,19 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[69] = o1[69] = 0;
 
-        o[70] = (f_0__d_m_1)[0];
-        o1[70] = (f_0__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_m_1; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_1__d_m_1)[0];
-        o1[71] = (f_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_m_1; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_2__d_m_1)[0];
-        o1[72] = (f_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_m_1; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_3__d_m_1)[0];
-        o1[73] = (f_3__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_m_1; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_4__d_m_1)[0];
-        o1[74] = (f_4__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_m_1; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (f_0__d_J_1)[0];
-        o1[75] = (f_0__d_J_1)[1];
+        { const lanes out_lanes = f_0__d_J_1; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (f_1__d_J_1)[0];
-        o1[76] = (f_1__d_J_1)[1];
+        { const lanes out_lanes = f_1__d_J_1; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
         o[77] = o1[77] = 0;
 
@@ -6885,40 +6414,29 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[79] = o1[79] = 0;
 
-        o[80] = (f_0__d_L_1)[0];
-        o1[80] = (f_0__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_L_1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_1__d_L_1)[0];
-        o1[81] = (f_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_L_1; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_2__d_L_1)[0];
-        o1[82] = (f_2__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_L_1; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_3__d_L_1)[0];
-        o1[83] = (f_3__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_L_1; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_4__d_L_1)[0];
-        o1[84] = (f_4__d_L_1)[1];
+        { const lanes out_lanes = f_4__d_L_1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_0__d_S_1)[0];
-        o1[85] = (f_0__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_S_1; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_1__d_S_1)[0];
-        o1[86] = (f_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_S_1; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (f_2__d_S_1)[0];
-        o1[87] = (f_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_S_1; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_3__d_S_1)[0];
-        o1[88] = (f_3__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_S_1; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_4__d_S_1)[0];
-        o1[89] = (f_4__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_S_1; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
         o[90] = o1[90] = 0;
 
-        o[91] = (f_1__d_k_1)[0];
-        o1[91] = (f_1__d_k_1)[1];
+        { const lanes out_lanes = f_1__d_k_1; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
         o[92] = o1[92] = 0;
 
@@ -6928,8 +6446,7 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[95] = o1[95] = 0;
 
-        o[96] = (f_1__d_b_1)[0];
-        o1[96] = (f_1__d_b_1)[1];
+        { const lanes out_lanes = f_1__d_b_1; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
         o[97] = o1[97] = 0;
 
@@ -6937,144 +6454,101 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[99] = o1[99] = 0;
 
-        o[100] = (f_0__d_x_b1)[0];
-        o1[100] = (f_0__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_x_b1; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (f_1__d_x_b1)[0];
-        o1[101] = (f_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_x_b1; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (f_2__d_x_b1)[0];
-        o1[102] = (f_2__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_x_b1; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (f_3__d_x_b1)[0];
-        o1[103] = (f_3__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_x_b1; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (f_4__d_x_b1)[0];
-        o1[104] = (f_4__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_x_b1; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
-        o[105] = (f_0__d_z_b1)[0];
-        o1[105] = (f_0__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_z_b1; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
-        o[106] = (f_1__d_z_b1)[0];
-        o1[106] = (f_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_z_b1; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
-        o[107] = (f_2__d_z_b1)[0];
-        o1[107] = (f_2__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_z_b1; o[107] = out_lanes[0]; o1[107] = out_lanes[1]; }
 
-        o[108] = (f_3__d_z_b1)[0];
-        o1[108] = (f_3__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_z_b1; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
-        o[109] = (f_4__d_z_b1)[0];
-        o1[109] = (f_4__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_z_b1; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (f_0__d_epsilon_1)[0];
-        o1[110] = (f_0__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_epsilon_1; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
-        o[111] = (f_1__d_epsilon_1)[0];
-        o1[111] = (f_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_epsilon_1; o[111] = out_lanes[0]; o1[111] = out_lanes[1]; }
 
-        o[112] = (f_2__d_epsilon_1)[0];
-        o1[112] = (f_2__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_epsilon_1; o[112] = out_lanes[0]; o1[112] = out_lanes[1]; }
 
-        o[113] = (f_3__d_epsilon_1)[0];
-        o1[113] = (f_3__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_epsilon_1; o[113] = out_lanes[0]; o1[113] = out_lanes[1]; }
 
-        o[114] = (f_4__d_epsilon_1)[0];
-        o1[114] = (f_4__d_epsilon_1)[1];
+        { const lanes out_lanes = f_4__d_epsilon_1; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (f_0__d_xi_1)[0];
-        o1[115] = (f_0__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_xi_1; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
-        o[116] = (f_1__d_xi_1)[0];
-        o1[116] = (f_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_xi_1; o[116] = out_lanes[0]; o1[116] = out_lanes[1]; }
 
-        o[117] = (f_2__d_xi_1)[0];
-        o1[117] = (f_2__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_xi_1; o[117] = out_lanes[0]; o1[117] = out_lanes[1]; }
 
-        o[118] = (f_3__d_xi_1)[0];
-        o1[118] = (f_3__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_xi_1; o[118] = out_lanes[0]; o1[118] = out_lanes[1]; }
 
-        o[119] = (f_4__d_xi_1)[0];
-        o1[119] = (f_4__d_xi_1)[1];
+        { const lanes out_lanes = f_4__d_xi_1; o[119] = out_lanes[0]; o1[119] = out_lanes[1]; }
 
-        o[120] = (f_0__d_theta_o1)[0];
-        o1[120] = (f_0__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_o1; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
-        o[121] = (f_1__d_theta_o1)[0];
-        o1[121] = (f_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_o1; o[121] = out_lanes[0]; o1[121] = out_lanes[1]; }
 
-        o[122] = (f_2__d_theta_o1)[0];
-        o1[122] = (f_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_o1; o[122] = out_lanes[0]; o1[122] = out_lanes[1]; }
 
-        o[123] = (f_3__d_theta_o1)[0];
-        o1[123] = (f_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_o1; o[123] = out_lanes[0]; o1[123] = out_lanes[1]; }
 
-        o[124] = (f_4__d_theta_o1)[0];
-        o1[124] = (f_4__d_theta_o1)[1];
+        { const lanes out_lanes = f_4__d_theta_o1; o[124] = out_lanes[0]; o1[124] = out_lanes[1]; }
 
-        o[125] = (f_0__d_m_2)[0];
-        o1[125] = (f_0__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_m_2; o[125] = out_lanes[0]; o1[125] = out_lanes[1]; }
 
-        o[126] = (f_1__d_m_2)[0];
-        o1[126] = (f_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_m_2; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (f_2__d_m_2)[0];
-        o1[127] = (f_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_m_2; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (f_3__d_m_2)[0];
-        o1[128] = (f_3__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_m_2; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (f_4__d_m_2)[0];
-        o1[129] = (f_4__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_m_2; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (f_0__d_J_2)[0];
-        o1[130] = (f_0__d_J_2)[1];
+        { const lanes out_lanes = f_0__d_J_2; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
         o[131] = o1[131] = 0;
 
-        o[132] = (f_2__d_J_2)[0];
-        o1[132] = (f_2__d_J_2)[1];
+        { const lanes out_lanes = f_2__d_J_2; o[132] = out_lanes[0]; o1[132] = out_lanes[1]; }
 
         o[133] = o1[133] = 0;
 
         o[134] = o1[134] = 0;
 
-        o[135] = (f_0__d_L_2)[0];
-        o1[135] = (f_0__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_L_2; o[135] = out_lanes[0]; o1[135] = out_lanes[1]; }
 
-        o[136] = (f_1__d_L_2)[0];
-        o1[136] = (f_1__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_L_2; o[136] = out_lanes[0]; o1[136] = out_lanes[1]; }
 
-        o[137] = (f_2__d_L_2)[0];
-        o1[137] = (f_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_L_2; o[137] = out_lanes[0]; o1[137] = out_lanes[1]; }
 
-        o[138] = (f_3__d_L_2)[0];
-        o1[138] = (f_3__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_L_2; o[138] = out_lanes[0]; o1[138] = out_lanes[1]; }
 
-        o[139] = (f_4__d_L_2)[0];
-        o1[139] = (f_4__d_L_2)[1];
+        { const lanes out_lanes = f_4__d_L_2; o[139] = out_lanes[0]; o1[139] = out_lanes[1]; }
 
-        o[140] = (f_0__d_S_2)[0];
-        o1[140] = (f_0__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_S_2; o[140] = out_lanes[0]; o1[140] = out_lanes[1]; }
 
-        o[141] = (f_1__d_S_2)[0];
-        o1[141] = (f_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_S_2; o[141] = out_lanes[0]; o1[141] = out_lanes[1]; }
 
-        o[142] = (f_2__d_S_2)[0];
-        o1[142] = (f_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_S_2; o[142] = out_lanes[0]; o1[142] = out_lanes[1]; }
 
-        o[143] = (f_3__d_S_2)[0];
-        o1[143] = (f_3__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_S_2; o[143] = out_lanes[0]; o1[143] = out_lanes[1]; }
 
-        o[144] = (f_4__d_S_2)[0];
-        o1[144] = (f_4__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_S_2; o[144] = out_lanes[0]; o1[144] = out_lanes[1]; }
 
         o[145] = o1[145] = 0;
 
         o[146] = o1[146] = 0;
 
-        o[147] = (f_2__d_k_2)[0];
-        o1[147] = (f_2__d_k_2)[1];
+        { const lanes out_lanes = f_2__d_k_2; o[147] = out_lanes[0]; o1[147] = out_lanes[1]; }
 
         o[148] = o1[148] = 0;
 
@@ -7084,144 +6558,101 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[151] = o1[151] = 0;
 
-        o[152] = (f_2__d_b_2)[0];
-        o1[152] = (f_2__d_b_2)[1];
+        { const lanes out_lanes = f_2__d_b_2; o[152] = out_lanes[0]; o1[152] = out_lanes[1]; }
 
         o[153] = o1[153] = 0;
 
         o[154] = o1[154] = 0;
 
-        o[155] = (f_0__d_x_b2)[0];
-        o1[155] = (f_0__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_x_b2; o[155] = out_lanes[0]; o1[155] = out_lanes[1]; }
 
-        o[156] = (f_1__d_x_b2)[0];
-        o1[156] = (f_1__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_x_b2; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
-        o[157] = (f_2__d_x_b2)[0];
-        o1[157] = (f_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_x_b2; o[157] = out_lanes[0]; o1[157] = out_lanes[1]; }
 
-        o[158] = (f_3__d_x_b2)[0];
-        o1[158] = (f_3__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_x_b2; o[158] = out_lanes[0]; o1[158] = out_lanes[1]; }
 
-        o[159] = (f_4__d_x_b2)[0];
-        o1[159] = (f_4__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_x_b2; o[159] = out_lanes[0]; o1[159] = out_lanes[1]; }
 
-        o[160] = (f_0__d_z_b2)[0];
-        o1[160] = (f_0__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_z_b2; o[160] = out_lanes[0]; o1[160] = out_lanes[1]; }
 
-        o[161] = (f_1__d_z_b2)[0];
-        o1[161] = (f_1__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_z_b2; o[161] = out_lanes[0]; o1[161] = out_lanes[1]; }
 
-        o[162] = (f_2__d_z_b2)[0];
-        o1[162] = (f_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_z_b2; o[162] = out_lanes[0]; o1[162] = out_lanes[1]; }
 
-        o[163] = (f_3__d_z_b2)[0];
-        o1[163] = (f_3__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_z_b2; o[163] = out_lanes[0]; o1[163] = out_lanes[1]; }
 
-        o[164] = (f_4__d_z_b2)[0];
-        o1[164] = (f_4__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_z_b2; o[164] = out_lanes[0]; o1[164] = out_lanes[1]; }
 
-        o[165] = (f_0__d_epsilon_2)[0];
-        o1[165] = (f_0__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_epsilon_2; o[165] = out_lanes[0]; o1[165] = out_lanes[1]; }
 
-        o[166] = (f_1__d_epsilon_2)[0];
-        o1[166] = (f_1__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_epsilon_2; o[166] = out_lanes[0]; o1[166] = out_lanes[1]; }
 
-        o[167] = (f_2__d_epsilon_2)[0];
-        o1[167] = (f_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_epsilon_2; o[167] = out_lanes[0]; o1[167] = out_lanes[1]; }
 
-        o[168] = (f_3__d_epsilon_2)[0];
-        o1[168] = (f_3__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_epsilon_2; o[168] = out_lanes[0]; o1[168] = out_lanes[1]; }
 
-        o[169] = (f_4__d_epsilon_2)[0];
-        o1[169] = (f_4__d_epsilon_2)[1];
+        { const lanes out_lanes = f_4__d_epsilon_2; o[169] = out_lanes[0]; o1[169] = out_lanes[1]; }
 
-        o[170] = (f_0__d_xi_2)[0];
-        o1[170] = (f_0__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_xi_2; o[170] = out_lanes[0]; o1[170] = out_lanes[1]; }
 
-        o[171] = (f_1__d_xi_2)[0];
-        o1[171] = (f_1__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_xi_2; o[171] = out_lanes[0]; o1[171] = out_lanes[1]; }
 
-        o[172] = (f_2__d_xi_2)[0];
-        o1[172] = (f_2__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_xi_2; o[172] = out_lanes[0]; o1[172] = out_lanes[1]; }
 
-        o[173] = (f_3__d_xi_2)[0];
-        o1[173] = (f_3__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_xi_2; o[173] = out_lanes[0]; o1[173] = out_lanes[1]; }
 
-        o[174] = (f_4__d_xi_2)[0];
-        o1[174] = (f_4__d_xi_2)[1];
+        { const lanes out_lanes = f_4__d_xi_2; o[174] = out_lanes[0]; o1[174] = out_lanes[1]; }
 
-        o[175] = (f_0__d_theta_o2)[0];
-        o1[175] = (f_0__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_o2; o[175] = out_lanes[0]; o1[175] = out_lanes[1]; }
 
-        o[176] = (f_1__d_theta_o2)[0];
-        o1[176] = (f_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_o2; o[176] = out_lanes[0]; o1[176] = out_lanes[1]; }
 
-        o[177] = (f_2__d_theta_o2)[0];
-        o1[177] = (f_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_o2; o[177] = out_lanes[0]; o1[177] = out_lanes[1]; }
 
-        o[178] = (f_3__d_theta_o2)[0];
-        o1[178] = (f_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_o2; o[178] = out_lanes[0]; o1[178] = out_lanes[1]; }
 
-        o[179] = (f_4__d_theta_o2)[0];
-        o1[179] = (f_4__d_theta_o2)[1];
+        { const lanes out_lanes = f_4__d_theta_o2; o[179] = out_lanes[0]; o1[179] = out_lanes[1]; }
 
-        o[180] = (f_0__d_m_3)[0];
-        o1[180] = (f_0__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_m_3; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (f_1__d_m_3)[0];
-        o1[181] = (f_1__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_m_3; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
-        o[182] = (f_2__d_m_3)[0];
-        o1[182] = (f_2__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_m_3; o[182] = out_lanes[0]; o1[182] = out_lanes[1]; }
 
-        o[183] = (f_3__d_m_3)[0];
-        o1[183] = (f_3__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_m_3; o[183] = out_lanes[0]; o1[183] = out_lanes[1]; }
 
-        o[184] = (f_4__d_m_3)[0];
-        o1[184] = (f_4__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_m_3; o[184] = out_lanes[0]; o1[184] = out_lanes[1]; }
 
-        o[185] = (f_0__d_J_3)[0];
-        o1[185] = (f_0__d_J_3)[1];
+        { const lanes out_lanes = f_0__d_J_3; o[185] = out_lanes[0]; o1[185] = out_lanes[1]; }
 
         o[186] = o1[186] = 0;
 
         o[187] = o1[187] = 0;
 
-        o[188] = (f_3__d_J_3)[0];
-        o1[188] = (f_3__d_J_3)[1];
+        { const lanes out_lanes = f_3__d_J_3; o[188] = out_lanes[0]; o1[188] = out_lanes[1]; }
 
         o[189] = o1[189] = 0;
 
-        o[190] = (f_0__d_L_3)[0];
-        o1[190] = (f_0__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_L_3; o[190] = out_lanes[0]; o1[190] = out_lanes[1]; }
 
-        o[191] = (f_1__d_L_3)[0];
-        o1[191] = (f_1__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_L_3; o[191] = out_lanes[0]; o1[191] = out_lanes[1]; }
 
-        o[192] = (f_2__d_L_3)[0];
-        o1[192] = (f_2__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_L_3; o[192] = out_lanes[0]; o1[192] = out_lanes[1]; }
 
-        o[193] = (f_3__d_L_3)[0];
-        o1[193] = (f_3__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_L_3; o[193] = out_lanes[0]; o1[193] = out_lanes[1]; }
 
-        o[194] = (f_4__d_L_3)[0];
-        o1[194] = (f_4__d_L_3)[1];
+        { const lanes out_lanes = f_4__d_L_3; o[194] = out_lanes[0]; o1[194] = out_lanes[1]; }
 
-        o[195] = (f_0__d_S_3)[0];
-        o1[195] = (f_0__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_S_3; o[195] = out_lanes[0]; o1[195] = out_lanes[1]; }
 
-        o[196] = (f_1__d_S_3)[0];
-        o1[196] = (f_1__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_S_3; o[196] = out_lanes[0]; o1[196] = out_lanes[1]; }
 
-        o[197] = (f_2__d_S_3)[0];
-        o1[197] = (f_2__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_S_3; o[197] = out_lanes[0]; o1[197] = out_lanes[1]; }
 
-        o[198] = (f_3__d_S_3)[0];
-        o1[198] = (f_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_S_3; o[198] = out_lanes[0]; o1[198] = out_lanes[1]; }
 
-        o[199] = (f_4__d_S_3)[0];
-        o1[199] = (f_4__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_S_3; o[199] = out_lanes[0]; o1[199] = out_lanes[1]; }
 
         o[200] = o1[200] = 0;
 
@@ -7229,8 +6660,7 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[202] = o1[202] = 0;
 
-        o[203] = (f_3__d_k_3)[0];
-        o1[203] = (f_3__d_k_3)[1];
+        { const lanes out_lanes = f_3__d_k_3; o[203] = out_lanes[0]; o1[203] = out_lanes[1]; }
 
         o[204] = o1[204] = 0;
 
@@ -7240,103 +6670,71 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[207] = o1[207] = 0;
 
-        o[208] = (f_3__d_b_3)[0];
-        o1[208] = (f_3__d_b_3)[1];
+        { const lanes out_lanes = f_3__d_b_3; o[208] = out_lanes[0]; o1[208] = out_lanes[1]; }
 
         o[209] = o1[209] = 0;
 
-        o[210] = (f_0__d_x_b3)[0];
-        o1[210] = (f_0__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_x_b3; o[210] = out_lanes[0]; o1[210] = out_lanes[1]; }
 
-        o[211] = (f_1__d_x_b3)[0];
-        o1[211] = (f_1__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_x_b3; o[211] = out_lanes[0]; o1[211] = out_lanes[1]; }
 
-        o[212] = (f_2__d_x_b3)[0];
-        o1[212] = (f_2__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_x_b3; o[212] = out_lanes[0]; o1[212] = out_lanes[1]; }
 
-        o[213] = (f_3__d_x_b3)[0];
-        o1[213] = (f_3__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_x_b3; o[213] = out_lanes[0]; o1[213] = out_lanes[1]; }
 
-        o[214] = (f_4__d_x_b3)[0];
-        o1[214] = (f_4__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_x_b3; o[214] = out_lanes[0]; o1[214] = out_lanes[1]; }
 
-        o[215] = (f_0__d_z_b3)[0];
-        o1[215] = (f_0__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_z_b3; o[215] = out_lanes[0]; o1[215] = out_lanes[1]; }
 
-        o[216] = (f_1__d_z_b3)[0];
-        o1[216] = (f_1__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_z_b3; o[216] = out_lanes[0]; o1[216] = out_lanes[1]; }
 
-        o[217] = (f_2__d_z_b3)[0];
-        o1[217] = (f_2__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_z_b3; o[217] = out_lanes[0]; o1[217] = out_lanes[1]; }
 
-        o[218] = (f_3__d_z_b3)[0];
-        o1[218] = (f_3__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_z_b3; o[218] = out_lanes[0]; o1[218] = out_lanes[1]; }
 
-        o[219] = (f_4__d_z_b3)[0];
-        o1[219] = (f_4__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_z_b3; o[219] = out_lanes[0]; o1[219] = out_lanes[1]; }
 
-        o[220] = (f_0__d_epsilon_3)[0];
-        o1[220] = (f_0__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_epsilon_3; o[220] = out_lanes[0]; o1[220] = out_lanes[1]; }
 
-        o[221] = (f_1__d_epsilon_3)[0];
-        o1[221] = (f_1__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_epsilon_3; o[221] = out_lanes[0]; o1[221] = out_lanes[1]; }
 
-        o[222] = (f_2__d_epsilon_3)[0];
-        o1[222] = (f_2__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_epsilon_3; o[222] = out_lanes[0]; o1[222] = out_lanes[1]; }
 
-        o[223] = (f_3__d_epsilon_3)[0];
-        o1[223] = (f_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_epsilon_3; o[223] = out_lanes[0]; o1[223] = out_lanes[1]; }
 
-        o[224] = (f_4__d_epsilon_3)[0];
-        o1[224] = (f_4__d_epsilon_3)[1];
+        { const lanes out_lanes = f_4__d_epsilon_3; o[224] = out_lanes[0]; o1[224] = out_lanes[1]; }
 
-        o[225] = (f_0__d_xi_3)[0];
-        o1[225] = (f_0__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_xi_3; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (f_1__d_xi_3)[0];
-        o1[226] = (f_1__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_xi_3; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (f_2__d_xi_3)[0];
-        o1[227] = (f_2__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_xi_3; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (f_3__d_xi_3)[0];
-        o1[228] = (f_3__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_xi_3; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (f_4__d_xi_3)[0];
-        o1[229] = (f_4__d_xi_3)[1];
+        { const lanes out_lanes = f_4__d_xi_3; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (f_0__d_theta_o3)[0];
-        o1[230] = (f_0__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_o3; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (f_1__d_theta_o3)[0];
-        o1[231] = (f_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_o3; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (f_2__d_theta_o3)[0];
-        o1[232] = (f_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_o3; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (f_3__d_theta_o3)[0];
-        o1[233] = (f_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_o3; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
-        o[234] = (f_4__d_theta_o3)[0];
-        o1[234] = (f_4__d_theta_o3)[1];
+        { const lanes out_lanes = f_4__d_theta_o3; o[234] = out_lanes[0]; o1[234] = out_lanes[1]; }
 
-        o[235] = (f_0__d_m_4)[0];
-        o1[235] = (f_0__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_m_4; o[235] = out_lanes[0]; o1[235] = out_lanes[1]; }
 
-        o[236] = (f_1__d_m_4)[0];
-        o1[236] = (f_1__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_m_4; o[236] = out_lanes[0]; o1[236] = out_lanes[1]; }
 
-        o[237] = (f_2__d_m_4)[0];
-        o1[237] = (f_2__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_m_4; o[237] = out_lanes[0]; o1[237] = out_lanes[1]; }
 
-        o[238] = (f_3__d_m_4)[0];
-        o1[238] = (f_3__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_m_4; o[238] = out_lanes[0]; o1[238] = out_lanes[1]; }
 
-        o[239] = (f_4__d_m_4)[0];
-        o1[239] = (f_4__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_m_4; o[239] = out_lanes[0]; o1[239] = out_lanes[1]; }
 
-        o[240] = (f_0__d_J_4)[0];
-        o1[240] = (f_0__d_J_4)[1];
+        { const lanes out_lanes = f_0__d_J_4; o[240] = out_lanes[0]; o1[240] = out_lanes[1]; }
 
         o[241] = o1[241] = 0;
 
@@ -7344,38 +6742,27 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[243] = o1[243] = 0;
 
-        o[244] = (f_4__d_J_4)[0];
-        o1[244] = (f_4__d_J_4)[1];
+        { const lanes out_lanes = f_4__d_J_4; o[244] = out_lanes[0]; o1[244] = out_lanes[1]; }
 
-        o[245] = (f_0__d_L_4)[0];
-        o1[245] = (f_0__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_L_4; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
-        o[246] = (f_1__d_L_4)[0];
-        o1[246] = (f_1__d_L_4)[1];
+        { const lanes out_lanes = f_1__d_L_4; o[246] = out_lanes[0]; o1[246] = out_lanes[1]; }
 
-        o[247] = (f_2__d_L_4)[0];
-        o1[247] = (f_2__d_L_4)[1];
+        { const lanes out_lanes = f_2__d_L_4; o[247] = out_lanes[0]; o1[247] = out_lanes[1]; }
 
-        o[248] = (f_3__d_L_4)[0];
-        o1[248] = (f_3__d_L_4)[1];
+        { const lanes out_lanes = f_3__d_L_4; o[248] = out_lanes[0]; o1[248] = out_lanes[1]; }
 
-        o[249] = (f_4__d_L_4)[0];
-        o1[249] = (f_4__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_L_4; o[249] = out_lanes[0]; o1[249] = out_lanes[1]; }
 
-        o[250] = (f_0__d_S_4)[0];
-        o1[250] = (f_0__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_S_4; o[250] = out_lanes[0]; o1[250] = out_lanes[1]; }
 
-        o[251] = (f_1__d_S_4)[0];
-        o1[251] = (f_1__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_S_4; o[251] = out_lanes[0]; o1[251] = out_lanes[1]; }
 
-        o[252] = (f_2__d_S_4)[0];
-        o1[252] = (f_2__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_S_4; o[252] = out_lanes[0]; o1[252] = out_lanes[1]; }
 
-        o[253] = (f_3__d_S_4)[0];
-        o1[253] = (f_3__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_S_4; o[253] = out_lanes[0]; o1[253] = out_lanes[1]; }
 
-        o[254] = (f_4__d_S_4)[0];
-        o1[254] = (f_4__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_S_4; o[254] = out_lanes[0]; o1[254] = out_lanes[1]; }
 
         o[255] = o1[255] = 0;
 
@@ -7385,8 +6772,7 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[258] = o1[258] = 0;
 
-        o[259] = (f_4__d_k_4)[0];
-        o1[259] = (f_4__d_k_4)[1];
+        { const lanes out_lanes = f_4__d_k_4; o[259] = out_lanes[0]; o1[259] = out_lanes[1]; }
 
         o[260] = o1[260] = 0;
 
@@ -7396,83 +6782,57 @@ void flexaero_b4_forcing_dp(long P, const double *in_q, const double *in_qd, con
 
         o[263] = o1[263] = 0;
 
-        o[264] = (f_4__d_b_4)[0];
-        o1[264] = (f_4__d_b_4)[1];
+        { const lanes out_lanes = f_4__d_b_4; o[264] = out_lanes[0]; o1[264] = out_lanes[1]; }
 
-        o[265] = (f_0__d_x_b4)[0];
-        o1[265] = (f_0__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_x_b4; o[265] = out_lanes[0]; o1[265] = out_lanes[1]; }
 
-        o[266] = (f_1__d_x_b4)[0];
-        o1[266] = (f_1__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_x_b4; o[266] = out_lanes[0]; o1[266] = out_lanes[1]; }
 
-        o[267] = (f_2__d_x_b4)[0];
-        o1[267] = (f_2__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_x_b4; o[267] = out_lanes[0]; o1[267] = out_lanes[1]; }
 
-        o[268] = (f_3__d_x_b4)[0];
-        o1[268] = (f_3__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_x_b4; o[268] = out_lanes[0]; o1[268] = out_lanes[1]; }
 
-        o[269] = (f_4__d_x_b4)[0];
-        o1[269] = (f_4__d_x_b4)[1];
+        { const lanes out_lanes = f_4__d_x_b4; o[269] = out_lanes[0]; o1[269] = out_lanes[1]; }
 
-        o[270] = (f_0__d_z_b4)[0];
-        o1[270] = (f_0__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_z_b4; o[270] = out_lanes[0]; o1[270] = out_lanes[1]; }
 
-        o[271] = (f_1__d_z_b4)[0];
-        o1[271] = (f_1__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_z_b4; o[271] = out_lanes[0]; o1[271] = out_lanes[1]; }
 
-        o[272] = (f_2__d_z_b4)[0];
-        o1[272] = (f_2__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_z_b4; o[272] = out_lanes[0]; o1[272] = out_lanes[1]; }
 
-        o[273] = (f_3__d_z_b4)[0];
-        o1[273] = (f_3__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_z_b4; o[273] = out_lanes[0]; o1[273] = out_lanes[1]; }
 
-        o[274] = (f_4__d_z_b4)[0];
-        o1[274] = (f_4__d_z_b4)[1];
+        { const lanes out_lanes = f_4__d_z_b4; o[274] = out_lanes[0]; o1[274] = out_lanes[1]; }
 
-        o[275] = (f_0__d_epsilon_4)[0];
-        o1[275] = (f_0__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_epsilon_4; o[275] = out_lanes[0]; o1[275] = out_lanes[1]; }
 
-        o[276] = (f_1__d_epsilon_4)[0];
-        o1[276] = (f_1__d_epsilon_4)[1];
+        { const lanes out_lanes = f_1__d_epsilon_4; o[276] = out_lanes[0]; o1[276] = out_lanes[1]; }
 
-        o[277] = (f_2__d_epsilon_4)[0];
-        o1[277] = (f_2__d_epsilon_4)[1];
+        { const lanes out_lanes = f_2__d_epsilon_4; o[277] = out_lanes[0]; o1[277] = out_lanes[1]; }
 
-        o[278] = (f_3__d_epsilon_4)[0];
-        o1[278] = (f_3__d_epsilon_4)[1];
+        { const lanes out_lanes = f_3__d_epsilon_4; o[278] = out_lanes[0]; o1[278] = out_lanes[1]; }
 
-        o[279] = (f_4__d_epsilon_4)[0];
-        o1[279] = (f_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_4__d_epsilon_4; o[279] = out_lanes[0]; o1[279] = out_lanes[1]; }
 
-        o[280] = (f_0__d_xi_4)[0];
-        o1[280] = (f_0__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_xi_4; o[280] = out_lanes[0]; o1[280] = out_lanes[1]; }
 
-        o[281] = (f_1__d_xi_4)[0];
-        o1[281] = (f_1__d_xi_4)[1];
+        { const lanes out_lanes = f_1__d_xi_4; o[281] = out_lanes[0]; o1[281] = out_lanes[1]; }
 
-        o[282] = (f_2__d_xi_4)[0];
-        o1[282] = (f_2__d_xi_4)[1];
+        { const lanes out_lanes = f_2__d_xi_4; o[282] = out_lanes[0]; o1[282] = out_lanes[1]; }
 
-        o[283] = (f_3__d_xi_4)[0];
-        o1[283] = (f_3__d_xi_4)[1];
+        { const lanes out_lanes = f_3__d_xi_4; o[283] = out_lanes[0]; o1[283] = out_lanes[1]; }
 
-        o[284] = (f_4__d_xi_4)[0];
-        o1[284] = (f_4__d_xi_4)[1];
+        { const lanes out_lanes = f_4__d_xi_4; o[284] = out_lanes[0]; o1[284] = out_lanes[1]; }
 
-        o[285] = (f_0__d_theta_o4)[0];
-        o1[285] = (f_0__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_o4; o[285] = out_lanes[0]; o1[285] = out_lanes[1]; }
 
-        o[286] = (f_1__d_theta_o4)[0];
-        o1[286] = (f_1__d_theta_o4)[1];
+        { const lanes out_lanes = f_1__d_theta_o4; o[286] = out_lanes[0]; o1[286] = out_lanes[1]; }
 
-        o[287] = (f_2__d_theta_o4)[0];
-        o1[287] = (f_2__d_theta_o4)[1];
+        { const lanes out_lanes = f_2__d_theta_o4; o[287] = out_lanes[0]; o1[287] = out_lanes[1]; }
 
-        o[288] = (f_3__d_theta_o4)[0];
-        o1[288] = (f_3__d_theta_o4)[1];
+        { const lanes out_lanes = f_3__d_theta_o4; o[288] = out_lanes[0]; o1[288] = out_lanes[1]; }
 
-        o[289] = (f_4__d_theta_o4)[0];
-        o1[289] = (f_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_o4; o[289] = out_lanes[0]; o1[289] = out_lanes[1]; }
 
     }
 }
@@ -14716,305 +14076,205 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
         const lanes E_4__d_theta_4__d_theta_o4 = f_4__d_theta_4__d_theta_o4 + x2591*al_4_x__d_theta_4__d_theta_o4 + x2594*al_4_z__d_theta_4__d_theta_o4 + x2616*al_4_x__d_theta_o4 + x2617*al_4_z__d_theta_o4 + x2746*t_4_x__d_theta_4__d_theta_o4 + x2747*t_4_z__d_theta_4__d_theta_o4 + x2600*al_4_z__d_theta_4*t_4_x__d_theta_o4 + x2601*al_4_x__d_theta_4*t_4_z__d_theta_o4;
         double *o = out + k * 1450;
         double *o1 = out + k1 * 1450;
-        o[0] = (f_0__d_theta_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_3__d_rho)[0];
-        o1[3] = (f_0__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_4__d_rho)[0];
-        o1[4] = (f_0__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_b__d_rho)[0];
-        o1[5] = (f_1__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_1__d_rho)[0];
-        o1[6] = (f_1__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_2__d_rho)[0];
-        o1[7] = (f_1__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_1__d_theta_3__d_rho)[0];
-        o1[8] = (f_1__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_theta_4__d_rho)[0];
-        o1[9] = (f_1__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_rho; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_b__d_rho)[0];
-        o1[10] = (f_2__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_rho; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_1__d_rho)[0];
-        o1[11] = (f_2__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_rho; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_theta_2__d_rho)[0];
-        o1[12] = (f_2__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_rho; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_2__d_theta_3__d_rho)[0];
-        o1[13] = (f_2__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_rho; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_theta_4__d_rho)[0];
-        o1[14] = (f_2__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_rho; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_b__d_rho)[0];
-        o1[15] = (f_3__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_rho; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_3__d_theta_1__d_rho)[0];
-        o1[16] = (f_3__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_rho; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_3__d_theta_2__d_rho)[0];
-        o1[17] = (f_3__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_rho; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_theta_3__d_rho)[0];
-        o1[18] = (f_3__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_rho; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_3__d_theta_4__d_rho)[0];
-        o1[19] = (f_3__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_rho; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_4__d_theta_b__d_rho)[0];
-        o1[20] = (f_4__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_rho; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_4__d_theta_1__d_rho)[0];
-        o1[21] = (f_4__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_rho; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_4__d_theta_2__d_rho)[0];
-        o1[22] = (f_4__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_rho; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_4__d_theta_3__d_rho)[0];
-        o1[23] = (f_4__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_rho; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_4__d_theta_4__d_rho)[0];
-        o1[24] = (f_4__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_rho; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_0__d_theta_b__d_V_o)[0];
-        o1[25] = (f_0__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_V_o; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_0__d_theta_1__d_V_o)[0];
-        o1[26] = (f_0__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_V_o; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_0__d_theta_2__d_V_o)[0];
-        o1[27] = (f_0__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_V_o; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_0__d_theta_3__d_V_o)[0];
-        o1[28] = (f_0__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_V_o; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_0__d_theta_4__d_V_o)[0];
-        o1[29] = (f_0__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_V_o; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_1__d_theta_b__d_V_o)[0];
-        o1[30] = (f_1__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_V_o; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_theta_1__d_V_o)[0];
-        o1[31] = (f_1__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_V_o; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_1__d_theta_2__d_V_o)[0];
-        o1[32] = (f_1__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_V_o; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_1__d_theta_3__d_V_o)[0];
-        o1[33] = (f_1__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_V_o; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_1__d_theta_4__d_V_o)[0];
-        o1[34] = (f_1__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_V_o; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_2__d_theta_b__d_V_o)[0];
-        o1[35] = (f_2__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_V_o; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_2__d_theta_1__d_V_o)[0];
-        o1[36] = (f_2__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_V_o; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_2__d_theta_2__d_V_o)[0];
-        o1[37] = (f_2__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_V_o; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_2__d_theta_3__d_V_o)[0];
-        o1[38] = (f_2__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_V_o; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_2__d_theta_4__d_V_o)[0];
-        o1[39] = (f_2__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_V_o; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_3__d_theta_b__d_V_o)[0];
-        o1[40] = (f_3__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_V_o; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_3__d_theta_1__d_V_o)[0];
-        o1[41] = (f_3__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_V_o; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_3__d_theta_2__d_V_o)[0];
-        o1[42] = (f_3__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_V_o; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_3__d_theta_3__d_V_o)[0];
-        o1[43] = (f_3__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_V_o; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_3__d_theta_4__d_V_o)[0];
-        o1[44] = (f_3__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_V_o; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_4__d_theta_b__d_V_o)[0];
-        o1[45] = (f_4__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_V_o; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_4__d_theta_1__d_V_o)[0];
-        o1[46] = (f_4__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_V_o; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_4__d_theta_2__d_V_o)[0];
-        o1[47] = (f_4__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_V_o; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_4__d_theta_3__d_V_o)[0];
-        o1[48] = (f_4__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_V_o; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_4__d_theta_4__d_V_o)[0];
-        o1[49] = (f_4__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_V_o; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_0__d_theta_b__d_c)[0];
-        o1[50] = (f_0__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_c; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (f_0__d_theta_1__d_c)[0];
-        o1[51] = (f_0__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_c; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (f_0__d_theta_2__d_c)[0];
-        o1[52] = (f_0__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_c; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (f_0__d_theta_3__d_c)[0];
-        o1[53] = (f_0__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_c; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (f_0__d_theta_4__d_c)[0];
-        o1[54] = (f_0__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_c; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (f_1__d_theta_b__d_c)[0];
-        o1[55] = (f_1__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_c; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (f_1__d_theta_1__d_c)[0];
-        o1[56] = (f_1__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_c; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_1__d_theta_2__d_c)[0];
-        o1[57] = (f_1__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_c; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_1__d_theta_3__d_c)[0];
-        o1[58] = (f_1__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_c; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_1__d_theta_4__d_c)[0];
-        o1[59] = (f_1__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_c; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (f_2__d_theta_b__d_c)[0];
-        o1[60] = (f_2__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_c; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_2__d_theta_1__d_c)[0];
-        o1[61] = (f_2__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_c; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (f_2__d_theta_2__d_c)[0];
-        o1[62] = (f_2__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_c; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_2__d_theta_3__d_c)[0];
-        o1[63] = (f_2__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_c; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (f_2__d_theta_4__d_c)[0];
-        o1[64] = (f_2__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_c; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_3__d_theta_b__d_c)[0];
-        o1[65] = (f_3__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_c; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_3__d_theta_1__d_c)[0];
-        o1[66] = (f_3__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_c; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_3__d_theta_2__d_c)[0];
-        o1[67] = (f_3__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_c; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_3__d_theta_3__d_c)[0];
-        o1[68] = (f_3__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_c; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_3__d_theta_4__d_c)[0];
-        o1[69] = (f_3__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_c; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_4__d_theta_b__d_c)[0];
-        o1[70] = (f_4__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_c; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_4__d_theta_1__d_c)[0];
-        o1[71] = (f_4__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_c; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_4__d_theta_2__d_c)[0];
-        o1[72] = (f_4__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_c; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_4__d_theta_3__d_c)[0];
-        o1[73] = (f_4__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_c; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_4__d_theta_4__d_c)[0];
-        o1[74] = (f_4__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_c; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (E_0__d_theta_b__d_m_b)[0];
-        o1[75] = (E_0__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_b; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (E_0__d_theta_1__d_m_b)[0];
-        o1[76] = (E_0__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_b; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (E_0__d_theta_2__d_m_b)[0];
-        o1[77] = (E_0__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_b; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (E_0__d_theta_3__d_m_b)[0];
-        o1[78] = (E_0__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_b; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (E_0__d_theta_4__d_m_b)[0];
-        o1[79] = (E_0__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_b; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (E_1__d_theta_b__d_m_b)[0];
-        o1[80] = (E_1__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_b; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (E_1__d_theta_1__d_m_b)[0];
-        o1[81] = (E_1__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_b; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (E_1__d_theta_2__d_m_b)[0];
-        o1[82] = (E_1__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_b; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (E_1__d_theta_3__d_m_b)[0];
-        o1[83] = (E_1__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_b; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (E_1__d_theta_4__d_m_b)[0];
-        o1[84] = (E_1__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_b; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (E_2__d_theta_b__d_m_b)[0];
-        o1[85] = (E_2__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_b; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (E_2__d_theta_1__d_m_b)[0];
-        o1[86] = (E_2__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_b; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (E_2__d_theta_2__d_m_b)[0];
-        o1[87] = (E_2__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_b; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (E_2__d_theta_3__d_m_b)[0];
-        o1[88] = (E_2__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_b; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (E_2__d_theta_4__d_m_b)[0];
-        o1[89] = (E_2__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_b; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (E_3__d_theta_b__d_m_b)[0];
-        o1[90] = (E_3__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_b; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (E_3__d_theta_1__d_m_b)[0];
-        o1[91] = (E_3__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_b; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (E_3__d_theta_2__d_m_b)[0];
-        o1[92] = (E_3__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_b; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (E_3__d_theta_3__d_m_b)[0];
-        o1[93] = (E_3__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_b; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (E_3__d_theta_4__d_m_b)[0];
-        o1[94] = (E_3__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_b; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (E_4__d_theta_b__d_m_b)[0];
-        o1[95] = (E_4__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_b; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (E_4__d_theta_1__d_m_b)[0];
-        o1[96] = (E_4__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_b; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (E_4__d_theta_2__d_m_b)[0];
-        o1[97] = (E_4__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_b; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (E_4__d_theta_3__d_m_b)[0];
-        o1[98] = (E_4__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_b; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (E_4__d_theta_4__d_m_b)[0];
-        o1[99] = (E_4__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_b; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
         o[100] = o1[100] = 0;
 
@@ -15066,26 +14326,19 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[124] = o1[124] = 0;
 
-        o[125] = (f_0__d_theta_b__d_S_b)[0];
-        o1[125] = (f_0__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_b; o[125] = out_lanes[0]; o1[125] = out_lanes[1]; }
 
-        o[126] = (f_0__d_theta_1__d_S_b)[0];
-        o1[126] = (f_0__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_b; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (f_0__d_theta_2__d_S_b)[0];
-        o1[127] = (f_0__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_b; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (f_0__d_theta_3__d_S_b)[0];
-        o1[128] = (f_0__d_theta_3__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_b; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (f_0__d_theta_4__d_S_b)[0];
-        o1[129] = (f_0__d_theta_4__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_b; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (f_1__d_theta_b__d_S_b)[0];
-        o1[130] = (f_1__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_b; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
-        o[131] = (f_1__d_theta_1__d_S_b)[0];
-        o1[131] = (f_1__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_b; o[131] = out_lanes[0]; o1[131] = out_lanes[1]; }
 
         o[132] = o1[132] = 0;
 
@@ -15093,32 +14346,27 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[134] = o1[134] = 0;
 
-        o[135] = (f_2__d_theta_b__d_S_b)[0];
-        o1[135] = (f_2__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_b; o[135] = out_lanes[0]; o1[135] = out_lanes[1]; }
 
         o[136] = o1[136] = 0;
 
-        o[137] = (f_2__d_theta_2__d_S_b)[0];
-        o1[137] = (f_2__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_b; o[137] = out_lanes[0]; o1[137] = out_lanes[1]; }
 
         o[138] = o1[138] = 0;
 
         o[139] = o1[139] = 0;
 
-        o[140] = (f_3__d_theta_b__d_S_b)[0];
-        o1[140] = (f_3__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_b; o[140] = out_lanes[0]; o1[140] = out_lanes[1]; }
 
         o[141] = o1[141] = 0;
 
         o[142] = o1[142] = 0;
 
-        o[143] = (f_3__d_theta_3__d_S_b)[0];
-        o1[143] = (f_3__d_theta_3__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_b; o[143] = out_lanes[0]; o1[143] = out_lanes[1]; }
 
         o[144] = o1[144] = 0;
 
-        o[145] = (f_4__d_theta_b__d_S_b)[0];
-        o1[145] = (f_4__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_b; o[145] = out_lanes[0]; o1[145] = out_lanes[1]; }
 
         o[146] = o1[146] = 0;
 
@@ -15126,29 +14374,21 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[148] = o1[148] = 0;
 
-        o[149] = (f_4__d_theta_4__d_S_b)[0];
-        o1[149] = (f_4__d_theta_4__d_S_b)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_b; o[149] = out_lanes[0]; o1[149] = out_lanes[1]; }
 
-        o[150] = (f_0__d_theta_b__d_C_Dob)[0];
-        o1[150] = (f_0__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dob; o[150] = out_lanes[0]; o1[150] = out_lanes[1]; }
 
-        o[151] = (f_0__d_theta_1__d_C_Dob)[0];
-        o1[151] = (f_0__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dob; o[151] = out_lanes[0]; o1[151] = out_lanes[1]; }
 
-        o[152] = (f_0__d_theta_2__d_C_Dob)[0];
-        o1[152] = (f_0__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dob; o[152] = out_lanes[0]; o1[152] = out_lanes[1]; }
 
-        o[153] = (f_0__d_theta_3__d_C_Dob)[0];
-        o1[153] = (f_0__d_theta_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Dob; o[153] = out_lanes[0]; o1[153] = out_lanes[1]; }
 
-        o[154] = (f_0__d_theta_4__d_C_Dob)[0];
-        o1[154] = (f_0__d_theta_4__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Dob; o[154] = out_lanes[0]; o1[154] = out_lanes[1]; }
 
-        o[155] = (f_1__d_theta_b__d_C_Dob)[0];
-        o1[155] = (f_1__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dob; o[155] = out_lanes[0]; o1[155] = out_lanes[1]; }
 
-        o[156] = (f_1__d_theta_1__d_C_Dob)[0];
-        o1[156] = (f_1__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dob; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
         o[157] = o1[157] = 0;
 
@@ -15156,32 +14396,27 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[159] = o1[159] = 0;
 
-        o[160] = (f_2__d_theta_b__d_C_Dob)[0];
-        o1[160] = (f_2__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dob; o[160] = out_lanes[0]; o1[160] = out_lanes[1]; }
 
         o[161] = o1[161] = 0;
 
-        o[162] = (f_2__d_theta_2__d_C_Dob)[0];
-        o1[162] = (f_2__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dob; o[162] = out_lanes[0]; o1[162] = out_lanes[1]; }
 
         o[163] = o1[163] = 0;
 
         o[164] = o1[164] = 0;
 
-        o[165] = (f_3__d_theta_b__d_C_Dob)[0];
-        o1[165] = (f_3__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Dob; o[165] = out_lanes[0]; o1[165] = out_lanes[1]; }
 
         o[166] = o1[166] = 0;
 
         o[167] = o1[167] = 0;
 
-        o[168] = (f_3__d_theta_3__d_C_Dob)[0];
-        o1[168] = (f_3__d_theta_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Dob; o[168] = out_lanes[0]; o1[168] = out_lanes[1]; }
 
         o[169] = o1[169] = 0;
 
-        o[170] = (f_4__d_theta_b__d_C_Dob)[0];
-        o1[170] = (f_4__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Dob; o[170] = out_lanes[0]; o1[170] = out_lanes[1]; }
 
         o[171] = o1[171] = 0;
 
@@ -15189,29 +14424,21 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[173] = o1[173] = 0;
 
-        o[174] = (f_4__d_theta_4__d_C_Dob)[0];
-        o1[174] = (f_4__d_theta_4__d_C_Dob)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Dob; o[174] = out_lanes[0]; o1[174] = out_lanes[1]; }
 
-        o[175] = (f_0__d_theta_b__d_C_Lob)[0];
-        o1[175] = (f_0__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lob; o[175] = out_lanes[0]; o1[175] = out_lanes[1]; }
 
-        o[176] = (f_0__d_theta_1__d_C_Lob)[0];
-        o1[176] = (f_0__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lob; o[176] = out_lanes[0]; o1[176] = out_lanes[1]; }
 
-        o[177] = (f_0__d_theta_2__d_C_Lob)[0];
-        o1[177] = (f_0__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lob; o[177] = out_lanes[0]; o1[177] = out_lanes[1]; }
 
-        o[178] = (f_0__d_theta_3__d_C_Lob)[0];
-        o1[178] = (f_0__d_theta_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Lob; o[178] = out_lanes[0]; o1[178] = out_lanes[1]; }
 
-        o[179] = (f_0__d_theta_4__d_C_Lob)[0];
-        o1[179] = (f_0__d_theta_4__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Lob; o[179] = out_lanes[0]; o1[179] = out_lanes[1]; }
 
-        o[180] = (f_1__d_theta_b__d_C_Lob)[0];
-        o1[180] = (f_1__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lob; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (f_1__d_theta_1__d_C_Lob)[0];
-        o1[181] = (f_1__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lob; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
         o[182] = o1[182] = 0;
 
@@ -15219,32 +14446,27 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[184] = o1[184] = 0;
 
-        o[185] = (f_2__d_theta_b__d_C_Lob)[0];
-        o1[185] = (f_2__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lob; o[185] = out_lanes[0]; o1[185] = out_lanes[1]; }
 
         o[186] = o1[186] = 0;
 
-        o[187] = (f_2__d_theta_2__d_C_Lob)[0];
-        o1[187] = (f_2__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lob; o[187] = out_lanes[0]; o1[187] = out_lanes[1]; }
 
         o[188] = o1[188] = 0;
 
         o[189] = o1[189] = 0;
 
-        o[190] = (f_3__d_theta_b__d_C_Lob)[0];
-        o1[190] = (f_3__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Lob; o[190] = out_lanes[0]; o1[190] = out_lanes[1]; }
 
         o[191] = o1[191] = 0;
 
         o[192] = o1[192] = 0;
 
-        o[193] = (f_3__d_theta_3__d_C_Lob)[0];
-        o1[193] = (f_3__d_theta_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Lob; o[193] = out_lanes[0]; o1[193] = out_lanes[1]; }
 
         o[194] = o1[194] = 0;
 
-        o[195] = (f_4__d_theta_b__d_C_Lob)[0];
-        o1[195] = (f_4__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Lob; o[195] = out_lanes[0]; o1[195] = out_lanes[1]; }
 
         o[196] = o1[196] = 0;
 
@@ -15252,29 +14474,21 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[198] = o1[198] = 0;
 
-        o[199] = (f_4__d_theta_4__d_C_Lob)[0];
-        o1[199] = (f_4__d_theta_4__d_C_Lob)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Lob; o[199] = out_lanes[0]; o1[199] = out_lanes[1]; }
 
-        o[200] = (f_0__d_theta_b__d_C_Dab)[0];
-        o1[200] = (f_0__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dab; o[200] = out_lanes[0]; o1[200] = out_lanes[1]; }
 
-        o[201] = (f_0__d_theta_1__d_C_Dab)[0];
-        o1[201] = (f_0__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dab; o[201] = out_lanes[0]; o1[201] = out_lanes[1]; }
 
-        o[202] = (f_0__d_theta_2__d_C_Dab)[0];
-        o1[202] = (f_0__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dab; o[202] = out_lanes[0]; o1[202] = out_lanes[1]; }
 
-        o[203] = (f_0__d_theta_3__d_C_Dab)[0];
-        o1[203] = (f_0__d_theta_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Dab; o[203] = out_lanes[0]; o1[203] = out_lanes[1]; }
 
-        o[204] = (f_0__d_theta_4__d_C_Dab)[0];
-        o1[204] = (f_0__d_theta_4__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Dab; o[204] = out_lanes[0]; o1[204] = out_lanes[1]; }
 
-        o[205] = (f_1__d_theta_b__d_C_Dab)[0];
-        o1[205] = (f_1__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dab; o[205] = out_lanes[0]; o1[205] = out_lanes[1]; }
 
-        o[206] = (f_1__d_theta_1__d_C_Dab)[0];
-        o1[206] = (f_1__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dab; o[206] = out_lanes[0]; o1[206] = out_lanes[1]; }
 
         o[207] = o1[207] = 0;
 
@@ -15282,32 +14496,27 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[209] = o1[209] = 0;
 
-        o[210] = (f_2__d_theta_b__d_C_Dab)[0];
-        o1[210] = (f_2__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dab; o[210] = out_lanes[0]; o1[210] = out_lanes[1]; }
 
         o[211] = o1[211] = 0;
 
-        o[212] = (f_2__d_theta_2__d_C_Dab)[0];
-        o1[212] = (f_2__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dab; o[212] = out_lanes[0]; o1[212] = out_lanes[1]; }
 
         o[213] = o1[213] = 0;
 
         o[214] = o1[214] = 0;
 
-        o[215] = (f_3__d_theta_b__d_C_Dab)[0];
-        o1[215] = (f_3__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Dab; o[215] = out_lanes[0]; o1[215] = out_lanes[1]; }
 
         o[216] = o1[216] = 0;
 
         o[217] = o1[217] = 0;
 
-        o[218] = (f_3__d_theta_3__d_C_Dab)[0];
-        o1[218] = (f_3__d_theta_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Dab; o[218] = out_lanes[0]; o1[218] = out_lanes[1]; }
 
         o[219] = o1[219] = 0;
 
-        o[220] = (f_4__d_theta_b__d_C_Dab)[0];
-        o1[220] = (f_4__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Dab; o[220] = out_lanes[0]; o1[220] = out_lanes[1]; }
 
         o[221] = o1[221] = 0;
 
@@ -15315,29 +14524,21 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[223] = o1[223] = 0;
 
-        o[224] = (f_4__d_theta_4__d_C_Dab)[0];
-        o1[224] = (f_4__d_theta_4__d_C_Dab)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Dab; o[224] = out_lanes[0]; o1[224] = out_lanes[1]; }
 
-        o[225] = (f_0__d_theta_b__d_C_Lab)[0];
-        o1[225] = (f_0__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lab; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (f_0__d_theta_1__d_C_Lab)[0];
-        o1[226] = (f_0__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lab; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (f_0__d_theta_2__d_C_Lab)[0];
-        o1[227] = (f_0__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lab; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (f_0__d_theta_3__d_C_Lab)[0];
-        o1[228] = (f_0__d_theta_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Lab; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (f_0__d_theta_4__d_C_Lab)[0];
-        o1[229] = (f_0__d_theta_4__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Lab; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (f_1__d_theta_b__d_C_Lab)[0];
-        o1[230] = (f_1__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lab; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (f_1__d_theta_1__d_C_Lab)[0];
-        o1[231] = (f_1__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lab; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
         o[232] = o1[232] = 0;
 
@@ -15345,32 +14546,27 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[234] = o1[234] = 0;
 
-        o[235] = (f_2__d_theta_b__d_C_Lab)[0];
-        o1[235] = (f_2__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lab; o[235] = out_lanes[0]; o1[235] = out_lanes[1]; }
 
         o[236] = o1[236] = 0;
 
-        o[237] = (f_2__d_theta_2__d_C_Lab)[0];
-        o1[237] = (f_2__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lab; o[237] = out_lanes[0]; o1[237] = out_lanes[1]; }
 
         o[238] = o1[238] = 0;
 
         o[239] = o1[239] = 0;
 
-        o[240] = (f_3__d_theta_b__d_C_Lab)[0];
-        o1[240] = (f_3__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Lab; o[240] = out_lanes[0]; o1[240] = out_lanes[1]; }
 
         o[241] = o1[241] = 0;
 
         o[242] = o1[242] = 0;
 
-        o[243] = (f_3__d_theta_3__d_C_Lab)[0];
-        o1[243] = (f_3__d_theta_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Lab; o[243] = out_lanes[0]; o1[243] = out_lanes[1]; }
 
         o[244] = o1[244] = 0;
 
-        o[245] = (f_4__d_theta_b__d_C_Lab)[0];
-        o1[245] = (f_4__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Lab; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
         o[246] = o1[246] = 0;
 
@@ -15378,11 +14574,9 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[248] = o1[248] = 0;
 
-        o[249] = (f_4__d_theta_4__d_C_Lab)[0];
-        o1[249] = (f_4__d_theta_4__d_C_Lab)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Lab; o[249] = out_lanes[0]; o1[249] = out_lanes[1]; }
 
-        o[250] = (f_0__d_theta_b__d_x_acb)[0];
-        o1[250] = (f_0__d_theta_b__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_x_acb; o[250] = out_lanes[0]; o1[250] = out_lanes[1]; }
 
         o[251] = o1[251] = 0;
 
@@ -15432,8 +14626,7 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[274] = o1[274] = 0;
 
-        o[275] = (f_0__d_theta_b__d_z_acb)[0];
-        o1[275] = (f_0__d_theta_b__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_z_acb; o[275] = out_lanes[0]; o1[275] = out_lanes[1]; }
 
         o[276] = o1[276] = 0;
 
@@ -15483,8 +14676,7 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[299] = o1[299] = 0;
 
-        o[300] = (Q_gg_0__d_theta_b__d_I_xxb)[0];
-        o1[300] = (Q_gg_0__d_theta_b__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_xxb; o[300] = out_lanes[0]; o1[300] = out_lanes[1]; }
 
         o[301] = o1[301] = 0;
 
@@ -15534,8 +14726,7 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[324] = o1[324] = 0;
 
-        o[325] = (Q_gg_0__d_theta_b__d_I_zzb)[0];
-        o1[325] = (Q_gg_0__d_theta_b__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_zzb; o[325] = out_lanes[0]; o1[325] = out_lanes[1]; }
 
         o[326] = o1[326] = 0;
 
@@ -15585,86 +14776,59 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[349] = o1[349] = 0;
 
-        o[350] = (E_0__d_theta_b__d_m_1)[0];
-        o1[350] = (E_0__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_1; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
-        o[351] = (E_0__d_theta_1__d_m_1)[0];
-        o1[351] = (E_0__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_1; o[351] = out_lanes[0]; o1[351] = out_lanes[1]; }
 
-        o[352] = (E_0__d_theta_2__d_m_1)[0];
-        o1[352] = (E_0__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (E_0__d_theta_3__d_m_1)[0];
-        o1[353] = (E_0__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
-        o[354] = (E_0__d_theta_4__d_m_1)[0];
-        o1[354] = (E_0__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_1; o[354] = out_lanes[0]; o1[354] = out_lanes[1]; }
 
-        o[355] = (E_1__d_theta_b__d_m_1)[0];
-        o1[355] = (E_1__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_1; o[355] = out_lanes[0]; o1[355] = out_lanes[1]; }
 
-        o[356] = (E_1__d_theta_1__d_m_1)[0];
-        o1[356] = (E_1__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (E_1__d_theta_2__d_m_1)[0];
-        o1[357] = (E_1__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
-        o[358] = (E_1__d_theta_3__d_m_1)[0];
-        o1[358] = (E_1__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_1; o[358] = out_lanes[0]; o1[358] = out_lanes[1]; }
 
-        o[359] = (E_1__d_theta_4__d_m_1)[0];
-        o1[359] = (E_1__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_1; o[359] = out_lanes[0]; o1[359] = out_lanes[1]; }
 
-        o[360] = (E_2__d_theta_b__d_m_1)[0];
-        o1[360] = (E_2__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (E_2__d_theta_1__d_m_1)[0];
-        o1[361] = (E_2__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
-        o[362] = (E_2__d_theta_2__d_m_1)[0];
-        o1[362] = (E_2__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_1; o[362] = out_lanes[0]; o1[362] = out_lanes[1]; }
 
-        o[363] = (E_2__d_theta_3__d_m_1)[0];
-        o1[363] = (E_2__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_1; o[363] = out_lanes[0]; o1[363] = out_lanes[1]; }
 
-        o[364] = (E_2__d_theta_4__d_m_1)[0];
-        o1[364] = (E_2__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (E_3__d_theta_b__d_m_1)[0];
-        o1[365] = (E_3__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
-        o[366] = (E_3__d_theta_1__d_m_1)[0];
-        o1[366] = (E_3__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_1; o[366] = out_lanes[0]; o1[366] = out_lanes[1]; }
 
-        o[367] = (E_3__d_theta_2__d_m_1)[0];
-        o1[367] = (E_3__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_1; o[367] = out_lanes[0]; o1[367] = out_lanes[1]; }
 
-        o[368] = (E_3__d_theta_3__d_m_1)[0];
-        o1[368] = (E_3__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (E_3__d_theta_4__d_m_1)[0];
-        o1[369] = (E_3__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
-        o[370] = (E_4__d_theta_b__d_m_1)[0];
-        o1[370] = (E_4__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_1; o[370] = out_lanes[0]; o1[370] = out_lanes[1]; }
 
-        o[371] = (E_4__d_theta_1__d_m_1)[0];
-        o1[371] = (E_4__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_1; o[371] = out_lanes[0]; o1[371] = out_lanes[1]; }
 
-        o[372] = (E_4__d_theta_2__d_m_1)[0];
-        o1[372] = (E_4__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (E_4__d_theta_3__d_m_1)[0];
-        o1[373] = (E_4__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
-        o[374] = (E_4__d_theta_4__d_m_1)[0];
-        o1[374] = (E_4__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_1; o[374] = out_lanes[0]; o1[374] = out_lanes[1]; }
 
-        o[375] = (Q_gg_0__d_theta_b__d_J_1)[0];
-        o1[375] = (Q_gg_0__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_1; o[375] = out_lanes[0]; o1[375] = out_lanes[1]; }
 
-        o[376] = (Q_gg_0__d_theta_1__d_J_1)[0];
-        o1[376] = (Q_gg_0__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_1__d_J_1; o[376] = out_lanes[0]; o1[376] = out_lanes[1]; }
 
         o[377] = o1[377] = 0;
 
@@ -15672,11 +14836,9 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[379] = o1[379] = 0;
 
-        o[380] = (Q_gg_1__d_theta_b__d_J_1)[0];
-        o1[380] = (Q_gg_1__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_b__d_J_1; o[380] = out_lanes[0]; o1[380] = out_lanes[1]; }
 
-        o[381] = (Q_gg_1__d_theta_1__d_J_1)[0];
-        o1[381] = (Q_gg_1__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_1__d_J_1; o[381] = out_lanes[0]; o1[381] = out_lanes[1]; }
 
         o[382] = o1[382] = 0;
 
@@ -15714,95 +14876,69 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[399] = o1[399] = 0;
 
-        o[400] = (E_0__d_theta_b__d_L_1)[0];
-        o1[400] = (E_0__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_1; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (E_0__d_theta_1__d_L_1)[0];
-        o1[401] = (E_0__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_1; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (E_0__d_theta_2__d_L_1)[0];
-        o1[402] = (E_0__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_1; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (E_0__d_theta_3__d_L_1)[0];
-        o1[403] = (E_0__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_1; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (E_0__d_theta_4__d_L_1)[0];
-        o1[404] = (E_0__d_theta_4__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_1; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (E_1__d_theta_b__d_L_1)[0];
-        o1[405] = (E_1__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_1; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (E_1__d_theta_1__d_L_1)[0];
-        o1[406] = (E_1__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_1; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (E_1__d_theta_2__d_L_1)[0];
-        o1[407] = (E_1__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_1; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (E_1__d_theta_3__d_L_1)[0];
-        o1[408] = (E_1__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_L_1; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (E_1__d_theta_4__d_L_1)[0];
-        o1[409] = (E_1__d_theta_4__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_L_1; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (E_2__d_theta_b__d_L_1)[0];
-        o1[410] = (E_2__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_1; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (E_2__d_theta_1__d_L_1)[0];
-        o1[411] = (E_2__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_1; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
-        o[412] = (E_2__d_theta_2__d_L_1)[0];
-        o1[412] = (E_2__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_1; o[412] = out_lanes[0]; o1[412] = out_lanes[1]; }
 
         o[413] = o1[413] = 0;
 
         o[414] = o1[414] = 0;
 
-        o[415] = (E_3__d_theta_b__d_L_1)[0];
-        o1[415] = (E_3__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_1; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
-        o[416] = (E_3__d_theta_1__d_L_1)[0];
-        o1[416] = (E_3__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_L_1; o[416] = out_lanes[0]; o1[416] = out_lanes[1]; }
 
         o[417] = o1[417] = 0;
 
-        o[418] = (E_3__d_theta_3__d_L_1)[0];
-        o1[418] = (E_3__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_1; o[418] = out_lanes[0]; o1[418] = out_lanes[1]; }
 
         o[419] = o1[419] = 0;
 
-        o[420] = (E_4__d_theta_b__d_L_1)[0];
-        o1[420] = (E_4__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_1; o[420] = out_lanes[0]; o1[420] = out_lanes[1]; }
 
-        o[421] = (E_4__d_theta_1__d_L_1)[0];
-        o1[421] = (E_4__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_L_1; o[421] = out_lanes[0]; o1[421] = out_lanes[1]; }
 
         o[422] = o1[422] = 0;
 
         o[423] = o1[423] = 0;
 
-        o[424] = (E_4__d_theta_4__d_L_1)[0];
-        o1[424] = (E_4__d_theta_4__d_L_1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_1; o[424] = out_lanes[0]; o1[424] = out_lanes[1]; }
 
-        o[425] = (f_0__d_theta_b__d_S_1)[0];
-        o1[425] = (f_0__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_1; o[425] = out_lanes[0]; o1[425] = out_lanes[1]; }
 
-        o[426] = (f_0__d_theta_1__d_S_1)[0];
-        o1[426] = (f_0__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_1; o[426] = out_lanes[0]; o1[426] = out_lanes[1]; }
 
-        o[427] = (f_0__d_theta_2__d_S_1)[0];
-        o1[427] = (f_0__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_1; o[427] = out_lanes[0]; o1[427] = out_lanes[1]; }
 
-        o[428] = (f_0__d_theta_3__d_S_1)[0];
-        o1[428] = (f_0__d_theta_3__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_1; o[428] = out_lanes[0]; o1[428] = out_lanes[1]; }
 
-        o[429] = (f_0__d_theta_4__d_S_1)[0];
-        o1[429] = (f_0__d_theta_4__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_1; o[429] = out_lanes[0]; o1[429] = out_lanes[1]; }
 
-        o[430] = (f_1__d_theta_b__d_S_1)[0];
-        o1[430] = (f_1__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_1; o[430] = out_lanes[0]; o1[430] = out_lanes[1]; }
 
-        o[431] = (f_1__d_theta_1__d_S_1)[0];
-        o1[431] = (f_1__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_1; o[431] = out_lanes[0]; o1[431] = out_lanes[1]; }
 
         o[432] = o1[432] = 0;
 
@@ -15810,44 +14946,35 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[434] = o1[434] = 0;
 
-        o[435] = (f_2__d_theta_b__d_S_1)[0];
-        o1[435] = (f_2__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_1; o[435] = out_lanes[0]; o1[435] = out_lanes[1]; }
 
-        o[436] = (f_2__d_theta_1__d_S_1)[0];
-        o1[436] = (f_2__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_S_1; o[436] = out_lanes[0]; o1[436] = out_lanes[1]; }
 
-        o[437] = (f_2__d_theta_2__d_S_1)[0];
-        o1[437] = (f_2__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_1; o[437] = out_lanes[0]; o1[437] = out_lanes[1]; }
 
         o[438] = o1[438] = 0;
 
         o[439] = o1[439] = 0;
 
-        o[440] = (f_3__d_theta_b__d_S_1)[0];
-        o1[440] = (f_3__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_1; o[440] = out_lanes[0]; o1[440] = out_lanes[1]; }
 
-        o[441] = (f_3__d_theta_1__d_S_1)[0];
-        o1[441] = (f_3__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_S_1; o[441] = out_lanes[0]; o1[441] = out_lanes[1]; }
 
         o[442] = o1[442] = 0;
 
-        o[443] = (f_3__d_theta_3__d_S_1)[0];
-        o1[443] = (f_3__d_theta_3__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_1; o[443] = out_lanes[0]; o1[443] = out_lanes[1]; }
 
         o[444] = o1[444] = 0;
 
-        o[445] = (f_4__d_theta_b__d_S_1)[0];
-        o1[445] = (f_4__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_1; o[445] = out_lanes[0]; o1[445] = out_lanes[1]; }
 
-        o[446] = (f_4__d_theta_1__d_S_1)[0];
-        o1[446] = (f_4__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_S_1; o[446] = out_lanes[0]; o1[446] = out_lanes[1]; }
 
         o[447] = o1[447] = 0;
 
         o[448] = o1[448] = 0;
 
-        o[449] = (f_4__d_theta_4__d_S_1)[0];
-        o1[449] = (f_4__d_theta_4__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_1; o[449] = out_lanes[0]; o1[449] = out_lanes[1]; }
 
         o[450] = o1[450] = 0;
 
@@ -15949,26 +15076,19 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[499] = o1[499] = 0;
 
-        o[500] = (E_0__d_theta_b__d_x_b1)[0];
-        o1[500] = (E_0__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b1; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
-        o[501] = (E_0__d_theta_1__d_x_b1)[0];
-        o1[501] = (E_0__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b1; o[501] = out_lanes[0]; o1[501] = out_lanes[1]; }
 
-        o[502] = (E_0__d_theta_2__d_x_b1)[0];
-        o1[502] = (E_0__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b1; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
-        o[503] = (E_0__d_theta_3__d_x_b1)[0];
-        o1[503] = (E_0__d_theta_3__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b1; o[503] = out_lanes[0]; o1[503] = out_lanes[1]; }
 
-        o[504] = (E_0__d_theta_4__d_x_b1)[0];
-        o1[504] = (E_0__d_theta_4__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b1; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
-        o[505] = (E_1__d_theta_b__d_x_b1)[0];
-        o1[505] = (E_1__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b1; o[505] = out_lanes[0]; o1[505] = out_lanes[1]; }
 
-        o[506] = (E_1__d_theta_1__d_x_b1)[0];
-        o1[506] = (E_1__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b1; o[506] = out_lanes[0]; o1[506] = out_lanes[1]; }
 
         o[507] = o1[507] = 0;
 
@@ -15976,65 +15096,49 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[509] = o1[509] = 0;
 
-        o[510] = (E_2__d_theta_b__d_x_b1)[0];
-        o1[510] = (E_2__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b1; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
-        o[511] = (f_2__d_theta_1__d_x_b1)[0];
-        o1[511] = (f_2__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_x_b1; o[511] = out_lanes[0]; o1[511] = out_lanes[1]; }
 
-        o[512] = (E_2__d_theta_2__d_x_b1)[0];
-        o1[512] = (E_2__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b1; o[512] = out_lanes[0]; o1[512] = out_lanes[1]; }
 
         o[513] = o1[513] = 0;
 
         o[514] = o1[514] = 0;
 
-        o[515] = (E_3__d_theta_b__d_x_b1)[0];
-        o1[515] = (E_3__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b1; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
-        o[516] = (f_3__d_theta_1__d_x_b1)[0];
-        o1[516] = (f_3__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_x_b1; o[516] = out_lanes[0]; o1[516] = out_lanes[1]; }
 
         o[517] = o1[517] = 0;
 
-        o[518] = (E_3__d_theta_3__d_x_b1)[0];
-        o1[518] = (E_3__d_theta_3__d_x_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b1; o[518] = out_lanes[0]; o1[518] = out_lanes[1]; }
 
         o[519] = o1[519] = 0;
 
-        o[520] = (E_4__d_theta_b__d_x_b1)[0];
-        o1[520] = (E_4__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b1; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
-        o[521] = (f_4__d_theta_1__d_x_b1)[0];
-        o1[521] = (f_4__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_x_b1; o[521] = out_lanes[0]; o1[521] = out_lanes[1]; }
 
         o[522] = o1[522] = 0;
 
         o[523] = o1[523] = 0;
 
-        o[524] = (E_4__d_theta_4__d_x_b1)[0];
-        o1[524] = (E_4__d_theta_4__d_x_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b1; o[524] = out_lanes[0]; o1[524] = out_lanes[1]; }
 
-        o[525] = (E_0__d_theta_b__d_z_b1)[0];
-        o1[525] = (E_0__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b1; o[525] = out_lanes[0]; o1[525] = out_lanes[1]; }
 
-        o[526] = (E_0__d_theta_1__d_z_b1)[0];
-        o1[526] = (E_0__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b1; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
-        o[527] = (E_0__d_theta_2__d_z_b1)[0];
-        o1[527] = (E_0__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b1; o[527] = out_lanes[0]; o1[527] = out_lanes[1]; }
 
-        o[528] = (E_0__d_theta_3__d_z_b1)[0];
-        o1[528] = (E_0__d_theta_3__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b1; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
-        o[529] = (E_0__d_theta_4__d_z_b1)[0];
-        o1[529] = (E_0__d_theta_4__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b1; o[529] = out_lanes[0]; o1[529] = out_lanes[1]; }
 
-        o[530] = (E_1__d_theta_b__d_z_b1)[0];
-        o1[530] = (E_1__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b1; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
-        o[531] = (E_1__d_theta_1__d_z_b1)[0];
-        o1[531] = (E_1__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b1; o[531] = out_lanes[0]; o1[531] = out_lanes[1]; }
 
         o[532] = o1[532] = 0;
 
@@ -16042,65 +15146,49 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[534] = o1[534] = 0;
 
-        o[535] = (E_2__d_theta_b__d_z_b1)[0];
-        o1[535] = (E_2__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b1; o[535] = out_lanes[0]; o1[535] = out_lanes[1]; }
 
-        o[536] = (f_2__d_theta_1__d_z_b1)[0];
-        o1[536] = (f_2__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_z_b1; o[536] = out_lanes[0]; o1[536] = out_lanes[1]; }
 
-        o[537] = (E_2__d_theta_2__d_z_b1)[0];
-        o1[537] = (E_2__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b1; o[537] = out_lanes[0]; o1[537] = out_lanes[1]; }
 
         o[538] = o1[538] = 0;
 
         o[539] = o1[539] = 0;
 
-        o[540] = (E_3__d_theta_b__d_z_b1)[0];
-        o1[540] = (E_3__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b1; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
-        o[541] = (f_3__d_theta_1__d_z_b1)[0];
-        o1[541] = (f_3__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_z_b1; o[541] = out_lanes[0]; o1[541] = out_lanes[1]; }
 
         o[542] = o1[542] = 0;
 
-        o[543] = (E_3__d_theta_3__d_z_b1)[0];
-        o1[543] = (E_3__d_theta_3__d_z_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b1; o[543] = out_lanes[0]; o1[543] = out_lanes[1]; }
 
         o[544] = o1[544] = 0;
 
-        o[545] = (E_4__d_theta_b__d_z_b1)[0];
-        o1[545] = (E_4__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b1; o[545] = out_lanes[0]; o1[545] = out_lanes[1]; }
 
-        o[546] = (f_4__d_theta_1__d_z_b1)[0];
-        o1[546] = (f_4__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_z_b1; o[546] = out_lanes[0]; o1[546] = out_lanes[1]; }
 
         o[547] = o1[547] = 0;
 
         o[548] = o1[548] = 0;
 
-        o[549] = (E_4__d_theta_4__d_z_b1)[0];
-        o1[549] = (E_4__d_theta_4__d_z_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b1; o[549] = out_lanes[0]; o1[549] = out_lanes[1]; }
 
-        o[550] = (f_0__d_theta_b__d_epsilon_1)[0];
-        o1[550] = (f_0__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_1; o[550] = out_lanes[0]; o1[550] = out_lanes[1]; }
 
-        o[551] = (f_0__d_theta_1__d_epsilon_1)[0];
-        o1[551] = (f_0__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_1; o[551] = out_lanes[0]; o1[551] = out_lanes[1]; }
 
-        o[552] = (f_0__d_theta_2__d_epsilon_1)[0];
-        o1[552] = (f_0__d_theta_2__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_epsilon_1; o[552] = out_lanes[0]; o1[552] = out_lanes[1]; }
 
-        o[553] = (f_0__d_theta_3__d_epsilon_1)[0];
-        o1[553] = (f_0__d_theta_3__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_epsilon_1; o[553] = out_lanes[0]; o1[553] = out_lanes[1]; }
 
-        o[554] = (f_0__d_theta_4__d_epsilon_1)[0];
-        o1[554] = (f_0__d_theta_4__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_epsilon_1; o[554] = out_lanes[0]; o1[554] = out_lanes[1]; }
 
-        o[555] = (f_1__d_theta_b__d_epsilon_1)[0];
-        o1[555] = (f_1__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_1; o[555] = out_lanes[0]; o1[555] = out_lanes[1]; }
 
-        o[556] = (f_1__d_theta_1__d_epsilon_1)[0];
-        o1[556] = (f_1__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_1; o[556] = out_lanes[0]; o1[556] = out_lanes[1]; }
 
         o[557] = o1[557] = 0;
 
@@ -16108,65 +15196,49 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[559] = o1[559] = 0;
 
-        o[560] = (f_2__d_theta_b__d_epsilon_1)[0];
-        o1[560] = (f_2__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_epsilon_1; o[560] = out_lanes[0]; o1[560] = out_lanes[1]; }
 
-        o[561] = (f_2__d_theta_1__d_epsilon_1)[0];
-        o1[561] = (f_2__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_epsilon_1; o[561] = out_lanes[0]; o1[561] = out_lanes[1]; }
 
-        o[562] = (f_2__d_theta_2__d_epsilon_1)[0];
-        o1[562] = (f_2__d_theta_2__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_epsilon_1; o[562] = out_lanes[0]; o1[562] = out_lanes[1]; }
 
         o[563] = o1[563] = 0;
 
         o[564] = o1[564] = 0;
 
-        o[565] = (f_3__d_theta_b__d_epsilon_1)[0];
-        o1[565] = (f_3__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_epsilon_1; o[565] = out_lanes[0]; o1[565] = out_lanes[1]; }
 
-        o[566] = (f_3__d_theta_1__d_epsilon_1)[0];
-        o1[566] = (f_3__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_epsilon_1; o[566] = out_lanes[0]; o1[566] = out_lanes[1]; }
 
         o[567] = o1[567] = 0;
 
-        o[568] = (f_3__d_theta_3__d_epsilon_1)[0];
-        o1[568] = (f_3__d_theta_3__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_epsilon_1; o[568] = out_lanes[0]; o1[568] = out_lanes[1]; }
 
         o[569] = o1[569] = 0;
 
-        o[570] = (f_4__d_theta_b__d_epsilon_1)[0];
-        o1[570] = (f_4__d_theta_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_epsilon_1; o[570] = out_lanes[0]; o1[570] = out_lanes[1]; }
 
-        o[571] = (f_4__d_theta_1__d_epsilon_1)[0];
-        o1[571] = (f_4__d_theta_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_epsilon_1; o[571] = out_lanes[0]; o1[571] = out_lanes[1]; }
 
         o[572] = o1[572] = 0;
 
         o[573] = o1[573] = 0;
 
-        o[574] = (f_4__d_theta_4__d_epsilon_1)[0];
-        o1[574] = (f_4__d_theta_4__d_epsilon_1)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_epsilon_1; o[574] = out_lanes[0]; o1[574] = out_lanes[1]; }
 
-        o[575] = (f_0__d_theta_b__d_xi_1)[0];
-        o1[575] = (f_0__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_1; o[575] = out_lanes[0]; o1[575] = out_lanes[1]; }
 
-        o[576] = (f_0__d_theta_1__d_xi_1)[0];
-        o1[576] = (f_0__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_1; o[576] = out_lanes[0]; o1[576] = out_lanes[1]; }
 
-        o[577] = (f_0__d_theta_2__d_xi_1)[0];
-        o1[577] = (f_0__d_theta_2__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_xi_1; o[577] = out_lanes[0]; o1[577] = out_lanes[1]; }
 
-        o[578] = (f_0__d_theta_3__d_xi_1)[0];
-        o1[578] = (f_0__d_theta_3__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_xi_1; o[578] = out_lanes[0]; o1[578] = out_lanes[1]; }
 
-        o[579] = (f_0__d_theta_4__d_xi_1)[0];
-        o1[579] = (f_0__d_theta_4__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_xi_1; o[579] = out_lanes[0]; o1[579] = out_lanes[1]; }
 
-        o[580] = (f_1__d_theta_b__d_xi_1)[0];
-        o1[580] = (f_1__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_1; o[580] = out_lanes[0]; o1[580] = out_lanes[1]; }
 
-        o[581] = (f_1__d_theta_1__d_xi_1)[0];
-        o1[581] = (f_1__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_1; o[581] = out_lanes[0]; o1[581] = out_lanes[1]; }
 
         o[582] = o1[582] = 0;
 
@@ -16174,196 +15246,141 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[584] = o1[584] = 0;
 
-        o[585] = (f_2__d_theta_b__d_xi_1)[0];
-        o1[585] = (f_2__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_xi_1; o[585] = out_lanes[0]; o1[585] = out_lanes[1]; }
 
-        o[586] = (f_2__d_theta_1__d_xi_1)[0];
-        o1[586] = (f_2__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_xi_1; o[586] = out_lanes[0]; o1[586] = out_lanes[1]; }
 
-        o[587] = (f_2__d_theta_2__d_xi_1)[0];
-        o1[587] = (f_2__d_theta_2__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_xi_1; o[587] = out_lanes[0]; o1[587] = out_lanes[1]; }
 
         o[588] = o1[588] = 0;
 
         o[589] = o1[589] = 0;
 
-        o[590] = (f_3__d_theta_b__d_xi_1)[0];
-        o1[590] = (f_3__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_xi_1; o[590] = out_lanes[0]; o1[590] = out_lanes[1]; }
 
-        o[591] = (f_3__d_theta_1__d_xi_1)[0];
-        o1[591] = (f_3__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_xi_1; o[591] = out_lanes[0]; o1[591] = out_lanes[1]; }
 
         o[592] = o1[592] = 0;
 
-        o[593] = (f_3__d_theta_3__d_xi_1)[0];
-        o1[593] = (f_3__d_theta_3__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_xi_1; o[593] = out_lanes[0]; o1[593] = out_lanes[1]; }
 
         o[594] = o1[594] = 0;
 
-        o[595] = (f_4__d_theta_b__d_xi_1)[0];
-        o1[595] = (f_4__d_theta_b__d_xi_1)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_xi_1; o[595] = out_lanes[0]; o1[595] = out_lanes[1]; }
 
-        o[596] = (f_4__d_theta_1__d_xi_1)[0];
-        o1[596] = (f_4__d_theta_1__d_xi_1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_xi_1; o[596] = out_lanes[0]; o1[596] = out_lanes[1]; }
 
         o[597] = o1[597] = 0;
 
         o[598] = o1[598] = 0;
 
-        o[599] = (f_4__d_theta_4__d_xi_1)[0];
-        o1[599] = (f_4__d_theta_4__d_xi_1)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_xi_1; o[599] = out_lanes[0]; o1[599] = out_lanes[1]; }
 
-        o[600] = (E_0__d_theta_b__d_theta_o1)[0];
-        o1[600] = (E_0__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o1; o[600] = out_lanes[0]; o1[600] = out_lanes[1]; }
 
-        o[601] = (E_0__d_theta_1__d_theta_o1)[0];
-        o1[601] = (E_0__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o1; o[601] = out_lanes[0]; o1[601] = out_lanes[1]; }
 
-        o[602] = (E_0__d_theta_2__d_theta_o1)[0];
-        o1[602] = (E_0__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o1; o[602] = out_lanes[0]; o1[602] = out_lanes[1]; }
 
-        o[603] = (E_0__d_theta_3__d_theta_o1)[0];
-        o1[603] = (E_0__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o1; o[603] = out_lanes[0]; o1[603] = out_lanes[1]; }
 
-        o[604] = (E_0__d_theta_4__d_theta_o1)[0];
-        o1[604] = (E_0__d_theta_4__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o1; o[604] = out_lanes[0]; o1[604] = out_lanes[1]; }
 
-        o[605] = (E_1__d_theta_b__d_theta_o1)[0];
-        o1[605] = (E_1__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o1; o[605] = out_lanes[0]; o1[605] = out_lanes[1]; }
 
-        o[606] = (E_1__d_theta_1__d_theta_o1)[0];
-        o1[606] = (E_1__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o1; o[606] = out_lanes[0]; o1[606] = out_lanes[1]; }
 
-        o[607] = (E_1__d_theta_2__d_theta_o1)[0];
-        o1[607] = (E_1__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o1; o[607] = out_lanes[0]; o1[607] = out_lanes[1]; }
 
-        o[608] = (E_1__d_theta_3__d_theta_o1)[0];
-        o1[608] = (E_1__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_theta_o1; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (E_1__d_theta_4__d_theta_o1)[0];
-        o1[609] = (E_1__d_theta_4__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_theta_o1; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (E_2__d_theta_b__d_theta_o1)[0];
-        o1[610] = (E_2__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o1; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (E_2__d_theta_1__d_theta_o1)[0];
-        o1[611] = (E_2__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o1; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
-        o[612] = (E_2__d_theta_2__d_theta_o1)[0];
-        o1[612] = (E_2__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o1; o[612] = out_lanes[0]; o1[612] = out_lanes[1]; }
 
         o[613] = o1[613] = 0;
 
         o[614] = o1[614] = 0;
 
-        o[615] = (E_3__d_theta_b__d_theta_o1)[0];
-        o1[615] = (E_3__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o1; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (E_3__d_theta_1__d_theta_o1)[0];
-        o1[616] = (E_3__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_theta_o1; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
-        o[618] = (E_3__d_theta_3__d_theta_o1)[0];
-        o1[618] = (E_3__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o1; o[618] = out_lanes[0]; o1[618] = out_lanes[1]; }
 
         o[619] = o1[619] = 0;
 
-        o[620] = (E_4__d_theta_b__d_theta_o1)[0];
-        o1[620] = (E_4__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o1; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (E_4__d_theta_1__d_theta_o1)[0];
-        o1[621] = (E_4__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_theta_o1; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
         o[622] = o1[622] = 0;
 
         o[623] = o1[623] = 0;
 
-        o[624] = (E_4__d_theta_4__d_theta_o1)[0];
-        o1[624] = (E_4__d_theta_4__d_theta_o1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o1; o[624] = out_lanes[0]; o1[624] = out_lanes[1]; }
 
-        o[625] = (E_0__d_theta_b__d_m_2)[0];
-        o1[625] = (E_0__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_2; o[625] = out_lanes[0]; o1[625] = out_lanes[1]; }
 
-        o[626] = (E_0__d_theta_1__d_m_2)[0];
-        o1[626] = (E_0__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_2; o[626] = out_lanes[0]; o1[626] = out_lanes[1]; }
 
-        o[627] = (E_0__d_theta_2__d_m_2)[0];
-        o1[627] = (E_0__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_2; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (E_0__d_theta_3__d_m_2)[0];
-        o1[628] = (E_0__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_2; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
-        o[629] = (E_0__d_theta_4__d_m_2)[0];
-        o1[629] = (E_0__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_2; o[629] = out_lanes[0]; o1[629] = out_lanes[1]; }
 
-        o[630] = (E_1__d_theta_b__d_m_2)[0];
-        o1[630] = (E_1__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_2; o[630] = out_lanes[0]; o1[630] = out_lanes[1]; }
 
-        o[631] = (E_1__d_theta_1__d_m_2)[0];
-        o1[631] = (E_1__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_2; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (E_1__d_theta_2__d_m_2)[0];
-        o1[632] = (E_1__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_2; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
-        o[633] = (E_1__d_theta_3__d_m_2)[0];
-        o1[633] = (E_1__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_2; o[633] = out_lanes[0]; o1[633] = out_lanes[1]; }
 
-        o[634] = (E_1__d_theta_4__d_m_2)[0];
-        o1[634] = (E_1__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_2; o[634] = out_lanes[0]; o1[634] = out_lanes[1]; }
 
-        o[635] = (E_2__d_theta_b__d_m_2)[0];
-        o1[635] = (E_2__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_2; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (E_2__d_theta_1__d_m_2)[0];
-        o1[636] = (E_2__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_2; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
-        o[637] = (E_2__d_theta_2__d_m_2)[0];
-        o1[637] = (E_2__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_2; o[637] = out_lanes[0]; o1[637] = out_lanes[1]; }
 
-        o[638] = (E_2__d_theta_3__d_m_2)[0];
-        o1[638] = (E_2__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_2; o[638] = out_lanes[0]; o1[638] = out_lanes[1]; }
 
-        o[639] = (E_2__d_theta_4__d_m_2)[0];
-        o1[639] = (E_2__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_2; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
-        o[640] = (E_3__d_theta_b__d_m_2)[0];
-        o1[640] = (E_3__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_2; o[640] = out_lanes[0]; o1[640] = out_lanes[1]; }
 
-        o[641] = (E_3__d_theta_1__d_m_2)[0];
-        o1[641] = (E_3__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_2; o[641] = out_lanes[0]; o1[641] = out_lanes[1]; }
 
-        o[642] = (E_3__d_theta_2__d_m_2)[0];
-        o1[642] = (E_3__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_2; o[642] = out_lanes[0]; o1[642] = out_lanes[1]; }
 
-        o[643] = (E_3__d_theta_3__d_m_2)[0];
-        o1[643] = (E_3__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_2; o[643] = out_lanes[0]; o1[643] = out_lanes[1]; }
 
-        o[644] = (E_3__d_theta_4__d_m_2)[0];
-        o1[644] = (E_3__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_2; o[644] = out_lanes[0]; o1[644] = out_lanes[1]; }
 
-        o[645] = (E_4__d_theta_b__d_m_2)[0];
-        o1[645] = (E_4__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_2; o[645] = out_lanes[0]; o1[645] = out_lanes[1]; }
 
-        o[646] = (E_4__d_theta_1__d_m_2)[0];
-        o1[646] = (E_4__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_2; o[646] = out_lanes[0]; o1[646] = out_lanes[1]; }
 
-        o[647] = (E_4__d_theta_2__d_m_2)[0];
-        o1[647] = (E_4__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_2; o[647] = out_lanes[0]; o1[647] = out_lanes[1]; }
 
-        o[648] = (E_4__d_theta_3__d_m_2)[0];
-        o1[648] = (E_4__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_2; o[648] = out_lanes[0]; o1[648] = out_lanes[1]; }
 
-        o[649] = (E_4__d_theta_4__d_m_2)[0];
-        o1[649] = (E_4__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_2; o[649] = out_lanes[0]; o1[649] = out_lanes[1]; }
 
-        o[650] = (Q_gg_0__d_theta_b__d_J_2)[0];
-        o1[650] = (Q_gg_0__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_2; o[650] = out_lanes[0]; o1[650] = out_lanes[1]; }
 
         o[651] = o1[651] = 0;
 
-        o[652] = (Q_gg_0__d_theta_2__d_J_2)[0];
-        o1[652] = (Q_gg_0__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_2__d_J_2; o[652] = out_lanes[0]; o1[652] = out_lanes[1]; }
 
         o[653] = o1[653] = 0;
 
@@ -16379,13 +15396,11 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[659] = o1[659] = 0;
 
-        o[660] = (Q_gg_2__d_theta_b__d_J_2)[0];
-        o1[660] = (Q_gg_2__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_b__d_J_2; o[660] = out_lanes[0]; o1[660] = out_lanes[1]; }
 
         o[661] = o1[661] = 0;
 
-        o[662] = (Q_gg_2__d_theta_2__d_J_2)[0];
-        o1[662] = (Q_gg_2__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_2__d_J_2; o[662] = out_lanes[0]; o1[662] = out_lanes[1]; }
 
         o[663] = o1[663] = 0;
 
@@ -16411,140 +15426,105 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[674] = o1[674] = 0;
 
-        o[675] = (E_0__d_theta_b__d_L_2)[0];
-        o1[675] = (E_0__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_2; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (E_0__d_theta_1__d_L_2)[0];
-        o1[676] = (E_0__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_2; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
-        o[677] = (E_0__d_theta_2__d_L_2)[0];
-        o1[677] = (E_0__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_2; o[677] = out_lanes[0]; o1[677] = out_lanes[1]; }
 
-        o[678] = (E_0__d_theta_3__d_L_2)[0];
-        o1[678] = (E_0__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_2; o[678] = out_lanes[0]; o1[678] = out_lanes[1]; }
 
-        o[679] = (E_0__d_theta_4__d_L_2)[0];
-        o1[679] = (E_0__d_theta_4__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_2; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (E_1__d_theta_b__d_L_2)[0];
-        o1[680] = (E_1__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_2; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
-        o[681] = (E_1__d_theta_1__d_L_2)[0];
-        o1[681] = (E_1__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_2; o[681] = out_lanes[0]; o1[681] = out_lanes[1]; }
 
-        o[682] = (E_1__d_theta_2__d_L_2)[0];
-        o1[682] = (E_1__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_2; o[682] = out_lanes[0]; o1[682] = out_lanes[1]; }
 
         o[683] = o1[683] = 0;
 
         o[684] = o1[684] = 0;
 
-        o[685] = (E_2__d_theta_b__d_L_2)[0];
-        o1[685] = (E_2__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_2; o[685] = out_lanes[0]; o1[685] = out_lanes[1]; }
 
-        o[686] = (E_2__d_theta_1__d_L_2)[0];
-        o1[686] = (E_2__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_2; o[686] = out_lanes[0]; o1[686] = out_lanes[1]; }
 
-        o[687] = (E_2__d_theta_2__d_L_2)[0];
-        o1[687] = (E_2__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_2; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (E_2__d_theta_3__d_L_2)[0];
-        o1[688] = (E_2__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_L_2; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (E_2__d_theta_4__d_L_2)[0];
-        o1[689] = (E_2__d_theta_4__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_L_2; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (E_3__d_theta_b__d_L_2)[0];
-        o1[690] = (E_3__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_2; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
         o[691] = o1[691] = 0;
 
-        o[692] = (E_3__d_theta_2__d_L_2)[0];
-        o1[692] = (E_3__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_L_2; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
-        o[693] = (E_3__d_theta_3__d_L_2)[0];
-        o1[693] = (E_3__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_2; o[693] = out_lanes[0]; o1[693] = out_lanes[1]; }
 
         o[694] = o1[694] = 0;
 
-        o[695] = (E_4__d_theta_b__d_L_2)[0];
-        o1[695] = (E_4__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_2; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
         o[696] = o1[696] = 0;
 
-        o[697] = (E_4__d_theta_2__d_L_2)[0];
-        o1[697] = (E_4__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_L_2; o[697] = out_lanes[0]; o1[697] = out_lanes[1]; }
 
         o[698] = o1[698] = 0;
 
-        o[699] = (E_4__d_theta_4__d_L_2)[0];
-        o1[699] = (E_4__d_theta_4__d_L_2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_2; o[699] = out_lanes[0]; o1[699] = out_lanes[1]; }
 
-        o[700] = (f_0__d_theta_b__d_S_2)[0];
-        o1[700] = (f_0__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_2; o[700] = out_lanes[0]; o1[700] = out_lanes[1]; }
 
-        o[701] = (f_0__d_theta_1__d_S_2)[0];
-        o1[701] = (f_0__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_2; o[701] = out_lanes[0]; o1[701] = out_lanes[1]; }
 
-        o[702] = (f_0__d_theta_2__d_S_2)[0];
-        o1[702] = (f_0__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_2; o[702] = out_lanes[0]; o1[702] = out_lanes[1]; }
 
-        o[703] = (f_0__d_theta_3__d_S_2)[0];
-        o1[703] = (f_0__d_theta_3__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_2; o[703] = out_lanes[0]; o1[703] = out_lanes[1]; }
 
-        o[704] = (f_0__d_theta_4__d_S_2)[0];
-        o1[704] = (f_0__d_theta_4__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_2; o[704] = out_lanes[0]; o1[704] = out_lanes[1]; }
 
-        o[705] = (f_1__d_theta_b__d_S_2)[0];
-        o1[705] = (f_1__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_2; o[705] = out_lanes[0]; o1[705] = out_lanes[1]; }
 
-        o[706] = (f_1__d_theta_1__d_S_2)[0];
-        o1[706] = (f_1__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_2; o[706] = out_lanes[0]; o1[706] = out_lanes[1]; }
 
-        o[707] = (f_1__d_theta_2__d_S_2)[0];
-        o1[707] = (f_1__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_S_2; o[707] = out_lanes[0]; o1[707] = out_lanes[1]; }
 
         o[708] = o1[708] = 0;
 
         o[709] = o1[709] = 0;
 
-        o[710] = (f_2__d_theta_b__d_S_2)[0];
-        o1[710] = (f_2__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_2; o[710] = out_lanes[0]; o1[710] = out_lanes[1]; }
 
         o[711] = o1[711] = 0;
 
-        o[712] = (f_2__d_theta_2__d_S_2)[0];
-        o1[712] = (f_2__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_2; o[712] = out_lanes[0]; o1[712] = out_lanes[1]; }
 
         o[713] = o1[713] = 0;
 
         o[714] = o1[714] = 0;
 
-        o[715] = (f_3__d_theta_b__d_S_2)[0];
-        o1[715] = (f_3__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_2; o[715] = out_lanes[0]; o1[715] = out_lanes[1]; }
 
         o[716] = o1[716] = 0;
 
-        o[717] = (f_3__d_theta_2__d_S_2)[0];
-        o1[717] = (f_3__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_S_2; o[717] = out_lanes[0]; o1[717] = out_lanes[1]; }
 
-        o[718] = (f_3__d_theta_3__d_S_2)[0];
-        o1[718] = (f_3__d_theta_3__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_2; o[718] = out_lanes[0]; o1[718] = out_lanes[1]; }
 
         o[719] = o1[719] = 0;
 
-        o[720] = (f_4__d_theta_b__d_S_2)[0];
-        o1[720] = (f_4__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_2; o[720] = out_lanes[0]; o1[720] = out_lanes[1]; }
 
         o[721] = o1[721] = 0;
 
-        o[722] = (f_4__d_theta_2__d_S_2)[0];
-        o1[722] = (f_4__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_S_2; o[722] = out_lanes[0]; o1[722] = out_lanes[1]; }
 
         o[723] = o1[723] = 0;
 
-        o[724] = (f_4__d_theta_4__d_S_2)[0];
-        o1[724] = (f_4__d_theta_4__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_2; o[724] = out_lanes[0]; o1[724] = out_lanes[1]; }
 
         o[725] = o1[725] = 0;
 
@@ -16646,423 +15626,313 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[774] = o1[774] = 0;
 
-        o[775] = (E_0__d_theta_b__d_x_b2)[0];
-        o1[775] = (E_0__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b2; o[775] = out_lanes[0]; o1[775] = out_lanes[1]; }
 
-        o[776] = (E_0__d_theta_1__d_x_b2)[0];
-        o1[776] = (E_0__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b2; o[776] = out_lanes[0]; o1[776] = out_lanes[1]; }
 
-        o[777] = (E_0__d_theta_2__d_x_b2)[0];
-        o1[777] = (E_0__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b2; o[777] = out_lanes[0]; o1[777] = out_lanes[1]; }
 
-        o[778] = (E_0__d_theta_3__d_x_b2)[0];
-        o1[778] = (E_0__d_theta_3__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b2; o[778] = out_lanes[0]; o1[778] = out_lanes[1]; }
 
-        o[779] = (E_0__d_theta_4__d_x_b2)[0];
-        o1[779] = (E_0__d_theta_4__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b2; o[779] = out_lanes[0]; o1[779] = out_lanes[1]; }
 
-        o[780] = (E_1__d_theta_b__d_x_b2)[0];
-        o1[780] = (E_1__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b2; o[780] = out_lanes[0]; o1[780] = out_lanes[1]; }
 
-        o[781] = (E_1__d_theta_1__d_x_b2)[0];
-        o1[781] = (E_1__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b2; o[781] = out_lanes[0]; o1[781] = out_lanes[1]; }
 
-        o[782] = (f_1__d_theta_2__d_x_b2)[0];
-        o1[782] = (f_1__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_x_b2; o[782] = out_lanes[0]; o1[782] = out_lanes[1]; }
 
         o[783] = o1[783] = 0;
 
         o[784] = o1[784] = 0;
 
-        o[785] = (E_2__d_theta_b__d_x_b2)[0];
-        o1[785] = (E_2__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b2; o[785] = out_lanes[0]; o1[785] = out_lanes[1]; }
 
         o[786] = o1[786] = 0;
 
-        o[787] = (E_2__d_theta_2__d_x_b2)[0];
-        o1[787] = (E_2__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b2; o[787] = out_lanes[0]; o1[787] = out_lanes[1]; }
 
         o[788] = o1[788] = 0;
 
         o[789] = o1[789] = 0;
 
-        o[790] = (E_3__d_theta_b__d_x_b2)[0];
-        o1[790] = (E_3__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b2; o[790] = out_lanes[0]; o1[790] = out_lanes[1]; }
 
         o[791] = o1[791] = 0;
 
-        o[792] = (f_3__d_theta_2__d_x_b2)[0];
-        o1[792] = (f_3__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_x_b2; o[792] = out_lanes[0]; o1[792] = out_lanes[1]; }
 
-        o[793] = (E_3__d_theta_3__d_x_b2)[0];
-        o1[793] = (E_3__d_theta_3__d_x_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b2; o[793] = out_lanes[0]; o1[793] = out_lanes[1]; }
 
         o[794] = o1[794] = 0;
 
-        o[795] = (E_4__d_theta_b__d_x_b2)[0];
-        o1[795] = (E_4__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b2; o[795] = out_lanes[0]; o1[795] = out_lanes[1]; }
 
         o[796] = o1[796] = 0;
 
-        o[797] = (f_4__d_theta_2__d_x_b2)[0];
-        o1[797] = (f_4__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_x_b2; o[797] = out_lanes[0]; o1[797] = out_lanes[1]; }
 
         o[798] = o1[798] = 0;
 
-        o[799] = (E_4__d_theta_4__d_x_b2)[0];
-        o1[799] = (E_4__d_theta_4__d_x_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b2; o[799] = out_lanes[0]; o1[799] = out_lanes[1]; }
 
-        o[800] = (E_0__d_theta_b__d_z_b2)[0];
-        o1[800] = (E_0__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b2; o[800] = out_lanes[0]; o1[800] = out_lanes[1]; }
 
-        o[801] = (E_0__d_theta_1__d_z_b2)[0];
-        o1[801] = (E_0__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b2; o[801] = out_lanes[0]; o1[801] = out_lanes[1]; }
 
-        o[802] = (E_0__d_theta_2__d_z_b2)[0];
-        o1[802] = (E_0__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b2; o[802] = out_lanes[0]; o1[802] = out_lanes[1]; }
 
-        o[803] = (E_0__d_theta_3__d_z_b2)[0];
-        o1[803] = (E_0__d_theta_3__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b2; o[803] = out_lanes[0]; o1[803] = out_lanes[1]; }
 
-        o[804] = (E_0__d_theta_4__d_z_b2)[0];
-        o1[804] = (E_0__d_theta_4__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b2; o[804] = out_lanes[0]; o1[804] = out_lanes[1]; }
 
-        o[805] = (E_1__d_theta_b__d_z_b2)[0];
-        o1[805] = (E_1__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b2; o[805] = out_lanes[0]; o1[805] = out_lanes[1]; }
 
-        o[806] = (E_1__d_theta_1__d_z_b2)[0];
-        o1[806] = (E_1__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b2; o[806] = out_lanes[0]; o1[806] = out_lanes[1]; }
 
-        o[807] = (f_1__d_theta_2__d_z_b2)[0];
-        o1[807] = (f_1__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_z_b2; o[807] = out_lanes[0]; o1[807] = out_lanes[1]; }
 
         o[808] = o1[808] = 0;
 
         o[809] = o1[809] = 0;
 
-        o[810] = (E_2__d_theta_b__d_z_b2)[0];
-        o1[810] = (E_2__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b2; o[810] = out_lanes[0]; o1[810] = out_lanes[1]; }
 
         o[811] = o1[811] = 0;
 
-        o[812] = (E_2__d_theta_2__d_z_b2)[0];
-        o1[812] = (E_2__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b2; o[812] = out_lanes[0]; o1[812] = out_lanes[1]; }
 
         o[813] = o1[813] = 0;
 
         o[814] = o1[814] = 0;
 
-        o[815] = (E_3__d_theta_b__d_z_b2)[0];
-        o1[815] = (E_3__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b2; o[815] = out_lanes[0]; o1[815] = out_lanes[1]; }
 
         o[816] = o1[816] = 0;
 
-        o[817] = (f_3__d_theta_2__d_z_b2)[0];
-        o1[817] = (f_3__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_z_b2; o[817] = out_lanes[0]; o1[817] = out_lanes[1]; }
 
-        o[818] = (E_3__d_theta_3__d_z_b2)[0];
-        o1[818] = (E_3__d_theta_3__d_z_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b2; o[818] = out_lanes[0]; o1[818] = out_lanes[1]; }
 
         o[819] = o1[819] = 0;
 
-        o[820] = (E_4__d_theta_b__d_z_b2)[0];
-        o1[820] = (E_4__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b2; o[820] = out_lanes[0]; o1[820] = out_lanes[1]; }
 
         o[821] = o1[821] = 0;
 
-        o[822] = (f_4__d_theta_2__d_z_b2)[0];
-        o1[822] = (f_4__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_z_b2; o[822] = out_lanes[0]; o1[822] = out_lanes[1]; }
 
         o[823] = o1[823] = 0;
 
-        o[824] = (E_4__d_theta_4__d_z_b2)[0];
-        o1[824] = (E_4__d_theta_4__d_z_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b2; o[824] = out_lanes[0]; o1[824] = out_lanes[1]; }
 
-        o[825] = (f_0__d_theta_b__d_epsilon_2)[0];
-        o1[825] = (f_0__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_2; o[825] = out_lanes[0]; o1[825] = out_lanes[1]; }
 
-        o[826] = (f_0__d_theta_1__d_epsilon_2)[0];
-        o1[826] = (f_0__d_theta_1__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_2; o[826] = out_lanes[0]; o1[826] = out_lanes[1]; }
 
-        o[827] = (f_0__d_theta_2__d_epsilon_2)[0];
-        o1[827] = (f_0__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_epsilon_2; o[827] = out_lanes[0]; o1[827] = out_lanes[1]; }
 
-        o[828] = (f_0__d_theta_3__d_epsilon_2)[0];
-        o1[828] = (f_0__d_theta_3__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_epsilon_2; o[828] = out_lanes[0]; o1[828] = out_lanes[1]; }
 
-        o[829] = (f_0__d_theta_4__d_epsilon_2)[0];
-        o1[829] = (f_0__d_theta_4__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_epsilon_2; o[829] = out_lanes[0]; o1[829] = out_lanes[1]; }
 
-        o[830] = (f_1__d_theta_b__d_epsilon_2)[0];
-        o1[830] = (f_1__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_2; o[830] = out_lanes[0]; o1[830] = out_lanes[1]; }
 
-        o[831] = (f_1__d_theta_1__d_epsilon_2)[0];
-        o1[831] = (f_1__d_theta_1__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_2; o[831] = out_lanes[0]; o1[831] = out_lanes[1]; }
 
-        o[832] = (f_1__d_theta_2__d_epsilon_2)[0];
-        o1[832] = (f_1__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_epsilon_2; o[832] = out_lanes[0]; o1[832] = out_lanes[1]; }
 
         o[833] = o1[833] = 0;
 
         o[834] = o1[834] = 0;
 
-        o[835] = (f_2__d_theta_b__d_epsilon_2)[0];
-        o1[835] = (f_2__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_epsilon_2; o[835] = out_lanes[0]; o1[835] = out_lanes[1]; }
 
         o[836] = o1[836] = 0;
 
-        o[837] = (f_2__d_theta_2__d_epsilon_2)[0];
-        o1[837] = (f_2__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_epsilon_2; o[837] = out_lanes[0]; o1[837] = out_lanes[1]; }
 
         o[838] = o1[838] = 0;
 
         o[839] = o1[839] = 0;
 
-        o[840] = (f_3__d_theta_b__d_epsilon_2)[0];
-        o1[840] = (f_3__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_epsilon_2; o[840] = out_lanes[0]; o1[840] = out_lanes[1]; }
 
         o[841] = o1[841] = 0;
 
-        o[842] = (f_3__d_theta_2__d_epsilon_2)[0];
-        o1[842] = (f_3__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_epsilon_2; o[842] = out_lanes[0]; o1[842] = out_lanes[1]; }
 
-        o[843] = (f_3__d_theta_3__d_epsilon_2)[0];
-        o1[843] = (f_3__d_theta_3__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_epsilon_2; o[843] = out_lanes[0]; o1[843] = out_lanes[1]; }
 
         o[844] = o1[844] = 0;
 
-        o[845] = (f_4__d_theta_b__d_epsilon_2)[0];
-        o1[845] = (f_4__d_theta_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_epsilon_2; o[845] = out_lanes[0]; o1[845] = out_lanes[1]; }
 
         o[846] = o1[846] = 0;
 
-        o[847] = (f_4__d_theta_2__d_epsilon_2)[0];
-        o1[847] = (f_4__d_theta_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_epsilon_2; o[847] = out_lanes[0]; o1[847] = out_lanes[1]; }
 
         o[848] = o1[848] = 0;
 
-        o[849] = (f_4__d_theta_4__d_epsilon_2)[0];
-        o1[849] = (f_4__d_theta_4__d_epsilon_2)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_epsilon_2; o[849] = out_lanes[0]; o1[849] = out_lanes[1]; }
 
-        o[850] = (f_0__d_theta_b__d_xi_2)[0];
-        o1[850] = (f_0__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_2; o[850] = out_lanes[0]; o1[850] = out_lanes[1]; }
 
-        o[851] = (f_0__d_theta_1__d_xi_2)[0];
-        o1[851] = (f_0__d_theta_1__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_2; o[851] = out_lanes[0]; o1[851] = out_lanes[1]; }
 
-        o[852] = (f_0__d_theta_2__d_xi_2)[0];
-        o1[852] = (f_0__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_xi_2; o[852] = out_lanes[0]; o1[852] = out_lanes[1]; }
 
-        o[853] = (f_0__d_theta_3__d_xi_2)[0];
-        o1[853] = (f_0__d_theta_3__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_xi_2; o[853] = out_lanes[0]; o1[853] = out_lanes[1]; }
 
-        o[854] = (f_0__d_theta_4__d_xi_2)[0];
-        o1[854] = (f_0__d_theta_4__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_xi_2; o[854] = out_lanes[0]; o1[854] = out_lanes[1]; }
 
-        o[855] = (f_1__d_theta_b__d_xi_2)[0];
-        o1[855] = (f_1__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_2; o[855] = out_lanes[0]; o1[855] = out_lanes[1]; }
 
-        o[856] = (f_1__d_theta_1__d_xi_2)[0];
-        o1[856] = (f_1__d_theta_1__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_2; o[856] = out_lanes[0]; o1[856] = out_lanes[1]; }
 
-        o[857] = (f_1__d_theta_2__d_xi_2)[0];
-        o1[857] = (f_1__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_xi_2; o[857] = out_lanes[0]; o1[857] = out_lanes[1]; }
 
         o[858] = o1[858] = 0;
 
         o[859] = o1[859] = 0;
 
-        o[860] = (f_2__d_theta_b__d_xi_2)[0];
-        o1[860] = (f_2__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_xi_2; o[860] = out_lanes[0]; o1[860] = out_lanes[1]; }
 
         o[861] = o1[861] = 0;
 
-        o[862] = (f_2__d_theta_2__d_xi_2)[0];
-        o1[862] = (f_2__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_xi_2; o[862] = out_lanes[0]; o1[862] = out_lanes[1]; }
 
         o[863] = o1[863] = 0;
 
         o[864] = o1[864] = 0;
 
-        o[865] = (f_3__d_theta_b__d_xi_2)[0];
-        o1[865] = (f_3__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_xi_2; o[865] = out_lanes[0]; o1[865] = out_lanes[1]; }
 
         o[866] = o1[866] = 0;
 
-        o[867] = (f_3__d_theta_2__d_xi_2)[0];
-        o1[867] = (f_3__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_xi_2; o[867] = out_lanes[0]; o1[867] = out_lanes[1]; }
 
-        o[868] = (f_3__d_theta_3__d_xi_2)[0];
-        o1[868] = (f_3__d_theta_3__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_xi_2; o[868] = out_lanes[0]; o1[868] = out_lanes[1]; }
 
         o[869] = o1[869] = 0;
 
-        o[870] = (f_4__d_theta_b__d_xi_2)[0];
-        o1[870] = (f_4__d_theta_b__d_xi_2)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_xi_2; o[870] = out_lanes[0]; o1[870] = out_lanes[1]; }
 
         o[871] = o1[871] = 0;
 
-        o[872] = (f_4__d_theta_2__d_xi_2)[0];
-        o1[872] = (f_4__d_theta_2__d_xi_2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_xi_2; o[872] = out_lanes[0]; o1[872] = out_lanes[1]; }
 
         o[873] = o1[873] = 0;
 
-        o[874] = (f_4__d_theta_4__d_xi_2)[0];
-        o1[874] = (f_4__d_theta_4__d_xi_2)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_xi_2; o[874] = out_lanes[0]; o1[874] = out_lanes[1]; }
 
-        o[875] = (E_0__d_theta_b__d_theta_o2)[0];
-        o1[875] = (E_0__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o2; o[875] = out_lanes[0]; o1[875] = out_lanes[1]; }
 
-        o[876] = (E_0__d_theta_1__d_theta_o2)[0];
-        o1[876] = (E_0__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o2; o[876] = out_lanes[0]; o1[876] = out_lanes[1]; }
 
-        o[877] = (E_0__d_theta_2__d_theta_o2)[0];
-        o1[877] = (E_0__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o2; o[877] = out_lanes[0]; o1[877] = out_lanes[1]; }
 
-        o[878] = (E_0__d_theta_3__d_theta_o2)[0];
-        o1[878] = (E_0__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o2; o[878] = out_lanes[0]; o1[878] = out_lanes[1]; }
 
-        o[879] = (E_0__d_theta_4__d_theta_o2)[0];
-        o1[879] = (E_0__d_theta_4__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o2; o[879] = out_lanes[0]; o1[879] = out_lanes[1]; }
 
-        o[880] = (E_1__d_theta_b__d_theta_o2)[0];
-        o1[880] = (E_1__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o2; o[880] = out_lanes[0]; o1[880] = out_lanes[1]; }
 
-        o[881] = (E_1__d_theta_1__d_theta_o2)[0];
-        o1[881] = (E_1__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o2; o[881] = out_lanes[0]; o1[881] = out_lanes[1]; }
 
-        o[882] = (E_1__d_theta_2__d_theta_o2)[0];
-        o1[882] = (E_1__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o2; o[882] = out_lanes[0]; o1[882] = out_lanes[1]; }
 
         o[883] = o1[883] = 0;
 
         o[884] = o1[884] = 0;
 
-        o[885] = (E_2__d_theta_b__d_theta_o2)[0];
-        o1[885] = (E_2__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o2; o[885] = out_lanes[0]; o1[885] = out_lanes[1]; }
 
-        o[886] = (E_2__d_theta_1__d_theta_o2)[0];
-        o1[886] = (E_2__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o2; o[886] = out_lanes[0]; o1[886] = out_lanes[1]; }
 
-        o[887] = (E_2__d_theta_2__d_theta_o2)[0];
-        o1[887] = (E_2__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o2; o[887] = out_lanes[0]; o1[887] = out_lanes[1]; }
 
-        o[888] = (E_2__d_theta_3__d_theta_o2)[0];
-        o1[888] = (E_2__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_theta_o2; o[888] = out_lanes[0]; o1[888] = out_lanes[1]; }
 
-        o[889] = (E_2__d_theta_4__d_theta_o2)[0];
-        o1[889] = (E_2__d_theta_4__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_theta_o2; o[889] = out_lanes[0]; o1[889] = out_lanes[1]; }
 
-        o[890] = (E_3__d_theta_b__d_theta_o2)[0];
-        o1[890] = (E_3__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o2; o[890] = out_lanes[0]; o1[890] = out_lanes[1]; }
 
         o[891] = o1[891] = 0;
 
-        o[892] = (E_3__d_theta_2__d_theta_o2)[0];
-        o1[892] = (E_3__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_theta_o2; o[892] = out_lanes[0]; o1[892] = out_lanes[1]; }
 
-        o[893] = (E_3__d_theta_3__d_theta_o2)[0];
-        o1[893] = (E_3__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o2; o[893] = out_lanes[0]; o1[893] = out_lanes[1]; }
 
         o[894] = o1[894] = 0;
 
-        o[895] = (E_4__d_theta_b__d_theta_o2)[0];
-        o1[895] = (E_4__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o2; o[895] = out_lanes[0]; o1[895] = out_lanes[1]; }
 
         o[896] = o1[896] = 0;
 
-        o[897] = (E_4__d_theta_2__d_theta_o2)[0];
-        o1[897] = (E_4__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_theta_o2; o[897] = out_lanes[0]; o1[897] = out_lanes[1]; }
 
         o[898] = o1[898] = 0;
 
-        o[899] = (E_4__d_theta_4__d_theta_o2)[0];
-        o1[899] = (E_4__d_theta_4__d_theta_o2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o2; o[899] = out_lanes[0]; o1[899] = out_lanes[1]; }
 
-        o[900] = (E_0__d_theta_b__d_m_3)[0];
-        o1[900] = (E_0__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_3; o[900] = out_lanes[0]; o1[900] = out_lanes[1]; }
 
-        o[901] = (E_0__d_theta_1__d_m_3)[0];
-        o1[901] = (E_0__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_3; o[901] = out_lanes[0]; o1[901] = out_lanes[1]; }
 
-        o[902] = (E_0__d_theta_2__d_m_3)[0];
-        o1[902] = (E_0__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_3; o[902] = out_lanes[0]; o1[902] = out_lanes[1]; }
 
-        o[903] = (E_0__d_theta_3__d_m_3)[0];
-        o1[903] = (E_0__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_3; o[903] = out_lanes[0]; o1[903] = out_lanes[1]; }
 
-        o[904] = (E_0__d_theta_4__d_m_3)[0];
-        o1[904] = (E_0__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_3; o[904] = out_lanes[0]; o1[904] = out_lanes[1]; }
 
-        o[905] = (E_1__d_theta_b__d_m_3)[0];
-        o1[905] = (E_1__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_3; o[905] = out_lanes[0]; o1[905] = out_lanes[1]; }
 
-        o[906] = (E_1__d_theta_1__d_m_3)[0];
-        o1[906] = (E_1__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_3; o[906] = out_lanes[0]; o1[906] = out_lanes[1]; }
 
-        o[907] = (E_1__d_theta_2__d_m_3)[0];
-        o1[907] = (E_1__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_3; o[907] = out_lanes[0]; o1[907] = out_lanes[1]; }
 
-        o[908] = (E_1__d_theta_3__d_m_3)[0];
-        o1[908] = (E_1__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_3; o[908] = out_lanes[0]; o1[908] = out_lanes[1]; }
 
-        o[909] = (E_1__d_theta_4__d_m_3)[0];
-        o1[909] = (E_1__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_3; o[909] = out_lanes[0]; o1[909] = out_lanes[1]; }
 
-        o[910] = (E_2__d_theta_b__d_m_3)[0];
-        o1[910] = (E_2__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_3; o[910] = out_lanes[0]; o1[910] = out_lanes[1]; }
 
-        o[911] = (E_2__d_theta_1__d_m_3)[0];
-        o1[911] = (E_2__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_3; o[911] = out_lanes[0]; o1[911] = out_lanes[1]; }
 
-        o[912] = (E_2__d_theta_2__d_m_3)[0];
-        o1[912] = (E_2__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_3; o[912] = out_lanes[0]; o1[912] = out_lanes[1]; }
 
-        o[913] = (E_2__d_theta_3__d_m_3)[0];
-        o1[913] = (E_2__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_3; o[913] = out_lanes[0]; o1[913] = out_lanes[1]; }
 
-        o[914] = (E_2__d_theta_4__d_m_3)[0];
-        o1[914] = (E_2__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_3; o[914] = out_lanes[0]; o1[914] = out_lanes[1]; }
 
-        o[915] = (E_3__d_theta_b__d_m_3)[0];
-        o1[915] = (E_3__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_3; o[915] = out_lanes[0]; o1[915] = out_lanes[1]; }
 
-        o[916] = (E_3__d_theta_1__d_m_3)[0];
-        o1[916] = (E_3__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_3; o[916] = out_lanes[0]; o1[916] = out_lanes[1]; }
 
-        o[917] = (E_3__d_theta_2__d_m_3)[0];
-        o1[917] = (E_3__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_3; o[917] = out_lanes[0]; o1[917] = out_lanes[1]; }
 
-        o[918] = (E_3__d_theta_3__d_m_3)[0];
-        o1[918] = (E_3__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_3; o[918] = out_lanes[0]; o1[918] = out_lanes[1]; }
 
-        o[919] = (E_3__d_theta_4__d_m_3)[0];
-        o1[919] = (E_3__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_3; o[919] = out_lanes[0]; o1[919] = out_lanes[1]; }
 
-        o[920] = (E_4__d_theta_b__d_m_3)[0];
-        o1[920] = (E_4__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_3; o[920] = out_lanes[0]; o1[920] = out_lanes[1]; }
 
-        o[921] = (E_4__d_theta_1__d_m_3)[0];
-        o1[921] = (E_4__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_3; o[921] = out_lanes[0]; o1[921] = out_lanes[1]; }
 
-        o[922] = (E_4__d_theta_2__d_m_3)[0];
-        o1[922] = (E_4__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_3; o[922] = out_lanes[0]; o1[922] = out_lanes[1]; }
 
-        o[923] = (E_4__d_theta_3__d_m_3)[0];
-        o1[923] = (E_4__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_3; o[923] = out_lanes[0]; o1[923] = out_lanes[1]; }
 
-        o[924] = (E_4__d_theta_4__d_m_3)[0];
-        o1[924] = (E_4__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_3; o[924] = out_lanes[0]; o1[924] = out_lanes[1]; }
 
-        o[925] = (Q_gg_0__d_theta_b__d_J_3)[0];
-        o1[925] = (Q_gg_0__d_theta_b__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_3; o[925] = out_lanes[0]; o1[925] = out_lanes[1]; }
 
         o[926] = o1[926] = 0;
 
         o[927] = o1[927] = 0;
 
-        o[928] = (Q_gg_0__d_theta_3__d_J_3)[0];
-        o1[928] = (Q_gg_0__d_theta_3__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_3__d_J_3; o[928] = out_lanes[0]; o1[928] = out_lanes[1]; }
 
         o[929] = o1[929] = 0;
 
@@ -17086,15 +15956,13 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[939] = o1[939] = 0;
 
-        o[940] = (Q_gg_3__d_theta_b__d_J_3)[0];
-        o1[940] = (Q_gg_3__d_theta_b__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_3__d_theta_b__d_J_3; o[940] = out_lanes[0]; o1[940] = out_lanes[1]; }
 
         o[941] = o1[941] = 0;
 
         o[942] = o1[942] = 0;
 
-        o[943] = (Q_gg_3__d_theta_3__d_J_3)[0];
-        o1[943] = (Q_gg_3__d_theta_3__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_3__d_theta_3__d_J_3; o[943] = out_lanes[0]; o1[943] = out_lanes[1]; }
 
         o[944] = o1[944] = 0;
 
@@ -17108,140 +15976,105 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[949] = o1[949] = 0;
 
-        o[950] = (E_0__d_theta_b__d_L_3)[0];
-        o1[950] = (E_0__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_3; o[950] = out_lanes[0]; o1[950] = out_lanes[1]; }
 
-        o[951] = (E_0__d_theta_1__d_L_3)[0];
-        o1[951] = (E_0__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_3; o[951] = out_lanes[0]; o1[951] = out_lanes[1]; }
 
-        o[952] = (E_0__d_theta_2__d_L_3)[0];
-        o1[952] = (E_0__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_3; o[952] = out_lanes[0]; o1[952] = out_lanes[1]; }
 
-        o[953] = (E_0__d_theta_3__d_L_3)[0];
-        o1[953] = (E_0__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_3; o[953] = out_lanes[0]; o1[953] = out_lanes[1]; }
 
-        o[954] = (E_0__d_theta_4__d_L_3)[0];
-        o1[954] = (E_0__d_theta_4__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_3; o[954] = out_lanes[0]; o1[954] = out_lanes[1]; }
 
-        o[955] = (E_1__d_theta_b__d_L_3)[0];
-        o1[955] = (E_1__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_3; o[955] = out_lanes[0]; o1[955] = out_lanes[1]; }
 
-        o[956] = (E_1__d_theta_1__d_L_3)[0];
-        o1[956] = (E_1__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_3; o[956] = out_lanes[0]; o1[956] = out_lanes[1]; }
 
         o[957] = o1[957] = 0;
 
-        o[958] = (E_1__d_theta_3__d_L_3)[0];
-        o1[958] = (E_1__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_L_3; o[958] = out_lanes[0]; o1[958] = out_lanes[1]; }
 
         o[959] = o1[959] = 0;
 
-        o[960] = (E_2__d_theta_b__d_L_3)[0];
-        o1[960] = (E_2__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_3; o[960] = out_lanes[0]; o1[960] = out_lanes[1]; }
 
         o[961] = o1[961] = 0;
 
-        o[962] = (E_2__d_theta_2__d_L_3)[0];
-        o1[962] = (E_2__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_3; o[962] = out_lanes[0]; o1[962] = out_lanes[1]; }
 
-        o[963] = (E_2__d_theta_3__d_L_3)[0];
-        o1[963] = (E_2__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_L_3; o[963] = out_lanes[0]; o1[963] = out_lanes[1]; }
 
         o[964] = o1[964] = 0;
 
-        o[965] = (E_3__d_theta_b__d_L_3)[0];
-        o1[965] = (E_3__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_3; o[965] = out_lanes[0]; o1[965] = out_lanes[1]; }
 
-        o[966] = (E_3__d_theta_1__d_L_3)[0];
-        o1[966] = (E_3__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_L_3; o[966] = out_lanes[0]; o1[966] = out_lanes[1]; }
 
-        o[967] = (E_3__d_theta_2__d_L_3)[0];
-        o1[967] = (E_3__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_L_3; o[967] = out_lanes[0]; o1[967] = out_lanes[1]; }
 
-        o[968] = (E_3__d_theta_3__d_L_3)[0];
-        o1[968] = (E_3__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_3; o[968] = out_lanes[0]; o1[968] = out_lanes[1]; }
 
-        o[969] = (E_3__d_theta_4__d_L_3)[0];
-        o1[969] = (E_3__d_theta_4__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_L_3; o[969] = out_lanes[0]; o1[969] = out_lanes[1]; }
 
-        o[970] = (E_4__d_theta_b__d_L_3)[0];
-        o1[970] = (E_4__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_3; o[970] = out_lanes[0]; o1[970] = out_lanes[1]; }
 
         o[971] = o1[971] = 0;
 
         o[972] = o1[972] = 0;
 
-        o[973] = (E_4__d_theta_3__d_L_3)[0];
-        o1[973] = (E_4__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_L_3; o[973] = out_lanes[0]; o1[973] = out_lanes[1]; }
 
-        o[974] = (E_4__d_theta_4__d_L_3)[0];
-        o1[974] = (E_4__d_theta_4__d_L_3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_3; o[974] = out_lanes[0]; o1[974] = out_lanes[1]; }
 
-        o[975] = (f_0__d_theta_b__d_S_3)[0];
-        o1[975] = (f_0__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_3; o[975] = out_lanes[0]; o1[975] = out_lanes[1]; }
 
-        o[976] = (f_0__d_theta_1__d_S_3)[0];
-        o1[976] = (f_0__d_theta_1__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_3; o[976] = out_lanes[0]; o1[976] = out_lanes[1]; }
 
-        o[977] = (f_0__d_theta_2__d_S_3)[0];
-        o1[977] = (f_0__d_theta_2__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_3; o[977] = out_lanes[0]; o1[977] = out_lanes[1]; }
 
-        o[978] = (f_0__d_theta_3__d_S_3)[0];
-        o1[978] = (f_0__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_3; o[978] = out_lanes[0]; o1[978] = out_lanes[1]; }
 
-        o[979] = (f_0__d_theta_4__d_S_3)[0];
-        o1[979] = (f_0__d_theta_4__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_3; o[979] = out_lanes[0]; o1[979] = out_lanes[1]; }
 
-        o[980] = (f_1__d_theta_b__d_S_3)[0];
-        o1[980] = (f_1__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_3; o[980] = out_lanes[0]; o1[980] = out_lanes[1]; }
 
-        o[981] = (f_1__d_theta_1__d_S_3)[0];
-        o1[981] = (f_1__d_theta_1__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_3; o[981] = out_lanes[0]; o1[981] = out_lanes[1]; }
 
         o[982] = o1[982] = 0;
 
-        o[983] = (f_1__d_theta_3__d_S_3)[0];
-        o1[983] = (f_1__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_S_3; o[983] = out_lanes[0]; o1[983] = out_lanes[1]; }
 
         o[984] = o1[984] = 0;
 
-        o[985] = (f_2__d_theta_b__d_S_3)[0];
-        o1[985] = (f_2__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_3; o[985] = out_lanes[0]; o1[985] = out_lanes[1]; }
 
         o[986] = o1[986] = 0;
 
-        o[987] = (f_2__d_theta_2__d_S_3)[0];
-        o1[987] = (f_2__d_theta_2__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_3; o[987] = out_lanes[0]; o1[987] = out_lanes[1]; }
 
-        o[988] = (f_2__d_theta_3__d_S_3)[0];
-        o1[988] = (f_2__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_S_3; o[988] = out_lanes[0]; o1[988] = out_lanes[1]; }
 
         o[989] = o1[989] = 0;
 
-        o[990] = (f_3__d_theta_b__d_S_3)[0];
-        o1[990] = (f_3__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_3; o[990] = out_lanes[0]; o1[990] = out_lanes[1]; }
 
         o[991] = o1[991] = 0;
 
         o[992] = o1[992] = 0;
 
-        o[993] = (f_3__d_theta_3__d_S_3)[0];
-        o1[993] = (f_3__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_3; o[993] = out_lanes[0]; o1[993] = out_lanes[1]; }
 
         o[994] = o1[994] = 0;
 
-        o[995] = (f_4__d_theta_b__d_S_3)[0];
-        o1[995] = (f_4__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_3; o[995] = out_lanes[0]; o1[995] = out_lanes[1]; }
 
         o[996] = o1[996] = 0;
 
         o[997] = o1[997] = 0;
 
-        o[998] = (f_4__d_theta_3__d_S_3)[0];
-        o1[998] = (f_4__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_S_3; o[998] = out_lanes[0]; o1[998] = out_lanes[1]; }
 
-        o[999] = (f_4__d_theta_4__d_S_3)[0];
-        o1[999] = (f_4__d_theta_4__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_3; o[999] = out_lanes[0]; o1[999] = out_lanes[1]; }
 
         o[1000] = o1[1000] = 0;
 
@@ -17343,416 +16176,307 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1049] = o1[1049] = 0;
 
-        o[1050] = (E_0__d_theta_b__d_x_b3)[0];
-        o1[1050] = (E_0__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b3; o[1050] = out_lanes[0]; o1[1050] = out_lanes[1]; }
 
-        o[1051] = (E_0__d_theta_1__d_x_b3)[0];
-        o1[1051] = (E_0__d_theta_1__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b3; o[1051] = out_lanes[0]; o1[1051] = out_lanes[1]; }
 
-        o[1052] = (E_0__d_theta_2__d_x_b3)[0];
-        o1[1052] = (E_0__d_theta_2__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b3; o[1052] = out_lanes[0]; o1[1052] = out_lanes[1]; }
 
-        o[1053] = (E_0__d_theta_3__d_x_b3)[0];
-        o1[1053] = (E_0__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b3; o[1053] = out_lanes[0]; o1[1053] = out_lanes[1]; }
 
-        o[1054] = (E_0__d_theta_4__d_x_b3)[0];
-        o1[1054] = (E_0__d_theta_4__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b3; o[1054] = out_lanes[0]; o1[1054] = out_lanes[1]; }
 
-        o[1055] = (E_1__d_theta_b__d_x_b3)[0];
-        o1[1055] = (E_1__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b3; o[1055] = out_lanes[0]; o1[1055] = out_lanes[1]; }
 
-        o[1056] = (E_1__d_theta_1__d_x_b3)[0];
-        o1[1056] = (E_1__d_theta_1__d_x_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b3; o[1056] = out_lanes[0]; o1[1056] = out_lanes[1]; }
 
         o[1057] = o1[1057] = 0;
 
-        o[1058] = (f_1__d_theta_3__d_x_b3)[0];
-        o1[1058] = (f_1__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_x_b3; o[1058] = out_lanes[0]; o1[1058] = out_lanes[1]; }
 
         o[1059] = o1[1059] = 0;
 
-        o[1060] = (E_2__d_theta_b__d_x_b3)[0];
-        o1[1060] = (E_2__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b3; o[1060] = out_lanes[0]; o1[1060] = out_lanes[1]; }
 
         o[1061] = o1[1061] = 0;
 
-        o[1062] = (E_2__d_theta_2__d_x_b3)[0];
-        o1[1062] = (E_2__d_theta_2__d_x_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b3; o[1062] = out_lanes[0]; o1[1062] = out_lanes[1]; }
 
-        o[1063] = (f_2__d_theta_3__d_x_b3)[0];
-        o1[1063] = (f_2__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_x_b3; o[1063] = out_lanes[0]; o1[1063] = out_lanes[1]; }
 
         o[1064] = o1[1064] = 0;
 
-        o[1065] = (E_3__d_theta_b__d_x_b3)[0];
-        o1[1065] = (E_3__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b3; o[1065] = out_lanes[0]; o1[1065] = out_lanes[1]; }
 
         o[1066] = o1[1066] = 0;
 
         o[1067] = o1[1067] = 0;
 
-        o[1068] = (E_3__d_theta_3__d_x_b3)[0];
-        o1[1068] = (E_3__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b3; o[1068] = out_lanes[0]; o1[1068] = out_lanes[1]; }
 
         o[1069] = o1[1069] = 0;
 
-        o[1070] = (E_4__d_theta_b__d_x_b3)[0];
-        o1[1070] = (E_4__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b3; o[1070] = out_lanes[0]; o1[1070] = out_lanes[1]; }
 
         o[1071] = o1[1071] = 0;
 
         o[1072] = o1[1072] = 0;
 
-        o[1073] = (f_4__d_theta_3__d_x_b3)[0];
-        o1[1073] = (f_4__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_x_b3; o[1073] = out_lanes[0]; o1[1073] = out_lanes[1]; }
 
-        o[1074] = (E_4__d_theta_4__d_x_b3)[0];
-        o1[1074] = (E_4__d_theta_4__d_x_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b3; o[1074] = out_lanes[0]; o1[1074] = out_lanes[1]; }
 
-        o[1075] = (E_0__d_theta_b__d_z_b3)[0];
-        o1[1075] = (E_0__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b3; o[1075] = out_lanes[0]; o1[1075] = out_lanes[1]; }
 
-        o[1076] = (E_0__d_theta_1__d_z_b3)[0];
-        o1[1076] = (E_0__d_theta_1__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b3; o[1076] = out_lanes[0]; o1[1076] = out_lanes[1]; }
 
-        o[1077] = (E_0__d_theta_2__d_z_b3)[0];
-        o1[1077] = (E_0__d_theta_2__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b3; o[1077] = out_lanes[0]; o1[1077] = out_lanes[1]; }
 
-        o[1078] = (E_0__d_theta_3__d_z_b3)[0];
-        o1[1078] = (E_0__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b3; o[1078] = out_lanes[0]; o1[1078] = out_lanes[1]; }
 
-        o[1079] = (E_0__d_theta_4__d_z_b3)[0];
-        o1[1079] = (E_0__d_theta_4__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b3; o[1079] = out_lanes[0]; o1[1079] = out_lanes[1]; }
 
-        o[1080] = (E_1__d_theta_b__d_z_b3)[0];
-        o1[1080] = (E_1__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b3; o[1080] = out_lanes[0]; o1[1080] = out_lanes[1]; }
 
-        o[1081] = (E_1__d_theta_1__d_z_b3)[0];
-        o1[1081] = (E_1__d_theta_1__d_z_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b3; o[1081] = out_lanes[0]; o1[1081] = out_lanes[1]; }
 
         o[1082] = o1[1082] = 0;
 
-        o[1083] = (f_1__d_theta_3__d_z_b3)[0];
-        o1[1083] = (f_1__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_z_b3; o[1083] = out_lanes[0]; o1[1083] = out_lanes[1]; }
 
         o[1084] = o1[1084] = 0;
 
-        o[1085] = (E_2__d_theta_b__d_z_b3)[0];
-        o1[1085] = (E_2__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b3; o[1085] = out_lanes[0]; o1[1085] = out_lanes[1]; }
 
         o[1086] = o1[1086] = 0;
 
-        o[1087] = (E_2__d_theta_2__d_z_b3)[0];
-        o1[1087] = (E_2__d_theta_2__d_z_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b3; o[1087] = out_lanes[0]; o1[1087] = out_lanes[1]; }
 
-        o[1088] = (f_2__d_theta_3__d_z_b3)[0];
-        o1[1088] = (f_2__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_z_b3; o[1088] = out_lanes[0]; o1[1088] = out_lanes[1]; }
 
         o[1089] = o1[1089] = 0;
 
-        o[1090] = (E_3__d_theta_b__d_z_b3)[0];
-        o1[1090] = (E_3__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b3; o[1090] = out_lanes[0]; o1[1090] = out_lanes[1]; }
 
         o[1091] = o1[1091] = 0;
 
         o[1092] = o1[1092] = 0;
 
-        o[1093] = (E_3__d_theta_3__d_z_b3)[0];
-        o1[1093] = (E_3__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b3; o[1093] = out_lanes[0]; o1[1093] = out_lanes[1]; }
 
         o[1094] = o1[1094] = 0;
 
-        o[1095] = (E_4__d_theta_b__d_z_b3)[0];
-        o1[1095] = (E_4__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b3; o[1095] = out_lanes[0]; o1[1095] = out_lanes[1]; }
 
         o[1096] = o1[1096] = 0;
 
         o[1097] = o1[1097] = 0;
 
-        o[1098] = (f_4__d_theta_3__d_z_b3)[0];
-        o1[1098] = (f_4__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_z_b3; o[1098] = out_lanes[0]; o1[1098] = out_lanes[1]; }
 
-        o[1099] = (E_4__d_theta_4__d_z_b3)[0];
-        o1[1099] = (E_4__d_theta_4__d_z_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b3; o[1099] = out_lanes[0]; o1[1099] = out_lanes[1]; }
 
-        o[1100] = (f_0__d_theta_b__d_epsilon_3)[0];
-        o1[1100] = (f_0__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_3; o[1100] = out_lanes[0]; o1[1100] = out_lanes[1]; }
 
-        o[1101] = (f_0__d_theta_1__d_epsilon_3)[0];
-        o1[1101] = (f_0__d_theta_1__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_3; o[1101] = out_lanes[0]; o1[1101] = out_lanes[1]; }
 
-        o[1102] = (f_0__d_theta_2__d_epsilon_3)[0];
-        o1[1102] = (f_0__d_theta_2__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_epsilon_3; o[1102] = out_lanes[0]; o1[1102] = out_lanes[1]; }
 
-        o[1103] = (f_0__d_theta_3__d_epsilon_3)[0];
-        o1[1103] = (f_0__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_epsilon_3; o[1103] = out_lanes[0]; o1[1103] = out_lanes[1]; }
 
-        o[1104] = (f_0__d_theta_4__d_epsilon_3)[0];
-        o1[1104] = (f_0__d_theta_4__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_epsilon_3; o[1104] = out_lanes[0]; o1[1104] = out_lanes[1]; }
 
-        o[1105] = (f_1__d_theta_b__d_epsilon_3)[0];
-        o1[1105] = (f_1__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_3; o[1105] = out_lanes[0]; o1[1105] = out_lanes[1]; }
 
-        o[1106] = (f_1__d_theta_1__d_epsilon_3)[0];
-        o1[1106] = (f_1__d_theta_1__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_3; o[1106] = out_lanes[0]; o1[1106] = out_lanes[1]; }
 
         o[1107] = o1[1107] = 0;
 
-        o[1108] = (f_1__d_theta_3__d_epsilon_3)[0];
-        o1[1108] = (f_1__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_epsilon_3; o[1108] = out_lanes[0]; o1[1108] = out_lanes[1]; }
 
         o[1109] = o1[1109] = 0;
 
-        o[1110] = (f_2__d_theta_b__d_epsilon_3)[0];
-        o1[1110] = (f_2__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_epsilon_3; o[1110] = out_lanes[0]; o1[1110] = out_lanes[1]; }
 
         o[1111] = o1[1111] = 0;
 
-        o[1112] = (f_2__d_theta_2__d_epsilon_3)[0];
-        o1[1112] = (f_2__d_theta_2__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_epsilon_3; o[1112] = out_lanes[0]; o1[1112] = out_lanes[1]; }
 
-        o[1113] = (f_2__d_theta_3__d_epsilon_3)[0];
-        o1[1113] = (f_2__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_epsilon_3; o[1113] = out_lanes[0]; o1[1113] = out_lanes[1]; }
 
         o[1114] = o1[1114] = 0;
 
-        o[1115] = (f_3__d_theta_b__d_epsilon_3)[0];
-        o1[1115] = (f_3__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_epsilon_3; o[1115] = out_lanes[0]; o1[1115] = out_lanes[1]; }
 
         o[1116] = o1[1116] = 0;
 
         o[1117] = o1[1117] = 0;
 
-        o[1118] = (f_3__d_theta_3__d_epsilon_3)[0];
-        o1[1118] = (f_3__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_epsilon_3; o[1118] = out_lanes[0]; o1[1118] = out_lanes[1]; }
 
         o[1119] = o1[1119] = 0;
 
-        o[1120] = (f_4__d_theta_b__d_epsilon_3)[0];
-        o1[1120] = (f_4__d_theta_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_epsilon_3; o[1120] = out_lanes[0]; o1[1120] = out_lanes[1]; }
 
         o[1121] = o1[1121] = 0;
 
         o[1122] = o1[1122] = 0;
 
-        o[1123] = (f_4__d_theta_3__d_epsilon_3)[0];
-        o1[1123] = (f_4__d_theta_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_epsilon_3; o[1123] = out_lanes[0]; o1[1123] = out_lanes[1]; }
 
-        o[1124] = (f_4__d_theta_4__d_epsilon_3)[0];
-        o1[1124] = (f_4__d_theta_4__d_epsilon_3)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_epsilon_3; o[1124] = out_lanes[0]; o1[1124] = out_lanes[1]; }
 
-        o[1125] = (f_0__d_theta_b__d_xi_3)[0];
-        o1[1125] = (f_0__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_3; o[1125] = out_lanes[0]; o1[1125] = out_lanes[1]; }
 
-        o[1126] = (f_0__d_theta_1__d_xi_3)[0];
-        o1[1126] = (f_0__d_theta_1__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_3; o[1126] = out_lanes[0]; o1[1126] = out_lanes[1]; }
 
-        o[1127] = (f_0__d_theta_2__d_xi_3)[0];
-        o1[1127] = (f_0__d_theta_2__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_xi_3; o[1127] = out_lanes[0]; o1[1127] = out_lanes[1]; }
 
-        o[1128] = (f_0__d_theta_3__d_xi_3)[0];
-        o1[1128] = (f_0__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_xi_3; o[1128] = out_lanes[0]; o1[1128] = out_lanes[1]; }
 
-        o[1129] = (f_0__d_theta_4__d_xi_3)[0];
-        o1[1129] = (f_0__d_theta_4__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_xi_3; o[1129] = out_lanes[0]; o1[1129] = out_lanes[1]; }
 
-        o[1130] = (f_1__d_theta_b__d_xi_3)[0];
-        o1[1130] = (f_1__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_3; o[1130] = out_lanes[0]; o1[1130] = out_lanes[1]; }
 
-        o[1131] = (f_1__d_theta_1__d_xi_3)[0];
-        o1[1131] = (f_1__d_theta_1__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_3; o[1131] = out_lanes[0]; o1[1131] = out_lanes[1]; }
 
         o[1132] = o1[1132] = 0;
 
-        o[1133] = (f_1__d_theta_3__d_xi_3)[0];
-        o1[1133] = (f_1__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_xi_3; o[1133] = out_lanes[0]; o1[1133] = out_lanes[1]; }
 
         o[1134] = o1[1134] = 0;
 
-        o[1135] = (f_2__d_theta_b__d_xi_3)[0];
-        o1[1135] = (f_2__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_xi_3; o[1135] = out_lanes[0]; o1[1135] = out_lanes[1]; }
 
         o[1136] = o1[1136] = 0;
 
-        o[1137] = (f_2__d_theta_2__d_xi_3)[0];
-        o1[1137] = (f_2__d_theta_2__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_xi_3; o[1137] = out_lanes[0]; o1[1137] = out_lanes[1]; }
 
-        o[1138] = (f_2__d_theta_3__d_xi_3)[0];
-        o1[1138] = (f_2__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_xi_3; o[1138] = out_lanes[0]; o1[1138] = out_lanes[1]; }
 
         o[1139] = o1[1139] = 0;
 
-        o[1140] = (f_3__d_theta_b__d_xi_3)[0];
-        o1[1140] = (f_3__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_xi_3; o[1140] = out_lanes[0]; o1[1140] = out_lanes[1]; }
 
         o[1141] = o1[1141] = 0;
 
         o[1142] = o1[1142] = 0;
 
-        o[1143] = (f_3__d_theta_3__d_xi_3)[0];
-        o1[1143] = (f_3__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_xi_3; o[1143] = out_lanes[0]; o1[1143] = out_lanes[1]; }
 
         o[1144] = o1[1144] = 0;
 
-        o[1145] = (f_4__d_theta_b__d_xi_3)[0];
-        o1[1145] = (f_4__d_theta_b__d_xi_3)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_xi_3; o[1145] = out_lanes[0]; o1[1145] = out_lanes[1]; }
 
         o[1146] = o1[1146] = 0;
 
         o[1147] = o1[1147] = 0;
 
-        o[1148] = (f_4__d_theta_3__d_xi_3)[0];
-        o1[1148] = (f_4__d_theta_3__d_xi_3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_xi_3; o[1148] = out_lanes[0]; o1[1148] = out_lanes[1]; }
 
-        o[1149] = (f_4__d_theta_4__d_xi_3)[0];
-        o1[1149] = (f_4__d_theta_4__d_xi_3)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_xi_3; o[1149] = out_lanes[0]; o1[1149] = out_lanes[1]; }
 
-        o[1150] = (E_0__d_theta_b__d_theta_o3)[0];
-        o1[1150] = (E_0__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o3; o[1150] = out_lanes[0]; o1[1150] = out_lanes[1]; }
 
-        o[1151] = (E_0__d_theta_1__d_theta_o3)[0];
-        o1[1151] = (E_0__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o3; o[1151] = out_lanes[0]; o1[1151] = out_lanes[1]; }
 
-        o[1152] = (E_0__d_theta_2__d_theta_o3)[0];
-        o1[1152] = (E_0__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o3; o[1152] = out_lanes[0]; o1[1152] = out_lanes[1]; }
 
-        o[1153] = (E_0__d_theta_3__d_theta_o3)[0];
-        o1[1153] = (E_0__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o3; o[1153] = out_lanes[0]; o1[1153] = out_lanes[1]; }
 
-        o[1154] = (E_0__d_theta_4__d_theta_o3)[0];
-        o1[1154] = (E_0__d_theta_4__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o3; o[1154] = out_lanes[0]; o1[1154] = out_lanes[1]; }
 
-        o[1155] = (E_1__d_theta_b__d_theta_o3)[0];
-        o1[1155] = (E_1__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o3; o[1155] = out_lanes[0]; o1[1155] = out_lanes[1]; }
 
-        o[1156] = (E_1__d_theta_1__d_theta_o3)[0];
-        o1[1156] = (E_1__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o3; o[1156] = out_lanes[0]; o1[1156] = out_lanes[1]; }
 
         o[1157] = o1[1157] = 0;
 
-        o[1158] = (E_1__d_theta_3__d_theta_o3)[0];
-        o1[1158] = (E_1__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_theta_o3; o[1158] = out_lanes[0]; o1[1158] = out_lanes[1]; }
 
         o[1159] = o1[1159] = 0;
 
-        o[1160] = (E_2__d_theta_b__d_theta_o3)[0];
-        o1[1160] = (E_2__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o3; o[1160] = out_lanes[0]; o1[1160] = out_lanes[1]; }
 
         o[1161] = o1[1161] = 0;
 
-        o[1162] = (E_2__d_theta_2__d_theta_o3)[0];
-        o1[1162] = (E_2__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o3; o[1162] = out_lanes[0]; o1[1162] = out_lanes[1]; }
 
-        o[1163] = (E_2__d_theta_3__d_theta_o3)[0];
-        o1[1163] = (E_2__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_theta_o3; o[1163] = out_lanes[0]; o1[1163] = out_lanes[1]; }
 
         o[1164] = o1[1164] = 0;
 
-        o[1165] = (E_3__d_theta_b__d_theta_o3)[0];
-        o1[1165] = (E_3__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o3; o[1165] = out_lanes[0]; o1[1165] = out_lanes[1]; }
 
-        o[1166] = (E_3__d_theta_1__d_theta_o3)[0];
-        o1[1166] = (E_3__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_theta_o3; o[1166] = out_lanes[0]; o1[1166] = out_lanes[1]; }
 
-        o[1167] = (E_3__d_theta_2__d_theta_o3)[0];
-        o1[1167] = (E_3__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_theta_o3; o[1167] = out_lanes[0]; o1[1167] = out_lanes[1]; }
 
-        o[1168] = (E_3__d_theta_3__d_theta_o3)[0];
-        o1[1168] = (E_3__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o3; o[1168] = out_lanes[0]; o1[1168] = out_lanes[1]; }
 
-        o[1169] = (E_3__d_theta_4__d_theta_o3)[0];
-        o1[1169] = (E_3__d_theta_4__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_theta_o3; o[1169] = out_lanes[0]; o1[1169] = out_lanes[1]; }
 
-        o[1170] = (E_4__d_theta_b__d_theta_o3)[0];
-        o1[1170] = (E_4__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o3; o[1170] = out_lanes[0]; o1[1170] = out_lanes[1]; }
 
         o[1171] = o1[1171] = 0;
 
         o[1172] = o1[1172] = 0;
 
-        o[1173] = (E_4__d_theta_3__d_theta_o3)[0];
-        o1[1173] = (E_4__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_theta_o3; o[1173] = out_lanes[0]; o1[1173] = out_lanes[1]; }
 
-        o[1174] = (E_4__d_theta_4__d_theta_o3)[0];
-        o1[1174] = (E_4__d_theta_4__d_theta_o3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o3; o[1174] = out_lanes[0]; o1[1174] = out_lanes[1]; }
 
-        o[1175] = (E_0__d_theta_b__d_m_4)[0];
-        o1[1175] = (E_0__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_4; o[1175] = out_lanes[0]; o1[1175] = out_lanes[1]; }
 
-        o[1176] = (E_0__d_theta_1__d_m_4)[0];
-        o1[1176] = (E_0__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_4; o[1176] = out_lanes[0]; o1[1176] = out_lanes[1]; }
 
-        o[1177] = (E_0__d_theta_2__d_m_4)[0];
-        o1[1177] = (E_0__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_4; o[1177] = out_lanes[0]; o1[1177] = out_lanes[1]; }
 
-        o[1178] = (E_0__d_theta_3__d_m_4)[0];
-        o1[1178] = (E_0__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_4; o[1178] = out_lanes[0]; o1[1178] = out_lanes[1]; }
 
-        o[1179] = (E_0__d_theta_4__d_m_4)[0];
-        o1[1179] = (E_0__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_4; o[1179] = out_lanes[0]; o1[1179] = out_lanes[1]; }
 
-        o[1180] = (E_1__d_theta_b__d_m_4)[0];
-        o1[1180] = (E_1__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_4; o[1180] = out_lanes[0]; o1[1180] = out_lanes[1]; }
 
-        o[1181] = (E_1__d_theta_1__d_m_4)[0];
-        o1[1181] = (E_1__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_4; o[1181] = out_lanes[0]; o1[1181] = out_lanes[1]; }
 
-        o[1182] = (E_1__d_theta_2__d_m_4)[0];
-        o1[1182] = (E_1__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_4; o[1182] = out_lanes[0]; o1[1182] = out_lanes[1]; }
 
-        o[1183] = (E_1__d_theta_3__d_m_4)[0];
-        o1[1183] = (E_1__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_4; o[1183] = out_lanes[0]; o1[1183] = out_lanes[1]; }
 
-        o[1184] = (E_1__d_theta_4__d_m_4)[0];
-        o1[1184] = (E_1__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_4; o[1184] = out_lanes[0]; o1[1184] = out_lanes[1]; }
 
-        o[1185] = (E_2__d_theta_b__d_m_4)[0];
-        o1[1185] = (E_2__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_4; o[1185] = out_lanes[0]; o1[1185] = out_lanes[1]; }
 
-        o[1186] = (E_2__d_theta_1__d_m_4)[0];
-        o1[1186] = (E_2__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_4; o[1186] = out_lanes[0]; o1[1186] = out_lanes[1]; }
 
-        o[1187] = (E_2__d_theta_2__d_m_4)[0];
-        o1[1187] = (E_2__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_4; o[1187] = out_lanes[0]; o1[1187] = out_lanes[1]; }
 
-        o[1188] = (E_2__d_theta_3__d_m_4)[0];
-        o1[1188] = (E_2__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_4; o[1188] = out_lanes[0]; o1[1188] = out_lanes[1]; }
 
-        o[1189] = (E_2__d_theta_4__d_m_4)[0];
-        o1[1189] = (E_2__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_4; o[1189] = out_lanes[0]; o1[1189] = out_lanes[1]; }
 
-        o[1190] = (E_3__d_theta_b__d_m_4)[0];
-        o1[1190] = (E_3__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_4; o[1190] = out_lanes[0]; o1[1190] = out_lanes[1]; }
 
-        o[1191] = (E_3__d_theta_1__d_m_4)[0];
-        o1[1191] = (E_3__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_4; o[1191] = out_lanes[0]; o1[1191] = out_lanes[1]; }
 
-        o[1192] = (E_3__d_theta_2__d_m_4)[0];
-        o1[1192] = (E_3__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_4; o[1192] = out_lanes[0]; o1[1192] = out_lanes[1]; }
 
-        o[1193] = (E_3__d_theta_3__d_m_4)[0];
-        o1[1193] = (E_3__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_4; o[1193] = out_lanes[0]; o1[1193] = out_lanes[1]; }
 
-        o[1194] = (E_3__d_theta_4__d_m_4)[0];
-        o1[1194] = (E_3__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_4; o[1194] = out_lanes[0]; o1[1194] = out_lanes[1]; }
 
-        o[1195] = (E_4__d_theta_b__d_m_4)[0];
-        o1[1195] = (E_4__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_4; o[1195] = out_lanes[0]; o1[1195] = out_lanes[1]; }
 
-        o[1196] = (E_4__d_theta_1__d_m_4)[0];
-        o1[1196] = (E_4__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_4; o[1196] = out_lanes[0]; o1[1196] = out_lanes[1]; }
 
-        o[1197] = (E_4__d_theta_2__d_m_4)[0];
-        o1[1197] = (E_4__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_4; o[1197] = out_lanes[0]; o1[1197] = out_lanes[1]; }
 
-        o[1198] = (E_4__d_theta_3__d_m_4)[0];
-        o1[1198] = (E_4__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_4; o[1198] = out_lanes[0]; o1[1198] = out_lanes[1]; }
 
-        o[1199] = (E_4__d_theta_4__d_m_4)[0];
-        o1[1199] = (E_4__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_4; o[1199] = out_lanes[0]; o1[1199] = out_lanes[1]; }
 
-        o[1200] = (Q_gg_0__d_theta_b__d_J_4)[0];
-        o1[1200] = (Q_gg_0__d_theta_b__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_4; o[1200] = out_lanes[0]; o1[1200] = out_lanes[1]; }
 
         o[1201] = o1[1201] = 0;
 
@@ -17760,8 +16484,7 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1203] = o1[1203] = 0;
 
-        o[1204] = (Q_gg_0__d_theta_4__d_J_4)[0];
-        o1[1204] = (Q_gg_0__d_theta_4__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_4__d_J_4; o[1204] = out_lanes[0]; o1[1204] = out_lanes[1]; }
 
         o[1205] = o1[1205] = 0;
 
@@ -17793,8 +16516,7 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1219] = o1[1219] = 0;
 
-        o[1220] = (Q_gg_4__d_theta_b__d_J_4)[0];
-        o1[1220] = (Q_gg_4__d_theta_b__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_4__d_theta_b__d_J_4; o[1220] = out_lanes[0]; o1[1220] = out_lanes[1]; }
 
         o[1221] = o1[1221] = 0;
 
@@ -17802,134 +16524,99 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1223] = o1[1223] = 0;
 
-        o[1224] = (Q_gg_4__d_theta_4__d_J_4)[0];
-        o1[1224] = (Q_gg_4__d_theta_4__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_4__d_theta_4__d_J_4; o[1224] = out_lanes[0]; o1[1224] = out_lanes[1]; }
 
-        o[1225] = (E_0__d_theta_b__d_L_4)[0];
-        o1[1225] = (E_0__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_4; o[1225] = out_lanes[0]; o1[1225] = out_lanes[1]; }
 
-        o[1226] = (E_0__d_theta_1__d_L_4)[0];
-        o1[1226] = (E_0__d_theta_1__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_4; o[1226] = out_lanes[0]; o1[1226] = out_lanes[1]; }
 
-        o[1227] = (E_0__d_theta_2__d_L_4)[0];
-        o1[1227] = (E_0__d_theta_2__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_4; o[1227] = out_lanes[0]; o1[1227] = out_lanes[1]; }
 
-        o[1228] = (E_0__d_theta_3__d_L_4)[0];
-        o1[1228] = (E_0__d_theta_3__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_4; o[1228] = out_lanes[0]; o1[1228] = out_lanes[1]; }
 
-        o[1229] = (E_0__d_theta_4__d_L_4)[0];
-        o1[1229] = (E_0__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_4; o[1229] = out_lanes[0]; o1[1229] = out_lanes[1]; }
 
-        o[1230] = (E_1__d_theta_b__d_L_4)[0];
-        o1[1230] = (E_1__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_4; o[1230] = out_lanes[0]; o1[1230] = out_lanes[1]; }
 
-        o[1231] = (E_1__d_theta_1__d_L_4)[0];
-        o1[1231] = (E_1__d_theta_1__d_L_4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_4; o[1231] = out_lanes[0]; o1[1231] = out_lanes[1]; }
 
         o[1232] = o1[1232] = 0;
 
         o[1233] = o1[1233] = 0;
 
-        o[1234] = (E_1__d_theta_4__d_L_4)[0];
-        o1[1234] = (E_1__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_L_4; o[1234] = out_lanes[0]; o1[1234] = out_lanes[1]; }
 
-        o[1235] = (E_2__d_theta_b__d_L_4)[0];
-        o1[1235] = (E_2__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_4; o[1235] = out_lanes[0]; o1[1235] = out_lanes[1]; }
 
         o[1236] = o1[1236] = 0;
 
-        o[1237] = (E_2__d_theta_2__d_L_4)[0];
-        o1[1237] = (E_2__d_theta_2__d_L_4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_4; o[1237] = out_lanes[0]; o1[1237] = out_lanes[1]; }
 
         o[1238] = o1[1238] = 0;
 
-        o[1239] = (E_2__d_theta_4__d_L_4)[0];
-        o1[1239] = (E_2__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_L_4; o[1239] = out_lanes[0]; o1[1239] = out_lanes[1]; }
 
-        o[1240] = (E_3__d_theta_b__d_L_4)[0];
-        o1[1240] = (E_3__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_4; o[1240] = out_lanes[0]; o1[1240] = out_lanes[1]; }
 
         o[1241] = o1[1241] = 0;
 
         o[1242] = o1[1242] = 0;
 
-        o[1243] = (E_3__d_theta_3__d_L_4)[0];
-        o1[1243] = (E_3__d_theta_3__d_L_4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_4; o[1243] = out_lanes[0]; o1[1243] = out_lanes[1]; }
 
-        o[1244] = (E_3__d_theta_4__d_L_4)[0];
-        o1[1244] = (E_3__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_L_4; o[1244] = out_lanes[0]; o1[1244] = out_lanes[1]; }
 
-        o[1245] = (E_4__d_theta_b__d_L_4)[0];
-        o1[1245] = (E_4__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_4; o[1245] = out_lanes[0]; o1[1245] = out_lanes[1]; }
 
-        o[1246] = (E_4__d_theta_1__d_L_4)[0];
-        o1[1246] = (E_4__d_theta_1__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_L_4; o[1246] = out_lanes[0]; o1[1246] = out_lanes[1]; }
 
-        o[1247] = (E_4__d_theta_2__d_L_4)[0];
-        o1[1247] = (E_4__d_theta_2__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_L_4; o[1247] = out_lanes[0]; o1[1247] = out_lanes[1]; }
 
-        o[1248] = (E_4__d_theta_3__d_L_4)[0];
-        o1[1248] = (E_4__d_theta_3__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_L_4; o[1248] = out_lanes[0]; o1[1248] = out_lanes[1]; }
 
-        o[1249] = (E_4__d_theta_4__d_L_4)[0];
-        o1[1249] = (E_4__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_4; o[1249] = out_lanes[0]; o1[1249] = out_lanes[1]; }
 
-        o[1250] = (f_0__d_theta_b__d_S_4)[0];
-        o1[1250] = (f_0__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_4; o[1250] = out_lanes[0]; o1[1250] = out_lanes[1]; }
 
-        o[1251] = (f_0__d_theta_1__d_S_4)[0];
-        o1[1251] = (f_0__d_theta_1__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_4; o[1251] = out_lanes[0]; o1[1251] = out_lanes[1]; }
 
-        o[1252] = (f_0__d_theta_2__d_S_4)[0];
-        o1[1252] = (f_0__d_theta_2__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_4; o[1252] = out_lanes[0]; o1[1252] = out_lanes[1]; }
 
-        o[1253] = (f_0__d_theta_3__d_S_4)[0];
-        o1[1253] = (f_0__d_theta_3__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_4; o[1253] = out_lanes[0]; o1[1253] = out_lanes[1]; }
 
-        o[1254] = (f_0__d_theta_4__d_S_4)[0];
-        o1[1254] = (f_0__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_4; o[1254] = out_lanes[0]; o1[1254] = out_lanes[1]; }
 
-        o[1255] = (f_1__d_theta_b__d_S_4)[0];
-        o1[1255] = (f_1__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_4; o[1255] = out_lanes[0]; o1[1255] = out_lanes[1]; }
 
-        o[1256] = (f_1__d_theta_1__d_S_4)[0];
-        o1[1256] = (f_1__d_theta_1__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_4; o[1256] = out_lanes[0]; o1[1256] = out_lanes[1]; }
 
         o[1257] = o1[1257] = 0;
 
         o[1258] = o1[1258] = 0;
 
-        o[1259] = (f_1__d_theta_4__d_S_4)[0];
-        o1[1259] = (f_1__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_S_4; o[1259] = out_lanes[0]; o1[1259] = out_lanes[1]; }
 
-        o[1260] = (f_2__d_theta_b__d_S_4)[0];
-        o1[1260] = (f_2__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_4; o[1260] = out_lanes[0]; o1[1260] = out_lanes[1]; }
 
         o[1261] = o1[1261] = 0;
 
-        o[1262] = (f_2__d_theta_2__d_S_4)[0];
-        o1[1262] = (f_2__d_theta_2__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_4; o[1262] = out_lanes[0]; o1[1262] = out_lanes[1]; }
 
         o[1263] = o1[1263] = 0;
 
-        o[1264] = (f_2__d_theta_4__d_S_4)[0];
-        o1[1264] = (f_2__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_S_4; o[1264] = out_lanes[0]; o1[1264] = out_lanes[1]; }
 
-        o[1265] = (f_3__d_theta_b__d_S_4)[0];
-        o1[1265] = (f_3__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_4; o[1265] = out_lanes[0]; o1[1265] = out_lanes[1]; }
 
         o[1266] = o1[1266] = 0;
 
         o[1267] = o1[1267] = 0;
 
-        o[1268] = (f_3__d_theta_3__d_S_4)[0];
-        o1[1268] = (f_3__d_theta_3__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_4; o[1268] = out_lanes[0]; o1[1268] = out_lanes[1]; }
 
-        o[1269] = (f_3__d_theta_4__d_S_4)[0];
-        o1[1269] = (f_3__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_S_4; o[1269] = out_lanes[0]; o1[1269] = out_lanes[1]; }
 
-        o[1270] = (f_4__d_theta_b__d_S_4)[0];
-        o1[1270] = (f_4__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_4; o[1270] = out_lanes[0]; o1[1270] = out_lanes[1]; }
 
         o[1271] = o1[1271] = 0;
 
@@ -17937,8 +16624,7 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1273] = o1[1273] = 0;
 
-        o[1274] = (f_4__d_theta_4__d_S_4)[0];
-        o1[1274] = (f_4__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_4; o[1274] = out_lanes[0]; o1[1274] = out_lanes[1]; }
 
         o[1275] = o1[1275] = 0;
 
@@ -18040,62 +16726,47 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1324] = o1[1324] = 0;
 
-        o[1325] = (E_0__d_theta_b__d_x_b4)[0];
-        o1[1325] = (E_0__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b4; o[1325] = out_lanes[0]; o1[1325] = out_lanes[1]; }
 
-        o[1326] = (E_0__d_theta_1__d_x_b4)[0];
-        o1[1326] = (E_0__d_theta_1__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b4; o[1326] = out_lanes[0]; o1[1326] = out_lanes[1]; }
 
-        o[1327] = (E_0__d_theta_2__d_x_b4)[0];
-        o1[1327] = (E_0__d_theta_2__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b4; o[1327] = out_lanes[0]; o1[1327] = out_lanes[1]; }
 
-        o[1328] = (E_0__d_theta_3__d_x_b4)[0];
-        o1[1328] = (E_0__d_theta_3__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b4; o[1328] = out_lanes[0]; o1[1328] = out_lanes[1]; }
 
-        o[1329] = (E_0__d_theta_4__d_x_b4)[0];
-        o1[1329] = (E_0__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b4; o[1329] = out_lanes[0]; o1[1329] = out_lanes[1]; }
 
-        o[1330] = (E_1__d_theta_b__d_x_b4)[0];
-        o1[1330] = (E_1__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b4; o[1330] = out_lanes[0]; o1[1330] = out_lanes[1]; }
 
-        o[1331] = (E_1__d_theta_1__d_x_b4)[0];
-        o1[1331] = (E_1__d_theta_1__d_x_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b4; o[1331] = out_lanes[0]; o1[1331] = out_lanes[1]; }
 
         o[1332] = o1[1332] = 0;
 
         o[1333] = o1[1333] = 0;
 
-        o[1334] = (f_1__d_theta_4__d_x_b4)[0];
-        o1[1334] = (f_1__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_x_b4; o[1334] = out_lanes[0]; o1[1334] = out_lanes[1]; }
 
-        o[1335] = (E_2__d_theta_b__d_x_b4)[0];
-        o1[1335] = (E_2__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b4; o[1335] = out_lanes[0]; o1[1335] = out_lanes[1]; }
 
         o[1336] = o1[1336] = 0;
 
-        o[1337] = (E_2__d_theta_2__d_x_b4)[0];
-        o1[1337] = (E_2__d_theta_2__d_x_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b4; o[1337] = out_lanes[0]; o1[1337] = out_lanes[1]; }
 
         o[1338] = o1[1338] = 0;
 
-        o[1339] = (f_2__d_theta_4__d_x_b4)[0];
-        o1[1339] = (f_2__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_x_b4; o[1339] = out_lanes[0]; o1[1339] = out_lanes[1]; }
 
-        o[1340] = (E_3__d_theta_b__d_x_b4)[0];
-        o1[1340] = (E_3__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b4; o[1340] = out_lanes[0]; o1[1340] = out_lanes[1]; }
 
         o[1341] = o1[1341] = 0;
 
         o[1342] = o1[1342] = 0;
 
-        o[1343] = (E_3__d_theta_3__d_x_b4)[0];
-        o1[1343] = (E_3__d_theta_3__d_x_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b4; o[1343] = out_lanes[0]; o1[1343] = out_lanes[1]; }
 
-        o[1344] = (f_3__d_theta_4__d_x_b4)[0];
-        o1[1344] = (f_3__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_x_b4; o[1344] = out_lanes[0]; o1[1344] = out_lanes[1]; }
 
-        o[1345] = (E_4__d_theta_b__d_x_b4)[0];
-        o1[1345] = (E_4__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b4; o[1345] = out_lanes[0]; o1[1345] = out_lanes[1]; }
 
         o[1346] = o1[1346] = 0;
 
@@ -18103,65 +16774,49 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1348] = o1[1348] = 0;
 
-        o[1349] = (E_4__d_theta_4__d_x_b4)[0];
-        o1[1349] = (E_4__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b4; o[1349] = out_lanes[0]; o1[1349] = out_lanes[1]; }
 
-        o[1350] = (E_0__d_theta_b__d_z_b4)[0];
-        o1[1350] = (E_0__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b4; o[1350] = out_lanes[0]; o1[1350] = out_lanes[1]; }
 
-        o[1351] = (E_0__d_theta_1__d_z_b4)[0];
-        o1[1351] = (E_0__d_theta_1__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b4; o[1351] = out_lanes[0]; o1[1351] = out_lanes[1]; }
 
-        o[1352] = (E_0__d_theta_2__d_z_b4)[0];
-        o1[1352] = (E_0__d_theta_2__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b4; o[1352] = out_lanes[0]; o1[1352] = out_lanes[1]; }
 
-        o[1353] = (E_0__d_theta_3__d_z_b4)[0];
-        o1[1353] = (E_0__d_theta_3__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b4; o[1353] = out_lanes[0]; o1[1353] = out_lanes[1]; }
 
-        o[1354] = (E_0__d_theta_4__d_z_b4)[0];
-        o1[1354] = (E_0__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b4; o[1354] = out_lanes[0]; o1[1354] = out_lanes[1]; }
 
-        o[1355] = (E_1__d_theta_b__d_z_b4)[0];
-        o1[1355] = (E_1__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b4; o[1355] = out_lanes[0]; o1[1355] = out_lanes[1]; }
 
-        o[1356] = (E_1__d_theta_1__d_z_b4)[0];
-        o1[1356] = (E_1__d_theta_1__d_z_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b4; o[1356] = out_lanes[0]; o1[1356] = out_lanes[1]; }
 
         o[1357] = o1[1357] = 0;
 
         o[1358] = o1[1358] = 0;
 
-        o[1359] = (f_1__d_theta_4__d_z_b4)[0];
-        o1[1359] = (f_1__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_z_b4; o[1359] = out_lanes[0]; o1[1359] = out_lanes[1]; }
 
-        o[1360] = (E_2__d_theta_b__d_z_b4)[0];
-        o1[1360] = (E_2__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b4; o[1360] = out_lanes[0]; o1[1360] = out_lanes[1]; }
 
         o[1361] = o1[1361] = 0;
 
-        o[1362] = (E_2__d_theta_2__d_z_b4)[0];
-        o1[1362] = (E_2__d_theta_2__d_z_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b4; o[1362] = out_lanes[0]; o1[1362] = out_lanes[1]; }
 
         o[1363] = o1[1363] = 0;
 
-        o[1364] = (f_2__d_theta_4__d_z_b4)[0];
-        o1[1364] = (f_2__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_z_b4; o[1364] = out_lanes[0]; o1[1364] = out_lanes[1]; }
 
-        o[1365] = (E_3__d_theta_b__d_z_b4)[0];
-        o1[1365] = (E_3__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b4; o[1365] = out_lanes[0]; o1[1365] = out_lanes[1]; }
 
         o[1366] = o1[1366] = 0;
 
         o[1367] = o1[1367] = 0;
 
-        o[1368] = (E_3__d_theta_3__d_z_b4)[0];
-        o1[1368] = (E_3__d_theta_3__d_z_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b4; o[1368] = out_lanes[0]; o1[1368] = out_lanes[1]; }
 
-        o[1369] = (f_3__d_theta_4__d_z_b4)[0];
-        o1[1369] = (f_3__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_z_b4; o[1369] = out_lanes[0]; o1[1369] = out_lanes[1]; }
 
-        o[1370] = (E_4__d_theta_b__d_z_b4)[0];
-        o1[1370] = (E_4__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b4; o[1370] = out_lanes[0]; o1[1370] = out_lanes[1]; }
 
         o[1371] = o1[1371] = 0;
 
@@ -18169,65 +16824,49 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1373] = o1[1373] = 0;
 
-        o[1374] = (E_4__d_theta_4__d_z_b4)[0];
-        o1[1374] = (E_4__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b4; o[1374] = out_lanes[0]; o1[1374] = out_lanes[1]; }
 
-        o[1375] = (f_0__d_theta_b__d_epsilon_4)[0];
-        o1[1375] = (f_0__d_theta_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_epsilon_4; o[1375] = out_lanes[0]; o1[1375] = out_lanes[1]; }
 
-        o[1376] = (f_0__d_theta_1__d_epsilon_4)[0];
-        o1[1376] = (f_0__d_theta_1__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_epsilon_4; o[1376] = out_lanes[0]; o1[1376] = out_lanes[1]; }
 
-        o[1377] = (f_0__d_theta_2__d_epsilon_4)[0];
-        o1[1377] = (f_0__d_theta_2__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_epsilon_4; o[1377] = out_lanes[0]; o1[1377] = out_lanes[1]; }
 
-        o[1378] = (f_0__d_theta_3__d_epsilon_4)[0];
-        o1[1378] = (f_0__d_theta_3__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_epsilon_4; o[1378] = out_lanes[0]; o1[1378] = out_lanes[1]; }
 
-        o[1379] = (f_0__d_theta_4__d_epsilon_4)[0];
-        o1[1379] = (f_0__d_theta_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_epsilon_4; o[1379] = out_lanes[0]; o1[1379] = out_lanes[1]; }
 
-        o[1380] = (f_1__d_theta_b__d_epsilon_4)[0];
-        o1[1380] = (f_1__d_theta_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_epsilon_4; o[1380] = out_lanes[0]; o1[1380] = out_lanes[1]; }
 
-        o[1381] = (f_1__d_theta_1__d_epsilon_4)[0];
-        o1[1381] = (f_1__d_theta_1__d_epsilon_4)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_epsilon_4; o[1381] = out_lanes[0]; o1[1381] = out_lanes[1]; }
 
         o[1382] = o1[1382] = 0;
 
         o[1383] = o1[1383] = 0;
 
-        o[1384] = (f_1__d_theta_4__d_epsilon_4)[0];
-        o1[1384] = (f_1__d_theta_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_epsilon_4; o[1384] = out_lanes[0]; o1[1384] = out_lanes[1]; }
 
-        o[1385] = (f_2__d_theta_b__d_epsilon_4)[0];
-        o1[1385] = (f_2__d_theta_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_epsilon_4; o[1385] = out_lanes[0]; o1[1385] = out_lanes[1]; }
 
         o[1386] = o1[1386] = 0;
 
-        o[1387] = (f_2__d_theta_2__d_epsilon_4)[0];
-        o1[1387] = (f_2__d_theta_2__d_epsilon_4)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_epsilon_4; o[1387] = out_lanes[0]; o1[1387] = out_lanes[1]; }
 
         o[1388] = o1[1388] = 0;
 
-        o[1389] = (f_2__d_theta_4__d_epsilon_4)[0];
-        o1[1389] = (f_2__d_theta_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_epsilon_4; o[1389] = out_lanes[0]; o1[1389] = out_lanes[1]; }
 
-        o[1390] = (f_3__d_theta_b__d_epsilon_4)[0];
-        o1[1390] = (f_3__d_theta_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_epsilon_4; o[1390] = out_lanes[0]; o1[1390] = out_lanes[1]; }
 
         o[1391] = o1[1391] = 0;
 
         o[1392] = o1[1392] = 0;
 
-        o[1393] = (f_3__d_theta_3__d_epsilon_4)[0];
-        o1[1393] = (f_3__d_theta_3__d_epsilon_4)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_epsilon_4; o[1393] = out_lanes[0]; o1[1393] = out_lanes[1]; }
 
-        o[1394] = (f_3__d_theta_4__d_epsilon_4)[0];
-        o1[1394] = (f_3__d_theta_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_epsilon_4; o[1394] = out_lanes[0]; o1[1394] = out_lanes[1]; }
 
-        o[1395] = (f_4__d_theta_b__d_epsilon_4)[0];
-        o1[1395] = (f_4__d_theta_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_epsilon_4; o[1395] = out_lanes[0]; o1[1395] = out_lanes[1]; }
 
         o[1396] = o1[1396] = 0;
 
@@ -18235,65 +16874,49 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1398] = o1[1398] = 0;
 
-        o[1399] = (f_4__d_theta_4__d_epsilon_4)[0];
-        o1[1399] = (f_4__d_theta_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_epsilon_4; o[1399] = out_lanes[0]; o1[1399] = out_lanes[1]; }
 
-        o[1400] = (f_0__d_theta_b__d_xi_4)[0];
-        o1[1400] = (f_0__d_theta_b__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_xi_4; o[1400] = out_lanes[0]; o1[1400] = out_lanes[1]; }
 
-        o[1401] = (f_0__d_theta_1__d_xi_4)[0];
-        o1[1401] = (f_0__d_theta_1__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_xi_4; o[1401] = out_lanes[0]; o1[1401] = out_lanes[1]; }
 
-        o[1402] = (f_0__d_theta_2__d_xi_4)[0];
-        o1[1402] = (f_0__d_theta_2__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_xi_4; o[1402] = out_lanes[0]; o1[1402] = out_lanes[1]; }
 
-        o[1403] = (f_0__d_theta_3__d_xi_4)[0];
-        o1[1403] = (f_0__d_theta_3__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_xi_4; o[1403] = out_lanes[0]; o1[1403] = out_lanes[1]; }
 
-        o[1404] = (f_0__d_theta_4__d_xi_4)[0];
-        o1[1404] = (f_0__d_theta_4__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_xi_4; o[1404] = out_lanes[0]; o1[1404] = out_lanes[1]; }
 
-        o[1405] = (f_1__d_theta_b__d_xi_4)[0];
-        o1[1405] = (f_1__d_theta_b__d_xi_4)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_xi_4; o[1405] = out_lanes[0]; o1[1405] = out_lanes[1]; }
 
-        o[1406] = (f_1__d_theta_1__d_xi_4)[0];
-        o1[1406] = (f_1__d_theta_1__d_xi_4)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_xi_4; o[1406] = out_lanes[0]; o1[1406] = out_lanes[1]; }
 
         o[1407] = o1[1407] = 0;
 
         o[1408] = o1[1408] = 0;
 
-        o[1409] = (f_1__d_theta_4__d_xi_4)[0];
-        o1[1409] = (f_1__d_theta_4__d_xi_4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_xi_4; o[1409] = out_lanes[0]; o1[1409] = out_lanes[1]; }
 
-        o[1410] = (f_2__d_theta_b__d_xi_4)[0];
-        o1[1410] = (f_2__d_theta_b__d_xi_4)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_xi_4; o[1410] = out_lanes[0]; o1[1410] = out_lanes[1]; }
 
         o[1411] = o1[1411] = 0;
 
-        o[1412] = (f_2__d_theta_2__d_xi_4)[0];
-        o1[1412] = (f_2__d_theta_2__d_xi_4)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_xi_4; o[1412] = out_lanes[0]; o1[1412] = out_lanes[1]; }
 
         o[1413] = o1[1413] = 0;
 
-        o[1414] = (f_2__d_theta_4__d_xi_4)[0];
-        o1[1414] = (f_2__d_theta_4__d_xi_4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_xi_4; o[1414] = out_lanes[0]; o1[1414] = out_lanes[1]; }
 
-        o[1415] = (f_3__d_theta_b__d_xi_4)[0];
-        o1[1415] = (f_3__d_theta_b__d_xi_4)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_xi_4; o[1415] = out_lanes[0]; o1[1415] = out_lanes[1]; }
 
         o[1416] = o1[1416] = 0;
 
         o[1417] = o1[1417] = 0;
 
-        o[1418] = (f_3__d_theta_3__d_xi_4)[0];
-        o1[1418] = (f_3__d_theta_3__d_xi_4)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_xi_4; o[1418] = out_lanes[0]; o1[1418] = out_lanes[1]; }
 
-        o[1419] = (f_3__d_theta_4__d_xi_4)[0];
-        o1[1419] = (f_3__d_theta_4__d_xi_4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_xi_4; o[1419] = out_lanes[0]; o1[1419] = out_lanes[1]; }
 
-        o[1420] = (f_4__d_theta_b__d_xi_4)[0];
-        o1[1420] = (f_4__d_theta_b__d_xi_4)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_xi_4; o[1420] = out_lanes[0]; o1[1420] = out_lanes[1]; }
 
         o[1421] = o1[1421] = 0;
 
@@ -18301,77 +16924,57 @@ void flexaero_b4_jacobian_q_dp(long P, const double *in_q, const double *in_qd, 
 
         o[1423] = o1[1423] = 0;
 
-        o[1424] = (f_4__d_theta_4__d_xi_4)[0];
-        o1[1424] = (f_4__d_theta_4__d_xi_4)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_xi_4; o[1424] = out_lanes[0]; o1[1424] = out_lanes[1]; }
 
-        o[1425] = (E_0__d_theta_b__d_theta_o4)[0];
-        o1[1425] = (E_0__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o4; o[1425] = out_lanes[0]; o1[1425] = out_lanes[1]; }
 
-        o[1426] = (E_0__d_theta_1__d_theta_o4)[0];
-        o1[1426] = (E_0__d_theta_1__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o4; o[1426] = out_lanes[0]; o1[1426] = out_lanes[1]; }
 
-        o[1427] = (E_0__d_theta_2__d_theta_o4)[0];
-        o1[1427] = (E_0__d_theta_2__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o4; o[1427] = out_lanes[0]; o1[1427] = out_lanes[1]; }
 
-        o[1428] = (E_0__d_theta_3__d_theta_o4)[0];
-        o1[1428] = (E_0__d_theta_3__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o4; o[1428] = out_lanes[0]; o1[1428] = out_lanes[1]; }
 
-        o[1429] = (E_0__d_theta_4__d_theta_o4)[0];
-        o1[1429] = (E_0__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o4; o[1429] = out_lanes[0]; o1[1429] = out_lanes[1]; }
 
-        o[1430] = (E_1__d_theta_b__d_theta_o4)[0];
-        o1[1430] = (E_1__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o4; o[1430] = out_lanes[0]; o1[1430] = out_lanes[1]; }
 
-        o[1431] = (E_1__d_theta_1__d_theta_o4)[0];
-        o1[1431] = (E_1__d_theta_1__d_theta_o4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o4; o[1431] = out_lanes[0]; o1[1431] = out_lanes[1]; }
 
         o[1432] = o1[1432] = 0;
 
         o[1433] = o1[1433] = 0;
 
-        o[1434] = (E_1__d_theta_4__d_theta_o4)[0];
-        o1[1434] = (E_1__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_theta_o4; o[1434] = out_lanes[0]; o1[1434] = out_lanes[1]; }
 
-        o[1435] = (E_2__d_theta_b__d_theta_o4)[0];
-        o1[1435] = (E_2__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o4; o[1435] = out_lanes[0]; o1[1435] = out_lanes[1]; }
 
         o[1436] = o1[1436] = 0;
 
-        o[1437] = (E_2__d_theta_2__d_theta_o4)[0];
-        o1[1437] = (E_2__d_theta_2__d_theta_o4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o4; o[1437] = out_lanes[0]; o1[1437] = out_lanes[1]; }
 
         o[1438] = o1[1438] = 0;
 
-        o[1439] = (E_2__d_theta_4__d_theta_o4)[0];
-        o1[1439] = (E_2__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_theta_o4; o[1439] = out_lanes[0]; o1[1439] = out_lanes[1]; }
 
-        o[1440] = (E_3__d_theta_b__d_theta_o4)[0];
-        o1[1440] = (E_3__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o4; o[1440] = out_lanes[0]; o1[1440] = out_lanes[1]; }
 
         o[1441] = o1[1441] = 0;
 
         o[1442] = o1[1442] = 0;
 
-        o[1443] = (E_3__d_theta_3__d_theta_o4)[0];
-        o1[1443] = (E_3__d_theta_3__d_theta_o4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o4; o[1443] = out_lanes[0]; o1[1443] = out_lanes[1]; }
 
-        o[1444] = (E_3__d_theta_4__d_theta_o4)[0];
-        o1[1444] = (E_3__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_theta_o4; o[1444] = out_lanes[0]; o1[1444] = out_lanes[1]; }
 
-        o[1445] = (E_4__d_theta_b__d_theta_o4)[0];
-        o1[1445] = (E_4__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o4; o[1445] = out_lanes[0]; o1[1445] = out_lanes[1]; }
 
-        o[1446] = (E_4__d_theta_1__d_theta_o4)[0];
-        o1[1446] = (E_4__d_theta_1__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_theta_o4; o[1446] = out_lanes[0]; o1[1446] = out_lanes[1]; }
 
-        o[1447] = (E_4__d_theta_2__d_theta_o4)[0];
-        o1[1447] = (E_4__d_theta_2__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_theta_o4; o[1447] = out_lanes[0]; o1[1447] = out_lanes[1]; }
 
-        o[1448] = (E_4__d_theta_3__d_theta_o4)[0];
-        o1[1448] = (E_4__d_theta_3__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_theta_o4; o[1448] = out_lanes[0]; o1[1448] = out_lanes[1]; }
 
-        o[1449] = (E_4__d_theta_4__d_theta_o4)[0];
-        o1[1449] = (E_4__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o4; o[1449] = out_lanes[0]; o1[1449] = out_lanes[1]; }
 
     }
 }
@@ -21444,305 +20047,205 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
         const lanes f_4__d_theta_dot_4__d_theta_o4 = x1280*aq_4_x__d_theta_dot_4__d_theta_o4 + x1283*aq_4_z__d_theta_dot_4__d_theta_o4 + x514*F_4_x__d_theta_dot_4__d_theta_o4 + x515*F_4_z__d_theta_dot_4__d_theta_o4 + t_4_x__d_theta_o4*(x1346*aq_4_z__d_theta_dot_4 + x389*F_4_z__d_theta_dot_4 - x1345*x949) + t_4_z__d_theta_o4*(x1345*x947 + x1347*aq_4_x__d_theta_dot_4 - x389*F_4_x__d_theta_dot_4);
         double *o = out + k * 1450;
         double *o1 = out + k1 * 1450;
-        o[0] = (f_0__d_theta_dot_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_dot_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_3__d_rho)[0];
-        o1[3] = (f_0__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_dot_4__d_rho)[0];
-        o1[4] = (f_0__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_dot_b__d_rho)[0];
-        o1[5] = (f_1__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_dot_1__d_rho)[0];
-        o1[6] = (f_1__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_dot_2__d_rho)[0];
-        o1[7] = (f_1__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_1__d_theta_dot_3__d_rho)[0];
-        o1[8] = (f_1__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_theta_dot_4__d_rho)[0];
-        o1[9] = (f_1__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_rho; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_dot_b__d_rho)[0];
-        o1[10] = (f_2__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_rho; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_dot_1__d_rho)[0];
-        o1[11] = (f_2__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_rho; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_theta_dot_2__d_rho)[0];
-        o1[12] = (f_2__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_rho; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_2__d_theta_dot_3__d_rho)[0];
-        o1[13] = (f_2__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_rho; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_theta_dot_4__d_rho)[0];
-        o1[14] = (f_2__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_rho; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_dot_b__d_rho)[0];
-        o1[15] = (f_3__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_rho; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_3__d_theta_dot_1__d_rho)[0];
-        o1[16] = (f_3__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_rho; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_3__d_theta_dot_2__d_rho)[0];
-        o1[17] = (f_3__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_rho; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_theta_dot_3__d_rho)[0];
-        o1[18] = (f_3__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_rho; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_3__d_theta_dot_4__d_rho)[0];
-        o1[19] = (f_3__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_rho; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_4__d_theta_dot_b__d_rho)[0];
-        o1[20] = (f_4__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_rho; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_4__d_theta_dot_1__d_rho)[0];
-        o1[21] = (f_4__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_rho; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_4__d_theta_dot_2__d_rho)[0];
-        o1[22] = (f_4__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_rho; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_4__d_theta_dot_3__d_rho)[0];
-        o1[23] = (f_4__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_rho; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_4__d_theta_dot_4__d_rho)[0];
-        o1[24] = (f_4__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_rho; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_0__d_theta_dot_b__d_V_o)[0];
-        o1[25] = (f_0__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_V_o; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_0__d_theta_dot_1__d_V_o)[0];
-        o1[26] = (f_0__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_V_o; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_0__d_theta_dot_2__d_V_o)[0];
-        o1[27] = (f_0__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_V_o; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_0__d_theta_dot_3__d_V_o)[0];
-        o1[28] = (f_0__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_V_o; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_0__d_theta_dot_4__d_V_o)[0];
-        o1[29] = (f_0__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_V_o; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_1__d_theta_dot_b__d_V_o)[0];
-        o1[30] = (f_1__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_V_o; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_theta_dot_1__d_V_o)[0];
-        o1[31] = (f_1__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_V_o; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_1__d_theta_dot_2__d_V_o)[0];
-        o1[32] = (f_1__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_V_o; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_1__d_theta_dot_3__d_V_o)[0];
-        o1[33] = (f_1__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_V_o; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_1__d_theta_dot_4__d_V_o)[0];
-        o1[34] = (f_1__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_V_o; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_2__d_theta_dot_b__d_V_o)[0];
-        o1[35] = (f_2__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_V_o; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_2__d_theta_dot_1__d_V_o)[0];
-        o1[36] = (f_2__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_V_o; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_2__d_theta_dot_2__d_V_o)[0];
-        o1[37] = (f_2__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_V_o; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_2__d_theta_dot_3__d_V_o)[0];
-        o1[38] = (f_2__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_V_o; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_2__d_theta_dot_4__d_V_o)[0];
-        o1[39] = (f_2__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_V_o; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_3__d_theta_dot_b__d_V_o)[0];
-        o1[40] = (f_3__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_V_o; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_3__d_theta_dot_1__d_V_o)[0];
-        o1[41] = (f_3__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_V_o; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_3__d_theta_dot_2__d_V_o)[0];
-        o1[42] = (f_3__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_V_o; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_3__d_theta_dot_3__d_V_o)[0];
-        o1[43] = (f_3__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_V_o; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_3__d_theta_dot_4__d_V_o)[0];
-        o1[44] = (f_3__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_V_o; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_4__d_theta_dot_b__d_V_o)[0];
-        o1[45] = (f_4__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_V_o; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_4__d_theta_dot_1__d_V_o)[0];
-        o1[46] = (f_4__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_V_o; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_4__d_theta_dot_2__d_V_o)[0];
-        o1[47] = (f_4__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_V_o; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_4__d_theta_dot_3__d_V_o)[0];
-        o1[48] = (f_4__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_V_o; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_4__d_theta_dot_4__d_V_o)[0];
-        o1[49] = (f_4__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_V_o; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_0__d_theta_dot_b__d_c)[0];
-        o1[50] = (f_0__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_c; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (f_0__d_theta_dot_1__d_c)[0];
-        o1[51] = (f_0__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_c; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (f_0__d_theta_dot_2__d_c)[0];
-        o1[52] = (f_0__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_c; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (f_0__d_theta_dot_3__d_c)[0];
-        o1[53] = (f_0__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_c; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (f_0__d_theta_dot_4__d_c)[0];
-        o1[54] = (f_0__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_c; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (f_1__d_theta_dot_b__d_c)[0];
-        o1[55] = (f_1__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_c; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (f_1__d_theta_dot_1__d_c)[0];
-        o1[56] = (f_1__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_c; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_1__d_theta_dot_2__d_c)[0];
-        o1[57] = (f_1__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_c; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_1__d_theta_dot_3__d_c)[0];
-        o1[58] = (f_1__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_c; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_1__d_theta_dot_4__d_c)[0];
-        o1[59] = (f_1__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_c; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (f_2__d_theta_dot_b__d_c)[0];
-        o1[60] = (f_2__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_c; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_2__d_theta_dot_1__d_c)[0];
-        o1[61] = (f_2__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_c; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (f_2__d_theta_dot_2__d_c)[0];
-        o1[62] = (f_2__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_c; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_2__d_theta_dot_3__d_c)[0];
-        o1[63] = (f_2__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_c; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (f_2__d_theta_dot_4__d_c)[0];
-        o1[64] = (f_2__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_c; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_3__d_theta_dot_b__d_c)[0];
-        o1[65] = (f_3__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_c; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_3__d_theta_dot_1__d_c)[0];
-        o1[66] = (f_3__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_c; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_3__d_theta_dot_2__d_c)[0];
-        o1[67] = (f_3__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_c; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_3__d_theta_dot_3__d_c)[0];
-        o1[68] = (f_3__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_c; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_3__d_theta_dot_4__d_c)[0];
-        o1[69] = (f_3__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_c; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_4__d_theta_dot_b__d_c)[0];
-        o1[70] = (f_4__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_c; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_4__d_theta_dot_1__d_c)[0];
-        o1[71] = (f_4__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_c; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_4__d_theta_dot_2__d_c)[0];
-        o1[72] = (f_4__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_c; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_4__d_theta_dot_3__d_c)[0];
-        o1[73] = (f_4__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_c; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_4__d_theta_dot_4__d_c)[0];
-        o1[74] = (f_4__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_c; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (f_0__d_theta_dot_b__d_m_b)[0];
-        o1[75] = (f_0__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_b; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (f_0__d_theta_dot_1__d_m_b)[0];
-        o1[76] = (f_0__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_b; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (f_0__d_theta_dot_2__d_m_b)[0];
-        o1[77] = (f_0__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_b; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (f_0__d_theta_dot_3__d_m_b)[0];
-        o1[78] = (f_0__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_b; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (f_0__d_theta_dot_4__d_m_b)[0];
-        o1[79] = (f_0__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_b; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (f_1__d_theta_dot_b__d_m_b)[0];
-        o1[80] = (f_1__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_b; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_1__d_theta_dot_1__d_m_b)[0];
-        o1[81] = (f_1__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_b; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_1__d_theta_dot_2__d_m_b)[0];
-        o1[82] = (f_1__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_b; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_1__d_theta_dot_3__d_m_b)[0];
-        o1[83] = (f_1__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_b; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_1__d_theta_dot_4__d_m_b)[0];
-        o1[84] = (f_1__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_b; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_2__d_theta_dot_b__d_m_b)[0];
-        o1[85] = (f_2__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_b; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_2__d_theta_dot_1__d_m_b)[0];
-        o1[86] = (f_2__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_b; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (f_2__d_theta_dot_2__d_m_b)[0];
-        o1[87] = (f_2__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_b; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_2__d_theta_dot_3__d_m_b)[0];
-        o1[88] = (f_2__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_b; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_2__d_theta_dot_4__d_m_b)[0];
-        o1[89] = (f_2__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_b; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_3__d_theta_dot_b__d_m_b)[0];
-        o1[90] = (f_3__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_b; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (f_3__d_theta_dot_1__d_m_b)[0];
-        o1[91] = (f_3__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_b; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (f_3__d_theta_dot_2__d_m_b)[0];
-        o1[92] = (f_3__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_b; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (f_3__d_theta_dot_3__d_m_b)[0];
-        o1[93] = (f_3__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_b; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (f_3__d_theta_dot_4__d_m_b)[0];
-        o1[94] = (f_3__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_b; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (f_4__d_theta_dot_b__d_m_b)[0];
-        o1[95] = (f_4__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_b; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (f_4__d_theta_dot_1__d_m_b)[0];
-        o1[96] = (f_4__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_b; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (f_4__d_theta_dot_2__d_m_b)[0];
-        o1[97] = (f_4__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_b; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (f_4__d_theta_dot_3__d_m_b)[0];
-        o1[98] = (f_4__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_b; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (f_4__d_theta_dot_4__d_m_b)[0];
-        o1[99] = (f_4__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_b; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
         o[100] = o1[100] = 0;
 
@@ -22244,80 +20747,55 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[349] = o1[349] = 0;
 
-        o[350] = (f_0__d_theta_dot_b__d_m_1)[0];
-        o1[350] = (f_0__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_1; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
-        o[351] = (f_0__d_theta_dot_1__d_m_1)[0];
-        o1[351] = (f_0__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_1; o[351] = out_lanes[0]; o1[351] = out_lanes[1]; }
 
-        o[352] = (f_0__d_theta_dot_2__d_m_1)[0];
-        o1[352] = (f_0__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (f_0__d_theta_dot_3__d_m_1)[0];
-        o1[353] = (f_0__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
-        o[354] = (f_0__d_theta_dot_4__d_m_1)[0];
-        o1[354] = (f_0__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_1; o[354] = out_lanes[0]; o1[354] = out_lanes[1]; }
 
-        o[355] = (f_1__d_theta_dot_b__d_m_1)[0];
-        o1[355] = (f_1__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_1; o[355] = out_lanes[0]; o1[355] = out_lanes[1]; }
 
-        o[356] = (f_1__d_theta_dot_1__d_m_1)[0];
-        o1[356] = (f_1__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (f_1__d_theta_dot_2__d_m_1)[0];
-        o1[357] = (f_1__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
-        o[358] = (f_1__d_theta_dot_3__d_m_1)[0];
-        o1[358] = (f_1__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_1; o[358] = out_lanes[0]; o1[358] = out_lanes[1]; }
 
-        o[359] = (f_1__d_theta_dot_4__d_m_1)[0];
-        o1[359] = (f_1__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_1; o[359] = out_lanes[0]; o1[359] = out_lanes[1]; }
 
-        o[360] = (f_2__d_theta_dot_b__d_m_1)[0];
-        o1[360] = (f_2__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (f_2__d_theta_dot_1__d_m_1)[0];
-        o1[361] = (f_2__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
-        o[362] = (f_2__d_theta_dot_2__d_m_1)[0];
-        o1[362] = (f_2__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_1; o[362] = out_lanes[0]; o1[362] = out_lanes[1]; }
 
-        o[363] = (f_2__d_theta_dot_3__d_m_1)[0];
-        o1[363] = (f_2__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_1; o[363] = out_lanes[0]; o1[363] = out_lanes[1]; }
 
-        o[364] = (f_2__d_theta_dot_4__d_m_1)[0];
-        o1[364] = (f_2__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (f_3__d_theta_dot_b__d_m_1)[0];
-        o1[365] = (f_3__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
-        o[366] = (f_3__d_theta_dot_1__d_m_1)[0];
-        o1[366] = (f_3__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_1; o[366] = out_lanes[0]; o1[366] = out_lanes[1]; }
 
-        o[367] = (f_3__d_theta_dot_2__d_m_1)[0];
-        o1[367] = (f_3__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_1; o[367] = out_lanes[0]; o1[367] = out_lanes[1]; }
 
-        o[368] = (f_3__d_theta_dot_3__d_m_1)[0];
-        o1[368] = (f_3__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (f_3__d_theta_dot_4__d_m_1)[0];
-        o1[369] = (f_3__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
-        o[370] = (f_4__d_theta_dot_b__d_m_1)[0];
-        o1[370] = (f_4__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_1; o[370] = out_lanes[0]; o1[370] = out_lanes[1]; }
 
-        o[371] = (f_4__d_theta_dot_1__d_m_1)[0];
-        o1[371] = (f_4__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_1; o[371] = out_lanes[0]; o1[371] = out_lanes[1]; }
 
-        o[372] = (f_4__d_theta_dot_2__d_m_1)[0];
-        o1[372] = (f_4__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (f_4__d_theta_dot_3__d_m_1)[0];
-        o1[373] = (f_4__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
-        o[374] = (f_4__d_theta_dot_4__d_m_1)[0];
-        o1[374] = (f_4__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_1; o[374] = out_lanes[0]; o1[374] = out_lanes[1]; }
 
         o[375] = o1[375] = 0;
 
@@ -22369,41 +20847,29 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[399] = o1[399] = 0;
 
-        o[400] = (f_0__d_theta_dot_b__d_L_1)[0];
-        o1[400] = (f_0__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_1; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (f_0__d_theta_dot_1__d_L_1)[0];
-        o1[401] = (f_0__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_1; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (f_0__d_theta_dot_2__d_L_1)[0];
-        o1[402] = (f_0__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_1; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (f_0__d_theta_dot_3__d_L_1)[0];
-        o1[403] = (f_0__d_theta_dot_3__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_1; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (f_0__d_theta_dot_4__d_L_1)[0];
-        o1[404] = (f_0__d_theta_dot_4__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_1; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (f_1__d_theta_dot_b__d_L_1)[0];
-        o1[405] = (f_1__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_1; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (f_1__d_theta_dot_1__d_L_1)[0];
-        o1[406] = (f_1__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_L_1; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (f_1__d_theta_dot_2__d_L_1)[0];
-        o1[407] = (f_1__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_1; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (f_1__d_theta_dot_3__d_L_1)[0];
-        o1[408] = (f_1__d_theta_dot_3__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_L_1; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (f_1__d_theta_dot_4__d_L_1)[0];
-        o1[409] = (f_1__d_theta_dot_4__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_L_1; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (f_2__d_theta_dot_b__d_L_1)[0];
-        o1[410] = (f_2__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_1; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (f_2__d_theta_dot_1__d_L_1)[0];
-        o1[411] = (f_2__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_1; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
         o[412] = o1[412] = 0;
 
@@ -22411,11 +20877,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[414] = o1[414] = 0;
 
-        o[415] = (f_3__d_theta_dot_b__d_L_1)[0];
-        o1[415] = (f_3__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_1; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
-        o[416] = (f_3__d_theta_dot_1__d_L_1)[0];
-        o1[416] = (f_3__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_L_1; o[416] = out_lanes[0]; o1[416] = out_lanes[1]; }
 
         o[417] = o1[417] = 0;
 
@@ -22423,11 +20887,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[419] = o1[419] = 0;
 
-        o[420] = (f_4__d_theta_dot_b__d_L_1)[0];
-        o1[420] = (f_4__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_1; o[420] = out_lanes[0]; o1[420] = out_lanes[1]; }
 
-        o[421] = (f_4__d_theta_dot_1__d_L_1)[0];
-        o1[421] = (f_4__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_L_1; o[421] = out_lanes[0]; o1[421] = out_lanes[1]; }
 
         o[422] = o1[422] = 0;
 
@@ -22435,11 +20897,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[424] = o1[424] = 0;
 
-        o[425] = (f_0__d_theta_dot_b__d_S_1)[0];
-        o1[425] = (f_0__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_1; o[425] = out_lanes[0]; o1[425] = out_lanes[1]; }
 
-        o[426] = (f_0__d_theta_dot_1__d_S_1)[0];
-        o1[426] = (f_0__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_S_1; o[426] = out_lanes[0]; o1[426] = out_lanes[1]; }
 
         o[427] = o1[427] = 0;
 
@@ -22447,11 +20907,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[429] = o1[429] = 0;
 
-        o[430] = (f_1__d_theta_dot_b__d_S_1)[0];
-        o1[430] = (f_1__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_1; o[430] = out_lanes[0]; o1[430] = out_lanes[1]; }
 
-        o[431] = (f_1__d_theta_dot_1__d_S_1)[0];
-        o1[431] = (f_1__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_S_1; o[431] = out_lanes[0]; o1[431] = out_lanes[1]; }
 
         o[432] = o1[432] = 0;
 
@@ -22459,11 +20917,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[434] = o1[434] = 0;
 
-        o[435] = (f_2__d_theta_dot_b__d_S_1)[0];
-        o1[435] = (f_2__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_1; o[435] = out_lanes[0]; o1[435] = out_lanes[1]; }
 
-        o[436] = (f_2__d_theta_dot_1__d_S_1)[0];
-        o1[436] = (f_2__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_S_1; o[436] = out_lanes[0]; o1[436] = out_lanes[1]; }
 
         o[437] = o1[437] = 0;
 
@@ -22471,11 +20927,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[439] = o1[439] = 0;
 
-        o[440] = (f_3__d_theta_dot_b__d_S_1)[0];
-        o1[440] = (f_3__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_1; o[440] = out_lanes[0]; o1[440] = out_lanes[1]; }
 
-        o[441] = (f_3__d_theta_dot_1__d_S_1)[0];
-        o1[441] = (f_3__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_S_1; o[441] = out_lanes[0]; o1[441] = out_lanes[1]; }
 
         o[442] = o1[442] = 0;
 
@@ -22483,11 +20937,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[444] = o1[444] = 0;
 
-        o[445] = (f_4__d_theta_dot_b__d_S_1)[0];
-        o1[445] = (f_4__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_1; o[445] = out_lanes[0]; o1[445] = out_lanes[1]; }
 
-        o[446] = (f_4__d_theta_dot_1__d_S_1)[0];
-        o1[446] = (f_4__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_S_1; o[446] = out_lanes[0]; o1[446] = out_lanes[1]; }
 
         o[447] = o1[447] = 0;
 
@@ -22595,26 +21047,19 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[499] = o1[499] = 0;
 
-        o[500] = (f_0__d_theta_dot_b__d_x_b1)[0];
-        o1[500] = (f_0__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b1; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
-        o[501] = (f_0__d_theta_dot_1__d_x_b1)[0];
-        o1[501] = (f_0__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b1; o[501] = out_lanes[0]; o1[501] = out_lanes[1]; }
 
-        o[502] = (f_0__d_theta_dot_2__d_x_b1)[0];
-        o1[502] = (f_0__d_theta_dot_2__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b1; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
-        o[503] = (f_0__d_theta_dot_3__d_x_b1)[0];
-        o1[503] = (f_0__d_theta_dot_3__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b1; o[503] = out_lanes[0]; o1[503] = out_lanes[1]; }
 
-        o[504] = (f_0__d_theta_dot_4__d_x_b1)[0];
-        o1[504] = (f_0__d_theta_dot_4__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b1; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
-        o[505] = (f_1__d_theta_dot_b__d_x_b1)[0];
-        o1[505] = (f_1__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b1; o[505] = out_lanes[0]; o1[505] = out_lanes[1]; }
 
-        o[506] = (f_1__d_theta_dot_1__d_x_b1)[0];
-        o1[506] = (f_1__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_x_b1; o[506] = out_lanes[0]; o1[506] = out_lanes[1]; }
 
         o[507] = o1[507] = 0;
 
@@ -22622,11 +21067,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[509] = o1[509] = 0;
 
-        o[510] = (f_2__d_theta_dot_b__d_x_b1)[0];
-        o1[510] = (f_2__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b1; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
-        o[511] = (f_2__d_theta_dot_1__d_x_b1)[0];
-        o1[511] = (f_2__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_x_b1; o[511] = out_lanes[0]; o1[511] = out_lanes[1]; }
 
         o[512] = o1[512] = 0;
 
@@ -22634,11 +21077,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[514] = o1[514] = 0;
 
-        o[515] = (f_3__d_theta_dot_b__d_x_b1)[0];
-        o1[515] = (f_3__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b1; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
-        o[516] = (f_3__d_theta_dot_1__d_x_b1)[0];
-        o1[516] = (f_3__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_x_b1; o[516] = out_lanes[0]; o1[516] = out_lanes[1]; }
 
         o[517] = o1[517] = 0;
 
@@ -22646,11 +21087,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[519] = o1[519] = 0;
 
-        o[520] = (f_4__d_theta_dot_b__d_x_b1)[0];
-        o1[520] = (f_4__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b1; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
-        o[521] = (f_4__d_theta_dot_1__d_x_b1)[0];
-        o1[521] = (f_4__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_x_b1; o[521] = out_lanes[0]; o1[521] = out_lanes[1]; }
 
         o[522] = o1[522] = 0;
 
@@ -22658,26 +21097,19 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[524] = o1[524] = 0;
 
-        o[525] = (f_0__d_theta_dot_b__d_z_b1)[0];
-        o1[525] = (f_0__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b1; o[525] = out_lanes[0]; o1[525] = out_lanes[1]; }
 
-        o[526] = (f_0__d_theta_dot_1__d_z_b1)[0];
-        o1[526] = (f_0__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b1; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
-        o[527] = (f_0__d_theta_dot_2__d_z_b1)[0];
-        o1[527] = (f_0__d_theta_dot_2__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b1; o[527] = out_lanes[0]; o1[527] = out_lanes[1]; }
 
-        o[528] = (f_0__d_theta_dot_3__d_z_b1)[0];
-        o1[528] = (f_0__d_theta_dot_3__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b1; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
-        o[529] = (f_0__d_theta_dot_4__d_z_b1)[0];
-        o1[529] = (f_0__d_theta_dot_4__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b1; o[529] = out_lanes[0]; o1[529] = out_lanes[1]; }
 
-        o[530] = (f_1__d_theta_dot_b__d_z_b1)[0];
-        o1[530] = (f_1__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b1; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
-        o[531] = (f_1__d_theta_dot_1__d_z_b1)[0];
-        o1[531] = (f_1__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_z_b1; o[531] = out_lanes[0]; o1[531] = out_lanes[1]; }
 
         o[532] = o1[532] = 0;
 
@@ -22685,11 +21117,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[534] = o1[534] = 0;
 
-        o[535] = (f_2__d_theta_dot_b__d_z_b1)[0];
-        o1[535] = (f_2__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b1; o[535] = out_lanes[0]; o1[535] = out_lanes[1]; }
 
-        o[536] = (f_2__d_theta_dot_1__d_z_b1)[0];
-        o1[536] = (f_2__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_z_b1; o[536] = out_lanes[0]; o1[536] = out_lanes[1]; }
 
         o[537] = o1[537] = 0;
 
@@ -22697,11 +21127,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[539] = o1[539] = 0;
 
-        o[540] = (f_3__d_theta_dot_b__d_z_b1)[0];
-        o1[540] = (f_3__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b1; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
-        o[541] = (f_3__d_theta_dot_1__d_z_b1)[0];
-        o1[541] = (f_3__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_z_b1; o[541] = out_lanes[0]; o1[541] = out_lanes[1]; }
 
         o[542] = o1[542] = 0;
 
@@ -22709,11 +21137,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[544] = o1[544] = 0;
 
-        o[545] = (f_4__d_theta_dot_b__d_z_b1)[0];
-        o1[545] = (f_4__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b1; o[545] = out_lanes[0]; o1[545] = out_lanes[1]; }
 
-        o[546] = (f_4__d_theta_dot_1__d_z_b1)[0];
-        o1[546] = (f_4__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_z_b1; o[546] = out_lanes[0]; o1[546] = out_lanes[1]; }
 
         o[547] = o1[547] = 0;
 
@@ -22721,11 +21147,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[549] = o1[549] = 0;
 
-        o[550] = (f_0__d_theta_dot_b__d_epsilon_1)[0];
-        o1[550] = (f_0__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_1; o[550] = out_lanes[0]; o1[550] = out_lanes[1]; }
 
-        o[551] = (f_0__d_theta_dot_1__d_epsilon_1)[0];
-        o1[551] = (f_0__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_epsilon_1; o[551] = out_lanes[0]; o1[551] = out_lanes[1]; }
 
         o[552] = o1[552] = 0;
 
@@ -22733,11 +21157,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[554] = o1[554] = 0;
 
-        o[555] = (f_1__d_theta_dot_b__d_epsilon_1)[0];
-        o1[555] = (f_1__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_1; o[555] = out_lanes[0]; o1[555] = out_lanes[1]; }
 
-        o[556] = (f_1__d_theta_dot_1__d_epsilon_1)[0];
-        o1[556] = (f_1__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_epsilon_1; o[556] = out_lanes[0]; o1[556] = out_lanes[1]; }
 
         o[557] = o1[557] = 0;
 
@@ -22745,11 +21167,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[559] = o1[559] = 0;
 
-        o[560] = (f_2__d_theta_dot_b__d_epsilon_1)[0];
-        o1[560] = (f_2__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_epsilon_1; o[560] = out_lanes[0]; o1[560] = out_lanes[1]; }
 
-        o[561] = (f_2__d_theta_dot_1__d_epsilon_1)[0];
-        o1[561] = (f_2__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_epsilon_1; o[561] = out_lanes[0]; o1[561] = out_lanes[1]; }
 
         o[562] = o1[562] = 0;
 
@@ -22757,11 +21177,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[564] = o1[564] = 0;
 
-        o[565] = (f_3__d_theta_dot_b__d_epsilon_1)[0];
-        o1[565] = (f_3__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_epsilon_1; o[565] = out_lanes[0]; o1[565] = out_lanes[1]; }
 
-        o[566] = (f_3__d_theta_dot_1__d_epsilon_1)[0];
-        o1[566] = (f_3__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_epsilon_1; o[566] = out_lanes[0]; o1[566] = out_lanes[1]; }
 
         o[567] = o1[567] = 0;
 
@@ -22769,11 +21187,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[569] = o1[569] = 0;
 
-        o[570] = (f_4__d_theta_dot_b__d_epsilon_1)[0];
-        o1[570] = (f_4__d_theta_dot_b__d_epsilon_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_epsilon_1; o[570] = out_lanes[0]; o1[570] = out_lanes[1]; }
 
-        o[571] = (f_4__d_theta_dot_1__d_epsilon_1)[0];
-        o1[571] = (f_4__d_theta_dot_1__d_epsilon_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_epsilon_1; o[571] = out_lanes[0]; o1[571] = out_lanes[1]; }
 
         o[572] = o1[572] = 0;
 
@@ -22781,11 +21197,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[574] = o1[574] = 0;
 
-        o[575] = (f_0__d_theta_dot_b__d_xi_1)[0];
-        o1[575] = (f_0__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_1; o[575] = out_lanes[0]; o1[575] = out_lanes[1]; }
 
-        o[576] = (f_0__d_theta_dot_1__d_xi_1)[0];
-        o1[576] = (f_0__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_xi_1; o[576] = out_lanes[0]; o1[576] = out_lanes[1]; }
 
         o[577] = o1[577] = 0;
 
@@ -22793,11 +21207,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[579] = o1[579] = 0;
 
-        o[580] = (f_1__d_theta_dot_b__d_xi_1)[0];
-        o1[580] = (f_1__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_1; o[580] = out_lanes[0]; o1[580] = out_lanes[1]; }
 
-        o[581] = (f_1__d_theta_dot_1__d_xi_1)[0];
-        o1[581] = (f_1__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_xi_1; o[581] = out_lanes[0]; o1[581] = out_lanes[1]; }
 
         o[582] = o1[582] = 0;
 
@@ -22805,11 +21217,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[584] = o1[584] = 0;
 
-        o[585] = (f_2__d_theta_dot_b__d_xi_1)[0];
-        o1[585] = (f_2__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_xi_1; o[585] = out_lanes[0]; o1[585] = out_lanes[1]; }
 
-        o[586] = (f_2__d_theta_dot_1__d_xi_1)[0];
-        o1[586] = (f_2__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_xi_1; o[586] = out_lanes[0]; o1[586] = out_lanes[1]; }
 
         o[587] = o1[587] = 0;
 
@@ -22817,11 +21227,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[589] = o1[589] = 0;
 
-        o[590] = (f_3__d_theta_dot_b__d_xi_1)[0];
-        o1[590] = (f_3__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_xi_1; o[590] = out_lanes[0]; o1[590] = out_lanes[1]; }
 
-        o[591] = (f_3__d_theta_dot_1__d_xi_1)[0];
-        o1[591] = (f_3__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_xi_1; o[591] = out_lanes[0]; o1[591] = out_lanes[1]; }
 
         o[592] = o1[592] = 0;
 
@@ -22829,11 +21237,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[594] = o1[594] = 0;
 
-        o[595] = (f_4__d_theta_dot_b__d_xi_1)[0];
-        o1[595] = (f_4__d_theta_dot_b__d_xi_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_xi_1; o[595] = out_lanes[0]; o1[595] = out_lanes[1]; }
 
-        o[596] = (f_4__d_theta_dot_1__d_xi_1)[0];
-        o1[596] = (f_4__d_theta_dot_1__d_xi_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_xi_1; o[596] = out_lanes[0]; o1[596] = out_lanes[1]; }
 
         o[597] = o1[597] = 0;
 
@@ -22841,41 +21247,29 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[599] = o1[599] = 0;
 
-        o[600] = (f_0__d_theta_dot_b__d_theta_o1)[0];
-        o1[600] = (f_0__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o1; o[600] = out_lanes[0]; o1[600] = out_lanes[1]; }
 
-        o[601] = (f_0__d_theta_dot_1__d_theta_o1)[0];
-        o1[601] = (f_0__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o1; o[601] = out_lanes[0]; o1[601] = out_lanes[1]; }
 
-        o[602] = (f_0__d_theta_dot_2__d_theta_o1)[0];
-        o1[602] = (f_0__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o1; o[602] = out_lanes[0]; o1[602] = out_lanes[1]; }
 
-        o[603] = (f_0__d_theta_dot_3__d_theta_o1)[0];
-        o1[603] = (f_0__d_theta_dot_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o1; o[603] = out_lanes[0]; o1[603] = out_lanes[1]; }
 
-        o[604] = (f_0__d_theta_dot_4__d_theta_o1)[0];
-        o1[604] = (f_0__d_theta_dot_4__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o1; o[604] = out_lanes[0]; o1[604] = out_lanes[1]; }
 
-        o[605] = (f_1__d_theta_dot_b__d_theta_o1)[0];
-        o1[605] = (f_1__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o1; o[605] = out_lanes[0]; o1[605] = out_lanes[1]; }
 
-        o[606] = (f_1__d_theta_dot_1__d_theta_o1)[0];
-        o1[606] = (f_1__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_theta_o1; o[606] = out_lanes[0]; o1[606] = out_lanes[1]; }
 
-        o[607] = (f_1__d_theta_dot_2__d_theta_o1)[0];
-        o1[607] = (f_1__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o1; o[607] = out_lanes[0]; o1[607] = out_lanes[1]; }
 
-        o[608] = (f_1__d_theta_dot_3__d_theta_o1)[0];
-        o1[608] = (f_1__d_theta_dot_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_theta_o1; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (f_1__d_theta_dot_4__d_theta_o1)[0];
-        o1[609] = (f_1__d_theta_dot_4__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_theta_o1; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (f_2__d_theta_dot_b__d_theta_o1)[0];
-        o1[610] = (f_2__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o1; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (f_2__d_theta_dot_1__d_theta_o1)[0];
-        o1[611] = (f_2__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o1; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
         o[612] = o1[612] = 0;
 
@@ -22883,11 +21277,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[614] = o1[614] = 0;
 
-        o[615] = (f_3__d_theta_dot_b__d_theta_o1)[0];
-        o1[615] = (f_3__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o1; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (f_3__d_theta_dot_1__d_theta_o1)[0];
-        o1[616] = (f_3__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_theta_o1; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
@@ -22895,11 +21287,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[619] = o1[619] = 0;
 
-        o[620] = (f_4__d_theta_dot_b__d_theta_o1)[0];
-        o1[620] = (f_4__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o1; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (f_4__d_theta_dot_1__d_theta_o1)[0];
-        o1[621] = (f_4__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_theta_o1; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
         o[622] = o1[622] = 0;
 
@@ -22907,80 +21297,55 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[624] = o1[624] = 0;
 
-        o[625] = (f_0__d_theta_dot_b__d_m_2)[0];
-        o1[625] = (f_0__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_2; o[625] = out_lanes[0]; o1[625] = out_lanes[1]; }
 
-        o[626] = (f_0__d_theta_dot_1__d_m_2)[0];
-        o1[626] = (f_0__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_2; o[626] = out_lanes[0]; o1[626] = out_lanes[1]; }
 
-        o[627] = (f_0__d_theta_dot_2__d_m_2)[0];
-        o1[627] = (f_0__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_2; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (f_0__d_theta_dot_3__d_m_2)[0];
-        o1[628] = (f_0__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_2; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
-        o[629] = (f_0__d_theta_dot_4__d_m_2)[0];
-        o1[629] = (f_0__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_2; o[629] = out_lanes[0]; o1[629] = out_lanes[1]; }
 
-        o[630] = (f_1__d_theta_dot_b__d_m_2)[0];
-        o1[630] = (f_1__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_2; o[630] = out_lanes[0]; o1[630] = out_lanes[1]; }
 
-        o[631] = (f_1__d_theta_dot_1__d_m_2)[0];
-        o1[631] = (f_1__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_2; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (f_1__d_theta_dot_2__d_m_2)[0];
-        o1[632] = (f_1__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_2; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
-        o[633] = (f_1__d_theta_dot_3__d_m_2)[0];
-        o1[633] = (f_1__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_2; o[633] = out_lanes[0]; o1[633] = out_lanes[1]; }
 
-        o[634] = (f_1__d_theta_dot_4__d_m_2)[0];
-        o1[634] = (f_1__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_2; o[634] = out_lanes[0]; o1[634] = out_lanes[1]; }
 
-        o[635] = (f_2__d_theta_dot_b__d_m_2)[0];
-        o1[635] = (f_2__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_2; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (f_2__d_theta_dot_1__d_m_2)[0];
-        o1[636] = (f_2__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_2; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
-        o[637] = (f_2__d_theta_dot_2__d_m_2)[0];
-        o1[637] = (f_2__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_2; o[637] = out_lanes[0]; o1[637] = out_lanes[1]; }
 
-        o[638] = (f_2__d_theta_dot_3__d_m_2)[0];
-        o1[638] = (f_2__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_2; o[638] = out_lanes[0]; o1[638] = out_lanes[1]; }
 
-        o[639] = (f_2__d_theta_dot_4__d_m_2)[0];
-        o1[639] = (f_2__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_2; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
-        o[640] = (f_3__d_theta_dot_b__d_m_2)[0];
-        o1[640] = (f_3__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_2; o[640] = out_lanes[0]; o1[640] = out_lanes[1]; }
 
-        o[641] = (f_3__d_theta_dot_1__d_m_2)[0];
-        o1[641] = (f_3__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_2; o[641] = out_lanes[0]; o1[641] = out_lanes[1]; }
 
-        o[642] = (f_3__d_theta_dot_2__d_m_2)[0];
-        o1[642] = (f_3__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_2; o[642] = out_lanes[0]; o1[642] = out_lanes[1]; }
 
-        o[643] = (f_3__d_theta_dot_3__d_m_2)[0];
-        o1[643] = (f_3__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_2; o[643] = out_lanes[0]; o1[643] = out_lanes[1]; }
 
-        o[644] = (f_3__d_theta_dot_4__d_m_2)[0];
-        o1[644] = (f_3__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_2; o[644] = out_lanes[0]; o1[644] = out_lanes[1]; }
 
-        o[645] = (f_4__d_theta_dot_b__d_m_2)[0];
-        o1[645] = (f_4__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_2; o[645] = out_lanes[0]; o1[645] = out_lanes[1]; }
 
-        o[646] = (f_4__d_theta_dot_1__d_m_2)[0];
-        o1[646] = (f_4__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_2; o[646] = out_lanes[0]; o1[646] = out_lanes[1]; }
 
-        o[647] = (f_4__d_theta_dot_2__d_m_2)[0];
-        o1[647] = (f_4__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_2; o[647] = out_lanes[0]; o1[647] = out_lanes[1]; }
 
-        o[648] = (f_4__d_theta_dot_3__d_m_2)[0];
-        o1[648] = (f_4__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_2; o[648] = out_lanes[0]; o1[648] = out_lanes[1]; }
 
-        o[649] = (f_4__d_theta_dot_4__d_m_2)[0];
-        o1[649] = (f_4__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_2; o[649] = out_lanes[0]; o1[649] = out_lanes[1]; }
 
         o[650] = o1[650] = 0;
 
@@ -23032,127 +21397,101 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[674] = o1[674] = 0;
 
-        o[675] = (f_0__d_theta_dot_b__d_L_2)[0];
-        o1[675] = (f_0__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_2; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (f_0__d_theta_dot_1__d_L_2)[0];
-        o1[676] = (f_0__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_2; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
-        o[677] = (f_0__d_theta_dot_2__d_L_2)[0];
-        o1[677] = (f_0__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_2; o[677] = out_lanes[0]; o1[677] = out_lanes[1]; }
 
-        o[678] = (f_0__d_theta_dot_3__d_L_2)[0];
-        o1[678] = (f_0__d_theta_dot_3__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_2; o[678] = out_lanes[0]; o1[678] = out_lanes[1]; }
 
-        o[679] = (f_0__d_theta_dot_4__d_L_2)[0];
-        o1[679] = (f_0__d_theta_dot_4__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_2; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (f_1__d_theta_dot_b__d_L_2)[0];
-        o1[680] = (f_1__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_2; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
         o[681] = o1[681] = 0;
 
-        o[682] = (f_1__d_theta_dot_2__d_L_2)[0];
-        o1[682] = (f_1__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_2; o[682] = out_lanes[0]; o1[682] = out_lanes[1]; }
 
         o[683] = o1[683] = 0;
 
         o[684] = o1[684] = 0;
 
-        o[685] = (f_2__d_theta_dot_b__d_L_2)[0];
-        o1[685] = (f_2__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_2; o[685] = out_lanes[0]; o1[685] = out_lanes[1]; }
 
-        o[686] = (f_2__d_theta_dot_1__d_L_2)[0];
-        o1[686] = (f_2__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_2; o[686] = out_lanes[0]; o1[686] = out_lanes[1]; }
 
-        o[687] = (f_2__d_theta_dot_2__d_L_2)[0];
-        o1[687] = (f_2__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_L_2; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (f_2__d_theta_dot_3__d_L_2)[0];
-        o1[688] = (f_2__d_theta_dot_3__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_L_2; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (f_2__d_theta_dot_4__d_L_2)[0];
-        o1[689] = (f_2__d_theta_dot_4__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_L_2; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (f_3__d_theta_dot_b__d_L_2)[0];
-        o1[690] = (f_3__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_2; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
         o[691] = o1[691] = 0;
 
-        o[692] = (f_3__d_theta_dot_2__d_L_2)[0];
-        o1[692] = (f_3__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_L_2; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
         o[693] = o1[693] = 0;
 
         o[694] = o1[694] = 0;
 
-        o[695] = (f_4__d_theta_dot_b__d_L_2)[0];
-        o1[695] = (f_4__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_2; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
         o[696] = o1[696] = 0;
 
-        o[697] = (f_4__d_theta_dot_2__d_L_2)[0];
-        o1[697] = (f_4__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_L_2; o[697] = out_lanes[0]; o1[697] = out_lanes[1]; }
 
         o[698] = o1[698] = 0;
 
         o[699] = o1[699] = 0;
 
-        o[700] = (f_0__d_theta_dot_b__d_S_2)[0];
-        o1[700] = (f_0__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_2; o[700] = out_lanes[0]; o1[700] = out_lanes[1]; }
 
         o[701] = o1[701] = 0;
 
-        o[702] = (f_0__d_theta_dot_2__d_S_2)[0];
-        o1[702] = (f_0__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_S_2; o[702] = out_lanes[0]; o1[702] = out_lanes[1]; }
 
         o[703] = o1[703] = 0;
 
         o[704] = o1[704] = 0;
 
-        o[705] = (f_1__d_theta_dot_b__d_S_2)[0];
-        o1[705] = (f_1__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_2; o[705] = out_lanes[0]; o1[705] = out_lanes[1]; }
 
         o[706] = o1[706] = 0;
 
-        o[707] = (f_1__d_theta_dot_2__d_S_2)[0];
-        o1[707] = (f_1__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_S_2; o[707] = out_lanes[0]; o1[707] = out_lanes[1]; }
 
         o[708] = o1[708] = 0;
 
         o[709] = o1[709] = 0;
 
-        o[710] = (f_2__d_theta_dot_b__d_S_2)[0];
-        o1[710] = (f_2__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_2; o[710] = out_lanes[0]; o1[710] = out_lanes[1]; }
 
         o[711] = o1[711] = 0;
 
-        o[712] = (f_2__d_theta_dot_2__d_S_2)[0];
-        o1[712] = (f_2__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_S_2; o[712] = out_lanes[0]; o1[712] = out_lanes[1]; }
 
         o[713] = o1[713] = 0;
 
         o[714] = o1[714] = 0;
 
-        o[715] = (f_3__d_theta_dot_b__d_S_2)[0];
-        o1[715] = (f_3__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_2; o[715] = out_lanes[0]; o1[715] = out_lanes[1]; }
 
         o[716] = o1[716] = 0;
 
-        o[717] = (f_3__d_theta_dot_2__d_S_2)[0];
-        o1[717] = (f_3__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_S_2; o[717] = out_lanes[0]; o1[717] = out_lanes[1]; }
 
         o[718] = o1[718] = 0;
 
         o[719] = o1[719] = 0;
 
-        o[720] = (f_4__d_theta_dot_b__d_S_2)[0];
-        o1[720] = (f_4__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_2; o[720] = out_lanes[0]; o1[720] = out_lanes[1]; }
 
         o[721] = o1[721] = 0;
 
-        o[722] = (f_4__d_theta_dot_2__d_S_2)[0];
-        o1[722] = (f_4__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_S_2; o[722] = out_lanes[0]; o1[722] = out_lanes[1]; }
 
         o[723] = o1[723] = 0;
 
@@ -23258,392 +21597,305 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[774] = o1[774] = 0;
 
-        o[775] = (f_0__d_theta_dot_b__d_x_b2)[0];
-        o1[775] = (f_0__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b2; o[775] = out_lanes[0]; o1[775] = out_lanes[1]; }
 
-        o[776] = (f_0__d_theta_dot_1__d_x_b2)[0];
-        o1[776] = (f_0__d_theta_dot_1__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b2; o[776] = out_lanes[0]; o1[776] = out_lanes[1]; }
 
-        o[777] = (f_0__d_theta_dot_2__d_x_b2)[0];
-        o1[777] = (f_0__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b2; o[777] = out_lanes[0]; o1[777] = out_lanes[1]; }
 
-        o[778] = (f_0__d_theta_dot_3__d_x_b2)[0];
-        o1[778] = (f_0__d_theta_dot_3__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b2; o[778] = out_lanes[0]; o1[778] = out_lanes[1]; }
 
-        o[779] = (f_0__d_theta_dot_4__d_x_b2)[0];
-        o1[779] = (f_0__d_theta_dot_4__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b2; o[779] = out_lanes[0]; o1[779] = out_lanes[1]; }
 
-        o[780] = (f_1__d_theta_dot_b__d_x_b2)[0];
-        o1[780] = (f_1__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b2; o[780] = out_lanes[0]; o1[780] = out_lanes[1]; }
 
         o[781] = o1[781] = 0;
 
-        o[782] = (f_1__d_theta_dot_2__d_x_b2)[0];
-        o1[782] = (f_1__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_x_b2; o[782] = out_lanes[0]; o1[782] = out_lanes[1]; }
 
         o[783] = o1[783] = 0;
 
         o[784] = o1[784] = 0;
 
-        o[785] = (f_2__d_theta_dot_b__d_x_b2)[0];
-        o1[785] = (f_2__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b2; o[785] = out_lanes[0]; o1[785] = out_lanes[1]; }
 
         o[786] = o1[786] = 0;
 
-        o[787] = (f_2__d_theta_dot_2__d_x_b2)[0];
-        o1[787] = (f_2__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_x_b2; o[787] = out_lanes[0]; o1[787] = out_lanes[1]; }
 
         o[788] = o1[788] = 0;
 
         o[789] = o1[789] = 0;
 
-        o[790] = (f_3__d_theta_dot_b__d_x_b2)[0];
-        o1[790] = (f_3__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b2; o[790] = out_lanes[0]; o1[790] = out_lanes[1]; }
 
         o[791] = o1[791] = 0;
 
-        o[792] = (f_3__d_theta_dot_2__d_x_b2)[0];
-        o1[792] = (f_3__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_x_b2; o[792] = out_lanes[0]; o1[792] = out_lanes[1]; }
 
         o[793] = o1[793] = 0;
 
         o[794] = o1[794] = 0;
 
-        o[795] = (f_4__d_theta_dot_b__d_x_b2)[0];
-        o1[795] = (f_4__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b2; o[795] = out_lanes[0]; o1[795] = out_lanes[1]; }
 
         o[796] = o1[796] = 0;
 
-        o[797] = (f_4__d_theta_dot_2__d_x_b2)[0];
-        o1[797] = (f_4__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_x_b2; o[797] = out_lanes[0]; o1[797] = out_lanes[1]; }
 
         o[798] = o1[798] = 0;
 
         o[799] = o1[799] = 0;
 
-        o[800] = (f_0__d_theta_dot_b__d_z_b2)[0];
-        o1[800] = (f_0__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b2; o[800] = out_lanes[0]; o1[800] = out_lanes[1]; }
 
-        o[801] = (f_0__d_theta_dot_1__d_z_b2)[0];
-        o1[801] = (f_0__d_theta_dot_1__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b2; o[801] = out_lanes[0]; o1[801] = out_lanes[1]; }
 
-        o[802] = (f_0__d_theta_dot_2__d_z_b2)[0];
-        o1[802] = (f_0__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b2; o[802] = out_lanes[0]; o1[802] = out_lanes[1]; }
 
-        o[803] = (f_0__d_theta_dot_3__d_z_b2)[0];
-        o1[803] = (f_0__d_theta_dot_3__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b2; o[803] = out_lanes[0]; o1[803] = out_lanes[1]; }
 
-        o[804] = (f_0__d_theta_dot_4__d_z_b2)[0];
-        o1[804] = (f_0__d_theta_dot_4__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b2; o[804] = out_lanes[0]; o1[804] = out_lanes[1]; }
 
-        o[805] = (f_1__d_theta_dot_b__d_z_b2)[0];
-        o1[805] = (f_1__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b2; o[805] = out_lanes[0]; o1[805] = out_lanes[1]; }
 
         o[806] = o1[806] = 0;
 
-        o[807] = (f_1__d_theta_dot_2__d_z_b2)[0];
-        o1[807] = (f_1__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_z_b2; o[807] = out_lanes[0]; o1[807] = out_lanes[1]; }
 
         o[808] = o1[808] = 0;
 
         o[809] = o1[809] = 0;
 
-        o[810] = (f_2__d_theta_dot_b__d_z_b2)[0];
-        o1[810] = (f_2__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b2; o[810] = out_lanes[0]; o1[810] = out_lanes[1]; }
 
         o[811] = o1[811] = 0;
 
-        o[812] = (f_2__d_theta_dot_2__d_z_b2)[0];
-        o1[812] = (f_2__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_z_b2; o[812] = out_lanes[0]; o1[812] = out_lanes[1]; }
 
         o[813] = o1[813] = 0;
 
         o[814] = o1[814] = 0;
 
-        o[815] = (f_3__d_theta_dot_b__d_z_b2)[0];
-        o1[815] = (f_3__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b2; o[815] = out_lanes[0]; o1[815] = out_lanes[1]; }
 
         o[816] = o1[816] = 0;
 
-        o[817] = (f_3__d_theta_dot_2__d_z_b2)[0];
-        o1[817] = (f_3__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_z_b2; o[817] = out_lanes[0]; o1[817] = out_lanes[1]; }
 
         o[818] = o1[818] = 0;
 
         o[819] = o1[819] = 0;
 
-        o[820] = (f_4__d_theta_dot_b__d_z_b2)[0];
-        o1[820] = (f_4__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b2; o[820] = out_lanes[0]; o1[820] = out_lanes[1]; }
 
         o[821] = o1[821] = 0;
 
-        o[822] = (f_4__d_theta_dot_2__d_z_b2)[0];
-        o1[822] = (f_4__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_z_b2; o[822] = out_lanes[0]; o1[822] = out_lanes[1]; }
 
         o[823] = o1[823] = 0;
 
         o[824] = o1[824] = 0;
 
-        o[825] = (f_0__d_theta_dot_b__d_epsilon_2)[0];
-        o1[825] = (f_0__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_2; o[825] = out_lanes[0]; o1[825] = out_lanes[1]; }
 
         o[826] = o1[826] = 0;
 
-        o[827] = (f_0__d_theta_dot_2__d_epsilon_2)[0];
-        o1[827] = (f_0__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_epsilon_2; o[827] = out_lanes[0]; o1[827] = out_lanes[1]; }
 
         o[828] = o1[828] = 0;
 
         o[829] = o1[829] = 0;
 
-        o[830] = (f_1__d_theta_dot_b__d_epsilon_2)[0];
-        o1[830] = (f_1__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_2; o[830] = out_lanes[0]; o1[830] = out_lanes[1]; }
 
         o[831] = o1[831] = 0;
 
-        o[832] = (f_1__d_theta_dot_2__d_epsilon_2)[0];
-        o1[832] = (f_1__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_epsilon_2; o[832] = out_lanes[0]; o1[832] = out_lanes[1]; }
 
         o[833] = o1[833] = 0;
 
         o[834] = o1[834] = 0;
 
-        o[835] = (f_2__d_theta_dot_b__d_epsilon_2)[0];
-        o1[835] = (f_2__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_epsilon_2; o[835] = out_lanes[0]; o1[835] = out_lanes[1]; }
 
         o[836] = o1[836] = 0;
 
-        o[837] = (f_2__d_theta_dot_2__d_epsilon_2)[0];
-        o1[837] = (f_2__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_epsilon_2; o[837] = out_lanes[0]; o1[837] = out_lanes[1]; }
 
         o[838] = o1[838] = 0;
 
         o[839] = o1[839] = 0;
 
-        o[840] = (f_3__d_theta_dot_b__d_epsilon_2)[0];
-        o1[840] = (f_3__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_epsilon_2; o[840] = out_lanes[0]; o1[840] = out_lanes[1]; }
 
         o[841] = o1[841] = 0;
 
-        o[842] = (f_3__d_theta_dot_2__d_epsilon_2)[0];
-        o1[842] = (f_3__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_epsilon_2; o[842] = out_lanes[0]; o1[842] = out_lanes[1]; }
 
         o[843] = o1[843] = 0;
 
         o[844] = o1[844] = 0;
 
-        o[845] = (f_4__d_theta_dot_b__d_epsilon_2)[0];
-        o1[845] = (f_4__d_theta_dot_b__d_epsilon_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_epsilon_2; o[845] = out_lanes[0]; o1[845] = out_lanes[1]; }
 
         o[846] = o1[846] = 0;
 
-        o[847] = (f_4__d_theta_dot_2__d_epsilon_2)[0];
-        o1[847] = (f_4__d_theta_dot_2__d_epsilon_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_epsilon_2; o[847] = out_lanes[0]; o1[847] = out_lanes[1]; }
 
         o[848] = o1[848] = 0;
 
         o[849] = o1[849] = 0;
 
-        o[850] = (f_0__d_theta_dot_b__d_xi_2)[0];
-        o1[850] = (f_0__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_2; o[850] = out_lanes[0]; o1[850] = out_lanes[1]; }
 
         o[851] = o1[851] = 0;
 
-        o[852] = (f_0__d_theta_dot_2__d_xi_2)[0];
-        o1[852] = (f_0__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_xi_2; o[852] = out_lanes[0]; o1[852] = out_lanes[1]; }
 
         o[853] = o1[853] = 0;
 
         o[854] = o1[854] = 0;
 
-        o[855] = (f_1__d_theta_dot_b__d_xi_2)[0];
-        o1[855] = (f_1__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_2; o[855] = out_lanes[0]; o1[855] = out_lanes[1]; }
 
         o[856] = o1[856] = 0;
 
-        o[857] = (f_1__d_theta_dot_2__d_xi_2)[0];
-        o1[857] = (f_1__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_xi_2; o[857] = out_lanes[0]; o1[857] = out_lanes[1]; }
 
         o[858] = o1[858] = 0;
 
         o[859] = o1[859] = 0;
 
-        o[860] = (f_2__d_theta_dot_b__d_xi_2)[0];
-        o1[860] = (f_2__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_xi_2; o[860] = out_lanes[0]; o1[860] = out_lanes[1]; }
 
         o[861] = o1[861] = 0;
 
-        o[862] = (f_2__d_theta_dot_2__d_xi_2)[0];
-        o1[862] = (f_2__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_xi_2; o[862] = out_lanes[0]; o1[862] = out_lanes[1]; }
 
         o[863] = o1[863] = 0;
 
         o[864] = o1[864] = 0;
 
-        o[865] = (f_3__d_theta_dot_b__d_xi_2)[0];
-        o1[865] = (f_3__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_xi_2; o[865] = out_lanes[0]; o1[865] = out_lanes[1]; }
 
         o[866] = o1[866] = 0;
 
-        o[867] = (f_3__d_theta_dot_2__d_xi_2)[0];
-        o1[867] = (f_3__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_xi_2; o[867] = out_lanes[0]; o1[867] = out_lanes[1]; }
 
         o[868] = o1[868] = 0;
 
         o[869] = o1[869] = 0;
 
-        o[870] = (f_4__d_theta_dot_b__d_xi_2)[0];
-        o1[870] = (f_4__d_theta_dot_b__d_xi_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_xi_2; o[870] = out_lanes[0]; o1[870] = out_lanes[1]; }
 
         o[871] = o1[871] = 0;
 
-        o[872] = (f_4__d_theta_dot_2__d_xi_2)[0];
-        o1[872] = (f_4__d_theta_dot_2__d_xi_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_xi_2; o[872] = out_lanes[0]; o1[872] = out_lanes[1]; }
 
         o[873] = o1[873] = 0;
 
         o[874] = o1[874] = 0;
 
-        o[875] = (f_0__d_theta_dot_b__d_theta_o2)[0];
-        o1[875] = (f_0__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o2; o[875] = out_lanes[0]; o1[875] = out_lanes[1]; }
 
-        o[876] = (f_0__d_theta_dot_1__d_theta_o2)[0];
-        o1[876] = (f_0__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o2; o[876] = out_lanes[0]; o1[876] = out_lanes[1]; }
 
-        o[877] = (f_0__d_theta_dot_2__d_theta_o2)[0];
-        o1[877] = (f_0__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o2; o[877] = out_lanes[0]; o1[877] = out_lanes[1]; }
 
-        o[878] = (f_0__d_theta_dot_3__d_theta_o2)[0];
-        o1[878] = (f_0__d_theta_dot_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o2; o[878] = out_lanes[0]; o1[878] = out_lanes[1]; }
 
-        o[879] = (f_0__d_theta_dot_4__d_theta_o2)[0];
-        o1[879] = (f_0__d_theta_dot_4__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o2; o[879] = out_lanes[0]; o1[879] = out_lanes[1]; }
 
-        o[880] = (f_1__d_theta_dot_b__d_theta_o2)[0];
-        o1[880] = (f_1__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o2; o[880] = out_lanes[0]; o1[880] = out_lanes[1]; }
 
         o[881] = o1[881] = 0;
 
-        o[882] = (f_1__d_theta_dot_2__d_theta_o2)[0];
-        o1[882] = (f_1__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o2; o[882] = out_lanes[0]; o1[882] = out_lanes[1]; }
 
         o[883] = o1[883] = 0;
 
         o[884] = o1[884] = 0;
 
-        o[885] = (f_2__d_theta_dot_b__d_theta_o2)[0];
-        o1[885] = (f_2__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o2; o[885] = out_lanes[0]; o1[885] = out_lanes[1]; }
 
-        o[886] = (f_2__d_theta_dot_1__d_theta_o2)[0];
-        o1[886] = (f_2__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o2; o[886] = out_lanes[0]; o1[886] = out_lanes[1]; }
 
-        o[887] = (f_2__d_theta_dot_2__d_theta_o2)[0];
-        o1[887] = (f_2__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_theta_o2; o[887] = out_lanes[0]; o1[887] = out_lanes[1]; }
 
-        o[888] = (f_2__d_theta_dot_3__d_theta_o2)[0];
-        o1[888] = (f_2__d_theta_dot_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_theta_o2; o[888] = out_lanes[0]; o1[888] = out_lanes[1]; }
 
-        o[889] = (f_2__d_theta_dot_4__d_theta_o2)[0];
-        o1[889] = (f_2__d_theta_dot_4__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_theta_o2; o[889] = out_lanes[0]; o1[889] = out_lanes[1]; }
 
-        o[890] = (f_3__d_theta_dot_b__d_theta_o2)[0];
-        o1[890] = (f_3__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o2; o[890] = out_lanes[0]; o1[890] = out_lanes[1]; }
 
         o[891] = o1[891] = 0;
 
-        o[892] = (f_3__d_theta_dot_2__d_theta_o2)[0];
-        o1[892] = (f_3__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_theta_o2; o[892] = out_lanes[0]; o1[892] = out_lanes[1]; }
 
         o[893] = o1[893] = 0;
 
         o[894] = o1[894] = 0;
 
-        o[895] = (f_4__d_theta_dot_b__d_theta_o2)[0];
-        o1[895] = (f_4__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o2; o[895] = out_lanes[0]; o1[895] = out_lanes[1]; }
 
         o[896] = o1[896] = 0;
 
-        o[897] = (f_4__d_theta_dot_2__d_theta_o2)[0];
-        o1[897] = (f_4__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_theta_o2; o[897] = out_lanes[0]; o1[897] = out_lanes[1]; }
 
         o[898] = o1[898] = 0;
 
         o[899] = o1[899] = 0;
 
-        o[900] = (f_0__d_theta_dot_b__d_m_3)[0];
-        o1[900] = (f_0__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_3; o[900] = out_lanes[0]; o1[900] = out_lanes[1]; }
 
-        o[901] = (f_0__d_theta_dot_1__d_m_3)[0];
-        o1[901] = (f_0__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_3; o[901] = out_lanes[0]; o1[901] = out_lanes[1]; }
 
-        o[902] = (f_0__d_theta_dot_2__d_m_3)[0];
-        o1[902] = (f_0__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_3; o[902] = out_lanes[0]; o1[902] = out_lanes[1]; }
 
-        o[903] = (f_0__d_theta_dot_3__d_m_3)[0];
-        o1[903] = (f_0__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_3; o[903] = out_lanes[0]; o1[903] = out_lanes[1]; }
 
-        o[904] = (f_0__d_theta_dot_4__d_m_3)[0];
-        o1[904] = (f_0__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_3; o[904] = out_lanes[0]; o1[904] = out_lanes[1]; }
 
-        o[905] = (f_1__d_theta_dot_b__d_m_3)[0];
-        o1[905] = (f_1__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_3; o[905] = out_lanes[0]; o1[905] = out_lanes[1]; }
 
-        o[906] = (f_1__d_theta_dot_1__d_m_3)[0];
-        o1[906] = (f_1__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_3; o[906] = out_lanes[0]; o1[906] = out_lanes[1]; }
 
-        o[907] = (f_1__d_theta_dot_2__d_m_3)[0];
-        o1[907] = (f_1__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_3; o[907] = out_lanes[0]; o1[907] = out_lanes[1]; }
 
-        o[908] = (f_1__d_theta_dot_3__d_m_3)[0];
-        o1[908] = (f_1__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_3; o[908] = out_lanes[0]; o1[908] = out_lanes[1]; }
 
-        o[909] = (f_1__d_theta_dot_4__d_m_3)[0];
-        o1[909] = (f_1__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_3; o[909] = out_lanes[0]; o1[909] = out_lanes[1]; }
 
-        o[910] = (f_2__d_theta_dot_b__d_m_3)[0];
-        o1[910] = (f_2__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_3; o[910] = out_lanes[0]; o1[910] = out_lanes[1]; }
 
-        o[911] = (f_2__d_theta_dot_1__d_m_3)[0];
-        o1[911] = (f_2__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_3; o[911] = out_lanes[0]; o1[911] = out_lanes[1]; }
 
-        o[912] = (f_2__d_theta_dot_2__d_m_3)[0];
-        o1[912] = (f_2__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_3; o[912] = out_lanes[0]; o1[912] = out_lanes[1]; }
 
-        o[913] = (f_2__d_theta_dot_3__d_m_3)[0];
-        o1[913] = (f_2__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_3; o[913] = out_lanes[0]; o1[913] = out_lanes[1]; }
 
-        o[914] = (f_2__d_theta_dot_4__d_m_3)[0];
-        o1[914] = (f_2__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_3; o[914] = out_lanes[0]; o1[914] = out_lanes[1]; }
 
-        o[915] = (f_3__d_theta_dot_b__d_m_3)[0];
-        o1[915] = (f_3__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_3; o[915] = out_lanes[0]; o1[915] = out_lanes[1]; }
 
-        o[916] = (f_3__d_theta_dot_1__d_m_3)[0];
-        o1[916] = (f_3__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_3; o[916] = out_lanes[0]; o1[916] = out_lanes[1]; }
 
-        o[917] = (f_3__d_theta_dot_2__d_m_3)[0];
-        o1[917] = (f_3__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_3; o[917] = out_lanes[0]; o1[917] = out_lanes[1]; }
 
-        o[918] = (f_3__d_theta_dot_3__d_m_3)[0];
-        o1[918] = (f_3__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_3; o[918] = out_lanes[0]; o1[918] = out_lanes[1]; }
 
-        o[919] = (f_3__d_theta_dot_4__d_m_3)[0];
-        o1[919] = (f_3__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_3; o[919] = out_lanes[0]; o1[919] = out_lanes[1]; }
 
-        o[920] = (f_4__d_theta_dot_b__d_m_3)[0];
-        o1[920] = (f_4__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_3; o[920] = out_lanes[0]; o1[920] = out_lanes[1]; }
 
-        o[921] = (f_4__d_theta_dot_1__d_m_3)[0];
-        o1[921] = (f_4__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_3; o[921] = out_lanes[0]; o1[921] = out_lanes[1]; }
 
-        o[922] = (f_4__d_theta_dot_2__d_m_3)[0];
-        o1[922] = (f_4__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_3; o[922] = out_lanes[0]; o1[922] = out_lanes[1]; }
 
-        o[923] = (f_4__d_theta_dot_3__d_m_3)[0];
-        o1[923] = (f_4__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_3; o[923] = out_lanes[0]; o1[923] = out_lanes[1]; }
 
-        o[924] = (f_4__d_theta_dot_4__d_m_3)[0];
-        o1[924] = (f_4__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_3; o[924] = out_lanes[0]; o1[924] = out_lanes[1]; }
 
         o[925] = o1[925] = 0;
 
@@ -23695,129 +21947,103 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[949] = o1[949] = 0;
 
-        o[950] = (f_0__d_theta_dot_b__d_L_3)[0];
-        o1[950] = (f_0__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_3; o[950] = out_lanes[0]; o1[950] = out_lanes[1]; }
 
-        o[951] = (f_0__d_theta_dot_1__d_L_3)[0];
-        o1[951] = (f_0__d_theta_dot_1__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_3; o[951] = out_lanes[0]; o1[951] = out_lanes[1]; }
 
-        o[952] = (f_0__d_theta_dot_2__d_L_3)[0];
-        o1[952] = (f_0__d_theta_dot_2__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_3; o[952] = out_lanes[0]; o1[952] = out_lanes[1]; }
 
-        o[953] = (f_0__d_theta_dot_3__d_L_3)[0];
-        o1[953] = (f_0__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_3; o[953] = out_lanes[0]; o1[953] = out_lanes[1]; }
 
-        o[954] = (f_0__d_theta_dot_4__d_L_3)[0];
-        o1[954] = (f_0__d_theta_dot_4__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_3; o[954] = out_lanes[0]; o1[954] = out_lanes[1]; }
 
-        o[955] = (f_1__d_theta_dot_b__d_L_3)[0];
-        o1[955] = (f_1__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_3; o[955] = out_lanes[0]; o1[955] = out_lanes[1]; }
 
         o[956] = o1[956] = 0;
 
         o[957] = o1[957] = 0;
 
-        o[958] = (f_1__d_theta_dot_3__d_L_3)[0];
-        o1[958] = (f_1__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_L_3; o[958] = out_lanes[0]; o1[958] = out_lanes[1]; }
 
         o[959] = o1[959] = 0;
 
-        o[960] = (f_2__d_theta_dot_b__d_L_3)[0];
-        o1[960] = (f_2__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_3; o[960] = out_lanes[0]; o1[960] = out_lanes[1]; }
 
         o[961] = o1[961] = 0;
 
         o[962] = o1[962] = 0;
 
-        o[963] = (f_2__d_theta_dot_3__d_L_3)[0];
-        o1[963] = (f_2__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_L_3; o[963] = out_lanes[0]; o1[963] = out_lanes[1]; }
 
         o[964] = o1[964] = 0;
 
-        o[965] = (f_3__d_theta_dot_b__d_L_3)[0];
-        o1[965] = (f_3__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_3; o[965] = out_lanes[0]; o1[965] = out_lanes[1]; }
 
-        o[966] = (f_3__d_theta_dot_1__d_L_3)[0];
-        o1[966] = (f_3__d_theta_dot_1__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_L_3; o[966] = out_lanes[0]; o1[966] = out_lanes[1]; }
 
-        o[967] = (f_3__d_theta_dot_2__d_L_3)[0];
-        o1[967] = (f_3__d_theta_dot_2__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_L_3; o[967] = out_lanes[0]; o1[967] = out_lanes[1]; }
 
-        o[968] = (f_3__d_theta_dot_3__d_L_3)[0];
-        o1[968] = (f_3__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_L_3; o[968] = out_lanes[0]; o1[968] = out_lanes[1]; }
 
-        o[969] = (f_3__d_theta_dot_4__d_L_3)[0];
-        o1[969] = (f_3__d_theta_dot_4__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_L_3; o[969] = out_lanes[0]; o1[969] = out_lanes[1]; }
 
-        o[970] = (f_4__d_theta_dot_b__d_L_3)[0];
-        o1[970] = (f_4__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_3; o[970] = out_lanes[0]; o1[970] = out_lanes[1]; }
 
         o[971] = o1[971] = 0;
 
         o[972] = o1[972] = 0;
 
-        o[973] = (f_4__d_theta_dot_3__d_L_3)[0];
-        o1[973] = (f_4__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_L_3; o[973] = out_lanes[0]; o1[973] = out_lanes[1]; }
 
         o[974] = o1[974] = 0;
 
-        o[975] = (f_0__d_theta_dot_b__d_S_3)[0];
-        o1[975] = (f_0__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_3; o[975] = out_lanes[0]; o1[975] = out_lanes[1]; }
 
         o[976] = o1[976] = 0;
 
         o[977] = o1[977] = 0;
 
-        o[978] = (f_0__d_theta_dot_3__d_S_3)[0];
-        o1[978] = (f_0__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_S_3; o[978] = out_lanes[0]; o1[978] = out_lanes[1]; }
 
         o[979] = o1[979] = 0;
 
-        o[980] = (f_1__d_theta_dot_b__d_S_3)[0];
-        o1[980] = (f_1__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_3; o[980] = out_lanes[0]; o1[980] = out_lanes[1]; }
 
         o[981] = o1[981] = 0;
 
         o[982] = o1[982] = 0;
 
-        o[983] = (f_1__d_theta_dot_3__d_S_3)[0];
-        o1[983] = (f_1__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_S_3; o[983] = out_lanes[0]; o1[983] = out_lanes[1]; }
 
         o[984] = o1[984] = 0;
 
-        o[985] = (f_2__d_theta_dot_b__d_S_3)[0];
-        o1[985] = (f_2__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_3; o[985] = out_lanes[0]; o1[985] = out_lanes[1]; }
 
         o[986] = o1[986] = 0;
 
         o[987] = o1[987] = 0;
 
-        o[988] = (f_2__d_theta_dot_3__d_S_3)[0];
-        o1[988] = (f_2__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_S_3; o[988] = out_lanes[0]; o1[988] = out_lanes[1]; }
 
         o[989] = o1[989] = 0;
 
-        o[990] = (f_3__d_theta_dot_b__d_S_3)[0];
-        o1[990] = (f_3__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_3; o[990] = out_lanes[0]; o1[990] = out_lanes[1]; }
 
         o[991] = o1[991] = 0;
 
         o[992] = o1[992] = 0;
 
-        o[993] = (f_3__d_theta_dot_3__d_S_3)[0];
-        o1[993] = (f_3__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_S_3; o[993] = out_lanes[0]; o1[993] = out_lanes[1]; }
 
         o[994] = o1[994] = 0;
 
-        o[995] = (f_4__d_theta_dot_b__d_S_3)[0];
-        o1[995] = (f_4__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_3; o[995] = out_lanes[0]; o1[995] = out_lanes[1]; }
 
         o[996] = o1[996] = 0;
 
         o[997] = o1[997] = 0;
 
-        o[998] = (f_4__d_theta_dot_3__d_S_3)[0];
-        o1[998] = (f_4__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_S_3; o[998] = out_lanes[0]; o1[998] = out_lanes[1]; }
 
         o[999] = o1[999] = 0;
 
@@ -23921,392 +22147,305 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1049] = o1[1049] = 0;
 
-        o[1050] = (f_0__d_theta_dot_b__d_x_b3)[0];
-        o1[1050] = (f_0__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b3; o[1050] = out_lanes[0]; o1[1050] = out_lanes[1]; }
 
-        o[1051] = (f_0__d_theta_dot_1__d_x_b3)[0];
-        o1[1051] = (f_0__d_theta_dot_1__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b3; o[1051] = out_lanes[0]; o1[1051] = out_lanes[1]; }
 
-        o[1052] = (f_0__d_theta_dot_2__d_x_b3)[0];
-        o1[1052] = (f_0__d_theta_dot_2__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b3; o[1052] = out_lanes[0]; o1[1052] = out_lanes[1]; }
 
-        o[1053] = (f_0__d_theta_dot_3__d_x_b3)[0];
-        o1[1053] = (f_0__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b3; o[1053] = out_lanes[0]; o1[1053] = out_lanes[1]; }
 
-        o[1054] = (f_0__d_theta_dot_4__d_x_b3)[0];
-        o1[1054] = (f_0__d_theta_dot_4__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b3; o[1054] = out_lanes[0]; o1[1054] = out_lanes[1]; }
 
-        o[1055] = (f_1__d_theta_dot_b__d_x_b3)[0];
-        o1[1055] = (f_1__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b3; o[1055] = out_lanes[0]; o1[1055] = out_lanes[1]; }
 
         o[1056] = o1[1056] = 0;
 
         o[1057] = o1[1057] = 0;
 
-        o[1058] = (f_1__d_theta_dot_3__d_x_b3)[0];
-        o1[1058] = (f_1__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_x_b3; o[1058] = out_lanes[0]; o1[1058] = out_lanes[1]; }
 
         o[1059] = o1[1059] = 0;
 
-        o[1060] = (f_2__d_theta_dot_b__d_x_b3)[0];
-        o1[1060] = (f_2__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b3; o[1060] = out_lanes[0]; o1[1060] = out_lanes[1]; }
 
         o[1061] = o1[1061] = 0;
 
         o[1062] = o1[1062] = 0;
 
-        o[1063] = (f_2__d_theta_dot_3__d_x_b3)[0];
-        o1[1063] = (f_2__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_x_b3; o[1063] = out_lanes[0]; o1[1063] = out_lanes[1]; }
 
         o[1064] = o1[1064] = 0;
 
-        o[1065] = (f_3__d_theta_dot_b__d_x_b3)[0];
-        o1[1065] = (f_3__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b3; o[1065] = out_lanes[0]; o1[1065] = out_lanes[1]; }
 
         o[1066] = o1[1066] = 0;
 
         o[1067] = o1[1067] = 0;
 
-        o[1068] = (f_3__d_theta_dot_3__d_x_b3)[0];
-        o1[1068] = (f_3__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_x_b3; o[1068] = out_lanes[0]; o1[1068] = out_lanes[1]; }
 
         o[1069] = o1[1069] = 0;
 
-        o[1070] = (f_4__d_theta_dot_b__d_x_b3)[0];
-        o1[1070] = (f_4__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b3; o[1070] = out_lanes[0]; o1[1070] = out_lanes[1]; }
 
         o[1071] = o1[1071] = 0;
 
         o[1072] = o1[1072] = 0;
 
-        o[1073] = (f_4__d_theta_dot_3__d_x_b3)[0];
-        o1[1073] = (f_4__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_x_b3; o[1073] = out_lanes[0]; o1[1073] = out_lanes[1]; }
 
         o[1074] = o1[1074] = 0;
 
-        o[1075] = (f_0__d_theta_dot_b__d_z_b3)[0];
-        o1[1075] = (f_0__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b3; o[1075] = out_lanes[0]; o1[1075] = out_lanes[1]; }
 
-        o[1076] = (f_0__d_theta_dot_1__d_z_b3)[0];
-        o1[1076] = (f_0__d_theta_dot_1__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b3; o[1076] = out_lanes[0]; o1[1076] = out_lanes[1]; }
 
-        o[1077] = (f_0__d_theta_dot_2__d_z_b3)[0];
-        o1[1077] = (f_0__d_theta_dot_2__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b3; o[1077] = out_lanes[0]; o1[1077] = out_lanes[1]; }
 
-        o[1078] = (f_0__d_theta_dot_3__d_z_b3)[0];
-        o1[1078] = (f_0__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b3; o[1078] = out_lanes[0]; o1[1078] = out_lanes[1]; }
 
-        o[1079] = (f_0__d_theta_dot_4__d_z_b3)[0];
-        o1[1079] = (f_0__d_theta_dot_4__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b3; o[1079] = out_lanes[0]; o1[1079] = out_lanes[1]; }
 
-        o[1080] = (f_1__d_theta_dot_b__d_z_b3)[0];
-        o1[1080] = (f_1__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b3; o[1080] = out_lanes[0]; o1[1080] = out_lanes[1]; }
 
         o[1081] = o1[1081] = 0;
 
         o[1082] = o1[1082] = 0;
 
-        o[1083] = (f_1__d_theta_dot_3__d_z_b3)[0];
-        o1[1083] = (f_1__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_z_b3; o[1083] = out_lanes[0]; o1[1083] = out_lanes[1]; }
 
         o[1084] = o1[1084] = 0;
 
-        o[1085] = (f_2__d_theta_dot_b__d_z_b3)[0];
-        o1[1085] = (f_2__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b3; o[1085] = out_lanes[0]; o1[1085] = out_lanes[1]; }
 
         o[1086] = o1[1086] = 0;
 
         o[1087] = o1[1087] = 0;
 
-        o[1088] = (f_2__d_theta_dot_3__d_z_b3)[0];
-        o1[1088] = (f_2__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_z_b3; o[1088] = out_lanes[0]; o1[1088] = out_lanes[1]; }
 
         o[1089] = o1[1089] = 0;
 
-        o[1090] = (f_3__d_theta_dot_b__d_z_b3)[0];
-        o1[1090] = (f_3__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b3; o[1090] = out_lanes[0]; o1[1090] = out_lanes[1]; }
 
         o[1091] = o1[1091] = 0;
 
         o[1092] = o1[1092] = 0;
 
-        o[1093] = (f_3__d_theta_dot_3__d_z_b3)[0];
-        o1[1093] = (f_3__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_z_b3; o[1093] = out_lanes[0]; o1[1093] = out_lanes[1]; }
 
         o[1094] = o1[1094] = 0;
 
-        o[1095] = (f_4__d_theta_dot_b__d_z_b3)[0];
-        o1[1095] = (f_4__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b3; o[1095] = out_lanes[0]; o1[1095] = out_lanes[1]; }
 
         o[1096] = o1[1096] = 0;
 
         o[1097] = o1[1097] = 0;
 
-        o[1098] = (f_4__d_theta_dot_3__d_z_b3)[0];
-        o1[1098] = (f_4__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_z_b3; o[1098] = out_lanes[0]; o1[1098] = out_lanes[1]; }
 
         o[1099] = o1[1099] = 0;
 
-        o[1100] = (f_0__d_theta_dot_b__d_epsilon_3)[0];
-        o1[1100] = (f_0__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_3; o[1100] = out_lanes[0]; o1[1100] = out_lanes[1]; }
 
         o[1101] = o1[1101] = 0;
 
         o[1102] = o1[1102] = 0;
 
-        o[1103] = (f_0__d_theta_dot_3__d_epsilon_3)[0];
-        o1[1103] = (f_0__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_epsilon_3; o[1103] = out_lanes[0]; o1[1103] = out_lanes[1]; }
 
         o[1104] = o1[1104] = 0;
 
-        o[1105] = (f_1__d_theta_dot_b__d_epsilon_3)[0];
-        o1[1105] = (f_1__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_3; o[1105] = out_lanes[0]; o1[1105] = out_lanes[1]; }
 
         o[1106] = o1[1106] = 0;
 
         o[1107] = o1[1107] = 0;
 
-        o[1108] = (f_1__d_theta_dot_3__d_epsilon_3)[0];
-        o1[1108] = (f_1__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_epsilon_3; o[1108] = out_lanes[0]; o1[1108] = out_lanes[1]; }
 
         o[1109] = o1[1109] = 0;
 
-        o[1110] = (f_2__d_theta_dot_b__d_epsilon_3)[0];
-        o1[1110] = (f_2__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_epsilon_3; o[1110] = out_lanes[0]; o1[1110] = out_lanes[1]; }
 
         o[1111] = o1[1111] = 0;
 
         o[1112] = o1[1112] = 0;
 
-        o[1113] = (f_2__d_theta_dot_3__d_epsilon_3)[0];
-        o1[1113] = (f_2__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_epsilon_3; o[1113] = out_lanes[0]; o1[1113] = out_lanes[1]; }
 
         o[1114] = o1[1114] = 0;
 
-        o[1115] = (f_3__d_theta_dot_b__d_epsilon_3)[0];
-        o1[1115] = (f_3__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_epsilon_3; o[1115] = out_lanes[0]; o1[1115] = out_lanes[1]; }
 
         o[1116] = o1[1116] = 0;
 
         o[1117] = o1[1117] = 0;
 
-        o[1118] = (f_3__d_theta_dot_3__d_epsilon_3)[0];
-        o1[1118] = (f_3__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_epsilon_3; o[1118] = out_lanes[0]; o1[1118] = out_lanes[1]; }
 
         o[1119] = o1[1119] = 0;
 
-        o[1120] = (f_4__d_theta_dot_b__d_epsilon_3)[0];
-        o1[1120] = (f_4__d_theta_dot_b__d_epsilon_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_epsilon_3; o[1120] = out_lanes[0]; o1[1120] = out_lanes[1]; }
 
         o[1121] = o1[1121] = 0;
 
         o[1122] = o1[1122] = 0;
 
-        o[1123] = (f_4__d_theta_dot_3__d_epsilon_3)[0];
-        o1[1123] = (f_4__d_theta_dot_3__d_epsilon_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_epsilon_3; o[1123] = out_lanes[0]; o1[1123] = out_lanes[1]; }
 
         o[1124] = o1[1124] = 0;
 
-        o[1125] = (f_0__d_theta_dot_b__d_xi_3)[0];
-        o1[1125] = (f_0__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_3; o[1125] = out_lanes[0]; o1[1125] = out_lanes[1]; }
 
         o[1126] = o1[1126] = 0;
 
         o[1127] = o1[1127] = 0;
 
-        o[1128] = (f_0__d_theta_dot_3__d_xi_3)[0];
-        o1[1128] = (f_0__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_xi_3; o[1128] = out_lanes[0]; o1[1128] = out_lanes[1]; }
 
         o[1129] = o1[1129] = 0;
 
-        o[1130] = (f_1__d_theta_dot_b__d_xi_3)[0];
-        o1[1130] = (f_1__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_3; o[1130] = out_lanes[0]; o1[1130] = out_lanes[1]; }
 
         o[1131] = o1[1131] = 0;
 
         o[1132] = o1[1132] = 0;
 
-        o[1133] = (f_1__d_theta_dot_3__d_xi_3)[0];
-        o1[1133] = (f_1__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_xi_3; o[1133] = out_lanes[0]; o1[1133] = out_lanes[1]; }
 
         o[1134] = o1[1134] = 0;
 
-        o[1135] = (f_2__d_theta_dot_b__d_xi_3)[0];
-        o1[1135] = (f_2__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_xi_3; o[1135] = out_lanes[0]; o1[1135] = out_lanes[1]; }
 
         o[1136] = o1[1136] = 0;
 
         o[1137] = o1[1137] = 0;
 
-        o[1138] = (f_2__d_theta_dot_3__d_xi_3)[0];
-        o1[1138] = (f_2__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_xi_3; o[1138] = out_lanes[0]; o1[1138] = out_lanes[1]; }
 
         o[1139] = o1[1139] = 0;
 
-        o[1140] = (f_3__d_theta_dot_b__d_xi_3)[0];
-        o1[1140] = (f_3__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_xi_3; o[1140] = out_lanes[0]; o1[1140] = out_lanes[1]; }
 
         o[1141] = o1[1141] = 0;
 
         o[1142] = o1[1142] = 0;
 
-        o[1143] = (f_3__d_theta_dot_3__d_xi_3)[0];
-        o1[1143] = (f_3__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_xi_3; o[1143] = out_lanes[0]; o1[1143] = out_lanes[1]; }
 
         o[1144] = o1[1144] = 0;
 
-        o[1145] = (f_4__d_theta_dot_b__d_xi_3)[0];
-        o1[1145] = (f_4__d_theta_dot_b__d_xi_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_xi_3; o[1145] = out_lanes[0]; o1[1145] = out_lanes[1]; }
 
         o[1146] = o1[1146] = 0;
 
         o[1147] = o1[1147] = 0;
 
-        o[1148] = (f_4__d_theta_dot_3__d_xi_3)[0];
-        o1[1148] = (f_4__d_theta_dot_3__d_xi_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_xi_3; o[1148] = out_lanes[0]; o1[1148] = out_lanes[1]; }
 
         o[1149] = o1[1149] = 0;
 
-        o[1150] = (f_0__d_theta_dot_b__d_theta_o3)[0];
-        o1[1150] = (f_0__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o3; o[1150] = out_lanes[0]; o1[1150] = out_lanes[1]; }
 
-        o[1151] = (f_0__d_theta_dot_1__d_theta_o3)[0];
-        o1[1151] = (f_0__d_theta_dot_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o3; o[1151] = out_lanes[0]; o1[1151] = out_lanes[1]; }
 
-        o[1152] = (f_0__d_theta_dot_2__d_theta_o3)[0];
-        o1[1152] = (f_0__d_theta_dot_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o3; o[1152] = out_lanes[0]; o1[1152] = out_lanes[1]; }
 
-        o[1153] = (f_0__d_theta_dot_3__d_theta_o3)[0];
-        o1[1153] = (f_0__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o3; o[1153] = out_lanes[0]; o1[1153] = out_lanes[1]; }
 
-        o[1154] = (f_0__d_theta_dot_4__d_theta_o3)[0];
-        o1[1154] = (f_0__d_theta_dot_4__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o3; o[1154] = out_lanes[0]; o1[1154] = out_lanes[1]; }
 
-        o[1155] = (f_1__d_theta_dot_b__d_theta_o3)[0];
-        o1[1155] = (f_1__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o3; o[1155] = out_lanes[0]; o1[1155] = out_lanes[1]; }
 
         o[1156] = o1[1156] = 0;
 
         o[1157] = o1[1157] = 0;
 
-        o[1158] = (f_1__d_theta_dot_3__d_theta_o3)[0];
-        o1[1158] = (f_1__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_theta_o3; o[1158] = out_lanes[0]; o1[1158] = out_lanes[1]; }
 
         o[1159] = o1[1159] = 0;
 
-        o[1160] = (f_2__d_theta_dot_b__d_theta_o3)[0];
-        o1[1160] = (f_2__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o3; o[1160] = out_lanes[0]; o1[1160] = out_lanes[1]; }
 
         o[1161] = o1[1161] = 0;
 
         o[1162] = o1[1162] = 0;
 
-        o[1163] = (f_2__d_theta_dot_3__d_theta_o3)[0];
-        o1[1163] = (f_2__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_theta_o3; o[1163] = out_lanes[0]; o1[1163] = out_lanes[1]; }
 
         o[1164] = o1[1164] = 0;
 
-        o[1165] = (f_3__d_theta_dot_b__d_theta_o3)[0];
-        o1[1165] = (f_3__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o3; o[1165] = out_lanes[0]; o1[1165] = out_lanes[1]; }
 
-        o[1166] = (f_3__d_theta_dot_1__d_theta_o3)[0];
-        o1[1166] = (f_3__d_theta_dot_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_theta_o3; o[1166] = out_lanes[0]; o1[1166] = out_lanes[1]; }
 
-        o[1167] = (f_3__d_theta_dot_2__d_theta_o3)[0];
-        o1[1167] = (f_3__d_theta_dot_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_theta_o3; o[1167] = out_lanes[0]; o1[1167] = out_lanes[1]; }
 
-        o[1168] = (f_3__d_theta_dot_3__d_theta_o3)[0];
-        o1[1168] = (f_3__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_theta_o3; o[1168] = out_lanes[0]; o1[1168] = out_lanes[1]; }
 
-        o[1169] = (f_3__d_theta_dot_4__d_theta_o3)[0];
-        o1[1169] = (f_3__d_theta_dot_4__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_theta_o3; o[1169] = out_lanes[0]; o1[1169] = out_lanes[1]; }
 
-        o[1170] = (f_4__d_theta_dot_b__d_theta_o3)[0];
-        o1[1170] = (f_4__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o3; o[1170] = out_lanes[0]; o1[1170] = out_lanes[1]; }
 
         o[1171] = o1[1171] = 0;
 
         o[1172] = o1[1172] = 0;
 
-        o[1173] = (f_4__d_theta_dot_3__d_theta_o3)[0];
-        o1[1173] = (f_4__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_theta_o3; o[1173] = out_lanes[0]; o1[1173] = out_lanes[1]; }
 
         o[1174] = o1[1174] = 0;
 
-        o[1175] = (f_0__d_theta_dot_b__d_m_4)[0];
-        o1[1175] = (f_0__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_4; o[1175] = out_lanes[0]; o1[1175] = out_lanes[1]; }
 
-        o[1176] = (f_0__d_theta_dot_1__d_m_4)[0];
-        o1[1176] = (f_0__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_4; o[1176] = out_lanes[0]; o1[1176] = out_lanes[1]; }
 
-        o[1177] = (f_0__d_theta_dot_2__d_m_4)[0];
-        o1[1177] = (f_0__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_4; o[1177] = out_lanes[0]; o1[1177] = out_lanes[1]; }
 
-        o[1178] = (f_0__d_theta_dot_3__d_m_4)[0];
-        o1[1178] = (f_0__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_4; o[1178] = out_lanes[0]; o1[1178] = out_lanes[1]; }
 
-        o[1179] = (f_0__d_theta_dot_4__d_m_4)[0];
-        o1[1179] = (f_0__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_4; o[1179] = out_lanes[0]; o1[1179] = out_lanes[1]; }
 
-        o[1180] = (f_1__d_theta_dot_b__d_m_4)[0];
-        o1[1180] = (f_1__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_4; o[1180] = out_lanes[0]; o1[1180] = out_lanes[1]; }
 
-        o[1181] = (f_1__d_theta_dot_1__d_m_4)[0];
-        o1[1181] = (f_1__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_4; o[1181] = out_lanes[0]; o1[1181] = out_lanes[1]; }
 
-        o[1182] = (f_1__d_theta_dot_2__d_m_4)[0];
-        o1[1182] = (f_1__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_4; o[1182] = out_lanes[0]; o1[1182] = out_lanes[1]; }
 
-        o[1183] = (f_1__d_theta_dot_3__d_m_4)[0];
-        o1[1183] = (f_1__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_4; o[1183] = out_lanes[0]; o1[1183] = out_lanes[1]; }
 
-        o[1184] = (f_1__d_theta_dot_4__d_m_4)[0];
-        o1[1184] = (f_1__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_4; o[1184] = out_lanes[0]; o1[1184] = out_lanes[1]; }
 
-        o[1185] = (f_2__d_theta_dot_b__d_m_4)[0];
-        o1[1185] = (f_2__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_4; o[1185] = out_lanes[0]; o1[1185] = out_lanes[1]; }
 
-        o[1186] = (f_2__d_theta_dot_1__d_m_4)[0];
-        o1[1186] = (f_2__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_4; o[1186] = out_lanes[0]; o1[1186] = out_lanes[1]; }
 
-        o[1187] = (f_2__d_theta_dot_2__d_m_4)[0];
-        o1[1187] = (f_2__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_4; o[1187] = out_lanes[0]; o1[1187] = out_lanes[1]; }
 
-        o[1188] = (f_2__d_theta_dot_3__d_m_4)[0];
-        o1[1188] = (f_2__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_4; o[1188] = out_lanes[0]; o1[1188] = out_lanes[1]; }
 
-        o[1189] = (f_2__d_theta_dot_4__d_m_4)[0];
-        o1[1189] = (f_2__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_4; o[1189] = out_lanes[0]; o1[1189] = out_lanes[1]; }
 
-        o[1190] = (f_3__d_theta_dot_b__d_m_4)[0];
-        o1[1190] = (f_3__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_4; o[1190] = out_lanes[0]; o1[1190] = out_lanes[1]; }
 
-        o[1191] = (f_3__d_theta_dot_1__d_m_4)[0];
-        o1[1191] = (f_3__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_4; o[1191] = out_lanes[0]; o1[1191] = out_lanes[1]; }
 
-        o[1192] = (f_3__d_theta_dot_2__d_m_4)[0];
-        o1[1192] = (f_3__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_4; o[1192] = out_lanes[0]; o1[1192] = out_lanes[1]; }
 
-        o[1193] = (f_3__d_theta_dot_3__d_m_4)[0];
-        o1[1193] = (f_3__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_4; o[1193] = out_lanes[0]; o1[1193] = out_lanes[1]; }
 
-        o[1194] = (f_3__d_theta_dot_4__d_m_4)[0];
-        o1[1194] = (f_3__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_4; o[1194] = out_lanes[0]; o1[1194] = out_lanes[1]; }
 
-        o[1195] = (f_4__d_theta_dot_b__d_m_4)[0];
-        o1[1195] = (f_4__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_4; o[1195] = out_lanes[0]; o1[1195] = out_lanes[1]; }
 
-        o[1196] = (f_4__d_theta_dot_1__d_m_4)[0];
-        o1[1196] = (f_4__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_4; o[1196] = out_lanes[0]; o1[1196] = out_lanes[1]; }
 
-        o[1197] = (f_4__d_theta_dot_2__d_m_4)[0];
-        o1[1197] = (f_4__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_4; o[1197] = out_lanes[0]; o1[1197] = out_lanes[1]; }
 
-        o[1198] = (f_4__d_theta_dot_3__d_m_4)[0];
-        o1[1198] = (f_4__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_4; o[1198] = out_lanes[0]; o1[1198] = out_lanes[1]; }
 
-        o[1199] = (f_4__d_theta_dot_4__d_m_4)[0];
-        o1[1199] = (f_4__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_4; o[1199] = out_lanes[0]; o1[1199] = out_lanes[1]; }
 
         o[1200] = o1[1200] = 0;
 
@@ -24358,23 +22497,17 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1224] = o1[1224] = 0;
 
-        o[1225] = (f_0__d_theta_dot_b__d_L_4)[0];
-        o1[1225] = (f_0__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_4; o[1225] = out_lanes[0]; o1[1225] = out_lanes[1]; }
 
-        o[1226] = (f_0__d_theta_dot_1__d_L_4)[0];
-        o1[1226] = (f_0__d_theta_dot_1__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_4; o[1226] = out_lanes[0]; o1[1226] = out_lanes[1]; }
 
-        o[1227] = (f_0__d_theta_dot_2__d_L_4)[0];
-        o1[1227] = (f_0__d_theta_dot_2__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_4; o[1227] = out_lanes[0]; o1[1227] = out_lanes[1]; }
 
-        o[1228] = (f_0__d_theta_dot_3__d_L_4)[0];
-        o1[1228] = (f_0__d_theta_dot_3__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_4; o[1228] = out_lanes[0]; o1[1228] = out_lanes[1]; }
 
-        o[1229] = (f_0__d_theta_dot_4__d_L_4)[0];
-        o1[1229] = (f_0__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_4; o[1229] = out_lanes[0]; o1[1229] = out_lanes[1]; }
 
-        o[1230] = (f_1__d_theta_dot_b__d_L_4)[0];
-        o1[1230] = (f_1__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_4; o[1230] = out_lanes[0]; o1[1230] = out_lanes[1]; }
 
         o[1231] = o1[1231] = 0;
 
@@ -24382,11 +22515,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1233] = o1[1233] = 0;
 
-        o[1234] = (f_1__d_theta_dot_4__d_L_4)[0];
-        o1[1234] = (f_1__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_L_4; o[1234] = out_lanes[0]; o1[1234] = out_lanes[1]; }
 
-        o[1235] = (f_2__d_theta_dot_b__d_L_4)[0];
-        o1[1235] = (f_2__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_4; o[1235] = out_lanes[0]; o1[1235] = out_lanes[1]; }
 
         o[1236] = o1[1236] = 0;
 
@@ -24394,11 +22525,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1238] = o1[1238] = 0;
 
-        o[1239] = (f_2__d_theta_dot_4__d_L_4)[0];
-        o1[1239] = (f_2__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_L_4; o[1239] = out_lanes[0]; o1[1239] = out_lanes[1]; }
 
-        o[1240] = (f_3__d_theta_dot_b__d_L_4)[0];
-        o1[1240] = (f_3__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_4; o[1240] = out_lanes[0]; o1[1240] = out_lanes[1]; }
 
         o[1241] = o1[1241] = 0;
 
@@ -24406,26 +22535,19 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1243] = o1[1243] = 0;
 
-        o[1244] = (f_3__d_theta_dot_4__d_L_4)[0];
-        o1[1244] = (f_3__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_L_4; o[1244] = out_lanes[0]; o1[1244] = out_lanes[1]; }
 
-        o[1245] = (f_4__d_theta_dot_b__d_L_4)[0];
-        o1[1245] = (f_4__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_4; o[1245] = out_lanes[0]; o1[1245] = out_lanes[1]; }
 
-        o[1246] = (f_4__d_theta_dot_1__d_L_4)[0];
-        o1[1246] = (f_4__d_theta_dot_1__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_L_4; o[1246] = out_lanes[0]; o1[1246] = out_lanes[1]; }
 
-        o[1247] = (f_4__d_theta_dot_2__d_L_4)[0];
-        o1[1247] = (f_4__d_theta_dot_2__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_L_4; o[1247] = out_lanes[0]; o1[1247] = out_lanes[1]; }
 
-        o[1248] = (f_4__d_theta_dot_3__d_L_4)[0];
-        o1[1248] = (f_4__d_theta_dot_3__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_L_4; o[1248] = out_lanes[0]; o1[1248] = out_lanes[1]; }
 
-        o[1249] = (f_4__d_theta_dot_4__d_L_4)[0];
-        o1[1249] = (f_4__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_L_4; o[1249] = out_lanes[0]; o1[1249] = out_lanes[1]; }
 
-        o[1250] = (f_0__d_theta_dot_b__d_S_4)[0];
-        o1[1250] = (f_0__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_4; o[1250] = out_lanes[0]; o1[1250] = out_lanes[1]; }
 
         o[1251] = o1[1251] = 0;
 
@@ -24433,11 +22555,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1253] = o1[1253] = 0;
 
-        o[1254] = (f_0__d_theta_dot_4__d_S_4)[0];
-        o1[1254] = (f_0__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_S_4; o[1254] = out_lanes[0]; o1[1254] = out_lanes[1]; }
 
-        o[1255] = (f_1__d_theta_dot_b__d_S_4)[0];
-        o1[1255] = (f_1__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_4; o[1255] = out_lanes[0]; o1[1255] = out_lanes[1]; }
 
         o[1256] = o1[1256] = 0;
 
@@ -24445,11 +22565,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1258] = o1[1258] = 0;
 
-        o[1259] = (f_1__d_theta_dot_4__d_S_4)[0];
-        o1[1259] = (f_1__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_S_4; o[1259] = out_lanes[0]; o1[1259] = out_lanes[1]; }
 
-        o[1260] = (f_2__d_theta_dot_b__d_S_4)[0];
-        o1[1260] = (f_2__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_4; o[1260] = out_lanes[0]; o1[1260] = out_lanes[1]; }
 
         o[1261] = o1[1261] = 0;
 
@@ -24457,11 +22575,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1263] = o1[1263] = 0;
 
-        o[1264] = (f_2__d_theta_dot_4__d_S_4)[0];
-        o1[1264] = (f_2__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_S_4; o[1264] = out_lanes[0]; o1[1264] = out_lanes[1]; }
 
-        o[1265] = (f_3__d_theta_dot_b__d_S_4)[0];
-        o1[1265] = (f_3__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_4; o[1265] = out_lanes[0]; o1[1265] = out_lanes[1]; }
 
         o[1266] = o1[1266] = 0;
 
@@ -24469,11 +22585,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1268] = o1[1268] = 0;
 
-        o[1269] = (f_3__d_theta_dot_4__d_S_4)[0];
-        o1[1269] = (f_3__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_S_4; o[1269] = out_lanes[0]; o1[1269] = out_lanes[1]; }
 
-        o[1270] = (f_4__d_theta_dot_b__d_S_4)[0];
-        o1[1270] = (f_4__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_4; o[1270] = out_lanes[0]; o1[1270] = out_lanes[1]; }
 
         o[1271] = o1[1271] = 0;
 
@@ -24481,8 +22595,7 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1273] = o1[1273] = 0;
 
-        o[1274] = (f_4__d_theta_dot_4__d_S_4)[0];
-        o1[1274] = (f_4__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_S_4; o[1274] = out_lanes[0]; o1[1274] = out_lanes[1]; }
 
         o[1275] = o1[1275] = 0;
 
@@ -24584,23 +22697,17 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1324] = o1[1324] = -1;
 
-        o[1325] = (f_0__d_theta_dot_b__d_x_b4)[0];
-        o1[1325] = (f_0__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b4; o[1325] = out_lanes[0]; o1[1325] = out_lanes[1]; }
 
-        o[1326] = (f_0__d_theta_dot_1__d_x_b4)[0];
-        o1[1326] = (f_0__d_theta_dot_1__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b4; o[1326] = out_lanes[0]; o1[1326] = out_lanes[1]; }
 
-        o[1327] = (f_0__d_theta_dot_2__d_x_b4)[0];
-        o1[1327] = (f_0__d_theta_dot_2__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b4; o[1327] = out_lanes[0]; o1[1327] = out_lanes[1]; }
 
-        o[1328] = (f_0__d_theta_dot_3__d_x_b4)[0];
-        o1[1328] = (f_0__d_theta_dot_3__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b4; o[1328] = out_lanes[0]; o1[1328] = out_lanes[1]; }
 
-        o[1329] = (f_0__d_theta_dot_4__d_x_b4)[0];
-        o1[1329] = (f_0__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b4; o[1329] = out_lanes[0]; o1[1329] = out_lanes[1]; }
 
-        o[1330] = (f_1__d_theta_dot_b__d_x_b4)[0];
-        o1[1330] = (f_1__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b4; o[1330] = out_lanes[0]; o1[1330] = out_lanes[1]; }
 
         o[1331] = o1[1331] = 0;
 
@@ -24608,11 +22715,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1333] = o1[1333] = 0;
 
-        o[1334] = (f_1__d_theta_dot_4__d_x_b4)[0];
-        o1[1334] = (f_1__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_x_b4; o[1334] = out_lanes[0]; o1[1334] = out_lanes[1]; }
 
-        o[1335] = (f_2__d_theta_dot_b__d_x_b4)[0];
-        o1[1335] = (f_2__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b4; o[1335] = out_lanes[0]; o1[1335] = out_lanes[1]; }
 
         o[1336] = o1[1336] = 0;
 
@@ -24620,11 +22725,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1338] = o1[1338] = 0;
 
-        o[1339] = (f_2__d_theta_dot_4__d_x_b4)[0];
-        o1[1339] = (f_2__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_x_b4; o[1339] = out_lanes[0]; o1[1339] = out_lanes[1]; }
 
-        o[1340] = (f_3__d_theta_dot_b__d_x_b4)[0];
-        o1[1340] = (f_3__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b4; o[1340] = out_lanes[0]; o1[1340] = out_lanes[1]; }
 
         o[1341] = o1[1341] = 0;
 
@@ -24632,11 +22735,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1343] = o1[1343] = 0;
 
-        o[1344] = (f_3__d_theta_dot_4__d_x_b4)[0];
-        o1[1344] = (f_3__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_x_b4; o[1344] = out_lanes[0]; o1[1344] = out_lanes[1]; }
 
-        o[1345] = (f_4__d_theta_dot_b__d_x_b4)[0];
-        o1[1345] = (f_4__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b4; o[1345] = out_lanes[0]; o1[1345] = out_lanes[1]; }
 
         o[1346] = o1[1346] = 0;
 
@@ -24644,26 +22745,19 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1348] = o1[1348] = 0;
 
-        o[1349] = (f_4__d_theta_dot_4__d_x_b4)[0];
-        o1[1349] = (f_4__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_x_b4; o[1349] = out_lanes[0]; o1[1349] = out_lanes[1]; }
 
-        o[1350] = (f_0__d_theta_dot_b__d_z_b4)[0];
-        o1[1350] = (f_0__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b4; o[1350] = out_lanes[0]; o1[1350] = out_lanes[1]; }
 
-        o[1351] = (f_0__d_theta_dot_1__d_z_b4)[0];
-        o1[1351] = (f_0__d_theta_dot_1__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b4; o[1351] = out_lanes[0]; o1[1351] = out_lanes[1]; }
 
-        o[1352] = (f_0__d_theta_dot_2__d_z_b4)[0];
-        o1[1352] = (f_0__d_theta_dot_2__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b4; o[1352] = out_lanes[0]; o1[1352] = out_lanes[1]; }
 
-        o[1353] = (f_0__d_theta_dot_3__d_z_b4)[0];
-        o1[1353] = (f_0__d_theta_dot_3__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b4; o[1353] = out_lanes[0]; o1[1353] = out_lanes[1]; }
 
-        o[1354] = (f_0__d_theta_dot_4__d_z_b4)[0];
-        o1[1354] = (f_0__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b4; o[1354] = out_lanes[0]; o1[1354] = out_lanes[1]; }
 
-        o[1355] = (f_1__d_theta_dot_b__d_z_b4)[0];
-        o1[1355] = (f_1__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b4; o[1355] = out_lanes[0]; o1[1355] = out_lanes[1]; }
 
         o[1356] = o1[1356] = 0;
 
@@ -24671,11 +22765,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1358] = o1[1358] = 0;
 
-        o[1359] = (f_1__d_theta_dot_4__d_z_b4)[0];
-        o1[1359] = (f_1__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_z_b4; o[1359] = out_lanes[0]; o1[1359] = out_lanes[1]; }
 
-        o[1360] = (f_2__d_theta_dot_b__d_z_b4)[0];
-        o1[1360] = (f_2__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b4; o[1360] = out_lanes[0]; o1[1360] = out_lanes[1]; }
 
         o[1361] = o1[1361] = 0;
 
@@ -24683,11 +22775,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1363] = o1[1363] = 0;
 
-        o[1364] = (f_2__d_theta_dot_4__d_z_b4)[0];
-        o1[1364] = (f_2__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_z_b4; o[1364] = out_lanes[0]; o1[1364] = out_lanes[1]; }
 
-        o[1365] = (f_3__d_theta_dot_b__d_z_b4)[0];
-        o1[1365] = (f_3__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b4; o[1365] = out_lanes[0]; o1[1365] = out_lanes[1]; }
 
         o[1366] = o1[1366] = 0;
 
@@ -24695,11 +22785,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1368] = o1[1368] = 0;
 
-        o[1369] = (f_3__d_theta_dot_4__d_z_b4)[0];
-        o1[1369] = (f_3__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_z_b4; o[1369] = out_lanes[0]; o1[1369] = out_lanes[1]; }
 
-        o[1370] = (f_4__d_theta_dot_b__d_z_b4)[0];
-        o1[1370] = (f_4__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b4; o[1370] = out_lanes[0]; o1[1370] = out_lanes[1]; }
 
         o[1371] = o1[1371] = 0;
 
@@ -24707,11 +22795,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1373] = o1[1373] = 0;
 
-        o[1374] = (f_4__d_theta_dot_4__d_z_b4)[0];
-        o1[1374] = (f_4__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_z_b4; o[1374] = out_lanes[0]; o1[1374] = out_lanes[1]; }
 
-        o[1375] = (f_0__d_theta_dot_b__d_epsilon_4)[0];
-        o1[1375] = (f_0__d_theta_dot_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_epsilon_4; o[1375] = out_lanes[0]; o1[1375] = out_lanes[1]; }
 
         o[1376] = o1[1376] = 0;
 
@@ -24719,11 +22805,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1378] = o1[1378] = 0;
 
-        o[1379] = (f_0__d_theta_dot_4__d_epsilon_4)[0];
-        o1[1379] = (f_0__d_theta_dot_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_epsilon_4; o[1379] = out_lanes[0]; o1[1379] = out_lanes[1]; }
 
-        o[1380] = (f_1__d_theta_dot_b__d_epsilon_4)[0];
-        o1[1380] = (f_1__d_theta_dot_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_epsilon_4; o[1380] = out_lanes[0]; o1[1380] = out_lanes[1]; }
 
         o[1381] = o1[1381] = 0;
 
@@ -24731,11 +22815,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1383] = o1[1383] = 0;
 
-        o[1384] = (f_1__d_theta_dot_4__d_epsilon_4)[0];
-        o1[1384] = (f_1__d_theta_dot_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_epsilon_4; o[1384] = out_lanes[0]; o1[1384] = out_lanes[1]; }
 
-        o[1385] = (f_2__d_theta_dot_b__d_epsilon_4)[0];
-        o1[1385] = (f_2__d_theta_dot_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_epsilon_4; o[1385] = out_lanes[0]; o1[1385] = out_lanes[1]; }
 
         o[1386] = o1[1386] = 0;
 
@@ -24743,11 +22825,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1388] = o1[1388] = 0;
 
-        o[1389] = (f_2__d_theta_dot_4__d_epsilon_4)[0];
-        o1[1389] = (f_2__d_theta_dot_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_epsilon_4; o[1389] = out_lanes[0]; o1[1389] = out_lanes[1]; }
 
-        o[1390] = (f_3__d_theta_dot_b__d_epsilon_4)[0];
-        o1[1390] = (f_3__d_theta_dot_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_epsilon_4; o[1390] = out_lanes[0]; o1[1390] = out_lanes[1]; }
 
         o[1391] = o1[1391] = 0;
 
@@ -24755,11 +22835,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1393] = o1[1393] = 0;
 
-        o[1394] = (f_3__d_theta_dot_4__d_epsilon_4)[0];
-        o1[1394] = (f_3__d_theta_dot_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_epsilon_4; o[1394] = out_lanes[0]; o1[1394] = out_lanes[1]; }
 
-        o[1395] = (f_4__d_theta_dot_b__d_epsilon_4)[0];
-        o1[1395] = (f_4__d_theta_dot_b__d_epsilon_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_epsilon_4; o[1395] = out_lanes[0]; o1[1395] = out_lanes[1]; }
 
         o[1396] = o1[1396] = 0;
 
@@ -24767,11 +22845,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1398] = o1[1398] = 0;
 
-        o[1399] = (f_4__d_theta_dot_4__d_epsilon_4)[0];
-        o1[1399] = (f_4__d_theta_dot_4__d_epsilon_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_epsilon_4; o[1399] = out_lanes[0]; o1[1399] = out_lanes[1]; }
 
-        o[1400] = (f_0__d_theta_dot_b__d_xi_4)[0];
-        o1[1400] = (f_0__d_theta_dot_b__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_xi_4; o[1400] = out_lanes[0]; o1[1400] = out_lanes[1]; }
 
         o[1401] = o1[1401] = 0;
 
@@ -24779,11 +22855,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1403] = o1[1403] = 0;
 
-        o[1404] = (f_0__d_theta_dot_4__d_xi_4)[0];
-        o1[1404] = (f_0__d_theta_dot_4__d_xi_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_xi_4; o[1404] = out_lanes[0]; o1[1404] = out_lanes[1]; }
 
-        o[1405] = (f_1__d_theta_dot_b__d_xi_4)[0];
-        o1[1405] = (f_1__d_theta_dot_b__d_xi_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_xi_4; o[1405] = out_lanes[0]; o1[1405] = out_lanes[1]; }
 
         o[1406] = o1[1406] = 0;
 
@@ -24791,11 +22865,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1408] = o1[1408] = 0;
 
-        o[1409] = (f_1__d_theta_dot_4__d_xi_4)[0];
-        o1[1409] = (f_1__d_theta_dot_4__d_xi_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_xi_4; o[1409] = out_lanes[0]; o1[1409] = out_lanes[1]; }
 
-        o[1410] = (f_2__d_theta_dot_b__d_xi_4)[0];
-        o1[1410] = (f_2__d_theta_dot_b__d_xi_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_xi_4; o[1410] = out_lanes[0]; o1[1410] = out_lanes[1]; }
 
         o[1411] = o1[1411] = 0;
 
@@ -24803,11 +22875,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1413] = o1[1413] = 0;
 
-        o[1414] = (f_2__d_theta_dot_4__d_xi_4)[0];
-        o1[1414] = (f_2__d_theta_dot_4__d_xi_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_xi_4; o[1414] = out_lanes[0]; o1[1414] = out_lanes[1]; }
 
-        o[1415] = (f_3__d_theta_dot_b__d_xi_4)[0];
-        o1[1415] = (f_3__d_theta_dot_b__d_xi_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_xi_4; o[1415] = out_lanes[0]; o1[1415] = out_lanes[1]; }
 
         o[1416] = o1[1416] = 0;
 
@@ -24815,11 +22885,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1418] = o1[1418] = 0;
 
-        o[1419] = (f_3__d_theta_dot_4__d_xi_4)[0];
-        o1[1419] = (f_3__d_theta_dot_4__d_xi_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_xi_4; o[1419] = out_lanes[0]; o1[1419] = out_lanes[1]; }
 
-        o[1420] = (f_4__d_theta_dot_b__d_xi_4)[0];
-        o1[1420] = (f_4__d_theta_dot_b__d_xi_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_xi_4; o[1420] = out_lanes[0]; o1[1420] = out_lanes[1]; }
 
         o[1421] = o1[1421] = 0;
 
@@ -24827,26 +22895,19 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1423] = o1[1423] = 0;
 
-        o[1424] = (f_4__d_theta_dot_4__d_xi_4)[0];
-        o1[1424] = (f_4__d_theta_dot_4__d_xi_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_xi_4; o[1424] = out_lanes[0]; o1[1424] = out_lanes[1]; }
 
-        o[1425] = (f_0__d_theta_dot_b__d_theta_o4)[0];
-        o1[1425] = (f_0__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o4; o[1425] = out_lanes[0]; o1[1425] = out_lanes[1]; }
 
-        o[1426] = (f_0__d_theta_dot_1__d_theta_o4)[0];
-        o1[1426] = (f_0__d_theta_dot_1__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o4; o[1426] = out_lanes[0]; o1[1426] = out_lanes[1]; }
 
-        o[1427] = (f_0__d_theta_dot_2__d_theta_o4)[0];
-        o1[1427] = (f_0__d_theta_dot_2__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o4; o[1427] = out_lanes[0]; o1[1427] = out_lanes[1]; }
 
-        o[1428] = (f_0__d_theta_dot_3__d_theta_o4)[0];
-        o1[1428] = (f_0__d_theta_dot_3__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o4; o[1428] = out_lanes[0]; o1[1428] = out_lanes[1]; }
 
-        o[1429] = (f_0__d_theta_dot_4__d_theta_o4)[0];
-        o1[1429] = (f_0__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o4; o[1429] = out_lanes[0]; o1[1429] = out_lanes[1]; }
 
-        o[1430] = (f_1__d_theta_dot_b__d_theta_o4)[0];
-        o1[1430] = (f_1__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o4; o[1430] = out_lanes[0]; o1[1430] = out_lanes[1]; }
 
         o[1431] = o1[1431] = 0;
 
@@ -24854,11 +22915,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1433] = o1[1433] = 0;
 
-        o[1434] = (f_1__d_theta_dot_4__d_theta_o4)[0];
-        o1[1434] = (f_1__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_theta_o4; o[1434] = out_lanes[0]; o1[1434] = out_lanes[1]; }
 
-        o[1435] = (f_2__d_theta_dot_b__d_theta_o4)[0];
-        o1[1435] = (f_2__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o4; o[1435] = out_lanes[0]; o1[1435] = out_lanes[1]; }
 
         o[1436] = o1[1436] = 0;
 
@@ -24866,11 +22925,9 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1438] = o1[1438] = 0;
 
-        o[1439] = (f_2__d_theta_dot_4__d_theta_o4)[0];
-        o1[1439] = (f_2__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_theta_o4; o[1439] = out_lanes[0]; o1[1439] = out_lanes[1]; }
 
-        o[1440] = (f_3__d_theta_dot_b__d_theta_o4)[0];
-        o1[1440] = (f_3__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o4; o[1440] = out_lanes[0]; o1[1440] = out_lanes[1]; }
 
         o[1441] = o1[1441] = 0;
 
@@ -24878,23 +22935,17 @@ void flexaero_b4_jacobian_qd_dp(long P, const double *in_q, const double *in_qd,
 
         o[1443] = o1[1443] = 0;
 
-        o[1444] = (f_3__d_theta_dot_4__d_theta_o4)[0];
-        o1[1444] = (f_3__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_theta_o4; o[1444] = out_lanes[0]; o1[1444] = out_lanes[1]; }
 
-        o[1445] = (f_4__d_theta_dot_b__d_theta_o4)[0];
-        o1[1445] = (f_4__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o4; o[1445] = out_lanes[0]; o1[1445] = out_lanes[1]; }
 
-        o[1446] = (f_4__d_theta_dot_1__d_theta_o4)[0];
-        o1[1446] = (f_4__d_theta_dot_1__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_theta_o4; o[1446] = out_lanes[0]; o1[1446] = out_lanes[1]; }
 
-        o[1447] = (f_4__d_theta_dot_2__d_theta_o4)[0];
-        o1[1447] = (f_4__d_theta_dot_2__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_theta_o4; o[1447] = out_lanes[0]; o1[1447] = out_lanes[1]; }
 
-        o[1448] = (f_4__d_theta_dot_3__d_theta_o4)[0];
-        o1[1448] = (f_4__d_theta_dot_3__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_theta_o4; o[1448] = out_lanes[0]; o1[1448] = out_lanes[1]; }
 
-        o[1449] = (f_4__d_theta_dot_4__d_theta_o4)[0];
-        o1[1449] = (f_4__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_theta_o4; o[1449] = out_lanes[0]; o1[1449] = out_lanes[1]; }
 
     }
 }

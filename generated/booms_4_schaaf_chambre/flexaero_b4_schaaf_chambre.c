@@ -157,80 +157,55 @@ void flexaero_b4_schaaf_chambre_mass_matrix(long P, const double *in_q, const do
         const lanes M_4_4 = J_4 + x16*(-x44*x46 - x45*x46) + m_4*(x44 + x45);
         double *o = out + k * 25;
         double *o1 = out + k1 * 25;
-        o[0] = (M_0_0)[0];
-        o1[0] = (M_0_0)[1];
+        { const lanes out_lanes = M_0_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1)[0];
-        o1[1] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2)[0];
-        o1[2] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3)[0];
-        o1[3] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_4)[0];
-        o1[4] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_0_1)[0];
-        o1[5] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_1_1)[0];
-        o1[6] = (M_1_1)[1];
+        { const lanes out_lanes = M_1_1; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_2)[0];
-        o1[7] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_1_3)[0];
-        o1[8] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_1_4)[0];
-        o1[9] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_0_2)[0];
-        o1[10] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_1_2)[0];
-        o1[11] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_2_2)[0];
-        o1[12] = (M_2_2)[1];
+        { const lanes out_lanes = M_2_2; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_2_3)[0];
-        o1[13] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_2_4)[0];
-        o1[14] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_0_3)[0];
-        o1[15] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_1_3)[0];
-        o1[16] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (M_2_3)[0];
-        o1[17] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (M_3_3)[0];
-        o1[18] = (M_3_3)[1];
+        { const lanes out_lanes = M_3_3; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_3_4)[0];
-        o1[19] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_0_4)[0];
-        o1[20] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_1_4)[0];
-        o1[21] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (M_2_4)[0];
-        o1[22] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (M_3_4)[0];
-        o1[23] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_4_4)[0];
-        o1[24] = (M_4_4)[1];
+        { const lanes out_lanes = M_4_4; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
     }
 }
@@ -638,20 +613,15 @@ void flexaero_b4_schaaf_chambre_forcing(long P, const double *in_q, const double
         const lanes f_4 = Q_gg_4 + x36*(x43*F_tot_x - x44*F_tot_z) - x25*F_4_x - x36*(-x166*x44 + (1.0/2.0)*x165*L_4*m_4*t_4_z) - M_0_4*omega_o_dot - b_4*theta_dot_4 - k_4*theta_4 - m_4*(-x25*aq_4_x + (1.0/2.0)*L_4*aq_4_z*t_4_x) + (1.0/2.0)*F_4_z*L_4*t_4_x;
         double *o = out + k * 5;
         double *o1 = out + k1 * 5;
-        o[0] = (f_0)[0];
-        o1[0] = (f_0)[1];
+        { const lanes out_lanes = f_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1)[0];
-        o1[1] = (f_1)[1];
+        { const lanes out_lanes = f_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2)[0];
-        o1[2] = (f_2)[1];
+        { const lanes out_lanes = f_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3)[0];
-        o1[3] = (f_3)[1];
+        { const lanes out_lanes = f_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_4)[0];
-        o1[4] = (f_4)[1];
+        { const lanes out_lanes = f_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
     }
 }
@@ -1850,80 +1820,55 @@ void flexaero_b4_schaaf_chambre_jacobian_q(long P, const double *in_q, const dou
         const lanes E_4__d_theta_4 = f_4__d_theta_4 + x594*al_4_x__d_theta_4 + x596*al_4_z__d_theta_4 + x607*t_4_x__d_theta_4 + x608*t_4_z__d_theta_4;
         double *o = out + k * 25;
         double *o1 = out + k1 * 25;
-        o[0] = (E_0__d_theta_b)[0];
-        o1[0] = (E_0__d_theta_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (E_0__d_theta_1)[0];
-        o1[1] = (E_0__d_theta_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (E_0__d_theta_2)[0];
-        o1[2] = (E_0__d_theta_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (E_0__d_theta_3)[0];
-        o1[3] = (E_0__d_theta_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (E_0__d_theta_4)[0];
-        o1[4] = (E_0__d_theta_4)[1];
+        { const lanes out_lanes = E_0__d_theta_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (E_1__d_theta_b)[0];
-        o1[5] = (E_1__d_theta_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (E_1__d_theta_1)[0];
-        o1[6] = (E_1__d_theta_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (E_1__d_theta_2)[0];
-        o1[7] = (E_1__d_theta_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (E_1__d_theta_3)[0];
-        o1[8] = (E_1__d_theta_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (E_1__d_theta_4)[0];
-        o1[9] = (E_1__d_theta_4)[1];
+        { const lanes out_lanes = E_1__d_theta_4; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (E_2__d_theta_b)[0];
-        o1[10] = (E_2__d_theta_b)[1];
+        { const lanes out_lanes = E_2__d_theta_b; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (E_2__d_theta_1)[0];
-        o1[11] = (E_2__d_theta_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (E_2__d_theta_2)[0];
-        o1[12] = (E_2__d_theta_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (E_2__d_theta_3)[0];
-        o1[13] = (E_2__d_theta_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (E_2__d_theta_4)[0];
-        o1[14] = (E_2__d_theta_4)[1];
+        { const lanes out_lanes = E_2__d_theta_4; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (E_3__d_theta_b)[0];
-        o1[15] = (E_3__d_theta_b)[1];
+        { const lanes out_lanes = E_3__d_theta_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (E_3__d_theta_1)[0];
-        o1[16] = (E_3__d_theta_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (E_3__d_theta_2)[0];
-        o1[17] = (E_3__d_theta_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (E_3__d_theta_3)[0];
-        o1[18] = (E_3__d_theta_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (E_3__d_theta_4)[0];
-        o1[19] = (E_3__d_theta_4)[1];
+        { const lanes out_lanes = E_3__d_theta_4; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (E_4__d_theta_b)[0];
-        o1[20] = (E_4__d_theta_b)[1];
+        { const lanes out_lanes = E_4__d_theta_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (E_4__d_theta_1)[0];
-        o1[21] = (E_4__d_theta_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (E_4__d_theta_2)[0];
-        o1[22] = (E_4__d_theta_2)[1];
+        { const lanes out_lanes = E_4__d_theta_2; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (E_4__d_theta_3)[0];
-        o1[23] = (E_4__d_theta_3)[1];
+        { const lanes out_lanes = E_4__d_theta_3; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (E_4__d_theta_4)[0];
-        o1[24] = (E_4__d_theta_4)[1];
+        { const lanes out_lanes = E_4__d_theta_4; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
     }
 }
@@ -2626,80 +2571,55 @@ void flexaero_b4_schaaf_chambre_jacobian_qd(long P, const double *in_q, const do
         const lanes f_4__d_theta_dot_4 = x436 - x437 - b_4 + x364*x437 + x424*aq_4_x__d_theta_dot_4 + x426*aq_4_z__d_theta_dot_4 - x364*x436;
         double *o = out + k * 25;
         double *o1 = out + k1 * 25;
-        o[0] = (f_0__d_theta_dot_b)[0];
-        o1[0] = (f_0__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1)[0];
-        o1[1] = (f_0__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_dot_2)[0];
-        o1[2] = (f_0__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_3)[0];
-        o1[3] = (f_0__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_dot_4)[0];
-        o1[4] = (f_0__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_dot_b)[0];
-        o1[5] = (f_1__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_dot_1)[0];
-        o1[6] = (f_1__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_dot_2)[0];
-        o1[7] = (f_1__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_1__d_theta_dot_3)[0];
-        o1[8] = (f_1__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_theta_dot_4)[0];
-        o1[9] = (f_1__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_dot_b)[0];
-        o1[10] = (f_2__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_dot_1)[0];
-        o1[11] = (f_2__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_theta_dot_2)[0];
-        o1[12] = (f_2__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_2__d_theta_dot_3)[0];
-        o1[13] = (f_2__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_theta_dot_4)[0];
-        o1[14] = (f_2__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_dot_b)[0];
-        o1[15] = (f_3__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_3__d_theta_dot_1)[0];
-        o1[16] = (f_3__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_3__d_theta_dot_2)[0];
-        o1[17] = (f_3__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_theta_dot_3)[0];
-        o1[18] = (f_3__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_3__d_theta_dot_4)[0];
-        o1[19] = (f_3__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_4__d_theta_dot_b)[0];
-        o1[20] = (f_4__d_theta_dot_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_4__d_theta_dot_1)[0];
-        o1[21] = (f_4__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_4__d_theta_dot_2)[0];
-        o1[22] = (f_4__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_4__d_theta_dot_3)[0];
-        o1[23] = (f_4__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_4__d_theta_dot_4)[0];
-        o1[24] = (f_4__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
     }
 }
@@ -2844,17 +2764,13 @@ void flexaero_b4_schaaf_chambre_boom_flow_angle(long P, const double *in_q, cons
         const lanes cos_alpha_4 = t_4_x*w_4_x + t_4_z*w_4_z;
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[0];
-        o1[0] = (v_atan2(sin_alpha_1, cos_alpha_1))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_1, cos_alpha_1); o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (v_atan2(sin_alpha_2, cos_alpha_2))[0];
-        o1[1] = (v_atan2(sin_alpha_2, cos_alpha_2))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_2, cos_alpha_2); o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (v_atan2(sin_alpha_3, cos_alpha_3))[0];
-        o1[2] = (v_atan2(sin_alpha_3, cos_alpha_3))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_3, cos_alpha_3); o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (v_atan2(sin_alpha_4, cos_alpha_4))[0];
-        o1[3] = (v_atan2(sin_alpha_4, cos_alpha_4))[1];
+        { const lanes out_lanes = v_atan2(sin_alpha_4, cos_alpha_4); o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -3060,29 +2976,21 @@ void flexaero_b4_schaaf_chambre_boom_coefficients(long P, const double *in_q, co
         const lanes C_L_4 = x94*cos_alpha_4 - x96*cos_alpha_4*sin_alpha_4;
         double *o = out + k * 8;
         double *o1 = out + k1 * 8;
-        o[0] = (C_D_1)[0];
-        o1[0] = (C_D_1)[1];
+        { const lanes out_lanes = C_D_1; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (C_L_1)[0];
-        o1[1] = (C_L_1)[1];
+        { const lanes out_lanes = C_L_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (C_D_2)[0];
-        o1[2] = (C_D_2)[1];
+        { const lanes out_lanes = C_D_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (C_L_2)[0];
-        o1[3] = (C_L_2)[1];
+        { const lanes out_lanes = C_L_2; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (C_D_3)[0];
-        o1[4] = (C_D_3)[1];
+        { const lanes out_lanes = C_D_3; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (C_L_3)[0];
-        o1[5] = (C_L_3)[1];
+        { const lanes out_lanes = C_L_3; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (C_D_4)[0];
-        o1[6] = (C_D_4)[1];
+        { const lanes out_lanes = C_D_4; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (C_L_4)[0];
-        o1[7] = (C_L_4)[1];
+        { const lanes out_lanes = C_L_4; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
     }
 }
@@ -3306,29 +3214,21 @@ void flexaero_b4_schaaf_chambre_boom_force(long P, const double *in_q, const dou
         const lanes F_4_z = qS_4*(C_D_4*w_4_z + C_L_4*w_4_x);
         double *o = out + k * 8;
         double *o1 = out + k1 * 8;
-        o[0] = (F_1_x)[0];
-        o1[0] = (F_1_x)[1];
+        { const lanes out_lanes = F_1_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_1_z)[0];
-        o1[1] = (F_1_z)[1];
+        { const lanes out_lanes = F_1_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_2_x)[0];
-        o1[2] = (F_2_x)[1];
+        { const lanes out_lanes = F_2_x; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (F_2_z)[0];
-        o1[3] = (F_2_z)[1];
+        { const lanes out_lanes = F_2_z; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (F_3_x)[0];
-        o1[4] = (F_3_x)[1];
+        { const lanes out_lanes = F_3_x; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (F_3_z)[0];
-        o1[5] = (F_3_z)[1];
+        { const lanes out_lanes = F_3_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (F_4_x)[0];
-        o1[6] = (F_4_x)[1];
+        { const lanes out_lanes = F_4_x; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (F_4_z)[0];
-        o1[7] = (F_4_z)[1];
+        { const lanes out_lanes = F_4_z; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
     }
 }
@@ -3363,11 +3263,9 @@ void flexaero_b4_schaaf_chambre_hub_force(long P, const double *in_q, const doub
         const lanes F_b_z = qS_b*(-C_D_b*sin_gamma - C_L_b*cos_gamma);
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (F_b_x)[0];
-        o1[0] = (F_b_x)[1];
+        { const lanes out_lanes = F_b_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_b_z)[0];
-        o1[1] = (F_b_z)[1];
+        { const lanes out_lanes = F_b_z; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -3436,29 +3334,21 @@ void flexaero_b4_schaaf_chambre_body_positions(long P, const double *in_q, const
 
         o[1] = o1[1] = 0;
 
-        o[2] = (r_1_x)[0];
-        o1[2] = (r_1_x)[1];
+        { const lanes out_lanes = r_1_x; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (r_1_z)[0];
-        o1[3] = (r_1_z)[1];
+        { const lanes out_lanes = r_1_z; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (r_2_x)[0];
-        o1[4] = (r_2_x)[1];
+        { const lanes out_lanes = r_2_x; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (r_2_z)[0];
-        o1[5] = (r_2_z)[1];
+        { const lanes out_lanes = r_2_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (r_3_x)[0];
-        o1[6] = (r_3_x)[1];
+        { const lanes out_lanes = r_3_x; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (r_3_z)[0];
-        o1[7] = (r_3_z)[1];
+        { const lanes out_lanes = r_3_z; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (r_4_x)[0];
-        o1[8] = (r_4_x)[1];
+        { const lanes out_lanes = r_4_x; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (r_4_z)[0];
-        o1[9] = (r_4_z)[1];
+        { const lanes out_lanes = r_4_z; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
     }
 }
@@ -5143,155 +5033,105 @@ void flexaero_b4_schaaf_chambre_linearization(long P, const double *in_q, const 
 
         o_A[49] = o_A1[49] = 1;
 
-        o_A[50] = (col0_s0)[0];
-        o_A1[50] = (col0_s0)[1];
+        { const lanes out_lanes = col0_s0; o_A[50] = out_lanes[0]; o_A1[50] = out_lanes[1]; }
 
-        o_A[51] = (col1_s0)[0];
-        o_A1[51] = (col1_s0)[1];
+        { const lanes out_lanes = col1_s0; o_A[51] = out_lanes[0]; o_A1[51] = out_lanes[1]; }
 
-        o_A[52] = (col2_s0)[0];
-        o_A1[52] = (col2_s0)[1];
+        { const lanes out_lanes = col2_s0; o_A[52] = out_lanes[0]; o_A1[52] = out_lanes[1]; }
 
-        o_A[53] = (col3_s0)[0];
-        o_A1[53] = (col3_s0)[1];
+        { const lanes out_lanes = col3_s0; o_A[53] = out_lanes[0]; o_A1[53] = out_lanes[1]; }
 
-        o_A[54] = (col4_s0)[0];
-        o_A1[54] = (col4_s0)[1];
+        { const lanes out_lanes = col4_s0; o_A[54] = out_lanes[0]; o_A1[54] = out_lanes[1]; }
 
-        o_A[55] = (col5_s0)[0];
-        o_A1[55] = (col5_s0)[1];
+        { const lanes out_lanes = col5_s0; o_A[55] = out_lanes[0]; o_A1[55] = out_lanes[1]; }
 
-        o_A[56] = (col6_s0)[0];
-        o_A1[56] = (col6_s0)[1];
+        { const lanes out_lanes = col6_s0; o_A[56] = out_lanes[0]; o_A1[56] = out_lanes[1]; }
 
-        o_A[57] = (col7_s0)[0];
-        o_A1[57] = (col7_s0)[1];
+        { const lanes out_lanes = col7_s0; o_A[57] = out_lanes[0]; o_A1[57] = out_lanes[1]; }
 
-        o_A[58] = (col8_s0)[0];
-        o_A1[58] = (col8_s0)[1];
+        { const lanes out_lanes = col8_s0; o_A[58] = out_lanes[0]; o_A1[58] = out_lanes[1]; }
 
-        o_A[59] = (col9_s0)[0];
-        o_A1[59] = (col9_s0)[1];
+        { const lanes out_lanes = col9_s0; o_A[59] = out_lanes[0]; o_A1[59] = out_lanes[1]; }
 
-        o_A[60] = (col0_s1)[0];
-        o_A1[60] = (col0_s1)[1];
+        { const lanes out_lanes = col0_s1; o_A[60] = out_lanes[0]; o_A1[60] = out_lanes[1]; }
 
-        o_A[61] = (col1_s1)[0];
-        o_A1[61] = (col1_s1)[1];
+        { const lanes out_lanes = col1_s1; o_A[61] = out_lanes[0]; o_A1[61] = out_lanes[1]; }
 
-        o_A[62] = (col2_s1)[0];
-        o_A1[62] = (col2_s1)[1];
+        { const lanes out_lanes = col2_s1; o_A[62] = out_lanes[0]; o_A1[62] = out_lanes[1]; }
 
-        o_A[63] = (col3_s1)[0];
-        o_A1[63] = (col3_s1)[1];
+        { const lanes out_lanes = col3_s1; o_A[63] = out_lanes[0]; o_A1[63] = out_lanes[1]; }
 
-        o_A[64] = (col4_s1)[0];
-        o_A1[64] = (col4_s1)[1];
+        { const lanes out_lanes = col4_s1; o_A[64] = out_lanes[0]; o_A1[64] = out_lanes[1]; }
 
-        o_A[65] = (col5_s1)[0];
-        o_A1[65] = (col5_s1)[1];
+        { const lanes out_lanes = col5_s1; o_A[65] = out_lanes[0]; o_A1[65] = out_lanes[1]; }
 
-        o_A[66] = (col6_s1)[0];
-        o_A1[66] = (col6_s1)[1];
+        { const lanes out_lanes = col6_s1; o_A[66] = out_lanes[0]; o_A1[66] = out_lanes[1]; }
 
-        o_A[67] = (col7_s1)[0];
-        o_A1[67] = (col7_s1)[1];
+        { const lanes out_lanes = col7_s1; o_A[67] = out_lanes[0]; o_A1[67] = out_lanes[1]; }
 
-        o_A[68] = (col8_s1)[0];
-        o_A1[68] = (col8_s1)[1];
+        { const lanes out_lanes = col8_s1; o_A[68] = out_lanes[0]; o_A1[68] = out_lanes[1]; }
 
-        o_A[69] = (col9_s1)[0];
-        o_A1[69] = (col9_s1)[1];
+        { const lanes out_lanes = col9_s1; o_A[69] = out_lanes[0]; o_A1[69] = out_lanes[1]; }
 
-        o_A[70] = (col0_s2)[0];
-        o_A1[70] = (col0_s2)[1];
+        { const lanes out_lanes = col0_s2; o_A[70] = out_lanes[0]; o_A1[70] = out_lanes[1]; }
 
-        o_A[71] = (col1_s2)[0];
-        o_A1[71] = (col1_s2)[1];
+        { const lanes out_lanes = col1_s2; o_A[71] = out_lanes[0]; o_A1[71] = out_lanes[1]; }
 
-        o_A[72] = (col2_s2)[0];
-        o_A1[72] = (col2_s2)[1];
+        { const lanes out_lanes = col2_s2; o_A[72] = out_lanes[0]; o_A1[72] = out_lanes[1]; }
 
-        o_A[73] = (col3_s2)[0];
-        o_A1[73] = (col3_s2)[1];
+        { const lanes out_lanes = col3_s2; o_A[73] = out_lanes[0]; o_A1[73] = out_lanes[1]; }
 
-        o_A[74] = (col4_s2)[0];
-        o_A1[74] = (col4_s2)[1];
+        { const lanes out_lanes = col4_s2; o_A[74] = out_lanes[0]; o_A1[74] = out_lanes[1]; }
 
-        o_A[75] = (col5_s2)[0];
-        o_A1[75] = (col5_s2)[1];
+        { const lanes out_lanes = col5_s2; o_A[75] = out_lanes[0]; o_A1[75] = out_lanes[1]; }
 
-        o_A[76] = (col6_s2)[0];
-        o_A1[76] = (col6_s2)[1];
+        { const lanes out_lanes = col6_s2; o_A[76] = out_lanes[0]; o_A1[76] = out_lanes[1]; }
 
-        o_A[77] = (col7_s2)[0];
-        o_A1[77] = (col7_s2)[1];
+        { const lanes out_lanes = col7_s2; o_A[77] = out_lanes[0]; o_A1[77] = out_lanes[1]; }
 
-        o_A[78] = (col8_s2)[0];
-        o_A1[78] = (col8_s2)[1];
+        { const lanes out_lanes = col8_s2; o_A[78] = out_lanes[0]; o_A1[78] = out_lanes[1]; }
 
-        o_A[79] = (col9_s2)[0];
-        o_A1[79] = (col9_s2)[1];
+        { const lanes out_lanes = col9_s2; o_A[79] = out_lanes[0]; o_A1[79] = out_lanes[1]; }
 
-        o_A[80] = (col0_s3)[0];
-        o_A1[80] = (col0_s3)[1];
+        { const lanes out_lanes = col0_s3; o_A[80] = out_lanes[0]; o_A1[80] = out_lanes[1]; }
 
-        o_A[81] = (col1_s3)[0];
-        o_A1[81] = (col1_s3)[1];
+        { const lanes out_lanes = col1_s3; o_A[81] = out_lanes[0]; o_A1[81] = out_lanes[1]; }
 
-        o_A[82] = (col2_s3)[0];
-        o_A1[82] = (col2_s3)[1];
+        { const lanes out_lanes = col2_s3; o_A[82] = out_lanes[0]; o_A1[82] = out_lanes[1]; }
 
-        o_A[83] = (col3_s3)[0];
-        o_A1[83] = (col3_s3)[1];
+        { const lanes out_lanes = col3_s3; o_A[83] = out_lanes[0]; o_A1[83] = out_lanes[1]; }
 
-        o_A[84] = (col4_s3)[0];
-        o_A1[84] = (col4_s3)[1];
+        { const lanes out_lanes = col4_s3; o_A[84] = out_lanes[0]; o_A1[84] = out_lanes[1]; }
 
-        o_A[85] = (col5_s3)[0];
-        o_A1[85] = (col5_s3)[1];
+        { const lanes out_lanes = col5_s3; o_A[85] = out_lanes[0]; o_A1[85] = out_lanes[1]; }
 
-        o_A[86] = (col6_s3)[0];
-        o_A1[86] = (col6_s3)[1];
+        { const lanes out_lanes = col6_s3; o_A[86] = out_lanes[0]; o_A1[86] = out_lanes[1]; }
 
-        o_A[87] = (col7_s3)[0];
-        o_A1[87] = (col7_s3)[1];
+        { const lanes out_lanes = col7_s3; o_A[87] = out_lanes[0]; o_A1[87] = out_lanes[1]; }
 
-        o_A[88] = (col8_s3)[0];
-        o_A1[88] = (col8_s3)[1];
+        { const lanes out_lanes = col8_s3; o_A[88] = out_lanes[0]; o_A1[88] = out_lanes[1]; }
 
-        o_A[89] = (col9_s3)[0];
-        o_A1[89] = (col9_s3)[1];
+        { const lanes out_lanes = col9_s3; o_A[89] = out_lanes[0]; o_A1[89] = out_lanes[1]; }
 
-        o_A[90] = (col0_s4)[0];
-        o_A1[90] = (col0_s4)[1];
+        { const lanes out_lanes = col0_s4; o_A[90] = out_lanes[0]; o_A1[90] = out_lanes[1]; }
 
-        o_A[91] = (col1_s4)[0];
-        o_A1[91] = (col1_s4)[1];
+        { const lanes out_lanes = col1_s4; o_A[91] = out_lanes[0]; o_A1[91] = out_lanes[1]; }
 
-        o_A[92] = (col2_s4)[0];
-        o_A1[92] = (col2_s4)[1];
+        { const lanes out_lanes = col2_s4; o_A[92] = out_lanes[0]; o_A1[92] = out_lanes[1]; }
 
-        o_A[93] = (col3_s4)[0];
-        o_A1[93] = (col3_s4)[1];
+        { const lanes out_lanes = col3_s4; o_A[93] = out_lanes[0]; o_A1[93] = out_lanes[1]; }
 
-        o_A[94] = (col4_s4)[0];
-        o_A1[94] = (col4_s4)[1];
+        { const lanes out_lanes = col4_s4; o_A[94] = out_lanes[0]; o_A1[94] = out_lanes[1]; }
 
-        o_A[95] = (col5_s4)[0];
-        o_A1[95] = (col5_s4)[1];
+        { const lanes out_lanes = col5_s4; o_A[95] = out_lanes[0]; o_A1[95] = out_lanes[1]; }
 
-        o_A[96] = (col6_s4)[0];
-        o_A1[96] = (col6_s4)[1];
+        { const lanes out_lanes = col6_s4; o_A[96] = out_lanes[0]; o_A1[96] = out_lanes[1]; }
 
-        o_A[97] = (col7_s4)[0];
-        o_A1[97] = (col7_s4)[1];
+        { const lanes out_lanes = col7_s4; o_A[97] = out_lanes[0]; o_A1[97] = out_lanes[1]; }
 
-        o_A[98] = (col8_s4)[0];
-        o_A1[98] = (col8_s4)[1];
+        { const lanes out_lanes = col8_s4; o_A[98] = out_lanes[0]; o_A1[98] = out_lanes[1]; }
 
-        o_A[99] = (col9_s4)[0];
-        o_A1[99] = (col9_s4)[1];
+        { const lanes out_lanes = col9_s4; o_A[99] = out_lanes[0]; o_A1[99] = out_lanes[1]; }
 
         double *o_B = out_B + k * stride_B;
         double *o_B1 = out_B + k1 * stride_B;
@@ -5305,20 +5145,15 @@ void flexaero_b4_schaaf_chambre_linearization(long P, const double *in_q, const 
 
         o_B[4] = o_B1[4] = 0;
 
-        o_B[5] = (col10_s0)[0];
-        o_B1[5] = (col10_s0)[1];
+        { const lanes out_lanes = col10_s0; o_B[5] = out_lanes[0]; o_B1[5] = out_lanes[1]; }
 
-        o_B[6] = (col10_s1)[0];
-        o_B1[6] = (col10_s1)[1];
+        { const lanes out_lanes = col10_s1; o_B[6] = out_lanes[0]; o_B1[6] = out_lanes[1]; }
 
-        o_B[7] = (col10_s2)[0];
-        o_B1[7] = (col10_s2)[1];
+        { const lanes out_lanes = col10_s2; o_B[7] = out_lanes[0]; o_B1[7] = out_lanes[1]; }
 
-        o_B[8] = (col10_s3)[0];
-        o_B1[8] = (col10_s3)[1];
+        { const lanes out_lanes = col10_s3; o_B[8] = out_lanes[0]; o_B1[8] = out_lanes[1]; }
 
-        o_B[9] = (col10_s4)[0];
-        o_B1[9] = (col10_s4)[1];
+        { const lanes out_lanes = col10_s4; o_B[9] = out_lanes[0]; o_B1[9] = out_lanes[1]; }
 
         double *o_F0 = out_F0 + k * stride_F0;
         double *o_F01 = out_F0 + k1 * stride_F0;
@@ -5332,34 +5167,25 @@ void flexaero_b4_schaaf_chambre_linearization(long P, const double *in_q, const 
 
         o_F0[4] = o_F01[4] = 0;
 
-        o_F0[5] = (qdd_s0)[0];
-        o_F01[5] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_F0[5] = out_lanes[0]; o_F01[5] = out_lanes[1]; }
 
-        o_F0[6] = (qdd_s1)[0];
-        o_F01[6] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_F0[6] = out_lanes[0]; o_F01[6] = out_lanes[1]; }
 
-        o_F0[7] = (qdd_s2)[0];
-        o_F01[7] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_F0[7] = out_lanes[0]; o_F01[7] = out_lanes[1]; }
 
-        o_F0[8] = (qdd_s3)[0];
-        o_F01[8] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_F0[8] = out_lanes[0]; o_F01[8] = out_lanes[1]; }
 
-        o_F0[9] = (qdd_s4)[0];
-        o_F01[9] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_F0[9] = out_lanes[0]; o_F01[9] = out_lanes[1]; }
 
         double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
         double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
-        o_sin_alpha[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[0];
-        o_sin_alpha1[0] = (sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1))[1];
+        { const lanes out_lanes = sin_alpha_1/v_sqrt(cos_alpha_1*cos_alpha_1 + sin_alpha_1*sin_alpha_1); o_sin_alpha[0] = out_lanes[0]; o_sin_alpha1[0] = out_lanes[1]; }
 
-        o_sin_alpha[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[0];
-        o_sin_alpha1[1] = (sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2))[1];
+        { const lanes out_lanes = sin_alpha_2/v_sqrt(cos_alpha_2*cos_alpha_2 + sin_alpha_2*sin_alpha_2); o_sin_alpha[1] = out_lanes[0]; o_sin_alpha1[1] = out_lanes[1]; }
 
-        o_sin_alpha[2] = (sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3))[0];
-        o_sin_alpha1[2] = (sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3))[1];
+        { const lanes out_lanes = sin_alpha_3/v_sqrt(cos_alpha_3*cos_alpha_3 + sin_alpha_3*sin_alpha_3); o_sin_alpha[2] = out_lanes[0]; o_sin_alpha1[2] = out_lanes[1]; }
 
-        o_sin_alpha[3] = (sin_alpha_4/v_sqrt(cos_alpha_4*cos_alpha_4 + sin_alpha_4*sin_alpha_4))[0];
-        o_sin_alpha1[3] = (sin_alpha_4/v_sqrt(cos_alpha_4*cos_alpha_4 + sin_alpha_4*sin_alpha_4))[1];
+        { const lanes out_lanes = sin_alpha_4/v_sqrt(cos_alpha_4*cos_alpha_4 + sin_alpha_4*sin_alpha_4); o_sin_alpha[3] = out_lanes[0]; o_sin_alpha1[3] = out_lanes[1]; }
 
     }
 }
@@ -5831,35 +5657,25 @@ void flexaero_b4_schaaf_chambre_rhs(long P, const double *in_x, const double *in
         const lanes qdd_s0 = chol_r0*(qdd_y0 - chol_l1_0*qdd_s1 - chol_l2_0*qdd_s2 - chol_l3_0*qdd_s3 - chol_l4_0*qdd_s4);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (theta_dot_b)[0];
-        o_xdot1[0] = (theta_dot_b)[1];
+        { const lanes out_lanes = theta_dot_b; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (theta_dot_1)[0];
-        o_xdot1[1] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (theta_dot_2)[0];
-        o_xdot1[2] = (theta_dot_2)[1];
+        { const lanes out_lanes = theta_dot_2; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (theta_dot_3)[0];
-        o_xdot1[3] = (theta_dot_3)[1];
+        { const lanes out_lanes = theta_dot_3; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (theta_dot_4)[0];
-        o_xdot1[4] = (theta_dot_4)[1];
+        { const lanes out_lanes = theta_dot_4; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (qdd_s0)[0];
-        o_xdot1[5] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (qdd_s1)[0];
-        o_xdot1[6] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (qdd_s2)[0];
-        o_xdot1[7] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
-        o_xdot[8] = (qdd_s3)[0];
-        o_xdot1[8] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_xdot[8] = out_lanes[0]; o_xdot1[8] = out_lanes[1]; }
 
-        o_xdot[9] = (qdd_s4)[0];
-        o_xdot1[9] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_xdot[9] = out_lanes[0]; o_xdot1[9] = out_lanes[1]; }
 
     }
 }

@@ -337,116 +337,79 @@ void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double
         const lanes M_4_4__d_theta_4 = x152*t_4_x__d_theta_4 + x153*t_4_z__d_theta_4;
         double *o = out + k * 125;
         double *o1 = out + k1 * 125;
-        o[0] = (M_0_0__d_theta_b)[0];
-        o1[0] = (M_0_0__d_theta_b)[1];
+        { const lanes out_lanes = M_0_0__d_theta_b; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1__d_theta_b)[0];
-        o1[1] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2__d_theta_b)[0];
-        o1[2] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3__d_theta_b)[0];
-        o1[3] = (M_0_3__d_theta_b)[1];
+        { const lanes out_lanes = M_0_3__d_theta_b; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_4__d_theta_b)[0];
-        o1[4] = (M_0_4__d_theta_b)[1];
+        { const lanes out_lanes = M_0_4__d_theta_b; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_0_1__d_theta_b)[0];
-        o1[5] = (M_0_1__d_theta_b)[1];
+        { const lanes out_lanes = M_0_1__d_theta_b; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_1_1__d_theta_b)[0];
-        o1[6] = (M_1_1__d_theta_b)[1];
+        { const lanes out_lanes = M_1_1__d_theta_b; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_2__d_theta_b)[0];
-        o1[7] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_1_3__d_theta_b)[0];
-        o1[8] = (M_1_3__d_theta_b)[1];
+        { const lanes out_lanes = M_1_3__d_theta_b; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_1_4__d_theta_b)[0];
-        o1[9] = (M_1_4__d_theta_b)[1];
+        { const lanes out_lanes = M_1_4__d_theta_b; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_0_2__d_theta_b)[0];
-        o1[10] = (M_0_2__d_theta_b)[1];
+        { const lanes out_lanes = M_0_2__d_theta_b; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_1_2__d_theta_b)[0];
-        o1[11] = (M_1_2__d_theta_b)[1];
+        { const lanes out_lanes = M_1_2__d_theta_b; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_2_2__d_theta_b)[0];
-        o1[12] = (M_2_2__d_theta_b)[1];
+        { const lanes out_lanes = M_2_2__d_theta_b; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_2_3__d_theta_b)[0];
-        o1[13] = (M_2_3__d_theta_b)[1];
+        { const lanes out_lanes = M_2_3__d_theta_b; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_2_4__d_theta_b)[0];
-        o1[14] = (M_2_4__d_theta_b)[1];
+        { const lanes out_lanes = M_2_4__d_theta_b; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_0_3__d_theta_b)[0];
-        o1[15] = (M_0_3__d_theta_b)[1];
+        { const lanes out_lanes = M_0_3__d_theta_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_1_3__d_theta_b)[0];
-        o1[16] = (M_1_3__d_theta_b)[1];
+        { const lanes out_lanes = M_1_3__d_theta_b; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (M_2_3__d_theta_b)[0];
-        o1[17] = (M_2_3__d_theta_b)[1];
+        { const lanes out_lanes = M_2_3__d_theta_b; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (M_3_3__d_theta_b)[0];
-        o1[18] = (M_3_3__d_theta_b)[1];
+        { const lanes out_lanes = M_3_3__d_theta_b; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_3_4__d_theta_b)[0];
-        o1[19] = (M_3_4__d_theta_b)[1];
+        { const lanes out_lanes = M_3_4__d_theta_b; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_0_4__d_theta_b)[0];
-        o1[20] = (M_0_4__d_theta_b)[1];
+        { const lanes out_lanes = M_0_4__d_theta_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_1_4__d_theta_b)[0];
-        o1[21] = (M_1_4__d_theta_b)[1];
+        { const lanes out_lanes = M_1_4__d_theta_b; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (M_2_4__d_theta_b)[0];
-        o1[22] = (M_2_4__d_theta_b)[1];
+        { const lanes out_lanes = M_2_4__d_theta_b; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (M_3_4__d_theta_b)[0];
-        o1[23] = (M_3_4__d_theta_b)[1];
+        { const lanes out_lanes = M_3_4__d_theta_b; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_4_4__d_theta_b)[0];
-        o1[24] = (M_4_4__d_theta_b)[1];
+        { const lanes out_lanes = M_4_4__d_theta_b; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (M_0_0__d_theta_1)[0];
-        o1[25] = (M_0_0__d_theta_1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_1; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (M_0_1__d_theta_1)[0];
-        o1[26] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (M_0_2__d_theta_1)[0];
-        o1[27] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (M_0_3__d_theta_1)[0];
-        o1[28] = (M_0_3__d_theta_1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_1; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (M_0_4__d_theta_1)[0];
-        o1[29] = (M_0_4__d_theta_1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_1; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (M_0_1__d_theta_1)[0];
-        o1[30] = (M_0_1__d_theta_1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_1; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (M_1_1__d_theta_1)[0];
-        o1[31] = (M_1_1__d_theta_1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_1; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (M_1_2__d_theta_1)[0];
-        o1[32] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (M_1_3__d_theta_1)[0];
-        o1[33] = (M_1_3__d_theta_1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_1; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (M_1_4__d_theta_1)[0];
-        o1[34] = (M_1_4__d_theta_1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_1; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (M_0_2__d_theta_1)[0];
-        o1[35] = (M_0_2__d_theta_1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_1; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (M_1_2__d_theta_1)[0];
-        o1[36] = (M_1_2__d_theta_1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_1; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
         o[37] = o1[37] = 0;
 
@@ -454,11 +417,9 @@ void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double
 
         o[39] = o1[39] = 0;
 
-        o[40] = (M_0_3__d_theta_1)[0];
-        o1[40] = (M_0_3__d_theta_1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_1; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (M_1_3__d_theta_1)[0];
-        o1[41] = (M_1_3__d_theta_1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_1; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
         o[42] = o1[42] = 0;
 
@@ -466,11 +427,9 @@ void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double
 
         o[44] = o1[44] = 0;
 
-        o[45] = (M_0_4__d_theta_1)[0];
-        o1[45] = (M_0_4__d_theta_1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_1; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (M_1_4__d_theta_1)[0];
-        o1[46] = (M_1_4__d_theta_1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_1; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
         o[47] = o1[47] = 0;
 
@@ -478,155 +437,117 @@ void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double
 
         o[49] = o1[49] = 0;
 
-        o[50] = (M_0_0__d_theta_2)[0];
-        o1[50] = (M_0_0__d_theta_2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_2; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (M_0_1__d_theta_2)[0];
-        o1[51] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (M_0_2__d_theta_2)[0];
-        o1[52] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (M_0_3__d_theta_2)[0];
-        o1[53] = (M_0_3__d_theta_2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_2; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (M_0_4__d_theta_2)[0];
-        o1[54] = (M_0_4__d_theta_2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_2; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (M_0_1__d_theta_2)[0];
-        o1[55] = (M_0_1__d_theta_2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_2; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
         o[56] = o1[56] = 0;
 
-        o[57] = (M_1_2__d_theta_2)[0];
-        o1[57] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
         o[58] = o1[58] = 0;
 
         o[59] = o1[59] = 0;
 
-        o[60] = (M_0_2__d_theta_2)[0];
-        o1[60] = (M_0_2__d_theta_2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_2; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (M_1_2__d_theta_2)[0];
-        o1[61] = (M_1_2__d_theta_2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_2; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (M_2_2__d_theta_2)[0];
-        o1[62] = (M_2_2__d_theta_2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_2; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (M_2_3__d_theta_2)[0];
-        o1[63] = (M_2_3__d_theta_2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_2; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (M_2_4__d_theta_2)[0];
-        o1[64] = (M_2_4__d_theta_2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_2; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (M_0_3__d_theta_2)[0];
-        o1[65] = (M_0_3__d_theta_2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_2; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
         o[66] = o1[66] = 0;
 
-        o[67] = (M_2_3__d_theta_2)[0];
-        o1[67] = (M_2_3__d_theta_2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_2; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
         o[68] = o1[68] = 0;
 
         o[69] = o1[69] = 0;
 
-        o[70] = (M_0_4__d_theta_2)[0];
-        o1[70] = (M_0_4__d_theta_2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_2; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
         o[71] = o1[71] = 0;
 
-        o[72] = (M_2_4__d_theta_2)[0];
-        o1[72] = (M_2_4__d_theta_2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_2; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
         o[73] = o1[73] = 0;
 
         o[74] = o1[74] = 0;
 
-        o[75] = (M_0_0__d_theta_3)[0];
-        o1[75] = (M_0_0__d_theta_3)[1];
+        { const lanes out_lanes = M_0_0__d_theta_3; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (M_0_1__d_theta_3)[0];
-        o1[76] = (M_0_1__d_theta_3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_3; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (M_0_2__d_theta_3)[0];
-        o1[77] = (M_0_2__d_theta_3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_3; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (M_0_3__d_theta_3)[0];
-        o1[78] = (M_0_3__d_theta_3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_3; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (M_0_4__d_theta_3)[0];
-        o1[79] = (M_0_4__d_theta_3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_3; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (M_0_1__d_theta_3)[0];
-        o1[80] = (M_0_1__d_theta_3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_3; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
         o[81] = o1[81] = 0;
 
         o[82] = o1[82] = 0;
 
-        o[83] = (M_1_3__d_theta_3)[0];
-        o1[83] = (M_1_3__d_theta_3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_3; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
         o[84] = o1[84] = 0;
 
-        o[85] = (M_0_2__d_theta_3)[0];
-        o1[85] = (M_0_2__d_theta_3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_3; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
         o[86] = o1[86] = 0;
 
         o[87] = o1[87] = 0;
 
-        o[88] = (M_2_3__d_theta_3)[0];
-        o1[88] = (M_2_3__d_theta_3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_3; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
         o[89] = o1[89] = 0;
 
-        o[90] = (M_0_3__d_theta_3)[0];
-        o1[90] = (M_0_3__d_theta_3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_3; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (M_1_3__d_theta_3)[0];
-        o1[91] = (M_1_3__d_theta_3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_3; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (M_2_3__d_theta_3)[0];
-        o1[92] = (M_2_3__d_theta_3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_3; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (M_3_3__d_theta_3)[0];
-        o1[93] = (M_3_3__d_theta_3)[1];
+        { const lanes out_lanes = M_3_3__d_theta_3; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (M_3_4__d_theta_3)[0];
-        o1[94] = (M_3_4__d_theta_3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_3; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (M_0_4__d_theta_3)[0];
-        o1[95] = (M_0_4__d_theta_3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_3; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
         o[96] = o1[96] = 0;
 
         o[97] = o1[97] = 0;
 
-        o[98] = (M_3_4__d_theta_3)[0];
-        o1[98] = (M_3_4__d_theta_3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_3; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
         o[99] = o1[99] = 0;
 
-        o[100] = (M_0_0__d_theta_4)[0];
-        o1[100] = (M_0_0__d_theta_4)[1];
+        { const lanes out_lanes = M_0_0__d_theta_4; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (M_0_1__d_theta_4)[0];
-        o1[101] = (M_0_1__d_theta_4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_4; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (M_0_2__d_theta_4)[0];
-        o1[102] = (M_0_2__d_theta_4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_4; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (M_0_3__d_theta_4)[0];
-        o1[103] = (M_0_3__d_theta_4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_4; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (M_0_4__d_theta_4)[0];
-        o1[104] = (M_0_4__d_theta_4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_4; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
-        o[105] = (M_0_1__d_theta_4)[0];
-        o1[105] = (M_0_1__d_theta_4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_4; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
         o[106] = o1[106] = 0;
 
@@ -634,11 +555,9 @@ void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double
 
         o[108] = o1[108] = 0;
 
-        o[109] = (M_1_4__d_theta_4)[0];
-        o1[109] = (M_1_4__d_theta_4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_4; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (M_0_2__d_theta_4)[0];
-        o1[110] = (M_0_2__d_theta_4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_4; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
         o[111] = o1[111] = 0;
 
@@ -646,11 +565,9 @@ void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double
 
         o[113] = o1[113] = 0;
 
-        o[114] = (M_2_4__d_theta_4)[0];
-        o1[114] = (M_2_4__d_theta_4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_4; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (M_0_3__d_theta_4)[0];
-        o1[115] = (M_0_3__d_theta_4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_4; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
         o[116] = o1[116] = 0;
 
@@ -658,23 +575,17 @@ void flexaero_b4_sentman_mass_matrix_dq(long P, const double *in_q, const double
 
         o[118] = o1[118] = 0;
 
-        o[119] = (M_3_4__d_theta_4)[0];
-        o1[119] = (M_3_4__d_theta_4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_4; o[119] = out_lanes[0]; o1[119] = out_lanes[1]; }
 
-        o[120] = (M_0_4__d_theta_4)[0];
-        o1[120] = (M_0_4__d_theta_4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_4; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
-        o[121] = (M_1_4__d_theta_4)[0];
-        o1[121] = (M_1_4__d_theta_4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_4; o[121] = out_lanes[0]; o1[121] = out_lanes[1]; }
 
-        o[122] = (M_2_4__d_theta_4)[0];
-        o1[122] = (M_2_4__d_theta_4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_4; o[122] = out_lanes[0]; o1[122] = out_lanes[1]; }
 
-        o[123] = (M_3_4__d_theta_4)[0];
-        o1[123] = (M_3_4__d_theta_4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_4; o[123] = out_lanes[0]; o1[123] = out_lanes[1]; }
 
-        o[124] = (M_4_4__d_theta_4)[0];
-        o1[124] = (M_4_4__d_theta_4)[1];
+        { const lanes out_lanes = M_4_4__d_theta_4; o[124] = out_lanes[0]; o1[124] = out_lanes[1]; }
 
     }
 }
@@ -1415,80 +1326,55 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[74] = o1[74] = 0;
 
-        o[75] = (M_0_0__d_m_b)[0];
-        o1[75] = (M_0_0__d_m_b)[1];
+        { const lanes out_lanes = M_0_0__d_m_b; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (M_0_1__d_m_b)[0];
-        o1[76] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (M_0_2__d_m_b)[0];
-        o1[77] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (M_0_3__d_m_b)[0];
-        o1[78] = (M_0_3__d_m_b)[1];
+        { const lanes out_lanes = M_0_3__d_m_b; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (M_0_4__d_m_b)[0];
-        o1[79] = (M_0_4__d_m_b)[1];
+        { const lanes out_lanes = M_0_4__d_m_b; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (M_0_1__d_m_b)[0];
-        o1[80] = (M_0_1__d_m_b)[1];
+        { const lanes out_lanes = M_0_1__d_m_b; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (M_1_1__d_m_b)[0];
-        o1[81] = (M_1_1__d_m_b)[1];
+        { const lanes out_lanes = M_1_1__d_m_b; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (M_1_2__d_m_b)[0];
-        o1[82] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (M_1_3__d_m_b)[0];
-        o1[83] = (M_1_3__d_m_b)[1];
+        { const lanes out_lanes = M_1_3__d_m_b; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (M_1_4__d_m_b)[0];
-        o1[84] = (M_1_4__d_m_b)[1];
+        { const lanes out_lanes = M_1_4__d_m_b; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (M_0_2__d_m_b)[0];
-        o1[85] = (M_0_2__d_m_b)[1];
+        { const lanes out_lanes = M_0_2__d_m_b; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (M_1_2__d_m_b)[0];
-        o1[86] = (M_1_2__d_m_b)[1];
+        { const lanes out_lanes = M_1_2__d_m_b; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (M_2_2__d_m_b)[0];
-        o1[87] = (M_2_2__d_m_b)[1];
+        { const lanes out_lanes = M_2_2__d_m_b; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (M_2_3__d_m_b)[0];
-        o1[88] = (M_2_3__d_m_b)[1];
+        { const lanes out_lanes = M_2_3__d_m_b; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (M_2_4__d_m_b)[0];
-        o1[89] = (M_2_4__d_m_b)[1];
+        { const lanes out_lanes = M_2_4__d_m_b; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (M_0_3__d_m_b)[0];
-        o1[90] = (M_0_3__d_m_b)[1];
+        { const lanes out_lanes = M_0_3__d_m_b; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (M_1_3__d_m_b)[0];
-        o1[91] = (M_1_3__d_m_b)[1];
+        { const lanes out_lanes = M_1_3__d_m_b; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (M_2_3__d_m_b)[0];
-        o1[92] = (M_2_3__d_m_b)[1];
+        { const lanes out_lanes = M_2_3__d_m_b; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (M_3_3__d_m_b)[0];
-        o1[93] = (M_3_3__d_m_b)[1];
+        { const lanes out_lanes = M_3_3__d_m_b; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (M_3_4__d_m_b)[0];
-        o1[94] = (M_3_4__d_m_b)[1];
+        { const lanes out_lanes = M_3_4__d_m_b; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (M_0_4__d_m_b)[0];
-        o1[95] = (M_0_4__d_m_b)[1];
+        { const lanes out_lanes = M_0_4__d_m_b; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (M_1_4__d_m_b)[0];
-        o1[96] = (M_1_4__d_m_b)[1];
+        { const lanes out_lanes = M_1_4__d_m_b; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (M_2_4__d_m_b)[0];
-        o1[97] = (M_2_4__d_m_b)[1];
+        { const lanes out_lanes = M_2_4__d_m_b; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (M_3_4__d_m_b)[0];
-        o1[98] = (M_3_4__d_m_b)[1];
+        { const lanes out_lanes = M_3_4__d_m_b; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (M_4_4__d_m_b)[0];
-        o1[99] = (M_4_4__d_m_b)[1];
+        { const lanes out_lanes = M_4_4__d_m_b; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
         o[100] = o1[100] = 1;
 
@@ -1990,80 +1876,55 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[349] = o1[349] = 0;
 
-        o[350] = (M_0_0__d_m_1)[0];
-        o1[350] = (M_0_0__d_m_1)[1];
+        { const lanes out_lanes = M_0_0__d_m_1; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
-        o[351] = (M_0_1__d_m_1)[0];
-        o1[351] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[351] = out_lanes[0]; o1[351] = out_lanes[1]; }
 
-        o[352] = (M_0_2__d_m_1)[0];
-        o1[352] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (M_0_3__d_m_1)[0];
-        o1[353] = (M_0_3__d_m_1)[1];
+        { const lanes out_lanes = M_0_3__d_m_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
-        o[354] = (M_0_4__d_m_1)[0];
-        o1[354] = (M_0_4__d_m_1)[1];
+        { const lanes out_lanes = M_0_4__d_m_1; o[354] = out_lanes[0]; o1[354] = out_lanes[1]; }
 
-        o[355] = (M_0_1__d_m_1)[0];
-        o1[355] = (M_0_1__d_m_1)[1];
+        { const lanes out_lanes = M_0_1__d_m_1; o[355] = out_lanes[0]; o1[355] = out_lanes[1]; }
 
-        o[356] = (M_1_1__d_m_1)[0];
-        o1[356] = (M_1_1__d_m_1)[1];
+        { const lanes out_lanes = M_1_1__d_m_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (M_1_2__d_m_1)[0];
-        o1[357] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
-        o[358] = (M_1_3__d_m_1)[0];
-        o1[358] = (M_1_3__d_m_1)[1];
+        { const lanes out_lanes = M_1_3__d_m_1; o[358] = out_lanes[0]; o1[358] = out_lanes[1]; }
 
-        o[359] = (M_1_4__d_m_1)[0];
-        o1[359] = (M_1_4__d_m_1)[1];
+        { const lanes out_lanes = M_1_4__d_m_1; o[359] = out_lanes[0]; o1[359] = out_lanes[1]; }
 
-        o[360] = (M_0_2__d_m_1)[0];
-        o1[360] = (M_0_2__d_m_1)[1];
+        { const lanes out_lanes = M_0_2__d_m_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (M_1_2__d_m_1)[0];
-        o1[361] = (M_1_2__d_m_1)[1];
+        { const lanes out_lanes = M_1_2__d_m_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
-        o[362] = (M_2_2__d_m_1)[0];
-        o1[362] = (M_2_2__d_m_1)[1];
+        { const lanes out_lanes = M_2_2__d_m_1; o[362] = out_lanes[0]; o1[362] = out_lanes[1]; }
 
-        o[363] = (M_2_3__d_m_1)[0];
-        o1[363] = (M_2_3__d_m_1)[1];
+        { const lanes out_lanes = M_2_3__d_m_1; o[363] = out_lanes[0]; o1[363] = out_lanes[1]; }
 
-        o[364] = (M_2_4__d_m_1)[0];
-        o1[364] = (M_2_4__d_m_1)[1];
+        { const lanes out_lanes = M_2_4__d_m_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (M_0_3__d_m_1)[0];
-        o1[365] = (M_0_3__d_m_1)[1];
+        { const lanes out_lanes = M_0_3__d_m_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
-        o[366] = (M_1_3__d_m_1)[0];
-        o1[366] = (M_1_3__d_m_1)[1];
+        { const lanes out_lanes = M_1_3__d_m_1; o[366] = out_lanes[0]; o1[366] = out_lanes[1]; }
 
-        o[367] = (M_2_3__d_m_1)[0];
-        o1[367] = (M_2_3__d_m_1)[1];
+        { const lanes out_lanes = M_2_3__d_m_1; o[367] = out_lanes[0]; o1[367] = out_lanes[1]; }
 
-        o[368] = (M_3_3__d_m_1)[0];
-        o1[368] = (M_3_3__d_m_1)[1];
+        { const lanes out_lanes = M_3_3__d_m_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (M_3_4__d_m_1)[0];
-        o1[369] = (M_3_4__d_m_1)[1];
+        { const lanes out_lanes = M_3_4__d_m_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
-        o[370] = (M_0_4__d_m_1)[0];
-        o1[370] = (M_0_4__d_m_1)[1];
+        { const lanes out_lanes = M_0_4__d_m_1; o[370] = out_lanes[0]; o1[370] = out_lanes[1]; }
 
-        o[371] = (M_1_4__d_m_1)[0];
-        o1[371] = (M_1_4__d_m_1)[1];
+        { const lanes out_lanes = M_1_4__d_m_1; o[371] = out_lanes[0]; o1[371] = out_lanes[1]; }
 
-        o[372] = (M_2_4__d_m_1)[0];
-        o1[372] = (M_2_4__d_m_1)[1];
+        { const lanes out_lanes = M_2_4__d_m_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (M_3_4__d_m_1)[0];
-        o1[373] = (M_3_4__d_m_1)[1];
+        { const lanes out_lanes = M_3_4__d_m_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
-        o[374] = (M_4_4__d_m_1)[0];
-        o1[374] = (M_4_4__d_m_1)[1];
+        { const lanes out_lanes = M_4_4__d_m_1; o[374] = out_lanes[0]; o1[374] = out_lanes[1]; }
 
         o[375] = o1[375] = 1;
 
@@ -2115,41 +1976,29 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[399] = o1[399] = 0;
 
-        o[400] = (M_0_0__d_L_1)[0];
-        o1[400] = (M_0_0__d_L_1)[1];
+        { const lanes out_lanes = M_0_0__d_L_1; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (M_0_1__d_L_1)[0];
-        o1[401] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (M_0_2__d_L_1)[0];
-        o1[402] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (M_0_3__d_L_1)[0];
-        o1[403] = (M_0_3__d_L_1)[1];
+        { const lanes out_lanes = M_0_3__d_L_1; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (M_0_4__d_L_1)[0];
-        o1[404] = (M_0_4__d_L_1)[1];
+        { const lanes out_lanes = M_0_4__d_L_1; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (M_0_1__d_L_1)[0];
-        o1[405] = (M_0_1__d_L_1)[1];
+        { const lanes out_lanes = M_0_1__d_L_1; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (M_1_1__d_L_1)[0];
-        o1[406] = (M_1_1__d_L_1)[1];
+        { const lanes out_lanes = M_1_1__d_L_1; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (M_1_2__d_L_1)[0];
-        o1[407] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (M_1_3__d_L_1)[0];
-        o1[408] = (M_1_3__d_L_1)[1];
+        { const lanes out_lanes = M_1_3__d_L_1; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (M_1_4__d_L_1)[0];
-        o1[409] = (M_1_4__d_L_1)[1];
+        { const lanes out_lanes = M_1_4__d_L_1; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (M_0_2__d_L_1)[0];
-        o1[410] = (M_0_2__d_L_1)[1];
+        { const lanes out_lanes = M_0_2__d_L_1; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (M_1_2__d_L_1)[0];
-        o1[411] = (M_1_2__d_L_1)[1];
+        { const lanes out_lanes = M_1_2__d_L_1; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
         o[412] = o1[412] = 0;
 
@@ -2157,11 +2006,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[414] = o1[414] = 0;
 
-        o[415] = (M_0_3__d_L_1)[0];
-        o1[415] = (M_0_3__d_L_1)[1];
+        { const lanes out_lanes = M_0_3__d_L_1; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
-        o[416] = (M_1_3__d_L_1)[0];
-        o1[416] = (M_1_3__d_L_1)[1];
+        { const lanes out_lanes = M_1_3__d_L_1; o[416] = out_lanes[0]; o1[416] = out_lanes[1]; }
 
         o[417] = o1[417] = 0;
 
@@ -2169,11 +2016,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[419] = o1[419] = 0;
 
-        o[420] = (M_0_4__d_L_1)[0];
-        o1[420] = (M_0_4__d_L_1)[1];
+        { const lanes out_lanes = M_0_4__d_L_1; o[420] = out_lanes[0]; o1[420] = out_lanes[1]; }
 
-        o[421] = (M_1_4__d_L_1)[0];
-        o1[421] = (M_1_4__d_L_1)[1];
+        { const lanes out_lanes = M_1_4__d_L_1; o[421] = out_lanes[0]; o1[421] = out_lanes[1]; }
 
         o[422] = o1[422] = 0;
 
@@ -2331,23 +2176,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[499] = o1[499] = 0;
 
-        o[500] = (M_0_0__d_x_b1)[0];
-        o1[500] = (M_0_0__d_x_b1)[1];
+        { const lanes out_lanes = M_0_0__d_x_b1; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
-        o[501] = (M_0_1__d_x_b1)[0];
-        o1[501] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[501] = out_lanes[0]; o1[501] = out_lanes[1]; }
 
-        o[502] = (M_0_2__d_x_b1)[0];
-        o1[502] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
-        o[503] = (M_0_3__d_x_b1)[0];
-        o1[503] = (M_0_3__d_x_b1)[1];
+        { const lanes out_lanes = M_0_3__d_x_b1; o[503] = out_lanes[0]; o1[503] = out_lanes[1]; }
 
-        o[504] = (M_0_4__d_x_b1)[0];
-        o1[504] = (M_0_4__d_x_b1)[1];
+        { const lanes out_lanes = M_0_4__d_x_b1; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
-        o[505] = (M_0_1__d_x_b1)[0];
-        o1[505] = (M_0_1__d_x_b1)[1];
+        { const lanes out_lanes = M_0_1__d_x_b1; o[505] = out_lanes[0]; o1[505] = out_lanes[1]; }
 
         o[506] = o1[506] = 0;
 
@@ -2357,8 +2196,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[509] = o1[509] = 0;
 
-        o[510] = (M_0_2__d_x_b1)[0];
-        o1[510] = (M_0_2__d_x_b1)[1];
+        { const lanes out_lanes = M_0_2__d_x_b1; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
         o[511] = o1[511] = 0;
 
@@ -2368,8 +2206,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[514] = o1[514] = 0;
 
-        o[515] = (M_0_3__d_x_b1)[0];
-        o1[515] = (M_0_3__d_x_b1)[1];
+        { const lanes out_lanes = M_0_3__d_x_b1; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
         o[516] = o1[516] = 0;
 
@@ -2379,8 +2216,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[519] = o1[519] = 0;
 
-        o[520] = (M_0_4__d_x_b1)[0];
-        o1[520] = (M_0_4__d_x_b1)[1];
+        { const lanes out_lanes = M_0_4__d_x_b1; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
         o[521] = o1[521] = 0;
 
@@ -2390,23 +2226,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[524] = o1[524] = 0;
 
-        o[525] = (M_0_0__d_z_b1)[0];
-        o1[525] = (M_0_0__d_z_b1)[1];
+        { const lanes out_lanes = M_0_0__d_z_b1; o[525] = out_lanes[0]; o1[525] = out_lanes[1]; }
 
-        o[526] = (M_0_1__d_z_b1)[0];
-        o1[526] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
-        o[527] = (M_0_2__d_z_b1)[0];
-        o1[527] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[527] = out_lanes[0]; o1[527] = out_lanes[1]; }
 
-        o[528] = (M_0_3__d_z_b1)[0];
-        o1[528] = (M_0_3__d_z_b1)[1];
+        { const lanes out_lanes = M_0_3__d_z_b1; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
-        o[529] = (M_0_4__d_z_b1)[0];
-        o1[529] = (M_0_4__d_z_b1)[1];
+        { const lanes out_lanes = M_0_4__d_z_b1; o[529] = out_lanes[0]; o1[529] = out_lanes[1]; }
 
-        o[530] = (M_0_1__d_z_b1)[0];
-        o1[530] = (M_0_1__d_z_b1)[1];
+        { const lanes out_lanes = M_0_1__d_z_b1; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
         o[531] = o1[531] = 0;
 
@@ -2416,8 +2246,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[534] = o1[534] = 0;
 
-        o[535] = (M_0_2__d_z_b1)[0];
-        o1[535] = (M_0_2__d_z_b1)[1];
+        { const lanes out_lanes = M_0_2__d_z_b1; o[535] = out_lanes[0]; o1[535] = out_lanes[1]; }
 
         o[536] = o1[536] = 0;
 
@@ -2427,8 +2256,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[539] = o1[539] = 0;
 
-        o[540] = (M_0_3__d_z_b1)[0];
-        o1[540] = (M_0_3__d_z_b1)[1];
+        { const lanes out_lanes = M_0_3__d_z_b1; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
         o[541] = o1[541] = 0;
 
@@ -2438,8 +2266,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[544] = o1[544] = 0;
 
-        o[545] = (M_0_4__d_z_b1)[0];
-        o1[545] = (M_0_4__d_z_b1)[1];
+        { const lanes out_lanes = M_0_4__d_z_b1; o[545] = out_lanes[0]; o1[545] = out_lanes[1]; }
 
         o[546] = o1[546] = 0;
 
@@ -2549,41 +2376,29 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[599] = o1[599] = 0;
 
-        o[600] = (M_0_0__d_theta_o1)[0];
-        o1[600] = (M_0_0__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o1; o[600] = out_lanes[0]; o1[600] = out_lanes[1]; }
 
-        o[601] = (M_0_1__d_theta_o1)[0];
-        o1[601] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[601] = out_lanes[0]; o1[601] = out_lanes[1]; }
 
-        o[602] = (M_0_2__d_theta_o1)[0];
-        o1[602] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[602] = out_lanes[0]; o1[602] = out_lanes[1]; }
 
-        o[603] = (M_0_3__d_theta_o1)[0];
-        o1[603] = (M_0_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o1; o[603] = out_lanes[0]; o1[603] = out_lanes[1]; }
 
-        o[604] = (M_0_4__d_theta_o1)[0];
-        o1[604] = (M_0_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o1; o[604] = out_lanes[0]; o1[604] = out_lanes[1]; }
 
-        o[605] = (M_0_1__d_theta_o1)[0];
-        o1[605] = (M_0_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o1; o[605] = out_lanes[0]; o1[605] = out_lanes[1]; }
 
-        o[606] = (M_1_1__d_theta_o1)[0];
-        o1[606] = (M_1_1__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_1__d_theta_o1; o[606] = out_lanes[0]; o1[606] = out_lanes[1]; }
 
-        o[607] = (M_1_2__d_theta_o1)[0];
-        o1[607] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[607] = out_lanes[0]; o1[607] = out_lanes[1]; }
 
-        o[608] = (M_1_3__d_theta_o1)[0];
-        o1[608] = (M_1_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o1; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (M_1_4__d_theta_o1)[0];
-        o1[609] = (M_1_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o1; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (M_0_2__d_theta_o1)[0];
-        o1[610] = (M_0_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o1; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (M_1_2__d_theta_o1)[0];
-        o1[611] = (M_1_2__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o1; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
         o[612] = o1[612] = 0;
 
@@ -2591,11 +2406,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[614] = o1[614] = 0;
 
-        o[615] = (M_0_3__d_theta_o1)[0];
-        o1[615] = (M_0_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o1; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (M_1_3__d_theta_o1)[0];
-        o1[616] = (M_1_3__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o1; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
@@ -2603,11 +2416,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[619] = o1[619] = 0;
 
-        o[620] = (M_0_4__d_theta_o1)[0];
-        o1[620] = (M_0_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o1; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (M_1_4__d_theta_o1)[0];
-        o1[621] = (M_1_4__d_theta_o1)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o1; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
         o[622] = o1[622] = 0;
 
@@ -2615,80 +2426,55 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[624] = o1[624] = 0;
 
-        o[625] = (M_0_0__d_m_2)[0];
-        o1[625] = (M_0_0__d_m_2)[1];
+        { const lanes out_lanes = M_0_0__d_m_2; o[625] = out_lanes[0]; o1[625] = out_lanes[1]; }
 
-        o[626] = (M_0_1__d_m_2)[0];
-        o1[626] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[626] = out_lanes[0]; o1[626] = out_lanes[1]; }
 
-        o[627] = (M_0_2__d_m_2)[0];
-        o1[627] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (M_0_3__d_m_2)[0];
-        o1[628] = (M_0_3__d_m_2)[1];
+        { const lanes out_lanes = M_0_3__d_m_2; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
-        o[629] = (M_0_4__d_m_2)[0];
-        o1[629] = (M_0_4__d_m_2)[1];
+        { const lanes out_lanes = M_0_4__d_m_2; o[629] = out_lanes[0]; o1[629] = out_lanes[1]; }
 
-        o[630] = (M_0_1__d_m_2)[0];
-        o1[630] = (M_0_1__d_m_2)[1];
+        { const lanes out_lanes = M_0_1__d_m_2; o[630] = out_lanes[0]; o1[630] = out_lanes[1]; }
 
-        o[631] = (M_1_1__d_m_2)[0];
-        o1[631] = (M_1_1__d_m_2)[1];
+        { const lanes out_lanes = M_1_1__d_m_2; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (M_1_2__d_m_2)[0];
-        o1[632] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
-        o[633] = (M_1_3__d_m_2)[0];
-        o1[633] = (M_1_3__d_m_2)[1];
+        { const lanes out_lanes = M_1_3__d_m_2; o[633] = out_lanes[0]; o1[633] = out_lanes[1]; }
 
-        o[634] = (M_1_4__d_m_2)[0];
-        o1[634] = (M_1_4__d_m_2)[1];
+        { const lanes out_lanes = M_1_4__d_m_2; o[634] = out_lanes[0]; o1[634] = out_lanes[1]; }
 
-        o[635] = (M_0_2__d_m_2)[0];
-        o1[635] = (M_0_2__d_m_2)[1];
+        { const lanes out_lanes = M_0_2__d_m_2; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (M_1_2__d_m_2)[0];
-        o1[636] = (M_1_2__d_m_2)[1];
+        { const lanes out_lanes = M_1_2__d_m_2; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
-        o[637] = (M_2_2__d_m_2)[0];
-        o1[637] = (M_2_2__d_m_2)[1];
+        { const lanes out_lanes = M_2_2__d_m_2; o[637] = out_lanes[0]; o1[637] = out_lanes[1]; }
 
-        o[638] = (M_2_3__d_m_2)[0];
-        o1[638] = (M_2_3__d_m_2)[1];
+        { const lanes out_lanes = M_2_3__d_m_2; o[638] = out_lanes[0]; o1[638] = out_lanes[1]; }
 
-        o[639] = (M_2_4__d_m_2)[0];
-        o1[639] = (M_2_4__d_m_2)[1];
+        { const lanes out_lanes = M_2_4__d_m_2; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
-        o[640] = (M_0_3__d_m_2)[0];
-        o1[640] = (M_0_3__d_m_2)[1];
+        { const lanes out_lanes = M_0_3__d_m_2; o[640] = out_lanes[0]; o1[640] = out_lanes[1]; }
 
-        o[641] = (M_1_3__d_m_2)[0];
-        o1[641] = (M_1_3__d_m_2)[1];
+        { const lanes out_lanes = M_1_3__d_m_2; o[641] = out_lanes[0]; o1[641] = out_lanes[1]; }
 
-        o[642] = (M_2_3__d_m_2)[0];
-        o1[642] = (M_2_3__d_m_2)[1];
+        { const lanes out_lanes = M_2_3__d_m_2; o[642] = out_lanes[0]; o1[642] = out_lanes[1]; }
 
-        o[643] = (M_3_3__d_m_2)[0];
-        o1[643] = (M_3_3__d_m_2)[1];
+        { const lanes out_lanes = M_3_3__d_m_2; o[643] = out_lanes[0]; o1[643] = out_lanes[1]; }
 
-        o[644] = (M_3_4__d_m_2)[0];
-        o1[644] = (M_3_4__d_m_2)[1];
+        { const lanes out_lanes = M_3_4__d_m_2; o[644] = out_lanes[0]; o1[644] = out_lanes[1]; }
 
-        o[645] = (M_0_4__d_m_2)[0];
-        o1[645] = (M_0_4__d_m_2)[1];
+        { const lanes out_lanes = M_0_4__d_m_2; o[645] = out_lanes[0]; o1[645] = out_lanes[1]; }
 
-        o[646] = (M_1_4__d_m_2)[0];
-        o1[646] = (M_1_4__d_m_2)[1];
+        { const lanes out_lanes = M_1_4__d_m_2; o[646] = out_lanes[0]; o1[646] = out_lanes[1]; }
 
-        o[647] = (M_2_4__d_m_2)[0];
-        o1[647] = (M_2_4__d_m_2)[1];
+        { const lanes out_lanes = M_2_4__d_m_2; o[647] = out_lanes[0]; o1[647] = out_lanes[1]; }
 
-        o[648] = (M_3_4__d_m_2)[0];
-        o1[648] = (M_3_4__d_m_2)[1];
+        { const lanes out_lanes = M_3_4__d_m_2; o[648] = out_lanes[0]; o1[648] = out_lanes[1]; }
 
-        o[649] = (M_4_4__d_m_2)[0];
-        o1[649] = (M_4_4__d_m_2)[1];
+        { const lanes out_lanes = M_4_4__d_m_2; o[649] = out_lanes[0]; o1[649] = out_lanes[1]; }
 
         o[650] = o1[650] = 1;
 
@@ -2740,67 +2526,51 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[674] = o1[674] = 0;
 
-        o[675] = (M_0_0__d_L_2)[0];
-        o1[675] = (M_0_0__d_L_2)[1];
+        { const lanes out_lanes = M_0_0__d_L_2; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (M_0_1__d_L_2)[0];
-        o1[676] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
-        o[677] = (M_0_2__d_L_2)[0];
-        o1[677] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[677] = out_lanes[0]; o1[677] = out_lanes[1]; }
 
-        o[678] = (M_0_3__d_L_2)[0];
-        o1[678] = (M_0_3__d_L_2)[1];
+        { const lanes out_lanes = M_0_3__d_L_2; o[678] = out_lanes[0]; o1[678] = out_lanes[1]; }
 
-        o[679] = (M_0_4__d_L_2)[0];
-        o1[679] = (M_0_4__d_L_2)[1];
+        { const lanes out_lanes = M_0_4__d_L_2; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (M_0_1__d_L_2)[0];
-        o1[680] = (M_0_1__d_L_2)[1];
+        { const lanes out_lanes = M_0_1__d_L_2; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
         o[681] = o1[681] = 0;
 
-        o[682] = (M_1_2__d_L_2)[0];
-        o1[682] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[682] = out_lanes[0]; o1[682] = out_lanes[1]; }
 
         o[683] = o1[683] = 0;
 
         o[684] = o1[684] = 0;
 
-        o[685] = (M_0_2__d_L_2)[0];
-        o1[685] = (M_0_2__d_L_2)[1];
+        { const lanes out_lanes = M_0_2__d_L_2; o[685] = out_lanes[0]; o1[685] = out_lanes[1]; }
 
-        o[686] = (M_1_2__d_L_2)[0];
-        o1[686] = (M_1_2__d_L_2)[1];
+        { const lanes out_lanes = M_1_2__d_L_2; o[686] = out_lanes[0]; o1[686] = out_lanes[1]; }
 
-        o[687] = (M_2_2__d_L_2)[0];
-        o1[687] = (M_2_2__d_L_2)[1];
+        { const lanes out_lanes = M_2_2__d_L_2; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (M_2_3__d_L_2)[0];
-        o1[688] = (M_2_3__d_L_2)[1];
+        { const lanes out_lanes = M_2_3__d_L_2; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (M_2_4__d_L_2)[0];
-        o1[689] = (M_2_4__d_L_2)[1];
+        { const lanes out_lanes = M_2_4__d_L_2; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (M_0_3__d_L_2)[0];
-        o1[690] = (M_0_3__d_L_2)[1];
+        { const lanes out_lanes = M_0_3__d_L_2; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
         o[691] = o1[691] = 0;
 
-        o[692] = (M_2_3__d_L_2)[0];
-        o1[692] = (M_2_3__d_L_2)[1];
+        { const lanes out_lanes = M_2_3__d_L_2; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
         o[693] = o1[693] = 0;
 
         o[694] = o1[694] = 0;
 
-        o[695] = (M_0_4__d_L_2)[0];
-        o1[695] = (M_0_4__d_L_2)[1];
+        { const lanes out_lanes = M_0_4__d_L_2; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
         o[696] = o1[696] = 0;
 
-        o[697] = (M_2_4__d_L_2)[0];
-        o1[697] = (M_2_4__d_L_2)[1];
+        { const lanes out_lanes = M_2_4__d_L_2; o[697] = out_lanes[0]; o1[697] = out_lanes[1]; }
 
         o[698] = o1[698] = 0;
 
@@ -2956,23 +2726,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[774] = o1[774] = 0;
 
-        o[775] = (M_0_0__d_x_b2)[0];
-        o1[775] = (M_0_0__d_x_b2)[1];
+        { const lanes out_lanes = M_0_0__d_x_b2; o[775] = out_lanes[0]; o1[775] = out_lanes[1]; }
 
-        o[776] = (M_0_1__d_x_b2)[0];
-        o1[776] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[776] = out_lanes[0]; o1[776] = out_lanes[1]; }
 
-        o[777] = (M_0_2__d_x_b2)[0];
-        o1[777] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[777] = out_lanes[0]; o1[777] = out_lanes[1]; }
 
-        o[778] = (M_0_3__d_x_b2)[0];
-        o1[778] = (M_0_3__d_x_b2)[1];
+        { const lanes out_lanes = M_0_3__d_x_b2; o[778] = out_lanes[0]; o1[778] = out_lanes[1]; }
 
-        o[779] = (M_0_4__d_x_b2)[0];
-        o1[779] = (M_0_4__d_x_b2)[1];
+        { const lanes out_lanes = M_0_4__d_x_b2; o[779] = out_lanes[0]; o1[779] = out_lanes[1]; }
 
-        o[780] = (M_0_1__d_x_b2)[0];
-        o1[780] = (M_0_1__d_x_b2)[1];
+        { const lanes out_lanes = M_0_1__d_x_b2; o[780] = out_lanes[0]; o1[780] = out_lanes[1]; }
 
         o[781] = o1[781] = 0;
 
@@ -2982,8 +2746,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[784] = o1[784] = 0;
 
-        o[785] = (M_0_2__d_x_b2)[0];
-        o1[785] = (M_0_2__d_x_b2)[1];
+        { const lanes out_lanes = M_0_2__d_x_b2; o[785] = out_lanes[0]; o1[785] = out_lanes[1]; }
 
         o[786] = o1[786] = 0;
 
@@ -2993,8 +2756,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[789] = o1[789] = 0;
 
-        o[790] = (M_0_3__d_x_b2)[0];
-        o1[790] = (M_0_3__d_x_b2)[1];
+        { const lanes out_lanes = M_0_3__d_x_b2; o[790] = out_lanes[0]; o1[790] = out_lanes[1]; }
 
         o[791] = o1[791] = 0;
 
@@ -3004,8 +2766,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[794] = o1[794] = 0;
 
-        o[795] = (M_0_4__d_x_b2)[0];
-        o1[795] = (M_0_4__d_x_b2)[1];
+        { const lanes out_lanes = M_0_4__d_x_b2; o[795] = out_lanes[0]; o1[795] = out_lanes[1]; }
 
         o[796] = o1[796] = 0;
 
@@ -3015,23 +2776,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[799] = o1[799] = 0;
 
-        o[800] = (M_0_0__d_z_b2)[0];
-        o1[800] = (M_0_0__d_z_b2)[1];
+        { const lanes out_lanes = M_0_0__d_z_b2; o[800] = out_lanes[0]; o1[800] = out_lanes[1]; }
 
-        o[801] = (M_0_1__d_z_b2)[0];
-        o1[801] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[801] = out_lanes[0]; o1[801] = out_lanes[1]; }
 
-        o[802] = (M_0_2__d_z_b2)[0];
-        o1[802] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[802] = out_lanes[0]; o1[802] = out_lanes[1]; }
 
-        o[803] = (M_0_3__d_z_b2)[0];
-        o1[803] = (M_0_3__d_z_b2)[1];
+        { const lanes out_lanes = M_0_3__d_z_b2; o[803] = out_lanes[0]; o1[803] = out_lanes[1]; }
 
-        o[804] = (M_0_4__d_z_b2)[0];
-        o1[804] = (M_0_4__d_z_b2)[1];
+        { const lanes out_lanes = M_0_4__d_z_b2; o[804] = out_lanes[0]; o1[804] = out_lanes[1]; }
 
-        o[805] = (M_0_1__d_z_b2)[0];
-        o1[805] = (M_0_1__d_z_b2)[1];
+        { const lanes out_lanes = M_0_1__d_z_b2; o[805] = out_lanes[0]; o1[805] = out_lanes[1]; }
 
         o[806] = o1[806] = 0;
 
@@ -3041,8 +2796,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[809] = o1[809] = 0;
 
-        o[810] = (M_0_2__d_z_b2)[0];
-        o1[810] = (M_0_2__d_z_b2)[1];
+        { const lanes out_lanes = M_0_2__d_z_b2; o[810] = out_lanes[0]; o1[810] = out_lanes[1]; }
 
         o[811] = o1[811] = 0;
 
@@ -3052,8 +2806,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[814] = o1[814] = 0;
 
-        o[815] = (M_0_3__d_z_b2)[0];
-        o1[815] = (M_0_3__d_z_b2)[1];
+        { const lanes out_lanes = M_0_3__d_z_b2; o[815] = out_lanes[0]; o1[815] = out_lanes[1]; }
 
         o[816] = o1[816] = 0;
 
@@ -3063,8 +2816,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[819] = o1[819] = 0;
 
-        o[820] = (M_0_4__d_z_b2)[0];
-        o1[820] = (M_0_4__d_z_b2)[1];
+        { const lanes out_lanes = M_0_4__d_z_b2; o[820] = out_lanes[0]; o1[820] = out_lanes[1]; }
 
         o[821] = o1[821] = 0;
 
@@ -3174,146 +2926,105 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[874] = o1[874] = 0;
 
-        o[875] = (M_0_0__d_theta_o2)[0];
-        o1[875] = (M_0_0__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o2; o[875] = out_lanes[0]; o1[875] = out_lanes[1]; }
 
-        o[876] = (M_0_1__d_theta_o2)[0];
-        o1[876] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[876] = out_lanes[0]; o1[876] = out_lanes[1]; }
 
-        o[877] = (M_0_2__d_theta_o2)[0];
-        o1[877] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[877] = out_lanes[0]; o1[877] = out_lanes[1]; }
 
-        o[878] = (M_0_3__d_theta_o2)[0];
-        o1[878] = (M_0_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o2; o[878] = out_lanes[0]; o1[878] = out_lanes[1]; }
 
-        o[879] = (M_0_4__d_theta_o2)[0];
-        o1[879] = (M_0_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o2; o[879] = out_lanes[0]; o1[879] = out_lanes[1]; }
 
-        o[880] = (M_0_1__d_theta_o2)[0];
-        o1[880] = (M_0_1__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o2; o[880] = out_lanes[0]; o1[880] = out_lanes[1]; }
 
         o[881] = o1[881] = 0;
 
-        o[882] = (M_1_2__d_theta_o2)[0];
-        o1[882] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[882] = out_lanes[0]; o1[882] = out_lanes[1]; }
 
         o[883] = o1[883] = 0;
 
         o[884] = o1[884] = 0;
 
-        o[885] = (M_0_2__d_theta_o2)[0];
-        o1[885] = (M_0_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o2; o[885] = out_lanes[0]; o1[885] = out_lanes[1]; }
 
-        o[886] = (M_1_2__d_theta_o2)[0];
-        o1[886] = (M_1_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_1_2__d_theta_o2; o[886] = out_lanes[0]; o1[886] = out_lanes[1]; }
 
-        o[887] = (M_2_2__d_theta_o2)[0];
-        o1[887] = (M_2_2__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_2__d_theta_o2; o[887] = out_lanes[0]; o1[887] = out_lanes[1]; }
 
-        o[888] = (M_2_3__d_theta_o2)[0];
-        o1[888] = (M_2_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o2; o[888] = out_lanes[0]; o1[888] = out_lanes[1]; }
 
-        o[889] = (M_2_4__d_theta_o2)[0];
-        o1[889] = (M_2_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o2; o[889] = out_lanes[0]; o1[889] = out_lanes[1]; }
 
-        o[890] = (M_0_3__d_theta_o2)[0];
-        o1[890] = (M_0_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o2; o[890] = out_lanes[0]; o1[890] = out_lanes[1]; }
 
         o[891] = o1[891] = 0;
 
-        o[892] = (M_2_3__d_theta_o2)[0];
-        o1[892] = (M_2_3__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o2; o[892] = out_lanes[0]; o1[892] = out_lanes[1]; }
 
         o[893] = o1[893] = 0;
 
         o[894] = o1[894] = 0;
 
-        o[895] = (M_0_4__d_theta_o2)[0];
-        o1[895] = (M_0_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o2; o[895] = out_lanes[0]; o1[895] = out_lanes[1]; }
 
         o[896] = o1[896] = 0;
 
-        o[897] = (M_2_4__d_theta_o2)[0];
-        o1[897] = (M_2_4__d_theta_o2)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o2; o[897] = out_lanes[0]; o1[897] = out_lanes[1]; }
 
         o[898] = o1[898] = 0;
 
         o[899] = o1[899] = 0;
 
-        o[900] = (M_0_0__d_m_3)[0];
-        o1[900] = (M_0_0__d_m_3)[1];
+        { const lanes out_lanes = M_0_0__d_m_3; o[900] = out_lanes[0]; o1[900] = out_lanes[1]; }
 
-        o[901] = (M_0_1__d_m_3)[0];
-        o1[901] = (M_0_1__d_m_3)[1];
+        { const lanes out_lanes = M_0_1__d_m_3; o[901] = out_lanes[0]; o1[901] = out_lanes[1]; }
 
-        o[902] = (M_0_2__d_m_3)[0];
-        o1[902] = (M_0_2__d_m_3)[1];
+        { const lanes out_lanes = M_0_2__d_m_3; o[902] = out_lanes[0]; o1[902] = out_lanes[1]; }
 
-        o[903] = (M_0_3__d_m_3)[0];
-        o1[903] = (M_0_3__d_m_3)[1];
+        { const lanes out_lanes = M_0_3__d_m_3; o[903] = out_lanes[0]; o1[903] = out_lanes[1]; }
 
-        o[904] = (M_0_4__d_m_3)[0];
-        o1[904] = (M_0_4__d_m_3)[1];
+        { const lanes out_lanes = M_0_4__d_m_3; o[904] = out_lanes[0]; o1[904] = out_lanes[1]; }
 
-        o[905] = (M_0_1__d_m_3)[0];
-        o1[905] = (M_0_1__d_m_3)[1];
+        { const lanes out_lanes = M_0_1__d_m_3; o[905] = out_lanes[0]; o1[905] = out_lanes[1]; }
 
-        o[906] = (M_1_1__d_m_3)[0];
-        o1[906] = (M_1_1__d_m_3)[1];
+        { const lanes out_lanes = M_1_1__d_m_3; o[906] = out_lanes[0]; o1[906] = out_lanes[1]; }
 
-        o[907] = (M_1_2__d_m_3)[0];
-        o1[907] = (M_1_2__d_m_3)[1];
+        { const lanes out_lanes = M_1_2__d_m_3; o[907] = out_lanes[0]; o1[907] = out_lanes[1]; }
 
-        o[908] = (M_1_3__d_m_3)[0];
-        o1[908] = (M_1_3__d_m_3)[1];
+        { const lanes out_lanes = M_1_3__d_m_3; o[908] = out_lanes[0]; o1[908] = out_lanes[1]; }
 
-        o[909] = (M_1_4__d_m_3)[0];
-        o1[909] = (M_1_4__d_m_3)[1];
+        { const lanes out_lanes = M_1_4__d_m_3; o[909] = out_lanes[0]; o1[909] = out_lanes[1]; }
 
-        o[910] = (M_0_2__d_m_3)[0];
-        o1[910] = (M_0_2__d_m_3)[1];
+        { const lanes out_lanes = M_0_2__d_m_3; o[910] = out_lanes[0]; o1[910] = out_lanes[1]; }
 
-        o[911] = (M_1_2__d_m_3)[0];
-        o1[911] = (M_1_2__d_m_3)[1];
+        { const lanes out_lanes = M_1_2__d_m_3; o[911] = out_lanes[0]; o1[911] = out_lanes[1]; }
 
-        o[912] = (M_2_2__d_m_3)[0];
-        o1[912] = (M_2_2__d_m_3)[1];
+        { const lanes out_lanes = M_2_2__d_m_3; o[912] = out_lanes[0]; o1[912] = out_lanes[1]; }
 
-        o[913] = (M_2_3__d_m_3)[0];
-        o1[913] = (M_2_3__d_m_3)[1];
+        { const lanes out_lanes = M_2_3__d_m_3; o[913] = out_lanes[0]; o1[913] = out_lanes[1]; }
 
-        o[914] = (M_2_4__d_m_3)[0];
-        o1[914] = (M_2_4__d_m_3)[1];
+        { const lanes out_lanes = M_2_4__d_m_3; o[914] = out_lanes[0]; o1[914] = out_lanes[1]; }
 
-        o[915] = (M_0_3__d_m_3)[0];
-        o1[915] = (M_0_3__d_m_3)[1];
+        { const lanes out_lanes = M_0_3__d_m_3; o[915] = out_lanes[0]; o1[915] = out_lanes[1]; }
 
-        o[916] = (M_1_3__d_m_3)[0];
-        o1[916] = (M_1_3__d_m_3)[1];
+        { const lanes out_lanes = M_1_3__d_m_3; o[916] = out_lanes[0]; o1[916] = out_lanes[1]; }
 
-        o[917] = (M_2_3__d_m_3)[0];
-        o1[917] = (M_2_3__d_m_3)[1];
+        { const lanes out_lanes = M_2_3__d_m_3; o[917] = out_lanes[0]; o1[917] = out_lanes[1]; }
 
-        o[918] = (M_3_3__d_m_3)[0];
-        o1[918] = (M_3_3__d_m_3)[1];
+        { const lanes out_lanes = M_3_3__d_m_3; o[918] = out_lanes[0]; o1[918] = out_lanes[1]; }
 
-        o[919] = (M_3_4__d_m_3)[0];
-        o1[919] = (M_3_4__d_m_3)[1];
+        { const lanes out_lanes = M_3_4__d_m_3; o[919] = out_lanes[0]; o1[919] = out_lanes[1]; }
 
-        o[920] = (M_0_4__d_m_3)[0];
-        o1[920] = (M_0_4__d_m_3)[1];
+        { const lanes out_lanes = M_0_4__d_m_3; o[920] = out_lanes[0]; o1[920] = out_lanes[1]; }
 
-        o[921] = (M_1_4__d_m_3)[0];
-        o1[921] = (M_1_4__d_m_3)[1];
+        { const lanes out_lanes = M_1_4__d_m_3; o[921] = out_lanes[0]; o1[921] = out_lanes[1]; }
 
-        o[922] = (M_2_4__d_m_3)[0];
-        o1[922] = (M_2_4__d_m_3)[1];
+        { const lanes out_lanes = M_2_4__d_m_3; o[922] = out_lanes[0]; o1[922] = out_lanes[1]; }
 
-        o[923] = (M_3_4__d_m_3)[0];
-        o1[923] = (M_3_4__d_m_3)[1];
+        { const lanes out_lanes = M_3_4__d_m_3; o[923] = out_lanes[0]; o1[923] = out_lanes[1]; }
 
-        o[924] = (M_4_4__d_m_3)[0];
-        o1[924] = (M_4_4__d_m_3)[1];
+        { const lanes out_lanes = M_4_4__d_m_3; o[924] = out_lanes[0]; o1[924] = out_lanes[1]; }
 
         o[925] = o1[925] = 1;
 
@@ -3365,69 +3076,53 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[949] = o1[949] = 0;
 
-        o[950] = (M_0_0__d_L_3)[0];
-        o1[950] = (M_0_0__d_L_3)[1];
+        { const lanes out_lanes = M_0_0__d_L_3; o[950] = out_lanes[0]; o1[950] = out_lanes[1]; }
 
-        o[951] = (M_0_1__d_L_3)[0];
-        o1[951] = (M_0_1__d_L_3)[1];
+        { const lanes out_lanes = M_0_1__d_L_3; o[951] = out_lanes[0]; o1[951] = out_lanes[1]; }
 
-        o[952] = (M_0_2__d_L_3)[0];
-        o1[952] = (M_0_2__d_L_3)[1];
+        { const lanes out_lanes = M_0_2__d_L_3; o[952] = out_lanes[0]; o1[952] = out_lanes[1]; }
 
-        o[953] = (M_0_3__d_L_3)[0];
-        o1[953] = (M_0_3__d_L_3)[1];
+        { const lanes out_lanes = M_0_3__d_L_3; o[953] = out_lanes[0]; o1[953] = out_lanes[1]; }
 
-        o[954] = (M_0_4__d_L_3)[0];
-        o1[954] = (M_0_4__d_L_3)[1];
+        { const lanes out_lanes = M_0_4__d_L_3; o[954] = out_lanes[0]; o1[954] = out_lanes[1]; }
 
-        o[955] = (M_0_1__d_L_3)[0];
-        o1[955] = (M_0_1__d_L_3)[1];
+        { const lanes out_lanes = M_0_1__d_L_3; o[955] = out_lanes[0]; o1[955] = out_lanes[1]; }
 
         o[956] = o1[956] = 0;
 
         o[957] = o1[957] = 0;
 
-        o[958] = (M_1_3__d_L_3)[0];
-        o1[958] = (M_1_3__d_L_3)[1];
+        { const lanes out_lanes = M_1_3__d_L_3; o[958] = out_lanes[0]; o1[958] = out_lanes[1]; }
 
         o[959] = o1[959] = 0;
 
-        o[960] = (M_0_2__d_L_3)[0];
-        o1[960] = (M_0_2__d_L_3)[1];
+        { const lanes out_lanes = M_0_2__d_L_3; o[960] = out_lanes[0]; o1[960] = out_lanes[1]; }
 
         o[961] = o1[961] = 0;
 
         o[962] = o1[962] = 0;
 
-        o[963] = (M_2_3__d_L_3)[0];
-        o1[963] = (M_2_3__d_L_3)[1];
+        { const lanes out_lanes = M_2_3__d_L_3; o[963] = out_lanes[0]; o1[963] = out_lanes[1]; }
 
         o[964] = o1[964] = 0;
 
-        o[965] = (M_0_3__d_L_3)[0];
-        o1[965] = (M_0_3__d_L_3)[1];
+        { const lanes out_lanes = M_0_3__d_L_3; o[965] = out_lanes[0]; o1[965] = out_lanes[1]; }
 
-        o[966] = (M_1_3__d_L_3)[0];
-        o1[966] = (M_1_3__d_L_3)[1];
+        { const lanes out_lanes = M_1_3__d_L_3; o[966] = out_lanes[0]; o1[966] = out_lanes[1]; }
 
-        o[967] = (M_2_3__d_L_3)[0];
-        o1[967] = (M_2_3__d_L_3)[1];
+        { const lanes out_lanes = M_2_3__d_L_3; o[967] = out_lanes[0]; o1[967] = out_lanes[1]; }
 
-        o[968] = (M_3_3__d_L_3)[0];
-        o1[968] = (M_3_3__d_L_3)[1];
+        { const lanes out_lanes = M_3_3__d_L_3; o[968] = out_lanes[0]; o1[968] = out_lanes[1]; }
 
-        o[969] = (M_3_4__d_L_3)[0];
-        o1[969] = (M_3_4__d_L_3)[1];
+        { const lanes out_lanes = M_3_4__d_L_3; o[969] = out_lanes[0]; o1[969] = out_lanes[1]; }
 
-        o[970] = (M_0_4__d_L_3)[0];
-        o1[970] = (M_0_4__d_L_3)[1];
+        { const lanes out_lanes = M_0_4__d_L_3; o[970] = out_lanes[0]; o1[970] = out_lanes[1]; }
 
         o[971] = o1[971] = 0;
 
         o[972] = o1[972] = 0;
 
-        o[973] = (M_3_4__d_L_3)[0];
-        o1[973] = (M_3_4__d_L_3)[1];
+        { const lanes out_lanes = M_3_4__d_L_3; o[973] = out_lanes[0]; o1[973] = out_lanes[1]; }
 
         o[974] = o1[974] = 0;
 
@@ -3581,23 +3276,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1049] = o1[1049] = 0;
 
-        o[1050] = (M_0_0__d_x_b3)[0];
-        o1[1050] = (M_0_0__d_x_b3)[1];
+        { const lanes out_lanes = M_0_0__d_x_b3; o[1050] = out_lanes[0]; o1[1050] = out_lanes[1]; }
 
-        o[1051] = (M_0_1__d_x_b3)[0];
-        o1[1051] = (M_0_1__d_x_b3)[1];
+        { const lanes out_lanes = M_0_1__d_x_b3; o[1051] = out_lanes[0]; o1[1051] = out_lanes[1]; }
 
-        o[1052] = (M_0_2__d_x_b3)[0];
-        o1[1052] = (M_0_2__d_x_b3)[1];
+        { const lanes out_lanes = M_0_2__d_x_b3; o[1052] = out_lanes[0]; o1[1052] = out_lanes[1]; }
 
-        o[1053] = (M_0_3__d_x_b3)[0];
-        o1[1053] = (M_0_3__d_x_b3)[1];
+        { const lanes out_lanes = M_0_3__d_x_b3; o[1053] = out_lanes[0]; o1[1053] = out_lanes[1]; }
 
-        o[1054] = (M_0_4__d_x_b3)[0];
-        o1[1054] = (M_0_4__d_x_b3)[1];
+        { const lanes out_lanes = M_0_4__d_x_b3; o[1054] = out_lanes[0]; o1[1054] = out_lanes[1]; }
 
-        o[1055] = (M_0_1__d_x_b3)[0];
-        o1[1055] = (M_0_1__d_x_b3)[1];
+        { const lanes out_lanes = M_0_1__d_x_b3; o[1055] = out_lanes[0]; o1[1055] = out_lanes[1]; }
 
         o[1056] = o1[1056] = 0;
 
@@ -3607,8 +3296,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1059] = o1[1059] = 0;
 
-        o[1060] = (M_0_2__d_x_b3)[0];
-        o1[1060] = (M_0_2__d_x_b3)[1];
+        { const lanes out_lanes = M_0_2__d_x_b3; o[1060] = out_lanes[0]; o1[1060] = out_lanes[1]; }
 
         o[1061] = o1[1061] = 0;
 
@@ -3618,8 +3306,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1064] = o1[1064] = 0;
 
-        o[1065] = (M_0_3__d_x_b3)[0];
-        o1[1065] = (M_0_3__d_x_b3)[1];
+        { const lanes out_lanes = M_0_3__d_x_b3; o[1065] = out_lanes[0]; o1[1065] = out_lanes[1]; }
 
         o[1066] = o1[1066] = 0;
 
@@ -3629,8 +3316,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1069] = o1[1069] = 0;
 
-        o[1070] = (M_0_4__d_x_b3)[0];
-        o1[1070] = (M_0_4__d_x_b3)[1];
+        { const lanes out_lanes = M_0_4__d_x_b3; o[1070] = out_lanes[0]; o1[1070] = out_lanes[1]; }
 
         o[1071] = o1[1071] = 0;
 
@@ -3640,23 +3326,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1074] = o1[1074] = 0;
 
-        o[1075] = (M_0_0__d_z_b3)[0];
-        o1[1075] = (M_0_0__d_z_b3)[1];
+        { const lanes out_lanes = M_0_0__d_z_b3; o[1075] = out_lanes[0]; o1[1075] = out_lanes[1]; }
 
-        o[1076] = (M_0_1__d_z_b3)[0];
-        o1[1076] = (M_0_1__d_z_b3)[1];
+        { const lanes out_lanes = M_0_1__d_z_b3; o[1076] = out_lanes[0]; o1[1076] = out_lanes[1]; }
 
-        o[1077] = (M_0_2__d_z_b3)[0];
-        o1[1077] = (M_0_2__d_z_b3)[1];
+        { const lanes out_lanes = M_0_2__d_z_b3; o[1077] = out_lanes[0]; o1[1077] = out_lanes[1]; }
 
-        o[1078] = (M_0_3__d_z_b3)[0];
-        o1[1078] = (M_0_3__d_z_b3)[1];
+        { const lanes out_lanes = M_0_3__d_z_b3; o[1078] = out_lanes[0]; o1[1078] = out_lanes[1]; }
 
-        o[1079] = (M_0_4__d_z_b3)[0];
-        o1[1079] = (M_0_4__d_z_b3)[1];
+        { const lanes out_lanes = M_0_4__d_z_b3; o[1079] = out_lanes[0]; o1[1079] = out_lanes[1]; }
 
-        o[1080] = (M_0_1__d_z_b3)[0];
-        o1[1080] = (M_0_1__d_z_b3)[1];
+        { const lanes out_lanes = M_0_1__d_z_b3; o[1080] = out_lanes[0]; o1[1080] = out_lanes[1]; }
 
         o[1081] = o1[1081] = 0;
 
@@ -3666,8 +3346,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1084] = o1[1084] = 0;
 
-        o[1085] = (M_0_2__d_z_b3)[0];
-        o1[1085] = (M_0_2__d_z_b3)[1];
+        { const lanes out_lanes = M_0_2__d_z_b3; o[1085] = out_lanes[0]; o1[1085] = out_lanes[1]; }
 
         o[1086] = o1[1086] = 0;
 
@@ -3677,8 +3356,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1089] = o1[1089] = 0;
 
-        o[1090] = (M_0_3__d_z_b3)[0];
-        o1[1090] = (M_0_3__d_z_b3)[1];
+        { const lanes out_lanes = M_0_3__d_z_b3; o[1090] = out_lanes[0]; o1[1090] = out_lanes[1]; }
 
         o[1091] = o1[1091] = 0;
 
@@ -3688,8 +3366,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1094] = o1[1094] = 0;
 
-        o[1095] = (M_0_4__d_z_b3)[0];
-        o1[1095] = (M_0_4__d_z_b3)[1];
+        { const lanes out_lanes = M_0_4__d_z_b3; o[1095] = out_lanes[0]; o1[1095] = out_lanes[1]; }
 
         o[1096] = o1[1096] = 0;
 
@@ -3799,146 +3476,105 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1149] = o1[1149] = 0;
 
-        o[1150] = (M_0_0__d_theta_o3)[0];
-        o1[1150] = (M_0_0__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o3; o[1150] = out_lanes[0]; o1[1150] = out_lanes[1]; }
 
-        o[1151] = (M_0_1__d_theta_o3)[0];
-        o1[1151] = (M_0_1__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o3; o[1151] = out_lanes[0]; o1[1151] = out_lanes[1]; }
 
-        o[1152] = (M_0_2__d_theta_o3)[0];
-        o1[1152] = (M_0_2__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o3; o[1152] = out_lanes[0]; o1[1152] = out_lanes[1]; }
 
-        o[1153] = (M_0_3__d_theta_o3)[0];
-        o1[1153] = (M_0_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o3; o[1153] = out_lanes[0]; o1[1153] = out_lanes[1]; }
 
-        o[1154] = (M_0_4__d_theta_o3)[0];
-        o1[1154] = (M_0_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o3; o[1154] = out_lanes[0]; o1[1154] = out_lanes[1]; }
 
-        o[1155] = (M_0_1__d_theta_o3)[0];
-        o1[1155] = (M_0_1__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o3; o[1155] = out_lanes[0]; o1[1155] = out_lanes[1]; }
 
         o[1156] = o1[1156] = 0;
 
         o[1157] = o1[1157] = 0;
 
-        o[1158] = (M_1_3__d_theta_o3)[0];
-        o1[1158] = (M_1_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o3; o[1158] = out_lanes[0]; o1[1158] = out_lanes[1]; }
 
         o[1159] = o1[1159] = 0;
 
-        o[1160] = (M_0_2__d_theta_o3)[0];
-        o1[1160] = (M_0_2__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o3; o[1160] = out_lanes[0]; o1[1160] = out_lanes[1]; }
 
         o[1161] = o1[1161] = 0;
 
         o[1162] = o1[1162] = 0;
 
-        o[1163] = (M_2_3__d_theta_o3)[0];
-        o1[1163] = (M_2_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o3; o[1163] = out_lanes[0]; o1[1163] = out_lanes[1]; }
 
         o[1164] = o1[1164] = 0;
 
-        o[1165] = (M_0_3__d_theta_o3)[0];
-        o1[1165] = (M_0_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o3; o[1165] = out_lanes[0]; o1[1165] = out_lanes[1]; }
 
-        o[1166] = (M_1_3__d_theta_o3)[0];
-        o1[1166] = (M_1_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_1_3__d_theta_o3; o[1166] = out_lanes[0]; o1[1166] = out_lanes[1]; }
 
-        o[1167] = (M_2_3__d_theta_o3)[0];
-        o1[1167] = (M_2_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_2_3__d_theta_o3; o[1167] = out_lanes[0]; o1[1167] = out_lanes[1]; }
 
-        o[1168] = (M_3_3__d_theta_o3)[0];
-        o1[1168] = (M_3_3__d_theta_o3)[1];
+        { const lanes out_lanes = M_3_3__d_theta_o3; o[1168] = out_lanes[0]; o1[1168] = out_lanes[1]; }
 
-        o[1169] = (M_3_4__d_theta_o3)[0];
-        o1[1169] = (M_3_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o3; o[1169] = out_lanes[0]; o1[1169] = out_lanes[1]; }
 
-        o[1170] = (M_0_4__d_theta_o3)[0];
-        o1[1170] = (M_0_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o3; o[1170] = out_lanes[0]; o1[1170] = out_lanes[1]; }
 
         o[1171] = o1[1171] = 0;
 
         o[1172] = o1[1172] = 0;
 
-        o[1173] = (M_3_4__d_theta_o3)[0];
-        o1[1173] = (M_3_4__d_theta_o3)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o3; o[1173] = out_lanes[0]; o1[1173] = out_lanes[1]; }
 
         o[1174] = o1[1174] = 0;
 
-        o[1175] = (M_0_0__d_m_4)[0];
-        o1[1175] = (M_0_0__d_m_4)[1];
+        { const lanes out_lanes = M_0_0__d_m_4; o[1175] = out_lanes[0]; o1[1175] = out_lanes[1]; }
 
-        o[1176] = (M_0_1__d_m_4)[0];
-        o1[1176] = (M_0_1__d_m_4)[1];
+        { const lanes out_lanes = M_0_1__d_m_4; o[1176] = out_lanes[0]; o1[1176] = out_lanes[1]; }
 
-        o[1177] = (M_0_2__d_m_4)[0];
-        o1[1177] = (M_0_2__d_m_4)[1];
+        { const lanes out_lanes = M_0_2__d_m_4; o[1177] = out_lanes[0]; o1[1177] = out_lanes[1]; }
 
-        o[1178] = (M_0_3__d_m_4)[0];
-        o1[1178] = (M_0_3__d_m_4)[1];
+        { const lanes out_lanes = M_0_3__d_m_4; o[1178] = out_lanes[0]; o1[1178] = out_lanes[1]; }
 
-        o[1179] = (M_0_4__d_m_4)[0];
-        o1[1179] = (M_0_4__d_m_4)[1];
+        { const lanes out_lanes = M_0_4__d_m_4; o[1179] = out_lanes[0]; o1[1179] = out_lanes[1]; }
 
-        o[1180] = (M_0_1__d_m_4)[0];
-        o1[1180] = (M_0_1__d_m_4)[1];
+        { const lanes out_lanes = M_0_1__d_m_4; o[1180] = out_lanes[0]; o1[1180] = out_lanes[1]; }
 
-        o[1181] = (M_1_1__d_m_4)[0];
-        o1[1181] = (M_1_1__d_m_4)[1];
+        { const lanes out_lanes = M_1_1__d_m_4; o[1181] = out_lanes[0]; o1[1181] = out_lanes[1]; }
 
-        o[1182] = (M_1_2__d_m_4)[0];
-        o1[1182] = (M_1_2__d_m_4)[1];
+        { const lanes out_lanes = M_1_2__d_m_4; o[1182] = out_lanes[0]; o1[1182] = out_lanes[1]; }
 
-        o[1183] = (M_1_3__d_m_4)[0];
-        o1[1183] = (M_1_3__d_m_4)[1];
+        { const lanes out_lanes = M_1_3__d_m_4; o[1183] = out_lanes[0]; o1[1183] = out_lanes[1]; }
 
-        o[1184] = (M_1_4__d_m_4)[0];
-        o1[1184] = (M_1_4__d_m_4)[1];
+        { const lanes out_lanes = M_1_4__d_m_4; o[1184] = out_lanes[0]; o1[1184] = out_lanes[1]; }
 
-        o[1185] = (M_0_2__d_m_4)[0];
-        o1[1185] = (M_0_2__d_m_4)[1];
+        { const lanes out_lanes = M_0_2__d_m_4; o[1185] = out_lanes[0]; o1[1185] = out_lanes[1]; }
 
-        o[1186] = (M_1_2__d_m_4)[0];
-        o1[1186] = (M_1_2__d_m_4)[1];
+        { const lanes out_lanes = M_1_2__d_m_4; o[1186] = out_lanes[0]; o1[1186] = out_lanes[1]; }
 
-        o[1187] = (M_2_2__d_m_4)[0];
-        o1[1187] = (M_2_2__d_m_4)[1];
+        { const lanes out_lanes = M_2_2__d_m_4; o[1187] = out_lanes[0]; o1[1187] = out_lanes[1]; }
 
-        o[1188] = (M_2_3__d_m_4)[0];
-        o1[1188] = (M_2_3__d_m_4)[1];
+        { const lanes out_lanes = M_2_3__d_m_4; o[1188] = out_lanes[0]; o1[1188] = out_lanes[1]; }
 
-        o[1189] = (M_2_4__d_m_4)[0];
-        o1[1189] = (M_2_4__d_m_4)[1];
+        { const lanes out_lanes = M_2_4__d_m_4; o[1189] = out_lanes[0]; o1[1189] = out_lanes[1]; }
 
-        o[1190] = (M_0_3__d_m_4)[0];
-        o1[1190] = (M_0_3__d_m_4)[1];
+        { const lanes out_lanes = M_0_3__d_m_4; o[1190] = out_lanes[0]; o1[1190] = out_lanes[1]; }
 
-        o[1191] = (M_1_3__d_m_4)[0];
-        o1[1191] = (M_1_3__d_m_4)[1];
+        { const lanes out_lanes = M_1_3__d_m_4; o[1191] = out_lanes[0]; o1[1191] = out_lanes[1]; }
 
-        o[1192] = (M_2_3__d_m_4)[0];
-        o1[1192] = (M_2_3__d_m_4)[1];
+        { const lanes out_lanes = M_2_3__d_m_4; o[1192] = out_lanes[0]; o1[1192] = out_lanes[1]; }
 
-        o[1193] = (M_3_3__d_m_4)[0];
-        o1[1193] = (M_3_3__d_m_4)[1];
+        { const lanes out_lanes = M_3_3__d_m_4; o[1193] = out_lanes[0]; o1[1193] = out_lanes[1]; }
 
-        o[1194] = (M_3_4__d_m_4)[0];
-        o1[1194] = (M_3_4__d_m_4)[1];
+        { const lanes out_lanes = M_3_4__d_m_4; o[1194] = out_lanes[0]; o1[1194] = out_lanes[1]; }
 
-        o[1195] = (M_0_4__d_m_4)[0];
-        o1[1195] = (M_0_4__d_m_4)[1];
+        { const lanes out_lanes = M_0_4__d_m_4; o[1195] = out_lanes[0]; o1[1195] = out_lanes[1]; }
 
-        o[1196] = (M_1_4__d_m_4)[0];
-        o1[1196] = (M_1_4__d_m_4)[1];
+        { const lanes out_lanes = M_1_4__d_m_4; o[1196] = out_lanes[0]; o1[1196] = out_lanes[1]; }
 
-        o[1197] = (M_2_4__d_m_4)[0];
-        o1[1197] = (M_2_4__d_m_4)[1];
+        { const lanes out_lanes = M_2_4__d_m_4; o[1197] = out_lanes[0]; o1[1197] = out_lanes[1]; }
 
-        o[1198] = (M_3_4__d_m_4)[0];
-        o1[1198] = (M_3_4__d_m_4)[1];
+        { const lanes out_lanes = M_3_4__d_m_4; o[1198] = out_lanes[0]; o1[1198] = out_lanes[1]; }
 
-        o[1199] = (M_4_4__d_m_4)[0];
-        o1[1199] = (M_4_4__d_m_4)[1];
+        { const lanes out_lanes = M_4_4__d_m_4; o[1199] = out_lanes[0]; o1[1199] = out_lanes[1]; }
 
         o[1200] = o1[1200] = 1;
 
@@ -3990,23 +3626,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1224] = o1[1224] = 1;
 
-        o[1225] = (M_0_0__d_L_4)[0];
-        o1[1225] = (M_0_0__d_L_4)[1];
+        { const lanes out_lanes = M_0_0__d_L_4; o[1225] = out_lanes[0]; o1[1225] = out_lanes[1]; }
 
-        o[1226] = (M_0_1__d_L_4)[0];
-        o1[1226] = (M_0_1__d_L_4)[1];
+        { const lanes out_lanes = M_0_1__d_L_4; o[1226] = out_lanes[0]; o1[1226] = out_lanes[1]; }
 
-        o[1227] = (M_0_2__d_L_4)[0];
-        o1[1227] = (M_0_2__d_L_4)[1];
+        { const lanes out_lanes = M_0_2__d_L_4; o[1227] = out_lanes[0]; o1[1227] = out_lanes[1]; }
 
-        o[1228] = (M_0_3__d_L_4)[0];
-        o1[1228] = (M_0_3__d_L_4)[1];
+        { const lanes out_lanes = M_0_3__d_L_4; o[1228] = out_lanes[0]; o1[1228] = out_lanes[1]; }
 
-        o[1229] = (M_0_4__d_L_4)[0];
-        o1[1229] = (M_0_4__d_L_4)[1];
+        { const lanes out_lanes = M_0_4__d_L_4; o[1229] = out_lanes[0]; o1[1229] = out_lanes[1]; }
 
-        o[1230] = (M_0_1__d_L_4)[0];
-        o1[1230] = (M_0_1__d_L_4)[1];
+        { const lanes out_lanes = M_0_1__d_L_4; o[1230] = out_lanes[0]; o1[1230] = out_lanes[1]; }
 
         o[1231] = o1[1231] = 0;
 
@@ -4014,11 +3644,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1233] = o1[1233] = 0;
 
-        o[1234] = (M_1_4__d_L_4)[0];
-        o1[1234] = (M_1_4__d_L_4)[1];
+        { const lanes out_lanes = M_1_4__d_L_4; o[1234] = out_lanes[0]; o1[1234] = out_lanes[1]; }
 
-        o[1235] = (M_0_2__d_L_4)[0];
-        o1[1235] = (M_0_2__d_L_4)[1];
+        { const lanes out_lanes = M_0_2__d_L_4; o[1235] = out_lanes[0]; o1[1235] = out_lanes[1]; }
 
         o[1236] = o1[1236] = 0;
 
@@ -4026,11 +3654,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1238] = o1[1238] = 0;
 
-        o[1239] = (M_2_4__d_L_4)[0];
-        o1[1239] = (M_2_4__d_L_4)[1];
+        { const lanes out_lanes = M_2_4__d_L_4; o[1239] = out_lanes[0]; o1[1239] = out_lanes[1]; }
 
-        o[1240] = (M_0_3__d_L_4)[0];
-        o1[1240] = (M_0_3__d_L_4)[1];
+        { const lanes out_lanes = M_0_3__d_L_4; o[1240] = out_lanes[0]; o1[1240] = out_lanes[1]; }
 
         o[1241] = o1[1241] = 0;
 
@@ -4038,23 +3664,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1243] = o1[1243] = 0;
 
-        o[1244] = (M_3_4__d_L_4)[0];
-        o1[1244] = (M_3_4__d_L_4)[1];
+        { const lanes out_lanes = M_3_4__d_L_4; o[1244] = out_lanes[0]; o1[1244] = out_lanes[1]; }
 
-        o[1245] = (M_0_4__d_L_4)[0];
-        o1[1245] = (M_0_4__d_L_4)[1];
+        { const lanes out_lanes = M_0_4__d_L_4; o[1245] = out_lanes[0]; o1[1245] = out_lanes[1]; }
 
-        o[1246] = (M_1_4__d_L_4)[0];
-        o1[1246] = (M_1_4__d_L_4)[1];
+        { const lanes out_lanes = M_1_4__d_L_4; o[1246] = out_lanes[0]; o1[1246] = out_lanes[1]; }
 
-        o[1247] = (M_2_4__d_L_4)[0];
-        o1[1247] = (M_2_4__d_L_4)[1];
+        { const lanes out_lanes = M_2_4__d_L_4; o[1247] = out_lanes[0]; o1[1247] = out_lanes[1]; }
 
-        o[1248] = (M_3_4__d_L_4)[0];
-        o1[1248] = (M_3_4__d_L_4)[1];
+        { const lanes out_lanes = M_3_4__d_L_4; o[1248] = out_lanes[0]; o1[1248] = out_lanes[1]; }
 
-        o[1249] = (M_4_4__d_L_4)[0];
-        o1[1249] = (M_4_4__d_L_4)[1];
+        { const lanes out_lanes = M_4_4__d_L_4; o[1249] = out_lanes[0]; o1[1249] = out_lanes[1]; }
 
         o[1250] = o1[1250] = 0;
 
@@ -4206,23 +3826,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1324] = o1[1324] = 0;
 
-        o[1325] = (M_0_0__d_x_b4)[0];
-        o1[1325] = (M_0_0__d_x_b4)[1];
+        { const lanes out_lanes = M_0_0__d_x_b4; o[1325] = out_lanes[0]; o1[1325] = out_lanes[1]; }
 
-        o[1326] = (M_0_1__d_x_b4)[0];
-        o1[1326] = (M_0_1__d_x_b4)[1];
+        { const lanes out_lanes = M_0_1__d_x_b4; o[1326] = out_lanes[0]; o1[1326] = out_lanes[1]; }
 
-        o[1327] = (M_0_2__d_x_b4)[0];
-        o1[1327] = (M_0_2__d_x_b4)[1];
+        { const lanes out_lanes = M_0_2__d_x_b4; o[1327] = out_lanes[0]; o1[1327] = out_lanes[1]; }
 
-        o[1328] = (M_0_3__d_x_b4)[0];
-        o1[1328] = (M_0_3__d_x_b4)[1];
+        { const lanes out_lanes = M_0_3__d_x_b4; o[1328] = out_lanes[0]; o1[1328] = out_lanes[1]; }
 
-        o[1329] = (M_0_4__d_x_b4)[0];
-        o1[1329] = (M_0_4__d_x_b4)[1];
+        { const lanes out_lanes = M_0_4__d_x_b4; o[1329] = out_lanes[0]; o1[1329] = out_lanes[1]; }
 
-        o[1330] = (M_0_1__d_x_b4)[0];
-        o1[1330] = (M_0_1__d_x_b4)[1];
+        { const lanes out_lanes = M_0_1__d_x_b4; o[1330] = out_lanes[0]; o1[1330] = out_lanes[1]; }
 
         o[1331] = o1[1331] = 0;
 
@@ -4232,8 +3846,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1334] = o1[1334] = 0;
 
-        o[1335] = (M_0_2__d_x_b4)[0];
-        o1[1335] = (M_0_2__d_x_b4)[1];
+        { const lanes out_lanes = M_0_2__d_x_b4; o[1335] = out_lanes[0]; o1[1335] = out_lanes[1]; }
 
         o[1336] = o1[1336] = 0;
 
@@ -4243,8 +3856,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1339] = o1[1339] = 0;
 
-        o[1340] = (M_0_3__d_x_b4)[0];
-        o1[1340] = (M_0_3__d_x_b4)[1];
+        { const lanes out_lanes = M_0_3__d_x_b4; o[1340] = out_lanes[0]; o1[1340] = out_lanes[1]; }
 
         o[1341] = o1[1341] = 0;
 
@@ -4254,8 +3866,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1344] = o1[1344] = 0;
 
-        o[1345] = (M_0_4__d_x_b4)[0];
-        o1[1345] = (M_0_4__d_x_b4)[1];
+        { const lanes out_lanes = M_0_4__d_x_b4; o[1345] = out_lanes[0]; o1[1345] = out_lanes[1]; }
 
         o[1346] = o1[1346] = 0;
 
@@ -4265,23 +3876,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1349] = o1[1349] = 0;
 
-        o[1350] = (M_0_0__d_z_b4)[0];
-        o1[1350] = (M_0_0__d_z_b4)[1];
+        { const lanes out_lanes = M_0_0__d_z_b4; o[1350] = out_lanes[0]; o1[1350] = out_lanes[1]; }
 
-        o[1351] = (M_0_1__d_z_b4)[0];
-        o1[1351] = (M_0_1__d_z_b4)[1];
+        { const lanes out_lanes = M_0_1__d_z_b4; o[1351] = out_lanes[0]; o1[1351] = out_lanes[1]; }
 
-        o[1352] = (M_0_2__d_z_b4)[0];
-        o1[1352] = (M_0_2__d_z_b4)[1];
+        { const lanes out_lanes = M_0_2__d_z_b4; o[1352] = out_lanes[0]; o1[1352] = out_lanes[1]; }
 
-        o[1353] = (M_0_3__d_z_b4)[0];
-        o1[1353] = (M_0_3__d_z_b4)[1];
+        { const lanes out_lanes = M_0_3__d_z_b4; o[1353] = out_lanes[0]; o1[1353] = out_lanes[1]; }
 
-        o[1354] = (M_0_4__d_z_b4)[0];
-        o1[1354] = (M_0_4__d_z_b4)[1];
+        { const lanes out_lanes = M_0_4__d_z_b4; o[1354] = out_lanes[0]; o1[1354] = out_lanes[1]; }
 
-        o[1355] = (M_0_1__d_z_b4)[0];
-        o1[1355] = (M_0_1__d_z_b4)[1];
+        { const lanes out_lanes = M_0_1__d_z_b4; o[1355] = out_lanes[0]; o1[1355] = out_lanes[1]; }
 
         o[1356] = o1[1356] = 0;
 
@@ -4291,8 +3896,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1359] = o1[1359] = 0;
 
-        o[1360] = (M_0_2__d_z_b4)[0];
-        o1[1360] = (M_0_2__d_z_b4)[1];
+        { const lanes out_lanes = M_0_2__d_z_b4; o[1360] = out_lanes[0]; o1[1360] = out_lanes[1]; }
 
         o[1361] = o1[1361] = 0;
 
@@ -4302,8 +3906,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1364] = o1[1364] = 0;
 
-        o[1365] = (M_0_3__d_z_b4)[0];
-        o1[1365] = (M_0_3__d_z_b4)[1];
+        { const lanes out_lanes = M_0_3__d_z_b4; o[1365] = out_lanes[0]; o1[1365] = out_lanes[1]; }
 
         o[1366] = o1[1366] = 0;
 
@@ -4313,8 +3916,7 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1369] = o1[1369] = 0;
 
-        o[1370] = (M_0_4__d_z_b4)[0];
-        o1[1370] = (M_0_4__d_z_b4)[1];
+        { const lanes out_lanes = M_0_4__d_z_b4; o[1370] = out_lanes[0]; o1[1370] = out_lanes[1]; }
 
         o[1371] = o1[1371] = 0;
 
@@ -4424,23 +4026,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1424] = o1[1424] = 0;
 
-        o[1425] = (M_0_0__d_theta_o4)[0];
-        o1[1425] = (M_0_0__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_0__d_theta_o4; o[1425] = out_lanes[0]; o1[1425] = out_lanes[1]; }
 
-        o[1426] = (M_0_1__d_theta_o4)[0];
-        o1[1426] = (M_0_1__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o4; o[1426] = out_lanes[0]; o1[1426] = out_lanes[1]; }
 
-        o[1427] = (M_0_2__d_theta_o4)[0];
-        o1[1427] = (M_0_2__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o4; o[1427] = out_lanes[0]; o1[1427] = out_lanes[1]; }
 
-        o[1428] = (M_0_3__d_theta_o4)[0];
-        o1[1428] = (M_0_3__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o4; o[1428] = out_lanes[0]; o1[1428] = out_lanes[1]; }
 
-        o[1429] = (M_0_4__d_theta_o4)[0];
-        o1[1429] = (M_0_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o4; o[1429] = out_lanes[0]; o1[1429] = out_lanes[1]; }
 
-        o[1430] = (M_0_1__d_theta_o4)[0];
-        o1[1430] = (M_0_1__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_1__d_theta_o4; o[1430] = out_lanes[0]; o1[1430] = out_lanes[1]; }
 
         o[1431] = o1[1431] = 0;
 
@@ -4448,11 +4044,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1433] = o1[1433] = 0;
 
-        o[1434] = (M_1_4__d_theta_o4)[0];
-        o1[1434] = (M_1_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o4; o[1434] = out_lanes[0]; o1[1434] = out_lanes[1]; }
 
-        o[1435] = (M_0_2__d_theta_o4)[0];
-        o1[1435] = (M_0_2__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_2__d_theta_o4; o[1435] = out_lanes[0]; o1[1435] = out_lanes[1]; }
 
         o[1436] = o1[1436] = 0;
 
@@ -4460,11 +4054,9 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1438] = o1[1438] = 0;
 
-        o[1439] = (M_2_4__d_theta_o4)[0];
-        o1[1439] = (M_2_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o4; o[1439] = out_lanes[0]; o1[1439] = out_lanes[1]; }
 
-        o[1440] = (M_0_3__d_theta_o4)[0];
-        o1[1440] = (M_0_3__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_3__d_theta_o4; o[1440] = out_lanes[0]; o1[1440] = out_lanes[1]; }
 
         o[1441] = o1[1441] = 0;
 
@@ -4472,23 +4064,17 @@ void flexaero_b4_sentman_mass_matrix_dp(long P, const double *in_q, const double
 
         o[1443] = o1[1443] = 0;
 
-        o[1444] = (M_3_4__d_theta_o4)[0];
-        o1[1444] = (M_3_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o4; o[1444] = out_lanes[0]; o1[1444] = out_lanes[1]; }
 
-        o[1445] = (M_0_4__d_theta_o4)[0];
-        o1[1445] = (M_0_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_0_4__d_theta_o4; o[1445] = out_lanes[0]; o1[1445] = out_lanes[1]; }
 
-        o[1446] = (M_1_4__d_theta_o4)[0];
-        o1[1446] = (M_1_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_1_4__d_theta_o4; o[1446] = out_lanes[0]; o1[1446] = out_lanes[1]; }
 
-        o[1447] = (M_2_4__d_theta_o4)[0];
-        o1[1447] = (M_2_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_2_4__d_theta_o4; o[1447] = out_lanes[0]; o1[1447] = out_lanes[1]; }
 
-        o[1448] = (M_3_4__d_theta_o4)[0];
-        o1[1448] = (M_3_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_3_4__d_theta_o4; o[1448] = out_lanes[0]; o1[1448] = out_lanes[1]; }
 
-        o[1449] = (M_4_4__d_theta_o4)[0];
-        o1[1449] = (M_4_4__d_theta_o4)[1];
+        { const lanes out_lanes = M_4_4__d_theta_o4; o[1449] = out_lanes[0]; o1[1449] = out_lanes[1]; }
 
         o[1450] = o1[1450] = 0;
 
@@ -6964,68 +6550,47 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
         const lanes f_4__d_tau_w = -x29*F_4_x__d_tau_w - x294*F_tot_z__d_tau_w + (1.0/2.0)*F_4_z__d_tau_w*L_4*t_4_x + (1.0/2.0)*x231*F_tot_x__d_tau_w*L_4*m_4*t_4_z;
         double *o = out + k * 300;
         double *o1 = out + k1 * 300;
-        o[0] = (f_0__d_rho)[0];
-        o1[0] = (f_0__d_rho)[1];
+        { const lanes out_lanes = f_0__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1__d_rho)[0];
-        o1[1] = (f_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2__d_rho)[0];
-        o1[2] = (f_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3__d_rho)[0];
-        o1[3] = (f_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_4__d_rho)[0];
-        o1[4] = (f_4__d_rho)[1];
+        { const lanes out_lanes = f_4__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_0__d_V_o)[0];
-        o1[5] = (f_0__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_V_o; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_V_o)[0];
-        o1[6] = (f_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_V_o; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_V_o)[0];
-        o1[7] = (f_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_V_o; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_3__d_V_o)[0];
-        o1[8] = (f_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_V_o; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_4__d_V_o)[0];
-        o1[9] = (f_4__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_V_o; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_0__d_c)[0];
-        o1[10] = (f_0__d_c)[1];
+        { const lanes out_lanes = f_0__d_c; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_1__d_c)[0];
-        o1[11] = (f_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_c; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_c)[0];
-        o1[12] = (f_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_c; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_3__d_c)[0];
-        o1[13] = (f_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_c; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_4__d_c)[0];
-        o1[14] = (f_4__d_c)[1];
+        { const lanes out_lanes = f_4__d_c; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_0__d_m_b)[0];
-        o1[15] = (f_0__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_m_b; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_1__d_m_b)[0];
-        o1[16] = (f_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_m_b; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_2__d_m_b)[0];
-        o1[17] = (f_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_m_b; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_m_b)[0];
-        o1[18] = (f_3__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_m_b; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_4__d_m_b)[0];
-        o1[19] = (f_4__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_m_b; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_0__d_J_b)[0];
-        o1[20] = (f_0__d_J_b)[1];
+        { const lanes out_lanes = f_0__d_J_b; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
         o[21] = o1[21] = 0;
 
@@ -7035,83 +6600,57 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[24] = o1[24] = 0;
 
-        o[25] = (f_0__d_S_b)[0];
-        o1[25] = (f_0__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_S_b; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_1__d_S_b)[0];
-        o1[26] = (f_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_S_b; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_2__d_S_b)[0];
-        o1[27] = (f_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_S_b; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_3__d_S_b)[0];
-        o1[28] = (f_3__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_S_b; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_4__d_S_b)[0];
-        o1[29] = (f_4__d_S_b)[1];
+        { const lanes out_lanes = f_4__d_S_b; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_0__d_C_Dob)[0];
-        o1[30] = (f_0__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_C_Dob; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_C_Dob)[0];
-        o1[31] = (f_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_C_Dob; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_2__d_C_Dob)[0];
-        o1[32] = (f_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_C_Dob; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_3__d_C_Dob)[0];
-        o1[33] = (f_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_C_Dob; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_4__d_C_Dob)[0];
-        o1[34] = (f_4__d_C_Dob)[1];
+        { const lanes out_lanes = f_4__d_C_Dob; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_0__d_C_Lob)[0];
-        o1[35] = (f_0__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_C_Lob; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_1__d_C_Lob)[0];
-        o1[36] = (f_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_C_Lob; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_2__d_C_Lob)[0];
-        o1[37] = (f_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_C_Lob; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_3__d_C_Lob)[0];
-        o1[38] = (f_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_C_Lob; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_4__d_C_Lob)[0];
-        o1[39] = (f_4__d_C_Lob)[1];
+        { const lanes out_lanes = f_4__d_C_Lob; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_0__d_C_Dab)[0];
-        o1[40] = (f_0__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_C_Dab; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_1__d_C_Dab)[0];
-        o1[41] = (f_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_C_Dab; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_2__d_C_Dab)[0];
-        o1[42] = (f_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_C_Dab; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_3__d_C_Dab)[0];
-        o1[43] = (f_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_C_Dab; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_4__d_C_Dab)[0];
-        o1[44] = (f_4__d_C_Dab)[1];
+        { const lanes out_lanes = f_4__d_C_Dab; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_0__d_C_Lab)[0];
-        o1[45] = (f_0__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_C_Lab; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_1__d_C_Lab)[0];
-        o1[46] = (f_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_C_Lab; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_2__d_C_Lab)[0];
-        o1[47] = (f_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_C_Lab; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_3__d_C_Lab)[0];
-        o1[48] = (f_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_C_Lab; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_4__d_C_Lab)[0];
-        o1[49] = (f_4__d_C_Lab)[1];
+        { const lanes out_lanes = f_4__d_C_Lab; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_0__d_x_acb)[0];
-        o1[50] = (f_0__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_x_acb; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
         o[51] = o1[51] = 0;
 
@@ -7121,8 +6660,7 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[54] = o1[54] = 0;
 
-        o[55] = (f_0__d_z_acb)[0];
-        o1[55] = (f_0__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_z_acb; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
         o[56] = o1[56] = 0;
 
@@ -7132,8 +6670,7 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[59] = o1[59] = 0;
 
-        o[60] = (Q_gg_0__d_I_xxb)[0];
-        o1[60] = (Q_gg_0__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_xxb; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
         o[61] = o1[61] = 0;
 
@@ -7143,8 +6680,7 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[64] = o1[64] = 0;
 
-        o[65] = (Q_gg_0__d_I_zzb)[0];
-        o1[65] = (Q_gg_0__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_I_zzb; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
         o[66] = o1[66] = 0;
 
@@ -7154,26 +6690,19 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[69] = o1[69] = 0;
 
-        o[70] = (f_0__d_m_1)[0];
-        o1[70] = (f_0__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_m_1; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_1__d_m_1)[0];
-        o1[71] = (f_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_m_1; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_2__d_m_1)[0];
-        o1[72] = (f_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_m_1; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_3__d_m_1)[0];
-        o1[73] = (f_3__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_m_1; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_4__d_m_1)[0];
-        o1[74] = (f_4__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_m_1; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (f_0__d_J_1)[0];
-        o1[75] = (f_0__d_J_1)[1];
+        { const lanes out_lanes = f_0__d_J_1; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (f_1__d_J_1)[0];
-        o1[76] = (f_1__d_J_1)[1];
+        { const lanes out_lanes = f_1__d_J_1; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
         o[77] = o1[77] = 0;
 
@@ -7181,40 +6710,29 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[79] = o1[79] = 0;
 
-        o[80] = (f_0__d_L_1)[0];
-        o1[80] = (f_0__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_L_1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_1__d_L_1)[0];
-        o1[81] = (f_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_L_1; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_2__d_L_1)[0];
-        o1[82] = (f_2__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_L_1; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_3__d_L_1)[0];
-        o1[83] = (f_3__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_L_1; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_4__d_L_1)[0];
-        o1[84] = (f_4__d_L_1)[1];
+        { const lanes out_lanes = f_4__d_L_1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_0__d_S_1)[0];
-        o1[85] = (f_0__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_S_1; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_1__d_S_1)[0];
-        o1[86] = (f_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_S_1; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (f_2__d_S_1)[0];
-        o1[87] = (f_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_S_1; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_3__d_S_1)[0];
-        o1[88] = (f_3__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_S_1; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_4__d_S_1)[0];
-        o1[89] = (f_4__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_S_1; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
         o[90] = o1[90] = 0;
 
-        o[91] = (f_1__d_k_1)[0];
-        o1[91] = (f_1__d_k_1)[1];
+        { const lanes out_lanes = f_1__d_k_1; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
         o[92] = o1[92] = 0;
 
@@ -7224,8 +6742,7 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[95] = o1[95] = 0;
 
-        o[96] = (f_1__d_b_1)[0];
-        o1[96] = (f_1__d_b_1)[1];
+        { const lanes out_lanes = f_1__d_b_1; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
         o[97] = o1[97] = 0;
 
@@ -7233,35 +6750,25 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[99] = o1[99] = 0;
 
-        o[100] = (f_0__d_x_b1)[0];
-        o1[100] = (f_0__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_x_b1; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (f_1__d_x_b1)[0];
-        o1[101] = (f_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_x_b1; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (f_2__d_x_b1)[0];
-        o1[102] = (f_2__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_x_b1; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (f_3__d_x_b1)[0];
-        o1[103] = (f_3__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_x_b1; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (f_4__d_x_b1)[0];
-        o1[104] = (f_4__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_x_b1; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
-        o[105] = (f_0__d_z_b1)[0];
-        o1[105] = (f_0__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_z_b1; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
-        o[106] = (f_1__d_z_b1)[0];
-        o1[106] = (f_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_z_b1; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
-        o[107] = (f_2__d_z_b1)[0];
-        o1[107] = (f_2__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_z_b1; o[107] = out_lanes[0]; o1[107] = out_lanes[1]; }
 
-        o[108] = (f_3__d_z_b1)[0];
-        o1[108] = (f_3__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_z_b1; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
-        o[109] = (f_4__d_z_b1)[0];
-        o1[109] = (f_4__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_z_b1; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
         o[110] = o1[110] = 0;
 
@@ -7283,84 +6790,61 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[119] = o1[119] = 0;
 
-        o[120] = (f_0__d_theta_o1)[0];
-        o1[120] = (f_0__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_o1; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
-        o[121] = (f_1__d_theta_o1)[0];
-        o1[121] = (f_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_o1; o[121] = out_lanes[0]; o1[121] = out_lanes[1]; }
 
-        o[122] = (f_2__d_theta_o1)[0];
-        o1[122] = (f_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_o1; o[122] = out_lanes[0]; o1[122] = out_lanes[1]; }
 
-        o[123] = (f_3__d_theta_o1)[0];
-        o1[123] = (f_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_o1; o[123] = out_lanes[0]; o1[123] = out_lanes[1]; }
 
-        o[124] = (f_4__d_theta_o1)[0];
-        o1[124] = (f_4__d_theta_o1)[1];
+        { const lanes out_lanes = f_4__d_theta_o1; o[124] = out_lanes[0]; o1[124] = out_lanes[1]; }
 
-        o[125] = (f_0__d_m_2)[0];
-        o1[125] = (f_0__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_m_2; o[125] = out_lanes[0]; o1[125] = out_lanes[1]; }
 
-        o[126] = (f_1__d_m_2)[0];
-        o1[126] = (f_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_m_2; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (f_2__d_m_2)[0];
-        o1[127] = (f_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_m_2; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (f_3__d_m_2)[0];
-        o1[128] = (f_3__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_m_2; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (f_4__d_m_2)[0];
-        o1[129] = (f_4__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_m_2; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (f_0__d_J_2)[0];
-        o1[130] = (f_0__d_J_2)[1];
+        { const lanes out_lanes = f_0__d_J_2; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
         o[131] = o1[131] = 0;
 
-        o[132] = (f_2__d_J_2)[0];
-        o1[132] = (f_2__d_J_2)[1];
+        { const lanes out_lanes = f_2__d_J_2; o[132] = out_lanes[0]; o1[132] = out_lanes[1]; }
 
         o[133] = o1[133] = 0;
 
         o[134] = o1[134] = 0;
 
-        o[135] = (f_0__d_L_2)[0];
-        o1[135] = (f_0__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_L_2; o[135] = out_lanes[0]; o1[135] = out_lanes[1]; }
 
-        o[136] = (f_1__d_L_2)[0];
-        o1[136] = (f_1__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_L_2; o[136] = out_lanes[0]; o1[136] = out_lanes[1]; }
 
-        o[137] = (f_2__d_L_2)[0];
-        o1[137] = (f_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_L_2; o[137] = out_lanes[0]; o1[137] = out_lanes[1]; }
 
-        o[138] = (f_3__d_L_2)[0];
-        o1[138] = (f_3__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_L_2; o[138] = out_lanes[0]; o1[138] = out_lanes[1]; }
 
-        o[139] = (f_4__d_L_2)[0];
-        o1[139] = (f_4__d_L_2)[1];
+        { const lanes out_lanes = f_4__d_L_2; o[139] = out_lanes[0]; o1[139] = out_lanes[1]; }
 
-        o[140] = (f_0__d_S_2)[0];
-        o1[140] = (f_0__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_S_2; o[140] = out_lanes[0]; o1[140] = out_lanes[1]; }
 
-        o[141] = (f_1__d_S_2)[0];
-        o1[141] = (f_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_S_2; o[141] = out_lanes[0]; o1[141] = out_lanes[1]; }
 
-        o[142] = (f_2__d_S_2)[0];
-        o1[142] = (f_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_S_2; o[142] = out_lanes[0]; o1[142] = out_lanes[1]; }
 
-        o[143] = (f_3__d_S_2)[0];
-        o1[143] = (f_3__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_S_2; o[143] = out_lanes[0]; o1[143] = out_lanes[1]; }
 
-        o[144] = (f_4__d_S_2)[0];
-        o1[144] = (f_4__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_S_2; o[144] = out_lanes[0]; o1[144] = out_lanes[1]; }
 
         o[145] = o1[145] = 0;
 
         o[146] = o1[146] = 0;
 
-        o[147] = (f_2__d_k_2)[0];
-        o1[147] = (f_2__d_k_2)[1];
+        { const lanes out_lanes = f_2__d_k_2; o[147] = out_lanes[0]; o1[147] = out_lanes[1]; }
 
         o[148] = o1[148] = 0;
 
@@ -7370,42 +6854,31 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[151] = o1[151] = 0;
 
-        o[152] = (f_2__d_b_2)[0];
-        o1[152] = (f_2__d_b_2)[1];
+        { const lanes out_lanes = f_2__d_b_2; o[152] = out_lanes[0]; o1[152] = out_lanes[1]; }
 
         o[153] = o1[153] = 0;
 
         o[154] = o1[154] = 0;
 
-        o[155] = (f_0__d_x_b2)[0];
-        o1[155] = (f_0__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_x_b2; o[155] = out_lanes[0]; o1[155] = out_lanes[1]; }
 
-        o[156] = (f_1__d_x_b2)[0];
-        o1[156] = (f_1__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_x_b2; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
-        o[157] = (f_2__d_x_b2)[0];
-        o1[157] = (f_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_x_b2; o[157] = out_lanes[0]; o1[157] = out_lanes[1]; }
 
-        o[158] = (f_3__d_x_b2)[0];
-        o1[158] = (f_3__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_x_b2; o[158] = out_lanes[0]; o1[158] = out_lanes[1]; }
 
-        o[159] = (f_4__d_x_b2)[0];
-        o1[159] = (f_4__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_x_b2; o[159] = out_lanes[0]; o1[159] = out_lanes[1]; }
 
-        o[160] = (f_0__d_z_b2)[0];
-        o1[160] = (f_0__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_z_b2; o[160] = out_lanes[0]; o1[160] = out_lanes[1]; }
 
-        o[161] = (f_1__d_z_b2)[0];
-        o1[161] = (f_1__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_z_b2; o[161] = out_lanes[0]; o1[161] = out_lanes[1]; }
 
-        o[162] = (f_2__d_z_b2)[0];
-        o1[162] = (f_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_z_b2; o[162] = out_lanes[0]; o1[162] = out_lanes[1]; }
 
-        o[163] = (f_3__d_z_b2)[0];
-        o1[163] = (f_3__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_z_b2; o[163] = out_lanes[0]; o1[163] = out_lanes[1]; }
 
-        o[164] = (f_4__d_z_b2)[0];
-        o1[164] = (f_4__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_z_b2; o[164] = out_lanes[0]; o1[164] = out_lanes[1]; }
 
         o[165] = o1[165] = 0;
 
@@ -7427,77 +6900,55 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[174] = o1[174] = 0;
 
-        o[175] = (f_0__d_theta_o2)[0];
-        o1[175] = (f_0__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_o2; o[175] = out_lanes[0]; o1[175] = out_lanes[1]; }
 
-        o[176] = (f_1__d_theta_o2)[0];
-        o1[176] = (f_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_o2; o[176] = out_lanes[0]; o1[176] = out_lanes[1]; }
 
-        o[177] = (f_2__d_theta_o2)[0];
-        o1[177] = (f_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_o2; o[177] = out_lanes[0]; o1[177] = out_lanes[1]; }
 
-        o[178] = (f_3__d_theta_o2)[0];
-        o1[178] = (f_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_o2; o[178] = out_lanes[0]; o1[178] = out_lanes[1]; }
 
-        o[179] = (f_4__d_theta_o2)[0];
-        o1[179] = (f_4__d_theta_o2)[1];
+        { const lanes out_lanes = f_4__d_theta_o2; o[179] = out_lanes[0]; o1[179] = out_lanes[1]; }
 
-        o[180] = (f_0__d_m_3)[0];
-        o1[180] = (f_0__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_m_3; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (f_1__d_m_3)[0];
-        o1[181] = (f_1__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_m_3; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
-        o[182] = (f_2__d_m_3)[0];
-        o1[182] = (f_2__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_m_3; o[182] = out_lanes[0]; o1[182] = out_lanes[1]; }
 
-        o[183] = (f_3__d_m_3)[0];
-        o1[183] = (f_3__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_m_3; o[183] = out_lanes[0]; o1[183] = out_lanes[1]; }
 
-        o[184] = (f_4__d_m_3)[0];
-        o1[184] = (f_4__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_m_3; o[184] = out_lanes[0]; o1[184] = out_lanes[1]; }
 
-        o[185] = (f_0__d_J_3)[0];
-        o1[185] = (f_0__d_J_3)[1];
+        { const lanes out_lanes = f_0__d_J_3; o[185] = out_lanes[0]; o1[185] = out_lanes[1]; }
 
         o[186] = o1[186] = 0;
 
         o[187] = o1[187] = 0;
 
-        o[188] = (f_3__d_J_3)[0];
-        o1[188] = (f_3__d_J_3)[1];
+        { const lanes out_lanes = f_3__d_J_3; o[188] = out_lanes[0]; o1[188] = out_lanes[1]; }
 
         o[189] = o1[189] = 0;
 
-        o[190] = (f_0__d_L_3)[0];
-        o1[190] = (f_0__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_L_3; o[190] = out_lanes[0]; o1[190] = out_lanes[1]; }
 
-        o[191] = (f_1__d_L_3)[0];
-        o1[191] = (f_1__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_L_3; o[191] = out_lanes[0]; o1[191] = out_lanes[1]; }
 
-        o[192] = (f_2__d_L_3)[0];
-        o1[192] = (f_2__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_L_3; o[192] = out_lanes[0]; o1[192] = out_lanes[1]; }
 
-        o[193] = (f_3__d_L_3)[0];
-        o1[193] = (f_3__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_L_3; o[193] = out_lanes[0]; o1[193] = out_lanes[1]; }
 
-        o[194] = (f_4__d_L_3)[0];
-        o1[194] = (f_4__d_L_3)[1];
+        { const lanes out_lanes = f_4__d_L_3; o[194] = out_lanes[0]; o1[194] = out_lanes[1]; }
 
-        o[195] = (f_0__d_S_3)[0];
-        o1[195] = (f_0__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_S_3; o[195] = out_lanes[0]; o1[195] = out_lanes[1]; }
 
-        o[196] = (f_1__d_S_3)[0];
-        o1[196] = (f_1__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_S_3; o[196] = out_lanes[0]; o1[196] = out_lanes[1]; }
 
-        o[197] = (f_2__d_S_3)[0];
-        o1[197] = (f_2__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_S_3; o[197] = out_lanes[0]; o1[197] = out_lanes[1]; }
 
-        o[198] = (f_3__d_S_3)[0];
-        o1[198] = (f_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_S_3; o[198] = out_lanes[0]; o1[198] = out_lanes[1]; }
 
-        o[199] = (f_4__d_S_3)[0];
-        o1[199] = (f_4__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_S_3; o[199] = out_lanes[0]; o1[199] = out_lanes[1]; }
 
         o[200] = o1[200] = 0;
 
@@ -7505,8 +6956,7 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[202] = o1[202] = 0;
 
-        o[203] = (f_3__d_k_3)[0];
-        o1[203] = (f_3__d_k_3)[1];
+        { const lanes out_lanes = f_3__d_k_3; o[203] = out_lanes[0]; o1[203] = out_lanes[1]; }
 
         o[204] = o1[204] = 0;
 
@@ -7516,40 +6966,29 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[207] = o1[207] = 0;
 
-        o[208] = (f_3__d_b_3)[0];
-        o1[208] = (f_3__d_b_3)[1];
+        { const lanes out_lanes = f_3__d_b_3; o[208] = out_lanes[0]; o1[208] = out_lanes[1]; }
 
         o[209] = o1[209] = 0;
 
-        o[210] = (f_0__d_x_b3)[0];
-        o1[210] = (f_0__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_x_b3; o[210] = out_lanes[0]; o1[210] = out_lanes[1]; }
 
-        o[211] = (f_1__d_x_b3)[0];
-        o1[211] = (f_1__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_x_b3; o[211] = out_lanes[0]; o1[211] = out_lanes[1]; }
 
-        o[212] = (f_2__d_x_b3)[0];
-        o1[212] = (f_2__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_x_b3; o[212] = out_lanes[0]; o1[212] = out_lanes[1]; }
 
-        o[213] = (f_3__d_x_b3)[0];
-        o1[213] = (f_3__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_x_b3; o[213] = out_lanes[0]; o1[213] = out_lanes[1]; }
 
-        o[214] = (f_4__d_x_b3)[0];
-        o1[214] = (f_4__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_x_b3; o[214] = out_lanes[0]; o1[214] = out_lanes[1]; }
 
-        o[215] = (f_0__d_z_b3)[0];
-        o1[215] = (f_0__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_z_b3; o[215] = out_lanes[0]; o1[215] = out_lanes[1]; }
 
-        o[216] = (f_1__d_z_b3)[0];
-        o1[216] = (f_1__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_z_b3; o[216] = out_lanes[0]; o1[216] = out_lanes[1]; }
 
-        o[217] = (f_2__d_z_b3)[0];
-        o1[217] = (f_2__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_z_b3; o[217] = out_lanes[0]; o1[217] = out_lanes[1]; }
 
-        o[218] = (f_3__d_z_b3)[0];
-        o1[218] = (f_3__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_z_b3; o[218] = out_lanes[0]; o1[218] = out_lanes[1]; }
 
-        o[219] = (f_4__d_z_b3)[0];
-        o1[219] = (f_4__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_z_b3; o[219] = out_lanes[0]; o1[219] = out_lanes[1]; }
 
         o[220] = o1[220] = 0;
 
@@ -7571,38 +7010,27 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[229] = o1[229] = 0;
 
-        o[230] = (f_0__d_theta_o3)[0];
-        o1[230] = (f_0__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_o3; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (f_1__d_theta_o3)[0];
-        o1[231] = (f_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_o3; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
-        o[232] = (f_2__d_theta_o3)[0];
-        o1[232] = (f_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_o3; o[232] = out_lanes[0]; o1[232] = out_lanes[1]; }
 
-        o[233] = (f_3__d_theta_o3)[0];
-        o1[233] = (f_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_o3; o[233] = out_lanes[0]; o1[233] = out_lanes[1]; }
 
-        o[234] = (f_4__d_theta_o3)[0];
-        o1[234] = (f_4__d_theta_o3)[1];
+        { const lanes out_lanes = f_4__d_theta_o3; o[234] = out_lanes[0]; o1[234] = out_lanes[1]; }
 
-        o[235] = (f_0__d_m_4)[0];
-        o1[235] = (f_0__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_m_4; o[235] = out_lanes[0]; o1[235] = out_lanes[1]; }
 
-        o[236] = (f_1__d_m_4)[0];
-        o1[236] = (f_1__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_m_4; o[236] = out_lanes[0]; o1[236] = out_lanes[1]; }
 
-        o[237] = (f_2__d_m_4)[0];
-        o1[237] = (f_2__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_m_4; o[237] = out_lanes[0]; o1[237] = out_lanes[1]; }
 
-        o[238] = (f_3__d_m_4)[0];
-        o1[238] = (f_3__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_m_4; o[238] = out_lanes[0]; o1[238] = out_lanes[1]; }
 
-        o[239] = (f_4__d_m_4)[0];
-        o1[239] = (f_4__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_m_4; o[239] = out_lanes[0]; o1[239] = out_lanes[1]; }
 
-        o[240] = (f_0__d_J_4)[0];
-        o1[240] = (f_0__d_J_4)[1];
+        { const lanes out_lanes = f_0__d_J_4; o[240] = out_lanes[0]; o1[240] = out_lanes[1]; }
 
         o[241] = o1[241] = 0;
 
@@ -7610,38 +7038,27 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[243] = o1[243] = 0;
 
-        o[244] = (f_4__d_J_4)[0];
-        o1[244] = (f_4__d_J_4)[1];
+        { const lanes out_lanes = f_4__d_J_4; o[244] = out_lanes[0]; o1[244] = out_lanes[1]; }
 
-        o[245] = (f_0__d_L_4)[0];
-        o1[245] = (f_0__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_L_4; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
-        o[246] = (f_1__d_L_4)[0];
-        o1[246] = (f_1__d_L_4)[1];
+        { const lanes out_lanes = f_1__d_L_4; o[246] = out_lanes[0]; o1[246] = out_lanes[1]; }
 
-        o[247] = (f_2__d_L_4)[0];
-        o1[247] = (f_2__d_L_4)[1];
+        { const lanes out_lanes = f_2__d_L_4; o[247] = out_lanes[0]; o1[247] = out_lanes[1]; }
 
-        o[248] = (f_3__d_L_4)[0];
-        o1[248] = (f_3__d_L_4)[1];
+        { const lanes out_lanes = f_3__d_L_4; o[248] = out_lanes[0]; o1[248] = out_lanes[1]; }
 
-        o[249] = (f_4__d_L_4)[0];
-        o1[249] = (f_4__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_L_4; o[249] = out_lanes[0]; o1[249] = out_lanes[1]; }
 
-        o[250] = (f_0__d_S_4)[0];
-        o1[250] = (f_0__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_S_4; o[250] = out_lanes[0]; o1[250] = out_lanes[1]; }
 
-        o[251] = (f_1__d_S_4)[0];
-        o1[251] = (f_1__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_S_4; o[251] = out_lanes[0]; o1[251] = out_lanes[1]; }
 
-        o[252] = (f_2__d_S_4)[0];
-        o1[252] = (f_2__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_S_4; o[252] = out_lanes[0]; o1[252] = out_lanes[1]; }
 
-        o[253] = (f_3__d_S_4)[0];
-        o1[253] = (f_3__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_S_4; o[253] = out_lanes[0]; o1[253] = out_lanes[1]; }
 
-        o[254] = (f_4__d_S_4)[0];
-        o1[254] = (f_4__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_S_4; o[254] = out_lanes[0]; o1[254] = out_lanes[1]; }
 
         o[255] = o1[255] = 0;
 
@@ -7651,8 +7068,7 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[258] = o1[258] = 0;
 
-        o[259] = (f_4__d_k_4)[0];
-        o1[259] = (f_4__d_k_4)[1];
+        { const lanes out_lanes = f_4__d_k_4; o[259] = out_lanes[0]; o1[259] = out_lanes[1]; }
 
         o[260] = o1[260] = 0;
 
@@ -7662,38 +7078,27 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[263] = o1[263] = 0;
 
-        o[264] = (f_4__d_b_4)[0];
-        o1[264] = (f_4__d_b_4)[1];
+        { const lanes out_lanes = f_4__d_b_4; o[264] = out_lanes[0]; o1[264] = out_lanes[1]; }
 
-        o[265] = (f_0__d_x_b4)[0];
-        o1[265] = (f_0__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_x_b4; o[265] = out_lanes[0]; o1[265] = out_lanes[1]; }
 
-        o[266] = (f_1__d_x_b4)[0];
-        o1[266] = (f_1__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_x_b4; o[266] = out_lanes[0]; o1[266] = out_lanes[1]; }
 
-        o[267] = (f_2__d_x_b4)[0];
-        o1[267] = (f_2__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_x_b4; o[267] = out_lanes[0]; o1[267] = out_lanes[1]; }
 
-        o[268] = (f_3__d_x_b4)[0];
-        o1[268] = (f_3__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_x_b4; o[268] = out_lanes[0]; o1[268] = out_lanes[1]; }
 
-        o[269] = (f_4__d_x_b4)[0];
-        o1[269] = (f_4__d_x_b4)[1];
+        { const lanes out_lanes = f_4__d_x_b4; o[269] = out_lanes[0]; o1[269] = out_lanes[1]; }
 
-        o[270] = (f_0__d_z_b4)[0];
-        o1[270] = (f_0__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_z_b4; o[270] = out_lanes[0]; o1[270] = out_lanes[1]; }
 
-        o[271] = (f_1__d_z_b4)[0];
-        o1[271] = (f_1__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_z_b4; o[271] = out_lanes[0]; o1[271] = out_lanes[1]; }
 
-        o[272] = (f_2__d_z_b4)[0];
-        o1[272] = (f_2__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_z_b4; o[272] = out_lanes[0]; o1[272] = out_lanes[1]; }
 
-        o[273] = (f_3__d_z_b4)[0];
-        o1[273] = (f_3__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_z_b4; o[273] = out_lanes[0]; o1[273] = out_lanes[1]; }
 
-        o[274] = (f_4__d_z_b4)[0];
-        o1[274] = (f_4__d_z_b4)[1];
+        { const lanes out_lanes = f_4__d_z_b4; o[274] = out_lanes[0]; o1[274] = out_lanes[1]; }
 
         o[275] = o1[275] = 0;
 
@@ -7715,50 +7120,35 @@ void flexaero_b4_sentman_forcing_dp(long P, const double *in_q, const double *in
 
         o[284] = o1[284] = 0;
 
-        o[285] = (f_0__d_theta_o4)[0];
-        o1[285] = (f_0__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_o4; o[285] = out_lanes[0]; o1[285] = out_lanes[1]; }
 
-        o[286] = (f_1__d_theta_o4)[0];
-        o1[286] = (f_1__d_theta_o4)[1];
+        { const lanes out_lanes = f_1__d_theta_o4; o[286] = out_lanes[0]; o1[286] = out_lanes[1]; }
 
-        o[287] = (f_2__d_theta_o4)[0];
-        o1[287] = (f_2__d_theta_o4)[1];
+        { const lanes out_lanes = f_2__d_theta_o4; o[287] = out_lanes[0]; o1[287] = out_lanes[1]; }
 
-        o[288] = (f_3__d_theta_o4)[0];
-        o1[288] = (f_3__d_theta_o4)[1];
+        { const lanes out_lanes = f_3__d_theta_o4; o[288] = out_lanes[0]; o1[288] = out_lanes[1]; }
 
-        o[289] = (f_4__d_theta_o4)[0];
-        o1[289] = (f_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_o4; o[289] = out_lanes[0]; o1[289] = out_lanes[1]; }
 
-        o[290] = (f_0__d_alpha_E)[0];
-        o1[290] = (f_0__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_alpha_E; o[290] = out_lanes[0]; o1[290] = out_lanes[1]; }
 
-        o[291] = (f_1__d_alpha_E)[0];
-        o1[291] = (f_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_alpha_E; o[291] = out_lanes[0]; o1[291] = out_lanes[1]; }
 
-        o[292] = (f_2__d_alpha_E)[0];
-        o1[292] = (f_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_alpha_E; o[292] = out_lanes[0]; o1[292] = out_lanes[1]; }
 
-        o[293] = (f_3__d_alpha_E)[0];
-        o1[293] = (f_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_alpha_E; o[293] = out_lanes[0]; o1[293] = out_lanes[1]; }
 
-        o[294] = (f_4__d_alpha_E)[0];
-        o1[294] = (f_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_alpha_E; o[294] = out_lanes[0]; o1[294] = out_lanes[1]; }
 
-        o[295] = (f_0__d_tau_w)[0];
-        o1[295] = (f_0__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_tau_w; o[295] = out_lanes[0]; o1[295] = out_lanes[1]; }
 
-        o[296] = (f_1__d_tau_w)[0];
-        o1[296] = (f_1__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_tau_w; o[296] = out_lanes[0]; o1[296] = out_lanes[1]; }
 
-        o[297] = (f_2__d_tau_w)[0];
-        o1[297] = (f_2__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_tau_w; o[297] = out_lanes[0]; o1[297] = out_lanes[1]; }
 
-        o[298] = (f_3__d_tau_w)[0];
-        o1[298] = (f_3__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_tau_w; o[298] = out_lanes[0]; o1[298] = out_lanes[1]; }
 
-        o[299] = (f_4__d_tau_w)[0];
-        o1[299] = (f_4__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_tau_w; o[299] = out_lanes[0]; o1[299] = out_lanes[1]; }
 
     }
 }
@@ -15440,305 +14830,205 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
         const lanes f_4__d_theta_4__d_tau_w = x1139*F_4_x__d_theta_4__d_tau_w + x1141*F_4_z__d_theta_4__d_tau_w + x2170*F_tot_x__d_tau_w + x309*F_4_z__d_tau_w - x2169*F_tot_z__d_tau_w - x311*F_4_x__d_tau_w;
         double *o = out + k * 1500;
         double *o1 = out + k1 * 1500;
-        o[0] = (f_0__d_theta_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_3__d_rho)[0];
-        o1[3] = (f_0__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_4__d_rho)[0];
-        o1[4] = (f_0__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_b__d_rho)[0];
-        o1[5] = (f_1__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_1__d_rho)[0];
-        o1[6] = (f_1__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_2__d_rho)[0];
-        o1[7] = (f_1__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_1__d_theta_3__d_rho)[0];
-        o1[8] = (f_1__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_theta_4__d_rho)[0];
-        o1[9] = (f_1__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_rho; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_b__d_rho)[0];
-        o1[10] = (f_2__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_rho; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_1__d_rho)[0];
-        o1[11] = (f_2__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_rho; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_theta_2__d_rho)[0];
-        o1[12] = (f_2__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_rho; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_2__d_theta_3__d_rho)[0];
-        o1[13] = (f_2__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_rho; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_theta_4__d_rho)[0];
-        o1[14] = (f_2__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_rho; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_b__d_rho)[0];
-        o1[15] = (f_3__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_rho; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_3__d_theta_1__d_rho)[0];
-        o1[16] = (f_3__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_rho; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_3__d_theta_2__d_rho)[0];
-        o1[17] = (f_3__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_rho; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_theta_3__d_rho)[0];
-        o1[18] = (f_3__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_rho; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_3__d_theta_4__d_rho)[0];
-        o1[19] = (f_3__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_rho; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_4__d_theta_b__d_rho)[0];
-        o1[20] = (f_4__d_theta_b__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_rho; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_4__d_theta_1__d_rho)[0];
-        o1[21] = (f_4__d_theta_1__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_rho; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_4__d_theta_2__d_rho)[0];
-        o1[22] = (f_4__d_theta_2__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_rho; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_4__d_theta_3__d_rho)[0];
-        o1[23] = (f_4__d_theta_3__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_rho; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_4__d_theta_4__d_rho)[0];
-        o1[24] = (f_4__d_theta_4__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_rho; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_0__d_theta_b__d_V_o)[0];
-        o1[25] = (f_0__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_V_o; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_0__d_theta_1__d_V_o)[0];
-        o1[26] = (f_0__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_V_o; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_0__d_theta_2__d_V_o)[0];
-        o1[27] = (f_0__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_V_o; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_0__d_theta_3__d_V_o)[0];
-        o1[28] = (f_0__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_V_o; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_0__d_theta_4__d_V_o)[0];
-        o1[29] = (f_0__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_V_o; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_1__d_theta_b__d_V_o)[0];
-        o1[30] = (f_1__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_V_o; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_theta_1__d_V_o)[0];
-        o1[31] = (f_1__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_V_o; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_1__d_theta_2__d_V_o)[0];
-        o1[32] = (f_1__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_V_o; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_1__d_theta_3__d_V_o)[0];
-        o1[33] = (f_1__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_V_o; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_1__d_theta_4__d_V_o)[0];
-        o1[34] = (f_1__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_V_o; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_2__d_theta_b__d_V_o)[0];
-        o1[35] = (f_2__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_V_o; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_2__d_theta_1__d_V_o)[0];
-        o1[36] = (f_2__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_V_o; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_2__d_theta_2__d_V_o)[0];
-        o1[37] = (f_2__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_V_o; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_2__d_theta_3__d_V_o)[0];
-        o1[38] = (f_2__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_V_o; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_2__d_theta_4__d_V_o)[0];
-        o1[39] = (f_2__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_V_o; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_3__d_theta_b__d_V_o)[0];
-        o1[40] = (f_3__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_V_o; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_3__d_theta_1__d_V_o)[0];
-        o1[41] = (f_3__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_V_o; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_3__d_theta_2__d_V_o)[0];
-        o1[42] = (f_3__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_V_o; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_3__d_theta_3__d_V_o)[0];
-        o1[43] = (f_3__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_V_o; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_3__d_theta_4__d_V_o)[0];
-        o1[44] = (f_3__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_V_o; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_4__d_theta_b__d_V_o)[0];
-        o1[45] = (f_4__d_theta_b__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_V_o; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_4__d_theta_1__d_V_o)[0];
-        o1[46] = (f_4__d_theta_1__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_V_o; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_4__d_theta_2__d_V_o)[0];
-        o1[47] = (f_4__d_theta_2__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_V_o; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_4__d_theta_3__d_V_o)[0];
-        o1[48] = (f_4__d_theta_3__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_V_o; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_4__d_theta_4__d_V_o)[0];
-        o1[49] = (f_4__d_theta_4__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_V_o; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_0__d_theta_b__d_c)[0];
-        o1[50] = (f_0__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_c; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (f_0__d_theta_1__d_c)[0];
-        o1[51] = (f_0__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_c; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (f_0__d_theta_2__d_c)[0];
-        o1[52] = (f_0__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_c; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (f_0__d_theta_3__d_c)[0];
-        o1[53] = (f_0__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_c; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (f_0__d_theta_4__d_c)[0];
-        o1[54] = (f_0__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_c; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (f_1__d_theta_b__d_c)[0];
-        o1[55] = (f_1__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_c; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (f_1__d_theta_1__d_c)[0];
-        o1[56] = (f_1__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_c; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_1__d_theta_2__d_c)[0];
-        o1[57] = (f_1__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_c; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_1__d_theta_3__d_c)[0];
-        o1[58] = (f_1__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_c; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_1__d_theta_4__d_c)[0];
-        o1[59] = (f_1__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_c; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (f_2__d_theta_b__d_c)[0];
-        o1[60] = (f_2__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_c; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_2__d_theta_1__d_c)[0];
-        o1[61] = (f_2__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_c; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (f_2__d_theta_2__d_c)[0];
-        o1[62] = (f_2__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_c; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_2__d_theta_3__d_c)[0];
-        o1[63] = (f_2__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_c; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (f_2__d_theta_4__d_c)[0];
-        o1[64] = (f_2__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_c; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_3__d_theta_b__d_c)[0];
-        o1[65] = (f_3__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_c; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_3__d_theta_1__d_c)[0];
-        o1[66] = (f_3__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_c; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_3__d_theta_2__d_c)[0];
-        o1[67] = (f_3__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_c; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_3__d_theta_3__d_c)[0];
-        o1[68] = (f_3__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_c; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_3__d_theta_4__d_c)[0];
-        o1[69] = (f_3__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_c; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_4__d_theta_b__d_c)[0];
-        o1[70] = (f_4__d_theta_b__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_c; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_4__d_theta_1__d_c)[0];
-        o1[71] = (f_4__d_theta_1__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_c; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_4__d_theta_2__d_c)[0];
-        o1[72] = (f_4__d_theta_2__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_c; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_4__d_theta_3__d_c)[0];
-        o1[73] = (f_4__d_theta_3__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_c; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_4__d_theta_4__d_c)[0];
-        o1[74] = (f_4__d_theta_4__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_c; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (E_0__d_theta_b__d_m_b)[0];
-        o1[75] = (E_0__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_b; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (E_0__d_theta_1__d_m_b)[0];
-        o1[76] = (E_0__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_b; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (E_0__d_theta_2__d_m_b)[0];
-        o1[77] = (E_0__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_b; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (E_0__d_theta_3__d_m_b)[0];
-        o1[78] = (E_0__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_b; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (E_0__d_theta_4__d_m_b)[0];
-        o1[79] = (E_0__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_b; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (E_1__d_theta_b__d_m_b)[0];
-        o1[80] = (E_1__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_b; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (E_1__d_theta_1__d_m_b)[0];
-        o1[81] = (E_1__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_b; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (E_1__d_theta_2__d_m_b)[0];
-        o1[82] = (E_1__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_b; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (E_1__d_theta_3__d_m_b)[0];
-        o1[83] = (E_1__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_b; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (E_1__d_theta_4__d_m_b)[0];
-        o1[84] = (E_1__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_b; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (E_2__d_theta_b__d_m_b)[0];
-        o1[85] = (E_2__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_b; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (E_2__d_theta_1__d_m_b)[0];
-        o1[86] = (E_2__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_b; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (E_2__d_theta_2__d_m_b)[0];
-        o1[87] = (E_2__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_b; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (E_2__d_theta_3__d_m_b)[0];
-        o1[88] = (E_2__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_b; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (E_2__d_theta_4__d_m_b)[0];
-        o1[89] = (E_2__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_b; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (E_3__d_theta_b__d_m_b)[0];
-        o1[90] = (E_3__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_b; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (E_3__d_theta_1__d_m_b)[0];
-        o1[91] = (E_3__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_b; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (E_3__d_theta_2__d_m_b)[0];
-        o1[92] = (E_3__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_b; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (E_3__d_theta_3__d_m_b)[0];
-        o1[93] = (E_3__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_b; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (E_3__d_theta_4__d_m_b)[0];
-        o1[94] = (E_3__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_b; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (E_4__d_theta_b__d_m_b)[0];
-        o1[95] = (E_4__d_theta_b__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_b; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (E_4__d_theta_1__d_m_b)[0];
-        o1[96] = (E_4__d_theta_1__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_b; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (E_4__d_theta_2__d_m_b)[0];
-        o1[97] = (E_4__d_theta_2__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_b; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (E_4__d_theta_3__d_m_b)[0];
-        o1[98] = (E_4__d_theta_3__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_b; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (E_4__d_theta_4__d_m_b)[0];
-        o1[99] = (E_4__d_theta_4__d_m_b)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_b; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
         o[100] = o1[100] = 0;
 
@@ -15790,26 +15080,19 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[124] = o1[124] = 0;
 
-        o[125] = (f_0__d_theta_b__d_S_b)[0];
-        o1[125] = (f_0__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_b; o[125] = out_lanes[0]; o1[125] = out_lanes[1]; }
 
-        o[126] = (f_0__d_theta_1__d_S_b)[0];
-        o1[126] = (f_0__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_b; o[126] = out_lanes[0]; o1[126] = out_lanes[1]; }
 
-        o[127] = (f_0__d_theta_2__d_S_b)[0];
-        o1[127] = (f_0__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_b; o[127] = out_lanes[0]; o1[127] = out_lanes[1]; }
 
-        o[128] = (f_0__d_theta_3__d_S_b)[0];
-        o1[128] = (f_0__d_theta_3__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_b; o[128] = out_lanes[0]; o1[128] = out_lanes[1]; }
 
-        o[129] = (f_0__d_theta_4__d_S_b)[0];
-        o1[129] = (f_0__d_theta_4__d_S_b)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_b; o[129] = out_lanes[0]; o1[129] = out_lanes[1]; }
 
-        o[130] = (f_1__d_theta_b__d_S_b)[0];
-        o1[130] = (f_1__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_b; o[130] = out_lanes[0]; o1[130] = out_lanes[1]; }
 
-        o[131] = (f_1__d_theta_1__d_S_b)[0];
-        o1[131] = (f_1__d_theta_1__d_S_b)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_b; o[131] = out_lanes[0]; o1[131] = out_lanes[1]; }
 
         o[132] = o1[132] = 0;
 
@@ -15817,32 +15100,27 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[134] = o1[134] = 0;
 
-        o[135] = (f_2__d_theta_b__d_S_b)[0];
-        o1[135] = (f_2__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_b; o[135] = out_lanes[0]; o1[135] = out_lanes[1]; }
 
         o[136] = o1[136] = 0;
 
-        o[137] = (f_2__d_theta_2__d_S_b)[0];
-        o1[137] = (f_2__d_theta_2__d_S_b)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_b; o[137] = out_lanes[0]; o1[137] = out_lanes[1]; }
 
         o[138] = o1[138] = 0;
 
         o[139] = o1[139] = 0;
 
-        o[140] = (f_3__d_theta_b__d_S_b)[0];
-        o1[140] = (f_3__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_b; o[140] = out_lanes[0]; o1[140] = out_lanes[1]; }
 
         o[141] = o1[141] = 0;
 
         o[142] = o1[142] = 0;
 
-        o[143] = (f_3__d_theta_3__d_S_b)[0];
-        o1[143] = (f_3__d_theta_3__d_S_b)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_b; o[143] = out_lanes[0]; o1[143] = out_lanes[1]; }
 
         o[144] = o1[144] = 0;
 
-        o[145] = (f_4__d_theta_b__d_S_b)[0];
-        o1[145] = (f_4__d_theta_b__d_S_b)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_b; o[145] = out_lanes[0]; o1[145] = out_lanes[1]; }
 
         o[146] = o1[146] = 0;
 
@@ -15850,29 +15128,21 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[148] = o1[148] = 0;
 
-        o[149] = (f_4__d_theta_4__d_S_b)[0];
-        o1[149] = (f_4__d_theta_4__d_S_b)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_b; o[149] = out_lanes[0]; o1[149] = out_lanes[1]; }
 
-        o[150] = (f_0__d_theta_b__d_C_Dob)[0];
-        o1[150] = (f_0__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dob; o[150] = out_lanes[0]; o1[150] = out_lanes[1]; }
 
-        o[151] = (f_0__d_theta_1__d_C_Dob)[0];
-        o1[151] = (f_0__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dob; o[151] = out_lanes[0]; o1[151] = out_lanes[1]; }
 
-        o[152] = (f_0__d_theta_2__d_C_Dob)[0];
-        o1[152] = (f_0__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dob; o[152] = out_lanes[0]; o1[152] = out_lanes[1]; }
 
-        o[153] = (f_0__d_theta_3__d_C_Dob)[0];
-        o1[153] = (f_0__d_theta_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Dob; o[153] = out_lanes[0]; o1[153] = out_lanes[1]; }
 
-        o[154] = (f_0__d_theta_4__d_C_Dob)[0];
-        o1[154] = (f_0__d_theta_4__d_C_Dob)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Dob; o[154] = out_lanes[0]; o1[154] = out_lanes[1]; }
 
-        o[155] = (f_1__d_theta_b__d_C_Dob)[0];
-        o1[155] = (f_1__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dob; o[155] = out_lanes[0]; o1[155] = out_lanes[1]; }
 
-        o[156] = (f_1__d_theta_1__d_C_Dob)[0];
-        o1[156] = (f_1__d_theta_1__d_C_Dob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dob; o[156] = out_lanes[0]; o1[156] = out_lanes[1]; }
 
         o[157] = o1[157] = 0;
 
@@ -15880,32 +15150,27 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[159] = o1[159] = 0;
 
-        o[160] = (f_2__d_theta_b__d_C_Dob)[0];
-        o1[160] = (f_2__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dob; o[160] = out_lanes[0]; o1[160] = out_lanes[1]; }
 
         o[161] = o1[161] = 0;
 
-        o[162] = (f_2__d_theta_2__d_C_Dob)[0];
-        o1[162] = (f_2__d_theta_2__d_C_Dob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dob; o[162] = out_lanes[0]; o1[162] = out_lanes[1]; }
 
         o[163] = o1[163] = 0;
 
         o[164] = o1[164] = 0;
 
-        o[165] = (f_3__d_theta_b__d_C_Dob)[0];
-        o1[165] = (f_3__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Dob; o[165] = out_lanes[0]; o1[165] = out_lanes[1]; }
 
         o[166] = o1[166] = 0;
 
         o[167] = o1[167] = 0;
 
-        o[168] = (f_3__d_theta_3__d_C_Dob)[0];
-        o1[168] = (f_3__d_theta_3__d_C_Dob)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Dob; o[168] = out_lanes[0]; o1[168] = out_lanes[1]; }
 
         o[169] = o1[169] = 0;
 
-        o[170] = (f_4__d_theta_b__d_C_Dob)[0];
-        o1[170] = (f_4__d_theta_b__d_C_Dob)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Dob; o[170] = out_lanes[0]; o1[170] = out_lanes[1]; }
 
         o[171] = o1[171] = 0;
 
@@ -15913,29 +15178,21 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[173] = o1[173] = 0;
 
-        o[174] = (f_4__d_theta_4__d_C_Dob)[0];
-        o1[174] = (f_4__d_theta_4__d_C_Dob)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Dob; o[174] = out_lanes[0]; o1[174] = out_lanes[1]; }
 
-        o[175] = (f_0__d_theta_b__d_C_Lob)[0];
-        o1[175] = (f_0__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lob; o[175] = out_lanes[0]; o1[175] = out_lanes[1]; }
 
-        o[176] = (f_0__d_theta_1__d_C_Lob)[0];
-        o1[176] = (f_0__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lob; o[176] = out_lanes[0]; o1[176] = out_lanes[1]; }
 
-        o[177] = (f_0__d_theta_2__d_C_Lob)[0];
-        o1[177] = (f_0__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lob; o[177] = out_lanes[0]; o1[177] = out_lanes[1]; }
 
-        o[178] = (f_0__d_theta_3__d_C_Lob)[0];
-        o1[178] = (f_0__d_theta_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Lob; o[178] = out_lanes[0]; o1[178] = out_lanes[1]; }
 
-        o[179] = (f_0__d_theta_4__d_C_Lob)[0];
-        o1[179] = (f_0__d_theta_4__d_C_Lob)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Lob; o[179] = out_lanes[0]; o1[179] = out_lanes[1]; }
 
-        o[180] = (f_1__d_theta_b__d_C_Lob)[0];
-        o1[180] = (f_1__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lob; o[180] = out_lanes[0]; o1[180] = out_lanes[1]; }
 
-        o[181] = (f_1__d_theta_1__d_C_Lob)[0];
-        o1[181] = (f_1__d_theta_1__d_C_Lob)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lob; o[181] = out_lanes[0]; o1[181] = out_lanes[1]; }
 
         o[182] = o1[182] = 0;
 
@@ -15943,32 +15200,27 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[184] = o1[184] = 0;
 
-        o[185] = (f_2__d_theta_b__d_C_Lob)[0];
-        o1[185] = (f_2__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lob; o[185] = out_lanes[0]; o1[185] = out_lanes[1]; }
 
         o[186] = o1[186] = 0;
 
-        o[187] = (f_2__d_theta_2__d_C_Lob)[0];
-        o1[187] = (f_2__d_theta_2__d_C_Lob)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lob; o[187] = out_lanes[0]; o1[187] = out_lanes[1]; }
 
         o[188] = o1[188] = 0;
 
         o[189] = o1[189] = 0;
 
-        o[190] = (f_3__d_theta_b__d_C_Lob)[0];
-        o1[190] = (f_3__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Lob; o[190] = out_lanes[0]; o1[190] = out_lanes[1]; }
 
         o[191] = o1[191] = 0;
 
         o[192] = o1[192] = 0;
 
-        o[193] = (f_3__d_theta_3__d_C_Lob)[0];
-        o1[193] = (f_3__d_theta_3__d_C_Lob)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Lob; o[193] = out_lanes[0]; o1[193] = out_lanes[1]; }
 
         o[194] = o1[194] = 0;
 
-        o[195] = (f_4__d_theta_b__d_C_Lob)[0];
-        o1[195] = (f_4__d_theta_b__d_C_Lob)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Lob; o[195] = out_lanes[0]; o1[195] = out_lanes[1]; }
 
         o[196] = o1[196] = 0;
 
@@ -15976,29 +15228,21 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[198] = o1[198] = 0;
 
-        o[199] = (f_4__d_theta_4__d_C_Lob)[0];
-        o1[199] = (f_4__d_theta_4__d_C_Lob)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Lob; o[199] = out_lanes[0]; o1[199] = out_lanes[1]; }
 
-        o[200] = (f_0__d_theta_b__d_C_Dab)[0];
-        o1[200] = (f_0__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Dab; o[200] = out_lanes[0]; o1[200] = out_lanes[1]; }
 
-        o[201] = (f_0__d_theta_1__d_C_Dab)[0];
-        o1[201] = (f_0__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Dab; o[201] = out_lanes[0]; o1[201] = out_lanes[1]; }
 
-        o[202] = (f_0__d_theta_2__d_C_Dab)[0];
-        o1[202] = (f_0__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Dab; o[202] = out_lanes[0]; o1[202] = out_lanes[1]; }
 
-        o[203] = (f_0__d_theta_3__d_C_Dab)[0];
-        o1[203] = (f_0__d_theta_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Dab; o[203] = out_lanes[0]; o1[203] = out_lanes[1]; }
 
-        o[204] = (f_0__d_theta_4__d_C_Dab)[0];
-        o1[204] = (f_0__d_theta_4__d_C_Dab)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Dab; o[204] = out_lanes[0]; o1[204] = out_lanes[1]; }
 
-        o[205] = (f_1__d_theta_b__d_C_Dab)[0];
-        o1[205] = (f_1__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Dab; o[205] = out_lanes[0]; o1[205] = out_lanes[1]; }
 
-        o[206] = (f_1__d_theta_1__d_C_Dab)[0];
-        o1[206] = (f_1__d_theta_1__d_C_Dab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Dab; o[206] = out_lanes[0]; o1[206] = out_lanes[1]; }
 
         o[207] = o1[207] = 0;
 
@@ -16006,32 +15250,27 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[209] = o1[209] = 0;
 
-        o[210] = (f_2__d_theta_b__d_C_Dab)[0];
-        o1[210] = (f_2__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Dab; o[210] = out_lanes[0]; o1[210] = out_lanes[1]; }
 
         o[211] = o1[211] = 0;
 
-        o[212] = (f_2__d_theta_2__d_C_Dab)[0];
-        o1[212] = (f_2__d_theta_2__d_C_Dab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Dab; o[212] = out_lanes[0]; o1[212] = out_lanes[1]; }
 
         o[213] = o1[213] = 0;
 
         o[214] = o1[214] = 0;
 
-        o[215] = (f_3__d_theta_b__d_C_Dab)[0];
-        o1[215] = (f_3__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Dab; o[215] = out_lanes[0]; o1[215] = out_lanes[1]; }
 
         o[216] = o1[216] = 0;
 
         o[217] = o1[217] = 0;
 
-        o[218] = (f_3__d_theta_3__d_C_Dab)[0];
-        o1[218] = (f_3__d_theta_3__d_C_Dab)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Dab; o[218] = out_lanes[0]; o1[218] = out_lanes[1]; }
 
         o[219] = o1[219] = 0;
 
-        o[220] = (f_4__d_theta_b__d_C_Dab)[0];
-        o1[220] = (f_4__d_theta_b__d_C_Dab)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Dab; o[220] = out_lanes[0]; o1[220] = out_lanes[1]; }
 
         o[221] = o1[221] = 0;
 
@@ -16039,29 +15278,21 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[223] = o1[223] = 0;
 
-        o[224] = (f_4__d_theta_4__d_C_Dab)[0];
-        o1[224] = (f_4__d_theta_4__d_C_Dab)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Dab; o[224] = out_lanes[0]; o1[224] = out_lanes[1]; }
 
-        o[225] = (f_0__d_theta_b__d_C_Lab)[0];
-        o1[225] = (f_0__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_C_Lab; o[225] = out_lanes[0]; o1[225] = out_lanes[1]; }
 
-        o[226] = (f_0__d_theta_1__d_C_Lab)[0];
-        o1[226] = (f_0__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_C_Lab; o[226] = out_lanes[0]; o1[226] = out_lanes[1]; }
 
-        o[227] = (f_0__d_theta_2__d_C_Lab)[0];
-        o1[227] = (f_0__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_C_Lab; o[227] = out_lanes[0]; o1[227] = out_lanes[1]; }
 
-        o[228] = (f_0__d_theta_3__d_C_Lab)[0];
-        o1[228] = (f_0__d_theta_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_C_Lab; o[228] = out_lanes[0]; o1[228] = out_lanes[1]; }
 
-        o[229] = (f_0__d_theta_4__d_C_Lab)[0];
-        o1[229] = (f_0__d_theta_4__d_C_Lab)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_C_Lab; o[229] = out_lanes[0]; o1[229] = out_lanes[1]; }
 
-        o[230] = (f_1__d_theta_b__d_C_Lab)[0];
-        o1[230] = (f_1__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_C_Lab; o[230] = out_lanes[0]; o1[230] = out_lanes[1]; }
 
-        o[231] = (f_1__d_theta_1__d_C_Lab)[0];
-        o1[231] = (f_1__d_theta_1__d_C_Lab)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_C_Lab; o[231] = out_lanes[0]; o1[231] = out_lanes[1]; }
 
         o[232] = o1[232] = 0;
 
@@ -16069,32 +15300,27 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[234] = o1[234] = 0;
 
-        o[235] = (f_2__d_theta_b__d_C_Lab)[0];
-        o1[235] = (f_2__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_C_Lab; o[235] = out_lanes[0]; o1[235] = out_lanes[1]; }
 
         o[236] = o1[236] = 0;
 
-        o[237] = (f_2__d_theta_2__d_C_Lab)[0];
-        o1[237] = (f_2__d_theta_2__d_C_Lab)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_C_Lab; o[237] = out_lanes[0]; o1[237] = out_lanes[1]; }
 
         o[238] = o1[238] = 0;
 
         o[239] = o1[239] = 0;
 
-        o[240] = (f_3__d_theta_b__d_C_Lab)[0];
-        o1[240] = (f_3__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_C_Lab; o[240] = out_lanes[0]; o1[240] = out_lanes[1]; }
 
         o[241] = o1[241] = 0;
 
         o[242] = o1[242] = 0;
 
-        o[243] = (f_3__d_theta_3__d_C_Lab)[0];
-        o1[243] = (f_3__d_theta_3__d_C_Lab)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_C_Lab; o[243] = out_lanes[0]; o1[243] = out_lanes[1]; }
 
         o[244] = o1[244] = 0;
 
-        o[245] = (f_4__d_theta_b__d_C_Lab)[0];
-        o1[245] = (f_4__d_theta_b__d_C_Lab)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_C_Lab; o[245] = out_lanes[0]; o1[245] = out_lanes[1]; }
 
         o[246] = o1[246] = 0;
 
@@ -16102,11 +15328,9 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[248] = o1[248] = 0;
 
-        o[249] = (f_4__d_theta_4__d_C_Lab)[0];
-        o1[249] = (f_4__d_theta_4__d_C_Lab)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_C_Lab; o[249] = out_lanes[0]; o1[249] = out_lanes[1]; }
 
-        o[250] = (f_0__d_theta_b__d_x_acb)[0];
-        o1[250] = (f_0__d_theta_b__d_x_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_x_acb; o[250] = out_lanes[0]; o1[250] = out_lanes[1]; }
 
         o[251] = o1[251] = 0;
 
@@ -16156,8 +15380,7 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[274] = o1[274] = 0;
 
-        o[275] = (f_0__d_theta_b__d_z_acb)[0];
-        o1[275] = (f_0__d_theta_b__d_z_acb)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_z_acb; o[275] = out_lanes[0]; o1[275] = out_lanes[1]; }
 
         o[276] = o1[276] = 0;
 
@@ -16207,8 +15430,7 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[299] = o1[299] = 0;
 
-        o[300] = (Q_gg_0__d_theta_b__d_I_xxb)[0];
-        o1[300] = (Q_gg_0__d_theta_b__d_I_xxb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_xxb; o[300] = out_lanes[0]; o1[300] = out_lanes[1]; }
 
         o[301] = o1[301] = 0;
 
@@ -16258,8 +15480,7 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[324] = o1[324] = 0;
 
-        o[325] = (Q_gg_0__d_theta_b__d_I_zzb)[0];
-        o1[325] = (Q_gg_0__d_theta_b__d_I_zzb)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_I_zzb; o[325] = out_lanes[0]; o1[325] = out_lanes[1]; }
 
         o[326] = o1[326] = 0;
 
@@ -16309,86 +15530,59 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[349] = o1[349] = 0;
 
-        o[350] = (E_0__d_theta_b__d_m_1)[0];
-        o1[350] = (E_0__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_1; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
-        o[351] = (E_0__d_theta_1__d_m_1)[0];
-        o1[351] = (E_0__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_1; o[351] = out_lanes[0]; o1[351] = out_lanes[1]; }
 
-        o[352] = (E_0__d_theta_2__d_m_1)[0];
-        o1[352] = (E_0__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (E_0__d_theta_3__d_m_1)[0];
-        o1[353] = (E_0__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
-        o[354] = (E_0__d_theta_4__d_m_1)[0];
-        o1[354] = (E_0__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_1; o[354] = out_lanes[0]; o1[354] = out_lanes[1]; }
 
-        o[355] = (E_1__d_theta_b__d_m_1)[0];
-        o1[355] = (E_1__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_1; o[355] = out_lanes[0]; o1[355] = out_lanes[1]; }
 
-        o[356] = (E_1__d_theta_1__d_m_1)[0];
-        o1[356] = (E_1__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (E_1__d_theta_2__d_m_1)[0];
-        o1[357] = (E_1__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
-        o[358] = (E_1__d_theta_3__d_m_1)[0];
-        o1[358] = (E_1__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_1; o[358] = out_lanes[0]; o1[358] = out_lanes[1]; }
 
-        o[359] = (E_1__d_theta_4__d_m_1)[0];
-        o1[359] = (E_1__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_1; o[359] = out_lanes[0]; o1[359] = out_lanes[1]; }
 
-        o[360] = (E_2__d_theta_b__d_m_1)[0];
-        o1[360] = (E_2__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (E_2__d_theta_1__d_m_1)[0];
-        o1[361] = (E_2__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
-        o[362] = (E_2__d_theta_2__d_m_1)[0];
-        o1[362] = (E_2__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_1; o[362] = out_lanes[0]; o1[362] = out_lanes[1]; }
 
-        o[363] = (E_2__d_theta_3__d_m_1)[0];
-        o1[363] = (E_2__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_1; o[363] = out_lanes[0]; o1[363] = out_lanes[1]; }
 
-        o[364] = (E_2__d_theta_4__d_m_1)[0];
-        o1[364] = (E_2__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (E_3__d_theta_b__d_m_1)[0];
-        o1[365] = (E_3__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
-        o[366] = (E_3__d_theta_1__d_m_1)[0];
-        o1[366] = (E_3__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_1; o[366] = out_lanes[0]; o1[366] = out_lanes[1]; }
 
-        o[367] = (E_3__d_theta_2__d_m_1)[0];
-        o1[367] = (E_3__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_1; o[367] = out_lanes[0]; o1[367] = out_lanes[1]; }
 
-        o[368] = (E_3__d_theta_3__d_m_1)[0];
-        o1[368] = (E_3__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (E_3__d_theta_4__d_m_1)[0];
-        o1[369] = (E_3__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
-        o[370] = (E_4__d_theta_b__d_m_1)[0];
-        o1[370] = (E_4__d_theta_b__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_1; o[370] = out_lanes[0]; o1[370] = out_lanes[1]; }
 
-        o[371] = (E_4__d_theta_1__d_m_1)[0];
-        o1[371] = (E_4__d_theta_1__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_1; o[371] = out_lanes[0]; o1[371] = out_lanes[1]; }
 
-        o[372] = (E_4__d_theta_2__d_m_1)[0];
-        o1[372] = (E_4__d_theta_2__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (E_4__d_theta_3__d_m_1)[0];
-        o1[373] = (E_4__d_theta_3__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
-        o[374] = (E_4__d_theta_4__d_m_1)[0];
-        o1[374] = (E_4__d_theta_4__d_m_1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_1; o[374] = out_lanes[0]; o1[374] = out_lanes[1]; }
 
-        o[375] = (Q_gg_0__d_theta_b__d_J_1)[0];
-        o1[375] = (Q_gg_0__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_1; o[375] = out_lanes[0]; o1[375] = out_lanes[1]; }
 
-        o[376] = (Q_gg_0__d_theta_1__d_J_1)[0];
-        o1[376] = (Q_gg_0__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_1__d_J_1; o[376] = out_lanes[0]; o1[376] = out_lanes[1]; }
 
         o[377] = o1[377] = 0;
 
@@ -16396,11 +15590,9 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[379] = o1[379] = 0;
 
-        o[380] = (Q_gg_1__d_theta_b__d_J_1)[0];
-        o1[380] = (Q_gg_1__d_theta_b__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_b__d_J_1; o[380] = out_lanes[0]; o1[380] = out_lanes[1]; }
 
-        o[381] = (Q_gg_1__d_theta_1__d_J_1)[0];
-        o1[381] = (Q_gg_1__d_theta_1__d_J_1)[1];
+        { const lanes out_lanes = Q_gg_1__d_theta_1__d_J_1; o[381] = out_lanes[0]; o1[381] = out_lanes[1]; }
 
         o[382] = o1[382] = 0;
 
@@ -16438,95 +15630,69 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[399] = o1[399] = 0;
 
-        o[400] = (E_0__d_theta_b__d_L_1)[0];
-        o1[400] = (E_0__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_1; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (E_0__d_theta_1__d_L_1)[0];
-        o1[401] = (E_0__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_1; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (E_0__d_theta_2__d_L_1)[0];
-        o1[402] = (E_0__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_1; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (E_0__d_theta_3__d_L_1)[0];
-        o1[403] = (E_0__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_1; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (E_0__d_theta_4__d_L_1)[0];
-        o1[404] = (E_0__d_theta_4__d_L_1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_1; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (E_1__d_theta_b__d_L_1)[0];
-        o1[405] = (E_1__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_1; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (E_1__d_theta_1__d_L_1)[0];
-        o1[406] = (E_1__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_1; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (E_1__d_theta_2__d_L_1)[0];
-        o1[407] = (E_1__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_1; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (E_1__d_theta_3__d_L_1)[0];
-        o1[408] = (E_1__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_L_1; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (E_1__d_theta_4__d_L_1)[0];
-        o1[409] = (E_1__d_theta_4__d_L_1)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_L_1; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (E_2__d_theta_b__d_L_1)[0];
-        o1[410] = (E_2__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_1; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (E_2__d_theta_1__d_L_1)[0];
-        o1[411] = (E_2__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_1; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
-        o[412] = (E_2__d_theta_2__d_L_1)[0];
-        o1[412] = (E_2__d_theta_2__d_L_1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_1; o[412] = out_lanes[0]; o1[412] = out_lanes[1]; }
 
         o[413] = o1[413] = 0;
 
         o[414] = o1[414] = 0;
 
-        o[415] = (E_3__d_theta_b__d_L_1)[0];
-        o1[415] = (E_3__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_1; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
-        o[416] = (E_3__d_theta_1__d_L_1)[0];
-        o1[416] = (E_3__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_L_1; o[416] = out_lanes[0]; o1[416] = out_lanes[1]; }
 
         o[417] = o1[417] = 0;
 
-        o[418] = (E_3__d_theta_3__d_L_1)[0];
-        o1[418] = (E_3__d_theta_3__d_L_1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_1; o[418] = out_lanes[0]; o1[418] = out_lanes[1]; }
 
         o[419] = o1[419] = 0;
 
-        o[420] = (E_4__d_theta_b__d_L_1)[0];
-        o1[420] = (E_4__d_theta_b__d_L_1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_1; o[420] = out_lanes[0]; o1[420] = out_lanes[1]; }
 
-        o[421] = (E_4__d_theta_1__d_L_1)[0];
-        o1[421] = (E_4__d_theta_1__d_L_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_L_1; o[421] = out_lanes[0]; o1[421] = out_lanes[1]; }
 
         o[422] = o1[422] = 0;
 
         o[423] = o1[423] = 0;
 
-        o[424] = (E_4__d_theta_4__d_L_1)[0];
-        o1[424] = (E_4__d_theta_4__d_L_1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_1; o[424] = out_lanes[0]; o1[424] = out_lanes[1]; }
 
-        o[425] = (f_0__d_theta_b__d_S_1)[0];
-        o1[425] = (f_0__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_1; o[425] = out_lanes[0]; o1[425] = out_lanes[1]; }
 
-        o[426] = (f_0__d_theta_1__d_S_1)[0];
-        o1[426] = (f_0__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_1; o[426] = out_lanes[0]; o1[426] = out_lanes[1]; }
 
-        o[427] = (f_0__d_theta_2__d_S_1)[0];
-        o1[427] = (f_0__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_1; o[427] = out_lanes[0]; o1[427] = out_lanes[1]; }
 
-        o[428] = (f_0__d_theta_3__d_S_1)[0];
-        o1[428] = (f_0__d_theta_3__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_1; o[428] = out_lanes[0]; o1[428] = out_lanes[1]; }
 
-        o[429] = (f_0__d_theta_4__d_S_1)[0];
-        o1[429] = (f_0__d_theta_4__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_1; o[429] = out_lanes[0]; o1[429] = out_lanes[1]; }
 
-        o[430] = (f_1__d_theta_b__d_S_1)[0];
-        o1[430] = (f_1__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_1; o[430] = out_lanes[0]; o1[430] = out_lanes[1]; }
 
-        o[431] = (f_1__d_theta_1__d_S_1)[0];
-        o1[431] = (f_1__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_1; o[431] = out_lanes[0]; o1[431] = out_lanes[1]; }
 
         o[432] = o1[432] = 0;
 
@@ -16534,44 +15700,35 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[434] = o1[434] = 0;
 
-        o[435] = (f_2__d_theta_b__d_S_1)[0];
-        o1[435] = (f_2__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_1; o[435] = out_lanes[0]; o1[435] = out_lanes[1]; }
 
-        o[436] = (f_2__d_theta_1__d_S_1)[0];
-        o1[436] = (f_2__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_S_1; o[436] = out_lanes[0]; o1[436] = out_lanes[1]; }
 
-        o[437] = (f_2__d_theta_2__d_S_1)[0];
-        o1[437] = (f_2__d_theta_2__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_1; o[437] = out_lanes[0]; o1[437] = out_lanes[1]; }
 
         o[438] = o1[438] = 0;
 
         o[439] = o1[439] = 0;
 
-        o[440] = (f_3__d_theta_b__d_S_1)[0];
-        o1[440] = (f_3__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_1; o[440] = out_lanes[0]; o1[440] = out_lanes[1]; }
 
-        o[441] = (f_3__d_theta_1__d_S_1)[0];
-        o1[441] = (f_3__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_S_1; o[441] = out_lanes[0]; o1[441] = out_lanes[1]; }
 
         o[442] = o1[442] = 0;
 
-        o[443] = (f_3__d_theta_3__d_S_1)[0];
-        o1[443] = (f_3__d_theta_3__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_1; o[443] = out_lanes[0]; o1[443] = out_lanes[1]; }
 
         o[444] = o1[444] = 0;
 
-        o[445] = (f_4__d_theta_b__d_S_1)[0];
-        o1[445] = (f_4__d_theta_b__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_1; o[445] = out_lanes[0]; o1[445] = out_lanes[1]; }
 
-        o[446] = (f_4__d_theta_1__d_S_1)[0];
-        o1[446] = (f_4__d_theta_1__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_S_1; o[446] = out_lanes[0]; o1[446] = out_lanes[1]; }
 
         o[447] = o1[447] = 0;
 
         o[448] = o1[448] = 0;
 
-        o[449] = (f_4__d_theta_4__d_S_1)[0];
-        o1[449] = (f_4__d_theta_4__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_1; o[449] = out_lanes[0]; o1[449] = out_lanes[1]; }
 
         o[450] = o1[450] = 0;
 
@@ -16673,26 +15830,19 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[499] = o1[499] = 0;
 
-        o[500] = (E_0__d_theta_b__d_x_b1)[0];
-        o1[500] = (E_0__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b1; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
-        o[501] = (E_0__d_theta_1__d_x_b1)[0];
-        o1[501] = (E_0__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b1; o[501] = out_lanes[0]; o1[501] = out_lanes[1]; }
 
-        o[502] = (E_0__d_theta_2__d_x_b1)[0];
-        o1[502] = (E_0__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b1; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
-        o[503] = (E_0__d_theta_3__d_x_b1)[0];
-        o1[503] = (E_0__d_theta_3__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b1; o[503] = out_lanes[0]; o1[503] = out_lanes[1]; }
 
-        o[504] = (E_0__d_theta_4__d_x_b1)[0];
-        o1[504] = (E_0__d_theta_4__d_x_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b1; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
-        o[505] = (E_1__d_theta_b__d_x_b1)[0];
-        o1[505] = (E_1__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b1; o[505] = out_lanes[0]; o1[505] = out_lanes[1]; }
 
-        o[506] = (E_1__d_theta_1__d_x_b1)[0];
-        o1[506] = (E_1__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b1; o[506] = out_lanes[0]; o1[506] = out_lanes[1]; }
 
         o[507] = o1[507] = 0;
 
@@ -16700,65 +15850,49 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[509] = o1[509] = 0;
 
-        o[510] = (E_2__d_theta_b__d_x_b1)[0];
-        o1[510] = (E_2__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b1; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
-        o[511] = (f_2__d_theta_1__d_x_b1)[0];
-        o1[511] = (f_2__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_x_b1; o[511] = out_lanes[0]; o1[511] = out_lanes[1]; }
 
-        o[512] = (E_2__d_theta_2__d_x_b1)[0];
-        o1[512] = (E_2__d_theta_2__d_x_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b1; o[512] = out_lanes[0]; o1[512] = out_lanes[1]; }
 
         o[513] = o1[513] = 0;
 
         o[514] = o1[514] = 0;
 
-        o[515] = (E_3__d_theta_b__d_x_b1)[0];
-        o1[515] = (E_3__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b1; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
-        o[516] = (f_3__d_theta_1__d_x_b1)[0];
-        o1[516] = (f_3__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_x_b1; o[516] = out_lanes[0]; o1[516] = out_lanes[1]; }
 
         o[517] = o1[517] = 0;
 
-        o[518] = (E_3__d_theta_3__d_x_b1)[0];
-        o1[518] = (E_3__d_theta_3__d_x_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b1; o[518] = out_lanes[0]; o1[518] = out_lanes[1]; }
 
         o[519] = o1[519] = 0;
 
-        o[520] = (E_4__d_theta_b__d_x_b1)[0];
-        o1[520] = (E_4__d_theta_b__d_x_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b1; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
-        o[521] = (f_4__d_theta_1__d_x_b1)[0];
-        o1[521] = (f_4__d_theta_1__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_x_b1; o[521] = out_lanes[0]; o1[521] = out_lanes[1]; }
 
         o[522] = o1[522] = 0;
 
         o[523] = o1[523] = 0;
 
-        o[524] = (E_4__d_theta_4__d_x_b1)[0];
-        o1[524] = (E_4__d_theta_4__d_x_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b1; o[524] = out_lanes[0]; o1[524] = out_lanes[1]; }
 
-        o[525] = (E_0__d_theta_b__d_z_b1)[0];
-        o1[525] = (E_0__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b1; o[525] = out_lanes[0]; o1[525] = out_lanes[1]; }
 
-        o[526] = (E_0__d_theta_1__d_z_b1)[0];
-        o1[526] = (E_0__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b1; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
-        o[527] = (E_0__d_theta_2__d_z_b1)[0];
-        o1[527] = (E_0__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b1; o[527] = out_lanes[0]; o1[527] = out_lanes[1]; }
 
-        o[528] = (E_0__d_theta_3__d_z_b1)[0];
-        o1[528] = (E_0__d_theta_3__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b1; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
-        o[529] = (E_0__d_theta_4__d_z_b1)[0];
-        o1[529] = (E_0__d_theta_4__d_z_b1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b1; o[529] = out_lanes[0]; o1[529] = out_lanes[1]; }
 
-        o[530] = (E_1__d_theta_b__d_z_b1)[0];
-        o1[530] = (E_1__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b1; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
-        o[531] = (E_1__d_theta_1__d_z_b1)[0];
-        o1[531] = (E_1__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b1; o[531] = out_lanes[0]; o1[531] = out_lanes[1]; }
 
         o[532] = o1[532] = 0;
 
@@ -16766,44 +15900,35 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[534] = o1[534] = 0;
 
-        o[535] = (E_2__d_theta_b__d_z_b1)[0];
-        o1[535] = (E_2__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b1; o[535] = out_lanes[0]; o1[535] = out_lanes[1]; }
 
-        o[536] = (f_2__d_theta_1__d_z_b1)[0];
-        o1[536] = (f_2__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_z_b1; o[536] = out_lanes[0]; o1[536] = out_lanes[1]; }
 
-        o[537] = (E_2__d_theta_2__d_z_b1)[0];
-        o1[537] = (E_2__d_theta_2__d_z_b1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b1; o[537] = out_lanes[0]; o1[537] = out_lanes[1]; }
 
         o[538] = o1[538] = 0;
 
         o[539] = o1[539] = 0;
 
-        o[540] = (E_3__d_theta_b__d_z_b1)[0];
-        o1[540] = (E_3__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b1; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
-        o[541] = (f_3__d_theta_1__d_z_b1)[0];
-        o1[541] = (f_3__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_z_b1; o[541] = out_lanes[0]; o1[541] = out_lanes[1]; }
 
         o[542] = o1[542] = 0;
 
-        o[543] = (E_3__d_theta_3__d_z_b1)[0];
-        o1[543] = (E_3__d_theta_3__d_z_b1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b1; o[543] = out_lanes[0]; o1[543] = out_lanes[1]; }
 
         o[544] = o1[544] = 0;
 
-        o[545] = (E_4__d_theta_b__d_z_b1)[0];
-        o1[545] = (E_4__d_theta_b__d_z_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b1; o[545] = out_lanes[0]; o1[545] = out_lanes[1]; }
 
-        o[546] = (f_4__d_theta_1__d_z_b1)[0];
-        o1[546] = (f_4__d_theta_1__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_z_b1; o[546] = out_lanes[0]; o1[546] = out_lanes[1]; }
 
         o[547] = o1[547] = 0;
 
         o[548] = o1[548] = 0;
 
-        o[549] = (E_4__d_theta_4__d_z_b1)[0];
-        o1[549] = (E_4__d_theta_4__d_z_b1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b1; o[549] = out_lanes[0]; o1[549] = out_lanes[1]; }
 
         o[550] = o1[550] = 0;
 
@@ -16905,157 +16030,111 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[599] = o1[599] = 0;
 
-        o[600] = (E_0__d_theta_b__d_theta_o1)[0];
-        o1[600] = (E_0__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o1; o[600] = out_lanes[0]; o1[600] = out_lanes[1]; }
 
-        o[601] = (E_0__d_theta_1__d_theta_o1)[0];
-        o1[601] = (E_0__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o1; o[601] = out_lanes[0]; o1[601] = out_lanes[1]; }
 
-        o[602] = (E_0__d_theta_2__d_theta_o1)[0];
-        o1[602] = (E_0__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o1; o[602] = out_lanes[0]; o1[602] = out_lanes[1]; }
 
-        o[603] = (E_0__d_theta_3__d_theta_o1)[0];
-        o1[603] = (E_0__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o1; o[603] = out_lanes[0]; o1[603] = out_lanes[1]; }
 
-        o[604] = (E_0__d_theta_4__d_theta_o1)[0];
-        o1[604] = (E_0__d_theta_4__d_theta_o1)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o1; o[604] = out_lanes[0]; o1[604] = out_lanes[1]; }
 
-        o[605] = (E_1__d_theta_b__d_theta_o1)[0];
-        o1[605] = (E_1__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o1; o[605] = out_lanes[0]; o1[605] = out_lanes[1]; }
 
-        o[606] = (E_1__d_theta_1__d_theta_o1)[0];
-        o1[606] = (E_1__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o1; o[606] = out_lanes[0]; o1[606] = out_lanes[1]; }
 
-        o[607] = (E_1__d_theta_2__d_theta_o1)[0];
-        o1[607] = (E_1__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o1; o[607] = out_lanes[0]; o1[607] = out_lanes[1]; }
 
-        o[608] = (E_1__d_theta_3__d_theta_o1)[0];
-        o1[608] = (E_1__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_theta_o1; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (E_1__d_theta_4__d_theta_o1)[0];
-        o1[609] = (E_1__d_theta_4__d_theta_o1)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_theta_o1; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (E_2__d_theta_b__d_theta_o1)[0];
-        o1[610] = (E_2__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o1; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (E_2__d_theta_1__d_theta_o1)[0];
-        o1[611] = (E_2__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o1; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
-        o[612] = (E_2__d_theta_2__d_theta_o1)[0];
-        o1[612] = (E_2__d_theta_2__d_theta_o1)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o1; o[612] = out_lanes[0]; o1[612] = out_lanes[1]; }
 
         o[613] = o1[613] = 0;
 
         o[614] = o1[614] = 0;
 
-        o[615] = (E_3__d_theta_b__d_theta_o1)[0];
-        o1[615] = (E_3__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o1; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (E_3__d_theta_1__d_theta_o1)[0];
-        o1[616] = (E_3__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_theta_o1; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
-        o[618] = (E_3__d_theta_3__d_theta_o1)[0];
-        o1[618] = (E_3__d_theta_3__d_theta_o1)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o1; o[618] = out_lanes[0]; o1[618] = out_lanes[1]; }
 
         o[619] = o1[619] = 0;
 
-        o[620] = (E_4__d_theta_b__d_theta_o1)[0];
-        o1[620] = (E_4__d_theta_b__d_theta_o1)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o1; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (E_4__d_theta_1__d_theta_o1)[0];
-        o1[621] = (E_4__d_theta_1__d_theta_o1)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_theta_o1; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
         o[622] = o1[622] = 0;
 
         o[623] = o1[623] = 0;
 
-        o[624] = (E_4__d_theta_4__d_theta_o1)[0];
-        o1[624] = (E_4__d_theta_4__d_theta_o1)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o1; o[624] = out_lanes[0]; o1[624] = out_lanes[1]; }
 
-        o[625] = (E_0__d_theta_b__d_m_2)[0];
-        o1[625] = (E_0__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_2; o[625] = out_lanes[0]; o1[625] = out_lanes[1]; }
 
-        o[626] = (E_0__d_theta_1__d_m_2)[0];
-        o1[626] = (E_0__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_2; o[626] = out_lanes[0]; o1[626] = out_lanes[1]; }
 
-        o[627] = (E_0__d_theta_2__d_m_2)[0];
-        o1[627] = (E_0__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_2; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (E_0__d_theta_3__d_m_2)[0];
-        o1[628] = (E_0__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_2; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
-        o[629] = (E_0__d_theta_4__d_m_2)[0];
-        o1[629] = (E_0__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_2; o[629] = out_lanes[0]; o1[629] = out_lanes[1]; }
 
-        o[630] = (E_1__d_theta_b__d_m_2)[0];
-        o1[630] = (E_1__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_2; o[630] = out_lanes[0]; o1[630] = out_lanes[1]; }
 
-        o[631] = (E_1__d_theta_1__d_m_2)[0];
-        o1[631] = (E_1__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_2; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (E_1__d_theta_2__d_m_2)[0];
-        o1[632] = (E_1__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_2; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
-        o[633] = (E_1__d_theta_3__d_m_2)[0];
-        o1[633] = (E_1__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_2; o[633] = out_lanes[0]; o1[633] = out_lanes[1]; }
 
-        o[634] = (E_1__d_theta_4__d_m_2)[0];
-        o1[634] = (E_1__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_2; o[634] = out_lanes[0]; o1[634] = out_lanes[1]; }
 
-        o[635] = (E_2__d_theta_b__d_m_2)[0];
-        o1[635] = (E_2__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_2; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (E_2__d_theta_1__d_m_2)[0];
-        o1[636] = (E_2__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_2; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
-        o[637] = (E_2__d_theta_2__d_m_2)[0];
-        o1[637] = (E_2__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_2; o[637] = out_lanes[0]; o1[637] = out_lanes[1]; }
 
-        o[638] = (E_2__d_theta_3__d_m_2)[0];
-        o1[638] = (E_2__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_2; o[638] = out_lanes[0]; o1[638] = out_lanes[1]; }
 
-        o[639] = (E_2__d_theta_4__d_m_2)[0];
-        o1[639] = (E_2__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_2; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
-        o[640] = (E_3__d_theta_b__d_m_2)[0];
-        o1[640] = (E_3__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_2; o[640] = out_lanes[0]; o1[640] = out_lanes[1]; }
 
-        o[641] = (E_3__d_theta_1__d_m_2)[0];
-        o1[641] = (E_3__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_2; o[641] = out_lanes[0]; o1[641] = out_lanes[1]; }
 
-        o[642] = (E_3__d_theta_2__d_m_2)[0];
-        o1[642] = (E_3__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_2; o[642] = out_lanes[0]; o1[642] = out_lanes[1]; }
 
-        o[643] = (E_3__d_theta_3__d_m_2)[0];
-        o1[643] = (E_3__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_2; o[643] = out_lanes[0]; o1[643] = out_lanes[1]; }
 
-        o[644] = (E_3__d_theta_4__d_m_2)[0];
-        o1[644] = (E_3__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_2; o[644] = out_lanes[0]; o1[644] = out_lanes[1]; }
 
-        o[645] = (E_4__d_theta_b__d_m_2)[0];
-        o1[645] = (E_4__d_theta_b__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_2; o[645] = out_lanes[0]; o1[645] = out_lanes[1]; }
 
-        o[646] = (E_4__d_theta_1__d_m_2)[0];
-        o1[646] = (E_4__d_theta_1__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_2; o[646] = out_lanes[0]; o1[646] = out_lanes[1]; }
 
-        o[647] = (E_4__d_theta_2__d_m_2)[0];
-        o1[647] = (E_4__d_theta_2__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_2; o[647] = out_lanes[0]; o1[647] = out_lanes[1]; }
 
-        o[648] = (E_4__d_theta_3__d_m_2)[0];
-        o1[648] = (E_4__d_theta_3__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_2; o[648] = out_lanes[0]; o1[648] = out_lanes[1]; }
 
-        o[649] = (E_4__d_theta_4__d_m_2)[0];
-        o1[649] = (E_4__d_theta_4__d_m_2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_2; o[649] = out_lanes[0]; o1[649] = out_lanes[1]; }
 
-        o[650] = (Q_gg_0__d_theta_b__d_J_2)[0];
-        o1[650] = (Q_gg_0__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_2; o[650] = out_lanes[0]; o1[650] = out_lanes[1]; }
 
         o[651] = o1[651] = 0;
 
-        o[652] = (Q_gg_0__d_theta_2__d_J_2)[0];
-        o1[652] = (Q_gg_0__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_2__d_J_2; o[652] = out_lanes[0]; o1[652] = out_lanes[1]; }
 
         o[653] = o1[653] = 0;
 
@@ -17071,13 +16150,11 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[659] = o1[659] = 0;
 
-        o[660] = (Q_gg_2__d_theta_b__d_J_2)[0];
-        o1[660] = (Q_gg_2__d_theta_b__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_b__d_J_2; o[660] = out_lanes[0]; o1[660] = out_lanes[1]; }
 
         o[661] = o1[661] = 0;
 
-        o[662] = (Q_gg_2__d_theta_2__d_J_2)[0];
-        o1[662] = (Q_gg_2__d_theta_2__d_J_2)[1];
+        { const lanes out_lanes = Q_gg_2__d_theta_2__d_J_2; o[662] = out_lanes[0]; o1[662] = out_lanes[1]; }
 
         o[663] = o1[663] = 0;
 
@@ -17103,140 +16180,105 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[674] = o1[674] = 0;
 
-        o[675] = (E_0__d_theta_b__d_L_2)[0];
-        o1[675] = (E_0__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_2; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (E_0__d_theta_1__d_L_2)[0];
-        o1[676] = (E_0__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_2; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
-        o[677] = (E_0__d_theta_2__d_L_2)[0];
-        o1[677] = (E_0__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_2; o[677] = out_lanes[0]; o1[677] = out_lanes[1]; }
 
-        o[678] = (E_0__d_theta_3__d_L_2)[0];
-        o1[678] = (E_0__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_2; o[678] = out_lanes[0]; o1[678] = out_lanes[1]; }
 
-        o[679] = (E_0__d_theta_4__d_L_2)[0];
-        o1[679] = (E_0__d_theta_4__d_L_2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_2; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (E_1__d_theta_b__d_L_2)[0];
-        o1[680] = (E_1__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_2; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
-        o[681] = (E_1__d_theta_1__d_L_2)[0];
-        o1[681] = (E_1__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_2; o[681] = out_lanes[0]; o1[681] = out_lanes[1]; }
 
-        o[682] = (E_1__d_theta_2__d_L_2)[0];
-        o1[682] = (E_1__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_L_2; o[682] = out_lanes[0]; o1[682] = out_lanes[1]; }
 
         o[683] = o1[683] = 0;
 
         o[684] = o1[684] = 0;
 
-        o[685] = (E_2__d_theta_b__d_L_2)[0];
-        o1[685] = (E_2__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_2; o[685] = out_lanes[0]; o1[685] = out_lanes[1]; }
 
-        o[686] = (E_2__d_theta_1__d_L_2)[0];
-        o1[686] = (E_2__d_theta_1__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_L_2; o[686] = out_lanes[0]; o1[686] = out_lanes[1]; }
 
-        o[687] = (E_2__d_theta_2__d_L_2)[0];
-        o1[687] = (E_2__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_2; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (E_2__d_theta_3__d_L_2)[0];
-        o1[688] = (E_2__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_L_2; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (E_2__d_theta_4__d_L_2)[0];
-        o1[689] = (E_2__d_theta_4__d_L_2)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_L_2; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (E_3__d_theta_b__d_L_2)[0];
-        o1[690] = (E_3__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_2; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
         o[691] = o1[691] = 0;
 
-        o[692] = (E_3__d_theta_2__d_L_2)[0];
-        o1[692] = (E_3__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_L_2; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
-        o[693] = (E_3__d_theta_3__d_L_2)[0];
-        o1[693] = (E_3__d_theta_3__d_L_2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_2; o[693] = out_lanes[0]; o1[693] = out_lanes[1]; }
 
         o[694] = o1[694] = 0;
 
-        o[695] = (E_4__d_theta_b__d_L_2)[0];
-        o1[695] = (E_4__d_theta_b__d_L_2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_2; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
         o[696] = o1[696] = 0;
 
-        o[697] = (E_4__d_theta_2__d_L_2)[0];
-        o1[697] = (E_4__d_theta_2__d_L_2)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_L_2; o[697] = out_lanes[0]; o1[697] = out_lanes[1]; }
 
         o[698] = o1[698] = 0;
 
-        o[699] = (E_4__d_theta_4__d_L_2)[0];
-        o1[699] = (E_4__d_theta_4__d_L_2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_2; o[699] = out_lanes[0]; o1[699] = out_lanes[1]; }
 
-        o[700] = (f_0__d_theta_b__d_S_2)[0];
-        o1[700] = (f_0__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_2; o[700] = out_lanes[0]; o1[700] = out_lanes[1]; }
 
-        o[701] = (f_0__d_theta_1__d_S_2)[0];
-        o1[701] = (f_0__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_2; o[701] = out_lanes[0]; o1[701] = out_lanes[1]; }
 
-        o[702] = (f_0__d_theta_2__d_S_2)[0];
-        o1[702] = (f_0__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_2; o[702] = out_lanes[0]; o1[702] = out_lanes[1]; }
 
-        o[703] = (f_0__d_theta_3__d_S_2)[0];
-        o1[703] = (f_0__d_theta_3__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_2; o[703] = out_lanes[0]; o1[703] = out_lanes[1]; }
 
-        o[704] = (f_0__d_theta_4__d_S_2)[0];
-        o1[704] = (f_0__d_theta_4__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_2; o[704] = out_lanes[0]; o1[704] = out_lanes[1]; }
 
-        o[705] = (f_1__d_theta_b__d_S_2)[0];
-        o1[705] = (f_1__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_2; o[705] = out_lanes[0]; o1[705] = out_lanes[1]; }
 
-        o[706] = (f_1__d_theta_1__d_S_2)[0];
-        o1[706] = (f_1__d_theta_1__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_2; o[706] = out_lanes[0]; o1[706] = out_lanes[1]; }
 
-        o[707] = (f_1__d_theta_2__d_S_2)[0];
-        o1[707] = (f_1__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_S_2; o[707] = out_lanes[0]; o1[707] = out_lanes[1]; }
 
         o[708] = o1[708] = 0;
 
         o[709] = o1[709] = 0;
 
-        o[710] = (f_2__d_theta_b__d_S_2)[0];
-        o1[710] = (f_2__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_2; o[710] = out_lanes[0]; o1[710] = out_lanes[1]; }
 
         o[711] = o1[711] = 0;
 
-        o[712] = (f_2__d_theta_2__d_S_2)[0];
-        o1[712] = (f_2__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_2; o[712] = out_lanes[0]; o1[712] = out_lanes[1]; }
 
         o[713] = o1[713] = 0;
 
         o[714] = o1[714] = 0;
 
-        o[715] = (f_3__d_theta_b__d_S_2)[0];
-        o1[715] = (f_3__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_2; o[715] = out_lanes[0]; o1[715] = out_lanes[1]; }
 
         o[716] = o1[716] = 0;
 
-        o[717] = (f_3__d_theta_2__d_S_2)[0];
-        o1[717] = (f_3__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_S_2; o[717] = out_lanes[0]; o1[717] = out_lanes[1]; }
 
-        o[718] = (f_3__d_theta_3__d_S_2)[0];
-        o1[718] = (f_3__d_theta_3__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_2; o[718] = out_lanes[0]; o1[718] = out_lanes[1]; }
 
         o[719] = o1[719] = 0;
 
-        o[720] = (f_4__d_theta_b__d_S_2)[0];
-        o1[720] = (f_4__d_theta_b__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_2; o[720] = out_lanes[0]; o1[720] = out_lanes[1]; }
 
         o[721] = o1[721] = 0;
 
-        o[722] = (f_4__d_theta_2__d_S_2)[0];
-        o1[722] = (f_4__d_theta_2__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_S_2; o[722] = out_lanes[0]; o1[722] = out_lanes[1]; }
 
         o[723] = o1[723] = 0;
 
-        o[724] = (f_4__d_theta_4__d_S_2)[0];
-        o1[724] = (f_4__d_theta_4__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_2; o[724] = out_lanes[0]; o1[724] = out_lanes[1]; }
 
         o[725] = o1[725] = 0;
 
@@ -17338,137 +16380,105 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[774] = o1[774] = 0;
 
-        o[775] = (E_0__d_theta_b__d_x_b2)[0];
-        o1[775] = (E_0__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b2; o[775] = out_lanes[0]; o1[775] = out_lanes[1]; }
 
-        o[776] = (E_0__d_theta_1__d_x_b2)[0];
-        o1[776] = (E_0__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b2; o[776] = out_lanes[0]; o1[776] = out_lanes[1]; }
 
-        o[777] = (E_0__d_theta_2__d_x_b2)[0];
-        o1[777] = (E_0__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b2; o[777] = out_lanes[0]; o1[777] = out_lanes[1]; }
 
-        o[778] = (E_0__d_theta_3__d_x_b2)[0];
-        o1[778] = (E_0__d_theta_3__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b2; o[778] = out_lanes[0]; o1[778] = out_lanes[1]; }
 
-        o[779] = (E_0__d_theta_4__d_x_b2)[0];
-        o1[779] = (E_0__d_theta_4__d_x_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b2; o[779] = out_lanes[0]; o1[779] = out_lanes[1]; }
 
-        o[780] = (E_1__d_theta_b__d_x_b2)[0];
-        o1[780] = (E_1__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b2; o[780] = out_lanes[0]; o1[780] = out_lanes[1]; }
 
-        o[781] = (E_1__d_theta_1__d_x_b2)[0];
-        o1[781] = (E_1__d_theta_1__d_x_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b2; o[781] = out_lanes[0]; o1[781] = out_lanes[1]; }
 
-        o[782] = (f_1__d_theta_2__d_x_b2)[0];
-        o1[782] = (f_1__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_x_b2; o[782] = out_lanes[0]; o1[782] = out_lanes[1]; }
 
         o[783] = o1[783] = 0;
 
         o[784] = o1[784] = 0;
 
-        o[785] = (E_2__d_theta_b__d_x_b2)[0];
-        o1[785] = (E_2__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b2; o[785] = out_lanes[0]; o1[785] = out_lanes[1]; }
 
         o[786] = o1[786] = 0;
 
-        o[787] = (E_2__d_theta_2__d_x_b2)[0];
-        o1[787] = (E_2__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b2; o[787] = out_lanes[0]; o1[787] = out_lanes[1]; }
 
         o[788] = o1[788] = 0;
 
         o[789] = o1[789] = 0;
 
-        o[790] = (E_3__d_theta_b__d_x_b2)[0];
-        o1[790] = (E_3__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b2; o[790] = out_lanes[0]; o1[790] = out_lanes[1]; }
 
         o[791] = o1[791] = 0;
 
-        o[792] = (f_3__d_theta_2__d_x_b2)[0];
-        o1[792] = (f_3__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_x_b2; o[792] = out_lanes[0]; o1[792] = out_lanes[1]; }
 
-        o[793] = (E_3__d_theta_3__d_x_b2)[0];
-        o1[793] = (E_3__d_theta_3__d_x_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b2; o[793] = out_lanes[0]; o1[793] = out_lanes[1]; }
 
         o[794] = o1[794] = 0;
 
-        o[795] = (E_4__d_theta_b__d_x_b2)[0];
-        o1[795] = (E_4__d_theta_b__d_x_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b2; o[795] = out_lanes[0]; o1[795] = out_lanes[1]; }
 
         o[796] = o1[796] = 0;
 
-        o[797] = (f_4__d_theta_2__d_x_b2)[0];
-        o1[797] = (f_4__d_theta_2__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_x_b2; o[797] = out_lanes[0]; o1[797] = out_lanes[1]; }
 
         o[798] = o1[798] = 0;
 
-        o[799] = (E_4__d_theta_4__d_x_b2)[0];
-        o1[799] = (E_4__d_theta_4__d_x_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b2; o[799] = out_lanes[0]; o1[799] = out_lanes[1]; }
 
-        o[800] = (E_0__d_theta_b__d_z_b2)[0];
-        o1[800] = (E_0__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b2; o[800] = out_lanes[0]; o1[800] = out_lanes[1]; }
 
-        o[801] = (E_0__d_theta_1__d_z_b2)[0];
-        o1[801] = (E_0__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b2; o[801] = out_lanes[0]; o1[801] = out_lanes[1]; }
 
-        o[802] = (E_0__d_theta_2__d_z_b2)[0];
-        o1[802] = (E_0__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b2; o[802] = out_lanes[0]; o1[802] = out_lanes[1]; }
 
-        o[803] = (E_0__d_theta_3__d_z_b2)[0];
-        o1[803] = (E_0__d_theta_3__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b2; o[803] = out_lanes[0]; o1[803] = out_lanes[1]; }
 
-        o[804] = (E_0__d_theta_4__d_z_b2)[0];
-        o1[804] = (E_0__d_theta_4__d_z_b2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b2; o[804] = out_lanes[0]; o1[804] = out_lanes[1]; }
 
-        o[805] = (E_1__d_theta_b__d_z_b2)[0];
-        o1[805] = (E_1__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b2; o[805] = out_lanes[0]; o1[805] = out_lanes[1]; }
 
-        o[806] = (E_1__d_theta_1__d_z_b2)[0];
-        o1[806] = (E_1__d_theta_1__d_z_b2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b2; o[806] = out_lanes[0]; o1[806] = out_lanes[1]; }
 
-        o[807] = (f_1__d_theta_2__d_z_b2)[0];
-        o1[807] = (f_1__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_z_b2; o[807] = out_lanes[0]; o1[807] = out_lanes[1]; }
 
         o[808] = o1[808] = 0;
 
         o[809] = o1[809] = 0;
 
-        o[810] = (E_2__d_theta_b__d_z_b2)[0];
-        o1[810] = (E_2__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b2; o[810] = out_lanes[0]; o1[810] = out_lanes[1]; }
 
         o[811] = o1[811] = 0;
 
-        o[812] = (E_2__d_theta_2__d_z_b2)[0];
-        o1[812] = (E_2__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b2; o[812] = out_lanes[0]; o1[812] = out_lanes[1]; }
 
         o[813] = o1[813] = 0;
 
         o[814] = o1[814] = 0;
 
-        o[815] = (E_3__d_theta_b__d_z_b2)[0];
-        o1[815] = (E_3__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b2; o[815] = out_lanes[0]; o1[815] = out_lanes[1]; }
 
         o[816] = o1[816] = 0;
 
-        o[817] = (f_3__d_theta_2__d_z_b2)[0];
-        o1[817] = (f_3__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_z_b2; o[817] = out_lanes[0]; o1[817] = out_lanes[1]; }
 
-        o[818] = (E_3__d_theta_3__d_z_b2)[0];
-        o1[818] = (E_3__d_theta_3__d_z_b2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b2; o[818] = out_lanes[0]; o1[818] = out_lanes[1]; }
 
         o[819] = o1[819] = 0;
 
-        o[820] = (E_4__d_theta_b__d_z_b2)[0];
-        o1[820] = (E_4__d_theta_b__d_z_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b2; o[820] = out_lanes[0]; o1[820] = out_lanes[1]; }
 
         o[821] = o1[821] = 0;
 
-        o[822] = (f_4__d_theta_2__d_z_b2)[0];
-        o1[822] = (f_4__d_theta_2__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_z_b2; o[822] = out_lanes[0]; o1[822] = out_lanes[1]; }
 
         o[823] = o1[823] = 0;
 
-        o[824] = (E_4__d_theta_4__d_z_b2)[0];
-        o1[824] = (E_4__d_theta_4__d_z_b2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b2; o[824] = out_lanes[0]; o1[824] = out_lanes[1]; }
 
         o[825] = o1[825] = 0;
 
@@ -17570,159 +16580,113 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[874] = o1[874] = 0;
 
-        o[875] = (E_0__d_theta_b__d_theta_o2)[0];
-        o1[875] = (E_0__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o2; o[875] = out_lanes[0]; o1[875] = out_lanes[1]; }
 
-        o[876] = (E_0__d_theta_1__d_theta_o2)[0];
-        o1[876] = (E_0__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o2; o[876] = out_lanes[0]; o1[876] = out_lanes[1]; }
 
-        o[877] = (E_0__d_theta_2__d_theta_o2)[0];
-        o1[877] = (E_0__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o2; o[877] = out_lanes[0]; o1[877] = out_lanes[1]; }
 
-        o[878] = (E_0__d_theta_3__d_theta_o2)[0];
-        o1[878] = (E_0__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o2; o[878] = out_lanes[0]; o1[878] = out_lanes[1]; }
 
-        o[879] = (E_0__d_theta_4__d_theta_o2)[0];
-        o1[879] = (E_0__d_theta_4__d_theta_o2)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o2; o[879] = out_lanes[0]; o1[879] = out_lanes[1]; }
 
-        o[880] = (E_1__d_theta_b__d_theta_o2)[0];
-        o1[880] = (E_1__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o2; o[880] = out_lanes[0]; o1[880] = out_lanes[1]; }
 
-        o[881] = (E_1__d_theta_1__d_theta_o2)[0];
-        o1[881] = (E_1__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o2; o[881] = out_lanes[0]; o1[881] = out_lanes[1]; }
 
-        o[882] = (E_1__d_theta_2__d_theta_o2)[0];
-        o1[882] = (E_1__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_theta_o2; o[882] = out_lanes[0]; o1[882] = out_lanes[1]; }
 
         o[883] = o1[883] = 0;
 
         o[884] = o1[884] = 0;
 
-        o[885] = (E_2__d_theta_b__d_theta_o2)[0];
-        o1[885] = (E_2__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o2; o[885] = out_lanes[0]; o1[885] = out_lanes[1]; }
 
-        o[886] = (E_2__d_theta_1__d_theta_o2)[0];
-        o1[886] = (E_2__d_theta_1__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_theta_o2; o[886] = out_lanes[0]; o1[886] = out_lanes[1]; }
 
-        o[887] = (E_2__d_theta_2__d_theta_o2)[0];
-        o1[887] = (E_2__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o2; o[887] = out_lanes[0]; o1[887] = out_lanes[1]; }
 
-        o[888] = (E_2__d_theta_3__d_theta_o2)[0];
-        o1[888] = (E_2__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_theta_o2; o[888] = out_lanes[0]; o1[888] = out_lanes[1]; }
 
-        o[889] = (E_2__d_theta_4__d_theta_o2)[0];
-        o1[889] = (E_2__d_theta_4__d_theta_o2)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_theta_o2; o[889] = out_lanes[0]; o1[889] = out_lanes[1]; }
 
-        o[890] = (E_3__d_theta_b__d_theta_o2)[0];
-        o1[890] = (E_3__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o2; o[890] = out_lanes[0]; o1[890] = out_lanes[1]; }
 
         o[891] = o1[891] = 0;
 
-        o[892] = (E_3__d_theta_2__d_theta_o2)[0];
-        o1[892] = (E_3__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_theta_o2; o[892] = out_lanes[0]; o1[892] = out_lanes[1]; }
 
-        o[893] = (E_3__d_theta_3__d_theta_o2)[0];
-        o1[893] = (E_3__d_theta_3__d_theta_o2)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o2; o[893] = out_lanes[0]; o1[893] = out_lanes[1]; }
 
         o[894] = o1[894] = 0;
 
-        o[895] = (E_4__d_theta_b__d_theta_o2)[0];
-        o1[895] = (E_4__d_theta_b__d_theta_o2)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o2; o[895] = out_lanes[0]; o1[895] = out_lanes[1]; }
 
         o[896] = o1[896] = 0;
 
-        o[897] = (E_4__d_theta_2__d_theta_o2)[0];
-        o1[897] = (E_4__d_theta_2__d_theta_o2)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_theta_o2; o[897] = out_lanes[0]; o1[897] = out_lanes[1]; }
 
         o[898] = o1[898] = 0;
 
-        o[899] = (E_4__d_theta_4__d_theta_o2)[0];
-        o1[899] = (E_4__d_theta_4__d_theta_o2)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o2; o[899] = out_lanes[0]; o1[899] = out_lanes[1]; }
 
-        o[900] = (E_0__d_theta_b__d_m_3)[0];
-        o1[900] = (E_0__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_3; o[900] = out_lanes[0]; o1[900] = out_lanes[1]; }
 
-        o[901] = (E_0__d_theta_1__d_m_3)[0];
-        o1[901] = (E_0__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_3; o[901] = out_lanes[0]; o1[901] = out_lanes[1]; }
 
-        o[902] = (E_0__d_theta_2__d_m_3)[0];
-        o1[902] = (E_0__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_3; o[902] = out_lanes[0]; o1[902] = out_lanes[1]; }
 
-        o[903] = (E_0__d_theta_3__d_m_3)[0];
-        o1[903] = (E_0__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_3; o[903] = out_lanes[0]; o1[903] = out_lanes[1]; }
 
-        o[904] = (E_0__d_theta_4__d_m_3)[0];
-        o1[904] = (E_0__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_3; o[904] = out_lanes[0]; o1[904] = out_lanes[1]; }
 
-        o[905] = (E_1__d_theta_b__d_m_3)[0];
-        o1[905] = (E_1__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_3; o[905] = out_lanes[0]; o1[905] = out_lanes[1]; }
 
-        o[906] = (E_1__d_theta_1__d_m_3)[0];
-        o1[906] = (E_1__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_3; o[906] = out_lanes[0]; o1[906] = out_lanes[1]; }
 
-        o[907] = (E_1__d_theta_2__d_m_3)[0];
-        o1[907] = (E_1__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_3; o[907] = out_lanes[0]; o1[907] = out_lanes[1]; }
 
-        o[908] = (E_1__d_theta_3__d_m_3)[0];
-        o1[908] = (E_1__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_3; o[908] = out_lanes[0]; o1[908] = out_lanes[1]; }
 
-        o[909] = (E_1__d_theta_4__d_m_3)[0];
-        o1[909] = (E_1__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_3; o[909] = out_lanes[0]; o1[909] = out_lanes[1]; }
 
-        o[910] = (E_2__d_theta_b__d_m_3)[0];
-        o1[910] = (E_2__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_3; o[910] = out_lanes[0]; o1[910] = out_lanes[1]; }
 
-        o[911] = (E_2__d_theta_1__d_m_3)[0];
-        o1[911] = (E_2__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_3; o[911] = out_lanes[0]; o1[911] = out_lanes[1]; }
 
-        o[912] = (E_2__d_theta_2__d_m_3)[0];
-        o1[912] = (E_2__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_3; o[912] = out_lanes[0]; o1[912] = out_lanes[1]; }
 
-        o[913] = (E_2__d_theta_3__d_m_3)[0];
-        o1[913] = (E_2__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_3; o[913] = out_lanes[0]; o1[913] = out_lanes[1]; }
 
-        o[914] = (E_2__d_theta_4__d_m_3)[0];
-        o1[914] = (E_2__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_3; o[914] = out_lanes[0]; o1[914] = out_lanes[1]; }
 
-        o[915] = (E_3__d_theta_b__d_m_3)[0];
-        o1[915] = (E_3__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_3; o[915] = out_lanes[0]; o1[915] = out_lanes[1]; }
 
-        o[916] = (E_3__d_theta_1__d_m_3)[0];
-        o1[916] = (E_3__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_3; o[916] = out_lanes[0]; o1[916] = out_lanes[1]; }
 
-        o[917] = (E_3__d_theta_2__d_m_3)[0];
-        o1[917] = (E_3__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_3; o[917] = out_lanes[0]; o1[917] = out_lanes[1]; }
 
-        o[918] = (E_3__d_theta_3__d_m_3)[0];
-        o1[918] = (E_3__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_3; o[918] = out_lanes[0]; o1[918] = out_lanes[1]; }
 
-        o[919] = (E_3__d_theta_4__d_m_3)[0];
-        o1[919] = (E_3__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_3; o[919] = out_lanes[0]; o1[919] = out_lanes[1]; }
 
-        o[920] = (E_4__d_theta_b__d_m_3)[0];
-        o1[920] = (E_4__d_theta_b__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_3; o[920] = out_lanes[0]; o1[920] = out_lanes[1]; }
 
-        o[921] = (E_4__d_theta_1__d_m_3)[0];
-        o1[921] = (E_4__d_theta_1__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_3; o[921] = out_lanes[0]; o1[921] = out_lanes[1]; }
 
-        o[922] = (E_4__d_theta_2__d_m_3)[0];
-        o1[922] = (E_4__d_theta_2__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_3; o[922] = out_lanes[0]; o1[922] = out_lanes[1]; }
 
-        o[923] = (E_4__d_theta_3__d_m_3)[0];
-        o1[923] = (E_4__d_theta_3__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_3; o[923] = out_lanes[0]; o1[923] = out_lanes[1]; }
 
-        o[924] = (E_4__d_theta_4__d_m_3)[0];
-        o1[924] = (E_4__d_theta_4__d_m_3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_3; o[924] = out_lanes[0]; o1[924] = out_lanes[1]; }
 
-        o[925] = (Q_gg_0__d_theta_b__d_J_3)[0];
-        o1[925] = (Q_gg_0__d_theta_b__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_3; o[925] = out_lanes[0]; o1[925] = out_lanes[1]; }
 
         o[926] = o1[926] = 0;
 
         o[927] = o1[927] = 0;
 
-        o[928] = (Q_gg_0__d_theta_3__d_J_3)[0];
-        o1[928] = (Q_gg_0__d_theta_3__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_3__d_J_3; o[928] = out_lanes[0]; o1[928] = out_lanes[1]; }
 
         o[929] = o1[929] = 0;
 
@@ -17746,15 +16710,13 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[939] = o1[939] = 0;
 
-        o[940] = (Q_gg_3__d_theta_b__d_J_3)[0];
-        o1[940] = (Q_gg_3__d_theta_b__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_3__d_theta_b__d_J_3; o[940] = out_lanes[0]; o1[940] = out_lanes[1]; }
 
         o[941] = o1[941] = 0;
 
         o[942] = o1[942] = 0;
 
-        o[943] = (Q_gg_3__d_theta_3__d_J_3)[0];
-        o1[943] = (Q_gg_3__d_theta_3__d_J_3)[1];
+        { const lanes out_lanes = Q_gg_3__d_theta_3__d_J_3; o[943] = out_lanes[0]; o1[943] = out_lanes[1]; }
 
         o[944] = o1[944] = 0;
 
@@ -17768,140 +16730,105 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[949] = o1[949] = 0;
 
-        o[950] = (E_0__d_theta_b__d_L_3)[0];
-        o1[950] = (E_0__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_3; o[950] = out_lanes[0]; o1[950] = out_lanes[1]; }
 
-        o[951] = (E_0__d_theta_1__d_L_3)[0];
-        o1[951] = (E_0__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_3; o[951] = out_lanes[0]; o1[951] = out_lanes[1]; }
 
-        o[952] = (E_0__d_theta_2__d_L_3)[0];
-        o1[952] = (E_0__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_3; o[952] = out_lanes[0]; o1[952] = out_lanes[1]; }
 
-        o[953] = (E_0__d_theta_3__d_L_3)[0];
-        o1[953] = (E_0__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_3; o[953] = out_lanes[0]; o1[953] = out_lanes[1]; }
 
-        o[954] = (E_0__d_theta_4__d_L_3)[0];
-        o1[954] = (E_0__d_theta_4__d_L_3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_3; o[954] = out_lanes[0]; o1[954] = out_lanes[1]; }
 
-        o[955] = (E_1__d_theta_b__d_L_3)[0];
-        o1[955] = (E_1__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_3; o[955] = out_lanes[0]; o1[955] = out_lanes[1]; }
 
-        o[956] = (E_1__d_theta_1__d_L_3)[0];
-        o1[956] = (E_1__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_3; o[956] = out_lanes[0]; o1[956] = out_lanes[1]; }
 
         o[957] = o1[957] = 0;
 
-        o[958] = (E_1__d_theta_3__d_L_3)[0];
-        o1[958] = (E_1__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_L_3; o[958] = out_lanes[0]; o1[958] = out_lanes[1]; }
 
         o[959] = o1[959] = 0;
 
-        o[960] = (E_2__d_theta_b__d_L_3)[0];
-        o1[960] = (E_2__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_3; o[960] = out_lanes[0]; o1[960] = out_lanes[1]; }
 
         o[961] = o1[961] = 0;
 
-        o[962] = (E_2__d_theta_2__d_L_3)[0];
-        o1[962] = (E_2__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_3; o[962] = out_lanes[0]; o1[962] = out_lanes[1]; }
 
-        o[963] = (E_2__d_theta_3__d_L_3)[0];
-        o1[963] = (E_2__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_L_3; o[963] = out_lanes[0]; o1[963] = out_lanes[1]; }
 
         o[964] = o1[964] = 0;
 
-        o[965] = (E_3__d_theta_b__d_L_3)[0];
-        o1[965] = (E_3__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_3; o[965] = out_lanes[0]; o1[965] = out_lanes[1]; }
 
-        o[966] = (E_3__d_theta_1__d_L_3)[0];
-        o1[966] = (E_3__d_theta_1__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_L_3; o[966] = out_lanes[0]; o1[966] = out_lanes[1]; }
 
-        o[967] = (E_3__d_theta_2__d_L_3)[0];
-        o1[967] = (E_3__d_theta_2__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_L_3; o[967] = out_lanes[0]; o1[967] = out_lanes[1]; }
 
-        o[968] = (E_3__d_theta_3__d_L_3)[0];
-        o1[968] = (E_3__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_3; o[968] = out_lanes[0]; o1[968] = out_lanes[1]; }
 
-        o[969] = (E_3__d_theta_4__d_L_3)[0];
-        o1[969] = (E_3__d_theta_4__d_L_3)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_L_3; o[969] = out_lanes[0]; o1[969] = out_lanes[1]; }
 
-        o[970] = (E_4__d_theta_b__d_L_3)[0];
-        o1[970] = (E_4__d_theta_b__d_L_3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_3; o[970] = out_lanes[0]; o1[970] = out_lanes[1]; }
 
         o[971] = o1[971] = 0;
 
         o[972] = o1[972] = 0;
 
-        o[973] = (E_4__d_theta_3__d_L_3)[0];
-        o1[973] = (E_4__d_theta_3__d_L_3)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_L_3; o[973] = out_lanes[0]; o1[973] = out_lanes[1]; }
 
-        o[974] = (E_4__d_theta_4__d_L_3)[0];
-        o1[974] = (E_4__d_theta_4__d_L_3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_3; o[974] = out_lanes[0]; o1[974] = out_lanes[1]; }
 
-        o[975] = (f_0__d_theta_b__d_S_3)[0];
-        o1[975] = (f_0__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_3; o[975] = out_lanes[0]; o1[975] = out_lanes[1]; }
 
-        o[976] = (f_0__d_theta_1__d_S_3)[0];
-        o1[976] = (f_0__d_theta_1__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_3; o[976] = out_lanes[0]; o1[976] = out_lanes[1]; }
 
-        o[977] = (f_0__d_theta_2__d_S_3)[0];
-        o1[977] = (f_0__d_theta_2__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_3; o[977] = out_lanes[0]; o1[977] = out_lanes[1]; }
 
-        o[978] = (f_0__d_theta_3__d_S_3)[0];
-        o1[978] = (f_0__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_3; o[978] = out_lanes[0]; o1[978] = out_lanes[1]; }
 
-        o[979] = (f_0__d_theta_4__d_S_3)[0];
-        o1[979] = (f_0__d_theta_4__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_3; o[979] = out_lanes[0]; o1[979] = out_lanes[1]; }
 
-        o[980] = (f_1__d_theta_b__d_S_3)[0];
-        o1[980] = (f_1__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_3; o[980] = out_lanes[0]; o1[980] = out_lanes[1]; }
 
-        o[981] = (f_1__d_theta_1__d_S_3)[0];
-        o1[981] = (f_1__d_theta_1__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_3; o[981] = out_lanes[0]; o1[981] = out_lanes[1]; }
 
         o[982] = o1[982] = 0;
 
-        o[983] = (f_1__d_theta_3__d_S_3)[0];
-        o1[983] = (f_1__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_S_3; o[983] = out_lanes[0]; o1[983] = out_lanes[1]; }
 
         o[984] = o1[984] = 0;
 
-        o[985] = (f_2__d_theta_b__d_S_3)[0];
-        o1[985] = (f_2__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_3; o[985] = out_lanes[0]; o1[985] = out_lanes[1]; }
 
         o[986] = o1[986] = 0;
 
-        o[987] = (f_2__d_theta_2__d_S_3)[0];
-        o1[987] = (f_2__d_theta_2__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_3; o[987] = out_lanes[0]; o1[987] = out_lanes[1]; }
 
-        o[988] = (f_2__d_theta_3__d_S_3)[0];
-        o1[988] = (f_2__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_S_3; o[988] = out_lanes[0]; o1[988] = out_lanes[1]; }
 
         o[989] = o1[989] = 0;
 
-        o[990] = (f_3__d_theta_b__d_S_3)[0];
-        o1[990] = (f_3__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_3; o[990] = out_lanes[0]; o1[990] = out_lanes[1]; }
 
         o[991] = o1[991] = 0;
 
         o[992] = o1[992] = 0;
 
-        o[993] = (f_3__d_theta_3__d_S_3)[0];
-        o1[993] = (f_3__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_3; o[993] = out_lanes[0]; o1[993] = out_lanes[1]; }
 
         o[994] = o1[994] = 0;
 
-        o[995] = (f_4__d_theta_b__d_S_3)[0];
-        o1[995] = (f_4__d_theta_b__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_3; o[995] = out_lanes[0]; o1[995] = out_lanes[1]; }
 
         o[996] = o1[996] = 0;
 
         o[997] = o1[997] = 0;
 
-        o[998] = (f_4__d_theta_3__d_S_3)[0];
-        o1[998] = (f_4__d_theta_3__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_S_3; o[998] = out_lanes[0]; o1[998] = out_lanes[1]; }
 
-        o[999] = (f_4__d_theta_4__d_S_3)[0];
-        o1[999] = (f_4__d_theta_4__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_3; o[999] = out_lanes[0]; o1[999] = out_lanes[1]; }
 
         o[1000] = o1[1000] = 0;
 
@@ -18003,137 +16930,105 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1049] = o1[1049] = 0;
 
-        o[1050] = (E_0__d_theta_b__d_x_b3)[0];
-        o1[1050] = (E_0__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b3; o[1050] = out_lanes[0]; o1[1050] = out_lanes[1]; }
 
-        o[1051] = (E_0__d_theta_1__d_x_b3)[0];
-        o1[1051] = (E_0__d_theta_1__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b3; o[1051] = out_lanes[0]; o1[1051] = out_lanes[1]; }
 
-        o[1052] = (E_0__d_theta_2__d_x_b3)[0];
-        o1[1052] = (E_0__d_theta_2__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b3; o[1052] = out_lanes[0]; o1[1052] = out_lanes[1]; }
 
-        o[1053] = (E_0__d_theta_3__d_x_b3)[0];
-        o1[1053] = (E_0__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b3; o[1053] = out_lanes[0]; o1[1053] = out_lanes[1]; }
 
-        o[1054] = (E_0__d_theta_4__d_x_b3)[0];
-        o1[1054] = (E_0__d_theta_4__d_x_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b3; o[1054] = out_lanes[0]; o1[1054] = out_lanes[1]; }
 
-        o[1055] = (E_1__d_theta_b__d_x_b3)[0];
-        o1[1055] = (E_1__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b3; o[1055] = out_lanes[0]; o1[1055] = out_lanes[1]; }
 
-        o[1056] = (E_1__d_theta_1__d_x_b3)[0];
-        o1[1056] = (E_1__d_theta_1__d_x_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b3; o[1056] = out_lanes[0]; o1[1056] = out_lanes[1]; }
 
         o[1057] = o1[1057] = 0;
 
-        o[1058] = (f_1__d_theta_3__d_x_b3)[0];
-        o1[1058] = (f_1__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_x_b3; o[1058] = out_lanes[0]; o1[1058] = out_lanes[1]; }
 
         o[1059] = o1[1059] = 0;
 
-        o[1060] = (E_2__d_theta_b__d_x_b3)[0];
-        o1[1060] = (E_2__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b3; o[1060] = out_lanes[0]; o1[1060] = out_lanes[1]; }
 
         o[1061] = o1[1061] = 0;
 
-        o[1062] = (E_2__d_theta_2__d_x_b3)[0];
-        o1[1062] = (E_2__d_theta_2__d_x_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b3; o[1062] = out_lanes[0]; o1[1062] = out_lanes[1]; }
 
-        o[1063] = (f_2__d_theta_3__d_x_b3)[0];
-        o1[1063] = (f_2__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_x_b3; o[1063] = out_lanes[0]; o1[1063] = out_lanes[1]; }
 
         o[1064] = o1[1064] = 0;
 
-        o[1065] = (E_3__d_theta_b__d_x_b3)[0];
-        o1[1065] = (E_3__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b3; o[1065] = out_lanes[0]; o1[1065] = out_lanes[1]; }
 
         o[1066] = o1[1066] = 0;
 
         o[1067] = o1[1067] = 0;
 
-        o[1068] = (E_3__d_theta_3__d_x_b3)[0];
-        o1[1068] = (E_3__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b3; o[1068] = out_lanes[0]; o1[1068] = out_lanes[1]; }
 
         o[1069] = o1[1069] = 0;
 
-        o[1070] = (E_4__d_theta_b__d_x_b3)[0];
-        o1[1070] = (E_4__d_theta_b__d_x_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b3; o[1070] = out_lanes[0]; o1[1070] = out_lanes[1]; }
 
         o[1071] = o1[1071] = 0;
 
         o[1072] = o1[1072] = 0;
 
-        o[1073] = (f_4__d_theta_3__d_x_b3)[0];
-        o1[1073] = (f_4__d_theta_3__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_x_b3; o[1073] = out_lanes[0]; o1[1073] = out_lanes[1]; }
 
-        o[1074] = (E_4__d_theta_4__d_x_b3)[0];
-        o1[1074] = (E_4__d_theta_4__d_x_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b3; o[1074] = out_lanes[0]; o1[1074] = out_lanes[1]; }
 
-        o[1075] = (E_0__d_theta_b__d_z_b3)[0];
-        o1[1075] = (E_0__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b3; o[1075] = out_lanes[0]; o1[1075] = out_lanes[1]; }
 
-        o[1076] = (E_0__d_theta_1__d_z_b3)[0];
-        o1[1076] = (E_0__d_theta_1__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b3; o[1076] = out_lanes[0]; o1[1076] = out_lanes[1]; }
 
-        o[1077] = (E_0__d_theta_2__d_z_b3)[0];
-        o1[1077] = (E_0__d_theta_2__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b3; o[1077] = out_lanes[0]; o1[1077] = out_lanes[1]; }
 
-        o[1078] = (E_0__d_theta_3__d_z_b3)[0];
-        o1[1078] = (E_0__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b3; o[1078] = out_lanes[0]; o1[1078] = out_lanes[1]; }
 
-        o[1079] = (E_0__d_theta_4__d_z_b3)[0];
-        o1[1079] = (E_0__d_theta_4__d_z_b3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b3; o[1079] = out_lanes[0]; o1[1079] = out_lanes[1]; }
 
-        o[1080] = (E_1__d_theta_b__d_z_b3)[0];
-        o1[1080] = (E_1__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b3; o[1080] = out_lanes[0]; o1[1080] = out_lanes[1]; }
 
-        o[1081] = (E_1__d_theta_1__d_z_b3)[0];
-        o1[1081] = (E_1__d_theta_1__d_z_b3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b3; o[1081] = out_lanes[0]; o1[1081] = out_lanes[1]; }
 
         o[1082] = o1[1082] = 0;
 
-        o[1083] = (f_1__d_theta_3__d_z_b3)[0];
-        o1[1083] = (f_1__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_z_b3; o[1083] = out_lanes[0]; o1[1083] = out_lanes[1]; }
 
         o[1084] = o1[1084] = 0;
 
-        o[1085] = (E_2__d_theta_b__d_z_b3)[0];
-        o1[1085] = (E_2__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b3; o[1085] = out_lanes[0]; o1[1085] = out_lanes[1]; }
 
         o[1086] = o1[1086] = 0;
 
-        o[1087] = (E_2__d_theta_2__d_z_b3)[0];
-        o1[1087] = (E_2__d_theta_2__d_z_b3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b3; o[1087] = out_lanes[0]; o1[1087] = out_lanes[1]; }
 
-        o[1088] = (f_2__d_theta_3__d_z_b3)[0];
-        o1[1088] = (f_2__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_z_b3; o[1088] = out_lanes[0]; o1[1088] = out_lanes[1]; }
 
         o[1089] = o1[1089] = 0;
 
-        o[1090] = (E_3__d_theta_b__d_z_b3)[0];
-        o1[1090] = (E_3__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b3; o[1090] = out_lanes[0]; o1[1090] = out_lanes[1]; }
 
         o[1091] = o1[1091] = 0;
 
         o[1092] = o1[1092] = 0;
 
-        o[1093] = (E_3__d_theta_3__d_z_b3)[0];
-        o1[1093] = (E_3__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b3; o[1093] = out_lanes[0]; o1[1093] = out_lanes[1]; }
 
         o[1094] = o1[1094] = 0;
 
-        o[1095] = (E_4__d_theta_b__d_z_b3)[0];
-        o1[1095] = (E_4__d_theta_b__d_z_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b3; o[1095] = out_lanes[0]; o1[1095] = out_lanes[1]; }
 
         o[1096] = o1[1096] = 0;
 
         o[1097] = o1[1097] = 0;
 
-        o[1098] = (f_4__d_theta_3__d_z_b3)[0];
-        o1[1098] = (f_4__d_theta_3__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_z_b3; o[1098] = out_lanes[0]; o1[1098] = out_lanes[1]; }
 
-        o[1099] = (E_4__d_theta_4__d_z_b3)[0];
-        o1[1099] = (E_4__d_theta_4__d_z_b3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b3; o[1099] = out_lanes[0]; o1[1099] = out_lanes[1]; }
 
         o[1100] = o1[1100] = 0;
 
@@ -18235,152 +17130,107 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1149] = o1[1149] = 0;
 
-        o[1150] = (E_0__d_theta_b__d_theta_o3)[0];
-        o1[1150] = (E_0__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o3; o[1150] = out_lanes[0]; o1[1150] = out_lanes[1]; }
 
-        o[1151] = (E_0__d_theta_1__d_theta_o3)[0];
-        o1[1151] = (E_0__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o3; o[1151] = out_lanes[0]; o1[1151] = out_lanes[1]; }
 
-        o[1152] = (E_0__d_theta_2__d_theta_o3)[0];
-        o1[1152] = (E_0__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o3; o[1152] = out_lanes[0]; o1[1152] = out_lanes[1]; }
 
-        o[1153] = (E_0__d_theta_3__d_theta_o3)[0];
-        o1[1153] = (E_0__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o3; o[1153] = out_lanes[0]; o1[1153] = out_lanes[1]; }
 
-        o[1154] = (E_0__d_theta_4__d_theta_o3)[0];
-        o1[1154] = (E_0__d_theta_4__d_theta_o3)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o3; o[1154] = out_lanes[0]; o1[1154] = out_lanes[1]; }
 
-        o[1155] = (E_1__d_theta_b__d_theta_o3)[0];
-        o1[1155] = (E_1__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o3; o[1155] = out_lanes[0]; o1[1155] = out_lanes[1]; }
 
-        o[1156] = (E_1__d_theta_1__d_theta_o3)[0];
-        o1[1156] = (E_1__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o3; o[1156] = out_lanes[0]; o1[1156] = out_lanes[1]; }
 
         o[1157] = o1[1157] = 0;
 
-        o[1158] = (E_1__d_theta_3__d_theta_o3)[0];
-        o1[1158] = (E_1__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_theta_o3; o[1158] = out_lanes[0]; o1[1158] = out_lanes[1]; }
 
         o[1159] = o1[1159] = 0;
 
-        o[1160] = (E_2__d_theta_b__d_theta_o3)[0];
-        o1[1160] = (E_2__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o3; o[1160] = out_lanes[0]; o1[1160] = out_lanes[1]; }
 
         o[1161] = o1[1161] = 0;
 
-        o[1162] = (E_2__d_theta_2__d_theta_o3)[0];
-        o1[1162] = (E_2__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o3; o[1162] = out_lanes[0]; o1[1162] = out_lanes[1]; }
 
-        o[1163] = (E_2__d_theta_3__d_theta_o3)[0];
-        o1[1163] = (E_2__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_theta_o3; o[1163] = out_lanes[0]; o1[1163] = out_lanes[1]; }
 
         o[1164] = o1[1164] = 0;
 
-        o[1165] = (E_3__d_theta_b__d_theta_o3)[0];
-        o1[1165] = (E_3__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o3; o[1165] = out_lanes[0]; o1[1165] = out_lanes[1]; }
 
-        o[1166] = (E_3__d_theta_1__d_theta_o3)[0];
-        o1[1166] = (E_3__d_theta_1__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_theta_o3; o[1166] = out_lanes[0]; o1[1166] = out_lanes[1]; }
 
-        o[1167] = (E_3__d_theta_2__d_theta_o3)[0];
-        o1[1167] = (E_3__d_theta_2__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_theta_o3; o[1167] = out_lanes[0]; o1[1167] = out_lanes[1]; }
 
-        o[1168] = (E_3__d_theta_3__d_theta_o3)[0];
-        o1[1168] = (E_3__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o3; o[1168] = out_lanes[0]; o1[1168] = out_lanes[1]; }
 
-        o[1169] = (E_3__d_theta_4__d_theta_o3)[0];
-        o1[1169] = (E_3__d_theta_4__d_theta_o3)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_theta_o3; o[1169] = out_lanes[0]; o1[1169] = out_lanes[1]; }
 
-        o[1170] = (E_4__d_theta_b__d_theta_o3)[0];
-        o1[1170] = (E_4__d_theta_b__d_theta_o3)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o3; o[1170] = out_lanes[0]; o1[1170] = out_lanes[1]; }
 
         o[1171] = o1[1171] = 0;
 
         o[1172] = o1[1172] = 0;
 
-        o[1173] = (E_4__d_theta_3__d_theta_o3)[0];
-        o1[1173] = (E_4__d_theta_3__d_theta_o3)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_theta_o3; o[1173] = out_lanes[0]; o1[1173] = out_lanes[1]; }
 
-        o[1174] = (E_4__d_theta_4__d_theta_o3)[0];
-        o1[1174] = (E_4__d_theta_4__d_theta_o3)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o3; o[1174] = out_lanes[0]; o1[1174] = out_lanes[1]; }
 
-        o[1175] = (E_0__d_theta_b__d_m_4)[0];
-        o1[1175] = (E_0__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_m_4; o[1175] = out_lanes[0]; o1[1175] = out_lanes[1]; }
 
-        o[1176] = (E_0__d_theta_1__d_m_4)[0];
-        o1[1176] = (E_0__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_m_4; o[1176] = out_lanes[0]; o1[1176] = out_lanes[1]; }
 
-        o[1177] = (E_0__d_theta_2__d_m_4)[0];
-        o1[1177] = (E_0__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_m_4; o[1177] = out_lanes[0]; o1[1177] = out_lanes[1]; }
 
-        o[1178] = (E_0__d_theta_3__d_m_4)[0];
-        o1[1178] = (E_0__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_m_4; o[1178] = out_lanes[0]; o1[1178] = out_lanes[1]; }
 
-        o[1179] = (E_0__d_theta_4__d_m_4)[0];
-        o1[1179] = (E_0__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_m_4; o[1179] = out_lanes[0]; o1[1179] = out_lanes[1]; }
 
-        o[1180] = (E_1__d_theta_b__d_m_4)[0];
-        o1[1180] = (E_1__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_m_4; o[1180] = out_lanes[0]; o1[1180] = out_lanes[1]; }
 
-        o[1181] = (E_1__d_theta_1__d_m_4)[0];
-        o1[1181] = (E_1__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_m_4; o[1181] = out_lanes[0]; o1[1181] = out_lanes[1]; }
 
-        o[1182] = (E_1__d_theta_2__d_m_4)[0];
-        o1[1182] = (E_1__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_2__d_m_4; o[1182] = out_lanes[0]; o1[1182] = out_lanes[1]; }
 
-        o[1183] = (E_1__d_theta_3__d_m_4)[0];
-        o1[1183] = (E_1__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_3__d_m_4; o[1183] = out_lanes[0]; o1[1183] = out_lanes[1]; }
 
-        o[1184] = (E_1__d_theta_4__d_m_4)[0];
-        o1[1184] = (E_1__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_m_4; o[1184] = out_lanes[0]; o1[1184] = out_lanes[1]; }
 
-        o[1185] = (E_2__d_theta_b__d_m_4)[0];
-        o1[1185] = (E_2__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_m_4; o[1185] = out_lanes[0]; o1[1185] = out_lanes[1]; }
 
-        o[1186] = (E_2__d_theta_1__d_m_4)[0];
-        o1[1186] = (E_2__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_1__d_m_4; o[1186] = out_lanes[0]; o1[1186] = out_lanes[1]; }
 
-        o[1187] = (E_2__d_theta_2__d_m_4)[0];
-        o1[1187] = (E_2__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_m_4; o[1187] = out_lanes[0]; o1[1187] = out_lanes[1]; }
 
-        o[1188] = (E_2__d_theta_3__d_m_4)[0];
-        o1[1188] = (E_2__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_3__d_m_4; o[1188] = out_lanes[0]; o1[1188] = out_lanes[1]; }
 
-        o[1189] = (E_2__d_theta_4__d_m_4)[0];
-        o1[1189] = (E_2__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_m_4; o[1189] = out_lanes[0]; o1[1189] = out_lanes[1]; }
 
-        o[1190] = (E_3__d_theta_b__d_m_4)[0];
-        o1[1190] = (E_3__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_m_4; o[1190] = out_lanes[0]; o1[1190] = out_lanes[1]; }
 
-        o[1191] = (E_3__d_theta_1__d_m_4)[0];
-        o1[1191] = (E_3__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_1__d_m_4; o[1191] = out_lanes[0]; o1[1191] = out_lanes[1]; }
 
-        o[1192] = (E_3__d_theta_2__d_m_4)[0];
-        o1[1192] = (E_3__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_2__d_m_4; o[1192] = out_lanes[0]; o1[1192] = out_lanes[1]; }
 
-        o[1193] = (E_3__d_theta_3__d_m_4)[0];
-        o1[1193] = (E_3__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_m_4; o[1193] = out_lanes[0]; o1[1193] = out_lanes[1]; }
 
-        o[1194] = (E_3__d_theta_4__d_m_4)[0];
-        o1[1194] = (E_3__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_m_4; o[1194] = out_lanes[0]; o1[1194] = out_lanes[1]; }
 
-        o[1195] = (E_4__d_theta_b__d_m_4)[0];
-        o1[1195] = (E_4__d_theta_b__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_m_4; o[1195] = out_lanes[0]; o1[1195] = out_lanes[1]; }
 
-        o[1196] = (E_4__d_theta_1__d_m_4)[0];
-        o1[1196] = (E_4__d_theta_1__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_m_4; o[1196] = out_lanes[0]; o1[1196] = out_lanes[1]; }
 
-        o[1197] = (E_4__d_theta_2__d_m_4)[0];
-        o1[1197] = (E_4__d_theta_2__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_m_4; o[1197] = out_lanes[0]; o1[1197] = out_lanes[1]; }
 
-        o[1198] = (E_4__d_theta_3__d_m_4)[0];
-        o1[1198] = (E_4__d_theta_3__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_m_4; o[1198] = out_lanes[0]; o1[1198] = out_lanes[1]; }
 
-        o[1199] = (E_4__d_theta_4__d_m_4)[0];
-        o1[1199] = (E_4__d_theta_4__d_m_4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_m_4; o[1199] = out_lanes[0]; o1[1199] = out_lanes[1]; }
 
-        o[1200] = (Q_gg_0__d_theta_b__d_J_4)[0];
-        o1[1200] = (Q_gg_0__d_theta_b__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_b__d_J_4; o[1200] = out_lanes[0]; o1[1200] = out_lanes[1]; }
 
         o[1201] = o1[1201] = 0;
 
@@ -18388,8 +17238,7 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1203] = o1[1203] = 0;
 
-        o[1204] = (Q_gg_0__d_theta_4__d_J_4)[0];
-        o1[1204] = (Q_gg_0__d_theta_4__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_0__d_theta_4__d_J_4; o[1204] = out_lanes[0]; o1[1204] = out_lanes[1]; }
 
         o[1205] = o1[1205] = 0;
 
@@ -18421,8 +17270,7 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1219] = o1[1219] = 0;
 
-        o[1220] = (Q_gg_4__d_theta_b__d_J_4)[0];
-        o1[1220] = (Q_gg_4__d_theta_b__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_4__d_theta_b__d_J_4; o[1220] = out_lanes[0]; o1[1220] = out_lanes[1]; }
 
         o[1221] = o1[1221] = 0;
 
@@ -18430,134 +17278,99 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1223] = o1[1223] = 0;
 
-        o[1224] = (Q_gg_4__d_theta_4__d_J_4)[0];
-        o1[1224] = (Q_gg_4__d_theta_4__d_J_4)[1];
+        { const lanes out_lanes = Q_gg_4__d_theta_4__d_J_4; o[1224] = out_lanes[0]; o1[1224] = out_lanes[1]; }
 
-        o[1225] = (E_0__d_theta_b__d_L_4)[0];
-        o1[1225] = (E_0__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_L_4; o[1225] = out_lanes[0]; o1[1225] = out_lanes[1]; }
 
-        o[1226] = (E_0__d_theta_1__d_L_4)[0];
-        o1[1226] = (E_0__d_theta_1__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_L_4; o[1226] = out_lanes[0]; o1[1226] = out_lanes[1]; }
 
-        o[1227] = (E_0__d_theta_2__d_L_4)[0];
-        o1[1227] = (E_0__d_theta_2__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_L_4; o[1227] = out_lanes[0]; o1[1227] = out_lanes[1]; }
 
-        o[1228] = (E_0__d_theta_3__d_L_4)[0];
-        o1[1228] = (E_0__d_theta_3__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_L_4; o[1228] = out_lanes[0]; o1[1228] = out_lanes[1]; }
 
-        o[1229] = (E_0__d_theta_4__d_L_4)[0];
-        o1[1229] = (E_0__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_L_4; o[1229] = out_lanes[0]; o1[1229] = out_lanes[1]; }
 
-        o[1230] = (E_1__d_theta_b__d_L_4)[0];
-        o1[1230] = (E_1__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_L_4; o[1230] = out_lanes[0]; o1[1230] = out_lanes[1]; }
 
-        o[1231] = (E_1__d_theta_1__d_L_4)[0];
-        o1[1231] = (E_1__d_theta_1__d_L_4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_L_4; o[1231] = out_lanes[0]; o1[1231] = out_lanes[1]; }
 
         o[1232] = o1[1232] = 0;
 
         o[1233] = o1[1233] = 0;
 
-        o[1234] = (E_1__d_theta_4__d_L_4)[0];
-        o1[1234] = (E_1__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_L_4; o[1234] = out_lanes[0]; o1[1234] = out_lanes[1]; }
 
-        o[1235] = (E_2__d_theta_b__d_L_4)[0];
-        o1[1235] = (E_2__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_L_4; o[1235] = out_lanes[0]; o1[1235] = out_lanes[1]; }
 
         o[1236] = o1[1236] = 0;
 
-        o[1237] = (E_2__d_theta_2__d_L_4)[0];
-        o1[1237] = (E_2__d_theta_2__d_L_4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_L_4; o[1237] = out_lanes[0]; o1[1237] = out_lanes[1]; }
 
         o[1238] = o1[1238] = 0;
 
-        o[1239] = (E_2__d_theta_4__d_L_4)[0];
-        o1[1239] = (E_2__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_L_4; o[1239] = out_lanes[0]; o1[1239] = out_lanes[1]; }
 
-        o[1240] = (E_3__d_theta_b__d_L_4)[0];
-        o1[1240] = (E_3__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_L_4; o[1240] = out_lanes[0]; o1[1240] = out_lanes[1]; }
 
         o[1241] = o1[1241] = 0;
 
         o[1242] = o1[1242] = 0;
 
-        o[1243] = (E_3__d_theta_3__d_L_4)[0];
-        o1[1243] = (E_3__d_theta_3__d_L_4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_L_4; o[1243] = out_lanes[0]; o1[1243] = out_lanes[1]; }
 
-        o[1244] = (E_3__d_theta_4__d_L_4)[0];
-        o1[1244] = (E_3__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_L_4; o[1244] = out_lanes[0]; o1[1244] = out_lanes[1]; }
 
-        o[1245] = (E_4__d_theta_b__d_L_4)[0];
-        o1[1245] = (E_4__d_theta_b__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_L_4; o[1245] = out_lanes[0]; o1[1245] = out_lanes[1]; }
 
-        o[1246] = (E_4__d_theta_1__d_L_4)[0];
-        o1[1246] = (E_4__d_theta_1__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_L_4; o[1246] = out_lanes[0]; o1[1246] = out_lanes[1]; }
 
-        o[1247] = (E_4__d_theta_2__d_L_4)[0];
-        o1[1247] = (E_4__d_theta_2__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_L_4; o[1247] = out_lanes[0]; o1[1247] = out_lanes[1]; }
 
-        o[1248] = (E_4__d_theta_3__d_L_4)[0];
-        o1[1248] = (E_4__d_theta_3__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_L_4; o[1248] = out_lanes[0]; o1[1248] = out_lanes[1]; }
 
-        o[1249] = (E_4__d_theta_4__d_L_4)[0];
-        o1[1249] = (E_4__d_theta_4__d_L_4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_L_4; o[1249] = out_lanes[0]; o1[1249] = out_lanes[1]; }
 
-        o[1250] = (f_0__d_theta_b__d_S_4)[0];
-        o1[1250] = (f_0__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_S_4; o[1250] = out_lanes[0]; o1[1250] = out_lanes[1]; }
 
-        o[1251] = (f_0__d_theta_1__d_S_4)[0];
-        o1[1251] = (f_0__d_theta_1__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_S_4; o[1251] = out_lanes[0]; o1[1251] = out_lanes[1]; }
 
-        o[1252] = (f_0__d_theta_2__d_S_4)[0];
-        o1[1252] = (f_0__d_theta_2__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_S_4; o[1252] = out_lanes[0]; o1[1252] = out_lanes[1]; }
 
-        o[1253] = (f_0__d_theta_3__d_S_4)[0];
-        o1[1253] = (f_0__d_theta_3__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_S_4; o[1253] = out_lanes[0]; o1[1253] = out_lanes[1]; }
 
-        o[1254] = (f_0__d_theta_4__d_S_4)[0];
-        o1[1254] = (f_0__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_S_4; o[1254] = out_lanes[0]; o1[1254] = out_lanes[1]; }
 
-        o[1255] = (f_1__d_theta_b__d_S_4)[0];
-        o1[1255] = (f_1__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_S_4; o[1255] = out_lanes[0]; o1[1255] = out_lanes[1]; }
 
-        o[1256] = (f_1__d_theta_1__d_S_4)[0];
-        o1[1256] = (f_1__d_theta_1__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_S_4; o[1256] = out_lanes[0]; o1[1256] = out_lanes[1]; }
 
         o[1257] = o1[1257] = 0;
 
         o[1258] = o1[1258] = 0;
 
-        o[1259] = (f_1__d_theta_4__d_S_4)[0];
-        o1[1259] = (f_1__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_S_4; o[1259] = out_lanes[0]; o1[1259] = out_lanes[1]; }
 
-        o[1260] = (f_2__d_theta_b__d_S_4)[0];
-        o1[1260] = (f_2__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_S_4; o[1260] = out_lanes[0]; o1[1260] = out_lanes[1]; }
 
         o[1261] = o1[1261] = 0;
 
-        o[1262] = (f_2__d_theta_2__d_S_4)[0];
-        o1[1262] = (f_2__d_theta_2__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_S_4; o[1262] = out_lanes[0]; o1[1262] = out_lanes[1]; }
 
         o[1263] = o1[1263] = 0;
 
-        o[1264] = (f_2__d_theta_4__d_S_4)[0];
-        o1[1264] = (f_2__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_S_4; o[1264] = out_lanes[0]; o1[1264] = out_lanes[1]; }
 
-        o[1265] = (f_3__d_theta_b__d_S_4)[0];
-        o1[1265] = (f_3__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_S_4; o[1265] = out_lanes[0]; o1[1265] = out_lanes[1]; }
 
         o[1266] = o1[1266] = 0;
 
         o[1267] = o1[1267] = 0;
 
-        o[1268] = (f_3__d_theta_3__d_S_4)[0];
-        o1[1268] = (f_3__d_theta_3__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_S_4; o[1268] = out_lanes[0]; o1[1268] = out_lanes[1]; }
 
-        o[1269] = (f_3__d_theta_4__d_S_4)[0];
-        o1[1269] = (f_3__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_S_4; o[1269] = out_lanes[0]; o1[1269] = out_lanes[1]; }
 
-        o[1270] = (f_4__d_theta_b__d_S_4)[0];
-        o1[1270] = (f_4__d_theta_b__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_S_4; o[1270] = out_lanes[0]; o1[1270] = out_lanes[1]; }
 
         o[1271] = o1[1271] = 0;
 
@@ -18565,8 +17378,7 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1273] = o1[1273] = 0;
 
-        o[1274] = (f_4__d_theta_4__d_S_4)[0];
-        o1[1274] = (f_4__d_theta_4__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_S_4; o[1274] = out_lanes[0]; o1[1274] = out_lanes[1]; }
 
         o[1275] = o1[1275] = 0;
 
@@ -18668,62 +17480,47 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1324] = o1[1324] = 0;
 
-        o[1325] = (E_0__d_theta_b__d_x_b4)[0];
-        o1[1325] = (E_0__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_x_b4; o[1325] = out_lanes[0]; o1[1325] = out_lanes[1]; }
 
-        o[1326] = (E_0__d_theta_1__d_x_b4)[0];
-        o1[1326] = (E_0__d_theta_1__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_x_b4; o[1326] = out_lanes[0]; o1[1326] = out_lanes[1]; }
 
-        o[1327] = (E_0__d_theta_2__d_x_b4)[0];
-        o1[1327] = (E_0__d_theta_2__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_x_b4; o[1327] = out_lanes[0]; o1[1327] = out_lanes[1]; }
 
-        o[1328] = (E_0__d_theta_3__d_x_b4)[0];
-        o1[1328] = (E_0__d_theta_3__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_x_b4; o[1328] = out_lanes[0]; o1[1328] = out_lanes[1]; }
 
-        o[1329] = (E_0__d_theta_4__d_x_b4)[0];
-        o1[1329] = (E_0__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_x_b4; o[1329] = out_lanes[0]; o1[1329] = out_lanes[1]; }
 
-        o[1330] = (E_1__d_theta_b__d_x_b4)[0];
-        o1[1330] = (E_1__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_x_b4; o[1330] = out_lanes[0]; o1[1330] = out_lanes[1]; }
 
-        o[1331] = (E_1__d_theta_1__d_x_b4)[0];
-        o1[1331] = (E_1__d_theta_1__d_x_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_x_b4; o[1331] = out_lanes[0]; o1[1331] = out_lanes[1]; }
 
         o[1332] = o1[1332] = 0;
 
         o[1333] = o1[1333] = 0;
 
-        o[1334] = (f_1__d_theta_4__d_x_b4)[0];
-        o1[1334] = (f_1__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_x_b4; o[1334] = out_lanes[0]; o1[1334] = out_lanes[1]; }
 
-        o[1335] = (E_2__d_theta_b__d_x_b4)[0];
-        o1[1335] = (E_2__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_x_b4; o[1335] = out_lanes[0]; o1[1335] = out_lanes[1]; }
 
         o[1336] = o1[1336] = 0;
 
-        o[1337] = (E_2__d_theta_2__d_x_b4)[0];
-        o1[1337] = (E_2__d_theta_2__d_x_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_x_b4; o[1337] = out_lanes[0]; o1[1337] = out_lanes[1]; }
 
         o[1338] = o1[1338] = 0;
 
-        o[1339] = (f_2__d_theta_4__d_x_b4)[0];
-        o1[1339] = (f_2__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_x_b4; o[1339] = out_lanes[0]; o1[1339] = out_lanes[1]; }
 
-        o[1340] = (E_3__d_theta_b__d_x_b4)[0];
-        o1[1340] = (E_3__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_x_b4; o[1340] = out_lanes[0]; o1[1340] = out_lanes[1]; }
 
         o[1341] = o1[1341] = 0;
 
         o[1342] = o1[1342] = 0;
 
-        o[1343] = (E_3__d_theta_3__d_x_b4)[0];
-        o1[1343] = (E_3__d_theta_3__d_x_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_x_b4; o[1343] = out_lanes[0]; o1[1343] = out_lanes[1]; }
 
-        o[1344] = (f_3__d_theta_4__d_x_b4)[0];
-        o1[1344] = (f_3__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_x_b4; o[1344] = out_lanes[0]; o1[1344] = out_lanes[1]; }
 
-        o[1345] = (E_4__d_theta_b__d_x_b4)[0];
-        o1[1345] = (E_4__d_theta_b__d_x_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_x_b4; o[1345] = out_lanes[0]; o1[1345] = out_lanes[1]; }
 
         o[1346] = o1[1346] = 0;
 
@@ -18731,65 +17528,49 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1348] = o1[1348] = 0;
 
-        o[1349] = (E_4__d_theta_4__d_x_b4)[0];
-        o1[1349] = (E_4__d_theta_4__d_x_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_x_b4; o[1349] = out_lanes[0]; o1[1349] = out_lanes[1]; }
 
-        o[1350] = (E_0__d_theta_b__d_z_b4)[0];
-        o1[1350] = (E_0__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_z_b4; o[1350] = out_lanes[0]; o1[1350] = out_lanes[1]; }
 
-        o[1351] = (E_0__d_theta_1__d_z_b4)[0];
-        o1[1351] = (E_0__d_theta_1__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_z_b4; o[1351] = out_lanes[0]; o1[1351] = out_lanes[1]; }
 
-        o[1352] = (E_0__d_theta_2__d_z_b4)[0];
-        o1[1352] = (E_0__d_theta_2__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_z_b4; o[1352] = out_lanes[0]; o1[1352] = out_lanes[1]; }
 
-        o[1353] = (E_0__d_theta_3__d_z_b4)[0];
-        o1[1353] = (E_0__d_theta_3__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_z_b4; o[1353] = out_lanes[0]; o1[1353] = out_lanes[1]; }
 
-        o[1354] = (E_0__d_theta_4__d_z_b4)[0];
-        o1[1354] = (E_0__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_z_b4; o[1354] = out_lanes[0]; o1[1354] = out_lanes[1]; }
 
-        o[1355] = (E_1__d_theta_b__d_z_b4)[0];
-        o1[1355] = (E_1__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_z_b4; o[1355] = out_lanes[0]; o1[1355] = out_lanes[1]; }
 
-        o[1356] = (E_1__d_theta_1__d_z_b4)[0];
-        o1[1356] = (E_1__d_theta_1__d_z_b4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_z_b4; o[1356] = out_lanes[0]; o1[1356] = out_lanes[1]; }
 
         o[1357] = o1[1357] = 0;
 
         o[1358] = o1[1358] = 0;
 
-        o[1359] = (f_1__d_theta_4__d_z_b4)[0];
-        o1[1359] = (f_1__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_z_b4; o[1359] = out_lanes[0]; o1[1359] = out_lanes[1]; }
 
-        o[1360] = (E_2__d_theta_b__d_z_b4)[0];
-        o1[1360] = (E_2__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_z_b4; o[1360] = out_lanes[0]; o1[1360] = out_lanes[1]; }
 
         o[1361] = o1[1361] = 0;
 
-        o[1362] = (E_2__d_theta_2__d_z_b4)[0];
-        o1[1362] = (E_2__d_theta_2__d_z_b4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_z_b4; o[1362] = out_lanes[0]; o1[1362] = out_lanes[1]; }
 
         o[1363] = o1[1363] = 0;
 
-        o[1364] = (f_2__d_theta_4__d_z_b4)[0];
-        o1[1364] = (f_2__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_z_b4; o[1364] = out_lanes[0]; o1[1364] = out_lanes[1]; }
 
-        o[1365] = (E_3__d_theta_b__d_z_b4)[0];
-        o1[1365] = (E_3__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_z_b4; o[1365] = out_lanes[0]; o1[1365] = out_lanes[1]; }
 
         o[1366] = o1[1366] = 0;
 
         o[1367] = o1[1367] = 0;
 
-        o[1368] = (E_3__d_theta_3__d_z_b4)[0];
-        o1[1368] = (E_3__d_theta_3__d_z_b4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_z_b4; o[1368] = out_lanes[0]; o1[1368] = out_lanes[1]; }
 
-        o[1369] = (f_3__d_theta_4__d_z_b4)[0];
-        o1[1369] = (f_3__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_z_b4; o[1369] = out_lanes[0]; o1[1369] = out_lanes[1]; }
 
-        o[1370] = (E_4__d_theta_b__d_z_b4)[0];
-        o1[1370] = (E_4__d_theta_b__d_z_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_z_b4; o[1370] = out_lanes[0]; o1[1370] = out_lanes[1]; }
 
         o[1371] = o1[1371] = 0;
 
@@ -18797,8 +17578,7 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1373] = o1[1373] = 0;
 
-        o[1374] = (E_4__d_theta_4__d_z_b4)[0];
-        o1[1374] = (E_4__d_theta_4__d_z_b4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_z_b4; o[1374] = out_lanes[0]; o1[1374] = out_lanes[1]; }
 
         o[1375] = o1[1375] = 0;
 
@@ -18900,224 +17680,155 @@ void flexaero_b4_sentman_jacobian_q_dp(long P, const double *in_q, const double 
 
         o[1424] = o1[1424] = 0;
 
-        o[1425] = (E_0__d_theta_b__d_theta_o4)[0];
-        o1[1425] = (E_0__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_b__d_theta_o4; o[1425] = out_lanes[0]; o1[1425] = out_lanes[1]; }
 
-        o[1426] = (E_0__d_theta_1__d_theta_o4)[0];
-        o1[1426] = (E_0__d_theta_1__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_1__d_theta_o4; o[1426] = out_lanes[0]; o1[1426] = out_lanes[1]; }
 
-        o[1427] = (E_0__d_theta_2__d_theta_o4)[0];
-        o1[1427] = (E_0__d_theta_2__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_2__d_theta_o4; o[1427] = out_lanes[0]; o1[1427] = out_lanes[1]; }
 
-        o[1428] = (E_0__d_theta_3__d_theta_o4)[0];
-        o1[1428] = (E_0__d_theta_3__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_3__d_theta_o4; o[1428] = out_lanes[0]; o1[1428] = out_lanes[1]; }
 
-        o[1429] = (E_0__d_theta_4__d_theta_o4)[0];
-        o1[1429] = (E_0__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_0__d_theta_4__d_theta_o4; o[1429] = out_lanes[0]; o1[1429] = out_lanes[1]; }
 
-        o[1430] = (E_1__d_theta_b__d_theta_o4)[0];
-        o1[1430] = (E_1__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_1__d_theta_b__d_theta_o4; o[1430] = out_lanes[0]; o1[1430] = out_lanes[1]; }
 
-        o[1431] = (E_1__d_theta_1__d_theta_o4)[0];
-        o1[1431] = (E_1__d_theta_1__d_theta_o4)[1];
+        { const lanes out_lanes = E_1__d_theta_1__d_theta_o4; o[1431] = out_lanes[0]; o1[1431] = out_lanes[1]; }
 
         o[1432] = o1[1432] = 0;
 
         o[1433] = o1[1433] = 0;
 
-        o[1434] = (E_1__d_theta_4__d_theta_o4)[0];
-        o1[1434] = (E_1__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_1__d_theta_4__d_theta_o4; o[1434] = out_lanes[0]; o1[1434] = out_lanes[1]; }
 
-        o[1435] = (E_2__d_theta_b__d_theta_o4)[0];
-        o1[1435] = (E_2__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_2__d_theta_b__d_theta_o4; o[1435] = out_lanes[0]; o1[1435] = out_lanes[1]; }
 
         o[1436] = o1[1436] = 0;
 
-        o[1437] = (E_2__d_theta_2__d_theta_o4)[0];
-        o1[1437] = (E_2__d_theta_2__d_theta_o4)[1];
+        { const lanes out_lanes = E_2__d_theta_2__d_theta_o4; o[1437] = out_lanes[0]; o1[1437] = out_lanes[1]; }
 
         o[1438] = o1[1438] = 0;
 
-        o[1439] = (E_2__d_theta_4__d_theta_o4)[0];
-        o1[1439] = (E_2__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_2__d_theta_4__d_theta_o4; o[1439] = out_lanes[0]; o1[1439] = out_lanes[1]; }
 
-        o[1440] = (E_3__d_theta_b__d_theta_o4)[0];
-        o1[1440] = (E_3__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_3__d_theta_b__d_theta_o4; o[1440] = out_lanes[0]; o1[1440] = out_lanes[1]; }
 
         o[1441] = o1[1441] = 0;
 
         o[1442] = o1[1442] = 0;
 
-        o[1443] = (E_3__d_theta_3__d_theta_o4)[0];
-        o1[1443] = (E_3__d_theta_3__d_theta_o4)[1];
+        { const lanes out_lanes = E_3__d_theta_3__d_theta_o4; o[1443] = out_lanes[0]; o1[1443] = out_lanes[1]; }
 
-        o[1444] = (E_3__d_theta_4__d_theta_o4)[0];
-        o1[1444] = (E_3__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_3__d_theta_4__d_theta_o4; o[1444] = out_lanes[0]; o1[1444] = out_lanes[1]; }
 
-        o[1445] = (E_4__d_theta_b__d_theta_o4)[0];
-        o1[1445] = (E_4__d_theta_b__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_b__d_theta_o4; o[1445] = out_lanes[0]; o1[1445] = out_lanes[1]; }
 
-        o[1446] = (E_4__d_theta_1__d_theta_o4)[0];
-        o1[1446] = (E_4__d_theta_1__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_1__d_theta_o4; o[1446] = out_lanes[0]; o1[1446] = out_lanes[1]; }
 
-        o[1447] = (E_4__d_theta_2__d_theta_o4)[0];
-        o1[1447] = (E_4__d_theta_2__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_2__d_theta_o4; o[1447] = out_lanes[0]; o1[1447] = out_lanes[1]; }
 
-        o[1448] = (E_4__d_theta_3__d_theta_o4)[0];
-        o1[1448] = (E_4__d_theta_3__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_3__d_theta_o4; o[1448] = out_lanes[0]; o1[1448] = out_lanes[1]; }
 
-        o[1449] = (E_4__d_theta_4__d_theta_o4)[0];
-        o1[1449] = (E_4__d_theta_4__d_theta_o4)[1];
+        { const lanes out_lanes = E_4__d_theta_4__d_theta_o4; o[1449] = out_lanes[0]; o1[1449] = out_lanes[1]; }
 
-        o[1450] = (f_0__d_theta_b__d_alpha_E)[0];
-        o1[1450] = (f_0__d_theta_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_alpha_E; o[1450] = out_lanes[0]; o1[1450] = out_lanes[1]; }
 
-        o[1451] = (f_0__d_theta_1__d_alpha_E)[0];
-        o1[1451] = (f_0__d_theta_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_alpha_E; o[1451] = out_lanes[0]; o1[1451] = out_lanes[1]; }
 
-        o[1452] = (f_0__d_theta_2__d_alpha_E)[0];
-        o1[1452] = (f_0__d_theta_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_alpha_E; o[1452] = out_lanes[0]; o1[1452] = out_lanes[1]; }
 
-        o[1453] = (f_0__d_theta_3__d_alpha_E)[0];
-        o1[1453] = (f_0__d_theta_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_alpha_E; o[1453] = out_lanes[0]; o1[1453] = out_lanes[1]; }
 
-        o[1454] = (f_0__d_theta_4__d_alpha_E)[0];
-        o1[1454] = (f_0__d_theta_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_alpha_E; o[1454] = out_lanes[0]; o1[1454] = out_lanes[1]; }
 
-        o[1455] = (f_1__d_theta_b__d_alpha_E)[0];
-        o1[1455] = (f_1__d_theta_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_alpha_E; o[1455] = out_lanes[0]; o1[1455] = out_lanes[1]; }
 
-        o[1456] = (f_1__d_theta_1__d_alpha_E)[0];
-        o1[1456] = (f_1__d_theta_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_alpha_E; o[1456] = out_lanes[0]; o1[1456] = out_lanes[1]; }
 
-        o[1457] = (f_1__d_theta_2__d_alpha_E)[0];
-        o1[1457] = (f_1__d_theta_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_alpha_E; o[1457] = out_lanes[0]; o1[1457] = out_lanes[1]; }
 
-        o[1458] = (f_1__d_theta_3__d_alpha_E)[0];
-        o1[1458] = (f_1__d_theta_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_alpha_E; o[1458] = out_lanes[0]; o1[1458] = out_lanes[1]; }
 
-        o[1459] = (f_1__d_theta_4__d_alpha_E)[0];
-        o1[1459] = (f_1__d_theta_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_alpha_E; o[1459] = out_lanes[0]; o1[1459] = out_lanes[1]; }
 
-        o[1460] = (f_2__d_theta_b__d_alpha_E)[0];
-        o1[1460] = (f_2__d_theta_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_alpha_E; o[1460] = out_lanes[0]; o1[1460] = out_lanes[1]; }
 
-        o[1461] = (f_2__d_theta_1__d_alpha_E)[0];
-        o1[1461] = (f_2__d_theta_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_alpha_E; o[1461] = out_lanes[0]; o1[1461] = out_lanes[1]; }
 
-        o[1462] = (f_2__d_theta_2__d_alpha_E)[0];
-        o1[1462] = (f_2__d_theta_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_alpha_E; o[1462] = out_lanes[0]; o1[1462] = out_lanes[1]; }
 
-        o[1463] = (f_2__d_theta_3__d_alpha_E)[0];
-        o1[1463] = (f_2__d_theta_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_alpha_E; o[1463] = out_lanes[0]; o1[1463] = out_lanes[1]; }
 
-        o[1464] = (f_2__d_theta_4__d_alpha_E)[0];
-        o1[1464] = (f_2__d_theta_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_alpha_E; o[1464] = out_lanes[0]; o1[1464] = out_lanes[1]; }
 
-        o[1465] = (f_3__d_theta_b__d_alpha_E)[0];
-        o1[1465] = (f_3__d_theta_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_alpha_E; o[1465] = out_lanes[0]; o1[1465] = out_lanes[1]; }
 
-        o[1466] = (f_3__d_theta_1__d_alpha_E)[0];
-        o1[1466] = (f_3__d_theta_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_alpha_E; o[1466] = out_lanes[0]; o1[1466] = out_lanes[1]; }
 
-        o[1467] = (f_3__d_theta_2__d_alpha_E)[0];
-        o1[1467] = (f_3__d_theta_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_alpha_E; o[1467] = out_lanes[0]; o1[1467] = out_lanes[1]; }
 
-        o[1468] = (f_3__d_theta_3__d_alpha_E)[0];
-        o1[1468] = (f_3__d_theta_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_alpha_E; o[1468] = out_lanes[0]; o1[1468] = out_lanes[1]; }
 
-        o[1469] = (f_3__d_theta_4__d_alpha_E)[0];
-        o1[1469] = (f_3__d_theta_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_alpha_E; o[1469] = out_lanes[0]; o1[1469] = out_lanes[1]; }
 
-        o[1470] = (f_4__d_theta_b__d_alpha_E)[0];
-        o1[1470] = (f_4__d_theta_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_alpha_E; o[1470] = out_lanes[0]; o1[1470] = out_lanes[1]; }
 
-        o[1471] = (f_4__d_theta_1__d_alpha_E)[0];
-        o1[1471] = (f_4__d_theta_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_alpha_E; o[1471] = out_lanes[0]; o1[1471] = out_lanes[1]; }
 
-        o[1472] = (f_4__d_theta_2__d_alpha_E)[0];
-        o1[1472] = (f_4__d_theta_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_alpha_E; o[1472] = out_lanes[0]; o1[1472] = out_lanes[1]; }
 
-        o[1473] = (f_4__d_theta_3__d_alpha_E)[0];
-        o1[1473] = (f_4__d_theta_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_alpha_E; o[1473] = out_lanes[0]; o1[1473] = out_lanes[1]; }
 
-        o[1474] = (f_4__d_theta_4__d_alpha_E)[0];
-        o1[1474] = (f_4__d_theta_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_alpha_E; o[1474] = out_lanes[0]; o1[1474] = out_lanes[1]; }
 
-        o[1475] = (f_0__d_theta_b__d_tau_w)[0];
-        o1[1475] = (f_0__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_b__d_tau_w; o[1475] = out_lanes[0]; o1[1475] = out_lanes[1]; }
 
-        o[1476] = (f_0__d_theta_1__d_tau_w)[0];
-        o1[1476] = (f_0__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_1__d_tau_w; o[1476] = out_lanes[0]; o1[1476] = out_lanes[1]; }
 
-        o[1477] = (f_0__d_theta_2__d_tau_w)[0];
-        o1[1477] = (f_0__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_2__d_tau_w; o[1477] = out_lanes[0]; o1[1477] = out_lanes[1]; }
 
-        o[1478] = (f_0__d_theta_3__d_tau_w)[0];
-        o1[1478] = (f_0__d_theta_3__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_3__d_tau_w; o[1478] = out_lanes[0]; o1[1478] = out_lanes[1]; }
 
-        o[1479] = (f_0__d_theta_4__d_tau_w)[0];
-        o1[1479] = (f_0__d_theta_4__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_4__d_tau_w; o[1479] = out_lanes[0]; o1[1479] = out_lanes[1]; }
 
-        o[1480] = (f_1__d_theta_b__d_tau_w)[0];
-        o1[1480] = (f_1__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_b__d_tau_w; o[1480] = out_lanes[0]; o1[1480] = out_lanes[1]; }
 
-        o[1481] = (f_1__d_theta_1__d_tau_w)[0];
-        o1[1481] = (f_1__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_1__d_tau_w; o[1481] = out_lanes[0]; o1[1481] = out_lanes[1]; }
 
-        o[1482] = (f_1__d_theta_2__d_tau_w)[0];
-        o1[1482] = (f_1__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_2__d_tau_w; o[1482] = out_lanes[0]; o1[1482] = out_lanes[1]; }
 
-        o[1483] = (f_1__d_theta_3__d_tau_w)[0];
-        o1[1483] = (f_1__d_theta_3__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_3__d_tau_w; o[1483] = out_lanes[0]; o1[1483] = out_lanes[1]; }
 
-        o[1484] = (f_1__d_theta_4__d_tau_w)[0];
-        o1[1484] = (f_1__d_theta_4__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_4__d_tau_w; o[1484] = out_lanes[0]; o1[1484] = out_lanes[1]; }
 
-        o[1485] = (f_2__d_theta_b__d_tau_w)[0];
-        o1[1485] = (f_2__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_b__d_tau_w; o[1485] = out_lanes[0]; o1[1485] = out_lanes[1]; }
 
-        o[1486] = (f_2__d_theta_1__d_tau_w)[0];
-        o1[1486] = (f_2__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_1__d_tau_w; o[1486] = out_lanes[0]; o1[1486] = out_lanes[1]; }
 
-        o[1487] = (f_2__d_theta_2__d_tau_w)[0];
-        o1[1487] = (f_2__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_2__d_tau_w; o[1487] = out_lanes[0]; o1[1487] = out_lanes[1]; }
 
-        o[1488] = (f_2__d_theta_3__d_tau_w)[0];
-        o1[1488] = (f_2__d_theta_3__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_3__d_tau_w; o[1488] = out_lanes[0]; o1[1488] = out_lanes[1]; }
 
-        o[1489] = (f_2__d_theta_4__d_tau_w)[0];
-        o1[1489] = (f_2__d_theta_4__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_4__d_tau_w; o[1489] = out_lanes[0]; o1[1489] = out_lanes[1]; }
 
-        o[1490] = (f_3__d_theta_b__d_tau_w)[0];
-        o1[1490] = (f_3__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_b__d_tau_w; o[1490] = out_lanes[0]; o1[1490] = out_lanes[1]; }
 
-        o[1491] = (f_3__d_theta_1__d_tau_w)[0];
-        o1[1491] = (f_3__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_1__d_tau_w; o[1491] = out_lanes[0]; o1[1491] = out_lanes[1]; }
 
-        o[1492] = (f_3__d_theta_2__d_tau_w)[0];
-        o1[1492] = (f_3__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_2__d_tau_w; o[1492] = out_lanes[0]; o1[1492] = out_lanes[1]; }
 
-        o[1493] = (f_3__d_theta_3__d_tau_w)[0];
-        o1[1493] = (f_3__d_theta_3__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_3__d_tau_w; o[1493] = out_lanes[0]; o1[1493] = out_lanes[1]; }
 
-        o[1494] = (f_3__d_theta_4__d_tau_w)[0];
-        o1[1494] = (f_3__d_theta_4__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_4__d_tau_w; o[1494] = out_lanes[0]; o1[1494] = out_lanes[1]; }
 
-        o[1495] = (f_4__d_theta_b__d_tau_w)[0];
-        o1[1495] = (f_4__d_theta_b__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_b__d_tau_w; o[1495] = out_lanes[0]; o1[1495] = out_lanes[1]; }
 
-        o[1496] = (f_4__d_theta_1__d_tau_w)[0];
-        o1[1496] = (f_4__d_theta_1__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_1__d_tau_w; o[1496] = out_lanes[0]; o1[1496] = out_lanes[1]; }
 
-        o[1497] = (f_4__d_theta_2__d_tau_w)[0];
-        o1[1497] = (f_4__d_theta_2__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_2__d_tau_w; o[1497] = out_lanes[0]; o1[1497] = out_lanes[1]; }
 
-        o[1498] = (f_4__d_theta_3__d_tau_w)[0];
-        o1[1498] = (f_4__d_theta_3__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_3__d_tau_w; o[1498] = out_lanes[0]; o1[1498] = out_lanes[1]; }
 
-        o[1499] = (f_4__d_theta_4__d_tau_w)[0];
-        o1[1499] = (f_4__d_theta_4__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_4__d_tau_w; o[1499] = out_lanes[0]; o1[1499] = out_lanes[1]; }
 
     }
 }
@@ -22704,305 +21415,205 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
         const lanes f_4__d_theta_dot_4__d_tau_w = x825*F_4_x__d_theta_dot_4__d_tau_w + x826*F_4_z__d_theta_dot_4__d_tau_w;
         double *o = out + k * 1500;
         double *o1 = out + k1 * 1500;
-        o[0] = (f_0__d_theta_dot_b__d_rho)[0];
-        o1[0] = (f_0__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_rho; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_theta_dot_1__d_rho)[0];
-        o1[1] = (f_0__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_rho; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_theta_dot_2__d_rho)[0];
-        o1[2] = (f_0__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_rho; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_3__d_rho)[0];
-        o1[3] = (f_0__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_rho; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_dot_4__d_rho)[0];
-        o1[4] = (f_0__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_rho; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_theta_dot_b__d_rho)[0];
-        o1[5] = (f_1__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_rho; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_theta_dot_1__d_rho)[0];
-        o1[6] = (f_1__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_rho; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_theta_dot_2__d_rho)[0];
-        o1[7] = (f_1__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_rho; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_1__d_theta_dot_3__d_rho)[0];
-        o1[8] = (f_1__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_rho; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_theta_dot_4__d_rho)[0];
-        o1[9] = (f_1__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_rho; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_theta_dot_b__d_rho)[0];
-        o1[10] = (f_2__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_rho; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_theta_dot_1__d_rho)[0];
-        o1[11] = (f_2__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_rho; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_theta_dot_2__d_rho)[0];
-        o1[12] = (f_2__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_rho; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_2__d_theta_dot_3__d_rho)[0];
-        o1[13] = (f_2__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_rho; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_theta_dot_4__d_rho)[0];
-        o1[14] = (f_2__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_rho; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_theta_dot_b__d_rho)[0];
-        o1[15] = (f_3__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_rho; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_3__d_theta_dot_1__d_rho)[0];
-        o1[16] = (f_3__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_rho; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_3__d_theta_dot_2__d_rho)[0];
-        o1[17] = (f_3__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_rho; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_theta_dot_3__d_rho)[0];
-        o1[18] = (f_3__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_rho; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_3__d_theta_dot_4__d_rho)[0];
-        o1[19] = (f_3__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_rho; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_4__d_theta_dot_b__d_rho)[0];
-        o1[20] = (f_4__d_theta_dot_b__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_rho; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_4__d_theta_dot_1__d_rho)[0];
-        o1[21] = (f_4__d_theta_dot_1__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_rho; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_4__d_theta_dot_2__d_rho)[0];
-        o1[22] = (f_4__d_theta_dot_2__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_rho; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_4__d_theta_dot_3__d_rho)[0];
-        o1[23] = (f_4__d_theta_dot_3__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_rho; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_4__d_theta_dot_4__d_rho)[0];
-        o1[24] = (f_4__d_theta_dot_4__d_rho)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_rho; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_0__d_theta_dot_b__d_V_o)[0];
-        o1[25] = (f_0__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_V_o; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_0__d_theta_dot_1__d_V_o)[0];
-        o1[26] = (f_0__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_V_o; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_0__d_theta_dot_2__d_V_o)[0];
-        o1[27] = (f_0__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_V_o; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_0__d_theta_dot_3__d_V_o)[0];
-        o1[28] = (f_0__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_V_o; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_0__d_theta_dot_4__d_V_o)[0];
-        o1[29] = (f_0__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_V_o; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_1__d_theta_dot_b__d_V_o)[0];
-        o1[30] = (f_1__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_V_o; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_1__d_theta_dot_1__d_V_o)[0];
-        o1[31] = (f_1__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_V_o; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_1__d_theta_dot_2__d_V_o)[0];
-        o1[32] = (f_1__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_V_o; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_1__d_theta_dot_3__d_V_o)[0];
-        o1[33] = (f_1__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_V_o; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_1__d_theta_dot_4__d_V_o)[0];
-        o1[34] = (f_1__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_V_o; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_2__d_theta_dot_b__d_V_o)[0];
-        o1[35] = (f_2__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_V_o; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_2__d_theta_dot_1__d_V_o)[0];
-        o1[36] = (f_2__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_V_o; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_2__d_theta_dot_2__d_V_o)[0];
-        o1[37] = (f_2__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_V_o; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_2__d_theta_dot_3__d_V_o)[0];
-        o1[38] = (f_2__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_V_o; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_2__d_theta_dot_4__d_V_o)[0];
-        o1[39] = (f_2__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_V_o; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_3__d_theta_dot_b__d_V_o)[0];
-        o1[40] = (f_3__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_V_o; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_3__d_theta_dot_1__d_V_o)[0];
-        o1[41] = (f_3__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_V_o; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_3__d_theta_dot_2__d_V_o)[0];
-        o1[42] = (f_3__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_V_o; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_3__d_theta_dot_3__d_V_o)[0];
-        o1[43] = (f_3__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_V_o; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_3__d_theta_dot_4__d_V_o)[0];
-        o1[44] = (f_3__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_V_o; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_4__d_theta_dot_b__d_V_o)[0];
-        o1[45] = (f_4__d_theta_dot_b__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_V_o; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_4__d_theta_dot_1__d_V_o)[0];
-        o1[46] = (f_4__d_theta_dot_1__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_V_o; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_4__d_theta_dot_2__d_V_o)[0];
-        o1[47] = (f_4__d_theta_dot_2__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_V_o; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_4__d_theta_dot_3__d_V_o)[0];
-        o1[48] = (f_4__d_theta_dot_3__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_V_o; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_4__d_theta_dot_4__d_V_o)[0];
-        o1[49] = (f_4__d_theta_dot_4__d_V_o)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_V_o; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_0__d_theta_dot_b__d_c)[0];
-        o1[50] = (f_0__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_c; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (f_0__d_theta_dot_1__d_c)[0];
-        o1[51] = (f_0__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_c; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (f_0__d_theta_dot_2__d_c)[0];
-        o1[52] = (f_0__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_c; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (f_0__d_theta_dot_3__d_c)[0];
-        o1[53] = (f_0__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_c; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (f_0__d_theta_dot_4__d_c)[0];
-        o1[54] = (f_0__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_c; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (f_1__d_theta_dot_b__d_c)[0];
-        o1[55] = (f_1__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_c; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (f_1__d_theta_dot_1__d_c)[0];
-        o1[56] = (f_1__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_c; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_1__d_theta_dot_2__d_c)[0];
-        o1[57] = (f_1__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_c; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_1__d_theta_dot_3__d_c)[0];
-        o1[58] = (f_1__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_c; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_1__d_theta_dot_4__d_c)[0];
-        o1[59] = (f_1__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_c; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (f_2__d_theta_dot_b__d_c)[0];
-        o1[60] = (f_2__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_c; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_2__d_theta_dot_1__d_c)[0];
-        o1[61] = (f_2__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_c; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (f_2__d_theta_dot_2__d_c)[0];
-        o1[62] = (f_2__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_c; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_2__d_theta_dot_3__d_c)[0];
-        o1[63] = (f_2__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_c; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (f_2__d_theta_dot_4__d_c)[0];
-        o1[64] = (f_2__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_c; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_3__d_theta_dot_b__d_c)[0];
-        o1[65] = (f_3__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_c; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_3__d_theta_dot_1__d_c)[0];
-        o1[66] = (f_3__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_c; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_3__d_theta_dot_2__d_c)[0];
-        o1[67] = (f_3__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_c; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_3__d_theta_dot_3__d_c)[0];
-        o1[68] = (f_3__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_c; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_3__d_theta_dot_4__d_c)[0];
-        o1[69] = (f_3__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_c; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_4__d_theta_dot_b__d_c)[0];
-        o1[70] = (f_4__d_theta_dot_b__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_c; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_4__d_theta_dot_1__d_c)[0];
-        o1[71] = (f_4__d_theta_dot_1__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_c; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_4__d_theta_dot_2__d_c)[0];
-        o1[72] = (f_4__d_theta_dot_2__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_c; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_4__d_theta_dot_3__d_c)[0];
-        o1[73] = (f_4__d_theta_dot_3__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_c; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_4__d_theta_dot_4__d_c)[0];
-        o1[74] = (f_4__d_theta_dot_4__d_c)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_c; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (f_0__d_theta_dot_b__d_m_b)[0];
-        o1[75] = (f_0__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_b; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (f_0__d_theta_dot_1__d_m_b)[0];
-        o1[76] = (f_0__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_b; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (f_0__d_theta_dot_2__d_m_b)[0];
-        o1[77] = (f_0__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_b; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (f_0__d_theta_dot_3__d_m_b)[0];
-        o1[78] = (f_0__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_b; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (f_0__d_theta_dot_4__d_m_b)[0];
-        o1[79] = (f_0__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_b; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (f_1__d_theta_dot_b__d_m_b)[0];
-        o1[80] = (f_1__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_b; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_1__d_theta_dot_1__d_m_b)[0];
-        o1[81] = (f_1__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_b; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_1__d_theta_dot_2__d_m_b)[0];
-        o1[82] = (f_1__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_b; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_1__d_theta_dot_3__d_m_b)[0];
-        o1[83] = (f_1__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_b; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_1__d_theta_dot_4__d_m_b)[0];
-        o1[84] = (f_1__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_b; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_2__d_theta_dot_b__d_m_b)[0];
-        o1[85] = (f_2__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_b; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_2__d_theta_dot_1__d_m_b)[0];
-        o1[86] = (f_2__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_b; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (f_2__d_theta_dot_2__d_m_b)[0];
-        o1[87] = (f_2__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_b; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_2__d_theta_dot_3__d_m_b)[0];
-        o1[88] = (f_2__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_b; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_2__d_theta_dot_4__d_m_b)[0];
-        o1[89] = (f_2__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_b; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_3__d_theta_dot_b__d_m_b)[0];
-        o1[90] = (f_3__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_b; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (f_3__d_theta_dot_1__d_m_b)[0];
-        o1[91] = (f_3__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_b; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (f_3__d_theta_dot_2__d_m_b)[0];
-        o1[92] = (f_3__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_b; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (f_3__d_theta_dot_3__d_m_b)[0];
-        o1[93] = (f_3__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_b; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (f_3__d_theta_dot_4__d_m_b)[0];
-        o1[94] = (f_3__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_b; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (f_4__d_theta_dot_b__d_m_b)[0];
-        o1[95] = (f_4__d_theta_dot_b__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_b; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (f_4__d_theta_dot_1__d_m_b)[0];
-        o1[96] = (f_4__d_theta_dot_1__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_b; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (f_4__d_theta_dot_2__d_m_b)[0];
-        o1[97] = (f_4__d_theta_dot_2__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_b; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (f_4__d_theta_dot_3__d_m_b)[0];
-        o1[98] = (f_4__d_theta_dot_3__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_b; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (f_4__d_theta_dot_4__d_m_b)[0];
-        o1[99] = (f_4__d_theta_dot_4__d_m_b)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_b; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
         o[100] = o1[100] = 0;
 
@@ -23504,80 +22115,55 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[349] = o1[349] = 0;
 
-        o[350] = (f_0__d_theta_dot_b__d_m_1)[0];
-        o1[350] = (f_0__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_1; o[350] = out_lanes[0]; o1[350] = out_lanes[1]; }
 
-        o[351] = (f_0__d_theta_dot_1__d_m_1)[0];
-        o1[351] = (f_0__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_1; o[351] = out_lanes[0]; o1[351] = out_lanes[1]; }
 
-        o[352] = (f_0__d_theta_dot_2__d_m_1)[0];
-        o1[352] = (f_0__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_1; o[352] = out_lanes[0]; o1[352] = out_lanes[1]; }
 
-        o[353] = (f_0__d_theta_dot_3__d_m_1)[0];
-        o1[353] = (f_0__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_1; o[353] = out_lanes[0]; o1[353] = out_lanes[1]; }
 
-        o[354] = (f_0__d_theta_dot_4__d_m_1)[0];
-        o1[354] = (f_0__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_1; o[354] = out_lanes[0]; o1[354] = out_lanes[1]; }
 
-        o[355] = (f_1__d_theta_dot_b__d_m_1)[0];
-        o1[355] = (f_1__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_1; o[355] = out_lanes[0]; o1[355] = out_lanes[1]; }
 
-        o[356] = (f_1__d_theta_dot_1__d_m_1)[0];
-        o1[356] = (f_1__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_1; o[356] = out_lanes[0]; o1[356] = out_lanes[1]; }
 
-        o[357] = (f_1__d_theta_dot_2__d_m_1)[0];
-        o1[357] = (f_1__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_1; o[357] = out_lanes[0]; o1[357] = out_lanes[1]; }
 
-        o[358] = (f_1__d_theta_dot_3__d_m_1)[0];
-        o1[358] = (f_1__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_1; o[358] = out_lanes[0]; o1[358] = out_lanes[1]; }
 
-        o[359] = (f_1__d_theta_dot_4__d_m_1)[0];
-        o1[359] = (f_1__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_1; o[359] = out_lanes[0]; o1[359] = out_lanes[1]; }
 
-        o[360] = (f_2__d_theta_dot_b__d_m_1)[0];
-        o1[360] = (f_2__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_1; o[360] = out_lanes[0]; o1[360] = out_lanes[1]; }
 
-        o[361] = (f_2__d_theta_dot_1__d_m_1)[0];
-        o1[361] = (f_2__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_1; o[361] = out_lanes[0]; o1[361] = out_lanes[1]; }
 
-        o[362] = (f_2__d_theta_dot_2__d_m_1)[0];
-        o1[362] = (f_2__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_1; o[362] = out_lanes[0]; o1[362] = out_lanes[1]; }
 
-        o[363] = (f_2__d_theta_dot_3__d_m_1)[0];
-        o1[363] = (f_2__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_1; o[363] = out_lanes[0]; o1[363] = out_lanes[1]; }
 
-        o[364] = (f_2__d_theta_dot_4__d_m_1)[0];
-        o1[364] = (f_2__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_1; o[364] = out_lanes[0]; o1[364] = out_lanes[1]; }
 
-        o[365] = (f_3__d_theta_dot_b__d_m_1)[0];
-        o1[365] = (f_3__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_1; o[365] = out_lanes[0]; o1[365] = out_lanes[1]; }
 
-        o[366] = (f_3__d_theta_dot_1__d_m_1)[0];
-        o1[366] = (f_3__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_1; o[366] = out_lanes[0]; o1[366] = out_lanes[1]; }
 
-        o[367] = (f_3__d_theta_dot_2__d_m_1)[0];
-        o1[367] = (f_3__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_1; o[367] = out_lanes[0]; o1[367] = out_lanes[1]; }
 
-        o[368] = (f_3__d_theta_dot_3__d_m_1)[0];
-        o1[368] = (f_3__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_1; o[368] = out_lanes[0]; o1[368] = out_lanes[1]; }
 
-        o[369] = (f_3__d_theta_dot_4__d_m_1)[0];
-        o1[369] = (f_3__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_1; o[369] = out_lanes[0]; o1[369] = out_lanes[1]; }
 
-        o[370] = (f_4__d_theta_dot_b__d_m_1)[0];
-        o1[370] = (f_4__d_theta_dot_b__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_1; o[370] = out_lanes[0]; o1[370] = out_lanes[1]; }
 
-        o[371] = (f_4__d_theta_dot_1__d_m_1)[0];
-        o1[371] = (f_4__d_theta_dot_1__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_1; o[371] = out_lanes[0]; o1[371] = out_lanes[1]; }
 
-        o[372] = (f_4__d_theta_dot_2__d_m_1)[0];
-        o1[372] = (f_4__d_theta_dot_2__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_1; o[372] = out_lanes[0]; o1[372] = out_lanes[1]; }
 
-        o[373] = (f_4__d_theta_dot_3__d_m_1)[0];
-        o1[373] = (f_4__d_theta_dot_3__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_1; o[373] = out_lanes[0]; o1[373] = out_lanes[1]; }
 
-        o[374] = (f_4__d_theta_dot_4__d_m_1)[0];
-        o1[374] = (f_4__d_theta_dot_4__d_m_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_1; o[374] = out_lanes[0]; o1[374] = out_lanes[1]; }
 
         o[375] = o1[375] = 0;
 
@@ -23629,41 +22215,29 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[399] = o1[399] = 0;
 
-        o[400] = (f_0__d_theta_dot_b__d_L_1)[0];
-        o1[400] = (f_0__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_1; o[400] = out_lanes[0]; o1[400] = out_lanes[1]; }
 
-        o[401] = (f_0__d_theta_dot_1__d_L_1)[0];
-        o1[401] = (f_0__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_1; o[401] = out_lanes[0]; o1[401] = out_lanes[1]; }
 
-        o[402] = (f_0__d_theta_dot_2__d_L_1)[0];
-        o1[402] = (f_0__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_1; o[402] = out_lanes[0]; o1[402] = out_lanes[1]; }
 
-        o[403] = (f_0__d_theta_dot_3__d_L_1)[0];
-        o1[403] = (f_0__d_theta_dot_3__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_1; o[403] = out_lanes[0]; o1[403] = out_lanes[1]; }
 
-        o[404] = (f_0__d_theta_dot_4__d_L_1)[0];
-        o1[404] = (f_0__d_theta_dot_4__d_L_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_1; o[404] = out_lanes[0]; o1[404] = out_lanes[1]; }
 
-        o[405] = (f_1__d_theta_dot_b__d_L_1)[0];
-        o1[405] = (f_1__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_1; o[405] = out_lanes[0]; o1[405] = out_lanes[1]; }
 
-        o[406] = (f_1__d_theta_dot_1__d_L_1)[0];
-        o1[406] = (f_1__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_L_1; o[406] = out_lanes[0]; o1[406] = out_lanes[1]; }
 
-        o[407] = (f_1__d_theta_dot_2__d_L_1)[0];
-        o1[407] = (f_1__d_theta_dot_2__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_1; o[407] = out_lanes[0]; o1[407] = out_lanes[1]; }
 
-        o[408] = (f_1__d_theta_dot_3__d_L_1)[0];
-        o1[408] = (f_1__d_theta_dot_3__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_L_1; o[408] = out_lanes[0]; o1[408] = out_lanes[1]; }
 
-        o[409] = (f_1__d_theta_dot_4__d_L_1)[0];
-        o1[409] = (f_1__d_theta_dot_4__d_L_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_L_1; o[409] = out_lanes[0]; o1[409] = out_lanes[1]; }
 
-        o[410] = (f_2__d_theta_dot_b__d_L_1)[0];
-        o1[410] = (f_2__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_1; o[410] = out_lanes[0]; o1[410] = out_lanes[1]; }
 
-        o[411] = (f_2__d_theta_dot_1__d_L_1)[0];
-        o1[411] = (f_2__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_1; o[411] = out_lanes[0]; o1[411] = out_lanes[1]; }
 
         o[412] = o1[412] = 0;
 
@@ -23671,11 +22245,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[414] = o1[414] = 0;
 
-        o[415] = (f_3__d_theta_dot_b__d_L_1)[0];
-        o1[415] = (f_3__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_1; o[415] = out_lanes[0]; o1[415] = out_lanes[1]; }
 
-        o[416] = (f_3__d_theta_dot_1__d_L_1)[0];
-        o1[416] = (f_3__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_L_1; o[416] = out_lanes[0]; o1[416] = out_lanes[1]; }
 
         o[417] = o1[417] = 0;
 
@@ -23683,11 +22255,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[419] = o1[419] = 0;
 
-        o[420] = (f_4__d_theta_dot_b__d_L_1)[0];
-        o1[420] = (f_4__d_theta_dot_b__d_L_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_1; o[420] = out_lanes[0]; o1[420] = out_lanes[1]; }
 
-        o[421] = (f_4__d_theta_dot_1__d_L_1)[0];
-        o1[421] = (f_4__d_theta_dot_1__d_L_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_L_1; o[421] = out_lanes[0]; o1[421] = out_lanes[1]; }
 
         o[422] = o1[422] = 0;
 
@@ -23695,11 +22265,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[424] = o1[424] = 0;
 
-        o[425] = (f_0__d_theta_dot_b__d_S_1)[0];
-        o1[425] = (f_0__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_1; o[425] = out_lanes[0]; o1[425] = out_lanes[1]; }
 
-        o[426] = (f_0__d_theta_dot_1__d_S_1)[0];
-        o1[426] = (f_0__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_S_1; o[426] = out_lanes[0]; o1[426] = out_lanes[1]; }
 
         o[427] = o1[427] = 0;
 
@@ -23707,11 +22275,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[429] = o1[429] = 0;
 
-        o[430] = (f_1__d_theta_dot_b__d_S_1)[0];
-        o1[430] = (f_1__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_1; o[430] = out_lanes[0]; o1[430] = out_lanes[1]; }
 
-        o[431] = (f_1__d_theta_dot_1__d_S_1)[0];
-        o1[431] = (f_1__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_S_1; o[431] = out_lanes[0]; o1[431] = out_lanes[1]; }
 
         o[432] = o1[432] = 0;
 
@@ -23719,11 +22285,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[434] = o1[434] = 0;
 
-        o[435] = (f_2__d_theta_dot_b__d_S_1)[0];
-        o1[435] = (f_2__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_1; o[435] = out_lanes[0]; o1[435] = out_lanes[1]; }
 
-        o[436] = (f_2__d_theta_dot_1__d_S_1)[0];
-        o1[436] = (f_2__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_S_1; o[436] = out_lanes[0]; o1[436] = out_lanes[1]; }
 
         o[437] = o1[437] = 0;
 
@@ -23731,11 +22295,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[439] = o1[439] = 0;
 
-        o[440] = (f_3__d_theta_dot_b__d_S_1)[0];
-        o1[440] = (f_3__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_1; o[440] = out_lanes[0]; o1[440] = out_lanes[1]; }
 
-        o[441] = (f_3__d_theta_dot_1__d_S_1)[0];
-        o1[441] = (f_3__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_S_1; o[441] = out_lanes[0]; o1[441] = out_lanes[1]; }
 
         o[442] = o1[442] = 0;
 
@@ -23743,11 +22305,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[444] = o1[444] = 0;
 
-        o[445] = (f_4__d_theta_dot_b__d_S_1)[0];
-        o1[445] = (f_4__d_theta_dot_b__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_1; o[445] = out_lanes[0]; o1[445] = out_lanes[1]; }
 
-        o[446] = (f_4__d_theta_dot_1__d_S_1)[0];
-        o1[446] = (f_4__d_theta_dot_1__d_S_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_S_1; o[446] = out_lanes[0]; o1[446] = out_lanes[1]; }
 
         o[447] = o1[447] = 0;
 
@@ -23855,26 +22415,19 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[499] = o1[499] = 0;
 
-        o[500] = (f_0__d_theta_dot_b__d_x_b1)[0];
-        o1[500] = (f_0__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b1; o[500] = out_lanes[0]; o1[500] = out_lanes[1]; }
 
-        o[501] = (f_0__d_theta_dot_1__d_x_b1)[0];
-        o1[501] = (f_0__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b1; o[501] = out_lanes[0]; o1[501] = out_lanes[1]; }
 
-        o[502] = (f_0__d_theta_dot_2__d_x_b1)[0];
-        o1[502] = (f_0__d_theta_dot_2__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b1; o[502] = out_lanes[0]; o1[502] = out_lanes[1]; }
 
-        o[503] = (f_0__d_theta_dot_3__d_x_b1)[0];
-        o1[503] = (f_0__d_theta_dot_3__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b1; o[503] = out_lanes[0]; o1[503] = out_lanes[1]; }
 
-        o[504] = (f_0__d_theta_dot_4__d_x_b1)[0];
-        o1[504] = (f_0__d_theta_dot_4__d_x_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b1; o[504] = out_lanes[0]; o1[504] = out_lanes[1]; }
 
-        o[505] = (f_1__d_theta_dot_b__d_x_b1)[0];
-        o1[505] = (f_1__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b1; o[505] = out_lanes[0]; o1[505] = out_lanes[1]; }
 
-        o[506] = (f_1__d_theta_dot_1__d_x_b1)[0];
-        o1[506] = (f_1__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_x_b1; o[506] = out_lanes[0]; o1[506] = out_lanes[1]; }
 
         o[507] = o1[507] = 0;
 
@@ -23882,11 +22435,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[509] = o1[509] = 0;
 
-        o[510] = (f_2__d_theta_dot_b__d_x_b1)[0];
-        o1[510] = (f_2__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b1; o[510] = out_lanes[0]; o1[510] = out_lanes[1]; }
 
-        o[511] = (f_2__d_theta_dot_1__d_x_b1)[0];
-        o1[511] = (f_2__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_x_b1; o[511] = out_lanes[0]; o1[511] = out_lanes[1]; }
 
         o[512] = o1[512] = 0;
 
@@ -23894,11 +22445,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[514] = o1[514] = 0;
 
-        o[515] = (f_3__d_theta_dot_b__d_x_b1)[0];
-        o1[515] = (f_3__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b1; o[515] = out_lanes[0]; o1[515] = out_lanes[1]; }
 
-        o[516] = (f_3__d_theta_dot_1__d_x_b1)[0];
-        o1[516] = (f_3__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_x_b1; o[516] = out_lanes[0]; o1[516] = out_lanes[1]; }
 
         o[517] = o1[517] = 0;
 
@@ -23906,11 +22455,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[519] = o1[519] = 0;
 
-        o[520] = (f_4__d_theta_dot_b__d_x_b1)[0];
-        o1[520] = (f_4__d_theta_dot_b__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b1; o[520] = out_lanes[0]; o1[520] = out_lanes[1]; }
 
-        o[521] = (f_4__d_theta_dot_1__d_x_b1)[0];
-        o1[521] = (f_4__d_theta_dot_1__d_x_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_x_b1; o[521] = out_lanes[0]; o1[521] = out_lanes[1]; }
 
         o[522] = o1[522] = 0;
 
@@ -23918,26 +22465,19 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[524] = o1[524] = 0;
 
-        o[525] = (f_0__d_theta_dot_b__d_z_b1)[0];
-        o1[525] = (f_0__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b1; o[525] = out_lanes[0]; o1[525] = out_lanes[1]; }
 
-        o[526] = (f_0__d_theta_dot_1__d_z_b1)[0];
-        o1[526] = (f_0__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b1; o[526] = out_lanes[0]; o1[526] = out_lanes[1]; }
 
-        o[527] = (f_0__d_theta_dot_2__d_z_b1)[0];
-        o1[527] = (f_0__d_theta_dot_2__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b1; o[527] = out_lanes[0]; o1[527] = out_lanes[1]; }
 
-        o[528] = (f_0__d_theta_dot_3__d_z_b1)[0];
-        o1[528] = (f_0__d_theta_dot_3__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b1; o[528] = out_lanes[0]; o1[528] = out_lanes[1]; }
 
-        o[529] = (f_0__d_theta_dot_4__d_z_b1)[0];
-        o1[529] = (f_0__d_theta_dot_4__d_z_b1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b1; o[529] = out_lanes[0]; o1[529] = out_lanes[1]; }
 
-        o[530] = (f_1__d_theta_dot_b__d_z_b1)[0];
-        o1[530] = (f_1__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b1; o[530] = out_lanes[0]; o1[530] = out_lanes[1]; }
 
-        o[531] = (f_1__d_theta_dot_1__d_z_b1)[0];
-        o1[531] = (f_1__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_z_b1; o[531] = out_lanes[0]; o1[531] = out_lanes[1]; }
 
         o[532] = o1[532] = 0;
 
@@ -23945,11 +22485,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[534] = o1[534] = 0;
 
-        o[535] = (f_2__d_theta_dot_b__d_z_b1)[0];
-        o1[535] = (f_2__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b1; o[535] = out_lanes[0]; o1[535] = out_lanes[1]; }
 
-        o[536] = (f_2__d_theta_dot_1__d_z_b1)[0];
-        o1[536] = (f_2__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_z_b1; o[536] = out_lanes[0]; o1[536] = out_lanes[1]; }
 
         o[537] = o1[537] = 0;
 
@@ -23957,11 +22495,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[539] = o1[539] = 0;
 
-        o[540] = (f_3__d_theta_dot_b__d_z_b1)[0];
-        o1[540] = (f_3__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b1; o[540] = out_lanes[0]; o1[540] = out_lanes[1]; }
 
-        o[541] = (f_3__d_theta_dot_1__d_z_b1)[0];
-        o1[541] = (f_3__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_z_b1; o[541] = out_lanes[0]; o1[541] = out_lanes[1]; }
 
         o[542] = o1[542] = 0;
 
@@ -23969,11 +22505,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[544] = o1[544] = 0;
 
-        o[545] = (f_4__d_theta_dot_b__d_z_b1)[0];
-        o1[545] = (f_4__d_theta_dot_b__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b1; o[545] = out_lanes[0]; o1[545] = out_lanes[1]; }
 
-        o[546] = (f_4__d_theta_dot_1__d_z_b1)[0];
-        o1[546] = (f_4__d_theta_dot_1__d_z_b1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_z_b1; o[546] = out_lanes[0]; o1[546] = out_lanes[1]; }
 
         o[547] = o1[547] = 0;
 
@@ -24081,41 +22615,29 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[599] = o1[599] = 0;
 
-        o[600] = (f_0__d_theta_dot_b__d_theta_o1)[0];
-        o1[600] = (f_0__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o1; o[600] = out_lanes[0]; o1[600] = out_lanes[1]; }
 
-        o[601] = (f_0__d_theta_dot_1__d_theta_o1)[0];
-        o1[601] = (f_0__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o1; o[601] = out_lanes[0]; o1[601] = out_lanes[1]; }
 
-        o[602] = (f_0__d_theta_dot_2__d_theta_o1)[0];
-        o1[602] = (f_0__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o1; o[602] = out_lanes[0]; o1[602] = out_lanes[1]; }
 
-        o[603] = (f_0__d_theta_dot_3__d_theta_o1)[0];
-        o1[603] = (f_0__d_theta_dot_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o1; o[603] = out_lanes[0]; o1[603] = out_lanes[1]; }
 
-        o[604] = (f_0__d_theta_dot_4__d_theta_o1)[0];
-        o1[604] = (f_0__d_theta_dot_4__d_theta_o1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o1; o[604] = out_lanes[0]; o1[604] = out_lanes[1]; }
 
-        o[605] = (f_1__d_theta_dot_b__d_theta_o1)[0];
-        o1[605] = (f_1__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o1; o[605] = out_lanes[0]; o1[605] = out_lanes[1]; }
 
-        o[606] = (f_1__d_theta_dot_1__d_theta_o1)[0];
-        o1[606] = (f_1__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_theta_o1; o[606] = out_lanes[0]; o1[606] = out_lanes[1]; }
 
-        o[607] = (f_1__d_theta_dot_2__d_theta_o1)[0];
-        o1[607] = (f_1__d_theta_dot_2__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o1; o[607] = out_lanes[0]; o1[607] = out_lanes[1]; }
 
-        o[608] = (f_1__d_theta_dot_3__d_theta_o1)[0];
-        o1[608] = (f_1__d_theta_dot_3__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_theta_o1; o[608] = out_lanes[0]; o1[608] = out_lanes[1]; }
 
-        o[609] = (f_1__d_theta_dot_4__d_theta_o1)[0];
-        o1[609] = (f_1__d_theta_dot_4__d_theta_o1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_theta_o1; o[609] = out_lanes[0]; o1[609] = out_lanes[1]; }
 
-        o[610] = (f_2__d_theta_dot_b__d_theta_o1)[0];
-        o1[610] = (f_2__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o1; o[610] = out_lanes[0]; o1[610] = out_lanes[1]; }
 
-        o[611] = (f_2__d_theta_dot_1__d_theta_o1)[0];
-        o1[611] = (f_2__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o1; o[611] = out_lanes[0]; o1[611] = out_lanes[1]; }
 
         o[612] = o1[612] = 0;
 
@@ -24123,11 +22645,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[614] = o1[614] = 0;
 
-        o[615] = (f_3__d_theta_dot_b__d_theta_o1)[0];
-        o1[615] = (f_3__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o1; o[615] = out_lanes[0]; o1[615] = out_lanes[1]; }
 
-        o[616] = (f_3__d_theta_dot_1__d_theta_o1)[0];
-        o1[616] = (f_3__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_theta_o1; o[616] = out_lanes[0]; o1[616] = out_lanes[1]; }
 
         o[617] = o1[617] = 0;
 
@@ -24135,11 +22655,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[619] = o1[619] = 0;
 
-        o[620] = (f_4__d_theta_dot_b__d_theta_o1)[0];
-        o1[620] = (f_4__d_theta_dot_b__d_theta_o1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o1; o[620] = out_lanes[0]; o1[620] = out_lanes[1]; }
 
-        o[621] = (f_4__d_theta_dot_1__d_theta_o1)[0];
-        o1[621] = (f_4__d_theta_dot_1__d_theta_o1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_theta_o1; o[621] = out_lanes[0]; o1[621] = out_lanes[1]; }
 
         o[622] = o1[622] = 0;
 
@@ -24147,80 +22665,55 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[624] = o1[624] = 0;
 
-        o[625] = (f_0__d_theta_dot_b__d_m_2)[0];
-        o1[625] = (f_0__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_2; o[625] = out_lanes[0]; o1[625] = out_lanes[1]; }
 
-        o[626] = (f_0__d_theta_dot_1__d_m_2)[0];
-        o1[626] = (f_0__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_2; o[626] = out_lanes[0]; o1[626] = out_lanes[1]; }
 
-        o[627] = (f_0__d_theta_dot_2__d_m_2)[0];
-        o1[627] = (f_0__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_2; o[627] = out_lanes[0]; o1[627] = out_lanes[1]; }
 
-        o[628] = (f_0__d_theta_dot_3__d_m_2)[0];
-        o1[628] = (f_0__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_2; o[628] = out_lanes[0]; o1[628] = out_lanes[1]; }
 
-        o[629] = (f_0__d_theta_dot_4__d_m_2)[0];
-        o1[629] = (f_0__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_2; o[629] = out_lanes[0]; o1[629] = out_lanes[1]; }
 
-        o[630] = (f_1__d_theta_dot_b__d_m_2)[0];
-        o1[630] = (f_1__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_2; o[630] = out_lanes[0]; o1[630] = out_lanes[1]; }
 
-        o[631] = (f_1__d_theta_dot_1__d_m_2)[0];
-        o1[631] = (f_1__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_2; o[631] = out_lanes[0]; o1[631] = out_lanes[1]; }
 
-        o[632] = (f_1__d_theta_dot_2__d_m_2)[0];
-        o1[632] = (f_1__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_2; o[632] = out_lanes[0]; o1[632] = out_lanes[1]; }
 
-        o[633] = (f_1__d_theta_dot_3__d_m_2)[0];
-        o1[633] = (f_1__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_2; o[633] = out_lanes[0]; o1[633] = out_lanes[1]; }
 
-        o[634] = (f_1__d_theta_dot_4__d_m_2)[0];
-        o1[634] = (f_1__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_2; o[634] = out_lanes[0]; o1[634] = out_lanes[1]; }
 
-        o[635] = (f_2__d_theta_dot_b__d_m_2)[0];
-        o1[635] = (f_2__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_2; o[635] = out_lanes[0]; o1[635] = out_lanes[1]; }
 
-        o[636] = (f_2__d_theta_dot_1__d_m_2)[0];
-        o1[636] = (f_2__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_2; o[636] = out_lanes[0]; o1[636] = out_lanes[1]; }
 
-        o[637] = (f_2__d_theta_dot_2__d_m_2)[0];
-        o1[637] = (f_2__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_2; o[637] = out_lanes[0]; o1[637] = out_lanes[1]; }
 
-        o[638] = (f_2__d_theta_dot_3__d_m_2)[0];
-        o1[638] = (f_2__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_2; o[638] = out_lanes[0]; o1[638] = out_lanes[1]; }
 
-        o[639] = (f_2__d_theta_dot_4__d_m_2)[0];
-        o1[639] = (f_2__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_2; o[639] = out_lanes[0]; o1[639] = out_lanes[1]; }
 
-        o[640] = (f_3__d_theta_dot_b__d_m_2)[0];
-        o1[640] = (f_3__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_2; o[640] = out_lanes[0]; o1[640] = out_lanes[1]; }
 
-        o[641] = (f_3__d_theta_dot_1__d_m_2)[0];
-        o1[641] = (f_3__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_2; o[641] = out_lanes[0]; o1[641] = out_lanes[1]; }
 
-        o[642] = (f_3__d_theta_dot_2__d_m_2)[0];
-        o1[642] = (f_3__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_2; o[642] = out_lanes[0]; o1[642] = out_lanes[1]; }
 
-        o[643] = (f_3__d_theta_dot_3__d_m_2)[0];
-        o1[643] = (f_3__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_2; o[643] = out_lanes[0]; o1[643] = out_lanes[1]; }
 
-        o[644] = (f_3__d_theta_dot_4__d_m_2)[0];
-        o1[644] = (f_3__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_2; o[644] = out_lanes[0]; o1[644] = out_lanes[1]; }
 
-        o[645] = (f_4__d_theta_dot_b__d_m_2)[0];
-        o1[645] = (f_4__d_theta_dot_b__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_2; o[645] = out_lanes[0]; o1[645] = out_lanes[1]; }
 
-        o[646] = (f_4__d_theta_dot_1__d_m_2)[0];
-        o1[646] = (f_4__d_theta_dot_1__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_2; o[646] = out_lanes[0]; o1[646] = out_lanes[1]; }
 
-        o[647] = (f_4__d_theta_dot_2__d_m_2)[0];
-        o1[647] = (f_4__d_theta_dot_2__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_2; o[647] = out_lanes[0]; o1[647] = out_lanes[1]; }
 
-        o[648] = (f_4__d_theta_dot_3__d_m_2)[0];
-        o1[648] = (f_4__d_theta_dot_3__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_2; o[648] = out_lanes[0]; o1[648] = out_lanes[1]; }
 
-        o[649] = (f_4__d_theta_dot_4__d_m_2)[0];
-        o1[649] = (f_4__d_theta_dot_4__d_m_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_2; o[649] = out_lanes[0]; o1[649] = out_lanes[1]; }
 
         o[650] = o1[650] = 0;
 
@@ -24272,127 +22765,101 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[674] = o1[674] = 0;
 
-        o[675] = (f_0__d_theta_dot_b__d_L_2)[0];
-        o1[675] = (f_0__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_2; o[675] = out_lanes[0]; o1[675] = out_lanes[1]; }
 
-        o[676] = (f_0__d_theta_dot_1__d_L_2)[0];
-        o1[676] = (f_0__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_2; o[676] = out_lanes[0]; o1[676] = out_lanes[1]; }
 
-        o[677] = (f_0__d_theta_dot_2__d_L_2)[0];
-        o1[677] = (f_0__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_2; o[677] = out_lanes[0]; o1[677] = out_lanes[1]; }
 
-        o[678] = (f_0__d_theta_dot_3__d_L_2)[0];
-        o1[678] = (f_0__d_theta_dot_3__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_2; o[678] = out_lanes[0]; o1[678] = out_lanes[1]; }
 
-        o[679] = (f_0__d_theta_dot_4__d_L_2)[0];
-        o1[679] = (f_0__d_theta_dot_4__d_L_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_2; o[679] = out_lanes[0]; o1[679] = out_lanes[1]; }
 
-        o[680] = (f_1__d_theta_dot_b__d_L_2)[0];
-        o1[680] = (f_1__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_2; o[680] = out_lanes[0]; o1[680] = out_lanes[1]; }
 
         o[681] = o1[681] = 0;
 
-        o[682] = (f_1__d_theta_dot_2__d_L_2)[0];
-        o1[682] = (f_1__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_L_2; o[682] = out_lanes[0]; o1[682] = out_lanes[1]; }
 
         o[683] = o1[683] = 0;
 
         o[684] = o1[684] = 0;
 
-        o[685] = (f_2__d_theta_dot_b__d_L_2)[0];
-        o1[685] = (f_2__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_2; o[685] = out_lanes[0]; o1[685] = out_lanes[1]; }
 
-        o[686] = (f_2__d_theta_dot_1__d_L_2)[0];
-        o1[686] = (f_2__d_theta_dot_1__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_L_2; o[686] = out_lanes[0]; o1[686] = out_lanes[1]; }
 
-        o[687] = (f_2__d_theta_dot_2__d_L_2)[0];
-        o1[687] = (f_2__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_L_2; o[687] = out_lanes[0]; o1[687] = out_lanes[1]; }
 
-        o[688] = (f_2__d_theta_dot_3__d_L_2)[0];
-        o1[688] = (f_2__d_theta_dot_3__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_L_2; o[688] = out_lanes[0]; o1[688] = out_lanes[1]; }
 
-        o[689] = (f_2__d_theta_dot_4__d_L_2)[0];
-        o1[689] = (f_2__d_theta_dot_4__d_L_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_L_2; o[689] = out_lanes[0]; o1[689] = out_lanes[1]; }
 
-        o[690] = (f_3__d_theta_dot_b__d_L_2)[0];
-        o1[690] = (f_3__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_2; o[690] = out_lanes[0]; o1[690] = out_lanes[1]; }
 
         o[691] = o1[691] = 0;
 
-        o[692] = (f_3__d_theta_dot_2__d_L_2)[0];
-        o1[692] = (f_3__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_L_2; o[692] = out_lanes[0]; o1[692] = out_lanes[1]; }
 
         o[693] = o1[693] = 0;
 
         o[694] = o1[694] = 0;
 
-        o[695] = (f_4__d_theta_dot_b__d_L_2)[0];
-        o1[695] = (f_4__d_theta_dot_b__d_L_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_2; o[695] = out_lanes[0]; o1[695] = out_lanes[1]; }
 
         o[696] = o1[696] = 0;
 
-        o[697] = (f_4__d_theta_dot_2__d_L_2)[0];
-        o1[697] = (f_4__d_theta_dot_2__d_L_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_L_2; o[697] = out_lanes[0]; o1[697] = out_lanes[1]; }
 
         o[698] = o1[698] = 0;
 
         o[699] = o1[699] = 0;
 
-        o[700] = (f_0__d_theta_dot_b__d_S_2)[0];
-        o1[700] = (f_0__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_2; o[700] = out_lanes[0]; o1[700] = out_lanes[1]; }
 
         o[701] = o1[701] = 0;
 
-        o[702] = (f_0__d_theta_dot_2__d_S_2)[0];
-        o1[702] = (f_0__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_S_2; o[702] = out_lanes[0]; o1[702] = out_lanes[1]; }
 
         o[703] = o1[703] = 0;
 
         o[704] = o1[704] = 0;
 
-        o[705] = (f_1__d_theta_dot_b__d_S_2)[0];
-        o1[705] = (f_1__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_2; o[705] = out_lanes[0]; o1[705] = out_lanes[1]; }
 
         o[706] = o1[706] = 0;
 
-        o[707] = (f_1__d_theta_dot_2__d_S_2)[0];
-        o1[707] = (f_1__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_S_2; o[707] = out_lanes[0]; o1[707] = out_lanes[1]; }
 
         o[708] = o1[708] = 0;
 
         o[709] = o1[709] = 0;
 
-        o[710] = (f_2__d_theta_dot_b__d_S_2)[0];
-        o1[710] = (f_2__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_2; o[710] = out_lanes[0]; o1[710] = out_lanes[1]; }
 
         o[711] = o1[711] = 0;
 
-        o[712] = (f_2__d_theta_dot_2__d_S_2)[0];
-        o1[712] = (f_2__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_S_2; o[712] = out_lanes[0]; o1[712] = out_lanes[1]; }
 
         o[713] = o1[713] = 0;
 
         o[714] = o1[714] = 0;
 
-        o[715] = (f_3__d_theta_dot_b__d_S_2)[0];
-        o1[715] = (f_3__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_2; o[715] = out_lanes[0]; o1[715] = out_lanes[1]; }
 
         o[716] = o1[716] = 0;
 
-        o[717] = (f_3__d_theta_dot_2__d_S_2)[0];
-        o1[717] = (f_3__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_S_2; o[717] = out_lanes[0]; o1[717] = out_lanes[1]; }
 
         o[718] = o1[718] = 0;
 
         o[719] = o1[719] = 0;
 
-        o[720] = (f_4__d_theta_dot_b__d_S_2)[0];
-        o1[720] = (f_4__d_theta_dot_b__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_2; o[720] = out_lanes[0]; o1[720] = out_lanes[1]; }
 
         o[721] = o1[721] = 0;
 
-        o[722] = (f_4__d_theta_dot_2__d_S_2)[0];
-        o1[722] = (f_4__d_theta_dot_2__d_S_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_S_2; o[722] = out_lanes[0]; o1[722] = out_lanes[1]; }
 
         o[723] = o1[723] = 0;
 
@@ -24498,127 +22965,101 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[774] = o1[774] = 0;
 
-        o[775] = (f_0__d_theta_dot_b__d_x_b2)[0];
-        o1[775] = (f_0__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b2; o[775] = out_lanes[0]; o1[775] = out_lanes[1]; }
 
-        o[776] = (f_0__d_theta_dot_1__d_x_b2)[0];
-        o1[776] = (f_0__d_theta_dot_1__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b2; o[776] = out_lanes[0]; o1[776] = out_lanes[1]; }
 
-        o[777] = (f_0__d_theta_dot_2__d_x_b2)[0];
-        o1[777] = (f_0__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b2; o[777] = out_lanes[0]; o1[777] = out_lanes[1]; }
 
-        o[778] = (f_0__d_theta_dot_3__d_x_b2)[0];
-        o1[778] = (f_0__d_theta_dot_3__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b2; o[778] = out_lanes[0]; o1[778] = out_lanes[1]; }
 
-        o[779] = (f_0__d_theta_dot_4__d_x_b2)[0];
-        o1[779] = (f_0__d_theta_dot_4__d_x_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b2; o[779] = out_lanes[0]; o1[779] = out_lanes[1]; }
 
-        o[780] = (f_1__d_theta_dot_b__d_x_b2)[0];
-        o1[780] = (f_1__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b2; o[780] = out_lanes[0]; o1[780] = out_lanes[1]; }
 
         o[781] = o1[781] = 0;
 
-        o[782] = (f_1__d_theta_dot_2__d_x_b2)[0];
-        o1[782] = (f_1__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_x_b2; o[782] = out_lanes[0]; o1[782] = out_lanes[1]; }
 
         o[783] = o1[783] = 0;
 
         o[784] = o1[784] = 0;
 
-        o[785] = (f_2__d_theta_dot_b__d_x_b2)[0];
-        o1[785] = (f_2__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b2; o[785] = out_lanes[0]; o1[785] = out_lanes[1]; }
 
         o[786] = o1[786] = 0;
 
-        o[787] = (f_2__d_theta_dot_2__d_x_b2)[0];
-        o1[787] = (f_2__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_x_b2; o[787] = out_lanes[0]; o1[787] = out_lanes[1]; }
 
         o[788] = o1[788] = 0;
 
         o[789] = o1[789] = 0;
 
-        o[790] = (f_3__d_theta_dot_b__d_x_b2)[0];
-        o1[790] = (f_3__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b2; o[790] = out_lanes[0]; o1[790] = out_lanes[1]; }
 
         o[791] = o1[791] = 0;
 
-        o[792] = (f_3__d_theta_dot_2__d_x_b2)[0];
-        o1[792] = (f_3__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_x_b2; o[792] = out_lanes[0]; o1[792] = out_lanes[1]; }
 
         o[793] = o1[793] = 0;
 
         o[794] = o1[794] = 0;
 
-        o[795] = (f_4__d_theta_dot_b__d_x_b2)[0];
-        o1[795] = (f_4__d_theta_dot_b__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b2; o[795] = out_lanes[0]; o1[795] = out_lanes[1]; }
 
         o[796] = o1[796] = 0;
 
-        o[797] = (f_4__d_theta_dot_2__d_x_b2)[0];
-        o1[797] = (f_4__d_theta_dot_2__d_x_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_x_b2; o[797] = out_lanes[0]; o1[797] = out_lanes[1]; }
 
         o[798] = o1[798] = 0;
 
         o[799] = o1[799] = 0;
 
-        o[800] = (f_0__d_theta_dot_b__d_z_b2)[0];
-        o1[800] = (f_0__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b2; o[800] = out_lanes[0]; o1[800] = out_lanes[1]; }
 
-        o[801] = (f_0__d_theta_dot_1__d_z_b2)[0];
-        o1[801] = (f_0__d_theta_dot_1__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b2; o[801] = out_lanes[0]; o1[801] = out_lanes[1]; }
 
-        o[802] = (f_0__d_theta_dot_2__d_z_b2)[0];
-        o1[802] = (f_0__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b2; o[802] = out_lanes[0]; o1[802] = out_lanes[1]; }
 
-        o[803] = (f_0__d_theta_dot_3__d_z_b2)[0];
-        o1[803] = (f_0__d_theta_dot_3__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b2; o[803] = out_lanes[0]; o1[803] = out_lanes[1]; }
 
-        o[804] = (f_0__d_theta_dot_4__d_z_b2)[0];
-        o1[804] = (f_0__d_theta_dot_4__d_z_b2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b2; o[804] = out_lanes[0]; o1[804] = out_lanes[1]; }
 
-        o[805] = (f_1__d_theta_dot_b__d_z_b2)[0];
-        o1[805] = (f_1__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b2; o[805] = out_lanes[0]; o1[805] = out_lanes[1]; }
 
         o[806] = o1[806] = 0;
 
-        o[807] = (f_1__d_theta_dot_2__d_z_b2)[0];
-        o1[807] = (f_1__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_z_b2; o[807] = out_lanes[0]; o1[807] = out_lanes[1]; }
 
         o[808] = o1[808] = 0;
 
         o[809] = o1[809] = 0;
 
-        o[810] = (f_2__d_theta_dot_b__d_z_b2)[0];
-        o1[810] = (f_2__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b2; o[810] = out_lanes[0]; o1[810] = out_lanes[1]; }
 
         o[811] = o1[811] = 0;
 
-        o[812] = (f_2__d_theta_dot_2__d_z_b2)[0];
-        o1[812] = (f_2__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_z_b2; o[812] = out_lanes[0]; o1[812] = out_lanes[1]; }
 
         o[813] = o1[813] = 0;
 
         o[814] = o1[814] = 0;
 
-        o[815] = (f_3__d_theta_dot_b__d_z_b2)[0];
-        o1[815] = (f_3__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b2; o[815] = out_lanes[0]; o1[815] = out_lanes[1]; }
 
         o[816] = o1[816] = 0;
 
-        o[817] = (f_3__d_theta_dot_2__d_z_b2)[0];
-        o1[817] = (f_3__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_z_b2; o[817] = out_lanes[0]; o1[817] = out_lanes[1]; }
 
         o[818] = o1[818] = 0;
 
         o[819] = o1[819] = 0;
 
-        o[820] = (f_4__d_theta_dot_b__d_z_b2)[0];
-        o1[820] = (f_4__d_theta_dot_b__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b2; o[820] = out_lanes[0]; o1[820] = out_lanes[1]; }
 
         o[821] = o1[821] = 0;
 
-        o[822] = (f_4__d_theta_dot_2__d_z_b2)[0];
-        o1[822] = (f_4__d_theta_dot_2__d_z_b2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_z_b2; o[822] = out_lanes[0]; o1[822] = out_lanes[1]; }
 
         o[823] = o1[823] = 0;
 
@@ -24724,146 +23165,105 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[874] = o1[874] = 0;
 
-        o[875] = (f_0__d_theta_dot_b__d_theta_o2)[0];
-        o1[875] = (f_0__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o2; o[875] = out_lanes[0]; o1[875] = out_lanes[1]; }
 
-        o[876] = (f_0__d_theta_dot_1__d_theta_o2)[0];
-        o1[876] = (f_0__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o2; o[876] = out_lanes[0]; o1[876] = out_lanes[1]; }
 
-        o[877] = (f_0__d_theta_dot_2__d_theta_o2)[0];
-        o1[877] = (f_0__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o2; o[877] = out_lanes[0]; o1[877] = out_lanes[1]; }
 
-        o[878] = (f_0__d_theta_dot_3__d_theta_o2)[0];
-        o1[878] = (f_0__d_theta_dot_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o2; o[878] = out_lanes[0]; o1[878] = out_lanes[1]; }
 
-        o[879] = (f_0__d_theta_dot_4__d_theta_o2)[0];
-        o1[879] = (f_0__d_theta_dot_4__d_theta_o2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o2; o[879] = out_lanes[0]; o1[879] = out_lanes[1]; }
 
-        o[880] = (f_1__d_theta_dot_b__d_theta_o2)[0];
-        o1[880] = (f_1__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o2; o[880] = out_lanes[0]; o1[880] = out_lanes[1]; }
 
         o[881] = o1[881] = 0;
 
-        o[882] = (f_1__d_theta_dot_2__d_theta_o2)[0];
-        o1[882] = (f_1__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_theta_o2; o[882] = out_lanes[0]; o1[882] = out_lanes[1]; }
 
         o[883] = o1[883] = 0;
 
         o[884] = o1[884] = 0;
 
-        o[885] = (f_2__d_theta_dot_b__d_theta_o2)[0];
-        o1[885] = (f_2__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o2; o[885] = out_lanes[0]; o1[885] = out_lanes[1]; }
 
-        o[886] = (f_2__d_theta_dot_1__d_theta_o2)[0];
-        o1[886] = (f_2__d_theta_dot_1__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_theta_o2; o[886] = out_lanes[0]; o1[886] = out_lanes[1]; }
 
-        o[887] = (f_2__d_theta_dot_2__d_theta_o2)[0];
-        o1[887] = (f_2__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_theta_o2; o[887] = out_lanes[0]; o1[887] = out_lanes[1]; }
 
-        o[888] = (f_2__d_theta_dot_3__d_theta_o2)[0];
-        o1[888] = (f_2__d_theta_dot_3__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_theta_o2; o[888] = out_lanes[0]; o1[888] = out_lanes[1]; }
 
-        o[889] = (f_2__d_theta_dot_4__d_theta_o2)[0];
-        o1[889] = (f_2__d_theta_dot_4__d_theta_o2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_theta_o2; o[889] = out_lanes[0]; o1[889] = out_lanes[1]; }
 
-        o[890] = (f_3__d_theta_dot_b__d_theta_o2)[0];
-        o1[890] = (f_3__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o2; o[890] = out_lanes[0]; o1[890] = out_lanes[1]; }
 
         o[891] = o1[891] = 0;
 
-        o[892] = (f_3__d_theta_dot_2__d_theta_o2)[0];
-        o1[892] = (f_3__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_theta_o2; o[892] = out_lanes[0]; o1[892] = out_lanes[1]; }
 
         o[893] = o1[893] = 0;
 
         o[894] = o1[894] = 0;
 
-        o[895] = (f_4__d_theta_dot_b__d_theta_o2)[0];
-        o1[895] = (f_4__d_theta_dot_b__d_theta_o2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o2; o[895] = out_lanes[0]; o1[895] = out_lanes[1]; }
 
         o[896] = o1[896] = 0;
 
-        o[897] = (f_4__d_theta_dot_2__d_theta_o2)[0];
-        o1[897] = (f_4__d_theta_dot_2__d_theta_o2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_theta_o2; o[897] = out_lanes[0]; o1[897] = out_lanes[1]; }
 
         o[898] = o1[898] = 0;
 
         o[899] = o1[899] = 0;
 
-        o[900] = (f_0__d_theta_dot_b__d_m_3)[0];
-        o1[900] = (f_0__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_3; o[900] = out_lanes[0]; o1[900] = out_lanes[1]; }
 
-        o[901] = (f_0__d_theta_dot_1__d_m_3)[0];
-        o1[901] = (f_0__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_3; o[901] = out_lanes[0]; o1[901] = out_lanes[1]; }
 
-        o[902] = (f_0__d_theta_dot_2__d_m_3)[0];
-        o1[902] = (f_0__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_3; o[902] = out_lanes[0]; o1[902] = out_lanes[1]; }
 
-        o[903] = (f_0__d_theta_dot_3__d_m_3)[0];
-        o1[903] = (f_0__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_3; o[903] = out_lanes[0]; o1[903] = out_lanes[1]; }
 
-        o[904] = (f_0__d_theta_dot_4__d_m_3)[0];
-        o1[904] = (f_0__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_3; o[904] = out_lanes[0]; o1[904] = out_lanes[1]; }
 
-        o[905] = (f_1__d_theta_dot_b__d_m_3)[0];
-        o1[905] = (f_1__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_3; o[905] = out_lanes[0]; o1[905] = out_lanes[1]; }
 
-        o[906] = (f_1__d_theta_dot_1__d_m_3)[0];
-        o1[906] = (f_1__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_3; o[906] = out_lanes[0]; o1[906] = out_lanes[1]; }
 
-        o[907] = (f_1__d_theta_dot_2__d_m_3)[0];
-        o1[907] = (f_1__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_3; o[907] = out_lanes[0]; o1[907] = out_lanes[1]; }
 
-        o[908] = (f_1__d_theta_dot_3__d_m_3)[0];
-        o1[908] = (f_1__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_3; o[908] = out_lanes[0]; o1[908] = out_lanes[1]; }
 
-        o[909] = (f_1__d_theta_dot_4__d_m_3)[0];
-        o1[909] = (f_1__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_3; o[909] = out_lanes[0]; o1[909] = out_lanes[1]; }
 
-        o[910] = (f_2__d_theta_dot_b__d_m_3)[0];
-        o1[910] = (f_2__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_3; o[910] = out_lanes[0]; o1[910] = out_lanes[1]; }
 
-        o[911] = (f_2__d_theta_dot_1__d_m_3)[0];
-        o1[911] = (f_2__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_3; o[911] = out_lanes[0]; o1[911] = out_lanes[1]; }
 
-        o[912] = (f_2__d_theta_dot_2__d_m_3)[0];
-        o1[912] = (f_2__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_3; o[912] = out_lanes[0]; o1[912] = out_lanes[1]; }
 
-        o[913] = (f_2__d_theta_dot_3__d_m_3)[0];
-        o1[913] = (f_2__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_3; o[913] = out_lanes[0]; o1[913] = out_lanes[1]; }
 
-        o[914] = (f_2__d_theta_dot_4__d_m_3)[0];
-        o1[914] = (f_2__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_3; o[914] = out_lanes[0]; o1[914] = out_lanes[1]; }
 
-        o[915] = (f_3__d_theta_dot_b__d_m_3)[0];
-        o1[915] = (f_3__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_3; o[915] = out_lanes[0]; o1[915] = out_lanes[1]; }
 
-        o[916] = (f_3__d_theta_dot_1__d_m_3)[0];
-        o1[916] = (f_3__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_3; o[916] = out_lanes[0]; o1[916] = out_lanes[1]; }
 
-        o[917] = (f_3__d_theta_dot_2__d_m_3)[0];
-        o1[917] = (f_3__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_3; o[917] = out_lanes[0]; o1[917] = out_lanes[1]; }
 
-        o[918] = (f_3__d_theta_dot_3__d_m_3)[0];
-        o1[918] = (f_3__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_3; o[918] = out_lanes[0]; o1[918] = out_lanes[1]; }
 
-        o[919] = (f_3__d_theta_dot_4__d_m_3)[0];
-        o1[919] = (f_3__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_3; o[919] = out_lanes[0]; o1[919] = out_lanes[1]; }
 
-        o[920] = (f_4__d_theta_dot_b__d_m_3)[0];
-        o1[920] = (f_4__d_theta_dot_b__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_3; o[920] = out_lanes[0]; o1[920] = out_lanes[1]; }
 
-        o[921] = (f_4__d_theta_dot_1__d_m_3)[0];
-        o1[921] = (f_4__d_theta_dot_1__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_3; o[921] = out_lanes[0]; o1[921] = out_lanes[1]; }
 
-        o[922] = (f_4__d_theta_dot_2__d_m_3)[0];
-        o1[922] = (f_4__d_theta_dot_2__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_3; o[922] = out_lanes[0]; o1[922] = out_lanes[1]; }
 
-        o[923] = (f_4__d_theta_dot_3__d_m_3)[0];
-        o1[923] = (f_4__d_theta_dot_3__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_3; o[923] = out_lanes[0]; o1[923] = out_lanes[1]; }
 
-        o[924] = (f_4__d_theta_dot_4__d_m_3)[0];
-        o1[924] = (f_4__d_theta_dot_4__d_m_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_3; o[924] = out_lanes[0]; o1[924] = out_lanes[1]; }
 
         o[925] = o1[925] = 0;
 
@@ -24915,129 +23315,103 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[949] = o1[949] = 0;
 
-        o[950] = (f_0__d_theta_dot_b__d_L_3)[0];
-        o1[950] = (f_0__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_3; o[950] = out_lanes[0]; o1[950] = out_lanes[1]; }
 
-        o[951] = (f_0__d_theta_dot_1__d_L_3)[0];
-        o1[951] = (f_0__d_theta_dot_1__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_3; o[951] = out_lanes[0]; o1[951] = out_lanes[1]; }
 
-        o[952] = (f_0__d_theta_dot_2__d_L_3)[0];
-        o1[952] = (f_0__d_theta_dot_2__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_3; o[952] = out_lanes[0]; o1[952] = out_lanes[1]; }
 
-        o[953] = (f_0__d_theta_dot_3__d_L_3)[0];
-        o1[953] = (f_0__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_3; o[953] = out_lanes[0]; o1[953] = out_lanes[1]; }
 
-        o[954] = (f_0__d_theta_dot_4__d_L_3)[0];
-        o1[954] = (f_0__d_theta_dot_4__d_L_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_3; o[954] = out_lanes[0]; o1[954] = out_lanes[1]; }
 
-        o[955] = (f_1__d_theta_dot_b__d_L_3)[0];
-        o1[955] = (f_1__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_3; o[955] = out_lanes[0]; o1[955] = out_lanes[1]; }
 
         o[956] = o1[956] = 0;
 
         o[957] = o1[957] = 0;
 
-        o[958] = (f_1__d_theta_dot_3__d_L_3)[0];
-        o1[958] = (f_1__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_L_3; o[958] = out_lanes[0]; o1[958] = out_lanes[1]; }
 
         o[959] = o1[959] = 0;
 
-        o[960] = (f_2__d_theta_dot_b__d_L_3)[0];
-        o1[960] = (f_2__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_3; o[960] = out_lanes[0]; o1[960] = out_lanes[1]; }
 
         o[961] = o1[961] = 0;
 
         o[962] = o1[962] = 0;
 
-        o[963] = (f_2__d_theta_dot_3__d_L_3)[0];
-        o1[963] = (f_2__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_L_3; o[963] = out_lanes[0]; o1[963] = out_lanes[1]; }
 
         o[964] = o1[964] = 0;
 
-        o[965] = (f_3__d_theta_dot_b__d_L_3)[0];
-        o1[965] = (f_3__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_3; o[965] = out_lanes[0]; o1[965] = out_lanes[1]; }
 
-        o[966] = (f_3__d_theta_dot_1__d_L_3)[0];
-        o1[966] = (f_3__d_theta_dot_1__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_L_3; o[966] = out_lanes[0]; o1[966] = out_lanes[1]; }
 
-        o[967] = (f_3__d_theta_dot_2__d_L_3)[0];
-        o1[967] = (f_3__d_theta_dot_2__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_L_3; o[967] = out_lanes[0]; o1[967] = out_lanes[1]; }
 
-        o[968] = (f_3__d_theta_dot_3__d_L_3)[0];
-        o1[968] = (f_3__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_L_3; o[968] = out_lanes[0]; o1[968] = out_lanes[1]; }
 
-        o[969] = (f_3__d_theta_dot_4__d_L_3)[0];
-        o1[969] = (f_3__d_theta_dot_4__d_L_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_L_3; o[969] = out_lanes[0]; o1[969] = out_lanes[1]; }
 
-        o[970] = (f_4__d_theta_dot_b__d_L_3)[0];
-        o1[970] = (f_4__d_theta_dot_b__d_L_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_3; o[970] = out_lanes[0]; o1[970] = out_lanes[1]; }
 
         o[971] = o1[971] = 0;
 
         o[972] = o1[972] = 0;
 
-        o[973] = (f_4__d_theta_dot_3__d_L_3)[0];
-        o1[973] = (f_4__d_theta_dot_3__d_L_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_L_3; o[973] = out_lanes[0]; o1[973] = out_lanes[1]; }
 
         o[974] = o1[974] = 0;
 
-        o[975] = (f_0__d_theta_dot_b__d_S_3)[0];
-        o1[975] = (f_0__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_3; o[975] = out_lanes[0]; o1[975] = out_lanes[1]; }
 
         o[976] = o1[976] = 0;
 
         o[977] = o1[977] = 0;
 
-        o[978] = (f_0__d_theta_dot_3__d_S_3)[0];
-        o1[978] = (f_0__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_S_3; o[978] = out_lanes[0]; o1[978] = out_lanes[1]; }
 
         o[979] = o1[979] = 0;
 
-        o[980] = (f_1__d_theta_dot_b__d_S_3)[0];
-        o1[980] = (f_1__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_3; o[980] = out_lanes[0]; o1[980] = out_lanes[1]; }
 
         o[981] = o1[981] = 0;
 
         o[982] = o1[982] = 0;
 
-        o[983] = (f_1__d_theta_dot_3__d_S_3)[0];
-        o1[983] = (f_1__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_S_3; o[983] = out_lanes[0]; o1[983] = out_lanes[1]; }
 
         o[984] = o1[984] = 0;
 
-        o[985] = (f_2__d_theta_dot_b__d_S_3)[0];
-        o1[985] = (f_2__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_3; o[985] = out_lanes[0]; o1[985] = out_lanes[1]; }
 
         o[986] = o1[986] = 0;
 
         o[987] = o1[987] = 0;
 
-        o[988] = (f_2__d_theta_dot_3__d_S_3)[0];
-        o1[988] = (f_2__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_S_3; o[988] = out_lanes[0]; o1[988] = out_lanes[1]; }
 
         o[989] = o1[989] = 0;
 
-        o[990] = (f_3__d_theta_dot_b__d_S_3)[0];
-        o1[990] = (f_3__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_3; o[990] = out_lanes[0]; o1[990] = out_lanes[1]; }
 
         o[991] = o1[991] = 0;
 
         o[992] = o1[992] = 0;
 
-        o[993] = (f_3__d_theta_dot_3__d_S_3)[0];
-        o1[993] = (f_3__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_S_3; o[993] = out_lanes[0]; o1[993] = out_lanes[1]; }
 
         o[994] = o1[994] = 0;
 
-        o[995] = (f_4__d_theta_dot_b__d_S_3)[0];
-        o1[995] = (f_4__d_theta_dot_b__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_3; o[995] = out_lanes[0]; o1[995] = out_lanes[1]; }
 
         o[996] = o1[996] = 0;
 
         o[997] = o1[997] = 0;
 
-        o[998] = (f_4__d_theta_dot_3__d_S_3)[0];
-        o1[998] = (f_4__d_theta_dot_3__d_S_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_S_3; o[998] = out_lanes[0]; o1[998] = out_lanes[1]; }
 
         o[999] = o1[999] = 0;
 
@@ -25141,129 +23515,103 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1049] = o1[1049] = 0;
 
-        o[1050] = (f_0__d_theta_dot_b__d_x_b3)[0];
-        o1[1050] = (f_0__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b3; o[1050] = out_lanes[0]; o1[1050] = out_lanes[1]; }
 
-        o[1051] = (f_0__d_theta_dot_1__d_x_b3)[0];
-        o1[1051] = (f_0__d_theta_dot_1__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b3; o[1051] = out_lanes[0]; o1[1051] = out_lanes[1]; }
 
-        o[1052] = (f_0__d_theta_dot_2__d_x_b3)[0];
-        o1[1052] = (f_0__d_theta_dot_2__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b3; o[1052] = out_lanes[0]; o1[1052] = out_lanes[1]; }
 
-        o[1053] = (f_0__d_theta_dot_3__d_x_b3)[0];
-        o1[1053] = (f_0__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b3; o[1053] = out_lanes[0]; o1[1053] = out_lanes[1]; }
 
-        o[1054] = (f_0__d_theta_dot_4__d_x_b3)[0];
-        o1[1054] = (f_0__d_theta_dot_4__d_x_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b3; o[1054] = out_lanes[0]; o1[1054] = out_lanes[1]; }
 
-        o[1055] = (f_1__d_theta_dot_b__d_x_b3)[0];
-        o1[1055] = (f_1__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b3; o[1055] = out_lanes[0]; o1[1055] = out_lanes[1]; }
 
         o[1056] = o1[1056] = 0;
 
         o[1057] = o1[1057] = 0;
 
-        o[1058] = (f_1__d_theta_dot_3__d_x_b3)[0];
-        o1[1058] = (f_1__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_x_b3; o[1058] = out_lanes[0]; o1[1058] = out_lanes[1]; }
 
         o[1059] = o1[1059] = 0;
 
-        o[1060] = (f_2__d_theta_dot_b__d_x_b3)[0];
-        o1[1060] = (f_2__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b3; o[1060] = out_lanes[0]; o1[1060] = out_lanes[1]; }
 
         o[1061] = o1[1061] = 0;
 
         o[1062] = o1[1062] = 0;
 
-        o[1063] = (f_2__d_theta_dot_3__d_x_b3)[0];
-        o1[1063] = (f_2__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_x_b3; o[1063] = out_lanes[0]; o1[1063] = out_lanes[1]; }
 
         o[1064] = o1[1064] = 0;
 
-        o[1065] = (f_3__d_theta_dot_b__d_x_b3)[0];
-        o1[1065] = (f_3__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b3; o[1065] = out_lanes[0]; o1[1065] = out_lanes[1]; }
 
         o[1066] = o1[1066] = 0;
 
         o[1067] = o1[1067] = 0;
 
-        o[1068] = (f_3__d_theta_dot_3__d_x_b3)[0];
-        o1[1068] = (f_3__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_x_b3; o[1068] = out_lanes[0]; o1[1068] = out_lanes[1]; }
 
         o[1069] = o1[1069] = 0;
 
-        o[1070] = (f_4__d_theta_dot_b__d_x_b3)[0];
-        o1[1070] = (f_4__d_theta_dot_b__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b3; o[1070] = out_lanes[0]; o1[1070] = out_lanes[1]; }
 
         o[1071] = o1[1071] = 0;
 
         o[1072] = o1[1072] = 0;
 
-        o[1073] = (f_4__d_theta_dot_3__d_x_b3)[0];
-        o1[1073] = (f_4__d_theta_dot_3__d_x_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_x_b3; o[1073] = out_lanes[0]; o1[1073] = out_lanes[1]; }
 
         o[1074] = o1[1074] = 0;
 
-        o[1075] = (f_0__d_theta_dot_b__d_z_b3)[0];
-        o1[1075] = (f_0__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b3; o[1075] = out_lanes[0]; o1[1075] = out_lanes[1]; }
 
-        o[1076] = (f_0__d_theta_dot_1__d_z_b3)[0];
-        o1[1076] = (f_0__d_theta_dot_1__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b3; o[1076] = out_lanes[0]; o1[1076] = out_lanes[1]; }
 
-        o[1077] = (f_0__d_theta_dot_2__d_z_b3)[0];
-        o1[1077] = (f_0__d_theta_dot_2__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b3; o[1077] = out_lanes[0]; o1[1077] = out_lanes[1]; }
 
-        o[1078] = (f_0__d_theta_dot_3__d_z_b3)[0];
-        o1[1078] = (f_0__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b3; o[1078] = out_lanes[0]; o1[1078] = out_lanes[1]; }
 
-        o[1079] = (f_0__d_theta_dot_4__d_z_b3)[0];
-        o1[1079] = (f_0__d_theta_dot_4__d_z_b3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b3; o[1079] = out_lanes[0]; o1[1079] = out_lanes[1]; }
 
-        o[1080] = (f_1__d_theta_dot_b__d_z_b3)[0];
-        o1[1080] = (f_1__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b3; o[1080] = out_lanes[0]; o1[1080] = out_lanes[1]; }
 
         o[1081] = o1[1081] = 0;
 
         o[1082] = o1[1082] = 0;
 
-        o[1083] = (f_1__d_theta_dot_3__d_z_b3)[0];
-        o1[1083] = (f_1__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_z_b3; o[1083] = out_lanes[0]; o1[1083] = out_lanes[1]; }
 
         o[1084] = o1[1084] = 0;
 
-        o[1085] = (f_2__d_theta_dot_b__d_z_b3)[0];
-        o1[1085] = (f_2__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b3; o[1085] = out_lanes[0]; o1[1085] = out_lanes[1]; }
 
         o[1086] = o1[1086] = 0;
 
         o[1087] = o1[1087] = 0;
 
-        o[1088] = (f_2__d_theta_dot_3__d_z_b3)[0];
-        o1[1088] = (f_2__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_z_b3; o[1088] = out_lanes[0]; o1[1088] = out_lanes[1]; }
 
         o[1089] = o1[1089] = 0;
 
-        o[1090] = (f_3__d_theta_dot_b__d_z_b3)[0];
-        o1[1090] = (f_3__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b3; o[1090] = out_lanes[0]; o1[1090] = out_lanes[1]; }
 
         o[1091] = o1[1091] = 0;
 
         o[1092] = o1[1092] = 0;
 
-        o[1093] = (f_3__d_theta_dot_3__d_z_b3)[0];
-        o1[1093] = (f_3__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_z_b3; o[1093] = out_lanes[0]; o1[1093] = out_lanes[1]; }
 
         o[1094] = o1[1094] = 0;
 
-        o[1095] = (f_4__d_theta_dot_b__d_z_b3)[0];
-        o1[1095] = (f_4__d_theta_dot_b__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b3; o[1095] = out_lanes[0]; o1[1095] = out_lanes[1]; }
 
         o[1096] = o1[1096] = 0;
 
         o[1097] = o1[1097] = 0;
 
-        o[1098] = (f_4__d_theta_dot_3__d_z_b3)[0];
-        o1[1098] = (f_4__d_theta_dot_3__d_z_b3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_z_b3; o[1098] = out_lanes[0]; o1[1098] = out_lanes[1]; }
 
         o[1099] = o1[1099] = 0;
 
@@ -25367,146 +23715,105 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1149] = o1[1149] = 0;
 
-        o[1150] = (f_0__d_theta_dot_b__d_theta_o3)[0];
-        o1[1150] = (f_0__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o3; o[1150] = out_lanes[0]; o1[1150] = out_lanes[1]; }
 
-        o[1151] = (f_0__d_theta_dot_1__d_theta_o3)[0];
-        o1[1151] = (f_0__d_theta_dot_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o3; o[1151] = out_lanes[0]; o1[1151] = out_lanes[1]; }
 
-        o[1152] = (f_0__d_theta_dot_2__d_theta_o3)[0];
-        o1[1152] = (f_0__d_theta_dot_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o3; o[1152] = out_lanes[0]; o1[1152] = out_lanes[1]; }
 
-        o[1153] = (f_0__d_theta_dot_3__d_theta_o3)[0];
-        o1[1153] = (f_0__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o3; o[1153] = out_lanes[0]; o1[1153] = out_lanes[1]; }
 
-        o[1154] = (f_0__d_theta_dot_4__d_theta_o3)[0];
-        o1[1154] = (f_0__d_theta_dot_4__d_theta_o3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o3; o[1154] = out_lanes[0]; o1[1154] = out_lanes[1]; }
 
-        o[1155] = (f_1__d_theta_dot_b__d_theta_o3)[0];
-        o1[1155] = (f_1__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o3; o[1155] = out_lanes[0]; o1[1155] = out_lanes[1]; }
 
         o[1156] = o1[1156] = 0;
 
         o[1157] = o1[1157] = 0;
 
-        o[1158] = (f_1__d_theta_dot_3__d_theta_o3)[0];
-        o1[1158] = (f_1__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_theta_o3; o[1158] = out_lanes[0]; o1[1158] = out_lanes[1]; }
 
         o[1159] = o1[1159] = 0;
 
-        o[1160] = (f_2__d_theta_dot_b__d_theta_o3)[0];
-        o1[1160] = (f_2__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o3; o[1160] = out_lanes[0]; o1[1160] = out_lanes[1]; }
 
         o[1161] = o1[1161] = 0;
 
         o[1162] = o1[1162] = 0;
 
-        o[1163] = (f_2__d_theta_dot_3__d_theta_o3)[0];
-        o1[1163] = (f_2__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_theta_o3; o[1163] = out_lanes[0]; o1[1163] = out_lanes[1]; }
 
         o[1164] = o1[1164] = 0;
 
-        o[1165] = (f_3__d_theta_dot_b__d_theta_o3)[0];
-        o1[1165] = (f_3__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o3; o[1165] = out_lanes[0]; o1[1165] = out_lanes[1]; }
 
-        o[1166] = (f_3__d_theta_dot_1__d_theta_o3)[0];
-        o1[1166] = (f_3__d_theta_dot_1__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_theta_o3; o[1166] = out_lanes[0]; o1[1166] = out_lanes[1]; }
 
-        o[1167] = (f_3__d_theta_dot_2__d_theta_o3)[0];
-        o1[1167] = (f_3__d_theta_dot_2__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_theta_o3; o[1167] = out_lanes[0]; o1[1167] = out_lanes[1]; }
 
-        o[1168] = (f_3__d_theta_dot_3__d_theta_o3)[0];
-        o1[1168] = (f_3__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_theta_o3; o[1168] = out_lanes[0]; o1[1168] = out_lanes[1]; }
 
-        o[1169] = (f_3__d_theta_dot_4__d_theta_o3)[0];
-        o1[1169] = (f_3__d_theta_dot_4__d_theta_o3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_theta_o3; o[1169] = out_lanes[0]; o1[1169] = out_lanes[1]; }
 
-        o[1170] = (f_4__d_theta_dot_b__d_theta_o3)[0];
-        o1[1170] = (f_4__d_theta_dot_b__d_theta_o3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o3; o[1170] = out_lanes[0]; o1[1170] = out_lanes[1]; }
 
         o[1171] = o1[1171] = 0;
 
         o[1172] = o1[1172] = 0;
 
-        o[1173] = (f_4__d_theta_dot_3__d_theta_o3)[0];
-        o1[1173] = (f_4__d_theta_dot_3__d_theta_o3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_theta_o3; o[1173] = out_lanes[0]; o1[1173] = out_lanes[1]; }
 
         o[1174] = o1[1174] = 0;
 
-        o[1175] = (f_0__d_theta_dot_b__d_m_4)[0];
-        o1[1175] = (f_0__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_m_4; o[1175] = out_lanes[0]; o1[1175] = out_lanes[1]; }
 
-        o[1176] = (f_0__d_theta_dot_1__d_m_4)[0];
-        o1[1176] = (f_0__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_m_4; o[1176] = out_lanes[0]; o1[1176] = out_lanes[1]; }
 
-        o[1177] = (f_0__d_theta_dot_2__d_m_4)[0];
-        o1[1177] = (f_0__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_m_4; o[1177] = out_lanes[0]; o1[1177] = out_lanes[1]; }
 
-        o[1178] = (f_0__d_theta_dot_3__d_m_4)[0];
-        o1[1178] = (f_0__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_m_4; o[1178] = out_lanes[0]; o1[1178] = out_lanes[1]; }
 
-        o[1179] = (f_0__d_theta_dot_4__d_m_4)[0];
-        o1[1179] = (f_0__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_m_4; o[1179] = out_lanes[0]; o1[1179] = out_lanes[1]; }
 
-        o[1180] = (f_1__d_theta_dot_b__d_m_4)[0];
-        o1[1180] = (f_1__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_m_4; o[1180] = out_lanes[0]; o1[1180] = out_lanes[1]; }
 
-        o[1181] = (f_1__d_theta_dot_1__d_m_4)[0];
-        o1[1181] = (f_1__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_m_4; o[1181] = out_lanes[0]; o1[1181] = out_lanes[1]; }
 
-        o[1182] = (f_1__d_theta_dot_2__d_m_4)[0];
-        o1[1182] = (f_1__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_m_4; o[1182] = out_lanes[0]; o1[1182] = out_lanes[1]; }
 
-        o[1183] = (f_1__d_theta_dot_3__d_m_4)[0];
-        o1[1183] = (f_1__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_m_4; o[1183] = out_lanes[0]; o1[1183] = out_lanes[1]; }
 
-        o[1184] = (f_1__d_theta_dot_4__d_m_4)[0];
-        o1[1184] = (f_1__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_m_4; o[1184] = out_lanes[0]; o1[1184] = out_lanes[1]; }
 
-        o[1185] = (f_2__d_theta_dot_b__d_m_4)[0];
-        o1[1185] = (f_2__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_m_4; o[1185] = out_lanes[0]; o1[1185] = out_lanes[1]; }
 
-        o[1186] = (f_2__d_theta_dot_1__d_m_4)[0];
-        o1[1186] = (f_2__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_m_4; o[1186] = out_lanes[0]; o1[1186] = out_lanes[1]; }
 
-        o[1187] = (f_2__d_theta_dot_2__d_m_4)[0];
-        o1[1187] = (f_2__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_m_4; o[1187] = out_lanes[0]; o1[1187] = out_lanes[1]; }
 
-        o[1188] = (f_2__d_theta_dot_3__d_m_4)[0];
-        o1[1188] = (f_2__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_m_4; o[1188] = out_lanes[0]; o1[1188] = out_lanes[1]; }
 
-        o[1189] = (f_2__d_theta_dot_4__d_m_4)[0];
-        o1[1189] = (f_2__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_m_4; o[1189] = out_lanes[0]; o1[1189] = out_lanes[1]; }
 
-        o[1190] = (f_3__d_theta_dot_b__d_m_4)[0];
-        o1[1190] = (f_3__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_m_4; o[1190] = out_lanes[0]; o1[1190] = out_lanes[1]; }
 
-        o[1191] = (f_3__d_theta_dot_1__d_m_4)[0];
-        o1[1191] = (f_3__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_m_4; o[1191] = out_lanes[0]; o1[1191] = out_lanes[1]; }
 
-        o[1192] = (f_3__d_theta_dot_2__d_m_4)[0];
-        o1[1192] = (f_3__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_m_4; o[1192] = out_lanes[0]; o1[1192] = out_lanes[1]; }
 
-        o[1193] = (f_3__d_theta_dot_3__d_m_4)[0];
-        o1[1193] = (f_3__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_m_4; o[1193] = out_lanes[0]; o1[1193] = out_lanes[1]; }
 
-        o[1194] = (f_3__d_theta_dot_4__d_m_4)[0];
-        o1[1194] = (f_3__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_m_4; o[1194] = out_lanes[0]; o1[1194] = out_lanes[1]; }
 
-        o[1195] = (f_4__d_theta_dot_b__d_m_4)[0];
-        o1[1195] = (f_4__d_theta_dot_b__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_m_4; o[1195] = out_lanes[0]; o1[1195] = out_lanes[1]; }
 
-        o[1196] = (f_4__d_theta_dot_1__d_m_4)[0];
-        o1[1196] = (f_4__d_theta_dot_1__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_m_4; o[1196] = out_lanes[0]; o1[1196] = out_lanes[1]; }
 
-        o[1197] = (f_4__d_theta_dot_2__d_m_4)[0];
-        o1[1197] = (f_4__d_theta_dot_2__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_m_4; o[1197] = out_lanes[0]; o1[1197] = out_lanes[1]; }
 
-        o[1198] = (f_4__d_theta_dot_3__d_m_4)[0];
-        o1[1198] = (f_4__d_theta_dot_3__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_m_4; o[1198] = out_lanes[0]; o1[1198] = out_lanes[1]; }
 
-        o[1199] = (f_4__d_theta_dot_4__d_m_4)[0];
-        o1[1199] = (f_4__d_theta_dot_4__d_m_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_m_4; o[1199] = out_lanes[0]; o1[1199] = out_lanes[1]; }
 
         o[1200] = o1[1200] = 0;
 
@@ -25558,23 +23865,17 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1224] = o1[1224] = 0;
 
-        o[1225] = (f_0__d_theta_dot_b__d_L_4)[0];
-        o1[1225] = (f_0__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_L_4; o[1225] = out_lanes[0]; o1[1225] = out_lanes[1]; }
 
-        o[1226] = (f_0__d_theta_dot_1__d_L_4)[0];
-        o1[1226] = (f_0__d_theta_dot_1__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_L_4; o[1226] = out_lanes[0]; o1[1226] = out_lanes[1]; }
 
-        o[1227] = (f_0__d_theta_dot_2__d_L_4)[0];
-        o1[1227] = (f_0__d_theta_dot_2__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_L_4; o[1227] = out_lanes[0]; o1[1227] = out_lanes[1]; }
 
-        o[1228] = (f_0__d_theta_dot_3__d_L_4)[0];
-        o1[1228] = (f_0__d_theta_dot_3__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_L_4; o[1228] = out_lanes[0]; o1[1228] = out_lanes[1]; }
 
-        o[1229] = (f_0__d_theta_dot_4__d_L_4)[0];
-        o1[1229] = (f_0__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_L_4; o[1229] = out_lanes[0]; o1[1229] = out_lanes[1]; }
 
-        o[1230] = (f_1__d_theta_dot_b__d_L_4)[0];
-        o1[1230] = (f_1__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_L_4; o[1230] = out_lanes[0]; o1[1230] = out_lanes[1]; }
 
         o[1231] = o1[1231] = 0;
 
@@ -25582,11 +23883,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1233] = o1[1233] = 0;
 
-        o[1234] = (f_1__d_theta_dot_4__d_L_4)[0];
-        o1[1234] = (f_1__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_L_4; o[1234] = out_lanes[0]; o1[1234] = out_lanes[1]; }
 
-        o[1235] = (f_2__d_theta_dot_b__d_L_4)[0];
-        o1[1235] = (f_2__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_L_4; o[1235] = out_lanes[0]; o1[1235] = out_lanes[1]; }
 
         o[1236] = o1[1236] = 0;
 
@@ -25594,11 +23893,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1238] = o1[1238] = 0;
 
-        o[1239] = (f_2__d_theta_dot_4__d_L_4)[0];
-        o1[1239] = (f_2__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_L_4; o[1239] = out_lanes[0]; o1[1239] = out_lanes[1]; }
 
-        o[1240] = (f_3__d_theta_dot_b__d_L_4)[0];
-        o1[1240] = (f_3__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_L_4; o[1240] = out_lanes[0]; o1[1240] = out_lanes[1]; }
 
         o[1241] = o1[1241] = 0;
 
@@ -25606,26 +23903,19 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1243] = o1[1243] = 0;
 
-        o[1244] = (f_3__d_theta_dot_4__d_L_4)[0];
-        o1[1244] = (f_3__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_L_4; o[1244] = out_lanes[0]; o1[1244] = out_lanes[1]; }
 
-        o[1245] = (f_4__d_theta_dot_b__d_L_4)[0];
-        o1[1245] = (f_4__d_theta_dot_b__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_L_4; o[1245] = out_lanes[0]; o1[1245] = out_lanes[1]; }
 
-        o[1246] = (f_4__d_theta_dot_1__d_L_4)[0];
-        o1[1246] = (f_4__d_theta_dot_1__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_L_4; o[1246] = out_lanes[0]; o1[1246] = out_lanes[1]; }
 
-        o[1247] = (f_4__d_theta_dot_2__d_L_4)[0];
-        o1[1247] = (f_4__d_theta_dot_2__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_L_4; o[1247] = out_lanes[0]; o1[1247] = out_lanes[1]; }
 
-        o[1248] = (f_4__d_theta_dot_3__d_L_4)[0];
-        o1[1248] = (f_4__d_theta_dot_3__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_L_4; o[1248] = out_lanes[0]; o1[1248] = out_lanes[1]; }
 
-        o[1249] = (f_4__d_theta_dot_4__d_L_4)[0];
-        o1[1249] = (f_4__d_theta_dot_4__d_L_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_L_4; o[1249] = out_lanes[0]; o1[1249] = out_lanes[1]; }
 
-        o[1250] = (f_0__d_theta_dot_b__d_S_4)[0];
-        o1[1250] = (f_0__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_S_4; o[1250] = out_lanes[0]; o1[1250] = out_lanes[1]; }
 
         o[1251] = o1[1251] = 0;
 
@@ -25633,11 +23923,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1253] = o1[1253] = 0;
 
-        o[1254] = (f_0__d_theta_dot_4__d_S_4)[0];
-        o1[1254] = (f_0__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_S_4; o[1254] = out_lanes[0]; o1[1254] = out_lanes[1]; }
 
-        o[1255] = (f_1__d_theta_dot_b__d_S_4)[0];
-        o1[1255] = (f_1__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_S_4; o[1255] = out_lanes[0]; o1[1255] = out_lanes[1]; }
 
         o[1256] = o1[1256] = 0;
 
@@ -25645,11 +23933,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1258] = o1[1258] = 0;
 
-        o[1259] = (f_1__d_theta_dot_4__d_S_4)[0];
-        o1[1259] = (f_1__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_S_4; o[1259] = out_lanes[0]; o1[1259] = out_lanes[1]; }
 
-        o[1260] = (f_2__d_theta_dot_b__d_S_4)[0];
-        o1[1260] = (f_2__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_S_4; o[1260] = out_lanes[0]; o1[1260] = out_lanes[1]; }
 
         o[1261] = o1[1261] = 0;
 
@@ -25657,11 +23943,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1263] = o1[1263] = 0;
 
-        o[1264] = (f_2__d_theta_dot_4__d_S_4)[0];
-        o1[1264] = (f_2__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_S_4; o[1264] = out_lanes[0]; o1[1264] = out_lanes[1]; }
 
-        o[1265] = (f_3__d_theta_dot_b__d_S_4)[0];
-        o1[1265] = (f_3__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_S_4; o[1265] = out_lanes[0]; o1[1265] = out_lanes[1]; }
 
         o[1266] = o1[1266] = 0;
 
@@ -25669,11 +23953,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1268] = o1[1268] = 0;
 
-        o[1269] = (f_3__d_theta_dot_4__d_S_4)[0];
-        o1[1269] = (f_3__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_S_4; o[1269] = out_lanes[0]; o1[1269] = out_lanes[1]; }
 
-        o[1270] = (f_4__d_theta_dot_b__d_S_4)[0];
-        o1[1270] = (f_4__d_theta_dot_b__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_S_4; o[1270] = out_lanes[0]; o1[1270] = out_lanes[1]; }
 
         o[1271] = o1[1271] = 0;
 
@@ -25681,8 +23963,7 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1273] = o1[1273] = 0;
 
-        o[1274] = (f_4__d_theta_dot_4__d_S_4)[0];
-        o1[1274] = (f_4__d_theta_dot_4__d_S_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_S_4; o[1274] = out_lanes[0]; o1[1274] = out_lanes[1]; }
 
         o[1275] = o1[1275] = 0;
 
@@ -25784,23 +24065,17 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1324] = o1[1324] = -1;
 
-        o[1325] = (f_0__d_theta_dot_b__d_x_b4)[0];
-        o1[1325] = (f_0__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_x_b4; o[1325] = out_lanes[0]; o1[1325] = out_lanes[1]; }
 
-        o[1326] = (f_0__d_theta_dot_1__d_x_b4)[0];
-        o1[1326] = (f_0__d_theta_dot_1__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_x_b4; o[1326] = out_lanes[0]; o1[1326] = out_lanes[1]; }
 
-        o[1327] = (f_0__d_theta_dot_2__d_x_b4)[0];
-        o1[1327] = (f_0__d_theta_dot_2__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_x_b4; o[1327] = out_lanes[0]; o1[1327] = out_lanes[1]; }
 
-        o[1328] = (f_0__d_theta_dot_3__d_x_b4)[0];
-        o1[1328] = (f_0__d_theta_dot_3__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_x_b4; o[1328] = out_lanes[0]; o1[1328] = out_lanes[1]; }
 
-        o[1329] = (f_0__d_theta_dot_4__d_x_b4)[0];
-        o1[1329] = (f_0__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_x_b4; o[1329] = out_lanes[0]; o1[1329] = out_lanes[1]; }
 
-        o[1330] = (f_1__d_theta_dot_b__d_x_b4)[0];
-        o1[1330] = (f_1__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_x_b4; o[1330] = out_lanes[0]; o1[1330] = out_lanes[1]; }
 
         o[1331] = o1[1331] = 0;
 
@@ -25808,11 +24083,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1333] = o1[1333] = 0;
 
-        o[1334] = (f_1__d_theta_dot_4__d_x_b4)[0];
-        o1[1334] = (f_1__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_x_b4; o[1334] = out_lanes[0]; o1[1334] = out_lanes[1]; }
 
-        o[1335] = (f_2__d_theta_dot_b__d_x_b4)[0];
-        o1[1335] = (f_2__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_x_b4; o[1335] = out_lanes[0]; o1[1335] = out_lanes[1]; }
 
         o[1336] = o1[1336] = 0;
 
@@ -25820,11 +24093,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1338] = o1[1338] = 0;
 
-        o[1339] = (f_2__d_theta_dot_4__d_x_b4)[0];
-        o1[1339] = (f_2__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_x_b4; o[1339] = out_lanes[0]; o1[1339] = out_lanes[1]; }
 
-        o[1340] = (f_3__d_theta_dot_b__d_x_b4)[0];
-        o1[1340] = (f_3__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_x_b4; o[1340] = out_lanes[0]; o1[1340] = out_lanes[1]; }
 
         o[1341] = o1[1341] = 0;
 
@@ -25832,11 +24103,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1343] = o1[1343] = 0;
 
-        o[1344] = (f_3__d_theta_dot_4__d_x_b4)[0];
-        o1[1344] = (f_3__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_x_b4; o[1344] = out_lanes[0]; o1[1344] = out_lanes[1]; }
 
-        o[1345] = (f_4__d_theta_dot_b__d_x_b4)[0];
-        o1[1345] = (f_4__d_theta_dot_b__d_x_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_x_b4; o[1345] = out_lanes[0]; o1[1345] = out_lanes[1]; }
 
         o[1346] = o1[1346] = 0;
 
@@ -25844,26 +24113,19 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1348] = o1[1348] = 0;
 
-        o[1349] = (f_4__d_theta_dot_4__d_x_b4)[0];
-        o1[1349] = (f_4__d_theta_dot_4__d_x_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_x_b4; o[1349] = out_lanes[0]; o1[1349] = out_lanes[1]; }
 
-        o[1350] = (f_0__d_theta_dot_b__d_z_b4)[0];
-        o1[1350] = (f_0__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_z_b4; o[1350] = out_lanes[0]; o1[1350] = out_lanes[1]; }
 
-        o[1351] = (f_0__d_theta_dot_1__d_z_b4)[0];
-        o1[1351] = (f_0__d_theta_dot_1__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_z_b4; o[1351] = out_lanes[0]; o1[1351] = out_lanes[1]; }
 
-        o[1352] = (f_0__d_theta_dot_2__d_z_b4)[0];
-        o1[1352] = (f_0__d_theta_dot_2__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_z_b4; o[1352] = out_lanes[0]; o1[1352] = out_lanes[1]; }
 
-        o[1353] = (f_0__d_theta_dot_3__d_z_b4)[0];
-        o1[1353] = (f_0__d_theta_dot_3__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_z_b4; o[1353] = out_lanes[0]; o1[1353] = out_lanes[1]; }
 
-        o[1354] = (f_0__d_theta_dot_4__d_z_b4)[0];
-        o1[1354] = (f_0__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_z_b4; o[1354] = out_lanes[0]; o1[1354] = out_lanes[1]; }
 
-        o[1355] = (f_1__d_theta_dot_b__d_z_b4)[0];
-        o1[1355] = (f_1__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_z_b4; o[1355] = out_lanes[0]; o1[1355] = out_lanes[1]; }
 
         o[1356] = o1[1356] = 0;
 
@@ -25871,11 +24133,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1358] = o1[1358] = 0;
 
-        o[1359] = (f_1__d_theta_dot_4__d_z_b4)[0];
-        o1[1359] = (f_1__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_z_b4; o[1359] = out_lanes[0]; o1[1359] = out_lanes[1]; }
 
-        o[1360] = (f_2__d_theta_dot_b__d_z_b4)[0];
-        o1[1360] = (f_2__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_z_b4; o[1360] = out_lanes[0]; o1[1360] = out_lanes[1]; }
 
         o[1361] = o1[1361] = 0;
 
@@ -25883,11 +24143,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1363] = o1[1363] = 0;
 
-        o[1364] = (f_2__d_theta_dot_4__d_z_b4)[0];
-        o1[1364] = (f_2__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_z_b4; o[1364] = out_lanes[0]; o1[1364] = out_lanes[1]; }
 
-        o[1365] = (f_3__d_theta_dot_b__d_z_b4)[0];
-        o1[1365] = (f_3__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_z_b4; o[1365] = out_lanes[0]; o1[1365] = out_lanes[1]; }
 
         o[1366] = o1[1366] = 0;
 
@@ -25895,11 +24153,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1368] = o1[1368] = 0;
 
-        o[1369] = (f_3__d_theta_dot_4__d_z_b4)[0];
-        o1[1369] = (f_3__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_z_b4; o[1369] = out_lanes[0]; o1[1369] = out_lanes[1]; }
 
-        o[1370] = (f_4__d_theta_dot_b__d_z_b4)[0];
-        o1[1370] = (f_4__d_theta_dot_b__d_z_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_z_b4; o[1370] = out_lanes[0]; o1[1370] = out_lanes[1]; }
 
         o[1371] = o1[1371] = 0;
 
@@ -25907,8 +24163,7 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1373] = o1[1373] = 0;
 
-        o[1374] = (f_4__d_theta_dot_4__d_z_b4)[0];
-        o1[1374] = (f_4__d_theta_dot_4__d_z_b4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_z_b4; o[1374] = out_lanes[0]; o1[1374] = out_lanes[1]; }
 
         o[1375] = o1[1375] = 0;
 
@@ -26010,23 +24265,17 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1424] = o1[1424] = 0;
 
-        o[1425] = (f_0__d_theta_dot_b__d_theta_o4)[0];
-        o1[1425] = (f_0__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_theta_o4; o[1425] = out_lanes[0]; o1[1425] = out_lanes[1]; }
 
-        o[1426] = (f_0__d_theta_dot_1__d_theta_o4)[0];
-        o1[1426] = (f_0__d_theta_dot_1__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_theta_o4; o[1426] = out_lanes[0]; o1[1426] = out_lanes[1]; }
 
-        o[1427] = (f_0__d_theta_dot_2__d_theta_o4)[0];
-        o1[1427] = (f_0__d_theta_dot_2__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_theta_o4; o[1427] = out_lanes[0]; o1[1427] = out_lanes[1]; }
 
-        o[1428] = (f_0__d_theta_dot_3__d_theta_o4)[0];
-        o1[1428] = (f_0__d_theta_dot_3__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_theta_o4; o[1428] = out_lanes[0]; o1[1428] = out_lanes[1]; }
 
-        o[1429] = (f_0__d_theta_dot_4__d_theta_o4)[0];
-        o1[1429] = (f_0__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_theta_o4; o[1429] = out_lanes[0]; o1[1429] = out_lanes[1]; }
 
-        o[1430] = (f_1__d_theta_dot_b__d_theta_o4)[0];
-        o1[1430] = (f_1__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_theta_o4; o[1430] = out_lanes[0]; o1[1430] = out_lanes[1]; }
 
         o[1431] = o1[1431] = 0;
 
@@ -26034,11 +24283,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1433] = o1[1433] = 0;
 
-        o[1434] = (f_1__d_theta_dot_4__d_theta_o4)[0];
-        o1[1434] = (f_1__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_theta_o4; o[1434] = out_lanes[0]; o1[1434] = out_lanes[1]; }
 
-        o[1435] = (f_2__d_theta_dot_b__d_theta_o4)[0];
-        o1[1435] = (f_2__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_theta_o4; o[1435] = out_lanes[0]; o1[1435] = out_lanes[1]; }
 
         o[1436] = o1[1436] = 0;
 
@@ -26046,11 +24293,9 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1438] = o1[1438] = 0;
 
-        o[1439] = (f_2__d_theta_dot_4__d_theta_o4)[0];
-        o1[1439] = (f_2__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_theta_o4; o[1439] = out_lanes[0]; o1[1439] = out_lanes[1]; }
 
-        o[1440] = (f_3__d_theta_dot_b__d_theta_o4)[0];
-        o1[1440] = (f_3__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_theta_o4; o[1440] = out_lanes[0]; o1[1440] = out_lanes[1]; }
 
         o[1441] = o1[1441] = 0;
 
@@ -26058,173 +24303,117 @@ void flexaero_b4_sentman_jacobian_qd_dp(long P, const double *in_q, const double
 
         o[1443] = o1[1443] = 0;
 
-        o[1444] = (f_3__d_theta_dot_4__d_theta_o4)[0];
-        o1[1444] = (f_3__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_theta_o4; o[1444] = out_lanes[0]; o1[1444] = out_lanes[1]; }
 
-        o[1445] = (f_4__d_theta_dot_b__d_theta_o4)[0];
-        o1[1445] = (f_4__d_theta_dot_b__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_theta_o4; o[1445] = out_lanes[0]; o1[1445] = out_lanes[1]; }
 
-        o[1446] = (f_4__d_theta_dot_1__d_theta_o4)[0];
-        o1[1446] = (f_4__d_theta_dot_1__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_theta_o4; o[1446] = out_lanes[0]; o1[1446] = out_lanes[1]; }
 
-        o[1447] = (f_4__d_theta_dot_2__d_theta_o4)[0];
-        o1[1447] = (f_4__d_theta_dot_2__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_theta_o4; o[1447] = out_lanes[0]; o1[1447] = out_lanes[1]; }
 
-        o[1448] = (f_4__d_theta_dot_3__d_theta_o4)[0];
-        o1[1448] = (f_4__d_theta_dot_3__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_theta_o4; o[1448] = out_lanes[0]; o1[1448] = out_lanes[1]; }
 
-        o[1449] = (f_4__d_theta_dot_4__d_theta_o4)[0];
-        o1[1449] = (f_4__d_theta_dot_4__d_theta_o4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_theta_o4; o[1449] = out_lanes[0]; o1[1449] = out_lanes[1]; }
 
-        o[1450] = (f_0__d_theta_dot_b__d_alpha_E)[0];
-        o1[1450] = (f_0__d_theta_dot_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_alpha_E; o[1450] = out_lanes[0]; o1[1450] = out_lanes[1]; }
 
-        o[1451] = (f_0__d_theta_dot_1__d_alpha_E)[0];
-        o1[1451] = (f_0__d_theta_dot_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_alpha_E; o[1451] = out_lanes[0]; o1[1451] = out_lanes[1]; }
 
-        o[1452] = (f_0__d_theta_dot_2__d_alpha_E)[0];
-        o1[1452] = (f_0__d_theta_dot_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_alpha_E; o[1452] = out_lanes[0]; o1[1452] = out_lanes[1]; }
 
-        o[1453] = (f_0__d_theta_dot_3__d_alpha_E)[0];
-        o1[1453] = (f_0__d_theta_dot_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_alpha_E; o[1453] = out_lanes[0]; o1[1453] = out_lanes[1]; }
 
-        o[1454] = (f_0__d_theta_dot_4__d_alpha_E)[0];
-        o1[1454] = (f_0__d_theta_dot_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_alpha_E; o[1454] = out_lanes[0]; o1[1454] = out_lanes[1]; }
 
-        o[1455] = (f_1__d_theta_dot_b__d_alpha_E)[0];
-        o1[1455] = (f_1__d_theta_dot_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_alpha_E; o[1455] = out_lanes[0]; o1[1455] = out_lanes[1]; }
 
-        o[1456] = (f_1__d_theta_dot_1__d_alpha_E)[0];
-        o1[1456] = (f_1__d_theta_dot_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_alpha_E; o[1456] = out_lanes[0]; o1[1456] = out_lanes[1]; }
 
-        o[1457] = (f_1__d_theta_dot_2__d_alpha_E)[0];
-        o1[1457] = (f_1__d_theta_dot_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_alpha_E; o[1457] = out_lanes[0]; o1[1457] = out_lanes[1]; }
 
-        o[1458] = (f_1__d_theta_dot_3__d_alpha_E)[0];
-        o1[1458] = (f_1__d_theta_dot_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_alpha_E; o[1458] = out_lanes[0]; o1[1458] = out_lanes[1]; }
 
-        o[1459] = (f_1__d_theta_dot_4__d_alpha_E)[0];
-        o1[1459] = (f_1__d_theta_dot_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_alpha_E; o[1459] = out_lanes[0]; o1[1459] = out_lanes[1]; }
 
-        o[1460] = (f_2__d_theta_dot_b__d_alpha_E)[0];
-        o1[1460] = (f_2__d_theta_dot_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_alpha_E; o[1460] = out_lanes[0]; o1[1460] = out_lanes[1]; }
 
-        o[1461] = (f_2__d_theta_dot_1__d_alpha_E)[0];
-        o1[1461] = (f_2__d_theta_dot_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_alpha_E; o[1461] = out_lanes[0]; o1[1461] = out_lanes[1]; }
 
-        o[1462] = (f_2__d_theta_dot_2__d_alpha_E)[0];
-        o1[1462] = (f_2__d_theta_dot_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_alpha_E; o[1462] = out_lanes[0]; o1[1462] = out_lanes[1]; }
 
-        o[1463] = (f_2__d_theta_dot_3__d_alpha_E)[0];
-        o1[1463] = (f_2__d_theta_dot_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_alpha_E; o[1463] = out_lanes[0]; o1[1463] = out_lanes[1]; }
 
-        o[1464] = (f_2__d_theta_dot_4__d_alpha_E)[0];
-        o1[1464] = (f_2__d_theta_dot_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_alpha_E; o[1464] = out_lanes[0]; o1[1464] = out_lanes[1]; }
 
-        o[1465] = (f_3__d_theta_dot_b__d_alpha_E)[0];
-        o1[1465] = (f_3__d_theta_dot_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_alpha_E; o[1465] = out_lanes[0]; o1[1465] = out_lanes[1]; }
 
-        o[1466] = (f_3__d_theta_dot_1__d_alpha_E)[0];
-        o1[1466] = (f_3__d_theta_dot_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_alpha_E; o[1466] = out_lanes[0]; o1[1466] = out_lanes[1]; }
 
-        o[1467] = (f_3__d_theta_dot_2__d_alpha_E)[0];
-        o1[1467] = (f_3__d_theta_dot_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_alpha_E; o[1467] = out_lanes[0]; o1[1467] = out_lanes[1]; }
 
-        o[1468] = (f_3__d_theta_dot_3__d_alpha_E)[0];
-        o1[1468] = (f_3__d_theta_dot_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_alpha_E; o[1468] = out_lanes[0]; o1[1468] = out_lanes[1]; }
 
-        o[1469] = (f_3__d_theta_dot_4__d_alpha_E)[0];
-        o1[1469] = (f_3__d_theta_dot_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_alpha_E; o[1469] = out_lanes[0]; o1[1469] = out_lanes[1]; }
 
-        o[1470] = (f_4__d_theta_dot_b__d_alpha_E)[0];
-        o1[1470] = (f_4__d_theta_dot_b__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_alpha_E; o[1470] = out_lanes[0]; o1[1470] = out_lanes[1]; }
 
-        o[1471] = (f_4__d_theta_dot_1__d_alpha_E)[0];
-        o1[1471] = (f_4__d_theta_dot_1__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_alpha_E; o[1471] = out_lanes[0]; o1[1471] = out_lanes[1]; }
 
-        o[1472] = (f_4__d_theta_dot_2__d_alpha_E)[0];
-        o1[1472] = (f_4__d_theta_dot_2__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_alpha_E; o[1472] = out_lanes[0]; o1[1472] = out_lanes[1]; }
 
-        o[1473] = (f_4__d_theta_dot_3__d_alpha_E)[0];
-        o1[1473] = (f_4__d_theta_dot_3__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_alpha_E; o[1473] = out_lanes[0]; o1[1473] = out_lanes[1]; }
 
-        o[1474] = (f_4__d_theta_dot_4__d_alpha_E)[0];
-        o1[1474] = (f_4__d_theta_dot_4__d_alpha_E)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_alpha_E; o[1474] = out_lanes[0]; o1[1474] = out_lanes[1]; }
 
-        o[1475] = (f_0__d_theta_dot_b__d_tau_w)[0];
-        o1[1475] = (f_0__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_b__d_tau_w; o[1475] = out_lanes[0]; o1[1475] = out_lanes[1]; }
 
-        o[1476] = (f_0__d_theta_dot_1__d_tau_w)[0];
-        o1[1476] = (f_0__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1__d_tau_w; o[1476] = out_lanes[0]; o1[1476] = out_lanes[1]; }
 
-        o[1477] = (f_0__d_theta_dot_2__d_tau_w)[0];
-        o1[1477] = (f_0__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2__d_tau_w; o[1477] = out_lanes[0]; o1[1477] = out_lanes[1]; }
 
-        o[1478] = (f_0__d_theta_dot_3__d_tau_w)[0];
-        o1[1478] = (f_0__d_theta_dot_3__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3__d_tau_w; o[1478] = out_lanes[0]; o1[1478] = out_lanes[1]; }
 
-        o[1479] = (f_0__d_theta_dot_4__d_tau_w)[0];
-        o1[1479] = (f_0__d_theta_dot_4__d_tau_w)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4__d_tau_w; o[1479] = out_lanes[0]; o1[1479] = out_lanes[1]; }
 
-        o[1480] = (f_1__d_theta_dot_b__d_tau_w)[0];
-        o1[1480] = (f_1__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_b__d_tau_w; o[1480] = out_lanes[0]; o1[1480] = out_lanes[1]; }
 
-        o[1481] = (f_1__d_theta_dot_1__d_tau_w)[0];
-        o1[1481] = (f_1__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1__d_tau_w; o[1481] = out_lanes[0]; o1[1481] = out_lanes[1]; }
 
-        o[1482] = (f_1__d_theta_dot_2__d_tau_w)[0];
-        o1[1482] = (f_1__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2__d_tau_w; o[1482] = out_lanes[0]; o1[1482] = out_lanes[1]; }
 
-        o[1483] = (f_1__d_theta_dot_3__d_tau_w)[0];
-        o1[1483] = (f_1__d_theta_dot_3__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3__d_tau_w; o[1483] = out_lanes[0]; o1[1483] = out_lanes[1]; }
 
-        o[1484] = (f_1__d_theta_dot_4__d_tau_w)[0];
-        o1[1484] = (f_1__d_theta_dot_4__d_tau_w)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4__d_tau_w; o[1484] = out_lanes[0]; o1[1484] = out_lanes[1]; }
 
-        o[1485] = (f_2__d_theta_dot_b__d_tau_w)[0];
-        o1[1485] = (f_2__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_b__d_tau_w; o[1485] = out_lanes[0]; o1[1485] = out_lanes[1]; }
 
-        o[1486] = (f_2__d_theta_dot_1__d_tau_w)[0];
-        o1[1486] = (f_2__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1__d_tau_w; o[1486] = out_lanes[0]; o1[1486] = out_lanes[1]; }
 
-        o[1487] = (f_2__d_theta_dot_2__d_tau_w)[0];
-        o1[1487] = (f_2__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2__d_tau_w; o[1487] = out_lanes[0]; o1[1487] = out_lanes[1]; }
 
-        o[1488] = (f_2__d_theta_dot_3__d_tau_w)[0];
-        o1[1488] = (f_2__d_theta_dot_3__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3__d_tau_w; o[1488] = out_lanes[0]; o1[1488] = out_lanes[1]; }
 
-        o[1489] = (f_2__d_theta_dot_4__d_tau_w)[0];
-        o1[1489] = (f_2__d_theta_dot_4__d_tau_w)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4__d_tau_w; o[1489] = out_lanes[0]; o1[1489] = out_lanes[1]; }
 
-        o[1490] = (f_3__d_theta_dot_b__d_tau_w)[0];
-        o1[1490] = (f_3__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_b__d_tau_w; o[1490] = out_lanes[0]; o1[1490] = out_lanes[1]; }
 
-        o[1491] = (f_3__d_theta_dot_1__d_tau_w)[0];
-        o1[1491] = (f_3__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1__d_tau_w; o[1491] = out_lanes[0]; o1[1491] = out_lanes[1]; }
 
-        o[1492] = (f_3__d_theta_dot_2__d_tau_w)[0];
-        o1[1492] = (f_3__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2__d_tau_w; o[1492] = out_lanes[0]; o1[1492] = out_lanes[1]; }
 
-        o[1493] = (f_3__d_theta_dot_3__d_tau_w)[0];
-        o1[1493] = (f_3__d_theta_dot_3__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3__d_tau_w; o[1493] = out_lanes[0]; o1[1493] = out_lanes[1]; }
 
-        o[1494] = (f_3__d_theta_dot_4__d_tau_w)[0];
-        o1[1494] = (f_3__d_theta_dot_4__d_tau_w)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4__d_tau_w; o[1494] = out_lanes[0]; o1[1494] = out_lanes[1]; }
 
-        o[1495] = (f_4__d_theta_dot_b__d_tau_w)[0];
-        o1[1495] = (f_4__d_theta_dot_b__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_b__d_tau_w; o[1495] = out_lanes[0]; o1[1495] = out_lanes[1]; }
 
-        o[1496] = (f_4__d_theta_dot_1__d_tau_w)[0];
-        o1[1496] = (f_4__d_theta_dot_1__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1__d_tau_w; o[1496] = out_lanes[0]; o1[1496] = out_lanes[1]; }
 
-        o[1497] = (f_4__d_theta_dot_2__d_tau_w)[0];
-        o1[1497] = (f_4__d_theta_dot_2__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2__d_tau_w; o[1497] = out_lanes[0]; o1[1497] = out_lanes[1]; }
 
-        o[1498] = (f_4__d_theta_dot_3__d_tau_w)[0];
-        o1[1498] = (f_4__d_theta_dot_3__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3__d_tau_w; o[1498] = out_lanes[0]; o1[1498] = out_lanes[1]; }
 
-        o[1499] = (f_4__d_theta_dot_4__d_tau_w)[0];
-        o1[1499] = (f_4__d_theta_dot_4__d_tau_w)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4__d_tau_w; o[1499] = out_lanes[0]; o1[1499] = out_lanes[1]; }
 
     }
 }

@@ -165,80 +165,55 @@ void flexaero_s1_mass_matrix(long P, const double *in_q, const double *in_p, dou
         const lanes M_4_4 = x3*(-x22*x26 - x22*x27 - x22*x28) + x4*t_1_Omega_4*t_1_Omega_4 + J_1*(p_turned_1_x*p_turned_1_x + p_turned_1_y*p_turned_1_y + p_turned_1_z*p_turned_1_z) + m_1*(x26 + x27 + x28);
         double *o = out + k * 25;
         double *o1 = out + k1 * 25;
-        o[0] = (M_0_0)[0];
-        o1[0] = (M_0_0)[1];
+        { const lanes out_lanes = M_0_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1)[0];
-        o1[1] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2)[0];
-        o1[2] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3)[0];
-        o1[3] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_4)[0];
-        o1[4] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_0_1)[0];
-        o1[5] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_1_1)[0];
-        o1[6] = (M_1_1)[1];
+        { const lanes out_lanes = M_1_1; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_1_2)[0];
-        o1[7] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_1_3)[0];
-        o1[8] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_1_4)[0];
-        o1[9] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_0_2)[0];
-        o1[10] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_1_2)[0];
-        o1[11] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_2_2)[0];
-        o1[12] = (M_2_2)[1];
+        { const lanes out_lanes = M_2_2; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_2_3)[0];
-        o1[13] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_2_4)[0];
-        o1[14] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_0_3)[0];
-        o1[15] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_1_3)[0];
-        o1[16] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (M_2_3)[0];
-        o1[17] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (M_3_3)[0];
-        o1[18] = (M_3_3)[1];
+        { const lanes out_lanes = M_3_3; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_3_4)[0];
-        o1[19] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_0_4)[0];
-        o1[20] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_1_4)[0];
-        o1[21] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (M_2_4)[0];
-        o1[22] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (M_3_4)[0];
-        o1[23] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_4_4)[0];
-        o1[24] = (M_4_4)[1];
+        { const lanes out_lanes = M_4_4; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
     }
 }
@@ -799,20 +774,15 @@ void flexaero_s1_forcing(long P, const double *in_q, const double *in_qd, const 
         const lanes f_4 = -U_gg__d_psi_1 + x94*(-x149*V_1_psi_1_x - x150*V_1_psi_1_y - x151*V_1_psi_1_z) + F_1_x*V_1_psi_1_x + F_1_y*V_1_psi_1_y + F_1_z*V_1_psi_1_z - x94*(-x148*x152 - x148*x153 - x148*x154) - bp_1*psi_dot_1 - hq_1_x*p_turned_1_x - hq_1_y*p_turned_1_y - hq_1_z*p_turned_1_z - kp_1*psi_1 - m_1*(x152 + x153 + x154);
         double *o = out + k * 5;
         double *o1 = out + k1 * 5;
-        o[0] = (f_0)[0];
-        o1[0] = (f_0)[1];
+        { const lanes out_lanes = f_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1)[0];
-        o1[1] = (f_1)[1];
+        { const lanes out_lanes = f_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2)[0];
-        o1[2] = (f_2)[1];
+        { const lanes out_lanes = f_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3)[0];
-        o1[3] = (f_3)[1];
+        { const lanes out_lanes = f_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_4)[0];
-        o1[4] = (f_4)[1];
+        { const lanes out_lanes = f_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
     }
 }
@@ -2795,80 +2765,55 @@ void flexaero_s1_jacobian_q(long P, const double *in_q, const double *in_qd, con
         const lanes E_4__d_psi_1 = f_4__d_psi_1 - M_0_4__d_psi_1*roll_ddot - M_1_4__d_psi_1*pitch_ddot - M_2_4__d_psi_1*yaw_ddot - M_3_4__d_psi_1*theta_ddot_1 - M_4_4__d_psi_1*psi_ddot_1;
         double *o = out + k * 25;
         double *o1 = out + k1 * 25;
-        o[0] = (E_0__d_roll)[0];
-        o1[0] = (E_0__d_roll)[1];
+        { const lanes out_lanes = E_0__d_roll; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (E_0__d_pitch)[0];
-        o1[1] = (E_0__d_pitch)[1];
+        { const lanes out_lanes = E_0__d_pitch; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_yaw)[0];
-        o1[2] = (f_0__d_yaw)[1];
+        { const lanes out_lanes = f_0__d_yaw; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (E_0__d_theta_1)[0];
-        o1[3] = (E_0__d_theta_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (E_0__d_psi_1)[0];
-        o1[4] = (E_0__d_psi_1)[1];
+        { const lanes out_lanes = E_0__d_psi_1; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (E_1__d_roll)[0];
-        o1[5] = (E_1__d_roll)[1];
+        { const lanes out_lanes = E_1__d_roll; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (E_1__d_pitch)[0];
-        o1[6] = (E_1__d_pitch)[1];
+        { const lanes out_lanes = E_1__d_pitch; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_yaw)[0];
-        o1[7] = (f_1__d_yaw)[1];
+        { const lanes out_lanes = f_1__d_yaw; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (E_1__d_theta_1)[0];
-        o1[8] = (E_1__d_theta_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (E_1__d_psi_1)[0];
-        o1[9] = (E_1__d_psi_1)[1];
+        { const lanes out_lanes = E_1__d_psi_1; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (E_2__d_roll)[0];
-        o1[10] = (E_2__d_roll)[1];
+        { const lanes out_lanes = E_2__d_roll; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (E_2__d_pitch)[0];
-        o1[11] = (E_2__d_pitch)[1];
+        { const lanes out_lanes = E_2__d_pitch; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_yaw)[0];
-        o1[12] = (f_2__d_yaw)[1];
+        { const lanes out_lanes = f_2__d_yaw; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (E_2__d_theta_1)[0];
-        o1[13] = (E_2__d_theta_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (E_2__d_psi_1)[0];
-        o1[14] = (E_2__d_psi_1)[1];
+        { const lanes out_lanes = E_2__d_psi_1; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (E_3__d_roll)[0];
-        o1[15] = (E_3__d_roll)[1];
+        { const lanes out_lanes = E_3__d_roll; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (E_3__d_pitch)[0];
-        o1[16] = (E_3__d_pitch)[1];
+        { const lanes out_lanes = E_3__d_pitch; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_3__d_yaw)[0];
-        o1[17] = (f_3__d_yaw)[1];
+        { const lanes out_lanes = f_3__d_yaw; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (E_3__d_theta_1)[0];
-        o1[18] = (E_3__d_theta_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (E_3__d_psi_1)[0];
-        o1[19] = (E_3__d_psi_1)[1];
+        { const lanes out_lanes = E_3__d_psi_1; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (E_4__d_roll)[0];
-        o1[20] = (E_4__d_roll)[1];
+        { const lanes out_lanes = E_4__d_roll; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (E_4__d_pitch)[0];
-        o1[21] = (E_4__d_pitch)[1];
+        { const lanes out_lanes = E_4__d_pitch; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_4__d_yaw)[0];
-        o1[22] = (f_4__d_yaw)[1];
+        { const lanes out_lanes = f_4__d_yaw; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (E_4__d_theta_1)[0];
-        o1[23] = (E_4__d_theta_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (E_4__d_psi_1)[0];
-        o1[24] = (E_4__d_psi_1)[1];
+        { const lanes out_lanes = E_4__d_psi_1; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
     }
 }
@@ -3706,80 +3651,55 @@ void flexaero_s1_jacobian_qd(long P, const double *in_q, const double *in_qd, co
         const lanes f_4__d_psi_dot_1 = -bp_1 + x248*aq_1_x__d_psi_dot_1 + x250*aq_1_y__d_psi_dot_1 + x252*aq_1_z__d_psi_dot_1 + F_1_x__d_psi_dot_1*V_1_psi_1_x + F_1_y__d_psi_dot_1*V_1_psi_1_y + F_1_z__d_psi_dot_1*V_1_psi_1_z - x253*F_1_x__d_psi_dot_1 - x254*F_1_y__d_psi_dot_1 - x255*F_1_z__d_psi_dot_1 - hq_1_x__d_psi_dot_1*p_turned_1_x - hq_1_y__d_psi_dot_1*p_turned_1_y - hq_1_z__d_psi_dot_1*p_turned_1_z;
         double *o = out + k * 25;
         double *o1 = out + k1 * 25;
-        o[0] = (f_0__d_roll_dot)[0];
-        o1[0] = (f_0__d_roll_dot)[1];
+        { const lanes out_lanes = f_0__d_roll_dot; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_pitch_dot)[0];
-        o1[1] = (f_0__d_pitch_dot)[1];
+        { const lanes out_lanes = f_0__d_pitch_dot; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_yaw_dot)[0];
-        o1[2] = (f_0__d_yaw_dot)[1];
+        { const lanes out_lanes = f_0__d_yaw_dot; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_1)[0];
-        o1[3] = (f_0__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_psi_dot_1)[0];
-        o1[4] = (f_0__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_0__d_psi_dot_1; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_1__d_roll_dot)[0];
-        o1[5] = (f_1__d_roll_dot)[1];
+        { const lanes out_lanes = f_1__d_roll_dot; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_1__d_pitch_dot)[0];
-        o1[6] = (f_1__d_pitch_dot)[1];
+        { const lanes out_lanes = f_1__d_pitch_dot; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_yaw_dot)[0];
-        o1[7] = (f_1__d_yaw_dot)[1];
+        { const lanes out_lanes = f_1__d_yaw_dot; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_1__d_theta_dot_1)[0];
-        o1[8] = (f_1__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_psi_dot_1)[0];
-        o1[9] = (f_1__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_1__d_psi_dot_1; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_2__d_roll_dot)[0];
-        o1[10] = (f_2__d_roll_dot)[1];
+        { const lanes out_lanes = f_2__d_roll_dot; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_2__d_pitch_dot)[0];
-        o1[11] = (f_2__d_pitch_dot)[1];
+        { const lanes out_lanes = f_2__d_pitch_dot; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_2__d_yaw_dot)[0];
-        o1[12] = (f_2__d_yaw_dot)[1];
+        { const lanes out_lanes = f_2__d_yaw_dot; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_2__d_theta_dot_1)[0];
-        o1[13] = (f_2__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_psi_dot_1)[0];
-        o1[14] = (f_2__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_2__d_psi_dot_1; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_3__d_roll_dot)[0];
-        o1[15] = (f_3__d_roll_dot)[1];
+        { const lanes out_lanes = f_3__d_roll_dot; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_3__d_pitch_dot)[0];
-        o1[16] = (f_3__d_pitch_dot)[1];
+        { const lanes out_lanes = f_3__d_pitch_dot; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_3__d_yaw_dot)[0];
-        o1[17] = (f_3__d_yaw_dot)[1];
+        { const lanes out_lanes = f_3__d_yaw_dot; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_3__d_theta_dot_1)[0];
-        o1[18] = (f_3__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_3__d_psi_dot_1)[0];
-        o1[19] = (f_3__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_3__d_psi_dot_1; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_4__d_roll_dot)[0];
-        o1[20] = (f_4__d_roll_dot)[1];
+        { const lanes out_lanes = f_4__d_roll_dot; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_4__d_pitch_dot)[0];
-        o1[21] = (f_4__d_pitch_dot)[1];
+        { const lanes out_lanes = f_4__d_pitch_dot; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_4__d_yaw_dot)[0];
-        o1[22] = (f_4__d_yaw_dot)[1];
+        { const lanes out_lanes = f_4__d_yaw_dot; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_4__d_theta_dot_1)[0];
-        o1[23] = (f_4__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_4__d_psi_dot_1)[0];
-        o1[24] = (f_4__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_4__d_psi_dot_1; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
     }
 }
@@ -3814,20 +3734,15 @@ void flexaero_s1_jacobian_u(long P, const double *in_q, const double *in_p, doub
 
         o[3] = o1[3] = 0;
 
-        o[4] = (cos_roll)[0];
-        o1[4] = (cos_roll)[1];
+        { const lanes out_lanes = cos_roll; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (sin_roll)[0];
-        o1[5] = (sin_roll)[1];
+        { const lanes out_lanes = sin_roll; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (sin_pitch)[0];
-        o1[6] = (sin_pitch)[1];
+        { const lanes out_lanes = sin_pitch; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_u_pitch)[0];
-        o1[7] = (f_2__d_u_pitch)[1];
+        { const lanes out_lanes = f_2__d_u_pitch; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (W_yaw_z)[0];
-        o1[8] = (W_yaw_z)[1];
+        { const lanes out_lanes = W_yaw_z; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
         o[9] = o1[9] = 0;
 
@@ -3971,8 +3886,7 @@ void flexaero_s1_boom_flow_angle(long P, const double *in_q, const double *in_qd
         const lanes sigma_perp_1 = v_sqrt(1 + w_perp_1_x*w_perp_1_x + w_perp_1_y*w_perp_1_y + w_perp_1_z*w_perp_1_z - shape_1);
         double *o = out + k * 1;
         double *o1 = out + k1 * 1;
-        o[0] = (shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1))[0];
-        o1[0] = (shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1))[1];
+        { const lanes out_lanes = shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1); o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
     }
 }
@@ -4120,11 +4034,9 @@ void flexaero_s1_boom_coefficients(long P, const double *in_q, const double *in_
         const lanes x19 = 1 - shape_1;
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (x19*C_D_1 + a_cyl_1*shape_1)[0];
-        o1[0] = (x19*C_D_1 + a_cyl_1*shape_1)[1];
+        { const lanes out_lanes = x19*C_D_1 + a_cyl_1*shape_1; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (x19*K_1 + b_cyl_1*shape_1)[0];
-        o1[1] = (x19*K_1 + b_cyl_1*shape_1)[1];
+        { const lanes out_lanes = x19*K_1 + b_cyl_1*shape_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -4289,14 +4201,11 @@ void flexaero_s1_boom_force(long P, const double *in_q, const double *in_qd, con
         const lanes F_ref_1_z = F_1_x*sin_pitch + F_1_y*R_21 + F_1_z*R_22;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (F_ref_1_x)[0];
-        o1[0] = (F_ref_1_x)[1];
+        { const lanes out_lanes = F_ref_1_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_ref_1_y)[0];
-        o1[1] = (F_ref_1_y)[1];
+        { const lanes out_lanes = F_ref_1_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_ref_1_z)[0];
-        o1[2] = (F_ref_1_z)[1];
+        { const lanes out_lanes = F_ref_1_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }
@@ -4365,14 +4274,11 @@ void flexaero_s1_hub_force(long P, const double *in_q, const double *in_p, doubl
         const lanes F_ref_b_z = F_b_x*sin_pitch + F_b_y*R_21 + F_b_z*R_22;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (F_ref_b_x)[0];
-        o1[0] = (F_ref_b_x)[1];
+        { const lanes out_lanes = F_ref_b_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_ref_b_y)[0];
-        o1[1] = (F_ref_b_y)[1];
+        { const lanes out_lanes = F_ref_b_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_ref_b_z)[0];
-        o1[2] = (F_ref_b_z)[1];
+        { const lanes out_lanes = F_ref_b_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }
@@ -4449,14 +4355,11 @@ void flexaero_s1_body_positions(long P, const double *in_q, const double *in_p, 
 
         o[2] = o1[2] = 0;
 
-        o[3] = (r_ref_1_x)[0];
-        o1[3] = (r_ref_1_x)[1];
+        { const lanes out_lanes = r_ref_1_x; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (r_ref_1_y)[0];
-        o1[4] = (r_ref_1_y)[1];
+        { const lanes out_lanes = r_ref_1_y; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (r_ref_1_z)[0];
-        o1[5] = (r_ref_1_z)[1];
+        { const lanes out_lanes = r_ref_1_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
     }
 }
@@ -7079,155 +6982,105 @@ void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, d
 
         o_A[49] = o_A1[49] = 1;
 
-        o_A[50] = (col0_s0)[0];
-        o_A1[50] = (col0_s0)[1];
+        { const lanes out_lanes = col0_s0; o_A[50] = out_lanes[0]; o_A1[50] = out_lanes[1]; }
 
-        o_A[51] = (col1_s0)[0];
-        o_A1[51] = (col1_s0)[1];
+        { const lanes out_lanes = col1_s0; o_A[51] = out_lanes[0]; o_A1[51] = out_lanes[1]; }
 
-        o_A[52] = (col2_s0)[0];
-        o_A1[52] = (col2_s0)[1];
+        { const lanes out_lanes = col2_s0; o_A[52] = out_lanes[0]; o_A1[52] = out_lanes[1]; }
 
-        o_A[53] = (col3_s0)[0];
-        o_A1[53] = (col3_s0)[1];
+        { const lanes out_lanes = col3_s0; o_A[53] = out_lanes[0]; o_A1[53] = out_lanes[1]; }
 
-        o_A[54] = (col4_s0)[0];
-        o_A1[54] = (col4_s0)[1];
+        { const lanes out_lanes = col4_s0; o_A[54] = out_lanes[0]; o_A1[54] = out_lanes[1]; }
 
-        o_A[55] = (col5_s0)[0];
-        o_A1[55] = (col5_s0)[1];
+        { const lanes out_lanes = col5_s0; o_A[55] = out_lanes[0]; o_A1[55] = out_lanes[1]; }
 
-        o_A[56] = (col6_s0)[0];
-        o_A1[56] = (col6_s0)[1];
+        { const lanes out_lanes = col6_s0; o_A[56] = out_lanes[0]; o_A1[56] = out_lanes[1]; }
 
-        o_A[57] = (col7_s0)[0];
-        o_A1[57] = (col7_s0)[1];
+        { const lanes out_lanes = col7_s0; o_A[57] = out_lanes[0]; o_A1[57] = out_lanes[1]; }
 
-        o_A[58] = (col8_s0)[0];
-        o_A1[58] = (col8_s0)[1];
+        { const lanes out_lanes = col8_s0; o_A[58] = out_lanes[0]; o_A1[58] = out_lanes[1]; }
 
-        o_A[59] = (col9_s0)[0];
-        o_A1[59] = (col9_s0)[1];
+        { const lanes out_lanes = col9_s0; o_A[59] = out_lanes[0]; o_A1[59] = out_lanes[1]; }
 
-        o_A[60] = (col0_s1)[0];
-        o_A1[60] = (col0_s1)[1];
+        { const lanes out_lanes = col0_s1; o_A[60] = out_lanes[0]; o_A1[60] = out_lanes[1]; }
 
-        o_A[61] = (col1_s1)[0];
-        o_A1[61] = (col1_s1)[1];
+        { const lanes out_lanes = col1_s1; o_A[61] = out_lanes[0]; o_A1[61] = out_lanes[1]; }
 
-        o_A[62] = (col2_s1)[0];
-        o_A1[62] = (col2_s1)[1];
+        { const lanes out_lanes = col2_s1; o_A[62] = out_lanes[0]; o_A1[62] = out_lanes[1]; }
 
-        o_A[63] = (col3_s1)[0];
-        o_A1[63] = (col3_s1)[1];
+        { const lanes out_lanes = col3_s1; o_A[63] = out_lanes[0]; o_A1[63] = out_lanes[1]; }
 
-        o_A[64] = (col4_s1)[0];
-        o_A1[64] = (col4_s1)[1];
+        { const lanes out_lanes = col4_s1; o_A[64] = out_lanes[0]; o_A1[64] = out_lanes[1]; }
 
-        o_A[65] = (col5_s1)[0];
-        o_A1[65] = (col5_s1)[1];
+        { const lanes out_lanes = col5_s1; o_A[65] = out_lanes[0]; o_A1[65] = out_lanes[1]; }
 
-        o_A[66] = (col6_s1)[0];
-        o_A1[66] = (col6_s1)[1];
+        { const lanes out_lanes = col6_s1; o_A[66] = out_lanes[0]; o_A1[66] = out_lanes[1]; }
 
-        o_A[67] = (col7_s1)[0];
-        o_A1[67] = (col7_s1)[1];
+        { const lanes out_lanes = col7_s1; o_A[67] = out_lanes[0]; o_A1[67] = out_lanes[1]; }
 
-        o_A[68] = (col8_s1)[0];
-        o_A1[68] = (col8_s1)[1];
+        { const lanes out_lanes = col8_s1; o_A[68] = out_lanes[0]; o_A1[68] = out_lanes[1]; }
 
-        o_A[69] = (col9_s1)[0];
-        o_A1[69] = (col9_s1)[1];
+        { const lanes out_lanes = col9_s1; o_A[69] = out_lanes[0]; o_A1[69] = out_lanes[1]; }
 
-        o_A[70] = (col0_s2)[0];
-        o_A1[70] = (col0_s2)[1];
+        { const lanes out_lanes = col0_s2; o_A[70] = out_lanes[0]; o_A1[70] = out_lanes[1]; }
 
-        o_A[71] = (col1_s2)[0];
-        o_A1[71] = (col1_s2)[1];
+        { const lanes out_lanes = col1_s2; o_A[71] = out_lanes[0]; o_A1[71] = out_lanes[1]; }
 
-        o_A[72] = (col2_s2)[0];
-        o_A1[72] = (col2_s2)[1];
+        { const lanes out_lanes = col2_s2; o_A[72] = out_lanes[0]; o_A1[72] = out_lanes[1]; }
 
-        o_A[73] = (col3_s2)[0];
-        o_A1[73] = (col3_s2)[1];
+        { const lanes out_lanes = col3_s2; o_A[73] = out_lanes[0]; o_A1[73] = out_lanes[1]; }
 
-        o_A[74] = (col4_s2)[0];
-        o_A1[74] = (col4_s2)[1];
+        { const lanes out_lanes = col4_s2; o_A[74] = out_lanes[0]; o_A1[74] = out_lanes[1]; }
 
-        o_A[75] = (col5_s2)[0];
-        o_A1[75] = (col5_s2)[1];
+        { const lanes out_lanes = col5_s2; o_A[75] = out_lanes[0]; o_A1[75] = out_lanes[1]; }
 
-        o_A[76] = (col6_s2)[0];
-        o_A1[76] = (col6_s2)[1];
+        { const lanes out_lanes = col6_s2; o_A[76] = out_lanes[0]; o_A1[76] = out_lanes[1]; }
 
-        o_A[77] = (col7_s2)[0];
-        o_A1[77] = (col7_s2)[1];
+        { const lanes out_lanes = col7_s2; o_A[77] = out_lanes[0]; o_A1[77] = out_lanes[1]; }
 
-        o_A[78] = (col8_s2)[0];
-        o_A1[78] = (col8_s2)[1];
+        { const lanes out_lanes = col8_s2; o_A[78] = out_lanes[0]; o_A1[78] = out_lanes[1]; }
 
-        o_A[79] = (col9_s2)[0];
-        o_A1[79] = (col9_s2)[1];
+        { const lanes out_lanes = col9_s2; o_A[79] = out_lanes[0]; o_A1[79] = out_lanes[1]; }
 
-        o_A[80] = (col0_s3)[0];
-        o_A1[80] = (col0_s3)[1];
+        { const lanes out_lanes = col0_s3; o_A[80] = out_lanes[0]; o_A1[80] = out_lanes[1]; }
 
-        o_A[81] = (col1_s3)[0];
-        o_A1[81] = (col1_s3)[1];
+        { const lanes out_lanes = col1_s3; o_A[81] = out_lanes[0]; o_A1[81] = out_lanes[1]; }
 
-        o_A[82] = (col2_s3)[0];
-        o_A1[82] = (col2_s3)[1];
+        { const lanes out_lanes = col2_s3; o_A[82] = out_lanes[0]; o_A1[82] = out_lanes[1]; }
 
-        o_A[83] = (col3_s3)[0];
-        o_A1[83] = (col3_s3)[1];
+        { const lanes out_lanes = col3_s3; o_A[83] = out_lanes[0]; o_A1[83] = out_lanes[1]; }
 
-        o_A[84] = (col4_s3)[0];
-        o_A1[84] = (col4_s3)[1];
+        { const lanes out_lanes = col4_s3; o_A[84] = out_lanes[0]; o_A1[84] = out_lanes[1]; }
 
-        o_A[85] = (col5_s3)[0];
-        o_A1[85] = (col5_s3)[1];
+        { const lanes out_lanes = col5_s3; o_A[85] = out_lanes[0]; o_A1[85] = out_lanes[1]; }
 
-        o_A[86] = (col6_s3)[0];
-        o_A1[86] = (col6_s3)[1];
+        { const lanes out_lanes = col6_s3; o_A[86] = out_lanes[0]; o_A1[86] = out_lanes[1]; }
 
-        o_A[87] = (col7_s3)[0];
-        o_A1[87] = (col7_s3)[1];
+        { const lanes out_lanes = col7_s3; o_A[87] = out_lanes[0]; o_A1[87] = out_lanes[1]; }
 
-        o_A[88] = (col8_s3)[0];
-        o_A1[88] = (col8_s3)[1];
+        { const lanes out_lanes = col8_s3; o_A[88] = out_lanes[0]; o_A1[88] = out_lanes[1]; }
 
-        o_A[89] = (col9_s3)[0];
-        o_A1[89] = (col9_s3)[1];
+        { const lanes out_lanes = col9_s3; o_A[89] = out_lanes[0]; o_A1[89] = out_lanes[1]; }
 
-        o_A[90] = (col0_s4)[0];
-        o_A1[90] = (col0_s4)[1];
+        { const lanes out_lanes = col0_s4; o_A[90] = out_lanes[0]; o_A1[90] = out_lanes[1]; }
 
-        o_A[91] = (col1_s4)[0];
-        o_A1[91] = (col1_s4)[1];
+        { const lanes out_lanes = col1_s4; o_A[91] = out_lanes[0]; o_A1[91] = out_lanes[1]; }
 
-        o_A[92] = (col2_s4)[0];
-        o_A1[92] = (col2_s4)[1];
+        { const lanes out_lanes = col2_s4; o_A[92] = out_lanes[0]; o_A1[92] = out_lanes[1]; }
 
-        o_A[93] = (col3_s4)[0];
-        o_A1[93] = (col3_s4)[1];
+        { const lanes out_lanes = col3_s4; o_A[93] = out_lanes[0]; o_A1[93] = out_lanes[1]; }
 
-        o_A[94] = (col4_s4)[0];
-        o_A1[94] = (col4_s4)[1];
+        { const lanes out_lanes = col4_s4; o_A[94] = out_lanes[0]; o_A1[94] = out_lanes[1]; }
 
-        o_A[95] = (col5_s4)[0];
-        o_A1[95] = (col5_s4)[1];
+        { const lanes out_lanes = col5_s4; o_A[95] = out_lanes[0]; o_A1[95] = out_lanes[1]; }
 
-        o_A[96] = (col6_s4)[0];
-        o_A1[96] = (col6_s4)[1];
+        { const lanes out_lanes = col6_s4; o_A[96] = out_lanes[0]; o_A1[96] = out_lanes[1]; }
 
-        o_A[97] = (col7_s4)[0];
-        o_A1[97] = (col7_s4)[1];
+        { const lanes out_lanes = col7_s4; o_A[97] = out_lanes[0]; o_A1[97] = out_lanes[1]; }
 
-        o_A[98] = (col8_s4)[0];
-        o_A1[98] = (col8_s4)[1];
+        { const lanes out_lanes = col8_s4; o_A[98] = out_lanes[0]; o_A1[98] = out_lanes[1]; }
 
-        o_A[99] = (col9_s4)[0];
-        o_A1[99] = (col9_s4)[1];
+        { const lanes out_lanes = col9_s4; o_A[99] = out_lanes[0]; o_A1[99] = out_lanes[1]; }
 
         double *o_B = out_B + k * stride_B;
         double *o_B1 = out_B + k1 * stride_B;
@@ -7261,50 +7114,35 @@ void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, d
 
         o_B[14] = o_B1[14] = 0;
 
-        o_B[15] = (col10_s0)[0];
-        o_B1[15] = (col10_s0)[1];
+        { const lanes out_lanes = col10_s0; o_B[15] = out_lanes[0]; o_B1[15] = out_lanes[1]; }
 
-        o_B[16] = (col11_s0)[0];
-        o_B1[16] = (col11_s0)[1];
+        { const lanes out_lanes = col11_s0; o_B[16] = out_lanes[0]; o_B1[16] = out_lanes[1]; }
 
-        o_B[17] = (col12_s0)[0];
-        o_B1[17] = (col12_s0)[1];
+        { const lanes out_lanes = col12_s0; o_B[17] = out_lanes[0]; o_B1[17] = out_lanes[1]; }
 
-        o_B[18] = (col10_s1)[0];
-        o_B1[18] = (col10_s1)[1];
+        { const lanes out_lanes = col10_s1; o_B[18] = out_lanes[0]; o_B1[18] = out_lanes[1]; }
 
-        o_B[19] = (col11_s1)[0];
-        o_B1[19] = (col11_s1)[1];
+        { const lanes out_lanes = col11_s1; o_B[19] = out_lanes[0]; o_B1[19] = out_lanes[1]; }
 
-        o_B[20] = (col12_s1)[0];
-        o_B1[20] = (col12_s1)[1];
+        { const lanes out_lanes = col12_s1; o_B[20] = out_lanes[0]; o_B1[20] = out_lanes[1]; }
 
-        o_B[21] = (col10_s2)[0];
-        o_B1[21] = (col10_s2)[1];
+        { const lanes out_lanes = col10_s2; o_B[21] = out_lanes[0]; o_B1[21] = out_lanes[1]; }
 
-        o_B[22] = (col11_s2)[0];
-        o_B1[22] = (col11_s2)[1];
+        { const lanes out_lanes = col11_s2; o_B[22] = out_lanes[0]; o_B1[22] = out_lanes[1]; }
 
-        o_B[23] = (col12_s2)[0];
-        o_B1[23] = (col12_s2)[1];
+        { const lanes out_lanes = col12_s2; o_B[23] = out_lanes[0]; o_B1[23] = out_lanes[1]; }
 
-        o_B[24] = (col10_s3)[0];
-        o_B1[24] = (col10_s3)[1];
+        { const lanes out_lanes = col10_s3; o_B[24] = out_lanes[0]; o_B1[24] = out_lanes[1]; }
 
-        o_B[25] = (col11_s3)[0];
-        o_B1[25] = (col11_s3)[1];
+        { const lanes out_lanes = col11_s3; o_B[25] = out_lanes[0]; o_B1[25] = out_lanes[1]; }
 
-        o_B[26] = (col12_s3)[0];
-        o_B1[26] = (col12_s3)[1];
+        { const lanes out_lanes = col12_s3; o_B[26] = out_lanes[0]; o_B1[26] = out_lanes[1]; }
 
-        o_B[27] = (col10_s4)[0];
-        o_B1[27] = (col10_s4)[1];
+        { const lanes out_lanes = col10_s4; o_B[27] = out_lanes[0]; o_B1[27] = out_lanes[1]; }
 
-        o_B[28] = (col11_s4)[0];
-        o_B1[28] = (col11_s4)[1];
+        { const lanes out_lanes = col11_s4; o_B[28] = out_lanes[0]; o_B1[28] = out_lanes[1]; }
 
-        o_B[29] = (col12_s4)[0];
-        o_B1[29] = (col12_s4)[1];
+        { const lanes out_lanes = col12_s4; o_B[29] = out_lanes[0]; o_B1[29] = out_lanes[1]; }
 
         double *o_F0 = out_F0 + k * stride_F0;
         double *o_F01 = out_F0 + k1 * stride_F0;
@@ -7318,25 +7156,19 @@ void flexaero_s1_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[4] = o_F01[4] = 0;
 
-        o_F0[5] = (qdd_s0)[0];
-        o_F01[5] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_F0[5] = out_lanes[0]; o_F01[5] = out_lanes[1]; }
 
-        o_F0[6] = (qdd_s1)[0];
-        o_F01[6] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_F0[6] = out_lanes[0]; o_F01[6] = out_lanes[1]; }
 
-        o_F0[7] = (qdd_s2)[0];
-        o_F01[7] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_F0[7] = out_lanes[0]; o_F01[7] = out_lanes[1]; }
 
-        o_F0[8] = (qdd_s3)[0];
-        o_F01[8] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_F0[8] = out_lanes[0]; o_F01[8] = out_lanes[1]; }
 
-        o_F0[9] = (qdd_s4)[0];
-        o_F01[9] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_F0[9] = out_lanes[0]; o_F01[9] = out_lanes[1]; }
 
         double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
         double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
-        o_sin_alpha[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[0];
-        o_sin_alpha1[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[1];
+        { const lanes out_lanes = v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)); o_sin_alpha[0] = out_lanes[0]; o_sin_alpha1[0] = out_lanes[1]; }
 
     }
 }
@@ -7960,35 +7792,25 @@ void flexaero_s1_rhs(long P, const double *in_x, const double *in_u, const doubl
         const lanes qdd_s0 = chol_r0*(qdd_y0 - chol_l1_0*qdd_s1 - chol_l2_0*qdd_s2 - chol_l3_0*qdd_s3 - chol_l4_0*qdd_s4);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (roll_dot)[0];
-        o_xdot1[0] = (roll_dot)[1];
+        { const lanes out_lanes = roll_dot; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (pitch_dot)[0];
-        o_xdot1[1] = (pitch_dot)[1];
+        { const lanes out_lanes = pitch_dot; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (yaw_dot)[0];
-        o_xdot1[2] = (yaw_dot)[1];
+        { const lanes out_lanes = yaw_dot; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (theta_dot_1)[0];
-        o_xdot1[3] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (psi_dot_1)[0];
-        o_xdot1[4] = (psi_dot_1)[1];
+        { const lanes out_lanes = psi_dot_1; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (qdd_s0)[0];
-        o_xdot1[5] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (qdd_s1)[0];
-        o_xdot1[6] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (qdd_s2)[0];
-        o_xdot1[7] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
-        o_xdot[8] = (qdd_s3)[0];
-        o_xdot1[8] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_xdot[8] = out_lanes[0]; o_xdot1[8] = out_lanes[1]; }
 
-        o_xdot[9] = (qdd_s4)[0];
-        o_xdot1[9] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_xdot[9] = out_lanes[0]; o_xdot1[9] = out_lanes[1]; }
 
     }
 }
@@ -8567,38 +8389,27 @@ void flexaero_s1_rhs_quaternion(long P, const double *in_x, const double *in_u, 
         const lanes nudot_s0 = chol_r0*(nudot_y0 - chol_l1_0*nudot_s1 - chol_l2_0*nudot_s2 - chol_l3_0*nudot_s3 - chol_l4_0*nudot_s4);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (x78)[0];
-        o_xdot1[0] = (x78)[1];
+        { const lanes out_lanes = x78; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (x79)[0];
-        o_xdot1[1] = (x79)[1];
+        { const lanes out_lanes = x79; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (x82)[0];
-        o_xdot1[2] = (x82)[1];
+        { const lanes out_lanes = x82; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (x83)[0];
-        o_xdot1[3] = (x83)[1];
+        { const lanes out_lanes = x83; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (theta_dot_1)[0];
-        o_xdot1[4] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (psi_dot_1)[0];
-        o_xdot1[5] = (psi_dot_1)[1];
+        { const lanes out_lanes = psi_dot_1; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (nudot_s0)[0];
-        o_xdot1[6] = (nudot_s0)[1];
+        { const lanes out_lanes = nudot_s0; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (nudot_s1)[0];
-        o_xdot1[7] = (nudot_s1)[1];
+        { const lanes out_lanes = nudot_s1; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
-        o_xdot[8] = (nudot_s2)[0];
-        o_xdot1[8] = (nudot_s2)[1];
+        { const lanes out_lanes = nudot_s2; o_xdot[8] = out_lanes[0]; o_xdot1[8] = out_lanes[1]; }
 
-        o_xdot[9] = (nudot_s3)[0];
-        o_xdot1[9] = (nudot_s3)[1];
+        { const lanes out_lanes = nudot_s3; o_xdot[9] = out_lanes[0]; o_xdot1[9] = out_lanes[1]; }
 
-        o_xdot[10] = (nudot_s4)[0];
-        o_xdot1[10] = (nudot_s4)[1];
+        { const lanes out_lanes = nudot_s4; o_xdot[10] = out_lanes[0]; o_xdot1[10] = out_lanes[1]; }
 
     }
 }
@@ -8767,8 +8578,7 @@ void flexaero_s1_energy(long P, const double *in_x, const double *in_p, double *
         const lanes energy = U_gg + (1.0/2.0)*M_0_0*omega_x*omega_x + (1.0/2.0)*M_1_1*omega_y*omega_y + (1.0/2.0)*M_2_2*omega_z*omega_z + (1.0/2.0)*M_3_3*theta_dot_1*theta_dot_1 + (1.0/2.0)*M_4_4*psi_dot_1*psi_dot_1 + (1.0/2.0)*k_1*theta_1*theta_1 + (1.0/2.0)*kp_1*psi_1*psi_1 - 1.0/2.0*omega_f_x*(I_sys_xx*omega_f_x + I_sys_xy*omega_f_y + I_sys_xz*omega_f_z) - 1.0/2.0*omega_f_y*(I_sys_xy*omega_f_x + I_sys_yy*omega_f_y + I_sys_yz*omega_f_z) - 1.0/2.0*omega_f_z*(I_sys_xz*omega_f_x + I_sys_yz*omega_f_y + I_sys_zz*omega_f_z) + M_0_1*omega_x*omega_y + M_0_2*omega_x*omega_z + M_0_3*omega_x*theta_dot_1 + M_0_4*omega_x*psi_dot_1 + M_1_2*omega_y*omega_z + M_1_3*omega_y*theta_dot_1 + M_1_4*omega_y*psi_dot_1 + M_2_3*omega_z*theta_dot_1 + M_2_4*omega_z*psi_dot_1 + M_3_4*psi_dot_1*theta_dot_1;
         double *o = out + k * 1;
         double *o1 = out + k1 * 1;
-        o[0] = (energy)[0];
-        o1[0] = (energy)[1];
+        { const lanes out_lanes = energy; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
     }
 }
@@ -8901,14 +8711,11 @@ void flexaero_s1_angular_momentum(long P, const double *in_x, const double *in_p
         const lanes H_ref_z = H_x*R_20 + H_y*R_21 + H_z*R_22;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (H_ref_x)[0];
-        o1[0] = (H_ref_x)[1];
+        { const lanes out_lanes = H_ref_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (H_ref_y)[0];
-        o1[1] = (H_ref_y)[1];
+        { const lanes out_lanes = H_ref_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (H_ref_z)[0];
-        o1[2] = (H_ref_z)[1];
+        { const lanes out_lanes = H_ref_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }

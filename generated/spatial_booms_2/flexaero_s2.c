@@ -263,152 +263,103 @@ void flexaero_s2_mass_matrix(long P, const double *in_q, const double *in_p, dou
         const lanes M_6_6 = x6*(-x51*x61 - x51*x62 - x51*x63) + x8*t_2_Omega_6*t_2_Omega_6 + J_2*(p_turned_2_x*p_turned_2_x + p_turned_2_y*p_turned_2_y + p_turned_2_z*p_turned_2_z) + m_2*(x61 + x62 + x63);
         double *o = out + k * 49;
         double *o1 = out + k1 * 49;
-        o[0] = (M_0_0)[0];
-        o1[0] = (M_0_0)[1];
+        { const lanes out_lanes = M_0_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1)[0];
-        o1[1] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2)[0];
-        o1[2] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3)[0];
-        o1[3] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_4)[0];
-        o1[4] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_0_5)[0];
-        o1[5] = (M_0_5)[1];
+        { const lanes out_lanes = M_0_5; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_0_6)[0];
-        o1[6] = (M_0_6)[1];
+        { const lanes out_lanes = M_0_6; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_0_1)[0];
-        o1[7] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_1_1)[0];
-        o1[8] = (M_1_1)[1];
+        { const lanes out_lanes = M_1_1; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_1_2)[0];
-        o1[9] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_1_3)[0];
-        o1[10] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_1_4)[0];
-        o1[11] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_1_5)[0];
-        o1[12] = (M_1_5)[1];
+        { const lanes out_lanes = M_1_5; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_1_6)[0];
-        o1[13] = (M_1_6)[1];
+        { const lanes out_lanes = M_1_6; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_0_2)[0];
-        o1[14] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_1_2)[0];
-        o1[15] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_2_2)[0];
-        o1[16] = (M_2_2)[1];
+        { const lanes out_lanes = M_2_2; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (M_2_3)[0];
-        o1[17] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (M_2_4)[0];
-        o1[18] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_2_5)[0];
-        o1[19] = (M_2_5)[1];
+        { const lanes out_lanes = M_2_5; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_2_6)[0];
-        o1[20] = (M_2_6)[1];
+        { const lanes out_lanes = M_2_6; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_0_3)[0];
-        o1[21] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (M_1_3)[0];
-        o1[22] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (M_2_3)[0];
-        o1[23] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_3_3)[0];
-        o1[24] = (M_3_3)[1];
+        { const lanes out_lanes = M_3_3; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (M_3_4)[0];
-        o1[25] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (M_3_5)[0];
-        o1[26] = (M_3_5)[1];
+        { const lanes out_lanes = M_3_5; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (M_3_6)[0];
-        o1[27] = (M_3_6)[1];
+        { const lanes out_lanes = M_3_6; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (M_0_4)[0];
-        o1[28] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (M_1_4)[0];
-        o1[29] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (M_2_4)[0];
-        o1[30] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (M_3_4)[0];
-        o1[31] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (M_4_4)[0];
-        o1[32] = (M_4_4)[1];
+        { const lanes out_lanes = M_4_4; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (M_4_5)[0];
-        o1[33] = (M_4_5)[1];
+        { const lanes out_lanes = M_4_5; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (M_4_6)[0];
-        o1[34] = (M_4_6)[1];
+        { const lanes out_lanes = M_4_6; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (M_0_5)[0];
-        o1[35] = (M_0_5)[1];
+        { const lanes out_lanes = M_0_5; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (M_1_5)[0];
-        o1[36] = (M_1_5)[1];
+        { const lanes out_lanes = M_1_5; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (M_2_5)[0];
-        o1[37] = (M_2_5)[1];
+        { const lanes out_lanes = M_2_5; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (M_3_5)[0];
-        o1[38] = (M_3_5)[1];
+        { const lanes out_lanes = M_3_5; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (M_4_5)[0];
-        o1[39] = (M_4_5)[1];
+        { const lanes out_lanes = M_4_5; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (M_5_5)[0];
-        o1[40] = (M_5_5)[1];
+        { const lanes out_lanes = M_5_5; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (M_5_6)[0];
-        o1[41] = (M_5_6)[1];
+        { const lanes out_lanes = M_5_6; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (M_0_6)[0];
-        o1[42] = (M_0_6)[1];
+        { const lanes out_lanes = M_0_6; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (M_1_6)[0];
-        o1[43] = (M_1_6)[1];
+        { const lanes out_lanes = M_1_6; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (M_2_6)[0];
-        o1[44] = (M_2_6)[1];
+        { const lanes out_lanes = M_2_6; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (M_3_6)[0];
-        o1[45] = (M_3_6)[1];
+        { const lanes out_lanes = M_3_6; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (M_4_6)[0];
-        o1[46] = (M_4_6)[1];
+        { const lanes out_lanes = M_4_6; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (M_5_6)[0];
-        o1[47] = (M_5_6)[1];
+        { const lanes out_lanes = M_5_6; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (M_6_6)[0];
-        o1[48] = (M_6_6)[1];
+        { const lanes out_lanes = M_6_6; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
     }
 }
@@ -1296,26 +1247,19 @@ void flexaero_s2_forcing(long P, const double *in_q, const double *in_qd, const 
         const lanes f_6 = -U_gg__d_psi_2 + x167*(-x252*F_tot_x - x253*F_tot_y - x254*F_tot_z) + F_2_x*V_2_psi_2_x + F_2_y*V_2_psi_2_y + F_2_z*V_2_psi_2_z - x167*(-x240*x253 - x241*x254 - x242*x252) - bp_2*psi_dot_2 - hq_2_x*p_turned_2_x - hq_2_y*p_turned_2_y - hq_2_z*p_turned_2_z - kp_2*psi_2 - m_2*(V_2_psi_2_x*aq_2_x + V_2_psi_2_y*aq_2_y + V_2_psi_2_z*aq_2_z);
         double *o = out + k * 7;
         double *o1 = out + k1 * 7;
-        o[0] = (f_0)[0];
-        o1[0] = (f_0)[1];
+        { const lanes out_lanes = f_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1)[0];
-        o1[1] = (f_1)[1];
+        { const lanes out_lanes = f_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2)[0];
-        o1[2] = (f_2)[1];
+        { const lanes out_lanes = f_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3)[0];
-        o1[3] = (f_3)[1];
+        { const lanes out_lanes = f_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_4)[0];
-        o1[4] = (f_4)[1];
+        { const lanes out_lanes = f_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_5)[0];
-        o1[5] = (f_5)[1];
+        { const lanes out_lanes = f_5; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_6)[0];
-        o1[6] = (f_6)[1];
+        { const lanes out_lanes = f_6; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
     }
 }
@@ -4888,152 +4832,103 @@ void flexaero_s2_jacobian_q(long P, const double *in_q, const double *in_qd, con
         const lanes E_6__d_psi_2 = f_6__d_psi_2 - M_0_6__d_psi_2*roll_ddot - M_1_6__d_psi_2*pitch_ddot - M_2_6__d_psi_2*yaw_ddot - M_3_6__d_psi_2*theta_ddot_1 - M_4_6__d_psi_2*theta_ddot_2 - M_5_6__d_psi_2*psi_ddot_1 - M_6_6__d_psi_2*psi_ddot_2;
         double *o = out + k * 49;
         double *o1 = out + k1 * 49;
-        o[0] = (E_0__d_roll)[0];
-        o1[0] = (E_0__d_roll)[1];
+        { const lanes out_lanes = E_0__d_roll; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (E_0__d_pitch)[0];
-        o1[1] = (E_0__d_pitch)[1];
+        { const lanes out_lanes = E_0__d_pitch; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_yaw)[0];
-        o1[2] = (f_0__d_yaw)[1];
+        { const lanes out_lanes = f_0__d_yaw; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (E_0__d_theta_1)[0];
-        o1[3] = (E_0__d_theta_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (E_0__d_theta_2)[0];
-        o1[4] = (E_0__d_theta_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (E_0__d_psi_1)[0];
-        o1[5] = (E_0__d_psi_1)[1];
+        { const lanes out_lanes = E_0__d_psi_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (E_0__d_psi_2)[0];
-        o1[6] = (E_0__d_psi_2)[1];
+        { const lanes out_lanes = E_0__d_psi_2; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (E_1__d_roll)[0];
-        o1[7] = (E_1__d_roll)[1];
+        { const lanes out_lanes = E_1__d_roll; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (E_1__d_pitch)[0];
-        o1[8] = (E_1__d_pitch)[1];
+        { const lanes out_lanes = E_1__d_pitch; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_yaw)[0];
-        o1[9] = (f_1__d_yaw)[1];
+        { const lanes out_lanes = f_1__d_yaw; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (E_1__d_theta_1)[0];
-        o1[10] = (E_1__d_theta_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (E_1__d_theta_2)[0];
-        o1[11] = (E_1__d_theta_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (E_1__d_psi_1)[0];
-        o1[12] = (E_1__d_psi_1)[1];
+        { const lanes out_lanes = E_1__d_psi_1; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (E_1__d_psi_2)[0];
-        o1[13] = (E_1__d_psi_2)[1];
+        { const lanes out_lanes = E_1__d_psi_2; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (E_2__d_roll)[0];
-        o1[14] = (E_2__d_roll)[1];
+        { const lanes out_lanes = E_2__d_roll; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (E_2__d_pitch)[0];
-        o1[15] = (E_2__d_pitch)[1];
+        { const lanes out_lanes = E_2__d_pitch; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_2__d_yaw)[0];
-        o1[16] = (f_2__d_yaw)[1];
+        { const lanes out_lanes = f_2__d_yaw; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (E_2__d_theta_1)[0];
-        o1[17] = (E_2__d_theta_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (E_2__d_theta_2)[0];
-        o1[18] = (E_2__d_theta_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (E_2__d_psi_1)[0];
-        o1[19] = (E_2__d_psi_1)[1];
+        { const lanes out_lanes = E_2__d_psi_1; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (E_2__d_psi_2)[0];
-        o1[20] = (E_2__d_psi_2)[1];
+        { const lanes out_lanes = E_2__d_psi_2; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (E_3__d_roll)[0];
-        o1[21] = (E_3__d_roll)[1];
+        { const lanes out_lanes = E_3__d_roll; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (E_3__d_pitch)[0];
-        o1[22] = (E_3__d_pitch)[1];
+        { const lanes out_lanes = E_3__d_pitch; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_3__d_yaw)[0];
-        o1[23] = (f_3__d_yaw)[1];
+        { const lanes out_lanes = f_3__d_yaw; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (E_3__d_theta_1)[0];
-        o1[24] = (E_3__d_theta_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (E_3__d_theta_2)[0];
-        o1[25] = (E_3__d_theta_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (E_3__d_psi_1)[0];
-        o1[26] = (E_3__d_psi_1)[1];
+        { const lanes out_lanes = E_3__d_psi_1; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (E_3__d_psi_2)[0];
-        o1[27] = (E_3__d_psi_2)[1];
+        { const lanes out_lanes = E_3__d_psi_2; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (E_4__d_roll)[0];
-        o1[28] = (E_4__d_roll)[1];
+        { const lanes out_lanes = E_4__d_roll; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (E_4__d_pitch)[0];
-        o1[29] = (E_4__d_pitch)[1];
+        { const lanes out_lanes = E_4__d_pitch; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_4__d_yaw)[0];
-        o1[30] = (f_4__d_yaw)[1];
+        { const lanes out_lanes = f_4__d_yaw; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (E_4__d_theta_1)[0];
-        o1[31] = (E_4__d_theta_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (E_4__d_theta_2)[0];
-        o1[32] = (E_4__d_theta_2)[1];
+        { const lanes out_lanes = E_4__d_theta_2; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (E_4__d_psi_1)[0];
-        o1[33] = (E_4__d_psi_1)[1];
+        { const lanes out_lanes = E_4__d_psi_1; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (E_4__d_psi_2)[0];
-        o1[34] = (E_4__d_psi_2)[1];
+        { const lanes out_lanes = E_4__d_psi_2; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (E_5__d_roll)[0];
-        o1[35] = (E_5__d_roll)[1];
+        { const lanes out_lanes = E_5__d_roll; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (E_5__d_pitch)[0];
-        o1[36] = (E_5__d_pitch)[1];
+        { const lanes out_lanes = E_5__d_pitch; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_5__d_yaw)[0];
-        o1[37] = (f_5__d_yaw)[1];
+        { const lanes out_lanes = f_5__d_yaw; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (E_5__d_theta_1)[0];
-        o1[38] = (E_5__d_theta_1)[1];
+        { const lanes out_lanes = E_5__d_theta_1; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (E_5__d_theta_2)[0];
-        o1[39] = (E_5__d_theta_2)[1];
+        { const lanes out_lanes = E_5__d_theta_2; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (E_5__d_psi_1)[0];
-        o1[40] = (E_5__d_psi_1)[1];
+        { const lanes out_lanes = E_5__d_psi_1; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (E_5__d_psi_2)[0];
-        o1[41] = (E_5__d_psi_2)[1];
+        { const lanes out_lanes = E_5__d_psi_2; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (E_6__d_roll)[0];
-        o1[42] = (E_6__d_roll)[1];
+        { const lanes out_lanes = E_6__d_roll; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (E_6__d_pitch)[0];
-        o1[43] = (E_6__d_pitch)[1];
+        { const lanes out_lanes = E_6__d_pitch; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_6__d_yaw)[0];
-        o1[44] = (f_6__d_yaw)[1];
+        { const lanes out_lanes = f_6__d_yaw; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (E_6__d_theta_1)[0];
-        o1[45] = (E_6__d_theta_1)[1];
+        { const lanes out_lanes = E_6__d_theta_1; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (E_6__d_theta_2)[0];
-        o1[46] = (E_6__d_theta_2)[1];
+        { const lanes out_lanes = E_6__d_theta_2; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (E_6__d_psi_1)[0];
-        o1[47] = (E_6__d_psi_1)[1];
+        { const lanes out_lanes = E_6__d_psi_1; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (E_6__d_psi_2)[0];
-        o1[48] = (E_6__d_psi_2)[1];
+        { const lanes out_lanes = E_6__d_psi_2; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
     }
 }
@@ -6556,152 +6451,103 @@ void flexaero_s2_jacobian_qd(long P, const double *in_q, const double *in_qd, co
         const lanes f_6__d_psi_dot_2 = -bp_2 + x490*aq_2_x__d_psi_dot_2 + x492*aq_2_y__d_psi_dot_2 + x494*aq_2_z__d_psi_dot_2 + F_2_x__d_psi_dot_2*V_2_psi_2_x + F_2_y__d_psi_dot_2*V_2_psi_2_y + F_2_z__d_psi_dot_2*V_2_psi_2_z - x495*F_2_x__d_psi_dot_2 - x496*F_2_y__d_psi_dot_2 - x497*F_2_z__d_psi_dot_2 - hq_2_x__d_psi_dot_2*p_turned_2_x - hq_2_y__d_psi_dot_2*p_turned_2_y - hq_2_z__d_psi_dot_2*p_turned_2_z;
         double *o = out + k * 49;
         double *o1 = out + k1 * 49;
-        o[0] = (f_0__d_roll_dot)[0];
-        o1[0] = (f_0__d_roll_dot)[1];
+        { const lanes out_lanes = f_0__d_roll_dot; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_pitch_dot)[0];
-        o1[1] = (f_0__d_pitch_dot)[1];
+        { const lanes out_lanes = f_0__d_pitch_dot; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_yaw_dot)[0];
-        o1[2] = (f_0__d_yaw_dot)[1];
+        { const lanes out_lanes = f_0__d_yaw_dot; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_1)[0];
-        o1[3] = (f_0__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_dot_2)[0];
-        o1[4] = (f_0__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_0__d_psi_dot_1)[0];
-        o1[5] = (f_0__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_0__d_psi_dot_1; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_0__d_psi_dot_2)[0];
-        o1[6] = (f_0__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_0__d_psi_dot_2; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_1__d_roll_dot)[0];
-        o1[7] = (f_1__d_roll_dot)[1];
+        { const lanes out_lanes = f_1__d_roll_dot; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_1__d_pitch_dot)[0];
-        o1[8] = (f_1__d_pitch_dot)[1];
+        { const lanes out_lanes = f_1__d_pitch_dot; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_1__d_yaw_dot)[0];
-        o1[9] = (f_1__d_yaw_dot)[1];
+        { const lanes out_lanes = f_1__d_yaw_dot; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_1__d_theta_dot_1)[0];
-        o1[10] = (f_1__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_1__d_theta_dot_2)[0];
-        o1[11] = (f_1__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_1__d_psi_dot_1)[0];
-        o1[12] = (f_1__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_1__d_psi_dot_1; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_1__d_psi_dot_2)[0];
-        o1[13] = (f_1__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_1__d_psi_dot_2; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_2__d_roll_dot)[0];
-        o1[14] = (f_2__d_roll_dot)[1];
+        { const lanes out_lanes = f_2__d_roll_dot; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_2__d_pitch_dot)[0];
-        o1[15] = (f_2__d_pitch_dot)[1];
+        { const lanes out_lanes = f_2__d_pitch_dot; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_2__d_yaw_dot)[0];
-        o1[16] = (f_2__d_yaw_dot)[1];
+        { const lanes out_lanes = f_2__d_yaw_dot; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_2__d_theta_dot_1)[0];
-        o1[17] = (f_2__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_2__d_theta_dot_2)[0];
-        o1[18] = (f_2__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_2__d_psi_dot_1)[0];
-        o1[19] = (f_2__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_2__d_psi_dot_1; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_2__d_psi_dot_2)[0];
-        o1[20] = (f_2__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_2__d_psi_dot_2; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_3__d_roll_dot)[0];
-        o1[21] = (f_3__d_roll_dot)[1];
+        { const lanes out_lanes = f_3__d_roll_dot; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_3__d_pitch_dot)[0];
-        o1[22] = (f_3__d_pitch_dot)[1];
+        { const lanes out_lanes = f_3__d_pitch_dot; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_3__d_yaw_dot)[0];
-        o1[23] = (f_3__d_yaw_dot)[1];
+        { const lanes out_lanes = f_3__d_yaw_dot; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_3__d_theta_dot_1)[0];
-        o1[24] = (f_3__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_3__d_theta_dot_2)[0];
-        o1[25] = (f_3__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_3__d_psi_dot_1)[0];
-        o1[26] = (f_3__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_3__d_psi_dot_1; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_3__d_psi_dot_2)[0];
-        o1[27] = (f_3__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_3__d_psi_dot_2; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_4__d_roll_dot)[0];
-        o1[28] = (f_4__d_roll_dot)[1];
+        { const lanes out_lanes = f_4__d_roll_dot; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_4__d_pitch_dot)[0];
-        o1[29] = (f_4__d_pitch_dot)[1];
+        { const lanes out_lanes = f_4__d_pitch_dot; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_4__d_yaw_dot)[0];
-        o1[30] = (f_4__d_yaw_dot)[1];
+        { const lanes out_lanes = f_4__d_yaw_dot; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_4__d_theta_dot_1)[0];
-        o1[31] = (f_4__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_4__d_theta_dot_2)[0];
-        o1[32] = (f_4__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_4__d_psi_dot_1)[0];
-        o1[33] = (f_4__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_4__d_psi_dot_1; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_4__d_psi_dot_2)[0];
-        o1[34] = (f_4__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_4__d_psi_dot_2; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_5__d_roll_dot)[0];
-        o1[35] = (f_5__d_roll_dot)[1];
+        { const lanes out_lanes = f_5__d_roll_dot; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_5__d_pitch_dot)[0];
-        o1[36] = (f_5__d_pitch_dot)[1];
+        { const lanes out_lanes = f_5__d_pitch_dot; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_5__d_yaw_dot)[0];
-        o1[37] = (f_5__d_yaw_dot)[1];
+        { const lanes out_lanes = f_5__d_yaw_dot; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_5__d_theta_dot_1)[0];
-        o1[38] = (f_5__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_5__d_theta_dot_1; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_5__d_theta_dot_2)[0];
-        o1[39] = (f_5__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_5__d_theta_dot_2; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_5__d_psi_dot_1)[0];
-        o1[40] = (f_5__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_5__d_psi_dot_1; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_5__d_psi_dot_2)[0];
-        o1[41] = (f_5__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_5__d_psi_dot_2; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_6__d_roll_dot)[0];
-        o1[42] = (f_6__d_roll_dot)[1];
+        { const lanes out_lanes = f_6__d_roll_dot; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_6__d_pitch_dot)[0];
-        o1[43] = (f_6__d_pitch_dot)[1];
+        { const lanes out_lanes = f_6__d_pitch_dot; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_6__d_yaw_dot)[0];
-        o1[44] = (f_6__d_yaw_dot)[1];
+        { const lanes out_lanes = f_6__d_yaw_dot; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_6__d_theta_dot_1)[0];
-        o1[45] = (f_6__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_6__d_theta_dot_1; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_6__d_theta_dot_2)[0];
-        o1[46] = (f_6__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_6__d_theta_dot_2; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_6__d_psi_dot_1)[0];
-        o1[47] = (f_6__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_6__d_psi_dot_1; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_6__d_psi_dot_2)[0];
-        o1[48] = (f_6__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_6__d_psi_dot_2; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
     }
 }
@@ -6736,20 +6582,15 @@ void flexaero_s2_jacobian_u(long P, const double *in_q, const double *in_p, doub
 
         o[3] = o1[3] = 0;
 
-        o[4] = (cos_roll)[0];
-        o1[4] = (cos_roll)[1];
+        { const lanes out_lanes = cos_roll; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (sin_roll)[0];
-        o1[5] = (sin_roll)[1];
+        { const lanes out_lanes = sin_roll; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (sin_pitch)[0];
-        o1[6] = (sin_pitch)[1];
+        { const lanes out_lanes = sin_pitch; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_u_pitch)[0];
-        o1[7] = (f_2__d_u_pitch)[1];
+        { const lanes out_lanes = f_2__d_u_pitch; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (W_yaw_z)[0];
-        o1[8] = (W_yaw_z)[1];
+        { const lanes out_lanes = W_yaw_z; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
         o[9] = o1[9] = 0;
 
@@ -6983,11 +6824,9 @@ void flexaero_s2_boom_flow_angle(long P, const double *in_q, const double *in_qd
         const lanes sigma_perp_2 = v_sqrt(1 + w_perp_2_x*w_perp_2_x + w_perp_2_y*w_perp_2_y + w_perp_2_z*w_perp_2_z - shape_2);
         double *o = out + k * 2;
         double *o1 = out + k1 * 2;
-        o[0] = (shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1))[0];
-        o1[0] = (shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1))[1];
+        { const lanes out_lanes = shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1); o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2))[0];
-        o1[1] = (shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2))[1];
+        { const lanes out_lanes = shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2); o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
     }
 }
@@ -7230,17 +7069,13 @@ void flexaero_s2_boom_coefficients(long P, const double *in_q, const double *in_
         const lanes x39 = 1 - shape_2;
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (x38*C_D_1 + a_cyl_1*shape_1)[0];
-        o1[0] = (x38*C_D_1 + a_cyl_1*shape_1)[1];
+        { const lanes out_lanes = x38*C_D_1 + a_cyl_1*shape_1; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (x38*K_1 + b_cyl_1*shape_1)[0];
-        o1[1] = (x38*K_1 + b_cyl_1*shape_1)[1];
+        { const lanes out_lanes = x38*K_1 + b_cyl_1*shape_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (x39*C_D_2 + a_cyl_2*shape_2)[0];
-        o1[2] = (x39*C_D_2 + a_cyl_2*shape_2)[1];
+        { const lanes out_lanes = x39*C_D_2 + a_cyl_2*shape_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (x39*K_2 + b_cyl_2*shape_2)[0];
-        o1[3] = (x39*K_2 + b_cyl_2*shape_2)[1];
+        { const lanes out_lanes = x39*K_2 + b_cyl_2*shape_2; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -7517,23 +7352,17 @@ void flexaero_s2_boom_force(long P, const double *in_q, const double *in_qd, con
         const lanes F_ref_2_z = F_2_x*sin_pitch + F_2_y*R_21 + F_2_z*R_22;
         double *o = out + k * 6;
         double *o1 = out + k1 * 6;
-        o[0] = (F_ref_1_x)[0];
-        o1[0] = (F_ref_1_x)[1];
+        { const lanes out_lanes = F_ref_1_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_ref_1_y)[0];
-        o1[1] = (F_ref_1_y)[1];
+        { const lanes out_lanes = F_ref_1_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_ref_1_z)[0];
-        o1[2] = (F_ref_1_z)[1];
+        { const lanes out_lanes = F_ref_1_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (F_ref_2_x)[0];
-        o1[3] = (F_ref_2_x)[1];
+        { const lanes out_lanes = F_ref_2_x; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (F_ref_2_y)[0];
-        o1[4] = (F_ref_2_y)[1];
+        { const lanes out_lanes = F_ref_2_y; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (F_ref_2_z)[0];
-        o1[5] = (F_ref_2_z)[1];
+        { const lanes out_lanes = F_ref_2_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
     }
 }
@@ -7602,14 +7431,11 @@ void flexaero_s2_hub_force(long P, const double *in_q, const double *in_p, doubl
         const lanes F_ref_b_z = F_b_x*sin_pitch + F_b_y*R_21 + F_b_z*R_22;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (F_ref_b_x)[0];
-        o1[0] = (F_ref_b_x)[1];
+        { const lanes out_lanes = F_ref_b_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_ref_b_y)[0];
-        o1[1] = (F_ref_b_y)[1];
+        { const lanes out_lanes = F_ref_b_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_ref_b_z)[0];
-        o1[2] = (F_ref_b_z)[1];
+        { const lanes out_lanes = F_ref_b_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }
@@ -7719,23 +7545,17 @@ void flexaero_s2_body_positions(long P, const double *in_q, const double *in_p, 
 
         o[2] = o1[2] = 0;
 
-        o[3] = (r_ref_1_x)[0];
-        o1[3] = (r_ref_1_x)[1];
+        { const lanes out_lanes = r_ref_1_x; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (r_ref_1_y)[0];
-        o1[4] = (r_ref_1_y)[1];
+        { const lanes out_lanes = r_ref_1_y; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (r_ref_1_z)[0];
-        o1[5] = (r_ref_1_z)[1];
+        { const lanes out_lanes = r_ref_1_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (r_ref_2_x)[0];
-        o1[6] = (r_ref_2_x)[1];
+        { const lanes out_lanes = r_ref_2_x; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (r_ref_2_y)[0];
-        o1[7] = (r_ref_2_y)[1];
+        { const lanes out_lanes = r_ref_2_y; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (r_ref_2_z)[0];
-        o1[8] = (r_ref_2_z)[1];
+        { const lanes out_lanes = r_ref_2_z; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
     }
 }
@@ -12504,299 +12324,201 @@ void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, d
 
         o_A[97] = o_A1[97] = 1;
 
-        o_A[98] = (col0_s0)[0];
-        o_A1[98] = (col0_s0)[1];
+        { const lanes out_lanes = col0_s0; o_A[98] = out_lanes[0]; o_A1[98] = out_lanes[1]; }
 
-        o_A[99] = (col1_s0)[0];
-        o_A1[99] = (col1_s0)[1];
+        { const lanes out_lanes = col1_s0; o_A[99] = out_lanes[0]; o_A1[99] = out_lanes[1]; }
 
-        o_A[100] = (col2_s0)[0];
-        o_A1[100] = (col2_s0)[1];
+        { const lanes out_lanes = col2_s0; o_A[100] = out_lanes[0]; o_A1[100] = out_lanes[1]; }
 
-        o_A[101] = (col3_s0)[0];
-        o_A1[101] = (col3_s0)[1];
+        { const lanes out_lanes = col3_s0; o_A[101] = out_lanes[0]; o_A1[101] = out_lanes[1]; }
 
-        o_A[102] = (col4_s0)[0];
-        o_A1[102] = (col4_s0)[1];
+        { const lanes out_lanes = col4_s0; o_A[102] = out_lanes[0]; o_A1[102] = out_lanes[1]; }
 
-        o_A[103] = (col5_s0)[0];
-        o_A1[103] = (col5_s0)[1];
+        { const lanes out_lanes = col5_s0; o_A[103] = out_lanes[0]; o_A1[103] = out_lanes[1]; }
 
-        o_A[104] = (col6_s0)[0];
-        o_A1[104] = (col6_s0)[1];
+        { const lanes out_lanes = col6_s0; o_A[104] = out_lanes[0]; o_A1[104] = out_lanes[1]; }
 
-        o_A[105] = (col7_s0)[0];
-        o_A1[105] = (col7_s0)[1];
+        { const lanes out_lanes = col7_s0; o_A[105] = out_lanes[0]; o_A1[105] = out_lanes[1]; }
 
-        o_A[106] = (col8_s0)[0];
-        o_A1[106] = (col8_s0)[1];
+        { const lanes out_lanes = col8_s0; o_A[106] = out_lanes[0]; o_A1[106] = out_lanes[1]; }
 
-        o_A[107] = (col9_s0)[0];
-        o_A1[107] = (col9_s0)[1];
+        { const lanes out_lanes = col9_s0; o_A[107] = out_lanes[0]; o_A1[107] = out_lanes[1]; }
 
-        o_A[108] = (col10_s0)[0];
-        o_A1[108] = (col10_s0)[1];
+        { const lanes out_lanes = col10_s0; o_A[108] = out_lanes[0]; o_A1[108] = out_lanes[1]; }
 
-        o_A[109] = (col11_s0)[0];
-        o_A1[109] = (col11_s0)[1];
+        { const lanes out_lanes = col11_s0; o_A[109] = out_lanes[0]; o_A1[109] = out_lanes[1]; }
 
-        o_A[110] = (col12_s0)[0];
-        o_A1[110] = (col12_s0)[1];
+        { const lanes out_lanes = col12_s0; o_A[110] = out_lanes[0]; o_A1[110] = out_lanes[1]; }
 
-        o_A[111] = (col13_s0)[0];
-        o_A1[111] = (col13_s0)[1];
+        { const lanes out_lanes = col13_s0; o_A[111] = out_lanes[0]; o_A1[111] = out_lanes[1]; }
 
-        o_A[112] = (col0_s1)[0];
-        o_A1[112] = (col0_s1)[1];
+        { const lanes out_lanes = col0_s1; o_A[112] = out_lanes[0]; o_A1[112] = out_lanes[1]; }
 
-        o_A[113] = (col1_s1)[0];
-        o_A1[113] = (col1_s1)[1];
+        { const lanes out_lanes = col1_s1; o_A[113] = out_lanes[0]; o_A1[113] = out_lanes[1]; }
 
-        o_A[114] = (col2_s1)[0];
-        o_A1[114] = (col2_s1)[1];
+        { const lanes out_lanes = col2_s1; o_A[114] = out_lanes[0]; o_A1[114] = out_lanes[1]; }
 
-        o_A[115] = (col3_s1)[0];
-        o_A1[115] = (col3_s1)[1];
+        { const lanes out_lanes = col3_s1; o_A[115] = out_lanes[0]; o_A1[115] = out_lanes[1]; }
 
-        o_A[116] = (col4_s1)[0];
-        o_A1[116] = (col4_s1)[1];
+        { const lanes out_lanes = col4_s1; o_A[116] = out_lanes[0]; o_A1[116] = out_lanes[1]; }
 
-        o_A[117] = (col5_s1)[0];
-        o_A1[117] = (col5_s1)[1];
+        { const lanes out_lanes = col5_s1; o_A[117] = out_lanes[0]; o_A1[117] = out_lanes[1]; }
 
-        o_A[118] = (col6_s1)[0];
-        o_A1[118] = (col6_s1)[1];
+        { const lanes out_lanes = col6_s1; o_A[118] = out_lanes[0]; o_A1[118] = out_lanes[1]; }
 
-        o_A[119] = (col7_s1)[0];
-        o_A1[119] = (col7_s1)[1];
+        { const lanes out_lanes = col7_s1; o_A[119] = out_lanes[0]; o_A1[119] = out_lanes[1]; }
 
-        o_A[120] = (col8_s1)[0];
-        o_A1[120] = (col8_s1)[1];
+        { const lanes out_lanes = col8_s1; o_A[120] = out_lanes[0]; o_A1[120] = out_lanes[1]; }
 
-        o_A[121] = (col9_s1)[0];
-        o_A1[121] = (col9_s1)[1];
+        { const lanes out_lanes = col9_s1; o_A[121] = out_lanes[0]; o_A1[121] = out_lanes[1]; }
 
-        o_A[122] = (col10_s1)[0];
-        o_A1[122] = (col10_s1)[1];
+        { const lanes out_lanes = col10_s1; o_A[122] = out_lanes[0]; o_A1[122] = out_lanes[1]; }
 
-        o_A[123] = (col11_s1)[0];
-        o_A1[123] = (col11_s1)[1];
+        { const lanes out_lanes = col11_s1; o_A[123] = out_lanes[0]; o_A1[123] = out_lanes[1]; }
 
-        o_A[124] = (col12_s1)[0];
-        o_A1[124] = (col12_s1)[1];
+        { const lanes out_lanes = col12_s1; o_A[124] = out_lanes[0]; o_A1[124] = out_lanes[1]; }
 
-        o_A[125] = (col13_s1)[0];
-        o_A1[125] = (col13_s1)[1];
+        { const lanes out_lanes = col13_s1; o_A[125] = out_lanes[0]; o_A1[125] = out_lanes[1]; }
 
-        o_A[126] = (col0_s2)[0];
-        o_A1[126] = (col0_s2)[1];
+        { const lanes out_lanes = col0_s2; o_A[126] = out_lanes[0]; o_A1[126] = out_lanes[1]; }
 
-        o_A[127] = (col1_s2)[0];
-        o_A1[127] = (col1_s2)[1];
+        { const lanes out_lanes = col1_s2; o_A[127] = out_lanes[0]; o_A1[127] = out_lanes[1]; }
 
-        o_A[128] = (col2_s2)[0];
-        o_A1[128] = (col2_s2)[1];
+        { const lanes out_lanes = col2_s2; o_A[128] = out_lanes[0]; o_A1[128] = out_lanes[1]; }
 
-        o_A[129] = (col3_s2)[0];
-        o_A1[129] = (col3_s2)[1];
+        { const lanes out_lanes = col3_s2; o_A[129] = out_lanes[0]; o_A1[129] = out_lanes[1]; }
 
-        o_A[130] = (col4_s2)[0];
-        o_A1[130] = (col4_s2)[1];
+        { const lanes out_lanes = col4_s2; o_A[130] = out_lanes[0]; o_A1[130] = out_lanes[1]; }
 
-        o_A[131] = (col5_s2)[0];
-        o_A1[131] = (col5_s2)[1];
+        { const lanes out_lanes = col5_s2; o_A[131] = out_lanes[0]; o_A1[131] = out_lanes[1]; }
 
-        o_A[132] = (col6_s2)[0];
-        o_A1[132] = (col6_s2)[1];
+        { const lanes out_lanes = col6_s2; o_A[132] = out_lanes[0]; o_A1[132] = out_lanes[1]; }
 
-        o_A[133] = (col7_s2)[0];
-        o_A1[133] = (col7_s2)[1];
+        { const lanes out_lanes = col7_s2; o_A[133] = out_lanes[0]; o_A1[133] = out_lanes[1]; }
 
-        o_A[134] = (col8_s2)[0];
-        o_A1[134] = (col8_s2)[1];
+        { const lanes out_lanes = col8_s2; o_A[134] = out_lanes[0]; o_A1[134] = out_lanes[1]; }
 
-        o_A[135] = (col9_s2)[0];
-        o_A1[135] = (col9_s2)[1];
+        { const lanes out_lanes = col9_s2; o_A[135] = out_lanes[0]; o_A1[135] = out_lanes[1]; }
 
-        o_A[136] = (col10_s2)[0];
-        o_A1[136] = (col10_s2)[1];
+        { const lanes out_lanes = col10_s2; o_A[136] = out_lanes[0]; o_A1[136] = out_lanes[1]; }
 
-        o_A[137] = (col11_s2)[0];
-        o_A1[137] = (col11_s2)[1];
+        { const lanes out_lanes = col11_s2; o_A[137] = out_lanes[0]; o_A1[137] = out_lanes[1]; }
 
-        o_A[138] = (col12_s2)[0];
-        o_A1[138] = (col12_s2)[1];
+        { const lanes out_lanes = col12_s2; o_A[138] = out_lanes[0]; o_A1[138] = out_lanes[1]; }
 
-        o_A[139] = (col13_s2)[0];
-        o_A1[139] = (col13_s2)[1];
+        { const lanes out_lanes = col13_s2; o_A[139] = out_lanes[0]; o_A1[139] = out_lanes[1]; }
 
-        o_A[140] = (col0_s3)[0];
-        o_A1[140] = (col0_s3)[1];
+        { const lanes out_lanes = col0_s3; o_A[140] = out_lanes[0]; o_A1[140] = out_lanes[1]; }
 
-        o_A[141] = (col1_s3)[0];
-        o_A1[141] = (col1_s3)[1];
+        { const lanes out_lanes = col1_s3; o_A[141] = out_lanes[0]; o_A1[141] = out_lanes[1]; }
 
-        o_A[142] = (col2_s3)[0];
-        o_A1[142] = (col2_s3)[1];
+        { const lanes out_lanes = col2_s3; o_A[142] = out_lanes[0]; o_A1[142] = out_lanes[1]; }
 
-        o_A[143] = (col3_s3)[0];
-        o_A1[143] = (col3_s3)[1];
+        { const lanes out_lanes = col3_s3; o_A[143] = out_lanes[0]; o_A1[143] = out_lanes[1]; }
 
-        o_A[144] = (col4_s3)[0];
-        o_A1[144] = (col4_s3)[1];
+        { const lanes out_lanes = col4_s3; o_A[144] = out_lanes[0]; o_A1[144] = out_lanes[1]; }
 
-        o_A[145] = (col5_s3)[0];
-        o_A1[145] = (col5_s3)[1];
+        { const lanes out_lanes = col5_s3; o_A[145] = out_lanes[0]; o_A1[145] = out_lanes[1]; }
 
-        o_A[146] = (col6_s3)[0];
-        o_A1[146] = (col6_s3)[1];
+        { const lanes out_lanes = col6_s3; o_A[146] = out_lanes[0]; o_A1[146] = out_lanes[1]; }
 
-        o_A[147] = (col7_s3)[0];
-        o_A1[147] = (col7_s3)[1];
+        { const lanes out_lanes = col7_s3; o_A[147] = out_lanes[0]; o_A1[147] = out_lanes[1]; }
 
-        o_A[148] = (col8_s3)[0];
-        o_A1[148] = (col8_s3)[1];
+        { const lanes out_lanes = col8_s3; o_A[148] = out_lanes[0]; o_A1[148] = out_lanes[1]; }
 
-        o_A[149] = (col9_s3)[0];
-        o_A1[149] = (col9_s3)[1];
+        { const lanes out_lanes = col9_s3; o_A[149] = out_lanes[0]; o_A1[149] = out_lanes[1]; }
 
-        o_A[150] = (col10_s3)[0];
-        o_A1[150] = (col10_s3)[1];
+        { const lanes out_lanes = col10_s3; o_A[150] = out_lanes[0]; o_A1[150] = out_lanes[1]; }
 
-        o_A[151] = (col11_s3)[0];
-        o_A1[151] = (col11_s3)[1];
+        { const lanes out_lanes = col11_s3; o_A[151] = out_lanes[0]; o_A1[151] = out_lanes[1]; }
 
-        o_A[152] = (col12_s3)[0];
-        o_A1[152] = (col12_s3)[1];
+        { const lanes out_lanes = col12_s3; o_A[152] = out_lanes[0]; o_A1[152] = out_lanes[1]; }
 
-        o_A[153] = (col13_s3)[0];
-        o_A1[153] = (col13_s3)[1];
+        { const lanes out_lanes = col13_s3; o_A[153] = out_lanes[0]; o_A1[153] = out_lanes[1]; }
 
-        o_A[154] = (col0_s4)[0];
-        o_A1[154] = (col0_s4)[1];
+        { const lanes out_lanes = col0_s4; o_A[154] = out_lanes[0]; o_A1[154] = out_lanes[1]; }
 
-        o_A[155] = (col1_s4)[0];
-        o_A1[155] = (col1_s4)[1];
+        { const lanes out_lanes = col1_s4; o_A[155] = out_lanes[0]; o_A1[155] = out_lanes[1]; }
 
-        o_A[156] = (col2_s4)[0];
-        o_A1[156] = (col2_s4)[1];
+        { const lanes out_lanes = col2_s4; o_A[156] = out_lanes[0]; o_A1[156] = out_lanes[1]; }
 
-        o_A[157] = (col3_s4)[0];
-        o_A1[157] = (col3_s4)[1];
+        { const lanes out_lanes = col3_s4; o_A[157] = out_lanes[0]; o_A1[157] = out_lanes[1]; }
 
-        o_A[158] = (col4_s4)[0];
-        o_A1[158] = (col4_s4)[1];
+        { const lanes out_lanes = col4_s4; o_A[158] = out_lanes[0]; o_A1[158] = out_lanes[1]; }
 
-        o_A[159] = (col5_s4)[0];
-        o_A1[159] = (col5_s4)[1];
+        { const lanes out_lanes = col5_s4; o_A[159] = out_lanes[0]; o_A1[159] = out_lanes[1]; }
 
-        o_A[160] = (col6_s4)[0];
-        o_A1[160] = (col6_s4)[1];
+        { const lanes out_lanes = col6_s4; o_A[160] = out_lanes[0]; o_A1[160] = out_lanes[1]; }
 
-        o_A[161] = (col7_s4)[0];
-        o_A1[161] = (col7_s4)[1];
+        { const lanes out_lanes = col7_s4; o_A[161] = out_lanes[0]; o_A1[161] = out_lanes[1]; }
 
-        o_A[162] = (col8_s4)[0];
-        o_A1[162] = (col8_s4)[1];
+        { const lanes out_lanes = col8_s4; o_A[162] = out_lanes[0]; o_A1[162] = out_lanes[1]; }
 
-        o_A[163] = (col9_s4)[0];
-        o_A1[163] = (col9_s4)[1];
+        { const lanes out_lanes = col9_s4; o_A[163] = out_lanes[0]; o_A1[163] = out_lanes[1]; }
 
-        o_A[164] = (col10_s4)[0];
-        o_A1[164] = (col10_s4)[1];
+        { const lanes out_lanes = col10_s4; o_A[164] = out_lanes[0]; o_A1[164] = out_lanes[1]; }
 
-        o_A[165] = (col11_s4)[0];
-        o_A1[165] = (col11_s4)[1];
+        { const lanes out_lanes = col11_s4; o_A[165] = out_lanes[0]; o_A1[165] = out_lanes[1]; }
 
-        o_A[166] = (col12_s4)[0];
-        o_A1[166] = (col12_s4)[1];
+        { const lanes out_lanes = col12_s4; o_A[166] = out_lanes[0]; o_A1[166] = out_lanes[1]; }
 
-        o_A[167] = (col13_s4)[0];
-        o_A1[167] = (col13_s4)[1];
+        { const lanes out_lanes = col13_s4; o_A[167] = out_lanes[0]; o_A1[167] = out_lanes[1]; }
 
-        o_A[168] = (col0_s5)[0];
-        o_A1[168] = (col0_s5)[1];
+        { const lanes out_lanes = col0_s5; o_A[168] = out_lanes[0]; o_A1[168] = out_lanes[1]; }
 
-        o_A[169] = (col1_s5)[0];
-        o_A1[169] = (col1_s5)[1];
+        { const lanes out_lanes = col1_s5; o_A[169] = out_lanes[0]; o_A1[169] = out_lanes[1]; }
 
-        o_A[170] = (col2_s5)[0];
-        o_A1[170] = (col2_s5)[1];
+        { const lanes out_lanes = col2_s5; o_A[170] = out_lanes[0]; o_A1[170] = out_lanes[1]; }
 
-        o_A[171] = (col3_s5)[0];
-        o_A1[171] = (col3_s5)[1];
+        { const lanes out_lanes = col3_s5; o_A[171] = out_lanes[0]; o_A1[171] = out_lanes[1]; }
 
-        o_A[172] = (col4_s5)[0];
-        o_A1[172] = (col4_s5)[1];
+        { const lanes out_lanes = col4_s5; o_A[172] = out_lanes[0]; o_A1[172] = out_lanes[1]; }
 
-        o_A[173] = (col5_s5)[0];
-        o_A1[173] = (col5_s5)[1];
+        { const lanes out_lanes = col5_s5; o_A[173] = out_lanes[0]; o_A1[173] = out_lanes[1]; }
 
-        o_A[174] = (col6_s5)[0];
-        o_A1[174] = (col6_s5)[1];
+        { const lanes out_lanes = col6_s5; o_A[174] = out_lanes[0]; o_A1[174] = out_lanes[1]; }
 
-        o_A[175] = (col7_s5)[0];
-        o_A1[175] = (col7_s5)[1];
+        { const lanes out_lanes = col7_s5; o_A[175] = out_lanes[0]; o_A1[175] = out_lanes[1]; }
 
-        o_A[176] = (col8_s5)[0];
-        o_A1[176] = (col8_s5)[1];
+        { const lanes out_lanes = col8_s5; o_A[176] = out_lanes[0]; o_A1[176] = out_lanes[1]; }
 
-        o_A[177] = (col9_s5)[0];
-        o_A1[177] = (col9_s5)[1];
+        { const lanes out_lanes = col9_s5; o_A[177] = out_lanes[0]; o_A1[177] = out_lanes[1]; }
 
-        o_A[178] = (col10_s5)[0];
-        o_A1[178] = (col10_s5)[1];
+        { const lanes out_lanes = col10_s5; o_A[178] = out_lanes[0]; o_A1[178] = out_lanes[1]; }
 
-        o_A[179] = (col11_s5)[0];
-        o_A1[179] = (col11_s5)[1];
+        { const lanes out_lanes = col11_s5; o_A[179] = out_lanes[0]; o_A1[179] = out_lanes[1]; }
 
-        o_A[180] = (col12_s5)[0];
-        o_A1[180] = (col12_s5)[1];
+        { const lanes out_lanes = col12_s5; o_A[180] = out_lanes[0]; o_A1[180] = out_lanes[1]; }
 
-        o_A[181] = (col13_s5)[0];
-        o_A1[181] = (col13_s5)[1];
+        { const lanes out_lanes = col13_s5; o_A[181] = out_lanes[0]; o_A1[181] = out_lanes[1]; }
 
-        o_A[182] = (col0_s6)[0];
-        o_A1[182] = (col0_s6)[1];
+        { const lanes out_lanes = col0_s6; o_A[182] = out_lanes[0]; o_A1[182] = out_lanes[1]; }
 
-        o_A[183] = (col1_s6)[0];
-        o_A1[183] = (col1_s6)[1];
+        { const lanes out_lanes = col1_s6; o_A[183] = out_lanes[0]; o_A1[183] = out_lanes[1]; }
 
-        o_A[184] = (col2_s6)[0];
-        o_A1[184] = (col2_s6)[1];
+        { const lanes out_lanes = col2_s6; o_A[184] = out_lanes[0]; o_A1[184] = out_lanes[1]; }
 
-        o_A[185] = (col3_s6)[0];
-        o_A1[185] = (col3_s6)[1];
+        { const lanes out_lanes = col3_s6; o_A[185] = out_lanes[0]; o_A1[185] = out_lanes[1]; }
 
-        o_A[186] = (col4_s6)[0];
-        o_A1[186] = (col4_s6)[1];
+        { const lanes out_lanes = col4_s6; o_A[186] = out_lanes[0]; o_A1[186] = out_lanes[1]; }
 
-        o_A[187] = (col5_s6)[0];
-        o_A1[187] = (col5_s6)[1];
+        { const lanes out_lanes = col5_s6; o_A[187] = out_lanes[0]; o_A1[187] = out_lanes[1]; }
 
-        o_A[188] = (col6_s6)[0];
-        o_A1[188] = (col6_s6)[1];
+        { const lanes out_lanes = col6_s6; o_A[188] = out_lanes[0]; o_A1[188] = out_lanes[1]; }
 
-        o_A[189] = (col7_s6)[0];
-        o_A1[189] = (col7_s6)[1];
+        { const lanes out_lanes = col7_s6; o_A[189] = out_lanes[0]; o_A1[189] = out_lanes[1]; }
 
-        o_A[190] = (col8_s6)[0];
-        o_A1[190] = (col8_s6)[1];
+        { const lanes out_lanes = col8_s6; o_A[190] = out_lanes[0]; o_A1[190] = out_lanes[1]; }
 
-        o_A[191] = (col9_s6)[0];
-        o_A1[191] = (col9_s6)[1];
+        { const lanes out_lanes = col9_s6; o_A[191] = out_lanes[0]; o_A1[191] = out_lanes[1]; }
 
-        o_A[192] = (col10_s6)[0];
-        o_A1[192] = (col10_s6)[1];
+        { const lanes out_lanes = col10_s6; o_A[192] = out_lanes[0]; o_A1[192] = out_lanes[1]; }
 
-        o_A[193] = (col11_s6)[0];
-        o_A1[193] = (col11_s6)[1];
+        { const lanes out_lanes = col11_s6; o_A[193] = out_lanes[0]; o_A1[193] = out_lanes[1]; }
 
-        o_A[194] = (col12_s6)[0];
-        o_A1[194] = (col12_s6)[1];
+        { const lanes out_lanes = col12_s6; o_A[194] = out_lanes[0]; o_A1[194] = out_lanes[1]; }
 
-        o_A[195] = (col13_s6)[0];
-        o_A1[195] = (col13_s6)[1];
+        { const lanes out_lanes = col13_s6; o_A[195] = out_lanes[0]; o_A1[195] = out_lanes[1]; }
 
         double *o_B = out_B + k * stride_B;
         double *o_B1 = out_B + k1 * stride_B;
@@ -12842,68 +12564,47 @@ void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, d
 
         o_B[20] = o_B1[20] = 0;
 
-        o_B[21] = (col14_s0)[0];
-        o_B1[21] = (col14_s0)[1];
+        { const lanes out_lanes = col14_s0; o_B[21] = out_lanes[0]; o_B1[21] = out_lanes[1]; }
 
-        o_B[22] = (col15_s0)[0];
-        o_B1[22] = (col15_s0)[1];
+        { const lanes out_lanes = col15_s0; o_B[22] = out_lanes[0]; o_B1[22] = out_lanes[1]; }
 
-        o_B[23] = (col16_s0)[0];
-        o_B1[23] = (col16_s0)[1];
+        { const lanes out_lanes = col16_s0; o_B[23] = out_lanes[0]; o_B1[23] = out_lanes[1]; }
 
-        o_B[24] = (col14_s1)[0];
-        o_B1[24] = (col14_s1)[1];
+        { const lanes out_lanes = col14_s1; o_B[24] = out_lanes[0]; o_B1[24] = out_lanes[1]; }
 
-        o_B[25] = (col15_s1)[0];
-        o_B1[25] = (col15_s1)[1];
+        { const lanes out_lanes = col15_s1; o_B[25] = out_lanes[0]; o_B1[25] = out_lanes[1]; }
 
-        o_B[26] = (col16_s1)[0];
-        o_B1[26] = (col16_s1)[1];
+        { const lanes out_lanes = col16_s1; o_B[26] = out_lanes[0]; o_B1[26] = out_lanes[1]; }
 
-        o_B[27] = (col14_s2)[0];
-        o_B1[27] = (col14_s2)[1];
+        { const lanes out_lanes = col14_s2; o_B[27] = out_lanes[0]; o_B1[27] = out_lanes[1]; }
 
-        o_B[28] = (col15_s2)[0];
-        o_B1[28] = (col15_s2)[1];
+        { const lanes out_lanes = col15_s2; o_B[28] = out_lanes[0]; o_B1[28] = out_lanes[1]; }
 
-        o_B[29] = (col16_s2)[0];
-        o_B1[29] = (col16_s2)[1];
+        { const lanes out_lanes = col16_s2; o_B[29] = out_lanes[0]; o_B1[29] = out_lanes[1]; }
 
-        o_B[30] = (col14_s3)[0];
-        o_B1[30] = (col14_s3)[1];
+        { const lanes out_lanes = col14_s3; o_B[30] = out_lanes[0]; o_B1[30] = out_lanes[1]; }
 
-        o_B[31] = (col15_s3)[0];
-        o_B1[31] = (col15_s3)[1];
+        { const lanes out_lanes = col15_s3; o_B[31] = out_lanes[0]; o_B1[31] = out_lanes[1]; }
 
-        o_B[32] = (col16_s3)[0];
-        o_B1[32] = (col16_s3)[1];
+        { const lanes out_lanes = col16_s3; o_B[32] = out_lanes[0]; o_B1[32] = out_lanes[1]; }
 
-        o_B[33] = (col14_s4)[0];
-        o_B1[33] = (col14_s4)[1];
+        { const lanes out_lanes = col14_s4; o_B[33] = out_lanes[0]; o_B1[33] = out_lanes[1]; }
 
-        o_B[34] = (col15_s4)[0];
-        o_B1[34] = (col15_s4)[1];
+        { const lanes out_lanes = col15_s4; o_B[34] = out_lanes[0]; o_B1[34] = out_lanes[1]; }
 
-        o_B[35] = (col16_s4)[0];
-        o_B1[35] = (col16_s4)[1];
+        { const lanes out_lanes = col16_s4; o_B[35] = out_lanes[0]; o_B1[35] = out_lanes[1]; }
 
-        o_B[36] = (col14_s5)[0];
-        o_B1[36] = (col14_s5)[1];
+        { const lanes out_lanes = col14_s5; o_B[36] = out_lanes[0]; o_B1[36] = out_lanes[1]; }
 
-        o_B[37] = (col15_s5)[0];
-        o_B1[37] = (col15_s5)[1];
+        { const lanes out_lanes = col15_s5; o_B[37] = out_lanes[0]; o_B1[37] = out_lanes[1]; }
 
-        o_B[38] = (col16_s5)[0];
-        o_B1[38] = (col16_s5)[1];
+        { const lanes out_lanes = col16_s5; o_B[38] = out_lanes[0]; o_B1[38] = out_lanes[1]; }
 
-        o_B[39] = (col14_s6)[0];
-        o_B1[39] = (col14_s6)[1];
+        { const lanes out_lanes = col14_s6; o_B[39] = out_lanes[0]; o_B1[39] = out_lanes[1]; }
 
-        o_B[40] = (col15_s6)[0];
-        o_B1[40] = (col15_s6)[1];
+        { const lanes out_lanes = col15_s6; o_B[40] = out_lanes[0]; o_B1[40] = out_lanes[1]; }
 
-        o_B[41] = (col16_s6)[0];
-        o_B1[41] = (col16_s6)[1];
+        { const lanes out_lanes = col16_s6; o_B[41] = out_lanes[0]; o_B1[41] = out_lanes[1]; }
 
         double *o_F0 = out_F0 + k * stride_F0;
         double *o_F01 = out_F0 + k1 * stride_F0;
@@ -12921,34 +12622,25 @@ void flexaero_s2_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[6] = o_F01[6] = 0;
 
-        o_F0[7] = (qdd_s0)[0];
-        o_F01[7] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_F0[7] = out_lanes[0]; o_F01[7] = out_lanes[1]; }
 
-        o_F0[8] = (qdd_s1)[0];
-        o_F01[8] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_F0[8] = out_lanes[0]; o_F01[8] = out_lanes[1]; }
 
-        o_F0[9] = (qdd_s2)[0];
-        o_F01[9] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_F0[9] = out_lanes[0]; o_F01[9] = out_lanes[1]; }
 
-        o_F0[10] = (qdd_s3)[0];
-        o_F01[10] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_F0[10] = out_lanes[0]; o_F01[10] = out_lanes[1]; }
 
-        o_F0[11] = (qdd_s4)[0];
-        o_F01[11] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_F0[11] = out_lanes[0]; o_F01[11] = out_lanes[1]; }
 
-        o_F0[12] = (qdd_s5)[0];
-        o_F01[12] = (qdd_s5)[1];
+        { const lanes out_lanes = qdd_s5; o_F0[12] = out_lanes[0]; o_F01[12] = out_lanes[1]; }
 
-        o_F0[13] = (qdd_s6)[0];
-        o_F01[13] = (qdd_s6)[1];
+        { const lanes out_lanes = qdd_s6; o_F0[13] = out_lanes[0]; o_F01[13] = out_lanes[1]; }
 
         double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
         double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
-        o_sin_alpha[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[0];
-        o_sin_alpha1[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[1];
+        { const lanes out_lanes = v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)); o_sin_alpha[0] = out_lanes[0]; o_sin_alpha1[0] = out_lanes[1]; }
 
-        o_sin_alpha[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[0];
-        o_sin_alpha1[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[1];
+        { const lanes out_lanes = v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)); o_sin_alpha[1] = out_lanes[0]; o_sin_alpha1[1] = out_lanes[1]; }
 
     }
 }
@@ -13960,47 +13652,33 @@ void flexaero_s2_rhs(long P, const double *in_x, const double *in_u, const doubl
         const lanes qdd_s0 = chol_r0*(qdd_y0 - chol_l1_0*qdd_s1 - chol_l2_0*qdd_s2 - chol_l3_0*qdd_s3 - chol_l4_0*qdd_s4 - chol_l5_0*qdd_s5 - chol_l6_0*qdd_s6);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (roll_dot)[0];
-        o_xdot1[0] = (roll_dot)[1];
+        { const lanes out_lanes = roll_dot; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (pitch_dot)[0];
-        o_xdot1[1] = (pitch_dot)[1];
+        { const lanes out_lanes = pitch_dot; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (yaw_dot)[0];
-        o_xdot1[2] = (yaw_dot)[1];
+        { const lanes out_lanes = yaw_dot; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (theta_dot_1)[0];
-        o_xdot1[3] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (theta_dot_2)[0];
-        o_xdot1[4] = (theta_dot_2)[1];
+        { const lanes out_lanes = theta_dot_2; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (psi_dot_1)[0];
-        o_xdot1[5] = (psi_dot_1)[1];
+        { const lanes out_lanes = psi_dot_1; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (psi_dot_2)[0];
-        o_xdot1[6] = (psi_dot_2)[1];
+        { const lanes out_lanes = psi_dot_2; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (qdd_s0)[0];
-        o_xdot1[7] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
-        o_xdot[8] = (qdd_s1)[0];
-        o_xdot1[8] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_xdot[8] = out_lanes[0]; o_xdot1[8] = out_lanes[1]; }
 
-        o_xdot[9] = (qdd_s2)[0];
-        o_xdot1[9] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_xdot[9] = out_lanes[0]; o_xdot1[9] = out_lanes[1]; }
 
-        o_xdot[10] = (qdd_s3)[0];
-        o_xdot1[10] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_xdot[10] = out_lanes[0]; o_xdot1[10] = out_lanes[1]; }
 
-        o_xdot[11] = (qdd_s4)[0];
-        o_xdot1[11] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_xdot[11] = out_lanes[0]; o_xdot1[11] = out_lanes[1]; }
 
-        o_xdot[12] = (qdd_s5)[0];
-        o_xdot1[12] = (qdd_s5)[1];
+        { const lanes out_lanes = qdd_s5; o_xdot[12] = out_lanes[0]; o_xdot1[12] = out_lanes[1]; }
 
-        o_xdot[13] = (qdd_s6)[0];
-        o_xdot1[13] = (qdd_s6)[1];
+        { const lanes out_lanes = qdd_s6; o_xdot[13] = out_lanes[0]; o_xdot1[13] = out_lanes[1]; }
 
     }
 }
@@ -14933,50 +14611,35 @@ void flexaero_s2_rhs_quaternion(long P, const double *in_x, const double *in_u, 
         const lanes nudot_s0 = chol_r0*(nudot_y0 - chol_l1_0*nudot_s1 - chol_l2_0*nudot_s2 - chol_l3_0*nudot_s3 - chol_l4_0*nudot_s4 - chol_l5_0*nudot_s5 - chol_l6_0*nudot_s6);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (x144)[0];
-        o_xdot1[0] = (x144)[1];
+        { const lanes out_lanes = x144; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (x145)[0];
-        o_xdot1[1] = (x145)[1];
+        { const lanes out_lanes = x145; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (x148)[0];
-        o_xdot1[2] = (x148)[1];
+        { const lanes out_lanes = x148; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (x149)[0];
-        o_xdot1[3] = (x149)[1];
+        { const lanes out_lanes = x149; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (theta_dot_1)[0];
-        o_xdot1[4] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (theta_dot_2)[0];
-        o_xdot1[5] = (theta_dot_2)[1];
+        { const lanes out_lanes = theta_dot_2; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (psi_dot_1)[0];
-        o_xdot1[6] = (psi_dot_1)[1];
+        { const lanes out_lanes = psi_dot_1; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (psi_dot_2)[0];
-        o_xdot1[7] = (psi_dot_2)[1];
+        { const lanes out_lanes = psi_dot_2; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
-        o_xdot[8] = (nudot_s0)[0];
-        o_xdot1[8] = (nudot_s0)[1];
+        { const lanes out_lanes = nudot_s0; o_xdot[8] = out_lanes[0]; o_xdot1[8] = out_lanes[1]; }
 
-        o_xdot[9] = (nudot_s1)[0];
-        o_xdot1[9] = (nudot_s1)[1];
+        { const lanes out_lanes = nudot_s1; o_xdot[9] = out_lanes[0]; o_xdot1[9] = out_lanes[1]; }
 
-        o_xdot[10] = (nudot_s2)[0];
-        o_xdot1[10] = (nudot_s2)[1];
+        { const lanes out_lanes = nudot_s2; o_xdot[10] = out_lanes[0]; o_xdot1[10] = out_lanes[1]; }
 
-        o_xdot[11] = (nudot_s3)[0];
-        o_xdot1[11] = (nudot_s3)[1];
+        { const lanes out_lanes = nudot_s3; o_xdot[11] = out_lanes[0]; o_xdot1[11] = out_lanes[1]; }
 
-        o_xdot[12] = (nudot_s4)[0];
-        o_xdot1[12] = (nudot_s4)[1];
+        { const lanes out_lanes = nudot_s4; o_xdot[12] = out_lanes[0]; o_xdot1[12] = out_lanes[1]; }
 
-        o_xdot[13] = (nudot_s5)[0];
-        o_xdot1[13] = (nudot_s5)[1];
+        { const lanes out_lanes = nudot_s5; o_xdot[13] = out_lanes[0]; o_xdot1[13] = out_lanes[1]; }
 
-        o_xdot[14] = (nudot_s6)[0];
-        o_xdot1[14] = (nudot_s6)[1];
+        { const lanes out_lanes = nudot_s6; o_xdot[14] = out_lanes[0]; o_xdot1[14] = out_lanes[1]; }
 
     }
 }
@@ -15251,8 +14914,7 @@ void flexaero_s2_energy(long P, const double *in_x, const double *in_p, double *
         const lanes energy = U_gg + (1.0/2.0)*M_0_0*omega_x*omega_x + (1.0/2.0)*M_1_1*omega_y*omega_y + (1.0/2.0)*M_2_2*omega_z*omega_z + (1.0/2.0)*M_3_3*theta_dot_1*theta_dot_1 + (1.0/2.0)*M_4_4*theta_dot_2*theta_dot_2 + (1.0/2.0)*M_5_5*psi_dot_1*psi_dot_1 + (1.0/2.0)*M_6_6*psi_dot_2*psi_dot_2 + (1.0/2.0)*k_1*theta_1*theta_1 + (1.0/2.0)*k_2*theta_2*theta_2 + (1.0/2.0)*kp_1*psi_1*psi_1 + (1.0/2.0)*kp_2*psi_2*psi_2 - 1.0/2.0*omega_f_x*(I_sys_xx*omega_f_x + I_sys_xy*omega_f_y + I_sys_xz*omega_f_z) - 1.0/2.0*omega_f_y*(I_sys_xy*omega_f_x + I_sys_yy*omega_f_y + I_sys_yz*omega_f_z) - 1.0/2.0*omega_f_z*(I_sys_xz*omega_f_x + I_sys_yz*omega_f_y + I_sys_zz*omega_f_z) + M_0_1*omega_x*omega_y + M_0_2*omega_x*omega_z + M_0_3*omega_x*theta_dot_1 + M_0_4*omega_x*theta_dot_2 + M_0_5*omega_x*psi_dot_1 + M_0_6*omega_x*psi_dot_2 + M_1_2*omega_y*omega_z + M_1_3*omega_y*theta_dot_1 + M_1_4*omega_y*theta_dot_2 + M_1_5*omega_y*psi_dot_1 + M_1_6*omega_y*psi_dot_2 + M_2_3*omega_z*theta_dot_1 + M_2_4*omega_z*theta_dot_2 + M_2_5*omega_z*psi_dot_1 + M_2_6*omega_z*psi_dot_2 + M_3_4*theta_dot_1*theta_dot_2 + M_3_5*psi_dot_1*theta_dot_1 + M_3_6*psi_dot_2*theta_dot_1 + M_4_5*psi_dot_1*theta_dot_2 + M_4_6*psi_dot_2*theta_dot_2 + M_5_6*psi_dot_1*psi_dot_2;
         double *o = out + k * 1;
         double *o1 = out + k1 * 1;
-        o[0] = (energy)[0];
-        o1[0] = (energy)[1];
+        { const lanes out_lanes = energy; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
     }
 }
@@ -15442,14 +15104,11 @@ void flexaero_s2_angular_momentum(long P, const double *in_x, const double *in_p
         const lanes H_ref_z = H_x*R_20 + H_y*R_21 + H_z*R_22;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (H_ref_x)[0];
-        o1[0] = (H_ref_x)[1];
+        { const lanes out_lanes = H_ref_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (H_ref_y)[0];
-        o1[1] = (H_ref_y)[1];
+        { const lanes out_lanes = H_ref_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (H_ref_z)[0];
-        o1[2] = (H_ref_z)[1];
+        { const lanes out_lanes = H_ref_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }

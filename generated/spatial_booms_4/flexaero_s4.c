@@ -486,368 +486,247 @@ void flexaero_s4_mass_matrix(long P, const double *in_q, const double *in_p, dou
         const lanes M_10_10 = x12*(-x124*x146 - x124*x147 - x124*x148) + x16*t_4_Omega_10*t_4_Omega_10 + J_4*(p_turned_4_x*p_turned_4_x + p_turned_4_y*p_turned_4_y + p_turned_4_z*p_turned_4_z) + m_4*(x146 + x147 + x148);
         double *o = out + k * 121;
         double *o1 = out + k1 * 121;
-        o[0] = (M_0_0)[0];
-        o1[0] = (M_0_0)[1];
+        { const lanes out_lanes = M_0_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (M_0_1)[0];
-        o1[1] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (M_0_2)[0];
-        o1[2] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (M_0_3)[0];
-        o1[3] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (M_0_4)[0];
-        o1[4] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (M_0_5)[0];
-        o1[5] = (M_0_5)[1];
+        { const lanes out_lanes = M_0_5; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (M_0_6)[0];
-        o1[6] = (M_0_6)[1];
+        { const lanes out_lanes = M_0_6; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (M_0_7)[0];
-        o1[7] = (M_0_7)[1];
+        { const lanes out_lanes = M_0_7; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (M_0_8)[0];
-        o1[8] = (M_0_8)[1];
+        { const lanes out_lanes = M_0_8; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (M_0_9)[0];
-        o1[9] = (M_0_9)[1];
+        { const lanes out_lanes = M_0_9; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (M_0_10)[0];
-        o1[10] = (M_0_10)[1];
+        { const lanes out_lanes = M_0_10; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (M_0_1)[0];
-        o1[11] = (M_0_1)[1];
+        { const lanes out_lanes = M_0_1; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (M_1_1)[0];
-        o1[12] = (M_1_1)[1];
+        { const lanes out_lanes = M_1_1; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (M_1_2)[0];
-        o1[13] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (M_1_3)[0];
-        o1[14] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (M_1_4)[0];
-        o1[15] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (M_1_5)[0];
-        o1[16] = (M_1_5)[1];
+        { const lanes out_lanes = M_1_5; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (M_1_6)[0];
-        o1[17] = (M_1_6)[1];
+        { const lanes out_lanes = M_1_6; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (M_1_7)[0];
-        o1[18] = (M_1_7)[1];
+        { const lanes out_lanes = M_1_7; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (M_1_8)[0];
-        o1[19] = (M_1_8)[1];
+        { const lanes out_lanes = M_1_8; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (M_1_9)[0];
-        o1[20] = (M_1_9)[1];
+        { const lanes out_lanes = M_1_9; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (M_1_10)[0];
-        o1[21] = (M_1_10)[1];
+        { const lanes out_lanes = M_1_10; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (M_0_2)[0];
-        o1[22] = (M_0_2)[1];
+        { const lanes out_lanes = M_0_2; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (M_1_2)[0];
-        o1[23] = (M_1_2)[1];
+        { const lanes out_lanes = M_1_2; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (M_2_2)[0];
-        o1[24] = (M_2_2)[1];
+        { const lanes out_lanes = M_2_2; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (M_2_3)[0];
-        o1[25] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (M_2_4)[0];
-        o1[26] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (M_2_5)[0];
-        o1[27] = (M_2_5)[1];
+        { const lanes out_lanes = M_2_5; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (M_2_6)[0];
-        o1[28] = (M_2_6)[1];
+        { const lanes out_lanes = M_2_6; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (M_2_7)[0];
-        o1[29] = (M_2_7)[1];
+        { const lanes out_lanes = M_2_7; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (M_2_8)[0];
-        o1[30] = (M_2_8)[1];
+        { const lanes out_lanes = M_2_8; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (M_2_9)[0];
-        o1[31] = (M_2_9)[1];
+        { const lanes out_lanes = M_2_9; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (M_2_10)[0];
-        o1[32] = (M_2_10)[1];
+        { const lanes out_lanes = M_2_10; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (M_0_3)[0];
-        o1[33] = (M_0_3)[1];
+        { const lanes out_lanes = M_0_3; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (M_1_3)[0];
-        o1[34] = (M_1_3)[1];
+        { const lanes out_lanes = M_1_3; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (M_2_3)[0];
-        o1[35] = (M_2_3)[1];
+        { const lanes out_lanes = M_2_3; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (M_3_3)[0];
-        o1[36] = (M_3_3)[1];
+        { const lanes out_lanes = M_3_3; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (M_3_4)[0];
-        o1[37] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (M_3_5)[0];
-        o1[38] = (M_3_5)[1];
+        { const lanes out_lanes = M_3_5; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (M_3_6)[0];
-        o1[39] = (M_3_6)[1];
+        { const lanes out_lanes = M_3_6; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (M_3_7)[0];
-        o1[40] = (M_3_7)[1];
+        { const lanes out_lanes = M_3_7; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (M_3_8)[0];
-        o1[41] = (M_3_8)[1];
+        { const lanes out_lanes = M_3_8; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (M_3_9)[0];
-        o1[42] = (M_3_9)[1];
+        { const lanes out_lanes = M_3_9; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (M_3_10)[0];
-        o1[43] = (M_3_10)[1];
+        { const lanes out_lanes = M_3_10; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (M_0_4)[0];
-        o1[44] = (M_0_4)[1];
+        { const lanes out_lanes = M_0_4; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (M_1_4)[0];
-        o1[45] = (M_1_4)[1];
+        { const lanes out_lanes = M_1_4; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (M_2_4)[0];
-        o1[46] = (M_2_4)[1];
+        { const lanes out_lanes = M_2_4; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (M_3_4)[0];
-        o1[47] = (M_3_4)[1];
+        { const lanes out_lanes = M_3_4; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (M_4_4)[0];
-        o1[48] = (M_4_4)[1];
+        { const lanes out_lanes = M_4_4; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (M_4_5)[0];
-        o1[49] = (M_4_5)[1];
+        { const lanes out_lanes = M_4_5; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (M_4_6)[0];
-        o1[50] = (M_4_6)[1];
+        { const lanes out_lanes = M_4_6; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (M_4_7)[0];
-        o1[51] = (M_4_7)[1];
+        { const lanes out_lanes = M_4_7; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (M_4_8)[0];
-        o1[52] = (M_4_8)[1];
+        { const lanes out_lanes = M_4_8; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (M_4_9)[0];
-        o1[53] = (M_4_9)[1];
+        { const lanes out_lanes = M_4_9; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (M_4_10)[0];
-        o1[54] = (M_4_10)[1];
+        { const lanes out_lanes = M_4_10; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (M_0_5)[0];
-        o1[55] = (M_0_5)[1];
+        { const lanes out_lanes = M_0_5; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (M_1_5)[0];
-        o1[56] = (M_1_5)[1];
+        { const lanes out_lanes = M_1_5; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (M_2_5)[0];
-        o1[57] = (M_2_5)[1];
+        { const lanes out_lanes = M_2_5; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (M_3_5)[0];
-        o1[58] = (M_3_5)[1];
+        { const lanes out_lanes = M_3_5; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (M_4_5)[0];
-        o1[59] = (M_4_5)[1];
+        { const lanes out_lanes = M_4_5; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (M_5_5)[0];
-        o1[60] = (M_5_5)[1];
+        { const lanes out_lanes = M_5_5; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (M_5_6)[0];
-        o1[61] = (M_5_6)[1];
+        { const lanes out_lanes = M_5_6; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (M_5_7)[0];
-        o1[62] = (M_5_7)[1];
+        { const lanes out_lanes = M_5_7; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (M_5_8)[0];
-        o1[63] = (M_5_8)[1];
+        { const lanes out_lanes = M_5_8; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (M_5_9)[0];
-        o1[64] = (M_5_9)[1];
+        { const lanes out_lanes = M_5_9; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (M_5_10)[0];
-        o1[65] = (M_5_10)[1];
+        { const lanes out_lanes = M_5_10; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (M_0_6)[0];
-        o1[66] = (M_0_6)[1];
+        { const lanes out_lanes = M_0_6; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (M_1_6)[0];
-        o1[67] = (M_1_6)[1];
+        { const lanes out_lanes = M_1_6; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (M_2_6)[0];
-        o1[68] = (M_2_6)[1];
+        { const lanes out_lanes = M_2_6; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (M_3_6)[0];
-        o1[69] = (M_3_6)[1];
+        { const lanes out_lanes = M_3_6; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (M_4_6)[0];
-        o1[70] = (M_4_6)[1];
+        { const lanes out_lanes = M_4_6; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (M_5_6)[0];
-        o1[71] = (M_5_6)[1];
+        { const lanes out_lanes = M_5_6; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (M_6_6)[0];
-        o1[72] = (M_6_6)[1];
+        { const lanes out_lanes = M_6_6; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (M_6_7)[0];
-        o1[73] = (M_6_7)[1];
+        { const lanes out_lanes = M_6_7; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (M_6_8)[0];
-        o1[74] = (M_6_8)[1];
+        { const lanes out_lanes = M_6_8; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (M_6_9)[0];
-        o1[75] = (M_6_9)[1];
+        { const lanes out_lanes = M_6_9; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (M_6_10)[0];
-        o1[76] = (M_6_10)[1];
+        { const lanes out_lanes = M_6_10; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (M_0_7)[0];
-        o1[77] = (M_0_7)[1];
+        { const lanes out_lanes = M_0_7; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (M_1_7)[0];
-        o1[78] = (M_1_7)[1];
+        { const lanes out_lanes = M_1_7; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (M_2_7)[0];
-        o1[79] = (M_2_7)[1];
+        { const lanes out_lanes = M_2_7; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (M_3_7)[0];
-        o1[80] = (M_3_7)[1];
+        { const lanes out_lanes = M_3_7; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (M_4_7)[0];
-        o1[81] = (M_4_7)[1];
+        { const lanes out_lanes = M_4_7; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (M_5_7)[0];
-        o1[82] = (M_5_7)[1];
+        { const lanes out_lanes = M_5_7; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (M_6_7)[0];
-        o1[83] = (M_6_7)[1];
+        { const lanes out_lanes = M_6_7; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (M_7_7)[0];
-        o1[84] = (M_7_7)[1];
+        { const lanes out_lanes = M_7_7; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (M_7_8)[0];
-        o1[85] = (M_7_8)[1];
+        { const lanes out_lanes = M_7_8; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (M_7_9)[0];
-        o1[86] = (M_7_9)[1];
+        { const lanes out_lanes = M_7_9; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (M_7_10)[0];
-        o1[87] = (M_7_10)[1];
+        { const lanes out_lanes = M_7_10; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (M_0_8)[0];
-        o1[88] = (M_0_8)[1];
+        { const lanes out_lanes = M_0_8; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (M_1_8)[0];
-        o1[89] = (M_1_8)[1];
+        { const lanes out_lanes = M_1_8; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (M_2_8)[0];
-        o1[90] = (M_2_8)[1];
+        { const lanes out_lanes = M_2_8; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (M_3_8)[0];
-        o1[91] = (M_3_8)[1];
+        { const lanes out_lanes = M_3_8; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (M_4_8)[0];
-        o1[92] = (M_4_8)[1];
+        { const lanes out_lanes = M_4_8; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (M_5_8)[0];
-        o1[93] = (M_5_8)[1];
+        { const lanes out_lanes = M_5_8; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (M_6_8)[0];
-        o1[94] = (M_6_8)[1];
+        { const lanes out_lanes = M_6_8; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (M_7_8)[0];
-        o1[95] = (M_7_8)[1];
+        { const lanes out_lanes = M_7_8; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (M_8_8)[0];
-        o1[96] = (M_8_8)[1];
+        { const lanes out_lanes = M_8_8; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (M_8_9)[0];
-        o1[97] = (M_8_9)[1];
+        { const lanes out_lanes = M_8_9; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (M_8_10)[0];
-        o1[98] = (M_8_10)[1];
+        { const lanes out_lanes = M_8_10; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (M_0_9)[0];
-        o1[99] = (M_0_9)[1];
+        { const lanes out_lanes = M_0_9; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
-        o[100] = (M_1_9)[0];
-        o1[100] = (M_1_9)[1];
+        { const lanes out_lanes = M_1_9; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (M_2_9)[0];
-        o1[101] = (M_2_9)[1];
+        { const lanes out_lanes = M_2_9; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (M_3_9)[0];
-        o1[102] = (M_3_9)[1];
+        { const lanes out_lanes = M_3_9; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (M_4_9)[0];
-        o1[103] = (M_4_9)[1];
+        { const lanes out_lanes = M_4_9; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (M_5_9)[0];
-        o1[104] = (M_5_9)[1];
+        { const lanes out_lanes = M_5_9; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
-        o[105] = (M_6_9)[0];
-        o1[105] = (M_6_9)[1];
+        { const lanes out_lanes = M_6_9; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
-        o[106] = (M_7_9)[0];
-        o1[106] = (M_7_9)[1];
+        { const lanes out_lanes = M_7_9; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
-        o[107] = (M_8_9)[0];
-        o1[107] = (M_8_9)[1];
+        { const lanes out_lanes = M_8_9; o[107] = out_lanes[0]; o1[107] = out_lanes[1]; }
 
-        o[108] = (M_9_9)[0];
-        o1[108] = (M_9_9)[1];
+        { const lanes out_lanes = M_9_9; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
-        o[109] = (M_9_10)[0];
-        o1[109] = (M_9_10)[1];
+        { const lanes out_lanes = M_9_10; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (M_0_10)[0];
-        o1[110] = (M_0_10)[1];
+        { const lanes out_lanes = M_0_10; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
-        o[111] = (M_1_10)[0];
-        o1[111] = (M_1_10)[1];
+        { const lanes out_lanes = M_1_10; o[111] = out_lanes[0]; o1[111] = out_lanes[1]; }
 
-        o[112] = (M_2_10)[0];
-        o1[112] = (M_2_10)[1];
+        { const lanes out_lanes = M_2_10; o[112] = out_lanes[0]; o1[112] = out_lanes[1]; }
 
-        o[113] = (M_3_10)[0];
-        o1[113] = (M_3_10)[1];
+        { const lanes out_lanes = M_3_10; o[113] = out_lanes[0]; o1[113] = out_lanes[1]; }
 
-        o[114] = (M_4_10)[0];
-        o1[114] = (M_4_10)[1];
+        { const lanes out_lanes = M_4_10; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (M_5_10)[0];
-        o1[115] = (M_5_10)[1];
+        { const lanes out_lanes = M_5_10; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
-        o[116] = (M_6_10)[0];
-        o1[116] = (M_6_10)[1];
+        { const lanes out_lanes = M_6_10; o[116] = out_lanes[0]; o1[116] = out_lanes[1]; }
 
-        o[117] = (M_7_10)[0];
-        o1[117] = (M_7_10)[1];
+        { const lanes out_lanes = M_7_10; o[117] = out_lanes[0]; o1[117] = out_lanes[1]; }
 
-        o[118] = (M_8_10)[0];
-        o1[118] = (M_8_10)[1];
+        { const lanes out_lanes = M_8_10; o[118] = out_lanes[0]; o1[118] = out_lanes[1]; }
 
-        o[119] = (M_9_10)[0];
-        o1[119] = (M_9_10)[1];
+        { const lanes out_lanes = M_9_10; o[119] = out_lanes[0]; o1[119] = out_lanes[1]; }
 
-        o[120] = (M_10_10)[0];
-        o1[120] = (M_10_10)[1];
+        { const lanes out_lanes = M_10_10; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
     }
 }
@@ -2365,38 +2244,27 @@ void flexaero_s4_forcing(long P, const double *in_q, const double *in_qd, const 
         const lanes f_10 = -U_gg__d_psi_4 + x285*(-x428*F_tot_x - x429*F_tot_y - x430*F_tot_z) + F_4_x*V_4_psi_4_x + F_4_y*V_4_psi_4_y + F_4_z*V_4_psi_4_z - x285*(-x404*x429 - x405*x430 - x406*x428) - bp_4*psi_dot_4 - hq_4_x*p_turned_4_x - hq_4_y*p_turned_4_y - hq_4_z*p_turned_4_z - kp_4*psi_4 - m_4*(V_4_psi_4_x*aq_4_x + V_4_psi_4_y*aq_4_y + V_4_psi_4_z*aq_4_z);
         double *o = out + k * 11;
         double *o1 = out + k1 * 11;
-        o[0] = (f_0)[0];
-        o1[0] = (f_0)[1];
+        { const lanes out_lanes = f_0; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_1)[0];
-        o1[1] = (f_1)[1];
+        { const lanes out_lanes = f_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_2)[0];
-        o1[2] = (f_2)[1];
+        { const lanes out_lanes = f_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_3)[0];
-        o1[3] = (f_3)[1];
+        { const lanes out_lanes = f_3; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_4)[0];
-        o1[4] = (f_4)[1];
+        { const lanes out_lanes = f_4; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_5)[0];
-        o1[5] = (f_5)[1];
+        { const lanes out_lanes = f_5; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_6)[0];
-        o1[6] = (f_6)[1];
+        { const lanes out_lanes = f_6; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_7)[0];
-        o1[7] = (f_7)[1];
+        { const lanes out_lanes = f_7; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_8)[0];
-        o1[8] = (f_8)[1];
+        { const lanes out_lanes = f_8; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_9)[0];
-        o1[9] = (f_9)[1];
+        { const lanes out_lanes = f_9; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_10)[0];
-        o1[10] = (f_10)[1];
+        { const lanes out_lanes = f_10; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
     }
 }
@@ -9568,368 +9436,247 @@ void flexaero_s4_jacobian_q(long P, const double *in_q, const double *in_qd, con
         const lanes E_10__d_psi_4 = f_10__d_psi_4 - M_0_10__d_psi_4*roll_ddot - M_10_10__d_psi_4*psi_ddot_4 - M_1_10__d_psi_4*pitch_ddot - M_2_10__d_psi_4*yaw_ddot - M_3_10__d_psi_4*theta_ddot_1 - M_4_10__d_psi_4*theta_ddot_2 - M_5_10__d_psi_4*theta_ddot_3 - M_6_10__d_psi_4*theta_ddot_4 - M_7_10__d_psi_4*psi_ddot_1 - M_8_10__d_psi_4*psi_ddot_2 - M_9_10__d_psi_4*psi_ddot_3;
         double *o = out + k * 121;
         double *o1 = out + k1 * 121;
-        o[0] = (E_0__d_roll)[0];
-        o1[0] = (E_0__d_roll)[1];
+        { const lanes out_lanes = E_0__d_roll; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (E_0__d_pitch)[0];
-        o1[1] = (E_0__d_pitch)[1];
+        { const lanes out_lanes = E_0__d_pitch; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_yaw)[0];
-        o1[2] = (f_0__d_yaw)[1];
+        { const lanes out_lanes = f_0__d_yaw; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (E_0__d_theta_1)[0];
-        o1[3] = (E_0__d_theta_1)[1];
+        { const lanes out_lanes = E_0__d_theta_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (E_0__d_theta_2)[0];
-        o1[4] = (E_0__d_theta_2)[1];
+        { const lanes out_lanes = E_0__d_theta_2; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (E_0__d_theta_3)[0];
-        o1[5] = (E_0__d_theta_3)[1];
+        { const lanes out_lanes = E_0__d_theta_3; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (E_0__d_theta_4)[0];
-        o1[6] = (E_0__d_theta_4)[1];
+        { const lanes out_lanes = E_0__d_theta_4; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (E_0__d_psi_1)[0];
-        o1[7] = (E_0__d_psi_1)[1];
+        { const lanes out_lanes = E_0__d_psi_1; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (E_0__d_psi_2)[0];
-        o1[8] = (E_0__d_psi_2)[1];
+        { const lanes out_lanes = E_0__d_psi_2; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (E_0__d_psi_3)[0];
-        o1[9] = (E_0__d_psi_3)[1];
+        { const lanes out_lanes = E_0__d_psi_3; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (E_0__d_psi_4)[0];
-        o1[10] = (E_0__d_psi_4)[1];
+        { const lanes out_lanes = E_0__d_psi_4; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (E_1__d_roll)[0];
-        o1[11] = (E_1__d_roll)[1];
+        { const lanes out_lanes = E_1__d_roll; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (E_1__d_pitch)[0];
-        o1[12] = (E_1__d_pitch)[1];
+        { const lanes out_lanes = E_1__d_pitch; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_1__d_yaw)[0];
-        o1[13] = (f_1__d_yaw)[1];
+        { const lanes out_lanes = f_1__d_yaw; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (E_1__d_theta_1)[0];
-        o1[14] = (E_1__d_theta_1)[1];
+        { const lanes out_lanes = E_1__d_theta_1; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (E_1__d_theta_2)[0];
-        o1[15] = (E_1__d_theta_2)[1];
+        { const lanes out_lanes = E_1__d_theta_2; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (E_1__d_theta_3)[0];
-        o1[16] = (E_1__d_theta_3)[1];
+        { const lanes out_lanes = E_1__d_theta_3; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (E_1__d_theta_4)[0];
-        o1[17] = (E_1__d_theta_4)[1];
+        { const lanes out_lanes = E_1__d_theta_4; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (E_1__d_psi_1)[0];
-        o1[18] = (E_1__d_psi_1)[1];
+        { const lanes out_lanes = E_1__d_psi_1; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (E_1__d_psi_2)[0];
-        o1[19] = (E_1__d_psi_2)[1];
+        { const lanes out_lanes = E_1__d_psi_2; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (E_1__d_psi_3)[0];
-        o1[20] = (E_1__d_psi_3)[1];
+        { const lanes out_lanes = E_1__d_psi_3; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (E_1__d_psi_4)[0];
-        o1[21] = (E_1__d_psi_4)[1];
+        { const lanes out_lanes = E_1__d_psi_4; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (E_2__d_roll)[0];
-        o1[22] = (E_2__d_roll)[1];
+        { const lanes out_lanes = E_2__d_roll; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (E_2__d_pitch)[0];
-        o1[23] = (E_2__d_pitch)[1];
+        { const lanes out_lanes = E_2__d_pitch; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_2__d_yaw)[0];
-        o1[24] = (f_2__d_yaw)[1];
+        { const lanes out_lanes = f_2__d_yaw; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (E_2__d_theta_1)[0];
-        o1[25] = (E_2__d_theta_1)[1];
+        { const lanes out_lanes = E_2__d_theta_1; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (E_2__d_theta_2)[0];
-        o1[26] = (E_2__d_theta_2)[1];
+        { const lanes out_lanes = E_2__d_theta_2; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (E_2__d_theta_3)[0];
-        o1[27] = (E_2__d_theta_3)[1];
+        { const lanes out_lanes = E_2__d_theta_3; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (E_2__d_theta_4)[0];
-        o1[28] = (E_2__d_theta_4)[1];
+        { const lanes out_lanes = E_2__d_theta_4; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (E_2__d_psi_1)[0];
-        o1[29] = (E_2__d_psi_1)[1];
+        { const lanes out_lanes = E_2__d_psi_1; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (E_2__d_psi_2)[0];
-        o1[30] = (E_2__d_psi_2)[1];
+        { const lanes out_lanes = E_2__d_psi_2; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (E_2__d_psi_3)[0];
-        o1[31] = (E_2__d_psi_3)[1];
+        { const lanes out_lanes = E_2__d_psi_3; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (E_2__d_psi_4)[0];
-        o1[32] = (E_2__d_psi_4)[1];
+        { const lanes out_lanes = E_2__d_psi_4; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (E_3__d_roll)[0];
-        o1[33] = (E_3__d_roll)[1];
+        { const lanes out_lanes = E_3__d_roll; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (E_3__d_pitch)[0];
-        o1[34] = (E_3__d_pitch)[1];
+        { const lanes out_lanes = E_3__d_pitch; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_3__d_yaw)[0];
-        o1[35] = (f_3__d_yaw)[1];
+        { const lanes out_lanes = f_3__d_yaw; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (E_3__d_theta_1)[0];
-        o1[36] = (E_3__d_theta_1)[1];
+        { const lanes out_lanes = E_3__d_theta_1; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (E_3__d_theta_2)[0];
-        o1[37] = (E_3__d_theta_2)[1];
+        { const lanes out_lanes = E_3__d_theta_2; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (E_3__d_theta_3)[0];
-        o1[38] = (E_3__d_theta_3)[1];
+        { const lanes out_lanes = E_3__d_theta_3; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (E_3__d_theta_4)[0];
-        o1[39] = (E_3__d_theta_4)[1];
+        { const lanes out_lanes = E_3__d_theta_4; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (E_3__d_psi_1)[0];
-        o1[40] = (E_3__d_psi_1)[1];
+        { const lanes out_lanes = E_3__d_psi_1; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (E_3__d_psi_2)[0];
-        o1[41] = (E_3__d_psi_2)[1];
+        { const lanes out_lanes = E_3__d_psi_2; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (E_3__d_psi_3)[0];
-        o1[42] = (E_3__d_psi_3)[1];
+        { const lanes out_lanes = E_3__d_psi_3; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (E_3__d_psi_4)[0];
-        o1[43] = (E_3__d_psi_4)[1];
+        { const lanes out_lanes = E_3__d_psi_4; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (E_4__d_roll)[0];
-        o1[44] = (E_4__d_roll)[1];
+        { const lanes out_lanes = E_4__d_roll; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (E_4__d_pitch)[0];
-        o1[45] = (E_4__d_pitch)[1];
+        { const lanes out_lanes = E_4__d_pitch; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_4__d_yaw)[0];
-        o1[46] = (f_4__d_yaw)[1];
+        { const lanes out_lanes = f_4__d_yaw; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (E_4__d_theta_1)[0];
-        o1[47] = (E_4__d_theta_1)[1];
+        { const lanes out_lanes = E_4__d_theta_1; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (E_4__d_theta_2)[0];
-        o1[48] = (E_4__d_theta_2)[1];
+        { const lanes out_lanes = E_4__d_theta_2; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (E_4__d_theta_3)[0];
-        o1[49] = (E_4__d_theta_3)[1];
+        { const lanes out_lanes = E_4__d_theta_3; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (E_4__d_theta_4)[0];
-        o1[50] = (E_4__d_theta_4)[1];
+        { const lanes out_lanes = E_4__d_theta_4; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (E_4__d_psi_1)[0];
-        o1[51] = (E_4__d_psi_1)[1];
+        { const lanes out_lanes = E_4__d_psi_1; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (E_4__d_psi_2)[0];
-        o1[52] = (E_4__d_psi_2)[1];
+        { const lanes out_lanes = E_4__d_psi_2; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (E_4__d_psi_3)[0];
-        o1[53] = (E_4__d_psi_3)[1];
+        { const lanes out_lanes = E_4__d_psi_3; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (E_4__d_psi_4)[0];
-        o1[54] = (E_4__d_psi_4)[1];
+        { const lanes out_lanes = E_4__d_psi_4; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (E_5__d_roll)[0];
-        o1[55] = (E_5__d_roll)[1];
+        { const lanes out_lanes = E_5__d_roll; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (E_5__d_pitch)[0];
-        o1[56] = (E_5__d_pitch)[1];
+        { const lanes out_lanes = E_5__d_pitch; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_5__d_yaw)[0];
-        o1[57] = (f_5__d_yaw)[1];
+        { const lanes out_lanes = f_5__d_yaw; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (E_5__d_theta_1)[0];
-        o1[58] = (E_5__d_theta_1)[1];
+        { const lanes out_lanes = E_5__d_theta_1; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (E_5__d_theta_2)[0];
-        o1[59] = (E_5__d_theta_2)[1];
+        { const lanes out_lanes = E_5__d_theta_2; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (E_5__d_theta_3)[0];
-        o1[60] = (E_5__d_theta_3)[1];
+        { const lanes out_lanes = E_5__d_theta_3; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (E_5__d_theta_4)[0];
-        o1[61] = (E_5__d_theta_4)[1];
+        { const lanes out_lanes = E_5__d_theta_4; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (E_5__d_psi_1)[0];
-        o1[62] = (E_5__d_psi_1)[1];
+        { const lanes out_lanes = E_5__d_psi_1; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (E_5__d_psi_2)[0];
-        o1[63] = (E_5__d_psi_2)[1];
+        { const lanes out_lanes = E_5__d_psi_2; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (E_5__d_psi_3)[0];
-        o1[64] = (E_5__d_psi_3)[1];
+        { const lanes out_lanes = E_5__d_psi_3; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (E_5__d_psi_4)[0];
-        o1[65] = (E_5__d_psi_4)[1];
+        { const lanes out_lanes = E_5__d_psi_4; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (E_6__d_roll)[0];
-        o1[66] = (E_6__d_roll)[1];
+        { const lanes out_lanes = E_6__d_roll; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (E_6__d_pitch)[0];
-        o1[67] = (E_6__d_pitch)[1];
+        { const lanes out_lanes = E_6__d_pitch; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_6__d_yaw)[0];
-        o1[68] = (f_6__d_yaw)[1];
+        { const lanes out_lanes = f_6__d_yaw; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (E_6__d_theta_1)[0];
-        o1[69] = (E_6__d_theta_1)[1];
+        { const lanes out_lanes = E_6__d_theta_1; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (E_6__d_theta_2)[0];
-        o1[70] = (E_6__d_theta_2)[1];
+        { const lanes out_lanes = E_6__d_theta_2; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (E_6__d_theta_3)[0];
-        o1[71] = (E_6__d_theta_3)[1];
+        { const lanes out_lanes = E_6__d_theta_3; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (E_6__d_theta_4)[0];
-        o1[72] = (E_6__d_theta_4)[1];
+        { const lanes out_lanes = E_6__d_theta_4; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (E_6__d_psi_1)[0];
-        o1[73] = (E_6__d_psi_1)[1];
+        { const lanes out_lanes = E_6__d_psi_1; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (E_6__d_psi_2)[0];
-        o1[74] = (E_6__d_psi_2)[1];
+        { const lanes out_lanes = E_6__d_psi_2; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (E_6__d_psi_3)[0];
-        o1[75] = (E_6__d_psi_3)[1];
+        { const lanes out_lanes = E_6__d_psi_3; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (E_6__d_psi_4)[0];
-        o1[76] = (E_6__d_psi_4)[1];
+        { const lanes out_lanes = E_6__d_psi_4; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (E_7__d_roll)[0];
-        o1[77] = (E_7__d_roll)[1];
+        { const lanes out_lanes = E_7__d_roll; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (E_7__d_pitch)[0];
-        o1[78] = (E_7__d_pitch)[1];
+        { const lanes out_lanes = E_7__d_pitch; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (f_7__d_yaw)[0];
-        o1[79] = (f_7__d_yaw)[1];
+        { const lanes out_lanes = f_7__d_yaw; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (E_7__d_theta_1)[0];
-        o1[80] = (E_7__d_theta_1)[1];
+        { const lanes out_lanes = E_7__d_theta_1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (E_7__d_theta_2)[0];
-        o1[81] = (E_7__d_theta_2)[1];
+        { const lanes out_lanes = E_7__d_theta_2; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (E_7__d_theta_3)[0];
-        o1[82] = (E_7__d_theta_3)[1];
+        { const lanes out_lanes = E_7__d_theta_3; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (E_7__d_theta_4)[0];
-        o1[83] = (E_7__d_theta_4)[1];
+        { const lanes out_lanes = E_7__d_theta_4; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (E_7__d_psi_1)[0];
-        o1[84] = (E_7__d_psi_1)[1];
+        { const lanes out_lanes = E_7__d_psi_1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (E_7__d_psi_2)[0];
-        o1[85] = (E_7__d_psi_2)[1];
+        { const lanes out_lanes = E_7__d_psi_2; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (E_7__d_psi_3)[0];
-        o1[86] = (E_7__d_psi_3)[1];
+        { const lanes out_lanes = E_7__d_psi_3; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (E_7__d_psi_4)[0];
-        o1[87] = (E_7__d_psi_4)[1];
+        { const lanes out_lanes = E_7__d_psi_4; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (E_8__d_roll)[0];
-        o1[88] = (E_8__d_roll)[1];
+        { const lanes out_lanes = E_8__d_roll; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (E_8__d_pitch)[0];
-        o1[89] = (E_8__d_pitch)[1];
+        { const lanes out_lanes = E_8__d_pitch; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_8__d_yaw)[0];
-        o1[90] = (f_8__d_yaw)[1];
+        { const lanes out_lanes = f_8__d_yaw; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (E_8__d_theta_1)[0];
-        o1[91] = (E_8__d_theta_1)[1];
+        { const lanes out_lanes = E_8__d_theta_1; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (E_8__d_theta_2)[0];
-        o1[92] = (E_8__d_theta_2)[1];
+        { const lanes out_lanes = E_8__d_theta_2; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (E_8__d_theta_3)[0];
-        o1[93] = (E_8__d_theta_3)[1];
+        { const lanes out_lanes = E_8__d_theta_3; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (E_8__d_theta_4)[0];
-        o1[94] = (E_8__d_theta_4)[1];
+        { const lanes out_lanes = E_8__d_theta_4; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (E_8__d_psi_1)[0];
-        o1[95] = (E_8__d_psi_1)[1];
+        { const lanes out_lanes = E_8__d_psi_1; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (E_8__d_psi_2)[0];
-        o1[96] = (E_8__d_psi_2)[1];
+        { const lanes out_lanes = E_8__d_psi_2; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (E_8__d_psi_3)[0];
-        o1[97] = (E_8__d_psi_3)[1];
+        { const lanes out_lanes = E_8__d_psi_3; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (E_8__d_psi_4)[0];
-        o1[98] = (E_8__d_psi_4)[1];
+        { const lanes out_lanes = E_8__d_psi_4; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (E_9__d_roll)[0];
-        o1[99] = (E_9__d_roll)[1];
+        { const lanes out_lanes = E_9__d_roll; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
-        o[100] = (E_9__d_pitch)[0];
-        o1[100] = (E_9__d_pitch)[1];
+        { const lanes out_lanes = E_9__d_pitch; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (f_9__d_yaw)[0];
-        o1[101] = (f_9__d_yaw)[1];
+        { const lanes out_lanes = f_9__d_yaw; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (E_9__d_theta_1)[0];
-        o1[102] = (E_9__d_theta_1)[1];
+        { const lanes out_lanes = E_9__d_theta_1; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (E_9__d_theta_2)[0];
-        o1[103] = (E_9__d_theta_2)[1];
+        { const lanes out_lanes = E_9__d_theta_2; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (E_9__d_theta_3)[0];
-        o1[104] = (E_9__d_theta_3)[1];
+        { const lanes out_lanes = E_9__d_theta_3; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
-        o[105] = (E_9__d_theta_4)[0];
-        o1[105] = (E_9__d_theta_4)[1];
+        { const lanes out_lanes = E_9__d_theta_4; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
-        o[106] = (E_9__d_psi_1)[0];
-        o1[106] = (E_9__d_psi_1)[1];
+        { const lanes out_lanes = E_9__d_psi_1; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
-        o[107] = (E_9__d_psi_2)[0];
-        o1[107] = (E_9__d_psi_2)[1];
+        { const lanes out_lanes = E_9__d_psi_2; o[107] = out_lanes[0]; o1[107] = out_lanes[1]; }
 
-        o[108] = (E_9__d_psi_3)[0];
-        o1[108] = (E_9__d_psi_3)[1];
+        { const lanes out_lanes = E_9__d_psi_3; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
-        o[109] = (E_9__d_psi_4)[0];
-        o1[109] = (E_9__d_psi_4)[1];
+        { const lanes out_lanes = E_9__d_psi_4; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (E_10__d_roll)[0];
-        o1[110] = (E_10__d_roll)[1];
+        { const lanes out_lanes = E_10__d_roll; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
-        o[111] = (E_10__d_pitch)[0];
-        o1[111] = (E_10__d_pitch)[1];
+        { const lanes out_lanes = E_10__d_pitch; o[111] = out_lanes[0]; o1[111] = out_lanes[1]; }
 
-        o[112] = (f_10__d_yaw)[0];
-        o1[112] = (f_10__d_yaw)[1];
+        { const lanes out_lanes = f_10__d_yaw; o[112] = out_lanes[0]; o1[112] = out_lanes[1]; }
 
-        o[113] = (E_10__d_theta_1)[0];
-        o1[113] = (E_10__d_theta_1)[1];
+        { const lanes out_lanes = E_10__d_theta_1; o[113] = out_lanes[0]; o1[113] = out_lanes[1]; }
 
-        o[114] = (E_10__d_theta_2)[0];
-        o1[114] = (E_10__d_theta_2)[1];
+        { const lanes out_lanes = E_10__d_theta_2; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (E_10__d_theta_3)[0];
-        o1[115] = (E_10__d_theta_3)[1];
+        { const lanes out_lanes = E_10__d_theta_3; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
-        o[116] = (E_10__d_theta_4)[0];
-        o1[116] = (E_10__d_theta_4)[1];
+        { const lanes out_lanes = E_10__d_theta_4; o[116] = out_lanes[0]; o1[116] = out_lanes[1]; }
 
-        o[117] = (E_10__d_psi_1)[0];
-        o1[117] = (E_10__d_psi_1)[1];
+        { const lanes out_lanes = E_10__d_psi_1; o[117] = out_lanes[0]; o1[117] = out_lanes[1]; }
 
-        o[118] = (E_10__d_psi_2)[0];
-        o1[118] = (E_10__d_psi_2)[1];
+        { const lanes out_lanes = E_10__d_psi_2; o[118] = out_lanes[0]; o1[118] = out_lanes[1]; }
 
-        o[119] = (E_10__d_psi_3)[0];
-        o1[119] = (E_10__d_psi_3)[1];
+        { const lanes out_lanes = E_10__d_psi_3; o[119] = out_lanes[0]; o1[119] = out_lanes[1]; }
 
-        o[120] = (E_10__d_psi_4)[0];
-        o1[120] = (E_10__d_psi_4)[1];
+        { const lanes out_lanes = E_10__d_psi_4; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
     }
 }
@@ -12834,368 +12581,247 @@ void flexaero_s4_jacobian_qd(long P, const double *in_q, const double *in_qd, co
         const lanes f_10__d_psi_dot_4 = -bp_4 + x980*aq_4_x__d_psi_dot_4 + x982*aq_4_y__d_psi_dot_4 + x984*aq_4_z__d_psi_dot_4 + F_4_x__d_psi_dot_4*V_4_psi_4_x + F_4_y__d_psi_dot_4*V_4_psi_4_y + F_4_z__d_psi_dot_4*V_4_psi_4_z - x985*F_4_x__d_psi_dot_4 - x986*F_4_y__d_psi_dot_4 - x987*F_4_z__d_psi_dot_4 - hq_4_x__d_psi_dot_4*p_turned_4_x - hq_4_y__d_psi_dot_4*p_turned_4_y - hq_4_z__d_psi_dot_4*p_turned_4_z;
         double *o = out + k * 121;
         double *o1 = out + k1 * 121;
-        o[0] = (f_0__d_roll_dot)[0];
-        o1[0] = (f_0__d_roll_dot)[1];
+        { const lanes out_lanes = f_0__d_roll_dot; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (f_0__d_pitch_dot)[0];
-        o1[1] = (f_0__d_pitch_dot)[1];
+        { const lanes out_lanes = f_0__d_pitch_dot; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (f_0__d_yaw_dot)[0];
-        o1[2] = (f_0__d_yaw_dot)[1];
+        { const lanes out_lanes = f_0__d_yaw_dot; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (f_0__d_theta_dot_1)[0];
-        o1[3] = (f_0__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_1; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (f_0__d_theta_dot_2)[0];
-        o1[4] = (f_0__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_2; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (f_0__d_theta_dot_3)[0];
-        o1[5] = (f_0__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_3; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (f_0__d_theta_dot_4)[0];
-        o1[6] = (f_0__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_0__d_theta_dot_4; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_0__d_psi_dot_1)[0];
-        o1[7] = (f_0__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_0__d_psi_dot_1; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (f_0__d_psi_dot_2)[0];
-        o1[8] = (f_0__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_0__d_psi_dot_2; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (f_0__d_psi_dot_3)[0];
-        o1[9] = (f_0__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_0__d_psi_dot_3; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (f_0__d_psi_dot_4)[0];
-        o1[10] = (f_0__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_0__d_psi_dot_4; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (f_1__d_roll_dot)[0];
-        o1[11] = (f_1__d_roll_dot)[1];
+        { const lanes out_lanes = f_1__d_roll_dot; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (f_1__d_pitch_dot)[0];
-        o1[12] = (f_1__d_pitch_dot)[1];
+        { const lanes out_lanes = f_1__d_pitch_dot; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (f_1__d_yaw_dot)[0];
-        o1[13] = (f_1__d_yaw_dot)[1];
+        { const lanes out_lanes = f_1__d_yaw_dot; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (f_1__d_theta_dot_1)[0];
-        o1[14] = (f_1__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_1; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
-        o[15] = (f_1__d_theta_dot_2)[0];
-        o1[15] = (f_1__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_2; o[15] = out_lanes[0]; o1[15] = out_lanes[1]; }
 
-        o[16] = (f_1__d_theta_dot_3)[0];
-        o1[16] = (f_1__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_3; o[16] = out_lanes[0]; o1[16] = out_lanes[1]; }
 
-        o[17] = (f_1__d_theta_dot_4)[0];
-        o1[17] = (f_1__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_1__d_theta_dot_4; o[17] = out_lanes[0]; o1[17] = out_lanes[1]; }
 
-        o[18] = (f_1__d_psi_dot_1)[0];
-        o1[18] = (f_1__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_1__d_psi_dot_1; o[18] = out_lanes[0]; o1[18] = out_lanes[1]; }
 
-        o[19] = (f_1__d_psi_dot_2)[0];
-        o1[19] = (f_1__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_1__d_psi_dot_2; o[19] = out_lanes[0]; o1[19] = out_lanes[1]; }
 
-        o[20] = (f_1__d_psi_dot_3)[0];
-        o1[20] = (f_1__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_1__d_psi_dot_3; o[20] = out_lanes[0]; o1[20] = out_lanes[1]; }
 
-        o[21] = (f_1__d_psi_dot_4)[0];
-        o1[21] = (f_1__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_1__d_psi_dot_4; o[21] = out_lanes[0]; o1[21] = out_lanes[1]; }
 
-        o[22] = (f_2__d_roll_dot)[0];
-        o1[22] = (f_2__d_roll_dot)[1];
+        { const lanes out_lanes = f_2__d_roll_dot; o[22] = out_lanes[0]; o1[22] = out_lanes[1]; }
 
-        o[23] = (f_2__d_pitch_dot)[0];
-        o1[23] = (f_2__d_pitch_dot)[1];
+        { const lanes out_lanes = f_2__d_pitch_dot; o[23] = out_lanes[0]; o1[23] = out_lanes[1]; }
 
-        o[24] = (f_2__d_yaw_dot)[0];
-        o1[24] = (f_2__d_yaw_dot)[1];
+        { const lanes out_lanes = f_2__d_yaw_dot; o[24] = out_lanes[0]; o1[24] = out_lanes[1]; }
 
-        o[25] = (f_2__d_theta_dot_1)[0];
-        o1[25] = (f_2__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_1; o[25] = out_lanes[0]; o1[25] = out_lanes[1]; }
 
-        o[26] = (f_2__d_theta_dot_2)[0];
-        o1[26] = (f_2__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_2; o[26] = out_lanes[0]; o1[26] = out_lanes[1]; }
 
-        o[27] = (f_2__d_theta_dot_3)[0];
-        o1[27] = (f_2__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_3; o[27] = out_lanes[0]; o1[27] = out_lanes[1]; }
 
-        o[28] = (f_2__d_theta_dot_4)[0];
-        o1[28] = (f_2__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_2__d_theta_dot_4; o[28] = out_lanes[0]; o1[28] = out_lanes[1]; }
 
-        o[29] = (f_2__d_psi_dot_1)[0];
-        o1[29] = (f_2__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_2__d_psi_dot_1; o[29] = out_lanes[0]; o1[29] = out_lanes[1]; }
 
-        o[30] = (f_2__d_psi_dot_2)[0];
-        o1[30] = (f_2__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_2__d_psi_dot_2; o[30] = out_lanes[0]; o1[30] = out_lanes[1]; }
 
-        o[31] = (f_2__d_psi_dot_3)[0];
-        o1[31] = (f_2__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_2__d_psi_dot_3; o[31] = out_lanes[0]; o1[31] = out_lanes[1]; }
 
-        o[32] = (f_2__d_psi_dot_4)[0];
-        o1[32] = (f_2__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_2__d_psi_dot_4; o[32] = out_lanes[0]; o1[32] = out_lanes[1]; }
 
-        o[33] = (f_3__d_roll_dot)[0];
-        o1[33] = (f_3__d_roll_dot)[1];
+        { const lanes out_lanes = f_3__d_roll_dot; o[33] = out_lanes[0]; o1[33] = out_lanes[1]; }
 
-        o[34] = (f_3__d_pitch_dot)[0];
-        o1[34] = (f_3__d_pitch_dot)[1];
+        { const lanes out_lanes = f_3__d_pitch_dot; o[34] = out_lanes[0]; o1[34] = out_lanes[1]; }
 
-        o[35] = (f_3__d_yaw_dot)[0];
-        o1[35] = (f_3__d_yaw_dot)[1];
+        { const lanes out_lanes = f_3__d_yaw_dot; o[35] = out_lanes[0]; o1[35] = out_lanes[1]; }
 
-        o[36] = (f_3__d_theta_dot_1)[0];
-        o1[36] = (f_3__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_1; o[36] = out_lanes[0]; o1[36] = out_lanes[1]; }
 
-        o[37] = (f_3__d_theta_dot_2)[0];
-        o1[37] = (f_3__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_2; o[37] = out_lanes[0]; o1[37] = out_lanes[1]; }
 
-        o[38] = (f_3__d_theta_dot_3)[0];
-        o1[38] = (f_3__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_3; o[38] = out_lanes[0]; o1[38] = out_lanes[1]; }
 
-        o[39] = (f_3__d_theta_dot_4)[0];
-        o1[39] = (f_3__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_3__d_theta_dot_4; o[39] = out_lanes[0]; o1[39] = out_lanes[1]; }
 
-        o[40] = (f_3__d_psi_dot_1)[0];
-        o1[40] = (f_3__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_3__d_psi_dot_1; o[40] = out_lanes[0]; o1[40] = out_lanes[1]; }
 
-        o[41] = (f_3__d_psi_dot_2)[0];
-        o1[41] = (f_3__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_3__d_psi_dot_2; o[41] = out_lanes[0]; o1[41] = out_lanes[1]; }
 
-        o[42] = (f_3__d_psi_dot_3)[0];
-        o1[42] = (f_3__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_3__d_psi_dot_3; o[42] = out_lanes[0]; o1[42] = out_lanes[1]; }
 
-        o[43] = (f_3__d_psi_dot_4)[0];
-        o1[43] = (f_3__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_3__d_psi_dot_4; o[43] = out_lanes[0]; o1[43] = out_lanes[1]; }
 
-        o[44] = (f_4__d_roll_dot)[0];
-        o1[44] = (f_4__d_roll_dot)[1];
+        { const lanes out_lanes = f_4__d_roll_dot; o[44] = out_lanes[0]; o1[44] = out_lanes[1]; }
 
-        o[45] = (f_4__d_pitch_dot)[0];
-        o1[45] = (f_4__d_pitch_dot)[1];
+        { const lanes out_lanes = f_4__d_pitch_dot; o[45] = out_lanes[0]; o1[45] = out_lanes[1]; }
 
-        o[46] = (f_4__d_yaw_dot)[0];
-        o1[46] = (f_4__d_yaw_dot)[1];
+        { const lanes out_lanes = f_4__d_yaw_dot; o[46] = out_lanes[0]; o1[46] = out_lanes[1]; }
 
-        o[47] = (f_4__d_theta_dot_1)[0];
-        o1[47] = (f_4__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_1; o[47] = out_lanes[0]; o1[47] = out_lanes[1]; }
 
-        o[48] = (f_4__d_theta_dot_2)[0];
-        o1[48] = (f_4__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_2; o[48] = out_lanes[0]; o1[48] = out_lanes[1]; }
 
-        o[49] = (f_4__d_theta_dot_3)[0];
-        o1[49] = (f_4__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_3; o[49] = out_lanes[0]; o1[49] = out_lanes[1]; }
 
-        o[50] = (f_4__d_theta_dot_4)[0];
-        o1[50] = (f_4__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_4__d_theta_dot_4; o[50] = out_lanes[0]; o1[50] = out_lanes[1]; }
 
-        o[51] = (f_4__d_psi_dot_1)[0];
-        o1[51] = (f_4__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_4__d_psi_dot_1; o[51] = out_lanes[0]; o1[51] = out_lanes[1]; }
 
-        o[52] = (f_4__d_psi_dot_2)[0];
-        o1[52] = (f_4__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_4__d_psi_dot_2; o[52] = out_lanes[0]; o1[52] = out_lanes[1]; }
 
-        o[53] = (f_4__d_psi_dot_3)[0];
-        o1[53] = (f_4__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_4__d_psi_dot_3; o[53] = out_lanes[0]; o1[53] = out_lanes[1]; }
 
-        o[54] = (f_4__d_psi_dot_4)[0];
-        o1[54] = (f_4__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_4__d_psi_dot_4; o[54] = out_lanes[0]; o1[54] = out_lanes[1]; }
 
-        o[55] = (f_5__d_roll_dot)[0];
-        o1[55] = (f_5__d_roll_dot)[1];
+        { const lanes out_lanes = f_5__d_roll_dot; o[55] = out_lanes[0]; o1[55] = out_lanes[1]; }
 
-        o[56] = (f_5__d_pitch_dot)[0];
-        o1[56] = (f_5__d_pitch_dot)[1];
+        { const lanes out_lanes = f_5__d_pitch_dot; o[56] = out_lanes[0]; o1[56] = out_lanes[1]; }
 
-        o[57] = (f_5__d_yaw_dot)[0];
-        o1[57] = (f_5__d_yaw_dot)[1];
+        { const lanes out_lanes = f_5__d_yaw_dot; o[57] = out_lanes[0]; o1[57] = out_lanes[1]; }
 
-        o[58] = (f_5__d_theta_dot_1)[0];
-        o1[58] = (f_5__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_5__d_theta_dot_1; o[58] = out_lanes[0]; o1[58] = out_lanes[1]; }
 
-        o[59] = (f_5__d_theta_dot_2)[0];
-        o1[59] = (f_5__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_5__d_theta_dot_2; o[59] = out_lanes[0]; o1[59] = out_lanes[1]; }
 
-        o[60] = (f_5__d_theta_dot_3)[0];
-        o1[60] = (f_5__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_5__d_theta_dot_3; o[60] = out_lanes[0]; o1[60] = out_lanes[1]; }
 
-        o[61] = (f_5__d_theta_dot_4)[0];
-        o1[61] = (f_5__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_5__d_theta_dot_4; o[61] = out_lanes[0]; o1[61] = out_lanes[1]; }
 
-        o[62] = (f_5__d_psi_dot_1)[0];
-        o1[62] = (f_5__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_5__d_psi_dot_1; o[62] = out_lanes[0]; o1[62] = out_lanes[1]; }
 
-        o[63] = (f_5__d_psi_dot_2)[0];
-        o1[63] = (f_5__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_5__d_psi_dot_2; o[63] = out_lanes[0]; o1[63] = out_lanes[1]; }
 
-        o[64] = (f_5__d_psi_dot_3)[0];
-        o1[64] = (f_5__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_5__d_psi_dot_3; o[64] = out_lanes[0]; o1[64] = out_lanes[1]; }
 
-        o[65] = (f_5__d_psi_dot_4)[0];
-        o1[65] = (f_5__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_5__d_psi_dot_4; o[65] = out_lanes[0]; o1[65] = out_lanes[1]; }
 
-        o[66] = (f_6__d_roll_dot)[0];
-        o1[66] = (f_6__d_roll_dot)[1];
+        { const lanes out_lanes = f_6__d_roll_dot; o[66] = out_lanes[0]; o1[66] = out_lanes[1]; }
 
-        o[67] = (f_6__d_pitch_dot)[0];
-        o1[67] = (f_6__d_pitch_dot)[1];
+        { const lanes out_lanes = f_6__d_pitch_dot; o[67] = out_lanes[0]; o1[67] = out_lanes[1]; }
 
-        o[68] = (f_6__d_yaw_dot)[0];
-        o1[68] = (f_6__d_yaw_dot)[1];
+        { const lanes out_lanes = f_6__d_yaw_dot; o[68] = out_lanes[0]; o1[68] = out_lanes[1]; }
 
-        o[69] = (f_6__d_theta_dot_1)[0];
-        o1[69] = (f_6__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_6__d_theta_dot_1; o[69] = out_lanes[0]; o1[69] = out_lanes[1]; }
 
-        o[70] = (f_6__d_theta_dot_2)[0];
-        o1[70] = (f_6__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_6__d_theta_dot_2; o[70] = out_lanes[0]; o1[70] = out_lanes[1]; }
 
-        o[71] = (f_6__d_theta_dot_3)[0];
-        o1[71] = (f_6__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_6__d_theta_dot_3; o[71] = out_lanes[0]; o1[71] = out_lanes[1]; }
 
-        o[72] = (f_6__d_theta_dot_4)[0];
-        o1[72] = (f_6__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_6__d_theta_dot_4; o[72] = out_lanes[0]; o1[72] = out_lanes[1]; }
 
-        o[73] = (f_6__d_psi_dot_1)[0];
-        o1[73] = (f_6__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_6__d_psi_dot_1; o[73] = out_lanes[0]; o1[73] = out_lanes[1]; }
 
-        o[74] = (f_6__d_psi_dot_2)[0];
-        o1[74] = (f_6__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_6__d_psi_dot_2; o[74] = out_lanes[0]; o1[74] = out_lanes[1]; }
 
-        o[75] = (f_6__d_psi_dot_3)[0];
-        o1[75] = (f_6__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_6__d_psi_dot_3; o[75] = out_lanes[0]; o1[75] = out_lanes[1]; }
 
-        o[76] = (f_6__d_psi_dot_4)[0];
-        o1[76] = (f_6__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_6__d_psi_dot_4; o[76] = out_lanes[0]; o1[76] = out_lanes[1]; }
 
-        o[77] = (f_7__d_roll_dot)[0];
-        o1[77] = (f_7__d_roll_dot)[1];
+        { const lanes out_lanes = f_7__d_roll_dot; o[77] = out_lanes[0]; o1[77] = out_lanes[1]; }
 
-        o[78] = (f_7__d_pitch_dot)[0];
-        o1[78] = (f_7__d_pitch_dot)[1];
+        { const lanes out_lanes = f_7__d_pitch_dot; o[78] = out_lanes[0]; o1[78] = out_lanes[1]; }
 
-        o[79] = (f_7__d_yaw_dot)[0];
-        o1[79] = (f_7__d_yaw_dot)[1];
+        { const lanes out_lanes = f_7__d_yaw_dot; o[79] = out_lanes[0]; o1[79] = out_lanes[1]; }
 
-        o[80] = (f_7__d_theta_dot_1)[0];
-        o1[80] = (f_7__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_7__d_theta_dot_1; o[80] = out_lanes[0]; o1[80] = out_lanes[1]; }
 
-        o[81] = (f_7__d_theta_dot_2)[0];
-        o1[81] = (f_7__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_7__d_theta_dot_2; o[81] = out_lanes[0]; o1[81] = out_lanes[1]; }
 
-        o[82] = (f_7__d_theta_dot_3)[0];
-        o1[82] = (f_7__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_7__d_theta_dot_3; o[82] = out_lanes[0]; o1[82] = out_lanes[1]; }
 
-        o[83] = (f_7__d_theta_dot_4)[0];
-        o1[83] = (f_7__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_7__d_theta_dot_4; o[83] = out_lanes[0]; o1[83] = out_lanes[1]; }
 
-        o[84] = (f_7__d_psi_dot_1)[0];
-        o1[84] = (f_7__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_7__d_psi_dot_1; o[84] = out_lanes[0]; o1[84] = out_lanes[1]; }
 
-        o[85] = (f_7__d_psi_dot_2)[0];
-        o1[85] = (f_7__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_7__d_psi_dot_2; o[85] = out_lanes[0]; o1[85] = out_lanes[1]; }
 
-        o[86] = (f_7__d_psi_dot_3)[0];
-        o1[86] = (f_7__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_7__d_psi_dot_3; o[86] = out_lanes[0]; o1[86] = out_lanes[1]; }
 
-        o[87] = (f_7__d_psi_dot_4)[0];
-        o1[87] = (f_7__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_7__d_psi_dot_4; o[87] = out_lanes[0]; o1[87] = out_lanes[1]; }
 
-        o[88] = (f_8__d_roll_dot)[0];
-        o1[88] = (f_8__d_roll_dot)[1];
+        { const lanes out_lanes = f_8__d_roll_dot; o[88] = out_lanes[0]; o1[88] = out_lanes[1]; }
 
-        o[89] = (f_8__d_pitch_dot)[0];
-        o1[89] = (f_8__d_pitch_dot)[1];
+        { const lanes out_lanes = f_8__d_pitch_dot; o[89] = out_lanes[0]; o1[89] = out_lanes[1]; }
 
-        o[90] = (f_8__d_yaw_dot)[0];
-        o1[90] = (f_8__d_yaw_dot)[1];
+        { const lanes out_lanes = f_8__d_yaw_dot; o[90] = out_lanes[0]; o1[90] = out_lanes[1]; }
 
-        o[91] = (f_8__d_theta_dot_1)[0];
-        o1[91] = (f_8__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_8__d_theta_dot_1; o[91] = out_lanes[0]; o1[91] = out_lanes[1]; }
 
-        o[92] = (f_8__d_theta_dot_2)[0];
-        o1[92] = (f_8__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_8__d_theta_dot_2; o[92] = out_lanes[0]; o1[92] = out_lanes[1]; }
 
-        o[93] = (f_8__d_theta_dot_3)[0];
-        o1[93] = (f_8__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_8__d_theta_dot_3; o[93] = out_lanes[0]; o1[93] = out_lanes[1]; }
 
-        o[94] = (f_8__d_theta_dot_4)[0];
-        o1[94] = (f_8__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_8__d_theta_dot_4; o[94] = out_lanes[0]; o1[94] = out_lanes[1]; }
 
-        o[95] = (f_8__d_psi_dot_1)[0];
-        o1[95] = (f_8__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_8__d_psi_dot_1; o[95] = out_lanes[0]; o1[95] = out_lanes[1]; }
 
-        o[96] = (f_8__d_psi_dot_2)[0];
-        o1[96] = (f_8__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_8__d_psi_dot_2; o[96] = out_lanes[0]; o1[96] = out_lanes[1]; }
 
-        o[97] = (f_8__d_psi_dot_3)[0];
-        o1[97] = (f_8__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_8__d_psi_dot_3; o[97] = out_lanes[0]; o1[97] = out_lanes[1]; }
 
-        o[98] = (f_8__d_psi_dot_4)[0];
-        o1[98] = (f_8__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_8__d_psi_dot_4; o[98] = out_lanes[0]; o1[98] = out_lanes[1]; }
 
-        o[99] = (f_9__d_roll_dot)[0];
-        o1[99] = (f_9__d_roll_dot)[1];
+        { const lanes out_lanes = f_9__d_roll_dot; o[99] = out_lanes[0]; o1[99] = out_lanes[1]; }
 
-        o[100] = (f_9__d_pitch_dot)[0];
-        o1[100] = (f_9__d_pitch_dot)[1];
+        { const lanes out_lanes = f_9__d_pitch_dot; o[100] = out_lanes[0]; o1[100] = out_lanes[1]; }
 
-        o[101] = (f_9__d_yaw_dot)[0];
-        o1[101] = (f_9__d_yaw_dot)[1];
+        { const lanes out_lanes = f_9__d_yaw_dot; o[101] = out_lanes[0]; o1[101] = out_lanes[1]; }
 
-        o[102] = (f_9__d_theta_dot_1)[0];
-        o1[102] = (f_9__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_9__d_theta_dot_1; o[102] = out_lanes[0]; o1[102] = out_lanes[1]; }
 
-        o[103] = (f_9__d_theta_dot_2)[0];
-        o1[103] = (f_9__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_9__d_theta_dot_2; o[103] = out_lanes[0]; o1[103] = out_lanes[1]; }
 
-        o[104] = (f_9__d_theta_dot_3)[0];
-        o1[104] = (f_9__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_9__d_theta_dot_3; o[104] = out_lanes[0]; o1[104] = out_lanes[1]; }
 
-        o[105] = (f_9__d_theta_dot_4)[0];
-        o1[105] = (f_9__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_9__d_theta_dot_4; o[105] = out_lanes[0]; o1[105] = out_lanes[1]; }
 
-        o[106] = (f_9__d_psi_dot_1)[0];
-        o1[106] = (f_9__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_9__d_psi_dot_1; o[106] = out_lanes[0]; o1[106] = out_lanes[1]; }
 
-        o[107] = (f_9__d_psi_dot_2)[0];
-        o1[107] = (f_9__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_9__d_psi_dot_2; o[107] = out_lanes[0]; o1[107] = out_lanes[1]; }
 
-        o[108] = (f_9__d_psi_dot_3)[0];
-        o1[108] = (f_9__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_9__d_psi_dot_3; o[108] = out_lanes[0]; o1[108] = out_lanes[1]; }
 
-        o[109] = (f_9__d_psi_dot_4)[0];
-        o1[109] = (f_9__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_9__d_psi_dot_4; o[109] = out_lanes[0]; o1[109] = out_lanes[1]; }
 
-        o[110] = (f_10__d_roll_dot)[0];
-        o1[110] = (f_10__d_roll_dot)[1];
+        { const lanes out_lanes = f_10__d_roll_dot; o[110] = out_lanes[0]; o1[110] = out_lanes[1]; }
 
-        o[111] = (f_10__d_pitch_dot)[0];
-        o1[111] = (f_10__d_pitch_dot)[1];
+        { const lanes out_lanes = f_10__d_pitch_dot; o[111] = out_lanes[0]; o1[111] = out_lanes[1]; }
 
-        o[112] = (f_10__d_yaw_dot)[0];
-        o1[112] = (f_10__d_yaw_dot)[1];
+        { const lanes out_lanes = f_10__d_yaw_dot; o[112] = out_lanes[0]; o1[112] = out_lanes[1]; }
 
-        o[113] = (f_10__d_theta_dot_1)[0];
-        o1[113] = (f_10__d_theta_dot_1)[1];
+        { const lanes out_lanes = f_10__d_theta_dot_1; o[113] = out_lanes[0]; o1[113] = out_lanes[1]; }
 
-        o[114] = (f_10__d_theta_dot_2)[0];
-        o1[114] = (f_10__d_theta_dot_2)[1];
+        { const lanes out_lanes = f_10__d_theta_dot_2; o[114] = out_lanes[0]; o1[114] = out_lanes[1]; }
 
-        o[115] = (f_10__d_theta_dot_3)[0];
-        o1[115] = (f_10__d_theta_dot_3)[1];
+        { const lanes out_lanes = f_10__d_theta_dot_3; o[115] = out_lanes[0]; o1[115] = out_lanes[1]; }
 
-        o[116] = (f_10__d_theta_dot_4)[0];
-        o1[116] = (f_10__d_theta_dot_4)[1];
+        { const lanes out_lanes = f_10__d_theta_dot_4; o[116] = out_lanes[0]; o1[116] = out_lanes[1]; }
 
-        o[117] = (f_10__d_psi_dot_1)[0];
-        o1[117] = (f_10__d_psi_dot_1)[1];
+        { const lanes out_lanes = f_10__d_psi_dot_1; o[117] = out_lanes[0]; o1[117] = out_lanes[1]; }
 
-        o[118] = (f_10__d_psi_dot_2)[0];
-        o1[118] = (f_10__d_psi_dot_2)[1];
+        { const lanes out_lanes = f_10__d_psi_dot_2; o[118] = out_lanes[0]; o1[118] = out_lanes[1]; }
 
-        o[119] = (f_10__d_psi_dot_3)[0];
-        o1[119] = (f_10__d_psi_dot_3)[1];
+        { const lanes out_lanes = f_10__d_psi_dot_3; o[119] = out_lanes[0]; o1[119] = out_lanes[1]; }
 
-        o[120] = (f_10__d_psi_dot_4)[0];
-        o1[120] = (f_10__d_psi_dot_4)[1];
+        { const lanes out_lanes = f_10__d_psi_dot_4; o[120] = out_lanes[0]; o1[120] = out_lanes[1]; }
 
     }
 }
@@ -13230,20 +12856,15 @@ void flexaero_s4_jacobian_u(long P, const double *in_q, const double *in_p, doub
 
         o[3] = o1[3] = 0;
 
-        o[4] = (cos_roll)[0];
-        o1[4] = (cos_roll)[1];
+        { const lanes out_lanes = cos_roll; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (sin_roll)[0];
-        o1[5] = (sin_roll)[1];
+        { const lanes out_lanes = sin_roll; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (sin_pitch)[0];
-        o1[6] = (sin_pitch)[1];
+        { const lanes out_lanes = sin_pitch; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (f_2__d_u_pitch)[0];
-        o1[7] = (f_2__d_u_pitch)[1];
+        { const lanes out_lanes = f_2__d_u_pitch; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (W_yaw_z)[0];
-        o1[8] = (W_yaw_z)[1];
+        { const lanes out_lanes = W_yaw_z; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
         o[9] = o1[9] = 0;
 
@@ -13651,17 +13272,13 @@ void flexaero_s4_boom_flow_angle(long P, const double *in_q, const double *in_qd
         const lanes sigma_perp_4 = v_sqrt(1 + w_perp_4_x*w_perp_4_x + w_perp_4_y*w_perp_4_y + w_perp_4_z*w_perp_4_z - shape_4);
         double *o = out + k * 4;
         double *o1 = out + k1 * 4;
-        o[0] = (shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1))[0];
-        o1[0] = (shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1))[1];
+        { const lanes out_lanes = shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1); o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2))[0];
-        o1[1] = (shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2))[1];
+        { const lanes out_lanes = shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2); o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3))[0];
-        o1[2] = (shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3))[1];
+        { const lanes out_lanes = shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3); o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4))[0];
-        o1[3] = (shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4))[1];
+        { const lanes out_lanes = shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4); o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
     }
 }
@@ -14084,29 +13701,21 @@ void flexaero_s4_boom_coefficients(long P, const double *in_q, const double *in_
         const lanes x69 = 1 - shape_4;
         double *o = out + k * 8;
         double *o1 = out + k1 * 8;
-        o[0] = (x66*C_D_1 + a_cyl_1*shape_1)[0];
-        o1[0] = (x66*C_D_1 + a_cyl_1*shape_1)[1];
+        { const lanes out_lanes = x66*C_D_1 + a_cyl_1*shape_1; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (x66*K_1 + b_cyl_1*shape_1)[0];
-        o1[1] = (x66*K_1 + b_cyl_1*shape_1)[1];
+        { const lanes out_lanes = x66*K_1 + b_cyl_1*shape_1; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (x67*C_D_2 + a_cyl_2*shape_2)[0];
-        o1[2] = (x67*C_D_2 + a_cyl_2*shape_2)[1];
+        { const lanes out_lanes = x67*C_D_2 + a_cyl_2*shape_2; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (x67*K_2 + b_cyl_2*shape_2)[0];
-        o1[3] = (x67*K_2 + b_cyl_2*shape_2)[1];
+        { const lanes out_lanes = x67*K_2 + b_cyl_2*shape_2; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (x68*C_D_3 + a_cyl_3*shape_3)[0];
-        o1[4] = (x68*C_D_3 + a_cyl_3*shape_3)[1];
+        { const lanes out_lanes = x68*C_D_3 + a_cyl_3*shape_3; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (x68*K_3 + b_cyl_3*shape_3)[0];
-        o1[5] = (x68*K_3 + b_cyl_3*shape_3)[1];
+        { const lanes out_lanes = x68*K_3 + b_cyl_3*shape_3; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (x69*C_D_4 + a_cyl_4*shape_4)[0];
-        o1[6] = (x69*C_D_4 + a_cyl_4*shape_4)[1];
+        { const lanes out_lanes = x69*C_D_4 + a_cyl_4*shape_4; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (x69*K_4 + b_cyl_4*shape_4)[0];
-        o1[7] = (x69*K_4 + b_cyl_4*shape_4)[1];
+        { const lanes out_lanes = x69*K_4 + b_cyl_4*shape_4; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
     }
 }
@@ -14595,41 +14204,29 @@ void flexaero_s4_boom_force(long P, const double *in_q, const double *in_qd, con
         const lanes F_ref_4_z = F_4_x*sin_pitch + F_4_y*R_21 + F_4_z*R_22;
         double *o = out + k * 12;
         double *o1 = out + k1 * 12;
-        o[0] = (F_ref_1_x)[0];
-        o1[0] = (F_ref_1_x)[1];
+        { const lanes out_lanes = F_ref_1_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_ref_1_y)[0];
-        o1[1] = (F_ref_1_y)[1];
+        { const lanes out_lanes = F_ref_1_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_ref_1_z)[0];
-        o1[2] = (F_ref_1_z)[1];
+        { const lanes out_lanes = F_ref_1_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
-        o[3] = (F_ref_2_x)[0];
-        o1[3] = (F_ref_2_x)[1];
+        { const lanes out_lanes = F_ref_2_x; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (F_ref_2_y)[0];
-        o1[4] = (F_ref_2_y)[1];
+        { const lanes out_lanes = F_ref_2_y; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (F_ref_2_z)[0];
-        o1[5] = (F_ref_2_z)[1];
+        { const lanes out_lanes = F_ref_2_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (F_ref_3_x)[0];
-        o1[6] = (F_ref_3_x)[1];
+        { const lanes out_lanes = F_ref_3_x; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (F_ref_3_y)[0];
-        o1[7] = (F_ref_3_y)[1];
+        { const lanes out_lanes = F_ref_3_y; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (F_ref_3_z)[0];
-        o1[8] = (F_ref_3_z)[1];
+        { const lanes out_lanes = F_ref_3_z; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (F_ref_4_x)[0];
-        o1[9] = (F_ref_4_x)[1];
+        { const lanes out_lanes = F_ref_4_x; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (F_ref_4_y)[0];
-        o1[10] = (F_ref_4_y)[1];
+        { const lanes out_lanes = F_ref_4_y; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (F_ref_4_z)[0];
-        o1[11] = (F_ref_4_z)[1];
+        { const lanes out_lanes = F_ref_4_z; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
     }
 }
@@ -14698,14 +14295,11 @@ void flexaero_s4_hub_force(long P, const double *in_q, const double *in_p, doubl
         const lanes F_ref_b_z = F_b_x*sin_pitch + F_b_y*R_21 + F_b_z*R_22;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (F_ref_b_x)[0];
-        o1[0] = (F_ref_b_x)[1];
+        { const lanes out_lanes = F_ref_b_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (F_ref_b_y)[0];
-        o1[1] = (F_ref_b_y)[1];
+        { const lanes out_lanes = F_ref_b_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (F_ref_b_z)[0];
-        o1[2] = (F_ref_b_z)[1];
+        { const lanes out_lanes = F_ref_b_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }
@@ -14881,41 +14475,29 @@ void flexaero_s4_body_positions(long P, const double *in_q, const double *in_p, 
 
         o[2] = o1[2] = 0;
 
-        o[3] = (r_ref_1_x)[0];
-        o1[3] = (r_ref_1_x)[1];
+        { const lanes out_lanes = r_ref_1_x; o[3] = out_lanes[0]; o1[3] = out_lanes[1]; }
 
-        o[4] = (r_ref_1_y)[0];
-        o1[4] = (r_ref_1_y)[1];
+        { const lanes out_lanes = r_ref_1_y; o[4] = out_lanes[0]; o1[4] = out_lanes[1]; }
 
-        o[5] = (r_ref_1_z)[0];
-        o1[5] = (r_ref_1_z)[1];
+        { const lanes out_lanes = r_ref_1_z; o[5] = out_lanes[0]; o1[5] = out_lanes[1]; }
 
-        o[6] = (r_ref_2_x)[0];
-        o1[6] = (r_ref_2_x)[1];
+        { const lanes out_lanes = r_ref_2_x; o[6] = out_lanes[0]; o1[6] = out_lanes[1]; }
 
-        o[7] = (r_ref_2_y)[0];
-        o1[7] = (r_ref_2_y)[1];
+        { const lanes out_lanes = r_ref_2_y; o[7] = out_lanes[0]; o1[7] = out_lanes[1]; }
 
-        o[8] = (r_ref_2_z)[0];
-        o1[8] = (r_ref_2_z)[1];
+        { const lanes out_lanes = r_ref_2_z; o[8] = out_lanes[0]; o1[8] = out_lanes[1]; }
 
-        o[9] = (r_ref_3_x)[0];
-        o1[9] = (r_ref_3_x)[1];
+        { const lanes out_lanes = r_ref_3_x; o[9] = out_lanes[0]; o1[9] = out_lanes[1]; }
 
-        o[10] = (r_ref_3_y)[0];
-        o1[10] = (r_ref_3_y)[1];
+        { const lanes out_lanes = r_ref_3_y; o[10] = out_lanes[0]; o1[10] = out_lanes[1]; }
 
-        o[11] = (r_ref_3_z)[0];
-        o1[11] = (r_ref_3_z)[1];
+        { const lanes out_lanes = r_ref_3_z; o[11] = out_lanes[0]; o1[11] = out_lanes[1]; }
 
-        o[12] = (r_ref_4_x)[0];
-        o1[12] = (r_ref_4_x)[1];
+        { const lanes out_lanes = r_ref_4_x; o[12] = out_lanes[0]; o1[12] = out_lanes[1]; }
 
-        o[13] = (r_ref_4_y)[0];
-        o1[13] = (r_ref_4_y)[1];
+        { const lanes out_lanes = r_ref_4_y; o[13] = out_lanes[0]; o1[13] = out_lanes[1]; }
 
-        o[14] = (r_ref_4_z)[0];
-        o1[14] = (r_ref_4_z)[1];
+        { const lanes out_lanes = r_ref_4_z; o[14] = out_lanes[0]; o1[14] = out_lanes[1]; }
 
     }
 }
@@ -24664,731 +24246,489 @@ void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, d
 
         o_A[241] = o_A1[241] = 1;
 
-        o_A[242] = (col0_s0)[0];
-        o_A1[242] = (col0_s0)[1];
+        { const lanes out_lanes = col0_s0; o_A[242] = out_lanes[0]; o_A1[242] = out_lanes[1]; }
 
-        o_A[243] = (col1_s0)[0];
-        o_A1[243] = (col1_s0)[1];
+        { const lanes out_lanes = col1_s0; o_A[243] = out_lanes[0]; o_A1[243] = out_lanes[1]; }
 
-        o_A[244] = (col2_s0)[0];
-        o_A1[244] = (col2_s0)[1];
+        { const lanes out_lanes = col2_s0; o_A[244] = out_lanes[0]; o_A1[244] = out_lanes[1]; }
 
-        o_A[245] = (col3_s0)[0];
-        o_A1[245] = (col3_s0)[1];
+        { const lanes out_lanes = col3_s0; o_A[245] = out_lanes[0]; o_A1[245] = out_lanes[1]; }
 
-        o_A[246] = (col4_s0)[0];
-        o_A1[246] = (col4_s0)[1];
+        { const lanes out_lanes = col4_s0; o_A[246] = out_lanes[0]; o_A1[246] = out_lanes[1]; }
 
-        o_A[247] = (col5_s0)[0];
-        o_A1[247] = (col5_s0)[1];
+        { const lanes out_lanes = col5_s0; o_A[247] = out_lanes[0]; o_A1[247] = out_lanes[1]; }
 
-        o_A[248] = (col6_s0)[0];
-        o_A1[248] = (col6_s0)[1];
+        { const lanes out_lanes = col6_s0; o_A[248] = out_lanes[0]; o_A1[248] = out_lanes[1]; }
 
-        o_A[249] = (col7_s0)[0];
-        o_A1[249] = (col7_s0)[1];
+        { const lanes out_lanes = col7_s0; o_A[249] = out_lanes[0]; o_A1[249] = out_lanes[1]; }
 
-        o_A[250] = (col8_s0)[0];
-        o_A1[250] = (col8_s0)[1];
+        { const lanes out_lanes = col8_s0; o_A[250] = out_lanes[0]; o_A1[250] = out_lanes[1]; }
 
-        o_A[251] = (col9_s0)[0];
-        o_A1[251] = (col9_s0)[1];
+        { const lanes out_lanes = col9_s0; o_A[251] = out_lanes[0]; o_A1[251] = out_lanes[1]; }
 
-        o_A[252] = (col10_s0)[0];
-        o_A1[252] = (col10_s0)[1];
+        { const lanes out_lanes = col10_s0; o_A[252] = out_lanes[0]; o_A1[252] = out_lanes[1]; }
 
-        o_A[253] = (col11_s0)[0];
-        o_A1[253] = (col11_s0)[1];
+        { const lanes out_lanes = col11_s0; o_A[253] = out_lanes[0]; o_A1[253] = out_lanes[1]; }
 
-        o_A[254] = (col12_s0)[0];
-        o_A1[254] = (col12_s0)[1];
+        { const lanes out_lanes = col12_s0; o_A[254] = out_lanes[0]; o_A1[254] = out_lanes[1]; }
 
-        o_A[255] = (col13_s0)[0];
-        o_A1[255] = (col13_s0)[1];
+        { const lanes out_lanes = col13_s0; o_A[255] = out_lanes[0]; o_A1[255] = out_lanes[1]; }
 
-        o_A[256] = (col14_s0)[0];
-        o_A1[256] = (col14_s0)[1];
+        { const lanes out_lanes = col14_s0; o_A[256] = out_lanes[0]; o_A1[256] = out_lanes[1]; }
 
-        o_A[257] = (col15_s0)[0];
-        o_A1[257] = (col15_s0)[1];
+        { const lanes out_lanes = col15_s0; o_A[257] = out_lanes[0]; o_A1[257] = out_lanes[1]; }
 
-        o_A[258] = (col16_s0)[0];
-        o_A1[258] = (col16_s0)[1];
+        { const lanes out_lanes = col16_s0; o_A[258] = out_lanes[0]; o_A1[258] = out_lanes[1]; }
 
-        o_A[259] = (col17_s0)[0];
-        o_A1[259] = (col17_s0)[1];
+        { const lanes out_lanes = col17_s0; o_A[259] = out_lanes[0]; o_A1[259] = out_lanes[1]; }
 
-        o_A[260] = (col18_s0)[0];
-        o_A1[260] = (col18_s0)[1];
+        { const lanes out_lanes = col18_s0; o_A[260] = out_lanes[0]; o_A1[260] = out_lanes[1]; }
 
-        o_A[261] = (col19_s0)[0];
-        o_A1[261] = (col19_s0)[1];
+        { const lanes out_lanes = col19_s0; o_A[261] = out_lanes[0]; o_A1[261] = out_lanes[1]; }
 
-        o_A[262] = (col20_s0)[0];
-        o_A1[262] = (col20_s0)[1];
+        { const lanes out_lanes = col20_s0; o_A[262] = out_lanes[0]; o_A1[262] = out_lanes[1]; }
 
-        o_A[263] = (col21_s0)[0];
-        o_A1[263] = (col21_s0)[1];
+        { const lanes out_lanes = col21_s0; o_A[263] = out_lanes[0]; o_A1[263] = out_lanes[1]; }
 
-        o_A[264] = (col0_s1)[0];
-        o_A1[264] = (col0_s1)[1];
+        { const lanes out_lanes = col0_s1; o_A[264] = out_lanes[0]; o_A1[264] = out_lanes[1]; }
 
-        o_A[265] = (col1_s1)[0];
-        o_A1[265] = (col1_s1)[1];
+        { const lanes out_lanes = col1_s1; o_A[265] = out_lanes[0]; o_A1[265] = out_lanes[1]; }
 
-        o_A[266] = (col2_s1)[0];
-        o_A1[266] = (col2_s1)[1];
+        { const lanes out_lanes = col2_s1; o_A[266] = out_lanes[0]; o_A1[266] = out_lanes[1]; }
 
-        o_A[267] = (col3_s1)[0];
-        o_A1[267] = (col3_s1)[1];
+        { const lanes out_lanes = col3_s1; o_A[267] = out_lanes[0]; o_A1[267] = out_lanes[1]; }
 
-        o_A[268] = (col4_s1)[0];
-        o_A1[268] = (col4_s1)[1];
+        { const lanes out_lanes = col4_s1; o_A[268] = out_lanes[0]; o_A1[268] = out_lanes[1]; }
 
-        o_A[269] = (col5_s1)[0];
-        o_A1[269] = (col5_s1)[1];
+        { const lanes out_lanes = col5_s1; o_A[269] = out_lanes[0]; o_A1[269] = out_lanes[1]; }
 
-        o_A[270] = (col6_s1)[0];
-        o_A1[270] = (col6_s1)[1];
+        { const lanes out_lanes = col6_s1; o_A[270] = out_lanes[0]; o_A1[270] = out_lanes[1]; }
 
-        o_A[271] = (col7_s1)[0];
-        o_A1[271] = (col7_s1)[1];
+        { const lanes out_lanes = col7_s1; o_A[271] = out_lanes[0]; o_A1[271] = out_lanes[1]; }
 
-        o_A[272] = (col8_s1)[0];
-        o_A1[272] = (col8_s1)[1];
+        { const lanes out_lanes = col8_s1; o_A[272] = out_lanes[0]; o_A1[272] = out_lanes[1]; }
 
-        o_A[273] = (col9_s1)[0];
-        o_A1[273] = (col9_s1)[1];
+        { const lanes out_lanes = col9_s1; o_A[273] = out_lanes[0]; o_A1[273] = out_lanes[1]; }
 
-        o_A[274] = (col10_s1)[0];
-        o_A1[274] = (col10_s1)[1];
+        { const lanes out_lanes = col10_s1; o_A[274] = out_lanes[0]; o_A1[274] = out_lanes[1]; }
 
-        o_A[275] = (col11_s1)[0];
-        o_A1[275] = (col11_s1)[1];
+        { const lanes out_lanes = col11_s1; o_A[275] = out_lanes[0]; o_A1[275] = out_lanes[1]; }
 
-        o_A[276] = (col12_s1)[0];
-        o_A1[276] = (col12_s1)[1];
+        { const lanes out_lanes = col12_s1; o_A[276] = out_lanes[0]; o_A1[276] = out_lanes[1]; }
 
-        o_A[277] = (col13_s1)[0];
-        o_A1[277] = (col13_s1)[1];
+        { const lanes out_lanes = col13_s1; o_A[277] = out_lanes[0]; o_A1[277] = out_lanes[1]; }
 
-        o_A[278] = (col14_s1)[0];
-        o_A1[278] = (col14_s1)[1];
+        { const lanes out_lanes = col14_s1; o_A[278] = out_lanes[0]; o_A1[278] = out_lanes[1]; }
 
-        o_A[279] = (col15_s1)[0];
-        o_A1[279] = (col15_s1)[1];
+        { const lanes out_lanes = col15_s1; o_A[279] = out_lanes[0]; o_A1[279] = out_lanes[1]; }
 
-        o_A[280] = (col16_s1)[0];
-        o_A1[280] = (col16_s1)[1];
+        { const lanes out_lanes = col16_s1; o_A[280] = out_lanes[0]; o_A1[280] = out_lanes[1]; }
 
-        o_A[281] = (col17_s1)[0];
-        o_A1[281] = (col17_s1)[1];
+        { const lanes out_lanes = col17_s1; o_A[281] = out_lanes[0]; o_A1[281] = out_lanes[1]; }
 
-        o_A[282] = (col18_s1)[0];
-        o_A1[282] = (col18_s1)[1];
+        { const lanes out_lanes = col18_s1; o_A[282] = out_lanes[0]; o_A1[282] = out_lanes[1]; }
 
-        o_A[283] = (col19_s1)[0];
-        o_A1[283] = (col19_s1)[1];
+        { const lanes out_lanes = col19_s1; o_A[283] = out_lanes[0]; o_A1[283] = out_lanes[1]; }
 
-        o_A[284] = (col20_s1)[0];
-        o_A1[284] = (col20_s1)[1];
+        { const lanes out_lanes = col20_s1; o_A[284] = out_lanes[0]; o_A1[284] = out_lanes[1]; }
 
-        o_A[285] = (col21_s1)[0];
-        o_A1[285] = (col21_s1)[1];
+        { const lanes out_lanes = col21_s1; o_A[285] = out_lanes[0]; o_A1[285] = out_lanes[1]; }
 
-        o_A[286] = (col0_s2)[0];
-        o_A1[286] = (col0_s2)[1];
+        { const lanes out_lanes = col0_s2; o_A[286] = out_lanes[0]; o_A1[286] = out_lanes[1]; }
 
-        o_A[287] = (col1_s2)[0];
-        o_A1[287] = (col1_s2)[1];
+        { const lanes out_lanes = col1_s2; o_A[287] = out_lanes[0]; o_A1[287] = out_lanes[1]; }
 
-        o_A[288] = (col2_s2)[0];
-        o_A1[288] = (col2_s2)[1];
+        { const lanes out_lanes = col2_s2; o_A[288] = out_lanes[0]; o_A1[288] = out_lanes[1]; }
 
-        o_A[289] = (col3_s2)[0];
-        o_A1[289] = (col3_s2)[1];
+        { const lanes out_lanes = col3_s2; o_A[289] = out_lanes[0]; o_A1[289] = out_lanes[1]; }
 
-        o_A[290] = (col4_s2)[0];
-        o_A1[290] = (col4_s2)[1];
+        { const lanes out_lanes = col4_s2; o_A[290] = out_lanes[0]; o_A1[290] = out_lanes[1]; }
 
-        o_A[291] = (col5_s2)[0];
-        o_A1[291] = (col5_s2)[1];
+        { const lanes out_lanes = col5_s2; o_A[291] = out_lanes[0]; o_A1[291] = out_lanes[1]; }
 
-        o_A[292] = (col6_s2)[0];
-        o_A1[292] = (col6_s2)[1];
+        { const lanes out_lanes = col6_s2; o_A[292] = out_lanes[0]; o_A1[292] = out_lanes[1]; }
 
-        o_A[293] = (col7_s2)[0];
-        o_A1[293] = (col7_s2)[1];
+        { const lanes out_lanes = col7_s2; o_A[293] = out_lanes[0]; o_A1[293] = out_lanes[1]; }
 
-        o_A[294] = (col8_s2)[0];
-        o_A1[294] = (col8_s2)[1];
+        { const lanes out_lanes = col8_s2; o_A[294] = out_lanes[0]; o_A1[294] = out_lanes[1]; }
 
-        o_A[295] = (col9_s2)[0];
-        o_A1[295] = (col9_s2)[1];
+        { const lanes out_lanes = col9_s2; o_A[295] = out_lanes[0]; o_A1[295] = out_lanes[1]; }
 
-        o_A[296] = (col10_s2)[0];
-        o_A1[296] = (col10_s2)[1];
+        { const lanes out_lanes = col10_s2; o_A[296] = out_lanes[0]; o_A1[296] = out_lanes[1]; }
 
-        o_A[297] = (col11_s2)[0];
-        o_A1[297] = (col11_s2)[1];
+        { const lanes out_lanes = col11_s2; o_A[297] = out_lanes[0]; o_A1[297] = out_lanes[1]; }
 
-        o_A[298] = (col12_s2)[0];
-        o_A1[298] = (col12_s2)[1];
+        { const lanes out_lanes = col12_s2; o_A[298] = out_lanes[0]; o_A1[298] = out_lanes[1]; }
 
-        o_A[299] = (col13_s2)[0];
-        o_A1[299] = (col13_s2)[1];
+        { const lanes out_lanes = col13_s2; o_A[299] = out_lanes[0]; o_A1[299] = out_lanes[1]; }
 
-        o_A[300] = (col14_s2)[0];
-        o_A1[300] = (col14_s2)[1];
+        { const lanes out_lanes = col14_s2; o_A[300] = out_lanes[0]; o_A1[300] = out_lanes[1]; }
 
-        o_A[301] = (col15_s2)[0];
-        o_A1[301] = (col15_s2)[1];
+        { const lanes out_lanes = col15_s2; o_A[301] = out_lanes[0]; o_A1[301] = out_lanes[1]; }
 
-        o_A[302] = (col16_s2)[0];
-        o_A1[302] = (col16_s2)[1];
+        { const lanes out_lanes = col16_s2; o_A[302] = out_lanes[0]; o_A1[302] = out_lanes[1]; }
 
-        o_A[303] = (col17_s2)[0];
-        o_A1[303] = (col17_s2)[1];
+        { const lanes out_lanes = col17_s2; o_A[303] = out_lanes[0]; o_A1[303] = out_lanes[1]; }
 
-        o_A[304] = (col18_s2)[0];
-        o_A1[304] = (col18_s2)[1];
+        { const lanes out_lanes = col18_s2; o_A[304] = out_lanes[0]; o_A1[304] = out_lanes[1]; }
 
-        o_A[305] = (col19_s2)[0];
-        o_A1[305] = (col19_s2)[1];
+        { const lanes out_lanes = col19_s2; o_A[305] = out_lanes[0]; o_A1[305] = out_lanes[1]; }
 
-        o_A[306] = (col20_s2)[0];
-        o_A1[306] = (col20_s2)[1];
+        { const lanes out_lanes = col20_s2; o_A[306] = out_lanes[0]; o_A1[306] = out_lanes[1]; }
 
-        o_A[307] = (col21_s2)[0];
-        o_A1[307] = (col21_s2)[1];
+        { const lanes out_lanes = col21_s2; o_A[307] = out_lanes[0]; o_A1[307] = out_lanes[1]; }
 
-        o_A[308] = (col0_s3)[0];
-        o_A1[308] = (col0_s3)[1];
+        { const lanes out_lanes = col0_s3; o_A[308] = out_lanes[0]; o_A1[308] = out_lanes[1]; }
 
-        o_A[309] = (col1_s3)[0];
-        o_A1[309] = (col1_s3)[1];
+        { const lanes out_lanes = col1_s3; o_A[309] = out_lanes[0]; o_A1[309] = out_lanes[1]; }
 
-        o_A[310] = (col2_s3)[0];
-        o_A1[310] = (col2_s3)[1];
+        { const lanes out_lanes = col2_s3; o_A[310] = out_lanes[0]; o_A1[310] = out_lanes[1]; }
 
-        o_A[311] = (col3_s3)[0];
-        o_A1[311] = (col3_s3)[1];
+        { const lanes out_lanes = col3_s3; o_A[311] = out_lanes[0]; o_A1[311] = out_lanes[1]; }
 
-        o_A[312] = (col4_s3)[0];
-        o_A1[312] = (col4_s3)[1];
+        { const lanes out_lanes = col4_s3; o_A[312] = out_lanes[0]; o_A1[312] = out_lanes[1]; }
 
-        o_A[313] = (col5_s3)[0];
-        o_A1[313] = (col5_s3)[1];
+        { const lanes out_lanes = col5_s3; o_A[313] = out_lanes[0]; o_A1[313] = out_lanes[1]; }
 
-        o_A[314] = (col6_s3)[0];
-        o_A1[314] = (col6_s3)[1];
+        { const lanes out_lanes = col6_s3; o_A[314] = out_lanes[0]; o_A1[314] = out_lanes[1]; }
 
-        o_A[315] = (col7_s3)[0];
-        o_A1[315] = (col7_s3)[1];
+        { const lanes out_lanes = col7_s3; o_A[315] = out_lanes[0]; o_A1[315] = out_lanes[1]; }
 
-        o_A[316] = (col8_s3)[0];
-        o_A1[316] = (col8_s3)[1];
+        { const lanes out_lanes = col8_s3; o_A[316] = out_lanes[0]; o_A1[316] = out_lanes[1]; }
 
-        o_A[317] = (col9_s3)[0];
-        o_A1[317] = (col9_s3)[1];
+        { const lanes out_lanes = col9_s3; o_A[317] = out_lanes[0]; o_A1[317] = out_lanes[1]; }
 
-        o_A[318] = (col10_s3)[0];
-        o_A1[318] = (col10_s3)[1];
+        { const lanes out_lanes = col10_s3; o_A[318] = out_lanes[0]; o_A1[318] = out_lanes[1]; }
 
-        o_A[319] = (col11_s3)[0];
-        o_A1[319] = (col11_s3)[1];
+        { const lanes out_lanes = col11_s3; o_A[319] = out_lanes[0]; o_A1[319] = out_lanes[1]; }
 
-        o_A[320] = (col12_s3)[0];
-        o_A1[320] = (col12_s3)[1];
+        { const lanes out_lanes = col12_s3; o_A[320] = out_lanes[0]; o_A1[320] = out_lanes[1]; }
 
-        o_A[321] = (col13_s3)[0];
-        o_A1[321] = (col13_s3)[1];
+        { const lanes out_lanes = col13_s3; o_A[321] = out_lanes[0]; o_A1[321] = out_lanes[1]; }
 
-        o_A[322] = (col14_s3)[0];
-        o_A1[322] = (col14_s3)[1];
+        { const lanes out_lanes = col14_s3; o_A[322] = out_lanes[0]; o_A1[322] = out_lanes[1]; }
 
-        o_A[323] = (col15_s3)[0];
-        o_A1[323] = (col15_s3)[1];
+        { const lanes out_lanes = col15_s3; o_A[323] = out_lanes[0]; o_A1[323] = out_lanes[1]; }
 
-        o_A[324] = (col16_s3)[0];
-        o_A1[324] = (col16_s3)[1];
+        { const lanes out_lanes = col16_s3; o_A[324] = out_lanes[0]; o_A1[324] = out_lanes[1]; }
 
-        o_A[325] = (col17_s3)[0];
-        o_A1[325] = (col17_s3)[1];
+        { const lanes out_lanes = col17_s3; o_A[325] = out_lanes[0]; o_A1[325] = out_lanes[1]; }
 
-        o_A[326] = (col18_s3)[0];
-        o_A1[326] = (col18_s3)[1];
+        { const lanes out_lanes = col18_s3; o_A[326] = out_lanes[0]; o_A1[326] = out_lanes[1]; }
 
-        o_A[327] = (col19_s3)[0];
-        o_A1[327] = (col19_s3)[1];
+        { const lanes out_lanes = col19_s3; o_A[327] = out_lanes[0]; o_A1[327] = out_lanes[1]; }
 
-        o_A[328] = (col20_s3)[0];
-        o_A1[328] = (col20_s3)[1];
+        { const lanes out_lanes = col20_s3; o_A[328] = out_lanes[0]; o_A1[328] = out_lanes[1]; }
 
-        o_A[329] = (col21_s3)[0];
-        o_A1[329] = (col21_s3)[1];
+        { const lanes out_lanes = col21_s3; o_A[329] = out_lanes[0]; o_A1[329] = out_lanes[1]; }
 
-        o_A[330] = (col0_s4)[0];
-        o_A1[330] = (col0_s4)[1];
+        { const lanes out_lanes = col0_s4; o_A[330] = out_lanes[0]; o_A1[330] = out_lanes[1]; }
 
-        o_A[331] = (col1_s4)[0];
-        o_A1[331] = (col1_s4)[1];
+        { const lanes out_lanes = col1_s4; o_A[331] = out_lanes[0]; o_A1[331] = out_lanes[1]; }
 
-        o_A[332] = (col2_s4)[0];
-        o_A1[332] = (col2_s4)[1];
+        { const lanes out_lanes = col2_s4; o_A[332] = out_lanes[0]; o_A1[332] = out_lanes[1]; }
 
-        o_A[333] = (col3_s4)[0];
-        o_A1[333] = (col3_s4)[1];
+        { const lanes out_lanes = col3_s4; o_A[333] = out_lanes[0]; o_A1[333] = out_lanes[1]; }
 
-        o_A[334] = (col4_s4)[0];
-        o_A1[334] = (col4_s4)[1];
+        { const lanes out_lanes = col4_s4; o_A[334] = out_lanes[0]; o_A1[334] = out_lanes[1]; }
 
-        o_A[335] = (col5_s4)[0];
-        o_A1[335] = (col5_s4)[1];
+        { const lanes out_lanes = col5_s4; o_A[335] = out_lanes[0]; o_A1[335] = out_lanes[1]; }
 
-        o_A[336] = (col6_s4)[0];
-        o_A1[336] = (col6_s4)[1];
+        { const lanes out_lanes = col6_s4; o_A[336] = out_lanes[0]; o_A1[336] = out_lanes[1]; }
 
-        o_A[337] = (col7_s4)[0];
-        o_A1[337] = (col7_s4)[1];
+        { const lanes out_lanes = col7_s4; o_A[337] = out_lanes[0]; o_A1[337] = out_lanes[1]; }
 
-        o_A[338] = (col8_s4)[0];
-        o_A1[338] = (col8_s4)[1];
+        { const lanes out_lanes = col8_s4; o_A[338] = out_lanes[0]; o_A1[338] = out_lanes[1]; }
 
-        o_A[339] = (col9_s4)[0];
-        o_A1[339] = (col9_s4)[1];
+        { const lanes out_lanes = col9_s4; o_A[339] = out_lanes[0]; o_A1[339] = out_lanes[1]; }
 
-        o_A[340] = (col10_s4)[0];
-        o_A1[340] = (col10_s4)[1];
+        { const lanes out_lanes = col10_s4; o_A[340] = out_lanes[0]; o_A1[340] = out_lanes[1]; }
 
-        o_A[341] = (col11_s4)[0];
-        o_A1[341] = (col11_s4)[1];
+        { const lanes out_lanes = col11_s4; o_A[341] = out_lanes[0]; o_A1[341] = out_lanes[1]; }
 
-        o_A[342] = (col12_s4)[0];
-        o_A1[342] = (col12_s4)[1];
+        { const lanes out_lanes = col12_s4; o_A[342] = out_lanes[0]; o_A1[342] = out_lanes[1]; }
 
-        o_A[343] = (col13_s4)[0];
-        o_A1[343] = (col13_s4)[1];
+        { const lanes out_lanes = col13_s4; o_A[343] = out_lanes[0]; o_A1[343] = out_lanes[1]; }
 
-        o_A[344] = (col14_s4)[0];
-        o_A1[344] = (col14_s4)[1];
+        { const lanes out_lanes = col14_s4; o_A[344] = out_lanes[0]; o_A1[344] = out_lanes[1]; }
 
-        o_A[345] = (col15_s4)[0];
-        o_A1[345] = (col15_s4)[1];
+        { const lanes out_lanes = col15_s4; o_A[345] = out_lanes[0]; o_A1[345] = out_lanes[1]; }
 
-        o_A[346] = (col16_s4)[0];
-        o_A1[346] = (col16_s4)[1];
+        { const lanes out_lanes = col16_s4; o_A[346] = out_lanes[0]; o_A1[346] = out_lanes[1]; }
 
-        o_A[347] = (col17_s4)[0];
-        o_A1[347] = (col17_s4)[1];
+        { const lanes out_lanes = col17_s4; o_A[347] = out_lanes[0]; o_A1[347] = out_lanes[1]; }
 
-        o_A[348] = (col18_s4)[0];
-        o_A1[348] = (col18_s4)[1];
+        { const lanes out_lanes = col18_s4; o_A[348] = out_lanes[0]; o_A1[348] = out_lanes[1]; }
 
-        o_A[349] = (col19_s4)[0];
-        o_A1[349] = (col19_s4)[1];
+        { const lanes out_lanes = col19_s4; o_A[349] = out_lanes[0]; o_A1[349] = out_lanes[1]; }
 
-        o_A[350] = (col20_s4)[0];
-        o_A1[350] = (col20_s4)[1];
+        { const lanes out_lanes = col20_s4; o_A[350] = out_lanes[0]; o_A1[350] = out_lanes[1]; }
 
-        o_A[351] = (col21_s4)[0];
-        o_A1[351] = (col21_s4)[1];
+        { const lanes out_lanes = col21_s4; o_A[351] = out_lanes[0]; o_A1[351] = out_lanes[1]; }
 
-        o_A[352] = (col0_s5)[0];
-        o_A1[352] = (col0_s5)[1];
+        { const lanes out_lanes = col0_s5; o_A[352] = out_lanes[0]; o_A1[352] = out_lanes[1]; }
 
-        o_A[353] = (col1_s5)[0];
-        o_A1[353] = (col1_s5)[1];
+        { const lanes out_lanes = col1_s5; o_A[353] = out_lanes[0]; o_A1[353] = out_lanes[1]; }
 
-        o_A[354] = (col2_s5)[0];
-        o_A1[354] = (col2_s5)[1];
+        { const lanes out_lanes = col2_s5; o_A[354] = out_lanes[0]; o_A1[354] = out_lanes[1]; }
 
-        o_A[355] = (col3_s5)[0];
-        o_A1[355] = (col3_s5)[1];
+        { const lanes out_lanes = col3_s5; o_A[355] = out_lanes[0]; o_A1[355] = out_lanes[1]; }
 
-        o_A[356] = (col4_s5)[0];
-        o_A1[356] = (col4_s5)[1];
+        { const lanes out_lanes = col4_s5; o_A[356] = out_lanes[0]; o_A1[356] = out_lanes[1]; }
 
-        o_A[357] = (col5_s5)[0];
-        o_A1[357] = (col5_s5)[1];
+        { const lanes out_lanes = col5_s5; o_A[357] = out_lanes[0]; o_A1[357] = out_lanes[1]; }
 
-        o_A[358] = (col6_s5)[0];
-        o_A1[358] = (col6_s5)[1];
+        { const lanes out_lanes = col6_s5; o_A[358] = out_lanes[0]; o_A1[358] = out_lanes[1]; }
 
-        o_A[359] = (col7_s5)[0];
-        o_A1[359] = (col7_s5)[1];
+        { const lanes out_lanes = col7_s5; o_A[359] = out_lanes[0]; o_A1[359] = out_lanes[1]; }
 
-        o_A[360] = (col8_s5)[0];
-        o_A1[360] = (col8_s5)[1];
+        { const lanes out_lanes = col8_s5; o_A[360] = out_lanes[0]; o_A1[360] = out_lanes[1]; }
 
-        o_A[361] = (col9_s5)[0];
-        o_A1[361] = (col9_s5)[1];
+        { const lanes out_lanes = col9_s5; o_A[361] = out_lanes[0]; o_A1[361] = out_lanes[1]; }
 
-        o_A[362] = (col10_s5)[0];
-        o_A1[362] = (col10_s5)[1];
+        { const lanes out_lanes = col10_s5; o_A[362] = out_lanes[0]; o_A1[362] = out_lanes[1]; }
 
-        o_A[363] = (col11_s5)[0];
-        o_A1[363] = (col11_s5)[1];
+        { const lanes out_lanes = col11_s5; o_A[363] = out_lanes[0]; o_A1[363] = out_lanes[1]; }
 
-        o_A[364] = (col12_s5)[0];
-        o_A1[364] = (col12_s5)[1];
+        { const lanes out_lanes = col12_s5; o_A[364] = out_lanes[0]; o_A1[364] = out_lanes[1]; }
 
-        o_A[365] = (col13_s5)[0];
-        o_A1[365] = (col13_s5)[1];
+        { const lanes out_lanes = col13_s5; o_A[365] = out_lanes[0]; o_A1[365] = out_lanes[1]; }
 
-        o_A[366] = (col14_s5)[0];
-        o_A1[366] = (col14_s5)[1];
+        { const lanes out_lanes = col14_s5; o_A[366] = out_lanes[0]; o_A1[366] = out_lanes[1]; }
 
-        o_A[367] = (col15_s5)[0];
-        o_A1[367] = (col15_s5)[1];
+        { const lanes out_lanes = col15_s5; o_A[367] = out_lanes[0]; o_A1[367] = out_lanes[1]; }
 
-        o_A[368] = (col16_s5)[0];
-        o_A1[368] = (col16_s5)[1];
+        { const lanes out_lanes = col16_s5; o_A[368] = out_lanes[0]; o_A1[368] = out_lanes[1]; }
 
-        o_A[369] = (col17_s5)[0];
-        o_A1[369] = (col17_s5)[1];
+        { const lanes out_lanes = col17_s5; o_A[369] = out_lanes[0]; o_A1[369] = out_lanes[1]; }
 
-        o_A[370] = (col18_s5)[0];
-        o_A1[370] = (col18_s5)[1];
+        { const lanes out_lanes = col18_s5; o_A[370] = out_lanes[0]; o_A1[370] = out_lanes[1]; }
 
-        o_A[371] = (col19_s5)[0];
-        o_A1[371] = (col19_s5)[1];
+        { const lanes out_lanes = col19_s5; o_A[371] = out_lanes[0]; o_A1[371] = out_lanes[1]; }
 
-        o_A[372] = (col20_s5)[0];
-        o_A1[372] = (col20_s5)[1];
+        { const lanes out_lanes = col20_s5; o_A[372] = out_lanes[0]; o_A1[372] = out_lanes[1]; }
 
-        o_A[373] = (col21_s5)[0];
-        o_A1[373] = (col21_s5)[1];
+        { const lanes out_lanes = col21_s5; o_A[373] = out_lanes[0]; o_A1[373] = out_lanes[1]; }
 
-        o_A[374] = (col0_s6)[0];
-        o_A1[374] = (col0_s6)[1];
+        { const lanes out_lanes = col0_s6; o_A[374] = out_lanes[0]; o_A1[374] = out_lanes[1]; }
 
-        o_A[375] = (col1_s6)[0];
-        o_A1[375] = (col1_s6)[1];
+        { const lanes out_lanes = col1_s6; o_A[375] = out_lanes[0]; o_A1[375] = out_lanes[1]; }
 
-        o_A[376] = (col2_s6)[0];
-        o_A1[376] = (col2_s6)[1];
+        { const lanes out_lanes = col2_s6; o_A[376] = out_lanes[0]; o_A1[376] = out_lanes[1]; }
 
-        o_A[377] = (col3_s6)[0];
-        o_A1[377] = (col3_s6)[1];
+        { const lanes out_lanes = col3_s6; o_A[377] = out_lanes[0]; o_A1[377] = out_lanes[1]; }
 
-        o_A[378] = (col4_s6)[0];
-        o_A1[378] = (col4_s6)[1];
+        { const lanes out_lanes = col4_s6; o_A[378] = out_lanes[0]; o_A1[378] = out_lanes[1]; }
 
-        o_A[379] = (col5_s6)[0];
-        o_A1[379] = (col5_s6)[1];
+        { const lanes out_lanes = col5_s6; o_A[379] = out_lanes[0]; o_A1[379] = out_lanes[1]; }
 
-        o_A[380] = (col6_s6)[0];
-        o_A1[380] = (col6_s6)[1];
+        { const lanes out_lanes = col6_s6; o_A[380] = out_lanes[0]; o_A1[380] = out_lanes[1]; }
 
-        o_A[381] = (col7_s6)[0];
-        o_A1[381] = (col7_s6)[1];
+        { const lanes out_lanes = col7_s6; o_A[381] = out_lanes[0]; o_A1[381] = out_lanes[1]; }
 
-        o_A[382] = (col8_s6)[0];
-        o_A1[382] = (col8_s6)[1];
+        { const lanes out_lanes = col8_s6; o_A[382] = out_lanes[0]; o_A1[382] = out_lanes[1]; }
 
-        o_A[383] = (col9_s6)[0];
-        o_A1[383] = (col9_s6)[1];
+        { const lanes out_lanes = col9_s6; o_A[383] = out_lanes[0]; o_A1[383] = out_lanes[1]; }
 
-        o_A[384] = (col10_s6)[0];
-        o_A1[384] = (col10_s6)[1];
+        { const lanes out_lanes = col10_s6; o_A[384] = out_lanes[0]; o_A1[384] = out_lanes[1]; }
 
-        o_A[385] = (col11_s6)[0];
-        o_A1[385] = (col11_s6)[1];
+        { const lanes out_lanes = col11_s6; o_A[385] = out_lanes[0]; o_A1[385] = out_lanes[1]; }
 
-        o_A[386] = (col12_s6)[0];
-        o_A1[386] = (col12_s6)[1];
+        { const lanes out_lanes = col12_s6; o_A[386] = out_lanes[0]; o_A1[386] = out_lanes[1]; }
 
-        o_A[387] = (col13_s6)[0];
-        o_A1[387] = (col13_s6)[1];
+        { const lanes out_lanes = col13_s6; o_A[387] = out_lanes[0]; o_A1[387] = out_lanes[1]; }
 
-        o_A[388] = (col14_s6)[0];
-        o_A1[388] = (col14_s6)[1];
+        { const lanes out_lanes = col14_s6; o_A[388] = out_lanes[0]; o_A1[388] = out_lanes[1]; }
 
-        o_A[389] = (col15_s6)[0];
-        o_A1[389] = (col15_s6)[1];
+        { const lanes out_lanes = col15_s6; o_A[389] = out_lanes[0]; o_A1[389] = out_lanes[1]; }
 
-        o_A[390] = (col16_s6)[0];
-        o_A1[390] = (col16_s6)[1];
+        { const lanes out_lanes = col16_s6; o_A[390] = out_lanes[0]; o_A1[390] = out_lanes[1]; }
 
-        o_A[391] = (col17_s6)[0];
-        o_A1[391] = (col17_s6)[1];
+        { const lanes out_lanes = col17_s6; o_A[391] = out_lanes[0]; o_A1[391] = out_lanes[1]; }
 
-        o_A[392] = (col18_s6)[0];
-        o_A1[392] = (col18_s6)[1];
+        { const lanes out_lanes = col18_s6; o_A[392] = out_lanes[0]; o_A1[392] = out_lanes[1]; }
 
-        o_A[393] = (col19_s6)[0];
-        o_A1[393] = (col19_s6)[1];
+        { const lanes out_lanes = col19_s6; o_A[393] = out_lanes[0]; o_A1[393] = out_lanes[1]; }
 
-        o_A[394] = (col20_s6)[0];
-        o_A1[394] = (col20_s6)[1];
+        { const lanes out_lanes = col20_s6; o_A[394] = out_lanes[0]; o_A1[394] = out_lanes[1]; }
 
-        o_A[395] = (col21_s6)[0];
-        o_A1[395] = (col21_s6)[1];
+        { const lanes out_lanes = col21_s6; o_A[395] = out_lanes[0]; o_A1[395] = out_lanes[1]; }
 
-        o_A[396] = (col0_s7)[0];
-        o_A1[396] = (col0_s7)[1];
+        { const lanes out_lanes = col0_s7; o_A[396] = out_lanes[0]; o_A1[396] = out_lanes[1]; }
 
-        o_A[397] = (col1_s7)[0];
-        o_A1[397] = (col1_s7)[1];
+        { const lanes out_lanes = col1_s7; o_A[397] = out_lanes[0]; o_A1[397] = out_lanes[1]; }
 
-        o_A[398] = (col2_s7)[0];
-        o_A1[398] = (col2_s7)[1];
+        { const lanes out_lanes = col2_s7; o_A[398] = out_lanes[0]; o_A1[398] = out_lanes[1]; }
 
-        o_A[399] = (col3_s7)[0];
-        o_A1[399] = (col3_s7)[1];
+        { const lanes out_lanes = col3_s7; o_A[399] = out_lanes[0]; o_A1[399] = out_lanes[1]; }
 
-        o_A[400] = (col4_s7)[0];
-        o_A1[400] = (col4_s7)[1];
+        { const lanes out_lanes = col4_s7; o_A[400] = out_lanes[0]; o_A1[400] = out_lanes[1]; }
 
-        o_A[401] = (col5_s7)[0];
-        o_A1[401] = (col5_s7)[1];
+        { const lanes out_lanes = col5_s7; o_A[401] = out_lanes[0]; o_A1[401] = out_lanes[1]; }
 
-        o_A[402] = (col6_s7)[0];
-        o_A1[402] = (col6_s7)[1];
+        { const lanes out_lanes = col6_s7; o_A[402] = out_lanes[0]; o_A1[402] = out_lanes[1]; }
 
-        o_A[403] = (col7_s7)[0];
-        o_A1[403] = (col7_s7)[1];
+        { const lanes out_lanes = col7_s7; o_A[403] = out_lanes[0]; o_A1[403] = out_lanes[1]; }
 
-        o_A[404] = (col8_s7)[0];
-        o_A1[404] = (col8_s7)[1];
+        { const lanes out_lanes = col8_s7; o_A[404] = out_lanes[0]; o_A1[404] = out_lanes[1]; }
 
-        o_A[405] = (col9_s7)[0];
-        o_A1[405] = (col9_s7)[1];
+        { const lanes out_lanes = col9_s7; o_A[405] = out_lanes[0]; o_A1[405] = out_lanes[1]; }
 
-        o_A[406] = (col10_s7)[0];
-        o_A1[406] = (col10_s7)[1];
+        { const lanes out_lanes = col10_s7; o_A[406] = out_lanes[0]; o_A1[406] = out_lanes[1]; }
 
-        o_A[407] = (col11_s7)[0];
-        o_A1[407] = (col11_s7)[1];
+        { const lanes out_lanes = col11_s7; o_A[407] = out_lanes[0]; o_A1[407] = out_lanes[1]; }
 
-        o_A[408] = (col12_s7)[0];
-        o_A1[408] = (col12_s7)[1];
+        { const lanes out_lanes = col12_s7; o_A[408] = out_lanes[0]; o_A1[408] = out_lanes[1]; }
 
-        o_A[409] = (col13_s7)[0];
-        o_A1[409] = (col13_s7)[1];
+        { const lanes out_lanes = col13_s7; o_A[409] = out_lanes[0]; o_A1[409] = out_lanes[1]; }
 
-        o_A[410] = (col14_s7)[0];
-        o_A1[410] = (col14_s7)[1];
+        { const lanes out_lanes = col14_s7; o_A[410] = out_lanes[0]; o_A1[410] = out_lanes[1]; }
 
-        o_A[411] = (col15_s7)[0];
-        o_A1[411] = (col15_s7)[1];
+        { const lanes out_lanes = col15_s7; o_A[411] = out_lanes[0]; o_A1[411] = out_lanes[1]; }
 
-        o_A[412] = (col16_s7)[0];
-        o_A1[412] = (col16_s7)[1];
+        { const lanes out_lanes = col16_s7; o_A[412] = out_lanes[0]; o_A1[412] = out_lanes[1]; }
 
-        o_A[413] = (col17_s7)[0];
-        o_A1[413] = (col17_s7)[1];
+        { const lanes out_lanes = col17_s7; o_A[413] = out_lanes[0]; o_A1[413] = out_lanes[1]; }
 
-        o_A[414] = (col18_s7)[0];
-        o_A1[414] = (col18_s7)[1];
+        { const lanes out_lanes = col18_s7; o_A[414] = out_lanes[0]; o_A1[414] = out_lanes[1]; }
 
-        o_A[415] = (col19_s7)[0];
-        o_A1[415] = (col19_s7)[1];
+        { const lanes out_lanes = col19_s7; o_A[415] = out_lanes[0]; o_A1[415] = out_lanes[1]; }
 
-        o_A[416] = (col20_s7)[0];
-        o_A1[416] = (col20_s7)[1];
+        { const lanes out_lanes = col20_s7; o_A[416] = out_lanes[0]; o_A1[416] = out_lanes[1]; }
 
-        o_A[417] = (col21_s7)[0];
-        o_A1[417] = (col21_s7)[1];
+        { const lanes out_lanes = col21_s7; o_A[417] = out_lanes[0]; o_A1[417] = out_lanes[1]; }
 
-        o_A[418] = (col0_s8)[0];
-        o_A1[418] = (col0_s8)[1];
+        { const lanes out_lanes = col0_s8; o_A[418] = out_lanes[0]; o_A1[418] = out_lanes[1]; }
 
-        o_A[419] = (col1_s8)[0];
-        o_A1[419] = (col1_s8)[1];
+        { const lanes out_lanes = col1_s8; o_A[419] = out_lanes[0]; o_A1[419] = out_lanes[1]; }
 
-        o_A[420] = (col2_s8)[0];
-        o_A1[420] = (col2_s8)[1];
+        { const lanes out_lanes = col2_s8; o_A[420] = out_lanes[0]; o_A1[420] = out_lanes[1]; }
 
-        o_A[421] = (col3_s8)[0];
-        o_A1[421] = (col3_s8)[1];
+        { const lanes out_lanes = col3_s8; o_A[421] = out_lanes[0]; o_A1[421] = out_lanes[1]; }
 
-        o_A[422] = (col4_s8)[0];
-        o_A1[422] = (col4_s8)[1];
+        { const lanes out_lanes = col4_s8; o_A[422] = out_lanes[0]; o_A1[422] = out_lanes[1]; }
 
-        o_A[423] = (col5_s8)[0];
-        o_A1[423] = (col5_s8)[1];
+        { const lanes out_lanes = col5_s8; o_A[423] = out_lanes[0]; o_A1[423] = out_lanes[1]; }
 
-        o_A[424] = (col6_s8)[0];
-        o_A1[424] = (col6_s8)[1];
+        { const lanes out_lanes = col6_s8; o_A[424] = out_lanes[0]; o_A1[424] = out_lanes[1]; }
 
-        o_A[425] = (col7_s8)[0];
-        o_A1[425] = (col7_s8)[1];
+        { const lanes out_lanes = col7_s8; o_A[425] = out_lanes[0]; o_A1[425] = out_lanes[1]; }
 
-        o_A[426] = (col8_s8)[0];
-        o_A1[426] = (col8_s8)[1];
+        { const lanes out_lanes = col8_s8; o_A[426] = out_lanes[0]; o_A1[426] = out_lanes[1]; }
 
-        o_A[427] = (col9_s8)[0];
-        o_A1[427] = (col9_s8)[1];
+        { const lanes out_lanes = col9_s8; o_A[427] = out_lanes[0]; o_A1[427] = out_lanes[1]; }
 
-        o_A[428] = (col10_s8)[0];
-        o_A1[428] = (col10_s8)[1];
+        { const lanes out_lanes = col10_s8; o_A[428] = out_lanes[0]; o_A1[428] = out_lanes[1]; }
 
-        o_A[429] = (col11_s8)[0];
-        o_A1[429] = (col11_s8)[1];
+        { const lanes out_lanes = col11_s8; o_A[429] = out_lanes[0]; o_A1[429] = out_lanes[1]; }
 
-        o_A[430] = (col12_s8)[0];
-        o_A1[430] = (col12_s8)[1];
+        { const lanes out_lanes = col12_s8; o_A[430] = out_lanes[0]; o_A1[430] = out_lanes[1]; }
 
-        o_A[431] = (col13_s8)[0];
-        o_A1[431] = (col13_s8)[1];
+        { const lanes out_lanes = col13_s8; o_A[431] = out_lanes[0]; o_A1[431] = out_lanes[1]; }
 
-        o_A[432] = (col14_s8)[0];
-        o_A1[432] = (col14_s8)[1];
+        { const lanes out_lanes = col14_s8; o_A[432] = out_lanes[0]; o_A1[432] = out_lanes[1]; }
 
-        o_A[433] = (col15_s8)[0];
-        o_A1[433] = (col15_s8)[1];
+        { const lanes out_lanes = col15_s8; o_A[433] = out_lanes[0]; o_A1[433] = out_lanes[1]; }
 
-        o_A[434] = (col16_s8)[0];
-        o_A1[434] = (col16_s8)[1];
+        { const lanes out_lanes = col16_s8; o_A[434] = out_lanes[0]; o_A1[434] = out_lanes[1]; }
 
-        o_A[435] = (col17_s8)[0];
-        o_A1[435] = (col17_s8)[1];
+        { const lanes out_lanes = col17_s8; o_A[435] = out_lanes[0]; o_A1[435] = out_lanes[1]; }
 
-        o_A[436] = (col18_s8)[0];
-        o_A1[436] = (col18_s8)[1];
+        { const lanes out_lanes = col18_s8; o_A[436] = out_lanes[0]; o_A1[436] = out_lanes[1]; }
 
-        o_A[437] = (col19_s8)[0];
-        o_A1[437] = (col19_s8)[1];
+        { const lanes out_lanes = col19_s8; o_A[437] = out_lanes[0]; o_A1[437] = out_lanes[1]; }
 
-        o_A[438] = (col20_s8)[0];
-        o_A1[438] = (col20_s8)[1];
+        { const lanes out_lanes = col20_s8; o_A[438] = out_lanes[0]; o_A1[438] = out_lanes[1]; }
 
-        o_A[439] = (col21_s8)[0];
-        o_A1[439] = (col21_s8)[1];
+        { const lanes out_lanes = col21_s8; o_A[439] = out_lanes[0]; o_A1[439] = out_lanes[1]; }
 
-        o_A[440] = (col0_s9)[0];
-        o_A1[440] = (col0_s9)[1];
+        { const lanes out_lanes = col0_s9; o_A[440] = out_lanes[0]; o_A1[440] = out_lanes[1]; }
 
-        o_A[441] = (col1_s9)[0];
-        o_A1[441] = (col1_s9)[1];
+        { const lanes out_lanes = col1_s9; o_A[441] = out_lanes[0]; o_A1[441] = out_lanes[1]; }
 
-        o_A[442] = (col2_s9)[0];
-        o_A1[442] = (col2_s9)[1];
+        { const lanes out_lanes = col2_s9; o_A[442] = out_lanes[0]; o_A1[442] = out_lanes[1]; }
 
-        o_A[443] = (col3_s9)[0];
-        o_A1[443] = (col3_s9)[1];
+        { const lanes out_lanes = col3_s9; o_A[443] = out_lanes[0]; o_A1[443] = out_lanes[1]; }
 
-        o_A[444] = (col4_s9)[0];
-        o_A1[444] = (col4_s9)[1];
+        { const lanes out_lanes = col4_s9; o_A[444] = out_lanes[0]; o_A1[444] = out_lanes[1]; }
 
-        o_A[445] = (col5_s9)[0];
-        o_A1[445] = (col5_s9)[1];
+        { const lanes out_lanes = col5_s9; o_A[445] = out_lanes[0]; o_A1[445] = out_lanes[1]; }
 
-        o_A[446] = (col6_s9)[0];
-        o_A1[446] = (col6_s9)[1];
+        { const lanes out_lanes = col6_s9; o_A[446] = out_lanes[0]; o_A1[446] = out_lanes[1]; }
 
-        o_A[447] = (col7_s9)[0];
-        o_A1[447] = (col7_s9)[1];
+        { const lanes out_lanes = col7_s9; o_A[447] = out_lanes[0]; o_A1[447] = out_lanes[1]; }
 
-        o_A[448] = (col8_s9)[0];
-        o_A1[448] = (col8_s9)[1];
+        { const lanes out_lanes = col8_s9; o_A[448] = out_lanes[0]; o_A1[448] = out_lanes[1]; }
 
-        o_A[449] = (col9_s9)[0];
-        o_A1[449] = (col9_s9)[1];
+        { const lanes out_lanes = col9_s9; o_A[449] = out_lanes[0]; o_A1[449] = out_lanes[1]; }
 
-        o_A[450] = (col10_s9)[0];
-        o_A1[450] = (col10_s9)[1];
+        { const lanes out_lanes = col10_s9; o_A[450] = out_lanes[0]; o_A1[450] = out_lanes[1]; }
 
-        o_A[451] = (col11_s9)[0];
-        o_A1[451] = (col11_s9)[1];
+        { const lanes out_lanes = col11_s9; o_A[451] = out_lanes[0]; o_A1[451] = out_lanes[1]; }
 
-        o_A[452] = (col12_s9)[0];
-        o_A1[452] = (col12_s9)[1];
+        { const lanes out_lanes = col12_s9; o_A[452] = out_lanes[0]; o_A1[452] = out_lanes[1]; }
 
-        o_A[453] = (col13_s9)[0];
-        o_A1[453] = (col13_s9)[1];
+        { const lanes out_lanes = col13_s9; o_A[453] = out_lanes[0]; o_A1[453] = out_lanes[1]; }
 
-        o_A[454] = (col14_s9)[0];
-        o_A1[454] = (col14_s9)[1];
+        { const lanes out_lanes = col14_s9; o_A[454] = out_lanes[0]; o_A1[454] = out_lanes[1]; }
 
-        o_A[455] = (col15_s9)[0];
-        o_A1[455] = (col15_s9)[1];
+        { const lanes out_lanes = col15_s9; o_A[455] = out_lanes[0]; o_A1[455] = out_lanes[1]; }
 
-        o_A[456] = (col16_s9)[0];
-        o_A1[456] = (col16_s9)[1];
+        { const lanes out_lanes = col16_s9; o_A[456] = out_lanes[0]; o_A1[456] = out_lanes[1]; }
 
-        o_A[457] = (col17_s9)[0];
-        o_A1[457] = (col17_s9)[1];
+        { const lanes out_lanes = col17_s9; o_A[457] = out_lanes[0]; o_A1[457] = out_lanes[1]; }
 
-        o_A[458] = (col18_s9)[0];
-        o_A1[458] = (col18_s9)[1];
+        { const lanes out_lanes = col18_s9; o_A[458] = out_lanes[0]; o_A1[458] = out_lanes[1]; }
 
-        o_A[459] = (col19_s9)[0];
-        o_A1[459] = (col19_s9)[1];
+        { const lanes out_lanes = col19_s9; o_A[459] = out_lanes[0]; o_A1[459] = out_lanes[1]; }
 
-        o_A[460] = (col20_s9)[0];
-        o_A1[460] = (col20_s9)[1];
+        { const lanes out_lanes = col20_s9; o_A[460] = out_lanes[0]; o_A1[460] = out_lanes[1]; }
 
-        o_A[461] = (col21_s9)[0];
-        o_A1[461] = (col21_s9)[1];
+        { const lanes out_lanes = col21_s9; o_A[461] = out_lanes[0]; o_A1[461] = out_lanes[1]; }
 
-        o_A[462] = (col0_s10)[0];
-        o_A1[462] = (col0_s10)[1];
+        { const lanes out_lanes = col0_s10; o_A[462] = out_lanes[0]; o_A1[462] = out_lanes[1]; }
 
-        o_A[463] = (col1_s10)[0];
-        o_A1[463] = (col1_s10)[1];
+        { const lanes out_lanes = col1_s10; o_A[463] = out_lanes[0]; o_A1[463] = out_lanes[1]; }
 
-        o_A[464] = (col2_s10)[0];
-        o_A1[464] = (col2_s10)[1];
+        { const lanes out_lanes = col2_s10; o_A[464] = out_lanes[0]; o_A1[464] = out_lanes[1]; }
 
-        o_A[465] = (col3_s10)[0];
-        o_A1[465] = (col3_s10)[1];
+        { const lanes out_lanes = col3_s10; o_A[465] = out_lanes[0]; o_A1[465] = out_lanes[1]; }
 
-        o_A[466] = (col4_s10)[0];
-        o_A1[466] = (col4_s10)[1];
+        { const lanes out_lanes = col4_s10; o_A[466] = out_lanes[0]; o_A1[466] = out_lanes[1]; }
 
-        o_A[467] = (col5_s10)[0];
-        o_A1[467] = (col5_s10)[1];
+        { const lanes out_lanes = col5_s10; o_A[467] = out_lanes[0]; o_A1[467] = out_lanes[1]; }
 
-        o_A[468] = (col6_s10)[0];
-        o_A1[468] = (col6_s10)[1];
+        { const lanes out_lanes = col6_s10; o_A[468] = out_lanes[0]; o_A1[468] = out_lanes[1]; }
 
-        o_A[469] = (col7_s10)[0];
-        o_A1[469] = (col7_s10)[1];
+        { const lanes out_lanes = col7_s10; o_A[469] = out_lanes[0]; o_A1[469] = out_lanes[1]; }
 
-        o_A[470] = (col8_s10)[0];
-        o_A1[470] = (col8_s10)[1];
+        { const lanes out_lanes = col8_s10; o_A[470] = out_lanes[0]; o_A1[470] = out_lanes[1]; }
 
-        o_A[471] = (col9_s10)[0];
-        o_A1[471] = (col9_s10)[1];
+        { const lanes out_lanes = col9_s10; o_A[471] = out_lanes[0]; o_A1[471] = out_lanes[1]; }
 
-        o_A[472] = (col10_s10)[0];
-        o_A1[472] = (col10_s10)[1];
+        { const lanes out_lanes = col10_s10; o_A[472] = out_lanes[0]; o_A1[472] = out_lanes[1]; }
 
-        o_A[473] = (col11_s10)[0];
-        o_A1[473] = (col11_s10)[1];
+        { const lanes out_lanes = col11_s10; o_A[473] = out_lanes[0]; o_A1[473] = out_lanes[1]; }
 
-        o_A[474] = (col12_s10)[0];
-        o_A1[474] = (col12_s10)[1];
+        { const lanes out_lanes = col12_s10; o_A[474] = out_lanes[0]; o_A1[474] = out_lanes[1]; }
 
-        o_A[475] = (col13_s10)[0];
-        o_A1[475] = (col13_s10)[1];
+        { const lanes out_lanes = col13_s10; o_A[475] = out_lanes[0]; o_A1[475] = out_lanes[1]; }
 
-        o_A[476] = (col14_s10)[0];
-        o_A1[476] = (col14_s10)[1];
+        { const lanes out_lanes = col14_s10; o_A[476] = out_lanes[0]; o_A1[476] = out_lanes[1]; }
 
-        o_A[477] = (col15_s10)[0];
-        o_A1[477] = (col15_s10)[1];
+        { const lanes out_lanes = col15_s10; o_A[477] = out_lanes[0]; o_A1[477] = out_lanes[1]; }
 
-        o_A[478] = (col16_s10)[0];
-        o_A1[478] = (col16_s10)[1];
+        { const lanes out_lanes = col16_s10; o_A[478] = out_lanes[0]; o_A1[478] = out_lanes[1]; }
 
-        o_A[479] = (col17_s10)[0];
-        o_A1[479] = (col17_s10)[1];
+        { const lanes out_lanes = col17_s10; o_A[479] = out_lanes[0]; o_A1[479] = out_lanes[1]; }
 
-        o_A[480] = (col18_s10)[0];
-        o_A1[480] = (col18_s10)[1];
+        { const lanes out_lanes = col18_s10; o_A[480] = out_lanes[0]; o_A1[480] = out_lanes[1]; }
 
-        o_A[481] = (col19_s10)[0];
-        o_A1[481] = (col19_s10)[1];
+        { const lanes out_lanes = col19_s10; o_A[481] = out_lanes[0]; o_A1[481] = out_lanes[1]; }
 
-        o_A[482] = (col20_s10)[0];
-        o_A1[482] = (col20_s10)[1];
+        { const lanes out_lanes = col20_s10; o_A[482] = out_lanes[0]; o_A1[482] = out_lanes[1]; }
 
-        o_A[483] = (col21_s10)[0];
-        o_A1[483] = (col21_s10)[1];
+        { const lanes out_lanes = col21_s10; o_A[483] = out_lanes[0]; o_A1[483] = out_lanes[1]; }
 
         double *o_B = out_B + k * stride_B;
         double *o_B1 = out_B + k1 * stride_B;
@@ -25458,104 +24798,71 @@ void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, d
 
         o_B[32] = o_B1[32] = 0;
 
-        o_B[33] = (col22_s0)[0];
-        o_B1[33] = (col22_s0)[1];
+        { const lanes out_lanes = col22_s0; o_B[33] = out_lanes[0]; o_B1[33] = out_lanes[1]; }
 
-        o_B[34] = (col23_s0)[0];
-        o_B1[34] = (col23_s0)[1];
+        { const lanes out_lanes = col23_s0; o_B[34] = out_lanes[0]; o_B1[34] = out_lanes[1]; }
 
-        o_B[35] = (col24_s0)[0];
-        o_B1[35] = (col24_s0)[1];
+        { const lanes out_lanes = col24_s0; o_B[35] = out_lanes[0]; o_B1[35] = out_lanes[1]; }
 
-        o_B[36] = (col22_s1)[0];
-        o_B1[36] = (col22_s1)[1];
+        { const lanes out_lanes = col22_s1; o_B[36] = out_lanes[0]; o_B1[36] = out_lanes[1]; }
 
-        o_B[37] = (col23_s1)[0];
-        o_B1[37] = (col23_s1)[1];
+        { const lanes out_lanes = col23_s1; o_B[37] = out_lanes[0]; o_B1[37] = out_lanes[1]; }
 
-        o_B[38] = (col24_s1)[0];
-        o_B1[38] = (col24_s1)[1];
+        { const lanes out_lanes = col24_s1; o_B[38] = out_lanes[0]; o_B1[38] = out_lanes[1]; }
 
-        o_B[39] = (col22_s2)[0];
-        o_B1[39] = (col22_s2)[1];
+        { const lanes out_lanes = col22_s2; o_B[39] = out_lanes[0]; o_B1[39] = out_lanes[1]; }
 
-        o_B[40] = (col23_s2)[0];
-        o_B1[40] = (col23_s2)[1];
+        { const lanes out_lanes = col23_s2; o_B[40] = out_lanes[0]; o_B1[40] = out_lanes[1]; }
 
-        o_B[41] = (col24_s2)[0];
-        o_B1[41] = (col24_s2)[1];
+        { const lanes out_lanes = col24_s2; o_B[41] = out_lanes[0]; o_B1[41] = out_lanes[1]; }
 
-        o_B[42] = (col22_s3)[0];
-        o_B1[42] = (col22_s3)[1];
+        { const lanes out_lanes = col22_s3; o_B[42] = out_lanes[0]; o_B1[42] = out_lanes[1]; }
 
-        o_B[43] = (col23_s3)[0];
-        o_B1[43] = (col23_s3)[1];
+        { const lanes out_lanes = col23_s3; o_B[43] = out_lanes[0]; o_B1[43] = out_lanes[1]; }
 
-        o_B[44] = (col24_s3)[0];
-        o_B1[44] = (col24_s3)[1];
+        { const lanes out_lanes = col24_s3; o_B[44] = out_lanes[0]; o_B1[44] = out_lanes[1]; }
 
-        o_B[45] = (col22_s4)[0];
-        o_B1[45] = (col22_s4)[1];
+        { const lanes out_lanes = col22_s4; o_B[45] = out_lanes[0]; o_B1[45] = out_lanes[1]; }
 
-        o_B[46] = (col23_s4)[0];
-        o_B1[46] = (col23_s4)[1];
+        { const lanes out_lanes = col23_s4; o_B[46] = out_lanes[0]; o_B1[46] = out_lanes[1]; }
 
-        o_B[47] = (col24_s4)[0];
-        o_B1[47] = (col24_s4)[1];
+        { const lanes out_lanes = col24_s4; o_B[47] = out_lanes[0]; o_B1[47] = out_lanes[1]; }
 
-        o_B[48] = (col22_s5)[0];
-        o_B1[48] = (col22_s5)[1];
+        { const lanes out_lanes = col22_s5; o_B[48] = out_lanes[0]; o_B1[48] = out_lanes[1]; }
 
-        o_B[49] = (col23_s5)[0];
-        o_B1[49] = (col23_s5)[1];
+        { const lanes out_lanes = col23_s5; o_B[49] = out_lanes[0]; o_B1[49] = out_lanes[1]; }
 
-        o_B[50] = (col24_s5)[0];
-        o_B1[50] = (col24_s5)[1];
+        { const lanes out_lanes = col24_s5; o_B[50] = out_lanes[0]; o_B1[50] = out_lanes[1]; }
 
-        o_B[51] = (col22_s6)[0];
-        o_B1[51] = (col22_s6)[1];
+        { const lanes out_lanes = col22_s6; o_B[51] = out_lanes[0]; o_B1[51] = out_lanes[1]; }
 
-        o_B[52] = (col23_s6)[0];
-        o_B1[52] = (col23_s6)[1];
+        { const lanes out_lanes = col23_s6; o_B[52] = out_lanes[0]; o_B1[52] = out_lanes[1]; }
 
-        o_B[53] = (col24_s6)[0];
-        o_B1[53] = (col24_s6)[1];
+        { const lanes out_lanes = col24_s6; o_B[53] = out_lanes[0]; o_B1[53] = out_lanes[1]; }
 
-        o_B[54] = (col22_s7)[0];
-        o_B1[54] = (col22_s7)[1];
+        { const lanes out_lanes = col22_s7; o_B[54] = out_lanes[0]; o_B1[54] = out_lanes[1]; }
 
-        o_B[55] = (col23_s7)[0];
-        o_B1[55] = (col23_s7)[1];
+        { const lanes out_lanes = col23_s7; o_B[55] = out_lanes[0]; o_B1[55] = out_lanes[1]; }
 
-        o_B[56] = (col24_s7)[0];
-        o_B1[56] = (col24_s7)[1];
+        { const lanes out_lanes = col24_s7; o_B[56] = out_lanes[0]; o_B1[56] = out_lanes[1]; }
 
-        o_B[57] = (col22_s8)[0];
-        o_B1[57] = (col22_s8)[1];
+        { const lanes out_lanes = col22_s8; o_B[57] = out_lanes[0]; o_B1[57] = out_lanes[1]; }
 
-        o_B[58] = (col23_s8)[0];
-        o_B1[58] = (col23_s8)[1];
+        { const lanes out_lanes = col23_s8; o_B[58] = out_lanes[0]; o_B1[58] = out_lanes[1]; }
 
-        o_B[59] = (col24_s8)[0];
-        o_B1[59] = (col24_s8)[1];
+        { const lanes out_lanes = col24_s8; o_B[59] = out_lanes[0]; o_B1[59] = out_lanes[1]; }
 
-        o_B[60] = (col22_s9)[0];
-        o_B1[60] = (col22_s9)[1];
+        { const lanes out_lanes = col22_s9; o_B[60] = out_lanes[0]; o_B1[60] = out_lanes[1]; }
 
-        o_B[61] = (col23_s9)[0];
-        o_B1[61] = (col23_s9)[1];
+        { const lanes out_lanes = col23_s9; o_B[61] = out_lanes[0]; o_B1[61] = out_lanes[1]; }
 
-        o_B[62] = (col24_s9)[0];
-        o_B1[62] = (col24_s9)[1];
+        { const lanes out_lanes = col24_s9; o_B[62] = out_lanes[0]; o_B1[62] = out_lanes[1]; }
 
-        o_B[63] = (col22_s10)[0];
-        o_B1[63] = (col22_s10)[1];
+        { const lanes out_lanes = col22_s10; o_B[63] = out_lanes[0]; o_B1[63] = out_lanes[1]; }
 
-        o_B[64] = (col23_s10)[0];
-        o_B1[64] = (col23_s10)[1];
+        { const lanes out_lanes = col23_s10; o_B[64] = out_lanes[0]; o_B1[64] = out_lanes[1]; }
 
-        o_B[65] = (col24_s10)[0];
-        o_B1[65] = (col24_s10)[1];
+        { const lanes out_lanes = col24_s10; o_B[65] = out_lanes[0]; o_B1[65] = out_lanes[1]; }
 
         double *o_F0 = out_F0 + k * stride_F0;
         double *o_F01 = out_F0 + k1 * stride_F0;
@@ -25581,52 +24888,37 @@ void flexaero_s4_linearization(long P, const double *in_q, const double *in_p, d
 
         o_F0[10] = o_F01[10] = 0;
 
-        o_F0[11] = (qdd_s0)[0];
-        o_F01[11] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_F0[11] = out_lanes[0]; o_F01[11] = out_lanes[1]; }
 
-        o_F0[12] = (qdd_s1)[0];
-        o_F01[12] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_F0[12] = out_lanes[0]; o_F01[12] = out_lanes[1]; }
 
-        o_F0[13] = (qdd_s2)[0];
-        o_F01[13] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_F0[13] = out_lanes[0]; o_F01[13] = out_lanes[1]; }
 
-        o_F0[14] = (qdd_s3)[0];
-        o_F01[14] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_F0[14] = out_lanes[0]; o_F01[14] = out_lanes[1]; }
 
-        o_F0[15] = (qdd_s4)[0];
-        o_F01[15] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_F0[15] = out_lanes[0]; o_F01[15] = out_lanes[1]; }
 
-        o_F0[16] = (qdd_s5)[0];
-        o_F01[16] = (qdd_s5)[1];
+        { const lanes out_lanes = qdd_s5; o_F0[16] = out_lanes[0]; o_F01[16] = out_lanes[1]; }
 
-        o_F0[17] = (qdd_s6)[0];
-        o_F01[17] = (qdd_s6)[1];
+        { const lanes out_lanes = qdd_s6; o_F0[17] = out_lanes[0]; o_F01[17] = out_lanes[1]; }
 
-        o_F0[18] = (qdd_s7)[0];
-        o_F01[18] = (qdd_s7)[1];
+        { const lanes out_lanes = qdd_s7; o_F0[18] = out_lanes[0]; o_F01[18] = out_lanes[1]; }
 
-        o_F0[19] = (qdd_s8)[0];
-        o_F01[19] = (qdd_s8)[1];
+        { const lanes out_lanes = qdd_s8; o_F0[19] = out_lanes[0]; o_F01[19] = out_lanes[1]; }
 
-        o_F0[20] = (qdd_s9)[0];
-        o_F01[20] = (qdd_s9)[1];
+        { const lanes out_lanes = qdd_s9; o_F0[20] = out_lanes[0]; o_F01[20] = out_lanes[1]; }
 
-        o_F0[21] = (qdd_s10)[0];
-        o_F01[21] = (qdd_s10)[1];
+        { const lanes out_lanes = qdd_s10; o_F0[21] = out_lanes[0]; o_F01[21] = out_lanes[1]; }
 
         double *o_sin_alpha = out_sin_alpha + k * stride_sin_alpha;
         double *o_sin_alpha1 = out_sin_alpha + k1 * stride_sin_alpha;
-        o_sin_alpha[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[0];
-        o_sin_alpha1[0] = (v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)))[1];
+        { const lanes out_lanes = v_sin(shape_1*v_atan2(sigma_perp_1, cos_alpha_1) + (1 - shape_1)*v_atan2(sin_alpha_1, cos_alpha_1)); o_sin_alpha[0] = out_lanes[0]; o_sin_alpha1[0] = out_lanes[1]; }
 
-        o_sin_alpha[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[0];
-        o_sin_alpha1[1] = (v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)))[1];
+        { const lanes out_lanes = v_sin(shape_2*v_atan2(sigma_perp_2, cos_alpha_2) + (1 - shape_2)*v_atan2(sin_alpha_2, cos_alpha_2)); o_sin_alpha[1] = out_lanes[0]; o_sin_alpha1[1] = out_lanes[1]; }
 
-        o_sin_alpha[2] = (v_sin(shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3)))[0];
-        o_sin_alpha1[2] = (v_sin(shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3)))[1];
+        { const lanes out_lanes = v_sin(shape_3*v_atan2(sigma_perp_3, cos_alpha_3) + (1 - shape_3)*v_atan2(sin_alpha_3, cos_alpha_3)); o_sin_alpha[2] = out_lanes[0]; o_sin_alpha1[2] = out_lanes[1]; }
 
-        o_sin_alpha[3] = (v_sin(shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4)))[0];
-        o_sin_alpha1[3] = (v_sin(shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4)))[1];
+        { const lanes out_lanes = v_sin(shape_4*v_atan2(sigma_perp_4, cos_alpha_4) + (1 - shape_4)*v_atan2(sin_alpha_4, cos_alpha_4)); o_sin_alpha[3] = out_lanes[0]; o_sin_alpha1[3] = out_lanes[1]; }
 
     }
 }
@@ -27400,71 +26692,49 @@ void flexaero_s4_rhs(long P, const double *in_x, const double *in_u, const doubl
         const lanes qdd_s0 = chol_r0*(qdd_y0 - chol_l10_0*qdd_s10 - chol_l1_0*qdd_s1 - chol_l2_0*qdd_s2 - chol_l3_0*qdd_s3 - chol_l4_0*qdd_s4 - chol_l5_0*qdd_s5 - chol_l6_0*qdd_s6 - chol_l7_0*qdd_s7 - chol_l8_0*qdd_s8 - chol_l9_0*qdd_s9);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (roll_dot)[0];
-        o_xdot1[0] = (roll_dot)[1];
+        { const lanes out_lanes = roll_dot; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (pitch_dot)[0];
-        o_xdot1[1] = (pitch_dot)[1];
+        { const lanes out_lanes = pitch_dot; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (yaw_dot)[0];
-        o_xdot1[2] = (yaw_dot)[1];
+        { const lanes out_lanes = yaw_dot; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (theta_dot_1)[0];
-        o_xdot1[3] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (theta_dot_2)[0];
-        o_xdot1[4] = (theta_dot_2)[1];
+        { const lanes out_lanes = theta_dot_2; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (theta_dot_3)[0];
-        o_xdot1[5] = (theta_dot_3)[1];
+        { const lanes out_lanes = theta_dot_3; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (theta_dot_4)[0];
-        o_xdot1[6] = (theta_dot_4)[1];
+        { const lanes out_lanes = theta_dot_4; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (psi_dot_1)[0];
-        o_xdot1[7] = (psi_dot_1)[1];
+        { const lanes out_lanes = psi_dot_1; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
-        o_xdot[8] = (psi_dot_2)[0];
-        o_xdot1[8] = (psi_dot_2)[1];
+        { const lanes out_lanes = psi_dot_2; o_xdot[8] = out_lanes[0]; o_xdot1[8] = out_lanes[1]; }
 
-        o_xdot[9] = (psi_dot_3)[0];
-        o_xdot1[9] = (psi_dot_3)[1];
+        { const lanes out_lanes = psi_dot_3; o_xdot[9] = out_lanes[0]; o_xdot1[9] = out_lanes[1]; }
 
-        o_xdot[10] = (psi_dot_4)[0];
-        o_xdot1[10] = (psi_dot_4)[1];
+        { const lanes out_lanes = psi_dot_4; o_xdot[10] = out_lanes[0]; o_xdot1[10] = out_lanes[1]; }
 
-        o_xdot[11] = (qdd_s0)[0];
-        o_xdot1[11] = (qdd_s0)[1];
+        { const lanes out_lanes = qdd_s0; o_xdot[11] = out_lanes[0]; o_xdot1[11] = out_lanes[1]; }
 
-        o_xdot[12] = (qdd_s1)[0];
-        o_xdot1[12] = (qdd_s1)[1];
+        { const lanes out_lanes = qdd_s1; o_xdot[12] = out_lanes[0]; o_xdot1[12] = out_lanes[1]; }
 
-        o_xdot[13] = (qdd_s2)[0];
-        o_xdot1[13] = (qdd_s2)[1];
+        { const lanes out_lanes = qdd_s2; o_xdot[13] = out_lanes[0]; o_xdot1[13] = out_lanes[1]; }
 
-        o_xdot[14] = (qdd_s3)[0];
-        o_xdot1[14] = (qdd_s3)[1];
+        { const lanes out_lanes = qdd_s3; o_xdot[14] = out_lanes[0]; o_xdot1[14] = out_lanes[1]; }
 
-        o_xdot[15] = (qdd_s4)[0];
-        o_xdot1[15] = (qdd_s4)[1];
+        { const lanes out_lanes = qdd_s4; o_xdot[15] = out_lanes[0]; o_xdot1[15] = out_lanes[1]; }
 
-        o_xdot[16] = (qdd_s5)[0];
-        o_xdot1[16] = (qdd_s5)[1];
+        { const lanes out_lanes = qdd_s5; o_xdot[16] = out_lanes[0]; o_xdot1[16] = out_lanes[1]; }
 
-        o_xdot[17] = (qdd_s6)[0];
-        o_xdot1[17] = (qdd_s6)[1];
+        { const lanes out_lanes = qdd_s6; o_xdot[17] = out_lanes[0]; o_xdot1[17] = out_lanes[1]; }
 
-        o_xdot[18] = (qdd_s7)[0];
-        o_xdot1[18] = (qdd_s7)[1];
+        { const lanes out_lanes = qdd_s7; o_xdot[18] = out_lanes[0]; o_xdot1[18] = out_lanes[1]; }
 
-        o_xdot[19] = (qdd_s8)[0];
-        o_xdot1[19] = (qdd_s8)[1];
+        { const lanes out_lanes = qdd_s8; o_xdot[19] = out_lanes[0]; o_xdot1[19] = out_lanes[1]; }
 
-        o_xdot[20] = (qdd_s9)[0];
-        o_xdot1[20] = (qdd_s9)[1];
+        { const lanes out_lanes = qdd_s9; o_xdot[20] = out_lanes[0]; o_xdot1[20] = out_lanes[1]; }
 
-        o_xdot[21] = (qdd_s10)[0];
-        o_xdot1[21] = (qdd_s10)[1];
+        { const lanes out_lanes = qdd_s10; o_xdot[21] = out_lanes[0]; o_xdot1[21] = out_lanes[1]; }
 
     }
 }
@@ -29109,74 +28379,51 @@ void flexaero_s4_rhs_quaternion(long P, const double *in_x, const double *in_u, 
         const lanes nudot_s0 = chol_r0*(nudot_y0 - chol_l10_0*nudot_s10 - chol_l1_0*nudot_s1 - chol_l2_0*nudot_s2 - chol_l3_0*nudot_s3 - chol_l4_0*nudot_s4 - chol_l5_0*nudot_s5 - chol_l6_0*nudot_s6 - chol_l7_0*nudot_s7 - chol_l8_0*nudot_s8 - chol_l9_0*nudot_s9);
         double *o_xdot = out_xdot + k * stride_xdot;
         double *o_xdot1 = out_xdot + k1 * stride_xdot;
-        o_xdot[0] = (x258)[0];
-        o_xdot1[0] = (x258)[1];
+        { const lanes out_lanes = x258; o_xdot[0] = out_lanes[0]; o_xdot1[0] = out_lanes[1]; }
 
-        o_xdot[1] = (x259)[0];
-        o_xdot1[1] = (x259)[1];
+        { const lanes out_lanes = x259; o_xdot[1] = out_lanes[0]; o_xdot1[1] = out_lanes[1]; }
 
-        o_xdot[2] = (x262)[0];
-        o_xdot1[2] = (x262)[1];
+        { const lanes out_lanes = x262; o_xdot[2] = out_lanes[0]; o_xdot1[2] = out_lanes[1]; }
 
-        o_xdot[3] = (x263)[0];
-        o_xdot1[3] = (x263)[1];
+        { const lanes out_lanes = x263; o_xdot[3] = out_lanes[0]; o_xdot1[3] = out_lanes[1]; }
 
-        o_xdot[4] = (theta_dot_1)[0];
-        o_xdot1[4] = (theta_dot_1)[1];
+        { const lanes out_lanes = theta_dot_1; o_xdot[4] = out_lanes[0]; o_xdot1[4] = out_lanes[1]; }
 
-        o_xdot[5] = (theta_dot_2)[0];
-        o_xdot1[5] = (theta_dot_2)[1];
+        { const lanes out_lanes = theta_dot_2; o_xdot[5] = out_lanes[0]; o_xdot1[5] = out_lanes[1]; }
 
-        o_xdot[6] = (theta_dot_3)[0];
-        o_xdot1[6] = (theta_dot_3)[1];
+        { const lanes out_lanes = theta_dot_3; o_xdot[6] = out_lanes[0]; o_xdot1[6] = out_lanes[1]; }
 
-        o_xdot[7] = (theta_dot_4)[0];
-        o_xdot1[7] = (theta_dot_4)[1];
+        { const lanes out_lanes = theta_dot_4; o_xdot[7] = out_lanes[0]; o_xdot1[7] = out_lanes[1]; }
 
-        o_xdot[8] = (psi_dot_1)[0];
-        o_xdot1[8] = (psi_dot_1)[1];
+        { const lanes out_lanes = psi_dot_1; o_xdot[8] = out_lanes[0]; o_xdot1[8] = out_lanes[1]; }
 
-        o_xdot[9] = (psi_dot_2)[0];
-        o_xdot1[9] = (psi_dot_2)[1];
+        { const lanes out_lanes = psi_dot_2; o_xdot[9] = out_lanes[0]; o_xdot1[9] = out_lanes[1]; }
 
-        o_xdot[10] = (psi_dot_3)[0];
-        o_xdot1[10] = (psi_dot_3)[1];
+        { const lanes out_lanes = psi_dot_3; o_xdot[10] = out_lanes[0]; o_xdot1[10] = out_lanes[1]; }
 
-        o_xdot[11] = (psi_dot_4)[0];
-        o_xdot1[11] = (psi_dot_4)[1];
+        { const lanes out_lanes = psi_dot_4; o_xdot[11] = out_lanes[0]; o_xdot1[11] = out_lanes[1]; }
 
-        o_xdot[12] = (nudot_s0)[0];
-        o_xdot1[12] = (nudot_s0)[1];
+        { const lanes out_lanes = nudot_s0; o_xdot[12] = out_lanes[0]; o_xdot1[12] = out_lanes[1]; }
 
-        o_xdot[13] = (nudot_s1)[0];
-        o_xdot1[13] = (nudot_s1)[1];
+        { const lanes out_lanes = nudot_s1; o_xdot[13] = out_lanes[0]; o_xdot1[13] = out_lanes[1]; }
 
-        o_xdot[14] = (nudot_s2)[0];
-        o_xdot1[14] = (nudot_s2)[1];
+        { const lanes out_lanes = nudot_s2; o_xdot[14] = out_lanes[0]; o_xdot1[14] = out_lanes[1]; }
 
-        o_xdot[15] = (nudot_s3)[0];
-        o_xdot1[15] = (nudot_s3)[1];
+        { const lanes out_lanes = nudot_s3; o_xdot[15] = out_lanes[0]; o_xdot1[15] = out_lanes[1]; }
 
-        o_xdot[16] = (nudot_s4)[0];
-        o_xdot1[16] = (nudot_s4)[1];
+        { const lanes out_lanes = nudot_s4; o_xdot[16] = out_lanes[0]; o_xdot1[16] = out_lanes[1]; }
 
-        o_xdot[17] = (nudot_s5)[0];
-        o_xdot1[17] = (nudot_s5)[1];
+        { const lanes out_lanes = nudot_s5; o_xdot[17] = out_lanes[0]; o_xdot1[17] = out_lanes[1]; }
 
-        o_xdot[18] = (nudot_s6)[0];
-        o_xdot1[18] = (nudot_s6)[1];
+        { const lanes out_lanes = nudot_s6; o_xdot[18] = out_lanes[0]; o_xdot1[18] = out_lanes[1]; }
 
-        o_xdot[19] = (nudot_s7)[0];
-        o_xdot1[19] = (nudot_s7)[1];
+        { const lanes out_lanes = nudot_s7; o_xdot[19] = out_lanes[0]; o_xdot1[19] = out_lanes[1]; }
 
-        o_xdot[20] = (nudot_s8)[0];
-        o_xdot1[20] = (nudot_s8)[1];
+        { const lanes out_lanes = nudot_s8; o_xdot[20] = out_lanes[0]; o_xdot1[20] = out_lanes[1]; }
 
-        o_xdot[21] = (nudot_s9)[0];
-        o_xdot1[21] = (nudot_s9)[1];
+        { const lanes out_lanes = nudot_s9; o_xdot[21] = out_lanes[0]; o_xdot1[21] = out_lanes[1]; }
 
-        o_xdot[22] = (nudot_s10)[0];
-        o_xdot1[22] = (nudot_s10)[1];
+        { const lanes out_lanes = nudot_s10; o_xdot[22] = out_lanes[0]; o_xdot1[22] = out_lanes[1]; }
 
     }
 }
@@ -29677,8 +28924,7 @@ void flexaero_s4_energy(long P, const double *in_x, const double *in_p, double *
         const lanes energy = U_gg + (1.0/2.0)*M_0_0*omega_x*omega_x + (1.0/2.0)*M_10_10*psi_dot_4*psi_dot_4 + (1.0/2.0)*M_1_1*omega_y*omega_y + (1.0/2.0)*M_2_2*omega_z*omega_z + (1.0/2.0)*M_3_3*theta_dot_1*theta_dot_1 + (1.0/2.0)*M_4_4*theta_dot_2*theta_dot_2 + (1.0/2.0)*M_5_5*theta_dot_3*theta_dot_3 + (1.0/2.0)*M_6_6*theta_dot_4*theta_dot_4 + (1.0/2.0)*M_7_7*psi_dot_1*psi_dot_1 + (1.0/2.0)*M_8_8*psi_dot_2*psi_dot_2 + (1.0/2.0)*M_9_9*psi_dot_3*psi_dot_3 + (1.0/2.0)*k_1*theta_1*theta_1 + (1.0/2.0)*k_2*theta_2*theta_2 + (1.0/2.0)*k_3*theta_3*theta_3 + (1.0/2.0)*k_4*theta_4*theta_4 + (1.0/2.0)*kp_1*psi_1*psi_1 + (1.0/2.0)*kp_2*psi_2*psi_2 + (1.0/2.0)*kp_3*psi_3*psi_3 + (1.0/2.0)*kp_4*psi_4*psi_4 - 1.0/2.0*omega_f_x*(I_sys_xx*omega_f_x + I_sys_xy*omega_f_y + I_sys_xz*omega_f_z) - 1.0/2.0*omega_f_y*(I_sys_xy*omega_f_x + I_sys_yy*omega_f_y + I_sys_yz*omega_f_z) - 1.0/2.0*omega_f_z*(I_sys_xz*omega_f_x + I_sys_yz*omega_f_y + I_sys_zz*omega_f_z) + M_0_1*omega_x*omega_y + M_0_10*omega_x*psi_dot_4 + M_0_2*omega_x*omega_z + M_0_3*omega_x*theta_dot_1 + M_0_4*omega_x*theta_dot_2 + M_0_5*omega_x*theta_dot_3 + M_0_6*omega_x*theta_dot_4 + M_0_7*omega_x*psi_dot_1 + M_0_8*omega_x*psi_dot_2 + M_0_9*omega_x*psi_dot_3 + M_1_10*omega_y*psi_dot_4 + M_1_2*omega_y*omega_z + M_1_3*omega_y*theta_dot_1 + M_1_4*omega_y*theta_dot_2 + M_1_5*omega_y*theta_dot_3 + M_1_6*omega_y*theta_dot_4 + M_1_7*omega_y*psi_dot_1 + M_1_8*omega_y*psi_dot_2 + M_1_9*omega_y*psi_dot_3 + M_2_10*omega_z*psi_dot_4 + M_2_3*omega_z*theta_dot_1 + M_2_4*omega_z*theta_dot_2 + M_2_5*omega_z*theta_dot_3 + M_2_6*omega_z*theta_dot_4 + M_2_7*omega_z*psi_dot_1 + M_2_8*omega_z*psi_dot_2 + M_2_9*omega_z*psi_dot_3 + M_3_10*psi_dot_4*theta_dot_1 + M_3_4*theta_dot_1*theta_dot_2 + M_3_5*theta_dot_1*theta_dot_3 + M_3_6*theta_dot_1*theta_dot_4 + M_3_7*psi_dot_1*theta_dot_1 + M_3_8*psi_dot_2*theta_dot_1 + M_3_9*psi_dot_3*theta_dot_1 + M_4_10*psi_dot_4*theta_dot_2 + M_4_5*theta_dot_2*theta_dot_3 + M_4_6*theta_dot_2*theta_dot_4 + M_4_7*psi_dot_1*theta_dot_2 + M_4_8*psi_dot_2*theta_dot_2 + M_4_9*psi_dot_3*theta_dot_2 + M_5_10*psi_dot_4*theta_dot_3 + M_5_6*theta_dot_3*theta_dot_4 + M_5_7*psi_dot_1*theta_dot_3 + M_5_8*psi_dot_2*theta_dot_3 + M_5_9*psi_dot_3*theta_dot_3 + M_6_10*psi_dot_4*theta_dot_4 + M_6_7*psi_dot_1*theta_dot_4 + M_6_8*psi_dot_2*theta_dot_4 + M_6_9*psi_dot_3*theta_dot_4 + M_7_10*psi_dot_1*psi_dot_4 + M_7_8*psi_dot_1*psi_dot_2 + M_7_9*psi_dot_1*psi_dot_3 + M_8_10*psi_dot_2*psi_dot_4 + M_8_9*psi_dot_2*psi_dot_3 + M_9_10*psi_dot_3*psi_dot_4;
         double *o = out + k * 1;
         double *o1 = out + k1 * 1;
-        o[0] = (energy)[0];
-        o1[0] = (energy)[1];
+        { const lanes out_lanes = energy; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
     }
 }
@@ -29982,14 +29228,11 @@ void flexaero_s4_angular_momentum(long P, const double *in_x, const double *in_p
         const lanes H_ref_z = H_x*R_20 + H_y*R_21 + H_z*R_22;
         double *o = out + k * 3;
         double *o1 = out + k1 * 3;
-        o[0] = (H_ref_x)[0];
-        o1[0] = (H_ref_x)[1];
+        { const lanes out_lanes = H_ref_x; o[0] = out_lanes[0]; o1[0] = out_lanes[1]; }
 
-        o[1] = (H_ref_y)[0];
-        o1[1] = (H_ref_y)[1];
+        { const lanes out_lanes = H_ref_y; o[1] = out_lanes[0]; o1[1] = out_lanes[1]; }
 
-        o[2] = (H_ref_z)[0];
-        o1[2] = (H_ref_z)[1];
+        { const lanes out_lanes = H_ref_z; o[2] = out_lanes[0]; o1[2] = out_lanes[1]; }
 
     }
 }

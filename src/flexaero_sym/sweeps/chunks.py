@@ -104,8 +104,8 @@ class _GridColumns:
 
 
 def _working_arrays(model, scratch, size: int):
-    """This thread's parameter array and ``(A, B, F0, sin_alpha)`` for ``size`` points, kept in ``scratch``
-    from chunk to chunk (None without it).
+    """This thread's parameter array and ``(A, B, F0, sin_alpha)`` for ``size`` points, kept in
+    ``scratch`` from chunk to chunk (None without it).
 
     Fresh multi-megabyte arrays for every chunk cost their page faults each time; keeping
     them made a stability chunk take 10–15 % less CPU time. Nothing a chunk returns is a
@@ -118,7 +118,8 @@ def _working_arrays(model, scratch, size: int):
     if arrays is None or len(arrays[0]) < size:
         n = 2 * model.n_q
         arrays = (np.empty((size, len(model.parameters))), np.empty((size, n, n)),
-                  np.empty((size, n, len(model.input_names))), np.empty((size, n)), np.empty((size, model.n_booms)))
+                  np.empty((size, n, len(model.input_names))), np.empty((size, n)),
+                  np.empty((size, model.n_booms)))
         scratch[key] = arrays
     return tuple(array[:size] for array in arrays)
 
