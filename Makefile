@@ -16,9 +16,13 @@ PACKAGED := pyproject.toml setup.py README.md \
 
 .PHONY: install wheel run test docs generate check-generated bench clean
 
+# Bytecode is written as modules are first imported, whatever the environment says: a run
+# imports about 3400 of the test venv's 11 800 modules, so compiling every one at install
+# (compileall on both cores: 30 s) cost more than compiling the ones used, once each.
+unexport PYTHONDONTWRITEBYTECODE
+
 # The wheel into venv $(1) with the extra $(2) (empty: the runtime only), then the stamp.
-# pip byte-compiles one file after another; compileall does it on every core (a fresh test
-# venv: 14 s to install and 30 s to compile, instead of about 60 s).
+# pip would byte-compile every file at install, one after another (above: on first import).
 define install_wheel
 	test -x $(1)/bin/python || $(PY) -m venv $(1)
 	$(1)/bin/python -m pip install -q --upgrade pip
@@ -26,7 +30,6 @@ define install_wheel
 	$(1)/bin/python -m pip wheel -q --no-deps -w dist .
 	$(1)/bin/python -m pip uninstall -q -y flexaero-sym
 	$(1)/bin/python -m pip install -q --no-compile "$$(ls dist/flexaero_sym-*.whl)$(2)"
-	$(1)/bin/python -m compileall -q -j 0 $(1)/lib > /dev/null
 	touch $(1)/.installed
 endef
 
