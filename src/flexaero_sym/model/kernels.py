@@ -8,6 +8,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import importlib.util
+import math
 import os
 import re
 import shutil
@@ -163,13 +164,17 @@ class CKernels:
         return self.functions[name]
 
     def _inputs(self, function: dict, args: list[np.ndarray]):
-        batch = np.broadcast_shapes(*[a.shape[:-1] if self.vector_args[k] else a.shape
-                                      for k, a in zip(function["args"], args)])
+        vector = [self.vector_args[kind] for kind in function["args"]]
+        batches = [a.shape[:-1] if is_vector else a.shape for a, is_vector in zip(args, vector)]
+        # A simulation calls with one point at a time, its arguments already of one batch shape:
+        # broadcasting them anyway was most of the 30-50 µs such a call took.
+        batch = batches[0] if batches.count(batches[0]) == len(batches) else np.broadcast_shapes(*batches)
         flat = []
-        for kind, a in zip(function["args"], args):
-            shape = batch + a.shape[-1:] if self.vector_args[kind] else batch
-            flat.append(np.ascontiguousarray(np.broadcast_to(a, shape), dtype=np.float64))
-        return batch, int(np.prod(batch, dtype=np.int64)), flat
+        for a, is_vector, own in zip(args, vector, batches):
+            if own != batch:
+                a = np.broadcast_to(a, batch + a.shape[-1:] if is_vector else batch)
+            flat.append(np.ascontiguousarray(a, dtype=np.float64))
+        return batch, math.prod(batch), flat
 
     def __call__(self, function: dict, args: list[np.ndarray]) -> np.ndarray:
         batch, points, flat = self._inputs(function, args)

@@ -567,6 +567,9 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
     x0 = check_x0(x0, 2 * n_q, state_names)
 
     progress = {"calls": 0, "t": t_start, "x": x0}
+    # The fused kernel (Cholesky inside) is one call a step where M, f and a LAPACK solve were
+    # three; models generated before it had the kernel take the three.
+    fused = "rhs" in model.manifest_functions
 
     def rhs(t, x):
         q, qd = x[:n_q], x[n_q:]
@@ -577,6 +580,8 @@ def simulate(cfg, t_end=None, x0=None, torque=None, rtol=1e-10, atol=1e-12, back
             progress["t"], progress["x"] = t, x
         if progress["calls"] % _PROGRESS_CHECK == 0:
             _check_progress(progress, t_end, max_nfev, model, p, t_start)
+        if fused:
+            return model.rhs(x, u, p)
         return np.concatenate([qd, model.accelerations(q, qd, u, p)])
 
     sol = scipy.integrate.solve_ivp(rhs, (t_start, t_end), x0, method=method, t_eval=t_eval,
