@@ -21,6 +21,10 @@ from flexaero_sym.model.models import shipped_models_dir
 # A test that asks for a model nobody shipped must not derive one behind its back (minutes for
 # a large N); the tests of generating on first use turn this off for themselves.
 os.environ[NO_GENERATE_VARIABLE] = "1"
+# SymPy reads its cache size when it is first imported, which is after this (and in every
+# subprocess): 10^5 entries instead of 10^3 keep what the derivations here recompute
+# (tests/test_spatial.py: 35 -> 29 s of CPU), as `make check-generated` does.
+os.environ.setdefault("SYMPY_CACHE_SIZE", "100000")
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The models as installed (the wheel's copy of the repository's generated/).
