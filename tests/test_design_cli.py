@@ -1,19 +1,31 @@
-"""The installed ``flexaero onset``, ``boundary`` and ``optimize`` commands: exact JSON keys, values
-as the library gives them, one-line errors."""
+"""The ``flexaero onset``, ``boundary`` and ``optimize`` commands: exact JSON keys, values as the
+library gives them, one-line errors.
+
+They run in this process, through the function the installed ``flexaero`` command calls
+(``flexaero_sym.cli:main``, the package's entry point), which saves a fresh interpreter per command;
+tests/test_cli.py runs the installed command itself.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
-import subprocess
-
-from conftest import FLEXAERO, subprocess_env
+from types import SimpleNamespace
 
 import flexaero_sym as fx
+from flexaero_sym import cli
 
 
 def run(args, cwd):
-    result = subprocess.run([*FLEXAERO, *args], cwd=cwd, capture_output=True, text=True, env=subprocess_env())
-    return result
+    """``flexaero *args`` from the folder ``cwd``: its exit status and what it printed."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = cli.main(args)
+        except SystemExit as exit_:  # argparse's own errors
+            status = exit_.code
+    return SimpleNamespace(returncode=status, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 def test_onset_json(tmp_path):
