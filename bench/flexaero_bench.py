@@ -252,6 +252,30 @@ def bench_points(model, points: int, seed: int = 0):
     return q, p
 
 
+def _steal_s() -> float | None:
+    """CPU time the host has withheld from this machine's CPUs so far (``steal`` of
+    /proc/stat, summed over the CPUs), s; None where there is no such figure. On a shared
+    virtual machine it is what a two-thread run loses that a one-thread run does not see."""
+    try:
+        with open("/proc/stat") as stat:
+            fields = stat.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _steal_text(seconds: float | None) -> str:
+    return "n/a" if seconds is None else f"{seconds:.2f} s"
+
+
+def _timed_with_steal(fn) -> tuple[float, float | None]:
+    """Wall time of ``fn()`` and the host's steal during it (s)."""
+    steal, start = _steal_s(), time.perf_counter()
+    fn()
+    elapsed, steal_end = time.perf_counter() - start, _steal_s()
+    return elapsed, None if steal is None or steal_end is None else steal_end - steal
+
+
 def _best(fn, repeats: int) -> tuple[float, list[float]]:
     times = []
     for _ in range(max(1, repeats)):
@@ -991,20 +1015,33 @@ def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: 
         batched_eigvals(A[:1000], "c")  # warm-up: compile (once, cached) and load the solver
         fx.sweep(cfg, {"body.area": grid["body.area"][:1000]}, measures=("stability",), progress=False)
         times = {k: [] for k in ("solver", "eigvals", "sweep_one", "sweep_all", "eigvals_all")}
+        steal = {k: [] for k in times}
+        results = {}
+
+        def measure(key, fn, keep=True):
+            # what is kept stays alive through the next measurements, as a caller's result would
+            def run():
+                value = fn()
+                results[key] = value if keep else None
+
+            elapsed, stolen = _timed_with_steal(run)
+            times[key].append(elapsed)
+            steal[key].append(stolen)
+
         for _ in range(repeats):  # interleaved
-            start = time.perf_counter()
-            eig, n_fallback = batched_eigvals(A, "c")
-            times["solver"].append(time.perf_counter() - start)
-            times["eigvals"].append(_best(lambda: np.linalg.eigvals(A), 1)[0])
-            start = time.perf_counter()
-            one = fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c", workers=1)
-            times["sweep_one"].append(time.perf_counter() - start)
-            start = time.perf_counter()
-            ds = fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c", workers=threads)
-            times["sweep_all"].append(time.perf_counter() - start)
-            chunk = int(ds.attrs["chunk_size"])
-            times["eigvals_all"].append(_best(lambda: _eigvals_on_threads(A, threads, chunk), 1)[0])
+            measure("solver", lambda: batched_eigvals(A, "c"))
+            measure("eigvals", lambda: np.linalg.eigvals(A), keep=False)
+            measure("sweep_one", lambda: fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c",
+                                                  workers=1))
+            measure("sweep_all", lambda: fx.sweep(cfg, grid, measures=("stability",), progress=False, backend="c",
+                                                  workers=threads))
+            chunk = int(results["sweep_all"].attrs["chunk_size"])
+            measure("eigvals_all", lambda: _eigvals_on_threads(A, threads, chunk), keep=False)
+        eig, n_fallback = results["solver"]
+        ds = results["sweep_all"]
         best = {k: min(v) for k, v in times.items()}
+        # the host's steal during the fastest run of each measurement
+        best_steal = {k: steal[k][times[k].index(best[k])] for k in times}
         ref = lapack_eigvals(A)
         row = {
             "n_booms": n, "n_states": A.shape[-1], "points": count, "threads": threads, "blas_threads": 1,
@@ -1015,7 +1052,7 @@ def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: 
             "solver_fallbacks": int(n_fallback), "sweep_fallbacks": int(ds.attrs["n_eigen_fallback"]),
             "solver_vs_lapack": _disagreement(eig, ref),
             "sweep_vs_lapack": _disagreement(ds.eigenvalues.values, ref),
-            "times_s": times,
+            "times_s": times, "steal_s": steal, "best_steal_s": best_steal,
         }
         row["pass"] = bool(row["ratio_solver"] >= TARGETS["eigen_solver_ratio"]
                            and min(row["ratio_sweep_one_thread"], row["ratio_sweep_all_threads"])
@@ -1026,8 +1063,10 @@ def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: 
              f"eigvals on {threads} threads {row['ratio_sweep_all_threads']:.2f}; fallbacks {n_fallback} (solver), "
              f"{row['sweep_fallbacks']} (sweep); max rel. difference from LAPACK "
              f"{row['sweep_vs_lapack']['max_rel_radius']:.1e} (of the radius), "
-             f"{row['sweep_vs_lapack']['max_rel_eigenvalue']:.1e} (of the eigenvalue)")
-        del A, eig, ref, one, ds
+             f"{row['sweep_vs_lapack']['max_rel_eigenvalue']:.1e} (of the eigenvalue); host steal during the "
+             f"fastest sweep({threads} threads) / eigvals({threads} threads) {_steal_text(best_steal['sweep_all'])} / "
+             f"{_steal_text(best_steal['eigvals_all'])}")
+        del A, eig, ref, ds, results
     return rows
 
 
@@ -1103,13 +1142,14 @@ def format_eigen(rows) -> list[str]:
            "sweep stability throughput, same thread count on both sides; target solver >= "
            f"{TARGETS['eigen_solver_ratio']}, sweeps >= {TARGETS['eigen_sweep_ratio']}", ""]
     out += _table(["N", "n", "points", "threads", "solver s", "eigvals s", "solver x", "sweep(1) s", "sweep(1) x",
-                   "sweep(T) s", "eigvals(T) s", "sweep(T) x", "fallbacks solver/sweep",
+                   "sweep(T) s", "eigvals(T) s", "sweep(T) x", "steal sweep(T)/eigvals(T) s", "fallbacks solver/sweep",
                    "max rel. diff (radius / eigenvalue)", "pts > 1e-10", "pass"],
                   [[r["n_booms"], r["n_states"], r["points"], r["threads"], _fmt(r["solver_s"], "{:.2f}"),
                     _fmt(r["eigvals_s"], "{:.2f}"), _fmt(r["ratio_solver"], "{:.2f}"),
                     _fmt(r["sweep_one_s"], "{:.2f}"), _fmt(r["ratio_sweep_one_thread"], "{:.2f}"),
                     _fmt(r["sweep_all_s"], "{:.2f}"), _fmt(r["eigvals_all_s"], "{:.2f}"),
                     _fmt(r["ratio_sweep_all_threads"], "{:.2f}"),
+                    "/".join(_fmt(r.get("best_steal_s", {}).get(k), "{:.2f}") for k in ("sweep_all", "eigvals_all")),
                     f"{r['solver_fallbacks']}/{r['sweep_fallbacks']}",
                     f"{r['sweep_vs_lapack']['max_rel_radius']:.1e} / {r['sweep_vs_lapack']['max_rel_eigenvalue']:.1e}",
                     r["sweep_vs_lapack"]["points_over_1e-10"],

@@ -31,3 +31,16 @@ def test_baseline_extrapolation(bench):
 
 def test_bench_is_outside_the_package():
     assert importlib.util.find_spec("flexaero_sym.bench") is None
+
+
+def test_steal_is_the_eighth_cpu_field_of_proc_stat(bench, monkeypatch, tmp_path):
+    """The host's steal: /proc/stat's first line, after ``cpu``, user nice system idle iowait irq
+    softirq steal (proc(5)), in clock ticks; None where that file cannot be read."""
+    import io
+    import os
+
+    stat = "cpu  5534588 44265 470243 1339185 18125 0 10356 188954 0 0\ncpu0 1 2 3 4 5 6 7 8 0 0\n"
+    monkeypatch.setattr(bench, "open", lambda path: io.StringIO(stat), raising=False)
+    assert bench._steal_s() == pytest.approx(188954 / os.sysconf("SC_CLK_TCK"))
+    monkeypatch.setattr(bench, "open", lambda path: open(tmp_path / "missing"), raising=False)
+    assert bench._steal_s() is None
