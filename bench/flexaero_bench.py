@@ -1053,6 +1053,9 @@ def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: 
             "solver_vs_lapack": _disagreement(eig, ref),
             "sweep_vs_lapack": _disagreement(ds.eigenvalues.values, ref),
             "times_s": times, "steal_s": steal, "best_steal_s": best_steal,
+            # each repeat's two-thread pair, measured back to back: the machine's speed drifts
+            # less within a pair than between the best runs of the two sides
+            "paired_ratios_sweep_all_threads": [e / s for s, e in zip(times["sweep_all"], times["eigvals_all"])],
         }
         row["pass"] = bool(row["ratio_solver"] >= TARGETS["eigen_solver_ratio"]
                            and min(row["ratio_sweep_one_thread"], row["ratio_sweep_all_threads"])
@@ -1065,7 +1068,8 @@ def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: 
              f"{row['sweep_vs_lapack']['max_rel_radius']:.1e} (of the radius), "
              f"{row['sweep_vs_lapack']['max_rel_eigenvalue']:.1e} (of the eigenvalue); host steal during the "
              f"fastest sweep({threads} threads) / eigvals({threads} threads) {_steal_text(best_steal['sweep_all'])} / "
-             f"{_steal_text(best_steal['eigvals_all'])}")
+             f"{_steal_text(best_steal['eigvals_all'])}; two-thread ratio of each repeat's back-to-back pair "
+             + ", ".join(f"{r:.2f}" for r in row["paired_ratios_sweep_all_threads"]))
         del A, eig, ref, ds, results
     return rows
 
