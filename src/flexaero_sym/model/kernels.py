@@ -24,7 +24,7 @@ from ..errors import BackendUnavailableError, InvalidInputError
 from .cache import cache_dir
 
 
-__all__ = ["BACKENDS", "COLD_C_FLAGS", "C_FLAGS", "c_compiler", "compile_c", "default_backend"]
+__all__ = ["BACKENDS", "COLD_C_FLAGS", "C_FLAGS", "batch_shape", "c_compiler", "compile_c", "default_backend"]
 
 BACKENDS = ("c", "numpy")
 # -ffp-contract=off: no fused multiply-adds, so the C kernels round as the NumPy ones do.
@@ -113,6 +113,38 @@ class NumpyKernels:
         return rhs
 
 
+def _batches(function: dict, args: list[np.ndarray], vector_args: dict) -> list[tuple]:
+    """Each argument's batch shape: its shape less the vector axis where its kind has one."""
+    return [a.shape[:-1] if vector_args[kind] else a.shape for kind, a in zip(function["args"], args)]
+
+
+def _common_batch(batches: list[tuple]) -> tuple:
+    # A simulation calls with one point at a time, its arguments already of one batch shape:
+    # broadcasting them anyway was most of the 30-50 µs such a call took.
+    return batches[0] if batches.count(batches[0]) == len(batches) else np.broadcast_shapes(*batches)
+
+
+def batch_shape(function: dict, args: list[np.ndarray], vector_args: dict) -> tuple:
+    """The batch shape the arguments of a generated function broadcast to.
+
+    Parameters
+    ----------
+    function : dict
+        The function's manifest entry (its ``args`` are the argument kinds).
+    args : list of ndarray
+        The arguments, in the manifest's order.
+    vector_args : dict
+        Argument kind -> whether it carries a vector on its last axis (:data:`VECTOR_ARGS`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> batch_shape({"args": ["q", "p"]}, [np.zeros((5, 3)), np.zeros(40)], VECTOR_ARGS)
+    (5,)
+    """
+    return _common_batch(_batches(function, args, vector_args))
+
+
 def _point_stride(out: np.ndarray, batch: tuple, inner: tuple) -> int:
     """Doubles between consecutive points of ``out``, which a fused C kernel writes in place.
 
@@ -165,10 +197,8 @@ class CKernels:
 
     def _inputs(self, function: dict, args: list[np.ndarray]):
         vector = [self.vector_args[kind] for kind in function["args"]]
-        batches = [a.shape[:-1] if is_vector else a.shape for a, is_vector in zip(args, vector)]
-        # A simulation calls with one point at a time, its arguments already of one batch shape:
-        # broadcasting them anyway was most of the 30-50 µs such a call took.
-        batch = batches[0] if batches.count(batches[0]) == len(batches) else np.broadcast_shapes(*batches)
+        batches = _batches(function, args, self.vector_args)
+        batch = _common_batch(batches)
         flat = []
         for a, is_vector, own in zip(args, vector, batches):
             if own != batch:

@@ -36,7 +36,7 @@ from ..errors import InvalidInputError, ModelNotFoundError
 from .cache import cache_dir, shipped_models_dir
 from .generation import validate_boom_count
 from .linear import assemble, assemble_neutral, check_not_edge_on
-from .kernels import BACKENDS, CKernels, NumpyKernels, SPATIAL_VECTOR_ARGS, VECTOR_ARGS, resolve_backend
+from .kernels import BACKENDS, CKernels, NumpyKernels, SPATIAL_VECTOR_ARGS, VECTOR_ARGS, batch_shape, resolve_backend
 
 __all__ = [
     "QUATERNION_KERNELS", "Model", "available_boom_counts", "find_model_dir",
@@ -388,8 +388,7 @@ class Model:
         """
         function = self._functions[name]
         arrays = self._checked(function, args)
-        batch = np.broadcast_shapes(*[a.shape[:-1] if self._vector_args[k] else a.shape
-                                      for k, a in zip(function["args"], arrays)])
+        batch = batch_shape(function, arrays, self._vector_args)
         shapes = [batch + tuple(spec["shape"]) for spec in function["outputs"]]
         given = [] if out is None else list(out) if isinstance(out, (list, tuple)) else [out]
         given += [None] * (len(shapes) - len(given))
