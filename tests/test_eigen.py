@@ -354,6 +354,32 @@ def test_points_solved_in_pairs_and_alone_agree():
                                rtol=0, atol=1e-14 * np.abs(triangular).max())
 
 
+def test_partners_with_different_windows_answer_as_alone():
+    # Each lane has its own QR window: block upper-triangular matrices split at different rows
+    # (an exact zero on the subdiagonal after the Hessenberg reduction), and matrices that
+    # deflate at different sweeps, give partners whose windows start and end on different
+    # rows, so the masked chase steps (a lane outside its window at a step) run. Three
+    # pairings of the same points: every point's answer is bit for bit its answer alone.
+    rng = np.random.default_rng(23)
+    n = 10
+    A = rng.standard_normal((60, n, n))
+    for a, split in zip(A[:40], rng.choice([2, 3, 5, 7], size=40)):
+        a[split:, :split] = 0.0
+    A[40:50] *= np.geomspace(1e-3, 1e3, n)[:, None]  # badly scaled rows: slow and uneven deflation
+    alone = [es.generated_eigvals(a[None]) for a in A]
+    alone_eig = np.concatenate([e for e, _ in alone])
+    alone_flags = np.concatenate([f for _, f in alone])
+    for order in (np.arange(len(A)), rng.permutation(len(A)), rng.permutation(len(A))):
+        eig, flags = es.generated_eigvals(A[order])
+        np.testing.assert_array_equal(eig, alone_eig[order])
+        np.testing.assert_array_equal(flags, alone_flags[order])
+    ok = alone_flags == 0
+    assert ok.sum() >= 50
+    ref = reference(A)
+    radius = np.abs(ref).max(axis=-1, keepdims=True)
+    assert np.all(np.abs(alone_eig - ref)[ok] <= 1e-12 * radius[ok])
+
+
 def test_a_non_finite_point_leaves_its_partner_answered():
     rng = np.random.default_rng(22)
     A = rng.standard_normal((5, 10, 10))

@@ -2,7 +2,7 @@
 // Batched eigenvalues of real 8 x 8 matrices (docs/theory/eigensolver.md).
 // Generator version: 0.1.0 (provenance: eigen_n8.json)
 //
-// Eigenvalues of P real nonsymmetric 8 x 8 matrices, one point after another
+// Eigenvalues of P real nonsymmetric 8 x 8 matrices, two points at a time
 // (docs/theory/eigensolver.md): power-of-two prescaling, diagonal balancing (LAPACK dgebal's
 // scaling step), Householder reduction to Hessenberg form, Francis double-shift QR with
 // deflation (eigenvalues only, as EISPACK hqr), then a sort by real and imaginary part and
@@ -18,50 +18,66 @@
 // Below this, |h[l][l-1]| counts as zero beside |h[l-1][l-1]| + |h[l][l]| (the relative test of hqr).
 static const double EPS = DBL_EPSILON;
 
+// Two points side by side: entry (i, j) of both in one vector of two doubles (the SSE2
+// width every x86-64 has), so one pass of balancing, Householder or Francis QR updates both.
+// The matrix has one row and one column of padding (zero at the start): the two-row steps at
+// the bottom of a window read and write a third row and column there (see chase_step).
+typedef double lanes __attribute__((vector_size(2 * sizeof(double))));
+typedef lanes matrix[N + 1][N + 1];
+// Per lane all ones or all zeros: AND with it keeps a lane's bits or makes them +0 exactly.
+typedef long long lane_mask __attribute__((vector_size(2 * sizeof(long long))));
+
+static inline lanes lanes_abs(lanes v) { return (lanes){fabs(v[0]), fabs(v[1])}; }
+static inline lane_mask mask_of(int lane0, int lane1) { return (lane_mask){-(long long)(lane0 != 0), -(long long)(lane1 != 0)}; }
+static inline lanes keep(lanes v, lane_mask m) { return (lanes)((lane_mask)v & m); }
+
 // Diagonal similarity by powers of two (exact) until every row and column have comparable
 // 2-norms (LAPACK dgebal, job "S"; ratio 0.95), keeping the norms within 2^+-100 of 1 (the
 // prescaled matrix's scale) so the squares below stay far from overflow. Bounded passes.
-static void balance(double a[N][N])
+// Both lanes at once: the norms are summed in vectors, each lane decides its own factor, and
+// a lane that keeps its row multiplies it by 1 (exact). A pass that changes nothing in a lane
+// changes nothing in the next, so the passes the other lane still needs leave it as it is.
+static void balance(matrix a)
 {
     for (int pass = 0; pass < 20; ++pass) {
         int changed = 0;
         for (int i = 0; i < N; ++i) {
-            double c = 0.0, r = 0.0;
+            lanes c2 = {0.0, 0.0}, r2 = c2;
             for (int j = 0; j < i; ++j) {
-                c += a[j][i] * a[j][i];
-                r += a[i][j] * a[i][j];
+                c2 += a[j][i] * a[j][i];
+                r2 += a[i][j] * a[i][j];
             }
             for (int j = i + 1; j < N; ++j) {
-                c += a[j][i] * a[j][i];
-                r += a[i][j] * a[i][j];
+                c2 += a[j][i] * a[j][i];
+                r2 += a[i][j] * a[i][j];
             }
-            if (c == 0.0 || r == 0.0) continue;
-            c = sqrt(c);
-            r = sqrt(r);
-            const double s = c + r;
-            double f = 1.0, g = r * 0.5;
-            while (c < g && c < 0x1p100 && r > 0x1p-100) { f *= 2.0; c *= 2.0; r *= 0.5; g *= 0.5; }
-            g = c * 0.5;
-            while (g >= r && r < 0x1p100 && c > 0x1p-100) { f *= 0.5; c *= 0.5; g *= 0.5; r *= 2.0; }
-            if (c + r >= 0.95 * s) continue;
-            changed = 1;
-            const double inverse = 1.0 / f;  // f is a power of two: both products are exact
-            for (int j = 0; j < N; ++j) { a[i][j] *= inverse; a[j][i] *= f; }
+            lanes factor = {1.0, 1.0};
+            for (int lane = 0; lane < 2; ++lane) {
+                double c = c2[lane], r = r2[lane];
+                if (c == 0.0 || r == 0.0) continue;
+                c = sqrt(c);
+                r = sqrt(r);
+                const double s = c + r;
+                double f = 1.0, g = r * 0.5;
+                while (c < g && c < 0x1p100 && r > 0x1p-100) { f *= 2.0; c *= 2.0; r *= 0.5; g *= 0.5; }
+                g = c * 0.5;
+                while (g >= r && r < 0x1p100 && c > 0x1p-100) { f *= 0.5; c *= 0.5; g *= 0.5; r *= 2.0; }
+                if (c + r >= 0.95 * s) continue;
+                changed = 1;
+                factor[lane] = f;
+            }
+            if (factor[0] == 1.0 && factor[1] == 1.0) continue;
+            const lanes inverse = 1.0 / factor;  // powers of two: both products are exact
+            for (int j = 0; j < N; ++j) { a[i][j] *= inverse; a[j][i] *= factor; }
         }
         if (!changed) return;
     }
 }
 
-// Two points side by side: entry (i, j) of both in one vector of two doubles (the SSE2
-// width every x86-64 has), so one sweep of Francis QR updates both.
-typedef double lanes __attribute__((vector_size(2 * sizeof(double))));
-
-static inline lanes lanes_abs(lanes v) { return (lanes){fabs(v[0]), fabs(v[1])}; }
-
 // Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged), both
 // lanes at once. Where a lane's column is already reduced (xx = 0) its reflector is the
 // identity (tau = 0).
-static void hessenberg(lanes a[N][N])
+static void hessenberg(matrix a)
 {
     const lanes zero = {0.0, 0.0};
     for (int k = 0; k < N - 2; ++k) {
@@ -147,8 +163,8 @@ static inline int reflector(double p, double q, double r, double c[5], double *b
     return 1;
 }
 
-// Whether subdiagonal entry (l, l - 1) of a lane is negligible (francis's test); it is zeroed if so.
-static int negligible(lanes a[N][N], int lane, int l, double anorm)
+// Whether subdiagonal entry (l, l - 1) of a lane is negligible (hqr's test); it is zeroed if so.
+static int negligible(matrix a, int lane, int l, double anorm)
 {
     double s = fabs(a[l - 1][l - 1][lane]) + fabs(a[l][l][lane]);
     if (s == 0.0) s = anorm;
@@ -157,146 +173,227 @@ static int negligible(lanes a[N][N], int lane, int l, double anorm)
     return 1;
 }
 
-// francis's deflation search on one lane: the first row of its active window ending at nn.
-static int window_start(lanes a[N][N], int lane, int nn, double anorm)
+// Where one lane's QR stands: its active window (rows first..last), the shift accumulated
+// and the sweeps spent on its current eigenvalue, its matrix's norm (for the deflation test).
+struct qr_lane {
+    int first, last, sweeps;
+    double shift, anorm;
+};
+
+// hqr's deflations on one lane until its window needs a sweep: 1 (then first is set), 0 when
+// every eigenvalue is found, -1 after 60 sweeps on one eigenvalue (no convergence).
+static int next_window(matrix a, int lane, struct qr_lane *s, double wr[N], double wi[N])
 {
-    int l = nn;
-    while (l >= 1 && !negligible(a, lane, l, anorm)) --l;
-    return l;
+    while (s->last >= 0) {
+        const int nn = s->last;
+        int l = nn;
+        while (l >= 1 && !negligible(a, lane, l, s->anorm)) --l;
+        if (l == nn) {  // a 1 x 1 block deflated
+            wr[nn] = a[nn][nn][lane] + s->shift;
+            wi[nn] = 0.0;
+            s->last -= 1;
+            s->sweeps = 0;
+        } else if (l == nn - 1) {  // a 2 x 2 block
+            block_eigenvalues(a[nn][nn][lane], a[nn - 1][nn - 1][lane], a[nn][nn - 1][lane] * a[nn - 1][nn][lane],
+                              s->shift, wr + nn - 1, wi + nn - 1);
+            s->last -= 2;
+            s->sweeps = 0;
+        } else {
+            if (s->sweeps == 60) return -1;
+            s->first = l;
+            return 1;
+        }
+    }
+    return 0;
 }
 
-// Francis double-shift QR on the Hessenberg matrices of two points in lockstep, eigenvalues
-// only (EISPACK hqr: only the active window is updated; an exceptional shift after every 10
-// sweeps without a deflation, at most 60 sweeps on one eigenvalue), each lane with its own
-// shifts, for as long as the two lanes take the same decisions (window, deflation). The
-// arithmetic is lane by lane and every decision is the one the lane takes alone, so a
-// point's answer does not depend on its partner, bit for bit (a sweep's results do not
-// depend on its chunks). Every sweep starts its bulge at the window's first row (always
-// valid; hqr's search for a later start is left out). From the state (nn, t, its) on: the
-// window ends at row nn, t is the shift accumulated in each lane and its the sweeps spent on
-// the current eigenvalue (a fresh start: N - 1, 0, 0). Returns -1 when both are done, -2
-// when they did not converge, else the row nn where their decisions part, with t and its
-// updated: each lane then goes on alone, duplicated into both lanes.
-static int francis_pair(lanes a[N][N], double wr[2][N], double wi[2][N], int nn, lanes *shift, int *sweeps)
+// The start of one lane's sweep: the exceptional shift after every 10 sweeps without a
+// deflation (as hqr), then the first column (p, q, r) of (H - shift_1)(H - shift_2), as hqr
+// computes it but multiplied through by h[l + 1][l] (no division), normalized to
+// |p| + |q| + |r| = 1 as hqr does.
+static void first_column(matrix a, int lane, struct qr_lane *s, double column[3])
 {
-    double anorm[2] = {0.0, 0.0};
-    for (int i = 0; i < N; ++i)
-        for (int j = (i > 0 ? i - 1 : 0); j < N; ++j) {
-            anorm[0] += fabs(a[i][j][0]);
-            anorm[1] += fabs(a[i][j][1]);
+    const int l = s->first, nn = s->last;
+    double x = a[nn][nn][lane], y = a[nn - 1][nn - 1][lane], w = a[nn][nn - 1][lane] * a[nn - 1][nn][lane];
+    if (s->sweeps > 0 && s->sweeps % 10 == 0) {
+        s->shift += x;
+        for (int i = 0; i <= nn; ++i) a[i][i][lane] -= x;
+        const double t = fabs(a[nn][nn - 1][lane]) + fabs(a[nn - 1][nn - 2][lane]);
+        y = x = 0.75 * t;
+        w = -0.4375 * t * t;
+    }
+    s->sweeps += 1;
+    const double z0 = a[l][l][lane], r0 = x - z0, s0 = y - z0, h10 = a[l + 1][l][lane];
+    double p = (r0 * s0 - w) + a[l][l + 1][lane] * h10, q = (a[l + 1][l + 1][lane] - z0 - r0 - s0) * h10;
+    double r = a[l + 2][l + 1][lane] * h10;
+    double norm1 = fabs(p) + fabs(q) + fabs(r);
+    if (!(norm1 > 0.0)) norm1 = 1.0;  // all zero: no reflector
+    column[0] = p / norm1;
+    column[1] = q / norm1;
+    column[2] = r / norm1;
+}
+
+// How chase_step applies a step's reflectors: both lanes with three rows, both with two (the
+// last step of windows that end on the same row), or MASKED for the steps where the lanes'
+// windows differ: a lane outside its window at this step is left exactly as it is (its
+// products u are made +0 by the mask and its coefficients are +0, so every entry loses +0),
+// and a lane at the last step of its own window takes the third row as the term
+// (-0) * (+0) = -0, which adds nothing, bit for bit. Then every lane does exactly what it
+// does on its own.
+enum step_form { THREE_ROWS, TWO_ROWS, MASKED };
+
+// The coefficients (x, y, z, q', r') of reflector() in both lanes.
+struct pair_reflector {
+    lanes x, y, z, q, r;
+};
+
+// One step k of the bulge chase: from the left on rows k..k+2 (columns k..last_column), from
+// the right on columns k..k+2 (rows first_row..last_row). The ranges cover both lanes'
+// windows: what a lane's reflector changes beyond its own window is never read again (the
+// columns right of the window and the rows below belong to eigenvalues already found, the
+// rows above it to the block above, which no later window reaches past the window's first
+// column).
+static inline __attribute__((always_inline)) void chase_step(matrix a, int k, int first_row, int last_row, int last_column,
+                                                             const struct pair_reflector *c, enum step_form form,
+                                                             lane_mask on, lane_mask three)
+{
+    if (form == TWO_ROWS) {
+        for (int j = k; j <= last_column; ++j) {
+            const lanes u = a[k][j] + c->q * a[k + 1][j];
+            a[k + 1][j] -= u * c->y;
+            a[k][j] -= u * c->x;
         }
-    lanes t = *shift;
-    int its = *sweeps;
-    while (nn >= 0) {
-        const int l = window_start(a, 0, nn, anorm[0]);
-        if (window_start(a, 1, nn, anorm[1]) != l) {
-            // the lanes part: each goes on alone (its sweeps on this eigenvalue counted on)
-            *shift = t;
-            *sweeps = its;
-            return nn;
+        for (int i = first_row; i <= last_row; ++i) {
+            const lanes u = c->x * a[i][k] + c->y * a[i][k + 1];
+            a[i][k + 1] -= u * c->q;
+            a[i][k] -= u;
         }
-        if (l == nn) {  // a 1 x 1 block deflated
-            for (int c = 0; c < 2; ++c) {
-                wr[c][nn] = a[nn][nn][c] + t[c];
-                wi[c][nn] = 0.0;
+        return;
+    }
+    for (int j = k; j <= last_column; ++j) {
+        lanes third = a[k + 2][j];
+        if (form == MASKED) third = keep(third, three);
+        lanes u = a[k][j] + c->q * a[k + 1][j] + c->r * third;
+        if (form == MASKED) u = keep(u, on);
+        a[k + 2][j] -= u * c->z;
+        a[k + 1][j] -= u * c->y;
+        a[k][j] -= u * c->x;
+    }
+    for (int i = first_row; i <= last_row; ++i) {
+        lanes third = a[i][k + 2];
+        if (form == MASKED) third = keep(third, three);
+        lanes u = c->x * a[i][k] + c->y * a[i][k + 1] + c->z * third;
+        if (form == MASKED) u = keep(u, on);
+        a[i][k + 2] -= u * c->r;
+        a[i][k + 1] -= u * c->q;
+        a[i][k] -= u;
+    }
+}
+
+// Francis double-shift QR on the Hessenberg matrices of two points at once, eigenvalues only
+// (EISPACK hqr: only the active window is updated; an exceptional shift after every 10
+// sweeps without a deflation, at most 60 sweeps on one eigenvalue). Each lane has its own
+// window, shifts, deflations and sweep count, and every sweep is one pass of the bulge chase
+// over both windows, each lane's reflector the identity outside its own. The arithmetic is
+// lane by lane and every decision is the one the lane takes alone, so a point's answer does
+// not depend on its partner, bit for bit (a sweep's results do not depend on its chunks).
+// Every sweep starts its bulge at the window's first row (always valid; hqr's search for a
+// later start is left out). Returns the lanes that did not converge (bit c for lane c).
+static int francis_pair(matrix a, double wr[2][N], double wi[2][N])
+{
+    struct qr_lane state[2];
+    for (int c = 0; c < 2; ++c) {
+        state[c] = (struct qr_lane){.first = 0, .last = N - 1, .sweeps = 0, .shift = 0.0, .anorm = 0.0};
+        for (int i = 0; i < N; ++i)
+            for (int j = (i > 0 ? i - 1 : 0); j < N; ++j) state[c].anorm += fabs(a[i][j][c]);
+    }
+    int failed = 0;
+    const lanes zero = {0.0, 0.0};
+    for (;;) {
+        int sweeping[2];
+        double column[2][3];
+        for (int c = 0; c < 2; ++c) {
+            const int next = next_window(a, c, &state[c], wr[c], wi[c]);
+            if (next < 0) {
+                failed |= 1 << c;
+                state[c].last = -1;
             }
-            nn -= 1;
-            its = 0;
-            continue;
+            sweeping[c] = next > 0;
+            if (sweeping[c]) first_column(a, c, &state[c], column[c]);
         }
-        lanes x = a[nn][nn], y = a[nn - 1][nn - 1], w = a[nn][nn - 1] * a[nn - 1][nn];
-        if (l == nn - 1) {  // a 2 x 2 block
-            for (int c = 0; c < 2; ++c) block_eigenvalues(x[c], y[c], w[c], t[c], wr[c] + nn - 1, wi[c] + nn - 1);
-            nn -= 2;
-            its = 0;
-            continue;
-        }
-        if (its == 60) return -2;
-        if (its > 0 && its % 10 == 0) {  // exceptional shift, as francis
-            t += x;
-            for (int i = 0; i <= nn; ++i) a[i][i] -= x;
-            const lanes s = lanes_abs(a[nn][nn - 1]) + lanes_abs(a[nn - 1][nn - 2]);
-            y = x = 0.75 * s;
-            w = -0.4375 * s * s;
-        }
-        ++its;
-        // The first column of (H - shift_1)(H - shift_2), as hqr computes it but multiplied
-        // through by a[l + 1][l] (no division); normalized to |p| + |q| + |r| = 1 as hqr does.
-        const lanes z0 = a[l][l], r0 = x - z0, s0 = y - z0, h10 = a[l + 1][l];
-        lanes p = (r0 * s0 - w) + a[l][l + 1] * h10, q = (a[l + 1][l + 1] - z0 - r0 - s0) * h10;
-        lanes r = a[l + 2][l + 1] * h10;
-        lanes norm1 = lanes_abs(p) + lanes_abs(q) + lanes_abs(r);
+        if (!sweeping[0] && !sweeping[1]) return failed;
+        // the rows both windows cover (a lane that is done takes no step)
+        int first = N, last = -1;
         for (int c = 0; c < 2; ++c)
-            if (!(norm1[c] > 0.0)) norm1[c] = 1.0;  // all zero: no reflector in this lane
-        p /= norm1;
-        q /= norm1;
-        r /= norm1;
-        for (int i = l + 2; i <= nn; ++i) {
-            a[i][i - 2] = (lanes){0.0, 0.0};
-            if (i != l + 2) a[i][i - 3] = (lanes){0.0, 0.0};
+            if (sweeping[c]) {
+                first = state[c].first < first ? state[c].first : first;
+                last = state[c].last > last ? state[c].last : last;
+            }
+        for (int i = first + 2; i <= last; ++i) {
+            a[i][i - 2] = zero;
+            if (i != first + 2) a[i][i - 3] = zero;
         }
-        for (int k = l; k <= nn - 1; ++k) {  // chase the bulge
-            const int three = k != nn - 1;
-            if (k != l) {
+        for (int k = first; k <= last - 1; ++k) {  // chase the bulge
+            int on[2], three[2];
+            lanes p = zero, q = zero, r = zero;
+            if (k > 0) {
                 p = a[k][k - 1];
                 q = a[k + 1][k - 1];
-                r = three ? a[k + 2][k - 1] : (lanes){0.0, 0.0};
+                r = a[k + 2][k - 1];
+            }
+            for (int c = 0; c < 2; ++c) {
+                on[c] = sweeping[c] && state[c].first <= k && k <= state[c].last - 1;
+                three[c] = k != state[c].last - 1;
+                if (!on[c]) {  // any reflector: its coefficients are replaced below
+                    p[c] = 1.0;
+                    q[c] = r[c] = 0.0;
+                } else if (k == state[c].first) {
+                    p[c] = column[c][0];
+                    q[c] = column[c][1];
+                    r[c] = column[c][2];
+                } else if (!three[c]) {
+                    r[c] = 0.0;
+                }
             }
             // each lane's reflector (the identity where it has none: all coefficients 0)
-            lanes cx = {0.0, 0.0}, cy = cx, cz = cx, cq = cx, cr = cx, sub = k != l ? a[k][k - 1] : cx;
+            struct pair_reflector coef = {zero, zero, zero, zero, zero};
+            lanes sub = k > 0 ? a[k][k - 1] : zero;
             const lanes norm2 = p * p + q * q + r * r;
             if (norm2[0] >= 0x1p-900 && norm2[1] >= 0x1p-900) {  // reflector() in both lanes at once
                 const lanes s = {copysign(sqrt(norm2[0]), p[0]), copysign(sqrt(norm2[1]), p[1])};
                 sub = -s;
                 p += s;
                 const lanes inv_s = 1.0 / s, inv_p = 1.0 / p;
-                cx = p * inv_s;
-                cy = q * inv_s;
-                cz = r * inv_s;
-                cq = q * inv_p;
-                cr = r * inv_p;
+                coef = (struct pair_reflector){p * inv_s, q * inv_s, r * inv_s, q * inv_p, r * inv_p};
             } else {
                 for (int c = 0; c < 2; ++c) {
-                    double coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
-                    reflector(p[c], q[c], r[c], coef, &beta);
-                    cx[c] = coef[0];
-                    cy[c] = coef[1];
-                    cz[c] = coef[2];
-                    cq[c] = coef[3];
-                    cr[c] = coef[4];
+                    double lane_coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
+                    reflector(p[c], q[c], r[c], lane_coef, &beta);
+                    coef.x[c] = lane_coef[0];
+                    coef.y[c] = lane_coef[1];
+                    coef.z[c] = lane_coef[2];
+                    coef.q[c] = lane_coef[3];
+                    coef.r[c] = lane_coef[4];
                     sub[c] = beta;
                 }
             }
-            if (k != l) a[k][k - 1] = sub;
-            const int last = nn < k + 3 ? nn : k + 3;
-            if (three) {
-                for (int j = k; j <= nn; ++j) {
-                    const lanes u = a[k][j] + cq * a[k + 1][j] + cr * a[k + 2][j];
-                    a[k + 2][j] -= u * cz;
-                    a[k + 1][j] -= u * cy;
-                    a[k][j] -= u * cx;
-                }
-                for (int i = l; i <= last; ++i) {
-                    const lanes u = cx * a[i][k] + cy * a[i][k + 1] + cz * a[i][k + 2];
-                    a[i][k + 2] -= u * cr;
-                    a[i][k + 1] -= u * cq;
-                    a[i][k] -= u;
-                }
-            } else {
-                for (int j = k; j <= nn; ++j) {
-                    const lanes u = a[k][j] + cq * a[k + 1][j];
-                    a[k + 1][j] -= u * cy;
-                    a[k][j] -= u * cx;
-                }
-                for (int i = l; i <= last; ++i) {
-                    const lanes u = cx * a[i][k] + cy * a[i][k + 1];
-                    a[i][k + 1] -= u * cq;
-                    a[i][k] -= u;
+            for (int c = 0; c < 2; ++c) {
+                if (!on[c]) {
+                    coef.x[c] = coef.y[c] = coef.z[c] = coef.q[c] = coef.r[c] = 0.0;
+                } else {
+                    if (k != state[c].first) a[k][k - 1][c] = sub[c];
+                    if (!three[c]) coef.z[c] = coef.r[c] = -0.0;
                 }
             }
+            const int last_row = last < k + 3 ? last : k + 3;
+            if (on[0] && on[1] && three[0] && three[1])
+                chase_step(a, k, first, last_row, last, &coef, THREE_ROWS, mask_of(1, 1), mask_of(1, 1));
+            else if (on[0] && on[1] && !three[0] && !three[1])
+                chase_step(a, k, first, last_row, last, &coef, TWO_ROWS, mask_of(1, 1), mask_of(0, 0));
+            else
+                chase_step(a, k, first, last_row, last, &coef, MASKED, mask_of(on[0], on[1]), mask_of(three[0], three[1]));
         }
     }
-    return -1;
 }
 
 // numpy's order for complex numbers: by real part, then imaginary part.
@@ -357,15 +454,15 @@ static int checks(const double wr[N], const double wi[N], double trace, double s
     return flags;
 }
 
-// One point between the steps: its prescaled, balanced (then Hessenberg) matrix, the
-// trace and Frobenius norm the checks compare with, and the prescaling factors.
+// One point's scalars: the trace and Frobenius norm (of the prescaled, balanced matrix) that
+// the checks compare with, and the prescaling factors.
 struct point {
-    double a[N][N], trace, size, down1, down2;
+    double trace, size, down1, down2;
 };
 
-// Prescaling and balancing of one point; FLEXAERO_EIG_NOT_FINITE for a NaN or infinite
-// entry, else 0.
-static int prepare(const double *ak, struct point *pt)
+// The prescaling factors of one point; FLEXAERO_EIG_NOT_FINITE for a NaN or infinite entry,
+// else 0.
+static int prescale(const double *ak, struct point *pt)
 {
     // The largest |entry| from the bit patterns (integer max: no libm call, no branch on NaN);
     // a NaN or an infinity has the largest patterns of all.
@@ -392,15 +489,6 @@ static int prepare(const double *ak, struct point *pt)
         pt->down1 = ldexp(1.0, -exponent / 2);
         pt->down2 = ldexp(1.0, -exponent + exponent / 2);
     }
-    pt->trace = 0.0;
-    for (int i = 0; i < N; ++i)
-        for (int j = 0; j < N; ++j) pt->a[i][j] = ak[i * N + j] * pt->down1 * pt->down2;
-    for (int i = 0; i < N; ++i) pt->trace += pt->a[i][i];
-    balance(pt->a);
-    double size = 0.0;
-    for (int i = 0; i < N; ++i)
-        for (int j = 0; j < N; ++j) size += pt->a[i][j] * pt->a[i][j];
-    pt->size = sqrt(size);
     return 0;
 }
 
@@ -417,14 +505,14 @@ static int finish(const struct point *pt, double wr[N], double wi[N])
     return flag;
 }
 
-// Two points (the same one twice for a lone point), their Hessenberg reduction and QR in
-// the two lanes; where their deflations part, each lane goes on alone, duplicated into both
-// lanes. Sorted eigenvalues in wr[c] / wi[c] and flags in flag[c].
+// Two points (the same one twice for a lone point): prescaling per point, then balancing,
+// Hessenberg reduction and QR in the two lanes. Sorted eigenvalues in wr[c] / wi[c] and
+// flags in flag[c].
 static void solve_two(const double *a0, const double *a1, double wr[2][N], double wi[2][N], int flag[2])
 {
     struct point pt[2];
-    flag[0] = prepare(a0, &pt[0]);
-    flag[1] = prepare(a1, &pt[1]);
+    flag[0] = prescale(a0, &pt[0]);
+    flag[1] = prescale(a1, &pt[1]);
     if (flag[0] != flag[1]) {  // one is not finite: the other paired with itself
         const int c = flag[0] ? 1 : 0;
         const double *finite = c ? a1 : a0;
@@ -437,33 +525,24 @@ static void solve_two(const double *a0, const double *a1, double wr[2][N], doubl
         return;
     }
     if (flag[0]) return;
-    lanes h[N][N];
+    const lanes down1 = {pt[0].down1, pt[1].down1}, down2 = {pt[0].down2, pt[1].down2};
+    matrix h;
+    memset(h, 0, sizeof h);
     for (int i = 0; i < N; ++i)
-        for (int j = 0; j < N; ++j) h[i][j] = (lanes){pt[0].a[i][j], pt[1].a[i][j]};
-    hessenberg(h);
-    lanes t = {0.0, 0.0};
-    int its = 0;
-    const int nn = francis_pair(h, wr, wi, N - 1, &t, &its);
+        for (int j = 0; j < N; ++j) h[i][j] = (lanes){a0[i * N + j], a1[i * N + j]} * down1 * down2;
+    lanes trace = {0.0, 0.0}, size = trace;
+    for (int i = 0; i < N; ++i) trace += h[i][i];
+    balance(h);
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) size += h[i][j] * h[i][j];
     for (int c = 0; c < 2; ++c) {
-        if (nn == -2) {
-            flag[c] = FLEXAERO_EIG_NO_CONVERGENCE;
-            continue;
-        }
-        if (nn >= 0) {  // lane c on alone from where the lanes parted
-            lanes alone[N][N], shift = {t[c], t[c]};
-            double wr2[2][N], wi2[2][N];
-            int sweeps = its;
-            for (int i = 0; i < N; ++i)
-                for (int j = 0; j < N; ++j) alone[i][j] = (lanes){h[i][j][c], h[i][j][c]};
-            if (francis_pair(alone, wr2, wi2, nn, &shift, &sweeps) == -2) {
-                flag[c] = FLEXAERO_EIG_NO_CONVERGENCE;
-                continue;
-            }
-            memcpy(wr[c], wr2[0], (nn + 1) * sizeof(double));
-            memcpy(wi[c], wi2[0], (nn + 1) * sizeof(double));
-        }
-        flag[c] = finish(&pt[c], wr[c], wi[c]);
+        pt[c].trace = trace[c];
+        pt[c].size = sqrt(size[c]);
     }
+    hessenberg(h);
+    const int failed = francis_pair(h, wr, wi);
+    for (int c = 0; c < 2; ++c)
+        flag[c] = failed & (1 << c) ? FLEXAERO_EIG_NO_CONVERGENCE : finish(&pt[c], wr[c], wi[c]);
 }
 
 // Point k's answer into out: all its eigenvalues (2 N doubles), or (stability only) the last
