@@ -84,7 +84,7 @@ def render(n: int) -> dict[str, str]:
              for name, template in ((f"{stem}.c", "eigen.c.jinja"), (f"{stem}.h", "eigen.h.jinja"))}
     manifest = {
         "kind": "eigensolver", "n": n, "c_source": f"{stem}.c", "c_symbol": f"{c_prefix(n)}_eigvals",
-        "c_symbol_abscissa": f"{c_prefix(n)}_abscissa",
+        "c_symbol_abscissa": f"{c_prefix(n)}_abscissa", "c_symbol_lanes": f"{c_prefix(n)}_eigvals_lanes",
         "flags": dict(FLAGS), "parameters": PARAMETERS,
         "provenance": {"generator_version": GENERATOR_VERSION, "input_hash": input_hash(n)},
     }

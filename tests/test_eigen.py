@@ -380,6 +380,44 @@ def test_partners_with_different_windows_answer_as_alone():
     assert np.all(np.abs(alone_eig - ref)[ok] <= 1e-12 * radius[ok])
 
 
+def four_lanes_here() -> bool:
+    try:
+        es.generated_eigvals(np.eye(4)[None], lanes=4)
+    except fx.InvalidInputError:
+        return False
+    return True
+
+
+@pytest.mark.parametrize("n", SHIPPED_SIZES)
+def test_two_and_four_lanes_give_the_same_bits(n):
+    # The AVX2 build takes four points at once, the SSE2 build two: the same operations in
+    # every lane, so the same bits, on draws where the lanes' windows part (triangular blocks,
+    # badly scaled rows) and a point count that leaves a group short.
+    if not four_lanes_here():
+        pytest.skip("this CPU has no AVX2: the solver runs two lanes only")
+    rng = np.random.default_rng(24 + n)
+    A = rng.standard_normal((203, n, n))
+    A[::4] = np.triu(A[::4])
+    A[1::4] *= np.geomspace(1e-3, 1e3, n)[:, None]
+    for a, split in zip(A[2::4], rng.integers(2, n - 1, size=len(A[2::4]))):
+        a[split:, :split] = 0.0
+    A[7, 3, 3] = np.nan
+    two, flags_two = es.generated_eigvals(A, lanes=2)
+    four, flags_four = es.generated_eigvals(A, lanes=4)
+    np.testing.assert_array_equal(flags_two, flags_four)
+    np.testing.assert_array_equal(two, four)
+    np.testing.assert_array_equal(es.generated_eigvals(A)[0], four)  # the default: the widest
+    ok = flags_two == 0
+    ref = reference(A[ok])
+    assert np.all(np.abs(two[ok] - ref) <= 1e-11 * np.abs(ref).max(axis=-1, keepdims=True))
+
+
+def test_lanes_must_be_two_or_four():
+    for lanes in (0, 3, 8, True, 2.0, "2"):
+        with pytest.raises(fx.InvalidInputError, match="lanes"):
+            es.generated_eigvals(np.eye(4)[None], lanes=lanes)
+
+
 def test_a_non_finite_point_leaves_its_partner_answered():
     rng = np.random.default_rng(22)
     A = rng.standard_normal((5, 10, 10))

@@ -22,4 +22,10 @@ long flexaero_eig_n10_eigvals(long P, const double *A, double *out, unsigned cha
 // holds P * 2 doubles. The same solve, checks and flags as flexaero_eig_n10_eigvals.
 long flexaero_eig_n10_abscissa(long P, const double *A, double *out, unsigned char *flags);
 
+// As flexaero_eig_n10_eigvals, but with the given number of lanes (2, or 4 where the CPU has
+// AVX2; -1 for any other): the same bits either way. flexaero_eig_n10_lanes() is the number
+// flexaero_eig_n10_eigvals uses here.
+long flexaero_eig_n10_eigvals_lanes(long P, const double *A, double *out, unsigned char *flags, int lanes);
+int flexaero_eig_n10_lanes(void);
+
 #endif

@@ -2,11 +2,13 @@
 // Batched eigenvalues of real 14 x 14 matrices (docs/theory/eigensolver.md).
 // Generator version: 0.1.0 (provenance: eigen_n14.json)
 //
-// Eigenvalues of P real nonsymmetric 14 x 14 matrices, two points at a time
-// (docs/theory/eigensolver.md): power-of-two prescaling, diagonal balancing (LAPACK dgebal's
-// scaling step), Householder reduction to Hessenberg form, Francis double-shift QR with
-// deflation (eigenvalues only, as EISPACK hqr), then a sort by real and imaginary part and
-// the checks that flag a point for the LAPACK fallback.
+// Eigenvalues of P real nonsymmetric 14 x 14 matrices, several points at a time in the lanes
+// of a SIMD vector (docs/theory/eigensolver.md): power-of-two prescaling, diagonal balancing
+// (LAPACK dgebal's scaling step), Householder reduction to Hessenberg form, Francis
+// double-shift QR with deflation (eigenvalues only, as EISPACK hqr), then a sort by real and
+// imaginary part and the checks that flag a point for the LAPACK fallback. Two lanes (SSE2,
+// every x86-64) or, where the CPU has AVX2, four: the same operations in every lane, so the
+// same bits either way.
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
@@ -17,104 +19,6 @@
 
 // Below this, |h[l][l-1]| counts as zero beside |h[l-1][l-1]| + |h[l][l]| (the relative test of hqr).
 static const double EPS = DBL_EPSILON;
-
-// Two points side by side: entry (i, j) of both in one vector of two doubles (the SSE2
-// width every x86-64 has), so one pass of balancing, Householder or Francis QR updates both.
-// The matrix has one row and one column of padding (zero at the start): the two-row steps at
-// the bottom of a window read and write a third row and column there (see chase_step).
-typedef double lanes __attribute__((vector_size(2 * sizeof(double))));
-typedef lanes matrix[N + 1][N + 1];
-// Per lane all ones or all zeros: AND with it keeps a lane's bits or makes them +0 exactly.
-typedef long long lane_mask __attribute__((vector_size(2 * sizeof(long long))));
-
-static inline lanes lanes_abs(lanes v) { return (lanes){fabs(v[0]), fabs(v[1])}; }
-static inline lane_mask mask_of(int lane0, int lane1) { return (lane_mask){-(long long)(lane0 != 0), -(long long)(lane1 != 0)}; }
-static inline lanes keep(lanes v, lane_mask m) { return (lanes)((lane_mask)v & m); }
-
-// Diagonal similarity by powers of two (exact) until every row and column have comparable
-// 2-norms (LAPACK dgebal, job "S"; ratio 0.95), keeping the norms within 2^+-100 of 1 (the
-// prescaled matrix's scale) so the squares below stay far from overflow. Bounded passes.
-// Both lanes at once: the norms are summed in vectors, each lane decides its own factor, and
-// a lane that keeps its row multiplies it by 1 (exact). A pass that changes nothing in a lane
-// changes nothing in the next, so the passes the other lane still needs leave it as it is.
-static void balance(matrix a)
-{
-    for (int pass = 0; pass < 20; ++pass) {
-        int changed = 0;
-        for (int i = 0; i < N; ++i) {
-            lanes c2 = {0.0, 0.0}, r2 = c2;
-            for (int j = 0; j < i; ++j) {
-                c2 += a[j][i] * a[j][i];
-                r2 += a[i][j] * a[i][j];
-            }
-            for (int j = i + 1; j < N; ++j) {
-                c2 += a[j][i] * a[j][i];
-                r2 += a[i][j] * a[i][j];
-            }
-            lanes factor = {1.0, 1.0};
-            for (int lane = 0; lane < 2; ++lane) {
-                double c = c2[lane], r = r2[lane];
-                if (c == 0.0 || r == 0.0) continue;
-                c = sqrt(c);
-                r = sqrt(r);
-                const double s = c + r;
-                double f = 1.0, g = r * 0.5;
-                while (c < g && c < 0x1p100 && r > 0x1p-100) { f *= 2.0; c *= 2.0; r *= 0.5; g *= 0.5; }
-                g = c * 0.5;
-                while (g >= r && r < 0x1p100 && c > 0x1p-100) { f *= 0.5; c *= 0.5; g *= 0.5; r *= 2.0; }
-                if (c + r >= 0.95 * s) continue;
-                changed = 1;
-                factor[lane] = f;
-            }
-            if (factor[0] == 1.0 && factor[1] == 1.0) continue;
-            const lanes inverse = 1.0 / factor;  // powers of two: both products are exact
-            for (int j = 0; j < N; ++j) { a[i][j] *= inverse; a[j][i] *= factor; }
-        }
-        if (!changed) return;
-    }
-}
-
-// Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged), both
-// lanes at once. Where a lane's column is already reduced (xx = 0) its reflector is the
-// identity (tau = 0).
-static void hessenberg(matrix a)
-{
-    const lanes zero = {0.0, 0.0};
-    for (int k = 0; k < N - 2; ++k) {
-        const lanes alpha = a[k + 1][k];
-        lanes xx = zero;
-        for (int i = k + 2; i < N; ++i) xx += a[i][k] * a[i][k];
-        lanes beta, tau, scale;
-        for (int c = 0; c < 2; ++c) {
-            if (xx[c] == 0.0) {
-                beta[c] = alpha[c];
-                tau[c] = scale[c] = 0.0;
-            } else {
-                beta[c] = -copysign(sqrt(alpha[c] * alpha[c] + xx[c]), alpha[c]);
-                tau[c] = (beta[c] - alpha[c]) / beta[c];
-                scale[c] = 1.0 / (alpha[c] - beta[c]);
-            }
-        }
-        lanes v[N], w[N];
-        v[k + 1] = (lanes){1.0, 1.0};
-        for (int i = k + 2; i < N; ++i) { v[i] = a[i][k] * scale; a[i][k] = zero; }
-        a[k + 1][k] = beta;
-        // from the left, row by row: w = tau v^T a
-        for (int j = k + 1; j < N; ++j) w[j] = zero;
-        for (int i = k + 1; i < N; ++i)
-            for (int j = k + 1; j < N; ++j) w[j] += v[i] * a[i][j];
-        for (int j = k + 1; j < N; ++j) w[j] *= tau;
-        for (int i = k + 1; i < N; ++i)
-            for (int j = k + 1; j < N; ++j) a[i][j] -= w[j] * v[i];
-        // from the right: one dot product per row
-        for (int i = 0; i < N; ++i) {
-            lanes d = zero;
-            for (int j = k + 1; j < N; ++j) d += a[i][j] * v[j];
-            d *= tau;
-            for (int j = k + 1; j < N; ++j) a[i][j] -= d * v[j];
-        }
-    }
-}
 
 // The eigenvalues of a deflated 2 x 2 block [[y, .], [., x]] (w: the product of its
 // off-diagonal entries) plus the accumulated shift t: a real pair, or a complex-conjugate
@@ -163,16 +67,6 @@ static inline int reflector(double p, double q, double r, double c[5], double *b
     return 1;
 }
 
-// Whether subdiagonal entry (l, l - 1) of a lane is negligible (hqr's test); it is zeroed if so.
-static int negligible(matrix a, int lane, int l, double anorm)
-{
-    double s = fabs(a[l - 1][l - 1][lane]) + fabs(a[l][l][lane]);
-    if (s == 0.0) s = anorm;
-    if (!(fabs(a[l][l - 1][lane]) <= EPS * s)) return 0;
-    a[l][l - 1][lane] = 0.0;
-    return 1;
-}
-
 // Where one lane's QR stands: its active window (rows first..last), the shift accumulated
 // and the sweeps spent on its current eigenvalue, its matrix's norm (for the deflation test).
 struct qr_lane {
@@ -180,221 +74,14 @@ struct qr_lane {
     double shift, anorm;
 };
 
-// hqr's deflations on one lane until its window needs a sweep: 1 (then first is set), 0 when
-// every eigenvalue is found, -1 after 60 sweeps on one eigenvalue (no convergence).
-static int next_window(matrix a, int lane, struct qr_lane *s, double wr[N], double wi[N])
-{
-    while (s->last >= 0) {
-        const int nn = s->last;
-        int l = nn;
-        while (l >= 1 && !negligible(a, lane, l, s->anorm)) --l;
-        if (l == nn) {  // a 1 x 1 block deflated
-            wr[nn] = a[nn][nn][lane] + s->shift;
-            wi[nn] = 0.0;
-            s->last -= 1;
-            s->sweeps = 0;
-        } else if (l == nn - 1) {  // a 2 x 2 block
-            block_eigenvalues(a[nn][nn][lane], a[nn - 1][nn - 1][lane], a[nn][nn - 1][lane] * a[nn - 1][nn][lane],
-                              s->shift, wr + nn - 1, wi + nn - 1);
-            s->last -= 2;
-            s->sweeps = 0;
-        } else {
-            if (s->sweeps == 60) return -1;
-            s->first = l;
-            return 1;
-        }
-    }
-    return 0;
-}
-
-// The start of one lane's sweep: the exceptional shift after every 10 sweeps without a
-// deflation (as hqr), then the first column (p, q, r) of (H - shift_1)(H - shift_2), as hqr
-// computes it but multiplied through by h[l + 1][l] (no division), normalized to
-// |p| + |q| + |r| = 1 as hqr does.
-static void first_column(matrix a, int lane, struct qr_lane *s, double column[3])
-{
-    const int l = s->first, nn = s->last;
-    double x = a[nn][nn][lane], y = a[nn - 1][nn - 1][lane], w = a[nn][nn - 1][lane] * a[nn - 1][nn][lane];
-    if (s->sweeps > 0 && s->sweeps % 10 == 0) {
-        s->shift += x;
-        for (int i = 0; i <= nn; ++i) a[i][i][lane] -= x;
-        const double t = fabs(a[nn][nn - 1][lane]) + fabs(a[nn - 1][nn - 2][lane]);
-        y = x = 0.75 * t;
-        w = -0.4375 * t * t;
-    }
-    s->sweeps += 1;
-    const double z0 = a[l][l][lane], r0 = x - z0, s0 = y - z0, h10 = a[l + 1][l][lane];
-    double p = (r0 * s0 - w) + a[l][l + 1][lane] * h10, q = (a[l + 1][l + 1][lane] - z0 - r0 - s0) * h10;
-    double r = a[l + 2][l + 1][lane] * h10;
-    double norm1 = fabs(p) + fabs(q) + fabs(r);
-    if (!(norm1 > 0.0)) norm1 = 1.0;  // all zero: no reflector
-    column[0] = p / norm1;
-    column[1] = q / norm1;
-    column[2] = r / norm1;
-}
-
-// How chase_step applies a step's reflectors: both lanes with three rows, both with two (the
-// last step of windows that end on the same row), or MASKED for the steps where the lanes'
-// windows differ: a lane outside its window at this step is left exactly as it is (its
+// How chase_step applies a step's reflectors: every lane with three rows, every lane with two
+// (the last step of windows that end on the same row), or MASKED for the steps where the
+// lanes' windows differ: a lane outside its window at this step is left exactly as it is (its
 // products u are made +0 by the mask and its coefficients are +0, so every entry loses +0),
 // and a lane at the last step of its own window takes the third row as the term
 // (-0) * (+0) = -0, which adds nothing, bit for bit. Then every lane does exactly what it
 // does on its own.
 enum step_form { THREE_ROWS, TWO_ROWS, MASKED };
-
-// The coefficients (x, y, z, q', r') of reflector() in both lanes.
-struct pair_reflector {
-    lanes x, y, z, q, r;
-};
-
-// One step k of the bulge chase: from the left on rows k..k+2 (columns k..last_column), from
-// the right on columns k..k+2 (rows first_row..last_row). The ranges cover both lanes'
-// windows: what a lane's reflector changes beyond its own window is never read again (the
-// columns right of the window and the rows below belong to eigenvalues already found, the
-// rows above it to the block above, which no later window reaches past the window's first
-// column).
-static inline __attribute__((always_inline)) void chase_step(matrix a, int k, int first_row, int last_row, int last_column,
-                                                             const struct pair_reflector *c, enum step_form form,
-                                                             lane_mask on, lane_mask three)
-{
-    if (form == TWO_ROWS) {
-        for (int j = k; j <= last_column; ++j) {
-            const lanes u = a[k][j] + c->q * a[k + 1][j];
-            a[k + 1][j] -= u * c->y;
-            a[k][j] -= u * c->x;
-        }
-        for (int i = first_row; i <= last_row; ++i) {
-            const lanes u = c->x * a[i][k] + c->y * a[i][k + 1];
-            a[i][k + 1] -= u * c->q;
-            a[i][k] -= u;
-        }
-        return;
-    }
-    for (int j = k; j <= last_column; ++j) {
-        lanes third = a[k + 2][j];
-        if (form == MASKED) third = keep(third, three);
-        lanes u = a[k][j] + c->q * a[k + 1][j] + c->r * third;
-        if (form == MASKED) u = keep(u, on);
-        a[k + 2][j] -= u * c->z;
-        a[k + 1][j] -= u * c->y;
-        a[k][j] -= u * c->x;
-    }
-    for (int i = first_row; i <= last_row; ++i) {
-        lanes third = a[i][k + 2];
-        if (form == MASKED) third = keep(third, three);
-        lanes u = c->x * a[i][k] + c->y * a[i][k + 1] + c->z * third;
-        if (form == MASKED) u = keep(u, on);
-        a[i][k + 2] -= u * c->r;
-        a[i][k + 1] -= u * c->q;
-        a[i][k] -= u;
-    }
-}
-
-// Francis double-shift QR on the Hessenberg matrices of two points at once, eigenvalues only
-// (EISPACK hqr: only the active window is updated; an exceptional shift after every 10
-// sweeps without a deflation, at most 60 sweeps on one eigenvalue). Each lane has its own
-// window, shifts, deflations and sweep count, and every sweep is one pass of the bulge chase
-// over both windows, each lane's reflector the identity outside its own. The arithmetic is
-// lane by lane and every decision is the one the lane takes alone, so a point's answer does
-// not depend on its partner, bit for bit (a sweep's results do not depend on its chunks).
-// Every sweep starts its bulge at the window's first row (always valid; hqr's search for a
-// later start is left out). Returns the lanes that did not converge (bit c for lane c).
-static int francis_pair(matrix a, double wr[2][N], double wi[2][N])
-{
-    struct qr_lane state[2];
-    for (int c = 0; c < 2; ++c) {
-        state[c] = (struct qr_lane){.first = 0, .last = N - 1, .sweeps = 0, .shift = 0.0, .anorm = 0.0};
-        for (int i = 0; i < N; ++i)
-            for (int j = (i > 0 ? i - 1 : 0); j < N; ++j) state[c].anorm += fabs(a[i][j][c]);
-    }
-    int failed = 0;
-    const lanes zero = {0.0, 0.0};
-    for (;;) {
-        int sweeping[2];
-        double column[2][3];
-        for (int c = 0; c < 2; ++c) {
-            const int next = next_window(a, c, &state[c], wr[c], wi[c]);
-            if (next < 0) {
-                failed |= 1 << c;
-                state[c].last = -1;
-            }
-            sweeping[c] = next > 0;
-            if (sweeping[c]) first_column(a, c, &state[c], column[c]);
-        }
-        if (!sweeping[0] && !sweeping[1]) return failed;
-        // the rows both windows cover (a lane that is done takes no step)
-        int first = N, last = -1;
-        for (int c = 0; c < 2; ++c)
-            if (sweeping[c]) {
-                first = state[c].first < first ? state[c].first : first;
-                last = state[c].last > last ? state[c].last : last;
-            }
-        for (int i = first + 2; i <= last; ++i) {
-            a[i][i - 2] = zero;
-            if (i != first + 2) a[i][i - 3] = zero;
-        }
-        for (int k = first; k <= last - 1; ++k) {  // chase the bulge
-            int on[2], three[2];
-            lanes p = zero, q = zero, r = zero;
-            if (k > 0) {
-                p = a[k][k - 1];
-                q = a[k + 1][k - 1];
-                r = a[k + 2][k - 1];
-            }
-            for (int c = 0; c < 2; ++c) {
-                on[c] = sweeping[c] && state[c].first <= k && k <= state[c].last - 1;
-                three[c] = k != state[c].last - 1;
-                if (!on[c]) {  // any reflector: its coefficients are replaced below
-                    p[c] = 1.0;
-                    q[c] = r[c] = 0.0;
-                } else if (k == state[c].first) {
-                    p[c] = column[c][0];
-                    q[c] = column[c][1];
-                    r[c] = column[c][2];
-                } else if (!three[c]) {
-                    r[c] = 0.0;
-                }
-            }
-            // each lane's reflector (the identity where it has none: all coefficients 0)
-            struct pair_reflector coef = {zero, zero, zero, zero, zero};
-            lanes sub = k > 0 ? a[k][k - 1] : zero;
-            const lanes norm2 = p * p + q * q + r * r;
-            if (norm2[0] >= 0x1p-900 && norm2[1] >= 0x1p-900) {  // reflector() in both lanes at once
-                const lanes s = {copysign(sqrt(norm2[0]), p[0]), copysign(sqrt(norm2[1]), p[1])};
-                sub = -s;
-                p += s;
-                const lanes inv_s = 1.0 / s, inv_p = 1.0 / p;
-                coef = (struct pair_reflector){p * inv_s, q * inv_s, r * inv_s, q * inv_p, r * inv_p};
-            } else {
-                for (int c = 0; c < 2; ++c) {
-                    double lane_coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
-                    reflector(p[c], q[c], r[c], lane_coef, &beta);
-                    coef.x[c] = lane_coef[0];
-                    coef.y[c] = lane_coef[1];
-                    coef.z[c] = lane_coef[2];
-                    coef.q[c] = lane_coef[3];
-                    coef.r[c] = lane_coef[4];
-                    sub[c] = beta;
-                }
-            }
-            for (int c = 0; c < 2; ++c) {
-                if (!on[c]) {
-                    coef.x[c] = coef.y[c] = coef.z[c] = coef.q[c] = coef.r[c] = 0.0;
-                } else {
-                    if (k != state[c].first) a[k][k - 1][c] = sub[c];
-                    if (!three[c]) coef.z[c] = coef.r[c] = -0.0;
-                }
-            }
-            const int last_row = last < k + 3 ? last : k + 3;
-            if (on[0] && on[1] && three[0] && three[1])
-                chase_step(a, k, first, last_row, last, &coef, THREE_ROWS, mask_of(1, 1), mask_of(1, 1));
-            else if (on[0] && on[1] && !three[0] && !three[1])
-                chase_step(a, k, first, last_row, last, &coef, TWO_ROWS, mask_of(1, 1), mask_of(0, 0));
-            else
-                chase_step(a, k, first, last_row, last, &coef, MASKED, mask_of(on[0], on[1]), mask_of(three[0], three[1]));
-        }
-    }
-}
 
 // numpy's order for complex numbers: by real part, then imaginary part.
 static void sort_eigenvalues(double wr[N], double wi[N])
@@ -505,46 +192,6 @@ static int finish(const struct point *pt, double wr[N], double wi[N])
     return flag;
 }
 
-// Two points (the same one twice for a lone point): prescaling per point, then balancing,
-// Hessenberg reduction and QR in the two lanes. Sorted eigenvalues in wr[c] / wi[c] and
-// flags in flag[c].
-static void solve_two(const double *a0, const double *a1, double wr[2][N], double wi[2][N], int flag[2])
-{
-    struct point pt[2];
-    flag[0] = prescale(a0, &pt[0]);
-    flag[1] = prescale(a1, &pt[1]);
-    if (flag[0] != flag[1]) {  // one is not finite: the other paired with itself
-        const int c = flag[0] ? 1 : 0;
-        const double *finite = c ? a1 : a0;
-        double wr2[2][N], wi2[2][N];
-        int flag2[2];
-        solve_two(finite, finite, wr2, wi2, flag2);
-        memcpy(wr[c], wr2[0], sizeof wr2[0]);
-        memcpy(wi[c], wi2[0], sizeof wi2[0]);
-        flag[c] = flag2[0];
-        return;
-    }
-    if (flag[0]) return;
-    const lanes down1 = {pt[0].down1, pt[1].down1}, down2 = {pt[0].down2, pt[1].down2};
-    matrix h;
-    memset(h, 0, sizeof h);
-    for (int i = 0; i < N; ++i)
-        for (int j = 0; j < N; ++j) h[i][j] = (lanes){a0[i * N + j], a1[i * N + j]} * down1 * down2;
-    lanes trace = {0.0, 0.0}, size = trace;
-    for (int i = 0; i < N; ++i) trace += h[i][i];
-    balance(h);
-    for (int i = 0; i < N; ++i)
-        for (int j = 0; j < N; ++j) size += h[i][j] * h[i][j];
-    for (int c = 0; c < 2; ++c) {
-        pt[c].trace = trace[c];
-        pt[c].size = sqrt(size[c]);
-    }
-    hessenberg(h);
-    const int failed = francis_pair(h, wr, wi);
-    for (int c = 0; c < 2; ++c)
-        flag[c] = failed & (1 << c) ? FLEXAERO_EIG_NO_CONVERGENCE : finish(&pt[c], wr[c], wi[c]);
-}
-
 // Point k's answer into out: all its eigenvalues (2 N doubles), or (stability only) the last
 // of them in the sort, the largest real part (2 doubles); NaN where it is flagged.
 static void store(double *out, long k, int all, int flag, const double wr[N], const double wi[N])
@@ -561,36 +208,831 @@ static void store(double *out, long k, int all, int flag, const double wr[N], co
     }
 }
 
-static long solve_all(long P, const double *A, double *out, unsigned char *flags, int all)
+// 2 points side by side: entry (i, j) of each in one vector of 2 doubles, so one pass
+// of balancing, Householder or Francis QR updates all of them. The matrix has one row and
+// one column of padding (zero at the start): the two-row steps at the bottom of a window
+// read and write a third row and column there (see chase_step2).
+typedef double lanes2 __attribute__((vector_size(2 * sizeof(double))));
+typedef lanes2 matrix2[N + 1][N + 1];
+// Per lane all ones or all zeros: AND with it keeps a lane's bits or makes them +0 exactly.
+typedef long long mask2 __attribute__((vector_size(2 * sizeof(long long))));
+
+static inline mask2 mask_of2(const int set[2])
 {
-    long flagged = 0, k = 0;
-    for (; k + 1 < P; k += 2) {
+    mask2 m;
+    for (int c = 0; c < 2; ++c) m[c] = -(long long)(set[c] != 0);
+    return m;
+}
+
+static inline lanes2 keep2(lanes2 v, mask2 m) { return (lanes2)((mask2)v & m); }
+
+// Diagonal similarity by powers of two (exact) until every row and column have comparable
+// 2-norms (LAPACK dgebal, job "S"; ratio 0.95), keeping the norms within 2^+-100 of 1 (the
+// prescaled matrix's scale) so the squares below stay far from overflow. Bounded passes.
+// All lanes at once: the norms are summed in vectors, each lane decides its own factor, and
+// a lane that keeps its row multiplies it by 1 (exact). A pass that changes nothing in a lane
+// changes nothing in the next, so the passes another lane still needs leave it as it is.
+static void balance2(matrix2 a)
+{
+    for (int pass = 0; pass < 20; ++pass) {
+        int changed = 0;
+        for (int i = 0; i < N; ++i) {
+            lanes2 c2 = {0.0}, r2 = c2;
+            for (int j = 0; j < i; ++j) {
+                c2 += a[j][i] * a[j][i];
+                r2 += a[i][j] * a[i][j];
+            }
+            for (int j = i + 1; j < N; ++j) {
+                c2 += a[j][i] * a[j][i];
+                r2 += a[i][j] * a[i][j];
+            }
+            lanes2 factor = (lanes2){0.0} + 1.0;
+            int scaled = 0;
+            for (int lane = 0; lane < 2; ++lane) {
+                double c = c2[lane], r = r2[lane];
+                if (c == 0.0 || r == 0.0) continue;
+                c = sqrt(c);
+                r = sqrt(r);
+                const double s = c + r;
+                double f = 1.0, g = r * 0.5;
+                while (c < g && c < 0x1p100 && r > 0x1p-100) { f *= 2.0; c *= 2.0; r *= 0.5; g *= 0.5; }
+                g = c * 0.5;
+                while (g >= r && r < 0x1p100 && c > 0x1p-100) { f *= 0.5; c *= 0.5; g *= 0.5; r *= 2.0; }
+                if (c + r >= 0.95 * s) continue;
+                scaled = changed = 1;
+                factor[lane] = f;
+            }
+            if (!scaled) continue;
+            const lanes2 inverse = 1.0 / factor;  // powers of two: both products are exact
+            for (int j = 0; j < N; ++j) { a[i][j] *= inverse; a[j][i] *= factor; }
+        }
+        if (!changed) return;
+    }
+}
+
+// Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged), all
+// lanes at once. Where a lane's column is already reduced (xx = 0) its reflector is the
+// identity (tau = 0).
+static void hessenberg2(matrix2 a)
+{
+    const lanes2 zero = {0.0};
+    for (int k = 0; k < N - 2; ++k) {
+        const lanes2 alpha = a[k + 1][k];
+        lanes2 xx = zero;
+        for (int i = k + 2; i < N; ++i) xx += a[i][k] * a[i][k];
+        lanes2 beta, tau, scale;
+        for (int c = 0; c < 2; ++c) {
+            if (xx[c] == 0.0) {
+                beta[c] = alpha[c];
+                tau[c] = scale[c] = 0.0;
+            } else {
+                beta[c] = -copysign(sqrt(alpha[c] * alpha[c] + xx[c]), alpha[c]);
+                tau[c] = (beta[c] - alpha[c]) / beta[c];
+                scale[c] = 1.0 / (alpha[c] - beta[c]);
+            }
+        }
+        lanes2 v[N], wk[N];
+        v[k + 1] = zero + 1.0;
+        for (int i = k + 2; i < N; ++i) { v[i] = a[i][k] * scale; a[i][k] = zero; }
+        a[k + 1][k] = beta;
+        // from the left, row by row: wk = tau v^T a
+        for (int j = k + 1; j < N; ++j) wk[j] = zero;
+        for (int i = k + 1; i < N; ++i)
+            for (int j = k + 1; j < N; ++j) wk[j] += v[i] * a[i][j];
+        for (int j = k + 1; j < N; ++j) wk[j] *= tau;
+        for (int i = k + 1; i < N; ++i)
+            for (int j = k + 1; j < N; ++j) a[i][j] -= wk[j] * v[i];
+        // from the right: one dot product per row
+        for (int i = 0; i < N; ++i) {
+            lanes2 d = zero;
+            for (int j = k + 1; j < N; ++j) d += a[i][j] * v[j];
+            d *= tau;
+            for (int j = k + 1; j < N; ++j) a[i][j] -= d * v[j];
+        }
+    }
+}
+
+// Whether subdiagonal entry (l, l - 1) of a lane is negligible (hqr's test); it is zeroed if so.
+static int negligible2(matrix2 a, int lane, int l, double anorm)
+{
+    double s = fabs(a[l - 1][l - 1][lane]) + fabs(a[l][l][lane]);
+    if (s == 0.0) s = anorm;
+    if (!(fabs(a[l][l - 1][lane]) <= EPS * s)) return 0;
+    a[l][l - 1][lane] = 0.0;
+    return 1;
+}
+
+// hqr's deflations on one lane until its window needs a sweep: 1 (then first is set), 0 when
+// every eigenvalue is found, -1 after 60 sweeps on one eigenvalue (no convergence).
+static int next_window2(matrix2 a, int lane, struct qr_lane *s, double wr[N], double wi[N])
+{
+    while (s->last >= 0) {
+        const int nn = s->last;
+        int l = nn;
+        while (l >= 1 && !negligible2(a, lane, l, s->anorm)) --l;
+        if (l == nn) {  // a 1 x 1 block deflated
+            wr[nn] = a[nn][nn][lane] + s->shift;
+            wi[nn] = 0.0;
+            s->last -= 1;
+            s->sweeps = 0;
+        } else if (l == nn - 1) {  // a 2 x 2 block
+            block_eigenvalues(a[nn][nn][lane], a[nn - 1][nn - 1][lane], a[nn][nn - 1][lane] * a[nn - 1][nn][lane],
+                              s->shift, wr + nn - 1, wi + nn - 1);
+            s->last -= 2;
+            s->sweeps = 0;
+        } else {
+            if (s->sweeps == 60) return -1;
+            s->first = l;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+// The start of one lane's sweep: the exceptional shift after every 10 sweeps without a
+// deflation (as hqr), then the first column (p, q, r) of (H - shift_1)(H - shift_2), as hqr
+// computes it but multiplied through by h[l + 1][l] (no division), normalized to
+// |p| + |q| + |r| = 1 as hqr does.
+static void first_column2(matrix2 a, int lane, struct qr_lane *s, double column[3])
+{
+    const int l = s->first, nn = s->last;
+    double x = a[nn][nn][lane], y = a[nn - 1][nn - 1][lane], w = a[nn][nn - 1][lane] * a[nn - 1][nn][lane];
+    if (s->sweeps > 0 && s->sweeps % 10 == 0) {
+        s->shift += x;
+        for (int i = 0; i <= nn; ++i) a[i][i][lane] -= x;
+        const double t = fabs(a[nn][nn - 1][lane]) + fabs(a[nn - 1][nn - 2][lane]);
+        y = x = 0.75 * t;
+        w = -0.4375 * t * t;
+    }
+    s->sweeps += 1;
+    const double z0 = a[l][l][lane], r0 = x - z0, s0 = y - z0, h10 = a[l + 1][l][lane];
+    double p = (r0 * s0 - w) + a[l][l + 1][lane] * h10, q = (a[l + 1][l + 1][lane] - z0 - r0 - s0) * h10;
+    double r = a[l + 2][l + 1][lane] * h10;
+    double norm1 = fabs(p) + fabs(q) + fabs(r);
+    if (!(norm1 > 0.0)) norm1 = 1.0;  // all zero: no reflector
+    column[0] = p / norm1;
+    column[1] = q / norm1;
+    column[2] = r / norm1;
+}
+
+// The coefficients (x, y, z, q', r') of reflector() in every lane.
+struct reflectors2 {
+    lanes2 x, y, z, q, r;
+};
+
+// One step k of the bulge chase: from the left on rows k..k+2 (columns k..last_column), from
+// the right on columns k..k+2 (rows first_row..last_row), in the form of enum step_form. The
+// ranges cover every lane's window: what a lane's reflector changes beyond its own window is
+// never read again (the columns right of the window and the rows below belong to
+// eigenvalues already found, the rows above it to the block above, which no later window
+// reaches past the window's first column).
+static inline __attribute__((always_inline)) void chase_step2(
+    matrix2 a, int k, int first_row, int last_row, int last_column, const struct reflectors2 *c,
+    enum step_form form, mask2 on, mask2 three)
+{
+    if (form == TWO_ROWS) {
+        for (int j = k; j <= last_column; ++j) {
+            const lanes2 u = a[k][j] + c->q * a[k + 1][j];
+            a[k + 1][j] -= u * c->y;
+            a[k][j] -= u * c->x;
+        }
+        for (int i = first_row; i <= last_row; ++i) {
+            const lanes2 u = c->x * a[i][k] + c->y * a[i][k + 1];
+            a[i][k + 1] -= u * c->q;
+            a[i][k] -= u;
+        }
+        return;
+    }
+    for (int j = k; j <= last_column; ++j) {
+        lanes2 third = a[k + 2][j];
+        if (form == MASKED) third = keep2(third, three);
+        lanes2 u = a[k][j] + c->q * a[k + 1][j] + c->r * third;
+        if (form == MASKED) u = keep2(u, on);
+        a[k + 2][j] -= u * c->z;
+        a[k + 1][j] -= u * c->y;
+        a[k][j] -= u * c->x;
+    }
+    for (int i = first_row; i <= last_row; ++i) {
+        lanes2 third = a[i][k + 2];
+        if (form == MASKED) third = keep2(third, three);
+        lanes2 u = c->x * a[i][k] + c->y * a[i][k + 1] + c->z * third;
+        if (form == MASKED) u = keep2(u, on);
+        a[i][k + 2] -= u * c->r;
+        a[i][k + 1] -= u * c->q;
+        a[i][k] -= u;
+    }
+}
+
+// Francis double-shift QR on the Hessenberg matrices of 2 points at once, eigenvalues only
+// (EISPACK hqr: only the active window is updated; an exceptional shift after every 10
+// sweeps without a deflation, at most 60 sweeps on one eigenvalue). Each lane has its own
+// window, shifts, deflations and sweep count, and every sweep is one pass of the bulge chase
+// over all windows, each lane's reflector the identity outside its own. The arithmetic is
+// lane by lane and every decision is the one the lane takes alone, so a point's answer does
+// not depend on the other lanes, bit for bit (a sweep's results do not depend on its chunks).
+// Every sweep starts its bulge at the window's first row (always valid; hqr's search for a
+// later start is left out). Returns the lanes that did not converge (bit c for lane c).
+static int francis2(matrix2 a, double wr[2][N], double wi[2][N])
+{
+    struct qr_lane state[2];
+    for (int c = 0; c < 2; ++c) {
+        state[c] = (struct qr_lane){.first = 0, .last = N - 1, .sweeps = 0, .shift = 0.0, .anorm = 0.0};
+        for (int i = 0; i < N; ++i)
+            for (int j = (i > 0 ? i - 1 : 0); j < N; ++j) state[c].anorm += fabs(a[i][j][c]);
+    }
+    int failed = 0;
+    const lanes2 zero = {0.0};
+    for (;;) {
+        int sweeping[2], any = 0;
+        double column[2][3];
+        for (int c = 0; c < 2; ++c) {
+            const int next = next_window2(a, c, &state[c], wr[c], wi[c]);
+            if (next < 0) {
+                failed |= 1 << c;
+                state[c].last = -1;
+            }
+            sweeping[c] = next > 0;
+            if (sweeping[c]) first_column2(a, c, &state[c], column[c]);
+            any |= sweeping[c];
+        }
+        if (!any) return failed;
+        // the rows the windows cover (a lane that is done takes no step)
+        int first = N, last = -1;
+        for (int c = 0; c < 2; ++c)
+            if (sweeping[c]) {
+                first = state[c].first < first ? state[c].first : first;
+                last = state[c].last > last ? state[c].last : last;
+            }
+        for (int i = first + 2; i <= last; ++i) {
+            a[i][i - 2] = zero;
+            if (i != first + 2) a[i][i - 3] = zero;
+        }
+        for (int k = first; k <= last - 1; ++k) {  // chase the bulge
+            int on[2], three[2], all_on = 1, all_three = 1, all_two = 1;
+            lanes2 p = zero, q = zero, r = zero;
+            if (k > 0) {
+                p = a[k][k - 1];
+                q = a[k + 1][k - 1];
+                r = a[k + 2][k - 1];
+            }
+            for (int c = 0; c < 2; ++c) {
+                on[c] = sweeping[c] && state[c].first <= k && k <= state[c].last - 1;
+                three[c] = k != state[c].last - 1;
+                all_on &= on[c];
+                all_three &= three[c];
+                all_two &= !three[c];
+                if (!on[c]) {  // any reflector: its coefficients are replaced below
+                    p[c] = 1.0;
+                    q[c] = r[c] = 0.0;
+                } else if (k == state[c].first) {
+                    p[c] = column[c][0];
+                    q[c] = column[c][1];
+                    r[c] = column[c][2];
+                } else if (!three[c]) {
+                    r[c] = 0.0;
+                }
+            }
+            // each lane's reflector (the identity where it has none: all coefficients 0)
+            struct reflectors2 coef = {zero, zero, zero, zero, zero};
+            lanes2 sub = k > 0 ? a[k][k - 1] : zero;
+            const lanes2 norm2 = p * p + q * q + r * r;
+            int safe = 1;
+            for (int c = 0; c < 2; ++c) safe &= norm2[c] >= 0x1p-900;
+            if (safe) {  // reflector() in every lane at once
+                lanes2 s;
+                for (int c = 0; c < 2; ++c) s[c] = copysign(sqrt(norm2[c]), p[c]);
+                sub = -s;
+                p += s;
+                const lanes2 inv_s = 1.0 / s, inv_p = 1.0 / p;
+                coef = (struct reflectors2){p * inv_s, q * inv_s, r * inv_s, q * inv_p, r * inv_p};
+            } else {
+                for (int c = 0; c < 2; ++c) {
+                    double lane_coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
+                    reflector(p[c], q[c], r[c], lane_coef, &beta);
+                    coef.x[c] = lane_coef[0];
+                    coef.y[c] = lane_coef[1];
+                    coef.z[c] = lane_coef[2];
+                    coef.q[c] = lane_coef[3];
+                    coef.r[c] = lane_coef[4];
+                    sub[c] = beta;
+                }
+            }
+            for (int c = 0; c < 2; ++c) {
+                if (!on[c]) {
+                    coef.x[c] = coef.y[c] = coef.z[c] = coef.q[c] = coef.r[c] = 0.0;
+                } else {
+                    if (k != state[c].first) a[k][k - 1][c] = sub[c];
+                    if (!three[c]) coef.z[c] = coef.r[c] = -0.0;
+                }
+            }
+            const int last_row = last < k + 3 ? last : k + 3;
+            const mask2 unused = {0};
+            if (all_on && all_three)
+                chase_step2(a, k, first, last_row, last, &coef, THREE_ROWS, unused, unused);
+            else if (all_on && all_two)
+                chase_step2(a, k, first, last_row, last, &coef, TWO_ROWS, unused, unused);
+            else
+                chase_step2(a, k, first, last_row, last, &coef, MASKED, mask_of2(on), mask_of2(three));
+        }
+    }
+}
+
+// 2 points (the last one repeated where fewer are left; a finite point in place of a
+// non-finite one): prescaling per point, then balancing, Hessenberg reduction and QR in the
+// lanes. Sorted eigenvalues in wr[c] / wi[c] and flags in flag[c].
+static void solve2(const double *points[2], double wr[2][N], double wi[2][N], int flag[2])
+{
+    struct point pt[2];
+    const double *a[2];
+    int finite = -1;
+    for (int c = 0; c < 2; ++c) {
+        flag[c] = prescale(points[c], &pt[c]);
+        if (!flag[c] && finite < 0) finite = c;
+    }
+    if (finite < 0) return;
+    for (int c = 0; c < 2; ++c) {
+        if (flag[c]) pt[c] = pt[finite];
+        a[c] = flag[c] ? points[finite] : points[c];
+    }
+    lanes2 down1, down2;
+    for (int c = 0; c < 2; ++c) {
+        down1[c] = pt[c].down1;
+        down2[c] = pt[c].down2;
+    }
+    matrix2 h;
+    memset(h, 0, sizeof h);
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) {
+            for (int c = 0; c < 2; ++c) h[i][j][c] = a[c][i * N + j];
+            h[i][j] = h[i][j] * down1 * down2;
+        }
+    lanes2 trace = {0.0}, size = trace;
+    for (int i = 0; i < N; ++i) trace += h[i][i];
+    balance2(h);
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) size += h[i][j] * h[i][j];
+    hessenberg2(h);
+    const int failed = francis2(h, wr, wi);
+    for (int c = 0; c < 2; ++c) {
+        if (flag[c]) continue;
+        pt[c].trace = trace[c];
+        pt[c].size = sqrt(size[c]);
+        flag[c] = failed & (1 << c) ? FLEXAERO_EIG_NO_CONVERGENCE : finish(&pt[c], wr[c], wi[c]);
+    }
+}
+
+// Every point, 2 at a time; the number flagged.
+static long solve_all2(long P, const double *A, double *out, unsigned char *flags, int all)
+{
+    long flagged = 0;
+    for (long k = 0; k < P; k += 2) {
+        const double *points[2];
+        for (int c = 0; c < 2; ++c) points[c] = A + (k + c < P ? k + c : P - 1) * N * N;
         double wr[2][N], wi[2][N];
         int flag[2];
-        solve_two(A + k * N * N, A + (k + 1) * N * N, wr, wi, flag);
-        for (int c = 0; c < 2; ++c) {
+        solve2(points, wr, wi, flag);
+        for (int c = 0; c < 2 && k + c < P; ++c) {
             store(out, k + c, all, flag[c], wr[c], wi[c]);
             flagged += flag[c] != 0;
             flags[k + c] = (unsigned char)flag[c];
         }
     }
-    if (k < P) {  // an odd point at the end: paired with itself
-        double wr[2][N], wi[2][N];
-        int flag[2];
-        solve_two(A + k * N * N, A + k * N * N, wr, wi, flag);
-        store(out, k, all, flag[0], wr[0], wi[0]);
-        flagged += flag[0] != 0;
-        flags[k] = (unsigned char)flag[0];
+    return flagged;
+}
+
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// Four lanes where the CPU has AVX2 (chosen at run time: a compiled library runs on any x86-64).
+#define FOUR_LANES 1
+// 4 points side by side: entry (i, j) of each in one vector of 4 doubles, so one pass
+// of balancing, Householder or Francis QR updates all of them. The matrix has one row and
+// one column of padding (zero at the start): the two-row steps at the bottom of a window
+// read and write a third row and column there (see chase_step4).
+typedef double lanes4 __attribute__((vector_size(4 * sizeof(double))));
+typedef lanes4 matrix4[N + 1][N + 1];
+// Per lane all ones or all zeros: AND with it keeps a lane's bits or makes them +0 exactly.
+typedef long long mask4 __attribute__((vector_size(4 * sizeof(long long))));
+
+__attribute__((target("avx2"))) static inline mask4 mask_of4(const int set[4])
+{
+    mask4 m;
+    for (int c = 0; c < 4; ++c) m[c] = -(long long)(set[c] != 0);
+    return m;
+}
+
+__attribute__((target("avx2"))) static inline lanes4 keep4(lanes4 v, mask4 m) { return (lanes4)((mask4)v & m); }
+
+// Diagonal similarity by powers of two (exact) until every row and column have comparable
+// 2-norms (LAPACK dgebal, job "S"; ratio 0.95), keeping the norms within 2^+-100 of 1 (the
+// prescaled matrix's scale) so the squares below stay far from overflow. Bounded passes.
+// All lanes at once: the norms are summed in vectors, each lane decides its own factor, and
+// a lane that keeps its row multiplies it by 1 (exact). A pass that changes nothing in a lane
+// changes nothing in the next, so the passes another lane still needs leave it as it is.
+__attribute__((target("avx2"))) static void balance4(matrix4 a)
+{
+    for (int pass = 0; pass < 20; ++pass) {
+        int changed = 0;
+        for (int i = 0; i < N; ++i) {
+            lanes4 c2 = {0.0}, r2 = c2;
+            for (int j = 0; j < i; ++j) {
+                c2 += a[j][i] * a[j][i];
+                r2 += a[i][j] * a[i][j];
+            }
+            for (int j = i + 1; j < N; ++j) {
+                c2 += a[j][i] * a[j][i];
+                r2 += a[i][j] * a[i][j];
+            }
+            lanes4 factor = (lanes4){0.0} + 1.0;
+            int scaled = 0;
+            for (int lane = 0; lane < 4; ++lane) {
+                double c = c2[lane], r = r2[lane];
+                if (c == 0.0 || r == 0.0) continue;
+                c = sqrt(c);
+                r = sqrt(r);
+                const double s = c + r;
+                double f = 1.0, g = r * 0.5;
+                while (c < g && c < 0x1p100 && r > 0x1p-100) { f *= 2.0; c *= 2.0; r *= 0.5; g *= 0.5; }
+                g = c * 0.5;
+                while (g >= r && r < 0x1p100 && c > 0x1p-100) { f *= 0.5; c *= 0.5; g *= 0.5; r *= 2.0; }
+                if (c + r >= 0.95 * s) continue;
+                scaled = changed = 1;
+                factor[lane] = f;
+            }
+            if (!scaled) continue;
+            const lanes4 inverse = 1.0 / factor;  // powers of two: both products are exact
+            for (int j = 0; j < N; ++j) { a[i][j] *= inverse; a[j][i] *= factor; }
+        }
+        if (!changed) return;
+    }
+}
+
+// Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged), all
+// lanes at once. Where a lane's column is already reduced (xx = 0) its reflector is the
+// identity (tau = 0).
+__attribute__((target("avx2"))) static void hessenberg4(matrix4 a)
+{
+    const lanes4 zero = {0.0};
+    for (int k = 0; k < N - 2; ++k) {
+        const lanes4 alpha = a[k + 1][k];
+        lanes4 xx = zero;
+        for (int i = k + 2; i < N; ++i) xx += a[i][k] * a[i][k];
+        lanes4 beta, tau, scale;
+        for (int c = 0; c < 4; ++c) {
+            if (xx[c] == 0.0) {
+                beta[c] = alpha[c];
+                tau[c] = scale[c] = 0.0;
+            } else {
+                beta[c] = -copysign(sqrt(alpha[c] * alpha[c] + xx[c]), alpha[c]);
+                tau[c] = (beta[c] - alpha[c]) / beta[c];
+                scale[c] = 1.0 / (alpha[c] - beta[c]);
+            }
+        }
+        lanes4 v[N], wk[N];
+        v[k + 1] = zero + 1.0;
+        for (int i = k + 2; i < N; ++i) { v[i] = a[i][k] * scale; a[i][k] = zero; }
+        a[k + 1][k] = beta;
+        // from the left, row by row: wk = tau v^T a
+        for (int j = k + 1; j < N; ++j) wk[j] = zero;
+        for (int i = k + 1; i < N; ++i)
+            for (int j = k + 1; j < N; ++j) wk[j] += v[i] * a[i][j];
+        for (int j = k + 1; j < N; ++j) wk[j] *= tau;
+        for (int i = k + 1; i < N; ++i)
+            for (int j = k + 1; j < N; ++j) a[i][j] -= wk[j] * v[i];
+        // from the right: one dot product per row
+        for (int i = 0; i < N; ++i) {
+            lanes4 d = zero;
+            for (int j = k + 1; j < N; ++j) d += a[i][j] * v[j];
+            d *= tau;
+            for (int j = k + 1; j < N; ++j) a[i][j] -= d * v[j];
+        }
+    }
+}
+
+// Whether subdiagonal entry (l, l - 1) of a lane is negligible (hqr's test); it is zeroed if so.
+__attribute__((target("avx2"))) static int negligible4(matrix4 a, int lane, int l, double anorm)
+{
+    double s = fabs(a[l - 1][l - 1][lane]) + fabs(a[l][l][lane]);
+    if (s == 0.0) s = anorm;
+    if (!(fabs(a[l][l - 1][lane]) <= EPS * s)) return 0;
+    a[l][l - 1][lane] = 0.0;
+    return 1;
+}
+
+// hqr's deflations on one lane until its window needs a sweep: 1 (then first is set), 0 when
+// every eigenvalue is found, -1 after 60 sweeps on one eigenvalue (no convergence).
+__attribute__((target("avx2"))) static int next_window4(matrix4 a, int lane, struct qr_lane *s, double wr[N], double wi[N])
+{
+    while (s->last >= 0) {
+        const int nn = s->last;
+        int l = nn;
+        while (l >= 1 && !negligible4(a, lane, l, s->anorm)) --l;
+        if (l == nn) {  // a 1 x 1 block deflated
+            wr[nn] = a[nn][nn][lane] + s->shift;
+            wi[nn] = 0.0;
+            s->last -= 1;
+            s->sweeps = 0;
+        } else if (l == nn - 1) {  // a 2 x 2 block
+            block_eigenvalues(a[nn][nn][lane], a[nn - 1][nn - 1][lane], a[nn][nn - 1][lane] * a[nn - 1][nn][lane],
+                              s->shift, wr + nn - 1, wi + nn - 1);
+            s->last -= 2;
+            s->sweeps = 0;
+        } else {
+            if (s->sweeps == 60) return -1;
+            s->first = l;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+// The start of one lane's sweep: the exceptional shift after every 10 sweeps without a
+// deflation (as hqr), then the first column (p, q, r) of (H - shift_1)(H - shift_2), as hqr
+// computes it but multiplied through by h[l + 1][l] (no division), normalized to
+// |p| + |q| + |r| = 1 as hqr does.
+__attribute__((target("avx2"))) static void first_column4(matrix4 a, int lane, struct qr_lane *s, double column[3])
+{
+    const int l = s->first, nn = s->last;
+    double x = a[nn][nn][lane], y = a[nn - 1][nn - 1][lane], w = a[nn][nn - 1][lane] * a[nn - 1][nn][lane];
+    if (s->sweeps > 0 && s->sweeps % 10 == 0) {
+        s->shift += x;
+        for (int i = 0; i <= nn; ++i) a[i][i][lane] -= x;
+        const double t = fabs(a[nn][nn - 1][lane]) + fabs(a[nn - 1][nn - 2][lane]);
+        y = x = 0.75 * t;
+        w = -0.4375 * t * t;
+    }
+    s->sweeps += 1;
+    const double z0 = a[l][l][lane], r0 = x - z0, s0 = y - z0, h10 = a[l + 1][l][lane];
+    double p = (r0 * s0 - w) + a[l][l + 1][lane] * h10, q = (a[l + 1][l + 1][lane] - z0 - r0 - s0) * h10;
+    double r = a[l + 2][l + 1][lane] * h10;
+    double norm1 = fabs(p) + fabs(q) + fabs(r);
+    if (!(norm1 > 0.0)) norm1 = 1.0;  // all zero: no reflector
+    column[0] = p / norm1;
+    column[1] = q / norm1;
+    column[2] = r / norm1;
+}
+
+// The coefficients (x, y, z, q', r') of reflector() in every lane.
+struct reflectors4 {
+    lanes4 x, y, z, q, r;
+};
+
+// One step k of the bulge chase: from the left on rows k..k+2 (columns k..last_column), from
+// the right on columns k..k+2 (rows first_row..last_row), in the form of enum step_form. The
+// ranges cover every lane's window: what a lane's reflector changes beyond its own window is
+// never read again (the columns right of the window and the rows below belong to
+// eigenvalues already found, the rows above it to the block above, which no later window
+// reaches past the window's first column).
+__attribute__((target("avx2"))) static inline __attribute__((always_inline)) void chase_step4(
+    matrix4 a, int k, int first_row, int last_row, int last_column, const struct reflectors4 *c,
+    enum step_form form, mask4 on, mask4 three)
+{
+    if (form == TWO_ROWS) {
+        for (int j = k; j <= last_column; ++j) {
+            const lanes4 u = a[k][j] + c->q * a[k + 1][j];
+            a[k + 1][j] -= u * c->y;
+            a[k][j] -= u * c->x;
+        }
+        for (int i = first_row; i <= last_row; ++i) {
+            const lanes4 u = c->x * a[i][k] + c->y * a[i][k + 1];
+            a[i][k + 1] -= u * c->q;
+            a[i][k] -= u;
+        }
+        return;
+    }
+    for (int j = k; j <= last_column; ++j) {
+        lanes4 third = a[k + 2][j];
+        if (form == MASKED) third = keep4(third, three);
+        lanes4 u = a[k][j] + c->q * a[k + 1][j] + c->r * third;
+        if (form == MASKED) u = keep4(u, on);
+        a[k + 2][j] -= u * c->z;
+        a[k + 1][j] -= u * c->y;
+        a[k][j] -= u * c->x;
+    }
+    for (int i = first_row; i <= last_row; ++i) {
+        lanes4 third = a[i][k + 2];
+        if (form == MASKED) third = keep4(third, three);
+        lanes4 u = c->x * a[i][k] + c->y * a[i][k + 1] + c->z * third;
+        if (form == MASKED) u = keep4(u, on);
+        a[i][k + 2] -= u * c->r;
+        a[i][k + 1] -= u * c->q;
+        a[i][k] -= u;
+    }
+}
+
+// Francis double-shift QR on the Hessenberg matrices of 4 points at once, eigenvalues only
+// (EISPACK hqr: only the active window is updated; an exceptional shift after every 10
+// sweeps without a deflation, at most 60 sweeps on one eigenvalue). Each lane has its own
+// window, shifts, deflations and sweep count, and every sweep is one pass of the bulge chase
+// over all windows, each lane's reflector the identity outside its own. The arithmetic is
+// lane by lane and every decision is the one the lane takes alone, so a point's answer does
+// not depend on the other lanes, bit for bit (a sweep's results do not depend on its chunks).
+// Every sweep starts its bulge at the window's first row (always valid; hqr's search for a
+// later start is left out). Returns the lanes that did not converge (bit c for lane c).
+__attribute__((target("avx2"))) static int francis4(matrix4 a, double wr[4][N], double wi[4][N])
+{
+    struct qr_lane state[4];
+    for (int c = 0; c < 4; ++c) {
+        state[c] = (struct qr_lane){.first = 0, .last = N - 1, .sweeps = 0, .shift = 0.0, .anorm = 0.0};
+        for (int i = 0; i < N; ++i)
+            for (int j = (i > 0 ? i - 1 : 0); j < N; ++j) state[c].anorm += fabs(a[i][j][c]);
+    }
+    int failed = 0;
+    const lanes4 zero = {0.0};
+    for (;;) {
+        int sweeping[4], any = 0;
+        double column[4][3];
+        for (int c = 0; c < 4; ++c) {
+            const int next = next_window4(a, c, &state[c], wr[c], wi[c]);
+            if (next < 0) {
+                failed |= 1 << c;
+                state[c].last = -1;
+            }
+            sweeping[c] = next > 0;
+            if (sweeping[c]) first_column4(a, c, &state[c], column[c]);
+            any |= sweeping[c];
+        }
+        if (!any) return failed;
+        // the rows the windows cover (a lane that is done takes no step)
+        int first = N, last = -1;
+        for (int c = 0; c < 4; ++c)
+            if (sweeping[c]) {
+                first = state[c].first < first ? state[c].first : first;
+                last = state[c].last > last ? state[c].last : last;
+            }
+        for (int i = first + 2; i <= last; ++i) {
+            a[i][i - 2] = zero;
+            if (i != first + 2) a[i][i - 3] = zero;
+        }
+        for (int k = first; k <= last - 1; ++k) {  // chase the bulge
+            int on[4], three[4], all_on = 1, all_three = 1, all_two = 1;
+            lanes4 p = zero, q = zero, r = zero;
+            if (k > 0) {
+                p = a[k][k - 1];
+                q = a[k + 1][k - 1];
+                r = a[k + 2][k - 1];
+            }
+            for (int c = 0; c < 4; ++c) {
+                on[c] = sweeping[c] && state[c].first <= k && k <= state[c].last - 1;
+                three[c] = k != state[c].last - 1;
+                all_on &= on[c];
+                all_three &= three[c];
+                all_two &= !three[c];
+                if (!on[c]) {  // any reflector: its coefficients are replaced below
+                    p[c] = 1.0;
+                    q[c] = r[c] = 0.0;
+                } else if (k == state[c].first) {
+                    p[c] = column[c][0];
+                    q[c] = column[c][1];
+                    r[c] = column[c][2];
+                } else if (!three[c]) {
+                    r[c] = 0.0;
+                }
+            }
+            // each lane's reflector (the identity where it has none: all coefficients 0)
+            struct reflectors4 coef = {zero, zero, zero, zero, zero};
+            lanes4 sub = k > 0 ? a[k][k - 1] : zero;
+            const lanes4 norm2 = p * p + q * q + r * r;
+            int safe = 1;
+            for (int c = 0; c < 4; ++c) safe &= norm2[c] >= 0x1p-900;
+            if (safe) {  // reflector() in every lane at once
+                lanes4 s;
+                for (int c = 0; c < 4; ++c) s[c] = copysign(sqrt(norm2[c]), p[c]);
+                sub = -s;
+                p += s;
+                const lanes4 inv_s = 1.0 / s, inv_p = 1.0 / p;
+                coef = (struct reflectors4){p * inv_s, q * inv_s, r * inv_s, q * inv_p, r * inv_p};
+            } else {
+                for (int c = 0; c < 4; ++c) {
+                    double lane_coef[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, beta = sub[c];
+                    reflector(p[c], q[c], r[c], lane_coef, &beta);
+                    coef.x[c] = lane_coef[0];
+                    coef.y[c] = lane_coef[1];
+                    coef.z[c] = lane_coef[2];
+                    coef.q[c] = lane_coef[3];
+                    coef.r[c] = lane_coef[4];
+                    sub[c] = beta;
+                }
+            }
+            for (int c = 0; c < 4; ++c) {
+                if (!on[c]) {
+                    coef.x[c] = coef.y[c] = coef.z[c] = coef.q[c] = coef.r[c] = 0.0;
+                } else {
+                    if (k != state[c].first) a[k][k - 1][c] = sub[c];
+                    if (!three[c]) coef.z[c] = coef.r[c] = -0.0;
+                }
+            }
+            const int last_row = last < k + 3 ? last : k + 3;
+            const mask4 unused = {0};
+            if (all_on && all_three)
+                chase_step4(a, k, first, last_row, last, &coef, THREE_ROWS, unused, unused);
+            else if (all_on && all_two)
+                chase_step4(a, k, first, last_row, last, &coef, TWO_ROWS, unused, unused);
+            else
+                chase_step4(a, k, first, last_row, last, &coef, MASKED, mask_of4(on), mask_of4(three));
+        }
+    }
+}
+
+// 4 points (the last one repeated where fewer are left; a finite point in place of a
+// non-finite one): prescaling per point, then balancing, Hessenberg reduction and QR in the
+// lanes. Sorted eigenvalues in wr[c] / wi[c] and flags in flag[c].
+__attribute__((target("avx2"))) static void solve4(const double *points[4], double wr[4][N], double wi[4][N], int flag[4])
+{
+    struct point pt[4];
+    const double *a[4];
+    int finite = -1;
+    for (int c = 0; c < 4; ++c) {
+        flag[c] = prescale(points[c], &pt[c]);
+        if (!flag[c] && finite < 0) finite = c;
+    }
+    if (finite < 0) return;
+    for (int c = 0; c < 4; ++c) {
+        if (flag[c]) pt[c] = pt[finite];
+        a[c] = flag[c] ? points[finite] : points[c];
+    }
+    lanes4 down1, down2;
+    for (int c = 0; c < 4; ++c) {
+        down1[c] = pt[c].down1;
+        down2[c] = pt[c].down2;
+    }
+    matrix4 h;
+    memset(h, 0, sizeof h);
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) {
+            for (int c = 0; c < 4; ++c) h[i][j][c] = a[c][i * N + j];
+            h[i][j] = h[i][j] * down1 * down2;
+        }
+    lanes4 trace = {0.0}, size = trace;
+    for (int i = 0; i < N; ++i) trace += h[i][i];
+    balance4(h);
+    for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) size += h[i][j] * h[i][j];
+    hessenberg4(h);
+    const int failed = francis4(h, wr, wi);
+    for (int c = 0; c < 4; ++c) {
+        if (flag[c]) continue;
+        pt[c].trace = trace[c];
+        pt[c].size = sqrt(size[c]);
+        flag[c] = failed & (1 << c) ? FLEXAERO_EIG_NO_CONVERGENCE : finish(&pt[c], wr[c], wi[c]);
+    }
+}
+
+// Every point, 4 at a time; the number flagged.
+__attribute__((target("avx2"))) static long solve_all4(long P, const double *A, double *out, unsigned char *flags, int all)
+{
+    long flagged = 0;
+    for (long k = 0; k < P; k += 4) {
+        const double *points[4];
+        for (int c = 0; c < 4; ++c) points[c] = A + (k + c < P ? k + c : P - 1) * N * N;
+        double wr[4][N], wi[4][N];
+        int flag[4];
+        solve4(points, wr, wi, flag);
+        for (int c = 0; c < 4 && k + c < P; ++c) {
+            store(out, k + c, all, flag[c], wr[c], wi[c]);
+            flagged += flag[c] != 0;
+            flags[k + c] = (unsigned char)flag[c];
+        }
     }
     return flagged;
 }
 
+#endif
+
+// The widest lanes this CPU runs.
+static int widest_lanes(void)
+{
+#ifdef FOUR_LANES
+    if (__builtin_cpu_supports("avx2")) return 4;
+#endif
+    return 2;
+}
+
+static long solve_all(long P, const double *A, double *out, unsigned char *flags, int all, int lanes)
+{
+#ifdef FOUR_LANES
+    if (lanes == 4) return solve_all4(P, A, out, flags, all);
+#endif
+    (void)lanes;
+    return solve_all2(P, A, out, flags, all);
+}
+
 long flexaero_eig_n14_eigvals(long P, const double *A, double *out, unsigned char *flags)
 {
-    return solve_all(P, A, out, flags, 1);
+    return solve_all(P, A, out, flags, 1, widest_lanes());
 }
 
 long flexaero_eig_n14_abscissa(long P, const double *A, double *out, unsigned char *flags)
 {
-    return solve_all(P, A, out, flags, 0);
+    return solve_all(P, A, out, flags, 0, widest_lanes());
+}
+
+long flexaero_eig_n14_eigvals_lanes(long P, const double *A, double *out, unsigned char *flags, int lanes)
+{
+    if (lanes != 2 && !(lanes == 4 && widest_lanes() == 4)) return -1;
+    return solve_all(P, A, out, flags, 1, lanes);
+}
+
+int flexaero_eig_n14_lanes(void)
+{
+    return widest_lanes();
 }

@@ -112,26 +112,28 @@ def _manifest(n: int) -> Path | None:
     return eigen.generate(n, cache_dir() / _FOLDER)
 
 
-def _c_function(library, symbol: str):
+def _c_function(library, symbol: str, lanes: bool = False):
     function = getattr(library, symbol)
     function.restype = ctypes.c_long
-    function.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    function.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p] + [ctypes.c_int] * lanes
     return function
 
 
 @cache
 def _kernel(n: int):
-    """Size n's ctypes functions ``{"eigvals": f, "abscissa": f or None}``, or None where they
-    cannot be had (LAPACK then). A solver generated into the cache by an older version has no
-    stability-only entry: :func:`batched_spectral_abscissa` then takes the full solver's last."""
+    """Size n's ctypes functions ``{"eigvals": f, "abscissa": f or None, "eigvals_lanes": f or
+    None}``, or None where they cannot be had (LAPACK then). A solver generated into the cache
+    by an older version may lack the later entries: :func:`batched_spectral_abscissa` then
+    takes the full solver's last, and :func:`generated_eigvals` cannot choose the lanes."""
     manifest_path = _manifest(n)
     if manifest_path is None:
         return None
     manifest = json.loads(manifest_path.read_text())
     library = ctypes.CDLL(str(compile_c(manifest_path.parent / manifest["c_source"], C_FLAGS)))
-    abscissa = manifest.get("c_symbol_abscissa")
+    abscissa, lanes = manifest.get("c_symbol_abscissa"), manifest.get("c_symbol_lanes")
     return {"eigvals": _c_function(library, manifest["c_symbol"]),
-            "abscissa": _c_function(library, abscissa) if abscissa else None}
+            "abscissa": _c_function(library, abscissa) if abscissa else None,
+            "eigvals_lanes": _c_function(library, lanes, lanes=True) if lanes else None}
 
 
 def _solver(n: int):
@@ -238,7 +240,7 @@ def _check_out(out, shape) -> None:
         raise InvalidInputError(f"out must be a C-contiguous complex128 array of shape {tuple(shape)}, got {got}")
 
 
-def generated_eigvals(A, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+def generated_eigvals(A, out: np.ndarray | None = None, lanes: int | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """The generated solver alone: eigenvalues, NaN where it flags a point, and the flags.
 
     :func:`batched_eigvals` recomputes the flagged points with LAPACK; this is the solver
@@ -250,6 +252,10 @@ def generated_eigvals(A, out: np.ndarray | None = None) -> tuple[np.ndarray, np.
         Real matrices.
     out : ndarray, shape (..., n), complex128, C-contiguous, optional
         Where the solver writes the eigenvalues (returned); as for :func:`batched_eigvals`.
+    lanes : {None, 2, 4}, optional
+        How many points the solver takes at once, in the lanes of one SIMD vector: 2 (SSE2,
+        every x86-64) or 4 (AVX2). Default: the most this CPU runs, as
+        :func:`batched_eigvals` does. The answer is the same, bit for bit.
 
     Returns
     -------
@@ -262,7 +268,8 @@ def generated_eigvals(A, out: np.ndarray | None = None) -> tuple[np.ndarray, np.
     Raises
     ------
     InvalidInputError
-        When ``A`` is not a stack of real square matrices, or ``out`` is not as described.
+        When ``A`` is not a stack of real square matrices, ``out`` is not as described, or
+        ``lanes`` is not a number of lanes this CPU (or this size's solver) runs.
 
     Examples
     --------
@@ -270,6 +277,8 @@ def generated_eigvals(A, out: np.ndarray | None = None) -> tuple[np.ndarray, np.
     >>> eig, flags = generated_eigvals(np.diag([3.0, 1.0, 2.0, 4.0])[None])
     >>> eig.real.tolist(), flags.tolist()
     ([[1.0, 2.0, 3.0, 4.0]], [0])
+    >>> generated_eigvals(np.diag([3.0, 1.0, 2.0, 4.0])[None], lanes=2)[0].real.tolist()
+    [[1.0, 2.0, 3.0, 4.0]]
     >>> generated_eigvals(np.full((1, 4, 4), np.nan))[1].tolist() == [FLAGS["NOT_FINITE"]]
     True
     """
@@ -282,7 +291,13 @@ def generated_eigvals(A, out: np.ndarray | None = None) -> tuple[np.ndarray, np.
     flat = np.ascontiguousarray(A.reshape((-1, n, n)), dtype=np.float64)
     eig = np.empty(batch + (n,), dtype=np.complex128) if out is None else out
     flags = np.empty(flat.shape[0], dtype=np.uint8)
-    kernels["eigvals"](flat.shape[0], flat.ctypes.data, eig.ctypes.data, flags.ctypes.data)
+    arguments = (flat.shape[0], flat.ctypes.data, eig.ctypes.data, flags.ctypes.data)
+    if lanes is None:
+        kernels["eigvals"](*arguments)
+    elif not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool) and lanes in (2, 4)
+              and kernels["eigvals_lanes"] is not None and kernels["eigvals_lanes"](*arguments, int(lanes)) >= 0):
+        raise InvalidInputError(f"lanes must be None or a number of lanes the {n} x {n} solver runs on this CPU "
+                                f"(2, or 4 with AVX2), got {lanes!r}")
     return eig, flags.reshape(batch)
 
 
