@@ -560,12 +560,13 @@ static void solve2(const double *points[2], double wr[2][N], double wi[2][N], in
         down2[c] = pt[c].down2;
     }
     matrix2 h;
-    memset(h, 0, sizeof h);
     for (int i = 0; i < N; ++i)
         for (int j = 0; j < N; ++j) {
-            for (int c = 0; c < 2; ++c) h[i][j][c] = a[c][i * N + j];
-            h[i][j] = h[i][j] * down1 * down2;
+            lanes2 entry;  // built in a register: no narrow stores under a wide load
+            for (int c = 0; c < 2; ++c) entry[c] = a[c][i * N + j];
+            h[i][j] = entry * down1 * down2;
         }
+    for (int i = 0; i <= N; ++i) h[i][N] = h[N][i] = (lanes2){0.0};
     lanes2 trace = {0.0}, size = trace;
     for (int i = 0; i < N; ++i) trace += h[i][i];
     balance2(h);
@@ -956,12 +957,13 @@ __attribute__((target("avx2"))) static void solve4(const double *points[4], doub
         down2[c] = pt[c].down2;
     }
     matrix4 h;
-    memset(h, 0, sizeof h);
     for (int i = 0; i < N; ++i)
         for (int j = 0; j < N; ++j) {
-            for (int c = 0; c < 4; ++c) h[i][j][c] = a[c][i * N + j];
-            h[i][j] = h[i][j] * down1 * down2;
+            lanes4 entry;  // built in a register: no narrow stores under a wide load
+            for (int c = 0; c < 4; ++c) entry[c] = a[c][i * N + j];
+            h[i][j] = entry * down1 * down2;
         }
+    for (int i = 0; i <= N; ++i) h[i][N] = h[N][i] = (lanes4){0.0};
     lanes4 trace = {0.0}, size = trace;
     for (int i = 0; i < N; ++i) trace += h[i][i];
     balance4(h);
