@@ -1002,7 +1002,7 @@ def _disagreement(eig, ref) -> dict:
 
 def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: int = 0) -> list[dict]:
     import flexaero_sym as fx
-    from flexaero_sym.model.eigen import batched_eigvals, lapack_eigvals
+    from flexaero_sym.model.eigen import batched_eigvals, lapack_eigvals, solver_lanes
     from flexaero_sym.parallel import local_threads
 
     threads = local_threads()
@@ -1045,6 +1045,7 @@ def bench_eigen(booms, points: int, repeats: int, reported=(), reported_points: 
         ref = lapack_eigvals(A)
         row = {
             "n_booms": n, "n_states": A.shape[-1], "points": count, "threads": threads, "blas_threads": 1,
+            "solver_lanes": solver_lanes(A.shape[-1]),
             "reported_only": n in reported, "chunk_size": chunk, **{f"{k}_s": v for k, v in best.items()},
             "ratio_solver": best["eigvals"] / best["solver"],
             "ratio_sweep_one_thread": best["eigvals"] / best["sweep_one"],
@@ -1145,10 +1146,11 @@ def format_eigen(rows) -> list[str]:
     out = ["eigen: generated batched eigen-solver vs numpy.linalg.eigvals (1 BLAS thread per call), "
            "sweep stability throughput, same thread count on both sides; target solver >= "
            f"{TARGETS['eigen_solver_ratio']}, sweeps >= {TARGETS['eigen_sweep_ratio']}", ""]
-    out += _table(["N", "n", "points", "threads", "solver s", "eigvals s", "solver x", "sweep(1) s", "sweep(1) x",
+    out += _table(["N", "n", "points", "threads", "lanes", "solver s", "eigvals s", "solver x", "sweep(1) s", "sweep(1) x",
                    "sweep(T) s", "eigvals(T) s", "sweep(T) x", "steal sweep(T)/eigvals(T) s", "fallbacks solver/sweep",
                    "max rel. diff (radius / eigenvalue)", "pts > 1e-10", "pass"],
-                  [[r["n_booms"], r["n_states"], r["points"], r["threads"], _fmt(r["solver_s"], "{:.2f}"),
+                  [[r["n_booms"], r["n_states"], r["points"], r["threads"], r.get("solver_lanes", "—"),
+                    _fmt(r["solver_s"], "{:.2f}"),
                     _fmt(r["eigvals_s"], "{:.2f}"), _fmt(r["ratio_solver"], "{:.2f}"),
                     _fmt(r["sweep_one_s"], "{:.2f}"), _fmt(r["ratio_sweep_one_thread"], "{:.2f}"),
                     _fmt(r["sweep_all_s"], "{:.2f}"), _fmt(r["eigvals_all_s"], "{:.2f}"),

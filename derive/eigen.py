@@ -85,6 +85,7 @@ def render(n: int) -> dict[str, str]:
     manifest = {
         "kind": "eigensolver", "n": n, "c_source": f"{stem}.c", "c_symbol": f"{c_prefix(n)}_eigvals",
         "c_symbol_abscissa": f"{c_prefix(n)}_abscissa", "c_symbol_lanes": f"{c_prefix(n)}_eigvals_lanes",
+        "c_symbol_width": f"{c_prefix(n)}_lanes",
         "flags": dict(FLAGS), "parameters": PARAMETERS,
         "provenance": {"generator_version": GENERATOR_VERSION, "input_hash": input_hash(n)},
     }

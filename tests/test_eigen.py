@@ -15,6 +15,8 @@ Tolerances (docs/theory/eigensolver.md):
 from __future__ import annotations
 
 import json
+import platform
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -381,11 +383,17 @@ def test_partners_with_different_windows_answer_as_alone():
 
 
 def four_lanes_here() -> bool:
+    """Whether this CPU runs the four-lane solver, from /proc/cpuinfo (independent of the
+    solver's own CPU check, which solver_lanes reports)."""
     try:
-        es.generated_eigvals(np.eye(4)[None], lanes=4)
-    except fx.InvalidInputError:
-        return False
-    return True
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        pytest.skip("no /proc/cpuinfo to tell the CPU's instruction sets")
+    return platform.machine() in ("x86_64", "AMD64") and " avx2" in flags
+
+
+def test_the_solver_uses_the_widest_lanes_the_cpu_has():
+    assert es.solver_lanes(10) == (4 if four_lanes_here() else 2)
 
 
 @pytest.mark.parametrize("n", SHIPPED_SIZES)

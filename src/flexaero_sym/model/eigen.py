@@ -32,7 +32,7 @@ from .generation import NO_GENERATE_VARIABLE, generator
 from .kernels import C_FLAGS, compile_c, default_backend
 
 __all__ = ["EIGEN_BACKENDS", "FLAGS", "AbscissaResult", "EigenResult", "batched_eigvals",
-           "batched_spectral_abscissa", "generated_eigvals", "lapack_eigvals", "solver_available"]
+           "batched_spectral_abscissa", "generated_eigvals", "lapack_eigvals", "solver_available", "solver_lanes"]
 
 #: ``"c"``: the generated solver (LAPACK for the points it flags); ``"numpy"``: LAPACK for all.
 EIGEN_BACKENDS = ("c", "numpy")
@@ -122,18 +122,23 @@ def _c_function(library, symbol: str, lanes: bool = False):
 @cache
 def _kernel(n: int):
     """Size n's ctypes functions ``{"eigvals": f, "abscissa": f or None, "eigvals_lanes": f or
-    None}``, or None where they cannot be had (LAPACK then). A solver generated into the cache
-    by an older version may lack the later entries: :func:`batched_spectral_abscissa` then
-    takes the full solver's last, and :func:`generated_eigvals` cannot choose the lanes."""
+    None}`` and the lanes ``eigvals`` uses here (``"lanes"``), or None where they cannot be had
+    (LAPACK then). A solver generated into the cache by an older version may lack the later
+    entries (it has two lanes): :func:`batched_spectral_abscissa` then takes the full solver's
+    last, and :func:`generated_eigvals` cannot choose the lanes."""
     manifest_path = _manifest(n)
     if manifest_path is None:
         return None
     manifest = json.loads(manifest_path.read_text())
     library = ctypes.CDLL(str(compile_c(manifest_path.parent / manifest["c_source"], C_FLAGS)))
-    abscissa, lanes = manifest.get("c_symbol_abscissa"), manifest.get("c_symbol_lanes")
+    abscissa, lanes, width = (manifest.get(key) for key in ("c_symbol_abscissa", "c_symbol_lanes", "c_symbol_width"))
+    if width:
+        width = getattr(library, width)
+        width.restype, width.argtypes = ctypes.c_int, []
     return {"eigvals": _c_function(library, manifest["c_symbol"]),
             "abscissa": _c_function(library, abscissa) if abscissa else None,
-            "eigvals_lanes": _c_function(library, lanes, lanes=True) if lanes else None}
+            "eigvals_lanes": _c_function(library, lanes, lanes=True) if lanes else None,
+            "lanes": width() if width else 2}
 
 
 def _solver(n: int):
@@ -156,6 +161,24 @@ def solver_available(n: int) -> bool:
     True
     """
     return _solver(int(n)) is not None
+
+
+def solver_lanes(n: int) -> int | None:
+    """How many points the ``n x n`` solver takes at once on this CPU (the lanes of one SIMD
+    vector: 4 with AVX2, else 2), or None where it cannot be used (as :func:`solver_available`).
+
+    Parameters
+    ----------
+    n : int
+        Matrix size.
+
+    Examples
+    --------
+    >>> solver_lanes(6) in (2, 4)
+    True
+    """
+    kernels = _solver(int(n))
+    return None if kernels is None else kernels["lanes"]
 
 
 def _checked(A) -> np.ndarray:
