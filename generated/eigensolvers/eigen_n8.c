@@ -251,6 +251,10 @@ static void balance2(matrix2 a)
             for (int lane = 0; lane < 2; ++lane) {
                 double c = c2[lane], r = r2[lane];
                 if (c == 0.0 || r == 0.0) continue;
+                // Neither loop below starts (the factor stays 1) when c / r lies in (1/2, 2) with
+                // a margin far beyond the square roots' rounding: decided on the squares, so a
+                // row that is already balanced costs no square root.
+                if (r >= 0x1p-900 && c > 0x1.00001p-2 * r && c < 0x1.ffffep1 * r) continue;
                 c = sqrt(c);
                 r = sqrt(r);
                 const double s = c + r;
@@ -648,6 +652,10 @@ __attribute__((target("avx2"))) static void balance4(matrix4 a)
             for (int lane = 0; lane < 4; ++lane) {
                 double c = c2[lane], r = r2[lane];
                 if (c == 0.0 || r == 0.0) continue;
+                // Neither loop below starts (the factor stays 1) when c / r lies in (1/2, 2) with
+                // a margin far beyond the square roots' rounding: decided on the squares, so a
+                // row that is already balanced costs no square root.
+                if (r >= 0x1p-900 && c > 0x1.00001p-2 * r && c < 0x1.ffffep1 * r) continue;
                 c = sqrt(c);
                 r = sqrt(r);
                 const double s = c + r;
