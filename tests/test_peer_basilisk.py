@@ -16,20 +16,29 @@ angles is docs/theory/peer_basilisk.md.
 
 from __future__ import annotations
 
+from functools import cache
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
-from conftest import require
 from scipy.spatial.transform import Rotation
 
 import flexaero_sym as fx
 
-require("Basilisk", "peer")
-from Basilisk.simulation import (  # noqa: E402
-    hingedRigidBodyStateEffector,
-    spacecraft,
-    spinningBodyTwoDOFStateEffector,
-)
-from Basilisk.utilities import RigidBodyKinematics, SimulationBaseClass, macros  # noqa: E402
+pytestmark = pytest.mark.requires("Basilisk", "peer")
+
+
+@cache
+def bsk():
+    """Basilisk's modules, imported by the first test that runs here: at collection, every xdist
+    worker would import them (about 2.5 s of CPU each on a fresh install), run here or not."""
+    from Basilisk.simulation import hingedRigidBodyStateEffector, spacecraft, spinningBodyTwoDOFStateEffector
+    from Basilisk.utilities import RigidBodyKinematics, SimulationBaseClass, macros
+
+    return SimpleNamespace(hingedRigidBodyStateEffector=hingedRigidBodyStateEffector, spacecraft=spacecraft,
+                           spinningBodyTwoDOFStateEffector=spinningBodyTwoDOFStateEffector,
+                           RigidBodyKinematics=RigidBodyKinematics, SimulationBaseClass=SimulationBaseClass,
+                           macros=macros)
 
 
 def _rot(axis, angle):
@@ -57,14 +66,14 @@ def _hub(sc, hub, R, omega):
     sc.hub.IHubPntBc_B = hub["tensor"].tolist()
     sc.hub.r_CN_NInit = _column([0.0, 0.0, 0.0])  # system centre of mass at rest at the origin
     sc.hub.v_CN_NInit = _column([0.0, 0.0, 0.0])
-    sc.hub.sigma_BNInit = _column(RigidBodyKinematics.C2MRP(R.T))  # dcm_BN = Rᵀ
+    sc.hub.sigma_BNInit = _column(bsk().RigidBodyKinematics.C2MRP(R.T))  # dcm_BN = Rᵀ
     sc.hub.omega_BN_BInit = _column(omega)
 
 
 def _simulate(build, t_end, dt):
-    sim = SimulationBaseClass.SimBaseClass()
-    sim.CreateNewProcess("dynamics").addTask(sim.CreateNewTask("task", macros.sec2nano(dt)))
-    sc = spacecraft.Spacecraft()
+    sim = bsk().SimulationBaseClass.SimBaseClass()
+    sim.CreateNewProcess("dynamics").addTask(sim.CreateNewTask("task", bsk().macros.sec2nano(dt)))
+    sc = bsk().spacecraft.Spacecraft()
     sc.ModelTag = "craft"
     recorders = build(sim, sc)
     sim.AddModelToTask("task", sc)
@@ -73,9 +82,9 @@ def _simulate(build, t_end, dt):
     for r in [state, log] + [r for pair in recorders for r in pair]:
         sim.AddModelToTask("task", r)
     sim.InitializeSimulation()
-    sim.ConfigureStopTime(macros.sec2nano(t_end))
+    sim.ConfigureStopTime(bsk().macros.sec2nano(t_end))
     sim.ExecuteSimulation()
-    R = np.array([RigidBodyKinematics.MRP2C(s).T for s in np.asarray(state.sigma_BN)])
+    R = np.array([bsk().RigidBodyKinematics.MRP2C(s).T for s in np.asarray(state.sigma_BN)])
     return {"t": np.asarray(state.times()) * 1e-9, "R": R, "omega": np.asarray(state.omega_BN_B),
             "energy": np.asarray(log.totRotEnergy), "H": np.asarray(log.totRotAngMomPntC_N),
             "angles": [[np.asarray(r.theta) for r in pair] for pair in recorders],
@@ -149,7 +158,7 @@ def basilisk_planar(hub, booms, x0, t_end, dt):
         _hub(sc, hub, R, omega)
         recorders = []
         for i, b in enumerate(booms):
-            panel = hingedRigidBodyStateEffector.HingedRigidBodyStateEffector()
+            panel = bsk().hingedRigidBodyStateEffector.HingedRigidBodyStateEffector()
             panel.ModelTag = f"boom{i + 1}"
             panel.mass = b["mass"]
             # panel frame: s₁ from the centre toward the hinge, s₂ the hinge axis
@@ -182,7 +191,7 @@ def basilisk_spatial(hub, booms, x0, t_end, dt):
         _hub(sc, hub, R, omega)
         recorders = []
         for i, b in enumerate(booms):
-            boom = spinningBodyTwoDOFStateEffector.SpinningBodyTwoDOFStateEffector()
+            boom = bsk().spinningBodyTwoDOFStateEffector.SpinningBodyTwoDOFStateEffector()
             boom.ModelTag = f"boom{i + 1}"
             # S1 at θ₁ = 0 is the neutral frame (t̂_o, p̂, q̂); θ₁ about its q̂, then θ₂ about
             # the turned p̂: hub · neutral · Rot(q̂, θ) · Rot(p̂, ψ)
