@@ -16,6 +16,7 @@ import re
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -368,14 +369,37 @@ def test_compiled_library_is_rebuilt_when_a_header_or_the_compiler_changes(monke
     monkeypatch.setenv("CC", str(wrapper))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     source = unit / "flexaero_b1.c"
-    first = kernels_module.compile_c(source)
-    assert kernels_module.compile_c(source) == first  # cached
+    # at -O0: the key's logic does not depend on the flags, and -O3 compiles 3 x longer
+    flags = kernels_module.COLD_C_FLAGS
+    first = kernels_module.compile_c(source, flags)
+    assert kernels_module.compile_c(source, flags) == first  # cached
     with open(unit / "flexaero_b1.h", "a") as header:
         header.write("// a changed header\n")
-    second = kernels_module.compile_c(source)
+    second = kernels_module.compile_c(source, flags)
     version.write_text("cc 2\n")
-    third = kernels_module.compile_c(source)
+    third = kernels_module.compile_c(source, flags)
     assert len({first, second, third}) == 3 and all(path.is_file() for path in (first, second, third))
+
+
+def test_a_library_asked_for_at_once_compiles_once(tmp_path, monkeypatch):
+    """Callers that need one library at the same time (a pool's workers starting together) get
+    it compiled once: the compiler, made slow here, runs once; every caller gets the library."""
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler (cc) on this machine")
+    if kernels_module.fcntl is None:
+        pytest.skip("no fcntl (not POSIX): compile_c takes no lock")
+    log = tmp_path / "compiles.txt"
+    wrapper = tmp_path / "cc-wrapper"
+    wrapper.write_text(f'#!/bin/sh\nif [ "$1" = --version ]; then exec cc "$@"; fi\n'
+                       f'echo compile >> "{log}"\nsleep 1\nexec cc "$@"\n')
+    wrapper.chmod(0o755)
+    monkeypatch.setenv("CC", str(wrapper))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    source = GENERATED / "booms_1" / "flexaero_b1.c"
+    with ThreadPoolExecutor(3) as pool:  # each thread opens the lock file itself: they exclude each other
+        paths = list(pool.map(lambda _: kernels_module.compile_c(source, kernels_module.COLD_C_FLAGS), range(3)))
+    assert len(set(paths)) == 1 and paths[0].is_file()
+    assert log.read_text().splitlines() == ["compile"]
 
 
 def test_c_backend_rejects_wrong_vector_length(c_cache):

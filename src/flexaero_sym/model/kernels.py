@@ -15,10 +15,16 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 
 import numpy as np
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no lock, each process compiles what it needs (see _one_at_a_time)
+    fcntl = None
 
 from ..errors import BackendUnavailableError, InvalidInputError
 from .cache import cache_dir
@@ -248,7 +254,8 @@ def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
     """Compile ``source`` with ``flags`` into a shared library in the cache (once); its path.
 
     The cache folder is named after what the library depends on: the source, the headers it
-    includes from its own folder, the compiler's ``--version`` and the flags.
+    includes from its own folder, the compiler's ``--version`` and the flags. Processes that
+    ask for the same library at the same time compile it once (a lock file in that folder).
 
     Parameters
     ----------
@@ -272,16 +279,35 @@ def compile_c(source: Path, flags: tuple[str, ...] = C_FLAGS) -> Path:
     if target.is_file():
         return target
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
-    os.close(fd)
-    try:
-        result = subprocess.run([compiler, *flags, "-I", str(source.parent), "-o", tmp, str(source), "-lm"],
-                                capture_output=True, text=True)
-        if result.returncode != 0:
-            raise BackendUnavailableError(f"compiling {source} with {compiler} failed:\n{result.stderr}")
-        os.replace(tmp, target)  # atomic: a concurrent process sees the old or the new file
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with _one_at_a_time(target.parent / ".lock"):
+        if target.is_file():  # compiled by another process while this one waited
+            return target
+        fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
+        os.close(fd)
+        try:
+            result = subprocess.run([compiler, *flags, "-I", str(source.parent), "-o", tmp, str(source), "-lm"],
+                                    capture_output=True, text=True)
+            if result.returncode != 0:
+                raise BackendUnavailableError(f"compiling {source} with {compiler} failed:\n{result.stderr}")
+            os.replace(tmp, target)  # atomic: a process that does not lock sees the old or the new file
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
     return target
+
+
+@contextmanager
+def _one_at_a_time(lock: Path):
+    """Hold an exclusive lock on the file ``lock`` (created if missing) for the block.
+
+    Processes (or threads) that need the same library at the same time, e.g. the workers of a
+    process pool or of a test run starting together, then compile it once: the others wait,
+    and find it. Without ``fcntl`` (not POSIX) each compiles it, as before there was a lock.
+    """
+    if fcntl is None:
+        yield
+        return
+    with open(lock, "a") as handle:  # each open() is its own lock holder, even in one process
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        yield  # closing the file releases the lock
 
