@@ -151,8 +151,14 @@ class SpatialReference:
         return float(self.kinetic_energy_full(q, qd, p)) - 0.5 * masses.sum() * v_cm @ v_cm
 
 
-def _derive_sources(N: int) -> dict[str, str]:
-    """Kane's equations and kinematics of the reference, printed as Python functions (lambdify)."""
+#: The printed functions of the reference, each a field of :class:`SpatialReference`.
+FUNCTIONS = ("mass_matrix_full", "forcing_full", "kinematic_rows", "angular_momentum", "body_velocities",
+             "kinetic_energy_full")
+
+
+def _derive_sources(N: int, wanted: tuple[str, ...] = FUNCTIONS) -> dict[str, str]:
+    """Kane's equations and kinematics of the reference, printed as Python functions (lambdify):
+    those named in ``wanted`` (of :data:`FUNCTIONS`)."""
     names = parameter_names(N)
     P = dict(zip(names, sp.symbols(names, real=True)))
     coords = ["X", "Y", "Z", "roll", "pitch", "yaw"] + [f"theta{k}" for k in range(1, N + 1)] \
@@ -240,35 +246,39 @@ def _derive_sources(N: int) -> dict[str, str]:
     cm = O.locatenew("CM", (P["m_b"] * hub_cm.pos_from(O)
                             + sum((P[f"m_{i + 1}"] * c.pos_from(O) for i, c in enumerate(centres)), sp.S.Zero * Nf.x))
                      / m_tot)
-    H = components(me.angular_momentum(cm, Nf, *bodies))
-    T = sum(b.kinetic_energy(Nf) for b in bodies)
-    velocities = sp.Matrix.vstack(*[components(b.masscenter.vel(Nf)).T for b in bodies])
     loads_s = list(hub_force) + boom_force_symbols
     state = [q_s, qd_s, p_s]
+    # each (arguments, expression) formed only if asked for
     functions = {
-        "mass_matrix_full": ([q_s, p_s], kane.mass_matrix),
-        "forcing_full": ([q_s, qd_s, loads_s, list(wheel), p_s], kane.forcing),
-        "kinematic_rows": (state, kinematic_rows),
-        "angular_momentum": (state, H),
-        "body_velocities": (state, velocities),
-        "kinetic_energy_full": (state, T),
+        "mass_matrix_full": lambda: ([q_s, p_s], kane.mass_matrix),
+        "forcing_full": lambda: ([q_s, qd_s, loads_s, list(wheel), p_s], kane.forcing),
+        "kinematic_rows": lambda: (state, kinematic_rows),
+        "angular_momentum": lambda: (state, components(me.angular_momentum(cm, Nf, *bodies))),
+        "body_velocities": lambda: (state, sp.Matrix.vstack(*[components(b.masscenter.vel(Nf)).T for b in bodies])),
+        "kinetic_energy_full": lambda: (state, sum(b.kinetic_energy(Nf) for b in bodies)),
     }
+    assert tuple(functions) == FUNCTIONS
     return {name: inspect.getsource(sp.lambdify(args, symbolic(expr), cse=True))
-            for name, (args, expr) in functions.items()}
+            for name, (args, expr) in ((name, functions[name]()) for name in wanted)}
 
 
-def build_reference(n_booms: int) -> SpatialReference:
+def build_reference(n_booms: int, functions: tuple[str, ...] = FUNCTIONS) -> SpatialReference:
+    """The reference of ``n_booms`` booms with the printed ``functions`` (of :data:`FUNCTIONS`; the
+    fields of the others are None): ``M``, ``f`` and the kinematics are what :meth:`SpatialReference.reduced`
+    needs, momentum, velocities and energy cost N = 3 another 2 s, for the tests that use them."""
     N = int(n_booms)
-    functions = {}
-    for name, source in stored(f"spatial_reference_{N}", [Path(__file__)], lambda: _derive_sources(N)).items():
+    names = tuple(name for name in FUNCTIONS if name in functions)
+    key = f"spatial_reference_{N}" + ("" if names == FUNCTIONS else "_" + "-".join(names))
+    printed = {name: None for name in FUNCTIONS}
+    for name, source in stored(key, [Path(__file__)], lambda: _derive_sources(N, names)).items():
         namespace = dict(sp.lambdify([], 0).__globals__)  # the modules lambdify prints against
         exec(source, namespace)  # noqa: S102 - lambdify's own printing of the reference
-        functions[name] = namespace["_lambdifygenerated"]
-    kin_fn = functions.pop("kinematic_rows")
+        printed[name] = namespace["_lambdifygenerated"]
+    kin_fn = printed.pop("kinematic_rows")
 
     def kinematics(q, qd, p):
         rows = np.asarray(kin_fn(q, qd, p), float)
         return {"hub_axes": rows[:3], "v_rot": rows[3:3 + N], "normal": rows[3 + N:3 + 2 * N],
                 "axis": rows[3 + 2 * N:3 + 3 * N], "position": rows[3 + 3 * N:]}
 
-    return SpatialReference(n_booms=N, names=parameter_names(N), kinematics=kinematics, **functions)
+    return SpatialReference(n_booms=N, names=parameter_names(N), kinematics=kinematics, **printed)

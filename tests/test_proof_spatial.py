@@ -52,7 +52,7 @@ SLOTS = {4: [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)],
 
 @cache
 def reference3():
-    return build_reference(3)
+    return build_reference(3, ("mass_matrix_full", "forcing_full", "kinematic_rows"))  # what .reduced needs
 
 
 def _sin_alpha(ref, angles, rates, p):
