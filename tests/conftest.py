@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import pkgutil
 import sys
 from pathlib import Path
 
@@ -63,6 +64,19 @@ def require(module: str, extra: str):
         if running_in_ci():
             pytest.fail(f"{CI_VARIABLE} is set and {message}", pytrace=False)
         pytest.skip(message, allow_module_level=True)
+
+
+def package_module_names(package) -> list[str]:
+    """Every module and subpackage of ``package`` by dotted name, as ``pkgutil.walk_packages``
+    lists them, without importing the subpackages: walk_packages would import each of
+    generated/'s at collection (MBs of NumPy kernels in the spatial ones), in every xdist worker."""
+    def walk(path, prefix):
+        for info in pkgutil.iter_modules(path, prefix):
+            yield info.name
+            if info.ispkg:
+                yield from walk([str(Path(info.module_finder.path) / info.name.rpartition(".")[2])], info.name + ".")
+
+    return list(walk(package.__path__, package.__name__ + "."))
 
 
 def pytest_configure(config):

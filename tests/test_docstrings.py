@@ -7,30 +7,17 @@ parameter of its signature in a numpydoc ``Parameters`` section.
 from __future__ import annotations
 
 import inspect
-import pkgutil
 import re
-from pathlib import Path
 
 import pytest
+from conftest import package_module_names
 
 import flexaero_sym
-
-
-def _module_names(path, prefix):
-    """Every module and package under ``path``, as ``pkgutil.walk_packages`` lists them, without
-    importing the packages: walk_packages would import each of generated/'s (MBs of NumPy
-    kernels in the spatial ones) at collection, in every xdist worker."""
-    for info in pkgutil.iter_modules(path, prefix):
-        yield info.name
-        if info.ispkg:
-            yield from _module_names([str(Path(info.module_finder.path) / info.name.rpartition(".")[2])],
-                                     info.name + ".")
-
 
 # The runtime's modules and subpackages by dotted name (``sweeps.sweep``); the mapped generator
 # and the emitted models have their own checks.
 MODULES = sorted(name.removeprefix("flexaero_sym.")
-                 for name in _module_names(flexaero_sym.__path__, "flexaero_sym.")
+                 for name in package_module_names(flexaero_sym)
                  if not any(part.startswith("_") for part in name.split("."))
                  and name.split(".")[1] not in ("derive", "generated"))
 

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import doctest
 import importlib
-import pkgutil
 
 import pytest
+from conftest import package_module_names
 
 import flexaero_sym
 
 # The emitted models are data (checked byte for byte elsewhere); everything else is code.
-MODULES = sorted(info.name for info in pkgutil.walk_packages(flexaero_sym.__path__, "flexaero_sym.")
-                 if not info.name.startswith("flexaero_sym.generated"))
+MODULES = sorted(name for name in package_module_names(flexaero_sym) if not name.startswith("flexaero_sym.generated"))
 
 
 def test_every_module_is_found():
