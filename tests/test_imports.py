@@ -18,6 +18,7 @@ import ast
 import json
 import subprocess
 import sys
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -109,14 +110,22 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return components
 
 
-GRAPH = import_graph()
+@cache
+def package_graph() -> dict[str, set[str]]:
+    """:func:`import_graph`, parsed once by the first test that needs it (at collection, every
+    xdist worker would parse the package, whether it runs these tests or not)."""
+    return import_graph()
+
+
+#: The graph's nodes, for the parametrizations.
+MODULES = sorted(module_names())
 
 
 def test_graph_sees_module_function_level_and_relative_imports():
-    assert {"sweeps.sweep", "sweeps.executors", "sweeps.chunks", ""} <= set(GRAPH)  # "" is the package __init__
-    assert {"sweeps.executors", "config.configuration"} <= GRAPH["sweeps.sweep"]  # module level, relative
-    assert "sweeps.sweep" in GRAPH["cli"]  # only inside cmd_sweep
-    assert "sweeps.sweep" in GRAPH[""]  # from .sweeps.sweep import load_dataset, ...
+    assert {"sweeps.sweep", "sweeps.executors", "sweeps.chunks", ""} <= set(package_graph())  # "" is the package __init__
+    assert {"sweeps.executors", "config.configuration"} <= package_graph()["sweeps.sweep"]  # module level, relative
+    assert "sweeps.sweep" in package_graph()["cli"]  # only inside cmd_sweep
+    assert "sweeps.sweep" in package_graph()[""]  # from .sweeps.sweep import load_dataset, ...
 
 
 def test_cycles_finds_strongly_connected_modules():
@@ -124,17 +133,17 @@ def test_cycles_finds_strongly_connected_modules():
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-@pytest.mark.parametrize("module", sorted(GRAPH), ids=lambda m: m or "__init__")
+@pytest.mark.parametrize("module", MODULES, ids=lambda m: m or "__init__")
 def test_no_import_cycle_through(module):
-    for cycle in cycles(GRAPH):
+    for cycle in cycles(package_graph()):
         assert module not in cycle, f"import cycle: {' <-> '.join(cycle)}"
 
 
 def test_runtime_never_imports_the_generator_or_sympy_at_module_level():
-    for name in GRAPH:
+    for name in package_graph():
         if name.startswith("derive") or name == "model.generation":
             continue
-        assert not any(m.startswith("derive") for m in GRAPH[name]), name
+        assert not any(m.startswith("derive") for m in package_graph()[name]), name
 
 
 
@@ -180,21 +189,21 @@ def layer(module: str) -> str:
 
 
 def test_layer_rules_name_every_layer():
-    assert {layer(m) for m in GRAPH if m} <= set(MAY_IMPORT), "a new layer needs its rule in MAY_IMPORT"
+    assert {layer(m) for m in package_graph() if m} <= set(MAY_IMPORT), "a new layer needs its rule in MAY_IMPORT"
 
 
-@pytest.mark.parametrize("module", sorted(m for m in GRAPH if m), ids=str)
+@pytest.mark.parametrize("module", [m for m in MODULES if m], ids=str)
 def test_imports_only_lower_layers(module):
     allowed = MAY_IMPORT[layer(module)] | BOTTOM | {layer(module)}
     if layer(module) == "model":  # generation runs the generator, on request only
         allowed = allowed | {"derive"}
-    wrong = sorted(m for m in GRAPH[module] if m and layer(m) not in allowed)
+    wrong = sorted(m for m in package_graph()[module] if m and layer(m) not in allowed)
     assert not wrong, f"{module} imports {wrong} (layer {layer(module)!r} may import {sorted(allowed)})"
 
 
 def test_package_rules():
     """The rules a newcomer should be able to rely on, stated once more by name."""
-    for name, imports in GRAPH.items():
+    for name, imports in package_graph().items():
         targets = {layer(m) for m in imports}
         if layer(name) in ("environment", "config"):
             assert "model" not in targets, name
@@ -223,15 +232,15 @@ def test_depth_counts_the_longest_chain():
     assert depth({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == {"a": 3, "b": 2, "c": 1}
 
 
-@pytest.mark.parametrize("module", sorted(GRAPH), ids=lambda m: m or "__init__")
+@pytest.mark.parametrize("module", MODULES, ids=lambda m: m or "__init__")
 def test_import_graph_depth(module):
     if module == "__main__":
         return  # the entry point of python -m: cli's depth + 1
-    graph = {m: {n for n in deps if n} for m, deps in GRAPH.items()}  # the namespace re-exports only
+    graph = {m: {n for n in deps if n} for m, deps in package_graph().items()}  # the namespace re-exports only
     assert depth(graph)[module] <= MAX_DEPTH, module
 
 
-@pytest.mark.parametrize("module", sorted(GRAPH), ids=lambda m: m or "__init__")
+@pytest.mark.parametrize("module", MODULES, ids=lambda m: m or "__init__")
 def test_module_size(module):
     path = SOURCE.joinpath(*module.split("."))
     path = path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
