@@ -42,6 +42,8 @@ RTOL = 1e-10
 #: What the derived models and their printed kernels are made from (tests/run_cache.py's key).
 DERIVE_SOURCES = source_files(HERE.parent / "derive")
 JACOBIANS = ("jacobian_q", "jacobian_qd", "jacobian_u")
+#: The printed function of all three (a tuple in JACOBIANS' order).
+JACOBIAN_PIECES = "jacobian_pieces"
 #: Kernels' outputs that are the model's own attributes of the same name.
 PLAIN_OUTPUTS = ("mass_matrix", "forcing", "residual", "boom_force", "hub_force", "body_positions",
                  "boom_flow_angle", "hub_angular_velocity", "rotation")
@@ -84,8 +86,15 @@ class Kernels:
         return getattr(model, name)  # hub_angular_velocity and rotation: the spatial model's only
 
     def _source(self, name):
-        """The text of the NumPy function of output ``name``, printed by the generator's printer."""
-        entries, shape = emit._flatten(self.output(name))
+        """The text of the NumPy function of output ``name``, printed by the generator's printer;
+        ``JACOBIAN_PIECES``: the three Jacobians, one tuple, under one CSE (they share most of
+        their intermediates: 2.4 s for two spatial booms instead of 3.7 s printed apart)."""
+        outputs = JACOBIANS if name == JACOBIAN_PIECES else (name,)
+        entries, shapes = [], []
+        for output in outputs:
+            flat, shape = emit._flatten(self.output(output))
+            entries += flat
+            shapes.append((len(flat), shape))
         assignments, out = emit.lower(self.model, entries)
         printer = ModelNumPyPrinter()
         u = self.model.u if isinstance(self.model.u, tuple) else (self.model.u,)
@@ -95,12 +104,16 @@ class Kernels:
         for arg, symbols in groups.items():
             lines += [f"    {s.name} = {arg}[{i}]" for i, s in enumerate(symbols)]
         lines += [f"    {s.name} = {printer.doprint(rhs)}" for s, rhs in assignments]
-        lines.append(f"    return numpy.array([{', '.join(printer.doprint(e) for e in out)}], dtype=float)"
-                     f".reshape({shape})")
+        arrays, start = [], 0
+        for size, shape in shapes:
+            arrays.append(f"numpy.array([{', '.join(printer.doprint(e) for e in out[start:start + size])}], "
+                          f"dtype=float).reshape({shape})")
+            start += size
+        lines.append(f"    return {arrays[0]}" if len(arrays) == 1 else f"    return ({', '.join(arrays)})")
         return "\n".join(lines)
 
     def _compile(self, name):
-        if name in JACOBIANS and not self.with_jacobians:
+        if name == JACOBIAN_PIECES and not self.with_jacobians:
             raise KeyError(name)  # asked of kernels made without them
         if self.name is None:
             source = self._source(name)
@@ -114,10 +127,12 @@ class Kernels:
         n = len(self.model.q)
         n_u = len(self.model.u) if isinstance(self.model.u, tuple) else 1
         zeros = np.zeros(n)
-        if name not in self.functions:
-            self.functions[name] = self._compile(name)
-        return self.functions[name](q, zeros if qd is None else qd, zeros if qdd is None else qdd,
-                                    np.zeros(n_u) if u is None else np.atleast_1d(u), p)
+        printed = JACOBIAN_PIECES if name in JACOBIANS else name
+        if printed not in self.functions:
+            self.functions[printed] = self._compile(printed)
+        value = self.functions[printed](q, zeros if qd is None else qd, zeros if qdd is None else qdd,
+                                        np.zeros(n_u) if u is None else np.atleast_1d(u), p)
+        return value[JACOBIANS.index(name)] if printed == JACOBIAN_PIECES else value
 
 
 @cache
