@@ -167,6 +167,26 @@ def random_config(rng, n_booms: int):
     return fx.load_config(random_config_dict(rng, n_booms))
 
 
+def unoptimized_compiler(folder: Path) -> Path:
+    """An executable in ``folder`` that runs the C compiler (``CC``, else ``cc``) with ``-O3``
+    turned into ``-O0``, to set as ``CC`` where a test needs a library to run, not to run fast:
+    an -O3 compile of a model takes 2-8 s, at -O0 under 1 s. (The product's own flags are what
+    every other test builds with.) Its ``--version`` says so, which keeps its libraries apart
+    from the real flags' in a compile cache (the key holds the compiler's ``--version``)."""
+    import shlex
+
+    from flexaero_sym.model.kernels import c_compiler
+
+    real = shlex.quote(c_compiler())
+    path = Path(folder) / "cc-O0"
+    path.write_text("#!/bin/sh\n"
+                    f'if [ "$1" = --version ]; then {real} --version; echo "(-O3 compiled at -O0: tests)"; exit; fi\n'
+                    'for a do shift; [ "$a" = -O3 ] && a=-O0; set -- "$@" "$a"; done\n'
+                    f'exec {real} "$@"\n')
+    path.chmod(0o755)
+    return path
+
+
 def subprocess_env(**extra) -> dict:
     """Environment for running the installed package in a subprocess (``extra`` added)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}

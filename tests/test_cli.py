@@ -4,19 +4,17 @@ from __future__ import annotations
 
 import json
 import re
-import shlex
 import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, write_toml
+from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, unoptimized_compiler, write_toml
 
 import flexaero_sym as fx
 from flexaero_sym import cli
 from flexaero_sym.derive import workers
-from flexaero_sym.model import kernels as kernels_module
 from flexaero_sym.model import models as models_module
 
 REPORT_KEYS = {"n_booms", "state_names", "A", "B", "F0", "eigenvalues", "max_real_eigenvalue",
@@ -256,15 +254,11 @@ def test_installed_command_works_outside_the_repository(tmp_path):
     assert result.returncode == 0, result.stderr
     assert (cache / "flexaero-sym" / "models" / "booms_5" / "manifest.json").is_file()
     # the new model is found and used (a 5-boom configuration written here), its C compiled at
-    # -O0: the run needs the library, not fast code, and -O3 took 8 s of the test's 12 (the
-    # flags' own effects are the shipped models' tests)
+    # -O0: the run needs the library, not fast code (-O3 took 8 s of the test's 12)
     data = random_config_dict(np.random.default_rng(5), 5)
     path = write_toml(tmp_path / "five.toml", data)
-    compiler = tmp_path / "cc-O0"
-    compiler.write_text('#!/bin/sh\nfor a do shift; [ "$a" = -O3 ] && a=-O0; set -- "$@" "$a"; done\n'
-                        f'exec {shlex.quote(kernels_module.c_compiler())} "$@"\n')
-    compiler.chmod(0o755)
-    result = _run_installed(["linearize", str(path), "--json"], tmp_path, XDG_CACHE_HOME=str(cache), CC=str(compiler))
+    result = _run_installed(["linearize", str(path), "--json"], tmp_path, XDG_CACHE_HOME=str(cache),
+                            CC=str(unoptimized_compiler(tmp_path)))
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["n_booms"] == 5
     assert len(list((cache / "flexaero-sym" / "c").glob("*/libflexaero_b5.so"))) == 1

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import require, subprocess_env
+from conftest import require, subprocess_env, unoptimized_compiler
 
 distributed = require("distributed", "dask")
 require("zarr", "dask")
@@ -49,6 +49,8 @@ def private_c_cache(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("XDG_CACHE_HOME", str(folder))
         mp.delenv("CC", raising=False)
+        # compiled anew here, so at -O0 (2.5 s less): the libraries only need to run
+        mp.setenv("CC", str(unoptimized_compiler(tmp_path_factory.mktemp("dask_cc"))))
         mp.setattr(models_module, "LOADED_MODELS", {})
         yield folder
 
