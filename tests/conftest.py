@@ -92,7 +92,7 @@ def pytest_configure(config):
 #: ``make test`` hands whole files to the xdist workers in collection order
 #: (``--dist loadfile --no-loadscope-reorder``): these go first, so that the last files to
 #: finish, while the other core may already be idle, are short ones.
-SLOWEST_FILES = ("test_spatial.py", "test_cli.py", "test_dask.py", "test_examples.py", "test_design_cli.py",
+SLOWEST_FILES = ("test_spatial.py", "test_dask.py", "test_examples.py", "test_cli.py", "test_design_cli.py",
                  "test_spatial_orbit.py", "test_reproduce.py", "test_models.py", "test_spatial_quaternion.py",
                  "test_proof_spatial.py", "test_mission_monte_carlo.py", "test_explore_browser.py",
                  "test_controllers.py", "test_kane.py", "test_doctests.py", "test_pass.py")
