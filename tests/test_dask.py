@@ -386,8 +386,9 @@ if __name__ == "__main__":
 def test_everything_but_dask_works_without_dask(tmp_path, c_cache):
     script = tmp_path / "no_dask.py"
     script.write_text(NO_DASK)
+    env = subprocess_env(XDG_CACHE_HOME=str(c_cache))
+    env.pop("CC")  # the run's cache: the libraries of the default compiler, not this module's -O0 ones
     result = subprocess.run([sys.executable, str(script), str(tmp_path / "nodask.zarr"), str(tmp_path / "d.nc")],
-                            cwd=tmp_path, env=subprocess_env(XDG_CACHE_HOME=str(c_cache)), capture_output=True,
-                            text=True)
+                            cwd=tmp_path, env=env, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "no-dask ok" in result.stdout
