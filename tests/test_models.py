@@ -402,6 +402,23 @@ def test_a_library_asked_for_at_once_compiles_once(tmp_path, monkeypatch):
     assert log.read_text().splitlines() == ["compile"]
 
 
+def test_a_file_system_without_locks_still_compiles(tmp_path, monkeypatch):
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler (cc) on this machine")
+
+    class NoLocks:
+        LOCK_EX = 2
+
+        @staticmethod
+        def flock(fd, operation):
+            raise OSError(37, "No locks available")
+
+    monkeypatch.setattr(kernels_module, "fcntl", NoLocks)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("CC", raising=False)
+    assert kernels_module.compile_c(GENERATED / "booms_1" / "flexaero_b1.c", kernels_module.COLD_C_FLAGS).is_file()
+
+
 def test_c_backend_rejects_wrong_vector_length(c_cache):
     if shutil.which("cc") is None:
         pytest.skip("no C compiler")

@@ -308,6 +308,9 @@ def _one_at_a_time(lock: Path):
         yield
         return
     with open(lock, "a") as handle:  # each open() is its own lock holder, even in one process
-        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        except OSError:  # a file system without locks (some network mounts): as without fcntl
+            pass
         yield  # closing the file releases the lock
 
