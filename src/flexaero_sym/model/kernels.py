@@ -157,7 +157,7 @@ def _point_stride(out: np.ndarray, batch: tuple, inner: tuple) -> int:
     Each point's block must be C-contiguous; a 1-D batch may have any positive stride (a
     slice of a larger buffer), a multi-dimensional one must be contiguous as a whole.
     """
-    block = int(np.prod(inner, dtype=np.int64))
+    block = math.prod(inner)  # np.prod of a short tuple: ~7 µs, a quarter of a one-point Model.rhs call
     if out.strides[len(batch):] != np.empty(inner).strides or (len(batch) > 1 and not out.flags.c_contiguous):
         raise InvalidInputError(f"out: each point's block {inner} must be C-contiguous (strides {out.strides})")
     if len(batch) != 1:
