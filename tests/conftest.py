@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import pkgutil
 import sys
 from pathlib import Path
 
@@ -65,6 +66,19 @@ def require(module: str, extra: str):
         pytest.skip(message, allow_module_level=True)
 
 
+def package_module_names(package) -> list[str]:
+    """Every module and subpackage of ``package`` by dotted name, as ``pkgutil.walk_packages``
+    lists them, without importing the subpackages: walk_packages would import each of
+    generated/'s at collection (MBs of NumPy kernels in the spatial ones), in every xdist worker."""
+    def walk(path, prefix):
+        for info in pkgutil.iter_modules(path, prefix):
+            yield info.name
+            if info.ispkg:
+                yield from walk([str(Path(info.module_finder.path) / info.name.rpartition(".")[2])], info.name + ".")
+
+    return list(walk(package.__path__, package.__name__ + "."))
+
+
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "requires(module, extra): the test needs an optional package (see require)")
@@ -78,7 +92,7 @@ def pytest_configure(config):
 #: ``make test`` hands whole files to the xdist workers in collection order
 #: (``--dist loadfile --no-loadscope-reorder``): these go first, so that the last files to
 #: finish, while the other core may already be idle, are short ones.
-SLOWEST_FILES = ("test_spatial.py", "test_cli.py", "test_dask.py", "test_examples.py", "test_design_cli.py",
+SLOWEST_FILES = ("test_spatial.py", "test_dask.py", "test_examples.py", "test_cli.py", "test_design_cli.py",
                  "test_spatial_orbit.py", "test_reproduce.py", "test_models.py", "test_spatial_quaternion.py",
                  "test_proof_spatial.py", "test_mission_monte_carlo.py", "test_explore_browser.py",
                  "test_controllers.py", "test_kane.py", "test_doctests.py", "test_pass.py")
@@ -151,6 +165,26 @@ def random_config(rng, n_booms: int):
     import flexaero_sym as fx
 
     return fx.load_config(random_config_dict(rng, n_booms))
+
+
+def unoptimized_compiler(folder: Path) -> Path:
+    """An executable in ``folder`` that runs the C compiler (``CC``, else ``cc``) with ``-O3``
+    turned into ``-O0``, to set as ``CC`` where a test needs a library to run, not to run fast:
+    an -O3 compile of a model takes 2-8 s, at -O0 under 1 s. (The product's own flags are what
+    every other test builds with.) Its ``--version`` says so, which keeps its libraries apart
+    from the real flags' in a compile cache (the key holds the compiler's ``--version``)."""
+    import shlex
+
+    from flexaero_sym.model.kernels import c_compiler
+
+    real = shlex.quote(c_compiler())
+    path = Path(folder) / "cc-O0"
+    path.write_text("#!/bin/sh\n"
+                    f'if [ "$1" = --version ]; then {real} --version; echo "(-O3 compiled at -O0: tests)"; exit; fi\n'
+                    'for a do shift; [ "$a" = -O3 ] && a=-O0; set -- "$@" "$a"; done\n'
+                    f'exec {real} "$@"\n')
+    path.chmod(0o755)
+    return path
 
 
 def subprocess_env(**extra) -> dict:

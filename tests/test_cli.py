@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, write_toml
+from conftest import FLEXAERO, GENERATED, random_config_dict, subprocess_env, unoptimized_compiler, write_toml
 
 import flexaero_sym as fx
 from flexaero_sym import cli
@@ -253,12 +253,15 @@ def test_installed_command_works_outside_the_repository(tmp_path):
     result = _run_installed(["generate", "--booms", "5"], tmp_path, XDG_CACHE_HOME=str(cache))
     assert result.returncode == 0, result.stderr
     assert (cache / "flexaero-sym" / "models" / "booms_5" / "manifest.json").is_file()
-    # the new model is found and used (a 5-boom configuration written here)
+    # the new model is found and used (a 5-boom configuration written here), its C compiled at
+    # -O0: the run needs the library, not fast code (-O3 took 8 s of the test's 12)
     data = random_config_dict(np.random.default_rng(5), 5)
     path = write_toml(tmp_path / "five.toml", data)
-    result = _run_installed(["linearize", str(path), "--json"], tmp_path, XDG_CACHE_HOME=str(cache))
+    result = _run_installed(["linearize", str(path), "--json"], tmp_path, XDG_CACHE_HOME=str(cache),
+                            CC=str(unoptimized_compiler(tmp_path)))
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["n_booms"] == 5
+    assert len(list((cache / "flexaero-sym" / "c").glob("*/libflexaero_b5.so"))) == 1
 
 
 def test_generation_without_its_extra_names_the_extra(tmp_path):

@@ -7,19 +7,19 @@ parameter of its signature in a numpydoc ``Parameters`` section.
 from __future__ import annotations
 
 import inspect
-import pkgutil
 import re
 
 import pytest
+from conftest import package_module_names
 
 import flexaero_sym
 
 # The runtime's modules and subpackages by dotted name (``sweeps.sweep``); the mapped generator
 # and the emitted models have their own checks.
-MODULES = sorted(m.name.removeprefix("flexaero_sym.")
-                 for m in pkgutil.walk_packages(flexaero_sym.__path__, "flexaero_sym.")
-                 if not any(part.startswith("_") for part in m.name.split("."))
-                 and m.name.split(".")[1] not in ("derive", "generated"))
+MODULES = sorted(name.removeprefix("flexaero_sym.")
+                 for name in package_module_names(flexaero_sym)
+                 if not any(part.startswith("_") for part in name.split("."))
+                 and name.split(".")[1] not in ("derive", "generated"))
 
 
 def _module(name):
