@@ -17,6 +17,11 @@
 
 #define N 6
 
+// The three big steps of a group (balancing, Hessenberg, QR), each run once per group, stay
+// functions of their own: inlined into one, the unit took GCC 21 s at -O3 over the shipped
+// sizes, out of line 12 s, with no measurable difference in speed.
+#define OUT_OF_LINE __attribute__((noinline))
+
 // Below this, |h[l][l-1]| counts as zero beside |h[l-1][l-1]| + |h[l][l]| (the relative test of hqr).
 static const double EPS = DBL_EPSILON;
 
@@ -232,7 +237,7 @@ static inline lanes2 keep2(lanes2 v, mask2 m) { return (lanes2)((mask2)v & m); }
 // All lanes at once: the norms are summed in vectors, each lane decides its own factor, and
 // a lane that keeps its row multiplies it by 1 (exact). A pass that changes nothing in a lane
 // changes nothing in the next, so the passes another lane still needs leave it as it is.
-static void balance2(matrix2 a)
+OUT_OF_LINE static void balance2(matrix2 a)
 {
     for (int pass = 0; pass < 20; ++pass) {
         int changed = 0;
@@ -277,7 +282,7 @@ static void balance2(matrix2 a)
 // Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged), all
 // lanes at once. Where a lane's column is already reduced (xx = 0) its reflector is the
 // identity (tau = 0).
-static void hessenberg2(matrix2 a)
+OUT_OF_LINE static void hessenberg2(matrix2 a)
 {
     const lanes2 zero = {0.0};
     for (int k = 0; k < N - 2; ++k) {
@@ -436,7 +441,7 @@ static inline __attribute__((always_inline)) void chase_step2(
 // not depend on the other lanes, bit for bit (a sweep's results do not depend on its chunks).
 // Every sweep starts its bulge at the window's first row (always valid; hqr's search for a
 // later start is left out). Returns the lanes that did not converge (bit c for lane c).
-static int francis2(matrix2 a, double wr[2][N], double wi[2][N])
+OUT_OF_LINE static int francis2(matrix2 a, double wr[2][N], double wi[2][N])
 {
     struct qr_lane state[2];
     for (int c = 0; c < 2; ++c) {
@@ -633,7 +638,7 @@ __attribute__((target("avx2"))) static inline lanes4 keep4(lanes4 v, mask4 m) { 
 // All lanes at once: the norms are summed in vectors, each lane decides its own factor, and
 // a lane that keeps its row multiplies it by 1 (exact). A pass that changes nothing in a lane
 // changes nothing in the next, so the passes another lane still needs leave it as it is.
-__attribute__((target("avx2"))) static void balance4(matrix4 a)
+__attribute__((target("avx2"))) OUT_OF_LINE static void balance4(matrix4 a)
 {
     for (int pass = 0; pass < 20; ++pass) {
         int changed = 0;
@@ -678,7 +683,7 @@ __attribute__((target("avx2"))) static void balance4(matrix4 a)
 // Householder reduction to upper Hessenberg form (similarity: eigenvalues unchanged), all
 // lanes at once. Where a lane's column is already reduced (xx = 0) its reflector is the
 // identity (tau = 0).
-__attribute__((target("avx2"))) static void hessenberg4(matrix4 a)
+__attribute__((target("avx2"))) OUT_OF_LINE static void hessenberg4(matrix4 a)
 {
     const lanes4 zero = {0.0};
     for (int k = 0; k < N - 2; ++k) {
@@ -837,7 +842,7 @@ __attribute__((target("avx2"))) static inline __attribute__((always_inline)) voi
 // not depend on the other lanes, bit for bit (a sweep's results do not depend on its chunks).
 // Every sweep starts its bulge at the window's first row (always valid; hqr's search for a
 // later start is left out). Returns the lanes that did not converge (bit c for lane c).
-__attribute__((target("avx2"))) static int francis4(matrix4 a, double wr[4][N], double wi[4][N])
+__attribute__((target("avx2"))) OUT_OF_LINE static int francis4(matrix4 a, double wr[4][N], double wi[4][N])
 {
     struct qr_lane state[4];
     for (int c = 0; c < 4; ++c) {
