@@ -48,11 +48,14 @@ run: $(RUN_STAMP)
 	$(RUN_VENV)/bin/flexaero reproduce --out results
 
 # From a temporary folder: the tests import the installed package, never the source tree.
-# Over every core (pytest-xdist; a test file stays on one worker, so its module fixtures are
+# Over every core and one more (pytest-xdist; a test file stays on one worker, so its module fixtures are
 # built once; files go out in the order of tests/conftest.py, slowest first); TEST_WORKERS=0
 # runs in one process. PYTEST_ARGS: more pytest arguments (e.g. -m "not generation" leaves out
 # the renderings that `make check-generated` repeats in full; .ci/run runs everything).
-TEST_WORKERS ?= auto
+# One worker more than the CPUs: about a sixth of a worker's time the suite waits (for another
+# process's compile of the same library, the browser, dask clusters, subprocesses), and the
+# extra worker fills it: on 2 CPUs 3 workers ran 220 s against 230 s, and 219.5 s against 223 s.
+TEST_WORKERS ?= $(shell $(PY) -c "import os; print((os.cpu_count() or 1) + 1)")
 PYTEST_ARGS ?=
 test: $(STAMP)
 	cd "$$(mktemp -d)" && "$(CURDIR)/$(BIN)/python" -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder "$(CURDIR)/tests" $(PYTEST_ARGS)
