@@ -333,10 +333,10 @@ def test_sweep_threads_share_the_solver():
 
 
 def test_points_solved_in_pairs_and_alone_agree():
-    # The solver takes two points at a time (one SIMD vector), in lockstep while they take the
-    # same decisions; an odd last point is paired with itself. Whatever its partner, a point's
-    # answer agrees with scipy, and is bit for bit the one it gets solved on its own (so a
-    # sweep's results do not depend on its chunks).
+    # The solver takes two or four points at a time (one SIMD vector), each lane in its own
+    # QR window; where fewer are left, the last point fills the group. Whatever its partners,
+    # a point's answer agrees with scipy, and is bit for bit the one it gets solved on its own
+    # (so a sweep's results do not depend on its chunks).
     rng = np.random.default_rng(21)
     sweep_like = rng.standard_normal((6, 6)) + 1e-3 * rng.standard_normal((9, 6, 6))  # neighbours
     triangular = np.triu(rng.standard_normal((6, 6)))  # deflates at once: its partner sweeps on
