@@ -112,10 +112,10 @@ def _manifest(n: int) -> Path | None:
     return eigen.generate(n, cache_dir() / _FOLDER)
 
 
-def _c_function(library, symbol: str, lanes: bool = False):
+def _c_function(library, symbol: str, takes_lanes: bool = False):
     function = getattr(library, symbol)
     function.restype = ctypes.c_long
-    function.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p] + [ctypes.c_int] * lanes
+    function.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p] + [ctypes.c_int] * takes_lanes
     return function
 
 
@@ -137,7 +137,7 @@ def _kernel(n: int):
         width.restype, width.argtypes = ctypes.c_int, []
     return {"eigvals": _c_function(library, manifest["c_symbol"]),
             "abscissa": _c_function(library, abscissa) if abscissa else None,
-            "eigvals_lanes": _c_function(library, lanes, lanes=True) if lanes else None,
+            "eigvals_lanes": _c_function(library, lanes, takes_lanes=True) if lanes else None,
             "lanes": width() if width else 2}
 
 
@@ -311,16 +311,18 @@ def generated_eigvals(A, out: np.ndarray | None = None, lanes: int | None = None
     kernels = _solver(n)
     if kernels is None:
         return None
+    if lanes is not None and not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool)
+                                  and kernels["eigvals_lanes"] is not None and lanes in (2, kernels["lanes"])):
+        raise InvalidInputError(f"lanes must be None or a number of lanes the {n} x {n} solver runs on this CPU "
+                                f"(2, up to {kernels['lanes']} here), got {lanes!r}")
     flat = np.ascontiguousarray(A.reshape((-1, n, n)), dtype=np.float64)
     eig = np.empty(batch + (n,), dtype=np.complex128) if out is None else out
     flags = np.empty(flat.shape[0], dtype=np.uint8)
     arguments = (flat.shape[0], flat.ctypes.data, eig.ctypes.data, flags.ctypes.data)
     if lanes is None:
         kernels["eigvals"](*arguments)
-    elif not (isinstance(lanes, (int, np.integer)) and not isinstance(lanes, bool) and lanes in (2, 4)
-              and kernels["eigvals_lanes"] is not None and kernels["eigvals_lanes"](*arguments, int(lanes)) >= 0):
-        raise InvalidInputError(f"lanes must be None or a number of lanes the {n} x {n} solver runs on this CPU "
-                                f"(2, or 4 with AVX2), got {lanes!r}")
+    else:
+        kernels["eigvals_lanes"](*arguments, int(lanes))
     return eig, flags.reshape(batch)
 
 
